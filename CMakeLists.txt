@@ -1,0 +1,41 @@
+# memc: compiler (compiler/) + collocation runtime (runtime/) for membrane
+# shape BVPs.  One configure builds both, the shipped generated programs and
+# the test suite.  MEMC_SANITIZE=ON builds everything with ASan+UBSan.
+cmake_minimum_required(VERSION 3.18)
+project(memc VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+set(MEMC_WARNINGS -Wall -Wextra -Wshadow -Wmissing-prototypes)
+option(MEMC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(MEMC_WERROR "Treat warnings as errors" ON)
+if(MEMC_WERROR)
+  list(APPEND MEMC_WARNINGS -Werror)
+endif()
+if(MEMC_SANITIZE)
+  set(MEMC_SAN_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
+                     -fno-sanitize-recover=undefined)
+  add_compile_options(${MEMC_SAN_FLAGS})
+  add_link_options(${MEMC_SAN_FLAGS})
+endif()
+
+find_package(SUNDIALS REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(GSL REQUIRED)
+find_package(FLEX REQUIRED)
+find_package(BISON 3.0 REQUIRED)
+
+include(GNUInstallDirs)
+enable_testing()
+
+add_subdirectory(runtime)
+add_subdirectory(compiler)
+add_subdirectory(tests)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

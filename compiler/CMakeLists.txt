@@ -1,0 +1,1 @@
+# memc compiler: being written

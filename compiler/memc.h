@@ -1,0 +1,209 @@
+/*
+ * memc.h -- the one header of the memc compiler, a section per file
+ * (chibicc style).  The pipeline, visible in main.c, is
+ *
+ *   parse (lex.l, parse.y -> AST)  ->  check (sema.c -> Model of DAG exprs)
+ *   ->  differentiate (diff.c)  ->  simplify/CSE (simplify.c, cse.c)
+ *   ->  emit (emit.c -> C against runtime/include/memrt.h)  ->  cc
+ *
+ * Everything is allocated from one arena (arena.c) freed at exit; nothing
+ * is freed piecemeal.  Every exported function carries its module prefix
+ * (arena_, diag_, lex_/parse_, sema_, dag_, diff_, simp_, cse_, emit_,
+ * drv_); everything else is static.
+ */
+#ifndef MEMC_H
+#define MEMC_H
+
+#include <stdarg.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdio.h>
+
+/* ---------------------------------------------------------------- arena.c */
+void *arena_alloc(size_t size); /* zeroed, never NULL (aborts cleanly on OOM) */
+char *arena_strdup(const char *s);
+char *arena_strndup(const char *s, size_t n);
+char *arena_printf(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+void arena_free_all(void);
+
+/* Growable array of pointers, arena-backed. */
+typedef struct Vec {
+  void **data;
+  int len, cap;
+} Vec;
+void vec_push(Vec *v, void *p);
+
+/* ----------------------------------------------------------------- diag.c */
+typedef struct Loc {
+  int line, col; /* 1-based; line 0 = no location */
+} Loc;
+
+/* The source being compiled (for carets and spec_source). */
+typedef struct Source {
+  const char *path;
+  const char *text;
+  size_t len;
+} Source;
+
+void diag_init(const Source *src);
+/* file:line:col: error: MSG, then the source line, a caret, and the hint
+ * (may be NULL).  Errors are counted; compilation stops after check. */
+void diag_error(Loc loc, const char *hint, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+void diag_warn(Loc loc, const char *hint, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+int diag_errors(void);
+int diag_warnings(void);
+/* "did you mean X?" helper: the closest candidate by edit distance, or NULL */
+const char *diag_suggest(const char *name, const char *const *cands, int n);
+
+/* ------------------------------------------------------------------ dag.c
+ * Expressions are hash-consed DAG nodes: structurally equal expressions
+ * are the same pointer, so CSE over emitted code is pointer identity.   */
+typedef enum ExprKind {
+  E_NUM,  /* num */
+  E_VAR,  /* vk, index */
+  E_ADD, E_SUB, E_MUL, E_DIV, E_POW, /* a op b */
+  E_NEG,  /* -a */
+  E_CALL, /* fn(a [, b]) */
+  E_COND, /* a > 0 ? b : c -- only from abs/min/max/step lowering */
+} ExprKind;
+
+typedef enum VarKind {
+  V_INDEP,   /* the independent variable t                                */
+  V_STATE,   /* y[index]                                                   */
+  V_PARAM,   /* par[index]                                                 */
+  V_UNKNOWN, /* unk[index]                                                 */
+  V_END,     /* ends[index]: state value at a phase end, (2k+e)*n + j      */
+  V_AGG,     /* agg[index]: an output aggregate                            */
+} VarKind;
+
+typedef enum Func {
+  F_SIN, F_COS, F_TAN, F_EXP, F_LOG, F_SQRT, F_ABS,
+  F_SINH, F_COSH, F_TANH, F_ASIN, F_ACOS, F_ATAN, F_ATAN2,
+  F_SIGN, /* derivative of abs; emitted as copysign-like, 0 at 0        */
+  F__COUNT
+} Func;
+
+typedef struct Expr Expr;
+struct Expr {
+  ExprKind kind;
+  VarKind vk;   /* E_VAR */
+  int index;    /* E_VAR */
+  Func fn;      /* E_CALL */
+  double num;   /* E_NUM */
+  Expr *a, *b, *c;
+  unsigned hash;
+  int id;       /* creation order: children always have smaller ids */
+};
+
+Expr *dag_num(double v);
+Expr *dag_var(VarKind vk, int index);
+Expr *dag_binary(ExprKind k, Expr *a, Expr *b); /* E_ADD..E_POW */
+Expr *dag_neg(Expr *a);
+Expr *dag_call(Func fn, Expr *a, Expr *b);    /* b NULL unless 2-ary */
+Expr *dag_cond(Expr *test, Expr *then, Expr *els);
+const char *dag_func_name(Func fn);
+/* Replace variables: returns e with every E_VAR for which map returns
+ * non-NULL replaced (used to instantiate lets and phase-end values). */
+Expr *dag_subst(Expr *e, Expr *(*map)(void *ctx, VarKind vk, int index),
+                void *ctx);
+bool dag_depends(Expr *e, VarKind vk, int index);
+void dag_print(FILE *fp, Expr *e); /* infix, for --dump */
+
+/* ------------------------------------------------------------------ sema.c
+ * The checked model: everything the back end needs, with every expression
+ * fully expanded (lets inlined, helpers lowered) into DAG nodes.         */
+typedef struct Sym {
+  const char *name, *unit, *doc;
+  Loc loc;
+  double value;   /* params: default */
+  Expr *init;     /* unknowns: initial value expression (params only) */
+} Sym;
+
+typedef struct Phase {
+  const char *name;
+  Loc loc;
+  Expr *start, *len; /* of params and unknowns */
+  int nodes;
+  double cluster;
+} Phase;
+
+typedef struct Cond {
+  Expr *g;        /* residual, of V_END, V_PARAM, V_UNKNOWN */
+  Loc loc;
+  const char *text; /* as written, for messages */
+} Cond;
+
+typedef struct Agg {
+  int kind;       /* mrt_agg_kind values */
+  int phase;      /* -1: all */
+  int expr;       /* index into Model.oexpr */
+} Agg;
+
+typedef struct Output {
+  Sym sym;
+  Expr *value;    /* of V_AGG, V_PARAM, V_UNKNOWN */
+  int d_num, d_den; /* sweep derivative outputs, else -1 */
+} Output;
+
+typedef struct Model {
+  const char *name;
+  const char *indep;
+  Source src;
+  int n_state, n_param, n_unknown, n_phase;
+  Sym *states, *params, *unknowns;
+  Phase *phases;
+  Expr **rhs;     /* [n_phase * n_state] in t, y, par, unk */
+  Loc *rhs_loc;   /* [n_phase * n_state] */
+  int n_cond;
+  Cond *conds;    /* includes implied continuity rows */
+  Expr **guess;   /* [n_phase * n_state] in t, par, unk */
+  int n_oexpr;
+  Expr **oexpr;   /* in t, y, par, unk (phase-independent) */
+  int n_agg;
+  Agg *aggs;
+  int n_output;
+  Output *outputs;
+  double rtol, atol;  /* 0: runtime default */
+  int max_nodes;      /* 0: runtime default */
+  int sweep_param;    /* -1: none */
+  double sweep_from, sweep_to;
+  int sweep_steps;
+} Model;
+
+typedef struct Ast Ast; /* parse.y's tree; opaque to the back end */
+Ast *parse_file(const Source *src);   /* NULL after syntax errors */
+Model *sema_check(Ast *ast, const Source *src); /* NULL after errors */
+void sema_dump_ast(FILE *fp, Ast *ast);
+void sema_dump_model(FILE *fp, const Model *m);
+
+/* ------------------------------------------------------------------ diff.c */
+Expr *diff_expr(Expr *e, VarKind vk, int index); /* d e / d var */
+
+/* --------------------------------------------------------- simplify.c, cse.c
+ * IEEE-safe rewriting: only rules exact for every double, NaN and inf
+ * included (x+0 -> x is fine, x*0 -> 0 is not; constant folding is).    */
+Expr *simp_expr(Expr *e);
+
+/* A straight-line program computing a list of roots with shared temps. */
+typedef struct CseProg {
+  int n_temp;
+  Expr **temps;   /* in evaluation order */
+  int n_root;
+  Expr **roots;
+} CseProg;
+CseProg *cse_build(Expr **roots, int n_root);
+
+/* ------------------------------------------------------------------ emit.c */
+typedef struct Emitted {
+  const char *c_source;
+} Emitted;
+Emitted *emit_c(const Model *m); /* includes derivatives, masks, names */
+
+/* ------------------------------------------------------------------ main.c */
+/* Compile emitted C to an executable against the runtime (build tree or
+ * install prefix, found relative to the memc executable). */
+int drv_compile(const char *c_path, const char *exe_path);
+
+#endif /* MEMC_H */
