@@ -110,6 +110,8 @@ Expr *dag_subst(Expr *e, Expr *(*map)(void *ctx, VarKind vk, int index),
                 void *ctx);
 bool dag_depends(Expr *e, VarKind vk, int index);
 void dag_print(FILE *fp, Expr *e); /* infix, for --dump */
+int dag_count(void); /* nodes so far: ids are 0..dag_count()-1 */
+void dag_print_num(FILE *fp, double v); /* %.17g, nan, inf, -inf */
 
 /* ------------------------------------------------------------------ sema.c
  * The checked model: everything the back end needs, with every expression

@@ -1,0 +1,337 @@
+/*
+ * dag.c -- hash-consed expression nodes.
+ *
+ * Every constructor looks its (kind, operands, number bits) up in one open
+ * addressing table before allocating, so structurally equal expressions are
+ * the same pointer.  That makes CSE pointer identity and lets every later
+ * pass memoise by node id (ids are dense and children are always older
+ * than their parents).  Numbers are keyed by their bit pattern, so -0 and
+ * +0 stay distinct (they differ under IEEE arithmetic) and a NaN equals
+ * itself.  Constructors do no rewriting at all: simplification is a
+ * separate pass (simplify.c) whose rules are argued for one by one.
+ *
+ * The table and the per-call scratch arrays live in the arena; a resize
+ * abandons the old table to the arena, which is fine for a one-shot
+ * compiler process.
+ */
+#include "memc.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+static Expr **table;
+static unsigned table_cap; /* power of two */
+static unsigned table_len;
+static int next_id;
+
+int dag_count(void) { return next_id; }
+
+static uint64_t num_bits(double v) {
+  uint64_t u;
+  memcpy(&u, &v, sizeof u);
+  return u;
+}
+
+static unsigned mix(unsigned h, uint64_t v) {
+  /* FNV-1a over the 8 bytes: cheap and good enough for a few 10^5 nodes */
+  for (int i = 0; i < 8; i++) {
+    h ^= (unsigned)(v & 0xff);
+    h *= 16777619u;
+    v >>= 8;
+  }
+  return h;
+}
+
+static unsigned child_id(const Expr *e) { return e ? (unsigned)e->id + 1 : 0; }
+
+static unsigned hash_key(const Expr *k) {
+  unsigned h = 2166136261u;
+  h = mix(h, (uint64_t)k->kind);
+  switch (k->kind) {
+  case E_NUM:
+    h = mix(h, num_bits(k->num));
+    break;
+  case E_VAR:
+    h = mix(h, ((uint64_t)k->vk << 32) | (uint32_t)k->index);
+    break;
+  default:
+    h = mix(h, (uint64_t)k->fn);
+    h = mix(h, child_id(k->a));
+    h = mix(h, child_id(k->b));
+    h = mix(h, child_id(k->c));
+    break;
+  }
+  return h;
+}
+
+static bool same_key(const Expr *x, const Expr *k) {
+  if (x->kind != k->kind)
+    return false;
+  switch (k->kind) {
+  case E_NUM:
+    return num_bits(x->num) == num_bits(k->num);
+  case E_VAR:
+    return x->vk == k->vk && x->index == k->index;
+  default:
+    return x->fn == k->fn && x->a == k->a && x->b == k->b && x->c == k->c;
+  }
+}
+
+static void table_grow(void) {
+  unsigned cap = table_cap ? table_cap * 2 : 1024;
+  Expr **t = arena_alloc(cap * sizeof *t);
+  for (unsigned i = 0; i < table_cap; i++) {
+    Expr *e = table[i];
+    if (!e)
+      continue;
+    unsigned j = e->hash & (cap - 1);
+    while (t[j])
+      j = (j + 1) & (cap - 1);
+    t[j] = e;
+  }
+  table = t;
+  table_cap = cap;
+}
+
+/* Find or create the node equal to *key. */
+static Expr *intern(const Expr *key) {
+  if (2 * (table_len + 1) > table_cap)
+    table_grow();
+  unsigned h = hash_key(key);
+  unsigned j = h & (table_cap - 1);
+  for (; table[j]; j = (j + 1) & (table_cap - 1))
+    if (table[j]->hash == h && same_key(table[j], key))
+      return table[j];
+  Expr *e = arena_alloc(sizeof *e);
+  *e = *key;
+  e->hash = h;
+  e->id = next_id++;
+  table[j] = e;
+  table_len++;
+  return e;
+}
+
+Expr *dag_num(double v) {
+  Expr k = {.kind = E_NUM, .num = v};
+  return intern(&k);
+}
+
+Expr *dag_var(VarKind vk, int index) {
+  Expr k = {.kind = E_VAR, .vk = vk, .index = index};
+  return intern(&k);
+}
+
+Expr *dag_binary(ExprKind kind, Expr *a, Expr *b) {
+  Expr k = {.kind = kind, .a = a, .b = b};
+  return intern(&k);
+}
+
+Expr *dag_neg(Expr *a) {
+  Expr k = {.kind = E_NEG, .a = a};
+  return intern(&k);
+}
+
+Expr *dag_call(Func fn, Expr *a, Expr *b) {
+  Expr k = {.kind = E_CALL, .fn = fn, .a = a, .b = b};
+  return intern(&k);
+}
+
+Expr *dag_cond(Expr *test, Expr *then, Expr *els) {
+  Expr k = {.kind = E_COND, .a = test, .b = then, .c = els};
+  return intern(&k);
+}
+
+static const char *const func_names[F__COUNT] = {
+    [F_SIN] = "sin",   [F_COS] = "cos",   [F_TAN] = "tan",
+    [F_EXP] = "exp",   [F_LOG] = "log",   [F_SQRT] = "sqrt",
+    [F_ABS] = "abs",   [F_SINH] = "sinh", [F_COSH] = "cosh",
+    [F_TANH] = "tanh", [F_ASIN] = "asin", [F_ACOS] = "acos",
+    [F_ATAN] = "atan", [F_ATAN2] = "atan2", [F_SIGN] = "sign",
+};
+
+const char *dag_func_name(Func fn) {
+  return (fn >= 0 && fn < F__COUNT) ? func_names[fn] : "?";
+}
+
+/* ---- substitution, memoised by id so shared subtrees are visited once */
+
+typedef struct Subst {
+  Expr **memo; /* [dag_count() at entry]; new nodes are never inputs */
+  Expr *(*map)(void *ctx, VarKind vk, int index);
+  void *ctx;
+} Subst;
+
+static Expr *subst(Subst *s, Expr *e) {
+  if (!e)
+    return NULL;
+  if (s->memo[e->id])
+    return s->memo[e->id];
+  Expr *r = e;
+  switch (e->kind) {
+  case E_NUM:
+    break;
+  case E_VAR: {
+    Expr *m = s->map(s->ctx, e->vk, e->index);
+    if (m)
+      r = m;
+    break;
+  }
+  default: {
+    Expr k = *e;
+    k.a = subst(s, e->a);
+    k.b = subst(s, e->b);
+    k.c = subst(s, e->c);
+    if (k.a != e->a || k.b != e->b || k.c != e->c)
+      r = intern(&k);
+    break;
+  }
+  }
+  s->memo[e->id] = r;
+  return r;
+}
+
+Expr *dag_subst(Expr *e, Expr *(*map)(void *ctx, VarKind vk, int index),
+                void *ctx) {
+  if (!e)
+    return NULL;
+  Subst s = {arena_alloc((size_t)next_id * sizeof(Expr *)), map, ctx};
+  return subst(&s, e);
+}
+
+/* ---- dependency test.  Called once per Jacobian entry, so the visited
+ * marks are epoch stamps in one reusable array instead of a fresh one. */
+
+static unsigned *dep_stamp;
+static int dep_cap;
+static unsigned dep_epoch;
+
+static bool depends(Expr *e, VarKind vk, int index) {
+  if (!e)
+    return false;
+  switch (e->kind) {
+  case E_NUM:
+    return false;
+  case E_VAR:
+    return e->vk == vk && e->index == index;
+  default:
+    break;
+  }
+  if (dep_stamp[e->id] == dep_epoch)
+    return false; /* already searched, and a hit would have stopped us */
+  dep_stamp[e->id] = dep_epoch;
+  return depends(e->a, vk, index) || depends(e->b, vk, index) ||
+         depends(e->c, vk, index);
+}
+
+bool dag_depends(Expr *e, VarKind vk, int index) {
+  if (!e)
+    return false;
+  if (dep_cap < next_id) {
+    dep_cap = 2 * next_id + 1024;
+    dep_stamp = arena_alloc((size_t)dep_cap * sizeof *dep_stamp);
+    dep_epoch = 0;
+  }
+  if (++dep_epoch == 0) { /* wrapped: old stamps could alias */
+    memset(dep_stamp, 0, (size_t)dep_cap * sizeof *dep_stamp);
+    dep_epoch = 1;
+  }
+  return depends(e, vk, index);
+}
+
+/* ---- printing */
+
+static const char *const var_prefix[] = {
+    [V_INDEP] = "t",     [V_STATE] = "y",  [V_PARAM] = "par",
+    [V_UNKNOWN] = "unk", [V_END] = "ends", [V_AGG] = "agg",
+};
+
+void dag_print_num(FILE *fp, double v) {
+  if (isnan(v))
+    fputs("nan", fp);
+  else if (isinf(v))
+    fputs(v > 0 ? "inf" : "-inf", fp);
+  else
+    fprintf(fp, "%.17g", v);
+}
+
+/* Precedence: 1 cond, 2 + -, 3 * /, 4 unary -, 5 ^, 6 atoms/calls. */
+static int prec(const Expr *e) {
+  switch (e->kind) {
+  case E_COND: return 1;
+  case E_ADD: case E_SUB: return 2;
+  case E_MUL: case E_DIV: return 3;
+  case E_NEG: return 4;
+  case E_POW: return 5;
+  case E_NUM: return (signbit(e->num) && !isnan(e->num)) ? 4 : 6;
+  default: return 6;
+  }
+}
+
+static void print_rec(FILE *fp, const Expr *e, int min_prec);
+
+static void print_sub(FILE *fp, const Expr *e, int min_prec) {
+  if (prec(e) < min_prec) {
+    fputc('(', fp);
+    print_rec(fp, e, 0);
+    fputc(')', fp);
+  } else {
+    print_rec(fp, e, min_prec);
+  }
+}
+
+static void print_rec(FILE *fp, const Expr *e, int min_prec) {
+  (void)min_prec;
+  static const char ops[] = {[E_ADD] = '+', [E_SUB] = '-', [E_MUL] = '*',
+                             [E_DIV] = '/', [E_POW] = '^'};
+  switch (e->kind) {
+  case E_NUM:
+    dag_print_num(fp, e->num);
+    break;
+  case E_VAR:
+    if (e->vk == V_INDEP)
+      fputs("t", fp);
+    else
+      fprintf(fp, "%s[%d]", var_prefix[e->vk], e->index);
+    break;
+  case E_ADD: case E_SUB: case E_MUL: case E_DIV: {
+    int p = prec(e);
+    print_sub(fp, e->a, p);
+    fprintf(fp, " %c ", ops[e->kind]);
+    print_sub(fp, e->b, p + 1); /* left associative */
+    break;
+  }
+  case E_POW:
+    print_sub(fp, e->a, 6); /* right associative, and -x^2 is -(x^2) */
+    fputs("^", fp);
+    print_sub(fp, e->b, 5);
+    break;
+  case E_NEG:
+    fputs("-", fp);
+    print_sub(fp, e->a, 5);
+    break;
+  case E_CALL:
+    fprintf(fp, "%s(", dag_func_name(e->fn));
+    print_rec(fp, e->a, 0);
+    if (e->b) {
+      fputs(", ", fp);
+      print_rec(fp, e->b, 0);
+    }
+    fputs(")", fp);
+    break;
+  case E_COND:
+    print_sub(fp, e->a, 2);
+    fputs(" > 0 ? ", fp);
+    print_sub(fp, e->b, 2);
+    fputs(" : ", fp);
+    print_sub(fp, e->c, 1);
+    break;
+  }
+}
+
+void dag_print(FILE *fp, Expr *e) {
+  if (!e)
+    fputs("(null)", fp);
+  else
+    print_rec(fp, e, 0);
+}
