@@ -1,1 +1,572 @@
-/* placeholder: being written */
+/*
+ * cli.c -- mrt_main, the whole command line program of every generated
+ * problem:
+ *
+ *   ./NAME [--set P=V]... [--sweep P=FROM:TO:N | --no-sweep] [--tol RTOL]
+ *          [--atol ATOL] [--max-nodes N] [--csv FILE|-] [--h5 FILE]
+ *          [--no-h5] [--quiet] [--help]
+ *
+ * Design: parsing is complete and strict before anything is solved, so a
+ * typo costs nothing and never a half-finished run; every rejection says
+ * which argument was wrong and what the valid choices are (with a "did you
+ * mean" for near misses, since parameter names from a spec are easy to
+ * misspell).  Exit status is the contract scripts rely on: 0 every step
+ * converged, 1 some step failed (what converged is still written), 2 usage
+ * error.  All state lives in the cli struct on the stack; nothing is
+ * global, so mrt_main may be called repeatedly (the tests do).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "memrt.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+typedef struct cli {
+  const mrt_problem *P;
+  const char *prog;
+  double *par;
+  mrt_options opt;
+  mrt_sweep sw;
+  int sweep_given, no_sweep, quiet, help, no_h5;
+  const char *csv, *h5;
+  char h5_default[512];
+} cli;
+
+static const char *nz(const char *s) { return s ? s : ""; }
+
+static const char *const options[] = {
+    "--set",  "--sweep", "--no-sweep", "--tol",   "--atol", "--max-nodes",
+    "--csv",  "--h5",    "--no-h5",    "--quiet", "--help", NULL};
+
+static void usage_err(const cli *c, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+static void usage_err(const cli *c, const char *fmt, ...) {
+  fprintf(stderr, "%s: error: ", c->prog);
+  va_list ap;
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fputc('\n', stderr);
+}
+
+/* ---------------------------------------------------- name suggestions */
+
+/* Levenshtein distance, capped: names are short, a row of 64 suffices and
+ * anything longer is never a "close" match anyway. */
+static int edit_distance(const char *a, const char *b) {
+  size_t la = strlen(a), lb = strlen(b);
+  if (la > 63 || lb > 63)
+    return 99;
+  int row[64];
+  for (size_t j = 0; j <= lb; j++)
+    row[j] = (int)j;
+  for (size_t i = 1; i <= la; i++) {
+    int diag = row[0];
+    row[0] = (int)i;
+    for (size_t j = 1; j <= lb; j++) {
+      int up = row[j];
+      int best = diag + (a[i - 1] != b[j - 1]);
+      if (row[j] + 1 < best)
+        best = row[j] + 1;
+      if (row[j - 1] + 1 < best)
+        best = row[j - 1] + 1;
+      row[j] = best;
+      diag = up;
+    }
+  }
+  return row[lb];
+}
+
+/* The closest candidate within a third of the word's length (at least 1,
+ * at most 3 edits), or NULL. */
+static const char *closest(const char *w, const char *const *cand, int n) {
+  int lim = (int)strlen(w) / 3;
+  if (lim < 1)
+    lim = 1;
+  if (lim > 3)
+    lim = 3;
+  const char *best = NULL;
+  int bd = lim + 1;
+  for (int i = 0; i < n; i++) {
+    int d = edit_distance(w, cand[i]);
+    if (d < bd) {
+      bd = d;
+      best = cand[i];
+    }
+  }
+  return best;
+}
+
+static int find_param(const mrt_problem *P, const char *name, size_t len) {
+  for (int i = 0; i < P->n_param; i++) {
+    const char *s = nz(P->params[i].name);
+    if (strlen(s) == len && strncmp(s, name, len) == 0)
+      return i;
+  }
+  return -1;
+}
+
+/* "unknown parameter 'x'; did you mean 'y'? parameters are: a, b, c" */
+static void unknown_param(const cli *c, const char *arg, const char *name,
+                          size_t len) {
+  const mrt_problem *P = c->P;
+  char w[128];
+  snprintf(w, sizeof w, "%.*s", (int)(len < 127 ? len : 127), name);
+  fprintf(stderr, "%s: error: %s: unknown parameter '%s'", c->prog, arg, w);
+  const char **cand = malloc(sizeof *cand * (size_t)(P->n_param + 1));
+  if (cand) {
+    for (int i = 0; i < P->n_param; i++)
+      cand[i] = nz(P->params[i].name);
+    const char *m = closest(w, cand, P->n_param);
+    if (m)
+      fprintf(stderr, "; did you mean '%s'?", m);
+    free(cand);
+  }
+  if (P->n_param == 0) {
+    fprintf(stderr, "; this problem has no parameters\n");
+    return;
+  }
+  fprintf(stderr, "\n  parameters are:");
+  for (int i = 0; i < P->n_param; i++)
+    fprintf(stderr, "%s %s", i ? "," : "", nz(P->params[i].name));
+  fputc('\n', stderr);
+}
+
+/* ------------------------------------------------------------- numbers */
+
+/* A whole-string finite double; what names the piece for the message. */
+static int parse_num(const cli *c, const char *opt, const char *what,
+                     const char *s, size_t len, double *out) {
+  char buf[128];
+  if (len == 0 || len >= sizeof buf) {
+    usage_err(c, "%s: %s '%.*s' is not a number (expected e.g. 0.5, -2, "
+                 "1e-3)", opt, what, (int)(len < 64 ? len : 64), s);
+    return -1;
+  }
+  memcpy(buf, s, len);
+  buf[len] = 0;
+  char *end;
+  errno = 0;
+  double v = strtod(buf, &end);
+  if (end == buf || *end || !isfinite(v) || errno == ERANGE) {
+    usage_err(c, "%s: %s '%s' is not a finite number (expected e.g. 0.5, "
+                 "-2, 1e-3)", opt, what, buf);
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+static int parse_int(const cli *c, const char *opt, const char *what,
+                     const char *s, size_t len, int lo, int *out) {
+  char buf[64];
+  if (len == 0 || len >= sizeof buf) {
+    usage_err(c, "%s: %s '%.*s' is not an integer >= %d", opt, what,
+              (int)(len < 64 ? len : 64), s, lo);
+    return -1;
+  }
+  memcpy(buf, s, len);
+  buf[len] = 0;
+  char *end;
+  errno = 0;
+  long v = strtol(buf, &end, 10);
+  if (end == buf || *end || errno == ERANGE || v < lo || v > INT_MAX) {
+    usage_err(c, "%s: %s '%s' is not an integer >= %d", opt, what, buf, lo);
+    return -1;
+  }
+  *out = (int)v;
+  return 0;
+}
+
+/* ------------------------------------------------------------- options */
+
+/* --set P=V */
+static int opt_set(cli *c, const char *a) {
+  const char *eq = strchr(a, '=');
+  if (!eq || eq == a) {
+    usage_err(c, "--set '%s': expected NAME=VALUE, e.g. --set %s=1.5", a,
+              c->P->n_param ? nz(c->P->params[0].name) : "p");
+    return -1;
+  }
+  int i = find_param(c->P, a, (size_t)(eq - a));
+  if (i < 0) {
+    unknown_param(c, "--set", a, (size_t)(eq - a));
+    return -1;
+  }
+  char what[160];
+  snprintf(what, sizeof what, "value for %s", nz(c->P->params[i].name));
+  return parse_num(c, "--set", what, eq + 1, strlen(eq + 1), &c->par[i]);
+}
+
+/* --sweep P=FROM:TO:N; the first ':' after the '=' splits FROM from TO,
+ * which is safe because numbers never contain ':'. */
+static int opt_sweep(cli *c, const char *a) {
+  const char *eq = strchr(a, '=');
+  const char *c1 = eq ? strchr(eq + 1, ':') : NULL;
+  const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
+  if (!eq || eq == a || !c1 || !c2 || strchr(c2 + 1, ':')) {
+    usage_err(c, "--sweep '%s': expected NAME=FROM:TO:N, e.g. --sweep "
+                 "%s=0:1:10 (N >= 1 intervals, FROM != TO)",
+              a, c->P->n_param ? nz(c->P->params[0].name) : "p");
+    return -1;
+  }
+  int i = find_param(c->P, a, (size_t)(eq - a));
+  if (i < 0) {
+    unknown_param(c, "--sweep", a, (size_t)(eq - a));
+    return -1;
+  }
+  mrt_sweep s = {i, 0, 0, 0};
+  if (parse_num(c, "--sweep", "FROM", eq + 1, (size_t)(c1 - eq - 1),
+                &s.from) < 0 ||
+      parse_num(c, "--sweep", "TO", c1 + 1, (size_t)(c2 - c1 - 1), &s.to) <
+          0)
+    return -1;
+  char buf[64];
+  snprintf(buf, sizeof buf, "%.63s", c2 + 1);
+  char *end;
+  errno = 0;
+  long n = strtol(buf, &end, 10);
+  if (end == buf || *end || errno == ERANGE || n < 1 || n > 10000000) {
+    usage_err(c, "--sweep: N '%s' must be a whole number of intervals >= 1",
+              c2 + 1);
+    return -1;
+  }
+  s.steps = (int)n;
+  if (s.from == s.to) {
+    usage_err(c, "--sweep: FROM and TO are both %g; a sweep needs FROM != "
+                 "TO (use --set %s=%g for a single solve)",
+              s.from, nz(c->P->params[i].name), s.from);
+    return -1;
+  }
+  c->sw = s;
+  c->sweep_given = 1;
+  return 0;
+}
+
+/* "--opt VALUE" or "--opt=VALUE"; returns the value or NULL (message). */
+static const char *take(cli *c, int argc, char **argv, int *k,
+                        const char *opt, const char *inl, const char *form) {
+  if (inl)
+    return inl;
+  if (*k + 1 >= argc || !argv[*k + 1]) {
+    usage_err(c, "%s needs an argument: %s %s", opt, opt, form);
+    return NULL;
+  }
+  return argv[++*k];
+}
+
+static int parse_args(cli *c, int argc, char **argv) {
+  for (int k = 1; k < argc; k++) {
+    const char *a = argv[k];
+    if (!a)
+      continue;
+    char name[64];
+    const char *inl = NULL;
+    if (strncmp(a, "--", 2) == 0 && strchr(a, '=')) {
+      size_t l = (size_t)(strchr(a, '=') - a);
+      snprintf(name, sizeof name, "%.*s", (int)(l < 63 ? l : 63), a);
+      inl = strchr(a, '=') + 1;
+    } else {
+      snprintf(name, sizeof name, "%.63s", a);
+    }
+    const char *v;
+    if (!strcmp(name, "--help") || !strcmp(name, "-h")) {
+      c->help = 1;
+      continue;
+    }
+    if (!strcmp(name, "--quiet") || !strcmp(name, "-q")) {
+      c->quiet = 1;
+      continue;
+    }
+    if (!strcmp(name, "--no-sweep")) {
+      c->no_sweep = 1;
+      continue;
+    }
+    if (!strcmp(name, "--no-h5")) {
+      c->no_h5 = 1;
+      continue;
+    }
+    if (!strcmp(name, "--set")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "NAME=VALUE")) ||
+          opt_set(c, v) < 0)
+        return -1;
+    } else if (!strcmp(name, "--sweep")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "NAME=FROM:TO:N")) ||
+          opt_sweep(c, v) < 0)
+        return -1;
+    } else if (!strcmp(name, "--tol")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "RTOL")) ||
+          parse_num(c, "--tol", "RTOL", v, strlen(v), &c->opt.rtol) < 0)
+        return -1;
+      if (!(c->opt.rtol > 0 && c->opt.rtol < 1)) {
+        usage_err(c, "--tol: RTOL %g must be > 0 and < 1 (e.g. 1e-6)",
+                  c->opt.rtol);
+        return -1;
+      }
+    } else if (!strcmp(name, "--atol")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "ATOL")) ||
+          parse_num(c, "--atol", "ATOL", v, strlen(v), &c->opt.atol) < 0)
+        return -1;
+      if (!(c->opt.atol > 0)) {
+        usage_err(c, "--atol: ATOL %g must be > 0 (e.g. 1e-9)", c->opt.atol);
+        return -1;
+      }
+    } else if (!strcmp(name, "--max-nodes")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "N")) ||
+          parse_int(c, "--max-nodes", "N", v, strlen(v), 2,
+                    &c->opt.max_nodes) < 0)
+        return -1;
+    } else if (!strcmp(name, "--csv")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "FILE|-")))
+        return -1;
+      if (!*v) {
+        usage_err(c, "--csv: empty file name (use - for standard output)");
+        return -1;
+      }
+      c->csv = v;
+    } else if (!strcmp(name, "--h5")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "FILE")))
+        return -1;
+      if (!*v) {
+        usage_err(c, "--h5: empty file name (use --no-h5 to write none)");
+        return -1;
+      }
+      c->h5 = v;
+    } else {
+      if (a[0] == '-' && a[1])
+        usage_err(c, "unknown option '%s'", a);
+      else
+        usage_err(c, "unexpected argument '%s' (parameters are set with "
+                     "--set NAME=VALUE)", a);
+      const char *m = a[0] == '-' ? closest(name, options, 11) : NULL;
+      if (m)
+        fprintf(stderr, "  did you mean '%s'?\n", m);
+      fprintf(stderr, "  options are:");
+      for (int i = 0; options[i]; i++)
+        fprintf(stderr, " %s", options[i]);
+      fprintf(stderr, "\n  try '%s --help'\n", c->prog);
+      return -1;
+    }
+  }
+  if (c->sweep_given && c->no_sweep) {
+    usage_err(c, "--sweep and --no-sweep contradict each other; give one");
+    return -1;
+  }
+  if (c->no_h5 && c->h5) {
+    usage_err(c, "--h5 and --no-h5 contradict each other; give one");
+    return -1;
+  }
+  return 0;
+}
+
+/* ----------------------------------------------------------------- help */
+
+static void print_names(const char *title, const mrt_name *v, size_t stride,
+                        int n, const double *dflt) {
+  if (n <= 0)
+    return;
+  printf("\n%s:\n", title);
+  for (int i = 0; i < n; i++) {
+    const mrt_name *e = (const mrt_name *)((const char *)v + stride * i);
+    printf("  %-16s", nz(e->name));
+    if (dflt)
+      printf(" default %-12.6g", dflt[i]);
+    printf(" [%s]", *nz(e->unit) ? e->unit : "-");
+    if (*nz(e->doc))
+      printf("  %s", e->doc);
+    putchar('\n');
+  }
+}
+
+static void print_help(const cli *c) {
+  const mrt_problem *P = c->P;
+  printf("usage: %s [--set NAME=VALUE]... [--sweep NAME=FROM:TO:N | "
+         "--no-sweep]\n"
+         "       [--tol RTOL] [--atol ATOL] [--max-nodes N] [--csv FILE|-]\n"
+         "       [--h5 FILE | --no-h5] [--quiet] [--help]\n\n",
+         c->prog);
+  printf("Solves the boundary value problem '%s'", nz(P->name));
+  if (*nz(P->spec_file))
+    printf(" (from %s)", P->spec_file);
+  printf(" in %s.\n", *nz(P->indep) ? P->indep : "t");
+  print_names("Parameters (set with --set NAME=VALUE, swept with --sweep)",
+              P->params, sizeof *P->params, P->n_param, P->param_default);
+  print_names("Unknowns (solved for)", P->unknowns, sizeof *P->unknowns,
+              P->n_unknown, NULL);
+  print_names("States", P->states, sizeof *P->states, P->n_state, NULL);
+  if (P->n_output > 0)
+    print_names("Outputs", &P->outputs[0].n, sizeof *P->outputs, P->n_output,
+                NULL);
+  printf("\nDefault run: ");
+  if (P->sweep_param >= 0 && P->sweep_param < P->n_param)
+    printf("sweep %s from %g to %g in %d steps\n",
+           nz(P->params[P->sweep_param].name), P->sweep_from, P->sweep_to,
+           P->sweep_steps);
+  else
+    printf("a single solve at the parameter values above\n");
+  printf(
+      "\nOptions:\n"
+      "  --set NAME=VALUE      set a parameter (repeatable)\n"
+      "  --sweep NAME=FROM:TO:N  sweep NAME over N intervals from FROM to "
+      "TO\n"
+      "                        (N+1 solves, each continued from the last)\n"
+      "  --no-sweep            one solve at the parameter values, ignoring "
+      "the\n"
+      "                        spec's default sweep\n"
+      "  --tol RTOL            relative tolerance (default %g)\n"
+      "  --atol ATOL           absolute tolerance (default %g)\n"
+      "  --max-nodes N         mesh node limit over all phases (default %d)\n"
+      "  --csv FILE|-          write the summary table as CSV (- = stdout,\n"
+      "                        which also suppresses the printed table)\n"
+      "  --h5 FILE             HDF5 output file (default %s)\n"
+      "  --no-h5               write no HDF5 file\n"
+      "  --quiet               no table and no progress bar\n"
+      "  --help                this text\n"
+      "\nExit status: 0 every step converged; 1 a step failed (converged "
+      "steps\nare still written); 2 usage error.\n",
+      c->opt.rtol, c->opt.atol, c->opt.max_nodes, c->h5_default);
+}
+
+/* ------------------------------------------------------------- progress */
+
+static void progress_bar(void *data, int done, int planned, double value) {
+  const cli *c = data;
+  int width = 30;
+  int fill = planned > 0 ? (int)((long)done * width / planned) : width;
+  if (fill > width)
+    fill = width;
+  if (fill < 0)
+    fill = 0;
+  char bar[64];
+  memset(bar, '#', (size_t)fill);
+  memset(bar + fill, ' ', (size_t)(width - fill));
+  bar[width] = 0;
+  const char *pn = c->sw.param >= 0 ? nz(c->P->params[c->sw.param].name)
+                                    : "";
+  fprintf(stderr, "\r[%s] %d/%d %s%s%.6g ", bar, done, planned, pn,
+          *pn ? " = " : "", value);
+  fflush(stderr);
+}
+
+/* ----------------------------------------------------------------- main */
+
+static int run(cli *c) {
+  const mrt_problem *P = c->P;
+  mrt_run r;
+  memset(&r, 0, sizeof r);
+  int show_bar = !c->quiet && isatty(2);
+  c->opt.quiet = c->quiet;
+  int st = mrt_run_sweep(P, &c->opt, c->par, &c->sw, &r,
+                         show_bar ? progress_bar : NULL, c);
+  if (show_bar)
+    fputc('\n', stderr);
+  if (r.n_steps > 0)
+    mrt_run_derivatives(&r);
+
+  int code = st == MRT_OK ? 0 : (st == MRT_EUSAGE || st == MRT_EABI) ? 2 : 1;
+  if (st != MRT_OK) {
+    if (r.failed_step >= 0 && c->sw.param >= 0)
+      fprintf(stderr, "%s: step %d of %d (%s = %.10g) failed: %s\n", c->prog,
+              r.failed_step, r.planned, nz(P->params[c->sw.param].name),
+              r.failed_value, r.rep.message);
+    else if (r.failed_step >= 0)
+      fprintf(stderr, "%s: the solve failed: %s\n", c->prog, r.rep.message);
+    else
+      fprintf(stderr, "%s: %s: %s\n", c->prog, mrt_status_name(st),
+              r.rep.message);
+    if (r.rep.line > 0)
+      fprintf(stderr, "%s:%d: the failing equation (residual %.3g)\n",
+              *nz(P->spec_file) ? P->spec_file : nz(P->name), r.rep.line,
+              r.rep.value);
+    if (r.n_steps > 0)
+      fprintf(stderr, "%s: %d converged step%s kept\n", c->prog, r.n_steps,
+              r.n_steps == 1 ? "" : "s");
+  }
+
+  /* Write what converged even on failure; an empty file would still tell
+   * a script why (status, message), so the HDF5 is written regardless. */
+  mrt_report wr;
+  if (!c->no_h5) {
+    const char *path = c->h5 ? c->h5 : c->h5_default;
+    if (mrt_write_h5(&r, &c->opt, path, &wr) != MRT_OK) {
+      fprintf(stderr, "%s: %s\n", c->prog, wr.message);
+      if (code == 0)
+        code = 1;
+    }
+  }
+  if (c->csv && mrt_write_csv(&r, c->csv, &wr) != MRT_OK) {
+    fprintf(stderr, "%s: %s\n", c->prog, wr.message);
+    if (code == 0)
+      code = 1;
+  }
+  if (!c->quiet && !(c->csv && strcmp(c->csv, "-") == 0)) {
+    mrt_print_table(&r, stdout);
+    fflush(stdout);
+  }
+  mrt_run_free(&r);
+  return code;
+}
+
+int mrt_main(const mrt_problem *P, int argc, char **argv) {
+  cli c;
+  memset(&c, 0, sizeof c);
+  c.prog = (argc > 0 && argv && argv[0] && *argv[0]) ? argv[0]
+           : (P && P->name)                         ? P->name
+                                                    : "memrt";
+  if (!P) {
+    usage_err(&c, "no problem description");
+    return 2;
+  }
+  c.P = P;
+  if (P->abi_version != MRT_ABI_VERSION) {
+    usage_err(&c, "this program was generated for runtime ABI version %d, "
+                  "but it is linked with libmemrt ABI version %d; "
+                  "regenerate it with the matching memc",
+              P->abi_version, MRT_ABI_VERSION);
+    return 2;
+  }
+  if (P->n_param < 0 || (P->n_param > 0 && (!P->params || !P->param_default))) {
+    usage_err(&c, "problem '%s' has an inconsistent parameter table",
+              nz(P->name));
+    return 2;
+  }
+  if (argc < 1 || !argv)
+    argc = 1;
+  snprintf(c.h5_default, sizeof c.h5_default, "%s.h5",
+           *nz(P->name) ? P->name : "out");
+  mrt_options_default(&c.opt, P);
+  c.par = malloc(sizeof *c.par * (size_t)(P->n_param > 0 ? P->n_param : 1));
+  if (!c.par) {
+    usage_err(&c, "out of memory");
+    return 1;
+  }
+  for (int i = 0; i < P->n_param; i++)
+    c.par[i] = P->param_default[i];
+  c.sw.param = -1;
+  if (P->sweep_param >= 0 && P->sweep_param < P->n_param) {
+    c.sw.param = P->sweep_param;
+    c.sw.from = P->sweep_from;
+    c.sw.to = P->sweep_to;
+    c.sw.steps = P->sweep_steps;
+  }
+
+  int code;
+  if (parse_args(&c, argc, argv) < 0)
+    code = 2;
+  else if (c.help) {
+    print_help(&c);
+    code = 0;
+  } else {
+    if (c.no_sweep)
+      c.sw = (mrt_sweep){-1, 0, 0, 0};
+    code = run(&c);
+  }
+  free(c.par);
+  return code;
+}
