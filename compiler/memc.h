@@ -183,10 +183,26 @@ void sema_dump_model(FILE *fp, const Model *m);
 /* ------------------------------------------------------------------ diff.c */
 Expr *diff_expr(Expr *e, VarKind vk, int index); /* d e / d var */
 
+/* Every derivative the runtime needs, dense and row-major as in memrt.h
+ * (n states, nu unknowns, m phases, nc = n_cond, ne = 2*m*n ends).
+ * An entry the expression does not depend on is the number 0.          */
+typedef struct Derivs {
+  Expr **dfdy;   /* [m][n][n]  */
+  Expr **dfdu;   /* [m][n][nu] */
+  Expr **dfdt;   /* [m][n]     */
+  Expr **dgde;   /* [nc][ne]   */
+  Expr **dgdu;   /* [nc][nu]   */
+  Expr **dstart, **dlen; /* [m][nu] */
+} Derivs;
+Derivs *diff_model(const Model *m);
+void diff_dump(FILE *fp, const Model *m, const Derivs *d); /* --dump=deriv */
+
 /* --------------------------------------------------------- simplify.c, cse.c
  * IEEE-safe rewriting: only rules exact for every double, NaN and inf
  * included (x+0 -> x is fine, x*0 -> 0 is not; constant folding is).    */
 Expr *simp_expr(Expr *e);
+/* Simplify every expression of the model and its derivatives in place. */
+void simp_model(Model *m, Derivs *d);
 
 /* A straight-line program computing a list of roots with shared temps. */
 typedef struct CseProg {
@@ -194,14 +210,39 @@ typedef struct CseProg {
   Expr **temps;   /* in evaluation order */
   int n_root;
   Expr **roots;
+  int n_slot;     /* node ids covered by slot */
+  int *slot;      /* [n_slot] temp index of node id, or -1 */
 } CseProg;
 CseProg *cse_build(Expr **roots, int n_root);
+
+/* The straight-line program of every emitted function.  Per-phase
+ * functions have m programs, the others one.  Roots, in order:
+ *   RHS f[n]; RHS_JAC dfdy[n*n], dfdu[n*nu], dfdt[n]; GUESS y[n];
+ *   BC g[nc]; BC_JAC dgde[nc*ne], dgdu[nc*nu]; BOUNDS start[m], len[m];
+ *   BOUNDS_JAC dstart[m*nu], dlen[m*nu]; UNK_GUESS unk[nu];
+ *   OEXPR q[n_oexpr]; OUTPUT out[n_output].                           */
+typedef enum CseFn {
+  CSE_RHS, CSE_RHS_JAC, CSE_GUESS, CSE_BC, CSE_BC_JAC, CSE_BOUNDS,
+  CSE_BOUNDS_JAC, CSE_UNK_GUESS, CSE_OEXPR, CSE_OUTPUT, CSE__COUNT
+} CseFn;
+typedef struct CseModel {
+  CseProg **prog[CSE__COUNT];
+  int n_prog[CSE__COUNT];
+} CseModel;
+CseModel *cse_model(const Model *m, const Derivs *d);
+const char *cse_fn_name(CseFn f); /* the emitted C function's name */
+void cse_dump(FILE *fp, const CseModel *cm); /* --dump=cse */
 
 /* ------------------------------------------------------------------ emit.c */
 typedef struct Emitted {
   const char *c_source;
 } Emitted;
-Emitted *emit_c(const Model *m); /* includes derivatives, masks, names */
+/* The C file for m: the programs of cm, masks from m's dependencies,
+ * names and lines.  NULL (after a message) if m is inconsistent.      */
+Emitted *emit_c(const Model *m, const CseModel *cm);
+/* One expression in C syntax, naming p's temps t0, t1, ... (also used
+ * by --dump=cse).  define: print e's own operation even if e is a temp. */
+void emit_expr(FILE *fp, const CseProg *p, const Expr *e, bool define);
 
 /* ------------------------------------------------------------------ main.c */
 /* Compile emitted C to an executable against the runtime (build tree or

@@ -1,0 +1,160 @@
+/*
+ * cse.c -- common subexpression elimination into straight-line programs.
+ *
+ * Hash-consing already made equal subexpressions the same node, so CSE is
+ * only deciding which nodes get a named temporary: every non-leaf node
+ * used more than once among the roots of one function (two parents, or a
+ * parent and a root, or two roots).  Single-use nodes stay inline in
+ * their one user, which keeps the emitted C readable.  Temps are ordered
+ * by node id, a topological order because children are always older.
+ * Temps are evaluated eagerly even when only one branch of a conditional
+ * needs them; the code has no side effects, so that only costs time.
+ */
+#include "memc.h"
+
+#include <stdlib.h>
+
+static bool is_leaf(const Expr *e) {
+  return e->kind == E_NUM || e->kind == E_VAR;
+}
+
+typedef struct Walk {
+  int *uses; /* [n] */
+  Vec nodes; /* every reachable non-leaf node, once */
+} Walk;
+
+static void visit(Walk *W, Expr *e) {
+  if (!e || is_leaf(e))
+    return;
+  if (W->uses[e->id]++ > 0)
+    return; /* children already counted from the first visit */
+  vec_push(&W->nodes, e);
+  visit(W, e->a);
+  visit(W, e->b);
+  visit(W, e->c);
+}
+
+static int by_id(const void *x, const void *y) {
+  const Expr *a = *(Expr *const *)x, *b = *(Expr *const *)y;
+  return (a->id > b->id) - (a->id < b->id);
+}
+
+CseProg *cse_build(Expr **roots, int n_root) {
+  CseProg *p = arena_alloc(sizeof *p);
+  int n = dag_count();
+  Walk W = {arena_alloc((size_t)(n + 1) * sizeof(int)), {0}};
+  for (int i = 0; i < n_root; i++)
+    visit(&W, roots[i]);
+  Expr **temps = arena_alloc((size_t)(W.nodes.len + 1) * sizeof *temps);
+  int nt = 0;
+  for (int i = 0; i < W.nodes.len; i++) {
+    Expr *e = W.nodes.data[i];
+    if (W.uses[e->id] > 1)
+      temps[nt++] = e;
+  }
+  qsort(temps, (size_t)nt, sizeof *temps, by_id);
+  p->n_temp = nt;
+  p->temps = temps;
+  p->n_root = n_root;
+  p->roots = arena_alloc((size_t)(n_root + 1) * sizeof *p->roots);
+  for (int i = 0; i < n_root; i++)
+    p->roots[i] = roots[i];
+  p->n_slot = n;
+  p->slot = arena_alloc((size_t)(n + 1) * sizeof *p->slot);
+  for (int i = 0; i < n; i++)
+    p->slot[i] = -1;
+  for (int i = 0; i < nt; i++)
+    p->slot[temps[i]->id] = i;
+  return p;
+}
+
+/* ---- the model: one program per emitted function (per phase) */
+
+static Expr **cat(Expr **dst, Expr **src, int n) {
+  for (int i = 0; i < n; i++)
+    *dst++ = src[i];
+  return dst;
+}
+
+static Expr *or_zero(Expr *e) { return e ? e : dag_num(0.0); }
+
+CseModel *cse_model(const Model *m, const Derivs *d) {
+  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+  int ne = 2 * np * n;
+  CseModel *cm = arena_alloc(sizeof *cm);
+  int big = n * n + n * nu + n + nc * ne + nc * nu + 2 * np * nu + 2 * np +
+            nu + m->n_oexpr + m->n_output + 1;
+  Expr **buf = arena_alloc((size_t)big * sizeof *buf);
+  for (int f = 0; f < CSE__COUNT; f++) {
+    bool per_phase = f == CSE_RHS || f == CSE_RHS_JAC || f == CSE_GUESS;
+    cm->n_prog[f] = per_phase ? np : 1;
+    cm->prog[f] = arena_alloc((size_t)(cm->n_prog[f] + 1) * sizeof(CseProg *));
+  }
+  for (int k = 0; k < np; k++) {
+    cm->prog[CSE_RHS][k] = cse_build(m->rhs + k * n, n);
+    Expr **e = cat(buf, d->dfdy + k * n * n, n * n);
+    e = cat(e, d->dfdu + k * n * nu, n * nu);
+    e = cat(e, d->dfdt + k * n, n);
+    cm->prog[CSE_RHS_JAC][k] = cse_build(buf, (int)(e - buf));
+    cm->prog[CSE_GUESS][k] = cse_build(m->guess + k * n, n);
+  }
+  Expr **e;
+  for (int i = 0; i < nc; i++)
+    buf[i] = m->conds[i].g;
+  cm->prog[CSE_BC][0] = cse_build(buf, nc);
+  e = cat(buf, d->dgde, nc * ne);
+  e = cat(e, d->dgdu, nc * nu);
+  cm->prog[CSE_BC_JAC][0] = cse_build(buf, (int)(e - buf));
+  for (int k = 0; k < np; k++) {
+    buf[k] = m->phases[k].start;
+    buf[np + k] = m->phases[k].len;
+  }
+  cm->prog[CSE_BOUNDS][0] = cse_build(buf, 2 * np);
+  e = cat(buf, d->dstart, np * nu);
+  e = cat(e, d->dlen, np * nu);
+  cm->prog[CSE_BOUNDS_JAC][0] = cse_build(buf, (int)(e - buf));
+  for (int u = 0; u < nu; u++)
+    buf[u] = or_zero(m->unknowns[u].init);
+  cm->prog[CSE_UNK_GUESS][0] = cse_build(buf, nu);
+  cm->prog[CSE_OEXPR][0] = cse_build(m->oexpr, m->n_oexpr);
+  for (int i = 0; i < m->n_output; i++)
+    buf[i] = or_zero(m->outputs[i].value);
+  cm->prog[CSE_OUTPUT][0] = cse_build(buf, m->n_output);
+  return cm;
+}
+
+const char *cse_fn_name(CseFn f) {
+  static const char *const names[CSE__COUNT] = {
+      [CSE_RHS] = "rhs",         [CSE_RHS_JAC] = "rhs_jac",
+      [CSE_GUESS] = "guess",     [CSE_BC] = "bc",
+      [CSE_BC_JAC] = "bc_jac",   [CSE_BOUNDS] = "bounds",
+      [CSE_BOUNDS_JAC] = "bounds_jac", [CSE_UNK_GUESS] = "unknown_guess",
+      [CSE_OEXPR] = "oexpr",     [CSE_OUTPUT] = "output",
+  };
+  return (f >= 0 && f < CSE__COUNT) ? names[f] : "?";
+}
+
+void cse_dump(FILE *fp, const CseModel *cm) {
+  for (int f = 0; f < CSE__COUNT; f++) {
+    for (int k = 0; k < cm->n_prog[f]; k++) {
+      const CseProg *p = cm->prog[f][k];
+      if (cm->n_prog[f] > 1 || f == CSE_RHS || f == CSE_RHS_JAC ||
+          f == CSE_GUESS)
+        fprintf(fp, "%s phase %d: %d temps, %d roots\n", cse_fn_name(f), k,
+                p->n_temp, p->n_root);
+      else
+        fprintf(fp, "%s: %d temps, %d roots\n", cse_fn_name(f), p->n_temp,
+                p->n_root);
+      for (int i = 0; i < p->n_temp; i++) {
+        fprintf(fp, "  t%d = ", i);
+        emit_expr(fp, p, p->temps[i], true);
+        fputc('\n', fp);
+      }
+      for (int i = 0; i < p->n_root; i++) {
+        fprintf(fp, "  [%d] = ", i);
+        emit_expr(fp, p, p->roots[i], false);
+        fputc('\n', fp);
+      }
+    }
+  }
+}

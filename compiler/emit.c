@@ -1,0 +1,682 @@
+/*
+ * emit.c -- one C file implementing the memrt.h section-1 ABI.
+ *
+ * The output is a pure function of the Model and its programs: no dates,
+ * no absolute paths beyond what the user passed, ids only through the
+ * program order, numbers with "%.17g" (round-trip exact).  So regenerating
+ * gives identical bytes, which the golden and generated/ tests rely on.
+ * It must compile warning-free under -Wall -Wextra -Wshadow
+ * -Wmissing-prototypes -Werror, hence: every function is static, every
+ * parameter is (void)-cast, helpers are emitted only when used, zero-length
+ * tables become NULL, and '?' in strings is escaped (trigraphs).
+ * Jacobian outputs are cleared first and then only entries that are not a
+ * literal +0 are written; the runtime reads them as dense arrays.
+ */
+#define _POSIX_C_SOURCE 200809L /* open_memstream */
+#include "memc.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct Em {
+  FILE *fp;
+  const Model *m;
+  int phase; /* the phase the per-phase notes refer to */
+} Em;
+
+static bool used_sign_flag; /* set by emit_expr, read by emit_c */
+
+static void put_num(FILE *fp, double v) {
+  if (isnan(v)) {
+    fputs("NAN", fp);
+    return;
+  }
+  if (isinf(v)) {
+    fputs(v > 0 ? "INFINITY" : "(-INFINITY)", fp);
+    return;
+  }
+  char buf[40];
+  snprintf(buf, sizeof buf, "%.17g", v);
+  bool frac = strpbrk(buf, ".e") != NULL;
+  if (buf[0] == '-')
+    fprintf(fp, "(%s%s)", buf, frac ? "" : ".0");
+  else
+    fprintf(fp, "%s%s", buf, frac ? "" : ".0");
+}
+
+static const char *c_func(Func fn) {
+  switch (fn) {
+  case F_ABS: return "fabs";
+  case F_SIGN: return "memc_sign";
+  default: return dag_func_name(fn);
+  }
+}
+
+/* C precedence levels: 2 + -, 3 * /, 4 unary -, 6 atoms (literals, calls,
+ * temps, parenthesised conditionals). */
+static int c_prec(const Expr *e) {
+  switch (e->kind) {
+  case E_ADD: case E_SUB: return 2;
+  case E_MUL: case E_DIV: return 3;
+  case E_NEG: return 4;
+  default: return 6;
+  }
+}
+
+static bool is_temp(const CseProg *p, const Expr *e) {
+  return p && e->id < p->n_slot && p->slot[e->id] >= 0;
+}
+
+static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define);
+
+static void sub(FILE *fp, const CseProg *p, const Expr *e, int min_prec) {
+  int pr = is_temp(p, e) ? 6 : c_prec(e);
+  if (pr < min_prec) {
+    fputc('(', fp);
+    expr(fp, p, e, false);
+    fputc(')', fp);
+  } else {
+    expr(fp, p, e, false);
+  }
+}
+
+static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define) {
+  static const char *const var_c[] = {
+      [V_INDEP] = "t",     [V_STATE] = "y",  [V_PARAM] = "par",
+      [V_UNKNOWN] = "unk", [V_END] = "ends", [V_AGG] = "agg",
+  };
+  static const char ops[] = {[E_ADD] = '+', [E_SUB] = '-', [E_MUL] = '*',
+                             [E_DIV] = '/'};
+  if (!define && is_temp(p, e)) {
+    fprintf(fp, "t%d", p->slot[e->id]);
+    return;
+  }
+  switch (e->kind) {
+  case E_NUM:
+    put_num(fp, e->num);
+    break;
+  case E_VAR:
+    if (e->vk == V_INDEP)
+      fputs("t", fp);
+    else
+      fprintf(fp, "%s[%d]", var_c[e->vk], e->index);
+    break;
+  case E_ADD: case E_SUB: case E_MUL: case E_DIV: {
+    int pr = c_prec(e);
+    /* right operand of equal precedence keeps its parentheses: floating
+     * point addition is not associative */
+    sub(fp, p, e->a, pr);
+    fprintf(fp, " %c ", ops[e->kind]);
+    sub(fp, p, e->b, pr + 1);
+    break;
+  }
+  case E_POW:
+    fputs("pow(", fp);
+    expr(fp, p, e->a, false);
+    fputs(", ", fp);
+    expr(fp, p, e->b, false);
+    fputs(")", fp);
+    break;
+  case E_NEG:
+    fputs("-", fp);
+    sub(fp, p, e->a, 5);
+    break;
+  case E_CALL:
+    if (e->fn == F_SIGN)
+      used_sign_flag = true;
+    fprintf(fp, "%s(", c_func(e->fn));
+    expr(fp, p, e->a, false);
+    if (e->b) {
+      fputs(", ", fp);
+      expr(fp, p, e->b, false);
+    }
+    fputs(")", fp);
+    break;
+  case E_COND:
+    fputs("(", fp);
+    sub(fp, p, e->a, 3);
+    fputs(" > 0.0 ? ", fp);
+    sub(fp, p, e->b, 3);
+    fputs(" : ", fp);
+    sub(fp, p, e->c, 3);
+    fputs(")", fp);
+    break;
+  }
+}
+
+void emit_expr(FILE *fp, const CseProg *p, const Expr *e, bool define) {
+  expr(fp, p, e, define);
+}
+
+/* ---- strings */
+
+static void put_str(FILE *fp, const char *s) {
+  if (!s) {
+    fputs("NULL", fp);
+    return;
+  }
+  fputc('"', fp);
+  for (const unsigned char *c = (const unsigned char *)s; *c; c++) {
+    switch (*c) {
+    case '\\': fputs("\\\\", fp); break;
+    case '"': fputs("\\\"", fp); break;
+    case '\n': fputs("\\n", fp); break;
+    case '\t': fputs("\\t", fp); break;
+    case '?': fputs("\\?", fp); break; /* no trigraphs */
+    default:
+      if (*c < 0x20 || *c == 0x7f)
+        fprintf(fp, "\\%03o", *c);
+      else
+        fputc(*c, fp);
+    }
+  }
+  fputc('"', fp);
+}
+
+/* A string that may be NULL in the model but not in the ABI. */
+static void put_str0(FILE *fp, const char *s) { put_str(fp, s ? s : ""); }
+
+/* Identifier-ish text for a comment: never lets the comment close. */
+static void put_comment_text(FILE *fp, const char *s) {
+  if (!s)
+    return;
+  for (; *s; s++)
+    fputc((*s == '*' || *s == '/' || *s == '\n') ? '_' : *s, fp);
+}
+
+/* The whole spec, one source line per literal line. */
+static void put_source(FILE *fp, const char *text, size_t len) {
+  if (!text || len == 0) {
+    fputs("\"\"", fp);
+    return;
+  }
+  size_t i = 0;
+  while (i < len) {
+    size_t j = i;
+    while (j < len && text[j] != '\n')
+      j++;
+    if (j < len)
+      j++; /* include the newline */
+    char *line = arena_strndup(text + i, j - i);
+    fputs("\n    ", fp);
+    put_str(fp, line);
+    i = j;
+  }
+}
+
+static uint64_t fnv1a64(const char *s, size_t n) {
+  uint64_t h = 14695981039346656037ull;
+  for (size_t i = 0; i < n; i++) {
+    h ^= (unsigned char)s[i];
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+/* ---- functions */
+
+static const char *state_name(const Model *m, int j) {
+  return (m->states && m->states[j].name) ? m->states[j].name : "?";
+}
+static const char *unk_name(const Model *m, int u) {
+  return (m->unknowns && m->unknowns[u].name) ? m->unknowns[u].name : "?";
+}
+
+static void put_temps(FILE *fp, const CseProg *p, const char *indent) {
+  for (int i = 0; i < p->n_temp; i++) {
+    fprintf(fp, "%sconst double t%d = ", indent, i);
+    expr(fp, p, p->temps[i], true);
+    fputs(";\n", fp);
+  }
+}
+
+static bool is_pos_zero(const Expr *e) {
+  return e->kind == E_NUM && e->num == 0.0 && !signbit(e->num);
+}
+
+/* Roots [from, from+count) of p into out[0..count-1].  sparse: clear
+ * first and skip literal +0 entries. */
+static void put_roots(Em *E, const CseProg *p, int from, int count,
+                      const char *out, bool sparse, const char *indent,
+                      void (*note)(Em *, int i)) {
+  FILE *fp = E->fp;
+  if (count <= 0)
+    return;
+  if (sparse)
+    fprintf(fp, "%sfor (int i = 0; i < %d; i++)\n%s  %s[i] = 0.0;\n", indent,
+            count, indent, out);
+  for (int i = 0; i < count; i++) {
+    const Expr *e = p->roots[from + i];
+    if (sparse && is_pos_zero(e))
+      continue;
+    fprintf(fp, "%s%s[%d] = ", indent, out, i);
+    expr(fp, p, e, false);
+    fputs(";", fp);
+    if (note) {
+      fputs(" /* ", fp);
+      note(E, i);
+      fputs(" */", fp);
+    }
+    fputs("\n", fp);
+  }
+}
+
+static void note_f(Em *E, int i) {
+  fprintf(E->fp, "%s', line %d", state_name(E->m, i),
+          E->m->rhs_loc ? E->m->rhs_loc[E->phase * E->m->n_state + i].line
+                        : 0);
+}
+static void note_dfdy(Em *E, int i) {
+  int n = E->m->n_state;
+  fprintf(E->fp, "d %s' / d %s", state_name(E->m, i / n),
+          state_name(E->m, i % n));
+}
+static void note_dfdu(Em *E, int i) {
+  int nu = E->m->n_unknown;
+  fprintf(E->fp, "d %s' / d %s", state_name(E->m, i / nu),
+          unk_name(E->m, i % nu));
+}
+static void note_dfdt(Em *E, int i) {
+  fprintf(E->fp, "d %s' / d ", state_name(E->m, i));
+  put_comment_text(E->fp, E->m->indep ? E->m->indep : "t");
+}
+static void note_end(Em *E, int e) {
+  int n = E->m->n_state;
+  int k = e / (2 * n), side = (e / n) % 2, j = e % n;
+  fprintf(E->fp, "%s at %s of ", state_name(E->m, j), side ? "end" : "start");
+  put_comment_text(E->fp, E->m->phases[k].name);
+}
+static void note_g(Em *E, int i) {
+  fprintf(E->fp, "line %d", E->m->conds[i].loc.line);
+}
+static void note_dgde(Em *E, int i) {
+  int ne = 2 * E->m->n_phase * E->m->n_state;
+  fprintf(E->fp, "d g%d / d ", i / ne);
+  note_end(E, i % ne);
+}
+static void note_dgdu(Em *E, int i) {
+  int nu = E->m->n_unknown;
+  fprintf(E->fp, "d g%d / d %s", i / nu, unk_name(E->m, i % nu));
+}
+
+static void put_voids(FILE *fp, const char *const *args) {
+  fputs(" ", fp);
+  for (int i = 0; args[i]; i++)
+    fprintf(fp, " (void)%s;", args[i]);
+  fputs("\n", fp);
+}
+
+/* Function header, (void) casts, and the opening of the phase switch. */
+static void fn_begin(FILE *fp, const char *name, const char *params,
+                     const char *const *args) {
+  fprintf(fp, "\nstatic void %s(%s) {\n", name, params);
+  put_voids(fp, args);
+}
+
+typedef struct Seg {
+  const char *out;
+  int count;
+  bool sparse;
+  void (*note)(Em *, int);
+} Seg;
+
+/* Emit the body of one program: its temps then each output segment. */
+static void put_prog(Em *E, const CseProg *p, const Seg *segs, int n_seg,
+                     const char *indent) {
+  put_temps(E->fp, p, indent);
+  int from = 0;
+  for (int s = 0; s < n_seg; s++) {
+    put_roots(E, p, from, segs[s].count, segs[s].out, segs[s].sparse, indent,
+              segs[s].note);
+    from += segs[s].count;
+  }
+}
+
+static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
+                       const char *const *args, const Seg *segs, int n_seg) {
+  FILE *fp = E->fp;
+  fn_begin(fp, cse_fn_name(f), params, args);
+  fputs("  switch (phase) {\n", fp);
+  for (int k = 0; k < cm->n_prog[f]; k++) {
+    E->phase = k;
+    fprintf(fp, "  case %d: { /* ", k);
+    put_comment_text(fp, E->m->phases[k].name);
+    fputs(" */\n", fp);
+    put_prog(E, cm->prog[f][k], segs, n_seg, "    ");
+    fputs("    break;\n  }\n", fp);
+  }
+  fputs("  default:\n    break;\n  }\n}\n", fp);
+}
+
+static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
+                      const char *const *args, const Seg *segs, int n_seg) {
+  fn_begin(E->fp, cse_fn_name(f), params, args);
+  put_prog(E, cm->prog[f][0], segs, n_seg, "  ");
+  fputs("}\n", E->fp);
+}
+
+static void put_functions(Em *E, const CseModel *cm) {
+  const Model *m = E->m;
+  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+  int ne = 2 * np * n;
+  {
+    static const char *const a[] = {"phase", "t", "y", "par", "unk", NULL};
+    Seg s[] = {{"f", n, false, note_f}};
+    put_phased(E, cm, CSE_RHS,
+               "int phase, double t, const double *y, const double *par,\n"
+               "                const double *unk, double *f",
+               a, s, 1);
+  }
+  {
+    static const char *const a[] = {"phase", "t",    "y",    "par",
+                                    "unk",   "dfdy", "dfdu", "dfdt", NULL};
+    Seg s[] = {{"dfdy", n * n, true, note_dfdy},
+               {"dfdu", n * nu, true, note_dfdu},
+               {"dfdt", n, true, note_dfdt}};
+    put_phased(E, cm, CSE_RHS_JAC,
+               "int phase, double t, const double *y,\n"
+               "                    const double *par, const double *unk,\n"
+               "                    double *dfdy, double *dfdu, double *dfdt",
+               a, s, 3);
+  }
+  {
+    static const char *const a[] = {"ends", "par", "unk", "g", NULL};
+    Seg s[] = {{"g", nc, false, note_g}};
+    put_plain(E, cm, CSE_BC,
+              "const double *ends, const double *par, const double *unk,\n"
+              "               double *g",
+              a, s, 1);
+  }
+  {
+    static const char *const a[] = {"ends", "par", "unk", "dgde", "dgdu",
+                                    NULL};
+    Seg s[] = {{"dgde", nc * ne, true, note_dgde},
+               {"dgdu", nc * nu, true, note_dgdu}};
+    put_plain(E, cm, CSE_BC_JAC,
+              "const double *ends, const double *par, const double *unk,\n"
+              "                   double *dgde, double *dgdu",
+              a, s, 2);
+  }
+  {
+    static const char *const a[] = {"par", "unk", "start", "len", NULL};
+    Seg s[] = {{"start", np, false, NULL}, {"len", np, false, NULL}};
+    put_plain(E, cm, CSE_BOUNDS,
+              "const double *par, const double *unk, double *start,\n"
+              "                   double *len",
+              a, s, 2);
+  }
+  {
+    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
+    Seg s[] = {{"dstart", np * nu, true, NULL},
+               {"dlen", np * nu, true, NULL}};
+    put_plain(E, cm, CSE_BOUNDS_JAC,
+              "const double *par, const double *unk, double *dstart,\n"
+              "                       double *dlen",
+              a, s, 2);
+  }
+  {
+    static const char *const a[] = {"par", "unk", NULL};
+    Seg s[] = {{"unk", nu, false, NULL}};
+    put_plain(E, cm, CSE_UNK_GUESS, "const double *par, double *unk", a, s,
+              1);
+  }
+  {
+    static const char *const a[] = {"phase", "t", "par", "unk", "y", NULL};
+    Seg s[] = {{"y", n, false, NULL}};
+    put_phased(E, cm, CSE_GUESS,
+               "int phase, double t, const double *par,\n"
+               "                  const double *unk, double *y",
+               a, s, 1);
+  }
+  {
+    static const char *const a[] = {"phase", "t", "y", "par", "unk", "q",
+                                    NULL};
+    Seg s[] = {{"q", m->n_oexpr, false, NULL}};
+    put_plain(E, cm, CSE_OEXPR,
+              "int phase, double t, const double *y, const double *par,\n"
+              "                  const double *unk, double *q",
+              a, s, 1);
+  }
+  {
+    static const char *const a[] = {"agg", "par", "unk", "out", NULL};
+    Seg s[] = {{"out", m->n_output, false, NULL}};
+    put_plain(E, cm, CSE_OUTPUT,
+              "const double *agg, const double *par, const double *unk,\n"
+              "                   double *out",
+              a, s, 1);
+  }
+}
+
+/* ---- tables */
+
+static void put_name(FILE *fp, const Sym *s) {
+  fputs("{", fp);
+  put_str0(fp, s->name);
+  fputs(", ", fp);
+  put_str0(fp, s->unit);
+  fputs(", ", fp);
+  put_str0(fp, s->doc);
+  fprintf(fp, ", %d}", s->loc.line);
+}
+
+static void put_names(FILE *fp, const char *tab, const Sym *syms, int n) {
+  if (n <= 0)
+    return;
+  fprintf(fp, "\nstatic const mrt_name %s[%d] = {\n", tab, n);
+  for (int i = 0; i < n; i++) {
+    fputs("    ", fp);
+    put_name(fp, &syms[i]);
+    fputs(",\n", fp);
+  }
+  fputs("};\n", fp);
+}
+
+static void put_mask(FILE *fp, const char *tab, const Model *m, VarKind vk,
+                     int cols) {
+  if (m->n_cond * cols <= 0)
+    return;
+  fprintf(fp, "\nstatic const unsigned char %s[%d] = {\n", tab,
+          m->n_cond * cols);
+  for (int i = 0; i < m->n_cond; i++) {
+    fputs("    ", fp);
+    for (int e = 0; e < cols; e++)
+      fprintf(fp, "%d,", dag_depends(m->conds[i].g, vk, e) ? 1 : 0);
+    fputs("\n", fp);
+  }
+  fputs("};\n", fp);
+}
+
+static void put_ints(FILE *fp, const char *tab, const int *v, int n) {
+  if (n <= 0)
+    return;
+  fprintf(fp, "\nstatic const int %s[%d] = {", tab, n);
+  for (int i = 0; i < n; i++)
+    fprintf(fp, "%s%d,", i % 12 ? " " : "\n    ", v[i]);
+  fputs("\n};\n", fp);
+}
+
+static void put_tables(FILE *fp, const Model *m) {
+  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+  put_names(fp, "states", m->states, n);
+  put_names(fp, "params", m->params, m->n_param);
+  put_names(fp, "unknowns", m->unknowns, nu);
+  if (m->n_param > 0) {
+    fprintf(fp, "\nstatic const double param_default[%d] = {", m->n_param);
+    for (int i = 0; i < m->n_param; i++) {
+      fputs(i % 4 ? " " : "\n    ", fp);
+      put_num(fp, m->params[i].value);
+      fputs(",", fp);
+    }
+    fputs("\n};\n", fp);
+  }
+  if (m->n_output > 0) {
+    fprintf(fp, "\nstatic const mrt_output_info outputs[%d] = {\n",
+            m->n_output);
+    for (int i = 0; i < m->n_output; i++) {
+      fputs("    {", fp);
+      put_name(fp, &m->outputs[i].sym);
+      fprintf(fp, ", %d, %d},\n", m->outputs[i].d_num, m->outputs[i].d_den);
+    }
+    fputs("};\n", fp);
+  }
+  fprintf(fp, "\nstatic const mrt_phase_info phases[%d] = {\n", np);
+  for (int k = 0; k < np; k++) {
+    fputs("    {", fp);
+    put_str0(fp, m->phases[k].name);
+    fprintf(fp, ", %d, %d, ", m->phases[k].loc.line, m->phases[k].nodes);
+    put_num(fp, m->phases[k].cluster);
+    fputs("},\n", fp);
+  }
+  fputs("};\n", fp);
+  if (m->n_agg > 0) {
+    fprintf(fp, "\nstatic const mrt_agg aggs[%d] = {\n", m->n_agg);
+    for (int i = 0; i < m->n_agg; i++)
+      fprintf(fp, "    {%d, %d, %d},\n", m->aggs[i].kind, m->aggs[i].phase,
+              m->aggs[i].expr);
+    fputs("};\n", fp);
+  }
+  put_mask(fp, "bc_mask_ends", m, V_END, 2 * np * n);
+  put_mask(fp, "bc_mask_unk", m, V_UNKNOWN, nu);
+  int *lines = arena_alloc((size_t)(np * n + nc + 1) * sizeof *lines);
+  for (int i = 0; i < np * n; i++)
+    lines[i] = m->rhs_loc ? m->rhs_loc[i].line : 0;
+  put_ints(fp, "rhs_line", lines, np * n);
+  for (int i = 0; i < nc; i++)
+    lines[i] = m->conds[i].loc.line;
+  put_ints(fp, "bc_line", lines, nc);
+  if (nc > 0) {
+    fprintf(fp, "\nstatic const char *const bc_text[%d] = {\n", nc);
+    for (int i = 0; i < nc; i++) {
+      fputs("    ", fp);
+      put_str(fp, m->conds[i].text);
+      fputs(",\n", fp);
+    }
+    fputs("};\n", fp);
+  }
+}
+
+static const char *or_null(bool have, const char *tab) {
+  return have ? tab : "NULL";
+}
+
+static void put_problem(FILE *fp, const Model *m) {
+  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+  uint64_t h = fnv1a64(m->src.text ? m->src.text : "", m->src.text ? m->src.len : 0);
+  fputs("\nconst mrt_problem memc_problem = {\n", fp);
+  fputs("    .abi_version = MRT_ABI_VERSION,\n    .name = ", fp);
+  put_str0(fp, m->name);
+  fputs(",\n    .spec_file = ", fp);
+  put_str0(fp, m->src.path);
+  fputs(",\n    .spec_source =", fp);
+  put_source(fp, m->src.text, m->src.text ? m->src.len : 0);
+  fprintf(fp, ",\n    .spec_hash = \"%016llx\",\n    .indep = ",
+          (unsigned long long)h);
+  put_str0(fp, m->indep ? m->indep : "t");
+  fprintf(fp,
+          ",\n    .n_state = %d,\n    .n_param = %d,\n    .n_unknown = %d,\n"
+          "    .n_phase = %d,\n    .n_bc = %d,\n    .n_output = %d,\n"
+          "    .n_oexpr = %d,\n    .n_agg = %d,\n",
+          n, m->n_param, nu, np, nc, m->n_output, m->n_oexpr, m->n_agg);
+  fprintf(fp, "    .states = %s,\n", or_null(n > 0, "states"));
+  fprintf(fp, "    .params = %s,\n", or_null(m->n_param > 0, "params"));
+  fprintf(fp, "    .unknowns = %s,\n", or_null(nu > 0, "unknowns"));
+  fprintf(fp, "    .outputs = %s,\n", or_null(m->n_output > 0, "outputs"));
+  fputs("    .phases = phases,\n", fp);
+  fprintf(fp, "    .param_default = %s,\n",
+          or_null(m->n_param > 0, "param_default"));
+  fputs("    .bounds = bounds,\n    .bounds_jac = bounds_jac,\n"
+        "    .rhs = rhs,\n    .rhs_jac = rhs_jac,\n"
+        "    .bc = bc,\n    .bc_jac = bc_jac,\n",
+        fp);
+  fprintf(fp, "    .bc_mask_ends = %s,\n",
+          or_null(nc * n > 0, "bc_mask_ends"));
+  fprintf(fp, "    .bc_mask_unk = %s,\n", or_null(nc * nu > 0, "bc_mask_unk"));
+  fputs("    .unknown_guess = unknown_guess,\n    .guess = guess,\n"
+        "    .oexpr = oexpr,\n",
+        fp);
+  fprintf(fp, "    .aggs = %s,\n", or_null(m->n_agg > 0, "aggs"));
+  fputs("    .output = output,\n", fp);
+  fprintf(fp, "    .rhs_line = %s,\n", or_null(np * n > 0, "rhs_line"));
+  fprintf(fp, "    .bc_line = %s,\n", or_null(nc > 0, "bc_line"));
+  fprintf(fp, "    .bc_text = %s,\n", or_null(nc > 0, "bc_text"));
+  fputs("    .rtol = ", fp);
+  put_num(fp, m->rtol);
+  fputs(",\n    .atol = ", fp);
+  put_num(fp, m->atol);
+  fprintf(fp, ",\n    .max_nodes = %d,\n    .sweep_param = %d,\n",
+          m->max_nodes, m->sweep_param);
+  fputs("    .sweep_from = ", fp);
+  put_num(fp, m->sweep_from);
+  fputs(",\n    .sweep_to = ", fp);
+  put_num(fp, m->sweep_to);
+  fprintf(fp, ",\n    .sweep_steps = %d,\n};\n", m->sweep_steps);
+}
+
+static char *capture(void (*fn)(void *ctx, FILE *fp), void *ctx) {
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *fp = open_memstream(&buf, &len);
+  if (!fp) {
+    fprintf(stderr, "memc: error: out of memory\n");
+    exit(1);
+  }
+  fn(ctx, fp);
+  fclose(fp);
+  char *s = arena_strndup(buf, len);
+  free(buf);
+  return s;
+}
+
+typedef struct Ctx {
+  const Model *m;
+  const CseModel *cm;
+} Ctx;
+
+static void body(void *ctx, FILE *fp) {
+  Ctx *c = ctx;
+  Em E = {fp, c->m, 0};
+  put_functions(&E, c->cm);
+  put_tables(fp, c->m);
+  put_problem(fp, c->m);
+  fputs("\n#ifndef MEMC_NO_MAIN\n"
+        "int main(int argc, char **argv) {\n"
+        "  return mrt_main(&memc_problem, argc, argv);\n"
+        "}\n"
+        "#endif\n",
+        fp);
+}
+
+Emitted *emit_c(const Model *m, const CseModel *cm) {
+  int need = m->n_phase * m->n_state + m->n_unknown;
+  if (m->n_cond != need) {
+    fprintf(stderr,
+            "memc: error: %d boundary/interface conditions, but %d phases x "
+            "%d states + %d unknowns need exactly %d\n",
+            m->n_cond, m->n_phase, m->n_state, m->n_unknown, need);
+    return NULL;
+  }
+  if (m->n_phase < 1) {
+    fprintf(stderr, "memc: error: the model has no phase\n");
+    return NULL;
+  }
+  used_sign_flag = false;
+  Ctx c = {m, cm};
+  char *text = capture(body, &c);
+  char *head = arena_printf(
+      "/*\n * Generated by memc from %s -- do not edit.\n"
+      " * Implements the mrt_problem ABI of memrt.h; build with\n"
+      " * -DMEMC_NO_MAIN to link it without main().\n */\n"
+      "#include <math.h>\n#include <stddef.h>\n\n#include \"memrt.h\"\n",
+      m->src.path ? m->src.path : "a hand-built model");
+  const char *sign =
+      used_sign_flag
+          ? "\n/* derivative of fabs; +-0 and NaN pass through, as when folded */"
+            "\nstatic double memc_sign(double x) {\n"
+            "  return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x);\n}\n"
+          : "";
+  Emitted *out = arena_alloc(sizeof *out);
+  out->c_source = arena_printf("%s%s%s", head, sign, text);
+  return out;
+}
