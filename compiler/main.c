@@ -1,0 +1,327 @@
+/*
+ * main.c -- the memc driver.  main() is the list of passes:
+ *
+ *   parse -> check -> differentiate -> simplify -> CSE -> emit -> cc
+ *
+ * and --dump=STAGE prints the result of one pass and stops, so every
+ * intermediate form can be inspected (and tested) on its own.  The
+ * generated C is compiled with the system C compiler ($CC, else cc) with
+ * the project's warning flags and -Werror: a warning in generated code is
+ * a compiler bug.  The runtime (memrt.h, libmemrt.a) comes from the build
+ * tree when memc runs from there, else from the install prefix, which is
+ * dirname(dirname(/proc/self/exe)).
+ */
+#define _XOPEN_SOURCE 700 /* realpath, mkdtemp */
+#include "memc.h"
+#include "memc_config.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+typedef enum Stage {
+  ST_NONE, ST_AST, ST_MODEL, ST_DERIV, ST_CSE, ST_C, ST__COUNT
+} Stage;
+
+static const char *const stage_names[ST__COUNT] = {
+    [ST_NONE] = "", [ST_AST] = "ast", [ST_MODEL] = "model",
+    [ST_DERIV] = "deriv", [ST_CSE] = "cse", [ST_C] = "c",
+};
+
+typedef struct Opts {
+  const char *spec;
+  const char *exe;    /* -o */
+  const char *emit_c; /* --emit-c */
+  Stage dump;
+} Opts;
+
+static void usage(FILE *fp) {
+  fputs("usage: memc SPEC.mem [-o NAME] [--emit-c FILE] [--dump=STAGE] "
+        "[--help]\n"
+        "  -o NAME        write the executable NAME (default: the spec's\n"
+        "                 basename, in the current directory)\n"
+        "  --emit-c FILE  write the generated C to FILE (- for stdout);\n"
+        "                 without -o, stop there\n"
+        "  --dump=STAGE   print one stage on stdout and stop; STAGE is\n"
+        "                 ast, model, deriv, cse or c\n"
+        "  --version      print the version\n"
+        "  --help         this text\n",
+        fp);
+}
+
+static int bad_usage(const char *fmt, const char *arg) {
+  fputs("memc: error: ", stderr);
+  fprintf(stderr, fmt, arg);
+  fputs("\n", stderr);
+  usage(stderr);
+  return 2;
+}
+
+/* 0 ok, 1 done (help), 2 usage error */
+static int parse_args(int argc, char **argv, Opts *o) {
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i];
+    if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+      usage(stdout);
+      return 1;
+    } else if (!strcmp(a, "--version")) {
+      printf("memc %s\n", MEMC_VERSION);
+      return 1;
+    } else if (!strcmp(a, "-o") || !strcmp(a, "--emit-c")) {
+      if (i + 1 >= argc)
+        return bad_usage("%s needs an argument", a);
+      if (a[1] == 'o')
+        o->exe = argv[++i];
+      else
+        o->emit_c = argv[++i];
+    } else if (!strncmp(a, "--dump=", 7) || !strcmp(a, "--dump")) {
+      const char *s = a[6] == '=' ? a + 7 : "";
+      o->dump = ST_NONE;
+      for (int k = 1; k < ST__COUNT; k++)
+        if (!strcmp(s, stage_names[k]))
+          o->dump = (Stage)k;
+      if (o->dump == ST_NONE)
+        return bad_usage("unknown stage '%s' (valid: ast, model, deriv, "
+                         "cse, c)", s);
+    } else if (a[0] == '-' && a[1]) {
+      return bad_usage("unknown option '%s' (valid: -o, --emit-c, --dump=, "
+                       "--version, --help)", a);
+    } else if (o->spec) {
+      return bad_usage("more than one spec file ('%s')", a);
+    } else {
+      o->spec = a;
+    }
+  }
+  if (!o->spec)
+    return bad_usage("%s", "no spec file given");
+  return 0;
+}
+
+static bool read_source(const char *path, Source *src) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) {
+    fprintf(stderr, "memc: error: cannot open %s: %s\n", path,
+            strerror(errno));
+    return false;
+  }
+  size_t cap = 1 << 16, len = 0;
+  char *buf = malloc(cap);
+  size_t got;
+  while (buf && (got = fread(buf + len, 1, cap - len - 1, fp)) > 0) {
+    len += got;
+    if (cap - len - 1 == 0) {
+      char *nb = realloc(buf, cap *= 2);
+      if (!nb)
+        free(buf);
+      buf = nb;
+    }
+  }
+  bool err = ferror(fp);
+  fclose(fp);
+  if (!buf || err) {
+    fprintf(stderr, "memc: error: cannot read %s\n", path);
+    free(buf);
+    return false;
+  }
+  src->path = path;
+  src->text = arena_strndup(buf, len);
+  src->len = len;
+  free(buf);
+  return true;
+}
+
+static bool write_file(const char *path, const char *text) {
+  FILE *fp = strcmp(path, "-") ? fopen(path, "wb") : stdout;
+  if (!fp) {
+    fprintf(stderr, "memc: error: cannot write %s: %s\n", path,
+            strerror(errno));
+    return false;
+  }
+  bool ok = fputs(text, fp) >= 0;
+  ok = (fp == stdout ? fflush(fp) == 0 : fclose(fp) == 0) && ok;
+  if (!ok)
+    fprintf(stderr, "memc: error: writing %s failed\n", path);
+  return ok;
+}
+
+/* "specs/tubule.mem" -> "tubule" */
+static const char *default_exe(const char *spec) {
+  const char *b = strrchr(spec, '/');
+  b = b ? b + 1 : spec;
+  const char *dot = strrchr(b, '.');
+  size_t n = dot && dot != b ? (size_t)(dot - b) : strlen(b);
+  return arena_strndup(b, n);
+}
+
+static char *dir_of(const char *path) {
+  const char *s = strrchr(path, '/');
+  return s ? arena_strndup(path, (size_t)(s - path)) : arena_strdup(".");
+}
+
+static bool is_file(const char *path) {
+  struct stat st;
+  return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+static bool same_dir(const char *a, const char *b) {
+  char ra[PATH_MAX], rb[PATH_MAX];
+  return realpath(a, ra) && realpath(b, rb) && !strcmp(ra, rb);
+}
+
+/* Where memrt.h and libmemrt.a are: this build tree, or the prefix. */
+static bool find_runtime(const char **inc, const char **lib) {
+  char exe[PATH_MAX];
+  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  if (n <= 0) {
+    fprintf(stderr, "memc: error: cannot locate myself via /proc/self/exe\n");
+    return false;
+  }
+  exe[n] = 0;
+  char *bindir = dir_of(exe);
+  if (same_dir(bindir, MEMC_BUILD_EXE_DIR) && is_file(MEMC_BUILD_RT_LIB)) {
+    *inc = MEMC_BUILD_RT_INCLUDE;
+    *lib = MEMC_BUILD_RT_LIB;
+    return true;
+  }
+  char *prefix = dir_of(bindir);
+  *inc = arena_printf("%s/%s", prefix, MEMC_INSTALL_INCLUDEDIR);
+  *lib = arena_printf("%s/%s/%s", prefix, MEMC_INSTALL_LIBDIR,
+                      MEMC_RT_LIB_NAME);
+  char *hdr = arena_printf("%s/memrt.h", *inc);
+  if (!is_file(hdr) || !is_file(*lib)) {
+    fprintf(stderr,
+            "memc: error: runtime not found (looked for %s and %s; memc "
+            "must run from its build tree or an installed prefix)\n",
+            hdr, *lib);
+    return false;
+  }
+  return true;
+}
+
+int drv_compile(const char *c_path, const char *exe_path) {
+  const char *inc, *lib;
+  if (!find_runtime(&inc, &lib))
+    return 1;
+  static const char *const extra[] = {MEMC_EXTRA_FLAGS NULL};
+  static const char *const libs[] = {MEMC_LINK_LIBS, NULL};
+  static const char *const warn[] = {
+      "-std=c11", "-O2", "-Wall", "-Wextra", "-Wshadow",
+      "-Wmissing-prototypes", "-Werror", NULL};
+  Vec av = {0};
+  /* $CC may carry arguments ("ccache gcc"): split it on blanks */
+  const char *cc = getenv("CC");
+  char *ccs = arena_strdup(cc && *cc ? cc : "cc");
+  for (char *tok = strtok(ccs, " \t"); tok; tok = strtok(NULL, " \t"))
+    vec_push(&av, tok);
+  for (int i = 0; warn[i]; i++)
+    vec_push(&av, (void *)warn[i]);
+  for (int i = 0; extra[i]; i++)
+    vec_push(&av, (void *)extra[i]);
+  vec_push(&av, arena_printf("-I%s", inc));
+  vec_push(&av, (void *)c_path);
+  vec_push(&av, "-o");
+  vec_push(&av, (void *)exe_path);
+  vec_push(&av, (void *)lib);
+  for (int i = 0; libs[i]; i++)
+    vec_push(&av, (void *)libs[i]);
+  vec_push(&av, NULL);
+  char **args = (char **)av.data;
+  fflush(NULL);
+  pid_t pid = fork();
+  if (pid < 0) {
+    fprintf(stderr, "memc: error: fork: %s\n", strerror(errno));
+    return 1;
+  }
+  if (pid == 0) {
+    execvp(args[0], args);
+    fprintf(stderr, "memc: error: cannot run %s: %s\n", args[0],
+            strerror(errno));
+    _exit(127);
+  }
+  int status;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) {
+      fprintf(stderr, "memc: error: waitpid: %s\n", strerror(errno));
+      return 1;
+    }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    fprintf(stderr, "memc: error: the C compiler failed on %s (a bug in "
+            "memc: generated code must compile cleanly)\n", c_path);
+    return 1;
+  }
+  return 0;
+}
+
+/* Write the C into a private temporary directory, compile, clean up. */
+static int build(const Emitted *c, const char *exe) {
+  const char *tmp = getenv("TMPDIR");
+  char *dir = arena_printf("%s/memc-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+  if (!mkdtemp(dir)) {
+    fprintf(stderr, "memc: error: cannot create a temporary directory: %s\n",
+            strerror(errno));
+    return 1;
+  }
+  char *path = arena_printf("%s/%s.c", dir, default_exe(exe));
+  int rc = write_file(path, c->c_source) ? drv_compile(path, exe) : 1;
+  if (rc == 0) {
+    remove(path);
+    rmdir(dir);
+  } else {
+    fprintf(stderr, "memc: note: the generated C is kept in %s\n", path);
+  }
+  return rc;
+}
+
+static int run(const Opts *o) {
+  Source src;
+  if (!read_source(o->spec, &src))
+    return 1;
+  diag_init(&src);
+
+  Ast *ast = parse_file(&src);
+  if (!ast || diag_errors())
+    return 1;
+  if (o->dump == ST_AST)
+    return sema_dump_ast(stdout, ast), 0;
+
+  Model *m = sema_check(ast, &src);
+  if (!m || diag_errors())
+    return 1;
+  if (o->dump == ST_MODEL)
+    return sema_dump_model(stdout, m), 0;
+
+  Derivs *d = diff_model(m);
+  simp_model(m, d);
+  if (o->dump == ST_DERIV)
+    return diff_dump(stdout, m, d), 0;
+
+  CseModel *cm = cse_model(m, d);
+  if (o->dump == ST_CSE)
+    return cse_dump(stdout, cm), 0;
+
+  Emitted *c = emit_c(m, cm);
+  if (!c)
+    return 1;
+  if (o->dump == ST_C)
+    return fputs(c->c_source, stdout) < 0;
+  if (o->emit_c && !write_file(o->emit_c, c->c_source))
+    return 1;
+  if (o->emit_c && !o->exe)
+    return 0;
+
+  return build(c, o->exe ? o->exe : default_exe(o->spec));
+}
+
+int main(int argc, char **argv) {
+  Opts o = {0};
+  int rc = parse_args(argc, argv, &o);
+  if (rc)
+    return rc == 1 ? 0 : rc;
+  rc = run(&o);
+  arena_free_all();
+  return rc;
+}
