@@ -1,0 +1,44 @@
+# Command line tests: a hand-written problem with a closed form (linprob.c)
+# linked with the real libmemrt, driven by the cases in cases.txt through
+# run_case.sh; h5check.c reads the HDF5/CSV output back and compares it
+# with the closed form.
+add_executable(cli_lin linprob.c)
+target_link_libraries(cli_lin PRIVATE memrt)
+target_compile_options(cli_lin PRIVATE ${MEMC_WARNINGS})
+
+add_executable(cli_lin_badabi linprob.c)
+target_compile_definitions(cli_lin_badabi PRIVATE LIN_ABI=999)
+target_link_libraries(cli_lin_badabi PRIVATE memrt)
+target_compile_options(cli_lin_badabi PRIVATE ${MEMC_WARNINGS})
+
+add_executable(cli_h5check h5check.c)
+target_compile_definitions(cli_h5check PRIVATE _POSIX_C_SOURCE=200809L)
+target_include_directories(cli_h5check PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(cli_h5check PRIVATE ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES} m)
+target_compile_options(cli_h5check PRIVATE ${MEMC_WARNINGS})
+
+set(run ${CMAKE_CURRENT_SOURCE_DIR}/run_case.sh)
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt cli_cases)
+foreach(line IN LISTS cli_cases)
+  if(line MATCHES "^[ \t]*(#|$)")
+    continue()
+  endif()
+  if(NOT line MATCHES "^([^|]*)\\|([^|]*)\\|([^|]*)\\|([^|]*)\\|?(.*)$")
+    message(FATAL_ERROR "tests/cli/cases.txt: bad line: ${line}")
+  endif()
+  string(STRIP "${CMAKE_MATCH_1}" name)
+  string(STRIP "${CMAKE_MATCH_2}" want)
+  string(STRIP "${CMAKE_MATCH_3}" checks)
+  string(STRIP "${CMAKE_MATCH_4}" args)
+  string(STRIP "${CMAKE_MATCH_5}" post)
+  add_test(NAME cli_${name}
+    COMMAND sh ${run} $<TARGET_FILE:cli_lin> $<TARGET_FILE:cli_h5check>
+            ${CMAKE_CURRENT_BINARY_DIR}/work/${name} ${want}
+            "${checks}" "${args}" "${post}")
+endforeach()
+
+add_test(NAME cli_abi_mismatch
+  COMMAND sh ${run} $<TARGET_FILE:cli_lin_badabi> $<TARGET_FILE:cli_h5check>
+          ${CMAKE_CURRENT_BINARY_DIR}/work/abi_mismatch 2
+          "stderr~generated for runtime ABI version 999 && nofile=lin.h5"
+          "" "")

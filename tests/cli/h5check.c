@@ -1,0 +1,367 @@
+/*
+ * h5check.c -- reads back what the lin test program (linprob.c) wrote and
+ * compares it with the closed form, with the HDF5 C API and plain stdio,
+ * so the test does not trust the writer's own code to read its output.
+ *
+ *   h5check h5 FILE ok   FROM TO STEPS        every step converged
+ *   h5check h5 FILE fail FROM TO STEPS CAP K  planned step K failed
+ *   h5check csv FILE FROM TO STEPS [K]        CSV of (the first K) steps
+ *
+ * Truths, k = sqrt(p): y = sin(k t)/sin k, slope = s = k/sin k,
+ * zend = k cos k/sin k, area = (1 - cos k)/(k sin k).  The program solves
+ * with rtol 1e-6, atol 1e-9 (linprob.c); bvp4c-style control bounds the
+ * residual, not the error, so the tolerance below allows 20x the rtol.
+ * Exit 0 when every check passes, 1 with a message on the first failure.
+ */
+#include <hdf5.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define TOL 2e-5 /* relative/absolute error allowed against the truth */
+
+static int fails;
+
+static void fail(const char *what, double got, double want) {
+  fprintf(stderr, "h5check: FAIL %s: got %.12g, want %.12g\n", what, got,
+          want);
+  fails++;
+}
+
+static void check_close(const char *what, double got, double want) {
+  if (!(fabs(got - want) <= TOL * (1 + fabs(want))))
+    fail(what, got, want);
+}
+
+static void truth(double p, double *slope, double *area, double *zend) {
+  double k = sqrt(p);
+  *slope = k / sin(k);
+  *area = (1 - cos(k)) / (k * sin(k));
+  *zend = k * cos(k) / sin(k);
+}
+
+static hid_t strtype(void) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8); /* as documented in docs/output.md */
+  return t;
+}
+
+/* Scalar string attribute of loc (object path obj); caller frees. */
+static char *attr_str(hid_t f, const char *obj, const char *name) {
+  hid_t a = H5Aopen_by_name(f, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+  if (a < 0) {
+    fprintf(stderr, "h5check: FAIL missing attribute %s@%s\n", obj, name);
+    fails++;
+    return strdup("");
+  }
+  hid_t t = strtype();
+  char *s = NULL;
+  H5Aread(a, t, &s);
+  char *r = strdup(s ? s : "");
+  H5free_memory(s);
+  H5Tclose(t);
+  H5Aclose(a);
+  return r;
+}
+
+static double attr_num(hid_t f, const char *obj, const char *name) {
+  double v = NAN;
+  hid_t a = H5Aopen_by_name(f, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+  if (a < 0 || H5Aread(a, H5T_NATIVE_DOUBLE, &v) < 0) {
+    fprintf(stderr, "h5check: FAIL missing attribute %s@%s\n", obj, name);
+    fails++;
+  }
+  if (a >= 0)
+    H5Aclose(a);
+  return v;
+}
+
+static void expect_str(hid_t f, const char *obj, const char *name,
+                       const char *want) {
+  char *s = attr_str(f, obj, name);
+  if (want ? strcmp(s, want) != 0 : !*s) {
+    fprintf(stderr, "h5check: FAIL %s@%s = '%s', want '%s'\n", obj, name, s,
+            want ? want : "(non-empty)");
+    fails++;
+  }
+  free(s);
+}
+
+/* 1-D or 2-D double dataset; returns element count, *out malloc()ed. */
+static long read_dbl(hid_t f, const char *path, double **out) {
+  *out = NULL;
+  hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
+  if (d < 0) {
+    fprintf(stderr, "h5check: FAIL missing dataset %s\n", path);
+    fails++;
+    return -1;
+  }
+  hid_t sp = H5Dget_space(d);
+  hssize_t n = H5Sget_simple_extent_npoints(sp);
+  *out = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1));
+  if (n > 0)
+    H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, *out);
+  H5Sclose(sp);
+  H5Dclose(d);
+  return (long)n;
+}
+
+/* String-array dataset or attribute (attr != NULL) must equal want[]. */
+static void expect_strs(hid_t f, const char *path, const char *attr,
+                        const char *const *want, int n) {
+  hid_t o = attr ? H5Aopen_by_name(f, path, attr, H5P_DEFAULT, H5P_DEFAULT)
+                 : H5Dopen2(f, path, H5P_DEFAULT);
+  if (o < 0) {
+    fprintf(stderr, "h5check: FAIL missing %s%s%s\n", path, attr ? "@" : "",
+            attr ? attr : "");
+    fails++;
+    return;
+  }
+  hid_t sp = attr ? H5Aget_space(o) : H5Dget_space(o);
+  hid_t t = strtype();
+  char *v[16] = {0};
+  if (H5Sget_simple_extent_npoints(sp) != n || n > 16) {
+    fprintf(stderr, "h5check: FAIL %s%s%s has %ld entries, want %d\n", path,
+            attr ? "@" : "", attr ? attr : "",
+            (long)H5Sget_simple_extent_npoints(sp), n);
+    fails++;
+  } else {
+    if (attr)
+      H5Aread(o, t, v);
+    else
+      H5Dread(o, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+    for (int i = 0; i < n; i++) {
+      if (!v[i] || strcmp(v[i], want[i]) != 0) {
+        fprintf(stderr, "h5check: FAIL %s%s%s[%d] = '%s', want '%s'\n", path,
+                attr ? "@" : "", attr ? attr : "", i, v[i] ? v[i] : "(null)",
+                want[i]);
+        fails++;
+      }
+      H5free_memory(v[i]);
+    }
+  }
+  H5Tclose(t);
+  H5Sclose(sp);
+  if (attr)
+    H5Aclose(o);
+  else
+    H5Dclose(o);
+}
+
+static const char *const state_names[] = {"y", "z"};
+static const char *const param_names[] = {"p", "cap"};
+static const char *const output_names[] = {"slope", "area", "zend", "s_out"};
+
+/* One /steps/NNNNNN group against the closed form at its parameter p. */
+static void check_step(hid_t f, int i, double p) {
+  char g[64], path[96];
+  snprintf(g, sizeof g, "/steps/%06d", i);
+  check_close("step value attribute", attr_num(f, g, "value"), p);
+  if (!(attr_num(f, g, "nodes") >= 2))
+    fail("step nodes", attr_num(f, g, "nodes"), 2);
+  if (!(attr_num(f, g, "max_residual") >= 0))
+    fail("step max_residual", attr_num(f, g, "max_residual"), 0);
+  attr_num(f, g, "newton_iters");
+  attr_num(f, g, "mesh_passes");
+  attr_num(f, g, "det_sign");
+  attr_num(f, g, "seconds");
+  attr_num(f, g, "halvings");
+  double *t, *y, *u, *o, *par, *off;
+  snprintf(path, sizeof path, "%s/t", g);
+  long nt = read_dbl(f, path, &t);
+  snprintf(path, sizeof path, "%s/y", g);
+  long ny = read_dbl(f, path, &y);
+  expect_strs(f, path, "names", state_names, 2);
+  snprintf(path, sizeof path, "%s/unknowns", g);
+  long nu = read_dbl(f, path, &u);
+  snprintf(path, sizeof path, "%s/outputs", g);
+  long no = read_dbl(f, path, &o);
+  expect_strs(f, path, "names", output_names, 4);
+  snprintf(path, sizeof path, "%s/par", g);
+  long npar = read_dbl(f, path, &par);
+  snprintf(path, sizeof path, "%s/phase_offsets", g);
+  long noff = read_dbl(f, path, &off);
+  if (nt < 2 || ny != 2 * nt || nu != 1 || no != 4 || npar != 2 || noff != 2)
+    fail("step dataset sizes (t)", (double)nt, 2);
+  else {
+    double k = sqrt(p), sl, ar, ze;
+    truth(p, &sl, &ar, &ze);
+    check_close("first t", t[0], 0);
+    check_close("last t", t[nt - 1], 1);
+    check_close("phase_offsets[1]", off[1], (double)nt);
+    for (long j = 0; j < nt; j++) {
+      check_close("y(t)", y[2 * j], sin(k * t[j]) / sin(k));
+      check_close("z(t)", y[2 * j + 1], k * cos(k * t[j]) / sin(k));
+    }
+    check_close("unknown s", u[0], sl);
+    check_close("step output slope", o[0], sl);
+    check_close("step output area", o[1], ar);
+    check_close("step output zend", o[2], ze);
+    check_close("step par p", par[0], p);
+  }
+  free(t);
+  free(y);
+  free(u);
+  free(o);
+  free(par);
+  free(off);
+}
+
+static int check_h5(const char *file, int ok, double from, double to,
+                    int steps, double cap, int kfail) {
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) {
+    fprintf(stderr, "h5check: FAIL cannot open %s\n", file);
+    return 1;
+  }
+  expect_str(f, "/", "problem", "lin");
+  expect_str(f, "/", "spec_hash", "0123456789abcdef");
+  expect_str(f, "/", "runtime_version", NULL);
+  expect_str(f, "/", "created", NULL);
+  expect_str(f, "/", "independent_variable", "t");
+  if (attr_num(f, "/", "abi_version") != 1)
+    fail("abi_version", attr_num(f, "/", "abi_version"), 1);
+  char *status = attr_str(f, "/", "status");
+  if ((strcmp(status, "OK") == 0) != ok) {
+    fprintf(stderr, "h5check: FAIL status '%s' (expected %s)\n", status,
+            ok ? "OK" : "a failure");
+    fails++;
+  }
+  free(status);
+  if (!ok)
+    expect_str(f, "/", "message", NULL);
+
+  hid_t d = H5Dopen2(f, "/spec/source", H5P_DEFAULT);
+  if (d < 0)
+    fail("/spec/source exists", 0, 1);
+  else
+    H5Dclose(d);
+  expect_strs(f, "/parameters/name", NULL, param_names, 2);
+  expect_strs(f, "/states/name", NULL, state_names, 2);
+  expect_strs(f, "/outputs/name", NULL, output_names, 4);
+  double *def;
+  if (read_dbl(f, "/parameters/default", &def) == 2) {
+    check_close("default p", def[0], 1);
+    check_close("default cap", def[1], 100);
+  }
+  free(def);
+
+  expect_str(f, "/sweep", "parameter", "p");
+  check_close("sweep from", attr_num(f, "/sweep", "from"), from);
+  check_close("sweep to", attr_num(f, "/sweep", "to"), to);
+  check_close("sweep steps", attr_num(f, "/sweep", "steps"), steps);
+  check_close("sweep planned", attr_num(f, "/sweep", "planned"), steps + 1);
+  double nconv = attr_num(f, "/sweep", "converged");
+  double fstep = attr_num(f, "/sweep", "failed_step");
+  check_close("failed_step", fstep, ok ? -1 : kfail);
+  if (!(attr_num(f, "/solver", "rtol") > 0))
+    fail("/solver@rtol", attr_num(f, "/solver", "rtol"), 1e-6);
+
+  double *val, *col[4];
+  long nv = read_dbl(f, "/summary/value", &val);
+  for (int o = 0; o < 4; o++) {
+    char path[64];
+    snprintf(path, sizeof path, "/summary/%s", output_names[o]);
+    if (read_dbl(f, path, &col[o]) != nv)
+      fail("summary column length", 0, (double)nv);
+  }
+  expect_str(f, "/summary/slope", "unit", "1/um");
+  if (nv != (long)nconv)
+    fail("summary rows == converged", (double)nv, nconv);
+  hsize_t ngroups = 0;
+  hid_t g = H5Gopen2(f, "/steps", H5P_DEFAULT);
+  if (g >= 0) {
+    H5Gget_num_objs(g, &ngroups);
+    H5Gclose(g);
+  }
+  if ((double)ngroups != nconv)
+    fail("number of /steps groups", (double)ngroups, nconv);
+
+  double h = (to - from) / steps;
+  if (ok && nv != steps + 1)
+    fail("converged steps", (double)nv, steps + 1);
+  /* Every planned value before the failing one must be present, in
+   * order; halved intermediate steps may sit between them. */
+  int want = ok ? steps + 1 : kfail, found = 0;
+  for (long i = 0; i < nv && !fails; i++) {
+    double sl, ar, ze;
+    truth(val[i], &sl, &ar, &ze);
+    check_close("summary slope", col[0][i], sl);
+    check_close("summary area", col[1][i], ar);
+    check_close("summary zend", col[2][i], ze);
+    check_close("summary s_out", col[3][i], sl);
+    if (!ok && !(val[i] < cap))
+      fail("converged value below cap", val[i], cap);
+    if (found < want && fabs(val[i] - (from + found * h)) < 1e-12 * (1 + fabs(to)))
+      found++;
+    check_step(f, (int)i, val[i]);
+  }
+  if (found != want)
+    fail("planned values present", found, want);
+  free(val);
+  for (int o = 0; o < 4; o++)
+    free(col[o]);
+  H5Fclose(f);
+  if (fails)
+    return 1;
+  printf("h5check: %s OK (%ld steps)\n", file, nv);
+  return 0;
+}
+
+static int check_csv(const char *file, double from, double to, int steps,
+                     int nrows) {
+  FILE *fp = fopen(file, "r");
+  if (!fp) {
+    fprintf(stderr, "h5check: FAIL cannot open %s\n", file);
+    return 1;
+  }
+  char line[1024];
+  const char *head = "p [1/um^2],slope [1/um],area [um^2],zend,s_out [1/um]\n";
+  if (!fgets(line, sizeof line, fp) || strcmp(line, head) != 0) {
+    fprintf(stderr, "h5check: FAIL CSV header '%s'\n", line);
+    fails++;
+  }
+  int rows = 0;
+  double h = (to - from) / steps;
+  while (fgets(line, sizeof line, fp)) {
+    double p, v[4], sl, ar, ze;
+    if (sscanf(line, "%lf,%lf,%lf,%lf,%lf", &p, &v[0], &v[1], &v[2],
+               &v[3]) != 5) {
+      fprintf(stderr, "h5check: FAIL CSV row '%s'\n", line);
+      fails++;
+      break;
+    }
+    check_close("CSV p", p, from + rows * h);
+    truth(p, &sl, &ar, &ze);
+    check_close("CSV slope", v[0], sl);
+    check_close("CSV area", v[1], ar);
+    check_close("CSV zend", v[2], ze);
+    rows++;
+  }
+  fclose(fp);
+  if (rows != nrows)
+    fail("CSV rows", rows, nrows);
+  if (fails)
+    return 1;
+  printf("h5check: %s OK (%d rows)\n", file, rows);
+  return 0;
+}
+
+int main(int argc, char **argv) {
+  if (argc >= 7 && !strcmp(argv[1], "h5") && !strcmp(argv[3], "ok"))
+    return check_h5(argv[2], 1, atof(argv[4]), atof(argv[5]), atoi(argv[6]),
+                    0, -1);
+  if (argc >= 9 && !strcmp(argv[1], "h5") && !strcmp(argv[3], "fail"))
+    return check_h5(argv[2], 0, atof(argv[4]), atof(argv[5]), atoi(argv[6]),
+                    atof(argv[7]), atoi(argv[8]));
+  if (argc >= 6 && !strcmp(argv[1], "csv"))
+    return check_csv(argv[2], atof(argv[3]), atof(argv[4]), atoi(argv[5]),
+                     argc >= 7 ? atoi(argv[6]) : atoi(argv[5]) + 1);
+  fprintf(stderr, "usage: h5check h5 FILE ok FROM TO STEPS\n"
+                  "       h5check h5 FILE fail FROM TO STEPS CAP K\n"
+                  "       h5check csv FILE FROM TO STEPS [ROWS]\n");
+  return 2;
+}
