@@ -57,30 +57,36 @@ static void usage_err(const cli *c, const char *fmt, ...) {
 
 /* ---------------------------------------------------- name suggestions */
 
-/* Levenshtein distance, capped: names are short, a row of 64 suffices and
- * anything longer is never a "close" match anyway. */
+/* Edit distance counting a swap of neighbours as one edit ("cpa" is one
+ * typo away from "cap"); names are short, so longer words are never
+ * "close" and three rows of 64 suffice. */
 static int edit_distance(const char *a, const char *b) {
   size_t la = strlen(a), lb = strlen(b);
   if (la > 63 || lb > 63)
     return 99;
-  int row[64];
+  int r0[64], r1[64], r2[64]; /* rows i-2, i-1, i */
+  int *pp = r0, *p = r1, *cur = r2;
   for (size_t j = 0; j <= lb; j++)
-    row[j] = (int)j;
+    p[j] = (int)j;
   for (size_t i = 1; i <= la; i++) {
-    int diag = row[0];
-    row[0] = (int)i;
+    cur[0] = (int)i;
     for (size_t j = 1; j <= lb; j++) {
-      int up = row[j];
-      int best = diag + (a[i - 1] != b[j - 1]);
-      if (row[j] + 1 < best)
-        best = row[j] + 1;
-      if (row[j - 1] + 1 < best)
-        best = row[j - 1] + 1;
-      row[j] = best;
-      diag = up;
+      int best = p[j - 1] + (a[i - 1] != b[j - 1]);
+      if (p[j] + 1 < best)
+        best = p[j] + 1;
+      if (cur[j - 1] + 1 < best)
+        best = cur[j - 1] + 1;
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
+          pp[j - 2] + 1 < best)
+        best = pp[j - 2] + 1;
+      cur[j] = best;
     }
+    int *t = pp;
+    pp = p;
+    p = cur;
+    cur = t;
   }
-  return row[lb];
+  return p[lb];
 }
 
 /* The closest candidate within a third of the word's length (at least 1,
