@@ -152,6 +152,16 @@ typedef struct mrt_problem {
   int sweep_param;
   double sweep_from, sweep_to;
   int sweep_steps;
+
+  /* Preparation stage (NULL: none), AUTO-style exchange of free
+   * parameters: `prep` is the same model with some parameters freed as
+   * unknowns and some unknowns fixed.  Its sweep runs first; its final
+   * solution is this problem's initial guess, with unknowns and parameters
+   * carried over by name (a parameter solved for in the stage starts this
+   * problem's sweep at the solved value).  The tubule uses it to pull the
+   * tether out of the flat patch before it constricts the neck. */
+  const struct mrt_problem *prep;
+  const char *stage_name; /* "" for the main problem */
 } mrt_problem;
 
 /* ======================================================================
