@@ -1,0 +1,61 @@
+/*
+ * testutil.h -- shared helpers of the runtime test suite: the hand-written
+ * test problems (written exactly as memc would emit them), a finite
+ * difference Jacobian checker, and small assertion helpers that print every
+ * number they compare so a failing ctest log shows measured vs expected.
+ */
+#ifndef MEMRT_TESTUTIL_H
+#define MEMRT_TESTUTIL_H
+
+#include "memrt.h"
+
+#define TU_PI 3.14159265358979323846
+
+/* The test problems (one file each, tp_<name>.c). */
+extern const mrt_problem tp_mathieu;   /* bvp4c Mathieu, lambda unknown   */
+extern const mrt_problem tp_bratu;     /* y'' + lambda e^y = 0            */
+extern const mrt_problem tp_bratu_s;   /* Bratu, y'(0) = s, lambda unknown */
+extern const mrt_problem tp_layer;     /* eps y'' + y' = 0                */
+extern const mrt_problem tp_three;     /* three phases, one unknown length */
+extern const mrt_problem tp_tether;    /* seed Fig. S1 tether, area form  */
+extern const mrt_problem tp_nanrhs;    /* rhs NaN for p > 1               */
+extern const mrt_problem tp_buckle;    /* u'' + p sin u = 0 (pitchfork)   */
+
+/* Look a test problem up by name (the part after tp_); NULL if unknown. */
+const mrt_problem *tu_problem(const char *name);
+
+/* Check rhs_jac, bc_jac and bounds_jac of P against central differences
+ * at `npoints` random points near the problem's guess (at parameters par,
+ * NULL: defaults), and that bc_jac is zero outside the masks and the masks
+ * cover every entry the differences see.  `positive` (may be NULL) marks
+ * states that must stay positive when perturbed.  Prints a summary;
+ * returns the number of failed entries. */
+int tu_check_jac(const mrt_problem *P, const double *par, int npoints,
+                 unsigned seed, const unsigned char *positive);
+
+/* Structural checks of a problem description (dimensions, names, lines). */
+int tu_check_struct(const mrt_problem *P);
+
+/* Compare and print: returns 1 (a failure) when |got - want| > tol*|want|
+ * (relative) or > tol (absolute). */
+int tu_rel(const char *what, double got, double want, double tol);
+int tu_abs(const char *what, double got, double want, double tol);
+/* Print a failed boolean requirement; returns !cond. */
+int tu_req(int cond, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+/* Fill par with P's defaults. */
+void tu_defaults(const mrt_problem *P, double *par);
+/* Index of parameter `name`; -1 if absent. */
+int tu_param(const mrt_problem *P, const char *name);
+
+/* Solve once from P's guess with node counts `nodes` (NULL: P's mesh),
+ * printing status and statistics; sol is allocated in every case and must
+ * be freed by the caller.  Returns the mrt_solve status. */
+int tu_solve(const mrt_problem *P, const mrt_options *opt, const double *par,
+             const int *nodes, mrt_solution *sol, mrt_report *rep);
+
+/* Wall clock seconds (monotonic). */
+double tu_now(void);
+
+#endif
