@@ -238,9 +238,9 @@ static int opt_sweep(cli *c, const char *a) {
   char *end;
   errno = 0;
   long n = strtol(buf, &end, 10);
-  if (end == buf || *end || errno == ERANGE || n < 1 || n > 10000000) {
-    usage_err(c, "--sweep: N '%s' must be a whole number of intervals >= 1",
-              c2 + 1);
+  if (end == buf || *end || errno == ERANGE || n < 1 || n > 1000000) {
+    usage_err(c, "--sweep: N '%s' must be a whole number of intervals, "
+                 ">= 1 and <= 1000000", c2 + 1);
     return -1;
   }
   s.steps = (int)n;
@@ -260,7 +260,9 @@ static const char *take(cli *c, int argc, char **argv, int *k,
                         const char *opt, const char *inl, const char *form) {
   if (inl)
     return inl;
-  if (*k + 1 >= argc || !argv[*k + 1]) {
+  /* "--csv --quiet" is a forgotten argument, not a file named --quiet. */
+  if (*k + 1 >= argc || !argv[*k + 1] ||
+      (strncmp(argv[*k + 1], "--", 2) == 0 && argv[*k + 1][2])) {
     usage_err(c, "%s needs an argument: %s %s", opt, opt, form);
     return NULL;
   }
@@ -282,6 +284,11 @@ static int parse_args(cli *c, int argc, char **argv) {
       snprintf(name, sizeof name, "%.63s", a);
     }
     const char *v;
+    if (inl && (!strcmp(name, "--help") || !strcmp(name, "--quiet") ||
+                !strcmp(name, "--no-sweep") || !strcmp(name, "--no-h5"))) {
+      usage_err(c, "%s takes no value (got '%s')", name, a);
+      return -1;
+    }
     if (!strcmp(name, "--help") || !strcmp(name, "-h")) {
       c->help = 1;
       continue;
@@ -537,8 +544,16 @@ int mrt_main(const mrt_problem *P, int argc, char **argv) {
               P->abi_version, MRT_ABI_VERSION);
     return 2;
   }
-  if (P->n_param < 0 || (P->n_param > 0 && (!P->params || !P->param_default))) {
-    usage_err(&c, "problem '%s' has an inconsistent parameter table",
+  /* The help text and the parser walk these tables before the solver
+   * validates anything else, so they must at least exist. */
+  if (P->n_param < 0 || P->n_state < 0 || P->n_unknown < 0 ||
+      P->n_output < 0 ||
+      (P->n_param > 0 && (!P->params || !P->param_default)) ||
+      (P->n_state > 0 && !P->states) ||
+      (P->n_unknown > 0 && !P->unknowns) ||
+      (P->n_output > 0 && !P->outputs)) {
+    usage_err(&c, "problem '%s' is inconsistent: a name table is missing "
+                  "or a count is negative (a bug in the generated code)",
               nz(P->name));
     return 2;
   }

@@ -669,7 +669,10 @@ void mrt_print_table(const mrt_run *run, FILE *fp) {
   fprintf(fp, "  %7s  %6s\n", "nodes", "newton");
   for (int i = 0; i < run->n_steps; i++) {
     const mrt_step *s = &run->steps[i];
-    fprintf(fp, "%6d  %*.6g", i, wv, sp >= 0 ? s->value : NAN);
+    if (sp >= 0)
+      fprintf(fp, "%6d  %*.6g", i, wv, s->value);
+    else
+      fprintf(fp, "%6d  %*s", i, wv, "-");
     for (int o = 0; o < P->n_output; o++)
       fprintf(fp, "  %*.6g",
               maxi(13, (int)strlen(nz(P->outputs[o].n.name))),
