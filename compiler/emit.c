@@ -289,7 +289,11 @@ static void note_end(Em *E, int e) {
   put_comment_text(E->fp, E->m->phases[k].name);
 }
 static void note_g(Em *E, int i) {
-  fprintf(E->fp, "line %d", E->m->conds[i].loc.line);
+  int line = E->m->conds[i].loc.line;
+  if (line > 0)
+    fprintf(E->fp, "line %d", line);
+  else
+    fputs("implied", E->fp);
 }
 static void note_dgde(Em *E, int i) {
   int ne = 2 * E->m->n_phase * E->m->n_state;
@@ -611,7 +615,8 @@ static void put_problem(FILE *fp, const Model *m) {
   put_num(fp, m->sweep_from);
   fputs(",\n    .sweep_to = ", fp);
   put_num(fp, m->sweep_to);
-  fprintf(fp, ",\n    .sweep_steps = %d,\n};\n", m->sweep_steps);
+  fprintf(fp, ",\n    .sweep_steps = %d,\n", m->sweep_steps);
+  fputs("    .prep = NULL,\n    .stage_name = \"\",\n};\n", fp);
 }
 
 static char *capture(void (*fn)(void *ctx, FILE *fp), void *ctx) {

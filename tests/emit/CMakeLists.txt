@@ -1,0 +1,85 @@
+# Back-end tests (docs/compiler.md, "Tests"):
+#   emit.passes           unit tests of dag/simplify/diff/cse
+#   emit.jac.NAME         every Jacobian of a generated problem against
+#                         central finite differences (jaccheck.c), for the
+#                         hand-built model and every spec in specs/,
+#                         tests/specs/ and tests/emit/
+#   emit.golden.NAME      memc --emit-c output equals tests/emit/NAME.c.golden
+#   emit.generated.NAME   generated/NAME.c is what memc emits for specs/NAME.mem
+#   emit.driver           memc builds a runnable executable
+set(_rtinc ${PROJECT_SOURCE_DIR}/runtime/include)
+
+add_executable(emit_test_passes test_passes.c)
+target_compile_options(emit_test_passes PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(emit_test_passes PRIVATE memccore)
+add_test(NAME emit.passes COMMAND emit_test_passes)
+
+# A C file compiled with -DMEMC_NO_MAIN next to jaccheck.c, as a test.
+function(memc_jac_test name csrc)
+  add_executable(emit_jac_${name} jaccheck.c ${csrc})
+  target_compile_definitions(emit_jac_${name} PRIVATE MEMC_NO_MAIN)
+  target_compile_options(emit_jac_${name} PRIVATE ${MEMC_WARNINGS})
+  target_include_directories(emit_jac_${name} PRIVATE ${_rtinc})
+  target_link_libraries(emit_jac_${name} PRIVATE m)
+  add_test(NAME emit.jac.${name} COMMAND emit_jac_${name})
+endfunction()
+
+# The hand-built model needs no front end.
+add_executable(emit_handmodel handmodel.c)
+target_compile_options(emit_handmodel PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(emit_handmodel PRIVATE memccore)
+set(_hand ${CMAKE_CURRENT_BINARY_DIR}/handmodel.c)
+add_custom_command(OUTPUT ${_hand} COMMAND emit_handmodel ${_hand}
+                   DEPENDS emit_handmodel VERBATIM)
+memc_jac_test(handmodel ${_hand})
+# ... and its full program links against the runtime
+add_executable(emit_handprog ${_hand})
+target_compile_options(emit_handprog PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(emit_handprog PRIVATE memrt)
+
+# Everything below runs memc on .mem files: it needs the front end.
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/compiler/sema.c)
+  return()
+endif()
+
+set(_cmp ${CMAKE_CURRENT_SOURCE_DIR}/compare_emit.cmake)
+file(GLOB _specs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/specs/*.mem
+     ${PROJECT_SOURCE_DIR}/tests/specs/*.mem
+     ${CMAKE_CURRENT_SOURCE_DIR}/*.mem)
+foreach(_spec ${_specs})
+  get_filename_component(_name ${_spec} NAME_WE)
+  file(RELATIVE_PATH _rel ${PROJECT_SOURCE_DIR} ${_spec})
+  get_filename_component(_dir ${_rel} DIRECTORY)
+  string(REPLACE "/" "_" _tag "${_dir}")
+  set(_c ${CMAKE_CURRENT_BINARY_DIR}/${_tag}_${_name}.c)
+  # spec paths relative to the source root, as the committed files have
+  add_custom_command(OUTPUT ${_c}
+    COMMAND memc ${_rel} --emit-c ${_c}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    DEPENDS memc ${_spec} VERBATIM)
+  memc_jac_test(${_tag}_${_name} ${_c})
+  if(_dir STREQUAL "specs")
+    add_test(NAME emit.generated.${_name}
+      COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
+              -DEXPECT=generated/${_name}.c
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/regen_${_name}.c -P ${_cmp}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  endif()
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_name}.c.golden AND
+     _dir STREQUAL "tests/emit")
+    add_test(NAME emit.golden.${_name}
+      COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
+              -DEXPECT=tests/emit/${_name}.c.golden
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/golden_${_name}.c -P ${_cmp}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  endif()
+endforeach()
+
+# The driver end to end: memc -o builds an executable that runs.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/small.mem)
+  add_test(NAME emit.driver
+    COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc>
+            -DSPEC=${CMAKE_CURRENT_SOURCE_DIR}/small.mem
+            -DDIR=${CMAKE_CURRENT_BINARY_DIR}/driver
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/driver.cmake)
+endif()

@@ -1,0 +1,250 @@
+/*
+ * jaccheck.c -- checks every Jacobian a generated problem provides against
+ * central finite differences of the functions it differentiates.
+ *
+ * Linked with one memc-generated C file built with -DMEMC_NO_MAIN; it only
+ * knows the fixed symbol memc_problem, so the same harness serves every
+ * spec.  Points are the problem's own guess (at random t in each phase)
+ * perturbed by up to 10 %: that keeps them inside the domain where the
+ * model is meant to be evaluated (a random point can hit r = 0 or a
+ * negative square root).  Points where a function is not finite are
+ * skipped; at least half must be usable.
+ *
+ * Check, for every entry J of dfdy, dfdu, dfdt, dgde, dgdu, dstart, dlen:
+ *   |J - FD| <= TOL * max(1, |J|, |f|),   TOL = 1e-6,
+ *   FD = (f(x+h) - f(x-h)) / 2h,          h = 1e-5 * max(1, |x|),
+ * so truncation (h^2 f''' ~ 1e-10) and rounding (eps |f| / h ~ 1e-11 |f|)
+ * stay far below TOL while a wrong derivative term almost never does.
+ * Entries outside the bc masks must be exactly 0, and every output entry
+ * must be written (arrays are pre-filled with NaN).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "memrt.h"
+
+extern const mrt_problem memc_problem;
+
+#define TOL 1e-6
+#define POINTS 20
+
+typedef struct Check {
+  const char *what;
+  int n_fail, n_ok;
+  double worst; /* max error / scale */
+} Check;
+
+static unsigned long long rng = 88172645463325252ull;
+static double urand(void) { /* xorshift64, deterministic across runs */
+  rng ^= rng << 13;
+  rng ^= rng >> 7;
+  rng ^= rng << 17;
+  return (double)(rng >> 11) / 9007199254740992.0;
+}
+static double perturb(double x) {
+  return x * (1.0 + 0.2 * (urand() - 0.5)) + 0.05 * (urand() - 0.5);
+}
+
+static int all_finite(const double *v, int n) {
+  for (int i = 0; i < n; i++)
+    if (!isfinite(v[i]))
+      return 0;
+  return 1;
+}
+
+static void compare(Check *c, double J, double fd, double fscale, int idx) {
+  double scale = fmax(1.0, fmax(fabs(J), fscale));
+  double err = fabs(J - fd) / scale;
+  if (!(err <= TOL)) { /* also catches NaN */
+    if (c->n_fail < 5)
+      fprintf(stderr, "  %s[%d]: analytic %.12g, finite difference %.12g\n",
+              c->what, idx, J, fd);
+    c->n_fail++;
+  } else {
+    c->n_ok++;
+  }
+  if (err > c->worst || isnan(err))
+    c->worst = isnan(err) ? INFINITY : err;
+}
+
+static double hstep(double x) { return 1e-5 * fmax(1.0, fabs(x)); }
+static double *dalloc(int n) {
+  double *v = malloc((size_t)(n > 0 ? n : 1) * sizeof *v);
+  if (!v) {
+    fprintf(stderr, "out of memory\n");
+    exit(2);
+  }
+  return v;
+}
+static void nanfill(double *v, int n) {
+  for (int i = 0; i < n; i++)
+    v[i] = NAN;
+}
+static double maxabs(const double *v, int n) {
+  double m = 0;
+  for (int i = 0; i < n; i++)
+    m = fmax(m, fabs(v[i]));
+  return m;
+}
+
+int main(void) {
+  const mrt_problem *P = &memc_problem;
+  int n = P->n_state, nu = P->n_unknown, m = P->n_phase, nb = P->n_bc;
+  int ne = 2 * m * n;
+  if (P->abi_version != MRT_ABI_VERSION || nb != m * n + nu) {
+    fprintf(stderr, "%s: bad problem header\n", P->name);
+    return 1;
+  }
+  Check cy = {"dfdy", 0, 0, 0}, cu = {"dfdu", 0, 0, 0}, ct = {"dfdt", 0, 0, 0};
+  Check ce = {"dgde", 0, 0, 0}, cgu = {"dgdu", 0, 0, 0};
+  Check cs = {"dstart", 0, 0, 0}, cl = {"dlen", 0, 0, 0};
+  Check cmask = {"mask", 0, 0, 0};
+  double *par = dalloc(P->n_param), *unk = dalloc(nu), *unk0 = dalloc(nu);
+  double *y = dalloc(n), *f = dalloc(n), *fp = dalloc(n), *fm = dalloc(n);
+  double *dfdy = dalloc(n * n), *dfdu = dalloc(n * nu), *dfdt = dalloc(n);
+  double *ends = dalloc(ne), *g = dalloc(nb), *gp = dalloc(nb),
+         *gm = dalloc(nb);
+  double *dgde = dalloc(nb * ne), *dgdu = dalloc(nb * nu);
+  double *st = dalloc(m), *ln = dalloc(m), *stp = dalloc(m), *lnp = dalloc(m),
+         *stm = dalloc(m), *lnm = dalloc(m);
+  double *dst = dalloc(m * nu), *dln = dalloc(m * nu);
+  for (int i = 0; i < P->n_param; i++)
+    par[i] = P->param_default[i];
+  P->unknown_guess(par, unk0);
+  int used = 0, tried = 0;
+  for (int pt = 0; pt < POINTS; pt++) {
+    for (int u = 0; u < nu; u++)
+      unk[u] = perturb(unk0[u]);
+    P->bounds(par, unk, st, ln);
+    /* ODE rows, at a random t in every phase */
+    for (int k = 0; k < m; k++) {
+      tried++;
+      double t = st[k] + ln[k] * (0.05 + 0.9 * urand());
+      P->guess(k, t, par, unk, y);
+      for (int j = 0; j < n; j++)
+        y[j] = perturb(y[j]);
+      P->rhs(k, t, y, par, unk, f);
+      nanfill(dfdy, n * n);
+      nanfill(dfdu, n * nu);
+      nanfill(dfdt, n);
+      P->rhs_jac(k, t, y, par, unk, dfdy, dfdu, dfdt);
+      if (!all_finite(f, n) || !all_finite(dfdy, n * n) ||
+          !all_finite(dfdu, n * nu) || !all_finite(dfdt, n))
+        continue;
+      used++;
+      double fs = maxabs(f, n);
+      for (int j = 0; j < n; j++) {
+        double x = y[j], h = hstep(x);
+        y[j] = x + h;
+        P->rhs(k, t, y, par, unk, fp);
+        y[j] = x - h;
+        P->rhs(k, t, y, par, unk, fm);
+        y[j] = x;
+        for (int i = 0; i < n; i++)
+          compare(&cy, dfdy[i * n + j], (fp[i] - fm[i]) / (2 * h), fs,
+                  i * n + j);
+      }
+      for (int u = 0; u < nu; u++) {
+        double x = unk[u], h = hstep(x);
+        unk[u] = x + h;
+        P->rhs(k, t, y, par, unk, fp);
+        unk[u] = x - h;
+        P->rhs(k, t, y, par, unk, fm);
+        unk[u] = x;
+        for (int i = 0; i < n; i++)
+          compare(&cu, dfdu[i * nu + u], (fp[i] - fm[i]) / (2 * h), fs,
+                  i * nu + u);
+      }
+      double h = hstep(t);
+      P->rhs(k, t + h, y, par, unk, fp);
+      P->rhs(k, t - h, y, par, unk, fm);
+      for (int i = 0; i < n; i++)
+        compare(&ct, dfdt[i], (fp[i] - fm[i]) / (2 * h), fs, i);
+    }
+    /* boundary rows, at perturbed guess values at the phase ends */
+    tried++;
+    for (int k = 0; k < m; k++)
+      for (int e = 0; e < 2; e++) {
+        P->guess(k, st[k] + e * ln[k], par, unk, y);
+        for (int j = 0; j < n; j++)
+          ends[(2 * k + e) * n + j] = perturb(y[j]);
+      }
+    P->bc(ends, par, unk, g);
+    nanfill(dgde, nb * ne);
+    nanfill(dgdu, nb * nu);
+    P->bc_jac(ends, par, unk, dgde, dgdu);
+    if (all_finite(g, nb) && all_finite(dgde, nb * ne) &&
+        all_finite(dgdu, nb * nu)) {
+      used++;
+      double gs = maxabs(g, nb);
+      for (int e = 0; e < ne; e++) {
+        double x = ends[e], h = hstep(x);
+        ends[e] = x + h;
+        P->bc(ends, par, unk, gp);
+        ends[e] = x - h;
+        P->bc(ends, par, unk, gm);
+        ends[e] = x;
+        for (int i = 0; i < nb; i++) {
+          compare(&ce, dgde[i * ne + e], (gp[i] - gm[i]) / (2 * h), gs,
+                  i * ne + e);
+          if (!P->bc_mask_ends[i * ne + e])
+            compare(&cmask, dgde[i * ne + e], 0.0, 0.0, i * ne + e);
+        }
+      }
+      for (int u = 0; u < nu; u++) {
+        double x = unk[u], h = hstep(x);
+        unk[u] = x + h;
+        P->bc(ends, par, unk, gp);
+        unk[u] = x - h;
+        P->bc(ends, par, unk, gm);
+        unk[u] = x;
+        for (int i = 0; i < nb; i++) {
+          compare(&cgu, dgdu[i * nu + u], (gp[i] - gm[i]) / (2 * h), gs,
+                  i * nu + u);
+          if (!P->bc_mask_unk[i * nu + u])
+            compare(&cmask, dgdu[i * nu + u], 0.0, 0.0, nb * ne + i * nu + u);
+        }
+      }
+    }
+    /* phase bounds */
+    nanfill(dst, m * nu);
+    nanfill(dln, m * nu);
+    P->bounds_jac(par, unk, dst, dln);
+    double bs = fmax(maxabs(st, m), maxabs(ln, m));
+    for (int u = 0; u < nu; u++) {
+      double x = unk[u], h = hstep(x);
+      unk[u] = x + h;
+      P->bounds(par, unk, stp, lnp);
+      unk[u] = x - h;
+      P->bounds(par, unk, stm, lnm);
+      unk[u] = x;
+      for (int k = 0; k < m; k++) {
+        compare(&cs, dst[k * nu + u], (stp[k] - stm[k]) / (2 * h), bs,
+                k * nu + u);
+        compare(&cl, dln[k * nu + u], (lnp[k] - lnm[k]) / (2 * h), bs,
+                k * nu + u);
+      }
+    }
+  }
+  Check *all[] = {&cy, &cu, &ct, &ce, &cgu, &cs, &cl, &cmask};
+  int fails = 0;
+  printf("%s: %d of %d points usable; max scaled error (tol %g):\n", P->name,
+         used, tried, TOL);
+  for (size_t i = 0; i < sizeof all / sizeof *all; i++) {
+    printf("  %-6s %6d entries checked, %d failed, max %.3g\n", all[i]->what,
+           all[i]->n_ok + all[i]->n_fail, all[i]->n_fail, all[i]->worst);
+    fails += all[i]->n_fail;
+  }
+  if (2 * used < tried) {
+    printf("FAIL: too few usable points\n");
+    fails++;
+  }
+  free(par), free(unk), free(unk0), free(y), free(f), free(fp), free(fm);
+  free(dfdy), free(dfdu), free(dfdt), free(ends), free(g), free(gp), free(gm);
+  free(dgde), free(dgdu), free(st), free(ln), free(stp), free(lnp);
+  free(stm), free(lnm), free(dst), free(dln);
+  printf("%s\n", fails ? "FAIL" : "PASS");
+  return fails ? 1 : 0;
+}

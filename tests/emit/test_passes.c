@@ -1,0 +1,270 @@
+/*
+ * test_passes.c -- unit tests of the back-end passes on hand-built
+ * expressions: hash-consing, the IEEE-safety of every simplifier rule
+ * (rules that must NOT fire are tested as carefully as those that must),
+ * derivatives against hand-derived formulas evaluated at many points, and
+ * CSE temp selection.  Each failure prints the expression and the values.
+ */
+#include "memc.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int fails, checks;
+
+#define CHECK(cond, ...)                                                     \
+  do {                                                                       \
+    checks++;                                                                \
+    if (!(cond)) {                                                           \
+      fails++;                                                               \
+      fprintf(stderr, "%s:%d: FAIL: ", __FILE__, __LINE__);                  \
+      fprintf(stderr, __VA_ARGS__);                                          \
+      fputc('\n', stderr);                                                   \
+    }                                                                        \
+  } while (0)
+
+static Expr *N(double v) { return dag_num(v); }
+static Expr *X(void) { return dag_var(V_STATE, 0); }
+static Expr *Y(void) { return dag_var(V_STATE, 1); }
+static Expr *add(Expr *a, Expr *b) { return dag_binary(E_ADD, a, b); }
+static Expr *sub(Expr *a, Expr *b) { return dag_binary(E_SUB, a, b); }
+static Expr *mul(Expr *a, Expr *b) { return dag_binary(E_MUL, a, b); }
+static Expr *dv(Expr *a, Expr *b) { return dag_binary(E_DIV, a, b); }
+static Expr *pw(Expr *a, Expr *b) { return dag_binary(E_POW, a, b); }
+static Expr *fn(Func f, Expr *a) { return dag_call(f, a, NULL); }
+
+/* Reference interpreter: the semantics emit.c's C must have. */
+static double eval(const Expr *e, const double *y) {
+  double a = e->a ? eval(e->a, y) : 0, b = e->b ? eval(e->b, y) : 0;
+  switch (e->kind) {
+  case E_NUM: return e->num;
+  case E_VAR: return y[e->index];
+  case E_ADD: return a + b;
+  case E_SUB: return a - b;
+  case E_MUL: return a * b;
+  case E_DIV: return a / b;
+  case E_POW: return pow(a, b);
+  case E_NEG: return -a;
+  case E_COND: return a > 0 ? b : eval(e->c, y);
+  case E_CALL:
+    switch (e->fn) {
+    case F_SIN: return sin(a);
+    case F_COS: return cos(a);
+    case F_TAN: return tan(a);
+    case F_EXP: return exp(a);
+    case F_LOG: return log(a);
+    case F_SQRT: return sqrt(a);
+    case F_ABS: return fabs(a);
+    case F_SINH: return sinh(a);
+    case F_COSH: return cosh(a);
+    case F_TANH: return tanh(a);
+    case F_ASIN: return asin(a);
+    case F_ACOS: return acos(a);
+    case F_ATAN: return atan(a);
+    case F_ATAN2: return atan2(a, b);
+    case F_SIGN: return a > 0 ? 1.0 : a < 0 ? -1.0 : a;
+    case F__COUNT: break;
+    }
+  }
+  abort();
+}
+
+/* same double, NaN == NaN, and the sign of zero matters */
+static bool same(double a, double b) {
+  if (isnan(a) || isnan(b))
+    return isnan(a) && isnan(b);
+  return a == b && signbit(a) == signbit(b);
+}
+
+static const double specials[] = {0.0,  -0.0, 1.0, -1.0, 2.5,     -3.75,
+                                  1e300, -1e-300, INFINITY, -INFINITY, NAN};
+#define NSPEC (int)(sizeof specials / sizeof *specials)
+
+static void print_e(const char *label, Expr *e) {
+  fprintf(stderr, "  %s: ", label);
+  dag_print(stderr, e);
+  fputc('\n', stderr);
+}
+
+/* simp(e) must equal e bit for bit at every pair of special values */
+static void check_exact(Expr *e) {
+  Expr *s = simp_expr(e);
+  for (int i = 0; i < NSPEC; i++)
+    for (int j = 0; j < NSPEC; j++) {
+      double y[2] = {specials[i], specials[j]};
+      double a = eval(e, y), b = eval(s, y);
+      checks++;
+      if (!same(a, b)) {
+        fails++;
+        fprintf(stderr, "FAIL: simplification changes the value at "
+                        "x=%g y=%g: %g vs %g\n", y[0], y[1], a, b);
+        print_e("before", e);
+        print_e("after", s);
+        return;
+      }
+    }
+}
+
+static void test_dag(void) {
+  Expr *a = add(mul(X(), N(2.0)), Y());
+  Expr *b = add(mul(X(), N(2.0)), Y());
+  CHECK(a == b, "equal structure must be the same node");
+  CHECK(N(0.0) != N(-0.0), "+0 and -0 must stay distinct nodes");
+  CHECK(N(NAN) == N(NAN), "NaN numbers hash by bits and are shared");
+  CHECK(dag_var(V_STATE, 0) != dag_var(V_PARAM, 0), "var kinds differ");
+  CHECK(a->id > a->a->id && a->id > a->b->id, "children are older");
+  CHECK(dag_depends(a, V_STATE, 0) && dag_depends(a, V_STATE, 1) &&
+            !dag_depends(a, V_STATE, 2) && !dag_depends(a, V_PARAM, 0),
+        "dag_depends");
+}
+
+static Expr *swap_xy(void *ctx, VarKind vk, int index) {
+  (void)ctx;
+  if (vk == V_STATE && index <= 1)
+    return dag_var(V_STATE, 1 - index);
+  return NULL;
+}
+
+static void test_subst(void) {
+  Expr *e = sub(fn(F_SIN, X()), mul(Y(), X()));
+  Expr *r = dag_subst(e, swap_xy, NULL);
+  CHECK(r == sub(fn(F_SIN, Y()), mul(X(), Y())), "dag_subst swaps x and y");
+  CHECK(dag_subst(N(3.0), swap_xy, NULL) == N(3.0), "subst of a constant");
+}
+
+static void test_simp(void) {
+  Expr *x = X(), *y = Y();
+  /* rules that must fire */
+  CHECK(simp_expr(mul(x, N(1.0))) == x, "x*1 -> x");
+  CHECK(simp_expr(mul(N(1.0), x)) == x, "1*x -> x");
+  CHECK(simp_expr(dv(x, N(1.0))) == x, "x/1 -> x");
+  CHECK(simp_expr(sub(x, N(0.0))) == x, "x-0 -> x");
+  CHECK(simp_expr(add(x, N(-0.0))) == x, "x+(-0) -> x");
+  CHECK(simp_expr(dag_neg(dag_neg(x))) == x, "--x -> x");
+  CHECK(simp_expr(pw(x, N(1.0))) == x, "x^1 -> x");
+  CHECK(simp_expr(pw(x, N(0.0))) == N(1.0), "x^0 -> 1");
+  CHECK(simp_expr(mul(x, N(-1.0))) == dag_neg(x), "x*-1 -> -x");
+  CHECK(simp_expr(add(x, dag_neg(y))) == sub(x, y), "x+-y -> x-y");
+  CHECK(simp_expr(sub(x, dag_neg(y))) == add(x, y), "x--y -> x+y");
+  CHECK(simp_expr(add(mul(N(2.0), N(3.0)), N(0.5))) == N(6.5), "folding");
+  CHECK(simp_expr(fn(F_SQRT, N(4.0))) == N(2.0), "folding calls");
+  CHECK(simp_expr(dv(N(1.0), N(0.0))) == N(INFINITY), "1/0 folds to inf");
+  CHECK(simp_expr(dag_neg(N(0.0))) == N(-0.0), "-(0) folds to -0");
+  CHECK(simp_expr(dag_cond(N(NAN), x, y)) == y, "NaN > 0 is false");
+  CHECK(simp_expr(dag_cond(y, x, x)) == x, "c ? x : x -> x");
+  CHECK(simp_expr(mul(mul(x, N(1.0)), N(1.0))) == x, "nested rules");
+  /* rules that must NOT fire: each would change some double */
+  CHECK(simp_expr(mul(x, N(0.0))) == mul(x, N(0.0)), "x*0 stays");
+  CHECK(simp_expr(mul(N(0.0), x)) == mul(N(0.0), x), "0*x stays");
+  CHECK(simp_expr(add(x, N(0.0))) == add(x, N(0.0)), "x+0 stays (x=-0)");
+  CHECK(simp_expr(add(N(0.0), x)) == add(N(0.0), x), "0+x stays (x=-0)");
+  CHECK(simp_expr(sub(x, x)) == sub(x, x), "x-x stays (inf, NaN)");
+  CHECK(simp_expr(dv(x, x)) == dv(x, x), "x/x stays");
+  CHECK(simp_expr(sub(N(0.0), x)) == sub(N(0.0), x), "0-x stays (x=0)");
+  CHECK(simp_expr(sub(x, N(-0.0))) == sub(x, N(-0.0)), "x-(-0) stays");
+  CHECK(simp_expr(add(add(x, N(1.0)), N(2.0))) == add(add(x, N(1.0)), N(2.0)),
+        "no reassociation");
+  /* and every one of them, fired or not, is exact at the special values */
+  Expr *cases[] = {
+      mul(x, N(1.0)),  mul(N(1.0), x),   dv(x, N(1.0)),   sub(x, N(0.0)),
+      add(x, N(-0.0)), add(N(-0.0), x),  dag_neg(dag_neg(x)),
+      pw(x, N(1.0)),   pw(x, N(0.0)),    pw(x, N(-0.0)),  mul(x, N(-1.0)),
+      dv(x, N(-1.0)),  add(x, dag_neg(y)), add(dag_neg(x), y),
+      sub(x, dag_neg(y)), sub(N(-0.0), x), mul(x, N(0.0)), add(x, N(0.0)),
+      sub(x, x),       dag_cond(x, y, y), dag_cond(N(-0.0), x, y),
+      fn(F_ABS, N(-0.0)), mul(add(x, N(-0.0)), sub(y, N(0.0))),
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof *cases; i++)
+    check_exact(cases[i]);
+}
+
+/* d e / d x against a hand-derived formula, at several points */
+static void check_diff(Expr *e, Expr *want, const char *what) {
+  Expr *d = simp_expr(diff_expr(e, V_STATE, 0));
+  static const double pts[][2] = {{0.3, 0.7},  {-0.45, 1.3}, {0.9, -0.2},
+                                  {0.05, 2.0}, {-0.8, -0.6}};
+  for (size_t i = 0; i < sizeof pts / sizeof *pts; i++) {
+    double a = eval(d, pts[i]), b = eval(want, pts[i]);
+    checks++;
+    bool ok = fabs(a - b) <= 1e-14 * fmax(1.0, fabs(b)) ||
+              (isnan(a) && isnan(b)); /* outside the domain: both NaN */
+    if (!ok) {
+      fails++;
+      fprintf(stderr, "FAIL: d/dx %s at (%g, %g): %.17g, want %.17g\n", what,
+              pts[i][0], pts[i][1], a, b);
+      print_e("derivative", d);
+      return;
+    }
+  }
+}
+
+static void test_diff(void) {
+  Expr *x = X(), *y = Y();
+  Expr *one = N(1.0);
+  Expr *s1mx2 = fn(F_SQRT, sub(one, mul(x, x)));
+  check_diff(fn(F_SIN, x), fn(F_COS, x), "sin");
+  check_diff(fn(F_COS, x), dag_neg(fn(F_SIN, x)), "cos");
+  check_diff(fn(F_TAN, x), add(one, mul(fn(F_TAN, x), fn(F_TAN, x))), "tan");
+  check_diff(fn(F_EXP, mul(N(2.0), x)), mul(N(2.0), fn(F_EXP, mul(N(2.0), x))),
+             "exp(2x)");
+  check_diff(fn(F_LOG, add(x, N(2.0))), dv(one, add(x, N(2.0))), "log");
+  check_diff(fn(F_SQRT, add(x, N(2.0))),
+             dv(N(0.5), fn(F_SQRT, add(x, N(2.0)))), "sqrt");
+  check_diff(fn(F_ABS, x), fn(F_SIGN, x), "abs");
+  check_diff(fn(F_SINH, x), fn(F_COSH, x), "sinh");
+  check_diff(fn(F_COSH, x), fn(F_SINH, x), "cosh");
+  check_diff(fn(F_TANH, x),
+             dv(one, mul(fn(F_COSH, x), fn(F_COSH, x))), "tanh");
+  check_diff(fn(F_ASIN, x), dv(one, s1mx2), "asin");
+  check_diff(fn(F_ACOS, x), dag_neg(dv(one, s1mx2)), "acos");
+  check_diff(fn(F_ATAN, x), dv(one, add(one, mul(x, x))), "atan");
+  check_diff(dag_call(F_ATAN2, x, y), dv(y, add(mul(x, x), mul(y, y))),
+             "atan2(x, y) in x");
+  check_diff(dag_call(F_ATAN2, y, x),
+             dv(dag_neg(y), add(mul(x, x), mul(y, y))), "atan2(y, x) in x");
+  check_diff(pw(x, N(3.0)), mul(N(3.0), mul(x, x)), "x^3");
+  check_diff(pw(y, x), mul(pw(y, x), fn(F_LOG, y)), "y^x");
+  check_diff(pw(x, x), mul(pw(x, x), add(fn(F_LOG, x), one)), "x^x");
+  check_diff(dv(y, x), dag_neg(dv(y, mul(x, x))), "y/x");
+  check_diff(mul(fn(F_SIN, x), fn(F_SIN, x)),
+             mul(N(2.0), mul(fn(F_SIN, x), fn(F_COS, x))), "sin^2 product");
+  check_diff(dag_cond(x, mul(x, x), dag_neg(x)),
+             dag_cond(x, mul(N(2.0), x), N(-1.0)), "cond");
+  /* structural zeros: no 0*stuff for the simplifier to choke on */
+  CHECK(diff_expr(mul(fn(F_EXP, y), y), V_STATE, 0) == N(0.0),
+        "independent expression -> literal 0");
+  CHECK(simp_expr(diff_expr(mul(x, fn(F_EXP, y)), V_STATE, 0)) ==
+            fn(F_EXP, y),
+        "d(x*g(y))/dx is g(y), no 0*x term");
+  CHECK(diff_expr(fn(F_SIGN, x), V_STATE, 0) == N(0.0), "sign' = 0");
+  CHECK(simp_expr(diff_expr(x, V_STATE, 0)) == N(1.0), "dx/dx = 1");
+}
+
+static void test_cse(void) {
+  Expr *x = X(), *y = Y();
+  Expr *s = fn(F_SIN, mul(x, y)); /* shared by both roots */
+  Expr *roots[2] = {add(s, x), mul(s, fn(F_COS, x))};
+  CseProg *p = cse_build(roots, 2);
+  CHECK(p->n_temp == 1 && p->temps[0] == s, "one temp: the shared sin");
+  CHECK(p->slot[s->id] == 0 && p->slot[s->a->id] == -1,
+        "x*y is used once (inside the temp) and stays inline");
+  Expr *roots2[2] = {s, s};
+  CseProg *q = cse_build(roots2, 2);
+  CHECK(q->n_temp == 1, "a node that is two roots is a temp");
+  Expr *e1 = mul(x, y), *e2 = add(e1, fn(F_EXP, e1)), *e3 = mul(e2, e2);
+  CseProg *r = cse_build(&e3, 1);
+  CHECK(r->n_temp == 2 && r->temps[0] == e1 && r->temps[1] == e2,
+        "temps in id order, so every temp is defined before use");
+}
+
+int main(void) {
+  test_dag();
+  test_subst();
+  test_simp();
+  test_diff();
+  test_cse();
+  printf("%d checks, %d failed\n", checks, fails);
+  arena_free_all();
+  return fails ? 1 : 0;
+}
