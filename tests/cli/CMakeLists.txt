@@ -11,6 +11,11 @@ target_compile_definitions(cli_lin_badabi PRIVATE LIN_ABI=999)
 target_link_libraries(cli_lin_badabi PRIVATE memrt)
 target_compile_options(cli_lin_badabi PRIVATE ${MEMC_WARNINGS})
 
+add_executable(cli_lin_clash linprob.c)
+target_compile_definitions(cli_lin_clash PRIVATE [[LIN_S_OUT="value"]])
+target_link_libraries(cli_lin_clash PRIVATE memrt)
+target_compile_options(cli_lin_clash PRIVATE ${MEMC_WARNINGS})
+
 add_executable(cli_h5check h5check.c)
 target_compile_definitions(cli_h5check PRIVATE _POSIX_C_SOURCE=200809L)
 target_include_directories(cli_h5check PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
@@ -42,3 +47,11 @@ add_test(NAME cli_abi_mismatch
           ${CMAKE_CURRENT_BINARY_DIR}/work/abi_mismatch 2
           "stderr~generated for runtime ABI version 999 && nofile=lin.h5"
           "" "")
+
+# An output named "value" would collide with /summary/value: the writer
+# refuses before creating anything; the run exits 1 and leaves no file.
+add_test(NAME cli_output_name_clash
+  COMMAND sh ${run} $<TARGET_FILE:cli_lin_clash> $<TARGET_FILE:cli_h5check>
+          ${CMAKE_CURRENT_BINARY_DIR}/work/output_name_clash 1
+          "stderr~output name 'value' clashes with && nofile=lin.h5"
+          "-q --no-sweep" "")

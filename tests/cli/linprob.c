@@ -16,9 +16,14 @@
 
 #include <math.h>
 
-/* Built a second time with -DLIN_ABI=999 to test the ABI check. */
+/* Built again with -DLIN_ABI=999 to test the ABI check, and with
+ * -DLIN_S_OUT='"value"' to test the writer's refusal of an output name
+ * that clashes with /summary/value. */
 #ifndef LIN_ABI
 #define LIN_ABI MRT_ABI_VERSION
+#endif
+#ifndef LIN_S_OUT
+#define LIN_S_OUT "s_out"
 #endif
 
 static void bounds(const double *par, const double *unk, double *start,
@@ -135,7 +140,7 @@ static const mrt_output_info outputs[] = {
     {{"slope", "1/um", "z at t = 0", 0}, -1, -1},
     {{"area", "um^2", "integral of y", 0}, -1, -1},
     {{"zend", "", "z at t = 1", 0}, -1, -1},
-    {{"s_out", "1/um", "the unknown s", 0}, -1, -1},
+    {{LIN_S_OUT, "1/um", "the unknown s", 0}, -1, -1},
 };
 static const mrt_phase_info phases[] = {{"main", 0, 11, 0.0}};
 static const double param_default[] = {1.0, 100.0};
