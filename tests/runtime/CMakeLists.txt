@@ -1,7 +1,7 @@
 # Runtime numerical test suite: hand-written problems (tp_*.c, written as
 # memc would emit them) and one executable per test.  Every test asserts
 # numbers against an independent truth and prints what it measured.
-set(TU_PROBLEMS mathieu bratu bratu_s layer three tether nanrhs buckle)
+set(TU_PROBLEMS mathieu bratu bratu_s bratu_up layer three tether nanrhs buckle)
 
 add_library(memrt_testprobs STATIC
   testutil.c tp_mathieu.c tp_bratu.c tp_layer.c tp_three.c tp_tether.c
@@ -26,16 +26,27 @@ set_tests_properties(runtime.jac.selftest PROPERTIES LABELS "runtime")
 add_test(NAME runtime.jac.tether_z100 COMMAND rt_test_jac tether z=100 g=20)
 set_tests_properties(runtime.jac.tether_z100 PROPERTIES LABELS "runtime")
 
-# Tests that run the solver: name -> source test_<name>.c; extra labels.
-function(rt_test name)
+# Tests that run the solver: executable rt_test_<name> from test_<name>.c;
+# rt_case adds one ctest of it with arguments.
+function(rt_exe name)
   add_executable(rt_test_${name} test_${name}.c testsolve.c)
   target_compile_options(rt_test_${name} PRIVATE ${MEMC_WARNINGS})
-  target_link_libraries(rt_test_${name} PRIVATE memrt_testprobs memrt)
-  add_test(NAME runtime.${name} COMMAND rt_test_${name} ${ARGN})
-  set_tests_properties(runtime.${name} PROPERTIES LABELS "runtime")
+  target_link_libraries(rt_test_${name} PRIVATE memrt_testprobs memrt GSL::gsl)
 endfunction()
-foreach(t mathieu order layer three tether sweep_nan fold)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
-    rt_test(${t})
-  endif()
+function(rt_case test exe labels)
+  add_test(NAME runtime.${test} COMMAND rt_test_${exe} ${ARGN})
+  set_tests_properties(runtime.${test} PROPERTIES LABELS "${labels}"
+                       TIMEOUT 300)
+endfunction()
+
+foreach(t mathieu order layer three sweep_nan)
+  rt_exe(${t})
+  rt_case(${t} ${t} runtime)
 endforeach()
+rt_exe(fold)
+foreach(mode up down upper s buckle)
+  rt_case(fold.${mode} fold runtime ${mode})
+endforeach()
+rt_exe(tether)
+rt_case(tether tether "runtime;nosan" full)
+rt_case(tether_quick tether runtime quick)

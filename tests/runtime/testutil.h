@@ -14,6 +14,7 @@
 /* The test problems (one file each, tp_<name>.c). */
 extern const mrt_problem tp_mathieu;   /* bvp4c Mathieu, lambda unknown   */
 extern const mrt_problem tp_bratu;     /* y'' + lambda e^y = 0            */
+extern const mrt_problem tp_bratu_up;  /* tp_bratu from the upper branch */
 extern const mrt_problem tp_bratu_s;   /* Bratu, y'(0) = s, lambda unknown */
 extern const mrt_problem tp_layer;     /* eps y'' + y' = 0                */
 extern const mrt_problem tp_three;     /* three phases, one unknown length */

@@ -5,7 +5,9 @@
  *               at lambda_c = 3.513830719 and must stop there);
  *   tp_bratu_s  y'(0) = s a parameter and lambda an unknown, so a sweep in
  *               s passes smoothly through the lambda fold onto the upper
- *               branch (the augmented Jacobian stays regular there).
+ *               branch (the augmented Jacobian stays regular there);
+ *   tp_bratu_up tp_bratu started from a guess near the upper branch at
+ *               lambda = 2 (peak 3), to sweep towards the fold from above.
  * Closed form: y = -2 ln(cosh((x - 1/2) th/2) / cosh(th/4)) with
  * th = sqrt(2 lambda) cosh(th/4), so y'(0) = th tanh(th/4).
  */
@@ -113,6 +115,13 @@ static void guess(int phase, double t, const double *par, const double *unk,
   y[1] = 0.0;
 }
 
+static void guess_up(int phase, double t, const double *par,
+                     const double *unk, double *y) {
+  (void)phase, (void)par, (void)unk;
+  y[0] = 12 * t * (1 - t);
+  y[1] = 12 * (1 - 2 * t);
+}
+
 /* the parabola with the prescribed slope s at 0 */
 static void guess_s(int phase, double t, const double *par, const double *unk,
                     double *y) {
@@ -158,6 +167,7 @@ static const mrt_name states[N] = {
 };
 static const mrt_name params[] = {{"lambda", "", "Frank-Kamenetskii number", 2}};
 static const double param_default[] = {1.0};
+static const double param_default_up[] = {2.0};
 static const mrt_name params_s[] = {{"s", "", "slope y'(0)", 2}};
 static const double param_default_s[] = {1.0};
 static const mrt_name unknowns_s[] = {{"lambda", "", "Frank-Kamenetskii number", 3}};
@@ -191,6 +201,30 @@ const mrt_problem tp_bratu = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = 0.5, .sweep_to = 3.5, .sweep_steps = 30,
+    .prep = NULL, .stage_name = "",
+};
+
+const mrt_problem tp_bratu_up = {
+    .abi_version = MRT_ABI_VERSION,
+    .name = "bratu_up",
+    .spec_file = "tests/runtime/tp_bratu.c",
+    .spec_source = "",
+    .spec_hash = "0",
+    .indep = "x",
+    .n_state = N, .n_param = 1, .n_unknown = 0, .n_phase = 1, .n_bc = 2,
+    .n_output = 2, .n_oexpr = 2, .n_agg = 2,
+    .states = states, .params = params, .unknowns = NULL,
+    .outputs = outputs, .phases = phases, .param_default = param_default_up,
+    .bounds = bounds, .bounds_jac = bounds_jac,
+    .rhs = rhs, .rhs_jac = rhs_jac,
+    .bc = bc, .bc_jac = bc_jac,
+    .bc_mask_ends = mask_ends, .bc_mask_unk = NULL,
+    .unknown_guess = NULL, .guess = guess_up,
+    .oexpr = oexpr, .aggs = aggs, .output = output,
+    .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
+    .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
+    .sweep_param = 0, .sweep_from = 2.0, .sweep_to = 4.0, .sweep_steps = 20,
+    .prep = NULL, .stage_name = "",
 };
 
 const mrt_problem tp_bratu_s = {
@@ -213,4 +247,5 @@ const mrt_problem tp_bratu_s = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = 1.0, .sweep_to = 8.0, .sweep_steps = 28,
+    .prep = NULL, .stage_name = "",
 };
