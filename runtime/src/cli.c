@@ -469,6 +469,18 @@ static void progress_bar(void *data, int done, int planned, double value) {
 
 /* ----------------------------------------------------------------- main */
 
+/* The sweep's message may itself start "step K (p = V): "; we say that
+ * already (with the planned count), so drop it rather than repeat it. */
+static const char *strip_step(const char *msg) {
+  int k, used = 0;
+  if (sscanf(msg, "step %d (%n", &k, &used) == 1 && used > 0) {
+    const char *e = strstr(msg + used, "): ");
+    if (e)
+      return e + 3;
+  }
+  return msg;
+}
+
 static int run(cli *c) {
   const mrt_problem *P = c->P;
   mrt_run r;
@@ -479,15 +491,14 @@ static int run(cli *c) {
                          show_bar ? progress_bar : NULL, c);
   if (show_bar)
     fputc('\n', stderr);
-  if (r.n_steps > 0)
-    mrt_run_derivatives(&r);
+  /* (mrt_run_sweep already filled the sweep-derivative outputs.) */
 
   int code = st == MRT_OK ? 0 : (st == MRT_EUSAGE || st == MRT_EABI) ? 2 : 1;
   if (st != MRT_OK) {
     if (r.failed_step >= 0 && c->sw.param >= 0)
       fprintf(stderr, "%s: step %d of %d (%s = %.10g) failed: %s\n", c->prog,
               r.failed_step, r.planned, nz(P->params[c->sw.param].name),
-              r.failed_value, r.rep.message);
+              r.failed_value, strip_step(r.rep.message));
     else if (r.failed_step >= 0)
       fprintf(stderr, "%s: the solve failed: %s\n", c->prog, r.rep.message);
     else

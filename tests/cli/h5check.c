@@ -4,7 +4,8 @@
  * so the test does not trust the writer's own code to read its output.
  *
  *   h5check h5 FILE ok   FROM TO STEPS        every step converged
- *   h5check h5 FILE fail FROM TO STEPS CAP K  planned step K failed
+ *   h5check h5 FILE fail FROM TO STEPS CAP K  planned step K failed, so
+ *                                             exactly steps 0..K-1 are kept
  *   h5check csv FILE FROM TO STEPS [K]        CSV of (the first K) steps
  *
  * Truths, k = sqrt(p): y = sin(k t)/sin k, slope = s = k/sin k,
@@ -281,11 +282,14 @@ static int check_h5(const char *file, int ok, double from, double to,
     fail("number of /steps groups", (double)ngroups, nconv);
 
   double h = (to - from) / steps;
-  if (ok && nv != steps + 1)
-    fail("converged steps", (double)nv, steps + 1);
-  /* Every planned value before the failing one must be present, in
-   * order; halved intermediate steps may sit between them. */
+  /* Only planned values are kept (halved intermediate values are not),
+   * so exactly the planned values before the failing one are present. */
   int want = ok ? steps + 1 : kfail, found = 0;
+  if (nv != want)
+    fail("converged steps", (double)nv, want);
+  if (!ok)
+    check_close("failed_value", attr_num(f, "/sweep", "failed_value"),
+                from + kfail * h);
   for (long i = 0; i < nv && !fails; i++) {
     double sl, ar, ze;
     truth(val[i], &sl, &ar, &ze);
