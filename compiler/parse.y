@@ -1,0 +1,494 @@
+/*
+ * parse.y -- the .mem grammar (bison, pure, with locations).
+ *
+ * The grammar is newline-insensitive: every statement starts with a
+ * keyword or is an ODE `x' = ...`, and no expression can continue with a
+ * name, so statement boundaries are always decidable with one token of
+ * lookahead.  Lists (`state x, y`, `at p.end: a = 0, b = 1`) are flattened
+ * into one Stmt per item; the helper functions that build the tree are
+ * named after the grammar rule they serve, the rule quoted above them.
+ * Parsing stops at the first syntax error: a precise first message beats
+ * a cascade of guesses.
+ */
+%define api.pure full
+%define api.prefix {parse_}
+%define parse.error custom
+%locations
+%param {Parser *p}
+
+%code requires {
+#include "ast.h"
+
+typedef struct Parser {
+  void *scanner;
+  LexState st;
+  const Source *src;
+  Ast *ast;
+  bool lex_failed;
+} Parser;
+
+typedef struct PARSE_LTYPE {
+  int first_line, first_column, last_line, last_column;
+  size_t first_off, last_off; /* byte range, for condition texts */
+} PARSE_LTYPE;
+#define PARSE_LTYPE_IS_DECLARED 1
+
+#define YYLLOC_DEFAULT(Cur, Rhs, N)                                       \
+  do {                                                                    \
+    if (N) {                                                              \
+      (Cur).first_line = YYRHSLOC(Rhs, 1).first_line;                     \
+      (Cur).first_column = YYRHSLOC(Rhs, 1).first_column;                 \
+      (Cur).first_off = YYRHSLOC(Rhs, 1).first_off;                       \
+      (Cur).last_line = YYRHSLOC(Rhs, N).last_line;                       \
+      (Cur).last_column = YYRHSLOC(Rhs, N).last_column;                   \
+      (Cur).last_off = YYRHSLOC(Rhs, N).last_off;                         \
+    } else {                                                              \
+      (Cur).first_line = (Cur).last_line = YYRHSLOC(Rhs, 0).last_line;    \
+      (Cur).first_column = (Cur).last_column =                            \
+          YYRHSLOC(Rhs, 0).last_column;                                   \
+      (Cur).first_off = (Cur).last_off = YYRHSLOC(Rhs, 0).last_off;       \
+    }                                                                     \
+  } while (0)
+
+typedef struct Meta {
+  const char *unit, *doc;
+  int n_unit, n_doc;
+} Meta;
+}
+
+%code {
+#include <string.h>
+
+static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p);
+static void parse_error(PARSE_LTYPE *lloc, Parser *p, const char *msg);
+
+static Loc loc_of(PARSE_LTYPE l) { return (Loc){l.first_line, l.first_column}; }
+
+static Node *new_node(NodeKind kind, PARSE_LTYPE l) {
+  Node *n = arena_alloc(sizeof *n);
+  n->kind = kind;
+  n->loc = loc_of(l);
+  return n;
+}
+
+static Stmt *new_stmt(StmtKind kind, PARSE_LTYPE l) {
+  Stmt *s = arena_alloc(sizeof *s);
+  s->kind = kind;
+  s->loc = loc_of(l);
+  return s;
+}
+
+static void add(Parser *p, Stmt *s) { vec_push(&p->ast->stmts, s); }
+
+static void set_meta(Stmt *s, Meta a) {
+  if (a.unit)
+    s->unit = a.unit;
+  if (a.doc)
+    s->doc = a.doc;
+  s->n_unit += a.n_unit;
+  s->n_doc += a.n_doc;
+}
+
+/* decl: PARAM|UNKNOWN|LET|OUTPUT name meta '=' expr meta */
+static void decl(Parser *p, StmtKind kind, PARSE_LTYPE kw, const char *name,
+                 PARSE_LTYPE nl, Meta m1, Node *value, Meta m2) {
+  Stmt *s = new_stmt(kind, kw);
+  s->name = name;
+  s->name_loc = loc_of(nl);
+  s->value = value;
+  set_meta(s, m1);
+  set_meta(s, m2);
+  add(p, s);
+}
+
+/* stmt: PHASE name ':' phase_bounds phase_opts
+ * The bounds and options arrive in a scratch Stmt (phase_bounds). */
+static void phase_stmt(Parser *p, PARSE_LTYPE kw, const char *name,
+                       PARSE_LTYPE nl, Stmt *b, Stmt *opts) {
+  b->kind = S_PHASE;
+  b->loc = loc_of(kw);
+  b->name = name;
+  b->name_loc = loc_of(nl);
+  b->nodes = opts->nodes;
+  b->cluster = opts->cluster;
+  add(p, b);
+}
+
+/* stmt: IN name ':' ode_list | GUESS IN name ':' guess_list
+ * stmt: AT name '.' phase_end ':' cond_list
+ * Each item of the list gets the phase (and end) of its prefix. */
+static void add_list(Parser *p, Vec *items, const char *phase,
+                     PARSE_LTYPE pl, int end) {
+  for (int i = 0; i < items->len; i++) {
+    Stmt *s = items->data[i];
+    s->phase = phase;
+    s->phase_loc = loc_of(pl);
+    s->end = end;
+    add(p, s);
+  }
+}
+
+/* ode: name '\'' '=' expr      guess: name '=' expr      option: ... */
+static Stmt *item(StmtKind kind, const char *name, PARSE_LTYPE nl,
+                  Node *value) {
+  Stmt *s = new_stmt(kind, nl);
+  s->name = name;
+  s->name_loc = loc_of(nl);
+  s->value = value;
+  return s;
+}
+
+/* cond: expr '=' expr -- keeps its text for messages and the runtime */
+static Stmt *cond(Parser *p, Node *lhs, Node *rhs, PARSE_LTYPE l) {
+  Stmt *s = new_stmt(S_COND, l);
+  s->loc = lhs->loc;
+  s->lhs = lhs;
+  s->rhs = rhs;
+  size_t a = l.first_off, b = l.last_off;
+  if (p->src->text && a <= b && b <= p->src->len)
+    s->text = arena_strndup(p->src->text + a, b - a);
+  else
+    s->text = "";
+  return s;
+}
+
+static Vec *list1(void *x) {
+  Vec *v = arena_alloc(sizeof *v);
+  vec_push(v, x);
+  return v;
+}
+
+/* primary: name '(' args ')' */
+static Node *call(const char *name, PARSE_LTYPE nl, Vec *args) {
+  Node *n = new_node(N_CALL, nl);
+  n->name = name;
+  if (args)
+    n->args = *args;
+  return n;
+}
+
+static Node *binary(int op, Node *a, Node *b, PARSE_LTYPE opl) {
+  Node *n = new_node(N_BIN, opl);
+  n->op = op;
+  n->lhs = a;
+  n->rhs = b;
+  return n;
+}
+}
+
+%union {
+  const char *str;
+  double num;
+  Node *node;
+  Stmt *stmt;
+  Vec *vec;
+  Meta meta;
+  int i;
+}
+
+%token <str> IDENT "name"
+%token <num> NUM "number"
+%token <str> STRING "string"
+%token <str> UNIT "unit such as [nm]"
+%token PROBLEM "'problem'" PARAM "'param'" UNKNOWN "'unknown'"
+%token INDEP "'indep'" STATE "'state'" LET "'let'" PHASE "'phase'"
+%token IN "'in'" LENGTH "'length'" NODES "'nodes'" CLUSTER "'cluster'"
+%token AT "'at'" START "'start'" END "'end'" INTERFACE "'interface'"
+%token CONTINUOUS "'continuous'" EXCEPT "'except'" GUESS "'guess'"
+%token OUTPUT "'output'" SWEEP "'sweep'" FROM "'from'" TO "'to'"
+%token STEPS "'steps'" SOLVER "'solver'"
+%token LEXERR "invalid token"
+
+%type <node> expr primary
+%type <vec> args state_list ode_list cond_list guess_list option_list
+%type <vec> name_list opt_except
+%type <stmt> state_item ode cond guess option phase_bounds phase_opts
+%type <meta> meta
+%type <i> phase_end
+
+%left '+' '-'
+%left '*' '/'
+%precedence NEG
+%right '^'
+
+%%
+
+file:
+  %empty
+| file stmt
+;
+
+stmt:
+  PROBLEM IDENT meta {
+    Stmt *s = new_stmt(S_PROBLEM, @1);
+    s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3); add(p, s);
+  }
+| PARAM IDENT meta '=' expr meta   { decl(p, S_PARAM, @1, $2, @2, $3, $5, $6); }
+| UNKNOWN IDENT meta '=' expr meta { decl(p, S_UNKNOWN, @1, $2, @2, $3, $5, $6); }
+| LET IDENT meta '=' expr meta     { decl(p, S_LET, @1, $2, @2, $3, $5, $6); }
+| OUTPUT IDENT meta '=' expr meta  { decl(p, S_OUTPUT, @1, $2, @2, $3, $5, $6); }
+| INDEP IDENT meta {
+    Stmt *s = new_stmt(S_INDEP, @1);
+    s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3); add(p, s);
+  }
+| STATE state_list { add_list(p, $2, NULL, @1, 0); }
+| PHASE IDENT ':' phase_bounds phase_opts { phase_stmt(p, @1, $2, @2, $4, $5); }
+| ode                          { add(p, $1); }
+| IN IDENT ':' ode_list        { add_list(p, $4, $2, @2, 0); }
+| AT IDENT '.' phase_end ':' cond_list { add_list(p, $6, $2, @2, $4); }
+| INTERFACE IDENT '|' IDENT ':' CONTINUOUS opt_except {
+    Stmt *s = new_stmt(S_INTERFACE, @1);
+    s->phase = $2; s->phase_loc = loc_of(@2);
+    s->phase2 = $4; s->phase2_loc = loc_of(@4);
+    if ($7) s->except = *$7;
+    add(p, s);
+  }
+| GUESS guess_list             { add_list(p, $2, NULL, @1, 0); }
+| GUESS IN IDENT ':' guess_list { add_list(p, $5, $3, @3, 0); }
+| SWEEP IDENT FROM expr TO expr STEPS expr {
+    Stmt *s = new_stmt(S_SWEEP, @1);
+    s->name = $2; s->name_loc = loc_of(@2);
+    s->lo = $4; s->hi = $6; s->value = $8;
+    add(p, s);
+  }
+| SOLVER option_list           { add_list(p, $2, NULL, @1, 0); }
+;
+
+meta:
+  %empty        { $$ = (Meta){0}; }
+| meta UNIT     { $$ = $1; $$.unit = $2; $$.n_unit++; }
+| meta STRING   { $$ = $1; $$.doc = $2; $$.n_doc++; }
+;
+
+state_list:
+  state_item                 { $$ = list1($1); }
+| state_list ',' state_item  { vec_push($1, $3); $$ = $1; }
+;
+
+state_item:
+  IDENT meta { $$ = item(S_STATE, $1, @1, NULL); set_meta($$, $2); }
+;
+
+phase_bounds:
+  IDENT IN '[' expr ',' expr ']' {
+    $$ = new_stmt(S_PHASE, @1);
+    $$->indep = $1; $$->indep_loc = loc_of(@1); $$->lo = $4; $$->hi = $6;
+  }
+| LENGTH expr {
+    $$ = new_stmt(S_PHASE, @1);
+    $$->value = $2;
+  }
+;
+
+phase_opts:
+  %empty                  { $$ = new_stmt(S_PHASE, @$); }
+| phase_opts NODES expr   { $$ = $1; $$->nodes = $3; }
+| phase_opts CLUSTER expr { $$ = $1; $$->cluster = $3; }
+;
+
+ode:
+  IDENT '\'' '=' expr { $$ = item(S_ODE, $1, @1, $4); }
+;
+
+ode_list:
+  ode               { $$ = list1($1); }
+| ode_list ',' ode  { vec_push($1, $3); $$ = $1; }
+;
+
+phase_end:
+  START { $$ = 0; }
+| END   { $$ = 1; }
+;
+
+cond:
+  expr '=' expr { $$ = cond(p, $1, $3, @$); }
+;
+
+cond_list:
+  cond                { $$ = list1($1); }
+| cond_list ',' cond  { vec_push($1, $3); $$ = $1; }
+;
+
+opt_except:
+  %empty            { $$ = NULL; }
+| EXCEPT name_list  { $$ = $2; }
+;
+
+name_list:
+  IDENT {
+    Node *n = new_node(N_NAME, @1); n->name = $1; $$ = list1(n);
+  }
+| name_list ',' IDENT {
+    Node *n = new_node(N_NAME, @3); n->name = $3; vec_push($1, n); $$ = $1;
+  }
+;
+
+guess:
+  IDENT '=' expr { $$ = item(S_GUESS, $1, @1, $3); }
+;
+
+guess_list:
+  guess                 { $$ = list1($1); }
+| guess_list ',' guess  { vec_push($1, $3); $$ = $1; }
+;
+
+option:
+  IDENT '=' expr { $$ = item(S_SOLVER, $1, @1, $3); }
+;
+
+option_list:
+  option                  { $$ = list1($1); }
+| option_list ',' option  { vec_push($1, $3); $$ = $1; }
+;
+
+expr:
+  expr '+' expr           { $$ = binary('+', $1, $3, @2); }
+| expr '-' expr           { $$ = binary('-', $1, $3, @2); }
+| expr '*' expr           { $$ = binary('*', $1, $3, @2); }
+| expr '/' expr           { $$ = binary('/', $1, $3, @2); }
+| expr '^' expr           { $$ = binary('^', $1, $3, @2); }
+| '-' expr %prec NEG      { $$ = new_node(N_NEG, @1); $$->lhs = $2; }
+| '+' expr %prec NEG      { $$ = $2; }
+| primary
+;
+
+primary:
+  NUM                     { $$ = new_node(N_NUM, @1); $$->num = $1; }
+| IDENT                   { $$ = new_node(N_NAME, @1); $$->name = $1; }
+| IDENT '\''              { $$ = new_node(N_PRIME, @1); $$->name = $1; }
+| IDENT '(' args ')'      { $$ = call($1, @1, $3); }
+| IDENT '(' ')'           { $$ = call($1, @1, NULL); }
+| IDENT '.' phase_end     { $$ = new_node(N_END, @1); $$->name = $1; $$->end = $3; }
+| '(' expr ')'            { $$ = $2; }
+;
+
+args:
+  expr           { $$ = list1($1); }
+| args ',' expr  { vec_push($1, $3); $$ = $1; }
+;
+
+%%
+
+/* Map a scanner token to a grammar token.  Single characters are their own
+ * token kinds; keyword kinds follow the scanner's enum. */
+static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
+  static const int kw[] = {
+      [TK_PROBLEM] = PROBLEM,     [TK_PARAM] = PARAM,   [TK_UNKNOWN] = UNKNOWN,
+      [TK_INDEP] = INDEP,         [TK_STATE] = STATE,   [TK_LET] = LET,
+      [TK_PHASE] = PHASE,         [TK_IN] = IN,         [TK_LENGTH] = LENGTH,
+      [TK_NODES] = NODES,         [TK_CLUSTER] = CLUSTER, [TK_AT] = AT,
+      [TK_START] = START,         [TK_END] = END,       [TK_INTERFACE] = INTERFACE,
+      [TK_CONTINUOUS] = CONTINUOUS, [TK_EXCEPT] = EXCEPT, [TK_GUESS] = GUESS,
+      [TK_OUTPUT] = OUTPUT,       [TK_SWEEP] = SWEEP,   [TK_FROM] = FROM,
+      [TK_TO] = TO,               [TK_STEPS] = STEPS,   [TK_SOLVER] = SOLVER,
+  };
+  LexState *st = &p->st;
+  int t = lex_next(p->scanner, st);
+  lloc->first_line = st->loc.line;
+  lloc->first_column = st->loc.col;
+  lloc->last_line = st->line;
+  lloc->last_column = st->col;
+  lloc->first_off = st->off;
+  lloc->last_off = st->off + st->len;
+  switch (t) {
+  case TK_EOF:
+    return PARSE_EOF;
+  case TK_ERROR:
+    if (!p->lex_failed)
+      diag_error(st->loc, "strings are \"...\" on one line; units are [..] "
+                 "without commas; names are letters, digits and _",
+                 "%s", st->err_msg ? st->err_msg : "invalid token");
+    p->lex_failed = true;
+    return LEXERR;
+  case TK_IDENT:
+    lval->str = st->text;
+    return IDENT;
+  case TK_NUM:
+    lval->num = st->num;
+    return NUM;
+  case TK_STRING:
+    lval->str = st->text;
+    return STRING;
+  case TK_UNIT:
+    lval->str = st->text;
+    return UNIT;
+  case TK_PUNCT:
+    return st->punct;
+  default:
+    if (t > 0 && t < (int)(sizeof kw / sizeof kw[0]) && kw[t])
+      return kw[t];
+    return LEXERR;
+  }
+}
+
+static void parse_error(PARSE_LTYPE *lloc, Parser *p, const char *msg) {
+  (void)p;
+  diag_error(loc_of(*lloc), NULL, "%s", msg);
+}
+
+/* A token's name for messages: bison's alias without its double quotes. */
+static const char *tok_name(yysymbol_kind_t k) {
+  const char *s = yysymbol_name(k);
+  size_t n = strlen(s);
+  if (n >= 2 && s[0] == '"')
+    return arena_strndup(s + 1, n - 2);
+  return s;
+}
+
+static int is_keyword(yysymbol_kind_t k) {
+  const char *s = tok_name(k);
+  return s[0] == '\'' && strlen(s) > 3;
+}
+
+static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
+  if (p->lex_failed)
+    return 0; /* the scanner already explained */
+  enum { MAXEXP = 6 };
+  yysymbol_kind_t exp[MAXEXP];
+  int n = yypcontext_expected_tokens(ctx, exp, MAXEXP);
+  yysymbol_kind_t tok = yypcontext_token(ctx);
+  const PARSE_LTYPE *l = yypcontext_location(ctx);
+  const char *what = tok_name(tok);
+  if (tok == YYSYMBOL_IDENT)
+    what = arena_printf("name '%s'", p->st.text ? p->st.text : "");
+  else if (tok == YYSYMBOL_NUM)
+    what = arena_printf("number %.*s", (int)p->st.len,
+                        p->src->text + p->st.off);
+  char *msg = arena_printf("unexpected %s", what);
+  bool want_stmt = false, want_name = false;
+  if (n > 0) {
+    msg = arena_printf("%s, expected ", msg);
+    for (int i = 0; i < n; i++) {
+      if (exp[i] == YYSYMBOL_PROBLEM)
+        want_stmt = true;
+      if (exp[i] == YYSYMBOL_IDENT)
+        want_name = true;
+      msg = arena_printf("%s%s%s", msg,
+                         i == 0 ? "" : (i == n - 1 ? " or " : ", "),
+                         tok_name(exp[i]));
+    }
+  }
+  const char *hint = "see docs/language.md for the statement syntax";
+  if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && (want_name || n == 0))
+    hint = arena_printf("%s is a reserved word and cannot be used as a name",
+                        what);
+  else if (want_stmt || n == 0)
+    hint = "a statement starts with a keyword (problem, param, unknown, "
+           "indep, state, let, phase, in, at, interface, guess, output, "
+           "sweep, solver) or is an ODE such as x' = cos(psi)";
+  diag_error(loc_of(*l), hint, "syntax error: %s", msg);
+  return 0;
+}
+
+Ast *parse_file(const Source *src) {
+  Parser p;
+  memset(&p, 0, sizeof p);
+  p.src = src;
+  p.ast = arena_alloc(sizeof *p.ast);
+  p.scanner = lex_open(src, &p.st);
+  int rc = parse_parse(&p);
+  lex_close(p.scanner);
+  if (rc != 0 || p.lex_failed)
+    return NULL;
+  return p.ast;
+}

@@ -1,0 +1,1641 @@
+/*
+ * sema.c -- from the syntax tree to the checked Model of memc.h.
+ *
+ * Passes, in order: collect declarations (one namespace for every name,
+ * so a typo can be matched against all of them); find let cycles on the
+ * tree (before any lowering, so lowering may recurse freely); lower the
+ * phase bounds; pick the ODE of every (phase, state); lower right-hand
+ * sides, conditions, guesses and outputs into DAG nodes; add the implied
+ * continuity rows and count.
+ *
+ * Lowering is context-free: a name becomes the same DAG wherever it is
+ * used (a let is lowered once per phase, because a derivative c' depends on
+ * the phase's ODEs), and what a context may use (states in an ODE, but
+ * only parameters in a phase bound, ...) is checked afterwards on the
+ * lowered DAG from the set of variable kinds it contains.  Values at a
+ * phase end, x(neck.end), become V_END variables; in outputs those become
+ * START/END aggregates, so outputs only ever see V_AGG, V_PARAM and
+ * V_UNKNOWN, as the ABI requires.
+ */
+#include "ast.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+
+typedef enum NameKind {
+  K_PARAM, K_UNKNOWN, K_STATE, K_INDEP, K_LET, K_PHASE, K_OUTPUT,
+} NameKind;
+
+static const char *const kind_name[] = {
+    [K_PARAM] = "param",   [K_UNKNOWN] = "unknown", [K_STATE] = "state",
+    [K_INDEP] = "indep",   [K_LET] = "let",         [K_PHASE] = "phase",
+    [K_OUTPUT] = "output",
+};
+
+typedef struct Name {
+  const char *name;
+  NameKind kind;
+  int index;
+  Loc loc;
+  bool used;
+} Name;
+
+typedef struct Let {
+  Stmt *st;
+  int color; /* cycle search: 0 new, 1 on the path, 2 done */
+  bool bad;  /* part of a cycle: lowers to 0 */
+  Expr **memo; /* [m + 1]: lowered for phase k at k + 1 (0: no phase) */
+} Let;
+
+/* What a context may contain, as bits of VarKind. */
+enum {
+  B_INDEP = 1 << V_INDEP, B_STATE = 1 << V_STATE, B_PARAM = 1 << V_PARAM,
+  B_UNKNOWN = 1 << V_UNKNOWN, B_END = 1 << V_END, B_AGG = 1 << V_AGG,
+  B_DONE = 1 << 7, /* mask memo: computed */
+};
+
+typedef enum Where {
+  W_LET,    /* a let body: anything; checked where the let is used */
+  W_BOUND,  /* phase bounds */
+  W_UNKINIT, W_RHS, W_COND, W_GUESS, W_OEXPR, W_OUTPUT,
+} Where;
+
+typedef struct Sema {
+  const Source *src;
+  Model *m;
+  Vec names; /* Name* */
+  Stmt *problem, *indep;
+  Vec params, unknowns, states, lets, phases, outputs; /* Stmt* */
+  Vec odes, conds, interfaces, guesses, sweeps, solvers;
+  Let *let;          /* [lets.len] */
+  int n, np, nu, nm; /* states, params, unknowns, phases */
+  Stmt **ode_all, **ode_ph; /* [n], [m*n] */
+  Expr **rhs;        /* [m*n] */
+  int *rhs_state;    /* [m*n]: 0 not lowered, 1 in progress, 2 done */
+  bool *rhs_cycle;   /* [m*n]: cycle reported */
+  Expr **pstart, **pend; /* [m] lowered bounds */
+  int cur_phase;     /* phases below this may be named in W_BOUND */
+  int mute;          /* >0: errors are repeats of reported ones */
+  Vec oexprs;        /* Expr* */
+  Vec aggs;          /* Agg* */
+  unsigned char *mask;
+  int mask_cap;
+} Sema;
+
+/* --------------------------------------------------------------- helpers */
+
+#define err(S, loc, hint, ...)                                            \
+  do {                                                                    \
+    if (!(S)->mute)                                                       \
+      diag_error(loc, hint, __VA_ARGS__);                                 \
+  } while (0)
+
+static const char *plural(int n, const char *word) {
+  return arena_printf("%d %s%s", n, word, n == 1 ? "" : "s");
+}
+
+static Name *lookup(Sema *S, const char *name) {
+  for (int i = 0; i < S->names.len; i++) {
+    Name *nm = S->names.data[i];
+    if (!strcmp(nm->name, name))
+      return nm;
+  }
+  return NULL;
+}
+
+typedef struct Builtin {
+  const char *name;
+  int min_args, max_args;
+  const char *usage;
+} Builtin;
+
+static const Builtin builtins[] = {
+    {"sin", 1, 1, "sin(x)"},       {"cos", 1, 1, "cos(x)"},
+    {"tan", 1, 1, "tan(x)"},       {"exp", 1, 1, "exp(x)"},
+    {"log", 1, 1, "log(x)"},       {"sqrt", 1, 1, "sqrt(x)"},
+    {"abs", 1, 1, "abs(x)"},       {"sinh", 1, 1, "sinh(x)"},
+    {"cosh", 1, 1, "cosh(x)"},     {"tanh", 1, 1, "tanh(x)"},
+    {"asin", 1, 1, "asin(x)"},     {"acos", 1, 1, "acos(x)"},
+    {"atan", 1, 1, "atan(x)"},     {"atan2", 2, 2, "atan2(y, x)"},
+    {"pow", 2, 2, "pow(x, y)"},
+    {"step", 3, 3, "step(x, x0, g) = 0.5*(1 + tanh(g*(x - x0)))"},
+    {"window", 4, 4,
+     "window(x, a, b, g) = 0.5*(tanh(g*(x - a)) - tanh(g*(x - b)))"},
+    {"min", 1, 2, "min(a, b), or in outputs min(expr) / min(expr, phase)"},
+    {"max", 1, 2, "max(a, b), or in outputs max(expr) / max(expr, phase)"},
+    {"integral", 1, 2, "integral(expr) or integral(expr, phase), in outputs"},
+    {"deriv", 2, 2, "output k = deriv(out_num, out_den)"},
+};
+enum { N_BUILTIN = sizeof builtins / sizeof builtins[0] };
+
+static const Builtin *find_builtin(const char *name) {
+  for (int i = 0; i < N_BUILTIN; i++)
+    if (!strcmp(builtins[i].name, name))
+      return &builtins[i];
+  return NULL;
+}
+
+static const Func unary_funcs[] = {
+    F_SIN, F_COS, F_TAN, F_EXP, F_LOG, F_SQRT, F_ABS,
+    F_SINH, F_COSH, F_TANH, F_ASIN, F_ACOS, F_ATAN,
+};
+
+static bool unary_func(const char *name, Func *fn) {
+  for (size_t i = 0; i < sizeof unary_funcs / sizeof unary_funcs[0]; i++)
+    if (!strcmp(dag_func_name(unary_funcs[i]), name)) {
+      *fn = unary_funcs[i];
+      return true;
+    }
+  return false;
+}
+
+/* "did you mean" over the declared names (and built-ins for calls). */
+static const char *suggest_hint(Sema *S, const char *name, bool funcs) {
+  int n = S->names.len + N_BUILTIN + 1;
+  const char **c = arena_alloc((size_t)n * sizeof *c);
+  int k = 0;
+  for (int i = 0; i < S->names.len; i++)
+    c[k++] = ((Name *)S->names.data[i])->name;
+  if (funcs)
+    for (int i = 0; i < N_BUILTIN; i++)
+      c[k++] = builtins[i].name;
+  c[k++] = "pi";
+  const char *s = diag_suggest(name, c, k);
+  return s ? arena_printf("did you mean '%s'?", s) : NULL;
+}
+
+static Expr *num(double v) { return dag_num(v); }
+static Expr *bin(ExprKind k, Expr *a, Expr *b) { return dag_binary(k, a, b); }
+static Expr *zero(void) { return dag_num(0.0); }
+
+/* Which variable kinds e contains, memoised by node id (nodes are
+ * immutable, so a mask never changes). */
+static unsigned mask_of(Sema *S, Expr *e) {
+  if (!e)
+    return 0;
+  if (e->id >= S->mask_cap) {
+    int cap = 2 * e->id + 1024;
+    unsigned char *m = arena_alloc((size_t)cap);
+    if (S->mask_cap)
+      memcpy(m, S->mask, (size_t)S->mask_cap);
+    S->mask = m;
+    S->mask_cap = cap;
+  }
+  if (S->mask[e->id] & B_DONE)
+    return S->mask[e->id] & ~B_DONE;
+  unsigned r = 0;
+  if (e->kind == E_VAR)
+    r = 1u << e->vk;
+  else if (e->kind != E_NUM)
+    r = mask_of(S, e->a) | mask_of(S, e->b) | mask_of(S, e->c);
+  S->mask[e->id] = (unsigned char)(r | B_DONE);
+  return r;
+}
+
+/* The first state e depends on, for messages. */
+static const char *first_state(Sema *S, Expr *e) {
+  for (int j = 0; j < S->n; j++)
+    if (dag_depends(e, V_STATE, j))
+      return ((Stmt *)S->states.data[j])->name;
+  return "?";
+}
+
+/* ------------------------------------------------------ constant values */
+
+/* The value of a constant expression (numbers, pi, arithmetic, functions);
+ * false (after an error) if it is not constant. */
+static bool const_eval(Sema *S, Node *n, double *v, const char *what) {
+  double a = 0, b = 0;
+  switch (n->kind) {
+  case N_NUM:
+    *v = n->num;
+    return true;
+  case N_NAME:
+    if (!strcmp(n->name, "pi") && !lookup(S, "pi")) {
+      *v = PI;
+      return true;
+    }
+    err(S, n->loc, "use a number here; derived quantities belong in a let",
+        "%s must be a constant, but '%s' is not", what, n->name);
+    return false;
+  case N_NEG:
+    if (!const_eval(S, n->lhs, &a, what))
+      return false;
+    *v = -a;
+    return true;
+  case N_BIN:
+    if (!const_eval(S, n->lhs, &a, what) || !const_eval(S, n->rhs, &b, what))
+      return false;
+    switch (n->op) {
+    case '+': *v = a + b; break;
+    case '-': *v = a - b; break;
+    case '*': *v = a * b; break;
+    case '/': *v = a / b; break;
+    default: *v = pow(a, b); break;
+    }
+    return true;
+  case N_CALL: {
+    Func fn;
+    if (n->args.len == 1 && unary_func(n->name, &fn)) {
+      if (!const_eval(S, n->args.data[0], &a, what))
+        return false;
+      switch (fn) {
+      case F_SIN: *v = sin(a); break;
+      case F_COS: *v = cos(a); break;
+      case F_TAN: *v = tan(a); break;
+      case F_EXP: *v = exp(a); break;
+      case F_LOG: *v = log(a); break;
+      case F_SQRT: *v = sqrt(a); break;
+      case F_ABS: *v = fabs(a); break;
+      case F_SINH: *v = sinh(a); break;
+      case F_COSH: *v = cosh(a); break;
+      case F_TANH: *v = tanh(a); break;
+      case F_ASIN: *v = asin(a); break;
+      case F_ACOS: *v = acos(a); break;
+      default: *v = atan(a); break;
+      }
+      return true;
+    }
+    break;
+  }
+  default:
+    break;
+  }
+  err(S, n->loc, "use a number here; derived quantities belong in a let",
+      "%s must be a constant number", what);
+  return false;
+}
+
+static bool const_int(Sema *S, Node *n, int lo, int hi, int *out,
+                      const char *what) {
+  double v;
+  if (!const_eval(S, n, &v, what))
+    return false;
+  if (!(v >= lo && v <= hi) || v != floor(v)) {
+    err(S, n->loc, NULL, "%s must be a whole number from %d to %d", what,
+        lo, hi);
+    return false;
+  }
+  *out = (int)v;
+  return true;
+}
+
+/* -------------------------------------------------------------- lowering */
+
+static Expr *lower(Sema *S, Node *n, int k, Where w);
+
+static Expr *end_point(Sema *S, int k, int e) {
+  return e ? S->pend[k] : S->pstart[k];
+}
+
+static Expr *let_value(Sema *S, int li, int k) {
+  Let *L = &S->let[li];
+  if (L->bad)
+    return zero();
+  if (L->memo[k + 1])
+    return L->memo[k + 1];
+  /* errors in the body are the same for every phase: report them once,
+   * the first time it is lowered, whoever asks */
+  int mute = S->mute;
+  S->mute = L->st->checked;
+  L->st->checked = 1;
+  Expr *e = lower(S, L->st->value, k, W_LET);
+  S->mute = mute;
+  L->memo[k + 1] = e;
+  return e;
+}
+
+static Expr *get_rhs(Sema *S, int k, int j, Loc use);
+
+/* d e / d t along the solution in phase k: partial_t plus the chain rule
+ * through every state e depends on. */
+static Expr *time_derivative(Sema *S, Expr *e, int k, Loc use) {
+  Expr *d = diff_expr(e, V_INDEP, 0);
+  for (int j = 0; j < S->n; j++) {
+    if (!dag_depends(e, V_STATE, j))
+      continue;
+    Expr *f = get_rhs(S, k, j, use);
+    d = bin(E_ADD, d, bin(E_MUL, diff_expr(e, V_STATE, j), f));
+  }
+  return d;
+}
+
+static Expr *get_rhs(Sema *S, int k, int j, Loc use) {
+  int i = k * S->n + j;
+  if (S->rhs_state[i] == 2)
+    return S->rhs[i];
+  if (S->rhs_state[i] == 1) {
+    if (!S->rhs_cycle[i]) {
+      Stmt *st = S->states.data[j];
+      diag_error(use, "a derivative c' is expanded through the ODEs; an "
+                 "ODE cannot depend on its own state's derivative",
+                 "cyclic derivative: the ODE of '%s' in phase '%s' depends "
+                 "on %s' itself", st->name,
+                 ((Stmt *)S->phases.data[k])->name, st->name);
+      S->rhs_cycle[i] = true;
+    }
+    return zero();
+  }
+  S->rhs_state[i] = 1;
+  Stmt *ode = S->ode_ph[i] ? S->ode_ph[i] : S->ode_all[j];
+  Expr *e = zero();
+  if (ode) {
+    int mute = S->mute;
+    S->mute = ode->checked;
+    if (!ode->checked)
+      ode->checked = 1;
+    e = lower(S, ode->value, k, W_RHS);
+    S->mute = mute;
+  }
+  S->rhs[i] = e;
+  S->rhs_state[i] = 2;
+  return e;
+}
+
+typedef struct EndMap {
+  Sema *S;
+  int k, e;
+} EndMap;
+
+static Expr *end_map(void *ctx, VarKind vk, int index) {
+  EndMap *em = ctx;
+  if (vk == V_INDEP)
+    return end_point(em->S, em->k, em->e);
+  if (vk == V_STATE)
+    return dag_var(V_END, (2 * em->k + em->e) * em->S->n + index);
+  return NULL;
+}
+
+/* e (in t and y of phase k) evaluated at end e of phase k */
+static Expr *at_end(Sema *S, Expr *x, int k, int e) {
+  EndMap em = {S, k, e};
+  return dag_subst(x, end_map, &em);
+}
+
+static int add_oexpr(Sema *S, Expr *e) {
+  for (int i = 0; i < S->oexprs.len; i++)
+    if (S->oexprs.data[i] == e)
+      return i;
+  vec_push(&S->oexprs, e);
+  return S->oexprs.len - 1;
+}
+
+static Expr *add_agg(Sema *S, int kind, int phase, Expr *q) {
+  int ex = add_oexpr(S, q);
+  for (int i = 0; i < S->aggs.len; i++) {
+    Agg *a = S->aggs.data[i];
+    if (a->kind == kind && a->phase == phase && a->expr == ex)
+      return dag_var(V_AGG, i);
+  }
+  Agg *a = arena_alloc(sizeof *a);
+  a->kind = kind;
+  a->phase = phase;
+  a->expr = ex;
+  vec_push(&S->aggs, a);
+  return dag_var(V_AGG, S->aggs.len - 1);
+}
+
+static int find_phase(Sema *S, const char *name, Loc loc) {
+  Name *nm = lookup(S, name);
+  if (nm && nm->kind == K_PHASE)
+    return nm->index;
+  if (nm)
+    err(S, loc, NULL, "'%s' is a %s, not a phase", name, kind_name[nm->kind]);
+  else {
+    const char **c = arena_alloc((size_t)(S->nm + 1) * sizeof *c);
+    for (int i = 0; i < S->nm; i++)
+      c[i] = ((Stmt *)S->phases.data[i])->name;
+    const char *s = diag_suggest(name, c, S->nm);
+    err(S, loc, s ? arena_printf("did you mean '%s'?", s) : NULL,
+        "unknown phase '%s'", name);
+  }
+  return -1;
+}
+
+static bool is_phase_name(Sema *S, Node *n) {
+  if (n->kind != N_NAME)
+    return false;
+  Name *nm = lookup(S, n->name);
+  return nm && nm->kind == K_PHASE;
+}
+
+/* primary: name '(' args ')' where name is integral, min or max of one
+ * expression (over every phase, or the named one). */
+static Expr *lower_aggregate(Sema *S, Node *n, int kind, Where w) {
+  if (w != W_OUTPUT && w != W_LET) {
+    err(S, n->loc, "aggregates over the solution are outputs: output m = "
+        "max(x) or let M = integral(f) used in an output",
+        "%s(...) of the solution can only be used in an output", n->name);
+    return zero();
+  }
+  Node *arg = n->args.data[0];
+  int phase = -1;
+  if (n->args.len == 2) {
+    Node *pn = n->args.data[1];
+    phase = find_phase(S, pn->name, pn->loc);
+    if (phase < 0)
+      return zero();
+  }
+  Expr *q = NULL;
+  if (phase >= 0) {
+    q = lower(S, arg, phase, W_OEXPR);
+  } else {
+    /* one expression for all phases: it must not differ between them
+     * (it can through a derivative c' and per-phase ODEs) */
+    for (int k = 0; k < S->nm; k++) {
+      Expr *qk = lower(S, arg, k, W_OEXPR);
+      if (q && qk != q) {
+        err(S, n->loc, arena_printf("name the phase: %s(expr, %s)", n->name,
+                                    ((Stmt *)S->phases.data[k])->name),
+            "%s(...) differs between phases here (through a derivative "
+            "and per-phase ODEs)", n->name);
+        return zero();
+      }
+      q = qk;
+    }
+    if (!q)
+      q = zero();
+  }
+  unsigned bad = mask_of(S, q) & (B_END | B_AGG);
+  if (bad) {
+    err(S, arg->loc, "aggregate the expression along the solution only; "
+        "combine aggregates outside: integral(f) / max(x)",
+        "%s(...) cannot contain %s", n->name,
+        bad & B_AGG ? "another aggregate" : "values at a phase end");
+    return zero();
+  }
+  return add_agg(S, kind, phase, q);
+}
+
+/* primary: name '(' args ')' */
+static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
+  const char *f = n->name;
+  int na = n->args.len;
+  Name *nm = lookup(S, f);
+  if (nm) {
+    /* x(neck.end): a state, let or indep at a phase end */
+    if (nm->kind != K_STATE && nm->kind != K_LET && nm->kind != K_INDEP) {
+      err(S, n->loc, NULL, "'%s' is a %s, not a function", f,
+          kind_name[nm->kind]);
+      return zero();
+    }
+    Node *a = na == 1 ? n->args.data[0] : NULL;
+    if (!a || a->kind != N_END) {
+      err(S, n->loc, arena_printf("write %s(phase.start) or %s(phase.end)",
+                                  f, f),
+          "%s '%s' can only be evaluated at a phase end", kind_name[nm->kind],
+          f);
+      return zero();
+    }
+    if (w != W_COND && w != W_OUTPUT && w != W_LET) {
+      err(S, n->loc, "an ODE, guess or bound sees the current point only",
+          "values at a phase end such as %s(%s.%s) can only be used in "
+          "conditions and outputs", f, a->name, a->end ? "end" : "start");
+      return zero();
+    }
+    int ph = find_phase(S, a->name, a->loc);
+    if (ph < 0)
+      return zero();
+    Node name = *n;
+    name.kind = N_NAME;
+    Expr *x = lower(S, &name, ph, W_LET);
+    return at_end(S, x, ph, a->end);
+  }
+  const Builtin *b = find_builtin(f);
+  if (!b) {
+    err(S, n->loc, suggest_hint(S, f, true), "unknown function '%s'", f);
+    return zero();
+  }
+  if (na < b->min_args || na > b->max_args) {
+    const char *want =
+        b->min_args == b->max_args
+            ? plural(b->min_args, "argument")
+            : arena_printf("%d or %d arguments", b->min_args, b->max_args);
+    err(S, n->loc, arena_printf("usage: %s", b->usage),
+        "%s takes %s, %d given", f, want, na);
+    return zero();
+  }
+  if (!strcmp(f, "deriv")) {
+    err(S, n->loc, "write it as a whole output: output k = deriv(F, z)",
+        "deriv(...) must be the whole value of an output");
+    return zero();
+  }
+  bool aggregate = !strcmp(f, "integral") ||
+                   ((!strcmp(f, "min") || !strcmp(f, "max")) &&
+                    (na == 1 || is_phase_name(S, n->args.data[1])));
+  if (aggregate) {
+    if (na == 2 && !is_phase_name(S, n->args.data[1])) {
+      Node *pn = n->args.data[1];
+      if (pn->kind == N_NAME)
+        find_phase(S, pn->name, pn->loc);
+      else
+        err(S, pn->loc, arena_printf("usage: %s", b->usage),
+            "the second argument of %s must be a phase", f);
+      return zero();
+    }
+    int kind = !strcmp(f, "integral") ? 2 : !strcmp(f, "min") ? 3 : 4;
+    return lower_aggregate(S, n, kind, w);
+  }
+  Expr *a[4] = {0};
+  for (int i = 0; i < na; i++)
+    a[i] = lower(S, n->args.data[i], k, w);
+  Func fn;
+  if (unary_func(f, &fn))
+    return dag_call(fn, a[0], NULL);
+  if (!strcmp(f, "atan2"))
+    return dag_call(F_ATAN2, a[0], a[1]);
+  if (!strcmp(f, "pow"))
+    return bin(E_POW, a[0], a[1]);
+  if (!strcmp(f, "min"))
+    return dag_cond(bin(E_SUB, a[0], a[1]), a[1], a[0]);
+  if (!strcmp(f, "max"))
+    return dag_cond(bin(E_SUB, a[0], a[1]), a[0], a[1]);
+  if (!strcmp(f, "step")) /* 0.5*(1 + tanh(g*(x - x0))) */
+    return bin(E_MUL, num(0.5),
+               bin(E_ADD, num(1.0),
+                   dag_call(F_TANH,
+                            bin(E_MUL, a[2], bin(E_SUB, a[0], a[1])), NULL)));
+  /* window: 0.5*(tanh(g*(x - a)) - tanh(g*(x - b))) */
+  return bin(E_MUL, num(0.5),
+             bin(E_SUB,
+                 dag_call(F_TANH, bin(E_MUL, a[3], bin(E_SUB, a[0], a[1])),
+                          NULL),
+                 dag_call(F_TANH, bin(E_MUL, a[3], bin(E_SUB, a[0], a[2])),
+                          NULL)));
+}
+
+static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
+  Name *nm = lookup(S, n->name);
+  if (!nm) {
+    if (!strcmp(n->name, "pi"))
+      return prime ? zero() : num(PI);
+    if (find_builtin(n->name))
+      err(S, n->loc, arena_printf("usage: %s", find_builtin(n->name)->usage),
+          "'%s' is a function; call it with arguments", n->name);
+    else
+      err(S, n->loc, suggest_hint(S, n->name, false), "unknown name '%s'",
+          n->name);
+    return zero();
+  }
+  nm->used = true;
+  Expr *e = NULL;
+  switch (nm->kind) {
+  case K_PARAM:
+    e = dag_var(V_PARAM, nm->index);
+    break;
+  case K_UNKNOWN:
+    e = dag_var(V_UNKNOWN, nm->index);
+    break;
+  case K_STATE:
+    e = dag_var(V_STATE, nm->index);
+    break;
+  case K_INDEP:
+    e = dag_var(V_INDEP, 0);
+    break;
+  case K_LET:
+    e = let_value(S, nm->index, k);
+    break;
+  case K_PHASE:
+    err(S, n->loc, arena_printf("write %s.start or %s.end", n->name, n->name),
+        "'%s' is a phase, not a value", n->name);
+    return zero();
+  case K_OUTPUT:
+    err(S, n->loc, "compute the shared part in a let and use it in both",
+        "output '%s' cannot be used in an expression", n->name);
+    return zero();
+  }
+  if (!prime)
+    return e;
+  if (nm->kind != K_STATE && !(mask_of(S, e) & (B_INDEP | B_STATE)))
+    return zero(); /* constant along the solution */
+  if (k < 0) {
+    err(S, n->loc, "derivatives are taken along a phase; use them in ODEs, "
+        "conditions or aggregates over a phase", "%s' needs a phase here",
+        n->name);
+    return zero();
+  }
+  if (nm->kind == K_STATE)
+    return get_rhs(S, k, nm->index, n->loc);
+  return time_derivative(S, e, k, n->loc);
+}
+
+static Expr *lower(Sema *S, Node *n, int k, Where w) {
+  switch (n->kind) {
+  case N_NUM:
+    return num(n->num);
+  case N_NAME:
+    return lower_name(S, n, k, false);
+  case N_PRIME:
+    return lower_name(S, n, k, true);
+  case N_NEG:
+    return dag_neg(lower(S, n->lhs, k, w));
+  case N_BIN: {
+    Expr *a = lower(S, n->lhs, k, w), *b = lower(S, n->rhs, k, w);
+    switch (n->op) {
+    case '+': return bin(E_ADD, a, b);
+    case '-': return bin(E_SUB, a, b);
+    case '*': return bin(E_MUL, a, b);
+    case '/': return bin(E_DIV, a, b);
+    default: return bin(E_POW, a, b);
+    }
+  }
+  case N_CALL:
+    return lower_call(S, n, k, w);
+  case N_END: {
+    int ph = find_phase(S, n->name, n->loc);
+    if (ph < 0)
+      return zero();
+    if (w == W_BOUND && ph >= S->cur_phase) {
+      err(S, n->loc, "phases are laid end to end in declaration order",
+          "a phase bound can only use the ends of earlier phases");
+      return zero();
+    }
+    return end_point(S, ph, n->end);
+  }
+  }
+  return zero();
+}
+
+/* Check that e (lowered from n) only contains what context w allows. */
+static bool check_kinds(Sema *S, Expr *e, Node *n, unsigned allowed,
+                        const char *what, const char *allowed_text) {
+  unsigned bad = mask_of(S, e) & ~allowed;
+  if (!bad)
+    return true;
+  const char *uses;
+  if (bad & B_STATE)
+    uses = arena_printf("state '%s'", first_state(S, e));
+  else if (bad & B_INDEP)
+    uses = arena_printf("the independent variable '%s'", S->m->indep);
+  else if (bad & B_UNKNOWN)
+    uses = "an unknown";
+  else if (bad & B_AGG)
+    uses = "an aggregate (integral, min, max)";
+  else if (bad & B_END)
+    uses = "a value at a phase end";
+  else
+    uses = "a parameter";
+  const char *hint = arena_printf("%s may use %s", what, allowed_text);
+  if (allowed == (B_PARAM | B_UNKNOWN | B_AGG) && (bad & (B_STATE | B_INDEP)))
+    hint = "in an output, use a state at a phase end, x(neck.end), or "
+           "an aggregate such as integral(f), min(x), max(x)";
+  err(S, n->loc, hint, "%s depends on %s", what, uses);
+  return false;
+}
+
+/* ------------------------------------------------------ tree walks */
+
+static void walk_expr(Sema *S, Node *n) {
+  if (!n)
+    return;
+  if (n->kind == N_BIN && n->op == '/' && n->rhs->kind == N_NUM &&
+      n->rhs->num == 0.0)
+    diag_warn(n->loc, "the result is infinite or NaN wherever it is used",
+              "division by zero");
+  if (n->kind == N_NAME || n->kind == N_PRIME || n->kind == N_CALL) {
+    Name *nm = lookup(S, n->name);
+    if (nm && nm->kind == K_PARAM)
+      nm->used = true;
+  }
+  walk_expr(S, n->lhs);
+  walk_expr(S, n->rhs);
+  for (int i = 0; i < n->args.len; i++)
+    walk_expr(S, n->args.data[i]);
+}
+
+static void walk_stmt(Sema *S, Stmt *s) {
+  walk_expr(S, s->value);
+  walk_expr(S, s->lo);
+  walk_expr(S, s->hi);
+  walk_expr(S, s->lhs);
+  walk_expr(S, s->rhs);
+  walk_expr(S, s->nodes);
+  walk_expr(S, s->cluster);
+}
+
+/* Let names that the tree n refers to, for the cycle search. */
+static void let_refs(Sema *S, Node *n, Vec *out) {
+  if (!n)
+    return;
+  if (n->kind == N_NAME || n->kind == N_PRIME || n->kind == N_CALL) {
+    Name *nm = lookup(S, n->name);
+    if (nm && nm->kind == K_LET)
+      vec_push(out, nm);
+  }
+  let_refs(S, n->lhs, out);
+  let_refs(S, n->rhs, out);
+  for (int i = 0; i < n->args.len; i++)
+    let_refs(S, n->args.data[i], out);
+}
+
+static void let_dfs(Sema *S, int li, int *path, int depth) {
+  Let *L = &S->let[li];
+  L->color = 1;
+  path[depth] = li;
+  Vec refs = {0};
+  let_refs(S, L->st->value, &refs);
+  for (int i = 0; i < refs.len; i++) {
+    int t = ((Name *)refs.data[i])->index;
+    if (S->let[t].color == 1) {
+      int from = depth;
+      while (from > 0 && path[from] != t)
+        from--;
+      char *cyc = "";
+      for (int d = from; d <= depth; d++) {
+        S->let[path[d]].bad = true;
+        cyc = arena_printf("%s%s -> ", cyc, S->let[path[d]].st->name);
+      }
+      cyc = arena_printf("%s%s", cyc, S->let[t].st->name);
+      diag_error(S->let[t].st->name_loc,
+                 "a let may only use lets that do not lead back to it",
+                 "cyclic let: %s", cyc);
+    } else if (S->let[t].color == 0) {
+      let_dfs(S, t, path, depth + 1);
+    }
+  }
+  L->color = 2;
+}
+
+/* ------------------------------------------------------ declarations */
+
+static void declare(Sema *S, const char *name, Loc loc, NameKind kind,
+                    int index) {
+  Name *old = lookup(S, name);
+  if (old) {
+    diag_error(loc, arena_printf("first defined at line %d, column %d as a %s",
+                                 old->loc.line, old->loc.col,
+                                 kind_name[old->kind]),
+               "duplicate definition of '%s'", name);
+    return;
+  }
+  if (find_builtin(name) || !strcmp(name, "pi")) {
+    diag_error(loc, "pick another name", "'%s' is a built-in name", name);
+    return;
+  }
+  Name *nm = arena_alloc(sizeof *nm);
+  nm->name = name;
+  nm->loc = loc;
+  nm->kind = kind;
+  nm->index = index;
+  vec_push(&S->names, nm);
+}
+
+static void check_meta(Stmt *s) {
+  if (s->n_unit > 1)
+    diag_error(s->name_loc, "give one unit [..]", "'%s' has %d units",
+               s->name, s->n_unit);
+  if (s->n_doc > 1)
+    diag_error(s->name_loc, "give one doc string \"...\"",
+               "'%s' has %d doc strings", s->name, s->n_doc);
+}
+
+static Sym make_sym(Stmt *s) {
+  Sym y = {0};
+  y.name = s->name;
+  y.unit = s->unit ? s->unit : "";
+  y.doc = s->doc ? s->doc : "";
+  y.loc = s->name_loc;
+  return y;
+}
+
+static void collect(Sema *S, Ast *ast) {
+  for (int i = 0; i < ast->stmts.len; i++) {
+    Stmt *s = ast->stmts.data[i];
+    switch (s->kind) {
+    case S_PROBLEM:
+      if (S->problem)
+        diag_error(s->loc, arena_printf("the first is at line %d",
+                                        S->problem->loc.line),
+                   "more than one 'problem' statement");
+      else
+        S->problem = s;
+      break;
+    case S_INDEP:
+      if (S->indep) {
+        diag_error(s->loc, arena_printf("the first is '%s' at line %d",
+                                        S->indep->name, S->indep->loc.line),
+                   "more than one independent variable");
+      } else {
+        S->indep = s;
+        declare(S, s->name, s->name_loc, K_INDEP, 0);
+      }
+      check_meta(s);
+      break;
+    case S_PARAM:
+      declare(S, s->name, s->name_loc, K_PARAM, S->params.len);
+      vec_push(&S->params, s);
+      check_meta(s);
+      break;
+    case S_UNKNOWN:
+      declare(S, s->name, s->name_loc, K_UNKNOWN, S->unknowns.len);
+      vec_push(&S->unknowns, s);
+      check_meta(s);
+      break;
+    case S_STATE:
+      declare(S, s->name, s->name_loc, K_STATE, S->states.len);
+      vec_push(&S->states, s);
+      check_meta(s);
+      break;
+    case S_LET:
+      declare(S, s->name, s->name_loc, K_LET, S->lets.len);
+      vec_push(&S->lets, s);
+      check_meta(s);
+      break;
+    case S_PHASE:
+      declare(S, s->name, s->name_loc, K_PHASE, S->phases.len);
+      vec_push(&S->phases, s);
+      break;
+    case S_OUTPUT:
+      declare(S, s->name, s->name_loc, K_OUTPUT, S->outputs.len);
+      vec_push(&S->outputs, s);
+      check_meta(s);
+      break;
+    case S_ODE: vec_push(&S->odes, s); break;
+    case S_COND: vec_push(&S->conds, s); break;
+    case S_INTERFACE: vec_push(&S->interfaces, s); break;
+    case S_GUESS: vec_push(&S->guesses, s); break;
+    case S_SWEEP: vec_push(&S->sweeps, s); break;
+    case S_SOLVER: vec_push(&S->solvers, s); break;
+    }
+  }
+}
+
+/* ------------------------------------------------------ the passes */
+
+static void check_params(Sema *S) {
+  Model *m = S->m;
+  for (int i = 0; i < S->np; i++) {
+    Stmt *s = S->params.data[i];
+    m->params[i] = make_sym(s);
+    double v = 0;
+    if (const_eval(S, s->value, &v,
+                   arena_printf("the default of param '%s'", s->name)))
+      m->params[i].value = v;
+  }
+  for (int i = 0; i < S->nu; i++) {
+    Stmt *s = S->unknowns.data[i];
+    m->unknowns[i] = make_sym(s);
+    Expr *e = lower(S, s->value, -1, W_UNKINIT);
+    if (check_kinds(S, e, s->value, B_PARAM,
+                    arena_printf("the initial value of unknown '%s'", s->name),
+                    "numbers and parameters"))
+      m->unknowns[i].init = e;
+    else
+      m->unknowns[i].init = zero();
+  }
+}
+
+static void check_phases(Sema *S) {
+  Model *m = S->m;
+  for (int k = 0; k < S->nm; k++) {
+    Stmt *s = S->phases.data[k];
+    Phase *p = &m->phases[k];
+    p->name = s->name;
+    p->loc = s->name_loc;
+    p->nodes = 50;
+    S->cur_phase = k;
+    const char *what = arena_printf("the bounds of phase '%s'", s->name);
+    const char *allowed = "numbers, parameters, unknowns and ends of "
+                          "earlier phases";
+    Expr *start, *end, *len;
+    Expr *prev = k > 0 ? S->pend[k - 1] : num(0.0);
+    if (s->lo) {
+      if (S->indep && strcmp(s->indep, S->indep->name))
+        diag_error(s->indep_loc,
+                   arena_printf("write %s in [a, b]", S->indep->name),
+                   "'%s' is not the independent variable", s->indep);
+      start = lower(S, s->lo, -1, W_BOUND);
+      end = lower(S, s->hi, -1, W_BOUND);
+      if (!check_kinds(S, start, s->lo, B_PARAM | B_UNKNOWN, what, allowed))
+        start = prev;
+      if (!check_kinds(S, end, s->hi, B_PARAM | B_UNKNOWN, what, allowed))
+        end = bin(E_ADD, start, num(1.0));
+      if (k > 0 && start != prev) {
+        Stmt *ps = S->phases.data[k - 1];
+        diag_error(s->lo->loc,
+                   arena_printf("write %s in [%s.end, ...] or use "
+                                "`length ...`", S->m->indep, ps->name),
+                   "phase '%s' must start where phase '%s' ends (phases are "
+                   "laid end to end)", s->name, ps->name);
+        start = prev;
+      }
+      len = bin(E_SUB, end, start);
+    } else {
+      start = prev;
+      len = lower(S, s->value, -1, W_BOUND);
+      if (!check_kinds(S, len, s->value, B_PARAM | B_UNKNOWN,
+                       arena_printf("the length of phase '%s'", s->name),
+                       allowed))
+        len = num(1.0);
+      end = bin(E_ADD, start, len);
+    }
+    p->start = start;
+    p->len = len;
+    S->pstart[k] = start;
+    S->pend[k] = end;
+    if (s->nodes)
+      const_int(S, s->nodes, 2, 10000000, &p->nodes,
+                arena_printf("the node count of phase '%s'", s->name));
+    if (s->cluster) {
+      double c = 0;
+      if (const_eval(S, s->cluster, &c,
+                     arena_printf("the clustering of phase '%s'", s->name))) {
+        if (!(c > -1.0 && c < 10.0))
+          diag_error(s->cluster->loc,
+                     "neighbouring intervals differ by the ratio 1 + c; "
+                     "small values such as 0.02 are typical",
+                     "cluster must lie in (-1, 10)");
+        else
+          p->cluster = c;
+      }
+    }
+  }
+  S->cur_phase = S->nm;
+}
+
+static int state_index(Sema *S, const char *name, Loc loc, const char *what) {
+  Name *nm = lookup(S, name);
+  if (nm && nm->kind == K_STATE)
+    return nm->index;
+  if (nm)
+    diag_error(loc, "only states have ODEs, guesses and continuity",
+               "%s: '%s' is a %s, not a state", what, name,
+               kind_name[nm->kind]);
+  else {
+    const char **c = arena_alloc((size_t)(S->n + 1) * sizeof *c);
+    for (int j = 0; j < S->n; j++)
+      c[j] = ((Stmt *)S->states.data[j])->name;
+    const char *sg = diag_suggest(name, c, S->n);
+    diag_error(loc, sg ? arena_printf("did you mean '%s'?", sg) : NULL,
+               "%s: unknown state '%s'", what, name);
+  }
+  return -1;
+}
+
+static void check_odes(Sema *S) {
+  int n = S->n;
+  for (int i = 0; i < S->odes.len; i++) {
+    Stmt *s = S->odes.data[i];
+    int j = state_index(S, s->name, s->name_loc, "ODE");
+    int k = -1;
+    if (s->phase) {
+      k = find_phase(S, s->phase, s->phase_loc);
+      if (k < 0)
+        continue;
+    }
+    if (j < 0)
+      continue;
+    Stmt **slot = k < 0 ? &S->ode_all[j] : &S->ode_ph[k * n + j];
+    if (*slot) {
+      diag_error(s->name_loc,
+                 arena_printf("the first is at line %d, column %d",
+                              (*slot)->name_loc.line, (*slot)->name_loc.col),
+                 "duplicate ODE for '%s'%s", s->name,
+                 k < 0 ? "" : arena_printf(" in phase '%s'", s->phase));
+      continue;
+    }
+    *slot = s;
+  }
+  for (int j = 0; j < n; j++) {
+    Stmt *st = S->states.data[j];
+    for (int k = 0; k < S->nm; k++) {
+      if (S->ode_all[j] || S->ode_ph[k * n + j])
+        continue;
+      const char *ph = ((Stmt *)S->phases.data[k])->name;
+      diag_error(st->name_loc,
+                 arena_printf("add `%s' = ...` for every phase, or "
+                              "`in %s: %s' = ...`", st->name, ph, st->name),
+                 "state '%s' has no ODE in phase '%s'", st->name, ph);
+    }
+  }
+  for (int k = 0; k < S->nm; k++)
+    for (int j = 0; j < n; j++) {
+      Stmt *ode = S->ode_ph[k * n + j] ? S->ode_ph[k * n + j] : S->ode_all[j];
+      Loc loc = ode ? ode->name_loc : ((Stmt *)S->states.data[j])->name_loc;
+      Expr *e = get_rhs(S, k, j, loc);
+      S->m->rhs[k * n + j] = e;
+      S->m->rhs_loc[k * n + j] = loc;
+      if (ode && ode->checked != 2) {
+        ode->checked = 2; /* kinds checked once per statement */
+        check_kinds(S, e, ode->value,
+                    B_INDEP | B_STATE | B_PARAM | B_UNKNOWN,
+                    arena_printf("the ODE of '%s'", ode->name),
+                    arena_printf("%s, states, parameters and unknowns",
+                                 S->m->indep));
+      }
+    }
+}
+
+static void check_conds(Sema *S, Vec *conds) {
+  int n = S->n;
+  bool *broken = arena_alloc((size_t)(S->nm > 1 ? S->nm : 1) * (size_t)n);
+  Stmt **iface = arena_alloc((size_t)(S->nm > 1 ? S->nm : 1) * sizeof *iface);
+  /* explicit conditions */
+  for (int i = 0; i < S->conds.len; i++) {
+    Stmt *s = S->conds.data[i];
+    int k = find_phase(S, s->phase, s->phase_loc);
+    if (k < 0)
+      continue;
+    Expr *g = bin(E_SUB, lower(S, s->lhs, k, W_COND),
+                  lower(S, s->rhs, k, W_COND));
+    g = at_end(S, g, k, s->end);
+    const char *what = "a condition";
+    if (!check_kinds(S, g, s->lhs, B_END | B_PARAM | B_UNKNOWN, what,
+                     "states at phase ends, parameters and unknowns"))
+      continue;
+    if (!(mask_of(S, g) & (B_END | B_UNKNOWN))) {
+      diag_error(s->lhs->loc, "a condition constrains states at phase ends "
+                 "or unknowns; this one is fixed by the parameters",
+                 "condition '%s' involves no state and no unknown", s->text);
+      continue;
+    }
+    Cond *c = arena_alloc(sizeof *c);
+    c->g = g;
+    c->loc = s->lhs->loc;
+    c->text = arena_printf("at %s.%s: %s", s->phase, s->end ? "end" : "start",
+                           s->text);
+    vec_push(conds, c);
+  }
+  /* interfaces that break continuity */
+  for (int i = 0; i < S->interfaces.len; i++) {
+    Stmt *s = S->interfaces.data[i];
+    int a = find_phase(S, s->phase, s->phase_loc);
+    int b = find_phase(S, s->phase2, s->phase2_loc);
+    if (a < 0 || b < 0)
+      continue;
+    if (b != a + 1) {
+      diag_error(s->phase_loc,
+                 "interfaces join consecutive phases in declaration order",
+                 "phases '%s' and '%s' do not meet", s->phase, s->phase2);
+      continue;
+    }
+    if (iface[a]) {
+      diag_error(s->loc, arena_printf("the first is at line %d",
+                                      iface[a]->loc.line),
+                 "duplicate interface %s|%s", s->phase, s->phase2);
+      continue;
+    }
+    iface[a] = s;
+    for (int e = 0; e < s->except.len; e++) {
+      Node *x = s->except.data[e];
+      int j = state_index(S, x->name, x->loc, "interface");
+      if (j >= 0)
+        broken[a * n + j] = true;
+    }
+  }
+  /* implied continuity */
+  for (int k = 0; k + 1 < S->nm; k++) {
+    Stmt *ph = S->phases.data[k + 1];
+    for (int j = 0; j < n; j++) {
+      if (broken[k * n + j])
+        continue;
+      Cond *c = arena_alloc(sizeof *c);
+      c->g = bin(E_SUB, dag_var(V_END, (2 * k + 1) * n + j),
+                 dag_var(V_END, (2 * k + 2) * n + j));
+      c->loc = iface[k] ? iface[k]->loc : ph->loc;
+      c->text = arena_printf("continuity of %s at %s|%s",
+                             ((Stmt *)S->states.data[j])->name,
+                             ((Stmt *)S->phases.data[k])->name, ph->name);
+      vec_push(conds, c);
+    }
+  }
+}
+
+static void check_count(Sema *S, int n_cond, int n_cont) {
+  int need = S->n * S->nm + S->nu;
+  if (n_cond == need)
+    return;
+  int given = n_cond - n_cont;
+  char *msg = arena_printf("%s x %s + %s need %d conditions",
+                           plural(S->n, "state"), plural(S->nm, "phase"),
+                           plural(S->nu, "unknown"), need);
+  if (S->nm > 1)
+    msg = arena_printf("%s; continuity gives %d", msg, n_cont);
+  msg = arena_printf("%s; %d given", msg, given);
+  int d = need - n_cond;
+  const char *hint =
+      d > 0 ? arena_printf("add %s, or declare %d unknown%s fewer",
+                           plural(d, "condition"), d, d == 1 ? "" : "s")
+            : arena_printf("remove %s, or solve for %d more unknown%s",
+                           plural(-d, "condition"), -d, -d == 1 ? "" : "s");
+  Loc loc = S->problem ? S->problem->loc : (Loc){1, 1};
+  if (S->conds.len)
+    loc = ((Stmt *)S->conds.data[S->conds.len - 1])->lhs->loc;
+  diag_error(loc, hint, "wrong number of conditions: %s", msg);
+}
+
+static void check_guesses(Sema *S) {
+  int n = S->n;
+  Stmt **g_all = arena_alloc((size_t)n * sizeof *g_all);
+  Stmt **g_ph = arena_alloc((size_t)(S->nm * n + 1) * sizeof *g_ph);
+  for (int i = 0; i < S->guesses.len; i++) {
+    Stmt *s = S->guesses.data[i];
+    int j = state_index(S, s->name, s->name_loc, "guess");
+    int k = -1;
+    if (s->phase && (k = find_phase(S, s->phase, s->phase_loc)) < 0)
+      continue;
+    if (j < 0)
+      continue;
+    Stmt **slot = k < 0 ? &g_all[j] : &g_ph[k * n + j];
+    if (*slot) {
+      diag_error(s->name_loc, arena_printf("the first is at line %d",
+                                           (*slot)->name_loc.line),
+                 "duplicate guess for '%s'", s->name);
+      continue;
+    }
+    *slot = s;
+  }
+  for (int k = 0; k < S->nm; k++)
+    for (int j = 0; j < n; j++) {
+      Stmt *s = g_ph[k * n + j] ? g_ph[k * n + j] : g_all[j];
+      Expr *e = zero();
+      if (s) {
+        int muted = s->checked;
+        S->mute += muted;
+        e = lower(S, s->value, k, W_GUESS);
+        if (!check_kinds(S, e, s->value, B_INDEP | B_PARAM | B_UNKNOWN,
+                         arena_printf("the guess for '%s'", s->name),
+                         arena_printf("%s, parameters and unknowns",
+                                      S->m->indep)))
+          e = zero();
+        S->mute -= muted;
+        s->checked = 1;
+      }
+      S->m->guess[k * n + j] = e;
+    }
+}
+
+typedef struct AggMap {
+  Sema *S;
+} AggMap;
+
+/* V_END (a state at a phase end) -> a START/END aggregate of that state */
+static Expr *agg_map(void *ctx, VarKind vk, int index) {
+  Sema *S = ((AggMap *)ctx)->S;
+  if (vk != V_END)
+    return NULL;
+  int j = index % S->n, ke = index / S->n;
+  return add_agg(S, ke % 2, ke / 2, dag_var(V_STATE, j));
+}
+
+static int output_index(Sema *S, Node *a, int self) {
+  Name *nm = a->kind == N_NAME ? lookup(S, a->name) : NULL;
+  if (!nm || nm->kind != K_OUTPUT) {
+    const char *hint = "deriv(a, b) takes the names of two outputs";
+    if (nm && nm->kind == K_PARAM)
+      hint = arena_printf("declare `output %s_out = %s` and use its name",
+                          a->name, a->name);
+    err(S, a->loc, hint, "the arguments of deriv must be outputs");
+    return -1;
+  }
+  Stmt *o = S->outputs.data[nm->index];
+  if (nm->index == self || (o->value->kind == N_CALL &&
+                            !strcmp(o->value->name, "deriv"))) {
+    err(S, a->loc, NULL, "deriv needs ordinary outputs; '%s' is %s",
+        a->name, nm->index == self ? "this output" : "itself a derivative");
+    return -1;
+  }
+  return nm->index;
+}
+
+static void check_outputs(Sema *S) {
+  Model *m = S->m;
+  for (int i = 0; i < m->n_output; i++) {
+    Stmt *s = S->outputs.data[i];
+    Output *o = &m->outputs[i];
+    o->sym = make_sym(s);
+    o->d_num = o->d_den = -1;
+    Node *v = s->value;
+    if (v->kind == N_CALL && !strcmp(v->name, "deriv") && v->args.len == 2) {
+      int a = output_index(S, v->args.data[0], i);
+      int b = output_index(S, v->args.data[1], i);
+      o->value = zero();
+      if (a >= 0 && b >= 0) {
+        o->d_num = a;
+        o->d_den = b;
+      }
+      continue;
+    }
+    Expr *e = lower(S, v, S->nm > 0 ? 0 : -1, W_OUTPUT);
+    if (mask_of(S, e) & B_END) {
+      AggMap am = {S};
+      e = dag_subst(e, agg_map, &am);
+    }
+    if (!check_kinds(S, e, v, B_PARAM | B_UNKNOWN | B_AGG,
+                     arena_printf("output '%s'", s->name),
+                     "parameters, unknowns, states at phase ends and "
+                     "aggregates"))
+      e = zero();
+    o->value = e;
+  }
+}
+
+static void check_sweep(Sema *S) {
+  Model *m = S->m;
+  m->sweep_param = -1;
+  for (int i = 0; i < S->sweeps.len; i++) {
+    Stmt *s = S->sweeps.data[i];
+    if (i > 0) {
+      diag_error(s->loc, "one sweep per spec; others go on the command line",
+                 "more than one sweep");
+      break;
+    }
+    Name *nm = lookup(S, s->name);
+    if (!nm || nm->kind != K_PARAM) {
+      const char **c = arena_alloc((size_t)(S->np + 1) * sizeof *c);
+      for (int p = 0; p < S->np; p++)
+        c[p] = ((Stmt *)S->params.data[p])->name;
+      const char *sg = diag_suggest(s->name, c, S->np);
+      diag_error(s->name_loc,
+                 sg ? arena_printf("did you mean '%s'?", sg)
+                    : "only parameters can be swept",
+                 nm ? "cannot sweep '%s': it is not a parameter"
+                    : "cannot sweep '%s': no such parameter",
+                 s->name);
+      continue;
+    }
+    double lo = 0, hi = 0;
+    int steps = 0;
+    bool ok = const_eval(S, s->lo, &lo, "the start of a sweep");
+    ok &= const_eval(S, s->hi, &hi, "the end of a sweep");
+    ok &= const_int(S, s->value, 1, 100000000, &steps,
+                    "the step count of a sweep");
+    if (ok) {
+      m->sweep_param = nm->index;
+      m->sweep_from = lo;
+      m->sweep_to = hi;
+      m->sweep_steps = steps;
+    }
+  }
+}
+
+static void check_solver(Sema *S) {
+  static const char *const opts[] = {"rtol", "atol", "max_nodes"};
+  Model *m = S->m;
+  bool seen[3] = {0};
+  for (int i = 0; i < S->solvers.len; i++) {
+    Stmt *s = S->solvers.data[i];
+    int o = -1;
+    for (int k = 0; k < 3; k++)
+      if (!strcmp(s->name, opts[k]))
+        o = k;
+    if (o < 0) {
+      const char *sg = diag_suggest(s->name, opts, 3);
+      diag_error(s->name_loc,
+                 sg ? arena_printf("did you mean '%s'?", sg)
+                    : "solver options are rtol, atol and max_nodes",
+                 "unknown solver option '%s'", s->name);
+      continue;
+    }
+    if (seen[o])
+      diag_error(s->name_loc, NULL, "solver option '%s' given twice",
+                 s->name);
+    seen[o] = true;
+    if (o == 2) {
+      const_int(S, s->value, 2, 100000000, &m->max_nodes, "max_nodes");
+      continue;
+    }
+    double v = 0;
+    if (!const_eval(S, s->value, &v, s->name))
+      continue;
+    if (!(v > 0 && v < 1))
+      diag_error(s->value->loc, "tolerances are small positive numbers "
+                 "such as 1e-6", "%s must lie in (0, 1)", s->name);
+    else if (o == 0)
+      m->rtol = v;
+    else
+      m->atol = v;
+  }
+}
+
+#define ALLOC(p, count) ((p) = arena_alloc(((size_t)(count) + 1) * sizeof *(p)))
+
+Model *sema_check(Ast *ast, const Source *src) {
+  if (!ast)
+    return NULL;
+  int errors0 = diag_errors();
+  Sema *S = arena_alloc(sizeof *S);
+  S->src = src;
+  Model *m = S->m = arena_alloc(sizeof *m);
+  m->src = *src;
+  collect(S, ast);
+  Loc top = {1, 1};
+  if (!S->problem)
+    diag_error(top, "start the spec with: problem NAME \"title\"",
+               "no 'problem' statement");
+  if (!S->indep)
+    diag_error(S->problem ? S->problem->loc : top,
+               "declare it, e.g.: indep alpha \"nondimensional area\"",
+               "no independent variable ('indep')");
+  if (!S->states.len)
+    diag_error(S->problem ? S->problem->loc : top,
+               "declare the unknown functions, e.g.: state x, y, psi",
+               "no states");
+  if (!S->phases.len)
+    diag_error(S->problem ? S->problem->loc : top,
+               "declare at least one interval, e.g.: phase all: alpha in "
+               "[0, 1]", "no phases");
+  if (diag_errors() > errors0)
+    return NULL;
+  m->name = S->problem->name;
+  m->indep = S->indep->name;
+  S->n = m->n_state = S->states.len;
+  S->np = m->n_param = S->params.len;
+  S->nu = m->n_unknown = S->unknowns.len;
+  S->nm = m->n_phase = S->phases.len;
+  m->n_output = S->outputs.len;
+  int n = S->n, nm = S->nm;
+  ALLOC(m->states, n);
+  ALLOC(m->params, S->np);
+  ALLOC(m->unknowns, S->nu);
+  ALLOC(m->phases, nm);
+  ALLOC(m->rhs, nm * n);
+  ALLOC(m->rhs_loc, nm * n);
+  ALLOC(m->guess, nm * n);
+  ALLOC(m->outputs, m->n_output);
+  ALLOC(S->ode_all, n);
+  ALLOC(S->ode_ph, nm * n);
+  ALLOC(S->rhs, nm * n);
+  ALLOC(S->rhs_state, nm * n);
+  ALLOC(S->rhs_cycle, nm * n);
+  ALLOC(S->pstart, nm);
+  ALLOC(S->pend, nm);
+  ALLOC(S->let, S->lets.len);
+  for (int j = 0; j < n; j++)
+    m->states[j] = make_sym(S->states.data[j]);
+  for (int i = 0; i < S->lets.len; i++) {
+    S->let[i].st = S->lets.data[i];
+    ALLOC(S->let[i].memo, nm + 1);
+  }
+  for (int i = 0; i < ast->stmts.len; i++)
+    walk_stmt(S, ast->stmts.data[i]);
+  int *path = arena_alloc(((size_t)S->lets.len + 1) * sizeof *path);
+  for (int i = 0; i < S->lets.len; i++)
+    if (!S->let[i].color)
+      let_dfs(S, i, path, 0);
+
+  check_params(S);
+  check_phases(S);
+  check_odes(S);
+  /* every let is checked once even if unused, so its typos are found */
+  for (int i = 0; i < S->lets.len; i++)
+    let_value(S, i, 0);
+  Vec conds = {0};
+  check_conds(S, &conds);
+  int n_cont = 0;
+  for (int i = 0; i < conds.len; i++)
+    if (!strncmp(((Cond *)conds.data[i])->text, "continuity", 10))
+      n_cont++;
+  m->n_cond = conds.len;
+  ALLOC(m->conds, conds.len);
+  for (int i = 0; i < conds.len; i++)
+    m->conds[i] = *(Cond *)conds.data[i];
+  if (diag_errors() == errors0)
+    check_count(S, conds.len, n_cont);
+  check_guesses(S);
+  check_outputs(S);
+  check_sweep(S);
+  check_solver(S);
+
+  m->n_oexpr = S->oexprs.len;
+  ALLOC(m->oexpr, S->oexprs.len);
+  for (int i = 0; i < S->oexprs.len; i++)
+    m->oexpr[i] = S->oexprs.data[i];
+  m->n_agg = S->aggs.len;
+  ALLOC(m->aggs, S->aggs.len);
+  for (int i = 0; i < S->aggs.len; i++)
+    m->aggs[i] = *(Agg *)S->aggs.data[i];
+
+  for (int i = 0; i < S->names.len; i++) {
+    Name *nmv = S->names.data[i];
+    if (nmv->kind == K_PARAM && !nmv->used)
+      diag_warn(nmv->loc, "remove it, or use it in an equation",
+                "parameter '%s' is never used", nmv->name);
+  }
+  if (diag_errors() > errors0)
+    return NULL;
+  return m;
+}
+
+/* ------------------------------------------------------------- dumps */
+
+static void dump_node(FILE *fp, Node *n) {
+  if (!n) {
+    fputs("?", fp);
+    return;
+  }
+  switch (n->kind) {
+  case N_NUM:
+    fprintf(fp, "%.17g", n->num);
+    break;
+  case N_NAME:
+    fputs(n->name, fp);
+    break;
+  case N_PRIME:
+    fprintf(fp, "%s'", n->name);
+    break;
+  case N_NEG:
+    fputs("(-", fp);
+    dump_node(fp, n->lhs);
+    fputs(")", fp);
+    break;
+  case N_BIN:
+    fputs("(", fp);
+    dump_node(fp, n->lhs);
+    fprintf(fp, " %c ", n->op);
+    dump_node(fp, n->rhs);
+    fputs(")", fp);
+    break;
+  case N_CALL:
+    fprintf(fp, "%s(", n->name);
+    for (int i = 0; i < n->args.len; i++) {
+      if (i)
+        fputs(", ", fp);
+      dump_node(fp, n->args.data[i]);
+    }
+    fputs(")", fp);
+    break;
+  case N_END:
+    fprintf(fp, "%s.%s", n->name, n->end ? "end" : "start");
+    break;
+  }
+}
+
+static void dump_meta(FILE *fp, Stmt *s) {
+  if (s->unit)
+    fprintf(fp, " [%s]", s->unit);
+  if (s->doc)
+    fprintf(fp, " \"%s\"", s->doc);
+}
+
+void sema_dump_ast(FILE *fp, Ast *ast) {
+  static const char *const names[] = {
+      [S_PROBLEM] = "problem", [S_PARAM] = "param", [S_UNKNOWN] = "unknown",
+      [S_INDEP] = "indep",     [S_STATE] = "state", [S_LET] = "let",
+      [S_PHASE] = "phase",     [S_ODE] = "ode",     [S_COND] = "cond",
+      [S_INTERFACE] = "interface", [S_GUESS] = "guess",
+      [S_OUTPUT] = "output",   [S_SWEEP] = "sweep", [S_SOLVER] = "solver",
+  };
+  if (!ast)
+    return;
+  for (int i = 0; i < ast->stmts.len; i++) {
+    Stmt *s = ast->stmts.data[i];
+    fprintf(fp, "%d:%d %s", s->loc.line, s->loc.col, names[s->kind]);
+    switch (s->kind) {
+    case S_PROBLEM: case S_INDEP: case S_STATE:
+      fprintf(fp, " %s", s->name);
+      dump_meta(fp, s);
+      break;
+    case S_PARAM: case S_UNKNOWN: case S_LET: case S_OUTPUT:
+      fprintf(fp, " %s", s->name);
+      dump_meta(fp, s);
+      fputs(" = ", fp);
+      dump_node(fp, s->value);
+      break;
+    case S_PHASE:
+      fprintf(fp, " %s: ", s->name);
+      if (s->lo) {
+        fprintf(fp, "%s in [", s->indep);
+        dump_node(fp, s->lo);
+        fputs(", ", fp);
+        dump_node(fp, s->hi);
+        fputs("]", fp);
+      } else {
+        fputs("length ", fp);
+        dump_node(fp, s->value);
+      }
+      if (s->nodes) {
+        fputs(" nodes ", fp);
+        dump_node(fp, s->nodes);
+      }
+      if (s->cluster) {
+        fputs(" cluster ", fp);
+        dump_node(fp, s->cluster);
+      }
+      break;
+    case S_ODE:
+      fprintf(fp, "%s%s %s' = ", s->phase ? " in " : "",
+              s->phase ? s->phase : "", s->name);
+      dump_node(fp, s->value);
+      break;
+    case S_GUESS:
+      fprintf(fp, "%s%s %s = ", s->phase ? " in " : "",
+              s->phase ? s->phase : "", s->name);
+      dump_node(fp, s->value);
+      break;
+    case S_COND:
+      fprintf(fp, " at %s.%s: ", s->phase, s->end ? "end" : "start");
+      dump_node(fp, s->lhs);
+      fputs(" = ", fp);
+      dump_node(fp, s->rhs);
+      break;
+    case S_INTERFACE:
+      fprintf(fp, " %s|%s: continuous", s->phase, s->phase2);
+      for (int e = 0; e < s->except.len; e++)
+        fprintf(fp, "%s%s", e ? ", " : " except ",
+                ((Node *)s->except.data[e])->name);
+      break;
+    case S_SWEEP:
+      fprintf(fp, " %s from ", s->name);
+      dump_node(fp, s->lo);
+      fputs(" to ", fp);
+      dump_node(fp, s->hi);
+      fputs(" steps ", fp);
+      dump_node(fp, s->value);
+      break;
+    case S_SOLVER:
+      fprintf(fp, " %s = ", s->name);
+      dump_node(fp, s->value);
+      break;
+    }
+    fputc('\n', fp);
+  }
+}
+
+static void dump_sym(FILE *fp, const char *kind, const Sym *y) {
+  fprintf(fp, "%s %s", kind, y->name);
+  if (y->unit && *y->unit)
+    fprintf(fp, " [%s]", y->unit);
+  if (y->doc && *y->doc)
+    fprintf(fp, " \"%s\"", y->doc);
+}
+
+void sema_dump_model(FILE *fp, const Model *m) {
+  static const char *const agg_kind[] = {"start", "end", "integral", "min",
+                                         "max"};
+  if (!m)
+    return;
+  fprintf(fp, "problem %s\nindep %s\n", m->name, m->indep);
+  fprintf(fp, "states %d, params %d, unknowns %d, phases %d, conditions %d\n",
+          m->n_state, m->n_param, m->n_unknown, m->n_phase, m->n_cond);
+  for (int i = 0; i < m->n_param; i++) {
+    dump_sym(fp, "param", &m->params[i]);
+    fprintf(fp, " = %.17g\n", m->params[i].value);
+  }
+  for (int i = 0; i < m->n_unknown; i++) {
+    dump_sym(fp, "unknown", &m->unknowns[i]);
+    fputs(" = ", fp);
+    dag_print(fp, m->unknowns[i].init);
+    fputc('\n', fp);
+  }
+  for (int j = 0; j < m->n_state; j++) {
+    dump_sym(fp, "state", &m->states[j]);
+    fprintf(fp, " (y[%d])\n", j);
+  }
+  for (int k = 0; k < m->n_phase; k++) {
+    const Phase *p = &m->phases[k];
+    fprintf(fp, "phase %d %s: start ", k, p->name);
+    dag_print(fp, p->start);
+    fputs(", length ", fp);
+    dag_print(fp, p->len);
+    fprintf(fp, ", nodes %d, cluster %g\n", p->nodes, p->cluster);
+    for (int j = 0; j < m->n_state; j++) {
+      fprintf(fp, "  %s' = ", m->states[j].name);
+      dag_print(fp, m->rhs[k * m->n_state + j]);
+      fputs("\n", fp);
+    }
+    for (int j = 0; j < m->n_state; j++) {
+      fprintf(fp, "  guess %s = ", m->states[j].name);
+      dag_print(fp, m->guess[k * m->n_state + j]);
+      fputs("\n", fp);
+    }
+  }
+  for (int i = 0; i < m->n_cond; i++) {
+    fprintf(fp, "cond %d (line %d) %s: ", i, m->conds[i].loc.line,
+            m->conds[i].text);
+    dag_print(fp, m->conds[i].g);
+    fputs("\n", fp);
+  }
+  for (int i = 0; i < m->n_oexpr; i++) {
+    fprintf(fp, "oexpr %d = ", i);
+    dag_print(fp, m->oexpr[i]);
+    fputs("\n", fp);
+  }
+  for (int i = 0; i < m->n_agg; i++) {
+    const Agg *a = &m->aggs[i];
+    fprintf(fp, "agg %d = %s of oexpr %d over %s\n", i,
+            a->kind >= 0 && a->kind <= 4 ? agg_kind[a->kind] : "?", a->expr,
+            a->phase < 0 ? "all phases" : m->phases[a->phase].name);
+  }
+  for (int i = 0; i < m->n_output; i++) {
+    const Output *o = &m->outputs[i];
+    dump_sym(fp, "output", &o->sym);
+    if (o->d_num >= 0) {
+      fprintf(fp, " = deriv(%s, %s)\n", m->outputs[o->d_num].sym.name,
+              m->outputs[o->d_den].sym.name);
+    } else {
+      fputs(" = ", fp);
+      dag_print(fp, o->value);
+      fputs("\n", fp);
+    }
+  }
+  if (m->sweep_param >= 0)
+    fprintf(fp, "sweep %s from %g to %g steps %d\n",
+            m->params[m->sweep_param].name, m->sweep_from, m->sweep_to,
+            m->sweep_steps);
+  fprintf(fp, "solver rtol %g, atol %g, max_nodes %d\n", m->rtol, m->atol,
+          m->max_nodes);
+}
