@@ -1,1 +1,613 @@
-/* placeholder: being written */
+/*
+ * colloc.c -- the collocation system: mesh, residual, sparse Jacobian and
+ * interval defects, plus the 3-stage Lobatto IIIA (Simpson) scheme.
+ *
+ * Design: every phase is mapped to tau in [0,1] (t = start + len*tau), so
+ * phase lengths that depend on unknowns only enter through F = len*f and
+ * its chain rule.  The CSR pattern is fixed per mesh (dense n x n blocks
+ * per interval plus the masked boundary columns) and the Jacobian is
+ * written straight into the CSR value array at precomputed offsets, so
+ * KLU's symbolic analysis stays valid for every Newton iteration on a mesh
+ * and nothing is allocated while Newton runs.  Node values (F, J, Fu) are
+ * computed once per evaluation and shared by the two neighbouring
+ * intervals; the scheme functions only add interior points.
+ */
+#include "mrt_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void *xcalloc(size_t count, size_t size) {
+  return calloc(count ? count : 1, size ? size : 1);
+}
+
+/* ------------------------------------------------------------------ */
+/* Point evaluations                                                    */
+/* ------------------------------------------------------------------ */
+
+static void set_bad_ode(mrt_colloc *C, int k, int j, double t, double v,
+                        int in_jac) {
+  if (C->bad.kind)
+    return;
+  C->bad.kind = 1;
+  C->bad.phase = k;
+  C->bad.index = j;
+  C->bad.t = t;
+  C->bad.value = v;
+  C->bad.in_jac = in_jac;
+}
+
+int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
+                     double *F, double *J, double *Fu) {
+  const mrt_problem *P = C->P;
+  const int n = C->n, nu = C->nu;
+  const double len = C->len[k];
+  const double t = C->start[k] + len * tau;
+  double *f = C->f;
+  int j, c, u;
+  P->rhs(k, t, y, C->par, C->unk, f);
+  C->rhs_evals++;
+  for (j = 0; j < n; j++) {
+    F[j] = len * f[j];
+    if (!isfinite(F[j])) {
+      set_bad_ode(C, k, j, t, F[j], 0);
+      return 1;
+    }
+  }
+  if (!J)
+    return 0;
+  P->rhs_jac(k, t, y, C->par, C->unk, C->fy, C->fu, C->ft);
+  C->jac_evals++;
+  for (j = 0; j < n; j++) {
+    const double *fyr = C->fy + (size_t)j * n;
+    double *Jr = J + (size_t)j * n;
+    for (c = 0; c < n; c++) {
+      Jr[c] = len * fyr[c];
+      if (!isfinite(Jr[c])) {
+        set_bad_ode(C, k, j, t, Jr[c], 1);
+        return 1;
+      }
+    }
+    for (u = 0; u < nu; u++) {
+      double v = C->dlen[k * nu + u] * f[j] +
+                 len * (C->fu[j * nu + u] +
+                        C->ft[j] * (C->dstart[k * nu + u] +
+                                    tau * C->dlen[k * nu + u]));
+      Fu[j * nu + u] = v;
+      if (!isfinite(v)) {
+        set_bad_ode(C, k, j, t, v, 1);
+        return 1;
+      }
+    }
+  }
+  return 0;
+}
+
+int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
+  const mrt_problem *P = C->P;
+  const int n = C->n, nu = C->nu, m = C->m;
+  int k, p;
+  C->unk = x + (size_t)C->N * n;
+  P->bounds(C->par, C->unk, C->start, C->len);
+  if (nu > 0) {
+    if (P->bounds_jac)
+      P->bounds_jac(C->par, C->unk, C->dstart, C->dlen);
+    else {
+      memset(C->dstart, 0, sizeof(double) * (size_t)m * nu);
+      memset(C->dlen, 0, sizeof(double) * (size_t)m * nu);
+    }
+  }
+  for (k = 0; k < m; k++) {
+    if (!isfinite(C->start[k]) || !isfinite(C->len[k])) {
+      set_bad_ode(C, k, -1, C->start[k], C->len[k], 0);
+      return 1;
+    }
+  }
+  for (k = 0; k < m; k++) {
+    for (p = C->off[k]; p < C->off[k + 1]; p++) {
+      const double *y = x + (size_t)p * n;
+      double *F = C->F + (size_t)p * n;
+      if (mrt_colloc_point(C, k, C->tau[p], y, F,
+                           jac ? C->J + (size_t)p * n * n : NULL,
+                           jac ? C->Fu + (size_t)p * n * nu : NULL))
+        return 1;
+    }
+  }
+  return 0;
+}
+
+void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
+                     mrt_ival *iv) {
+  const int n = C->n, nu = C->nu;
+  iv->C = C;
+  iv->phase = k;
+  iv->tau_a = C->tau[p];
+  iv->h = C->tau[p + 1] - C->tau[p];
+  iv->ya = x + (size_t)p * n;
+  iv->yb = x + (size_t)(p + 1) * n;
+  iv->Fa = C->F + (size_t)p * n;
+  iv->Fb = C->F + (size_t)(p + 1) * n;
+  if (jac) {
+    iv->Ja = C->J + (size_t)p * n * n;
+    iv->Jb = C->J + (size_t)(p + 1) * n * n;
+    iv->Fua = C->Fu + (size_t)p * n * nu;
+    iv->Fub = C->Fu + (size_t)(p + 1) * n * nu;
+  } else {
+    iv->Ja = iv->Jb = iv->Fua = iv->Fub = NULL;
+  }
+}
+
+/* ------------------------------------------------------------------ */
+/* The Simpson / 3-stage Lobatto IIIA scheme (bvp4c)                    */
+/* ------------------------------------------------------------------ */
+
+static int simpson_interval(const mrt_ival *iv, double *phi, double *Ja,
+                            double *Jb, double *Ju) {
+  mrt_colloc *C = iv->C;
+  const int n = C->n, nu = C->nu;
+  const double h = iv->h;
+  double *ym = C->swork, *Fm = ym + n, *Jm = Fm + n, *Fum = Jm + n * n;
+  double *dym = Fum + n * nu;
+  int r, c, l, u;
+  for (r = 0; r < n; r++)
+    ym[r] = 0.5 * (iv->ya[r] + iv->yb[r]) + h / 8.0 * (iv->Fa[r] - iv->Fb[r]);
+  if (mrt_colloc_point(C, iv->phase, iv->tau_a + 0.5 * h, ym, Fm,
+                       Ja ? Jm : NULL, Ja ? Fum : NULL))
+    return 1;
+  for (r = 0; r < n; r++)
+    phi[r] = iv->yb[r] - iv->ya[r] -
+             h / 6.0 * (iv->Fa[r] + 4.0 * Fm[r] + iv->Fb[r]);
+  if (!Ja)
+    return 0;
+  for (r = 0; r < n; r++) {
+    const double *Jmr = Jm + r * n;
+    for (c = 0; c < n; c++) {
+      double sa = 0.0, sb = 0.0;
+      for (l = 0; l < n; l++) {
+        sa += Jmr[l] * iv->Ja[l * n + c];
+        sb += Jmr[l] * iv->Jb[l * n + c];
+      }
+      Ja[r * n + c] = (r == c ? -1.0 : 0.0) -
+                      h / 6.0 * (iv->Ja[r * n + c] + 2.0 * Jmr[c] + h / 2.0 * sa);
+      Jb[r * n + c] = (r == c ? 1.0 : 0.0) -
+                      h / 6.0 * (iv->Jb[r * n + c] + 2.0 * Jmr[c] - h / 2.0 * sb);
+    }
+  }
+  if (nu > 0) {
+    for (l = 0; l < n; l++)
+      for (u = 0; u < nu; u++)
+        dym[l * nu + u] = h / 8.0 * (iv->Fua[l * nu + u] - iv->Fub[l * nu + u]);
+    for (r = 0; r < n; r++) {
+      const double *Jmr = Jm + r * n;
+      for (u = 0; u < nu; u++) {
+        double s = Fum[r * nu + u];
+        for (l = 0; l < n; l++)
+          s += Jmr[l] * dym[l * nu + u];
+        Ju[r * nu + u] =
+            -h / 6.0 * (iv->Fua[r * nu + u] + 4.0 * s + iv->Fub[r * nu + u]);
+      }
+    }
+  }
+  return 0;
+}
+
+/* C1 cubic Hermite in tau through (y, F) at both ends. */
+static void simpson_interp(const mrt_ival *iv, double s, double *y,
+                           double *dy) {
+  const int n = iv->C->n;
+  const double h = iv->h, s2 = s * s, s3 = s2 * s;
+  const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s;
+  const double h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
+  const double d00 = (6 * s2 - 6 * s) / h, d10 = 3 * s2 - 4 * s + 1;
+  const double d11 = 3 * s2 - 2 * s;
+  int j;
+  for (j = 0; j < n; j++) {
+    if (y)
+      y[j] = h00 * iv->ya[j] + h10 * h * iv->Fa[j] + h01 * iv->yb[j] +
+             h11 * h * iv->Fb[j];
+    if (dy)
+      dy[j] = d00 * (iv->ya[j] - iv->yb[j]) + d10 * iv->Fa[j] + d11 * iv->Fb[j];
+  }
+}
+
+/* Residual r = S' - f(t, S) at the interior 5-point Lobatto points (it
+ * vanishes at the nodes), scaled like bvp4c by max(|f|, atol/rtol), and
+ * integrated in t: res = sqrt(h_t/2 * sum_k w_k |r_k|^2). */
+static int simpson_defect(const mrt_ival *iv, double rtol, double atol,
+                          double *res) {
+  mrt_colloc *C = iv->C;
+  const int n = C->n;
+  const double len = C->len[iv->phase];
+  const double thr = atol / rtol;
+  static const double w[3] = {49.0 / 90.0, 32.0 / 45.0, 49.0 / 90.0};
+  double sq = sqrt(3.0 / 7.0);
+  double sp[3];
+  double *S = C->swork, *dS = S + n, *Fs = dS + n;
+  double sum = 0.0;
+  int q, j;
+  sp[0] = 0.5 * (1.0 - sq);
+  sp[1] = 0.5;
+  sp[2] = 0.5 * (1.0 + sq);
+  for (q = 0; q < 3; q++) {
+    simpson_interp(iv, sp[q], S, dS);
+    if (mrt_colloc_point(C, iv->phase, iv->tau_a + sp[q] * iv->h, S, Fs, NULL,
+                         NULL))
+      return 1;
+    for (j = 0; j < n; j++) {
+      double fj = Fs[j] / len, rj = (dS[j] - Fs[j]) / len;
+      double sc = fabs(fj) > thr ? fabs(fj) : thr;
+      rj /= sc;
+      sum += w[q] * rj * rj;
+    }
+  }
+  *res = sqrt(0.5 * iv->h * fabs(len) * sum);
+  return 0;
+}
+
+static const mrt_scheme lobatto3 = {"lobatto3a-3 (Simpson, bvp4c)", 4,
+                                    simpson_interval, simpson_interp,
+                                    simpson_defect};
+
+const mrt_scheme *mrt_scheme_lobatto3(void) { return &lobatto3; }
+
+/* ------------------------------------------------------------------ */
+/* System setup                                                         */
+/* ------------------------------------------------------------------ */
+
+int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P) {
+  const int n = P->n_state, nu = P->n_unknown, m = P->n_phase;
+  const int nbc = P->n_bc;
+  const size_t ne = (size_t)2 * m * n;
+  memset(C, 0, sizeof *C);
+  C->P = P;
+  C->sch = mrt_scheme_lobatto3();
+  C->n = n;
+  C->nu = nu;
+  C->m = m;
+  C->nbc = nbc;
+  C->off = xcalloc((size_t)m + 1, sizeof(int));
+  C->start = xcalloc((size_t)m, sizeof(double));
+  C->len = xcalloc((size_t)m, sizeof(double));
+  C->dstart = xcalloc((size_t)m * nu, sizeof(double));
+  C->dlen = xcalloc((size_t)m * nu, sizeof(double));
+  C->f = xcalloc((size_t)n, sizeof(double));
+  C->fy = xcalloc((size_t)n * n, sizeof(double));
+  C->fu = xcalloc((size_t)n * nu, sizeof(double));
+  C->ft = xcalloc((size_t)n, sizeof(double));
+  C->ends = xcalloc(ne, sizeof(double));
+  C->g = xcalloc((size_t)nbc, sizeof(double));
+  C->dgde = xcalloc((size_t)nbc * ne, sizeof(double));
+  C->dgdu = xcalloc((size_t)nbc * nu, sizeof(double));
+  C->blk = xcalloc((size_t)n * (1 + 2 * n + nu), sizeof(double));
+  C->swork = xcalloc((size_t)n * (4 + n + 2 * nu) + 3 * (size_t)n, sizeof(double));
+  C->fscl = xcalloc((size_t)m * n, sizeof(double));
+  if (!C->off || !C->start || !C->len || !C->dstart || !C->dlen || !C->f ||
+      !C->fy || !C->fu || !C->ft || !C->ends || !C->g || !C->dgde ||
+      !C->dgdu || !C->blk || !C->swork || !C->fscl) {
+    mrt_colloc_free(C);
+    return MRT_ENOMEM;
+  }
+  return MRT_OK;
+}
+
+void mrt_colloc_free(mrt_colloc *C) {
+  free(C->off);
+  free(C->tau);
+  free(C->start);
+  free(C->len);
+  free(C->dstart);
+  free(C->dlen);
+  free(C->F);
+  free(C->J);
+  free(C->Fu);
+  free(C->f);
+  free(C->fy);
+  free(C->fu);
+  free(C->ft);
+  free(C->ends);
+  free(C->g);
+  free(C->dgde);
+  free(C->dgdu);
+  free(C->blk);
+  free(C->swork);
+  free(C->rowptr);
+  free(C->colind);
+  free(C->fscl);
+  memset(C, 0, sizeof *C);
+}
+
+static int bc_row_of(const mrt_colloc *C, int r) {
+  const int n = C->n, mn = C->m * n;
+  if (r < mn)
+    return C->off[r / n] * n + r % n;
+  return C->N * n + (r - mn);
+}
+
+/* Column of ends entry e. */
+static int64_t end_col(const mrt_colloc *C, int e) {
+  const int n = C->n;
+  const int k = e / (2 * n), side = (e / n) % 2, j = e % n;
+  const int node = side ? C->off[k + 1] - 1 : C->off[k];
+  return (int64_t)node * n + j;
+}
+
+int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
+  const mrt_problem *P = C->P;
+  const int n = C->n, nu = C->nu, m = C->m;
+  const int ne = 2 * m * n;
+  int N = off[m], NX = N * n + nu;
+  int k, p, r, e, u, j;
+  int64_t nnz = 0, pos;
+  int64_t *cnt;
+  if (N > C->cap_N) {
+    double *nt = realloc(C->tau, sizeof(double) * (size_t)N);
+    double *nF = nt ? realloc(C->F, sizeof(double) * (size_t)N * n) : NULL;
+    double *nJ;
+    double *nFu;
+    if (nt)
+      C->tau = nt;
+    if (nF)
+      C->F = nF;
+    nJ = nF ? realloc(C->J, sizeof(double) * (size_t)N * n * n) : NULL;
+    if (nJ)
+      C->J = nJ;
+    nFu = nJ ? realloc(C->Fu, sizeof(double) * ((size_t)N * n * nu + 1)) : NULL;
+    if (nFu)
+      C->Fu = nFu;
+    if (!nFu)
+      return MRT_ENOMEM;
+    free(C->rowptr);
+    C->rowptr = malloc(sizeof(int64_t) * ((size_t)NX + 1));
+    if (!C->rowptr)
+      return MRT_ENOMEM;
+    C->cap_N = N;
+  }
+  memcpy(C->off, off, sizeof(int) * (size_t)(m + 1));
+  memcpy(C->tau, tau, sizeof(double) * (size_t)N);
+  C->N = N;
+  C->NX = NX;
+  /* row counts */
+  cnt = C->rowptr + 1;
+  for (k = 0; k < m; k++)
+    for (p = off[k] + 1; p < off[k + 1]; p++)
+      for (j = 0; j < n; j++)
+        cnt[p * n + j] = 2 * n + nu;
+  for (r = 0; r < C->nbc; r++) {
+    int64_t c = 0;
+    for (e = 0; e < ne; e++)
+      c += P->bc_mask_ends[(size_t)r * ne + e] != 0;
+    for (u = 0; u < nu; u++)
+      c += P->bc_mask_unk[(size_t)r * nu + u] != 0;
+    cnt[bc_row_of(C, r)] = c;
+  }
+  C->rowptr[0] = 0;
+  for (r = 0; r < NX; r++)
+    C->rowptr[r + 1] += C->rowptr[r];
+  nnz = C->rowptr[NX];
+  if (nnz > C->cap_nnz) {
+    int64_t *nc = realloc(C->colind, sizeof(int64_t) * (size_t)nnz);
+    if (!nc)
+      return MRT_ENOMEM;
+    C->colind = nc;
+    C->cap_nnz = nnz;
+  }
+  C->nnz = nnz;
+  for (k = 0; k < m; k++)
+    for (p = off[k] + 1; p < off[k + 1]; p++)
+      for (j = 0; j < n; j++) {
+        int64_t *ci = C->colind + C->rowptr[p * n + j];
+        int c;
+        for (c = 0; c < 2 * n; c++)
+          ci[c] = (int64_t)(p - 1) * n + c;
+        for (u = 0; u < nu; u++)
+          ci[2 * n + u] = (int64_t)N * n + u;
+      }
+  for (r = 0; r < C->nbc; r++) {
+    pos = C->rowptr[bc_row_of(C, r)];
+    for (e = 0; e < ne; e++)
+      if (P->bc_mask_ends[(size_t)r * ne + e])
+        C->colind[pos++] = end_col(C, e);
+    for (u = 0; u < nu; u++)
+      if (P->bc_mask_unk[(size_t)r * nu + u])
+        C->colind[pos++] = (int64_t)N * n + u;
+  }
+  return MRT_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Residual and Jacobian                                                */
+/* ------------------------------------------------------------------ */
+
+static void fill_ends(mrt_colloc *C, const double *x) {
+  const int n = C->n;
+  int k;
+  for (k = 0; k < C->m; k++) {
+    memcpy(C->ends + (size_t)(2 * k) * n, x + (size_t)C->off[k] * n,
+           sizeof(double) * (size_t)n);
+    memcpy(C->ends + (size_t)(2 * k + 1) * n,
+           x + (size_t)(C->off[k + 1] - 1) * n, sizeof(double) * (size_t)n);
+  }
+}
+
+static void set_bad_bc(mrt_colloc *C, int r, double v, int in_jac) {
+  if (C->bad.kind)
+    return;
+  C->bad.kind = 2;
+  C->bad.phase = -1;
+  C->bad.index = r;
+  C->bad.t = 0.0;
+  C->bad.value = v;
+  C->bad.in_jac = in_jac;
+}
+
+int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
+  const int n = C->n;
+  int k, p, r;
+  mrt_ival iv;
+  if (mrt_colloc_nodes(C, x, 0))
+    return 1;
+  for (k = 0; k < C->m; k++)
+    for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
+      mrt_colloc_ival(C, x, k, p, 0, &iv);
+      if (C->sch->interval(&iv, res + (size_t)(p + 1) * n, NULL, NULL, NULL))
+        return 1;
+    }
+  fill_ends(C, x);
+  C->P->bc(C->ends, C->par, C->unk, C->g);
+  for (r = 0; r < C->nbc; r++) {
+    if (!isfinite(C->g[r])) {
+      set_bad_bc(C, r, C->g[r], 0);
+      return 1;
+    }
+    res[bc_row_of(C, r)] = C->g[r];
+  }
+  return 0;
+}
+
+int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
+  const mrt_problem *P = C->P;
+  const int n = C->n, nu = C->nu, ne = 2 * C->m * n;
+  double *phi = C->blk, *Ja = phi + n, *Jb = Ja + n * n, *Ju = Jb + n * n;
+  int k, p, r, j, e, u;
+  mrt_ival iv;
+  if (mrt_colloc_nodes(C, x, 1))
+    return 1;
+  for (k = 0; k < C->m; k++)
+    for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
+      mrt_colloc_ival(C, x, k, p, 1, &iv);
+      if (C->sch->interval(&iv, phi, Ja, Jb, Ju))
+        return 1;
+      for (j = 0; j < n; j++) {
+        double *d = data + C->rowptr[(p + 1) * n + j];
+        memcpy(d, Ja + j * n, sizeof(double) * (size_t)n);
+        memcpy(d + n, Jb + j * n, sizeof(double) * (size_t)n);
+        if (nu)
+          memcpy(d + 2 * n, Ju + j * nu, sizeof(double) * (size_t)nu);
+      }
+    }
+  fill_ends(C, x);
+  memset(C->dgde, 0, sizeof(double) * (size_t)C->nbc * ne);
+  if (nu)
+    memset(C->dgdu, 0, sizeof(double) * (size_t)C->nbc * nu);
+  P->bc_jac(C->ends, C->par, C->unk, C->dgde, C->dgdu);
+  for (r = 0; r < C->nbc; r++) {
+    int64_t pos = C->rowptr[bc_row_of(C, r)];
+    const unsigned char *me = P->bc_mask_ends + (size_t)r * ne;
+    const unsigned char *mu = P->bc_mask_unk + (size_t)r * nu;
+    for (e = 0; e < ne; e++)
+      if (me[e]) {
+        double v = C->dgde[(size_t)r * ne + e];
+        if (!isfinite(v)) {
+          set_bad_bc(C, r, v, 1);
+          return 1;
+        }
+        data[pos++] = v;
+      }
+    for (u = 0; u < nu; u++)
+      if (mu[u]) {
+        double v = C->dgdu[(size_t)r * nu + u];
+        if (!isfinite(v)) {
+          set_bad_bc(C, r, v, 1);
+          return 1;
+        }
+        data[pos++] = v;
+      }
+  }
+  return 0;
+}
+
+int mrt_colloc_defects(mrt_colloc *C, const double *x, double rtol,
+                       double atol, double *res) {
+  int k, p;
+  mrt_ival iv;
+  for (k = 0; k < C->m; k++)
+    for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
+      mrt_colloc_ival(C, x, k, p, 0, &iv);
+      if (C->sch->defect(&iv, rtol, atol, &res[p - k]))
+        return 1;
+    }
+  return 0;
+}
+
+void mrt_colloc_interp(mrt_colloc *C, const double *x, int k, double tau,
+                       double *y) {
+  int lo = C->off[k], hi = C->off[k + 1] - 1;
+  mrt_ival iv;
+  double s;
+  while (hi - lo > 1) {
+    int mid = (lo + hi) / 2;
+    if (C->tau[mid] <= tau)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  mrt_colloc_ival(C, x, k, lo, 0, &iv);
+  s = (tau - iv.tau_a) / iv.h;
+  C->sch->interp(&iv, s, y, NULL);
+}
+
+/* ------------------------------------------------------------------ */
+/* Naming rows for messages                                             */
+/* ------------------------------------------------------------------ */
+
+void mrt_colloc_name_row(const mrt_colloc *C, int row, mrt_report *rep) {
+  const mrt_problem *P = C->P;
+  const int n = C->n;
+  int p, j, k;
+  if (row >= C->N * n) {
+    int r = C->m * n + (row - C->N * n);
+    rep->row_kind = 2;
+    rep->phase = -1;
+    rep->index = r;
+    rep->line = P->bc_line ? P->bc_line[r] : 0;
+    rep->t = 0.0;
+    return;
+  }
+  p = row / n;
+  j = row % n;
+  for (k = 0; k < C->m - 1 && p >= C->off[k + 1]; k++)
+    ;
+  if (p == C->off[k]) {
+    int r = k * n + j;
+    rep->row_kind = 2;
+    rep->phase = -1;
+    rep->index = r;
+    rep->line = P->bc_line ? P->bc_line[r] : 0;
+    rep->t = 0.0;
+    return;
+  }
+  rep->row_kind = 1;
+  rep->phase = k;
+  rep->index = j;
+  rep->line = P->rhs_line ? P->rhs_line[k * n + j] : 0;
+  rep->t = C->start[k] + C->len[k] * 0.5 * (C->tau[p - 1] + C->tau[p]);
+}
+
+void mrt_describe_row(const mrt_problem *P, const mrt_report *rep, char *buf,
+                      size_t cap) {
+  if (rep->row_kind == 1) {
+    const char *sn = (rep->index >= 0 && P->states) ? P->states[rep->index].name
+                                                     : "?";
+    const char *pn = (P->phases && rep->phase >= 0) ? P->phases[rep->phase].name
+                                                     : "?";
+    if (rep->index < 0)
+      snprintf(buf, cap, "bounds of phase '%s'", pn ? pn : "?");
+    else
+      snprintf(buf, cap, "ODE for state '%s' (spec line %d) at %s=%.6g in phase '%s'",
+               sn ? sn : "?", rep->line, P->indep ? P->indep : "t", rep->t,
+               pn ? pn : "?");
+  } else if (rep->row_kind == 2) {
+    const char *txt =
+        (P->bc_text && P->bc_text[rep->index]) ? P->bc_text[rep->index] : "";
+    if (txt[0])
+      snprintf(buf, cap, "condition %d '%s' (spec line %d)", rep->index + 1,
+               txt, rep->line);
+    else
+      snprintf(buf, cap, "condition %d (spec line %d)", rep->index + 1,
+               rep->line);
+  } else {
+    snprintf(buf, cap, "unknown row");
+  }
+}

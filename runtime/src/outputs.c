@@ -1,1 +1,167 @@
-/* placeholder: being written */
+/*
+ * outputs.c -- scalar outputs of a solution: aggregates along the mesh,
+ * then the problem's output function; sweep derivatives.
+ *
+ * Design: the runtime owns every quadrature and search so generated code
+ * stays pointwise.  Integrals use Simpson per interval with the Hermite
+ * midpoint value (the same cubic the collocation scheme defines, so the
+ * quadrature is 4th order like the solution).  MIN/MAX look at nodes and
+ * interval midpoints and, where the midpoint is the extremum of the three,
+ * refine at the vertex of the parabola through them.
+ */
+#include "mrt_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct ows {
+  const mrt_problem *P;
+  const double *par;
+  const mrt_solution *s;
+  double *start, *len, *fa, *fb, *ym, *qa, *qb, *qm, *qv, *agg;
+} ows;
+
+static void hermite(int n, double s, double ht, const double *ya,
+                    const double *yb, const double *fa, const double *fb,
+                    double *y) {
+  double s2 = s * s, s3 = s2 * s;
+  double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s;
+  double h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
+  int j;
+  for (j = 0; j < n; j++)
+    y[j] = h00 * ya[j] + h01 * yb[j] + ht * (h10 * fa[j] + h11 * fb[j]);
+}
+
+static void upd_ext(double *acc, int kind, double v) {
+  if (kind == MRT_AGG_MIN ? v < *acc : v > *acc)
+    *acc = v;
+}
+
+int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
+  const int n = P->n_state, m = P->n_phase, na = P->n_agg;
+  const int nq = P->n_oexpr > 0 ? P->n_oexpr : 1;
+  const double *unk = sol->unk;
+  ows W;
+  double *buf;
+  int k, p, a, o;
+  size_t sz = 2 * (size_t)m + 3 * (size_t)n + 4 * (size_t)nq + (size_t)na + 1;
+  if (P->n_output == 0)
+    return MRT_OK;
+  buf = malloc(sizeof(double) * sz);
+  if (!buf)
+    return MRT_ENOMEM;
+  W.P = P;
+  W.par = par;
+  W.s = sol;
+  W.start = buf;
+  W.len = W.start + m;
+  W.fa = W.len + m;
+  W.fb = W.fa + n;
+  W.ym = W.fb + n;
+  W.qa = W.ym + n;
+  W.qb = W.qa + nq;
+  W.qm = W.qb + nq;
+  W.qv = W.qm + nq;
+  W.agg = W.qv + nq;
+  P->bounds(par, unk, W.start, W.len);
+  for (a = 0; a < na; a++) {
+    int kind = P->aggs[a].kind;
+    W.agg[a] = kind == MRT_AGG_MIN   ? INFINITY
+               : kind == MRT_AGG_MAX ? -INFINITY
+                                     : 0.0;
+  }
+  for (k = 0; k < m && na > 0; k++) {
+    const double len = W.len[k];
+    int first = sol->off[k], last = sol->off[k + 1] - 1;
+    double ta = W.start[k] + len * sol->tau[first];
+    P->oexpr(k, ta, sol->y + (size_t)first * n, par, unk, W.qa);
+    P->rhs(k, ta, sol->y + (size_t)first * n, par, unk, W.fa);
+    for (a = 0; a < na; a++) {
+      const mrt_agg *g = &P->aggs[a];
+      if (g->phase == k && g->kind == MRT_AGG_START)
+        W.agg[a] = W.qa[g->expr];
+      if ((g->phase == k || g->phase < 0) &&
+          (g->kind == MRT_AGG_MIN || g->kind == MRT_AGG_MAX))
+        upd_ext(&W.agg[a], g->kind, W.qa[g->expr]);
+    }
+    for (p = first; p < last; p++) {
+      const double *ya = sol->y + (size_t)p * n, *yb = ya + n;
+      double tb = W.start[k] + len * sol->tau[p + 1];
+      double ht = tb - ta;
+      double *sw;
+      P->rhs(k, tb, yb, par, unk, W.fb);
+      P->oexpr(k, tb, yb, par, unk, W.qb);
+      hermite(n, 0.5, ht, ya, yb, W.fa, W.fb, W.ym);
+      P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
+      for (a = 0; a < na; a++) {
+        const mrt_agg *g = &P->aggs[a];
+        double qa, qm, qb;
+        if (g->phase != k && g->phase >= 0)
+          continue;
+        qa = W.qa[g->expr];
+        qm = W.qm[g->expr];
+        qb = W.qb[g->expr];
+        if (g->kind == MRT_AGG_INTEGRAL) {
+          W.agg[a] += ht / 6.0 * (qa + 4.0 * qm + qb);
+        } else if (g->kind == MRT_AGG_MIN || g->kind == MRT_AGG_MAX) {
+          double sg = g->kind == MRT_AGG_MAX ? 1.0 : -1.0;
+          upd_ext(&W.agg[a], g->kind, qm);
+          upd_ext(&W.agg[a], g->kind, qb);
+          if (sg * (qm - qa) > 0.0 && sg * (qm - qb) > 0.0) {
+            double A = 2.0 * (qb + qa - 2.0 * qm), B = 4.0 * qm - 3.0 * qa - qb;
+            if (A != 0.0) {
+              double s = -B / (2.0 * A);
+              if (s > 0.0 && s < 1.0) {
+                hermite(n, s, ht, ya, yb, W.fa, W.fb, W.ym);
+                P->oexpr(k, ta + s * ht, W.ym, par, unk, W.qv);
+                upd_ext(&W.agg[a], g->kind, W.qv[g->expr]);
+              }
+            }
+          }
+        }
+      }
+      /* the next interval starts where this one ends */
+      sw = W.fa;
+      W.fa = W.fb;
+      W.fb = sw;
+      sw = W.qa;
+      W.qa = W.qb;
+      W.qb = sw;
+      ta = tb;
+    }
+    for (a = 0; a < na; a++) {
+      const mrt_agg *g = &P->aggs[a];
+      if (g->phase == k && g->kind == MRT_AGG_END)
+        W.agg[a] = W.qa[g->expr];
+    }
+  }
+  P->output(W.agg, par, unk, sol->out);
+  for (o = 0; o < P->n_output; o++)
+    if (P->outputs[o].d_num >= 0)
+      sol->out[o] = NAN;
+  free(buf);
+  return MRT_OK;
+}
+
+void mrt_run_derivatives(mrt_run *run) {
+  const mrt_problem *P = run->P;
+  int o, s, ns = run->n_steps;
+  if (!P)
+    return;
+  for (o = 0; o < P->n_output; o++) {
+    int dn = P->outputs[o].d_num, dd = P->outputs[o].d_den;
+    if (dn < 0)
+      continue;
+    for (s = 0; s < ns; s++) {
+      double v = NAN;
+      if (ns >= 2 && dd >= 0 && dd < P->n_output && dn < P->n_output) {
+        int i0 = s > 0 ? s - 1 : s, i1 = s < ns - 1 ? s + 1 : s;
+        double num = run->steps[i1].sol.out[dn] - run->steps[i0].sol.out[dn];
+        double den = run->steps[i1].sol.out[dd] - run->steps[i0].sol.out[dd];
+        v = num / den;
+      }
+      run->steps[s].sol.out[o] = v;
+    }
+  }
+}

@@ -1,1 +1,868 @@
-/* placeholder: being written */
+/*
+ * solve.c -- the solver object: Newton (KINSOL + KLU) on a mesh, bvp4c
+ * residual control and mesh adaptation, determinant sign, options and
+ * status names.
+ *
+ * Design: one mrt_solver owns a SUNContext and one set of KINSOL / CSR
+ * matrix / KLU objects per mesh *pattern* (node counts per phase).  A
+ * sweep mostly keeps its mesh, so the objects (and KLU's symbolic
+ * analysis) survive across solves; only a changed pattern rebuilds them.
+ * Exact Newton (a Jacobian every iteration, KINSetMaxSetupCalls(1)) with
+ * KINSOL's line search: the analytic Jacobian is cheap next to the
+ * robustness and quadratic convergence it buys.  A non-finite residual at
+ * a line-search trial point is returned as a huge finite residual so the
+ * line search backtracks instead of failing; a non-finite value at an
+ * accepted point or in a Jacobian ends the solve with MRT_ENAN naming the
+ * spec line.
+ */
+#include "mrt_internal.h"
+
+#include <kinsol/kinsol.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define BIG_RESIDUAL 1e50
+
+struct mrt_solver {
+  const mrt_problem *P;
+  mrt_options opt;
+  SUNContext ctx;
+  mrt_colloc C;
+  /* KINSOL objects of the current pattern */
+  void *kmem;
+  N_Vector x, us, fs;
+  SUNMatrix A;
+  SUNLinearSolver LS;
+  int *kin_off; /* [m+1] pattern key, kin_NX == 0: none */
+  int kin_NX;
+  int64_t kin_nnz;
+  int jac_failed;
+  char kin_msg[256];
+  /* work, grown as needed */
+  int cap_N;
+  double *xw;      /* [NX] current iterate/solution */
+  double *xn;      /* [NX] next mesh values */
+  double *tn;      /* [N'] next mesh tau */
+  int *offn;       /* [m+1] */
+  double *defect;  /* [N] interval defects */
+  double *res;     /* [NX] residual */
+  unsigned char *seen; /* [NX] permutation parity */
+};
+
+double mrt_now(void) {
+  struct timespec ts;
+  if (timespec_get(&ts, TIME_UTC) != TIME_UTC)
+    return 0.0;
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+const char *mrt_status_name(int status) {
+  switch (status) {
+  case MRT_OK: return "ok";
+  case MRT_ENOCONV: return "no convergence";
+  case MRT_EMAXNODES: return "too many mesh nodes";
+  case MRT_ENAN: return "non-finite value";
+  case MRT_ESINGULAR: return "singular Jacobian";
+  case MRT_EFOLD: return "fold or branch point";
+  case MRT_ESTEP: return "sweep step failed";
+  case MRT_EUSAGE: return "usage error";
+  case MRT_EIO: return "I/O error";
+  case MRT_ENOMEM: return "out of memory";
+  case MRT_EABI: return "ABI version mismatch";
+  case MRT_EINVAL: return "invalid problem";
+  default: return "unknown status";
+  }
+}
+
+void mrt_options_default(mrt_options *opt, const mrt_problem *P) {
+  opt->rtol = (P && P->rtol > 0.0) ? P->rtol : 1e-3;
+  opt->atol = (P && P->atol > 0.0) ? P->atol : 1e-6;
+  opt->max_nodes = (P && P->max_nodes > 0) ? P->max_nodes : 10000;
+  opt->max_newton = 40;
+  opt->max_mesh_passes = 40;
+  opt->fixed_mesh = 0;
+  opt->quiet = 0;
+  opt->max_halvings = 6;
+  opt->jump_factor = 20.0;
+}
+
+static int fail(mrt_report *rep, int status, const char *fmt, const char *a) {
+  if (rep) {
+    memset(rep, 0, sizeof *rep);
+    rep->status = status;
+    snprintf(rep->message, sizeof rep->message, fmt, a);
+  }
+  return status;
+}
+
+static int check_problem(const mrt_problem *P, mrt_report *rep) {
+  const char *what = NULL;
+  int k;
+  if (!P)
+    return fail(rep, MRT_EUSAGE, "%s", "no problem given");
+  if (P->abi_version != MRT_ABI_VERSION) {
+    if (rep) {
+      memset(rep, 0, sizeof *rep);
+      rep->status = MRT_EABI;
+      snprintf(rep->message, sizeof rep->message,
+               "problem '%s' was built for runtime ABI version %d, this "
+               "runtime has version %d; regenerate it with this memc",
+               P->name ? P->name : "?", P->abi_version, MRT_ABI_VERSION);
+    }
+    return MRT_EABI;
+  }
+  if (P->n_state < 1 || P->n_phase < 1 || P->n_unknown < 0 ||
+      P->n_param < 0 || P->n_output < 0 || P->n_agg < 0 || P->n_oexpr < 0)
+    what = "bad dimensions";
+  else if (P->n_bc != P->n_phase * P->n_state + P->n_unknown)
+    what = "n_bc must equal n_phase*n_state + n_unknown";
+  else if (!P->bounds || !P->rhs || !P->rhs_jac || !P->bc || !P->bc_jac ||
+           !P->guess)
+    what = "a required callback is missing";
+  else if (!P->bc_mask_ends || (P->n_unknown > 0 && !P->bc_mask_unk))
+    what = "boundary Jacobian masks are missing";
+  else if (P->n_unknown > 0 && (!P->bounds_jac || !P->unknown_guess))
+    what = "bounds_jac / unknown_guess missing for a problem with unknowns";
+  else if (!P->phases || !P->states)
+    what = "phase or state names missing";
+  else if (P->n_output > 0 && (!P->output || !P->outputs))
+    what = "output callback missing";
+  else if (P->n_agg > 0 && (!P->aggs || !P->oexpr))
+    what = "aggregate description missing";
+  if (!what)
+    for (k = 0; k < P->n_phase; k++)
+      if (P->phases[k].nodes < 2)
+        what = "every phase needs at least 2 initial mesh nodes";
+  if (!what)
+    for (k = 0; k < P->n_agg; k++) {
+      const mrt_agg *a = &P->aggs[k];
+      if (a->expr < 0 || a->expr >= P->n_oexpr || a->phase < -1 ||
+          a->phase >= P->n_phase || a->kind < 0 || a->kind > 4 ||
+          (a->phase < 0 && a->kind <= MRT_AGG_END))
+        what = "bad aggregate description";
+    }
+  if (what) {
+    if (rep) {
+      memset(rep, 0, sizeof *rep);
+      rep->status = MRT_EINVAL;
+      snprintf(rep->message, sizeof rep->message,
+               "inconsistent problem description '%s': %s",
+               P->name ? P->name : "?", what);
+    }
+    return MRT_EINVAL;
+  }
+  return MRT_OK;
+}
+
+static int check_options(const mrt_options *o, mrt_report *rep) {
+  const char *what = NULL;
+  if (!(o->rtol > 0.0 && o->rtol < 1.0))
+    what = "rtol must be in (0, 1)";
+  else if (!(o->atol > 0.0))
+    what = "atol must be positive";
+  else if (o->max_nodes < 2)
+    what = "max_nodes must be at least 2";
+  else if (o->max_newton < 1)
+    what = "max_newton must be at least 1";
+  else if (o->max_mesh_passes < 1)
+    what = "max_mesh_passes must be at least 1";
+  else if (o->max_halvings < 0)
+    what = "max_halvings must not be negative";
+  else if (!(o->jump_factor > 1.0))
+    what = "jump_factor must be greater than 1";
+  if (what)
+    return fail(rep, MRT_EUSAGE, "bad solver options: %s", what);
+  return MRT_OK;
+}
+
+static void kin_err(int code, const char *module, const char *function,
+                    char *msg, void *data) {
+  mrt_solver *S = data;
+  (void)code;
+  (void)module;
+  (void)function;
+  snprintf(S->kin_msg, sizeof S->kin_msg, "%s", msg);
+}
+
+static void free_kin(mrt_solver *S) {
+  if (S->kmem)
+    KINFree(&S->kmem);
+  if (S->LS)
+    SUNLinSolFree(S->LS);
+  if (S->A)
+    SUNMatDestroy(S->A);
+  if (S->x)
+    N_VDestroy(S->x);
+  if (S->us)
+    N_VDestroy(S->us);
+  if (S->fs)
+    N_VDestroy(S->fs);
+  S->kmem = NULL;
+  S->LS = NULL;
+  S->A = NULL;
+  S->x = S->us = S->fs = NULL;
+  S->kin_NX = 0;
+}
+
+void mrt_solver_free(mrt_solver *S) {
+  if (!S)
+    return;
+  free_kin(S);
+  mrt_colloc_free(&S->C);
+  if (S->ctx)
+    SUNContext_Free(&S->ctx);
+  free(S->kin_off);
+  free(S->xw);
+  free(S->xn);
+  free(S->tn);
+  free(S->offn);
+  free(S->defect);
+  free(S->res);
+  free(S->seen);
+  free(S);
+}
+
+mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
+                           mrt_report *rep) {
+  mrt_solver *S;
+  mrt_options def;
+  if (check_problem(P, rep))
+    return NULL;
+  if (!opt) {
+    mrt_options_default(&def, P);
+    opt = &def;
+  }
+  if (check_options(opt, rep))
+    return NULL;
+  S = calloc(1, sizeof *S);
+  if (!S) {
+    fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
+    return NULL;
+  }
+  S->P = P;
+  S->opt = *opt;
+  if (SUNContext_Create(NULL, &S->ctx) != 0) {
+    free(S);
+    fail(rep, MRT_ENOMEM, "%s", "could not create a SUNDIALS context");
+    return NULL;
+  }
+  S->kin_off = calloc((size_t)P->n_phase + 1, sizeof(int));
+  S->offn = calloc((size_t)P->n_phase + 1, sizeof(int));
+  if (!S->kin_off || !S->offn || mrt_colloc_init(&S->C, P) != MRT_OK) {
+    mrt_solver_free(S);
+    fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
+    return NULL;
+  }
+  if (rep)
+    memset(rep, 0, sizeof *rep);
+  return S;
+}
+
+/* ------------------------------------------------------------------ */
+/* KINSOL glue                                                          */
+/* ------------------------------------------------------------------ */
+
+static int kin_func(N_Vector u, N_Vector f, void *data) {
+  mrt_solver *S = data;
+  mrt_colloc *C = &S->C;
+  mrt_badval save = C->bad;
+  if (mrt_colloc_residual(C, NV_DATA_S(u), NV_DATA_S(f))) {
+    /* keep the first report; let the line search back off */
+    int i;
+    double *fd = NV_DATA_S(f);
+    if (save.kind)
+      C->bad = save;
+    for (i = 0; i < C->NX; i++)
+      fd[i] = BIG_RESIDUAL;
+  }
+  return 0;
+}
+
+static int kin_jac(N_Vector u, N_Vector fu, SUNMatrix J, void *data,
+                   N_Vector t1, N_Vector t2) {
+  mrt_solver *S = data;
+  mrt_colloc *C = &S->C;
+  (void)fu;
+  (void)t1;
+  (void)t2;
+  memcpy(SM_INDEXPTRS_S(J), C->rowptr, sizeof(int64_t) * ((size_t)C->NX + 1));
+  memcpy(SM_INDEXVALS_S(J), C->colind, sizeof(int64_t) * (size_t)C->nnz);
+  C->bad.kind = 0;
+  if (mrt_colloc_jacobian(C, NV_DATA_S(u), SM_DATA_S(J))) {
+    S->jac_failed = 1;
+    return -1;
+  }
+  return 0;
+}
+
+static int ensure_kin(mrt_solver *S) {
+  mrt_colloc *C = &S->C;
+  const int m = C->m;
+  double ftol = 1e-3 * S->opt.rtol;
+  if (ftol > 1e-9)
+    ftol = 1e-9;
+  if (S->kin_NX == C->NX && S->kin_nnz == C->nnz &&
+      memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
+    return MRT_OK;
+  free_kin(S);
+  S->x = N_VNew_Serial(C->NX, S->ctx);
+  S->us = N_VNew_Serial(C->NX, S->ctx);
+  S->fs = N_VNew_Serial(C->NX, S->ctx);
+  if (!S->x || !S->us || !S->fs)
+    goto nomem;
+  S->A = SUNSparseMatrix(C->NX, C->NX, C->nnz, CSR_MAT, S->ctx);
+  if (!S->A)
+    goto nomem;
+  memcpy(SM_INDEXPTRS_S(S->A), C->rowptr,
+         sizeof(int64_t) * ((size_t)C->NX + 1));
+  memcpy(SM_INDEXVALS_S(S->A), C->colind, sizeof(int64_t) * (size_t)C->nnz);
+  S->LS = SUNLinSol_KLU(S->x, S->A, S->ctx);
+  if (!S->LS)
+    goto nomem;
+  /* Natural order: rows are already arranged as a block bidiagonal
+   * matrix (conditions first, the unknown columns last), which factors
+   * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
+  if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
+    goto nomem;
+  S->kmem = KINCreate(S->ctx);
+  if (!S->kmem)
+    goto nomem;
+  if (KINInit(S->kmem, kin_func, S->x) != KIN_SUCCESS ||
+      KINSetUserData(S->kmem, S) != KIN_SUCCESS ||
+      KINSetErrHandlerFn(S->kmem, kin_err, S) != KIN_SUCCESS ||
+      KINSetLinearSolver(S->kmem, S->LS, S->A) != KIN_SUCCESS ||
+      KINSetJacFn(S->kmem, kin_jac) != KIN_SUCCESS ||
+      KINSetMaxSetupCalls(S->kmem, 1) != KIN_SUCCESS ||
+      KINSetNumMaxIters(S->kmem, S->opt.max_newton) != KIN_SUCCESS ||
+      KINSetFuncNormTol(S->kmem, ftol) != KIN_SUCCESS ||
+      KINSetScaledStepTol(S->kmem, 1e-13) != KIN_SUCCESS ||
+      KINSetPrintLevel(S->kmem, 0) != KIN_SUCCESS)
+    goto nomem;
+  memcpy(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1));
+  S->kin_NX = C->NX;
+  S->kin_nnz = C->nnz;
+  return MRT_OK;
+nomem:
+  free_kin(S);
+  return MRT_ENOMEM;
+}
+
+/* Scales: states by their size, collocation rows by h times the size of
+ * dy/dtau (so a scaled row is a relative defect of the derivative),
+ * conditions unscaled. */
+static void set_scales(mrt_solver *S, const double *x) {
+  mrt_colloc *C = &S->C;
+  const int n = C->n, nu = C->nu, m = C->m, N = C->N;
+  double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs);
+  const double thr = S->opt.atol / S->opt.rtol;
+  int k, p, j, u;
+  for (j = 0; j < n; j++) {
+    double a = 1.0;
+    for (p = 0; p < N; p++)
+      if (fabs(x[p * n + j]) > a)
+        a = fabs(x[p * n + j]);
+    for (p = 0; p < N; p++)
+      us[p * n + j] = 1.0 / a;
+  }
+  for (u = 0; u < nu; u++)
+    us[N * n + u] = 1.0 / (fabs(x[N * n + u]) > 1.0 ? fabs(x[N * n + u]) : 1.0);
+  for (k = 0; k < m; k++)
+    for (j = 0; j < n; j++) {
+      double a = fabs(C->len[k]) * thr;
+      for (p = C->off[k]; p < C->off[k + 1]; p++)
+        if (fabs(C->F[p * n + j]) > a)
+          a = fabs(C->F[p * n + j]);
+      if (!(a > 0.0))
+        a = 1.0;
+      C->fscl[k * n + j] = a;
+    }
+  for (k = 0; k < m; k++) {
+    for (j = 0; j < n; j++)
+      fs[C->off[k] * n + j] = 1.0;
+    for (p = C->off[k] + 1; p < C->off[k + 1]; p++) {
+      double h = C->tau[p] - C->tau[p - 1];
+      for (j = 0; j < n; j++)
+        fs[p * n + j] = 1.0 / (h * C->fscl[k * n + j]);
+    }
+  }
+  for (u = 0; u < nu; u++)
+    fs[N * n + u] = 1.0;
+}
+
+static void report_bad(mrt_solver *S, mrt_report *rep, const char *when) {
+  const mrt_colloc *C = &S->C;
+  const mrt_badval *b = &C->bad;
+  char where[600];
+  memset(rep, 0, sizeof *rep);
+  rep->status = MRT_ENAN;
+  rep->row_kind = b->kind;
+  rep->phase = b->phase;
+  rep->index = b->index;
+  rep->t = b->t;
+  rep->value = b->value;
+  if (b->kind == 1)
+    rep->line = (b->index >= 0 && S->P->rhs_line)
+                    ? S->P->rhs_line[b->phase * C->n + b->index]
+                    : (S->P->phases ? S->P->phases[b->phase].line : 0);
+  else if (b->kind == 2)
+    rep->line = S->P->bc_line ? S->P->bc_line[b->index] : 0;
+  mrt_describe_row(S->P, rep, where, sizeof where);
+  snprintf(rep->message, sizeof rep->message, "%s in %s%s%s",
+           isnan(b->value) ? "NaN" : "Inf",
+           b->in_jac ? "the Jacobian of the " : "", where, when);
+}
+
+static double scaled_max_row(mrt_solver *S, const double *x, int *row) {
+  mrt_colloc *C = &S->C;
+  const double *fs = NV_DATA_S(S->fs);
+  double best = -1.0;
+  int i;
+  *row = 0;
+  C->bad.kind = 0;
+  if (mrt_colloc_residual(C, x, S->res))
+    return NAN;
+  for (i = 0; i < C->NX; i++) {
+    double v = fabs(S->res[i] * fs[i]);
+    if (v > best) {
+      best = v;
+      *row = i;
+    }
+  }
+  return best;
+}
+
+static const char *kin_reason(int flag) {
+  switch (flag) {
+  case KIN_MAXITER_REACHED: return "iteration limit reached";
+  case KIN_LINESEARCH_NONCONV: return "line search failed";
+  case KIN_LINESEARCH_BCFAIL: return "line search could not make progress";
+  case KIN_MXNEWT_5X_EXCEEDED: return "Newton steps kept growing";
+  case KIN_STEP_LT_STPTOL: return "Newton stalled";
+  case KIN_LINSOLV_NO_RECOVERY: return "linear solve failed";
+  default: return "KINSOL failure";
+  }
+}
+
+/* One Newton solve on the current mesh; x in/out. */
+static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
+  mrt_colloc *C = &S->C;
+  long nni = 0;
+  double fnorm = 0.0;
+  int flag, st, row;
+  st = ensure_kin(S);
+  if (st)
+    return fail(rep, st, "%s", "out of memory setting up Newton");
+  C->bad.kind = 0;
+  if (mrt_colloc_nodes(C, x, 0)) {
+    report_bad(S, rep, " (in the initial guess)");
+    return MRT_ENAN;
+  }
+  set_scales(S, x);
+  memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
+  S->jac_failed = 0;
+  S->kin_msg[0] = 0;
+  C->bad.kind = 0;
+  flag = KINSol(S->kmem, S->x, KIN_LINESEARCH, S->us, S->fs);
+  KINGetNumNonlinSolvIters(S->kmem, &nni);
+  KINGetFuncNorm(S->kmem, &fnorm);
+  *iters = (int)nni;
+  if (flag == KIN_STEP_LT_STPTOL && fnorm <= 1e-2 * S->opt.rtol)
+    flag = KIN_SUCCESS;
+  if (flag == KIN_SUCCESS || flag == KIN_INITIAL_GUESS_OK) {
+    memcpy(x, NV_DATA_S(S->x), sizeof(double) * (size_t)C->NX);
+    C->bad.kind = 0;
+    if (mrt_colloc_residual(C, x, S->res)) {
+      report_bad(S, rep, "");
+      return MRT_ENAN;
+    }
+    return MRT_OK;
+  }
+  if (S->jac_failed) {
+    report_bad(S, rep, "");
+    return MRT_ENAN;
+  }
+  if (flag == KIN_LSETUP_FAIL || flag == KIN_LSOLVE_FAIL) {
+    sun_klu_common *cm = SUNLinSol_KLUGetCommon(S->LS);
+    if (cm && cm->status == KLU_SINGULAR) {
+      memset(rep, 0, sizeof *rep);
+      rep->status = MRT_ESINGULAR;
+      snprintf(rep->message, sizeof rep->message,
+               "the collocation Jacobian is singular (Newton iteration %ld): "
+               "the conditions may not determine the solution, or the guess "
+               "sits at a fold",
+               nni + 1);
+      return MRT_ESINGULAR;
+    }
+  }
+  if (flag == KIN_MEM_FAIL)
+    return fail(rep, MRT_ENOMEM, "%s", "out of memory in KINSOL");
+  {
+    double v = scaled_max_row(S, NV_DATA_S(S->x), &row);
+    char where[600];
+    if (isnan(v)) {
+      report_bad(S, rep, " (at the last Newton iterate)");
+      return MRT_ENAN;
+    }
+    memset(rep, 0, sizeof *rep);
+    rep->status = MRT_ENOCONV;
+    mrt_colloc_name_row(C, row, rep);
+    rep->value = S->res[row];
+    mrt_describe_row(S->P, rep, where, sizeof where);
+    snprintf(rep->message, sizeof rep->message,
+             "Newton did not converge (%s after %ld iterations, scaled "
+             "residual %.3g); largest residual in %s",
+             kin_reason(flag), nni, v, where);
+  }
+  return MRT_ENOCONV;
+}
+
+/* ------------------------------------------------------------------ */
+/* Determinant sign                                                     */
+/* ------------------------------------------------------------------ */
+
+static int perm_sign(const int64_t *p, int64_t n, unsigned char *seen) {
+  int64_t i;
+  int s = 1;
+  memset(seen, 0, (size_t)n);
+  for (i = 0; i < n; i++) {
+    int64_t j = i, len = 0;
+    if (seen[i])
+      continue;
+    while (!seen[j]) {
+      seen[j] = 1;
+      j = p[j];
+      len++;
+      if (j < 0 || j >= n)
+        return 0;
+    }
+    if (len % 2 == 0)
+      s = -s;
+  }
+  return s;
+}
+
+/* sign det(A) from KLU's factors of A^T (SUNDIALS hands the CSR arrays to
+ * KLU as CSC): P (R\A^T) Q = L U with positive R, so
+ * sign = sign(P) sign(Q) prod sign(U_ii).  The residual row order already
+ * is the reference matching (see mrt_internal.h). */
+static int det_sign(mrt_solver *S, const double *x) {
+  mrt_colloc *C = &S->C;
+  sun_klu_numeric *num;
+  sun_klu_symbolic *sym;
+  const double *ud;
+  int64_t i, n;
+  int s;
+  memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
+  if (kin_jac(S->x, S->x, S->A, S, NULL, NULL))
+    return 0;
+  if (SUNLinSolSetup(S->LS, S->A) != 0)
+    return 0;
+  num = SUNLinSol_KLUGetNumeric(S->LS);
+  sym = SUNLinSol_KLUGetSymbolic(S->LS);
+  if (!num || !sym || !num->Udiag)
+    return 0;
+  n = num->n;
+  ud = num->Udiag;
+  s = perm_sign(num->Pnum, n, S->seen) * perm_sign(sym->Q, n, S->seen);
+  for (i = 0; i < n && s; i++) {
+    if (ud[i] < 0.0)
+      s = -s;
+    else if (!(ud[i] > 0.0))
+      s = 0;
+  }
+  return s;
+}
+
+/* ------------------------------------------------------------------ */
+/* Mesh adaptation                                                      */
+/* ------------------------------------------------------------------ */
+
+static int grow(mrt_solver *S, int N) {
+  const int n = S->C.n, nu = S->C.nu;
+  size_t NX = (size_t)N * n + nu + 1;
+  double *a;
+  unsigned char *u;
+  if (N <= S->cap_N)
+    return MRT_OK;
+  if (!(a = realloc(S->xw, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->xw = a;
+  if (!(a = realloc(S->xn, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->xn = a;
+  if (!(a = realloc(S->res, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->res = a;
+  if (!(a = realloc(S->tn, sizeof(double) * (size_t)N))) return MRT_ENOMEM;
+  S->tn = a;
+  if (!(a = realloc(S->defect, sizeof(double) * (size_t)N))) return MRT_ENOMEM;
+  S->defect = a;
+  if (!(u = realloc(S->seen, NX))) return MRT_ENOMEM;
+  S->seen = u;
+  S->cap_N = N;
+  return MRT_OK;
+}
+
+/* New node count for the mesh after refinement / coarsening. */
+static int plan_mesh(mrt_solver *S, int pass, int *Nnew) {
+  mrt_colloc *C = &S->C;
+  const double rtol = S->opt.rtol;
+  int k, p, N = 0;
+  for (k = 0; k < C->m; k++) {
+    int cnt = 1;
+    for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
+      double r = S->defect[p - k];
+      if (r > rtol)
+        cnt += r > 100.0 * rtol ? 3 : 2;
+      else if (pass <= 4 && p + 1 < C->off[k + 1] - 1 &&
+               S->defect[p + 1 - k] <= rtol) {
+        /* merge (p, p+1) when the residual predicted from r ~ h^3.5
+         * stays far below tolerance, so it will not be refined back */
+        double h1 = C->tau[p + 1] - C->tau[p], h2 = C->tau[p + 2] - C->tau[p + 1];
+        double c1 = r / pow(h1, 3.5), c2 = S->defect[p + 1 - k] / pow(h2, 3.5);
+        double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, 3.5);
+        if (pred < 0.1 * rtol) {
+          cnt += 1;
+          p++;
+        } else
+          cnt += 1;
+      } else
+        cnt += 1;
+    }
+    if (cnt < 2)
+      cnt = 2;
+    N += cnt;
+  }
+  *Nnew = N;
+  return MRT_OK;
+}
+
+/* Build the new mesh (same decisions as plan_mesh) into S->offn/tn and
+ * interpolated values into S->xn. */
+static void build_mesh(mrt_solver *S, const double *x, int pass) {
+  mrt_colloc *C = &S->C;
+  const int n = C->n, nu = C->nu;
+  const double rtol = S->opt.rtol;
+  int k, p, q = 0, j;
+  S->offn[0] = 0;
+  for (k = 0; k < C->m; k++) {
+    S->tn[q++] = 0.0;
+    for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
+      double r = S->defect[p - k];
+      double a = C->tau[p], b = C->tau[p + 1];
+      if (r > rtol) {
+        int add = r > 100.0 * rtol ? 2 : 1;
+        for (j = 1; j <= add; j++)
+          S->tn[q++] = a + (b - a) * j / (add + 1);
+        S->tn[q++] = b;
+      } else if (pass <= 4 && p + 1 < C->off[k + 1] - 1 &&
+                 S->defect[p + 1 - k] <= rtol) {
+        double h1 = b - a, h2 = C->tau[p + 2] - b;
+        double c1 = r / pow(h1, 3.5), c2 = S->defect[p + 1 - k] / pow(h2, 3.5);
+        double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, 3.5);
+        if (pred < 0.1 * rtol) {
+          S->tn[q++] = C->tau[p + 2];
+          p++;
+        } else
+          S->tn[q++] = b;
+      } else
+        S->tn[q++] = b;
+    }
+    S->tn[q - 1] = 1.0;
+    S->offn[k + 1] = q;
+  }
+  for (k = 0; k < C->m; k++)
+    for (p = S->offn[k]; p < S->offn[k + 1]; p++)
+      mrt_colloc_interp(C, x, k, S->tn[p], S->xn + (size_t)p * n);
+  for (j = 0; j < nu; j++)
+    S->xn[(size_t)q * n + j] = x[(size_t)C->N * n + j];
+}
+
+static int check_solution(const mrt_problem *P, const mrt_solution *s,
+                          mrt_report *rep) {
+  int k, p;
+  if (!s || !s->off || !s->tau || !s->y ||
+      s->n_state != P->n_state || s->n_phase != P->n_phase ||
+      s->n_unknown != P->n_unknown || (P->n_unknown > 0 && !s->unk))
+    return fail(rep, MRT_EUSAGE, "%s",
+                "the guess does not match the problem's dimensions");
+  if (s->off[0] != 0 || s->off[P->n_phase] != s->n_total)
+    return fail(rep, MRT_EUSAGE, "%s", "the guess has a bad phase layout");
+  for (k = 0; k < P->n_phase; k++) {
+    if (s->off[k + 1] - s->off[k] < 2)
+      return fail(rep, MRT_EUSAGE, "%s",
+                  "every phase of the guess needs at least 2 nodes");
+    if (s->tau[s->off[k]] != 0.0 || s->tau[s->off[k + 1] - 1] != 1.0)
+      return fail(rep, MRT_EUSAGE, "%s",
+                  "the guess mesh must run from tau=0 to tau=1 in every phase");
+    for (p = s->off[k] + 1; p < s->off[k + 1]; p++)
+      if (!(s->tau[p] > s->tau[p - 1]))
+        return fail(rep, MRT_EUSAGE, "%s",
+                    "the guess mesh is not strictly increasing");
+  }
+  return MRT_OK;
+}
+
+/* Store the converged x on the solver's mesh into sol. */
+static int store(mrt_solver *S, const double *par, mrt_solution *sol,
+                 const mrt_stats *st) {
+  mrt_colloc *C = &S->C;
+  const int n = C->n, nu = C->nu, m = C->m, N = C->N;
+  int k, p;
+  if (sol->n_total != N) {
+    double *tau = malloc(sizeof(double) * (size_t)N);
+    double *t = malloc(sizeof(double) * (size_t)N);
+    double *y = malloc(sizeof(double) * (size_t)N * n);
+    if (!tau || !t || !y) {
+      free(tau);
+      free(t);
+      free(y);
+      return MRT_ENOMEM;
+    }
+    free(sol->tau);
+    free(sol->t);
+    free(sol->y);
+    sol->tau = tau;
+    sol->t = t;
+    sol->y = y;
+    sol->n_total = N;
+  }
+  if (!sol->out && sol->n_output >= 0) {
+    sol->out = calloc(sol->n_output ? (size_t)sol->n_output : 1, sizeof(double));
+    if (!sol->out)
+      return MRT_ENOMEM;
+  }
+  memcpy(sol->off, C->off, sizeof(int) * (size_t)(m + 1));
+  memcpy(sol->tau, C->tau, sizeof(double) * (size_t)N);
+  memcpy(sol->y, S->xw, sizeof(double) * (size_t)N * n);
+  if (nu)
+    memcpy(sol->unk, S->xw + (size_t)N * n, sizeof(double) * (size_t)nu);
+  S->P->bounds(par, sol->unk, C->start, C->len);
+  for (k = 0; k < m; k++)
+    for (p = C->off[k]; p < C->off[k + 1]; p++)
+      sol->t[p] = C->start[k] + C->len[k] * C->tau[p];
+  sol->stats = *st;
+  return mrt_outputs(S->P, par, sol);
+}
+
+int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
+              mrt_report *rep) {
+  mrt_report dummy;
+  mrt_colloc *C;
+  mrt_stats st;
+  int n, nu, pass, status, N, iters = 0;
+  double t0 = mrt_now();
+  if (!rep)
+    rep = &dummy;
+  memset(rep, 0, sizeof *rep);
+  if (!S)
+    return fail(rep, MRT_EUSAGE, "%s", "no solver");
+  if ((status = check_solution(S->P, sol, rep)))
+    return status;
+  if (sol->n_total > S->opt.max_nodes) {
+    memset(rep, 0, sizeof *rep);
+    rep->status = MRT_EMAXNODES;
+    snprintf(rep->message, sizeof rep->message,
+             "the guess has %d mesh nodes, more than max_nodes = %d",
+             sol->n_total, S->opt.max_nodes);
+    return MRT_EMAXNODES;
+  }
+  C = &S->C;
+  C->par = par;
+  n = C->n;
+  nu = C->nu;
+  memset(&st, 0, sizeof st);
+  C->rhs_evals = C->jac_evals = 0;
+  N = sol->n_total;
+  if (grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
+    return fail(rep, MRT_ENOMEM, "%s", "out of memory");
+  memcpy(S->xw, sol->y, sizeof(double) * (size_t)N * n);
+  if (nu)
+    memcpy(S->xw + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
+  for (pass = 1;; pass++) {
+    double maxres = 0.0;
+    int i, Nn, nint;
+    status = newton(S, S->xw, &iters, rep);
+    st.newton_iters += iters;
+    st.mesh_passes = pass;
+    if (status)
+      break;
+    nint = C->N - C->m;
+    C->bad.kind = 0;
+    if (mrt_colloc_defects(C, S->xw, S->opt.rtol, S->opt.atol, S->defect)) {
+      report_bad(S, rep, " (estimating the residual)");
+      status = MRT_ENAN;
+      break;
+    }
+    for (i = 0; i < nint; i++)
+      if (S->defect[i] > maxres)
+        maxres = S->defect[i];
+    st.max_residual = maxres;
+    st.nodes = C->N;
+    if (S->opt.fixed_mesh || maxres <= S->opt.rtol)
+      break;
+    if (pass >= S->opt.max_mesh_passes) {
+      memset(rep, 0, sizeof *rep);
+      rep->status = status = MRT_ENOCONV;
+      snprintf(rep->message, sizeof rep->message,
+               "mesh refinement did not reach rtol = %g in %d passes "
+               "(max residual %.3g on %d nodes)",
+               S->opt.rtol, pass, maxres, C->N);
+      break;
+    }
+    plan_mesh(S, pass, &Nn);
+    if (Nn > S->opt.max_nodes) {
+      int worst = 0, k;
+      for (i = 0; i < nint; i++)
+        if (S->defect[i] > S->defect[worst])
+          worst = i;
+      for (k = 0; k < C->m - 1 && worst >= C->off[k + 1] - (k + 1); k++)
+        ;
+      memset(rep, 0, sizeof *rep);
+      rep->status = status = MRT_EMAXNODES;
+      rep->phase = k;
+      rep->t = C->start[k] + C->len[k] * C->tau[worst + k];
+      rep->value = maxres;
+      snprintf(rep->message, sizeof rep->message,
+               "the mesh would need %d nodes, more than max_nodes = %d "
+               "(max residual %.3g > rtol %g, worst near %s=%.6g in phase "
+               "'%s'); raise --max-nodes or loosen --tol",
+               Nn, S->opt.max_nodes, maxres, S->opt.rtol,
+               S->P->indep ? S->P->indep : "t", rep->t,
+               S->P->phases[k].name ? S->P->phases[k].name : "?");
+      break;
+    }
+    if (grow(S, Nn)) {
+      status = fail(rep, MRT_ENOMEM, "%s", "out of memory");
+      break;
+    }
+    build_mesh(S, S->xw, pass);
+    if (mrt_colloc_set_mesh(C, S->offn, S->tn)) {
+      status = fail(rep, MRT_ENOMEM, "%s", "out of memory");
+      break;
+    }
+    memcpy(S->xw, S->xn, sizeof(double) * ((size_t)C->NX));
+  }
+  if (status == MRT_OK) {
+    st.det_sign = det_sign(S, S->xw);
+    st.rhs_evals = (int)C->rhs_evals;
+    st.jac_evals = (int)C->jac_evals;
+    st.seconds = mrt_now() - t0;
+    status = store(S, par, sol, &st);
+    if (status)
+      fail(rep, status, "%s",
+           status == MRT_ENOMEM ? "out of memory storing the solution"
+                                : "computing the outputs failed");
+  } else {
+    sol->stats = st;
+    sol->stats.seconds = mrt_now() - t0;
+    sol->stats.nodes = C->N;
+  }
+  rep->status = status;
+  return status;
+}

@@ -1,1 +1,374 @@
-/* placeholder: being written */
+/*
+ * sweep.c -- natural-parameter continuation over one parameter.
+ *
+ * Design: each planned value starts from the previous converged solution
+ * and its adapted mesh, moved along the secant through the last two
+ * converged solutions (falling back to the plain previous solution when
+ * the extrapolated guess fails).  A failed step is halved up to
+ * opt->max_halvings times; converged intermediate values only serve as
+ * guesses, run->steps holds the planned values.  Natural-parameter
+ * continuation cannot follow a fold, so instead of silently jumping to
+ * another branch it stops with MRT_EFOLD when the sign of the collocation
+ * determinant changes or the solution changes much faster per parameter
+ * step than before; the suspicious step is not kept.
+ */
+#include "mrt_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int push_step(mrt_run *run, double value, const double *par, int np,
+                     const mrt_solution *sol, int halvings) {
+  mrt_step *st;
+  if (run->n_steps == run->cap) {
+    int nc = run->cap ? 2 * run->cap : 16;
+    mrt_step *ns = realloc(run->steps, sizeof(mrt_step) * (size_t)nc);
+    if (!ns)
+      return MRT_ENOMEM;
+    run->steps = ns;
+    run->cap = nc;
+  }
+  st = &run->steps[run->n_steps];
+  memset(st, 0, sizeof *st);
+  st->value = value;
+  st->halvings = halvings;
+  st->par = malloc(sizeof(double) * (np ? (size_t)np : 1));
+  if (!st->par)
+    return MRT_ENOMEM;
+  if (np)
+    memcpy(st->par, par, sizeof(double) * (size_t)np);
+  if (mrt_solution_copy(&st->sol, sol)) {
+    free(st->par);
+    return MRT_ENOMEM;
+  }
+  run->n_steps++;
+  return MRT_OK;
+}
+
+void mrt_run_free(mrt_run *run) {
+  int i;
+  if (!run)
+    return;
+  for (i = 0; i < run->n_steps; i++) {
+    free(run->steps[i].par);
+    mrt_solution_free(&run->steps[i].sol);
+  }
+  free(run->steps);
+  run->steps = NULL;
+  run->n_steps = run->cap = 0;
+}
+
+/* Value of b at the nodes of a (b's own node values when meshes agree). */
+static void on_mesh(const mrt_problem *P, const double *bpar,
+                    const mrt_solution *a, const mrt_solution *b, double *out,
+                    double *work) {
+  const int n = a->n_state;
+  int k, p;
+  if (mrt_solution_same_mesh(a, b)) {
+    memcpy(out, b->y, sizeof(double) * (size_t)a->n_total * n);
+    return;
+  }
+  for (k = 0; k < a->n_phase; k++)
+    for (p = a->off[k]; p < a->off[k + 1]; p++)
+      mrt_solution_eval_tau(P, bpar, b, k, a->tau[p], out + (size_t)p * n,
+                            work);
+}
+
+/* Scaled max-norm distance between a and b (b taken on a's mesh). */
+static double distance(const mrt_problem *P, const double *bpar,
+                       const mrt_solution *a, const mrt_solution *b,
+                       double *tmp, double *work) {
+  const int n = a->n_state, N = a->n_total, nu = a->n_unknown;
+  double d = 0.0;
+  int j, p, u;
+  on_mesh(P, bpar, a, b, tmp, work);
+  for (j = 0; j < n; j++) {
+    double sc = 1.0, mx = 0.0;
+    for (p = 0; p < N; p++)
+      if (fabs(a->y[(size_t)p * n + j]) > sc)
+        sc = fabs(a->y[(size_t)p * n + j]);
+    for (p = 0; p < N; p++) {
+      double v = fabs(a->y[(size_t)p * n + j] - tmp[(size_t)p * n + j]);
+      if (v > mx)
+        mx = v;
+    }
+    if (mx / sc > d)
+      d = mx / sc;
+  }
+  for (u = 0; u < nu; u++) {
+    double sc = fabs(a->unk[u]) > 1.0 ? fabs(a->unk[u]) : 1.0;
+    double v = fabs(a->unk[u] - b->unk[u]) / sc;
+    if (v > d)
+      d = v;
+  }
+  return d;
+}
+
+typedef struct sweep_ctx {
+  const mrt_problem *P;
+  const mrt_options *opt;
+  mrt_solver *S;
+  int np, param;
+  double *pv, *pcur, *pprev; /* parameter vectors */
+  mrt_solution cur, prev, g;
+  int have_prev;
+  double vcur, vprev;
+  double *tmp, *work;
+  size_t cap_tmp;
+} sweep_ctx;
+
+static int ensure_tmp(sweep_ctx *X, size_t need) {
+  double *t;
+  if (need <= X->cap_tmp)
+    return MRT_OK;
+  t = realloc(X->tmp, sizeof(double) * need);
+  if (!t)
+    return MRT_ENOMEM;
+  X->tmp = t;
+  X->cap_tmp = need;
+  return MRT_OK;
+}
+
+/* Guess for value v: the current solution, optionally moved along the
+ * secant through prev and cur. */
+static int make_guess(sweep_ctx *X, double v, int secant) {
+  const int n = X->cur.n_state, nu = X->cur.n_unknown;
+  size_t i, NN = (size_t)X->cur.n_total * n;
+  double w;
+  mrt_solution_free(&X->g);
+  if (mrt_solution_copy(&X->g, &X->cur))
+    return MRT_ENOMEM;
+  if (!secant || !X->have_prev || X->vcur == X->vprev)
+    return MRT_OK;
+  if (ensure_tmp(X, NN + 1))
+    return MRT_ENOMEM;
+  on_mesh(X->P, X->pprev, &X->cur, &X->prev, X->tmp, X->work);
+  w = (v - X->vcur) / (X->vcur - X->vprev);
+  for (i = 0; i < NN; i++)
+    X->g.y[i] += w * (X->cur.y[i] - X->tmp[i]);
+  for (i = 0; i < (size_t)nu; i++)
+    X->g.unk[i] += w * (X->cur.unk[i] - X->prev.unk[i]);
+  return MRT_OK;
+}
+
+static void set_rep(mrt_report *rep, int status, const char *msg) {
+  size_t l = strlen(msg);
+  if (l >= sizeof rep->message)
+    l = sizeof rep->message - 1;
+  rep->status = status;
+  memcpy(rep->message, msg, l);
+  rep->message[l] = 0;
+}
+
+int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
+                  const double *par, const mrt_sweep *sw, mrt_run *run,
+                  mrt_progress_fn progress, void *progress_data) {
+  mrt_options defopt;
+  sweep_ctx X;
+  mrt_report rep;
+  mrt_sweep one = {-1, 0.0, 0.0, 0};
+  const char *pname = "?";
+  double t0 = mrt_now(), ratio_prev = 0.0;
+  int i, st = MRT_OK, steps, np;
+  char msg[1400];
+  memset(run, 0, sizeof *run);
+  memset(&X, 0, sizeof X);
+  run->P = P;
+  run->failed_step = -1;
+  run->failed_value = NAN;
+  if (!sw)
+    sw = &one;
+  run->sweep = *sw;
+  if (!opt) {
+    mrt_options_default(&defopt, P);
+    opt = &defopt;
+  }
+  X.S = mrt_solver_new(P, opt, &run->rep);
+  if (!X.S)
+    return run->rep.status;
+  np = P->n_param;
+  if (sw->param >= np || sw->param < -1 ||
+      (sw->param >= 0 && (sw->steps < 1 || !isfinite(sw->from) ||
+                          !isfinite(sw->to)))) {
+    mrt_solver_free(X.S);
+    set_rep(&run->rep, MRT_EUSAGE,
+            "bad sweep: need a parameter index, finite from/to and at "
+            "least 1 step");
+    return MRT_EUSAGE;
+  }
+  steps = sw->param >= 0 ? sw->steps : 0;
+  run->planned = steps + 1;
+  X.P = P;
+  X.opt = opt;
+  X.np = np;
+  X.param = sw->param;
+  X.pv = malloc(sizeof(double) * 3 * (np ? (size_t)np : 1));
+  X.work = malloc(sizeof(double) * (2 * (size_t)P->n_state + 2 * (size_t)P->n_phase));
+  if (!X.pv || !X.work) {
+    st = MRT_ENOMEM;
+    set_rep(&run->rep, st, "out of memory");
+    goto done;
+  }
+  X.pcur = X.pv + (np ? np : 1);
+  X.pprev = X.pcur + (np ? np : 1);
+  for (i = 0; i < np; i++)
+    X.pv[i] = par ? par[i] : P->param_default[i];
+  if (X.param >= 0) {
+    X.pv[X.param] = sw->from;
+    pname = P->params[X.param].name ? P->params[X.param].name : "?";
+  }
+  /* step 0 from the problem's guess */
+  st = mrt_solution_guess(&X.cur, P, X.pv, NULL, &rep);
+  if (!st)
+    st = mrt_solve(X.S, X.pv, &X.cur, &rep);
+  if (st) {
+    run->failed_step = 0;
+    run->failed_value = X.param >= 0 ? sw->from : NAN;
+    if (X.param < 0) {
+      run->rep = rep;
+    } else {
+      run->rep = rep;
+      snprintf(msg, sizeof msg, "step 0 (%s = %g): %s", pname, sw->from,
+               rep.message);
+      set_rep(&run->rep, MRT_ESTEP, msg);
+    }
+    st = run->rep.status;
+    goto done;
+  }
+  if (np)
+    memcpy(X.pcur, X.pv, sizeof(double) * (size_t)np);
+  X.vcur = X.param >= 0 ? sw->from : 0.0;
+  if ((st = push_step(run, X.vcur, X.pv, np, &X.cur, 0)))
+    goto nomem;
+  if (progress)
+    progress(progress_data, 1, run->planned, X.vcur);
+
+  for (i = 1; i <= steps; i++) {
+    double T = i == steps ? sw->to
+                          : sw->from + (sw->to - sw->from) * i / (double)steps;
+    double d = T - X.vcur;
+    int halv = 0, maxhalv = 0;
+    for (;;) {
+      double v = X.vcur + d;
+      int secant;
+      if (fabs(T - v) <= 1e-12 * (fabs(T) + fabs(d)))
+        v = T;
+      X.pv[X.param] = v;
+      st = MRT_ENOCONV;
+      for (secant = 1; secant >= 0; secant--) {
+        if (secant && !X.have_prev)
+          continue;
+        if (make_guess(&X, v, secant))
+          goto nomem;
+        st = mrt_solve(X.S, X.pv, &X.g, &rep);
+        if (st == MRT_OK || st == MRT_ENOMEM)
+          break;
+      }
+      if (st == MRT_ENOMEM)
+        goto nomem;
+      if (st == MRT_OK) {
+        int sa = X.cur.stats.det_sign, sb = X.g.stats.det_sign;
+        double dist, ratio;
+        int jump;
+        if (ensure_tmp(&X, (size_t)X.g.n_total * X.g.n_state + 1))
+          goto nomem;
+        dist = distance(P, X.pcur, &X.g, &X.cur, X.tmp, X.work);
+        ratio = dist / fabs(v - X.vcur);
+        jump = ratio_prev > 0.0 && ratio > opt->jump_factor * ratio_prev &&
+               dist > 10.0 * opt->rtol;
+        if ((sa && sb && sa != sb) || jump) {
+          run->failed_step = i;
+          run->failed_value = v;
+          if (!jump)
+            snprintf(msg, sizeof msg,
+                     "a fold (or branch point) was passed near %s = %g: the "
+                     "sign of the collocation Jacobian determinant changed "
+                     "between %s = %g and %s = %g; the solution at %s = %g is "
+                     "not kept (it may lie on another branch)",
+                     pname, 0.5 * (X.vcur + v), pname, X.vcur, pname, v,
+                     pname, v);
+          else
+            snprintf(msg, sizeof msg,
+                     "a fold (or branch point) was passed near %s = %g: the "
+                     "solution jumped between %s = %g and %s = %g (change "
+                     "per unit %s %.3g times that of the previous step); the "
+                     "solution at %s = %g is not kept (it may lie on another "
+                     "branch)",
+                     pname, 0.5 * (X.vcur + v), pname, X.vcur, pname, v, pname,
+                     ratio / ratio_prev, pname, v);
+          set_rep(&run->rep, MRT_EFOLD, msg);
+          st = MRT_EFOLD;
+          if (!opt->quiet)
+            fprintf(stderr, "memrt: %s\n", msg);
+          goto done;
+        }
+        ratio_prev = ratio;
+        /* shift: prev <- cur <- g */
+        mrt_solution_free(&X.prev);
+        X.prev = X.cur;
+        X.cur = X.g;
+        memset(&X.g, 0, sizeof X.g);
+        X.have_prev = 1;
+        if (np) {
+          memcpy(X.pprev, X.pcur, sizeof(double) * (size_t)np);
+          memcpy(X.pcur, X.pv, sizeof(double) * (size_t)np);
+        }
+        X.vprev = X.vcur;
+        X.vcur = v;
+        if (v == T)
+          break;
+        /* recover the step size after a successful halved step */
+        d = 2.0 * d;
+        if (fabs(d) > fabs(T - X.vcur))
+          d = T - X.vcur;
+        if (halv > 0)
+          halv--;
+        continue;
+      }
+      halv++;
+      if (halv > maxhalv)
+        maxhalv = halv;
+      if (halv > opt->max_halvings) {
+        run->failed_step = i;
+        run->failed_value = T;
+        snprintf(msg, sizeof msg, "step %d (%s = %g): %s%s", i, pname, T,
+                 rep.message,
+                 opt->max_halvings > 0 ? " (also after halving the step)" : "");
+        run->rep = rep;
+        set_rep(&run->rep, MRT_ESTEP, msg);
+        st = MRT_ESTEP;
+        if (!opt->quiet)
+          fprintf(stderr, "memrt: %s\n", msg);
+        goto done;
+      }
+      if (!opt->quiet)
+        fprintf(stderr, "memrt: step %d (%s = %g) failed, halving\n", i, pname,
+                v);
+      d *= 0.5;
+    }
+    if ((st = push_step(run, T, X.pv, np, &X.cur, maxhalv)))
+      goto nomem;
+    if (progress)
+      progress(progress_data, i + 1, run->planned, T);
+  }
+  st = MRT_OK;
+  memset(&run->rep, 0, sizeof run->rep);
+  goto done;
+nomem:
+  st = MRT_ENOMEM;
+  memset(&run->rep, 0, sizeof run->rep);
+  set_rep(&run->rep, st, "out of memory during the sweep");
+done:
+  run->rep.status = st;
+  run->seconds = mrt_now() - t0;
+  mrt_run_derivatives(run);
+  mrt_solution_free(&X.cur);
+  mrt_solution_free(&X.prev);
+  mrt_solution_free(&X.g);
+  free(X.pv);
+  free(X.work);
+  free(X.tmp);
+  mrt_solver_free(X.S);
+  return st;
+}

@@ -1,0 +1,137 @@
+/*
+ * mrt_internal.h -- private interfaces between the files of libmemrt.
+ *
+ * Design: the collocation system (colloc.c) owns the mesh, the unknown
+ * vector layout, the CSR sparsity pattern and every call into the
+ * problem's callbacks; the Newton driver (solve.c) only sees "residual",
+ * "Jacobian into CSR values" and "interval defects".  The per-interval
+ * discretisation is a small table of function pointers (mrt_scheme) so a
+ * higher-order Lobatto scheme can be added beside the Simpson one without
+ * touching assembly, Newton or mesh control.
+ *
+ * Layout of the unknown vector x (size NX = N*n + nu): node p of the
+ * concatenated mesh owns x[p*n .. p*n+n-1]; the problem unknowns follow at
+ * x[N*n ..].  Residual rows are ordered so that the collocation block of
+ * the interval (p, p+1) sits at rows (p+1)*n.., boundary condition r < m*n
+ * at rows off[r/n]*n + r%n and condition m*n+u at row N*n+u.  With this
+ * order the diagonal blocks are the "reference" matching of rows to
+ * columns, so sign(det) is mesh independent as h -> 0 (see docs).
+ */
+#ifndef MRT_INTERNAL_H
+#define MRT_INTERNAL_H
+
+#include "memrt.h"
+
+#include <stdint.h>
+
+typedef struct mrt_colloc mrt_colloc;
+
+/* Everything a scheme needs about one interval [tau_a, tau_a + h] of
+ * phase k: node values and, when jacobians are wanted, node Jacobians of
+ * F = dy/dtau (J = dF/dy [n*n], Fu = dF/du [n*nu]). */
+typedef struct mrt_ival {
+  mrt_colloc *C;
+  int phase;
+  double tau_a, h;
+  const double *ya, *yb, *Fa, *Fb;
+  const double *Ja, *Jb, *Fua, *Fub;
+} mrt_ival;
+
+typedef struct mrt_scheme {
+  const char *name;
+  int order;
+  /* Collocation residual phi [n] of one interval; when Ja != NULL also
+   * the blocks dphi/dya, dphi/dyb [n*n] and dphi/du [n*nu], row-major.
+   * Returns 0, or nonzero when an interior evaluation was not finite. */
+  int (*interval)(const mrt_ival *iv, double *phi, double *Ja, double *Jb,
+                  double *Ju);
+  /* The continuous interpolant at local s in [0,1]: y and dy/dtau. */
+  void (*interp)(const mrt_ival *iv, double s, double *y, double *dy);
+  /* bvp4c-style scaled L2 defect of the interpolant over the interval. */
+  int (*defect)(const mrt_ival *iv, double rtol, double atol, double *res);
+} mrt_scheme;
+
+const mrt_scheme *mrt_scheme_lobatto3(void);
+
+/* Report of the first non-finite value met while evaluating. */
+typedef struct mrt_badval {
+  int kind;  /* 0 none, 1 ODE (phase, index=state, t), 2 BC (index) */
+  int phase, index;
+  double t, value;
+  int in_jac; /* 1: found in a Jacobian */
+} mrt_badval;
+
+struct mrt_colloc {
+  const mrt_problem *P;
+  const mrt_scheme *sch;
+  const double *par;
+  const double *unk; /* unknowns of the current evaluation point */
+  int n, nu, m, nbc;
+  int N, NX;       /* nodes, unknowns */
+  int cap_N;       /* allocation capacity in nodes */
+  int *off;        /* [m+1] */
+  double *tau;     /* [cap_N] */
+  /* per evaluation */
+  double *start, *len, *dstart, *dlen; /* [m], [m], [m*nu], [m*nu] */
+  double *F, *J, *Fu;                  /* node F [N*n], J [N*n*n], Fu [N*n*nu] */
+  double *f, *fy, *fu, *ft;            /* point scratch for rhs_jac */
+  double *ends, *g, *dgde, *dgdu;
+  double *blk;     /* interval scratch: phi, Ja, Jb, Ju and scheme work */
+  double *swork;   /* scheme scratch, size colloc_scheme_work() */
+  /* CSR pattern of the current mesh */
+  int64_t *rowptr, *colind;
+  int64_t nnz;
+  int64_t cap_nnz;
+  /* row -> (phase, state, t) lookup helpers for messages */
+  mrt_badval bad;
+  long rhs_evals, jac_evals;
+  /* fscale helpers: per-phase per-state derivative scale */
+  double *fscl; /* [m*n] */
+};
+
+int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P);
+void mrt_colloc_free(mrt_colloc *C);
+/* Install a mesh (node counts per phase, concatenated tau); rebuilds the
+ * CSR pattern.  Returns MRT_OK or MRT_ENOMEM. */
+int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau);
+/* Evaluate node data (F, and J/Fu when jac) and the bounds at x. */
+int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac);
+/* Residual res[NX] at x.  Returns 0, or 1 with C->bad set. */
+int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res);
+/* Jacobian values in CSR order into data[nnz] at x (C->rowptr/colind give
+ * the pattern).  Returns 0, or 1 with C->bad set. */
+int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data);
+/* Interval defects res[N-m] at x (node data must be current). */
+int mrt_colloc_defects(mrt_colloc *C, const double *x, double rtol,
+                       double atol, double *res);
+/* Fill an interval descriptor for the interval starting at node p. */
+void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p,
+                     int jac, mrt_ival *iv);
+/* Point evaluation of F (and J, Fu when non-NULL) in phase k at tau;
+ * uses the bounds of the last mrt_colloc_nodes call. Returns 0 or 1. */
+int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
+                     double *F, double *J, double *Fu);
+/* Interpolate the solution x on the current mesh at (phase k, tau). */
+void mrt_colloc_interp(mrt_colloc *C, const double *x, int k, double tau,
+                       double *y);
+/* Which residual row is that? kind 1 ODE / 2 BC, filling rep fields. */
+void mrt_colloc_name_row(const mrt_colloc *C, int row, mrt_report *rep);
+/* Describe a bad value / a report row as text: "ODE for state 'h' (spec
+ * line 42) at alpha=1e-4 in phase 'tube'" or "condition 3 'y(end) = 0'
+ * (spec line 30)". */
+void mrt_describe_row(const mrt_problem *P, const mrt_report *rep,
+                      char *buf, size_t cap);
+
+/* Wall clock seconds (monotonic enough for statistics). */
+double mrt_now(void);
+
+/* Evaluate the solution s in phase k at tau with the Hermite cubic, using
+ * work [2*n + 2*m] for node slopes and bounds. */
+void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
+                           const mrt_solution *s, int k, double tau,
+                           double *y, double *work);
+
+/* Same node counts and tau values? */
+int mrt_solution_same_mesh(const mrt_solution *a, const mrt_solution *b);
+
+#endif /* MRT_INTERNAL_H */
