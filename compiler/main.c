@@ -13,6 +13,7 @@
  */
 #define _XOPEN_SOURCE 700 /* realpath, mkdtemp */
 #include "memc.h"
+#include "ast.h" /* the scanner's interface, for --dump=tokens */
 #include "memc_config.h"
 
 #include <errno.h>
@@ -24,11 +25,11 @@
 #include <unistd.h>
 
 typedef enum Stage {
-  ST_NONE, ST_AST, ST_MODEL, ST_DERIV, ST_CSE, ST_C, ST__COUNT
+  ST_NONE, ST_TOKENS, ST_AST, ST_MODEL, ST_DERIV, ST_CSE, ST_C, ST__COUNT
 } Stage;
 
 static const char *const stage_names[ST__COUNT] = {
-    [ST_NONE] = "", [ST_AST] = "ast", [ST_MODEL] = "model",
+    [ST_NONE] = "", [ST_TOKENS] = "tokens", [ST_AST] = "ast", [ST_MODEL] = "model",
     [ST_DERIV] = "deriv", [ST_CSE] = "cse", [ST_C] = "c",
 };
 
@@ -47,7 +48,7 @@ static void usage(FILE *fp) {
         "  --emit-c FILE  write the generated C to FILE (- for stdout);\n"
         "                 without -o, stop there\n"
         "  --dump=STAGE   print one stage on stdout and stop; STAGE is\n"
-        "                 ast, model, deriv, cse or c\n"
+        "                 tokens, ast, model, deriv, cse or c\n"
         "  --version      print the version\n"
         "  --help         this text\n",
         fp);
@@ -85,8 +86,8 @@ static int parse_args(int argc, char **argv, Opts *o) {
         if (!strcmp(s, stage_names[k]))
           o->dump = (Stage)k;
       if (o->dump == ST_NONE)
-        return bad_usage("unknown stage '%s' (valid: ast, model, deriv, "
-                         "cse, c)", s);
+        return bad_usage("unknown stage '%s' (valid: tokens, ast, model, "
+                         "deriv, cse, c)", s);
     } else if (a[0] == '-' && a[1]) {
       return bad_usage("unknown option '%s' (valid: -o, --emit-c, --dump=, "
                        "--version, --help)", a);
@@ -276,11 +277,39 @@ static int build(const Emitted *c, const char *exe) {
   return rc;
 }
 
+/* --dump=tokens: one token a line, "line:col KIND text" */
+static int dump_tokens(const Source *src) {
+  static const char *const kinds[] = {
+      [TK_EOF] = "EOF", [TK_ERROR] = "ERROR", [TK_IDENT] = "IDENT",
+      [TK_NUM] = "NUM", [TK_STRING] = "STRING", [TK_UNIT] = "UNIT",
+      [TK_PUNCT] = "PUNCT"};
+  LexState st = {0};
+  void *sc = lex_open(src, &st);
+  int tok;
+  do {
+    tok = lex_next(sc, &st);
+    const char *k = tok >= 0 && tok < (int)(sizeof kinds / sizeof *kinds) &&
+                            kinds[tok] ? kinds[tok] : "KEYWORD";
+    printf("%d:%d %s", st.loc.line, st.loc.col, k);
+    if (tok == TK_NUM)
+      printf(" %.17g", st.num);
+    else if (tok == TK_PUNCT)
+      printf(" %c", st.punct);
+    else if (tok != TK_EOF)
+      printf(" %.*s", (int)st.len, src->text + st.off);
+    putchar('\n');
+  } while (tok != TK_EOF && tok != TK_ERROR);
+  lex_close(sc);
+  return tok == TK_ERROR;
+}
+
 static int run(const Opts *o) {
   Source src;
   if (!read_source(o->spec, &src))
     return 1;
   diag_init(&src);
+  if (o->dump == ST_TOKENS)
+    return dump_tokens(&src);
 
   Ast *ast = parse_file(&src);
   if (!ast || diag_errors())

@@ -28,7 +28,7 @@ endfunction()
 add_executable(emit_handmodel handmodel.c)
 target_compile_options(emit_handmodel PRIVATE ${MEMC_WARNINGS})
 target_link_libraries(emit_handmodel PRIVATE memccore)
-set(_hand ${CMAKE_CURRENT_BINARY_DIR}/handmodel.c)
+set(_hand ${CMAKE_CURRENT_BINARY_DIR}/handmodel_emitted.c)
 add_custom_command(OUTPUT ${_hand} COMMAND emit_handmodel ${_hand}
                    DEPENDS emit_handmodel VERBATIM)
 memc_jac_test(handmodel ${_hand})
