@@ -10,8 +10,9 @@
  *
  * Truths, k = sqrt(p): y = sin(k t)/sin k, slope = s = k/sin k,
  * zend = k cos k/sin k, area = (1 - cos k)/(k sin k).  The program solves
- * with rtol 1e-6, atol 1e-9 (linprob.c); bvp4c-style control bounds the
- * residual, not the error, so the tolerance below allows 20x the rtol.
+ * with rtol 1e-6, atol 1e-9 (linprob.c); the error allowed below equals
+ * that rtol (measured: about 3e-8, so a wrong value, a mixed-up column or
+ * a shifted step fails by orders of magnitude, while solver noise passes).
  * Exit 0 when every check passes, 1 with a message on the first failure.
  */
 #include <hdf5.h>
@@ -20,7 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define TOL 2e-5 /* relative/absolute error allowed against the truth */
+#define TOL 1e-6 /* error allowed against the truth, relative to 1+|truth| */
 
 static int fails;
 
@@ -30,8 +31,13 @@ static void fail(const char *what, double got, double want) {
   fails++;
 }
 
+static double max_err; /* largest |got - want| / (1 + |want|) seen */
+
 static void check_close(const char *what, double got, double want) {
-  if (!(fabs(got - want) <= TOL * (1 + fabs(want))))
+  double e = fabs(got - want) / (1 + fabs(want));
+  if (e > max_err)
+    max_err = e;
+  if (!(e <= TOL))
     fail(what, got, want);
 }
 
@@ -225,13 +231,11 @@ static int check_h5(const char *file, int ok, double from, double to,
   expect_str(f, "/", "independent_variable", "t");
   if (attr_num(f, "/", "abi_version") != 1)
     fail("abi_version", attr_num(f, "/", "abi_version"), 1);
-  char *status = attr_str(f, "/", "status");
-  if ((strcmp(status, "OK") == 0) != ok) {
-    fprintf(stderr, "h5check: FAIL status '%s' (expected %s)\n", status,
-            ok ? "OK" : "a failure");
-    fails++;
-  }
-  free(status);
+  expect_str(f, "/", "status", NULL);
+  double code = attr_num(f, "/", "status_code");
+  if ((code == 0) != ok)
+    fail(ok ? "status_code (want 0)" : "status_code (want nonzero)", code,
+         ok ? 0 : 1);
   if (!ok)
     expect_str(f, "/", "message", NULL);
 
@@ -311,7 +315,8 @@ static int check_h5(const char *file, int ok, double from, double to,
   H5Fclose(f);
   if (fails)
     return 1;
-  printf("h5check: %s OK (%ld steps)\n", file, nv);
+  printf("h5check: %s OK (%ld steps, max error vs closed form %.2e, "
+         "tolerance %.0e)\n", file, nv, max_err, TOL);
   return 0;
 }
 
@@ -350,7 +355,8 @@ static int check_csv(const char *file, double from, double to, int steps,
     fail("CSV rows", rows, nrows);
   if (fails)
     return 1;
-  printf("h5check: %s OK (%d rows)\n", file, rows);
+  printf("h5check: %s OK (%d rows, max error vs closed form %.2e)\n", file,
+         rows, max_err);
   return 0;
 }
 
