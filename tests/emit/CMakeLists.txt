@@ -81,5 +81,6 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/small.mem)
     COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc>
             -DSPEC=${CMAKE_CURRENT_SOURCE_DIR}/small.mem
             -DDIR=${CMAKE_CURRENT_BINARY_DIR}/driver
+            "-DEXPECT_REGEX=\n0,1\\.5707963[0-9]*,0\\.5[0-9]*,0\\.5[0-9]*,1"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/driver.cmake)
 endif()

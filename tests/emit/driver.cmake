@@ -8,7 +8,8 @@ execute_process(COMMAND ${MEMC} ${SPEC} -o ${DIR}/${name} RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0 OR NOT EXISTS ${DIR}/${name})
   message(FATAL_ERROR "memc ${SPEC} -o ${DIR}/${name} failed (${rc})")
 endif()
-execute_process(COMMAND ${DIR}/${name} --quiet --csv -
+execute_process(COMMAND ${DIR}/${name} --quiet --no-h5 --csv -
+                WORKING_DIRECTORY ${DIR}
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out)
 message("${out}")
 if(NOT rc EQUAL 0)
