@@ -6,7 +6,8 @@
 #                         tests/specs/ and tests/emit/
 #   emit.golden.NAME      memc --emit-c output equals tests/emit/NAME.c.golden
 #   emit.generated.NAME   generated/NAME.c is what memc emits for specs/NAME.mem
-#   emit.driver           memc builds a runnable executable
+#   emit.driver           memc builds a runnable executable that solves
+#   emit.install          the same with memc installed by cmake --install
 set(_rtinc ${PROJECT_SOURCE_DIR}/runtime/include)
 
 add_executable(emit_test_passes test_passes.c)
@@ -81,6 +82,12 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/small.mem)
     COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc>
             -DSPEC=${CMAKE_CURRENT_SOURCE_DIR}/small.mem
             -DDIR=${CMAKE_CURRENT_BINARY_DIR}/driver
+            "-DEXPECT_REGEX=\n0,1\\.5707963[0-9]*,0\\.5[0-9]*,0\\.5[0-9]*,1"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/driver.cmake)
+  add_test(NAME emit.install
+    COMMAND ${CMAKE_COMMAND} -DINSTALL_FROM=${PROJECT_BINARY_DIR}
+            -DSPEC=${CMAKE_CURRENT_SOURCE_DIR}/small.mem
+            -DDIR=${CMAKE_CURRENT_BINARY_DIR}/install
             "-DEXPECT_REGEX=\n0,1\\.5707963[0-9]*,0\\.5[0-9]*,0\\.5[0-9]*,1"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/driver.cmake)
 endif()
