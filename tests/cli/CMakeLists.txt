@@ -24,6 +24,7 @@ target_compile_options(cli_h5check PRIVATE ${MEMC_WARNINGS})
 
 set(run ${CMAKE_CURRENT_SOURCE_DIR}/run_case.sh)
 file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt cli_cases)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS cases.txt)
 foreach(line IN LISTS cli_cases)
   if(line MATCHES "^[ \t]*(#|$)")
     continue()

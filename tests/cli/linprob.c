@@ -149,15 +149,16 @@ static const mrt_agg aggs[] = {
     {MRT_AGG_INTEGRAL, 0, 1},
     {MRT_AGG_END, 0, 0},
 };
-static const int rhs_line[] = {0, 0};
-static const int bc_line[] = {0, 0, 0};
+/* Lines of spec_source below, so failures can name them. */
+static const int rhs_line[] = {1, 2};
+static const int bc_line[] = {3, 4, 5};
 static const char *const bc_text[] = {"y(0) = 0", "y(1) = 1", "z(0) = s"};
 
 static const mrt_problem lin = {
     .abi_version = LIN_ABI,
     .name = "lin",
     .spec_file = "linprob.c",
-    .spec_source = "y' = z; z' = -p y; y(0) = 0; y(1) = 1; z(0) = s",
+    .spec_source = "y' = z\nz' = -p y\ny(0) = 0\ny(1) = 1\nz(0) = s\n",
     .spec_hash = "0123456789abcdef",
     .indep = "t",
     .n_state = 2,
