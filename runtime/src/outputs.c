@@ -6,8 +6,10 @@
  * stays pointwise.  Integrals use Simpson per interval with the Hermite
  * midpoint value (the same cubic the collocation scheme defines, so the
  * quadrature is 4th order like the solution).  MIN/MAX look at nodes and
- * interval midpoints and, where the midpoint is the extremum of the three,
- * refine at the vertex of the parabola through them.
+ * interval midpoints and, where the parabola through the three values
+ * of an interval has its vertex inside it (opening the right way), also
+ * at that vertex: that is where an interior extremum sits to O(h^2), so
+ * the extreme value is found to O(h^4) even when it lies near a node.
  */
 #include "mrt_internal.h"
 
@@ -108,9 +110,9 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
           double sg = g->kind == MRT_AGG_MAX ? 1.0 : -1.0;
           upd_ext(&W.agg[a], g->kind, qm);
           upd_ext(&W.agg[a], g->kind, qb);
-          if (sg * (qm - qa) > 0.0 && sg * (qm - qb) > 0.0) {
+          {
             double A = 2.0 * (qb + qa - 2.0 * qm), B = 4.0 * qm - 3.0 * qa - qb;
-            if (A != 0.0) {
+            if (sg * A < 0.0) {
               double s = -B / (2.0 * A);
               if (s > 0.0 && s < 1.0) {
                 hermite(n, s, ht, ya, yb, W.fa, W.fb, W.ym);
