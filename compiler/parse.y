@@ -430,6 +430,8 @@ static void parse_error(PARSE_LTYPE *lloc, Parser *p, const char *msg) {
 static const char *tok_name(yysymbol_kind_t k) {
   const char *s = yysymbol_name(k);
   size_t n = strlen(s);
+  if (!strcmp(s, "'\\''"))
+    return "a prime (')";
   if (n >= 2 && s[0] == '"')
     return arena_strndup(s + 1, n - 2);
   return s;
@@ -472,7 +474,8 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && (want_name || n == 0))
     hint = arena_printf("%s is a reserved word and cannot be used as a name",
                         what);
-  else if (want_stmt || n == 0)
+  else if (want_stmt || n == 0 || (n == 1 && !strcmp(tok_name(exp[0]),
+                                                      "a prime (')")))
     hint = "a statement starts with a keyword (problem, param, unknown, "
            "indep, state, let, phase, in, at, interface, guess, output, "
            "sweep, solver) or is an ODE such as x' = cos(psi)";

@@ -83,6 +83,7 @@ typedef struct Sema {
   Vec aggs;          /* Agg* */
   unsigned char *mask;
   int mask_cap;
+  Vec seen;          /* Loc*: prefixes already reported */
 } Sema;
 
 /* --------------------------------------------------------------- helpers */
@@ -163,8 +164,11 @@ static const char *suggest_hint(Sema *S, const char *name, bool funcs) {
     for (int i = 0; i < N_BUILTIN; i++)
       c[k++] = builtins[i].name;
   c[k++] = "pi";
-  const char *s = diag_suggest(name, c, k);
-  return s ? arena_printf("did you mean '%s'?", s) : NULL;
+  /* every one-letter name is one edit from every other: no guessing */
+  const char *s = strlen(name) > 1 ? diag_suggest(name, c, k) : NULL;
+  if (s)
+    return arena_printf("did you mean '%s'?", s);
+  return "declare it with param, unknown, state or let";
 }
 
 static Expr *num(double v) { return dag_num(v); }
@@ -398,13 +402,27 @@ static Expr *add_agg(Sema *S, int kind, int phase, Expr *q) {
   return dag_var(V_AGG, S->aggs.len - 1);
 }
 
+/* true if loc was seen before: one statement prefix (`at nek.end:`)
+ * serves several items but deserves one message */
+static bool seen_loc(Sema *S, Loc loc) {
+  for (int i = 0; i < S->seen.len; i++) {
+    Loc *l = S->seen.data[i];
+    if (l->line == loc.line && l->col == loc.col)
+      return true;
+  }
+  Loc *l = arena_alloc(sizeof *l);
+  *l = loc;
+  vec_push(&S->seen, l);
+  return false;
+}
+
 static int find_phase(Sema *S, const char *name, Loc loc) {
   Name *nm = lookup(S, name);
   if (nm && nm->kind == K_PHASE)
     return nm->index;
   if (nm)
     err(S, loc, NULL, "'%s' is a %s, not a phase", name, kind_name[nm->kind]);
-  else {
+  else if (!seen_loc(S, loc)) {
     const char **c = arena_alloc((size_t)(S->nm + 1) * sizeof *c);
     for (int i = 0; i < S->nm; i++)
       c[i] = ((Stmt *)S->phases.data[i])->name;
@@ -1039,8 +1057,11 @@ static void check_conds(Sema *S, Vec *conds) {
     int k = find_phase(S, s->phase, s->phase_loc);
     if (k < 0)
       continue;
+    int e0 = diag_errors();
     Expr *g = bin(E_SUB, lower(S, s->lhs, k, W_COND),
                   lower(S, s->rhs, k, W_COND));
+    if (diag_errors() > e0)
+      continue; /* no cascade from a typo */
     g = at_end(S, g, k, s->end);
     const char *what = "a condition";
     if (!check_kinds(S, g, s->lhs, B_END | B_PARAM | B_UNKNOWN, what,
@@ -1155,8 +1176,9 @@ static void check_guesses(Sema *S) {
       if (s) {
         int muted = s->checked;
         S->mute += muted;
+        int e0 = diag_errors();
         e = lower(S, s->value, k, W_GUESS);
-        if (!check_kinds(S, e, s->value, B_INDEP | B_PARAM | B_UNKNOWN,
+        if (diag_errors() == e0 && !check_kinds(S, e, s->value, B_INDEP | B_PARAM | B_UNKNOWN,
                          arena_printf("the guess for '%s'", s->name),
                          arena_printf("%s, parameters and unknowns",
                                       S->m->indep)))
@@ -1219,7 +1241,12 @@ static void check_outputs(Sema *S) {
       }
       continue;
     }
+    int e0 = diag_errors();
     Expr *e = lower(S, v, S->nm > 0 ? 0 : -1, W_OUTPUT);
+    if (diag_errors() > e0) {
+      o->value = zero();
+      continue;
+    }
     if (mask_of(S, e) & B_END) {
       AggMap am = {S};
       e = dag_subst(e, agg_map, &am);
@@ -1409,7 +1436,8 @@ Model *sema_check(Ast *ast, const Source *src) {
   for (int i = 0; i < S->aggs.len; i++)
     m->aggs[i] = *(Agg *)S->aggs.data[i];
 
-  for (int i = 0; i < S->names.len; i++) {
+  /* after errors, a parameter may look unused only because of a typo */
+  for (int i = 0; i < S->names.len && diag_errors() == errors0; i++) {
     Name *nmv = S->names.data[i];
     if (nmv->kind == K_PARAM && !nmv->used)
       diag_warn(nmv->loc, "remove it, or use it in an equation",
