@@ -307,15 +307,27 @@ static void write_layout(h5w *w, hid_t f, const mrt_run *run,
   h5_close(g);
 
   /* parameters: the first converged step's vector is the base vector with
-   * the swept parameter at its first value; with no converged step only
-   * the defaults are known here (the run does not keep the base vector). */
+   * the swept parameter at its first value.  With no converged step the
+   * run does not keep the vector used, and NaN is honest where the
+   * defaults would silently misreport any --set. */
   g = h5_group(w, f, "parameters");
   dset_strs(w, g, "name", tb->pa.name, np);
   dset_strs(w, g, "unit", tb->pa.unit, np);
   dset_strs(w, g, "doc", tb->pa.doc, np);
   dset_int(w, g, "line", tb->pa.line, np);
   dset_dbl(w, g, "default", P->param_default, np);
-  dset_dbl(w, g, "value", ns > 0 ? run->steps[0].par : P->param_default, np);
+  if (ns > 0) {
+    dset_dbl(w, g, "value", run->steps[0].par, np);
+  } else {
+    double *nan = malloc(sizeof *nan * (size_t)(np > 0 ? np : 1));
+    if (!nan)
+      h5_fail(w, g, "value");
+    for (int i = 0; nan && i < np; i++)
+      nan[i] = NAN;
+    if (nan)
+      dset_dbl(w, g, "value", nan, np);
+    free(nan);
+  }
   h5_close(g);
 
   write_names(w, f, "states", &tb->st, P->n_state);
