@@ -253,6 +253,19 @@ static int check_h5(const char *file, int ok, double from, double to,
     check_close("default cap", def[1], 100);
   }
   free(def);
+  /* values used: p at the sweep's first value, cap as set (default 100);
+   * all NaN when nothing converged */
+  double *used;
+  if (read_dbl(f, "/parameters/value", &used) == 2) {
+    if (!ok && kfail == 0) {
+      if (!isnan(used[0]) || !isnan(used[1]))
+        fail("parameters/value NaN without a converged step", used[0], NAN);
+    } else {
+      check_close("value used for p", used[0], from);
+      check_close("value used for cap", used[1], ok ? 100 : cap);
+    }
+  }
+  free(used);
 
   expect_str(f, "/sweep", "parameter", "p");
   check_close("sweep from", attr_num(f, "/sweep", "from"), from);
