@@ -303,6 +303,18 @@ static int kin_jac(N_Vector u, N_Vector fu, SUNMatrix J, void *data,
   return 0;
 }
 
+/* SUNLinSolInitialize_KLU (called by every KINSol) forces a fresh
+ * symbolic analysis and full factorization; on an unchanged pattern the
+ * previous analysis and pivot order are still valid, so keep them and let
+ * SUNLinSolSetup refactor (it falls back to a full factorization itself
+ * when the refactored pivots look ill-conditioned). */
+static int klu_keep_initialize(SUNLinearSolver LS) {
+  SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)LS->content;
+  c->first_factorize = (c->symbolic && c->numeric) ? 0 : 1;
+  c->last_flag = 0;
+  return 0;
+}
+
 static int ensure_kin(mrt_solver *S) {
   mrt_colloc *C = &S->C;
   const int m = C->m;
@@ -332,6 +344,7 @@ static int ensure_kin(mrt_solver *S) {
    * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
   if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
     goto nomem;
+  S->LS->ops->initialize = klu_keep_initialize;
   S->kmem = KINCreate(S->ctx);
   if (!S->kmem)
     goto nomem;
