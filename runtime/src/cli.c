@@ -357,7 +357,10 @@ static int parse_args(cli *c, int argc, char **argv) {
       else
         usage_err(c, "unexpected argument '%s' (parameters are set with "
                      "--set NAME=VALUE)", a);
-      const char *m = a[0] == '-' ? closest(name, options, 11) : NULL;
+      int nopt = 0;
+      while (options[nopt])
+        nopt++;
+      const char *m = a[0] == '-' ? closest(name, options, nopt) : NULL;
       if (m)
         fprintf(stderr, "  did you mean '%s'?\n", m);
       fprintf(stderr, "  options are:");
@@ -373,6 +376,14 @@ static int parse_args(cli *c, int argc, char **argv) {
   }
   if (c->no_h5 && c->h5) {
     usage_err(c, "--h5 and --no-h5 contradict each other; give one");
+    return -1;
+  }
+  /* Both are renamed into place, so the second would silently replace the
+   * first. */
+  if (c->csv && !c->no_h5 &&
+      strcmp(c->csv, c->h5 ? c->h5 : c->h5_default) == 0) {
+    usage_err(c, "--csv and the HDF5 output are both '%s'; give --h5 FILE "
+                 "or another --csv FILE", c->csv);
     return -1;
   }
   return 0;
