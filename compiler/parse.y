@@ -25,6 +25,10 @@ typedef struct Parser {
   const Source *src;
   Ast *ast;
   bool lex_failed;
+  const char *prev_ident; /* the name before the current token, if any */
+  Loc prev_loc;
+  const char *cur_ident;
+  Loc cur_loc;
 } Parser;
 
 typedef struct PARSE_LTYPE {
@@ -383,7 +387,11 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
       [TK_TO] = TO,               [TK_STEPS] = STEPS,   [TK_SOLVER] = SOLVER,
   };
   LexState *st = &p->st;
+  p->prev_ident = p->cur_ident;
+  p->prev_loc = p->cur_loc;
   int t = lex_next(p->scanner, st);
+  p->cur_ident = t == TK_IDENT ? st->text : NULL;
+  p->cur_loc = st->loc;
   lloc->first_line = st->loc.line;
   lloc->first_column = st->loc.col;
   lloc->last_line = st->line;
@@ -445,7 +453,7 @@ static int is_keyword(yysymbol_kind_t k) {
 static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   if (p->lex_failed)
     return 0; /* the scanner already explained */
-  enum { MAXEXP = 6 };
+  enum { MAXEXP = 64, MAXLIST = 6 };
   yysymbol_kind_t exp[MAXEXP];
   int n = yypcontext_expected_tokens(ctx, exp, MAXEXP);
   yysymbol_kind_t tok = yypcontext_token(ctx);
@@ -456,26 +464,46 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   else if (tok == YYSYMBOL_NUM)
     what = arena_printf("number %.*s", (int)p->st.len,
                         p->src->text + p->st.off);
+  bool want_stmt = false, want_name = false, want_prime = false;
+  for (int i = 0; i < n; i++) {
+    want_stmt |= exp[i] == YYSYMBOL_PROBLEM;
+    want_name |= exp[i] == YYSYMBOL_IDENT;
+  }
+  want_prime = n == 1 && !strcmp(tok_name(exp[0]), "a prime (')");
   char *msg = arena_printf("unexpected %s", what);
-  bool want_stmt = false, want_name = false;
-  if (n > 0) {
+  if (want_stmt)
+    msg = arena_printf("%s, expected a statement", msg);
+  else if (n > 0 && n <= MAXLIST) {
     msg = arena_printf("%s, expected ", msg);
-    for (int i = 0; i < n; i++) {
-      if (exp[i] == YYSYMBOL_PROBLEM)
-        want_stmt = true;
-      if (exp[i] == YYSYMBOL_IDENT)
-        want_name = true;
+    for (int i = 0; i < n; i++)
       msg = arena_printf("%s%s%s", msg,
                          i == 0 ? "" : (i == n - 1 ? " or " : ", "),
                          tok_name(exp[i]));
-    }
   }
   const char *hint = "see docs/language.md for the statement syntax";
-  if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && (want_name || n == 0))
+  if (want_prime && p->prev_ident) {
+    /* a name at the start of a statement that is not an ODE: most likely
+     * a misspelt keyword */
+    static const char *const kws[] = {
+        "problem", "param", "unknown", "indep", "state", "let", "phase",
+        "in", "at", "interface", "guess", "output", "sweep", "solver"};
+    const char *sg = diag_suggest(p->prev_ident, kws, 14);
+    diag_error(p->prev_loc,
+               sg ? arena_printf("did you mean '%s'?", sg)
+                  : "a statement starts with a keyword (problem, param, "
+                    "unknown, indep, state, let, phase, in, at, interface, "
+                    "guess, output, sweep, solver) or is an ODE such as "
+                    "x' = cos(psi)",
+               "syntax error: '%s' does not start a statement (expected a "
+               "keyword, or an ODE %s' = ...)", p->prev_ident, p->prev_ident);
+    return 0;
+  }
+  if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && l->first_column == 1)
+    hint = "the statement before it is incomplete";
+  else if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && want_name)
     hint = arena_printf("%s is a reserved word and cannot be used as a name",
                         what);
-  else if (want_stmt || n == 0 || (n == 1 && !strcmp(tok_name(exp[0]),
-                                                      "a prime (')")))
+  else if (want_stmt || want_prime)
     hint = "a statement starts with a keyword (problem, param, unknown, "
            "indep, state, let, phase, in, at, interface, guess, output, "
            "sweep, solver) or is an ODE such as x' = cos(psi)";

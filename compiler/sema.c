@@ -920,6 +920,7 @@ static void check_phases(Sema *S) {
                           "earlier phases";
     Expr *start, *end, *len;
     Expr *prev = k > 0 ? S->pend[k - 1] : num(0.0);
+    int e0 = diag_errors();
     if (s->lo) {
       if (S->indep && strcmp(s->indep, S->indep->name))
         diag_error(s->indep_loc,
@@ -931,7 +932,7 @@ static void check_phases(Sema *S) {
         start = prev;
       if (!check_kinds(S, end, s->hi, B_PARAM | B_UNKNOWN, what, allowed))
         end = bin(E_ADD, start, num(1.0));
-      if (k > 0 && start != prev) {
+      if (k > 0 && start != prev && diag_errors() == e0) {
         Stmt *ps = S->phases.data[k - 1];
         diag_error(s->lo->loc,
                    arena_printf("write %s in [%s.end, ...] or use "

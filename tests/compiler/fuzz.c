@@ -285,8 +285,24 @@ int main(int argc, char **argv) {
   for (int i = 0; i < n_corpus; i++)
     corpus[i] = read_file(argv[first + i]);
 
-  /* the unmutated corpus must check without crashing too */
+  /* the unmutated corpus must check without crashing too; specs that
+   * check cleanly are picked four times as often, so more mutants get
+   * past the parser into the checker */
   bool can_reset = dag_reset && diff_reset;
+  int *pick = calloc((size_t)n_corpus * 4, sizeof *pick), n_pick = 0;
+  if (!pick)
+    return 2;
+  for (int i = 0; i < n_corpus; i++) {
+    Source src = {argv[first + i], corpus[i].p, corpus[i].len};
+    diag_init(&src);
+    diag_set_output(NULL);
+    Ast *ast = parse_file(&src);
+    bool ok = ast && sema_check(ast, &src) && diag_errors() == 0;
+    for (int w = 0; w < (ok ? 4 : 1); w++)
+      pick[n_pick++] = i;
+  }
+  if (can_reset)
+    reset_all();
   enum { BATCH = 500 };
   int failures = 0;
   Rng r = {seed ? seed : 1};
@@ -299,9 +315,9 @@ int main(int argc, char **argv) {
       return 2;
     for (long i = base; i < end; i++) {
       Buf b = {0};
-      const Buf *src = &corpus[below(&r, (size_t)n_corpus)];
+      const Buf *src = &corpus[pick[below(&r, (size_t)n_pick)]];
       buf_put(&b, src->p, src->len);
-      int rounds = 1 + (int)below(&r, 4);
+      int rounds = below(&r, 2) ? 1 : 2 + (int)below(&r, 3);
       for (int k = 0; k < rounds; k++)
         mutate_once(&r, &b, &corpus[below(&r, (size_t)n_corpus)]);
       inputs[i - base] = b;
@@ -314,6 +330,11 @@ int main(int argc, char **argv) {
     } else {
       fflush(stdout);
       fflush(stderr);
+      int fds[2];
+      if (pipe(fds) < 0) {
+        perror("pipe");
+        return 2;
+      }
       pid_t pid = fork();
       if (pid < 0) {
         perror("fork");
@@ -321,8 +342,14 @@ int main(int argc, char **argv) {
       }
       if (pid == 0) {
         int f = 0;
+        stats_parsed = stats_models = 0; /* the parent's sums are copied */
+        close(fds[0]);
         for (long i = base; i < end; i++)
           f += run_one(&inputs[i - base], (int)i, verbose);
+        int counts[2] = {stats_parsed, stats_models};
+        if (write(fds[1], counts, sizeof counts) != (ssize_t)sizeof counts)
+          f++;
+        close(fds[1]);
         arena_free_all();
         for (long i = base; i < end; i++)
           free(inputs[i - base].p);
@@ -330,8 +357,16 @@ int main(int argc, char **argv) {
         for (int i = 0; i < n_corpus; i++)
           free(corpus[i].p);
         free(corpus);
+        free(pick);
         _exit(f ? 1 : 0);
       }
+      close(fds[1]);
+      int counts[2] = {0, 0};
+      if (read(fds[0], counts, sizeof counts) == (ssize_t)sizeof counts) {
+        stats_parsed += counts[0];
+        stats_models += counts[1];
+      }
+      close(fds[0]);
       int status = 0;
       if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) ||
           WEXITSTATUS(status) != 0) {
@@ -348,10 +383,12 @@ int main(int argc, char **argv) {
   for (int i = 0; i < n_corpus; i++)
     free(corpus[i].p);
   free(corpus);
+  free(pick);
   printf("memc_fuzz: %ld inputs from %d specs, seed %llu: %s\n", count,
          n_corpus, (unsigned long long)seed, failures ? "FAILED" : "ok");
-  if (can_reset)
-    printf("memc_fuzz: %d parsed, %d checked into a model\n", stats_parsed,
-           stats_models);
+  printf("memc_fuzz: %d parsed, %d checked into a model (%s)\n",
+         stats_parsed, stats_models,
+         can_reset ? "arena freed after every input"
+                   : "no dag_reset/diff_reset: forked batches of 500");
   return failures ? 1 : 0;
 }
