@@ -6,6 +6,8 @@
 #                         tests/specs/ and tests/emit/
 #   emit.golden.NAME      memc --emit-c output equals tests/emit/NAME.c.golden
 #   emit.generated.NAME   generated/NAME.c is what memc emits for specs/NAME.mem
+#   emit.solve.NAME       the compiled spec solves to the known outputs of
+#                         expected.txt
 #   emit.driver           memc builds a runnable executable that solves
 #   emit.install          the same with memc installed by cmake --install
 set(_rtinc ${PROJECT_SOURCE_DIR}/runtime/include)
@@ -44,6 +46,10 @@ if(NOT EXISTS ${PROJECT_SOURCE_DIR}/compiler/sema.c)
 endif()
 
 set(_cmp ${CMAKE_CURRENT_SOURCE_DIR}/compare_emit.cmake)
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/expected.txt _expected
+     REGEX "^[^#]")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/expected.txt)
 file(GLOB _specs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/specs/*.mem
      ${PROJECT_SOURCE_DIR}/tests/specs/*.mem
      ${CMAKE_CURRENT_SOURCE_DIR}/*.mem)
@@ -59,6 +65,23 @@ foreach(_spec ${_specs})
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     DEPENDS memc ${_spec} VERBATIM)
   memc_jac_test(${_tag}_${_name} ${_c})
+  # known outputs (expected.txt): solve with the spec's settings and compare
+  get_filename_component(_relwe ${_rel} NAME_WE)
+  set(_key "${_dir}/${_relwe}")
+  set(_args)
+  foreach(_line ${_expected})
+    if(_line MATCHES "^${_key} +([A-Za-z_0-9]+) +([^ ]+) +([^ ]+)$")
+      list(APPEND _args "${CMAKE_MATCH_1}=${CMAKE_MATCH_2}:${CMAKE_MATCH_3}")
+    endif()
+  endforeach()
+  if(_args)
+    add_executable(emit_solve_${_tag}_${_name} specsolve.c ${_c})
+    target_compile_definitions(emit_solve_${_tag}_${_name} PRIVATE MEMC_NO_MAIN)
+    target_compile_options(emit_solve_${_tag}_${_name} PRIVATE ${MEMC_WARNINGS})
+    target_link_libraries(emit_solve_${_tag}_${_name} PRIVATE memrt)
+    add_test(NAME emit.solve.${_name}
+             COMMAND emit_solve_${_tag}_${_name} ${_args})
+  endif()
   if(_dir STREQUAL "specs")
     add_test(NAME emit.generated.${_name}
       COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
