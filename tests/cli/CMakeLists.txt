@@ -56,3 +56,13 @@ add_test(NAME cli_output_name_clash
           ${CMAKE_CURRENT_BINARY_DIR}/work/output_name_clash 1
           "stderr~output name 'value' clashes with && nofile=lin.h5"
           "-q --no-sweep" "")
+
+# The writers on hand-built runs: empty tables, a failed write keeping the
+# old file, CSV quoting, the table's stop line, no HDF5 handles left open.
+add_executable(cli_writers writers.c)
+target_link_libraries(cli_writers PRIVATE memrt)
+target_include_directories(cli_writers PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_compile_options(cli_writers PRIVATE ${MEMC_WARNINGS})
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/writers)
+add_test(NAME cli_writers COMMAND cli_writers
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/writers)

@@ -1,0 +1,177 @@
+/*
+ * writers.c -- mrt_write_h5 / mrt_write_csv / mrt_print_table on runs
+ * built by hand (no solver), for what the command line tests cannot reach:
+ * empty name tables (no parameters, unknowns or outputs), an existing file
+ * that must survive a failed write and be replaced by a good one, quoting
+ * of odd CSV headers, the table's failure line, and no HDF5 handle left
+ * open anywhere after a write.  Run in a scratch directory (ctest sets it).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "memrt.h"
+
+#include <hdf5.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int fails;
+#define CHECK(c)                                                              \
+  do {                                                                        \
+    if (!(c)) {                                                               \
+      fprintf(stderr, "writers.c:%d: FAIL %s\n", __LINE__, #c);               \
+      fails++;                                                                \
+    }                                                                         \
+  } while (0)
+
+static long npoints(hid_t f, const char *path) {
+  hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
+  if (d < 0)
+    return -1;
+  hid_t s = H5Dget_space(d);
+  long n = (long)H5Sget_simple_extent_npoints(s);
+  H5Sclose(s);
+  H5Dclose(d);
+  return n;
+}
+
+static int file_is(const char *path, const char *text) {
+  char buf[256] = "";
+  FILE *fp = fopen(path, "r");
+  if (!fp)
+    return 0;
+  size_t n = fread(buf, 1, sizeof buf - 1, fp);
+  buf[n] = 0;
+  fclose(fp);
+  return strcmp(buf, text) == 0;
+}
+
+/* No "*.tmp.*" file in the working directory. */
+static int no_temps(void) {
+  FILE *p = popen("ls -a | grep -c '[.]tmp[.]'", "r");
+  int count = -1;
+  if (p) {
+    if (fscanf(p, "%d", &count) != 1)
+      count = -1;
+    pclose(p);
+  }
+  return count == 0;
+}
+
+static const mrt_name st1[] = {{"u", "m", "a state", 0}};
+static const mrt_phase_info ph1[] = {{"only", 0, 3, 0.0}};
+
+int main(void) {
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  /* a problem with one state and nothing else */
+  mrt_problem P;
+  memset(&P, 0, sizeof P);
+  P.abi_version = MRT_ABI_VERSION;
+  P.name = "bare";
+  P.indep = "x";
+  P.n_state = 1;
+  P.n_phase = 1;
+  P.states = st1;
+  P.phases = ph1;
+  P.sweep_param = -1;
+
+  int off[2] = {0, 3};
+  double tau[3] = {0, 0.5, 1}, t[3] = {0, 1, 2}, y[3] = {1, 2, 3};
+  mrt_step steps[2];
+  memset(steps, 0, sizeof steps);
+  for (int i = 0; i < 2; i++) {
+    mrt_solution *s = &steps[i].sol;
+    s->n_state = 1;
+    s->n_phase = 1;
+    s->n_total = 3;
+    s->off = off;
+    s->tau = tau;
+    s->t = t;
+    s->y = y;
+    s->stats.nodes = 3;
+    steps[i].value = i;
+  }
+  mrt_run run;
+  memset(&run, 0, sizeof run);
+  run.P = &P;
+  run.sweep.param = -1;
+  run.n_steps = 2;
+  run.steps = steps;
+  run.planned = 1;
+  run.failed_step = -1;
+
+  mrt_report rep;
+  /* 1. empty tables write and read back with zero-length datasets */
+  CHECK(mrt_write_h5(&run, NULL, "bare.h5", &rep) == MRT_OK);
+  CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
+  hid_t f = H5Fopen("bare.h5", H5F_ACC_RDONLY, H5P_DEFAULT);
+  CHECK(f >= 0);
+  if (f >= 0) {
+    CHECK(npoints(f, "/parameters/name") == 0);
+    CHECK(npoints(f, "/parameters/value") == 0);
+    CHECK(npoints(f, "/outputs/name") == 0);
+    CHECK(npoints(f, "/summary/value") == 2);
+    CHECK(npoints(f, "/steps/000001/y") == 3);
+    CHECK(npoints(f, "/steps/000001/unknowns") == 0);
+    CHECK(npoints(f, "/steps/000001/outputs") == 0);
+    CHECK(npoints(f, "/steps/000002/y") == -1);
+    H5Fclose(f);
+  }
+
+  /* 2. a failing write leaves an existing file untouched, no temporary */
+  FILE *fp = fopen("keep.h5", "w");
+  fputs("old", fp);
+  fclose(fp);
+  static const mrt_output_info clash[] = {{{"value", "", "", 0}, -1, -1}};
+  double outv[1] = {1};
+  P.n_output = 1;
+  P.outputs = clash;
+  steps[0].sol.out = steps[1].sol.out = outv;
+  steps[0].sol.n_output = steps[1].sol.n_output = 1;
+  CHECK(mrt_write_h5(&run, NULL, "keep.h5", &rep) == MRT_EIO);
+  CHECK(strstr(rep.message, "'value'") != NULL);
+  CHECK(file_is("keep.h5", "old"));
+  CHECK(no_temps());
+
+  /* 3. ... and a good write replaces it */
+  static const mrt_output_info good[] = {
+      {{"w", "N, per m", "odd unit", 0}, -1, -1}};
+  P.outputs = good;
+  CHECK(mrt_write_h5(&run, NULL, "keep.h5", &rep) == MRT_OK);
+  CHECK(!file_is("keep.h5", "old"));
+  f = H5Fopen("keep.h5", H5F_ACC_RDONLY, H5P_DEFAULT);
+  CHECK(f >= 0);
+  if (f >= 0) {
+    CHECK(npoints(f, "/summary/w") == 2);
+    H5Fclose(f);
+  }
+  CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
+
+  /* 4. CSV: a single solve has a "step" column; a unit with a comma is
+   * quoted; a missing directory is an error naming the file */
+  CHECK(mrt_write_csv(&run, "bare.csv", &rep) == MRT_OK);
+  CHECK(file_is("bare.csv", "step,\"w [N, per m]\"\n0,1\n1,1\n"));
+  CHECK(mrt_write_csv(&run, "no/such/dir/x.csv", &rep) == MRT_EIO);
+  CHECK(strstr(rep.message, "no/such/dir/x.csv") != NULL);
+  CHECK(no_temps());
+
+  /* 5. the table: header names, '-' for a single solve's value, and the
+   * stop line only when the run failed */
+  char buf[2048];
+  FILE *mem = fmemopen(buf, sizeof buf, "w");
+  mrt_print_table(&run, mem);
+  fclose(mem);
+  CHECK(strstr(buf, "step") && strstr(buf, " w ") && strstr(buf, "nodes"));
+  CHECK(strstr(buf, "stopped") == NULL);
+  run.rep.status = MRT_ENOCONV;
+  snprintf(run.rep.message, sizeof run.rep.message, "Newton gave up");
+  mem = fmemopen(buf, sizeof buf, "w");
+  mrt_print_table(&run, mem);
+  fclose(mem);
+  CHECK(strstr(buf, "stopped") && strstr(buf, "Newton gave up"));
+
+  if (fails)
+    return 1;
+  printf("writers: all checks passed\n");
+  return 0;
+}
