@@ -8,6 +8,7 @@
 #   emit.generated.NAME   generated/NAME.c is what memc emits for specs/NAME.mem
 #   emit.solve.NAME       the compiled spec solves to the known outputs of
 #                         expected.txt
+#   emit.cli              memc's own options and errors (cli_cases.txt)
 #   emit.driver           memc builds a runnable executable that solves
 #   emit.install          the same with memc installed by cmake --install
 set(_rtinc ${PROJECT_SOURCE_DIR}/runtime/include)
@@ -98,6 +99,12 @@ foreach(_spec ${_specs})
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   endif()
 endforeach()
+
+add_test(NAME emit.cli
+  COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc>
+          -DCASES=${CMAKE_CURRENT_SOURCE_DIR}/cli_cases.txt
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli.cmake
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
 # The driver end to end: memc -o builds an executable that runs.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/small.mem)
