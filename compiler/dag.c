@@ -18,6 +18,7 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 static Expr **table;
@@ -246,13 +247,26 @@ static const char *const var_prefix[] = {
     [V_UNKNOWN] = "unk", [V_END] = "ends", [V_AGG] = "agg",
 };
 
+/* The shortest of %.15g, %.16g, %.17g that reads back as the same double:
+ * exact like %.17g, but 0.3 stays 0.3 instead of 0.29999999999999999. */
+void dag_format_num(char *buf, size_t size, double v) {
+  for (int prec = 15; prec <= 17; prec++) {
+    snprintf(buf, size, "%.*g", prec, v);
+    if (strtod(buf, NULL) == v)
+      return;
+  }
+}
+
 void dag_print_num(FILE *fp, double v) {
+  char buf[40];
   if (isnan(v))
     fputs("nan", fp);
   else if (isinf(v))
     fputs(v > 0 ? "inf" : "-inf", fp);
-  else
-    fprintf(fp, "%.17g", v);
+  else {
+    dag_format_num(buf, sizeof buf, v);
+    fputs(buf, fp);
+  }
 }
 
 /* Precedence: 1 cond, 2 + -, 3 * /, 4 unary -, 5 ^, 6 atoms/calls. */

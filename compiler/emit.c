@@ -3,7 +3,8 @@
  *
  * The output is a pure function of the Model and its programs: no dates,
  * no absolute paths beyond what the user passed, ids only through the
- * program order, numbers with "%.17g" (round-trip exact).  So regenerating
+ * program order, numbers in the shortest form that reads back exactly
+ * (%.15g..%.17g, see dag_format_num).  So regenerating
  * gives identical bytes, which the golden and generated/ tests rely on.
  * It must compile warning-free under -Wall -Wextra -Wshadow
  * -Wmissing-prototypes -Werror, hence: every function is static, every
@@ -38,7 +39,7 @@ static void put_num(FILE *fp, double v) {
     return;
   }
   char buf[40];
-  snprintf(buf, sizeof buf, "%.17g", v);
+  dag_format_num(buf, sizeof buf, v);
   bool frac = strpbrk(buf, ".e") != NULL;
   if (buf[0] == '-')
     fprintf(fp, "(%s%s)", buf, frac ? "" : ".0");

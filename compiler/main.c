@@ -291,8 +291,10 @@ static int dump_tokens(const Source *src) {
     const char *k = tok >= 0 && tok < (int)(sizeof kinds / sizeof *kinds) &&
                             kinds[tok] ? kinds[tok] : "KEYWORD";
     printf("%d:%d %s", st.loc.line, st.loc.col, k);
-    if (tok == TK_NUM)
-      printf(" %.17g", st.num);
+    if (tok == TK_NUM) {
+      putchar(' ');
+      dag_print_num(stdout, st.num);
+    }
     else if (tok == TK_PUNCT)
       printf(" %c", st.punct);
     else if (tok != TK_EOF)

@@ -111,7 +111,9 @@ Expr *dag_subst(Expr *e, Expr *(*map)(void *ctx, VarKind vk, int index),
 bool dag_depends(Expr *e, VarKind vk, int index);
 void dag_print(FILE *fp, Expr *e); /* infix, for --dump */
 int dag_count(void); /* nodes so far: ids are 0..dag_count()-1 */
-void dag_print_num(FILE *fp, double v); /* %.17g, nan, inf, -inf */
+void dag_print_num(FILE *fp, double v); /* shortest exact, nan, inf, -inf */
+/* finite v, shortest "%.{15,16,17}g" that reads back exactly */
+void dag_format_num(char *buf, size_t size, double v);
 
 /* ------------------------------------------------------------------ sema.c
  * The checked model: everything the back end needs, with every expression

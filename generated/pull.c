@@ -171,7 +171,7 @@ static void output(const double *agg, const double *par, const double *unk,
                    double *out) {
   (void)agg; (void)par; (void)unk; (void)out;
   const double t0 = sin(agg[2]);
-  const double t1 = 6.2831853071795862 * (par[0] * (1.0 + par[1])) / par[3];
+  const double t1 = 6.283185307179586 * (par[0] * (1.0 + par[1])) / par[3];
   out[0] = par[7];
   out[1] = t1 * agg[0];
   out[2] = t1 * (agg[1] * cos(agg[2]) - agg[3] * t0 * (agg[4] - pow(agg[5], 2.0)) - agg[5] * pow(t0, 2.0));
@@ -203,8 +203,8 @@ static const mrt_name unknowns[1] = {
 };
 
 static const double param_default[8] = {
-    20.0, 0.0, 0.10000000000000001, 200.0,
-    5.0000000000000002e-05, 4000.0, 0.0001, 0.0,
+    20.0, 0.0, 0.1, 200.0,
+    5e-05, 4000.0, 0.0001, 0.0,
 };
 
 static const mrt_output_info outputs[4] = {
@@ -215,7 +215,7 @@ static const mrt_output_info outputs[4] = {
 };
 
 static const mrt_phase_info phases[1] = {
-    {"patch", 38, 120, 0.080000000000000002},
+    {"patch", 38, 120, 0.08},
 };
 
 static const mrt_agg aggs[6] = {
@@ -360,8 +360,8 @@ const mrt_problem memc_problem = {
     .rhs_line = rhs_line,
     .bc_line = bc_line,
     .bc_text = bc_text,
-    .rtol = 9.9999999999999995e-07,
-    .atol = 1.0000000000000001e-09,
+    .rtol = 1e-06,
+    .atol = 1e-09,
     .max_nodes = 20000,
     .sweep_param = 7,
     .sweep_from = 0.0,

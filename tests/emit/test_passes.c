@@ -258,7 +258,26 @@ static void test_cse(void) {
         "temps in id order, so every temp is defined before use");
 }
 
+/* numbers in the emitted C must read back as the same double */
+static void test_numbers(void) {
+  const double v[] = {0.1, 0.3, 1.0 / 3.0, 2.0 / 3.0, 1e-300, 4.9e-324,
+                      1.7976931348623157e308, -0.0, 123456789012345678.0,
+                      0.1 + 0.2, 3.141592653589793, -2.5e-8};
+  char buf[40];
+  for (size_t i = 0; i < sizeof v / sizeof *v; i++) {
+    dag_format_num(buf, sizeof buf, v[i]);
+    double r = strtod(buf, NULL);
+    CHECK(same(r, v[i]), "%.17g printed as %s reads back as %.17g", v[i], buf,
+          r);
+  }
+  dag_format_num(buf, sizeof buf, 0.3);
+  CHECK(!strcmp(buf, "0.3"), "0.3 printed as %s, want the short form", buf);
+  dag_format_num(buf, sizeof buf, 0.1 + 0.2);
+  CHECK(!strcmp(buf, "0.30000000000000004"), "0.1+0.2 printed as %s", buf);
+}
+
 int main(void) {
+  test_numbers();
   test_dag();
   test_subst();
   test_simp();
