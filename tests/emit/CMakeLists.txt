@@ -47,6 +47,7 @@ if(NOT EXISTS ${PROJECT_SOURCE_DIR}/compiler/sema.c)
 endif()
 
 set(_cmp ${CMAKE_CURRENT_SOURCE_DIR}/compare_emit.cmake)
+set(_regen)
 file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/expected.txt _expected
      REGEX "^[^#]")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
@@ -84,6 +85,7 @@ foreach(_spec ${_specs})
              COMMAND emit_solve_${_tag}_${_name} ${_args})
   endif()
   if(_dir STREQUAL "specs")
+    list(APPEND _regen COMMAND memc ${_rel} --emit-c generated/${_name}.c)
     add_test(NAME emit.generated.${_name}
       COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
               -DEXPECT=generated/${_name}.c
@@ -92,6 +94,8 @@ foreach(_spec ${_specs})
   endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_name}.c.golden AND
      _dir STREQUAL "tests/emit")
+    list(APPEND _regen COMMAND memc ${_rel} --emit-c
+                               tests/emit/${_name}.c.golden)
     add_test(NAME emit.golden.${_name}
       COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
               -DEXPECT=tests/emit/${_name}.c.golden
@@ -99,6 +103,11 @@ foreach(_spec ${_specs})
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   endif()
 endforeach()
+
+# cmake --build build --target memc_regen: rewrite generated/*.c and the
+# golden files after an intended emitter change (review the diff!)
+add_custom_target(memc_regen ${_regen}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DEPENDS memc VERBATIM)
 
 add_test(NAME emit.cli
   COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc>
