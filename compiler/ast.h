@@ -33,6 +33,7 @@ struct Node {
   int end; /* N_END */
   Node *lhs, *rhs;
   Vec args; /* N_CALL: Node* */
+  int depth; /* nesting depth, bounded so later recursion is safe */
 };
 
 /* ------------------------------------------------------------- statements */
@@ -105,8 +106,7 @@ typedef struct LexState {
   const char *text;      /* arena copy: IDENT name, STRING/UNIT contents */
   double num;
   int punct;
-  Loc err_loc;           /* an unterminated string etc.                  */
-  const char *err_msg;
+  const char *err_msg, *err_hint;
 } LexState;
 
 /* lex.l: scan src; lex_open returns an opaque scanner, lex_next the next

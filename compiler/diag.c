@@ -42,12 +42,31 @@ static void show_line(FILE *fp, int line, int col) {
   const char *q = p;
   while (q < end && *q != '\n' && *q != '\r')
     q++;
-  fprintf(fp, "%5d | ", line);
+  /* a very long line: show a window around the column */
+  enum { HALF = 60 };
+  bool cut_left = false, cut_right = false;
+  if (col > HALF + 1 && q - p > 2 * HALF) {
+    int skip = col - 1 - HALF;
+    if (skip > q - p)
+      skip = (int)(q - p);
+    p += skip;
+    col -= skip;
+    cut_left = true;
+  }
+  if (q - p > 2 * HALF) {
+    q = p + 2 * HALF;
+    cut_right = true;
+  }
+  fprintf(fp, "%5d | %s", line, cut_left ? "..." : "");
   for (const char *r = p; r < q; r++)
     fputc(*r ? *r : ' ', fp);
-  fputs("\n      | ", fp);
-  for (int c = 1; c < col && p + c - 1 < q; c++)
-    fputc(p[c - 1] == '\t' ? '\t' : ' ', fp);
+  fprintf(fp, "%s\n      | %s", cut_right ? "..." : "", cut_left ? "   " : "");
+  for (int c = 1; c < col && p + c - 1 < q; c++) {
+    unsigned char ch = (unsigned char)p[c - 1];
+    if ((ch & 0xC0) == 0x80)
+      continue; /* UTF-8 continuation byte: same character */
+    fputc(ch == '\t' ? '\t' : ' ', fp);
+  }
   fputs("^\n", fp);
 }
 

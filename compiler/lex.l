@@ -14,6 +14,7 @@
 
 %top{
 #include "ast.h"
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 }
@@ -76,18 +77,26 @@ NUM     ([0-9]+("."[0-9]*)?{EXP}?)|("."[0-9]+{EXP}?)
 {ID}                    { yyextra->text = arena_strndup(yytext, (size_t)yyleng);
                           return TK_IDENT; }
 {NUM}                   { yyextra->num = strtod(yytext, NULL);
+                          if (!isfinite(yyextra->num)) {
+                            yyextra->err_msg = "number out of range";
+                            yyextra->err_hint = "numbers must be finite doubles (below about 1.8e308)";
+                            return TK_ERROR;
+                          }
                           return TK_NUM; }
 {NUM}{ID}               { yyextra->err_msg = "malformed number";
+                          yyextra->err_hint = "write 2*x, not 2x; exponents are written 1e-4";
                           return TK_ERROR; }
 \"[^"\n]*\"             { yyextra->text = arena_strndup(yytext + 1, (size_t)yyleng - 2);
                           return TK_STRING; }
-\"[^"\n]*               { yyextra->err_msg = "unterminated string (a string ends on its line)";
+\"[^"\n]*               { yyextra->err_msg = "unterminated string";
+                          yyextra->err_hint = "a string \"...\" ends on the line where it starts";
                           return TK_ERROR; }
 "["[^\],\[\n]*"]"       { yyextra->text = arena_strndup(yytext + 1, (size_t)yyleng - 2);
                           return TK_UNIT; }
 [-+*/^()=,:.|'\[\]]     { yyextra->punct = yytext[0];
                           return TK_PUNCT; }
 .                       { yyextra->err_msg = "stray character";
+                          yyextra->err_hint = "names are letters, digits and _; the operators are + - * / ^ and the punctuation ( ) [ ] , : . | ' =";
                           return TK_ERROR; }
 
 %%
@@ -109,6 +118,7 @@ void *lex_open(const Source *src, LexState *st) {
 int lex_next(void *scanner, LexState *st) {
   st->text = NULL;
   st->err_msg = NULL;
+  st->err_hint = NULL;
   int t = lex_lex((yyscan_t)scanner);
   if (t == TK_EOF) {
     st->loc.line = st->line;

@@ -25,6 +25,7 @@ typedef struct Parser {
   const Source *src;
   Ast *ast;
   bool lex_failed;
+  bool too_deep;
   const char *prev_ident; /* the name before the current token, if any */
   Loc prev_loc;
   const char *cur_ident;
@@ -156,6 +157,7 @@ static Stmt *cond(Parser *p, Node *lhs, Node *rhs, PARSE_LTYPE l) {
   return s;
 }
 
+/* every `x_list: x | x_list ',' x` rule starts its list here */
 static Vec *list1(void *x) {
   Vec *v = arena_alloc(sizeof *v);
   vec_push(v, x);
@@ -171,12 +173,30 @@ static Node *call(const char *name, PARSE_LTYPE nl, Vec *args) {
   return n;
 }
 
-static Node *binary(int op, Node *a, Node *b, PARSE_LTYPE opl) {
+/* Expressions nest at most this deep: `a+a+...+a` never grows bison's
+ * stack, but every later pass recurses over the tree. */
+enum { MAX_DEPTH = 1000 };
+
+static Node *nest(Parser *p, Node *n, Node *a, Node *b) {
+  int d = a ? a->depth : 0;
+  if (b && b->depth > d)
+    d = b->depth;
+  n->depth = d + 1;
+  if (n->depth == MAX_DEPTH + 1 && !p->too_deep) {
+    p->too_deep = true;
+    diag_error(n->loc, "split the expression with let",
+               "expression nested more than %d deep", MAX_DEPTH);
+  }
+  return n;
+}
+
+/* expr: expr op expr */
+static Node *binary(Parser *p, int op, Node *a, Node *b, PARSE_LTYPE opl) {
   Node *n = new_node(N_BIN, opl);
   n->op = op;
   n->lhs = a;
   n->rhs = b;
-  return n;
+  return nest(p, n, a, b);
 }
 }
 
@@ -346,12 +366,13 @@ option_list:
 ;
 
 expr:
-  expr '+' expr           { $$ = binary('+', $1, $3, @2); }
-| expr '-' expr           { $$ = binary('-', $1, $3, @2); }
-| expr '*' expr           { $$ = binary('*', $1, $3, @2); }
-| expr '/' expr           { $$ = binary('/', $1, $3, @2); }
-| expr '^' expr           { $$ = binary('^', $1, $3, @2); }
-| '-' expr %prec NEG      { $$ = new_node(N_NEG, @1); $$->lhs = $2; }
+  expr '+' expr           { $$ = binary(p, '+', $1, $3, @2); }
+| expr '-' expr           { $$ = binary(p, '-', $1, $3, @2); }
+| expr '*' expr           { $$ = binary(p, '*', $1, $3, @2); }
+| expr '/' expr           { $$ = binary(p, '/', $1, $3, @2); }
+| expr '^' expr           { $$ = binary(p, '^', $1, $3, @2); }
+| '-' expr %prec NEG      { $$ = new_node(N_NEG, @1); $$->lhs = $2;
+                            nest(p, $$, $2, NULL); }
 | '+' expr %prec NEG      { $$ = $2; }
 | primary
 ;
@@ -360,7 +381,14 @@ primary:
   NUM                     { $$ = new_node(N_NUM, @1); $$->num = $1; }
 | IDENT                   { $$ = new_node(N_NAME, @1); $$->name = $1; }
 | IDENT '\''              { $$ = new_node(N_PRIME, @1); $$->name = $1; }
-| IDENT '(' args ')'      { $$ = call($1, @1, $3); }
+| IDENT '(' args ')'      { $$ = call($1, @1, $3);
+                            Node *deep = NULL;
+                            for (int i = 0; i < $3->len; i++) {
+                              Node *a = $3->data[i];
+                              if (!deep || a->depth > deep->depth)
+                                deep = a;
+                            }
+                            nest(p, $$, deep, NULL); }
 | IDENT '(' ')'           { $$ = call($1, @1, NULL); }
 | IDENT '.' phase_end     { $$ = new_node(N_END, @1); $$->name = $1; $$->end = $3; }
 | '(' expr ')'            { $$ = $2; }
@@ -403,9 +431,8 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
     return PARSE_EOF;
   case TK_ERROR:
     if (!p->lex_failed)
-      diag_error(st->loc, "strings are \"...\" on one line; units are [..] "
-                 "without commas; names are letters, digits and _",
-                 "%s", st->err_msg ? st->err_msg : "invalid token");
+      diag_error(st->loc, st->err_hint, "%s",
+                 st->err_msg ? st->err_msg : "invalid token");
     p->lex_failed = true;
     return LEXERR;
   case TK_IDENT:
@@ -429,9 +456,13 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
   }
 }
 
+/* Only bison's own failures end up here ("memory exhausted" when the
+ * parser stack would exceed YYMAXDEPTH); syntax errors are reported by
+ * yyreport_syntax_error. */
 static void parse_error(PARSE_LTYPE *lloc, Parser *p, const char *msg) {
   (void)p;
-  diag_error(loc_of(*lloc), NULL, "%s", msg);
+  diag_error(loc_of(*lloc), "the expression or statement is nested too "
+             "deeply; split it with let", "%s", msg);
 }
 
 /* A token's name for messages: bison's alias without its double quotes. */
@@ -519,7 +550,7 @@ Ast *parse_file(const Source *src) {
   p.scanner = lex_open(src, &p.st);
   int rc = parse_parse(&p);
   lex_close(p.scanner);
-  if (rc != 0 || p.lex_failed)
+  if (rc != 0 || p.lex_failed || p.too_deep)
     return NULL;
   return p.ast;
 }

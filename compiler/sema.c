@@ -906,6 +906,62 @@ static void check_params(Sema *S) {
   }
 }
 
+/* e at the default parameters and initial unknowns; false if e is not
+ * a function of those alone (then nothing is claimed about it). */
+static bool eval_default(Sema *S, Expr *e, double *v, int depth) {
+  double a = 0, b = 0, c = 0;
+  if (!e || depth > 200)
+    return false;
+  if (e->kind == E_NUM) {
+    *v = e->num;
+    return true;
+  }
+  if (e->kind == E_VAR) {
+    if (e->vk == V_PARAM && e->index < S->np) {
+      *v = S->m->params[e->index].value;
+      return true;
+    }
+    if (e->vk == V_UNKNOWN && e->index < S->nu && S->m->unknowns[e->index].init)
+      return eval_default(S, S->m->unknowns[e->index].init, v, depth + 1);
+    return false;
+  }
+  if (e->a && !eval_default(S, e->a, &a, depth + 1))
+    return false;
+  if (e->b && !eval_default(S, e->b, &b, depth + 1))
+    return false;
+  if (e->c && !eval_default(S, e->c, &c, depth + 1))
+    return false;
+  switch (e->kind) {
+  case E_ADD: *v = a + b; return true;
+  case E_SUB: *v = a - b; return true;
+  case E_MUL: *v = a * b; return true;
+  case E_DIV: *v = a / b; return true;
+  case E_POW: *v = pow(a, b); return true;
+  case E_NEG: *v = -a; return true;
+  case E_COND: *v = a > 0 ? b : c; return true;
+  case E_CALL:
+    switch (e->fn) {
+    case F_SIN: *v = sin(a); return true;
+    case F_COS: *v = cos(a); return true;
+    case F_TAN: *v = tan(a); return true;
+    case F_EXP: *v = exp(a); return true;
+    case F_LOG: *v = log(a); return true;
+    case F_SQRT: *v = sqrt(a); return true;
+    case F_ABS: *v = fabs(a); return true;
+    case F_SINH: *v = sinh(a); return true;
+    case F_COSH: *v = cosh(a); return true;
+    case F_TANH: *v = tanh(a); return true;
+    case F_ASIN: *v = asin(a); return true;
+    case F_ACOS: *v = acos(a); return true;
+    case F_ATAN: *v = atan(a); return true;
+    case F_ATAN2: *v = atan2(a, b); return true;
+    default: return false;
+    }
+  default:
+    return false;
+  }
+}
+
 static void check_phases(Sema *S) {
   Model *m = S->m;
   for (int k = 0; k < S->nm; k++) {
@@ -951,6 +1007,12 @@ static void check_phases(Sema *S) {
         len = num(1.0);
       end = bin(E_ADD, start, len);
     }
+    double lv;
+    if (diag_errors() == e0 && eval_default(S, len, &lv, 0) &&
+        !(lv > 0 && isfinite(lv)))
+      diag_error(s->name_loc, "with the default parameters (and the initial "
+                 "values of the unknowns) a phase must have a positive length",
+                 "phase '%s' has length %g", s->name, lv);
     p->start = start;
     p->len = len;
     S->pstart[k] = start;
@@ -1457,9 +1519,15 @@ static void dump_node(FILE *fp, Node *n) {
     return;
   }
   switch (n->kind) {
-  case N_NUM:
-    fprintf(fp, "%.17g", n->num);
+  case N_NUM: {
+    /* the shortest form that reads back exactly */
+    char buf[32];
+    snprintf(buf, sizeof buf, "%.15g", n->num);
+    if (strtod(buf, NULL) != n->num)
+      snprintf(buf, sizeof buf, "%.17g", n->num);
+    fputs(buf, fp);
     break;
+  }
   case N_NAME:
     fputs(n->name, fp);
     break;
@@ -1546,13 +1614,13 @@ void sema_dump_ast(FILE *fp, Ast *ast) {
       }
       break;
     case S_ODE:
-      fprintf(fp, "%s%s %s' = ", s->phase ? " in " : "",
-              s->phase ? s->phase : "", s->name);
+      fprintf(fp, "%s%s%s %s' = ", s->phase ? " in " : "",
+              s->phase ? s->phase : "", s->phase ? ":" : "", s->name);
       dump_node(fp, s->value);
       break;
     case S_GUESS:
-      fprintf(fp, "%s%s %s = ", s->phase ? " in " : "",
-              s->phase ? s->phase : "", s->name);
+      fprintf(fp, "%s%s%s %s = ", s->phase ? " in " : "",
+              s->phase ? s->phase : "", s->phase ? ":" : "", s->name);
       dump_node(fp, s->value);
       break;
     case S_COND:
