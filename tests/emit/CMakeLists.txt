@@ -3,7 +3,7 @@
 #   emit.jac.NAME         every Jacobian of a generated problem against
 #                         central finite differences (jaccheck.c), for the
 #                         hand-built model and every spec in specs/,
-#                         tests/specs/ and tests/emit/
+#                         tests/specs/, tests/compiler/valid/, tests/emit/
 #   emit.golden.NAME      memc --emit-c output equals tests/emit/NAME.c.golden
 #   emit.generated.NAME   generated/NAME.c is what memc emits for specs/NAME.mem
 #   emit.solve.NAME       the compiled spec solves to the known outputs of
@@ -52,8 +52,11 @@ file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/expected.txt _expected
      REGEX "^[^#]")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_CURRENT_SOURCE_DIR}/expected.txt)
+# (tests/compiler/valid holds the front end's valid examples: the
+# Jacobians of those are checked here too, for their less common constructs)
 file(GLOB _specs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/specs/*.mem
      ${PROJECT_SOURCE_DIR}/tests/specs/*.mem
+     ${PROJECT_SOURCE_DIR}/tests/compiler/valid/*.mem
      ${CMAKE_CURRENT_SOURCE_DIR}/*.mem)
 foreach(_spec ${_specs})
   get_filename_component(_name ${_spec} NAME_WE)

@@ -12,9 +12,13 @@
  *
  * Check, for every entry J of dfdy, dfdu, dfdt, dgde, dgdu, dstart, dlen:
  *   |J - FD| <= TOL * max(1, |J|, |f|),   TOL = 1e-6,
- *   FD = (f(x+h) - f(x-h)) / 2h,          h = 1e-5 * max(1, |x|),
- * so truncation (h^2 f''' ~ 1e-10) and rounding (eps |f| / h ~ 1e-11 |f|)
- * stay far below TOL while a wrong derivative term almost never does.
+ *   FD = (4 D(h/2) - D(h)) / 3,  D(s) = (f(x+s) - f(x-s)) / 2s,
+ *   h = 1e-4 * max(1, |x|):
+ * a Richardson-extrapolated central difference, error O(h^4 f^(5)) plus
+ * rounding ~ eps |f| / h.  The plain central difference (error h^2 f''')
+ * was not enough for the steep tanh force profiles of the membrane specs
+ * (g = 200: f''' ~ g^3).  Both errors stay far below TOL, while a wrong
+ * derivative term almost never does.
  * Entries outside the bc masks must be exactly 0, and every output entry
  * must be written (arrays are pre-filled with NaN).
  */
@@ -69,7 +73,7 @@ static void compare(Check *c, double J, double fd, double fscale, int idx) {
     c->worst = isnan(err) ? INFINITY : err;
 }
 
-static double hstep(double x) { return 1e-5 * fmax(1.0, fabs(x)); }
+static double hstep(double x) { return 1e-4 * fmax(1.0, fabs(x)); }
 static double *dalloc(int n) {
   double *v = malloc((size_t)(n > 0 ? n : 1) * sizeof *v);
   if (!v) {
@@ -89,6 +93,43 @@ static double maxabs(const double *v, int n) {
   return m;
 }
 
+/* What one finite-difference column perturbs and evaluates. */
+typedef enum What { RHS, BC, BOUNDS } What;
+typedef struct Pt {
+  const mrt_problem *P;
+  What what;
+  int k;
+  double t;
+  double *y, *par, *unk, *ends;
+} Pt;
+
+static void eval(const Pt *p, double *out) {
+  const mrt_problem *P = p->P;
+  switch (p->what) {
+  case RHS: P->rhs(p->k, p->t, p->y, p->par, p->unk, out); break;
+  case BC: P->bc(p->ends, p->par, p->unk, out); break;
+  case BOUNDS: P->bounds(p->par, p->unk, out, out + P->n_phase); break;
+  }
+}
+
+/* col[i] = d out_i / d *x by Richardson-extrapolated central differences */
+static void fd_column(Pt *p, double *x, int nout, double *col, double *fp,
+                      double *fm) {
+  double x0 = *x, h = hstep(x0);
+  for (int i = 0; i < nout; i++)
+    col[i] = 0;
+  for (int pass = 0; pass < 2; pass++) {
+    double s = pass ? h / 2 : h, w = pass ? 4.0 / 3.0 : -1.0 / 3.0;
+    *x = x0 + s;
+    eval(p, fp);
+    *x = x0 - s;
+    eval(p, fm);
+    for (int i = 0; i < nout; i++)
+      col[i] += w * (fp[i] - fm[i]) / (2 * s);
+  }
+  *x = x0;
+}
+
 int main(void) {
   const mrt_problem *P = &memc_problem;
   int n = P->n_state, nu = P->n_unknown, m = P->n_phase, nb = P->n_bc;
@@ -101,130 +142,102 @@ int main(void) {
   Check ce = {"dgde", 0, 0, 0}, cgu = {"dgdu", 0, 0, 0};
   Check cs = {"dstart", 0, 0, 0}, cl = {"dlen", 0, 0, 0};
   Check cmask = {"mask", 0, 0, 0};
+  int nmax = n > nb ? n : nb;
+  if (2 * m > nmax)
+    nmax = 2 * m;
   double *par = dalloc(P->n_param), *unk = dalloc(nu), *unk0 = dalloc(nu);
-  double *y = dalloc(n), *f = dalloc(n), *fp = dalloc(n), *fm = dalloc(n);
+  double *y = dalloc(n), *f = dalloc(nmax), *fp = dalloc(nmax);
+  double *fm = dalloc(nmax), *col = dalloc(nmax), *se = dalloc(2 * m);
   double *dfdy = dalloc(n * n), *dfdu = dalloc(n * nu), *dfdt = dalloc(n);
-  double *ends = dalloc(ne), *g = dalloc(nb), *gp = dalloc(nb),
-         *gm = dalloc(nb);
+  double *ends = dalloc(ne);
   double *dgde = dalloc(nb * ne), *dgdu = dalloc(nb * nu);
-  double *st = dalloc(m), *ln = dalloc(m), *stp = dalloc(m), *lnp = dalloc(m),
-         *stm = dalloc(m), *lnm = dalloc(m);
   double *dst = dalloc(m * nu), *dln = dalloc(m * nu);
   for (int i = 0; i < P->n_param; i++)
     par[i] = P->param_default[i];
-  P->unknown_guess(par, unk0);
+  if (nu > 0)
+    P->unknown_guess(par, unk0);
   int used = 0, tried = 0;
   for (int pt = 0; pt < POINTS; pt++) {
     for (int u = 0; u < nu; u++)
       unk[u] = perturb(unk0[u]);
-    P->bounds(par, unk, st, ln);
+    P->bounds(par, unk, se, se + m); /* start[m], len[m] */
     /* ODE rows, at a random t in every phase */
     for (int k = 0; k < m; k++) {
       tried++;
-      double t = st[k] + ln[k] * (0.05 + 0.9 * urand());
-      P->guess(k, t, par, unk, y);
+      Pt p = {P, RHS, k, se[k] + se[m + k] * (0.05 + 0.9 * urand()), y, par,
+              unk, ends};
+      P->guess(k, p.t, par, unk, y);
       for (int j = 0; j < n; j++)
         y[j] = perturb(y[j]);
-      P->rhs(k, t, y, par, unk, f);
+      eval(&p, f);
       nanfill(dfdy, n * n);
       nanfill(dfdu, n * nu);
       nanfill(dfdt, n);
-      P->rhs_jac(k, t, y, par, unk, dfdy, dfdu, dfdt);
+      P->rhs_jac(k, p.t, y, par, unk, dfdy, dfdu, dfdt);
       if (!all_finite(f, n) || !all_finite(dfdy, n * n) ||
           !all_finite(dfdu, n * nu) || !all_finite(dfdt, n))
         continue;
       used++;
       double fs = maxabs(f, n);
       for (int j = 0; j < n; j++) {
-        double x = y[j], h = hstep(x);
-        y[j] = x + h;
-        P->rhs(k, t, y, par, unk, fp);
-        y[j] = x - h;
-        P->rhs(k, t, y, par, unk, fm);
-        y[j] = x;
+        fd_column(&p, &y[j], n, col, fp, fm);
         for (int i = 0; i < n; i++)
-          compare(&cy, dfdy[i * n + j], (fp[i] - fm[i]) / (2 * h), fs,
-                  i * n + j);
+          compare(&cy, dfdy[i * n + j], col[i], fs, i * n + j);
       }
       for (int u = 0; u < nu; u++) {
-        double x = unk[u], h = hstep(x);
-        unk[u] = x + h;
-        P->rhs(k, t, y, par, unk, fp);
-        unk[u] = x - h;
-        P->rhs(k, t, y, par, unk, fm);
-        unk[u] = x;
+        fd_column(&p, &unk[u], n, col, fp, fm);
         for (int i = 0; i < n; i++)
-          compare(&cu, dfdu[i * nu + u], (fp[i] - fm[i]) / (2 * h), fs,
-                  i * nu + u);
+          compare(&cu, dfdu[i * nu + u], col[i], fs, i * nu + u);
       }
-      double h = hstep(t);
-      P->rhs(k, t + h, y, par, unk, fp);
-      P->rhs(k, t - h, y, par, unk, fm);
+      fd_column(&p, &p.t, n, col, fp, fm);
       for (int i = 0; i < n; i++)
-        compare(&ct, dfdt[i], (fp[i] - fm[i]) / (2 * h), fs, i);
+        compare(&ct, dfdt[i], col[i], fs, i);
     }
     /* boundary rows, at perturbed guess values at the phase ends */
     tried++;
     for (int k = 0; k < m; k++)
       for (int e = 0; e < 2; e++) {
-        P->guess(k, st[k] + e * ln[k], par, unk, y);
+        P->guess(k, se[k] + e * se[m + k], par, unk, y);
         for (int j = 0; j < n; j++)
           ends[(2 * k + e) * n + j] = perturb(y[j]);
       }
-    P->bc(ends, par, unk, g);
+    Pt b = {P, BC, 0, 0.0, y, par, unk, ends};
+    eval(&b, f);
     nanfill(dgde, nb * ne);
     nanfill(dgdu, nb * nu);
     P->bc_jac(ends, par, unk, dgde, dgdu);
-    if (all_finite(g, nb) && all_finite(dgde, nb * ne) &&
+    if (all_finite(f, nb) && all_finite(dgde, nb * ne) &&
         all_finite(dgdu, nb * nu)) {
       used++;
-      double gs = maxabs(g, nb);
+      double gs = maxabs(f, nb);
       for (int e = 0; e < ne; e++) {
-        double x = ends[e], h = hstep(x);
-        ends[e] = x + h;
-        P->bc(ends, par, unk, gp);
-        ends[e] = x - h;
-        P->bc(ends, par, unk, gm);
-        ends[e] = x;
+        fd_column(&b, &ends[e], nb, col, fp, fm);
         for (int i = 0; i < nb; i++) {
-          compare(&ce, dgde[i * ne + e], (gp[i] - gm[i]) / (2 * h), gs,
-                  i * ne + e);
+          compare(&ce, dgde[i * ne + e], col[i], gs, i * ne + e);
           if (!P->bc_mask_ends[i * ne + e])
             compare(&cmask, dgde[i * ne + e], 0.0, 0.0, i * ne + e);
         }
       }
       for (int u = 0; u < nu; u++) {
-        double x = unk[u], h = hstep(x);
-        unk[u] = x + h;
-        P->bc(ends, par, unk, gp);
-        unk[u] = x - h;
-        P->bc(ends, par, unk, gm);
-        unk[u] = x;
+        fd_column(&b, &unk[u], nb, col, fp, fm);
         for (int i = 0; i < nb; i++) {
-          compare(&cgu, dgdu[i * nu + u], (gp[i] - gm[i]) / (2 * h), gs,
-                  i * nu + u);
+          compare(&cgu, dgdu[i * nu + u], col[i], gs, i * nu + u);
           if (!P->bc_mask_unk[i * nu + u])
             compare(&cmask, dgdu[i * nu + u], 0.0, 0.0, nb * ne + i * nu + u);
         }
       }
     }
     /* phase bounds */
+    Pt q = {P, BOUNDS, 0, 0.0, y, par, unk, ends};
     nanfill(dst, m * nu);
     nanfill(dln, m * nu);
     P->bounds_jac(par, unk, dst, dln);
-    double bs = fmax(maxabs(st, m), maxabs(ln, m));
+    double bs = maxabs(se, 2 * m);
     for (int u = 0; u < nu; u++) {
-      double x = unk[u], h = hstep(x);
-      unk[u] = x + h;
-      P->bounds(par, unk, stp, lnp);
-      unk[u] = x - h;
-      P->bounds(par, unk, stm, lnm);
-      unk[u] = x;
+      fd_column(&q, &unk[u], 2 * m, col, fp, fm);
       for (int k = 0; k < m; k++) {
-        compare(&cs, dst[k * nu + u], (stp[k] - stm[k]) / (2 * h), bs,
-                k * nu + u);
-        compare(&cl, dln[k * nu + u], (lnp[k] - lnm[k]) / (2 * h), bs,
-                k * nu + u);
+        compare(&cs, dst[k * nu + u], col[k], bs, k * nu + u);
+        compare(&cl, dln[k * nu + u], col[m + k], bs, k * nu + u);
       }
     }
   }
@@ -242,9 +255,8 @@ int main(void) {
     fails++;
   }
   free(par), free(unk), free(unk0), free(y), free(f), free(fp), free(fm);
-  free(dfdy), free(dfdu), free(dfdt), free(ends), free(g), free(gp), free(gm);
-  free(dgde), free(dgdu), free(st), free(ln), free(stp), free(lnp);
-  free(stm), free(lnm), free(dst), free(dln);
+  free(col), free(se), free(dfdy), free(dfdu), free(dfdt), free(ends);
+  free(dgde), free(dgdu), free(dst), free(dln);
   printf("%s\n", fails ? "FAIL" : "PASS");
   return fails ? 1 : 0;
 }
