@@ -3,7 +3,8 @@
  * guess y = cos 4x, lambda = 15 on 10 nodes the solver must find the
  * characteristic value a_4(5) = 17.0965817 (Abramowitz & Stegun; also
  * computed here with GSL's independent gsl_sf_mathieu_a):
- *   tight tolerance (rtol 1e-9, atol 1e-12): 1e-7 relative,
+ *   tight tolerance (rtol 1e-8, atol 1e-11; argv[1] overrides rtol):
+ *   1e-7 relative,
  *   default tolerance (rtol 1e-3, atol 1e-6): 1e-3 relative.
  * The outputs check the aggregates too: y(pi) = ce_4(pi)/ce_4(0) = 1 and
  * int_0^pi y^2 = (pi/2) / ce_4(0)^2 (GSL's normalisation int_0^2pi ce^2 =
@@ -12,10 +13,11 @@
 #include <gsl/gsl_sf_mathieu.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "testutil.h"
 
-int main(void) {
+int main(int argc, char **argv) {
   const mrt_problem *P = &tp_mathieu;
   double par[1] = {5.0};
   const double a4 = 17.0965817;
@@ -33,8 +35,8 @@ int main(void) {
 
   mrt_options_default(&opt, P);
   opt.quiet = 1;
-  opt.rtol = 1e-9;
-  opt.atol = 1e-12;
+  opt.rtol = argc > 1 ? atof(argv[1]) : 1e-8;
+  opt.atol = opt.rtol * 1e-3;
   int st = tu_solve(P, &opt, par, NULL, &sol, &rep);
   bad += tu_req(st == MRT_OK, "tight solve status %s", mrt_status_name(st));
   if (st == MRT_OK) {

@@ -10,6 +10,7 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "testutil.h"
 
@@ -32,9 +33,9 @@ static void bratu_exact(double th, double x, double *y) {
   y[1] = -th * tanh(u);
 }
 
-int main(void) {
+int main(int argc, char **argv) {
   const mrt_problem *P = &tp_bratu;
-  const double lam = 3.0;
+  const double lam = argc > 1 ? atof(argv[1]) : 3.0;
   double par[1] = {lam};
   double th = bratu_theta(lam);
   int bad = 0, Ns[4] = {10, 20, 40, 80};
@@ -49,8 +50,8 @@ int main(void) {
     mrt_options_default(&opt, P);
     opt.quiet = 1;
     opt.fixed_mesh = 1;
-    opt.rtol = 1e-12;
-    opt.atol = 1e-14;
+    opt.rtol = argc > 2 ? atof(argv[2]) : 1e-8;
+    opt.atol = opt.rtol * 1e-2;
     int nodes = Ns[i] + 1;
     int st = tu_solve(P, &opt, par, &nodes, &sol, &rep);
     err[i] = NAN;

@@ -12,19 +12,27 @@
  *        through the patch edge -(2 pi kappa/R0) Q(1/2) are different
  *        functionals of the solution that force balance makes equal
  *        (dQ/dalpha = -f is checked on the equations in runtime.jac.tether):
- *        they must agree to 1e-3 of the tube force at every step, and the
+ *        they must agree to 1e-5 of the tube force at every step (the
+ *        collocation conserves the balance only to its discretisation
+ *        error, ~1e-7 at rtol 1e-6), and the
  *        force must be positive and increasing while the pole is pulled up
  *        through the first 15 nm.
  */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "testutil.h"
 
+/* Usage: rt_test_tether full|quick [rtol=R] [nodes=N] [cluster=C]
+ * [steps=S] [zmax=Z] [g=G] [verbose=1]; the overrides are for
+ * investigating the solver, the ctests use none. */
 int main(int argc, char **argv) {
-  const mrt_problem *P = &tp_tether;
   int full = !(argc > 1 && strcmp(argv[1], "quick") == 0);
+  mrt_problem Pl = tp_tether;
+  mrt_phase_info ph = tp_tether.phases[0];
+  const mrt_problem *P = &Pl;
   double par[7];
   tu_defaults(P, par);
   const double kappa = par[0], sigma = par[1];
@@ -33,6 +41,23 @@ int main(int argc, char **argv) {
   mrt_options_default(&opt, P);
   opt.quiet = 1;
   mrt_sweep sw = {5, 0.0, full ? 150.0 : 15.0, full ? 150 : 15};
+  int verbose = 0;
+  for (int i = 2; i < argc; i++) {
+    const char *eq = strchr(argv[i], '=');
+    double v = eq ? atof(eq + 1) : 0;
+    if (!eq) return 2;
+    if (!strncmp(argv[i], "rtol=", 5)) opt.rtol = v, opt.atol = 1e-3 * v;
+    else if (!strncmp(argv[i], "nodes=", 6)) ph.nodes = (int)v;
+    else if (!strncmp(argv[i], "cluster=", 8)) ph.cluster = v;
+    else if (!strncmp(argv[i], "steps=", 6)) sw.steps = (int)v;
+    else if (!strncmp(argv[i], "zmax=", 5)) sw.to = v;
+    else if (!strncmp(argv[i], "g=", 2)) par[4] = v;
+    else if (!strncmp(argv[i], "verbose=", 8)) verbose = (int)v;
+    else return 2;
+  }
+  Pl.phases = &ph;
+  printf("tether: rtol %g, %d initial nodes, cluster %g, z 0..%g nm in %d "
+         "steps\n", opt.rtol, ph.nodes, ph.cluster, sw.to, sw.steps);
   mrt_run run;
   memset(&run, 0, sizeof run);
   int bad = 0;
@@ -51,7 +76,7 @@ int main(int argc, char **argv) {
     if (o[0] > fmaxv) fmaxv = o[0], imax = i;
     double bal = fabs(o[0] - o[1]) / Ftube;
     if (bal > worst_bal) worst_bal = bal, zbal = o[2];
-    if (i % (full ? 10 : 3) == 0 || i == run.n_steps - 1)
+    if (verbose || i % (full ? 10 : 3) == 0 || i == run.n_steps - 1)
       printf("  z %6.1f nm  F %9.5f pN  F_edge %9.5f pN  A %10.5f  r_edge "
              "%7.3f nm  nodes %5d  newton %3d  residual %.2e\n",
              o[2], o[0], o[1], o[3], o[4], s->sol.stats.nodes,
@@ -65,7 +90,7 @@ int main(int argc, char **argv) {
   bad += tu_req(st == MRT_OK, "sweep status %s", mrt_status_name(st));
   bad += tu_req(run.n_steps == sw.steps + 1, "%d steps kept, want %d",
                 run.n_steps, sw.steps + 1);
-  bad += tu_abs("worst |F - F_edge| / F_tube", worst_bal, 0, 1e-3);
+  bad += tu_abs("worst |F - F_edge| / F_tube", worst_bal, 0, 1e-5);
   printf("  (worst force balance at z = %g nm)\n", zbal);
 
   int mono = 1;

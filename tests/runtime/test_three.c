@@ -61,8 +61,10 @@ int main(void) {
     bad += tu_rel(what, y[1], ye[1], 1e-7);
   }
   /* the mesh must follow the unknown phase boundaries */
-  bad += tu_abs("t at end of phase 1", sol.t[sol.off[2] - 1], T, 1e-12);
-  bad += tu_abs("t at start of phase 2", sol.t[sol.off[2]], T, 1e-12);
+  bad += tu_abs("t at end of phase 1 vs 1 + L", sol.t[sol.off[2] - 1],
+                1 + sol.unk[0], 1e-14);
+  bad += tu_abs("t at start of phase 2 vs 1 + L", sol.t[sol.off[2]],
+                1 + sol.unk[0], 1e-14);
   double w3[2];
   exact(yL, 3.0, w3);
   double inty = -log(cos(1.0)) + tan(1.0) * L - L * L * L / 3 +
