@@ -569,7 +569,8 @@ static const char *or_null(bool have, const char *tab) {
 static void put_problem(FILE *fp, const Model *m) {
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
   uint64_t h = fnv1a64(m->src.text ? m->src.text : "", m->src.text ? m->src.len : 0);
-  fputs("\nconst mrt_problem memc_problem = {\n", fp);
+  fputs("\nextern const mrt_problem memc_problem; /* the fixed symbol */\n"
+        "const mrt_problem memc_problem = {\n", fp);
   fputs("    .abi_version = MRT_ABI_VERSION,\n    .name = ", fp);
   put_str0(fp, m->name);
   fputs(",\n    .spec_file = ", fp);

@@ -249,9 +249,14 @@ int drv_compile(const char *c_path, const char *exe_path) {
       fprintf(stderr, "memc: error: waitpid: %s\n", strerror(errno));
       return 1;
     }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
+    fprintf(stderr, "memc: error: no C compiler '%s' (set $CC)\n", args[0]);
+    return 1;
+  }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     fprintf(stderr, "memc: error: the C compiler failed on %s (a bug in "
-            "memc: generated code must compile cleanly)\n", c_path);
+            "memc unless the runtime is broken: generated code must compile "
+            "cleanly)\n", c_path);
     return 1;
   }
   return 0;

@@ -115,6 +115,7 @@ add_custom_target(memc_regen ${_regen}
 add_test(NAME emit.cli
   COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc>
           -DCASES=${CMAKE_CURRENT_SOURCE_DIR}/cli_cases.txt
+          -DSCRATCH=${CMAKE_CURRENT_BINARY_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli.cmake
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
