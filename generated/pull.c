@@ -265,6 +265,7 @@ static const char *const bc_text[7] = {
     "at patch.end: lam = lam0",
 };
 
+extern const mrt_problem memc_problem; /* the fixed symbol */
 const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
     .name = "pull",
