@@ -305,6 +305,17 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
                   mrt_progress_fn progress, void *progress_data);
 void mrt_run_free(mrt_run *run);
 
+/* Run P->prep (its own sweep, and its prep first if it has one) and build
+ * P's initial guess from its final solution: mesh and states as they are,
+ * P's unknowns from the same-named unknowns or parameters of the stage,
+ * and P's parameters that the stage solved for set to the solved values in
+ * par (carried[i] = 1 for those; carried may be NULL).  mrt_run_sweep calls
+ * it for a problem with a prep; a sweep whose `from` is NaN starts at the
+ * parameter's value after this (the rest value the stage found). */
+int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
+                    double *par, unsigned char *carried, mrt_solution *guess,
+                    mrt_report *rep);
+
 /* Fill the sweep-derivative outputs (d_num >= 0) of every step. */
 void mrt_run_derivatives(mrt_run *run);
 

@@ -167,7 +167,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   mrt_options defopt;
   sweep_ctx X;
   mrt_report rep;
-  mrt_sweep one = {-1, 0.0, 0.0, 0};
+  mrt_sweep one = {-1, 0.0, 0.0, 0}, swl;
   const char *pname = "?";
   double t0 = mrt_now(), ratio_prev = 0.0;
   int i, st = MRT_OK, steps, np;
@@ -188,8 +188,9 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   if (!X.S)
     return run->rep.status;
   np = P->n_param;
+  /* from = NaN: start at the parameter's value (after any stage) */
   if (sw->param >= np || sw->param < -1 ||
-      (sw->param >= 0 && (sw->steps < 1 || !isfinite(sw->from) ||
+      (sw->param >= 0 && (sw->steps < 1 || isinf(sw->from) ||
                           !isfinite(sw->to)))) {
     mrt_solver_free(X.S);
     set_rep(&run->rep, MRT_EUSAGE,
@@ -215,11 +216,23 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   for (i = 0; i < np; i++)
     X.pv[i] = par ? par[i] : P->param_default[i];
   if (X.param >= 0) {
-    X.pv[X.param] = sw->from;
+    if (!isnan(sw->from))
+      X.pv[X.param] = sw->from;
     pname = P->params[X.param].name ? P->params[X.param].name : "?";
   }
-  /* step 0 from the problem's guess */
-  st = mrt_solution_guess(&X.cur, P, X.pv, NULL, &rep);
+  /* step 0 from the problem's guess, or from its preparation stage */
+  if (P->prep)
+    st = mrt_stage_guess(P, opt, X.pv, NULL, &X.cur, &rep);
+  else
+    st = mrt_solution_guess(&X.cur, P, X.pv, NULL, &rep);
+  if (X.param >= 0) {
+    if (!isnan(sw->from))
+      X.pv[X.param] = sw->from; /* an explicit start wins over a carried value */
+    swl = *sw;
+    swl.from = X.pv[X.param];
+    sw = &swl;
+    run->sweep = swl;
+  }
   if (!st)
     st = mrt_solve(X.S, X.pv, &X.cur, &rep);
   if (st) {

@@ -1,0 +1,170 @@
+/*
+ * stage.c -- preparation stages: AUTO-style exchange of free parameters.
+ *
+ * A problem may name a preparation stage (mrt_problem.prep): the same
+ * model with some parameters freed as unknowns and some unknowns fixed as
+ * parameters.  Before the problem's own sweep, the stage's sweep runs to
+ * its end, and its final solution becomes the problem's initial guess.
+ * Values cross between the two by name, because the two problems number
+ * their parameters and unknowns differently:
+ *   - the mesh and the states are taken as they are (same states, phases);
+ *   - an unknown of P starts at the stage's value of the same name
+ *     (unknown or parameter there), else at P's own guess;
+ *   - a parameter of P that the stage solved for takes the solved value:
+ *     that is how a sweep starts "from the rest value" it could not know.
+ * Stages chain: the stage's own guess comes from its prep, if any, since
+ * it is built by mrt_run_sweep like any problem's.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "memrt.h"
+
+static int find_name(const mrt_name *names, int n, const char *name) {
+  for (int i = 0; i < n; i++)
+    if (names[i].name && name && strcmp(names[i].name, name) == 0)
+      return i;
+  return -1;
+}
+
+static void fail(mrt_report *rep, int status, const char *stage,
+                 const char *what) {
+  memset(rep, 0, sizeof *rep);
+  rep->status = status;
+  snprintf(rep->message, sizeof rep->message, "stage '%.60s': %.900s", stage, what);
+}
+
+int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
+                    double *par, unsigned char *carried, mrt_solution *guess,
+                    mrt_report *rep) {
+  const mrt_problem *S = P->prep;
+  const char *sname = S && S->stage_name && *S->stage_name ? S->stage_name
+                                                          : "prep";
+  double *spar = NULL, *guess_unk = NULL;
+  mrt_run run;
+  mrt_sweep sw;
+  int i, st;
+
+  memset(guess, 0, sizeof *guess);
+  if (carried)
+    memset(carried, 0, (size_t)(P->n_param ? P->n_param : 1));
+  if (!S) {
+    fail(rep, MRT_EINVAL, "?", "no preparation stage");
+    return MRT_EINVAL;
+  }
+  if (S->abi_version != MRT_ABI_VERSION || S->n_state != P->n_state ||
+      S->n_phase != P->n_phase) {
+    fail(rep, MRT_EINVAL, sname,
+         "its states or phases differ from the main problem's");
+    return MRT_EINVAL;
+  }
+
+  /* The stage's parameters: same-named parameters of P (so --set reaches
+   * the stage), else the stage's own defaults (its fixed values). */
+  spar = malloc(sizeof(double) * (size_t)(S->n_param ? S->n_param : 1));
+  guess_unk = malloc(sizeof(double) * (size_t)(P->n_unknown ? P->n_unknown : 1));
+  if (!spar || !guess_unk) {
+    free(spar);
+    free(guess_unk);
+    fail(rep, MRT_ENOMEM, sname, "out of memory");
+    return MRT_ENOMEM;
+  }
+  for (i = 0; i < S->n_param; i++) {
+    int j = find_name(P->params, P->n_param, S->params[i].name);
+    spar[i] = j >= 0 ? par[j] : S->param_default[i];
+  }
+
+  sw.param = S->sweep_param;
+  sw.from = S->sweep_from;
+  sw.to = S->sweep_to;
+  sw.steps = S->sweep_steps;
+  st = mrt_run_sweep(S, opt, spar, sw.param >= 0 ? &sw : NULL, &run, NULL,
+                     NULL);
+  if (st != MRT_OK || run.n_steps < 1) {
+    char msg[sizeof rep->message];
+    snprintf(msg, sizeof msg, "did not reach its end, so there is no guess "
+             "for the main problem: %.800s", run.rep.message);
+    fail(rep, st ? st : MRT_ESTEP, sname, msg);
+    rep->line = run.rep.line;
+    mrt_run_free(&run);
+    free(spar);
+    free(guess_unk);
+    return rep->status;
+  }
+
+  {
+    const mrt_step *last = &run.steps[run.n_steps - 1];
+    const mrt_solution *src = &last->sol;
+    /* unknowns of P: by name from the stage's unknowns or parameters */
+    if (P->n_unknown && P->unknown_guess)
+      P->unknown_guess(par, guess_unk);
+    for (i = 0; i < P->n_unknown; i++) {
+      int j = find_name(S->unknowns, S->n_unknown, P->unknowns[i].name);
+      if (j >= 0)
+        guess_unk[i] = src->unk[j];
+      else if ((j = find_name(S->params, S->n_param, P->unknowns[i].name)) >= 0)
+        guess_unk[i] = last->par[j];
+    }
+    /* parameters of P that the stage solved for */
+    for (i = 0; i < P->n_param; i++) {
+      int j = find_name(S->unknowns, S->n_unknown, P->params[i].name);
+      if (j >= 0) {
+        par[i] = src->unk[j];
+        if (carried)
+          carried[i] = 1;
+      }
+    }
+    st = mrt_solution_copy(guess, src);
+    if (st == MRT_OK && guess->n_unknown != P->n_unknown) {
+      /* the stage exchanges as many parameters as unknowns, but do not
+       * rely on it: reallocate the unknowns to P's count */
+      double *u = realloc(guess->unk, sizeof(double) *
+                          (size_t)(P->n_unknown ? P->n_unknown : 1));
+      if (!u)
+        st = MRT_ENOMEM;
+      else {
+        guess->unk = u;
+        guess->n_unknown = P->n_unknown;
+      }
+    }
+    if (st == MRT_OK) {
+      double *out = realloc(guess->out, sizeof(double) *
+                            (size_t)(P->n_output ? P->n_output : 1));
+      if (!out)
+        st = MRT_ENOMEM;
+      else {
+        guess->out = out;
+        guess->n_output = P->n_output;
+        for (i = 0; i < P->n_output; i++)
+          guess->out[i] = NAN;
+      }
+    }
+    if (st == MRT_OK) {
+      memcpy(guess->unk, guess_unk, sizeof(double) * (size_t)P->n_unknown);
+      /* the phase bounds may depend on exchanged values: recompute t */
+      if (P->bounds && P->n_phase > 0) {
+        double *b = malloc(sizeof(double) * 2 * (size_t)P->n_phase);
+        if (!b)
+          st = MRT_ENOMEM;
+        else {
+          P->bounds(par, guess->unk, b, b + P->n_phase);
+          for (int k = 0; k < P->n_phase; k++)
+            for (int q = guess->off[k]; q < guess->off[k + 1]; q++)
+              guess->t[q] = b[k] + b[P->n_phase + k] * guess->tau[q];
+          free(b);
+        }
+      }
+    }
+    if (st != MRT_OK) {
+      mrt_solution_free(guess);
+      fail(rep, st, sname, "out of memory building the guess");
+    } else {
+      memset(rep, 0, sizeof *rep);
+    }
+  }
+  mrt_run_free(&run);
+  free(spar);
+  free(guess_unk);
+  return st;
+}
