@@ -428,7 +428,13 @@ static void print_help(const cli *c) {
     print_names("Outputs", &P->outputs[0].n, sizeof *P->outputs, P->n_output,
                 NULL);
   printf("\nDefault run: ");
-  if (P->sweep_param >= 0 && P->sweep_param < P->n_param)
+  for (const mrt_problem *S = P->prep; S; S = S->prep)
+    printf("after preparation stage '%s' (%s), ", nz(S->stage_name),
+           nz(S->name));
+  if (P->sweep_param >= 0 && P->sweep_param < P->n_param && isnan(P->sweep_from))
+    printf("sweep %s from the value the stage found to %g in %d steps\n",
+           nz(P->params[P->sweep_param].name), P->sweep_to, P->sweep_steps);
+  else if (P->sweep_param >= 0 && P->sweep_param < P->n_param)
     printf("sweep %s from %g to %g in %d steps\n",
            nz(P->params[P->sweep_param].name), P->sweep_from, P->sweep_to,
            P->sweep_steps);
