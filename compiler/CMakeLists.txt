@@ -43,6 +43,8 @@ foreach(_l ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES} ${GSL_LIBRARIES})
 endforeach()
 list(APPEND _libs -lm)
 list(REMOVE_DUPLICATES _libs)
+# tests/emit links its generated-code tests the same way
+set_property(GLOBAL PROPERTY MEMC_LINK_LIBS "${_libs}")
 list(JOIN _libs "\", \"" _libs_c)
 set(MEMC_LINK_LIBS_C "\"${_libs_c}\"")
 set(MEMC_EXTRA_FLAGS_C "")

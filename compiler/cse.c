@@ -120,6 +120,8 @@ CseModel *cse_model(const Model *m, const Derivs *d) {
   for (int i = 0; i < m->n_output; i++)
     buf[i] = or_zero(m->outputs[i].value);
   cm->prog[CSE_OUTPUT][0] = cse_build(buf, m->n_output);
+  if (m->prep && d->prep)
+    cm->prep = cse_model(m->prep, d->prep);
   return cm;
 }
 

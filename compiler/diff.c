@@ -214,6 +214,8 @@ Derivs *diff_model(const Model *m) {
     for (int u = 0; u < nu; u++)
       D->dgdu[i * nu + u] = diff_expr(m->conds[i].g, V_UNKNOWN, u);
   }
+  if (m->prep)
+    D->prep = diff_model(m->prep);
   return D;
 }
 

@@ -29,6 +29,13 @@ typedef struct Em {
 
 static bool used_sign_flag; /* set by emit_expr, read by emit_c */
 
+/* Name prefix of the stage being emitted: "" for the main problem,
+ * "prep_" for its preparation stage, "prep_prep_" for that one's ... */
+static const char *pfx = "";
+static const char *N(const char *name) {
+  return *pfx ? arena_printf("%s%s", pfx, name) : name;
+}
+
 static void put_num(FILE *fp, double v) {
   if (isnan(v)) {
     fputs("NAN", fp);
@@ -342,7 +349,7 @@ static void put_prog(Em *E, const CseProg *p, const Seg *segs, int n_seg,
 static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
                        const char *const *args, const Seg *segs, int n_seg) {
   FILE *fp = E->fp;
-  fn_begin(fp, cse_fn_name(f), params, args);
+  fn_begin(fp, N(cse_fn_name(f)), params, args);
   fputs("  switch (phase) {\n", fp);
   for (int k = 0; k < cm->n_prog[f]; k++) {
     E->phase = k;
@@ -357,7 +364,7 @@ static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
 
 static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
                       const char *const *args, const Seg *segs, int n_seg) {
-  fn_begin(E->fp, cse_fn_name(f), params, args);
+  fn_begin(E->fp, N(cse_fn_name(f)), params, args);
   put_prog(E, cm->prog[f][0], segs, n_seg, "  ");
   fputs("}\n", E->fp);
 }
@@ -504,11 +511,12 @@ static void put_ints(FILE *fp, const char *tab, const int *v, int n) {
 
 static void put_tables(FILE *fp, const Model *m) {
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
-  put_names(fp, "states", m->states, n);
-  put_names(fp, "params", m->params, m->n_param);
-  put_names(fp, "unknowns", m->unknowns, nu);
+  put_names(fp, N("states"), m->states, n);
+  put_names(fp, N("params"), m->params, m->n_param);
+  put_names(fp, N("unknowns"), m->unknowns, nu);
   if (m->n_param > 0) {
-    fprintf(fp, "\nstatic const double param_default[%d] = {", m->n_param);
+    fprintf(fp, "\nstatic const double %s[%d] = {", N("param_default"),
+            m->n_param);
     for (int i = 0; i < m->n_param; i++) {
       fputs(i % 4 ? " " : "\n    ", fp);
       put_num(fp, m->params[i].value);
@@ -517,7 +525,7 @@ static void put_tables(FILE *fp, const Model *m) {
     fputs("\n};\n", fp);
   }
   if (m->n_output > 0) {
-    fprintf(fp, "\nstatic const mrt_output_info outputs[%d] = {\n",
+    fprintf(fp, "\nstatic const mrt_output_info %s[%d] = {\n", N("outputs"),
             m->n_output);
     for (int i = 0; i < m->n_output; i++) {
       fputs("    {", fp);
@@ -526,7 +534,7 @@ static void put_tables(FILE *fp, const Model *m) {
     }
     fputs("};\n", fp);
   }
-  fprintf(fp, "\nstatic const mrt_phase_info phases[%d] = {\n", np);
+  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", N("phases"), np);
   for (int k = 0; k < np; k++) {
     fputs("    {", fp);
     put_str0(fp, m->phases[k].name);
@@ -536,23 +544,23 @@ static void put_tables(FILE *fp, const Model *m) {
   }
   fputs("};\n", fp);
   if (m->n_agg > 0) {
-    fprintf(fp, "\nstatic const mrt_agg aggs[%d] = {\n", m->n_agg);
+    fprintf(fp, "\nstatic const mrt_agg %s[%d] = {\n", N("aggs"), m->n_agg);
     for (int i = 0; i < m->n_agg; i++)
       fprintf(fp, "    {%d, %d, %d},\n", m->aggs[i].kind, m->aggs[i].phase,
               m->aggs[i].expr);
     fputs("};\n", fp);
   }
-  put_mask(fp, "bc_mask_ends", m, V_END, 2 * np * n);
-  put_mask(fp, "bc_mask_unk", m, V_UNKNOWN, nu);
+  put_mask(fp, N("bc_mask_ends"), m, V_END, 2 * np * n);
+  put_mask(fp, N("bc_mask_unk"), m, V_UNKNOWN, nu);
   int *lines = arena_alloc((size_t)(np * n + nc + 1) * sizeof *lines);
   for (int i = 0; i < np * n; i++)
     lines[i] = m->rhs_loc ? m->rhs_loc[i].line : 0;
-  put_ints(fp, "rhs_line", lines, np * n);
+  put_ints(fp, N("rhs_line"), lines, np * n);
   for (int i = 0; i < nc; i++)
     lines[i] = m->conds[i].loc.line;
-  put_ints(fp, "bc_line", lines, nc);
+  put_ints(fp, N("bc_line"), lines, nc);
   if (nc > 0) {
-    fprintf(fp, "\nstatic const char *const bc_text[%d] = {\n", nc);
+    fprintf(fp, "\nstatic const char *const %s[%d] = {\n", N("bc_text"), nc);
     for (int i = 0; i < nc; i++) {
       fputs("    ", fp);
       put_str(fp, m->conds[i].text);
@@ -563,14 +571,17 @@ static void put_tables(FILE *fp, const Model *m) {
 }
 
 static const char *or_null(bool have, const char *tab) {
-  return have ? tab : "NULL";
+  return have ? N(tab) : "NULL";
 }
 
 static void put_problem(FILE *fp, const Model *m) {
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
   uint64_t h = fnv1a64(m->src.text ? m->src.text : "", m->src.text ? m->src.len : 0);
-  fputs("\nextern const mrt_problem memc_problem; /* the fixed symbol */\n"
-        "const mrt_problem memc_problem = {\n", fp);
+  if (*pfx)
+    fprintf(fp, "\nstatic const mrt_problem %sproblem = {\n", pfx);
+  else
+    fputs("\nextern const mrt_problem memc_problem; /* the fixed symbol */\n"
+          "const mrt_problem memc_problem = {\n", fp);
   fputs("    .abi_version = MRT_ABI_VERSION,\n    .name = ", fp);
   put_str0(fp, m->name);
   fputs(",\n    .spec_file = ", fp);
@@ -589,21 +600,22 @@ static void put_problem(FILE *fp, const Model *m) {
   fprintf(fp, "    .params = %s,\n", or_null(m->n_param > 0, "params"));
   fprintf(fp, "    .unknowns = %s,\n", or_null(nu > 0, "unknowns"));
   fprintf(fp, "    .outputs = %s,\n", or_null(m->n_output > 0, "outputs"));
-  fputs("    .phases = phases,\n", fp);
+  fprintf(fp, "    .phases = %s,\n", N("phases"));
   fprintf(fp, "    .param_default = %s,\n",
           or_null(m->n_param > 0, "param_default"));
-  fputs("    .bounds = bounds,\n    .bounds_jac = bounds_jac,\n"
-        "    .rhs = rhs,\n    .rhs_jac = rhs_jac,\n"
-        "    .bc = bc,\n    .bc_jac = bc_jac,\n",
-        fp);
+  static const char *const fns1[] = {"bounds", "bounds_jac", "rhs",
+                                      "rhs_jac", "bc", "bc_jac", NULL};
+  for (int i = 0; fns1[i]; i++)
+    fprintf(fp, "    .%s = %s,\n", fns1[i], N(fns1[i]));
   fprintf(fp, "    .bc_mask_ends = %s,\n",
           or_null(nc * n > 0, "bc_mask_ends"));
   fprintf(fp, "    .bc_mask_unk = %s,\n", or_null(nc * nu > 0, "bc_mask_unk"));
-  fputs("    .unknown_guess = unknown_guess,\n    .guess = guess,\n"
-        "    .oexpr = oexpr,\n",
-        fp);
+  static const char *const fns2[] = {"unknown_guess", "guess", "oexpr",
+                                      NULL};
+  for (int i = 0; fns2[i]; i++)
+    fprintf(fp, "    .%s = %s,\n", fns2[i], N(fns2[i]));
   fprintf(fp, "    .aggs = %s,\n", or_null(m->n_agg > 0, "aggs"));
-  fputs("    .output = output,\n", fp);
+  fprintf(fp, "    .output = %s,\n", N("output"));
   fprintf(fp, "    .rhs_line = %s,\n", or_null(np * n > 0, "rhs_line"));
   fprintf(fp, "    .bc_line = %s,\n", or_null(nc > 0, "bc_line"));
   fprintf(fp, "    .bc_text = %s,\n", or_null(nc > 0, "bc_text"));
@@ -618,7 +630,13 @@ static void put_problem(FILE *fp, const Model *m) {
   fputs(",\n    .sweep_to = ", fp);
   put_num(fp, m->sweep_to);
   fprintf(fp, ",\n    .sweep_steps = %d,\n", m->sweep_steps);
-  fputs("    .prep = NULL,\n    .stage_name = \"\",\n};\n", fp);
+  if (m->prep)
+    fprintf(fp, "    .prep = &%sprep_problem,\n", pfx);
+  else
+    fputs("    .prep = NULL,\n", fp);
+  fputs("    .stage_name = ", fp);
+  put_str0(fp, m->stage_name);
+  fputs(",\n};\n", fp);
 }
 
 static char *capture(void (*fn)(void *ctx, FILE *fp), void *ctx) {
@@ -641,12 +659,29 @@ typedef struct Ctx {
   const CseModel *cm;
 } Ctx;
 
+/* A stage's preparation stages first, so its problem can point to them. */
+static void put_stage(FILE *fp, const Model *m, const CseModel *cm,
+                      const char *prefix) {
+  if (m->prep && cm->prep)
+    put_stage(fp, m->prep, cm->prep, arena_printf("%sprep_", prefix));
+  pfx = prefix;
+  if (*pfx) {
+    fputs("\n/* ---- preparation stage ", fp);
+    put_comment_text(fp, m->stage_name);
+    fputs(" */\n", fp);
+  } else if (m->prep) {
+    fputs("\n/* ---- the main problem */\n", fp);
+  }
+  Em E = {fp, m, 0};
+  put_functions(&E, cm);
+  put_tables(fp, m);
+  put_problem(fp, m);
+  pfx = "";
+}
+
 static void body(void *ctx, FILE *fp) {
   Ctx *c = ctx;
-  Em E = {fp, c->m, 0};
-  put_functions(&E, c->cm);
-  put_tables(fp, c->m);
-  put_problem(fp, c->m);
+  put_stage(fp, c->m, c->cm, "");
   fputs("\n#ifndef MEMC_NO_MAIN\n"
         "int main(int argc, char **argv) {\n"
         "  return mrt_main(&memc_problem, argc, argv);\n"
@@ -655,19 +690,27 @@ static void body(void *ctx, FILE *fp) {
         fp);
 }
 
-Emitted *emit_c(const Model *m, const CseModel *cm) {
+/* The model is what the ABI can describe (sema checks this already; the
+ * emitter does not trust hand-built models). */
+static bool check(const Model *m) {
   int need = m->n_phase * m->n_state + m->n_unknown;
   if (m->n_cond != need) {
     fprintf(stderr,
             "memc: error: %d boundary/interface conditions, but %d phases x "
             "%d states + %d unknowns need exactly %d\n",
             m->n_cond, m->n_phase, m->n_state, m->n_unknown, need);
-    return NULL;
+    return false;
   }
   if (m->n_phase < 1) {
     fprintf(stderr, "memc: error: the model has no phase\n");
-    return NULL;
+    return false;
   }
+  return !m->prep || check(m->prep);
+}
+
+Emitted *emit_c(const Model *m, const CseModel *cm) {
+  if (!check(m))
+    return NULL;
   used_sign_flag = false;
   Ctx c = {m, cm};
   char *text = capture(body, &c);

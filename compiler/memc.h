@@ -174,6 +174,11 @@ typedef struct Model {
   int sweep_param;    /* -1: none */
   double sweep_from, sweep_to;
   int sweep_steps;
+  /* Preparation stage (mrt_problem.prep in memrt.h), NULL for none: the
+   * same problem with some parameters freed and some unknowns fixed,
+   * solved first.  The back end emits it, and its own prep, recursively. */
+  struct Model *prep;
+  const char *stage_name; /* NULL or "" for the main problem */
 } Model;
 
 typedef struct Ast Ast; /* parse.y's tree; opaque to the back end */
@@ -195,6 +200,7 @@ typedef struct Derivs {
   Expr **dgde;   /* [nc][ne]   */
   Expr **dgdu;   /* [nc][nu]   */
   Expr **dstart, **dlen; /* [m][nu] */
+  struct Derivs *prep;   /* of Model.prep */
 } Derivs;
 Derivs *diff_model(const Model *m);
 void diff_dump(FILE *fp, const Model *m, const Derivs *d); /* --dump=deriv */
@@ -230,6 +236,7 @@ typedef enum CseFn {
 typedef struct CseModel {
   CseProg **prog[CSE__COUNT];
   int n_prog[CSE__COUNT];
+  struct CseModel *prep; /* of Model.prep */
 } CseModel;
 CseModel *cse_model(const Model *m, const Derivs *d);
 const char *cse_fn_name(CseFn f); /* the emitted C function's name */

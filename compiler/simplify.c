@@ -168,6 +168,8 @@ void simp_model(Model *m, Derivs *d) {
     m->unknowns[u].init = simp(S, m->unknowns[u].init);
   for (int i = 0; i < m->n_output; i++)
     m->outputs[i].value = simp(S, m->outputs[i].value);
+  if (m->prep)
+    simp_model(m->prep, d ? d->prep : NULL);
   if (!d)
     return;
   simp_all(S, d->dfdy, np * n * n);

@@ -47,11 +47,26 @@ if(NOT EXISTS ${PROJECT_SOURCE_DIR}/compiler/sema.c)
 endif()
 
 set(_cmp ${CMAKE_CURRENT_SOURCE_DIR}/compare_emit.cmake)
-set(_regen)
+set(_st ${CMAKE_CURRENT_SOURCE_DIR}/spec_test.cmake)
 file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/expected.txt _expected
      REGEX "^[^#]")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_CURRENT_SOURCE_DIR}/expected.txt)
+# The harnesses are built once; spec tests compile only the generated C,
+# at test time, with these flags (| separated).
+foreach(_h jaccheck specsolve)
+  add_library(emit_${_h} STATIC ${_h}.c)
+  target_compile_options(emit_${_h} PRIVATE ${MEMC_WARNINGS})
+  target_include_directories(emit_${_h} PRIVATE ${_rtinc})
+endforeach()
+set(_flags -I${_rtinc})
+if(MEMC_SANITIZE)
+  list(APPEND _flags ${MEMC_SAN_FLAGS})
+endif()
+list(JOIN _flags "|" _flags)
+get_property(_linklibs GLOBAL PROPERTY MEMC_LINK_LIBS)
+list(JOIN _linklibs "|" _linklibs)
+set(_regen)
 # (tests/compiler/valid holds the front end's valid examples: the
 # Jacobians of those are checked here too, for their less common constructs)
 file(GLOB _specs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/specs/*.mem
@@ -63,16 +78,16 @@ foreach(_spec ${_specs})
   file(RELATIVE_PATH _rel ${PROJECT_SOURCE_DIR} ${_spec})
   get_filename_component(_dir ${_rel} DIRECTORY)
   string(REPLACE "/" "_" _tag "${_dir}")
-  set(_c ${CMAKE_CURRENT_BINARY_DIR}/${_tag}_${_name}.c)
   # spec paths relative to the source root, as the committed files have
-  add_custom_command(OUTPUT ${_c}
-    COMMAND memc ${_rel} --emit-c ${_c}
-    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    DEPENDS memc ${_spec} VERBATIM)
-  memc_jac_test(${_tag}_${_name} ${_c})
+  add_test(NAME emit.jac.${_tag}_${_name}
+    COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/jac_${_tag}
+            -DHARNESS=$<TARGET_FILE:emit_jaccheck>
+            -DCC=${CMAKE_C_COMPILER} -DFLAGS=${_flags} -DLIBS=-lm
+            -P ${_st}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # known outputs (expected.txt): solve with the spec's settings and compare
-  get_filename_component(_relwe ${_rel} NAME_WE)
-  set(_key "${_dir}/${_relwe}")
+  set(_key "${_dir}/${_name}")
   set(_args)
   foreach(_line ${_expected})
     if(_line MATCHES "^${_key} +([A-Za-z_0-9]+) +([^ ]+) +([^ ]+)$")
@@ -80,12 +95,15 @@ foreach(_spec ${_specs})
     endif()
   endforeach()
   if(_args)
-    add_executable(emit_solve_${_tag}_${_name} specsolve.c ${_c})
-    target_compile_definitions(emit_solve_${_tag}_${_name} PRIVATE MEMC_NO_MAIN)
-    target_compile_options(emit_solve_${_tag}_${_name} PRIVATE ${MEMC_WARNINGS})
-    target_link_libraries(emit_solve_${_tag}_${_name} PRIVATE memrt)
+    list(JOIN _args "|" _args)
     add_test(NAME emit.solve.${_name}
-             COMMAND emit_solve_${_tag}_${_name} ${_args})
+      COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/solve_${_tag}
+              -DHARNESS=$<TARGET_FILE:emit_specsolve>
+              -DCC=${CMAKE_C_COMPILER} -DFLAGS=${_flags}
+              "-DLIBS=$<TARGET_FILE:memrt>|${_linklibs}" -DARGS=${_args}
+              -P ${_st}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   endif()
   if(_dir STREQUAL "specs")
     list(APPEND _regen COMMAND memc ${_rel} --emit-c generated/${_name}.c)

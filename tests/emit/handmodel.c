@@ -3,7 +3,8 @@
  * every expression kind the back end knows: all Funcs, pow with constant
  * and variable exponent, conditionals, two phases whose bounds depend on
  * an unknown, interface and coupled boundary conditions, aggregates and a
- * sweep-derivative output.  `handmodel OUT.c` runs diff -> simplify -> CSE
+ * sweep-derivative output, and a preparation stage (parameter and unknown
+ * swapped).  `handmodel OUT.c` runs diff -> simplify -> CSE
  * -> emit on it and writes the C, which the Jacobian harness (jaccheck.c)
  * then checks against finite differences.  It keeps the back end testable
  * on its own, and covers node kinds no shipped spec happens to use.
@@ -125,12 +126,68 @@ static Model *build(void) {
   return m;
 }
 
+/* The preparation stage: p freed (unknown 0, starting at its default),
+ * u fixed (parameter 0, at its initial value 0.8 + 0.1 p = 0.875). */
+static Expr *swap_pu(void *ctx, VarKind vk, int index) {
+  (void)ctx, (void)index;
+  if (vk == V_PARAM)
+    return dag_var(V_UNKNOWN, 0);
+  if (vk == V_UNKNOWN)
+    return dag_var(V_PARAM, 0);
+  return NULL;
+}
+
+static Expr *sw(Expr *e) { return dag_subst(e, swap_pu, NULL); }
+
+static Model *prep_of(const Model *m) {
+  Model *s = arena_alloc(sizeof *s);
+  *s = *m;
+  s->stage_name = "swap";
+  s->params = arena_alloc(sizeof(Sym));
+  s->params[0] = m->unknowns[0];
+  s->params[0].value = 0.875;
+  s->params[0].init = NULL;
+  s->unknowns = arena_alloc(sizeof(Sym));
+  s->unknowns[0] = m->params[0];
+  s->unknowns[0].init = dag_num(m->params[0].value);
+  int n = m->n_state, np = m->n_phase;
+  s->phases = arena_alloc((size_t)np * sizeof(Phase));
+  for (int k = 0; k < np; k++) {
+    s->phases[k] = m->phases[k];
+    s->phases[k].start = sw(m->phases[k].start);
+    s->phases[k].len = sw(m->phases[k].len);
+  }
+  s->rhs = arena_alloc((size_t)(np * n) * sizeof(Expr *));
+  s->guess = arena_alloc((size_t)(np * n) * sizeof(Expr *));
+  for (int i = 0; i < np * n; i++) {
+    s->rhs[i] = sw(m->rhs[i]);
+    s->guess[i] = sw(m->guess[i]);
+  }
+  s->conds = arena_alloc((size_t)m->n_cond * sizeof(Cond));
+  for (int i = 0; i < m->n_cond; i++) {
+    s->conds[i] = m->conds[i];
+    s->conds[i].g = sw(m->conds[i].g);
+  }
+  s->oexpr = arena_alloc((size_t)m->n_oexpr * sizeof(Expr *));
+  for (int i = 0; i < m->n_oexpr; i++)
+    s->oexpr[i] = sw(m->oexpr[i]);
+  s->outputs = arena_alloc((size_t)m->n_output * sizeof(Output));
+  for (int i = 0; i < m->n_output; i++) {
+    s->outputs[i] = m->outputs[i];
+    s->outputs[i].value = sw(m->outputs[i].value);
+  }
+  s->sweep_param = -1;
+  s->prep = NULL;
+  return s;
+}
+
 int main(int argc, char **argv) {
   if (argc != 2) {
     fprintf(stderr, "usage: handmodel OUT.c\n");
     return 2;
   }
   Model *m = build();
+  m->prep = prep_of(m);
   Derivs *d = diff_model(m);
   simp_model(m, d);
   CseModel *cm = cse_model(m, d);

@@ -4,7 +4,7 @@
  *
  * Linked with one memc-generated C file built with -DMEMC_NO_MAIN; it only
  * knows the fixed symbol memc_problem, so the same harness serves every
- * spec.  Points are the problem's own guess (at random t in each phase)
+ * spec.  Preparation stages (mrt_problem.prep) are checked the same way.  Points are the problem's own guess (at random t in each phase)
  * perturbed by up to 10 %: that keeps them inside the domain where the
  * model is meant to be evaluated (a random point can hit r = 0 or a
  * negative square root).  Points where a function is not finite are
@@ -130,8 +130,7 @@ static void fd_column(Pt *p, double *x, int nout, double *col, double *fp,
   *x = x0;
 }
 
-int main(void) {
-  const mrt_problem *P = &memc_problem;
+static int check_problem(const mrt_problem *P) {
   int n = P->n_state, nu = P->n_unknown, m = P->n_phase, nb = P->n_bc;
   int ne = 2 * m * n;
   if (P->abi_version != MRT_ABI_VERSION || nb != m * n + nu) {
@@ -257,6 +256,17 @@ int main(void) {
   free(par), free(unk), free(unk0), free(y), free(f), free(fp), free(fm);
   free(col), free(se), free(dfdy), free(dfdu), free(dfdt), free(ends);
   free(dgde), free(dgdu), free(dst), free(dln);
+  return fails;
+}
+
+/* the problem and its preparation stages */
+int main(void) {
+  int fails = 0;
+  for (const mrt_problem *P = &memc_problem; P; P = P->prep) {
+    if (P->stage_name && *P->stage_name)
+      printf("stage %s:\n", P->stage_name);
+    fails += check_problem(P);
+  }
   printf("%s\n", fails ? "FAIL" : "PASS");
   return fails ? 1 : 0;
 }
