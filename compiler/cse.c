@@ -159,4 +159,8 @@ void cse_dump(FILE *fp, const CseModel *cm) {
       }
     }
   }
+  if (cm->prep) {
+    fputs("preparation stage:\n", fp);
+    cse_dump(fp, cm->prep);
+  }
 }

@@ -268,4 +268,9 @@ void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
       dump1(fp, arena_printf("d g%d/d %s", i, sname(m->unknowns, u)),
             D->dgdu[i * nu + u]);
   }
+  if (m->prep && D->prep) {
+    fprintf(fp, "preparation stage %s:\n",
+            m->prep->stage_name ? m->prep->stage_name : "");
+    diff_dump(fp, m->prep, D->prep);
+  }
 }
