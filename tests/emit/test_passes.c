@@ -5,6 +5,7 @@
  * derivatives against hand-derived formulas evaluated at many points, and
  * CSE temp selection.  Each failure prints the expression and the values.
  */
+#define _POSIX_C_SOURCE 200809L /* open_memstream */
 #include "memc.h"
 
 #include <math.h>
@@ -276,8 +277,64 @@ static void test_numbers(void) {
   CHECK(!strcmp(buf, "0.30000000000000004"), "0.1+0.2 printed as %s", buf);
 }
 
+/* what dag_print (define: false) or emit_expr (true) makes of e */
+static char *printed(Expr *e, bool c) {
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *fp = open_memstream(&buf, &len);
+  if (c)
+    emit_expr(fp, NULL, e, false);
+  else
+    dag_print(fp, e);
+  fclose(fp);
+  char *r = arena_strdup(buf);
+  free(buf);
+  return r;
+}
+
+/* parentheses must keep the evaluation order (floating point is not
+ * associative) and unary minus must not merge with a binary one */
+static void test_print(void) {
+  Expr *x = X(), *y = Y(), *z = dag_var(V_PARAM, 0);
+  static const struct {
+    int k;
+    const char *dag, *c;
+  } want[] = {
+      {0, "y[0] - (y[1] - par[0])", "y[0] - (y[1] - par[0])"},
+      {1, "y[0] - y[1] - par[0]", "y[0] - y[1] - par[0]"},
+      {2, "y[0] / (y[1] * par[0])", "y[0] / (y[1] * par[0])"},
+      {3, "-(y[0] + y[1])", "-(y[0] + y[1])"},
+      {4, "y[0] - -y[1]", "y[0] - -y[1]"},
+      {5, "-y[0]^2", "-pow(y[0], 2.0)"},
+      {6, "(-1)^y[0]", "pow((-1.0), y[0])"},
+      {7, "y[0] > 0 ? y[1] : -par[0]", "(y[0] > 0.0 ? y[1] : -par[0])"},
+      {8, "y[0] + (y[1] + par[0])", "y[0] + (y[1] + par[0])"},
+      {9, "2.5e-08 * inf", "2.5e-08 * INFINITY"},
+      {10, "sign(y[0]) * abs(y[1])", "memc_sign(y[0]) * fabs(y[1])"},
+  };
+  Expr *e[] = {
+      sub(x, sub(y, z)),
+      sub(sub(x, y), z),
+      dv(x, mul(y, z)),
+      dag_neg(add(x, y)),
+      sub(x, dag_neg(y)),
+      dag_neg(pw(x, N(2.0))),
+      pw(N(-1.0), x),
+      dag_cond(x, y, dag_neg(z)),
+      add(x, add(y, z)),
+      mul(N(2.5e-8), N(INFINITY)),
+      mul(fn(F_SIGN, x), fn(F_ABS, y)),
+  };
+  for (size_t i = 0; i < sizeof e / sizeof *e; i++) {
+    char *d = printed(e[i], false), *c = printed(e[i], true);
+    CHECK(!strcmp(d, want[i].dag), "dump %s, want %s", d, want[i].dag);
+    CHECK(!strcmp(c, want[i].c), "C %s, want %s", c, want[i].c);
+  }
+}
+
 int main(void) {
   test_numbers();
+  test_print();
   test_dag();
   test_subst();
   test_simp();
