@@ -36,7 +36,7 @@ endfunction()
 function(rt_case test exe labels)
   add_test(NAME runtime.${test} COMMAND rt_test_${exe} ${ARGN})
   set_tests_properties(runtime.${test} PROPERTIES LABELS "${labels}"
-                       TIMEOUT 300)
+                       TIMEOUT 60)
 endfunction()
 
 foreach(t mathieu order layer three sweep_nan)

@@ -206,9 +206,11 @@ static int fold_s(void) {
   }
   bad += tu_abs("worst rel error of lambda(s) over the sweep", worst, 0, 1e-5);
   bad += tu_req(beyond >= 10, "only %d steps beyond the lambda fold", beyond);
-  bad += tu_req(lmax < LAMC && lmax > LAMC - 0.02,
-                "max lambda along the sweep %.8f not just below lambda_c",
-                lmax);
+  /* s = 4.0 lands within 1e-4 of the fold's s_c, so the largest lambda
+   * seen is lambda_c up to the 1e-5 discretisation tolerance */
+  bad += tu_req(lmax < LAMC * (1 + 1e-5) && lmax > LAMC - 0.02,
+                "max lambda along the sweep %.8f not at lambda_c %.8f", lmax,
+                LAMC);
   mrt_run_free(&run);
   return bad;
 }
