@@ -50,8 +50,10 @@ typedef enum StmtKind {
   S_INTERFACE, /* interface phase | phase2: continuous [except names]    */
   S_GUESS,     /* guess [in phase:] name = value                         */
   S_OUTPUT,    /* output name [unit] "doc" = value                       */
-  S_SWEEP,     /* sweep name from lo to hi steps value                   */
+  S_SWEEP,     /* sweep name [from lo] to hi steps value (lo NULL: from
+                  the parameter's default)                               */
   S_SOLVER,    /* solver name = value                                    */
+  S_STAGE,     /* stage name "doc": free names, fix name = value, sweep  */
 } StmtKind;
 
 typedef struct Stmt Stmt;
@@ -73,7 +75,9 @@ struct Stmt {
   Loc phase_loc, phase2_loc;
   int end;
   Node *lhs, *rhs;  /* S_COND */
-  Vec except;       /* S_INTERFACE: Node* (N_NAME) */
+  Vec except;       /* S_INTERFACE: Node* (N_NAME); S_STAGE: freed names */
+  Vec fixes;        /* S_STAGE: Stmt* (name = value) */
+  Stmt *sweep;      /* S_STAGE: its S_SWEEP, or NULL */
   const char *text; /* S_COND: the condition as written */
   int checked;      /* sema: errors in value already reported */
 };
@@ -92,7 +96,7 @@ typedef enum TokKind {
   TK_PROBLEM, TK_PARAM, TK_UNKNOWN, TK_INDEP, TK_STATE, TK_LET, TK_PHASE,
   TK_IN, TK_LENGTH, TK_NODES, TK_CLUSTER, TK_AT, TK_START, TK_END,
   TK_INTERFACE, TK_CONTINUOUS, TK_EXCEPT, TK_GUESS, TK_OUTPUT, TK_SWEEP,
-  TK_FROM, TK_TO, TK_STEPS, TK_SOLVER,
+  TK_FROM, TK_TO, TK_STEPS, TK_SOLVER, TK_STAGE, TK_FREE, TK_FIX,
   TK_PUNCT, /* single character in LexState.punct                        */
 } TokKind;
 

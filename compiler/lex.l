@@ -73,6 +73,9 @@ NUM     ([0-9]+("."[0-9]*)?{EXP}?)|("."[0-9]+{EXP}?)
 "to"                    { return TK_TO; }
 "steps"                 { return TK_STEPS; }
 "solver"                { return TK_SOLVER; }
+"stage"                 { return TK_STAGE; }
+"free"                  { return TK_FREE; }
+"fix"                   { return TK_FIX; }
 
 {ID}                    { yyextra->text = arena_strndup(yytext, (size_t)yyleng);
                           return TK_IDENT; }

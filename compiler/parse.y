@@ -30,6 +30,10 @@ typedef struct Parser {
   Loc prev_loc;
   const char *cur_ident;
   Loc cur_loc;
+  /* A stage's clauses are indented: the stage ends before the first token
+   * in column 1, where parse_lex inserts STAGE_END and keeps that token. */
+  bool in_stage, have_pending;
+  int pending;
 } Parser;
 
 typedef struct PARSE_LTYPE {
@@ -221,11 +225,14 @@ static Node *binary(Parser *p, int op, Node *a, Node *b, PARSE_LTYPE opl) {
 %token CONTINUOUS "'continuous'" EXCEPT "'except'" GUESS "'guess'"
 %token OUTPUT "'output'" SWEEP "'sweep'" FROM "'from'" TO "'to'"
 %token STEPS "'steps'" SOLVER "'solver'"
+%token STAGE "'stage'" FREE "'free'" FIX "'fix'"
+%token STAGE_END "the end of the stage (a line starting in column 1)"
 %token LEXERR "invalid token"
 
 %type <node> expr primary
 %type <vec> args state_list ode_list cond_list guess_list option_list
-%type <vec> name_list opt_except
+%type <vec> name_list opt_except fix_list
+%type <stmt> stage_clauses sweep_clause
 %type <stmt> state_item ode cond guess option phase_bounds phase_opts
 %type <meta> meta
 %type <i> phase_end
@@ -269,13 +276,42 @@ stmt:
   }
 | GUESS guess_list             { add_list(p, $2, NULL, @1, 0); }
 | GUESS IN IDENT ':' guess_list { add_list(p, $5, $3, @3, 0); }
-| SWEEP IDENT FROM expr TO expr STEPS expr {
-    Stmt *s = new_stmt(S_SWEEP, @1);
-    s->name = $2; s->name_loc = loc_of(@2);
-    s->lo = $4; s->hi = $6; s->value = $8;
+| sweep_clause                 { add(p, $1); }
+| STAGE IDENT meta ':' stage_clauses STAGE_END {
+    Stmt *s = $5;
+    s->loc = loc_of(@1);
+    s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3);
     add(p, s);
   }
 | SOLVER option_list           { add_list(p, $2, NULL, @1, 0); }
+;
+
+sweep_clause:
+  SWEEP IDENT FROM expr TO expr STEPS expr {
+    $$ = new_stmt(S_SWEEP, @1);
+    $$->name = $2; $$->name_loc = loc_of(@2);
+    $$->lo = $4; $$->hi = $6; $$->value = $8;
+  }
+| SWEEP IDENT TO expr STEPS expr {
+    $$ = new_stmt(S_SWEEP, @1);
+    $$->name = $2; $$->name_loc = loc_of(@2);
+    $$->hi = $4; $$->value = $6;
+  }
+;
+
+stage_clauses:
+  %empty                        { $$ = new_stmt(S_STAGE, @$); }
+| stage_clauses FREE name_list  { $$ = $1; for (int i = 0; i < $3->len; i++)
+                                    vec_push(&$$->except, $3->data[i]); }
+| stage_clauses FIX fix_list    { $$ = $1; for (int i = 0; i < $3->len; i++)
+                                    vec_push(&$$->fixes, $3->data[i]); }
+| stage_clauses sweep_clause    { $$ = $1; $$->n_unit++; /* count sweeps */
+                                  if (!$$->sweep) $$->sweep = $2; }
+;
+
+fix_list:
+  IDENT '=' expr               { $$ = list1(item(S_STAGE, $1, @1, $3)); }
+| fix_list ',' IDENT '=' expr  { vec_push($1, item(S_STAGE, $3, @3, $5)); $$ = $1; }
 ;
 
 meta:
@@ -413,19 +449,34 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
       [TK_CONTINUOUS] = CONTINUOUS, [TK_EXCEPT] = EXCEPT, [TK_GUESS] = GUESS,
       [TK_OUTPUT] = OUTPUT,       [TK_SWEEP] = SWEEP,   [TK_FROM] = FROM,
       [TK_TO] = TO,               [TK_STEPS] = STEPS,   [TK_SOLVER] = SOLVER,
+      [TK_STAGE] = STAGE,         [TK_FREE] = FREE,     [TK_FIX] = FIX,
   };
   LexState *st = &p->st;
-  p->prev_ident = p->cur_ident;
-  p->prev_loc = p->cur_loc;
-  int t = lex_next(p->scanner, st);
-  p->cur_ident = t == TK_IDENT ? st->text : NULL;
-  p->cur_loc = st->loc;
+  int t;
+  if (p->have_pending) {
+    t = p->pending; /* st still describes it */
+    p->have_pending = false;
+  } else {
+    p->prev_ident = p->cur_ident;
+    p->prev_loc = p->cur_loc;
+    t = lex_next(p->scanner, st);
+    p->cur_ident = t == TK_IDENT ? st->text : NULL;
+    p->cur_loc = st->loc;
+  }
   lloc->first_line = st->loc.line;
   lloc->first_column = st->loc.col;
   lloc->last_line = st->line;
   lloc->last_column = st->col;
   lloc->first_off = st->off;
   lloc->last_off = st->off + st->len;
+  if (p->in_stage && (st->loc.col == 1 || t == TK_EOF)) {
+    p->in_stage = false;
+    p->have_pending = true;
+    p->pending = t;
+    return STAGE_END;
+  }
+  if (t == TK_STAGE)
+    p->in_stage = true;
   switch (t) {
   case TK_EOF:
     return PARSE_EOF;
@@ -512,18 +563,26 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
                          tok_name(exp[i]));
   }
   const char *hint = "see docs/language.md for the statement syntax";
+  if (tok == YYSYMBOL_STAGE_END) {
+    diag_error(loc_of(*l), "indent the clauses (free, fix, sweep) of a "
+               "stage: it ends at the first line that starts in column 1",
+               "syntax error: the stage ended here%s", msg + 11 +
+               strlen(what));
+    return 0;
+  }
   if (want_prime && p->prev_ident) {
     /* a name at the start of a statement that is not an ODE: most likely
      * a misspelt keyword */
     static const char *const kws[] = {
         "problem", "param", "unknown", "indep", "state", "let", "phase",
-        "in", "at", "interface", "guess", "output", "sweep", "solver"};
-    const char *sg = diag_suggest(p->prev_ident, kws, 14);
+        "in", "at", "interface", "guess", "output", "sweep", "solver",
+        "stage"};
+    const char *sg = diag_suggest(p->prev_ident, kws, 15);
     diag_error(p->prev_loc,
                sg ? arena_printf("did you mean '%s'?", sg)
                   : "a statement starts with a keyword (problem, param, "
                     "unknown, indep, state, let, phase, in, at, interface, "
-                    "guess, output, sweep, solver) or is an ODE such as "
+                    "guess, output, sweep, solver, stage) or is an ODE such as "
                     "x' = cos(psi)",
                "syntax error: '%s' does not start a statement (expected a "
                "keyword, or an ODE %s' = ...)", p->prev_ident, p->prev_ident);
@@ -537,7 +596,7 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   else if (want_stmt || want_prime)
     hint = "a statement starts with a keyword (problem, param, unknown, "
            "indep, state, let, phase, in, at, interface, guess, output, "
-           "sweep, solver) or is an ODE such as x' = cos(psi)";
+           "sweep, solver, stage) or is an ODE such as x' = cos(psi)";
   diag_error(loc_of(*l), hint, "syntax error: %s", msg);
   return 0;
 }

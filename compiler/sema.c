@@ -26,13 +26,13 @@
 #define PI 3.14159265358979323846
 
 typedef enum NameKind {
-  K_PARAM, K_UNKNOWN, K_STATE, K_INDEP, K_LET, K_PHASE, K_OUTPUT,
+  K_PARAM, K_UNKNOWN, K_STATE, K_INDEP, K_LET, K_PHASE, K_OUTPUT, K_STAGE,
 } NameKind;
 
 static const char *const kind_name[] = {
     [K_PARAM] = "param",   [K_UNKNOWN] = "unknown", [K_STATE] = "state",
     [K_INDEP] = "indep",   [K_LET] = "let",         [K_PHASE] = "phase",
-    [K_OUTPUT] = "output",
+    [K_OUTPUT] = "output", [K_STAGE] = "stage",
 };
 
 typedef struct Name {
@@ -69,7 +69,7 @@ typedef struct Sema {
   Vec names; /* Name* */
   Stmt *problem, *indep;
   Vec params, unknowns, states, lets, phases, outputs; /* Stmt* */
-  Vec odes, conds, interfaces, guesses, sweeps, solvers;
+  Vec odes, conds, interfaces, guesses, sweeps, solvers, stages;
   Let *let;          /* [lets.len] */
   int n, np, nu, nm; /* states, params, unknowns, phases */
   Stmt **ode_all, **ode_ph; /* [n], [m*n] */
@@ -624,6 +624,9 @@ static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
     err(S, n->loc, "compute the shared part in a let and use it in both",
         "output '%s' cannot be used in an expression", n->name);
     return zero();
+  case K_STAGE:
+    err(S, n->loc, NULL, "'%s' is a stage, not a value", n->name);
+    return zero();
   }
   if (!prime)
     return e;
@@ -732,6 +735,10 @@ static void walk_stmt(Sema *S, Stmt *s) {
   walk_expr(S, s->rhs);
   walk_expr(S, s->nodes);
   walk_expr(S, s->cluster);
+  for (int i = 0; i < s->fixes.len; i++)
+    walk_stmt(S, s->fixes.data[i]);
+  if (s->sweep)
+    walk_stmt(S, s->sweep);
 }
 
 /* Let names that the tree n refers to, for the cycle search. */
@@ -877,6 +884,11 @@ static void collect(Sema *S, Ast *ast) {
     case S_GUESS: vec_push(&S->guesses, s); break;
     case S_SWEEP: vec_push(&S->sweeps, s); break;
     case S_SOLVER: vec_push(&S->solvers, s); break;
+    case S_STAGE:
+      declare(S, s->name, s->name_loc, K_STAGE, S->stages.len);
+      vec_push(&S->stages, s);
+      check_meta(s);
+      break;
     }
   }
 }
@@ -1188,6 +1200,57 @@ static void check_conds(Sema *S, Vec *conds) {
   }
 }
 
+static bool is_continuity(const Cond *c) {
+  return !strncmp(c->text, "continuity", 10);
+}
+
+/* Two conditions with the same residual (up to sign, a - b vs b - a) make
+ * the Jacobian singular.  Typically a continuity row written out by hand,
+ * as papers do (seed Eq. 25), while it is already implied. */
+static void check_repeats(Vec *conds) {
+  for (int j = 0; j < conds->len; j++) {
+    Cond *cj = conds->data[j];
+    Expr *alt = cj->g->kind == E_SUB ? bin(E_SUB, cj->g->b, cj->g->a) : NULL;
+    for (int i = 0; i < j; i++) {
+      Cond *ci = conds->data[i];
+      if (ci->g != cj->g && ci->g != alt)
+        continue;
+      Cond *mine = is_continuity(cj) ? ci : cj, *other = mine == cj ? ci : cj;
+      if (is_continuity(other))
+        diag_error(mine->loc, "continuity of every state between "
+                   "consecutive phases is implied; drop this condition",
+                   "condition '%s' repeats the implied %s", mine->text,
+                   other->text);
+      else
+        diag_error(mine->loc, "the two would make the system singular",
+                   "condition '%s' repeats '%s' (line %d)", mine->text,
+                   other->text, other->loc.line);
+      break;
+    }
+  }
+}
+
+/* An unknown that nothing depends on cannot be determined. */
+static void check_unknowns_used(Sema *S, Vec *conds) {
+  for (int u = 0; u < S->nu; u++) {
+    bool used = false;
+    for (int i = 0; i < S->nm * S->n && !used; i++)
+      used = dag_depends(S->m->rhs[i], V_UNKNOWN, u);
+    for (int k = 0; k < S->nm && !used; k++)
+      used = dag_depends(S->pstart[k], V_UNKNOWN, u) ||
+             dag_depends(S->m->phases[k].len, V_UNKNOWN, u);
+    for (int i = 0; i < conds->len && !used; i++)
+      used = dag_depends(((Cond *)conds->data[i])->g, V_UNKNOWN, u);
+    if (!used) {
+      Stmt *st = S->unknowns.data[u];
+      diag_error(st->name_loc, "use it in an ODE, a condition or a phase "
+                 "bound, or make it a param",
+                 "unknown '%s' appears in no ODE, condition or phase bound, "
+                 "so nothing determines it", st->name);
+    }
+  }
+}
+
 static void check_count(Sema *S, int n_cond, int n_cont) {
   int need = S->n * S->nm + S->nu;
   if (n_cond == need)
@@ -1347,9 +1410,9 @@ static void check_sweep(Sema *S) {
                  s->name);
       continue;
     }
-    double lo = 0, hi = 0;
+    double lo = m->params[nm->index].value, hi = 0;
     int steps = 0;
-    bool ok = const_eval(S, s->lo, &lo, "the start of a sweep");
+    bool ok = !s->lo || const_eval(S, s->lo, &lo, "the start of a sweep");
     ok &= const_eval(S, s->hi, &hi, "the end of a sweep");
     ok &= const_int(S, s->value, 1, 100000000, &steps,
                     "the step count of a sweep");
@@ -1402,6 +1465,222 @@ static void check_solver(Sema *S) {
 }
 
 #define ALLOC(p, count) ((p) = arena_alloc(((size_t)(count) + 1) * sizeof *(p)))
+
+/* ------------------------------------------------------ stages
+ * A stage is the main model with some parameters freed (solved for, as
+ * extra unknowns) and as many unknowns fixed (held at a constant, as extra
+ * parameters); the conditions are the same, so the counts balance.  Its
+ * expressions are the main model's with the variables renumbered. */
+
+typedef struct StageMap {
+  VarKind *pk, *uk; /* new kind of param i / unknown u */
+  int *pi, *ui;     /* new index */
+  bool for_init;    /* unknown initial values: a freed param is a number */
+  const Model *m;
+} StageMap;
+
+static Expr *stage_map(void *ctx, VarKind vk, int index) {
+  StageMap *sm = ctx;
+  if (vk == V_PARAM) {
+    if (sm->for_init && sm->pk[index] == V_UNKNOWN)
+      return dag_num(sm->m->params[index].value);
+    return dag_var(sm->pk[index], sm->pi[index]);
+  }
+  if (vk == V_UNKNOWN)
+    return dag_var(sm->uk[index], sm->ui[index]);
+  return NULL;
+}
+
+static Expr *restage(StageMap *sm, Expr *e) {
+  return e ? dag_subst(e, stage_map, sm) : NULL;
+}
+
+static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
+  int np = m->n_param, nu = m->n_unknown;
+  int *free_of = arena_alloc(((size_t)np + 1) * sizeof *free_of); /* 1+pos */
+  int *fix_of = arena_alloc(((size_t)nu + 1) * sizeof *fix_of);
+  double *fix_val = arena_alloc(((size_t)nu + 1) * sizeof *fix_val);
+  int e0 = diag_errors();
+  int n_free = 0, n_fix = 0;
+  for (int i = 0; i < st->except.len; i++) {
+    Node *x = st->except.data[i];
+    Name *nm = lookup(S, x->name);
+    if (!nm || nm->kind != K_PARAM) {
+      err(S, x->loc, nm && nm->kind == K_UNKNOWN
+                         ? "it is solved for already"
+                         : "a stage frees parameters (solves for them)",
+          nm ? "cannot free '%s': it is a %s, not a parameter"
+             : "cannot free '%s': no such parameter", x->name,
+          nm ? kind_name[nm->kind] : "");
+      continue;
+    }
+    if (free_of[nm->index]) {
+      err(S, x->loc, NULL, "'%s' is freed twice", x->name);
+      continue;
+    }
+    free_of[nm->index] = ++n_free;
+  }
+  for (int i = 0; i < st->fixes.len; i++) {
+    Stmt *f = st->fixes.data[i];
+    Name *nm = lookup(S, f->name);
+    if (!nm || nm->kind != K_UNKNOWN) {
+      err(S, f->name_loc, nm && nm->kind == K_PARAM
+                              ? "it is fixed already; set its value with "
+                                "the sweep or the command line"
+                              : "a stage fixes unknowns (holds them constant)",
+          nm ? "cannot fix '%s': it is a %s, not an unknown"
+             : "cannot fix '%s': no such unknown", f->name,
+          nm ? kind_name[nm->kind] : "");
+      continue;
+    }
+    if (fix_of[nm->index]) {
+      err(S, f->name_loc, NULL, "'%s' is fixed twice", f->name);
+      continue;
+    }
+    double v = 0;
+    if (!const_eval(S, f->value, &v,
+                    arena_printf("the value of fixed '%s'", f->name)))
+      continue;
+    fix_of[nm->index] = ++n_fix;
+    fix_val[nm->index] = v;
+  }
+  if (diag_errors() > e0)
+    return NULL;
+  if (n_free != n_fix) {
+    diag_error(st->name_loc, "the conditions stay the same, so each freed "
+               "parameter needs a fixed unknown and vice versa",
+               "stage '%s' frees %s but fixes %s", st->name,
+               plural(n_free, "parameter"), plural(n_fix, "unknown"));
+    return NULL;
+  }
+  /* new numbering: kept params, then fixed unknowns; kept unknowns, then
+   * freed params (each in declaration order) */
+  StageMap sm = {0};
+  sm.m = m;
+  ALLOC(sm.pk, np);
+  ALLOC(sm.pi, np);
+  ALLOC(sm.uk, nu);
+  ALLOC(sm.ui, nu);
+  Model *pm = arena_alloc(sizeof *pm);
+  *pm = *m;
+  pm->prep = NULL;
+  pm->stage_name = st->name;
+  ALLOC(pm->params, np);
+  ALLOC(pm->unknowns, nu);
+  int kp = 0, ku = 0;
+  for (int i = 0; i < np; i++)
+    if (!free_of[i]) {
+      sm.pk[i] = V_PARAM;
+      sm.pi[i] = kp;
+      pm->params[kp++] = m->params[i];
+    }
+  for (int u = 0; u < nu; u++)
+    if (fix_of[u]) {
+      sm.uk[u] = V_PARAM;
+      sm.ui[u] = kp;
+      Sym y = m->unknowns[u];
+      y.value = fix_val[u];
+      y.init = NULL;
+      pm->params[kp++] = y;
+    }
+  for (int u = 0; u < nu; u++)
+    if (!fix_of[u]) {
+      sm.uk[u] = V_UNKNOWN;
+      sm.ui[u] = ku;
+      pm->unknowns[ku++] = m->unknowns[u];
+    }
+  for (int i = 0; i < np; i++)
+    if (free_of[i]) {
+      sm.pk[i] = V_UNKNOWN;
+      sm.pi[i] = ku;
+      Sym y = m->params[i];
+      y.init = dag_num(y.value);
+      pm->unknowns[ku++] = y;
+    }
+  sm.for_init = true;
+  for (int u = 0; u < ku; u++)
+    pm->unknowns[u].init = restage(&sm, pm->unknowns[u].init);
+  sm.for_init = false;
+  int mn = m->n_phase * m->n_state;
+  ALLOC(pm->phases, m->n_phase);
+  for (int k = 0; k < m->n_phase; k++) {
+    pm->phases[k] = m->phases[k];
+    pm->phases[k].start = restage(&sm, m->phases[k].start);
+    pm->phases[k].len = restage(&sm, m->phases[k].len);
+  }
+  ALLOC(pm->rhs, mn);
+  ALLOC(pm->guess, mn);
+  for (int i = 0; i < mn; i++) {
+    pm->rhs[i] = restage(&sm, m->rhs[i]);
+    pm->guess[i] = restage(&sm, m->guess[i]);
+  }
+  ALLOC(pm->conds, m->n_cond);
+  for (int i = 0; i < m->n_cond; i++) {
+    pm->conds[i] = m->conds[i];
+    pm->conds[i].g = restage(&sm, m->conds[i].g);
+  }
+  ALLOC(pm->oexpr, m->n_oexpr);
+  for (int i = 0; i < m->n_oexpr; i++)
+    pm->oexpr[i] = restage(&sm, m->oexpr[i]);
+  ALLOC(pm->outputs, m->n_output);
+  for (int i = 0; i < m->n_output; i++) {
+    pm->outputs[i] = m->outputs[i];
+    pm->outputs[i].value = restage(&sm, m->outputs[i].value);
+  }
+  /* a freed parameter that nothing depends on cannot be solved for */
+  for (int i = 0; i < np; i++) {
+    if (!free_of[i])
+      continue;
+    int u = sm.pi[i];
+    bool used = false;
+    for (int j = 0; j < mn && !used; j++)
+      used = dag_depends(pm->rhs[j], V_UNKNOWN, u);
+    for (int k = 0; k < pm->n_phase && !used; k++)
+      used = dag_depends(pm->phases[k].start, V_UNKNOWN, u) ||
+             dag_depends(pm->phases[k].len, V_UNKNOWN, u);
+    for (int j = 0; j < pm->n_cond && !used; j++)
+      used = dag_depends(pm->conds[j].g, V_UNKNOWN, u);
+    if (!used)
+      diag_error(st->name_loc, "free a parameter that an ODE, condition or "
+                 "bound uses", "stage '%s' frees '%s', which no ODE, "
+                 "condition or phase bound uses", st->name, m->params[i].name);
+  }
+  pm->sweep_param = -1;
+  if (st->n_unit > 1)
+    diag_error(st->name_loc, NULL, "stage '%s' has %d sweeps; one is allowed",
+               st->name, st->n_unit);
+  Stmt *sw = st->sweep;
+  if (sw) {
+    int p = -1;
+    for (int i = 0; i < kp; i++)
+      if (!strcmp(pm->params[i].name, sw->name))
+        p = i;
+    if (p < 0) {
+      Name *nm = lookup(S, sw->name);
+      diag_error(sw->name_loc,
+                 nm && nm->kind == K_PARAM ? "it is freed in this stage"
+                                           : "only parameters (and unknowns "
+                                             "fixed by the stage) sweep",
+                 "stage '%s' cannot sweep '%s'", st->name, sw->name);
+    } else {
+      double lo = pm->params[p].value, hi = 0;
+      int steps = 0;
+      bool ok = !sw->lo || const_eval(S, sw->lo, &lo, "the start of a sweep");
+      ok &= const_eval(S, sw->hi, &hi, "the end of a sweep");
+      ok &= const_int(S, sw->value, 1, 100000000, &steps,
+                      "the step count of a sweep");
+      if (ok) {
+        pm->sweep_param = p;
+        pm->sweep_from = lo;
+        pm->sweep_to = hi;
+        pm->sweep_steps = steps;
+      }
+    }
+  }
+  pm->n_param = kp;
+  pm->n_unknown = ku;
+  return pm;
+}
 
 Model *sema_check(Ast *ast, const Source *src) {
   if (!ast)
@@ -1477,8 +1756,11 @@ Model *sema_check(Ast *ast, const Source *src) {
   check_conds(S, &conds);
   int n_cont = 0;
   for (int i = 0; i < conds.len; i++)
-    if (!strncmp(((Cond *)conds.data[i])->text, "continuity", 10))
-      n_cont++;
+    n_cont += is_continuity(conds.data[i]);
+  if (diag_errors() == errors0)
+    check_repeats(&conds);
+  if (diag_errors() == errors0)
+    check_unknowns_used(S, &conds);
   m->n_cond = conds.len;
   ALLOC(m->conds, conds.len);
   for (int i = 0; i < conds.len; i++)
@@ -1498,6 +1780,17 @@ Model *sema_check(Ast *ast, const Source *src) {
   ALLOC(m->aggs, S->aggs.len);
   for (int i = 0; i < S->aggs.len; i++)
     m->aggs[i] = *(Agg *)S->aggs.data[i];
+  m->stage_name = "";
+  /* stages run in declaration order: the last one is the main model's
+   * prep, the one before it that stage's prep, ... */
+  for (int i = 0; i < S->stages.len && diag_errors() == errors0; i++) {
+    Stmt *st = S->stages.data[i];
+    Model *pm = make_stage(S, m, st);
+    if (pm) {
+      pm->prep = m->prep;
+      m->prep = pm;
+    }
+  }
 
   /* after errors, a parameter may look unused only because of a typo */
   for (int i = 0; i < S->names.len && diag_errors() == errors0; i++) {
@@ -1636,8 +1929,11 @@ void sema_dump_ast(FILE *fp, Ast *ast) {
                 ((Node *)s->except.data[e])->name);
       break;
     case S_SWEEP:
-      fprintf(fp, " %s from ", s->name);
-      dump_node(fp, s->lo);
+      fprintf(fp, " %s", s->name);
+      if (s->lo) {
+        fputs(" from ", fp);
+        dump_node(fp, s->lo);
+      }
       fputs(" to ", fp);
       dump_node(fp, s->hi);
       fputs(" steps ", fp);
@@ -1646,6 +1942,30 @@ void sema_dump_ast(FILE *fp, Ast *ast) {
     case S_SOLVER:
       fprintf(fp, " %s = ", s->name);
       dump_node(fp, s->value);
+      break;
+    case S_STAGE:
+      fprintf(fp, " %s", s->name);
+      dump_meta(fp, s);
+      fputc(':', fp);
+      for (int e = 0; e < s->except.len; e++)
+        fprintf(fp, "%s%s", e ? ", " : " free ",
+                ((Node *)s->except.data[e])->name);
+      for (int e = 0; e < s->fixes.len; e++) {
+        Stmt *f = s->fixes.data[e];
+        fprintf(fp, "%s%s = ", e ? ", " : " fix ", f->name);
+        dump_node(fp, f->value);
+      }
+      if (s->sweep) {
+        fprintf(fp, " sweep %s", s->sweep->name);
+        if (s->sweep->lo) {
+          fputs(" from ", fp);
+          dump_node(fp, s->sweep->lo);
+        }
+        fputs(" to ", fp);
+        dump_node(fp, s->sweep->hi);
+        fputs(" steps ", fp);
+        dump_node(fp, s->sweep->value);
+      }
       break;
     }
     fputc('\n', fp);
@@ -1735,4 +2055,9 @@ void sema_dump_model(FILE *fp, const Model *m) {
             m->sweep_steps);
   fprintf(fp, "solver rtol %g, atol %g, max_nodes %d\n", m->rtol, m->atol,
           m->max_nodes);
+  if (m->prep) {
+    fprintf(fp, "prep stage %s (solved first; its answer is the guess "
+            "above):\n", m->prep->stage_name);
+    sema_dump_model(fp, m->prep);
+  }
 }
