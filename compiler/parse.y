@@ -588,7 +588,10 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
                "keyword, or an ODE %s' = ...)", p->prev_ident, p->prev_ident);
     return 0;
   }
-  if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && l->first_column == 1)
+  if ((tok == YYSYMBOL_FREE || tok == YYSYMBOL_FIX) && l->first_column == 1)
+    hint = "indent the clauses (free, fix, sweep) of a stage: it ends at "
+           "the first line that starts in column 1";
+  else if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && l->first_column == 1)
     hint = "the statement before it is incomplete";
   else if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && want_name)
     hint = arena_printf("%s is a reserved word and cannot be used as a name",

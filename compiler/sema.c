@@ -35,6 +35,16 @@ static const char *const kind_name[] = {
     [K_OUTPUT] = "output", [K_STAGE] = "stage",
 };
 
+static const char *a_kind(NameKind k) {
+  static const char *const a[] = {
+      [K_PARAM] = "a param",   [K_UNKNOWN] = "an unknown",
+      [K_STATE] = "a state",   [K_INDEP] = "the independent variable",
+      [K_LET] = "a let",       [K_PHASE] = "a phase",
+      [K_OUTPUT] = "an output", [K_STAGE] = "a stage",
+  };
+  return a[k];
+}
+
 typedef struct Name {
   const char *name;
   NameKind kind;
@@ -421,7 +431,7 @@ static int find_phase(Sema *S, const char *name, Loc loc) {
   if (nm && nm->kind == K_PHASE)
     return nm->index;
   if (nm)
-    err(S, loc, NULL, "'%s' is a %s, not a phase", name, kind_name[nm->kind]);
+    err(S, loc, NULL, "'%s' is %s, not a phase", name, a_kind(nm->kind));
   else if (!seen_loc(S, loc)) {
     const char **c = arena_alloc((size_t)(S->nm + 1) * sizeof *c);
     for (int i = 0; i < S->nm; i++)
@@ -496,8 +506,8 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
   if (nm) {
     /* x(neck.end): a state, let or indep at a phase end */
     if (nm->kind != K_STATE && nm->kind != K_LET && nm->kind != K_INDEP) {
-      err(S, n->loc, NULL, "'%s' is a %s, not a function", f,
-          kind_name[nm->kind]);
+      err(S, n->loc, NULL, "'%s' is %s, not a function", f,
+          a_kind(nm->kind));
       return zero();
     }
     Node *a = na == 1 ? n->args.data[0] : NULL;
@@ -1055,8 +1065,8 @@ static int state_index(Sema *S, const char *name, Loc loc, const char *what) {
     return nm->index;
   if (nm)
     diag_error(loc, "only states have ODEs, guesses and continuity",
-               "%s: '%s' is a %s, not a state", what, name,
-               kind_name[nm->kind]);
+               "%s: '%s' is %s, not a state", what, name,
+               a_kind(nm->kind));
   else {
     const char **c = arena_alloc((size_t)(S->n + 1) * sizeof *c);
     for (int j = 0; j < S->n; j++)
@@ -1509,9 +1519,9 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
       err(S, x->loc, nm && nm->kind == K_UNKNOWN
                          ? "it is solved for already"
                          : "a stage frees parameters (solves for them)",
-          nm ? "cannot free '%s': it is a %s, not a parameter"
+          nm ? "cannot free '%s': it is %s, not a parameter"
              : "cannot free '%s': no such parameter", x->name,
-          nm ? kind_name[nm->kind] : "");
+          nm ? a_kind(nm->kind) : "");
       continue;
     }
     if (free_of[nm->index]) {
@@ -1528,9 +1538,9 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
                               ? "it is fixed already; set its value with "
                                 "the sweep or the command line"
                               : "a stage fixes unknowns (holds them constant)",
-          nm ? "cannot fix '%s': it is a %s, not an unknown"
+          nm ? "cannot fix '%s': it is %s, not an unknown"
              : "cannot fix '%s': no such unknown", f->name,
-          nm ? kind_name[nm->kind] : "");
+          nm ? a_kind(nm->kind) : "");
       continue;
     }
     if (fix_of[nm->index]) {
