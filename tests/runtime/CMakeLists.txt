@@ -1,11 +1,11 @@
 # Runtime numerical test suite: hand-written problems (tp_*.c, written as
 # memc would emit them) and one executable per test.  Every test asserts
 # numbers against an independent truth and prints what it measured.
-set(TU_PROBLEMS mathieu bratu bratu_s bratu_up layer three tether nanrhs buckle)
+set(TU_PROBLEMS mathieu bratu bratu_s bratu_up layer three tether nanrhs buckle cubic)
 
 add_library(memrt_testprobs STATIC
   testutil.c tp_mathieu.c tp_bratu.c tp_layer.c tp_three.c tp_tether.c
-  tp_nanrhs.c tp_buckle.c)
+  tp_nanrhs.c tp_buckle.c tp_cubic.c)
 # Only the header: the Jacobian checks must build even while the solver
 # is being written.
 target_include_directories(memrt_testprobs PUBLIC
@@ -44,7 +44,7 @@ foreach(t mathieu order layer three sweep_nan)
   rt_case(${t} ${t} runtime)
 endforeach()
 rt_exe(fold)
-foreach(mode up down upper s buckle)
+foreach(mode up down upper s buckle jump)
   rt_case(fold.${mode} fold runtime ${mode})
 endforeach()
 rt_exe(tether)

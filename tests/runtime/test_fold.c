@@ -19,6 +19,11 @@
  *   buckle  u'' + p sin u = 0 along u = 0, p 5 -> 15: every step
  *           converges, but det J changes sign at p = pi^2 (a branch
  *           point); the sweep must stop with MRT_EFOLD near pi^2.
+ *   jump    tp_cubic, c^3 - c = lambda swept -1 -> 1: the lower branch
+ *           ends at 2/(3 sqrt 3); the upper branch beyond has the same
+ *           det sign, so only the jump detector can stop a silent jump.
+ *           The sweep must stop (MRT_EFOLD or MRT_ESTEP) with every kept
+ *           step on the lower branch (c < -1/sqrt 3, c^3 - c = lambda).
  */
 #include <ctype.h>
 #include <math.h>
@@ -240,19 +245,45 @@ static int fold_buckle(void) {
   return bad;
 }
 
+static int fold_jump(void) {
+  mrt_run run;
+  int bad = 0;
+  const double lf = 2 / (3 * sqrt(3.0)), cf = -1 / sqrt(3.0);
+  int st = run_sweep(&tp_cubic, -1.0, 1.0, 20, 1e-6, &run);
+  bad += tu_req(st == MRT_EFOLD || st == MRT_ESTEP,
+                "status %s, want MRT_EFOLD or MRT_ESTEP", mrt_status_name(st));
+  bad += tu_req(run.n_steps >= 14, "%d steps kept, want >= 14 (-1 .. 0.3)",
+                run.n_steps);
+  for (int i = 0; i < run.n_steps; i++) {
+    mrt_step *s = &run.steps[i];
+    double c = s->sol.out[0];
+    int b = tu_req(s->value < lf && c < cf,
+                   "kept step lambda %.6g, c %.6g: not on the lower branch "
+                   "(a silent jump past the fold at %.6f)", s->value, c, lf);
+    if (!b) b = tu_abs("  c^3 - c - lambda", c * c * c - c - s->value, 0, 1e-8);
+    print_step(s, b ? "FAIL" : "");
+    bad += b;
+  }
+  bad += tu_req(fabs(run.failed_value - lf) <= 0.1,
+                "failed_value %g not within one step of the fold %g",
+                run.failed_value, lf);
+  mrt_run_free(&run);
+  return bad;
+}
+
 int main(int argc, char **argv) {
   static const struct {
     const char *name;
     int (*fn)(void);
   } modes[] = {{"up", fold_up},       {"down", fold_down},
                {"upper", fold_upper}, {"s", fold_s},
-               {"buckle", fold_buckle}};
+               {"buckle", fold_buckle}, {"jump", fold_jump}};
   for (size_t i = 0; argc == 2 && i < sizeof modes / sizeof modes[0]; i++)
     if (strcmp(argv[1], modes[i].name) == 0) {
       int bad = modes[i].fn();
       printf("%s\n", bad ? "FAIL" : "PASS");
       return bad ? 1 : 0;
     }
-  fprintf(stderr, "usage: %s up|down|upper|s|buckle\n", argv[0]);
+  fprintf(stderr, "usage: %s up|down|upper|s|buckle|jump\n", argv[0]);
   return 2;
 }

@@ -21,6 +21,7 @@ extern const mrt_problem tp_three;     /* three phases, one unknown length */
 extern const mrt_problem tp_tether;    /* seed Fig. S1 tether, area form  */
 extern const mrt_problem tp_nanrhs;    /* rhs NaN for p > 1               */
 extern const mrt_problem tp_buckle;    /* u'' + p sin u = 0 (pitchfork)   */
+extern const mrt_problem tp_cubic;     /* S-curve c^3 - c = lambda        */
 
 /* Look a test problem up by name (the part after tp_); NULL if unknown. */
 const mrt_problem *tu_problem(const char *name);
