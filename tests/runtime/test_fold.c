@@ -19,11 +19,13 @@
  *   buckle  u'' + p sin u = 0 along u = 0, p 5 -> 15: every step
  *           converges, but det J changes sign at p = pi^2 (a branch
  *           point); the sweep must stop with MRT_EFOLD near pi^2.
- *   jump    tp_cubic, c^3 - c = lambda swept -1 -> 1: the lower branch
+ *   jump    tp_cubic, c^3 - c = lambda swept -1 -> 1 in steps of 0.1 with
+ *           jump_factor 10: the lower branch
  *           ends at 2/(3 sqrt 3); the upper branch beyond has the same
  *           det sign, so only the jump detector can stop a silent jump.
  *           The sweep must stop (MRT_EFOLD or MRT_ESTEP) with every kept
  *           step on the lower branch (c < -1/sqrt 3, c^3 - c = lambda).
+ *   jump_default  the same with the default jump_factor.
  */
 #include <ctype.h>
 #include <math.h>
@@ -75,8 +77,9 @@ static int names_value(const char *msg, double want, double tol) {
   return 0;
 }
 
-static int run_sweep(const mrt_problem *P, double from, double to, int steps,
-                     double rtol, mrt_run *run) {
+static int run_sweep_jf(const mrt_problem *P, double from, double to,
+                        int steps, double rtol, double jump_factor,
+                        mrt_run *run) {
   double par[8];
   mrt_options opt;
   tu_defaults(P, par);
@@ -84,6 +87,7 @@ static int run_sweep(const mrt_problem *P, double from, double to, int steps,
   opt.quiet = 1;
   opt.rtol = rtol;
   opt.atol = rtol * 1e-3;
+  if (jump_factor > 0) opt.jump_factor = jump_factor;
   mrt_sweep sw = {0, from, to, steps};
   memset(run, 0, sizeof *run);
   double t0 = tu_now();
@@ -94,6 +98,11 @@ static int run_sweep(const mrt_problem *P, double from, double to, int steps,
          mrt_status_name(st), run->n_steps, run->planned, tu_now() - t0,
          run->rep.message);
   return st;
+}
+
+static int run_sweep(const mrt_problem *P, double from, double to, int steps,
+                     double rtol, mrt_run *run) {
+  return run_sweep_jf(P, from, to, steps, rtol, 0.0, run);
 }
 
 static void print_step(const mrt_step *s, const char *extra) {
@@ -245,11 +254,16 @@ static int fold_buckle(void) {
   return bad;
 }
 
-static int fold_jump(void) {
+static int fold_jump_jf(double jf) {
   mrt_run run;
   int bad = 0;
   const double lf = 2 / (3 * sqrt(3.0)), cf = -1 / sqrt(3.0);
-  int st = run_sweep(&tp_cubic, -1.0, 1.0, 20, 1e-6, &run);
+  /* steps of 0.1: the last lower-branch step 0.2 -> 0.3 changes c by
+   * 0.092, a jump 0.3 -> 0.4 onto the upper branch by 1.95, 21 times as
+   * much; jump_factor 10 (default 20) leaves no doubt, while along the
+   * lower branch consecutive ratios stay below 2.  (Newton from the
+   * lower branch at 0.3 does converge on the upper branch at 0.4.) */
+  int st = run_sweep_jf(&tp_cubic, -1.0, 1.0, 20, 1e-6, jf, &run);
   bad += tu_req(st == MRT_EFOLD || st == MRT_ESTEP,
                 "status %s, want MRT_EFOLD or MRT_ESTEP", mrt_status_name(st));
   bad += tu_req(run.n_steps >= 14, "%d steps kept, want >= 14 (-1 .. 0.3)",
@@ -271,13 +285,18 @@ static int fold_jump(void) {
   return bad;
 }
 
+static int fold_jump(void) { return fold_jump_jf(10.0); }
+/* the same with the runtime's default jump_factor */
+static int fold_jump_default(void) { return fold_jump_jf(0.0); }
+
 int main(int argc, char **argv) {
   static const struct {
     const char *name;
     int (*fn)(void);
   } modes[] = {{"up", fold_up},       {"down", fold_down},
                {"upper", fold_upper}, {"s", fold_s},
-               {"buckle", fold_buckle}, {"jump", fold_jump}};
+               {"buckle", fold_buckle}, {"jump", fold_jump},
+               {"jump_default", fold_jump_default}};
   for (size_t i = 0; argc == 2 && i < sizeof modes / sizeof modes[0]; i++)
     if (strcmp(argv[1], modes[i].name) == 0) {
       int bad = modes[i].fn();
