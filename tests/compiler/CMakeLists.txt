@@ -35,3 +35,7 @@ target_link_libraries(memc_fuzz PRIVATE memccore)
 add_test(NAME compiler.fuzz
          COMMAND memc_fuzz -n 10000 ${MEMC_DIAG_SPECS} ${MEMC_VALID_SPECS}
                  ${MEMC_DUMP_SPECS})
+# the harness itself: a crash in the middle of a run must fail it
+add_test(NAME compiler.fuzz_selftest
+         COMMAND memc_fuzz -n 1000 -c 777 ${MEMC_VALID_SPECS})
+set_tests_properties(compiler.fuzz_selftest PROPERTIES WILL_FAIL TRUE)

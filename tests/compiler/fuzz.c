@@ -2,7 +2,9 @@
  * fuzz.c -- the front end (parse + check) on many mutated specs in one
  * process, with a fixed seed so a failure is reproducible by its number.
  *
- *   memc_fuzz [-n COUNT] [-s SEED] [-v] SPEC...
+ *   memc_fuzz [-n COUNT] [-s SEED] [-v] [-c N] SPEC...
+ *
+ * (-c N crashes on purpose at input N, to show that a crash fails the run.)
  *
  * Mutations of the given specs: byte flips, deletions, insertions of
  * tokens of the language, swaps of two tokens, duplicated and dropped
@@ -219,9 +221,12 @@ static Buf read_file(const char *path) {
 }
 
 static int stats_models, stats_parsed;
+static long crash_at = -1; /* -c N: crash on input N (tests the harness) */
 
 /* One input; returns 0 if the front end's answers are consistent. */
 static int run_one(const Buf *in, int index, bool verbose) {
+  if (index == crash_at)
+    abort();
   Source src = {"fuzz.mem", in->p, in->len};
   diag_init(&src);
   diag_set_output(verbose ? stderr : NULL);
@@ -266,10 +271,12 @@ int main(int argc, char **argv) {
       count = strtol(argv[++first], NULL, 10);
     else if (!strcmp(argv[first], "-s") && first + 1 < argc)
       seed = strtoull(argv[++first], NULL, 10);
+    else if (!strcmp(argv[first], "-c") && first + 1 < argc)
+      crash_at = strtol(argv[++first], NULL, 10);
     else if (!strcmp(argv[first], "-v"))
       verbose = true;
     else {
-      fprintf(stderr, "usage: memc_fuzz [-n COUNT] [-s SEED] [-v] SPEC...\n");
+      fprintf(stderr, "usage: memc_fuzz [-n COUNT] [-s SEED] [-v] [-c N] SPEC...\n");
       return 2;
     }
     first++;
