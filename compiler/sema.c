@@ -1878,6 +1878,7 @@ void sema_dump_ast(FILE *fp, Ast *ast) {
       [S_PHASE] = "phase",     [S_ODE] = "ode",     [S_COND] = "cond",
       [S_INTERFACE] = "interface", [S_GUESS] = "guess",
       [S_OUTPUT] = "output",   [S_SWEEP] = "sweep", [S_SOLVER] = "solver",
+      [S_STAGE] = "stage",
   };
   if (!ast)
     return;
