@@ -221,6 +221,7 @@ static Buf read_file(const char *path) {
 }
 
 static int stats_models, stats_parsed;
+static FILE *devnull; /* the dumps run too, for their memory safety */
 static long crash_at = -1; /* -c N: crash on input N (tests the harness) */
 
 /* One input; returns 0 if the front end's answers are consistent. */
@@ -234,7 +235,10 @@ static int run_one(const Buf *in, int index, bool verbose) {
   Model *m = NULL;
   if (ast) {
     stats_parsed++;
+    sema_dump_ast(devnull, ast);
     m = sema_check(ast, &src);
+    if (m)
+      sema_dump_model(devnull, m);
   }
   if (!ast && diag_errors() == 0) {
     fprintf(stderr, "input %d: parse failed without an error\n", index);
@@ -280,6 +284,11 @@ int main(int argc, char **argv) {
       return 2;
     }
     first++;
+  }
+  devnull = fopen("/dev/null", "w");
+  if (!devnull) {
+    perror("/dev/null");
+    return 2;
   }
   int n_corpus = argc - first;
   if (n_corpus < 1) {
@@ -365,6 +374,7 @@ int main(int argc, char **argv) {
           free(corpus[i].p);
         free(corpus);
         free(pick);
+        fclose(devnull);
         _exit(f ? 1 : 0);
       }
       close(fds[1]);
@@ -391,6 +401,7 @@ int main(int argc, char **argv) {
     free(corpus[i].p);
   free(corpus);
   free(pick);
+  fclose(devnull);
   printf("memc_fuzz: %ld inputs from %d specs, seed %llu: %s\n", count,
          n_corpus, (unsigned long long)seed, failures ? "FAILED" : "ok");
   printf("memc_fuzz: %d parsed, %d checked into a model (%s)\n",
