@@ -45,6 +45,7 @@ struct mrt_solver {
   int kin_NX;
   int64_t kin_nnz;
   int jac_failed;
+  int nfunc, max_func, nonfinite_iterate;
   char kin_msg[256];
   /* work, grown as needed */
   int cap_N;
@@ -274,9 +275,19 @@ static int kin_func(N_Vector u, N_Vector f, void *data) {
   mrt_solver *S = data;
   mrt_colloc *C = &S->C;
   mrt_badval save = C->bad;
+  const double *ud = NV_DATA_S(u);
+  int i;
+  /* KINSOL's line search can loop forever once the Newton direction has
+   * overflowed (its minimum step length becomes 0); stop it here. */
+  if (++S->nfunc > S->max_func)
+    return -1;
+  for (i = 0; i < C->NX; i++)
+    if (!isfinite(ud[i])) {
+      S->nonfinite_iterate = 1;
+      return -1;
+    }
   if (mrt_colloc_residual(C, NV_DATA_S(u), NV_DATA_S(f))) {
     /* keep the first report; let the line search back off */
-    int i;
     double *fd = NV_DATA_S(f);
     if (save.kind)
       C->bad = save;
@@ -357,6 +368,7 @@ static int ensure_kin(mrt_solver *S) {
       KINSetNumMaxIters(S->kmem, S->opt.max_newton) != KIN_SUCCESS ||
       KINSetFuncNormTol(S->kmem, ftol) != KIN_SUCCESS ||
       KINSetScaledStepTol(S->kmem, 1e-13) != KIN_SUCCESS ||
+
       KINSetPrintLevel(S->kmem, 0) != KIN_SUCCESS)
     goto nomem;
   memcpy(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1));
@@ -480,13 +492,34 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
   }
   set_scales(S, x);
   memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
+  /* KINSOL caps a step at 1000 |u0|_D (L2 over all NX components; 1 for
+   * a zero guess) and gives up after five capped steps, while a linear
+   * problem with a layer on a coarse mesh needs one huge step.  The cap
+   * also bounds the line search's step *growth* (it doubles lambda up to
+   * cap/|p|), so it must not be unlimited either: allow an RMS step of
+   * 1e6 times the state scales. */
+  {
+    double u0 = N_VWL2Norm(S->x, S->us) / sqrt((double)C->NX);
+    KINSetMaxNewtonStep(S->kmem,
+                        1e6 * sqrt((double)C->NX) * (u0 > 1.0 ? u0 : 1.0));
+  }
   S->jac_failed = 0;
+  S->nfunc = 0;
+  S->max_func = 100 * (S->opt.max_newton + 1);
+  S->nonfinite_iterate = 0;
   S->kin_msg[0] = 0;
   C->bad.kind = 0;
   flag = KINSol(S->kmem, S->x, KIN_LINESEARCH, S->us, S->fs);
   KINGetNumNonlinSolvIters(S->kmem, &nni);
   KINGetFuncNorm(S->kmem, &fnorm);
   *iters = (int)nni;
+  if (getenv("MRT_TRACE")) {
+    long nfe = 0, nbt = 0;
+    KINGetNumFuncEvals(S->kmem, &nfe);
+    KINGetNumBacktrackOps(S->kmem, &nbt);
+    fprintf(stderr, "trace: KINSol flag %d iters %ld fevals %ld backtracks %ld fnorm %.3e N %d\n",
+            flag, nni, nfe, nbt, fnorm, C->N);
+  }
   if (flag == KIN_STEP_LT_STPTOL && fnorm <= 1e-2 * S->opt.rtol)
     flag = KIN_SUCCESS;
   if (flag == KIN_SUCCESS || flag == KIN_INITIAL_GUESS_OK) {
@@ -514,6 +547,18 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
                nni + 1);
       return MRT_ESINGULAR;
     }
+  }
+  if (S->nonfinite_iterate || S->nfunc > S->max_func) {
+    memset(rep, 0, sizeof *rep);
+    rep->status = MRT_ENOCONV;
+    snprintf(rep->message, sizeof rep->message,
+             "Newton did not converge (%s after %ld iterations): the "
+             "Jacobian is nearly singular there (no nearby solution, e.g. "
+             "beyond a fold?)",
+             S->nonfinite_iterate ? "the Newton step overflowed"
+                                  : "the line search stalled",
+             nni);
+    return MRT_ENOCONV;
   }
   if (flag == KIN_MEM_FAIL)
     return fail(rep, MRT_ENOMEM, "%s", "out of memory in KINSOL");
@@ -817,6 +862,9 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
         maxres = S->defect[i];
     st.max_residual = maxres;
     st.nodes = C->N;
+    if (getenv("MRT_TRACE"))
+      fprintf(stderr, "trace: pass %d nodes %d newton %d maxres %.3e\n", pass,
+              C->N, iters, maxres);
     if (S->opt.fixed_mesh || maxres <= S->opt.rtol)
       break;
     if (pass >= S->opt.max_mesh_passes) {
