@@ -4,21 +4,24 @@
  *
  * Linked with one memc-generated C file built with -DMEMC_NO_MAIN; it only
  * knows the fixed symbol memc_problem, so the same harness serves every
- * spec.  Preparation stages (mrt_problem.prep) are checked the same way.  Points are the problem's own guess (at random t in each phase)
- * perturbed by up to 10 %: that keeps them inside the domain where the
- * model is meant to be evaluated (a random point can hit r = 0 or a
- * negative square root).  Points where a function is not finite are
+ * spec.  Preparation stages (mrt_problem.prep) are checked the same way.
+ * Points are the problem's own guess perturbed by up to 10 %, at random t
+ * in each phase (uniform, or crowded towards either end of the phase,
+ * where narrow force profiles sit): that keeps them inside the domain
+ * where the model is meant to be evaluated (a random point can hit r = 0
+ * or a negative square root).  Points where a function is not finite are
  * skipped; at least half must be usable.
  *
  * Check, for every entry J of dfdy, dfdu, dfdt, dgde, dgdu, dstart, dlen:
  *   |J - FD| <= TOL * max(1, |J|, |f|),   TOL = 1e-6,
- *   FD = (4 D(h/2) - D(h)) / 3,  D(s) = (f(x+s) - f(x-s)) / 2s,
- *   h = 1e-4 * max(1, |x|):
- * a Richardson-extrapolated central difference, error O(h^4 f^(5)) plus
- * rounding ~ eps |f| / h.  The plain central difference (error h^2 f''')
- * was not enough for the steep tanh force profiles of the membrane specs
- * (g = 200: f''' ~ g^3).  Both errors stay far below TOL, while a wrong
- * derivative term almost never does.
+ *   FD = (4 D(s/2) - D(s)) / 3,  D(s) = (f(x+s) - f(x-s)) / 2s,
+ * a Richardson-extrapolated central difference (error O(s^4 f^(5)) plus
+ * rounding ~ eps |f| / s), taken at s = h, h/4, ..., h/4^5 with
+ * h = 1e-4 max(1, |x|); per entry the estimate that changed least from
+ * the previous step is used.  A single step is not enough: the membrane
+ * specs have tanh force profiles of width 1/g = 2.5e-4 and a pole where
+ * x ~ 1e-4, far below |x|.  A wrong derivative term disagrees at every
+ * step, so it still fails.
  * Entries outside the bc masks must be exactly 0, and every output entry
  * must be written (arrays are pre-filled with NaN).
  */
@@ -32,7 +35,7 @@
 extern const mrt_problem memc_problem;
 
 #define TOL 1e-6
-#define POINTS 20
+#define POINTS 30
 
 typedef struct Check {
   const char *what;
@@ -112,22 +115,50 @@ static void eval(const Pt *p, double *out) {
   }
 }
 
-/* col[i] = d out_i / d *x by Richardson-extrapolated central differences */
-static void fd_column(Pt *p, double *x, int nout, double *col, double *fp,
-                      double *fm) {
-  double x0 = *x, h = hstep(x0);
+/* Richardson-extrapolated central difference with step s into r[] */
+static void richardson(Pt *p, double *x, double x0, double s, int nout,
+                       double *r, double *fp, double *fm) {
   for (int i = 0; i < nout; i++)
-    col[i] = 0;
+    r[i] = 0;
   for (int pass = 0; pass < 2; pass++) {
-    double s = pass ? h / 2 : h, w = pass ? 4.0 / 3.0 : -1.0 / 3.0;
-    *x = x0 + s;
+    double si = pass ? s / 2 : s, w = pass ? 4.0 / 3.0 : -1.0 / 3.0;
+    *x = x0 + si;
     eval(p, fp);
-    *x = x0 - s;
+    *x = x0 - si;
     eval(p, fm);
     for (int i = 0; i < nout; i++)
-      col[i] += w * (fp[i] - fm[i]) / (2 * s);
+      r[i] += w * (fp[i] - fm[i]) / (2 * si);
   }
   *x = x0;
+}
+
+#define NSTEP 6
+
+/* col[i] = d out_i / d *x: Richardson estimates at steps h, h/4, h/16, ...
+ * and, per entry, the one that changed least from the previous step (the
+ * function's own length scale may be much shorter than |x|: the tanh
+ * force profiles, or the pole where x ~ 1e-4). */
+static void fd_column(Pt *p, double *x, int nout, double *col, double *fp,
+                      double *fm) {
+  double x0 = *x, s = hstep(x0);
+  double *prev = dalloc(nout), *cur = dalloc(nout), *err = dalloc(nout);
+  for (int k = 0; k < NSTEP; k++, s /= 4) {
+    richardson(p, x, x0, s, nout, cur, fp, fm);
+    for (int i = 0; i < nout; i++) {
+      if (k == 0) {
+        col[i] = cur[i];
+        err[i] = INFINITY;
+      } else {
+        double e = fabs(cur[i] - prev[i]);
+        if (e < err[i]) {
+          err[i] = e;
+          col[i] = cur[i];
+        }
+      }
+      prev[i] = cur[i];
+    }
+  }
+  free(prev), free(cur), free(err);
 }
 
 static int check_problem(const mrt_problem *P) {
@@ -163,8 +194,11 @@ static int check_problem(const mrt_problem *P) {
     /* ODE rows, at a random t in every phase */
     for (int k = 0; k < m; k++) {
       tried++;
-      Pt p = {P, RHS, k, se[k] + se[m + k] * (0.05 + 0.9 * urand()), y, par,
-              unk, ends};
+      /* uniform, or crowded towards the start or the end of the phase,
+       * where the specs put their narrow force profiles */
+      double r = urand(), u6 = r * r * r * r * r * r;
+      double frac = pt % 3 == 0 ? 0.05 + 0.9 * r : pt % 3 == 1 ? u6 : 1 - u6;
+      Pt p = {P, RHS, k, se[k] + se[m + k] * frac, y, par, unk, ends};
       P->guess(k, p.t, par, unk, y);
       for (int j = 0; j < n; j++)
         y[j] = perturb(y[j]);
