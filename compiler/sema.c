@@ -474,7 +474,9 @@ static Expr *lower_aggregate(Sema *S, Node *n, int kind, Where w) {
     /* one expression for all phases: it must not differ between them
      * (it can through a derivative c' and per-phase ODEs) */
     for (int k = 0; k < S->nm; k++) {
+      S->mute += k > 0; /* errors in arg are the same for every phase */
       Expr *qk = lower(S, arg, k, W_OEXPR);
+      S->mute -= k > 0;
       if (q && qk != q) {
         err(S, n->loc, arena_printf("name the phase: %s(expr, %s)", n->name,
                                     ((Stmt *)S->phases.data[k])->name),
