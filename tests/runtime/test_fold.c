@@ -303,6 +303,7 @@ int main(int argc, char **argv) {
       printf("%s\n", bad ? "FAIL" : "PASS");
       return bad ? 1 : 0;
     }
-  fprintf(stderr, "usage: %s up|down|upper|s|buckle|jump\n", argv[0]);
+  fprintf(stderr, "usage: %s up|down|upper|s|buckle|jump|jump_default\n",
+          argv[0]);
   return 2;
 }

@@ -3,7 +3,7 @@
  * guess y = cos 4x, lambda = 15 on 10 nodes the solver must find the
  * characteristic value a_4(5) = 17.0965817 (Abramowitz & Stegun; also
  * computed here with GSL's independent gsl_sf_mathieu_a):
- *   tight tolerance (rtol 1e-8, atol 1e-11; argv[1] overrides rtol):
+ *   tight tolerance (rtol 1e-9, atol 1e-12; argv[1] overrides rtol):
  *   1e-7 relative,
  *   default tolerance (rtol 1e-3, atol 1e-6): 1e-3 relative.
  * The outputs check the aggregates too: y(pi) = ce_4(pi)/ce_4(0) = 1 and
@@ -35,7 +35,7 @@ int main(int argc, char **argv) {
 
   mrt_options_default(&opt, P);
   opt.quiet = 1;
-  opt.rtol = argc > 1 ? atof(argv[1]) : 1e-8;
+  opt.rtol = argc > 1 ? atof(argv[1]) : 1e-9;
   opt.atol = opt.rtol * 1e-3;
   int st = tu_solve(P, &opt, par, NULL, &sol, &rep);
   bad += tu_req(st == MRT_OK, "tight solve status %s", mrt_status_name(st));
