@@ -1116,6 +1116,20 @@ static void check_odes(Sema *S) {
                  "state '%s' has no ODE in phase '%s'", st->name, ph);
     }
   }
+  /* a shared ODE that every phase overrides is never lowered: check it
+   * anyway, and say that it is dead */
+  for (int j = 0; j < n; j++) {
+    Stmt *all = S->ode_all[j];
+    bool dead = all != NULL;
+    for (int k = 0; k < S->nm && dead; k++)
+      dead = S->ode_ph[k * n + j] != NULL;
+    if (dead) {
+      lower(S, all->value, 0, W_RHS);
+      diag_warn(all->name_loc, "remove it, or one of the `in` overrides",
+                "the shared ODE of '%s' is overridden in every phase",
+                all->name);
+    }
+  }
   for (int k = 0; k < S->nm; k++)
     for (int j = 0; j < n; j++) {
       Stmt *ode = S->ode_ph[k * n + j] ? S->ode_ph[k * n + j] : S->ode_all[j];
