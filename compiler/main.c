@@ -299,11 +299,11 @@ static int dump_tokens(const Source *src) {
     if (tok == TK_NUM) {
       putchar(' ');
       dag_print_num(stdout, st.num);
-    }
-    else if (tok == TK_PUNCT)
+    } else if (tok == TK_PUNCT) {
       printf(" %c", st.punct);
-    else if (tok != TK_EOF)
+    } else if (tok != TK_EOF) {
       printf(" %.*s", (int)st.len, src->text + st.off);
+    }
     putchar('\n');
   } while (tok != TK_EOF && tok != TK_ERROR);
   lex_close(sc);
