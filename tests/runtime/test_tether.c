@@ -1,5 +1,5 @@
 /*
- * test_tether.c -- runtime.tether (full, label nosan) and
+ * test_tether.c -- runtime.tether (full) and
  * runtime.tether_quick: the tether pull of seed Fig. S1 (tp_tether.c).
  *
  * full   pull z = 0 .. 150 nm in 150 steps.  The force at 150 nm must be
