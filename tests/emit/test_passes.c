@@ -332,8 +332,119 @@ static void test_print(void) {
   }
 }
 
+/* ---- random expressions: simp must be exact on every one of them, at
+ * every pair of special values; diff must agree with finite differences */
+
+static unsigned long long seed = 0x9E3779B97F4A7C15ull;
+static unsigned rnd(unsigned n) {
+  seed ^= seed << 13;
+  seed ^= seed >> 7;
+  seed ^= seed << 17;
+  return (unsigned)((seed >> 33) % n);
+}
+
+/* leaves favour the constants the simplifier has rules for */
+static Expr *random_expr(int depth) {
+  static const double consts[] = {0.0, -0.0, 1.0, -1.0, 2.0, 0.5, INFINITY};
+  if (depth == 0 || rnd(4) == 0) {
+    unsigned r = rnd(10);
+    if (r < 4)
+      return r < 2 ? X() : Y();
+    return N(consts[rnd(sizeof consts / sizeof *consts)]);
+  }
+  Expr *a = random_expr(depth - 1);
+  switch (rnd(9)) {
+  case 0: return add(a, random_expr(depth - 1));
+  case 1: return sub(a, random_expr(depth - 1));
+  case 2: return mul(a, random_expr(depth - 1));
+  case 3: return dv(a, random_expr(depth - 1));
+  case 4: return pw(a, random_expr(depth - 1));
+  case 5: return dag_neg(a);
+  case 6: return dag_cond(a, random_expr(depth - 1), random_expr(depth - 1));
+  case 7: return dag_call(F_ATAN2, a, random_expr(depth - 1));
+  default: return fn((Func)rnd(F_SIGN + 1), a);
+  }
+}
+
+static void test_random_simp(void) {
+  int fired = 0;
+  for (int i = 0; i < 2000; i++) {
+    Expr *e = random_expr(4);
+    fired += simp_expr(e) != e;
+    check_exact(e);
+  }
+  printf("random simplification: %d of 2000 expressions rewritten, all "
+         "exact\n", fired);
+  CHECK(fired > 500, "the random expressions exercise the rules");
+}
+
+/* smooth random expressions (no conditionals, abs or sign) for diff */
+static Expr *smooth_expr(int depth) {
+  if (depth == 0 || rnd(4) == 0) {
+    unsigned r = rnd(6);
+    return r < 2 ? X() : r < 4 ? Y() : N(0.25 + rnd(8) * 0.5);
+  }
+  static const Func fs[] = {F_SIN, F_COS, F_EXP, F_TANH, F_ATAN,
+                            F_SINH, F_COSH};
+  Expr *a = smooth_expr(depth - 1);
+  switch (rnd(7)) {
+  case 0: return add(a, smooth_expr(depth - 1));
+  case 1: return sub(a, smooth_expr(depth - 1));
+  case 2: return mul(a, smooth_expr(depth - 1));
+  case 3: return dv(a, add(N(2.0), mul(smooth_expr(depth - 1),
+                                        smooth_expr(depth - 1))));
+  case 4: return pw(add(N(1.5), mul(a, a)), smooth_expr(depth - 1));
+  case 5: return dag_neg(a);
+  default: return fn(fs[rnd(sizeof fs / sizeof *fs)], a);
+  }
+}
+
+static void test_random_diff(void) {
+  int bad = 0, compared = 0;
+  for (int i = 0; i < 500 && bad < 3; i++) {
+    Expr *e = smooth_expr(4);
+    Expr *d = simp_expr(diff_expr(e, V_STATE, 0));
+    double p[2] = {0.3 + 0.1 * rnd(5), -0.2 + 0.1 * rnd(5)};
+    /* Richardson-extrapolated central differences, error O(h^4), at
+     * h = 1e-2, 1e-2/4, ...: the estimate that changed least */
+    double x0 = p[0], fd = 0, prev = 0, best = INFINITY;
+    for (int k = 0; k < 8; k++) {
+      double h = 1e-2 / (1 << (2 * k)), r = 0;
+      for (int pass = 0; pass < 2; pass++) {
+        double s = pass ? h / 2 : h, w = pass ? 4.0 / 3.0 : -1.0 / 3.0;
+        p[0] = x0 + s;
+        double fp = eval(e, p);
+        p[0] = x0 - s;
+        r += w * (fp - eval(e, p)) / (2 * s);
+      }
+      if (k > 0 && fabs(r - prev) < best) {
+        best = fabs(r - prev);
+        fd = r;
+      }
+      prev = r;
+    }
+    p[0] = x0;
+    double an = eval(d, p), f = eval(e, p);
+    if (!isfinite(an) || !isfinite(fd) || fabs(f) > 1e6)
+      continue; /* overflowed: nothing to compare */
+    checks++, compared++;
+    if (!(fabs(an - fd) <= 1e-6 * fmax(1.0, fmax(fabs(an), fabs(f))))) {
+      fails++, bad++;
+      fprintf(stderr, "FAIL: d/dx at (%g, %g): %.12g, FD %.12g\n", p[0],
+              p[1], an, fd);
+      print_e("e", e);
+      print_e("d", d);
+    }
+  }
+  printf("random derivatives: %d of 500 compared with finite differences\n",
+         compared);
+  CHECK(compared > 400, "most random expressions are comparable");
+}
+
 int main(void) {
   test_numbers();
+  test_random_simp();
+  test_random_diff();
   test_print();
   test_dag();
   test_subst();
