@@ -25,7 +25,9 @@
  *           det sign, so only the jump detector can stop a silent jump.
  *           The sweep must stop (MRT_EFOLD or MRT_ESTEP) with every kept
  *           step on the lower branch (c < -1/sqrt 3, c^3 - c = lambda).
- *   jump_default  the same with the default jump_factor.
+ *   jump_default  the same with the default jump_factor 20: the jump
+ *           is 1.95 / 0.0924 = 21.1 times the previous step's change, so
+ *           by the documented rule it must be flagged too (marginally).
  */
 #include <ctype.h>
 #include <math.h>
