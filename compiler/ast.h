@@ -45,7 +45,7 @@ typedef enum StmtKind {
   S_STATE,     /* name [unit] "doc"                                      */
   S_LET,       /* name = value                                           */
   S_PHASE,     /* name: indep in [lo, hi] | length value; nodes, cluster */
-  S_ODE,       /* [in phase:] name' = value                              */
+  S_ODE,       /* [in phase:] [lhs *] name' = value (lhs: coefficient)   */
   S_COND,      /* at phase.end: lhs = rhs                                */
   S_INTERFACE, /* interface phase | phase2: continuous [except names]    */
   S_GUESS,     /* guess [in phase:] name = value                         */
@@ -74,7 +74,7 @@ struct Stmt {
   const char *phase, *phase2;
   Loc phase_loc, phase2_loc;
   int end;
-  Node *lhs, *rhs;  /* S_COND */
+  Node *lhs, *rhs;  /* S_COND; S_ODE: lhs is the coefficient or NULL */
   Vec except;       /* S_INTERFACE: Node* (N_NAME); S_STAGE: freed names */
   Vec fixes;        /* S_STAGE: Stmt* (name = value) */
   Stmt *sweep;      /* S_STAGE: its S_SWEEP, or NULL */

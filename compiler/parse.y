@@ -229,7 +229,7 @@ static Node *binary(Parser *p, int op, Node *a, Node *b, PARSE_LTYPE opl) {
 %token STAGE_END "the end of the stage (a line starting in column 1)"
 %token LEXERR "invalid token"
 
-%type <node> expr primary
+%type <node> expr primary coef coef_factor
 %type <vec> args state_list ode_list cond_list guess_list option_list
 %type <vec> name_list opt_except fix_list
 %type <stmt> stage_clauses sweep_clause
@@ -348,6 +348,28 @@ phase_opts:
 
 ode:
   IDENT '\'' '=' expr { $$ = item(S_ODE, $1, @1, $4); }
+| coef '*' IDENT '\'' '=' expr {
+    $$ = item(S_ODE, $3, @3, $6);
+    $$->lhs = $1;
+  }
+;
+
+/* The coefficient of an ODE written as in the seed, x^2*psi' = ...: a
+ * product of names, numbers and powers name^number.  It cannot start with
+ * '(' or '-', which would continue the previous statement's expression. */
+coef:
+  coef_factor
+| coef '*' coef_factor  { $$ = binary(p, '*', $1, $3, @2); }
+;
+
+coef_factor:
+  IDENT          { $$ = new_node(N_NAME, @1); $$->name = $1; }
+| NUM            { $$ = new_node(N_NUM, @1); $$->num = $1; }
+| IDENT '^' NUM  {
+    Node *a = new_node(N_NAME, @1); a->name = $1;
+    Node *b = new_node(N_NUM, @3); b->num = $3;
+    $$ = binary(p, '^', a, b, @2);
+  }
 ;
 
 ode_list:
@@ -551,7 +573,13 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
     want_stmt |= exp[i] == YYSYMBOL_PROBLEM;
     want_name |= exp[i] == YYSYMBOL_IDENT;
   }
-  want_prime = n == 1 && !strcmp(tok_name(exp[0]), "a prime (')");
+  /* after a name at the start of a statement only an ODE can follow:
+   * x' = ... or a coefficient x^2*psi' = ... */
+  want_prime = n > 0;
+  for (int i = 0; i < n; i++)
+    want_prime &= !strcmp(tok_name(exp[i]), "a prime (')") ||
+                  !strcmp(tok_name(exp[i]), "'*'") ||
+                  !strcmp(tok_name(exp[i]), "'^'");
   char *msg = arena_printf("unexpected %s", what);
   if (want_stmt)
     msg = arena_printf("%s, expected a statement", msg);

@@ -362,6 +362,8 @@ static Expr *get_rhs(Sema *S, int k, int j, Loc use) {
     if (!ode->checked)
       ode->checked = 1;
     e = lower(S, ode->value, k, W_RHS);
+    if (ode->lhs) /* coef * x' = value */
+      e = bin(E_DIV, e, lower(S, ode->lhs, k, W_RHS));
     S->mute = mute;
   }
   S->rhs[i] = e;
@@ -746,6 +748,10 @@ static void walk_stmt(Sema *S, Stmt *s) {
   walk_expr(S, s->lhs);
   walk_expr(S, s->rhs);
   walk_expr(S, s->nodes);
+  if (s->kind == S_ODE && s->lhs && s->lhs->kind == N_NUM &&
+      s->lhs->num == 0.0)
+    diag_warn(s->lhs->loc, "the coefficient of the derivative is zero",
+              "division by zero");
   walk_expr(S, s->cluster);
   for (int i = 0; i < s->fixes.len; i++)
     walk_stmt(S, s->fixes.data[i]);
@@ -1934,8 +1940,13 @@ void sema_dump_ast(FILE *fp, Ast *ast) {
       }
       break;
     case S_ODE:
-      fprintf(fp, "%s%s%s %s' = ", s->phase ? " in " : "",
-              s->phase ? s->phase : "", s->phase ? ":" : "", s->name);
+      fprintf(fp, "%s%s%s ", s->phase ? " in " : "",
+              s->phase ? s->phase : "", s->phase ? ":" : "");
+      if (s->lhs) {
+        dump_node(fp, s->lhs);
+        fputs(" * ", fp);
+      }
+      fprintf(fp, "%s' = ", s->name);
       dump_node(fp, s->value);
       break;
     case S_GUESS:
