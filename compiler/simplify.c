@@ -106,15 +106,24 @@ static Expr *rewrite(Expr *e) {
 }
 
 typedef struct Simp {
-  Expr **memo; /* [n] */
-  int n;
+  Expr **memo;      /* [n] result, valid when stamp[id] == epoch */
+  unsigned *stamp;  /* [n] */
+  unsigned epoch;
+  int n;            /* ids below n are inputs */
 } Simp;
+
+/* One scratch memo reused by every call: simp_expr may be called once per
+ * expression, and a fresh array per call would cost calls * nodes. */
+static Expr **scratch_memo;
+static unsigned *scratch_stamp;
+static int scratch_cap;
+static unsigned scratch_epoch;
 
 static Expr *simp(Simp *S, Expr *e) {
   if (!e)
     return NULL;
   bool cached = e->id < S->n;
-  if (cached && S->memo[e->id])
+  if (cached && S->stamp[e->id] == S->epoch)
     return S->memo[e->id];
   Expr *r = e;
   if (e->kind != E_NUM && e->kind != E_VAR) {
@@ -132,19 +141,32 @@ static Expr *simp(Simp *S, Expr *e) {
     }
     r = rewrite(r);
   }
-  if (cached)
+  if (cached) {
     S->memo[e->id] = r;
+    S->stamp[e->id] = S->epoch;
+  }
   return r;
 }
 
-static Simp *simp_new(void) {
-  Simp *S = arena_alloc(sizeof *S);
-  S->n = dag_count();
-  S->memo = arena_alloc((size_t)(S->n + 1) * sizeof *S->memo);
-  return S;
+static Simp simp_new(void) {
+  int n = dag_count();
+  if (scratch_cap < n) {
+    scratch_cap = 2 * n + 1024;
+    scratch_memo = arena_alloc((size_t)scratch_cap * sizeof *scratch_memo);
+    scratch_stamp = arena_alloc((size_t)scratch_cap * sizeof *scratch_stamp);
+    scratch_epoch = 0;
+  }
+  if (++scratch_epoch == 0) { /* wrapped: old stamps could alias */
+    memset(scratch_stamp, 0, (size_t)scratch_cap * sizeof *scratch_stamp);
+    scratch_epoch = 1;
+  }
+  return (Simp){scratch_memo, scratch_stamp, scratch_epoch, n};
 }
 
-Expr *simp_expr(Expr *e) { return simp(simp_new(), e); }
+Expr *simp_expr(Expr *e) {
+  Simp S = simp_new();
+  return simp(&S, e);
+}
 
 static void simp_all(Simp *S, Expr **v, int n) {
   for (int i = 0; i < n; i++)
@@ -152,7 +174,8 @@ static void simp_all(Simp *S, Expr **v, int n) {
 }
 
 void simp_model(Model *m, Derivs *d) {
-  Simp *S = simp_new(); /* one memo: the model and derivatives share nodes */
+  Simp S_ = simp_new(), *S = &S_; /* one memo: the model and derivatives
+                                      share nodes */
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
   int ne = 2 * np * n;
   simp_all(S, m->rhs, np * n);
@@ -168,15 +191,15 @@ void simp_model(Model *m, Derivs *d) {
     m->unknowns[u].init = simp(S, m->unknowns[u].init);
   for (int i = 0; i < m->n_output; i++)
     m->outputs[i].value = simp(S, m->outputs[i].value);
-  if (m->prep)
+  if (d) {
+    simp_all(S, d->dfdy, np * n * n);
+    simp_all(S, d->dfdu, np * n * nu);
+    simp_all(S, d->dfdt, np * n);
+    simp_all(S, d->dgde, nc * ne);
+    simp_all(S, d->dgdu, nc * nu);
+    simp_all(S, d->dstart, np * nu);
+    simp_all(S, d->dlen, np * nu);
+  }
+  if (m->prep) /* last: it takes over the scratch memo */
     simp_model(m->prep, d ? d->prep : NULL);
-  if (!d)
-    return;
-  simp_all(S, d->dfdy, np * n * n);
-  simp_all(S, d->dfdu, np * n * nu);
-  simp_all(S, d->dfdt, np * n);
-  simp_all(S, d->dgde, nc * ne);
-  simp_all(S, d->dgdu, nc * nu);
-  simp_all(S, d->dstart, np * nu);
-  simp_all(S, d->dlen, np * nu);
 }
