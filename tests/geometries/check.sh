@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# check.sh MEMC SPEC WORKDIR CASEFILE CASE -- run one geometry case.
+#
+# A case file holds blocks:   case NAME
+#                             run  ARGS...          (arguments of ./SPEC)
+#                             expect ROW COLUMN VALUE TOL [abs|rel]
+#                             max    FROM TO COLUMN LO HI   (max of COLUMN over rows whose
+#                                                          first column is in [FROM,TO])
+#                             argmax FROM TO COLUMN LO HI   (where that max is)
+#                             compare ROWVAL COLUMN TOL    (against the previous run's CSV)
+# ROW is a row index (0 = first data row), "last", or "v=X" (the row whose
+# first column equals X).  A run line replaces the current CSV; compare
+# lines check the current run against the previous one, at the row whose
+# first column equals ROWVAL.  Every check prints what it measured.
+set -euo pipefail
+memc=$1 spec=$2 work=$3 casefile=$4 want=$5
+spec=$(realpath "$spec"); casefile=$(realpath "$casefile")
+mkdir -p "$work"; cd "$work"
+name=$(basename "$spec" .mem)
+[ -x "./$name" ] && [ "./$name" -nt "$spec" ] || "$memc" "$spec" -o "./$name"
+fail=0 in=0 prev="" cur="" n=0
+pick() { # csv row column -> value
+  awk -F, -v row="$2" -v col="$3" '
+    NR==1 { for (i=1;i<=NF;i++) { h=$i; sub(/ \[.*$/,"",h); if (h==col) c=i } ; next }
+    { v[NR-2]=$c; k[NR-2]=$1; n=NR-1 }
+    END { if (!c) { print "nocol"; exit }
+          if (row=="last") { print v[n-1]; exit }
+          if (row ~ /^v=/) { x=substr(row,3); for (i=0;i<n;i++) if (k[i]+0==x+0) { print v[i]; exit } ; print "norow"; exit }
+          if (row in v) print v[row]; else print "norow" }' "$1"
+}
+while read -r kw a b c d e f; do
+  case "$kw" in ""|\#*) continue;; esac
+  if [ "$kw" = case ]; then in=0; [ "$a" = "$want" ] && in=1; continue; fi
+  [ $in = 1 ] || continue
+  case "$kw" in
+  run)
+    n=$((n+1)); prev=$cur; cur="run$n.csv"
+    args="$a $b $c $d $e $f"
+    set +e
+    # shellcheck disable=SC2086
+    "./$name" --quiet --no-h5 --csv "$cur" $args 2> "run$n.err"
+    rc=$?
+    set -e
+    echo "run ./$name $args -> exit $rc, $(($(wc -l < "$cur") - 1)) steps"
+    if [ $rc != 0 ]; then cat "run$n.err"; fail=1; fi ;;
+  expect)
+    got=$(pick "$cur" "$a" "$b")
+    ok=$(awk -v g="$got" -v x="$c" -v t="$d" -v m="${e:-rel}" 'BEGIN {
+      if (g !~ /^[-+0-9.eE]+$/ && g !~ /^-?(inf|nan)/) { print 0; exit }
+      err = g - x; if (err < 0) err = -err
+      if (m == "abs") print (err <= t) ? 1 : 0; else print (err <= t * (x < 0 ? -x : x)) ? 1 : 0 }')
+    printf '  %-6s %-14s %-5s = %-16s expected %s (%s tol %s)\n' "$([ "$ok" = 1 ] && echo ok || echo FAIL)" "$b" "$a" "$got" "$c" "${e:-rel}" "$d"
+    [ "$ok" = 1 ] || fail=1 ;;
+  max|argmax)
+    got=$(awk -F, -v lo="$a" -v hi="$b" -v col="$c" -v kind="$kw" '
+      NR==1 { for (i=1;i<=NF;i++) { h=$i; sub(/ \[.*$/,"",h); if (h==col) k=i } ; next }
+      ($1+0 >= lo+0 && $1+0 <= hi+0) { if (!s || $k+0 > m) { m=$k+0; at=$1; s=1 } }
+      END { if (!s) print "norow"; else print (kind=="max") ? m : at }' "$cur")
+    ok=$(awk -v g="$got" -v lo="$d" -v hi="$e" 'BEGIN { print (g ~ /^[-+0-9.eE]+$/ && g+0 >= lo+0 && g+0 <= hi+0) ? 1 : 0 }')
+    printf '  %-6s %s of %s over [%s, %s] = %s, expected in [%s, %s]\n' "$([ "$ok" = 1 ] && echo ok || echo FAIL)" "$kw" "$c" "$a" "$b" "$got" "$d" "$e"
+    [ "$ok" = 1 ] || fail=1 ;;
+  compare)
+    g1=$(pick "$prev" "v=$a" "$b"); g2=$(pick "$cur" "v=$a" "$b")
+    ok=$(awk -v p="$g1" -v q="$g2" -v t="$c" 'BEGIN { num="^[-+0-9.eE]+$"
+      if (p !~ num || q !~ num) { print 0; exit }
+      e=p-q; if (e<0) e=-e; s=(q<0?-q:q); print (e <= t*s) ? 1 : 0 }')
+    printf '  %-6s %s at %s: %s (tighter: %s), relative change allowed %s\n' "$([ "$ok" = 1 ] && echo ok || echo FAIL)" "$b" "$a" "$g1" "$g2" "$c"
+    [ "$ok" = 1 ] || fail=1 ;;
+  *) echo "check.sh: unknown keyword '$kw' in $casefile" >&2; exit 2 ;;
+  esac
+done < "$casefile"
+[ $n -gt 0 ] || { echo "check.sh: no case '$want' in $casefile" >&2; exit 2; }
+exit $fail
