@@ -355,7 +355,9 @@ static int ensure_kin(mrt_solver *S) {
    * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
   if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
     goto nomem;
-  S->LS->ops->initialize = klu_keep_initialize;
+  if (!getenv("MRT_NOKEEP")) S->LS->ops->initialize = klu_keep_initialize;
+  if (getenv("MRT_KLUTOL")) SUNLinSol_KLUGetCommon(S->LS)->tol = atof(getenv("MRT_KLUTOL"));
+  if (getenv("MRT_KLUSCALE")) SUNLinSol_KLUGetCommon(S->LS)->scale = atoi(getenv("MRT_KLUSCALE"));
   S->kmem = KINCreate(S->ctx);
   if (!S->kmem)
     goto nomem;
@@ -481,7 +483,7 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
   mrt_colloc *C = &S->C;
   long nni = 0;
   double fnorm = 0.0;
-  int flag, st, row;
+  int flag = KIN_SUCCESS, st, row, attempt;
   st = ensure_kin(S);
   if (st)
     return fail(rep, st, "%s", "out of memory setting up Newton");
@@ -503,25 +505,55 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     KINSetMaxNewtonStep(S->kmem,
                         1e6 * sqrt((double)C->NX) * (u0 > 1.0 ? u0 : 1.0));
   }
-  S->jac_failed = 0;
-  S->nfunc = 0;
-  S->max_func = 100 * (S->opt.max_newton + 1);
-  S->nonfinite_iterate = 0;
-  S->kin_msg[0] = 0;
-  C->bad.kind = 0;
-  flag = KINSol(S->kmem, S->x, KIN_LINESEARCH, S->us, S->fs);
-  KINGetNumNonlinSolvIters(S->kmem, &nni);
-  KINGetFuncNorm(S->kmem, &fnorm);
-  *iters = (int)nni;
-  if (getenv("MRT_TRACE")) {
-    long nfe = 0, nbt = 0;
-    KINGetNumFuncEvals(S->kmem, &nfe);
-    KINGetNumBacktrackOps(S->kmem, &nbt);
-    fprintf(stderr, "trace: KINSol flag %d iters %ld fevals %ld backtracks %ld fnorm %.3e N %d\n",
-            flag, nni, nfe, nbt, fnorm, C->N);
+  /* Full Newton steps first: from a continuation or interpolated guess
+   * they converge quadratically, while the residual line search can stall
+   * on problems with a near-singular end (a membrane pole at x ~ 1e-4),
+   * where quadratic terms of a few rows dwarf the scaled merit function
+   * even for tiny step fractions.  When full steps fail, start over from
+   * the guess with KINSOL's line search. */
+  for (attempt = 0; attempt < 2; attempt++) {
+    long it = 0;
+    int strategy = attempt == 0 ? KIN_NONE : KIN_LINESEARCH;
+    int maxit = S->opt.max_newton;
+    if (attempt == 0 && maxit > 15)
+      maxit = 15;
+    memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
+    KINSetNumMaxIters(S->kmem, maxit);
+    S->jac_failed = 0;
+    S->nfunc = 0;
+    S->max_func = 100 * (maxit + 1);
+    S->nonfinite_iterate = 0;
+    S->kin_msg[0] = 0;
+    C->bad.kind = 0;
+    flag = KINSol(S->kmem, S->x, strategy, S->us, S->fs);
+    KINGetNumNonlinSolvIters(S->kmem, &it);
+    KINGetFuncNorm(S->kmem, &fnorm);
+    nni += it;
+    if (getenv("MRT_TRACE")) {
+      long nfe = 0, nbt = 0;
+      KINGetNumFuncEvals(S->kmem, &nfe);
+      KINGetNumBacktrackOps(S->kmem, &nbt);
+      fprintf(stderr, "trace: KINSol strategy %d flag %d iters %ld fevals %ld backtracks %ld fnorm %.3e N %d\n",
+              strategy, flag, it, nfe, nbt, fnorm, C->N);
+    }
+    /* A full Newton step below the step tolerance means converged to
+     * roundoff, even where the scaled residual cannot get below its
+     * roundoff floor (tiny intervals near a pole).  After a line search a
+     * tiny step may just be a stall, so there the residual must be small. */
+    if (flag == KIN_STEP_LT_STPTOL &&
+        (strategy == KIN_NONE || fnorm <= 1e-2 * S->opt.rtol))
+      flag = KIN_SUCCESS;
+    if (flag == KIN_SUCCESS || flag == KIN_INITIAL_GUESS_OK ||
+        flag == KIN_MEM_FAIL)
+      break;
+    /* the failed iterates' pivot order may not suit the retry */
+    {
+      SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->LS->content;
+      if (c->numeric)
+        klu_l_free_numeric(&c->numeric, &c->common);
+    }
   }
-  if (flag == KIN_STEP_LT_STPTOL && fnorm <= 1e-2 * S->opt.rtol)
-    flag = KIN_SUCCESS;
+  *iters = (int)nni;
   if (flag == KIN_SUCCESS || flag == KIN_INITIAL_GUESS_OK) {
     memcpy(x, NV_DATA_S(S->x), sizeof(double) * (size_t)C->NX);
     C->bad.kind = 0;

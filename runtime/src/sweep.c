@@ -75,34 +75,42 @@ static void on_mesh(const mrt_problem *P, const double *bpar,
                             work);
 }
 
-/* Scaled max-norm distance between a and b (b taken on a's mesh). */
+/* Scaled max-norm distance between a and b (b taken on a's mesh).  The
+ * scales sc [n + nu] are fixed for the whole sweep, so the change per
+ * parameter step of consecutive steps is compared in one norm. */
 static double distance(const mrt_problem *P, const double *bpar,
                        const mrt_solution *a, const mrt_solution *b,
-                       double *tmp, double *work) {
+                       const double *sc, double *tmp, double *work) {
   const int n = a->n_state, N = a->n_total, nu = a->n_unknown;
   double d = 0.0;
   int j, p, u;
   on_mesh(P, bpar, a, b, tmp, work);
-  for (j = 0; j < n; j++) {
-    double sc = 1.0, mx = 0.0;
-    for (p = 0; p < N; p++)
-      if (fabs(a->y[(size_t)p * n + j]) > sc)
-        sc = fabs(a->y[(size_t)p * n + j]);
+  for (j = 0; j < n; j++)
     for (p = 0; p < N; p++) {
-      double v = fabs(a->y[(size_t)p * n + j] - tmp[(size_t)p * n + j]);
-      if (v > mx)
-        mx = v;
+      double v = fabs(a->y[(size_t)p * n + j] - tmp[(size_t)p * n + j]) / sc[j];
+      if (v > d)
+        d = v;
     }
-    if (mx / sc > d)
-      d = mx / sc;
-  }
   for (u = 0; u < nu; u++) {
-    double sc = fabs(a->unk[u]) > 1.0 ? fabs(a->unk[u]) : 1.0;
-    double v = fabs(a->unk[u] - b->unk[u]) / sc;
+    double v = fabs(a->unk[u] - b->unk[u]) / sc[n + u];
     if (v > d)
       d = v;
   }
   return d;
+}
+
+/* max(1, max |y_j|) per state and max(1, |u|) per unknown of s. */
+static void set_scales(const mrt_solution *s, double *sc) {
+  const int n = s->n_state;
+  int j, p, u;
+  for (j = 0; j < n; j++) {
+    sc[j] = 1.0;
+    for (p = 0; p < s->n_total; p++)
+      if (fabs(s->y[(size_t)p * n + j]) > sc[j])
+        sc[j] = fabs(s->y[(size_t)p * n + j]);
+  }
+  for (u = 0; u < s->n_unknown; u++)
+    sc[n + u] = fabs(s->unk[u]) > 1.0 ? fabs(s->unk[u]) : 1.0;
 }
 
 typedef struct sweep_ctx {
@@ -115,6 +123,7 @@ typedef struct sweep_ctx {
   int have_prev;
   double vcur, vprev;
   double *tmp, *work;
+  double *sc; /* [n + nu] distance scales */
   size_t cap_tmp;
 } sweep_ctx;
 
@@ -206,7 +215,8 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   X.param = sw->param;
   X.pv = malloc(sizeof(double) * 3 * (np ? (size_t)np : 1));
   X.work = malloc(sizeof(double) * (2 * (size_t)P->n_state + 2 * (size_t)P->n_phase));
-  if (!X.pv || !X.work) {
+  X.sc = malloc(sizeof(double) * ((size_t)P->n_state + (size_t)P->n_unknown));
+  if (!X.pv || !X.work || !X.sc) {
     st = MRT_ENOMEM;
     set_rep(&run->rep, st, "out of memory");
     goto done;
@@ -252,6 +262,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   if (np)
     memcpy(X.pcur, X.pv, sizeof(double) * (size_t)np);
   X.vcur = X.param >= 0 ? sw->from : 0.0;
+  set_scales(&X.cur, X.sc);
   if ((st = push_step(run, X.vcur, X.pv, np, &X.cur, 0)))
     goto nomem;
   if (progress)
@@ -286,7 +297,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
         int jump;
         if (ensure_tmp(&X, (size_t)X.g.n_total * X.g.n_state + 1))
           goto nomem;
-        dist = distance(P, X.pcur, &X.g, &X.cur, X.tmp, X.work);
+        dist = distance(P, X.pcur, &X.g, &X.cur, X.sc, X.tmp, X.work);
         ratio = dist / fabs(v - X.vcur);
         jump = ratio_prev > 0.0 && ratio > opt->jump_factor * ratio_prev &&
                dist > 10.0 * opt->rtol;
@@ -381,6 +392,7 @@ done:
   mrt_solution_free(&X.g);
   free(X.pv);
   free(X.work);
+  free(X.sc);
   free(X.tmp);
   mrt_solver_free(X.S);
   return st;
