@@ -41,6 +41,8 @@ static int by_id(const void *x, const void *y) {
 
 CseProg *cse_build(Expr **roots, int n_root) {
   CseProg *p = arena_alloc(sizeof *p);
+  if (n_root > 0)
+    dag_num(0.0); /* before n is taken: missing roots become this node */
   int n = dag_count();
   Walk W = {arena_alloc((size_t)(n + 1) * sizeof(int)), {0}};
   for (int i = 0; i < n_root; i++)
@@ -57,8 +59,8 @@ CseProg *cse_build(Expr **roots, int n_root) {
   p->temps = temps;
   p->n_root = n_root;
   p->roots = arena_alloc((size_t)(n_root + 1) * sizeof *p->roots);
-  for (int i = 0; i < n_root; i++)
-    p->roots[i] = roots[i];
+  for (int i = 0; i < n_root; i++) /* a missing expression emits as 0 */
+    p->roots[i] = roots[i] ? roots[i] : dag_num(0.0);
   p->n_slot = n;
   p->slot = arena_alloc((size_t)(n + 1) * sizeof *p->slot);
   for (int i = 0; i < n; i++)
