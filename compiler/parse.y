@@ -98,7 +98,7 @@ static void set_meta(Stmt *s, Meta a) {
   s->n_doc += a.n_doc;
 }
 
-/* decl: PARAM|UNKNOWN|LET|OUTPUT name meta '=' expr meta */
+/* stmt: (PARAM | UNKNOWN | LET | OUTPUT) IDENT meta '=' expr meta */
 static void decl(Parser *p, StmtKind kind, PARSE_LTYPE kw, const char *name,
                  PARSE_LTYPE nl, Meta m1, Node *value, Meta m2) {
   Stmt *s = new_stmt(kind, kw);
@@ -137,7 +137,8 @@ static void add_list(Parser *p, Vec *items, const char *phase,
   }
 }
 
-/* ode: name '\'' '=' expr      guess: name '=' expr      option: ... */
+/* ode: IDENT '\'' '=' expr;  guess: IDENT '=' expr;  option: IDENT '=' expr;
+ * state_item: IDENT meta;  fix_list items: IDENT '=' expr */
 static Stmt *item(StmtKind kind, const char *name, PARSE_LTYPE nl,
                   Node *value) {
   Stmt *s = new_stmt(kind, nl);
