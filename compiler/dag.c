@@ -282,20 +282,20 @@ static int prec(const Expr *e) {
   }
 }
 
-static void print_rec(FILE *fp, const Expr *e, int min_prec);
+static void print_rec(FILE *fp, const Expr *e);
 
+/* e as an operand that binds at least as tightly as min_prec */
 static void print_sub(FILE *fp, const Expr *e, int min_prec) {
   if (prec(e) < min_prec) {
     fputc('(', fp);
-    print_rec(fp, e, 0);
+    print_rec(fp, e);
     fputc(')', fp);
   } else {
-    print_rec(fp, e, min_prec);
+    print_rec(fp, e);
   }
 }
 
-static void print_rec(FILE *fp, const Expr *e, int min_prec) {
-  (void)min_prec;
+static void print_rec(FILE *fp, const Expr *e) {
   static const char ops[] = {[E_ADD] = '+', [E_SUB] = '-', [E_MUL] = '*',
                              [E_DIV] = '/', [E_POW] = '^'};
   switch (e->kind) {
@@ -326,10 +326,10 @@ static void print_rec(FILE *fp, const Expr *e, int min_prec) {
     break;
   case E_CALL:
     fprintf(fp, "%s(", dag_func_name(e->fn));
-    print_rec(fp, e->a, 0);
+    print_rec(fp, e->a);
     if (e->b) {
       fputs(", ", fp);
-      print_rec(fp, e->b, 0);
+      print_rec(fp, e->b);
     }
     fputs(")", fp);
     break;
@@ -347,5 +347,5 @@ void dag_print(FILE *fp, Expr *e) {
   if (!e)
     fputs("(null)", fp);
   else
-    print_rec(fp, e, 0);
+    print_rec(fp, e);
 }
