@@ -46,6 +46,7 @@ struct mrt_solver {
   int64_t kin_nnz;
   int jac_failed;
   int nfunc, max_func, nonfinite_iterate;
+  int factored; /* last Newton run factored a Jacobian */
   char kin_msg[256];
   /* work, grown as needed */
   int cap_N;
@@ -329,9 +330,11 @@ static int klu_keep_initialize(SUNLinearSolver LS) {
 static int ensure_kin(mrt_solver *S) {
   mrt_colloc *C = &S->C;
   const int m = C->m;
+  /* Newton's error stays three orders below the discretisation target;
+   * quadratic convergence makes the last digits nearly free anyway. */
   double ftol = 1e-3 * S->opt.rtol;
-  if (ftol > 1e-9)
-    ftol = 1e-9;
+  if (ftol > 1e-6)
+    ftol = 1e-6;
   if (S->kin_NX == C->NX && S->kin_nnz == C->nnz &&
       memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
     return MRT_OK;
@@ -355,9 +358,10 @@ static int ensure_kin(mrt_solver *S) {
    * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
   if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
     goto nomem;
-  if (!getenv("MRT_NOKEEP")) S->LS->ops->initialize = klu_keep_initialize;
-  if (getenv("MRT_KLUTOL")) SUNLinSol_KLUGetCommon(S->LS)->tol = atof(getenv("MRT_KLUTOL"));
-  if (getenv("MRT_KLUSCALE")) SUNLinSol_KLUGetCommon(S->LS)->scale = atoi(getenv("MRT_KLUSCALE"));
+  S->LS->ops->initialize = klu_keep_initialize;
+  /* the natural order fills about 2x nnz; KLU's default reserve of 10x
+   * nnz (it grows on demand) mostly buys page faults */
+  SUNLinSol_KLUGetCommon(S->LS)->initmem = 4.0;
   S->kmem = KINCreate(S->ctx);
   if (!S->kmem)
     goto nomem;
@@ -543,6 +547,7 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     if (flag == KIN_STEP_LT_STPTOL &&
         (strategy == KIN_NONE || fnorm <= 1e-2 * S->opt.rtol))
       flag = KIN_SUCCESS;
+    S->factored = (flag == KIN_SUCCESS && it >= 1 && !S->jac_failed);
     if (flag == KIN_SUCCESS || flag == KIN_INITIAL_GUESS_OK ||
         flag == KIN_MEM_FAIL)
       break;
@@ -643,18 +648,20 @@ static int perm_sign(const int64_t *p, int64_t n, unsigned char *seen) {
  * KLU as CSC): P (R\A^T) Q = L U with positive R, so
  * sign = sign(P) sign(Q) prod sign(U_ii).  The residual row order already
  * is the reference matching (see mrt_internal.h). */
-static int det_sign(mrt_solver *S, const double *x) {
+static int det_sign(mrt_solver *S, const double *x, int refresh) {
   mrt_colloc *C = &S->C;
   sun_klu_numeric *num;
   sun_klu_symbolic *sym;
   const double *ud;
   int64_t i, n;
   int s;
-  memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
-  if (kin_jac(S->x, S->x, S->A, S, NULL, NULL))
-    return 0;
-  if (SUNLinSolSetup(S->LS, S->A) != 0)
-    return 0;
+  if (refresh || !SUNLinSol_KLUGetNumeric(S->LS)) {
+    memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
+    if (kin_jac(S->x, S->x, S->A, S, NULL, NULL))
+      return 0;
+    if (SUNLinSolSetup(S->LS, S->A) != 0)
+      return 0;
+  }
   num = SUNLinSol_KLUGetNumeric(S->LS);
   sym = SUNLinSol_KLUGetSymbolic(S->LS);
   if (!num || !sym || !num->Udiag)
@@ -942,7 +949,10 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     memcpy(S->xw, S->xn, sizeof(double) * ((size_t)C->NX));
   }
   if (status == MRT_OK) {
-    st.det_sign = det_sign(S, S->xw);
+    /* KINSOL's last factorization is of the Jacobian at the previous
+     * iterate, which a converged Newton run leaves within roundoff of the
+     * solution; only refactor when Newton took no step at all. */
+    st.det_sign = det_sign(S, S->xw, !S->factored);
     st.rhs_evals = (int)C->rhs_evals;
     st.jac_evals = (int)C->jac_evals;
     st.seconds = mrt_now() - t0;
