@@ -5,6 +5,7 @@
 #                         hand-built model and every spec in specs/,
 #                         tests/specs/, tests/compiler/valid/, tests/emit/
 #   emit.golden.NAME      memc --emit-c output equals tests/emit/NAME.c.golden
+#                         (handmodel: the hand-built model's C)
 #   emit.generated.NAME   generated/NAME.c is what memc emits for specs/NAME.mem
 #   emit.solve.NAME       the compiled spec solves to the known outputs of
 #                         expected.txt
@@ -36,6 +37,10 @@ set(_hand ${CMAKE_CURRENT_BINARY_DIR}/handmodel_emitted.c)
 add_custom_command(OUTPUT ${_hand} COMMAND emit_handmodel ${_hand}
                    DEPENDS emit_handmodel VERBATIM)
 memc_jac_test(handmodel ${_hand})
+# ... its C is golden too (every node kind, the sign helper, a stage) ...
+add_test(NAME emit.golden.handmodel
+  COMMAND ${CMAKE_COMMAND} -E compare_files ${_hand}
+          ${CMAKE_CURRENT_SOURCE_DIR}/handmodel.c.golden)
 # ... and its full program links against the runtime
 add_executable(emit_handprog ${_hand})
 target_compile_options(emit_handprog PRIVATE ${MEMC_WARNINGS})
@@ -66,7 +71,7 @@ endif()
 list(JOIN _flags "|" _flags)
 get_property(_linklibs GLOBAL PROPERTY MEMC_LINK_LIBS)
 list(JOIN _linklibs "|" _linklibs)
-set(_regen)
+set(_regen COMMAND emit_handmodel tests/emit/handmodel.c.golden)
 # (tests/compiler/valid holds the front end's valid examples: the
 # Jacobians of those are checked here too, for their less common constructs)
 file(GLOB _specs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/specs/*.mem
