@@ -17,7 +17,7 @@ memc=$1 spec=$2 work=$3 casefile=$4 want=$5
 spec=$(realpath "$spec"); casefile=$(realpath "$casefile")
 mkdir -p "$work"; cd "$work"
 name=$(basename "$spec" .mem)
-[ -x "./$name" ] && [ "./$name" -nt "$spec" ] || "$memc" "$spec" -o "./$name"
+"$memc" "$spec" -o "./$name"
 fail=0 in=0 prev="" cur="" n=0
 pick() { # csv row column -> value
   awk -F, -v row="$2" -v col="$3" '
