@@ -264,6 +264,12 @@ int drv_compile(const char *c_path, const char *exe_path) {
 
 /* Write the C into a private temporary directory, compile, clean up. */
 static int build(const Emitted *c, const char *exe) {
+  char *exe_dir = dir_of(exe);
+  if (access(exe_dir, W_OK) != 0) { /* before cc can blame the C */
+    fprintf(stderr, "memc: error: cannot write %s: %s: %s\n", exe, exe_dir,
+            strerror(errno));
+    return 1;
+  }
   const char *tmp = getenv("TMPDIR");
   char *dir = arena_printf("%s/memc-XXXXXX", tmp && *tmp ? tmp : "/tmp");
   if (!mkdtemp(dir)) {
