@@ -533,13 +533,6 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     KINGetNumNonlinSolvIters(S->kmem, &it);
     KINGetFuncNorm(S->kmem, &fnorm);
     nni += it;
-    if (getenv("MRT_TRACE")) {
-      long nfe = 0, nbt = 0;
-      KINGetNumFuncEvals(S->kmem, &nfe);
-      KINGetNumBacktrackOps(S->kmem, &nbt);
-      fprintf(stderr, "trace: KINSol strategy %d flag %d iters %ld fevals %ld backtracks %ld fnorm %.3e N %d\n",
-              strategy, flag, it, nfe, nbt, fnorm, C->N);
-    }
     /* A full Newton step below the step tolerance means converged to
      * roundoff, even where the scaled residual cannot get below its
      * roundoff floor (tiny intervals near a pole).  After a line search a
@@ -901,9 +894,6 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
         maxres = S->defect[i];
     st.max_residual = maxres;
     st.nodes = C->N;
-    if (getenv("MRT_TRACE"))
-      fprintf(stderr, "trace: pass %d nodes %d newton %d maxres %.3e\n", pass,
-              C->N, iters, maxres);
     if (S->opt.fixed_mesh || maxres <= S->opt.rtol)
       break;
     if (pass >= S->opt.max_mesh_passes) {

@@ -179,6 +179,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   mrt_sweep one = {-1, 0.0, 0.0, 0}, swl;
   const char *pname = "?";
   double t0 = mrt_now(), ratio_prev = 0.0;
+  double r1 = 0.0, v1 = 0.0, r2 = 0.0, v2 = 0.0; /* last two rates, where */
   int i, st = MRT_OK, steps, np;
   char msg[1400];
   memset(run, 0, sizeof *run);
@@ -328,6 +329,10 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
           goto done;
         }
         ratio_prev = ratio;
+        r1 = r2;
+        v1 = v2;
+        r2 = ratio;
+        v2 = 0.5 * (X.vcur + v);
         /* shift: prev <- cur <- g */
         mrt_solution_free(&X.prev);
         X.prev = X.cur;
@@ -356,9 +361,20 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
       if (halv > opt->max_halvings) {
         run->failed_step = i;
         run->failed_value = T;
-        snprintf(msg, sizeof msg, "step %d (%s = %g): %s%s", i, pname, T,
+        char hint[200] = "";
+        /* near a fold the rate of change grows like (v_f - v)^(-1/2), so
+         * 1/rate^2 is linear in v: extrapolate it to zero */
+        if (r1 > 0.0 && r2 > 1.5 * r1 && v2 != v1) {
+          double vf = (v2 * r2 * r2 - v1 * r1 * r1) / (r2 * r2 - r1 * r1);
+          if ((vf - v2) * (T - v2) > 0.0 && fabs(vf - v2) <= 2.0 * fabs(T - v2))
+            snprintf(hint, sizeof hint,
+                     "; the solution changed ever faster before: probably a "
+                     "fold near %s = %.6g", pname, vf);
+        }
+        snprintf(msg, sizeof msg, "step %d (%s = %g): %s%s%s", i, pname, T,
                  rep.message,
-                 opt->max_halvings > 0 ? " (also after halving the step)" : "");
+                 opt->max_halvings > 0 ? " (also after halving the step)" : "",
+                 hint);
         run->rep = rep;
         set_rep(&run->rep, MRT_ESTEP, msg);
         st = MRT_ESTEP;
