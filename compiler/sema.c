@@ -1442,7 +1442,10 @@ static void check_sweep(Sema *S) {
                  s->name);
       continue;
     }
-    double lo = m->params[nm->index].value, hi = 0;
+    /* No `from`: NaN tells the runtime to start at the parameter's value
+     * when the sweep begins -- its default, or the value a preparation
+     * stage solved for (the rest radius of a constriction). */
+    double lo = NAN, hi = 0;
     int steps = 0;
     bool ok = !s->lo || const_eval(S, s->lo, &lo, "the start of a sweep");
     ok &= const_eval(S, s->hi, &hi, "the end of a sweep");
@@ -1695,7 +1698,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
                                              "fixed by the stage) sweep",
                  "stage '%s' cannot sweep '%s'", st->name, sw->name);
     } else {
-      double lo = pm->params[p].value, hi = 0;
+      double lo = NAN, hi = 0; /* no `from`: see check_sweep */
       int steps = 0;
       bool ok = !sw->lo || const_eval(S, sw->lo, &lo, "the start of a sweep");
       ok &= const_eval(S, sw->hi, &hi, "the end of a sweep");
@@ -2087,7 +2090,10 @@ void sema_dump_model(FILE *fp, const Model *m) {
       fputs("\n", fp);
     }
   }
-  if (m->sweep_param >= 0)
+  if (m->sweep_param >= 0 && isnan(m->sweep_from))
+    fprintf(fp, "sweep %s from its value to %g steps %d\n",
+            m->params[m->sweep_param].name, m->sweep_to, m->sweep_steps);
+  else if (m->sweep_param >= 0)
     fprintf(fp, "sweep %s from %g to %g steps %d\n",
             m->params[m->sweep_param].name, m->sweep_from, m->sweep_to,
             m->sweep_steps);
