@@ -327,6 +327,33 @@ static int klu_keep_initialize(SUNLinearSolver LS) {
   return 0;
 }
 
+/* SUNLinSolSetup_KLU follows every refactorization with KLU's cheap
+ * rcond (min/max |U_ii|) and, below eps^(2/3), a condition estimate and a
+ * full refactorization.  Collocation matrices of problems with a
+ * near-singular end (1/x^3 terms at a membrane pole) always look that
+ * bad, so that path ran on every Newton step.  Refactor with the kept
+ * pivots instead; a zero pivot still triggers a full factorization, and a
+ * failed Newton run discards the pivots (see newton()). */
+static int klu_fast_setup(SUNLinearSolver LS, SUNMatrix A) {
+  SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)LS->content;
+  if (c->first_factorize || !c->symbolic || !c->numeric)
+    return SUNLinSolSetup_KLU(LS, A);
+  if (klu_l_refactor(SM_INDEXPTRS_S(A), SM_INDEXVALS_S(A), SM_DATA_S(A),
+                     c->symbolic, c->numeric, &c->common))
+    return c->last_flag = 0;
+  klu_l_free_numeric(&c->numeric, &c->common);
+  c->numeric = klu_l_factor(SM_INDEXPTRS_S(A), SM_INDEXVALS_S(A),
+                            SM_DATA_S(A), c->symbolic, &c->common);
+  return c->last_flag = c->numeric ? 0 : SUNLS_PACKAGE_FAIL_UNREC;
+}
+
+/* kin_jac rewrites the whole CSR matrix, so KINSOL's zeroing before every
+ * Jacobian evaluation is wasted work. */
+static int sparse_zero_noop(SUNMatrix A) {
+  (void)A;
+  return 0;
+}
+
 static int ensure_kin(mrt_solver *S) {
   mrt_colloc *C = &S->C;
   const int m = C->m;
@@ -359,6 +386,8 @@ static int ensure_kin(mrt_solver *S) {
   if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
     goto nomem;
   S->LS->ops->initialize = klu_keep_initialize;
+  S->LS->ops->setup = klu_fast_setup;
+  S->A->ops->zero = sparse_zero_noop;
   /* the natural order fills about 2x nnz; KLU's default reserve of 10x
    * nnz (it grows on demand) mostly buys page faults */
   SUNLinSol_KLUGetCommon(S->LS)->initmem = 4.0;
@@ -698,68 +727,64 @@ static int grow(mrt_solver *S, int N) {
   return MRT_OK;
 }
 
-/* New node count for the mesh after refinement / coarsening. */
-static int plan_mesh(mrt_solver *S, int pass, int *Nnew) {
-  mrt_colloc *C = &S->C;
+/* What to do with interval p (phase k): -1 merge with p+1, 0 keep, 1 or
+ * 2 add that many nodes.  bvp4c's rule: one node where res > rtol, two
+ * where res > 100 rtol (`refine` is the threshold for one node, rtol;
+ * lowering it to refine ahead in sweeps did not pay off).  Merging needs both intervals below rtol and
+ * the residual predicted for the merged one (res ~ h^3.5) below
+ * 0.1 rtol, so it is not refined back; only in the first passes. */
+static int interval_action(const mrt_solver *S, int k, int p, int pass,
+                           double refine) {
+  const mrt_colloc *C = &S->C;
   const double rtol = S->opt.rtol;
+  double r = S->defect[p - k];
+  if (r > refine)
+    return r > 100.0 * rtol ? 2 : 1;
+  if (pass <= 4 && p + 1 < C->off[k + 1] - 1 && S->defect[p + 1 - k] <= rtol &&
+      r <= rtol) {
+    double h1 = C->tau[p + 1] - C->tau[p], h2 = C->tau[p + 2] - C->tau[p + 1];
+    double c1 = r / pow(h1, 3.5), c2 = S->defect[p + 1 - k] / pow(h2, 3.5);
+    double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, 3.5);
+    if (pred < 0.1 * rtol)
+      return -1;
+  }
+  return 0;
+}
+
+/* Node count of the next mesh. */
+static int plan_mesh(const mrt_solver *S, int pass, double refine) {
+  const mrt_colloc *C = &S->C;
   int k, p, N = 0;
   for (k = 0; k < C->m; k++) {
     int cnt = 1;
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      double r = S->defect[p - k];
-      if (r > rtol)
-        cnt += r > 100.0 * rtol ? 3 : 2;
-      else if (pass <= 4 && p + 1 < C->off[k + 1] - 1 &&
-               S->defect[p + 1 - k] <= rtol) {
-        /* merge (p, p+1) when the residual predicted from r ~ h^3.5
-         * stays far below tolerance, so it will not be refined back */
-        double h1 = C->tau[p + 1] - C->tau[p], h2 = C->tau[p + 2] - C->tau[p + 1];
-        double c1 = r / pow(h1, 3.5), c2 = S->defect[p + 1 - k] / pow(h2, 3.5);
-        double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, 3.5);
-        if (pred < 0.1 * rtol) {
-          cnt += 1;
-          p++;
-        } else
-          cnt += 1;
-      } else
-        cnt += 1;
+      int a = interval_action(S, k, p, pass, refine);
+      cnt += 1 + (a > 0 ? a : 0);
+      if (a < 0)
+        p++;
     }
-    if (cnt < 2)
-      cnt = 2;
     N += cnt;
   }
-  *Nnew = N;
-  return MRT_OK;
+  return N;
 }
 
-/* Build the new mesh (same decisions as plan_mesh) into S->offn/tn and
- * interpolated values into S->xn. */
-static void build_mesh(mrt_solver *S, const double *x, int pass) {
+/* Build the next mesh into S->offn/tn and interpolated values into S->xn. */
+static void build_mesh(mrt_solver *S, const double *x, int pass,
+                       double refine) {
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nu;
-  const double rtol = S->opt.rtol;
   int k, p, q = 0, j;
   S->offn[0] = 0;
   for (k = 0; k < C->m; k++) {
     S->tn[q++] = 0.0;
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      double r = S->defect[p - k];
       double a = C->tau[p], b = C->tau[p + 1];
-      if (r > rtol) {
-        int add = r > 100.0 * rtol ? 2 : 1;
-        for (j = 1; j <= add; j++)
-          S->tn[q++] = a + (b - a) * j / (add + 1);
-        S->tn[q++] = b;
-      } else if (pass <= 4 && p + 1 < C->off[k + 1] - 1 &&
-                 S->defect[p + 1 - k] <= rtol) {
-        double h1 = b - a, h2 = C->tau[p + 2] - b;
-        double c1 = r / pow(h1, 3.5), c2 = S->defect[p + 1 - k] / pow(h2, 3.5);
-        double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, 3.5);
-        if (pred < 0.1 * rtol) {
-          S->tn[q++] = C->tau[p + 2];
-          p++;
-        } else
-          S->tn[q++] = b;
+      int act = interval_action(S, k, p, pass, refine);
+      for (j = 1; j <= act; j++)
+        S->tn[q++] = a + (b - a) * j / (act + 1);
+      if (act < 0) {
+        S->tn[q++] = C->tau[p + 2];
+        p++;
       } else
         S->tn[q++] = b;
     }
@@ -875,7 +900,7 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
   if (nu)
     memcpy(S->xw + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
   for (pass = 1;; pass++) {
-    double maxres = 0.0;
+    double maxres = 0.0, refine;
     int i, Nn, nint;
     status = newton(S, S->xw, &iters, rep);
     st.newton_iters += iters;
@@ -905,7 +930,8 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
                S->opt.rtol, pass, maxres, C->N);
       break;
     }
-    plan_mesh(S, pass, &Nn);
+    refine = S->opt.rtol;
+    Nn = plan_mesh(S, pass, refine);
     if (Nn > S->opt.max_nodes) {
       int worst = 0, k;
       for (i = 0; i < nint; i++)
@@ -931,7 +957,7 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
       status = fail(rep, MRT_ENOMEM, "%s", "out of memory");
       break;
     }
-    build_mesh(S, S->xw, pass);
+    build_mesh(S, S->xw, pass, refine);
     if (mrt_colloc_set_mesh(C, S->offn, S->tn)) {
       status = fail(rep, MRT_ENOMEM, "%s", "out of memory");
       break;
