@@ -7,7 +7,11 @@ set(GEO_CASES
   tube tube_mesh
   cap cap_mesh
   pull pull
-  pull pull_helfrich)
+  pull pull_helfrich
+  tubule tubule_rest
+  tubule tubule_mesh
+  base base_rest
+  base base_mesh)
 list(LENGTH GEO_CASES n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)

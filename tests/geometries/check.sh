@@ -2,7 +2,9 @@
 # check.sh MEMC SPEC WORKDIR CASEFILE CASE -- run one geometry case.
 #
 # A case file holds blocks:   case NAME
-#                             run  ARGS...          (arguments of ./SPEC)
+#                             run  ARGS...          (arguments of ./SPEC; must exit 0)
+#                             runexit CODE ARGS...  (must exit with CODE)
+#                             stderr TEXT           (the last run's stderr contains TEXT)
 #                             expect ROW COLUMN VALUE TOL [abs|rel]
 #                             max    FROM TO COLUMN LO HI   (max of COLUMN over rows whose
 #                                                          first column is in [FROM,TO])
@@ -33,7 +35,9 @@ while read -r kw a b c d e f; do
   if [ "$kw" = case ]; then in=0; [ "$a" = "$want" ] && in=1; continue; fi
   [ $in = 1 ] || continue
   case "$kw" in
-  run)
+  run|runexit)
+    want_rc=0
+    if [ "$kw" = runexit ]; then want_rc=$a; a=""; fi
     n=$((n+1)); prev=$cur; cur="run$n.csv"
     args="$a $b $c $d $e $f"
     set +e
@@ -41,8 +45,12 @@ while read -r kw a b c d e f; do
     "./$name" --quiet --no-h5 --csv "$cur" $args 2> "run$n.err"
     rc=$?
     set -e
-    echo "run ./$name $args -> exit $rc, $(($(wc -l < "$cur") - 1)) steps"
-    if [ $rc != 0 ]; then cat "run$n.err"; fail=1; fi ;;
+    echo "run ./$name $args -> exit $rc (expected $want_rc), $(($(wc -l < "$cur") - 1)) steps"
+    if [ $rc != "$want_rc" ]; then cat "run$n.err"; fail=1; fi ;;
+  stderr)
+    pat="$a $b $c $d $e $f"; pat="${pat%"${pat##*[! ]}"}"
+    if grep -qF -- "$pat" "run$n.err"; then echo "  ok     stderr says '$pat'"
+    else echo "  FAIL   stderr lacks '$pat':"; cat "run$n.err"; fail=1; fi ;;
   expect)
     got=$(pick "$cur" "$a" "$b")
     ok=$(awk -v g="$got" -v x="$c" -v t="$d" -v m="${e:-rel}" 'BEGIN {
