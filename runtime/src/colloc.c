@@ -63,12 +63,10 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
   for (j = 0; j < n; j++) {
     const double *fyr = C->fy + (size_t)j * n;
     double *Jr = J + (size_t)j * n;
+    double chk = 0.0; /* becomes NaN iff some entry is not finite */
     for (c = 0; c < n; c++) {
       Jr[c] = len * fyr[c];
-      if (!isfinite(Jr[c])) {
-        set_bad_ode(C, k, j, t, Jr[c], 1);
-        return 1;
-      }
+      chk += 0.0 * Jr[c];
     }
     for (u = 0; u < nu; u++) {
       double v = C->dlen[k * nu + u] * f[j] +
@@ -76,10 +74,13 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
                         C->ft[j] * (C->dstart[k * nu + u] +
                                     tau * C->dlen[k * nu + u]));
       Fu[j * nu + u] = v;
-      if (!isfinite(v)) {
-        set_bad_ode(C, k, j, t, v, 1);
-        return 1;
-      }
+      chk += 0.0 * v;
+    }
+    if (chk != 0.0 || isnan(chk)) {
+      for (c = 0; c < n && isfinite(Jr[c]); c++)
+        ;
+      set_bad_ode(C, k, j, t, c < n ? Jr[c] : NAN, 1);
+      return 1;
     }
   }
   return 0;
@@ -161,32 +162,43 @@ static int simpson_interval(const mrt_ival *iv, double *phi, double *Ja,
              h / 6.0 * (iv->Fa[r] + 4.0 * Fm[r] + iv->Fb[r]);
   if (!Ja)
     return 0;
+  /* Ja = -I - h/6 (J_a + 2 Jm + h/2 Jm J_a), Jb = I - h/6 (J_b + 2 Jm -
+   * h/2 Jm J_b): row by row as axpys over the nonzeros of Jm (rhs
+   * Jacobians are usually sparse). */
   for (r = 0; r < n; r++) {
     const double *Jmr = Jm + r * n;
+    double *Jar = Ja + r * n, *Jbr = Jb + r * n;
     for (c = 0; c < n; c++) {
-      double sa = 0.0, sb = 0.0;
-      for (l = 0; l < n; l++) {
-        sa += Jmr[l] * iv->Ja[l * n + c];
-        sb += Jmr[l] * iv->Jb[l * n + c];
+      Jar[c] = -h / 6.0 * (iv->Ja[r * n + c] + 2.0 * Jmr[c]);
+      Jbr[c] = -h / 6.0 * (iv->Jb[r * n + c] + 2.0 * Jmr[c]);
+    }
+    Jar[r] -= 1.0;
+    Jbr[r] += 1.0;
+    for (l = 0; l < n; l++) {
+      const double a = Jmr[l] * (h * h / 12.0);
+      const double *Jal, *Jbl;
+      if (a == 0.0)
+        continue;
+      Jal = iv->Ja + l * n;
+      Jbl = iv->Jb + l * n;
+      for (c = 0; c < n; c++) {
+        Jar[c] -= a * Jal[c];
+        Jbr[c] += a * Jbl[c];
       }
-      Ja[r * n + c] = (r == c ? -1.0 : 0.0) -
-                      h / 6.0 * (iv->Ja[r * n + c] + 2.0 * Jmr[c] + h / 2.0 * sa);
-      Jb[r * n + c] = (r == c ? 1.0 : 0.0) -
-                      h / 6.0 * (iv->Jb[r * n + c] + 2.0 * Jmr[c] - h / 2.0 * sb);
     }
   }
   if (nu > 0) {
-    for (l = 0; l < n; l++)
-      for (u = 0; u < nu; u++)
-        dym[l * nu + u] = h / 8.0 * (iv->Fua[l * nu + u] - iv->Fub[l * nu + u]);
+    for (l = 0; l < n * nu; l++)
+      dym[l] = h / 8.0 * (iv->Fua[l] - iv->Fub[l]);
     for (r = 0; r < n; r++) {
       const double *Jmr = Jm + r * n;
       for (u = 0; u < nu; u++) {
-        double s = Fum[r * nu + u];
+        double sum = Fum[r * nu + u];
         for (l = 0; l < n; l++)
-          s += Jmr[l] * dym[l * nu + u];
+          if (Jmr[l] != 0.0)
+            sum += Jmr[l] * dym[l * nu + u];
         Ju[r * nu + u] =
-            -h / 6.0 * (iv->Fua[r * nu + u] + 4.0 * s + iv->Fub[r * nu + u]);
+            -h / 6.0 * (iv->Fua[r * nu + u] + 4.0 * sum + iv->Fub[r * nu + u]);
       }
     }
   }
