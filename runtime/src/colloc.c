@@ -353,6 +353,12 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   int k, p, r, e, u, j;
   int64_t nnz = 0, pos;
   int64_t *cnt;
+  if (N == C->N && C->rowptr &&
+      memcmp(off, C->off, sizeof(int) * (size_t)(m + 1)) == 0) {
+    /* same pattern: only the node positions may differ */
+    memcpy(C->tau, tau, sizeof(double) * (size_t)N);
+    return MRT_OK;
+  }
   if (N > C->cap_N) {
     double *nt = realloc(C->tau, sizeof(double) * (size_t)N);
     double *nF = nt ? realloc(C->F, sizeof(double) * (size_t)N * n) : NULL;

@@ -56,6 +56,8 @@ struct mrt_solver {
   int *offn;       /* [m+1] */
   double *defect;  /* [N] interval defects */
   double *res;     /* [NX] residual */
+  double *xlast;   /* [NX] point of the last successful residual */
+  int xlast_ok;
   unsigned char *seen; /* [NX] permutation parity */
 };
 
@@ -228,6 +230,7 @@ void mrt_solver_free(mrt_solver *S) {
   free(S->offn);
   free(S->defect);
   free(S->res);
+  free(S->xlast);
   free(S->seen);
   free(S);
 }
@@ -294,6 +297,10 @@ static int kin_func(N_Vector u, N_Vector f, void *data) {
       C->bad = save;
     for (i = 0; i < C->NX; i++)
       fd[i] = BIG_RESIDUAL;
+    S->xlast_ok = 0;
+  } else {
+    memcpy(S->xlast, ud, sizeof(double) * (size_t)C->NX);
+    S->xlast_ok = 1;
   }
   return 0;
 }
@@ -305,9 +312,10 @@ static int kin_jac(N_Vector u, N_Vector fu, SUNMatrix J, void *data,
   (void)fu;
   (void)t1;
   (void)t2;
-  memcpy(SM_INDEXPTRS_S(J), C->rowptr, sizeof(int64_t) * ((size_t)C->NX + 1));
-  memcpy(SM_INDEXVALS_S(J), C->colind, sizeof(int64_t) * (size_t)C->nnz);
+  /* the pattern was stored once per mesh in ensure_kin (KINSOL's zeroing,
+   * which would clear it, is disabled) */
   C->bad.kind = 0;
+  S->xlast_ok = 0;
   if (mrt_colloc_jacobian(C, NV_DATA_S(u), SM_DATA_S(J))) {
     S->jac_failed = 1;
     return -1;
@@ -556,6 +564,7 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     S->nfunc = 0;
     S->max_func = 100 * (maxit + 1);
     S->nonfinite_iterate = 0;
+    S->xlast_ok = 0;
     S->kin_msg[0] = 0;
     C->bad.kind = 0;
     flag = KINSol(S->kmem, S->x, strategy, S->us, S->fs);
@@ -584,6 +593,11 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
   if (flag == KIN_SUCCESS || flag == KIN_INITIAL_GUESS_OK) {
     memcpy(x, NV_DATA_S(S->x), sizeof(double) * (size_t)C->NX);
     C->bad.kind = 0;
+    /* the defect estimate needs node data at x: usually KINSOL's last
+     * evaluation already was at x */
+    if (S->xlast_ok &&
+        memcmp(S->xlast, x, sizeof(double) * (size_t)C->NX) == 0)
+      return MRT_OK;
     if (mrt_colloc_residual(C, x, S->res)) {
       report_bad(S, rep, "");
       return MRT_ENAN;
@@ -717,6 +731,8 @@ static int grow(mrt_solver *S, int N) {
   S->xn = a;
   if (!(a = realloc(S->res, sizeof(double) * NX))) return MRT_ENOMEM;
   S->res = a;
+  if (!(a = realloc(S->xlast, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->xlast = a;
   if (!(a = realloc(S->tn, sizeof(double) * (size_t)N))) return MRT_ENOMEM;
   S->tn = a;
   if (!(a = realloc(S->defect, sizeof(double) * (size_t)N))) return MRT_ENOMEM;
