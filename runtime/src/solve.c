@@ -7,9 +7,10 @@
  * matrix / KLU objects per mesh *pattern* (node counts per phase).  A
  * sweep mostly keeps its mesh, so the objects (and KLU's symbolic
  * analysis) survive across solves; only a changed pattern rebuilds them.
- * Exact Newton (a Jacobian every iteration, KINSetMaxSetupCalls(1)) with
- * KINSOL's line search: the analytic Jacobian is cheap next to the
- * robustness and quadratic convergence it buys.  A non-finite residual at
+ * Full Newton steps first, with a fresh analytic Jacobian every second
+ * iteration (from a continuation guess the chord step in between is
+ * nearly as good and saves a Jacobian and a refactorization); if that
+ * fails, exact Newton with KINSOL's line search.  A non-finite residual at
  * a line-search trial point is returned as a huge finite residual so the
  * line search backtracks instead of failing; a non-finite value at an
  * accepted point or in a Jacobian ends the solve with MRT_ENAN naming the
@@ -407,7 +408,6 @@ static int ensure_kin(mrt_solver *S) {
       KINSetErrHandlerFn(S->kmem, kin_err, S) != KIN_SUCCESS ||
       KINSetLinearSolver(S->kmem, S->LS, S->A) != KIN_SUCCESS ||
       KINSetJacFn(S->kmem, kin_jac) != KIN_SUCCESS ||
-      KINSetMaxSetupCalls(S->kmem, 1) != KIN_SUCCESS ||
       KINSetNumMaxIters(S->kmem, S->opt.max_newton) != KIN_SUCCESS ||
       KINSetFuncNormTol(S->kmem, ftol) != KIN_SUCCESS ||
       KINSetScaledStepTol(S->kmem, 1e-13) != KIN_SUCCESS ||
@@ -560,6 +560,11 @@ static int newton(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
       maxit = 15;
     memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
     KINSetNumMaxIters(S->kmem, maxit);
+    /* full steps: a fresh Jacobian every second iteration (the chord step
+     * in between costs one residual, and from a continuation guess it
+     * gains about as much as a Newton step); the line search fallback
+     * uses exact Newton */
+    KINSetMaxSetupCalls(S->kmem, attempt == 0 ? 2 : 1);
     S->jac_failed = 0;
     S->nfunc = 0;
     S->max_func = 100 * (maxit + 1);
