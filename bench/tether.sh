@@ -16,8 +16,7 @@ for i in 1 2 3; do
   s=$(date +%s.%N)
   "$work/pull" --quiet --tol "$tol" --no-h5 --csv "$work/pull.csv"
   e=$(date +%s.%N)
-  t=$(echo "$e - $s" | bc -l)
-  best=$(echo "if ($t < $best) $t else $best" | bc -l)
+  best=$(awk -v s="$s" -v e="$e" -v b="$best" 'BEGIN { t = e - s; print (t < b) ? t : b }')
 done
 F=$(tail -1 "$work/pull.csv" | cut -d, -f3)
 peer=$(/usr/bin/python3 bench/peer_tether_scipy.py "$tol")
@@ -26,5 +25,5 @@ pF=$(echo "$peer" | awk '/scipy_F150/{print $2}')
 printf 'tether sweep, 151 steps, rtol %s\n' "$tol"
 printf '  memc  : %8.4f s   F(150 nm) = %s pN\n' "$best" "$F"
 printf '  scipy : %8.4f s   F(150 nm) = %s pN\n' "$pt" "$pF"
-printf '  speedup memc / scipy solve_bvp: %.1fx\n' "$(echo "$pt / $best" | bc -l)"
+printf '  speedup memc / scipy solve_bvp: %.1fx\n' "$(awk -v a="$pt" -v b="$best" 'BEGIN { print a / b }')"
 printf '  (analytic 2 pi sqrt(sigma kappa) = 8.885766 pN)\n'
