@@ -690,6 +690,18 @@ static void body(void *ctx, FILE *fp) {
         fp);
 }
 
+/* s with every "*" followed by "/" broken up, so it cannot end a comment */
+static char *comment_safe(const char *s) {
+  char *r = arena_alloc(2 * strlen(s) + 1), *o = r;
+  for (; *s; s++) {
+    *o++ = *s;
+    if (s[0] == '*' && s[1] == '/')
+      *o++ = ' ';
+  }
+  *o = 0;
+  return r;
+}
+
 /* The model is what the ABI can describe (sema checks this already; the
  * emitter does not trust hand-built models). */
 static bool check(const Model *m) {
@@ -719,7 +731,7 @@ Emitted *emit_c(const Model *m, const CseModel *cm) {
       " * Implements the mrt_problem ABI of memrt.h; build with\n"
       " * -DMEMC_NO_MAIN to link it without main().\n */\n"
       "#include <math.h>\n#include <stddef.h>\n\n#include \"memrt.h\"\n",
-      m->src.path ? m->src.path : "a hand-built model");
+      comment_safe(m->src.path ? m->src.path : "a hand-built model"));
   const char *sign =
       used_sign_flag
           ? "\n/* derivative of fabs; +-0 and NaN pass through, as when folded */"
