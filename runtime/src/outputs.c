@@ -50,6 +50,8 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
   size_t sz = 2 * (size_t)m + 3 * (size_t)n + 4 * (size_t)nq + (size_t)na + 1;
   if (P->n_output == 0)
     return MRT_OK;
+  if (!par)
+    par = P->param_default;
   buf = malloc(sizeof(double) * sz);
   if (!buf)
     return MRT_ENOMEM;

@@ -102,6 +102,8 @@ int mrt_solution_guess(mrt_solution *s, const mrt_problem *P,
   double *start, *len;
   if (rep)
     memset(rep, 0, sizeof *rep);
+  if (!par)
+    par = P->param_default;
   st = mrt_solution_alloc(s, P, nodes);
   if (st) {
     if (rep) {
@@ -231,6 +233,8 @@ void mrt_solution_eval(const mrt_problem *P, const double *par,
   double *work;
   double tau;
   int j;
+  if (!par)
+    par = P->param_default;
   if (phase < 0 || phase >= m) {
     for (j = 0; j < n; j++)
       y[j] = NAN;

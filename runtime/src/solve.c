@@ -900,6 +900,8 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     return fail(rep, MRT_EUSAGE, "%s", "no solver");
   if ((status = check_solution(S->P, sol, rep)))
     return status;
+  if (!par)
+    par = S->P->param_default;
   if (sol->n_total > S->opt.max_nodes) {
     memset(rep, 0, sizeof *rep);
     rep->status = MRT_EMAXNODES;
