@@ -49,10 +49,16 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
   int j, c, u;
   P->rhs(k, t, y, C->par, C->unk, f);
   C->rhs_evals++;
-  for (j = 0; j < n; j++) {
-    F[j] = len * f[j];
-    if (!isfinite(F[j])) {
-      set_bad_ode(C, k, j, t, F[j], 0);
+  {
+    double chk = 0.0; /* NaN iff some F[j] is not finite */
+    for (j = 0; j < n; j++) {
+      F[j] = len * f[j];
+      chk += 0.0 * F[j];
+    }
+    if (chk != 0.0 || isnan(chk)) {
+      for (j = 0; j < n && isfinite(F[j]); j++)
+        ;
+      set_bad_ode(C, k, j < n ? j : 0, t, j < n ? F[j] : NAN, 0);
       return 1;
     }
   }
