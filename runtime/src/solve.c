@@ -24,6 +24,7 @@
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -34,6 +35,7 @@
 
 struct mrt_solver {
   const mrt_problem *P;
+  double rfloor; /* roundoff floor of a collocation row, in state scales */
   mrt_options opt;
   SUNContext ctx;
   mrt_colloc C;
@@ -371,6 +373,8 @@ static int ensure_kin(mrt_solver *S) {
   double ftol = 1e-3 * S->opt.rtol;
   if (ftol > 1e-6)
     ftol = 1e-6;
+  /* roundoff of a collocation row, in state scales: 16 ulps map to ftol */
+  S->rfloor = 16.0 * DBL_EPSILON / ftol;
   if (S->kin_NX == C->NX && S->kin_nnz == C->nnz &&
       memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
     return MRT_OK;
@@ -457,8 +461,14 @@ static void set_scales(mrt_solver *S, const double *x) {
       fs[C->off[k] * n + j] = 1.0;
     for (p = C->off[k] + 1; p < C->off[k + 1]; p++) {
       double h = C->tau[p] - C->tau[p - 1];
-      for (j = 0; j < n; j++)
-        fs[p * n + j] = 1.0 / (h * C->fscl[k * n + j]);
+      for (j = 0; j < n; j++) {
+        /* y_{i+1} - y_i cannot be computed closer than a few ulps of the
+         * state; on the tiny intervals at a singular end (a pole at
+         * x ~ 1e-4) h |F| falls below that, and the scale must not ask
+         * Newton for a residual under roundoff (it stalls there). */
+        double d = h * C->fscl[k * n + j], fl = S->rfloor / us[j];
+        fs[p * n + j] = 1.0 / (d > fl ? d : fl);
+      }
     }
   }
   for (u = 0; u < nu; u++)
