@@ -11,7 +11,9 @@ set(GEO_CASES
   tubule tubule_rest
   tubule tubule_mesh
   base base_rest
-  base base_mesh)
+  base base_mesh
+  base_free base_free_rest
+  base_free base_free_mesh)
 list(LENGTH GEO_CASES n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)
