@@ -28,6 +28,16 @@ static int find_name(const mrt_name *names, int n, const char *name) {
   return -1;
 }
 
+/* Resize a double array to n entries (at least 1); 1 on failure, with *a
+ * left as it was. */
+static int resize(double **a, int n) {
+  double *b = realloc(*a, sizeof(double) * (size_t)(n > 0 ? n : 1));
+  if (!b)
+    return 1;
+  *a = b;
+  return 0;
+}
+
 static void fail(mrt_report *rep, int status, const char *stage,
                  const char *what) {
   memset(rep, 0, sizeof *rep);
@@ -86,7 +96,13 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
     snprintf(msg, sizeof msg, "did not reach its end, so there is no guess "
              "for the main problem: %.800s", run.rep.message);
     fail(rep, st ? st : MRT_ESTEP, sname, msg);
+    /* keep where the stage failed, for the caller's spec-line message */
+    rep->row_kind = run.rep.row_kind;
+    rep->phase = run.rep.phase;
+    rep->index = run.rep.index;
     rep->line = run.rep.line;
+    rep->t = run.rep.t;
+    rep->value = run.rep.value;
     mrt_run_free(&run);
     free(spar);
     free(guess_unk);
@@ -116,29 +132,15 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
       }
     }
     st = mrt_solution_copy(guess, src);
-    if (st == MRT_OK && guess->n_unknown != P->n_unknown) {
-      /* the stage exchanges as many parameters as unknowns, but do not
-       * rely on it: reallocate the unknowns to P's count */
-      double *u = realloc(guess->unk, sizeof(double) *
-                          (size_t)(P->n_unknown ? P->n_unknown : 1));
-      if (!u)
-        st = MRT_ENOMEM;
-      else {
-        guess->unk = u;
-        guess->n_unknown = P->n_unknown;
-      }
-    }
+    /* the stage numbers unknowns and outputs its own way: resize to P's */
+    if (st == MRT_OK && (resize(&guess->unk, P->n_unknown) ||
+                         resize(&guess->out, P->n_output)))
+      st = MRT_ENOMEM;
     if (st == MRT_OK) {
-      double *out = realloc(guess->out, sizeof(double) *
-                            (size_t)(P->n_output ? P->n_output : 1));
-      if (!out)
-        st = MRT_ENOMEM;
-      else {
-        guess->out = out;
-        guess->n_output = P->n_output;
-        for (i = 0; i < P->n_output; i++)
-          guess->out[i] = NAN;
-      }
+      guess->n_unknown = P->n_unknown;
+      guess->n_output = P->n_output;
+      for (i = 0; i < P->n_output; i++)
+        guess->out[i] = NAN;
     }
     if (st == MRT_OK) {
       memcpy(guess->unk, guess_unk, sizeof(double) * (size_t)P->n_unknown);
