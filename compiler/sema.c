@@ -892,6 +892,11 @@ static void collect(Sema *S, Ast *ast) {
       vec_push(&S->phases, s);
       break;
     case S_OUTPUT:
+      /* the HDF5 summary keeps the swept value in a column of this name */
+      if (strcmp(s->name, "value") == 0)
+        diag_error(s->name_loc, "rename the output, e.g. 'value_out'",
+                   "an output cannot be named 'value': the output file's "
+                   "summary uses that name for the swept parameter");
       declare(S, s->name, s->name_loc, K_OUTPUT, S->outputs.len);
       vec_push(&S->outputs, s);
       check_meta(s);
