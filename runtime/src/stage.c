@@ -89,6 +89,14 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
   sw.from = S->sweep_from;
   sw.to = S->sweep_to;
   sw.steps = S->sweep_steps;
+  /* A stage prepares the main problem: when it sweeps a parameter that the
+   * main problem has too, it ends at the main problem's value of it (so
+   * `--set yp=200` pulls the tubule to 200 nm, not to the spec's 300). */
+  if (sw.param >= 0) {
+    int j = find_name(P->params, P->n_param, S->params[sw.param].name);
+    if (j >= 0)
+      sw.to = par[j];
+  }
   st = mrt_run_sweep(S, opt, spar, sw.param >= 0 ? &sw : NULL, &run, NULL,
                      NULL);
   if (st != MRT_OK || run.n_steps < 1) {

@@ -14,7 +14,8 @@ set(GEO_CASES
   base base_mesh
   base_free base_free_rest
   base_free base_free_mesh
-  base base_stage_fail)
+  base base_stage_fail
+  tubule tubule_yp200)
 list(LENGTH GEO_CASES n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)

@@ -10,6 +10,7 @@
 #                                                          first column is in [FROM,TO])
 #                             argmax FROM TO COLUMN LO HI   (where that max is)
 #                             compare ROWVAL COLUMN TOL    (against the previous run's CSV)
+#                             same ROW COL1 COL2 TOL       (two columns of one row agree, relative)
 # ROW is a row index (0 = first data row), "last", or "v=X" (the row whose
 # first column equals X).  A run line replaces the current CSV; compare
 # lines check the current run against the previous one, at the row whose
@@ -66,6 +67,13 @@ while read -r kw a b c d e f; do
       END { if (!s) print "norow"; else print (kind=="max") ? m : at }' "$cur")
     ok=$(awk -v g="$got" -v lo="$d" -v hi="$e" 'BEGIN { print (g ~ /^[-+0-9.eE]+$/ && g+0 >= lo+0 && g+0 <= hi+0) ? 1 : 0 }')
     printf '  %-6s %s of %s over [%s, %s] = %s, expected in [%s, %s]\n' "$([ "$ok" = 1 ] && echo ok || echo FAIL)" "$kw" "$c" "$a" "$b" "$got" "$d" "$e"
+    [ "$ok" = 1 ] || fail=1 ;;
+  same)
+    g1=$(pick "$cur" "$a" "$b"); g2=$(pick "$cur" "$a" "$c")
+    ok=$(awk -v p="$g1" -v q="$g2" -v t="$d" 'BEGIN { num="^[-+0-9.eE]+$"
+      if (p !~ num || q !~ num) { print 0; exit }
+      e=p-q; if (e<0) e=-e; s=(q<0?-q:q); print (e <= t*s) ? 1 : 0 }')
+    printf '  %-6s %s = %s and %s = %s at row %s agree to %s relative\n' "$([ "$ok" = 1 ] && echo ok || echo FAIL)" "$b" "$g1" "$c" "$g2" "$a" "$d"
     [ "$ok" = 1 ] || fail=1 ;;
   compare)
     g1=$(pick "$prev" "v=$a" "$b"); g2=$(pick "$cur" "v=$a" "$b")
