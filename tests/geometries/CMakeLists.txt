@@ -15,7 +15,9 @@ set(GEO_CASES
   base_free base_free_rest
   base_free base_free_mesh
   base base_stage_fail
-  tubule tubule_yp200)
+  tubule tubule_yp200
+  tube tube_scipy
+  cap cap_scipy)
 list(LENGTH GEO_CASES n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)
