@@ -293,6 +293,8 @@ typedef struct mrt_run {
   int failed_step;   /* index (0-based, of planned values) that failed, -1 */
   double failed_value;
   double seconds;
+  struct mrt_run *prep; /* the preparation stage's run (P->prep), or NULL;
+                           freed by mrt_run_free, written to /stages */
 } mrt_run;
 
 typedef void (*mrt_progress_fn)(void *data, int done, int planned,
@@ -314,7 +316,9 @@ void mrt_run_free(mrt_run *run);
  * parameter's value after this (the rest value the stage found). */
 int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
                     double *par, unsigned char *carried, mrt_solution *guess,
-                    mrt_report *rep);
+                    mrt_report *rep, mrt_run **stage_run);
+/* stage_run (may be NULL): receives the stage's run, converged or not, to
+ * be freed with mrt_run_free and free(). */
 
 /* Fill the sweep-derivative outputs (d_num >= 0) of every step. */
 void mrt_run_derivatives(mrt_run *run);

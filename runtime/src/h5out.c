@@ -239,6 +239,33 @@ typedef struct tables {
   names st, pa, un, ou;
 } tables;
 
+static int tables_get(tables *tb, const mrt_problem *P) {
+  memset(tb, 0, sizeof *tb);
+  return names_get(&tb->st, P->states, sizeof *P->states, P->n_state) < 0 ||
+                 names_get(&tb->pa, P->params, sizeof *P->params,
+                           P->n_param) < 0 ||
+                 names_get(&tb->un, P->unknowns, sizeof *P->unknowns,
+                           P->n_unknown) < 0 ||
+                 names_get(&tb->ou, P->outputs ? &P->outputs[0].n : NULL,
+                           sizeof *P->outputs, P->n_output) < 0
+             ? -1
+             : 0;
+}
+
+static void tables_free(tables *tb) {
+  names_free(&tb->st);
+  names_free(&tb->pa);
+  names_free(&tb->un);
+  names_free(&tb->ou);
+}
+
+/* Column scratch for a run's summary: one entry per step or output. */
+static size_t col_size(const mrt_run *run) {
+  size_t n = (size_t)(run->n_steps > run->P->n_output ? run->n_steps
+                                                      : run->P->n_output);
+  return n > 0 ? n : 1;
+}
+
 static void write_step(h5w *w, hid_t steps, const mrt_problem *P,
                        const tables *tb, int i, const mrt_step *s) {
   char nm[32];
@@ -278,6 +305,9 @@ static void write_step(h5w *w, hid_t steps, const mrt_problem *P,
   h5_close(d);
   h5_close(g);
 }
+
+static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
+                         const mrt_options *opt);
 
 static void write_layout(h5w *w, hid_t f, const mrt_run *run,
                          const mrt_options *opt, const tables *tb,
@@ -434,6 +464,33 @@ static void write_layout(h5w *w, hid_t f, const mrt_run *run,
   attr_dbl(w, g, "jump_factor", opt->jump_factor);
   attr_dbl(w, g, "seconds", run->seconds);
   h5_close(g);
+
+  write_stages(w, f, run, opt);
+}
+
+/* The preparation stage's run, in the same layout, under
+ * stages/<stage name> (a stage's own stage nests the same way). */
+static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
+                         const mrt_options *opt) {
+  const mrt_run *r = run->prep;
+  if (!r || !r->P || w->failed)
+    return;
+  const char *name = nz(r->P->stage_name);
+  if (bad_link_name(name))
+    name = "stage";
+  tables tb;
+  double *col = malloc(col_size(r) * sizeof *col);
+  hid_t g = h5_group(w, loc, "stages");
+  hid_t sg = h5_group(w, g, name);
+  if (!col || tables_get(&tb, r->P) < 0)
+    h5_fail(w, g, name);
+  else if (!w->failed)
+    write_layout(w, sg, r, opt, &tb, col);
+  if (col)
+    tables_free(&tb);
+  free(col);
+  h5_close(sg);
+  h5_close(g);
 }
 
 /* Refuse names that would collide or are not valid HDF5 link names, before
@@ -482,16 +539,9 @@ int mrt_write_h5(const mrt_run *run, const mrt_options *opt,
   tables tb;
   memset(&tb, 0, sizeof tb);
   char *tmp = temp_name(path);
-  size_t ncol = (size_t)(run->n_steps > P->n_output ? run->n_steps
-                                                    : P->n_output);
-  double *col = malloc((ncol > 0 ? ncol : 1) * sizeof *col);
+  double *col = malloc(col_size(run) * sizeof *col);
   int st = MRT_OK;
-  if (!tmp || !col ||
-      names_get(&tb.st, P->states, sizeof *P->states, P->n_state) < 0 ||
-      names_get(&tb.pa, P->params, sizeof *P->params, P->n_param) < 0 ||
-      names_get(&tb.un, P->unknowns, sizeof *P->unknowns, P->n_unknown) < 0 ||
-      names_get(&tb.ou, P->outputs ? &P->outputs[0].n : NULL,
-                sizeof *P->outputs, P->n_output) < 0) {
+  if (!tmp || !col || tables_get(&tb, P) < 0) {
     set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
     st = MRT_ENOMEM;
     goto done;
@@ -555,10 +605,7 @@ int mrt_write_h5(const mrt_run *run, const mrt_options *opt,
 done:
   if (st == MRT_OK)
     set_rep(rep, MRT_OK, "wrote %s", path);
-  names_free(&tb.st);
-  names_free(&tb.pa);
-  names_free(&tb.un);
-  names_free(&tb.ou);
+  tables_free(&tb);
   free(col);
   free(tmp);
   return st;

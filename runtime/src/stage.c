@@ -38,6 +38,17 @@ static int resize(double **a, int n) {
   return 0;
 }
 
+/* Give the stage's run to the caller (for the output file), or free it. */
+static void hand_over(mrt_run *run, mrt_run **out) {
+  mrt_run *r = out ? malloc(sizeof *r) : NULL;
+  if (!r) {
+    mrt_run_free(run);
+    return;
+  }
+  *r = *run;
+  *out = r;
+}
+
 static void fail(mrt_report *rep, int status, const char *stage,
                  const char *what) {
   memset(rep, 0, sizeof *rep);
@@ -47,7 +58,7 @@ static void fail(mrt_report *rep, int status, const char *stage,
 
 int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
                     double *par, unsigned char *carried, mrt_solution *guess,
-                    mrt_report *rep) {
+                    mrt_report *rep, mrt_run **stage_run) {
   const mrt_problem *S = P->prep;
   const char *sname = S && S->stage_name && *S->stage_name ? S->stage_name
                                                           : "prep";
@@ -57,6 +68,8 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
   int i, st;
 
   memset(guess, 0, sizeof *guess);
+  if (stage_run)
+    *stage_run = NULL;
   if (carried)
     memset(carried, 0, (size_t)(P->n_param ? P->n_param : 1));
   if (!S) {
@@ -111,7 +124,7 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
     rep->line = run.rep.line;
     rep->t = run.rep.t;
     rep->value = run.rep.value;
-    mrt_run_free(&run);
+    hand_over(&run, stage_run);
     free(spar);
     free(guess_unk);
     return rep->status;
@@ -173,7 +186,7 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
       memset(rep, 0, sizeof *rep);
     }
   }
-  mrt_run_free(&run);
+  hand_over(&run, stage_run);
   free(spar);
   free(guess_unk);
   return st;

@@ -57,6 +57,11 @@ void mrt_run_free(mrt_run *run) {
   free(run->steps);
   run->steps = NULL;
   run->n_steps = run->cap = 0;
+  if (run->prep) {
+    mrt_run_free(run->prep);
+    free(run->prep);
+    run->prep = NULL;
+  }
 }
 
 /* Value of b at the nodes of a (b's own node values when meshes agree). */
@@ -233,7 +238,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   }
   /* step 0 from the problem's guess, or from its preparation stage */
   if (P->prep)
-    st = mrt_stage_guess(P, opt, X.pv, NULL, &X.cur, &rep);
+    st = mrt_stage_guess(P, opt, X.pv, NULL, &X.cur, &rep, &run->prep);
   else
     st = mrt_solution_guess(&X.cur, P, X.pv, NULL, &rep);
   if (X.param >= 0) {

@@ -31,3 +31,13 @@ foreach(i RANGE 0 ${last} 2)
             ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt ${case})
   set_tests_properties(geometry.${case} PROPERTIES TIMEOUT 600)
 endforeach()
+
+# The preparation stage's run is kept in the output file under /stages:
+# the tubule's pull (61 steps to 300 nm) ends at the tube force
+# 2 pi sqrt(sigma kappa) = 50.265482 pN of a tube 15 radii long (5e-4).
+add_executable(geo_h5stages h5stages.c)
+target_include_directories(geo_h5stages PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(geo_h5stages PRIVATE ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES} m)
+target_compile_options(geo_h5stages PRIVATE ${MEMC_WARNINGS})
+add_test(NAME geometry.tubule_stage_h5
+  COMMAND sh -c "cd '${CMAKE_CURRENT_BINARY_DIR}' && mkdir -p stage_h5 && cd stage_h5 && '$<TARGET_FILE:memc>' '${PROJECT_SOURCE_DIR}/specs/tubule.mem' -o tubule && ./tubule --quiet --sweep r_p=19:18:1 --h5 run.h5 >/dev/null && '$<TARGET_FILE:geo_h5stages>' run.h5 pull 61 300 F_axial_pN 50.265482 5e-4")
