@@ -31,6 +31,11 @@ pick() { # csv row column -> value
           if (row ~ /^v=/) { x=substr(row,3); for (i=0;i<n;i++) if (k[i]+0==x+0) { print v[i]; exit } ; print "norow"; exit }
           if (row in v) print v[row]; else print "norow" }' "$1"
 }
+relclose() { # P Q TOL -> 1 when both are numbers and |P-Q| <= TOL |Q|
+  awk -v p="$1" -v q="$2" -v t="$3" 'BEGIN { num="^[-+0-9.eE]+$"
+    if (p !~ num || q !~ num) { print 0; exit }
+    e=p-q; if (e<0) e=-e; s=(q<0?-q:q); print (e <= t*s) ? 1 : 0 }'
+}
 while read -r kw a b c d e f; do
   case "$kw" in ""|\#*) continue;; esac
   if [ "$kw" = case ]; then in=0; [ "$a" = "$want" ] && in=1; continue; fi
@@ -70,16 +75,12 @@ while read -r kw a b c d e f; do
     [ "$ok" = 1 ] || fail=1 ;;
   same)
     g1=$(pick "$cur" "$a" "$b"); g2=$(pick "$cur" "$a" "$c")
-    ok=$(awk -v p="$g1" -v q="$g2" -v t="$d" 'BEGIN { num="^[-+0-9.eE]+$"
-      if (p !~ num || q !~ num) { print 0; exit }
-      e=p-q; if (e<0) e=-e; s=(q<0?-q:q); print (e <= t*s) ? 1 : 0 }')
+    ok=$(relclose "$g1" "$g2" "$d")
     printf '  %-6s %s = %s and %s = %s at row %s agree to %s relative\n' "$([ "$ok" = 1 ] && echo ok || echo FAIL)" "$b" "$g1" "$c" "$g2" "$a" "$d"
     [ "$ok" = 1 ] || fail=1 ;;
   compare)
     g1=$(pick "$prev" "v=$a" "$b"); g2=$(pick "$cur" "v=$a" "$b")
-    ok=$(awk -v p="$g1" -v q="$g2" -v t="$c" 'BEGIN { num="^[-+0-9.eE]+$"
-      if (p !~ num || q !~ num) { print 0; exit }
-      e=p-q; if (e<0) e=-e; s=(q<0?-q:q); print (e <= t*s) ? 1 : 0 }')
+    ok=$(relclose "$g1" "$g2" "$c")
     printf '  %-6s %s at %s: %s (tighter: %s), relative change allowed %s\n' "$([ "$ok" = 1 ] && echo ok || echo FAIL)" "$b" "$a" "$g1" "$g2" "$c"
     [ "$ok" = 1 ] || fail=1 ;;
   *) echo "check.sh: unknown keyword '$kw' in $casefile" >&2; exit 2 ;;
