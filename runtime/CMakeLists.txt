@@ -4,6 +4,7 @@ add_library(memrt STATIC
   src/colloc.c
   src/solve.c
   src/sweep.c
+  src/cont.c
   src/stage.c
   src/outputs.c
   src/h5out.c

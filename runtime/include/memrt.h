@@ -25,6 +25,9 @@
  * ABI versioning: MRT_ABI_VERSION changes whenever the layout or meaning of
  * mrt_problem changes; the runtime refuses a problem built for another
  * version (status MRT_EABI) instead of misreading it.
+ *   1  first version
+ *   2  parameter Jacobians (rhs_pjac, bc_pjac, bounds_pjac) and the
+ *      default continuation (cont)
  */
 #ifndef MEMRT_H
 #define MEMRT_H
@@ -36,7 +39,7 @@
 extern "C" {
 #endif
 
-#define MRT_ABI_VERSION 1
+#define MRT_ABI_VERSION 2
 
 /* ======================================================================
  * 1. ABI
@@ -85,6 +88,20 @@ typedef struct mrt_output_info {
   int d_num, d_den; /* -1, -1 for an ordinary output */
 } mrt_output_info;
 
+/* A pseudo-arclength continuation in one parameter (`continue` in a spec,
+ * --continue on the command line): follows the branch through folds from
+ * `from` until the parameter leaves [min(from,to), max(from,to)] (the last
+ * point lies exactly on the bound it crossed) or after max_points points.
+ * Steps are arclengths in the parameter's units (the solution's change is
+ * scaled into the same measure, docs/continuation.md). */
+typedef struct mrt_continuation {
+  int param;       /* index into params */
+  double from, to; /* from = NaN: the parameter's value when it begins */
+  double step;     /* initial step; 0: |to - from| / 50 */
+  double max_step; /* largest step; 0: |to - from| / 10 */
+  int max_points;  /* 0: 1000 */
+} mrt_continuation;
+
 typedef struct mrt_problem {
   int abi_version; /* MRT_ABI_VERSION */
   const char *name;
@@ -117,6 +134,18 @@ typedef struct mrt_problem {
   void (*rhs_jac)(int phase, double t, const double *y, const double *par,
                   const double *unk, double *dfdy, double *dfdu,
                   double *dfdt);
+
+  /* ABI 2: parameter Jacobians, dense and row-major with one column per
+   * parameter: dfdp [n*np] of rhs at (phase, t, y); dgdp [n_bc*np] of bc;
+   * dstart [m*np], dlen [m*np] of bounds.  Continuation in a parameter
+   * and stages use them.  NULL: not provided (continuation refuses the
+   * problem with MRT_EINVAL). */
+  void (*rhs_pjac)(int phase, double t, const double *y, const double *par,
+                   const double *unk, double *dfdp);
+  void (*bc_pjac)(const double *ends, const double *par, const double *unk,
+                  double *dgdp);
+  void (*bounds_pjac)(const double *par, const double *unk, double *dstart,
+                      double *dlen);
 
   /* Boundary and interface residuals g [n_bc] from the values at every
    * phase end; n_bc must equal m*n + nu. */
@@ -152,6 +181,9 @@ typedef struct mrt_problem {
   int sweep_param;
   double sweep_from, sweep_to;
   int sweep_steps;
+  /* ABI 2: default continuation (NULL: none; then sweep_param applies).
+   * A problem has a default sweep or a default continuation, not both. */
+  const mrt_continuation *cont;
 
   /* Preparation stage (NULL: none), AUTO-style exchange of free
    * parameters: `prep` is the same model with some parameters freed as
@@ -180,7 +212,8 @@ typedef enum mrt_status {
   MRT_EIO = 8,        /* writing output failed                           */
   MRT_ENOMEM = 9,
   MRT_EABI = 10,      /* problem built for another MRT_ABI_VERSION       */
-  MRT_EINVAL = 11     /* inconsistent problem description                */
+  MRT_EINVAL = 11,    /* inconsistent problem description                */
+  MRT_EINTR = 12      /* interrupted (mrt_options.interrupt was raised)  */
 } mrt_status;
 
 const char *mrt_status_name(int status);
@@ -197,6 +230,10 @@ typedef struct mrt_options {
   double jump_factor; /* fold detector: a step whose solution change per
                          parameter change exceeds this multiple of the
                          previous step's is flagged (default 20) */
+  /* NULL, or a flag (set by a signal handler) that stops a sweep or a
+   * continuation after the step being computed; the run then returns
+   * MRT_EINTR with every converged step kept. */
+  const volatile int *interrupt;
 } mrt_options;
 
 /* Fill opt with defaults, taking rtol/atol/max_nodes from P when set. */
@@ -276,16 +313,37 @@ typedef struct mrt_sweep {
   int steps;   /* intervals: steps+1 values from..to inclusive */
 } mrt_sweep;
 
+/* What a point of a run is (mrt_step.event). */
+typedef enum mrt_event_kind {
+  MRT_EV_NONE = 0,     /* an ordinary point                               */
+  MRT_EV_FOLD = 1,     /* a located fold (limit point) of the parameter   */
+  MRT_EV_BRANCH = 2,   /* a branch point (det of the bordered Jacobian
+                          changes sign without a fold)                    */
+  MRT_EV_EXTREMUM = 3, /* a located extremum of an output (event_output)  */
+  MRT_EV_END = 4       /* the last point, located on the bound it crossed */
+} mrt_event_kind;
+
+const char *mrt_event_name(int kind); /* "", "fold", "branch", "extremum",
+                                         "end" */
+
 typedef struct mrt_step {
   double value;   /* the swept parameter's value */
   double *par;    /* [np] full parameter vector used */
   mrt_solution sol;
   int halvings;   /* how many times the step was halved to get here */
+  /* continuation only (0 in a sweep): */
+  int event;        /* mrt_event_kind */
+  int event_output; /* output index of an MRT_EV_EXTREMUM, else -1 */
+  int branch;       /* branch segment: 0 before the first fold, 1 after */
+  double arclength; /* scaled arclength from the first point */
+  double dpds;      /* d value / d arclength: the tangent's parameter part */
 } mrt_step;
 
 typedef struct mrt_run {
   const mrt_problem *P;
   mrt_sweep sweep;
+  int is_cont;          /* 1: a continuation (cont below), 0: a sweep */
+  mrt_continuation cont;
   int n_steps, cap;  /* converged steps kept, in order */
   mrt_step *steps;
   int planned;       /* steps+1 */
@@ -306,6 +364,16 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
                   const double *par, const mrt_sweep *sw, mrt_run *run,
                   mrt_progress_fn progress, void *progress_data);
 void mrt_run_free(mrt_run *run);
+
+/* Pseudo-arclength continuation (cont.c) from P's guess (or its stage)
+ * at par with the continuation c; every point, event points included, is
+ * kept in run->steps in branch order.  switch_branch = 1: at the first
+ * simple branch point follow the other branch (AUTO's ISW = -1).
+ * Returns run->rep.status. */
+int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
+                     const double *par, const mrt_continuation *c,
+                     int switch_branch, mrt_run *run,
+                     mrt_progress_fn progress, void *progress_data);
 
 /* Run P->prep (its own sweep, and its prep first if it has one) and build
  * P's initial guess from its final solution: mesh and states as they are,

@@ -85,6 +85,7 @@ const char *mrt_status_name(int status) {
   case MRT_ENOMEM: return "out of memory";
   case MRT_EABI: return "ABI version mismatch";
   case MRT_EINVAL: return "invalid problem";
+  case MRT_EINTR: return "interrupted";
   default: return "unknown status";
   }
 }
@@ -99,6 +100,7 @@ void mrt_options_default(mrt_options *opt, const mrt_problem *P) {
   opt->quiet = 0;
   opt->max_halvings = 6;
   opt->jump_factor = 20.0;
+  opt->interrupt = NULL;
 }
 
 static int fail(mrt_report *rep, int status, const char *fmt, const char *a) {

@@ -18,7 +18,7 @@ target_compile_options(cli_lin_clash PRIVATE ${MEMC_WARNINGS})
 
 add_executable(cli_h5check h5check.c)
 target_compile_definitions(cli_h5check PRIVATE _POSIX_C_SOURCE=200809L)
-target_include_directories(cli_h5check PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_include_directories(cli_h5check PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(cli_h5check PRIVATE ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES} m)
 target_compile_options(cli_h5check PRIVATE ${MEMC_WARNINGS})
 

@@ -16,6 +16,8 @@
  * Exit 0 when every check passes, 1 with a message on the first failure.
  */
 #include <hdf5.h>
+
+#include "memrt.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -229,8 +231,8 @@ static int check_h5(const char *file, int ok, double from, double to,
   expect_str(f, "/", "runtime_version", NULL);
   expect_str(f, "/", "created", NULL);
   expect_str(f, "/", "independent_variable", "t");
-  if (attr_num(f, "/", "abi_version") != 1)
-    fail("abi_version", attr_num(f, "/", "abi_version"), 1);
+  if (attr_num(f, "/", "abi_version") != MRT_ABI_VERSION)
+    fail("abi_version", attr_num(f, "/", "abi_version"), MRT_ABI_VERSION);
   expect_str(f, "/", "status", NULL);
   double code = attr_num(f, "/", "status_code");
   if ((code == 0) != ok)
