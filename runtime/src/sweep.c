@@ -275,7 +275,19 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
     progress(progress_data, 1, run->planned, X.vcur);
 
   for (i = 1; i <= steps; i++) {
-    double T = i == steps ? sw->to
+    double T;
+    if (opt->interrupt && *opt->interrupt) {
+      snprintf(msg, sizeof msg,
+               "interrupted after step %d of %d (%s = %g); the converged "
+               "steps are kept",
+               i - 1, steps, pname, X.vcur);
+      set_rep(&run->rep, MRT_EINTR, msg);
+      run->failed_step = i;
+      run->failed_value = NAN;
+      st = MRT_EINTR;
+      goto done;
+    }
+    T = i == steps ? sw->to
                           : sw->from + (sw->to - sw->from) * i / (double)steps;
     double d = T - X.vcur;
     int halv = 0, maxhalv = 0;
