@@ -5,6 +5,7 @@ add_library(memrt STATIC
   src/solve.c
   src/sweep.c
   src/cont.c
+  src/arc.c
   src/stage.c
   src/outputs.c
   src/h5out.c

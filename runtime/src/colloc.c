@@ -42,7 +42,7 @@ static void set_bad_ode(mrt_colloc *C, int k, int j, double t, double v,
 int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
                      double *F, double *J, double *Fu) {
   const mrt_problem *P = C->P;
-  const int n = C->n, nu = C->nu;
+  const int n = C->n, nu = C->nu, nux = C->nux;
   const double len = C->len[k];
   const double t = C->start[k] + len * tau;
   double *f = C->f;
@@ -65,6 +65,8 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
   if (!J)
     return 0;
   P->rhs_jac(k, t, y, C->par, C->unk, C->fy, C->fu, C->ft);
+  if (C->next)
+    P->rhs_pjac(k, t, y, C->par, C->unk, C->fp);
   C->jac_evals++;
   for (j = 0; j < n; j++) {
     const double *fyr = C->fy + (size_t)j * n;
@@ -79,7 +81,15 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
                  len * (C->fu[j * nu + u] +
                         C->ft[j] * (C->dstart[k * nu + u] +
                                     tau * C->dlen[k * nu + u]));
-      Fu[j * nu + u] = v;
+      Fu[j * nux + u] = v;
+      chk += 0.0 * v;
+    }
+    if (C->next) { /* the continuation parameter's column */
+      const int q = k * C->np + C->cpar;
+      double v = C->dlen_p[q] * f[j] +
+                 len * (C->fp[j * C->np + C->cpar] +
+                        C->ft[j] * (C->dstart_p[q] + tau * C->dlen_p[q]));
+      Fu[j * nux + nu] = v;
       chk += 0.0 * v;
     }
     if (chk != 0.0 || isnan(chk)) {
@@ -97,6 +107,10 @@ int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
   const int n = C->n, nu = C->nu, m = C->m;
   int k, p;
   C->unk = x + (size_t)C->N * n;
+  if (C->next) {
+    C->parw[C->cpar] = x[(size_t)C->N * n + nu];
+    C->par = C->parw;
+  }
   P->bounds(C->par, C->unk, C->start, C->len);
   if (nu > 0) {
     if (P->bounds_jac)
@@ -106,6 +120,8 @@ int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
       memset(C->dlen, 0, sizeof(double) * (size_t)m * nu);
     }
   }
+  if (C->next && jac)
+    P->bounds_pjac(C->par, C->unk, C->dstart_p, C->dlen_p);
   for (k = 0; k < m; k++) {
     if (!isfinite(C->start[k]) || !isfinite(C->len[k])) {
       set_bad_ode(C, k, -1, C->start[k], C->len[k], 0);
@@ -118,7 +134,7 @@ int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
       double *F = C->F + (size_t)p * n;
       if (mrt_colloc_point(C, k, C->tau[p], y, F,
                            jac ? C->J + (size_t)p * n * n : NULL,
-                           jac ? C->Fu + (size_t)p * n * nu : NULL))
+                           jac ? C->Fu + (size_t)p * n * C->nux : NULL))
         return 1;
     }
   }
@@ -127,7 +143,7 @@ int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
 
 void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
                      mrt_ival *iv) {
-  const int n = C->n, nu = C->nu;
+  const int n = C->n, nu = C->nux;
   iv->C = C;
   iv->phase = k;
   iv->tau_a = C->tau[p];
@@ -153,7 +169,7 @@ void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
 static int simpson_interval(const mrt_ival *iv, double *phi, double *Ja,
                             double *Jb, double *Ju) {
   mrt_colloc *C = iv->C;
-  const int n = C->n, nu = C->nu;
+  const int n = C->n, nu = C->nux; /* unknown columns, border included */
   const double h = iv->h;
   double *ym = C->swork, *Fm = ym + n, *Jm = Fm + n, *Fum = Jm + n * n;
   double *dym = Fum + n * nu;
@@ -298,12 +314,21 @@ int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P) {
   C->g = xcalloc((size_t)nbc, sizeof(double));
   C->dgde = xcalloc((size_t)nbc * ne, sizeof(double));
   C->dgdu = xcalloc((size_t)nbc * nu, sizeof(double));
-  C->blk = xcalloc((size_t)n * (1 + 2 * n + nu), sizeof(double));
-  C->swork = xcalloc((size_t)n * (4 + n + 2 * nu) + 3 * (size_t)n, sizeof(double));
+  C->blk = xcalloc((size_t)n * (2 + 2 * n + nu), sizeof(double));
+  C->swork = xcalloc((size_t)n * (6 + n + 2 * nu) + 3 * (size_t)n, sizeof(double));
   C->fscl = xcalloc((size_t)m * n, sizeof(double));
+  C->cpar = -1;
+  C->nux = nu;
+  C->np = P->n_param;
+  C->parw = xcalloc((size_t)P->n_param, sizeof(double));
+  C->fp = xcalloc((size_t)n * P->n_param, sizeof(double));
+  C->dstart_p = xcalloc((size_t)m * P->n_param, sizeof(double));
+  C->dlen_p = xcalloc((size_t)m * P->n_param, sizeof(double));
+  C->dgdp = xcalloc((size_t)nbc * P->n_param, sizeof(double));
   if (!C->off || !C->start || !C->len || !C->dstart || !C->dlen || !C->f ||
       !C->fy || !C->fu || !C->ft || !C->ends || !C->g || !C->dgde ||
-      !C->dgdu || !C->blk || !C->swork || !C->fscl) {
+      !C->dgdu || !C->blk || !C->swork || !C->fscl || !C->parw || !C->fp ||
+      !C->dstart_p || !C->dlen_p || !C->dgdp) {
     mrt_colloc_free(C);
     return MRT_ENOMEM;
   }
@@ -333,7 +358,15 @@ void mrt_colloc_free(mrt_colloc *C) {
   free(C->rowptr);
   free(C->colind);
   free(C->fscl);
+  free(C->parw);
+  free(C->fp);
+  free(C->dstart_p);
+  free(C->dlen_p);
+  free(C->dgdp);
+  free(C->arc_w);
+  free(C->arc_x0);
   memset(C, 0, sizeof *C);
+  C->cpar = -1;
 }
 
 static int bc_row_of(const mrt_colloc *C, int r) {
@@ -355,11 +388,12 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   const mrt_problem *P = C->P;
   const int n = C->n, nu = C->nu, m = C->m;
   const int ne = 2 * m * n;
-  int N = off[m], NX = N * n + nu;
+  const int nux = C->nux, next = C->next;
+  int N = off[m], NX = N * n + nux;
   int k, p, r, e, u, j;
   int64_t nnz = 0, pos;
   int64_t *cnt;
-  if (N == C->N && C->rowptr &&
+  if (N == C->N && C->rowptr && C->pattern_next == next &&
       memcmp(off, C->off, sizeof(int) * (size_t)(m + 1)) == 0) {
     /* same pattern: only the node positions may differ */
     memcpy(C->tau, tau, sizeof(double) * (size_t)N);
@@ -377,14 +411,20 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     nJ = nF ? realloc(C->J, sizeof(double) * (size_t)N * n * n) : NULL;
     if (nJ)
       C->J = nJ;
-    nFu = nJ ? realloc(C->Fu, sizeof(double) * ((size_t)N * n * nu + 1)) : NULL;
+    nFu = nJ ? realloc(C->Fu, sizeof(double) * ((size_t)N * n * (nu + 1) + 1))
+             : NULL;
     if (nFu)
       C->Fu = nFu;
     if (!nFu)
       return MRT_ENOMEM;
     free(C->rowptr);
-    C->rowptr = malloc(sizeof(int64_t) * ((size_t)NX + 1));
-    if (!C->rowptr)
+    free(C->arc_w);
+    free(C->arc_x0);
+    /* room for the border in every mode */
+    C->rowptr = malloc(sizeof(int64_t) * ((size_t)N * n + nu + 2));
+    C->arc_w = malloc(sizeof(double) * ((size_t)N * n + nu + 1));
+    C->arc_x0 = malloc(sizeof(double) * ((size_t)N * n + nu + 1));
+    if (!C->rowptr || !C->arc_w || !C->arc_x0)
       return MRT_ENOMEM;
     C->cap_N = N;
   }
@@ -397,15 +437,17 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   for (k = 0; k < m; k++)
     for (p = off[k] + 1; p < off[k + 1]; p++)
       for (j = 0; j < n; j++)
-        cnt[p * n + j] = 2 * n + nu;
+        cnt[p * n + j] = 2 * n + nux;
   for (r = 0; r < C->nbc; r++) {
-    int64_t c = 0;
+    int64_t c = next;
     for (e = 0; e < ne; e++)
       c += P->bc_mask_ends[(size_t)r * ne + e] != 0;
     for (u = 0; u < nu; u++)
       c += P->bc_mask_unk[(size_t)r * nu + u] != 0;
     cnt[bc_row_of(C, r)] = c;
   }
+  if (next)
+    cnt[NX - 1] = NX; /* the arclength row is dense */
   C->rowptr[0] = 0;
   for (r = 0; r < NX; r++)
     C->rowptr[r + 1] += C->rowptr[r];
@@ -425,7 +467,7 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
         int c;
         for (c = 0; c < 2 * n; c++)
           ci[c] = (int64_t)(p - 1) * n + c;
-        for (u = 0; u < nu; u++)
+        for (u = 0; u < nux; u++)
           ci[2 * n + u] = (int64_t)N * n + u;
       }
   for (r = 0; r < C->nbc; r++) {
@@ -436,7 +478,26 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     for (u = 0; u < nu; u++)
       if (P->bc_mask_unk[(size_t)r * nu + u])
         C->colind[pos++] = (int64_t)N * n + u;
+    if (next)
+      C->colind[pos++] = (int64_t)N * n + nu;
   }
+  if (next) {
+    pos = C->rowptr[NX - 1];
+    for (r = 0; r < NX; r++)
+      C->colind[pos + r] = r;
+  }
+  C->pattern_next = next;
+  return MRT_OK;
+}
+
+int mrt_colloc_set_border(mrt_colloc *C, int cpar) {
+  const mrt_problem *P = C->P;
+  if (cpar >= 0 && (cpar >= P->n_param || !P->rhs_pjac || !P->bc_pjac ||
+                    !P->bounds_pjac))
+    return MRT_EINVAL;
+  C->cpar = cpar;
+  C->next = cpar >= 0;
+  C->nux = C->nu + C->next;
   return MRT_OK;
 }
 
@@ -487,12 +548,19 @@ int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
     }
     res[bc_row_of(C, r)] = C->g[r];
   }
+  if (C->next) {
+    double a = -C->arc_ds;
+    int i;
+    for (i = 0; i < C->NX; i++)
+      a += C->arc_w[i] * (x[i] - C->arc_x0[i]);
+    res[C->NX - 1] = a;
+  }
   return 0;
 }
 
 int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
   const mrt_problem *P = C->P;
-  const int n = C->n, nu = C->nu, ne = 2 * C->m * n;
+  const int n = C->n, nu = C->nu, nux = C->nux, ne = 2 * C->m * n;
   double *phi = C->blk, *Ja = phi + n, *Jb = Ja + n * n, *Ju = Jb + n * n;
   int k, p, r, j, e, u;
   mrt_ival iv;
@@ -507,8 +575,8 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
         double *d = data + C->rowptr[(p + 1) * n + j];
         memcpy(d, Ja + j * n, sizeof(double) * (size_t)n);
         memcpy(d + n, Jb + j * n, sizeof(double) * (size_t)n);
-        if (nu)
-          memcpy(d + 2 * n, Ju + j * nu, sizeof(double) * (size_t)nu);
+        if (nux)
+          memcpy(d + 2 * n, Ju + j * nux, sizeof(double) * (size_t)nux);
       }
     }
   fill_ends(C, x);
@@ -516,6 +584,8 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
   if (nu)
     memset(C->dgdu, 0, sizeof(double) * (size_t)C->nbc * nu);
   P->bc_jac(C->ends, C->par, C->unk, C->dgde, C->dgdu);
+  if (C->next)
+    P->bc_pjac(C->ends, C->par, C->unk, C->dgdp);
   for (r = 0; r < C->nbc; r++) {
     int64_t pos = C->rowptr[bc_row_of(C, r)];
     const unsigned char *me = P->bc_mask_ends + (size_t)r * ne;
@@ -538,7 +608,18 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
         }
         data[pos++] = v;
       }
+    if (C->next) {
+      double v = C->dgdp[(size_t)r * C->np + C->cpar];
+      if (!isfinite(v)) {
+        set_bad_bc(C, r, v, 1);
+        return 1;
+      }
+      data[pos++] = v;
+    }
   }
+  if (C->next)
+    memcpy(data + C->rowptr[C->NX - 1], C->arc_w,
+           sizeof(double) * (size_t)C->NX);
   return 0;
 }
 
@@ -580,6 +661,14 @@ void mrt_colloc_name_row(const mrt_colloc *C, int row, mrt_report *rep) {
   const mrt_problem *P = C->P;
   const int n = C->n;
   int p, j, k;
+  if (C->next && row == C->NX - 1) {
+    rep->row_kind = 3;
+    rep->phase = -1;
+    rep->index = 0;
+    rep->line = 0;
+    rep->t = 0.0;
+    return;
+  }
   if (row >= C->N * n) {
     int r = C->m * n + (row - C->N * n);
     rep->row_kind = 2;
@@ -631,6 +720,8 @@ void mrt_describe_row(const mrt_problem *P, const mrt_report *rep, char *buf,
     else
       snprintf(buf, cap, "condition %d (spec line %d)", rep->index + 1,
                rep->line);
+  } else if (rep->row_kind == 3) {
+    snprintf(buf, cap, "the arclength condition of the continuation");
   } else {
     snprintf(buf, cap, "unknown row");
   }

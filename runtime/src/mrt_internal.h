@@ -87,7 +87,28 @@ struct mrt_colloc {
   long rhs_evals, jac_evals;
   /* fscale helpers: per-phase per-state derivative scale */
   double *fscl; /* [m*n] */
+  /* The continuation border (mrt_colloc_set_border): with cpar >= 0 the
+   * parameter par[cpar] is the last unknown x[NX-1] (its column holds
+   * dF/dp from the problem's parameter Jacobians) and the last row is
+   * the arclength condition sum_i arc_w[i] (x[i] - arc_x0[i]) = arc_ds. */
+  int cpar;  /* continuation parameter, -1: plain system */
+  int nux;   /* columns after the states: nu (+1 with a border) */
+  int next;  /* 1 with a border */
+  int np;
+  double *parw;              /* [np] par with par[cpar] = x[NX-1] */
+  double *fp;                /* [n*np] point scratch for rhs_pjac */
+  double *dstart_p, *dlen_p; /* [m*np] */
+  double *dgdp;              /* [nbc*np] */
+  double *arc_w, *arc_x0;    /* [cap NX] */
+  double arc_ds;
+  double arc_pscale;         /* scale of the parameter (Newton scaling) */
+  int pattern_next;          /* border of the stored CSR pattern */
 };
+
+/* Install (cpar >= 0) or remove (cpar = -1) the continuation border; the
+ * next mrt_colloc_set_mesh rebuilds the pattern.  MRT_EINVAL when the
+ * problem has no parameter Jacobians. */
+int mrt_colloc_set_border(mrt_colloc *C, int cpar);
 
 int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P);
 void mrt_colloc_free(mrt_colloc *C);
@@ -133,5 +154,51 @@ void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
 
 /* Same node counts and tau values? */
 int mrt_solution_same_mesh(const mrt_solution *a, const mrt_solution *b);
+
+/* ---- arc.c: the continuation's scaled inner product ----
+ * A point of a branch is (y on a mesh, unknowns u, parameter p); so is a
+ * tangent (dy/ds, du/ds, dp/ds, node values on a mesh).  The inner product
+ *   <a, b> = sum_j (1/m) sum_k int_0^1 a_j b_j dtau / Y_j^2
+ *          + sum_u a_u b_u / U_u^2 + a_p b_p / L^2
+ * (trapezoidal in tau on a's mesh, b interpolated linearly onto it) sees
+ * the solution and the parameter alike, like AUTO's weighted norm; the
+ * scales sc = (Y_1..Y_n, U_1..U_nu, L) are fixed for a whole run. */
+typedef struct mrt_arc {
+  int param;                /* the continuation parameter */
+  const double *sc;         /* [n + nu + 1] */
+  const mrt_solution *base; /* the point the step starts from */
+  double base_p;
+  const mrt_solution *tan;  /* its tangent; NULL: the row is e_p */
+  double tan_p;
+  double ds;                /* the step, in units of L */
+} mrt_arc;
+
+/* Linear interpolation of s's node values at (phase k, tau). */
+void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y);
+/* <a, b> as above. */
+double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
+                   const mrt_solution *b, double bp);
+/* The arclength row on C's current mesh: C->arc_w = weights * tangent,
+ * C->arc_x0 = base, C->arc_ds = ds. */
+void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A);
+
+/* ---- solve.c: the bordered system ----
+ * Solve F(x, p) = 0 with the arclength condition of A, from the guess in
+ * sol and par[A->param]; the mesh adapts as in mrt_solve.  On MRT_OK sol
+ * and par[A->param] hold the point. */
+int mrt_solve_arc(mrt_solver *S, double *par, mrt_solution *sol,
+                  const mrt_arc *A, mrt_report *rep);
+/* At the point (sol, par), solve [F_x F_p; row] v = b on sol's mesh, the
+ * row being A's arclength row (the tangent A->tan, or e_p when NULL), and
+ * b = e_last (tangent) or, with null = 1, a fixed vector in the state rows
+ * (inverse iteration for a null vector at a branch point).  v goes to
+ * tan (same mesh as sol, allocated by the caller or here) and *tan_p;
+ * *det gets the sign of the bordered determinant (0: unknown). */
+int mrt_solver_bordered(mrt_solver *S, const double *par,
+                        const mrt_solution *sol, const mrt_arc *A, int null,
+                        mrt_solution *tan, double *tan_p, int *det,
+                        mrt_report *rep);
+/* Does the problem carry parameter Jacobians? */
+int mrt_has_pjac(const mrt_problem *P);
 
 #endif /* MRT_INTERNAL_H */

@@ -62,6 +62,10 @@ struct mrt_solver {
   double *xlast;   /* [NX] point of the last successful residual */
   int xlast_ok;
   unsigned char *seen; /* [NX] permutation parity */
+  /* continuation: the arclength condition of the bordered solve under
+   * way (NULL: the plain system) and a vector for bordered solves */
+  const mrt_arc *arc;
+  N_Vector tv;
 };
 
 double mrt_now(void) {
@@ -173,8 +177,11 @@ static int check_problem(const mrt_problem *P, mrt_report *rep) {
 
 static int check_options(const mrt_options *o, mrt_report *rep) {
   const char *what = NULL;
-  if (!(o->rtol > 0.0 && o->rtol < 1.0))
-    what = "rtol must be in (0, 1)";
+  if (!(o->rtol >= 100.0 * DBL_EPSILON && o->rtol < 1.0))
+    what = "rtol must be in [2.2e-14, 1): below 100 machine epsilons the "
+           "residual estimate is roundoff (bvp4c's limit too)";
+  else if (!(o->atol <= 1e100))
+    what = "atol must be finite and at most 1e100";
   else if (!(o->atol > 0.0))
     what = "atol must be positive";
   else if (o->max_nodes < 2)
@@ -214,10 +221,12 @@ static void free_kin(mrt_solver *S) {
     N_VDestroy(S->us);
   if (S->fs)
     N_VDestroy(S->fs);
+  if (S->tv)
+    N_VDestroy(S->tv);
   S->kmem = NULL;
   S->LS = NULL;
   S->A = NULL;
-  S->x = S->us = S->fs = NULL;
+  S->x = S->us = S->fs = S->tv = NULL;
   S->kin_NX = 0;
 }
 
@@ -384,7 +393,8 @@ static int ensure_kin(mrt_solver *S) {
   S->x = N_VNew_Serial(C->NX, S->ctx);
   S->us = N_VNew_Serial(C->NX, S->ctx);
   S->fs = N_VNew_Serial(C->NX, S->ctx);
-  if (!S->x || !S->us || !S->fs)
+  S->tv = N_VNew_Serial(C->NX, S->ctx);
+  if (!S->x || !S->us || !S->fs || !S->tv)
     goto nomem;
   S->A = SUNSparseMatrix(C->NX, C->NX, C->nnz, CSR_MAT, S->ctx);
   if (!S->A)
@@ -448,6 +458,8 @@ static void set_scales(mrt_solver *S, const double *x) {
   }
   for (u = 0; u < nu; u++)
     us[N * n + u] = 1.0 / (fabs(x[N * n + u]) > 1.0 ? fabs(x[N * n + u]) : 1.0);
+  if (C->next) /* the continuation parameter */
+    us[N * n + nu] = 1.0 / C->arc_pscale;
   for (k = 0; k < m; k++)
     for (j = 0; j < n; j++) {
       double a = fabs(C->len[k]) * thr;
@@ -473,8 +485,8 @@ static void set_scales(mrt_solver *S, const double *x) {
       }
     }
   }
-  for (u = 0; u < nu; u++)
-    fs[N * n + u] = 1.0;
+  for (u = 0; u < nu + C->next; u++)
+    fs[N * n + u] = 1.0; /* conditions (and the arclength row) */
 }
 
 static void report_bad(mrt_solver *S, mrt_report *rep, const char *when) {
@@ -805,7 +817,7 @@ static int plan_mesh(const mrt_solver *S, int pass, double refine) {
 static void build_mesh(mrt_solver *S, const double *x, int pass,
                        double refine) {
   mrt_colloc *C = &S->C;
-  const int n = C->n, nu = C->nu;
+  const int n = C->n, nu = C->nux;
   int k, p, q = 0, j;
   S->offn[0] = 0;
   for (k = 0; k < C->m; k++) {
@@ -829,6 +841,36 @@ static void build_mesh(mrt_solver *S, const double *x, int pass,
       mrt_colloc_interp(C, x, k, S->tn[p], S->xn + (size_t)p * n);
   for (j = 0; j < nu; j++)
     S->xn[(size_t)q * n + j] = x[(size_t)C->N * n + j];
+}
+
+/* Phase lengths must be positive at the guess and at the solution: a
+ * parameter set (--set) can make them zero or negative, and then every
+ * integral output changes sign silently. */
+static int check_lengths(mrt_solver *S, const double *x, mrt_report *rep) {
+  mrt_colloc *C = &S->C;
+  const mrt_problem *P = S->P;
+  int k;
+  if (C->next)
+    C->parw[C->cpar] = x[(size_t)C->N * C->n + C->nu];
+  P->bounds(C->par, x + (size_t)C->N * C->n, C->start, C->len);
+  for (k = 0; k < C->m; k++)
+    if (!(C->len[k] > 0.0) || !isfinite(C->start[k])) {
+      memset(rep, 0, sizeof *rep);
+      rep->status = MRT_EINVAL;
+      rep->row_kind = 1;
+      rep->phase = k;
+      rep->index = -1;
+      rep->line = P->phases[k].line;
+      snprintf(rep->message, sizeof rep->message,
+               "phase '%s' (spec line %d) runs from %s = %g over a length "
+               "of %g: a phase must have a positive, finite length (check "
+               "the parameters its bounds use)",
+               P->phases[k].name ? P->phases[k].name : "?",
+               P->phases[k].line, P->indep ? P->indep : "t", C->start[k],
+               C->len[k]);
+      return MRT_EINVAL;
+    }
+  return MRT_OK;
 }
 
 static int check_solution(const mrt_problem *P, const mrt_solution *s,
@@ -923,7 +965,12 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     return MRT_EMAXNODES;
   }
   C = &S->C;
-  C->par = par;
+  if (S->arc) { /* bordered: par[cpar] is the last unknown */
+    memcpy(C->parw, par, sizeof(double) * (size_t)C->np);
+    C->par = C->parw;
+  } else {
+    C->par = par;
+  }
   n = C->n;
   nu = C->nu;
   memset(&st, 0, sizeof st);
@@ -934,6 +981,12 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
   memcpy(S->xw, sol->y, sizeof(double) * (size_t)N * n);
   if (nu)
     memcpy(S->xw + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
+  if (S->arc) {
+    S->xw[(size_t)N * n + nu] = par[C->cpar];
+    mrt_arc_fill(C, S->arc);
+  }
+  if ((status = check_lengths(S, S->xw, rep)))
+    return status;
   for (pass = 1;; pass++) {
     double maxres = 0.0, refine;
     int i, Nn, nint;
@@ -998,8 +1051,14 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
       break;
     }
     memcpy(S->xw, S->xn, sizeof(double) * ((size_t)C->NX));
+    if (S->arc)
+      mrt_arc_fill(C, S->arc);
   }
+  if (status == MRT_OK)
+    status = check_lengths(S, S->xw, rep);
   if (status == MRT_OK) {
+    if (S->arc)
+      C->parw[C->cpar] = S->xw[(size_t)C->N * n + nu];
     /* KINSOL's last factorization is of the Jacobian at the previous
      * iterate, which a converged Newton run leaves within roundoff of the
      * solution; only refactor when Newton took no step at all. */
@@ -1007,7 +1066,7 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     st.rhs_evals = (int)C->rhs_evals;
     st.jac_evals = (int)C->jac_evals;
     st.seconds = mrt_now() - t0;
-    status = store(S, par, sol, &st);
+    status = store(S, C->par, sol, &st);
     if (status)
       fail(rep, status, "%s",
            status == MRT_ENOMEM ? "out of memory storing the solution"
@@ -1019,4 +1078,110 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
   }
   rep->status = status;
   return status;
+}
+
+/* ------------------------------------------------------------------ */
+/* The bordered system (continuation)                                   */
+/* ------------------------------------------------------------------ */
+
+int mrt_has_pjac(const mrt_problem *P) {
+  return P->rhs_pjac && P->bc_pjac && P->bounds_pjac;
+}
+
+static int border_fail(mrt_report *rep) {
+  return fail(rep, MRT_EINVAL, "%s",
+              "continuation needs the problem's parameter Jacobians "
+              "(rhs_pjac, bc_pjac, bounds_pjac; memc emits them from ABI "
+              "version 2 on): regenerate the program with this memc");
+}
+
+int mrt_solve_arc(mrt_solver *S, double *par, mrt_solution *sol,
+                  const mrt_arc *A, mrt_report *rep) {
+  int st;
+  if (mrt_colloc_set_border(&S->C, A->param))
+    return border_fail(rep);
+  S->arc = A;
+  st = mrt_solve(S, par, sol, rep);
+  if (st == MRT_OK)
+    par[A->param] = S->C.parw[A->param];
+  S->arc = NULL;
+  mrt_colloc_set_border(&S->C, -1);
+  return st;
+}
+
+int mrt_solver_bordered(mrt_solver *S, const double *par,
+                        const mrt_solution *sol, const mrt_arc *A, int null,
+                        mrt_solution *tan, double *tan_p, int *det,
+                        mrt_report *rep) {
+  mrt_colloc *C = &S->C;
+  const int n = C->n, nu = C->nu;
+  double *x, *v;
+  int N = sol->n_total, st = MRT_OK, i;
+  mrt_report dummy;
+  if (!rep)
+    rep = &dummy;
+  memset(rep, 0, sizeof *rep);
+  *det = 0;
+  if (mrt_colloc_set_border(C, A->param))
+    return border_fail(rep);
+  memcpy(C->parw, par, sizeof(double) * (size_t)C->np);
+  C->par = C->parw;
+  S->arc = A;
+  if (grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau) ||
+      ensure_kin(S)) {
+    st = fail(rep, MRT_ENOMEM, "%s", "out of memory");
+    goto out;
+  }
+  mrt_arc_fill(C, A);
+  x = S->xw;
+  memcpy(x, sol->y, sizeof(double) * (size_t)N * n);
+  if (nu)
+    memcpy(x + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
+  x[(size_t)N * n + nu] = par[A->param];
+  C->bad.kind = 0;
+  if (mrt_colloc_jacobian(C, x, SM_DATA_S(S->A))) {
+    report_bad(S, rep, " (at a point of the branch)");
+    st = MRT_ENAN;
+    goto out;
+  }
+  S->xlast_ok = 0;
+  if (SUNLinSolSetup(S->LS, S->A) != 0) {
+    st = fail(rep, MRT_ESINGULAR, "%s",
+              "the bordered Jacobian of the continuation is singular");
+    goto out;
+  }
+  v = NV_DATA_S(S->tv);
+  for (i = 0; i < C->NX; i++) /* a fixed, generic right-hand side */
+    v[i] = null && i < N * n ? 1.0 + 0.5 * sin(1.0 + 7.0 * i) : 0.0;
+  if (!null)
+    v[C->NX - 1] = 1.0;
+  if (SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0) {
+    st = fail(rep, MRT_ESINGULAR, "%s",
+              "the bordered Jacobian of the continuation is singular");
+    goto out;
+  }
+  v = NV_DATA_S(S->x);
+  for (i = 0; i < C->NX; i++)
+    if (!isfinite(v[i])) {
+      st = fail(rep, MRT_ESINGULAR, "%s",
+                "the bordered Jacobian of the continuation is singular "
+                "(non-finite tangent)");
+      goto out;
+    }
+  *det = det_sign(S, x, 0);
+  if (!mrt_solution_same_mesh(tan, sol) || tan->n_unknown != nu) {
+    mrt_solution_free(tan);
+    if (mrt_solution_copy(tan, sol)) {
+      st = fail(rep, MRT_ENOMEM, "%s", "out of memory");
+      goto out;
+    }
+  }
+  memcpy(tan->y, v, sizeof(double) * (size_t)N * n);
+  if (nu)
+    memcpy(tan->unk, v + (size_t)N * n, sizeof(double) * (size_t)nu);
+  *tan_p = v[(size_t)N * n + nu];
+out:
+  S->arc = NULL;
+  mrt_colloc_set_border(C, -1);
+  return st;
 }

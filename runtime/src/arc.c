@@ -1,0 +1,103 @@
+/*
+ * arc.c -- the continuation's scaled inner product and arclength row.
+ *
+ * Design: points and tangents of a branch live on their own meshes (the
+ * mesh adapts between points), so everything that compares two of them
+ * goes through one inner product, a trapezoidal quadrature in tau of the
+ * scaled states plus the scaled unknowns and parameter (mrt_internal.h).
+ * Linear interpolation carries a tangent onto another mesh: a tangent's
+ * slope is not the rhs, so the solution's Hermite interpolant does not
+ * apply, and the arclength condition only has to define the point, not
+ * be accurate to the discretisation order.
+ */
+#include "mrt_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y) {
+  const int n = s->n_state;
+  int lo = s->off[k], hi = s->off[k + 1] - 1, j;
+  double u;
+  if (tau <= 0.0)
+    tau = 0.0;
+  if (tau >= 1.0)
+    tau = 1.0;
+  while (hi - lo > 1) {
+    int mid = (lo + hi) / 2;
+    if (s->tau[mid] <= tau)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  u = (tau - s->tau[lo]) / (s->tau[lo + 1] - s->tau[lo]);
+  for (j = 0; j < n; j++)
+    y[j] = (1.0 - u) * s->y[(size_t)lo * n + j] +
+           u * s->y[(size_t)(lo + 1) * n + j];
+}
+
+/* Trapezoidal weight of node p of phase k (tau in [0,1]), over m phases. */
+static double node_weight(const int *off, const double *tau, int k, int p,
+                          int m) {
+  double w = 0.0;
+  if (p > off[k])
+    w += 0.5 * (tau[p] - tau[p - 1]);
+  if (p + 1 < off[k + 1])
+    w += 0.5 * (tau[p + 1] - tau[p]);
+  return w / m;
+}
+
+double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
+                   const mrt_solution *b, double bp) {
+  const int n = a->n_state, nu = a->n_unknown, m = a->n_phase;
+  const int same = mrt_solution_same_mesh(a, b);
+  double sum = 0.0, small[32], *yb = small;
+  int k, p, j, u;
+  if (!same && n > 32 && !(yb = malloc(sizeof(double) * (size_t)n)))
+    return NAN;
+  for (k = 0; k < m; k++)
+    for (p = a->off[k]; p < a->off[k + 1]; p++) {
+      double w = node_weight(a->off, a->tau, k, p, m);
+      const double *ya = a->y + (size_t)p * n, *bv = yb;
+      if (same)
+        bv = b->y + (size_t)p * n;
+      else
+        mrt_arc_lin(b, k, a->tau[p], yb);
+      for (j = 0; j < n; j++)
+        sum += w * ya[j] * bv[j] / (A->sc[j] * A->sc[j]);
+    }
+  if (yb != small)
+    free(yb);
+  for (u = 0; u < nu; u++)
+    sum += a->unk[u] * b->unk[u] / (A->sc[n + u] * A->sc[n + u]);
+  sum += ap * bp / (A->sc[n + nu] * A->sc[n + nu]);
+  return sum;
+}
+
+void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
+  const int n = C->n, nu = C->nu, m = C->m, N = C->N;
+  double *w = C->arc_w, *x0 = C->arc_x0;
+  int k, p, j, u;
+  for (k = 0; k < m; k++)
+    for (p = C->off[k]; p < C->off[k + 1]; p++) {
+      double wt = node_weight(C->off, C->tau, k, p, m);
+      mrt_arc_lin(A->base, k, C->tau[p], x0 + (size_t)p * n);
+      if (A->tan)
+        mrt_arc_lin(A->tan, k, C->tau[p], w + (size_t)p * n);
+      for (j = 0; j < n; j++)
+        w[(size_t)p * n + j] = A->tan ? w[(size_t)p * n + j] * wt /
+                                            (A->sc[j] * A->sc[j])
+                                      : 0.0;
+    }
+  for (u = 0; u < nu; u++) {
+    x0[(size_t)N * n + u] = A->base->unk[u];
+    w[(size_t)N * n + u] =
+        A->tan ? A->tan->unk[u] / (A->sc[n + u] * A->sc[n + u]) : 0.0;
+  }
+  x0[(size_t)N * n + nu] = A->base_p;
+  w[(size_t)N * n + nu] = A->tan ? A->tan_p / (A->sc[n + nu] * A->sc[n + nu])
+                                 : 1.0 / A->sc[n + nu];
+  C->arc_ds = A->ds;
+  C->arc_pscale = A->sc[n + nu];
+}
