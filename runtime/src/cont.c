@@ -1,9 +1,47 @@
 /*
- * cont.c -- pseudo-arclength continuation (work in progress).
+ * cont.c -- pseudo-arclength continuation: follow a branch through its
+ * folds, locate folds, branch points and output extrema, switch branches.
+ *
+ * Design (Keller's method, as AUTO-07p does it for its BVPs): the
+ * parameter p becomes the last unknown of the collocation system and the
+ * last row is the arclength condition <t_a, x - x_a> = ds (mrt_solve_arc,
+ * bordered by colloc.c).  A point a carries its tangent t_a, the solution
+ * of [F_x F_p; t_prev] t = e_last, normalized in the scaled inner product
+ * of arc.c; since that system says <t_prev, t> > 0, successive tangents
+ * keep their orientation through folds by construction.  A step predicts
+ * x_a + ds t_a, corrects on the mesh of a with mesh adaptation, and is
+ * accepted only when the new point is continuous with the branch: the
+ * tangents turn by less than max_angle and the point lies within twice
+ * the step of a (a corrector that converges onto another branch fails
+ * one of the two).  The step grows or shrinks with the Newton iterations
+ * and the turning angle.
+ *
+ * Events along an accepted step a -> b (functions of the arclength s,
+ * located by Illinois regula falsi on s, each trial a corrected point on
+ * the arclength s from a):
+ *   fold      the tangent's parameter part t_p changes sign;
+ *   extremum  d out/ds changes sign (central differences along t);
+ *   branch    sign det [F_x F_p; t_prev] changes without a fold (located
+ *             by bisection: only its sign is known);
+ *   end       p leaves [min(from,to), max(from,to)]: the last point is
+ *             solved with p fixed exactly on the bound it crossed.
+ * At a branch point with switch_branch, the null vector orthogonal to the
+ * tangent (inverse iteration on the bordered matrix) starts the other
+ * branch, as AUTO's ISW = -1.  Every point, located events included, is
+ * kept in run->steps in branch order with its segment index (0 before the
+ * first fold, +1 at every fold and branch switch).
  */
 #include "mrt_internal.h"
 
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+
+#define MAX_ANGLE 0.35    /* largest accepted turn of the tangent (rad) */
+#define GOOD_ANGLE 0.12   /* steps grow only below this turn */
+#define MIN_STEP_FRAC 1e-7 /* smallest step, as a fraction of the initial */
+#define LOCATE_ITERS 40
 
 const char *mrt_event_name(int kind) {
   switch (kind) {
@@ -15,15 +53,679 @@ const char *mrt_event_name(int kind) {
   }
 }
 
+/* A point of the branch. */
+typedef struct pt {
+  mrt_solution sol; /* states, unknowns, outputs */
+  double p;         /* the parameter */
+  mrt_solution tan; /* tangent, node values on sol's mesh */
+  double tp;        /* its parameter part */
+  int det;          /* sign of the bordered determinant, 0 unknown */
+  double s;         /* arclength from the first point */
+  int iters;        /* Newton iterations of its corrector */
+} pt;
+
+typedef struct cont_ctx {
+  const mrt_problem *P;
+  const mrt_options *opt;
+  mrt_solver *S;
+  mrt_run *run;
+  int np, param, nout;
+  double *par; /* [np] working parameter vector */
+  double *sc;  /* [n + nu + 1] scales of the inner product */
+  double lo, hi, dir;
+  const char *pname;
+  double *ga, *gb, *gt; /* [nout] d out/ds at a, b and a trial */
+  double *par2;         /* [np] scratch */
+  mrt_solution w;       /* scratch for perturbed outputs */
+  int branch;
+} cont_ctx;
+
+static void pt_free(pt *q) {
+  mrt_solution_free(&q->sol);
+  mrt_solution_free(&q->tan);
+  memset(q, 0, sizeof *q);
+}
+
+static int pt_copy(pt *dst, const pt *src) {
+  pt_free(dst);
+  *dst = *src;
+  memset(&dst->sol, 0, sizeof dst->sol);
+  memset(&dst->tan, 0, sizeof dst->tan);
+  if (mrt_solution_copy(&dst->sol, &src->sol) ||
+      mrt_solution_copy(&dst->tan, &src->tan))
+    return MRT_ENOMEM;
+  return MRT_OK;
+}
+
+static void set_rep(mrt_report *rep, int status, const char *msg) {
+  size_t l = strlen(msg);
+  if (l >= sizeof rep->message)
+    l = sizeof rep->message - 1;
+  rep->status = status;
+  memcpy(rep->message, msg, l);
+  rep->message[l] = 0;
+}
+
+static mrt_arc arc_of(const cont_ctx *X, const pt *base, const pt *tan,
+                      double ds) {
+  mrt_arc A;
+  A.param = X->param;
+  A.sc = X->sc;
+  A.base = &base->sol;
+  A.base_p = base->p;
+  A.tan = tan ? &tan->tan : NULL;
+  A.tan_p = tan ? tan->tp : 0.0;
+  A.ds = ds;
+  return A;
+}
+
+/* Tangent of q (bordered with the row of prev's tangent, or e_p when prev
+ * is NULL), normalized; q->det the bordered determinant's sign. */
+static int tangent(cont_ctx *X, pt *q, const pt *prev, mrt_report *rep) {
+  mrt_arc A = arc_of(X, q, prev, 0.0);
+  double nrm;
+  int st, i, N = q->sol.n_total * q->sol.n_state;
+  X->par[X->param] = q->p;
+  st = mrt_solver_bordered(X->S, X->par, &q->sol, &A, 0, &q->tan, &q->tp,
+                           &q->det, rep);
+  if (st)
+    return st;
+  nrm = sqrt(mrt_arc_dot(&A, &q->tan, q->tp, &q->tan, q->tp));
+  if (!(nrm > 0.0) || !isfinite(nrm)) {
+    set_rep(rep, MRT_ESINGULAR, "the tangent of the branch vanished");
+    return MRT_ESINGULAR;
+  }
+  for (i = 0; i < N; i++)
+    q->tan.y[i] /= nrm;
+  for (i = 0; i < q->tan.n_unknown; i++)
+    q->tan.unk[i] /= nrm;
+  q->tp /= nrm;
+  return MRT_OK;
+}
+
+/* d out/ds at q by central differences along its tangent. */
+static int out_slopes(cont_ctx *X, const pt *q, double *g) {
+  const double eps = 1e-6;
+  const int N = q->sol.n_total * q->sol.n_state, nu = q->sol.n_unknown;
+  int side, i, o;
+  if (X->nout == 0)
+    return MRT_OK;
+  for (o = 0; o < X->nout; o++)
+    g[o] = 0.0;
+  for (side = -1; side <= 1; side += 2) {
+    mrt_solution_free(&X->w);
+    if (mrt_solution_copy(&X->w, &q->sol))
+      return MRT_ENOMEM;
+    for (i = 0; i < N; i++)
+      X->w.y[i] += side * eps * q->tan.y[i];
+    for (i = 0; i < nu; i++)
+      X->w.unk[i] += side * eps * q->tan.unk[i];
+    memcpy(X->par2, X->par, sizeof(double) * (size_t)X->np);
+    X->par2[X->param] = q->p + side * eps * q->tp;
+    if (mrt_outputs(X->P, X->par2, &X->w)) {
+      for (o = 0; o < X->nout; o++)
+        g[o] = NAN;
+      return MRT_OK;
+    }
+    for (o = 0; o < X->nout; o++)
+      g[o] += side * X->w.out[o] / (2.0 * eps);
+  }
+  return MRT_OK;
+}
+
+/* Corrected point at arclength ds from a (predicted along a's tangent),
+ * with its tangent. */
+static int point_at(cont_ctx *X, const pt *a, double ds, pt *b,
+                    mrt_report *rep) {
+  const int N = a->sol.n_total * a->sol.n_state, nu = a->sol.n_unknown;
+  mrt_arc A = arc_of(X, a, a, ds);
+  int st, i;
+  pt_free(b);
+  if (mrt_solution_copy(&b->sol, &a->sol))
+    return MRT_ENOMEM;
+  for (i = 0; i < N; i++)
+    b->sol.y[i] += ds * a->tan.y[i];
+  for (i = 0; i < nu; i++)
+    b->sol.unk[i] += ds * a->tan.unk[i];
+  X->par[X->param] = a->p + ds * a->tp;
+  st = mrt_solve_arc(X->S, X->par, &b->sol, &A, rep);
+  if (st)
+    return st;
+  b->p = X->par[X->param];
+  b->iters = b->sol.stats.newton_iters;
+  b->s = a->s + ds;
+  return tangent(X, b, a, rep);
+}
+
+/* Is b continuous with the branch at a?  Returns the tangents' turning
+ * angle, or -1 when the step must be refused. */
+static double continuity(cont_ctx *X, const pt *a, const pt *b, double ds) {
+  mrt_arc A = arc_of(X, a, a, 0.0);
+  double c = mrt_arc_dot(&A, &b->tan, b->tp, &a->tan, a->tp);
+  double aa = mrt_arc_dot(&A, &a->sol, a->p, &a->sol, a->p);
+  double bb = mrt_arc_dot(&A, &b->sol, b->p, &b->sol, b->p);
+  double ab = mrt_arc_dot(&A, &b->sol, b->p, &a->sol, a->p);
+  double d2 = aa + bb - 2.0 * ab, ang;
+  if (c > 1.0)
+    c = 1.0;
+  ang = acos(c);
+  if (!(ang <= MAX_ANGLE))
+    return -1.0;
+  /* the secant: a corrector that fell onto another branch lands far
+   * from the predicted point (roundoff floor for tiny steps) */
+  if (d2 > 4.0 * ds * ds + 1e-12 * (aa + bb))
+    return -1.0;
+  return ang;
+}
+
+/* Event functions along a -> b. */
+enum { F_FOLD = -1, F_END = -2, F_BRANCH = -3 };
+
+static double event_fn(const cont_ctx *X, int which, const pt *q,
+                       const double *g, double bound) {
+  if (which == F_FOLD)
+    return q->tp;
+  if (which == F_END)
+    return (q->p - bound) / X->sc[q->sol.n_state + q->sol.n_unknown];
+  if (which == F_BRANCH)
+    return q->det;
+  return g[which];
+}
+
+/* Locate the zero of event function `which` between a (s = 0) and b
+ * (s = ds) into e.  fa, fb: its values there (opposite signs). */
+static int locate(cont_ctx *X, int which, const pt *a, const pt *b,
+                  double fa, double fb, double bound, pt *e,
+                  mrt_report *rep) {
+  double slo = 0.0, shi = b->s - a->s, flo = fa, fhi = fb;
+  int side = 0, it, st, have = 0;
+  pt t;
+  memset(&t, 0, sizeof t);
+  for (it = 0; it < LOCATE_ITERS; it++) {
+    double s, f;
+    if (which == F_BRANCH)
+      s = 0.5 * (slo + shi);
+    else
+      s = slo - flo * (shi - slo) / (fhi - flo);
+    if (!(s > slo && s < shi))
+      s = 0.5 * (slo + shi);
+    st = point_at(X, a, s, &t, rep);
+    if (st) {
+      pt_free(&t);
+      return st;
+    }
+    if (which >= 0 && (st = out_slopes(X, &t, X->gt))) {
+      pt_free(&t);
+      return st;
+    }
+    f = event_fn(X, which, &t, X->gt, bound);
+    if ((st = pt_copy(e, &t))) {
+      pt_free(&t);
+      return st;
+    }
+    have = 1;
+    if (which == F_BRANCH) {
+      if (f == 0.0 || fabs(shi - slo) <= 1e-6 * fabs(b->s - a->s))
+        break;
+    } else if (fabs(f) <= 1e-9 || fabs(shi - slo) <= 1e-12 * fabs(b->s - a->s))
+      break;
+    if ((f > 0.0) == (flo > 0.0)) {
+      slo = s;
+      flo = f;
+      if (side == -1)
+        fhi *= 0.5; /* Illinois */
+      side = -1;
+    } else {
+      shi = s;
+      fhi = f;
+      if (side == 1)
+        flo *= 0.5;
+      side = 1;
+    }
+  }
+  pt_free(&t);
+  return have ? MRT_OK : MRT_ENOCONV;
+}
+
+/* The last point: p exactly on the bound between a and b. */
+static int locate_end(cont_ctx *X, const pt *a, const pt *b, double bound,
+                      pt *e, mrt_report *rep) {
+  const int N = a->sol.n_total * a->sol.n_state, nu = a->sol.n_unknown;
+  double f = (bound - a->p) / (b->p - a->p), ds = f * (b->s - a->s);
+  mrt_arc A = arc_of(X, a, NULL, (bound - a->p) /
+                                     X->sc[a->sol.n_state + nu]);
+  int st, i;
+  pt_free(e);
+  if (mrt_solution_copy(&e->sol, &a->sol))
+    return MRT_ENOMEM;
+  for (i = 0; i < N; i++)
+    e->sol.y[i] += ds * a->tan.y[i];
+  for (i = 0; i < nu; i++)
+    e->sol.unk[i] += ds * a->tan.unk[i];
+  X->par[X->param] = bound;
+  st = mrt_solve_arc(X->S, X->par, &e->sol, &A, rep);
+  if (st == MRT_OK) {
+    e->p = bound; /* exactly: the row fixes p */
+    e->s = a->s + ds;
+    e->iters = e->sol.stats.newton_iters;
+    st = tangent(X, e, a, rep);
+  }
+  if (st) /* near a fold at the bound: locate on the arclength */
+    st = locate(X, F_END, a, b, (a->p - bound) / X->sc[a->sol.n_state + nu],
+                (b->p - bound) / X->sc[a->sol.n_state + nu], bound, e, rep);
+  return st;
+}
+
+static int push(cont_ctx *X, const pt *q, int event, int output) {
+  mrt_run *run = X->run;
+  mrt_step *st;
+  X->par[X->param] = q->p;
+  if (mrt_run_push(run, q->p, X->par, X->np, &q->sol, 0))
+    return MRT_ENOMEM;
+  st = &run->steps[run->n_steps - 1];
+  st->event = event;
+  st->event_output = output;
+  st->branch = X->branch;
+  st->arclength = q->s * X->sc[q->sol.n_state + q->sol.n_unknown];
+  st->dpds = q->tp / X->sc[q->sol.n_state + q->sol.n_unknown];
+  return MRT_OK;
+}
+
+/* One candidate event of a step. */
+typedef struct cand {
+  int which; /* F_FOLD, F_BRANCH or an output index */
+  double fa, fb, frac;
+} cand;
+
+static void note(const cont_ctx *X, const char *fmt, double v, int k) {
+  if (!X->opt->quiet)
+    fprintf(stderr, fmt, X->pname, v, k);
+}
+
+/* Null vector at the branch point e orthogonal to its tangent: the other
+ * branch's direction (replaces e's tangent). */
+static int other_branch(cont_ctx *X, pt *e, mrt_report *rep) {
+  mrt_arc A = arc_of(X, e, e, 0.0);
+  mrt_solution v;
+  double vp, c, nrm;
+  int det, st, i;
+  const int N = e->sol.n_total * e->sol.n_state, nu = e->sol.n_unknown;
+  memset(&v, 0, sizeof v);
+  X->par[X->param] = e->p;
+  st = mrt_solver_bordered(X->S, X->par, &e->sol, &A, 1, &v, &vp, &det, rep);
+  if (st) {
+    mrt_solution_free(&v);
+    return st;
+  }
+  c = mrt_arc_dot(&A, &v, vp, &e->tan, e->tp);
+  for (i = 0; i < N; i++)
+    v.y[i] -= c * e->tan.y[i];
+  for (i = 0; i < nu; i++)
+    v.unk[i] -= c * e->tan.unk[i];
+  vp -= c * e->tp;
+  nrm = sqrt(mrt_arc_dot(&A, &v, vp, &v, vp));
+  if (!(nrm > 0.0) || !isfinite(nrm)) {
+    mrt_solution_free(&v);
+    set_rep(rep, MRT_ESINGULAR, "no second branch direction at the branch "
+                                "point");
+    return MRT_ESINGULAR;
+  }
+  /* head towards `to` when the new branch moves the parameter at all */
+  if (vp * X->dir < 0.0)
+    nrm = -nrm;
+  for (i = 0; i < N; i++)
+    e->tan.y[i] = v.y[i] / nrm;
+  for (i = 0; i < nu; i++)
+    e->tan.unk[i] = v.unk[i] / nrm;
+  e->tp = vp / nrm;
+  e->det = 0;
+  mrt_solution_free(&v);
+  return MRT_OK;
+}
+
 int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
                      const double *par, const mrt_continuation *c,
                      int switch_branch, mrt_run *run,
                      mrt_progress_fn progress, void *progress_data) {
-  (void)opt, (void)par, (void)c, (void)switch_branch, (void)progress,
-      (void)progress_data;
+  mrt_options defopt;
+  cont_ctx X;
+  mrt_report rep;
+  pt a, b, e;
+  double t0 = mrt_now(), ds, ds0, dsmax, dsmin, L;
+  int st = MRT_OK, i, n, nu, np, max_points, switched = 0, npts = 0;
+  char msg[1400];
   memset(run, 0, sizeof *run);
+  memset(&X, 0, sizeof X);
+  memset(&a, 0, sizeof a);
+  memset(&b, 0, sizeof b);
+  memset(&e, 0, sizeof e);
+  memset(&rep, 0, sizeof rep);
   run->P = P;
-  run->rep.status = MRT_EINVAL;
-  strcpy(run->rep.message, "continuation is not built yet");
-  return MRT_EINVAL;
+  run->is_cont = 1;
+  run->failed_step = -1;
+  run->failed_value = NAN;
+  if (!opt) {
+    mrt_options_default(&defopt, P);
+    opt = &defopt;
+  }
+  X.S = mrt_solver_new(P, opt, &run->rep);
+  if (!X.S)
+    return run->rep.status;
+  np = P->n_param;
+  n = P->n_state;
+  nu = P->n_unknown;
+  if (!c || c->param < 0 || c->param >= np || isinf(c->from) ||
+      !isfinite(c->to) || !(c->step >= 0.0) || !(c->max_step >= 0.0) ||
+      c->max_points < 0) {
+    mrt_solver_free(X.S);
+    set_rep(&run->rep, MRT_EUSAGE,
+            "bad continuation: need a parameter index, finite from/to, "
+            "steps >= 0 and max_points >= 0");
+    return MRT_EUSAGE;
+  }
+  if (!mrt_has_pjac(P)) {
+    mrt_solver_free(X.S);
+    set_rep(&run->rep, MRT_EINVAL,
+            "continuation needs the problem's parameter Jacobians (memc "
+            "emits them from ABI version 2 on): regenerate the program");
+    return MRT_EINVAL;
+  }
+  run->cont = *c;
+  X.P = P;
+  X.opt = opt;
+  X.run = run;
+  X.np = np;
+  X.param = c->param;
+  X.nout = P->n_output;
+  X.pname = P->params[c->param].name ? P->params[c->param].name : "?";
+  X.par = malloc(sizeof(double) * (np ? (size_t)np : 1));
+  X.par2 = malloc(sizeof(double) * (np ? (size_t)np : 1));
+  X.sc = malloc(sizeof(double) * ((size_t)n + nu + 1));
+  X.ga = malloc(sizeof(double) * (3 * (size_t)X.nout + 1));
+  if (!X.par || !X.par2 || !X.sc || !X.ga)
+    goto nomem;
+  X.gb = X.ga + X.nout;
+  X.gt = X.gb + X.nout;
+  for (i = 0; i < np; i++)
+    X.par[i] = par ? par[i] : P->param_default[i];
+  if (!isnan(c->from))
+    X.par[X.param] = c->from;
+  /* the first point: from the problem's guess, or its stage */
+  if (P->prep)
+    st = mrt_stage_guess(P, opt, X.par, NULL, &a.sol, &rep, &run->prep);
+  else
+    st = mrt_solution_guess(&a.sol, P, X.par, NULL, &rep);
+  if (!isnan(c->from))
+    X.par[X.param] = c->from;
+  run->cont.from = X.par[X.param];
+  run->sweep.param = c->param;
+  run->sweep.from = run->cont.from;
+  run->sweep.to = c->to;
+  if (run->cont.from == c->to) {
+    set_rep(&run->rep, MRT_EUSAGE, "bad continuation: from equals to");
+    st = MRT_EUSAGE;
+    goto done;
+  }
+  if (!st)
+    st = mrt_solve(X.S, X.par, &a.sol, &rep);
+  if (st) {
+    run->failed_step = 0;
+    run->failed_value = run->cont.from;
+    run->rep = rep;
+    snprintf(msg, sizeof msg, "continuation point 0 (%s = %g): %s", X.pname,
+             run->cont.from, rep.message);
+    set_rep(&run->rep, st == MRT_ENOMEM ? st : MRT_ESTEP, msg);
+    st = run->rep.status;
+    goto done;
+  }
+  a.p = X.par[X.param];
+  L = fabs(c->to - run->cont.from);
+  X.lo = fmin(run->cont.from, c->to);
+  X.hi = fmax(run->cont.from, c->to);
+  X.dir = c->to > run->cont.from ? 1.0 : -1.0;
+  /* scales: max(1, max|y_j|), max(1, |u|), and the parameter's range */
+  for (i = 0; i < n; i++) {
+    int p;
+    X.sc[i] = 1.0;
+    for (p = 0; p < a.sol.n_total; p++)
+      X.sc[i] = fmax(X.sc[i], fabs(a.sol.y[(size_t)p * n + i]));
+  }
+  for (i = 0; i < nu; i++)
+    X.sc[n + i] = fmax(1.0, fabs(a.sol.unk[i]));
+  X.sc[n + nu] = L;
+  ds0 = (c->step > 0.0 ? c->step : L / 50.0) / L;
+  dsmax = (c->max_step > 0.0 ? c->max_step : L / 10.0) / L;
+  if (ds0 > dsmax)
+    ds0 = dsmax;
+  dsmin = MIN_STEP_FRAC * ds0;
+  max_points = c->max_points > 0 ? c->max_points : 1000;
+  run->cont.step = ds0 * L;
+  run->cont.max_step = dsmax * L;
+  run->cont.max_points = max_points;
+  /* its tangent: bordered with e_p first, then with itself (for the
+   * determinant that the branch-point test compares) */
+  if ((st = tangent(&X, &a, NULL, &rep)))
+    goto fail0;
+  if (a.tp * X.dir < 0.0) {
+    for (i = 0; i < a.tan.n_total * n; i++)
+      a.tan.y[i] = -a.tan.y[i];
+    for (i = 0; i < nu; i++)
+      a.tan.unk[i] = -a.tan.unk[i];
+    a.tp = -a.tp;
+  }
+  if ((st = pt_copy(&e, &a)) || (st = tangent(&X, &a, &e, &rep)))
+    goto fail0;
+  a.s = 0.0;
+  if ((st = out_slopes(&X, &a, X.ga)))
+    goto nomem;
+  if (push(&X, &a, MRT_EV_NONE, -1))
+    goto nomem;
+  npts = 1;
+  if (progress)
+    progress(progress_data, run->n_steps, max_points, a.p);
+
+  ds = ds0;
+  while (npts < max_points) {
+    cand cd[64];
+    int ncd = 0, k, end = 0;
+    double ang, bound = 0.0;
+    if (opt->interrupt && *opt->interrupt) {
+      snprintf(msg, sizeof msg,
+               "interrupted after continuation point %d (%s = %g); the "
+               "converged points are kept",
+               npts - 1, X.pname, a.p);
+      set_rep(&run->rep, MRT_EINTR, msg);
+      st = MRT_EINTR;
+      goto done;
+    }
+    st = point_at(&X, &a, ds, &b, &rep);
+    if (st == MRT_ENOMEM)
+      goto nomem;
+    ang = st ? -1.0 : continuity(&X, &a, &b, ds);
+    if (ang < 0.0) {
+      ds *= 0.5;
+      if (ds < dsmin) {
+        run->failed_step = npts;
+        run->failed_value = a.p;
+        if (st)
+          run->rep = rep;
+        snprintf(msg, sizeof msg,
+                 "continuation step %d from %s = %.10g failed even with the "
+                 "step cut to %.3g: %s",
+                 npts, X.pname, a.p, ds * 2.0 * L,
+                 st ? rep.message
+                    : "the branch turns too sharply there (or another "
+                      "branch is too close) to follow it");
+        set_rep(&run->rep, MRT_ESTEP, msg);
+        st = MRT_ESTEP;
+        if (!opt->quiet)
+          fprintf(stderr, "memrt: %s\n", msg);
+        goto done;
+      }
+      continue;
+    }
+    if ((st = out_slopes(&X, &b, X.gb)))
+      goto nomem;
+    /* candidate events of this step, ordered along it */
+    if (a.tp != 0.0 && b.tp != 0.0 && (a.tp > 0.0) != (b.tp > 0.0)) {
+      cd[ncd].which = F_FOLD;
+      cd[ncd].fa = a.tp;
+      cd[ncd].fb = b.tp;
+      cd[ncd].frac = a.tp / (a.tp - b.tp);
+      ncd++;
+    } else if (a.det && b.det && a.det != b.det) {
+      cd[ncd].which = F_BRANCH;
+      cd[ncd].fa = a.det;
+      cd[ncd].fb = b.det;
+      cd[ncd].frac = 0.5;
+      ncd++;
+    }
+    for (k = 0; k < X.nout && ncd < 64; k++) {
+      double fa = X.ga[k], fb = X.gb[k];
+      double noise = 1e-6 * (fabs(a.sol.out[k]) + fabs(b.sol.out[k])) + 1e-300;
+      if (P->outputs[k].d_num >= 0 || !isfinite(fa) || !isfinite(fb) ||
+          fabs(fa) <= noise || fabs(fb) <= noise || (fa > 0.0) == (fb > 0.0))
+        continue;
+      cd[ncd].which = k;
+      cd[ncd].fa = fa;
+      cd[ncd].fb = fb;
+      cd[ncd].frac = fa / (fa - fb);
+      ncd++;
+    }
+    if (b.p < X.lo || b.p > X.hi) {
+      end = 1;
+      bound = b.p < X.lo ? X.lo : X.hi;
+    }
+    /* insertion sort by estimated position */
+    for (k = 1; k < ncd; k++) {
+      cand t = cd[k];
+      int j = k - 1;
+      while (j >= 0 && cd[j].frac > t.frac) {
+        cd[j + 1] = cd[j];
+        j--;
+      }
+      cd[j + 1] = t;
+    }
+    for (k = 0; k < ncd; k++) {
+      double fe;
+      int kind = cd[k].which == F_FOLD     ? MRT_EV_FOLD
+                 : cd[k].which == F_BRANCH ? MRT_EV_BRANCH
+                                           : MRT_EV_EXTREMUM;
+      st = locate(&X, cd[k].which, &a, &b, cd[k].fa, cd[k].fb, 0.0, &e, &rep);
+      if (st == MRT_ENOMEM)
+        goto nomem;
+      if (st) {
+        if (!opt->quiet)
+          fprintf(stderr, "memrt: could not locate the %s near %s = %g: %s\n",
+                  mrt_event_name(kind), X.pname, a.p, rep.message);
+        continue;
+      }
+      fe = e.p;
+      if (end && (fe < X.lo || fe > X.hi))
+        continue; /* beyond the end of the range */
+      if (push(&X, &e, kind, kind == MRT_EV_EXTREMUM ? cd[k].which : -1))
+        goto nomem;
+      npts++;
+      if (progress)
+        progress(progress_data, run->n_steps, max_points, e.p);
+      if (kind == MRT_EV_FOLD) {
+        note(&X, "memrt: fold at %s = %.10g (point %d): the branch turns\n",
+             fe, run->n_steps - 1);
+        X.branch++;
+      } else if (kind == MRT_EV_BRANCH) {
+        note(&X, "memrt: branch point at %s = %.10g (point %d)\n", fe,
+             run->n_steps - 1);
+        if (switch_branch && !switched) {
+          /* restart from the branch point along the other branch */
+          if ((st = other_branch(&X, &e, &rep)))
+            goto fail0;
+          switched = 1;
+          X.branch++;
+          if (pt_copy(&a, &e))
+            goto nomem;
+          if ((st = out_slopes(&X, &a, X.ga)))
+            goto nomem;
+          if (!opt->quiet)
+            fprintf(stderr, "memrt: switching to the other branch\n");
+          goto next_step;
+        }
+      }
+    }
+    if (end) {
+      st = locate_end(&X, &a, &b, bound, &e, &rep);
+      if (st == MRT_ENOMEM)
+        goto nomem;
+      if (st) {
+        run->rep = rep;
+        snprintf(msg, sizeof msg,
+                 "the last point (%s = %g) could not be solved: %s", X.pname,
+                 bound, rep.message);
+        set_rep(&run->rep, MRT_ESTEP, msg);
+        run->failed_step = npts;
+        run->failed_value = bound;
+        goto done;
+      }
+      if (push(&X, &e, MRT_EV_END, -1))
+        goto nomem;
+      npts++;
+      if (progress)
+        progress(progress_data, run->n_steps, max_points, e.p);
+      st = MRT_OK;
+      break;
+    }
+    if (push(&X, &b, MRT_EV_NONE, -1))
+      goto nomem;
+    npts++;
+    if (progress)
+      progress(progress_data, run->n_steps, max_points, b.p);
+    /* the next step: by Newton's effort and the tangent's turn */
+    {
+      double f = b.iters <= 2 ? 1.6 : b.iters <= 4 ? 1.25 : b.iters <= 7 ? 1.0
+                                                                          : 0.6;
+      if (ang > GOOD_ANGLE)
+        f = fmin(f, fmax(0.5, GOOD_ANGLE / ang));
+      ds = fmin(ds * f, dsmax);
+    }
+    if (pt_copy(&a, &b))
+      goto nomem;
+    memcpy(X.ga, X.gb, sizeof(double) * (size_t)X.nout);
+  next_step:;
+  }
+  st = MRT_OK;
+  if (npts >= max_points && !opt->quiet && run->n_steps > 0 &&
+      run->steps[run->n_steps - 1].event != MRT_EV_END)
+    fprintf(stderr,
+            "memrt: continuation ended after max_points = %d points at %s = "
+            "%g\n",
+            max_points, X.pname, run->steps[run->n_steps - 1].value);
+  memset(&run->rep, 0, sizeof run->rep);
+  if (switch_branch && !switched && !opt->quiet)
+    fprintf(stderr, "memrt: --switch: no branch point was met\n");
+  goto done;
+fail0:
+  run->rep = rep;
+  snprintf(msg, sizeof msg, "continuation at %s = %g: %s", X.pname, a.p,
+           rep.message);
+  set_rep(&run->rep, st, msg);
+  goto done;
+nomem:
+  st = MRT_ENOMEM;
+  memset(&run->rep, 0, sizeof run->rep);
+  set_rep(&run->rep, st, "out of memory during the continuation");
+done:
+  run->rep.status = st;
+  run->planned = run->n_steps;
+  run->sweep.steps = run->n_steps > 1 ? run->n_steps - 1 : 1;
+  run->seconds = mrt_now() - t0;
+  mrt_run_derivatives(run);
+  pt_free(&a);
+  pt_free(&b);
+  pt_free(&e);
+  mrt_solution_free(&X.w);
+  free(X.par);
+  free(X.par2);
+  free(X.sc);
+  free(X.ga);
+  mrt_solver_free(X.S);
+  return st;
 }

@@ -198,6 +198,9 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
                         const mrt_solution *sol, const mrt_arc *A, int null,
                         mrt_solution *tan, double *tan_p, int *det,
                         mrt_report *rep);
+/* Append a copy of (value, par, sol) to run->steps (sweep.c). */
+int mrt_run_push(mrt_run *run, double value, const double *par, int np,
+                 const mrt_solution *sol, int halvings);
 /* Does the problem carry parameter Jacobians? */
 int mrt_has_pjac(const mrt_problem *P);
 

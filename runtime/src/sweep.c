@@ -18,8 +18,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int push_step(mrt_run *run, double value, const double *par, int np,
-                     const mrt_solution *sol, int halvings) {
+int mrt_run_push(mrt_run *run, double value, const double *par, int np,
+                 const mrt_solution *sol, int halvings) {
   mrt_step *st;
   if (run->n_steps == run->cap) {
     int nc = run->cap ? 2 * run->cap : 16;
@@ -33,6 +33,7 @@ static int push_step(mrt_run *run, double value, const double *par, int np,
   memset(st, 0, sizeof *st);
   st->value = value;
   st->halvings = halvings;
+  st->event_output = -1;
   st->par = malloc(sizeof(double) * (np ? (size_t)np : 1));
   if (!st->par)
     return MRT_ENOMEM;
@@ -269,7 +270,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
     memcpy(X.pcur, X.pv, sizeof(double) * (size_t)np);
   X.vcur = X.param >= 0 ? sw->from : 0.0;
   set_scales(&X.cur, X.sc);
-  if ((st = push_step(run, X.vcur, X.pv, np, &X.cur, 0)))
+  if ((st = mrt_run_push(run, X.vcur, X.pv, np, &X.cur, 0)))
     goto nomem;
   if (progress)
     progress(progress_data, 1, run->planned, X.vcur);
@@ -404,7 +405,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
                 v);
       d *= 0.5;
     }
-    if ((st = push_step(run, T, X.pv, np, &X.cur, maxhalv)))
+    if ((st = mrt_run_push(run, T, X.pv, np, &X.cur, maxhalv)))
       goto nomem;
     if (progress)
       progress(progress_data, i + 1, run->planned, T);

@@ -52,6 +52,27 @@ static void rhs_jac(int phase, double t, const double *y, const double *par,
   dfdt[0] = dfdt[1] = 0;
 }
 
+/* parameter Jacobians (ABI 2): lambda enters the second equation only */
+static void rhs_pjac(int phase, double t, const double *y, const double *par,
+                     const double *unk, double *dfdp) {
+  (void)phase, (void)t, (void)par, (void)unk;
+  dfdp[0] = 0.0;
+  dfdp[1] = -exp(y[0]);
+}
+
+static void bc_pjac(const double *e, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)e, (void)par, (void)unk;
+  dgdp[0] = dgdp[1] = 0.0;
+}
+
+static void bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par, (void)unk;
+  dstart[0] = 0.0;
+  dlen[0] = 0.0;
+}
+
 static void rhs_s(int phase, double t, const double *y, const double *par,
                   const double *unk, double *f) {
   (void)phase, (void)t, (void)par;
@@ -194,6 +215,7 @@ const mrt_problem tp_bratu = {
     .outputs = outputs, .phases = phases, .param_default = param_default,
     .bounds = bounds, .bounds_jac = bounds_jac,
     .rhs = rhs, .rhs_jac = rhs_jac,
+    .rhs_pjac = rhs_pjac, .bc_pjac = bc_pjac, .bounds_pjac = bounds_pjac,
     .bc = bc, .bc_jac = bc_jac,
     .bc_mask_ends = mask_ends, .bc_mask_unk = NULL,
     .unknown_guess = NULL, .guess = guess,

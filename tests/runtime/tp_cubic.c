@@ -59,6 +59,28 @@ static void bc_jac(const double *e, const double *par, const double *unk,
   dgde[NE + N] = 3 * c * c - 1;
 }
 
+/* parameter Jacobians (ABI 2) */
+static void rhs_pjac(int phase, double t, const double *y, const double *par,
+                     const double *unk, double *dfdp) {
+  (void)phase, (void)t, (void)y, (void)par, (void)unk;
+  dfdp[0] = 0.0;
+  dfdp[1] = 0.0;
+}
+
+static void bc_pjac(const double *e, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)e, (void)par, (void)unk;
+  dgdp[0] = 0.0;
+  dgdp[1] = -1.0;
+}
+
+static void bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par, (void)unk;
+  dstart[0] = 0.0;
+  dlen[0] = 0.0;
+}
+
 static const unsigned char mask_ends[2 * NE] = {0, 1, 0, 0, 0, 0, 1, 0};
 
 /* on the lower branch at the default lambda = -1 (c = -1.3247) */
@@ -108,6 +130,7 @@ const mrt_problem tp_cubic = {
     .outputs = outputs, .phases = phases, .param_default = param_default,
     .bounds = bounds, .bounds_jac = bounds_jac,
     .rhs = rhs, .rhs_jac = rhs_jac,
+    .rhs_pjac = rhs_pjac, .bc_pjac = bc_pjac, .bounds_pjac = bounds_pjac,
     .bc = bc, .bc_jac = bc_jac,
     .bc_mask_ends = mask_ends, .bc_mask_unk = NULL,
     .unknown_guess = NULL, .guess = guess,

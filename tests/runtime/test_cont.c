@@ -1,0 +1,223 @@
+/*
+ * test_cont.c -- runtime.cont.<mode>: pseudo-arclength continuation
+ * (mrt_run_continue) against closed forms.
+ *
+ *   bratu   y'' + lambda e^y = 0, y(0) = y(1) = 0, lambda 1 -> 4 (rtol
+ *           1e-9): exactly one fold, located at lambda* = 3.513830719125
+ *           to 1e-9 relative; the branch turns there and ends exactly at
+ *           lambda = 1 (the bound it crossed) on the upper branch, where
+ *           max y = -2 ln(1/cosh(th/4)) with th = sqrt(2 lambda)
+ *           cosh(th/4) (upper root) to 1e-6; every point satisfies the
+ *           closed form of its branch (y'(0) = th tanh(th/4)) to 1e-5.
+ *   cubic   c^3 - c = lambda (tp_cubic), lambda -1 -> 1: two folds, at
+ *           lambda = +2/(3 sqrt 3) (c = -1/sqrt 3) first, then at
+ *           -2/(3 sqrt 3) (c = +1/sqrt 3), both to 1e-9, in that order;
+ *           ends at lambda = 1 on the top branch (c = 1.324717957).
+ *           Branch labels 0, 1, 2 along the way.
+ *   buckle  u'' + p sin u = 0, u(0) = u(1) = 0 (tp_buckle), p 5 -> 15
+ *           along u = 0 (80 nodes): a branch point at p = pi^2 (1e-6),
+ *           reported as a branch point, not a fold; u'(0) = 0 throughout.
+ *   switch  the same with switch_branch: the points after the branch
+ *           point lie on the buckled branch p = 4 K(k)^2,
+ *           |u'(0)| = 2 k sqrt(p) (the elastica; K the complete
+ *           elliptic integral), to 1e-5, up to p = 15.
+ */
+#include <gsl/gsl_sf_ellint.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+static double lam_of(double th) {
+  double c = cosh(th / 4);
+  return th * th / (2 * c * c);
+}
+static const double THC = 4.798714561;
+
+static double theta_of(double lam, int upper) {
+  double a = upper ? THC : 0, b = upper ? 60 : THC;
+  for (int i = 0; i < 200; i++) {
+    double c = 0.5 * (a + b), d = lam_of(c) - lam;
+    if ((d < 0) == !upper)
+      a = c;
+    else
+      b = c;
+  }
+  return 0.5 * (a + b);
+}
+
+static int count_events(const mrt_run *r, int kind) {
+  int c = 0;
+  for (int i = 0; i < r->n_steps; i++)
+    c += r->steps[i].event == kind;
+  return c;
+}
+
+static int first_event(const mrt_run *r, int kind, int from) {
+  for (int i = from; i < r->n_steps; i++)
+    if (r->steps[i].event == kind)
+      return i;
+  return -1;
+}
+
+static void print_run(const mrt_run *r) {
+  for (int i = 0; i < r->n_steps; i++)
+    printf("  %3d %-8s branch %d  s %.6f  p %.12g  out0 %.9g  nodes %d\n", i,
+           mrt_event_name(r->steps[i].event), r->steps[i].branch,
+           r->steps[i].arclength, r->steps[i].value,
+           r->steps[i].sol.n_output ? r->steps[i].sol.out[0] : NAN,
+           r->steps[i].sol.n_total);
+}
+
+static int run(const mrt_problem *P, double rtol, double from, double to,
+               double step, int sw, mrt_run *r) {
+  mrt_options opt;
+  mrt_continuation c = {0, from, to, step, 0.0, 0};
+  mrt_options_default(&opt, P);
+  opt.rtol = rtol;
+  opt.atol = rtol * 1e-3;
+  opt.quiet = 0;
+  int st = mrt_run_continue(P, &opt, NULL, &c, sw, r, NULL, NULL);
+  printf("%s: status %d (%s) %s, %d points, %.3f s\n", P->name, st,
+         mrt_status_name(st), r->rep.message, r->n_steps, r->seconds);
+  print_run(r);
+  return st;
+}
+
+static int test_bratu(void) {
+  mrt_run r;
+  int bad = 0, i, f;
+  int st = run(&tp_bratu, 1e-9, 1.0, 4.0, 0.25, 0, &r);
+  bad += tu_req(st == MRT_OK, "status %d", st);
+  bad += tu_req(count_events(&r, MRT_EV_FOLD) == 1, "one fold");
+  f = first_event(&r, MRT_EV_FOLD, 0);
+  if (f >= 0)
+    bad += tu_rel("fold lambda*", r.steps[f].value, 3.513830719125, 1e-9);
+  bad += tu_req(r.n_steps > 0 && r.steps[r.n_steps - 1].event == MRT_EV_END,
+                "ends with an end point");
+  if (r.n_steps > 0) {
+    const mrt_step *e = &r.steps[r.n_steps - 1];
+    double th = theta_of(1.0, 1);
+    bad += tu_req(e->value == 1.0, "ends exactly at lambda = 1 (%.17g)",
+                  e->value);
+    bad += tu_rel("upper max y at lambda=1", e->sol.out[1],
+                  -2 * log(1 / cosh(th / 4)), 1e-6);
+    bad += tu_req(e->branch == 1, "end point on branch 1");
+  }
+  for (i = 0; i < r.n_steps; i++) {
+    const mrt_step *s = &r.steps[i];
+    int upper = f >= 0 && i > f;
+    double th = theta_of(s->value, upper);
+    if (i == f)
+      continue;
+    if (tu_rel("y'(0) on its branch", s->sol.out[0], th * tanh(th / 4),
+               1e-5)) {
+      printf("    at point %d\n", i);
+      bad++;
+    }
+  }
+  mrt_run_free(&r);
+  return bad;
+}
+
+static int test_cubic(void) {
+  mrt_run r;
+  const double lf = 2.0 / (3.0 * sqrt(3.0));
+  int bad = 0, f1, f2;
+  int st = run(&tp_cubic, 1e-6, -1.0, 1.0, 0.1, 0, &r);
+  bad += tu_req(st == MRT_OK, "status %d", st);
+  bad += tu_req(count_events(&r, MRT_EV_FOLD) == 2, "two folds");
+  f1 = first_event(&r, MRT_EV_FOLD, 0);
+  f2 = f1 >= 0 ? first_event(&r, MRT_EV_FOLD, f1 + 1) : -1;
+  if (f1 >= 0 && f2 >= 0) {
+    bad += tu_rel("first fold", r.steps[f1].value, lf, 1e-9);
+    bad += tu_rel("first fold c", r.steps[f1].sol.out[0], -1 / sqrt(3.0), 1e-6);
+    bad += tu_rel("second fold", r.steps[f2].value, -lf, 1e-9);
+    bad += tu_rel("second fold c", r.steps[f2].sol.out[0], 1 / sqrt(3.0), 1e-6);
+  }
+  if (r.n_steps > 0) {
+    const mrt_step *e = &r.steps[r.n_steps - 1];
+    bad += tu_req(e->value == 1.0 && e->event == MRT_EV_END, "ends at 1");
+    bad += tu_rel("c at the end", e->sol.out[0], 1.324717957244746, 1e-9);
+    bad += tu_req(e->branch == 2, "end on branch 2 (got %d)", e->branch);
+  }
+  for (int i = 0; i < r.n_steps; i++) {
+    double c = r.steps[i].sol.out[0];
+    bad += tu_abs("c^3 - c - lambda", c * c * c - c - r.steps[i].value, 0,
+                  1e-9);
+  }
+  mrt_run_free(&r);
+  return bad;
+}
+
+static int test_buckle(int sw) {
+  mrt_run r;
+  int bad = 0, b, i, on_new = 0;
+  /* u = 0 has no defect, so the mesh never adapts on the trivial branch
+   * and the discrete branch point sits O(h^4) from pi^2 (4e-5 on the
+   * problem's 10 nodes): start on 80 (about 1e-8) */
+  mrt_problem P = tp_buckle;
+  mrt_phase_info ph = tp_buckle.phases[0];
+  ph.nodes = 80;
+  P.phases = &ph;
+  int st = run(&P, 1e-7, 5.0, 15.0, 0.5, sw, &r);
+  bad += tu_req(st == MRT_OK, "status %d", st);
+  bad += tu_req(count_events(&r, MRT_EV_FOLD) == 0, "no fold");
+  bad += tu_req(count_events(&r, MRT_EV_BRANCH) == 1, "one branch point");
+  b = first_event(&r, MRT_EV_BRANCH, 0);
+  if (b >= 0)
+    bad += tu_rel("branch point p", r.steps[b].value, TU_PI * TU_PI, 1e-6);
+  if (!sw || b < 0) {
+    for (i = 0; i < r.n_steps; i++)
+      bad += tu_abs("trivial branch u'(0)", r.steps[i].sol.out[0], 0, 1e-8);
+    mrt_run_free(&r);
+    return bad;
+  }
+  for (i = b + 1; i < r.n_steps; i++) {
+    double p = r.steps[i].value, m = fabs(r.steps[i].sol.out[0]);
+    /* k from K(k) = sqrt(p)/2 by bisection */
+    double lo = 0, hi = 1 - 1e-15, k;
+    for (int it = 0; it < 200; it++) {
+      k = 0.5 * (lo + hi);
+      if (2 * gsl_sf_ellint_Kcomp(k, GSL_PREC_DOUBLE) < sqrt(p))
+        lo = k;
+      else
+        hi = k;
+    }
+    k = 0.5 * (lo + hi);
+    if (m > 1e-3) {
+      on_new++;
+      if (tu_rel("buckled |u'(0)|", m, 2 * k * sqrt(p), 1e-5))
+        printf("    at point %d (p = %g)\n", i, p);
+      else
+        continue;
+      bad++;
+    }
+  }
+  bad += tu_req(on_new >= 3, "at least 3 points on the buckled branch (%d)",
+                on_new);
+  bad += tu_req(r.steps[r.n_steps - 1].value == 15.0, "reaches p = 15");
+  mrt_run_free(&r);
+  return bad;
+}
+
+int main(int argc, char **argv) {
+  const char *mode = argc > 1 ? argv[1] : "bratu";
+  int bad;
+  if (!strcmp(mode, "bratu"))
+    bad = test_bratu();
+  else if (!strcmp(mode, "cubic"))
+    bad = test_cubic();
+  else if (!strcmp(mode, "buckle"))
+    bad = test_buckle(0);
+  else if (!strcmp(mode, "switch"))
+    bad = test_buckle(1);
+  else {
+    fprintf(stderr, "unknown mode '%s' (bratu cubic buckle switch)\n", mode);
+    return 2;
+  }
+  printf("%s: %s\n", mode, bad ? "FAIL" : "ok");
+  return bad ? 1 : 0;
+}
