@@ -129,9 +129,88 @@ typedef struct sweep_ctx {
   int have_prev;
   double vcur, vprev;
   double *tmp, *work;
-  double *sc; /* [n + nu] distance scales */
+  double *sc; /* [n + nu + 1] distance scales, the parameter's last */
   size_t cap_tmp;
+  /* with parameter Jacobians: every solve is bordered with the row e_p
+   * (so the pattern never changes), and each step's tangent dx/dp is
+   * compared with the previous one (the branch must stay continuous) */
+  int bordered;
+  mrt_solution tcur, tnew; /* unit tangents of cur and of the trial */
+  double tpcur, tpnew;
+  int have_tan;
 } sweep_ctx;
+
+/* Solve at parameter value v (X->pv[param] = v) from the guess sol. */
+static int solve_at(sweep_ctx *X, double v, mrt_solution *sol,
+                    mrt_report *rep) {
+  mrt_arc A;
+  if (!X->bordered)
+    return mrt_solve(X->S, X->pv, sol, rep);
+  A.param = X->param;
+  A.sc = X->sc;
+  A.base = sol;
+  A.base_p = v;
+  A.tan = NULL;
+  A.tan_p = 0.0;
+  A.ds = 0.0;
+  X->pv[X->param] = v;
+  return mrt_solve_arc(X->S, X->pv, sol, &A, rep);
+}
+
+/* Unit tangent (dx/dp, 1) of the converged sol at v into t, *tp. */
+static int tangent_at(sweep_ctx *X, double v, const mrt_solution *sol,
+                      mrt_solution *t, double *tp) {
+  mrt_arc A;
+  mrt_report rep;
+  double nrm;
+  int det, i;
+  A.param = X->param;
+  A.sc = X->sc;
+  A.base = sol;
+  A.base_p = v;
+  A.tan = NULL;
+  A.tan_p = 0.0;
+  A.ds = 0.0;
+  X->pv[X->param] = v;
+  if (mrt_solver_bordered(X->S, X->pv, sol, &A, 0, t, tp, &det, &rep))
+    return 1;
+  nrm = sqrt(mrt_arc_dot(&A, t, *tp, t, *tp));
+  if (!(nrm > 0.0) || !isfinite(nrm))
+    return 1;
+  for (i = 0; i < t->n_total * t->n_state; i++)
+    t->y[i] /= nrm;
+  for (i = 0; i < t->n_unknown; i++)
+    t->unk[i] /= nrm;
+  *tp /= nrm;
+  return 0;
+}
+
+/* Is the trial g at v continuous with the branch through cur?  The
+ * tangents at both ends and the secant between them must agree within
+ * 0.35 rad in the scaled norm of arc.c; a step that lands on another
+ * branch (over two folds of an S, where det J keeps its sign) fails. */
+static int continuous(sweep_ctx *X, double v) {
+  mrt_arc A;
+  double c1, c2, d2, dt;
+  const double cmax = cos(0.35);
+  A.param = X->param;
+  A.sc = X->sc;
+  A.base = NULL;
+  A.tan = NULL;
+  c1 = mrt_arc_dot(&A, &X->tnew, X->tpnew, &X->tcur, X->tpcur);
+  /* secant (g - cur, v - vcur) against the tangent at cur */
+  d2 = mrt_arc_dot(&A, &X->g, v, &X->g, v) +
+       mrt_arc_dot(&A, &X->cur, X->vcur, &X->cur, X->vcur) -
+       2.0 * mrt_arc_dot(&A, &X->g, v, &X->cur, X->vcur);
+  dt = mrt_arc_dot(&A, &X->g, v, &X->tcur, X->tpcur) -
+       mrt_arc_dot(&A, &X->cur, X->vcur, &X->tcur, X->tpcur);
+  if (d2 <= 1e-24)
+    return 1;
+  c2 = dt / sqrt(d2);
+  if (v < X->vcur)
+    c2 = -c2;
+  return c1 >= cmax && c2 >= cmax;
+}
 
 static int ensure_tmp(sweep_ctx *X, size_t need) {
   double *t;
@@ -222,7 +301,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   X.param = sw->param;
   X.pv = malloc(sizeof(double) * 3 * (np ? (size_t)np : 1));
   X.work = malloc(sizeof(double) * (2 * (size_t)P->n_state + 2 * (size_t)P->n_phase));
-  X.sc = malloc(sizeof(double) * ((size_t)P->n_state + (size_t)P->n_unknown));
+  X.sc = malloc(sizeof(double) * ((size_t)P->n_state + (size_t)P->n_unknown + 1));
   if (!X.pv || !X.work || !X.sc) {
     st = MRT_ENOMEM;
     set_rep(&run->rep, st, "out of memory");
@@ -250,8 +329,17 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
     sw = &swl;
     run->sweep = swl;
   }
+  X.bordered = X.param >= 0 && mrt_has_pjac(P);
+  if (X.param >= 0) {
+    X.sc[P->n_state + P->n_unknown] = fabs(sw->to - sw->from);
+    if (!(X.sc[P->n_state + P->n_unknown] > 0.0))
+      X.bordered = 0;
+    else
+      for (i = 0; i < P->n_state + P->n_unknown; i++)
+        X.sc[i] = 1.0; /* until the first solution sets them */
+  }
   if (!st)
-    st = mrt_solve(X.S, X.pv, &X.cur, &rep);
+    st = solve_at(&X, X.param >= 0 ? X.pv[X.param] : 0.0, &X.cur, &rep);
   if (st) {
     run->failed_step = 0;
     run->failed_value = X.param >= 0 ? sw->from : NAN;
@@ -270,6 +358,9 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
     memcpy(X.pcur, X.pv, sizeof(double) * (size_t)np);
   X.vcur = X.param >= 0 ? sw->from : 0.0;
   set_scales(&X.cur, X.sc);
+  if (X.bordered &&
+      !tangent_at(&X, X.vcur, &X.cur, &X.tcur, &X.tpcur))
+    X.have_tan = 1;
   if ((st = mrt_run_push(run, X.vcur, X.pv, np, &X.cur, 0)))
     goto nomem;
   if (progress)
@@ -304,12 +395,23 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
           continue;
         if (make_guess(&X, v, secant))
           goto nomem;
-        st = mrt_solve(X.S, X.pv, &X.g, &rep);
+        st = solve_at(&X, v, &X.g, &rep);
         if (st == MRT_OK || st == MRT_ENOMEM)
           break;
       }
       if (st == MRT_ENOMEM)
         goto nomem;
+      if (st == MRT_OK && X.have_tan) {
+        if (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) || !continuous(&X, v)) {
+          st = MRT_EFOLD;
+          memset(&rep, 0, sizeof rep);
+          snprintf(rep.message, sizeof rep.message,
+                   "the solution found at %s = %g is not continuous with the "
+                   "branch (its tangent or the secant to it turns by more "
+                   "than 0.35 rad)",
+                   pname, v);
+        }
+      }
       if (st == MRT_OK) {
         int sa = X.cur.stats.det_sign, sb = X.g.stats.det_sign;
         double dist, ratio;
@@ -322,24 +424,25 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
                dist > 10.0 * opt->rtol;
         if ((sa && sb && sa != sb) || jump) {
           run->failed_step = i;
-          run->failed_value = v;
+          run->failed_value = T;
           if (!jump)
             snprintf(msg, sizeof msg,
-                     "a fold (or branch point) was passed near %s = %g: the "
-                     "sign of the collocation Jacobian determinant changed "
-                     "between %s = %g and %s = %g; the solution at %s = %g is "
-                     "not kept (it may lie on another branch)",
-                     pname, 0.5 * (X.vcur + v), pname, X.vcur, pname, v,
-                     pname, v);
+                     "the branch turns or branches between %s = %g and %s = "
+                     "%g: the sign of the collocation Jacobian determinant "
+                     "changed there (a fold or a branch point); the solution "
+                     "at %s = %g is not kept (it may lie on another branch); "
+                     "`continue` follows the branch through it "
+                     "(--continue %s=FROM:TO)",
+                     pname, X.vcur, pname, v, pname, v, pname);
           else
             snprintf(msg, sizeof msg,
-                     "a fold (or branch point) was passed near %s = %g: the "
-                     "solution jumped between %s = %g and %s = %g (change "
-                     "per unit %s %.3g times that of the previous step); the "
-                     "solution at %s = %g is not kept (it may lie on another "
-                     "branch)",
-                     pname, 0.5 * (X.vcur + v), pname, X.vcur, pname, v, pname,
-                     ratio / ratio_prev, pname, v);
+                     "the branch turns or jumps between %s = %g and %s = %g "
+                     "(change per unit %s %.3g times that of the previous "
+                     "step); the solution at %s = %g is not kept (it may lie "
+                     "on another branch); `continue` follows the branch "
+                     "through a fold (--continue %s=FROM:TO)",
+                     pname, X.vcur, pname, v, pname, ratio / ratio_prev,
+                     pname, v, pname);
           set_rep(&run->rep, MRT_EFOLD, msg);
           st = MRT_EFOLD;
           if (!opt->quiet)
@@ -351,6 +454,12 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
         v1 = v2;
         r2 = ratio;
         v2 = 0.5 * (X.vcur + v);
+        if (X.have_tan) { /* tcur <- tnew */
+          mrt_solution tt = X.tcur;
+          X.tcur = X.tnew;
+          X.tnew = tt;
+          X.tpcur = X.tpnew;
+        }
         /* shift: prev <- cur <- g */
         mrt_solution_free(&X.prev);
         X.prev = X.cur;
@@ -380,20 +489,36 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
         run->failed_step = i;
         run->failed_value = T;
         char hint[200] = "";
+        int turns = rep.status == MRT_ENOCONV || rep.status == MRT_ESINGULAR ||
+                    rep.status == MRT_EFOLD;
         /* near a fold the rate of change grows like (v_f - v)^(-1/2), so
-         * 1/rate^2 is linear in v: extrapolate it to zero */
+         * 1/rate^2 is linear in v: extrapolate it to zero; an estimate
+         * behind the last converged value would contradict it */
         if (r1 > 0.0 && r2 > 1.5 * r1 && v2 != v1) {
           double vf = (v2 * r2 * r2 - v1 * r1 * r1) / (r2 * r2 - r1 * r1);
-          if ((vf - v2) * (T - v2) > 0.0 && fabs(vf - v2) <= 2.0 * fabs(T - v2))
+          if ((vf - X.vcur) * (T - X.vcur) > 0.0 &&
+              fabs(vf - X.vcur) <= fabs(T - X.vcur))
             snprintf(hint, sizeof hint,
-                     "; the solution changed ever faster before: probably a "
-                     "fold near %s = %.6g", pname, vf);
+                     " (the solution changed ever faster before; the fold is "
+                     "estimated at %s = %.6g)", pname, vf);
         }
-        snprintf(msg, sizeof msg, "step %d (%s = %g): %s%s%s", i, pname, T,
-                 rep.message,
-                 opt->max_halvings > 0 ? " (also after halving the step)" : "",
-                 hint);
+        if (turns)
+          snprintf(msg, sizeof msg,
+                   "step %d (%s = %g): no solution continuous with the branch "
+                   "was found beyond %s = %.10g (the last converged value), "
+                   "even with the step cut %d times: the branch most likely "
+                   "turns there (a fold)%s; `continue` follows it through "
+                   "(--continue %s=FROM:TO).  Last attempt: %s",
+                   i, pname, T, pname, X.vcur, opt->max_halvings, hint, pname,
+                   rep.message);
+        else
+          snprintf(msg, sizeof msg, "step %d (%s = %g): %s%s", i, pname, T,
+                   rep.message,
+                   opt->max_halvings > 0 ? " (also after halving the step)"
+                                         : "");
         run->rep = rep;
+        if (turns) /* no equation failed: the branch turns */
+          run->rep.row_kind = run->rep.line = 0;
         set_rep(&run->rep, MRT_ESTEP, msg);
         st = MRT_ESTEP;
         if (!opt->quiet)
@@ -424,6 +549,8 @@ done:
   mrt_solution_free(&X.cur);
   mrt_solution_free(&X.prev);
   mrt_solution_free(&X.g);
+  mrt_solution_free(&X.tcur);
+  mrt_solution_free(&X.tnew);
   free(X.pv);
   free(X.work);
   free(X.sc);
