@@ -53,7 +53,10 @@ typedef enum StmtKind {
   S_SWEEP,     /* sweep name [from lo] to hi steps value (lo NULL: from
                   the parameter's default)                               */
   S_SOLVER,    /* solver name = value                                    */
-  S_STAGE,     /* stage name "doc": free names, fix name = value, sweep  */
+  S_STAGE,     /* stage name "doc": free names, fix name = value, sweep
+                  or continue                                            */
+  S_CONT,      /* continue name [from lo] to hi [step value] [max_step
+                  max_step] [max_points max_points] (lo NULL as sweep)   */
 } StmtKind;
 
 typedef struct Stmt Stmt;
@@ -78,6 +81,13 @@ struct Stmt {
   Vec except;       /* S_INTERFACE: Node* (N_NAME); S_STAGE: freed names */
   Vec fixes;        /* S_STAGE: Stmt* (name = value) */
   Stmt *sweep;      /* S_STAGE: its S_SWEEP, or NULL */
+  Stmt *cont;       /* S_STAGE: its S_CONT, or NULL */
+  int n_cont;       /* S_STAGE: how many continues (twice is an error) */
+  /* S_CONT: the optional clauses (value is `step`), NULL when not given,
+   * and where a clause was given a second time (line 0: never) */
+  Node *max_step, *max_points;
+  Loc again_loc;
+  const char *again; /* the repeated clause's keyword */
   const char *text; /* S_COND: the condition as written */
   int checked;      /* sema: errors in value already reported */
 };
@@ -97,6 +107,7 @@ typedef enum TokKind {
   TK_IN, TK_LENGTH, TK_NODES, TK_CLUSTER, TK_AT, TK_START, TK_END,
   TK_INTERFACE, TK_CONTINUOUS, TK_EXCEPT, TK_GUESS, TK_OUTPUT, TK_SWEEP,
   TK_FROM, TK_TO, TK_STEPS, TK_SOLVER, TK_STAGE, TK_FREE, TK_FIX,
+  TK_CONTINUE, TK_STEP, TK_MAX_STEP, TK_MAX_POINTS,
   TK_PUNCT, /* single character in LexState.punct                        */
 } TokKind;
 

@@ -82,13 +82,16 @@ static Expr *or_zero(Expr *e) { return e ? e : dag_num(0.0); }
 
 CseModel *cse_model(const Model *m, const Derivs *d) {
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+  int npar = m->n_param;
   int ne = 2 * np * n;
   CseModel *cm = arena_alloc(sizeof *cm);
-  int big = n * n + n * nu + n + nc * ne + nc * nu + 2 * np * nu + 2 * np +
-            nu + m->n_oexpr + m->n_output + 1;
+  int big = n * n + n * nu + n + n * npar + nc * ne + nc * nu + nc * npar +
+            2 * np * nu + 2 * np * npar + 2 * np + nu + m->n_oexpr +
+            m->n_output + 1;
   Expr **buf = arena_alloc((size_t)big * sizeof *buf);
   for (int f = 0; f < CSE__COUNT; f++) {
-    bool per_phase = f == CSE_RHS || f == CSE_RHS_JAC || f == CSE_GUESS;
+    bool per_phase = f == CSE_RHS || f == CSE_RHS_JAC || f == CSE_RHS_PJAC ||
+                     f == CSE_GUESS;
     cm->n_prog[f] = per_phase ? np : 1;
     cm->prog[f] = arena_alloc((size_t)(cm->n_prog[f] + 1) * sizeof(CseProg *));
   }
@@ -98,6 +101,7 @@ CseModel *cse_model(const Model *m, const Derivs *d) {
     e = cat(e, d->dfdu + k * n * nu, n * nu);
     e = cat(e, d->dfdt + k * n, n);
     cm->prog[CSE_RHS_JAC][k] = cse_build(buf, (int)(e - buf));
+    cm->prog[CSE_RHS_PJAC][k] = cse_build(d->dfdp + k * n * npar, n * npar);
     cm->prog[CSE_GUESS][k] = cse_build(m->guess + k * n, n);
   }
   Expr **e;
@@ -107,6 +111,7 @@ CseModel *cse_model(const Model *m, const Derivs *d) {
   e = cat(buf, d->dgde, nc * ne);
   e = cat(e, d->dgdu, nc * nu);
   cm->prog[CSE_BC_JAC][0] = cse_build(buf, (int)(e - buf));
+  cm->prog[CSE_BC_PJAC][0] = cse_build(d->dgdp, nc * npar);
   for (int k = 0; k < np; k++) {
     buf[k] = m->phases[k].start;
     buf[np + k] = m->phases[k].len;
@@ -115,6 +120,9 @@ CseModel *cse_model(const Model *m, const Derivs *d) {
   e = cat(buf, d->dstart, np * nu);
   e = cat(e, d->dlen, np * nu);
   cm->prog[CSE_BOUNDS_JAC][0] = cse_build(buf, (int)(e - buf));
+  e = cat(buf, d->dstart_p, np * npar);
+  e = cat(e, d->dlen_p, np * npar);
+  cm->prog[CSE_BOUNDS_PJAC][0] = cse_build(buf, (int)(e - buf));
   for (int u = 0; u < nu; u++)
     buf[u] = or_zero(m->unknowns[u].init);
   cm->prog[CSE_UNK_GUESS][0] = cse_build(buf, nu);
@@ -130,9 +138,11 @@ CseModel *cse_model(const Model *m, const Derivs *d) {
 const char *cse_fn_name(CseFn f) {
   static const char *const names[CSE__COUNT] = {
       [CSE_RHS] = "rhs",         [CSE_RHS_JAC] = "rhs_jac",
-      [CSE_GUESS] = "guess",     [CSE_BC] = "bc",
-      [CSE_BC_JAC] = "bc_jac",   [CSE_BOUNDS] = "bounds",
-      [CSE_BOUNDS_JAC] = "bounds_jac", [CSE_UNK_GUESS] = "unknown_guess",
+      [CSE_RHS_PJAC] = "rhs_pjac", [CSE_GUESS] = "guess",
+      [CSE_BC] = "bc",           [CSE_BC_JAC] = "bc_jac",
+      [CSE_BC_PJAC] = "bc_pjac", [CSE_BOUNDS] = "bounds",
+      [CSE_BOUNDS_JAC] = "bounds_jac", [CSE_BOUNDS_PJAC] = "bounds_pjac",
+      [CSE_UNK_GUESS] = "unknown_guess",
       [CSE_OEXPR] = "oexpr",     [CSE_OUTPUT] = "output",
   };
   return (f >= 0 && f < CSE__COUNT) ? names[f] : "?";
@@ -143,7 +153,7 @@ void cse_dump(FILE *fp, const CseModel *cm) {
     for (int k = 0; k < cm->n_prog[f]; k++) {
       const CseProg *p = cm->prog[f][k];
       if (cm->n_prog[f] > 1 || f == CSE_RHS || f == CSE_RHS_JAC ||
-          f == CSE_GUESS)
+          f == CSE_RHS_PJAC || f == CSE_GUESS)
         fprintf(fp, "%s phase %d: %d temps, %d roots\n", cse_fn_name(f), k,
                 p->n_temp, p->n_root);
       else

@@ -184,7 +184,7 @@ static Expr **alloc_exprs(int n) {
 }
 
 Derivs *diff_model(const Model *m) {
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase;
+  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, npar = m->n_param;
   int ne = 2 * np * n;
   Derivs *D = arena_alloc(sizeof *D);
   D->dfdy = alloc_exprs(np * n * n);
@@ -194,6 +194,10 @@ Derivs *diff_model(const Model *m) {
   D->dgdu = alloc_exprs(m->n_cond * nu);
   D->dstart = alloc_exprs(np * nu);
   D->dlen = alloc_exprs(np * nu);
+  D->dfdp = alloc_exprs(np * n * npar);
+  D->dgdp = alloc_exprs(m->n_cond * npar);
+  D->dstart_p = alloc_exprs(np * npar);
+  D->dlen_p = alloc_exprs(np * npar);
   for (int k = 0; k < np; k++) {
     for (int i = 0; i < n; i++) {
       Expr *f = m->rhs[k * n + i];
@@ -202,10 +206,16 @@ Derivs *diff_model(const Model *m) {
       for (int u = 0; u < nu; u++)
         D->dfdu[(k * n + i) * nu + u] = diff_expr(f, V_UNKNOWN, u);
       D->dfdt[k * n + i] = diff_expr(f, V_INDEP, 0);
+      for (int q = 0; q < npar; q++)
+        D->dfdp[(k * n + i) * npar + q] = diff_expr(f, V_PARAM, q);
     }
     for (int u = 0; u < nu; u++) {
       D->dstart[k * nu + u] = diff_expr(m->phases[k].start, V_UNKNOWN, u);
       D->dlen[k * nu + u] = diff_expr(m->phases[k].len, V_UNKNOWN, u);
+    }
+    for (int q = 0; q < npar; q++) {
+      D->dstart_p[k * npar + q] = diff_expr(m->phases[k].start, V_PARAM, q);
+      D->dlen_p[k * npar + q] = diff_expr(m->phases[k].len, V_PARAM, q);
     }
   }
   for (int i = 0; i < m->n_cond; i++) {
@@ -213,6 +223,8 @@ Derivs *diff_model(const Model *m) {
       D->dgde[i * ne + e] = diff_expr(m->conds[i].g, V_END, e);
     for (int u = 0; u < nu; u++)
       D->dgdu[i * nu + u] = diff_expr(m->conds[i].g, V_UNKNOWN, u);
+    for (int q = 0; q < npar; q++)
+      D->dgdp[i * npar + q] = diff_expr(m->conds[i].g, V_PARAM, q);
   }
   if (m->prep)
     D->prep = diff_model(m->prep);
@@ -238,7 +250,7 @@ static void dump1(FILE *fp, const char *what, Expr *e) {
 }
 
 void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase;
+  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, npar = m->n_param;
   int ne = 2 * np * n;
   const char *t = m->indep ? m->indep : "t";
   for (int k = 0; k < np; k++) {
@@ -252,12 +264,21 @@ void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
         dump1(fp, arena_printf("d %s'/d %s", f, sname(m->unknowns, u)),
               D->dfdu[(k * n + i) * nu + u]);
       dump1(fp, arena_printf("d %s'/d %s", f, t), D->dfdt[k * n + i]);
+      for (int q = 0; q < npar; q++)
+        dump1(fp, arena_printf("d %s'/d %s", f, sname(m->params, q)),
+              D->dfdp[(k * n + i) * npar + q]);
     }
     for (int u = 0; u < nu; u++) {
       dump1(fp, arena_printf("d start/d %s", sname(m->unknowns, u)),
             D->dstart[k * nu + u]);
       dump1(fp, arena_printf("d len/d %s", sname(m->unknowns, u)),
             D->dlen[k * nu + u]);
+    }
+    for (int q = 0; q < npar; q++) {
+      dump1(fp, arena_printf("d start/d %s", sname(m->params, q)),
+            D->dstart_p[k * npar + q]);
+      dump1(fp, arena_printf("d len/d %s", sname(m->params, q)),
+            D->dlen_p[k * npar + q]);
     }
   }
   fputs("conditions:\n", fp);
@@ -267,6 +288,9 @@ void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
     for (int u = 0; u < nu; u++)
       dump1(fp, arena_printf("d g%d/d %s", i, sname(m->unknowns, u)),
             D->dgdu[i * nu + u]);
+    for (int q = 0; q < npar; q++)
+      dump1(fp, arena_printf("d g%d/d %s", i, sname(m->params, q)),
+            D->dgdp[i * npar + q]);
   }
   if (m->prep && D->prep) {
     fprintf(fp, "preparation stage %s:\n",

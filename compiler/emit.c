@@ -231,6 +231,9 @@ static const char *state_name(const Model *m, int j) {
 static const char *unk_name(const Model *m, int u) {
   return (m->unknowns && m->unknowns[u].name) ? m->unknowns[u].name : "?";
 }
+static const char *par_name(const Model *m, int q) {
+  return (m->params && m->params[q].name) ? m->params[q].name : "?";
+}
 
 static void put_temps(FILE *fp, const CseProg *p, const char *indent) {
   for (int i = 0; i < p->n_temp; i++) {
@@ -290,6 +293,18 @@ static void note_dfdt(Em *E, int i) {
   fprintf(E->fp, "d %s' / d ", state_name(E->m, i));
   put_comment_text(E->fp, E->m->indep ? E->m->indep : "t");
 }
+/* ODE row i of the current phase's spec line, as note_f */
+static void note_line(Em *E, int i) {
+  fprintf(E->fp, ", line %d",
+          E->m->rhs_loc ? E->m->rhs_loc[E->phase * E->m->n_state + i].line
+                        : 0);
+}
+static void note_dfdp(Em *E, int i) {
+  int np = E->m->n_param;
+  fprintf(E->fp, "d %s' / d %s", state_name(E->m, i / np),
+          par_name(E->m, i % np));
+  note_line(E, i / np);
+}
 static void note_end(Em *E, int e) {
   int n = E->m->n_state;
   int k = e / (2 * n), side = (e / n) % 2, j = e % n;
@@ -312,6 +327,21 @@ static void note_dgdu(Em *E, int i) {
   int nu = E->m->n_unknown;
   fprintf(E->fp, "d g%d / d %s", i / nu, unk_name(E->m, i % nu));
 }
+static void note_dgdp(Em *E, int i) {
+  int np = E->m->n_param;
+  fprintf(E->fp, "d g%d / d %s, ", i / np, par_name(E->m, i % np));
+  note_g(E, i / np);
+}
+/* bounds_pjac: phase k's start or length by parameter q, the phase's line */
+static void note_bound_p(Em *E, const char *what, int i) {
+  int np = E->m->n_param;
+  const Phase *ph = &E->m->phases[i / np];
+  fprintf(E->fp, "d %s of ", what);
+  put_comment_text(E->fp, ph->name);
+  fprintf(E->fp, " / d %s, line %d", par_name(E->m, i % np), ph->loc.line);
+}
+static void note_dstart_p(Em *E, int i) { note_bound_p(E, "start", i); }
+static void note_dlen_p(Em *E, int i) { note_bound_p(E, "length", i); }
 
 static void put_voids(FILE *fp, const char *const *args) {
   fputs(" ", fp);
@@ -372,6 +402,7 @@ static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
 static void put_functions(Em *E, const CseModel *cm) {
   const Model *m = E->m;
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+  int npar = m->n_param;
   int ne = 2 * np * n;
   {
     static const char *const a[] = {"phase", "t", "y", "par", "unk", NULL};
@@ -394,6 +425,16 @@ static void put_functions(Em *E, const CseModel *cm) {
                a, s, 3);
   }
   {
+    static const char *const a[] = {"phase", "t",   "y",    "par",
+                                    "unk",   "dfdp", NULL};
+    Seg s[] = {{"dfdp", n * npar, true, note_dfdp}};
+    put_phased(E, cm, CSE_RHS_PJAC,
+               "int phase, double t, const double *y,\n"
+               "                     const double *par, const double *unk,\n"
+               "                     double *dfdp",
+               a, s, 1);
+  }
+  {
     static const char *const a[] = {"ends", "par", "unk", "g", NULL};
     Seg s[] = {{"g", nc, false, note_g}};
     put_plain(E, cm, CSE_BC,
@@ -412,6 +453,14 @@ static void put_functions(Em *E, const CseModel *cm) {
               a, s, 2);
   }
   {
+    static const char *const a[] = {"ends", "par", "unk", "dgdp", NULL};
+    Seg s[] = {{"dgdp", nc * npar, true, note_dgdp}};
+    put_plain(E, cm, CSE_BC_PJAC,
+              "const double *ends, const double *par, const double *unk,\n"
+              "                    double *dgdp",
+              a, s, 1);
+  }
+  {
     static const char *const a[] = {"par", "unk", "start", "len", NULL};
     Seg s[] = {{"start", np, false, NULL}, {"len", np, false, NULL}};
     put_plain(E, cm, CSE_BOUNDS,
@@ -426,6 +475,15 @@ static void put_functions(Em *E, const CseModel *cm) {
     put_plain(E, cm, CSE_BOUNDS_JAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                       double *dlen",
+              a, s, 2);
+  }
+  {
+    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
+    Seg s[] = {{"dstart", np * npar, true, note_dstart_p},
+               {"dlen", np * npar, true, note_dlen_p}};
+    put_plain(E, cm, CSE_BOUNDS_PJAC,
+              "const double *par, const double *unk, double *dstart,\n"
+              "                        double *dlen",
               a, s, 2);
   }
   {
@@ -574,6 +632,24 @@ static const char *or_null(bool have, const char *tab) {
   return have ? N(tab) : "NULL";
 }
 
+/* The default continuation, when the spec has one (before the problem). */
+static void put_cont(FILE *fp, const Model *m) {
+  const Cont *c = &m->cont;
+  if (!c->on)
+    return;
+  fprintf(fp, "\n/* continue %s */\n", par_name(m, c->param));
+  fprintf(fp, "static const mrt_continuation %s = {\n    .param = %d,\n"
+          "    .from = ", N("cont"), c->param);
+  put_num(fp, c->from);
+  fputs(",\n    .to = ", fp);
+  put_num(fp, c->to);
+  fputs(",\n    .step = ", fp);
+  put_num(fp, c->step);
+  fputs(",\n    .max_step = ", fp);
+  put_num(fp, c->max_step);
+  fprintf(fp, ",\n    .max_points = %d,\n};\n", c->max_points);
+}
+
 static void put_problem(FILE *fp, const Model *m) {
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
   uint64_t h = fnv1a64(m->src.text ? m->src.text : "", m->src.text ? m->src.len : 0);
@@ -603,8 +679,9 @@ static void put_problem(FILE *fp, const Model *m) {
   fprintf(fp, "    .phases = %s,\n", N("phases"));
   fprintf(fp, "    .param_default = %s,\n",
           or_null(m->n_param > 0, "param_default"));
-  static const char *const fns1[] = {"bounds", "bounds_jac", "rhs",
-                                      "rhs_jac", "bc", "bc_jac", NULL};
+  static const char *const fns1[] = {
+      "bounds",   "bounds_jac", "rhs",         "rhs_jac", "rhs_pjac",
+      "bc_pjac",  "bounds_pjac", "bc",         "bc_jac",  NULL};
   for (int i = 0; fns1[i]; i++)
     fprintf(fp, "    .%s = %s,\n", fns1[i], N(fns1[i]));
   fprintf(fp, "    .bc_mask_ends = %s,\n",
@@ -630,6 +707,8 @@ static void put_problem(FILE *fp, const Model *m) {
   fputs(",\n    .sweep_to = ", fp);
   put_num(fp, m->sweep_to);
   fprintf(fp, ",\n    .sweep_steps = %d,\n", m->sweep_steps);
+  fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", N("cont"))
+                                                : "NULL");
   if (m->prep)
     fprintf(fp, "    .prep = &%sprep_problem,\n", pfx);
   else
@@ -675,6 +754,7 @@ static void put_stage(FILE *fp, const Model *m, const CseModel *cm,
   Em E = {fp, m, 0};
   put_functions(&E, cm);
   put_tables(fp, m);
+  put_cont(fp, m);
   put_problem(fp, m);
   pfx = "";
 }
@@ -715,6 +795,13 @@ static bool check(const Model *m) {
   }
   if (m->n_phase < 1) {
     fprintf(stderr, "memc: error: the model has no phase\n");
+    return false;
+  }
+  if (m->cont.on && (m->cont.param < 0 || m->cont.param >= m->n_param ||
+                     m->sweep_param >= 0)) {
+    fprintf(stderr, "memc: error: the continuation's parameter %d is not "
+            "one of the %d parameters, or the model also has a sweep\n",
+            m->cont.param, m->n_param);
     return false;
   }
   return !m->prep || check(m->prep);

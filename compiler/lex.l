@@ -72,6 +72,10 @@ NUM     ([0-9]+("."[0-9]*)?{EXP}?)|("."[0-9]+{EXP}?)
 "from"                  { return TK_FROM; }
 "to"                    { return TK_TO; }
 "steps"                 { return TK_STEPS; }
+"continue"              { return TK_CONTINUE; }
+"step"                  { return TK_STEP; }
+"max_step"              { return TK_MAX_STEP; }
+"max_points"            { return TK_MAX_POINTS; }
 "solver"                { return TK_SOLVER; }
 "stage"                 { return TK_STAGE; }
 "free"                  { return TK_FREE; }

@@ -151,6 +151,16 @@ typedef struct Output {
   int d_num, d_den; /* sweep derivative outputs, else -1 */
 } Output;
 
+/* A default continuation (`continue` in a spec; mrt_continuation in
+ * memrt.h).  on = false: none.  from NaN: start at the parameter's value
+ * when it begins; step, max_step, max_points 0: the runtime's default. */
+typedef struct Cont {
+  bool on;
+  int param;
+  double from, to, step, max_step;
+  int max_points;
+} Cont;
+
 typedef struct Model {
   const char *name;
   const char *indep;
@@ -174,6 +184,7 @@ typedef struct Model {
   int sweep_param;    /* -1: none */
   double sweep_from, sweep_to;
   int sweep_steps;
+  Cont cont;          /* cont.on: a continuation, and sweep_param is -1 */
   /* Preparation stage (mrt_problem.prep in memrt.h), NULL for none: the
    * same problem with some parameters freed and some unknowns fixed,
    * solved first.  The back end emits it, and its own prep, recursively. */
@@ -200,6 +211,11 @@ typedef struct Derivs {
   Expr **dgde;   /* [nc][ne]   */
   Expr **dgdu;   /* [nc][nu]   */
   Expr **dstart, **dlen; /* [m][nu] */
+  /* with respect to the parameters (memrt.h ABI 2: rhs_pjac, bc_pjac,
+   * bounds_pjac), np = n_param */
+  Expr **dfdp;   /* [m][n][np] */
+  Expr **dgdp;   /* [nc][np]   */
+  Expr **dstart_p, **dlen_p; /* [m][np] */
   struct Derivs *prep;   /* of Model.prep */
 } Derivs;
 Derivs *diff_model(const Model *m);
@@ -225,13 +241,15 @@ CseProg *cse_build(Expr **roots, int n_root);
 
 /* The straight-line program of every emitted function.  Per-phase
  * functions have m programs, the others one.  Roots, in order:
- *   RHS f[n]; RHS_JAC dfdy[n*n], dfdu[n*nu], dfdt[n]; GUESS y[n];
- *   BC g[nc]; BC_JAC dgde[nc*ne], dgdu[nc*nu]; BOUNDS start[m], len[m];
- *   BOUNDS_JAC dstart[m*nu], dlen[m*nu]; UNK_GUESS unk[nu];
- *   OEXPR q[n_oexpr]; OUTPUT out[n_output].                           */
+ *   RHS f[n]; RHS_JAC dfdy[n*n], dfdu[n*nu], dfdt[n]; RHS_PJAC
+ *   dfdp[n*np]; GUESS y[n]; BC g[nc]; BC_JAC dgde[nc*ne], dgdu[nc*nu];
+ *   BC_PJAC dgdp[nc*np]; BOUNDS start[m], len[m]; BOUNDS_JAC
+ *   dstart[m*nu], dlen[m*nu]; BOUNDS_PJAC dstart[m*np], dlen[m*np];
+ *   UNK_GUESS unk[nu]; OEXPR q[n_oexpr]; OUTPUT out[n_output].         */
 typedef enum CseFn {
-  CSE_RHS, CSE_RHS_JAC, CSE_GUESS, CSE_BC, CSE_BC_JAC, CSE_BOUNDS,
-  CSE_BOUNDS_JAC, CSE_UNK_GUESS, CSE_OEXPR, CSE_OUTPUT, CSE__COUNT
+  CSE_RHS, CSE_RHS_JAC, CSE_RHS_PJAC, CSE_GUESS, CSE_BC, CSE_BC_JAC,
+  CSE_BC_PJAC, CSE_BOUNDS, CSE_BOUNDS_JAC, CSE_BOUNDS_PJAC, CSE_UNK_GUESS,
+  CSE_OEXPR, CSE_OUTPUT, CSE__COUNT
 } CseFn;
 typedef struct CseModel {
   CseProg **prog[CSE__COUNT];

@@ -195,6 +195,31 @@ static Node *nest(Parser *p, Node *n, Node *a, Node *b) {
   return n;
 }
 
+/* primary: name '(' args ')', nested as deep as its deepest argument */
+static Node *call_args(Parser *p, const char *name, PARSE_LTYPE nl,
+                       Vec *args) {
+  Node *n = call(name, nl, args), *deep = NULL;
+  for (int i = 0; i < args->len; i++) {
+    Node *a = args->data[i];
+    if (!deep || a->depth > deep->depth)
+      deep = a;
+  }
+  return nest(p, n, deep, NULL);
+}
+
+/* cont_clause: cont_clause STEP|MAX_STEP|MAX_POINTS expr -- the first
+ * of each is kept, the first repeat is remembered for sema to report */
+static Stmt *cont_opt(Stmt *s, const char *kw, Node **slot, Node *v,
+                      PARSE_LTYPE kl) {
+  if (!*slot)
+    *slot = v;
+  else if (!s->again) {
+    s->again = kw;
+    s->again_loc = loc_of(kl);
+  }
+  return s;
+}
+
 /* expr: expr op expr */
 static Node *binary(Parser *p, int op, Node *a, Node *b, PARSE_LTYPE opl) {
   Node *n = new_node(N_BIN, opl);
@@ -227,13 +252,15 @@ static Node *binary(Parser *p, int op, Node *a, Node *b, PARSE_LTYPE opl) {
 %token OUTPUT "'output'" SWEEP "'sweep'" FROM "'from'" TO "'to'"
 %token STEPS "'steps'" SOLVER "'solver'"
 %token STAGE "'stage'" FREE "'free'" FIX "'fix'"
+%token CONTINUE "'continue'" STEP "'step'" MAX_STEP "'max_step'"
+%token MAX_POINTS "'max_points'"
 %token STAGE_END "the end of the stage (a line starting in column 1)"
 %token LEXERR "invalid token"
 
 %type <node> expr primary coef coef_factor
 %type <vec> args state_list ode_list cond_list guess_list option_list
 %type <vec> name_list opt_except fix_list
-%type <stmt> stage_clauses sweep_clause
+%type <stmt> stage_clauses sweep_clause cont_clause cont_head
 %type <stmt> state_item ode cond guess option phase_bounds phase_opts
 %type <meta> meta
 %type <i> phase_end
@@ -278,6 +305,7 @@ stmt:
 | GUESS guess_list             { add_list(p, $2, NULL, @1, 0); }
 | GUESS IN IDENT ':' guess_list { add_list(p, $5, $3, @3, 0); }
 | sweep_clause                 { add(p, $1); }
+| cont_clause                  { add(p, $1); }
 | STAGE IDENT meta ':' stage_clauses STAGE_END {
     Stmt *s = $5;
     s->loc = loc_of(@1);
@@ -300,6 +328,29 @@ sweep_clause:
   }
 ;
 
+/* continue NAME [from A] to B [step DS] [max_step M] [max_points N]: the
+ * optional clauses in any order, each at most once (cont_opt reports a
+ * repeat in sema, with its location). */
+cont_clause:
+  cont_head
+| cont_clause STEP expr        { $$ = cont_opt($1, "step", &$1->value, $3, @2); }
+| cont_clause MAX_STEP expr    { $$ = cont_opt($1, "max_step", &$1->max_step, $3, @2); }
+| cont_clause MAX_POINTS expr  { $$ = cont_opt($1, "max_points", &$1->max_points, $3, @2); }
+;
+
+cont_head:
+  CONTINUE IDENT FROM expr TO expr {
+    $$ = new_stmt(S_CONT, @1);
+    $$->name = $2; $$->name_loc = loc_of(@2);
+    $$->lo = $4; $$->hi = $6;
+  }
+| CONTINUE IDENT TO expr {
+    $$ = new_stmt(S_CONT, @1);
+    $$->name = $2; $$->name_loc = loc_of(@2);
+    $$->hi = $4;
+  }
+;
+
 stage_clauses:
   %empty                        { $$ = new_stmt(S_STAGE, @$); }
 | stage_clauses FREE name_list  { $$ = $1; for (int i = 0; i < $3->len; i++)
@@ -308,6 +359,8 @@ stage_clauses:
                                     vec_push(&$$->fixes, $3->data[i]); }
 | stage_clauses sweep_clause    { $$ = $1; $$->n_unit++; /* count sweeps */
                                   if (!$$->sweep) $$->sweep = $2; }
+| stage_clauses cont_clause     { $$ = $1; $$->n_cont++;
+                                  if (!$$->cont) $$->cont = $2; }
 ;
 
 fix_list:
@@ -440,15 +493,11 @@ primary:
   NUM                     { $$ = new_node(N_NUM, @1); $$->num = $1; }
 | IDENT                   { $$ = new_node(N_NAME, @1); $$->name = $1; }
 | IDENT '\''              { $$ = new_node(N_PRIME, @1); $$->name = $1; }
-| IDENT '(' args ')'      { $$ = call($1, @1, $3);
-                            Node *deep = NULL;
-                            for (int i = 0; i < $3->len; i++) {
-                              Node *a = $3->data[i];
-                              if (!deep || a->depth > deep->depth)
-                                deep = a;
-                            }
-                            nest(p, $$, deep, NULL); }
+| IDENT '(' args ')'      { $$ = call_args(p, $1, @1, $3); }
 | IDENT '(' ')'           { $$ = call($1, @1, NULL); }
+/* `step` is a keyword of `continue` and the builtin step(x, x0, g) */
+| STEP '(' args ')'       { $$ = call_args(p, "step", @1, $3); }
+| STEP '(' ')'            { $$ = call("step", @1, NULL); }
 | IDENT '.' phase_end     { $$ = new_node(N_END, @1); $$->name = $1; $$->end = $3; }
 | '(' expr ')'            { $$ = $2; }
 ;
@@ -473,6 +522,8 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
       [TK_OUTPUT] = OUTPUT,       [TK_SWEEP] = SWEEP,   [TK_FROM] = FROM,
       [TK_TO] = TO,               [TK_STEPS] = STEPS,   [TK_SOLVER] = SOLVER,
       [TK_STAGE] = STAGE,         [TK_FREE] = FREE,     [TK_FIX] = FIX,
+      [TK_CONTINUE] = CONTINUE,   [TK_STEP] = STEP,     [TK_MAX_STEP] = MAX_STEP,
+      [TK_MAX_POINTS] = MAX_POINTS,
   };
   LexState *st = &p->st;
   int t;
@@ -593,7 +644,7 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   }
   const char *hint = "see docs/language.md for the statement syntax";
   if (tok == YYSYMBOL_STAGE_END) {
-    diag_error(loc_of(*l), "indent the clauses (free, fix, sweep) of a "
+    diag_error(loc_of(*l), "indent the clauses (free, fix, sweep, continue) of a "
                "stage: it ends at the first line that starts in column 1",
                "syntax error: the stage ended here%s", msg + 11 +
                strlen(what));
@@ -604,21 +655,23 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
      * a misspelt keyword */
     static const char *const kws[] = {
         "problem", "param", "unknown", "indep", "state", "let", "phase",
-        "in", "at", "interface", "guess", "output", "sweep", "solver",
-        "stage"};
-    const char *sg = diag_suggest(p->prev_ident, kws, 15);
+        "in", "at", "interface", "guess", "output", "sweep", "continue",
+        "solver", "stage"};
+    const char *sg = diag_suggest(p->prev_ident, kws, 16);
     diag_error(p->prev_loc,
                sg ? arena_printf("did you mean '%s'?", sg)
                   : "a statement starts with a keyword (problem, param, "
                     "unknown, indep, state, let, phase, in, at, interface, "
-                    "guess, output, sweep, solver, stage) or is an ODE such as "
+                    "guess, output, sweep, continue, solver, stage) or is an ODE "
+                    "such as "
                     "x' = cos(psi)",
                "syntax error: '%s' does not start a statement (expected a "
                "keyword, or an ODE %s' = ...)", p->prev_ident, p->prev_ident);
     return 0;
   }
   if ((tok == YYSYMBOL_FREE || tok == YYSYMBOL_FIX) && l->first_column == 1)
-    hint = "indent the clauses (free, fix, sweep) of a stage: it ends at "
+    hint = "indent the clauses (free, fix, sweep, continue) of a stage: it "
+           "ends at "
            "the first line that starts in column 1";
   else if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && l->first_column == 1)
     hint = "the statement before it is incomplete";
@@ -628,7 +681,8 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   else if (want_stmt || want_prime)
     hint = "a statement starts with a keyword (problem, param, unknown, "
            "indep, state, let, phase, in, at, interface, guess, output, "
-           "sweep, solver, stage) or is an ODE such as x' = cos(psi)";
+           "sweep, continue, solver, stage) or is an ODE such as "
+           "x' = cos(psi)";
   diag_error(loc_of(*l), hint, "syntax error: %s", msg);
   return 0;
 }

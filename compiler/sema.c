@@ -79,7 +79,7 @@ typedef struct Sema {
   Vec names; /* Name* */
   Stmt *problem, *indep;
   Vec params, unknowns, states, lets, phases, outputs; /* Stmt* */
-  Vec odes, conds, interfaces, guesses, sweeps, solvers, stages;
+  Vec odes, conds, interfaces, guesses, sweeps, conts, solvers, stages;
   Let *let;          /* [lets.len] */
   int n, np, nu, nm; /* states, params, unknowns, phases */
   Stmt **ode_all, **ode_ph; /* [n], [m*n] */
@@ -283,14 +283,17 @@ static bool const_eval(Sema *S, Node *n, double *v, const char *what) {
   return false;
 }
 
+/* The largest step count of a sweep and point count of a continuation. */
+enum { MAX_STEPS = 1000000 };
+
 static bool const_int(Sema *S, Node *n, int lo, int hi, int *out,
                       const char *what) {
   double v;
   if (!const_eval(S, n, &v, what))
     return false;
   if (!(v >= lo && v <= hi) || v != floor(v)) {
-    err(S, n->loc, NULL, "%s must be a whole number from %d to %d", what,
-        lo, hi);
+    err(S, n->loc, "a count is a whole number, such as 50",
+        "%s must be a whole number from %d to %d", what, lo, hi);
     return false;
   }
   *out = (int)v;
@@ -757,6 +760,10 @@ static void walk_stmt(Sema *S, Stmt *s) {
     walk_stmt(S, s->fixes.data[i]);
   if (s->sweep)
     walk_stmt(S, s->sweep);
+  walk_expr(S, s->max_step);
+  walk_expr(S, s->max_points);
+  if (s->cont)
+    walk_stmt(S, s->cont);
 }
 
 /* Let names that the tree n refers to, for the cycle search. */
@@ -906,6 +913,7 @@ static void collect(Sema *S, Ast *ast) {
     case S_INTERFACE: vec_push(&S->interfaces, s); break;
     case S_GUESS: vec_push(&S->guesses, s); break;
     case S_SWEEP: vec_push(&S->sweeps, s); break;
+    case S_CONT: vec_push(&S->conts, s); break;
     case S_SOLVER: vec_push(&S->solvers, s); break;
     case S_STAGE:
       declare(S, s->name, s->name_loc, K_STAGE, S->stages.len);
@@ -1454,13 +1462,143 @@ static void check_sweep(Sema *S) {
     int steps = 0;
     bool ok = !s->lo || const_eval(S, s->lo, &lo, "the start of a sweep");
     ok &= const_eval(S, s->hi, &hi, "the end of a sweep");
-    ok &= const_int(S, s->value, 1, 100000000, &steps,
+    ok &= const_int(S, s->value, 1, MAX_STEPS, &steps,
                     "the step count of a sweep");
     if (ok) {
       m->sweep_param = nm->index;
       m->sweep_from = lo;
       m->sweep_to = hi;
       m->sweep_steps = steps;
+    }
+  }
+}
+
+/* A finite constant for clause `what` of a continuation. */
+static bool cont_num(Sema *S, Node *n, double *v, const char *what) {
+  if (!const_eval(S, n, v, what))
+    return false;
+  if (!isfinite(*v)) {
+    err(S, n->loc, "the continuation runs between finite values",
+        "%s must be finite, but it is %s", what,
+        isnan(*v) ? "NaN" : *v > 0 ? "inf" : "-inf");
+    return false;
+  }
+  return true;
+}
+
+/* The values of `continue NAME [from A] to B [step DS] [max_step M]
+ * [max_points N]` into c (the parameter index is the caller's); false
+ * after an error.  No `from`: NaN, as for a sweep. */
+static bool cont_values(Sema *S, Stmt *s, Cont *c) {
+  *c = (Cont){0};
+  c->from = NAN;
+  bool ok = true;
+  if (s->again) {
+    err(S, s->again_loc, "give each clause of a continue once",
+        "'%s' is given twice", s->again);
+    ok = false;
+  }
+  bool have_lo = s->lo && cont_num(S, s->lo, &c->from,
+                                   "the start of a continuation");
+  ok &= !s->lo || have_lo;
+  bool have_hi = cont_num(S, s->hi, &c->to, "the end of a continuation");
+  ok &= have_hi;
+  if (have_lo && have_hi && c->from == c->to) {
+    err(S, s->hi->loc, "give different values after 'from' and 'to'",
+        "the continuation goes from %g to %g: an empty range", c->from,
+        c->to);
+    ok = false;
+  }
+  bool have_ds = s->value && cont_num(S, s->value, &c->step,
+                                      "the step of a continuation");
+  ok &= !s->value || have_ds;
+  if (have_ds && !(c->step > 0)) {
+    err(S, s->value->loc, "the step is an arclength in the parameter's "
+        "units; leave it out for the runtime's default",
+        "the step of a continuation must be positive, not %g", c->step);
+    ok = have_ds = false;
+  }
+  bool have_dm = s->max_step && cont_num(S, s->max_step, &c->max_step,
+                                         "the max_step of a continuation");
+  ok &= !s->max_step || have_dm;
+  if (have_dm && !(c->max_step > 0)) {
+    err(S, s->max_step->loc, "leave max_step out for the runtime's default",
+        "the max_step of a continuation must be positive, not %g",
+        c->max_step);
+    ok = have_dm = false;
+  }
+  if (have_ds && have_dm && c->step > c->max_step) {
+    err(S, s->value->loc, "the first step may be at most max_step",
+        "the step of the continuation (%g) exceeds its max_step (%g)",
+        c->step, c->max_step);
+    ok = false;
+  }
+  if (s->max_points)
+    ok &= const_int(S, s->max_points, 1, MAX_STEPS, &c->max_points,
+                    "the max_points of a continuation");
+  return ok;
+}
+
+/* 'name' of a continue that is not a parameter: say what it is instead */
+static void not_a_param(Sema *S, Stmt *s, const char *stage) {
+  Name *nm = lookup(S, s->name);
+  const char *who = stage ? arena_printf("stage '%s' cannot continue in",
+                                         stage)
+                          : "cannot continue in";
+  if (nm && nm->kind == K_PARAM) { /* only in a stage */
+    err(S, s->name_loc, "a freed parameter is solved for in the stage; "
+        "continue in a kept parameter or an unknown the stage fixes",
+        "%s '%s': the stage frees it (it is an unknown there)", who,
+        s->name);
+    return;
+  }
+  if (nm) {
+    err(S, s->name_loc, stage ? "a stage continues in a parameter or in an "
+                                "unknown it fixes"
+                              : "continuation runs in a parameter "
+                                "(param NAME = value)",
+        "%s '%s': it is %s, not a parameter", who, s->name,
+        a_kind(nm->kind));
+    return;
+  }
+  const char **c = arena_alloc((size_t)(S->np + 1) * sizeof *c);
+  for (int p = 0; p < S->np; p++)
+    c[p] = ((Stmt *)S->params.data[p])->name;
+  const char *sg = diag_suggest(s->name, c, S->np);
+  err(S, s->name_loc,
+      sg ? arena_printf("did you mean '%s'?", sg)
+         : "continuation runs in a parameter (param NAME = value)",
+      "%s '%s': no such parameter", who, s->name);
+}
+
+static void check_cont(Sema *S) {
+  Model *m = S->m;
+  m->cont = (Cont){0};
+  for (int i = 0; i < S->conts.len; i++) {
+    Stmt *s = S->conts.data[i];
+    if (i > 0) {
+      diag_error(s->loc, "one continue per spec; others go on the command "
+                 "line", "more than one continue");
+      break;
+    }
+    if (S->sweeps.len > 0) {
+      Stmt *sw = S->sweeps.data[0];
+      diag_error(s->loc, arena_printf("keep either the sweep (line %d) or "
+                                      "the continue", sw->loc.line),
+                 "a spec has a sweep or a continue, not both");
+      continue;
+    }
+    Name *nm = lookup(S, s->name);
+    if (!nm || nm->kind != K_PARAM) {
+      not_a_param(S, s, NULL);
+      continue;
+    }
+    Cont c;
+    if (cont_values(S, s, &c)) {
+      c.on = true;
+      c.param = nm->index;
+      m->cont = c;
+      m->sweep_param = -1;
     }
   }
 }
@@ -1686,9 +1824,34 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
                  "condition or phase bound uses", st->name, m->params[i].name);
   }
   pm->sweep_param = -1;
+  pm->cont = (Cont){0}; /* *pm = *m copied the main problem's */
   if (st->n_unit > 1)
     diag_error(st->name_loc, NULL, "stage '%s' has %d sweeps; one is allowed",
                st->name, st->n_unit);
+  if (st->n_cont > 1)
+    diag_error(st->name_loc, "give the stage one continue",
+               "stage '%s' has %d continues; one is allowed", st->name,
+               st->n_cont);
+  if (st->cont && st->sweep)
+    diag_error(st->cont->loc, arena_printf("keep either the sweep (line %d) "
+                                           "or the continue",
+                                           st->sweep->loc.line),
+               "stage '%s' has a sweep and a continue; a stage has one or "
+               "the other", st->name);
+  else if (st->cont) {
+    int p = -1;
+    for (int i = 0; i < kp; i++)
+      if (!strcmp(pm->params[i].name, st->cont->name))
+        p = i;
+    Cont c;
+    if (p < 0)
+      not_a_param(S, st->cont, st->name);
+    else if (cont_values(S, st->cont, &c)) {
+      c.on = true;
+      c.param = p;
+      pm->cont = c;
+    }
+  }
   Stmt *sw = st->sweep;
   if (sw) {
     int p = -1;
@@ -1707,7 +1870,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
       int steps = 0;
       bool ok = !sw->lo || const_eval(S, sw->lo, &lo, "the start of a sweep");
       ok &= const_eval(S, sw->hi, &hi, "the end of a sweep");
-      ok &= const_int(S, sw->value, 1, 100000000, &steps,
+      ok &= const_int(S, sw->value, 1, MAX_STEPS, &steps,
                       "the step count of a sweep");
       if (ok) {
         pm->sweep_param = p;
@@ -1810,6 +1973,7 @@ Model *sema_check(Ast *ast, const Source *src) {
   check_guesses(S);
   check_outputs(S);
   check_sweep(S);
+  check_cont(S);
   check_solver(S);
 
   m->n_oexpr = S->oexprs.len;
@@ -1901,6 +2065,24 @@ static void dump_meta(FILE *fp, Stmt *s) {
     fprintf(fp, " \"%s\"", s->doc);
 }
 
+/* " NAME [from A] to B [step DS] [max_step M] [max_points N]" */
+static void dump_cont(FILE *fp, Stmt *s) {
+  fprintf(fp, " %s", s->name);
+  if (s->lo) {
+    fputs(" from ", fp);
+    dump_node(fp, s->lo);
+  }
+  fputs(" to ", fp);
+  dump_node(fp, s->hi);
+  const char *kw[] = {"step", "max_step", "max_points"};
+  Node *v[] = {s->value, s->max_step, s->max_points};
+  for (int i = 0; i < 3; i++)
+    if (v[i]) {
+      fprintf(fp, " %s ", kw[i]);
+      dump_node(fp, v[i]);
+    }
+}
+
 void sema_dump_ast(FILE *fp, Ast *ast) {
   static const char *const names[] = {
       [S_PROBLEM] = "problem", [S_PARAM] = "param", [S_UNKNOWN] = "unknown",
@@ -1908,7 +2090,7 @@ void sema_dump_ast(FILE *fp, Ast *ast) {
       [S_PHASE] = "phase",     [S_ODE] = "ode",     [S_COND] = "cond",
       [S_INTERFACE] = "interface", [S_GUESS] = "guess",
       [S_OUTPUT] = "output",   [S_SWEEP] = "sweep", [S_SOLVER] = "solver",
-      [S_STAGE] = "stage",
+      [S_STAGE] = "stage",     [S_CONT] = "continue",
   };
   if (!ast)
     return;
@@ -1985,6 +2167,9 @@ void sema_dump_ast(FILE *fp, Ast *ast) {
       fputs(" steps ", fp);
       dump_node(fp, s->value);
       break;
+    case S_CONT:
+      dump_cont(fp, s);
+      break;
     case S_SOLVER:
       fprintf(fp, " %s = ", s->name);
       dump_node(fp, s->value);
@@ -2011,6 +2196,10 @@ void sema_dump_ast(FILE *fp, Ast *ast) {
         dump_node(fp, s->sweep->hi);
         fputs(" steps ", fp);
         dump_node(fp, s->sweep->value);
+      }
+      if (s->cont) {
+        fputs(" continue", fp);
+        dump_cont(fp, s->cont);
       }
       break;
     }
@@ -2102,6 +2291,17 @@ void sema_dump_model(FILE *fp, const Model *m) {
     fprintf(fp, "sweep %s from %g to %g steps %d\n",
             m->params[m->sweep_param].name, m->sweep_from, m->sweep_to,
             m->sweep_steps);
+  if (m->cont.on) {
+    const Cont *c = &m->cont;
+    fprintf(fp, "continue %s from ", m->params[c->param].name);
+    if (isnan(c->from))
+      fputs("its value", fp);
+    else
+      fprintf(fp, "%g", c->from);
+    fprintf(fp, " to %g, step %g, max_step %g, max_points %d (0: the "
+            "runtime's default)\n", c->to, c->step, c->max_step,
+            c->max_points);
+  }
   fprintf(fp, "solver rtol %g, atol %g, max_nodes %d\n", m->rtol, m->atol,
           m->max_nodes);
   if (m->prep) {

@@ -199,6 +199,10 @@ void simp_model(Model *m, Derivs *d) {
     simp_all(S, d->dgdu, nc * nu);
     simp_all(S, d->dstart, np * nu);
     simp_all(S, d->dlen, np * nu);
+    simp_all(S, d->dfdp, np * n * m->n_param);
+    simp_all(S, d->dgdp, nc * m->n_param);
+    simp_all(S, d->dstart_p, np * m->n_param);
+    simp_all(S, d->dlen_p, np * m->n_param);
   }
   if (m->prep) /* last: it takes over the scratch memo */
     simp_model(m->prep, d ? d->prep : NULL);

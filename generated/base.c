@@ -129,6 +129,48 @@ static void prep_rhs_jac(int phase, double t, const double *y,
   }
 }
 
+static void prep_rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: { /* outer */
+    const double t0 = t - par[4];
+    const double t1 = tanh(par[7] * t0);
+    const double t2 = t - (par[4] - par[6]);
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = 1.0 - t3 * t3;
+    const double t5 = 1.0 - t1 * t1;
+    const double t6 = -par[7];
+    for (int i = 0; i < 54; i++)
+      dfdp[i] = 0.0;
+    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
+    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
+    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
+    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 49 */
+    break;
+  }
+  case 1: { /* inner */
+    const double t0 = t - par[4];
+    const double t1 = tanh(par[7] * t0);
+    const double t2 = t - (par[4] - par[6]);
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = 1.0 - t3 * t3;
+    const double t5 = 1.0 - t1 * t1;
+    const double t6 = -par[7];
+    for (int i = 0; i < 54; i++)
+      dfdp[i] = 0.0;
+    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
+    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
+    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
+    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 49 */
+    break;
+  }
+  default:
+    break;
+  }
+}
+
 static void prep_bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
@@ -176,6 +218,19 @@ static void prep_bc_jac(const double *ends, const double *par, const double *unk
   dgdu[4] = -(1.0 / par[1]); /* d g4 / d r_p */
 }
 
+static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = pow(par[1], 2.0);
+  for (int i = 0; i < 117; i++)
+    dgdp[i] = 0.0;
+  dgdp[3] = (-1.0); /* d g0 / d x0, line 52 */
+  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 52 */
+  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 52 */
+  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 52 */
+  dgdp[37] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 53 */
+}
+
 static void prep_bounds(const double *par, const double *unk, double *start,
                    double *len) {
   (void)par; (void)unk; (void)start; (void)len;
@@ -192,6 +247,19 @@ static void prep_bounds_jac(const double *par, const double *unk, double *dstart
     dstart[i] = 0.0;
   for (int i = 0; i < 2; i++)
     dlen[i] = 0.0;
+}
+
+static void prep_bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par; (void)unk; (void)dstart; (void)dlen;
+  for (int i = 0; i < 18; i++)
+    dstart[i] = 0.0;
+  dstart[13] = 1.0; /* d start of inner / d a_bp, line 43 */
+  for (int i = 0; i < 18; i++)
+    dlen[i] = 0.0;
+  dlen[4] = 1.0; /* d length of outer / d a_bp, line 42 */
+  dlen[13] = (-1.0); /* d length of inner / d a_bp, line 43 */
+  dlen[14] = 1.0; /* d length of inner / d a_tot, line 43 */
 }
 
 static void prep_unknown_guess(const double *par, double *unk) {
@@ -487,6 +555,9 @@ static const mrt_problem prep_problem = {
     .bounds_jac = prep_bounds_jac,
     .rhs = prep_rhs,
     .rhs_jac = prep_rhs_jac,
+    .rhs_pjac = prep_rhs_pjac,
+    .bc_pjac = prep_bc_pjac,
+    .bounds_pjac = prep_bounds_pjac,
     .bc = prep_bc,
     .bc_jac = prep_bc_jac,
     .bc_mask_ends = prep_bc_mask_ends,
@@ -506,6 +577,7 @@ static const mrt_problem prep_problem = {
     .sweep_from = NAN,
     .sweep_to = 6.0,
     .sweep_steps = 60,
+    .cont = NULL,
     .prep = NULL,
     .stage_name = "rest",
 };
@@ -633,6 +705,46 @@ static void rhs_jac(int phase, double t, const double *y,
   }
 }
 
+static void rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: { /* outer */
+    const double t0 = t - par[4];
+    const double t1 = tanh(par[7] * t0);
+    const double t2 = t - (par[4] - par[6]);
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = 1.0 - t3 * t3;
+    const double t5 = 1.0 - t1 * t1;
+    const double t6 = -par[7];
+    for (int i = 0; i < 54; i++)
+      dfdp[i] = 0.0;
+    dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
+    dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
+    dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
+    break;
+  }
+  case 1: { /* inner */
+    const double t0 = t - par[4];
+    const double t1 = tanh(par[7] * t0);
+    const double t2 = t - (par[4] - par[6]);
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = 1.0 - t3 * t3;
+    const double t5 = 1.0 - t1 * t1;
+    const double t6 = -par[7];
+    for (int i = 0; i < 54; i++)
+      dfdp[i] = 0.0;
+    dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
+    dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
+    dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
+    break;
+  }
+  default:
+    break;
+  }
+}
+
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
@@ -679,6 +791,20 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
     dgdu[i] = 0.0;
 }
 
+static void bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = pow(par[1], 2.0);
+  for (int i = 0; i < 117; i++)
+    dgdp[i] = 0.0;
+  dgdp[3] = (-1.0); /* d g0 / d x0, line 52 */
+  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 52 */
+  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 52 */
+  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 52 */
+  dgdp[37] = par[8] / par[1] / par[1]; /* d g4 / d R0, line 53 */
+  dgdp[44] = -(1.0 / par[1]); /* d g4 / d r_p, line 53 */
+}
+
 static void bounds(const double *par, const double *unk, double *start,
                    double *len) {
   (void)par; (void)unk; (void)start; (void)len;
@@ -695,6 +821,19 @@ static void bounds_jac(const double *par, const double *unk, double *dstart,
     dstart[i] = 0.0;
   for (int i = 0; i < 2; i++)
     dlen[i] = 0.0;
+}
+
+static void bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par; (void)unk; (void)dstart; (void)dlen;
+  for (int i = 0; i < 18; i++)
+    dstart[i] = 0.0;
+  dstart[13] = 1.0; /* d start of inner / d a_bp, line 43 */
+  for (int i = 0; i < 18; i++)
+    dlen[i] = 0.0;
+  dlen[4] = 1.0; /* d length of outer / d a_bp, line 42 */
+  dlen[13] = (-1.0); /* d length of inner / d a_bp, line 43 */
+  dlen[14] = 1.0; /* d length of inner / d a_tot, line 43 */
 }
 
 static void unknown_guess(const double *par, double *unk) {
@@ -991,6 +1130,9 @@ const mrt_problem memc_problem = {
     .bounds_jac = bounds_jac,
     .rhs = rhs,
     .rhs_jac = rhs_jac,
+    .rhs_pjac = rhs_pjac,
+    .bc_pjac = bc_pjac,
+    .bounds_pjac = bounds_pjac,
     .bc = bc,
     .bc_jac = bc_jac,
     .bc_mask_ends = bc_mask_ends,
@@ -1010,6 +1152,7 @@ const mrt_problem memc_problem = {
     .sweep_from = NAN,
     .sweep_to = 6.0,
     .sweep_steps = 60,
+    .cont = NULL,
     .prep = &prep_problem,
     .stage_name = "",
 };

@@ -221,6 +221,97 @@ static void prep_rhs_jac(int phase, double t, const double *y,
   }
 }
 
+static void prep_rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: { /* tip */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[6];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = t - par[4];
+    const double t5 = tanh(par[7] * t4);
+    const double t6 = t - (par[4] - par[5]);
+    const double t7 = tanh(par[7] * t6);
+    const double t8 = -par[11];
+    const double t9 = 1.0 - t3 * t3;
+    const double t10 = 1.0 - t7 * t7;
+    const double t11 = 1.0 - t5 * t5;
+    const double t12 = -par[7];
+    const double t13 = unk[1] * -(0.5 * (t9 * t12)) / par[6] - unk[1] * (1.0 - 0.5 * (1.0 + t3)) / par[6] / par[6];
+    const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
+    for (int i = 0; i < 72; i++)
+      dfdp[i] = 0.0;
+    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
+    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
+    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
+    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
+    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
+    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
+    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
+    break;
+  }
+  case 1: { /* tube */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[6];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = t - par[4];
+    const double t5 = tanh(par[7] * t4);
+    const double t6 = t - (par[4] - par[5]);
+    const double t7 = tanh(par[7] * t6);
+    const double t8 = -par[11];
+    const double t9 = 1.0 - t3 * t3;
+    const double t10 = 1.0 - t7 * t7;
+    const double t11 = 1.0 - t5 * t5;
+    const double t12 = -par[7];
+    const double t13 = unk[1] * -(0.5 * (t9 * t12)) / par[6] - unk[1] * (1.0 - 0.5 * (1.0 + t3)) / par[6] / par[6];
+    const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
+    for (int i = 0; i < 72; i++)
+      dfdp[i] = 0.0;
+    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
+    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
+    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
+    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
+    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
+    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
+    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
+    break;
+  }
+  case 2: { /* base */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[6];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = t - par[4];
+    const double t5 = tanh(par[7] * t4);
+    const double t6 = t - (par[4] - par[5]);
+    const double t7 = tanh(par[7] * t6);
+    const double t8 = -par[11];
+    const double t9 = 1.0 - t3 * t3;
+    const double t10 = 1.0 - t7 * t7;
+    const double t11 = 1.0 - t5 * t5;
+    const double t12 = -par[7];
+    const double t13 = unk[1] * -(0.5 * (t9 * t12)) / par[6] - unk[1] * (1.0 - 0.5 * (1.0 + t3)) / par[6] / par[6];
+    const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
+    for (int i = 0; i < 72; i++)
+      dfdp[i] = 0.0;
+    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
+    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
+    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
+    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
+    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
+    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
+    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
+    break;
+  }
+  default:
+    break;
+  }
+}
+
 static void prep_bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
@@ -288,6 +379,21 @@ static void prep_bc_jac(const double *ends, const double *par, const double *unk
   dgdu[8] = -(1.0 / par[1]); /* d g4 / d r_p */
 }
 
+static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = pow(par[1], 2.0);
+  for (int i = 0; i < 240; i++)
+    dgdp[i] = 0.0;
+  dgdp[8] = (-1.0); /* d g0 / d x_tip, line 60 */
+  dgdp[37] = par[10] / par[1] / par[1]; /* d g3 / d R0, line 60 */
+  dgdp[46] = -(1.0 / par[1]); /* d g3 / d yp, line 60 */
+  dgdp[49] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 61 */
+  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 62 */
+  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 62 */
+  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 62 */
+}
+
 static void prep_bounds(const double *par, const double *unk, double *start,
                    double *len) {
   (void)par; (void)unk; (void)start; (void)len;
@@ -306,6 +412,22 @@ static void prep_bounds_jac(const double *par, const double *unk, double *dstart
     dstart[i] = 0.0;
   for (int i = 0; i < 6; i++)
     dlen[i] = 0.0;
+}
+
+static void prep_bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par; (void)unk; (void)dstart; (void)dlen;
+  for (int i = 0; i < 36; i++)
+    dstart[i] = 0.0;
+  dstart[21] = 1.0; /* d start of tube / d a_tip, line 50 */
+  dstart[28] = 1.0; /* d start of base / d a_bp, line 51 */
+  for (int i = 0; i < 36; i++)
+    dlen[i] = 0.0;
+  dlen[9] = 1.0; /* d length of tip / d a_tip, line 49 */
+  dlen[16] = 1.0; /* d length of tube / d a_bp, line 50 */
+  dlen[21] = (-1.0); /* d length of tube / d a_tip, line 50 */
+  dlen[27] = 1.0; /* d length of base / d a_tot, line 51 */
+  dlen[28] = (-1.0); /* d length of base / d a_bp, line 51 */
 }
 
 static void prep_unknown_guess(const double *par, double *unk) {
@@ -642,6 +764,9 @@ static const mrt_problem prep_problem = {
     .bounds_jac = prep_bounds_jac,
     .rhs = prep_rhs,
     .rhs_jac = prep_rhs_jac,
+    .rhs_pjac = prep_rhs_pjac,
+    .bc_pjac = prep_bc_pjac,
+    .bounds_pjac = prep_bounds_pjac,
     .bc = prep_bc,
     .bc_jac = prep_bc_jac,
     .bc_mask_ends = prep_bc_mask_ends,
@@ -661,6 +786,7 @@ static const mrt_problem prep_problem = {
     .sweep_from = 0.0,
     .sweep_to = 300.0,
     .sweep_steps = 60,
+    .cont = NULL,
     .prep = NULL,
     .stage_name = "pull",
 };
@@ -869,6 +995,106 @@ static void rhs_jac(int phase, double t, const double *y,
   }
 }
 
+static void rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: { /* tip */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[6];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = 1.0 - 0.5 * (1.0 + t3);
+    const double t5 = -unk[1];
+    const double t6 = t - par[4];
+    const double t7 = tanh(par[7] * t6);
+    const double t8 = t - (par[4] - par[5]);
+    const double t9 = tanh(par[7] * t8);
+    const double t10 = 1.0 - t3 * t3;
+    const double t11 = 1.0 - t9 * t9;
+    const double t12 = 1.0 - t7 * t7;
+    const double t13 = -par[7];
+    const double t14 = par[11] * -(0.5 * (t10 * t13)) / par[6] - par[11] * t4 / par[6] / par[6];
+    const double t15 = par[11] * -(0.5 * (t10 * t2)) / par[6];
+    const double t16 = t4 / par[6];
+    for (int i = 0; i < 72; i++)
+      dfdp[i] = 0.0;
+    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
+    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
+    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
+    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 57 */
+    dfdp[59] = t16 * t0; /* d l' / d F_a, line 57 */
+    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
+    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 58 */
+    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
+    break;
+  }
+  case 1: { /* tube */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[6];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = 1.0 - 0.5 * (1.0 + t3);
+    const double t5 = -unk[1];
+    const double t6 = t - par[4];
+    const double t7 = tanh(par[7] * t6);
+    const double t8 = t - (par[4] - par[5]);
+    const double t9 = tanh(par[7] * t8);
+    const double t10 = 1.0 - t3 * t3;
+    const double t11 = 1.0 - t9 * t9;
+    const double t12 = 1.0 - t7 * t7;
+    const double t13 = -par[7];
+    const double t14 = par[11] * -(0.5 * (t10 * t13)) / par[6] - par[11] * t4 / par[6] / par[6];
+    const double t15 = par[11] * -(0.5 * (t10 * t2)) / par[6];
+    const double t16 = t4 / par[6];
+    for (int i = 0; i < 72; i++)
+      dfdp[i] = 0.0;
+    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
+    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
+    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
+    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 57 */
+    dfdp[59] = t16 * t0; /* d l' / d F_a, line 57 */
+    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
+    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 58 */
+    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
+    break;
+  }
+  case 2: { /* base */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[6];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = 1.0 - 0.5 * (1.0 + t3);
+    const double t5 = -unk[1];
+    const double t6 = t - par[4];
+    const double t7 = tanh(par[7] * t6);
+    const double t8 = t - (par[4] - par[5]);
+    const double t9 = tanh(par[7] * t8);
+    const double t10 = 1.0 - t3 * t3;
+    const double t11 = 1.0 - t9 * t9;
+    const double t12 = 1.0 - t7 * t7;
+    const double t13 = -par[7];
+    const double t14 = par[11] * -(0.5 * (t10 * t13)) / par[6] - par[11] * t4 / par[6] / par[6];
+    const double t15 = par[11] * -(0.5 * (t10 * t2)) / par[6];
+    const double t16 = t4 / par[6];
+    for (int i = 0; i < 72; i++)
+      dfdp[i] = 0.0;
+    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
+    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
+    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
+    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 57 */
+    dfdp[59] = t16 * t0; /* d l' / d F_a, line 57 */
+    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
+    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 58 */
+    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
+    break;
+  }
+  default:
+    break;
+  }
+}
+
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
@@ -936,6 +1162,21 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
   dgdu[6] = -(1.0 / par[1]); /* d g3 / d yp */
 }
 
+static void bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = pow(par[1], 2.0);
+  for (int i = 0; i < 240; i++)
+    dgdp[i] = 0.0;
+  dgdp[8] = (-1.0); /* d g0 / d x_tip, line 60 */
+  dgdp[37] = unk[0] / par[1] / par[1]; /* d g3 / d R0, line 60 */
+  dgdp[49] = par[10] / par[1] / par[1]; /* d g4 / d R0, line 61 */
+  dgdp[58] = -(1.0 / par[1]); /* d g4 / d r_p, line 61 */
+  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 62 */
+  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 62 */
+  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 62 */
+}
+
 static void bounds(const double *par, const double *unk, double *start,
                    double *len) {
   (void)par; (void)unk; (void)start; (void)len;
@@ -954,6 +1195,22 @@ static void bounds_jac(const double *par, const double *unk, double *dstart,
     dstart[i] = 0.0;
   for (int i = 0; i < 6; i++)
     dlen[i] = 0.0;
+}
+
+static void bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par; (void)unk; (void)dstart; (void)dlen;
+  for (int i = 0; i < 36; i++)
+    dstart[i] = 0.0;
+  dstart[21] = 1.0; /* d start of tube / d a_tip, line 50 */
+  dstart[28] = 1.0; /* d start of base / d a_bp, line 51 */
+  for (int i = 0; i < 36; i++)
+    dlen[i] = 0.0;
+  dlen[9] = 1.0; /* d length of tip / d a_tip, line 49 */
+  dlen[16] = 1.0; /* d length of tube / d a_bp, line 50 */
+  dlen[21] = (-1.0); /* d length of tube / d a_tip, line 50 */
+  dlen[27] = 1.0; /* d length of base / d a_tot, line 51 */
+  dlen[28] = (-1.0); /* d length of base / d a_bp, line 51 */
 }
 
 static void unknown_guess(const double *par, double *unk) {
@@ -1291,6 +1548,9 @@ const mrt_problem memc_problem = {
     .bounds_jac = bounds_jac,
     .rhs = rhs,
     .rhs_jac = rhs_jac,
+    .rhs_pjac = rhs_pjac,
+    .bc_pjac = bc_pjac,
+    .bounds_pjac = bounds_pjac,
     .bc = bc,
     .bc_jac = bc_jac,
     .bc_mask_ends = bc_mask_ends,
@@ -1310,6 +1570,7 @@ const mrt_problem memc_problem = {
     .sweep_from = NAN,
     .sweep_to = 3.0,
     .sweep_steps = 60,
+    .cont = NULL,
     .prep = &prep_problem,
     .stage_name = "",
 };

@@ -89,6 +89,32 @@ static void rhs_jac(int phase, double t, const double *y,
   }
 }
 
+static void rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: { /* patch */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[4];
+    const double t3 = tanh(par[5] * t2);
+    const double t4 = 1.0 - t3 * t3;
+    const double t5 = unk[0] * -(0.5 * (t4 * -par[5])) / par[4] - unk[0] * (1.0 - 0.5 * (1.0 + t3)) / par[4] / par[4];
+    const double t6 = unk[0] * -(0.5 * (t4 * t2)) / par[4];
+    for (int i = 0; i < 48; i++)
+      dfdp[i] = 0.0;
+    dfdp[36] = t5 * t0; /* d l' / d a_F, line 44 */
+    dfdp[37] = t6 * t0; /* d l' / d g, line 44 */
+    dfdp[44] = -t5 * t1 / y[0]; /* d lam' / d a_F, line 45 */
+    dfdp[45] = -t6 * t1 / y[0]; /* d lam' / d g, line 45 */
+    break;
+  }
+  default:
+    break;
+  }
+}
+
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
@@ -117,6 +143,24 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
     dgdu[i] = 0.0;
 }
 
+static void bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = 1.0 + par[1];
+  const double t1 = par[0] * t0;
+  const double t2 = pow(par[3], 2.0);
+  const double t3 = par[2] * t2 / t1;
+  for (int i = 0; i < 56; i++)
+    dgdp[i] = 0.0;
+  dgdp[6] = (-1.0); /* d g0 / d x_pole, line 47 */
+  dgdp[27] = par[7] / par[3] / par[3]; /* d g3 / d R_patch, line 47 */
+  dgdp[31] = -(1.0 / par[3]); /* d g3 / d z, line 47 */
+  dgdp[48] = t3 * t0 / t1; /* d g6 / d kappa, line 48 */
+  dgdp[49] = t3 * par[0] / t1; /* d g6 / d helfrich, line 48 */
+  dgdp[50] = -(t2 / t1); /* d g6 / d sigma, line 48 */
+  dgdp[51] = -(par[2] * (2.0 * par[3]) / t1); /* d g6 / d R_patch, line 48 */
+}
+
 static void bounds(const double *par, const double *unk, double *start,
                    double *len) {
   (void)par; (void)unk; (void)start; (void)len;
@@ -130,6 +174,15 @@ static void bounds_jac(const double *par, const double *unk, double *dstart,
   for (int i = 0; i < 1; i++)
     dstart[i] = 0.0;
   for (int i = 0; i < 1; i++)
+    dlen[i] = 0.0;
+}
+
+static void bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par; (void)unk; (void)dstart; (void)dlen;
+  for (int i = 0; i < 8; i++)
+    dstart[i] = 0.0;
+  for (int i = 0; i < 8; i++)
     dlen[i] = 0.0;
 }
 
@@ -349,6 +402,9 @@ const mrt_problem memc_problem = {
     .bounds_jac = bounds_jac,
     .rhs = rhs,
     .rhs_jac = rhs_jac,
+    .rhs_pjac = rhs_pjac,
+    .bc_pjac = bc_pjac,
+    .bounds_pjac = bounds_pjac,
     .bc = bc,
     .bc_jac = bc_jac,
     .bc_mask_ends = bc_mask_ends,
@@ -368,6 +424,7 @@ const mrt_problem memc_problem = {
     .sweep_from = 0.0,
     .sweep_to = 150.0,
     .sweep_steps = 150,
+    .cont = NULL,
     .prep = NULL,
     .stage_name = "",
 };

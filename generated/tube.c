@@ -77,6 +77,26 @@ static void rhs_jac(int phase, double t, const double *y,
   }
 }
 
+static void rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: { /* tube */
+    const double t0 = t - par[3];
+    const double t1 = tanh(par[4] * t0);
+    const double t2 = 1.0 - t1 * t1;
+    for (int i = 0; i < 36; i++)
+      dfdp[i] = 0.0;
+    dfdp[27] = unk[0] * -(0.5 * (t2 * -par[4])); /* d l' / d a_c, line 41 */
+    dfdp[28] = unk[0] * -(0.5 * (t2 * t0)); /* d l' / d g, line 41 */
+    break;
+  }
+  default:
+    break;
+  }
+}
+
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
@@ -105,6 +125,18 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
     dgdu[i] = 0.0;
 }
 
+static void bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = -(1.0 / par[1]);
+  for (int i = 0; i < 42; i++)
+    dgdp[i] = 0.0;
+  dgdp[19] = par[5] / par[1] / par[1]; /* d g3 / d R0, line 44 */
+  dgdp[23] = t0; /* d g3 / d r_p, line 44 */
+  dgdp[25] = par[2] / par[1] / par[1]; /* d g4 / d R0, line 45 */
+  dgdp[26] = t0; /* d g4 / d Z0, line 45 */
+}
+
 static void bounds(const double *par, const double *unk, double *start,
                    double *len) {
   (void)par; (void)unk; (void)start; (void)len;
@@ -119,6 +151,17 @@ static void bounds_jac(const double *par, const double *unk, double *dstart,
     dstart[i] = 0.0;
   for (int i = 0; i < 1; i++)
     dlen[i] = 0.0;
+}
+
+static void bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par; (void)unk; (void)dstart; (void)dlen;
+  for (int i = 0; i < 6; i++)
+    dstart[i] = 0.0;
+  for (int i = 0; i < 6; i++)
+    dlen[i] = 0.0;
+  dlen[1] = -(par[2] / par[1] / par[1]); /* d length of tube / d R0, line 35 */
+  dlen[2] = 1.0 / par[1]; /* d length of tube / d Z0, line 35 */
 }
 
 static void unknown_guess(const double *par, double *unk) {
@@ -360,6 +403,9 @@ const mrt_problem memc_problem = {
     .bounds_jac = bounds_jac,
     .rhs = rhs,
     .rhs_jac = rhs_jac,
+    .rhs_pjac = rhs_pjac,
+    .bc_pjac = bc_pjac,
+    .bounds_pjac = bounds_pjac,
     .bc = bc,
     .bc_jac = bc_jac,
     .bc_mask_ends = bc_mask_ends,
@@ -379,6 +425,7 @@ const mrt_problem memc_problem = {
     .sweep_from = 20.0,
     .sweep_to = 4.0,
     .sweep_steps = 80,
+    .cont = NULL,
     .prep = NULL,
     .stage_name = "",
 };

@@ -3,9 +3,10 @@
  * every expression kind the back end knows: all Funcs, pow with constant
  * and variable exponent, conditionals, two phases whose bounds depend on
  * an unknown, interface and coupled boundary conditions, aggregates and a
- * sweep-derivative output, and a preparation stage (parameter and unknown
- * swapped).  `handmodel OUT.c` runs diff -> simplify -> CSE
- * -> emit on it and writes the C, which the Jacobian harness (jaccheck.c)
+ * sweep-derivative output, a parameter in ODEs, a condition and a phase
+ * length (parameter Jacobians), and a preparation stage (parameter and
+ * unknown swapped) with a default continuation.  `handmodel OUT.c` runs
+ * diff -> simplify -> CSE -> emit on it and writes the C, which the Jacobian harness (jaccheck.c)
  * then checks against finite differences.  It keeps the back end testable
  * on its own, and covers node kinds no shipped spec happens to use.
  */
@@ -65,12 +66,15 @@ static Model *build(void) {
   m->unknowns[0].init = add(N(0.8), mul(N(0.1), P(0)));
   m->phases = arena_alloc(2 * sizeof(Phase));
   m->phases[0] = (Phase){"left", {7, 1}, N(0.0), U(0), 5, 0.0};
-  m->phases[1] = (Phase){"right", {8, 1}, U(0), sub(N(2.0), U(0)), 7, 0.5};
+  /* the right phase's length depends on the parameter: bounds_pjac */
+  m->phases[1] = (Phase){"right", {8, 1}, U(0),
+                         sub(add(N(1.5), mul(N(0.5), P(0))), U(0)), 7, 0.5};
 
   m->rhs = arena_alloc((size_t)(np * n) * sizeof(Expr *));
   m->rhs_loc = arena_alloc((size_t)(np * n) * sizeof(Loc));
   Expr *y0 = Y(0), *y1 = Y(1), *t = T(), *u = U(0), *p = P(0);
-  m->rhs[0] = sub(add(mul(y1, fn(F_SIN, y0)), pw(y0, N(3.0))), mul(u, t));
+  m->rhs[0] = sub(add(mul(y1, fn(F_SIN, y0)), pw(y0, N(3.0))),
+                  mul(mul(u, t), p));
   m->rhs[1] = add(add(add(mul(fn(F_EXP, dag_neg(y1)), fn(F_COS, t)),
                           fn(F_SQRT, add(N(1.0), mul(y0, y0)))),
                       fn(F_LOG, add(N(2.0), fn(F_TANH, y1)))),
@@ -80,7 +84,8 @@ static Model *build(void) {
   m->rhs[3] = add(
       add(add(dag_cond(y0, mul(y1, y1), dag_neg(y1)),
               fn(F_ASIN, mul(N(0.5), fn(F_TANH, y0)))),
-          add(fn(F_ACOS, mul(N(0.3), fn(F_TANH, y1))), fn(F_ATAN, mul(y0, u)))),
+          add(fn(F_ACOS, mul(N(0.3), fn(F_TANH, y1))),
+              fn(F_ATAN, mul(mul(y0, u), pw(p, y1))))),
       dv(fn(F_COSH, y1), add(N(2.0), fn(F_TAN, mul(N(0.5), fn(F_TANH, y0))))));
   for (int i = 0; i < np * n; i++)
     m->rhs_loc[i].line = 10 + i;
@@ -176,7 +181,10 @@ static Model *prep_of(const Model *m) {
     s->outputs[i] = m->outputs[i];
     s->outputs[i].value = sw(m->outputs[i].value);
   }
+  /* the stage continues (in u, its parameter) instead of sweeping, from
+   * the carried value (NaN) */
   s->sweep_param = -1;
+  s->cont = (Cont){true, 0, NAN, 1.0, 0.01, 0.1, 200};
   s->prep = NULL;
   return s;
 }

@@ -12,7 +12,9 @@
  * or a negative square root).  Points where a function is not finite are
  * skipped; at least half must be usable.
  *
- * Check, for every entry J of dfdy, dfdu, dfdt, dgde, dgdu, dstart, dlen:
+ * Check, for every entry J of dfdy, dfdu, dfdt, dgde, dgdu, dstart, dlen
+ * and of the parameter Jacobians (ABI 2) dfdp, dgdp, dstart_p, dlen_p
+ * (the same differences, perturbing par):
  *   |J - FD| <= TOL * max(1, |J|, |f|),   TOL = 1e-6,
  *   FD = (4 D(s/2) - D(s)) / 3,  D(s) = (f(x+s) - f(x-s)) / 2s,
  * a Richardson-extrapolated central difference (error O(s^4 f^(5)) plus
@@ -171,7 +173,15 @@ static int check_problem(const mrt_problem *P) {
   Check cy = {"dfdy", 0, 0, 0}, cu = {"dfdu", 0, 0, 0}, ct = {"dfdt", 0, 0, 0};
   Check ce = {"dgde", 0, 0, 0}, cgu = {"dgdu", 0, 0, 0};
   Check cs = {"dstart", 0, 0, 0}, cl = {"dlen", 0, 0, 0};
+  Check cp = {"dfdp", 0, 0, 0}, cgp = {"dgdp", 0, 0, 0};
+  Check csp = {"dstart_p", 0, 0, 0}, clp = {"dlen_p", 0, 0, 0};
   Check cmask = {"mask", 0, 0, 0};
+  int npar = P->n_param;
+  if (!P->rhs_pjac || !P->bc_pjac || !P->bounds_pjac) {
+    fprintf(stderr, "%s: a parameter Jacobian is missing (NULL)\n",
+            P->name);
+    return 1;
+  }
   int nmax = n > nb ? n : nb;
   if (2 * m > nmax)
     nmax = 2 * m;
@@ -182,6 +192,8 @@ static int check_problem(const mrt_problem *P) {
   double *ends = dalloc(ne);
   double *dgde = dalloc(nb * ne), *dgdu = dalloc(nb * nu);
   double *dst = dalloc(m * nu), *dln = dalloc(m * nu);
+  double *dfdp = dalloc(n * npar), *dgdp = dalloc(nb * npar);
+  double *dstp = dalloc(m * npar), *dlnp = dalloc(m * npar);
   for (int i = 0; i < P->n_param; i++)
     par[i] = P->param_default[i];
   if (nu > 0)
@@ -207,8 +219,11 @@ static int check_problem(const mrt_problem *P) {
       nanfill(dfdu, n * nu);
       nanfill(dfdt, n);
       P->rhs_jac(k, p.t, y, par, unk, dfdy, dfdu, dfdt);
+      nanfill(dfdp, n * npar);
+      P->rhs_pjac(k, p.t, y, par, unk, dfdp);
       if (!all_finite(f, n) || !all_finite(dfdy, n * n) ||
-          !all_finite(dfdu, n * nu) || !all_finite(dfdt, n))
+          !all_finite(dfdu, n * nu) || !all_finite(dfdt, n) ||
+          !all_finite(dfdp, n * npar))
         continue;
       used++;
       double fs = maxabs(f, n);
@@ -225,6 +240,11 @@ static int check_problem(const mrt_problem *P) {
       fd_column(&p, &p.t, n, col, fp, fm);
       for (int i = 0; i < n; i++)
         compare(&ct, dfdt[i], col[i], fs, i);
+      for (int q = 0; q < npar; q++) {
+        fd_column(&p, &par[q], n, col, fp, fm);
+        for (int i = 0; i < n; i++)
+          compare(&cp, dfdp[i * npar + q], col[i], fs, i * npar + q);
+      }
     }
     /* boundary rows, at perturbed guess values at the phase ends */
     tried++;
@@ -239,8 +259,10 @@ static int check_problem(const mrt_problem *P) {
     nanfill(dgde, nb * ne);
     nanfill(dgdu, nb * nu);
     P->bc_jac(ends, par, unk, dgde, dgdu);
+    nanfill(dgdp, nb * npar);
+    P->bc_pjac(ends, par, unk, dgdp);
     if (all_finite(f, nb) && all_finite(dgde, nb * ne) &&
-        all_finite(dgdu, nb * nu)) {
+        all_finite(dgdu, nb * nu) && all_finite(dgdp, nb * npar)) {
       used++;
       double gs = maxabs(f, nb);
       for (int e = 0; e < ne; e++) {
@@ -259,27 +281,43 @@ static int check_problem(const mrt_problem *P) {
             compare(&cmask, dgdu[i * nu + u], 0.0, 0.0, nb * ne + i * nu + u);
         }
       }
+      for (int q = 0; q < npar; q++) {
+        fd_column(&b, &par[q], nb, col, fp, fm);
+        for (int i = 0; i < nb; i++)
+          compare(&cgp, dgdp[i * npar + q], col[i], gs, i * npar + q);
+      }
     }
     /* phase bounds */
-    Pt q = {P, BOUNDS, 0, 0.0, y, par, unk, ends};
+    Pt q_pt = {P, BOUNDS, 0, 0.0, y, par, unk, ends};
     nanfill(dst, m * nu);
     nanfill(dln, m * nu);
     P->bounds_jac(par, unk, dst, dln);
     double bs = maxabs(se, 2 * m);
     for (int u = 0; u < nu; u++) {
-      fd_column(&q, &unk[u], 2 * m, col, fp, fm);
+      fd_column(&q_pt, &unk[u], 2 * m, col, fp, fm);
       for (int k = 0; k < m; k++) {
         compare(&cs, dst[k * nu + u], col[k], bs, k * nu + u);
         compare(&cl, dln[k * nu + u], col[m + k], bs, k * nu + u);
       }
     }
+    nanfill(dstp, m * npar);
+    nanfill(dlnp, m * npar);
+    P->bounds_pjac(par, unk, dstp, dlnp);
+    for (int q = 0; q < npar; q++) {
+      fd_column(&q_pt, &par[q], 2 * m, col, fp, fm);
+      for (int k = 0; k < m; k++) {
+        compare(&csp, dstp[k * npar + q], col[k], bs, k * npar + q);
+        compare(&clp, dlnp[k * npar + q], col[m + k], bs, k * npar + q);
+      }
+    }
   }
-  Check *all[] = {&cy, &cu, &ct, &ce, &cgu, &cs, &cl, &cmask};
+  Check *all[] = {&cy, &cu, &ct, &ce,  &cgu, &cs,
+                  &cl, &cp, &cgp, &csp, &clp, &cmask};
   int fails = 0;
   printf("%s: %d of %d points usable; max scaled error (tol %g):\n", P->name,
          used, tried, TOL);
   for (size_t i = 0; i < sizeof all / sizeof *all; i++) {
-    printf("  %-6s %6d entries checked, %d failed, max %.3g\n", all[i]->what,
+    printf("  %-8s %6d entries checked, %d failed, max %.3g\n", all[i]->what,
            all[i]->n_ok + all[i]->n_fail, all[i]->n_fail, all[i]->worst);
     fails += all[i]->n_fail;
   }
@@ -290,6 +328,7 @@ static int check_problem(const mrt_problem *P) {
   free(par), free(unk), free(unk0), free(y), free(f), free(fp), free(fm);
   free(col), free(se), free(dfdy), free(dfdu), free(dfdt), free(ends);
   free(dgde), free(dgdu), free(dst), free(dln);
+  free(dfdp), free(dgdp), free(dstp), free(dlnp);
   return fails;
 }
 
