@@ -637,7 +637,8 @@ static void put_cont(FILE *fp, const Model *m) {
   const Cont *c = &m->cont;
   if (!c->on)
     return;
-  fprintf(fp, "\n/* continue %s */\n", par_name(m, c->param));
+  fprintf(fp, "\n/* the default continuation: continue %s, line %d */\n",
+          par_name(m, c->param), c->line);
   fprintf(fp, "static const mrt_continuation %s = {\n    .param = %d,\n"
           "    .from = ", N("cont"), c->param);
   put_num(fp, c->from);

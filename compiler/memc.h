@@ -159,6 +159,7 @@ typedef struct Cont {
   int param;
   double from, to, step, max_step;
   int max_points;
+  int line; /* of the `continue`, for the emitted comment (0: none) */
 } Cont;
 
 typedef struct Model {

@@ -1597,6 +1597,7 @@ static void check_cont(Sema *S) {
     if (cont_values(S, s, &c)) {
       c.on = true;
       c.param = nm->index;
+      c.line = s->loc.line;
       m->cont = c;
       m->sweep_param = -1;
     }
@@ -1849,6 +1850,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
     else if (cont_values(S, st->cont, &c)) {
       c.on = true;
       c.param = p;
+      c.line = st->cont->loc.line;
       pm->cont = c;
     }
   }

@@ -184,7 +184,7 @@ static Model *prep_of(const Model *m) {
   /* the stage continues (in u, its parameter) instead of sweeping, from
    * the carried value (NaN) */
   s->sweep_param = -1;
-  s->cont = (Cont){true, 0, NAN, 1.0, 0.01, 0.1, 200};
+  s->cont = (Cont){true, 0, NAN, 1.0, 0.01, 0.1, 200, 33};
   s->prep = NULL;
   return s;
 }
