@@ -11,7 +11,10 @@
  * parameter is (void)-cast, helpers are emitted only when used, zero-length
  * tables become NULL, and '?' in strings is escaped (trigraphs).
  * Jacobian outputs are cleared first and then only entries that are not a
- * literal +0 are written; the runtime reads them as dense arrays.
+ * literal +0 are written; the runtime reads them as dense arrays.  That
+ * includes the parameter Jacobians of ABI 2 (rhs_pjac, bc_pjac,
+ * bounds_pjac), emitted for every problem and stage, and a `continue`
+ * becomes a static const mrt_continuation that .cont points to.
  */
 #define _POSIX_C_SOURCE 200809L /* open_memstream */
 #include "memc.h"
