@@ -75,14 +75,59 @@ double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
   return sum;
 }
 
+double mrt_arc_dist2(const mrt_arc *A, const mrt_problem *P,
+                     const double *par_a, const mrt_solution *a, double ap,
+                     const mrt_solution *b, double bp) {
+  const int n = b->n_state, nu = b->n_unknown, m = b->n_phase;
+  const int same = mrt_solution_same_mesh(a, b);
+  double sum = 0.0, *ya = malloc(sizeof(double) * (3 * (size_t)n + 2 * m));
+  int k, p, j, u;
+  if (!ya)
+    return NAN;
+  for (k = 0; k < m; k++)
+    for (p = b->off[k]; p < b->off[k + 1]; p++) {
+      double w = node_weight(b->off, b->tau, k, p, m);
+      const double *yb = b->y + (size_t)p * n;
+      if (same)
+        memcpy(ya, a->y + (size_t)p * n, sizeof(double) * (size_t)n);
+      else
+        mrt_solution_eval_tau(P, par_a, a, k, b->tau[p], ya, ya + n);
+      for (j = 0; j < n; j++) {
+        double d = (yb[j] - ya[j]) / A->sc[j];
+        sum += w * d * d;
+      }
+    }
+  free(ya);
+  for (u = 0; u < nu; u++) {
+    double d = (b->unk[u] - a->unk[u]) / A->sc[n + u];
+    sum += d * d;
+  }
+  sum += (bp - ap) * (bp - ap) / (A->sc[n + nu] * A->sc[n + nu]);
+  return sum;
+}
+
 void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
   const int n = C->n, nu = C->nu, m = C->m, N = C->N;
   double *w = C->arc_w, *x0 = C->arc_x0;
+  const int same = mrt_solution_same_mesh(A->base, &(mrt_solution){
+                       .n_total = C->N, .n_phase = m, .off = C->off,
+                       .tau = C->tau});
+  double *work = same ? NULL : malloc(sizeof(double) * (2 * (size_t)n + 2 * m));
+  double keep = C->parw[A->param];
   int k, p, j, u;
+  /* the base by its own C1 interpolant (its parameter: base_p) */
+  C->parw[A->param] = A->base_p;
   for (k = 0; k < m; k++)
     for (p = C->off[k]; p < C->off[k + 1]; p++) {
       double wt = node_weight(C->off, C->tau, k, p, m);
-      mrt_arc_lin(A->base, k, C->tau[p], x0 + (size_t)p * n);
+      if (same)
+        memcpy(x0 + (size_t)p * n, A->base->y + (size_t)p * n,
+               sizeof(double) * (size_t)n);
+      else if (work)
+        mrt_solution_eval_tau(C->P, C->parw, A->base, k, C->tau[p],
+                              x0 + (size_t)p * n, work);
+      else
+        mrt_arc_lin(A->base, k, C->tau[p], x0 + (size_t)p * n);
       if (A->tan)
         mrt_arc_lin(A->tan, k, C->tau[p], w + (size_t)p * n);
       for (j = 0; j < n; j++)
@@ -100,4 +145,6 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
                                  : 1.0 / A->sc[n + nu];
   C->arc_ds = A->ds;
   C->arc_pscale = A->sc[n + nu];
+  C->parw[A->param] = keep;
+  free(work);
 }

@@ -143,6 +143,36 @@ static int tangent(cont_ctx *X, pt *q, const pt *prev, mrt_report *rep) {
   return MRT_OK;
 }
 
+/* Scales of the inner product from the point q: max(1, max|y_j|) per
+ * state, max(1, |u|) per unknown (the parameter's, its range, stays).
+ * They follow the branch, so a variable that grows by orders of
+ * magnitude along it (a collar pressure) is measured relative to its
+ * size there; q's tangent is renormalized in the new norm. */
+static void rescale(cont_ctx *X, pt *q) {
+  const int n = q->sol.n_state, nu = q->sol.n_unknown;
+  mrt_arc A;
+  double nrm;
+  int i, p;
+  for (i = 0; i < n; i++) {
+    X->sc[i] = 1.0;
+    for (p = 0; p < q->sol.n_total; p++)
+      X->sc[i] = fmax(X->sc[i], fabs(q->sol.y[(size_t)p * n + i]));
+  }
+  for (i = 0; i < nu; i++)
+    X->sc[n + i] = fmax(1.0, fabs(q->sol.unk[i]));
+  if (q->tan.n_total != q->sol.n_total)
+    return;
+  A = arc_of(X, q, q, 0.0);
+  nrm = sqrt(mrt_arc_dot(&A, &q->tan, q->tp, &q->tan, q->tp));
+  if (!(nrm > 0.0) || !isfinite(nrm))
+    return;
+  for (i = 0; i < q->tan.n_total * n; i++)
+    q->tan.y[i] /= nrm;
+  for (i = 0; i < nu; i++)
+    q->tan.unk[i] /= nrm;
+  q->tp /= nrm;
+}
+
 /* d out/ds at q by central differences along its tangent. */
 static int out_slopes(cont_ctx *X, const pt *q, double *g) {
   const double eps = 1e-6;
@@ -202,10 +232,10 @@ static int point_at(cont_ctx *X, const pt *a, double ds, pt *b,
 static double continuity(cont_ctx *X, const pt *a, const pt *b, double ds) {
   mrt_arc A = arc_of(X, a, a, 0.0);
   double c = mrt_arc_dot(&A, &b->tan, b->tp, &a->tan, a->tp);
-  double aa = mrt_arc_dot(&A, &a->sol, a->p, &a->sol, a->p);
-  double bb = mrt_arc_dot(&A, &b->sol, b->p, &b->sol, b->p);
-  double ab = mrt_arc_dot(&A, &b->sol, b->p, &a->sol, a->p);
-  double d2 = aa + bb - 2.0 * ab, ang;
+  double d2, ang;
+  memcpy(X->par2, X->par, sizeof(double) * (size_t)X->np);
+  X->par2[X->param] = a->p;
+  d2 = mrt_arc_dist2(&A, X->P, X->par2, &a->sol, a->p, &b->sol, b->p);
   if (c > 1.0)
     c = 1.0;
   ang = acos(c);
@@ -213,7 +243,7 @@ static double continuity(cont_ctx *X, const pt *a, const pt *b, double ds) {
     return -1.0;
   /* the secant: a corrector that fell onto another branch lands far
    * from the predicted point (roundoff floor for tiny steps) */
-  if (d2 > 4.0 * ds * ds + 1e-12 * (aa + bb))
+  if (!(d2 <= 4.0 * ds * ds + 1e-12))
     return -1.0;
   return ang;
 }
@@ -623,6 +653,13 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
       fe = e.p;
       if (end && (fe < X.lo || fe > X.hi))
         continue; /* beyond the end of the range */
+      /* outputs proportional to each other have their extremum at the
+       * same point: one row (it names the first such output) */
+      if (kind == MRT_EV_EXTREMUM && run->n_steps > 0 &&
+          run->steps[run->n_steps - 1].event == MRT_EV_EXTREMUM &&
+          fabs(run->steps[run->n_steps - 1].arclength - e.s * X.sc[n + nu]) <=
+              1e-9 * fabs(b.s - a.s) * X.sc[n + nu])
+        continue;
       if (push(&X, &e, kind, kind == MRT_EV_EXTREMUM ? cd[k].which : -1))
         goto nomem;
       npts++;
@@ -688,7 +725,9 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
     }
     if (pt_copy(&a, &b))
       goto nomem;
-    memcpy(X.ga, X.gb, sizeof(double) * (size_t)X.nout);
+    rescale(&X, &a);
+    if ((st = out_slopes(&X, &a, X.ga)))
+      goto nomem;
   next_step:;
   }
   st = MRT_OK;

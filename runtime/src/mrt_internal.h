@@ -178,6 +178,11 @@ void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y);
 /* <a, b> as above. */
 double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
                    const mrt_solution *b, double bp);
+/* ||b - a||^2 with the solution a (parameters par_a) taken on b's mesh
+ * by its C1 interpolant: the distance of two points of a branch. */
+double mrt_arc_dist2(const mrt_arc *A, const mrt_problem *P,
+                     const double *par_a, const mrt_solution *a, double ap,
+                     const mrt_solution *b, double bp);
 /* The arclength row on C's current mesh: C->arc_w = weights * tangent,
  * C->arc_x0 = base, C->arc_ds = ds. */
 void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A);

@@ -199,9 +199,7 @@ static int continuous(sweep_ctx *X, double v) {
   A.tan = NULL;
   c1 = mrt_arc_dot(&A, &X->tnew, X->tpnew, &X->tcur, X->tpcur);
   /* secant (g - cur, v - vcur) against the tangent at cur */
-  d2 = mrt_arc_dot(&A, &X->g, v, &X->g, v) +
-       mrt_arc_dot(&A, &X->cur, X->vcur, &X->cur, X->vcur) -
-       2.0 * mrt_arc_dot(&A, &X->g, v, &X->cur, X->vcur);
+  d2 = mrt_arc_dist2(&A, X->P, X->pcur, &X->cur, X->vcur, &X->g, v);
   dt = mrt_arc_dot(&A, &X->g, v, &X->tcur, X->tpcur) -
        mrt_arc_dot(&A, &X->cur, X->vcur, &X->tcur, X->tpcur);
   if (d2 <= 1e-24)
