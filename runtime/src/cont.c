@@ -502,7 +502,7 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
     run->failed_step = 0;
     run->failed_value = run->cont.from;
     run->rep = rep;
-    snprintf(msg, sizeof msg, "continuation point 0 (%s = %g): %s", X.pname,
+    snprintf(msg, sizeof msg, "continuation point 0 (%.64s = %g): %.700s", X.pname,
              run->cont.from, rep.message);
     set_rep(&run->rep, st == MRT_ENOMEM ? st : MRT_ESTEP, msg);
     st = run->rep.status;
@@ -580,8 +580,8 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
         if (st)
           run->rep = rep;
         snprintf(msg, sizeof msg,
-                 "continuation step %d from %s = %.10g failed even with the "
-                 "step cut to %.3g: %s",
+                 "continuation step %d from %.64s = %.10g failed even with the "
+                 "step cut to %.3g: %.700s",
                  npts, X.pname, a.p, ds * 2.0 * L,
                  st ? rep.message
                     : "the branch turns too sharply there (or another "
@@ -695,7 +695,7 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
       if (st) {
         run->rep = rep;
         snprintf(msg, sizeof msg,
-                 "the last point (%s = %g) could not be solved: %s", X.pname,
+                 "the last point (%.64s = %g) could not be solved: %.700s", X.pname,
                  bound, rep.message);
         set_rep(&run->rep, MRT_ESTEP, msg);
         run->failed_step = npts;
@@ -743,7 +743,7 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
   goto done;
 fail0:
   run->rep = rep;
-  snprintf(msg, sizeof msg, "continuation at %s = %g: %s", X.pname, a.p,
+  snprintf(msg, sizeof msg, "continuation at %.64s = %g: %.700s", X.pname, a.p,
            rep.message);
   set_rep(&run->rep, st, msg);
   goto done;

@@ -502,11 +502,11 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
         }
         if (turns)
           snprintf(msg, sizeof msg,
-                   "step %d (%s = %g): no solution continuous with the branch "
-                   "was found beyond %s = %.10g (the last converged value), "
-                   "even with the step cut %d times: the branch most likely "
-                   "turns there (a fold)%s; `continue` follows it through "
-                   "(--continue %s=FROM:TO).  Last attempt: %s",
+                   "step %d (%.64s = %g): no solution continuous with the "
+                   "branch was found beyond %.64s = %.10g (the last converged "
+                   "value), even with the step cut %d times: the branch most "
+                   "likely turns there (a fold)%s; `continue` follows it "
+                   "through (--continue %.64s=FROM:TO).  Last attempt: %.600s",
                    i, pname, T, pname, X.vcur, opt->max_halvings, hint, pname,
                    rep.message);
         else
