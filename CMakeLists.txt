@@ -13,7 +13,11 @@ endif()
 
 set(MEMC_WARNINGS -Wall -Wextra -Wshadow -Wmissing-prototypes)
 option(MEMC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
-option(MEMC_WERROR "Treat warnings as errors" ON)
+# -Werror is for CI and the test suite only (scripts/test.sh passes
+# -DMEMC_WERROR=ON): a user's build, in any build type and with any newer
+# compiler, must never fail on a warning (issue 8, gcc 12's
+# -Wstringop-overflow at -O3).
+option(MEMC_WERROR "Treat warnings as errors (CI; off for users)" OFF)
 if(MEMC_WERROR)
   list(APPEND MEMC_WARNINGS -Werror)
 endif()

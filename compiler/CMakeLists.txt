@@ -59,6 +59,12 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/memc_config.h
 
 add_executable(memc main.c)
 target_compile_options(memc PRIVATE ${MEMC_WARNINGS})
+# memc compiles the C it generates with -Werror only in a CI/test build
+# (MEMC_WERROR=ON); an installed memc must not fail on a newer compiler's
+# new warning.
+if(MEMC_WERROR)
+  target_compile_definitions(memc PRIVATE MEMC_CC_WERROR=1)
+endif()
 target_link_libraries(memc PRIVATE memccore)
 # generated programs link libmemrt, so it must exist before memc is used
 add_dependencies(memc memrt)

@@ -211,7 +211,11 @@ int drv_compile(const char *c_path, const char *exe_path) {
   static const char *const libs[] = {MEMC_LINK_LIBS, NULL};
   static const char *const warn[] = {
       "-std=c11", "-O2", "-Wall", "-Wextra", "-Wshadow",
-      "-Wmissing-prototypes", "-Werror", NULL};
+      "-Wmissing-prototypes",
+#ifdef MEMC_CC_WERROR
+      "-Werror", /* CI and tests only: a warning in generated code is a bug */
+#endif
+      NULL};
   Vec av = {0};
   /* $CC may carry arguments ("ccache gcc"): split it on blanks */
   const char *cc = getenv("CC");

@@ -19,7 +19,10 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+# A user's build never turns warnings into errors; scripts/test.sh (CI)
+# sets MEMC_WERROR=ON.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DMEMC_WERROR="${MEMC_WERROR:-OFF}" >/dev/null
 cmake --build build -j"$(nproc)"
 SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
 $SUDO cmake --install build >/dev/null
