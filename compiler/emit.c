@@ -186,12 +186,23 @@ static void put_str(FILE *fp, const char *s) {
 /* A string that may be NULL in the model but not in the ABI. */
 static void put_str0(FILE *fp, const char *s) { put_str(fp, s ? s : ""); }
 
-/* Identifier-ish text for a comment: never lets the comment close. */
+/* Text for a C comment, from a whitelist: letters, digits, blank and
+ * "_.,:;=+-@()<>'%/" pass (no comment end or nested comment start can
+ * form, since '*' never passes), and everything else --
+ * '*', '\\' (a line splice before a newline the C compiler would join
+ * first), '?' (trigraphs: ??/ is a backslash), newlines, quotes, control
+ * and non-ASCII bytes -- becomes '_'.  Only names, phase names and the
+ * spec path reach comments; their exact text is in string literals
+ * (put_str) anyway. */
 static void put_comment_text(FILE *fp, const char *s) {
   if (!s)
     return;
-  for (; *s; s++)
-    fputc((*s == '*' || *s == '/' || *s == '\n') ? '_' : *s, fp);
+  for (; *s; s++) {
+    unsigned char c = (unsigned char)*s;
+    bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+              (c >= '0' && c <= '9') || (c && strchr(" _.,:;=+-@()<>'%/", c));
+    fputc(ok ? c : '_', fp);
+  }
 }
 
 /* The whole spec, one source line per literal line. */
@@ -690,15 +701,17 @@ static void body(void *ctx, FILE *fp) {
         fp);
 }
 
-/* s with every "*" followed by "/" broken up, so it cannot end a comment */
+/* s as comment text (put_comment_text), in the arena */
 static char *comment_safe(const char *s) {
-  char *r = arena_alloc(2 * strlen(s) + 1), *o = r;
-  for (; *s; s++) {
-    *o++ = *s;
-    if (s[0] == '*' && s[1] == '/')
-      *o++ = ' ';
-  }
-  *o = 0;
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *fp = open_memstream(&buf, &len);
+  if (!fp)
+    return arena_strdup("(the spec)");
+  put_comment_text(fp, s);
+  fclose(fp);
+  char *r = arena_strdup(buf ? buf : "");
+  free(buf);
   return r;
 }
 

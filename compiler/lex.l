@@ -47,7 +47,10 @@ NUM     ([0-9]+("."[0-9]*)?{EXP}?)|("."[0-9]+{EXP}?)
 
 [ \t\r\f\v]+            { }
 \n                      { }
-"#"[^\n]*               { }
+"#"[^\n\0]*             { }
+\0                      { yyextra->err_msg = "NUL byte in the spec";
+                          yyextra->err_hint = "a spec is a text file; remove the NUL byte (it would cut the text stored in /spec/source)";
+                          return TK_ERROR; }
 
 "problem"               { return TK_PROBLEM; }
 "param"                 { return TK_PARAM; }
@@ -89,9 +92,9 @@ NUM     ([0-9]+("."[0-9]*)?{EXP}?)|("."[0-9]+{EXP}?)
 {NUM}{ID}               { yyextra->err_msg = "malformed number";
                           yyextra->err_hint = "write 2*x, not 2x; exponents are written 1e-4";
                           return TK_ERROR; }
-\"[^"\n]*\"             { yyextra->text = arena_strndup(yytext + 1, (size_t)yyleng - 2);
+\"[^"\n\0]*\"           { yyextra->text = arena_strndup(yytext + 1, (size_t)yyleng - 2);
                           return TK_STRING; }
-\"[^"\n]*               { yyextra->err_msg = "unterminated string";
+\"[^"\n\0]*             { yyextra->err_msg = "unterminated string";
                           yyextra->err_hint = "a string \"...\" ends on the line where it starts";
                           return TK_ERROR; }
 "["[^\],\[\n]*"]"       { yyextra->text = arena_strndup(yytext + 1, (size_t)yyleng - 2);

@@ -66,3 +66,9 @@ target_compile_options(cli_writers PRIVATE ${MEMC_WARNINGS})
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/writers)
 add_test(NAME cli_writers COMMAND cli_writers
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/writers)
+
+# Hostile spec paths, doc strings and units (comment ends, line splices,
+# trigraphs, %n) compile and run no foreign code; a NUL byte is refused.
+add_test(NAME cli_inject
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/inject.sh $<TARGET_FILE:memc>
+          ${CMAKE_CURRENT_BINARY_DIR}/work/inject)
