@@ -2,25 +2,34 @@
  * cli.c -- mrt_main, the whole command line program of every generated
  * problem:
  *
- *   ./NAME [--set P=V]... [--sweep P=FROM:TO:N | --no-sweep] [--tol RTOL]
- *          [--atol ATOL] [--max-nodes N] [--csv FILE|-] [--h5 FILE]
- *          [--no-h5] [--quiet] [--help]
+ *   ./NAME [--set P=V]... [--sweep P=FROM:TO:N | --continue P=FROM:TO[:DS]
+ *          [--switch] | --no-sweep] [--tol RTOL] [--atol ATOL]
+ *          [--max-nodes N] [--csv FILE|-] [--h5 FILE] [--no-h5] [--quiet]
+ *          [--help]
  *
  * Design: parsing is complete and strict before anything is solved, so a
  * typo costs nothing and never a half-finished run; every rejection says
  * which argument was wrong and what the valid choices are (with a "did you
  * mean" for near misses, since parameter names from a spec are easy to
- * misspell).  Exit status is the contract scripts rely on: 0 every step
- * converged, 1 some step failed (what converged is still written), 2 usage
- * error.  All state lives in the cli struct on the stack; nothing is
- * global, so mrt_main may be called repeatedly (the tests do).
+ * misspell).  Output paths are checked (outfile.h) before anything is
+ * solved, and the HDF5 file is written as the sweep goes, from the
+ * progress callback, so an interrupted run keeps every converged step.
+ * Exit status is the contract scripts rely on: 0 every step converged, 1
+ * some step failed (what converged is still written), 2 usage error, 130 /
+ * 143 interrupted by SIGINT / SIGTERM (converged steps written).  All
+ * state lives in the cli struct on the stack except the one flag a signal
+ * handler must reach (stop_flag below), so mrt_main may be called
+ * repeatedly (the tests do).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "memrt.h"
+#include "outfile.h"
 
 #include <errno.h>
+#include <float.h>
 #include <limits.h>
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,16 +42,32 @@ typedef struct cli {
   double *par;
   mrt_options opt;
   mrt_sweep sw;
-  int sweep_given, no_sweep, quiet, help, no_h5;
+  mrt_continuation cont;
+  int is_cont, switch_branch;
+  int sweep_given, cont_given, no_sweep, quiet, help, no_h5;
   const char *csv, *h5;
   char h5_default[512];
 } cli;
 
+/* The only file-scope mutable state, because a signal handler must reach
+ * it: SIGINT/SIGTERM store the signal number, and the sweep stops after
+ * the step it is computing (mrt_options.interrupt points here).  The
+ * progress callback stores STOP_WRITE when the HDF5 file cannot be
+ * written, which stops the sweep the same way.  It is reset at the start
+ * of every run. */
+static volatile sig_atomic_t stop_flag;
+enum { STOP_WRITE = -1 };
+_Static_assert(sizeof(sig_atomic_t) == sizeof(int),
+               "mrt_options.interrupt is a const volatile int *");
+
+static void on_signal(int sig) { stop_flag = sig; }
+
 static const char *nz(const char *s) { return s ? s : ""; }
 
 static const char *const options[] = {
-    "--set",  "--sweep", "--no-sweep", "--tol",   "--atol", "--max-nodes",
-    "--csv",  "--h5",    "--no-h5",    "--quiet", "--help", NULL};
+    "--set",  "--sweep", "--continue", "--switch", "--no-sweep", "--tol",
+    "--atol", "--max-nodes", "--csv",  "--h5",    "--no-h5",    "--quiet",
+    "--help", NULL};
 
 static void usage_err(const cli *c, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
@@ -124,6 +149,18 @@ static void unknown_param(const cli *c, const char *arg, const char *name,
   const mrt_problem *P = c->P;
   char w[128];
   snprintf(w, sizeof w, "%.*s", (int)(len < 127 ? len : 127), name);
+  /* an unknown or a state of the problem is not a typo: say what it is */
+  const char *kind = NULL;
+  for (int i = 0; !kind && i < P->n_unknown; i++)
+    if (strcmp(nz(P->unknowns[i].name), w) == 0)
+      kind = "an unknown (solved for with the shape)";
+  for (int i = 0; !kind && i < P->n_state; i++)
+    if (strcmp(nz(P->states[i].name), w) == 0)
+      kind = "a state (a function of the independent variable)";
+  if (kind) {
+    fprintf(stderr, "%s: error: %s: '%s' is %s, not a parameter; only "
+                    "parameters can be set or swept", c->prog, arg, w, kind);
+  } else {
   fprintf(stderr, "%s: error: %s: unknown parameter '%s'", c->prog, arg, w);
   const char **cand = malloc(sizeof *cand * (size_t)(P->n_param + 1));
   if (cand) {
@@ -133,6 +170,7 @@ static void unknown_param(const cli *c, const char *arg, const char *name,
     if (m)
       fprintf(stderr, "; did you mean '%s'?", m);
     free(cand);
+  }
   }
   if (P->n_param == 0) {
     fprintf(stderr, "; this problem has no parameters\n");
@@ -160,6 +198,12 @@ static int parse_num(const cli *c, const char *opt, const char *what,
   char *end;
   errno = 0;
   double v = strtod(buf, &end);
+  if (end != buf && !*end && errno == ERANGE && fabs(v) < 1) {
+    usage_err(c, "%s: %s '%s' is too small: it underflows (the smallest "
+                 "normal magnitude is %g; use 0 for zero)",
+              opt, what, buf, DBL_MIN);
+    return -1;
+  }
   if (end == buf || *end || !isfinite(v) || errno == ERANGE) {
     usage_err(c, "%s: %s '%s' is not a finite number (expected e.g. 0.5, "
                  "-2, 1e-3)", opt, what, buf);
@@ -213,6 +257,11 @@ static int opt_set(cli *c, const char *a) {
 /* --sweep P=FROM:TO:N; the first ':' after the '=' splits FROM from TO,
  * which is safe because numbers never contain ':'. */
 static int opt_sweep(cli *c, const char *a) {
+  if (c->sweep_given) {
+    usage_err(c, "--sweep given twice ('%s'); a run sweeps one parameter "
+                 "once", a);
+    return -1;
+  }
   const char *eq = strchr(a, '=');
   const char *c1 = eq ? strchr(eq + 1, ':') : NULL;
   const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
@@ -255,6 +304,55 @@ static int opt_sweep(cli *c, const char *a) {
   return 0;
 }
 
+/* --continue P=FROM:TO[:DS] */
+static int opt_continue(cli *c, const char *a) {
+  if (c->cont_given) {
+    usage_err(c, "--continue given twice ('%s'); a run continues one "
+                 "parameter once", a);
+    return -1;
+  }
+  const char *eq = strchr(a, '=');
+  const char *c1 = eq ? strchr(eq + 1, ':') : NULL;
+  const char *c2 = c1 ? strchr(c1 + 1, ':') : NULL;
+  if (!eq || eq == a || !c1 || (c2 && strchr(c2 + 1, ':'))) {
+    usage_err(c, "--continue '%s': expected NAME=FROM:TO or NAME=FROM:TO:DS,"
+                 " e.g. --continue %s=0:1 (FROM != TO; DS > 0, the initial "
+                 "arclength step)",
+              a, c->P->n_param ? nz(c->P->params[0].name) : "p");
+    return -1;
+  }
+  int i = find_param(c->P, a, (size_t)(eq - a));
+  if (i < 0) {
+    unknown_param(c, "--continue", a, (size_t)(eq - a));
+    return -1;
+  }
+  mrt_continuation k;
+  memset(&k, 0, sizeof k);
+  k.param = i;
+  const char *to_end = c2 ? c2 : c1 + 1 + strlen(c1 + 1);
+  if (parse_num(c, "--continue", "FROM", eq + 1, (size_t)(c1 - eq - 1),
+                &k.from) < 0 ||
+      parse_num(c, "--continue", "TO", c1 + 1, (size_t)(to_end - c1 - 1),
+                &k.to) < 0 ||
+      (c2 && parse_num(c, "--continue", "DS", c2 + 1, strlen(c2 + 1),
+                       &k.step) < 0))
+    return -1;
+  if (c2 && !(k.step > 0)) {
+    usage_err(c, "--continue: DS %g must be > 0 (the initial arclength "
+                 "step, in %s's units)", k.step, nz(c->P->params[i].name));
+    return -1;
+  }
+  if (k.from == k.to) {
+    usage_err(c, "--continue: FROM and TO are both %g; a continuation "
+                 "needs FROM != TO (use --set %s=%g for a single solve)",
+              k.from, nz(c->P->params[i].name), k.from);
+    return -1;
+  }
+  c->cont = k;
+  c->cont_given = 1;
+  return 0;
+}
+
 /* "--opt VALUE" or "--opt=VALUE"; returns the value or NULL (message). */
 static const char *take(cli *c, int argc, char **argv, int *k,
                         const char *opt, const char *inl, const char *form) {
@@ -285,7 +383,8 @@ static int parse_args(cli *c, int argc, char **argv) {
     }
     const char *v;
     if (inl && (!strcmp(name, "--help") || !strcmp(name, "--quiet") ||
-                !strcmp(name, "--no-sweep") || !strcmp(name, "--no-h5"))) {
+                !strcmp(name, "--no-sweep") || !strcmp(name, "--no-h5") ||
+                !strcmp(name, "--switch"))) {
       usage_err(c, "%s takes no value (got '%s')", name, a);
       return -1;
     }
@@ -305,6 +404,10 @@ static int parse_args(cli *c, int argc, char **argv) {
       c->no_h5 = 1;
       continue;
     }
+    if (!strcmp(name, "--switch")) {
+      c->switch_branch = 1;
+      continue;
+    }
     if (!strcmp(name, "--set")) {
       if (!(v = take(c, argc, argv, &k, name, inl, "NAME=VALUE")) ||
           opt_set(c, v) < 0)
@@ -312,6 +415,10 @@ static int parse_args(cli *c, int argc, char **argv) {
     } else if (!strcmp(name, "--sweep")) {
       if (!(v = take(c, argc, argv, &k, name, inl, "NAME=FROM:TO:N")) ||
           opt_sweep(c, v) < 0)
+        return -1;
+    } else if (!strcmp(name, "--continue")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "NAME=FROM:TO[:DS]")) ||
+          opt_continue(c, v) < 0)
         return -1;
     } else if (!strcmp(name, "--tol")) {
       if (!(v = take(c, argc, argv, &k, name, inl, "RTOL")) ||
@@ -374,16 +481,31 @@ static int parse_args(cli *c, int argc, char **argv) {
     usage_err(c, "--sweep and --no-sweep contradict each other; give one");
     return -1;
   }
+  if (c->cont_given && (c->sweep_given || c->no_sweep)) {
+    usage_err(c, "--continue and %s contradict each other; give one",
+              c->sweep_given ? "--sweep" : "--no-sweep");
+    return -1;
+  }
+  if (c->switch_branch && !c->cont_given && (!c->P->cont || c->no_sweep ||
+                                             c->sweep_given)) {
+    usage_err(c, "--switch switches branches in a continuation; give "
+                 "--continue NAME=FROM:TO%s",
+              c->P->cont ? " (or drop --sweep/--no-sweep to run the spec's "
+                           "default continuation)"
+                         : "");
+    return -1;
+  }
   if (c->no_h5 && c->h5) {
     usage_err(c, "--h5 and --no-h5 contradict each other; give one");
     return -1;
   }
   /* Both are renamed into place, so the second would silently replace the
-   * first. */
-  if (c->csv && !c->no_h5 &&
-      strcmp(c->csv, c->h5 ? c->h5 : c->h5_default) == 0) {
-    usage_err(c, "--csv and the HDF5 output are both '%s'; give --h5 FILE "
-                 "or another --csv FILE", c->csv);
+   * first: compare the files, not the strings (./x and x, $PWD/x). */
+  if (c->csv && strcmp(c->csv, "-") != 0 && !c->no_h5 &&
+      mrti_out_same(c->csv, c->h5 ? c->h5 : c->h5_default)) {
+    usage_err(c, "--csv '%s' and the HDF5 output '%s' are the same file; "
+                 "give --h5 FILE or another --csv FILE",
+              c->csv, c->h5 ? c->h5 : c->h5_default);
     return -1;
   }
   return 0;
@@ -410,8 +532,8 @@ static void print_names(const char *title, const mrt_name *v, size_t stride,
 
 static void print_help(const cli *c) {
   const mrt_problem *P = c->P;
-  printf("usage: %s [--set NAME=VALUE]... [--sweep NAME=FROM:TO:N | "
-         "--no-sweep]\n"
+  printf("usage: %s [--set NAME=VALUE]... [--sweep NAME=FROM:TO:N |\n"
+         "       --continue NAME=FROM:TO[:DS] [--switch] | --no-sweep]\n"
          "       [--tol RTOL] [--atol ATOL] [--max-nodes N] [--csv FILE|-]\n"
          "       [--h5 FILE | --no-h5] [--quiet] [--help]\n\n",
          c->prog);
@@ -431,7 +553,14 @@ static void print_help(const cli *c) {
   for (const mrt_problem *S = P->prep; S; S = S->prep)
     printf("after preparation stage '%s' (%s), ", nz(S->stage_name),
            nz(S->name));
-  if (P->sweep_param >= 0 && P->sweep_param < P->n_param && isnan(P->sweep_from))
+  if (P->cont && P->cont->param >= 0 && P->cont->param < P->n_param)
+    printf("continue %s from %s%.6g to %g (pseudo-arclength, through "
+           "folds)\n",
+           nz(P->params[P->cont->param].name),
+           isnan(P->cont->from) ? "its value " : "",
+           isnan(P->cont->from) ? c->par[P->cont->param] : P->cont->from,
+           P->cont->to);
+  else if (P->sweep_param >= 0 && P->sweep_param < P->n_param && isnan(P->sweep_from))
     printf("sweep %s from the value the stage found to %g in %d steps\n",
            nz(P->params[P->sweep_param].name), P->sweep_to, P->sweep_steps);
   else if (P->sweep_param >= 0 && P->sweep_param < P->n_param)
@@ -447,6 +576,14 @@ static void print_help(const cli *c) {
       "TO\n"
       "                          (N+1 solves, each continued from the "
       "last)\n"
+      "  --continue NAME=FROM:TO[:DS]\n"
+      "                          follow the branch in NAME from FROM until "
+      "it\n"
+      "                          leaves [FROM, TO], through folds "
+      "(initial step DS)\n"
+      "  --switch                in a continuation, follow the other "
+      "branch at\n"
+      "                          the first branch point\n"
       "  --no-sweep              one solve at the parameter values, "
       "ignoring\n"
       "                          the spec's default sweep\n"
@@ -461,15 +598,27 @@ static void print_help(const cli *c) {
       "  --no-h5                 write no HDF5 file\n"
       "  --quiet, -q             no table and no progress bar\n"
       "  --help, -h              this text\n"
-      "\nExit status: 0 every step converged; 1 a step failed (converged "
-      "steps\nare still written); 2 usage error.\n",
+      "\nExit status: 0 every step converged; 1 a step failed or a file "
+      "could not\nbe written (converged steps are still written); 2 usage "
+      "error (nothing\nsolved); 130/143 interrupted by SIGINT/SIGTERM "
+      "(converged steps written).\n",
       c->opt.rtol, c->opt.atol, c->opt.max_nodes, c->h5_default);
 }
 
 /* ------------------------------------------------------------- progress */
 
-static void progress_bar(void *data, int done, int planned, double value) {
-  const cli *c = data;
+/* What the progress callback needs: the run being filled (mrt_run_sweep
+ * calls it right after each kept step, with done == run->n_steps), the
+ * open HDF5 stream, and whether to draw the bar. */
+typedef struct progress_ctx {
+  const cli *c;
+  mrt_run *run;
+  mrti_h5 *h5;
+  int bar, h5_failed;
+  mrt_report wr;
+} progress_ctx;
+
+static void progress_bar(const cli *c, int done, int planned, double value) {
   int width = 30;
   int fill = planned > 0 ? (int)((long)done * width / planned) : width;
   if (fill > width)
@@ -480,11 +629,25 @@ static void progress_bar(void *data, int done, int planned, double value) {
   memset(bar, '#', (size_t)fill);
   memset(bar + fill, ' ', (size_t)(width - fill));
   bar[width] = 0;
-  const char *pn = c->sw.param >= 0 ? nz(c->P->params[c->sw.param].name)
-                                    : "";
+  int sp = c->is_cont ? c->cont.param : c->sw.param;
+  const char *pn = sp >= 0 ? nz(c->P->params[sp].name) : "";
   fprintf(stderr, "\r[%s] %d/%d %s%s%.6g ", bar, done, planned, pn,
           *pn ? " = " : "", value);
   fflush(stderr);
+}
+
+static void on_progress(void *data, int done, int planned, double value) {
+  progress_ctx *pc = data;
+  if (pc->h5 && !pc->h5_failed &&
+      mrti_h5_append(pc->h5, pc->run, &pc->wr) != MRT_OK) {
+    /* A full disk will not get better: stop after this step (the CSV and
+     * the table still get what converged). */
+    pc->h5_failed = 1;
+    if (!stop_flag)
+      stop_flag = STOP_WRITE;
+  }
+  if (pc->bar)
+    progress_bar(pc->c, done, planned, value);
 }
 
 /* ----------------------------------------------------------------- main */
@@ -501,23 +664,96 @@ static const char *strip_step(const char *msg) {
   return msg;
 }
 
+/* SIGINT/SIGTERM stop the run after the current step; SIGXFSZ is ignored
+ * so a file size limit is a write error (EFBIG), not a silent death that
+ * leaves a temporary behind.  The old dispositions come back afterwards. */
+typedef struct sigsave {
+  struct sigaction intr, term, xfsz;
+} sigsave;
+
+static void signals_on(sigsave *old) {
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sigemptyset(&sa.sa_mask);
+  sa.sa_handler = on_signal;
+  sa.sa_flags = SA_RESETHAND; /* a second ^C kills at once */
+  stop_flag = 0;
+  sigaction(SIGINT, &sa, &old->intr);
+  sigaction(SIGTERM, &sa, &old->term);
+  sa.sa_handler = SIG_IGN;
+  sa.sa_flags = 0;
+  sigaction(SIGXFSZ, &sa, &old->xfsz);
+}
+
+static void signals_off(const sigsave *old) {
+  sigaction(SIGINT, &old->intr, NULL);
+  sigaction(SIGTERM, &old->term, NULL);
+  sigaction(SIGXFSZ, &old->xfsz, NULL);
+}
+
 static int run(cli *c) {
   const mrt_problem *P = c->P;
+  const char *h5path = c->no_h5 ? NULL : c->h5 ? c->h5 : c->h5_default;
+  mrt_report wr;
+  /* Every output path is checked before the solve: a typo in a directory
+   * name must not cost the run. */
+  if (h5path && mrti_out_check(h5path, "HDF5", &wr) < 0) {
+    usage_err(c, "%s", wr.message);
+    return 2;
+  }
+  if (c->csv && strcmp(c->csv, "-") != 0 &&
+      mrti_out_check(c->csv, "CSV", &wr) < 0) {
+    usage_err(c, "%s", wr.message);
+    return 2;
+  }
+
   mrt_run r;
   memset(&r, 0, sizeof r);
-  int show_bar = !c->quiet && isatty(2);
+  r.P = P;
+  r.sweep = c->sw;
+  r.is_cont = c->is_cont;
+  if (c->is_cont)
+    r.cont = c->cont;
+  r.planned = c->is_cont ? 0 : c->sw.param >= 0 ? c->sw.steps + 1 : 1;
+  r.failed_step = -1;
+  progress_ctx pc;
+  memset(&pc, 0, sizeof pc);
+  pc.c = c;
+  pc.run = &r;
+  pc.bar = !c->quiet && isatty(2);
+  /* The file is in place, with @status "running", before the solve. */
+  if (h5path && !(pc.h5 = mrti_h5_begin(&r, &c->opt, h5path, &wr))) {
+    fprintf(stderr, "%s: %s\n", c->prog, wr.message);
+    return 1;
+  }
+
+  sigsave old;
+  signals_on(&old);
   c->opt.quiet = c->quiet;
-  int st = mrt_run_sweep(P, &c->opt, c->par, &c->sw, &r,
-                         show_bar ? progress_bar : NULL, c);
-  if (show_bar)
+  c->opt.interrupt = &stop_flag;
+  int st = c->is_cont
+               ? mrt_run_continue(P, &c->opt, c->par, &c->cont,
+                                  c->switch_branch, &r, on_progress, &pc)
+               : mrt_run_sweep(P, &c->opt, c->par, &c->sw, &r, on_progress,
+                               &pc);
+  if (pc.bar)
     fputc('\n', stderr);
   /* (mrt_run_sweep already filled the sweep-derivative outputs.) */
+  int sig = stop_flag > 0 ? (int)stop_flag : 0;
 
   int code = st == MRT_OK ? 0 : (st == MRT_EUSAGE || st == MRT_EABI) ? 2 : 1;
-  if (st != MRT_OK) {
-    if (r.failed_step >= 0 && c->sw.param >= 0)
+  if (pc.h5_failed)
+    fprintf(stderr, "%s: %s; the run was stopped after %d step%s\n",
+            c->prog, pc.wr.message, r.n_steps, r.n_steps == 1 ? "" : "s");
+  int sp = c->is_cont ? c->cont.param : c->sw.param;
+  if (st == MRT_EINTR && sig) {
+    fprintf(stderr, "%s: interrupted by %s after %d converged step%s\n",
+            c->prog, sig == SIGINT ? "SIGINT" : "SIGTERM", r.n_steps,
+            r.n_steps == 1 ? "" : "s");
+  } else if (st != MRT_OK && !(st == MRT_EINTR && pc.h5_failed)) {
+    if (r.failed_step >= 0 && sp >= 0)
       fprintf(stderr, "%s: step %d of %d (%s = %.10g) failed: %s\n", c->prog,
-              r.failed_step, r.planned, nz(P->params[c->sw.param].name),
+              r.failed_step, r.planned, nz(P->params[sp].name),
               r.failed_value, strip_step(r.rep.message));
     else if (r.failed_step >= 0)
       fprintf(stderr, "%s: the solve failed: %s\n", c->prog, r.rep.message);
@@ -533,26 +769,25 @@ static int run(cli *c) {
               r.n_steps == 1 ? "" : "s");
   }
 
-  /* Write what converged even on failure; an empty file would still tell
-   * a script why (status, message), so the HDF5 is written regardless. */
-  mrt_report wr;
-  if (!c->no_h5) {
-    const char *path = c->h5 ? c->h5 : c->h5_default;
-    if (mrt_write_h5(&r, &c->opt, path, &wr) != MRT_OK) {
+  /* Finish what converged even on failure; the file would still tell a
+   * script why (status, message). */
+  if (pc.h5) {
+    int fst = mrti_h5_finish(pc.h5, &r, &wr);
+    if (fst != MRT_OK && !pc.h5_failed)
       fprintf(stderr, "%s: %s\n", c->prog, wr.message);
-      if (code == 0)
-        code = 1;
-    }
+    if (fst != MRT_OK || pc.h5_failed)
+      code = code == 0 || (st == MRT_EINTR && !sig) ? 1 : code;
   }
   if (c->csv && mrt_write_csv(&r, c->csv, &wr) != MRT_OK) {
     fprintf(stderr, "%s: %s\n", c->prog, wr.message);
     if (code == 0)
       code = 1;
   }
-  if (!c->quiet && !(c->csv && strcmp(c->csv, "-") == 0)) {
+  if (!c->quiet && !(c->csv && strcmp(c->csv, "-") == 0))
     mrt_print_table(&r, stdout);
-    fflush(stdout);
-  }
+  signals_off(&old);
+  if (sig)
+    code = 128 + sig; /* the shell's convention: 130 SIGINT, 143 SIGTERM */
   mrt_run_free(&r);
   return code;
 }
@@ -560,6 +795,7 @@ static int run(cli *c) {
 int mrt_main(const mrt_problem *P, int argc, char **argv) {
   cli c;
   memset(&c, 0, sizeof c);
+  mrti_h5_init();
   c.prog = (argc > 0 && argv && argv[0] && *argv[0]) ? argv[0]
            : (P && P->name)                         ? P->name
                                                     : "memrt";
@@ -617,7 +853,22 @@ int mrt_main(const mrt_problem *P, int argc, char **argv) {
   } else {
     if (c.no_sweep)
       c.sw = (mrt_sweep){-1, 0, 0, 0};
+    if (c.cont_given) {
+      c.is_cont = 1;
+    } else if (P->cont && !c.no_sweep && !c.sweep_given) {
+      c.is_cont = 1; /* the spec's default continuation */
+      c.cont = *P->cont;
+    }
     code = run(&c);
+  }
+  /* The table, --help and --csv - go to stdout: a full disk there is an
+   * error too, not exit 0. */
+  if (fflush(stdout) != 0 || ferror(stdout)) {
+    fprintf(stderr, "%s: error: writing to standard output failed: %s\n",
+            c.prog, strerror(errno ? errno : EIO));
+    clearerr(stdout);
+    if (code == 0)
+      code = 1;
   }
   free(c.par);
   return code;

@@ -1,29 +1,49 @@
 /*
- * h5out.c -- writing a finished run: HDF5 archive, CSV summary, human table.
+ * h5out.c -- writing runs: the HDF5 archive (as the run goes), the CSV
+ * summary, the human table, and the safe output files both use.
  *
- * Design: a run may take minutes, and a reader (a plot script, a make rule)
- * must never see a half-written result, so both file writers write to
- * "<path>.tmp.<pid>" and rename() over the target only after the last byte
- * was written and the file closed cleanly; on any error the temporary is
- * removed.  The HDF5 writer uses a sticky error flag (h5w.failed): every
- * helper is a no-op once something failed, so the layout code below reads
- * as a plain list of what goes where (docs/output.md mirrors it) instead
- * of a ladder of checks, and each helper closes every handle it opens.
- * HDF5's automatic error printing is switched off while we write and
- * restored afterwards, because our own message names the object and the
- * library's stack dump would only bury it.
+ * Design: results are precious and paths are user input, so
+ *   - only a regular, writable, singly linked file (or a new name) is ever
+ *     replaced; symlinks, devices, FIFOs, directories and hard-linked or
+ *     read-only files are refused before anything is solved (cli.c calls
+ *     mrti_out_check first);
+ *   - every file is created exclusively (mkstemp, mode 0600) in the
+ *     target's directory under a short random name, given the target's
+ *     permissions, and renamed over the target;
+ *   - the HDF5 file is written as the run goes: the header (status
+ *     "running") is written and flushed and the file renamed into place
+ *     before the first step is solved, every converged step is appended
+ *     and the file flushed (H5Fflush) from the progress callback, and the
+ *     final status, summary and stages are written at the end.  So after
+ *     kill -9 the file at the path holds every step flushed so far, with
+ *     @status "running"; SIGINT/SIGTERM end with @status "interrupted".
+ *   - the CSV is small and written atomically at the end.
+ * The HDF5 writer uses a sticky error flag (h5w.failed): every helper is a
+ * no-op once something failed, so the layout code below reads as a plain
+ * list of what goes where (docs/output.md mirrors it) instead of a ladder
+ * of checks, and each helper closes every handle it opens.  HDF5's
+ * automatic error printing is switched off while we write and restored
+ * afterwards, because our own message names the object and the library's
+ * stack dump would only bury it.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* realpath, mkstemp, fchmod */
 #include "memrt.h"
 
+#include "outfile.h"
+
 #include <errno.h>
+#include <fcntl.h>
 #include <hdf5.h>
+#include <limits.h>
 #include <stdarg.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -48,13 +68,176 @@ static void set_rep(mrt_report *rep, int status, const char *fmt, ...) {
   va_end(ap);
 }
 
-/* "<path>.tmp.<pid>", malloc()ed; NULL when out of memory. */
-static char *temp_name(const char *path) {
-  size_t n = strlen(path) + 32;
-  char *s = malloc(n);
-  if (s)
-    snprintf(s, n, "%s.tmp.%ld", path, (long)getpid());
-  return s;
+/* ------------------------------------------------------ safe targets */
+
+/* The directory part of path ("." for a bare name), malloc()ed. */
+static char *dir_of(const char *path) {
+  const char *sl = strrchr(path, '/');
+  if (!sl)
+    return strdup(".");
+  if (sl == path)
+    return strdup("/");
+  size_t n = (size_t)(sl - path);
+  char *d = malloc(n + 1);
+  if (d) {
+    memcpy(d, path, n);
+    d[n] = 0;
+  }
+  return d;
+}
+
+/* Checks of the target and its directory (see outfile.h); *mode receives
+ * the permissions the new file gets: the old file's, else 0666 & ~umask. */
+static int check_target(const char *path, const char *what, mode_t *mode,
+                        mrt_report *rep) {
+  struct stat st;
+  if (lstat(path, &st) == 0) {
+    const char *why =
+        S_ISLNK(st.st_mode)   ? "it is a symbolic link"
+        : S_ISDIR(st.st_mode) ? "it is a directory"
+        : !S_ISREG(st.st_mode)
+            ? "it is not a regular file (a device, FIFO or socket)"
+            : NULL;
+    if (why) {
+      set_rep(rep, MRT_EIO,
+              "refusing to write the %s file '%s': %s; results replace "
+              "only regular files (give another path%s)",
+              what, path, why,
+              S_ISLNK(st.st_mode) ? ", or the file the link points to" : "");
+      return -1;
+    }
+    if (st.st_nlink > 1) {
+      set_rep(rep, MRT_EIO,
+              "refusing to write the %s file '%s': it has %ld hard links, "
+              "and replacing it would silently break them (give another "
+              "path)",
+              what, path, (long)st.st_nlink);
+      return -1;
+    }
+    if (access(path, W_OK) != 0) {
+      set_rep(rep, MRT_EIO, "cannot write the %s file '%s': %s", what, path,
+              strerror(errno));
+      return -1;
+    }
+    *mode = st.st_mode & 07777;
+  } else if (errno != ENOENT) {
+    set_rep(rep, MRT_EIO, "cannot write the %s file '%s': %s", what, path,
+            strerror(errno));
+    return -1;
+  } else {
+    mode_t um = umask(022); /* read the umask (no other way in POSIX) */
+    umask(um);
+    *mode = 0666 & ~um;
+  }
+  char *dir = dir_of(path);
+  if (!dir) {
+    set_rep(rep, MRT_ENOMEM, "out of memory checking '%s'", path);
+    return -1;
+  }
+  int rc = 0;
+  struct stat ds;
+  if (stat(dir, &ds) != 0 || !S_ISDIR(ds.st_mode)) {
+    set_rep(rep, MRT_EIO, "cannot write the %s file '%s': directory '%s' %s",
+            what, path, dir,
+            errno == ENOENT ? "does not exist" : "is not a directory");
+    rc = -1;
+  } else if (access(dir, W_OK | X_OK) != 0) {
+    set_rep(rep, MRT_EIO, "cannot write the %s file '%s': directory '%s': %s",
+            what, path, dir, strerror(errno));
+    rc = -1;
+  }
+  free(dir);
+  return rc;
+}
+
+int mrti_out_check(const char *path, const char *what, mrt_report *rep) {
+  mode_t mode;
+  if (!path || !*path) {
+    set_rep(rep, MRT_EIO, "no %s file name given", what);
+    return -1;
+  }
+  return check_target(path, what, &mode, rep);
+}
+
+/* realpath of the directory plus the last component, malloc()ed. */
+static char *resolved(const char *path) {
+  char *dir = dir_of(path);
+  const char *base = strrchr(path, '/') ? strrchr(path, '/') + 1 : path;
+  char *rd = dir ? realpath(dir, NULL) : NULL;
+  char *r = NULL;
+  if (rd) {
+    size_t n = strlen(rd) + strlen(base) + 2;
+    r = malloc(n);
+    if (r)
+      snprintf(r, n, "%s/%s", rd, base);
+  }
+  free(rd);
+  free(dir);
+  return r;
+}
+
+int mrti_out_same(const char *a, const char *b) {
+  struct stat sa, sb;
+  if (!a || !b)
+    return 0;
+  if (stat(a, &sa) == 0 && stat(b, &sb) == 0)
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  char *ra = resolved(a), *rb = resolved(b);
+  int same = ra && rb ? strcmp(ra, rb) == 0 : strcmp(a, b) == 0;
+  free(ra);
+  free(rb);
+  return same;
+}
+
+/* A new file for path: created exclusively (mkstemp) in its directory
+ * under a short random name (so a target name near NAME_MAX still has
+ * room), with the given mode.  Returns the fd and *tmp (malloc()ed), or
+ * -1 with rep set. */
+static int open_temp(const char *path, const char *what, mode_t mode,
+                     char **tmp, mrt_report *rep) {
+  char *dir = dir_of(path);
+  size_t n = dir ? strlen(dir) + 32 : 0;
+  *tmp = dir ? malloc(n) : NULL;
+  if (!*tmp) {
+    free(dir);
+    set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
+    return -1;
+  }
+  snprintf(*tmp, n, "%s/.memrt-XXXXXX", dir);
+  free(dir);
+  int fd = mkstemp(*tmp);
+  if (fd < 0) {
+    set_rep(rep, MRT_EIO, "cannot create the %s file '%s' (temporary %s): %s",
+            what, path, *tmp, strerror(errno));
+    free(*tmp);
+    *tmp = NULL;
+    return -1;
+  }
+  if (fchmod(fd, mode) != 0) {
+    set_rep(rep, MRT_EIO, "cannot set the permissions of '%s': %s", *tmp,
+            strerror(errno));
+    close(fd);
+    unlink(*tmp);
+    free(*tmp);
+    *tmp = NULL;
+    return -1;
+  }
+  return fd;
+}
+
+/* Rename tmp over path, after checking once more that path is still
+ * something we may replace (it may have changed during a long run). */
+static int commit_temp(const char *tmp, const char *path, const char *what,
+                       mrt_report *rep) {
+  mode_t mode;
+  if (check_target(path, what, &mode, rep) < 0)
+    return -1;
+  if (rename(tmp, path) != 0) {
+    set_rep(rep, MRT_EIO, "cannot rename '%s' to '%s': %s", tmp, path,
+            strerror(errno));
+    return -1;
+  }
+  return 0;
 }
 
 /* HDF5 link names must not contain '/' and must not be "." or empty. */
@@ -107,6 +290,11 @@ static void h5_attr(h5w *w, hid_t loc, const char *name, hid_t type, long n,
                     const void *data) {
   if (w->failed)
     return;
+  /* attributes are rewritten at the end of a run (status, counts) */
+  if (H5Aexists(loc, name) > 0 && H5Adelete(loc, name) < 0) {
+    h5_fail(w, loc, name);
+    return;
+  }
   hid_t sp = space_of(n, 0);
   hid_t a = sp < 0 ? -1 : H5Acreate2(loc, name, type, sp, H5P_DEFAULT,
                                       H5P_DEFAULT);
@@ -172,10 +360,79 @@ static void dset_str(h5w *w, hid_t loc, const char *name, const char *v) {
   h5_close(h5_dset(w, loc, name, w->str, -1, 0, &s));
 }
 
+/* An extendible 1-D column (chunked, unlimited), empty. */
+static void ext_create(h5w *w, hid_t loc, const char *name, hid_t type) {
+  if (w->failed)
+    return;
+  if (bad_link_name(name)) {
+    h5_fail(w, loc, name);
+    return;
+  }
+  hsize_t zero = 0, unl = H5S_UNLIMITED, chunk = 64;
+  hid_t sp = H5Screate_simple(1, &zero, &unl);
+  hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+  hid_t d = -1;
+  if (sp >= 0 && pl >= 0 && H5Pset_chunk(pl, 1, &chunk) >= 0)
+    d = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
+  if (d < 0)
+    h5_fail(w, loc, name);
+  h5_close(d);
+  if (pl >= 0)
+    H5Pclose(pl);
+  h5_close(sp);
+}
+
+/* Set an extendible column to n values: elements from..n-1 are written
+ * from data[from..n-1] (from = n-1 appends one value, 0 rewrites all). */
+static void ext_write(h5w *w, hid_t loc, const char *name, hid_t type,
+                      long from, long n, const void *data) {
+  if (w->failed)
+    return;
+  hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+  hsize_t dim = (hsize_t)n, off = (hsize_t)from, cnt = (hsize_t)(n - from);
+  hid_t fs = -1, ms = -1;
+  int ok = d >= 0 && H5Dset_extent(d, &dim) >= 0;
+  if (ok && cnt > 0) {
+    fs = H5Dget_space(d);
+    ms = H5Screate_simple(1, &cnt, NULL);
+    size_t sz = H5Tget_size(type);
+    ok = fs >= 0 && ms >= 0 && sz > 0 &&
+         H5Sselect_hyperslab(fs, H5S_SELECT_SET, &off, NULL, &cnt, NULL) >=
+             0 &&
+         H5Dwrite(d, type, ms, fs, H5P_DEFAULT,
+                  (const char *)data + sz * (size_t)from) >= 0;
+  }
+  if (!ok)
+    h5_fail(w, loc, name);
+  h5_close(ms);
+  h5_close(fs);
+  h5_close(d);
+}
+
+/* Overwrite an existing fixed-size dataset in place. */
+static void dset_rewrite(h5w *w, hid_t loc, const char *name, hid_t type,
+                         const void *data) {
+  if (w->failed)
+    return;
+  hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+  if (d < 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+    h5_fail(w, loc, name);
+  h5_close(d);
+}
+
 static hid_t h5_group(h5w *w, hid_t loc, const char *name) {
   if (w->failed)
     return -1;
   hid_t g = H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (g < 0)
+    h5_fail(w, loc, name);
+  return g;
+}
+
+static hid_t h5_open(h5w *w, hid_t loc, const char *name) {
+  if (w->failed)
+    return -1;
+  hid_t g = H5Gopen2(loc, name, H5P_DEFAULT);
   if (g < 0)
     h5_fail(w, loc, name);
   return g;
@@ -259,15 +516,16 @@ static void tables_free(tables *tb) {
   names_free(&tb->ou);
 }
 
-/* Column scratch for a run's summary: one entry per step or output. */
-static size_t col_size(const mrt_run *run) {
-  size_t n = (size_t)(run->n_steps > run->P->n_output ? run->n_steps
-                                                      : run->P->n_output);
-  return n > 0 ? n : 1;
+/* The swept (or continued) parameter of a run, -1 for a single solve. */
+static int run_param(const mrt_run *run) {
+  int sp = run->is_cont ? run->cont.param : run->sweep.param;
+  return sp >= 0 && sp < run->P->n_param ? sp : -1;
 }
 
-static void write_step(h5w *w, hid_t steps, const mrt_problem *P,
-                       const tables *tb, int i, const mrt_step *s) {
+static void write_step(h5w *w, hid_t steps, const mrt_run *run,
+                       const tables *tb, int i) {
+  const mrt_problem *P = run->P;
+  const mrt_step *s = &run->steps[i];
   char nm[32];
   snprintf(nm, sizeof nm, "%06d", i);
   hid_t g = h5_group(w, steps, nm);
@@ -284,6 +542,14 @@ static void write_step(h5w *w, hid_t steps, const mrt_problem *P,
   attr_dbl(w, g, "max_residual", sol->stats.max_residual);
   attr_int(w, g, "det_sign", sol->stats.det_sign);
   attr_dbl(w, g, "seconds", sol->stats.seconds);
+  if (run->is_cont) {
+    attr_int(w, g, "branch", s->branch);
+    attr_str(w, g, "event", mrt_event_name(s->event));
+    attr_int(w, g, "event_kind", s->event);
+    attr_int(w, g, "event_output", s->event_output);
+    attr_dbl(w, g, "arclength", s->arclength);
+    attr_dbl(w, g, "dpds", s->dpds);
+  }
 
   hid_t d = h5_dset(w, g, "t", H5T_NATIVE_DOUBLE, N, 0, sol->t);
   if (d >= 0)
@@ -306,29 +572,64 @@ static void write_step(h5w *w, hid_t steps, const mrt_problem *P,
   h5_close(g);
 }
 
-static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
-                         const mrt_options *opt);
+/* The columns of /summary, each an extendible 1-D dataset of length S. */
+enum { COL_VALUE = -1, COL_BRANCH = -2, COL_EVENT = -3, COL_ARC = -4 };
 
-static void write_layout(h5w *w, hid_t f, const mrt_run *run,
+/* Fill col[i] (doubles or ints) with column c of steps 0..ns-1. */
+static void column(const mrt_run *run, int c, int ns, double *dv, int *iv) {
+  for (int i = 0; i < ns; i++) {
+    const mrt_step *s = &run->steps[i];
+    switch (c) {
+    case COL_VALUE: dv[i] = s->value; break;
+    case COL_BRANCH: iv[i] = s->branch; break;
+    case COL_EVENT: iv[i] = s->event; break;
+    case COL_ARC: dv[i] = s->arclength; break;
+    default: dv[i] = s->sol.out ? s->sol.out[c] : NAN; break;
+    }
+  }
+}
+
+/* Write column entries from..ns-1 of every summary column. */
+static void summary_write(h5w *w, hid_t g, const mrt_run *run,
+                          const tables *tb, int from, int ns, double *dv,
+                          int *iv) {
+  static const char *const extra[] = {"branch", "event", "arclength"};
+  int no = run->P->n_output;
+  for (int c = COL_VALUE; c < no && !w->failed; c++) {
+    if (c < COL_VALUE)
+      continue;
+    column(run, c, ns, dv, iv);
+    ext_write(w, g, c == COL_VALUE ? "value" : tb->ou.name[c],
+              H5T_NATIVE_DOUBLE, from, ns, dv);
+  }
+  for (int k = 0; run->is_cont && k < 3; k++) {
+    int c = COL_BRANCH - k;
+    column(run, c, ns, dv, iv);
+    if (c == COL_ARC)
+      ext_write(w, g, extra[k], H5T_NATIVE_DOUBLE, from, ns, dv);
+    else
+      ext_write(w, g, extra[k], H5T_NATIVE_INT, from, ns, iv);
+  }
+}
+
+/* Everything known before the first step: root attributes (status
+ * "running", @status_code -1, when `running`), spec, name tables, phases,
+ * sweep, empty summary columns and /steps, solver. */
+static void write_header(h5w *w, hid_t f, const mrt_run *run,
                          const mrt_options *opt, const tables *tb,
-                         double *col) {
+                         int running) {
   const mrt_problem *P = run->P;
-  int np = P->n_param, no = P->n_output, ns = run->n_steps;
+  int np = P->n_param, no = P->n_output;
 
-  /* root attributes */
-  char when[64] = "";
-  time_t now = time(NULL);
-  struct tm tmv;
-  if (gmtime_r(&now, &tmv))
-    strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tmv);
   attr_str(w, f, "problem", P->name);
   attr_str(w, f, "spec_hash", P->spec_hash);
   attr_int(w, f, "abi_version", P->abi_version);
   attr_str(w, f, "runtime_version", MEMRT_VERSION);
-  attr_str(w, f, "status", mrt_status_name(run->rep.status));
-  attr_int(w, f, "status_code", run->rep.status);
-  attr_str(w, f, "message", run->rep.message);
-  attr_str(w, f, "created", when);
+  attr_str(w, f, "status", running ? "running"
+                                   : mrt_status_name(run->rep.status));
+  attr_int(w, f, "status_code", running ? -1 : run->rep.status);
+  attr_str(w, f, "message", running ? "" : run->rep.message);
+  attr_str(w, f, "created", "");
   attr_str(w, f, "independent_variable", P->indep);
 
   hid_t g = h5_group(w, f, "spec");
@@ -336,37 +637,29 @@ static void write_layout(h5w *w, hid_t f, const mrt_run *run,
   dset_str(w, g, "file", P->spec_file);
   h5_close(g);
 
-  /* parameters: the first converged step's vector is the base vector with
-   * the swept parameter at its first value.  With no converged step the
-   * run does not keep the vector used, and NaN is honest where the
-   * defaults would silently misreport any --set. */
+  /* parameters/value: NaN until the first step converges (then that
+   * step's vector, written by write_final) */
   g = h5_group(w, f, "parameters");
   dset_strs(w, g, "name", tb->pa.name, np);
   dset_strs(w, g, "unit", tb->pa.unit, np);
   dset_strs(w, g, "doc", tb->pa.doc, np);
   dset_int(w, g, "line", tb->pa.line, np);
   dset_dbl(w, g, "default", P->param_default, np);
-  if (ns > 0) {
-    dset_dbl(w, g, "value", run->steps[0].par, np);
-  } else {
-    double *nan = malloc(sizeof *nan * (size_t)(np > 0 ? np : 1));
-    if (!nan)
-      h5_fail(w, g, "value");
-    for (int i = 0; nan && i < np; i++)
-      nan[i] = NAN;
-    if (nan)
-      dset_dbl(w, g, "value", nan, np);
-    free(nan);
-  }
+  double *nan = malloc(sizeof *nan * (size_t)(np > 0 ? np : 1));
+  if (!nan)
+    h5_fail(w, g, "value");
+  for (int i = 0; nan && i < np; i++)
+    nan[i] = NAN;
+  if (nan)
+    dset_dbl(w, g, "value", nan, np);
+  free(nan);
   h5_close(g);
 
   write_names(w, f, "states", &tb->st, P->n_state);
   write_names(w, f, "unknowns", &tb->un, P->n_unknown);
   write_names(w, f, "outputs", &tb->ou, no);
   if (!w->failed) {
-    hid_t og = H5Gopen2(f, "outputs", H5P_DEFAULT);
-    if (og < 0)
-      h5_fail(w, f, "outputs");
+    hid_t og = h5_open(w, f, "outputs");
     int *dn = (int *)calloc((size_t)(no > 0 ? no : 1) * 2, sizeof *dn);
     if (!dn)
       h5_fail(w, og, "d_num");
@@ -408,52 +701,80 @@ static void write_layout(h5w *w, hid_t f, const mrt_run *run,
     free(pc);
   }
 
-  /* sweep */
   g = h5_group(w, f, "sweep");
-  int sp = run->sweep.param;
-  const char *spn = (sp >= 0 && sp < np) ? tb->pa.name[sp] : "";
-  attr_str(w, g, "parameter", spn);
-  attr_str(w, g, "unit", (sp >= 0 && sp < np) ? tb->pa.unit[sp] : "");
-  attr_int(w, g, "parameter_index", sp);
-  attr_dbl(w, g, "from", run->sweep.from);
-  attr_dbl(w, g, "to", run->sweep.to);
-  attr_int(w, g, "steps", run->sweep.steps);
-  attr_int(w, g, "planned", run->planned);
-  attr_int(w, g, "converged", ns);
-  attr_int(w, g, "failed_step", run->failed_step);
-  attr_dbl(w, g, "failed_value",
-           run->failed_step >= 0 ? run->failed_value : NAN);
-  attr_int(w, g, "failed_line", run->rep.line);
   h5_close(g);
 
-  /* summary: one column per output, plus the swept value */
   g = h5_group(w, f, "summary");
-  for (int i = 0; i < ns; i++)
-    col[i] = run->steps[i].value;
-  hid_t d = h5_dset(w, g, "value", H5T_NATIVE_DOUBLE, ns, 0, col);
+  int sp = run_param(run);
+  ext_create(w, g, "value", H5T_NATIVE_DOUBLE);
+  hid_t d = w->failed ? -1 : H5Dopen2(g, "value", H5P_DEFAULT);
   if (d >= 0) {
-    attr_str(w, d, "parameter", spn);
-    attr_str(w, d, "unit", (sp >= 0 && sp < np) ? tb->pa.unit[sp] : "");
+    attr_str(w, d, "parameter", sp >= 0 ? tb->pa.name[sp] : "");
+    attr_str(w, d, "unit", sp >= 0 ? tb->pa.unit[sp] : "");
   }
   h5_close(d);
   for (int o = 0; o < no; o++) {
-    for (int i = 0; i < ns; i++)
-      col[i] = run->steps[i].sol.out ? run->steps[i].sol.out[o] : NAN;
-    d = h5_dset(w, g, tb->ou.name[o], H5T_NATIVE_DOUBLE, ns, 0, col);
+    ext_create(w, g, tb->ou.name[o], H5T_NATIVE_DOUBLE);
+    d = w->failed ? -1 : H5Dopen2(g, tb->ou.name[o], H5P_DEFAULT);
     if (d >= 0) {
       attr_str(w, d, "unit", tb->ou.unit[o]);
       attr_str(w, d, "doc", tb->ou.doc[o]);
     }
     h5_close(d);
   }
+  if (run->is_cont) {
+    ext_create(w, g, "branch", H5T_NATIVE_INT);
+    ext_create(w, g, "event", H5T_NATIVE_INT);
+    ext_create(w, g, "arclength", H5T_NATIVE_DOUBLE);
+  }
   h5_close(g);
 
   g = h5_group(w, f, "steps");
-  for (int i = 0; i < ns && !w->failed; i++)
-    write_step(w, g, P, tb, i, &run->steps[i]);
+  h5_close(g);
+  g = h5_group(w, f, "solver");
+  h5_close(g);
+  (void)opt;
+}
+
+/* /sweep and /solver attributes, root status: rewritten as the run goes. */
+static void write_status(h5w *w, hid_t f, const mrt_run *run,
+                         const mrt_options *opt, const tables *tb, int ns,
+                         int running) {
+  const mrt_problem *P = run->P;
+  if (!running) {
+    char when[64] = "";
+    time_t now = time(NULL);
+    struct tm tmv;
+    if (gmtime_r(&now, &tmv))
+      strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tmv);
+    attr_str(w, f, "status", mrt_status_name(run->rep.status));
+    attr_int(w, f, "status_code", run->rep.status);
+    attr_str(w, f, "message", run->rep.message);
+    attr_str(w, f, "created", when);
+  }
+  hid_t g = h5_open(w, f, "sweep");
+  int sp = run_param(run);
+  attr_str(w, g, "kind", run->is_cont ? "continuation" : "sweep");
+  attr_str(w, g, "parameter", sp >= 0 ? tb->pa.name[sp] : "");
+  attr_str(w, g, "unit", sp >= 0 ? tb->pa.unit[sp] : "");
+  attr_int(w, g, "parameter_index", sp);
+  attr_dbl(w, g, "from", run->is_cont ? run->cont.from : run->sweep.from);
+  attr_dbl(w, g, "to", run->is_cont ? run->cont.to : run->sweep.to);
+  attr_int(w, g, "steps", run->is_cont ? run->cont.max_points
+                                       : run->sweep.steps);
+  if (run->is_cont) {
+    attr_dbl(w, g, "ds", run->cont.step);
+    attr_dbl(w, g, "max_ds", run->cont.max_step);
+  }
+  attr_int(w, g, "planned", run->planned);
+  attr_int(w, g, "converged", ns);
+  attr_int(w, g, "failed_step", running ? -1 : run->failed_step);
+  attr_dbl(w, g, "failed_value",
+           !running && run->failed_step >= 0 ? run->failed_value : NAN);
+  attr_int(w, g, "failed_line", running ? 0 : run->rep.line);
   h5_close(g);
 
-  g = h5_group(w, f, "solver");
+  g = h5_open(w, f, "solver");
   attr_dbl(w, g, "rtol", opt->rtol);
   attr_dbl(w, g, "atol", opt->atol);
   attr_int(w, g, "max_nodes", opt->max_nodes);
@@ -462,10 +783,136 @@ static void write_layout(h5w *w, hid_t f, const mrt_run *run,
   attr_int(w, g, "fixed_mesh", opt->fixed_mesh);
   attr_int(w, g, "max_halvings", opt->max_halvings);
   attr_dbl(w, g, "jump_factor", opt->jump_factor);
-  attr_dbl(w, g, "seconds", run->seconds);
+  attr_dbl(w, g, "seconds", running ? 0.0 : run->seconds);
   h5_close(g);
+  (void)P;
+}
 
+/* Steps from..ns-1: their groups and summary rows. */
+static void write_steps(h5w *w, hid_t f, const mrt_run *run,
+                        const tables *tb, int from, int ns, double *dv,
+                        int *iv) {
+  if (from >= ns)
+    return;
+  hid_t g = h5_open(w, f, "steps");
+  for (int i = from; i < ns && !w->failed; i++)
+    write_step(w, g, run, tb, i);
+  h5_close(g);
+  g = h5_open(w, f, "summary");
+  summary_write(w, g, run, tb, from, ns, dv, iv);
+  h5_close(g);
+  if (from == 0) {
+    g = h5_open(w, f, "parameters");
+    dset_rewrite(w, g, "value", H5T_NATIVE_DOUBLE, run->steps[0].par);
+    h5_close(g);
+  }
+}
+
+/* Every point with an event, as a table (continuation runs only). */
+static void write_events(h5w *w, hid_t f, const mrt_run *run,
+                         const tables *tb, int ns) {
+  const mrt_problem *P = run->P;
+  int no = P->n_output, ne = 0;
+  for (int i = 0; i < ns; i++)
+    ne += run->steps[i].event != MRT_EV_NONE;
+  size_t k = ne > 0 ? (size_t)ne : 1;
+  int *kind = calloc(k, sizeof *kind), *pt = calloc(k, sizeof *pt),
+      *oi = calloc(k, sizeof *oi);
+  const char **nm = calloc(k, sizeof *nm);
+  double *val = calloc(k, sizeof *val);
+  double *out = calloc(k * (size_t)(no > 0 ? no : 1), sizeof *out);
+  hid_t g = h5_group(w, f, "events");
+  if (!kind || !pt || !oi || !nm || !val || !out)
+    h5_fail(w, g, "kind");
+  for (int i = 0, e = 0; out && i < ns; i++) {
+    const mrt_step *s = &run->steps[i];
+    if (s->event == MRT_EV_NONE)
+      continue;
+    kind[e] = s->event;
+    nm[e] = mrt_event_name(s->event);
+    pt[e] = i;
+    oi[e] = s->event_output;
+    val[e] = s->value;
+    for (int o = 0; o < no; o++)
+      out[(size_t)e * (size_t)no + (size_t)o] =
+          s->sol.out ? s->sol.out[o] : NAN;
+    e++;
+  }
+  if (out) {
+    dset_int(w, g, "kind", kind, ne);
+    dset_strs(w, g, "name", nm, ne);
+    dset_int(w, g, "point", pt, ne);
+    dset_int(w, g, "output", oi, ne);
+    dset_dbl(w, g, "value", val, ne);
+    hid_t d = h5_dset(w, g, "outputs", H5T_NATIVE_DOUBLE, ne, no > 0 ? no : 0,
+                      out);
+    label(w, d, &tb->ou, no);
+    h5_close(d);
+  }
+  h5_close(g);
+  free(kind);
+  free(pt);
+  free(oi);
+  free(nm);
+  free(val);
+  free(out);
+}
+
+static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
+                         const mrt_options *opt);
+
+/* The end of a run: steps not yet written, final values of the summary
+ * and of every step's outputs (sweep derivatives are only known at the
+ * end), events, stages, status. */
+static void write_final(h5w *w, hid_t f, const mrt_run *run,
+                        const mrt_options *opt, const tables *tb,
+                        int written, double *dv, int *iv) {
+  int ns = run->n_steps, no = run->P->n_output;
+  write_steps(w, f, run, tb, written, ns, dv, iv);
+  if (written > 0 && no > 0) {
+    hid_t g = h5_open(w, f, "summary");
+    summary_write(w, g, run, tb, 0, ns, dv, iv);
+    h5_close(g);
+    g = h5_open(w, f, "steps");
+    for (int i = 0; i < written && !w->failed; i++) {
+      char nm[48];
+      snprintf(nm, sizeof nm, "%06d/outputs", i);
+      if (run->steps[i].sol.out)
+        dset_rewrite(w, g, nm, H5T_NATIVE_DOUBLE, run->steps[i].sol.out);
+    }
+    h5_close(g);
+  }
+  if (run->is_cont)
+    write_events(w, f, run, tb, ns);
   write_stages(w, f, run, opt);
+  write_status(w, f, run, opt, tb, ns, 0);
+}
+
+/* Scratch for summary columns: one double and one int per step. */
+static int scratch(double **dv, int **iv, int ns) {
+  size_t n = ns > 0 ? (size_t)ns : 1;
+  free(*dv);
+  free(*iv);
+  *dv = malloc(n * sizeof **dv);
+  *iv = malloc(n * sizeof **iv);
+  return *dv && *iv ? 0 : -1;
+}
+
+/* A whole run in one go (stages; mrt_write_h5 through the stream). */
+static void write_layout(h5w *w, hid_t loc, const mrt_run *run,
+                         const mrt_options *opt) {
+  tables tb;
+  double *dv = NULL;
+  int *iv = NULL;
+  if (tables_get(&tb, run->P) < 0 || scratch(&dv, &iv, run->n_steps) < 0) {
+    h5_fail(w, loc, "(out of memory)");
+  } else {
+    write_header(w, loc, run, opt, &tb, 0);
+    write_final(w, loc, run, opt, &tb, 0, dv, iv);
+  }
+  tables_free(&tb);
+  free(dv);
+  free(iv);
 }
 
 /* The preparation stage's run, in the same layout, under
@@ -478,24 +925,18 @@ static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
   const char *name = nz(r->P->stage_name);
   if (bad_link_name(name))
     name = "stage";
-  tables tb;
-  double *col = malloc(col_size(r) * sizeof *col);
   hid_t g = h5_group(w, loc, "stages");
   hid_t sg = h5_group(w, g, name);
-  if (!col || tables_get(&tb, r->P) < 0)
-    h5_fail(w, g, name);
-  else if (!w->failed)
-    write_layout(w, sg, r, opt, &tb, col);
-  if (col)
-    tables_free(&tb);
-  free(col);
+  if (!w->failed)
+    write_layout(w, sg, r, opt);
   h5_close(sg);
   h5_close(g);
 }
 
 /* Refuse names that would collide or are not valid HDF5 link names, before
  * creating anything, so the message can say exactly what is wrong. */
-static int check_names(const mrt_problem *P, mrt_report *rep) {
+static int check_names(const mrt_run *run, mrt_report *rep) {
+  const mrt_problem *P = run->P;
   for (int o = 0; o < P->n_output; o++) {
     const char *s = P->outputs[o].n.name;
     if (bad_link_name(s)) {
@@ -505,10 +946,13 @@ static int check_names(const mrt_problem *P, mrt_report *rep) {
               o, nz(s));
       return -1;
     }
-    if (strcmp(s, "value") == 0) {
+    if (strcmp(s, "value") == 0 ||
+        (run->is_cont && (strcmp(s, "branch") == 0 ||
+                          strcmp(s, "event") == 0 ||
+                          strcmp(s, "arclength") == 0))) {
       set_rep(rep, MRT_EIO,
-              "cannot write HDF5: output name 'value' clashes with the "
-              "swept-value column /summary/value; rename the output");
+              "cannot write HDF5: output name '%s' clashes with the "
+              "column /summary/%s; rename the output", s, s);
       return -1;
     }
     for (int q = 0; q < o; q++)
@@ -521,94 +965,316 @@ static int check_names(const mrt_problem *P, mrt_report *rep) {
   return 0;
 }
 
+/* ---------------------------------------------------- the HDF5 stream */
+
+struct mrti_h5 {
+  const mrt_problem *P;
+  mrt_options opt;
+  char *path, *tmp; /* tmp: NULL once renamed into place */
+  hid_t f;
+  h5w w;
+  tables tb;
+  double *dv;
+  int *iv;
+  int written; /* steps in the file */
+  int flush_failed;
+  H5E_auto2_t old_fn;
+  void *old_data;
+};
+
+static void quiet_on(mrti_h5 *s) {
+  H5Eget_auto2(H5E_DEFAULT, &s->old_fn, &s->old_data);
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+}
+static void quiet_off(mrti_h5 *s) {
+  H5Eset_auto2(H5E_DEFAULT, s->old_fn, s->old_data);
+}
+
+static void stream_free(mrti_h5 *s) {
+  if (!s)
+    return;
+  if (s->tmp)
+    unlink(s->tmp);
+  h5_close(s->w.str);
+  tables_free(&s->tb);
+  free(s->dv);
+  free(s->iv);
+  free(s->tmp);
+  free(s->path);
+  free(s);
+}
+
+static int h5_err(mrti_h5 *s, mrt_report *rep) {
+  set_rep(rep, MRT_EIO, "writing HDF5 file '%s' failed at %s", s->path,
+          s->w.where);
+  return MRT_EIO;
+}
+
+/* Close the file.  A failed write (a full disk, a file size limit) needs
+ * care, because of HDF5 1.10: after a failed H5Fflush the metadata cache
+ * refuses every later flush ("slist already enabled?"), H5Fclose fails
+ * half-way and leaves a damaged id, and HDF5's atexit handler closes that
+ * id again and crashes (issue 8: SEGV in H5F__close_cb).  So:
+ *   - after a failed flush the id is left alone (never closed; the
+ *     library's atexit cleanup is disabled by mrti_h5_init, and the OS
+ *     closes the descriptor at exit);
+ *   - after any other failed write the descriptor is pointed at /dev/null
+ *     first, so the close's own flush cannot fail.
+ * Either way the file on disk keeps what the last successful flush put
+ * there. */
+static int close_file(mrti_h5 *s) {
+  if (s->f < 0)
+    return 0;
+  if (s->flush_failed) {
+    s->f = -1;
+    return -1;
+  }
+  if (s->w.failed) {
+    void *h = NULL;
+    int nul = open("/dev/null", O_RDWR);
+    if (nul >= 0 && H5Fget_vfd_handle(s->f, H5P_DEFAULT, &h) >= 0 && h)
+      dup2(nul, *(int *)h);
+    if (nul >= 0)
+      close(nul);
+  }
+  int bad = 0;
+  errno = 0;
+  if (H5Fclose(s->f) < 0) {
+    int e = errno;
+    bad = 1;
+    if (!s->w.failed) {
+      s->w.failed = 1;
+      snprintf(s->w.where, sizeof s->w.where, "(closing the file%s%s)",
+               e ? ": " : "", e ? strerror(e) : "");
+    }
+  }
+  s->f = -1;
+  return bad ? -1 : 0;
+}
+
+void mrti_h5_init(void) {
+  /* Fails harmlessly when HDF5 is already initialised. */
+  H5dont_atexit();
+}
+
+/* 1 when the disk (or the file size limit) may not hold steps from..ns-1
+ * with a wide margin: then the run stops before HDF5 fails half-way
+ * through a flush, which could leave the file inconsistent (close_file).
+ * The reason goes to s->w.where. */
+static int no_room(mrti_h5 *s, const mrt_run *run, int from, int ns) {
+  const mrt_problem *P = run->P;
+  double need = 65536;
+  for (int i = from; i < ns; i++)
+    need += 4.0 * (8.0 * run->steps[i].sol.n_total * (P->n_state + 3) +
+                   8.0 * (P->n_param + P->n_unknown + 2 * P->n_output) +
+                   8192);
+  void *h = NULL;
+  hsize_t size = 0;
+  struct statvfs vs;
+  if (H5Fget_vfd_handle(s->f, H5P_DEFAULT, &h) < 0 || !h ||
+      H5Fget_filesize(s->f, &size) < 0)
+    return 0;
+  if (fstatvfs(*(int *)h, &vs) == 0 &&
+      (double)vs.f_bavail * (double)vs.f_frsize < need) {
+    snprintf(s->w.where, sizeof s->w.where,
+             "(the disk is full: %.0f bytes free, about %.0f needed)",
+             (double)vs.f_bavail * (double)vs.f_frsize, need);
+    return 1;
+  }
+  struct rlimit rl;
+  if (getrlimit(RLIMIT_FSIZE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY &&
+      (double)rl.rlim_cur < (double)size + need) {
+    snprintf(s->w.where, sizeof s->w.where,
+             "(the file size limit of %.0f bytes would be exceeded)",
+             (double)rl.rlim_cur);
+    return 1;
+  }
+  return 0;
+}
+
+/* H5Fflush, remembering a failure (see close_file). */
+static void flush(mrti_h5 *s) {
+  if (!s->w.failed && H5Fflush(s->f, H5F_SCOPE_GLOBAL) < 0) {
+    s->flush_failed = 1;
+    h5_fail(&s->w, -1, "(flushing the file)");
+  }
+}
+
+/* defer = 1: rename into place only in finish, after a clean close (the
+ * one-shot mrt_write_h5, which keeps an older file on any failure). */
+static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
+                      const char *path, int defer, mrt_report *rep) {
+  if (!proto || !proto->P || !path || !*path) {
+    set_rep(rep, MRT_EIO, "mrt_write_h5: no run or no path given");
+    return NULL;
+  }
+  if (check_names(proto, rep) < 0)
+    return NULL;
+  mode_t mode;
+  if (check_target(path, "HDF5", &mode, rep) < 0)
+    return NULL;
+  mrti_h5 *s = calloc(1, sizeof *s);
+  if (!s || !(s->path = strdup(path)) || tables_get(&s->tb, proto->P) < 0 ||
+      scratch(&s->dv, &s->iv, 1) < 0) {
+    if (s)
+      tables_free(&s->tb);
+    if (s)
+      free(s->path);
+    free(s);
+    set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
+    return NULL;
+  }
+  s->P = proto->P;
+  s->f = -1;
+  s->w.str = -1;
+  if (opt)
+    s->opt = *opt;
+  else
+    mrt_options_default(&s->opt, proto->P);
+  int fd = open_temp(path, "HDF5", mode, &s->tmp, rep);
+  if (fd < 0) {
+    stream_free(s);
+    return NULL;
+  }
+  quiet_on(s);
+  int st = MRT_OK;
+  s->w.str = H5Tcopy(H5T_C_S1);
+  if (s->w.str < 0 || H5Tset_size(s->w.str, H5T_VARIABLE) < 0 ||
+      H5Tset_cset(s->w.str, H5T_CSET_UTF8) < 0) {
+    set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 string type failed", path);
+    st = MRT_EIO;
+    goto out;
+  }
+  errno = 0;
+  s->f = H5Fcreate(s->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (s->f < 0) {
+    int e = errno;
+    set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp,
+            e ? ": " : "", e ? strerror(e) : "");
+    st = MRT_EIO;
+    goto out;
+  }
+  /* HDF5 opened the temporary by name: make sure it is the file mkstemp
+   * created, not something put there meanwhile. */
+  {
+    void *h = NULL;
+    struct stat a, b;
+    if (H5Fget_vfd_handle(s->f, H5P_DEFAULT, &h) < 0 || !h ||
+        fstat(*(int *)h, &a) != 0 || fstat(fd, &b) != 0 ||
+        a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
+      set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced "
+                            "while being opened; nothing written", s->tmp);
+      st = MRT_EIO;
+      goto out;
+    }
+  }
+  write_header(&s->w, s->f, proto, &s->opt, &s->tb, 1);
+  write_status(&s->w, s->f, proto, &s->opt, &s->tb, 0, 1);
+  flush(s);
+  if (s->w.failed) {
+    st = h5_err(s, rep);
+    goto out;
+  }
+  /* In place from now on: whatever is flushed is at `path`. */
+  if (!defer && commit_temp(s->tmp, path, "HDF5", rep) < 0) {
+    st = MRT_EIO;
+    goto out;
+  }
+  if (!defer) {
+    free(s->tmp);
+    s->tmp = NULL;
+  }
+out:
+  close(fd);
+  if (st != MRT_OK) {
+    close_file(s);
+    quiet_off(s);
+    stream_free(s);
+    return NULL;
+  }
+  quiet_off(s);
+  set_rep(rep, MRT_OK, "writing %s", path);
+  return s;
+}
+
+mrti_h5 *mrti_h5_begin(const mrt_run *proto, const mrt_options *opt,
+                       const char *path, mrt_report *rep) {
+  return begin(proto, opt, path, 0, rep);
+}
+
+int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
+  if (!s || !run)
+    return MRT_EIO;
+  if (s->w.failed)
+    return h5_err(s, rep);
+  int ns = run->n_steps;
+  if (ns <= s->written) {
+    set_rep(rep, MRT_OK, "%s: nothing new", s->path);
+    return MRT_OK;
+  }
+  quiet_on(s);
+  if (scratch(&s->dv, &s->iv, ns) < 0)
+    h5_fail(&s->w, -1, "(out of memory)");
+  if (!s->w.failed && no_room(s, run, s->written, ns))
+    s->w.failed = 1; /* no_room set w.where */
+  write_steps(&s->w, s->f, run, &s->tb, s->written, ns, s->dv, s->iv);
+  hid_t g = h5_open(&s->w, s->f, "sweep");
+  attr_int(&s->w, g, "converged", ns);
+  h5_close(g);
+  flush(s);
+  quiet_off(s);
+  if (s->w.failed)
+    return h5_err(s, rep);
+  s->written = ns;
+  set_rep(rep, MRT_OK, "%s: %d steps", s->path, ns);
+  return MRT_OK;
+}
+
+int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
+  if (!s)
+    return MRT_EIO;
+  quiet_on(s);
+  if (run && !s->w.failed && scratch(&s->dv, &s->iv, run->n_steps) < 0)
+    h5_fail(&s->w, -1, "(out of memory)");
+  if (run)
+    write_final(&s->w, s->f, run, &s->opt, &s->tb, s->written, s->dv,
+                s->iv);
+  /* Anything still open means a helper leaked a handle: treat it as a
+   * bug worth failing on rather than a silently held file. */
+  if (s->f >= 0) {
+    ssize_t open_objs = H5Fget_obj_count(s->f, H5F_OBJ_ALL | H5F_OBJ_LOCAL);
+    if (!s->w.failed && open_objs != 1) {
+      s->w.failed = 1;
+      snprintf(s->w.where, sizeof s->w.where, "(%ld HDF5 objects left open)",
+               (long)open_objs - 1);
+    }
+  }
+  close_file(s);
+  quiet_off(s);
+  int st = MRT_OK;
+  if (s->w.failed)
+    st = h5_err(s, rep);
+  else if (s->tmp && commit_temp(s->tmp, s->path, "HDF5", rep) < 0)
+    st = MRT_EIO;
+  else {
+    free(s->tmp);
+    s->tmp = NULL;
+    set_rep(rep, MRT_OK, "wrote %s", s->path);
+  }
+  stream_free(s); /* removes a temporary not renamed into place */
+  return st;
+}
+
 int mrt_write_h5(const mrt_run *run, const mrt_options *opt,
                  const char *path, mrt_report *rep) {
   if (!run || !run->P || !path || !*path) {
     set_rep(rep, MRT_EIO, "mrt_write_h5: no run or no path given");
     return MRT_EIO;
   }
-  const mrt_problem *P = run->P;
-  mrt_options dflt;
-  if (!opt) {
-    mrt_options_default(&dflt, P);
-    opt = &dflt;
-  }
-  if (check_names(P, rep) < 0)
-    return MRT_EIO;
-
-  tables tb;
-  memset(&tb, 0, sizeof tb);
-  char *tmp = temp_name(path);
-  double *col = malloc(col_size(run) * sizeof *col);
-  int st = MRT_OK;
-  if (!tmp || !col || tables_get(&tb, P) < 0) {
-    set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
-    st = MRT_ENOMEM;
-    goto done;
-  }
-
-  H5E_auto2_t old_fn = NULL;
-  void *old_data = NULL;
-  H5Eget_auto2(H5E_DEFAULT, &old_fn, &old_data);
-  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-
-  h5w w;
-  memset(&w, 0, sizeof w);
-  w.str = H5Tcopy(H5T_C_S1);
-  if (w.str < 0 || H5Tset_size(w.str, H5T_VARIABLE) < 0 ||
-      H5Tset_cset(w.str, H5T_CSET_UTF8) < 0) {
-    h5_close(w.str);
-    H5Eset_auto2(H5E_DEFAULT, old_fn, old_data);
-    set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 string type failed", path);
-    st = MRT_EIO;
-    goto done;
-  }
-
-  errno = 0;
-  hid_t f = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) {
-    int e = errno;
-    set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", tmp,
-            e ? ": " : "", e ? strerror(e) : "");
-    st = MRT_EIO;
-  } else {
-    write_layout(&w, f, run, opt, &tb, col);
-    /* Anything still open means a helper leaked a handle: treat it as a
-     * bug worth failing on rather than a silently held file. */
-    ssize_t open_objs = H5Fget_obj_count(f, H5F_OBJ_ALL | H5F_OBJ_LOCAL);
-    if (!w.failed && open_objs != 1) {
-      w.failed = 1;
-      snprintf(w.where, sizeof w.where, "(%ld HDF5 objects left open)",
-               (long)open_objs - 1);
-    }
-    errno = 0;
-    if (H5Fclose(f) < 0 && !w.failed) {
-      w.failed = 1;
-      snprintf(w.where, sizeof w.where, "(closing the file%s%s)",
-               errno ? ": " : "", errno ? strerror(errno) : "");
-    }
-    if (w.failed) {
-      set_rep(rep, MRT_EIO, "writing HDF5 file '%s' failed at %s", path,
-              w.where);
-      st = MRT_EIO;
-    } else if (rename(tmp, path) != 0) {
-      set_rep(rep, MRT_EIO, "cannot rename '%s' to '%s': %s", tmp, path,
-              strerror(errno));
-      st = MRT_EIO;
-    }
-    if (st != MRT_OK)
-      remove(tmp);
-  }
-  h5_close(w.str);
-  H5Eset_auto2(H5E_DEFAULT, old_fn, old_data);
-
-done:
-  if (st == MRT_OK)
-    set_rep(rep, MRT_OK, "wrote %s", path);
-  tables_free(&tb);
-  free(col);
-  free(tmp);
-  return st;
+  mrti_h5 *s = begin(run, opt, path, 1, rep);
+  if (!s)
+    return rep ? rep->status : MRT_EIO;
+  return mrti_h5_finish(s, run, rep);
 }
 
 /* ------------------------------------------------------------------ CSV */
@@ -639,8 +1305,8 @@ static void csv_head(FILE *fp, const char *name, const char *unit) {
 
 static void csv_body(const mrt_run *run, FILE *fp) {
   const mrt_problem *P = run->P;
-  int sp = run->sweep.param;
-  if (sp >= 0 && sp < P->n_param)
+  int sp = run_param(run);
+  if (sp >= 0)
     csv_head(fp, P->params[sp].name, P->params[sp].unit);
   else
     fputs("step", fp);
@@ -648,6 +1314,8 @@ static void csv_body(const mrt_run *run, FILE *fp) {
     fputc(',', fp);
     csv_head(fp, P->outputs[o].n.name, P->outputs[o].n.unit);
   }
+  if (run->is_cont)
+    fputs(",branch,event", fp);
   fputc('\n', fp);
   for (int i = 0; i < run->n_steps; i++) {
     const mrt_step *s = &run->steps[i];
@@ -657,6 +1325,8 @@ static void csv_body(const mrt_run *run, FILE *fp) {
       fprintf(fp, "%d", i);
     for (int o = 0; o < P->n_output; o++)
       fprintf(fp, ",%.10g", s->sol.out ? s->sol.out[o] : NAN);
+    if (run->is_cont)
+      fprintf(fp, ",%d,%s", s->branch, mrt_event_name(s->event));
     fputc('\n', fp);
   }
 }
@@ -676,32 +1346,35 @@ int mrt_write_csv(const mrt_run *run, const char *path, mrt_report *rep) {
     set_rep(rep, MRT_OK, "wrote CSV to standard output");
     return MRT_OK;
   }
-  char *tmp = temp_name(path);
-  if (!tmp) {
-    set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
-    return MRT_ENOMEM;
-  }
+  mode_t mode;
+  char *tmp = NULL;
+  if (check_target(path, "CSV", &mode, rep) < 0)
+    return rep ? rep->status : MRT_EIO;
+  int fd = open_temp(path, "CSV", mode, &tmp, rep);
+  if (fd < 0)
+    return rep ? rep->status : MRT_EIO;
   int st = MRT_OK;
-  FILE *fp = fopen(tmp, "w");
+  FILE *fp = fdopen(fd, "w");
   if (!fp) {
     set_rep(rep, MRT_EIO, "cannot create CSV file '%s': %s", tmp,
             strerror(errno));
+    close(fd);
+    unlink(tmp);
     free(tmp);
     return MRT_EIO;
   }
   csv_body(run, fp);
-  int bad = ferror(fp);
+  int bad = ferror(fp) || fflush(fp) != 0;
+  int e = errno;
   if (fclose(fp) != 0 || bad) {
-    set_rep(rep, MRT_EIO, "writing CSV file '%s' failed: %s", tmp,
-            strerror(errno));
+    set_rep(rep, MRT_EIO, "writing CSV file '%s' failed: %s", path,
+            strerror(bad ? e : errno));
     st = MRT_EIO;
-  } else if (rename(tmp, path) != 0) {
-    set_rep(rep, MRT_EIO, "cannot rename '%s' to '%s': %s", tmp, path,
-            strerror(errno));
+  } else if (commit_temp(tmp, path, "CSV", rep) < 0) {
     st = MRT_EIO;
   }
   if (st != MRT_OK)
-    remove(tmp);
+    unlink(tmp);
   else
     set_rep(rep, MRT_OK, "wrote %s", path);
   free(tmp);
@@ -716,16 +1389,16 @@ void mrt_print_table(const mrt_run *run, FILE *fp) {
   if (!run || !run->P || !fp)
     return;
   const mrt_problem *P = run->P;
-  int sp = run->sweep.param;
-  const char *vname = (sp >= 0 && sp < P->n_param) ? nz(P->params[sp].name)
-                                                   : "value";
+  int sp = run_param(run);
+  const char *vname = sp >= 0 ? nz(P->params[sp].name) : "value";
   /* %.6g needs at most 13 characters ("-1.23457e+100"). */
   int wv = maxi(13, (int)strlen(vname));
   fprintf(fp, "%6s  %*s", "step", wv, vname);
   for (int o = 0; o < P->n_output; o++)
     fprintf(fp, "  %*s", maxi(13, (int)strlen(nz(P->outputs[o].n.name))),
             nz(P->outputs[o].n.name));
-  fprintf(fp, "  %7s  %6s\n", "nodes", "newton");
+  fprintf(fp, "  %7s  %6s%s\n", "nodes", "newton",
+          run->is_cont ? "  branch  event" : "");
   for (int i = 0; i < run->n_steps; i++) {
     const mrt_step *s = &run->steps[i];
     if (sp >= 0)
@@ -736,8 +1409,10 @@ void mrt_print_table(const mrt_run *run, FILE *fp) {
       fprintf(fp, "  %*.6g",
               maxi(13, (int)strlen(nz(P->outputs[o].n.name))),
               s->sol.out ? s->sol.out[o] : NAN);
-    fprintf(fp, "  %7d  %6d\n", s->sol.stats.nodes,
-            s->sol.stats.newton_iters);
+    fprintf(fp, "  %7d  %6d", s->sol.stats.nodes, s->sol.stats.newton_iters);
+    if (run->is_cont)
+      fprintf(fp, "  %6d  %s", s->branch, mrt_event_name(s->event));
+    fputc('\n', fp);
   }
   if (run->rep.status != MRT_OK)
     fprintf(fp, "stopped (%s): %s\n", mrt_status_name(run->rep.status),

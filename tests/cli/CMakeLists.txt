@@ -72,3 +72,10 @@ add_test(NAME cli_writers COMMAND cli_writers
 add_test(NAME cli_inject
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/inject.sh $<TARGET_FILE:memc>
           ${CMAKE_CURRENT_BINARY_DIR}/work/inject)
+
+# Output safety and interruption: symlinks/FIFOs/hard links refused, modes
+# kept, paths checked before the solve, same file under two names, SIGINT/
+# SIGTERM/kill -9 mid-sweep read back, file size limit, stdout errors.
+add_test(NAME cli_safety
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/safety.sh $<TARGET_FILE:cli_lin>
+          $<TARGET_FILE:cli_h5check> ${CMAKE_CURRENT_BINARY_DIR}/work/safety)

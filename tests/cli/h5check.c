@@ -7,6 +7,10 @@
  *   h5check h5 FILE fail FROM TO STEPS CAP K  planned step K failed, so
  *                                             exactly steps 0..K-1 are kept
  *   h5check csv FILE FROM TO STEPS [K]        CSV of (the first K) steps
+ *   h5check part FILE STATUS MIN             an interrupted or killed run:
+ *                                             @status is STATUS, at least
+ *                                             MIN steps, each step right,
+ *                                             summary == /steps == converged
  *
  * Truths, k = sqrt(p): y = sin(k t)/sin k, slope = s = k/sin k,
  * zend = k cos k/sin k, area = (1 - cos k)/(k sin k).  The program solves
@@ -375,7 +379,53 @@ static int check_csv(const char *file, double from, double to, int steps,
   return 0;
 }
 
+/* A file of a run that did not finish (interrupted, or killed -9 while
+ * "running"): whatever it holds must be consistent and correct. */
+static int check_part(const char *file, const char *status, int min) {
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) {
+    fprintf(stderr, "h5check: FAIL cannot open %s\n", file);
+    return 1;
+  }
+  expect_str(f, "/", "problem", "lin");
+  expect_str(f, "/", "status", status);
+  double nconv = attr_num(f, "/sweep", "converged");
+  double *val = NULL;
+  long nv = read_dbl(f, "/summary/value", &val);
+  hsize_t ngroups = 0;
+  hid_t g = H5Gopen2(f, "/steps", H5P_DEFAULT);
+  if (g >= 0) {
+    H5Gget_num_objs(g, &ngroups);
+    H5Gclose(g);
+  }
+  if (nv != (long)nconv)
+    fail("summary rows == converged", (double)nv, nconv);
+  if ((double)ngroups != nconv)
+    fail("number of /steps groups", (double)ngroups, nconv);
+  if (nv < min)
+    fail("at least MIN steps", (double)nv, min);
+  double *col = NULL;
+  if (read_dbl(f, "/summary/slope", &col) != nv)
+    fail("summary slope length", 0, (double)nv);
+  for (long i = 0; i < nv && col && !fails; i++) {
+    double sl, ar, ze;
+    truth(val[i], &sl, &ar, &ze);
+    check_close("summary slope", col[i], sl);
+    check_step(f, (int)i, val[i]);
+  }
+  free(val);
+  free(col);
+  H5Fclose(f);
+  if (fails)
+    return 1;
+  printf("h5check: %s OK (%s, %ld steps)\n", file, status, nv);
+  return 0;
+}
+
 int main(int argc, char **argv) {
+  if (argc >= 5 && !strcmp(argv[1], "part"))
+    return check_part(argv[2], argv[3], atoi(argv[4]));
   if (argc >= 7 && !strcmp(argv[1], "h5") && !strcmp(argv[3], "ok"))
     return check_h5(argv[2], 1, atof(argv[4]), atof(argv[5]), atoi(argv[6]),
                     0, -1);

@@ -41,7 +41,7 @@ while [ -n "$rest" ]; do
   if [ "$1" = h5check ]; then shift; "$h5check" "$@" || say "h5check $*"; fi
 done
 
-leftover=$(find . -name '*.tmp.*' | head -n 5)
+leftover=$(find . -name '*.tmp.*' -o -name '.memrt-*' | head -n 5)
 [ -z "$leftover" ] || say "temporary files left: $leftover"
 
 if [ $bad != 0 ]; then

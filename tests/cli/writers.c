@@ -48,7 +48,7 @@ static int file_is(const char *path, const char *text) {
 
 /* No "*.tmp.*" file in the working directory. */
 static int no_temps(void) {
-  FILE *p = popen("ls -a | grep -c '[.]tmp[.]'", "r");
+  FILE *p = popen("ls -a | grep -c -e '[.]tmp[.]' -e '^[.]memrt-'", "r");
   int count = -1;
   if (p) {
     if (fscanf(p, "%d", &count) != 1)
