@@ -170,6 +170,74 @@ int main(void) {
   fclose(mem);
   CHECK(strstr(buf, "stopped") && strstr(buf, "Newton gave up"));
 
+  /* 6. a continuation (issue 8 contract with cont.c): CSV columns branch
+   * and event, per-step branch/event/arclength, an /events table */
+  static const mrt_name pa1[] = {{"lam", "pN", "load", 0}};
+  static const double pd1[] = {0.5};
+  double parv[1] = {0.5};
+  P.n_param = 1;
+  P.params = pa1;
+  P.param_default = pd1;
+  mrt_step cs[3];
+  memset(cs, 0, sizeof cs);
+  double outc[3] = {10, 20, 30};
+  for (int i = 0; i < 3; i++) {
+    cs[i] = steps[0];
+    cs[i].sol.out = &outc[i];
+    cs[i].par = parv;
+    cs[i].value = 0.5 + i;
+    cs[i].branch = i > 0;
+    cs[i].arclength = 2.0 * i;
+    cs[i].event_output = -1;
+  }
+  cs[1].event = MRT_EV_FOLD;
+  cs[2].event = MRT_EV_END;
+  mrt_run cr = run;
+  cr.rep.status = MRT_OK;
+  cr.rep.message[0] = 0;
+  cr.is_cont = 1;
+  cr.cont.param = 0;
+  cr.cont.from = 0.5;
+  cr.cont.to = 2.5;
+  cr.n_steps = 3;
+  cr.steps = cs;
+  CHECK(mrt_write_csv(&cr, "cont.csv", &rep) == MRT_OK);
+  CHECK(file_is("cont.csv", "lam [pN],\"w [N, per m]\",branch,event\n"
+                            "0.5,10,0,\n1.5,20,1,fold\n2.5,30,1,end\n"));
+  CHECK(mrt_write_h5(&cr, NULL, "cont.h5", &rep) == MRT_OK);
+  f = H5Fopen("cont.h5", H5F_ACC_RDONLY, H5P_DEFAULT);
+  CHECK(f >= 0);
+  if (f >= 0) {
+    CHECK(npoints(f, "/summary/branch") == 3);
+    CHECK(npoints(f, "/summary/event") == 3);
+    CHECK(npoints(f, "/summary/arclength") == 3);
+    CHECK(npoints(f, "/events/kind") == 2);
+    CHECK(npoints(f, "/events/outputs") == 2);
+    int pt[2] = {-1, -1}, kind[2] = {-1, -1};
+    hid_t d = H5Dopen2(f, "/events/point", H5P_DEFAULT);
+    CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_INT, H5S_ALL, H5S_ALL,
+                            H5P_DEFAULT, pt) >= 0);
+    if (d >= 0)
+      H5Dclose(d);
+    d = H5Dopen2(f, "/events/kind", H5P_DEFAULT);
+    CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_INT, H5S_ALL, H5S_ALL,
+                            H5P_DEFAULT, kind) >= 0);
+    if (d >= 0)
+      H5Dclose(d);
+    CHECK(pt[0] == 1 && pt[1] == 2);
+    CHECK(kind[0] == MRT_EV_FOLD && kind[1] == MRT_EV_END);
+    double arc = -1;
+    hid_t a = H5Aopen_by_name(f, "/steps/000002", "arclength", H5P_DEFAULT,
+                              H5P_DEFAULT);
+    CHECK(a >= 0 && H5Aread(a, H5T_NATIVE_DOUBLE, &arc) >= 0);
+    if (a >= 0)
+      H5Aclose(a);
+    CHECK(arc == 4.0);
+    H5Fclose(f);
+  }
+  CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
+  CHECK(no_temps());
+
   if (fails)
     return 1;
   printf("writers: all checks passed\n");
