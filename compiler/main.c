@@ -168,6 +168,57 @@ static bool is_file(const char *path) {
   return stat(path, &st) == 0 && S_ISREG(st.st_mode);
 }
 
+/* a and b name the same file: the same inode when both exist, else the
+ * same resolved directory and last component (so "./x", "x" and "$PWD/x"
+ * are one file even before it exists). */
+static bool same_file(const char *a, const char *b) {
+  struct stat sa, sb;
+  if (stat(a, &sa) == 0 && stat(b, &sb) == 0)
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  char ra[PATH_MAX], rb[PATH_MAX];
+  const char *ba = strrchr(a, '/') ? strrchr(a, '/') + 1 : a;
+  const char *bb = strrchr(b, '/') ? strrchr(b, '/') + 1 : b;
+  if (!realpath(dir_of(a), ra) || !realpath(dir_of(b), rb))
+    return !strcmp(a, b);
+  return !strcmp(ra, rb) && !strcmp(ba, bb);
+}
+
+/* The outputs must not clobber the spec or each other; an existing
+ * executable target must be a regular file.  Checked before anything is
+ * written, so a mistake costs nothing. */
+static bool check_outputs(const Opts *o, const char *exe) {
+  if (o->emit_c && strcmp(o->emit_c, "-") != 0 &&
+      same_file(o->emit_c, o->spec)) {
+    fprintf(stderr, "memc: error: --emit-c %s would overwrite the spec %s; "
+            "give another file name\n", o->emit_c, o->spec);
+    return false;
+  }
+  if (!exe)
+    return true;
+  if (same_file(exe, o->spec)) {
+    fprintf(stderr, "memc: error: the executable %s would overwrite the "
+            "spec %s; give -o NAME%s\n", exe, o->spec,
+            o->exe ? "" : " (the default name is the spec's name without "
+                          "its .mem extension)");
+    return false;
+  }
+  if (o->emit_c && strcmp(o->emit_c, "-") != 0 && same_file(exe, o->emit_c)) {
+    fprintf(stderr, "memc: error: -o %s and --emit-c %s are the same file; "
+            "give two names\n", exe, o->emit_c);
+    return false;
+  }
+  struct stat st;
+  if (lstat(exe, &st) == 0 && !S_ISREG(st.st_mode)) {
+    fprintf(stderr, "memc: error: cannot write the executable %s: it is %s; "
+            "give -o NAME for a new or regular file\n", exe,
+            S_ISDIR(st.st_mode)   ? "a directory"
+            : S_ISLNK(st.st_mode) ? "a symbolic link"
+                                  : "not a regular file");
+    return false;
+  }
+  return true;
+}
+
 static bool same_dir(const char *a, const char *b) {
   char ra[PATH_MAX], rb[PATH_MAX];
   return realpath(a, ra) && realpath(b, rb) && !strcmp(ra, rb);
@@ -282,11 +333,34 @@ static int build(const Emitted *c, const char *exe) {
     return 1;
   }
   char *path = arena_printf("%s/%s.c", dir, default_exe(exe));
-  int rc = write_file(path, c->c_source) ? drv_compile(path, exe) : 1;
+  /* Link to a fresh name beside the target and rename it into place, so a
+   * failing compiler never leaves half an executable at the target. */
+  char *out = arena_printf("%s/.memc-XXXXXX", exe_dir);
+  int fd = mkstemp(out);
+  if (fd < 0) {
+    fprintf(stderr, "memc: error: cannot write %s: %s: %s\n", exe, exe_dir,
+            strerror(errno));
+    rmdir(dir);
+    return 1;
+  }
+  close(fd);
+  int rc = write_file(path, c->c_source) ? drv_compile(path, out) : 1;
+  mode_t um = umask(022); /* read the umask: the mode cc would have used */
+  umask(um);
+  if (rc == 0 && (chmod(out, 0777 & ~um) != 0 || rename(out, exe) != 0)) {
+    fprintf(stderr, "memc: error: cannot write %s: %s\n", exe,
+            strerror(errno));
+    rc = 1;
+    remove(out);
+    remove(path);
+    rmdir(dir);
+    return rc;
+  }
   if (rc == 0) {
     remove(path);
     rmdir(dir);
   } else {
+    remove(out);
     fprintf(stderr, "memc: note: the generated C is kept in %s\n", path);
   }
   return rc;
@@ -349,6 +423,12 @@ static int run(const Opts *o) {
   if (o->dump == ST_CSE)
     return cse_dump(stdout, cm), 0;
 
+  const char *exe = o->dump ? NULL
+                    : o->exe  ? o->exe
+                    : o->emit_c ? NULL
+                                : default_exe(o->spec);
+  if (!check_outputs(o, exe))
+    return 1;
   Emitted *c = emit_c(m, cm);
   if (!c)
     return 1;
@@ -359,15 +439,25 @@ static int run(const Opts *o) {
   if (o->emit_c && !o->exe)
     return 0;
 
-  return build(c, o->exe ? o->exe : default_exe(o->spec));
+  return build(c, exe);
 }
 
 int main(int argc, char **argv) {
   Opts o = {0};
   int rc = parse_args(argc, argv, &o);
+  if (rc == 1 && (fflush(stdout) != 0 || ferror(stdout))) {
+    fprintf(stderr, "memc: error: writing to standard output failed: %s\n",
+            strerror(errno ? errno : EIO));
+    return 1;
+  }
   if (rc)
     return rc == 1 ? 0 : rc;
   rc = run(&o);
   arena_free_all();
+  if (fflush(stdout) != 0 || ferror(stdout)) {
+    fprintf(stderr, "memc: error: writing to standard output failed: %s\n",
+            strerror(errno ? errno : EIO));
+    rc = rc ? rc : 1;
+  }
   return rc;
 }

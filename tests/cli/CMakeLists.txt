@@ -79,3 +79,9 @@ add_test(NAME cli_inject
 add_test(NAME cli_safety
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/safety.sh $<TARGET_FILE:cli_lin>
           $<TARGET_FILE:cli_h5check> ${CMAKE_CURRENT_BINARY_DIR}/work/safety)
+
+# memc never overwrites its spec; -o problems are named as such.
+add_test(NAME cli_memc_safety
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/memc_safety.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR}/tests/emit/minimal.mem
+          ${CMAKE_CURRENT_BINARY_DIR}/work/memc_safety)
