@@ -94,6 +94,8 @@ typedef struct Sema {
   unsigned char *mask;
   int mask_cap;
   Vec seen;          /* Loc*: prefixes already reported */
+  Name **htab;       /* open-addressing index of names (beside the list) */
+  size_t hcap, hlen; /* capacity (a power of 2, or 0), entries */
 } Sema;
 
 /* --------------------------------------------------------------- helpers */
@@ -108,12 +110,45 @@ static const char *plural(int n, const char *word) {
   return arena_printf("%d %s%s", n, word, n == 1 ? "" : "s");
 }
 
-static Name *lookup(Sema *S, const char *name) {
-  for (int i = 0; i < S->names.len; i++) {
-    Name *nm = S->names.data[i];
-    if (!strcmp(nm->name, name))
-      return nm;
+/* Names are found through a hash index kept beside S->names (which keeps
+ * declaration order for messages and the unused-name pass): a linear scan
+ * made 60,000 lets take 18 s. */
+static size_t name_hash(const char *s) {
+  size_t h = 14695981039346656037ull;
+  for (; *s; s++)
+    h = (h ^ (unsigned char)*s) * 1099511628211ull;
+  return h;
+}
+
+static void index_name(Sema *S, Name *nm) {
+  if (2 * (S->hlen + 1) > S->hcap) { /* grow: at most half full */
+    size_t cap = S->hcap ? 2 * S->hcap : 64;
+    Name **t = arena_alloc(cap * sizeof *t);
+    memset(t, 0, cap * sizeof *t);
+    for (size_t i = 0; i < S->hcap; i++)
+      if (S->htab[i]) {
+        size_t j = name_hash(S->htab[i]->name) & (cap - 1);
+        while (t[j])
+          j = (j + 1) & (cap - 1);
+        t[j] = S->htab[i];
+      }
+    S->htab = t;
+    S->hcap = cap;
   }
+  size_t j = name_hash(nm->name) & (S->hcap - 1);
+  while (S->htab[j])
+    j = (j + 1) & (S->hcap - 1);
+  S->htab[j] = nm;
+  S->hlen++;
+}
+
+static Name *lookup(Sema *S, const char *name) {
+  if (!S->hcap)
+    return NULL;
+  for (size_t j = name_hash(name) & (S->hcap - 1); S->htab[j];
+       j = (j + 1) & (S->hcap - 1))
+    if (!strcmp(S->htab[j]->name, name))
+      return S->htab[j];
   return NULL;
 }
 
@@ -221,6 +256,18 @@ static const char *first_state(Sema *S, Expr *e) {
 
 /* The value of a constant expression (numbers, pi, arithmetic, functions);
  * false (after an error) if it is not constant. */
+/* A constant that evaluates to NaN or infinity (log(0), sqrt(-1),
+ * 1e308*10, 1/0) is an error, not a silently wrong default. */
+static bool const_finite(Sema *S, Node *n, double v, const char *what) {
+  if (isfinite(v))
+    return true;
+  err(S, n->loc, "e.g. log(0), sqrt of a negative number, 1/0 or an "
+      "overflow beyond about 1.8e308",
+      "%s is not a finite number (it evaluates to %s)", what,
+      isnan(v) ? "NaN" : v > 0 ? "infinity" : "-infinity");
+  return false;
+}
+
 static bool const_eval(Sema *S, Node *n, double *v, const char *what) {
   double a = 0, b = 0;
   switch (n->kind) {
@@ -250,7 +297,7 @@ static bool const_eval(Sema *S, Node *n, double *v, const char *what) {
     case '/': *v = a / b; break;
     default: *v = pow(a, b); break;
     }
-    return true;
+    return const_finite(S, n, *v, what);
   case N_CALL: {
     Func fn;
     if (n->args.len == 1 && unary_func(n->name, &fn)) {
@@ -271,7 +318,7 @@ static bool const_eval(Sema *S, Node *n, double *v, const char *what) {
       case F_ACOS: *v = acos(a); break;
       default: *v = atan(a); break;
       }
-      return true;
+      return const_finite(S, n, *v, what);
     }
     break;
   }
@@ -824,6 +871,7 @@ static void declare(Sema *S, const char *name, Loc loc, NameKind kind,
   nm->kind = kind;
   nm->index = index;
   vec_push(&S->names, nm);
+  index_name(S, nm);
 }
 
 static void check_meta(Stmt *s) {
@@ -1454,8 +1502,14 @@ static void check_sweep(Sema *S) {
     int steps = 0;
     bool ok = !s->lo || const_eval(S, s->lo, &lo, "the start of a sweep");
     ok &= const_eval(S, s->hi, &hi, "the end of a sweep");
-    ok &= const_int(S, s->value, 1, 100000000, &steps,
+    ok &= const_int(S, s->value, 1, 1000000, &steps,
                     "the step count of a sweep");
+    if (ok && lo == hi) {
+      err(S, s->loc, "a sweep needs from != to; set the parameter's "
+          "default for a single solve",
+          "the sweep of '%s' goes from %g to %g", s->name, lo, hi);
+      ok = false;
+    }
     if (ok) {
       m->sweep_param = nm->index;
       m->sweep_from = lo;
@@ -1707,8 +1761,13 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
       int steps = 0;
       bool ok = !sw->lo || const_eval(S, sw->lo, &lo, "the start of a sweep");
       ok &= const_eval(S, sw->hi, &hi, "the end of a sweep");
-      ok &= const_int(S, sw->value, 1, 100000000, &steps,
+      ok &= const_int(S, sw->value, 1, 1000000, &steps,
                       "the step count of a sweep");
+      if (ok && lo == hi) {
+        err(S, sw->loc, "a sweep needs from != to",
+            "the sweep of '%s' goes from %g to %g", sw->name, lo, hi);
+        ok = false;
+      }
       if (ok) {
         pm->sweep_param = p;
         pm->sweep_from = lo;

@@ -85,3 +85,9 @@ add_test(NAME cli_memc_safety
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/memc_safety.sh $<TARGET_FILE:memc>
           ${PROJECT_SOURCE_DIR}/tests/emit/minimal.mem
           ${CMAKE_CURRENT_BINARY_DIR}/work/memc_safety)
+
+# Non-finite constants, a sweep from 1 to 1, step limits, 60,000 lets.
+add_test(NAME cli_sema_checks
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sema_checks.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR}/tests/emit/minimal.mem
+          ${CMAKE_CURRENT_BINARY_DIR}/work/sema_checks)
