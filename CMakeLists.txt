@@ -21,6 +21,14 @@ option(MEMC_WERROR "Treat warnings as errors (CI; off for users)" OFF)
 if(MEMC_WERROR)
   list(APPEND MEMC_WARNINGS -Werror)
 endif()
+# MEMC_FUZZ=ON (with CC=clang): everything is built for libFuzzer's
+# coverage (-fsanitize=fuzzer-no-link, plus ASan+UBSan) and tests/fuzz
+# adds the harnesses; tests/fuzz/run.sh does all of it.
+option(MEMC_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang)" OFF)
+if(MEMC_FUZZ)
+  set(MEMC_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(MEMC_SANITIZE)
   set(MEMC_SAN_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
                      -fno-sanitize-recover=undefined)

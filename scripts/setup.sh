@@ -7,7 +7,8 @@ cd "$(dirname "$0")/.."
 
 pkgs=(build-essential cmake pkg-config flex bison
       libsundials-dev libsuitesparse-dev libgsl-dev libhdf5-dev
-      valgrind python3)
+      valgrind python3
+      clang libclang-rt-dev) # clang + libFuzzer: tests/fuzz/run.sh
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

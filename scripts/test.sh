@@ -5,8 +5,10 @@
 #      must configure and build on any compiler (issue 8);
 #   2. ctest on the normal build (setup.sh built it with -DMEMC_WERROR=ON);
 #   3. ctest on a build with -fsanitize=address,undefined (-Werror too);
-#   4. a bounded libFuzzer run over the compiler (tests/fuzz/README.md),
-#      when clang is available.
+#   4. random generated specs through memc and the programs (sanitizers);
+#   5. a bounded libFuzzer run (>= 60 s per harness) over the compiler and
+#      the runtime's command line (tests/fuzz/README.md); new coverage is
+#      merged into tests/fuzz/corpus/ (commit it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MEMC_WERROR=ON bash scripts/setup.sh   # builds ./build with -Werror
@@ -25,8 +27,8 @@ cmake --build build-asan -j"$jobs"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE nosan
+echo "== generated specs through memc and the programs (sanitizers) ==" >&2
+python3 tests/fuzz/specgen.py --memc build-asan/compiler/memc -n 10 -s "$RANDOM"
 
-if [ -x tests/fuzz/run.sh ] || [ -f tests/fuzz/run.sh ]; then
-  echo "== fuzzing (bounded) ==" >&2
-  bash tests/fuzz/run.sh "${MEMC_FUZZ_SECONDS:-60}"
-fi
+echo "== coverage-guided fuzzing, ${MEMC_FUZZ_SECONDS:-60}s per harness ==" >&2
+bash tests/fuzz/run.sh "${MEMC_FUZZ_SECONDS:-60}"

@@ -91,3 +91,9 @@ add_test(NAME cli_sema_checks
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sema_checks.sh $<TARGET_FILE:memc>
           ${PROJECT_SOURCE_DIR}/tests/emit/minimal.mem
           ${CMAKE_CURRENT_BINARY_DIR}/work/sema_checks)
+
+# The libFuzzer harnesses (tests/fuzz, only with -DMEMC_FUZZ=ON and clang).
+if(MEMC_FUZZ)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fuzz
+                   ${CMAKE_BINARY_DIR}/tests/fuzz)
+endif()
