@@ -13,9 +13,21 @@ endif()
 
 set(MEMC_WARNINGS -Wall -Wextra -Wshadow -Wmissing-prototypes)
 option(MEMC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
-option(MEMC_WERROR "Treat warnings as errors" ON)
+# -Werror is for CI and the test suite only (scripts/test.sh passes
+# -DMEMC_WERROR=ON): a user's build, in any build type and with any newer
+# compiler, must never fail on a warning (issue 8, gcc 12's
+# -Wstringop-overflow at -O3).
+option(MEMC_WERROR "Treat warnings as errors (CI; off for users)" OFF)
 if(MEMC_WERROR)
   list(APPEND MEMC_WARNINGS -Werror)
+endif()
+# MEMC_FUZZ=ON (with CC=clang): everything is built for libFuzzer's
+# coverage (-fsanitize=fuzzer-no-link, plus ASan+UBSan) and tests/fuzz
+# adds the harnesses; tests/fuzz/run.sh does all of it.
+option(MEMC_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang)" OFF)
+if(MEMC_FUZZ)
+  set(MEMC_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 if(MEMC_SANITIZE)
   set(MEMC_SAN_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer

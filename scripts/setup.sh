@@ -7,7 +7,8 @@ cd "$(dirname "$0")/.."
 
 pkgs=(build-essential cmake pkg-config flex bison
       libsundials-dev libsuitesparse-dev libgsl-dev libhdf5-dev
-      valgrind python3)
+      valgrind python3
+      clang libclang-rt-dev) # clang + libFuzzer: tests/fuzz/run.sh
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -19,7 +20,10 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+# A user's build never turns warnings into errors; scripts/test.sh (CI)
+# sets MEMC_WERROR=ON.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DMEMC_WERROR="${MEMC_WERROR:-OFF}" >/dev/null
 cmake --build build -j"$(nproc)"
 SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
 $SUDO cmake --install build >/dev/null

@@ -66,3 +66,34 @@ target_compile_options(cli_writers PRIVATE ${MEMC_WARNINGS})
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/writers)
 add_test(NAME cli_writers COMMAND cli_writers
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/writers)
+
+# Hostile spec paths, doc strings and units (comment ends, line splices,
+# trigraphs, %n) compile and run no foreign code; a NUL byte is refused.
+add_test(NAME cli_inject
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/inject.sh $<TARGET_FILE:memc>
+          ${CMAKE_CURRENT_BINARY_DIR}/work/inject)
+
+# Output safety and interruption: symlinks/FIFOs/hard links refused, modes
+# kept, paths checked before the solve, same file under two names, SIGINT/
+# SIGTERM/kill -9 mid-sweep read back, file size limit, stdout errors.
+add_test(NAME cli_safety
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/safety.sh $<TARGET_FILE:cli_lin>
+          $<TARGET_FILE:cli_h5check> ${CMAKE_CURRENT_BINARY_DIR}/work/safety)
+
+# memc never overwrites its spec; -o problems are named as such.
+add_test(NAME cli_memc_safety
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/memc_safety.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR}/tests/emit/minimal.mem
+          ${CMAKE_CURRENT_BINARY_DIR}/work/memc_safety)
+
+# Non-finite constants, a sweep from 1 to 1, step limits, 60,000 lets.
+add_test(NAME cli_sema_checks
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sema_checks.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR}/tests/emit/minimal.mem
+          ${CMAKE_CURRENT_BINARY_DIR}/work/sema_checks)
+
+# The libFuzzer harnesses (tests/fuzz, only with -DMEMC_FUZZ=ON and clang).
+if(MEMC_FUZZ)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fuzz
+                   ${CMAKE_BINARY_DIR}/tests/fuzz)
+endif()
