@@ -20,12 +20,12 @@ static void prep_rhs(int phase, double t, const double *y, const double *par,
     const double t2 = pow(y[0], 2.0);
     const double t3 = 2.0 * y[3];
     const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 45 */
-    f[1] = t1; /* y', line 46 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 47 */
-    f[3] = y[4] / t2; /* h', line 48 */
-    f[4] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 49 */
-    f[5] = 0.0; /* lam', line 50 */
+    f[0] = cos(y[2]) / y[0]; /* x', line 46 */
+    f[1] = t1; /* y', line 47 */
+    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 48 */
+    f[3] = y[4] / t2; /* h', line 49 */
+    f[4] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 50 */
+    f[5] = 0.0; /* lam', line 51 */
     break;
   }
   case 1: { /* inner */
@@ -34,12 +34,12 @@ static void prep_rhs(int phase, double t, const double *y, const double *par,
     const double t2 = pow(y[0], 2.0);
     const double t3 = 2.0 * y[3];
     const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 45 */
-    f[1] = t1; /* y', line 46 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 47 */
-    f[3] = y[4] / t2; /* h', line 48 */
-    f[4] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 49 */
-    f[5] = 0.0; /* lam', line 50 */
+    f[0] = cos(y[2]) / y[0]; /* x', line 46 */
+    f[1] = t1; /* y', line 47 */
+    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 48 */
+    f[3] = y[4] / t2; /* h', line 49 */
+    f[4] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 50 */
+    f[5] = 0.0; /* lam', line 51 */
     break;
   }
   default:
@@ -144,10 +144,10 @@ static void prep_rhs_pjac(int phase, double t, const double *y,
     const double t6 = -par[7];
     for (int i = 0; i < 54; i++)
       dfdp[i] = 0.0;
-    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
-    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
-    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
-    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 49 */
+    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 50 */
+    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 50 */
+    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 50 */
+    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 50 */
     break;
   }
   case 1: { /* inner */
@@ -160,10 +160,10 @@ static void prep_rhs_pjac(int phase, double t, const double *y,
     const double t6 = -par[7];
     for (int i = 0; i < 54; i++)
       dfdp[i] = 0.0;
-    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
-    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
-    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
-    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 49 */
+    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 50 */
+    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 50 */
+    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 50 */
+    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 50 */
     break;
   }
   default:
@@ -174,19 +174,19 @@ static void prep_rhs_pjac(int phase, double t, const double *y,
 static void prep_bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[3]; /* line 52 */
-  g[1] = ends[2] - 3.141592653589793; /* line 52 */
-  g[2] = ends[1]; /* line 52 */
-  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0]; /* line 52 */
-  g[4] = ends[6] - unk[0] / par[1]; /* line 53 */
-  g[5] = ends[20] - 1.5707963267948966; /* line 54 */
-  g[6] = ends[22]; /* line 54 */
-  g[7] = ends[6] - ends[12]; /* line 43 */
-  g[8] = ends[7] - ends[13]; /* line 43 */
-  g[9] = ends[8] - ends[14]; /* line 43 */
-  g[10] = ends[9] - ends[15]; /* line 43 */
-  g[11] = ends[10] - ends[16]; /* line 43 */
-  g[12] = ends[11] - ends[17]; /* line 43 */
+  g[0] = ends[0] - par[3]; /* line 53 */
+  g[1] = ends[2] - 3.141592653589793; /* line 53 */
+  g[2] = ends[1]; /* line 53 */
+  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0]; /* line 53 */
+  g[4] = ends[6] - unk[0] / par[1]; /* line 54 */
+  g[5] = ends[20] - 1.5707963267948966; /* line 55 */
+  g[6] = ends[22]; /* line 55 */
+  g[7] = ends[6] - ends[12]; /* line 44 */
+  g[8] = ends[7] - ends[13]; /* line 44 */
+  g[9] = ends[8] - ends[14]; /* line 44 */
+  g[10] = ends[9] - ends[15]; /* line 44 */
+  g[11] = ends[10] - ends[16]; /* line 44 */
+  g[12] = ends[11] - ends[17]; /* line 44 */
 }
 
 static void prep_bc_jac(const double *ends, const double *par, const double *unk,
@@ -224,11 +224,11 @@ static void prep_bc_pjac(const double *ends, const double *par, const double *un
   const double t0 = pow(par[1], 2.0);
   for (int i = 0; i < 117; i++)
     dgdp[i] = 0.0;
-  dgdp[3] = (-1.0); /* d g0 / d x0, line 52 */
-  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 52 */
-  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 52 */
-  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 52 */
-  dgdp[37] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 53 */
+  dgdp[3] = (-1.0); /* d g0 / d x0, line 53 */
+  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 53 */
+  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 53 */
+  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 53 */
+  dgdp[37] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 54 */
 }
 
 static void prep_bounds(const double *par, const double *unk, double *start,
@@ -254,12 +254,12 @@ static void prep_bounds_pjac(const double *par, const double *unk, double *dstar
   (void)par; (void)unk; (void)dstart; (void)dlen;
   for (int i = 0; i < 18; i++)
     dstart[i] = 0.0;
-  dstart[13] = 1.0; /* d start of inner / d a_bp, line 43 */
+  dstart[13] = 1.0; /* d start of inner / d a_bp, line 44 */
   for (int i = 0; i < 18; i++)
     dlen[i] = 0.0;
-  dlen[4] = 1.0; /* d length of outer / d a_bp, line 42 */
-  dlen[13] = (-1.0); /* d length of inner / d a_bp, line 43 */
-  dlen[14] = 1.0; /* d length of inner / d a_tot, line 43 */
+  dlen[4] = 1.0; /* d length of outer / d a_bp, line 43 */
+  dlen[13] = (-1.0); /* d length of inner / d a_bp, line 44 */
+  dlen[14] = 1.0; /* d length of inner / d a_tot, line 44 */
 }
 
 static void prep_unknown_guess(const double *par, double *unk) {
@@ -333,28 +333,28 @@ static void prep_output(const double *agg, const double *par, const double *unk,
 }
 
 static const mrt_name prep_states[6] = {
-    {"x", "", "radius r / R0", 35},
-    {"y", "", "height / R0", 35},
-    {"psi", "", "tangent angle", 35},
-    {"h", "", "mean curvature H R0", 36},
-    {"l", "", "L R0 (seed Eq. 17)", 36},
-    {"lam", "", "tension lambda R0^2 / kappa", 36},
+    {"x", "", "radius r / R0", 36},
+    {"y", "", "height / R0", 36},
+    {"psi", "", "tangent angle", 36},
+    {"h", "", "mean curvature H R0", 37},
+    {"l", "", "L R0 (seed Eq. 17)", 37},
+    {"lam", "", "tension lambda R0^2 / kappa", 37},
 };
 
 static const mrt_name prep_params[9] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 22},
-    {"R0", "nm", "length scale (the tube radius at the defaults)", 23},
-    {"sigma", "pN/nm", "tension lambda_0 at the outer boundary", 24},
-    {"x0", "", "radius of the outer boundary / R0", 25},
-    {"a_bp", "", "break point: area from the outer boundary to the collar's far edge", 26},
-    {"a_tot", "", "total membrane area / (2 pi R0^2)", 27},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 28},
-    {"g", "", "sharpness of the collar's tanh profile (seed: 20)", 29},
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 32},
+    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 23},
+    {"R0", "nm", "length scale (the tube radius at the defaults)", 24},
+    {"sigma", "pN/nm", "tension lambda_0 at the outer boundary", 25},
+    {"x0", "", "radius of the outer boundary / R0", 26},
+    {"a_bp", "", "break point: area from the outer boundary to the collar's far edge", 27},
+    {"a_tot", "", "total membrane area / (2 pi R0^2)", 28},
+    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 29},
+    {"g", "", "sharpness of the collar's tanh profile (seed: 20)", 30},
+    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 33},
 };
 
 static const mrt_name prep_unknowns[1] = {
-    {"r_p", "nm", "radius imposed at the break point (swept; the rest stage replaces it)", 30},
+    {"r_p", "nm", "radius imposed at the break point (swept; the rest stage replaces it)", 31},
 };
 
 static const double prep_param_default[9] = {
@@ -364,21 +364,21 @@ static const double prep_param_default[9] = {
 };
 
 static const mrt_output_info prep_outputs[10] = {
-    {{"radius_nm", "nm", "constriction radius at the break point", 66}, -1, -1},
-    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 67}, -1, -1},
-    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 68}, -1, -1},
-    {{"F_axial_pN", "pN", "axial force carried through the open tube end, from the shape", 69}, -1, -1},
-    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 70}, -1, -1},
-    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 71}, -1, -1},
-    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 72}, -1, -1},
-    {{"neck_nm", "nm", "minimal radius of the membrane", 73}, -1, -1},
-    {{"height_nm", "nm", "height of the open tube end", 74}, -1, -1},
-    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 75}, 1, 0},
+    {{"radius_nm", "nm", "constriction radius at the break point", 67}, -1, -1},
+    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 68}, -1, -1},
+    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 69}, -1, -1},
+    {{"F_axial_pN", "pN", "axial force carried through the open tube end, from the shape", 70}, -1, -1},
+    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 71}, -1, -1},
+    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 72}, -1, -1},
+    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 73}, -1, -1},
+    {{"neck_nm", "nm", "minimal radius of the membrane", 74}, -1, -1},
+    {{"height_nm", "nm", "height of the open tube end", 75}, -1, -1},
+    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 76}, 1, 0},
 };
 
 static const mrt_phase_info prep_phases[2] = {
-    {"outer", 42, 80, 0.0},
-    {"inner", 43, 60, 0.0},
+    {"outer", 43, 80, 0.0},
+    {"inner", 44, 60, 0.0},
 };
 
 static const mrt_agg prep_aggs[11] = {
@@ -428,12 +428,12 @@ static const unsigned char prep_bc_mask_unk[13] = {
 };
 
 static const int prep_rhs_line[12] = {
-    45, 46, 47, 48, 49, 50, 45, 46, 47, 48, 49, 50,
+    46, 47, 48, 49, 50, 51, 46, 47, 48, 49, 50, 51,
 };
 
 static const int prep_bc_line[13] = {
-    52, 52, 52, 52, 53, 54, 54, 43, 43, 43, 43, 43,
-    43,
+    53, 53, 53, 53, 54, 55, 55, 44, 44, 44, 44, 44,
+    44,
 };
 
 static const char *const prep_bc_text[13] = {
@@ -471,7 +471,8 @@ static const mrt_problem prep_problem = {
     "#\n"
     "# The run has two stages.  Stage `rest` solves the junction with the collar\n"
     "# off (p_c fixed at 0, r_p solved for): that is the rest shape, and the\n"
-    "# main sweep closes the collar from the rest radius it found.\n"
+    "# main continuation closes the collar from the rest radius it found,\n"
+    "# through the snap-through fold (seed Fig. S6) and back: docs/geometries.md.\n"
     "#\n"
     "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).  The tube\n"
     "# radius at the defaults is sqrt(kappa/(4 sigma)) = 20 nm = R0.\n"
@@ -533,9 +534,9 @@ static const mrt_problem prep_problem = {
     "output height_nm [nm] \"height of the open tube end\" = R0 * y(inner.end)\n"
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
-    "sweep r_p to 6 steps 60\n"
+    "continue r_p to 6\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
-    .spec_hash = "0c9e15324cd26a1f",
+    .spec_hash = "2ba6d715562d51f6",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 9,
@@ -574,9 +575,9 @@ static const mrt_problem prep_problem = {
     .atol = 1e-08,
     .max_nodes = 30000,
     .sweep_param = -1,
-    .sweep_from = NAN,
-    .sweep_to = 6.0,
-    .sweep_steps = 60,
+    .sweep_from = 0.0,
+    .sweep_to = 0.0,
+    .sweep_steps = 0,
     .cont = NULL,
     .prep = NULL,
     .stage_name = "rest",
@@ -594,12 +595,12 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t2 = pow(y[0], 2.0);
     const double t3 = 2.0 * y[3];
     const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 45 */
-    f[1] = t1; /* y', line 46 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 47 */
-    f[3] = y[4] / t2; /* h', line 48 */
-    f[4] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 49 */
-    f[5] = 0.0; /* lam', line 50 */
+    f[0] = cos(y[2]) / y[0]; /* x', line 46 */
+    f[1] = t1; /* y', line 47 */
+    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 48 */
+    f[3] = y[4] / t2; /* h', line 49 */
+    f[4] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 50 */
+    f[5] = 0.0; /* lam', line 51 */
     break;
   }
   case 1: { /* inner */
@@ -608,12 +609,12 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t2 = pow(y[0], 2.0);
     const double t3 = 2.0 * y[3];
     const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 45 */
-    f[1] = t1; /* y', line 46 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 47 */
-    f[3] = y[4] / t2; /* h', line 48 */
-    f[4] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 49 */
-    f[5] = 0.0; /* lam', line 50 */
+    f[0] = cos(y[2]) / y[0]; /* x', line 46 */
+    f[1] = t1; /* y', line 47 */
+    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 48 */
+    f[3] = y[4] / t2; /* h', line 49 */
+    f[4] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 50 */
+    f[5] = 0.0; /* lam', line 51 */
     break;
   }
   default:
@@ -720,9 +721,9 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t6 = -par[7];
     for (int i = 0; i < 54; i++)
       dfdp[i] = 0.0;
-    dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
-    dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
-    dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
+    dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 50 */
+    dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 50 */
+    dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 50 */
     break;
   }
   case 1: { /* inner */
@@ -735,9 +736,9 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t6 = -par[7];
     for (int i = 0; i < 54; i++)
       dfdp[i] = 0.0;
-    dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
-    dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
-    dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
+    dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 50 */
+    dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 50 */
+    dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 50 */
     break;
   }
   default:
@@ -748,19 +749,19 @@ static void rhs_pjac(int phase, double t, const double *y,
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[3]; /* line 52 */
-  g[1] = ends[2] - 3.141592653589793; /* line 52 */
-  g[2] = ends[1]; /* line 52 */
-  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0]; /* line 52 */
-  g[4] = ends[6] - par[8] / par[1]; /* line 53 */
-  g[5] = ends[20] - 1.5707963267948966; /* line 54 */
-  g[6] = ends[22]; /* line 54 */
-  g[7] = ends[6] - ends[12]; /* line 43 */
-  g[8] = ends[7] - ends[13]; /* line 43 */
-  g[9] = ends[8] - ends[14]; /* line 43 */
-  g[10] = ends[9] - ends[15]; /* line 43 */
-  g[11] = ends[10] - ends[16]; /* line 43 */
-  g[12] = ends[11] - ends[17]; /* line 43 */
+  g[0] = ends[0] - par[3]; /* line 53 */
+  g[1] = ends[2] - 3.141592653589793; /* line 53 */
+  g[2] = ends[1]; /* line 53 */
+  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0]; /* line 53 */
+  g[4] = ends[6] - par[8] / par[1]; /* line 54 */
+  g[5] = ends[20] - 1.5707963267948966; /* line 55 */
+  g[6] = ends[22]; /* line 55 */
+  g[7] = ends[6] - ends[12]; /* line 44 */
+  g[8] = ends[7] - ends[13]; /* line 44 */
+  g[9] = ends[8] - ends[14]; /* line 44 */
+  g[10] = ends[9] - ends[15]; /* line 44 */
+  g[11] = ends[10] - ends[16]; /* line 44 */
+  g[12] = ends[11] - ends[17]; /* line 44 */
 }
 
 static void bc_jac(const double *ends, const double *par, const double *unk,
@@ -797,12 +798,12 @@ static void bc_pjac(const double *ends, const double *par, const double *unk,
   const double t0 = pow(par[1], 2.0);
   for (int i = 0; i < 117; i++)
     dgdp[i] = 0.0;
-  dgdp[3] = (-1.0); /* d g0 / d x0, line 52 */
-  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 52 */
-  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 52 */
-  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 52 */
-  dgdp[37] = par[8] / par[1] / par[1]; /* d g4 / d R0, line 53 */
-  dgdp[44] = -(1.0 / par[1]); /* d g4 / d r_p, line 53 */
+  dgdp[3] = (-1.0); /* d g0 / d x0, line 53 */
+  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 53 */
+  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 53 */
+  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 53 */
+  dgdp[37] = par[8] / par[1] / par[1]; /* d g4 / d R0, line 54 */
+  dgdp[44] = -(1.0 / par[1]); /* d g4 / d r_p, line 54 */
 }
 
 static void bounds(const double *par, const double *unk, double *start,
@@ -828,12 +829,12 @@ static void bounds_pjac(const double *par, const double *unk, double *dstart,
   (void)par; (void)unk; (void)dstart; (void)dlen;
   for (int i = 0; i < 18; i++)
     dstart[i] = 0.0;
-  dstart[13] = 1.0; /* d start of inner / d a_bp, line 43 */
+  dstart[13] = 1.0; /* d start of inner / d a_bp, line 44 */
   for (int i = 0; i < 18; i++)
     dlen[i] = 0.0;
-  dlen[4] = 1.0; /* d length of outer / d a_bp, line 42 */
-  dlen[13] = (-1.0); /* d length of inner / d a_bp, line 43 */
-  dlen[14] = 1.0; /* d length of inner / d a_tot, line 43 */
+  dlen[4] = 1.0; /* d length of outer / d a_bp, line 43 */
+  dlen[13] = (-1.0); /* d length of inner / d a_bp, line 44 */
+  dlen[14] = 1.0; /* d length of inner / d a_tot, line 44 */
 }
 
 static void unknown_guess(const double *par, double *unk) {
@@ -907,28 +908,28 @@ static void output(const double *agg, const double *par, const double *unk,
 }
 
 static const mrt_name states[6] = {
-    {"x", "", "radius r / R0", 35},
-    {"y", "", "height / R0", 35},
-    {"psi", "", "tangent angle", 35},
-    {"h", "", "mean curvature H R0", 36},
-    {"l", "", "L R0 (seed Eq. 17)", 36},
-    {"lam", "", "tension lambda R0^2 / kappa", 36},
+    {"x", "", "radius r / R0", 36},
+    {"y", "", "height / R0", 36},
+    {"psi", "", "tangent angle", 36},
+    {"h", "", "mean curvature H R0", 37},
+    {"l", "", "L R0 (seed Eq. 17)", 37},
+    {"lam", "", "tension lambda R0^2 / kappa", 37},
 };
 
 static const mrt_name params[9] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 22},
-    {"R0", "nm", "length scale (the tube radius at the defaults)", 23},
-    {"sigma", "pN/nm", "tension lambda_0 at the outer boundary", 24},
-    {"x0", "", "radius of the outer boundary / R0", 25},
-    {"a_bp", "", "break point: area from the outer boundary to the collar's far edge", 26},
-    {"a_tot", "", "total membrane area / (2 pi R0^2)", 27},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 28},
-    {"g", "", "sharpness of the collar's tanh profile (seed: 20)", 29},
-    {"r_p", "nm", "radius imposed at the break point (swept; the rest stage replaces it)", 30},
+    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 23},
+    {"R0", "nm", "length scale (the tube radius at the defaults)", 24},
+    {"sigma", "pN/nm", "tension lambda_0 at the outer boundary", 25},
+    {"x0", "", "radius of the outer boundary / R0", 26},
+    {"a_bp", "", "break point: area from the outer boundary to the collar's far edge", 27},
+    {"a_tot", "", "total membrane area / (2 pi R0^2)", 28},
+    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 29},
+    {"g", "", "sharpness of the collar's tanh profile (seed: 20)", 30},
+    {"r_p", "nm", "radius imposed at the break point (swept; the rest stage replaces it)", 31},
 };
 
 static const mrt_name unknowns[1] = {
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 32},
+    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 33},
 };
 
 static const double param_default[9] = {
@@ -938,21 +939,21 @@ static const double param_default[9] = {
 };
 
 static const mrt_output_info outputs[10] = {
-    {{"radius_nm", "nm", "constriction radius at the break point", 66}, -1, -1},
-    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 67}, -1, -1},
-    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 68}, -1, -1},
-    {{"F_axial_pN", "pN", "axial force carried through the open tube end, from the shape", 69}, -1, -1},
-    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 70}, -1, -1},
-    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 71}, -1, -1},
-    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 72}, -1, -1},
-    {{"neck_nm", "nm", "minimal radius of the membrane", 73}, -1, -1},
-    {{"height_nm", "nm", "height of the open tube end", 74}, -1, -1},
-    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 75}, 1, 0},
+    {{"radius_nm", "nm", "constriction radius at the break point", 67}, -1, -1},
+    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 68}, -1, -1},
+    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 69}, -1, -1},
+    {{"F_axial_pN", "pN", "axial force carried through the open tube end, from the shape", 70}, -1, -1},
+    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 71}, -1, -1},
+    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 72}, -1, -1},
+    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 73}, -1, -1},
+    {{"neck_nm", "nm", "minimal radius of the membrane", 74}, -1, -1},
+    {{"height_nm", "nm", "height of the open tube end", 75}, -1, -1},
+    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 76}, 1, 0},
 };
 
 static const mrt_phase_info phases[2] = {
-    {"outer", 42, 80, 0.0},
-    {"inner", 43, 60, 0.0},
+    {"outer", 43, 80, 0.0},
+    {"inner", 44, 60, 0.0},
 };
 
 static const mrt_agg aggs[11] = {
@@ -1002,12 +1003,12 @@ static const unsigned char bc_mask_unk[13] = {
 };
 
 static const int rhs_line[12] = {
-    45, 46, 47, 48, 49, 50, 45, 46, 47, 48, 49, 50,
+    46, 47, 48, 49, 50, 51, 46, 47, 48, 49, 50, 51,
 };
 
 static const int bc_line[13] = {
-    52, 52, 52, 52, 53, 54, 54, 43, 43, 43, 43, 43,
-    43,
+    53, 53, 53, 53, 54, 55, 55, 44, 44, 44, 44, 44,
+    44,
 };
 
 static const char *const bc_text[13] = {
@@ -1024,6 +1025,16 @@ static const char *const bc_text[13] = {
     "continuity of h at outer|inner",
     "continuity of l at outer|inner",
     "continuity of lam at outer|inner",
+};
+
+/* the default continuation: continue r_p, line 78 */
+static const mrt_continuation cont = {
+    .param = 8,
+    .from = NAN,
+    .to = 6.0,
+    .step = 0.0,
+    .max_step = 0.0,
+    .max_points = 0,
 };
 
 extern const mrt_problem memc_problem; /* the fixed symbol */
@@ -1046,7 +1057,8 @@ const mrt_problem memc_problem = {
     "#\n"
     "# The run has two stages.  Stage `rest` solves the junction with the collar\n"
     "# off (p_c fixed at 0, r_p solved for): that is the rest shape, and the\n"
-    "# main sweep closes the collar from the rest radius it found.\n"
+    "# main continuation closes the collar from the rest radius it found,\n"
+    "# through the snap-through fold (seed Fig. S6) and back: docs/geometries.md.\n"
     "#\n"
     "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).  The tube\n"
     "# radius at the defaults is sqrt(kappa/(4 sigma)) = 20 nm = R0.\n"
@@ -1108,9 +1120,9 @@ const mrt_problem memc_problem = {
     "output height_nm [nm] \"height of the open tube end\" = R0 * y(inner.end)\n"
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
-    "sweep r_p to 6 steps 60\n"
+    "continue r_p to 6\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
-    .spec_hash = "0c9e15324cd26a1f",
+    .spec_hash = "2ba6d715562d51f6",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 9,
@@ -1148,11 +1160,11 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
-    .sweep_param = 8,
-    .sweep_from = NAN,
-    .sweep_to = 6.0,
-    .sweep_steps = 60,
-    .cont = NULL,
+    .sweep_param = -1,
+    .sweep_from = 0.0,
+    .sweep_to = 0.0,
+    .sweep_steps = 0,
+    .cont = &cont,
     .prep = &prep_problem,
     .stage_name = "",
 };

@@ -22,12 +22,12 @@ static void prep_rhs(int phase, double t, const double *y, const double *par,
     const double t4 = 2.0 * y[3];
     const double t5 = pow(y[3], 2.0);
     const double t6 = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 58 */
+    f[0] = t0 / y[0]; /* x', line 56 */
+    f[1] = t2; /* y', line 57 */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 58 */
+    f[3] = y[4] / t3; /* h', line 59 */
+    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 60 */
+    f[5] = -t6 * t1 / y[0]; /* lam', line 61 */
     break;
   }
   case 1: { /* tube */
@@ -38,12 +38,12 @@ static void prep_rhs(int phase, double t, const double *y, const double *par,
     const double t4 = 2.0 * y[3];
     const double t5 = pow(y[3], 2.0);
     const double t6 = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 58 */
+    f[0] = t0 / y[0]; /* x', line 56 */
+    f[1] = t2; /* y', line 57 */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 58 */
+    f[3] = y[4] / t3; /* h', line 59 */
+    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 60 */
+    f[5] = -t6 * t1 / y[0]; /* lam', line 61 */
     break;
   }
   case 2: { /* base */
@@ -54,12 +54,12 @@ static void prep_rhs(int phase, double t, const double *y, const double *par,
     const double t4 = 2.0 * y[3];
     const double t5 = pow(y[3], 2.0);
     const double t6 = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 58 */
+    f[0] = t0 / y[0]; /* x', line 56 */
+    f[1] = t2; /* y', line 57 */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 58 */
+    f[3] = y[4] / t3; /* h', line 59 */
+    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 60 */
+    f[5] = -t6 * t1 / y[0]; /* lam', line 61 */
     break;
   }
   default:
@@ -244,13 +244,13 @@ static void prep_rhs_pjac(int phase, double t, const double *y,
     const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
     for (int i = 0; i < 72; i++)
       dfdp[i] = 0.0;
-    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
-    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
-    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
+    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 60 */
+    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 60 */
+    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 60 */
+    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 60 */
+    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 60 */
+    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
+    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 61 */
     break;
   }
   case 1: { /* tube */
@@ -271,13 +271,13 @@ static void prep_rhs_pjac(int phase, double t, const double *y,
     const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
     for (int i = 0; i < 72; i++)
       dfdp[i] = 0.0;
-    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
-    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
-    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
+    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 60 */
+    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 60 */
+    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 60 */
+    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 60 */
+    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 60 */
+    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
+    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 61 */
     break;
   }
   case 2: { /* base */
@@ -298,13 +298,13 @@ static void prep_rhs_pjac(int phase, double t, const double *y,
     const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
     for (int i = 0; i < 72; i++)
       dfdp[i] = 0.0;
-    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
-    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
-    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
+    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 60 */
+    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 60 */
+    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 60 */
+    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 60 */
+    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 60 */
+    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
+    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 61 */
     break;
   }
   default:
@@ -315,26 +315,26 @@ static void prep_rhs_pjac(int phase, double t, const double *y,
 static void prep_bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[8]; /* line 60 */
-  g[1] = ends[2]; /* line 60 */
-  g[2] = ends[4]; /* line 60 */
-  g[3] = ends[1] - par[10] / par[1]; /* line 60 */
-  g[4] = ends[18] - unk[0] / par[1]; /* line 61 */
-  g[5] = ends[32]; /* line 62 */
-  g[6] = ends[31]; /* line 62 */
-  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0]; /* line 62 */
-  g[8] = ends[6] - ends[12]; /* line 50 */
-  g[9] = ends[7] - ends[13]; /* line 50 */
-  g[10] = ends[8] - ends[14]; /* line 50 */
-  g[11] = ends[9] - ends[15]; /* line 50 */
-  g[12] = ends[10] - ends[16]; /* line 50 */
-  g[13] = ends[11] - ends[17]; /* line 50 */
-  g[14] = ends[18] - ends[24]; /* line 51 */
-  g[15] = ends[19] - ends[25]; /* line 51 */
-  g[16] = ends[20] - ends[26]; /* line 51 */
-  g[17] = ends[21] - ends[27]; /* line 51 */
-  g[18] = ends[22] - ends[28]; /* line 51 */
-  g[19] = ends[23] - ends[29]; /* line 51 */
+  g[0] = ends[0] - par[8]; /* line 63 */
+  g[1] = ends[2]; /* line 63 */
+  g[2] = ends[4]; /* line 63 */
+  g[3] = ends[1] - par[10] / par[1]; /* line 63 */
+  g[4] = ends[18] - unk[0] / par[1]; /* line 64 */
+  g[5] = ends[32]; /* line 65 */
+  g[6] = ends[31]; /* line 65 */
+  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0]; /* line 65 */
+  g[8] = ends[6] - ends[12]; /* line 53 */
+  g[9] = ends[7] - ends[13]; /* line 53 */
+  g[10] = ends[8] - ends[14]; /* line 53 */
+  g[11] = ends[9] - ends[15]; /* line 53 */
+  g[12] = ends[10] - ends[16]; /* line 53 */
+  g[13] = ends[11] - ends[17]; /* line 53 */
+  g[14] = ends[18] - ends[24]; /* line 54 */
+  g[15] = ends[19] - ends[25]; /* line 54 */
+  g[16] = ends[20] - ends[26]; /* line 54 */
+  g[17] = ends[21] - ends[27]; /* line 54 */
+  g[18] = ends[22] - ends[28]; /* line 54 */
+  g[19] = ends[23] - ends[29]; /* line 54 */
 }
 
 static void prep_bc_jac(const double *ends, const double *par, const double *unk,
@@ -385,13 +385,13 @@ static void prep_bc_pjac(const double *ends, const double *par, const double *un
   const double t0 = pow(par[1], 2.0);
   for (int i = 0; i < 240; i++)
     dgdp[i] = 0.0;
-  dgdp[8] = (-1.0); /* d g0 / d x_tip, line 60 */
-  dgdp[37] = par[10] / par[1] / par[1]; /* d g3 / d R0, line 60 */
-  dgdp[46] = -(1.0 / par[1]); /* d g3 / d yp, line 60 */
-  dgdp[49] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 61 */
-  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 62 */
-  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 62 */
-  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 62 */
+  dgdp[8] = (-1.0); /* d g0 / d x_tip, line 63 */
+  dgdp[37] = par[10] / par[1] / par[1]; /* d g3 / d R0, line 63 */
+  dgdp[46] = -(1.0 / par[1]); /* d g3 / d yp, line 63 */
+  dgdp[49] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 64 */
+  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 65 */
+  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 65 */
+  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 65 */
 }
 
 static void prep_bounds(const double *par, const double *unk, double *start,
@@ -419,15 +419,15 @@ static void prep_bounds_pjac(const double *par, const double *unk, double *dstar
   (void)par; (void)unk; (void)dstart; (void)dlen;
   for (int i = 0; i < 36; i++)
     dstart[i] = 0.0;
-  dstart[21] = 1.0; /* d start of tube / d a_tip, line 50 */
-  dstart[28] = 1.0; /* d start of base / d a_bp, line 51 */
+  dstart[21] = 1.0; /* d start of tube / d a_tip, line 53 */
+  dstart[28] = 1.0; /* d start of base / d a_bp, line 54 */
   for (int i = 0; i < 36; i++)
     dlen[i] = 0.0;
-  dlen[9] = 1.0; /* d length of tip / d a_tip, line 49 */
-  dlen[16] = 1.0; /* d length of tube / d a_bp, line 50 */
-  dlen[21] = (-1.0); /* d length of tube / d a_tip, line 50 */
-  dlen[27] = 1.0; /* d length of base / d a_tot, line 51 */
-  dlen[28] = (-1.0); /* d length of base / d a_bp, line 51 */
+  dlen[9] = 1.0; /* d length of tip / d a_tip, line 52 */
+  dlen[16] = 1.0; /* d length of tube / d a_bp, line 53 */
+  dlen[21] = (-1.0); /* d length of tube / d a_tip, line 53 */
+  dlen[27] = 1.0; /* d length of base / d a_tot, line 54 */
+  dlen[28] = (-1.0); /* d length of base / d a_bp, line 54 */
 }
 
 static void prep_unknown_guess(const double *par, double *unk) {
@@ -506,32 +506,32 @@ static void prep_output(const double *agg, const double *par, const double *unk,
 }
 
 static const mrt_name prep_states[6] = {
-    {"x", "", "radius r / R0", 42},
-    {"y", "", "height / R0", 42},
-    {"psi", "", "tangent angle", 42},
-    {"h", "", "mean curvature H R0", 43},
-    {"l", "", "L R0 (seed Eq. 17)", 43},
-    {"lam", "", "tension lambda R0^2 / kappa", 43},
+    {"x", "", "radius r / R0", 45},
+    {"y", "", "height / R0", 45},
+    {"psi", "", "tangent angle", 45},
+    {"h", "", "mean curvature H R0", 46},
+    {"l", "", "L R0 (seed Eq. 17)", 46},
+    {"lam", "", "tension lambda R0^2 / kappa", 46},
 };
 
 static const mrt_name prep_params[12] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 25},
-    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 26},
-    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 27},
-    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 28},
-    {"a_bp", "", "break point: area from the tip to the collar's lower edge (the tube-patch junction)", 29},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 30},
-    {"a_ax", "", "area of the tip region the axial force acts on", 31},
-    {"g", "", "sharpness of the tanh profiles (seed: 20)", 32},
-    {"x_tip", "", "regularized tip radius x(0)", 33},
-    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 34},
-    {"yp", "nm", "height of the tip above the rim (free: reported, not held)", 38},
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 39},
+    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 28},
+    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 29},
+    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 30},
+    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 31},
+    {"a_bp", "", "break point: area from the tip to the collar's lower edge (the tube-patch junction)", 32},
+    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 33},
+    {"a_ax", "", "area of the tip region the axial force acts on", 34},
+    {"g", "", "sharpness of the tanh profiles (seed: 20)", 35},
+    {"x_tip", "", "regularized tip radius x(0)", 36},
+    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 37},
+    {"yp", "nm", "height of the tip above the rim (free: reported, not held)", 41},
+    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 42},
 };
 
 static const mrt_name prep_unknowns[2] = {
-    {"r_p", "nm", "radius imposed at the break point (swept)", 35},
-    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)", 37},
+    {"r_p", "nm", "radius imposed at the break point (swept)", 38},
+    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)", 40},
 };
 
 static const double prep_param_default[12] = {
@@ -541,23 +541,23 @@ static const double prep_param_default[12] = {
 };
 
 static const mrt_output_info prep_outputs[11] = {
-    {{"radius_nm", "nm", "constriction radius at the break point", 72}, -1, -1},
-    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 73}, -1, -1},
-    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 74}, -1, -1},
-    {{"F_axial_pN", "pN", "axial force on the tip: integral of the axial force density", 75}, -1, -1},
-    {{"height_nm", "nm", "height of the tip above the rim", 76}, -1, -1},
-    {{"F_rim_pN", "pN", "axial force carried through the rim, from the shape (force balance)", 77}, -1, -1},
-    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 78}, -1, -1},
-    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 79}, -1, -1},
-    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 80}, -1, -1},
-    {{"neck_nm", "nm", "minimal radius of the membrane below the tip phase", 81}, -1, -1},
-    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 82}, 1, 0},
+    {{"radius_nm", "nm", "constriction radius at the break point", 75}, -1, -1},
+    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 76}, -1, -1},
+    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 77}, -1, -1},
+    {{"F_axial_pN", "pN", "axial force on the tip: integral of the axial force density", 78}, -1, -1},
+    {{"height_nm", "nm", "height of the tip above the rim", 79}, -1, -1},
+    {{"F_rim_pN", "pN", "axial force carried through the rim, from the shape (force balance)", 80}, -1, -1},
+    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 81}, -1, -1},
+    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 82}, -1, -1},
+    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 83}, -1, -1},
+    {{"neck_nm", "nm", "minimal radius of the membrane below the tip phase", 84}, -1, -1},
+    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 85}, 1, 0},
 };
 
 static const mrt_phase_info prep_phases[3] = {
-    {"tip", 49, 100, 0.08},
-    {"tube", 50, 60, 0.0},
-    {"base", 51, 60, 0.05},
+    {"tip", 52, 100, 0.08},
+    {"tube", 53, 60, 0.0},
+    {"base", 54, 60, 0.05},
 };
 
 static const mrt_agg prep_aggs[12] = {
@@ -622,13 +622,13 @@ static const unsigned char prep_bc_mask_unk[40] = {
 };
 
 static const int prep_rhs_line[18] = {
-    53, 54, 55, 56, 57, 58, 53, 54, 55, 56, 57, 58,
-    53, 54, 55, 56, 57, 58,
+    56, 57, 58, 59, 60, 61, 56, 57, 58, 59, 60, 61,
+    56, 57, 58, 59, 60, 61,
 };
 
 static const int prep_bc_line[20] = {
-    60, 60, 60, 60, 61, 62, 62, 62, 50, 50, 50, 50,
-    50, 50, 51, 51, 51, 51, 51, 51,
+    63, 63, 63, 63, 64, 65, 65, 65, 53, 53, 53, 53,
+    53, 53, 54, 54, 54, 54, 54, 54,
 };
 
 static const char *const prep_bc_text[20] = {
@@ -675,9 +675,12 @@ static const mrt_problem prep_problem = {
     "#\n"
     "# The run has two stages.  Stage `pull` pulls the tether out of the flat\n"
     "# patch to 300 nm with the collar off, solving for the axial force F_a and\n"
-    "# the rest radius r_p at the break point.  The main sweep then keeps the\n"
-    "# axial force at the value the pull ended with (F_a carried over) and\n"
-    "# closes the collar from the rest radius.\n"
+    "# the rest radius r_p at the break point.  The main continuation then\n"
+    "# keeps the axial force at the value the pull ended with (F_a carried over)\n"
+    "# and closes the collar from the rest radius, through the fold it meets\n"
+    "# (an effect of the collar being bound to the membrane at a_bp while the\n"
+    "# tube retracts: docs/geometries.md, and specs/base_free_yc.mem with the\n"
+    "# collar held at a fixed height, which has no fold).\n"
     "#\n"
     "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).\n"
     "\n"
@@ -742,9 +745,9 @@ static const mrt_problem prep_problem = {
     "output neck_nm [nm] \"minimal radius of the membrane below the tip phase\" = R0 * min(min(x, tube), min(x, base))\n"
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
-    "sweep r_p to 3 steps 60\n"
+    "continue r_p to 3\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
-    .spec_hash = "5c6f4c316b8cd8e9",
+    .spec_hash = "c86235eda92cb4f4",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -805,12 +808,12 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
     const double t5 = 2.0 * y[3];
     const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 58 */
+    f[0] = t0 / y[0]; /* x', line 56 */
+    f[1] = t2; /* y', line 57 */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 58 */
+    f[3] = y[4] / t3; /* h', line 59 */
+    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 60 */
+    f[5] = -t4 * t1 / y[0]; /* lam', line 61 */
     break;
   }
   case 1: { /* tube */
@@ -821,12 +824,12 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
     const double t5 = 2.0 * y[3];
     const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 58 */
+    f[0] = t0 / y[0]; /* x', line 56 */
+    f[1] = t2; /* y', line 57 */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 58 */
+    f[3] = y[4] / t3; /* h', line 59 */
+    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 60 */
+    f[5] = -t4 * t1 / y[0]; /* lam', line 61 */
     break;
   }
   case 2: { /* base */
@@ -837,12 +840,12 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
     const double t5 = 2.0 * y[3];
     const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 58 */
+    f[0] = t0 / y[0]; /* x', line 56 */
+    f[1] = t2; /* y', line 57 */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 58 */
+    f[3] = y[4] / t3; /* h', line 59 */
+    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 60 */
+    f[5] = -t4 * t1 / y[0]; /* lam', line 61 */
     break;
   }
   default:
@@ -1020,14 +1023,14 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t16 = t4 / par[6];
     for (int i = 0; i < 72; i++)
       dfdp[i] = 0.0;
-    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 57 */
-    dfdp[59] = t16 * t0; /* d l' / d F_a, line 57 */
-    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 58 */
-    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
+    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 60 */
+    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 60 */
+    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 60 */
+    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 60 */
+    dfdp[59] = t16 * t0; /* d l' / d F_a, line 60 */
+    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
+    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 61 */
+    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 61 */
     break;
   }
   case 1: { /* tube */
@@ -1050,14 +1053,14 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t16 = t4 / par[6];
     for (int i = 0; i < 72; i++)
       dfdp[i] = 0.0;
-    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 57 */
-    dfdp[59] = t16 * t0; /* d l' / d F_a, line 57 */
-    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 58 */
-    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
+    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 60 */
+    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 60 */
+    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 60 */
+    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 60 */
+    dfdp[59] = t16 * t0; /* d l' / d F_a, line 60 */
+    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
+    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 61 */
+    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 61 */
     break;
   }
   case 2: { /* base */
@@ -1080,14 +1083,14 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t16 = t4 / par[6];
     for (int i = 0; i < 72; i++)
       dfdp[i] = 0.0;
-    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 57 */
-    dfdp[59] = t16 * t0; /* d l' / d F_a, line 57 */
-    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 58 */
-    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
+    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 60 */
+    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 60 */
+    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 60 */
+    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 60 */
+    dfdp[59] = t16 * t0; /* d l' / d F_a, line 60 */
+    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
+    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 61 */
+    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 61 */
     break;
   }
   default:
@@ -1098,26 +1101,26 @@ static void rhs_pjac(int phase, double t, const double *y,
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[8]; /* line 60 */
-  g[1] = ends[2]; /* line 60 */
-  g[2] = ends[4]; /* line 60 */
-  g[3] = ends[1] - unk[0] / par[1]; /* line 60 */
-  g[4] = ends[18] - par[10] / par[1]; /* line 61 */
-  g[5] = ends[32]; /* line 62 */
-  g[6] = ends[31]; /* line 62 */
-  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0]; /* line 62 */
-  g[8] = ends[6] - ends[12]; /* line 50 */
-  g[9] = ends[7] - ends[13]; /* line 50 */
-  g[10] = ends[8] - ends[14]; /* line 50 */
-  g[11] = ends[9] - ends[15]; /* line 50 */
-  g[12] = ends[10] - ends[16]; /* line 50 */
-  g[13] = ends[11] - ends[17]; /* line 50 */
-  g[14] = ends[18] - ends[24]; /* line 51 */
-  g[15] = ends[19] - ends[25]; /* line 51 */
-  g[16] = ends[20] - ends[26]; /* line 51 */
-  g[17] = ends[21] - ends[27]; /* line 51 */
-  g[18] = ends[22] - ends[28]; /* line 51 */
-  g[19] = ends[23] - ends[29]; /* line 51 */
+  g[0] = ends[0] - par[8]; /* line 63 */
+  g[1] = ends[2]; /* line 63 */
+  g[2] = ends[4]; /* line 63 */
+  g[3] = ends[1] - unk[0] / par[1]; /* line 63 */
+  g[4] = ends[18] - par[10] / par[1]; /* line 64 */
+  g[5] = ends[32]; /* line 65 */
+  g[6] = ends[31]; /* line 65 */
+  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0]; /* line 65 */
+  g[8] = ends[6] - ends[12]; /* line 53 */
+  g[9] = ends[7] - ends[13]; /* line 53 */
+  g[10] = ends[8] - ends[14]; /* line 53 */
+  g[11] = ends[9] - ends[15]; /* line 53 */
+  g[12] = ends[10] - ends[16]; /* line 53 */
+  g[13] = ends[11] - ends[17]; /* line 53 */
+  g[14] = ends[18] - ends[24]; /* line 54 */
+  g[15] = ends[19] - ends[25]; /* line 54 */
+  g[16] = ends[20] - ends[26]; /* line 54 */
+  g[17] = ends[21] - ends[27]; /* line 54 */
+  g[18] = ends[22] - ends[28]; /* line 54 */
+  g[19] = ends[23] - ends[29]; /* line 54 */
 }
 
 static void bc_jac(const double *ends, const double *par, const double *unk,
@@ -1168,13 +1171,13 @@ static void bc_pjac(const double *ends, const double *par, const double *unk,
   const double t0 = pow(par[1], 2.0);
   for (int i = 0; i < 240; i++)
     dgdp[i] = 0.0;
-  dgdp[8] = (-1.0); /* d g0 / d x_tip, line 60 */
-  dgdp[37] = unk[0] / par[1] / par[1]; /* d g3 / d R0, line 60 */
-  dgdp[49] = par[10] / par[1] / par[1]; /* d g4 / d R0, line 61 */
-  dgdp[58] = -(1.0 / par[1]); /* d g4 / d r_p, line 61 */
-  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 62 */
-  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 62 */
-  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 62 */
+  dgdp[8] = (-1.0); /* d g0 / d x_tip, line 63 */
+  dgdp[37] = unk[0] / par[1] / par[1]; /* d g3 / d R0, line 63 */
+  dgdp[49] = par[10] / par[1] / par[1]; /* d g4 / d R0, line 64 */
+  dgdp[58] = -(1.0 / par[1]); /* d g4 / d r_p, line 64 */
+  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 65 */
+  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 65 */
+  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 65 */
 }
 
 static void bounds(const double *par, const double *unk, double *start,
@@ -1202,15 +1205,15 @@ static void bounds_pjac(const double *par, const double *unk, double *dstart,
   (void)par; (void)unk; (void)dstart; (void)dlen;
   for (int i = 0; i < 36; i++)
     dstart[i] = 0.0;
-  dstart[21] = 1.0; /* d start of tube / d a_tip, line 50 */
-  dstart[28] = 1.0; /* d start of base / d a_bp, line 51 */
+  dstart[21] = 1.0; /* d start of tube / d a_tip, line 53 */
+  dstart[28] = 1.0; /* d start of base / d a_bp, line 54 */
   for (int i = 0; i < 36; i++)
     dlen[i] = 0.0;
-  dlen[9] = 1.0; /* d length of tip / d a_tip, line 49 */
-  dlen[16] = 1.0; /* d length of tube / d a_bp, line 50 */
-  dlen[21] = (-1.0); /* d length of tube / d a_tip, line 50 */
-  dlen[27] = 1.0; /* d length of base / d a_tot, line 51 */
-  dlen[28] = (-1.0); /* d length of base / d a_bp, line 51 */
+  dlen[9] = 1.0; /* d length of tip / d a_tip, line 52 */
+  dlen[16] = 1.0; /* d length of tube / d a_bp, line 53 */
+  dlen[21] = (-1.0); /* d length of tube / d a_tip, line 53 */
+  dlen[27] = 1.0; /* d length of base / d a_tot, line 54 */
+  dlen[28] = (-1.0); /* d length of base / d a_bp, line 54 */
 }
 
 static void unknown_guess(const double *par, double *unk) {
@@ -1289,32 +1292,32 @@ static void output(const double *agg, const double *par, const double *unk,
 }
 
 static const mrt_name states[6] = {
-    {"x", "", "radius r / R0", 42},
-    {"y", "", "height / R0", 42},
-    {"psi", "", "tangent angle", 42},
-    {"h", "", "mean curvature H R0", 43},
-    {"l", "", "L R0 (seed Eq. 17)", 43},
-    {"lam", "", "tension lambda R0^2 / kappa", 43},
+    {"x", "", "radius r / R0", 45},
+    {"y", "", "height / R0", 45},
+    {"psi", "", "tangent angle", 45},
+    {"h", "", "mean curvature H R0", 46},
+    {"l", "", "L R0 (seed Eq. 17)", 46},
+    {"lam", "", "tension lambda R0^2 / kappa", 46},
 };
 
 static const mrt_name params[12] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 25},
-    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 26},
-    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 27},
-    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 28},
-    {"a_bp", "", "break point: area from the tip to the collar's lower edge (the tube-patch junction)", 29},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 30},
-    {"a_ax", "", "area of the tip region the axial force acts on", 31},
-    {"g", "", "sharpness of the tanh profiles (seed: 20)", 32},
-    {"x_tip", "", "regularized tip radius x(0)", 33},
-    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 34},
-    {"r_p", "nm", "radius imposed at the break point (swept)", 35},
-    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)", 37},
+    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 28},
+    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 29},
+    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 30},
+    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 31},
+    {"a_bp", "", "break point: area from the tip to the collar's lower edge (the tube-patch junction)", 32},
+    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 33},
+    {"a_ax", "", "area of the tip region the axial force acts on", 34},
+    {"g", "", "sharpness of the tanh profiles (seed: 20)", 35},
+    {"x_tip", "", "regularized tip radius x(0)", 36},
+    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 37},
+    {"r_p", "nm", "radius imposed at the break point (swept)", 38},
+    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)", 40},
 };
 
 static const mrt_name unknowns[2] = {
-    {"yp", "nm", "height of the tip above the rim (free: reported, not held)", 38},
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 39},
+    {"yp", "nm", "height of the tip above the rim (free: reported, not held)", 41},
+    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 42},
 };
 
 static const double param_default[12] = {
@@ -1324,23 +1327,23 @@ static const double param_default[12] = {
 };
 
 static const mrt_output_info outputs[11] = {
-    {{"radius_nm", "nm", "constriction radius at the break point", 72}, -1, -1},
-    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 73}, -1, -1},
-    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 74}, -1, -1},
-    {{"F_axial_pN", "pN", "axial force on the tip: integral of the axial force density", 75}, -1, -1},
-    {{"height_nm", "nm", "height of the tip above the rim", 76}, -1, -1},
-    {{"F_rim_pN", "pN", "axial force carried through the rim, from the shape (force balance)", 77}, -1, -1},
-    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 78}, -1, -1},
-    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 79}, -1, -1},
-    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 80}, -1, -1},
-    {{"neck_nm", "nm", "minimal radius of the membrane below the tip phase", 81}, -1, -1},
-    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 82}, 1, 0},
+    {{"radius_nm", "nm", "constriction radius at the break point", 75}, -1, -1},
+    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 76}, -1, -1},
+    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 77}, -1, -1},
+    {{"F_axial_pN", "pN", "axial force on the tip: integral of the axial force density", 78}, -1, -1},
+    {{"height_nm", "nm", "height of the tip above the rim", 79}, -1, -1},
+    {{"F_rim_pN", "pN", "axial force carried through the rim, from the shape (force balance)", 80}, -1, -1},
+    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 81}, -1, -1},
+    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 82}, -1, -1},
+    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 83}, -1, -1},
+    {{"neck_nm", "nm", "minimal radius of the membrane below the tip phase", 84}, -1, -1},
+    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 85}, 1, 0},
 };
 
 static const mrt_phase_info phases[3] = {
-    {"tip", 49, 100, 0.08},
-    {"tube", 50, 60, 0.0},
-    {"base", 51, 60, 0.05},
+    {"tip", 52, 100, 0.08},
+    {"tube", 53, 60, 0.0},
+    {"base", 54, 60, 0.05},
 };
 
 static const mrt_agg aggs[12] = {
@@ -1405,13 +1408,13 @@ static const unsigned char bc_mask_unk[40] = {
 };
 
 static const int rhs_line[18] = {
-    53, 54, 55, 56, 57, 58, 53, 54, 55, 56, 57, 58,
-    53, 54, 55, 56, 57, 58,
+    56, 57, 58, 59, 60, 61, 56, 57, 58, 59, 60, 61,
+    56, 57, 58, 59, 60, 61,
 };
 
 static const int bc_line[20] = {
-    60, 60, 60, 60, 61, 62, 62, 62, 50, 50, 50, 50,
-    50, 50, 51, 51, 51, 51, 51, 51,
+    63, 63, 63, 63, 64, 65, 65, 65, 53, 53, 53, 53,
+    53, 53, 54, 54, 54, 54, 54, 54,
 };
 
 static const char *const bc_text[20] = {
@@ -1437,6 +1440,16 @@ static const char *const bc_text[20] = {
     "continuity of lam at tube|base",
 };
 
+/* the default continuation: continue r_p, line 87 */
+static const mrt_continuation cont = {
+    .param = 10,
+    .from = NAN,
+    .to = 3.0,
+    .step = 0.0,
+    .max_step = 0.0,
+    .max_points = 0,
+};
+
 extern const mrt_problem memc_problem; /* the fixed symbol */
 const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
@@ -1459,9 +1472,12 @@ const mrt_problem memc_problem = {
     "#\n"
     "# The run has two stages.  Stage `pull` pulls the tether out of the flat\n"
     "# patch to 300 nm with the collar off, solving for the axial force F_a and\n"
-    "# the rest radius r_p at the break point.  The main sweep then keeps the\n"
-    "# axial force at the value the pull ended with (F_a carried over) and\n"
-    "# closes the collar from the rest radius.\n"
+    "# the rest radius r_p at the break point.  The main continuation then\n"
+    "# keeps the axial force at the value the pull ended with (F_a carried over)\n"
+    "# and closes the collar from the rest radius, through the fold it meets\n"
+    "# (an effect of the collar being bound to the membrane at a_bp while the\n"
+    "# tube retracts: docs/geometries.md, and specs/base_free_yc.mem with the\n"
+    "# collar held at a fixed height, which has no fold).\n"
     "#\n"
     "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).\n"
     "\n"
@@ -1526,9 +1542,9 @@ const mrt_problem memc_problem = {
     "output neck_nm [nm] \"minimal radius of the membrane below the tip phase\" = R0 * min(min(x, tube), min(x, base))\n"
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
-    "sweep r_p to 3 steps 60\n"
+    "continue r_p to 3\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
-    .spec_hash = "5c6f4c316b8cd8e9",
+    .spec_hash = "c86235eda92cb4f4",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -1566,11 +1582,11 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
-    .sweep_param = 10,
-    .sweep_from = NAN,
-    .sweep_to = 3.0,
-    .sweep_steps = 60,
-    .cont = NULL,
+    .sweep_param = -1,
+    .sweep_from = 0.0,
+    .sweep_to = 0.0,
+    .sweep_steps = 0,
+    .cont = &cont,
     .prep = &prep_problem,
     .stage_name = "",
 };

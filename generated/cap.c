@@ -304,6 +304,16 @@ static const char *const bc_text[7] = {
     "at cap.end: psi = pi",
 };
 
+/* the default continuation: continue r_p, line 64 */
+static const mrt_continuation cont = {
+    .param = 5,
+    .from = 20.0,
+    .to = 1.0,
+    .step = 0.0,
+    .max_step = 0.0,
+    .max_points = 0,
+};
+
 extern const mrt_problem memc_problem; /* the fixed symbol */
 const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
@@ -373,9 +383,9 @@ const mrt_problem memc_problem = {
     "output neck_nm [nm] \"minimal radius away from the pole (first half of the area)\" = R0 * x(cap.start)\n"
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
-    "sweep r_p from 20 to 4 steps 80\n"
+    "continue r_p from 20 to 1\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000\n",
-    .spec_hash = "083ab3fed30779cb",
+    .spec_hash = "ac5487a4f2b8e162",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 6,
@@ -413,11 +423,11 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 20000,
-    .sweep_param = 5,
-    .sweep_from = 20.0,
-    .sweep_to = 4.0,
-    .sweep_steps = 80,
-    .cont = NULL,
+    .sweep_param = -1,
+    .sweep_from = 0.0,
+    .sweep_to = 0.0,
+    .sweep_steps = 0,
+    .cont = &cont,
     .prep = NULL,
     .stage_name = "",
 };

@@ -653,13 +653,23 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
       fe = e.p;
       if (end && (fe < X.lo || fe > X.hi))
         continue; /* beyond the end of the range */
-      /* outputs proportional to each other have their extremum at the
-       * same point: one row (it names the first such output) */
-      if (kind == MRT_EV_EXTREMUM && run->n_steps > 0 &&
-          run->steps[run->n_steps - 1].event == MRT_EV_EXTREMUM &&
+      /* one row per point: outputs proportional to each other have their
+       * extremum at the same point (the row names the first), and an
+       * output that follows the parameter (radius = r_p) has its extremum
+       * at the fold (the fold's row stays) */
+      if (run->n_steps > 0 && run->steps[run->n_steps - 1].event &&
           fabs(run->steps[run->n_steps - 1].arclength - e.s * X.sc[n + nu]) <=
-              1e-9 * fabs(b.s - a.s) * X.sc[n + nu])
-        continue;
+              1e-4 * fabs(b.s - a.s) * X.sc[n + nu]) {
+        mrt_step *last = &run->steps[run->n_steps - 1];
+        if (kind == MRT_EV_EXTREMUM)
+          continue;
+        if (last->event == MRT_EV_EXTREMUM) { /* the fold replaces it */
+          free(last->par);
+          mrt_solution_free(&last->sol);
+          run->n_steps--;
+          npts--;
+        }
+      }
       if (push(&X, &e, kind, kind == MRT_EV_EXTREMUM ? cd[k].which : -1))
         goto nomem;
       npts++;

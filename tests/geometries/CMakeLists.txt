@@ -17,7 +17,10 @@ set(GEO_CASES
   base base_stage_fail
   tubule tubule_yp200
   tube tube_scipy
-  cap cap_scipy)
+  cap cap_scipy
+  base_free_yc base_free_yc_rest
+  cap cap_no_jump
+  tube tube_folds)
 list(LENGTH GEO_CASES n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)

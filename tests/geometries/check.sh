@@ -5,14 +5,17 @@
 #                             run  ARGS...          (arguments of ./SPEC; must exit 0)
 #                             runexit CODE ARGS...  (must exit with CODE)
 #                             stderr TEXT           (the last run's stderr contains TEXT)
+#                             nostderr TEXT         (... and does not contain TEXT)
 #                             expect ROW COLUMN VALUE TOL [abs|rel]
 #                             max    FROM TO COLUMN LO HI   (max of COLUMN over rows whose
 #                                                          first column is in [FROM,TO])
 #                             argmax FROM TO COLUMN LO HI   (where that max is)
 #                             compare ROWVAL COLUMN TOL    (against the previous run's CSV)
 #                             same ROW COL1 COL2 TOL       (two columns of one row agree, relative)
-# ROW is a row index (0 = first data row), "last", or "v=X" (the row whose
-# first column equals X).  A run line replaces the current CSV; compare
+# ROW is a row index (0 = first data row), "last", "v=X" (the row whose
+# first column equals X) or "KIND#K" (the K-th row whose `event` column,
+# the last, is KIND: fold#1 is the first located fold of a continuation).
+#                             events KIND N         (exactly N rows have event KIND)  A run line replaces the current CSV; compare
 # lines check the current run against the previous one, at the row whose
 # first column equals ROWVAL.  Every check prints what it measured.
 set -euo pipefail
@@ -25,10 +28,11 @@ fail=0 in=0 prev="" cur="" n=0
 pick() { # csv row column -> value
   awk -F, -v row="$2" -v col="$3" '
     NR==1 { for (i=1;i<=NF;i++) { h=$i; sub(/ \[.*$/,"",h); if (h==col) c=i } ; next }
-    { v[NR-2]=$c; k[NR-2]=$1; n=NR-1 }
+    { v[NR-2]=$c; k[NR-2]=$1; ev[NR-2]=$NF; n=NR-1 }
     END { if (!c) { print "nocol"; exit }
           if (row=="last") { print v[n-1]; exit }
           if (row ~ /^v=/) { x=substr(row,3); for (i=0;i<n;i++) if (k[i]+0==x+0) { print v[i]; exit } ; print "norow"; exit }
+          if (row ~ /#/) { split(row, q, "#"); m=0; for (i=0;i<n;i++) if (ev[i]==q[1] && ++m==q[2]+0) { print v[i]; exit } ; print "norow"; exit }
           if (row in v) print v[row]; else print "norow" }' "$1"
 }
 relclose() { # P Q TOL -> 1 when both are numbers and |P-Q| <= TOL |Q|
@@ -57,6 +61,14 @@ while read -r kw a b c d e f; do
     pat="$a $b $c $d $e $f"; pat="${pat%"${pat##*[! ]}"}"
     if grep -qF -- "$pat" "run$n.err"; then echo "  ok     stderr says '$pat'"
     else echo "  FAIL   stderr lacks '$pat':"; cat "run$n.err"; fail=1; fi ;;
+  events)
+    got=$(awk -F, -v kind="$a" 'NR > 1 && $NF == kind { m++ } END { print m+0 }' "$cur")
+    if [ "$got" = "$b" ]; then echo "  ok     $got rows with event '$a'"
+    else echo "  FAIL   $got rows with event '$a', expected $b"; fail=1; fi ;;
+  nostderr)
+    pat="$a $b $c $d $e $f"; pat="${pat%"${pat##*[! ]}"}"
+    if grep -qF -- "$pat" "run$n.err"; then echo "  FAIL   stderr says '$pat':"; cat "run$n.err"; fail=1
+    else echo "  ok     stderr does not say '$pat'"; fi ;;
   expect)
     got=$(pick "$cur" "$a" "$b")
     ok=$(awk -v g="$got" -v x="$c" -v t="$d" -v m="${e:-rel}" 'BEGIN {
