@@ -597,7 +597,10 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
     if ((st = out_slopes(&X, &b, X.gb)))
       goto nomem;
     /* candidate events of this step, ordered along it */
-    if (a.tp != 0.0 && b.tp != 0.0 && (a.tp > 0.0) != (b.tp > 0.0)) {
+    /* a fold needs a definite turn: along a neutral family (the branch
+     * runs at constant p, |dp/ds| at roundoff) the sign of dp/ds is noise */
+    if (a.tp != 0.0 && b.tp != 0.0 && (a.tp > 0.0) != (b.tp > 0.0) &&
+        fmax(fabs(a.tp), fabs(b.tp)) > 1e-6) {
       cd[ncd].which = F_FOLD;
       cd[ncd].fa = a.tp;
       cd[ncd].fb = b.tp;
