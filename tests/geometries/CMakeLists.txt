@@ -44,3 +44,11 @@ target_link_libraries(geo_h5stages PRIVATE ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES}
 target_compile_options(geo_h5stages PRIVATE ${MEMC_WARNINGS})
 add_test(NAME geometry.tubule_stage_h5
   COMMAND sh -c "cd '${CMAKE_CURRENT_BINARY_DIR}' && mkdir -p stage_h5 && cd stage_h5 && '$<TARGET_FILE:memc>' '${PROJECT_SOURCE_DIR}/specs/tubule.mem' -o tubule && ./tubule --quiet --sweep r_p=19:18:1 --h5 run.h5 >/dev/null && '$<TARGET_FILE:geo_h5stages>' run.h5 pull 61 300 F_axial_pN 50.265482 5e-4")
+
+# a spec of the compiler's valid examples whose stage continues
+add_test(NAME geometry.cont_stage
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR}/tests/compiler/valid/cont_stage.mem
+          ${CMAKE_CURRENT_BINARY_DIR}/cont_stage
+          ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt cont_stage)
+set_tests_properties(geometry.cont_stage PROPERTIES TIMEOUT 600)

@@ -105,6 +105,10 @@ static int test_bratu(void) {
     bad += tu_rel("upper max y at lambda=1", e->sol.out[1],
                   -2 * log(1 / cosh(th / 4)), 1e-6);
     bad += tu_req(e->branch == 1, "end point on branch 1");
+    /* the mesh adapts mid-branch (the upper branch's layer sharpens) */
+    bad += tu_req(e->sol.n_total > 2 * r.steps[0].sol.n_total,
+                  "the mesh grew along the branch (%d -> %d nodes)",
+                  r.steps[0].sol.n_total, e->sol.n_total);
   }
   for (i = 0; i < r.n_steps; i++) {
     const mrt_step *s = &r.steps[i];
