@@ -860,7 +860,7 @@ static int check_lengths(mrt_solver *S, const double *x, mrt_report *rep) {
       rep->row_kind = 1;
       rep->phase = k;
       rep->index = -1;
-      rep->line = P->phases[k].line;
+      rep->line = 0; /* named in the message: no equation has a residual */
       snprintf(rep->message, sizeof rep->message,
                "phase '%s' (spec line %d) runs from %s = %g over a length "
                "of %g: a phase must have a positive, finite length (check "

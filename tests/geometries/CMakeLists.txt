@@ -20,7 +20,9 @@ set(GEO_CASES
   cap cap_scipy
   base_free_yc base_free_yc_rest
   cap cap_no_jump
-  tube tube_folds)
+  tube tube_folds
+  tube tube_bad_length
+  tube tube_tiny_tol)
 list(LENGTH GEO_CASES n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)
