@@ -160,6 +160,10 @@ int tu_check_struct(const mrt_problem *P) {
   return bad;
 }
 
+static int has_pjac(const mrt_problem *P) {
+  return P->rhs_pjac && P->bc_pjac && P->bounds_pjac;
+}
+
 int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
                  unsigned seed, const unsigned char *positive) {
   const int n = P->n_state, m = P->n_phase, nu = P->n_unknown;
@@ -187,6 +191,14 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
   jstat jy = {"dfdy", 0, 0, 0}, ju = {"dfdu", 0, 0, 0}, jt = {"dfdt", 0, 0, 0};
   jstat je = {"dgde", 0, 0, 0}, jgu = {"dgdu", 0, 0, 0};
   jstat jbs = {"dstart", 0, 0, 0}, jbl = {"dlen", 0, 0, 0};
+  /* parameter Jacobians (ABI 2), when the problem has them */
+  const int np = P->n_param, haveP = has_pjac(P);
+  double *dfdp = calloc((size_t)(n * np) + 1, sizeof *dfdp);
+  double *dgdp = calloc((size_t)(nb * np) + 1, sizeof *dgdp);
+  double *dstp = calloc((size_t)(m * np) + 1, sizeof *dstp);
+  double *dlnp = calloc((size_t)(m * np) + 1, sizeof *dlnp);
+  jstat jp = {"dfdp", 0, 0, 0}, jgp = {"dgdp", 0, 0, 0};
+  jstat jbsp = {"dstart_p", 0, 0, 0}, jblp = {"dlen_p", 0, 0, 0};
   int mask_bad = 0, nonfinite = 0;
 
   if (par_in)
@@ -245,6 +257,19 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
         P->rhs(k, t - h, y, par, unk, fm);
         for (int i = 0; i < n; i++) cmp(&jt, dfdt[i], fp[i], fm[i], h, where, i, 0);
       }
+      if (haveP) {
+        P->rhs_pjac(k, t, y, par, unk, dfdp);
+        for (int q = 0; q < np; q++) {
+          double h = step_for(par[q]), save = par[q];
+          par[q] = save + h;
+          P->rhs(k, t, y, par, unk, fp);
+          par[q] = save - h;
+          P->rhs(k, t, y, par, unk, fm);
+          par[q] = save;
+          for (int i = 0; i < n; i++)
+            cmp(&jp, dfdp[i * np + q], fp[i], fm[i], h, where, i, q);
+        }
+      }
     }
 
     /* boundary conditions at random end values */
@@ -300,6 +325,34 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
       }
     }
 
+    if (haveP) {
+      P->bc_pjac(ends, par, unk, dgdp);
+      for (int q = 0; q < np; q++) {
+        double h = step_for(par[q]), save = par[q];
+        par[q] = save + h;
+        P->bc(ends, par, unk, gp);
+        par[q] = save - h;
+        P->bc(ends, par, unk, gm);
+        par[q] = save;
+        for (int i = 0; i < nb; i++)
+          cmp(&jgp, dgdp[i * np + q], gp[i], gm[i], h, where, i, q);
+      }
+      P->bounds_pjac(par, unk, dstp, dlnp);
+      for (int q = 0; q < np; q++) {
+        double h = step_for(par[q]), save = par[q];
+        par[q] = save + h;
+        P->bounds(par, unk, st, ln);
+        par[q] = save - h;
+        P->bounds(par, unk, st2, ln2);
+        par[q] = save;
+        for (int k = 0; k < m; k++) {
+          cmp(&jbsp, dstp[k * np + q], st[k], st2[k], h, where, k, q);
+          cmp(&jblp, dlnp[k * np + q], ln[k], ln2[k], h, where, k, q);
+        }
+      }
+      P->bounds(par, unk, st, ln);
+    }
+
     /* phase bounds */
     P->bounds_jac(par, unk, dst, dln);
     for (int u = 0; u < nu; u++) {
@@ -316,7 +369,8 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
     }
   }
 
-  jstat *all[] = {&jy, &ju, &jt, &je, &jgu, &jbs, &jbl};
+  jstat *all[] = {&jy, &ju, &jt, &je, &jgu, &jbs, &jbl,
+                  &jp, &jgp, &jbsp, &jblp};
   int bad = mask_bad + nonfinite;
   printf("%s: Jacobian check at %d random points (seed %u):\n", P->name,
          npoints, seed);
@@ -330,6 +384,8 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
   free(par), free(unk0), free(unk), free(y), free(fp), free(fm);
   free(dfdy), free(dfdu), free(dfdt), free(ends), free(gp), free(gm);
   free(dgde), free(dgdu), free(st), free(ln), free(st2), free(ln2);
-  free(dst), free(dln);
+  free(dst), free(dln), free(dfdp), free(dgdp), free(dstp), free(dlnp);
+  if (!haveP)
+    printf("  (no parameter Jacobians: continuation refuses this problem)\n");
   return bad;
 }
