@@ -18,20 +18,8 @@
 
 void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y) {
   const int n = s->n_state;
-  int lo = s->off[k], hi = s->off[k + 1] - 1, j;
   double u;
-  if (tau <= 0.0)
-    tau = 0.0;
-  if (tau >= 1.0)
-    tau = 1.0;
-  while (hi - lo > 1) {
-    int mid = (lo + hi) / 2;
-    if (s->tau[mid] <= tau)
-      lo = mid;
-    else
-      hi = mid;
-  }
-  u = (tau - s->tau[lo]) / (s->tau[lo + 1] - s->tau[lo]);
+  int lo = mrt_solution_interval(s, k, tau, &u), j;
   for (j = 0; j < n; j++)
     y[j] = (1.0 - u) * s->y[(size_t)lo * n + j] +
            u * s->y[(size_t)(lo + 1) * n + j];

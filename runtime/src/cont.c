@@ -97,15 +97,6 @@ static int pt_copy(pt *dst, const pt *src) {
   return MRT_OK;
 }
 
-static void set_rep(mrt_report *rep, int status, const char *msg) {
-  size_t l = strlen(msg);
-  if (l >= sizeof rep->message)
-    l = sizeof rep->message - 1;
-  rep->status = status;
-  memcpy(rep->message, msg, l);
-  rep->message[l] = 0;
-}
-
 static mrt_arc arc_of(const cont_ctx *X, const pt *base, const pt *tan,
                       double ds) {
   mrt_arc A;
@@ -132,7 +123,7 @@ static int tangent(cont_ctx *X, pt *q, const pt *prev, mrt_report *rep) {
     return st;
   nrm = sqrt(mrt_arc_dot(&A, &q->tan, q->tp, &q->tan, q->tp));
   if (!(nrm > 0.0) || !isfinite(nrm)) {
-    set_rep(rep, MRT_ESINGULAR, "the tangent of the branch vanished");
+    mrt_report_set(rep, MRT_ESINGULAR, "the tangent of the branch vanished");
     return MRT_ESINGULAR;
   }
   for (i = 0; i < N; i++)
@@ -396,7 +387,7 @@ static int other_branch(cont_ctx *X, pt *e, mrt_report *rep) {
   nrm = sqrt(mrt_arc_dot(&A, &v, vp, &v, vp));
   if (!(nrm > 0.0) || !isfinite(nrm)) {
     mrt_solution_free(&v);
-    set_rep(rep, MRT_ESINGULAR, "no second branch direction at the branch "
+    mrt_report_set(rep, MRT_ESINGULAR, "no second branch direction at the branch "
                                 "point");
     return MRT_ESINGULAR;
   }
@@ -448,14 +439,14 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
       !isfinite(c->to) || !(c->step >= 0.0) || !(c->max_step >= 0.0) ||
       c->max_points < 0) {
     mrt_solver_free(X.S);
-    set_rep(&run->rep, MRT_EUSAGE,
+    mrt_report_set(&run->rep, MRT_EUSAGE,
             "bad continuation: need a parameter index, finite from/to, "
             "steps >= 0 and max_points >= 0");
     return MRT_EUSAGE;
   }
   if (!mrt_has_pjac(P)) {
     mrt_solver_free(X.S);
-    set_rep(&run->rep, MRT_EINVAL,
+    mrt_report_set(&run->rep, MRT_EINVAL,
             "continuation needs the problem's parameter Jacobians (memc "
             "emits them from ABI version 2 on): regenerate the program");
     return MRT_EINVAL;
@@ -492,7 +483,7 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
   run->sweep.from = run->cont.from;
   run->sweep.to = c->to;
   if (run->cont.from == c->to) {
-    set_rep(&run->rep, MRT_EUSAGE, "bad continuation: from equals to");
+    mrt_report_set(&run->rep, MRT_EUSAGE, "bad continuation: from equals to");
     st = MRT_EUSAGE;
     goto done;
   }
@@ -504,7 +495,7 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
     run->rep = rep;
     snprintf(msg, sizeof msg, "continuation point 0 (%.64s = %g): %.700s", X.pname,
              run->cont.from, rep.message);
-    set_rep(&run->rep, st == MRT_ENOMEM ? st : MRT_ESTEP, msg);
+    mrt_report_set(&run->rep, st == MRT_ENOMEM ? st : MRT_ESTEP, msg);
     st = run->rep.status;
     goto done;
   }
@@ -564,7 +555,7 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
                "interrupted after continuation point %d (%s = %g); the "
                "converged points are kept",
                npts - 1, X.pname, a.p);
-      set_rep(&run->rep, MRT_EINTR, msg);
+      mrt_report_set(&run->rep, MRT_EINTR, msg);
       st = MRT_EINTR;
       goto done;
     }
@@ -586,7 +577,7 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
                  st ? rep.message
                     : "the branch turns too sharply there (or another "
                       "branch is too close) to follow it");
-        set_rep(&run->rep, MRT_ESTEP, msg);
+        mrt_report_set(&run->rep, MRT_ESTEP, msg);
         st = MRT_ESTEP;
         if (!opt->quiet)
           fprintf(stderr, "memrt: %s\n", msg);
@@ -710,7 +701,7 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
         snprintf(msg, sizeof msg,
                  "the last point (%.64s = %g) could not be solved: %.700s", X.pname,
                  bound, rep.message);
-        set_rep(&run->rep, MRT_ESTEP, msg);
+        mrt_report_set(&run->rep, MRT_ESTEP, msg);
         run->failed_step = npts;
         run->failed_value = bound;
         goto done;
@@ -758,12 +749,12 @@ fail0:
   run->rep = rep;
   snprintf(msg, sizeof msg, "continuation at %.64s = %g: %.700s", X.pname, a.p,
            rep.message);
-  set_rep(&run->rep, st, msg);
+  mrt_report_set(&run->rep, st, msg);
   goto done;
 nomem:
   st = MRT_ENOMEM;
   memset(&run->rep, 0, sizeof run->rep);
-  set_rep(&run->rep, st, "out of memory during the continuation");
+  mrt_report_set(&run->rep, st, "out of memory during the continuation");
 done:
   run->rep.status = st;
   run->planned = run->n_steps;

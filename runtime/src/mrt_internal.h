@@ -152,6 +152,11 @@ void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
                            const mrt_solution *s, int k, double tau,
                            double *y, double *work);
 
+/* The interval [tau[lo], tau[lo+1]] of phase k of s that holds tau
+ * (clamped to [0,1]); *u gets the local coordinate in it. */
+int mrt_solution_interval(const mrt_solution *s, int k, double tau,
+                          double *u);
+
 /* Same node counts and tau values? */
 int mrt_solution_same_mesh(const mrt_solution *a, const mrt_solution *b);
 
@@ -203,6 +208,8 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
                         const mrt_solution *sol, const mrt_arc *A, int null,
                         mrt_solution *tan, double *tan_p, int *det,
                         mrt_report *rep);
+/* rep->status = status, rep->message = msg (truncated) (sweep.c). */
+void mrt_report_set(mrt_report *rep, int status, const char *msg);
 /* Append a copy of (value, par, sol) to run->steps (sweep.c). */
 int mrt_run_push(mrt_run *run, double value, const double *par, int np,
                  const mrt_solution *sol, int halvings);

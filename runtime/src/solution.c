@@ -186,14 +186,9 @@ int mrt_solution_same_mesh(const mrt_solution *a, const mrt_solution *b) {
   return memcmp(a->tau, b->tau, sizeof(double) * (size_t)a->n_total) == 0;
 }
 
-void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
-                           const mrt_solution *s, int k, double tau,
-                           double *y, double *work) {
-  const int n = s->n_state, m = s->n_phase;
-  double *Fa = work, *Fb = work + n, *start = work + 2 * n, *len = start + m;
-  int lo = s->off[k], hi = s->off[k + 1] - 1, j;
-  double h, u, u2, u3, h00, h10, h01, h11;
-  const double *ya, *yb;
+int mrt_solution_interval(const mrt_solution *s, int k, double tau,
+                          double *u) {
+  int lo = s->off[k], hi = s->off[k + 1] - 1;
   if (tau <= 0.0)
     tau = 0.0;
   if (tau >= 1.0)
@@ -205,10 +200,22 @@ void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
     else
       hi = mid;
   }
+  *u = (tau - s->tau[lo]) / (s->tau[lo + 1] - s->tau[lo]);
+  return lo;
+}
+
+void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
+                           const mrt_solution *s, int k, double tau,
+                           double *y, double *work) {
+  const int n = s->n_state, m = s->n_phase;
+  double *Fa = work, *Fb = work + n, *start = work + 2 * n, *len = start + m;
+  int lo, j;
+  double h, u, u2, u3, h00, h10, h01, h11;
+  const double *ya, *yb;
+  lo = mrt_solution_interval(s, k, tau, &u);
   ya = s->y + (size_t)lo * n;
   yb = s->y + (size_t)(lo + 1) * n;
   h = s->tau[lo + 1] - s->tau[lo];
-  u = (tau - s->tau[lo]) / h;
   if (u == 0.0 || u == 1.0) {
     memcpy(y, u == 0.0 ? ya : yb, sizeof(double) * (size_t)n);
     return;

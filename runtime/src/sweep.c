@@ -140,38 +140,37 @@ typedef struct sweep_ctx {
   int have_tan;
 } sweep_ctx;
 
+/* The bordered row e_p that holds the parameter at v (base sol). */
+static mrt_arc natural_arc(sweep_ctx *X, const mrt_solution *sol, double v) {
+  mrt_arc A;
+  A.param = X->param;
+  A.sc = X->sc;
+  A.base = sol;
+  A.base_p = v;
+  A.tan = NULL;
+  A.tan_p = 0.0;
+  A.ds = 0.0;
+  X->pv[X->param] = v;
+  return A;
+}
+
 /* Solve at parameter value v (X->pv[param] = v) from the guess sol. */
 static int solve_at(sweep_ctx *X, double v, mrt_solution *sol,
                     mrt_report *rep) {
   mrt_arc A;
   if (!X->bordered)
     return mrt_solve(X->S, X->pv, sol, rep);
-  A.param = X->param;
-  A.sc = X->sc;
-  A.base = sol;
-  A.base_p = v;
-  A.tan = NULL;
-  A.tan_p = 0.0;
-  A.ds = 0.0;
-  X->pv[X->param] = v;
+  A = natural_arc(X, sol, v);
   return mrt_solve_arc(X->S, X->pv, sol, &A, rep);
 }
 
 /* Unit tangent (dx/dp, 1) of the converged sol at v into t, *tp. */
 static int tangent_at(sweep_ctx *X, double v, const mrt_solution *sol,
                       mrt_solution *t, double *tp) {
-  mrt_arc A;
+  mrt_arc A = natural_arc(X, sol, v);
   mrt_report rep;
   double nrm;
   int det, i;
-  A.param = X->param;
-  A.sc = X->sc;
-  A.base = sol;
-  A.base_p = v;
-  A.tan = NULL;
-  A.tan_p = 0.0;
-  A.ds = 0.0;
-  X->pv[X->param] = v;
   if (mrt_solver_bordered(X->S, X->pv, sol, &A, 0, t, tp, &det, &rep))
     return 1;
   nrm = sqrt(mrt_arc_dot(&A, t, *tp, t, *tp));
@@ -244,7 +243,7 @@ static int make_guess(sweep_ctx *X, double v, int secant) {
   return MRT_OK;
 }
 
-static void set_rep(mrt_report *rep, int status, const char *msg) {
+void mrt_report_set(mrt_report *rep, int status, const char *msg) {
   size_t l = strlen(msg);
   if (l >= sizeof rep->message)
     l = sizeof rep->message - 1;
@@ -286,7 +285,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
       (sw->param >= 0 && (sw->steps < 1 || isinf(sw->from) ||
                           !isfinite(sw->to)))) {
     mrt_solver_free(X.S);
-    set_rep(&run->rep, MRT_EUSAGE,
+    mrt_report_set(&run->rep, MRT_EUSAGE,
             "bad sweep: need a parameter index, finite from/to and at "
             "least 1 step");
     return MRT_EUSAGE;
@@ -302,7 +301,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   X.sc = malloc(sizeof(double) * ((size_t)P->n_state + (size_t)P->n_unknown + 1));
   if (!X.pv || !X.work || !X.sc) {
     st = MRT_ENOMEM;
-    set_rep(&run->rep, st, "out of memory");
+    mrt_report_set(&run->rep, st, "out of memory");
     goto done;
   }
   X.pcur = X.pv + (np ? np : 1);
@@ -347,7 +346,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
       run->rep = rep;
       snprintf(msg, sizeof msg, "step 0 (%s = %g): %s", pname, sw->from,
                rep.message);
-      set_rep(&run->rep, MRT_ESTEP, msg);
+      mrt_report_set(&run->rep, MRT_ESTEP, msg);
     }
     st = run->rep.status;
     goto done;
@@ -371,7 +370,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
                "interrupted after step %d of %d (%s = %g); the converged "
                "steps are kept",
                i - 1, steps, pname, X.vcur);
-      set_rep(&run->rep, MRT_EINTR, msg);
+      mrt_report_set(&run->rep, MRT_EINTR, msg);
       run->failed_step = i;
       run->failed_value = NAN;
       st = MRT_EINTR;
@@ -441,7 +440,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
                      "through a fold (--continue %s=FROM:TO)",
                      pname, X.vcur, pname, v, pname, ratio / ratio_prev,
                      pname, v, pname);
-          set_rep(&run->rep, MRT_EFOLD, msg);
+          mrt_report_set(&run->rep, MRT_EFOLD, msg);
           st = MRT_EFOLD;
           if (!opt->quiet)
             fprintf(stderr, "memrt: %s\n", msg);
@@ -517,7 +516,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
         run->rep = rep;
         if (turns) /* no equation failed: the branch turns */
           run->rep.row_kind = run->rep.line = 0;
-        set_rep(&run->rep, MRT_ESTEP, msg);
+        mrt_report_set(&run->rep, MRT_ESTEP, msg);
         st = MRT_ESTEP;
         if (!opt->quiet)
           fprintf(stderr, "memrt: %s\n", msg);
@@ -539,7 +538,7 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
 nomem:
   st = MRT_ENOMEM;
   memset(&run->rep, 0, sizeof run->rep);
-  set_rep(&run->rep, st, "out of memory during the sweep");
+  mrt_report_set(&run->rep, st, "out of memory during the sweep");
 done:
   run->rep.status = st;
   run->seconds = mrt_now() - t0;
