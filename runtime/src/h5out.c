@@ -967,17 +967,28 @@ static int check_names(const mrt_run *run, mrt_report *rep) {
 
 /* ---------------------------------------------------- the HDF5 stream */
 
+/* The stream keeps two files (a double buffer), so that the file named
+ * `path` is never written while it has that name: steps go into the
+ * hidden twin (a mkstemp name in the same directory), which is flushed and
+ * then renamed over `path`; the previous file keeps a hidden name and is
+ * brought up to date next time.  Every file that ever carries the name
+ * `path` was completely flushed before it got it and is not touched while
+ * it has it, so kill -9 at any moment leaves a consistent file at `path`
+ * (HDF5 itself is not crash-safe while it writes).  The one-shot writer
+ * (mrt_write_h5, `defer`) uses one file, renamed after a clean close. */
 struct mrti_h5 {
   const mrt_problem *P;
   mrt_options opt;
-  char *path, *tmp; /* tmp: NULL once renamed into place */
-  hid_t f;
+  char *path;
+  char *tmp[2];     /* hidden names (a free one for the file at path) */
+  hid_t f[2];       /* f[1] = -1 in the one-shot writer */
+  int written[2];   /* steps in each file */
+  int flush_failed[2];
+  int at_path;      /* index of the file named path, -1: none yet */
   h5w w;
   tables tb;
   double *dv;
   int *iv;
-  int written; /* steps in the file */
-  int flush_failed;
   H5E_auto2_t old_fn;
   void *old_data;
 };
@@ -993,13 +1004,15 @@ static void quiet_off(mrti_h5 *s) {
 static void stream_free(mrti_h5 *s) {
   if (!s)
     return;
-  if (s->tmp)
-    unlink(s->tmp);
+  for (int k = 0; k < 2; k++) {
+    if (s->tmp[k] && k != s->at_path)
+      unlink(s->tmp[k]); /* a hidden file not renamed into place */
+    free(s->tmp[k]);
+  }
   h5_close(s->w.str);
   tables_free(&s->tb);
   free(s->dv);
   free(s->iv);
-  free(s->tmp);
   free(s->path);
   free(s);
 }
@@ -1010,7 +1023,7 @@ static int h5_err(mrti_h5 *s, mrt_report *rep) {
   return MRT_EIO;
 }
 
-/* Close the file.  A failed write (a full disk, a file size limit) needs
+/* Close file k.  A failed write (a full disk, a file size limit) needs
  * care, because of HDF5 1.10: after a failed H5Fflush the metadata cache
  * refuses every later flush ("slist already enabled?"), H5Fclose fails
  * half-way and leaves a damaged id, and HDF5's atexit handler closes that
@@ -1020,26 +1033,25 @@ static int h5_err(mrti_h5 *s, mrt_report *rep) {
  *     closes the descriptor at exit);
  *   - after any other failed write the descriptor is pointed at /dev/null
  *     first, so the close's own flush cannot fail.
- * Either way the file on disk keeps what the last successful flush put
- * there. */
-static int close_file(mrti_h5 *s) {
-  if (s->f < 0)
+ * The file named path is never the one that failed (see struct mrti_h5). */
+static int close_file(mrti_h5 *s, int k) {
+  if (s->f[k] < 0)
     return 0;
-  if (s->flush_failed) {
-    s->f = -1;
+  if (s->flush_failed[k]) {
+    s->f[k] = -1;
     return -1;
   }
-  if (s->w.failed) {
+  if (s->w.failed && k != s->at_path) {
     void *h = NULL;
     int nul = open("/dev/null", O_RDWR);
-    if (nul >= 0 && H5Fget_vfd_handle(s->f, H5P_DEFAULT, &h) >= 0 && h)
+    if (nul >= 0 && H5Fget_vfd_handle(s->f[k], H5P_DEFAULT, &h) >= 0 && h)
       dup2(nul, *(int *)h);
     if (nul >= 0)
       close(nul);
   }
   int bad = 0;
   errno = 0;
-  if (H5Fclose(s->f) < 0) {
+  if (H5Fclose(s->f[k]) < 0) {
     int e = errno;
     bad = 1;
     if (!s->w.failed) {
@@ -1048,20 +1060,18 @@ static int close_file(mrti_h5 *s) {
                e ? ": " : "", e ? strerror(e) : "");
     }
   }
-  s->f = -1;
+  s->f[k] = -1;
   return bad ? -1 : 0;
 }
 
 void mrti_h5_init(void) {
-  /* Fails harmlessly when HDF5 is already initialised. */
-  H5dont_atexit();
+  H5dont_atexit(); /* fails harmlessly when HDF5 is already initialised */
 }
 
 /* 1 when the disk (or the file size limit) may not hold steps from..ns-1
  * with a wide margin: then the run stops before HDF5 fails half-way
- * through a flush, which could leave the file inconsistent (close_file).
- * The reason goes to s->w.where. */
-static int no_room(mrti_h5 *s, const mrt_run *run, int from, int ns) {
+ * through a flush.  The reason goes to s->w.where. */
+static int no_room(mrti_h5 *s, int k, const mrt_run *run, int from, int ns) {
   const mrt_problem *P = run->P;
   double need = 65536;
   for (int i = from; i < ns; i++)
@@ -1071,8 +1081,8 @@ static int no_room(mrti_h5 *s, const mrt_run *run, int from, int ns) {
   void *h = NULL;
   hsize_t size = 0;
   struct statvfs vs;
-  if (H5Fget_vfd_handle(s->f, H5P_DEFAULT, &h) < 0 || !h ||
-      H5Fget_filesize(s->f, &size) < 0)
+  if (H5Fget_vfd_handle(s->f[k], H5P_DEFAULT, &h) < 0 || !h ||
+      H5Fget_filesize(s->f[k], &size) < 0)
     return 0;
   if (fstatvfs(*(int *)h, &vs) == 0 &&
       (double)vs.f_bavail * (double)vs.f_frsize < need) {
@@ -1092,16 +1102,94 @@ static int no_room(mrti_h5 *s, const mrt_run *run, int from, int ns) {
   return 0;
 }
 
-/* H5Fflush, remembering a failure (see close_file). */
-static void flush(mrti_h5 *s) {
-  if (!s->w.failed && H5Fflush(s->f, H5F_SCOPE_GLOBAL) < 0) {
-    s->flush_failed = 1;
+/* H5Fflush of file k, remembering a failure (see close_file). */
+static void flush(mrti_h5 *s, int k) {
+  if (!s->w.failed && H5Fflush(s->f[k], H5F_SCOPE_GLOBAL) < 0) {
+    s->flush_failed[k] = 1;
     h5_fail(&s->w, -1, "(flushing the file)");
   }
 }
 
-/* defer = 1: rename into place only in finish, after a clean close (the
- * one-shot mrt_write_h5, which keeps an older file on any failure). */
+/* (dev, ino) of file k's descriptor; 0 on success. */
+static int file_id(mrti_h5 *s, int k, struct stat *st) {
+  void *h = NULL;
+  return H5Fget_vfd_handle(s->f[k], H5P_DEFAULT, &h) < 0 || !h ||
+                 fstat(*(int *)h, st) != 0
+             ? -1
+             : 0;
+}
+
+/* Create file k under a fresh hidden name beside path, with the header;
+ * flushed.  0 or -1 (rep set). */
+static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
+                       mrt_report *rep) {
+  int fd = open_temp(s->path, "HDF5", mode, &s->tmp[k], rep);
+  if (fd < 0)
+    return -1;
+  int rc = 0;
+  errno = 0;
+  s->f[k] = H5Fcreate(s->tmp[k], H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  struct stat a, b;
+  if (s->f[k] < 0) {
+    int e = errno;
+    set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp[k],
+            e ? ": " : "", e ? strerror(e) : "");
+    rc = -1;
+  } else if (file_id(s, k, &a) < 0 || fstat(fd, &b) != 0 ||
+             a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
+    /* HDF5 opened the temporary by name: it must be the file mkstemp
+     * created, not something put there meanwhile. */
+    set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
+                          "being opened; nothing written", s->tmp[k]);
+    rc = -1;
+  } else {
+    write_header(&s->w, s->f[k], proto, &s->opt, &s->tb, 1);
+    write_status(&s->w, s->f[k], proto, &s->opt, &s->tb, 0, 1);
+    flush(s, k);
+    if (s->w.failed) {
+      h5_err(s, rep);
+      rc = -1;
+    }
+  }
+  close(fd);
+  return rc;
+}
+
+/* Put file k at path, keeping the file that was there under a hidden name
+ * (so it can be written next).  0 or -1 (rep set). */
+static int swap_in(mrti_h5 *s, int k, mrt_report *rep) {
+  int old = s->at_path;
+  if (old >= 0) {
+    /* path must still be our file: never replace anything else */
+    struct stat a, b;
+    if (lstat(s->path, &a) != 0 || file_id(s, old, &b) != 0 ||
+        a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
+      set_rep(rep, MRT_EIO, "'%s' was replaced or removed during the run; "
+                            "stopped writing it", s->path);
+      return -1;
+    }
+    unlink(s->tmp[old]); /* its old hidden name, free again */
+    if (link(s->path, s->tmp[old]) != 0) {
+      set_rep(rep, MRT_EIO, "cannot link '%s' to '%s': %s", s->path,
+              s->tmp[old], strerror(errno));
+      return -1;
+    }
+    if (rename(s->tmp[k], s->path) != 0) {
+      set_rep(rep, MRT_EIO, "cannot rename '%s' to '%s': %s", s->tmp[k],
+              s->path, strerror(errno));
+      unlink(s->tmp[old]);
+      return -1;
+    }
+  } else if (commit_temp(s->tmp[k], s->path, "HDF5", rep) < 0) {
+    return -1;
+  }
+  s->at_path = k;
+  return 0;
+}
+
+/* defer = 1: one file, renamed into place only in finish, after a clean
+ * close (the one-shot mrt_write_h5, which keeps an older file on any
+ * failure). */
 static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
                       const char *path, int defer, mrt_report *rep) {
   if (!proto || !proto->P || !path || !*path) {
@@ -1114,80 +1202,39 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
   if (check_target(path, "HDF5", &mode, rep) < 0)
     return NULL;
   mrti_h5 *s = calloc(1, sizeof *s);
+  if (s) {
+    s->f[0] = s->f[1] = -1;
+    s->at_path = -1;
+    s->w.str = -1;
+  }
   if (!s || !(s->path = strdup(path)) || tables_get(&s->tb, proto->P) < 0 ||
       scratch(&s->dv, &s->iv, 1) < 0) {
-    if (s)
-      tables_free(&s->tb);
-    if (s)
-      free(s->path);
-    free(s);
+    stream_free(s);
     set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
     return NULL;
   }
   s->P = proto->P;
-  s->f = -1;
-  s->w.str = -1;
   if (opt)
     s->opt = *opt;
   else
     mrt_options_default(&s->opt, proto->P);
-  int fd = open_temp(path, "HDF5", mode, &s->tmp, rep);
-  if (fd < 0) {
-    stream_free(s);
-    return NULL;
-  }
   quiet_on(s);
-  int st = MRT_OK;
+  int ok = 1;
   s->w.str = H5Tcopy(H5T_C_S1);
   if (s->w.str < 0 || H5Tset_size(s->w.str, H5T_VARIABLE) < 0 ||
       H5Tset_cset(s->w.str, H5T_CSET_UTF8) < 0) {
     set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 string type failed", path);
-    st = MRT_EIO;
-    goto out;
+    ok = 0;
   }
-  errno = 0;
-  s->f = H5Fcreate(s->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (s->f < 0) {
-    int e = errno;
-    set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp,
-            e ? ": " : "", e ? strerror(e) : "");
-    st = MRT_EIO;
-    goto out;
-  }
-  /* HDF5 opened the temporary by name: make sure it is the file mkstemp
-   * created, not something put there meanwhile. */
-  {
-    void *h = NULL;
-    struct stat a, b;
-    if (H5Fget_vfd_handle(s->f, H5P_DEFAULT, &h) < 0 || !h ||
-        fstat(*(int *)h, &a) != 0 || fstat(fd, &b) != 0 ||
-        a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
-      set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced "
-                            "while being opened; nothing written", s->tmp);
-      st = MRT_EIO;
-      goto out;
-    }
-  }
-  write_header(&s->w, s->f, proto, &s->opt, &s->tb, 1);
-  write_status(&s->w, s->f, proto, &s->opt, &s->tb, 0, 1);
-  flush(s);
-  if (s->w.failed) {
-    st = h5_err(s, rep);
-    goto out;
-  }
-  /* In place from now on: whatever is flushed is at `path`. */
-  if (!defer && commit_temp(s->tmp, path, "HDF5", rep) < 0) {
-    st = MRT_EIO;
-    goto out;
-  }
-  if (!defer) {
-    free(s->tmp);
-    s->tmp = NULL;
-  }
-out:
-  close(fd);
-  if (st != MRT_OK) {
-    close_file(s);
+  /* streaming: the file is in place, "running", before the solve */
+  ok = ok && create_file(s, 0, proto, mode, rep) == 0 &&
+       (defer || (swap_in(s, 0, rep) == 0 &&
+                  create_file(s, 1, proto, mode, rep) == 0));
+  if (!ok) {
+    if (s->at_path >= 0) /* the header at path is fine; leave it alone */
+      close_file(s, s->at_path);
+    close_file(s, 0);
+    close_file(s, 1);
     quiet_off(s);
     stream_free(s);
     return NULL;
@@ -1208,24 +1255,31 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   if (s->w.failed)
     return h5_err(s, rep);
   int ns = run->n_steps;
-  if (ns <= s->written) {
+  int k = s->f[1] < 0 ? 0 : 1 - s->at_path; /* the hidden file */
+  if (ns <= s->written[k]) {
     set_rep(rep, MRT_OK, "%s: nothing new", s->path);
     return MRT_OK;
   }
   quiet_on(s);
   if (scratch(&s->dv, &s->iv, ns) < 0)
     h5_fail(&s->w, -1, "(out of memory)");
-  if (!s->w.failed && no_room(s, run, s->written, ns))
+  if (!s->w.failed && no_room(s, k, run, s->written[k], ns))
     s->w.failed = 1; /* no_room set w.where */
-  write_steps(&s->w, s->f, run, &s->tb, s->written, ns, s->dv, s->iv);
-  hid_t g = h5_open(&s->w, s->f, "sweep");
+  write_steps(&s->w, s->f[k], run, &s->tb, s->written[k], ns, s->dv, s->iv);
+  hid_t g = h5_open(&s->w, s->f[k], "sweep");
   attr_int(&s->w, g, "converged", ns);
   h5_close(g);
-  flush(s);
+  flush(s, k);
   quiet_off(s);
   if (s->w.failed)
     return h5_err(s, rep);
-  s->written = ns;
+  s->written[k] = ns;
+  if (s->f[1] >= 0 && swap_in(s, k, rep) < 0) {
+    s->w.failed = 1;
+    snprintf(s->w.where, sizeof s->w.where, "(%.500s)",
+             rep ? rep->message : "");
+    return MRT_EIO;
+  }
   set_rep(rep, MRT_OK, "%s: %d steps", s->path, ns);
   return MRT_OK;
 }
@@ -1233,35 +1287,61 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
 int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   if (!s)
     return MRT_EIO;
+  int stream = s->f[1] >= 0 || s->at_path >= 0;
+  int k = stream ? 1 - s->at_path : 0; /* the file to complete */
   quiet_on(s);
   if (run && !s->w.failed && scratch(&s->dv, &s->iv, run->n_steps) < 0)
     h5_fail(&s->w, -1, "(out of memory)");
-  if (run)
-    write_final(&s->w, s->f, run, &s->opt, &s->tb, s->written, s->dv,
+  if (run && !s->w.failed)
+    write_final(&s->w, s->f[k], run, &s->opt, &s->tb, s->written[k], s->dv,
                 s->iv);
   /* Anything still open means a helper leaked a handle: treat it as a
    * bug worth failing on rather than a silently held file. */
-  if (s->f >= 0) {
-    ssize_t open_objs = H5Fget_obj_count(s->f, H5F_OBJ_ALL | H5F_OBJ_LOCAL);
-    if (!s->w.failed && open_objs != 1) {
+  if (s->f[k] >= 0 && !s->w.failed) {
+    ssize_t open_objs = H5Fget_obj_count(s->f[k], H5F_OBJ_ALL | H5F_OBJ_LOCAL);
+    if (open_objs != 1) {
       s->w.failed = 1;
       snprintf(s->w.where, sizeof s->w.where, "(%ld HDF5 objects left open)",
                (long)open_objs - 1);
     }
   }
-  close_file(s);
-  quiet_off(s);
+  if (!s->w.failed)
+    flush(s, k);
   int st = MRT_OK;
-  if (s->w.failed)
+  mrt_report r2;
+  if (s->w.failed) {
     st = h5_err(s, rep);
-  else if (s->tmp && commit_temp(s->tmp, s->path, "HDF5", rep) < 0)
+    close_file(s, k);
+  } else if (stream) {
+    /* complete and flushed: put it in place, then drop the old one */
+    if (swap_in(s, k, &r2) < 0) {
+      st = MRT_EIO;
+      if (rep)
+        *rep = r2;
+    }
+    close_file(s, 0);
+    close_file(s, 1);
+    if (st == MRT_OK && s->w.failed)
+      st = h5_err(s, rep);
+  } else if (close_file(s, k) < 0) {
+    st = h5_err(s, rep);
+  } else if (commit_temp(s->tmp[k], s->path, "HDF5", rep) < 0) {
     st = MRT_EIO;
-  else {
-    free(s->tmp);
-    s->tmp = NULL;
-    set_rep(rep, MRT_OK, "wrote %s", s->path);
+  } else {
+    s->at_path = k;
   }
-  stream_free(s); /* removes a temporary not renamed into place */
+  if (stream && s->at_path >= 0) {
+    /* the other file: closed; its hidden name goes */
+    int o = 1 - s->at_path;
+    close_file(s, o);
+    close_file(s, s->at_path);
+    if (s->tmp[o])
+      unlink(s->tmp[o]);
+  }
+  quiet_off(s);
+  if (st == MRT_OK)
+    set_rep(rep, MRT_OK, "wrote %s", s->path);
+  stream_free(s); /* removes hidden files not renamed into place */
   return st;
 }
 

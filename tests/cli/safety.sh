@@ -92,6 +92,20 @@ for s in TERM INT KILL; do
   [ -z "$(temps)" ] || [ $s = KILL ] || say "SIG$s: temporaries left: $(temps)"
 done
 rm -f .memrt-* 2>/dev/null
+# kill -9 at random moments: the file at the path is always consistent
+# (it is never written while it has the name; a single-file writer failed
+# about 1 in 30 of these)
+for i in 1 2 3 4 5 6 7 8 9 10 11 12; do
+  rm -f lin.h5
+  "$lin" $long 2>/dev/null &
+  pid=$!
+  sleep 0.$((3 + i % 7))
+  kill -9 $pid
+  wait $pid
+  [ -s lin.h5 ] && "$h5check" part lin.h5 running 1 >/dev/null ||
+    say "kill -9 at 0.$((3 + i % 7)) s: inconsistent file"
+done
+rm -f .memrt-* 2>/dev/null
 
 # -- 3: a file size limit (a full disk) is a clean write error: no crash,
 # no temporary left, exit 1
