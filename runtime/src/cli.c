@@ -751,7 +751,11 @@ static int run(cli *c) {
             c->prog, sig == SIGINT ? "SIGINT" : "SIGTERM", r.n_steps,
             r.n_steps == 1 ? "" : "s");
   } else if (st != MRT_OK && !(st == MRT_EINTR && pc.h5_failed)) {
-    if (r.failed_step >= 0 && sp >= 0)
+    if (c->is_cont)
+      fprintf(stderr, "%s: the continuation in %s stopped after %d point%s: "
+                      "%s\n", c->prog, nz(P->params[c->cont.param].name),
+              r.n_steps, r.n_steps == 1 ? "" : "s", r.rep.message);
+    else if (r.failed_step >= 0 && sp >= 0)
       fprintf(stderr, "%s: step %d of %d (%s = %.10g) failed: %s\n", c->prog,
               r.failed_step, r.planned, nz(P->params[sp].name),
               r.failed_value, strip_step(r.rep.message));

@@ -99,11 +99,13 @@ for i in 1 2 3 4 5 6 7 8 9 10 11 12; do
   rm -f lin.h5
   "$lin" $long 2>/dev/null &
   pid=$!
-  sleep 0.$((3 + i % 7))
+  j=0
+  while [ ! -s lin.h5 ] && [ $j -lt 100 ]; do sleep 0.1; j=$((j + 1)); done
+  sleep 0.$((i % 7))
   kill -9 $pid
   wait $pid
-  [ -s lin.h5 ] && "$h5check" part lin.h5 running 1 >/dev/null ||
-    say "kill -9 at 0.$((3 + i % 7)) s: inconsistent file"
+  "$h5check" part lin.h5 running 0 >/dev/null ||
+    say "kill -9 at 0.$((i % 7)) s: inconsistent file"
 done
 rm -f .memrt-* 2>/dev/null
 
