@@ -721,14 +721,17 @@ static int run(cli *c) {
   pc.c = c;
   pc.run = &r;
   pc.bar = !c->quiet && isatty(2);
+  /* Handlers first: once the file is at the path, a signal must finish
+   * it, never leave it "running". */
+  sigsave old;
+  signals_on(&old);
   /* The file is in place, with @status "running", before the solve. */
   if (h5path && !(pc.h5 = mrti_h5_begin(&r, &c->opt, h5path, &wr))) {
     fprintf(stderr, "%s: %s\n", c->prog, wr.message);
+    signals_off(&old);
     return 1;
   }
 
-  sigsave old;
-  signals_on(&old);
   c->opt.quiet = c->quiet;
   c->opt.interrupt = &stop_flag;
   int st = c->is_cont

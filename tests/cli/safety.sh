@@ -70,11 +70,11 @@ for s in TERM INT KILL; do
   rm -f lin.h5
   "$lin" $long --csv k.csv 2>err.txt &
   pid=$!
-  i=0
-  while [ $i -lt 100 ]; do # until a few steps are in the file
+  i=0 # until a few steps are in the file (it is always consistent)
+  while [ $i -lt 300 ] &&
+    ! "$h5check" part lin.h5 running 3 >/dev/null 2>&1; do
     sleep 0.1
     i=$((i + 1))
-    [ -s lin.h5 ] && [ $i -ge 10 ] && break
   done
   kill -$s $pid
   wait $pid; rc=$?
