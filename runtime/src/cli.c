@@ -721,14 +721,17 @@ static int run(cli *c) {
   pc.c = c;
   pc.run = &r;
   pc.bar = !c->quiet && isatty(2);
+  /* Handlers first: once the file is at the path, a signal must finish
+   * it, never leave it "running". */
+  sigsave old;
+  signals_on(&old);
   /* The file is in place, with @status "running", before the solve. */
   if (h5path && !(pc.h5 = mrti_h5_begin(&r, &c->opt, h5path, &wr))) {
     fprintf(stderr, "%s: %s\n", c->prog, wr.message);
+    signals_off(&old);
     return 1;
   }
 
-  sigsave old;
-  signals_on(&old);
   c->opt.quiet = c->quiet;
   c->opt.interrupt = &stop_flag;
   int st = c->is_cont
@@ -751,7 +754,11 @@ static int run(cli *c) {
             c->prog, sig == SIGINT ? "SIGINT" : "SIGTERM", r.n_steps,
             r.n_steps == 1 ? "" : "s");
   } else if (st != MRT_OK && !(st == MRT_EINTR && pc.h5_failed)) {
-    if (r.failed_step >= 0 && sp >= 0)
+    if (c->is_cont)
+      fprintf(stderr, "%s: the continuation in %s stopped after %d point%s: "
+                      "%s\n", c->prog, nz(P->params[c->cont.param].name),
+              r.n_steps, r.n_steps == 1 ? "" : "s", r.rep.message);
+    else if (r.failed_step >= 0 && sp >= 0)
       fprintf(stderr, "%s: step %d of %d (%s = %.10g) failed: %s\n", c->prog,
               r.failed_step, r.planned, nz(P->params[sp].name),
               r.failed_value, strip_step(r.rep.message));

@@ -70,11 +70,11 @@ for s in TERM INT KILL; do
   rm -f lin.h5
   "$lin" $long --csv k.csv 2>err.txt &
   pid=$!
-  i=0
-  while [ $i -lt 100 ]; do # until a few steps are in the file
+  i=0 # until a few steps are in the file (it is always consistent)
+  while [ $i -lt 300 ] &&
+    ! "$h5check" part lin.h5 running 3 >/dev/null 2>&1; do
     sleep 0.1
     i=$((i + 1))
-    [ -s lin.h5 ] && [ $i -ge 10 ] && break
   done
   kill -$s $pid
   wait $pid; rc=$?
@@ -90,6 +90,22 @@ for s in TERM INT KILL; do
     [ "$(wc -l <k.csv)" -ge 3 ] || say "SIG$s: CSV lacks the converged steps"
   fi
   [ -z "$(temps)" ] || [ $s = KILL ] || say "SIG$s: temporaries left: $(temps)"
+done
+rm -f .memrt-* 2>/dev/null
+# kill -9 at random moments: the file at the path is always consistent
+# (it is never written while it has the name; a single-file writer failed
+# about 1 in 30 of these)
+for i in 1 2 3 4 5 6 7 8 9 10 11 12; do
+  rm -f lin.h5
+  "$lin" $long 2>/dev/null &
+  pid=$!
+  j=0
+  while [ ! -s lin.h5 ] && [ $j -lt 100 ]; do sleep 0.1; j=$((j + 1)); done
+  sleep 0.$((i % 7))
+  kill -9 $pid
+  wait $pid
+  "$h5check" part lin.h5 running 0 >/dev/null ||
+    say "kill -9 at 0.$((i % 7)) s: inconsistent file"
 done
 rm -f .memrt-* 2>/dev/null
 
