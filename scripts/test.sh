@@ -28,7 +28,7 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ctest --test-dir build-asan --output-on-failure -j"$jobs" -LE nosan
 echo "== generated specs through memc and the programs (sanitizers) ==" >&2
-python3 tests/fuzz/specgen.py --memc build-asan/compiler/memc -n 10 -s "$RANDOM"
+python3 tests/fuzz/specgen.py --memc "$PWD/build-asan/compiler/memc" -n 10 -s "${MEMC_SPECGEN_SEED:-1}"
 
 echo "== coverage-guided fuzzing, ${MEMC_FUZZ_SECONDS:-60}s per harness ==" >&2
 bash tests/fuzz/run.sh "${MEMC_FUZZ_SECONDS:-60}"

@@ -101,6 +101,7 @@ def main():
     ap.add_argument("-a", type=int, default=4)
     ap.add_argument("-k", action="store_true", help="keep the work dir")
     o = ap.parse_args()
+    o.memc = os.path.abspath(o.memc)  # the specs run in their own folders
     r = random.Random(o.s)
     work = tempfile.mkdtemp(prefix="memc-specgen-")
     env = dict(os.environ, TMPDIR=work,
