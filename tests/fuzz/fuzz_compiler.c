@@ -13,6 +13,7 @@
  * freeing would leave them dangling.  Memory therefore grows slowly with
  * the number of inputs; run.sh uses -fork so each job starts afresh.
  */
+#include "ast.h"
 #include "memc.h"
 
 #include <stdint.h>
