@@ -54,3 +54,11 @@ add_test(NAME geometry.cont_stage
           ${CMAKE_CURRENT_BINARY_DIR}/cont_stage
           ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt cont_stage)
 set_tests_properties(geometry.cont_stage PROPERTIES TIMEOUT 600)
+
+# branch points and --switch on a spec (tests/specs/elastica.mem)
+add_test(NAME geometry.elastica
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR}/tests/specs/elastica.mem
+          ${CMAKE_CURRENT_BINARY_DIR}/elastica
+          ${CMAKE_CURRENT_SOURCE_DIR}/cases.txt elastica)
+set_tests_properties(geometry.elastica PROPERTIES TIMEOUT 600)
