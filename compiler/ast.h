@@ -130,7 +130,4 @@ void *lex_open(const Source *src, LexState *st);
 int lex_next(void *scanner, LexState *st);
 void lex_close(void *scanner);
 
-/* diag.c: where diagnostics go (default stderr; NULL: count only). */
-void diag_set_output(FILE *fp);
-
 #endif /* MEMC_AST_H */

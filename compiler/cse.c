@@ -39,11 +39,11 @@ static int by_id(const void *x, const void *y) {
   return (a->id > b->id) - (a->id < b->id);
 }
 
-CseProg *cse_build(Expr **roots, int n_root) {
+CseProg *cse_build(Memc *cc, Expr **roots, int n_root) {
   CseProg *p = arena_alloc(sizeof *p);
   if (n_root > 0)
-    dag_num(0.0); /* before n is taken: missing roots become this node */
-  int n = dag_count();
+    dag_num(cc, 0.0); /* before n is taken: missing roots become this node */
+  int n = dag_count(cc);
   Walk W = {arena_alloc((size_t)(n + 1) * sizeof(int)), {0}};
   for (int i = 0; i < n_root; i++)
     visit(&W, roots[i]);
@@ -60,7 +60,7 @@ CseProg *cse_build(Expr **roots, int n_root) {
   p->n_root = n_root;
   p->roots = arena_alloc((size_t)(n_root + 1) * sizeof *p->roots);
   for (int i = 0; i < n_root; i++) /* a missing expression emits as 0 */
-    p->roots[i] = roots[i] ? roots[i] : dag_num(0.0);
+    p->roots[i] = roots[i] ? roots[i] : dag_num(cc, 0.0);
   p->n_slot = n;
   p->slot = arena_alloc((size_t)(n + 1) * sizeof *p->slot);
   for (int i = 0; i < n; i++)
@@ -78,9 +78,9 @@ static Expr **cat(Expr **dst, Expr **src, int n) {
   return dst;
 }
 
-static Expr *or_zero(Expr *e) { return e ? e : dag_num(0.0); }
+static Expr *or_zero(Memc *cc, Expr *e) { return e ? e : dag_num(cc, 0.0); }
 
-CseModel *cse_model(const Model *m, const Derivs *d) {
+CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d) {
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
   int npar = m->n_param;
   int ne = 2 * np * n;
@@ -96,42 +96,42 @@ CseModel *cse_model(const Model *m, const Derivs *d) {
     cm->prog[f] = arena_alloc((size_t)(cm->n_prog[f] + 1) * sizeof(CseProg *));
   }
   for (int k = 0; k < np; k++) {
-    cm->prog[CSE_RHS][k] = cse_build(m->rhs + k * n, n);
+    cm->prog[CSE_RHS][k] = cse_build(cc, m->rhs + k * n, n);
     Expr **e = cat(buf, d->dfdy + k * n * n, n * n);
     e = cat(e, d->dfdu + k * n * nu, n * nu);
     e = cat(e, d->dfdt + k * n, n);
-    cm->prog[CSE_RHS_JAC][k] = cse_build(buf, (int)(e - buf));
-    cm->prog[CSE_RHS_PJAC][k] = cse_build(d->dfdp + k * n * npar, n * npar);
-    cm->prog[CSE_GUESS][k] = cse_build(m->guess + k * n, n);
+    cm->prog[CSE_RHS_JAC][k] = cse_build(cc, buf, (int)(e - buf));
+    cm->prog[CSE_RHS_PJAC][k] = cse_build(cc, d->dfdp + k * n * npar, n * npar);
+    cm->prog[CSE_GUESS][k] = cse_build(cc, m->guess + k * n, n);
   }
   Expr **e;
   for (int i = 0; i < nc; i++)
     buf[i] = m->conds[i].g;
-  cm->prog[CSE_BC][0] = cse_build(buf, nc);
+  cm->prog[CSE_BC][0] = cse_build(cc, buf, nc);
   e = cat(buf, d->dgde, nc * ne);
   e = cat(e, d->dgdu, nc * nu);
-  cm->prog[CSE_BC_JAC][0] = cse_build(buf, (int)(e - buf));
-  cm->prog[CSE_BC_PJAC][0] = cse_build(d->dgdp, nc * npar);
+  cm->prog[CSE_BC_JAC][0] = cse_build(cc, buf, (int)(e - buf));
+  cm->prog[CSE_BC_PJAC][0] = cse_build(cc, d->dgdp, nc * npar);
   for (int k = 0; k < np; k++) {
     buf[k] = m->phases[k].start;
     buf[np + k] = m->phases[k].len;
   }
-  cm->prog[CSE_BOUNDS][0] = cse_build(buf, 2 * np);
+  cm->prog[CSE_BOUNDS][0] = cse_build(cc, buf, 2 * np);
   e = cat(buf, d->dstart, np * nu);
   e = cat(e, d->dlen, np * nu);
-  cm->prog[CSE_BOUNDS_JAC][0] = cse_build(buf, (int)(e - buf));
+  cm->prog[CSE_BOUNDS_JAC][0] = cse_build(cc, buf, (int)(e - buf));
   e = cat(buf, d->dstart_p, np * npar);
   e = cat(e, d->dlen_p, np * npar);
-  cm->prog[CSE_BOUNDS_PJAC][0] = cse_build(buf, (int)(e - buf));
+  cm->prog[CSE_BOUNDS_PJAC][0] = cse_build(cc, buf, (int)(e - buf));
   for (int u = 0; u < nu; u++)
-    buf[u] = or_zero(m->unknowns[u].init);
-  cm->prog[CSE_UNK_GUESS][0] = cse_build(buf, nu);
-  cm->prog[CSE_OEXPR][0] = cse_build(m->oexpr, m->n_oexpr);
+    buf[u] = or_zero(cc, m->unknowns[u].init);
+  cm->prog[CSE_UNK_GUESS][0] = cse_build(cc, buf, nu);
+  cm->prog[CSE_OEXPR][0] = cse_build(cc, m->oexpr, m->n_oexpr);
   for (int i = 0; i < m->n_output; i++)
-    buf[i] = or_zero(m->outputs[i].value);
-  cm->prog[CSE_OUTPUT][0] = cse_build(buf, m->n_output);
+    buf[i] = or_zero(cc, m->outputs[i].value);
+  cm->prog[CSE_OUTPUT][0] = cse_build(cc, buf, m->n_output);
   if (m->prep && d->prep)
-    cm->prep = cse_model(m->prep, d->prep);
+    cm->prep = cse_model(cc, m->prep, d->prep);
   return cm;
 }
 

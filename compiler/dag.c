@@ -10,9 +10,10 @@
  * itself.  Constructors do no rewriting at all: simplification is a
  * separate pass (simplify.c) whose rules are argued for one by one.
  *
- * The table and the per-call scratch arrays live in the arena; a resize
- * abandons the old table to the arena, which is fine for a one-shot
- * compiler process.
+ * The table (Memc.dag) and the memos (Memo, shared by dag_depends,
+ * diff.c and simplify.c) live in the compiler context and the arena; a
+ * resize abandons the old array to the arena, which is fine for a
+ * one-shot compiler process.
  */
 #include "memc.h"
 
@@ -21,12 +22,46 @@
 #include <stdlib.h>
 #include <string.h>
 
-static Expr **table;
-static unsigned table_cap; /* power of two */
-static unsigned table_len;
-static int next_id;
+void memc_init(Memc *cc, const Source *src) {
+  *cc = (Memc){0};
+  cc->diag.src = src;
+  cc->diag.fp = stderr;
+}
 
-int dag_count(void) { return next_id; }
+int dag_count(const Memc *cc) { return cc->dag.next_id; }
+
+/* ---- memos over node ids */
+
+void memo_begin(Memc *cc, Memo *mo) {
+  int n = cc->dag.next_id;
+  if (mo->cap < n) {
+    mo->cap = 2 * n + 1024;
+    mo->val = arena_alloc((size_t)mo->cap * sizeof *mo->val);
+    mo->stamp = arena_alloc((size_t)mo->cap * sizeof *mo->stamp);
+    mo->epoch = 0;
+  }
+  if (++mo->epoch == 0) { /* wrapped: old stamps could alias */
+    memset(mo->stamp, 0, (size_t)mo->cap * sizeof *mo->stamp);
+    mo->epoch = 1;
+  }
+  mo->n = n;
+}
+
+bool memo_get(const Memo *mo, const Expr *e, Expr **out) {
+  if (e->id >= mo->n || mo->stamp[e->id] != mo->epoch)
+    return false;
+  *out = mo->val[e->id];
+  return true;
+}
+
+void memo_put(Memo *mo, const Expr *e, Expr *r) {
+  if (e->id >= mo->n)
+    return;
+  mo->val[e->id] = r;
+  mo->stamp[e->id] = mo->epoch;
+}
+
+void memo_mark(Memo *mo, const Expr *e) { memo_put(mo, e, NULL); }
 
 static uint64_t num_bits(double v) {
   uint64_t u;
@@ -79,11 +114,11 @@ static bool same_key(const Expr *x, const Expr *k) {
   }
 }
 
-static void table_grow(void) {
-  unsigned cap = table_cap ? table_cap * 2 : 1024;
+static void table_grow(Dag *D) {
+  unsigned cap = D->cap ? D->cap * 2 : 1024;
   Expr **t = arena_alloc(cap * sizeof *t);
-  for (unsigned i = 0; i < table_cap; i++) {
-    Expr *e = table[i];
+  for (unsigned i = 0; i < D->cap; i++) {
+    Expr *e = D->table[i];
     if (!e)
       continue;
     unsigned j = e->hash & (cap - 1);
@@ -91,73 +126,86 @@ static void table_grow(void) {
       j = (j + 1) & (cap - 1);
     t[j] = e;
   }
-  table = t;
-  table_cap = cap;
+  D->table = t;
+  D->cap = cap;
 }
 
 /* Find or create the node equal to *key. */
-static Expr *intern(const Expr *key) {
-  if (2 * (table_len + 1) > table_cap)
-    table_grow();
+static Expr *intern(Memc *cc, const Expr *key) {
+  Dag *D = &cc->dag;
+  if (2 * (D->len + 1) > D->cap)
+    table_grow(D);
   unsigned h = hash_key(key);
-  unsigned j = h & (table_cap - 1);
-  for (; table[j]; j = (j + 1) & (table_cap - 1))
-    if (table[j]->hash == h && same_key(table[j], key))
-      return table[j];
+  unsigned j = h & (D->cap - 1);
+  for (; D->table[j]; j = (j + 1) & (D->cap - 1))
+    if (D->table[j]->hash == h && same_key(D->table[j], key))
+      return D->table[j];
   Expr *e = arena_alloc(sizeof *e);
   *e = *key;
   e->hash = h;
-  e->id = next_id++;
-  table[j] = e;
-  table_len++;
+  e->id = D->next_id++;
+  D->table[j] = e;
+  D->len++;
   return e;
 }
 
-Expr *dag_num(double v) {
+Expr *dag_num(Memc *cc, double v) {
   Expr k = {.kind = E_NUM, .num = v};
-  return intern(&k);
+  return intern(cc, &k);
 }
 
-Expr *dag_var(VarKind vk, int index) {
+Expr *dag_var(Memc *cc, VarKind vk, int index) {
   Expr k = {.kind = E_VAR, .vk = vk, .index = index};
-  return intern(&k);
+  return intern(cc, &k);
 }
 
-Expr *dag_binary(ExprKind kind, Expr *a, Expr *b) {
+Expr *dag_binary(Memc *cc, ExprKind kind, Expr *a, Expr *b) {
   Expr k = {.kind = kind, .a = a, .b = b};
-  return intern(&k);
+  return intern(cc, &k);
 }
 
-Expr *dag_neg(Expr *a) {
+Expr *dag_neg(Memc *cc, Expr *a) {
   Expr k = {.kind = E_NEG, .a = a};
-  return intern(&k);
+  return intern(cc, &k);
 }
 
-Expr *dag_call(Func fn, Expr *a, Expr *b) {
+Expr *dag_call(Memc *cc, Func fn, Expr *a, Expr *b) {
   Expr k = {.kind = E_CALL, .fn = fn, .a = a, .b = b};
-  return intern(&k);
+  return intern(cc, &k);
 }
 
-Expr *dag_cond(Expr *test, Expr *then, Expr *els) {
+Expr *dag_cond(Memc *cc, Expr *test, Expr *then, Expr *els) {
   Expr k = {.kind = E_COND, .a = test, .b = then, .c = els};
-  return intern(&k);
+  return intern(cc, &k);
 }
 
-static const char *const func_names[F__COUNT] = {
-    [F_SIN] = "sin",   [F_COS] = "cos",   [F_TAN] = "tan",
-    [F_EXP] = "exp",   [F_LOG] = "log",   [F_SQRT] = "sqrt",
-    [F_ABS] = "abs",   [F_SINH] = "sinh", [F_COSH] = "cosh",
-    [F_TANH] = "tanh", [F_ASIN] = "asin", [F_ACOS] = "acos",
-    [F_ATAN] = "atan", [F_ATAN2] = "atan2", [F_SIGN] = "sign",
+/* ---- the function table (MEMC_FUNCS in memc.h) */
+
+static const struct {
+  const char *name, *c;
+  int arity;
+} funcs[F__COUNT] = {
+#define X(E, NAME, ARITY, ARGS, C, FOLD, D, USER) [F_##E] = {NAME, C, ARITY},
+    MEMC_FUNCS(X)
+#undef X
 };
 
 const char *dag_func_name(Func fn) {
-  return (fn >= 0 && fn < F__COUNT) ? func_names[fn] : "?";
+  return (fn >= 0 && fn < F__COUNT) ? funcs[fn].name : "?";
+}
+
+const char *dag_func_c(Func fn) {
+  return (fn >= 0 && fn < F__COUNT) ? funcs[fn].c : "?";
+}
+
+int dag_func_arity(Func fn) {
+  return (fn >= 0 && fn < F__COUNT) ? funcs[fn].arity : 0;
 }
 
 /* ---- substitution, memoised by id so shared subtrees are visited once */
 
 typedef struct Subst {
+  Memc *cc;
   Expr **memo; /* [dag_count() at entry]; new nodes are never inputs */
   Expr *(*map)(void *ctx, VarKind vk, int index);
   void *ctx;
@@ -184,7 +232,7 @@ static Expr *subst(Subst *s, Expr *e) {
     k.b = subst(s, e->b);
     k.c = subst(s, e->c);
     if (k.a != e->a || k.b != e->b || k.c != e->c)
-      r = intern(&k);
+      r = intern(s->cc, &k);
     break;
   }
   }
@@ -192,22 +240,19 @@ static Expr *subst(Subst *s, Expr *e) {
   return r;
 }
 
-Expr *dag_subst(Expr *e, Expr *(*map)(void *ctx, VarKind vk, int index),
-                void *ctx) {
+Expr *dag_subst(Memc *cc, Expr *e,
+                Expr *(*map)(void *ctx, VarKind vk, int index), void *ctx) {
   if (!e)
     return NULL;
-  Subst s = {arena_alloc((size_t)next_id * sizeof(Expr *)), map, ctx};
+  Subst s = {cc, arena_alloc((size_t)cc->dag.next_id * sizeof(Expr *)), map,
+             ctx};
   return subst(&s, e);
 }
 
 /* ---- dependency test.  Called once per Jacobian entry, so the visited
- * marks are epoch stamps in one reusable array instead of a fresh one. */
+ * marks are a Memo (Memc.dep) reused by every call. */
 
-static unsigned *dep_stamp;
-static int dep_cap;
-static unsigned dep_epoch;
-
-static bool depends(Expr *e, VarKind vk, int index) {
+static bool depends(Memo *mo, Expr *e, VarKind vk, int index) {
   if (!e)
     return false;
   switch (e->kind) {
@@ -218,26 +263,19 @@ static bool depends(Expr *e, VarKind vk, int index) {
   default:
     break;
   }
-  if (dep_stamp[e->id] == dep_epoch)
+  Expr *seen;
+  if (memo_get(mo, e, &seen))
     return false; /* already searched, and a hit would have stopped us */
-  dep_stamp[e->id] = dep_epoch;
-  return depends(e->a, vk, index) || depends(e->b, vk, index) ||
-         depends(e->c, vk, index);
+  memo_mark(mo, e);
+  return depends(mo, e->a, vk, index) || depends(mo, e->b, vk, index) ||
+         depends(mo, e->c, vk, index);
 }
 
-bool dag_depends(Expr *e, VarKind vk, int index) {
+bool dag_depends(Memc *cc, Expr *e, VarKind vk, int index) {
   if (!e)
     return false;
-  if (dep_cap < next_id) {
-    dep_cap = 2 * next_id + 1024;
-    dep_stamp = arena_alloc((size_t)dep_cap * sizeof *dep_stamp);
-    dep_epoch = 0;
-  }
-  if (++dep_epoch == 0) { /* wrapped: old stamps could alias */
-    memset(dep_stamp, 0, (size_t)dep_cap * sizeof *dep_stamp);
-    dep_epoch = 1;
-  }
-  return depends(e, vk, index);
+  memo_begin(cc, &cc->dep);
+  return depends(&cc->dep, e, vk, index);
 }
 
 /* ---- printing */

@@ -2,35 +2,22 @@
  * diag.c -- diagnostics: `file:line:col: error: message`, the source line,
  * a caret under the column and an optional hint, gcc style.
  *
- * The state (source, counts, stream) is per compilation and reset by
- * diag_init, so one process can check many inputs (the fuzz test does);
- * a NULL stream counts diagnostics without printing them.
+ * The state (source, counts, stream) is the compiler context's Diag,
+ * set up by memc_init, so one process can check many inputs (the fuzz
+ * test does); a NULL stream counts diagnostics without printing them.
  */
 #include "ast.h"
 
 #include <string.h>
 
-static const Source *cur_src;
-static int n_errors, n_warnings;
-static FILE *out_fp;
-static bool out_set;
+void diag_set_output(Memc *cc, FILE *fp) { cc->diag.fp = fp; }
 
-void diag_init(const Source *src) {
-  cur_src = src;
-  n_errors = n_warnings = 0;
-}
-
-void diag_set_output(FILE *fp) {
-  out_fp = fp;
-  out_set = true;
-}
-
-int diag_errors(void) { return n_errors; }
-int diag_warnings(void) { return n_warnings; }
+int diag_errors(const Memc *cc) { return cc->diag.n_errors; }
+int diag_warnings(const Memc *cc) { return cc->diag.n_warnings; }
 
 /* Print line `line` of the source and a caret under byte column `col`;
  * tabs are copied into the caret line so the caret lines up. */
-static void show_line(FILE *fp, int line, int col) {
+static void show_line(const Source *cur_src, FILE *fp, int line, int col) {
   if (!cur_src || !cur_src->text || line <= 0)
     return;
   const char *p = cur_src->text, *end = p + cur_src->len;
@@ -70,9 +57,10 @@ static void show_line(FILE *fp, int line, int col) {
   fputs("^\n", fp);
 }
 
-static void report(const char *kind, Loc loc, const char *hint,
-                   const char *fmt, va_list ap) {
-  FILE *fp = out_set ? out_fp : stderr;
+static void report(const Diag *dg, const char *kind, Loc loc,
+                   const char *hint, const char *fmt, va_list ap) {
+  FILE *fp = dg->fp;
+  const Source *cur_src = dg->src;
   if (!fp)
     return;
   const char *path = cur_src && cur_src->path ? cur_src->path : "<input>";
@@ -82,25 +70,25 @@ static void report(const char *kind, Loc loc, const char *hint,
     fprintf(fp, "%s: %s: ", path, kind);
   vfprintf(fp, fmt, ap);
   fputc('\n', fp);
-  show_line(fp, loc.line, loc.col);
+  show_line(cur_src, fp, loc.line, loc.col);
   if (hint)
     fprintf(fp, "  hint: %s\n", hint);
 }
 
-void diag_error(Loc loc, const char *hint, const char *fmt, ...) {
+void diag_error(Memc *cc, Loc loc, const char *hint, const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
-  report("error", loc, hint, fmt, ap);
+  report(&cc->diag, "error", loc, hint, fmt, ap);
   va_end(ap);
-  n_errors++;
+  cc->diag.n_errors++;
 }
 
-void diag_warn(Loc loc, const char *hint, const char *fmt, ...) {
+void diag_warn(Memc *cc, Loc loc, const char *hint, const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
-  report("warning", loc, hint, fmt, ap);
+  report(&cc->diag, "warning", loc, hint, fmt, ap);
   va_end(ap);
-  n_warnings++;
+  cc->diag.n_warnings++;
 }
 
 /* Levenshtein distance, bounded to short names (longer ones are cut). */

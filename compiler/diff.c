@@ -13,168 +13,217 @@
 #include "memc.h"
 
 #include <stdlib.h>
-#include <string.h>
 
 typedef struct Diff {
+  Memc *cc;
   VarKind vk;
   int index;
-  Expr **memo;          /* [n] derivative, valid when stamp[id] == epoch */
-  unsigned *stamp;      /* [n] */
-  unsigned epoch;
-  int n;                /* ids below n are inputs */
+  Memo *memo; /* Memc.diff: one per call, reused (one call per entry) */
 } Diff;
 
-/* One scratch memo reused by every call (there is one per Jacobian entry,
- * so fresh arena arrays would cost entries * nodes). */
-static Expr **scratch_memo;
-static unsigned *scratch_stamp;
-static int scratch_cap;
-static unsigned scratch_epoch;
-
-static Expr *num(double v) { return dag_num(v); }
-static Expr *add(Expr *a, Expr *b) { return dag_binary(E_ADD, a, b); }
-static Expr *sub(Expr *a, Expr *b) { return dag_binary(E_SUB, a, b); }
-static Expr *mul(Expr *a, Expr *b) { return dag_binary(E_MUL, a, b); }
-static Expr *dvd(Expr *a, Expr *b) { return dag_binary(E_DIV, a, b); }
-static Expr *call(Func f, Expr *a) { return dag_call(f, a, NULL); }
+static Expr *num(Diff *D, double v) { return dag_num(D->cc, v); }
+static Expr *add(Diff *D, Expr *a, Expr *b) { return dag_binary(D->cc, E_ADD, a, b); }
+static Expr *sub(Diff *D, Expr *a, Expr *b) { return dag_binary(D->cc, E_SUB, a, b); }
+static Expr *mul(Diff *D, Expr *a, Expr *b) { return dag_binary(D->cc, E_MUL, a, b); }
+static Expr *dvd(Diff *D, Expr *a, Expr *b) { return dag_binary(D->cc, E_DIV, a, b); }
+static Expr *neg(Diff *D, Expr *a) { return dag_neg(D->cc, a); }
+static Expr *call(Diff *D, Func f, Expr *a) { return dag_call(D->cc, f, a, NULL); }
 
 /* f'(a) * da, with da == NULL meaning zero */
-static Expr *chain(Expr *fprime, Expr *da) { return da ? mul(fprime, da) : NULL; }
+static Expr *chain(Diff *D, Expr *fprime, Expr *da) {
+  return da ? mul(D, fprime, da) : NULL;
+}
 
 static Expr *d(Diff *D, Expr *e);
 
-/* Derivative of fn(a[, b]); da, db as returned by d(). */
-static Expr *d_call(Expr *e, Expr *da, Expr *db) {
-  Expr *a = e->a;
-  switch (e->fn) {
-  case F_SIN: return chain(call(F_COS, a), da);
-  case F_COS: return da ? dag_neg(mul(call(F_SIN, a), da)) : NULL;
-  case F_TAN: { /* 1/cos^2 stays finite-friendly where 1+tan^2 overflows */
-    Expr *c = call(F_COS, a);
-    return da ? dvd(da, mul(c, c)) : NULL;
-  }
-  case F_EXP: return chain(e, da);
-  case F_LOG: return da ? dvd(da, a) : NULL;
-  case F_SQRT: return da ? dvd(da, mul(num(2.0), e)) : NULL;
-  case F_ABS: return chain(call(F_SIGN, a), da);
-  case F_SINH: return chain(call(F_COSH, a), da);
-  case F_COSH: return chain(call(F_SINH, a), da);
-  case F_TANH: return chain(sub(num(1.0), mul(e, e)), da);
-  case F_ASIN:
-    return da ? dvd(da, call(F_SQRT, sub(num(1.0), mul(a, a)))) : NULL;
-  case F_ACOS:
-    return da ? dag_neg(dvd(da, call(F_SQRT, sub(num(1.0), mul(a, a)))))
-              : NULL;
-  case F_ATAN: return da ? dvd(da, add(num(1.0), mul(a, a))) : NULL;
-  case F_ATAN2: { /* atan2(a, b): (b da - a db) / (a^2 + b^2) */
-    Expr *b = e->b;
-    Expr *den = add(mul(a, a), mul(b, b));
-    if (da && db)
-      return dvd(sub(mul(b, da), mul(a, db)), den);
-    if (da)
-      return dvd(mul(b, da), den);
-    if (db)
-      return dag_neg(dvd(mul(a, db), den));
-    return NULL;
-  }
-  case F_SIGN:
-    return NULL; /* piecewise constant; the jump at 0 has no derivative */
-  case F__COUNT:
-    break;
-  }
-  abort(); /* unreachable: sema only builds the functions above */
+/* ---- the derivative rules of MEMC_FUNCS (memc.h): the derivative of
+ * e = fn(a[, b]), given da, db as returned by d() (NULL: zero) */
+
+static Expr *d_sin(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return chain(D, call(D, F_COS, e->a), da);
 }
+static Expr *d_cos(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return da ? neg(D, mul(D, call(D, F_SIN, e->a), da)) : NULL;
+}
+/* 1/cos^2 stays finite-friendly where 1+tan^2 overflows */
+static Expr *d_tan(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  Expr *c = call(D, F_COS, e->a);
+  return da ? dvd(D, da, mul(D, c, c)) : NULL;
+}
+static Expr *d_exp(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return chain(D, e, da);
+}
+static Expr *d_log(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return da ? dvd(D, da, e->a) : NULL;
+}
+static Expr *d_sqrt(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return da ? dvd(D, da, mul(D, num(D, 2.0), e)) : NULL;
+}
+static Expr *d_abs(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return chain(D, call(D, F_SIGN, e->a), da);
+}
+static Expr *d_sinh(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return chain(D, call(D, F_COSH, e->a), da);
+}
+static Expr *d_cosh(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return chain(D, call(D, F_SINH, e->a), da);
+}
+static Expr *d_tanh(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return chain(D, sub(D, num(D, 1.0), mul(D, e, e)), da);
+}
+static Expr *d_asin(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  Expr *a = e->a;
+  return da ? dvd(D, da, call(D, F_SQRT, sub(D, num(D, 1.0), mul(D, a, a))))
+            : NULL;
+}
+static Expr *d_acos(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  Expr *a = e->a;
+  return da ? neg(D, dvd(D, da, call(D, F_SQRT,
+                                     sub(D, num(D, 1.0), mul(D, a, a)))))
+            : NULL;
+}
+static Expr *d_atan(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  Expr *a = e->a;
+  return da ? dvd(D, da, add(D, num(D, 1.0), mul(D, a, a))) : NULL;
+}
+/* atan2(a, b): (b da - a db) / (a^2 + b^2) */
+static Expr *d_atan2(Diff *D, Expr *e, Expr *da, Expr *db) {
+  Expr *a = e->a, *b = e->b;
+  Expr *den = add(D, mul(D, a, a), mul(D, b, b));
+  if (da && db)
+    return dvd(D, sub(D, mul(D, b, da), mul(D, a, db)), den);
+  if (da)
+    return dvd(D, mul(D, b, da), den);
+  if (db)
+    return neg(D, dvd(D, mul(D, a, db), den));
+  return NULL;
+}
+/* asinh: 1/sqrt(a^2 + 1) */
+static Expr *d_asinh(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  Expr *a = e->a;
+  return da ? dvd(D, da, call(D, F_SQRT, add(D, mul(D, a, a), num(D, 1.0))))
+            : NULL;
+}
+/* acosh: 1/sqrt(a^2 - 1), for a > 1 */
+static Expr *d_acosh(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  Expr *a = e->a;
+  return da ? dvd(D, da, call(D, F_SQRT, sub(D, mul(D, a, a), num(D, 1.0))))
+            : NULL;
+}
+/* atanh: 1/(1 - a^2) */
+static Expr *d_atanh(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  Expr *a = e->a;
+  return da ? dvd(D, da, sub(D, num(D, 1.0), mul(D, a, a))) : NULL;
+}
+/* piecewise constant; the jump at 0 has no derivative */
+static Expr *d_sign(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)D, (void)e, (void)da, (void)db;
+  return NULL;
+}
+
+typedef Expr *(*DRule)(Diff *, Expr *, Expr *, Expr *);
+static const DRule d_rule[F__COUNT] = {
+#define X(E, NAME, ARITY, ARGS, C, FOLD, DR, USER) [F_##E] = DR,
+    MEMC_FUNCS(X)
+#undef X
+};
 
 static Expr *d_uncached(Diff *D, Expr *e) {
   switch (e->kind) {
   case E_NUM:
     return NULL;
   case E_VAR:
-    return (e->vk == D->vk && e->index == D->index) ? num(1.0) : NULL;
+    return (e->vk == D->vk && e->index == D->index) ? num(D, 1.0) : NULL;
   case E_ADD: {
     Expr *da = d(D, e->a), *db = d(D, e->b);
-    if (da && db) return add(da, db);
+    if (da && db) return add(D, da, db);
     return da ? da : db;
   }
   case E_SUB: {
     Expr *da = d(D, e->a), *db = d(D, e->b);
-    if (da && db) return sub(da, db);
+    if (da && db) return sub(D, da, db);
     if (da) return da;
-    return db ? dag_neg(db) : NULL;
+    return db ? neg(D, db) : NULL;
   }
   case E_MUL: {
     Expr *da = d(D, e->a), *db = d(D, e->b);
-    Expr *l = da ? mul(da, e->b) : NULL, *r = db ? mul(e->a, db) : NULL;
-    if (l && r) return add(l, r);
+    Expr *l = da ? mul(D, da, e->b) : NULL, *r = db ? mul(D, e->a, db) : NULL;
+    if (l && r) return add(D, l, r);
     return l ? l : r;
   }
   case E_DIV: { /* (a/b)' = a'/b - (a/b) b'/b, reusing the quotient node */
     Expr *da = d(D, e->a), *db = d(D, e->b);
-    Expr *l = da ? dvd(da, e->b) : NULL;
-    Expr *r = db ? dvd(mul(e, db), e->b) : NULL;
-    if (l && r) return sub(l, r);
+    Expr *l = da ? dvd(D, da, e->b) : NULL;
+    Expr *r = db ? dvd(D, mul(D, e, db), e->b) : NULL;
+    if (l && r) return sub(D, l, r);
     if (l) return l;
-    return r ? dag_neg(r) : NULL;
+    return r ? neg(D, r) : NULL;
   }
   case E_POW: {
     Expr *da = d(D, e->a), *db = d(D, e->b);
     if (!db) { /* a^c: c a^(c-1) a' */
       if (!da) return NULL;
-      Expr *cm1 = e->b->kind == E_NUM ? num(e->b->num - 1.0)
-                                      : sub(e->b, num(1.0));
-      return mul(mul(e->b, dag_binary(E_POW, e->a, cm1)), da);
+      Expr *cm1 = e->b->kind == E_NUM ? num(D, e->b->num - 1.0)
+                                      : sub(D, e->b, num(D, 1.0));
+      return mul(D, mul(D, e->b, dag_binary(D->cc, E_POW, e->a, cm1)), da);
     }
     /* a^b = exp(b log a): a^b (b' log a + b a'/a) */
-    Expr *t = mul(db, call(F_LOG, e->a));
+    Expr *t = mul(D, db, call(D, F_LOG, e->a));
     if (da)
-      t = add(t, dvd(mul(e->b, da), e->a));
-    return mul(e, t);
+      t = add(D, t, dvd(D, mul(D, e->b, da), e->a));
+    return mul(D, e, t);
   }
   case E_NEG: {
     Expr *da = d(D, e->a);
-    return da ? dag_neg(da) : NULL;
+    return da ? neg(D, da) : NULL;
   }
   case E_CALL: {
     Expr *da = d(D, e->a), *db = e->b ? d(D, e->b) : NULL;
-    return d_call(e, da, db);
+    if (e->fn < 0 || e->fn >= F__COUNT)
+      abort(); /* unreachable: sema only builds the functions above */
+    return d_rule[e->fn](D, e, da, db);
   }
   case E_COND: { /* the test is piecewise constant in the variable */
     Expr *db = d(D, e->b), *dc = d(D, e->c);
     if (!db && !dc) return NULL;
-    return dag_cond(e->a, db ? db : num(0.0), dc ? dc : num(0.0));
+    return dag_cond(D->cc, e->a, db ? db : num(D, 0.0), dc ? dc : num(D, 0.0));
   }
   }
   abort();
 }
 
 static Expr *d(Diff *D, Expr *e) {
-  if (e->id >= D->n) /* a node created during this call: not an input */
-    return d_uncached(D, e);
-  if (D->stamp[e->id] != D->epoch) {
-    Expr *r = d_uncached(D, e);
-    D->memo[e->id] = r;
-    D->stamp[e->id] = D->epoch;
-  }
-  return D->memo[e->id];
+  Expr *r;
+  if (memo_get(D->memo, e, &r))
+    return r;
+  r = d_uncached(D, e);
+  memo_put(D->memo, e, r); /* nodes created during this call: not inputs */
+  return r;
 }
 
-Expr *diff_expr(Expr *e, VarKind vk, int index) {
-  if (!e || !dag_depends(e, vk, index))
-    return num(0.0);
-  int n = dag_count();
-  if (scratch_cap < n) {
-    scratch_cap = 2 * n + 1024;
-    scratch_memo = arena_alloc((size_t)scratch_cap * sizeof *scratch_memo);
-    scratch_stamp = arena_alloc((size_t)scratch_cap * sizeof *scratch_stamp);
-    scratch_epoch = 0;
-  }
-  if (++scratch_epoch == 0) {
-    memset(scratch_stamp, 0, (size_t)scratch_cap * sizeof *scratch_stamp);
-    scratch_epoch = 1;
-  }
-  Diff D = {vk, index, scratch_memo, scratch_stamp, scratch_epoch, n};
+Expr *diff_expr(Memc *cc, Expr *e, VarKind vk, int index) {
+  if (!e || !dag_depends(cc, e, vk, index))
+    return dag_num(cc, 0.0);
+  memo_begin(cc, &cc->diff);
+  Diff D = {cc, vk, index, &cc->diff};
   Expr *r = d(&D, e);
-  return r ? r : num(0.0);
+  return r ? r : dag_num(cc, 0.0);
 }
 
 /* ---- the whole model */
@@ -183,7 +232,7 @@ static Expr **alloc_exprs(int n) {
   return arena_alloc((size_t)(n > 0 ? n : 1) * sizeof(Expr *));
 }
 
-Derivs *diff_model(const Model *m) {
+Derivs *diff_model(Memc *cc, const Model *m) {
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, npar = m->n_param;
   int ne = 2 * np * n;
   Derivs *D = arena_alloc(sizeof *D);
@@ -202,32 +251,32 @@ Derivs *diff_model(const Model *m) {
     for (int i = 0; i < n; i++) {
       Expr *f = m->rhs[k * n + i];
       for (int j = 0; j < n; j++)
-        D->dfdy[(k * n + i) * n + j] = diff_expr(f, V_STATE, j);
+        D->dfdy[(k * n + i) * n + j] = diff_expr(cc, f, V_STATE, j);
       for (int u = 0; u < nu; u++)
-        D->dfdu[(k * n + i) * nu + u] = diff_expr(f, V_UNKNOWN, u);
-      D->dfdt[k * n + i] = diff_expr(f, V_INDEP, 0);
+        D->dfdu[(k * n + i) * nu + u] = diff_expr(cc, f, V_UNKNOWN, u);
+      D->dfdt[k * n + i] = diff_expr(cc, f, V_INDEP, 0);
       for (int q = 0; q < npar; q++)
-        D->dfdp[(k * n + i) * npar + q] = diff_expr(f, V_PARAM, q);
+        D->dfdp[(k * n + i) * npar + q] = diff_expr(cc, f, V_PARAM, q);
     }
     for (int u = 0; u < nu; u++) {
-      D->dstart[k * nu + u] = diff_expr(m->phases[k].start, V_UNKNOWN, u);
-      D->dlen[k * nu + u] = diff_expr(m->phases[k].len, V_UNKNOWN, u);
+      D->dstart[k * nu + u] = diff_expr(cc, m->phases[k].start, V_UNKNOWN, u);
+      D->dlen[k * nu + u] = diff_expr(cc, m->phases[k].len, V_UNKNOWN, u);
     }
     for (int q = 0; q < npar; q++) {
-      D->dstart_p[k * npar + q] = diff_expr(m->phases[k].start, V_PARAM, q);
-      D->dlen_p[k * npar + q] = diff_expr(m->phases[k].len, V_PARAM, q);
+      D->dstart_p[k * npar + q] = diff_expr(cc, m->phases[k].start, V_PARAM, q);
+      D->dlen_p[k * npar + q] = diff_expr(cc, m->phases[k].len, V_PARAM, q);
     }
   }
   for (int i = 0; i < m->n_cond; i++) {
     for (int e = 0; e < ne; e++)
-      D->dgde[i * ne + e] = diff_expr(m->conds[i].g, V_END, e);
+      D->dgde[i * ne + e] = diff_expr(cc, m->conds[i].g, V_END, e);
     for (int u = 0; u < nu; u++)
-      D->dgdu[i * nu + u] = diff_expr(m->conds[i].g, V_UNKNOWN, u);
+      D->dgdu[i * nu + u] = diff_expr(cc, m->conds[i].g, V_UNKNOWN, u);
     for (int q = 0; q < npar; q++)
-      D->dgdp[i * npar + q] = diff_expr(m->conds[i].g, V_PARAM, q);
+      D->dgdp[i * npar + q] = diff_expr(cc, m->conds[i].g, V_PARAM, q);
   }
   if (m->prep)
-    D->prep = diff_model(m->prep);
+    D->prep = diff_model(cc, m->prep);
   return D;
 }
 

@@ -24,19 +24,20 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The emitter's context: one per problem (stage) emitted. */
 typedef struct Em {
+  Memc *cc;
   FILE *fp;
   const Model *m;
-  int phase; /* the phase the per-phase notes refer to */
+  int phase;       /* the phase the per-phase notes refer to */
+  /* Name prefix of the stage being emitted: "" for the main problem,
+   * "prep_" for its preparation stage, "prep_prep_" for that one's ... */
+  const char *pfx;
+  bool *used_sign; /* set when memc_sign is called (the helper is emitted) */
 } Em;
 
-static bool used_sign_flag; /* set by emit_expr, read by emit_c */
-
-/* Name prefix of the stage being emitted: "" for the main problem,
- * "prep_" for its preparation stage, "prep_prep_" for that one's ... */
-static const char *pfx = "";
-static const char *N(const char *name) {
-  return *pfx ? arena_printf("%s%s", pfx, name) : name;
+static const char *N(const Em *E, const char *name) {
+  return *E->pfx ? arena_printf("%s%s", E->pfx, name) : name;
 }
 
 static void put_num(FILE *fp, double v) {
@@ -57,14 +58,6 @@ static void put_num(FILE *fp, double v) {
     fprintf(fp, "%s%s", buf, frac ? "" : ".0");
 }
 
-static const char *c_func(Func fn) {
-  switch (fn) {
-  case F_ABS: return "fabs";
-  case F_SIGN: return "memc_sign";
-  default: return dag_func_name(fn);
-  }
-}
-
 /* C precedence levels: 2 + -, 3 * /, 4 unary -, 6 atoms (literals, calls,
  * temps, parenthesised conditionals). */
 static int c_prec(const Expr *e) {
@@ -80,20 +73,24 @@ static bool is_temp(const CseProg *p, const Expr *e) {
   return p && e->id < p->n_slot && p->slot[e->id] >= 0;
 }
 
-static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define);
+/* sign (may be NULL): set when the expression calls memc_sign */
+static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define,
+                 bool *sign);
 
-static void sub(FILE *fp, const CseProg *p, const Expr *e, int min_prec) {
+static void sub(FILE *fp, const CseProg *p, const Expr *e, int min_prec,
+                bool *sign) {
   int pr = is_temp(p, e) ? 6 : c_prec(e);
   if (pr < min_prec) {
     fputc('(', fp);
-    expr(fp, p, e, false);
+    expr(fp, p, e, false, sign);
     fputc(')', fp);
   } else {
-    expr(fp, p, e, false);
+    expr(fp, p, e, false, sign);
   }
 }
 
-static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define) {
+static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define,
+                 bool *sign) {
   static const char *const var_c[] = {
       [V_INDEP] = "t",     [V_STATE] = "y",  [V_PARAM] = "par",
       [V_UNKNOWN] = "unk", [V_END] = "ends", [V_AGG] = "agg",
@@ -118,47 +115,47 @@ static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define) {
     int pr = c_prec(e);
     /* right operand of equal precedence keeps its parentheses: floating
      * point addition is not associative */
-    sub(fp, p, e->a, pr);
+    sub(fp, p, e->a, pr, sign);
     fprintf(fp, " %c ", ops[e->kind]);
-    sub(fp, p, e->b, pr + 1);
+    sub(fp, p, e->b, pr + 1, sign);
     break;
   }
   case E_POW:
     fputs("pow(", fp);
-    expr(fp, p, e->a, false);
+    expr(fp, p, e->a, false, sign);
     fputs(", ", fp);
-    expr(fp, p, e->b, false);
+    expr(fp, p, e->b, false, sign);
     fputs(")", fp);
     break;
   case E_NEG:
     fputs("-", fp);
-    sub(fp, p, e->a, 5);
+    sub(fp, p, e->a, 5, sign);
     break;
   case E_CALL:
-    if (e->fn == F_SIGN)
-      used_sign_flag = true;
-    fprintf(fp, "%s(", c_func(e->fn));
-    expr(fp, p, e->a, false);
+    if (e->fn == F_SIGN && sign)
+      *sign = true;
+    fprintf(fp, "%s(", dag_func_c(e->fn));
+    expr(fp, p, e->a, false, sign);
     if (e->b) {
       fputs(", ", fp);
-      expr(fp, p, e->b, false);
+      expr(fp, p, e->b, false, sign);
     }
     fputs(")", fp);
     break;
   case E_COND:
     fputs("(", fp);
-    sub(fp, p, e->a, 3);
+    sub(fp, p, e->a, 3, sign);
     fputs(" > 0.0 ? ", fp);
-    sub(fp, p, e->b, 3);
+    sub(fp, p, e->b, 3, sign);
     fputs(" : ", fp);
-    sub(fp, p, e->c, 3);
+    sub(fp, p, e->c, 3, sign);
     fputs(")", fp);
     break;
   }
 }
 
 void emit_expr(FILE *fp, const CseProg *p, const Expr *e, bool define) {
-  expr(fp, p, e, define);
+  expr(fp, p, e, define, NULL);
 }
 
 /* ---- strings */
@@ -249,10 +246,11 @@ static const char *par_name(const Model *m, int q) {
   return (m->params && m->params[q].name) ? m->params[q].name : "?";
 }
 
-static void put_temps(FILE *fp, const CseProg *p, const char *indent) {
+static void put_temps(Em *E, const CseProg *p, const char *indent) {
+  FILE *fp = E->fp;
   for (int i = 0; i < p->n_temp; i++) {
     fprintf(fp, "%sconst double t%d = ", indent, i);
-    expr(fp, p, p->temps[i], true);
+    expr(fp, p, p->temps[i], true, E->used_sign);
     fputs(";\n", fp);
   }
 }
@@ -277,7 +275,7 @@ static void put_roots(Em *E, const CseProg *p, int from, int count,
     if (sparse && is_pos_zero(e))
       continue;
     fprintf(fp, "%s%s[%d] = ", indent, out, i);
-    expr(fp, p, e, false);
+    expr(fp, p, e, false, E->used_sign);
     fputs(";", fp);
     if (note) {
       fputs(" /* ", fp);
@@ -381,7 +379,7 @@ typedef struct Seg {
 /* Emit the body of one program: its temps then each output segment. */
 static void put_prog(Em *E, const CseProg *p, const Seg *segs, int n_seg,
                      const char *indent) {
-  put_temps(E->fp, p, indent);
+  put_temps(E, p, indent);
   int from = 0;
   for (int s = 0; s < n_seg; s++) {
     put_roots(E, p, from, segs[s].count, segs[s].out, segs[s].sparse, indent,
@@ -393,7 +391,7 @@ static void put_prog(Em *E, const CseProg *p, const Seg *segs, int n_seg,
 static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
                        const char *const *args, const Seg *segs, int n_seg) {
   FILE *fp = E->fp;
-  fn_begin(fp, N(cse_fn_name(f)), params, args);
+  fn_begin(fp, N(E, cse_fn_name(f)), params, args);
   fputs("  switch (phase) {\n", fp);
   for (int k = 0; k < cm->n_prog[f]; k++) {
     E->phase = k;
@@ -408,7 +406,7 @@ static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
 
 static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
                       const char *const *args, const Seg *segs, int n_seg) {
-  fn_begin(E->fp, N(cse_fn_name(f)), params, args);
+  fn_begin(E->fp, N(E, cse_fn_name(f)), params, args);
   put_prog(E, cm->prog[f][0], segs, n_seg, "  ");
   fputs("}\n", E->fp);
 }
@@ -557,8 +555,9 @@ static void put_names(FILE *fp, const char *tab, const Sym *syms, int n) {
   fputs("};\n", fp);
 }
 
-static void put_mask(FILE *fp, const char *tab, const Model *m, VarKind vk,
-                     int cols) {
+static void put_mask(Em *E, const char *tab, VarKind vk, int cols) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
   if (m->n_cond * cols <= 0)
     return;
   fprintf(fp, "\nstatic const unsigned char %s[%d] = {\n", tab,
@@ -566,7 +565,7 @@ static void put_mask(FILE *fp, const char *tab, const Model *m, VarKind vk,
   for (int i = 0; i < m->n_cond; i++) {
     fputs("    ", fp);
     for (int e = 0; e < cols; e++)
-      fprintf(fp, "%d,", dag_depends(m->conds[i].g, vk, e) ? 1 : 0);
+      fprintf(fp, "%d,", dag_depends(E->cc, m->conds[i].g, vk, e) ? 1 : 0);
     fputs("\n", fp);
   }
   fputs("};\n", fp);
@@ -581,13 +580,15 @@ static void put_ints(FILE *fp, const char *tab, const int *v, int n) {
   fputs("\n};\n", fp);
 }
 
-static void put_tables(FILE *fp, const Model *m) {
+static void put_tables(Em *E) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
-  put_names(fp, N("states"), m->states, n);
-  put_names(fp, N("params"), m->params, m->n_param);
-  put_names(fp, N("unknowns"), m->unknowns, nu);
+  put_names(fp, N(E, "states"), m->states, n);
+  put_names(fp, N(E, "params"), m->params, m->n_param);
+  put_names(fp, N(E, "unknowns"), m->unknowns, nu);
   if (m->n_param > 0) {
-    fprintf(fp, "\nstatic const double %s[%d] = {", N("param_default"),
+    fprintf(fp, "\nstatic const double %s[%d] = {", N(E, "param_default"),
             m->n_param);
     for (int i = 0; i < m->n_param; i++) {
       fputs(i % 4 ? " " : "\n    ", fp);
@@ -597,7 +598,7 @@ static void put_tables(FILE *fp, const Model *m) {
     fputs("\n};\n", fp);
   }
   if (m->n_output > 0) {
-    fprintf(fp, "\nstatic const mrt_output_info %s[%d] = {\n", N("outputs"),
+    fprintf(fp, "\nstatic const mrt_output_info %s[%d] = {\n", N(E, "outputs"),
             m->n_output);
     for (int i = 0; i < m->n_output; i++) {
       fputs("    {", fp);
@@ -606,7 +607,7 @@ static void put_tables(FILE *fp, const Model *m) {
     }
     fputs("};\n", fp);
   }
-  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", N("phases"), np);
+  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", N(E, "phases"), np);
   for (int k = 0; k < np; k++) {
     fputs("    {", fp);
     put_str0(fp, m->phases[k].name);
@@ -616,23 +617,23 @@ static void put_tables(FILE *fp, const Model *m) {
   }
   fputs("};\n", fp);
   if (m->n_agg > 0) {
-    fprintf(fp, "\nstatic const mrt_agg %s[%d] = {\n", N("aggs"), m->n_agg);
+    fprintf(fp, "\nstatic const mrt_agg %s[%d] = {\n", N(E, "aggs"), m->n_agg);
     for (int i = 0; i < m->n_agg; i++)
       fprintf(fp, "    {%d, %d, %d},\n", m->aggs[i].kind, m->aggs[i].phase,
               m->aggs[i].expr);
     fputs("};\n", fp);
   }
-  put_mask(fp, N("bc_mask_ends"), m, V_END, 2 * np * n);
-  put_mask(fp, N("bc_mask_unk"), m, V_UNKNOWN, nu);
+  put_mask(E, N(E, "bc_mask_ends"), V_END, 2 * np * n);
+  put_mask(E, N(E, "bc_mask_unk"), V_UNKNOWN, nu);
   int *lines = arena_alloc((size_t)(np * n + nc + 1) * sizeof *lines);
   for (int i = 0; i < np * n; i++)
     lines[i] = m->rhs_loc ? m->rhs_loc[i].line : 0;
-  put_ints(fp, N("rhs_line"), lines, np * n);
+  put_ints(fp, N(E, "rhs_line"), lines, np * n);
   for (int i = 0; i < nc; i++)
     lines[i] = m->conds[i].loc.line;
-  put_ints(fp, N("bc_line"), lines, nc);
+  put_ints(fp, N(E, "bc_line"), lines, nc);
   if (nc > 0) {
-    fprintf(fp, "\nstatic const char *const %s[%d] = {\n", N("bc_text"), nc);
+    fprintf(fp, "\nstatic const char *const %s[%d] = {\n", N(E, "bc_text"), nc);
     for (int i = 0; i < nc; i++) {
       fputs("    ", fp);
       put_str(fp, m->conds[i].text);
@@ -642,19 +643,21 @@ static void put_tables(FILE *fp, const Model *m) {
   }
 }
 
-static const char *or_null(bool have, const char *tab) {
-  return have ? N(tab) : "NULL";
+static const char *or_null(const Em *E, bool have, const char *tab) {
+  return have ? N(E, tab) : "NULL";
 }
 
 /* The default continuation, when the spec has one (before the problem). */
-static void put_cont(FILE *fp, const Model *m) {
+static void put_cont(Em *E) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
   const Cont *c = &m->cont;
   if (!c->on)
     return;
   fprintf(fp, "\n/* the default continuation: continue %s, line %d */\n",
           par_name(m, c->param), c->line);
   fprintf(fp, "static const mrt_continuation %s = {\n    .param = %d,\n"
-          "    .from = ", N("cont"), c->param);
+          "    .from = ", N(E, "cont"), c->param);
   put_num(fp, c->from);
   fputs(",\n    .to = ", fp);
   put_num(fp, c->to);
@@ -665,7 +668,10 @@ static void put_cont(FILE *fp, const Model *m) {
   fprintf(fp, ",\n    .max_points = %d,\n};\n", c->max_points);
 }
 
-static void put_problem(FILE *fp, const Model *m) {
+static void put_problem(Em *E) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  const char *pfx = E->pfx;
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
   uint64_t h = fnv1a64(m->src.text ? m->src.text : "", m->src.text ? m->src.len : 0);
   if (*pfx)
@@ -687,30 +693,30 @@ static void put_problem(FILE *fp, const Model *m) {
           "    .n_phase = %d,\n    .n_bc = %d,\n    .n_output = %d,\n"
           "    .n_oexpr = %d,\n    .n_agg = %d,\n",
           n, m->n_param, nu, np, nc, m->n_output, m->n_oexpr, m->n_agg);
-  fprintf(fp, "    .states = %s,\n", or_null(n > 0, "states"));
-  fprintf(fp, "    .params = %s,\n", or_null(m->n_param > 0, "params"));
-  fprintf(fp, "    .unknowns = %s,\n", or_null(nu > 0, "unknowns"));
-  fprintf(fp, "    .outputs = %s,\n", or_null(m->n_output > 0, "outputs"));
-  fprintf(fp, "    .phases = %s,\n", N("phases"));
+  fprintf(fp, "    .states = %s,\n", or_null(E, n > 0, "states"));
+  fprintf(fp, "    .params = %s,\n", or_null(E, m->n_param > 0, "params"));
+  fprintf(fp, "    .unknowns = %s,\n", or_null(E, nu > 0, "unknowns"));
+  fprintf(fp, "    .outputs = %s,\n", or_null(E, m->n_output > 0, "outputs"));
+  fprintf(fp, "    .phases = %s,\n", N(E, "phases"));
   fprintf(fp, "    .param_default = %s,\n",
-          or_null(m->n_param > 0, "param_default"));
+          or_null(E, m->n_param > 0, "param_default"));
   static const char *const fns1[] = {
       "bounds",   "bounds_jac", "rhs",         "rhs_jac", "rhs_pjac",
       "bc_pjac",  "bounds_pjac", "bc",         "bc_jac",  NULL};
   for (int i = 0; fns1[i]; i++)
-    fprintf(fp, "    .%s = %s,\n", fns1[i], N(fns1[i]));
+    fprintf(fp, "    .%s = %s,\n", fns1[i], N(E, fns1[i]));
   fprintf(fp, "    .bc_mask_ends = %s,\n",
-          or_null(nc * n > 0, "bc_mask_ends"));
-  fprintf(fp, "    .bc_mask_unk = %s,\n", or_null(nc * nu > 0, "bc_mask_unk"));
+          or_null(E, nc * n > 0, "bc_mask_ends"));
+  fprintf(fp, "    .bc_mask_unk = %s,\n", or_null(E, nc * nu > 0, "bc_mask_unk"));
   static const char *const fns2[] = {"unknown_guess", "guess", "oexpr",
                                       NULL};
   for (int i = 0; fns2[i]; i++)
-    fprintf(fp, "    .%s = %s,\n", fns2[i], N(fns2[i]));
-  fprintf(fp, "    .aggs = %s,\n", or_null(m->n_agg > 0, "aggs"));
-  fprintf(fp, "    .output = %s,\n", N("output"));
-  fprintf(fp, "    .rhs_line = %s,\n", or_null(np * n > 0, "rhs_line"));
-  fprintf(fp, "    .bc_line = %s,\n", or_null(nc > 0, "bc_line"));
-  fprintf(fp, "    .bc_text = %s,\n", or_null(nc > 0, "bc_text"));
+    fprintf(fp, "    .%s = %s,\n", fns2[i], N(E, fns2[i]));
+  fprintf(fp, "    .aggs = %s,\n", or_null(E, m->n_agg > 0, "aggs"));
+  fprintf(fp, "    .output = %s,\n", N(E, "output"));
+  fprintf(fp, "    .rhs_line = %s,\n", or_null(E, np * n > 0, "rhs_line"));
+  fprintf(fp, "    .bc_line = %s,\n", or_null(E, nc > 0, "bc_line"));
+  fprintf(fp, "    .bc_text = %s,\n", or_null(E, nc > 0, "bc_text"));
   fputs("    .rtol = ", fp);
   put_num(fp, m->rtol);
   fputs(",\n    .atol = ", fp);
@@ -722,7 +728,7 @@ static void put_problem(FILE *fp, const Model *m) {
   fputs(",\n    .sweep_to = ", fp);
   put_num(fp, m->sweep_to);
   fprintf(fp, ",\n    .sweep_steps = %d,\n", m->sweep_steps);
-  fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", N("cont"))
+  fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", N(E, "cont"))
                                                 : "NULL");
   if (m->prep)
     fprintf(fp, "    .prep = &%sprep_problem,\n", pfx);
@@ -749,34 +755,34 @@ static char *capture(void (*fn)(void *ctx, FILE *fp), void *ctx) {
 }
 
 typedef struct Ctx {
+  Memc *cc;
   const Model *m;
   const CseModel *cm;
+  bool used_sign;
 } Ctx;
 
 /* A stage's preparation stages first, so its problem can point to them. */
-static void put_stage(FILE *fp, const Model *m, const CseModel *cm,
+static void put_stage(Ctx *c, FILE *fp, const Model *m, const CseModel *cm,
                       const char *prefix) {
   if (m->prep && cm->prep)
-    put_stage(fp, m->prep, cm->prep, arena_printf("%sprep_", prefix));
-  pfx = prefix;
-  if (*pfx) {
+    put_stage(c, fp, m->prep, cm->prep, arena_printf("%sprep_", prefix));
+  if (*prefix) {
     fputs("\n/* ---- preparation stage ", fp);
     put_comment_text(fp, m->stage_name);
     fputs(" */\n", fp);
   } else if (m->prep) {
     fputs("\n/* ---- the main problem */\n", fp);
   }
-  Em E = {fp, m, 0};
+  Em E = {c->cc, fp, m, 0, prefix, &c->used_sign};
   put_functions(&E, cm);
-  put_tables(fp, m);
-  put_cont(fp, m);
-  put_problem(fp, m);
-  pfx = "";
+  put_tables(&E);
+  put_cont(&E);
+  put_problem(&E);
 }
 
 static void body(void *ctx, FILE *fp) {
   Ctx *c = ctx;
-  put_stage(fp, c->m, c->cm, "");
+  put_stage(c, fp, c->m, c->cm, "");
   fputs("\n#ifndef MEMC_NO_MAIN\n"
         "int main(int argc, char **argv) {\n"
         "  return mrt_main(&memc_problem, argc, argv);\n"
@@ -824,11 +830,10 @@ static bool check(const Model *m) {
   return !m->prep || check(m->prep);
 }
 
-Emitted *emit_c(const Model *m, const CseModel *cm) {
+Emitted *emit_c(Memc *cc, const Model *m, const CseModel *cm) {
   if (!check(m))
     return NULL;
-  used_sign_flag = false;
-  Ctx c = {m, cm};
+  Ctx c = {cc, m, cm, false};
   char *text = capture(body, &c);
   char *head = arena_printf(
       "/*\n * Generated by memc from %s -- do not edit.\n"
@@ -837,7 +842,7 @@ Emitted *emit_c(const Model *m, const CseModel *cm) {
       "#include <math.h>\n#include <stddef.h>\n\n#include \"memrt.h\"\n",
       comment_safe(m->src.path ? m->src.path : "a hand-built model"));
   const char *sign =
-      used_sign_flag
+      c.used_sign
           ? "\n/* derivative of fabs; +-0 and NaN pass through, as when folded */"
             "\nstatic double memc_sign(double x) {\n"
             "  return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x);\n}\n"

@@ -3,6 +3,7 @@
  *
  *   parse -> check -> differentiate -> simplify -> CSE -> emit -> cc
  *
+ * Every pass gets the one compiler context (Memc, memc.h) explicitly. *
  * and --dump=STAGE prints the result of one pass and stops, so every
  * intermediate form can be inspected (and tested) on its own.  The
  * generated C is compiled with the system C compiler ($CC, else cc) with
@@ -25,12 +26,13 @@
 #include <unistd.h>
 
 typedef enum Stage {
-  ST_NONE, ST_TOKENS, ST_AST, ST_MODEL, ST_DERIV, ST_CSE, ST_C, ST__COUNT
+  ST_NONE, ST_TOKENS, ST_AST, ST_MODEL, ST_DIFF, ST_DERIV, ST_CSE, ST_C,
+  ST__COUNT
 } Stage;
 
 static const char *const stage_names[ST__COUNT] = {
     [ST_NONE] = "", [ST_TOKENS] = "tokens", [ST_AST] = "ast", [ST_MODEL] = "model",
-    [ST_DERIV] = "deriv", [ST_CSE] = "cse", [ST_C] = "c",
+    [ST_DIFF] = "diff", [ST_DERIV] = "deriv", [ST_CSE] = "cse", [ST_C] = "c",
 };
 
 typedef struct Opts {
@@ -48,7 +50,8 @@ static void usage(FILE *fp) {
         "  --emit-c FILE  write the generated C to FILE (- for stdout);\n"
         "                 without -o, stop there\n"
         "  --dump=STAGE   print one stage on stdout and stop; STAGE is\n"
-        "                 tokens, ast, model, deriv, cse or c\n"
+        "                 tokens, ast, model, diff (derivatives before\n"
+        "                 simplification), deriv (after), cse or c\n"
         "  --version      print the version\n"
         "  --help         this text\n",
         fp);
@@ -87,7 +90,7 @@ static int parse_args(int argc, char **argv, Opts *o) {
           o->dump = (Stage)k;
       if (o->dump == ST_NONE)
         return bad_usage("unknown stage '%s' (valid: tokens, ast, model, "
-                         "deriv, cse, c)", s);
+                         "diff, deriv, cse, c)", s);
     } else if (a[0] == '-' && a[1]) {
       return bad_usage("unknown option '%s' (valid: -o, --emit-c, --dump=, "
                        "--version, --help)", a);
@@ -398,28 +401,32 @@ static int run(const Opts *o) {
   Source src;
   if (!read_source(o->spec, &src))
     return 1;
-  diag_init(&src);
+  Memc cc_, *cc = &cc_; /* the compiler context, passed to every pass */
+  memc_init(cc, &src);
   if (o->dump == ST_TOKENS)
     return dump_tokens(&src);
 
-  Ast *ast = parse_file(&src);
-  if (!ast || diag_errors())
+  Ast *ast = parse_file(cc, &src);
+  if (!ast || diag_errors(cc))
     return 1;
   if (o->dump == ST_AST)
     return sema_dump_ast(stdout, ast), 0;
 
-  Model *m = sema_check(ast, &src);
-  if (!m || diag_errors())
+  Model *m = sema_check(cc, ast, &src);
+  if (!m || diag_errors(cc))
     return 1;
   if (o->dump == ST_MODEL)
     return sema_dump_model(stdout, m), 0;
 
-  Derivs *d = diff_model(m);
-  simp_model(m, d);
+  Derivs *d = diff_model(cc, m);
+  if (o->dump == ST_DIFF)
+    return diff_dump(stdout, m, d), 0;
+
+  simp_model(cc, m, d);
   if (o->dump == ST_DERIV)
     return diff_dump(stdout, m, d), 0;
 
-  CseModel *cm = cse_model(m, d);
+  CseModel *cm = cse_model(cc, m, d);
   if (o->dump == ST_CSE)
     return cse_dump(stdout, cm), 0;
 
@@ -429,7 +436,7 @@ static int run(const Opts *o) {
                                 : default_exe(o->spec);
   if (!check_outputs(o, exe))
     return 1;
-  Emitted *c = emit_c(m, cm);
+  Emitted *c = emit_c(cc, m, cm);
   if (!c)
     return 1;
   if (o->dump == ST_C)

@@ -45,15 +45,25 @@ typedef struct Source {
   size_t len;
 } Source;
 
-void diag_init(const Source *src);
+/* Diagnostics of one compilation (counts, where they go). */
+typedef struct Diag {
+  const Source *src;
+  int n_errors, n_warnings;
+  FILE *fp;     /* NULL: count only */
+} Diag;
+
+typedef struct Memc Memc; /* the compiler context, below dag.c */
+
 /* file:line:col: error: MSG, then the source line, a caret, and the hint
  * (may be NULL).  Errors are counted; compilation stops after check. */
-void diag_error(Loc loc, const char *hint, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-void diag_warn(Loc loc, const char *hint, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-int diag_errors(void);
-int diag_warnings(void);
+void diag_error(Memc *cc, Loc loc, const char *hint, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+void diag_warn(Memc *cc, Loc loc, const char *hint, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+int diag_errors(const Memc *cc);
+int diag_warnings(const Memc *cc);
+/* where diagnostics go (memc_init: stderr; NULL: count only) */
+void diag_set_output(Memc *cc, FILE *fp);
 /* "did you mean X?" helper: the closest candidate by edit distance, or NULL */
 const char *diag_suggest(const char *name, const char *const *cands, int n);
 
@@ -78,10 +88,22 @@ typedef enum VarKind {
   V_AGG,     /* agg[index]: an output aggregate                            */
 } VarKind;
 
+/* The function table, in one place.  Columns:
+ *   E      the enum tail (F_E)
+ *   NAME   the spelling in a spec and in dumps
+ *   ARGS   the argument list shown in messages (its arity: ARITY)
+ *   C      the C spelling emitted (math.h, or the emitted memc_sign)
+ *   FOLD   constant folding (simplify.c), an expression in doubles a, b;
+ *          the same libm the generated program calls
+ *   D      the derivative rule (diff.c): static Expr *D(Diff *, Expr *e,
+ *          Expr *da, Expr *db), da/db the operands' derivatives (NULL: 0)
+ *   USER   callable from a spec (sign only arises from d abs)          */
+#define MEMC_FUNCS(X)                                                          X(SIN,   "sin",   1, "x",    "sin",       sin(a),       d_sin,   1)          X(COS,   "cos",   1, "x",    "cos",       cos(a),       d_cos,   1)          X(TAN,   "tan",   1, "x",    "tan",       tan(a),       d_tan,   1)          X(EXP,   "exp",   1, "x",    "exp",       exp(a),       d_exp,   1)          X(LOG,   "log",   1, "x",    "log",       log(a),       d_log,   1)          X(SQRT,  "sqrt",  1, "x",    "sqrt",      sqrt(a),      d_sqrt,  1)          X(ABS,   "abs",   1, "x",    "fabs",      fabs(a),      d_abs,   1)          X(SINH,  "sinh",  1, "x",    "sinh",      sinh(a),      d_sinh,  1)          X(COSH,  "cosh",  1, "x",    "cosh",      cosh(a),      d_cosh,  1)          X(TANH,  "tanh",  1, "x",    "tanh",      tanh(a),      d_tanh,  1)          X(ASIN,  "asin",  1, "x",    "asin",      asin(a),      d_asin,  1)          X(ACOS,  "acos",  1, "x",    "acos",      acos(a),      d_acos,  1)          X(ATAN,  "atan",  1, "x",    "atan",      atan(a),      d_atan,  1)          X(ATAN2, "atan2", 2, "y, x", "atan2",     atan2(a, b),  d_atan2, 1)          X(ASINH, "asinh", 1, "x",    "asinh",     asinh(a),     d_asinh, 1)          X(ACOSH, "acosh", 1, "x",    "acosh",     acosh(a),     d_acosh, 1)          X(ATANH, "atanh", 1, "x",    "atanh",     atanh(a),     d_atanh, 1)          X(SIGN,  "sign",  1, "x",    "memc_sign",                                      (a > 0 ? 1.0 : a < 0 ? -1.0 : a) /* keeps 0, -0, NaN */, d_sign, 0)
+
 typedef enum Func {
-  F_SIN, F_COS, F_TAN, F_EXP, F_LOG, F_SQRT, F_ABS,
-  F_SINH, F_COSH, F_TANH, F_ASIN, F_ACOS, F_ATAN, F_ATAN2,
-  F_SIGN, /* derivative of abs; emitted as copysign-like, 0 at 0        */
+#define MEMC_FUNC_ENUM(E, NAME, ARITY, ARGS, C, FOLD, D, USER) F_##E,
+  MEMC_FUNCS(MEMC_FUNC_ENUM)
+#undef MEMC_FUNC_ENUM
   F__COUNT
 } Func;
 
@@ -97,20 +119,61 @@ struct Expr {
   int id;       /* creation order: children always have smaller ids */
 };
 
-Expr *dag_num(double v);
-Expr *dag_var(VarKind vk, int index);
-Expr *dag_binary(ExprKind k, Expr *a, Expr *b); /* E_ADD..E_POW */
-Expr *dag_neg(Expr *a);
-Expr *dag_call(Func fn, Expr *a, Expr *b);    /* b NULL unless 2-ary */
-Expr *dag_cond(Expr *test, Expr *then, Expr *els);
-const char *dag_func_name(Func fn);
+/* A memo over node ids, valid for one epoch: the pattern every pass
+ * needs (one scratch array reused by many calls, so a fresh array per
+ * call does not cost calls x nodes).  memo_begin opens an epoch covering
+ * the nodes that exist now; nodes created later are never memoised. */
+typedef struct Memo {
+  Expr **val;      /* [cap] the result, valid when stamp[id] == epoch */
+  unsigned *stamp; /* [cap] */
+  int cap;
+  unsigned epoch;
+  int n;           /* ids below n are memoised in this epoch */
+} Memo;
+void memo_begin(Memc *cc, Memo *mo);
+/* true and *out set if e has a result in this epoch */
+bool memo_get(const Memo *mo, const Expr *e, Expr **out);
+/* record e's result (a no-op for nodes newer than the epoch) */
+void memo_put(Memo *mo, const Expr *e, Expr *r);
+/* mark e visited (memo_get then gives true, *out NULL) */
+void memo_mark(Memo *mo, const Expr *e);
+
+/* The hash-consing table. */
+typedef struct Dag {
+  Expr **table;
+  unsigned cap, len; /* cap a power of two */
+  int next_id;
+} Dag;
+
+/* The compiler context: everything one compilation changes, passed
+ * explicitly to every pass (the compiler has no file-scope mutable
+ * state; the arena is the process's allocator, see arena.c).  memc_init
+ * starts a compilation of src (NULL for a hand-built model). */
+struct Memc {
+  Diag diag;
+  Dag dag;
+  Memo dep;  /* dag_depends' visited marks */
+  Memo diff; /* diff_expr's derivatives */
+  Memo simp; /* simplify.c's results */
+};
+void memc_init(Memc *cc, const Source *src);
+
+Expr *dag_num(Memc *cc, double v);
+Expr *dag_var(Memc *cc, VarKind vk, int index);
+Expr *dag_binary(Memc *cc, ExprKind k, Expr *a, Expr *b); /* E_ADD..E_POW */
+Expr *dag_neg(Memc *cc, Expr *a);
+Expr *dag_call(Memc *cc, Func fn, Expr *a, Expr *b); /* b NULL unless 2-ary */
+Expr *dag_cond(Memc *cc, Expr *test, Expr *then, Expr *els);
+const char *dag_func_name(Func fn);  /* the spec spelling */
+const char *dag_func_c(Func fn);     /* the C spelling */
+int dag_func_arity(Func fn);
 /* Replace variables: returns e with every E_VAR for which map returns
  * non-NULL replaced (used to instantiate lets and phase-end values). */
-Expr *dag_subst(Expr *e, Expr *(*map)(void *ctx, VarKind vk, int index),
-                void *ctx);
-bool dag_depends(Expr *e, VarKind vk, int index);
+Expr *dag_subst(Memc *cc, Expr *e,
+                Expr *(*map)(void *ctx, VarKind vk, int index), void *ctx);
+bool dag_depends(Memc *cc, Expr *e, VarKind vk, int index);
 void dag_print(FILE *fp, Expr *e); /* infix, for --dump */
-int dag_count(void); /* nodes so far: ids are 0..dag_count()-1 */
+int dag_count(const Memc *cc); /* nodes so far: ids are 0..dag_count()-1 */
 void dag_print_num(FILE *fp, double v); /* shortest exact, nan, inf, -inf */
 /* finite v, shortest "%.{15,16,17}g" that reads back exactly */
 void dag_format_num(char *buf, size_t size, double v);
@@ -194,13 +257,13 @@ typedef struct Model {
 } Model;
 
 typedef struct Ast Ast; /* parse.y's tree; opaque to the back end */
-Ast *parse_file(const Source *src);   /* NULL after syntax errors */
-Model *sema_check(Ast *ast, const Source *src); /* NULL after errors */
+Ast *parse_file(Memc *cc, const Source *src);   /* NULL after syntax errors */
+Model *sema_check(Memc *cc, Ast *ast, const Source *src); /* NULL after errors */
 void sema_dump_ast(FILE *fp, Ast *ast);
 void sema_dump_model(FILE *fp, const Model *m);
 
 /* ------------------------------------------------------------------ diff.c */
-Expr *diff_expr(Expr *e, VarKind vk, int index); /* d e / d var */
+Expr *diff_expr(Memc *cc, Expr *e, VarKind vk, int index); /* d e / d var */
 
 /* Every derivative the runtime needs, dense and row-major as in memrt.h
  * (n states, nu unknowns, m phases, nc = n_cond, ne = 2*m*n ends).
@@ -219,15 +282,15 @@ typedef struct Derivs {
   Expr **dstart_p, **dlen_p; /* [m][np] */
   struct Derivs *prep;   /* of Model.prep */
 } Derivs;
-Derivs *diff_model(const Model *m);
+Derivs *diff_model(Memc *cc, const Model *m);
 void diff_dump(FILE *fp, const Model *m, const Derivs *d); /* --dump=deriv */
 
 /* --------------------------------------------------------- simplify.c, cse.c
  * IEEE-safe rewriting: only rules exact for every double, NaN and inf
  * included (x+0 -> x is fine, x*0 -> 0 is not; constant folding is).    */
-Expr *simp_expr(Expr *e);
+Expr *simp_expr(Memc *cc, Expr *e);
 /* Simplify every expression of the model and its derivatives in place. */
-void simp_model(Model *m, Derivs *d);
+void simp_model(Memc *cc, Model *m, Derivs *d);
 
 /* A straight-line program computing a list of roots with shared temps. */
 typedef struct CseProg {
@@ -238,7 +301,7 @@ typedef struct CseProg {
   int n_slot;     /* node ids covered by slot */
   int *slot;      /* [n_slot] temp index of node id, or -1 */
 } CseProg;
-CseProg *cse_build(Expr **roots, int n_root);
+CseProg *cse_build(Memc *cc, Expr **roots, int n_root);
 
 /* The straight-line program of every emitted function.  Per-phase
  * functions have m programs, the others one.  Roots, in order:
@@ -257,7 +320,7 @@ typedef struct CseModel {
   int n_prog[CSE__COUNT];
   struct CseModel *prep; /* of Model.prep */
 } CseModel;
-CseModel *cse_model(const Model *m, const Derivs *d);
+CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d);
 const char *cse_fn_name(CseFn f); /* the emitted C function's name */
 void cse_dump(FILE *fp, const CseModel *cm); /* --dump=cse */
 
@@ -267,7 +330,7 @@ typedef struct Emitted {
 } Emitted;
 /* The C file for m: the programs of cm, masks from m's dependencies,
  * names and lines.  NULL (after a message) if m is inconsistent.      */
-Emitted *emit_c(const Model *m, const CseModel *cm);
+Emitted *emit_c(Memc *cc, const Model *m, const CseModel *cm);
 /* One expression in C syntax, naming p's temps t0, t1, ... (also used
  * by --dump=cse).  define: print e's own operation even if e is a temp. */
 void emit_expr(FILE *fp, const CseProg *p, const Expr *e, bool define);

@@ -20,6 +20,7 @@
 #include "ast.h"
 
 typedef struct Parser {
+  Memc *cc;
   void *scanner;
   LexState st;
   const Source *src;
@@ -189,7 +190,7 @@ static Node *nest(Parser *p, Node *n, Node *a, Node *b) {
   n->depth = d + 1;
   if (n->depth == MAX_DEPTH + 1 && !p->too_deep) {
     p->too_deep = true;
-    diag_error(n->loc, "split the expression with let",
+    diag_error(p->cc, n->loc, "split the expression with let",
                "expression nested more than %d deep", MAX_DEPTH);
   }
   return n;
@@ -556,7 +557,7 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
     return PARSE_EOF;
   case TK_ERROR:
     if (!p->lex_failed)
-      diag_error(st->loc, st->err_hint, "%s",
+      diag_error(p->cc, st->loc, st->err_hint, "%s",
                  st->err_msg ? st->err_msg : "invalid token");
     p->lex_failed = true;
     return LEXERR;
@@ -586,7 +587,7 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
  * yyreport_syntax_error. */
 static void parse_error(PARSE_LTYPE *lloc, Parser *p, const char *msg) {
   (void)p;
-  diag_error(loc_of(*lloc), "the expression or statement is nested too "
+  diag_error(p->cc, loc_of(*lloc), "the expression or statement is nested too "
              "deeply; split it with let", "%s", msg);
 }
 
@@ -644,7 +645,7 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   }
   const char *hint = "see docs/language.md for the statement syntax";
   if (tok == YYSYMBOL_STAGE_END) {
-    diag_error(loc_of(*l), "indent the clauses (free, fix, sweep, continue) of a "
+    diag_error(p->cc, loc_of(*l), "indent the clauses (free, fix, sweep, continue) of a "
                "stage: it ends at the first line that starts in column 1",
                "syntax error: the stage ended here%s", msg + 11 +
                strlen(what));
@@ -658,7 +659,7 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
         "in", "at", "interface", "guess", "output", "sweep", "continue",
         "solver", "stage"};
     const char *sg = diag_suggest(p->prev_ident, kws, 16);
-    diag_error(p->prev_loc,
+    diag_error(p->cc, p->prev_loc,
                sg ? arena_printf("did you mean '%s'?", sg)
                   : "a statement starts with a keyword (problem, param, "
                     "unknown, indep, state, let, phase, in, at, interface, "
@@ -683,13 +684,14 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
            "indep, state, let, phase, in, at, interface, guess, output, "
            "sweep, continue, solver, stage) or is an ODE such as "
            "x' = cos(psi)";
-  diag_error(loc_of(*l), hint, "syntax error: %s", msg);
+  diag_error(p->cc, loc_of(*l), hint, "syntax error: %s", msg);
   return 0;
 }
 
-Ast *parse_file(const Source *src) {
+Ast *parse_file(Memc *cc, const Source *src) {
   Parser p;
   memset(&p, 0, sizeof p);
+  p.cc = cc;
   p.src = src;
   p.ast = arena_alloc(sizeof *p.ast);
   p.scanner = lex_open(src, &p.st);

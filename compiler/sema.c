@@ -74,6 +74,7 @@ typedef enum Where {
 } Where;
 
 typedef struct Sema {
+  Memc *cc;
   const Source *src;
   Model *m;
   Vec names; /* Name* */
@@ -103,7 +104,7 @@ typedef struct Sema {
 #define err(S, loc, hint, ...)                                            \
   do {                                                                    \
     if (!(S)->mute)                                                       \
-      diag_error(loc, hint, __VA_ARGS__);                                 \
+      diag_error((S)->cc, loc, hint, __VA_ARGS__);                        \
   } while (0)
 
 static const char *plural(int n, const char *word) {
@@ -216,9 +217,11 @@ static const char *suggest_hint(Sema *S, const char *name, bool funcs) {
   return "declare it with param, unknown, state or let";
 }
 
-static Expr *num(double v) { return dag_num(v); }
-static Expr *bin(ExprKind k, Expr *a, Expr *b) { return dag_binary(k, a, b); }
-static Expr *zero(void) { return dag_num(0.0); }
+static Expr *num(Sema *S, double v) { return dag_num(S->cc, v); }
+static Expr *bin(Sema *S, ExprKind k, Expr *a, Expr *b) {
+  return dag_binary(S->cc, k, a, b);
+}
+static Expr *zero(Sema *S) { return dag_num(S->cc, 0.0); }
 
 /* Which variable kinds e contains, memoised by node id (nodes are
  * immutable, so a mask never changes). */
@@ -247,7 +250,7 @@ static unsigned mask_of(Sema *S, Expr *e) {
 /* The first state e depends on, for messages. */
 static const char *first_state(Sema *S, Expr *e) {
   for (int j = 0; j < S->n; j++)
-    if (dag_depends(e, V_STATE, j))
+    if (dag_depends(S->cc, e, V_STATE, j))
       return ((Stmt *)S->states.data[j])->name;
   return "?";
 }
@@ -358,7 +361,7 @@ static Expr *end_point(Sema *S, int k, int e) {
 static Expr *let_value(Sema *S, int li, int k) {
   Let *L = &S->let[li];
   if (L->bad)
-    return zero();
+    return zero(S);
   if (L->memo[k + 1])
     return L->memo[k + 1];
   /* errors in the body are the same for every phase: report them once,
@@ -377,12 +380,12 @@ static Expr *get_rhs(Sema *S, int k, int j, Loc use);
 /* d e / d t along the solution in phase k: partial_t plus the chain rule
  * through every state e depends on. */
 static Expr *time_derivative(Sema *S, Expr *e, int k, Loc use) {
-  Expr *d = diff_expr(e, V_INDEP, 0);
+  Expr *d = diff_expr(S->cc, e, V_INDEP, 0);
   for (int j = 0; j < S->n; j++) {
-    if (!dag_depends(e, V_STATE, j))
+    if (!dag_depends(S->cc, e, V_STATE, j))
       continue;
     Expr *f = get_rhs(S, k, j, use);
-    d = bin(E_ADD, d, bin(E_MUL, diff_expr(e, V_STATE, j), f));
+    d = bin(S, E_ADD, d, bin(S, E_MUL, diff_expr(S->cc, e, V_STATE, j), f));
   }
   return d;
 }
@@ -394,18 +397,18 @@ static Expr *get_rhs(Sema *S, int k, int j, Loc use) {
   if (S->rhs_state[i] == 1) {
     if (!S->rhs_cycle[i]) {
       Stmt *st = S->states.data[j];
-      diag_error(use, "a derivative c' is expanded through the ODEs; an "
+      diag_error(S->cc, use, "a derivative c' is expanded through the ODEs; an "
                  "ODE cannot depend on its own state's derivative",
                  "cyclic derivative: the ODE of '%s' in phase '%s' depends "
                  "on %s' itself", st->name,
                  ((Stmt *)S->phases.data[k])->name, st->name);
       S->rhs_cycle[i] = true;
     }
-    return zero();
+    return zero(S);
   }
   S->rhs_state[i] = 1;
   Stmt *ode = S->ode_ph[i] ? S->ode_ph[i] : S->ode_all[j];
-  Expr *e = zero();
+  Expr *e = zero(S);
   if (ode) {
     int mute = S->mute;
     S->mute = ode->checked;
@@ -413,7 +416,7 @@ static Expr *get_rhs(Sema *S, int k, int j, Loc use) {
       ode->checked = 1;
     e = lower(S, ode->value, k, W_RHS);
     if (ode->lhs) /* coef * x' = value */
-      e = bin(E_DIV, e, lower(S, ode->lhs, k, W_RHS));
+      e = bin(S, E_DIV, e, lower(S, ode->lhs, k, W_RHS));
     S->mute = mute;
   }
   S->rhs[i] = e;
@@ -431,14 +434,14 @@ static Expr *end_map(void *ctx, VarKind vk, int index) {
   if (vk == V_INDEP)
     return end_point(em->S, em->k, em->e);
   if (vk == V_STATE)
-    return dag_var(V_END, (2 * em->k + em->e) * em->S->n + index);
+    return dag_var(em->S->cc, V_END, (2 * em->k + em->e) * em->S->n + index);
   return NULL;
 }
 
 /* e (in t and y of phase k) evaluated at end e of phase k */
 static Expr *at_end(Sema *S, Expr *x, int k, int e) {
   EndMap em = {S, k, e};
-  return dag_subst(x, end_map, &em);
+  return dag_subst(S->cc, x, end_map, &em);
 }
 
 static int add_oexpr(Sema *S, Expr *e) {
@@ -454,14 +457,14 @@ static Expr *add_agg(Sema *S, int kind, int phase, Expr *q) {
   for (int i = 0; i < S->aggs.len; i++) {
     Agg *a = S->aggs.data[i];
     if (a->kind == kind && a->phase == phase && a->expr == ex)
-      return dag_var(V_AGG, i);
+      return dag_var(S->cc, V_AGG, i);
   }
   Agg *a = arena_alloc(sizeof *a);
   a->kind = kind;
   a->phase = phase;
   a->expr = ex;
   vec_push(&S->aggs, a);
-  return dag_var(V_AGG, S->aggs.len - 1);
+  return dag_var(S->cc, V_AGG, S->aggs.len - 1);
 }
 
 /* true if loc was seen before: one statement prefix (`at nek.end:`)
@@ -509,7 +512,7 @@ static Expr *lower_aggregate(Sema *S, Node *n, int kind, Where w) {
     err(S, n->loc, "aggregates over the solution are outputs: output m = "
         "max(x) or let M = integral(f) used in an output",
         "%s(...) of the solution can only be used in an output", n->name);
-    return zero();
+    return zero(S);
   }
   Node *arg = n->args.data[0];
   int phase = -1;
@@ -517,7 +520,7 @@ static Expr *lower_aggregate(Sema *S, Node *n, int kind, Where w) {
     Node *pn = n->args.data[1];
     phase = find_phase(S, pn->name, pn->loc);
     if (phase < 0)
-      return zero();
+      return zero(S);
   }
   Expr *q = NULL;
   if (phase >= 0) {
@@ -534,12 +537,12 @@ static Expr *lower_aggregate(Sema *S, Node *n, int kind, Where w) {
                                     ((Stmt *)S->phases.data[k])->name),
             "%s(...) differs between phases here (through a derivative "
             "and per-phase ODEs)", n->name);
-        return zero();
+        return zero(S);
       }
       q = qk;
     }
     if (!q)
-      q = zero();
+      q = zero(S);
   }
   unsigned bad = mask_of(S, q) & (B_END | B_AGG);
   if (bad) {
@@ -547,7 +550,7 @@ static Expr *lower_aggregate(Sema *S, Node *n, int kind, Where w) {
         "combine aggregates outside: integral(f) / max(x)",
         "%s(...) cannot contain %s", n->name,
         bad & B_AGG ? "another aggregate" : "values at a phase end");
-    return zero();
+    return zero(S);
   }
   return add_agg(S, kind, phase, q);
 }
@@ -562,7 +565,7 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
     if (nm->kind != K_STATE && nm->kind != K_LET && nm->kind != K_INDEP) {
       err(S, n->loc, NULL, "'%s' is %s, not a function", f,
           a_kind(nm->kind));
-      return zero();
+      return zero(S);
     }
     Node *a = na == 1 ? n->args.data[0] : NULL;
     if (!a || a->kind != N_END) {
@@ -570,17 +573,17 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
                                   f, f),
           "%s '%s' can only be evaluated at a phase end", kind_name[nm->kind],
           f);
-      return zero();
+      return zero(S);
     }
     if (w != W_COND && w != W_OUTPUT && w != W_LET) {
       err(S, n->loc, "an ODE, guess or bound sees the current point only",
           "values at a phase end such as %s(%s.%s) can only be used in "
           "conditions and outputs", f, a->name, a->end ? "end" : "start");
-      return zero();
+      return zero(S);
     }
     int ph = find_phase(S, a->name, a->loc);
     if (ph < 0)
-      return zero();
+      return zero(S);
     Node name = *n;
     name.kind = N_NAME;
     Expr *x = lower(S, &name, ph, W_LET);
@@ -589,7 +592,7 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
   const Builtin *b = find_builtin(f);
   if (!b) {
     err(S, n->loc, suggest_hint(S, f, true), "unknown function '%s'", f);
-    return zero();
+    return zero(S);
   }
   if (na < b->min_args || na > b->max_args) {
     const char *want =
@@ -598,12 +601,12 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
             : arena_printf("%d or %d arguments", b->min_args, b->max_args);
     err(S, n->loc, arena_printf("usage: %s", b->usage),
         "%s takes %s, %d given", f, want, na);
-    return zero();
+    return zero(S);
   }
   if (!strcmp(f, "deriv")) {
     err(S, n->loc, "write it as a whole output: output k = deriv(F, z)",
         "deriv(...) must be the whole value of an output");
-    return zero();
+    return zero(S);
   }
   bool aggregate = !strcmp(f, "integral") ||
                    ((!strcmp(f, "min") || !strcmp(f, "max")) &&
@@ -616,7 +619,7 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
       else
         err(S, pn->loc, arena_printf("usage: %s", b->usage),
             "the second argument of %s must be a phase", f);
-      return zero();
+      return zero(S);
     }
     int kind = !strcmp(f, "integral") ? 2 : !strcmp(f, "min") ? 3 : 4;
     return lower_aggregate(S, n, kind, w);
@@ -626,26 +629,26 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
     a[i] = lower(S, n->args.data[i], k, w);
   Func fn;
   if (unary_func(f, &fn))
-    return dag_call(fn, a[0], NULL);
+    return dag_call(S->cc, fn, a[0], NULL);
   if (!strcmp(f, "atan2"))
-    return dag_call(F_ATAN2, a[0], a[1]);
+    return dag_call(S->cc, F_ATAN2, a[0], a[1]);
   if (!strcmp(f, "pow"))
-    return bin(E_POW, a[0], a[1]);
+    return bin(S, E_POW, a[0], a[1]);
   if (!strcmp(f, "min"))
-    return dag_cond(bin(E_SUB, a[0], a[1]), a[1], a[0]);
+    return dag_cond(S->cc, bin(S, E_SUB, a[0], a[1]), a[1], a[0]);
   if (!strcmp(f, "max"))
-    return dag_cond(bin(E_SUB, a[0], a[1]), a[0], a[1]);
+    return dag_cond(S->cc, bin(S, E_SUB, a[0], a[1]), a[0], a[1]);
   if (!strcmp(f, "step")) /* 0.5*(1 + tanh(g*(x - x0))) */
-    return bin(E_MUL, num(0.5),
-               bin(E_ADD, num(1.0),
-                   dag_call(F_TANH,
-                            bin(E_MUL, a[2], bin(E_SUB, a[0], a[1])), NULL)));
+    return bin(S, E_MUL, num(S, 0.5),
+               bin(S, E_ADD, num(S, 1.0),
+                   dag_call(S->cc, F_TANH,
+                            bin(S, E_MUL, a[2], bin(S, E_SUB, a[0], a[1])), NULL)));
   /* window: 0.5*(tanh(g*(x - a)) - tanh(g*(x - b))) */
-  return bin(E_MUL, num(0.5),
-             bin(E_SUB,
-                 dag_call(F_TANH, bin(E_MUL, a[3], bin(E_SUB, a[0], a[1])),
+  return bin(S, E_MUL, num(S, 0.5),
+             bin(S, E_SUB,
+                 dag_call(S->cc, F_TANH, bin(S, E_MUL, a[3], bin(S, E_SUB, a[0], a[1])),
                           NULL),
-                 dag_call(F_TANH, bin(E_MUL, a[3], bin(E_SUB, a[0], a[2])),
+                 dag_call(S->cc, F_TANH, bin(S, E_MUL, a[3], bin(S, E_SUB, a[0], a[2])),
                           NULL)));
 }
 
@@ -653,29 +656,29 @@ static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
   Name *nm = lookup(S, n->name);
   if (!nm) {
     if (!strcmp(n->name, "pi"))
-      return prime ? zero() : num(PI);
+      return prime ? zero(S) : num(S, PI);
     if (find_builtin(n->name))
       err(S, n->loc, arena_printf("usage: %s", find_builtin(n->name)->usage),
           "'%s' is a function; call it with arguments", n->name);
     else
       err(S, n->loc, suggest_hint(S, n->name, false), "unknown name '%s'",
           n->name);
-    return zero();
+    return zero(S);
   }
   nm->used = true;
   Expr *e = NULL;
   switch (nm->kind) {
   case K_PARAM:
-    e = dag_var(V_PARAM, nm->index);
+    e = dag_var(S->cc, V_PARAM, nm->index);
     break;
   case K_UNKNOWN:
-    e = dag_var(V_UNKNOWN, nm->index);
+    e = dag_var(S->cc, V_UNKNOWN, nm->index);
     break;
   case K_STATE:
-    e = dag_var(V_STATE, nm->index);
+    e = dag_var(S->cc, V_STATE, nm->index);
     break;
   case K_INDEP:
-    e = dag_var(V_INDEP, 0);
+    e = dag_var(S->cc, V_INDEP, 0);
     break;
   case K_LET:
     e = let_value(S, nm->index, k);
@@ -683,24 +686,24 @@ static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
   case K_PHASE:
     err(S, n->loc, arena_printf("write %s.start or %s.end", n->name, n->name),
         "'%s' is a phase, not a value", n->name);
-    return zero();
+    return zero(S);
   case K_OUTPUT:
     err(S, n->loc, "compute the shared part in a let and use it in both",
         "output '%s' cannot be used in an expression", n->name);
-    return zero();
+    return zero(S);
   case K_STAGE:
     err(S, n->loc, NULL, "'%s' is a stage, not a value", n->name);
-    return zero();
+    return zero(S);
   }
   if (!prime)
     return e;
   if (nm->kind != K_STATE && !(mask_of(S, e) & (B_INDEP | B_STATE)))
-    return zero(); /* constant along the solution */
+    return zero(S); /* constant along the solution */
   if (k < 0) {
     err(S, n->loc, "derivatives are taken along a phase; use them in ODEs, "
         "conditions or aggregates over a phase", "%s' needs a phase here",
         n->name);
-    return zero();
+    return zero(S);
   }
   if (nm->kind == K_STATE)
     return get_rhs(S, k, nm->index, n->loc);
@@ -710,21 +713,21 @@ static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
 static Expr *lower(Sema *S, Node *n, int k, Where w) {
   switch (n->kind) {
   case N_NUM:
-    return num(n->num);
+    return num(S, n->num);
   case N_NAME:
     return lower_name(S, n, k, false);
   case N_PRIME:
     return lower_name(S, n, k, true);
   case N_NEG:
-    return dag_neg(lower(S, n->lhs, k, w));
+    return dag_neg(S->cc, lower(S, n->lhs, k, w));
   case N_BIN: {
     Expr *a = lower(S, n->lhs, k, w), *b = lower(S, n->rhs, k, w);
     switch (n->op) {
-    case '+': return bin(E_ADD, a, b);
-    case '-': return bin(E_SUB, a, b);
-    case '*': return bin(E_MUL, a, b);
-    case '/': return bin(E_DIV, a, b);
-    default: return bin(E_POW, a, b);
+    case '+': return bin(S, E_ADD, a, b);
+    case '-': return bin(S, E_SUB, a, b);
+    case '*': return bin(S, E_MUL, a, b);
+    case '/': return bin(S, E_DIV, a, b);
+    default: return bin(S, E_POW, a, b);
     }
   }
   case N_CALL:
@@ -732,16 +735,16 @@ static Expr *lower(Sema *S, Node *n, int k, Where w) {
   case N_END: {
     int ph = find_phase(S, n->name, n->loc);
     if (ph < 0)
-      return zero();
+      return zero(S);
     if (w == W_BOUND && ph >= S->cur_phase) {
       err(S, n->loc, "phases are laid end to end in declaration order",
           "a phase bound can only use the ends of earlier phases");
-      return zero();
+      return zero(S);
     }
     return end_point(S, ph, n->end);
   }
   }
-  return zero();
+  return zero(S);
 }
 
 /* Check that e (lowered from n) only contains what context w allows. */
@@ -778,7 +781,7 @@ static void walk_expr(Sema *S, Node *n) {
     return;
   if (n->kind == N_BIN && n->op == '/' && n->rhs->kind == N_NUM &&
       n->rhs->num == 0.0)
-    diag_warn(n->loc, "the result is infinite or NaN wherever it is used",
+    diag_warn(S->cc, n->loc, "the result is infinite or NaN wherever it is used",
               "division by zero");
   if (n->kind == N_NAME || n->kind == N_PRIME || n->kind == N_CALL) {
     Name *nm = lookup(S, n->name);
@@ -800,7 +803,7 @@ static void walk_stmt(Sema *S, Stmt *s) {
   walk_expr(S, s->nodes);
   if (s->kind == S_ODE && s->lhs && s->lhs->kind == N_NUM &&
       s->lhs->num == 0.0)
-    diag_warn(s->lhs->loc, "the coefficient of the derivative is zero",
+    diag_warn(S->cc, s->lhs->loc, "the coefficient of the derivative is zero",
               "division by zero");
   walk_expr(S, s->cluster);
   for (int i = 0; i < s->fixes.len; i++)
@@ -846,7 +849,7 @@ static void let_dfs(Sema *S, int li, int *path, int depth) {
         cyc = arena_printf("%s%s -> ", cyc, S->let[path[d]].st->name);
       }
       cyc = arena_printf("%s%s", cyc, S->let[t].st->name);
-      diag_error(S->let[t].st->name_loc,
+      diag_error(S->cc, S->let[t].st->name_loc,
                  "a let may only use lets that do not lead back to it",
                  "cyclic let: %s", cyc);
     } else if (S->let[t].color == 0) {
@@ -862,14 +865,14 @@ static void declare(Sema *S, const char *name, Loc loc, NameKind kind,
                     int index) {
   Name *old = lookup(S, name);
   if (old) {
-    diag_error(loc, arena_printf("first defined at line %d, column %d as a %s",
+    diag_error(S->cc, loc, arena_printf("first defined at line %d, column %d as a %s",
                                  old->loc.line, old->loc.col,
                                  kind_name[old->kind]),
                "duplicate definition of '%s'", name);
     return;
   }
   if (find_builtin(name) || !strcmp(name, "pi")) {
-    diag_error(loc, "pick another name", "'%s' is a built-in name", name);
+    diag_error(S->cc, loc, "pick another name", "'%s' is a built-in name", name);
     return;
   }
   Name *nm = arena_alloc(sizeof *nm);
@@ -881,12 +884,12 @@ static void declare(Sema *S, const char *name, Loc loc, NameKind kind,
   index_name(S, nm);
 }
 
-static void check_meta(Stmt *s) {
+static void check_meta(Sema *S, Stmt *s) {
   if (s->n_unit > 1)
-    diag_error(s->name_loc, "give one unit [..]", "'%s' has %d units",
+    diag_error(S->cc, s->name_loc, "give one unit [..]", "'%s' has %d units",
                s->name, s->n_unit);
   if (s->n_doc > 1)
-    diag_error(s->name_loc, "give one doc string \"...\"",
+    diag_error(S->cc, s->name_loc, "give one doc string \"...\"",
                "'%s' has %d doc strings", s->name, s->n_doc);
 }
 
@@ -905,7 +908,7 @@ static void collect(Sema *S, Ast *ast) {
     switch (s->kind) {
     case S_PROBLEM:
       if (S->problem)
-        diag_error(s->loc, arena_printf("the first is at line %d",
+        diag_error(S->cc, s->loc, arena_printf("the first is at line %d",
                                         S->problem->loc.line),
                    "more than one 'problem' statement");
       else
@@ -913,34 +916,34 @@ static void collect(Sema *S, Ast *ast) {
       break;
     case S_INDEP:
       if (S->indep) {
-        diag_error(s->loc, arena_printf("the first is '%s' at line %d",
+        diag_error(S->cc, s->loc, arena_printf("the first is '%s' at line %d",
                                         S->indep->name, S->indep->loc.line),
                    "more than one independent variable");
       } else {
         S->indep = s;
         declare(S, s->name, s->name_loc, K_INDEP, 0);
       }
-      check_meta(s);
+      check_meta(S, s);
       break;
     case S_PARAM:
       declare(S, s->name, s->name_loc, K_PARAM, S->params.len);
       vec_push(&S->params, s);
-      check_meta(s);
+      check_meta(S, s);
       break;
     case S_UNKNOWN:
       declare(S, s->name, s->name_loc, K_UNKNOWN, S->unknowns.len);
       vec_push(&S->unknowns, s);
-      check_meta(s);
+      check_meta(S, s);
       break;
     case S_STATE:
       declare(S, s->name, s->name_loc, K_STATE, S->states.len);
       vec_push(&S->states, s);
-      check_meta(s);
+      check_meta(S, s);
       break;
     case S_LET:
       declare(S, s->name, s->name_loc, K_LET, S->lets.len);
       vec_push(&S->lets, s);
-      check_meta(s);
+      check_meta(S, s);
       break;
     case S_PHASE:
       declare(S, s->name, s->name_loc, K_PHASE, S->phases.len);
@@ -949,12 +952,12 @@ static void collect(Sema *S, Ast *ast) {
     case S_OUTPUT:
       /* the HDF5 summary keeps the swept value in a column of this name */
       if (strcmp(s->name, "value") == 0)
-        diag_error(s->name_loc, "rename the output, e.g. 'value_out'",
+        diag_error(S->cc, s->name_loc, "rename the output, e.g. 'value_out'",
                    "an output cannot be named 'value': the output file's "
                    "summary uses that name for the swept parameter");
       declare(S, s->name, s->name_loc, K_OUTPUT, S->outputs.len);
       vec_push(&S->outputs, s);
-      check_meta(s);
+      check_meta(S, s);
       break;
     case S_ODE: vec_push(&S->odes, s); break;
     case S_COND: vec_push(&S->conds, s); break;
@@ -966,7 +969,7 @@ static void collect(Sema *S, Ast *ast) {
     case S_STAGE:
       declare(S, s->name, s->name_loc, K_STAGE, S->stages.len);
       vec_push(&S->stages, s);
-      check_meta(s);
+      check_meta(S, s);
       break;
     }
   }
@@ -993,7 +996,7 @@ static void check_params(Sema *S) {
                     "numbers and parameters"))
       m->unknowns[i].init = e;
     else
-      m->unknowns[i].init = zero();
+      m->unknowns[i].init = zero(S);
   }
 }
 
@@ -1066,11 +1069,11 @@ static void check_phases(Sema *S) {
     const char *allowed = "numbers, parameters, unknowns and ends of "
                           "earlier phases";
     Expr *start, *end, *len;
-    Expr *prev = k > 0 ? S->pend[k - 1] : num(0.0);
-    int e0 = diag_errors();
+    Expr *prev = k > 0 ? S->pend[k - 1] : num(S, 0.0);
+    int e0 = diag_errors(S->cc);
     if (s->lo) {
       if (S->indep && strcmp(s->indep, S->indep->name))
-        diag_error(s->indep_loc,
+        diag_error(S->cc, s->indep_loc,
                    arena_printf("write %s in [a, b]", S->indep->name),
                    "'%s' is not the independent variable", s->indep);
       start = lower(S, s->lo, -1, W_BOUND);
@@ -1078,30 +1081,30 @@ static void check_phases(Sema *S) {
       if (!check_kinds(S, start, s->lo, B_PARAM | B_UNKNOWN, what, allowed))
         start = prev;
       if (!check_kinds(S, end, s->hi, B_PARAM | B_UNKNOWN, what, allowed))
-        end = bin(E_ADD, start, num(1.0));
-      if (k > 0 && start != prev && diag_errors() == e0) {
+        end = bin(S, E_ADD, start, num(S, 1.0));
+      if (k > 0 && start != prev && diag_errors(S->cc) == e0) {
         Stmt *ps = S->phases.data[k - 1];
-        diag_error(s->lo->loc,
+        diag_error(S->cc, s->lo->loc,
                    arena_printf("write %s in [%s.end, ...] or use "
                                 "`length ...`", S->m->indep, ps->name),
                    "phase '%s' must start where phase '%s' ends (phases are "
                    "laid end to end)", s->name, ps->name);
         start = prev;
       }
-      len = bin(E_SUB, end, start);
+      len = bin(S, E_SUB, end, start);
     } else {
       start = prev;
       len = lower(S, s->value, -1, W_BOUND);
       if (!check_kinds(S, len, s->value, B_PARAM | B_UNKNOWN,
                        arena_printf("the length of phase '%s'", s->name),
                        allowed))
-        len = num(1.0);
-      end = bin(E_ADD, start, len);
+        len = num(S, 1.0);
+      end = bin(S, E_ADD, start, len);
     }
     double lv;
-    if (diag_errors() == e0 && eval_default(S, len, &lv, 0) &&
+    if (diag_errors(S->cc) == e0 && eval_default(S, len, &lv, 0) &&
         !(lv > 0 && isfinite(lv)))
-      diag_error(s->name_loc, "with the default parameters (and the initial "
+      diag_error(S->cc, s->name_loc, "with the default parameters (and the initial "
                  "values of the unknowns) a phase must have a positive length",
                  "phase '%s' has length %g", s->name, lv);
     p->start = start;
@@ -1116,7 +1119,7 @@ static void check_phases(Sema *S) {
       if (const_eval(S, s->cluster, &c,
                      arena_printf("the clustering of phase '%s'", s->name))) {
         if (!(c > -1.0 && c < 10.0))
-          diag_error(s->cluster->loc,
+          diag_error(S->cc, s->cluster->loc,
                      "neighbouring intervals differ by the ratio 1 + c; "
                      "small values such as 0.02 are typical",
                      "cluster must lie in (-1, 10)");
@@ -1133,7 +1136,7 @@ static int state_index(Sema *S, const char *name, Loc loc, const char *what) {
   if (nm && nm->kind == K_STATE)
     return nm->index;
   if (nm)
-    diag_error(loc, "only states have ODEs, guesses and continuity",
+    diag_error(S->cc, loc, "only states have ODEs, guesses and continuity",
                "%s: '%s' is %s, not a state", what, name,
                a_kind(nm->kind));
   else {
@@ -1141,7 +1144,7 @@ static int state_index(Sema *S, const char *name, Loc loc, const char *what) {
     for (int j = 0; j < S->n; j++)
       c[j] = ((Stmt *)S->states.data[j])->name;
     const char *sg = diag_suggest(name, c, S->n);
-    diag_error(loc, sg ? arena_printf("did you mean '%s'?", sg) : NULL,
+    diag_error(S->cc, loc, sg ? arena_printf("did you mean '%s'?", sg) : NULL,
                "%s: unknown state '%s'", what, name);
   }
   return -1;
@@ -1162,7 +1165,7 @@ static void check_odes(Sema *S) {
       continue;
     Stmt **slot = k < 0 ? &S->ode_all[j] : &S->ode_ph[k * n + j];
     if (*slot) {
-      diag_error(s->name_loc,
+      diag_error(S->cc, s->name_loc,
                  arena_printf("the first is at line %d, column %d",
                               (*slot)->name_loc.line, (*slot)->name_loc.col),
                  "duplicate ODE for '%s'%s", s->name,
@@ -1177,7 +1180,7 @@ static void check_odes(Sema *S) {
       if (S->ode_all[j] || S->ode_ph[k * n + j])
         continue;
       const char *ph = ((Stmt *)S->phases.data[k])->name;
-      diag_error(st->name_loc,
+      diag_error(S->cc, st->name_loc,
                  arena_printf("add `%s' = ...` for every phase, or "
                               "`in %s: %s' = ...`", st->name, ph, st->name),
                  "state '%s' has no ODE in phase '%s'", st->name, ph);
@@ -1192,7 +1195,7 @@ static void check_odes(Sema *S) {
       dead = S->ode_ph[k * n + j] != NULL;
     if (dead) {
       lower(S, all->value, 0, W_RHS);
-      diag_warn(all->name_loc, "remove it, or one of the `in` overrides",
+      diag_warn(S->cc, all->name_loc, "remove it, or one of the `in` overrides",
                 "the shared ODE of '%s' is overridden in every phase",
                 all->name);
     }
@@ -1225,10 +1228,10 @@ static void check_conds(Sema *S, Vec *conds) {
     int k = find_phase(S, s->phase, s->phase_loc);
     if (k < 0)
       continue;
-    int e0 = diag_errors();
-    Expr *g = bin(E_SUB, lower(S, s->lhs, k, W_COND),
+    int e0 = diag_errors(S->cc);
+    Expr *g = bin(S, E_SUB, lower(S, s->lhs, k, W_COND),
                   lower(S, s->rhs, k, W_COND));
-    if (diag_errors() > e0)
+    if (diag_errors(S->cc) > e0)
       continue; /* no cascade from a typo */
     g = at_end(S, g, k, s->end);
     const char *what = "a condition";
@@ -1236,7 +1239,7 @@ static void check_conds(Sema *S, Vec *conds) {
                      "states at phase ends, parameters and unknowns"))
       continue;
     if (!(mask_of(S, g) & (B_END | B_UNKNOWN))) {
-      diag_error(s->lhs->loc, "a condition constrains states at phase ends "
+      diag_error(S->cc, s->lhs->loc, "a condition constrains states at phase ends "
                  "or unknowns; this one is fixed by the parameters",
                  "condition '%s' involves no state and no unknown", s->text);
       continue;
@@ -1256,13 +1259,13 @@ static void check_conds(Sema *S, Vec *conds) {
     if (a < 0 || b < 0)
       continue;
     if (b != a + 1) {
-      diag_error(s->phase_loc,
+      diag_error(S->cc, s->phase_loc,
                  "interfaces join consecutive phases in declaration order",
                  "phases '%s' and '%s' do not meet", s->phase, s->phase2);
       continue;
     }
     if (iface[a]) {
-      diag_error(s->loc, arena_printf("the first is at line %d",
+      diag_error(S->cc, s->loc, arena_printf("the first is at line %d",
                                       iface[a]->loc.line),
                  "duplicate interface %s|%s", s->phase, s->phase2);
       continue;
@@ -1282,8 +1285,8 @@ static void check_conds(Sema *S, Vec *conds) {
       if (broken[k * n + j])
         continue;
       Cond *c = arena_alloc(sizeof *c);
-      c->g = bin(E_SUB, dag_var(V_END, (2 * k + 1) * n + j),
-                 dag_var(V_END, (2 * k + 2) * n + j));
+      c->g = bin(S, E_SUB, dag_var(S->cc, V_END, (2 * k + 1) * n + j),
+                 dag_var(S->cc, V_END, (2 * k + 2) * n + j));
       c->loc = iface[k] ? iface[k]->loc : ph->loc;
       c->text = arena_printf("continuity of %s at %s|%s",
                              ((Stmt *)S->states.data[j])->name,
@@ -1300,22 +1303,22 @@ static bool is_continuity(const Cond *c) {
 /* Two conditions with the same residual (up to sign, a - b vs b - a) make
  * the Jacobian singular.  Typically a continuity row written out by hand,
  * as papers do (seed Eq. 25), while it is already implied. */
-static void check_repeats(Vec *conds) {
+static void check_repeats(Sema *S, Vec *conds) {
   for (int j = 0; j < conds->len; j++) {
     Cond *cj = conds->data[j];
-    Expr *alt = cj->g->kind == E_SUB ? bin(E_SUB, cj->g->b, cj->g->a) : NULL;
+    Expr *alt = cj->g->kind == E_SUB ? bin(S, E_SUB, cj->g->b, cj->g->a) : NULL;
     for (int i = 0; i < j; i++) {
       Cond *ci = conds->data[i];
       if (ci->g != cj->g && ci->g != alt)
         continue;
       Cond *mine = is_continuity(cj) ? ci : cj, *other = mine == cj ? ci : cj;
       if (is_continuity(other))
-        diag_error(mine->loc, "continuity of every state between "
+        diag_error(S->cc, mine->loc, "continuity of every state between "
                    "consecutive phases is implied; drop this condition",
                    "condition '%s' repeats the implied %s", mine->text,
                    other->text);
       else
-        diag_error(mine->loc, "the two would make the system singular",
+        diag_error(S->cc, mine->loc, "the two would make the system singular",
                    "condition '%s' repeats '%s' (line %d)", mine->text,
                    other->text, other->loc.line);
       break;
@@ -1328,15 +1331,15 @@ static void check_unknowns_used(Sema *S, Vec *conds) {
   for (int u = 0; u < S->nu; u++) {
     bool used = false;
     for (int i = 0; i < S->nm * S->n && !used; i++)
-      used = dag_depends(S->m->rhs[i], V_UNKNOWN, u);
+      used = dag_depends(S->cc, S->m->rhs[i], V_UNKNOWN, u);
     for (int k = 0; k < S->nm && !used; k++)
-      used = dag_depends(S->pstart[k], V_UNKNOWN, u) ||
-             dag_depends(S->m->phases[k].len, V_UNKNOWN, u);
+      used = dag_depends(S->cc, S->pstart[k], V_UNKNOWN, u) ||
+             dag_depends(S->cc, S->m->phases[k].len, V_UNKNOWN, u);
     for (int i = 0; i < conds->len && !used; i++)
-      used = dag_depends(((Cond *)conds->data[i])->g, V_UNKNOWN, u);
+      used = dag_depends(S->cc, ((Cond *)conds->data[i])->g, V_UNKNOWN, u);
     if (!used) {
       Stmt *st = S->unknowns.data[u];
-      diag_error(st->name_loc, "use it in an ODE, a condition or a phase "
+      diag_error(S->cc, st->name_loc, "use it in an ODE, a condition or a phase "
                  "bound, or make it a param",
                  "unknown '%s' appears in no ODE, condition or phase bound, "
                  "so nothing determines it", st->name);
@@ -1364,7 +1367,7 @@ static void check_count(Sema *S, int n_cond, int n_cont) {
   Loc loc = S->problem ? S->problem->loc : (Loc){1, 1};
   if (S->conds.len)
     loc = ((Stmt *)S->conds.data[S->conds.len - 1])->lhs->loc;
-  diag_error(loc, hint, "wrong number of conditions: %s", msg);
+  diag_error(S->cc, loc, hint, "wrong number of conditions: %s", msg);
 }
 
 static void check_guesses(Sema *S) {
@@ -1381,7 +1384,7 @@ static void check_guesses(Sema *S) {
       continue;
     Stmt **slot = k < 0 ? &g_all[j] : &g_ph[k * n + j];
     if (*slot) {
-      diag_error(s->name_loc, arena_printf("the first is at line %d",
+      diag_error(S->cc, s->name_loc, arena_printf("the first is at line %d",
                                            (*slot)->name_loc.line),
                  "duplicate guess for '%s'", s->name);
       continue;
@@ -1391,17 +1394,17 @@ static void check_guesses(Sema *S) {
   for (int k = 0; k < S->nm; k++)
     for (int j = 0; j < n; j++) {
       Stmt *s = g_ph[k * n + j] ? g_ph[k * n + j] : g_all[j];
-      Expr *e = zero();
+      Expr *e = zero(S);
       if (s) {
         int muted = s->checked;
         S->mute += muted;
-        int e0 = diag_errors();
+        int e0 = diag_errors(S->cc);
         e = lower(S, s->value, k, W_GUESS);
-        if (diag_errors() == e0 && !check_kinds(S, e, s->value, B_INDEP | B_PARAM | B_UNKNOWN,
+        if (diag_errors(S->cc) == e0 && !check_kinds(S, e, s->value, B_INDEP | B_PARAM | B_UNKNOWN,
                          arena_printf("the guess for '%s'", s->name),
                          arena_printf("%s, parameters and unknowns",
                                       S->m->indep)))
-          e = zero();
+          e = zero(S);
         S->mute -= muted;
         s->checked = 1;
       }
@@ -1419,7 +1422,7 @@ static Expr *agg_map(void *ctx, VarKind vk, int index) {
   if (vk != V_END)
     return NULL;
   int j = index % S->n, ke = index / S->n;
-  return add_agg(S, ke % 2, ke / 2, dag_var(V_STATE, j));
+  return add_agg(S, ke % 2, ke / 2, dag_var(S->cc, V_STATE, j));
 }
 
 static int output_index(Sema *S, Node *a, int self) {
@@ -1453,28 +1456,28 @@ static void check_outputs(Sema *S) {
     if (v->kind == N_CALL && !strcmp(v->name, "deriv") && v->args.len == 2) {
       int a = output_index(S, v->args.data[0], i);
       int b = output_index(S, v->args.data[1], i);
-      o->value = zero();
+      o->value = zero(S);
       if (a >= 0 && b >= 0) {
         o->d_num = a;
         o->d_den = b;
       }
       continue;
     }
-    int e0 = diag_errors();
+    int e0 = diag_errors(S->cc);
     Expr *e = lower(S, v, S->nm > 0 ? 0 : -1, W_OUTPUT);
-    if (diag_errors() > e0) {
-      o->value = zero();
+    if (diag_errors(S->cc) > e0) {
+      o->value = zero(S);
       continue;
     }
     if (mask_of(S, e) & B_END) {
       AggMap am = {S};
-      e = dag_subst(e, agg_map, &am);
+      e = dag_subst(S->cc, e, agg_map, &am);
     }
     if (!check_kinds(S, e, v, B_PARAM | B_UNKNOWN | B_AGG,
                      arena_printf("output '%s'", s->name),
                      "parameters, unknowns, states at phase ends and "
                      "aggregates"))
-      e = zero();
+      e = zero(S);
     o->value = e;
   }
 }
@@ -1485,7 +1488,7 @@ static void check_sweep(Sema *S) {
   for (int i = 0; i < S->sweeps.len; i++) {
     Stmt *s = S->sweeps.data[i];
     if (i > 0) {
-      diag_error(s->loc, "one sweep per spec; others go on the command line",
+      diag_error(S->cc, s->loc, "one sweep per spec; others go on the command line",
                  "more than one sweep");
       break;
     }
@@ -1495,7 +1498,7 @@ static void check_sweep(Sema *S) {
       for (int p = 0; p < S->np; p++)
         c[p] = ((Stmt *)S->params.data[p])->name;
       const char *sg = diag_suggest(s->name, c, S->np);
-      diag_error(s->name_loc,
+      diag_error(S->cc, s->name_loc,
                  sg ? arena_printf("did you mean '%s'?", sg)
                     : "only parameters can be swept",
                  nm ? "cannot sweep '%s': it is not a parameter"
@@ -1631,13 +1634,13 @@ static void check_cont(Sema *S) {
   for (int i = 0; i < S->conts.len; i++) {
     Stmt *s = S->conts.data[i];
     if (i > 0) {
-      diag_error(s->loc, "one continue per spec; others go on the command "
+      diag_error(S->cc, s->loc, "one continue per spec; others go on the command "
                  "line", "more than one continue");
       break;
     }
     if (S->sweeps.len > 0) {
       Stmt *sw = S->sweeps.data[0];
-      diag_error(s->loc, arena_printf("keep either the sweep (line %d) or "
+      diag_error(S->cc, s->loc, arena_printf("keep either the sweep (line %d) or "
                                       "the continue", sw->loc.line),
                  "a spec has a sweep or a continue, not both");
       continue;
@@ -1670,14 +1673,14 @@ static void check_solver(Sema *S) {
         o = k;
     if (o < 0) {
       const char *sg = diag_suggest(s->name, opts, 3);
-      diag_error(s->name_loc,
+      diag_error(S->cc, s->name_loc,
                  sg ? arena_printf("did you mean '%s'?", sg)
                     : "solver options are rtol, atol and max_nodes",
                  "unknown solver option '%s'", s->name);
       continue;
     }
     if (seen[o])
-      diag_error(s->name_loc, NULL, "solver option '%s' given twice",
+      diag_error(S->cc, s->name_loc, NULL, "solver option '%s' given twice",
                  s->name);
     seen[o] = true;
     if (o == 2) {
@@ -1688,7 +1691,7 @@ static void check_solver(Sema *S) {
     if (!const_eval(S, s->value, &v, s->name))
       continue;
     if (!(v > 0 && v < 1))
-      diag_error(s->value->loc, "tolerances are small positive numbers "
+      diag_error(S->cc, s->value->loc, "tolerances are small positive numbers "
                  "such as 1e-6", "%s must lie in (0, 1)", s->name);
     else if (o == 0)
       m->rtol = v;
@@ -1710,22 +1713,23 @@ typedef struct StageMap {
   int *pi, *ui;     /* new index */
   bool for_init;    /* unknown initial values: a freed param is a number */
   const Model *m;
+  Memc *cc;
 } StageMap;
 
 static Expr *stage_map(void *ctx, VarKind vk, int index) {
   StageMap *sm = ctx;
   if (vk == V_PARAM) {
     if (sm->for_init && sm->pk[index] == V_UNKNOWN)
-      return dag_num(sm->m->params[index].value);
-    return dag_var(sm->pk[index], sm->pi[index]);
+      return dag_num(sm->cc, sm->m->params[index].value);
+    return dag_var(sm->cc, sm->pk[index], sm->pi[index]);
   }
   if (vk == V_UNKNOWN)
-    return dag_var(sm->uk[index], sm->ui[index]);
+    return dag_var(sm->cc, sm->uk[index], sm->ui[index]);
   return NULL;
 }
 
 static Expr *restage(StageMap *sm, Expr *e) {
-  return e ? dag_subst(e, stage_map, sm) : NULL;
+  return e ? dag_subst(sm->cc, e, stage_map, sm) : NULL;
 }
 
 static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
@@ -1733,7 +1737,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
   int *free_of = arena_alloc(((size_t)np + 1) * sizeof *free_of); /* 1+pos */
   int *fix_of = arena_alloc(((size_t)nu + 1) * sizeof *fix_of);
   double *fix_val = arena_alloc(((size_t)nu + 1) * sizeof *fix_val);
-  int e0 = diag_errors();
+  int e0 = diag_errors(S->cc);
   int n_free = 0, n_fix = 0;
   for (int i = 0; i < st->except.len; i++) {
     Node *x = st->except.data[i];
@@ -1777,10 +1781,10 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
     fix_of[nm->index] = ++n_fix;
     fix_val[nm->index] = v;
   }
-  if (diag_errors() > e0)
+  if (diag_errors(S->cc) > e0)
     return NULL;
   if (n_free != n_fix) {
-    diag_error(st->name_loc, "the conditions stay the same, so each freed "
+    diag_error(S->cc, st->name_loc, "the conditions stay the same, so each freed "
                "parameter needs a fixed unknown and vice versa",
                "stage '%s' frees %s but fixes %s", st->name,
                plural(n_free, "parameter"), plural(n_fix, "unknown"));
@@ -1789,6 +1793,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
   /* new numbering: kept params, then fixed unknowns; kept unknowns, then
    * freed params (each in declaration order) */
   StageMap sm = {0};
+  sm.cc = S->cc;
   sm.m = m;
   ALLOC(sm.pk, np);
   ALLOC(sm.pi, np);
@@ -1827,7 +1832,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
       sm.pk[i] = V_UNKNOWN;
       sm.pi[i] = ku;
       Sym y = m->params[i];
-      y.init = dag_num(y.value);
+      y.init = dag_num(S->cc, y.value);
       pm->unknowns[ku++] = y;
     }
   sm.for_init = true;
@@ -1867,28 +1872,28 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
     int u = sm.pi[i];
     bool used = false;
     for (int j = 0; j < mn && !used; j++)
-      used = dag_depends(pm->rhs[j], V_UNKNOWN, u);
+      used = dag_depends(S->cc, pm->rhs[j], V_UNKNOWN, u);
     for (int k = 0; k < pm->n_phase && !used; k++)
-      used = dag_depends(pm->phases[k].start, V_UNKNOWN, u) ||
-             dag_depends(pm->phases[k].len, V_UNKNOWN, u);
+      used = dag_depends(S->cc, pm->phases[k].start, V_UNKNOWN, u) ||
+             dag_depends(S->cc, pm->phases[k].len, V_UNKNOWN, u);
     for (int j = 0; j < pm->n_cond && !used; j++)
-      used = dag_depends(pm->conds[j].g, V_UNKNOWN, u);
+      used = dag_depends(S->cc, pm->conds[j].g, V_UNKNOWN, u);
     if (!used)
-      diag_error(st->name_loc, "free a parameter that an ODE, condition or "
+      diag_error(S->cc, st->name_loc, "free a parameter that an ODE, condition or "
                  "bound uses", "stage '%s' frees '%s', which no ODE, "
                  "condition or phase bound uses", st->name, m->params[i].name);
   }
   pm->sweep_param = -1;
   pm->cont = (Cont){0}; /* *pm = *m copied the main problem's */
   if (st->n_unit > 1)
-    diag_error(st->name_loc, NULL, "stage '%s' has %d sweeps; one is allowed",
+    diag_error(S->cc, st->name_loc, NULL, "stage '%s' has %d sweeps; one is allowed",
                st->name, st->n_unit);
   if (st->n_cont > 1)
-    diag_error(st->name_loc, "give the stage one continue",
+    diag_error(S->cc, st->name_loc, "give the stage one continue",
                "stage '%s' has %d continues; one is allowed", st->name,
                st->n_cont);
   if (st->cont && st->sweep)
-    diag_error(st->cont->loc, arena_printf("keep either the sweep (line %d) "
+    diag_error(S->cc, st->cont->loc, arena_printf("keep either the sweep (line %d) "
                                            "or the continue",
                                            st->sweep->loc.line),
                "stage '%s' has a sweep and a continue; a stage has one or "
@@ -1916,7 +1921,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
         p = i;
     if (p < 0) {
       Name *nm = lookup(S, sw->name);
-      diag_error(sw->name_loc,
+      diag_error(S->cc, sw->name_loc,
                  nm && nm->kind == K_PARAM ? "it is freed in this stage"
                                            : "only parameters (and unknowns "
                                              "fixed by the stage) sweep",
@@ -1946,32 +1951,33 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
   return pm;
 }
 
-Model *sema_check(Ast *ast, const Source *src) {
+Model *sema_check(Memc *cc, Ast *ast, const Source *src) {
   if (!ast)
     return NULL;
-  int errors0 = diag_errors();
+  int errors0 = diag_errors(cc);
   Sema *S = arena_alloc(sizeof *S);
+  S->cc = cc;
   S->src = src;
   Model *m = S->m = arena_alloc(sizeof *m);
   m->src = *src;
   collect(S, ast);
   Loc top = {1, 1};
   if (!S->problem)
-    diag_error(top, "start the spec with: problem NAME \"title\"",
+    diag_error(S->cc, top, "start the spec with: problem NAME \"title\"",
                "no 'problem' statement");
   if (!S->indep)
-    diag_error(S->problem ? S->problem->loc : top,
+    diag_error(S->cc, S->problem ? S->problem->loc : top,
                "declare it, e.g.: indep alpha \"nondimensional area\"",
                "no independent variable ('indep')");
   if (!S->states.len)
-    diag_error(S->problem ? S->problem->loc : top,
+    diag_error(S->cc, S->problem ? S->problem->loc : top,
                "declare the unknown functions, e.g.: state x, y, psi",
                "no states");
   if (!S->phases.len)
-    diag_error(S->problem ? S->problem->loc : top,
+    diag_error(S->cc, S->problem ? S->problem->loc : top,
                "declare at least one interval, e.g.: phase all: alpha in "
                "[0, 1]", "no phases");
-  if (diag_errors() > errors0)
+  if (diag_errors(S->cc) > errors0)
     return NULL;
   m->name = S->problem->name;
   m->indep = S->indep->name;
@@ -2021,15 +2027,15 @@ Model *sema_check(Ast *ast, const Source *src) {
   int n_cont = 0;
   for (int i = 0; i < conds.len; i++)
     n_cont += is_continuity(conds.data[i]);
-  if (diag_errors() == errors0)
-    check_repeats(&conds);
-  if (diag_errors() == errors0)
+  if (diag_errors(S->cc) == errors0)
+    check_repeats(S, &conds);
+  if (diag_errors(S->cc) == errors0)
     check_unknowns_used(S, &conds);
   m->n_cond = conds.len;
   ALLOC(m->conds, conds.len);
   for (int i = 0; i < conds.len; i++)
     m->conds[i] = *(Cond *)conds.data[i];
-  if (diag_errors() == errors0)
+  if (diag_errors(S->cc) == errors0)
     check_count(S, conds.len, n_cont);
   check_guesses(S);
   check_outputs(S);
@@ -2048,7 +2054,7 @@ Model *sema_check(Ast *ast, const Source *src) {
   m->stage_name = "";
   /* stages run in declaration order: the last one is the main model's
    * prep, the one before it that stage's prep, ... */
-  for (int i = 0; i < S->stages.len && diag_errors() == errors0; i++) {
+  for (int i = 0; i < S->stages.len && diag_errors(S->cc) == errors0; i++) {
     Stmt *st = S->stages.data[i];
     Model *pm = make_stage(S, m, st);
     if (pm) {
@@ -2058,13 +2064,13 @@ Model *sema_check(Ast *ast, const Source *src) {
   }
 
   /* after errors, a parameter may look unused only because of a typo */
-  for (int i = 0; i < S->names.len && diag_errors() == errors0; i++) {
+  for (int i = 0; i < S->names.len && diag_errors(S->cc) == errors0; i++) {
     Name *nmv = S->names.data[i];
     if (nmv->kind == K_PARAM && !nmv->used)
-      diag_warn(nmv->loc, "remove it, or use it in an equation",
+      diag_warn(S->cc, nmv->loc, "remove it, or use it in an equation",
                 "parameter '%s' is never used", nmv->name);
   }
-  if (diag_errors() > errors0)
+  if (diag_errors(S->cc) > errors0)
     return NULL;
   return m;
 }

@@ -29,73 +29,65 @@ static bool is_num(const Expr *e, double v) {
   return e->kind == E_NUM && memcmp(&e->num, &v, sizeof v) == 0;
 }
 
+/* Constant folding of a call: the FOLD column of MEMC_FUNCS (memc.h). */
 static double fold_call(Func fn, double a, double b) {
+  (void)b;
   switch (fn) {
-  case F_SIN: return sin(a);
-  case F_COS: return cos(a);
-  case F_TAN: return tan(a);
-  case F_EXP: return exp(a);
-  case F_LOG: return log(a);
-  case F_SQRT: return sqrt(a);
-  case F_ABS: return fabs(a);
-  case F_SINH: return sinh(a);
-  case F_COSH: return cosh(a);
-  case F_TANH: return tanh(a);
-  case F_ASIN: return asin(a);
-  case F_ACOS: return acos(a);
-  case F_ATAN: return atan(a);
-  case F_ATAN2: return atan2(a, b);
-  case F_SIGN: return a > 0 ? 1.0 : a < 0 ? -1.0 : a; /* keeps 0, -0, NaN */
+#define X(E, NAME, ARITY, ARGS, C, FOLD, D, USER)                            \
+  case F_##E:                                                                \
+    return FOLD;
+    MEMC_FUNCS(X)
+#undef X
   case F__COUNT: break;
   }
   return NAN;
 }
 
 /* Rewrite one node whose children are already simplified. */
-static Expr *rewrite(Expr *e) {
+static Expr *rewrite(Memc *cc, Expr *e) {
   Expr *a = e->a, *b = e->b;
   switch (e->kind) {
   case E_NUM:
   case E_VAR:
     return e;
   case E_ADD:
-    if (a->kind == E_NUM && b->kind == E_NUM) return dag_num(a->num + b->num);
+    if (a->kind == E_NUM && b->kind == E_NUM) return dag_num(cc, a->num + b->num);
     if (is_num(b, -0.0)) return a;
     if (is_num(a, -0.0)) return b;
-    if (b->kind == E_NEG) return rewrite(dag_binary(E_SUB, a, b->a));
-    if (a->kind == E_NEG) return rewrite(dag_binary(E_SUB, b, a->a));
+    if (b->kind == E_NEG) return rewrite(cc, dag_binary(cc, E_SUB, a, b->a));
+    if (a->kind == E_NEG) return rewrite(cc, dag_binary(cc, E_SUB, b, a->a));
     return e;
   case E_SUB:
-    if (a->kind == E_NUM && b->kind == E_NUM) return dag_num(a->num - b->num);
+    if (a->kind == E_NUM && b->kind == E_NUM) return dag_num(cc, a->num - b->num);
     if (is_num(b, 0.0)) return a;
-    if (is_num(a, -0.0)) return rewrite(dag_neg(b));
-    if (b->kind == E_NEG) return rewrite(dag_binary(E_ADD, a, b->a));
+    if (is_num(a, -0.0)) return rewrite(cc, dag_neg(cc, b));
+    if (b->kind == E_NEG) return rewrite(cc, dag_binary(cc, E_ADD, a, b->a));
     return e;
   case E_MUL:
-    if (a->kind == E_NUM && b->kind == E_NUM) return dag_num(a->num * b->num);
+    if (a->kind == E_NUM && b->kind == E_NUM) return dag_num(cc, a->num * b->num);
     if (is_num(b, 1.0)) return a;
     if (is_num(a, 1.0)) return b;
-    if (is_num(b, -1.0)) return rewrite(dag_neg(a));
-    if (is_num(a, -1.0)) return rewrite(dag_neg(b));
+    if (is_num(b, -1.0)) return rewrite(cc, dag_neg(cc, a));
+    if (is_num(a, -1.0)) return rewrite(cc, dag_neg(cc, b));
     return e;
   case E_DIV:
-    if (a->kind == E_NUM && b->kind == E_NUM) return dag_num(a->num / b->num);
+    if (a->kind == E_NUM && b->kind == E_NUM) return dag_num(cc, a->num / b->num);
     if (is_num(b, 1.0)) return a;
-    if (is_num(b, -1.0)) return rewrite(dag_neg(a));
+    if (is_num(b, -1.0)) return rewrite(cc, dag_neg(cc, a));
     return e;
   case E_POW:
     if (a->kind == E_NUM && b->kind == E_NUM)
-      return dag_num(pow(a->num, b->num));
+      return dag_num(cc, pow(a->num, b->num));
     if (is_num(b, 1.0)) return a;
-    if (b->kind == E_NUM && b->num == 0.0) return dag_num(1.0); /* +-0 */
+    if (b->kind == E_NUM && b->num == 0.0) return dag_num(cc, 1.0); /* +-0 */
     return e;
   case E_NEG:
-    if (a->kind == E_NUM) return dag_num(-a->num);
+    if (a->kind == E_NUM) return dag_num(cc, -a->num);
     if (a->kind == E_NEG) return a->a;
     return e;
   case E_CALL:
     if (a->kind == E_NUM && (!b || b->kind == E_NUM))
-      return dag_num(fold_call(e->fn, a->num, b ? b->num : 0.0));
+      return dag_num(cc, fold_call(e->fn, a->num, b ? b->num : 0.0));
     return e;
   case E_COND:
     if (a->kind == E_NUM) return a->num > 0 ? b : e->c; /* NaN: else */
@@ -106,26 +98,17 @@ static Expr *rewrite(Expr *e) {
 }
 
 typedef struct Simp {
-  Expr **memo;      /* [n] result, valid when stamp[id] == epoch */
-  unsigned *stamp;  /* [n] */
-  unsigned epoch;
-  int n;            /* ids below n are inputs */
+  Memc *cc;
+  Memo *memo; /* Memc.simp */
 } Simp;
-
-/* One scratch memo reused by every call: simp_expr may be called once per
- * expression, and a fresh array per call would cost calls * nodes. */
-static Expr **scratch_memo;
-static unsigned *scratch_stamp;
-static int scratch_cap;
-static unsigned scratch_epoch;
 
 static Expr *simp(Simp *S, Expr *e) {
   if (!e)
     return NULL;
-  bool cached = e->id < S->n;
-  if (cached && S->stamp[e->id] == S->epoch)
-    return S->memo[e->id];
-  Expr *r = e;
+  Expr *r;
+  if (memo_get(S->memo, e, &r))
+    return r;
+  r = e;
   if (e->kind != E_NUM && e->kind != E_VAR) {
     Expr k = *e;
     k.a = simp(S, e->a);
@@ -133,38 +116,25 @@ static Expr *simp(Simp *S, Expr *e) {
     k.c = simp(S, e->c);
     if (k.a != e->a || k.b != e->b || k.c != e->c) {
       switch (e->kind) {
-      case E_NEG: r = dag_neg(k.a); break;
-      case E_CALL: r = dag_call(e->fn, k.a, k.b); break;
-      case E_COND: r = dag_cond(k.a, k.b, k.c); break;
-      default: r = dag_binary(e->kind, k.a, k.b); break;
+      case E_NEG: r = dag_neg(S->cc, k.a); break;
+      case E_CALL: r = dag_call(S->cc, e->fn, k.a, k.b); break;
+      case E_COND: r = dag_cond(S->cc, k.a, k.b, k.c); break;
+      default: r = dag_binary(S->cc, e->kind, k.a, k.b); break;
       }
     }
-    r = rewrite(r);
+    r = rewrite(S->cc, r);
   }
-  if (cached) {
-    S->memo[e->id] = r;
-    S->stamp[e->id] = S->epoch;
-  }
+  memo_put(S->memo, e, r); /* nodes newer than the epoch: not inputs */
   return r;
 }
 
-static Simp simp_new(void) {
-  int n = dag_count();
-  if (scratch_cap < n) {
-    scratch_cap = 2 * n + 1024;
-    scratch_memo = arena_alloc((size_t)scratch_cap * sizeof *scratch_memo);
-    scratch_stamp = arena_alloc((size_t)scratch_cap * sizeof *scratch_stamp);
-    scratch_epoch = 0;
-  }
-  if (++scratch_epoch == 0) { /* wrapped: old stamps could alias */
-    memset(scratch_stamp, 0, (size_t)scratch_cap * sizeof *scratch_stamp);
-    scratch_epoch = 1;
-  }
-  return (Simp){scratch_memo, scratch_stamp, scratch_epoch, n};
+static Simp simp_new(Memc *cc) {
+  memo_begin(cc, &cc->simp);
+  return (Simp){cc, &cc->simp};
 }
 
-Expr *simp_expr(Expr *e) {
-  Simp S = simp_new();
+Expr *simp_expr(Memc *cc, Expr *e) {
+  Simp S = simp_new(cc);
   return simp(&S, e);
 }
 
@@ -173,8 +143,8 @@ static void simp_all(Simp *S, Expr **v, int n) {
     v[i] = simp(S, v[i]);
 }
 
-void simp_model(Model *m, Derivs *d) {
-  Simp S_ = simp_new(), *S = &S_; /* one memo: the model and derivatives
+void simp_model(Memc *cc, Model *m, Derivs *d) {
+  Simp S_ = simp_new(cc), *S = &S_; /* one memo: the model and derivatives
                                       share nodes */
   int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
   int ne = 2 * np * n;
@@ -205,5 +175,5 @@ void simp_model(Model *m, Derivs *d) {
     simp_all(S, d->dlen_p, np * m->n_param);
   }
   if (m->prep) /* last: it takes over the scratch memo */
-    simp_model(m->prep, d ? d->prep : NULL);
+    simp_model(cc, m->prep, d ? d->prep : NULL);
 }

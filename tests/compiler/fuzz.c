@@ -13,10 +13,10 @@
  * answers are consistent: a Model exactly when there were no errors, and
  * every Model satisfies the counting rule n*m + nu = n_cond.
  *
- * The arena is freed between inputs when the DAG and differentiator can
- * drop their arena-backed tables (dag_reset / diff_reset, looked up as weak
- * symbols); without them, inputs run in forked batches instead so freed
- * tables are never reused.
+ * Every input gets a fresh compiler context (Memc: the DAG, the memos and
+ * the diagnostics; the compiler has no other state) and the arena is freed
+ * after it.  Inputs run in forked batches, so a crash fails its batch and
+ * the run, and the summary is still printed.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "ast.h"
@@ -26,9 +26,6 @@
 #include <string.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-void dag_reset(void) __attribute__((weak));
-void diff_reset(void) __attribute__((weak));
 
 typedef struct Rng {
   uint64_t s;
@@ -229,40 +226,35 @@ static int run_one(const Buf *in, int index, bool verbose) {
   if (index == crash_at)
     abort();
   Source src = {"fuzz.mem", in->p, in->len};
-  diag_init(&src);
-  diag_set_output(verbose ? stderr : NULL);
-  Ast *ast = parse_file(&src);
+  Memc cc_, *cc = &cc_;
+  memc_init(cc, &src);
+  diag_set_output(cc, verbose ? stderr : NULL);
+  Ast *ast = parse_file(cc, &src);
   Model *m = NULL;
   if (ast) {
     stats_parsed++;
     sema_dump_ast(devnull, ast);
-    m = sema_check(ast, &src);
+    m = sema_check(cc, ast, &src);
     if (m)
       sema_dump_model(devnull, m);
   }
-  if (!ast && diag_errors() == 0) {
+  if (!ast && diag_errors(cc) == 0) {
     fprintf(stderr, "input %d: parse failed without an error\n", index);
     return 1;
   }
-  if (ast && !m && diag_errors() == 0) {
+  if (ast && !m && diag_errors(cc) == 0) {
     fprintf(stderr, "input %d: check failed without an error\n", index);
     return 1;
   }
   if (m) {
     stats_models++;
-    if (diag_errors() != 0 ||
+    if (diag_errors(cc) != 0 ||
         m->n_cond != m->n_state * m->n_phase + m->n_unknown) {
       fprintf(stderr, "input %d: inconsistent model\n", index);
       return 1;
     }
   }
   return 0;
-}
-
-static void reset_all(void) {
-  dag_reset();
-  diff_reset();
-  arena_free_all();
 }
 
 int main(int argc, char **argv) {
@@ -304,21 +296,20 @@ int main(int argc, char **argv) {
   /* the unmutated corpus must check without crashing too; specs that
    * check cleanly are picked four times as often, so more mutants get
    * past the parser into the checker */
-  bool can_reset = dag_reset && diff_reset;
   int *pick = calloc((size_t)n_corpus * 4, sizeof *pick), n_pick = 0;
   if (!pick)
     return 2;
   for (int i = 0; i < n_corpus; i++) {
     Source src = {argv[first + i], corpus[i].p, corpus[i].len};
-    diag_init(&src);
-    diag_set_output(NULL);
-    Ast *ast = parse_file(&src);
-    bool ok = ast && sema_check(ast, &src) && diag_errors() == 0;
+    Memc cc_, *cc = &cc_;
+    memc_init(cc, &src);
+    diag_set_output(cc, NULL);
+    Ast *ast = parse_file(cc, &src);
+    bool ok = ast && sema_check(cc, ast, &src) && diag_errors(cc) == 0;
     for (int w = 0; w < (ok ? 4 : 1); w++)
       pick[n_pick++] = i;
   }
-  if (can_reset)
-    reset_all();
+  arena_free_all();
   enum { BATCH = 500 };
   int failures = 0;
   Rng r = {seed ? seed : 1};
@@ -338,12 +329,7 @@ int main(int argc, char **argv) {
         mutate_once(&r, &b, &corpus[below(&r, (size_t)n_corpus)]);
       inputs[i - base] = b;
     }
-    if (can_reset) {
-      for (long i = base; i < end; i++) {
-        failures += run_one(&inputs[i - base], (int)i, verbose);
-        reset_all();
-      }
-    } else {
+    {
       fflush(stdout);
       fflush(stderr);
       int fds[2];
@@ -360,8 +346,10 @@ int main(int argc, char **argv) {
         int f = 0;
         stats_parsed = stats_models = 0; /* the parent's sums are copied */
         close(fds[0]);
-        for (long i = base; i < end; i++)
+        for (long i = base; i < end; i++) {
           f += run_one(&inputs[i - base], (int)i, verbose);
+          arena_free_all();
+        }
         int counts[2] = {stats_parsed, stats_models};
         if (write(fds[1], counts, sizeof counts) != (ssize_t)sizeof counts)
           f++;
@@ -404,9 +392,7 @@ int main(int argc, char **argv) {
   fclose(devnull);
   printf("memc_fuzz: %ld inputs from %d specs, seed %llu: %s\n", count,
          n_corpus, (unsigned long long)seed, failures ? "FAILED" : "ok");
-  printf("memc_fuzz: %d parsed, %d checked into a model (%s)\n",
-         stats_parsed, stats_models,
-         can_reset ? "arena freed after every input"
-                   : "no dag_reset/diff_reset: forked batches of 500");
+  printf("memc_fuzz: %d parsed, %d checked into a model (forked batches of "
+         "500, arena freed after every input)\n", stats_parsed, stats_models);
   return failures ? 1 : 0;
 }

@@ -16,18 +16,21 @@
 #include <stdlib.h>
 #include <string.h>
 
-static Expr *N(double v) { return dag_num(v); }
-static Expr *Y(int j) { return dag_var(V_STATE, j); }
-static Expr *T(void) { return dag_var(V_INDEP, 0); }
-static Expr *P(int i) { return dag_var(V_PARAM, i); }
-static Expr *U(int i) { return dag_var(V_UNKNOWN, i); }
-static Expr *EN(int i) { return dag_var(V_END, i); }
-static Expr *add(Expr *a, Expr *b) { return dag_binary(E_ADD, a, b); }
-static Expr *sub(Expr *a, Expr *b) { return dag_binary(E_SUB, a, b); }
-static Expr *mul(Expr *a, Expr *b) { return dag_binary(E_MUL, a, b); }
-static Expr *dv(Expr *a, Expr *b) { return dag_binary(E_DIV, a, b); }
-static Expr *pw(Expr *a, Expr *b) { return dag_binary(E_POW, a, b); }
-static Expr *fn(Func f, Expr *a) { return dag_call(f, a, NULL); }
+/* the compiler context of the passes under test (memc_init in main) */
+static Memc cc_, *const cc = &cc_;
+
+static Expr *N(double v) { return dag_num(cc, v); }
+static Expr *Y(int j) { return dag_var(cc, V_STATE, j); }
+static Expr *T(void) { return dag_var(cc, V_INDEP, 0); }
+static Expr *P(int i) { return dag_var(cc, V_PARAM, i); }
+static Expr *U(int i) { return dag_var(cc, V_UNKNOWN, i); }
+static Expr *EN(int i) { return dag_var(cc, V_END, i); }
+static Expr *add(Expr *a, Expr *b) { return dag_binary(cc, E_ADD, a, b); }
+static Expr *sub(Expr *a, Expr *b) { return dag_binary(cc, E_SUB, a, b); }
+static Expr *mul(Expr *a, Expr *b) { return dag_binary(cc, E_MUL, a, b); }
+static Expr *dv(Expr *a, Expr *b) { return dag_binary(cc, E_DIV, a, b); }
+static Expr *pw(Expr *a, Expr *b) { return dag_binary(cc, E_POW, a, b); }
+static Expr *fn(Func f, Expr *a) { return dag_call(cc, f, a, NULL); }
 
 static Sym sym(const char *name, const char *unit, int line) {
   Sym s = {0};
@@ -75,14 +78,14 @@ static Model *build(void) {
   Expr *y0 = Y(0), *y1 = Y(1), *t = T(), *u = U(0), *p = P(0);
   m->rhs[0] = sub(add(mul(y1, fn(F_SIN, y0)), pw(y0, N(3.0))),
                   mul(mul(u, t), p));
-  m->rhs[1] = add(add(add(mul(fn(F_EXP, dag_neg(y1)), fn(F_COS, t)),
+  m->rhs[1] = add(add(add(mul(fn(F_EXP, dag_neg(cc, y1)), fn(F_COS, t)),
                           fn(F_SQRT, add(N(1.0), mul(y0, y0)))),
                       fn(F_LOG, add(N(2.0), fn(F_TANH, y1)))),
-                  dag_call(F_ATAN2, y0, add(N(1.0), mul(y1, y1))));
+                  dag_call(cc, F_ATAN2, y0, add(N(1.0), mul(y1, y1))));
   m->rhs[2] = add(mul(fn(F_ABS, sub(y0, N(0.3))), fn(F_SINH, y1)),
                   pw(add(N(1.5), mul(y1, y1)), y0));
   m->rhs[3] = add(
-      add(add(dag_cond(y0, mul(y1, y1), dag_neg(y1)),
+      add(add(dag_cond(cc, y0, mul(y1, y1), dag_neg(cc, y1)),
               fn(F_ASIN, mul(N(0.5), fn(F_TANH, y0)))),
           add(fn(F_ACOS, mul(N(0.3), fn(F_TANH, y1))),
               fn(F_ATAN, mul(mul(y0, u), pw(p, y1))))),
@@ -116,9 +119,9 @@ static Model *build(void) {
   m->aggs[1] = (Agg){4, 1, 1};
   m->n_output = 3;
   m->outputs = arena_alloc(3 * sizeof(Output));
-  m->outputs[0] = (Output){sym("area", "um^2", 30), add(dag_var(V_AGG, 0), u),
+  m->outputs[0] = (Output){sym("area", "um^2", 30), add(dag_var(cc, V_AGG, 0), u),
                            -1, -1};
-  m->outputs[1] = (Output){sym("peak", "", 31), mul(dag_var(V_AGG, 1), p),
+  m->outputs[1] = (Output){sym("peak", "", 31), mul(dag_var(cc, V_AGG, 1), p),
                            -1, -1};
   m->outputs[2] = (Output){sym("slope", "", 32), NULL, 0, 1};
   m->rtol = 1e-4;
@@ -136,13 +139,13 @@ static Model *build(void) {
 static Expr *swap_pu(void *ctx, VarKind vk, int index) {
   (void)ctx, (void)index;
   if (vk == V_PARAM)
-    return dag_var(V_UNKNOWN, 0);
+    return dag_var(cc, V_UNKNOWN, 0);
   if (vk == V_UNKNOWN)
-    return dag_var(V_PARAM, 0);
+    return dag_var(cc, V_PARAM, 0);
   return NULL;
 }
 
-static Expr *sw(Expr *e) { return dag_subst(e, swap_pu, NULL); }
+static Expr *sw(Expr *e) { return dag_subst(cc, e, swap_pu, NULL); }
 
 static Model *prep_of(const Model *m) {
   Model *s = arena_alloc(sizeof *s);
@@ -154,7 +157,7 @@ static Model *prep_of(const Model *m) {
   s->params[0].init = NULL;
   s->unknowns = arena_alloc(sizeof(Sym));
   s->unknowns[0] = m->params[0];
-  s->unknowns[0].init = dag_num(m->params[0].value);
+  s->unknowns[0].init = dag_num(cc, m->params[0].value);
   int n = m->n_state, np = m->n_phase;
   s->phases = arena_alloc((size_t)np * sizeof(Phase));
   for (int k = 0; k < np; k++) {
@@ -194,12 +197,13 @@ int main(int argc, char **argv) {
     fprintf(stderr, "usage: handmodel OUT.c\n");
     return 2;
   }
+  memc_init(cc, NULL);
   Model *m = build();
   m->prep = prep_of(m);
-  Derivs *d = diff_model(m);
-  simp_model(m, d);
-  CseModel *cm = cse_model(m, d);
-  Emitted *c = emit_c(m, cm);
+  Derivs *d = diff_model(cc, m);
+  simp_model(cc, m, d);
+  CseModel *cm = cse_model(cc, m, d);
+  Emitted *c = emit_c(cc, m, cm);
   if (!c)
     return 1;
   FILE *fp = fopen(argv[1], "w");

@@ -12,6 +12,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* the compiler context of the passes under test (memc_init in main) */
+static Memc cc_, *const cc = &cc_;
+
 static int fails, checks;
 
 #define CHECK(cond, ...)                                                     \
@@ -25,15 +28,15 @@ static int fails, checks;
     }                                                                        \
   } while (0)
 
-static Expr *N(double v) { return dag_num(v); }
-static Expr *X(void) { return dag_var(V_STATE, 0); }
-static Expr *Y(void) { return dag_var(V_STATE, 1); }
-static Expr *add(Expr *a, Expr *b) { return dag_binary(E_ADD, a, b); }
-static Expr *sub(Expr *a, Expr *b) { return dag_binary(E_SUB, a, b); }
-static Expr *mul(Expr *a, Expr *b) { return dag_binary(E_MUL, a, b); }
-static Expr *dv(Expr *a, Expr *b) { return dag_binary(E_DIV, a, b); }
-static Expr *pw(Expr *a, Expr *b) { return dag_binary(E_POW, a, b); }
-static Expr *fn(Func f, Expr *a) { return dag_call(f, a, NULL); }
+static Expr *N(double v) { return dag_num(cc, v); }
+static Expr *X(void) { return dag_var(cc, V_STATE, 0); }
+static Expr *Y(void) { return dag_var(cc, V_STATE, 1); }
+static Expr *add(Expr *a, Expr *b) { return dag_binary(cc, E_ADD, a, b); }
+static Expr *sub(Expr *a, Expr *b) { return dag_binary(cc, E_SUB, a, b); }
+static Expr *mul(Expr *a, Expr *b) { return dag_binary(cc, E_MUL, a, b); }
+static Expr *dv(Expr *a, Expr *b) { return dag_binary(cc, E_DIV, a, b); }
+static Expr *pw(Expr *a, Expr *b) { return dag_binary(cc, E_POW, a, b); }
+static Expr *fn(Func f, Expr *a) { return dag_call(cc, f, a, NULL); }
 
 /* Reference interpreter: the semantics emit.c's C must have. */
 static double eval(const Expr *e, const double *y) {
@@ -64,6 +67,9 @@ static double eval(const Expr *e, const double *y) {
     case F_ACOS: return acos(a);
     case F_ATAN: return atan(a);
     case F_ATAN2: return atan2(a, b);
+    case F_ASINH: return asinh(a);
+    case F_ACOSH: return acosh(a);
+    case F_ATANH: return atanh(a);
     case F_SIGN: return a > 0 ? 1.0 : a < 0 ? -1.0 : a;
     case F__COUNT: break;
     }
@@ -90,7 +96,7 @@ static void print_e(const char *label, Expr *e) {
 
 /* simp(e) must equal e bit for bit at every pair of special values */
 static void check_exact(Expr *e) {
-  Expr *s = simp_expr(e);
+  Expr *s = simp_expr(cc, e);
   for (int i = 0; i < NSPEC; i++)
     for (int j = 0; j < NSPEC; j++) {
       double y[2] = {specials[i], specials[j]};
@@ -113,67 +119,67 @@ static void test_dag(void) {
   CHECK(a == b, "equal structure must be the same node");
   CHECK(N(0.0) != N(-0.0), "+0 and -0 must stay distinct nodes");
   CHECK(N(NAN) == N(NAN), "NaN numbers hash by bits and are shared");
-  CHECK(dag_var(V_STATE, 0) != dag_var(V_PARAM, 0), "var kinds differ");
+  CHECK(dag_var(cc, V_STATE, 0) != dag_var(cc, V_PARAM, 0), "var kinds differ");
   CHECK(a->id > a->a->id && a->id > a->b->id, "children are older");
-  CHECK(dag_depends(a, V_STATE, 0) && dag_depends(a, V_STATE, 1) &&
-            !dag_depends(a, V_STATE, 2) && !dag_depends(a, V_PARAM, 0),
+  CHECK(dag_depends(cc, a, V_STATE, 0) && dag_depends(cc, a, V_STATE, 1) &&
+            !dag_depends(cc, a, V_STATE, 2) && !dag_depends(cc, a, V_PARAM, 0),
         "dag_depends");
 }
 
 static Expr *swap_xy(void *ctx, VarKind vk, int index) {
   (void)ctx;
   if (vk == V_STATE && index <= 1)
-    return dag_var(V_STATE, 1 - index);
+    return dag_var(cc, V_STATE, 1 - index);
   return NULL;
 }
 
 static void test_subst(void) {
   Expr *e = sub(fn(F_SIN, X()), mul(Y(), X()));
-  Expr *r = dag_subst(e, swap_xy, NULL);
+  Expr *r = dag_subst(cc, e, swap_xy, NULL);
   CHECK(r == sub(fn(F_SIN, Y()), mul(X(), Y())), "dag_subst swaps x and y");
-  CHECK(dag_subst(N(3.0), swap_xy, NULL) == N(3.0), "subst of a constant");
+  CHECK(dag_subst(cc, N(3.0), swap_xy, NULL) == N(3.0), "subst of a constant");
 }
 
 static void test_simp(void) {
   Expr *x = X(), *y = Y();
   /* rules that must fire */
-  CHECK(simp_expr(mul(x, N(1.0))) == x, "x*1 -> x");
-  CHECK(simp_expr(mul(N(1.0), x)) == x, "1*x -> x");
-  CHECK(simp_expr(dv(x, N(1.0))) == x, "x/1 -> x");
-  CHECK(simp_expr(sub(x, N(0.0))) == x, "x-0 -> x");
-  CHECK(simp_expr(add(x, N(-0.0))) == x, "x+(-0) -> x");
-  CHECK(simp_expr(dag_neg(dag_neg(x))) == x, "--x -> x");
-  CHECK(simp_expr(pw(x, N(1.0))) == x, "x^1 -> x");
-  CHECK(simp_expr(pw(x, N(0.0))) == N(1.0), "x^0 -> 1");
-  CHECK(simp_expr(mul(x, N(-1.0))) == dag_neg(x), "x*-1 -> -x");
-  CHECK(simp_expr(add(x, dag_neg(y))) == sub(x, y), "x+-y -> x-y");
-  CHECK(simp_expr(sub(x, dag_neg(y))) == add(x, y), "x--y -> x+y");
-  CHECK(simp_expr(add(mul(N(2.0), N(3.0)), N(0.5))) == N(6.5), "folding");
-  CHECK(simp_expr(fn(F_SQRT, N(4.0))) == N(2.0), "folding calls");
-  CHECK(simp_expr(dv(N(1.0), N(0.0))) == N(INFINITY), "1/0 folds to inf");
-  CHECK(simp_expr(dag_neg(N(0.0))) == N(-0.0), "-(0) folds to -0");
-  CHECK(simp_expr(dag_cond(N(NAN), x, y)) == y, "NaN > 0 is false");
-  CHECK(simp_expr(dag_cond(y, x, x)) == x, "c ? x : x -> x");
-  CHECK(simp_expr(mul(mul(x, N(1.0)), N(1.0))) == x, "nested rules");
+  CHECK(simp_expr(cc, mul(x, N(1.0))) == x, "x*1 -> x");
+  CHECK(simp_expr(cc, mul(N(1.0), x)) == x, "1*x -> x");
+  CHECK(simp_expr(cc, dv(x, N(1.0))) == x, "x/1 -> x");
+  CHECK(simp_expr(cc, sub(x, N(0.0))) == x, "x-0 -> x");
+  CHECK(simp_expr(cc, add(x, N(-0.0))) == x, "x+(-0) -> x");
+  CHECK(simp_expr(cc, dag_neg(cc, dag_neg(cc, x))) == x, "--x -> x");
+  CHECK(simp_expr(cc, pw(x, N(1.0))) == x, "x^1 -> x");
+  CHECK(simp_expr(cc, pw(x, N(0.0))) == N(1.0), "x^0 -> 1");
+  CHECK(simp_expr(cc, mul(x, N(-1.0))) == dag_neg(cc, x), "x*-1 -> -x");
+  CHECK(simp_expr(cc, add(x, dag_neg(cc, y))) == sub(x, y), "x+-y -> x-y");
+  CHECK(simp_expr(cc, sub(x, dag_neg(cc, y))) == add(x, y), "x--y -> x+y");
+  CHECK(simp_expr(cc, add(mul(N(2.0), N(3.0)), N(0.5))) == N(6.5), "folding");
+  CHECK(simp_expr(cc, fn(F_SQRT, N(4.0))) == N(2.0), "folding calls");
+  CHECK(simp_expr(cc, dv(N(1.0), N(0.0))) == N(INFINITY), "1/0 folds to inf");
+  CHECK(simp_expr(cc, dag_neg(cc, N(0.0))) == N(-0.0), "-(0) folds to -0");
+  CHECK(simp_expr(cc, dag_cond(cc, N(NAN), x, y)) == y, "NaN > 0 is false");
+  CHECK(simp_expr(cc, dag_cond(cc, y, x, x)) == x, "c ? x : x -> x");
+  CHECK(simp_expr(cc, mul(mul(x, N(1.0)), N(1.0))) == x, "nested rules");
   /* rules that must NOT fire: each would change some double */
-  CHECK(simp_expr(mul(x, N(0.0))) == mul(x, N(0.0)), "x*0 stays");
-  CHECK(simp_expr(mul(N(0.0), x)) == mul(N(0.0), x), "0*x stays");
-  CHECK(simp_expr(add(x, N(0.0))) == add(x, N(0.0)), "x+0 stays (x=-0)");
-  CHECK(simp_expr(add(N(0.0), x)) == add(N(0.0), x), "0+x stays (x=-0)");
-  CHECK(simp_expr(sub(x, x)) == sub(x, x), "x-x stays (inf, NaN)");
-  CHECK(simp_expr(dv(x, x)) == dv(x, x), "x/x stays");
-  CHECK(simp_expr(sub(N(0.0), x)) == sub(N(0.0), x), "0-x stays (x=0)");
-  CHECK(simp_expr(sub(x, N(-0.0))) == sub(x, N(-0.0)), "x-(-0) stays");
-  CHECK(simp_expr(add(add(x, N(1.0)), N(2.0))) == add(add(x, N(1.0)), N(2.0)),
+  CHECK(simp_expr(cc, mul(x, N(0.0))) == mul(x, N(0.0)), "x*0 stays");
+  CHECK(simp_expr(cc, mul(N(0.0), x)) == mul(N(0.0), x), "0*x stays");
+  CHECK(simp_expr(cc, add(x, N(0.0))) == add(x, N(0.0)), "x+0 stays (x=-0)");
+  CHECK(simp_expr(cc, add(N(0.0), x)) == add(N(0.0), x), "0+x stays (x=-0)");
+  CHECK(simp_expr(cc, sub(x, x)) == sub(x, x), "x-x stays (inf, NaN)");
+  CHECK(simp_expr(cc, dv(x, x)) == dv(x, x), "x/x stays");
+  CHECK(simp_expr(cc, sub(N(0.0), x)) == sub(N(0.0), x), "0-x stays (x=0)");
+  CHECK(simp_expr(cc, sub(x, N(-0.0))) == sub(x, N(-0.0)), "x-(-0) stays");
+  CHECK(simp_expr(cc, add(add(x, N(1.0)), N(2.0))) == add(add(x, N(1.0)), N(2.0)),
         "no reassociation");
   /* and every one of them, fired or not, is exact at the special values */
   Expr *cases[] = {
       mul(x, N(1.0)),  mul(N(1.0), x),   dv(x, N(1.0)),   sub(x, N(0.0)),
-      add(x, N(-0.0)), add(N(-0.0), x),  dag_neg(dag_neg(x)),
+      add(x, N(-0.0)), add(N(-0.0), x),  dag_neg(cc, dag_neg(cc, x)),
       pw(x, N(1.0)),   pw(x, N(0.0)),    pw(x, N(-0.0)),  mul(x, N(-1.0)),
-      dv(x, N(-1.0)),  add(x, dag_neg(y)), add(dag_neg(x), y),
-      sub(x, dag_neg(y)), sub(N(-0.0), x), mul(x, N(0.0)), add(x, N(0.0)),
-      sub(x, x),       dag_cond(x, y, y), dag_cond(N(-0.0), x, y),
+      dv(x, N(-1.0)),  add(x, dag_neg(cc, y)), add(dag_neg(cc, x), y),
+      sub(x, dag_neg(cc, y)), sub(N(-0.0), x), mul(x, N(0.0)), add(x, N(0.0)),
+      sub(x, x),       dag_cond(cc, x, y, y), dag_cond(cc, N(-0.0), x, y),
       fn(F_ABS, N(-0.0)), mul(add(x, N(-0.0)), sub(y, N(0.0))),
   };
   for (size_t i = 0; i < sizeof cases / sizeof *cases; i++)
@@ -182,7 +188,7 @@ static void test_simp(void) {
 
 /* d e / d x against a hand-derived formula, at several points */
 static void check_diff(Expr *e, Expr *want, const char *what) {
-  Expr *d = simp_expr(diff_expr(e, V_STATE, 0));
+  Expr *d = simp_expr(cc, diff_expr(cc, e, V_STATE, 0));
   static const double pts[][2] = {{0.3, 0.7},  {-0.45, 1.3}, {0.9, -0.2},
                                   {0.05, 2.0}, {-0.8, -0.6}};
   for (size_t i = 0; i < sizeof pts / sizeof *pts; i++) {
@@ -205,7 +211,7 @@ static void test_diff(void) {
   Expr *one = N(1.0);
   Expr *s1mx2 = fn(F_SQRT, sub(one, mul(x, x)));
   check_diff(fn(F_SIN, x), fn(F_COS, x), "sin");
-  check_diff(fn(F_COS, x), dag_neg(fn(F_SIN, x)), "cos");
+  check_diff(fn(F_COS, x), dag_neg(cc, fn(F_SIN, x)), "cos");
   check_diff(fn(F_TAN, x), add(one, mul(fn(F_TAN, x), fn(F_TAN, x))), "tan");
   check_diff(fn(F_EXP, mul(N(2.0), x)), mul(N(2.0), fn(F_EXP, mul(N(2.0), x))),
              "exp(2x)");
@@ -218,43 +224,49 @@ static void test_diff(void) {
   check_diff(fn(F_TANH, x),
              dv(one, mul(fn(F_COSH, x), fn(F_COSH, x))), "tanh");
   check_diff(fn(F_ASIN, x), dv(one, s1mx2), "asin");
-  check_diff(fn(F_ACOS, x), dag_neg(dv(one, s1mx2)), "acos");
+  check_diff(fn(F_ACOS, x), dag_neg(cc, dv(one, s1mx2)), "acos");
   check_diff(fn(F_ATAN, x), dv(one, add(one, mul(x, x))), "atan");
-  check_diff(dag_call(F_ATAN2, x, y), dv(y, add(mul(x, x), mul(y, y))),
+  check_diff(fn(F_ASINH, x), dv(one, pw(add(one, mul(x, x)), N(0.5))),
+             "asinh");
+  check_diff(fn(F_ACOSH, add(x, N(2.0))), /* acosh needs x > 1 */
+             dv(one, mul(fn(F_SQRT, add(x, one)), fn(F_SQRT, add(x, N(3.0))))),
+             "acosh(x + 2)");
+  check_diff(fn(F_ATANH, x), dv(one, mul(sub(one, x), add(one, x))), "atanh");
+  check_diff(dag_call(cc, F_ATAN2, x, y), dv(y, add(mul(x, x), mul(y, y))),
              "atan2(x, y) in x");
-  check_diff(dag_call(F_ATAN2, y, x),
-             dv(dag_neg(y), add(mul(x, x), mul(y, y))), "atan2(y, x) in x");
+  check_diff(dag_call(cc, F_ATAN2, y, x),
+             dv(dag_neg(cc, y), add(mul(x, x), mul(y, y))), "atan2(y, x) in x");
   check_diff(pw(x, N(3.0)), mul(N(3.0), mul(x, x)), "x^3");
   check_diff(pw(y, x), mul(pw(y, x), fn(F_LOG, y)), "y^x");
   check_diff(pw(x, x), mul(pw(x, x), add(fn(F_LOG, x), one)), "x^x");
-  check_diff(dv(y, x), dag_neg(dv(y, mul(x, x))), "y/x");
+  check_diff(dv(y, x), dag_neg(cc, dv(y, mul(x, x))), "y/x");
   check_diff(mul(fn(F_SIN, x), fn(F_SIN, x)),
              mul(N(2.0), mul(fn(F_SIN, x), fn(F_COS, x))), "sin^2 product");
-  check_diff(dag_cond(x, mul(x, x), dag_neg(x)),
-             dag_cond(x, mul(N(2.0), x), N(-1.0)), "cond");
+  check_diff(dag_cond(cc, x, mul(x, x), dag_neg(cc, x)),
+             dag_cond(cc, x, mul(N(2.0), x), N(-1.0)), "cond");
   /* structural zeros: no 0*stuff for the simplifier to choke on */
-  CHECK(diff_expr(mul(fn(F_EXP, y), y), V_STATE, 0) == N(0.0),
+  CHECK(diff_expr(cc, mul(fn(F_EXP, y), y), V_STATE, 0) == N(0.0),
         "independent expression -> literal 0");
-  CHECK(simp_expr(diff_expr(mul(x, fn(F_EXP, y)), V_STATE, 0)) ==
+  CHECK(simp_expr(cc, diff_expr(cc, mul(x, fn(F_EXP, y)), V_STATE, 0)) ==
             fn(F_EXP, y),
         "d(x*g(y))/dx is g(y), no 0*x term");
-  CHECK(diff_expr(fn(F_SIGN, x), V_STATE, 0) == N(0.0), "sign' = 0");
-  CHECK(simp_expr(diff_expr(x, V_STATE, 0)) == N(1.0), "dx/dx = 1");
+  CHECK(diff_expr(cc, fn(F_SIGN, x), V_STATE, 0) == N(0.0), "sign' = 0");
+  CHECK(simp_expr(cc, diff_expr(cc, x, V_STATE, 0)) == N(1.0), "dx/dx = 1");
 }
 
 static void test_cse(void) {
   Expr *x = X(), *y = Y();
   Expr *s = fn(F_SIN, mul(x, y)); /* shared by both roots */
   Expr *roots[2] = {add(s, x), mul(s, fn(F_COS, x))};
-  CseProg *p = cse_build(roots, 2);
+  CseProg *p = cse_build(cc, roots, 2);
   CHECK(p->n_temp == 1 && p->temps[0] == s, "one temp: the shared sin");
   CHECK(p->slot[s->id] == 0 && p->slot[s->a->id] == -1,
         "x*y is used once (inside the temp) and stays inline");
   Expr *roots2[2] = {s, s};
-  CseProg *q = cse_build(roots2, 2);
+  CseProg *q = cse_build(cc, roots2, 2);
   CHECK(q->n_temp == 1, "a node that is two roots is a temp");
   Expr *e1 = mul(x, y), *e2 = add(e1, fn(F_EXP, e1)), *e3 = mul(e2, e2);
-  CseProg *r = cse_build(&e3, 1);
+  CseProg *r = cse_build(cc, &e3, 1);
   CHECK(r->n_temp == 2 && r->temps[0] == e1 && r->temps[1] == e2,
         "temps in id order, so every temp is defined before use");
 }
@@ -295,7 +307,7 @@ static char *printed(Expr *e, bool c) {
 /* parentheses must keep the evaluation order (floating point is not
  * associative) and unary minus must not merge with a binary one */
 static void test_print(void) {
-  Expr *x = X(), *y = Y(), *z = dag_var(V_PARAM, 0);
+  Expr *x = X(), *y = Y(), *z = dag_var(cc, V_PARAM, 0);
   static const struct {
     int k;
     const char *dag, *c;
@@ -316,11 +328,11 @@ static void test_print(void) {
       sub(x, sub(y, z)),
       sub(sub(x, y), z),
       dv(x, mul(y, z)),
-      dag_neg(add(x, y)),
-      sub(x, dag_neg(y)),
-      dag_neg(pw(x, N(2.0))),
+      dag_neg(cc, add(x, y)),
+      sub(x, dag_neg(cc, y)),
+      dag_neg(cc, pw(x, N(2.0))),
       pw(N(-1.0), x),
-      dag_cond(x, y, dag_neg(z)),
+      dag_cond(cc, x, y, dag_neg(cc, z)),
       add(x, add(y, z)),
       mul(N(2.5e-8), N(INFINITY)),
       mul(fn(F_SIGN, x), fn(F_ABS, y)),
@@ -359,10 +371,10 @@ static Expr *random_expr(int depth) {
   case 2: return mul(a, random_expr(depth - 1));
   case 3: return dv(a, random_expr(depth - 1));
   case 4: return pw(a, random_expr(depth - 1));
-  case 5: return dag_neg(a);
-  case 6: return dag_cond(a, random_expr(depth - 1), random_expr(depth - 1));
-  case 7: return dag_call(F_ATAN2, a, random_expr(depth - 1));
-  default: return fn((Func)rnd(F_SIGN + 1), a);
+  case 5: return dag_neg(cc, a);
+  case 6: return dag_cond(cc, a, random_expr(depth - 1), random_expr(depth - 1));
+  case 7: return dag_call(cc, F_ATAN2, a, random_expr(depth - 1));
+  default: return fn((Func)rnd(F__COUNT), a); /* every function */
   }
 }
 
@@ -370,7 +382,7 @@ static void test_random_simp(void) {
   int fired = 0;
   for (int i = 0; i < 2000; i++) {
     Expr *e = random_expr(4);
-    fired += simp_expr(e) != e;
+    fired += simp_expr(cc, e) != e;
     check_exact(e);
   }
   printf("random simplification: %d of 2000 expressions rewritten, all "
@@ -394,7 +406,7 @@ static Expr *smooth_expr(int depth) {
   case 3: return dv(a, add(N(2.0), mul(smooth_expr(depth - 1),
                                         smooth_expr(depth - 1))));
   case 4: return pw(add(N(1.5), mul(a, a)), smooth_expr(depth - 1));
-  case 5: return dag_neg(a);
+  case 5: return dag_neg(cc, a);
   default: return fn(fs[rnd(sizeof fs / sizeof *fs)], a);
   }
 }
@@ -403,7 +415,7 @@ static void test_random_diff(void) {
   int bad = 0, compared = 0;
   for (int i = 0; i < 500 && bad < 3; i++) {
     Expr *e = smooth_expr(4);
-    Expr *d = simp_expr(diff_expr(e, V_STATE, 0));
+    Expr *d = simp_expr(cc, diff_expr(cc, e, V_STATE, 0));
     double p[2] = {0.3 + 0.1 * rnd(5), -0.2 + 0.1 * rnd(5)};
     /* Richardson-extrapolated central differences, error O(h^4), at
      * h = 1e-2, 1e-2/4, ...: the estimate that changed least */
@@ -442,6 +454,7 @@ static void test_random_diff(void) {
 }
 
 int main(void) {
+  memc_init(cc, NULL);
   test_numbers();
   test_random_simp();
   test_random_diff();

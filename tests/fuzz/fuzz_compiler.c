@@ -23,41 +23,51 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static FILE *devnull;
 
+/* one input with a fresh compiler context; the arena is freed after it */
+static int run_one(const uint8_t *data, size_t size);
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  int rc = run_one(data, size);
+  arena_free_all();
+  return rc;
+}
+
+static int run_one(const uint8_t *data, size_t size) {
   if (size > 1 << 16) /* specs are small; huge inputs only slow it down */
     return 0;
   if (!devnull)
     devnull = fopen("/dev/null", "w");
   char *text = arena_strndup((const char *)data, size);
   Source src = {"fuzz.mem", text, size};
-  diag_init(&src);
-  diag_set_output(NULL);
-  Ast *ast = parse_file(&src);
+  Memc cc_, *cc = &cc_;
+  memc_init(cc, &src);
+  diag_set_output(cc, NULL);
+  Ast *ast = parse_file(cc, &src);
   if (!ast) {
-    if (diag_errors() == 0)
+    if (diag_errors(cc) == 0)
       abort(); /* parse failed without an error */
     return 0;
   }
-  if (diag_errors())
+  if (diag_errors(cc))
     return 0;
   sema_dump_ast(devnull, ast);
-  Model *m = sema_check(ast, &src);
+  Model *m = sema_check(cc, ast, &src);
   if (!m) {
-    if (diag_errors() == 0)
+    if (diag_errors(cc) == 0)
       abort(); /* check failed without an error */
     return 0;
   }
-  if (diag_errors())
+  if (diag_errors(cc))
     return 0;
   if (m->n_cond != m->n_state * m->n_phase + m->n_unknown)
     abort(); /* inconsistent model */
   sema_dump_model(devnull, m);
-  Derivs *d = diff_model(m);
-  simp_model(m, d);
+  Derivs *d = diff_model(cc, m);
+  simp_model(cc, m, d);
   diff_dump(devnull, m, d);
-  CseModel *cm = cse_model(m, d);
+  CseModel *cm = cse_model(cc, m, d);
   cse_dump(devnull, cm);
-  Emitted *c = emit_c(m, cm);
+  Emitted *c = emit_c(cc, m, cm);
   if (!c || !c->c_source)
     abort(); /* a checked model must emit */
   return 0;
