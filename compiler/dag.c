@@ -198,6 +198,22 @@ const char *dag_func_c(Func fn) {
   return (fn >= 0 && fn < F__COUNT) ? funcs[fn].c : "?";
 }
 
+/* constant folding: the FOLD column, with the libm the generated program
+ * calls (simplify.c, and sema.c's constant defaults) */
+double dag_func_fold(Func fn, double a, double b) {
+  (void)b;
+  switch (fn) {
+#define X(E, NAME, ARITY, ARGS, C, FOLD, D, USER)                            \
+  case F_##E:                                                                \
+    return FOLD;
+    MEMC_FUNCS(X)
+#undef X
+  case F__COUNT:
+    break;
+  }
+  return NAN;
+}
+
 int dag_func_arity(Func fn) {
   return (fn >= 0 && fn < F__COUNT) ? funcs[fn].arity : 0;
 }

@@ -618,9 +618,16 @@ static void put_tables(Em *E) {
   fputs("};\n", fp);
   if (m->n_agg > 0) {
     fprintf(fp, "\nstatic const mrt_agg %s[%d] = {\n", N(E, "aggs"), m->n_agg);
-    for (int i = 0; i < m->n_agg; i++)
-      fprintf(fp, "    {%d, %d, %d},\n", m->aggs[i].kind, m->aggs[i].phase,
-              m->aggs[i].expr);
+    static const char *const agg_name[AGG__COUNT] = {
+        [AGG_START] = "MRT_AGG_START", [AGG_END] = "MRT_AGG_END",
+        [AGG_INTEGRAL] = "MRT_AGG_INTEGRAL", [AGG_MIN] = "MRT_AGG_MIN",
+        [AGG_MAX] = "MRT_AGG_MAX"};
+    for (int i = 0; i < m->n_agg; i++) {
+      AggKind k = m->aggs[i].kind;
+      fprintf(fp, "    {%s, %d, %d},\n",
+              k >= 0 && k < AGG__COUNT ? agg_name[k] : "-1",
+              m->aggs[i].phase, m->aggs[i].expr);
+    }
     fputs("};\n", fp);
   }
   put_mask(E, N(E, "bc_mask_ends"), V_END, 2 * np * n);

@@ -167,6 +167,7 @@ Expr *dag_cond(Memc *cc, Expr *test, Expr *then, Expr *els);
 const char *dag_func_name(Func fn);  /* the spec spelling */
 const char *dag_func_c(Func fn);     /* the C spelling */
 int dag_func_arity(Func fn);
+double dag_func_fold(Func fn, double a, double b); /* fn(a[, b]) in libm */
 /* Replace variables: returns e with every E_VAR for which map returns
  * non-NULL replaced (used to instantiate lets and phase-end values). */
 Expr *dag_subst(Memc *cc, Expr *e,
@@ -202,8 +203,16 @@ typedef struct Cond {
   const char *text; /* as written, for messages */
 } Cond;
 
+/* The aggregate kinds, by the values and names of memrt.h's mrt_agg_kind
+ * (the compiler includes nothing of the runtime; emit.c writes the
+ * MRT_AGG_ names into the generated tables). */
+typedef enum AggKind {
+  AGG_START = 0, AGG_END = 1, AGG_INTEGRAL = 2, AGG_MIN = 3, AGG_MAX = 4,
+  AGG__COUNT
+} AggKind;
+
 typedef struct Agg {
-  int kind;       /* mrt_agg_kind values */
+  AggKind kind;
   int phase;      /* -1: all */
   int expr;       /* index into Model.oexpr */
 } Agg;

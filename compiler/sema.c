@@ -159,14 +159,14 @@ typedef struct Builtin {
   const char *usage;
 } Builtin;
 
+/* The functions of MEMC_FUNCS callable from a spec, then the helpers that
+ * lowering expands (in that order, which is also the order "did you mean"
+ * tries them). */
 static const Builtin builtins[] = {
-    {"sin", 1, 1, "sin(x)"},       {"cos", 1, 1, "cos(x)"},
-    {"tan", 1, 1, "tan(x)"},       {"exp", 1, 1, "exp(x)"},
-    {"log", 1, 1, "log(x)"},       {"sqrt", 1, 1, "sqrt(x)"},
-    {"abs", 1, 1, "abs(x)"},       {"sinh", 1, 1, "sinh(x)"},
-    {"cosh", 1, 1, "cosh(x)"},     {"tanh", 1, 1, "tanh(x)"},
-    {"asin", 1, 1, "asin(x)"},     {"acos", 1, 1, "acos(x)"},
-    {"atan", 1, 1, "atan(x)"},     {"atan2", 2, 2, "atan2(y, x)"},
+#define X(E, NAME, ARITY, ARGS, C, FOLD, D, USER)                            \
+  {NAME, USER ? ARITY : -1, ARITY, NAME "(" ARGS ")"},
+    MEMC_FUNCS(X)
+#undef X
     {"pow", 2, 2, "pow(x, y)"},
     {"step", 3, 3, "step(x, x0, g) = 0.5*(1 + tanh(g*(x - x0)))"},
     {"window", 4, 4,
@@ -178,22 +178,21 @@ static const Builtin builtins[] = {
 };
 enum { N_BUILTIN = sizeof builtins / sizeof builtins[0] };
 
+/* min_args -1: internal (sign), not a spec's name */
+static bool user_builtin(int i) { return builtins[i].min_args >= 0; }
+
 static const Builtin *find_builtin(const char *name) {
   for (int i = 0; i < N_BUILTIN; i++)
-    if (!strcmp(builtins[i].name, name))
+    if (user_builtin(i) && !strcmp(builtins[i].name, name))
       return &builtins[i];
   return NULL;
 }
 
-static const Func unary_funcs[] = {
-    F_SIN, F_COS, F_TAN, F_EXP, F_LOG, F_SQRT, F_ABS,
-    F_SINH, F_COSH, F_TANH, F_ASIN, F_ACOS, F_ATAN,
-};
-
-static bool unary_func(const char *name, Func *fn) {
-  for (size_t i = 0; i < sizeof unary_funcs / sizeof unary_funcs[0]; i++)
-    if (!strcmp(dag_func_name(unary_funcs[i]), name)) {
-      *fn = unary_funcs[i];
+/* A spec's function of MEMC_FUNCS (by name) */
+static bool spec_func(const char *name, Func *fn) {
+  for (int i = 0; i < F__COUNT; i++)
+    if (user_builtin(i) && !strcmp(dag_func_name((Func)i), name)) {
+      *fn = (Func)i;
       return true;
     }
   return false;
@@ -208,7 +207,8 @@ static const char *suggest_hint(Sema *S, const char *name, bool funcs) {
     c[k++] = ((Name *)S->names.data[i])->name;
   if (funcs)
     for (int i = 0; i < N_BUILTIN; i++)
-      c[k++] = builtins[i].name;
+      if (user_builtin(i))
+        c[k++] = builtins[i].name;
   c[k++] = "pi";
   /* every one-letter name is one edit from every other: no guessing */
   const char *s = strlen(name) > 1 ? diag_suggest(name, c, k) : NULL;
@@ -303,24 +303,12 @@ static bool const_eval(Sema *S, Node *n, double *v, const char *what) {
     return const_finite(S, n, *v, what);
   case N_CALL: {
     Func fn;
-    if (n->args.len == 1 && unary_func(n->name, &fn)) {
-      if (!const_eval(S, n->args.data[0], &a, what))
+    if (spec_func(n->name, &fn) && n->args.len == dag_func_arity(fn)) {
+      b = 0.0;
+      if (!const_eval(S, n->args.data[0], &a, what) ||
+          (n->args.len == 2 && !const_eval(S, n->args.data[1], &b, what)))
         return false;
-      switch (fn) {
-      case F_SIN: *v = sin(a); break;
-      case F_COS: *v = cos(a); break;
-      case F_TAN: *v = tan(a); break;
-      case F_EXP: *v = exp(a); break;
-      case F_LOG: *v = log(a); break;
-      case F_SQRT: *v = sqrt(a); break;
-      case F_ABS: *v = fabs(a); break;
-      case F_SINH: *v = sinh(a); break;
-      case F_COSH: *v = cosh(a); break;
-      case F_TANH: *v = tanh(a); break;
-      case F_ASIN: *v = asin(a); break;
-      case F_ACOS: *v = acos(a); break;
-      default: *v = atan(a); break;
-      }
+      *v = dag_func_fold(fn, a, b);
       return const_finite(S, n, *v, what);
     }
     break;
@@ -452,7 +440,7 @@ static int add_oexpr(Sema *S, Expr *e) {
   return S->oexprs.len - 1;
 }
 
-static Expr *add_agg(Sema *S, int kind, int phase, Expr *q) {
+static Expr *add_agg(Sema *S, AggKind kind, int phase, Expr *q) {
   int ex = add_oexpr(S, q);
   for (int i = 0; i < S->aggs.len; i++) {
     Agg *a = S->aggs.data[i];
@@ -507,7 +495,7 @@ static bool is_phase_name(Sema *S, Node *n) {
 
 /* primary: name '(' args ')' where name is integral, min or max of one
  * expression (over every phase, or the named one). */
-static Expr *lower_aggregate(Sema *S, Node *n, int kind, Where w) {
+static Expr *lower_aggregate(Sema *S, Node *n, AggKind kind, Where w) {
   if (w != W_OUTPUT && w != W_LET) {
     err(S, n->loc, "aggregates over the solution are outputs: output m = "
         "max(x) or let M = integral(f) used in an output",
@@ -621,17 +609,17 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
             "the second argument of %s must be a phase", f);
       return zero(S);
     }
-    int kind = !strcmp(f, "integral") ? 2 : !strcmp(f, "min") ? 3 : 4;
+    AggKind kind = !strcmp(f, "integral") ? AGG_INTEGRAL
+                   : !strcmp(f, "min")    ? AGG_MIN
+                                          : AGG_MAX;
     return lower_aggregate(S, n, kind, w);
   }
   Expr *a[4] = {0};
   for (int i = 0; i < na; i++)
     a[i] = lower(S, n->args.data[i], k, w);
   Func fn;
-  if (unary_func(f, &fn))
-    return dag_call(S->cc, fn, a[0], NULL);
-  if (!strcmp(f, "atan2"))
-    return dag_call(S->cc, F_ATAN2, a[0], a[1]);
+  if (spec_func(f, &fn)) /* the arity is checked above */
+    return dag_call(S->cc, fn, a[0], dag_func_arity(fn) == 2 ? a[1] : NULL);
   if (!strcmp(f, "pow"))
     return bin(S, E_POW, a[0], a[1]);
   if (!strcmp(f, "min"))
@@ -1422,7 +1410,8 @@ static Expr *agg_map(void *ctx, VarKind vk, int index) {
   if (vk != V_END)
     return NULL;
   int j = index % S->n, ke = index / S->n;
-  return add_agg(S, ke % 2, ke / 2, dag_var(S->cc, V_STATE, j));
+  int k = ke / 2, side = ke % 2; /* ends[(2k+side)*n + j] */
+  return add_agg(S, side ? AGG_END : AGG_START, k, dag_var(S->cc, V_STATE, j));
 }
 
 static int output_index(Sema *S, Node *a, int self) {
@@ -2283,8 +2272,9 @@ static void dump_sym(FILE *fp, const char *kind, const Sym *y) {
 }
 
 void sema_dump_model(FILE *fp, const Model *m) {
-  static const char *const agg_kind[] = {"start", "end", "integral", "min",
-                                         "max"};
+  static const char *const agg_kind[AGG__COUNT] = {
+      [AGG_START] = "start", [AGG_END] = "end", [AGG_INTEGRAL] = "integral",
+      [AGG_MIN] = "min", [AGG_MAX] = "max"};
   if (!m)
     return;
   fprintf(fp, "problem %s\nindep %s\n", m->name, m->indep);
@@ -2336,7 +2326,7 @@ void sema_dump_model(FILE *fp, const Model *m) {
   for (int i = 0; i < m->n_agg; i++) {
     const Agg *a = &m->aggs[i];
     fprintf(fp, "agg %d = %s of oexpr %d over %s\n", i,
-            a->kind >= 0 && a->kind <= 4 ? agg_kind[a->kind] : "?", a->expr,
+            a->kind >= 0 && a->kind < AGG__COUNT ? agg_kind[a->kind] : "?", a->expr,
             a->phase < 0 ? "all phases" : m->phases[a->phase].name);
   }
   for (int i = 0; i < m->n_output; i++) {

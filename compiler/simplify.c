@@ -29,20 +29,6 @@ static bool is_num(const Expr *e, double v) {
   return e->kind == E_NUM && memcmp(&e->num, &v, sizeof v) == 0;
 }
 
-/* Constant folding of a call: the FOLD column of MEMC_FUNCS (memc.h). */
-static double fold_call(Func fn, double a, double b) {
-  (void)b;
-  switch (fn) {
-#define X(E, NAME, ARITY, ARGS, C, FOLD, D, USER)                            \
-  case F_##E:                                                                \
-    return FOLD;
-    MEMC_FUNCS(X)
-#undef X
-  case F__COUNT: break;
-  }
-  return NAN;
-}
-
 /* Rewrite one node whose children are already simplified. */
 static Expr *rewrite(Memc *cc, Expr *e) {
   Expr *a = e->a, *b = e->b;
@@ -87,7 +73,7 @@ static Expr *rewrite(Memc *cc, Expr *e) {
     return e;
   case E_CALL:
     if (a->kind == E_NUM && (!b || b->kind == E_NUM))
-      return dag_num(cc, fold_call(e->fn, a->num, b ? b->num : 0.0));
+      return dag_num(cc, dag_func_fold(e->fn, a->num, b ? b->num : 0.0));
     return e;
   case E_COND:
     if (a->kind == E_NUM) return a->num > 0 ? b : e->c; /* NaN: else */

@@ -382,17 +382,17 @@ static const mrt_phase_info prep_phases[2] = {
 };
 
 static const mrt_agg prep_aggs[11] = {
-    {1, 0, 0},
-    {2, -1, 1},
-    {1, 1, 2},
-    {1, 1, 3},
-    {1, 1, 0},
-    {1, 1, 4},
-    {1, 1, 5},
-    {2, -1, 6},
-    {2, -1, 4},
-    {3, -1, 0},
-    {1, 1, 7},
+    {MRT_AGG_END, 0, 0},
+    {MRT_AGG_INTEGRAL, -1, 1},
+    {MRT_AGG_END, 1, 2},
+    {MRT_AGG_END, 1, 3},
+    {MRT_AGG_END, 1, 0},
+    {MRT_AGG_END, 1, 4},
+    {MRT_AGG_END, 1, 5},
+    {MRT_AGG_INTEGRAL, -1, 6},
+    {MRT_AGG_INTEGRAL, -1, 4},
+    {MRT_AGG_MIN, -1, 0},
+    {MRT_AGG_END, 1, 7},
 };
 
 static const unsigned char prep_bc_mask_ends[312] = {
@@ -956,17 +956,17 @@ static const mrt_phase_info phases[2] = {
 };
 
 static const mrt_agg aggs[11] = {
-    {1, 0, 0},
-    {2, -1, 1},
-    {1, 1, 2},
-    {1, 1, 3},
-    {1, 1, 0},
-    {1, 1, 4},
-    {1, 1, 5},
-    {2, -1, 6},
-    {2, -1, 4},
-    {3, -1, 0},
-    {1, 1, 7},
+    {MRT_AGG_END, 0, 0},
+    {MRT_AGG_INTEGRAL, -1, 1},
+    {MRT_AGG_END, 1, 2},
+    {MRT_AGG_END, 1, 3},
+    {MRT_AGG_END, 1, 0},
+    {MRT_AGG_END, 1, 4},
+    {MRT_AGG_END, 1, 5},
+    {MRT_AGG_INTEGRAL, -1, 6},
+    {MRT_AGG_INTEGRAL, -1, 4},
+    {MRT_AGG_MIN, -1, 0},
+    {MRT_AGG_END, 1, 7},
 };
 
 static const unsigned char bc_mask_ends[312] = {

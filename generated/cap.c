@@ -258,12 +258,12 @@ static const mrt_phase_info phases[1] = {
 };
 
 static const mrt_agg aggs[6] = {
-    {0, 0, 0},
-    {2, -1, 1},
-    {0, 0, 2},
-    {2, -1, 3},
-    {2, -1, 2},
-    {1, 0, 4},
+    {MRT_AGG_START, 0, 0},
+    {MRT_AGG_INTEGRAL, -1, 1},
+    {MRT_AGG_START, 0, 2},
+    {MRT_AGG_INTEGRAL, -1, 3},
+    {MRT_AGG_INTEGRAL, -1, 2},
+    {MRT_AGG_END, 0, 4},
 };
 
 static const unsigned char bc_mask_ends[84] = {

@@ -272,12 +272,12 @@ static const mrt_phase_info phases[1] = {
 };
 
 static const mrt_agg aggs[6] = {
-    {2, -1, 0},
-    {1, 0, 1},
-    {1, 0, 2},
-    {1, 0, 3},
-    {1, 0, 4},
-    {1, 0, 5},
+    {MRT_AGG_INTEGRAL, -1, 0},
+    {MRT_AGG_END, 0, 1},
+    {MRT_AGG_END, 0, 2},
+    {MRT_AGG_END, 0, 3},
+    {MRT_AGG_END, 0, 4},
+    {MRT_AGG_END, 0, 5},
 };
 
 static const unsigned char bc_mask_ends[84] = {

@@ -264,17 +264,17 @@ static const mrt_phase_info phases[1] = {
 };
 
 static const mrt_agg aggs[11] = {
-    {0, 0, 0},
-    {2, -1, 1},
-    {1, 0, 2},
-    {1, 0, 3},
-    {1, 0, 0},
-    {1, 0, 4},
-    {1, 0, 5},
-    {0, 0, 4},
-    {2, -1, 6},
-    {2, -1, 4},
-    {3, -1, 0},
+    {MRT_AGG_START, 0, 0},
+    {MRT_AGG_INTEGRAL, -1, 1},
+    {MRT_AGG_END, 0, 2},
+    {MRT_AGG_END, 0, 3},
+    {MRT_AGG_END, 0, 0},
+    {MRT_AGG_END, 0, 4},
+    {MRT_AGG_END, 0, 5},
+    {MRT_AGG_START, 0, 4},
+    {MRT_AGG_INTEGRAL, -1, 6},
+    {MRT_AGG_INTEGRAL, -1, 4},
+    {MRT_AGG_MIN, -1, 0},
 };
 
 static const unsigned char bc_mask_ends[84] = {

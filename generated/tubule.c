@@ -559,18 +559,18 @@ static const mrt_phase_info prep_phases[3] = {
 };
 
 static const mrt_agg prep_aggs[12] = {
-    {1, 1, 0},
-    {2, -1, 1},
-    {2, -1, 2},
-    {1, 2, 3},
-    {1, 2, 4},
-    {1, 2, 0},
-    {1, 2, 5},
-    {1, 2, 6},
-    {2, -1, 7},
-    {2, -1, 5},
-    {3, 1, 0},
-    {3, 2, 0},
+    {MRT_AGG_END, 1, 0},
+    {MRT_AGG_INTEGRAL, -1, 1},
+    {MRT_AGG_INTEGRAL, -1, 2},
+    {MRT_AGG_END, 2, 3},
+    {MRT_AGG_END, 2, 4},
+    {MRT_AGG_END, 2, 0},
+    {MRT_AGG_END, 2, 5},
+    {MRT_AGG_END, 2, 6},
+    {MRT_AGG_INTEGRAL, -1, 7},
+    {MRT_AGG_INTEGRAL, -1, 5},
+    {MRT_AGG_MIN, 1, 0},
+    {MRT_AGG_MIN, 2, 0},
 };
 
 static const unsigned char prep_bc_mask_ends[720] = {
@@ -1348,18 +1348,18 @@ static const mrt_phase_info phases[3] = {
 };
 
 static const mrt_agg aggs[12] = {
-    {1, 1, 0},
-    {2, -1, 1},
-    {2, -1, 2},
-    {1, 2, 3},
-    {1, 2, 4},
-    {1, 2, 0},
-    {1, 2, 5},
-    {1, 2, 6},
-    {2, -1, 7},
-    {2, -1, 5},
-    {3, 1, 0},
-    {3, 2, 0},
+    {MRT_AGG_END, 1, 0},
+    {MRT_AGG_INTEGRAL, -1, 1},
+    {MRT_AGG_INTEGRAL, -1, 2},
+    {MRT_AGG_END, 2, 3},
+    {MRT_AGG_END, 2, 4},
+    {MRT_AGG_END, 2, 0},
+    {MRT_AGG_END, 2, 5},
+    {MRT_AGG_END, 2, 6},
+    {MRT_AGG_INTEGRAL, -1, 7},
+    {MRT_AGG_INTEGRAL, -1, 5},
+    {MRT_AGG_MIN, 1, 0},
+    {MRT_AGG_MIN, 2, 0},
 };
 
 static const unsigned char bc_mask_ends[720] = {

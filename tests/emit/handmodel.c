@@ -115,8 +115,8 @@ static Model *build(void) {
   m->oexpr[1] = add(y1, t);
   m->n_agg = 2;
   m->aggs = arena_alloc(2 * sizeof(Agg));
-  m->aggs[0] = (Agg){2, -1, 0};
-  m->aggs[1] = (Agg){4, 1, 1};
+  m->aggs[0] = (Agg){AGG_INTEGRAL, -1, 0};
+  m->aggs[1] = (Agg){AGG_MAX, 1, 1};
   m->n_output = 3;
   m->outputs = arena_alloc(3 * sizeof(Output));
   m->outputs[0] = (Output){sym("area", "um^2", 30), add(dag_var(cc, V_AGG, 0), u),
