@@ -81,27 +81,27 @@ static Expr **cat(Expr **dst, Expr **src, int n) {
 static Expr *or_zero(Memc *cc, Expr *e) { return e ? e : dag_num(cc, 0.0); }
 
 CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d) {
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
-  int npar = m->n_param;
-  int ne = 2 * np * n;
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
+  int n_param = m->n_param;
+  int ne = 2 * n_phase * n;
   CseModel *cm = arena_alloc(sizeof *cm);
-  int big = n * n + n * nu + n + n * npar + nc * ne + nc * nu + nc * npar +
-            2 * np * nu + 2 * np * npar + 2 * np + nu + m->n_oexpr +
+  int big = n * n + n * nu + n + n * n_param + nc * ne + nc * nu + nc * n_param +
+            2 * n_phase * nu + 2 * n_phase * n_param + 2 * n_phase + nu + m->n_oexpr +
             m->n_output + 1;
   Expr **buf = arena_alloc((size_t)big * sizeof *buf);
   for (int f = 0; f < CSE__COUNT; f++) {
     bool per_phase = f == CSE_RHS || f == CSE_RHS_JAC || f == CSE_RHS_PJAC ||
                      f == CSE_GUESS;
-    cm->n_prog[f] = per_phase ? np : 1;
+    cm->n_prog[f] = per_phase ? n_phase : 1;
     cm->prog[f] = arena_alloc((size_t)(cm->n_prog[f] + 1) * sizeof(CseProg *));
   }
-  for (int k = 0; k < np; k++) {
+  for (int k = 0; k < n_phase; k++) {
     cm->prog[CSE_RHS][k] = cse_build(cc, m->rhs + k * n, n);
     Expr **e = cat(buf, d->dfdy + k * n * n, n * n);
     e = cat(e, d->dfdu + k * n * nu, n * nu);
     e = cat(e, d->dfdt + k * n, n);
     cm->prog[CSE_RHS_JAC][k] = cse_build(cc, buf, (int)(e - buf));
-    cm->prog[CSE_RHS_PJAC][k] = cse_build(cc, d->dfdp + k * n * npar, n * npar);
+    cm->prog[CSE_RHS_PJAC][k] = cse_build(cc, d->dfdp + k * n * n_param, n * n_param);
     cm->prog[CSE_GUESS][k] = cse_build(cc, m->guess + k * n, n);
   }
   Expr **e;
@@ -111,17 +111,17 @@ CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d) {
   e = cat(buf, d->dgde, nc * ne);
   e = cat(e, d->dgdu, nc * nu);
   cm->prog[CSE_BC_JAC][0] = cse_build(cc, buf, (int)(e - buf));
-  cm->prog[CSE_BC_PJAC][0] = cse_build(cc, d->dgdp, nc * npar);
-  for (int k = 0; k < np; k++) {
+  cm->prog[CSE_BC_PJAC][0] = cse_build(cc, d->dgdp, nc * n_param);
+  for (int k = 0; k < n_phase; k++) {
     buf[k] = m->phases[k].start;
-    buf[np + k] = m->phases[k].len;
+    buf[n_phase + k] = m->phases[k].len;
   }
-  cm->prog[CSE_BOUNDS][0] = cse_build(cc, buf, 2 * np);
-  e = cat(buf, d->dstart, np * nu);
-  e = cat(e, d->dlen, np * nu);
+  cm->prog[CSE_BOUNDS][0] = cse_build(cc, buf, 2 * n_phase);
+  e = cat(buf, d->dstart, n_phase * nu);
+  e = cat(e, d->dlen, n_phase * nu);
   cm->prog[CSE_BOUNDS_JAC][0] = cse_build(cc, buf, (int)(e - buf));
-  e = cat(buf, d->dstart_p, np * npar);
-  e = cat(e, d->dlen_p, np * npar);
+  e = cat(buf, d->dstart_p, n_phase * n_param);
+  e = cat(e, d->dlen_p, n_phase * n_param);
   cm->prog[CSE_BOUNDS_PJAC][0] = cse_build(cc, buf, (int)(e - buf));
   for (int u = 0; u < nu; u++)
     buf[u] = or_zero(cc, m->unknowns[u].init);

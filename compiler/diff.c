@@ -233,21 +233,21 @@ static Expr **alloc_exprs(int n) {
 }
 
 Derivs *diff_model(Memc *cc, const Model *m) {
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, npar = m->n_param;
-  int ne = 2 * np * n;
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, n_param = m->n_param;
+  int ne = 2 * n_phase * n;
   Derivs *D = arena_alloc(sizeof *D);
-  D->dfdy = alloc_exprs(np * n * n);
-  D->dfdu = alloc_exprs(np * n * nu);
-  D->dfdt = alloc_exprs(np * n);
+  D->dfdy = alloc_exprs(n_phase * n * n);
+  D->dfdu = alloc_exprs(n_phase * n * nu);
+  D->dfdt = alloc_exprs(n_phase * n);
   D->dgde = alloc_exprs(m->n_cond * ne);
   D->dgdu = alloc_exprs(m->n_cond * nu);
-  D->dstart = alloc_exprs(np * nu);
-  D->dlen = alloc_exprs(np * nu);
-  D->dfdp = alloc_exprs(np * n * npar);
-  D->dgdp = alloc_exprs(m->n_cond * npar);
-  D->dstart_p = alloc_exprs(np * npar);
-  D->dlen_p = alloc_exprs(np * npar);
-  for (int k = 0; k < np; k++) {
+  D->dstart = alloc_exprs(n_phase * nu);
+  D->dlen = alloc_exprs(n_phase * nu);
+  D->dfdp = alloc_exprs(n_phase * n * n_param);
+  D->dgdp = alloc_exprs(m->n_cond * n_param);
+  D->dstart_p = alloc_exprs(n_phase * n_param);
+  D->dlen_p = alloc_exprs(n_phase * n_param);
+  for (int k = 0; k < n_phase; k++) {
     for (int i = 0; i < n; i++) {
       Expr *f = m->rhs[k * n + i];
       for (int j = 0; j < n; j++)
@@ -255,16 +255,16 @@ Derivs *diff_model(Memc *cc, const Model *m) {
       for (int u = 0; u < nu; u++)
         D->dfdu[(k * n + i) * nu + u] = diff_expr(cc, f, V_UNKNOWN, u);
       D->dfdt[k * n + i] = diff_expr(cc, f, V_INDEP, 0);
-      for (int q = 0; q < npar; q++)
-        D->dfdp[(k * n + i) * npar + q] = diff_expr(cc, f, V_PARAM, q);
+      for (int q = 0; q < n_param; q++)
+        D->dfdp[(k * n + i) * n_param + q] = diff_expr(cc, f, V_PARAM, q);
     }
     for (int u = 0; u < nu; u++) {
       D->dstart[k * nu + u] = diff_expr(cc, m->phases[k].start, V_UNKNOWN, u);
       D->dlen[k * nu + u] = diff_expr(cc, m->phases[k].len, V_UNKNOWN, u);
     }
-    for (int q = 0; q < npar; q++) {
-      D->dstart_p[k * npar + q] = diff_expr(cc, m->phases[k].start, V_PARAM, q);
-      D->dlen_p[k * npar + q] = diff_expr(cc, m->phases[k].len, V_PARAM, q);
+    for (int q = 0; q < n_param; q++) {
+      D->dstart_p[k * n_param + q] = diff_expr(cc, m->phases[k].start, V_PARAM, q);
+      D->dlen_p[k * n_param + q] = diff_expr(cc, m->phases[k].len, V_PARAM, q);
     }
   }
   for (int i = 0; i < m->n_cond; i++) {
@@ -272,8 +272,8 @@ Derivs *diff_model(Memc *cc, const Model *m) {
       D->dgde[i * ne + e] = diff_expr(cc, m->conds[i].g, V_END, e);
     for (int u = 0; u < nu; u++)
       D->dgdu[i * nu + u] = diff_expr(cc, m->conds[i].g, V_UNKNOWN, u);
-    for (int q = 0; q < npar; q++)
-      D->dgdp[i * npar + q] = diff_expr(cc, m->conds[i].g, V_PARAM, q);
+    for (int q = 0; q < n_param; q++)
+      D->dgdp[i * n_param + q] = diff_expr(cc, m->conds[i].g, V_PARAM, q);
   }
   if (m->prep)
     D->prep = diff_model(cc, m->prep);
@@ -299,10 +299,10 @@ static void dump1(FILE *fp, const char *what, Expr *e) {
 }
 
 void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, npar = m->n_param;
-  int ne = 2 * np * n;
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, n_param = m->n_param;
+  int ne = 2 * n_phase * n;
   const char *t = m->indep ? m->indep : "t";
-  for (int k = 0; k < np; k++) {
+  for (int k = 0; k < n_phase; k++) {
     fprintf(fp, "phase %d (%s):\n", k, m->phases[k].name ? m->phases[k].name : "?");
     for (int i = 0; i < n; i++) {
       const char *f = sname(m->states, i);
@@ -313,9 +313,9 @@ void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
         dump1(fp, arena_printf("d %s'/d %s", f, sname(m->unknowns, u)),
               D->dfdu[(k * n + i) * nu + u]);
       dump1(fp, arena_printf("d %s'/d %s", f, t), D->dfdt[k * n + i]);
-      for (int q = 0; q < npar; q++)
+      for (int q = 0; q < n_param; q++)
         dump1(fp, arena_printf("d %s'/d %s", f, sname(m->params, q)),
-              D->dfdp[(k * n + i) * npar + q]);
+              D->dfdp[(k * n + i) * n_param + q]);
     }
     for (int u = 0; u < nu; u++) {
       dump1(fp, arena_printf("d start/d %s", sname(m->unknowns, u)),
@@ -323,11 +323,11 @@ void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
       dump1(fp, arena_printf("d len/d %s", sname(m->unknowns, u)),
             D->dlen[k * nu + u]);
     }
-    for (int q = 0; q < npar; q++) {
+    for (int q = 0; q < n_param; q++) {
       dump1(fp, arena_printf("d start/d %s", sname(m->params, q)),
-            D->dstart_p[k * npar + q]);
+            D->dstart_p[k * n_param + q]);
       dump1(fp, arena_printf("d len/d %s", sname(m->params, q)),
-            D->dlen_p[k * npar + q]);
+            D->dlen_p[k * n_param + q]);
     }
   }
   fputs("conditions:\n", fp);
@@ -337,9 +337,9 @@ void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
     for (int u = 0; u < nu; u++)
       dump1(fp, arena_printf("d g%d/d %s", i, sname(m->unknowns, u)),
             D->dgdu[i * nu + u]);
-    for (int q = 0; q < npar; q++)
+    for (int q = 0; q < n_param; q++)
       dump1(fp, arena_printf("d g%d/d %s", i, sname(m->params, q)),
-            D->dgdp[i * npar + q]);
+            D->dgdp[i * n_param + q]);
   }
   if (m->prep && D->prep) {
     fprintf(fp, "preparation stage %s:\n",

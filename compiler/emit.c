@@ -312,10 +312,10 @@ static void note_line(Em *E, int i) {
                         : 0);
 }
 static void note_dfdp(Em *E, int i) {
-  int np = E->m->n_param;
-  fprintf(E->fp, "d %s' / d %s", state_name(E->m, i / np),
-          par_name(E->m, i % np));
-  note_line(E, i / np);
+  int n_param = E->m->n_param;
+  fprintf(E->fp, "d %s' / d %s", state_name(E->m, i / n_param),
+          par_name(E->m, i % n_param));
+  note_line(E, i / n_param);
 }
 static void note_end(Em *E, int e) {
   int n = E->m->n_state;
@@ -340,17 +340,17 @@ static void note_dgdu(Em *E, int i) {
   fprintf(E->fp, "d g%d / d %s", i / nu, unk_name(E->m, i % nu));
 }
 static void note_dgdp(Em *E, int i) {
-  int np = E->m->n_param;
-  fprintf(E->fp, "d g%d / d %s, ", i / np, par_name(E->m, i % np));
-  note_g(E, i / np);
+  int n_param = E->m->n_param;
+  fprintf(E->fp, "d g%d / d %s, ", i / n_param, par_name(E->m, i % n_param));
+  note_g(E, i / n_param);
 }
 /* bounds_pjac: phase k's start or length by parameter q, the phase's line */
 static void note_bound_p(Em *E, const char *what, int i) {
-  int np = E->m->n_param;
-  const Phase *ph = &E->m->phases[i / np];
+  int n_param = E->m->n_param;
+  const Phase *ph = &E->m->phases[i / n_param];
   fprintf(E->fp, "d %s of ", what);
   put_comment_text(E->fp, ph->name);
-  fprintf(E->fp, " / d %s, line %d", par_name(E->m, i % np), ph->loc.line);
+  fprintf(E->fp, " / d %s, line %d", par_name(E->m, i % n_param), ph->loc.line);
 }
 static void note_dstart_p(Em *E, int i) { note_bound_p(E, "start", i); }
 static void note_dlen_p(Em *E, int i) { note_bound_p(E, "length", i); }
@@ -413,9 +413,9 @@ static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
 
 static void put_functions(Em *E, const CseModel *cm) {
   const Model *m = E->m;
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
-  int npar = m->n_param;
-  int ne = 2 * np * n;
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
+  int n_param = m->n_param;
+  int ne = 2 * n_phase * n;
   {
     static const char *const a[] = {"phase", "t", "y", "par", "unk", NULL};
     Seg s[] = {{"f", n, false, note_f}};
@@ -439,7 +439,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t",   "y",    "par",
                                     "unk",   "dfdp", NULL};
-    Seg s[] = {{"dfdp", n * npar, true, note_dfdp}};
+    Seg s[] = {{"dfdp", n * n_param, true, note_dfdp}};
     put_phased(E, cm, CSE_RHS_PJAC,
                "int phase, double t, const double *y,\n"
                "                     const double *par, const double *unk,\n"
@@ -466,7 +466,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"ends", "par", "unk", "dgdp", NULL};
-    Seg s[] = {{"dgdp", nc * npar, true, note_dgdp}};
+    Seg s[] = {{"dgdp", nc * n_param, true, note_dgdp}};
     put_plain(E, cm, CSE_BC_PJAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                    double *dgdp",
@@ -474,7 +474,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "start", "len", NULL};
-    Seg s[] = {{"start", np, false, NULL}, {"len", np, false, NULL}};
+    Seg s[] = {{"start", n_phase, false, NULL}, {"len", n_phase, false, NULL}};
     put_plain(E, cm, CSE_BOUNDS,
               "const double *par, const double *unk, double *start,\n"
               "                   double *len",
@@ -482,8 +482,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
-    Seg s[] = {{"dstart", np * nu, true, NULL},
-               {"dlen", np * nu, true, NULL}};
+    Seg s[] = {{"dstart", n_phase * nu, true, NULL},
+               {"dlen", n_phase * nu, true, NULL}};
     put_plain(E, cm, CSE_BOUNDS_JAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                       double *dlen",
@@ -491,8 +491,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
-    Seg s[] = {{"dstart", np * npar, true, note_dstart_p},
-               {"dlen", np * npar, true, note_dlen_p}};
+    Seg s[] = {{"dstart", n_phase * n_param, true, note_dstart_p},
+               {"dlen", n_phase * n_param, true, note_dlen_p}};
     put_plain(E, cm, CSE_BOUNDS_PJAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                        double *dlen",
@@ -583,7 +583,7 @@ static void put_ints(FILE *fp, const char *tab, const int *v, int n) {
 static void put_tables(Em *E) {
   FILE *fp = E->fp;
   const Model *m = E->m;
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
   put_names(fp, N(E, "states"), m->states, n);
   put_names(fp, N(E, "params"), m->params, m->n_param);
   put_names(fp, N(E, "unknowns"), m->unknowns, nu);
@@ -607,8 +607,8 @@ static void put_tables(Em *E) {
     }
     fputs("};\n", fp);
   }
-  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", N(E, "phases"), np);
-  for (int k = 0; k < np; k++) {
+  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", N(E, "phases"), n_phase);
+  for (int k = 0; k < n_phase; k++) {
     fputs("    {", fp);
     put_str0(fp, m->phases[k].name);
     fprintf(fp, ", %d, %d, ", m->phases[k].loc.line, m->phases[k].nodes);
@@ -630,12 +630,12 @@ static void put_tables(Em *E) {
     }
     fputs("};\n", fp);
   }
-  put_mask(E, N(E, "bc_mask_ends"), V_END, 2 * np * n);
+  put_mask(E, N(E, "bc_mask_ends"), V_END, 2 * n_phase * n);
   put_mask(E, N(E, "bc_mask_unk"), V_UNKNOWN, nu);
-  int *lines = arena_alloc((size_t)(np * n + nc + 1) * sizeof *lines);
-  for (int i = 0; i < np * n; i++)
+  int *lines = arena_alloc((size_t)(n_phase * n + nc + 1) * sizeof *lines);
+  for (int i = 0; i < n_phase * n; i++)
     lines[i] = m->rhs_loc ? m->rhs_loc[i].line : 0;
-  put_ints(fp, N(E, "rhs_line"), lines, np * n);
+  put_ints(fp, N(E, "rhs_line"), lines, n_phase * n);
   for (int i = 0; i < nc; i++)
     lines[i] = m->conds[i].loc.line;
   put_ints(fp, N(E, "bc_line"), lines, nc);
@@ -679,7 +679,7 @@ static void put_problem(Em *E) {
   FILE *fp = E->fp;
   const Model *m = E->m;
   const char *pfx = E->pfx;
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
   uint64_t h = fnv1a64(m->src.text ? m->src.text : "", m->src.text ? m->src.len : 0);
   if (*pfx)
     fprintf(fp, "\nstatic const mrt_problem %sproblem = {\n", pfx);
@@ -699,7 +699,7 @@ static void put_problem(Em *E) {
           ",\n    .n_state = %d,\n    .n_param = %d,\n    .n_unknown = %d,\n"
           "    .n_phase = %d,\n    .n_bc = %d,\n    .n_output = %d,\n"
           "    .n_oexpr = %d,\n    .n_agg = %d,\n",
-          n, m->n_param, nu, np, nc, m->n_output, m->n_oexpr, m->n_agg);
+          n, m->n_param, nu, n_phase, nc, m->n_output, m->n_oexpr, m->n_agg);
   fprintf(fp, "    .states = %s,\n", or_null(E, n > 0, "states"));
   fprintf(fp, "    .params = %s,\n", or_null(E, m->n_param > 0, "params"));
   fprintf(fp, "    .unknowns = %s,\n", or_null(E, nu > 0, "unknowns"));
@@ -721,7 +721,7 @@ static void put_problem(Em *E) {
     fprintf(fp, "    .%s = %s,\n", fns2[i], N(E, fns2[i]));
   fprintf(fp, "    .aggs = %s,\n", or_null(E, m->n_agg > 0, "aggs"));
   fprintf(fp, "    .output = %s,\n", N(E, "output"));
-  fprintf(fp, "    .rhs_line = %s,\n", or_null(E, np * n > 0, "rhs_line"));
+  fprintf(fp, "    .rhs_line = %s,\n", or_null(E, n_phase * n > 0, "rhs_line"));
   fprintf(fp, "    .bc_line = %s,\n", or_null(E, nc > 0, "bc_line"));
   fprintf(fp, "    .bc_text = %s,\n", or_null(E, nc > 0, "bc_text"));
   fputs("    .rtol = ", fp);

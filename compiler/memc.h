@@ -285,10 +285,10 @@ typedef struct Derivs {
   Expr **dgdu;   /* [nc][nu]   */
   Expr **dstart, **dlen; /* [m][nu] */
   /* with respect to the parameters (memrt.h ABI 2: rhs_pjac, bc_pjac,
-   * bounds_pjac), np = n_param */
-  Expr **dfdp;   /* [m][n][np] */
-  Expr **dgdp;   /* [nc][np]   */
-  Expr **dstart_p, **dlen_p; /* [m][np] */
+   * bounds_pjac) */
+  Expr **dfdp;   /* [m][n][n_param] */
+  Expr **dgdp;   /* [nc][n_param]   */
+  Expr **dstart_p, **dlen_p; /* [m][n_param] */
   struct Derivs *prep;   /* of Model.prep */
 } Derivs;
 Derivs *diff_model(Memc *cc, const Model *m);
@@ -315,9 +315,10 @@ CseProg *cse_build(Memc *cc, Expr **roots, int n_root);
 /* The straight-line program of every emitted function.  Per-phase
  * functions have m programs, the others one.  Roots, in order:
  *   RHS f[n]; RHS_JAC dfdy[n*n], dfdu[n*nu], dfdt[n]; RHS_PJAC
- *   dfdp[n*np]; GUESS y[n]; BC g[nc]; BC_JAC dgde[nc*ne], dgdu[nc*nu];
- *   BC_PJAC dgdp[nc*np]; BOUNDS start[m], len[m]; BOUNDS_JAC
- *   dstart[m*nu], dlen[m*nu]; BOUNDS_PJAC dstart[m*np], dlen[m*np];
+ *   dfdp[n*n_param]; GUESS y[n]; BC g[nc]; BC_JAC dgde[nc*ne], dgdu[nc*nu];
+ *   BC_PJAC dgdp[nc*n_param]; BOUNDS start[m], len[m]; BOUNDS_JAC
+ *   dstart[m*nu], dlen[m*nu]; BOUNDS_PJAC dstart[m*n_param],
+ *   dlen[m*n_param];
  *   UNK_GUESS unk[nu]; OEXPR q[n_oexpr]; OUTPUT out[n_output].         */
 typedef enum CseFn {
   CSE_RHS, CSE_RHS_JAC, CSE_RHS_PJAC, CSE_GUESS, CSE_BC, CSE_BC_JAC,

@@ -82,7 +82,7 @@ typedef struct Sema {
   Vec params, unknowns, states, lets, phases, outputs; /* Stmt* */
   Vec odes, conds, interfaces, guesses, sweeps, conts, solvers, stages;
   Let *let;          /* [lets.len] */
-  int n, np, nu, nm; /* states, params, unknowns, phases */
+  int n, n_param, nu, n_phase; /* states, params, unknowns, phases */
   Stmt **ode_all, **ode_ph; /* [n], [m*n] */
   Expr **rhs;        /* [m*n] */
   int *rhs_state;    /* [m*n]: 0 not lowered, 1 in progress, 2 done */
@@ -476,10 +476,10 @@ static int find_phase(Sema *S, const char *name, Loc loc) {
   if (nm)
     err(S, loc, NULL, "'%s' is %s, not a phase", name, a_kind(nm->kind));
   else if (!seen_loc(S, loc)) {
-    const char **c = arena_alloc((size_t)(S->nm + 1) * sizeof *c);
-    for (int i = 0; i < S->nm; i++)
+    const char **c = arena_alloc((size_t)(S->n_phase + 1) * sizeof *c);
+    for (int i = 0; i < S->n_phase; i++)
       c[i] = ((Stmt *)S->phases.data[i])->name;
-    const char *s = diag_suggest(name, c, S->nm);
+    const char *s = diag_suggest(name, c, S->n_phase);
     err(S, loc, s ? arena_printf("did you mean '%s'?", s) : NULL,
         "unknown phase '%s'", name);
   }
@@ -516,7 +516,7 @@ static Expr *lower_aggregate(Sema *S, Node *n, AggKind kind, Where w) {
   } else {
     /* one expression for all phases: it must not differ between them
      * (it can through a derivative c' and per-phase ODEs) */
-    for (int k = 0; k < S->nm; k++) {
+    for (int k = 0; k < S->n_phase; k++) {
       S->mute += k > 0; /* errors in arg are the same for every phase */
       Expr *qk = lower(S, arg, k, W_OEXPR);
       S->mute -= k > 0;
@@ -967,7 +967,7 @@ static void collect(Sema *S, Ast *ast) {
 
 static void check_params(Sema *S) {
   Model *m = S->m;
-  for (int i = 0; i < S->np; i++) {
+  for (int i = 0; i < S->n_param; i++) {
     Stmt *s = S->params.data[i];
     m->params[i] = make_sym(s);
     double v = 0;
@@ -999,7 +999,7 @@ static bool eval_default(Sema *S, Expr *e, double *v, int depth) {
     return true;
   }
   if (e->kind == E_VAR) {
-    if (e->vk == V_PARAM && e->index < S->np) {
+    if (e->vk == V_PARAM && e->index < S->n_param) {
       *v = S->m->params[e->index].value;
       return true;
     }
@@ -1046,7 +1046,7 @@ static bool eval_default(Sema *S, Expr *e, double *v, int depth) {
 
 static void check_phases(Sema *S) {
   Model *m = S->m;
-  for (int k = 0; k < S->nm; k++) {
+  for (int k = 0; k < S->n_phase; k++) {
     Stmt *s = S->phases.data[k];
     Phase *p = &m->phases[k];
     p->name = s->name;
@@ -1116,7 +1116,7 @@ static void check_phases(Sema *S) {
       }
     }
   }
-  S->cur_phase = S->nm;
+  S->cur_phase = S->n_phase;
 }
 
 static int state_index(Sema *S, const char *name, Loc loc, const char *what) {
@@ -1164,7 +1164,7 @@ static void check_odes(Sema *S) {
   }
   for (int j = 0; j < n; j++) {
     Stmt *st = S->states.data[j];
-    for (int k = 0; k < S->nm; k++) {
+    for (int k = 0; k < S->n_phase; k++) {
       if (S->ode_all[j] || S->ode_ph[k * n + j])
         continue;
       const char *ph = ((Stmt *)S->phases.data[k])->name;
@@ -1179,7 +1179,7 @@ static void check_odes(Sema *S) {
   for (int j = 0; j < n; j++) {
     Stmt *all = S->ode_all[j];
     bool dead = all != NULL;
-    for (int k = 0; k < S->nm && dead; k++)
+    for (int k = 0; k < S->n_phase && dead; k++)
       dead = S->ode_ph[k * n + j] != NULL;
     if (dead) {
       lower(S, all->value, 0, W_RHS);
@@ -1188,7 +1188,7 @@ static void check_odes(Sema *S) {
                 all->name);
     }
   }
-  for (int k = 0; k < S->nm; k++)
+  for (int k = 0; k < S->n_phase; k++)
     for (int j = 0; j < n; j++) {
       Stmt *ode = S->ode_ph[k * n + j] ? S->ode_ph[k * n + j] : S->ode_all[j];
       Loc loc = ode ? ode->name_loc : ((Stmt *)S->states.data[j])->name_loc;
@@ -1208,8 +1208,8 @@ static void check_odes(Sema *S) {
 
 static void check_conds(Sema *S, Vec *conds) {
   int n = S->n;
-  bool *broken = arena_alloc((size_t)(S->nm > 1 ? S->nm : 1) * (size_t)n);
-  Stmt **iface = arena_alloc((size_t)(S->nm > 1 ? S->nm : 1) * sizeof *iface);
+  bool *broken = arena_alloc((size_t)(S->n_phase > 1 ? S->n_phase : 1) * (size_t)n);
+  Stmt **iface = arena_alloc((size_t)(S->n_phase > 1 ? S->n_phase : 1) * sizeof *iface);
   /* explicit conditions */
   for (int i = 0; i < S->conds.len; i++) {
     Stmt *s = S->conds.data[i];
@@ -1267,7 +1267,7 @@ static void check_conds(Sema *S, Vec *conds) {
     }
   }
   /* implied continuity */
-  for (int k = 0; k + 1 < S->nm; k++) {
+  for (int k = 0; k + 1 < S->n_phase; k++) {
     Stmt *ph = S->phases.data[k + 1];
     for (int j = 0; j < n; j++) {
       if (broken[k * n + j])
@@ -1318,9 +1318,9 @@ static void check_repeats(Sema *S, Vec *conds) {
 static void check_unknowns_used(Sema *S, Vec *conds) {
   for (int u = 0; u < S->nu; u++) {
     bool used = false;
-    for (int i = 0; i < S->nm * S->n && !used; i++)
+    for (int i = 0; i < S->n_phase * S->n && !used; i++)
       used = dag_depends(S->cc, S->m->rhs[i], V_UNKNOWN, u);
-    for (int k = 0; k < S->nm && !used; k++)
+    for (int k = 0; k < S->n_phase && !used; k++)
       used = dag_depends(S->cc, S->pstart[k], V_UNKNOWN, u) ||
              dag_depends(S->cc, S->m->phases[k].len, V_UNKNOWN, u);
     for (int i = 0; i < conds->len && !used; i++)
@@ -1336,14 +1336,14 @@ static void check_unknowns_used(Sema *S, Vec *conds) {
 }
 
 static void check_count(Sema *S, int n_cond, int n_cont) {
-  int need = S->n * S->nm + S->nu;
+  int need = S->n * S->n_phase + S->nu;
   if (n_cond == need)
     return;
   int given = n_cond - n_cont;
   char *msg = arena_printf("%s x %s + %s need %d conditions",
-                           plural(S->n, "state"), plural(S->nm, "phase"),
+                           plural(S->n, "state"), plural(S->n_phase, "phase"),
                            plural(S->nu, "unknown"), need);
-  if (S->nm > 1)
+  if (S->n_phase > 1)
     msg = arena_printf("%s; continuity gives %d", msg, n_cont);
   msg = arena_printf("%s; %d given", msg, given);
   int d = need - n_cond;
@@ -1361,7 +1361,7 @@ static void check_count(Sema *S, int n_cond, int n_cont) {
 static void check_guesses(Sema *S) {
   int n = S->n;
   Stmt **g_all = arena_alloc((size_t)n * sizeof *g_all);
-  Stmt **g_ph = arena_alloc((size_t)(S->nm * n + 1) * sizeof *g_ph);
+  Stmt **g_ph = arena_alloc((size_t)(S->n_phase * n + 1) * sizeof *g_ph);
   for (int i = 0; i < S->guesses.len; i++) {
     Stmt *s = S->guesses.data[i];
     int j = state_index(S, s->name, s->name_loc, "guess");
@@ -1379,7 +1379,7 @@ static void check_guesses(Sema *S) {
     }
     *slot = s;
   }
-  for (int k = 0; k < S->nm; k++)
+  for (int k = 0; k < S->n_phase; k++)
     for (int j = 0; j < n; j++) {
       Stmt *s = g_ph[k * n + j] ? g_ph[k * n + j] : g_all[j];
       Expr *e = zero(S);
@@ -1453,7 +1453,7 @@ static void check_outputs(Sema *S) {
       continue;
     }
     int e0 = diag_errors(S->cc);
-    Expr *e = lower(S, v, S->nm > 0 ? 0 : -1, W_OUTPUT);
+    Expr *e = lower(S, v, S->n_phase > 0 ? 0 : -1, W_OUTPUT);
     if (diag_errors(S->cc) > e0) {
       o->value = zero(S);
       continue;
@@ -1483,10 +1483,10 @@ static void check_sweep(Sema *S) {
     }
     Name *nm = lookup(S, s->name);
     if (!nm || nm->kind != K_PARAM) {
-      const char **c = arena_alloc((size_t)(S->np + 1) * sizeof *c);
-      for (int p = 0; p < S->np; p++)
+      const char **c = arena_alloc((size_t)(S->n_param + 1) * sizeof *c);
+      for (int p = 0; p < S->n_param; p++)
         c[p] = ((Stmt *)S->params.data[p])->name;
-      const char *sg = diag_suggest(s->name, c, S->np);
+      const char *sg = diag_suggest(s->name, c, S->n_param);
       diag_error(S->cc, s->name_loc,
                  sg ? arena_printf("did you mean '%s'?", sg)
                     : "only parameters can be swept",
@@ -1607,10 +1607,10 @@ static void not_a_param(Sema *S, Stmt *s, const char *stage) {
         a_kind(nm->kind));
     return;
   }
-  const char **c = arena_alloc((size_t)(S->np + 1) * sizeof *c);
-  for (int p = 0; p < S->np; p++)
+  const char **c = arena_alloc((size_t)(S->n_param + 1) * sizeof *c);
+  for (int p = 0; p < S->n_param; p++)
     c[p] = ((Stmt *)S->params.data[p])->name;
-  const char *sg = diag_suggest(s->name, c, S->np);
+  const char *sg = diag_suggest(s->name, c, S->n_param);
   err(S, s->name_loc,
       sg ? arena_printf("did you mean '%s'?", sg)
          : "continuation runs in a parameter (param NAME = value)",
@@ -1722,8 +1722,8 @@ static Expr *restage(StageMap *sm, Expr *e) {
 }
 
 static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
-  int np = m->n_param, nu = m->n_unknown;
-  int *free_of = arena_alloc(((size_t)np + 1) * sizeof *free_of); /* 1+pos */
+  int n_param = m->n_param, nu = m->n_unknown;
+  int *free_of = arena_alloc(((size_t)n_param + 1) * sizeof *free_of); /* 1+pos */
   int *fix_of = arena_alloc(((size_t)nu + 1) * sizeof *fix_of);
   double *fix_val = arena_alloc(((size_t)nu + 1) * sizeof *fix_val);
   int e0 = diag_errors(S->cc);
@@ -1784,18 +1784,18 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
   StageMap sm = {0};
   sm.cc = S->cc;
   sm.m = m;
-  ALLOC(sm.pk, np);
-  ALLOC(sm.pi, np);
+  ALLOC(sm.pk, n_param);
+  ALLOC(sm.pi, n_param);
   ALLOC(sm.uk, nu);
   ALLOC(sm.ui, nu);
   Model *pm = arena_alloc(sizeof *pm);
   *pm = *m;
   pm->prep = NULL;
   pm->stage_name = st->name;
-  ALLOC(pm->params, np);
+  ALLOC(pm->params, n_param);
   ALLOC(pm->unknowns, nu);
   int kp = 0, ku = 0;
-  for (int i = 0; i < np; i++)
+  for (int i = 0; i < n_param; i++)
     if (!free_of[i]) {
       sm.pk[i] = V_PARAM;
       sm.pi[i] = kp;
@@ -1816,7 +1816,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
       sm.ui[u] = ku;
       pm->unknowns[ku++] = m->unknowns[u];
     }
-  for (int i = 0; i < np; i++)
+  for (int i = 0; i < n_param; i++)
     if (free_of[i]) {
       sm.pk[i] = V_UNKNOWN;
       sm.pi[i] = ku;
@@ -1855,7 +1855,7 @@ static Model *make_stage(Sema *S, const Model *m, Stmt *st) {
     pm->outputs[i].value = restage(&sm, m->outputs[i].value);
   }
   /* a freed parameter that nothing depends on cannot be solved for */
-  for (int i = 0; i < np; i++) {
+  for (int i = 0; i < n_param; i++) {
     if (!free_of[i])
       continue;
     int u = sm.pi[i];
@@ -1971,32 +1971,32 @@ Model *sema_check(Memc *cc, Ast *ast, const Source *src) {
   m->name = S->problem->name;
   m->indep = S->indep->name;
   S->n = m->n_state = S->states.len;
-  S->np = m->n_param = S->params.len;
+  S->n_param = m->n_param = S->params.len;
   S->nu = m->n_unknown = S->unknowns.len;
-  S->nm = m->n_phase = S->phases.len;
+  S->n_phase = m->n_phase = S->phases.len;
   m->n_output = S->outputs.len;
-  int n = S->n, nm = S->nm;
+  int n = S->n, n_phase = S->n_phase;
   ALLOC(m->states, n);
-  ALLOC(m->params, S->np);
+  ALLOC(m->params, S->n_param);
   ALLOC(m->unknowns, S->nu);
-  ALLOC(m->phases, nm);
-  ALLOC(m->rhs, nm * n);
-  ALLOC(m->rhs_loc, nm * n);
-  ALLOC(m->guess, nm * n);
+  ALLOC(m->phases, n_phase);
+  ALLOC(m->rhs, n_phase * n);
+  ALLOC(m->rhs_loc, n_phase * n);
+  ALLOC(m->guess, n_phase * n);
   ALLOC(m->outputs, m->n_output);
   ALLOC(S->ode_all, n);
-  ALLOC(S->ode_ph, nm * n);
-  ALLOC(S->rhs, nm * n);
-  ALLOC(S->rhs_state, nm * n);
-  ALLOC(S->rhs_cycle, nm * n);
-  ALLOC(S->pstart, nm);
-  ALLOC(S->pend, nm);
+  ALLOC(S->ode_ph, n_phase * n);
+  ALLOC(S->rhs, n_phase * n);
+  ALLOC(S->rhs_state, n_phase * n);
+  ALLOC(S->rhs_cycle, n_phase * n);
+  ALLOC(S->pstart, n_phase);
+  ALLOC(S->pend, n_phase);
   ALLOC(S->let, S->lets.len);
   for (int j = 0; j < n; j++)
     m->states[j] = make_sym(S->states.data[j]);
   for (int i = 0; i < S->lets.len; i++) {
     S->let[i].st = S->lets.data[i];
-    ALLOC(S->let[i].memo, nm + 1);
+    ALLOC(S->let[i].memo, n_phase + 1);
   }
   for (int i = 0; i < ast->stmts.len; i++)
     walk_stmt(S, ast->stmts.data[i]);

@@ -132,12 +132,12 @@ static void simp_all(Simp *S, Expr **v, int n) {
 void simp_model(Memc *cc, Model *m, Derivs *d) {
   Simp S_ = simp_new(cc), *S = &S_; /* one memo: the model and derivatives
                                       share nodes */
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
-  int ne = 2 * np * n;
-  simp_all(S, m->rhs, np * n);
-  simp_all(S, m->guess, np * n);
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
+  int ne = 2 * n_phase * n;
+  simp_all(S, m->rhs, n_phase * n);
+  simp_all(S, m->guess, n_phase * n);
   simp_all(S, m->oexpr, m->n_oexpr);
-  for (int k = 0; k < np; k++) {
+  for (int k = 0; k < n_phase; k++) {
     m->phases[k].start = simp(S, m->phases[k].start);
     m->phases[k].len = simp(S, m->phases[k].len);
   }
@@ -148,17 +148,17 @@ void simp_model(Memc *cc, Model *m, Derivs *d) {
   for (int i = 0; i < m->n_output; i++)
     m->outputs[i].value = simp(S, m->outputs[i].value);
   if (d) {
-    simp_all(S, d->dfdy, np * n * n);
-    simp_all(S, d->dfdu, np * n * nu);
-    simp_all(S, d->dfdt, np * n);
+    simp_all(S, d->dfdy, n_phase * n * n);
+    simp_all(S, d->dfdu, n_phase * n * nu);
+    simp_all(S, d->dfdt, n_phase * n);
     simp_all(S, d->dgde, nc * ne);
     simp_all(S, d->dgdu, nc * nu);
-    simp_all(S, d->dstart, np * nu);
-    simp_all(S, d->dlen, np * nu);
-    simp_all(S, d->dfdp, np * n * m->n_param);
+    simp_all(S, d->dstart, n_phase * nu);
+    simp_all(S, d->dlen, n_phase * nu);
+    simp_all(S, d->dfdp, n_phase * n * m->n_param);
     simp_all(S, d->dgdp, nc * m->n_param);
-    simp_all(S, d->dstart_p, np * m->n_param);
-    simp_all(S, d->dlen_p, np * m->n_param);
+    simp_all(S, d->dstart_p, n_phase * m->n_param);
+    simp_all(S, d->dlen_p, n_phase * m->n_param);
   }
   if (m->prep) /* last: it takes over the scratch memo */
     simp_model(cc, m->prep, d ? d->prep : NULL);
