@@ -88,7 +88,7 @@ struct Stmt {
   Node *max_step, *max_points;
   Loc again_loc;
   const char *again; /* the repeated clause's keyword */
-  const char *text; /* S_COND: the condition as written */
+  const char *text; /* S_COND, S_ODE, S_GUESS: the item as written */
   int checked;      /* sema: errors in value already reported */
 };
 

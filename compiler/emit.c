@@ -34,9 +34,19 @@ typedef struct Em {
    * "prep_" for its preparation stage, "prep_prep_" for that one's ... */
   const char *pfx;
   bool *used_sign; /* set when memc_sign is called (the helper is emitted) */
+  struct Items *items; /* everything emitted so far, for reuse */
+  Vec alias;       /* const char *[2]: base name -> an identical earlier item */
 } Em;
 
+/* The C name of this problem's item `name` (rhs, states, ...): an identical
+ * item emitted earlier (for another stage) if there is one, else the name
+ * with the stage's prefix. */
 static const char *N(const Em *E, const char *name) {
+  for (int i = 0; i < E->alias.len; i++) {
+    const char *const *a = E->alias.data[i];
+    if (!strcmp(a[0], name))
+      return a[1];
+  }
   return *E->pfx ? arena_printf("%s%s", E->pfx, name) : name;
 }
 
@@ -187,22 +197,50 @@ static void put_str(FILE *fp, const char *s) {
 static void put_str0(FILE *fp, const char *s) { put_str(fp, s ? s : ""); }
 
 /* Text for a C comment, from a whitelist: letters, digits, blank and
- * "_.,:;=+-@()<>'%/" pass (no comment end or nested comment start can
- * form, since '*' never passes), and everything else --
- * '*', '\\' (a line splice before a newline the C compiler would join
- * first), '?' (trigraphs: ??/ is a backslash), newlines, quotes, control
- * and non-ASCII bytes -- becomes '_'.  Only names, phase names and the
- * spec path reach comments; their exact text is in string literals
- * (put_str) anyway. */
+ * "_.,:;=+-@()<>'%/^|!*" pass, except that a '*' next to a '/' (or at
+ * either end) does not, so no comment end or nested comment start can
+ * form.  Everything else -- '\\' (a line splice before a newline the C
+ * compiler would join first), '?' (trigraphs: ??/ is a backslash),
+ * newlines, quotes, control and non-ASCII bytes -- becomes '_'.  Names,
+ * phase names, the spec path and the spec's equations reach comments;
+ * their exact text is in string literals (put_str) anyway. */
 static void put_comment_text(FILE *fp, const char *s) {
   if (!s)
     return;
-  for (; *s; s++) {
-    unsigned char c = (unsigned char)*s;
+  for (const char *p = s; *p; p++) {
+    unsigned char c = (unsigned char)*p;
     bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-              (c >= '0' && c <= '9') || (c && strchr(" _.,:;=+-@()<>'%/", c));
+              (c >= '0' && c <= '9') ||
+              (c && strchr(" _.,:;=+-@()<>'%/^|!*", c));
+    if (c == '*' && (p == s || !p[1] || p[-1] == '/' || p[1] == '/'))
+      ok = false;
     fputc(ok ? c : '_', fp);
   }
+}
+
+/* A spec fragment (an equation as written) for a comment: `#` comments
+ * dropped and every run of blanks and newlines made one blank, then
+ * put_comment_text. */
+static void put_spec_comment(FILE *fp, const char *text) {
+  if (!text)
+    return;
+  char *t = arena_strdup(text), *o = t;
+  bool blank = false;
+  for (const char *p = text; *p; p++) {
+    if (*p == '#')
+      while (p[1] && p[1] != '\n')
+        p++;
+    else if (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')
+      blank = o > t;
+    else {
+      if (blank)
+        *o++ = ' ';
+      blank = false;
+      *o++ = *p;
+    }
+  }
+  *o = 0;
+  put_comment_text(fp, t);
 }
 
 /* The whole spec, one source line per literal line. */
@@ -260,24 +298,28 @@ static bool is_pos_zero(const Expr *e) {
 }
 
 /* Roots [from, from+count) of p into out[0..count-1].  sparse: clear
- * first and skip literal +0 entries. */
+ * first and skip literal +0 entries.  above (may be NULL) prints a comment
+ * line above a root (the equation as written) and returns true if it
+ * did; note a comment after it otherwise. */
 static void put_roots(Em *E, const CseProg *p, int from, int count,
                       const char *out, bool sparse, const char *indent,
-                      void (*note)(Em *, int i)) {
+                      void (*note)(Em *, int i),
+                      bool (*above)(Em *, int i, const char *indent)) {
   FILE *fp = E->fp;
   if (count <= 0)
     return;
   if (sparse)
-    fprintf(fp, "%sfor (int i = 0; i < %d; i++)\n%s  %s[i] = 0.0;\n", indent,
-            count, indent, out);
+    fprintf(fp, "%sfor (int i = 0; i < %d; i++) %s[i] = 0.0;\n", indent,
+            count, out);
   for (int i = 0; i < count; i++) {
     const Expr *e = p->roots[from + i];
     if (sparse && is_pos_zero(e))
       continue;
+    bool said = above && above(E, i, indent);
     fprintf(fp, "%s%s[%d] = ", indent, out, i);
     expr(fp, p, e, false, E->used_sign);
     fputs(";", fp);
-    if (note) {
+    if (note && !said) {
       fputs(" /* ", fp);
       note(E, i);
       fputs(" */", fp);
@@ -286,10 +328,39 @@ static void put_roots(Em *E, const CseProg *p, int from, int count,
   }
 }
 
+/* A comment line of its own: PREFIX TEXT   (line N) */
+static void put_equation(Em *E, const char *indent, const char *prefix,
+                         const char *text, int line) {
+  fprintf(E->fp, "%s/* %s", indent, prefix);
+  put_spec_comment(E->fp, text);
+  if (line > 0)
+    fprintf(E->fp, "   (line %d)", line);
+  fputs(" */\n", E->fp);
+}
+
+/* ODE row i of the current phase, as written */
+static bool above_f(Em *E, int i, const char *indent) {
+  int r = E->phase * E->m->n_state + i;
+  const char *text = E->m->rhs_text ? E->m->rhs_text[r] : NULL;
+  if (!text)
+    return false;
+  put_equation(E, indent, "", text, E->m->rhs_loc ? E->m->rhs_loc[r].line : 0);
+  return true;
+}
 static void note_f(Em *E, int i) {
   fprintf(E->fp, "%s', line %d", state_name(E->m, i),
           E->m->rhs_loc ? E->m->rhs_loc[E->phase * E->m->n_state + i].line
                         : 0);
+}
+/* the guess of row i of the current phase, as written */
+static bool above_guess(Em *E, int i, const char *indent) {
+  int r = E->phase * E->m->n_state + i;
+  const char *text = E->m->guess_text ? E->m->guess_text[r] : NULL;
+  if (!text)
+    return false;
+  put_equation(E, indent, "guess ", text,
+               E->m->guess_loc ? E->m->guess_loc[r].line : 0);
+  return true;
 }
 static void note_dfdy(Em *E, int i) {
   int n = E->m->n_state;
@@ -329,6 +400,45 @@ static void note_g(Em *E, int i) {
     fprintf(E->fp, "line %d", line);
   else
     fputs("implied", E->fp);
+}
+
+/* implied continuity rows read "continuity of X at A|B" (sema.c) */
+static bool continuity_row(const Cond *c, const char **state,
+                           const char **where) {
+  const char *t = c->text;
+  if (!t || strncmp(t, "continuity of ", 14) != 0)
+    return false;
+  const char *at = strstr(t + 14, " at ");
+  if (!at)
+    return false;
+  *state = arena_strndup(t + 14, (size_t)(at - (t + 14)));
+  *where = at + 4;
+  return true;
+}
+
+/* Condition i as written; a run of continuity rows of one interface gets
+ * one comment, and each row names its state. */
+static bool above_g(Em *E, int i, const char *indent) {
+  const Cond *c = &E->m->conds[i];
+  const char *st, *where, *st0, *where0;
+  if (continuity_row(c, &st, &where)) {
+    if (i > 0 && continuity_row(&E->m->conds[i - 1], &st0, &where0) &&
+        !strcmp(where, where0) && E->m->conds[i - 1].loc.line == c->loc.line)
+      return false;
+    put_equation(E, indent, "continuity at ", where, c->loc.line);
+    return false;
+  }
+  if (!c->text)
+    return false;
+  put_equation(E, indent, "", c->text, c->loc.line);
+  return true;
+}
+static void note_bc(Em *E, int i) {
+  const char *st, *where;
+  if (continuity_row(&E->m->conds[i], &st, &where))
+    put_comment_text(E->fp, st);
+  else
+    note_g(E, i);
 }
 static void note_dgde(Em *E, int i) {
   int ne = 2 * E->m->n_phase * E->m->n_state;
@@ -374,6 +484,7 @@ typedef struct Seg {
   int count;
   bool sparse;
   void (*note)(Em *, int);
+  bool (*above)(Em *, int, const char *indent);
 } Seg;
 
 /* Emit the body of one program: its temps then each output segment. */
@@ -383,32 +494,126 @@ static void put_prog(Em *E, const CseProg *p, const Seg *segs, int n_seg,
   int from = 0;
   for (int s = 0; s < n_seg; s++) {
     put_roots(E, p, from, segs[s].count, segs[s].out, segs[s].sparse, indent,
-              segs[s].note);
+              segs[s].note, segs[s].above);
     from += segs[s].count;
   }
 }
 
+/* A string stream: E->fp writes into it until text_end. */
+typedef struct Text {
+  FILE *saved;
+  char *buf;
+  size_t len;
+} Text;
+
+static void text_begin(Em *E, Text *t) {
+  t->saved = E->fp;
+  t->buf = NULL;
+  t->len = 0;
+  E->fp = open_memstream(&t->buf, &t->len);
+  if (!E->fp) {
+    fprintf(stderr, "memc: error: out of memory\n");
+    exit(1);
+  }
+}
+
+static char *text_end(Em *E, Text *t) {
+  fclose(E->fp);
+  E->fp = t->saved;
+  char *s = arena_strndup(t->buf ? t->buf : "", t->len);
+  free(t->buf);
+  return s;
+}
+
+/* ---- items: every top-level function and table.  An item identical
+ * (up to its own name) to one emitted before, for another stage, is not
+ * emitted again: the problem points to the earlier one (N()). */
+typedef struct Item {
+  const char *base, *text, *name;
+} Item;
+typedef struct Items {
+  Vec list; /* Item* */
+} Items;
+
+static void item_begin(Em *E, Text *t) { text_begin(E, t); }
+
+static void item_end(Em *E, Text *t, const char *base) {
+  char *text = text_end(E, t);
+  if (!*text)
+    return; /* the problem has no such table */
+  const char *name = N(E, base);
+  const char *canon = text; /* the text with `base` for its name */
+  if (strcmp(name, base)) {
+    const char *hit = strstr(text, name);
+    if (hit)
+      canon = arena_printf("%.*s%s%s", (int)(hit - text), text, base,
+                           hit + strlen(name));
+  }
+  for (int i = 0; i < E->items->list.len; i++) {
+    Item *it = E->items->list.data[i];
+    if (!strcmp(it->base, base) && !strcmp(it->text, canon)) {
+      const char **a = arena_alloc(2 * sizeof *a);
+      a[0] = base;
+      a[1] = it->name;
+      vec_push(&E->alias, a);
+      return;
+    }
+  }
+  Item *it = arena_alloc(sizeof *it);
+  *it = (Item){base, canon, name};
+  vec_push(&E->items->list, it);
+  fputs(text, E->fp);
+}
+
+/* A per-phase function: phases whose code is the same text share one
+ * case (their notes included, so sharing never hides a difference). */
 static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
                        const char *const *args, const Seg *segs, int n_seg) {
+  Text item;
+  item_begin(E, &item);
+  int m = cm->n_prog[f];
+  char **body = arena_alloc((size_t)(m + 1) * sizeof *body);
+  for (int k = 0; k < m; k++) {
+    Text t;
+    text_begin(E, &t);
+    E->phase = k;
+    put_prog(E, cm->prog[f][k], segs, n_seg, "    ");
+    body[k] = text_end(E, &t);
+  }
   FILE *fp = E->fp;
   fn_begin(fp, N(E, cse_fn_name(f)), params, args);
   fputs("  switch (phase) {\n", fp);
-  for (int k = 0; k < cm->n_prog[f]; k++) {
-    E->phase = k;
-    fprintf(fp, "  case %d: { /* ", k);
-    put_comment_text(fp, E->m->phases[k].name);
+  bool *done = arena_alloc((size_t)(m + 1) * sizeof *done);
+  for (int k = 0; k < m; k++) {
+    if (done[k])
+      continue;
+    fputs("  ", fp);
+    for (int q = k; q < m; q++)
+      if (!done[q] && !strcmp(body[q], body[k]))
+        fprintf(fp, "case %d: ", q);
+    fputs("{ /* ", fp);
+    for (int q = k; q < m; q++)
+      if (!done[q] && !strcmp(body[q], body[k])) {
+        fputs(q > k ? ", " : "", fp);
+        put_comment_text(fp, E->m->phases[q].name);
+        done[q] = true;
+      }
     fputs(" */\n", fp);
-    put_prog(E, cm->prog[f][k], segs, n_seg, "    ");
+    fputs(body[k], fp);
     fputs("    break;\n  }\n", fp);
   }
-  fputs("  default:\n    break;\n  }\n}\n", fp);
+  fputs("  default: break;\n  }\n}\n", fp);
+  item_end(E, &item, cse_fn_name(f));
 }
 
 static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
                       const char *const *args, const Seg *segs, int n_seg) {
+  Text item;
+  item_begin(E, &item);
   fn_begin(E->fp, N(E, cse_fn_name(f)), params, args);
   put_prog(E, cm->prog[f][0], segs, n_seg, "  ");
   fputs("}\n", E->fp);
+  item_end(E, &item, cse_fn_name(f));
 }
 
 static void put_functions(Em *E, const CseModel *cm) {
@@ -418,7 +623,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   int ne = 2 * n_phase * n;
   {
     static const char *const a[] = {"phase", "t", "y", "par", "unk", NULL};
-    Seg s[] = {{"f", n, false, note_f}};
+    Seg s[] = {{"f", n, false, note_f, above_f}};
     put_phased(E, cm, CSE_RHS,
                "int phase, double t, const double *y, const double *par,\n"
                "                const double *unk, double *f",
@@ -427,9 +632,9 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t",    "y",    "par",
                                     "unk",   "dfdy", "dfdu", "dfdt", NULL};
-    Seg s[] = {{"dfdy", n * n, true, note_dfdy},
-               {"dfdu", n * nu, true, note_dfdu},
-               {"dfdt", n, true, note_dfdt}};
+    Seg s[] = {{"dfdy", n * n, true, note_dfdy, NULL},
+               {"dfdu", n * nu, true, note_dfdu, NULL},
+               {"dfdt", n, true, note_dfdt, NULL}};
     put_phased(E, cm, CSE_RHS_JAC,
                "int phase, double t, const double *y,\n"
                "                    const double *par, const double *unk,\n"
@@ -439,7 +644,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t",   "y",    "par",
                                     "unk",   "dfdp", NULL};
-    Seg s[] = {{"dfdp", n * n_param, true, note_dfdp}};
+    Seg s[] = {{"dfdp", n * n_param, true, note_dfdp, NULL}};
     put_phased(E, cm, CSE_RHS_PJAC,
                "int phase, double t, const double *y,\n"
                "                     const double *par, const double *unk,\n"
@@ -448,7 +653,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"ends", "par", "unk", "g", NULL};
-    Seg s[] = {{"g", nc, false, note_g}};
+    Seg s[] = {{"g", nc, false, note_bc, above_g}};
     put_plain(E, cm, CSE_BC,
               "const double *ends, const double *par, const double *unk,\n"
               "               double *g",
@@ -457,8 +662,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"ends", "par", "unk", "dgde", "dgdu",
                                     NULL};
-    Seg s[] = {{"dgde", nc * ne, true, note_dgde},
-               {"dgdu", nc * nu, true, note_dgdu}};
+    Seg s[] = {{"dgde", nc * ne, true, note_dgde, NULL},
+               {"dgdu", nc * nu, true, note_dgdu, NULL}};
     put_plain(E, cm, CSE_BC_JAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                   double *dgde, double *dgdu",
@@ -466,7 +671,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"ends", "par", "unk", "dgdp", NULL};
-    Seg s[] = {{"dgdp", nc * n_param, true, note_dgdp}};
+    Seg s[] = {{"dgdp", nc * n_param, true, note_dgdp, NULL}};
     put_plain(E, cm, CSE_BC_PJAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                    double *dgdp",
@@ -474,7 +679,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "start", "len", NULL};
-    Seg s[] = {{"start", n_phase, false, NULL}, {"len", n_phase, false, NULL}};
+    Seg s[] = {{"start", n_phase, false, NULL, NULL}, {"len", n_phase, false, NULL, NULL}};
     put_plain(E, cm, CSE_BOUNDS,
               "const double *par, const double *unk, double *start,\n"
               "                   double *len",
@@ -482,8 +687,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
-    Seg s[] = {{"dstart", n_phase * nu, true, NULL},
-               {"dlen", n_phase * nu, true, NULL}};
+    Seg s[] = {{"dstart", n_phase * nu, true, NULL, NULL},
+               {"dlen", n_phase * nu, true, NULL, NULL}};
     put_plain(E, cm, CSE_BOUNDS_JAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                       double *dlen",
@@ -491,8 +696,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
-    Seg s[] = {{"dstart", n_phase * n_param, true, note_dstart_p},
-               {"dlen", n_phase * n_param, true, note_dlen_p}};
+    Seg s[] = {{"dstart", n_phase * n_param, true, note_dstart_p, NULL},
+               {"dlen", n_phase * n_param, true, note_dlen_p, NULL}};
     put_plain(E, cm, CSE_BOUNDS_PJAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                        double *dlen",
@@ -500,13 +705,13 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", NULL};
-    Seg s[] = {{"unk", nu, false, NULL}};
+    Seg s[] = {{"unk", nu, false, NULL, NULL}};
     put_plain(E, cm, CSE_UNK_GUESS, "const double *par, double *unk", a, s,
               1);
   }
   {
     static const char *const a[] = {"phase", "t", "par", "unk", "y", NULL};
-    Seg s[] = {{"y", n, false, NULL}};
+    Seg s[] = {{"y", n, false, NULL, above_guess}};
     put_phased(E, cm, CSE_GUESS,
                "int phase, double t, const double *par,\n"
                "                  const double *unk, double *y",
@@ -515,7 +720,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t", "y", "par", "unk", "q",
                                     NULL};
-    Seg s[] = {{"q", m->n_oexpr, false, NULL}};
+    Seg s[] = {{"q", m->n_oexpr, false, NULL, NULL}};
     put_plain(E, cm, CSE_OEXPR,
               "int phase, double t, const double *y, const double *par,\n"
               "                  const double *unk, double *q",
@@ -523,7 +728,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"agg", "par", "unk", "out", NULL};
-    Seg s[] = {{"out", m->n_output, false, NULL}};
+    Seg s[] = {{"out", m->n_output, false, NULL, NULL}};
     put_plain(E, cm, CSE_OUTPUT,
               "const double *agg, const double *par, const double *unk,\n"
               "                   double *out",
@@ -555,20 +760,21 @@ static void put_names(FILE *fp, const char *tab, const Sym *syms, int n) {
   fputs("};\n", fp);
 }
 
+/* One row per condition; narrow rows (the unknowns) several to a line. */
 static void put_mask(Em *E, const char *tab, VarKind vk, int cols) {
   FILE *fp = E->fp;
   const Model *m = E->m;
   if (m->n_cond * cols <= 0)
     return;
-  fprintf(fp, "\nstatic const unsigned char %s[%d] = {\n", tab,
+  int per_line = cols <= 8 ? 32 / (2 * cols) : 1; /* rows to a line */
+  fprintf(fp, "\nstatic const unsigned char %s[%d] = {", tab,
           m->n_cond * cols);
   for (int i = 0; i < m->n_cond; i++) {
-    fputs("    ", fp);
+    fputs(i % per_line ? "  " : "\n    ", fp);
     for (int e = 0; e < cols; e++)
       fprintf(fp, "%d,", dag_depends(E->cc, m->conds[i].g, vk, e) ? 1 : 0);
-    fputs("\n", fp);
   }
-  fputs("};\n", fp);
+  fputs("\n};\n", fp);
 }
 
 static void put_ints(FILE *fp, const char *tab, const int *v, int n) {
@@ -580,35 +786,49 @@ static void put_ints(FILE *fp, const char *tab, const int *v, int n) {
   fputs("\n};\n", fp);
 }
 
-static void put_tables(Em *E) {
+/* The tables, one writer each: tab_X(E, name) writes table X under name,
+ * or nothing when the problem has none. */
+static void tab_states(Em *E, const char *name) {
+  put_names(E->fp, name, E->m->states, E->m->n_state);
+}
+static void tab_params(Em *E, const char *name) {
+  put_names(E->fp, name, E->m->params, E->m->n_param);
+}
+static void tab_unknowns(Em *E, const char *name) {
+  put_names(E->fp, name, E->m->unknowns, E->m->n_unknown);
+}
+static void tab_param_default(Em *E, const char *name) {
   FILE *fp = E->fp;
   const Model *m = E->m;
-  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
-  put_names(fp, N(E, "states"), m->states, n);
-  put_names(fp, N(E, "params"), m->params, m->n_param);
-  put_names(fp, N(E, "unknowns"), m->unknowns, nu);
-  if (m->n_param > 0) {
-    fprintf(fp, "\nstatic const double %s[%d] = {", N(E, "param_default"),
-            m->n_param);
-    for (int i = 0; i < m->n_param; i++) {
-      fputs(i % 4 ? " " : "\n    ", fp);
-      put_num(fp, m->params[i].value);
-      fputs(",", fp);
-    }
-    fputs("\n};\n", fp);
+  if (m->n_param <= 0)
+    return;
+  fprintf(fp, "\nstatic const double %s[%d] = {", name, m->n_param);
+  for (int i = 0; i < m->n_param; i++) {
+    fputs(i % 4 ? " " : "\n    ", fp);
+    put_num(fp, m->params[i].value);
+    fputs(",", fp);
   }
-  if (m->n_output > 0) {
-    fprintf(fp, "\nstatic const mrt_output_info %s[%d] = {\n", N(E, "outputs"),
-            m->n_output);
-    for (int i = 0; i < m->n_output; i++) {
-      fputs("    {", fp);
-      put_name(fp, &m->outputs[i].sym);
-      fprintf(fp, ", %d, %d},\n", m->outputs[i].d_num, m->outputs[i].d_den);
-    }
-    fputs("};\n", fp);
+  fputs("\n};\n", fp);
+}
+static void tab_outputs(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  if (m->n_output <= 0)
+    return;
+  fprintf(fp, "\nstatic const mrt_output_info %s[%d] = {\n", name,
+          m->n_output);
+  for (int i = 0; i < m->n_output; i++) {
+    fputs("    {", fp);
+    put_name(fp, &m->outputs[i].sym);
+    fprintf(fp, ", %d, %d},\n", m->outputs[i].d_num, m->outputs[i].d_den);
   }
-  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", N(E, "phases"), n_phase);
-  for (int k = 0; k < n_phase; k++) {
+  fputs("};\n", fp);
+}
+static void tab_phases(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", name, m->n_phase);
+  for (int k = 0; k < m->n_phase; k++) {
     fputs("    {", fp);
     put_str0(fp, m->phases[k].name);
     fprintf(fp, ", %d, %d, ", m->phases[k].loc.line, m->phases[k].nodes);
@@ -616,38 +836,89 @@ static void put_tables(Em *E) {
     fputs("},\n", fp);
   }
   fputs("};\n", fp);
-  if (m->n_agg > 0) {
-    fprintf(fp, "\nstatic const mrt_agg %s[%d] = {\n", N(E, "aggs"), m->n_agg);
-    static const char *const agg_name[AGG__COUNT] = {
-        [AGG_START] = "MRT_AGG_START", [AGG_END] = "MRT_AGG_END",
-        [AGG_INTEGRAL] = "MRT_AGG_INTEGRAL", [AGG_MIN] = "MRT_AGG_MIN",
-        [AGG_MAX] = "MRT_AGG_MAX"};
-    for (int i = 0; i < m->n_agg; i++) {
-      AggKind k = m->aggs[i].kind;
-      fprintf(fp, "    {%s, %d, %d},\n",
-              k >= 0 && k < AGG__COUNT ? agg_name[k] : "-1",
-              m->aggs[i].phase, m->aggs[i].expr);
-    }
-    fputs("};\n", fp);
+}
+static void tab_aggs(Em *E, const char *name) {
+  static const char *const agg_name[AGG__COUNT] = {
+      [AGG_START] = "MRT_AGG_START", [AGG_END] = "MRT_AGG_END",
+      [AGG_INTEGRAL] = "MRT_AGG_INTEGRAL", [AGG_MIN] = "MRT_AGG_MIN",
+      [AGG_MAX] = "MRT_AGG_MAX"};
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  if (m->n_agg <= 0)
+    return;
+  fprintf(fp, "\nstatic const mrt_agg %s[%d] = {\n", name, m->n_agg);
+  for (int i = 0; i < m->n_agg; i++) {
+    AggKind k = m->aggs[i].kind;
+    fprintf(fp, "    {%s, %d, %d},\n",
+            k >= 0 && k < AGG__COUNT ? agg_name[k] : "-1", m->aggs[i].phase,
+            m->aggs[i].expr);
   }
-  put_mask(E, N(E, "bc_mask_ends"), V_END, 2 * n_phase * n);
-  put_mask(E, N(E, "bc_mask_unk"), V_UNKNOWN, nu);
-  int *lines = arena_alloc((size_t)(n_phase * n + nc + 1) * sizeof *lines);
-  for (int i = 0; i < n_phase * n; i++)
+  fputs("};\n", fp);
+}
+static void tab_bc_mask_ends(Em *E, const char *name) {
+  put_mask(E, name, V_END, 2 * E->m->n_phase * E->m->n_state);
+}
+static void tab_bc_mask_unk(Em *E, const char *name) {
+  put_mask(E, name, V_UNKNOWN, E->m->n_unknown);
+}
+static void tab_rhs_line(Em *E, const char *name) {
+  const Model *m = E->m;
+  int count = m->n_phase * m->n_state;
+  int *lines = arena_alloc((size_t)(count + 1) * sizeof *lines);
+  for (int i = 0; i < count; i++)
     lines[i] = m->rhs_loc ? m->rhs_loc[i].line : 0;
-  put_ints(fp, N(E, "rhs_line"), lines, n_phase * n);
-  for (int i = 0; i < nc; i++)
+  put_ints(E->fp, name, lines, count);
+}
+static void tab_bc_line(Em *E, const char *name) {
+  const Model *m = E->m;
+  int *lines = arena_alloc((size_t)(m->n_cond + 1) * sizeof *lines);
+  for (int i = 0; i < m->n_cond; i++)
     lines[i] = m->conds[i].loc.line;
-  put_ints(fp, N(E, "bc_line"), lines, nc);
-  if (nc > 0) {
-    fprintf(fp, "\nstatic const char *const %s[%d] = {\n", N(E, "bc_text"), nc);
-    for (int i = 0; i < nc; i++) {
-      fputs("    ", fp);
-      put_str(fp, m->conds[i].text);
-      fputs(",\n", fp);
-    }
-    fputs("};\n", fp);
+  put_ints(E->fp, name, lines, m->n_cond);
+}
+static void tab_bc_text(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  if (m->n_cond <= 0)
+    return;
+  fprintf(fp, "\nstatic const char *const %s[%d] = {\n", name, m->n_cond);
+  for (int i = 0; i < m->n_cond; i++) {
+    fputs("    ", fp);
+    put_str(fp, m->conds[i].text);
+    fputs(",\n", fp);
   }
+  fputs("};\n", fp);
+}
+/* the spec as given, once per file (stages point to the same text) */
+static void tab_spec_source(Em *E, const char *name) {
+  fprintf(E->fp, "\n/* the spec, as given to memc */\n"
+          "static const char %s[] =", name);
+  put_source(E->fp, E->m->src.text, E->m->src.text ? E->m->src.len : 0);
+  fputs(";\n", E->fp);
+}
+
+/* One table as an item (see item_end). */
+static void put_table(Em *E, const char *base,
+                      void (*tab)(Em *, const char *name)) {
+  Text t;
+  item_begin(E, &t);
+  tab(E, N(E, base));
+  item_end(E, &t, base);
+}
+
+static void put_tables(Em *E) {
+  put_table(E, "states", tab_states);
+  put_table(E, "params", tab_params);
+  put_table(E, "unknowns", tab_unknowns);
+  put_table(E, "param_default", tab_param_default);
+  put_table(E, "outputs", tab_outputs);
+  put_table(E, "phases", tab_phases);
+  put_table(E, "aggs", tab_aggs);
+  put_table(E, "bc_mask_ends", tab_bc_mask_ends);
+  put_table(E, "bc_mask_unk", tab_bc_mask_unk);
+  put_table(E, "rhs_line", tab_rhs_line);
+  put_table(E, "bc_line", tab_bc_line);
+  put_table(E, "bc_text", tab_bc_text);
 }
 
 static const char *or_null(const Em *E, bool have, const char *tab) {
@@ -655,7 +926,7 @@ static const char *or_null(const Em *E, bool have, const char *tab) {
 }
 
 /* The default continuation, when the spec has one (before the problem). */
-static void put_cont(Em *E) {
+static void tab_cont(Em *E, const char *name) {
   FILE *fp = E->fp;
   const Model *m = E->m;
   const Cont *c = &m->cont;
@@ -664,7 +935,7 @@ static void put_cont(Em *E) {
   fprintf(fp, "\n/* the default continuation: continue %s, line %d */\n",
           par_name(m, c->param), c->line);
   fprintf(fp, "static const mrt_continuation %s = {\n    .param = %d,\n"
-          "    .from = ", N(E, "cont"), c->param);
+          "    .from = ", name, c->param);
   put_num(fp, c->from);
   fputs(",\n    .to = ", fp);
   put_num(fp, c->to);
@@ -690,8 +961,7 @@ static void put_problem(Em *E) {
   put_str0(fp, m->name);
   fputs(",\n    .spec_file = ", fp);
   put_str0(fp, m->src.path);
-  fputs(",\n    .spec_source =", fp);
-  put_source(fp, m->src.text, m->src.text ? m->src.len : 0);
+  fprintf(fp, ",\n    .spec_source = %s", N(E, "spec_source"));
   fprintf(fp, ",\n    .spec_hash = \"%016llx\",\n    .indep = ",
           (unsigned long long)h);
   put_str0(fp, m->indep ? m->indep : "t");
@@ -766,24 +1036,30 @@ typedef struct Ctx {
   const Model *m;
   const CseModel *cm;
   bool used_sign;
+  Items items;
 } Ctx;
 
-/* A stage's preparation stages first, so its problem can point to them. */
+/* A problem's functions and tables, then its stage (recursively, sharing
+ * every item that is the same), then the problem, which points to its
+ * stage's problem. */
 static void put_stage(Ctx *c, FILE *fp, const Model *m, const CseModel *cm,
                       const char *prefix) {
-  if (m->prep && cm->prep)
-    put_stage(c, fp, m->prep, cm->prep, arena_printf("%sprep_", prefix));
   if (*prefix) {
     fputs("\n/* ---- preparation stage ", fp);
     put_comment_text(fp, m->stage_name);
-    fputs(" */\n", fp);
+    fputs(": what differs from the problem it prepares */\n", fp);
   } else if (m->prep) {
     fputs("\n/* ---- the main problem */\n", fp);
   }
-  Em E = {c->cc, fp, m, 0, prefix, &c->used_sign};
+  Em E = {c->cc, fp, m, 0, prefix, &c->used_sign, &c->items, {0}};
+  put_table(&E, "spec_source", tab_spec_source);
   put_functions(&E, cm);
   put_tables(&E);
-  put_cont(&E);
+  put_table(&E, "cont", tab_cont);
+  if (m->prep && cm->prep)
+    put_stage(c, fp, m->prep, cm->prep, arena_printf("%sprep_", prefix));
+  if (!*prefix && m->prep)
+    fputs("\n/* ---- the main problem's description */\n", fp);
   put_problem(&E);
 }
 
@@ -840,7 +1116,7 @@ static bool check(const Model *m) {
 Emitted *emit_c(Memc *cc, const Model *m, const CseModel *cm) {
   if (!check(m))
     return NULL;
-  Ctx c = {cc, m, cm, false};
+  Ctx c = {cc, m, cm, false, {{0}}};
   char *text = capture(body, &c);
   char *head = arena_printf(
       "/*\n * Generated by memc from %s -- do not edit.\n"

@@ -243,9 +243,13 @@ typedef struct Model {
   Phase *phases;
   Expr **rhs;     /* [n_phase * n_state] in t, y, par, unk */
   Loc *rhs_loc;   /* [n_phase * n_state] */
+  const char **rhs_text;   /* [n_phase * n_state] the ODE as written, or
+                              NULL (none: an implied x' = 0, or no text) */
   int n_cond;
   Cond *conds;    /* includes implied continuity rows */
   Expr **guess;   /* [n_phase * n_state] in t, par, unk */
+  const char **guess_text; /* [n_phase * n_state] as written, or NULL */
+  Loc *guess_loc;          /* [n_phase * n_state] (line 0: none) */
   int n_oexpr;
   Expr **oexpr;   /* in t, y, par, unk (phase-independent) */
   int n_agg;

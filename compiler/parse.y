@@ -149,17 +149,21 @@ static Stmt *item(StmtKind kind, const char *name, PARSE_LTYPE nl,
   return s;
 }
 
+/* the source text of the range l, as written */
+static const char *text_of(Parser *p, PARSE_LTYPE l) {
+  size_t a = l.first_off, b = l.last_off;
+  if (p->src->text && a <= b && b <= p->src->len)
+    return arena_strndup(p->src->text + a, b - a);
+  return "";
+}
+
 /* cond: expr '=' expr -- keeps its text for messages and the runtime */
 static Stmt *cond(Parser *p, Node *lhs, Node *rhs, PARSE_LTYPE l) {
   Stmt *s = new_stmt(S_COND, l);
   s->loc = lhs->loc;
   s->lhs = lhs;
   s->rhs = rhs;
-  size_t a = l.first_off, b = l.last_off;
-  if (p->src->text && a <= b && b <= p->src->len)
-    s->text = arena_strndup(p->src->text + a, b - a);
-  else
-    s->text = "";
+  s->text = text_of(p, l);
   return s;
 }
 
@@ -402,10 +406,14 @@ phase_opts:
 ;
 
 ode:
-  IDENT '\'' '=' expr { $$ = item(S_ODE, $1, @1, $4); }
+  IDENT '\'' '=' expr {
+    $$ = item(S_ODE, $1, @1, $4);
+    $$->text = text_of(p, @$);
+  }
 | coef '*' IDENT '\'' '=' expr {
     $$ = item(S_ODE, $3, @3, $6);
     $$->lhs = $1;
+    $$->text = text_of(p, @$);
   }
 ;
 
@@ -461,7 +469,10 @@ name_list:
 ;
 
 guess:
-  IDENT '=' expr { $$ = item(S_GUESS, $1, @1, $3); }
+  IDENT '=' expr {
+    $$ = item(S_GUESS, $1, @1, $3);
+    $$->text = text_of(p, @$);
+  }
 ;
 
 guess_list:

@@ -1195,6 +1195,7 @@ static void check_odes(Sema *S) {
       Expr *e = get_rhs(S, k, j, loc);
       S->m->rhs[k * n + j] = e;
       S->m->rhs_loc[k * n + j] = loc;
+      S->m->rhs_text[k * n + j] = ode ? ode->text : NULL;
       if (ode && ode->checked != 2) {
         ode->checked = 2; /* kinds checked once per statement */
         check_kinds(S, e, ode->value,
@@ -1397,6 +1398,10 @@ static void check_guesses(Sema *S) {
         s->checked = 1;
       }
       S->m->guess[k * n + j] = e;
+      if (s) {
+        S->m->guess_text[k * n + j] = s->text;
+        S->m->guess_loc[k * n + j] = s->name_loc;
+      }
     }
 }
 
@@ -1982,7 +1987,10 @@ Model *sema_check(Memc *cc, Ast *ast, const Source *src) {
   ALLOC(m->phases, n_phase);
   ALLOC(m->rhs, n_phase * n);
   ALLOC(m->rhs_loc, n_phase * n);
+  ALLOC(m->rhs_text, n_phase * n);
   ALLOC(m->guess, n_phase * n);
+  ALLOC(m->guess_text, n_phase * n);
+  ALLOC(m->guess_loc, n_phase * n);
   ALLOC(m->outputs, m->n_output);
   ALLOC(S->ode_all, n);
   ALLOC(S->ode_ph, n_phase * n);

@@ -8,455 +8,10 @@
 
 #include "memrt.h"
 
-/* ---- preparation stage rest */
+/* ---- the main problem */
 
-static void prep_rhs(int phase, double t, const double *y, const double *par,
-                const double *unk, double *f) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk;
-  switch (phase) {
-  case 0: { /* outer */
-    const double t0 = sin(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = pow(y[0], 2.0);
-    const double t3 = 2.0 * y[3];
-    const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 45 */
-    f[1] = t1; /* y', line 46 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 47 */
-    f[3] = y[4] / t2; /* h', line 48 */
-    f[4] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 49 */
-    f[5] = 0.0; /* lam', line 50 */
-    break;
-  }
-  case 1: { /* inner */
-    const double t0 = sin(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = pow(y[0], 2.0);
-    const double t3 = 2.0 * y[3];
-    const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 45 */
-    f[1] = t1; /* y', line 46 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 47 */
-    f[3] = y[4] / t2; /* h', line 48 */
-    f[4] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 49 */
-    f[5] = 0.0; /* lam', line 50 */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_rhs_jac(int phase, double t, const double *y,
-                    const double *par, const double *unk,
-                    double *dfdy, double *dfdu, double *dfdt) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
-  switch (phase) {
-  case 0: { /* outer */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[4]));
-    const double t7 = tanh(par[7] * (t - (par[4] - par[6])));
-    const double t8 = 2.0 * y[3];
-    const double t9 = pow(y[3], 2.0);
-    const double t10 = y[3] - t3;
-    const double t11 = t3 / y[0];
-    const double t12 = 2.0 * t10;
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t11; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t8 * (t12 * t11)); /* d l' / d x */
-    dfdy[26] = -(t8 * (t12 * -t1)); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t12)); /* d l' / d h */
-    dfdy[29] = t8; /* d l' / d lam */
-    for (int i = 0; i < 6; i++)
-      dfdu[i] = 0.0;
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = par[8] * (0.5 * ((1.0 - t7 * t7) * par[7] - (1.0 - t6 * t6) * par[7])); /* d l' / d alpha */
-    break;
-  }
-  case 1: { /* inner */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[4]));
-    const double t7 = tanh(par[7] * (t - (par[4] - par[6])));
-    const double t8 = 2.0 * y[3];
-    const double t9 = pow(y[3], 2.0);
-    const double t10 = y[3] - t3;
-    const double t11 = t3 / y[0];
-    const double t12 = 2.0 * t10;
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t11; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t8 * (t12 * t11)); /* d l' / d x */
-    dfdy[26] = -(t8 * (t12 * -t1)); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t12)); /* d l' / d h */
-    dfdy[29] = t8; /* d l' / d lam */
-    for (int i = 0; i < 6; i++)
-      dfdu[i] = 0.0;
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = par[8] * (0.5 * ((1.0 - t7 * t7) * par[7] - (1.0 - t6 * t6) * par[7])); /* d l' / d alpha */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_rhs_pjac(int phase, double t, const double *y,
-                     const double *par, const double *unk,
-                     double *dfdp) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
-  switch (phase) {
-  case 0: { /* outer */
-    const double t0 = t - par[4];
-    const double t1 = tanh(par[7] * t0);
-    const double t2 = t - (par[4] - par[6]);
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = 1.0 - t3 * t3;
-    const double t5 = 1.0 - t1 * t1;
-    const double t6 = -par[7];
-    for (int i = 0; i < 54; i++)
-      dfdp[i] = 0.0;
-    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
-    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
-    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
-    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 49 */
-    break;
-  }
-  case 1: { /* inner */
-    const double t0 = t - par[4];
-    const double t1 = tanh(par[7] * t0);
-    const double t2 = t - (par[4] - par[6]);
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = 1.0 - t3 * t3;
-    const double t5 = 1.0 - t1 * t1;
-    const double t6 = -par[7];
-    for (int i = 0; i < 54; i++)
-      dfdp[i] = 0.0;
-    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
-    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
-    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
-    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 49 */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_bc(const double *ends, const double *par, const double *unk,
-               double *g) {
-  (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[3]; /* line 52 */
-  g[1] = ends[2] - 3.141592653589793; /* line 52 */
-  g[2] = ends[1]; /* line 52 */
-  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0]; /* line 52 */
-  g[4] = ends[6] - unk[0] / par[1]; /* line 53 */
-  g[5] = ends[20] - 1.5707963267948966; /* line 54 */
-  g[6] = ends[22]; /* line 54 */
-  g[7] = ends[6] - ends[12]; /* line 43 */
-  g[8] = ends[7] - ends[13]; /* line 43 */
-  g[9] = ends[8] - ends[14]; /* line 43 */
-  g[10] = ends[9] - ends[15]; /* line 43 */
-  g[11] = ends[10] - ends[16]; /* line 43 */
-  g[12] = ends[11] - ends[17]; /* line 43 */
-}
-
-static void prep_bc_jac(const double *ends, const double *par, const double *unk,
-                   double *dgde, double *dgdu) {
-  (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 312; i++)
-    dgde[i] = 0.0;
-  dgde[0] = 1.0; /* d g0 / d x at start of outer */
-  dgde[26] = 1.0; /* d g1 / d psi at start of outer */
-  dgde[49] = 1.0; /* d g2 / d y at start of outer */
-  dgde[77] = 1.0; /* d g3 / d lam at start of outer */
-  dgde[102] = 1.0; /* d g4 / d x at end of outer */
-  dgde[140] = 1.0; /* d g5 / d psi at end of inner */
-  dgde[166] = 1.0; /* d g6 / d l at end of inner */
-  dgde[174] = 1.0; /* d g7 / d x at end of outer */
-  dgde[180] = (-1.0); /* d g7 / d x at start of inner */
-  dgde[199] = 1.0; /* d g8 / d y at end of outer */
-  dgde[205] = (-1.0); /* d g8 / d y at start of inner */
-  dgde[224] = 1.0; /* d g9 / d psi at end of outer */
-  dgde[230] = (-1.0); /* d g9 / d psi at start of inner */
-  dgde[249] = 1.0; /* d g10 / d h at end of outer */
-  dgde[255] = (-1.0); /* d g10 / d h at start of inner */
-  dgde[274] = 1.0; /* d g11 / d l at end of outer */
-  dgde[280] = (-1.0); /* d g11 / d l at start of inner */
-  dgde[299] = 1.0; /* d g12 / d lam at end of outer */
-  dgde[305] = (-1.0); /* d g12 / d lam at start of inner */
-  for (int i = 0; i < 13; i++)
-    dgdu[i] = 0.0;
-  dgdu[4] = -(1.0 / par[1]); /* d g4 / d r_p */
-}
-
-static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
-                    double *dgdp) {
-  (void)ends; (void)par; (void)unk; (void)dgdp;
-  const double t0 = pow(par[1], 2.0);
-  for (int i = 0; i < 117; i++)
-    dgdp[i] = 0.0;
-  dgdp[3] = (-1.0); /* d g0 / d x0, line 52 */
-  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 52 */
-  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 52 */
-  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 52 */
-  dgdp[37] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 53 */
-}
-
-static void prep_bounds(const double *par, const double *unk, double *start,
-                   double *len) {
-  (void)par; (void)unk; (void)start; (void)len;
-  start[0] = 0.0;
-  start[1] = par[4];
-  len[0] = par[4];
-  len[1] = par[5] - par[4];
-}
-
-static void prep_bounds_jac(const double *par, const double *unk, double *dstart,
-                       double *dlen) {
-  (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 2; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 2; i++)
-    dlen[i] = 0.0;
-}
-
-static void prep_bounds_pjac(const double *par, const double *unk, double *dstart,
-                        double *dlen) {
-  (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 18; i++)
-    dstart[i] = 0.0;
-  dstart[13] = 1.0; /* d start of inner / d a_bp, line 43 */
-  for (int i = 0; i < 18; i++)
-    dlen[i] = 0.0;
-  dlen[4] = 1.0; /* d length of outer / d a_bp, line 42 */
-  dlen[13] = (-1.0); /* d length of inner / d a_bp, line 43 */
-  dlen[14] = 1.0; /* d length of inner / d a_tot, line 43 */
-}
-
-static void prep_unknown_guess(const double *par, double *unk) {
-  (void)par; (void)unk;
-  unk[0] = 28.0;
-}
-
-static void prep_guess(int phase, double t, const double *par,
-                  const double *unk, double *y) {
-  (void)phase; (void)t; (void)par; (void)unk; (void)y;
-  switch (phase) {
-  case 0: { /* outer */
-    const double t0 = pow(par[3], 2.0) - 1.0;
-    const double t1 = t - t0 / 2.0;
-    const double t2 = 0.5 * (1.0 + tanh(6.0 * t1));
-    y[0] = sqrt(1.0 + (t0 - 2.0 * t) * pow(1.0 - t2, 2.0));
-    y[1] = t1 * t2;
-    y[2] = 3.141592653589793 - 1.5707963267948966 * t2;
-    y[3] = 0.5 * t2;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  case 1: { /* inner */
-    const double t0 = pow(par[3], 2.0) - 1.0;
-    const double t1 = t - t0 / 2.0;
-    const double t2 = 0.5 * (1.0 + tanh(6.0 * t1));
-    y[0] = sqrt(1.0 + (t0 - 2.0 * t) * pow(1.0 - t2, 2.0));
-    y[1] = t1 * t2;
-    y[2] = 3.141592653589793 - 1.5707963267948966 * t2;
-    y[3] = 0.5 * t2;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_oexpr(int phase, double t, const double *y, const double *par,
-                  const double *unk, double *q) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
-  q[0] = y[0];
-  q[1] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4]))));
-  q[2] = y[4];
-  q[3] = y[2];
-  q[4] = y[5];
-  q[5] = y[3];
-  q[6] = pow(y[3], 2.0);
-  q[7] = y[1];
-}
-
-static void prep_output(const double *agg, const double *par, const double *unk,
-                   double *out) {
-  (void)agg; (void)par; (void)unk; (void)out;
-  const double t0 = sin(agg[3]);
-  const double t1 = 6.283185307179586 * par[0];
-  const double t2 = t1 / par[1];
-  const double t3 = t1 * agg[7];
-  out[0] = par[1] * agg[0];
-  out[1] = par[8] * par[0] / pow(par[1], 3.0);
-  out[2] = t2 * agg[1];
-  out[3] = t2 * (agg[2] * cos(agg[3]) - agg[4] * t0 * (agg[5] - pow(agg[6], 2.0)) - agg[6] * pow(t0, 2.0));
-  out[4] = t3;
-  out[5] = t3 / 4.28;
-  out[6] = t1 * agg[8];
-  out[7] = par[1] * agg[9];
-  out[8] = par[1] * agg[10];
-  out[9] = 0.0;
-}
-
-static const mrt_name prep_states[6] = {
-    {"x", "", "radius r / R0", 35},
-    {"y", "", "height / R0", 35},
-    {"psi", "", "tangent angle", 35},
-    {"h", "", "mean curvature H R0", 36},
-    {"l", "", "L R0 (seed Eq. 17)", 36},
-    {"lam", "", "tension lambda R0^2 / kappa", 36},
-};
-
-static const mrt_name prep_params[9] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 22},
-    {"R0", "nm", "length scale (the tube radius at the defaults)", 23},
-    {"sigma", "pN/nm", "tension lambda_0 at the outer boundary", 24},
-    {"x0", "", "radius of the outer boundary / R0", 25},
-    {"a_bp", "", "break point: area from the outer boundary to the collar's far edge", 26},
-    {"a_tot", "", "total membrane area / (2 pi R0^2)", 27},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 28},
-    {"g", "", "sharpness of the collar's tanh profile (seed: 20)", 29},
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 32},
-};
-
-static const mrt_name prep_unknowns[1] = {
-    {"r_p", "nm", "radius imposed at the break point (swept; the rest stage replaces it)", 30},
-};
-
-static const double prep_param_default[9] = {
-    320.0, 20.0, 0.2, 3.0,
-    3.9, 7.9, 0.1, 20.0,
-    0.0,
-};
-
-static const mrt_output_info prep_outputs[10] = {
-    {{"radius_nm", "nm", "constriction radius at the break point", 66}, -1, -1},
-    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 67}, -1, -1},
-    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 68}, -1, -1},
-    {{"F_axial_pN", "pN", "axial force carried through the open tube end, from the shape", 69}, -1, -1},
-    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 70}, -1, -1},
-    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 71}, -1, -1},
-    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 72}, -1, -1},
-    {{"neck_nm", "nm", "minimal radius of the membrane", 73}, -1, -1},
-    {{"height_nm", "nm", "height of the open tube end", 74}, -1, -1},
-    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 75}, 1, 0},
-};
-
-static const mrt_phase_info prep_phases[2] = {
-    {"outer", 42, 80, 0.0},
-    {"inner", 43, 60, 0.0},
-};
-
-static const mrt_agg prep_aggs[11] = {
-    {MRT_AGG_END, 0, 0},
-    {MRT_AGG_INTEGRAL, -1, 1},
-    {MRT_AGG_END, 1, 2},
-    {MRT_AGG_END, 1, 3},
-    {MRT_AGG_END, 1, 0},
-    {MRT_AGG_END, 1, 4},
-    {MRT_AGG_END, 1, 5},
-    {MRT_AGG_INTEGRAL, -1, 6},
-    {MRT_AGG_INTEGRAL, -1, 4},
-    {MRT_AGG_MIN, -1, 0},
-    {MRT_AGG_END, 1, 7},
-};
-
-static const unsigned char prep_bc_mask_ends[312] = {
-    1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,
-    0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,
-};
-
-static const unsigned char prep_bc_mask_unk[13] = {
-    0,
-    0,
-    0,
-    0,
-    1,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-};
-
-static const int prep_rhs_line[12] = {
-    45, 46, 47, 48, 49, 50, 45, 46, 47, 48, 49, 50,
-};
-
-static const int prep_bc_line[13] = {
-    52, 52, 52, 52, 53, 54, 54, 43, 43, 43, 43, 43,
-    43,
-};
-
-static const char *const prep_bc_text[13] = {
-    "at outer.start: x = x0",
-    "at outer.start: psi = pi",
-    "at outer.start: y = 0",
-    "at outer.start: lam = lam0",
-    "at outer.end: x = r_p / R0",
-    "at inner.end: psi = pi/2",
-    "at inner.end: l = 0",
-    "continuity of x at outer|inner",
-    "continuity of y at outer|inner",
-    "continuity of psi at outer|inner",
-    "continuity of h at outer|inner",
-    "continuity of l at outer|inner",
-    "continuity of lam at outer|inner",
-};
-
-static const mrt_problem prep_problem = {
-    .abi_version = MRT_ABI_VERSION,
-    .name = "base",
-    .spec_file = "specs/base.mem",
-    .spec_source =
+/* the spec, as given to memc */
+static const char spec_source[] =
     "# base.mem -- constriction at the base of a tubule (seed Fig. 2D, boundary\n"
     "# conditions Eq. 26): the half-catenoid-like junction between a flat\n"
     "# membrane and a tube.  Two phases of Eq. 20 laid end to end in the area:\n"
@@ -534,90 +89,33 @@ static const mrt_problem prep_problem = {
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "sweep r_p to 6 steps 60\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
-    .spec_hash = "0c9e15324cd26a1f",
-    .indep = "alpha",
-    .n_state = 6,
-    .n_param = 9,
-    .n_unknown = 1,
-    .n_phase = 2,
-    .n_bc = 13,
-    .n_output = 10,
-    .n_oexpr = 8,
-    .n_agg = 11,
-    .states = prep_states,
-    .params = prep_params,
-    .unknowns = prep_unknowns,
-    .outputs = prep_outputs,
-    .phases = prep_phases,
-    .param_default = prep_param_default,
-    .bounds = prep_bounds,
-    .bounds_jac = prep_bounds_jac,
-    .rhs = prep_rhs,
-    .rhs_jac = prep_rhs_jac,
-    .rhs_pjac = prep_rhs_pjac,
-    .bc_pjac = prep_bc_pjac,
-    .bounds_pjac = prep_bounds_pjac,
-    .bc = prep_bc,
-    .bc_jac = prep_bc_jac,
-    .bc_mask_ends = prep_bc_mask_ends,
-    .bc_mask_unk = prep_bc_mask_unk,
-    .unknown_guess = prep_unknown_guess,
-    .guess = prep_guess,
-    .oexpr = prep_oexpr,
-    .aggs = prep_aggs,
-    .output = prep_output,
-    .rhs_line = prep_rhs_line,
-    .bc_line = prep_bc_line,
-    .bc_text = prep_bc_text,
-    .rtol = 1e-05,
-    .atol = 1e-08,
-    .max_nodes = 30000,
-    .sweep_param = -1,
-    .sweep_from = NAN,
-    .sweep_to = 6.0,
-    .sweep_steps = 60,
-    .cont = NULL,
-    .prep = NULL,
-    .stage_name = "rest",
-};
-
-/* ---- the main problem */
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk;
   switch (phase) {
-  case 0: { /* outer */
+  case 0: case 1: { /* outer, inner */
     const double t0 = sin(y[2]);
     const double t1 = t0 / y[0];
     const double t2 = pow(y[0], 2.0);
     const double t3 = 2.0 * y[3];
     const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 45 */
-    f[1] = t1; /* y', line 46 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 47 */
-    f[3] = y[4] / t2; /* h', line 48 */
-    f[4] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 49 */
-    f[5] = 0.0; /* lam', line 50 */
+    /* x' = cos(psi) / x   (line 45) */
+    f[0] = cos(y[2]) / y[0];
+    /* y' = sin(psi) / x   (line 46) */
+    f[1] = t1;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 47) */
+    f[2] = (2.0 * y[0] * y[3] - t0) / t2;
+    /* h' = l / x^2   (line 48) */
+    f[3] = y[4] / t2;
+    /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 49) */
+    f[4] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0));
+    /* lam' = 0   (line 50) */
+    f[5] = 0.0;
     break;
   }
-  case 1: { /* inner */
-    const double t0 = sin(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = pow(y[0], 2.0);
-    const double t3 = 2.0 * y[3];
-    const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 45 */
-    f[1] = t1; /* y', line 46 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 47 */
-    f[3] = y[4] / t2; /* h', line 48 */
-    f[4] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 49 */
-    f[5] = 0.0; /* lam', line 50 */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -626,7 +124,7 @@ static void rhs_jac(int phase, double t, const double *y,
                     double *dfdy, double *dfdu, double *dfdt) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
   switch (phase) {
-  case 0: { /* outer */
+  case 0: case 1: { /* outer, inner */
     const double t0 = cos(y[2]);
     const double t1 = t0 / y[0];
     const double t2 = sin(y[2]);
@@ -640,8 +138,7 @@ static void rhs_jac(int phase, double t, const double *y,
     const double t10 = y[3] - t3;
     const double t11 = t3 / y[0];
     const double t12 = 2.0 * t10;
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
     dfdy[0] = -(t1 / y[0]); /* d x' / d x */
     dfdy[2] = -t2 / y[0]; /* d x' / d psi */
     dfdy[6] = -t11; /* d y' / d x */
@@ -655,53 +152,13 @@ static void rhs_jac(int phase, double t, const double *y,
     dfdy[26] = -(t8 * (t12 * -t1)); /* d l' / d psi */
     dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t12)); /* d l' / d h */
     dfdy[29] = t8; /* d l' / d lam */
-    for (int i = 0; i < 6; i++)
-      dfdu[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
     dfdu[4] = 0.5 * (t7 - t6); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
     dfdt[4] = unk[0] * (0.5 * ((1.0 - t7 * t7) * par[7] - (1.0 - t6 * t6) * par[7])); /* d l' / d alpha */
     break;
   }
-  case 1: { /* inner */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[4]));
-    const double t7 = tanh(par[7] * (t - (par[4] - par[6])));
-    const double t8 = 2.0 * y[3];
-    const double t9 = pow(y[3], 2.0);
-    const double t10 = y[3] - t3;
-    const double t11 = t3 / y[0];
-    const double t12 = 2.0 * t10;
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t11; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t8 * (t12 * t11)); /* d l' / d x */
-    dfdy[26] = -(t8 * (t12 * -t1)); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t12)); /* d l' / d h */
-    dfdy[29] = t8; /* d l' / d lam */
-    for (int i = 0; i < 6; i++)
-      dfdu[i] = 0.0;
-    dfdu[4] = 0.5 * (t7 - t6); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = unk[0] * (0.5 * ((1.0 - t7 * t7) * par[7] - (1.0 - t6 * t6) * par[7])); /* d l' / d alpha */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -710,7 +167,7 @@ static void rhs_pjac(int phase, double t, const double *y,
                      double *dfdp) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
   switch (phase) {
-  case 0: { /* outer */
+  case 0: case 1: { /* outer, inner */
     const double t0 = t - par[4];
     const double t1 = tanh(par[7] * t0);
     const double t2 = t - (par[4] - par[6]);
@@ -718,56 +175,46 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t4 = 1.0 - t3 * t3;
     const double t5 = 1.0 - t1 * t1;
     const double t6 = -par[7];
-    for (int i = 0; i < 54; i++)
-      dfdp[i] = 0.0;
+    for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
     dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
     dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
     dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
     break;
   }
-  case 1: { /* inner */
-    const double t0 = t - par[4];
-    const double t1 = tanh(par[7] * t0);
-    const double t2 = t - (par[4] - par[6]);
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = 1.0 - t3 * t3;
-    const double t5 = 1.0 - t1 * t1;
-    const double t6 = -par[7];
-    for (int i = 0; i < 54; i++)
-      dfdp[i] = 0.0;
-    dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
-    dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
-    dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[3]; /* line 52 */
-  g[1] = ends[2] - 3.141592653589793; /* line 52 */
-  g[2] = ends[1]; /* line 52 */
-  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0]; /* line 52 */
-  g[4] = ends[6] - par[8] / par[1]; /* line 53 */
-  g[5] = ends[20] - 1.5707963267948966; /* line 54 */
-  g[6] = ends[22]; /* line 54 */
-  g[7] = ends[6] - ends[12]; /* line 43 */
-  g[8] = ends[7] - ends[13]; /* line 43 */
-  g[9] = ends[8] - ends[14]; /* line 43 */
-  g[10] = ends[9] - ends[15]; /* line 43 */
-  g[11] = ends[10] - ends[16]; /* line 43 */
-  g[12] = ends[11] - ends[17]; /* line 43 */
+  /* at outer.start: x = x0   (line 52) */
+  g[0] = ends[0] - par[3];
+  /* at outer.start: psi = pi   (line 52) */
+  g[1] = ends[2] - 3.141592653589793;
+  /* at outer.start: y = 0   (line 52) */
+  g[2] = ends[1];
+  /* at outer.start: lam = lam0   (line 52) */
+  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0];
+  /* at outer.end: x = r_p / R0   (line 53) */
+  g[4] = ends[6] - par[8] / par[1];
+  /* at inner.end: psi = pi/2   (line 54) */
+  g[5] = ends[20] - 1.5707963267948966;
+  /* at inner.end: l = 0   (line 54) */
+  g[6] = ends[22];
+  /* continuity at outer|inner   (line 43) */
+  g[7] = ends[6] - ends[12]; /* x */
+  g[8] = ends[7] - ends[13]; /* y */
+  g[9] = ends[8] - ends[14]; /* psi */
+  g[10] = ends[9] - ends[15]; /* h */
+  g[11] = ends[10] - ends[16]; /* l */
+  g[12] = ends[11] - ends[17]; /* lam */
 }
 
 static void bc_jac(const double *ends, const double *par, const double *unk,
                    double *dgde, double *dgdu) {
   (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 312; i++)
-    dgde[i] = 0.0;
+  for (int i = 0; i < 312; i++) dgde[i] = 0.0;
   dgde[0] = 1.0; /* d g0 / d x at start of outer */
   dgde[26] = 1.0; /* d g1 / d psi at start of outer */
   dgde[49] = 1.0; /* d g2 / d y at start of outer */
@@ -787,16 +234,14 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
   dgde[280] = (-1.0); /* d g11 / d l at start of inner */
   dgde[299] = 1.0; /* d g12 / d lam at end of outer */
   dgde[305] = (-1.0); /* d g12 / d lam at start of inner */
-  for (int i = 0; i < 13; i++)
-    dgdu[i] = 0.0;
+  for (int i = 0; i < 13; i++) dgdu[i] = 0.0;
 }
 
 static void bc_pjac(const double *ends, const double *par, const double *unk,
                     double *dgdp) {
   (void)ends; (void)par; (void)unk; (void)dgdp;
   const double t0 = pow(par[1], 2.0);
-  for (int i = 0; i < 117; i++)
-    dgdp[i] = 0.0;
+  for (int i = 0; i < 117; i++) dgdp[i] = 0.0;
   dgdp[3] = (-1.0); /* d g0 / d x0, line 52 */
   dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 52 */
   dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 52 */
@@ -817,20 +262,16 @@ static void bounds(const double *par, const double *unk, double *start,
 static void bounds_jac(const double *par, const double *unk, double *dstart,
                        double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 2; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 2; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 2; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 2; i++) dlen[i] = 0.0;
 }
 
 static void bounds_pjac(const double *par, const double *unk, double *dstart,
                         double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 18; i++)
-    dstart[i] = 0.0;
+  for (int i = 0; i < 18; i++) dstart[i] = 0.0;
   dstart[13] = 1.0; /* d start of inner / d a_bp, line 43 */
-  for (int i = 0; i < 18; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 18; i++) dlen[i] = 0.0;
   dlen[4] = 1.0; /* d length of outer / d a_bp, line 42 */
   dlen[13] = (-1.0); /* d length of inner / d a_bp, line 43 */
   dlen[14] = 1.0; /* d length of inner / d a_tot, line 43 */
@@ -845,32 +286,25 @@ static void guess(int phase, double t, const double *par,
                   const double *unk, double *y) {
   (void)phase; (void)t; (void)par; (void)unk; (void)y;
   switch (phase) {
-  case 0: { /* outer */
+  case 0: case 1: { /* outer, inner */
     const double t0 = pow(par[3], 2.0) - 1.0;
     const double t1 = t - t0 / 2.0;
     const double t2 = 0.5 * (1.0 + tanh(6.0 * t1));
+    /* guess x = sqrt(1 + (x0^2 - 1 - 2*alpha) * (1 - s)^2)   (line 59) */
     y[0] = sqrt(1.0 + (t0 - 2.0 * t) * pow(1.0 - t2, 2.0));
+    /* guess y = (alpha - a_flat) * s   (line 59) */
     y[1] = t1 * t2;
+    /* guess psi = pi - pi/2 * s   (line 60) */
     y[2] = 3.141592653589793 - 1.5707963267948966 * t2;
+    /* guess h = 0.5 * s   (line 60) */
     y[3] = 0.5 * t2;
+    /* guess l = 0   (line 60) */
     y[4] = 0.0;
+    /* guess lam = lam0   (line 60) */
     y[5] = par[2] * pow(par[1], 2.0) / par[0];
     break;
   }
-  case 1: { /* inner */
-    const double t0 = pow(par[3], 2.0) - 1.0;
-    const double t1 = t - t0 / 2.0;
-    const double t2 = 0.5 * (1.0 + tanh(6.0 * t1));
-    y[0] = sqrt(1.0 + (t0 - 2.0 * t) * pow(1.0 - t2, 2.0));
-    y[1] = t1 * t2;
-    y[2] = 3.141592653589793 - 1.5707963267948966 * t2;
-    y[3] = 0.5 * t2;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -986,19 +420,7 @@ static const unsigned char bc_mask_ends[312] = {
 };
 
 static const unsigned char bc_mask_unk[13] = {
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
+    0,  0,  0,  0,  0,  0,  0,  0,  0,  0,  0,  0,  0,
 };
 
 static const int rhs_line[12] = {
@@ -1026,90 +448,290 @@ static const char *const bc_text[13] = {
     "continuity of lam at outer|inner",
 };
 
+/* ---- preparation stage rest: what differs from the problem it prepares */
+
+static void prep_rhs(int phase, double t, const double *y, const double *par,
+                const double *unk, double *f) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk;
+  switch (phase) {
+  case 0: case 1: { /* outer, inner */
+    const double t0 = sin(y[2]);
+    const double t1 = t0 / y[0];
+    const double t2 = pow(y[0], 2.0);
+    const double t3 = 2.0 * y[3];
+    const double t4 = pow(y[3], 2.0);
+    /* x' = cos(psi) / x   (line 45) */
+    f[0] = cos(y[2]) / y[0];
+    /* y' = sin(psi) / x   (line 46) */
+    f[1] = t1;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 47) */
+    f[2] = (2.0 * y[0] * y[3] - t0) / t2;
+    /* h' = l / x^2   (line 48) */
+    f[3] = y[4] / t2;
+    /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 49) */
+    f[4] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0));
+    /* lam' = 0   (line 50) */
+    f[5] = 0.0;
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_rhs_jac(int phase, double t, const double *y,
+                    const double *par, const double *unk,
+                    double *dfdy, double *dfdu, double *dfdt) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
+  switch (phase) {
+  case 0: case 1: { /* outer, inner */
+    const double t0 = cos(y[2]);
+    const double t1 = t0 / y[0];
+    const double t2 = sin(y[2]);
+    const double t3 = t2 / y[0];
+    const double t4 = 2.0 * y[0];
+    const double t5 = pow(y[0], 2.0);
+    const double t6 = tanh(par[7] * (t - par[4]));
+    const double t7 = tanh(par[7] * (t - (par[4] - par[6])));
+    const double t8 = 2.0 * y[3];
+    const double t9 = pow(y[3], 2.0);
+    const double t10 = y[3] - t3;
+    const double t11 = t3 / y[0];
+    const double t12 = 2.0 * t10;
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
+    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
+    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
+    dfdy[6] = -t11; /* d y' / d x */
+    dfdy[8] = t1; /* d y' / d psi */
+    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
+    dfdy[14] = -t0 / t5; /* d psi' / d psi */
+    dfdy[15] = t4 / t5; /* d psi' / d h */
+    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
+    dfdy[22] = 1.0 / t5; /* d h' / d l */
+    dfdy[24] = -(t8 * (t12 * t11)); /* d l' / d x */
+    dfdy[26] = -(t8 * (t12 * -t1)); /* d l' / d psi */
+    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t12)); /* d l' / d h */
+    dfdy[29] = t8; /* d l' / d lam */
+    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
+    dfdt[4] = par[8] * (0.5 * ((1.0 - t7 * t7) * par[7] - (1.0 - t6 * t6) * par[7])); /* d l' / d alpha */
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: case 1: { /* outer, inner */
+    const double t0 = t - par[4];
+    const double t1 = tanh(par[7] * t0);
+    const double t2 = t - (par[4] - par[6]);
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = 1.0 - t3 * t3;
+    const double t5 = 1.0 - t1 * t1;
+    const double t6 = -par[7];
+    for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
+    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 49 */
+    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 49 */
+    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 49 */
+    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 49 */
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_bc(const double *ends, const double *par, const double *unk,
+               double *g) {
+  (void)ends; (void)par; (void)unk; (void)g;
+  /* at outer.start: x = x0   (line 52) */
+  g[0] = ends[0] - par[3];
+  /* at outer.start: psi = pi   (line 52) */
+  g[1] = ends[2] - 3.141592653589793;
+  /* at outer.start: y = 0   (line 52) */
+  g[2] = ends[1];
+  /* at outer.start: lam = lam0   (line 52) */
+  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0];
+  /* at outer.end: x = r_p / R0   (line 53) */
+  g[4] = ends[6] - unk[0] / par[1];
+  /* at inner.end: psi = pi/2   (line 54) */
+  g[5] = ends[20] - 1.5707963267948966;
+  /* at inner.end: l = 0   (line 54) */
+  g[6] = ends[22];
+  /* continuity at outer|inner   (line 43) */
+  g[7] = ends[6] - ends[12]; /* x */
+  g[8] = ends[7] - ends[13]; /* y */
+  g[9] = ends[8] - ends[14]; /* psi */
+  g[10] = ends[9] - ends[15]; /* h */
+  g[11] = ends[10] - ends[16]; /* l */
+  g[12] = ends[11] - ends[17]; /* lam */
+}
+
+static void prep_bc_jac(const double *ends, const double *par, const double *unk,
+                   double *dgde, double *dgdu) {
+  (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
+  for (int i = 0; i < 312; i++) dgde[i] = 0.0;
+  dgde[0] = 1.0; /* d g0 / d x at start of outer */
+  dgde[26] = 1.0; /* d g1 / d psi at start of outer */
+  dgde[49] = 1.0; /* d g2 / d y at start of outer */
+  dgde[77] = 1.0; /* d g3 / d lam at start of outer */
+  dgde[102] = 1.0; /* d g4 / d x at end of outer */
+  dgde[140] = 1.0; /* d g5 / d psi at end of inner */
+  dgde[166] = 1.0; /* d g6 / d l at end of inner */
+  dgde[174] = 1.0; /* d g7 / d x at end of outer */
+  dgde[180] = (-1.0); /* d g7 / d x at start of inner */
+  dgde[199] = 1.0; /* d g8 / d y at end of outer */
+  dgde[205] = (-1.0); /* d g8 / d y at start of inner */
+  dgde[224] = 1.0; /* d g9 / d psi at end of outer */
+  dgde[230] = (-1.0); /* d g9 / d psi at start of inner */
+  dgde[249] = 1.0; /* d g10 / d h at end of outer */
+  dgde[255] = (-1.0); /* d g10 / d h at start of inner */
+  dgde[274] = 1.0; /* d g11 / d l at end of outer */
+  dgde[280] = (-1.0); /* d g11 / d l at start of inner */
+  dgde[299] = 1.0; /* d g12 / d lam at end of outer */
+  dgde[305] = (-1.0); /* d g12 / d lam at start of inner */
+  for (int i = 0; i < 13; i++) dgdu[i] = 0.0;
+  dgdu[4] = -(1.0 / par[1]); /* d g4 / d r_p */
+}
+
+static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = pow(par[1], 2.0);
+  for (int i = 0; i < 117; i++) dgdp[i] = 0.0;
+  dgdp[3] = (-1.0); /* d g0 / d x0, line 52 */
+  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 52 */
+  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 52 */
+  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 52 */
+  dgdp[37] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 53 */
+}
+
+static void prep_unknown_guess(const double *par, double *unk) {
+  (void)par; (void)unk;
+  unk[0] = 28.0;
+}
+
+static void prep_oexpr(int phase, double t, const double *y, const double *par,
+                  const double *unk, double *q) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
+  q[0] = y[0];
+  q[1] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4]))));
+  q[2] = y[4];
+  q[3] = y[2];
+  q[4] = y[5];
+  q[5] = y[3];
+  q[6] = pow(y[3], 2.0);
+  q[7] = y[1];
+}
+
+static void prep_output(const double *agg, const double *par, const double *unk,
+                   double *out) {
+  (void)agg; (void)par; (void)unk; (void)out;
+  const double t0 = sin(agg[3]);
+  const double t1 = 6.283185307179586 * par[0];
+  const double t2 = t1 / par[1];
+  const double t3 = t1 * agg[7];
+  out[0] = par[1] * agg[0];
+  out[1] = par[8] * par[0] / pow(par[1], 3.0);
+  out[2] = t2 * agg[1];
+  out[3] = t2 * (agg[2] * cos(agg[3]) - agg[4] * t0 * (agg[5] - pow(agg[6], 2.0)) - agg[6] * pow(t0, 2.0));
+  out[4] = t3;
+  out[5] = t3 / 4.28;
+  out[6] = t1 * agg[8];
+  out[7] = par[1] * agg[9];
+  out[8] = par[1] * agg[10];
+  out[9] = 0.0;
+}
+
+static const mrt_name prep_params[9] = {
+    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 22},
+    {"R0", "nm", "length scale (the tube radius at the defaults)", 23},
+    {"sigma", "pN/nm", "tension lambda_0 at the outer boundary", 24},
+    {"x0", "", "radius of the outer boundary / R0", 25},
+    {"a_bp", "", "break point: area from the outer boundary to the collar's far edge", 26},
+    {"a_tot", "", "total membrane area / (2 pi R0^2)", 27},
+    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 28},
+    {"g", "", "sharpness of the collar's tanh profile (seed: 20)", 29},
+    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 32},
+};
+
+static const mrt_name prep_unknowns[1] = {
+    {"r_p", "nm", "radius imposed at the break point (swept; the rest stage replaces it)", 30},
+};
+
+static const double prep_param_default[9] = {
+    320.0, 20.0, 0.2, 3.0,
+    3.9, 7.9, 0.1, 20.0,
+    0.0,
+};
+
+static const unsigned char prep_bc_mask_unk[13] = {
+    0,  0,  0,  0,  1,  0,  0,  0,  0,  0,  0,  0,  0,
+};
+
+static const mrt_problem prep_problem = {
+    .abi_version = MRT_ABI_VERSION,
+    .name = "base",
+    .spec_file = "specs/base.mem",
+    .spec_source = spec_source,
+    .spec_hash = "0c9e15324cd26a1f",
+    .indep = "alpha",
+    .n_state = 6,
+    .n_param = 9,
+    .n_unknown = 1,
+    .n_phase = 2,
+    .n_bc = 13,
+    .n_output = 10,
+    .n_oexpr = 8,
+    .n_agg = 11,
+    .states = states,
+    .params = prep_params,
+    .unknowns = prep_unknowns,
+    .outputs = outputs,
+    .phases = phases,
+    .param_default = prep_param_default,
+    .bounds = bounds,
+    .bounds_jac = bounds_jac,
+    .rhs = prep_rhs,
+    .rhs_jac = prep_rhs_jac,
+    .rhs_pjac = prep_rhs_pjac,
+    .bc_pjac = prep_bc_pjac,
+    .bounds_pjac = bounds_pjac,
+    .bc = prep_bc,
+    .bc_jac = prep_bc_jac,
+    .bc_mask_ends = bc_mask_ends,
+    .bc_mask_unk = prep_bc_mask_unk,
+    .unknown_guess = prep_unknown_guess,
+    .guess = guess,
+    .oexpr = prep_oexpr,
+    .aggs = aggs,
+    .output = prep_output,
+    .rhs_line = rhs_line,
+    .bc_line = bc_line,
+    .bc_text = bc_text,
+    .rtol = 1e-05,
+    .atol = 1e-08,
+    .max_nodes = 30000,
+    .sweep_param = -1,
+    .sweep_from = NAN,
+    .sweep_to = 6.0,
+    .sweep_steps = 60,
+    .cont = NULL,
+    .prep = NULL,
+    .stage_name = "rest",
+};
+
+/* ---- the main problem's description */
+
 extern const mrt_problem memc_problem; /* the fixed symbol */
 const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
     .name = "base",
     .spec_file = "specs/base.mem",
-    .spec_source =
-    "# base.mem -- constriction at the base of a tubule (seed Fig. 2D, boundary\n"
-    "# conditions Eq. 26): the half-catenoid-like junction between a flat\n"
-    "# membrane and a tube.  Two phases of Eq. 20 laid end to end in the area:\n"
-    "#   outer: from the outer boundary (radius x0, height 0, tangent pointing\n"
-    "#          inwards, psi = pi, tension lambda_0) to the break point a_bp\n"
-    "#   inner: from the break point up the tube to its open end, where the\n"
-    "#          tangent is vertical (psi = pi/2) and there is no shear (l = 0)\n"
-    "# Continuity of all six states at the break point is implied.  The collar\n"
-    "# acts over the area a_rad just before the break point (seed Eq. 24); the\n"
-    "# unknown is its pressure amplitude, found with the shape so that the\n"
-    "# radius at the break point is r_p.\n"
-    "#\n"
-    "# The run has two stages.  Stage `rest` solves the junction with the collar\n"
-    "# off (p_c fixed at 0, r_p solved for): that is the rest shape, and the\n"
-    "# main sweep closes the collar from the rest radius it found.\n"
-    "#\n"
-    "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).  The tube\n"
-    "# radius at the defaults is sqrt(kappa/(4 sigma)) = 20 nm = R0.\n"
-    "\n"
-    "problem base \"Constriction at the base of a tubule (seed Fig. 2D, Eq. 26)\"\n"
-    "\n"
-    "param kappa = 320 [pN*nm] \"bending rigidity, area form kappa (H-C)^2\"\n"
-    "param R0 = 20 [nm] \"length scale (the tube radius at the defaults)\"\n"
-    "param sigma = 0.2 [pN/nm] \"tension lambda_0 at the outer boundary\"\n"
-    "param x0 = 3 \"radius of the outer boundary / R0\"\n"
-    "param a_bp = 3.9 \"break point: area from the outer boundary to the collar's far edge\"\n"
-    "param a_tot = 7.9 \"total membrane area / (2 pi R0^2)\"\n"
-    "param a_rad = 0.1 \"collar area, just before the break point (seed Eq. 24)\"\n"
-    "param g = 20 \"sharpness of the collar's tanh profile (seed: 20)\"\n"
-    "param r_p = 28 [nm] \"radius imposed at the break point (swept; the rest stage replaces it)\"\n"
-    "\n"
-    "unknown p_c = 0 \"amplitude of the collar pressure, p R0^3 / kappa (positive pinches)\"\n"
-    "\n"
-    "indep alpha \"membrane area from the outer boundary, a / (2 pi R0^2)\"\n"
-    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
-    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
-    "\n"
-    "let lam0 = sigma * R0^2 / kappa\n"
-    "let collar = window(alpha, a_bp - a_rad, a_bp, g)\n"
-    "let fn = p_c * collar         # n = -sin(psi) e_r points inwards at the collar (psi near pi/2)\n"
-    "\n"
-    "phase outer: alpha in [0, a_bp] nodes 80\n"
-    "phase inner: alpha in [a_bp, a_tot] nodes 60\n"
-    "\n"
-    "x'   = cos(psi) / x\n"
-    "y'   = sin(psi) / x\n"
-    "psi' = (2*x*h - sin(psi)) / x^2\n"
-    "h'   = l / x^2\n"
-    "l'   = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
-    "lam' = 0\n"
-    "\n"
-    "at outer.start: x = x0, psi = pi, y = 0, lam = lam0\n"
-    "at outer.end:   x = r_p / R0\n"
-    "at inner.end:   psi = pi/2, l = 0\n"
-    "\n"
-    "# a flat annulus that turns into a tube of radius 1 where its area runs out\n"
-    "let a_flat = (x0^2 - 1) / 2\n"
-    "let s = step(alpha, a_flat, 6)\n"
-    "guess x = sqrt(1 + (x0^2 - 1 - 2*alpha) * (1 - s)^2), y = (alpha - a_flat) * s,\n"
-    "      psi = pi - pi/2 * s, h = 0.5 * s, l = 0, lam = lam0\n"
-    "\n"
-    "stage rest \"the junction with the collar off: finds the rest radius\":\n"
-    "  free r_p\n"
-    "  fix p_c = 0\n"
-    "\n"
-    "output radius_nm [nm] \"constriction radius at the break point\" = R0 * x(outer.end)\n"
-    "output p_collar [pN/nm^2] \"collar pressure amplitude (positive pinches)\" = p_c * kappa / R0^3\n"
-    "output F_collar_pN [pN] \"total collar force, the integral of the pressure over the membrane\" = 2*pi*kappa/R0 * integral(p_c * collar)\n"
-    "output F_axial_pN [pN] \"axial force carried through the open tube end, from the shape\" = 2*pi*kappa/R0 * (l(inner.end)*cos(psi(inner.end)) - x(inner.end)*sin(psi(inner.end))*(lam(inner.end) - h(inner.end)^2) - h(inner.end)*sin(psi(inner.end))^2)\n"
-    "output E_bend [pN*nm] \"bending energy, area form: integral of kappa H^2 dA\" = 2*pi*kappa * integral(h^2)\n"
-    "output E_bend_kT [kT] \"bending energy in kBT at 310 K (4.2800 pN nm)\" = 2*pi*kappa * integral(h^2) / 4.2800\n"
-    "output W_tension [pN*nm] \"tension work: integral of lambda dA\" = 2*pi*kappa * integral(lam)\n"
-    "output neck_nm [nm] \"minimal radius of the membrane\" = R0 * min(x)\n"
-    "output height_nm [nm] \"height of the open tube end\" = R0 * y(inner.end)\n"
-    "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
-    "\n"
-    "sweep r_p to 6 steps 60\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
+    .spec_source = spec_source,
     .spec_hash = "0c9e15324cd26a1f",
     .indep = "alpha",
     .n_state = 6,

@@ -8,657 +8,10 @@
 
 #include "memrt.h"
 
-/* ---- preparation stage pull */
+/* ---- the main problem */
 
-static void prep_rhs(int phase, double t, const double *y, const double *par,
-                const double *unk, double *f) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk;
-  switch (phase) {
-  case 0: { /* tip */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = 2.0 * y[3];
-    const double t5 = pow(y[3], 2.0);
-    const double t6 = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 58 */
-    break;
-  }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = 2.0 * y[3];
-    const double t5 = pow(y[3], 2.0);
-    const double t6 = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 58 */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = 2.0 * y[3];
-    const double t5 = pow(y[3], 2.0);
-    const double t6 = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 58 */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_rhs_jac(int phase, double t, const double *y,
-                    const double *par, const double *unk,
-                    double *dfdy, double *dfdu, double *dfdt) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
-  switch (phase) {
-  case 0: { /* tip */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[6]));
-    const double t7 = 1.0 - 0.5 * (1.0 + t6);
-    const double t8 = tanh(par[7] * (t - par[4]));
-    const double t9 = tanh(par[7] * (t - (par[4] - par[5])));
-    const double t10 = 2.0 * y[3];
-    const double t11 = pow(y[3], 2.0);
-    const double t12 = y[3] - t3;
-    const double t13 = unk[1] * t7 / par[6];
-    const double t14 = -t13;
-    const double t15 = -t2;
-    const double t16 = t3 / y[0];
-    const double t17 = 2.0 * t12;
-    const double t18 = t7 / par[6];
-    const double t19 = unk[1] * -(0.5 * ((1.0 - t6 * t6) * par[7])) / par[6];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t15 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t16; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t10 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t10 * (t17 * t16)); /* d l' / d x */
-    dfdy[26] = t13 * t15 - t10 * (t17 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t11 + y[5]) + t10 * t10 - (2.0 * (t11 + pow(t12, 2.0)) + t10 * (t10 + t17)); /* d l' / d h */
-    dfdy[29] = t10; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 12; i++)
-      dfdu[i] = 0.0;
-    dfdu[9] = t18 * t0; /* d l' / d F_a */
-    dfdu[11] = -t18 * t2 / y[0]; /* d lam' / d F_a */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t19 * t0 + -par[11] * (0.5 * ((1.0 - t9 * t9) * par[7] - (1.0 - t8 * t8) * par[7])); /* d l' / d alpha */
-    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[6]));
-    const double t7 = 1.0 - 0.5 * (1.0 + t6);
-    const double t8 = tanh(par[7] * (t - par[4]));
-    const double t9 = tanh(par[7] * (t - (par[4] - par[5])));
-    const double t10 = 2.0 * y[3];
-    const double t11 = pow(y[3], 2.0);
-    const double t12 = y[3] - t3;
-    const double t13 = unk[1] * t7 / par[6];
-    const double t14 = -t13;
-    const double t15 = -t2;
-    const double t16 = t3 / y[0];
-    const double t17 = 2.0 * t12;
-    const double t18 = t7 / par[6];
-    const double t19 = unk[1] * -(0.5 * ((1.0 - t6 * t6) * par[7])) / par[6];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t15 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t16; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t10 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t10 * (t17 * t16)); /* d l' / d x */
-    dfdy[26] = t13 * t15 - t10 * (t17 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t11 + y[5]) + t10 * t10 - (2.0 * (t11 + pow(t12, 2.0)) + t10 * (t10 + t17)); /* d l' / d h */
-    dfdy[29] = t10; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 12; i++)
-      dfdu[i] = 0.0;
-    dfdu[9] = t18 * t0; /* d l' / d F_a */
-    dfdu[11] = -t18 * t2 / y[0]; /* d lam' / d F_a */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t19 * t0 + -par[11] * (0.5 * ((1.0 - t9 * t9) * par[7] - (1.0 - t8 * t8) * par[7])); /* d l' / d alpha */
-    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[6]));
-    const double t7 = 1.0 - 0.5 * (1.0 + t6);
-    const double t8 = tanh(par[7] * (t - par[4]));
-    const double t9 = tanh(par[7] * (t - (par[4] - par[5])));
-    const double t10 = 2.0 * y[3];
-    const double t11 = pow(y[3], 2.0);
-    const double t12 = y[3] - t3;
-    const double t13 = unk[1] * t7 / par[6];
-    const double t14 = -t13;
-    const double t15 = -t2;
-    const double t16 = t3 / y[0];
-    const double t17 = 2.0 * t12;
-    const double t18 = t7 / par[6];
-    const double t19 = unk[1] * -(0.5 * ((1.0 - t6 * t6) * par[7])) / par[6];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t15 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t16; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t10 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t10 * (t17 * t16)); /* d l' / d x */
-    dfdy[26] = t13 * t15 - t10 * (t17 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t11 + y[5]) + t10 * t10 - (2.0 * (t11 + pow(t12, 2.0)) + t10 * (t10 + t17)); /* d l' / d h */
-    dfdy[29] = t10; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 12; i++)
-      dfdu[i] = 0.0;
-    dfdu[9] = t18 * t0; /* d l' / d F_a */
-    dfdu[11] = -t18 * t2 / y[0]; /* d lam' / d F_a */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t19 * t0 + -par[11] * (0.5 * ((1.0 - t9 * t9) * par[7] - (1.0 - t8 * t8) * par[7])); /* d l' / d alpha */
-    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_rhs_pjac(int phase, double t, const double *y,
-                     const double *par, const double *unk,
-                     double *dfdp) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
-  switch (phase) {
-  case 0: { /* tip */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[6];
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = t - par[4];
-    const double t5 = tanh(par[7] * t4);
-    const double t6 = t - (par[4] - par[5]);
-    const double t7 = tanh(par[7] * t6);
-    const double t8 = -par[11];
-    const double t9 = 1.0 - t3 * t3;
-    const double t10 = 1.0 - t7 * t7;
-    const double t11 = 1.0 - t5 * t5;
-    const double t12 = -par[7];
-    const double t13 = unk[1] * -(0.5 * (t9 * t12)) / par[6] - unk[1] * (1.0 - 0.5 * (1.0 + t3)) / par[6] / par[6];
-    const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
-    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
-    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
-    break;
-  }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[6];
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = t - par[4];
-    const double t5 = tanh(par[7] * t4);
-    const double t6 = t - (par[4] - par[5]);
-    const double t7 = tanh(par[7] * t6);
-    const double t8 = -par[11];
-    const double t9 = 1.0 - t3 * t3;
-    const double t10 = 1.0 - t7 * t7;
-    const double t11 = 1.0 - t5 * t5;
-    const double t12 = -par[7];
-    const double t13 = unk[1] * -(0.5 * (t9 * t12)) / par[6] - unk[1] * (1.0 - 0.5 * (1.0 + t3)) / par[6] / par[6];
-    const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
-    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
-    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[6];
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = t - par[4];
-    const double t5 = tanh(par[7] * t4);
-    const double t6 = t - (par[4] - par[5]);
-    const double t7 = tanh(par[7] * t6);
-    const double t8 = -par[11];
-    const double t9 = 1.0 - t3 * t3;
-    const double t10 = 1.0 - t7 * t7;
-    const double t11 = 1.0 - t5 * t5;
-    const double t12 = -par[7];
-    const double t13 = unk[1] * -(0.5 * (t9 * t12)) / par[6] - unk[1] * (1.0 - 0.5 * (1.0 + t3)) / par[6] / par[6];
-    const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
-    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
-    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_bc(const double *ends, const double *par, const double *unk,
-               double *g) {
-  (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[8]; /* line 60 */
-  g[1] = ends[2]; /* line 60 */
-  g[2] = ends[4]; /* line 60 */
-  g[3] = ends[1] - par[10] / par[1]; /* line 60 */
-  g[4] = ends[18] - unk[0] / par[1]; /* line 61 */
-  g[5] = ends[32]; /* line 62 */
-  g[6] = ends[31]; /* line 62 */
-  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0]; /* line 62 */
-  g[8] = ends[6] - ends[12]; /* line 50 */
-  g[9] = ends[7] - ends[13]; /* line 50 */
-  g[10] = ends[8] - ends[14]; /* line 50 */
-  g[11] = ends[9] - ends[15]; /* line 50 */
-  g[12] = ends[10] - ends[16]; /* line 50 */
-  g[13] = ends[11] - ends[17]; /* line 50 */
-  g[14] = ends[18] - ends[24]; /* line 51 */
-  g[15] = ends[19] - ends[25]; /* line 51 */
-  g[16] = ends[20] - ends[26]; /* line 51 */
-  g[17] = ends[21] - ends[27]; /* line 51 */
-  g[18] = ends[22] - ends[28]; /* line 51 */
-  g[19] = ends[23] - ends[29]; /* line 51 */
-}
-
-static void prep_bc_jac(const double *ends, const double *par, const double *unk,
-                   double *dgde, double *dgdu) {
-  (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 720; i++)
-    dgde[i] = 0.0;
-  dgde[0] = 1.0; /* d g0 / d x at start of tip */
-  dgde[38] = 1.0; /* d g1 / d psi at start of tip */
-  dgde[76] = 1.0; /* d g2 / d l at start of tip */
-  dgde[109] = 1.0; /* d g3 / d y at start of tip */
-  dgde[162] = 1.0; /* d g4 / d x at end of tube */
-  dgde[212] = 1.0; /* d g5 / d psi at end of base */
-  dgde[247] = 1.0; /* d g6 / d y at end of base */
-  dgde[287] = 1.0; /* d g7 / d lam at end of base */
-  dgde[294] = 1.0; /* d g8 / d x at end of tip */
-  dgde[300] = (-1.0); /* d g8 / d x at start of tube */
-  dgde[331] = 1.0; /* d g9 / d y at end of tip */
-  dgde[337] = (-1.0); /* d g9 / d y at start of tube */
-  dgde[368] = 1.0; /* d g10 / d psi at end of tip */
-  dgde[374] = (-1.0); /* d g10 / d psi at start of tube */
-  dgde[405] = 1.0; /* d g11 / d h at end of tip */
-  dgde[411] = (-1.0); /* d g11 / d h at start of tube */
-  dgde[442] = 1.0; /* d g12 / d l at end of tip */
-  dgde[448] = (-1.0); /* d g12 / d l at start of tube */
-  dgde[479] = 1.0; /* d g13 / d lam at end of tip */
-  dgde[485] = (-1.0); /* d g13 / d lam at start of tube */
-  dgde[522] = 1.0; /* d g14 / d x at end of tube */
-  dgde[528] = (-1.0); /* d g14 / d x at start of base */
-  dgde[559] = 1.0; /* d g15 / d y at end of tube */
-  dgde[565] = (-1.0); /* d g15 / d y at start of base */
-  dgde[596] = 1.0; /* d g16 / d psi at end of tube */
-  dgde[602] = (-1.0); /* d g16 / d psi at start of base */
-  dgde[633] = 1.0; /* d g17 / d h at end of tube */
-  dgde[639] = (-1.0); /* d g17 / d h at start of base */
-  dgde[670] = 1.0; /* d g18 / d l at end of tube */
-  dgde[676] = (-1.0); /* d g18 / d l at start of base */
-  dgde[707] = 1.0; /* d g19 / d lam at end of tube */
-  dgde[713] = (-1.0); /* d g19 / d lam at start of base */
-  for (int i = 0; i < 40; i++)
-    dgdu[i] = 0.0;
-  dgdu[8] = -(1.0 / par[1]); /* d g4 / d r_p */
-}
-
-static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
-                    double *dgdp) {
-  (void)ends; (void)par; (void)unk; (void)dgdp;
-  const double t0 = pow(par[1], 2.0);
-  for (int i = 0; i < 240; i++)
-    dgdp[i] = 0.0;
-  dgdp[8] = (-1.0); /* d g0 / d x_tip, line 60 */
-  dgdp[37] = par[10] / par[1] / par[1]; /* d g3 / d R0, line 60 */
-  dgdp[46] = -(1.0 / par[1]); /* d g3 / d yp, line 60 */
-  dgdp[49] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 61 */
-  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 62 */
-  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 62 */
-  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 62 */
-}
-
-static void prep_bounds(const double *par, const double *unk, double *start,
-                   double *len) {
-  (void)par; (void)unk; (void)start; (void)len;
-  start[0] = 0.0;
-  start[1] = par[9];
-  start[2] = par[4];
-  len[0] = par[9];
-  len[1] = par[4] - par[9];
-  len[2] = par[3] - par[4];
-}
-
-static void prep_bounds_jac(const double *par, const double *unk, double *dstart,
-                       double *dlen) {
-  (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 6; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 6; i++)
-    dlen[i] = 0.0;
-}
-
-static void prep_bounds_pjac(const double *par, const double *unk, double *dstart,
-                        double *dlen) {
-  (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 36; i++)
-    dstart[i] = 0.0;
-  dstart[21] = 1.0; /* d start of tube / d a_tip, line 50 */
-  dstart[28] = 1.0; /* d start of base / d a_bp, line 51 */
-  for (int i = 0; i < 36; i++)
-    dlen[i] = 0.0;
-  dlen[9] = 1.0; /* d length of tip / d a_tip, line 49 */
-  dlen[16] = 1.0; /* d length of tube / d a_bp, line 50 */
-  dlen[21] = (-1.0); /* d length of tube / d a_tip, line 50 */
-  dlen[27] = 1.0; /* d length of base / d a_tot, line 51 */
-  dlen[28] = (-1.0); /* d length of base / d a_bp, line 51 */
-}
-
-static void prep_unknown_guess(const double *par, double *unk) {
-  (void)par; (void)unk;
-  unk[0] = 20.0;
-  unk[1] = 0.5;
-}
-
-static void prep_guess(int phase, double t, const double *par,
-                  const double *unk, double *y) {
-  (void)phase; (void)t; (void)par; (void)unk; (void)y;
-  switch (phase) {
-  case 0: { /* tip */
-    y[0] = sqrt(2.0 * t + pow(par[8], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  case 1: { /* tube */
-    y[0] = sqrt(2.0 * t + pow(par[8], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  case 2: { /* base */
-    y[0] = sqrt(2.0 * t + pow(par[8], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_oexpr(int phase, double t, const double *y, const double *par,
-                  const double *unk, double *q) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
-  q[0] = y[0];
-  q[1] = par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4]))));
-  q[2] = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-  q[3] = y[4];
-  q[4] = y[2];
-  q[5] = y[5];
-  q[6] = y[3];
-  q[7] = pow(y[3], 2.0);
-}
-
-static void prep_output(const double *agg, const double *par, const double *unk,
-                   double *out) {
-  (void)agg; (void)par; (void)unk; (void)out;
-  const double t0 = sin(agg[4]);
-  const double t1 = 6.283185307179586 * par[0];
-  const double t2 = t1 / par[1];
-  const double t3 = t1 * agg[8];
-  out[0] = par[1] * agg[0];
-  out[1] = par[11] * par[0] / pow(par[1], 3.0);
-  out[2] = t2 * agg[1];
-  out[3] = t2 * agg[2];
-  out[4] = par[10];
-  out[5] = t2 * (agg[3] * cos(agg[4]) - agg[5] * t0 * (agg[6] - pow(agg[7], 2.0)) - agg[7] * pow(t0, 2.0));
-  out[6] = t3;
-  out[7] = t3 / 4.28;
-  out[8] = t1 * agg[9];
-  out[9] = par[1] * ((agg[10] - agg[11]) > 0.0 ? agg[11] : agg[10]);
-  out[10] = 0.0;
-}
-
-static const mrt_name prep_states[6] = {
-    {"x", "", "radius r / R0", 42},
-    {"y", "", "height / R0", 42},
-    {"psi", "", "tangent angle", 42},
-    {"h", "", "mean curvature H R0", 43},
-    {"l", "", "L R0 (seed Eq. 17)", 43},
-    {"lam", "", "tension lambda R0^2 / kappa", 43},
-};
-
-static const mrt_name prep_params[12] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 25},
-    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 26},
-    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 27},
-    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 28},
-    {"a_bp", "", "break point: area from the tip to the collar's lower edge (the tube-patch junction)", 29},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 30},
-    {"a_ax", "", "area of the tip region the axial force acts on", 31},
-    {"g", "", "sharpness of the tanh profiles (seed: 20)", 32},
-    {"x_tip", "", "regularized tip radius x(0)", 33},
-    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 34},
-    {"yp", "nm", "height of the tip above the rim (free: reported, not held)", 38},
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 39},
-};
-
-static const mrt_name prep_unknowns[2] = {
-    {"r_p", "nm", "radius imposed at the break point (swept)", 35},
-    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)", 37},
-};
-
-static const double prep_param_default[12] = {
-    320.0, 20.0, 0.2, 50.0,
-    11.0, 0.1, 0.1, 20.0,
-    0.0001, 2.0, 0.0, 0.0,
-};
-
-static const mrt_output_info prep_outputs[11] = {
-    {{"radius_nm", "nm", "constriction radius at the break point", 72}, -1, -1},
-    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 73}, -1, -1},
-    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 74}, -1, -1},
-    {{"F_axial_pN", "pN", "axial force on the tip: integral of the axial force density", 75}, -1, -1},
-    {{"height_nm", "nm", "height of the tip above the rim", 76}, -1, -1},
-    {{"F_rim_pN", "pN", "axial force carried through the rim, from the shape (force balance)", 77}, -1, -1},
-    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 78}, -1, -1},
-    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 79}, -1, -1},
-    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 80}, -1, -1},
-    {{"neck_nm", "nm", "minimal radius of the membrane below the tip phase", 81}, -1, -1},
-    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 82}, 1, 0},
-};
-
-static const mrt_phase_info prep_phases[3] = {
-    {"tip", 49, 100, 0.08},
-    {"tube", 50, 60, 0.0},
-    {"base", 51, 60, 0.05},
-};
-
-static const mrt_agg prep_aggs[12] = {
-    {MRT_AGG_END, 1, 0},
-    {MRT_AGG_INTEGRAL, -1, 1},
-    {MRT_AGG_INTEGRAL, -1, 2},
-    {MRT_AGG_END, 2, 3},
-    {MRT_AGG_END, 2, 4},
-    {MRT_AGG_END, 2, 0},
-    {MRT_AGG_END, 2, 5},
-    {MRT_AGG_END, 2, 6},
-    {MRT_AGG_INTEGRAL, -1, 7},
-    {MRT_AGG_INTEGRAL, -1, 5},
-    {MRT_AGG_MIN, 1, 0},
-    {MRT_AGG_MIN, 2, 0},
-};
-
-static const unsigned char prep_bc_mask_ends[720] = {
-    1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,
-    0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,
-};
-
-static const unsigned char prep_bc_mask_unk[40] = {
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    1,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-};
-
-static const int prep_rhs_line[18] = {
-    53, 54, 55, 56, 57, 58, 53, 54, 55, 56, 57, 58,
-    53, 54, 55, 56, 57, 58,
-};
-
-static const int prep_bc_line[20] = {
-    60, 60, 60, 60, 61, 62, 62, 62, 50, 50, 50, 50,
-    50, 50, 51, 51, 51, 51, 51, 51,
-};
-
-static const char *const prep_bc_text[20] = {
-    "at tip.start: x = x_tip",
-    "at tip.start: psi = 0",
-    "at tip.start: l = 0",
-    "at tip.start: y = yp / R0",
-    "at tube.end: x = r_p / R0",
-    "at base.end: psi = 0",
-    "at base.end: y = 0",
-    "at base.end: lam = lam0",
-    "continuity of x at tip|tube",
-    "continuity of y at tip|tube",
-    "continuity of psi at tip|tube",
-    "continuity of h at tip|tube",
-    "continuity of l at tip|tube",
-    "continuity of lam at tip|tube",
-    "continuity of x at tube|base",
-    "continuity of y at tube|base",
-    "continuity of psi at tube|base",
-    "continuity of h at tube|base",
-    "continuity of l at tube|base",
-    "continuity of lam at tube|base",
-};
-
-static const mrt_problem prep_problem = {
-    .abi_version = MRT_ABI_VERSION,
-    .name = "base_free",
-    .spec_file = "specs/base_free.mem",
-    .spec_source =
+/* the spec, as given to memc */
+static const char spec_source[] =
     "# base_free.mem -- constriction at the base of a whole tubule whose height\n"
     "# is free (seed Fig. S2): the boundary conditions of Eq. 25 without the\n"
     "# height constraint, so the axial force is fixed instead and the tip may\n"
@@ -743,61 +96,13 @@ static const mrt_problem prep_problem = {
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "sweep r_p to 3 steps 60\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
-    .spec_hash = "5c6f4c316b8cd8e9",
-    .indep = "alpha",
-    .n_state = 6,
-    .n_param = 12,
-    .n_unknown = 2,
-    .n_phase = 3,
-    .n_bc = 20,
-    .n_output = 11,
-    .n_oexpr = 8,
-    .n_agg = 12,
-    .states = prep_states,
-    .params = prep_params,
-    .unknowns = prep_unknowns,
-    .outputs = prep_outputs,
-    .phases = prep_phases,
-    .param_default = prep_param_default,
-    .bounds = prep_bounds,
-    .bounds_jac = prep_bounds_jac,
-    .rhs = prep_rhs,
-    .rhs_jac = prep_rhs_jac,
-    .rhs_pjac = prep_rhs_pjac,
-    .bc_pjac = prep_bc_pjac,
-    .bounds_pjac = prep_bounds_pjac,
-    .bc = prep_bc,
-    .bc_jac = prep_bc_jac,
-    .bc_mask_ends = prep_bc_mask_ends,
-    .bc_mask_unk = prep_bc_mask_unk,
-    .unknown_guess = prep_unknown_guess,
-    .guess = prep_guess,
-    .oexpr = prep_oexpr,
-    .aggs = prep_aggs,
-    .output = prep_output,
-    .rhs_line = prep_rhs_line,
-    .bc_line = prep_bc_line,
-    .bc_text = prep_bc_text,
-    .rtol = 1e-05,
-    .atol = 1e-08,
-    .max_nodes = 30000,
-    .sweep_param = 10,
-    .sweep_from = 0.0,
-    .sweep_to = 300.0,
-    .sweep_steps = 60,
-    .cont = NULL,
-    .prep = NULL,
-    .stage_name = "pull",
-};
-
-/* ---- the main problem */
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk;
   switch (phase) {
-  case 0: { /* tip */
+  case 0: case 1: case 2: { /* tip, tube, base */
     const double t0 = cos(y[2]);
     const double t1 = sin(y[2]);
     const double t2 = t1 / y[0];
@@ -805,48 +110,21 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
     const double t5 = 2.0 * y[3];
     const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 58 */
+    /* x' = cos(psi) / x   (line 53) */
+    f[0] = t0 / y[0];
+    /* y' = sin(psi) / x   (line 54) */
+    f[1] = t2;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 55) */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3;
+    /* h' = l / x^2   (line 56) */
+    f[3] = y[4] / t3;
+    /* l' = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 57) */
+    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0));
+    /* lam' = -f_ax*sin(psi) / x   (line 58) */
+    f[5] = -t4 * t1 / y[0];
     break;
   }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-    const double t5 = 2.0 * y[3];
-    const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 58 */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
-    const double t5 = 2.0 * y[3];
-    const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 53 */
-    f[1] = t2; /* y', line 54 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 55 */
-    f[3] = y[4] / t3; /* h', line 56 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 57 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 58 */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -855,7 +133,7 @@ static void rhs_jac(int phase, double t, const double *y,
                     double *dfdy, double *dfdu, double *dfdt) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
   switch (phase) {
-  case 0: { /* tip */
+  case 0: case 1: case 2: { /* tip, tube, base */
     const double t0 = cos(y[2]);
     const double t1 = t0 / y[0];
     const double t2 = sin(y[2]);
@@ -874,8 +152,7 @@ static void rhs_jac(int phase, double t, const double *y,
     const double t15 = t3 / y[0];
     const double t16 = 2.0 * t12;
     const double t17 = par[11] * -(0.5 * ((1.0 - t6 * t6) * par[7])) / par[6];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
     dfdy[0] = -(t1 / y[0]); /* d x' / d x */
     dfdy[2] = t14 / y[0]; /* d x' / d psi */
     dfdy[6] = -t15; /* d y' / d x */
@@ -891,107 +168,14 @@ static void rhs_jac(int phase, double t, const double *y,
     dfdy[29] = t10; /* d l' / d lam */
     dfdy[30] = -(t13 * t2 / y[0] / y[0]); /* d lam' / d x */
     dfdy[32] = t13 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 12; i++)
-      dfdu[i] = 0.0;
+    for (int i = 0; i < 12; i++) dfdu[i] = 0.0;
     dfdu[9] = -(0.5 * (t9 - t8)); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
     dfdt[4] = t17 * t0 + -unk[1] * (0.5 * ((1.0 - t9 * t9) * par[7] - (1.0 - t8 * t8) * par[7])); /* d l' / d alpha */
     dfdt[5] = -t17 * t2 / y[0]; /* d lam' / d alpha */
     break;
   }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[6]));
-    const double t7 = par[11] * (1.0 - 0.5 * (1.0 + t6)) / par[6];
-    const double t8 = tanh(par[7] * (t - par[4]));
-    const double t9 = tanh(par[7] * (t - (par[4] - par[5])));
-    const double t10 = 2.0 * y[3];
-    const double t11 = pow(y[3], 2.0);
-    const double t12 = y[3] - t3;
-    const double t13 = -t7;
-    const double t14 = -t2;
-    const double t15 = t3 / y[0];
-    const double t16 = 2.0 * t12;
-    const double t17 = par[11] * -(0.5 * ((1.0 - t6 * t6) * par[7])) / par[6];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t14 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t15; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t10 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t10 * (t16 * t15)); /* d l' / d x */
-    dfdy[26] = t7 * t14 - t10 * (t16 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t11 + y[5]) + t10 * t10 - (2.0 * (t11 + pow(t12, 2.0)) + t10 * (t10 + t16)); /* d l' / d h */
-    dfdy[29] = t10; /* d l' / d lam */
-    dfdy[30] = -(t13 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t13 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 12; i++)
-      dfdu[i] = 0.0;
-    dfdu[9] = -(0.5 * (t9 - t8)); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t17 * t0 + -unk[1] * (0.5 * ((1.0 - t9 * t9) * par[7] - (1.0 - t8 * t8) * par[7])); /* d l' / d alpha */
-    dfdt[5] = -t17 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[6]));
-    const double t7 = par[11] * (1.0 - 0.5 * (1.0 + t6)) / par[6];
-    const double t8 = tanh(par[7] * (t - par[4]));
-    const double t9 = tanh(par[7] * (t - (par[4] - par[5])));
-    const double t10 = 2.0 * y[3];
-    const double t11 = pow(y[3], 2.0);
-    const double t12 = y[3] - t3;
-    const double t13 = -t7;
-    const double t14 = -t2;
-    const double t15 = t3 / y[0];
-    const double t16 = 2.0 * t12;
-    const double t17 = par[11] * -(0.5 * ((1.0 - t6 * t6) * par[7])) / par[6];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t14 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t15; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t10 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t10 * (t16 * t15)); /* d l' / d x */
-    dfdy[26] = t7 * t14 - t10 * (t16 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t11 + y[5]) + t10 * t10 - (2.0 * (t11 + pow(t12, 2.0)) + t10 * (t10 + t16)); /* d l' / d h */
-    dfdy[29] = t10; /* d l' / d lam */
-    dfdy[30] = -(t13 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t13 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 12; i++)
-      dfdu[i] = 0.0;
-    dfdu[9] = -(0.5 * (t9 - t8)); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t17 * t0 + -unk[1] * (0.5 * ((1.0 - t9 * t9) * par[7] - (1.0 - t8 * t8) * par[7])); /* d l' / d alpha */
-    dfdt[5] = -t17 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -1000,7 +184,7 @@ static void rhs_pjac(int phase, double t, const double *y,
                      double *dfdp) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
   switch (phase) {
-  case 0: { /* tip */
+  case 0: case 1: case 2: { /* tip, tube, base */
     const double t0 = cos(y[2]);
     const double t1 = sin(y[2]);
     const double t2 = t - par[6];
@@ -1018,8 +202,7 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t14 = par[11] * -(0.5 * (t10 * t13)) / par[6] - par[11] * t4 / par[6] / par[6];
     const double t15 = par[11] * -(0.5 * (t10 * t2)) / par[6];
     const double t16 = t4 / par[6];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
+    for (int i = 0; i < 72; i++) dfdp[i] = 0.0;
     dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
     dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
     dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
@@ -1030,101 +213,49 @@ static void rhs_pjac(int phase, double t, const double *y,
     dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
     break;
   }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[6];
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = 1.0 - 0.5 * (1.0 + t3);
-    const double t5 = -unk[1];
-    const double t6 = t - par[4];
-    const double t7 = tanh(par[7] * t6);
-    const double t8 = t - (par[4] - par[5]);
-    const double t9 = tanh(par[7] * t8);
-    const double t10 = 1.0 - t3 * t3;
-    const double t11 = 1.0 - t9 * t9;
-    const double t12 = 1.0 - t7 * t7;
-    const double t13 = -par[7];
-    const double t14 = par[11] * -(0.5 * (t10 * t13)) / par[6] - par[11] * t4 / par[6] / par[6];
-    const double t15 = par[11] * -(0.5 * (t10 * t2)) / par[6];
-    const double t16 = t4 / par[6];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 57 */
-    dfdp[59] = t16 * t0; /* d l' / d F_a, line 57 */
-    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 58 */
-    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[6];
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = 1.0 - 0.5 * (1.0 + t3);
-    const double t5 = -unk[1];
-    const double t6 = t - par[4];
-    const double t7 = tanh(par[7] * t6);
-    const double t8 = t - (par[4] - par[5]);
-    const double t9 = tanh(par[7] * t8);
-    const double t10 = 1.0 - t3 * t3;
-    const double t11 = 1.0 - t9 * t9;
-    const double t12 = 1.0 - t7 * t7;
-    const double t13 = -par[7];
-    const double t14 = par[11] * -(0.5 * (t10 * t13)) / par[6] - par[11] * t4 / par[6] / par[6];
-    const double t15 = par[11] * -(0.5 * (t10 * t2)) / par[6];
-    const double t16 = t4 / par[6];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t5 * (0.5 * (t11 * t13 - t12 * t13)); /* d l' / d a_bp, line 57 */
-    dfdp[53] = t5 * (0.5 * (t11 * par[7])); /* d l' / d a_rad, line 57 */
-    dfdp[54] = t14 * t0; /* d l' / d a_ax, line 57 */
-    dfdp[55] = t15 * t0 + t5 * (0.5 * (t11 * t8 - t12 * t6)); /* d l' / d g, line 57 */
-    dfdp[59] = t16 * t0; /* d l' / d F_a, line 57 */
-    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
-    dfdp[67] = -t15 * t1 / y[0]; /* d lam' / d g, line 58 */
-    dfdp[71] = -t16 * t1 / y[0]; /* d lam' / d F_a, line 58 */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[8]; /* line 60 */
-  g[1] = ends[2]; /* line 60 */
-  g[2] = ends[4]; /* line 60 */
-  g[3] = ends[1] - unk[0] / par[1]; /* line 60 */
-  g[4] = ends[18] - par[10] / par[1]; /* line 61 */
-  g[5] = ends[32]; /* line 62 */
-  g[6] = ends[31]; /* line 62 */
-  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0]; /* line 62 */
-  g[8] = ends[6] - ends[12]; /* line 50 */
-  g[9] = ends[7] - ends[13]; /* line 50 */
-  g[10] = ends[8] - ends[14]; /* line 50 */
-  g[11] = ends[9] - ends[15]; /* line 50 */
-  g[12] = ends[10] - ends[16]; /* line 50 */
-  g[13] = ends[11] - ends[17]; /* line 50 */
-  g[14] = ends[18] - ends[24]; /* line 51 */
-  g[15] = ends[19] - ends[25]; /* line 51 */
-  g[16] = ends[20] - ends[26]; /* line 51 */
-  g[17] = ends[21] - ends[27]; /* line 51 */
-  g[18] = ends[22] - ends[28]; /* line 51 */
-  g[19] = ends[23] - ends[29]; /* line 51 */
+  /* at tip.start: x = x_tip   (line 60) */
+  g[0] = ends[0] - par[8];
+  /* at tip.start: psi = 0   (line 60) */
+  g[1] = ends[2];
+  /* at tip.start: l = 0   (line 60) */
+  g[2] = ends[4];
+  /* at tip.start: y = yp / R0   (line 60) */
+  g[3] = ends[1] - unk[0] / par[1];
+  /* at tube.end: x = r_p / R0   (line 61) */
+  g[4] = ends[18] - par[10] / par[1];
+  /* at base.end: psi = 0   (line 62) */
+  g[5] = ends[32];
+  /* at base.end: y = 0   (line 62) */
+  g[6] = ends[31];
+  /* at base.end: lam = lam0   (line 62) */
+  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0];
+  /* continuity at tip|tube   (line 50) */
+  g[8] = ends[6] - ends[12]; /* x */
+  g[9] = ends[7] - ends[13]; /* y */
+  g[10] = ends[8] - ends[14]; /* psi */
+  g[11] = ends[9] - ends[15]; /* h */
+  g[12] = ends[10] - ends[16]; /* l */
+  g[13] = ends[11] - ends[17]; /* lam */
+  /* continuity at tube|base   (line 51) */
+  g[14] = ends[18] - ends[24]; /* x */
+  g[15] = ends[19] - ends[25]; /* y */
+  g[16] = ends[20] - ends[26]; /* psi */
+  g[17] = ends[21] - ends[27]; /* h */
+  g[18] = ends[22] - ends[28]; /* l */
+  g[19] = ends[23] - ends[29]; /* lam */
 }
 
 static void bc_jac(const double *ends, const double *par, const double *unk,
                    double *dgde, double *dgdu) {
   (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 720; i++)
-    dgde[i] = 0.0;
+  for (int i = 0; i < 720; i++) dgde[i] = 0.0;
   dgde[0] = 1.0; /* d g0 / d x at start of tip */
   dgde[38] = 1.0; /* d g1 / d psi at start of tip */
   dgde[76] = 1.0; /* d g2 / d l at start of tip */
@@ -1157,8 +288,7 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
   dgde[676] = (-1.0); /* d g18 / d l at start of base */
   dgde[707] = 1.0; /* d g19 / d lam at end of tube */
   dgde[713] = (-1.0); /* d g19 / d lam at start of base */
-  for (int i = 0; i < 40; i++)
-    dgdu[i] = 0.0;
+  for (int i = 0; i < 40; i++) dgdu[i] = 0.0;
   dgdu[6] = -(1.0 / par[1]); /* d g3 / d yp */
 }
 
@@ -1166,8 +296,7 @@ static void bc_pjac(const double *ends, const double *par, const double *unk,
                     double *dgdp) {
   (void)ends; (void)par; (void)unk; (void)dgdp;
   const double t0 = pow(par[1], 2.0);
-  for (int i = 0; i < 240; i++)
-    dgdp[i] = 0.0;
+  for (int i = 0; i < 240; i++) dgdp[i] = 0.0;
   dgdp[8] = (-1.0); /* d g0 / d x_tip, line 60 */
   dgdp[37] = unk[0] / par[1] / par[1]; /* d g3 / d R0, line 60 */
   dgdp[49] = par[10] / par[1] / par[1]; /* d g4 / d R0, line 61 */
@@ -1191,21 +320,17 @@ static void bounds(const double *par, const double *unk, double *start,
 static void bounds_jac(const double *par, const double *unk, double *dstart,
                        double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 6; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 6; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 6; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 6; i++) dlen[i] = 0.0;
 }
 
 static void bounds_pjac(const double *par, const double *unk, double *dstart,
                         double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 36; i++)
-    dstart[i] = 0.0;
+  for (int i = 0; i < 36; i++) dstart[i] = 0.0;
   dstart[21] = 1.0; /* d start of tube / d a_tip, line 50 */
   dstart[28] = 1.0; /* d start of base / d a_bp, line 51 */
-  for (int i = 0; i < 36; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 36; i++) dlen[i] = 0.0;
   dlen[9] = 1.0; /* d length of tip / d a_tip, line 49 */
   dlen[16] = 1.0; /* d length of tube / d a_bp, line 50 */
   dlen[21] = (-1.0); /* d length of tube / d a_tip, line 50 */
@@ -1223,35 +348,22 @@ static void guess(int phase, double t, const double *par,
                   const double *unk, double *y) {
   (void)phase; (void)t; (void)par; (void)unk; (void)y;
   switch (phase) {
-  case 0: { /* tip */
+  case 0: case 1: case 2: { /* tip, tube, base */
+    /* guess x = sqrt(2*alpha + x_tip^2)   (line 65) */
     y[0] = sqrt(2.0 * t + pow(par[8], 2.0));
+    /* guess y = 0   (line 65) */
     y[1] = 0.0;
+    /* guess psi = 0   (line 65) */
     y[2] = 0.0;
+    /* guess h = 0   (line 65) */
     y[3] = 0.0;
+    /* guess l = 0   (line 65) */
     y[4] = 0.0;
+    /* guess lam = lam0   (line 65) */
     y[5] = par[2] * pow(par[1], 2.0) / par[0];
     break;
   }
-  case 1: { /* tube */
-    y[0] = sqrt(2.0 * t + pow(par[8], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  case 2: { /* base */
-    y[0] = sqrt(2.0 * t + pow(par[8], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -1382,26 +494,9 @@ static const unsigned char bc_mask_ends[720] = {
 };
 
 static const unsigned char bc_mask_unk[40] = {
-    0,0,
-    0,0,
-    0,0,
-    1,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
-    0,0,
+    0,0,  0,0,  0,0,  1,0,  0,0,  0,0,  0,0,  0,0,
+    0,0,  0,0,  0,0,  0,0,  0,0,  0,0,  0,0,  0,0,
+    0,0,  0,0,  0,0,  0,0,
 };
 
 static const int rhs_line[18] = {
@@ -1437,97 +532,347 @@ static const char *const bc_text[20] = {
     "continuity of lam at tube|base",
 };
 
+/* ---- preparation stage pull: what differs from the problem it prepares */
+
+static void prep_rhs(int phase, double t, const double *y, const double *par,
+                const double *unk, double *f) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk;
+  switch (phase) {
+  case 0: case 1: case 2: { /* tip, tube, base */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t1 / y[0];
+    const double t3 = pow(y[0], 2.0);
+    const double t4 = 2.0 * y[3];
+    const double t5 = pow(y[3], 2.0);
+    const double t6 = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
+    /* x' = cos(psi) / x   (line 53) */
+    f[0] = t0 / y[0];
+    /* y' = sin(psi) / x   (line 54) */
+    f[1] = t2;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 55) */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3;
+    /* h' = l / x^2   (line 56) */
+    f[3] = y[4] / t3;
+    /* l' = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 57) */
+    f[4] = t6 * t0 + -par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0));
+    /* lam' = -f_ax*sin(psi) / x   (line 58) */
+    f[5] = -t6 * t1 / y[0];
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_rhs_jac(int phase, double t, const double *y,
+                    const double *par, const double *unk,
+                    double *dfdy, double *dfdu, double *dfdt) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
+  switch (phase) {
+  case 0: case 1: case 2: { /* tip, tube, base */
+    const double t0 = cos(y[2]);
+    const double t1 = t0 / y[0];
+    const double t2 = sin(y[2]);
+    const double t3 = t2 / y[0];
+    const double t4 = 2.0 * y[0];
+    const double t5 = pow(y[0], 2.0);
+    const double t6 = tanh(par[7] * (t - par[6]));
+    const double t7 = 1.0 - 0.5 * (1.0 + t6);
+    const double t8 = tanh(par[7] * (t - par[4]));
+    const double t9 = tanh(par[7] * (t - (par[4] - par[5])));
+    const double t10 = 2.0 * y[3];
+    const double t11 = pow(y[3], 2.0);
+    const double t12 = y[3] - t3;
+    const double t13 = unk[1] * t7 / par[6];
+    const double t14 = -t13;
+    const double t15 = -t2;
+    const double t16 = t3 / y[0];
+    const double t17 = 2.0 * t12;
+    const double t18 = t7 / par[6];
+    const double t19 = unk[1] * -(0.5 * ((1.0 - t6 * t6) * par[7])) / par[6];
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
+    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
+    dfdy[2] = t15 / y[0]; /* d x' / d psi */
+    dfdy[6] = -t16; /* d y' / d x */
+    dfdy[8] = t1; /* d y' / d psi */
+    dfdy[12] = t10 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
+    dfdy[14] = -t0 / t5; /* d psi' / d psi */
+    dfdy[15] = t4 / t5; /* d psi' / d h */
+    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
+    dfdy[22] = 1.0 / t5; /* d h' / d l */
+    dfdy[24] = -(t10 * (t17 * t16)); /* d l' / d x */
+    dfdy[26] = t13 * t15 - t10 * (t17 * -t1); /* d l' / d psi */
+    dfdy[27] = 2.0 * (t11 + y[5]) + t10 * t10 - (2.0 * (t11 + pow(t12, 2.0)) + t10 * (t10 + t17)); /* d l' / d h */
+    dfdy[29] = t10; /* d l' / d lam */
+    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
+    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
+    for (int i = 0; i < 12; i++) dfdu[i] = 0.0;
+    dfdu[9] = t18 * t0; /* d l' / d F_a */
+    dfdu[11] = -t18 * t2 / y[0]; /* d lam' / d F_a */
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
+    dfdt[4] = t19 * t0 + -par[11] * (0.5 * ((1.0 - t9 * t9) * par[7] - (1.0 - t8 * t8) * par[7])); /* d l' / d alpha */
+    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: case 1: case 2: { /* tip, tube, base */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[6];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = t - par[4];
+    const double t5 = tanh(par[7] * t4);
+    const double t6 = t - (par[4] - par[5]);
+    const double t7 = tanh(par[7] * t6);
+    const double t8 = -par[11];
+    const double t9 = 1.0 - t3 * t3;
+    const double t10 = 1.0 - t7 * t7;
+    const double t11 = 1.0 - t5 * t5;
+    const double t12 = -par[7];
+    const double t13 = unk[1] * -(0.5 * (t9 * t12)) / par[6] - unk[1] * (1.0 - 0.5 * (1.0 + t3)) / par[6] / par[6];
+    const double t14 = unk[1] * -(0.5 * (t9 * t2)) / par[6];
+    for (int i = 0; i < 72; i++) dfdp[i] = 0.0;
+    dfdp[52] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 57 */
+    dfdp[53] = t8 * (0.5 * (t10 * par[7])); /* d l' / d a_rad, line 57 */
+    dfdp[54] = t13 * t0; /* d l' / d a_ax, line 57 */
+    dfdp[55] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 57 */
+    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 57 */
+    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 58 */
+    dfdp[67] = -t14 * t1 / y[0]; /* d lam' / d g, line 58 */
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_bc(const double *ends, const double *par, const double *unk,
+               double *g) {
+  (void)ends; (void)par; (void)unk; (void)g;
+  /* at tip.start: x = x_tip   (line 60) */
+  g[0] = ends[0] - par[8];
+  /* at tip.start: psi = 0   (line 60) */
+  g[1] = ends[2];
+  /* at tip.start: l = 0   (line 60) */
+  g[2] = ends[4];
+  /* at tip.start: y = yp / R0   (line 60) */
+  g[3] = ends[1] - par[10] / par[1];
+  /* at tube.end: x = r_p / R0   (line 61) */
+  g[4] = ends[18] - unk[0] / par[1];
+  /* at base.end: psi = 0   (line 62) */
+  g[5] = ends[32];
+  /* at base.end: y = 0   (line 62) */
+  g[6] = ends[31];
+  /* at base.end: lam = lam0   (line 62) */
+  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0];
+  /* continuity at tip|tube   (line 50) */
+  g[8] = ends[6] - ends[12]; /* x */
+  g[9] = ends[7] - ends[13]; /* y */
+  g[10] = ends[8] - ends[14]; /* psi */
+  g[11] = ends[9] - ends[15]; /* h */
+  g[12] = ends[10] - ends[16]; /* l */
+  g[13] = ends[11] - ends[17]; /* lam */
+  /* continuity at tube|base   (line 51) */
+  g[14] = ends[18] - ends[24]; /* x */
+  g[15] = ends[19] - ends[25]; /* y */
+  g[16] = ends[20] - ends[26]; /* psi */
+  g[17] = ends[21] - ends[27]; /* h */
+  g[18] = ends[22] - ends[28]; /* l */
+  g[19] = ends[23] - ends[29]; /* lam */
+}
+
+static void prep_bc_jac(const double *ends, const double *par, const double *unk,
+                   double *dgde, double *dgdu) {
+  (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
+  for (int i = 0; i < 720; i++) dgde[i] = 0.0;
+  dgde[0] = 1.0; /* d g0 / d x at start of tip */
+  dgde[38] = 1.0; /* d g1 / d psi at start of tip */
+  dgde[76] = 1.0; /* d g2 / d l at start of tip */
+  dgde[109] = 1.0; /* d g3 / d y at start of tip */
+  dgde[162] = 1.0; /* d g4 / d x at end of tube */
+  dgde[212] = 1.0; /* d g5 / d psi at end of base */
+  dgde[247] = 1.0; /* d g6 / d y at end of base */
+  dgde[287] = 1.0; /* d g7 / d lam at end of base */
+  dgde[294] = 1.0; /* d g8 / d x at end of tip */
+  dgde[300] = (-1.0); /* d g8 / d x at start of tube */
+  dgde[331] = 1.0; /* d g9 / d y at end of tip */
+  dgde[337] = (-1.0); /* d g9 / d y at start of tube */
+  dgde[368] = 1.0; /* d g10 / d psi at end of tip */
+  dgde[374] = (-1.0); /* d g10 / d psi at start of tube */
+  dgde[405] = 1.0; /* d g11 / d h at end of tip */
+  dgde[411] = (-1.0); /* d g11 / d h at start of tube */
+  dgde[442] = 1.0; /* d g12 / d l at end of tip */
+  dgde[448] = (-1.0); /* d g12 / d l at start of tube */
+  dgde[479] = 1.0; /* d g13 / d lam at end of tip */
+  dgde[485] = (-1.0); /* d g13 / d lam at start of tube */
+  dgde[522] = 1.0; /* d g14 / d x at end of tube */
+  dgde[528] = (-1.0); /* d g14 / d x at start of base */
+  dgde[559] = 1.0; /* d g15 / d y at end of tube */
+  dgde[565] = (-1.0); /* d g15 / d y at start of base */
+  dgde[596] = 1.0; /* d g16 / d psi at end of tube */
+  dgde[602] = (-1.0); /* d g16 / d psi at start of base */
+  dgde[633] = 1.0; /* d g17 / d h at end of tube */
+  dgde[639] = (-1.0); /* d g17 / d h at start of base */
+  dgde[670] = 1.0; /* d g18 / d l at end of tube */
+  dgde[676] = (-1.0); /* d g18 / d l at start of base */
+  dgde[707] = 1.0; /* d g19 / d lam at end of tube */
+  dgde[713] = (-1.0); /* d g19 / d lam at start of base */
+  for (int i = 0; i < 40; i++) dgdu[i] = 0.0;
+  dgdu[8] = -(1.0 / par[1]); /* d g4 / d r_p */
+}
+
+static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = pow(par[1], 2.0);
+  for (int i = 0; i < 240; i++) dgdp[i] = 0.0;
+  dgdp[8] = (-1.0); /* d g0 / d x_tip, line 60 */
+  dgdp[37] = par[10] / par[1] / par[1]; /* d g3 / d R0, line 60 */
+  dgdp[46] = -(1.0 / par[1]); /* d g3 / d yp, line 60 */
+  dgdp[49] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 61 */
+  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 62 */
+  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 62 */
+  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 62 */
+}
+
+static void prep_unknown_guess(const double *par, double *unk) {
+  (void)par; (void)unk;
+  unk[0] = 20.0;
+  unk[1] = 0.5;
+}
+
+static void prep_oexpr(int phase, double t, const double *y, const double *par,
+                  const double *unk, double *q) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
+  q[0] = y[0];
+  q[1] = par[11] * (0.5 * (tanh(par[7] * (t - (par[4] - par[5]))) - tanh(par[7] * (t - par[4]))));
+  q[2] = unk[1] * (1.0 - 0.5 * (1.0 + tanh(par[7] * (t - par[6])))) / par[6];
+  q[3] = y[4];
+  q[4] = y[2];
+  q[5] = y[5];
+  q[6] = y[3];
+  q[7] = pow(y[3], 2.0);
+}
+
+static void prep_output(const double *agg, const double *par, const double *unk,
+                   double *out) {
+  (void)agg; (void)par; (void)unk; (void)out;
+  const double t0 = sin(agg[4]);
+  const double t1 = 6.283185307179586 * par[0];
+  const double t2 = t1 / par[1];
+  const double t3 = t1 * agg[8];
+  out[0] = par[1] * agg[0];
+  out[1] = par[11] * par[0] / pow(par[1], 3.0);
+  out[2] = t2 * agg[1];
+  out[3] = t2 * agg[2];
+  out[4] = par[10];
+  out[5] = t2 * (agg[3] * cos(agg[4]) - agg[5] * t0 * (agg[6] - pow(agg[7], 2.0)) - agg[7] * pow(t0, 2.0));
+  out[6] = t3;
+  out[7] = t3 / 4.28;
+  out[8] = t1 * agg[9];
+  out[9] = par[1] * ((agg[10] - agg[11]) > 0.0 ? agg[11] : agg[10]);
+  out[10] = 0.0;
+}
+
+static const mrt_name prep_params[12] = {
+    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 25},
+    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 26},
+    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 27},
+    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 28},
+    {"a_bp", "", "break point: area from the tip to the collar's lower edge (the tube-patch junction)", 29},
+    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 30},
+    {"a_ax", "", "area of the tip region the axial force acts on", 31},
+    {"g", "", "sharpness of the tanh profiles (seed: 20)", 32},
+    {"x_tip", "", "regularized tip radius x(0)", 33},
+    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 34},
+    {"yp", "nm", "height of the tip above the rim (free: reported, not held)", 38},
+    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 39},
+};
+
+static const mrt_name prep_unknowns[2] = {
+    {"r_p", "nm", "radius imposed at the break point (swept)", 35},
+    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)", 37},
+};
+
+static const double prep_param_default[12] = {
+    320.0, 20.0, 0.2, 50.0,
+    11.0, 0.1, 0.1, 20.0,
+    0.0001, 2.0, 0.0, 0.0,
+};
+
+static const unsigned char prep_bc_mask_unk[40] = {
+    0,0,  0,0,  0,0,  0,0,  1,0,  0,0,  0,0,  0,0,
+    0,0,  0,0,  0,0,  0,0,  0,0,  0,0,  0,0,  0,0,
+    0,0,  0,0,  0,0,  0,0,
+};
+
+static const mrt_problem prep_problem = {
+    .abi_version = MRT_ABI_VERSION,
+    .name = "base_free",
+    .spec_file = "specs/base_free.mem",
+    .spec_source = spec_source,
+    .spec_hash = "5c6f4c316b8cd8e9",
+    .indep = "alpha",
+    .n_state = 6,
+    .n_param = 12,
+    .n_unknown = 2,
+    .n_phase = 3,
+    .n_bc = 20,
+    .n_output = 11,
+    .n_oexpr = 8,
+    .n_agg = 12,
+    .states = states,
+    .params = prep_params,
+    .unknowns = prep_unknowns,
+    .outputs = outputs,
+    .phases = phases,
+    .param_default = prep_param_default,
+    .bounds = bounds,
+    .bounds_jac = bounds_jac,
+    .rhs = prep_rhs,
+    .rhs_jac = prep_rhs_jac,
+    .rhs_pjac = prep_rhs_pjac,
+    .bc_pjac = prep_bc_pjac,
+    .bounds_pjac = bounds_pjac,
+    .bc = prep_bc,
+    .bc_jac = prep_bc_jac,
+    .bc_mask_ends = bc_mask_ends,
+    .bc_mask_unk = prep_bc_mask_unk,
+    .unknown_guess = prep_unknown_guess,
+    .guess = guess,
+    .oexpr = prep_oexpr,
+    .aggs = aggs,
+    .output = prep_output,
+    .rhs_line = rhs_line,
+    .bc_line = bc_line,
+    .bc_text = bc_text,
+    .rtol = 1e-05,
+    .atol = 1e-08,
+    .max_nodes = 30000,
+    .sweep_param = 10,
+    .sweep_from = 0.0,
+    .sweep_to = 300.0,
+    .sweep_steps = 60,
+    .cont = NULL,
+    .prep = NULL,
+    .stage_name = "pull",
+};
+
+/* ---- the main problem's description */
+
 extern const mrt_problem memc_problem; /* the fixed symbol */
 const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
     .name = "base_free",
     .spec_file = "specs/base_free.mem",
-    .spec_source =
-    "# base_free.mem -- constriction at the base of a whole tubule whose height\n"
-    "# is free (seed Fig. S2): the boundary conditions of Eq. 25 without the\n"
-    "# height constraint, so the axial force is fixed instead and the tip may\n"
-    "# move.  Three phases of Eq. 20 laid end to end in the area alpha:\n"
-    "#   tip:  from the tip (alpha = 0) over the cap into the tube (a_tip)\n"
-    "#   tube: on down the tube to the collar's edge a_bp\n"
-    "#   base: from there out to the rim of the patch (alpha = a_tot)\n"
-    "# with the collar at the junction of the tube and the flat patch.  One\n"
-    "# unknown force (the collar pressure amplitude p_c); the tip height yp is\n"
-    "# an unknown too, but only because the condition y(tip.start) = yp/R0\n"
-    "# reports it: nothing holds it.  18 states, 2 unknowns, 20 conditions (12 of them continuity), i.e.\n"
-    "# seed Fig. S2's 13 conditions for one unknown force plus the reporting\n"
-    "# pair.\n"
-    "#\n"
-    "# The run has two stages.  Stage `pull` pulls the tether out of the flat\n"
-    "# patch to 300 nm with the collar off, solving for the axial force F_a and\n"
-    "# the rest radius r_p at the break point.  The main sweep then keeps the\n"
-    "# axial force at the value the pull ended with (F_a carried over) and\n"
-    "# closes the collar from the rest radius.\n"
-    "#\n"
-    "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).\n"
-    "\n"
-    "problem base_free \"Constriction at the base of a tubule with free height (seed Fig. S2)\"\n"
-    "\n"
-    "param kappa = 320 [pN*nm] \"bending rigidity, area form kappa (H-C)^2\"\n"
-    "param R0 = 20 [nm] \"length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)\"\n"
-    "param sigma = 0.2 [pN/nm] \"tension lambda_0 at the rim of the patch\"\n"
-    "param a_tot = 50 \"total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)\"\n"
-    "param a_bp = 11 \"break point: area from the tip to the collar's lower edge (the tube-patch junction)\"\n"
-    "param a_rad = 0.1 \"collar area, just before the break point (seed Eq. 24)\"\n"
-    "param a_ax = 0.1 \"area of the tip region the axial force acts on\"\n"
-    "param g = 20 \"sharpness of the tanh profiles (seed: 20)\"\n"
-    "param x_tip = 1e-4 \"regularized tip radius x(0)\"\n"
-    "param a_tip = 2 \"area of the tip phase (the cap and the start of the tube)\"\n"
-    "param r_p = 20 [nm] \"radius imposed at the break point (swept)\"\n"
-    "\n"
-    "param F_a = 0.5 \"amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)\"\n"
-    "unknown yp = 300 [nm] \"height of the tip above the rim (free: reported, not held)\"\n"
-    "unknown p_c = 0 \"amplitude of the collar pressure, p R0^3 / kappa (positive pinches)\"\n"
-    "\n"
-    "indep alpha \"membrane area from the tip, a / (2 pi R0^2)\"\n"
-    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
-    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
-    "\n"
-    "let lam0 = sigma * R0^2 / kappa\n"
-    "let f_ax = F_a * (1 - step(alpha, a_ax, g)) / a_ax     # axial, along +k\n"
-    "let f_p  = -p_c * window(alpha, a_bp - a_rad, a_bp, g) # along n = +e_r here\n"
-    "\n"
-    "phase tip:  alpha in [0, a_tip] nodes 100 cluster 0.08\n"
-    "phase tube: alpha in [a_tip, a_bp] nodes 60\n"
-    "phase base: alpha in [a_bp, a_tot] nodes 60 cluster 0.05\n"
-    "\n"
-    "x'   = cos(psi) / x\n"
-    "y'   = sin(psi) / x\n"
-    "psi' = (2*x*h - sin(psi)) / x^2\n"
-    "h'   = l / x^2\n"
-    "l'   = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
-    "lam' = -f_ax*sin(psi) / x\n"
-    "\n"
-    "at tip.start: x = x_tip, psi = 0, l = 0, y = yp / R0\n"
-    "at tube.end:   x = r_p / R0\n"
-    "at base.end:   psi = 0, y = 0, lam = lam0\n"
-    "\n"
-    "# the flat patch, exact for yp = 0 (the pull stage starts there)\n"
-    "guess x = sqrt(2*alpha + x_tip^2), y = 0, psi = 0, h = 0, l = 0, lam = lam0\n"
-    "\n"
-    "stage pull \"pull the tether out of the flat patch with the collar off\":\n"
-    "  free r_p, F_a\n"
-    "  fix p_c = 0, yp = 0\n"
-    "  sweep yp from 0 to 300 steps 60\n"
-    "\n"
-    "output radius_nm [nm] \"constriction radius at the break point\" = R0 * x(tube.end)\n"
-    "output p_collar [pN/nm^2] \"collar pressure amplitude (positive pinches)\" = p_c * kappa / R0^3\n"
-    "output F_collar_pN [pN] \"total collar force, the integral of the pressure over the membrane\" = 2*pi*kappa/R0 * integral(p_c * window(alpha, a_bp - a_rad, a_bp, g))\n"
-    "output F_axial_pN [pN] \"axial force on the tip: integral of the axial force density\" = 2*pi*kappa/R0 * integral(f_ax)\n"
-    "output height_nm [nm] \"height of the tip above the rim\" = yp\n"
-    "output F_rim_pN [pN] \"axial force carried through the rim, from the shape (force balance)\" = 2*pi*kappa/R0 * (l(base.end)*cos(psi(base.end)) - x(base.end)*sin(psi(base.end))*(lam(base.end) - h(base.end)^2) - h(base.end)*sin(psi(base.end))^2)\n"
-    "output E_bend [pN*nm] \"bending energy, area form: integral of kappa H^2 dA\" = 2*pi*kappa * integral(h^2)\n"
-    "output E_bend_kT [kT] \"bending energy in kBT at 310 K (4.2800 pN nm)\" = 2*pi*kappa * integral(h^2) / 4.2800\n"
-    "output W_tension [pN*nm] \"tension work: integral of lambda dA\" = 2*pi*kappa * integral(lam)\n"
-    "output neck_nm [nm] \"minimal radius of the membrane below the tip phase\" = R0 * min(min(x, tube), min(x, base))\n"
-    "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
-    "\n"
-    "sweep r_p to 3 steps 60\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
+    .spec_source = spec_source,
     .spec_hash = "5c6f4c316b8cd8e9",
     .indep = "alpha",
     .n_state = 6,

@@ -8,6 +8,74 @@
 
 #include "memrt.h"
 
+/* the spec, as given to memc */
+static const char spec_source[] =
+    "# cap.mem -- constriction of a hemispherical tubule cap by a collar at its\n"
+    "# rim (seed Fig. 2B, boundary conditions Eq. 28), one phase of Eq. 20.\n"
+    "#\n"
+    "# alpha = 0 is the rim of the cap, where the collar holds the radius at r_p\n"
+    "# with a vertical tangent (psi = pi/2) and no shear (l = 0, the mirror\n"
+    "# plane of a symmetric neck); alpha runs over the cap to the pole, where\n"
+    "# psi = pi and l = 0.  The pole is regularized as x = x_pole, as the\n"
+    "# original study did.  Eq. 28 fixes no tension: it comes out of the solve\n"
+    "# (0 for the resting hemisphere: a sphere with p = 0 needs lambda = 0).\n"
+    "# The unknown is the amplitude of the collar pressure, a follower load\n"
+    "# along the normal.  Collar profile: 1 - step(alpha, a_c, g) (the original\n"
+    "# code used a logistic window of width 0.005 in area).\n"
+    "#\n"
+    "# Convention: area form W = kappa (H - C)^2, so the resting hemisphere has\n"
+    "# bending energy 2 pi kappa (docs/conventions.md).\n"
+    "\n"
+    "problem cap \"Constriction of a hemispherical cap by a collar (seed Fig. 2B, Eq. 28)\"\n"
+    "\n"
+    "param kappa = 320 [pN*nm] \"bending rigidity, area form kappa (H-C)^2\"\n"
+    "param R0 = 20 [nm] \"radius of the resting hemisphere, the length scale\"\n"
+    "param a_c = 0.05 \"collar area from the rim, nondimensional a/(2 pi R0^2)\"\n"
+    "param g = 20 \"sharpness of the collar's tanh edge (seed: 20)\"\n"
+    "param x_pole = 1e-4 \"regularized pole radius\"\n"
+    "param r_p = 20 [nm] \"radius imposed at the collar (swept)\"\n"
+    "\n"
+    "unknown p_c = 0 \"amplitude of the collar pressure, p R0^3 / kappa\"\n"
+    "\n"
+    "indep alpha \"membrane area from the rim, a / (2 pi R0^2)\"\n"
+    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
+    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
+    "\n"
+    "let collar = 1 - step(alpha, a_c, g)\n"
+    "let fn = p_c * collar\n"
+    "\n"
+    "# the hemisphere has area 2 pi R0^2, i.e. alpha = 1\n"
+    "phase cap: alpha in [0, 1] nodes 200 cluster -0.1\n"
+    "\n"
+    "x'   = cos(psi) / x\n"
+    "y'   = sin(psi) / x\n"
+    "psi' = (2*x*h - sin(psi)) / x^2\n"
+    "h'   = l / x^2\n"
+    "l'   = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
+    "lam' = 0\n"
+    "\n"
+    "at cap.start: l = 0, y = 0, psi = pi/2, x = r_p / R0\n"
+    "at cap.end:   l = 0, x = x_pole, psi = pi\n"
+    "\n"
+    "# the resting hemisphere: x = cos(phi), y = sin(phi) = alpha, psi = pi/2 + phi\n"
+    "guess x = sqrt(1 - alpha^2 + x_pole^2), y = alpha, psi = pi/2 + asin(alpha),\n"
+    "      h = 1, l = 0, lam = 0\n"
+    "\n"
+    "output radius_nm [nm] \"constriction radius at the collar\" = R0 * x(cap.start)\n"
+    "output p_collar [pN/nm^2] \"collar pressure amplitude (peak of the force density)\" = p_c * kappa / R0^3\n"
+    "output F_collar_pN [pN] \"total collar force, the integral of the pressure over the cap\" = 2*pi*kappa/R0 * integral(fn)\n"
+    "output tension [pN/nm] \"tension lambda (uniform: no tangential load)\" = lam(cap.start) * kappa / R0^2\n"
+    "output tension_nd \"nondimensional tension lambda R0^2/kappa\" = lam(cap.start)\n"
+    "output E_bend [pN*nm] \"bending energy, area form: integral of kappa H^2 dA (2 pi kappa at rest)\" = 2*pi*kappa * integral(h^2)\n"
+    "output E_bend_kT [kT] \"bending energy in kBT at 310 K (4.2800 pN nm)\" = 2*pi*kappa * integral(h^2) / 4.2800\n"
+    "output W_tension [pN*nm] \"tension work: integral of lambda dA\" = 2*pi*kappa * integral(lam)\n"
+    "output height_nm [nm] \"height of the pole above the collar plane\" = R0 * y(cap.end)\n"
+    "output neck_nm [nm] \"minimal radius away from the pole (first half of the area)\" = R0 * x(cap.start)\n"
+    "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
+    "\n"
+    "sweep r_p from 20 to 4 steps 80\n"
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000\n";
+
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk;
@@ -18,16 +86,21 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t2 = pow(y[0], 2.0);
     const double t3 = 2.0 * y[3];
     const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 38 */
-    f[1] = t1; /* y', line 39 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 40 */
-    f[3] = y[4] / t2; /* h', line 41 */
-    f[4] = unk[0] * (1.0 - 0.5 * (1.0 + tanh(par[3] * (t - par[2])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 42 */
-    f[5] = 0.0; /* lam', line 43 */
+    /* x' = cos(psi) / x   (line 38) */
+    f[0] = cos(y[2]) / y[0];
+    /* y' = sin(psi) / x   (line 39) */
+    f[1] = t1;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 40) */
+    f[2] = (2.0 * y[0] * y[3] - t0) / t2;
+    /* h' = l / x^2   (line 41) */
+    f[3] = y[4] / t2;
+    /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 42) */
+    f[4] = unk[0] * (1.0 - 0.5 * (1.0 + tanh(par[3] * (t - par[2])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0));
+    /* lam' = 0   (line 43) */
+    f[5] = 0.0;
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -49,8 +122,7 @@ static void rhs_jac(int phase, double t, const double *y,
     const double t9 = y[3] - t3;
     const double t10 = t3 / y[0];
     const double t11 = 2.0 * t9;
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
     dfdy[0] = -(t1 / y[0]); /* d x' / d x */
     dfdy[2] = -t2 / y[0]; /* d x' / d psi */
     dfdy[6] = -t10; /* d y' / d x */
@@ -64,16 +136,13 @@ static void rhs_jac(int phase, double t, const double *y,
     dfdy[26] = -(t7 * (t11 * -t1)); /* d l' / d psi */
     dfdy[27] = 2.0 * (t8 + y[5]) + t7 * t7 - (2.0 * (t8 + pow(t9, 2.0)) + t7 * (t7 + t11)); /* d l' / d h */
     dfdy[29] = t7; /* d l' / d lam */
-    for (int i = 0; i < 6; i++)
-      dfdu[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
     dfdu[4] = 1.0 - 0.5 * (1.0 + t6); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
     dfdt[4] = unk[0] * -(0.5 * ((1.0 - t6 * t6) * par[3])); /* d l' / d alpha */
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -86,34 +155,38 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t0 = t - par[2];
     const double t1 = tanh(par[3] * t0);
     const double t2 = 1.0 - t1 * t1;
-    for (int i = 0; i < 36; i++)
-      dfdp[i] = 0.0;
+    for (int i = 0; i < 36; i++) dfdp[i] = 0.0;
     dfdp[26] = unk[0] * -(0.5 * (t2 * -par[3])); /* d l' / d a_c, line 42 */
     dfdp[27] = unk[0] * -(0.5 * (t2 * t0)); /* d l' / d g, line 42 */
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[4]; /* line 45 */
-  g[1] = ends[1]; /* line 45 */
-  g[2] = ends[2] - 1.5707963267948966; /* line 45 */
-  g[3] = ends[0] - par[5] / par[1]; /* line 45 */
-  g[4] = ends[10]; /* line 46 */
-  g[5] = ends[6] - par[4]; /* line 46 */
-  g[6] = ends[8] - 3.141592653589793; /* line 46 */
+  /* at cap.start: l = 0   (line 45) */
+  g[0] = ends[4];
+  /* at cap.start: y = 0   (line 45) */
+  g[1] = ends[1];
+  /* at cap.start: psi = pi/2   (line 45) */
+  g[2] = ends[2] - 1.5707963267948966;
+  /* at cap.start: x = r_p / R0   (line 45) */
+  g[3] = ends[0] - par[5] / par[1];
+  /* at cap.end: l = 0   (line 46) */
+  g[4] = ends[10];
+  /* at cap.end: x = x_pole   (line 46) */
+  g[5] = ends[6] - par[4];
+  /* at cap.end: psi = pi   (line 46) */
+  g[6] = ends[8] - 3.141592653589793;
 }
 
 static void bc_jac(const double *ends, const double *par, const double *unk,
                    double *dgde, double *dgdu) {
   (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 84; i++)
-    dgde[i] = 0.0;
+  for (int i = 0; i < 84; i++) dgde[i] = 0.0;
   dgde[4] = 1.0; /* d g0 / d l at start of cap */
   dgde[13] = 1.0; /* d g1 / d y at start of cap */
   dgde[26] = 1.0; /* d g2 / d psi at start of cap */
@@ -121,15 +194,13 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
   dgde[58] = 1.0; /* d g4 / d l at end of cap */
   dgde[66] = 1.0; /* d g5 / d x at end of cap */
   dgde[80] = 1.0; /* d g6 / d psi at end of cap */
-  for (int i = 0; i < 7; i++)
-    dgdu[i] = 0.0;
+  for (int i = 0; i < 7; i++) dgdu[i] = 0.0;
 }
 
 static void bc_pjac(const double *ends, const double *par, const double *unk,
                     double *dgdp) {
   (void)ends; (void)par; (void)unk; (void)dgdp;
-  for (int i = 0; i < 42; i++)
-    dgdp[i] = 0.0;
+  for (int i = 0; i < 42; i++) dgdp[i] = 0.0;
   dgdp[19] = par[5] / par[1] / par[1]; /* d g3 / d R0, line 45 */
   dgdp[23] = -(1.0 / par[1]); /* d g3 / d r_p, line 45 */
   dgdp[34] = (-1.0); /* d g5 / d x_pole, line 46 */
@@ -145,19 +216,15 @@ static void bounds(const double *par, const double *unk, double *start,
 static void bounds_jac(const double *par, const double *unk, double *dstart,
                        double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 1; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 1; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 1; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 1; i++) dlen[i] = 0.0;
 }
 
 static void bounds_pjac(const double *par, const double *unk, double *dstart,
                         double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 6; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 6; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 6; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 6; i++) dlen[i] = 0.0;
 }
 
 static void unknown_guess(const double *par, double *unk) {
@@ -170,16 +237,21 @@ static void guess(int phase, double t, const double *par,
   (void)phase; (void)t; (void)par; (void)unk; (void)y;
   switch (phase) {
   case 0: { /* cap */
+    /* guess x = sqrt(1 - alpha^2 + x_pole^2)   (line 49) */
     y[0] = sqrt(1.0 - pow(t, 2.0) + pow(par[4], 2.0));
+    /* guess y = alpha   (line 49) */
     y[1] = t;
+    /* guess psi = pi/2 + asin(alpha)   (line 49) */
     y[2] = 1.5707963267948966 + asin(t);
+    /* guess h = 1   (line 50) */
     y[3] = 1.0;
+    /* guess l = 0   (line 50) */
     y[4] = 0.0;
+    /* guess lam = 0   (line 50) */
     y[5] = 0.0;
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -277,13 +349,7 @@ static const unsigned char bc_mask_ends[84] = {
 };
 
 static const unsigned char bc_mask_unk[7] = {
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
+    0,  0,  0,  0,  0,  0,  0,
 };
 
 static const int rhs_line[6] = {
@@ -309,72 +375,7 @@ const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
     .name = "cap",
     .spec_file = "specs/cap.mem",
-    .spec_source =
-    "# cap.mem -- constriction of a hemispherical tubule cap by a collar at its\n"
-    "# rim (seed Fig. 2B, boundary conditions Eq. 28), one phase of Eq. 20.\n"
-    "#\n"
-    "# alpha = 0 is the rim of the cap, where the collar holds the radius at r_p\n"
-    "# with a vertical tangent (psi = pi/2) and no shear (l = 0, the mirror\n"
-    "# plane of a symmetric neck); alpha runs over the cap to the pole, where\n"
-    "# psi = pi and l = 0.  The pole is regularized as x = x_pole, as the\n"
-    "# original study did.  Eq. 28 fixes no tension: it comes out of the solve\n"
-    "# (0 for the resting hemisphere: a sphere with p = 0 needs lambda = 0).\n"
-    "# The unknown is the amplitude of the collar pressure, a follower load\n"
-    "# along the normal.  Collar profile: 1 - step(alpha, a_c, g) (the original\n"
-    "# code used a logistic window of width 0.005 in area).\n"
-    "#\n"
-    "# Convention: area form W = kappa (H - C)^2, so the resting hemisphere has\n"
-    "# bending energy 2 pi kappa (docs/conventions.md).\n"
-    "\n"
-    "problem cap \"Constriction of a hemispherical cap by a collar (seed Fig. 2B, Eq. 28)\"\n"
-    "\n"
-    "param kappa = 320 [pN*nm] \"bending rigidity, area form kappa (H-C)^2\"\n"
-    "param R0 = 20 [nm] \"radius of the resting hemisphere, the length scale\"\n"
-    "param a_c = 0.05 \"collar area from the rim, nondimensional a/(2 pi R0^2)\"\n"
-    "param g = 20 \"sharpness of the collar's tanh edge (seed: 20)\"\n"
-    "param x_pole = 1e-4 \"regularized pole radius\"\n"
-    "param r_p = 20 [nm] \"radius imposed at the collar (swept)\"\n"
-    "\n"
-    "unknown p_c = 0 \"amplitude of the collar pressure, p R0^3 / kappa\"\n"
-    "\n"
-    "indep alpha \"membrane area from the rim, a / (2 pi R0^2)\"\n"
-    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
-    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
-    "\n"
-    "let collar = 1 - step(alpha, a_c, g)\n"
-    "let fn = p_c * collar\n"
-    "\n"
-    "# the hemisphere has area 2 pi R0^2, i.e. alpha = 1\n"
-    "phase cap: alpha in [0, 1] nodes 200 cluster -0.1\n"
-    "\n"
-    "x'   = cos(psi) / x\n"
-    "y'   = sin(psi) / x\n"
-    "psi' = (2*x*h - sin(psi)) / x^2\n"
-    "h'   = l / x^2\n"
-    "l'   = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
-    "lam' = 0\n"
-    "\n"
-    "at cap.start: l = 0, y = 0, psi = pi/2, x = r_p / R0\n"
-    "at cap.end:   l = 0, x = x_pole, psi = pi\n"
-    "\n"
-    "# the resting hemisphere: x = cos(phi), y = sin(phi) = alpha, psi = pi/2 + phi\n"
-    "guess x = sqrt(1 - alpha^2 + x_pole^2), y = alpha, psi = pi/2 + asin(alpha),\n"
-    "      h = 1, l = 0, lam = 0\n"
-    "\n"
-    "output radius_nm [nm] \"constriction radius at the collar\" = R0 * x(cap.start)\n"
-    "output p_collar [pN/nm^2] \"collar pressure amplitude (peak of the force density)\" = p_c * kappa / R0^3\n"
-    "output F_collar_pN [pN] \"total collar force, the integral of the pressure over the cap\" = 2*pi*kappa/R0 * integral(fn)\n"
-    "output tension [pN/nm] \"tension lambda (uniform: no tangential load)\" = lam(cap.start) * kappa / R0^2\n"
-    "output tension_nd \"nondimensional tension lambda R0^2/kappa\" = lam(cap.start)\n"
-    "output E_bend [pN*nm] \"bending energy, area form: integral of kappa H^2 dA (2 pi kappa at rest)\" = 2*pi*kappa * integral(h^2)\n"
-    "output E_bend_kT [kT] \"bending energy in kBT at 310 K (4.2800 pN nm)\" = 2*pi*kappa * integral(h^2) / 4.2800\n"
-    "output W_tension [pN*nm] \"tension work: integral of lambda dA\" = 2*pi*kappa * integral(lam)\n"
-    "output height_nm [nm] \"height of the pole above the collar plane\" = R0 * y(cap.end)\n"
-    "output neck_nm [nm] \"minimal radius away from the pole (first half of the area)\" = R0 * x(cap.start)\n"
-    "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
-    "\n"
-    "sweep r_p from 20 to 4 steps 80\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000\n",
+    .spec_source = spec_source,
     .spec_hash = "083ab3fed30779cb",
     .indep = "alpha",
     .n_state = 6,

@@ -8,6 +8,67 @@
 
 #include "memrt.h"
 
+/* the spec, as given to memc */
+static const char spec_source[] =
+    "# pull.mem -- a tether pulled out of a flat circular membrane patch\n"
+    "# (seed Fig. S1), in the area form of seed Eq. 20 with one phase.\n"
+    "#\n"
+    "# The patch (radius R_patch, the length scale R0) is held flat at its rim\n"
+    "# under the tension sigma; a force density concentrated at the pole pulls\n"
+    "# the pole to the height z.  The amplitude A of the density is unknown and\n"
+    "# is found together with the shape; the reported force F_pN is the\n"
+    "# integral of the density over the membrane (with g = 4000 the tanh is\n"
+    "# wider than a_F, so F is not simply 2 pi kappa A / R0).\n"
+    "#\n"
+    "# Convention: kappa is the area-form modulus, W = kappa (H - C)^2, so a long\n"
+    "# tether needs F = 2 pi sqrt(sigma kappa) = 8.8858 pN for the defaults.\n"
+    "# With helfrich = 1, kappa is read in the Helfrich convention\n"
+    "# (kappa/2)(2H)^2, i.e. the area-form modulus is 2 kappa, and the tether\n"
+    "# force becomes 2 pi sqrt(2 sigma kappa) = 12.5664 pN (seed Eq. 38).\n"
+    "\n"
+    "problem pull \"Tether pulled from a flat circular patch (seed Fig. S1)\"\n"
+    "\n"
+    "param kappa = 20 [pN*nm] \"bending rigidity (area form kappa (H-C)^2 unless helfrich = 1)\"\n"
+    "param helfrich = 0 \"1: kappa is in the Helfrich convention (kappa/2)(2H)^2\"\n"
+    "param sigma = 0.1 [pN/nm] \"membrane tension at the rim of the patch\"\n"
+    "param R_patch = 200 [nm] \"radius of the flat patch, the length scale R0\"\n"
+    "param a_F = 5e-5 \"nondimensional area of the pulling region at the pole\"\n"
+    "param g = 4000 \"sharpness of the tanh profile of the pulling force\"\n"
+    "param x_pole = 1e-4 \"regularized pole radius x(0) (the original study's choice)\"\n"
+    "param z = 0 [nm] \"height of the pole above the rim\"\n"
+    "\n"
+    "unknown A = 0 \"amplitude of the nondimensional pulling force density\"\n"
+    "\n"
+    "indep alpha \"membrane area from the pole, a / (2 pi R_patch^2)\"\n"
+    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
+    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
+    "\n"
+    "let kap = kappa * (1 + helfrich)          # the area-form modulus in pN nm\n"
+    "let lam0 = sigma * R_patch^2 / kap        # nondimensional rim tension\n"
+    "let f = A * (1 - step(alpha, a_F, g)) / a_F   # axial force density f R0^3 / kappa\n"
+    "\n"
+    "phase patch: alpha in [0, 0.5] nodes 120 cluster 0.08\n"
+    "\n"
+    "x'   = cos(psi) / x\n"
+    "y'   = sin(psi) / x\n"
+    "psi' = (2*x*h - sin(psi)) / x^2\n"
+    "h'   = l / x^2\n"
+    "l'   = f*cos(psi) + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
+    "lam' = -f*sin(psi) / x\n"
+    "\n"
+    "at patch.start: x = x_pole, psi = 0, l = 0, y = z / R_patch\n"
+    "at patch.end:   y = 0, psi = 0, lam = lam0\n"
+    "\n"
+    "guess x = sqrt(2*alpha + x_pole^2), y = 0, psi = 0, h = 0, l = 0, lam = lam0\n"
+    "\n"
+    "output z_nm [nm] \"pole height\" = z\n"
+    "output F_pN [pN] \"total axial force: the integral of the force density over the membrane\" = 2*pi*kap/R_patch * integral(f)\n"
+    "output F_rim_pN [pN] \"axial force carried through the rim, from the shape (force balance)\" = 2*pi*kap/R_patch * (l(patch.end)*cos(psi(patch.end)) - x(patch.end)*sin(psi(patch.end))*(lam(patch.end) - h(patch.end)^2) - h(patch.end)*sin(psi(patch.end))^2)\n"
+    "output R_rim_nm [nm] \"radius of the rim\" = R_patch * x(patch.end)\n"
+    "\n"
+    "sweep z from 0 to 150 steps 150\n"
+    "solver rtol = 1e-6, atol = 1e-9, max_nodes = 20000\n";
+
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk;
@@ -20,16 +81,21 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t4 = unk[0] * (1.0 - 0.5 * (1.0 + tanh(par[5] * (t - par[4])))) / par[4];
     const double t5 = 2.0 * y[3];
     const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 40 */
-    f[1] = t2; /* y', line 41 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 42 */
-    f[3] = y[4] / t3; /* h', line 43 */
-    f[4] = t4 * t0 + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 44 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 45 */
+    /* x' = cos(psi) / x   (line 40) */
+    f[0] = t0 / y[0];
+    /* y' = sin(psi) / x   (line 41) */
+    f[1] = t2;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 42) */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3;
+    /* h' = l / x^2   (line 43) */
+    f[3] = y[4] / t3;
+    /* l' = f*cos(psi) + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 44) */
+    f[4] = t4 * t0 + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0));
+    /* lam' = -f*sin(psi) / x   (line 45) */
+    f[5] = -t4 * t1 / y[0];
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -57,8 +123,7 @@ static void rhs_jac(int phase, double t, const double *y,
     const double t15 = 2.0 * t11;
     const double t16 = t7 / par[4];
     const double t17 = unk[0] * -(0.5 * ((1.0 - t6 * t6) * par[5])) / par[4];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
     dfdy[0] = -(t1 / y[0]); /* d x' / d x */
     dfdy[2] = t13 / y[0]; /* d x' / d psi */
     dfdy[6] = -t14; /* d y' / d x */
@@ -74,18 +139,15 @@ static void rhs_jac(int phase, double t, const double *y,
     dfdy[29] = t9; /* d l' / d lam */
     dfdy[30] = -(t12 * t2 / y[0] / y[0]); /* d lam' / d x */
     dfdy[32] = t12 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 6; i++)
-      dfdu[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
     dfdu[4] = t16 * t0; /* d l' / d A */
     dfdu[5] = -t16 * t2 / y[0]; /* d lam' / d A */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
     dfdt[4] = t17 * t0; /* d l' / d alpha */
     dfdt[5] = -t17 * t2 / y[0]; /* d lam' / d alpha */
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -102,36 +164,40 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t4 = 1.0 - t3 * t3;
     const double t5 = unk[0] * -(0.5 * (t4 * -par[5])) / par[4] - unk[0] * (1.0 - 0.5 * (1.0 + t3)) / par[4] / par[4];
     const double t6 = unk[0] * -(0.5 * (t4 * t2)) / par[4];
-    for (int i = 0; i < 48; i++)
-      dfdp[i] = 0.0;
+    for (int i = 0; i < 48; i++) dfdp[i] = 0.0;
     dfdp[36] = t5 * t0; /* d l' / d a_F, line 44 */
     dfdp[37] = t6 * t0; /* d l' / d g, line 44 */
     dfdp[44] = -t5 * t1 / y[0]; /* d lam' / d a_F, line 45 */
     dfdp[45] = -t6 * t1 / y[0]; /* d lam' / d g, line 45 */
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[6]; /* line 47 */
-  g[1] = ends[2]; /* line 47 */
-  g[2] = ends[4]; /* line 47 */
-  g[3] = ends[1] - par[7] / par[3]; /* line 47 */
-  g[4] = ends[7]; /* line 48 */
-  g[5] = ends[8]; /* line 48 */
-  g[6] = ends[11] - par[2] * pow(par[3], 2.0) / (par[0] * (1.0 + par[1])); /* line 48 */
+  /* at patch.start: x = x_pole   (line 47) */
+  g[0] = ends[0] - par[6];
+  /* at patch.start: psi = 0   (line 47) */
+  g[1] = ends[2];
+  /* at patch.start: l = 0   (line 47) */
+  g[2] = ends[4];
+  /* at patch.start: y = z / R_patch   (line 47) */
+  g[3] = ends[1] - par[7] / par[3];
+  /* at patch.end: y = 0   (line 48) */
+  g[4] = ends[7];
+  /* at patch.end: psi = 0   (line 48) */
+  g[5] = ends[8];
+  /* at patch.end: lam = lam0   (line 48) */
+  g[6] = ends[11] - par[2] * pow(par[3], 2.0) / (par[0] * (1.0 + par[1]));
 }
 
 static void bc_jac(const double *ends, const double *par, const double *unk,
                    double *dgde, double *dgdu) {
   (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 84; i++)
-    dgde[i] = 0.0;
+  for (int i = 0; i < 84; i++) dgde[i] = 0.0;
   dgde[0] = 1.0; /* d g0 / d x at start of patch */
   dgde[14] = 1.0; /* d g1 / d psi at start of patch */
   dgde[28] = 1.0; /* d g2 / d l at start of patch */
@@ -139,8 +205,7 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
   dgde[55] = 1.0; /* d g4 / d y at end of patch */
   dgde[68] = 1.0; /* d g5 / d psi at end of patch */
   dgde[83] = 1.0; /* d g6 / d lam at end of patch */
-  for (int i = 0; i < 7; i++)
-    dgdu[i] = 0.0;
+  for (int i = 0; i < 7; i++) dgdu[i] = 0.0;
 }
 
 static void bc_pjac(const double *ends, const double *par, const double *unk,
@@ -150,8 +215,7 @@ static void bc_pjac(const double *ends, const double *par, const double *unk,
   const double t1 = par[0] * t0;
   const double t2 = pow(par[3], 2.0);
   const double t3 = par[2] * t2 / t1;
-  for (int i = 0; i < 56; i++)
-    dgdp[i] = 0.0;
+  for (int i = 0; i < 56; i++) dgdp[i] = 0.0;
   dgdp[6] = (-1.0); /* d g0 / d x_pole, line 47 */
   dgdp[27] = par[7] / par[3] / par[3]; /* d g3 / d R_patch, line 47 */
   dgdp[31] = -(1.0 / par[3]); /* d g3 / d z, line 47 */
@@ -171,19 +235,15 @@ static void bounds(const double *par, const double *unk, double *start,
 static void bounds_jac(const double *par, const double *unk, double *dstart,
                        double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 1; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 1; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 1; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 1; i++) dlen[i] = 0.0;
 }
 
 static void bounds_pjac(const double *par, const double *unk, double *dstart,
                         double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 8; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 8; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 8; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 8; i++) dlen[i] = 0.0;
 }
 
 static void unknown_guess(const double *par, double *unk) {
@@ -196,16 +256,21 @@ static void guess(int phase, double t, const double *par,
   (void)phase; (void)t; (void)par; (void)unk; (void)y;
   switch (phase) {
   case 0: { /* patch */
+    /* guess x = sqrt(2*alpha + x_pole^2)   (line 50) */
     y[0] = sqrt(2.0 * t + pow(par[6], 2.0));
+    /* guess y = 0   (line 50) */
     y[1] = 0.0;
+    /* guess psi = 0   (line 50) */
     y[2] = 0.0;
+    /* guess h = 0   (line 50) */
     y[3] = 0.0;
+    /* guess l = 0   (line 50) */
     y[4] = 0.0;
+    /* guess lam = lam0   (line 50) */
     y[5] = par[2] * pow(par[3], 2.0) / (par[0] * (1.0 + par[1]));
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -291,13 +356,7 @@ static const unsigned char bc_mask_ends[84] = {
 };
 
 static const unsigned char bc_mask_unk[7] = {
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
+    0,  0,  0,  0,  0,  0,  0,
 };
 
 static const int rhs_line[6] = {
@@ -323,65 +382,7 @@ const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
     .name = "pull",
     .spec_file = "specs/pull.mem",
-    .spec_source =
-    "# pull.mem -- a tether pulled out of a flat circular membrane patch\n"
-    "# (seed Fig. S1), in the area form of seed Eq. 20 with one phase.\n"
-    "#\n"
-    "# The patch (radius R_patch, the length scale R0) is held flat at its rim\n"
-    "# under the tension sigma; a force density concentrated at the pole pulls\n"
-    "# the pole to the height z.  The amplitude A of the density is unknown and\n"
-    "# is found together with the shape; the reported force F_pN is the\n"
-    "# integral of the density over the membrane (with g = 4000 the tanh is\n"
-    "# wider than a_F, so F is not simply 2 pi kappa A / R0).\n"
-    "#\n"
-    "# Convention: kappa is the area-form modulus, W = kappa (H - C)^2, so a long\n"
-    "# tether needs F = 2 pi sqrt(sigma kappa) = 8.8858 pN for the defaults.\n"
-    "# With helfrich = 1, kappa is read in the Helfrich convention\n"
-    "# (kappa/2)(2H)^2, i.e. the area-form modulus is 2 kappa, and the tether\n"
-    "# force becomes 2 pi sqrt(2 sigma kappa) = 12.5664 pN (seed Eq. 38).\n"
-    "\n"
-    "problem pull \"Tether pulled from a flat circular patch (seed Fig. S1)\"\n"
-    "\n"
-    "param kappa = 20 [pN*nm] \"bending rigidity (area form kappa (H-C)^2 unless helfrich = 1)\"\n"
-    "param helfrich = 0 \"1: kappa is in the Helfrich convention (kappa/2)(2H)^2\"\n"
-    "param sigma = 0.1 [pN/nm] \"membrane tension at the rim of the patch\"\n"
-    "param R_patch = 200 [nm] \"radius of the flat patch, the length scale R0\"\n"
-    "param a_F = 5e-5 \"nondimensional area of the pulling region at the pole\"\n"
-    "param g = 4000 \"sharpness of the tanh profile of the pulling force\"\n"
-    "param x_pole = 1e-4 \"regularized pole radius x(0) (the original study's choice)\"\n"
-    "param z = 0 [nm] \"height of the pole above the rim\"\n"
-    "\n"
-    "unknown A = 0 \"amplitude of the nondimensional pulling force density\"\n"
-    "\n"
-    "indep alpha \"membrane area from the pole, a / (2 pi R_patch^2)\"\n"
-    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
-    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
-    "\n"
-    "let kap = kappa * (1 + helfrich)          # the area-form modulus in pN nm\n"
-    "let lam0 = sigma * R_patch^2 / kap        # nondimensional rim tension\n"
-    "let f = A * (1 - step(alpha, a_F, g)) / a_F   # axial force density f R0^3 / kappa\n"
-    "\n"
-    "phase patch: alpha in [0, 0.5] nodes 120 cluster 0.08\n"
-    "\n"
-    "x'   = cos(psi) / x\n"
-    "y'   = sin(psi) / x\n"
-    "psi' = (2*x*h - sin(psi)) / x^2\n"
-    "h'   = l / x^2\n"
-    "l'   = f*cos(psi) + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
-    "lam' = -f*sin(psi) / x\n"
-    "\n"
-    "at patch.start: x = x_pole, psi = 0, l = 0, y = z / R_patch\n"
-    "at patch.end:   y = 0, psi = 0, lam = lam0\n"
-    "\n"
-    "guess x = sqrt(2*alpha + x_pole^2), y = 0, psi = 0, h = 0, l = 0, lam = lam0\n"
-    "\n"
-    "output z_nm [nm] \"pole height\" = z\n"
-    "output F_pN [pN] \"total axial force: the integral of the force density over the membrane\" = 2*pi*kap/R_patch * integral(f)\n"
-    "output F_rim_pN [pN] \"axial force carried through the rim, from the shape (force balance)\" = 2*pi*kap/R_patch * (l(patch.end)*cos(psi(patch.end)) - x(patch.end)*sin(psi(patch.end))*(lam(patch.end) - h(patch.end)^2) - h(patch.end)*sin(psi(patch.end))^2)\n"
-    "output R_rim_nm [nm] \"radius of the rim\" = R_patch * x(patch.end)\n"
-    "\n"
-    "sweep z from 0 to 150 steps 150\n"
-    "solver rtol = 1e-6, atol = 1e-9, max_nodes = 20000\n",
+    .spec_source = spec_source,
     .spec_hash = "5ea70d37ceaab85a",
     .indep = "alpha",
     .n_state = 6,

@@ -8,6 +8,71 @@
 
 #include "memrt.h"
 
+/* the spec, as given to memc */
+static const char spec_source[] =
+    "# tube.mem -- constriction of a membrane tube by a collar (seed Fig. 2C,\n"
+    "# boundary conditions Eq. 27), one phase of Eq. 20.\n"
+    "#\n"
+    "# The tube is half of a neck that is mirror-symmetric about the collar:\n"
+    "# alpha = 0 is the symmetry plane (psi = pi/2, l = 0), where the collar\n"
+    "# holds the radius at r_p; the other end, a height Z0 above, is held at the\n"
+    "# rest radius R0 with a vertical tangent.  Eq. 27 fixes no tension: the\n"
+    "# tension comes out of the solve (nondimensional 1/4 for the resting\n"
+    "# cylinder, i.e. sigma = kappa/(4 R0^2) = 0.2 pN/nm).  The unknown is the\n"
+    "# amplitude of the collar pressure, a follower load along the normal.\n"
+    "# Collar profile: 1 - step(alpha, a_c, g), a tanh edge of sharpness g at\n"
+    "# the area a_c from the symmetry plane (the original code used a logistic\n"
+    "# window of width 0.005 in area; here the edge is the seed's Eq. 24 tanh).\n"
+    "#\n"
+    "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).\n"
+    "\n"
+    "problem tube \"Constriction of a tube by a collar (seed Fig. 2C, Eq. 27)\"\n"
+    "\n"
+    "param kappa = 320 [pN*nm] \"bending rigidity, area form kappa (H-C)^2\"\n"
+    "param R0 = 20 [nm] \"tube radius at rest, the length scale\"\n"
+    "param Z0 = 40 [nm] \"height of the tube above the collar plane\"\n"
+    "param a_c = 0.05 \"collar area from the symmetry plane, nondimensional a/(2 pi R0^2)\"\n"
+    "param g = 20 \"sharpness of the collar's tanh edge (seed: 20)\"\n"
+    "param r_p = 20 [nm] \"radius imposed at the collar (swept)\"\n"
+    "\n"
+    "unknown p_c = 0 \"amplitude of the collar pressure, p R0^3 / kappa\"\n"
+    "\n"
+    "indep alpha \"membrane area from the collar plane, a / (2 pi R0^2)\"\n"
+    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
+    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
+    "\n"
+    "let collar = 1 - step(alpha, a_c, g)\n"
+    "let fn = p_c * collar               # normal force density f.n R0^3 / kappa\n"
+    "\n"
+    "phase tube: alpha in [0, Z0 / R0] nodes 60 cluster 0.02\n"
+    "\n"
+    "x'   = cos(psi) / x\n"
+    "y'   = sin(psi) / x\n"
+    "psi' = (2*x*h - sin(psi)) / x^2\n"
+    "h'   = l / x^2\n"
+    "l'   = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
+    "lam' = 0\n"
+    "\n"
+    "at tube.start: l = 0, y = 0, psi = pi/2, x = r_p / R0\n"
+    "at tube.end:   y = Z0 / R0, x = 1, psi = pi/2\n"
+    "\n"
+    "guess x = 1 + (r_p/R0 - 1) * (1 - step(alpha, 0.5, 4)), y = alpha, psi = pi/2, h = 0.5, l = 0, lam = 0.25\n"
+    "\n"
+    "output radius_nm [nm] \"constriction radius at the collar\" = R0 * x(tube.start)\n"
+    "output p_collar [pN/nm^2] \"collar pressure amplitude (peak of the force density)\" = p_c * kappa / R0^3\n"
+    "output F_collar_pN [pN] \"total collar force, the integral of the pressure over the half-tube\" = 2*pi*kappa/R0 * integral(fn)\n"
+    "output F_axial_pN [pN] \"axial tension carried by the tube end (50.27 pN for the resting cylinder)\" = -2*pi*kappa/R0 * (l(tube.end)*cos(psi(tube.end)) - x(tube.end)*sin(psi(tube.end))*(lam(tube.end) - h(tube.end)^2) - h(tube.end)*sin(psi(tube.end))^2)\n"
+    "output tension [pN/nm] \"tension lambda at the collar plane\" = lam(tube.start) * kappa / R0^2\n"
+    "output tension_nd \"nondimensional tension lambda R0^2/kappa at the collar plane\" = lam(tube.start)\n"
+    "output E_bend [pN*nm] \"bending energy, area form: integral of kappa H^2 dA\" = 2*pi*kappa * integral(h^2)\n"
+    "output E_bend_kT [kT] \"bending energy in kBT at 310 K (4.2800 pN nm)\" = 2*pi*kappa * integral(h^2) / 4.2800\n"
+    "output W_tension [pN*nm] \"tension work: integral of lambda dA\" = 2*pi*kappa * integral(lam)\n"
+    "output neck_nm [nm] \"minimal radius of the tube\" = R0 * min(x)\n"
+    "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
+    "\n"
+    "sweep r_p from 20 to 4 steps 80\n"
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000\n";
+
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk;
@@ -18,16 +83,21 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t2 = pow(y[0], 2.0);
     const double t3 = 2.0 * y[3];
     const double t4 = pow(y[3], 2.0);
-    f[0] = cos(y[2]) / y[0]; /* x', line 37 */
-    f[1] = t1; /* y', line 38 */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2; /* psi', line 39 */
-    f[3] = y[4] / t2; /* h', line 40 */
-    f[4] = unk[0] * (1.0 - 0.5 * (1.0 + tanh(par[4] * (t - par[3])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0)); /* l', line 41 */
-    f[5] = 0.0; /* lam', line 42 */
+    /* x' = cos(psi) / x   (line 37) */
+    f[0] = cos(y[2]) / y[0];
+    /* y' = sin(psi) / x   (line 38) */
+    f[1] = t1;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 39) */
+    f[2] = (2.0 * y[0] * y[3] - t0) / t2;
+    /* h' = l / x^2   (line 40) */
+    f[3] = y[4] / t2;
+    /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 41) */
+    f[4] = unk[0] * (1.0 - 0.5 * (1.0 + tanh(par[4] * (t - par[3])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0));
+    /* lam' = 0   (line 42) */
+    f[5] = 0.0;
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -49,8 +119,7 @@ static void rhs_jac(int phase, double t, const double *y,
     const double t9 = y[3] - t3;
     const double t10 = t3 / y[0];
     const double t11 = 2.0 * t9;
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
     dfdy[0] = -(t1 / y[0]); /* d x' / d x */
     dfdy[2] = -t2 / y[0]; /* d x' / d psi */
     dfdy[6] = -t10; /* d y' / d x */
@@ -64,16 +133,13 @@ static void rhs_jac(int phase, double t, const double *y,
     dfdy[26] = -(t7 * (t11 * -t1)); /* d l' / d psi */
     dfdy[27] = 2.0 * (t8 + y[5]) + t7 * t7 - (2.0 * (t8 + pow(t9, 2.0)) + t7 * (t7 + t11)); /* d l' / d h */
     dfdy[29] = t7; /* d l' / d lam */
-    for (int i = 0; i < 6; i++)
-      dfdu[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
     dfdu[4] = 1.0 - 0.5 * (1.0 + t6); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
     dfdt[4] = unk[0] * -(0.5 * ((1.0 - t6 * t6) * par[4])); /* d l' / d alpha */
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -86,34 +152,38 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t0 = t - par[3];
     const double t1 = tanh(par[4] * t0);
     const double t2 = 1.0 - t1 * t1;
-    for (int i = 0; i < 36; i++)
-      dfdp[i] = 0.0;
+    for (int i = 0; i < 36; i++) dfdp[i] = 0.0;
     dfdp[27] = unk[0] * -(0.5 * (t2 * -par[4])); /* d l' / d a_c, line 41 */
     dfdp[28] = unk[0] * -(0.5 * (t2 * t0)); /* d l' / d g, line 41 */
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[4]; /* line 44 */
-  g[1] = ends[1]; /* line 44 */
-  g[2] = ends[2] - 1.5707963267948966; /* line 44 */
-  g[3] = ends[0] - par[5] / par[1]; /* line 44 */
-  g[4] = ends[7] - par[2] / par[1]; /* line 45 */
-  g[5] = ends[6] - 1.0; /* line 45 */
-  g[6] = ends[8] - 1.5707963267948966; /* line 45 */
+  /* at tube.start: l = 0   (line 44) */
+  g[0] = ends[4];
+  /* at tube.start: y = 0   (line 44) */
+  g[1] = ends[1];
+  /* at tube.start: psi = pi/2   (line 44) */
+  g[2] = ends[2] - 1.5707963267948966;
+  /* at tube.start: x = r_p / R0   (line 44) */
+  g[3] = ends[0] - par[5] / par[1];
+  /* at tube.end: y = Z0 / R0   (line 45) */
+  g[4] = ends[7] - par[2] / par[1];
+  /* at tube.end: x = 1   (line 45) */
+  g[5] = ends[6] - 1.0;
+  /* at tube.end: psi = pi/2   (line 45) */
+  g[6] = ends[8] - 1.5707963267948966;
 }
 
 static void bc_jac(const double *ends, const double *par, const double *unk,
                    double *dgde, double *dgdu) {
   (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 84; i++)
-    dgde[i] = 0.0;
+  for (int i = 0; i < 84; i++) dgde[i] = 0.0;
   dgde[4] = 1.0; /* d g0 / d l at start of tube */
   dgde[13] = 1.0; /* d g1 / d y at start of tube */
   dgde[26] = 1.0; /* d g2 / d psi at start of tube */
@@ -121,16 +191,14 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
   dgde[55] = 1.0; /* d g4 / d y at end of tube */
   dgde[66] = 1.0; /* d g5 / d x at end of tube */
   dgde[80] = 1.0; /* d g6 / d psi at end of tube */
-  for (int i = 0; i < 7; i++)
-    dgdu[i] = 0.0;
+  for (int i = 0; i < 7; i++) dgdu[i] = 0.0;
 }
 
 static void bc_pjac(const double *ends, const double *par, const double *unk,
                     double *dgdp) {
   (void)ends; (void)par; (void)unk; (void)dgdp;
   const double t0 = -(1.0 / par[1]);
-  for (int i = 0; i < 42; i++)
-    dgdp[i] = 0.0;
+  for (int i = 0; i < 42; i++) dgdp[i] = 0.0;
   dgdp[19] = par[5] / par[1] / par[1]; /* d g3 / d R0, line 44 */
   dgdp[23] = t0; /* d g3 / d r_p, line 44 */
   dgdp[25] = par[2] / par[1] / par[1]; /* d g4 / d R0, line 45 */
@@ -147,19 +215,15 @@ static void bounds(const double *par, const double *unk, double *start,
 static void bounds_jac(const double *par, const double *unk, double *dstart,
                        double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 1; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 1; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 1; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 1; i++) dlen[i] = 0.0;
 }
 
 static void bounds_pjac(const double *par, const double *unk, double *dstart,
                         double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 6; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 6; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 6; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 6; i++) dlen[i] = 0.0;
   dlen[1] = -(par[2] / par[1] / par[1]); /* d length of tube / d R0, line 35 */
   dlen[2] = 1.0 / par[1]; /* d length of tube / d Z0, line 35 */
 }
@@ -174,16 +238,21 @@ static void guess(int phase, double t, const double *par,
   (void)phase; (void)t; (void)par; (void)unk; (void)y;
   switch (phase) {
   case 0: { /* tube */
+    /* guess x = 1 + (r_p/R0 - 1) * (1 - step(alpha, 0.5, 4))   (line 47) */
     y[0] = 1.0 + (par[5] / par[1] - 1.0) * (1.0 - 0.5 * (1.0 + tanh(4.0 * (t - 0.5))));
+    /* guess y = alpha   (line 47) */
     y[1] = t;
+    /* guess psi = pi/2   (line 47) */
     y[2] = 1.5707963267948966;
+    /* guess h = 0.5   (line 47) */
     y[3] = 0.5;
+    /* guess l = 0   (line 47) */
     y[4] = 0.0;
+    /* guess lam = 0.25   (line 47) */
     y[5] = 0.25;
     break;
   }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -288,13 +357,7 @@ static const unsigned char bc_mask_ends[84] = {
 };
 
 static const unsigned char bc_mask_unk[7] = {
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
-    0,
+    0,  0,  0,  0,  0,  0,  0,
 };
 
 static const int rhs_line[6] = {
@@ -320,69 +383,7 @@ const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
     .name = "tube",
     .spec_file = "specs/tube.mem",
-    .spec_source =
-    "# tube.mem -- constriction of a membrane tube by a collar (seed Fig. 2C,\n"
-    "# boundary conditions Eq. 27), one phase of Eq. 20.\n"
-    "#\n"
-    "# The tube is half of a neck that is mirror-symmetric about the collar:\n"
-    "# alpha = 0 is the symmetry plane (psi = pi/2, l = 0), where the collar\n"
-    "# holds the radius at r_p; the other end, a height Z0 above, is held at the\n"
-    "# rest radius R0 with a vertical tangent.  Eq. 27 fixes no tension: the\n"
-    "# tension comes out of the solve (nondimensional 1/4 for the resting\n"
-    "# cylinder, i.e. sigma = kappa/(4 R0^2) = 0.2 pN/nm).  The unknown is the\n"
-    "# amplitude of the collar pressure, a follower load along the normal.\n"
-    "# Collar profile: 1 - step(alpha, a_c, g), a tanh edge of sharpness g at\n"
-    "# the area a_c from the symmetry plane (the original code used a logistic\n"
-    "# window of width 0.005 in area; here the edge is the seed's Eq. 24 tanh).\n"
-    "#\n"
-    "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).\n"
-    "\n"
-    "problem tube \"Constriction of a tube by a collar (seed Fig. 2C, Eq. 27)\"\n"
-    "\n"
-    "param kappa = 320 [pN*nm] \"bending rigidity, area form kappa (H-C)^2\"\n"
-    "param R0 = 20 [nm] \"tube radius at rest, the length scale\"\n"
-    "param Z0 = 40 [nm] \"height of the tube above the collar plane\"\n"
-    "param a_c = 0.05 \"collar area from the symmetry plane, nondimensional a/(2 pi R0^2)\"\n"
-    "param g = 20 \"sharpness of the collar's tanh edge (seed: 20)\"\n"
-    "param r_p = 20 [nm] \"radius imposed at the collar (swept)\"\n"
-    "\n"
-    "unknown p_c = 0 \"amplitude of the collar pressure, p R0^3 / kappa\"\n"
-    "\n"
-    "indep alpha \"membrane area from the collar plane, a / (2 pi R0^2)\"\n"
-    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
-    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
-    "\n"
-    "let collar = 1 - step(alpha, a_c, g)\n"
-    "let fn = p_c * collar               # normal force density f.n R0^3 / kappa\n"
-    "\n"
-    "phase tube: alpha in [0, Z0 / R0] nodes 60 cluster 0.02\n"
-    "\n"
-    "x'   = cos(psi) / x\n"
-    "y'   = sin(psi) / x\n"
-    "psi' = (2*x*h - sin(psi)) / x^2\n"
-    "h'   = l / x^2\n"
-    "l'   = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
-    "lam' = 0\n"
-    "\n"
-    "at tube.start: l = 0, y = 0, psi = pi/2, x = r_p / R0\n"
-    "at tube.end:   y = Z0 / R0, x = 1, psi = pi/2\n"
-    "\n"
-    "guess x = 1 + (r_p/R0 - 1) * (1 - step(alpha, 0.5, 4)), y = alpha, psi = pi/2, h = 0.5, l = 0, lam = 0.25\n"
-    "\n"
-    "output radius_nm [nm] \"constriction radius at the collar\" = R0 * x(tube.start)\n"
-    "output p_collar [pN/nm^2] \"collar pressure amplitude (peak of the force density)\" = p_c * kappa / R0^3\n"
-    "output F_collar_pN [pN] \"total collar force, the integral of the pressure over the half-tube\" = 2*pi*kappa/R0 * integral(fn)\n"
-    "output F_axial_pN [pN] \"axial tension carried by the tube end (50.27 pN for the resting cylinder)\" = -2*pi*kappa/R0 * (l(tube.end)*cos(psi(tube.end)) - x(tube.end)*sin(psi(tube.end))*(lam(tube.end) - h(tube.end)^2) - h(tube.end)*sin(psi(tube.end))^2)\n"
-    "output tension [pN/nm] \"tension lambda at the collar plane\" = lam(tube.start) * kappa / R0^2\n"
-    "output tension_nd \"nondimensional tension lambda R0^2/kappa at the collar plane\" = lam(tube.start)\n"
-    "output E_bend [pN*nm] \"bending energy, area form: integral of kappa H^2 dA\" = 2*pi*kappa * integral(h^2)\n"
-    "output E_bend_kT [kT] \"bending energy in kBT at 310 K (4.2800 pN nm)\" = 2*pi*kappa * integral(h^2) / 4.2800\n"
-    "output W_tension [pN*nm] \"tension work: integral of lambda dA\" = 2*pi*kappa * integral(lam)\n"
-    "output neck_nm [nm] \"minimal radius of the tube\" = R0 * min(x)\n"
-    "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
-    "\n"
-    "sweep r_p from 20 to 4 steps 80\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000\n",
+    .spec_source = spec_source,
     .spec_hash = "0bef443033417ab3",
     .indep = "alpha",
     .n_state = 6,
