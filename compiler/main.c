@@ -410,13 +410,13 @@ static int run(const Opts *o) {
   if (!ast || diag_errors(cc))
     return 1;
   if (o->dump == ST_AST)
-    return sema_dump_ast(stdout, ast), 0;
+    return dump_ast(stdout, ast), 0;
 
-  Model *m = sema_check(cc, ast, &src);
+  Model *m = check_spec(cc, ast, &src);
   if (!m || diag_errors(cc))
     return 1;
   if (o->dump == ST_MODEL)
-    return sema_dump_model(stdout, m), 0;
+    return dump_model(stdout, m), 0;
 
   Derivs *d = diff_model(cc, m);
   if (o->dump == ST_DIFF)

@@ -2,14 +2,17 @@
  * memc.h -- the one header of the memc compiler, a section per file
  * (chibicc style).  The pipeline, visible in main.c, is
  *
- *   parse (lex.l, parse.y -> AST)  ->  check (sema.c -> Model of DAG exprs)
+ *   parse (lex.l, parse.y -> AST)  ->  check (check.c, lower.c, stage.c
+ *   -> Model of DAG exprs)
  *   ->  differentiate (diff.c)  ->  simplify/CSE (simplify.c, cse.c)
  *   ->  emit (emit.c -> C against runtime/include/memrt.h)  ->  cc
  *
  * Everything is allocated from one arena (arena.c) freed at exit; nothing
  * is freed piecemeal.  Every exported function carries its module prefix
- * (arena_, diag_, lex_/parse_, sema_, dag_, diff_, simp_, cse_, emit_,
- * drv_); everything else is static.
+ * (arena_, diag_, memo_/memc_/dag_, lex_/parse_, lower_, check_, stage_,
+ * dump_, diff_, simp_, cse_, emit_, drv_); everything else is static.
+ * The checker's internal interface (lower.c, check.c, stage.c) is in
+ * sema.h.
  */
 #ifndef MEMC_H
 #define MEMC_H
@@ -179,7 +182,7 @@ void dag_print_num(FILE *fp, double v); /* shortest exact, nan, inf, -inf */
 /* finite v, shortest "%.{15,16,17}g" that reads back exactly */
 void dag_format_num(char *buf, size_t size, double v);
 
-/* ------------------------------------------------------------------ sema.c
+/* ------------------------------------------------- check.c (and dump.c)
  * The checked model: everything the back end needs, with every expression
  * fully expanded (lets inlined, helpers lowered) into DAG nodes.         */
 typedef struct Sym {
@@ -271,9 +274,10 @@ typedef struct Model {
 
 typedef struct Ast Ast; /* parse.y's tree; opaque to the back end */
 Ast *parse_file(Memc *cc, const Source *src);   /* NULL after syntax errors */
-Model *sema_check(Memc *cc, Ast *ast, const Source *src); /* NULL after errors */
-void sema_dump_ast(FILE *fp, Ast *ast);
-void sema_dump_model(FILE *fp, const Model *m);
+Model *check_spec(Memc *cc, Ast *ast, const Source *src); /* NULL: errors */
+/* dump.c: --dump=ast and --dump=model */
+void dump_ast(FILE *fp, Ast *ast);
+void dump_model(FILE *fp, const Model *m);
 
 /* ------------------------------------------------------------------ diff.c */
 Expr *diff_expr(Memc *cc, Expr *e, VarKind vk, int index); /* d e / d var */

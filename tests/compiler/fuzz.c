@@ -233,10 +233,10 @@ static int run_one(const Buf *in, int index, bool verbose) {
   Model *m = NULL;
   if (ast) {
     stats_parsed++;
-    sema_dump_ast(devnull, ast);
-    m = sema_check(cc, ast, &src);
+    dump_ast(devnull, ast);
+    m = check_spec(cc, ast, &src);
     if (m)
-      sema_dump_model(devnull, m);
+      dump_model(devnull, m);
   }
   if (!ast && diag_errors(cc) == 0) {
     fprintf(stderr, "input %d: parse failed without an error\n", index);
@@ -305,7 +305,7 @@ int main(int argc, char **argv) {
     memc_init(cc, &src);
     diag_set_output(cc, NULL);
     Ast *ast = parse_file(cc, &src);
-    bool ok = ast && sema_check(cc, ast, &src) && diag_errors(cc) == 0;
+    bool ok = ast && check_spec(cc, ast, &src) && diag_errors(cc) == 0;
     for (int w = 0; w < (ok ? 4 : 1); w++)
       pick[n_pick++] = i;
   }

@@ -50,8 +50,8 @@ static int run_one(const uint8_t *data, size_t size) {
   }
   if (diag_errors(cc))
     return 0;
-  sema_dump_ast(devnull, ast);
-  Model *m = sema_check(cc, ast, &src);
+  dump_ast(devnull, ast);
+  Model *m = check_spec(cc, ast, &src);
   if (!m) {
     if (diag_errors(cc) == 0)
       abort(); /* check failed without an error */
@@ -61,7 +61,7 @@ static int run_one(const uint8_t *data, size_t size) {
     return 0;
   if (m->n_cond != m->n_state * m->n_phase + m->n_unknown)
     abort(); /* inconsistent model */
-  sema_dump_model(devnull, m);
+  dump_model(devnull, m);
   Derivs *d = diff_model(cc, m);
   simp_model(cc, m, d);
   diff_dump(devnull, m, d);
