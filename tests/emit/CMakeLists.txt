@@ -47,7 +47,7 @@ target_compile_options(emit_handprog PRIVATE ${MEMC_WARNINGS})
 target_link_libraries(emit_handprog PRIVATE memrt)
 
 # Everything below runs memc on .mem files: it needs the front end.
-if(NOT EXISTS ${PROJECT_SOURCE_DIR}/compiler/sema.c)
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/compiler/check.c)
   return()
 endif()
 
