@@ -33,6 +33,7 @@ struct Node {
   int end; /* N_END */
   Node *lhs, *rhs;
   Vec args; /* N_CALL: Node* */
+  bool prime; /* N_CALL: name'(args), a derivative at a phase end */
   int depth; /* nesting depth, bounded so later recursion is safe */
 };
 
@@ -88,7 +89,8 @@ struct Stmt {
   Node *max_step, *max_points;
   Loc again_loc;
   const char *again; /* the repeated clause's keyword */
-  const char *text; /* S_COND, S_ODE, S_GUESS: the item as written */
+  const char *text; /* S_COND, S_ODE, S_GUESS: the item as written;
+                       S_PARAM, S_UNKNOWN, S_LET, S_OUTPUT: the value */
   int checked;      /* sema: errors in value already reported */
 };
 

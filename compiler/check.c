@@ -200,9 +200,11 @@ static void check_params(Sema *S) {
     Stmt *s = S->params.data[i];
     m->params[i] = make_sym(s);
     double v = 0;
+    S->default_of = s;
     if (lower_const_eval(S, s->value, &v,
                    arena_printf("the default of param '%s'", s->name)))
       m->params[i].value = v;
+    S->default_of = NULL;
   }
   for (int i = 0; i < S->nu; i++) {
     Stmt *s = S->unknowns.data[i];

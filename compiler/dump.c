@@ -44,7 +44,7 @@ static void dump_node(FILE *fp, Node *n) {
     fputs(")", fp);
     break;
   case N_CALL:
-    fprintf(fp, "%s(", n->name);
+    fprintf(fp, "%s%s(", n->name, n->prime ? "'" : "");
     for (int i = 0; i < n->args.len; i++) {
       if (i)
         fputs(", ", fp);

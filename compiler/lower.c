@@ -208,8 +208,20 @@ bool lower_const_eval(Sema *S, Node *n, double *v, const char *what) {
       *v = PI;
       return true;
     }
-    err(S, n->loc, "use a number here; derived quantities belong in a let",
-        "%s must be a constant, but '%s' is not", what, n->name);
+    {
+      /* a default that follows another parameter: show the let pattern */
+      Name *nm = lower_lookup(S, n->name);
+      Stmt *d = S->default_of;
+      const char *hint =
+          nm && nm->kind == K_PARAM && d
+              ? arena_printf("a default is a number; for a value that follows "
+                             "'%s', write a let instead: let %s = %s (and "
+                             "drop the param)", n->name, d->name,
+                             d->text && *d->text ? d->text : "...")
+              : "use a number here; derived quantities belong in a let";
+      err(S, n->loc, hint, "%s must be a constant, but '%s' is not", what,
+          n->name);
+    }
     return false;
   case N_NEG:
     if (!lower_const_eval(S, n->lhs, &a, what))
@@ -470,8 +482,22 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
   const char *f = n->name;
   int na = n->args.len;
   Name *nm = lower_lookup(S, f);
+  const char *fp = n->prime ? arena_printf("%s'", f) : f; /* as written */
+  if (n->prime && (!nm || (nm->kind != K_STATE && nm->kind != K_LET))) {
+    /* y'(phase.end) is of a state or let: its derivative there */
+    if (!nm && !lower_find_builtin(f))
+      err(S, n->loc, lower_suggest_hint(S, f, false), "unknown name '%s'", f);
+    else
+      err(S, n->loc,
+          "a derivative at a phase end, y'(phase.end), is that of a state or "
+          "let: its right-hand side there",
+          "%s'(...) is not defined: '%s' is %s", f, f,
+          nm ? lower_a_kind(nm->kind) : "a built-in function");
+    return zero(S);
+  }
   if (nm) {
-    /* x(neck.end): a state, let or indep at a phase end */
+    /* x(neck.end): a state, let or indep at a phase end; x'(neck.end) the
+     * derivative of a state or let there */
     if (nm->kind != K_STATE && nm->kind != K_LET && nm->kind != K_INDEP) {
       err(S, n->loc, NULL, "'%s' is %s, not a function", f,
           lower_a_kind(nm->kind));
@@ -480,22 +506,23 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
     Node *a = na == 1 ? n->args.data[0] : NULL;
     if (!a || a->kind != N_END) {
       err(S, n->loc, arena_printf("write %s(phase.start) or %s(phase.end)",
-                                  f, f),
-          "%s '%s' can only be evaluated at a phase end", lower_kind_name(nm->kind),
-          f);
+                                  fp, fp),
+          "%s can only be evaluated at a phase end",
+          n->prime ? arena_printf("the derivative %s", fp)
+                   : arena_printf("%s '%s'", lower_kind_name(nm->kind), f));
       return zero(S);
     }
     if (w != W_COND && w != W_OUTPUT && w != W_LET) {
       err(S, n->loc, "an ODE, guess or bound sees the current point only",
           "values at a phase end such as %s(%s.%s) can only be used in "
-          "conditions and outputs", f, a->name, a->end ? "end" : "start");
+          "conditions and outputs", fp, a->name, a->end ? "end" : "start");
       return zero(S);
     }
     int ph = lower_find_phase(S, a->name, a->loc);
     if (ph < 0)
       return zero(S);
     Node name = *n;
-    name.kind = N_NAME;
+    name.kind = n->prime ? N_PRIME : N_NAME;
     Expr *x = lower_expr(S, &name, ph, W_LET);
     return lower_at_end(S, x, ph, a->end);
   }

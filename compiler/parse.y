@@ -100,12 +100,16 @@ static void set_meta(Stmt *s, Meta a) {
 }
 
 /* stmt: (PARAM | UNKNOWN | LET | OUTPUT) IDENT meta '=' expr meta */
+static const char *text_of(Parser *p, PARSE_LTYPE l);
+
 static void decl(Parser *p, StmtKind kind, PARSE_LTYPE kw, const char *name,
-                 PARSE_LTYPE nl, Meta m1, Node *value, Meta m2) {
+                 PARSE_LTYPE nl, Meta m1, Node *value, PARSE_LTYPE vl,
+                 Meta m2) {
   Stmt *s = new_stmt(kind, kw);
   s->name = name;
   s->name_loc = loc_of(nl);
   s->value = value;
+  s->text = text_of(p, vl);
   set_meta(s, m1);
   set_meta(s, m2);
   add(p, s);
@@ -287,10 +291,10 @@ stmt:
     Stmt *s = new_stmt(S_PROBLEM, @1);
     s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3); add(p, s);
   }
-| PARAM IDENT meta '=' expr meta   { decl(p, S_PARAM, @1, $2, @2, $3, $5, $6); }
-| UNKNOWN IDENT meta '=' expr meta { decl(p, S_UNKNOWN, @1, $2, @2, $3, $5, $6); }
-| LET IDENT meta '=' expr meta     { decl(p, S_LET, @1, $2, @2, $3, $5, $6); }
-| OUTPUT IDENT meta '=' expr meta  { decl(p, S_OUTPUT, @1, $2, @2, $3, $5, $6); }
+| PARAM IDENT meta '=' expr meta   { decl(p, S_PARAM, @1, $2, @2, $3, $5, @5, $6); }
+| UNKNOWN IDENT meta '=' expr meta { decl(p, S_UNKNOWN, @1, $2, @2, $3, $5, @5, $6); }
+| LET IDENT meta '=' expr meta     { decl(p, S_LET, @1, $2, @2, $3, $5, @5, $6); }
+| OUTPUT IDENT meta '=' expr meta  { decl(p, S_OUTPUT, @1, $2, @2, $3, $5, @5, $6); }
 | INDEP IDENT meta {
     Stmt *s = new_stmt(S_INDEP, @1);
     s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3); add(p, s);
@@ -506,6 +510,11 @@ primary:
 | IDENT                   { $$ = new_node(N_NAME, @1); $$->name = $1; }
 | IDENT '\''              { $$ = new_node(N_PRIME, @1); $$->name = $1; }
 | IDENT '(' args ')'      { $$ = call_args(p, $1, @1, $3); }
+/* y'(phase.end): the derivative at a phase end, its ODE's right-hand side */
+| IDENT '\'' '(' args ')' {
+    $$ = call_args(p, $1, @1, $4);
+    $$->prime = true;
+  }
 | IDENT '(' ')'           { $$ = call($1, @1, NULL); }
 /* `step` is a keyword of `continue` and the builtin step(x, x0, g) */
 | STEP '(' args ')'       { $$ = call_args(p, "step", @1, $3); }

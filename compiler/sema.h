@@ -72,6 +72,7 @@ typedef struct Sema {
   Vec seen;          /* Loc*: prefixes already reported */
   Name **htab;       /* open-addressing index of names (beside the list) */
   size_t hcap, hlen; /* capacity (a power of 2, or 0), entries */
+  Stmt *default_of;  /* the param whose default is being evaluated */
 } Sema;
 
 
