@@ -3,7 +3,7 @@
 # exactly EXPECTED (a golden file, reviewed by hand when it was made: the
 # lowering of lets, derivatives, phase ends and aggregates); if a sibling
 # file with the extension .ast exists, `memc --dump=ast SPEC` must print it.
-# The formats are those of sema_dump_model / sema_dump_ast and dag_print;
+# The formats are those of dump_model / dump_ast (dump.c) and dag_print;
 # regenerate deliberately with
 #   memc --dump=model SPEC > EXPECTED   and review the diff.
 out=$(mktemp) || exit 2
