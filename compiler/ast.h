@@ -33,6 +33,7 @@ struct Node {
   int end; /* N_END */
   Node *lhs, *rhs;
   Vec args; /* N_CALL: Node* */
+  bool prime; /* N_CALL: name'(args), a derivative at a phase end */
   int depth; /* nesting depth, bounded so later recursion is safe */
 };
 
@@ -88,7 +89,8 @@ struct Stmt {
   Node *max_step, *max_points;
   Loc again_loc;
   const char *again; /* the repeated clause's keyword */
-  const char *text; /* S_COND: the condition as written */
+  const char *text; /* S_COND, S_ODE, S_GUESS: the item as written;
+                       S_PARAM, S_UNKNOWN, S_LET, S_OUTPUT: the value */
   int checked;      /* sema: errors in value already reported */
 };
 
@@ -129,8 +131,5 @@ typedef struct LexState {
 void *lex_open(const Source *src, LexState *st);
 int lex_next(void *scanner, LexState *st);
 void lex_close(void *scanner);
-
-/* diag.c: where diagnostics go (default stderr; NULL: count only). */
-void diag_set_output(FILE *fp);
 
 #endif /* MEMC_AST_H */

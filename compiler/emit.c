@@ -24,19 +24,30 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The emitter's context: one per problem (stage) emitted. */
 typedef struct Em {
+  Memc *cc;
   FILE *fp;
   const Model *m;
-  int phase; /* the phase the per-phase notes refer to */
+  int phase;       /* the phase the per-phase notes refer to */
+  /* Name prefix of the stage being emitted: "" for the main problem,
+   * "prep_" for its preparation stage, "prep_prep_" for that one's ... */
+  const char *pfx;
+  bool *used_sign; /* set when memc_sign is called (the helper is emitted) */
+  struct Items *items; /* everything emitted so far, for reuse */
+  Vec alias;       /* const char *[2]: base name -> an identical earlier item */
 } Em;
 
-static bool used_sign_flag; /* set by emit_expr, read by emit_c */
-
-/* Name prefix of the stage being emitted: "" for the main problem,
- * "prep_" for its preparation stage, "prep_prep_" for that one's ... */
-static const char *pfx = "";
-static const char *N(const char *name) {
-  return *pfx ? arena_printf("%s%s", pfx, name) : name;
+/* The C name of this problem's item `name` (rhs, states, ...): an identical
+ * item emitted earlier (for another stage) if there is one, else the name
+ * with the stage's prefix. */
+static const char *N(const Em *E, const char *name) {
+  for (int i = 0; i < E->alias.len; i++) {
+    const char *const *a = E->alias.data[i];
+    if (!strcmp(a[0], name))
+      return a[1];
+  }
+  return *E->pfx ? arena_printf("%s%s", E->pfx, name) : name;
 }
 
 static void put_num(FILE *fp, double v) {
@@ -57,14 +68,6 @@ static void put_num(FILE *fp, double v) {
     fprintf(fp, "%s%s", buf, frac ? "" : ".0");
 }
 
-static const char *c_func(Func fn) {
-  switch (fn) {
-  case F_ABS: return "fabs";
-  case F_SIGN: return "memc_sign";
-  default: return dag_func_name(fn);
-  }
-}
-
 /* C precedence levels: 2 + -, 3 * /, 4 unary -, 6 atoms (literals, calls,
  * temps, parenthesised conditionals). */
 static int c_prec(const Expr *e) {
@@ -80,20 +83,24 @@ static bool is_temp(const CseProg *p, const Expr *e) {
   return p && e->id < p->n_slot && p->slot[e->id] >= 0;
 }
 
-static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define);
+/* sign (may be NULL): set when the expression calls memc_sign */
+static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define,
+                 bool *sign);
 
-static void sub(FILE *fp, const CseProg *p, const Expr *e, int min_prec) {
+static void sub(FILE *fp, const CseProg *p, const Expr *e, int min_prec,
+                bool *sign) {
   int pr = is_temp(p, e) ? 6 : c_prec(e);
   if (pr < min_prec) {
     fputc('(', fp);
-    expr(fp, p, e, false);
+    expr(fp, p, e, false, sign);
     fputc(')', fp);
   } else {
-    expr(fp, p, e, false);
+    expr(fp, p, e, false, sign);
   }
 }
 
-static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define) {
+static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define,
+                 bool *sign) {
   static const char *const var_c[] = {
       [V_INDEP] = "t",     [V_STATE] = "y",  [V_PARAM] = "par",
       [V_UNKNOWN] = "unk", [V_END] = "ends", [V_AGG] = "agg",
@@ -118,47 +125,47 @@ static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define) {
     int pr = c_prec(e);
     /* right operand of equal precedence keeps its parentheses: floating
      * point addition is not associative */
-    sub(fp, p, e->a, pr);
+    sub(fp, p, e->a, pr, sign);
     fprintf(fp, " %c ", ops[e->kind]);
-    sub(fp, p, e->b, pr + 1);
+    sub(fp, p, e->b, pr + 1, sign);
     break;
   }
   case E_POW:
     fputs("pow(", fp);
-    expr(fp, p, e->a, false);
+    expr(fp, p, e->a, false, sign);
     fputs(", ", fp);
-    expr(fp, p, e->b, false);
+    expr(fp, p, e->b, false, sign);
     fputs(")", fp);
     break;
   case E_NEG:
     fputs("-", fp);
-    sub(fp, p, e->a, 5);
+    sub(fp, p, e->a, 5, sign);
     break;
   case E_CALL:
-    if (e->fn == F_SIGN)
-      used_sign_flag = true;
-    fprintf(fp, "%s(", c_func(e->fn));
-    expr(fp, p, e->a, false);
+    if (e->fn == F_SIGN && sign)
+      *sign = true;
+    fprintf(fp, "%s(", dag_func_c(e->fn));
+    expr(fp, p, e->a, false, sign);
     if (e->b) {
       fputs(", ", fp);
-      expr(fp, p, e->b, false);
+      expr(fp, p, e->b, false, sign);
     }
     fputs(")", fp);
     break;
   case E_COND:
     fputs("(", fp);
-    sub(fp, p, e->a, 3);
+    sub(fp, p, e->a, 3, sign);
     fputs(" > 0.0 ? ", fp);
-    sub(fp, p, e->b, 3);
+    sub(fp, p, e->b, 3, sign);
     fputs(" : ", fp);
-    sub(fp, p, e->c, 3);
+    sub(fp, p, e->c, 3, sign);
     fputs(")", fp);
     break;
   }
 }
 
 void emit_expr(FILE *fp, const CseProg *p, const Expr *e, bool define) {
-  expr(fp, p, e, define);
+  expr(fp, p, e, define, NULL);
 }
 
 /* ---- strings */
@@ -190,22 +197,50 @@ static void put_str(FILE *fp, const char *s) {
 static void put_str0(FILE *fp, const char *s) { put_str(fp, s ? s : ""); }
 
 /* Text for a C comment, from a whitelist: letters, digits, blank and
- * "_.,:;=+-@()<>'%/" pass (no comment end or nested comment start can
- * form, since '*' never passes), and everything else --
- * '*', '\\' (a line splice before a newline the C compiler would join
- * first), '?' (trigraphs: ??/ is a backslash), newlines, quotes, control
- * and non-ASCII bytes -- becomes '_'.  Only names, phase names and the
- * spec path reach comments; their exact text is in string literals
- * (put_str) anyway. */
+ * "_.,:;=+-@()<>'%/^|!*" pass, except that a '*' next to a '/' (or at
+ * either end) does not, so no comment end or nested comment start can
+ * form.  Everything else -- '\\' (a line splice before a newline the C
+ * compiler would join first), '?' (trigraphs: ??/ is a backslash),
+ * newlines, quotes, control and non-ASCII bytes -- becomes '_'.  Names,
+ * phase names, the spec path and the spec's equations reach comments;
+ * their exact text is in string literals (put_str) anyway. */
 static void put_comment_text(FILE *fp, const char *s) {
   if (!s)
     return;
-  for (; *s; s++) {
-    unsigned char c = (unsigned char)*s;
+  for (const char *p = s; *p; p++) {
+    unsigned char c = (unsigned char)*p;
     bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-              (c >= '0' && c <= '9') || (c && strchr(" _.,:;=+-@()<>'%/", c));
+              (c >= '0' && c <= '9') ||
+              (c && strchr(" _.,:;=+-@()<>'%/^|!*", c));
+    if (c == '*' && (p == s || !p[1] || p[-1] == '/' || p[1] == '/'))
+      ok = false;
     fputc(ok ? c : '_', fp);
   }
+}
+
+/* A spec fragment (an equation as written) for a comment: `#` comments
+ * dropped and every run of blanks and newlines made one blank, then
+ * put_comment_text. */
+static void put_spec_comment(FILE *fp, const char *text) {
+  if (!text)
+    return;
+  char *t = arena_strdup(text), *o = t;
+  bool blank = false;
+  for (const char *p = text; *p; p++) {
+    if (*p == '#')
+      while (p[1] && p[1] != '\n')
+        p++;
+    else if (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')
+      blank = o > t;
+    else {
+      if (blank)
+        *o++ = ' ';
+      blank = false;
+      *o++ = *p;
+    }
+  }
+  *o = 0;
+  put_comment_text(fp, t);
 }
 
 /* The whole spec, one source line per literal line. */
@@ -249,10 +284,11 @@ static const char *par_name(const Model *m, int q) {
   return (m->params && m->params[q].name) ? m->params[q].name : "?";
 }
 
-static void put_temps(FILE *fp, const CseProg *p, const char *indent) {
+static void put_temps(Em *E, const CseProg *p, const char *indent) {
+  FILE *fp = E->fp;
   for (int i = 0; i < p->n_temp; i++) {
     fprintf(fp, "%sconst double t%d = ", indent, i);
-    expr(fp, p, p->temps[i], true);
+    expr(fp, p, p->temps[i], true, E->used_sign);
     fputs(";\n", fp);
   }
 }
@@ -262,24 +298,28 @@ static bool is_pos_zero(const Expr *e) {
 }
 
 /* Roots [from, from+count) of p into out[0..count-1].  sparse: clear
- * first and skip literal +0 entries. */
+ * first and skip literal +0 entries.  above (may be NULL) prints a comment
+ * line above a root (the equation as written) and returns true if it
+ * did; note a comment after it otherwise. */
 static void put_roots(Em *E, const CseProg *p, int from, int count,
                       const char *out, bool sparse, const char *indent,
-                      void (*note)(Em *, int i)) {
+                      void (*note)(Em *, int i),
+                      bool (*above)(Em *, int i, const char *indent)) {
   FILE *fp = E->fp;
   if (count <= 0)
     return;
   if (sparse)
-    fprintf(fp, "%sfor (int i = 0; i < %d; i++)\n%s  %s[i] = 0.0;\n", indent,
-            count, indent, out);
+    fprintf(fp, "%sfor (int i = 0; i < %d; i++) %s[i] = 0.0;\n", indent,
+            count, out);
   for (int i = 0; i < count; i++) {
     const Expr *e = p->roots[from + i];
     if (sparse && is_pos_zero(e))
       continue;
+    bool said = above && above(E, i, indent);
     fprintf(fp, "%s%s[%d] = ", indent, out, i);
-    expr(fp, p, e, false);
+    expr(fp, p, e, false, E->used_sign);
     fputs(";", fp);
-    if (note) {
+    if (note && !said) {
       fputs(" /* ", fp);
       note(E, i);
       fputs(" */", fp);
@@ -288,10 +328,39 @@ static void put_roots(Em *E, const CseProg *p, int from, int count,
   }
 }
 
+/* A comment line of its own: PREFIX TEXT   (line N) */
+static void put_equation(Em *E, const char *indent, const char *prefix,
+                         const char *text, int line) {
+  fprintf(E->fp, "%s/* %s", indent, prefix);
+  put_spec_comment(E->fp, text);
+  if (line > 0)
+    fprintf(E->fp, "   (line %d)", line);
+  fputs(" */\n", E->fp);
+}
+
+/* ODE row i of the current phase, as written */
+static bool above_f(Em *E, int i, const char *indent) {
+  int r = E->phase * E->m->n_state + i;
+  const char *text = E->m->rhs_text ? E->m->rhs_text[r] : NULL;
+  if (!text)
+    return false;
+  put_equation(E, indent, "", text, E->m->rhs_loc ? E->m->rhs_loc[r].line : 0);
+  return true;
+}
 static void note_f(Em *E, int i) {
   fprintf(E->fp, "%s', line %d", state_name(E->m, i),
           E->m->rhs_loc ? E->m->rhs_loc[E->phase * E->m->n_state + i].line
                         : 0);
+}
+/* the guess of row i of the current phase, as written */
+static bool above_guess(Em *E, int i, const char *indent) {
+  int r = E->phase * E->m->n_state + i;
+  const char *text = E->m->guess_text ? E->m->guess_text[r] : NULL;
+  if (!text)
+    return false;
+  put_equation(E, indent, "guess ", text,
+               E->m->guess_loc ? E->m->guess_loc[r].line : 0);
+  return true;
 }
 static void note_dfdy(Em *E, int i) {
   int n = E->m->n_state;
@@ -314,10 +383,10 @@ static void note_line(Em *E, int i) {
                         : 0);
 }
 static void note_dfdp(Em *E, int i) {
-  int np = E->m->n_param;
-  fprintf(E->fp, "d %s' / d %s", state_name(E->m, i / np),
-          par_name(E->m, i % np));
-  note_line(E, i / np);
+  int n_param = E->m->n_param;
+  fprintf(E->fp, "d %s' / d %s", state_name(E->m, i / n_param),
+          par_name(E->m, i % n_param));
+  note_line(E, i / n_param);
 }
 static void note_end(Em *E, int e) {
   int n = E->m->n_state;
@@ -332,6 +401,45 @@ static void note_g(Em *E, int i) {
   else
     fputs("implied", E->fp);
 }
+
+/* implied continuity rows read "continuity of X at A|B" (sema.c) */
+static bool continuity_row(const Cond *c, const char **state,
+                           const char **where) {
+  const char *t = c->text;
+  if (!t || strncmp(t, "continuity of ", 14) != 0)
+    return false;
+  const char *at = strstr(t + 14, " at ");
+  if (!at)
+    return false;
+  *state = arena_strndup(t + 14, (size_t)(at - (t + 14)));
+  *where = at + 4;
+  return true;
+}
+
+/* Condition i as written; a run of continuity rows of one interface gets
+ * one comment, and each row names its state. */
+static bool above_g(Em *E, int i, const char *indent) {
+  const Cond *c = &E->m->conds[i];
+  const char *st, *where, *st0, *where0;
+  if (continuity_row(c, &st, &where)) {
+    if (i > 0 && continuity_row(&E->m->conds[i - 1], &st0, &where0) &&
+        !strcmp(where, where0) && E->m->conds[i - 1].loc.line == c->loc.line)
+      return false;
+    put_equation(E, indent, "continuity at ", where, c->loc.line);
+    return false;
+  }
+  if (!c->text)
+    return false;
+  put_equation(E, indent, "", c->text, c->loc.line);
+  return true;
+}
+static void note_bc(Em *E, int i) {
+  const char *st, *where;
+  if (continuity_row(&E->m->conds[i], &st, &where))
+    put_comment_text(E->fp, st);
+  else
+    note_g(E, i);
+}
 static void note_dgde(Em *E, int i) {
   int ne = 2 * E->m->n_phase * E->m->n_state;
   fprintf(E->fp, "d g%d / d ", i / ne);
@@ -342,17 +450,17 @@ static void note_dgdu(Em *E, int i) {
   fprintf(E->fp, "d g%d / d %s", i / nu, unk_name(E->m, i % nu));
 }
 static void note_dgdp(Em *E, int i) {
-  int np = E->m->n_param;
-  fprintf(E->fp, "d g%d / d %s, ", i / np, par_name(E->m, i % np));
-  note_g(E, i / np);
+  int n_param = E->m->n_param;
+  fprintf(E->fp, "d g%d / d %s, ", i / n_param, par_name(E->m, i % n_param));
+  note_g(E, i / n_param);
 }
 /* bounds_pjac: phase k's start or length by parameter q, the phase's line */
 static void note_bound_p(Em *E, const char *what, int i) {
-  int np = E->m->n_param;
-  const Phase *ph = &E->m->phases[i / np];
+  int n_param = E->m->n_param;
+  const Phase *ph = &E->m->phases[i / n_param];
   fprintf(E->fp, "d %s of ", what);
   put_comment_text(E->fp, ph->name);
-  fprintf(E->fp, " / d %s, line %d", par_name(E->m, i % np), ph->loc.line);
+  fprintf(E->fp, " / d %s, line %d", par_name(E->m, i % n_param), ph->loc.line);
 }
 static void note_dstart_p(Em *E, int i) { note_bound_p(E, "start", i); }
 static void note_dlen_p(Em *E, int i) { note_bound_p(E, "length", i); }
@@ -376,51 +484,146 @@ typedef struct Seg {
   int count;
   bool sparse;
   void (*note)(Em *, int);
+  bool (*above)(Em *, int, const char *indent);
 } Seg;
 
 /* Emit the body of one program: its temps then each output segment. */
 static void put_prog(Em *E, const CseProg *p, const Seg *segs, int n_seg,
                      const char *indent) {
-  put_temps(E->fp, p, indent);
+  put_temps(E, p, indent);
   int from = 0;
   for (int s = 0; s < n_seg; s++) {
     put_roots(E, p, from, segs[s].count, segs[s].out, segs[s].sparse, indent,
-              segs[s].note);
+              segs[s].note, segs[s].above);
     from += segs[s].count;
   }
 }
 
+/* A string stream: E->fp writes into it until text_end. */
+typedef struct Text {
+  FILE *saved;
+  char *buf;
+  size_t len;
+} Text;
+
+static void text_begin(Em *E, Text *t) {
+  t->saved = E->fp;
+  t->buf = NULL;
+  t->len = 0;
+  E->fp = open_memstream(&t->buf, &t->len);
+  if (!E->fp) {
+    fprintf(stderr, "memc: error: out of memory\n");
+    exit(1);
+  }
+}
+
+static char *text_end(Em *E, Text *t) {
+  fclose(E->fp);
+  E->fp = t->saved;
+  char *s = arena_strndup(t->buf ? t->buf : "", t->len);
+  free(t->buf);
+  return s;
+}
+
+/* ---- items: every top-level function and table.  An item identical
+ * (up to its own name) to one emitted before, for another stage, is not
+ * emitted again: the problem points to the earlier one (N()). */
+typedef struct Item {
+  const char *base, *text, *name;
+} Item;
+typedef struct Items {
+  Vec list; /* Item* */
+} Items;
+
+static void item_begin(Em *E, Text *t) { text_begin(E, t); }
+
+static void item_end(Em *E, Text *t, const char *base) {
+  char *text = text_end(E, t);
+  if (!*text)
+    return; /* the problem has no such table */
+  const char *name = N(E, base);
+  const char *canon = text; /* the text with `base` for its name */
+  if (strcmp(name, base)) {
+    const char *hit = strstr(text, name);
+    if (hit)
+      canon = arena_printf("%.*s%s%s", (int)(hit - text), text, base,
+                           hit + strlen(name));
+  }
+  for (int i = 0; i < E->items->list.len; i++) {
+    Item *it = E->items->list.data[i];
+    if (!strcmp(it->base, base) && !strcmp(it->text, canon)) {
+      const char **a = arena_alloc(2 * sizeof *a);
+      a[0] = base;
+      a[1] = it->name;
+      vec_push(&E->alias, a);
+      return;
+    }
+  }
+  Item *it = arena_alloc(sizeof *it);
+  *it = (Item){base, canon, name};
+  vec_push(&E->items->list, it);
+  fputs(text, E->fp);
+}
+
+/* A per-phase function: phases whose code is the same text share one
+ * case (their notes included, so sharing never hides a difference). */
 static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
                        const char *const *args, const Seg *segs, int n_seg) {
-  FILE *fp = E->fp;
-  fn_begin(fp, N(cse_fn_name(f)), params, args);
-  fputs("  switch (phase) {\n", fp);
-  for (int k = 0; k < cm->n_prog[f]; k++) {
+  Text item;
+  item_begin(E, &item);
+  int m = cm->n_prog[f];
+  char **body = arena_alloc((size_t)(m + 1) * sizeof *body);
+  for (int k = 0; k < m; k++) {
+    Text t;
+    text_begin(E, &t);
     E->phase = k;
-    fprintf(fp, "  case %d: { /* ", k);
-    put_comment_text(fp, E->m->phases[k].name);
-    fputs(" */\n", fp);
     put_prog(E, cm->prog[f][k], segs, n_seg, "    ");
+    body[k] = text_end(E, &t);
+  }
+  FILE *fp = E->fp;
+  fn_begin(fp, N(E, cse_fn_name(f)), params, args);
+  fputs("  switch (phase) {\n", fp);
+  bool *done = arena_alloc((size_t)(m + 1) * sizeof *done);
+  for (int k = 0; k < m; k++) {
+    if (done[k])
+      continue;
+    fputs("  ", fp);
+    for (int q = k; q < m; q++)
+      if (!done[q] && !strcmp(body[q], body[k]))
+        fprintf(fp, "case %d: ", q);
+    fputs("{ /* ", fp);
+    for (int q = k; q < m; q++)
+      if (!done[q] && !strcmp(body[q], body[k])) {
+        fputs(q > k ? ", " : "", fp);
+        put_comment_text(fp, E->m->phases[q].name);
+        done[q] = true;
+      }
+    fputs(" */\n", fp);
+    fputs(body[k], fp);
     fputs("    break;\n  }\n", fp);
   }
-  fputs("  default:\n    break;\n  }\n}\n", fp);
+  fputs("  default: break;\n  }\n}\n", fp);
+  item_end(E, &item, cse_fn_name(f));
 }
 
 static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
                       const char *const *args, const Seg *segs, int n_seg) {
-  fn_begin(E->fp, N(cse_fn_name(f)), params, args);
+  Text item;
+  item_begin(E, &item);
+  fn_begin(E->fp, N(E, cse_fn_name(f)), params, args);
   put_prog(E, cm->prog[f][0], segs, n_seg, "  ");
   fputs("}\n", E->fp);
+  item_end(E, &item, cse_fn_name(f));
 }
 
 static void put_functions(Em *E, const CseModel *cm) {
   const Model *m = E->m;
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
-  int npar = m->n_param;
-  int ne = 2 * np * n;
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
+  int n_param = m->n_param;
+  int ne = 2 * n_phase * n;
   {
     static const char *const a[] = {"phase", "t", "y", "par", "unk", NULL};
-    Seg s[] = {{"f", n, false, note_f}};
+    Seg s[] = {{"f", n, false, note_f, above_f}};
     put_phased(E, cm, CSE_RHS,
                "int phase, double t, const double *y, const double *par,\n"
                "                const double *unk, double *f",
@@ -429,9 +632,9 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t",    "y",    "par",
                                     "unk",   "dfdy", "dfdu", "dfdt", NULL};
-    Seg s[] = {{"dfdy", n * n, true, note_dfdy},
-               {"dfdu", n * nu, true, note_dfdu},
-               {"dfdt", n, true, note_dfdt}};
+    Seg s[] = {{"dfdy", n * n, true, note_dfdy, NULL},
+               {"dfdu", n * nu, true, note_dfdu, NULL},
+               {"dfdt", n, true, note_dfdt, NULL}};
     put_phased(E, cm, CSE_RHS_JAC,
                "int phase, double t, const double *y,\n"
                "                    const double *par, const double *unk,\n"
@@ -441,7 +644,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t",   "y",    "par",
                                     "unk",   "dfdp", NULL};
-    Seg s[] = {{"dfdp", n * npar, true, note_dfdp}};
+    Seg s[] = {{"dfdp", n * n_param, true, note_dfdp, NULL}};
     put_phased(E, cm, CSE_RHS_PJAC,
                "int phase, double t, const double *y,\n"
                "                     const double *par, const double *unk,\n"
@@ -450,7 +653,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"ends", "par", "unk", "g", NULL};
-    Seg s[] = {{"g", nc, false, note_g}};
+    Seg s[] = {{"g", nc, false, note_bc, above_g}};
     put_plain(E, cm, CSE_BC,
               "const double *ends, const double *par, const double *unk,\n"
               "               double *g",
@@ -459,8 +662,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"ends", "par", "unk", "dgde", "dgdu",
                                     NULL};
-    Seg s[] = {{"dgde", nc * ne, true, note_dgde},
-               {"dgdu", nc * nu, true, note_dgdu}};
+    Seg s[] = {{"dgde", nc * ne, true, note_dgde, NULL},
+               {"dgdu", nc * nu, true, note_dgdu, NULL}};
     put_plain(E, cm, CSE_BC_JAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                   double *dgde, double *dgdu",
@@ -468,7 +671,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"ends", "par", "unk", "dgdp", NULL};
-    Seg s[] = {{"dgdp", nc * npar, true, note_dgdp}};
+    Seg s[] = {{"dgdp", nc * n_param, true, note_dgdp, NULL}};
     put_plain(E, cm, CSE_BC_PJAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                    double *dgdp",
@@ -476,7 +679,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "start", "len", NULL};
-    Seg s[] = {{"start", np, false, NULL}, {"len", np, false, NULL}};
+    Seg s[] = {{"start", n_phase, false, NULL, NULL}, {"len", n_phase, false, NULL, NULL}};
     put_plain(E, cm, CSE_BOUNDS,
               "const double *par, const double *unk, double *start,\n"
               "                   double *len",
@@ -484,8 +687,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
-    Seg s[] = {{"dstart", np * nu, true, NULL},
-               {"dlen", np * nu, true, NULL}};
+    Seg s[] = {{"dstart", n_phase * nu, true, NULL, NULL},
+               {"dlen", n_phase * nu, true, NULL, NULL}};
     put_plain(E, cm, CSE_BOUNDS_JAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                       double *dlen",
@@ -493,8 +696,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
-    Seg s[] = {{"dstart", np * npar, true, note_dstart_p},
-               {"dlen", np * npar, true, note_dlen_p}};
+    Seg s[] = {{"dstart", n_phase * n_param, true, note_dstart_p, NULL},
+               {"dlen", n_phase * n_param, true, note_dlen_p, NULL}};
     put_plain(E, cm, CSE_BOUNDS_PJAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                        double *dlen",
@@ -502,13 +705,13 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"par", "unk", NULL};
-    Seg s[] = {{"unk", nu, false, NULL}};
+    Seg s[] = {{"unk", nu, false, NULL, NULL}};
     put_plain(E, cm, CSE_UNK_GUESS, "const double *par, double *unk", a, s,
               1);
   }
   {
     static const char *const a[] = {"phase", "t", "par", "unk", "y", NULL};
-    Seg s[] = {{"y", n, false, NULL}};
+    Seg s[] = {{"y", n, false, NULL, above_guess}};
     put_phased(E, cm, CSE_GUESS,
                "int phase, double t, const double *par,\n"
                "                  const double *unk, double *y",
@@ -517,7 +720,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t", "y", "par", "unk", "q",
                                     NULL};
-    Seg s[] = {{"q", m->n_oexpr, false, NULL}};
+    Seg s[] = {{"q", m->n_oexpr, false, NULL, NULL}};
     put_plain(E, cm, CSE_OEXPR,
               "int phase, double t, const double *y, const double *par,\n"
               "                  const double *unk, double *q",
@@ -525,7 +728,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   }
   {
     static const char *const a[] = {"agg", "par", "unk", "out", NULL};
-    Seg s[] = {{"out", m->n_output, false, NULL}};
+    Seg s[] = {{"out", m->n_output, false, NULL, NULL}};
     put_plain(E, cm, CSE_OUTPUT,
               "const double *agg, const double *par, const double *unk,\n"
               "                   double *out",
@@ -557,19 +760,21 @@ static void put_names(FILE *fp, const char *tab, const Sym *syms, int n) {
   fputs("};\n", fp);
 }
 
-static void put_mask(FILE *fp, const char *tab, const Model *m, VarKind vk,
-                     int cols) {
+/* One row per condition; narrow rows (the unknowns) several to a line. */
+static void put_mask(Em *E, const char *tab, VarKind vk, int cols) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
   if (m->n_cond * cols <= 0)
     return;
-  fprintf(fp, "\nstatic const unsigned char %s[%d] = {\n", tab,
+  int per_line = cols <= 8 ? 32 / (2 * cols) : 1; /* rows to a line */
+  fprintf(fp, "\nstatic const unsigned char %s[%d] = {", tab,
           m->n_cond * cols);
   for (int i = 0; i < m->n_cond; i++) {
-    fputs("    ", fp);
+    fputs(i % per_line ? "  " : "\n    ", fp);
     for (int e = 0; e < cols; e++)
-      fprintf(fp, "%d,", dag_depends(m->conds[i].g, vk, e) ? 1 : 0);
-    fputs("\n", fp);
+      fprintf(fp, "%d,", dag_depends(E->cc, m->conds[i].g, vk, e) ? 1 : 0);
   }
-  fputs("};\n", fp);
+  fputs("\n};\n", fp);
 }
 
 static void put_ints(FILE *fp, const char *tab, const int *v, int n) {
@@ -581,33 +786,49 @@ static void put_ints(FILE *fp, const char *tab, const int *v, int n) {
   fputs("\n};\n", fp);
 }
 
-static void put_tables(FILE *fp, const Model *m) {
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
-  put_names(fp, N("states"), m->states, n);
-  put_names(fp, N("params"), m->params, m->n_param);
-  put_names(fp, N("unknowns"), m->unknowns, nu);
-  if (m->n_param > 0) {
-    fprintf(fp, "\nstatic const double %s[%d] = {", N("param_default"),
-            m->n_param);
-    for (int i = 0; i < m->n_param; i++) {
-      fputs(i % 4 ? " " : "\n    ", fp);
-      put_num(fp, m->params[i].value);
-      fputs(",", fp);
-    }
-    fputs("\n};\n", fp);
+/* The tables, one writer each: tab_X(E, name) writes table X under name,
+ * or nothing when the problem has none. */
+static void tab_states(Em *E, const char *name) {
+  put_names(E->fp, name, E->m->states, E->m->n_state);
+}
+static void tab_params(Em *E, const char *name) {
+  put_names(E->fp, name, E->m->params, E->m->n_param);
+}
+static void tab_unknowns(Em *E, const char *name) {
+  put_names(E->fp, name, E->m->unknowns, E->m->n_unknown);
+}
+static void tab_param_default(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  if (m->n_param <= 0)
+    return;
+  fprintf(fp, "\nstatic const double %s[%d] = {", name, m->n_param);
+  for (int i = 0; i < m->n_param; i++) {
+    fputs(i % 4 ? " " : "\n    ", fp);
+    put_num(fp, m->params[i].value);
+    fputs(",", fp);
   }
-  if (m->n_output > 0) {
-    fprintf(fp, "\nstatic const mrt_output_info %s[%d] = {\n", N("outputs"),
-            m->n_output);
-    for (int i = 0; i < m->n_output; i++) {
-      fputs("    {", fp);
-      put_name(fp, &m->outputs[i].sym);
-      fprintf(fp, ", %d, %d},\n", m->outputs[i].d_num, m->outputs[i].d_den);
-    }
-    fputs("};\n", fp);
+  fputs("\n};\n", fp);
+}
+static void tab_outputs(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  if (m->n_output <= 0)
+    return;
+  fprintf(fp, "\nstatic const mrt_output_info %s[%d] = {\n", name,
+          m->n_output);
+  for (int i = 0; i < m->n_output; i++) {
+    fputs("    {", fp);
+    put_name(fp, &m->outputs[i].sym);
+    fprintf(fp, ", %d, %d},\n", m->outputs[i].d_num, m->outputs[i].d_den);
   }
-  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", N("phases"), np);
-  for (int k = 0; k < np; k++) {
+  fputs("};\n", fp);
+}
+static void tab_phases(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  fprintf(fp, "\nstatic const mrt_phase_info %s[%d] = {\n", name, m->n_phase);
+  for (int k = 0; k < m->n_phase; k++) {
     fputs("    {", fp);
     put_str0(fp, m->phases[k].name);
     fprintf(fp, ", %d, %d, ", m->phases[k].loc.line, m->phases[k].nodes);
@@ -615,46 +836,106 @@ static void put_tables(FILE *fp, const Model *m) {
     fputs("},\n", fp);
   }
   fputs("};\n", fp);
-  if (m->n_agg > 0) {
-    fprintf(fp, "\nstatic const mrt_agg %s[%d] = {\n", N("aggs"), m->n_agg);
-    for (int i = 0; i < m->n_agg; i++)
-      fprintf(fp, "    {%d, %d, %d},\n", m->aggs[i].kind, m->aggs[i].phase,
-              m->aggs[i].expr);
-    fputs("};\n", fp);
+}
+static void tab_aggs(Em *E, const char *name) {
+  static const char *const agg_name[AGG__COUNT] = {
+      [AGG_START] = "MRT_AGG_START", [AGG_END] = "MRT_AGG_END",
+      [AGG_INTEGRAL] = "MRT_AGG_INTEGRAL", [AGG_MIN] = "MRT_AGG_MIN",
+      [AGG_MAX] = "MRT_AGG_MAX"};
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  if (m->n_agg <= 0)
+    return;
+  fprintf(fp, "\nstatic const mrt_agg %s[%d] = {\n", name, m->n_agg);
+  for (int i = 0; i < m->n_agg; i++) {
+    AggKind k = m->aggs[i].kind;
+    fprintf(fp, "    {%s, %d, %d},\n",
+            k >= 0 && k < AGG__COUNT ? agg_name[k] : "-1", m->aggs[i].phase,
+            m->aggs[i].expr);
   }
-  put_mask(fp, N("bc_mask_ends"), m, V_END, 2 * np * n);
-  put_mask(fp, N("bc_mask_unk"), m, V_UNKNOWN, nu);
-  int *lines = arena_alloc((size_t)(np * n + nc + 1) * sizeof *lines);
-  for (int i = 0; i < np * n; i++)
+  fputs("};\n", fp);
+}
+static void tab_bc_mask_ends(Em *E, const char *name) {
+  put_mask(E, name, V_END, 2 * E->m->n_phase * E->m->n_state);
+}
+static void tab_bc_mask_unk(Em *E, const char *name) {
+  put_mask(E, name, V_UNKNOWN, E->m->n_unknown);
+}
+static void tab_rhs_line(Em *E, const char *name) {
+  const Model *m = E->m;
+  int count = m->n_phase * m->n_state;
+  int *lines = arena_alloc((size_t)(count + 1) * sizeof *lines);
+  for (int i = 0; i < count; i++)
     lines[i] = m->rhs_loc ? m->rhs_loc[i].line : 0;
-  put_ints(fp, N("rhs_line"), lines, np * n);
-  for (int i = 0; i < nc; i++)
+  put_ints(E->fp, name, lines, count);
+}
+static void tab_bc_line(Em *E, const char *name) {
+  const Model *m = E->m;
+  int *lines = arena_alloc((size_t)(m->n_cond + 1) * sizeof *lines);
+  for (int i = 0; i < m->n_cond; i++)
     lines[i] = m->conds[i].loc.line;
-  put_ints(fp, N("bc_line"), lines, nc);
-  if (nc > 0) {
-    fprintf(fp, "\nstatic const char *const %s[%d] = {\n", N("bc_text"), nc);
-    for (int i = 0; i < nc; i++) {
-      fputs("    ", fp);
-      put_str(fp, m->conds[i].text);
-      fputs(",\n", fp);
-    }
-    fputs("};\n", fp);
+  put_ints(E->fp, name, lines, m->n_cond);
+}
+static void tab_bc_text(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  if (m->n_cond <= 0)
+    return;
+  fprintf(fp, "\nstatic const char *const %s[%d] = {\n", name, m->n_cond);
+  for (int i = 0; i < m->n_cond; i++) {
+    fputs("    ", fp);
+    put_str(fp, m->conds[i].text);
+    fputs(",\n", fp);
   }
+  fputs("};\n", fp);
+}
+/* the spec as given, once per file (stages point to the same text) */
+static void tab_spec_source(Em *E, const char *name) {
+  fprintf(E->fp, "\n/* the spec, as given to memc */\n"
+          "static const char %s[] =", name);
+  put_source(E->fp, E->m->src.text, E->m->src.text ? E->m->src.len : 0);
+  fputs(";\n", E->fp);
 }
 
-static const char *or_null(bool have, const char *tab) {
-  return have ? N(tab) : "NULL";
+/* One table as an item (see item_end). */
+static void put_table(Em *E, const char *base,
+                      void (*tab)(Em *, const char *name)) {
+  Text t;
+  item_begin(E, &t);
+  tab(E, N(E, base));
+  item_end(E, &t, base);
+}
+
+static void put_tables(Em *E) {
+  put_table(E, "states", tab_states);
+  put_table(E, "params", tab_params);
+  put_table(E, "unknowns", tab_unknowns);
+  put_table(E, "param_default", tab_param_default);
+  put_table(E, "outputs", tab_outputs);
+  put_table(E, "phases", tab_phases);
+  put_table(E, "aggs", tab_aggs);
+  put_table(E, "bc_mask_ends", tab_bc_mask_ends);
+  put_table(E, "bc_mask_unk", tab_bc_mask_unk);
+  put_table(E, "rhs_line", tab_rhs_line);
+  put_table(E, "bc_line", tab_bc_line);
+  put_table(E, "bc_text", tab_bc_text);
+}
+
+static const char *or_null(const Em *E, bool have, const char *tab) {
+  return have ? N(E, tab) : "NULL";
 }
 
 /* The default continuation, when the spec has one (before the problem). */
-static void put_cont(FILE *fp, const Model *m) {
+static void tab_cont(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
   const Cont *c = &m->cont;
   if (!c->on)
     return;
   fprintf(fp, "\n/* the default continuation: continue %s, line %d */\n",
           par_name(m, c->param), c->line);
   fprintf(fp, "static const mrt_continuation %s = {\n    .param = %d,\n"
-          "    .from = ", N("cont"), c->param);
+          "    .from = ", name, c->param);
   put_num(fp, c->from);
   fputs(",\n    .to = ", fp);
   put_num(fp, c->to);
@@ -665,8 +946,11 @@ static void put_cont(FILE *fp, const Model *m) {
   fprintf(fp, ",\n    .max_points = %d,\n};\n", c->max_points);
 }
 
-static void put_problem(FILE *fp, const Model *m) {
-  int n = m->n_state, nu = m->n_unknown, np = m->n_phase, nc = m->n_cond;
+static void put_problem(Em *E) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  const char *pfx = E->pfx;
+  int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
   uint64_t h = fnv1a64(m->src.text ? m->src.text : "", m->src.text ? m->src.len : 0);
   if (*pfx)
     fprintf(fp, "\nstatic const mrt_problem %sproblem = {\n", pfx);
@@ -677,8 +961,7 @@ static void put_problem(FILE *fp, const Model *m) {
   put_str0(fp, m->name);
   fputs(",\n    .spec_file = ", fp);
   put_str0(fp, m->src.path);
-  fputs(",\n    .spec_source =", fp);
-  put_source(fp, m->src.text, m->src.text ? m->src.len : 0);
+  fprintf(fp, ",\n    .spec_source = %s", N(E, "spec_source"));
   fprintf(fp, ",\n    .spec_hash = \"%016llx\",\n    .indep = ",
           (unsigned long long)h);
   put_str0(fp, m->indep ? m->indep : "t");
@@ -686,31 +969,31 @@ static void put_problem(FILE *fp, const Model *m) {
           ",\n    .n_state = %d,\n    .n_param = %d,\n    .n_unknown = %d,\n"
           "    .n_phase = %d,\n    .n_bc = %d,\n    .n_output = %d,\n"
           "    .n_oexpr = %d,\n    .n_agg = %d,\n",
-          n, m->n_param, nu, np, nc, m->n_output, m->n_oexpr, m->n_agg);
-  fprintf(fp, "    .states = %s,\n", or_null(n > 0, "states"));
-  fprintf(fp, "    .params = %s,\n", or_null(m->n_param > 0, "params"));
-  fprintf(fp, "    .unknowns = %s,\n", or_null(nu > 0, "unknowns"));
-  fprintf(fp, "    .outputs = %s,\n", or_null(m->n_output > 0, "outputs"));
-  fprintf(fp, "    .phases = %s,\n", N("phases"));
+          n, m->n_param, nu, n_phase, nc, m->n_output, m->n_oexpr, m->n_agg);
+  fprintf(fp, "    .states = %s,\n", or_null(E, n > 0, "states"));
+  fprintf(fp, "    .params = %s,\n", or_null(E, m->n_param > 0, "params"));
+  fprintf(fp, "    .unknowns = %s,\n", or_null(E, nu > 0, "unknowns"));
+  fprintf(fp, "    .outputs = %s,\n", or_null(E, m->n_output > 0, "outputs"));
+  fprintf(fp, "    .phases = %s,\n", N(E, "phases"));
   fprintf(fp, "    .param_default = %s,\n",
-          or_null(m->n_param > 0, "param_default"));
+          or_null(E, m->n_param > 0, "param_default"));
   static const char *const fns1[] = {
       "bounds",   "bounds_jac", "rhs",         "rhs_jac", "rhs_pjac",
       "bc_pjac",  "bounds_pjac", "bc",         "bc_jac",  NULL};
   for (int i = 0; fns1[i]; i++)
-    fprintf(fp, "    .%s = %s,\n", fns1[i], N(fns1[i]));
+    fprintf(fp, "    .%s = %s,\n", fns1[i], N(E, fns1[i]));
   fprintf(fp, "    .bc_mask_ends = %s,\n",
-          or_null(nc * n > 0, "bc_mask_ends"));
-  fprintf(fp, "    .bc_mask_unk = %s,\n", or_null(nc * nu > 0, "bc_mask_unk"));
+          or_null(E, nc * n > 0, "bc_mask_ends"));
+  fprintf(fp, "    .bc_mask_unk = %s,\n", or_null(E, nc * nu > 0, "bc_mask_unk"));
   static const char *const fns2[] = {"unknown_guess", "guess", "oexpr",
                                       NULL};
   for (int i = 0; fns2[i]; i++)
-    fprintf(fp, "    .%s = %s,\n", fns2[i], N(fns2[i]));
-  fprintf(fp, "    .aggs = %s,\n", or_null(m->n_agg > 0, "aggs"));
-  fprintf(fp, "    .output = %s,\n", N("output"));
-  fprintf(fp, "    .rhs_line = %s,\n", or_null(np * n > 0, "rhs_line"));
-  fprintf(fp, "    .bc_line = %s,\n", or_null(nc > 0, "bc_line"));
-  fprintf(fp, "    .bc_text = %s,\n", or_null(nc > 0, "bc_text"));
+    fprintf(fp, "    .%s = %s,\n", fns2[i], N(E, fns2[i]));
+  fprintf(fp, "    .aggs = %s,\n", or_null(E, m->n_agg > 0, "aggs"));
+  fprintf(fp, "    .output = %s,\n", N(E, "output"));
+  fprintf(fp, "    .rhs_line = %s,\n", or_null(E, n_phase * n > 0, "rhs_line"));
+  fprintf(fp, "    .bc_line = %s,\n", or_null(E, nc > 0, "bc_line"));
+  fprintf(fp, "    .bc_text = %s,\n", or_null(E, nc > 0, "bc_text"));
   fputs("    .rtol = ", fp);
   put_num(fp, m->rtol);
   fputs(",\n    .atol = ", fp);
@@ -722,7 +1005,7 @@ static void put_problem(FILE *fp, const Model *m) {
   fputs(",\n    .sweep_to = ", fp);
   put_num(fp, m->sweep_to);
   fprintf(fp, ",\n    .sweep_steps = %d,\n", m->sweep_steps);
-  fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", N("cont"))
+  fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", N(E, "cont"))
                                                 : "NULL");
   if (m->prep)
     fprintf(fp, "    .prep = &%sprep_problem,\n", pfx);
@@ -749,34 +1032,40 @@ static char *capture(void (*fn)(void *ctx, FILE *fp), void *ctx) {
 }
 
 typedef struct Ctx {
+  Memc *cc;
   const Model *m;
   const CseModel *cm;
+  bool used_sign;
+  Items items;
 } Ctx;
 
-/* A stage's preparation stages first, so its problem can point to them. */
-static void put_stage(FILE *fp, const Model *m, const CseModel *cm,
+/* A problem's functions and tables, then its stage (recursively, sharing
+ * every item that is the same), then the problem, which points to its
+ * stage's problem. */
+static void put_stage(Ctx *c, FILE *fp, const Model *m, const CseModel *cm,
                       const char *prefix) {
-  if (m->prep && cm->prep)
-    put_stage(fp, m->prep, cm->prep, arena_printf("%sprep_", prefix));
-  pfx = prefix;
-  if (*pfx) {
+  if (*prefix) {
     fputs("\n/* ---- preparation stage ", fp);
     put_comment_text(fp, m->stage_name);
-    fputs(" */\n", fp);
+    fputs(": what differs from the problem it prepares */\n", fp);
   } else if (m->prep) {
     fputs("\n/* ---- the main problem */\n", fp);
   }
-  Em E = {fp, m, 0};
+  Em E = {c->cc, fp, m, 0, prefix, &c->used_sign, &c->items, {0}};
+  put_table(&E, "spec_source", tab_spec_source);
   put_functions(&E, cm);
-  put_tables(fp, m);
-  put_cont(fp, m);
-  put_problem(fp, m);
-  pfx = "";
+  put_tables(&E);
+  put_table(&E, "cont", tab_cont);
+  if (m->prep && cm->prep)
+    put_stage(c, fp, m->prep, cm->prep, arena_printf("%sprep_", prefix));
+  if (!*prefix && m->prep)
+    fputs("\n/* ---- the main problem's description */\n", fp);
+  put_problem(&E);
 }
 
 static void body(void *ctx, FILE *fp) {
   Ctx *c = ctx;
-  put_stage(fp, c->m, c->cm, "");
+  put_stage(c, fp, c->m, c->cm, "");
   fputs("\n#ifndef MEMC_NO_MAIN\n"
         "int main(int argc, char **argv) {\n"
         "  return mrt_main(&memc_problem, argc, argv);\n"
@@ -824,11 +1113,10 @@ static bool check(const Model *m) {
   return !m->prep || check(m->prep);
 }
 
-Emitted *emit_c(const Model *m, const CseModel *cm) {
+Emitted *emit_c(Memc *cc, const Model *m, const CseModel *cm) {
   if (!check(m))
     return NULL;
-  used_sign_flag = false;
-  Ctx c = {m, cm};
+  Ctx c = {cc, m, cm, false, {{0}}};
   char *text = capture(body, &c);
   char *head = arena_printf(
       "/*\n * Generated by memc from %s -- do not edit.\n"
@@ -837,7 +1125,7 @@ Emitted *emit_c(const Model *m, const CseModel *cm) {
       "#include <math.h>\n#include <stddef.h>\n\n#include \"memrt.h\"\n",
       comment_safe(m->src.path ? m->src.path : "a hand-built model"));
   const char *sign =
-      used_sign_flag
+      c.used_sign
           ? "\n/* derivative of fabs; +-0 and NaN pass through, as when folded */"
             "\nstatic double memc_sign(double x) {\n"
             "  return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x);\n}\n"

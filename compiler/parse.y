@@ -20,6 +20,7 @@
 #include "ast.h"
 
 typedef struct Parser {
+  Memc *cc;
   void *scanner;
   LexState st;
   const Source *src;
@@ -99,12 +100,16 @@ static void set_meta(Stmt *s, Meta a) {
 }
 
 /* stmt: (PARAM | UNKNOWN | LET | OUTPUT) IDENT meta '=' expr meta */
+static const char *text_of(Parser *p, PARSE_LTYPE l);
+
 static void decl(Parser *p, StmtKind kind, PARSE_LTYPE kw, const char *name,
-                 PARSE_LTYPE nl, Meta m1, Node *value, Meta m2) {
+                 PARSE_LTYPE nl, Meta m1, Node *value, PARSE_LTYPE vl,
+                 Meta m2) {
   Stmt *s = new_stmt(kind, kw);
   s->name = name;
   s->name_loc = loc_of(nl);
   s->value = value;
+  s->text = text_of(p, vl);
   set_meta(s, m1);
   set_meta(s, m2);
   add(p, s);
@@ -148,17 +153,21 @@ static Stmt *item(StmtKind kind, const char *name, PARSE_LTYPE nl,
   return s;
 }
 
+/* the source text of the range l, as written */
+static const char *text_of(Parser *p, PARSE_LTYPE l) {
+  size_t a = l.first_off, b = l.last_off;
+  if (p->src->text && a <= b && b <= p->src->len)
+    return arena_strndup(p->src->text + a, b - a);
+  return "";
+}
+
 /* cond: expr '=' expr -- keeps its text for messages and the runtime */
 static Stmt *cond(Parser *p, Node *lhs, Node *rhs, PARSE_LTYPE l) {
   Stmt *s = new_stmt(S_COND, l);
   s->loc = lhs->loc;
   s->lhs = lhs;
   s->rhs = rhs;
-  size_t a = l.first_off, b = l.last_off;
-  if (p->src->text && a <= b && b <= p->src->len)
-    s->text = arena_strndup(p->src->text + a, b - a);
-  else
-    s->text = "";
+  s->text = text_of(p, l);
   return s;
 }
 
@@ -189,7 +198,7 @@ static Node *nest(Parser *p, Node *n, Node *a, Node *b) {
   n->depth = d + 1;
   if (n->depth == MAX_DEPTH + 1 && !p->too_deep) {
     p->too_deep = true;
-    diag_error(n->loc, "split the expression with let",
+    diag_error(p->cc, n->loc, "split the expression with let",
                "expression nested more than %d deep", MAX_DEPTH);
   }
   return n;
@@ -282,10 +291,10 @@ stmt:
     Stmt *s = new_stmt(S_PROBLEM, @1);
     s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3); add(p, s);
   }
-| PARAM IDENT meta '=' expr meta   { decl(p, S_PARAM, @1, $2, @2, $3, $5, $6); }
-| UNKNOWN IDENT meta '=' expr meta { decl(p, S_UNKNOWN, @1, $2, @2, $3, $5, $6); }
-| LET IDENT meta '=' expr meta     { decl(p, S_LET, @1, $2, @2, $3, $5, $6); }
-| OUTPUT IDENT meta '=' expr meta  { decl(p, S_OUTPUT, @1, $2, @2, $3, $5, $6); }
+| PARAM IDENT meta '=' expr meta   { decl(p, S_PARAM, @1, $2, @2, $3, $5, @5, $6); }
+| UNKNOWN IDENT meta '=' expr meta { decl(p, S_UNKNOWN, @1, $2, @2, $3, $5, @5, $6); }
+| LET IDENT meta '=' expr meta     { decl(p, S_LET, @1, $2, @2, $3, $5, @5, $6); }
+| OUTPUT IDENT meta '=' expr meta  { decl(p, S_OUTPUT, @1, $2, @2, $3, $5, @5, $6); }
 | INDEP IDENT meta {
     Stmt *s = new_stmt(S_INDEP, @1);
     s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3); add(p, s);
@@ -401,10 +410,14 @@ phase_opts:
 ;
 
 ode:
-  IDENT '\'' '=' expr { $$ = item(S_ODE, $1, @1, $4); }
+  IDENT '\'' '=' expr {
+    $$ = item(S_ODE, $1, @1, $4);
+    $$->text = text_of(p, @$);
+  }
 | coef '*' IDENT '\'' '=' expr {
     $$ = item(S_ODE, $3, @3, $6);
     $$->lhs = $1;
+    $$->text = text_of(p, @$);
   }
 ;
 
@@ -460,7 +473,10 @@ name_list:
 ;
 
 guess:
-  IDENT '=' expr { $$ = item(S_GUESS, $1, @1, $3); }
+  IDENT '=' expr {
+    $$ = item(S_GUESS, $1, @1, $3);
+    $$->text = text_of(p, @$);
+  }
 ;
 
 guess_list:
@@ -494,6 +510,11 @@ primary:
 | IDENT                   { $$ = new_node(N_NAME, @1); $$->name = $1; }
 | IDENT '\''              { $$ = new_node(N_PRIME, @1); $$->name = $1; }
 | IDENT '(' args ')'      { $$ = call_args(p, $1, @1, $3); }
+/* y'(phase.end): the derivative at a phase end, its ODE's right-hand side */
+| IDENT '\'' '(' args ')' {
+    $$ = call_args(p, $1, @1, $4);
+    $$->prime = true;
+  }
 | IDENT '(' ')'           { $$ = call($1, @1, NULL); }
 /* `step` is a keyword of `continue` and the builtin step(x, x0, g) */
 | STEP '(' args ')'       { $$ = call_args(p, "step", @1, $3); }
@@ -556,7 +577,7 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
     return PARSE_EOF;
   case TK_ERROR:
     if (!p->lex_failed)
-      diag_error(st->loc, st->err_hint, "%s",
+      diag_error(p->cc, st->loc, st->err_hint, "%s",
                  st->err_msg ? st->err_msg : "invalid token");
     p->lex_failed = true;
     return LEXERR;
@@ -586,7 +607,7 @@ static int parse_lex(PARSE_STYPE *lval, PARSE_LTYPE *lloc, Parser *p) {
  * yyreport_syntax_error. */
 static void parse_error(PARSE_LTYPE *lloc, Parser *p, const char *msg) {
   (void)p;
-  diag_error(loc_of(*lloc), "the expression or statement is nested too "
+  diag_error(p->cc, loc_of(*lloc), "the expression or statement is nested too "
              "deeply; split it with let", "%s", msg);
 }
 
@@ -644,7 +665,7 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   }
   const char *hint = "see docs/language.md for the statement syntax";
   if (tok == YYSYMBOL_STAGE_END) {
-    diag_error(loc_of(*l), "indent the clauses (free, fix, sweep, continue) of a "
+    diag_error(p->cc, loc_of(*l), "indent the clauses (free, fix, sweep, continue) of a "
                "stage: it ends at the first line that starts in column 1",
                "syntax error: the stage ended here%s", msg + 11 +
                strlen(what));
@@ -658,7 +679,7 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
         "in", "at", "interface", "guess", "output", "sweep", "continue",
         "solver", "stage"};
     const char *sg = diag_suggest(p->prev_ident, kws, 16);
-    diag_error(p->prev_loc,
+    diag_error(p->cc, p->prev_loc,
                sg ? arena_printf("did you mean '%s'?", sg)
                   : "a statement starts with a keyword (problem, param, "
                     "unknown, indep, state, let, phase, in, at, interface, "
@@ -683,13 +704,14 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
            "indep, state, let, phase, in, at, interface, guess, output, "
            "sweep, continue, solver, stage) or is an ODE such as "
            "x' = cos(psi)";
-  diag_error(loc_of(*l), hint, "syntax error: %s", msg);
+  diag_error(p->cc, loc_of(*l), hint, "syntax error: %s", msg);
   return 0;
 }
 
-Ast *parse_file(const Source *src) {
+Ast *parse_file(Memc *cc, const Source *src) {
   Parser p;
   memset(&p, 0, sizeof p);
+  p.cc = cc;
   p.src = src;
   p.ast = arena_alloc(sizeof *p.ast);
   p.scanner = lex_open(src, &p.st);

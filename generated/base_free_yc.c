@@ -8,669 +8,10 @@
 
 #include "memrt.h"
 
-/* ---- preparation stage pull */
+/* ---- the main problem */
 
-static void prep_rhs(int phase, double t, const double *y, const double *par,
-                const double *unk, double *f) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk;
-  switch (phase) {
-  case 0: { /* tip */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = 2.0 * y[3];
-    const double t5 = pow(y[3], 2.0);
-    const double t6 = unk[2] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
-    f[0] = t0 / y[0]; /* x', line 50 */
-    f[1] = t2; /* y', line 51 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 52 */
-    f[3] = y[4] / t3; /* h', line 53 */
-    f[4] = t6 * t0 + -par[10] * (0.5 * (tanh(par[6] * (t - (par[11] - par[4]))) - tanh(par[6] * (t - par[11])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 54 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 55 */
-    break;
-  }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = 2.0 * y[3];
-    const double t5 = pow(y[3], 2.0);
-    const double t6 = unk[2] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
-    f[0] = t0 / y[0]; /* x', line 50 */
-    f[1] = t2; /* y', line 51 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 52 */
-    f[3] = y[4] / t3; /* h', line 53 */
-    f[4] = t6 * t0 + -par[10] * (0.5 * (tanh(par[6] * (t - (par[11] - par[4]))) - tanh(par[6] * (t - par[11])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 54 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 55 */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = 2.0 * y[3];
-    const double t5 = pow(y[3], 2.0);
-    const double t6 = unk[2] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
-    f[0] = t0 / y[0]; /* x', line 50 */
-    f[1] = t2; /* y', line 51 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 52 */
-    f[3] = y[4] / t3; /* h', line 53 */
-    f[4] = t6 * t0 + -par[10] * (0.5 * (tanh(par[6] * (t - (par[11] - par[4]))) - tanh(par[6] * (t - par[11])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0)); /* l', line 54 */
-    f[5] = -t6 * t1 / y[0]; /* lam', line 55 */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_rhs_jac(int phase, double t, const double *y,
-                    const double *par, const double *unk,
-                    double *dfdy, double *dfdu, double *dfdt) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
-  switch (phase) {
-  case 0: { /* tip */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[6] * (t - par[5]));
-    const double t7 = 1.0 - 0.5 * (1.0 + t6);
-    const double t8 = 2.0 * y[3];
-    const double t9 = pow(y[3], 2.0);
-    const double t10 = y[3] - t3;
-    const double t11 = unk[2] * t7 / par[5];
-    const double t12 = tanh(par[6] * (t - (par[11] - par[4])));
-    const double t13 = tanh(par[6] * (t - par[11]));
-    const double t14 = -t11;
-    const double t15 = -t2;
-    const double t16 = t3 / y[0];
-    const double t17 = 2.0 * t10;
-    const double t18 = t7 / par[5];
-    const double t19 = unk[2] * -(0.5 * ((1.0 - t6 * t6) * par[6])) / par[5];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t15 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t16; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t8 * (t17 * t16)); /* d l' / d x */
-    dfdy[26] = t11 * t15 - t8 * (t17 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t17)); /* d l' / d h */
-    dfdy[29] = t8; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 18; i++)
-      dfdu[i] = 0.0;
-    dfdu[14] = t18 * t0; /* d l' / d F_a */
-    dfdu[17] = -t18 * t2 / y[0]; /* d lam' / d F_a */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t19 * t0 + -par[10] * (0.5 * ((1.0 - t12 * t12) * par[6] - (1.0 - t13 * t13) * par[6])); /* d l' / d alpha */
-    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[6] * (t - par[5]));
-    const double t7 = 1.0 - 0.5 * (1.0 + t6);
-    const double t8 = 2.0 * y[3];
-    const double t9 = pow(y[3], 2.0);
-    const double t10 = y[3] - t3;
-    const double t11 = unk[2] * t7 / par[5];
-    const double t12 = tanh(par[6] * (t - (par[11] - par[4])));
-    const double t13 = tanh(par[6] * (t - par[11]));
-    const double t14 = -t11;
-    const double t15 = -t2;
-    const double t16 = t3 / y[0];
-    const double t17 = 2.0 * t10;
-    const double t18 = t7 / par[5];
-    const double t19 = unk[2] * -(0.5 * ((1.0 - t6 * t6) * par[6])) / par[5];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t15 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t16; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t8 * (t17 * t16)); /* d l' / d x */
-    dfdy[26] = t11 * t15 - t8 * (t17 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t17)); /* d l' / d h */
-    dfdy[29] = t8; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 18; i++)
-      dfdu[i] = 0.0;
-    dfdu[14] = t18 * t0; /* d l' / d F_a */
-    dfdu[17] = -t18 * t2 / y[0]; /* d lam' / d F_a */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t19 * t0 + -par[10] * (0.5 * ((1.0 - t12 * t12) * par[6] - (1.0 - t13 * t13) * par[6])); /* d l' / d alpha */
-    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[6] * (t - par[5]));
-    const double t7 = 1.0 - 0.5 * (1.0 + t6);
-    const double t8 = 2.0 * y[3];
-    const double t9 = pow(y[3], 2.0);
-    const double t10 = y[3] - t3;
-    const double t11 = unk[2] * t7 / par[5];
-    const double t12 = tanh(par[6] * (t - (par[11] - par[4])));
-    const double t13 = tanh(par[6] * (t - par[11]));
-    const double t14 = -t11;
-    const double t15 = -t2;
-    const double t16 = t3 / y[0];
-    const double t17 = 2.0 * t10;
-    const double t18 = t7 / par[5];
-    const double t19 = unk[2] * -(0.5 * ((1.0 - t6 * t6) * par[6])) / par[5];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t15 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t16; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t8 * (t17 * t16)); /* d l' / d x */
-    dfdy[26] = t11 * t15 - t8 * (t17 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t17)); /* d l' / d h */
-    dfdy[29] = t8; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 18; i++)
-      dfdu[i] = 0.0;
-    dfdu[14] = t18 * t0; /* d l' / d F_a */
-    dfdu[17] = -t18 * t2 / y[0]; /* d lam' / d F_a */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t19 * t0 + -par[10] * (0.5 * ((1.0 - t12 * t12) * par[6] - (1.0 - t13 * t13) * par[6])); /* d l' / d alpha */
-    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_rhs_pjac(int phase, double t, const double *y,
-                     const double *par, const double *unk,
-                     double *dfdp) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
-  switch (phase) {
-  case 0: { /* tip */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[5];
-    const double t3 = tanh(par[6] * t2);
-    const double t4 = -par[10];
-    const double t5 = t - (par[11] - par[4]);
-    const double t6 = tanh(par[6] * t5);
-    const double t7 = t - par[11];
-    const double t8 = tanh(par[6] * t7);
-    const double t9 = 1.0 - t3 * t3;
-    const double t10 = 1.0 - t6 * t6;
-    const double t11 = 1.0 - t8 * t8;
-    const double t12 = -par[6];
-    const double t13 = unk[2] * -(0.5 * (t9 * t12)) / par[5] - unk[2] * (1.0 - 0.5 * (1.0 + t3)) / par[5] / par[5];
-    const double t14 = unk[2] * -(0.5 * (t9 * t2)) / par[5];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t4 * (0.5 * (t10 * par[6])); /* d l' / d a_rad, line 54 */
-    dfdp[53] = t13 * t0; /* d l' / d a_ax, line 54 */
-    dfdp[54] = t14 * t0 + t4 * (0.5 * (t10 * t5 - t11 * t7)); /* d l' / d g, line 54 */
-    dfdp[58] = -(0.5 * (t6 - t8)); /* d l' / d p_c, line 54 */
-    dfdp[59] = t4 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_c, line 54 */
-    dfdp[65] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 55 */
-    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d g, line 55 */
-    break;
-  }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[5];
-    const double t3 = tanh(par[6] * t2);
-    const double t4 = -par[10];
-    const double t5 = t - (par[11] - par[4]);
-    const double t6 = tanh(par[6] * t5);
-    const double t7 = t - par[11];
-    const double t8 = tanh(par[6] * t7);
-    const double t9 = 1.0 - t3 * t3;
-    const double t10 = 1.0 - t6 * t6;
-    const double t11 = 1.0 - t8 * t8;
-    const double t12 = -par[6];
-    const double t13 = unk[2] * -(0.5 * (t9 * t12)) / par[5] - unk[2] * (1.0 - 0.5 * (1.0 + t3)) / par[5] / par[5];
-    const double t14 = unk[2] * -(0.5 * (t9 * t2)) / par[5];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t4 * (0.5 * (t10 * par[6])); /* d l' / d a_rad, line 54 */
-    dfdp[53] = t13 * t0; /* d l' / d a_ax, line 54 */
-    dfdp[54] = t14 * t0 + t4 * (0.5 * (t10 * t5 - t11 * t7)); /* d l' / d g, line 54 */
-    dfdp[58] = -(0.5 * (t6 - t8)); /* d l' / d p_c, line 54 */
-    dfdp[59] = t4 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_c, line 54 */
-    dfdp[65] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 55 */
-    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d g, line 55 */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[5];
-    const double t3 = tanh(par[6] * t2);
-    const double t4 = -par[10];
-    const double t5 = t - (par[11] - par[4]);
-    const double t6 = tanh(par[6] * t5);
-    const double t7 = t - par[11];
-    const double t8 = tanh(par[6] * t7);
-    const double t9 = 1.0 - t3 * t3;
-    const double t10 = 1.0 - t6 * t6;
-    const double t11 = 1.0 - t8 * t8;
-    const double t12 = -par[6];
-    const double t13 = unk[2] * -(0.5 * (t9 * t12)) / par[5] - unk[2] * (1.0 - 0.5 * (1.0 + t3)) / par[5] / par[5];
-    const double t14 = unk[2] * -(0.5 * (t9 * t2)) / par[5];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t4 * (0.5 * (t10 * par[6])); /* d l' / d a_rad, line 54 */
-    dfdp[53] = t13 * t0; /* d l' / d a_ax, line 54 */
-    dfdp[54] = t14 * t0 + t4 * (0.5 * (t10 * t5 - t11 * t7)); /* d l' / d g, line 54 */
-    dfdp[58] = -(0.5 * (t6 - t8)); /* d l' / d p_c, line 54 */
-    dfdp[59] = t4 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_c, line 54 */
-    dfdp[65] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 55 */
-    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d g, line 55 */
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_bc(const double *ends, const double *par, const double *unk,
-               double *g) {
-  (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[7]; /* line 57 */
-  g[1] = ends[2]; /* line 57 */
-  g[2] = ends[4]; /* line 57 */
-  g[3] = ends[1] - par[9] / par[1]; /* line 57 */
-  g[4] = ends[18] - unk[0] / par[1]; /* line 58 */
-  g[5] = ends[19] - unk[1] / par[1]; /* line 58 */
-  g[6] = ends[32]; /* line 59 */
-  g[7] = ends[31]; /* line 59 */
-  g[8] = ends[35] - par[2] * pow(par[1], 2.0) / par[0]; /* line 59 */
-  g[9] = ends[6] - ends[12]; /* line 47 */
-  g[10] = ends[7] - ends[13]; /* line 47 */
-  g[11] = ends[8] - ends[14]; /* line 47 */
-  g[12] = ends[9] - ends[15]; /* line 47 */
-  g[13] = ends[10] - ends[16]; /* line 47 */
-  g[14] = ends[11] - ends[17]; /* line 47 */
-  g[15] = ends[18] - ends[24]; /* line 48 */
-  g[16] = ends[19] - ends[25]; /* line 48 */
-  g[17] = ends[20] - ends[26]; /* line 48 */
-  g[18] = ends[21] - ends[27]; /* line 48 */
-  g[19] = ends[22] - ends[28]; /* line 48 */
-  g[20] = ends[23] - ends[29]; /* line 48 */
-}
-
-static void prep_bc_jac(const double *ends, const double *par, const double *unk,
-                   double *dgde, double *dgdu) {
-  (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  const double t0 = -(1.0 / par[1]);
-  for (int i = 0; i < 756; i++)
-    dgde[i] = 0.0;
-  dgde[0] = 1.0; /* d g0 / d x at start of tip */
-  dgde[38] = 1.0; /* d g1 / d psi at start of tip */
-  dgde[76] = 1.0; /* d g2 / d l at start of tip */
-  dgde[109] = 1.0; /* d g3 / d y at start of tip */
-  dgde[162] = 1.0; /* d g4 / d x at end of tube */
-  dgde[199] = 1.0; /* d g5 / d y at end of tube */
-  dgde[248] = 1.0; /* d g6 / d psi at end of base */
-  dgde[283] = 1.0; /* d g7 / d y at end of base */
-  dgde[323] = 1.0; /* d g8 / d lam at end of base */
-  dgde[330] = 1.0; /* d g9 / d x at end of tip */
-  dgde[336] = (-1.0); /* d g9 / d x at start of tube */
-  dgde[367] = 1.0; /* d g10 / d y at end of tip */
-  dgde[373] = (-1.0); /* d g10 / d y at start of tube */
-  dgde[404] = 1.0; /* d g11 / d psi at end of tip */
-  dgde[410] = (-1.0); /* d g11 / d psi at start of tube */
-  dgde[441] = 1.0; /* d g12 / d h at end of tip */
-  dgde[447] = (-1.0); /* d g12 / d h at start of tube */
-  dgde[478] = 1.0; /* d g13 / d l at end of tip */
-  dgde[484] = (-1.0); /* d g13 / d l at start of tube */
-  dgde[515] = 1.0; /* d g14 / d lam at end of tip */
-  dgde[521] = (-1.0); /* d g14 / d lam at start of tube */
-  dgde[558] = 1.0; /* d g15 / d x at end of tube */
-  dgde[564] = (-1.0); /* d g15 / d x at start of base */
-  dgde[595] = 1.0; /* d g16 / d y at end of tube */
-  dgde[601] = (-1.0); /* d g16 / d y at start of base */
-  dgde[632] = 1.0; /* d g17 / d psi at end of tube */
-  dgde[638] = (-1.0); /* d g17 / d psi at start of base */
-  dgde[669] = 1.0; /* d g18 / d h at end of tube */
-  dgde[675] = (-1.0); /* d g18 / d h at start of base */
-  dgde[706] = 1.0; /* d g19 / d l at end of tube */
-  dgde[712] = (-1.0); /* d g19 / d l at start of base */
-  dgde[743] = 1.0; /* d g20 / d lam at end of tube */
-  dgde[749] = (-1.0); /* d g20 / d lam at start of base */
-  for (int i = 0; i < 63; i++)
-    dgdu[i] = 0.0;
-  dgdu[12] = t0; /* d g4 / d r_p */
-  dgdu[16] = t0; /* d g5 / d y_c */
-}
-
-static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
-                    double *dgdp) {
-  (void)ends; (void)par; (void)unk; (void)dgdp;
-  const double t0 = pow(par[1], 2.0);
-  for (int i = 0; i < 252; i++)
-    dgdp[i] = 0.0;
-  dgdp[7] = (-1.0); /* d g0 / d x_tip, line 57 */
-  dgdp[37] = par[9] / par[1] / par[1]; /* d g3 / d R0, line 57 */
-  dgdp[45] = -(1.0 / par[1]); /* d g3 / d yp, line 57 */
-  dgdp[49] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 58 */
-  dgdp[61] = unk[1] / par[1] / par[1]; /* d g5 / d R0, line 58 */
-  dgdp[96] = par[2] * t0 / par[0] / par[0]; /* d g8 / d kappa, line 59 */
-  dgdp[97] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g8 / d R0, line 59 */
-  dgdp[98] = -(t0 / par[0]); /* d g8 / d sigma, line 59 */
-}
-
-static void prep_bounds(const double *par, const double *unk, double *start,
-                   double *len) {
-  (void)par; (void)unk; (void)start; (void)len;
-  start[0] = 0.0;
-  start[1] = par[8];
-  start[2] = par[11];
-  len[0] = par[8];
-  len[1] = par[11] - par[8];
-  len[2] = par[3] - par[11];
-}
-
-static void prep_bounds_jac(const double *par, const double *unk, double *dstart,
-                       double *dlen) {
-  (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 9; i++)
-    dstart[i] = 0.0;
-  for (int i = 0; i < 9; i++)
-    dlen[i] = 0.0;
-}
-
-static void prep_bounds_pjac(const double *par, const double *unk, double *dstart,
-                        double *dlen) {
-  (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 36; i++)
-    dstart[i] = 0.0;
-  dstart[20] = 1.0; /* d start of tube / d a_tip, line 47 */
-  dstart[35] = 1.0; /* d start of base / d a_c, line 48 */
-  for (int i = 0; i < 36; i++)
-    dlen[i] = 0.0;
-  dlen[8] = 1.0; /* d length of tip / d a_tip, line 46 */
-  dlen[20] = (-1.0); /* d length of tube / d a_tip, line 47 */
-  dlen[23] = 1.0; /* d length of tube / d a_c, line 47 */
-  dlen[27] = 1.0; /* d length of base / d a_tot, line 48 */
-  dlen[35] = (-1.0); /* d length of base / d a_c, line 48 */
-}
-
-static void prep_unknown_guess(const double *par, double *unk) {
-  (void)par; (void)unk;
-  unk[0] = 20.0;
-  unk[1] = 10.0;
-  unk[2] = 0.5;
-}
-
-static void prep_guess(int phase, double t, const double *par,
-                  const double *unk, double *y) {
-  (void)phase; (void)t; (void)par; (void)unk; (void)y;
-  switch (phase) {
-  case 0: { /* tip */
-    y[0] = sqrt(2.0 * t + pow(par[7], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  case 1: { /* tube */
-    y[0] = sqrt(2.0 * t + pow(par[7], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  case 2: { /* base */
-    y[0] = sqrt(2.0 * t + pow(par[7], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  default:
-    break;
-  }
-}
-
-static void prep_oexpr(int phase, double t, const double *y, const double *par,
-                  const double *unk, double *q) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
-  q[0] = y[0];
-  q[1] = par[10] * (0.5 * (tanh(par[6] * (t - (par[11] - par[4]))) - tanh(par[6] * (t - par[11]))));
-  q[2] = unk[2] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
-  q[3] = y[4];
-  q[4] = y[2];
-  q[5] = y[5];
-  q[6] = y[3];
-  q[7] = pow(y[3], 2.0);
-}
-
-static void prep_output(const double *agg, const double *par, const double *unk,
-                   double *out) {
-  (void)agg; (void)par; (void)unk; (void)out;
-  const double t0 = sin(agg[4]);
-  const double t1 = 6.283185307179586 * par[0];
-  const double t2 = t1 / par[1];
-  const double t3 = t1 * agg[8];
-  out[0] = par[1] * agg[0];
-  out[1] = par[10] * par[0] / pow(par[1], 3.0);
-  out[2] = t2 * agg[1];
-  out[3] = t2 * agg[2];
-  out[4] = par[9];
-  out[5] = par[11];
-  out[6] = t2 * (agg[3] * cos(agg[4]) - agg[5] * t0 * (agg[6] - pow(agg[7], 2.0)) - agg[7] * pow(t0, 2.0));
-  out[7] = t3;
-  out[8] = t3 / 4.28;
-  out[9] = t1 * agg[9];
-  out[10] = par[1] * ((agg[10] - agg[11]) > 0.0 ? agg[11] : agg[10]);
-  out[11] = 0.0;
-}
-
-static const mrt_name prep_states[6] = {
-    {"x", "", "radius r / R0", 39},
-    {"y", "", "height / R0", 39},
-    {"psi", "", "tangent angle", 39},
-    {"h", "", "mean curvature H R0", 40},
-    {"l", "", "L R0 (seed Eq. 17)", 40},
-    {"lam", "", "tension lambda R0^2 / kappa", 40},
-};
-
-static const mrt_name prep_params[12] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 21},
-    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 22},
-    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 23},
-    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 24},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 25},
-    {"a_ax", "", "area of the tip region the axial force acts on", 26},
-    {"g", "", "sharpness of the tanh profiles (seed: 20)", 27},
-    {"x_tip", "", "regularized tip radius x(0)", 28},
-    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 29},
-    {"yp", "nm", "height of the tip above the rim (free: reported, not held)", 34},
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 35},
-    {"a_c", "", "area from the tip to the collar (the collar sits at the height y_c)", 36},
-};
-
-static const mrt_name prep_unknowns[3] = {
-    {"r_p", "nm", "radius imposed at the break point (swept)", 30},
-    {"y_c", "nm", "height of the collar above the rim (the pull stage finds it for a_c = 11)", 31},
-    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)", 33},
-};
-
-static const double prep_param_default[12] = {
-    320.0, 20.0, 0.2, 50.0,
-    0.1, 0.1, 20.0, 0.0001,
-    2.0, 0.0, 0.0, 11.0,
-};
-
-static const mrt_output_info prep_outputs[12] = {
-    {{"radius_nm", "nm", "constriction radius at the break point", 69}, -1, -1},
-    {{"p_collar", "pN/nm^2", "collar pressure amplitude (positive pinches)", 70}, -1, -1},
-    {{"F_collar_pN", "pN", "total collar force, the integral of the pressure over the membrane", 71}, -1, -1},
-    {{"F_axial_pN", "pN", "axial force on the tip: integral of the axial force density", 72}, -1, -1},
-    {{"height_nm", "nm", "height of the tip above the rim", 73}, -1, -1},
-    {{"a_collar", "", "area from the tip to the collar", 74}, -1, -1},
-    {{"F_rim_pN", "pN", "axial force carried through the rim, from the shape (force balance)", 75}, -1, -1},
-    {{"E_bend", "pN*nm", "bending energy, area form: integral of kappa H^2 dA", 76}, -1, -1},
-    {{"E_bend_kT", "kT", "bending energy in kBT at 310 K (4.2800 pN nm)", 77}, -1, -1},
-    {{"W_tension", "pN*nm", "tension work: integral of lambda dA", 78}, -1, -1},
-    {{"neck_nm", "nm", "minimal radius of the membrane below the tip phase", 79}, -1, -1},
-    {{"stiffness", "pN/nm^3", "stiffness to pinching, d(collar pressure)/d(radius)", 80}, 1, 0},
-};
-
-static const mrt_phase_info prep_phases[3] = {
-    {"tip", 46, 100, 0.08},
-    {"tube", 47, 60, 0.0},
-    {"base", 48, 60, 0.05},
-};
-
-static const mrt_agg prep_aggs[12] = {
-    {1, 1, 0},
-    {2, -1, 1},
-    {2, -1, 2},
-    {1, 2, 3},
-    {1, 2, 4},
-    {1, 2, 0},
-    {1, 2, 5},
-    {1, 2, 6},
-    {2, -1, 7},
-    {2, -1, 5},
-    {3, 1, 0},
-    {3, 2, 0},
-};
-
-static const unsigned char prep_bc_mask_ends[756] = {
-    1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,
-    0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,0,
-    0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,1,0,0,0,0,0,0,
-};
-
-static const unsigned char prep_bc_mask_unk[63] = {
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    1,0,0,
-    0,1,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-};
-
-static const int prep_rhs_line[18] = {
-    50, 51, 52, 53, 54, 55, 50, 51, 52, 53, 54, 55,
-    50, 51, 52, 53, 54, 55,
-};
-
-static const int prep_bc_line[21] = {
-    57, 57, 57, 57, 58, 58, 59, 59, 59, 47, 47, 47,
-    47, 47, 47, 48, 48, 48, 48, 48, 48,
-};
-
-static const char *const prep_bc_text[21] = {
-    "at tip.start: x = x_tip",
-    "at tip.start: psi = 0",
-    "at tip.start: l = 0",
-    "at tip.start: y = yp / R0",
-    "at tube.end: x = r_p / R0",
-    "at tube.end: y = y_c / R0",
-    "at base.end: psi = 0",
-    "at base.end: y = 0",
-    "at base.end: lam = lam0",
-    "continuity of x at tip|tube",
-    "continuity of y at tip|tube",
-    "continuity of psi at tip|tube",
-    "continuity of h at tip|tube",
-    "continuity of l at tip|tube",
-    "continuity of lam at tip|tube",
-    "continuity of x at tube|base",
-    "continuity of y at tube|base",
-    "continuity of psi at tube|base",
-    "continuity of h at tube|base",
-    "continuity of l at tube|base",
-    "continuity of lam at tube|base",
-};
-
-static const mrt_problem prep_problem = {
-    .abi_version = MRT_ABI_VERSION,
-    .name = "base_free_yc",
-    .spec_file = "specs/base_free_yc.mem",
-    .spec_source =
+/* the spec, as given to memc */
+static const char spec_source[] =
     "# base_free_yc.mem -- base_free.mem with the collar held at a fixed height\n"
     "# instead of at a fixed membrane area: the test of whether base_free's fold\n"
     "# comes from its collar being bound to the membrane (docs/geometries.md,\n"
@@ -753,61 +94,13 @@ static const mrt_problem prep_problem = {
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "continue r_p to 3\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
-    .spec_hash = "048a9535d33995ae",
-    .indep = "alpha",
-    .n_state = 6,
-    .n_param = 12,
-    .n_unknown = 3,
-    .n_phase = 3,
-    .n_bc = 21,
-    .n_output = 12,
-    .n_oexpr = 8,
-    .n_agg = 12,
-    .states = prep_states,
-    .params = prep_params,
-    .unknowns = prep_unknowns,
-    .outputs = prep_outputs,
-    .phases = prep_phases,
-    .param_default = prep_param_default,
-    .bounds = prep_bounds,
-    .bounds_jac = prep_bounds_jac,
-    .rhs = prep_rhs,
-    .rhs_jac = prep_rhs_jac,
-    .rhs_pjac = prep_rhs_pjac,
-    .bc_pjac = prep_bc_pjac,
-    .bounds_pjac = prep_bounds_pjac,
-    .bc = prep_bc,
-    .bc_jac = prep_bc_jac,
-    .bc_mask_ends = prep_bc_mask_ends,
-    .bc_mask_unk = prep_bc_mask_unk,
-    .unknown_guess = prep_unknown_guess,
-    .guess = prep_guess,
-    .oexpr = prep_oexpr,
-    .aggs = prep_aggs,
-    .output = prep_output,
-    .rhs_line = prep_rhs_line,
-    .bc_line = prep_bc_line,
-    .bc_text = prep_bc_text,
-    .rtol = 1e-05,
-    .atol = 1e-08,
-    .max_nodes = 30000,
-    .sweep_param = 9,
-    .sweep_from = 0.0,
-    .sweep_to = 300.0,
-    .sweep_steps = 60,
-    .cont = NULL,
-    .prep = NULL,
-    .stage_name = "pull",
-};
-
-/* ---- the main problem */
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk;
   switch (phase) {
-  case 0: { /* tip */
+  case 0: case 1: case 2: { /* tip, tube, base */
     const double t0 = cos(y[2]);
     const double t1 = sin(y[2]);
     const double t2 = t1 / y[0];
@@ -815,48 +108,21 @@ static void rhs(int phase, double t, const double *y, const double *par,
     const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
     const double t5 = 2.0 * y[3];
     const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 50 */
-    f[1] = t2; /* y', line 51 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 52 */
-    f[3] = y[4] / t3; /* h', line 53 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[6] * (t - (unk[2] - par[4]))) - tanh(par[6] * (t - unk[2])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 54 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 55 */
+    /* x' = cos(psi) / x   (line 50) */
+    f[0] = t0 / y[0];
+    /* y' = sin(psi) / x   (line 51) */
+    f[1] = t2;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 52) */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3;
+    /* h' = l / x^2   (line 53) */
+    f[3] = y[4] / t3;
+    /* l' = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 54) */
+    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[6] * (t - (unk[2] - par[4]))) - tanh(par[6] * (t - unk[2])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0));
+    /* lam' = -f_ax*sin(psi) / x   (line 55) */
+    f[5] = -t4 * t1 / y[0];
     break;
   }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
-    const double t5 = 2.0 * y[3];
-    const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 50 */
-    f[1] = t2; /* y', line 51 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 52 */
-    f[3] = y[4] / t3; /* h', line 53 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[6] * (t - (unk[2] - par[4]))) - tanh(par[6] * (t - unk[2])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 54 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 55 */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = par[11] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
-    const double t5 = 2.0 * y[3];
-    const double t6 = pow(y[3], 2.0);
-    f[0] = t0 / y[0]; /* x', line 50 */
-    f[1] = t2; /* y', line 51 */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3; /* psi', line 52 */
-    f[3] = y[4] / t3; /* h', line 53 */
-    f[4] = t4 * t0 + -unk[1] * (0.5 * (tanh(par[6] * (t - (unk[2] - par[4]))) - tanh(par[6] * (t - unk[2])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0)); /* l', line 54 */
-    f[5] = -t4 * t1 / y[0]; /* lam', line 55 */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -865,7 +131,7 @@ static void rhs_jac(int phase, double t, const double *y,
                     double *dfdy, double *dfdu, double *dfdt) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
   switch (phase) {
-  case 0: { /* tip */
+  case 0: case 1: case 2: { /* tip, tube, base */
     const double t0 = cos(y[2]);
     const double t1 = t0 / y[0];
     const double t2 = sin(y[2]);
@@ -888,8 +154,7 @@ static void rhs_jac(int phase, double t, const double *y,
     const double t19 = 2.0 * t13;
     const double t20 = -par[6];
     const double t21 = par[11] * -(0.5 * ((1.0 - t6 * t6) * par[6])) / par[5];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
     dfdy[0] = -(t1 / y[0]); /* d x' / d x */
     dfdy[2] = t17 / y[0]; /* d x' / d psi */
     dfdy[6] = -t18; /* d y' / d x */
@@ -905,118 +170,15 @@ static void rhs_jac(int phase, double t, const double *y,
     dfdy[29] = t11; /* d l' / d lam */
     dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
     dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 18; i++)
-      dfdu[i] = 0.0;
+    for (int i = 0; i < 18; i++) dfdu[i] = 0.0;
     dfdu[13] = -(0.5 * (t10 - t9)); /* d l' / d p_c */
     dfdu[14] = t8 * (0.5 * (t15 * t20 - t16 * t20)); /* d l' / d a_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
     dfdt[4] = t21 * t0 + t8 * (0.5 * (t15 * par[6] - t16 * par[6])); /* d l' / d alpha */
     dfdt[5] = -t21 * t2 / y[0]; /* d lam' / d alpha */
     break;
   }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[6] * (t - par[5]));
-    const double t7 = par[11] * (1.0 - 0.5 * (1.0 + t6)) / par[5];
-    const double t8 = -unk[1];
-    const double t9 = tanh(par[6] * (t - unk[2]));
-    const double t10 = tanh(par[6] * (t - (unk[2] - par[4])));
-    const double t11 = 2.0 * y[3];
-    const double t12 = pow(y[3], 2.0);
-    const double t13 = y[3] - t3;
-    const double t14 = -t7;
-    const double t15 = 1.0 - t10 * t10;
-    const double t16 = 1.0 - t9 * t9;
-    const double t17 = -t2;
-    const double t18 = t3 / y[0];
-    const double t19 = 2.0 * t13;
-    const double t20 = -par[6];
-    const double t21 = par[11] * -(0.5 * ((1.0 - t6 * t6) * par[6])) / par[5];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t17 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t18; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t11 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t11 * (t19 * t18)); /* d l' / d x */
-    dfdy[26] = t7 * t17 - t11 * (t19 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t12 + y[5]) + t11 * t11 - (2.0 * (t12 + pow(t13, 2.0)) + t11 * (t11 + t19)); /* d l' / d h */
-    dfdy[29] = t11; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 18; i++)
-      dfdu[i] = 0.0;
-    dfdu[13] = -(0.5 * (t10 - t9)); /* d l' / d p_c */
-    dfdu[14] = t8 * (0.5 * (t15 * t20 - t16 * t20)); /* d l' / d a_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t21 * t0 + t8 * (0.5 * (t15 * par[6] - t16 * par[6])); /* d l' / d alpha */
-    dfdt[5] = -t21 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[6] * (t - par[5]));
-    const double t7 = par[11] * (1.0 - 0.5 * (1.0 + t6)) / par[5];
-    const double t8 = -unk[1];
-    const double t9 = tanh(par[6] * (t - unk[2]));
-    const double t10 = tanh(par[6] * (t - (unk[2] - par[4])));
-    const double t11 = 2.0 * y[3];
-    const double t12 = pow(y[3], 2.0);
-    const double t13 = y[3] - t3;
-    const double t14 = -t7;
-    const double t15 = 1.0 - t10 * t10;
-    const double t16 = 1.0 - t9 * t9;
-    const double t17 = -t2;
-    const double t18 = t3 / y[0];
-    const double t19 = 2.0 * t13;
-    const double t20 = -par[6];
-    const double t21 = par[11] * -(0.5 * ((1.0 - t6 * t6) * par[6])) / par[5];
-    for (int i = 0; i < 36; i++)
-      dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t17 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t18; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t11 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t11 * (t19 * t18)); /* d l' / d x */
-    dfdy[26] = t7 * t17 - t11 * (t19 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t12 + y[5]) + t11 * t11 - (2.0 * (t12 + pow(t13, 2.0)) + t11 * (t11 + t19)); /* d l' / d h */
-    dfdy[29] = t11; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 18; i++)
-      dfdu[i] = 0.0;
-    dfdu[13] = -(0.5 * (t10 - t9)); /* d l' / d p_c */
-    dfdu[14] = t8 * (0.5 * (t15 * t20 - t16 * t20)); /* d l' / d a_c */
-    for (int i = 0; i < 6; i++)
-      dfdt[i] = 0.0;
-    dfdt[4] = t21 * t0 + t8 * (0.5 * (t15 * par[6] - t16 * par[6])); /* d l' / d alpha */
-    dfdt[5] = -t21 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -1025,7 +187,7 @@ static void rhs_pjac(int phase, double t, const double *y,
                      double *dfdp) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
   switch (phase) {
-  case 0: { /* tip */
+  case 0: case 1: case 2: { /* tip, tube, base */
     const double t0 = cos(y[2]);
     const double t1 = sin(y[2]);
     const double t2 = t - par[5];
@@ -1041,8 +203,7 @@ static void rhs_pjac(int phase, double t, const double *y,
     const double t12 = par[11] * -(0.5 * (t10 * -par[6])) / par[5] - par[11] * t4 / par[5] / par[5];
     const double t13 = par[11] * -(0.5 * (t10 * t2)) / par[5];
     const double t14 = t4 / par[5];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
+    for (int i = 0; i < 72; i++) dfdp[i] = 0.0;
     dfdp[52] = t5 * (0.5 * (t11 * par[6])); /* d l' / d a_rad, line 54 */
     dfdp[53] = t12 * t0; /* d l' / d a_ax, line 54 */
     dfdp[54] = t13 * t0 + t5 * (0.5 * (t11 * t8 - (1.0 - t7 * t7) * t6)); /* d l' / d g, line 54 */
@@ -1052,96 +213,51 @@ static void rhs_pjac(int phase, double t, const double *y,
     dfdp[71] = -t14 * t1 / y[0]; /* d lam' / d F_a, line 55 */
     break;
   }
-  case 1: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[5];
-    const double t3 = tanh(par[6] * t2);
-    const double t4 = 1.0 - 0.5 * (1.0 + t3);
-    const double t5 = -unk[1];
-    const double t6 = t - unk[2];
-    const double t7 = tanh(par[6] * t6);
-    const double t8 = t - (unk[2] - par[4]);
-    const double t9 = tanh(par[6] * t8);
-    const double t10 = 1.0 - t3 * t3;
-    const double t11 = 1.0 - t9 * t9;
-    const double t12 = par[11] * -(0.5 * (t10 * -par[6])) / par[5] - par[11] * t4 / par[5] / par[5];
-    const double t13 = par[11] * -(0.5 * (t10 * t2)) / par[5];
-    const double t14 = t4 / par[5];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t5 * (0.5 * (t11 * par[6])); /* d l' / d a_rad, line 54 */
-    dfdp[53] = t12 * t0; /* d l' / d a_ax, line 54 */
-    dfdp[54] = t13 * t0 + t5 * (0.5 * (t11 * t8 - (1.0 - t7 * t7) * t6)); /* d l' / d g, line 54 */
-    dfdp[59] = t14 * t0; /* d l' / d F_a, line 54 */
-    dfdp[65] = -t12 * t1 / y[0]; /* d lam' / d a_ax, line 55 */
-    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d g, line 55 */
-    dfdp[71] = -t14 * t1 / y[0]; /* d lam' / d F_a, line 55 */
-    break;
-  }
-  case 2: { /* base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[5];
-    const double t3 = tanh(par[6] * t2);
-    const double t4 = 1.0 - 0.5 * (1.0 + t3);
-    const double t5 = -unk[1];
-    const double t6 = t - unk[2];
-    const double t7 = tanh(par[6] * t6);
-    const double t8 = t - (unk[2] - par[4]);
-    const double t9 = tanh(par[6] * t8);
-    const double t10 = 1.0 - t3 * t3;
-    const double t11 = 1.0 - t9 * t9;
-    const double t12 = par[11] * -(0.5 * (t10 * -par[6])) / par[5] - par[11] * t4 / par[5] / par[5];
-    const double t13 = par[11] * -(0.5 * (t10 * t2)) / par[5];
-    const double t14 = t4 / par[5];
-    for (int i = 0; i < 72; i++)
-      dfdp[i] = 0.0;
-    dfdp[52] = t5 * (0.5 * (t11 * par[6])); /* d l' / d a_rad, line 54 */
-    dfdp[53] = t12 * t0; /* d l' / d a_ax, line 54 */
-    dfdp[54] = t13 * t0 + t5 * (0.5 * (t11 * t8 - (1.0 - t7 * t7) * t6)); /* d l' / d g, line 54 */
-    dfdp[59] = t14 * t0; /* d l' / d F_a, line 54 */
-    dfdp[65] = -t12 * t1 / y[0]; /* d lam' / d a_ax, line 55 */
-    dfdp[66] = -t13 * t1 / y[0]; /* d lam' / d g, line 55 */
-    dfdp[71] = -t14 * t1 / y[0]; /* d lam' / d F_a, line 55 */
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
-  g[0] = ends[0] - par[7]; /* line 57 */
-  g[1] = ends[2]; /* line 57 */
-  g[2] = ends[4]; /* line 57 */
-  g[3] = ends[1] - unk[0] / par[1]; /* line 57 */
-  g[4] = ends[18] - par[9] / par[1]; /* line 58 */
-  g[5] = ends[19] - par[10] / par[1]; /* line 58 */
-  g[6] = ends[32]; /* line 59 */
-  g[7] = ends[31]; /* line 59 */
-  g[8] = ends[35] - par[2] * pow(par[1], 2.0) / par[0]; /* line 59 */
-  g[9] = ends[6] - ends[12]; /* line 47 */
-  g[10] = ends[7] - ends[13]; /* line 47 */
-  g[11] = ends[8] - ends[14]; /* line 47 */
-  g[12] = ends[9] - ends[15]; /* line 47 */
-  g[13] = ends[10] - ends[16]; /* line 47 */
-  g[14] = ends[11] - ends[17]; /* line 47 */
-  g[15] = ends[18] - ends[24]; /* line 48 */
-  g[16] = ends[19] - ends[25]; /* line 48 */
-  g[17] = ends[20] - ends[26]; /* line 48 */
-  g[18] = ends[21] - ends[27]; /* line 48 */
-  g[19] = ends[22] - ends[28]; /* line 48 */
-  g[20] = ends[23] - ends[29]; /* line 48 */
+  /* at tip.start: x = x_tip   (line 57) */
+  g[0] = ends[0] - par[7];
+  /* at tip.start: psi = 0   (line 57) */
+  g[1] = ends[2];
+  /* at tip.start: l = 0   (line 57) */
+  g[2] = ends[4];
+  /* at tip.start: y = yp / R0   (line 57) */
+  g[3] = ends[1] - unk[0] / par[1];
+  /* at tube.end: x = r_p / R0   (line 58) */
+  g[4] = ends[18] - par[9] / par[1];
+  /* at tube.end: y = y_c / R0   (line 58) */
+  g[5] = ends[19] - par[10] / par[1];
+  /* at base.end: psi = 0   (line 59) */
+  g[6] = ends[32];
+  /* at base.end: y = 0   (line 59) */
+  g[7] = ends[31];
+  /* at base.end: lam = lam0   (line 59) */
+  g[8] = ends[35] - par[2] * pow(par[1], 2.0) / par[0];
+  /* continuity at tip|tube   (line 47) */
+  g[9] = ends[6] - ends[12]; /* x */
+  g[10] = ends[7] - ends[13]; /* y */
+  g[11] = ends[8] - ends[14]; /* psi */
+  g[12] = ends[9] - ends[15]; /* h */
+  g[13] = ends[10] - ends[16]; /* l */
+  g[14] = ends[11] - ends[17]; /* lam */
+  /* continuity at tube|base   (line 48) */
+  g[15] = ends[18] - ends[24]; /* x */
+  g[16] = ends[19] - ends[25]; /* y */
+  g[17] = ends[20] - ends[26]; /* psi */
+  g[18] = ends[21] - ends[27]; /* h */
+  g[19] = ends[22] - ends[28]; /* l */
+  g[20] = ends[23] - ends[29]; /* lam */
 }
 
 static void bc_jac(const double *ends, const double *par, const double *unk,
                    double *dgde, double *dgdu) {
   (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 756; i++)
-    dgde[i] = 0.0;
+  for (int i = 0; i < 756; i++) dgde[i] = 0.0;
   dgde[0] = 1.0; /* d g0 / d x at start of tip */
   dgde[38] = 1.0; /* d g1 / d psi at start of tip */
   dgde[76] = 1.0; /* d g2 / d l at start of tip */
@@ -1175,8 +291,7 @@ static void bc_jac(const double *ends, const double *par, const double *unk,
   dgde[712] = (-1.0); /* d g19 / d l at start of base */
   dgde[743] = 1.0; /* d g20 / d lam at end of tube */
   dgde[749] = (-1.0); /* d g20 / d lam at start of base */
-  for (int i = 0; i < 63; i++)
-    dgdu[i] = 0.0;
+  for (int i = 0; i < 63; i++) dgdu[i] = 0.0;
   dgdu[9] = -(1.0 / par[1]); /* d g3 / d yp */
 }
 
@@ -1185,8 +300,7 @@ static void bc_pjac(const double *ends, const double *par, const double *unk,
   (void)ends; (void)par; (void)unk; (void)dgdp;
   const double t0 = pow(par[1], 2.0);
   const double t1 = -(1.0 / par[1]);
-  for (int i = 0; i < 252; i++)
-    dgdp[i] = 0.0;
+  for (int i = 0; i < 252; i++) dgdp[i] = 0.0;
   dgdp[7] = (-1.0); /* d g0 / d x_tip, line 57 */
   dgdp[37] = unk[0] / par[1] / par[1]; /* d g3 / d R0, line 57 */
   dgdp[49] = par[9] / par[1] / par[1]; /* d g4 / d R0, line 58 */
@@ -1212,11 +326,9 @@ static void bounds(const double *par, const double *unk, double *start,
 static void bounds_jac(const double *par, const double *unk, double *dstart,
                        double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 9; i++)
-    dstart[i] = 0.0;
+  for (int i = 0; i < 9; i++) dstart[i] = 0.0;
   dstart[8] = 1.0;
-  for (int i = 0; i < 9; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 9; i++) dlen[i] = 0.0;
   dlen[5] = 1.0;
   dlen[8] = (-1.0);
 }
@@ -1224,11 +336,9 @@ static void bounds_jac(const double *par, const double *unk, double *dstart,
 static void bounds_pjac(const double *par, const double *unk, double *dstart,
                         double *dlen) {
   (void)par; (void)unk; (void)dstart; (void)dlen;
-  for (int i = 0; i < 36; i++)
-    dstart[i] = 0.0;
+  for (int i = 0; i < 36; i++) dstart[i] = 0.0;
   dstart[20] = 1.0; /* d start of tube / d a_tip, line 47 */
-  for (int i = 0; i < 36; i++)
-    dlen[i] = 0.0;
+  for (int i = 0; i < 36; i++) dlen[i] = 0.0;
   dlen[8] = 1.0; /* d length of tip / d a_tip, line 46 */
   dlen[20] = (-1.0); /* d length of tube / d a_tip, line 47 */
   dlen[27] = 1.0; /* d length of base / d a_tot, line 48 */
@@ -1245,35 +355,22 @@ static void guess(int phase, double t, const double *par,
                   const double *unk, double *y) {
   (void)phase; (void)t; (void)par; (void)unk; (void)y;
   switch (phase) {
-  case 0: { /* tip */
+  case 0: case 1: case 2: { /* tip, tube, base */
+    /* guess x = sqrt(2*alpha + x_tip^2)   (line 62) */
     y[0] = sqrt(2.0 * t + pow(par[7], 2.0));
+    /* guess y = 0   (line 62) */
     y[1] = 0.0;
+    /* guess psi = 0   (line 62) */
     y[2] = 0.0;
+    /* guess h = 0   (line 62) */
     y[3] = 0.0;
+    /* guess l = 0   (line 62) */
     y[4] = 0.0;
+    /* guess lam = lam0   (line 62) */
     y[5] = par[2] * pow(par[1], 2.0) / par[0];
     break;
   }
-  case 1: { /* tube */
-    y[0] = sqrt(2.0 * t + pow(par[7], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  case 2: { /* base */
-    y[0] = sqrt(2.0 * t + pow(par[7], 2.0));
-    y[1] = 0.0;
-    y[2] = 0.0;
-    y[3] = 0.0;
-    y[4] = 0.0;
-    y[5] = par[2] * pow(par[1], 2.0) / par[0];
-    break;
-  }
-  default:
-    break;
+  default: break;
   }
 }
 
@@ -1369,18 +466,18 @@ static const mrt_phase_info phases[3] = {
 };
 
 static const mrt_agg aggs[12] = {
-    {1, 1, 0},
-    {2, -1, 1},
-    {2, -1, 2},
-    {1, 2, 3},
-    {1, 2, 4},
-    {1, 2, 0},
-    {1, 2, 5},
-    {1, 2, 6},
-    {2, -1, 7},
-    {2, -1, 5},
-    {3, 1, 0},
-    {3, 2, 0},
+    {MRT_AGG_END, 1, 0},
+    {MRT_AGG_INTEGRAL, -1, 1},
+    {MRT_AGG_INTEGRAL, -1, 2},
+    {MRT_AGG_END, 2, 3},
+    {MRT_AGG_END, 2, 4},
+    {MRT_AGG_END, 2, 0},
+    {MRT_AGG_END, 2, 5},
+    {MRT_AGG_END, 2, 6},
+    {MRT_AGG_INTEGRAL, -1, 7},
+    {MRT_AGG_INTEGRAL, -1, 5},
+    {MRT_AGG_MIN, 1, 0},
+    {MRT_AGG_MIN, 2, 0},
 };
 
 static const unsigned char bc_mask_ends[756] = {
@@ -1408,26 +505,10 @@ static const unsigned char bc_mask_ends[756] = {
 };
 
 static const unsigned char bc_mask_unk[63] = {
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    1,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
-    0,0,0,
+    0,0,0,  0,0,0,  0,0,0,  1,0,0,  0,0,0,
+    0,0,0,  0,0,0,  0,0,0,  0,0,0,  0,0,0,
+    0,0,0,  0,0,0,  0,0,0,  0,0,0,  0,0,0,
+    0,0,0,  0,0,0,  0,0,0,  0,0,0,  0,0,0,
     0,0,0,
 };
 
@@ -1475,95 +556,390 @@ static const mrt_continuation cont = {
     .max_points = 0,
 };
 
+/* ---- preparation stage pull: what differs from the problem it prepares */
+
+static void prep_rhs(int phase, double t, const double *y, const double *par,
+                const double *unk, double *f) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk;
+  switch (phase) {
+  case 0: case 1: case 2: { /* tip, tube, base */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t1 / y[0];
+    const double t3 = pow(y[0], 2.0);
+    const double t4 = 2.0 * y[3];
+    const double t5 = pow(y[3], 2.0);
+    const double t6 = unk[2] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
+    /* x' = cos(psi) / x   (line 50) */
+    f[0] = t0 / y[0];
+    /* y' = sin(psi) / x   (line 51) */
+    f[1] = t2;
+    /* psi' = (2*x*h - sin(psi)) / x^2   (line 52) */
+    f[2] = (2.0 * y[0] * y[3] - t1) / t3;
+    /* h' = l / x^2   (line 53) */
+    f[3] = y[4] / t3;
+    /* l' = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 54) */
+    f[4] = t6 * t0 + -par[10] * (0.5 * (tanh(par[6] * (t - (par[11] - par[4]))) - tanh(par[6] * (t - par[11])))) + t4 * (t5 + y[5]) - t4 * (t5 + pow(y[3] - t2, 2.0));
+    /* lam' = -f_ax*sin(psi) / x   (line 55) */
+    f[5] = -t6 * t1 / y[0];
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_rhs_jac(int phase, double t, const double *y,
+                    const double *par, const double *unk,
+                    double *dfdy, double *dfdu, double *dfdt) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
+  switch (phase) {
+  case 0: case 1: case 2: { /* tip, tube, base */
+    const double t0 = cos(y[2]);
+    const double t1 = t0 / y[0];
+    const double t2 = sin(y[2]);
+    const double t3 = t2 / y[0];
+    const double t4 = 2.0 * y[0];
+    const double t5 = pow(y[0], 2.0);
+    const double t6 = tanh(par[6] * (t - par[5]));
+    const double t7 = 1.0 - 0.5 * (1.0 + t6);
+    const double t8 = 2.0 * y[3];
+    const double t9 = pow(y[3], 2.0);
+    const double t10 = y[3] - t3;
+    const double t11 = unk[2] * t7 / par[5];
+    const double t12 = tanh(par[6] * (t - (par[11] - par[4])));
+    const double t13 = tanh(par[6] * (t - par[11]));
+    const double t14 = -t11;
+    const double t15 = -t2;
+    const double t16 = t3 / y[0];
+    const double t17 = 2.0 * t10;
+    const double t18 = t7 / par[5];
+    const double t19 = unk[2] * -(0.5 * ((1.0 - t6 * t6) * par[6])) / par[5];
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
+    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
+    dfdy[2] = t15 / y[0]; /* d x' / d psi */
+    dfdy[6] = -t16; /* d y' / d x */
+    dfdy[8] = t1; /* d y' / d psi */
+    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
+    dfdy[14] = -t0 / t5; /* d psi' / d psi */
+    dfdy[15] = t4 / t5; /* d psi' / d h */
+    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
+    dfdy[22] = 1.0 / t5; /* d h' / d l */
+    dfdy[24] = -(t8 * (t17 * t16)); /* d l' / d x */
+    dfdy[26] = t11 * t15 - t8 * (t17 * -t1); /* d l' / d psi */
+    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t17)); /* d l' / d h */
+    dfdy[29] = t8; /* d l' / d lam */
+    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
+    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
+    for (int i = 0; i < 18; i++) dfdu[i] = 0.0;
+    dfdu[14] = t18 * t0; /* d l' / d F_a */
+    dfdu[17] = -t18 * t2 / y[0]; /* d lam' / d F_a */
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
+    dfdt[4] = t19 * t0 + -par[10] * (0.5 * ((1.0 - t12 * t12) * par[6] - (1.0 - t13 * t13) * par[6])); /* d l' / d alpha */
+    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
+  switch (phase) {
+  case 0: case 1: case 2: { /* tip, tube, base */
+    const double t0 = cos(y[2]);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[5];
+    const double t3 = tanh(par[6] * t2);
+    const double t4 = -par[10];
+    const double t5 = t - (par[11] - par[4]);
+    const double t6 = tanh(par[6] * t5);
+    const double t7 = t - par[11];
+    const double t8 = tanh(par[6] * t7);
+    const double t9 = 1.0 - t3 * t3;
+    const double t10 = 1.0 - t6 * t6;
+    const double t11 = 1.0 - t8 * t8;
+    const double t12 = -par[6];
+    const double t13 = unk[2] * -(0.5 * (t9 * t12)) / par[5] - unk[2] * (1.0 - 0.5 * (1.0 + t3)) / par[5] / par[5];
+    const double t14 = unk[2] * -(0.5 * (t9 * t2)) / par[5];
+    for (int i = 0; i < 72; i++) dfdp[i] = 0.0;
+    dfdp[52] = t4 * (0.5 * (t10 * par[6])); /* d l' / d a_rad, line 54 */
+    dfdp[53] = t13 * t0; /* d l' / d a_ax, line 54 */
+    dfdp[54] = t14 * t0 + t4 * (0.5 * (t10 * t5 - t11 * t7)); /* d l' / d g, line 54 */
+    dfdp[58] = -(0.5 * (t6 - t8)); /* d l' / d p_c, line 54 */
+    dfdp[59] = t4 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_c, line 54 */
+    dfdp[65] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 55 */
+    dfdp[66] = -t14 * t1 / y[0]; /* d lam' / d g, line 55 */
+    break;
+  }
+  default: break;
+  }
+}
+
+static void prep_bc(const double *ends, const double *par, const double *unk,
+               double *g) {
+  (void)ends; (void)par; (void)unk; (void)g;
+  /* at tip.start: x = x_tip   (line 57) */
+  g[0] = ends[0] - par[7];
+  /* at tip.start: psi = 0   (line 57) */
+  g[1] = ends[2];
+  /* at tip.start: l = 0   (line 57) */
+  g[2] = ends[4];
+  /* at tip.start: y = yp / R0   (line 57) */
+  g[3] = ends[1] - par[9] / par[1];
+  /* at tube.end: x = r_p / R0   (line 58) */
+  g[4] = ends[18] - unk[0] / par[1];
+  /* at tube.end: y = y_c / R0   (line 58) */
+  g[5] = ends[19] - unk[1] / par[1];
+  /* at base.end: psi = 0   (line 59) */
+  g[6] = ends[32];
+  /* at base.end: y = 0   (line 59) */
+  g[7] = ends[31];
+  /* at base.end: lam = lam0   (line 59) */
+  g[8] = ends[35] - par[2] * pow(par[1], 2.0) / par[0];
+  /* continuity at tip|tube   (line 47) */
+  g[9] = ends[6] - ends[12]; /* x */
+  g[10] = ends[7] - ends[13]; /* y */
+  g[11] = ends[8] - ends[14]; /* psi */
+  g[12] = ends[9] - ends[15]; /* h */
+  g[13] = ends[10] - ends[16]; /* l */
+  g[14] = ends[11] - ends[17]; /* lam */
+  /* continuity at tube|base   (line 48) */
+  g[15] = ends[18] - ends[24]; /* x */
+  g[16] = ends[19] - ends[25]; /* y */
+  g[17] = ends[20] - ends[26]; /* psi */
+  g[18] = ends[21] - ends[27]; /* h */
+  g[19] = ends[22] - ends[28]; /* l */
+  g[20] = ends[23] - ends[29]; /* lam */
+}
+
+static void prep_bc_jac(const double *ends, const double *par, const double *unk,
+                   double *dgde, double *dgdu) {
+  (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
+  const double t0 = -(1.0 / par[1]);
+  for (int i = 0; i < 756; i++) dgde[i] = 0.0;
+  dgde[0] = 1.0; /* d g0 / d x at start of tip */
+  dgde[38] = 1.0; /* d g1 / d psi at start of tip */
+  dgde[76] = 1.0; /* d g2 / d l at start of tip */
+  dgde[109] = 1.0; /* d g3 / d y at start of tip */
+  dgde[162] = 1.0; /* d g4 / d x at end of tube */
+  dgde[199] = 1.0; /* d g5 / d y at end of tube */
+  dgde[248] = 1.0; /* d g6 / d psi at end of base */
+  dgde[283] = 1.0; /* d g7 / d y at end of base */
+  dgde[323] = 1.0; /* d g8 / d lam at end of base */
+  dgde[330] = 1.0; /* d g9 / d x at end of tip */
+  dgde[336] = (-1.0); /* d g9 / d x at start of tube */
+  dgde[367] = 1.0; /* d g10 / d y at end of tip */
+  dgde[373] = (-1.0); /* d g10 / d y at start of tube */
+  dgde[404] = 1.0; /* d g11 / d psi at end of tip */
+  dgde[410] = (-1.0); /* d g11 / d psi at start of tube */
+  dgde[441] = 1.0; /* d g12 / d h at end of tip */
+  dgde[447] = (-1.0); /* d g12 / d h at start of tube */
+  dgde[478] = 1.0; /* d g13 / d l at end of tip */
+  dgde[484] = (-1.0); /* d g13 / d l at start of tube */
+  dgde[515] = 1.0; /* d g14 / d lam at end of tip */
+  dgde[521] = (-1.0); /* d g14 / d lam at start of tube */
+  dgde[558] = 1.0; /* d g15 / d x at end of tube */
+  dgde[564] = (-1.0); /* d g15 / d x at start of base */
+  dgde[595] = 1.0; /* d g16 / d y at end of tube */
+  dgde[601] = (-1.0); /* d g16 / d y at start of base */
+  dgde[632] = 1.0; /* d g17 / d psi at end of tube */
+  dgde[638] = (-1.0); /* d g17 / d psi at start of base */
+  dgde[669] = 1.0; /* d g18 / d h at end of tube */
+  dgde[675] = (-1.0); /* d g18 / d h at start of base */
+  dgde[706] = 1.0; /* d g19 / d l at end of tube */
+  dgde[712] = (-1.0); /* d g19 / d l at start of base */
+  dgde[743] = 1.0; /* d g20 / d lam at end of tube */
+  dgde[749] = (-1.0); /* d g20 / d lam at start of base */
+  for (int i = 0; i < 63; i++) dgdu[i] = 0.0;
+  dgdu[12] = t0; /* d g4 / d r_p */
+  dgdu[16] = t0; /* d g5 / d y_c */
+}
+
+static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
+                    double *dgdp) {
+  (void)ends; (void)par; (void)unk; (void)dgdp;
+  const double t0 = pow(par[1], 2.0);
+  for (int i = 0; i < 252; i++) dgdp[i] = 0.0;
+  dgdp[7] = (-1.0); /* d g0 / d x_tip, line 57 */
+  dgdp[37] = par[9] / par[1] / par[1]; /* d g3 / d R0, line 57 */
+  dgdp[45] = -(1.0 / par[1]); /* d g3 / d yp, line 57 */
+  dgdp[49] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 58 */
+  dgdp[61] = unk[1] / par[1] / par[1]; /* d g5 / d R0, line 58 */
+  dgdp[96] = par[2] * t0 / par[0] / par[0]; /* d g8 / d kappa, line 59 */
+  dgdp[97] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g8 / d R0, line 59 */
+  dgdp[98] = -(t0 / par[0]); /* d g8 / d sigma, line 59 */
+}
+
+static void prep_bounds(const double *par, const double *unk, double *start,
+                   double *len) {
+  (void)par; (void)unk; (void)start; (void)len;
+  start[0] = 0.0;
+  start[1] = par[8];
+  start[2] = par[11];
+  len[0] = par[8];
+  len[1] = par[11] - par[8];
+  len[2] = par[3] - par[11];
+}
+
+static void prep_bounds_jac(const double *par, const double *unk, double *dstart,
+                       double *dlen) {
+  (void)par; (void)unk; (void)dstart; (void)dlen;
+  for (int i = 0; i < 9; i++) dstart[i] = 0.0;
+  for (int i = 0; i < 9; i++) dlen[i] = 0.0;
+}
+
+static void prep_bounds_pjac(const double *par, const double *unk, double *dstart,
+                        double *dlen) {
+  (void)par; (void)unk; (void)dstart; (void)dlen;
+  for (int i = 0; i < 36; i++) dstart[i] = 0.0;
+  dstart[20] = 1.0; /* d start of tube / d a_tip, line 47 */
+  dstart[35] = 1.0; /* d start of base / d a_c, line 48 */
+  for (int i = 0; i < 36; i++) dlen[i] = 0.0;
+  dlen[8] = 1.0; /* d length of tip / d a_tip, line 46 */
+  dlen[20] = (-1.0); /* d length of tube / d a_tip, line 47 */
+  dlen[23] = 1.0; /* d length of tube / d a_c, line 47 */
+  dlen[27] = 1.0; /* d length of base / d a_tot, line 48 */
+  dlen[35] = (-1.0); /* d length of base / d a_c, line 48 */
+}
+
+static void prep_unknown_guess(const double *par, double *unk) {
+  (void)par; (void)unk;
+  unk[0] = 20.0;
+  unk[1] = 10.0;
+  unk[2] = 0.5;
+}
+
+static void prep_oexpr(int phase, double t, const double *y, const double *par,
+                  const double *unk, double *q) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
+  q[0] = y[0];
+  q[1] = par[10] * (0.5 * (tanh(par[6] * (t - (par[11] - par[4]))) - tanh(par[6] * (t - par[11]))));
+  q[2] = unk[2] * (1.0 - 0.5 * (1.0 + tanh(par[6] * (t - par[5])))) / par[5];
+  q[3] = y[4];
+  q[4] = y[2];
+  q[5] = y[5];
+  q[6] = y[3];
+  q[7] = pow(y[3], 2.0);
+}
+
+static void prep_output(const double *agg, const double *par, const double *unk,
+                   double *out) {
+  (void)agg; (void)par; (void)unk; (void)out;
+  const double t0 = sin(agg[4]);
+  const double t1 = 6.283185307179586 * par[0];
+  const double t2 = t1 / par[1];
+  const double t3 = t1 * agg[8];
+  out[0] = par[1] * agg[0];
+  out[1] = par[10] * par[0] / pow(par[1], 3.0);
+  out[2] = t2 * agg[1];
+  out[3] = t2 * agg[2];
+  out[4] = par[9];
+  out[5] = par[11];
+  out[6] = t2 * (agg[3] * cos(agg[4]) - agg[5] * t0 * (agg[6] - pow(agg[7], 2.0)) - agg[7] * pow(t0, 2.0));
+  out[7] = t3;
+  out[8] = t3 / 4.28;
+  out[9] = t1 * agg[9];
+  out[10] = par[1] * ((agg[10] - agg[11]) > 0.0 ? agg[11] : agg[10]);
+  out[11] = 0.0;
+}
+
+static const mrt_name prep_params[12] = {
+    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 21},
+    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 22},
+    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 23},
+    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 24},
+    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 25},
+    {"a_ax", "", "area of the tip region the axial force acts on", 26},
+    {"g", "", "sharpness of the tanh profiles (seed: 20)", 27},
+    {"x_tip", "", "regularized tip radius x(0)", 28},
+    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 29},
+    {"yp", "nm", "height of the tip above the rim (free: reported, not held)", 34},
+    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 35},
+    {"a_c", "", "area from the tip to the collar (the collar sits at the height y_c)", 36},
+};
+
+static const mrt_name prep_unknowns[3] = {
+    {"r_p", "nm", "radius imposed at the break point (swept)", 30},
+    {"y_c", "nm", "height of the collar above the rim (the pull stage finds it for a_c = 11)", 31},
+    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)", 33},
+};
+
+static const double prep_param_default[12] = {
+    320.0, 20.0, 0.2, 50.0,
+    0.1, 0.1, 20.0, 0.0001,
+    2.0, 0.0, 0.0, 11.0,
+};
+
+static const unsigned char prep_bc_mask_unk[63] = {
+    0,0,0,  0,0,0,  0,0,0,  0,0,0,  1,0,0,
+    0,1,0,  0,0,0,  0,0,0,  0,0,0,  0,0,0,
+    0,0,0,  0,0,0,  0,0,0,  0,0,0,  0,0,0,
+    0,0,0,  0,0,0,  0,0,0,  0,0,0,  0,0,0,
+    0,0,0,
+};
+
+static const mrt_problem prep_problem = {
+    .abi_version = MRT_ABI_VERSION,
+    .name = "base_free_yc",
+    .spec_file = "specs/base_free_yc.mem",
+    .spec_source = spec_source,
+    .spec_hash = "048a9535d33995ae",
+    .indep = "alpha",
+    .n_state = 6,
+    .n_param = 12,
+    .n_unknown = 3,
+    .n_phase = 3,
+    .n_bc = 21,
+    .n_output = 12,
+    .n_oexpr = 8,
+    .n_agg = 12,
+    .states = states,
+    .params = prep_params,
+    .unknowns = prep_unknowns,
+    .outputs = outputs,
+    .phases = phases,
+    .param_default = prep_param_default,
+    .bounds = prep_bounds,
+    .bounds_jac = prep_bounds_jac,
+    .rhs = prep_rhs,
+    .rhs_jac = prep_rhs_jac,
+    .rhs_pjac = prep_rhs_pjac,
+    .bc_pjac = prep_bc_pjac,
+    .bounds_pjac = prep_bounds_pjac,
+    .bc = prep_bc,
+    .bc_jac = prep_bc_jac,
+    .bc_mask_ends = bc_mask_ends,
+    .bc_mask_unk = prep_bc_mask_unk,
+    .unknown_guess = prep_unknown_guess,
+    .guess = guess,
+    .oexpr = prep_oexpr,
+    .aggs = aggs,
+    .output = prep_output,
+    .rhs_line = rhs_line,
+    .bc_line = bc_line,
+    .bc_text = bc_text,
+    .rtol = 1e-05,
+    .atol = 1e-08,
+    .max_nodes = 30000,
+    .sweep_param = 9,
+    .sweep_from = 0.0,
+    .sweep_to = 300.0,
+    .sweep_steps = 60,
+    .cont = NULL,
+    .prep = NULL,
+    .stage_name = "pull",
+};
+
+/* ---- the main problem's description */
+
 extern const mrt_problem memc_problem; /* the fixed symbol */
 const mrt_problem memc_problem = {
     .abi_version = MRT_ABI_VERSION,
     .name = "base_free_yc",
     .spec_file = "specs/base_free_yc.mem",
-    .spec_source =
-    "# base_free_yc.mem -- base_free.mem with the collar held at a fixed height\n"
-    "# instead of at a fixed membrane area: the test of whether base_free's fold\n"
-    "# comes from its collar being bound to the membrane (docs/geometries.md,\n"
-    "# \"Base with free height\").\n"
-    "#\n"
-    "# Everything is base_free.mem's (seed Fig. S2: whole tubule, free height,\n"
-    "# the axial force fixed at the tube force the pull stage ends with), except\n"
-    "# the collar place: the area a_c from the tip to the collar is an unknown\n"
-    "# phase bound (the tube phase ends there, the base phase starts there, the\n"
-    "# collar window sits just before it), and the extra condition\n"
-    "# y(tube.end) = y_c / R0 holds it at the height y_c above the rim.  The\n"
-    "# pull stage fixes a_c = 11 (base_free's a_bp) and solves for y_c, the rest\n"
-    "# height of that membrane point; the main problem carries y_c over, so at\n"
-    "# rest the two specs are the same shape.  18 states, 3 unknowns (yp, p_c,\n"
-    "# a_c), 21 conditions.\n"
-    "#\n"
-    "# Convention: area form W = kappa (H - C)^2 (docs/conventions.md).\n"
-    "\n"
-    "problem base_free_yc \"Constriction at the base of a tubule with free height, the collar at a fixed height\"\n"
-    "\n"
-    "param kappa = 320 [pN*nm] \"bending rigidity, area form kappa (H-C)^2\"\n"
-    "param R0 = 20 [nm] \"length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)\"\n"
-    "param sigma = 0.2 [pN/nm] \"tension lambda_0 at the rim of the patch\"\n"
-    "param a_tot = 50 \"total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)\"\n"
-    "param a_rad = 0.1 \"collar area, just before the break point (seed Eq. 24)\"\n"
-    "param a_ax = 0.1 \"area of the tip region the axial force acts on\"\n"
-    "param g = 20 \"sharpness of the tanh profiles (seed: 20)\"\n"
-    "param x_tip = 1e-4 \"regularized tip radius x(0)\"\n"
-    "param a_tip = 2 \"area of the tip phase (the cap and the start of the tube)\"\n"
-    "param r_p = 20 [nm] \"radius imposed at the break point (swept)\"\n"
-    "param y_c = 10 [nm] \"height of the collar above the rim (the pull stage finds it for a_c = 11)\"\n"
-    "\n"
-    "param F_a = 0.5 \"amplitude of the axial force density at the tip (nondimensional; the pull stage replaces it)\"\n"
-    "unknown yp = 300 [nm] \"height of the tip above the rim (free: reported, not held)\"\n"
-    "unknown p_c = 0 \"amplitude of the collar pressure, p R0^3 / kappa (positive pinches)\"\n"
-    "unknown a_c = 11 \"area from the tip to the collar (the collar sits at the height y_c)\"\n"
-    "\n"
-    "indep alpha \"membrane area from the tip, a / (2 pi R0^2)\"\n"
-    "state x \"radius r / R0\", y \"height / R0\", psi \"tangent angle\",\n"
-    "      h \"mean curvature H R0\", l \"L R0 (seed Eq. 17)\", lam \"tension lambda R0^2 / kappa\"\n"
-    "\n"
-    "let lam0 = sigma * R0^2 / kappa\n"
-    "let f_ax = F_a * (1 - step(alpha, a_ax, g)) / a_ax     # axial, along +k\n"
-    "let f_p  = -p_c * window(alpha, a_c - a_rad, a_c, g) # along n = +e_r here\n"
-    "\n"
-    "phase tip:  alpha in [0, a_tip] nodes 100 cluster 0.08\n"
-    "phase tube: alpha in [a_tip, a_c] nodes 60\n"
-    "phase base: alpha in [a_c, a_tot] nodes 60 cluster 0.05\n"
-    "\n"
-    "x'   = cos(psi) / x\n"
-    "y'   = sin(psi) / x\n"
-    "psi' = (2*x*h - sin(psi)) / x^2\n"
-    "h'   = l / x^2\n"
-    "l'   = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)\n"
-    "lam' = -f_ax*sin(psi) / x\n"
-    "\n"
-    "at tip.start: x = x_tip, psi = 0, l = 0, y = yp / R0\n"
-    "at tube.end:   x = r_p / R0, y = y_c / R0\n"
-    "at base.end:   psi = 0, y = 0, lam = lam0\n"
-    "\n"
-    "# the flat patch, exact for yp = 0 (the pull stage starts there)\n"
-    "guess x = sqrt(2*alpha + x_tip^2), y = 0, psi = 0, h = 0, l = 0, lam = lam0\n"
-    "\n"
-    "stage pull \"pull the tether out of the flat patch with the collar off\":\n"
-    "  free r_p, F_a, y_c\n"
-    "  fix p_c = 0, yp = 0, a_c = 11\n"
-    "  sweep yp from 0 to 300 steps 60\n"
-    "\n"
-    "output radius_nm [nm] \"constriction radius at the break point\" = R0 * x(tube.end)\n"
-    "output p_collar [pN/nm^2] \"collar pressure amplitude (positive pinches)\" = p_c * kappa / R0^3\n"
-    "output F_collar_pN [pN] \"total collar force, the integral of the pressure over the membrane\" = 2*pi*kappa/R0 * integral(p_c * window(alpha, a_c - a_rad, a_c, g))\n"
-    "output F_axial_pN [pN] \"axial force on the tip: integral of the axial force density\" = 2*pi*kappa/R0 * integral(f_ax)\n"
-    "output height_nm [nm] \"height of the tip above the rim\" = yp\n"
-    "output a_collar \"area from the tip to the collar\" = a_c\n"
-    "output F_rim_pN [pN] \"axial force carried through the rim, from the shape (force balance)\" = 2*pi*kappa/R0 * (l(base.end)*cos(psi(base.end)) - x(base.end)*sin(psi(base.end))*(lam(base.end) - h(base.end)^2) - h(base.end)*sin(psi(base.end))^2)\n"
-    "output E_bend [pN*nm] \"bending energy, area form: integral of kappa H^2 dA\" = 2*pi*kappa * integral(h^2)\n"
-    "output E_bend_kT [kT] \"bending energy in kBT at 310 K (4.2800 pN nm)\" = 2*pi*kappa * integral(h^2) / 4.2800\n"
-    "output W_tension [pN*nm] \"tension work: integral of lambda dA\" = 2*pi*kappa * integral(lam)\n"
-    "output neck_nm [nm] \"minimal radius of the membrane below the tip phase\" = R0 * min(min(x, tube), min(x, base))\n"
-    "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
-    "\n"
-    "continue r_p to 3\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n",
+    .spec_source = spec_source,
     .spec_hash = "048a9535d33995ae",
     .indep = "alpha",
     .n_state = 6,
