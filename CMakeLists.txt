@@ -47,6 +47,9 @@ enable_testing()
 
 add_subdirectory(runtime)
 add_subdirectory(compiler)
+# memplot (installed with memc; its install rule) -- before tests/, which
+# run it with the interpreter tools/ chose
+add_subdirectory(tools)
 add_subdirectory(tests)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
