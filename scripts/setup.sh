@@ -8,6 +8,8 @@ cd "$(dirname "$0")/.."
 pkgs=(build-essential cmake pkg-config flex bison
       libsundials-dev libsuitesparse-dev libgsl-dev libhdf5-dev
       valgrind python3
+      python3-h5py python3-numpy python3-matplotlib  # memplot (tools/memplot)
+      python3-vtk9 xvfb xauth  # tests/plot: VTK read-back, offscreen render
       clang libclang-rt-dev) # clang + libFuzzer: tests/fuzz/run.sh
 missing=()
 for p in "${pkgs[@]}"; do
