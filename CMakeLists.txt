@@ -50,6 +50,8 @@ add_subdirectory(compiler)
 # memplot (installed with memc; its install rule) -- before tests/, which
 # run it with the interpreter tools/ chose
 add_subdirectory(tools)
+# libmemrt for other projects: CMake package + pkg-config (install rules)
+include(runtime/cmake/export.cmake)
 add_subdirectory(tests)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

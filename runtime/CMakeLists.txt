@@ -22,5 +22,9 @@ target_link_libraries(memrt PUBLIC
   SUNDIALS::sunmatrixsparse_shared SUNDIALS::nvecserial_shared
   ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES} GSL::gsl m)
 
-install(TARGETS memrt ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# exported for find_package(memrt) (cmake/export.cmake, included from the
+# top level)
+install(TARGETS memrt EXPORT memrtTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES include/memrt.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# install.export: `cmake --install` into a fresh prefix, then a hand-written
+# problem (tests/cli/linprob.c) is built out of tree against the installed
+# copy only, once with find_package(memrt) (memrt::memrt) and once with
+# pkg-config, and each program must solve it: slope = k / sin k, k = sqrt(p),
+# at p = 1: 1.188395106 (the closed form of linprob.c).  The installed
+# memc and memplot must run too.
+set -euo pipefail
+build=$1 src=$2 work=$3
+rm -rf "$work"
+mkdir -p "$work"
+prefix=$work/prefix
+cmake --install "$build" --prefix "$prefix" >/dev/null
+for f in lib/libmemrt.a include/memrt.h lib/cmake/memrt/memrtConfig.cmake \
+         lib/cmake/memrt/memrtConfigVersion.cmake lib/cmake/memrt/memrtTargets.cmake \
+         lib/pkgconfig/memrt.pc bin/memc bin/memplot; do
+  [ -e "$prefix/$f" ] || { echo "install.export: $prefix/$f not installed" >&2; exit 1; }
+done
+
+check() {  # program label
+  out=$("$1" --no-sweep --quiet --no-h5 --csv -)
+  slope=$(printf '%s\n' "$out" | sed -n 2p | cut -d, -f2)
+  awk -v s="$slope" 'BEGIN { d = s - 1.188395106; if (d < 0) d = -d; exit !(d < 1e-6) }' ||
+    { echo "install.export: $2: slope $slope, expected 1.188395106" >&2; printf '%s\n' "$out" >&2; exit 1; }
+  echo "install.export: $2: slope $slope"
+}
+
+# 1. CMake package, in a project that knows nothing of memc's tree
+cmake -S "$src/tests/install/consumer" -B "$work/consumer" \
+  -DCMAKE_PREFIX_PATH="$prefix" -DLINPROB="$src/tests/cli/linprob.c" >"$work/configure.log"
+grep "memrt 0.1.0 (ABI" "$work/configure.log"
+cmake --build "$work/consumer" >"$work/build.log"
+check "$work/consumer/linprob" "find_package(memrt)"
+
+# 2. pkg-config, one compiler line
+export PKG_CONFIG_PATH=$prefix/lib/pkgconfig
+pkg-config --exists memrt
+cc -std=c11 "$src/tests/cli/linprob.c" $(pkg-config --cflags --libs memrt) -o "$work/linprob_pc"
+check "$work/linprob_pc" "pkg-config"
+[ "$(pkg-config --modversion memrt)" = 0.1.0 ]
+
+# 3. the installed tools
+"$prefix/bin/memplot" --help >/dev/null
+echo "install.export: ok"
