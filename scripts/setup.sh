@@ -10,6 +10,7 @@ pkgs=(build-essential cmake pkg-config flex bison
       valgrind python3
       python3-h5py python3-numpy python3-matplotlib  # memplot (tools/memplot)
       python3-vtk9 xvfb xauth  # tests/plot: VTK read-back, offscreen render
+      vim  # tests/plot: editors/vim syntax groups checked in vim itself
       clang libclang-rt-dev) # clang + libFuzzer: tests/fuzz/run.sh
 missing=()
 for p in "${pkgs[@]}"; do

@@ -27,3 +27,8 @@ add_test(NAME plot.docs
           ${CMAKE_CURRENT_BINARY_DIR}/docs)
 set_tests_properties(plot.memplot plot.vtk plot.docs PROPERTIES
   FIXTURES_REQUIRED plot_data TIMEOUT 600 LABELS nosan)
+
+# editors/: vim syntax and TextMate grammar against the lexer's keywords and
+# the compiler's built-ins
+add_test(NAME plot.editors
+  COMMAND ${MEMPLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_editors.py ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,2 @@
+" .mem files are memc specs (docs/language.md)
+autocmd BufRead,BufNewFile *.mem setfiletype mem
