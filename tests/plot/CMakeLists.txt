@@ -10,7 +10,7 @@ set(MEMPLOT ${PROJECT_BINARY_DIR}/tools/memplot)
 
 add_test(NAME plot.data
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/make_data.sh $<TARGET_FILE:memc>
-          ${PROJECT_SOURCE_DIR}/specs ${PLOT_DATA})
+          ${PROJECT_SOURCE_DIR}/specs ${PLOT_DATA} $<TARGET_FILE:cli_lin>)
 set_tests_properties(plot.data PROPERTIES FIXTURES_SETUP plot_data
                      TIMEOUT 300 LABELS nosan)
 

@@ -234,6 +234,23 @@ with h5py.File(TUBE, "r") as f:
     check(folds <= got, f"event points {sorted(folds - got)} missing from the shapes")
     plt.close("all")
 
+# ------------------------------------- a single solve; a non-membrane file
+figs = mp.run([os.path.join(DATA, "single.h5"), "-o", os.path.join(WORK, "single"), "-q"])
+check(sorted(os.path.basename(p) for p in figs) == ["profiles.png", "shapes.png"],
+      f"single solve: {sorted(figs)} (no curves)")
+LIN = os.path.join(DATA, "lin.h5")
+with h5py.File(LIN, "r") as f:
+    figs = mp.run([LIN, "-o", os.path.join(WORK, "lin"), "-q"], keep=True)
+    lo = list(f["outputs/name"].asstr()[()])
+    check(sorted(os.path.basename(p) for p in figs) == sorted(f"curve_{o}.png" for o in lo),
+          f"lin.h5: only curves: {sorted(figs)}")
+    for o in lo:
+        l = lines(fig_named(figs, f"curve_{o}.png"))["sweep"]
+        same(l.get_xdata(), f["summary/value"][()], f"lin {o} x")
+        same(l.get_ydata(), f["summary"][o][()], f"lin {o} y")
+    import matplotlib.pyplot as plt
+    plt.close("all")
+
 # ----------------------------------------------------------- vector formats
 for fmt, magic in (("svg", b"<?xml"), ("pdf", b"%PDF")):
     figs = mp.run([TUB, "-o", os.path.join(WORK, fmt), "-q", "--format", fmt,
@@ -277,6 +294,10 @@ rc, o, e = cli(TUB, "--stage", "push", "-o", os.path.join(WORK, "x"))
 check(rc == 2 and "valid choices: pull" in e, f"--stage push: {e!r}")
 rc, o, e = cli(TUBE, "--stage", "pull", "-o", os.path.join(WORK, "x"))
 check(rc == 2 and "no stages" in e, f"--stage on a file without stages: {e!r}")
+rc, o, e = cli(LIN, "--plots", "shapes", "-o", os.path.join(WORK, "x"))
+check(rc == 2 and "no x and y" in e, f"shapes of lin.h5: {e!r}")
+rc, o, e = cli(LIN, "--vtk", "-o", os.path.join(WORK, "x"))
+check(rc == 2 and "no x and y" in e, f"--vtk of lin.h5: {e!r}")
 # the default folder is next to the file: <stem>_plots
 shutil.copy(TUBS, os.path.join(WORK, "run2.h5"))
 rc, o, e = cli("run2.h5", "--plots", "shapes", cwd=WORK)
