@@ -190,6 +190,10 @@ with h5py.File(TUB, "r") as f:
     with h5py.File(TUBS, "r") as f2:
         same(ls["overlay0-sweep"].get_xdata(), f2["summary/radius_nm"][()], "overlay x")
         same(ls["overlay0-sweep"].get_ydata(), f2["summary/F_collar_pN"][()], "overlay y")
+    check(ls["overlay0-sweep"].get_label() == "tubule_s.h5 (sigma = 0.25 pN/nm)",
+          f"overlay label {ls['overlay0-sweep'].get_label()!r}")
+    check(ls["sweep"].get_label() == "tubule.h5 (sigma = 0.2 pN/nm)",
+          f"main label {ls['sweep'].get_label()!r}")
     check_sizes(figs, 100)
 
     # the stage: its own steps and summary
