@@ -9,7 +9,7 @@ pkgs=(build-essential cmake pkg-config flex bison
       libsundials-dev libsuitesparse-dev libgsl-dev libhdf5-dev
       valgrind python3
       python3-h5py python3-numpy python3-matplotlib  # memplot (tools/memplot)
-      python3-vtk9 xvfb xauth  # tests/plot: VTK read-back, offscreen render
+      python3-vtk9 xvfb xauth libgl1-mesa-dri  # tests/plot: VTK read-back, offscreen render (Xvfb GLX, Mesa software)
       vim  # tests/plot: editors/vim syntax groups checked in vim itself
       clang libclang-rt-dev) # clang + libFuzzer: tests/fuzz/run.sh
 missing=()

@@ -4,7 +4,8 @@
 # with VTK (python3-vtk9) and rendered offscreen under xvfb-run; the h5py
 # examples of docs/output.md run.  No golden images.  The packages come from
 # scripts/setup.sh (python3-h5py python3-numpy python3-matplotlib
-# python3-vtk9 xvfb xauth); a missing one fails the test with its name.
+# python3-vtk9 xvfb xauth libgl1-mesa-dri vim); a missing one fails the test
+# with its name.
 set(PLOT_DATA ${CMAKE_CURRENT_BINARY_DIR}/data)
 set(MEMPLOT ${PROJECT_BINARY_DIR}/tools/memplot)
 
