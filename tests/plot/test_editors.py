@@ -5,7 +5,7 @@ usage: test_editors.py SOURCE_DIR
 
 The keywords are read from the scanner (compiler/lex.l: every "word" rule
 that returns a token), the built-in functions from the compiler's table
-(compiler/sema.c `builtins[]`), the solver options from sema.c, and the
+(compiler/memc.h MEMC_FUNCS and lower.c `builtins[]`), the solver options from check.c, and the
 function names of docs/language.md's expression table must be the same
 built-ins.  Then editors/vim/syntax/mem.vim and
 editors/textmate/mem.tmLanguage.json must highlight every one of them,
@@ -33,15 +33,21 @@ def read(p):
 
 lex = read("compiler/lex.l")
 keywords = set(re.findall(r'^"([A-Za-z_]+)"\s+\{\s*return TK_', lex, re.M))
-sema = read("compiler/sema.c")
-table = re.search(r"static const Builtin builtins\[\] = \{(.*?)\n\};", sema, re.S).group(1)
-builtins = set(re.findall(r'\{"(\w+)",\s*\d', table))
-options = set(re.findall(r'"(\w+)"', re.search(r"opts\[\] = \{([^}]*)\}", sema).group(1)))
+# built-ins: the spec-callable entries of memc.h's MEMC_FUNCS X-macro (last
+# field 1) and the extra rows of lower.c's table; options: check.c's list
+memc_h = read("compiler/memc.h")
+lower = read("compiler/lower.c")
+check_c = read("compiler/check.c")
+funcs = re.search(r"#define MEMC_FUNCS\(X\)(.*?)\n\n", memc_h, re.S).group(1)
+builtins = set(re.findall(r'X\(\s*\w+\s*,\s*"(\w+)"[^X]*?,\s*1\)', funcs))
+table = re.search(r"static const Builtin builtins\[\] = \{(.*?)\n\};", lower, re.S).group(1)
+builtins |= set(re.findall(r'\{"(\w+)",\s*\d', table))
+options = set(re.findall(r'"(\w+)"', re.search(r"opts\[\] = \{([^}]*)\}", check_c).group(1)))
 print(f"lexer keywords ({len(keywords)}): {' '.join(sorted(keywords))}")
 print(f"built-ins ({len(builtins)}): {' '.join(sorted(builtins))}")
 print(f"solver options: {' '.join(sorted(options))}")
 check(len(keywords) >= 30 and {"problem", "stage", "continue"} <= keywords, "lexer keyword list")
-check(len(builtins) >= 20 and {"window", "integral", "deriv"} <= builtins, "sema.c built-in table")
+check(len(builtins) >= 20 and {"window", "integral", "deriv"} <= builtins, "the built-in table (memc.h MEMC_FUNCS, lower.c)")
 
 # docs/language.md's expression table names exactly these built-ins
 lang = read("docs/language.md")
@@ -56,7 +62,7 @@ for row in tab.splitlines()[2:]:
             doc_funcs |= set(w for w in code.split() if re.fullmatch(r"[a-z0-9]+", w))
 doc_funcs -= {"x", "c"}  # x(P.start): a state at a phase end, not a built-in
 check(doc_funcs == builtins, f"docs/language.md built-ins {sorted(doc_funcs ^ builtins)} "
-      "differ from sema.c's")
+      "differ from the compiler's")
 check("`pi`" in lang, "docs/language.md names pi")
 
 # vim

@@ -1,7 +1,7 @@
 " Vim syntax file
 " Language:    memc membrane-shape spec (.mem), docs/language.md
 " Maintainer:  memc (editors/vim; tests/plot/test_editors.py checks the
-"              word lists against compiler/lex.l and compiler/sema.c)
+"              word lists against compiler/lex.l, compiler/memc.h and compiler/lower.c)
 " Install:     cp -r editors/vim/* ~/.vim/   (or ~/.config/nvim/)
 
 if exists("b:current_syntax")
@@ -19,10 +19,10 @@ syn keyword memClause    from to steps max_step max_points
 " a keyword outranks every match in vim, so the clause `step` is a match,
 " and the built-in step( a later (stronger) one
 syn match   memClause    "\<step\>"
-" solver options (compiler/sema.c)
+" solver options (compiler/check.c)
 syn keyword memOption    rtol atol max_nodes
-" built-in functions (compiler/sema.c) and the constant pi
-syn keyword memFunction  sin cos tan exp log sqrt abs sinh cosh tanh asin acos atan
+" built-in functions (compiler/memc.h MEMC_FUNCS, lower.c) and the constant pi
+syn keyword memFunction  sin cos tan exp log sqrt abs sinh cosh tanh asin acos atan asinh acosh atanh
 syn keyword memFunction  atan2 pow min max window integral deriv
 syn match   memFunction  "\<step\ze\s*("
 syn keyword memConstant  pi
