@@ -6,7 +6,7 @@ add_library(memrt STATIC
   src/sweep.c
   src/cont.c
   src/arc.c
-  src/stage.c
+  src/plan.c
   src/outputs.c
   src/h5out.c
   src/cli.c

@@ -404,10 +404,10 @@ static int other_branch(cont_ctx *X, pt *e, mrt_report *rep) {
   return MRT_OK;
 }
 
-int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
-                     const double *par, const mrt_continuation *c,
-                     int switch_branch, mrt_run *run,
-                     mrt_progress_fn progress, void *progress_data) {
+int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
+                  mrt_start *start, const mrt_continuation *c,
+                  int switch_branch, mrt_run *run, mrt_progress_fn progress,
+                  void *progress_data) {
   mrt_options defopt;
   cont_ctx X;
   mrt_report rep;
@@ -467,17 +467,14 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
     goto nomem;
   X.gb = X.ga + X.nout;
   X.gt = X.gb + X.nout;
-  for (i = 0; i < np; i++)
-    X.par[i] = par ? par[i] : P->param_default[i];
-  if (!isnan(c->from))
-    X.par[X.param] = c->from;
-  /* the first point: from the problem's guess, or its stage */
-  if (P->prep)
-    st = mrt_stage_guess(P, opt, X.par, NULL, &a.sol, &rep, &run->prep);
-  else
-    st = mrt_solution_guess(&a.sol, P, X.par, NULL, &rep);
-  if (!isnan(c->from))
-    X.par[X.param] = c->from;
+  if (np)
+    memcpy(X.par, start->par, sizeof(double) * (size_t)np);
+  /* the first point: from the start the plan made (the problem's guess,
+   * or the end of its preparation stage) */
+  a.sol = start->guess;
+  memset(&start->guess, 0, sizeof start->guess);
+  st = start->status;
+  rep = start->rep;
   run->cont.from = X.par[X.param];
   run->sweep.param = c->param;
   run->sweep.from = run->cont.from;

@@ -208,6 +208,25 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
                         const mrt_solution *sol, const mrt_arc *A, int null,
                         mrt_solution *tan, double *tan_p, int *det,
                         mrt_report *rep);
+/* ---- plan.c -> sweep.c, cont.c: where a run starts ----
+ * The plan (plan.c: mrt_run_sweep, mrt_run_continue, the stages) runs a
+ * problem's preparation stages and hands the path-following layer its
+ * start; the path-following layer (sweep.c, cont.c) knows nothing of
+ * stages, so the layers form no loop. */
+typedef struct mrt_start {
+  double *par;        /* [np] the parameters the run starts at (carried) */
+  mrt_solution guess; /* the first guess; the run takes it over */
+  int status;         /* MRT_OK, or why there is no guess */
+  mrt_report rep;     /* ... and the report of that */
+} mrt_start;
+int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
+                   mrt_start *start, const mrt_sweep *sw, mrt_run *run,
+                   mrt_progress_fn progress, void *progress_data);
+int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
+                  mrt_start *start, const mrt_continuation *c,
+                  int switch_branch, mrt_run *run, mrt_progress_fn progress,
+                  void *progress_data);
+
 /* rep->status = status, rep->message = msg (truncated) (sweep.c). */
 void mrt_report_set(mrt_report *rep, int status, const char *msg);
 /* Append a copy of (value, par, sol) to run->steps (sweep.c). */

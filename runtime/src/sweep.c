@@ -252,9 +252,9 @@ void mrt_report_set(mrt_report *rep, int status, const char *msg) {
   rep->message[l] = 0;
 }
 
-int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
-                  const double *par, const mrt_sweep *sw, mrt_run *run,
-                  mrt_progress_fn progress, void *progress_data) {
+int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
+                   mrt_start *start, const mrt_sweep *sw, mrt_run *run,
+                   mrt_progress_fn progress, void *progress_data) {
   mrt_options defopt;
   sweep_ctx X;
   mrt_report rep;
@@ -306,18 +306,16 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   }
   X.pcur = X.pv + (np ? np : 1);
   X.pprev = X.pcur + (np ? np : 1);
-  for (i = 0; i < np; i++)
-    X.pv[i] = par ? par[i] : P->param_default[i];
-  if (X.param >= 0) {
-    if (!isnan(sw->from))
-      X.pv[X.param] = sw->from;
+  if (np)
+    memcpy(X.pv, start->par, sizeof(double) * (size_t)np);
+  if (X.param >= 0)
     pname = P->params[X.param].name ? P->params[X.param].name : "?";
-  }
-  /* step 0 from the problem's guess, or from its preparation stage */
-  if (P->prep)
-    st = mrt_stage_guess(P, opt, X.pv, NULL, &X.cur, &rep, &run->prep);
-  else
-    st = mrt_solution_guess(&X.cur, P, X.pv, NULL, &rep);
+  /* step 0 from the start the plan made (the problem's guess, or the end
+   * of its preparation stage) */
+  X.cur = start->guess;
+  memset(&start->guess, 0, sizeof start->guess);
+  st = start->status;
+  rep = start->rep;
   if (X.param >= 0) {
     if (!isnan(sw->from))
       X.pv[X.param] = sw->from; /* an explicit start wins over a carried value */

@@ -1,25 +1,32 @@
 /*
- * stage.c -- preparation stages: AUTO-style exchange of free parameters.
+ * plan.c -- the plan of a run: preparation stages, then the run.
  *
- * A problem may name a preparation stage (mrt_problem.prep): the same
- * model with some parameters freed as unknowns and some unknowns fixed as
- * parameters.  Before the problem's own sweep, the stage's sweep runs to
- * its end, and its final solution becomes the problem's initial guess.
- * Values cross between the two by name, because the two problems number
- * their parameters and unknowns differently:
+ * The runtime's floors: cli -> output -> plan (this file) -> sweep.c /
+ * cont.c (path following from a start) -> solve.c (Newton, mesh) ->
+ * colloc.c -> the ABI.  mrt_run_sweep and mrt_run_continue live here: they
+ * run the problem's preparation stage (recursively: a stage may have its
+ * own), then hand the path-following layer its start (mrt_start: the
+ * parameters with the stage's values carried over and the first guess),
+ * so sweeps and continuations know nothing of stages.
+ *
+ * Stages: AUTO-style exchange of free parameters.  A problem may name a
+ * preparation stage (mrt_problem.prep): the same model with some
+ * parameters freed as unknowns and some unknowns fixed as parameters.
+ * Before the problem's own run, the stage's run (its sweep or its
+ * continuation) goes to its end, and its final solution becomes the
+ * problem's initial guess.  Values cross between the two by name, because
+ * the two problems number their parameters and unknowns differently:
  *   - the mesh and the states are taken as they are (same states, phases);
  *   - an unknown of P starts at the stage's value of the same name
  *     (unknown or parameter there), else at P's own guess;
  *   - a parameter of P that the stage solved for takes the solved value:
  *     that is how a sweep starts "from the rest value" it could not know.
- * Stages chain: the stage's own guess comes from its prep, if any, since
- * it is built by mrt_run_sweep like any problem's.
  */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "memrt.h"
+#include "mrt_internal.h"
 
 static int find_name(const mrt_name *names, int n, const char *name) {
   for (int i = 0; i < n; i++)
@@ -196,5 +203,90 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
   hand_over(&run, stage_run);
   free(spar);
   free(guess_unk);
+  return st;
+}
+
+/* ------------------------------------------------------------------ */
+/* The entry points                                                     */
+/* ------------------------------------------------------------------ */
+
+/* The start of a run of P at par, the run's parameter `param` (or -1)
+ * starting at `from` (NaN: where the stage leaves it). */
+static int plan_start(const mrt_problem *P, const mrt_options *opt,
+                      const double *par, int param, double from,
+                      mrt_start *s, mrt_run **prep) {
+  const int np = P->n_param;
+  int i;
+  memset(s, 0, sizeof *s);
+  *prep = NULL;
+  s->par = malloc(sizeof(double) * (size_t)(np ? np : 1));
+  if (!s->par)
+    return MRT_ENOMEM;
+  for (i = 0; i < np; i++)
+    s->par[i] = par ? par[i] : P->param_default[i];
+  if (param >= 0 && param < np && !isnan(from))
+    s->par[param] = from;
+  if (P->prep)
+    s->status = mrt_stage_guess(P, opt, s->par, NULL, &s->guess, &s->rep,
+                                prep);
+  else
+    s->status = mrt_solution_guess(&s->guess, P, s->par, NULL, &s->rep);
+  /* an explicit start wins over a value the stage carried */
+  if (param >= 0 && param < np && !isnan(from))
+    s->par[param] = from;
+  return MRT_OK;
+}
+
+static int plan_nomem(const mrt_problem *P, mrt_run *run) {
+  memset(run, 0, sizeof *run);
+  run->P = P;
+  run->failed_step = -1;
+  run->failed_value = NAN;
+  mrt_report_set(&run->rep, MRT_ENOMEM, "out of memory starting the run");
+  return MRT_ENOMEM;
+}
+
+int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
+                  const double *par, const mrt_sweep *sw, mrt_run *run,
+                  mrt_progress_fn progress, void *progress_data) {
+  mrt_start s;
+  mrt_run *prep;
+  int st;
+  if (!P) {
+    memset(run, 0, sizeof *run);
+    mrt_report_set(&run->rep, MRT_EUSAGE, "no problem given");
+    return MRT_EUSAGE;
+  }
+  if (plan_start(P, opt, par, sw ? sw->param : -1, sw ? sw->from : NAN, &s,
+                 &prep))
+    return plan_nomem(P, run);
+  st = mrt_sweep_from(P, opt, &s, sw, run, progress, progress_data);
+  run->prep = prep;
+  mrt_solution_free(&s.guess);
+  free(s.par);
+  return st;
+}
+
+int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
+                     const double *par, const mrt_continuation *c,
+                     int switch_branch, mrt_run *run,
+                     mrt_progress_fn progress, void *progress_data) {
+  mrt_start s;
+  mrt_run *prep;
+  int st;
+  if (!P) {
+    memset(run, 0, sizeof *run);
+    mrt_report_set(&run->rep, MRT_EUSAGE, "no problem given");
+    return MRT_EUSAGE;
+  }
+  if (plan_start(P, opt, par,
+                 c && c->param >= 0 && c->param < P->n_param ? c->param : -1,
+                 c ? c->from : NAN, &s, &prep))
+    return plan_nomem(P, run);
+  st = mrt_cont_from(P, opt, &s, c, switch_branch, run, progress,
+                     progress_data);
+  run->prep = prep;
+  mrt_solution_free(&s.guess);
+  free(s.par);
   return st;
 }
