@@ -618,9 +618,18 @@ typedef struct progress_ctx {
   mrt_report wr;
 } progress_ctx;
 
-static void progress_bar(const cli *c, int done, int planned, double value) {
+/* A sweep's bar counts its planned steps; a continuation's shows where
+ * the parameter is between FROM and TO (it may go back at a fold) and the
+ * point count (run: the run being filled, for the resolved FROM). */
+static void progress_bar(const cli *c, const mrt_run *run, int done,
+                         int planned, double value) {
   int width = 30;
   int fill = planned > 0 ? (int)((long)done * width / planned) : width;
+  if (c->is_cont && run) {
+    double span = run->cont.to - run->cont.from;
+    double f = span != 0.0 ? (value - run->cont.from) / span : 1.0;
+    fill = isfinite(f) ? (int)(f * width + 0.5) : 0;
+  }
   if (fill > width)
     fill = width;
   if (fill < 0)
@@ -631,8 +640,12 @@ static void progress_bar(const cli *c, int done, int planned, double value) {
   bar[width] = 0;
   int sp = c->is_cont ? c->cont.param : c->sw.param;
   const char *pn = sp >= 0 ? nz(c->P->params[sp].name) : "";
-  fprintf(stderr, "\r[%s] %d/%d %s%s%.6g ", bar, done, planned, pn,
-          *pn ? " = " : "", value);
+  if (c->is_cont)
+    fprintf(stderr, "\r[%s] point %d %s%s%.6g ", bar, done, pn,
+            *pn ? " = " : "", value);
+  else
+    fprintf(stderr, "\r[%s] %d/%d %s%s%.6g ", bar, done, planned, pn,
+            *pn ? " = " : "", value);
   fflush(stderr);
 }
 
@@ -647,7 +660,7 @@ static void on_progress(void *data, int done, int planned, double value) {
       stop_flag = STOP_WRITE;
   }
   if (pc->bar)
-    progress_bar(pc->c, done, planned, value);
+    progress_bar(pc->c, pc->run, done, planned, value);
 }
 
 /* ----------------------------------------------------------------- main */
