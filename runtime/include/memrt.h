@@ -218,6 +218,12 @@ typedef enum mrt_status {
 
 const char *mrt_status_name(int status);
 
+/* Progress of a run: called after every kept step (done = steps kept so
+ * far, planned = the sweep's planned count or a continuation's
+ * max_points, value = the swept or continued parameter). */
+typedef void (*mrt_progress_fn)(void *data, int done, int planned,
+                                double value);
+
 typedef struct mrt_options {
   double rtol;      /* bvp4c RelTol (default 1e-3)  */
   double atol;      /* bvp4c AbsTol (default 1e-6)  */
@@ -234,6 +240,10 @@ typedef struct mrt_options {
    * continuation after the step being computed; the run then returns
    * MRT_EINTR with every converged step kept. */
   const volatile int *interrupt;
+  /* NULL, or called after every kept step of a preparation stage's run
+   * (the run's own progress callback sees only the main run's steps). */
+  mrt_progress_fn stage_progress;
+  void *stage_progress_data;
 } mrt_options;
 
 /* Fill opt with defaults, taking rtol/atol/max_nodes from P when set. */
@@ -355,8 +365,6 @@ typedef struct mrt_run {
                            freed by mrt_run_free, written to /stages */
 } mrt_run;
 
-typedef void (*mrt_progress_fn)(void *data, int done, int planned,
-                                double value);
 
 /* Run a sweep (or single solve) from P's guess.  Every converged step is
  * kept in run even when a later one fails.  Returns run->rep.status. */

@@ -649,6 +649,20 @@ static void progress_bar(const cli *c, const mrt_run *run, int done,
   fflush(stderr);
 }
 
+/* A preparation stage's bar: its name and its own parameter. */
+static void on_stage_progress(void *data, int done, int planned,
+                              double value) {
+  const cli *c = data;
+  const mrt_problem *S = c->P->prep;
+  const char *name = S && S->stage_name && *S->stage_name ? S->stage_name
+                                                          : "prep";
+  int sp = S ? (S->cont ? S->cont->param : S->sweep_param) : -1;
+  const char *pn = S && sp >= 0 ? nz(S->params[sp].name) : "";
+  fprintf(stderr, "\rstage '%s': %d/%d %s%s%.6g ", name, done, planned, pn,
+          *pn ? " = " : "", value);
+  fflush(stderr);
+}
+
 static void on_progress(void *data, int done, int planned, double value) {
   progress_ctx *pc = data;
   if (pc->h5 && !pc->h5_failed &&
@@ -747,6 +761,10 @@ static int run(cli *c) {
 
   c->opt.quiet = c->quiet;
   c->opt.interrupt = &stop_flag;
+  if (pc.bar && P->prep) {
+    c->opt.stage_progress = on_stage_progress;
+    c->opt.stage_progress_data = c;
+  }
   int st = c->is_cont
                ? mrt_run_continue(P, &c->opt, c->par, &c->cont,
                                   c->switch_branch, &r, on_progress, &pc)

@@ -122,10 +122,13 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
     int j = find_name(P->params, P->n_param, S->params[c.param].name);
     if (j >= 0)
       c.to = par[j];
-    st = mrt_run_continue(S, opt, spar, &c, 0, &run, NULL, NULL);
+    st = mrt_run_continue(S, opt, spar, &c, 0, &run,
+                          opt ? opt->stage_progress : NULL,
+                          opt ? opt->stage_progress_data : NULL);
   } else
-    st = mrt_run_sweep(S, opt, spar, sw.param >= 0 ? &sw : NULL, &run, NULL,
-                       NULL);
+    st = mrt_run_sweep(S, opt, spar, sw.param >= 0 ? &sw : NULL, &run,
+                       opt ? opt->stage_progress : NULL,
+                       opt ? opt->stage_progress_data : NULL);
   if (st != MRT_OK || run.n_steps < 1) {
     char msg[sizeof rep->message];
     snprintf(msg, sizeof msg, "did not reach its end, so there is no guess "

@@ -105,6 +105,8 @@ void mrt_options_default(mrt_options *opt, const mrt_problem *P) {
   opt->max_halvings = 6;
   opt->jump_factor = 20.0;
   opt->interrupt = NULL;
+  opt->stage_progress = NULL;
+  opt->stage_progress_data = NULL;
 }
 
 static int fail(mrt_report *rep, int status, const char *fmt, const char *a) {
