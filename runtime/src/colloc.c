@@ -400,18 +400,20 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     return MRT_OK;
   }
   if (N > C->cap_N) {
-    double *nt = realloc(C->tau, sizeof(double) * (size_t)N);
-    double *nF = nt ? realloc(C->F, sizeof(double) * (size_t)N * n) : NULL;
+    /* geometric growth: a refining sweep reallocates a few times only */
+    const int cN = N > C->cap_N + C->cap_N / 2 ? N : C->cap_N + C->cap_N / 2;
+    double *nt = realloc(C->tau, sizeof(double) * (size_t)cN);
+    double *nF = nt ? realloc(C->F, sizeof(double) * (size_t)cN * n) : NULL;
     double *nJ;
     double *nFu;
     if (nt)
       C->tau = nt;
     if (nF)
       C->F = nF;
-    nJ = nF ? realloc(C->J, sizeof(double) * (size_t)N * n * n) : NULL;
+    nJ = nF ? realloc(C->J, sizeof(double) * (size_t)cN * n * n) : NULL;
     if (nJ)
       C->J = nJ;
-    nFu = nJ ? realloc(C->Fu, sizeof(double) * ((size_t)N * n * (nu + 1) + 1))
+    nFu = nJ ? realloc(C->Fu, sizeof(double) * ((size_t)cN * n * (nu + 1) + 1))
              : NULL;
     if (nFu)
       C->Fu = nFu;
@@ -421,12 +423,12 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     free(C->arc_w);
     free(C->arc_x0);
     /* room for the border in every mode */
-    C->rowptr = malloc(sizeof(int64_t) * ((size_t)N * n + nu + 2));
-    C->arc_w = malloc(sizeof(double) * ((size_t)N * n + nu + 1));
-    C->arc_x0 = malloc(sizeof(double) * ((size_t)N * n + nu + 1));
+    C->rowptr = malloc(sizeof(int64_t) * ((size_t)cN * n + nu + 2));
+    C->arc_w = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
+    C->arc_x0 = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
     if (!C->rowptr || !C->arc_w || !C->arc_x0)
       return MRT_ENOMEM;
-    C->cap_N = N;
+    C->cap_N = cN;
   }
   memcpy(C->off, off, sizeof(int) * (size_t)(m + 1));
   memcpy(C->tau, tau, sizeof(double) * (size_t)N);
@@ -453,11 +455,13 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     C->rowptr[r + 1] += C->rowptr[r];
   nnz = C->rowptr[NX];
   if (nnz > C->cap_nnz) {
-    int64_t *nc = realloc(C->colind, sizeof(int64_t) * (size_t)nnz);
+    int64_t cnz = nnz > C->cap_nnz + C->cap_nnz / 2 ? nnz
+                                                    : C->cap_nnz + C->cap_nnz / 2;
+    int64_t *nc = realloc(C->colind, sizeof(int64_t) * (size_t)cnz);
     if (!nc)
       return MRT_ENOMEM;
     C->colind = nc;
-    C->cap_nnz = nnz;
+    C->cap_nnz = cnz;
   }
   C->nnz = nnz;
   for (k = 0; k < m; k++)

@@ -32,6 +32,7 @@
 #include <time.h>
 
 #define BIG_RESIDUAL 1e50
+#define MRT_KIN_CLONES 16
 
 struct mrt_solver {
   const mrt_problem *P;
@@ -45,8 +46,11 @@ struct mrt_solver {
   SUNMatrix A;
   SUNLinearSolver LS;
   int *kin_off; /* [m+1] pattern key, kin_NX == 0: none */
-  int kin_NX;
+  int kin_NX, kin_next;
   int64_t kin_nnz;
+  sunindextype kin_cap, kin_capnnz; /* allocated sizes (unknowns, nnz) */
+  N_Vector clone[MRT_KIN_CLONES];   /* KINSOL's work vectors (its clones) */
+  int nclone, clone_overflow;
   int jac_failed;
   int nfunc, max_func, nonfinite_iterate;
   int factored; /* last Newton run factored a Jacobian */
@@ -228,6 +232,8 @@ static void free_kin(mrt_solver *S) {
   S->A = NULL;
   S->x = S->us = S->fs = S->tv = NULL;
   S->kin_NX = 0;
+  S->kin_cap = S->kin_capnnz = 0;
+  S->nclone = 0;
 }
 
 void mrt_solver_free(mrt_solver *S) {
@@ -376,9 +382,50 @@ static int sparse_zero_noop(SUNMatrix A) {
   return 0;
 }
 
+/* KINSOL has no resize call, and its work vectors are private.  They are
+ * all cloned from S->x in KINInit (and KINSetLinearSolver), so while
+ * those run the clone operation of S->x records every clone in the solver
+ * (a thread-local pointer names the solver being set up); afterwards the
+ * plain clone operation is put back. */
+static _Thread_local mrt_solver *kin_registering;
+
+static N_Vector clone_recorded(N_Vector w) {
+  N_Vector v = N_VClone_Serial(w);
+  mrt_solver *S = kin_registering;
+  if (v && S) {
+    if (S->nclone < MRT_KIN_CLONES)
+      S->clone[S->nclone++] = v;
+    else
+      S->clone_overflow = 1;
+  }
+  return v;
+}
+
+/* The lengths of every vector KINSOL works with: ours and its clones
+ * (all allocated at the capacity kin_cap).  Every KINSOL vector operation
+ * takes its length from its operands. */
+static void kin_set_length(mrt_solver *S, sunindextype len) {
+  N_Vector v[] = {S->x, S->us, S->fs, S->tv};
+  int i;
+  for (i = 0; i < 4; i++)
+    NV_LENGTH_S(v[i]) = len;
+  for (i = 0; i < S->nclone; i++)
+    NV_LENGTH_S(S->clone[i]) = len;
+}
+
+/* KINSOL, the CSR matrix, the KLU solver and the vectors are created once
+ * at a capacity (kin_cap unknowns, kin_capnnz nonzeros) and grown
+ * geometrically; a new mesh pattern within the capacity (a refined mesh,
+ * or the continuation border's extra row and column) only sets the
+ * lengths, copies the pattern and asks KLU for a new analysis.  KINSOL has
+ * no resize call, so the lengths of the vectors it cloned in KINInit are
+ * set through its private header (kinsol_impl.h, installed by SUNDIALS);
+ * every KINSOL vector operation takes its length from its operands. */
 static int ensure_kin(mrt_solver *S) {
   mrt_colloc *C = &S->C;
   const int m = C->m;
+  sunindextype cap, capnnz;
+  int ok, i;
   /* Newton's error stays three orders below the discretisation target;
    * quadratic convergence makes the last digits nearly free anyway. */
   double ftol = 1e-3 * S->opt.rtol;
@@ -387,52 +434,91 @@ static int ensure_kin(mrt_solver *S) {
   /* roundoff of a collocation row, in state scales: 16 ulps map to ftol */
   S->rfloor = 16.0 * DBL_EPSILON / ftol;
   if (S->kin_NX == C->NX && S->kin_nnz == C->nnz &&
+      S->kin_next == C->pattern_next &&
       memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
     return MRT_OK;
-  free_kin(S);
-  S->x = N_VNew_Serial(C->NX, S->ctx);
-  S->us = N_VNew_Serial(C->NX, S->ctx);
-  S->fs = N_VNew_Serial(C->NX, S->ctx);
-  S->tv = N_VNew_Serial(C->NX, S->ctx);
-  if (!S->x || !S->us || !S->fs || !S->tv)
+  if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz) {
+    /* headroom: a quarter more nodes, the border row and column */
+    cap = S->kin_cap + S->kin_cap / 2;
+    if (cap < C->NX + C->NX / 4 + 2)
+      cap = C->NX + C->NX / 4 + 2;
+    capnnz = S->kin_capnnz + S->kin_capnnz / 2;
+    if (capnnz < C->nnz + C->nnz / 4 + 2 * cap)
+      capnnz = C->nnz + C->nnz / 4 + 2 * cap;
+    free_kin(S);
+    S->x = N_VNew_Serial(cap, S->ctx);
+    S->us = N_VNew_Serial(cap, S->ctx);
+    S->fs = N_VNew_Serial(cap, S->ctx);
+    S->tv = N_VNew_Serial(cap, S->ctx);
+    if (!S->x || !S->us || !S->fs || !S->tv)
+      goto nomem;
+    S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
+    if (!S->A)
+      goto nomem;
+    S->LS = SUNLinSol_KLU(S->x, S->A, S->ctx);
+    if (!S->LS)
+      goto nomem;
+    /* Natural order: rows are already arranged as a block bidiagonal
+     * matrix (conditions first, the unknown columns last), which factors
+     * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
+    if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
+      goto nomem;
+    S->LS->ops->initialize = klu_keep_initialize;
+    S->LS->ops->setup = klu_fast_setup;
+    S->A->ops->zero = sparse_zero_noop;
+    {
+      sun_klu_common *cm = SUNLinSol_KLUGetCommon(S->LS);
+      /* the natural order fills about 2x nnz; KLU's default reserve of
+       * 10x nnz (it grows on demand) mostly buys page faults */
+      cm->initmem = 4.0;
+      /* no block triangular form: the unknown columns couple every
+       * block, so BTF finds one block and only costs its search */
+      cm->btf = 0;
+    }
+    S->kmem = KINCreate(S->ctx);
+    if (!S->kmem)
+      goto nomem;
+    S->nclone = 0;
+    S->clone_overflow = 0;
+    S->x->ops->nvclone = clone_recorded;
+    kin_registering = S;
+    ok = KINInit(S->kmem, kin_func, S->x) == KIN_SUCCESS &&
+         KINSetLinearSolver(S->kmem, S->LS, S->A) == KIN_SUCCESS;
+    kin_registering = NULL;
+    S->x->ops->nvclone = N_VClone_Serial;
+    for (i = 0; i < S->nclone; i++)
+      S->clone[i]->ops->nvclone = N_VClone_Serial;
+    if (!ok || S->clone_overflow)
+      goto nomem;
+    if (KINSetUserData(S->kmem, S) != KIN_SUCCESS ||
+        KINSetErrHandlerFn(S->kmem, kin_err, S) != KIN_SUCCESS ||
+        KINSetJacFn(S->kmem, kin_jac) != KIN_SUCCESS ||
+        KINSetNumMaxIters(S->kmem, S->opt.max_newton) != KIN_SUCCESS ||
+        KINSetScaledStepTol(S->kmem, 1e-13) != KIN_SUCCESS ||
+        KINSetPrintLevel(S->kmem, 0) != KIN_SUCCESS)
+      goto nomem;
+    S->kin_cap = cap;
+    S->kin_capnnz = capnnz;
+  } else {
+    /* a new pattern within the capacity: KLU needs a new analysis */
+    SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->LS->content;
+    if (c->numeric)
+      klu_l_free_numeric(&c->numeric, &c->common);
+    if (c->symbolic)
+      klu_l_free_symbolic(&c->symbolic, &c->common);
+    c->first_factorize = 1;
+  }
+  if (KINSetFuncNormTol(S->kmem, ftol) != KIN_SUCCESS)
     goto nomem;
-  S->A = SUNSparseMatrix(C->NX, C->NX, C->nnz, CSR_MAT, S->ctx);
-  if (!S->A)
-    goto nomem;
+  kin_set_length(S, C->NX);
+  SM_ROWS_S(S->A) = SM_COLUMNS_S(S->A) = SM_NP_S(S->A) = C->NX;
   memcpy(SM_INDEXPTRS_S(S->A), C->rowptr,
          sizeof(int64_t) * ((size_t)C->NX + 1));
   memcpy(SM_INDEXVALS_S(S->A), C->colind, sizeof(int64_t) * (size_t)C->nnz);
-  S->LS = SUNLinSol_KLU(S->x, S->A, S->ctx);
-  if (!S->LS)
-    goto nomem;
-  /* Natural order: rows are already arranged as a block bidiagonal
-   * matrix (conditions first, the unknown columns last), which factors
-   * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
-  if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
-    goto nomem;
-  S->LS->ops->initialize = klu_keep_initialize;
-  S->LS->ops->setup = klu_fast_setup;
-  S->A->ops->zero = sparse_zero_noop;
-  /* the natural order fills about 2x nnz; KLU's default reserve of 10x
-   * nnz (it grows on demand) mostly buys page faults */
-  SUNLinSol_KLUGetCommon(S->LS)->initmem = 4.0;
-  S->kmem = KINCreate(S->ctx);
-  if (!S->kmem)
-    goto nomem;
-  if (KINInit(S->kmem, kin_func, S->x) != KIN_SUCCESS ||
-      KINSetUserData(S->kmem, S) != KIN_SUCCESS ||
-      KINSetErrHandlerFn(S->kmem, kin_err, S) != KIN_SUCCESS ||
-      KINSetLinearSolver(S->kmem, S->LS, S->A) != KIN_SUCCESS ||
-      KINSetJacFn(S->kmem, kin_jac) != KIN_SUCCESS ||
-      KINSetNumMaxIters(S->kmem, S->opt.max_newton) != KIN_SUCCESS ||
-      KINSetFuncNormTol(S->kmem, ftol) != KIN_SUCCESS ||
-      KINSetScaledStepTol(S->kmem, 1e-13) != KIN_SUCCESS ||
-
-      KINSetPrintLevel(S->kmem, 0) != KIN_SUCCESS)
-    goto nomem;
   memcpy(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1));
   S->kin_NX = C->NX;
   S->kin_nnz = C->nnz;
+  S->kin_next = C->pattern_next;
   return MRT_OK;
 nomem:
   free_kin(S);
@@ -749,11 +835,14 @@ static int det_sign(mrt_solver *S, const double *x, int refresh) {
 
 static int grow(mrt_solver *S, int N) {
   const int n = S->C.n, nu = S->C.nu;
-  size_t NX = (size_t)N * n + nu + 1;
+  size_t NX;
   double *a;
   unsigned char *u;
   if (N <= S->cap_N)
     return MRT_OK;
+  if (N < S->cap_N + S->cap_N / 2) /* geometric: few reallocations */
+    N = S->cap_N + S->cap_N / 2;
+  NX = (size_t)N * n + nu + 1;
   if (!(a = realloc(S->xw, sizeof(double) * NX))) return MRT_ENOMEM;
   S->xw = a;
   if (!(a = realloc(S->xn, sizeof(double) * NX))) return MRT_ENOMEM;
