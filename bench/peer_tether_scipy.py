@@ -38,6 +38,7 @@ def main():
     intf = (logcosh(g * aF) - logcosh(g * (0.5 - aF)) + 0.5 * g) / (2 * g * aF)
     t0 = time.perf_counter()
     F = float("nan")
+    Fs = []
     for z in np.linspace(0, 150, steps + 1):
         sol = solve_bvp(ode, lambda ya, yb, p: np.array(
             [ya[0] - x0, ya[2], ya[4], ya[1] - z / R0, yb[1], yb[2], yb[5] - lam0]),
@@ -47,10 +48,18 @@ def main():
             sys.exit(1)
         a, Y, p = sol.x, sol.y, sol.p
         F = 2 * np.pi * kappa / R0 * p[0] * intf
+        Fs.append(F)
     t = time.perf_counter() - t0
     print("scipy_seconds %.4f" % t)
-    print("scipy_F150 %.6f" % F)
+    print("scipy_F150 %.10g" % F)
     print("scipy_nodes %d" % len(a))
+    # the force maximum over the sweep, by the parabola through the
+    # largest sample and its neighbours (as bench/bench.py does for all)
+    i = int(np.argmax(Fs))
+    i = min(max(i, 1), len(Fs) - 2)
+    f0, f1, f2 = Fs[i - 1], Fs[i], Fs[i + 1]
+    d = f0 - 2 * f1 + f2
+    print("scipy_Fmax %.10g" % (f1 - (f2 - f0)**2 / (8 * d) if d < 0 else f1))
 
 
 main()

@@ -1,0 +1,242 @@
+#!/usr/bin/env python3
+"""bench/bench.py -- the benchmark driver of bench/run.sh (issue 10).
+
+Per case it times memc's program and a peer, whole processes, in
+interleaved pairs (the order alternates, A B then B A, so a drift in the
+machine's load hits both), and prints the median wall and CPU (user + sys
+of the child, from wait4) of each, the median of the per-pair ratios, the
+nodes or intervals used and the error of the key outputs against a
+converged reference computed in this run (memc at a tight tolerance).
+
+Usage: bench.py WORK MEMC [--runs N] [--peer-runs N] [--cases a,b,...]
+  WORK  a scratch directory (programs, peers and outputs go there)
+  MEMC  the memc compiler to use
+Only public tools: Python 3 with numpy (Debian python3-numpy), scipy,
+gfortran and AUTO-07p (Debian auto-07p), the shell.
+"""
+import argparse, csv, os, platform, statistics, subprocess, sys, time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+PY = "/usr/bin/python3"
+AUTO_LIB = "/usr/lib/auto-07p/lib"
+
+
+def sh(cmd, cwd=None, env=None, out=None):
+    r = subprocess.run(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE,
+                       stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        sys.exit("bench: %s failed (%d):\n%s%s" % (" ".join(cmd), r.returncode,
+                                                   r.stdout[-2000:], r.stderr[-2000:]))
+    return r.stdout
+
+
+def timed(cmd, cwd, env):
+    """Run once; (wall s, cpu s) of the whole process."""
+    t0 = time.perf_counter()
+    p = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE)
+    _, status, ru = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t0
+    err = p.stderr.read().decode(errors="replace")
+    p.stderr.close()
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0:
+        sys.exit("bench: %s failed (%d): %s" % (" ".join(cmd), p.returncode, err[-2000:]))
+    return wall, ru.ru_utime + ru.ru_stime
+
+
+def pair(a, b, runs):
+    """Interleaved runs of a = (cmd, cwd, env) and b; lists of (wall, cpu)."""
+    ra, rb = [], []
+    for i in range(runs):
+        if i % 2 == 0:
+            ra.append(timed(*a)); rb.append(timed(*b))
+        else:
+            rb.append(timed(*b)); ra.append(timed(*a))
+    return ra, rb
+
+
+def med(xs):
+    return statistics.median(xs)
+
+
+def fmax_interp(zs, Fs):
+    """The maximum of F(z) by the parabola through the largest sample and
+    its two neighbours (the same rule for every solver, on the same grid)."""
+    i = max(range(len(Fs)), key=lambda k: Fs[k])
+    i = min(max(i, 1), len(Fs) - 2)
+    f0, f1, f2 = Fs[i - 1], Fs[i], Fs[i + 1]
+    d = f0 - 2 * f1 + f2
+    return f1 - (f2 - f0) ** 2 / (8 * d) if d < 0 else f1
+
+
+def read_csv(path, cols):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    head = [h.split(" [")[0] for h in rows[0]]
+    idx = [head.index(c) for c in cols]
+    return [[float(r[i]) for i in idx] for r in rows[1:]]
+
+
+def table_nodes(text):
+    """Last and largest node count from a memc summary table."""
+    lines = [l.split() for l in text.splitlines() if l.strip()]
+    head = lines[0]
+    k = head.index("nodes")
+    vals = [int(l[k]) for l in lines[1:] if len(l) == len(head) and l[0].isdigit()]
+    return vals[-1], max(vals)
+
+
+def report(name, peer, ra, rb, extra):
+    wa, ca = med([x[0] for x in ra]), med([x[1] for x in ra])
+    wb, cb = med([x[0] for x in rb]), med([x[1] for x in rb])
+    rw = med([b[0] / a[0] for a, b in zip(ra, rb)])
+    rc = med([b[1] / a[1] for a, b in zip(ra, rb)])
+    print("\n== %s: memc vs %s (%d interleaved pairs)" % (name, peer, len(ra)))
+    print("  %-26s wall %8.4f s   cpu %8.4f s" % ("memc", wa, ca))
+    print("  %-26s wall %8.4f s   cpu %8.4f s" % (peer, wb, cb))
+    print("  ratio %s / memc (median of pairs): wall %.2fx  cpu %.2fx" % (peer, rw, rc))
+    for line in extra:
+        print("  " + line)
+    return dict(case=name, peer=peer, memc_wall=wa, memc_cpu=ca, peer_wall=wb,
+                peer_cpu=cb, ratio_wall=rw, ratio_cpu=rc)
+
+
+def err_line(label, ref, vals):
+    s = "  ".join("%s %.10g (err %+.2e)" % (k, v, v - ref) for k, v in vals)
+    return "%s: reference %.10g; %s" % (label, ref, s)
+
+
+def build_auto(work):
+    d = os.path.join(work, "auto")
+    os.makedirs(d, exist_ok=True)
+    for f in ("tether.f90", "c.tether"):
+        with open(os.path.join(HERE, "auto", f)) as src, open(os.path.join(d, f), "w") as dst:
+            dst.write(src.read())
+    objs = sorted(os.path.join(AUTO_LIB, f) for f in os.listdir(AUTO_LIB) if f.endswith(".o"))
+    sh(["gfortran", "-O2", "-fopenmp", "-std=legacy", "-c", "tether.f90", "-o", "tether.o"], cwd=d)
+    sh(["gfortran", "-O2", "-fopenmp", "tether.o"] + objs + ["-o", "tether.exe"], cwd=d)
+    with open(os.path.join(d, "c.tether")) as src, open(os.path.join(d, "fort.2"), "w") as dst:
+        dst.write(src.read())
+    return d
+
+
+def read_auto(d):
+    """(z, A) of every point of AUTO's fort.7, and NTST."""
+    zs, As, ntst = [], [], None
+    with open(os.path.join(d, "fort.7")) as f:
+        for line in f:
+            w = line.split()
+            if not w:
+                continue
+            if w[0] == "0":
+                if "NTST=" in w:
+                    ntst = int(w[w.index("NTST=") + 1])
+                continue
+            zs.append(float(w[4]))
+            As.append(float(w[-1]))
+    return zs, As, ntst
+
+
+def tether_force(A):
+    import math
+    g, aF, kappa, R0 = 4000.0, 5e-5, 20.0, 200.0
+    lc = lambda u: abs(u) + math.log1p(math.exp(-2 * abs(u))) - math.log(2.0)
+    intf = (lc(g * aF) - lc(g * (0.5 - aF)) + 0.5 * g) / (2 * g * aF)
+    return 2 * math.pi * kappa / R0 * A * intf
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("work")
+    ap.add_argument("memc")
+    ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--peer-runs", type=int, default=3)
+    ap.add_argument("--cases", default="tether_auto,tether_scipy,tube_scipy")
+    ap.add_argument("--scipy-tether-tol", default="1e-4")
+    a = ap.parse_args()
+    work = os.path.abspath(a.work)
+    os.makedirs(work, exist_ok=True)
+    cases = a.cases.split(",")
+    env1 = dict(os.environ, OMP_NUM_THREADS="1")
+    print("machine: %s, %s, %d cpus; %s" % (platform.node(), platform.processor() or platform.machine(),
+                                           os.cpu_count(), time.strftime("%Y-%m-%d %H:%M %Z")))
+    try:
+        print("load average: %.2f %.2f %.2f" % os.getloadavg())
+    except OSError:
+        pass
+    progs = {}
+    for spec in ("pull", "tube"):
+        exe = os.path.join(work, spec)
+        sh([a.memc, os.path.join(ROOT, "specs", spec + ".mem"), "-o", exe])
+        progs[spec] = exe
+    results = []
+
+    if "tether_auto" in cases or "tether_scipy" in cases:
+        pull = progs["pull"]
+        # converged reference and memc's own outputs (untimed runs)
+        sh([pull, "--quiet", "--no-h5", "--tol", "1e-9", "--csv", os.path.join(work, "pull_ref.csv")])
+        ref = read_csv(os.path.join(work, "pull_ref.csv"), ["z", "F_pN"])
+        F150_ref, Fmax_ref = ref[-1][1], fmax_interp([r[0] for r in ref], [r[1] for r in ref])
+        tab = sh([pull, "--no-h5", "--csv", os.path.join(work, "pull.csv")])
+        mine = read_csv(os.path.join(work, "pull.csv"), ["z", "F_pN"])
+        nlast, nmax = table_nodes(tab)
+        memc_F150, memc_Fmax = mine[-1][1], fmax_interp([r[0] for r in mine], [r[1] for r in mine])
+        memc_cmd = ([pull, "--quiet", "--h5", os.path.join(work, "pull.h5")], work, env1)
+
+    if "tether_auto" in cases:
+        d = build_auto(work)
+        auto_cmd = ([os.path.join(d, "tether.exe")], d, env1)
+        timed(*auto_cmd)
+        zs, As, ntst = read_auto(d)
+        Fs = [tether_force(x) for x in As]
+        ra, rb = pair(memc_cmd, auto_cmd, a.runs)
+        results.append(report("tether sweep (specs/pull.mem, 151 steps to 150 nm, default run, HDF5 on)",
+                              "AUTO-07p NTST=%d NCOL=4" % ntst, ra, rb, [
+            "memc: %d nodes at 150 nm (at most %d); AUTO: %d intervals x 4 collocation points" % (nlast, nmax, ntst),
+            err_line("F(150 nm) [pN]", F150_ref, [("memc", memc_F150), ("AUTO", Fs[-1])]),
+            err_line("F max [pN]", Fmax_ref, [("memc", memc_Fmax), ("AUTO", fmax_interp(zs, Fs))]),
+            "(reference: memc --tol 1e-9 on the same z grid; AUTO's last point is z = %.6f)" % zs[-1]]))
+
+    if "tether_scipy" in cases:
+        tol = a.scipy_tether_tol
+        peer = ([PY, os.path.join(HERE, "peer_tether_scipy.py"), tol], work, env1)
+        out = sh(peer[0], env=env1)
+        vals = dict(l.split()[:2] for l in out.splitlines() if l.strip())
+        tab = sh([pull, "--no-h5", "--tol", tol, "--csv", os.path.join(work, "pull_t.csv")])
+        mt = read_csv(os.path.join(work, "pull_t.csv"), ["z", "F_pN"])
+        nl, _ = table_nodes(tab)
+        mcmd = ([pull, "--quiet", "--tol", tol, "--h5", os.path.join(work, "pull_t.h5")], work, env1)
+        ra, rb = pair(mcmd, peer, a.peer_runs)
+        results.append(report("tether sweep at rtol %s (scipy cannot reach the spec's 1e-6: "
+                              "more than 200000 nodes)" % tol, "scipy solve_bvp", ra, rb, [
+            "nodes at 150 nm: memc %d, scipy %s" % (nl, vals.get("scipy_nodes")),
+            err_line("F(150 nm) [pN]", F150_ref, [("memc", mt[-1][1]), ("scipy", float(vals["scipy_F150"]))]),
+            err_line("F max [pN]", Fmax_ref, [("memc", fmax_interp([r[0] for r in mt], [r[1] for r in mt])),
+                                              ("scipy", float(vals["scipy_Fmax"]))])]))
+
+    if "tube_scipy" in cases:
+        tube = progs["tube"]
+        sh([tube, "--quiet", "--no-h5", "--tol", "1e-9", "--csv", os.path.join(work, "tube_ref.csv")])
+        ref = read_csv(os.path.join(work, "tube_ref.csv"), ["p_collar", "tension"])[-1]
+        tab = sh([tube, "--no-h5", "--csv", os.path.join(work, "tube.csv")])
+        mine = read_csv(os.path.join(work, "tube.csv"), ["p_collar", "tension"])[-1]
+        nl, _ = table_nodes(tab)
+        peer = ([PY, os.path.join(HERE, "peer_tube_scipy.py"), "1e-5"], work, env1)
+        out = sh(peer[0], env=env1)
+        vals = dict(l.split()[:2] for l in out.splitlines() if l.strip())
+        mcmd = ([tube, "--quiet", "--h5", os.path.join(work, "tube.h5")], work, env1)
+        ra, rb = pair(mcmd, peer, a.peer_runs)
+        results.append(report("tube constriction sweep (specs/tube.mem, r_p 20 -> 4 nm, 81 steps, rtol 1e-5, default run)",
+                              "scipy solve_bvp", ra, rb, [
+            "nodes at 4 nm: memc %d, scipy %s" % (nl, vals.get("nodes")),
+            err_line("p_collar(4 nm) [pN/nm^2]", ref[0], [("memc", mine[0]), ("scipy", float(vals["p_collar"]))]),
+            err_line("tension(4 nm) [pN/nm]", ref[1], [("memc", mine[1]), ("scipy", float(vals["tension"]))])]))
+
+    print("\nsummary (peer time / memc time, median of interleaved pairs):")
+    for r in results:
+        print("  %-60.60s %-24s wall %6.2fx cpu %6.2fx" % (r["case"], r["peer"], r["ratio_wall"], r["ratio_cpu"]))
+
+
+main()
