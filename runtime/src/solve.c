@@ -54,6 +54,13 @@ struct mrt_solver {
   int jac_failed;
   int nfunc, max_func, nonfinite_iterate;
   int factored; /* last Newton run factored a Jacobian */
+  /* fact_ok: KLU holds the factorization of the last successful solve's
+   * (bordered) Jacobian on C's current mesh, at its last Newton iterate
+   * or at the solution, with the parameters fact_par and the border row
+   * in C->arc_w; mrt_solver_bordered then refines against it instead of
+   * refactoring. */
+  int fact_ok;
+  double *fact_par; /* [np] */
   char kin_msg[256];
   /* work, grown as needed */
   int cap_N;
@@ -244,6 +251,7 @@ void mrt_solver_free(mrt_solver *S) {
   if (S->ctx)
     SUNContext_Free(&S->ctx);
   free(S->kin_off);
+  free(S->fact_par);
   free(S->xw);
   free(S->xn);
   free(S->tn);
@@ -281,7 +289,8 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
   }
   S->kin_off = calloc((size_t)P->n_phase + 1, sizeof(int));
   S->offn = calloc((size_t)P->n_phase + 1, sizeof(int));
-  if (!S->kin_off || !S->offn || mrt_colloc_init(&S->C, P) != MRT_OK) {
+  S->fact_par = calloc((size_t)P->n_param + 1, sizeof(double));
+  if (!S->kin_off || !S->offn || !S->fact_par || mrt_colloc_init(&S->C, P) != MRT_OK) {
     mrt_solver_free(S);
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
     return NULL;
@@ -437,6 +446,7 @@ static int ensure_kin(mrt_solver *S) {
       S->kin_next == C->pattern_next &&
       memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
     return MRT_OK;
+  S->fact_ok = 0;
   if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz) {
     /* headroom: a quarter more nodes, the border row and column */
     cap = S->kin_cap + S->kin_cap / 2;
@@ -1054,6 +1064,7 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     return MRT_EMAXNODES;
   }
   C = &S->C;
+  S->fact_ok = 0;
   if (S->arc) { /* bordered: par[cpar] is the last unknown */
     memcpy(C->parw, par, sizeof(double) * (size_t)C->np);
     C->par = C->parw;
@@ -1152,6 +1163,10 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
      * iterate, which a converged Newton run leaves within roundoff of the
      * solution; only refactor when Newton took no step at all. */
     st.det_sign = det_sign(S, S->xw, !S->factored);
+    if (st.det_sign != 0 && C->np > 0) {
+      memcpy(S->fact_par, C->par, sizeof(double) * (size_t)C->np);
+      S->fact_ok = 1;
+    }
     st.rhs_evals = (int)C->rhs_evals;
     st.jac_evals = (int)C->jac_evals;
     st.seconds = mrt_now() - t0;
@@ -1198,6 +1213,53 @@ int mrt_solve_arc(mrt_solver *S, double *par, mrt_solution *sol,
   return st;
 }
 
+/* Solve A x = tv (S->A holds the fresh Jacobian) with KLU's factors of
+ * the last solve's Jacobian, a nearby matrix, by iterative refinement:
+ * x += LU^-1 (tv - A x).  From a converged Newton run the factors are
+ * within a Newton step of A, so a few sweeps reach roundoff; returns 0
+ * (and the caller refactors) when they do not.  Uses S->us and S->fs as
+ * work (set_scales rewrites them before every Newton run). */
+static int refine_solve(mrt_solver *S) {
+  const sunindextype nx = S->C.NX;
+  double *xv = NV_DATA_S(S->x), *d = NV_DATA_S(S->fs);
+  double last = HUGE_VAL;
+  int it;
+  if (!SUNLinSol_KLUGetNumeric(S->LS) ||
+      SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0)
+    return 0;
+  for (it = 0; it < 8; it++) {
+    double dn = 0.0, xn = 0.0;
+    sunindextype i;
+    { /* r = tv - A x, CSR */
+      const int64_t *rp = SM_INDEXPTRS_S(S->A), *ci = SM_INDEXVALS_S(S->A);
+      const double *a = SM_DATA_S(S->A), *b = NV_DATA_S(S->tv);
+      double *r = NV_DATA_S(S->us);
+      for (i = 0; i < nx; i++) {
+        double sum = b[i];
+        int64_t q;
+        for (q = rp[i]; q < rp[i + 1]; q++)
+          sum -= a[q] * xv[ci[q]];
+        r[i] = sum;
+      }
+    }
+    if (SUNLinSolSolve(S->LS, S->A, S->fs, S->us, 0.0) != 0)
+      return 0;
+    for (i = 0; i < nx; i++) {
+      xv[i] += d[i];
+      if (fabs(d[i]) > dn)
+        dn = fabs(d[i]);
+      if (fabs(xv[i]) > xn)
+        xn = fabs(xv[i]);
+    }
+    if (!(dn <= 0.5 * last) || !isfinite(xn))
+      return 0; /* not contracting: the factors are too far off */
+    if (dn <= 1e-13 * xn)
+      return 1;
+    last = dn;
+  }
+  return 0;
+}
+
 int mrt_solver_bordered(mrt_solver *S, const double *par,
                         const mrt_solution *sol, const mrt_arc *A, int null,
                         mrt_solution *tan, double *tan_p, int *det,
@@ -1205,7 +1267,7 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nu;
   double *x, *v;
-  int N = sol->n_total, st = MRT_OK, i;
+  int N = sol->n_total, st = MRT_OK, i, reuse;
   mrt_report dummy;
   if (!rep)
     rep = &dummy;
@@ -1216,12 +1278,26 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   memcpy(C->parw, par, sizeof(double) * (size_t)C->np);
   C->par = C->parw;
   S->arc = A;
+  /* the factorization of the last solve serves if it was of this very
+   * system: same mesh, parameters and border row (checked below) */
+  reuse = !null && S->fact_ok && C->pattern_next == 1 && C->N == N &&
+          memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) == 0 &&
+          memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0;
+  if (reuse)
+    for (i = 0; i < C->np; i++)
+      if (i != A->param && memcmp(&par[i], &S->fact_par[i], sizeof(double)))
+        reuse = 0;
   if (grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau) ||
       ensure_kin(S)) {
     st = fail(rep, MRT_ENOMEM, "%s", "out of memory");
     goto out;
   }
+  if (reuse) /* the border row of the factorization */
+    memcpy(S->xn, C->arc_w, sizeof(double) * (size_t)C->NX);
   mrt_arc_fill(C, A);
+  if (reuse && (!S->fact_ok ||
+                memcmp(S->xn, C->arc_w, sizeof(double) * (size_t)C->NX)))
+    reuse = 0;
   x = S->xw;
   memcpy(x, sol->y, sizeof(double) * (size_t)N * n);
   if (nu)
@@ -1234,21 +1310,25 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
     goto out;
   }
   S->xlast_ok = 0;
-  if (SUNLinSolSetup(S->LS, S->A) != 0) {
-    st = fail(rep, MRT_ESINGULAR, "%s",
-              "the bordered Jacobian of the continuation is singular");
-    goto out;
-  }
   v = NV_DATA_S(S->tv);
   for (i = 0; i < C->NX; i++) /* a fixed, generic right-hand side */
     v[i] = null && i < N * n ? 1.0 + 0.5 * sin(1.0 + 7.0 * i) : 0.0;
   if (!null)
     v[C->NX - 1] = 1.0;
+  if (reuse && refine_solve(S))
+    goto solved;
+  S->fact_ok = 0;
+  if (SUNLinSolSetup(S->LS, S->A) != 0) {
+    st = fail(rep, MRT_ESINGULAR, "%s",
+              "the bordered Jacobian of the continuation is singular");
+    goto out;
+  }
   if (SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0) {
     st = fail(rep, MRT_ESINGULAR, "%s",
               "the bordered Jacobian of the continuation is singular");
     goto out;
   }
+solved:
   v = NV_DATA_S(S->x);
   for (i = 0; i < C->NX; i++)
     if (!isfinite(v[i])) {
