@@ -484,6 +484,11 @@ static int ensure_kin(mrt_solver *S) {
       /* no block triangular form: the unknown columns couple every
        * block, so BTF finds one block and only costs its search */
       cm->btf = 0;
+      /* no row scaling: it cost 7% of a sweep (it runs in every
+       * refactorization), and the rows are already of one size (the
+       * collocation rows are I + O(h J), the conditions O(1)); the
+       * pattern is built here, so KLU's input check is not needed */
+      cm->scale = -1;
     }
     S->kmem = KINCreate(S->ctx);
     if (!S->kmem)
