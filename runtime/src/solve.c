@@ -25,6 +25,10 @@
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include <float.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#include <stdatomic.h>
+#endif
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -263,6 +267,28 @@ void mrt_solver_free(mrt_solver *S) {
   free(S);
 }
 
+/* KLU allocates and frees its factors at every new mesh pattern (a few
+ * hundred kB to MB).  glibc serves such blocks by mmap or returns them to
+ * the kernel by trimming the heap, so every full factorization paid for
+ * its pages again (page faults were 19-24% of a sweep, and a sweep ran
+ * 1.8x faster with the two settings below in the environment).  Keep
+ * freed memory in the process instead: blocks up to 32 MB come from the
+ * heap and up to 128 MB of free heap stay mapped.  This is a process-wide
+ * setting; it is left alone when the user chose one (the MALLOC_*_
+ * variables or GLIBC_TUNABLES). */
+static void malloc_keep_memory(void) {
+#ifdef __GLIBC__
+  static atomic_int done;
+  if (atomic_exchange(&done, 1))
+    return;
+  if (getenv("MALLOC_MMAP_THRESHOLD_") || getenv("MALLOC_TRIM_THRESHOLD_") ||
+      getenv("MALLOC_TOP_PAD_") || getenv("GLIBC_TUNABLES"))
+    return;
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 128 * 1024 * 1024);
+#endif
+}
+
 mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
                            mrt_report *rep) {
   mrt_solver *S;
@@ -275,6 +301,7 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
   }
   if (check_options(opt, rep))
     return NULL;
+  malloc_keep_memory();
   S = calloc(1, sizeof *S);
   if (!S) {
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
