@@ -154,7 +154,7 @@ def main():
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--peer-runs", type=int, default=3)
     ap.add_argument("--cases", default="tether_auto,tether_scipy,tube_scipy")
-    ap.add_argument("--scipy-tether-tol", default="1e-4")
+    ap.add_argument("--scipy-tether-tol", default="1e-3")
     a = ap.parse_args()
     work = os.path.abspath(a.work)
     os.makedirs(work, exist_ok=True)
@@ -186,6 +186,7 @@ def main():
         memc_cmd = ([pull, "--quiet", "--h5", os.path.join(work, "pull.h5")], work, env1)
 
     if "tether_auto" in cases:
+      try:
         d = build_auto(work)
         auto_cmd = ([os.path.join(d, "tether.exe")], d, env1)
         timed(*auto_cmd)
@@ -198,25 +199,33 @@ def main():
             err_line("F(150 nm) [pN]", F150_ref, [("memc", memc_F150), ("AUTO", Fs[-1])]),
             err_line("F max [pN]", Fmax_ref, [("memc", memc_Fmax), ("AUTO", fmax_interp(zs, Fs))]),
             "(reference: memc --tol 1e-9 on the same z grid; AUTO's last point is z = %.6f)" % zs[-1]]))
+      except SystemExit as e:
+        print("\n== tether vs AUTO-07p: FAILED: %s" % e)
 
     if "tether_scipy" in cases:
+      try:
         tol = a.scipy_tether_tol
         peer = ([PY, os.path.join(HERE, "peer_tether_scipy.py"), tol], work, env1)
         out = sh(peer[0], env=env1)
         vals = dict(l.split()[:2] for l in out.splitlines() if l.strip())
-        tab = sh([pull, "--no-h5", "--tol", tol, "--csv", os.path.join(work, "pull_t.csv")])
-        mt = read_csv(os.path.join(work, "pull_t.csv"), ["z", "F_pN"])
-        nl, _ = table_nodes(tab)
-        mcmd = ([pull, "--quiet", "--tol", tol, "--h5", os.path.join(work, "pull_t.h5")], work, env1)
+        # no tolerance works for both: scipy exceeds 200000 nodes at z = 1 nm
+        # for rtol <= 2e-4, memc stops at z = 75 nm (a continuity check)
+        # for 3e-4 .. 1e-3; so memc's default run (rtol 1e-6) against
+        # scipy at TOL, with both errors printed
+        mt, nl = mine, nlast
+        mcmd = memc_cmd
         ra, rb = pair(mcmd, peer, a.peer_runs)
-        results.append(report("tether sweep at rtol %s (scipy cannot reach the spec's 1e-6: "
-                              "more than 200000 nodes)" % tol, "scipy solve_bvp", ra, rb, [
+        results.append(report("tether sweep: memc default run (rtol 1e-6) vs scipy at rtol %s "
+                              "(no common rtol works, see bench/README.md)" % tol, "scipy solve_bvp", ra, rb, [
             "nodes at 150 nm: memc %d, scipy %s" % (nl, vals.get("scipy_nodes")),
             err_line("F(150 nm) [pN]", F150_ref, [("memc", mt[-1][1]), ("scipy", float(vals["scipy_F150"]))]),
             err_line("F max [pN]", Fmax_ref, [("memc", fmax_interp([r[0] for r in mt], [r[1] for r in mt])),
                                               ("scipy", float(vals["scipy_Fmax"]))])]))
+      except SystemExit as e:
+        print("\n== tether vs scipy at rtol %s: FAILED: %s" % (a.scipy_tether_tol, e))
 
     if "tube_scipy" in cases:
+      try:
         tube = progs["tube"]
         sh([tube, "--quiet", "--no-h5", "--tol", "1e-9", "--csv", os.path.join(work, "tube_ref.csv")])
         ref = read_csv(os.path.join(work, "tube_ref.csv"), ["p_collar", "tension"])[-1]
@@ -233,6 +242,8 @@ def main():
             "nodes at 4 nm: memc %d, scipy %s" % (nl, vals.get("nodes")),
             err_line("p_collar(4 nm) [pN/nm^2]", ref[0], [("memc", mine[0]), ("scipy", float(vals["p_collar"]))]),
             err_line("tension(4 nm) [pN/nm]", ref[1], [("memc", mine[1]), ("scipy", float(vals["tension"]))])]))
+      except SystemExit as e:
+        print("\n== tube vs scipy: FAILED: %s" % e)
 
     print("\nsummary (peer time / memc time, median of interleaved pairs):")
     for r in results:
