@@ -25,6 +25,10 @@
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include <float.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#include <stdatomic.h>
+#endif
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -32,6 +36,7 @@
 #include <time.h>
 
 #define BIG_RESIDUAL 1e50
+#define MRT_KIN_CLONES 16
 
 struct mrt_solver {
   const mrt_problem *P;
@@ -45,11 +50,21 @@ struct mrt_solver {
   SUNMatrix A;
   SUNLinearSolver LS;
   int *kin_off; /* [m+1] pattern key, kin_NX == 0: none */
-  int kin_NX;
+  int kin_NX, kin_next;
   int64_t kin_nnz;
+  sunindextype kin_cap, kin_capnnz; /* allocated sizes (unknowns, nnz) */
+  N_Vector clone[MRT_KIN_CLONES];   /* KINSOL's work vectors (its clones) */
+  int nclone, clone_overflow;
   int jac_failed;
   int nfunc, max_func, nonfinite_iterate;
   int factored; /* last Newton run factored a Jacobian */
+  /* fact_ok: KLU holds the factorization of the last successful solve's
+   * (bordered) Jacobian on C's current mesh, at its last Newton iterate
+   * or at the solution, with the parameters fact_par and the border row
+   * in C->arc_w; mrt_solver_bordered then refines against it instead of
+   * refactoring. */
+  int fact_ok;
+  double *fact_par; /* [np] */
   char kin_msg[256];
   /* work, grown as needed */
   int cap_N;
@@ -230,6 +245,8 @@ static void free_kin(mrt_solver *S) {
   S->A = NULL;
   S->x = S->us = S->fs = S->tv = NULL;
   S->kin_NX = 0;
+  S->kin_cap = S->kin_capnnz = 0;
+  S->nclone = 0;
 }
 
 void mrt_solver_free(mrt_solver *S) {
@@ -240,6 +257,7 @@ void mrt_solver_free(mrt_solver *S) {
   if (S->ctx)
     SUNContext_Free(&S->ctx);
   free(S->kin_off);
+  free(S->fact_par);
   free(S->xw);
   free(S->xn);
   free(S->tn);
@@ -249,6 +267,28 @@ void mrt_solver_free(mrt_solver *S) {
   free(S->xlast);
   free(S->seen);
   free(S);
+}
+
+/* KLU allocates and frees its factors at every new mesh pattern (a few
+ * hundred kB to MB).  glibc serves such blocks by mmap or returns them to
+ * the kernel by trimming the heap, so every full factorization paid for
+ * its pages again (page faults were 19-24% of a sweep, and a sweep ran
+ * 1.8x faster with the two settings below in the environment).  Keep
+ * freed memory in the process instead: blocks up to 32 MB come from the
+ * heap and up to 128 MB of free heap stay mapped.  This is a process-wide
+ * setting; it is left alone when the user chose one (the MALLOC_*_
+ * variables or GLIBC_TUNABLES). */
+static void malloc_keep_memory(void) {
+#ifdef __GLIBC__
+  static atomic_int done;
+  if (atomic_exchange(&done, 1))
+    return;
+  if (getenv("MALLOC_MMAP_THRESHOLD_") || getenv("MALLOC_TRIM_THRESHOLD_") ||
+      getenv("MALLOC_TOP_PAD_") || getenv("GLIBC_TUNABLES"))
+    return;
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 128 * 1024 * 1024);
+#endif
 }
 
 mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
@@ -263,6 +303,7 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
   }
   if (check_options(opt, rep))
     return NULL;
+  malloc_keep_memory();
   S = calloc(1, sizeof *S);
   if (!S) {
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
@@ -277,7 +318,8 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
   }
   S->kin_off = calloc((size_t)P->n_phase + 1, sizeof(int));
   S->offn = calloc((size_t)P->n_phase + 1, sizeof(int));
-  if (!S->kin_off || !S->offn || mrt_colloc_init(&S->C, P) != MRT_OK) {
+  S->fact_par = calloc((size_t)P->n_param + 1, sizeof(double));
+  if (!S->kin_off || !S->offn || !S->fact_par || mrt_colloc_init(&S->C, P) != MRT_OK) {
     mrt_solver_free(S);
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
     return NULL;
@@ -378,9 +420,50 @@ static int sparse_zero_noop(SUNMatrix A) {
   return 0;
 }
 
+/* KINSOL has no resize call, and its work vectors are private.  They are
+ * all cloned from S->x in KINInit (and KINSetLinearSolver), so while
+ * those run the clone operation of S->x records every clone in the solver
+ * (a thread-local pointer names the solver being set up); afterwards the
+ * plain clone operation is put back. */
+static _Thread_local mrt_solver *kin_registering;
+
+static N_Vector clone_recorded(N_Vector w) {
+  N_Vector v = N_VClone_Serial(w);
+  mrt_solver *S = kin_registering;
+  if (v && S) {
+    if (S->nclone < MRT_KIN_CLONES)
+      S->clone[S->nclone++] = v;
+    else
+      S->clone_overflow = 1;
+  }
+  return v;
+}
+
+/* The lengths of every vector KINSOL works with: ours and its clones
+ * (all allocated at the capacity kin_cap).  Every KINSOL vector operation
+ * takes its length from its operands. */
+static void kin_set_length(mrt_solver *S, sunindextype len) {
+  N_Vector v[] = {S->x, S->us, S->fs, S->tv};
+  int i;
+  for (i = 0; i < 4; i++)
+    NV_LENGTH_S(v[i]) = len;
+  for (i = 0; i < S->nclone; i++)
+    NV_LENGTH_S(S->clone[i]) = len;
+}
+
+/* KINSOL, the CSR matrix, the KLU solver and the vectors are created once
+ * at a capacity (kin_cap unknowns, kin_capnnz nonzeros) and grown
+ * geometrically; a new mesh pattern within the capacity (a refined mesh,
+ * or the continuation border's extra row and column) only sets the
+ * lengths, copies the pattern and asks KLU for a new analysis.  KINSOL has
+ * no resize call, so the lengths of the vectors it cloned in KINInit are
+ * set through its private header (kinsol_impl.h, installed by SUNDIALS);
+ * every KINSOL vector operation takes its length from its operands. */
 static int ensure_kin(mrt_solver *S) {
   mrt_colloc *C = &S->C;
   const int m = C->m;
+  sunindextype cap, capnnz;
+  int ok, i;
   /* Newton's error stays three orders below the discretisation target;
    * quadratic convergence makes the last digits nearly free anyway. */
   double ftol = 1e-3 * S->opt.rtol;
@@ -389,52 +472,97 @@ static int ensure_kin(mrt_solver *S) {
   /* roundoff of a collocation row, in state scales: 16 ulps map to ftol */
   S->rfloor = 16.0 * DBL_EPSILON / ftol;
   if (S->kin_NX == C->NX && S->kin_nnz == C->nnz &&
+      S->kin_next == C->pattern_next &&
       memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
     return MRT_OK;
-  free_kin(S);
-  S->x = N_VNew_Serial(C->NX, S->ctx);
-  S->us = N_VNew_Serial(C->NX, S->ctx);
-  S->fs = N_VNew_Serial(C->NX, S->ctx);
-  S->tv = N_VNew_Serial(C->NX, S->ctx);
-  if (!S->x || !S->us || !S->fs || !S->tv)
+  S->fact_ok = 0;
+  if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz) {
+    /* headroom: a quarter more nodes, the border row and column */
+    cap = S->kin_cap + S->kin_cap / 2;
+    if (cap < C->NX + C->NX / 4 + 2)
+      cap = C->NX + C->NX / 4 + 2;
+    capnnz = S->kin_capnnz + S->kin_capnnz / 2;
+    if (capnnz < C->nnz + C->nnz / 4 + 2 * cap)
+      capnnz = C->nnz + C->nnz / 4 + 2 * cap;
+    free_kin(S);
+    S->x = N_VNew_Serial(cap, S->ctx);
+    S->us = N_VNew_Serial(cap, S->ctx);
+    S->fs = N_VNew_Serial(cap, S->ctx);
+    S->tv = N_VNew_Serial(cap, S->ctx);
+    if (!S->x || !S->us || !S->fs || !S->tv)
+      goto nomem;
+    S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
+    if (!S->A)
+      goto nomem;
+    S->LS = SUNLinSol_KLU(S->x, S->A, S->ctx);
+    if (!S->LS)
+      goto nomem;
+    /* Natural order: rows are already arranged as a block bidiagonal
+     * matrix (conditions first, the unknown columns last), which factors
+     * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
+    if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
+      goto nomem;
+    S->LS->ops->initialize = klu_keep_initialize;
+    S->LS->ops->setup = klu_fast_setup;
+    S->A->ops->zero = sparse_zero_noop;
+    {
+      sun_klu_common *cm = SUNLinSol_KLUGetCommon(S->LS);
+      /* the natural order fills about 2x nnz; KLU's default reserve of
+       * 10x nnz (it grows on demand) mostly buys page faults */
+      cm->initmem = 4.0;
+      /* no block triangular form: the unknown columns couple every
+       * block, so BTF finds one block and only costs its search */
+      cm->btf = 0;
+      /* no row scaling: it cost 7% of a sweep (it runs in every
+       * refactorization), and the rows are already of one size (the
+       * collocation rows are I + O(h J), the conditions O(1)); the
+       * pattern is built here, so KLU's input check is not needed */
+      cm->scale = -1;
+    }
+    S->kmem = KINCreate(S->ctx);
+    if (!S->kmem)
+      goto nomem;
+    S->nclone = 0;
+    S->clone_overflow = 0;
+    S->x->ops->nvclone = clone_recorded;
+    kin_registering = S;
+    ok = KINInit(S->kmem, kin_func, S->x) == KIN_SUCCESS &&
+         KINSetLinearSolver(S->kmem, S->LS, S->A) == KIN_SUCCESS;
+    kin_registering = NULL;
+    S->x->ops->nvclone = N_VClone_Serial;
+    for (i = 0; i < S->nclone; i++)
+      S->clone[i]->ops->nvclone = N_VClone_Serial;
+    if (!ok || S->clone_overflow)
+      goto nomem;
+    if (KINSetUserData(S->kmem, S) != KIN_SUCCESS ||
+        KINSetErrHandlerFn(S->kmem, kin_err, S) != KIN_SUCCESS ||
+        KINSetJacFn(S->kmem, kin_jac) != KIN_SUCCESS ||
+        KINSetNumMaxIters(S->kmem, S->opt.max_newton) != KIN_SUCCESS ||
+        KINSetScaledStepTol(S->kmem, 1e-13) != KIN_SUCCESS ||
+        KINSetPrintLevel(S->kmem, 0) != KIN_SUCCESS)
+      goto nomem;
+    S->kin_cap = cap;
+    S->kin_capnnz = capnnz;
+  } else {
+    /* a new pattern within the capacity: KLU needs a new analysis */
+    SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->LS->content;
+    if (c->numeric)
+      klu_l_free_numeric(&c->numeric, &c->common);
+    if (c->symbolic)
+      klu_l_free_symbolic(&c->symbolic, &c->common);
+    c->first_factorize = 1;
+  }
+  if (KINSetFuncNormTol(S->kmem, ftol) != KIN_SUCCESS)
     goto nomem;
-  S->A = SUNSparseMatrix(C->NX, C->NX, C->nnz, CSR_MAT, S->ctx);
-  if (!S->A)
-    goto nomem;
+  kin_set_length(S, C->NX);
+  SM_ROWS_S(S->A) = SM_COLUMNS_S(S->A) = SM_NP_S(S->A) = C->NX;
   memcpy(SM_INDEXPTRS_S(S->A), C->rowptr,
          sizeof(int64_t) * ((size_t)C->NX + 1));
   memcpy(SM_INDEXVALS_S(S->A), C->colind, sizeof(int64_t) * (size_t)C->nnz);
-  S->LS = SUNLinSol_KLU(S->x, S->A, S->ctx);
-  if (!S->LS)
-    goto nomem;
-  /* Natural order: rows are already arranged as a block bidiagonal
-   * matrix (conditions first, the unknown columns last), which factors
-   * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
-  if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
-    goto nomem;
-  S->LS->ops->initialize = klu_keep_initialize;
-  S->LS->ops->setup = klu_fast_setup;
-  S->A->ops->zero = sparse_zero_noop;
-  /* the natural order fills about 2x nnz; KLU's default reserve of 10x
-   * nnz (it grows on demand) mostly buys page faults */
-  SUNLinSol_KLUGetCommon(S->LS)->initmem = 4.0;
-  S->kmem = KINCreate(S->ctx);
-  if (!S->kmem)
-    goto nomem;
-  if (KINInit(S->kmem, kin_func, S->x) != KIN_SUCCESS ||
-      KINSetUserData(S->kmem, S) != KIN_SUCCESS ||
-      KINSetErrHandlerFn(S->kmem, kin_err, S) != KIN_SUCCESS ||
-      KINSetLinearSolver(S->kmem, S->LS, S->A) != KIN_SUCCESS ||
-      KINSetJacFn(S->kmem, kin_jac) != KIN_SUCCESS ||
-      KINSetNumMaxIters(S->kmem, S->opt.max_newton) != KIN_SUCCESS ||
-      KINSetFuncNormTol(S->kmem, ftol) != KIN_SUCCESS ||
-      KINSetScaledStepTol(S->kmem, 1e-13) != KIN_SUCCESS ||
-
-      KINSetPrintLevel(S->kmem, 0) != KIN_SUCCESS)
-    goto nomem;
   memcpy(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1));
   S->kin_NX = C->NX;
   S->kin_nnz = C->nnz;
+  S->kin_next = C->pattern_next;
   return MRT_OK;
 nomem:
   free_kin(S);
@@ -751,11 +879,14 @@ static int det_sign(mrt_solver *S, const double *x, int refresh) {
 
 static int grow(mrt_solver *S, int N) {
   const int n = S->C.n, nu = S->C.nu;
-  size_t NX = (size_t)N * n + nu + 1;
+  size_t NX;
   double *a;
   unsigned char *u;
   if (N <= S->cap_N)
     return MRT_OK;
+  if (N < S->cap_N + S->cap_N / 2) /* geometric: few reallocations */
+    N = S->cap_N + S->cap_N / 2;
+  NX = (size_t)N * n + nu + 1;
   if (!(a = realloc(S->xw, sizeof(double) * NX))) return MRT_ENOMEM;
   S->xw = a;
   if (!(a = realloc(S->xn, sizeof(double) * NX))) return MRT_ENOMEM;
@@ -967,6 +1098,7 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     return MRT_EMAXNODES;
   }
   C = &S->C;
+  S->fact_ok = 0;
   if (S->arc) { /* bordered: par[cpar] is the last unknown */
     memcpy(C->parw, par, sizeof(double) * (size_t)C->np);
     C->par = C->parw;
@@ -1065,6 +1197,10 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
      * iterate, which a converged Newton run leaves within roundoff of the
      * solution; only refactor when Newton took no step at all. */
     st.det_sign = det_sign(S, S->xw, !S->factored);
+    if (st.det_sign != 0 && C->np > 0) {
+      memcpy(S->fact_par, C->par, sizeof(double) * (size_t)C->np);
+      S->fact_ok = 1;
+    }
     st.rhs_evals = (int)C->rhs_evals;
     st.jac_evals = (int)C->jac_evals;
     st.seconds = mrt_now() - t0;
@@ -1111,6 +1247,53 @@ int mrt_solve_arc(mrt_solver *S, double *par, mrt_solution *sol,
   return st;
 }
 
+/* Solve A x = tv (S->A holds the fresh Jacobian) with KLU's factors of
+ * the last solve's Jacobian, a nearby matrix, by iterative refinement:
+ * x += LU^-1 (tv - A x).  From a converged Newton run the factors are
+ * within a Newton step of A, so a few sweeps reach roundoff; returns 0
+ * (and the caller refactors) when they do not.  Uses S->us and S->fs as
+ * work (set_scales rewrites them before every Newton run). */
+static int refine_solve(mrt_solver *S) {
+  const sunindextype nx = S->C.NX;
+  double *xv = NV_DATA_S(S->x), *d = NV_DATA_S(S->fs);
+  double last = HUGE_VAL;
+  int it;
+  if (!SUNLinSol_KLUGetNumeric(S->LS) ||
+      SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0)
+    return 0;
+  for (it = 0; it < 8; it++) {
+    double dn = 0.0, xn = 0.0;
+    sunindextype i;
+    { /* r = tv - A x, CSR */
+      const int64_t *rp = SM_INDEXPTRS_S(S->A), *ci = SM_INDEXVALS_S(S->A);
+      const double *a = SM_DATA_S(S->A), *b = NV_DATA_S(S->tv);
+      double *r = NV_DATA_S(S->us);
+      for (i = 0; i < nx; i++) {
+        double sum = b[i];
+        int64_t q;
+        for (q = rp[i]; q < rp[i + 1]; q++)
+          sum -= a[q] * xv[ci[q]];
+        r[i] = sum;
+      }
+    }
+    if (SUNLinSolSolve(S->LS, S->A, S->fs, S->us, 0.0) != 0)
+      return 0;
+    for (i = 0; i < nx; i++) {
+      xv[i] += d[i];
+      if (fabs(d[i]) > dn)
+        dn = fabs(d[i]);
+      if (fabs(xv[i]) > xn)
+        xn = fabs(xv[i]);
+    }
+    if (!(dn <= 0.5 * last) || !isfinite(xn))
+      return 0; /* not contracting: the factors are too far off */
+    if (dn <= 1e-13 * xn)
+      return 1;
+    last = dn;
+  }
+  return 0;
+}
+
 int mrt_solver_bordered(mrt_solver *S, const double *par,
                         const mrt_solution *sol, const mrt_arc *A, int null,
                         mrt_solution *tan, double *tan_p, int *det,
@@ -1118,7 +1301,7 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nu;
   double *x, *v;
-  int N = sol->n_total, st = MRT_OK, i;
+  int N = sol->n_total, st = MRT_OK, i, reuse;
   mrt_report dummy;
   if (!rep)
     rep = &dummy;
@@ -1129,12 +1312,26 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   memcpy(C->parw, par, sizeof(double) * (size_t)C->np);
   C->par = C->parw;
   S->arc = A;
+  /* the factorization of the last solve serves if it was of this very
+   * system: same mesh, parameters and border row (checked below) */
+  reuse = !null && S->fact_ok && C->pattern_next == 1 && C->N == N &&
+          memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) == 0 &&
+          memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0;
+  if (reuse)
+    for (i = 0; i < C->np; i++)
+      if (i != A->param && memcmp(&par[i], &S->fact_par[i], sizeof(double)))
+        reuse = 0;
   if (grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau) ||
       ensure_kin(S)) {
     st = fail(rep, MRT_ENOMEM, "%s", "out of memory");
     goto out;
   }
+  if (reuse) /* the border row of the factorization */
+    memcpy(S->xn, C->arc_w, sizeof(double) * (size_t)C->NX);
   mrt_arc_fill(C, A);
+  if (reuse && (!S->fact_ok ||
+                memcmp(S->xn, C->arc_w, sizeof(double) * (size_t)C->NX)))
+    reuse = 0;
   x = S->xw;
   memcpy(x, sol->y, sizeof(double) * (size_t)N * n);
   if (nu)
@@ -1147,21 +1344,25 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
     goto out;
   }
   S->xlast_ok = 0;
-  if (SUNLinSolSetup(S->LS, S->A) != 0) {
-    st = fail(rep, MRT_ESINGULAR, "%s",
-              "the bordered Jacobian of the continuation is singular");
-    goto out;
-  }
   v = NV_DATA_S(S->tv);
   for (i = 0; i < C->NX; i++) /* a fixed, generic right-hand side */
     v[i] = null && i < N * n ? 1.0 + 0.5 * sin(1.0 + 7.0 * i) : 0.0;
   if (!null)
     v[C->NX - 1] = 1.0;
+  if (reuse && refine_solve(S))
+    goto solved;
+  S->fact_ok = 0;
+  if (SUNLinSolSetup(S->LS, S->A) != 0) {
+    st = fail(rep, MRT_ESINGULAR, "%s",
+              "the bordered Jacobian of the continuation is singular");
+    goto out;
+  }
   if (SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0) {
     st = fail(rep, MRT_ESINGULAR, "%s",
               "the bordered Jacobian of the continuation is singular");
     goto out;
   }
+solved:
   v = NV_DATA_S(S->x);
   for (i = 0; i < C->NX; i++)
     if (!isfinite(v[i])) {
