@@ -28,6 +28,9 @@
 #include <errno.h>
 #include <float.h>
 #include <limits.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -830,9 +833,30 @@ static int run(cli *c) {
   return code;
 }
 
+/* (mrt_main, once per process: the program's choice, not the library's.)
+ * KLU allocates and frees its factors at every new mesh pattern (a few
+ * hundred kB to MB).  glibc serves such blocks by mmap or returns them to
+ * the kernel by trimming the heap, so every full factorization paid for
+ * its pages again (page faults were 19-24% of a sweep, and a sweep ran
+ * 1.8x faster with the two settings below in the environment).  Keep
+ * freed memory in the process instead: blocks up to 32 MB come from the
+ * heap and up to 128 MB of free heap stay mapped.  This is a process-wide
+ * setting; it is left alone when the user chose one (the MALLOC_*_
+ * variables or GLIBC_TUNABLES). */
+static void malloc_keep_memory(void) {
+#ifdef __GLIBC__
+  if (getenv("MALLOC_MMAP_THRESHOLD_") || getenv("MALLOC_TRIM_THRESHOLD_") ||
+      getenv("MALLOC_TOP_PAD_") || getenv("GLIBC_TUNABLES"))
+    return;
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 128 * 1024 * 1024);
+#endif
+}
+
 int mrt_main(const mrt_problem *P, int argc, char **argv) {
   cli c;
   memset(&c, 0, sizeof c);
+  malloc_keep_memory();
   mrti_h5_init();
   c.prog = (argc > 0 && argv && argv[0] && *argv[0]) ? argv[0]
            : (P && P->name)                         ? P->name

@@ -20,15 +20,12 @@
 
 #include <kinsol/kinsol.h>
 #include <nvector/nvector_serial.h>
+#include <sundials/sundials_config.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include <float.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#include <stdatomic.h>
-#endif
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -269,28 +266,6 @@ void mrt_solver_free(mrt_solver *S) {
   free(S);
 }
 
-/* KLU allocates and frees its factors at every new mesh pattern (a few
- * hundred kB to MB).  glibc serves such blocks by mmap or returns them to
- * the kernel by trimming the heap, so every full factorization paid for
- * its pages again (page faults were 19-24% of a sweep, and a sweep ran
- * 1.8x faster with the two settings below in the environment).  Keep
- * freed memory in the process instead: blocks up to 32 MB come from the
- * heap and up to 128 MB of free heap stay mapped.  This is a process-wide
- * setting; it is left alone when the user chose one (the MALLOC_*_
- * variables or GLIBC_TUNABLES). */
-static void malloc_keep_memory(void) {
-#ifdef __GLIBC__
-  static atomic_int done;
-  if (atomic_exchange(&done, 1))
-    return;
-  if (getenv("MALLOC_MMAP_THRESHOLD_") || getenv("MALLOC_TRIM_THRESHOLD_") ||
-      getenv("MALLOC_TOP_PAD_") || getenv("GLIBC_TUNABLES"))
-    return;
-  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
-  mallopt(M_TRIM_THRESHOLD, 128 * 1024 * 1024);
-#endif
-}
-
 mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
                            mrt_report *rep) {
   mrt_solver *S;
@@ -303,7 +278,6 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
   }
   if (check_options(opt, rep))
     return NULL;
-  malloc_keep_memory();
   S = calloc(1, sizeof *S);
   if (!S) {
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
@@ -427,6 +401,15 @@ static int sparse_zero_noop(SUNMatrix A) {
  * plain clone operation is put back. */
 static _Thread_local mrt_solver *kin_registering;
 
+/* That holds for SUNDIALS 6 (checked against 6.4: KINSol itself clones
+ * nothing); with another major version the objects are rebuilt for every
+ * new size instead of resized in place. */
+#if defined(SUNDIALS_VERSION_MAJOR) && SUNDIALS_VERSION_MAJOR == 6
+#define KIN_RESIZE 1
+#else
+#define KIN_RESIZE 0
+#endif
+
 static N_Vector clone_recorded(N_Vector w) {
   N_Vector v = N_VClone_Serial(w);
   mrt_solver *S = kin_registering;
@@ -476,11 +459,14 @@ static int ensure_kin(mrt_solver *S) {
       memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
     return MRT_OK;
   S->fact_ok = 0;
-  if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz) {
+  if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz ||
+      (!KIN_RESIZE && C->NX != S->kin_cap)) {
     /* headroom: a quarter more nodes, the border row and column */
     cap = S->kin_cap + S->kin_cap / 2;
     if (cap < C->NX + C->NX / 4 + 2)
       cap = C->NX + C->NX / 4 + 2;
+    if (!KIN_RESIZE)
+      cap = C->NX;
     capnnz = S->kin_capnnz + S->kin_capnnz / 2;
     if (capnnz < C->nnz + C->nnz / 4 + 2 * cap)
       capnnz = C->nnz + C->nnz / 4 + 2 * cap;
