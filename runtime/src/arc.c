@@ -63,15 +63,21 @@ double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
   return sum;
 }
 
-double mrt_arc_dist2(const mrt_arc *A, const mrt_problem *P,
-                     const double *par_a, const mrt_solution *a, double ap,
-                     const mrt_solution *b, double bp) {
+void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
+                    const double *par_a, const mrt_solution *a, double ap,
+                    const mrt_solution *b, double bp, const mrt_solution *t,
+                    double tp, double *dot, double *n2) {
   const int n = b->n_state, nu = b->n_unknown, m = b->n_phase;
   const int same = mrt_solution_same_mesh(a, b);
-  double sum = 0.0, *ya = malloc(sizeof(double) * (3 * (size_t)n + 2 * m));
+  const int tsame = t && mrt_solution_same_mesh(t, b);
+  double sum = 0.0, dt = 0.0;
+  double *ya = malloc(sizeof(double) * (4 * (size_t)n + 2 * m)), *tv;
   int k, p, j, u;
-  if (!ya)
-    return NAN;
+  if (!ya) {
+    *dot = *n2 = NAN;
+    return;
+  }
+  tv = ya + 3 * (size_t)n + 2 * m;
   for (k = 0; k < m; k++)
     for (p = b->off[k]; p < b->off[k + 1]; p++) {
       double w = node_weight(b->off, b->tau, k, p, m);
@@ -80,18 +86,56 @@ double mrt_arc_dist2(const mrt_arc *A, const mrt_problem *P,
         memcpy(ya, a->y + (size_t)p * n, sizeof(double) * (size_t)n);
       else
         mrt_solution_eval_tau(P, par_a, a, k, b->tau[p], ya, ya + n);
+      if (t && !tsame)
+        mrt_arc_lin(t, k, b->tau[p], tv);
       for (j = 0; j < n; j++) {
         double d = (yb[j] - ya[j]) / A->sc[j];
         sum += w * d * d;
+        if (t)
+          dt += w * d * (tsame ? t->y[(size_t)p * n + j] : tv[j]) / A->sc[j];
       }
     }
   free(ya);
   for (u = 0; u < nu; u++) {
     double d = (b->unk[u] - a->unk[u]) / A->sc[n + u];
     sum += d * d;
+    if (t)
+      dt += d * t->unk[u] / A->sc[n + u];
   }
-  sum += (bp - ap) * (bp - ap) / (A->sc[n + nu] * A->sc[n + nu]);
-  return sum;
+  {
+    double d = (bp - ap) / A->sc[n + nu];
+    sum += d * d;
+    if (t)
+      dt += d * tp / A->sc[n + nu];
+  }
+  *dot = dt;
+  *n2 = sum;
+}
+
+double mrt_arc_turn(const mrt_arc *A, const mrt_problem *P, double noise,
+                    const double *par_a, const mrt_solution *a, double ap,
+                    const mrt_solution *ta, double tap, const double *par_b,
+                    const mrt_solution *b, double bp, const mrt_solution *tb,
+                    double tbp, double dir, double *dist) {
+  double da, na, db, nb, ang = 0.0;
+  /* b - a on b's mesh against b's tangent, a - b on a's mesh against a's */
+  mrt_arc_secant(A, P, par_a, a, ap, b, bp, tb, tbp, &db, &nb);
+  mrt_arc_secant(A, P, par_b, b, bp, a, ap, ta, tap, &da, &na);
+  if (!(nb >= 0.0) || !(na >= 0.0))
+    return -1.0;
+  *dist = sqrt(nb);
+  da = -da; /* a -> b */
+  for (int side = 0; side < 2; side++) {
+    double par = dir * (side ? db : da), n2 = side ? nb : na;
+    double perp = sqrt(fmax(n2 - par * par, 0.0));
+    /* within the noise both points are one point: nothing to judge */
+    if (sqrt(n2) <= noise)
+      continue;
+    if (par <= 0.0 || perp > tan(MRT_ARC_MAX_TURN) * par + noise)
+      return -1.0;
+    ang += atan2(fmax(perp - noise, 0.0), par);
+  }
+  return ang;
 }
 
 void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {

@@ -38,7 +38,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_ANGLE 0.35    /* largest accepted turn of the tangent (rad) */
 #define GOOD_ANGLE 0.12   /* steps grow only below this turn */
 #define MIN_STEP_FRAC 1e-7 /* smallest step, as a fraction of the initial */
 #define LOCATE_ITERS 40
@@ -218,23 +217,21 @@ static int point_at(cont_ctx *X, const pt *a, double ds, pt *b,
   return tangent(X, b, a, rep);
 }
 
-/* Is b continuous with the branch at a?  Returns the tangents' turning
- * angle, or -1 when the step must be refused. */
+/* Is b continuous with the branch at a?  Returns the tangent's turn (the
+ * secant judged against both tangents, mrt_arc_turn), or -1 when the step
+ * must be refused: it turned too far, or the corrector landed further
+ * than twice the step from a (onto another branch). */
 static double continuity(cont_ctx *X, const pt *a, const pt *b, double ds) {
   mrt_arc A = arc_of(X, a, a, 0.0);
-  double c = mrt_arc_dot(&A, &b->tan, b->tp, &a->tan, a->tp);
-  double d2, ang;
-  memcpy(X->par2, X->par, sizeof(double) * (size_t)X->np);
-  X->par2[X->param] = a->p;
-  d2 = mrt_arc_dist2(&A, X->P, X->par2, &a->sol, a->p, &b->sol, b->p);
-  if (c > 1.0)
-    c = 1.0;
-  ang = acos(c);
-  if (!(ang <= MAX_ANGLE))
-    return -1.0;
-  /* the secant: a corrector that fell onto another branch lands far
-   * from the predicted point (roundoff floor for tiny steps) */
-  if (!(d2 <= 4.0 * ds * ds + 1e-12))
+  const double noise = 50.0 * X->opt->rtol;
+  double ang, dist = 0.0;
+  double *pa = X->par2, *pb = X->par;
+  memcpy(pa, X->par, sizeof(double) * (size_t)X->np);
+  pa[X->param] = a->p;
+  pb[X->param] = b->p;
+  ang = mrt_arc_turn(&A, X->P, noise, pa, &a->sol, a->p, &a->tan, a->tp, pb,
+                     &b->sol, b->p, &b->tan, b->tp, 1.0, &dist);
+  if (ang < 0.0 || !(dist <= 2.0 * fabs(ds) + noise))
     return -1.0;
   return ang;
 }

@@ -183,11 +183,26 @@ void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y);
 /* <a, b> as above. */
 double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
                    const mrt_solution *b, double bp);
-/* ||b - a||^2 with the solution a (parameters par_a) taken on b's mesh
- * by its C1 interpolant: the distance of two points of a branch. */
-double mrt_arc_dist2(const mrt_arc *A, const mrt_problem *P,
-                     const double *par_a, const mrt_solution *a, double ap,
-                     const mrt_solution *b, double bp);
+/* D = b - a on b's mesh (the solution a, parameters par_a, by its C1
+ * interpolant): *n2 = <D, D> and *dot = <D, t> for a tangent t of b (on
+ * b's mesh, or carried there linearly; NULL: *dot = 0). */
+void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
+                    const double *par_a, const mrt_solution *a, double ap,
+                    const mrt_solution *b, double bp, const mrt_solution *t,
+                    double tp, double *dot, double *n2);
+/* Is the step a -> b continuous with the branch?  The secant must point
+ * along both unit tangents (ta at a, tb at b, oriented so that dir = +1 is
+ * the direction of travel) within MRT_ARC_MAX_TURN, each judged on its own
+ * tangent's mesh, beyond `noise` (the scaled discretisation error of a
+ * point: a secant that short says nothing).  Returns the turn, the sum of
+ * the two secant-tangent angles (about the angle between the tangents), or
+ * -1 for a step that left the branch; *dist = |b - a|. */
+#define MRT_ARC_MAX_TURN 0.35
+double mrt_arc_turn(const mrt_arc *A, const mrt_problem *P, double noise,
+                    const double *par_a, const mrt_solution *a, double ap,
+                    const mrt_solution *ta, double tap, const double *par_b,
+                    const mrt_solution *b, double bp, const mrt_solution *tb,
+                    double tbp, double dir, double *dist);
 /* The arclength row on C's current mesh: C->arc_w = weights * tangent,
  * C->arc_x0 = base, C->arc_ds = ds. */
 void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A);

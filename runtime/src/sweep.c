@@ -184,29 +184,21 @@ static int tangent_at(sweep_ctx *X, double v, const mrt_solution *sol,
   return 0;
 }
 
-/* Is the trial g at v continuous with the branch through cur?  The
- * tangents at both ends and the secant between them must agree within
- * 0.35 rad in the scaled norm of arc.c; a step that lands on another
+/* Is the trial g at v continuous with the branch through cur?  The secant
+ * between them must point along the tangents at both ends (within 0.35
+ * rad, each judged on its own mesh, beyond the discretisation noise of
+ * 50 rtol in the scaled norm of arc.c): a step that lands on another
  * branch (over two folds of an S, where det J keeps its sign) fails. */
 static int continuous(sweep_ctx *X, double v) {
   mrt_arc A;
-  double c1, c2, d2, dt;
-  const double cmax = cos(0.35);
+  double dist;
   A.param = X->param;
   A.sc = X->sc;
   A.base = NULL;
   A.tan = NULL;
-  c1 = mrt_arc_dot(&A, &X->tnew, X->tpnew, &X->tcur, X->tpcur);
-  /* secant (g - cur, v - vcur) against the tangent at cur */
-  d2 = mrt_arc_dist2(&A, X->P, X->pcur, &X->cur, X->vcur, &X->g, v);
-  dt = mrt_arc_dot(&A, &X->g, v, &X->tcur, X->tpcur) -
-       mrt_arc_dot(&A, &X->cur, X->vcur, &X->tcur, X->tpcur);
-  if (d2 <= 1e-24)
-    return 1;
-  c2 = dt / sqrt(d2);
-  if (v < X->vcur)
-    c2 = -c2;
-  return c1 >= cmax && c2 >= cmax;
+  return mrt_arc_turn(&A, X->P, 50.0 * X->opt->rtol, X->pcur, &X->cur,
+                      X->vcur, &X->tcur, X->tpcur, X->pv, &X->g, v, &X->tnew,
+                      X->tpnew, v > X->vcur ? 1.0 : -1.0, &dist) >= 0.0;
 }
 
 static int ensure_tmp(sweep_ctx *X, size_t need) {
@@ -402,8 +394,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
           memset(&rep, 0, sizeof rep);
           snprintf(rep.message, sizeof rep.message,
                    "the solution found at %s = %g is not continuous with the "
-                   "branch (its tangent or the secant to it turns by more "
-                   "than 0.35 rad)",
+                   "branch (the secant to it and the tangents at its ends "
+                   "differ by more than 0.35 rad)",
                    pname, v);
         }
       }

@@ -22,7 +22,9 @@ set(GEO_CASES
   cap cap_no_jump
   tube tube_folds
   tube tube_bad_length
-  tube tube_tiny_tol)
+  tube tube_tiny_tol
+  tube tube_sweep_stops
+  pull pull_loose)
 list(LENGTH GEO_CASES n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)
