@@ -5,7 +5,7 @@
 # Usage: bash bench/tether.sh [RTOL]   (needs memc on PATH: scripts/setup.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tol=${1:-1e-3}  # note: memc stops at z = 75 nm for rtol 3e-4 .. 1e-3 and scipy needs > 200000 nodes for rtol <= 2e-4 (bench/README.md)
+tol=${1:-1e-3}  # note: scipy needs > 200000 nodes for rtol <= 2e-4 (bench/README.md)
 if ! /usr/bin/python3 -c "import scipy" 2>/dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-scipy >/dev/null
 fi
