@@ -191,7 +191,10 @@ static int test_buckle(int sw) {
         hi = k;
     }
     k = 0.5 * (lo + hi);
-    if (m > 1e-3) {
+    /* near the branch point k(p) is ill-conditioned (p - pi^2 ~ k^2):
+     * a relative error e in p moves k by e pi^2 / (2 (p - pi^2)), so the
+     * closed form is compared only where |u'(0)| > 0.3 (p - pi^2 > 0.02) */
+    if (m > 0.3) {
       on_new++;
       if (tu_rel("buckled |u'(0)|", m, 2 * k * sqrt(p), 1e-5))
         printf("    at point %d (p = %g)\n", i, p);
