@@ -193,13 +193,10 @@ static int out_slopes(cont_ctx *X, const pt *q, double *g) {
   return MRT_OK;
 }
 
-/* Corrected point at arclength ds from a (predicted along a's tangent),
- * with its tangent. */
-static int point_at(cont_ctx *X, const pt *a, double ds, pt *b,
-                    mrt_report *rep) {
+/* b = a + ds t_a (states and unknowns; the caller sets the parameter). */
+static int predict(const pt *a, double ds, pt *b) {
   const int N = a->sol.n_total * a->sol.n_state, nu = a->sol.n_unknown;
-  mrt_arc A = arc_of(X, a, a, ds);
-  int st, i;
+  int i;
   pt_free(b);
   if (mrt_solution_copy(&b->sol, &a->sol))
     return MRT_ENOMEM;
@@ -207,6 +204,17 @@ static int point_at(cont_ctx *X, const pt *a, double ds, pt *b,
     b->sol.y[i] += ds * a->tan.y[i];
   for (i = 0; i < nu; i++)
     b->sol.unk[i] += ds * a->tan.unk[i];
+  return MRT_OK;
+}
+
+/* Corrected point at arclength ds from a (predicted along a's tangent),
+ * with its tangent. */
+static int point_at(cont_ctx *X, const pt *a, double ds, pt *b,
+                    mrt_report *rep) {
+  mrt_arc A = arc_of(X, a, a, ds);
+  int st;
+  if (predict(a, ds, b))
+    return MRT_ENOMEM;
   X->par[X->param] = a->p + ds * a->tp;
   st = mrt_solve_arc(X->S, X->par, &b->sol, &A, rep);
   if (st)
@@ -308,18 +316,13 @@ static int locate(cont_ctx *X, int which, const pt *a, const pt *b,
 /* The last point: p exactly on the bound between a and b. */
 static int locate_end(cont_ctx *X, const pt *a, const pt *b, double bound,
                       pt *e, mrt_report *rep) {
-  const int N = a->sol.n_total * a->sol.n_state, nu = a->sol.n_unknown;
+  const int nu = a->sol.n_unknown;
   double f = (bound - a->p) / (b->p - a->p), ds = f * (b->s - a->s);
   mrt_arc A = arc_of(X, a, NULL, (bound - a->p) /
                                      X->sc[a->sol.n_state + nu]);
-  int st, i;
-  pt_free(e);
-  if (mrt_solution_copy(&e->sol, &a->sol))
+  int st;
+  if (predict(a, ds, e))
     return MRT_ENOMEM;
-  for (i = 0; i < N; i++)
-    e->sol.y[i] += ds * a->tan.y[i];
-  for (i = 0; i < nu; i++)
-    e->sol.unk[i] += ds * a->tan.unk[i];
   X->par[X->param] = bound;
   st = mrt_solve_arc(X->S, X->par, &e->sol, &A, rep);
   if (st == MRT_OK) {
