@@ -138,6 +138,24 @@ double mrt_arc_turn(const mrt_arc *A, const mrt_problem *P, double noise,
   return ang;
 }
 
+void mrt_arc_scale(mrt_solution *t, double *tp, double f) {
+  size_t i, N = (size_t)t->n_total * t->n_state;
+  for (i = 0; i < N; i++)
+    t->y[i] *= f;
+  for (i = 0; i < (size_t)t->n_unknown; i++)
+    t->unk[i] *= f;
+  *tp *= f;
+}
+
+int mrt_arc_normalize(const mrt_arc *A, mrt_solution *t, double *tp,
+                      double sign) {
+  double nrm = sqrt(mrt_arc_dot(A, t, *tp, t, *tp));
+  if (!(nrm > 0.0) || !isfinite(nrm))
+    return 1;
+  mrt_arc_scale(t, tp, sign / nrm);
+  return 0;
+}
+
 void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
   const int n = C->n, nu = C->nu, m = C->m, N = C->N;
   double *w = C->arc_w, *x0 = C->arc_x0;

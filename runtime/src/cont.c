@@ -113,23 +113,16 @@ static mrt_arc arc_of(const cont_ctx *X, const pt *base, const pt *tan,
  * is NULL), normalized; q->det the bordered determinant's sign. */
 static int tangent(cont_ctx *X, pt *q, const pt *prev, mrt_report *rep) {
   mrt_arc A = arc_of(X, q, prev, 0.0);
-  double nrm;
-  int st, i, N = q->sol.n_total * q->sol.n_state;
+  int st;
   X->par[X->param] = q->p;
   st = mrt_solver_bordered(X->S, X->par, &q->sol, &A, 0, &q->tan, &q->tp,
                            &q->det, rep);
   if (st)
     return st;
-  nrm = sqrt(mrt_arc_dot(&A, &q->tan, q->tp, &q->tan, q->tp));
-  if (!(nrm > 0.0) || !isfinite(nrm)) {
+  if (mrt_arc_normalize(&A, &q->tan, &q->tp, 1.0)) {
     mrt_report_set(rep, MRT_ESINGULAR, "the tangent of the branch vanished");
     return MRT_ESINGULAR;
   }
-  for (i = 0; i < N; i++)
-    q->tan.y[i] /= nrm;
-  for (i = 0; i < q->tan.n_unknown; i++)
-    q->tan.unk[i] /= nrm;
-  q->tp /= nrm;
   return MRT_OK;
 }
 
@@ -141,7 +134,6 @@ static int tangent(cont_ctx *X, pt *q, const pt *prev, mrt_report *rep) {
 static void rescale(cont_ctx *X, pt *q) {
   const int n = q->sol.n_state, nu = q->sol.n_unknown;
   mrt_arc A;
-  double nrm;
   int i, p;
   for (i = 0; i < n; i++) {
     X->sc[i] = 1.0;
@@ -153,14 +145,7 @@ static void rescale(cont_ctx *X, pt *q) {
   if (q->tan.n_total != q->sol.n_total)
     return;
   A = arc_of(X, q, q, 0.0);
-  nrm = sqrt(mrt_arc_dot(&A, &q->tan, q->tp, &q->tan, q->tp));
-  if (!(nrm > 0.0) || !isfinite(nrm))
-    return;
-  for (i = 0; i < q->tan.n_total * n; i++)
-    q->tan.y[i] /= nrm;
-  for (i = 0; i < nu; i++)
-    q->tan.unk[i] /= nrm;
-  q->tp /= nrm;
+  mrt_arc_normalize(&A, &q->tan, &q->tp, 1.0); /* kept as is if it fails */
 }
 
 /* d out/ds at q by central differences along its tangent. */
@@ -172,15 +157,15 @@ static int out_slopes(cont_ctx *X, const pt *q, double *g) {
     return MRT_OK;
   for (o = 0; o < X->nout; o++)
     g[o] = 0.0;
+  mrt_solution_free(&X->w);
+  if (mrt_solution_copy(&X->w, &q->sol))
+    return MRT_ENOMEM;
+  memcpy(X->par2, X->par, sizeof(double) * (size_t)X->np);
   for (side = -1; side <= 1; side += 2) {
-    mrt_solution_free(&X->w);
-    if (mrt_solution_copy(&X->w, &q->sol))
-      return MRT_ENOMEM;
     for (i = 0; i < N; i++)
-      X->w.y[i] += side * eps * q->tan.y[i];
+      X->w.y[i] = q->sol.y[i] + side * eps * q->tan.y[i];
     for (i = 0; i < nu; i++)
-      X->w.unk[i] += side * eps * q->tan.unk[i];
-    memcpy(X->par2, X->par, sizeof(double) * (size_t)X->np);
+      X->w.unk[i] = q->sol.unk[i] + side * eps * q->tan.unk[i];
     X->par2[X->param] = q->p + side * eps * q->tp;
     if (mrt_outputs(X->P, X->par2, &X->w)) {
       for (o = 0; o < X->nout; o++)
@@ -368,7 +353,7 @@ static void note(const cont_ctx *X, const char *fmt, double v, int k) {
 static int other_branch(cont_ctx *X, pt *e, mrt_report *rep) {
   mrt_arc A = arc_of(X, e, e, 0.0);
   mrt_solution v;
-  double vp, c, nrm;
+  double vp, c;
   int det, st, i;
   const int N = e->sol.n_total * e->sol.n_state, nu = e->sol.n_unknown;
   memset(&v, 0, sizeof v);
@@ -384,23 +369,17 @@ static int other_branch(cont_ctx *X, pt *e, mrt_report *rep) {
   for (i = 0; i < nu; i++)
     v.unk[i] -= c * e->tan.unk[i];
   vp -= c * e->tp;
-  nrm = sqrt(mrt_arc_dot(&A, &v, vp, &v, vp));
-  if (!(nrm > 0.0) || !isfinite(nrm)) {
+  /* head towards `to` when the new branch moves the parameter at all */
+  if (mrt_arc_normalize(&A, &v, &vp, vp * X->dir < 0.0 ? -1.0 : 1.0)) {
     mrt_solution_free(&v);
-    mrt_report_set(rep, MRT_ESINGULAR, "no second branch direction at the branch "
-                                "point");
+    mrt_report_set(rep, MRT_ESINGULAR, "no second branch direction at the "
+                                       "branch point");
     return MRT_ESINGULAR;
   }
-  /* head towards `to` when the new branch moves the parameter at all */
-  if (vp * X->dir < 0.0)
-    nrm = -nrm;
-  for (i = 0; i < N; i++)
-    e->tan.y[i] = v.y[i] / nrm;
-  for (i = 0; i < nu; i++)
-    e->tan.unk[i] = v.unk[i] / nrm;
-  e->tp = vp / nrm;
+  mrt_solution_free(&e->tan);
+  e->tan = v; /* v is on e's mesh (mrt_solver_bordered) */
+  e->tp = vp;
   e->det = 0;
-  mrt_solution_free(&v);
   return MRT_OK;
 }
 
@@ -524,13 +503,8 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
    * determinant that the branch-point test compares) */
   if ((st = tangent(&X, &a, NULL, &rep)))
     goto fail0;
-  if (a.tp * X.dir < 0.0) {
-    for (i = 0; i < a.tan.n_total * n; i++)
-      a.tan.y[i] = -a.tan.y[i];
-    for (i = 0; i < nu; i++)
-      a.tan.unk[i] = -a.tan.unk[i];
-    a.tp = -a.tp;
-  }
+  if (a.tp * X.dir < 0.0)
+    mrt_arc_scale(&a.tan, &a.tp, -1.0);
   if ((st = pt_copy(&e, &a)) || (st = tangent(&X, &a, &e, &rep)))
     goto fail0;
   a.s = 0.0;

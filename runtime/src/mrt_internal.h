@@ -203,6 +203,12 @@ double mrt_arc_turn(const mrt_arc *A, const mrt_problem *P, double noise,
                     const mrt_solution *ta, double tap, const double *par_b,
                     const mrt_solution *b, double bp, const mrt_solution *tb,
                     double tbp, double dir, double *dist);
+/* t *= f (node values, unknowns and the parameter part *tp). */
+void mrt_arc_scale(mrt_solution *t, double *tp, double f);
+/* t = sign * t / |t| in A's norm; 1 (t untouched) when |t| is 0 or not
+ * finite. */
+int mrt_arc_normalize(const mrt_arc *A, mrt_solution *t, double *tp,
+                      double sign);
 /* The arclength row on C's current mesh: C->arc_w = weights * tangent,
  * C->arc_x0 = base, C->arc_ds = ds. */
 void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A);

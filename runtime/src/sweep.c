@@ -169,19 +169,10 @@ static int tangent_at(sweep_ctx *X, double v, const mrt_solution *sol,
                       mrt_solution *t, double *tp) {
   mrt_arc A = natural_arc(X, sol, v);
   mrt_report rep;
-  double nrm;
-  int det, i;
+  int det;
   if (mrt_solver_bordered(X->S, X->pv, sol, &A, 0, t, tp, &det, &rep))
     return 1;
-  nrm = sqrt(mrt_arc_dot(&A, t, *tp, t, *tp));
-  if (!(nrm > 0.0) || !isfinite(nrm))
-    return 1;
-  for (i = 0; i < t->n_total * t->n_state; i++)
-    t->y[i] /= nrm;
-  for (i = 0; i < t->n_unknown; i++)
-    t->unk[i] /= nrm;
-  *tp /= nrm;
-  return 0;
+  return mrt_arc_normalize(&A, t, tp, 1.0);
 }
 
 /* Is the trial g at v continuous with the branch through cur?  The secant
