@@ -3,6 +3,8 @@ add_library(memrt STATIC
   src/solution.c
   src/colloc.c
   src/solve.c
+  src/newton.c
+  src/mesh.c
   src/sweep.c
   src/cont.c
   src/arc.c

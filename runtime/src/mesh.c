@@ -1,0 +1,118 @@
+/*
+ * mesh.c -- bvp4c's mesh adaptation for the solver (solver.h).
+ *
+ * Design: after every converged Newton run the interval defects (the
+ * scheme's residual estimate, colloc.c) decide each interval's fate:
+ * one new node where the defect exceeds rtol, two where it exceeds
+ * 100 rtol, and in the first passes two neighbours merge where both are
+ * well below rtol and the merged interval is predicted to stay below
+ * 0.1 rtol (defect ~ h^3.5), so a merge is never refined back.  The
+ * solution is carried onto the new mesh by the scheme's C1 interpolant.
+ * Work arrays grow geometrically, so a refining sweep reallocates a few
+ * times only.
+ */
+#include "solver.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+/* ------------------------------------------------------------------ */
+
+int mrt_mesh_grow(mrt_solver *S, int N) {
+  const int n = S->C.n, nu = S->C.nu;
+  size_t NX;
+  double *a;
+  unsigned char *u;
+  if (N <= S->cap_N)
+    return MRT_OK;
+  if (N < S->cap_N + S->cap_N / 2) /* geometric: few reallocations */
+    N = S->cap_N + S->cap_N / 2;
+  NX = (size_t)N * n + nu + 1;
+  if (!(a = realloc(S->xw, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->xw = a;
+  if (!(a = realloc(S->xn, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->xn = a;
+  if (!(a = realloc(S->res, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->res = a;
+  if (!(a = realloc(S->xlast, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->xlast = a;
+  if (!(a = realloc(S->tn, sizeof(double) * (size_t)N))) return MRT_ENOMEM;
+  S->tn = a;
+  if (!(a = realloc(S->defect, sizeof(double) * (size_t)N))) return MRT_ENOMEM;
+  S->defect = a;
+  if (!(u = realloc(S->seen, NX))) return MRT_ENOMEM;
+  S->seen = u;
+  S->cap_N = N;
+  return MRT_OK;
+}
+
+/* What to do with interval p (phase k): -1 merge with p+1, 0 keep, 1 or
+ * 2 add that many nodes.  bvp4c's rule: one node where res > rtol, two
+ * where res > 100 rtol (`refine` is the threshold for one node, rtol;
+ * lowering it to refine ahead in sweeps did not pay off).  Merging needs both intervals below rtol and
+ * the residual predicted for the merged one (res ~ h^3.5) below
+ * 0.1 rtol, so it is not refined back; only in the first passes. */
+static int interval_action(const mrt_solver *S, int k, int p, int pass,
+                           double refine) {
+  const mrt_colloc *C = &S->C;
+  const double rtol = S->opt.rtol;
+  double r = S->defect[p - k];
+  if (r > refine)
+    return r > 100.0 * rtol ? 2 : 1;
+  if (pass <= 4 && p + 1 < C->off[k + 1] - 1 && S->defect[p + 1 - k] <= rtol &&
+      r <= rtol) {
+    double h1 = C->tau[p + 1] - C->tau[p], h2 = C->tau[p + 2] - C->tau[p + 1];
+    double c1 = r / pow(h1, 3.5), c2 = S->defect[p + 1 - k] / pow(h2, 3.5);
+    double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, 3.5);
+    if (pred < 0.1 * rtol)
+      return -1;
+  }
+  return 0;
+}
+
+/* Node count of the next mesh. */
+int mrt_mesh_plan(const mrt_solver *S, int pass, double refine) {
+  const mrt_colloc *C = &S->C;
+  int k, p, N = 0;
+  for (k = 0; k < C->m; k++) {
+    int cnt = 1;
+    for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
+      int a = interval_action(S, k, p, pass, refine);
+      cnt += 1 + (a > 0 ? a : 0);
+      if (a < 0)
+        p++;
+    }
+    N += cnt;
+  }
+  return N;
+}
+
+/* Build the next mesh into S->offn/tn and interpolated values into S->xn. */
+void mrt_mesh_build(mrt_solver *S, const double *x, int pass,
+                       double refine) {
+  mrt_colloc *C = &S->C;
+  const int n = C->n, nu = C->nux;
+  int k, p, q = 0, j;
+  S->offn[0] = 0;
+  for (k = 0; k < C->m; k++) {
+    S->tn[q++] = 0.0;
+    for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
+      double a = C->tau[p], b = C->tau[p + 1];
+      int act = interval_action(S, k, p, pass, refine);
+      for (j = 1; j <= act; j++)
+        S->tn[q++] = a + (b - a) * j / (act + 1);
+      if (act < 0) {
+        S->tn[q++] = C->tau[p + 2];
+        p++;
+      } else
+        S->tn[q++] = b;
+    }
+    S->tn[q - 1] = 1.0;
+    S->offn[k + 1] = q;
+  }
+  for (k = 0; k < C->m; k++)
+    for (p = S->offn[k]; p < S->offn[k + 1]; p++)
+      mrt_colloc_interp(C, x, k, S->tn[p], S->xn + (size_t)p * n);
+  for (j = 0; j < nu; j++)
+    S->xn[(size_t)q * n + j] = x[(size_t)C->N * n + j];
+}

@@ -1,0 +1,98 @@
+/*
+ * solver.h -- the solver object's state, shared by the three files that
+ * make it (private to them; the rest of the runtime sees mrt_solver as an
+ * opaque type through memrt.h):
+ *
+ *   solve.c   the object, options and problem checks, the solve loop
+ *             (Newton on a mesh, then the residual control), the
+ *             bordered system of the continuation
+ *   newton.c  Newton on one mesh: KINSOL and the linear solver (KLU),
+ *             the determinant sign, the bordered linear solve
+ *   mesh.c    bvp4c's mesh adaptation: which interval gets nodes, the
+ *             next mesh and the solution carried onto it
+ */
+#ifndef MRT_SOLVER_H
+#define MRT_SOLVER_H
+
+#include "mrt_internal.h"
+
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+#include <sundials/sundials_matrix.h>
+
+#define MRT_KIN_CLONES 16
+
+struct mrt_solver {
+  const mrt_problem *P;
+  double rfloor; /* roundoff floor of a collocation row, in state scales */
+  mrt_options opt;
+  SUNContext ctx;
+  mrt_colloc C;
+  /* KINSOL objects of the current pattern */
+  void *kmem;
+  N_Vector x, us, fs;
+  SUNMatrix A;
+  SUNLinearSolver LS;
+  int *kin_off; /* [m+1] pattern key, kin_NX == 0: none */
+  int kin_NX, kin_next;
+  int64_t kin_nnz;
+  sunindextype kin_cap, kin_capnnz; /* allocated sizes (unknowns, nnz) */
+  N_Vector clone[MRT_KIN_CLONES];   /* KINSOL's work vectors (its clones) */
+  int nclone, clone_overflow;
+  int jac_failed;
+  int nfunc, max_func, nonfinite_iterate;
+  int factored; /* last Newton run factored a Jacobian */
+  /* fact_ok: KLU holds the factorization of the last successful solve's
+   * (bordered) Jacobian on C's current mesh, at its last Newton iterate
+   * or at the solution, with the parameters fact_par and the border row
+   * in C->arc_w; mrt_solver_bordered then refines against it instead of
+   * refactoring. */
+  int fact_ok;
+  double *fact_par; /* [np] */
+  char kin_msg[256];
+  /* work, grown as needed */
+  int cap_N;
+  double *xw;      /* [NX] current iterate/solution */
+  double *xn;      /* [NX] next mesh values */
+  double *tn;      /* [N'] next mesh tau */
+  int *offn;       /* [m+1] */
+  double *defect;  /* [N] interval defects */
+  double *res;     /* [NX] residual */
+  double *xlast;   /* [NX] point of the last successful residual */
+  int xlast_ok;
+  unsigned char *seen; /* [NX] permutation parity */
+  /* continuation: the arclength condition of the bordered solve under
+   * way (NULL: the plain system) and a vector for bordered solves */
+  const mrt_arc *arc;
+  N_Vector tv;
+};
+
+/* ---- newton.c ---- */
+/* KINSOL, the matrix, the linear solver and the vectors for C's current
+ * pattern: kept at a capacity, rebuilt only when it is exceeded. */
+int mrt_newton_setup(mrt_solver *S);
+void mrt_newton_free(mrt_solver *S);
+/* One Newton solve on the current mesh; x in/out. */
+int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep);
+/* Sign of det J at x (0: unknown), from the factors of the last Newton
+ * run (refresh = 0) or of a fresh Jacobian at x. */
+int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh);
+/* rep: a non-finite value, from C->bad, `when` appended to the message */
+void mrt_newton_report_bad(mrt_solver *S, mrt_report *rep, const char *when);
+/* The bordered linear solve at x (C holds the border and arclength row):
+ * b = e_last, or with null = 1 a fixed generic vector in the state rows;
+ * reuse = 1: refine against the last solve's factors first.  On MRT_OK
+ * *v points at the solution (valid until the next Newton call). */
+int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
+                        const double **v, mrt_report *rep);
+
+/* ---- mesh.c ---- */
+/* Work arrays for meshes of up to N nodes (geometric growth). */
+int mrt_mesh_grow(mrt_solver *S, int N);
+/* Node count of the next mesh, from the interval defects S->defect. */
+int mrt_mesh_plan(const mrt_solver *S, int pass, double refine);
+/* The next mesh into S->offn/tn, x carried onto it into S->xn. */
+void mrt_mesh_build(mrt_solver *S, const double *x, int pass, double refine);
+
+#endif /* MRT_SOLVER_H */
