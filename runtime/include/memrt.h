@@ -28,6 +28,7 @@
  *   1  first version
  *   2  parameter Jacobians (rhs_pjac, bc_pjac, bounds_pjac) and the
  *      default continuation (cont)
+ *   3  the collocation scheme (scheme)
  */
 #ifndef MEMRT_H
 #define MEMRT_H
@@ -39,7 +40,7 @@
 extern "C" {
 #endif
 
-#define MRT_ABI_VERSION 2
+#define MRT_ABI_VERSION 3
 
 /* ======================================================================
  * 1. ABI
@@ -101,6 +102,13 @@ typedef struct mrt_continuation {
   double max_step; /* largest step; 0: |to - from| / 10 */
   int max_points;  /* 0: 1000 */
 } mrt_continuation;
+
+/* ABI 3: the collocation scheme (`solver scheme = ...` in a spec,
+ * --scheme on the command line).  0 is the runtime's default. */
+typedef enum mrt_scheme_kind {
+  MRT_SCHEME_DEFAULT = 0,
+  MRT_SCHEME_LOBATTO3 = 1 /* 3-stage Lobatto IIIA (Simpson), order 4: bvp4c */
+} mrt_scheme_kind;
 
 typedef struct mrt_problem {
   int abi_version; /* MRT_ABI_VERSION */
@@ -194,6 +202,9 @@ typedef struct mrt_problem {
    * tether out of the flat patch before it constricts the neck. */
   const struct mrt_problem *prep;
   const char *stage_name; /* "" for the main problem */
+
+  /* ABI 3: the spec's collocation scheme (mrt_scheme_kind; 0: default) */
+  int scheme;
 } mrt_problem;
 
 /* ======================================================================
@@ -244,6 +255,9 @@ typedef struct mrt_options {
    * (the run's own progress callback sees only the main run's steps). */
   mrt_progress_fn stage_progress;
   void *stage_progress_data;
+  /* collocation scheme (mrt_scheme_kind): default the problem's, else
+   * MRT_SCHEME_LOBATTO3 */
+  int scheme;
 } mrt_options;
 
 /* Fill opt with defaults, taking rtol/atol/max_nodes from P when set. */
