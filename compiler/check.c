@@ -1028,17 +1028,12 @@ Model *check_spec(Memc *cc, Ast *ast, const Source *src) {
   ALLOC(m->aggs, S->aggs.len);
   for (int i = 0; i < S->aggs.len; i++)
     m->aggs[i] = *(Agg *)S->aggs.data[i];
-  m->stage_name = "";
-  /* stages run in declaration order: the last one is the main model's
-   * prep, the one before it that stage's prep, ... */
-  for (int i = 0; i < S->stages.len && diag_errors(S->cc) == errors0; i++) {
-    Stmt *st = S->stages.data[i];
-    Model *pm = stage_make(S, m, st);
-    if (pm) {
-      pm->prep = m->prep;
-      m->prep = pm;
-    }
-  }
+  /* stages run in declaration order, before the model's own run */
+  m->n_stage = 0;
+  ALLOC(m->stages, S->stages.len);
+  for (int i = 0; i < S->stages.len && diag_errors(S->cc) == errors0; i++)
+    if (stage_make(S, m, S->stages.data[i], &m->stages[m->n_stage]))
+      m->n_stage++;
 
   /* after errors, a parameter may look unused only because of a typo */
   for (int i = 0; i < S->names.len && diag_errors(S->cc) == errors0; i++) {

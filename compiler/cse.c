@@ -130,8 +130,6 @@ CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d) {
   for (int i = 0; i < m->n_output; i++)
     buf[i] = or_zero(cc, m->outputs[i].value);
   cm->prog[CSE_OUTPUT][0] = cse_build(cc, buf, m->n_output);
-  if (m->prep && d->prep)
-    cm->prep = cse_model(cc, m->prep, d->prep);
   return cm;
 }
 
@@ -170,9 +168,5 @@ void cse_dump(FILE *fp, const CseModel *cm) {
         fputc('\n', fp);
       }
     }
-  }
-  if (cm->prep) {
-    fputs("preparation stage:\n", fp);
-    cse_dump(fp, cm->prep);
   }
 }

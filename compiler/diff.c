@@ -275,8 +275,6 @@ Derivs *diff_model(Memc *cc, const Model *m) {
     for (int q = 0; q < n_param; q++)
       D->dgdp[i * n_param + q] = diff_expr(cc, m->conds[i].g, V_PARAM, q);
   }
-  if (m->prep)
-    D->prep = diff_model(cc, m->prep);
   return D;
 }
 
@@ -340,10 +338,5 @@ void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
     for (int q = 0; q < n_param; q++)
       dump1(fp, arena_printf("d g%d/d %s", i, sname(m->params, q)),
             D->dgdp[i * n_param + q]);
-  }
-  if (m->prep && D->prep) {
-    fprintf(fp, "preparation stage %s:\n",
-            m->prep->stage_name ? m->prep->stage_name : "");
-    diff_dump(fp, m->prep, D->prep);
   }
 }

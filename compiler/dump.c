@@ -215,6 +215,55 @@ static void dump_sym(FILE *fp, const char *kind, const Sym *y) {
     fprintf(fp, " \"%s\"", y->doc);
 }
 
+/* A sweep (name NULL: none) or a continuation (cname NULL: none). */
+static void put_run(FILE *fp, const char *name, double from, double to,
+                    int steps, const Cont *c, const char *cname,
+                    const char *indent) {
+  if (name && isnan(from))
+    fprintf(fp, "%ssweep %s from its value to %g steps %d\n", indent, name,
+            to, steps);
+  else if (name)
+    fprintf(fp, "%ssweep %s from %g to %g steps %d\n", indent, name, from,
+            to, steps);
+  if (cname) {
+    fprintf(fp, "%scontinue %s from ", indent, cname);
+    if (isnan(c->from))
+      fputs("its value", fp);
+    else
+      fprintf(fp, "%g", c->from);
+    fprintf(fp, " to %g, step %g, max_step %g, max_points %d (0: the "
+            "runtime's default)\n", c->to, c->step, c->max_step,
+            c->max_points);
+  }
+}
+
+/* The name of a stage parameter q (a kept parameter or a fixed unknown). */
+static const char *stage_pname(const Model *m, const Stage *g, int q) {
+  if (q < 0)
+    return NULL;
+  if (q < m->n_param)
+    return m->params[q].name;
+  return m->unknowns[g->fix_unknown[q - m->n_param]].name;
+}
+
+/* A stage: the exchange of freed parameters and fixed unknowns (as the
+ * runtime numbers the stage's values: kept parameters, then the fixed
+ * unknowns; kept unknowns, then the freed parameters) and its run. */
+static void dump_stage(FILE *fp, const Model *m, const Stage *g) {
+  fprintf(fp, "stage %s (line %d), run before the problem's own run over "
+          "the same kernels:\n", g->name, g->line);
+  for (int k = 0; k < g->n_free; k++)
+    fprintf(fp, "  solve for par[%d] %s (as unknown %d) in place of "
+            "unk[%d] %s, held at %g (as parameter %d)\n",
+            g->free_param[k], m->params[g->free_param[k]].name,
+            m->n_unknown - g->n_free + k, g->fix_unknown[k],
+            m->unknowns[g->fix_unknown[k]].name, g->fix_value[k],
+            m->n_param - g->n_free + k);
+  put_run(fp, stage_pname(m, g, g->sweep_param), g->sweep_from, g->sweep_to,
+          g->sweep_steps, &g->cont,
+          g->cont.on ? stage_pname(m, g, g->cont.param) : NULL, "  ");
+}
+
 void dump_model(FILE *fp, const Model *m) {
   static const char *const agg_kind[AGG__COUNT] = {
       [AGG_START] = "start", [AGG_END] = "end", [AGG_INTEGRAL] = "integral",
@@ -285,30 +334,12 @@ void dump_model(FILE *fp, const Model *m) {
       fputs("\n", fp);
     }
   }
-  if (m->sweep_param >= 0 && isnan(m->sweep_from))
-    fprintf(fp, "sweep %s from its value to %g steps %d\n",
-            m->params[m->sweep_param].name, m->sweep_to, m->sweep_steps);
-  else if (m->sweep_param >= 0)
-    fprintf(fp, "sweep %s from %g to %g steps %d\n",
-            m->params[m->sweep_param].name, m->sweep_from, m->sweep_to,
-            m->sweep_steps);
-  if (m->cont.on) {
-    const Cont *c = &m->cont;
-    fprintf(fp, "continue %s from ", m->params[c->param].name);
-    if (isnan(c->from))
-      fputs("its value", fp);
-    else
-      fprintf(fp, "%g", c->from);
-    fprintf(fp, " to %g, step %g, max_step %g, max_points %d (0: the "
-            "runtime's default)\n", c->to, c->step, c->max_step,
-            c->max_points);
-  }
+  put_run(fp, m->sweep_param >= 0 ? m->params[m->sweep_param].name : NULL,
+          m->sweep_from, m->sweep_to, m->sweep_steps, &m->cont,
+          m->cont.on ? m->params[m->cont.param].name : NULL, "");
   fprintf(fp, "solver rtol %g, atol %g, max_nodes %d\n", m->rtol, m->atol,
           m->max_nodes);
-  if (m->prep) {
-    fprintf(fp, "prep stage %s (solved first; its answer is the guess "
-            "above):\n", m->prep->stage_name);
-    dump_model(fp, m->prep);
-  }
+  for (int i = 0; i < m->n_stage; i++)
+    dump_stage(fp, m, &m->stages[i]);
 }
 

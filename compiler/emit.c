@@ -24,30 +24,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The emitter's context: one per problem (stage) emitted. */
+/* The emitter's context: one per file (one problem; its stages are data). */
 typedef struct Em {
   Memc *cc;
   FILE *fp;
   const Model *m;
   int phase;       /* the phase the per-phase notes refer to */
-  /* Name prefix of the stage being emitted: "" for the main problem,
-   * "prep_" for its preparation stage, "prep_prep_" for that one's ... */
-  const char *pfx;
   bool *used_sign; /* set when memc_sign is called (the helper is emitted) */
-  struct Items *items; /* everything emitted so far, for reuse */
-  Vec alias;       /* const char *[2]: base name -> an identical earlier item */
 } Em;
 
-/* The C name of this problem's item `name` (rhs, states, ...): an identical
- * item emitted earlier (for another stage) if there is one, else the name
- * with the stage's prefix. */
+/* The C name of the problem's item `name` (rhs, states, ...). */
 static const char *N(const Em *E, const char *name) {
-  for (int i = 0; i < E->alias.len; i++) {
-    const char *const *a = E->alias.data[i];
-    if (!strcmp(a[0], name))
-      return a[1];
-  }
-  return *E->pfx ? arena_printf("%s%s", E->pfx, name) : name;
+  (void)E;
+  return name;
 }
 
 static void put_num(FILE *fp, double v) {
@@ -525,44 +514,15 @@ static char *text_end(Em *E, Text *t) {
   return s;
 }
 
-/* ---- items: every top-level function and table.  An item identical
- * (up to its own name) to one emitted before, for another stage, is not
- * emitted again: the problem points to the earlier one (N()). */
-typedef struct Item {
-  const char *base, *text, *name;
-} Item;
-typedef struct Items {
-  Vec list; /* Item* */
-} Items;
-
+/* ---- items: every top-level function and table, written as a whole
+ * (an empty text: the problem has no such table). */
 static void item_begin(Em *E, Text *t) { text_begin(E, t); }
 
 static void item_end(Em *E, Text *t, const char *base) {
+  (void)base;
   char *text = text_end(E, t);
-  if (!*text)
-    return; /* the problem has no such table */
-  const char *name = N(E, base);
-  const char *canon = text; /* the text with `base` for its name */
-  if (strcmp(name, base)) {
-    const char *hit = strstr(text, name);
-    if (hit)
-      canon = arena_printf("%.*s%s%s", (int)(hit - text), text, base,
-                           hit + strlen(name));
-  }
-  for (int i = 0; i < E->items->list.len; i++) {
-    Item *it = E->items->list.data[i];
-    if (!strcmp(it->base, base) && !strcmp(it->text, canon)) {
-      const char **a = arena_alloc(2 * sizeof *a);
-      a[0] = base;
-      a[1] = it->name;
-      vec_push(&E->alias, a);
-      return;
-    }
-  }
-  Item *it = arena_alloc(sizeof *it);
-  *it = (Item){base, canon, name};
-  vec_push(&E->items->list, it);
-  fputs(text, E->fp);
+  if (*text)
+    fputs(text, E->fp);
 }
 
 /* A per-phase function: phases whose code is the same text share one
@@ -889,7 +849,7 @@ static void tab_bc_text(Em *E, const char *name) {
   }
   fputs("};\n", fp);
 }
-/* the spec as given, once per file (stages point to the same text) */
+/* the spec as given, once per file */
 static void tab_spec_source(Em *E, const char *name) {
   fprintf(E->fp, "\n/* the spec, as given to memc */\n"
           "static const char %s[] =", name);
@@ -925,17 +885,9 @@ static const char *or_null(const Em *E, bool have, const char *tab) {
   return have ? N(E, tab) : "NULL";
 }
 
-/* The default continuation, when the spec has one (before the problem). */
-static void tab_cont(Em *E, const char *name) {
-  FILE *fp = E->fp;
-  const Model *m = E->m;
-  const Cont *c = &m->cont;
-  if (!c->on)
-    return;
-  fprintf(fp, "\n/* the default continuation: continue %s, line %d */\n",
-          par_name(m, c->param), c->line);
-  fprintf(fp, "static const mrt_continuation %s = {\n    .param = %d,\n"
-          "    .from = ", name, c->param);
+/* A continuation's initializer (after `= {`). */
+static void put_cont_fields(FILE *fp, const Cont *c) {
+  fprintf(fp, "\n    .param = %d,\n    .from = ", c->param);
   put_num(fp, c->from);
   fputs(",\n    .to = ", fp);
   put_num(fp, c->to);
@@ -946,17 +898,104 @@ static void tab_cont(Em *E, const char *name) {
   fprintf(fp, ",\n    .max_points = %d,\n};\n", c->max_points);
 }
 
+/* The default continuation, when the spec has one (before the problem). */
+static void tab_cont(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  const Cont *c = &m->cont;
+  if (!c->on)
+    return;
+  fprintf(fp, "\n/* the default continuation: continue %s, line %d */\n",
+          par_name(m, c->param), c->line);
+  fprintf(fp, "static const mrt_continuation %s = {", name);
+  put_cont_fields(fp, c);
+}
+
+/* The name of a stage parameter q (mrt_stage: a kept parameter, or
+ * n_param + i: the fixed unknown i). */
+static const char *stage_pname(const Model *m, const Stage *g, int q) {
+  return q < m->n_param ? par_name(m, q)
+                        : m->unknowns[g->fix_unknown[q - m->n_param]].name;
+}
+
+/* The stages as data (mrt_stage, AUTO's ICP): over the problem's own
+ * kernels, with the parameter Jacobians' columns for the freed ones. */
+static void tab_stages(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  if (m->n_stage <= 0)
+    return;
+  for (int i = 0; i < m->n_stage; i++) {
+    const Stage *g = &m->stages[i];
+    fputs("\n/* stage ", fp);
+    put_comment_text(fp, g->name);
+    fprintf(fp, ", line %d: solve for", g->line);
+    for (int k = 0; k < g->n_free; k++) {
+      fprintf(fp, "%s ", k ? "," : "");
+      put_comment_text(fp, par_name(m, g->free_param[k]));
+    }
+    fputs(" in place of", fp);
+    for (int k = 0; k < g->n_free; k++) {
+      fprintf(fp, "%s ", k ? "," : "");
+      put_comment_text(fp, m->unknowns[g->fix_unknown[k]].name);
+      fputs(" = ", fp);
+      put_num(fp, g->fix_value[k]);
+    }
+    fputs(" */\n", fp);
+    fprintf(fp, "static const int stage%d_free[%d] = {", i, g->n_free);
+    for (int k = 0; k < g->n_free; k++)
+      fprintf(fp, "%s%d", k ? ", " : "", g->free_param[k]);
+    fprintf(fp, "};\nstatic const int stage%d_fix[%d] = {", i, g->n_free);
+    for (int k = 0; k < g->n_free; k++)
+      fprintf(fp, "%s%d", k ? ", " : "", g->fix_unknown[k]);
+    fprintf(fp, "};\nstatic const double stage%d_value[%d] = {", i, g->n_free);
+    for (int k = 0; k < g->n_free; k++) {
+      fputs(k ? ", " : "", fp);
+      put_num(fp, g->fix_value[k]);
+    }
+    fputs("};\n", fp);
+    if (g->cont.on) {
+      fputs("/* its continuation: continue ", fp);
+      put_comment_text(fp, stage_pname(m, g, g->cont.param));
+      fprintf(fp, ", line %d */\n", g->cont.line);
+      fprintf(fp, "static const mrt_continuation stage%d_cont = {", i);
+      put_cont_fields(fp, &g->cont);
+    }
+  }
+  fprintf(fp, "\nstatic const mrt_stage %s[%d] = {\n", name, m->n_stage);
+  for (int i = 0; i < m->n_stage; i++) {
+    const Stage *g = &m->stages[i];
+    fputs("    {.name = ", fp);
+    put_str0(fp, g->name);
+    fputs(",\n     .doc = ", fp);
+    put_str0(fp, g->doc);
+    fprintf(fp, ",\n     .line = %d,\n     .n_free = %d,\n"
+            "     .free_param = stage%d_free,\n"
+            "     .fix_unknown = stage%d_fix,\n"
+            "     .fix_value = stage%d_value,\n", g->line, g->n_free, i, i, i);
+    if (g->sweep_param >= 0 && g->sweep_steps > 0) {
+      fprintf(fp, "     .sweep_param = %d, /* ", g->sweep_param);
+      put_comment_text(fp, stage_pname(m, g, g->sweep_param));
+      fputs(" */\n     .sweep_from = ", fp);
+      put_num(fp, g->sweep_from);
+      fputs(",\n     .sweep_to = ", fp);
+      put_num(fp, g->sweep_to);
+      fprintf(fp, ",\n     .sweep_steps = %d,\n", g->sweep_steps);
+    }
+    if (g->cont.on)
+      fprintf(fp, "     .cont = &stage%d_cont,\n", i);
+    fputs("    },\n", fp);
+  }
+  fputs("};\n", fp);
+}
+
 static void put_problem(Em *E) {
   FILE *fp = E->fp;
   const Model *m = E->m;
-  const char *pfx = E->pfx;
   int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
   uint64_t h = fnv1a64(m->src.text ? m->src.text : "", m->src.text ? m->src.len : 0);
-  if (*pfx)
-    fprintf(fp, "\nstatic const mrt_problem %sproblem = {\n", pfx);
-  else
-    fputs("\nextern const mrt_problem memc_problem; /* the fixed symbol */\n"
-          "const mrt_problem memc_problem = {\n", fp);
+  fputs("\nextern const mrt_problem memc_problem; /* the fixed symbol */\n"
+        "const mrt_problem memc_problem = {\n", fp);
   fputs("    .abi_version = MRT_ABI_VERSION,\n    .name = ", fp);
   put_str0(fp, m->name);
   fputs(",\n    .spec_file = ", fp);
@@ -1007,13 +1046,9 @@ static void put_problem(Em *E) {
   fprintf(fp, ",\n    .sweep_steps = %d,\n", m->sweep_steps);
   fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", N(E, "cont"))
                                                 : "NULL");
-  if (m->prep)
-    fprintf(fp, "    .prep = &%sprep_problem,\n", pfx);
-  else
-    fputs("    .prep = NULL,\n", fp);
-  fputs("    .stage_name = ", fp);
-  put_str0(fp, m->stage_name);
-  fputs(",\n};\n", fp);
+  if (m->n_stage > 0)
+    fprintf(fp, "    .n_stage = %d,\n    .stages = stages,\n", m->n_stage);
+  fputs("};\n", fp);
 }
 
 static char *capture(void (*fn)(void *ctx, FILE *fp), void *ctx) {
@@ -1036,36 +1071,22 @@ typedef struct Ctx {
   const Model *m;
   const CseModel *cm;
   bool used_sign;
-  Items items;
 } Ctx;
 
-/* A problem's functions and tables, then its stage (recursively, sharing
- * every item that is the same), then the problem, which points to its
- * stage's problem. */
-static void put_stage(Ctx *c, FILE *fp, const Model *m, const CseModel *cm,
-                      const char *prefix) {
-  if (*prefix) {
-    fputs("\n/* ---- preparation stage ", fp);
-    put_comment_text(fp, m->stage_name);
-    fputs(": what differs from the problem it prepares */\n", fp);
-  } else if (m->prep) {
-    fputs("\n/* ---- the main problem */\n", fp);
-  }
-  Em E = {c->cc, fp, m, 0, prefix, &c->used_sign, &c->items, {0}};
+/* The problem's functions and tables, its stages (data), the problem. */
+static void put_all(Ctx *c, FILE *fp) {
+  Em E = {c->cc, fp, c->m, 0, &c->used_sign};
   put_table(&E, "spec_source", tab_spec_source);
-  put_functions(&E, cm);
+  put_functions(&E, c->cm);
   put_tables(&E);
   put_table(&E, "cont", tab_cont);
-  if (m->prep && cm->prep)
-    put_stage(c, fp, m->prep, cm->prep, arena_printf("%sprep_", prefix));
-  if (!*prefix && m->prep)
-    fputs("\n/* ---- the main problem's description */\n", fp);
+  put_table(&E, "stages", tab_stages);
   put_problem(&E);
 }
 
 static void body(void *ctx, FILE *fp) {
   Ctx *c = ctx;
-  put_stage(c, fp, c->m, c->cm, "");
+  put_all(c, fp);
   fputs("\n#ifndef MEMC_NO_MAIN\n"
         "int main(int argc, char **argv) {\n"
         "  return mrt_main(&memc_problem, argc, argv);\n"
@@ -1110,13 +1131,25 @@ static bool check(const Model *m) {
             m->cont.param, m->n_param);
     return false;
   }
-  return !m->prep || check(m->prep);
+  for (int i = 0; i < m->n_stage; i++) {
+    const Stage *g = &m->stages[i];
+    int nq = m->n_param + g->n_free;
+    if (g->n_free < 0 || g->n_free > m->n_param || g->n_free > m->n_unknown ||
+        g->sweep_param >= nq || (g->cont.on && (g->cont.param < 0 ||
+                                                 g->cont.param >= nq))) {
+      fprintf(stderr, "memc: error: stage %d frees %d parameters, or its "
+              "sweep or continuation names no parameter of the stage\n", i,
+              g->n_free);
+      return false;
+    }
+  }
+  return true;
 }
 
 Emitted *emit_c(Memc *cc, const Model *m, const CseModel *cm) {
   if (!check(m))
     return NULL;
-  Ctx c = {cc, m, cm, false, {{0}}};
+  Ctx c = {cc, m, cm, false};
   char *text = capture(body, &c);
   char *head = arena_printf(
       "/*\n * Generated by memc from %s -- do not edit.\n"

@@ -25,10 +25,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-typedef enum Stage {
+typedef enum DumpStage {
   ST_NONE, ST_TOKENS, ST_AST, ST_MODEL, ST_DIFF, ST_DERIV, ST_CSE, ST_C,
   ST__COUNT
-} Stage;
+} DumpStage;
 
 static const char *const stage_names[ST__COUNT] = {
     [ST_NONE] = "", [ST_TOKENS] = "tokens", [ST_AST] = "ast", [ST_MODEL] = "model",
@@ -39,7 +39,7 @@ typedef struct Opts {
   const char *spec;
   const char *exe;    /* -o */
   const char *emit_c; /* --emit-c */
-  Stage dump;
+  DumpStage dump;
 } Opts;
 
 static void usage(FILE *fp) {
@@ -87,7 +87,7 @@ static int parse_args(int argc, char **argv, Opts *o) {
       o->dump = ST_NONE;
       for (int k = 1; k < ST__COUNT; k++)
         if (!strcmp(s, stage_names[k]))
-          o->dump = (Stage)k;
+          o->dump = (DumpStage)k;
       if (o->dump == ST_NONE)
         return bad_usage("unknown stage '%s' (valid: tokens, ast, model, "
                          "diff, deriv, cse, c)", s);

@@ -237,6 +237,23 @@ typedef struct Cont {
   int line; /* of the `continue`, for the emitted comment (0: none) */
 } Cont;
 
+/* A stage (`stage` in a spec; mrt_stage in memrt_abi.h): the model
+ * solved with the parameters free_param[i] in place of the unknowns
+ * fix_unknown[i], held at fix_value[i] (both lists in declaration order).
+ * Its sweep or continuation is in a stage parameter q: q < n_param the
+ * model's parameter q, q = n_param + i the fixed unknown fix_unknown[i]. */
+typedef struct Stage {
+  const char *name, *doc;
+  int line;
+  int n_free;
+  int *free_param, *fix_unknown;
+  double *fix_value;
+  int sweep_param; /* -1: no sweep */
+  double sweep_from, sweep_to;
+  int sweep_steps;
+  Cont cont;
+} Stage;
+
 typedef struct Model {
   const char *name;
   const char *indep;
@@ -265,11 +282,10 @@ typedef struct Model {
   double sweep_from, sweep_to;
   int sweep_steps;
   Cont cont;          /* cont.on: a continuation, and sweep_param is -1 */
-  /* Preparation stage (mrt_problem.prep in memrt.h), NULL for none: the
-   * same problem with some parameters freed and some unknowns fixed,
-   * solved first.  The back end emits it, and its own prep, recursively. */
-  struct Model *prep;
-  const char *stage_name; /* NULL or "" for the main problem */
+  /* Stages, run in this order before the model's own run (data only:
+   * they use the model's kernels and its parameter Jacobians). */
+  int n_stage;
+  Stage *stages;
 } Model;
 
 typedef struct Ast Ast; /* parse.y's tree; opaque to the back end */
@@ -297,7 +313,6 @@ typedef struct Derivs {
   Expr **dfdp;   /* [m][n][n_param] */
   Expr **dgdp;   /* [nc][n_param]   */
   Expr **dstart_p, **dlen_p; /* [m][n_param] */
-  struct Derivs *prep;   /* of Model.prep */
 } Derivs;
 Derivs *diff_model(Memc *cc, const Model *m);
 void diff_dump(FILE *fp, const Model *m, const Derivs *d); /* --dump=deriv */
@@ -336,7 +351,6 @@ typedef enum CseFn {
 typedef struct CseModel {
   CseProg **prog[CSE__COUNT];
   int n_prog[CSE__COUNT];
-  struct CseModel *prep; /* of Model.prep */
 } CseModel;
 CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d);
 const char *cse_fn_name(CseFn f); /* the emitted C function's name */

@@ -4,7 +4,7 @@
  *
  *   lower.c  the name table and the lowering of expressions to DAG nodes
  *   check.c  the checking passes, check_spec (the pass main.c calls)
- *   stage.c  a preparation stage: the model with variables renumbered
+ *   stage.c  a preparation stage as data: freed, fixed, its run
  *
  * dump.c (the --dump=ast and --dump=model printers) needs only memc.h and
  * ast.h.
@@ -123,6 +123,6 @@ void check_not_a_param(Sema *S, Stmt *s, const char *stage);
 
 /* ----------------------------------------------------------- stage.c */
 /* the stage st of m (NULL after errors) */
-Model *stage_make(Sema *S, const Model *m, Stmt *st);
+bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *out);
 
 #endif /* MEMC_SEMA_H */

@@ -160,6 +160,4 @@ void simp_model(Memc *cc, Model *m, Derivs *d) {
     simp_all(S, d->dstart_p, n_phase * m->n_param);
     simp_all(S, d->dlen_p, n_phase * m->n_param);
   }
-  if (m->prep) /* last: it takes over the scratch memo */
-    simp_model(cc, m->prep, d ? d->prep : NULL);
 }

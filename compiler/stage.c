@@ -1,10 +1,13 @@
 /*
- * stage.c -- a preparation stage (`stage` in a spec): the checked model
- * with some parameters freed (solved for, as extra unknowns) and as many
- * unknowns fixed (held at a constant, as extra parameters).  The
- * conditions stay the same, so the counts balance; every expression is the
- * main model's with the variables renumbered (dag_subst), and the stage's
- * own sweep or continuation is checked like the spec's.
+ * stage.c -- a preparation stage (`stage` in a spec) as data, AUTO's ICP:
+ * which parameters it frees (solves for), which unknowns it fixes in
+ * their place and at what values, and its own sweep or continuation.  The
+ * conditions stay the same, so the counts balance.  Nothing is copied or
+ * renumbered: the stage runs over the model's one set of kernels, the
+ * freed parameters' columns coming from the parameter Jacobians
+ * (mrt_stage in memrt_abi.h; the runtime's view.c).  A stage parameter
+ * (what its sweep or continue names) is a kept parameter, index p, or a
+ * fixed unknown, index n_param + its position among the fixed unknowns.
  */
 #include "sema.h"
 
@@ -12,43 +15,27 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* ------------------------------------------------------ stages
- * A stage is the main model with some parameters freed (solved for, as
- * extra unknowns) and as many unknowns fixed (held at a constant, as extra
- * parameters); the conditions are the same, so the counts balance.  Its
- * expressions are the main model's with the variables renumbered. */
-
-typedef struct StageMap {
-  VarKind *pk, *uk; /* new kind of param i / unknown u */
-  int *pi, *ui;     /* new index */
-  bool for_init;    /* unknown initial values: a freed param is a number */
-  const Model *m;
-  Memc *cc;
-} StageMap;
-
-static Expr *stage_map(void *ctx, VarKind vk, int index) {
-  StageMap *sm = ctx;
-  if (vk == V_PARAM) {
-    if (sm->for_init && sm->pk[index] == V_UNKNOWN)
-      return dag_num(sm->cc, sm->m->params[index].value);
-    return dag_var(sm->cc, sm->pk[index], sm->pi[index]);
-  }
-  if (vk == V_UNKNOWN)
-    return dag_var(sm->cc, sm->uk[index], sm->ui[index]);
-  return NULL;
+/* The stage parameter named `name`: a kept parameter or a fixed unknown
+ * (-1: neither). */
+static int stage_param(const Model *m, const Stage *g, const bool *freed,
+                       const char *name) {
+  for (int i = 0; i < m->n_param; i++)
+    if (!freed[i] && !strcmp(m->params[i].name, name))
+      return i;
+  for (int i = 0; i < g->n_free; i++)
+    if (!strcmp(m->unknowns[g->fix_unknown[i]].name, name))
+      return m->n_param + i;
+  return -1;
 }
 
-static Expr *restage(StageMap *sm, Expr *e) {
-  return e ? dag_subst(sm->cc, e, stage_map, sm) : NULL;
-}
-
-Model *stage_make(Sema *S, const Model *m, Stmt *st) {
+bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
   int n_param = m->n_param, nu = m->n_unknown;
   int *free_of = arena_alloc(((size_t)n_param + 1) * sizeof *free_of); /* 1+pos */
   int *fix_of = arena_alloc(((size_t)nu + 1) * sizeof *fix_of);
   double *fix_val = arena_alloc(((size_t)nu + 1) * sizeof *fix_val);
   int e0 = diag_errors(S->cc);
   int n_free = 0, n_fix = 0;
+  memset(g, 0, sizeof *g);
   for (int i = 0; i < st->except.len; i++) {
     Node *x = st->except.data[i];
     Name *nm = lower_lookup(S, x->name);
@@ -92,109 +79,53 @@ Model *stage_make(Sema *S, const Model *m, Stmt *st) {
     fix_val[nm->index] = v;
   }
   if (diag_errors(S->cc) > e0)
-    return NULL;
+    return false;
   if (n_free != n_fix) {
     diag_error(S->cc, st->name_loc, "the conditions stay the same, so each freed "
                "parameter needs a fixed unknown and vice versa",
                "stage '%s' frees %s but fixes %s", st->name,
                lower_plural(n_free, "parameter"), lower_plural(n_fix, "unknown"));
-    return NULL;
+    return false;
   }
-  /* new numbering: kept params, then fixed unknowns; kept unknowns, then
-   * freed params (each in declaration order) */
-  StageMap sm = {0};
-  sm.cc = S->cc;
-  sm.m = m;
-  ALLOC(sm.pk, n_param);
-  ALLOC(sm.pi, n_param);
-  ALLOC(sm.uk, nu);
-  ALLOC(sm.ui, nu);
-  Model *pm = arena_alloc(sizeof *pm);
-  *pm = *m;
-  pm->prep = NULL;
-  pm->stage_name = st->name;
-  ALLOC(pm->params, n_param);
-  ALLOC(pm->unknowns, nu);
-  int kp = 0, ku = 0;
-  for (int i = 0; i < n_param; i++)
-    if (!free_of[i]) {
-      sm.pk[i] = V_PARAM;
-      sm.pi[i] = kp;
-      pm->params[kp++] = m->params[i];
-    }
-  for (int u = 0; u < nu; u++)
-    if (fix_of[u]) {
-      sm.uk[u] = V_PARAM;
-      sm.ui[u] = kp;
-      Sym y = m->unknowns[u];
-      y.value = fix_val[u];
-      y.init = NULL;
-      pm->params[kp++] = y;
-    }
-  for (int u = 0; u < nu; u++)
-    if (!fix_of[u]) {
-      sm.uk[u] = V_UNKNOWN;
-      sm.ui[u] = ku;
-      pm->unknowns[ku++] = m->unknowns[u];
-    }
-  for (int i = 0; i < n_param; i++)
+  /* the lists in declaration order (the runtime's view numbers the
+   * stage's values in this order too) */
+  g->name = st->name;
+  g->doc = st->doc ? st->doc : "";
+  g->line = st->loc.line;
+  g->n_free = n_free;
+  ALLOC(g->free_param, n_free);
+  ALLOC(g->fix_unknown, n_free);
+  ALLOC(g->fix_value, n_free);
+  bool *freed = arena_alloc(((size_t)n_param + 1) * sizeof *freed);
+  for (int i = 0, k = 0; i < n_param; i++)
     if (free_of[i]) {
-      sm.pk[i] = V_UNKNOWN;
-      sm.pi[i] = ku;
-      Sym y = m->params[i];
-      y.init = dag_num(S->cc, y.value);
-      pm->unknowns[ku++] = y;
+      freed[i] = true;
+      g->free_param[k++] = i;
     }
-  sm.for_init = true;
-  for (int u = 0; u < ku; u++)
-    pm->unknowns[u].init = restage(&sm, pm->unknowns[u].init);
-  sm.for_init = false;
-  int mn = m->n_phase * m->n_state;
-  ALLOC(pm->phases, m->n_phase);
-  for (int k = 0; k < m->n_phase; k++) {
-    pm->phases[k] = m->phases[k];
-    pm->phases[k].start = restage(&sm, m->phases[k].start);
-    pm->phases[k].len = restage(&sm, m->phases[k].len);
-  }
-  ALLOC(pm->rhs, mn);
-  ALLOC(pm->guess, mn);
-  for (int i = 0; i < mn; i++) {
-    pm->rhs[i] = restage(&sm, m->rhs[i]);
-    pm->guess[i] = restage(&sm, m->guess[i]);
-  }
-  ALLOC(pm->conds, m->n_cond);
-  for (int i = 0; i < m->n_cond; i++) {
-    pm->conds[i] = m->conds[i];
-    pm->conds[i].g = restage(&sm, m->conds[i].g);
-  }
-  ALLOC(pm->oexpr, m->n_oexpr);
-  for (int i = 0; i < m->n_oexpr; i++)
-    pm->oexpr[i] = restage(&sm, m->oexpr[i]);
-  ALLOC(pm->outputs, m->n_output);
-  for (int i = 0; i < m->n_output; i++) {
-    pm->outputs[i] = m->outputs[i];
-    pm->outputs[i].value = restage(&sm, m->outputs[i].value);
-  }
+  for (int u = 0, k = 0; u < nu; u++)
+    if (fix_of[u]) {
+      g->fix_unknown[k] = u;
+      g->fix_value[k++] = fix_val[u];
+    }
   /* a freed parameter that nothing depends on cannot be solved for */
-  for (int i = 0; i < n_param; i++) {
-    if (!free_of[i])
-      continue;
-    int u = sm.pi[i];
+  int mn = m->n_phase * m->n_state;
+  for (int k = 0; k < n_free; k++) {
+    int p = g->free_param[k];
     bool used = false;
     for (int j = 0; j < mn && !used; j++)
-      used = dag_depends(S->cc, pm->rhs[j], V_UNKNOWN, u);
-    for (int k = 0; k < pm->n_phase && !used; k++)
-      used = dag_depends(S->cc, pm->phases[k].start, V_UNKNOWN, u) ||
-             dag_depends(S->cc, pm->phases[k].len, V_UNKNOWN, u);
-    for (int j = 0; j < pm->n_cond && !used; j++)
-      used = dag_depends(S->cc, pm->conds[j].g, V_UNKNOWN, u);
+      used = dag_depends(S->cc, m->rhs[j], V_PARAM, p);
+    for (int q = 0; q < m->n_phase && !used; q++)
+      used = dag_depends(S->cc, m->phases[q].start, V_PARAM, p) ||
+             dag_depends(S->cc, m->phases[q].len, V_PARAM, p);
+    for (int j = 0; j < m->n_cond && !used; j++)
+      used = dag_depends(S->cc, m->conds[j].g, V_PARAM, p);
     if (!used)
       diag_error(S->cc, st->name_loc, "free a parameter that an ODE, condition or "
                  "bound uses", "stage '%s' frees '%s', which no ODE, "
-                 "condition or phase bound uses", st->name, m->params[i].name);
+                 "condition or phase bound uses", st->name, m->params[p].name);
   }
-  pm->sweep_param = -1;
-  pm->cont = (Cont){0}; /* *pm = *m copied the main problem's */
+  g->sweep_param = -1;
+  g->sweep_from = NAN;
   if (st->n_unit > 1)
     diag_error(S->cc, st->name_loc, NULL, "stage '%s' has %d sweeps; one is allowed",
                st->name, st->n_unit);
@@ -209,10 +140,7 @@ Model *stage_make(Sema *S, const Model *m, Stmt *st) {
                "stage '%s' has a sweep and a continue; a stage has one or "
                "the other", st->name);
   else if (st->cont) {
-    int p = -1;
-    for (int i = 0; i < kp; i++)
-      if (!strcmp(pm->params[i].name, st->cont->name))
-        p = i;
+    int p = stage_param(m, g, freed, st->cont->name);
     Cont c;
     if (p < 0)
       check_not_a_param(S, st->cont, st->name);
@@ -220,15 +148,12 @@ Model *stage_make(Sema *S, const Model *m, Stmt *st) {
       c.on = true;
       c.param = p;
       c.line = st->cont->loc.line;
-      pm->cont = c;
+      g->cont = c;
     }
   }
   Stmt *sw = st->sweep;
   if (sw) {
-    int p = -1;
-    for (int i = 0; i < kp; i++)
-      if (!strcmp(pm->params[i].name, sw->name))
-        p = i;
+    int p = stage_param(m, g, freed, sw->name);
     if (p < 0) {
       Name *nm = lower_lookup(S, sw->name);
       diag_error(S->cc, sw->name_loc,
@@ -249,15 +174,12 @@ Model *stage_make(Sema *S, const Model *m, Stmt *st) {
         ok = false;
       }
       if (ok) {
-        pm->sweep_param = p;
-        pm->sweep_from = lo;
-        pm->sweep_to = hi;
-        pm->sweep_steps = steps;
+        g->sweep_param = p;
+        g->sweep_from = lo;
+        g->sweep_to = hi;
+        g->sweep_steps = steps;
       }
     }
   }
-  pm->n_param = kp;
-  pm->n_unknown = ku;
-  return pm;
+  return diag_errors(S->cc) == e0;
 }
-

@@ -8,8 +8,6 @@
 
 #include "memrt.h"
 
-/* ---- the main problem */
-
 /* the spec, as given to memc */
 static const char spec_source[] =
     "# base.mem -- constriction at the base of a tubule (seed Fig. 2D, boundary\n"
@@ -459,283 +457,21 @@ static const mrt_continuation cont = {
     .max_points = 0,
 };
 
-/* ---- preparation stage rest: what differs from the problem it prepares */
+/* stage rest, line 63: solve for r_p in place of p_c = 0.0 */
+static const int stage0_free[1] = {8};
+static const int stage0_fix[1] = {0};
+static const double stage0_value[1] = {0.0};
 
-static void prep_rhs(int phase, double t, const double *y, const double *par,
-                const double *unk, double *f) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk;
-  switch (phase) {
-  case 0: case 1: { /* outer, inner */
-    const double t0 = sin(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = pow(y[0], 2.0);
-    const double t3 = 2.0 * y[3];
-    const double t4 = pow(y[3], 2.0);
-    /* x' = cos(psi) / x   (line 46) */
-    f[0] = cos(y[2]) / y[0];
-    /* y' = sin(psi) / x   (line 47) */
-    f[1] = t1;
-    /* psi' = (2*x*h - sin(psi)) / x^2   (line 48) */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2;
-    /* h' = l / x^2   (line 49) */
-    f[3] = y[4] / t2;
-    /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 50) */
-    f[4] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0));
-    /* lam' = 0   (line 51) */
-    f[5] = 0.0;
-    break;
-  }
-  default: break;
-  }
-}
-
-static void prep_rhs_jac(int phase, double t, const double *y,
-                    const double *par, const double *unk,
-                    double *dfdy, double *dfdu, double *dfdt) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
-  switch (phase) {
-  case 0: case 1: { /* outer, inner */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[4]));
-    const double t7 = tanh(par[7] * (t - (par[4] - par[6])));
-    const double t8 = 2.0 * y[3];
-    const double t9 = pow(y[3], 2.0);
-    const double t10 = y[3] - t3;
-    const double t11 = t3 / y[0];
-    const double t12 = 2.0 * t10;
-    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t11; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t8 * (t12 * t11)); /* d l' / d x */
-    dfdy[26] = -(t8 * (t12 * -t1)); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t12)); /* d l' / d h */
-    dfdy[29] = t8; /* d l' / d lam */
-    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
-    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
-    dfdt[4] = par[8] * (0.5 * ((1.0 - t7 * t7) * par[7] - (1.0 - t6 * t6) * par[7])); /* d l' / d alpha */
-    break;
-  }
-  default: break;
-  }
-}
-
-static void prep_rhs_pjac(int phase, double t, const double *y,
-                     const double *par, const double *unk,
-                     double *dfdp) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
-  switch (phase) {
-  case 0: case 1: { /* outer, inner */
-    const double t0 = t - par[4];
-    const double t1 = tanh(par[7] * t0);
-    const double t2 = t - (par[4] - par[6]);
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = 1.0 - t3 * t3;
-    const double t5 = 1.0 - t1 * t1;
-    const double t6 = -par[7];
-    for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
-    dfdp[40] = par[8] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 50 */
-    dfdp[42] = par[8] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 50 */
-    dfdp[43] = par[8] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 50 */
-    dfdp[44] = 0.5 * (t3 - t1); /* d l' / d p_c, line 50 */
-    break;
-  }
-  default: break;
-  }
-}
-
-static void prep_bc(const double *ends, const double *par, const double *unk,
-               double *g) {
-  (void)ends; (void)par; (void)unk; (void)g;
-  /* at outer.start: x = x0   (line 53) */
-  g[0] = ends[0] - par[3];
-  /* at outer.start: psi = pi   (line 53) */
-  g[1] = ends[2] - 3.141592653589793;
-  /* at outer.start: y = 0   (line 53) */
-  g[2] = ends[1];
-  /* at outer.start: lam = lam0   (line 53) */
-  g[3] = ends[5] - par[2] * pow(par[1], 2.0) / par[0];
-  /* at outer.end: x = r_p / R0   (line 54) */
-  g[4] = ends[6] - unk[0] / par[1];
-  /* at inner.end: psi = pi/2   (line 55) */
-  g[5] = ends[20] - 1.5707963267948966;
-  /* at inner.end: l = 0   (line 55) */
-  g[6] = ends[22];
-  /* continuity at outer|inner   (line 44) */
-  g[7] = ends[6] - ends[12]; /* x */
-  g[8] = ends[7] - ends[13]; /* y */
-  g[9] = ends[8] - ends[14]; /* psi */
-  g[10] = ends[9] - ends[15]; /* h */
-  g[11] = ends[10] - ends[16]; /* l */
-  g[12] = ends[11] - ends[17]; /* lam */
-}
-
-static void prep_bc_jac(const double *ends, const double *par, const double *unk,
-                   double *dgde, double *dgdu) {
-  (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 312; i++) dgde[i] = 0.0;
-  dgde[0] = 1.0; /* d g0 / d x at start of outer */
-  dgde[26] = 1.0; /* d g1 / d psi at start of outer */
-  dgde[49] = 1.0; /* d g2 / d y at start of outer */
-  dgde[77] = 1.0; /* d g3 / d lam at start of outer */
-  dgde[102] = 1.0; /* d g4 / d x at end of outer */
-  dgde[140] = 1.0; /* d g5 / d psi at end of inner */
-  dgde[166] = 1.0; /* d g6 / d l at end of inner */
-  dgde[174] = 1.0; /* d g7 / d x at end of outer */
-  dgde[180] = (-1.0); /* d g7 / d x at start of inner */
-  dgde[199] = 1.0; /* d g8 / d y at end of outer */
-  dgde[205] = (-1.0); /* d g8 / d y at start of inner */
-  dgde[224] = 1.0; /* d g9 / d psi at end of outer */
-  dgde[230] = (-1.0); /* d g9 / d psi at start of inner */
-  dgde[249] = 1.0; /* d g10 / d h at end of outer */
-  dgde[255] = (-1.0); /* d g10 / d h at start of inner */
-  dgde[274] = 1.0; /* d g11 / d l at end of outer */
-  dgde[280] = (-1.0); /* d g11 / d l at start of inner */
-  dgde[299] = 1.0; /* d g12 / d lam at end of outer */
-  dgde[305] = (-1.0); /* d g12 / d lam at start of inner */
-  for (int i = 0; i < 13; i++) dgdu[i] = 0.0;
-  dgdu[4] = -(1.0 / par[1]); /* d g4 / d r_p */
-}
-
-static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
-                    double *dgdp) {
-  (void)ends; (void)par; (void)unk; (void)dgdp;
-  const double t0 = pow(par[1], 2.0);
-  for (int i = 0; i < 117; i++) dgdp[i] = 0.0;
-  dgdp[3] = (-1.0); /* d g0 / d x0, line 53 */
-  dgdp[27] = par[2] * t0 / par[0] / par[0]; /* d g3 / d kappa, line 53 */
-  dgdp[28] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g3 / d R0, line 53 */
-  dgdp[29] = -(t0 / par[0]); /* d g3 / d sigma, line 53 */
-  dgdp[37] = unk[0] / par[1] / par[1]; /* d g4 / d R0, line 54 */
-}
-
-static void prep_unknown_guess(const double *par, double *unk) {
-  (void)par; (void)unk;
-  unk[0] = 28.0;
-}
-
-static void prep_oexpr(int phase, double t, const double *y, const double *par,
-                  const double *unk, double *q) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
-  q[0] = y[0];
-  q[1] = par[8] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4]))));
-  q[2] = y[4];
-  q[3] = y[2];
-  q[4] = y[5];
-  q[5] = y[3];
-  q[6] = pow(y[3], 2.0);
-  q[7] = y[1];
-}
-
-static void prep_output(const double *agg, const double *par, const double *unk,
-                   double *out) {
-  (void)agg; (void)par; (void)unk; (void)out;
-  const double t0 = sin(agg[3]);
-  const double t1 = 6.283185307179586 * par[0];
-  const double t2 = t1 / par[1];
-  const double t3 = t1 * agg[7];
-  out[0] = par[1] * agg[0];
-  out[1] = par[8] * par[0] / pow(par[1], 3.0);
-  out[2] = t2 * agg[1];
-  out[3] = t2 * (agg[2] * cos(agg[3]) - agg[4] * t0 * (agg[5] - pow(agg[6], 2.0)) - agg[6] * pow(t0, 2.0));
-  out[4] = t3;
-  out[5] = t3 / 4.28;
-  out[6] = t1 * agg[8];
-  out[7] = par[1] * agg[9];
-  out[8] = par[1] * agg[10];
-  out[9] = 0.0;
-}
-
-static const mrt_name prep_params[9] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 23},
-    {"R0", "nm", "length scale (the tube radius at the defaults)", 24},
-    {"sigma", "pN/nm", "tension lambda_0 at the outer boundary", 25},
-    {"x0", "", "radius of the outer boundary / R0", 26},
-    {"a_bp", "", "break point: area from the outer boundary to the collar's far edge", 27},
-    {"a_tot", "", "total membrane area / (2 pi R0^2)", 28},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 29},
-    {"g", "", "sharpness of the collar's tanh profile (seed: 20)", 30},
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 33},
+static const mrt_stage stages[1] = {
+    {.name = "rest",
+     .doc = "the junction with the collar off: finds the rest radius",
+     .line = 63,
+     .n_free = 1,
+     .free_param = stage0_free,
+     .fix_unknown = stage0_fix,
+     .fix_value = stage0_value,
+    },
 };
-
-static const mrt_name prep_unknowns[1] = {
-    {"r_p", "nm", "radius imposed at the break point (swept; the rest stage replaces it)", 31},
-};
-
-static const double prep_param_default[9] = {
-    320.0, 20.0, 0.2, 3.0,
-    3.9, 7.9, 0.1, 20.0,
-    0.0,
-};
-
-static const unsigned char prep_bc_mask_unk[13] = {
-    0,  0,  0,  0,  1,  0,  0,  0,  0,  0,  0,  0,  0,
-};
-
-static const mrt_problem prep_problem = {
-    .abi_version = MRT_ABI_VERSION,
-    .name = "base",
-    .spec_file = "specs/base.mem",
-    .spec_source = spec_source,
-    .spec_hash = "2ba6d715562d51f6",
-    .indep = "alpha",
-    .n_state = 6,
-    .n_param = 9,
-    .n_unknown = 1,
-    .n_phase = 2,
-    .n_bc = 13,
-    .n_output = 10,
-    .n_oexpr = 8,
-    .n_agg = 11,
-    .states = states,
-    .params = prep_params,
-    .unknowns = prep_unknowns,
-    .outputs = outputs,
-    .phases = phases,
-    .param_default = prep_param_default,
-    .bounds = bounds,
-    .bounds_jac = bounds_jac,
-    .rhs = prep_rhs,
-    .rhs_jac = prep_rhs_jac,
-    .rhs_pjac = prep_rhs_pjac,
-    .bc_pjac = prep_bc_pjac,
-    .bounds_pjac = bounds_pjac,
-    .bc = prep_bc,
-    .bc_jac = prep_bc_jac,
-    .bc_mask_ends = bc_mask_ends,
-    .bc_mask_unk = prep_bc_mask_unk,
-    .unknown_guess = prep_unknown_guess,
-    .guess = guess,
-    .oexpr = prep_oexpr,
-    .aggs = aggs,
-    .output = prep_output,
-    .rhs_line = rhs_line,
-    .bc_line = bc_line,
-    .bc_text = bc_text,
-    .rtol = 1e-05,
-    .atol = 1e-08,
-    .max_nodes = 30000,
-    .sweep_param = -1,
-    .sweep_from = 0.0,
-    .sweep_to = 0.0,
-    .sweep_steps = 0,
-    .cont = NULL,
-    .prep = NULL,
-    .stage_name = "rest",
-};
-
-/* ---- the main problem's description */
 
 extern const mrt_problem memc_problem; /* the fixed symbol */
 const mrt_problem memc_problem = {
@@ -786,8 +522,8 @@ const mrt_problem memc_problem = {
     .sweep_to = 0.0,
     .sweep_steps = 0,
     .cont = &cont,
-    .prep = &prep_problem,
-    .stage_name = "",
+    .n_stage = 1,
+    .stages = stages,
 };
 
 #ifndef MEMC_NO_MAIN

@@ -426,8 +426,6 @@ const mrt_problem memc_problem = {
     .sweep_to = 150.0,
     .sweep_steps = 150,
     .cont = NULL,
-    .prep = NULL,
-    .stage_name = "",
 };
 
 #ifndef MEMC_NO_MAIN

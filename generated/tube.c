@@ -437,8 +437,6 @@ const mrt_problem memc_problem = {
     .sweep_to = 0.0,
     .sweep_steps = 0,
     .cont = &cont,
-    .prep = NULL,
-    .stage_name = "",
 };
 
 #ifndef MEMC_NO_MAIN

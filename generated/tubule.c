@@ -8,8 +8,6 @@
 
 #include "memrt.h"
 
-/* ---- the main problem */
-
 /* the spec, as given to memc */
 static const char spec_source[] =
     "# tubule.mem -- the whole tubule (seed Fig. 2E, boundary conditions\n"
@@ -538,339 +536,25 @@ static const char *const bc_text[20] = {
     "continuity of lam at tube|base",
 };
 
-/* ---- preparation stage pull: what differs from the problem it prepares */
+/* stage pull, line 75: solve for r_p in place of p_c = 0.0 */
+static const int stage0_free[1] = {11};
+static const int stage0_fix[1] = {1};
+static const double stage0_value[1] = {0.0};
 
-static void prep_rhs(int phase, double t, const double *y, const double *par,
-                const double *unk, double *f) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk;
-  switch (phase) {
-  case 0: case 1: case 2: { /* tip, tube, base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t1 / y[0];
-    const double t3 = pow(y[0], 2.0);
-    const double t4 = unk[0] * (1.0 - 0.5 * (1.0 + tanh(par[8] * (t - par[7])))) / par[7];
-    const double t5 = 2.0 * y[3];
-    const double t6 = pow(y[3], 2.0);
-    /* x' = cos(psi) / x   (line 61) */
-    f[0] = t0 / y[0];
-    /* y' = sin(psi) / x   (line 62) */
-    f[1] = t2;
-    /* psi' = (2*x*h - sin(psi)) / x^2   (line 63) */
-    f[2] = (2.0 * y[0] * y[3] - t1) / t3;
-    /* h' = l / x^2   (line 64) */
-    f[3] = y[4] / t3;
-    /* l' = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 65) */
-    f[4] = t4 * t0 + -par[11] * (0.5 * (tanh(par[8] * (t - (par[5] - par[6]))) - tanh(par[8] * (t - par[5])))) + t5 * (t6 + y[5]) - t5 * (t6 + pow(y[3] - t2, 2.0));
-    /* lam' = -f_ax*sin(psi) / x   (line 66) */
-    f[5] = -t4 * t1 / y[0];
-    break;
-  }
-  default: break;
-  }
-}
-
-static void prep_rhs_jac(int phase, double t, const double *y,
-                    const double *par, const double *unk,
-                    double *dfdy, double *dfdu, double *dfdt) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
-  switch (phase) {
-  case 0: case 1: case 2: { /* tip, tube, base */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[8] * (t - par[7]));
-    const double t7 = 1.0 - 0.5 * (1.0 + t6);
-    const double t8 = unk[0] * t7 / par[7];
-    const double t9 = tanh(par[8] * (t - par[5]));
-    const double t10 = tanh(par[8] * (t - (par[5] - par[6])));
-    const double t11 = 2.0 * y[3];
-    const double t12 = pow(y[3], 2.0);
-    const double t13 = y[3] - t3;
-    const double t14 = -t8;
-    const double t15 = -t2;
-    const double t16 = t3 / y[0];
-    const double t17 = 2.0 * t13;
-    const double t18 = t7 / par[7];
-    const double t19 = unk[0] * -(0.5 * ((1.0 - t6 * t6) * par[8])) / par[7];
-    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = t15 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t16; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t11 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t11 * (t17 * t16)); /* d l' / d x */
-    dfdy[26] = t8 * t15 - t11 * (t17 * -t1); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t12 + y[5]) + t11 * t11 - (2.0 * (t12 + pow(t13, 2.0)) + t11 * (t11 + t17)); /* d l' / d h */
-    dfdy[29] = t11; /* d l' / d lam */
-    dfdy[30] = -(t14 * t2 / y[0] / y[0]); /* d lam' / d x */
-    dfdy[32] = t14 * t0 / y[0]; /* d lam' / d psi */
-    for (int i = 0; i < 12; i++) dfdu[i] = 0.0;
-    dfdu[8] = t18 * t0; /* d l' / d F_a */
-    dfdu[10] = -t18 * t2 / y[0]; /* d lam' / d F_a */
-    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
-    dfdt[4] = t19 * t0 + -par[11] * (0.5 * ((1.0 - t10 * t10) * par[8] - (1.0 - t9 * t9) * par[8])); /* d l' / d alpha */
-    dfdt[5] = -t19 * t2 / y[0]; /* d lam' / d alpha */
-    break;
-  }
-  default: break;
-  }
-}
-
-static void prep_rhs_pjac(int phase, double t, const double *y,
-                     const double *par, const double *unk,
-                     double *dfdp) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
-  switch (phase) {
-  case 0: case 1: case 2: { /* tip, tube, base */
-    const double t0 = cos(y[2]);
-    const double t1 = sin(y[2]);
-    const double t2 = t - par[7];
-    const double t3 = tanh(par[8] * t2);
-    const double t4 = t - par[5];
-    const double t5 = tanh(par[8] * t4);
-    const double t6 = t - (par[5] - par[6]);
-    const double t7 = tanh(par[8] * t6);
-    const double t8 = -par[11];
-    const double t9 = 1.0 - t3 * t3;
-    const double t10 = 1.0 - t7 * t7;
-    const double t11 = 1.0 - t5 * t5;
-    const double t12 = -par[8];
-    const double t13 = unk[0] * -(0.5 * (t9 * t12)) / par[7] - unk[0] * (1.0 - 0.5 * (1.0 + t3)) / par[7] / par[7];
-    const double t14 = unk[0] * -(0.5 * (t9 * t2)) / par[7];
-    for (int i = 0; i < 72; i++) dfdp[i] = 0.0;
-    dfdp[53] = t8 * (0.5 * (t10 * t12 - t11 * t12)); /* d l' / d a_bp, line 65 */
-    dfdp[54] = t8 * (0.5 * (t10 * par[8])); /* d l' / d a_rad, line 65 */
-    dfdp[55] = t13 * t0; /* d l' / d a_ax, line 65 */
-    dfdp[56] = t14 * t0 + t8 * (0.5 * (t10 * t6 - t11 * t4)); /* d l' / d g, line 65 */
-    dfdp[59] = -(0.5 * (t7 - t5)); /* d l' / d p_c, line 65 */
-    dfdp[67] = -t13 * t1 / y[0]; /* d lam' / d a_ax, line 66 */
-    dfdp[68] = -t14 * t1 / y[0]; /* d lam' / d g, line 66 */
-    break;
-  }
-  default: break;
-  }
-}
-
-static void prep_bc(const double *ends, const double *par, const double *unk,
-               double *g) {
-  (void)ends; (void)par; (void)unk; (void)g;
-  /* at tip.start: x = x_tip   (line 68) */
-  g[0] = ends[0] - par[9];
-  /* at tip.start: psi = 0   (line 68) */
-  g[1] = ends[2];
-  /* at tip.start: l = 0   (line 68) */
-  g[2] = ends[4];
-  /* at tip.start: y = yp / R0   (line 68) */
-  g[3] = ends[1] - par[3] / par[1];
-  /* at tube.end: x = r_p / R0   (line 69) */
-  g[4] = ends[18] - unk[1] / par[1];
-  /* at base.end: psi = 0   (line 70) */
-  g[5] = ends[32];
-  /* at base.end: y = 0   (line 70) */
-  g[6] = ends[31];
-  /* at base.end: lam = lam0   (line 70) */
-  g[7] = ends[35] - par[2] * pow(par[1], 2.0) / par[0];
-  /* continuity at tip|tube   (line 58) */
-  g[8] = ends[6] - ends[12]; /* x */
-  g[9] = ends[7] - ends[13]; /* y */
-  g[10] = ends[8] - ends[14]; /* psi */
-  g[11] = ends[9] - ends[15]; /* h */
-  g[12] = ends[10] - ends[16]; /* l */
-  g[13] = ends[11] - ends[17]; /* lam */
-  /* continuity at tube|base   (line 59) */
-  g[14] = ends[18] - ends[24]; /* x */
-  g[15] = ends[19] - ends[25]; /* y */
-  g[16] = ends[20] - ends[26]; /* psi */
-  g[17] = ends[21] - ends[27]; /* h */
-  g[18] = ends[22] - ends[28]; /* l */
-  g[19] = ends[23] - ends[29]; /* lam */
-}
-
-static void prep_bc_jac(const double *ends, const double *par, const double *unk,
-                   double *dgde, double *dgdu) {
-  (void)ends; (void)par; (void)unk; (void)dgde; (void)dgdu;
-  for (int i = 0; i < 720; i++) dgde[i] = 0.0;
-  dgde[0] = 1.0; /* d g0 / d x at start of tip */
-  dgde[38] = 1.0; /* d g1 / d psi at start of tip */
-  dgde[76] = 1.0; /* d g2 / d l at start of tip */
-  dgde[109] = 1.0; /* d g3 / d y at start of tip */
-  dgde[162] = 1.0; /* d g4 / d x at end of tube */
-  dgde[212] = 1.0; /* d g5 / d psi at end of base */
-  dgde[247] = 1.0; /* d g6 / d y at end of base */
-  dgde[287] = 1.0; /* d g7 / d lam at end of base */
-  dgde[294] = 1.0; /* d g8 / d x at end of tip */
-  dgde[300] = (-1.0); /* d g8 / d x at start of tube */
-  dgde[331] = 1.0; /* d g9 / d y at end of tip */
-  dgde[337] = (-1.0); /* d g9 / d y at start of tube */
-  dgde[368] = 1.0; /* d g10 / d psi at end of tip */
-  dgde[374] = (-1.0); /* d g10 / d psi at start of tube */
-  dgde[405] = 1.0; /* d g11 / d h at end of tip */
-  dgde[411] = (-1.0); /* d g11 / d h at start of tube */
-  dgde[442] = 1.0; /* d g12 / d l at end of tip */
-  dgde[448] = (-1.0); /* d g12 / d l at start of tube */
-  dgde[479] = 1.0; /* d g13 / d lam at end of tip */
-  dgde[485] = (-1.0); /* d g13 / d lam at start of tube */
-  dgde[522] = 1.0; /* d g14 / d x at end of tube */
-  dgde[528] = (-1.0); /* d g14 / d x at start of base */
-  dgde[559] = 1.0; /* d g15 / d y at end of tube */
-  dgde[565] = (-1.0); /* d g15 / d y at start of base */
-  dgde[596] = 1.0; /* d g16 / d psi at end of tube */
-  dgde[602] = (-1.0); /* d g16 / d psi at start of base */
-  dgde[633] = 1.0; /* d g17 / d h at end of tube */
-  dgde[639] = (-1.0); /* d g17 / d h at start of base */
-  dgde[670] = 1.0; /* d g18 / d l at end of tube */
-  dgde[676] = (-1.0); /* d g18 / d l at start of base */
-  dgde[707] = 1.0; /* d g19 / d lam at end of tube */
-  dgde[713] = (-1.0); /* d g19 / d lam at start of base */
-  for (int i = 0; i < 40; i++) dgdu[i] = 0.0;
-  dgdu[9] = -(1.0 / par[1]); /* d g4 / d r_p */
-}
-
-static void prep_bc_pjac(const double *ends, const double *par, const double *unk,
-                    double *dgdp) {
-  (void)ends; (void)par; (void)unk; (void)dgdp;
-  const double t0 = pow(par[1], 2.0);
-  for (int i = 0; i < 240; i++) dgdp[i] = 0.0;
-  dgdp[9] = (-1.0); /* d g0 / d x_tip, line 68 */
-  dgdp[37] = par[3] / par[1] / par[1]; /* d g3 / d R0, line 68 */
-  dgdp[39] = -(1.0 / par[1]); /* d g3 / d yp, line 68 */
-  dgdp[49] = unk[1] / par[1] / par[1]; /* d g4 / d R0, line 69 */
-  dgdp[84] = par[2] * t0 / par[0] / par[0]; /* d g7 / d kappa, line 70 */
-  dgdp[85] = -(par[2] * (2.0 * par[1]) / par[0]); /* d g7 / d R0, line 70 */
-  dgdp[86] = -(t0 / par[0]); /* d g7 / d sigma, line 70 */
-}
-
-static void prep_unknown_guess(const double *par, double *unk) {
-  (void)par; (void)unk;
-  unk[0] = 0.0;
-  unk[1] = 20.0;
-}
-
-static void prep_oexpr(int phase, double t, const double *y, const double *par,
-                  const double *unk, double *q) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
-  q[0] = y[0];
-  q[1] = par[11] * (0.5 * (tanh(par[8] * (t - (par[5] - par[6]))) - tanh(par[8] * (t - par[5]))));
-  q[2] = unk[0] * (1.0 - 0.5 * (1.0 + tanh(par[8] * (t - par[7])))) / par[7];
-  q[3] = y[4];
-  q[4] = y[2];
-  q[5] = y[5];
-  q[6] = y[3];
-  q[7] = pow(y[3], 2.0);
-}
-
-static void prep_output(const double *agg, const double *par, const double *unk,
-                   double *out) {
-  (void)agg; (void)par; (void)unk; (void)out;
-  const double t0 = sin(agg[4]);
-  const double t1 = 6.283185307179586 * par[0];
-  const double t2 = t1 / par[1];
-  const double t3 = t1 * agg[8];
-  out[0] = par[1] * agg[0];
-  out[1] = par[11] * par[0] / pow(par[1], 3.0);
-  out[2] = t2 * agg[1];
-  out[3] = t2 * agg[2];
-  out[4] = t2 * (agg[3] * cos(agg[4]) - agg[5] * t0 * (agg[6] - pow(agg[7], 2.0)) - agg[7] * pow(t0, 2.0));
-  out[5] = t3;
-  out[6] = t3 / 4.28;
-  out[7] = t1 * agg[9];
-  out[8] = par[1] * ((agg[10] - agg[11]) > 0.0 ? agg[11] : agg[10]);
-  out[9] = 0.0;
-}
-
-static const mrt_name prep_params[12] = {
-    {"kappa", "pN*nm", "bending rigidity, area form kappa (H-C)^2", 33},
-    {"R0", "nm", "length scale (the tube radius sqrt(kappa/(4 sigma)) at the defaults)", 34},
-    {"sigma", "pN/nm", "tension lambda_0 at the rim of the patch", 35},
-    {"yp", "nm", "height of the tip above the rim", 36},
-    {"a_tot", "", "total membrane area / (2 pi R0^2) (a flat disk of radius 10 R0)", 37},
-    {"a_bp", "", "break point: area from the tip to the collar's lower edge", 38},
-    {"a_rad", "", "collar area, just before the break point (seed Eq. 24)", 39},
-    {"a_ax", "", "area of the tip region the axial force acts on", 40},
-    {"g", "", "sharpness of the tanh profiles (seed: 20)", 41},
-    {"x_tip", "", "regularized tip radius x(0)", 42},
-    {"a_tip", "", "area of the tip phase (the cap and the start of the tube)", 43},
-    {"p_c", "", "amplitude of the collar pressure, p R0^3 / kappa (positive pinches)", 47},
+static const mrt_stage stages[1] = {
+    {.name = "pull",
+     .doc = "pull the tether out of the flat patch with the collar off",
+     .line = 75,
+     .n_free = 1,
+     .free_param = stage0_free,
+     .fix_unknown = stage0_fix,
+     .fix_value = stage0_value,
+     .sweep_param = 3, /* yp */
+     .sweep_from = 0.0,
+     .sweep_to = 300.0,
+     .sweep_steps = 60,
+    },
 };
-
-static const mrt_name prep_unknowns[2] = {
-    {"F_a", "", "amplitude of the axial force density at the tip (nondimensional)", 46},
-    {"r_p", "nm", "radius imposed at the break point (swept)", 44},
-};
-
-static const double prep_param_default[12] = {
-    320.0, 20.0, 0.2, 300.0,
-    50.0, 5.0, 0.1, 0.1,
-    20.0, 0.0001, 2.0, 0.0,
-};
-
-static const unsigned char prep_bc_mask_unk[40] = {
-    0,0,  0,0,  0,0,  0,0,  0,1,  0,0,  0,0,  0,0,
-    0,0,  0,0,  0,0,  0,0,  0,0,  0,0,  0,0,  0,0,
-    0,0,  0,0,  0,0,  0,0,
-};
-
-static const mrt_problem prep_problem = {
-    .abi_version = MRT_ABI_VERSION,
-    .name = "tubule",
-    .spec_file = "specs/tubule.mem",
-    .spec_source = spec_source,
-    .spec_hash = "00670c27e19efc88",
-    .indep = "alpha",
-    .n_state = 6,
-    .n_param = 12,
-    .n_unknown = 2,
-    .n_phase = 3,
-    .n_bc = 20,
-    .n_output = 10,
-    .n_oexpr = 8,
-    .n_agg = 12,
-    .states = states,
-    .params = prep_params,
-    .unknowns = prep_unknowns,
-    .outputs = outputs,
-    .phases = phases,
-    .param_default = prep_param_default,
-    .bounds = bounds,
-    .bounds_jac = bounds_jac,
-    .rhs = prep_rhs,
-    .rhs_jac = prep_rhs_jac,
-    .rhs_pjac = prep_rhs_pjac,
-    .bc_pjac = prep_bc_pjac,
-    .bounds_pjac = bounds_pjac,
-    .bc = prep_bc,
-    .bc_jac = prep_bc_jac,
-    .bc_mask_ends = bc_mask_ends,
-    .bc_mask_unk = prep_bc_mask_unk,
-    .unknown_guess = prep_unknown_guess,
-    .guess = guess,
-    .oexpr = prep_oexpr,
-    .aggs = aggs,
-    .output = prep_output,
-    .rhs_line = rhs_line,
-    .bc_line = bc_line,
-    .bc_text = bc_text,
-    .rtol = 1e-05,
-    .atol = 1e-08,
-    .max_nodes = 30000,
-    .sweep_param = 3,
-    .sweep_from = 0.0,
-    .sweep_to = 300.0,
-    .sweep_steps = 60,
-    .cont = NULL,
-    .prep = NULL,
-    .stage_name = "pull",
-};
-
-/* ---- the main problem's description */
 
 extern const mrt_problem memc_problem; /* the fixed symbol */
 const mrt_problem memc_problem = {
@@ -921,8 +605,8 @@ const mrt_problem memc_problem = {
     .sweep_to = 3.0,
     .sweep_steps = 60,
     .cont = NULL,
-    .prep = &prep_problem,
-    .stage_name = "",
+    .n_stage = 1,
+    .stages = stages,
 };
 
 #ifndef MEMC_NO_MAIN

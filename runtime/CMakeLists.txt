@@ -9,6 +9,7 @@ add_library(memrt STATIC
   src/cont.c
   src/arc.c
   src/plan.c
+  src/view.c
   src/outputs.c
   src/h5out.c
   src/cli.c
@@ -29,4 +30,4 @@ target_link_libraries(memrt PUBLIC
 install(TARGETS memrt EXPORT memrtTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(FILES include/memrt.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES include/memrt.h include/memrt_abi.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,6 +1,6 @@
 /*
  * memrt.h -- the one versioned interface between memc-generated code and
- * libmemrt, the collocation BVP runtime.
+ * libmemrt, the collocation BVP runtime: its API.
  *
  * Design: a problem is a single `const mrt_problem` value.  Generated code
  * (or a hand-written test) fills it with dimensions, pure C callbacks, name
@@ -9,26 +9,14 @@
  * mutable memory lives in runtime objects the caller creates and frees
  * (mrt_solver, mrt_solution, mrt_run).  The runtime never calls exit().
  *
- * Sections:
- *   1. ABI: the problem description generated code implements
+ * The kernel ABI (mrt_problem: what generated code implements) is in
+ * memrt_abi.h, included here.  Sections:
  *   2. Runtime: options, status codes, solutions, the solver, sweeps
  *   3. Runtime: output (HDF5, CSV) and the command line driver
  *
- * Conventions used throughout:
- *   n  = n_state, nu = n_unknown, np = n_param, m = n_phase.
- *   Phase k covers t in [start_k, start_k + len_k]; start and len may
- *   depend on par and unk.  Internally each phase is mapped to tau in [0,1].
- *   "ends" is the array of state values at every phase end, laid out as
- *   ends[(2k)*n + j] = y_j(start_k), ends[(2k+1)*n + j] = y_j(end_k).
- *   Dense matrices are row-major.
- *
- * ABI versioning: MRT_ABI_VERSION changes whenever the layout or meaning of
- * mrt_problem changes; the runtime refuses a problem built for another
- * version (status MRT_EABI) instead of misreading it.
- *   1  first version
- *   2  parameter Jacobians (rhs_pjac, bc_pjac, bounds_pjac) and the
- *      default continuation (cont)
- *   3  the collocation scheme (scheme)
+ * Conventions: those of memrt_abi.h (n = n_state, nu = n_unknown,
+ * n_param, m = n_phase; ends; row-major).  A NULL parameter vector means
+ * the problem's param_default.
  */
 #ifndef MEMRT_H
 #define MEMRT_H
@@ -36,176 +24,11 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "memrt_abi.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-#define MRT_ABI_VERSION 3
-
-/* ======================================================================
- * 1. ABI
- * ====================================================================== */
-
-/* Name, unit and one-line doc of a parameter, unknown, state or output,
- * with the spec line that declared it (0 when hand-written). */
-typedef struct mrt_name {
-  const char *name;
-  const char *unit; /* "" when dimensionless / unspecified */
-  const char *doc;  /* "" when none */
-  int line;
-} mrt_name;
-
-typedef struct mrt_phase_info {
-  const char *name;
-  int line;
-  int nodes;      /* initial mesh nodes (>= 2) */
-  double cluster; /* 0: uniform; c > 0: geometric grading towards the start,
-                     neighbouring-interval ratio (1+c); c < 0: towards end */
-} mrt_phase_info;
-
-/* Scalar outputs are built in two stages, so the runtime owns all
- * quadrature and search along the mesh:
- *   aggregates  agg_i = op_i( q_{expr_i}(t, y(t)) ) over phase_i
- *   outputs     out   = output(agg, par, unk)                          */
-typedef enum mrt_agg_kind {
-  MRT_AGG_START = 0, /* q at the start of the phase                      */
-  MRT_AGG_END = 1,   /* q at the end of the phase                        */
-  MRT_AGG_INTEGRAL = 2, /* integral of q dt over the phase (-1: all)     */
-  MRT_AGG_MIN = 3,   /* min of q over the phase (-1: all)                */
-  MRT_AGG_MAX = 4    /* max of q over the phase (-1: all)                */
-} mrt_agg_kind;
-
-typedef struct mrt_agg {
-  int kind;  /* mrt_agg_kind */
-  int phase; /* 0..m-1, or -1 for all phases (INTEGRAL/MIN/MAX only)     */
-  int expr;  /* index into the q vector written by oexpr                 */
-} mrt_agg;
-
-/* An output may instead be a derivative along a sweep: when d_num >= 0 its
- * value is d out[d_num] / d out[d_den], taken by the runtime with finite
- * differences over the converged sweep steps (NaN for a lone solve). */
-typedef struct mrt_output_info {
-  mrt_name n;
-  int d_num, d_den; /* -1, -1 for an ordinary output */
-} mrt_output_info;
-
-/* A pseudo-arclength continuation in one parameter (`continue` in a spec,
- * --continue on the command line): follows the branch through folds from
- * `from` until the parameter leaves [min(from,to), max(from,to)] (the last
- * point lies exactly on the bound it crossed) or after max_points points.
- * Steps are arclengths in the parameter's units (the solution's change is
- * scaled into the same measure, docs/continuation.md). */
-typedef struct mrt_continuation {
-  int param;       /* index into params */
-  double from, to; /* from = NaN: the parameter's value when it begins */
-  double step;     /* initial step; 0: |to - from| / 50 */
-  double max_step; /* largest step; 0: |to - from| / 10 */
-  int max_points;  /* 0: 1000 */
-} mrt_continuation;
-
-/* ABI 3: the collocation scheme (`solver scheme = ...` in a spec,
- * --scheme on the command line).  0 is the runtime's default. */
-typedef enum mrt_scheme_kind {
-  MRT_SCHEME_DEFAULT = 0,
-  MRT_SCHEME_LOBATTO3 = 1 /* 3-stage Lobatto IIIA (Simpson), order 4: bvp4c */
-} mrt_scheme_kind;
-
-typedef struct mrt_problem {
-  int abi_version; /* MRT_ABI_VERSION */
-  const char *name;
-  const char *spec_file;   /* path as given to memc, or "" */
-  const char *spec_source; /* whole spec text, or "" */
-  const char *spec_hash;   /* hex content hash of spec_source */
-  const char *indep;       /* name of the independent variable */
-
-  int n_state, n_param, n_unknown, n_phase, n_bc, n_output;
-  int n_oexpr, n_agg;
-
-  const mrt_name *states;         /* [n] */
-  const mrt_name *params;         /* [np] fixed, settable, sweepable */
-  const mrt_name *unknowns;       /* [nu] solved with the shape       */
-  const mrt_output_info *outputs; /* [n_output] */
-  const mrt_phase_info *phases;   /* [m] */
-  const double *param_default;    /* [np] */
-
-  /* Phase intervals: start[k], len[k]; and their derivatives with respect
-   * to the unknowns, dstart[k*nu + u], dlen[k*nu + u]. */
-  void (*bounds)(const double *par, const double *unk, double *start,
-                 double *len);
-  void (*bounds_jac)(const double *par, const double *unk, double *dstart,
-                     double *dlen);
-
-  /* ODE right-hand side of phase k: dy/dt = f(t, y, par, unk). */
-  void (*rhs)(int phase, double t, const double *y, const double *par,
-              const double *unk, double *f);
-  /* Its Jacobians: dfdy [n*n], dfdu [n*nu], dfdt [n]. */
-  void (*rhs_jac)(int phase, double t, const double *y, const double *par,
-                  const double *unk, double *dfdy, double *dfdu,
-                  double *dfdt);
-
-  /* ABI 2: parameter Jacobians, dense and row-major with one column per
-   * parameter: dfdp [n*np] of rhs at (phase, t, y); dgdp [n_bc*np] of bc;
-   * dstart [m*np], dlen [m*np] of bounds.  Continuation in a parameter
-   * and stages use them.  NULL: not provided (continuation refuses the
-   * problem with MRT_EINVAL). */
-  void (*rhs_pjac)(int phase, double t, const double *y, const double *par,
-                   const double *unk, double *dfdp);
-  void (*bc_pjac)(const double *ends, const double *par, const double *unk,
-                  double *dgdp);
-  void (*bounds_pjac)(const double *par, const double *unk, double *dstart,
-                      double *dlen);
-
-  /* Boundary and interface residuals g [n_bc] from the values at every
-   * phase end; n_bc must equal m*n + nu. */
-  void (*bc)(const double *ends, const double *par, const double *unk,
-             double *g);
-  /* dgde [n_bc * 2*m*n], dgdu [n_bc * nu]; dense, zero outside the masks */
-  void (*bc_jac)(const double *ends, const double *par, const double *unk,
-                 double *dgde, double *dgdu);
-  const unsigned char *bc_mask_ends; /* [n_bc * 2*m*n], 1 = may be nonzero */
-  const unsigned char *bc_mask_unk;  /* [n_bc * nu] */
-
-  /* Initial guess: unknowns first, then states at t in phase k. */
-  void (*unknown_guess)(const double *par, double *unk);
-  void (*guess)(int phase, double t, const double *par, const double *unk,
-                double *y);
-
-  /* Output expressions q [n_oexpr] and the final outputs. */
-  void (*oexpr)(int phase, double t, const double *y, const double *par,
-                const double *unk, double *q);
-  const mrt_agg *aggs; /* [n_agg] */
-  void (*output)(const double *agg, const double *par, const double *unk,
-                 double *out);
-
-  /* Spec line of every equation row, for diagnostics. */
-  const int *rhs_line; /* [m*n]: phase k, state j at k*n + j */
-  const int *bc_line;  /* [n_bc] */
-  const char *const *bc_text; /* [n_bc] the condition as written, or NULL */
-
-  /* Solver defaults from the spec (the command line may override). */
-  double rtol, atol;
-  int max_nodes;
-  /* Default sweep: parameter index (-1: single solve), range, step count. */
-  int sweep_param;
-  double sweep_from, sweep_to;
-  int sweep_steps;
-  /* ABI 2: default continuation (NULL: none; then sweep_param applies).
-   * A problem has a default sweep or a default continuation, not both. */
-  const mrt_continuation *cont;
-
-  /* Preparation stage (NULL: none), AUTO-style exchange of free
-   * parameters: `prep` is the same model with some parameters freed as
-   * unknowns and some unknowns fixed.  Its sweep runs first; its final
-   * solution is this problem's initial guess, with unknowns and parameters
-   * carried over by name (a parameter solved for in the stage starts this
-   * problem's sweep at the solved value).  The tubule uses it to pull the
-   * tether out of the flat patch before it constricts the neck. */
-  const struct mrt_problem *prep;
-  const char *stage_name; /* "" for the main problem */
-
-  /* ABI 3: the spec's collocation scheme (mrt_scheme_kind; 0: default) */
-  int scheme;
-} mrt_problem;
 
 /* ======================================================================
  * 2. Runtime: solving
@@ -352,7 +175,7 @@ const char *mrt_event_name(int kind); /* "", "fold", "branch", "extremum",
 
 typedef struct mrt_step {
   double value;   /* the swept parameter's value */
-  double *par;    /* [np] full parameter vector used */
+  double *par;    /* [n_param] full parameter vector used */
   mrt_solution sol;
   int halvings;   /* how many times the step was halved to get here */
   /* continuation only (0 in a sweep): */
@@ -375,19 +198,29 @@ typedef struct mrt_run {
   int failed_step;   /* index (0-based, of planned values) that failed, -1 */
   double failed_value;
   double seconds;
-  struct mrt_run *prep; /* the preparation stage's run (P->prep), or NULL;
-                           freed by mrt_run_free, written to /stages */
+  /* Stages (mrt_problem.stages): prep is the run of the stage before this
+   * run (NULL: none), which holds the one before it in its own prep; a
+   * stage's run has stage set (NULL for the problem's own run), and its P
+   * is the problem as the stage numbers it (the stage's parameters: the
+   * kept parameters, then the fixed unknowns; its unknowns: the kept
+   * unknowns, then the freed parameters), owned by the run (view).  All
+   * freed by mrt_run_free; the stages are written to /stages/NAME. */
+  struct mrt_run *prep;
+  const mrt_stage *stage;
+  struct mrt_view *view;
 } mrt_run;
 
 
-/* Run a sweep (or single solve) from P's guess.  Every converged step is
- * kept in run even when a later one fails.  Returns run->rep.status. */
+/* Run a sweep (or single solve) of P at par: P's stages first (in order,
+ * each to its end), then the sweep from the last stage's solution (or
+ * from P's guess).  Every converged step is kept in run even when a later
+ * one fails.  Returns run->rep.status. */
 int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
                   const double *par, const mrt_sweep *sw, mrt_run *run,
                   mrt_progress_fn progress, void *progress_data);
 void mrt_run_free(mrt_run *run);
 
-/* Pseudo-arclength continuation (cont.c) from P's guess (or its stage)
+/* Pseudo-arclength continuation (cont.c) from P's guess (or its stages)
  * at par with the continuation c; every point, event points included, is
  * kept in run->steps in branch order.  switch_branch = 1: at the first
  * simple branch point follow the other branch (AUTO's ISW = -1).
@@ -396,19 +229,6 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
                      const double *par, const mrt_continuation *c,
                      int switch_branch, mrt_run *run,
                      mrt_progress_fn progress, void *progress_data);
-
-/* Run P->prep (its own sweep, and its prep first if it has one) and build
- * P's initial guess from its final solution: mesh and states as they are,
- * P's unknowns from the same-named unknowns or parameters of the stage,
- * and P's parameters that the stage solved for set to the solved values in
- * par (carried[i] = 1 for those; carried may be NULL).  mrt_run_sweep calls
- * it for a problem with a prep; a sweep whose `from` is NaN starts at the
- * parameter's value after this (the rest value the stage found). */
-int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
-                    double *par, unsigned char *carried, mrt_solution *guess,
-                    mrt_report *rep, mrt_run **stage_run);
-/* stage_run (may be NULL): receives the stage's run, converged or not, to
- * be freed with mrt_run_free and free(). */
 
 /* Fill the sweep-derivative outputs (d_num >= 0) of every step. */
 void mrt_run_derivatives(mrt_run *run);

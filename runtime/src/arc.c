@@ -71,13 +71,17 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
   const int same = mrt_solution_same_mesh(a, b);
   const int tsame = t && mrt_solution_same_mesh(t, b);
   double sum = 0.0, dt = 0.0;
-  double *ya = malloc(sizeof(double) * (4 * (size_t)n + 2 * m)), *tv;
+  double *ya = malloc(sizeof(double) * (4 * (size_t)n + 2 * m +
+                                        (size_t)P->n_param + nu + 1)), *tv;
+  mrt_solution ab; /* a as the problem sees it (the view's map) */
+  const double *pa;
   int k, p, j, u;
   if (!ya) {
     *dot = *n2 = NAN;
     return;
   }
   tv = ya + 3 * (size_t)n + 2 * m;
+  pa = mrt_view_sol(A->view, par_a, a, &ab, tv + n);
   for (k = 0; k < m; k++)
     for (p = b->off[k]; p < b->off[k + 1]; p++) {
       double w = node_weight(b->off, b->tau, k, p, m);
@@ -85,7 +89,7 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
       if (same)
         memcpy(ya, a->y + (size_t)p * n, sizeof(double) * (size_t)n);
       else
-        mrt_solution_eval_tau(P, par_a, a, k, b->tau[p], ya, ya + n);
+        mrt_solution_eval_tau(P, pa, &ab, k, b->tau[p], ya, ya + n);
       if (t && !tsame)
         mrt_arc_lin(t, k, b->tau[p], tv);
       for (j = 0; j < n; j++) {
@@ -162,11 +166,16 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
   const int same = mrt_solution_same_mesh(A->base, &(mrt_solution){
                        .n_total = C->N, .n_phase = m, .off = C->off,
                        .tau = C->tau});
-  double *work = same ? NULL : malloc(sizeof(double) * (2 * (size_t)n + 2 * m));
+  double *work = same ? NULL : malloc(sizeof(double) * (2 * (size_t)n + 2 * m +
+                                                      (size_t)C->np + nu + 1));
   double keep = C->parw[A->param];
+  mrt_solution bb; /* the base as the problem sees it (the view's map) */
+  const double *bp = NULL;
   int k, p, j, u;
   /* the base by its own C1 interpolant (its parameter: base_p) */
   C->parw[A->param] = A->base_p;
+  if (work)
+    bp = mrt_view_sol(C->W, C->parw, A->base, &bb, work + 2 * n + 2 * m);
   for (k = 0; k < m; k++)
     for (p = C->off[k]; p < C->off[k + 1]; p++) {
       double wt = node_weight(C->off, C->tau, k, p, m);
@@ -174,7 +183,7 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
         memcpy(x0 + (size_t)p * n, A->base->y + (size_t)p * n,
                sizeof(double) * (size_t)n);
       else if (work)
-        mrt_solution_eval_tau(C->P, C->parw, A->base, k, C->tau[p],
+        mrt_solution_eval_tau(C->P, bp, &bb, k, C->tau[p],
                               x0 + (size_t)p * n, work);
       else
         mrt_arc_lin(A->base, k, C->tau[p], x0 + (size_t)p * n);

@@ -553,9 +553,9 @@ static void print_help(const cli *c) {
     print_names("Outputs", &P->outputs[0].n, sizeof *P->outputs, P->n_output,
                 NULL);
   printf("\nDefault run: ");
-  for (const mrt_problem *S = P->prep; S; S = S->prep)
-    printf("after preparation stage '%s' (%s), ", nz(S->stage_name),
-           nz(S->name));
+  for (int i = 0; i < P->n_stage; i++)
+    printf("after preparation stage '%s' (%s), ", nz(P->stages[i].name),
+           nz(P->name));
   if (P->cont && P->cont->param >= 0 && P->cont->param < P->n_param)
     printf("continue %s from %s%.6g to %g (pseudo-arclength, through "
            "folds)\n",
@@ -656,11 +656,18 @@ static void progress_bar(const cli *c, const mrt_run *run, int done,
 static void on_stage_progress(void *data, int done, int planned,
                               double value) {
   const cli *c = data;
-  const mrt_problem *S = c->P->prep;
-  const char *name = S && S->stage_name && *S->stage_name ? S->stage_name
-                                                          : "prep";
-  int sp = S ? (S->cont ? S->cont->param : S->sweep_param) : -1;
-  const char *pn = S && sp >= 0 ? nz(S->params[sp].name) : "";
+  const mrt_problem *P = c->P;
+  const mrt_stage *S = P->n_stage > 0 ? &P->stages[P->n_stage - 1] : NULL;
+  const char *name = S && S->name && *S->name ? S->name : "prep";
+  int sp = S ? (S->cont ? S->cont->param
+                        : S->sweep_steps > 0 ? S->sweep_param : -1)
+             : -1;
+  /* a stage's parameter: the problem's, or n_param + i: a fixed unknown */
+  const char *pn = !S || sp < 0 ? ""
+                   : sp < P->n_param ? nz(P->params[sp].name)
+                   : sp < P->n_param + S->n_free
+                       ? nz(P->unknowns[S->fix_unknown[sp - P->n_param]].name)
+                       : "";
   fprintf(stderr, "\rstage '%s': %d/%d %s%s%.6g ", name, done, planned, pn,
           *pn ? " = " : "", value);
   fflush(stderr);
@@ -764,7 +771,7 @@ static int run(cli *c) {
 
   c->opt.quiet = c->quiet;
   c->opt.interrupt = &stop_flag;
-  if (pc.bar && P->prep) {
+  if (pc.bar && P->n_stage > 0) {
     c->opt.stage_progress = on_stage_progress;
     c->opt.stage_progress_data = c;
   }

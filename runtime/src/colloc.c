@@ -42,12 +42,12 @@ static void set_bad_ode(mrt_colloc *C, int k, int j, double t, double v,
 int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
                      double *F, double *J, double *Fu) {
   const mrt_problem *P = C->P;
-  const int n = C->n, nu = C->nu, nux = C->nux;
+  const int n = C->n, nu = C->nu, nux = C->nux, np = C->np;
   const double len = C->len[k];
   const double t = C->start[k] + len * tau;
   double *f = C->f;
-  int j, c, u;
-  P->rhs(k, t, y, C->par, C->unk, f);
+  int j, c;
+  P->rhs(k, t, y, C->cbp, C->cbu, f);
   C->rhs_evals++;
   {
     double chk = 0.0; /* NaN iff some F[j] is not finite */
@@ -64,9 +64,9 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
   }
   if (!J)
     return 0;
-  P->rhs_jac(k, t, y, C->par, C->unk, C->fy, C->fu, C->ft);
-  if (C->next)
-    P->rhs_pjac(k, t, y, C->par, C->unk, C->fp);
+  P->rhs_jac(k, t, y, C->cbp, C->cbu, C->fy, C->fu, C->ft);
+  if (C->need_p)
+    P->rhs_pjac(k, t, y, C->cbp, C->cbu, C->fp);
   C->jac_evals++;
   for (j = 0; j < n; j++) {
     const double *fyr = C->fy + (size_t)j * n;
@@ -76,20 +76,24 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
       Jr[c] = len * fyr[c];
       chk += 0.0 * Jr[c];
     }
-    for (u = 0; u < nu; u++) {
-      double v = C->dlen[k * nu + u] * f[j] +
-                 len * (C->fu[j * nu + u] +
-                        C->ft[j] * (C->dstart[k * nu + u] +
-                                    tau * C->dlen[k * nu + u]));
-      Fu[j * nux + u] = v;
-      chk += 0.0 * v;
-    }
-    if (C->next) { /* the continuation parameter's column */
-      const int q = k * C->np + C->cpar;
-      double v = C->dlen_p[q] * f[j] +
-                 len * (C->fp[j * C->np + C->cpar] +
-                        C->ft[j] * (C->dstart_p[q] + tau * C->dlen_p[q]));
-      Fu[j * nux + nu] = v;
+    /* the unknowns' columns, the border's last: each the derivative by
+     * the problem's unknown or parameter csrc[c] (the free-parameter map) */
+    for (c = 0; c < nux; c++) {
+      const int r = C->csrc[c];
+      double v;
+      if (r < 0) {
+        const int u = -1 - r;
+        v = C->dlen[k * nu + u] * f[j] +
+            len * (C->fu[j * nu + u] +
+                   C->ft[j] * (C->dstart[k * nu + u] +
+                               tau * C->dlen[k * nu + u]));
+      } else {
+        const int q = k * np + r;
+        v = C->dlen_p[q] * f[j] +
+            len * (C->fp[j * np + r] +
+                   C->ft[j] * (C->dstart_p[q] + tau * C->dlen_p[q]));
+      }
+      Fu[j * nux + c] = v;
       chk += 0.0 * v;
     }
     if (chk != 0.0 || isnan(chk)) {
@@ -102,26 +106,45 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
   return 0;
 }
 
+/* The point x: the unknowns, the border's parameter, and the vectors the
+ * callbacks get (the problem's own, through the view). */
+static void colloc_at(mrt_colloc *C, const double *x) {
+  C->unk = x + (size_t)C->N * C->n;
+  if (C->next) {
+    C->parw[C->cpar] = x[(size_t)C->N * C->n + C->nu];
+    C->par = C->parw;
+  }
+  if (C->W) {
+    mrt_view_base(C->W, C->par, C->unk, C->bpar, C->bunk);
+    C->cbp = C->bpar;
+    C->cbu = C->bunk;
+  } else {
+    C->cbp = C->par;
+    C->cbu = C->unk;
+  }
+}
+
+void mrt_colloc_bounds(mrt_colloc *C, const double *x) {
+  colloc_at(C, x);
+  C->P->bounds(C->cbp, C->cbu, C->start, C->len);
+}
+
 int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
   const mrt_problem *P = C->P;
   const int n = C->n, nu = C->nu, m = C->m;
   int k, p;
-  C->unk = x + (size_t)C->N * n;
-  if (C->next) {
-    C->parw[C->cpar] = x[(size_t)C->N * n + nu];
-    C->par = C->parw;
-  }
-  P->bounds(C->par, C->unk, C->start, C->len);
+  colloc_at(C, x);
+  P->bounds(C->cbp, C->cbu, C->start, C->len);
   if (nu > 0) {
     if (P->bounds_jac)
-      P->bounds_jac(C->par, C->unk, C->dstart, C->dlen);
+      P->bounds_jac(C->cbp, C->cbu, C->dstart, C->dlen);
     else {
       memset(C->dstart, 0, sizeof(double) * (size_t)m * nu);
       memset(C->dlen, 0, sizeof(double) * (size_t)m * nu);
     }
   }
-  if (C->next && jac)
-    P->bounds_pjac(C->par, C->unk, C->dstart_p, C->dlen_p);
+  if (C->need_p && jac)
+    P->bounds_pjac(C->cbp, C->cbu, C->dstart_p, C->dlen_p);
   for (k = 0; k < m; k++) {
     if (!isfinite(C->start[k]) || !isfinite(C->len[k])) {
       set_bad_ode(C, k, -1, C->start[k], C->len[k], 0);
@@ -325,13 +348,19 @@ int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P) {
   C->dstart_p = xcalloc((size_t)m * P->n_param, sizeof(double));
   C->dlen_p = xcalloc((size_t)m * P->n_param, sizeof(double));
   C->dgdp = xcalloc((size_t)nbc * P->n_param, sizeof(double));
-  if (!C->off || !C->start || !C->len || !C->dstart || !C->dlen || !C->f ||
+  C->bpar = xcalloc((size_t)P->n_param, sizeof(double));
+  C->bunk = xcalloc((size_t)nu, sizeof(double));
+  C->csrc = xcalloc((size_t)nu + 1, sizeof(int));
+  if (!C->bpar || !C->bunk || !C->csrc ||
+      !C->off || !C->start || !C->len || !C->dstart || !C->dlen || !C->f ||
       !C->fy || !C->fu || !C->ft || !C->ends || !C->g || !C->dgde ||
       !C->dgdu || !C->blk || !C->swork || !C->fscl || !C->parw || !C->fp ||
       !C->dstart_p || !C->dlen_p || !C->dgdp) {
     mrt_colloc_free(C);
     return MRT_ENOMEM;
   }
+  for (int u = 0; u < nu; u++)
+    C->csrc[u] = -1 - u;
   return MRT_OK;
 }
 
@@ -365,8 +394,26 @@ void mrt_colloc_free(mrt_colloc *C) {
   free(C->dgdp);
   free(C->arc_w);
   free(C->arc_x0);
+  free(C->bpar);
+  free(C->bunk);
+  free(C->csrc);
   memset(C, 0, sizeof *C);
   C->cpar = -1;
+}
+
+/* May entry (r, e) of dgde / (r, u) of dgdu be nonzero?  NULL masks are
+ * dense. */
+static int mask_end(const mrt_problem *P, int ne, int r, int e) {
+  return !P->bc_mask_ends || P->bc_mask_ends[(size_t)r * ne + e];
+}
+
+/* Does condition r have an entry in column c of the unknown block?  A
+ * parameter's column (freed, or the border) is dense. */
+static int bc_col(const mrt_colloc *C, int r, int c) {
+  const int src = C->csrc[c];
+  if (c >= C->nu || src >= 0 || !C->P->bc_mask_unk)
+    return 1;
+  return C->P->bc_mask_unk[(size_t)r * C->nu + (-1 - src)] != 0;
 }
 
 static int bc_row_of(const mrt_colloc *C, int r) {
@@ -441,11 +488,11 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
       for (j = 0; j < n; j++)
         cnt[p * n + j] = 2 * n + nux;
   for (r = 0; r < C->nbc; r++) {
-    int64_t c = next;
+    int64_t c = 0;
     for (e = 0; e < ne; e++)
-      c += P->bc_mask_ends[(size_t)r * ne + e] != 0;
-    for (u = 0; u < nu; u++)
-      c += P->bc_mask_unk[(size_t)r * nu + u] != 0;
+      c += mask_end(P, ne, r, e);
+    for (u = 0; u < nux; u++)
+      c += bc_col(C, r, u);
     cnt[bc_row_of(C, r)] = c;
   }
   if (next)
@@ -477,13 +524,11 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   for (r = 0; r < C->nbc; r++) {
     pos = C->rowptr[bc_row_of(C, r)];
     for (e = 0; e < ne; e++)
-      if (P->bc_mask_ends[(size_t)r * ne + e])
+      if (mask_end(P, ne, r, e))
         C->colind[pos++] = end_col(C, e);
-    for (u = 0; u < nu; u++)
-      if (P->bc_mask_unk[(size_t)r * nu + u])
+    for (u = 0; u < nux; u++)
+      if (bc_col(C, r, u))
         C->colind[pos++] = (int64_t)N * n + u;
-    if (next)
-      C->colind[pos++] = (int64_t)N * n + nu;
   }
   if (next) {
     pos = C->rowptr[NX - 1];
@@ -494,14 +539,47 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   return MRT_OK;
 }
 
-int mrt_colloc_set_border(mrt_colloc *C, int cpar) {
+/* Where every column of the unknown block comes from (the map). */
+static void colloc_columns(mrt_colloc *C) {
+  int c;
+  C->need_p = 0;
+  for (c = 0; c < C->nux; c++) {
+    if (c < C->nu)
+      C->csrc[c] = C->W ? C->W->ucol[c] : -1 - c;
+    else
+      C->csrc[c] = C->W ? C->W->pcol[C->cpar] : C->cpar;
+    if (C->csrc[c] >= 0)
+      C->need_p = 1;
+  }
+}
+
+static int colloc_map(mrt_colloc *C, const mrt_view *W, int cpar) {
   const mrt_problem *P = C->P;
-  if (cpar >= 0 && (cpar >= P->n_param || !P->rhs_pjac || !P->bc_pjac ||
-                    !P->bounds_pjac))
+  if (cpar >= P->n_param)
     return MRT_EINVAL;
+  C->W = W;
   C->cpar = cpar;
   C->next = cpar >= 0;
   C->nux = C->nu + C->next;
+  colloc_columns(C);
+  if (C->need_p && !(P->rhs_pjac && P->bc_pjac && P->bounds_pjac))
+    return MRT_EINVAL;
+  return MRT_OK;
+}
+
+int mrt_colloc_set_border(mrt_colloc *C, int cpar) {
+  if (colloc_map(C, C->W, cpar)) {
+    colloc_map(C, C->W, -1);
+    return MRT_EINVAL;
+  }
+  return MRT_OK;
+}
+
+int mrt_colloc_set_view(mrt_colloc *C, const mrt_view *W) {
+  if (colloc_map(C, W, C->cpar)) {
+    colloc_map(C, NULL, C->cpar);
+    return MRT_EINVAL;
+  }
   return MRT_OK;
 }
 
@@ -544,7 +622,7 @@ int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
         return 1;
     }
   fill_ends(C, x);
-  C->P->bc(C->ends, C->par, C->unk, C->g);
+  C->P->bc(C->ends, C->cbp, C->cbu, C->g);
   for (r = 0; r < C->nbc; r++) {
     if (!isfinite(C->g[r])) {
       set_bad_bc(C, r, C->g[r], 0);
@@ -587,15 +665,13 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
   memset(C->dgde, 0, sizeof(double) * (size_t)C->nbc * ne);
   if (nu)
     memset(C->dgdu, 0, sizeof(double) * (size_t)C->nbc * nu);
-  P->bc_jac(C->ends, C->par, C->unk, C->dgde, C->dgdu);
-  if (C->next)
-    P->bc_pjac(C->ends, C->par, C->unk, C->dgdp);
+  P->bc_jac(C->ends, C->cbp, C->cbu, C->dgde, C->dgdu);
+  if (C->need_p)
+    P->bc_pjac(C->ends, C->cbp, C->cbu, C->dgdp);
   for (r = 0; r < C->nbc; r++) {
     int64_t pos = C->rowptr[bc_row_of(C, r)];
-    const unsigned char *me = P->bc_mask_ends + (size_t)r * ne;
-    const unsigned char *mu = P->bc_mask_unk + (size_t)r * nu;
     for (e = 0; e < ne; e++)
-      if (me[e]) {
+      if (mask_end(P, ne, r, e)) {
         double v = C->dgde[(size_t)r * ne + e];
         if (!isfinite(v)) {
           set_bad_bc(C, r, v, 1);
@@ -603,23 +679,17 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
         }
         data[pos++] = v;
       }
-    for (u = 0; u < nu; u++)
-      if (mu[u]) {
-        double v = C->dgdu[(size_t)r * nu + u];
+    for (u = 0; u < nux; u++)
+      if (bc_col(C, r, u)) {
+        const int src = C->csrc[u];
+        double v = src < 0 ? C->dgdu[(size_t)r * nu + (-1 - src)]
+                           : C->dgdp[(size_t)r * C->np + src];
         if (!isfinite(v)) {
           set_bad_bc(C, r, v, 1);
           return 1;
         }
         data[pos++] = v;
       }
-    if (C->next) {
-      double v = C->dgdp[(size_t)r * C->np + C->cpar];
-      if (!isfinite(v)) {
-        set_bad_bc(C, r, v, 1);
-        return 1;
-      }
-      data[pos++] = v;
-    }
   }
   if (C->next)
     memcpy(data + C->rowptr[C->NX - 1], C->arc_w,

@@ -64,7 +64,8 @@ typedef struct pt {
 } pt;
 
 typedef struct cont_ctx {
-  const mrt_problem *P;
+  const mrt_problem *P; /* the problem (its callbacks) */
+  const mrt_view *W;    /* the free-parameter map of the run, or NULL */
   const mrt_options *opt;
   mrt_solver *S;
   mrt_run *run;
@@ -106,6 +107,7 @@ static mrt_arc arc_of(const cont_ctx *X, const pt *base, const pt *tan,
   A.tan = tan ? &tan->tan : NULL;
   A.tan_p = tan ? tan->tp : 0.0;
   A.ds = ds;
+  A.view = X->W;
   return A;
 }
 
@@ -167,7 +169,7 @@ static int out_slopes(cont_ctx *X, const pt *q, double *g) {
     for (i = 0; i < nu; i++)
       X->w.unk[i] = q->sol.unk[i] + side * eps * q->tan.unk[i];
     X->par2[X->param] = q->p + side * eps * q->tp;
-    if (mrt_outputs(X->P, X->par2, &X->w)) {
+    if (mrt_outputs_view(X->P, X->W, X->par2, &X->w)) {
       for (o = 0; o < X->nout; o++)
         g[o] = NAN;
       return MRT_OK;
@@ -400,7 +402,8 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   memset(&b, 0, sizeof b);
   memset(&e, 0, sizeof e);
   memset(&rep, 0, sizeof rep);
-  run->P = P;
+  /* the run's numbering: the view's (a stage's) or the problem's own */
+  run->P = start->view ? &start->view->V : P;
   run->is_cont = 1;
   run->failed_step = -1;
   run->failed_value = NAN;
@@ -411,6 +414,10 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   X.S = mrt_solver_new(P, opt, &run->rep);
   if (!X.S)
     return run->rep.status;
+  if (mrt_solver_set_view(X.S, start->view, &run->rep)) {
+    mrt_solver_free(X.S);
+    return run->rep.status;
+  }
   np = P->n_param;
   n = P->n_state;
   nu = P->n_unknown;
@@ -432,12 +439,14 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   }
   run->cont = *c;
   X.P = P;
+  X.W = start->view;
   X.opt = opt;
   X.run = run;
   X.np = np;
   X.param = c->param;
   X.nout = P->n_output;
-  X.pname = P->params[c->param].name ? P->params[c->param].name : "?";
+  X.pname = run->P->params[c->param].name ? run->P->params[c->param].name
+                                          : "?";
   X.par = malloc(sizeof(double) * (np ? (size_t)np : 1));
   X.par2 = malloc(sizeof(double) * (np ? (size_t)np : 1));
   X.sc = malloc(sizeof(double) * ((size_t)n + nu + 1));

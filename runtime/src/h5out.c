@@ -922,7 +922,7 @@ static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
   const mrt_run *r = run->prep;
   if (!r || !r->P || w->failed)
     return;
-  const char *name = nz(r->P->stage_name);
+  const char *name = nz(r->stage ? r->stage->name : NULL);
   if (bad_link_name(name))
     name = "stage";
   hid_t g = h5_group(w, loc, "stages");

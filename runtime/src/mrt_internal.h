@@ -26,6 +26,45 @@
 
 typedef struct mrt_colloc mrt_colloc;
 
+/* ---- view.c: the free-parameter map (a stage's view of the problem) ----
+ * A reference names a value of the problem: ref >= 0 its parameter ref,
+ * ref < 0 its unknown -1-ref.  The view's parameters and unknowns have the
+ * problem's counts; see view.c. */
+typedef struct mrt_view {
+  const mrt_problem *P;   /* the problem whose callbacks run */
+  mrt_problem V;          /* P numbered as the view: names and defaults */
+  const mrt_stage *stage;
+  int *pcol, *ucol;       /* [np], [nu]: view parameter i / unknown j is
+                             the problem's value pcol[i] / ucol[j] (ref) */
+  int *psrc, *usrc;       /* [np], [nu]: the problem's parameter p / unknown
+                             u is view parameter psrc >= 0, or view unknown
+                             -1-psrc */
+  mrt_name *names;        /* [np + nu] the view's tables */
+  double *pdef;           /* [np] the view's defaults */
+} mrt_view;
+
+/* Build the view of stage st of P (err: why not). */
+int mrt_view_new(mrt_view *W, const mrt_problem *P, const mrt_stage *st,
+                 char *err, size_t cap);
+void mrt_view_free(mrt_view *W);
+/* The view parameter of a stage's parameter index q (n_param + i: the
+ * fixed unknown i), or -1 (a freed parameter, out of range). */
+int mrt_view_param(const mrt_view *W, int q);
+/* The problem's vectors (par, unk) from the view's, and back. */
+void mrt_view_base(const mrt_view *W, const double *vpar, const double *vunk,
+                   double *par, double *unk);
+void mrt_view_of(const mrt_view *W, const double *par, const double *unk,
+                 double *vpar, double *vunk);
+/* s as the problem sees it: *out = *s with out->unk the problem's
+ * unknowns; returns the problem's parameters.  work [np + nu]; W NULL:
+ * par and s as they are. */
+const double *mrt_view_sol(const mrt_view *W, const double *par,
+                           const mrt_solution *s, mrt_solution *out,
+                           double *work);
+/* mrt_outputs of a view's solution. */
+int mrt_outputs_view(const mrt_problem *P, const mrt_view *W,
+                     const double *par, mrt_solution *sol);
+
 /* Everything a scheme needs about one interval [tau_a, tau_a + h] of
  * phase k: node values and, when jacobians are wanted, node Jacobians of
  * F = dy/dtau (J = dF/dy [n*n], Fu = dF/du [n*nu]). */
@@ -64,8 +103,21 @@ typedef struct mrt_badval {
 struct mrt_colloc {
   const mrt_problem *P;
   const mrt_scheme *sch;
-  const double *par;
-  const double *unk; /* unknowns of the current evaluation point */
+  const double *par; /* the run's parameters (the view's numbering) */
+  const double *unk; /* unknowns of the current evaluation point (view's) */
+  /* The free-parameter map (mrt_colloc_set_view): NULL, or the view whose
+   * unknowns and parameters the system's vectors hold.  The callbacks get
+   * the problem's own vectors cbp, cbu (par, unk themselves without a
+   * view, else bpar, bunk rebuilt at every evaluation), and column c of
+   * the unknown block (border included) is the derivative by the
+   * problem's value csrc[c] (ref, view.c): an unknown's from rhs_jac,
+   * bc_jac and bounds_jac, a parameter's from the parameter Jacobians
+   * (evaluated when need_p). */
+  const mrt_view *W;
+  const double *cbp, *cbu;
+  double *bpar, *bunk; /* [np], [nu] */
+  int *csrc;           /* [nu + 1] */
+  int need_p;
   int n, nu, m, nbc;
   int N, NX;       /* nodes, unknowns */
   int cap_N;       /* allocation capacity in nodes */
@@ -105,10 +157,16 @@ struct mrt_colloc {
   int pattern_next;          /* border of the stored CSR pattern */
 };
 
-/* Install (cpar >= 0) or remove (cpar = -1) the continuation border; the
- * next mrt_colloc_set_mesh rebuilds the pattern.  MRT_EINVAL when the
- * problem has no parameter Jacobians. */
+/* Install (cpar >= 0, a parameter of the view) or remove (cpar = -1) the
+ * continuation border; the next mrt_colloc_set_mesh rebuilds the pattern.
+ * MRT_EINVAL when the problem has no parameter Jacobians. */
 int mrt_colloc_set_border(mrt_colloc *C, int cpar);
+/* Install the free-parameter map W (NULL: none) before the first mesh.
+ * MRT_EINVAL when a freed parameter needs parameter Jacobians the problem
+ * lacks. */
+int mrt_colloc_set_view(mrt_colloc *C, const mrt_view *W);
+/* The bounds at x (start, len; the border and the view applied). */
+void mrt_colloc_bounds(mrt_colloc *C, const double *x);
 
 int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P);
 void mrt_colloc_free(mrt_colloc *C);
@@ -157,6 +215,12 @@ void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
 int mrt_solution_interval(const mrt_solution *s, int k, double tau,
                           double *u);
 
+/* mrt_solution_guess with the unknowns u whose fix[u] is not NaN held at
+ * fix[u] (fix NULL: none), as a stage that fixes them sees the guess. */
+int mrt_solution_guess_fix(mrt_solution *s, const mrt_problem *P,
+                           const double *par, const double *fix,
+                           const int *nodes, mrt_report *rep);
+
 /* Same node counts and tau values? */
 int mrt_solution_same_mesh(const mrt_solution *a, const mrt_solution *b);
 
@@ -176,6 +240,7 @@ typedef struct mrt_arc {
   const mrt_solution *tan;  /* its tangent; NULL: the row is e_p */
   double tan_p;
   double ds;                /* the step, in units of L */
+  const mrt_view *view;     /* the points' numbering (NULL: the problem's) */
 } mrt_arc;
 
 /* Linear interpolation of s's node values at (phase k, tau). */
@@ -235,6 +300,10 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
  * start; the path-following layer (sweep.c, cont.c) knows nothing of
  * stages, so the layers form no loop. */
 typedef struct mrt_start {
+  /* the free-parameter map of the run (NULL: none): its vectors (par,
+   * the guess, every step) are in the view's numbering, and the run's P
+   * is the view's problem */
+  const mrt_view *view;
   double *par;        /* [np] the parameters the run starts at (carried) */
   mrt_solution guess; /* the first guess; the run takes it over */
   int status;         /* MRT_OK, or why there is no guess */
@@ -255,5 +324,7 @@ int mrt_run_push(mrt_run *run, double value, const double *par, int np,
                  const mrt_solution *sol, int halvings);
 /* Does the problem carry parameter Jacobians? */
 int mrt_has_pjac(const mrt_problem *P);
+/* Solve with a free-parameter map (solve.c; before the first solve). */
+int mrt_solver_set_view(mrt_solver *S, const mrt_view *W, mrt_report *rep);
 
 #endif /* MRT_INTERNAL_H */

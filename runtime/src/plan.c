@@ -1,26 +1,28 @@
 /*
- * plan.c -- the plan of a run: preparation stages, then the run.
+ * plan.c -- the plan of a run: the problem's stages, in order, then the run.
  *
  * The runtime's floors: cli -> output -> plan (this file) -> sweep.c /
  * cont.c (path following from a start) -> solve.c (Newton, mesh) ->
  * colloc.c -> the ABI.  mrt_run_sweep and mrt_run_continue live here: they
- * run the problem's preparation stage (recursively: a stage may have its
- * own), then hand the path-following layer its start (mrt_start: the
- * parameters with the stage's values carried over and the first guess),
- * so sweeps and continuations know nothing of stages.
+ * run the problem's stages, then hand the path-following layer its start
+ * (mrt_start: the parameters with the stages' values carried over and the
+ * first guess), so sweeps and continuations know nothing of stages.
  *
- * Stages: AUTO-style exchange of free parameters.  A problem may name a
- * preparation stage (mrt_problem.prep): the same model with some
- * parameters freed as unknowns and some unknowns fixed as parameters.
- * Before the problem's own run, the stage's run (its sweep or its
- * continuation) goes to its end, and its final solution becomes the
- * problem's initial guess.  Values cross between the two by name, because
- * the two problems number their parameters and unknowns differently:
- *   - the mesh and the states are taken as they are (same states, phases);
- *   - an unknown of P starts at the stage's value of the same name
- *     (unknown or parameter there), else at P's own guess;
- *   - a parameter of P that the stage solved for takes the solved value:
- *     that is how a sweep starts "from the rest value" it could not know.
+ * Stages as data (AUTO's ICP; mrt_stage in memrt_abi.h).  A stage solves
+ * the ONE problem with some parameters freed in place of as many
+ * unknowns, held fixed.  plan.c turns it into what the path-following
+ * layer understands: a free-parameter map (view.c: the run's vectors in
+ * the stage's numbering, the kept parameters and fixed unknowns as its
+ * parameters, the kept unknowns and freed parameters as its unknowns),
+ * the start in that numbering, and its sweep or continuation in one of
+ * its parameters.  Between stages and into the problem's own run the
+ * values cross in the problem's numbering:
+ *   - the mesh and the states are taken as they are;
+ *   - an unknown keeps its value (a fixed one the value it was held at);
+ *   - a freed parameter starts the next run at its solved value: that is
+ *     how a sweep starts "from the rest value" it could not know.
+ * Every stage's run is kept (run->prep, each holding the one before it),
+ * numbered as the stage sees the problem, for the output file.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -28,184 +30,195 @@
 
 #include "mrt_internal.h"
 
-static int find_name(const mrt_name *names, int n, const char *name) {
-  for (int i = 0; i < n; i++)
-    if (names[i].name && name && strcmp(names[i].name, name) == 0)
-      return i;
-  return -1;
-}
-
-/* Resize a double array to n entries (at least 1); 1 on failure, with *a
- * left as it was. */
-static int resize(double **a, int n) {
-  double *b = realloc(*a, sizeof(double) * (size_t)(n > 0 ? n : 1));
-  if (!b)
-    return 1;
-  *a = b;
-  return 0;
-}
-
-/* Give the stage's run to the caller (for the output file), or free it. */
-static void hand_over(mrt_run *run, mrt_run **out) {
-  mrt_run *r = out ? malloc(sizeof *r) : NULL;
-  if (!r) {
-    mrt_run_free(run);
-    return;
-  }
-  *r = *run;
-  *out = r;
+static const char *stage_name(const mrt_stage *st) {
+  return st->name && *st->name ? st->name : "stage";
 }
 
 static void fail(mrt_report *rep, int status, const char *stage,
                  const char *what) {
   memset(rep, 0, sizeof *rep);
   rep->status = status;
-  snprintf(rep->message, sizeof rep->message, "stage '%.60s': %.900s", stage, what);
+  snprintf(rep->message, sizeof rep->message, "stage '%.60s': %.900s", stage,
+           what);
 }
 
-int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
-                    double *par, unsigned char *carried, mrt_solution *guess,
-                    mrt_report *rep, mrt_run **stage_run) {
-  const mrt_problem *S = P->prep;
-  const char *sname = S && S->stage_name && *S->stage_name ? S->stage_name
-                                                          : "prep";
-  double *spar = NULL, *guess_unk = NULL;
-  mrt_run run;
-  mrt_sweep sw;
-  int i, st;
-
-  memset(guess, 0, sizeof *guess);
-  if (stage_run)
-    *stage_run = NULL;
-  if (carried)
-    memset(carried, 0, (size_t)(P->n_param ? P->n_param : 1));
-  if (!S) {
-    fail(rep, MRT_EINVAL, "?", "no preparation stage");
-    return MRT_EINVAL;
+/* The stage's start in its numbering: its parameters vpar (the kept
+ * parameters at par, the fixed unknowns at their values) and the guess g
+ * from cur (the previous stage's end, in the problem's numbering) or, for
+ * the first stage, from the problem's guess with the fixed unknowns at
+ * their values; a freed parameter starts at its value in par. */
+static int stage_start(const mrt_problem *P, const mrt_view *W,
+                       const double *par, const mrt_solution *cur,
+                       double *vpar, mrt_solution *g, mrt_report *rep) {
+  const int np = P->n_param, nu = P->n_unknown;
+  const mrt_stage *st = W->stage;
+  int i, s;
+  for (i = 0; i < np; i++)
+    vpar[i] = W->pcol[i] >= 0 ? par[W->pcol[i]] : W->pdef[i];
+  if (cur->n_total > 0) {
+    s = mrt_solution_copy(g, cur);
+    if (s)
+      return fail(rep, s, stage_name(st), "out of memory"), s;
+  } else {
+    double *fix = malloc(sizeof(double) * (size_t)(nu ? nu : 1));
+    if (!fix)
+      return fail(rep, MRT_ENOMEM, stage_name(st), "out of memory"),
+             MRT_ENOMEM;
+    for (i = 0; i < nu; i++)
+      fix[i] = NAN;
+    for (i = 0; i < st->n_free; i++)
+      fix[st->fix_unknown[i]] = st->fix_value[i];
+    s = mrt_solution_guess_fix(g, P, par, fix, NULL, rep);
+    free(fix);
+    if (s)
+      return s;
   }
-  if (S->abi_version != MRT_ABI_VERSION || S->n_state != P->n_state ||
-      S->n_phase != P->n_phase) {
-    fail(rep, MRT_EINVAL, sname,
-         "its states or phases differ from the main problem's");
-    return MRT_EINVAL;
+  {
+    double *u = malloc(sizeof(double) * (size_t)(nu ? nu : 1));
+    if (!u) {
+      mrt_solution_free(g);
+      return fail(rep, MRT_ENOMEM, stage_name(st), "out of memory"),
+             MRT_ENOMEM;
+    }
+    for (i = 0; i < nu; i++)
+      u[i] = W->ucol[i] >= 0 ? par[W->ucol[i]] : g->unk[-1 - W->ucol[i]];
+    memcpy(g->unk, u, sizeof(double) * (size_t)nu);
+    free(u);
   }
+  return MRT_OK;
+}
 
-  /* The stage's parameters: same-named parameters of P (so --set reaches
-   * the stage), else the stage's own defaults (its fixed values). */
-  spar = malloc(sizeof(double) * (size_t)(S->n_param ? S->n_param : 1));
-  guess_unk = malloc(sizeof(double) * (size_t)(P->n_unknown ? P->n_unknown : 1));
-  if (!spar || !guess_unk) {
-    free(spar);
-    free(guess_unk);
+/* Run stage st of P at par from cur (empty: the problem's guess); on
+ * MRT_OK cur holds its end in the problem's numbering and par the freed
+ * parameters' solved values.  *out gets the stage's run (allocated, its
+ * view owned by it) whether it converged or not. */
+static int stage_run(const mrt_problem *P, const mrt_options *opt,
+                     const mrt_stage *st, double *par, mrt_solution *cur,
+                     mrt_run **out, mrt_report *rep) {
+  const int np = P->n_param, nu = P->n_unknown;
+  const char *sname = stage_name(st);
+  mrt_view *W = calloc(1, sizeof *W);
+  mrt_run *run = calloc(1, sizeof *run);
+  double *vpar = malloc(sizeof(double) * (size_t)(2 * np + nu + 1));
+  mrt_start s;
+  char err[256];
+  int status, i, q;
+  *out = NULL;
+  if (!W || !run || !vpar) {
+    free(W);
+    free(run);
+    free(vpar);
     fail(rep, MRT_ENOMEM, sname, "out of memory");
     return MRT_ENOMEM;
   }
-  for (i = 0; i < S->n_param; i++) {
-    int j = find_name(P->params, P->n_param, S->params[i].name);
-    spar[i] = j >= 0 ? par[j] : S->param_default[i];
+  if ((status = mrt_view_new(W, P, st, err, sizeof err))) {
+    free(W);
+    free(run);
+    free(vpar);
+    fail(rep, status, sname, err);
+    return status;
   }
-
-  sw.param = S->sweep_param;
-  sw.from = S->sweep_from;
-  sw.to = S->sweep_to;
-  sw.steps = S->sweep_steps;
-  /* A stage prepares the main problem: when it sweeps a parameter that the
-   * main problem has too, it ends at the main problem's value of it (so
+  memset(&s, 0, sizeof s);
+  s.view = W;
+  s.par = vpar;
+  s.status = stage_start(P, W, par, cur, vpar, &s.guess, &s.rep);
+  /* A stage prepares the problem: when it sweeps or continues one of the
+   * problem's parameters, it ends at the problem's value of it (so
    * `--set yp=200` pulls the tubule to 200 nm, not to the spec's 300). */
-  if (sw.param >= 0) {
-    int j = find_name(P->params, P->n_param, S->params[sw.param].name);
-    if (j >= 0)
-      sw.to = par[j];
+  if (st->cont) {
+    mrt_continuation c = *st->cont;
+    q = c.param;
+    c.param = mrt_view_param(W, q);
+    if (q >= 0 && q < np)
+      c.to = par[q];
+    status = mrt_cont_from(P, opt, &s, &c, 0, run,
+                           opt ? opt->stage_progress : NULL,
+                           opt ? opt->stage_progress_data : NULL);
+  } else {
+    mrt_sweep sw = {-1, 0.0, 0.0, 0};
+    if (st->sweep_steps > 0) {
+      q = st->sweep_param;
+      sw.param = mrt_view_param(W, q);
+      sw.from = st->sweep_from;
+      sw.to = q >= 0 && q < np ? par[q] : st->sweep_to;
+      sw.steps = st->sweep_steps;
+    }
+    status = mrt_sweep_from(P, opt, &s, sw.param >= 0 ? &sw : NULL, run,
+                            opt ? opt->stage_progress : NULL,
+                            opt ? opt->stage_progress_data : NULL);
   }
-  if (S->cont) { /* a stage's continuation ends like its sweep would */
-    mrt_continuation c = *S->cont;
-    int j = find_name(P->params, P->n_param, S->params[c.param].name);
-    if (j >= 0)
-      c.to = par[j];
-    st = mrt_run_continue(S, opt, spar, &c, 0, &run,
-                          opt ? opt->stage_progress : NULL,
-                          opt ? opt->stage_progress_data : NULL);
-  } else
-    st = mrt_run_sweep(S, opt, spar, sw.param >= 0 ? &sw : NULL, &run,
-                       opt ? opt->stage_progress : NULL,
-                       opt ? opt->stage_progress_data : NULL);
-  if (st != MRT_OK || run.n_steps < 1) {
+  mrt_solution_free(&s.guess);
+  run->stage = st;
+  run->view = W;
+  *out = run;
+  if (status != MRT_OK || run->n_steps < 1) {
     char msg[sizeof rep->message];
     snprintf(msg, sizeof msg, "did not reach its end, so there is no guess "
-             "for the main problem: %.800s", run.rep.message);
-    fail(rep, st ? st : MRT_ESTEP, sname, msg);
+             "for the main problem: %.800s", run->rep.message);
+    fail(rep, status ? status : MRT_ESTEP, sname, msg);
     /* keep where the stage failed, for the caller's spec-line message */
-    rep->row_kind = run.rep.row_kind;
-    rep->phase = run.rep.phase;
-    rep->index = run.rep.index;
-    rep->line = run.rep.line;
-    rep->t = run.rep.t;
-    rep->value = run.rep.value;
-    hand_over(&run, stage_run);
-    free(spar);
-    free(guess_unk);
+    rep->row_kind = run->rep.row_kind;
+    rep->phase = run->rep.phase;
+    rep->index = run->rep.index;
+    rep->line = run->rep.line;
+    rep->t = run->rep.t;
+    rep->value = run->rep.value;
+    free(vpar);
     return rep->status;
   }
-
   {
-    const mrt_step *last = &run.steps[run.n_steps - 1];
-    const mrt_solution *src = &last->sol;
-    /* unknowns of P: by name from the stage's unknowns or parameters */
-    if (P->n_unknown && P->unknown_guess)
-      P->unknown_guess(par, guess_unk);
-    for (i = 0; i < P->n_unknown; i++) {
-      int j = find_name(S->unknowns, S->n_unknown, P->unknowns[i].name);
-      if (j >= 0)
-        guess_unk[i] = src->unk[j];
-      else if ((j = find_name(S->params, S->n_param, P->unknowns[i].name)) >= 0)
-        guess_unk[i] = last->par[j];
-    }
-    /* parameters of P that the stage solved for */
-    for (i = 0; i < P->n_param; i++) {
-      int j = find_name(S->unknowns, S->n_unknown, P->params[i].name);
-      if (j >= 0) {
-        par[i] = src->unk[j];
-        if (carried)
-          carried[i] = 1;
+    const mrt_step *last = &run->steps[run->n_steps - 1];
+    double *bpar = vpar + np, *bunk = bpar + np;
+    mrt_view_base(W, last->par, last->sol.unk, bpar, bunk);
+    for (i = 0; i < st->n_free; i++)
+      par[st->free_param[i]] = bpar[st->free_param[i]];
+    mrt_solution_free(cur);
+    status = mrt_solution_copy(cur, &last->sol);
+    if (status == MRT_OK) {
+      memcpy(cur->unk, bunk, sizeof(double) * (size_t)nu);
+      for (i = 0; i < cur->n_output; i++)
+        cur->out[i] = NAN;
+      /* the phase bounds may depend on the carried values: recompute t */
+      double *b = malloc(sizeof(double) * 2 * (size_t)P->n_phase);
+      if (!b)
+        status = MRT_ENOMEM;
+      else {
+        P->bounds(par, cur->unk, b, b + P->n_phase);
+        for (int k = 0; k < P->n_phase; k++)
+          for (int p = cur->off[k]; p < cur->off[k + 1]; p++)
+            cur->t[p] = b[k] + b[P->n_phase + k] * cur->tau[p];
+        free(b);
       }
     }
-    st = mrt_solution_copy(guess, src);
-    /* the stage numbers unknowns and outputs its own way: resize to P's */
-    if (st == MRT_OK && (resize(&guess->unk, P->n_unknown) ||
-                         resize(&guess->out, P->n_output)))
-      st = MRT_ENOMEM;
-    if (st == MRT_OK) {
-      guess->n_unknown = P->n_unknown;
-      guess->n_output = P->n_output;
-      for (i = 0; i < P->n_output; i++)
-        guess->out[i] = NAN;
-    }
-    if (st == MRT_OK) {
-      memcpy(guess->unk, guess_unk, sizeof(double) * (size_t)P->n_unknown);
-      /* the phase bounds may depend on exchanged values: recompute t */
-      if (P->bounds && P->n_phase > 0) {
-        double *b = malloc(sizeof(double) * 2 * (size_t)P->n_phase);
-        if (!b)
-          st = MRT_ENOMEM;
-        else {
-          P->bounds(par, guess->unk, b, b + P->n_phase);
-          for (int k = 0; k < P->n_phase; k++)
-            for (int q = guess->off[k]; q < guess->off[k + 1]; q++)
-              guess->t[q] = b[k] + b[P->n_phase + k] * guess->tau[q];
-          free(b);
-        }
-      }
-    }
-    if (st != MRT_OK) {
-      mrt_solution_free(guess);
-      fail(rep, st, sname, "out of memory building the guess");
-    } else {
+    if (status != MRT_OK) {
+      mrt_solution_free(cur);
+      fail(rep, status, sname, "out of memory building the guess");
+    } else
       memset(rep, 0, sizeof *rep);
+  }
+  free(vpar);
+  return status;
+}
+
+/* P's stages in order from P's guess: *guess their end (the problem's
+ * numbering), par with the freed parameters carried; *last the last
+ * stage's run (each holding the one before it in prep). */
+static int plan_stages(const mrt_problem *P, const mrt_options *opt,
+                       double *par, mrt_solution *guess, mrt_report *rep,
+                       mrt_run **last) {
+  int i, st = MRT_OK;
+  memset(guess, 0, sizeof *guess);
+  *last = NULL;
+  for (i = 0; i < P->n_stage && st == MRT_OK; i++) {
+    mrt_run *r = NULL;
+    st = stage_run(P, opt, &P->stages[i], par, guess, &r, rep);
+    if (r) {
+      r->prep = *last;
+      *last = r;
     }
   }
-  hand_over(&run, stage_run);
-  free(spar);
-  free(guess_unk);
+  if (st != MRT_OK)
+    mrt_solution_free(guess);
   return st;
 }
 
@@ -218,24 +231,23 @@ int mrt_stage_guess(const mrt_problem *P, const mrt_options *opt,
 static int plan_start(const mrt_problem *P, const mrt_options *opt,
                       const double *par, int param, double from,
                       mrt_start *s, mrt_run **prep) {
-  const int np = P->n_param;
+  const int n_param = P->n_param;
   int i;
   memset(s, 0, sizeof *s);
   *prep = NULL;
-  s->par = malloc(sizeof(double) * (size_t)(np ? np : 1));
+  s->par = malloc(sizeof(double) * (size_t)(n_param ? n_param : 1));
   if (!s->par)
     return MRT_ENOMEM;
-  for (i = 0; i < np; i++)
+  for (i = 0; i < n_param; i++)
     s->par[i] = par ? par[i] : P->param_default[i];
-  if (param >= 0 && param < np && !isnan(from))
+  if (param >= 0 && param < n_param && !isnan(from))
     s->par[param] = from;
-  if (P->prep)
-    s->status = mrt_stage_guess(P, opt, s->par, NULL, &s->guess, &s->rep,
-                                prep);
+  if (P->n_stage > 0 && P->stages)
+    s->status = plan_stages(P, opt, s->par, &s->guess, &s->rep, prep);
   else
     s->status = mrt_solution_guess(&s->guess, P, s->par, NULL, &s->rep);
-  /* an explicit start wins over a value the stage carried */
-  if (param >= 0 && param < np && !isnan(from))
+  /* an explicit start wins over a value a stage carried */
+  if (param >= 0 && param < n_param && !isnan(from))
     s->par[param] = from;
   return MRT_OK;
 }

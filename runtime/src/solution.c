@@ -98,6 +98,12 @@ int mrt_solution_alloc(mrt_solution *s, const mrt_problem *P,
 
 int mrt_solution_guess(mrt_solution *s, const mrt_problem *P,
                        const double *par, const int *nodes, mrt_report *rep) {
+  return mrt_solution_guess_fix(s, P, par, NULL, nodes, rep);
+}
+
+int mrt_solution_guess_fix(mrt_solution *s, const mrt_problem *P,
+                           const double *par, const double *fix,
+                           const int *nodes, mrt_report *rep) {
   int k, p, st, m = P->n_phase, n = P->n_state;
   double *start, *len;
   if (rep)
@@ -126,6 +132,10 @@ int mrt_solution_guess(mrt_solution *s, const mrt_problem *P,
   len = start + m;
   if (P->n_unknown > 0 && P->unknown_guess)
     P->unknown_guess(par, s->unk);
+  if (fix)
+    for (k = 0; k < P->n_unknown; k++)
+      if (!isnan(fix[k]))
+        s->unk[k] = fix[k];
   P->bounds(par, s->unk, start, len);
   for (k = 0; k < m; k++)
     for (p = s->off[k]; p < s->off[k + 1]; p++) {

@@ -222,9 +222,7 @@ static int check_lengths(mrt_solver *S, const double *x, mrt_report *rep) {
   mrt_colloc *C = &S->C;
   const mrt_problem *P = S->P;
   int k;
-  if (C->next)
-    C->parw[C->cpar] = x[(size_t)C->N * C->n + C->nu];
-  P->bounds(C->par, x + (size_t)C->N * C->n, C->start, C->len);
+  mrt_colloc_bounds(C, x);
   for (k = 0; k < C->m; k++)
     if (!(C->len[k] > 0.0) || !isfinite(C->start[k])) {
       memset(rep, 0, sizeof *rep);
@@ -304,12 +302,26 @@ static int store(mrt_solver *S, const double *par, mrt_solution *sol,
   memcpy(sol->y, S->xw, sizeof(double) * (size_t)N * n);
   if (nu)
     memcpy(sol->unk, S->xw + (size_t)N * n, sizeof(double) * (size_t)nu);
-  S->P->bounds(par, sol->unk, C->start, C->len);
+  mrt_colloc_bounds(C, S->xw); /* par is C->par */
   for (k = 0; k < m; k++)
     for (p = C->off[k]; p < C->off[k + 1]; p++)
       sol->t[p] = C->start[k] + C->len[k] * C->tau[p];
   sol->stats = *st;
+  if (C->W) { /* the outputs of the problem's own vectors */
+    mrt_solution b = *sol;
+    b.unk = C->bunk;
+    return mrt_outputs(S->P, C->bpar, &b);
+  }
   return mrt_outputs(S->P, par, sol);
+}
+
+int mrt_solver_set_view(mrt_solver *S, const mrt_view *W, mrt_report *rep) {
+  if (mrt_colloc_set_view(&S->C, W))
+    return fail(rep, MRT_EINVAL, "%s",
+                "a stage frees parameters, which needs the problem's "
+                "parameter Jacobians (rhs_pjac, bc_pjac, bounds_pjac; memc "
+                "emits them): regenerate the program with this memc");
+  return MRT_OK;
 }
 
 int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,

@@ -63,34 +63,44 @@ void mrt_run_free(mrt_run *run) {
     free(run->prep);
     run->prep = NULL;
   }
+  if (run->view) {
+    mrt_view_free(run->view);
+    free(run->view);
+    run->view = NULL;
+  }
+  run->stage = NULL;
 }
 
 /* Value of b at the nodes of a (b's own node values when meshes agree). */
-static void on_mesh(const mrt_problem *P, const double *bpar,
-                    const mrt_solution *a, const mrt_solution *b, double *out,
-                    double *work) {
+static void on_mesh(const mrt_problem *P, const mrt_view *W,
+                    const double *bpar, const mrt_solution *a,
+                    const mrt_solution *b, double *out, double *work) {
   const int n = a->n_state;
+  mrt_solution bb; /* b as the problem sees it (the view's map) */
+  const double *bp;
   int k, p;
   if (mrt_solution_same_mesh(a, b)) {
     memcpy(out, b->y, sizeof(double) * (size_t)a->n_total * n);
     return;
   }
+  bp = mrt_view_sol(W, bpar, b, &bb, work + 2 * n + 2 * a->n_phase);
   for (k = 0; k < a->n_phase; k++)
     for (p = a->off[k]; p < a->off[k + 1]; p++)
-      mrt_solution_eval_tau(P, bpar, b, k, a->tau[p], out + (size_t)p * n,
+      mrt_solution_eval_tau(P, bp, &bb, k, a->tau[p], out + (size_t)p * n,
                             work);
 }
 
 /* Scaled max-norm distance between a and b (b taken on a's mesh).  The
  * scales sc [n + nu] are fixed for the whole sweep, so the change per
  * parameter step of consecutive steps is compared in one norm. */
-static double distance(const mrt_problem *P, const double *bpar,
-                       const mrt_solution *a, const mrt_solution *b,
-                       const double *sc, double *tmp, double *work) {
+static double distance(const mrt_problem *P, const mrt_view *W,
+                       const double *bpar, const mrt_solution *a,
+                       const mrt_solution *b, const double *sc, double *tmp,
+                       double *work) {
   const int n = a->n_state, N = a->n_total, nu = a->n_unknown;
   double d = 0.0;
   int j, p, u;
-  on_mesh(P, bpar, a, b, tmp, work);
+  on_mesh(P, W, bpar, a, b, tmp, work);
   for (j = 0; j < n; j++)
     for (p = 0; p < N; p++) {
       double v = fabs(a->y[(size_t)p * n + j] - tmp[(size_t)p * n + j]) / sc[j];
@@ -120,7 +130,8 @@ static void set_scales(const mrt_solution *s, double *sc) {
 }
 
 typedef struct sweep_ctx {
-  const mrt_problem *P;
+  const mrt_problem *P; /* the problem (its callbacks) */
+  const mrt_view *W;    /* the free-parameter map of the run, or NULL */
   const mrt_options *opt;
   mrt_solver *S;
   int np, param;
@@ -150,6 +161,7 @@ static mrt_arc natural_arc(sweep_ctx *X, const mrt_solution *sol, double v) {
   A.tan = NULL;
   A.tan_p = 0.0;
   A.ds = 0.0;
+  A.view = X->W;
   X->pv[X->param] = v;
   return A;
 }
@@ -187,6 +199,7 @@ static int continuous(sweep_ctx *X, double v) {
   A.sc = X->sc;
   A.base = NULL;
   A.tan = NULL;
+  A.view = X->W;
   return mrt_arc_turn(&A, X->P, 50.0 * X->opt->rtol, X->pcur, &X->cur,
                       X->vcur, &X->tcur, X->tpcur, X->pv, &X->g, v, &X->tnew,
                       X->tpnew, v > X->vcur ? 1.0 : -1.0, &dist) >= 0.0;
@@ -217,7 +230,7 @@ static int make_guess(sweep_ctx *X, double v, int secant) {
     return MRT_OK;
   if (ensure_tmp(X, NN + 1))
     return MRT_ENOMEM;
-  on_mesh(X->P, X->pprev, &X->cur, &X->prev, X->tmp, X->work);
+  on_mesh(X->P, X->W, X->pprev, &X->cur, &X->prev, X->tmp, X->work);
   w = (v - X->vcur) / (X->vcur - X->vprev);
   for (i = 0; i < NN; i++)
     X->g.y[i] += w * (X->cur.y[i] - X->tmp[i]);
@@ -249,7 +262,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   char msg[1400];
   memset(run, 0, sizeof *run);
   memset(&X, 0, sizeof X);
-  run->P = P;
+  /* the run's numbering: the view's (a stage's) or the problem's own */
+  run->P = start->view ? &start->view->V : P;
   run->failed_step = -1;
   run->failed_value = NAN;
   if (!sw)
@@ -262,6 +276,10 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   X.S = mrt_solver_new(P, opt, &run->rep);
   if (!X.S)
     return run->rep.status;
+  if (mrt_solver_set_view(X.S, start->view, &run->rep)) {
+    mrt_solver_free(X.S);
+    return run->rep.status;
+  }
   np = P->n_param;
   /* from = NaN: start at the parameter's value (after any stage) */
   if (sw->param >= np || sw->param < -1 ||
@@ -276,11 +294,13 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   steps = sw->param >= 0 ? sw->steps : 0;
   run->planned = steps + 1;
   X.P = P;
+  X.W = start->view;
   X.opt = opt;
   X.np = np;
   X.param = sw->param;
   X.pv = malloc(sizeof(double) * 3 * (np ? (size_t)np : 1));
-  X.work = malloc(sizeof(double) * (2 * (size_t)P->n_state + 2 * (size_t)P->n_phase));
+  X.work = malloc(sizeof(double) * (2 * (size_t)P->n_state + 2 * (size_t)P->n_phase +
+                                    (size_t)np + P->n_unknown + 1));
   X.sc = malloc(sizeof(double) * ((size_t)P->n_state + (size_t)P->n_unknown + 1));
   if (!X.pv || !X.work || !X.sc) {
     st = MRT_ENOMEM;
@@ -292,7 +312,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   if (np)
     memcpy(X.pv, start->par, sizeof(double) * (size_t)np);
   if (X.param >= 0)
-    pname = P->params[X.param].name ? P->params[X.param].name : "?";
+    pname = run->P->params[X.param].name ? run->P->params[X.param].name
+                                         : "?";
   /* step 0 from the start the plan made (the problem's guess, or the end
    * of its preparation stage) */
   X.cur = start->guess;
@@ -396,7 +417,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         int jump;
         if (ensure_tmp(&X, (size_t)X.g.n_total * X.g.n_state + 1))
           goto nomem;
-        dist = distance(P, X.pcur, &X.g, &X.cur, X.sc, X.tmp, X.work);
+        dist = distance(P, X.W, X.pcur, &X.g, &X.cur, X.sc, X.tmp, X.work);
         ratio = dist / fabs(v - X.vcur);
         jump = ratio_prev > 0.0 && ratio > opt->jump_factor * ratio_prev &&
                dist > 10.0 * opt->rtol;

@@ -134,62 +134,25 @@ static Model *build(void) {
   return m;
 }
 
-/* The preparation stage: p freed (unknown 0, starting at its default),
- * u fixed (parameter 0, at its initial value 0.8 + 0.1 p = 0.875). */
-static Expr *swap_pu(void *ctx, VarKind vk, int index) {
-  (void)ctx, (void)index;
-  if (vk == V_PARAM)
-    return dag_var(cc, V_UNKNOWN, 0);
-  if (vk == V_UNKNOWN)
-    return dag_var(cc, V_PARAM, 0);
-  return NULL;
-}
-
-static Expr *sw(Expr *e) { return dag_subst(cc, e, swap_pu, NULL); }
-
-static Model *prep_of(const Model *m) {
-  Model *s = arena_alloc(sizeof *s);
-  *s = *m;
-  s->stage_name = "swap";
-  s->params = arena_alloc(sizeof(Sym));
-  s->params[0] = m->unknowns[0];
-  s->params[0].value = 0.875;
-  s->params[0].init = NULL;
-  s->unknowns = arena_alloc(sizeof(Sym));
-  s->unknowns[0] = m->params[0];
-  s->unknowns[0].init = dag_num(cc, m->params[0].value);
-  int n = m->n_state, np = m->n_phase;
-  s->phases = arena_alloc((size_t)np * sizeof(Phase));
-  for (int k = 0; k < np; k++) {
-    s->phases[k] = m->phases[k];
-    s->phases[k].start = sw(m->phases[k].start);
-    s->phases[k].len = sw(m->phases[k].len);
-  }
-  s->rhs = arena_alloc((size_t)(np * n) * sizeof(Expr *));
-  s->guess = arena_alloc((size_t)(np * n) * sizeof(Expr *));
-  for (int i = 0; i < np * n; i++) {
-    s->rhs[i] = sw(m->rhs[i]);
-    s->guess[i] = sw(m->guess[i]);
-  }
-  s->conds = arena_alloc((size_t)m->n_cond * sizeof(Cond));
-  for (int i = 0; i < m->n_cond; i++) {
-    s->conds[i] = m->conds[i];
-    s->conds[i].g = sw(m->conds[i].g);
-  }
-  s->oexpr = arena_alloc((size_t)m->n_oexpr * sizeof(Expr *));
-  for (int i = 0; i < m->n_oexpr; i++)
-    s->oexpr[i] = sw(m->oexpr[i]);
-  s->outputs = arena_alloc((size_t)m->n_output * sizeof(Output));
-  for (int i = 0; i < m->n_output; i++) {
-    s->outputs[i] = m->outputs[i];
-    s->outputs[i].value = sw(m->outputs[i].value);
-  }
-  /* the stage continues (in u, its parameter) instead of sweeping, from
-   * the carried value (NaN) */
-  s->sweep_param = -1;
-  s->cont = (Cont){true, 0, NAN, 1.0, 0.01, 0.1, 200, 33};
-  s->prep = NULL;
-  return s;
+/* The preparation stage, as data: p freed (solved for, starting at its
+ * value) in place of u, fixed at 0.875; it continues in u (stage
+ * parameter n_param + 0) from the value it is held at (NaN). */
+static Stage *stage_of(const Model *m) {
+  Stage *g = arena_alloc(sizeof *g);
+  g->name = "swap";
+  g->doc = "";
+  g->line = 40;
+  g->n_free = 1;
+  g->free_param = arena_alloc(sizeof(int));
+  g->fix_unknown = arena_alloc(sizeof(int));
+  g->fix_value = arena_alloc(sizeof(double));
+  g->free_param[0] = 0;
+  g->fix_unknown[0] = 0;
+  g->fix_value[0] = 0.875;
+  g->sweep_param = -1;
+  g->sweep_from = NAN;
+  g->cont = (Cont){true, m->n_param, NAN, 1.0, 0.01, 0.1, 200, 33};
+  return g;
 }
 
 int main(int argc, char **argv) {
@@ -199,7 +162,8 @@ int main(int argc, char **argv) {
   }
   memc_init(cc, NULL);
   Model *m = build();
-  m->prep = prep_of(m);
+  m->n_stage = 1;
+  m->stages = stage_of(m);
   Derivs *d = diff_model(cc, m);
   simp_model(cc, m, d);
   CseModel *cm = cse_model(cc, m, d);

@@ -4,7 +4,9 @@
  *
  * Linked with one memc-generated C file built with -DMEMC_NO_MAIN; it only
  * knows the fixed symbol memc_problem, so the same harness serves every
- * spec.  Preparation stages (mrt_problem.prep) are checked the same way.
+ * spec.  Stages are data over the same kernels (their freed parameters'
+ * columns are the parameter Jacobians checked here); their tables are
+ * checked to name parameters and unknowns of the problem.
  * Points are the problem's own guess perturbed by up to 10 %, at random t
  * in each phase (uniform, or crowded towards either end of the phase,
  * where narrow force profiles sit): that keeps them inside the domain
@@ -332,13 +334,26 @@ static int check_problem(const mrt_problem *P) {
   return fails;
 }
 
-/* the problem and its preparation stages */
+/* the problem, and its stages' tables */
 int main(void) {
-  int fails = 0;
-  for (const mrt_problem *P = &memc_problem; P; P = P->prep) {
-    if (P->stage_name && *P->stage_name)
-      printf("stage %s:\n", P->stage_name);
-    fails += check_problem(P);
+  const mrt_problem *P = &memc_problem;
+  int fails = check_problem(P);
+  for (int i = 0; i < P->n_stage; i++) {
+    const mrt_stage *g = &P->stages[i];
+    int nq = P->n_param + g->n_free;
+    printf("stage %s: %d freed\n", g->name, g->n_free);
+    for (int k = 0; k < g->n_free; k++)
+      if (g->free_param[k] < 0 || g->free_param[k] >= P->n_param ||
+          g->fix_unknown[k] < 0 || g->fix_unknown[k] >= P->n_unknown ||
+          !(g->fix_value[k] == g->fix_value[k])) {
+        printf("FAIL: stage %s: bad entry %d\n", g->name, k);
+        fails++;
+      }
+    if ((g->sweep_steps > 0 && (g->sweep_param < 0 || g->sweep_param >= nq)) ||
+        (g->cont && (g->cont->param < 0 || g->cont->param >= nq))) {
+      printf("FAIL: stage %s: its run names no stage parameter\n", g->name);
+      fails++;
+    }
   }
   printf("%s\n", fails ? "FAIL" : "PASS");
   return fails ? 1 : 0;

@@ -1,11 +1,11 @@
 # Runtime numerical test suite: hand-written problems (tp_*.c, written as
 # memc would emit them) and one executable per test.  Every test asserts
 # numbers against an independent truth and prints what it measured.
-set(TU_PROBLEMS mathieu bratu bratu_s bratu_up layer three tether nanrhs buckle cubic)
+set(TU_PROBLEMS mathieu bratu bratu_s bratu_up layer three tether nanrhs buckle cubic stage)
 
 add_library(memrt_testprobs STATIC
   testutil.c tp_mathieu.c tp_bratu.c tp_layer.c tp_three.c tp_tether.c
-  tp_nanrhs.c tp_buckle.c tp_cubic.c)
+  tp_nanrhs.c tp_buckle.c tp_cubic.c tp_stage.c)
 # Only the header: the Jacobian checks must build even while the solver
 # is being written.
 target_include_directories(memrt_testprobs PUBLIC
@@ -39,7 +39,7 @@ function(rt_case test exe labels)
                        TIMEOUT 60)
 endfunction()
 
-foreach(t mathieu order layer three sweep_nan)
+foreach(t mathieu order layer three sweep_nan stage)
   rt_exe(${t})
   rt_case(${t} ${t} runtime)
 endforeach()

@@ -28,6 +28,7 @@ const mrt_problem *tu_problem(const char *name) {
       {"bratu_s", &tp_bratu_s}, {"bratu_up", &tp_bratu_up}, {"layer", &tp_layer},
       {"three", &tp_three},     {"tether", &tp_tether},
       {"nanrhs", &tp_nanrhs},   {"buckle", &tp_buckle},   {"cubic", &tp_cubic},
+      {"stage", &tp_stage},
   };
   for (size_t i = 0; i < sizeof tab / sizeof tab[0]; i++)
     if (strcmp(tab[i].name, name) == 0) return tab[i].P;

@@ -22,6 +22,7 @@ extern const mrt_problem tp_tether;    /* seed Fig. S1 tether, area form  */
 extern const mrt_problem tp_nanrhs;    /* rhs NaN for p > 1               */
 extern const mrt_problem tp_buckle;    /* u'' + p sin u = 0 (pitchfork)   */
 extern const mrt_problem tp_cubic;     /* S-curve c^3 - c = lambda        */
+extern const mrt_problem tp_stage;     /* two stages (mrt_stage) over one */
 
 /* Look a test problem up by name (the part after tp_); NULL if unknown. */
 const mrt_problem *tu_problem(const char *name);

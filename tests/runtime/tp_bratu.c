@@ -223,7 +223,7 @@ const mrt_problem tp_bratu = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = 0.5, .sweep_to = 3.5, .sweep_steps = 30,
-    .prep = NULL, .stage_name = "",
+
 };
 
 const mrt_problem tp_bratu_up = {
@@ -246,7 +246,7 @@ const mrt_problem tp_bratu_up = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = 2.0, .sweep_to = 4.0, .sweep_steps = 20,
-    .prep = NULL, .stage_name = "",
+
 };
 
 const mrt_problem tp_bratu_s = {
@@ -269,5 +269,5 @@ const mrt_problem tp_bratu_s = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = 1.0, .sweep_to = 8.0, .sweep_steps = 28,
-    .prep = NULL, .stage_name = "",
+
 };

@@ -132,5 +132,5 @@ const mrt_problem tp_buckle = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = 5.0, .sweep_to = 15.0, .sweep_steps = 10,
-    .prep = NULL, .stage_name = "",
+
 };

@@ -138,5 +138,5 @@ const mrt_problem tp_cubic = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = -1.0, .sweep_to = 1.0, .sweep_steps = 20,
-    .prep = NULL, .stage_name = "",
+
 };

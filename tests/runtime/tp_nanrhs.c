@@ -108,5 +108,5 @@ const mrt_problem tp_nanrhs = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = 0.0, .sweep_to = 2.0, .sweep_steps = 4,
-    .prep = NULL, .stage_name = "",
+
 };

@@ -234,5 +234,5 @@ const mrt_problem tp_tether = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-6, .atol = 1e-9, .max_nodes = 20000,
     .sweep_param = Z, .sweep_from = 0.0, .sweep_to = 150.0, .sweep_steps = 150,
-    .prep = NULL, .stage_name = "",
+
 };

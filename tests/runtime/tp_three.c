@@ -192,5 +192,5 @@ const mrt_problem tp_three = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = -1, .sweep_from = 0, .sweep_to = 0, .sweep_steps = 0,
-    .prep = NULL, .stage_name = "",
+
 };
