@@ -247,7 +247,8 @@ static bool find_runtime(const char **inc, const char **lib) {
   *lib = arena_printf("%s/%s/%s", prefix, MEMC_INSTALL_LIBDIR,
                       MEMC_RT_LIB_NAME);
   char *hdr = arena_printf("%s/memrt.h", *inc);
-  if (!is_file(hdr) || !is_file(*lib)) {
+  if (!is_file(hdr) || !is_file(arena_printf("%s/memrt_abi.h", *inc)) ||
+      !is_file(*lib)) {
     fprintf(stderr,
             "memc: error: runtime not found (looked for %s and %s; memc "
             "must run from its build tree or an installed prefix)\n",

@@ -83,6 +83,16 @@ typedef struct mrt_options {
   int scheme;
 } mrt_options;
 
+/* The problem with the defaults of its optional fields applied (the one
+ * place they are: memrt_abi.h lists them): NULL strings "" (indep "t"),
+ * no default sweep spelled sweep_param = -1 and sweep_steps = 0 (either
+ * sweep_steps = 0 or sweep_param < 0 means none), rtol, atol, max_nodes
+ * the runtime's (1e-3, 1e-6, 10000) when 0; the NULL callbacks and tables
+ * that have defaults stay NULL and the runtime reads them as documented
+ * (dense masks, zero unknowns, bounds free of the unknowns).  The solver
+ * and mrt_main work on this copy; out may be P itself. */
+void mrt_problem_defaults(const mrt_problem *P, mrt_problem *out);
+
 /* Fill opt with defaults, taking rtol/atol/max_nodes from P when set. */
 void mrt_options_default(mrt_options *opt, const mrt_problem *P);
 

@@ -872,6 +872,9 @@ int mrt_main(const mrt_problem *P, int argc, char **argv) {
     usage_err(&c, "no problem description");
     return 2;
   }
+  mrt_problem Pd; /* the optional fields' defaults applied */
+  mrt_problem_defaults(P, &Pd);
+  P = &Pd;
   c.P = P;
   if (P->abi_version != MRT_ABI_VERSION) {
     usage_err(&c, "this program was generated for runtime ABI version %d, "

@@ -48,9 +48,12 @@ const char *mrt_status_name(int status) {
 }
 
 void mrt_options_default(mrt_options *opt, const mrt_problem *P) {
-  opt->rtol = (P && P->rtol > 0.0) ? P->rtol : 1e-3;
-  opt->atol = (P && P->atol > 0.0) ? P->atol : 1e-6;
-  opt->max_nodes = (P && P->max_nodes > 0) ? P->max_nodes : 10000;
+  mrt_problem d;
+  memset(&d, 0, sizeof d);
+  mrt_problem_defaults(P ? P : &d, &d);
+  opt->rtol = d.rtol;
+  opt->atol = d.atol;
+  opt->max_nodes = d.max_nodes;
   opt->max_newton = 40;
   opt->max_mesh_passes = 40;
   opt->fixed_mesh = 0;
@@ -61,6 +64,36 @@ void mrt_options_default(mrt_options *opt, const mrt_problem *P) {
   opt->stage_progress = NULL;
   opt->stage_progress_data = NULL;
   opt->scheme = (P && P->scheme > 0) ? P->scheme : MRT_SCHEME_LOBATTO3;
+}
+
+void mrt_problem_defaults(const mrt_problem *P, mrt_problem *out) {
+  if (out != P)
+    *out = *P;
+  if (!out->name)
+    out->name = "";
+  if (!out->spec_file)
+    out->spec_file = "";
+  if (!out->spec_source)
+    out->spec_source = "";
+  if (!out->spec_hash)
+    out->spec_hash = "";
+  if (!out->indep)
+    out->indep = "t";
+  if (out->sweep_steps <= 0 || out->sweep_param < 0 ||
+      out->sweep_param >= out->n_param) {
+    out->sweep_param = -1;
+    out->sweep_steps = 0;
+  }
+  if (!(out->rtol > 0))
+    out->rtol = 1e-3;
+  if (!(out->atol > 0))
+    out->atol = 1e-6;
+  if (out->max_nodes <= 0)
+    out->max_nodes = 10000;
+  if (out->n_stage <= 0 || !out->stages) {
+    out->n_stage = 0;
+    out->stages = NULL;
+  }
 }
 
 static int fail(mrt_report *rep, int status, const char *fmt, const char *a) {
@@ -96,10 +129,6 @@ static int check_problem(const mrt_problem *P, mrt_report *rep) {
   else if (!P->bounds || !P->rhs || !P->rhs_jac || !P->bc || !P->bc_jac ||
            !P->guess)
     what = "a required callback is missing";
-  else if (!P->bc_mask_ends || (P->n_unknown > 0 && !P->bc_mask_unk))
-    what = "boundary Jacobian masks are missing";
-  else if (P->n_unknown > 0 && (!P->bounds_jac || !P->unknown_guess))
-    what = "bounds_jac / unknown_guess missing for a problem with unknowns";
   else if (!P->phases || !P->states)
     what = "phase or state names missing";
   else if (P->n_output > 0 && (!P->output || !P->outputs))
@@ -195,7 +224,8 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
     return NULL;
   }
-  S->P = P;
+  mrt_problem_defaults(P, &S->Pd);
+  S->P = &S->Pd;
   S->opt = *opt;
   if (SUNContext_Create(NULL, &S->ctx) != 0) {
     free(S);
@@ -205,7 +235,8 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
   S->kin_off = calloc((size_t)P->n_phase + 1, sizeof(int));
   S->offn = calloc((size_t)P->n_phase + 1, sizeof(int));
   S->fact_par = calloc((size_t)P->n_param + 1, sizeof(double));
-  if (!S->kin_off || !S->offn || !S->fact_par || mrt_colloc_init(&S->C, P) != MRT_OK) {
+  if (!S->kin_off || !S->offn || !S->fact_par ||
+      mrt_colloc_init(&S->C, S->P) != MRT_OK) {
     mrt_solver_free(S);
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
     return NULL;

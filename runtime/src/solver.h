@@ -24,7 +24,8 @@
 #define MRT_KIN_CLONES 16
 
 struct mrt_solver {
-  const mrt_problem *P;
+  const mrt_problem *P; /* = &Pd */
+  mrt_problem Pd;       /* the problem with its defaults (mrt_problem_defaults) */
   double rfloor; /* roundoff floor of a collocation row, in state scales */
   mrt_options opt;
   SUNContext ctx;

@@ -11,7 +11,7 @@ rm -rf "$work"
 mkdir -p "$work"
 prefix=$work/prefix
 cmake --install "$build" --prefix "$prefix" >/dev/null
-for f in lib/libmemrt.a include/memrt.h lib/cmake/memrt/memrtConfig.cmake \
+for f in lib/libmemrt.a include/memrt.h include/memrt_abi.h lib/cmake/memrt/memrtConfig.cmake \
          lib/cmake/memrt/memrtConfigVersion.cmake lib/cmake/memrt/memrtTargets.cmake \
          lib/pkgconfig/memrt.pc bin/memc bin/memplot; do
   [ -e "$prefix/$f" ] || { echo "install.export: $prefix/$f not installed" >&2; exit 1; }

@@ -124,12 +124,11 @@ int tu_check_struct(const mrt_problem *P) {
   bad += tu_req(P->abi_version == MRT_ABI_VERSION, "abi_version");
   bad += tu_req(P->n_bc == m * n + nu, "n_bc %d != m*n+nu %d", P->n_bc,
                 m * n + nu);
-  bad += tu_req(P->name && P->indep && P->spec_file && P->spec_source &&
-                    P->spec_hash,
-                "names");
+  /* optional (memrt_abi.h): spec strings, lines, masks, unknown_guess,
+   * bounds_jac, tolerances */
+  bad += tu_req(P->name != NULL, "name");
   bad += tu_req(P->rhs && P->rhs_jac && P->bc && P->bc_jac && P->bounds &&
-                    P->bounds_jac && P->guess && P->oexpr && P->output &&
-                    (nu == 0 || P->unknown_guess),
+                    P->guess && P->oexpr && P->output,
                 "callbacks");
   for (int i = 0; i < n; i++)
     bad += tu_req(P->states[i].name && P->states[i].unit && P->states[i].doc,
@@ -147,9 +146,9 @@ int tu_check_struct(const mrt_problem *P) {
                   "output %d", i);
   for (int k = 0; k < m; k++)
     bad += tu_req(P->phases[k].name && P->phases[k].nodes >= 2, "phase %d", k);
-  for (int i = 0; i < m * n; i++)
+  for (int i = 0; P->rhs_line && i < m * n; i++)
     bad += tu_req(P->rhs_line[i] > 0, "rhs_line %d", i);
-  for (int i = 0; i < P->n_bc; i++)
+  for (int i = 0; P->bc_line && i < P->n_bc; i++)
     bad += tu_req(P->bc_line[i] > 0, "bc_line %d", i);
   for (int i = 0; i < P->n_agg; i++)
     bad += tu_req(P->aggs[i].expr >= 0 && P->aggs[i].expr < P->n_oexpr &&
@@ -157,7 +156,8 @@ int tu_check_struct(const mrt_problem *P) {
                       !(P->aggs[i].phase == -1 &&
                         P->aggs[i].kind <= MRT_AGG_END),
                   "agg %d", i);
-  bad += tu_req(P->rtol > 0 && P->atol > 0 && P->max_nodes > 0, "defaults");
+  bad += tu_req(P->rtol >= 0 && P->atol >= 0 && P->max_nodes >= 0,
+                "tolerances (0: the runtime's)");
   return bad;
 }
 
@@ -206,7 +206,7 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
     memcpy(par, par_in, (size_t)P->n_param * sizeof *par);
   else
     tu_defaults(P, par);
-  if (nu) P->unknown_guess(par, unk0);
+  if (nu && P->unknown_guess) P->unknown_guess(par, unk0); /* else 0 */
 
   /* Perturb a guess value: multiplicatively for positive states, else by
    * a fraction of its magnitude plus an absolute amount. */
@@ -282,13 +282,15 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
     P->bc_jac(ends, par, unk, dgde, dgdu);
     for (int i = 0; i < nb; i++) {
       for (int e = 0; e < ne; e++)
-        if (!P->bc_mask_ends[i * ne + e] && dgde[i * ne + e] != 0.0) {
+        if (P->bc_mask_ends && !P->bc_mask_ends[i * ne + e] &&
+            dgde[i * ne + e] != 0.0) {
           printf("  dgde[%d][%d] = %g outside bc_mask_ends\n", i, e,
                  dgde[i * ne + e]);
           mask_bad++;
         }
       for (int u = 0; u < nu; u++)
-        if (!P->bc_mask_unk[i * nu + u] && dgdu[i * nu + u] != 0.0) {
+        if (P->bc_mask_unk && !P->bc_mask_unk[i * nu + u] &&
+            dgdu[i * nu + u] != 0.0) {
           printf("  dgdu[%d][%d] = %g outside bc_mask_unk\n", i, u,
                  dgdu[i * nu + u]);
           mask_bad++;
@@ -303,7 +305,7 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
       ends[e] = save;
       for (int i = 0; i < nb; i++) {
         cmp(&je, dgde[i * ne + e], gp[i], gm[i], h, where, i, e);
-        if (!P->bc_mask_ends[i * ne + e] && gp[i] != gm[i]) {
+        if (P->bc_mask_ends && !P->bc_mask_ends[i * ne + e] && gp[i] != gm[i]) {
           printf("  bc %d depends on end value %d but the mask says no\n", i,
                  e);
           mask_bad++;
@@ -319,7 +321,7 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
       unk[u] = save;
       for (int i = 0; i < nb; i++) {
         cmp(&jgu, dgdu[i * nu + u], gp[i], gm[i], h, where, i, u);
-        if (!P->bc_mask_unk[i * nu + u] && gp[i] != gm[i]) {
+        if (P->bc_mask_unk && !P->bc_mask_unk[i * nu + u] && gp[i] != gm[i]) {
           printf("  bc %d depends on unknown %d but the mask says no\n", i, u);
           mask_bad++;
         }
@@ -354,8 +356,12 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
       P->bounds(par, unk, st, ln);
     }
 
-    /* phase bounds */
-    P->bounds_jac(par, unk, dst, dln);
+    /* phase bounds (no bounds_jac: they do not depend on the unknowns) */
+    if (P->bounds_jac)
+      P->bounds_jac(par, unk, dst, dln);
+    else
+      memset(dst, 0, sizeof(double) * (size_t)(m * nu + 1)),
+          memset(dln, 0, sizeof(double) * (size_t)(m * nu + 1));
     for (int u = 0; u < nu; u++) {
       double h = step_for(unk[u]), save = unk[u];
       unk[u] = save + h;

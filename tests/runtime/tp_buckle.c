@@ -19,11 +19,6 @@ static void bounds(const double *par, const double *unk, double *start,
   len[0] = 1.0;
 }
 
-static void bounds_jac(const double *par, const double *unk, double *dstart,
-                       double *dlen) {
-  (void)par, (void)unk, (void)dstart, (void)dlen;
-}
-
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
   (void)phase, (void)t, (void)unk;
@@ -115,22 +110,18 @@ const mrt_problem tp_buckle = {
     .abi_version = MRT_ABI_VERSION,
     .name = "buckle",
     .spec_file = "tests/runtime/tp_buckle.c",
-    .spec_source = "",
-    .spec_hash = "0",
     .indep = "s",
-    .n_state = N, .n_param = 1, .n_unknown = 0, .n_phase = 1, .n_bc = 2,
+    .n_state = N, .n_param = 1, .n_phase = 1, .n_bc = 2,
     .n_output = 1, .n_oexpr = 1, .n_agg = 1,
-    .states = states, .params = params, .unknowns = NULL,
+    .states = states, .params = params,
     .outputs = outputs, .phases = phases, .param_default = param_default,
-    .bounds = bounds, .bounds_jac = bounds_jac,
+    .bounds = bounds,
     .rhs = rhs, .rhs_jac = rhs_jac,
     .rhs_pjac = rhs_pjac, .bc_pjac = bc_pjac, .bounds_pjac = bounds_pjac,
     .bc = bc, .bc_jac = bc_jac,
-    .bc_mask_ends = mask_ends, .bc_mask_unk = NULL,
-    .unknown_guess = NULL, .guess = guess,
+    .bc_mask_ends = mask_ends,
+    .guess = guess,
     .oexpr = oexpr, .aggs = aggs, .output = output,
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
-    .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
     .sweep_param = 0, .sweep_from = 5.0, .sweep_to = 15.0, .sweep_steps = 10,
-
 };

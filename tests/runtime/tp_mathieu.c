@@ -126,8 +126,6 @@ const mrt_problem tp_mathieu = {
     .abi_version = MRT_ABI_VERSION,
     .name = "mathieu",
     .spec_file = "tests/runtime/tp_mathieu.c",
-    .spec_source = "",
-    .spec_hash = "0",
     .indep = "x",
     .n_state = N, .n_param = 1, .n_unknown = NU, .n_phase = 1, .n_bc = NB,
     .n_output = 3, .n_oexpr = 2, .n_agg = 2,
@@ -140,7 +138,4 @@ const mrt_problem tp_mathieu = {
     .unknown_guess = unknown_guess, .guess = guess,
     .oexpr = oexpr, .aggs = aggs, .output = output,
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
-    .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
-    .sweep_param = -1, .sweep_from = 0, .sweep_to = 0, .sweep_steps = 0,
-
 };

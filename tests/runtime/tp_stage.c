@@ -8,7 +8,8 @@
  * of A, held at 0.5, and sweeps k from 1 to the problem's k; `push` frees
  * r in place of A again and continues A (its parameter n_param + 0) from
  * 0.5 to 1.  The problem's run then starts with r at what `push` solved
- * for and A at the value it was held at (1).
+ * for and A at the value it was held at (1).  It sets only what it uses:
+ * no masks (dense), no spec lines or text, the runtime's tolerances.
  */
 #include <math.h>
 
@@ -83,9 +84,6 @@ static void bc_pjac(const double *e, const double *par, const double *unk,
   dgdp[2 * 2 + 1] = -1; /* d g2 / d r */
 }
 
-static const unsigned char mask_ends[NBC * NE] = {1, 0, 0, 0, 0, 1, 0, 0,
-                                                  0, 0, 1, 0};
-static const unsigned char mask_unk[NBC] = {0, 0, 0};
 
 static void unknown_guess(const double *par, double *unk) {
   (void)par;
@@ -124,9 +122,6 @@ static const mrt_output_info outputs[2] = {{{"y1", "", "", 0}, -1, -1},
                                            {{"A_out", "", "", 0}, -1, -1}};
 static const mrt_phase_info phases[1] = {{"all", 0, 20, 0.0}};
 
-static const int rhs_line[N] = {1, 2};
-static const int bc_line[NBC] = {3, 3, 4};
-
 static const int free_r[1] = {1};   /* r ... */
 static const int fix_A[1] = {0};    /* ... in place of A ... */
 static const double at_half[1] = {0.5}; /* ... held at 0.5 */
@@ -144,8 +139,6 @@ const mrt_problem tp_stage = {
     .abi_version = MRT_ABI_VERSION,
     .name = "stage",
     .spec_file = "tests/runtime/tp_stage.c",
-    .spec_source = "",
-    .spec_hash = "0",
     .indep = "t",
     .n_state = N, .n_param = 2, .n_unknown = 1, .n_phase = 1, .n_bc = NBC,
     .n_output = 2, .n_oexpr = 1, .n_agg = 1,
@@ -155,11 +148,7 @@ const mrt_problem tp_stage = {
     .rhs = rhs, .rhs_jac = rhs_jac,
     .rhs_pjac = rhs_pjac, .bc_pjac = bc_pjac, .bounds_pjac = bounds_pjac,
     .bc = bc, .bc_jac = bc_jac,
-    .bc_mask_ends = mask_ends, .bc_mask_unk = mask_unk,
     .unknown_guess = unknown_guess, .guess = guess,
     .oexpr = oexpr, .aggs = aggs, .output = output,
-    .rhs_line = rhs_line, .bc_line = bc_line,
-    .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
-    .sweep_param = -1,
     .n_stage = 2, .stages = stages,
 };

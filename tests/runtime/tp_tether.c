@@ -218,8 +218,6 @@ const mrt_problem tp_tether = {
     .abi_version = MRT_ABI_VERSION,
     .name = "tether",
     .spec_file = "tests/runtime/tp_tether.c",
-    .spec_source = "",
-    .spec_hash = "0",
     .indep = "alpha",
     .n_state = N, .n_param = NP, .n_unknown = NU, .n_phase = 1, .n_bc = NB,
     .n_output = 5, .n_oexpr = 3, .n_agg = 3,
@@ -234,5 +232,4 @@ const mrt_problem tp_tether = {
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
     .rtol = 1e-6, .atol = 1e-9, .max_nodes = 20000,
     .sweep_param = Z, .sweep_from = 0.0, .sweep_to = 150.0, .sweep_steps = 150,
-
 };

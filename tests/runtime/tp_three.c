@@ -176,8 +176,6 @@ const mrt_problem tp_three = {
     .abi_version = MRT_ABI_VERSION,
     .name = "three",
     .spec_file = "tests/runtime/tp_three.c",
-    .spec_source = "",
-    .spec_hash = "0",
     .indep = "t",
     .n_state = N, .n_param = 1, .n_unknown = NU, .n_phase = M, .n_bc = NB,
     .n_output = 3, .n_oexpr = 2, .n_agg = 2,
@@ -190,7 +188,4 @@ const mrt_problem tp_three = {
     .unknown_guess = unknown_guess, .guess = guess,
     .oexpr = oexpr, .aggs = aggs, .output = output,
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
-    .rtol = 1e-3, .atol = 1e-6, .max_nodes = 10000,
-    .sweep_param = -1, .sweep_from = 0, .sweep_to = 0, .sweep_steps = 0,
-
 };
