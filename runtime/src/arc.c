@@ -167,7 +167,7 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
                        .n_total = C->N, .n_phase = m, .off = C->off,
                        .tau = C->tau});
   double *work = same ? NULL : malloc(sizeof(double) * (2 * (size_t)n + 2 * m +
-                                                      (size_t)C->np + nu + 1));
+                                                      (size_t)C->n_param + nu + 1));
   double keep = C->parw[A->param];
   mrt_solution bb; /* the base as the problem sees it (the view's map) */
   const double *bp = NULL;

@@ -42,7 +42,7 @@ static void set_bad_ode(mrt_colloc *C, int k, int j, double t, double v,
 int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
                      double *F, double *J, double *Fu) {
   const mrt_problem *P = C->P;
-  const int n = C->n, nu = C->nu, nux = C->nux, np = C->np;
+  const int n = C->n, nu = C->nu, nux = C->nux, n_param = C->n_param;
   const double len = C->len[k];
   const double t = C->start[k] + len * tau;
   double *f = C->f;
@@ -88,9 +88,9 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
                    C->ft[j] * (C->dstart[k * nu + u] +
                                tau * C->dlen[k * nu + u]));
       } else {
-        const int q = k * np + r;
+        const int q = k * n_param + r;
         v = C->dlen_p[q] * f[j] +
-            len * (C->fp[j * np + r] +
+            len * (C->fp[j * n_param + r] +
                    C->ft[j] * (C->dstart_p[q] + tau * C->dlen_p[q]));
       }
       Fu[j * nux + c] = v;
@@ -342,7 +342,7 @@ int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P) {
   C->fscl = xcalloc((size_t)m * n, sizeof(double));
   C->cpar = -1;
   C->nux = nu;
-  C->np = P->n_param;
+  C->n_param = P->n_param;
   C->parw = xcalloc((size_t)P->n_param, sizeof(double));
   C->fp = xcalloc((size_t)n * P->n_param, sizeof(double));
   C->dstart_p = xcalloc((size_t)m * P->n_param, sizeof(double));
@@ -683,7 +683,7 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
       if (bc_col(C, r, u)) {
         const int src = C->csrc[u];
         double v = src < 0 ? C->dgdu[(size_t)r * nu + (-1 - src)]
-                           : C->dgdp[(size_t)r * C->np + src];
+                           : C->dgdp[(size_t)r * C->n_param + src];
         if (!isfinite(v)) {
           set_bad_bc(C, r, v, 1);
           return 1;

@@ -69,13 +69,13 @@ typedef struct cont_ctx {
   const mrt_options *opt;
   mrt_solver *S;
   mrt_run *run;
-  int np, param, nout;
-  double *par; /* [np] working parameter vector */
+  int n_param, param, nout;
+  double *par; /* [n_param] working parameter vector */
   double *sc;  /* [n + nu + 1] scales of the inner product */
   double lo, hi, dir;
   const char *pname;
   double *ga, *gb, *gt; /* [nout] d out/ds at a, b and a trial */
-  double *par2;         /* [np] scratch */
+  double *par2;         /* [n_param] scratch */
   mrt_solution w;       /* scratch for perturbed outputs */
   int branch;
 } cont_ctx;
@@ -162,7 +162,7 @@ static int out_slopes(cont_ctx *X, const pt *q, double *g) {
   mrt_solution_free(&X->w);
   if (mrt_solution_copy(&X->w, &q->sol))
     return MRT_ENOMEM;
-  memcpy(X->par2, X->par, sizeof(double) * (size_t)X->np);
+  memcpy(X->par2, X->par, sizeof(double) * (size_t)X->n_param);
   for (side = -1; side <= 1; side += 2) {
     for (i = 0; i < N; i++)
       X->w.y[i] = q->sol.y[i] + side * eps * q->tan.y[i];
@@ -221,7 +221,7 @@ static double continuity(cont_ctx *X, const pt *a, const pt *b, double ds) {
   const double noise = 50.0 * X->opt->rtol;
   double ang, dist = 0.0;
   double *pa = X->par2, *pb = X->par;
-  memcpy(pa, X->par, sizeof(double) * (size_t)X->np);
+  memcpy(pa, X->par, sizeof(double) * (size_t)X->n_param);
   pa[X->param] = a->p;
   pb[X->param] = b->p;
   ang = mrt_arc_turn(&A, X->P, noise, pa, &a->sol, a->p, &a->tan, a->tp, pb,
@@ -328,7 +328,7 @@ static int push(cont_ctx *X, const pt *q, int event, int output) {
   mrt_run *run = X->run;
   mrt_step *st;
   X->par[X->param] = q->p;
-  if (mrt_run_push(run, q->p, X->par, X->np, &q->sol, 0))
+  if (mrt_run_push(run, q->p, X->par, X->n_param, &q->sol, 0))
     return MRT_ENOMEM;
   st = &run->steps[run->n_steps - 1];
   st->event = event;
@@ -394,7 +394,7 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   mrt_report rep;
   pt a, b, e;
   double t0 = mrt_now(), ds, ds0, dsmax, dsmin, L;
-  int st = MRT_OK, i, n, nu, np, max_points, switched = 0, npts = 0;
+  int st = MRT_OK, i, n, nu, n_param, max_points, switched = 0, npts = 0;
   char msg[1400];
   memset(run, 0, sizeof *run);
   memset(&X, 0, sizeof X);
@@ -418,10 +418,10 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
     mrt_solver_free(X.S);
     return run->rep.status;
   }
-  np = P->n_param;
+  n_param = P->n_param;
   n = P->n_state;
   nu = P->n_unknown;
-  if (!c || c->param < 0 || c->param >= np || isinf(c->from) ||
+  if (!c || c->param < 0 || c->param >= n_param || isinf(c->from) ||
       !isfinite(c->to) || !(c->step >= 0.0) || !(c->max_step >= 0.0) ||
       c->max_points < 0) {
     mrt_solver_free(X.S);
@@ -442,21 +442,21 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   X.W = start->view;
   X.opt = opt;
   X.run = run;
-  X.np = np;
+  X.n_param = n_param;
   X.param = c->param;
   X.nout = P->n_output;
   X.pname = run->P->params[c->param].name ? run->P->params[c->param].name
                                           : "?";
-  X.par = malloc(sizeof(double) * (np ? (size_t)np : 1));
-  X.par2 = malloc(sizeof(double) * (np ? (size_t)np : 1));
+  X.par = malloc(sizeof(double) * (n_param ? (size_t)n_param : 1));
+  X.par2 = malloc(sizeof(double) * (n_param ? (size_t)n_param : 1));
   X.sc = malloc(sizeof(double) * ((size_t)n + nu + 1));
   X.ga = malloc(sizeof(double) * (3 * (size_t)X.nout + 1));
   if (!X.par || !X.par2 || !X.sc || !X.ga)
     goto nomem;
   X.gb = X.ga + X.nout;
   X.gt = X.gb + X.nout;
-  if (np)
-    memcpy(X.par, start->par, sizeof(double) * (size_t)np);
+  if (n_param)
+    memcpy(X.par, start->par, sizeof(double) * (size_t)n_param);
   /* the first point: from the start the plan made (the problem's guess,
    * or the end of its preparation stage) */
   a.sol = start->guess;

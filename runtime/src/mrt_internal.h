@@ -34,13 +34,13 @@ typedef struct mrt_view {
   const mrt_problem *P;   /* the problem whose callbacks run */
   mrt_problem V;          /* P numbered as the view: names and defaults */
   const mrt_stage *stage;
-  int *pcol, *ucol;       /* [np], [nu]: view parameter i / unknown j is
+  int *pcol, *ucol;       /* [n_param], [nu]: view parameter i / unknown j is
                              the problem's value pcol[i] / ucol[j] (ref) */
-  int *psrc, *usrc;       /* [np], [nu]: the problem's parameter p / unknown
+  int *psrc, *usrc;       /* [n_param], [nu]: the problem's parameter p / unknown
                              u is view parameter psrc >= 0, or view unknown
                              -1-psrc */
-  mrt_name *names;        /* [np + nu] the view's tables */
-  double *pdef;           /* [np] the view's defaults */
+  mrt_name *names;        /* [n_param + nu] the view's tables */
+  double *pdef;           /* [n_param] the view's defaults */
 } mrt_view;
 
 /* Build the view of stage st of P (err: why not). */
@@ -56,7 +56,7 @@ void mrt_view_base(const mrt_view *W, const double *vpar, const double *vunk,
 void mrt_view_of(const mrt_view *W, const double *par, const double *unk,
                  double *vpar, double *vunk);
 /* s as the problem sees it: *out = *s with out->unk the problem's
- * unknowns; returns the problem's parameters.  work [np + nu]; W NULL:
+ * unknowns; returns the problem's parameters.  work [n_param + nu]; W NULL:
  * par and s as they are. */
 const double *mrt_view_sol(const mrt_view *W, const double *par,
                            const mrt_solution *s, mrt_solution *out,
@@ -115,7 +115,7 @@ struct mrt_colloc {
    * (evaluated when need_p). */
   const mrt_view *W;
   const double *cbp, *cbu;
-  double *bpar, *bunk; /* [np], [nu] */
+  double *bpar, *bunk; /* [n_param], [nu] */
   int *csrc;           /* [nu + 1] */
   int need_p;
   int n, nu, m, nbc;
@@ -146,11 +146,11 @@ struct mrt_colloc {
   int cpar;  /* continuation parameter, -1: plain system */
   int nux;   /* columns after the states: nu (+1 with a border) */
   int next;  /* 1 with a border */
-  int np;
-  double *parw;              /* [np] par with par[cpar] = x[NX-1] */
-  double *fp;                /* [n*np] point scratch for rhs_pjac */
-  double *dstart_p, *dlen_p; /* [m*np] */
-  double *dgdp;              /* [nbc*np] */
+  int n_param;
+  double *parw;              /* [n_param] par with par[cpar] = x[NX-1] */
+  double *fp;                /* [n*n_param] point scratch for rhs_pjac */
+  double *dstart_p, *dlen_p; /* [m*n_param] */
+  double *dgdp;              /* [nbc*n_param] */
   double *arc_w, *arc_x0;    /* [cap NX] */
   double arc_ds;
   double arc_pscale;         /* scale of the parameter (Newton scaling) */
@@ -304,7 +304,7 @@ typedef struct mrt_start {
    * the guess, every step) are in the view's numbering, and the run's P
    * is the view's problem */
   const mrt_view *view;
-  double *par;        /* [np] the parameters the run starts at (carried) */
+  double *par;        /* [n_param] the parameters the run starts at (carried) */
   mrt_solution guess; /* the first guess; the run takes it over */
   int status;         /* MRT_OK, or why there is no guess */
   mrt_report rep;     /* ... and the report of that */
@@ -320,7 +320,7 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
 /* rep->status = status, rep->message = msg (truncated) (sweep.c). */
 void mrt_report_set(mrt_report *rep, int status, const char *msg);
 /* Append a copy of (value, par, sol) to run->steps (sweep.c). */
-int mrt_run_push(mrt_run *run, double value, const double *par, int np,
+int mrt_run_push(mrt_run *run, double value, const double *par, int n_param,
                  const mrt_solution *sol, int halvings);
 /* Does the problem carry parameter Jacobians? */
 int mrt_has_pjac(const mrt_problem *P);

@@ -50,10 +50,10 @@ static void fail(mrt_report *rep, int status, const char *stage,
 static int stage_start(const mrt_problem *P, const mrt_view *W,
                        const double *par, const mrt_solution *cur,
                        double *vpar, mrt_solution *g, mrt_report *rep) {
-  const int np = P->n_param, nu = P->n_unknown;
+  const int n_param = P->n_param, nu = P->n_unknown;
   const mrt_stage *st = W->stage;
   int i, s;
-  for (i = 0; i < np; i++)
+  for (i = 0; i < n_param; i++)
     vpar[i] = W->pcol[i] >= 0 ? par[W->pcol[i]] : W->pdef[i];
   if (cur->n_total > 0) {
     s = mrt_solution_copy(g, cur);
@@ -95,11 +95,11 @@ static int stage_start(const mrt_problem *P, const mrt_view *W,
 static int stage_run(const mrt_problem *P, const mrt_options *opt,
                      const mrt_stage *st, double *par, mrt_solution *cur,
                      mrt_run **out, mrt_report *rep) {
-  const int np = P->n_param, nu = P->n_unknown;
+  const int n_param = P->n_param, nu = P->n_unknown;
   const char *sname = stage_name(st);
   mrt_view *W = calloc(1, sizeof *W);
   mrt_run *run = calloc(1, sizeof *run);
-  double *vpar = malloc(sizeof(double) * (size_t)(2 * np + nu + 1));
+  double *vpar = malloc(sizeof(double) * (size_t)(2 * n_param + nu + 1));
   mrt_start s;
   char err[256];
   int status, i, q;
@@ -129,7 +129,7 @@ static int stage_run(const mrt_problem *P, const mrt_options *opt,
     mrt_continuation c = *st->cont;
     q = c.param;
     c.param = mrt_view_param(W, q);
-    if (q >= 0 && q < np)
+    if (q >= 0 && q < n_param)
       c.to = par[q];
     status = mrt_cont_from(P, opt, &s, &c, 0, run,
                            opt ? opt->stage_progress : NULL,
@@ -140,7 +140,7 @@ static int stage_run(const mrt_problem *P, const mrt_options *opt,
       q = st->sweep_param;
       sw.param = mrt_view_param(W, q);
       sw.from = st->sweep_from;
-      sw.to = q >= 0 && q < np ? par[q] : st->sweep_to;
+      sw.to = q >= 0 && q < n_param ? par[q] : st->sweep_to;
       sw.steps = st->sweep_steps;
     }
     status = mrt_sweep_from(P, opt, &s, sw.param >= 0 ? &sw : NULL, run,
@@ -168,7 +168,7 @@ static int stage_run(const mrt_problem *P, const mrt_options *opt,
   }
   {
     const mrt_step *last = &run->steps[run->n_steps - 1];
-    double *bpar = vpar + np, *bunk = bpar + np;
+    double *bpar = vpar + n_param, *bunk = bpar + n_param;
     mrt_view_base(W, last->par, last->sol.unk, bpar, bunk);
     for (i = 0; i < st->n_free; i++)
       par[st->free_param[i]] = bpar[st->free_param[i]];

@@ -382,7 +382,7 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
   C = &S->C;
   S->fact_ok = 0;
   if (S->arc) { /* bordered: par[cpar] is the last unknown */
-    memcpy(C->parw, par, sizeof(double) * (size_t)C->np);
+    memcpy(C->parw, par, sizeof(double) * (size_t)C->n_param);
     C->par = C->parw;
   } else {
     C->par = par;
@@ -479,8 +479,8 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
      * iterate, which a converged Newton run leaves within roundoff of the
      * solution; only refactor when Newton took no step at all. */
     st.det_sign = mrt_newton_det_sign(S, S->xw, !S->factored);
-    if (st.det_sign != 0 && C->np > 0) {
-      memcpy(S->fact_par, C->par, sizeof(double) * (size_t)C->np);
+    if (st.det_sign != 0 && C->n_param > 0) {
+      memcpy(S->fact_par, C->par, sizeof(double) * (size_t)C->n_param);
       S->fact_ok = 1;
     }
     st.rhs_evals = (int)C->rhs_evals;
@@ -545,7 +545,7 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   *det = 0;
   if (mrt_colloc_set_border(C, A->param))
     return border_fail(rep);
-  memcpy(C->parw, par, sizeof(double) * (size_t)C->np);
+  memcpy(C->parw, par, sizeof(double) * (size_t)C->n_param);
   C->par = C->parw;
   S->arc = A;
   /* the factorization of the last solve serves if it was of this very
@@ -554,7 +554,7 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
           memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) == 0 &&
           memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0;
   if (reuse)
-    for (i = 0; i < C->np; i++)
+    for (i = 0; i < C->n_param; i++)
       if (i != A->param && memcmp(&par[i], &S->fact_par[i], sizeof(double)))
         reuse = 0;
   if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau) ||

@@ -50,7 +50,7 @@ struct mrt_solver {
    * in C->arc_w; mrt_solver_bordered then refines against it instead of
    * refactoring. */
   int fact_ok;
-  double *fact_par; /* [np] */
+  double *fact_par; /* [n_param] */
   char kin_msg[256];
   /* work, grown as needed */
   int cap_N;

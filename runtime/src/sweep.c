@@ -18,7 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-int mrt_run_push(mrt_run *run, double value, const double *par, int np,
+int mrt_run_push(mrt_run *run, double value, const double *par, int n_param,
                  const mrt_solution *sol, int halvings) {
   mrt_step *st;
   if (run->n_steps == run->cap) {
@@ -34,11 +34,11 @@ int mrt_run_push(mrt_run *run, double value, const double *par, int np,
   st->value = value;
   st->halvings = halvings;
   st->event_output = -1;
-  st->par = malloc(sizeof(double) * (np ? (size_t)np : 1));
+  st->par = malloc(sizeof(double) * (n_param ? (size_t)n_param : 1));
   if (!st->par)
     return MRT_ENOMEM;
-  if (np)
-    memcpy(st->par, par, sizeof(double) * (size_t)np);
+  if (n_param)
+    memcpy(st->par, par, sizeof(double) * (size_t)n_param);
   if (mrt_solution_copy(&st->sol, sol)) {
     free(st->par);
     return MRT_ENOMEM;
@@ -134,7 +134,7 @@ typedef struct sweep_ctx {
   const mrt_view *W;    /* the free-parameter map of the run, or NULL */
   const mrt_options *opt;
   mrt_solver *S;
-  int np, param;
+  int n_param, param;
   double *pv, *pcur, *pprev; /* parameter vectors */
   mrt_solution cur, prev, g;
   int have_prev;
@@ -258,7 +258,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   const char *pname = "?";
   double t0 = mrt_now(), ratio_prev = 0.0;
   double r1 = 0.0, v1 = 0.0, r2 = 0.0, v2 = 0.0; /* last two rates, where */
-  int i, st = MRT_OK, steps, np;
+  int i, st = MRT_OK, steps, n_param;
   char msg[1400];
   memset(run, 0, sizeof *run);
   memset(&X, 0, sizeof X);
@@ -280,9 +280,9 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
     mrt_solver_free(X.S);
     return run->rep.status;
   }
-  np = P->n_param;
+  n_param = P->n_param;
   /* from = NaN: start at the parameter's value (after any stage) */
-  if (sw->param >= np || sw->param < -1 ||
+  if (sw->param >= n_param || sw->param < -1 ||
       (sw->param >= 0 && (sw->steps < 1 || isinf(sw->from) ||
                           !isfinite(sw->to)))) {
     mrt_solver_free(X.S);
@@ -296,21 +296,21 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   X.P = P;
   X.W = start->view;
   X.opt = opt;
-  X.np = np;
+  X.n_param = n_param;
   X.param = sw->param;
-  X.pv = malloc(sizeof(double) * 3 * (np ? (size_t)np : 1));
+  X.pv = malloc(sizeof(double) * 3 * (n_param ? (size_t)n_param : 1));
   X.work = malloc(sizeof(double) * (2 * (size_t)P->n_state + 2 * (size_t)P->n_phase +
-                                    (size_t)np + P->n_unknown + 1));
+                                    (size_t)n_param + P->n_unknown + 1));
   X.sc = malloc(sizeof(double) * ((size_t)P->n_state + (size_t)P->n_unknown + 1));
   if (!X.pv || !X.work || !X.sc) {
     st = MRT_ENOMEM;
     mrt_report_set(&run->rep, st, "out of memory");
     goto done;
   }
-  X.pcur = X.pv + (np ? np : 1);
-  X.pprev = X.pcur + (np ? np : 1);
-  if (np)
-    memcpy(X.pv, start->par, sizeof(double) * (size_t)np);
+  X.pcur = X.pv + (n_param ? n_param : 1);
+  X.pprev = X.pcur + (n_param ? n_param : 1);
+  if (n_param)
+    memcpy(X.pv, start->par, sizeof(double) * (size_t)n_param);
   if (X.param >= 0)
     pname = run->P->params[X.param].name ? run->P->params[X.param].name
                                          : "?";
@@ -353,14 +353,14 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
     st = run->rep.status;
     goto done;
   }
-  if (np)
-    memcpy(X.pcur, X.pv, sizeof(double) * (size_t)np);
+  if (n_param)
+    memcpy(X.pcur, X.pv, sizeof(double) * (size_t)n_param);
   X.vcur = X.param >= 0 ? sw->from : 0.0;
   set_scales(&X.cur, X.sc);
   if (X.bordered &&
       !tangent_at(&X, X.vcur, &X.cur, &X.tcur, &X.tpcur))
     X.have_tan = 1;
-  if ((st = mrt_run_push(run, X.vcur, X.pv, np, &X.cur, 0)))
+  if ((st = mrt_run_push(run, X.vcur, X.pv, n_param, &X.cur, 0)))
     goto nomem;
   if (progress)
     progress(progress_data, 1, run->planned, X.vcur);
@@ -465,9 +465,9 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         X.cur = X.g;
         memset(&X.g, 0, sizeof X.g);
         X.have_prev = 1;
-        if (np) {
-          memcpy(X.pprev, X.pcur, sizeof(double) * (size_t)np);
-          memcpy(X.pcur, X.pv, sizeof(double) * (size_t)np);
+        if (n_param) {
+          memcpy(X.pprev, X.pcur, sizeof(double) * (size_t)n_param);
+          memcpy(X.pcur, X.pv, sizeof(double) * (size_t)n_param);
         }
         X.vprev = X.vcur;
         X.vcur = v;
@@ -529,7 +529,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
                 v);
       d *= 0.5;
     }
-    if ((st = mrt_run_push(run, T, X.pv, np, &X.cur, maxhalv)))
+    if ((st = mrt_run_push(run, T, X.pv, n_param, &X.cur, maxhalv)))
       goto nomem;
     if (progress)
       progress(progress_data, i + 1, run->planned, T);

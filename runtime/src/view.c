@@ -37,27 +37,27 @@ static int ref_name(const mrt_problem *P, int ref, mrt_name *out) {
 
 int mrt_view_new(mrt_view *W, const mrt_problem *P, const mrt_stage *st,
                  char *err, size_t cap) {
-  const int np = P->n_param, nu = P->n_unknown;
+  const int n_param = P->n_param, nu = P->n_unknown;
   int i, k, kp = 0, ku = 0;
   unsigned char *freed, *fixed;
   double *fixv;
   memset(W, 0, sizeof *W);
   W->P = P;
   W->stage = st;
-  if (st->n_free < 0 || st->n_free > np || st->n_free > nu ||
+  if (st->n_free < 0 || st->n_free > n_param || st->n_free > nu ||
       (st->n_free > 0 && (!st->free_param || !st->fix_unknown ||
                           !st->fix_value))) {
     snprintf(err, cap, "its tables are inconsistent (%d freed parameters "
-             "of %d, unknowns %d)", st->n_free, np, nu);
+             "of %d, unknowns %d)", st->n_free, n_param, nu);
     return MRT_EINVAL;
   }
-  W->pcol = malloc(sizeof(int) * (size_t)(np + 1));
+  W->pcol = malloc(sizeof(int) * (size_t)(n_param + 1));
   W->ucol = malloc(sizeof(int) * (size_t)(nu + 1));
-  W->psrc = malloc(sizeof(int) * (size_t)(np + 1));
+  W->psrc = malloc(sizeof(int) * (size_t)(n_param + 1));
   W->usrc = malloc(sizeof(int) * (size_t)(nu + 1));
-  W->names = malloc(sizeof(mrt_name) * (size_t)(np + nu + 1));
-  W->pdef = malloc(sizeof(double) * (size_t)(np + 1));
-  freed = calloc((size_t)(np + nu + 2), 1);
+  W->names = malloc(sizeof(mrt_name) * (size_t)(n_param + nu + 1));
+  W->pdef = malloc(sizeof(double) * (size_t)(n_param + 1));
+  freed = calloc((size_t)(n_param + nu + 2), 1);
   fixv = calloc((size_t)(nu + 1), sizeof(double));
   if (!W->pcol || !W->ucol || !W->psrc || !W->usrc || !W->names ||
       !W->pdef || !freed || !fixv) {
@@ -67,10 +67,10 @@ int mrt_view_new(mrt_view *W, const mrt_problem *P, const mrt_stage *st,
     snprintf(err, cap, "out of memory");
     return MRT_ENOMEM;
   }
-  fixed = freed + np + 1;
+  fixed = freed + n_param + 1;
   for (k = 0; k < st->n_free; k++) {
     int p = st->free_param[k], u = st->fix_unknown[k];
-    if (p < 0 || p >= np || u < 0 || u >= nu || freed[p] || fixed[u]) {
+    if (p < 0 || p >= n_param || u < 0 || u >= nu || freed[p] || fixed[u]) {
       free(freed);
       free(fixv);
       mrt_view_free(W);
@@ -81,7 +81,7 @@ int mrt_view_new(mrt_view *W, const mrt_problem *P, const mrt_stage *st,
     freed[p] = fixed[u] = 1;
     fixv[u] = st->fix_value[k];
   }
-  for (i = 0; i < np; i++)
+  for (i = 0; i < n_param; i++)
     if (!freed[i]) {
       W->pcol[kp] = i;
       W->psrc[i] = kp;
@@ -98,20 +98,20 @@ int mrt_view_new(mrt_view *W, const mrt_problem *P, const mrt_stage *st,
       W->ucol[ku] = -1 - i;
       W->usrc[i] = -1 - ku++;
     }
-  for (i = 0; i < np; i++)
+  for (i = 0; i < n_param; i++)
     if (freed[i]) {
       W->ucol[ku] = i;
       W->psrc[i] = -1 - ku++;
     }
-  for (i = 0; i < np; i++)
+  for (i = 0; i < n_param; i++)
     ref_name(P, W->pcol[i], &W->names[i]);
   for (i = 0; i < nu; i++)
-    ref_name(P, W->ucol[i], &W->names[np + i]);
+    ref_name(P, W->ucol[i], &W->names[n_param + i]);
   free(freed);
   free(fixv);
   W->V = *P;
   W->V.params = W->names;
-  W->V.unknowns = W->names + np;
+  W->V.unknowns = W->names + n_param;
   W->V.param_default = W->pdef;
   W->V.n_stage = 0;
   W->V.stages = NULL;
@@ -133,19 +133,19 @@ void mrt_view_free(mrt_view *W) {
 }
 
 int mrt_view_param(const mrt_view *W, int q) {
-  const int np = W->P->n_param;
-  if (q >= 0 && q < np)
+  const int n_param = W->P->n_param;
+  if (q >= 0 && q < n_param)
     return W->psrc[q] >= 0 ? W->psrc[q] : -1;
-  if (q >= np && q < np + W->stage->n_free)
-    return W->usrc[W->stage->fix_unknown[q - np]];
+  if (q >= n_param && q < n_param + W->stage->n_free)
+    return W->usrc[W->stage->fix_unknown[q - n_param]];
   return -1;
 }
 
 void mrt_view_base(const mrt_view *W, const double *vpar, const double *vunk,
                    double *par, double *unk) {
-  const int np = W->P->n_param, nu = W->P->n_unknown;
+  const int n_param = W->P->n_param, nu = W->P->n_unknown;
   int i;
-  for (i = 0; i < np; i++)
+  for (i = 0; i < n_param; i++)
     par[i] = W->psrc[i] >= 0 ? vpar[W->psrc[i]] : vunk[-1 - W->psrc[i]];
   for (i = 0; i < nu; i++)
     unk[i] = W->usrc[i] >= 0 ? vpar[W->usrc[i]] : vunk[-1 - W->usrc[i]];
@@ -153,9 +153,9 @@ void mrt_view_base(const mrt_view *W, const double *vpar, const double *vunk,
 
 void mrt_view_of(const mrt_view *W, const double *par, const double *unk,
                  double *vpar, double *vunk) {
-  const int np = W->P->n_param, nu = W->P->n_unknown;
+  const int n_param = W->P->n_param, nu = W->P->n_unknown;
   int i;
-  for (i = 0; i < np; i++)
+  for (i = 0; i < n_param; i++)
     vpar[i] = W->pcol[i] >= 0 ? par[W->pcol[i]] : unk[-1 - W->pcol[i]];
   for (i = 0; i < nu; i++)
     vunk[i] = W->ucol[i] >= 0 ? par[W->ucol[i]] : unk[-1 - W->ucol[i]];
