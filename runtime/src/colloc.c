@@ -11,6 +11,14 @@
  * and nothing is allocated while Newton runs.  Node values (F, J, Fu) are
  * computed once per evaluation and shared by the two neighbouring
  * intervals; the scheme functions only add interior points.
+ *
+ * The free-parameter map (a stage, AUTO's ICP; view.c): every column of
+ * the unknown block, the continuation's border included, is the
+ * derivative by one of the problem's values (csrc: an unknown's from
+ * rhs_jac, bc_jac, bounds_jac, a parameter's from the parameter
+ * Jacobians), and the callbacks get the problem's own vectors (cbp, cbu),
+ * rebuilt from the map at every evaluation.  Without a map the columns
+ * are the unknowns', and the border the continuation parameter's.
  */
 #include "mrt_internal.h"
 
