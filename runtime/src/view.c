@@ -109,7 +109,7 @@ int mrt_view_new(mrt_view *W, const mrt_problem *P, const mrt_stage *st,
     ref_name(P, W->ucol[i], &W->names[n_param + i]);
   free(freed);
   free(fixv);
-  W->V = *P;
+  mrt_problem_defaults(P, &W->V);
   W->V.params = W->names;
   W->V.unknowns = W->names + n_param;
   W->V.param_default = W->pdef;
