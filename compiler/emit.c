@@ -33,11 +33,6 @@ typedef struct Em {
   bool *used_sign; /* set when memc_sign is called (the helper is emitted) */
 } Em;
 
-/* The C name of the problem's item `name` (rhs, states, ...). */
-static const char *N(const Em *E, const char *name) {
-  (void)E;
-  return name;
-}
 
 static void put_num(FILE *fp, double v) {
   if (isnan(v)) {
@@ -541,7 +536,7 @@ static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
     body[k] = text_end(E, &t);
   }
   FILE *fp = E->fp;
-  fn_begin(fp, N(E, cse_fn_name(f)), params, args);
+  fn_begin(fp, cse_fn_name(f), params, args);
   fputs("  switch (phase) {\n", fp);
   bool *done = arena_alloc((size_t)(m + 1) * sizeof *done);
   for (int k = 0; k < m; k++) {
@@ -570,7 +565,7 @@ static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
                       const char *const *args, const Seg *segs, int n_seg) {
   Text item;
   item_begin(E, &item);
-  fn_begin(E->fp, N(E, cse_fn_name(f)), params, args);
+  fn_begin(E->fp, cse_fn_name(f), params, args);
   put_prog(E, cm->prog[f][0], segs, n_seg, "  ");
   fputs("}\n", E->fp);
   item_end(E, &item, cse_fn_name(f));
@@ -862,7 +857,7 @@ static void put_table(Em *E, const char *base,
                       void (*tab)(Em *, const char *name)) {
   Text t;
   item_begin(E, &t);
-  tab(E, N(E, base));
+  tab(E, base);
   item_end(E, &t, base);
 }
 
@@ -881,8 +876,8 @@ static void put_tables(Em *E) {
   put_table(E, "bc_text", tab_bc_text);
 }
 
-static const char *or_null(const Em *E, bool have, const char *tab) {
-  return have ? N(E, tab) : "NULL";
+static const char *or_null(bool have, const char *tab) {
+  return have ? tab : "NULL";
 }
 
 /* A continuation's initializer (after `= {`). */
@@ -1000,7 +995,7 @@ static void put_problem(Em *E) {
   put_str0(fp, m->name);
   fputs(",\n    .spec_file = ", fp);
   put_str0(fp, m->src.path);
-  fprintf(fp, ",\n    .spec_source = %s", N(E, "spec_source"));
+  fprintf(fp, ",\n    .spec_source = %s", "spec_source");
   fprintf(fp, ",\n    .spec_hash = \"%016llx\",\n    .indep = ",
           (unsigned long long)h);
   put_str0(fp, m->indep ? m->indep : "t");
@@ -1009,30 +1004,30 @@ static void put_problem(Em *E) {
           "    .n_phase = %d,\n    .n_bc = %d,\n    .n_output = %d,\n"
           "    .n_oexpr = %d,\n    .n_agg = %d,\n",
           n, m->n_param, nu, n_phase, nc, m->n_output, m->n_oexpr, m->n_agg);
-  fprintf(fp, "    .states = %s,\n", or_null(E, n > 0, "states"));
-  fprintf(fp, "    .params = %s,\n", or_null(E, m->n_param > 0, "params"));
-  fprintf(fp, "    .unknowns = %s,\n", or_null(E, nu > 0, "unknowns"));
-  fprintf(fp, "    .outputs = %s,\n", or_null(E, m->n_output > 0, "outputs"));
-  fprintf(fp, "    .phases = %s,\n", N(E, "phases"));
+  fprintf(fp, "    .states = %s,\n", or_null(n > 0, "states"));
+  fprintf(fp, "    .params = %s,\n", or_null(m->n_param > 0, "params"));
+  fprintf(fp, "    .unknowns = %s,\n", or_null(nu > 0, "unknowns"));
+  fprintf(fp, "    .outputs = %s,\n", or_null(m->n_output > 0, "outputs"));
+  fprintf(fp, "    .phases = %s,\n", "phases");
   fprintf(fp, "    .param_default = %s,\n",
-          or_null(E, m->n_param > 0, "param_default"));
+          or_null(m->n_param > 0, "param_default"));
   static const char *const fns1[] = {
       "bounds",   "bounds_jac", "rhs",         "rhs_jac", "rhs_pjac",
       "bc_pjac",  "bounds_pjac", "bc",         "bc_jac",  NULL};
   for (int i = 0; fns1[i]; i++)
-    fprintf(fp, "    .%s = %s,\n", fns1[i], N(E, fns1[i]));
+    fprintf(fp, "    .%s = %s,\n", fns1[i], fns1[i]);
   fprintf(fp, "    .bc_mask_ends = %s,\n",
-          or_null(E, nc * n > 0, "bc_mask_ends"));
-  fprintf(fp, "    .bc_mask_unk = %s,\n", or_null(E, nc * nu > 0, "bc_mask_unk"));
+          or_null(nc * n > 0, "bc_mask_ends"));
+  fprintf(fp, "    .bc_mask_unk = %s,\n", or_null(nc * nu > 0, "bc_mask_unk"));
   static const char *const fns2[] = {"unknown_guess", "guess", "oexpr",
                                       NULL};
   for (int i = 0; fns2[i]; i++)
-    fprintf(fp, "    .%s = %s,\n", fns2[i], N(E, fns2[i]));
-  fprintf(fp, "    .aggs = %s,\n", or_null(E, m->n_agg > 0, "aggs"));
-  fprintf(fp, "    .output = %s,\n", N(E, "output"));
-  fprintf(fp, "    .rhs_line = %s,\n", or_null(E, n_phase * n > 0, "rhs_line"));
-  fprintf(fp, "    .bc_line = %s,\n", or_null(E, nc > 0, "bc_line"));
-  fprintf(fp, "    .bc_text = %s,\n", or_null(E, nc > 0, "bc_text"));
+    fprintf(fp, "    .%s = %s,\n", fns2[i], fns2[i]);
+  fprintf(fp, "    .aggs = %s,\n", or_null(m->n_agg > 0, "aggs"));
+  fprintf(fp, "    .output = %s,\n", "output");
+  fprintf(fp, "    .rhs_line = %s,\n", or_null(n_phase * n > 0, "rhs_line"));
+  fprintf(fp, "    .bc_line = %s,\n", or_null(nc > 0, "bc_line"));
+  fprintf(fp, "    .bc_text = %s,\n", or_null(nc > 0, "bc_text"));
   fputs("    .rtol = ", fp);
   put_num(fp, m->rtol);
   fputs(",\n    .atol = ", fp);
@@ -1045,7 +1040,7 @@ static void put_problem(Em *E) {
     put_num(fp, m->sweep_to);
     fprintf(fp, ",\n    .sweep_steps = %d,\n", m->sweep_steps);
   }
-  fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", N(E, "cont"))
+  fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", "cont")
                                                 : "NULL");
   if (m->n_stage > 0)
     fprintf(fp, "    .n_stage = %d,\n    .stages = stages,\n", m->n_stage);
