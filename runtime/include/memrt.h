@@ -107,7 +107,8 @@ typedef struct mrt_continuation {
  * --scheme on the command line).  0 is the runtime's default. */
 typedef enum mrt_scheme_kind {
   MRT_SCHEME_DEFAULT = 0,
-  MRT_SCHEME_LOBATTO3 = 1 /* 3-stage Lobatto IIIA (Simpson), order 4: bvp4c */
+  MRT_SCHEME_LOBATTO3 = 1, /* 3-stage Lobatto IIIA (Simpson), order 4: bvp4c */
+  MRT_SCHEME_MIRK6 = 2     /* 5-stage mono-implicit Runge-Kutta, order 6 */
 } mrt_scheme_kind;
 
 typedef struct mrt_problem {

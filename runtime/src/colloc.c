@@ -280,11 +280,280 @@ static int simpson_defect(const mrt_ival *iv, double rtol, double atol,
   return 0;
 }
 
-static const mrt_scheme lobatto3 = {"lobatto3a-3 (Simpson, bvp4c)", 4,
+static const mrt_scheme lobatto3 = {"lobatto3a-3 (Simpson, bvp4c)", 4, 3.5,
                                     simpson_interval, simpson_interp,
                                     simpson_defect};
 
 const mrt_scheme *mrt_scheme_lobatto3(void) { return &lobatto3; }
+
+/* ------------------------------------------------------------------ */
+/* The 6th-order MIRK scheme (Cash & Singhal's 5 stages)                */
+/* ------------------------------------------------------------------ */
+
+/* Stages on [0,1] (s = (tau - tau_a)/h), F_r = F(Y_r), F = dy/dtau:
+ *   Y3 = 27/32 ya + 5/32 yb + h (9/64 Fa - 3/64 Fb)        (s = 1/4)
+ *   Y4 = 5/32 ya + 27/32 yb + h (3/64 Fa - 9/64 Fb)        (s = 3/4)
+ *   Y5 = (ya + yb)/2 + h (5/24 (Fb - Fa) + 2/3 (F3 - F4))  (s = 1/2)
+ *   phi = yb - ya - h (7/90 (Fa + Fb) + 16/45 (F3 + F4) + 2/15 F5)
+ * Every stage is explicit in the node values, so the interval residual
+ * has the same two-block pattern as Simpson's; the order is 6 although
+ * the stages are only O(h^4) accurate (their errors cancel in phi). */
+static const double mk_v[3] = {5.0 / 32.0, 27.0 / 32.0, 0.5};
+static const double mk_c[3] = {0.25, 0.75, 0.5};
+static const double mk_xa[3] = {9.0 / 64.0, 3.0 / 64.0, -5.0 / 24.0};
+static const double mk_xb[3] = {-3.0 / 64.0, -9.0 / 64.0, 5.0 / 24.0};
+static const double mk_b[3] = {16.0 / 45.0, 16.0 / 45.0, 2.0 / 15.0};
+
+/* out += alpha * M B for n x n M (row-major, zero entries skipped) and
+ * n x w B. */
+static void mk_gemm(int n, int w, double alpha, const double *M,
+                    const double *B, double *out) {
+  int r, l, c;
+  for (r = 0; r < n; r++) {
+    const double *Mr = M + (size_t)r * n;
+    double *o = out + (size_t)r * w;
+    for (l = 0; l < n; l++) {
+      const double a = alpha * Mr[l];
+      const double *Bl;
+      if (a == 0.0)
+        continue;
+      Bl = B + (size_t)l * w;
+      for (c = 0; c < w; c++)
+        o[c] += a * Bl[c];
+    }
+  }
+}
+
+/* The three stages: Y [3n], F [3n]; with J != NULL also their point
+ * Jacobians J [3 n*n] and Fu [3 n*nu]. */
+static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
+                        double *Fu) {
+  mrt_colloc *C = iv->C;
+  const int n = C->n, nu = C->nux;
+  const double h = iv->h;
+  int q, j;
+  for (q = 0; q < 3; q++) {
+    double *y = Y + (size_t)q * n;
+    for (j = 0; j < n; j++)
+      y[j] = (1.0 - mk_v[q]) * iv->ya[j] + mk_v[q] * iv->yb[j] +
+             h * (mk_xa[q] * iv->Fa[j] + mk_xb[q] * iv->Fb[j]);
+    if (q == 2)
+      for (j = 0; j < n; j++)
+        y[j] += h * (2.0 / 3.0) * (F[j] - F[n + j]);
+    if (mrt_colloc_point(C, iv->phase, iv->tau_a + mk_c[q] * h, y,
+                         F + (size_t)q * n, J ? J + (size_t)q * n * n : NULL,
+                         J ? Fu + (size_t)q * n * nu : NULL))
+      return 1;
+  }
+  return 0;
+}
+
+static int mirk6_interval(const mrt_ival *iv, double *phi, double *Ja,
+                          double *Jb, double *Ju) {
+  mrt_colloc *C = iv->C;
+  const int n = C->n, nu = C->nux, nn = n * n;
+  const double h = iv->h;
+  double *Y = C->swork, *F = Y + 3 * n, *J = F + 3 * n, *Fu = J + 3 * nn;
+  double *D = Fu + 3 * n * nu; /* dY_q / d(side) [3 n*w], w = n or nu */
+  double *G = D + 3 * nn;      /* dF_q = J_q dY_q [3 n*w] */
+  int r, c, q, side;
+  if (mirk6_stages(iv, Y, F, Ja ? J : NULL, Fu))
+    return 1;
+  for (r = 0; r < n; r++)
+    phi[r] = iv->yb[r] - iv->ya[r] -
+             h * (7.0 / 90.0 * (iv->Fa[r] + iv->Fb[r]) +
+                  mk_b[0] * F[r] + mk_b[1] * F[n + r] + mk_b[2] * F[2 * n + r]);
+  if (!Ja)
+    return 0;
+  /* side 0: d/dya, 1: d/dyb, 2: d/du.  dY_q = v-part + h (xa dFa + xb dFb)
+   * (+ 2h/3 (dF_3 - dF_4) for Y5), dF_q = J_q dY_q (+ Fu_q for u). */
+  for (side = 0; side < 3; side++) {
+    const int w = side < 2 ? n : nu;
+    const double *dFa = side == 0 ? iv->Ja : side == 1 ? NULL : iv->Fua;
+    const double *dFb = side == 1 ? iv->Jb : side == 0 ? NULL : iv->Fub;
+    double *out = side == 0 ? Ja : side == 1 ? Jb : Ju;
+    const size_t blk = (size_t)n * w;
+    if (w == 0)
+      continue;
+    for (q = 0; q < 3; q++) {
+      double *d = D + q * blk, *g = G + q * blk;
+      const double cv = side == 0 ? 1.0 - mk_v[q] : side == 1 ? mk_v[q] : 0.0;
+      for (r = 0; r < n; r++)
+        for (c = 0; c < w; c++) {
+          double v = r == c && side < 2 ? cv : 0.0;
+          if (dFa)
+            v += h * mk_xa[q] * dFa[r * w + c];
+          if (dFb)
+            v += h * mk_xb[q] * dFb[r * w + c];
+          if (q == 2)
+            v += h * (2.0 / 3.0) * (G[r * w + c] - G[blk + r * w + c]);
+          d[r * w + c] = v;
+        }
+      if (side == 2)
+        memcpy(g, Fu + (size_t)q * n * nu, sizeof(double) * blk);
+      else
+        memset(g, 0, sizeof(double) * blk);
+      mk_gemm(n, w, 1.0, J + (size_t)q * nn, d, g);
+    }
+    for (r = 0; r < n; r++)
+      for (c = 0; c < w; c++) {
+        double v = 0.0;
+        if (dFa)
+          v += dFa[r * w + c];
+        if (dFb)
+          v += dFb[r * w + c];
+        v = 7.0 / 90.0 * v;
+        for (q = 0; q < 3; q++)
+          v += mk_b[q] * G[q * blk + r * w + c];
+        v *= -h;
+        if (side < 2 && r == c)
+          v += side == 0 ? -1.0 : 1.0;
+        out[r * w + c] = v;
+      }
+  }
+  return 0;
+}
+
+/* The continuous extension: y' ~ the quartic through the slopes at
+ * s = 0, 1/4, 1/2, 3/4, 1 (Lagrange basis L_i, integrals I_i below), and
+ *   S(s) = ya + h sum_i I_i(s) F_i + (3 s^2 - 2 s^3) delta,
+ *   delta = yb - ya - h sum_i I_i(1) F_i,
+ * so S(0) = ya, S(1) = yb and S' = F at both nodes: C1 on the mesh.  With
+ * the stages' slopes (O(h^4)) S is O(h^5); one sweep that takes the
+ * slopes at S(1/4), S(1/2), S(3/4) instead makes S O(h^6) and its
+ * residual S' - F(S) O(h^5). */
+static const double mk_I[5][5] = { /* coefficients of s^1 .. s^5 */
+    {1.0, -25.0 / 6.0, 70.0 / 9.0, -20.0 / 3.0, 32.0 / 15.0},
+    {0.0, 8.0, -208.0 / 9.0, 24.0, -128.0 / 15.0},
+    {0.0, -6.0, 76.0 / 3.0, -32.0, 64.0 / 5.0},
+    {0.0, 8.0 / 3.0, -112.0 / 9.0, 56.0 / 3.0, -128.0 / 15.0},
+    {0.0, -0.5, 22.0 / 9.0, -4.0, 32.0 / 15.0}};
+static const double mk_w[5] = {7.0 / 90.0, 16.0 / 45.0, 2.0 / 15.0,
+                               16.0 / 45.0, 7.0 / 90.0};
+
+/* S and dS/dtau at s from the five slopes Fs[i] (pointers). */
+static void mirk6_eval(const mrt_ival *iv, const double *const *Fs, double s,
+                       double *y, double *dy) {
+  const int n = iv->C->n;
+  const double h = iv->h;
+  double I[5], L[5];
+  const double bw = 3.0 * s * s - 2.0 * s * s * s, dbw = 6.0 * s * (1.0 - s);
+  int i, j;
+  for (i = 0; i < 5; i++) {
+    const double *a = mk_I[i];
+    I[i] = s * (a[0] + s * (a[1] + s * (a[2] + s * (a[3] + s * a[4]))));
+    L[i] = a[0] + s * (2 * a[1] + s * (3 * a[2] + s * (4 * a[3] + s * 5 * a[4])));
+  }
+  for (j = 0; j < n; j++) {
+    double qi = 0.0, qs = 0.0, qd = 0.0, delta;
+    for (i = 0; i < 5; i++) {
+      qi += mk_w[i] * Fs[i][j];
+      qs += I[i] * Fs[i][j];
+      qd += L[i] * Fs[i][j];
+    }
+    delta = iv->yb[j] - iv->ya[j] - h * qi;
+    if (y)
+      y[j] = iv->ya[j] + h * qs + bw * delta;
+    if (dy)
+      dy[j] = qd + dbw * delta / h;
+  }
+}
+
+/* The accurate slopes: Fs[0..4] at s = 0, 1/4, 1/2, 3/4, 1, using work
+ * Y [3n], F [3n]. */
+static int mirk6_slopes(const mrt_ival *iv, double *Y, double *F,
+                        const double **Fs) {
+  mrt_colloc *C = iv->C;
+  const int n = C->n;
+  static const double sq[3] = {0.25, 0.5, 0.75};
+  int q;
+  if (mirk6_stages(iv, Y, F, NULL, NULL))
+    return 1;
+  /* first extension from the stages (F3 at 1/4, F5 at 1/2, F4 at 3/4);
+   * its values at the three points go to Y, their slopes over F */
+  Fs[0] = iv->Fa;
+  Fs[1] = F;
+  Fs[2] = F + 2 * n;
+  Fs[3] = F + n;
+  Fs[4] = iv->Fb;
+  for (q = 0; q < 3; q++)
+    mirk6_eval(iv, Fs, sq[q], Y + (size_t)q * n, NULL);
+  for (q = 0; q < 3; q++)
+    if (mrt_colloc_point(C, iv->phase, iv->tau_a + sq[q] * iv->h,
+                         Y + (size_t)q * n, F + (size_t)q * n, NULL, NULL))
+      return 1;
+  Fs[1] = F;
+  Fs[2] = F + n;
+  Fs[3] = F + 2 * n;
+  return 0;
+}
+
+static void mirk6_interp(const mrt_ival *iv, double s, double *y,
+                         double *dy) {
+  const int n = iv->C->n;
+  double *Y = iv->C->swork, *F = Y + 3 * n;
+  const double *Fs[5];
+  if (mirk6_slopes(iv, Y, F, Fs)) { /* not finite: the cubic Hermite */
+    simpson_interp(iv, s, y, dy);
+    return;
+  }
+  mirk6_eval(iv, Fs, s, y, dy);
+}
+
+/* Residual r = S' - f(t, S) of the O(h^6) extension at the 4-point Gauss
+ * points (r vanishes at the nodes; its leading term vanishes at s = 1/4,
+ * 1/2, 3/4, so the Lobatto points of Simpson's estimate would miss it;
+ * for that leading term the Gauss rule overestimates the integral by
+ * 1.45), scaled and integrated as simpson_defect. */
+static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
+                        double *res) {
+  mrt_colloc *C = iv->C;
+  const int n = C->n;
+  const double len = C->len[iv->phase];
+  const double thr = atol / rtol;
+  static const double gx[4] = {0.069431844202973712, 0.33000947820757187,
+                               0.66999052179242813, 0.93056815579702629};
+  static const double gw[4] = {0.17392742256872693, 0.32607257743127307,
+                               0.32607257743127307, 0.17392742256872693};
+  double *Y = C->swork, *F = Y + 3 * n, *S = F + 3 * n;
+  double *dS = S + n, *Fq = dS + n;
+  const double *Fs[5];
+  double sum = 0.0;
+  int q, j;
+  if (mirk6_slopes(iv, Y, F, Fs))
+    return 1;
+  for (q = 0; q < 4; q++) {
+    mirk6_eval(iv, Fs, gx[q], S, dS);
+    if (mrt_colloc_point(C, iv->phase, iv->tau_a + gx[q] * iv->h, S, Fq,
+                         NULL, NULL))
+      return 1;
+    for (j = 0; j < n; j++) {
+      double fj = Fq[j] / len, rj = (dS[j] - Fq[j]) / len;
+      double sc = fabs(fj) > thr ? fabs(fj) : thr;
+      rj /= sc;
+      sum += 2.0 * gw[q] * rj * rj; /* weights on [-1,1] as Simpson's */
+    }
+  }
+  *res = sqrt(0.5 * iv->h * fabs(len) * sum);
+  return 0;
+}
+
+static const mrt_scheme mirk6 = {"mirk6 (Cash-Singhal, order 6)", 6, 5.5,
+                                 mirk6_interval, mirk6_interp, mirk6_defect};
+
+const mrt_scheme *mrt_scheme_mirk6(void) { return &mirk6; }
+
+size_t mrt_scheme_work(int n, int nu) {
+  const size_t nx = (size_t)nu + 1, w = (size_t)n > nx ? (size_t)n : nx;
+  /* mirk6: Y, F [3n each], J [3n^2], Fu [3n*nx], D, G [3n*w each]; its
+   * defect: 10n; Simpson's: n (6 + n + 2 nx) */
+  return (size_t)n * (10 + 3 * (size_t)n + 3 * nx + 6 * w) +
+         (size_t)n * (6 + (size_t)n + 2 * nx);
+}
+
+const mrt_scheme *mrt_scheme_get(int kind) {
+  return kind == MRT_SCHEME_MIRK6 ? &mirk6 : &lobatto3;
+}
 
 /* ------------------------------------------------------------------ */
 /* System setup                                                         */
@@ -315,7 +584,7 @@ int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P) {
   C->dgde = xcalloc((size_t)nbc * ne, sizeof(double));
   C->dgdu = xcalloc((size_t)nbc * nu, sizeof(double));
   C->blk = xcalloc((size_t)n * (2 + 2 * n + nu), sizeof(double));
-  C->swork = xcalloc((size_t)n * (6 + n + 2 * nu) + 3 * (size_t)n, sizeof(double));
+  C->swork = xcalloc(mrt_scheme_work(n, nu), sizeof(double));
   C->fscl = xcalloc((size_t)m * n, sizeof(double));
   C->cpar = -1;
   C->nux = nu;

@@ -6,7 +6,8 @@
  * one new node where the defect exceeds rtol, two where it exceeds
  * 100 rtol, and in the first passes two neighbours merge where both are
  * well below rtol and the merged interval is predicted to stay below
- * 0.1 rtol (defect ~ h^3.5), so a merge is never refined back.  The
+ * 0.1 rtol (defect ~ h^e, e = 3.5 for Simpson and 5.5 for mirk6: the
+ * scheme's defect_exp), so a merge is never refined back.  The
  * solution is carried onto the new mesh by the scheme's C1 interpolant.
  * Work arrays grow geometrically, so a refining sweep reallocates a few
  * times only.
@@ -50,7 +51,7 @@ int mrt_mesh_grow(mrt_solver *S, int N) {
  * 2 add that many nodes.  bvp4c's rule: one node where res > rtol, two
  * where res > 100 rtol (`refine` is the threshold for one node, rtol;
  * lowering it to refine ahead in sweeps did not pay off).  Merging needs both intervals below rtol and
- * the residual predicted for the merged one (res ~ h^3.5) below
+ * the residual predicted for the merged one (res ~ h^defect_exp) below
  * 0.1 rtol, so it is not refined back; only in the first passes. */
 static int interval_action(const mrt_solver *S, int k, int p, int pass,
                            double refine) {
@@ -62,8 +63,9 @@ static int interval_action(const mrt_solver *S, int k, int p, int pass,
   if (pass <= 4 && p + 1 < C->off[k + 1] - 1 && S->defect[p + 1 - k] <= rtol &&
       r <= rtol) {
     double h1 = C->tau[p + 1] - C->tau[p], h2 = C->tau[p + 2] - C->tau[p + 1];
-    double c1 = r / pow(h1, 3.5), c2 = S->defect[p + 1 - k] / pow(h2, 3.5);
-    double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, 3.5);
+    const double e = C->sch->defect_exp;
+    double c1 = r / pow(h1, e), c2 = S->defect[p + 1 - k] / pow(h2, e);
+    double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, e);
     if (pred < 0.1 * rtol)
       return -1;
   }

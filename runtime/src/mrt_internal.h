@@ -40,6 +40,9 @@ typedef struct mrt_ival {
 typedef struct mrt_scheme {
   const char *name;
   int order;
+  /* The defect of an interval scales as h^defect_exp (the merge rule's
+   * prediction, mesh.c): 3.5 for Simpson, 5.5 for mirk6. */
+  double defect_exp;
   /* Collocation residual phi [n] of one interval; when Ja != NULL also
    * the blocks dphi/dya, dphi/dyb [n*n] and dphi/du [n*nu], row-major.
    * Returns 0, or nonzero when an interior evaluation was not finite. */
@@ -52,6 +55,14 @@ typedef struct mrt_scheme {
 } mrt_scheme;
 
 const mrt_scheme *mrt_scheme_lobatto3(void);
+/* 6th-order mono-implicit Runge-Kutta (Cash & Singhal's MIRK6): explicit
+ * stages, so the same two-block interval pattern as Simpson. */
+const mrt_scheme *mrt_scheme_mirk6(void);
+/* The scheme of an mrt_scheme_kind (MRT_SCHEME_DEFAULT: lobatto3). */
+const mrt_scheme *mrt_scheme_get(int kind);
+/* Doubles of scheme scratch (mrt_colloc.swork) for n states and nu
+ * unknowns (one more column with the continuation border). */
+size_t mrt_scheme_work(int n, int nu);
 
 /* Report of the first non-finite value met while evaluating. */
 typedef struct mrt_badval {

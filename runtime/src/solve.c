@@ -102,6 +102,8 @@ static int check_problem(const mrt_problem *P, mrt_report *rep) {
     what = "bounds_jac / unknown_guess missing for a problem with unknowns";
   else if (!P->phases || !P->states)
     what = "phase or state names missing";
+  else if (P->scheme < MRT_SCHEME_DEFAULT || P->scheme > MRT_SCHEME_MIRK6)
+    what = "unknown collocation scheme (mrt_scheme_kind)";
   else if (P->n_output > 0 && (!P->output || !P->outputs))
     what = "output callback missing";
   else if (P->n_agg > 0 && (!P->aggs || !P->oexpr))
@@ -150,9 +152,10 @@ static int check_options(const mrt_options *o, mrt_report *rep) {
     what = "max_halvings must not be negative";
   else if (!(o->jump_factor > 1.0))
     what = "jump_factor must be greater than 1";
-  else if (o->scheme != MRT_SCHEME_DEFAULT && o->scheme != MRT_SCHEME_LOBATTO3)
-    what = "scheme must be MRT_SCHEME_DEFAULT or MRT_SCHEME_LOBATTO3 "
-           "(lobatto3)";
+  else if (o->scheme != MRT_SCHEME_DEFAULT &&
+           o->scheme != MRT_SCHEME_LOBATTO3 && o->scheme != MRT_SCHEME_MIRK6)
+    what = "scheme must be MRT_SCHEME_DEFAULT, MRT_SCHEME_LOBATTO3 "
+           "(lobatto3) or MRT_SCHEME_MIRK6 (mirk6)";
   if (what)
     return fail(rep, MRT_EUSAGE, "bad solver options: %s", what);
   return MRT_OK;
@@ -210,6 +213,8 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
     return NULL;
   }
+  /* the options' scheme, else the problem's, else lobatto3 */
+  S->C.sch = mrt_scheme_get(opt->scheme ? opt->scheme : P->scheme);
   if (rep)
     memset(rep, 0, sizeof *rep);
   return S;

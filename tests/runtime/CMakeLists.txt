@@ -54,3 +54,17 @@ endforeach()
 rt_exe(tether)
 rt_case(tether tether runtime full)
 rt_case(tether_quick tether runtime quick)
+
+# The collocation Jacobian of every scheme against differences of the
+# residual (the private interfaces of runtime/src).
+rt_exe(scheme_jac)
+target_include_directories(rt_test_scheme_jac PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
+foreach(s lobatto3 mirk6)
+  foreach(p bratu mathieu three)
+    rt_case(scheme_jac.${s}.${p} scheme_jac runtime ${s} ${p})
+  endforeach()
+  rt_case(scheme_jac.${s}.tether scheme_jac runtime ${s} tether fine)
+  rt_case(scheme_jac.${s}.bratu_border scheme_jac runtime ${s} bratu border)
+  rt_case(scheme_jac.${s}.cubic_border scheme_jac runtime ${s} cubic border)
+  rt_case(scheme_jac.${s}.buckle_border scheme_jac runtime ${s} buckle border)
+endforeach()

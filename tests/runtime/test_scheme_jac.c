@@ -1,0 +1,185 @@
+/*
+ * test_scheme_jac.c -- runtime.scheme_jac: the collocation Jacobian of
+ * each scheme (lobatto3, mirk6) against central differences of the
+ * collocation residual, on random nonuniform meshes and random points
+ * near the problem's guess, for problems with and without unknowns, with
+ * several phases, and with the continuation border (the parameter column
+ * and the arclength row).  Every CSR entry must match its difference
+ * quotient (Richardson-extrapolated central differences) to 1e-5 of its
+ * row's largest entry, and every difference quotient outside the pattern must be 0.
+ *
+ * Usage: rt_test_scheme_jac SCHEME PROBLEM [border] [fine]
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mrt_internal.h"
+#include "testutil.h"
+
+static double urand(unsigned *s) {
+  *s = *s * 1103515245u + 12345u;
+  return ((*s >> 8) & 0xffffff) / (double)0x1000000;
+}
+
+int main(int argc, char **argv) {
+  const char *sname = argc > 1 ? argv[1] : "mirk6";
+  const mrt_problem *P = tu_problem(argc > 2 ? argv[2] : "bratu");
+  int border = 0, fine = 0;
+  const int kind = strcmp(sname, "mirk6") == 0 ? MRT_SCHEME_MIRK6
+                                                : MRT_SCHEME_LOBATTO3;
+  mrt_colloc C;
+  mrt_solution g;
+  mrt_report rep;
+  double *par, *x, *xp, *rp, *rm, *fdm, *rowmax, *data, *dense, maxerr = 0.0, maxout = 0.0;
+  int *off, bad = 0, k, i, j, NX, trial;
+  unsigned seed = 12345u;
+  for (i = 3; i < argc; i++) {
+    border |= strcmp(argv[i], "border") == 0;
+    fine |= strcmp(argv[i], "fine") == 0;
+  }
+  if (!P || (strcmp(sname, "mirk6") && strcmp(sname, "lobatto3"))) {
+    fprintf(stderr, "usage: %s lobatto3|mirk6 PROBLEM [border] [fine]\n",
+            argv[0]);
+    return 2;
+  }
+  par = malloc(sizeof(double) * (size_t)(P->n_param + 1));
+  tu_defaults(P, par);
+  if (mrt_colloc_init(&C, P) != MRT_OK)
+    return 1;
+  C.sch = mrt_scheme_get(kind);
+  if (border && mrt_colloc_set_border(&C, 0) != MRT_OK) {
+    fprintf(stderr, "problem has no parameter Jacobians\n");
+    return 1;
+  }
+  printf("scheme %s (order %d), problem %s%s\n", C.sch->name, C.sch->order,
+         P->name, border ? ", with the continuation border" : "");
+  /* a random nonuniform mesh of 7 nodes per phase from the guess, or
+   * (fine) the problem's own mesh, jittered: on 7 nodes the tether's pole
+   * (x ~ 1e-4, x' ~ 1/x) puts the stages so far off that the differences
+   * lose their digits */
+  off = malloc(sizeof(int) * (size_t)(P->n_phase + 1));
+  {
+    int *nodes = malloc(sizeof(int) * (size_t)P->n_phase);
+    for (k = 0; k < P->n_phase; k++)
+      nodes[k] = fine ? P->phases[k].nodes : 7;
+    if (mrt_solution_guess(&g, P, par, nodes, &rep) != MRT_OK)
+      return 1;
+    free(nodes);
+  }
+  for (k = 0; k < P->n_phase; k++) {
+    for (i = g.off[k] + 1; i < g.off[k + 1] - 1; i++)
+      g.tau[i] += 0.3 * (urand(&seed) - 0.5) *
+                  fmin(g.tau[i + 1] - g.tau[i], g.tau[i] - g.tau[i - 1]);
+    off[k] = g.off[k];
+  }
+  off[P->n_phase] = g.off[P->n_phase];
+  if (mrt_colloc_set_mesh(&C, off, g.tau) != MRT_OK)
+    return 1;
+  NX = C.NX;
+  x = malloc(sizeof(double) * (size_t)NX);
+  xp = malloc(sizeof(double) * (size_t)NX);
+  rp = malloc(sizeof(double) * (size_t)NX);
+  rm = malloc(sizeof(double) * (size_t)NX);
+  fdm = malloc(sizeof(double) * (size_t)NX);
+  rowmax = malloc(sizeof(double) * (size_t)NX);
+  data = malloc(sizeof(double) * (size_t)C.nnz);
+  dense = malloc(sizeof(double) * (size_t)NX * NX);
+  if (border) {
+    memcpy(C.parw, par, sizeof(double) * (size_t)P->n_param);
+    C.par = C.parw;
+    for (i = 0; i < NX; i++) {
+      C.arc_w[i] = urand(&seed) - 0.5;
+      C.arc_x0[i] = urand(&seed);
+    }
+    C.arc_ds = 0.1;
+  } else {
+    C.par = par;
+  }
+  for (trial = 0; trial < 3; trial++) {
+    int64_t q;
+    memcpy(x, g.y, sizeof(double) * (size_t)g.n_total * P->n_state);
+    for (i = 0; i < P->n_unknown; i++)
+      x[g.n_total * P->n_state + i] = g.unk[i];
+    if (border)
+      x[NX - 1] = par[0];
+    for (i = 0; i < NX; i++) /* a point off the solution, kept moderate
+                                (relative: the tether's x(0) = 1e-4) */
+      x[i] = x[i] != 0.0 ? x[i] * (1.0 + 0.05 * (urand(&seed) - 0.5))
+                         : 0.05 * (urand(&seed) - 0.5);
+    if (mrt_colloc_jacobian(&C, x, data)) {
+      bad += tu_req(0, "the Jacobian was not finite");
+      break;
+    }
+    memset(dense, 0, sizeof(double) * (size_t)NX * NX);
+    for (i = 0; i < NX; i++)
+      for (q = C.rowptr[i]; q < C.rowptr[i + 1]; q++)
+        dense[(size_t)i * NX + C.colind[q]] = data[q] + 0.0;
+    for (i = 0; i < NX; i++) {
+      rowmax[i] = 0.0;
+      for (q = C.rowptr[i]; q < C.rowptr[i + 1]; q++)
+        rowmax[i] = fmax(rowmax[i], fabs(data[q]));
+    }
+    for (j = 0; j < NX; j++) {
+      /* Richardson: (4 D(e/2) - D(e)) / 3 cancels the e^2 term, which the
+       * tether's 1/x^2 near x(0) ~ 1e-4 makes large */
+      double e = 1e-6 * fabs(x[j]) + 1e-9;
+      int half;
+      for (half = 0; half < 2; half++) {
+        double eh = half ? 0.5 * e : e;
+        double *d = half ? rm : rp;
+        memcpy(xp, x, sizeof(double) * (size_t)NX);
+        xp[j] = x[j] + eh;
+        if (mrt_colloc_residual(&C, xp, d))
+          return 1;
+        xp[j] = x[j] - eh;
+        if (mrt_colloc_residual(&C, xp, fdm))
+          return 1;
+        for (i = 0; i < NX; i++)
+          d[i] = (d[i] - fdm[i]) / (2.0 * eh);
+      }
+      for (i = 0; i < NX; i++) {
+        double fd = (4.0 * rm[i] - rp[i]) / 3.0, an = dense[(size_t)i * NX + j];
+        int inpat = 0;
+        for (q = C.rowptr[i]; q < C.rowptr[i + 1]; q++)
+          if (C.colind[q] == j)
+            inpat = 1;
+        if (inpat) {
+          /* relative to the row's largest entry: the differences carry
+           * the roundoff of the row's largest terms */
+          double err = fabs(fd - an) / (1.0 + rowmax[i]);
+          if (err > maxerr)
+            maxerr = err;
+          if (err > 1e-5)
+            bad += tu_req(0, "trial %d: d res[%d] / d x[%d] = %.10g, "
+                          "differences %.10g", trial, i, j, an, fd);
+        } else if (fabs(fd) > maxout) {
+          maxout = fabs(fd);
+          if (maxout > 1e-7)
+            bad += tu_req(0, "trial %d: d res[%d] / d x[%d] = %.3g outside "
+                          "the pattern", trial, i, j, fd);
+        }
+      }
+    }
+  }
+  printf("%d unknowns, %lld nonzeros: max relative error %.2e, max "
+         "difference outside the pattern %.2e\n", NX, (long long)C.nnz,
+         maxerr, maxout);
+  bad += tu_abs("max relative error (<= 1e-5)", maxerr > 1e-5 ? maxerr : 0.0,
+                0.0, 1e-5);
+  mrt_colloc_free(&C);
+  mrt_solution_free(&g);
+  free(par);
+  free(off);
+  free(x);
+  free(xp);
+  free(rp);
+  free(rm);
+  free(fdm);
+  free(rowmax);
+  free(data);
+  free(dense);
+  printf("%s\n", bad ? "FAIL" : "PASS");
+  return bad ? 1 : 0;
+}
