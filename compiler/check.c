@@ -887,20 +887,22 @@ static void check_cont(Sema *S) {
 }
 
 static void check_solver(Sema *S) {
-  static const char *const opts[] = {"rtol", "atol", "max_nodes"};
+  static const char *const opts[] = {"rtol", "atol", "max_nodes", "scheme"};
+  /* solver scheme = NAME: the index is the runtime's mrt_scheme_kind */
+  static const char *const schemes[] = {"default", "lobatto3", "mirk6"};
   Model *m = S->m;
-  bool seen[3] = {0};
+  bool seen[4] = {0};
   for (int i = 0; i < S->solvers.len; i++) {
     Stmt *s = S->solvers.data[i];
     int o = -1;
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 4; k++)
       if (!strcmp(s->name, opts[k]))
         o = k;
     if (o < 0) {
-      const char *sg = diag_suggest(s->name, opts, 3);
+      const char *sg = diag_suggest(s->name, opts, 4);
       diag_error(S->cc, s->name_loc,
                  sg ? arena_printf("did you mean '%s'?", sg)
-                    : "solver options are rtol, atol and max_nodes",
+                    : "solver options are rtol, atol, max_nodes and scheme",
                  "unknown solver option '%s'", s->name);
       continue;
     }
@@ -908,6 +910,27 @@ static void check_solver(Sema *S) {
       diag_error(S->cc, s->name_loc, NULL, "solver option '%s' given twice",
                  s->name);
     seen[o] = true;
+    if (o == 3) {
+      int k = -1;
+      if (s->value->kind == N_NAME)
+        for (int j = 1; j < 3; j++)
+          if (!strcmp(s->value->name, schemes[j]))
+            k = j;
+      if (k < 0) {
+        const char *sg = s->value->kind == N_NAME
+                             ? diag_suggest(s->value->name, schemes + 1, 2)
+                             : NULL;
+        diag_error(S->cc, s->value->loc,
+                   sg ? arena_printf("did you mean '%s'? the schemes are "
+                                     "lobatto3 and mirk6", sg)
+                      : "the schemes are lobatto3 (order 4, bvp4c's) and "
+                        "mirk6 (order 6)",
+                   "unknown collocation scheme");
+        continue;
+      }
+      m->scheme = k;
+      continue;
+    }
     if (o == 2) {
       lower_const_int(S, s->value, 2, 100000000, &m->max_nodes, "max_nodes");
       continue;

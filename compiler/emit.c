@@ -998,8 +998,10 @@ static void put_problem(Em *E) {
   put_num(fp, m->rtol);
   fputs(",\n    .atol = ", fp);
   put_num(fp, m->atol);
-  fprintf(fp, ",\n    .max_nodes = %d,\n    .sweep_param = %d,\n",
-          m->max_nodes, m->sweep_param);
+  fprintf(fp, ",\n    .max_nodes = %d,\n", m->max_nodes);
+  if (m->scheme) /* `solver scheme`: mrt_scheme_kind */
+    fprintf(fp, "    .scheme = %d,\n", m->scheme);
+  fprintf(fp, "    .sweep_param = %d,\n", m->sweep_param);
   fputs("    .sweep_from = ", fp);
   put_num(fp, m->sweep_from);
   fputs(",\n    .sweep_to = ", fp);

@@ -261,6 +261,7 @@ typedef struct Model {
   Output *outputs;
   double rtol, atol;  /* 0: runtime default */
   int max_nodes;      /* 0: runtime default */
+  int scheme;         /* mrt_scheme_kind of `solver scheme`; 0: default */
   int sweep_param;    /* -1: none */
   double sweep_from, sweep_to;
   int sweep_steps;

@@ -275,6 +275,8 @@ typedef struct mrt_stats {
                          to the mesh-independent reference ordering; 0 if
                          unknown */
   double seconds;
+  int scheme;         /* ABI 3: the mrt_scheme_kind that solved it (the
+                         outputs' quadrature follows it; 0: lobatto3) */
 } mrt_stats;
 
 /* A mesh with states: guess on input to mrt_solve, answer on output. */

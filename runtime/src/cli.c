@@ -4,8 +4,8 @@
  *
  *   ./NAME [--set P=V]... [--sweep P=FROM:TO:N | --continue P=FROM:TO[:DS]
  *          [--switch] | --no-sweep] [--tol RTOL] [--atol ATOL]
- *          [--max-nodes N] [--csv FILE|-] [--h5 FILE] [--no-h5] [--quiet]
- *          [--help]
+ *          [--max-nodes N] [--scheme lobatto3|mirk6] [--csv FILE|-]
+ *          [--h5 FILE] [--no-h5] [--quiet] [--help]
  *
  * Design: parsing is complete and strict before anything is solved, so a
  * typo costs nothing and never a half-finished run; every rejection says
@@ -70,7 +70,7 @@ static const char *nz(const char *s) { return s ? s : ""; }
 static const char *const options[] = {
     "--set",  "--sweep", "--continue", "--switch", "--no-sweep", "--tol",
     "--atol", "--max-nodes", "--csv",  "--h5",    "--no-h5",    "--quiet",
-    "--help", NULL};
+    "--help", "--scheme", NULL};
 
 static void usage_err(const cli *c, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
@@ -445,6 +445,18 @@ static int parse_args(cli *c, int argc, char **argv) {
           parse_int(c, "--max-nodes", "N", v, strlen(v), 2,
                     &c->opt.max_nodes) < 0)
         return -1;
+    } else if (!strcmp(name, "--scheme")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "lobatto3|mirk6")))
+        return -1;
+      if (!strcmp(v, "lobatto3"))
+        c->opt.scheme = MRT_SCHEME_LOBATTO3;
+      else if (!strcmp(v, "mirk6"))
+        c->opt.scheme = MRT_SCHEME_MIRK6;
+      else {
+        usage_err(c, "--scheme '%s': the schemes are lobatto3 (order 4, "
+                  "bvp4c's) and mirk6 (order 6)", v);
+        return -1;
+      }
     } else if (!strcmp(name, "--csv")) {
       if (!(v = take(c, argc, argv, &k, name, inl, "FILE|-")))
         return -1;
@@ -537,7 +549,8 @@ static void print_help(const cli *c) {
   const mrt_problem *P = c->P;
   printf("usage: %s [--set NAME=VALUE]... [--sweep NAME=FROM:TO:N |\n"
          "       --continue NAME=FROM:TO[:DS] [--switch] | --no-sweep]\n"
-         "       [--tol RTOL] [--atol ATOL] [--max-nodes N] [--csv FILE|-]\n"
+         "       [--tol RTOL] [--atol ATOL] [--max-nodes N]\n"
+         "       [--scheme lobatto3|mirk6] [--csv FILE|-]\n"
          "       [--h5 FILE | --no-h5] [--quiet] [--help]\n\n",
          c->prog);
   printf("Solves the boundary value problem '%s'", nz(P->name));
@@ -594,6 +607,9 @@ static void print_help(const cli *c) {
       "  --atol ATOL             absolute tolerance (default %g)\n"
       "  --max-nodes N           mesh node limit over all phases (default "
       "%d)\n"
+      "  --scheme lobatto3|mirk6 collocation scheme (default %s): "
+      "lobatto3\n"
+      "                          (order 4, bvp4c's) or mirk6 (order 6)\n"
       "  --csv FILE|-            write the summary as CSV (- = stdout, "
       "which\n"
       "                          also suppresses the printed table)\n"
@@ -605,7 +621,8 @@ static void print_help(const cli *c) {
       "could not\nbe written (converged steps are still written); 2 usage "
       "error (nothing\nsolved); 130/143 interrupted by SIGINT/SIGTERM "
       "(converged steps written).\n",
-      c->opt.rtol, c->opt.atol, c->opt.max_nodes, c->h5_default);
+      c->opt.rtol, c->opt.atol, c->opt.max_nodes,
+      c->opt.scheme == MRT_SCHEME_MIRK6 ? "mirk6" : "lobatto3", c->h5_default);
 }
 
 /* ------------------------------------------------------------- progress */

@@ -324,6 +324,21 @@ static void mk_gemm(int n, int w, double alpha, const double *M,
   }
 }
 
+/* Stage q (0: s = 1/4, 1: 3/4, 2: 1/2) into y from the node values and
+ * slopes (F: the earlier stages' slopes, F3 then F4); h F is the same in
+ * tau (F = dy/dtau, h in tau) and in t (F = f, h in t). */
+static void mk_stage(int q, int n, double h, const double *ya,
+                     const double *yb, const double *Fa, const double *Fb,
+                     const double *F, double *y) {
+  int j;
+  for (j = 0; j < n; j++)
+    y[j] = (1.0 - mk_v[q]) * ya[j] + mk_v[q] * yb[j] +
+           h * (mk_xa[q] * Fa[j] + mk_xb[q] * Fb[j]);
+  if (q == 2)
+    for (j = 0; j < n; j++)
+      y[j] += h * (2.0 / 3.0) * (F[j] - F[n + j]);
+}
+
 /* The three stages: Y [3n], F [3n]; with J != NULL also their point
  * Jacobians J [3 n*n] and Fu [3 n*nu]. */
 static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
@@ -331,15 +346,10 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
   mrt_colloc *C = iv->C;
   const int n = C->n, nu = C->nux;
   const double h = iv->h;
-  int q, j;
+  int q;
   for (q = 0; q < 3; q++) {
     double *y = Y + (size_t)q * n;
-    for (j = 0; j < n; j++)
-      y[j] = (1.0 - mk_v[q]) * iv->ya[j] + mk_v[q] * iv->yb[j] +
-             h * (mk_xa[q] * iv->Fa[j] + mk_xb[q] * iv->Fb[j]);
-    if (q == 2)
-      for (j = 0; j < n; j++)
-        y[j] += h * (2.0 / 3.0) * (F[j] - F[n + j]);
+    mk_stage(q, n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, y);
     if (mrt_colloc_point(C, iv->phase, iv->tau_a + mk_c[q] * h, y,
                          F + (size_t)q * n, J ? J + (size_t)q * n * n : NULL,
                          J ? Fu + (size_t)q * n * nu : NULL))
@@ -431,11 +441,10 @@ static const double mk_I[5][5] = { /* coefficients of s^1 .. s^5 */
 static const double mk_w[5] = {7.0 / 90.0, 16.0 / 45.0, 2.0 / 15.0,
                                16.0 / 45.0, 7.0 / 90.0};
 
-/* S and dS/dtau at s from the five slopes Fs[i] (pointers). */
-static void mirk6_eval(const mrt_ival *iv, const double *const *Fs, double s,
-                       double *y, double *dy) {
-  const int n = iv->C->n;
-  const double h = iv->h;
+/* S and dS/dtau at s from the five slopes Fs[i] (pointers); as mk_stage,
+ * in tau or in t alike. */
+static void mk_ext(int n, double h, const double *ya, const double *yb,
+                   const double *const *Fs, double s, double *y, double *dy) {
   double I[5], L[5];
   const double bw = 3.0 * s * s - 2.0 * s * s * s, dbw = 6.0 * s * (1.0 - s);
   int i, j;
@@ -451,12 +460,17 @@ static void mirk6_eval(const mrt_ival *iv, const double *const *Fs, double s,
       qs += I[i] * Fs[i][j];
       qd += L[i] * Fs[i][j];
     }
-    delta = iv->yb[j] - iv->ya[j] - h * qi;
+    delta = yb[j] - ya[j] - h * qi;
     if (y)
-      y[j] = iv->ya[j] + h * qs + bw * delta;
+      y[j] = ya[j] + h * qs + bw * delta;
     if (dy)
       dy[j] = qd + dbw * delta / h;
   }
+}
+
+static void mirk6_eval(const mrt_ival *iv, const double *const *Fs, double s,
+                       double *y, double *dy) {
+  mk_ext(iv->C->n, iv->h, iv->ya, iv->yb, Fs, s, y, dy);
 }
 
 /* The accurate slopes: Fs[0..4] at s = 0, 1/4, 1/2, 3/4, 1, using work
@@ -535,6 +549,39 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
     }
   }
   *res = sqrt(0.5 * iv->h * fabs(len) * sum);
+  return 0;
+}
+
+int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
+                    const double *par, const double *unk, const double *ya,
+                    const double *yb, const double *fa, const double *fb,
+                    double *y, double *work) {
+  const int n = P->n_state;
+  static const double sc[3] = {0.25, 0.75, 0.5}, sq[3] = {0.25, 0.5, 0.75};
+  double *F = work, *Y = work + 3 * n;
+  const double *Fs[5];
+  int q, j;
+  for (q = 0; q < 3; q++) {
+    mk_stage(q, n, ht, ya, yb, fa, fb, F, Y + (size_t)q * n);
+    P->rhs(k, ta + sc[q] * ht, Y + (size_t)q * n, par, unk, F + (size_t)q * n);
+  }
+  Fs[0] = fa;
+  Fs[1] = F;
+  Fs[2] = F + 2 * n;
+  Fs[3] = F + n;
+  Fs[4] = fb;
+  for (q = 0; q < 3; q++)
+    mk_ext(n, ht, ya, yb, Fs, sq[q], Y + (size_t)q * n, NULL);
+  for (q = 0; q < 3; q++)
+    P->rhs(k, ta + sq[q] * ht, Y + (size_t)q * n, par, unk, F + (size_t)q * n);
+  Fs[1] = F;
+  Fs[2] = F + n;
+  Fs[3] = F + 2 * n;
+  for (q = 0; q < 3; q++)
+    mk_ext(n, ht, ya, yb, Fs, sq[q], y + (size_t)q * n, NULL);
+  for (j = 0; j < 3 * n; j++)
+    if (!isfinite(y[j]))
+      return 1;
   return 0;
 }
 

@@ -58,6 +58,14 @@ const mrt_scheme *mrt_scheme_lobatto3(void);
 /* 6th-order mono-implicit Runge-Kutta (Cash & Singhal's MIRK6): explicit
  * stages, so the same two-block interval pattern as Simpson. */
 const mrt_scheme *mrt_scheme_mirk6(void);
+/* mirk6's O(h^6) continuous extension on [ta, ta + ht] of phase k (in
+ * t, fa/fb the rhs at the nodes) at t = ta + ht/4, ta + ht/2, ta + 3ht/4
+ * into y [3n]; work [6n].  For the outputs' quadrature (outputs.c).
+ * Returns 1 when a value is not finite. */
+int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
+                    const double *par, const double *unk, const double *ya,
+                    const double *yb, const double *fa, const double *fb,
+                    double *y, double *work);
 /* The scheme of an mrt_scheme_kind (MRT_SCHEME_DEFAULT: lobatto3). */
 const mrt_scheme *mrt_scheme_get(int kind);
 /* Doubles of scheme scratch (mrt_colloc.swork) for n states and nu

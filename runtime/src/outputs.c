@@ -10,6 +10,9 @@
  * of an interval has its vertex inside it (opening the right way), also
  * at that vertex: that is where an interior extremum sits to O(h^2), so
  * the extreme value is found to O(h^4) even when it lies near a node.
+ * A solution of the 6th-order scheme (stats.scheme = MRT_SCHEME_MIRK6)
+ * takes its interior values from that scheme's O(h^6) extension at s =
+ * 1/4, 1/2, 3/4 instead, and integrals use Boole's rule (6th order).
  */
 #include "mrt_internal.h"
 
@@ -22,6 +25,7 @@ typedef struct ows {
   const double *par;
   const mrt_solution *s;
   double *start, *len, *fa, *fb, *ym, *qa, *qb, *qm, *qv, *agg;
+  double *y3, *q1, *q3, *mw; /* mirk6: interior values, their q, work */
 } ows;
 
 static void hermite(int n, double s, double ht, const double *ya,
@@ -47,7 +51,9 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
   ows W;
   double *buf;
   int k, p, a, o;
-  size_t sz = 2 * (size_t)m + 3 * (size_t)n + 4 * (size_t)nq + (size_t)na + 1;
+  const int mk = sol->stats.scheme == MRT_SCHEME_MIRK6;
+  size_t sz = 2 * (size_t)m + 3 * (size_t)n + 4 * (size_t)nq + (size_t)na + 1 +
+              9 * (size_t)n + 2 * (size_t)nq;
   if (P->n_output == 0)
     return MRT_OK;
   if (!par)
@@ -68,6 +74,10 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
   W.qm = W.qb + nq;
   W.qv = W.qm + nq;
   W.agg = W.qv + nq;
+  W.y3 = W.agg + na;
+  W.mw = W.y3 + 3 * n;
+  W.q1 = W.mw + 6 * n;
+  W.q3 = W.q1 + nq;
   P->bounds(par, unk, W.start, W.len);
   for (a = 0; a < na; a++) {
     int kind = P->aggs[a].kind;
@@ -96,8 +106,16 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
       double *sw;
       P->rhs(k, tb, yb, par, unk, W.fb);
       P->oexpr(k, tb, yb, par, unk, W.qb);
-      hermite(n, 0.5, ht, ya, yb, W.fa, W.fb, W.ym);
-      P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
+      int boole = mk && !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb,
+                                         W.fa, W.fb, W.y3, W.mw);
+      if (boole) {
+        P->oexpr(k, ta + 0.25 * ht, W.y3, par, unk, W.q1);
+        P->oexpr(k, ta + 0.5 * ht, W.y3 + n, par, unk, W.qm);
+        P->oexpr(k, ta + 0.75 * ht, W.y3 + 2 * n, par, unk, W.q3);
+      } else {
+        hermite(n, 0.5, ht, ya, yb, W.fa, W.fb, W.ym);
+        P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
+      }
       for (a = 0; a < na; a++) {
         const mrt_agg *g = &P->aggs[a];
         double qa, qm, qb;
@@ -106,7 +124,11 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
         qa = W.qa[g->expr];
         qm = W.qm[g->expr];
         qb = W.qb[g->expr];
-        if (g->kind == MRT_AGG_INTEGRAL) {
+        if (g->kind == MRT_AGG_INTEGRAL && boole) {
+          W.agg[a] += ht / 90.0 * (7.0 * (qa + qb) + 32.0 * (W.q1[g->expr] +
+                                                         W.q3[g->expr]) +
+                                   12.0 * qm);
+        } else if (g->kind == MRT_AGG_INTEGRAL) {
           W.agg[a] += ht / 6.0 * (qa + 4.0 * qm + qb);
         } else if (g->kind == MRT_AGG_MIN || g->kind == MRT_AGG_MAX) {
           double sg = g->kind == MRT_AGG_MAX ? 1.0 : -1.0;

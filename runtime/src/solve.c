@@ -352,6 +352,8 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
   n = C->n;
   nu = C->nu;
   memset(&st, 0, sizeof st);
+  st.scheme = C->sch == mrt_scheme_mirk6() ? MRT_SCHEME_MIRK6
+                                           : MRT_SCHEME_LOBATTO3;
   C->rhs_evals = C->jac_evals = 0;
   N = sol->n_total;
   if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
