@@ -79,6 +79,11 @@ static int run(const mrt_problem *P, double rtol, double from, double to,
   opt.rtol = rtol;
   opt.atol = rtol * 1e-3;
   opt.quiet = 0;
+  /* MEMRT_TEST_SCHEME=mirk6: the same expectations with the 6th-order
+   * scheme (tests/runtime/CMakeLists.txt runs both) */
+  const char *sch = getenv("MEMRT_TEST_SCHEME");
+  if (sch && !strcmp(sch, "mirk6"))
+    opt.scheme = MRT_SCHEME_MIRK6;
   int st = mrt_run_continue(P, &opt, NULL, &c, sw, r, NULL, NULL);
   printf("%s: status %d (%s) %s, %d points, %.3f s\n", P->name, st,
          mrt_status_name(st), r->rep.message, r->n_steps, r->seconds);
