@@ -20,7 +20,7 @@ syn keyword memClause    from to steps max_step max_points
 " and the built-in step( a later (stronger) one
 syn match   memClause    "\<step\>"
 " solver options (compiler/check.c)
-syn keyword memOption    rtol atol max_nodes
+syn keyword memOption    rtol atol max_nodes scheme
 " built-in functions (compiler/memc.h MEMC_FUNCS, lower.c) and the constant pi
 syn keyword memFunction  sin cos tan exp log sqrt abs sinh cosh tanh asin acos atan asinh acosh atanh
 syn keyword memFunction  atan2 pow min max window integral deriv
