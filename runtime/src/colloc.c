@@ -364,8 +364,9 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *Ja,
   const int n = C->n, nu = C->nux, nn = n * n;
   const double h = iv->h;
   double *Y = C->swork, *F = Y + 3 * n, *J = F + 3 * n, *Fu = J + 3 * nn;
+  const int wmax = n > nu ? n : nu;
   double *D = Fu + 3 * n * nu; /* dY_q / d(side) [3 n*w], w = n or nu */
-  double *G = D + 3 * nn;      /* dF_q = J_q dY_q [3 n*w] */
+  double *G = D + 3 * n * wmax; /* dF_q = J_q dY_q [3 n*w] */
   int r, c, q, side;
   if (mirk6_stages(iv, Y, F, Ja ? J : NULL, Fu))
     return 1;
