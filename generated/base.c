@@ -90,7 +90,7 @@ static const char spec_source[] =
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "continue r_p to 6\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -688,7 +688,7 @@ static const mrt_problem prep_problem = {
     .name = "base",
     .spec_file = "specs/base.mem",
     .spec_source = spec_source,
-    .spec_hash = "2ba6d715562d51f6",
+    .spec_hash = "6ac8d005f3e30009",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 9,
@@ -726,6 +726,7 @@ static const mrt_problem prep_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = -1,
     .sweep_from = 0.0,
     .sweep_to = 0.0,
@@ -743,7 +744,7 @@ const mrt_problem memc_problem = {
     .name = "base",
     .spec_file = "specs/base.mem",
     .spec_source = spec_source,
-    .spec_hash = "2ba6d715562d51f6",
+    .spec_hash = "6ac8d005f3e30009",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 9,
@@ -781,6 +782,7 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = -1,
     .sweep_from = 0.0,
     .sweep_to = 0.0,

@@ -99,7 +99,7 @@ static const char spec_source[] =
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "continue r_p to 3\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -831,7 +831,7 @@ static const mrt_problem prep_problem = {
     .name = "base_free",
     .spec_file = "specs/base_free.mem",
     .spec_source = spec_source,
-    .spec_hash = "c86235eda92cb4f4",
+    .spec_hash = "3316afd4012c75d3",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -869,6 +869,7 @@ static const mrt_problem prep_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = 10,
     .sweep_from = 0.0,
     .sweep_to = 300.0,
@@ -886,7 +887,7 @@ const mrt_problem memc_problem = {
     .name = "base_free",
     .spec_file = "specs/base_free.mem",
     .spec_source = spec_source,
-    .spec_hash = "c86235eda92cb4f4",
+    .spec_hash = "3316afd4012c75d3",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -924,6 +925,7 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = -1,
     .sweep_from = 0.0,
     .sweep_to = 0.0,

@@ -94,7 +94,7 @@ static const char spec_source[] =
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "continue r_p to 3\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -885,7 +885,7 @@ static const mrt_problem prep_problem = {
     .name = "base_free_yc",
     .spec_file = "specs/base_free_yc.mem",
     .spec_source = spec_source,
-    .spec_hash = "048a9535d33995ae",
+    .spec_hash = "5bb46703173941d1",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -923,6 +923,7 @@ static const mrt_problem prep_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = 9,
     .sweep_from = 0.0,
     .sweep_to = 300.0,
@@ -940,7 +941,7 @@ const mrt_problem memc_problem = {
     .name = "base_free_yc",
     .spec_file = "specs/base_free_yc.mem",
     .spec_source = spec_source,
-    .spec_hash = "048a9535d33995ae",
+    .spec_hash = "5bb46703173941d1",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -978,6 +979,7 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = -1,
     .sweep_from = 0.0,
     .sweep_to = 0.0,

@@ -67,7 +67,7 @@ static const char spec_source[] =
     "output R_rim_nm [nm] \"radius of the rim\" = R_patch * x(patch.end)\n"
     "\n"
     "sweep z from 0 to 150 steps 150\n"
-    "solver rtol = 1e-6, atol = 1e-9, max_nodes = 20000\n";
+    "solver rtol = 1e-6, atol = 1e-9, max_nodes = 20000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -383,7 +383,7 @@ const mrt_problem memc_problem = {
     .name = "pull",
     .spec_file = "specs/pull.mem",
     .spec_source = spec_source,
-    .spec_hash = "5ea70d37ceaab85a",
+    .spec_hash = "3f590bd0cfb69fb5",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 8,
@@ -421,6 +421,7 @@ const mrt_problem memc_problem = {
     .rtol = 1e-06,
     .atol = 1e-09,
     .max_nodes = 20000,
+    .scheme = 2,
     .sweep_param = 7,
     .sweep_from = 0.0,
     .sweep_to = 150.0,

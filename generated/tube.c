@@ -71,7 +71,7 @@ static const char spec_source[] =
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "continue r_p from 20 to 1\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000\n";
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -394,7 +394,7 @@ const mrt_problem memc_problem = {
     .name = "tube",
     .spec_file = "specs/tube.mem",
     .spec_source = spec_source,
-    .spec_hash = "ab00cbbfe500dc5a",
+    .spec_hash = "0311883382f5c3b5",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 6,
@@ -432,6 +432,7 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 20000,
+    .scheme = 2,
     .sweep_param = -1,
     .sweep_from = 0.0,
     .sweep_to = 0.0,

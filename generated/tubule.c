@@ -103,7 +103,7 @@ static const char spec_source[] =
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "sweep r_p to 3 steps 60\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -823,7 +823,7 @@ static const mrt_problem prep_problem = {
     .name = "tubule",
     .spec_file = "specs/tubule.mem",
     .spec_source = spec_source,
-    .spec_hash = "00670c27e19efc88",
+    .spec_hash = "670f4ba7a28adccf",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -861,6 +861,7 @@ static const mrt_problem prep_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = 3,
     .sweep_from = 0.0,
     .sweep_to = 300.0,
@@ -878,7 +879,7 @@ const mrt_problem memc_problem = {
     .name = "tubule",
     .spec_file = "specs/tubule.mem",
     .spec_source = spec_source,
-    .spec_hash = "00670c27e19efc88",
+    .spec_hash = "670f4ba7a28adccf",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -916,6 +917,7 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = 11,
     .sweep_from = NAN,
     .sweep_to = 3.0,

@@ -75,3 +75,5 @@ endforeach()
 # mirk6 against lobatto3 and a converged reference on the tether sweep
 rt_exe(scheme_agree)
 rt_case(scheme_agree scheme_agree runtime)
+# three tether sweeps (2 s of CPU; much more wall time on a loaded machine)
+set_tests_properties(runtime.scheme_agree PROPERTIES TIMEOUT 240)

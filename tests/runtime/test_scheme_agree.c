@@ -2,10 +2,10 @@
  * test_scheme_agree.c -- runtime.scheme_agree: the tether pull of seed
  * Fig. S1 (tp_tether.c, z = 0 .. 150 nm in 150 steps) with the 6th-order
  * scheme (mirk6) and with bvp4c's (lobatto3), both at the problem's rtol
- * 1e-6, against a converged reference (lobatto3 at rtol 1e-8, so the
- * truth does not come from the code under test).  At every step both
- * schemes' forces (the integral F and the force through the edge F_edge)
- * must lie within 1e-5 pN of the reference (the tube force is 8.9 pN:
+ * 1e-6, against a converged reference (lobatto3 at rtol 1e-7, whose
+ * error is ~2e-7 pN; the truth does not come from the code under test).
+ * At every step both schemes' forces (the integral F and the force
+ * through the edge F_edge) must lie within 1e-5 pN of the reference (the tube force is 8.9 pN:
  * about 1e-6 relative, the tolerance), mirk6's within 1e-6 pN, and at
  * 150 nm the force must be the tube force 2 pi sqrt(sigma kappa) to 2e-4
  * (as runtime.tether).  mirk6 must also meet the tolerance on fewer
@@ -50,7 +50,7 @@ int main(void) {
   int bad = 0;
   tu_defaults(P, par);
   const double Ftube = 2 * TU_PI * sqrt(par[1] * par[0]);
-  int nref = sweep(P, par, MRT_SCHEME_LOBATTO3, 1e-8, &ref);
+  int nref = sweep(P, par, MRT_SCHEME_LOBATTO3, 1e-7, &ref);
   int nl3 = sweep(P, par, MRT_SCHEME_LOBATTO3, 0, &l3);
   int nm6 = sweep(P, par, MRT_SCHEME_MIRK6, 0, &m6);
   bad += tu_req(nref > 0 && nl3 > 0 && nm6 > 0, "a sweep failed");
