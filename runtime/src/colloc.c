@@ -367,7 +367,7 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *Ja,
   const int wmax = n > nu ? n : nu;
   double *D = Fu + 3 * n * nu; /* dY_q / d(side) [3 n*w], w = n or nu */
   double *G = D + 3 * n * wmax; /* dF_q = J_q dY_q [3 n*w] */
-  int r, c, q, side;
+  int r, q, side;
   if (mirk6_stages(iv, Y, F, Ja ? J : NULL, Fu))
     return 1;
   for (r = 0; r < n; r++)
@@ -388,39 +388,45 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *Ja,
       continue;
     for (q = 0; q < 3; q++) {
       double *d = D + q * blk, *g = G + q * blk;
-      const double cv = side == 0 ? 1.0 - mk_v[q] : side == 1 ? mk_v[q] : 0.0;
-      for (r = 0; r < n; r++)
-        for (c = 0; c < w; c++) {
-          double v = r == c && side < 2 ? cv : 0.0;
-          if (dFa)
-            v += h * mk_xa[q] * dFa[r * w + c];
-          if (dFb)
-            v += h * mk_xb[q] * dFb[r * w + c];
-          if (q == 2)
-            v += h * (2.0 / 3.0) * (G[r * w + c] - G[blk + r * w + c]);
-          d[r * w + c] = v;
-        }
+      const double ca = h * mk_xa[q], cb = h * mk_xb[q];
+      size_t e;
+      memset(d, 0, sizeof(double) * blk);
+      if (side < 2) {
+        const double cv = side == 0 ? 1.0 - mk_v[q] : mk_v[q];
+        for (r = 0; r < n; r++)
+          d[r * w + r] = cv;
+      }
+      if (dFa)
+        for (e = 0; e < blk; e++)
+          d[e] += ca * dFa[e];
+      if (dFb)
+        for (e = 0; e < blk; e++)
+          d[e] += cb * dFb[e];
+      if (q == 2)
+        for (e = 0; e < blk; e++)
+          d[e] += h * (2.0 / 3.0) * (G[e] - G[blk + e]);
       if (side == 2)
         memcpy(g, Fu + (size_t)q * n * nu, sizeof(double) * blk);
       else
         memset(g, 0, sizeof(double) * blk);
       mk_gemm(n, w, 1.0, J + (size_t)q * nn, d, g);
     }
-    for (r = 0; r < n; r++)
-      for (c = 0; c < w; c++) {
-        double v = 0.0;
-        if (dFa)
-          v += dFa[r * w + c];
-        if (dFb)
-          v += dFb[r * w + c];
-        v = 7.0 / 90.0 * v;
-        for (q = 0; q < 3; q++)
-          v += mk_b[q] * G[q * blk + r * w + c];
-        v *= -h;
-        if (side < 2 && r == c)
-          v += side == 0 ? -1.0 : 1.0;
-        out[r * w + c] = v;
-      }
+    {
+      const double c7 = -h * 7.0 / 90.0, b0 = -h * mk_b[0], b1 = -h * mk_b[1],
+                   b2 = -h * mk_b[2];
+      size_t e;
+      for (e = 0; e < blk; e++)
+        out[e] = b0 * G[e] + b1 * G[blk + e] + b2 * G[2 * blk + e];
+      if (dFa)
+        for (e = 0; e < blk; e++)
+          out[e] += c7 * dFa[e];
+      if (dFb)
+        for (e = 0; e < blk; e++)
+          out[e] += c7 * dFb[e];
+      if (side < 2)
+        for (r = 0; r < n; r++)
+          out[r * w + r] += side == 0 ? -1.0 : 1.0;
+    }
   }
   return 0;
 }
