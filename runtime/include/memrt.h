@@ -28,7 +28,8 @@
  *   1  first version
  *   2  parameter Jacobians (rhs_pjac, bc_pjac, bounds_pjac) and the
  *      default continuation (cont)
- *   3  the collocation scheme (scheme)
+ *   3  the collocation scheme (mrt_problem.scheme, mrt_options.scheme,
+ *      mrt_stats.scheme; MRT_SCHEME_MIRK6)
  */
 #ifndef MEMRT_H
 #define MEMRT_H
