@@ -1,6 +1,7 @@
 /*
  * colloc.c -- the collocation system: mesh, residual, sparse Jacobian and
- * interval defects, plus the 3-stage Lobatto IIIA (Simpson) scheme.
+ * interval defects, plus the schemes: the 3-stage Lobatto IIIA (Simpson,
+ * bvp4c's, order 4) and Cash & Singhal's 5-stage MIRK (order 6).
  *
  * Design: every phase is mapped to tau in [0,1] (t = start + len*tau), so
  * phase lengths that depend on unknowns only enter through F = len*f and
@@ -10,7 +11,9 @@
  * KLU's symbolic analysis stays valid for every Newton iteration on a mesh
  * and nothing is allocated while Newton runs.  Node values (F, J, Fu) are
  * computed once per evaluation and shared by the two neighbouring
- * intervals; the scheme functions only add interior points.
+ * intervals; the scheme functions only add interior points.  Both
+ * schemes' interior stages are explicit in the two node values, so an
+ * interval couples two nodes only and the pattern is the same for both.
  */
 #include "mrt_internal.h"
 

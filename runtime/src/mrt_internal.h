@@ -5,9 +5,10 @@
  * vector layout, the CSR sparsity pattern and every call into the
  * problem's callbacks; the Newton driver (solve.c) only sees "residual",
  * "Jacobian into CSR values" and "interval defects".  The per-interval
- * discretisation is a small table of function pointers (mrt_scheme) so a
- * higher-order Lobatto scheme can be added beside the Simpson one without
- * touching assembly, Newton or mesh control.
+ * discretisation is a small table of function pointers (mrt_scheme):
+ * Simpson's (lobatto3) and the 6th-order MIRK (mirk6) sit side by side
+ * without touching assembly or Newton; mesh control reads the scheme's
+ * defect exponent.
  *
  * Layout of the unknown vector x (size NX = N*n + nu): node p of the
  * concatenated mesh owns x[p*n .. p*n+n-1]; the problem unknowns follow at
