@@ -1033,6 +1033,8 @@ static void put_problem(Em *E) {
   fputs(",\n    .atol = ", fp);
   put_num(fp, m->atol);
   fprintf(fp, ",\n    .max_nodes = %d,\n", m->max_nodes);
+  if (m->scheme) /* `solver scheme`: mrt_scheme_kind */
+    fprintf(fp, "    .scheme = %d,\n", m->scheme);
   if (m->sweep_param >= 0) { /* none: sweep_steps = 0 (memrt_abi.h) */
     fprintf(fp, "    .sweep_param = %d,\n    .sweep_from = ", m->sweep_param);
     put_num(fp, m->sweep_from);

@@ -97,7 +97,7 @@ static const char spec_source[] =
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "continue r_p to 3\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -569,7 +569,7 @@ const mrt_problem memc_problem = {
     .name = "base_free",
     .spec_file = "specs/base_free.mem",
     .spec_source = spec_source,
-    .spec_hash = "c86235eda92cb4f4",
+    .spec_hash = "3316afd4012c75d3",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -607,6 +607,7 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .cont = &cont,
     .n_stage = 1,
     .stages = stages,

@@ -101,7 +101,7 @@ static const char spec_source[] =
     "output stiffness [pN/nm^3] \"stiffness to pinching, d(collar pressure)/d(radius)\" = deriv(p_collar, radius_nm)\n"
     "\n"
     "sweep r_p to 3 steps 60\n"
-    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000\n";
+    "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -562,7 +562,7 @@ const mrt_problem memc_problem = {
     .name = "tubule",
     .spec_file = "specs/tubule.mem",
     .spec_source = spec_source,
-    .spec_hash = "00670c27e19efc88",
+    .spec_hash = "670f4ba7a28adccf",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 12,
@@ -600,6 +600,7 @@ const mrt_problem memc_problem = {
     .rtol = 1e-05,
     .atol = 1e-08,
     .max_nodes = 30000,
+    .scheme = 2,
     .sweep_param = 11,
     .sweep_from = NAN,
     .sweep_to = 3.0,

@@ -38,7 +38,8 @@
  *   1  first version
  *   2  parameter Jacobians (rhs_pjac, bc_pjac, bounds_pjac) and the
  *      default continuation (cont)
- *   3  the collocation scheme (scheme); stages as data (mrt_stage: n_stage,
+ *   3  the collocation scheme (mrt_problem.scheme, mrt_options.scheme,
+ *      mrt_stats.scheme; MRT_SCHEME_MIRK6); stages as data (mrt_stage: n_stage,
  *      stages) replace the second problem (prep, stage_name); no default
  *      sweep is spelled sweep_steps = 0; NULL bc masks are dense
  */
@@ -113,7 +114,8 @@ typedef struct mrt_continuation {
  * --scheme on the command line).  0 is the runtime's default. */
 typedef enum mrt_scheme_kind {
   MRT_SCHEME_DEFAULT = 0,
-  MRT_SCHEME_LOBATTO3 = 1 /* 3-stage Lobatto IIIA (Simpson), order 4: bvp4c */
+  MRT_SCHEME_LOBATTO3 = 1, /* 3-stage Lobatto IIIA (Simpson), order 4: bvp4c */
+  MRT_SCHEME_MIRK6 = 2     /* 5-stage mono-implicit Runge-Kutta, order 6 */
 } mrt_scheme_kind;
 
 /* ABI 3: a stage (`stage` in a spec), AUTO's ICP as data: the ONE

@@ -5,9 +5,10 @@
  * vector layout, the CSR sparsity pattern and every call into the
  * problem's callbacks; the Newton driver (solve.c) only sees "residual",
  * "Jacobian into CSR values" and "interval defects".  The per-interval
- * discretisation is a small table of function pointers (mrt_scheme) so a
- * higher-order Lobatto scheme can be added beside the Simpson one without
- * touching assembly, Newton or mesh control.
+ * discretisation is a small table of function pointers (mrt_scheme):
+ * Simpson's (lobatto3) and the 6th-order MIRK (mirk6) sit side by side
+ * without touching assembly or Newton; mesh control reads the scheme's
+ * defect exponent.
  *
  * Layout of the unknown vector x (size NX = N*n + nu): node p of the
  * concatenated mesh owns x[p*n .. p*n+n-1]; the problem unknowns follow at
@@ -79,6 +80,9 @@ typedef struct mrt_ival {
 typedef struct mrt_scheme {
   const char *name;
   int order;
+  /* The defect of an interval scales as h^defect_exp (the merge rule's
+   * prediction, mesh.c): 3.5 for Simpson, 5.5 for mirk6. */
+  double defect_exp;
   /* Collocation residual phi [n] of one interval; when Ja != NULL also
    * the blocks dphi/dya, dphi/dyb [n*n] and dphi/du [n*nu], row-major.
    * Returns 0, or nonzero when an interior evaluation was not finite. */
@@ -91,6 +95,22 @@ typedef struct mrt_scheme {
 } mrt_scheme;
 
 const mrt_scheme *mrt_scheme_lobatto3(void);
+/* 6th-order mono-implicit Runge-Kutta (Cash & Singhal's MIRK6): explicit
+ * stages, so the same two-block interval pattern as Simpson. */
+const mrt_scheme *mrt_scheme_mirk6(void);
+/* mirk6's O(h^6) continuous extension on [ta, ta + ht] of phase k (in
+ * t, fa/fb the rhs at the nodes) at t = ta + ht/4, ta + ht/2, ta + 3ht/4
+ * into y [3n]; work [6n].  For the outputs' quadrature (outputs.c).
+ * Returns 1 when a value is not finite. */
+int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
+                    const double *par, const double *unk, const double *ya,
+                    const double *yb, const double *fa, const double *fb,
+                    double *y, double *work);
+/* The scheme of an mrt_scheme_kind (MRT_SCHEME_DEFAULT: lobatto3). */
+const mrt_scheme *mrt_scheme_get(int kind);
+/* Doubles of scheme scratch (mrt_colloc.swork) for n states and nu
+ * unknowns (one more column with the continuation border). */
+size_t mrt_scheme_work(int n, int nu);
 
 /* Report of the first non-finite value met while evaluating. */
 typedef struct mrt_badval {

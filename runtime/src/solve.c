@@ -131,6 +131,8 @@ static int check_problem(const mrt_problem *P, mrt_report *rep) {
     what = "a required callback is missing";
   else if (!P->phases || !P->states)
     what = "phase or state names missing";
+  else if (P->scheme < MRT_SCHEME_DEFAULT || P->scheme > MRT_SCHEME_MIRK6)
+    what = "unknown collocation scheme (mrt_scheme_kind)";
   else if (P->n_output > 0 && (!P->output || !P->outputs))
     what = "output callback missing";
   else if (P->n_agg > 0 && (!P->aggs || !P->oexpr))
@@ -179,9 +181,10 @@ static int check_options(const mrt_options *o, mrt_report *rep) {
     what = "max_halvings must not be negative";
   else if (!(o->jump_factor > 1.0))
     what = "jump_factor must be greater than 1";
-  else if (o->scheme != MRT_SCHEME_DEFAULT && o->scheme != MRT_SCHEME_LOBATTO3)
-    what = "scheme must be MRT_SCHEME_DEFAULT or MRT_SCHEME_LOBATTO3 "
-           "(lobatto3)";
+  else if (o->scheme != MRT_SCHEME_DEFAULT &&
+           o->scheme != MRT_SCHEME_LOBATTO3 && o->scheme != MRT_SCHEME_MIRK6)
+    what = "scheme must be MRT_SCHEME_DEFAULT, MRT_SCHEME_LOBATTO3 "
+           "(lobatto3) or MRT_SCHEME_MIRK6 (mirk6)";
   if (what)
     return fail(rep, MRT_EUSAGE, "bad solver options: %s", what);
   return MRT_OK;
@@ -241,6 +244,8 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
     return NULL;
   }
+  /* the options' scheme, else the problem's, else lobatto3 */
+  S->C.sch = mrt_scheme_get(opt->scheme ? opt->scheme : P->scheme);
   if (rep)
     memset(rep, 0, sizeof *rep);
   return S;
@@ -390,6 +395,8 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
   n = C->n;
   nu = C->nu;
   memset(&st, 0, sizeof st);
+  st.scheme = C->sch == mrt_scheme_mirk6() ? MRT_SCHEME_MIRK6
+                                           : MRT_SCHEME_LOBATTO3;
   C->rhs_evals = C->jac_evals = 0;
   N = sol->n_total;
   if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
