@@ -17,10 +17,59 @@ target_include_directories(memrt PUBLIC
 target_include_directories(memrt PRIVATE src ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_compile_options(memrt PRIVATE ${MEMC_WARNINGS})
 set_target_properties(memrt PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# HDF5, linked statically when the system ships libhdf5.a and it links
+# without libcurl and libcrypto: Debian's shared libhdf5 needs both (and
+# their ~30 dependencies) for its read-only S3 driver, which libmemrt never
+# uses, and loading them was most of a generated program's start-up
+# (24 ms of `./pull --help`, docs/performance.md).  The static archive
+# pulls in the S3 driver's objects only when they are referenced, so the
+# same link line without curl/crypto either links or fails here, at
+# configure time.  MEMC_HDF5_STATIC=OFF keeps the shared library.
+option(MEMC_HDF5_STATIC "Link HDF5 statically (without curl/crypto) when possible" ON)
+set(MEMRT_HDF5_LIBS ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
+if(MEMC_HDF5_STATIC)
+  set(_h5s)
+  set(_ok FALSE)
+  foreach(_l ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
+    if(_l MATCHES "/libhdf5(_serial)?\\.so$")
+      string(REGEX REPLACE "\\.so$" ".a" _a "${_l}")
+      if(EXISTS "${_a}")
+        list(APPEND _h5s "${_a}")
+        set(_ok TRUE)
+      else()
+        list(APPEND _h5s "${_l}")
+      endif()
+    elseif(NOT _l MATCHES "(curl|crypto)")
+      list(APPEND _h5s "${_l}")
+    endif()
+  endforeach()
+  if(_ok)
+    include(CheckCSourceCompiles)
+    set(CMAKE_REQUIRED_INCLUDES ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+    set(CMAKE_REQUIRED_LIBRARIES ${_h5s})
+    check_c_source_compiles([=[
+#include <hdf5.h>
+int main(void) {
+  hid_t f = H5Fcreate("x.h5", H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t p = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_evict_on_close(p, 1);
+  return (int)H5Fclose(f) + (int)H5Pclose(p);
+}]=] MEMC_HDF5_STATIC_LINKS)
+    unset(CMAKE_REQUIRED_INCLUDES)
+    unset(CMAKE_REQUIRED_LIBRARIES)
+    if(MEMC_HDF5_STATIC_LINKS)
+      set(MEMRT_HDF5_LIBS ${_h5s})
+    endif()
+  endif()
+endif()
+list(REMOVE_DUPLICATES MEMRT_HDF5_LIBS)
+# compiler/ puts the same libraries on a generated program's link line
+set_property(GLOBAL PROPERTY MEMRT_HDF5_LIBS "${MEMRT_HDF5_LIBS}")
 target_link_libraries(memrt PUBLIC
   SUNDIALS::kinsol_shared SUNDIALS::sunlinsolklu_shared
   SUNDIALS::sunmatrixsparse_shared SUNDIALS::nvecserial_shared
-  ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES} GSL::gsl m)
+  ${MEMRT_HDF5_LIBS} GSL::gsl m)
 
 # exported for find_package(memrt) (cmake/export.cmake, included from the
 # top level)

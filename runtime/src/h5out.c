@@ -12,11 +12,14 @@
  *     permissions, and renamed over the target;
  *   - the HDF5 file is written as the run goes: the header (status
  *     "running") is written and flushed and the file renamed into place
- *     before the first step is solved, every converged step is appended
- *     and the file flushed (H5Fflush) from the progress callback, and the
- *     final status, summary and stages are written at the end.  So after
- *     kill -9 the file at the path holds every step flushed so far, with
- *     @status "running"; SIGINT/SIGTERM end with @status "interrupted".
+ *     before the first step is solved, the converged steps are appended
+ *     and the file flushed (H5Fflush) from the progress callback, at most
+ *     every H5_INTERVAL (0.25 s; a flush walks HDF5's metadata cache and
+ *     every step's flush cost a third of a short run), and the final
+ *     status, summary and stages are written at the end.  So after kill
+ *     -9 the file at the path holds every step flushed so far, with
+ *     @status "running"; SIGINT/SIGTERM end with @status "interrupted"
+ *     and every converged step.
  *   - the CSV is small and written atomically at the end.
  * The HDF5 writer uses a sticky error flag (h5w.failed): every helper is a
  * no-op once something failed, so the layout code below reads as a plain
@@ -265,17 +268,23 @@ static void h5_fail(h5w *w, hid_t loc, const char *name) {
   snprintf(w->where, sizeof w->where, "%s/%s", base, nz(name));
 }
 
-static void h5_close(hid_t id) {
+/* Close an object.  The files evict an object's metadata when it is
+ * closed (create_file), so a close writes, and a failed close is a write
+ * error like any other. */
+static void h5_close(h5w *w, hid_t id) {
   if (id < 0)
     return;
+  herr_t rc = 0;
   switch (H5Iget_type(id)) {
-  case H5I_GROUP: H5Gclose(id); break;
-  case H5I_DATASET: H5Dclose(id); break;
-  case H5I_ATTR: H5Aclose(id); break;
-  case H5I_DATASPACE: H5Sclose(id); break;
-  case H5I_DATATYPE: H5Tclose(id); break;
+  case H5I_GROUP: rc = H5Gclose(id); break;
+  case H5I_DATASET: rc = H5Dclose(id); break;
+  case H5I_ATTR: rc = H5Aclose(id); break;
+  case H5I_DATASPACE: rc = H5Sclose(id); break;
+  case H5I_DATATYPE: rc = H5Tclose(id); break;
   default: break;
   }
+  if (rc < 0)
+    h5_fail(w, -1, "(closing an object)");
 }
 
 /* Rank-0 (n < 0) or rank-1 dataspace; rank 2 when n2 > 0. */
@@ -300,8 +309,8 @@ static void h5_attr(h5w *w, hid_t loc, const char *name, hid_t type, long n,
                                       H5P_DEFAULT);
   if (a < 0 || (n != 0 && H5Awrite(a, type, data) < 0))
     h5_fail(w, loc, name);
-  h5_close(a);
-  h5_close(sp);
+  h5_close(w, a);
+  h5_close(w, sp);
 }
 
 static void attr_str(h5w *w, hid_t loc, const char *name, const char *v) {
@@ -336,28 +345,28 @@ static hid_t h5_dset(h5w *w, hid_t loc, const char *name, hid_t type, long n,
   if (d < 0 || (n != 0 && n2 >= 0 &&
                 H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)) {
     h5_fail(w, loc, name);
-    h5_close(d);
+    h5_close(w, d);
     d = -1;
   }
-  h5_close(sp);
+  h5_close(w, sp);
   return d;
 }
 
 static void dset_dbl(h5w *w, hid_t loc, const char *name, const double *v,
                      long n) {
-  h5_close(h5_dset(w, loc, name, H5T_NATIVE_DOUBLE, n, 0, v));
+  h5_close(w, h5_dset(w, loc, name, H5T_NATIVE_DOUBLE, n, 0, v));
 }
 static void dset_int(h5w *w, hid_t loc, const char *name, const int *v,
                      long n) {
-  h5_close(h5_dset(w, loc, name, H5T_NATIVE_INT, n, 0, v));
+  h5_close(w, h5_dset(w, loc, name, H5T_NATIVE_INT, n, 0, v));
 }
 static void dset_strs(h5w *w, hid_t loc, const char *name,
                       const char *const *v, long n) {
-  h5_close(h5_dset(w, loc, name, w->str, n, 0, v));
+  h5_close(w, h5_dset(w, loc, name, w->str, n, 0, v));
 }
 static void dset_str(h5w *w, hid_t loc, const char *name, const char *v) {
   const char *s = nz(v);
-  h5_close(h5_dset(w, loc, name, w->str, -1, 0, &s));
+  h5_close(w, h5_dset(w, loc, name, w->str, -1, 0, &s));
 }
 
 /* An extendible 1-D column (chunked, unlimited), empty. */
@@ -376,10 +385,10 @@ static void ext_create(h5w *w, hid_t loc, const char *name, hid_t type) {
     d = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
   if (d < 0)
     h5_fail(w, loc, name);
-  h5_close(d);
+  h5_close(w, d);
   if (pl >= 0)
     H5Pclose(pl);
-  h5_close(sp);
+  h5_close(w, sp);
 }
 
 /* Set an extendible column to n values: elements from..n-1 are written
@@ -404,9 +413,9 @@ static void ext_write(h5w *w, hid_t loc, const char *name, hid_t type,
   }
   if (!ok)
     h5_fail(w, loc, name);
-  h5_close(ms);
-  h5_close(fs);
-  h5_close(d);
+  h5_close(w, ms);
+  h5_close(w, fs);
+  h5_close(w, d);
 }
 
 /* Overwrite an existing fixed-size dataset in place. */
@@ -417,7 +426,7 @@ static void dset_rewrite(h5w *w, hid_t loc, const char *name, hid_t type,
   hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
   if (d < 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     h5_fail(w, loc, name);
-  h5_close(d);
+  h5_close(w, d);
 }
 
 static hid_t h5_group(h5w *w, hid_t loc, const char *name) {
@@ -481,7 +490,7 @@ static void write_names(h5w *w, hid_t root, const char *group,
   dset_strs(w, g, "unit", nm->unit, n);
   dset_strs(w, g, "doc", nm->doc, n);
   dset_int(w, g, "line", nm->line, n);
-  h5_close(g);
+  h5_close(w, g);
 }
 
 /* Attach "names" and "units" string-array attributes to a dataset. */
@@ -554,22 +563,22 @@ static void write_step(h5w *w, hid_t steps, const mrt_run *run,
   hid_t d = h5_dset(w, g, "t", H5T_NATIVE_DOUBLE, N, 0, sol->t);
   if (d >= 0)
     attr_str(w, d, "name", P->indep);
-  h5_close(d);
+  h5_close(w, d);
   dset_dbl(w, g, "tau", sol->tau, N);
   dset_int(w, g, "phase_offsets", sol->off, P->n_phase + 1);
   d = h5_dset(w, g, "y", H5T_NATIVE_DOUBLE, N, n > 0 ? n : 0, sol->y);
   label(w, d, &tb->st, n);
-  h5_close(d);
+  h5_close(w, d);
   d = h5_dset(w, g, "unknowns", H5T_NATIVE_DOUBLE, P->n_unknown, 0, sol->unk);
   label(w, d, &tb->un, P->n_unknown);
-  h5_close(d);
+  h5_close(w, d);
   d = h5_dset(w, g, "outputs", H5T_NATIVE_DOUBLE, P->n_output, 0, sol->out);
   label(w, d, &tb->ou, P->n_output);
-  h5_close(d);
+  h5_close(w, d);
   d = h5_dset(w, g, "par", H5T_NATIVE_DOUBLE, P->n_param, 0, s->par);
   label(w, d, &tb->pa, P->n_param);
-  h5_close(d);
-  h5_close(g);
+  h5_close(w, d);
+  h5_close(w, g);
 }
 
 /* The columns of /summary, each an extendible 1-D dataset of length S. */
@@ -635,7 +644,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
   hid_t g = h5_group(w, f, "spec");
   dset_str(w, g, "source", P->spec_source);
   dset_str(w, g, "file", P->spec_file);
-  h5_close(g);
+  h5_close(w, g);
 
   /* parameters/value: NaN until the first step converges (then that
    * step's vector, written by write_final) */
@@ -653,7 +662,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
   if (nan)
     dset_dbl(w, g, "value", nan, np);
   free(nan);
-  h5_close(g);
+  h5_close(w, g);
 
   write_names(w, f, "states", &tb->st, P->n_state);
   write_names(w, f, "unknowns", &tb->un, P->n_unknown);
@@ -672,7 +681,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
       dset_int(w, og, "d_den", dn + no, no);
     }
     free(dn);
-    h5_close(og);
+    h5_close(w, og);
   }
 
   {
@@ -695,14 +704,14 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
       dset_int(w, g, "nodes", pl + m, m);
       dset_dbl(w, g, "cluster", pc, m);
     }
-    h5_close(g);
+    h5_close(w, g);
     free(pn);
     free(pl);
     free(pc);
   }
 
   g = h5_group(w, f, "sweep");
-  h5_close(g);
+  h5_close(w, g);
 
   g = h5_group(w, f, "summary");
   int sp = run_param(run);
@@ -712,7 +721,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
     attr_str(w, d, "parameter", sp >= 0 ? tb->pa.name[sp] : "");
     attr_str(w, d, "unit", sp >= 0 ? tb->pa.unit[sp] : "");
   }
-  h5_close(d);
+  h5_close(w, d);
   for (int o = 0; o < no; o++) {
     ext_create(w, g, tb->ou.name[o], H5T_NATIVE_DOUBLE);
     d = w->failed ? -1 : H5Dopen2(g, tb->ou.name[o], H5P_DEFAULT);
@@ -720,19 +729,19 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
       attr_str(w, d, "unit", tb->ou.unit[o]);
       attr_str(w, d, "doc", tb->ou.doc[o]);
     }
-    h5_close(d);
+    h5_close(w, d);
   }
   if (run->is_cont) {
     ext_create(w, g, "branch", H5T_NATIVE_INT);
     ext_create(w, g, "event", H5T_NATIVE_INT);
     ext_create(w, g, "arclength", H5T_NATIVE_DOUBLE);
   }
-  h5_close(g);
+  h5_close(w, g);
 
   g = h5_group(w, f, "steps");
-  h5_close(g);
+  h5_close(w, g);
   g = h5_group(w, f, "solver");
-  h5_close(g);
+  h5_close(w, g);
   (void)opt;
 }
 
@@ -772,7 +781,7 @@ static void write_status(h5w *w, hid_t f, const mrt_run *run,
   attr_dbl(w, g, "failed_value",
            !running && run->failed_step >= 0 ? run->failed_value : NAN);
   attr_int(w, g, "failed_line", running ? 0 : run->rep.line);
-  h5_close(g);
+  h5_close(w, g);
 
   g = h5_open(w, f, "solver");
   attr_dbl(w, g, "rtol", opt->rtol);
@@ -784,7 +793,7 @@ static void write_status(h5w *w, hid_t f, const mrt_run *run,
   attr_int(w, g, "max_halvings", opt->max_halvings);
   attr_dbl(w, g, "jump_factor", opt->jump_factor);
   attr_dbl(w, g, "seconds", running ? 0.0 : run->seconds);
-  h5_close(g);
+  h5_close(w, g);
   (void)P;
 }
 
@@ -797,14 +806,14 @@ static void write_steps(h5w *w, hid_t f, const mrt_run *run,
   hid_t g = h5_open(w, f, "steps");
   for (int i = from; i < ns && !w->failed; i++)
     write_step(w, g, run, tb, i);
-  h5_close(g);
+  h5_close(w, g);
   g = h5_open(w, f, "summary");
   summary_write(w, g, run, tb, from, ns, dv, iv);
-  h5_close(g);
+  h5_close(w, g);
   if (from == 0) {
     g = h5_open(w, f, "parameters");
     dset_rewrite(w, g, "value", H5T_NATIVE_DOUBLE, run->steps[0].par);
-    h5_close(g);
+    h5_close(w, g);
   }
 }
 
@@ -847,9 +856,9 @@ static void write_events(h5w *w, hid_t f, const mrt_run *run,
     hid_t d = h5_dset(w, g, "outputs", H5T_NATIVE_DOUBLE, ne, no > 0 ? no : 0,
                       out);
     label(w, d, &tb->ou, no);
-    h5_close(d);
+    h5_close(w, d);
   }
-  h5_close(g);
+  h5_close(w, g);
   free(kind);
   free(pt);
   free(oi);
@@ -872,7 +881,7 @@ static void write_final(h5w *w, hid_t f, const mrt_run *run,
   if (written > 0 && no > 0) {
     hid_t g = h5_open(w, f, "summary");
     summary_write(w, g, run, tb, 0, ns, dv, iv);
-    h5_close(g);
+    h5_close(w, g);
     g = h5_open(w, f, "steps");
     for (int i = 0; i < written && !w->failed; i++) {
       char nm[48];
@@ -880,7 +889,7 @@ static void write_final(h5w *w, hid_t f, const mrt_run *run,
       if (run->steps[i].sol.out)
         dset_rewrite(w, g, nm, H5T_NATIVE_DOUBLE, run->steps[i].sol.out);
     }
-    h5_close(g);
+    h5_close(w, g);
   }
   if (run->is_cont)
     write_events(w, f, run, tb, ns);
@@ -929,8 +938,8 @@ static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
   hid_t sg = h5_group(w, g, name);
   if (!w->failed)
     write_layout(w, sg, r, opt);
-  h5_close(sg);
-  h5_close(g);
+  h5_close(w, sg);
+  h5_close(w, g);
 }
 
 /* Refuse names that would collide or are not valid HDF5 link names, before
@@ -985,6 +994,7 @@ struct mrti_h5 {
   int written[2];   /* steps in each file */
   int flush_failed[2];
   int at_path;      /* index of the file named path, -1: none yet */
+  double last;      /* CLOCK_MONOTONIC seconds of the last write */
   h5w w;
   tables tb;
   double *dv;
@@ -1009,7 +1019,7 @@ static void stream_free(mrti_h5 *s) {
       unlink(s->tmp[k]); /* a hidden file not renamed into place */
     free(s->tmp[k]);
   }
-  h5_close(s->w.str);
+  h5_close(&s->w, s->w.str);
   tables_free(&s->tb);
   free(s->dv);
   free(s->iv);
@@ -1102,6 +1112,22 @@ static int no_room(mrti_h5 *s, int k, const mrt_run *run, int from, int ns) {
   return 0;
 }
 
+/* The stream writes (and flushes, and renames into place) when
+ * H5_INTERVAL seconds have passed since the last write or H5_BATCH steps
+ * wait: a step converged sooner waits for a later step or for finish.
+ * Each write costs a flush and a rename, and writing every step made
+ * HDF5 a third of a short run's wall time (docs/performance.md); the
+ * batch bound keeps a run of very fast steps from piling up thousands of
+ * steps for one write (and for the finish after a signal). */
+#define H5_INTERVAL 0.25
+#define H5_BATCH 64
+
+static double mono_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 /* H5Fflush of file k, remembering a failure (see close_file). */
 static void flush(mrti_h5 *s, int k) {
   if (!s->w.failed && H5Fflush(s->f[k], H5F_SCOPE_GLOBAL) < 0) {
@@ -1127,8 +1153,24 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
   if (fd < 0)
     return -1;
   int rc = 0;
+  /* Evict an object's metadata from the cache when it is closed: the
+   * cache stays small, so a flush has less to walk, and the heap grows
+   * less with the file (docs/performance.md). */
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   errno = 0;
-  s->f[k] = H5Fcreate(s->tmp[k], H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+#if H5_VERSION_GE(1, 10, 7)
+  /* No flock on our own files: the file at the path is never written
+   * while it has that name, so a reader may open it during the run
+   * (HDF5's lock would refuse that); both names are private. */
+  if (fapl >= 0)
+    H5Pset_file_locking(fapl, 0, 1);
+#endif
+  if (fapl >= 0 && H5Pset_evict_on_close(fapl, 1) >= 0)
+    s->f[k] = H5Fcreate(s->tmp[k], H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  else
+    s->f[k] = -1;
+  if (fapl >= 0)
+    H5Pclose(fapl);
   struct stat a, b;
   if (s->f[k] < 0) {
     int e = errno;
@@ -1240,6 +1282,7 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
     return NULL;
   }
   quiet_off(s);
+  s->last = mono_now();
   set_rep(rep, MRT_OK, "writing %s", path);
   return s;
 }
@@ -1261,19 +1304,30 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
     return MRT_OK;
   }
   quiet_on(s);
+  if (no_room(s, k, run, s->written[k], ns)) {
+    s->w.failed = 1; /* no_room set w.where */
+    quiet_off(s);
+    return h5_err(s, rep);
+  }
+  double now = mono_now();
+  if (now - s->last < H5_INTERVAL && ns - s->written[k] < H5_BATCH) {
+    quiet_off(s); /* written with a later step, or by finish */
+    set_rep(rep, MRT_OK, "%s: %d steps pending", s->path,
+            ns - s->written[k]);
+    return MRT_OK;
+  }
   if (scratch(&s->dv, &s->iv, ns) < 0)
     h5_fail(&s->w, -1, "(out of memory)");
-  if (!s->w.failed && no_room(s, k, run, s->written[k], ns))
-    s->w.failed = 1; /* no_room set w.where */
   write_steps(&s->w, s->f[k], run, &s->tb, s->written[k], ns, s->dv, s->iv);
   hid_t g = h5_open(&s->w, s->f[k], "sweep");
   attr_int(&s->w, g, "converged", ns);
-  h5_close(g);
+  h5_close(&s->w, g);
   flush(s, k);
   quiet_off(s);
   if (s->w.failed)
     return h5_err(s, rep);
   s->written[k] = ns;
+  s->last = mono_now();
   if (s->f[1] >= 0 && swap_in(s, k, rep) < 0) {
     s->w.failed = 1;
     snprintf(s->w.where, sizeof s->w.where, "(%.500s)",
@@ -1290,6 +1344,9 @@ int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   int stream = s->f[1] >= 0 || s->at_path >= 0;
   int k = stream ? 1 - s->at_path : 0; /* the file to complete */
   quiet_on(s);
+  if (run && !s->w.failed && s->f[k] >= 0 &&
+      no_room(s, k, run, s->written[k], run->n_steps))
+    s->w.failed = 1; /* no_room set w.where; the file at path stays */
   if (run && !s->w.failed && scratch(&s->dv, &s->iv, run->n_steps) < 0)
     h5_fail(&s->w, -1, "(out of memory)");
   if (run && !s->w.failed)
