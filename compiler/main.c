@@ -257,14 +257,41 @@ static bool find_runtime(const char **inc, const char **lib) {
   return true;
 }
 
+/* 1 when `prog` is an executable in some directory of $PATH. */
+static bool in_path(const char *prog) {
+  const char *path = getenv("PATH");
+  if (!path || !*path)
+    return false;
+  char *dirs = arena_strdup(path);
+  for (char *d = strtok(dirs, ":"); d; d = strtok(NULL, ":"))
+    if (*d && access(arena_printf("%s/%s", d, prog), X_OK) == 0)
+      return true;
+  return false;
+}
+
+/* gold links a generated program in about half the time of the default
+ * BFD ld (libmemrt and the static HDF5 are most of the link; issue 10,
+ * docs/performance.md).  Asked for only of gcc and clang, which know
+ * -fuse-ld=gold, and only when ld.gold is installed. */
+static bool use_gold(const char *cc_prog) {
+  const char *b = strrchr(cc_prog, '/');
+  b = b ? b + 1 : cc_prog;
+  bool gnu_like = !strcmp(b, "cc") || !strncmp(b, "gcc", 3) ||
+                  !strncmp(b, "clang", 5) || strstr(b, "-gcc") != NULL;
+  return gnu_like && in_path("ld.gold");
+}
+
 int drv_compile(const char *c_path, const char *exe_path) {
   const char *inc, *lib;
   if (!find_runtime(&inc, &lib))
     return 1;
   static const char *const extra[] = {MEMC_EXTRA_FLAGS NULL};
   static const char *const libs[] = {MEMC_LINK_LIBS, NULL};
+  /* -O1, not -O2: the generated kernels (right-hand sides, Jacobians)
+   * are a few percent of a run (tubule: +2.4% instructions at -O1), and
+   * -O2 costs a quarter more compile time (docs/performance.md). */
   static const char *const warn[] = {
-      "-std=c11", "-O2", "-Wall", "-Wextra", "-Wshadow",
+      "-std=c11", "-O1", "-pipe", "-Wall", "-Wextra", "-Wshadow",
       "-Wmissing-prototypes",
 #ifdef MEMC_CC_WERROR
       "-Werror", /* CI and tests only: a warning in generated code is a bug */
@@ -287,6 +314,8 @@ int drv_compile(const char *c_path, const char *exe_path) {
   vec_push(&av, (void *)lib);
   for (int i = 0; libs[i]; i++)
     vec_push(&av, (void *)libs[i]);
+  if (use_gold(av.data[0]))
+    vec_push(&av, "-fuse-ld=gold");
   vec_push(&av, NULL);
   char **args = (char **)av.data;
   fflush(NULL);
