@@ -210,12 +210,12 @@ def main():
         vals = dict(l.split()[:2] for l in out.splitlines() if l.strip())
         # no tolerance works for both: scipy exceeds 200000 nodes at z = 1 nm
         # for rtol <= 2e-4, memc stops at z = 75 nm (a continuity check)
-        # for 3e-4 .. 1e-3; so memc's default run (rtol 1e-6) against
+        # for 3e-4 .. 1e-3; so memc's default run (the spec's rtol) against
         # scipy at TOL, with both errors printed
         mt, nl = mine, nlast
         mcmd = memc_cmd
         ra, rb = pair(mcmd, peer, a.peer_runs)
-        results.append(report("tether sweep: memc default run (rtol 1e-6) vs scipy at rtol %s "
+        results.append(report("tether sweep: memc default run vs scipy at rtol %s "
                               "(no common rtol works, see bench/README.md)" % tol, "scipy solve_bvp", ra, rb, [
             "nodes at 150 nm: memc %d, scipy %s" % (nl, vals.get("scipy_nodes")),
             err_line("F(150 nm) [pN]", F150_ref, [("memc", mt[-1][1]), ("scipy", float(vals["scipy_F150"]))]),
@@ -227,17 +227,21 @@ def main():
     if "tube_scipy" in cases:
       try:
         tube = progs["tube"]
-        sh([tube, "--quiet", "--no-h5", "--tol", "1e-9", "--csv", os.path.join(work, "tube_ref.csv")])
+        # the spec's default run is a continuation to r_p = 1 nm through
+        # the S-folds; the peer's sweep is 20 -> 4 nm in 80 steps, so
+        # memc runs that same sweep (at the spec's tolerance)
+        swp = ["--sweep", "r_p=20:4:80"]
+        sh([tube, "--quiet", "--no-h5", "--tol", "1e-9", "--csv", os.path.join(work, "tube_ref.csv")] + swp)
         ref = read_csv(os.path.join(work, "tube_ref.csv"), ["p_collar", "tension"])[-1]
-        tab = sh([tube, "--no-h5", "--csv", os.path.join(work, "tube.csv")])
+        tab = sh([tube, "--no-h5", "--csv", os.path.join(work, "tube.csv")] + swp)
         mine = read_csv(os.path.join(work, "tube.csv"), ["p_collar", "tension"])[-1]
         nl, _ = table_nodes(tab)
         peer = ([PY, os.path.join(HERE, "peer_tube_scipy.py"), "1e-5"], work, env1)
         out = sh(peer[0], env=env1)
         vals = dict(l.split()[:2] for l in out.splitlines() if l.strip())
-        mcmd = ([tube, "--quiet", "--h5", os.path.join(work, "tube.h5")], work, env1)
+        mcmd = ([tube, "--quiet", "--h5", os.path.join(work, "tube.h5")] + swp, work, env1)
         ra, rb = pair(mcmd, peer, a.peer_runs)
-        results.append(report("tube constriction sweep (specs/tube.mem, r_p 20 -> 4 nm, 81 steps, rtol 1e-5, default run)",
+        results.append(report("tube constriction sweep (specs/tube.mem --sweep r_p=20:4:80, the spec's rtol 1e-5, HDF5 on)",
                               "scipy solve_bvp", ra, rb, [
             "nodes at 4 nm: memc %d, scipy %s" % (nl, vals.get("nodes")),
             err_line("p_collar(4 nm) [pN/nm^2]", ref[0], [("memc", mine[0]), ("scipy", float(vals["p_collar"]))]),

@@ -67,7 +67,9 @@ static const char spec_source[] =
     "output R_rim_nm [nm] \"radius of the rim\" = R_patch * x(patch.end)\n"
     "\n"
     "sweep z from 0 to 150 steps 150\n"
-    "solver rtol = 1e-6, atol = 1e-9, max_nodes = 20000\n";
+    "# rtol 3e-6: F within 5e-6 pN of the converged force over the sweep (issue\n"
+    "# 10 asks 2e-5; ctest geometry.pull_accuracy, docs/performance.md)\n"
+    "solver rtol = 3e-6, atol = 1e-9, max_nodes = 20000\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -383,7 +385,7 @@ const mrt_problem memc_problem = {
     .name = "pull",
     .spec_file = "specs/pull.mem",
     .spec_source = spec_source,
-    .spec_hash = "5ea70d37ceaab85a",
+    .spec_hash = "c659338a980fad41",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 8,
@@ -418,7 +420,7 @@ const mrt_problem memc_problem = {
     .rhs_line = rhs_line,
     .bc_line = bc_line,
     .bc_text = bc_text,
-    .rtol = 1e-06,
+    .rtol = 3e-06,
     .atol = 1e-09,
     .max_nodes = 20000,
     .sweep_param = 7,

@@ -24,7 +24,8 @@ set(GEO_CASES
   tube tube_bad_length
   tube tube_tiny_tol
   tube tube_sweep_stops
-  pull pull_loose)
+  pull pull_loose
+  pull pull_accuracy)
 list(LENGTH GEO_CASES n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)
