@@ -60,8 +60,27 @@ int main(void) {
     unset(CMAKE_REQUIRED_LIBRARIES)
     if(MEMC_HDF5_STATIC_LINKS)
       set(MEMRT_HDF5_LIBS ${_h5s})
+      set(_h5a ${_a})
     endif()
   endif()
+endif()
+# Pre-linked: the runtime's objects and the HDF5 objects they need become
+# one relocatable object (ld -r), the only member of libmemrt.a, so that
+# linking a generated program does not search and pick through the 12 MB
+# HDF5 archive each time (gold: 0.17 s against 0.25 s for tubule,
+# docs/performance.md).  Then libhdf5.a is no longer on the link line
+# (the libraries it needs, libsz, libz, ..., still are).
+if(_h5a AND CMAKE_LINKER AND CMAKE_AR)
+  set(_pre ${CMAKE_CURRENT_BINARY_DIR}/memrt_prelinked.o)
+  add_custom_command(TARGET memrt POST_BUILD
+    COMMAND ${CMAKE_LINKER} -r -o ${_pre} --whole-archive $<TARGET_FILE:memrt>
+            --no-whole-archive ${_h5a}
+    COMMAND ${CMAKE_COMMAND} -E remove $<TARGET_FILE:memrt>
+    COMMAND ${CMAKE_AR} qc $<TARGET_FILE:memrt> ${_pre}
+    COMMAND ${CMAKE_RANLIB} $<TARGET_FILE:memrt>
+    COMMENT "pre-linking libmemrt.a with the HDF5 objects it uses"
+    VERBATIM)
+  list(REMOVE_ITEM MEMRT_HDF5_LIBS ${_h5a})
 endif()
 list(REMOVE_DUPLICATES MEMRT_HDF5_LIBS)
 # compiler/ puts the same libraries on a generated program's link line

@@ -13,9 +13,9 @@
  *   - the HDF5 file is written as the run goes: the header (status
  *     "running") is written and flushed and the file renamed into place
  *     before the first step is solved, the converged steps are appended
- *     and the file flushed (H5Fflush) from the progress callback, at most
- *     every H5_INTERVAL (0.25 s; a flush walks HDF5's metadata cache and
- *     every step's flush cost a third of a short run), and the final
+ *     and the file flushed (H5Fflush) from the progress callback in
+ *     batches (after H5_INTERVAL = 0.25 s or H5_BATCH = 64 steps; a flush
+ *     per step cost a third of a short run), and the final
  *     status, summary and stages are written at the end.  So after kill
  *     -9 the file at the path holds every step flushed so far, with
  *     @status "running"; SIGINT/SIGTERM end with @status "interrupted"
@@ -1158,13 +1158,6 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
    * less with the file (docs/performance.md). */
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   errno = 0;
-#if H5_VERSION_GE(1, 10, 7)
-  /* No flock on our own files: the file at the path is never written
-   * while it has that name, so a reader may open it during the run
-   * (HDF5's lock would refuse that); both names are private. */
-  if (fapl >= 0)
-    H5Pset_file_locking(fapl, 0, 1);
-#endif
   if (fapl >= 0 && H5Pset_evict_on_close(fapl, 1) >= 0)
     s->f[k] = H5Fcreate(s->tmp[k], H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   else
@@ -1309,11 +1302,12 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
     quiet_off(s);
     return h5_err(s, rep);
   }
-  double now = mono_now();
-  if (now - s->last < H5_INTERVAL && ns - s->written[k] < H5_BATCH) {
+  /* waiting: the steps not yet in the file at path (the hidden file k
+   * also lacks the batch that went into the other one) */
+  int waiting = ns - (s->at_path >= 0 ? s->written[s->at_path] : 0);
+  if (mono_now() - s->last < H5_INTERVAL && waiting < H5_BATCH) {
     quiet_off(s); /* written with a later step, or by finish */
-    set_rep(rep, MRT_OK, "%s: %d steps pending", s->path,
-            ns - s->written[k]);
+    set_rep(rep, MRT_OK, "%s: %d steps waiting", s->path, waiting);
     return MRT_OK;
   }
   if (scratch(&s->dv, &s->iv, ns) < 0)

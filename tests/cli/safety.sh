@@ -71,8 +71,10 @@ for s in TERM INT KILL; do
   "$lin" $long --csv k.csv 2>err.txt &
   pid=$!
   i=0 # until a few steps are in the file (it is always consistent)
+  # (HDF5's lock would refuse the open while the writer holds the file;
+  # without it a read may catch the file just swapped out and retry)
   while [ $i -lt 300 ] &&
-    ! "$h5check" part lin.h5 running 3 >/dev/null 2>&1; do
+    ! HDF5_USE_FILE_LOCKING=FALSE "$h5check" part lin.h5 running 3 >/dev/null 2>&1; do
     sleep 0.1
     i=$((i + 1))
   done
