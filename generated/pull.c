@@ -67,7 +67,9 @@ static const char spec_source[] =
     "output R_rim_nm [nm] \"radius of the rim\" = R_patch * x(patch.end)\n"
     "\n"
     "sweep z from 0 to 150 steps 150\n"
-    "solver rtol = 1e-6, atol = 1e-9, max_nodes = 20000, scheme = mirk6\n";
+    "# mirk6 at rtol 1e-5: F within 1.1e-6 pN of the converged force over the\n"
+    "# sweep (issue 10 asks 2e-5; ctest geometry.pull_accuracy, docs/performance.md)\n"
+    "solver rtol = 1e-5, atol = 1e-9, max_nodes = 20000, scheme = mirk6\n";
 
 static void rhs(int phase, double t, const double *y, const double *par,
                 const double *unk, double *f) {
@@ -383,7 +385,7 @@ const mrt_problem memc_problem = {
     .name = "pull",
     .spec_file = "specs/pull.mem",
     .spec_source = spec_source,
-    .spec_hash = "3f590bd0cfb69fb5",
+    .spec_hash = "846151ef8b896fe7",
     .indep = "alpha",
     .n_state = 6,
     .n_param = 8,
@@ -418,7 +420,7 @@ const mrt_problem memc_problem = {
     .rhs_line = rhs_line,
     .bc_line = bc_line,
     .bc_text = bc_text,
-    .rtol = 1e-06,
+    .rtol = 1e-05,
     .atol = 1e-09,
     .max_nodes = 20000,
     .scheme = 2,
