@@ -46,6 +46,8 @@ include(GNUInstallDirs)
 enable_testing()
 
 add_subdirectory(runtime)
+# libmemshell, the shell runtime (PETSc + MPI; issue 12)
+add_subdirectory(shell)
 add_subdirectory(compiler)
 # memplot (installed with memc; its install rule) -- before tests/, which
 # run it with the interpreter tools/ chose

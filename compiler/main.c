@@ -15,6 +15,7 @@
 #define _XOPEN_SOURCE 700 /* realpath, mkdtemp */
 #include "memc.h"
 #include "ast.h" /* the scanner's interface, for --dump=tokens */
+#include "shell.h" /* the shell front end (issue 12): shell_compile */
 #include "memc_config.h"
 
 #include <errno.h>
@@ -403,6 +404,18 @@ static int run(const Opts *o) {
     return 1;
   Memc cc_, *cc = &cc_; /* the compiler context, passed to every pass */
   memc_init(cc, &src);
+  if (shell_is_shell(&src)) { /* a `shell` spec: its own front end */
+    if (o->dump && o->dump != ST_C) {
+      fprintf(stderr, "memc: error: %s is a shell spec: --dump=c is its only "
+              "dump\n", o->spec);
+      return 2;
+    }
+    if (!check_outputs(o, NULL))
+      return 1;
+    return shell_compile(cc, &src, o->emit_c, o->dump || o->emit_c ? o->exe
+                         : o->exe ? o->exe : default_exe(o->spec),
+                         o->dump == ST_C);
+  }
   if (o->dump == ST_TOKENS)
     return dump_tokens(&src);
 

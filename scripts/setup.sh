@@ -11,7 +11,8 @@ pkgs=(build-essential cmake pkg-config flex bison
       python3-h5py python3-numpy python3-matplotlib  # memplot (tools/memplot)
       python3-vtk9 xvfb xauth libgl1-mesa-dri  # tests/plot: VTK read-back, offscreen render (Xvfb GLX, Mesa software)
       vim  # tests/plot: editors/vim syntax groups checked in vim itself
-      clang libclang-rt-dev) # clang + libFuzzer: tests/fuzz/run.sh
+      clang libclang-rt-dev  # clang + libFuzzer: tests/fuzz/run.sh
+      libpetsc-real-dev libopenmpi-dev) # libmemshell (shell/): PETSc 3.18 with MUMPS, MPI
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

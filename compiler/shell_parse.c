@@ -1,0 +1,737 @@
+/*
+ * shell_parse.c -- lexer and recursive-descent parser of a shell spec
+ * (docs/shell.md).  Line-oriented like .mem: one statement a line (a
+ * newline inside parentheses continues it), `#` comments.  Expressions
+ * are built straight into the hash-consed DAG: parameters become V_PARAM
+ * variables, lets are inlined, the built-in surface quantities are the
+ * expressions shell_sema.c made, step/window are expanded as in .mem.
+ * Statements:
+ *   shell NAME ["title"]
+ *   param NAME = NUMBER [UNIT] ["doc"]
+ *   let NAME = EXPR
+ *   surface cylinder radius EXPR length EXPR
+ *   surface annulus inner EXPR outer EXPR
+ *   mesh degree INT elements INT x INT
+ *   energy W = EXPR
+ *   edge inner|outer W = EXPR
+ *   fix inner|outer x|y|z [= EXPR]      (a displacement component)
+ *   fix inner|outer slope x|y|z          (that component of x_v is 0)
+ * All state is in the Parser passed around (no file-scope state).
+ */
+#include "shell.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef enum Tok { T_EOF, T_NL, T_ID, T_NUM, T_STR, T_UNIT, T_PUNCT, T_BAD } Tok;
+
+typedef struct Let {
+  const char *name;
+  Expr *e;
+} Let;
+
+typedef struct Parser {
+  Memc *cc;
+  const Source *src;
+  const ShellBuiltins *b;
+  size_t pos;
+  int line, col;
+  int depth;      /* parentheses: newlines are blanks inside */
+  /* the current token */
+  Tok tok;
+  Loc loc;
+  size_t off, len;
+  double num;
+  char punct;     /* T_PUNCT: the character; '^' also for "**" */
+  Vec params, lets, fields, edges, fixes; /* Sym*, Let*, char*, ... */
+  ShellSpec *s;
+} Parser;
+
+/* ---- lexer */
+
+static int peekc(Parser *P, size_t k) {
+  return P->pos + k < P->src->len ? (unsigned char)P->src->text[P->pos + k] : -1;
+}
+static void advc(Parser *P) {
+  if (P->src->text[P->pos] == '\n') {
+    P->line++;
+    P->col = 1;
+  } else {
+    P->col++;
+  }
+  P->pos++;
+}
+
+static void next(Parser *P) {
+  for (;;) {
+    int c = peekc(P, 0);
+    if (c == '#') {
+      while (peekc(P, 0) != -1 && peekc(P, 0) != '\n')
+        advc(P);
+    } else if (c == ' ' || c == '\t' || c == '\r' ||
+               (c == '\n' && P->depth > 0) ||
+               (c == '\\' && peekc(P, 1) == '\n')) {
+      advc(P);
+    } else {
+      break;
+    }
+  }
+  P->loc = (Loc){P->line, P->col};
+  P->off = P->pos;
+  int c = peekc(P, 0);
+  if (c == -1) {
+    P->tok = T_EOF;
+  } else if (c == '\n') {
+    advc(P);
+    P->tok = T_NL;
+  } else if (isalpha(c) || c == '_') {
+    while (isalnum(peekc(P, 0)) || peekc(P, 0) == '_')
+      advc(P);
+    P->tok = T_ID;
+  } else if (isdigit(c) || (c == '.' && isdigit(peekc(P, 1)))) {
+    const char *start = P->src->text + P->pos;
+    char *end;
+    P->num = strtod(start, &end);
+    size_t n = (size_t)(end - start);
+    for (size_t i = 0; i < n; i++)
+      advc(P);
+    P->tok = T_NUM;
+  } else if (c == '"') {
+    advc(P);
+    while (peekc(P, 0) != -1 && peekc(P, 0) != '"' && peekc(P, 0) != '\n')
+      advc(P);
+    if (peekc(P, 0) != '"') {
+      P->tok = T_BAD;
+      diag_error(P->cc, P->loc, "close the string on the same line",
+                 "unterminated string");
+      return;
+    }
+    advc(P);
+    P->tok = T_STR;
+  } else if (c == '[') {
+    while (peekc(P, 0) != -1 && peekc(P, 0) != ']' && peekc(P, 0) != '\n')
+      advc(P);
+    if (peekc(P, 0) != ']') {
+      P->tok = T_BAD;
+      diag_error(P->cc, P->loc, "a unit is written [pN/nm]",
+                 "unterminated unit");
+      return;
+    }
+    advc(P);
+    P->tok = T_UNIT;
+  } else if (c == '*' && peekc(P, 1) == '*') {
+    advc(P);
+    advc(P);
+    P->tok = T_PUNCT;
+    P->punct = '^';
+  } else if (strchr("+-*/^(),=", c)) {
+    advc(P);
+    P->tok = T_PUNCT;
+    P->punct = (char)c;
+  } else {
+    advc(P);
+    P->tok = T_BAD;
+    diag_error(P->cc, P->loc, NULL, "unexpected character '%c'", c);
+  }
+  P->len = P->pos - P->off;
+}
+
+static const char *tok_text(Parser *P) {
+  return arena_strndup(P->src->text + P->off, P->len);
+}
+static bool is_id(Parser *P, const char *w) {
+  return P->tok == T_ID && strlen(w) == P->len &&
+         !memcmp(P->src->text + P->off, w, P->len);
+}
+static bool is_punct(Parser *P, char c) {
+  return P->tok == T_PUNCT && P->punct == c;
+}
+static const char *describe(Parser *P) {
+  switch (P->tok) {
+  case T_EOF: return "the end of the file";
+  case T_NL: return "the end of the line";
+  default: return arena_printf("'%s'", tok_text(P));
+  }
+}
+
+/* skip to the next line after an error */
+static void recover(Parser *P) {
+  while (P->tok != T_NL && P->tok != T_EOF)
+    next(P);
+}
+
+static bool expect_punct(Parser *P, char c, const char *hint) {
+  if (is_punct(P, c)) {
+    next(P);
+    return true;
+  }
+  diag_error(P->cc, P->loc, hint, "expected '%c', found %s", c, describe(P));
+  return false;
+}
+
+static bool expect_word(Parser *P, const char *w, const char *hint) {
+  if (is_id(P, w)) {
+    next(P);
+    return true;
+  }
+  diag_error(P->cc, P->loc, hint, "expected '%s', found %s", w, describe(P));
+  return false;
+}
+
+/* ---- expressions: precedence climbing; NULL after an error */
+
+static Expr *expr(Parser *P);
+
+static Expr *bin(Parser *P, ExprKind k, Expr *a, Expr *b) {
+  return a && b ? dag_binary(P->cc, k, a, b) : NULL;
+}
+
+static const char *const builtin_names[] = {
+    "H", "K", "J", "I1", "nx", "ny", "nz", "x", "y", "z", "X", "Y", "Z",
+    "u", "v", "pi"};
+
+static Expr *builtin(Parser *P, const char *n) {
+  const ShellBuiltins *b = P->b;
+  Expr *tab[] = {b->H, b->K, b->J, b->I1, b->n[0], b->n[1], b->n[2],
+                 b->x[0], b->x[1], b->x[2], b->X[0], b->X[1], b->X[2],
+                 b->u, b->v, dag_num(P->cc, 3.14159265358979323846)};
+  for (size_t i = 0; i < sizeof tab / sizeof *tab; i++)
+    if (!strcmp(n, builtin_names[i]))
+      return tab[i];
+  return NULL;
+}
+
+static Expr *lookup(Parser *P, const char *n) {
+  for (int i = 0; i < P->lets.len; i++) {
+    Let *l = P->lets.data[i];
+    if (!strcmp(l->name, n))
+      return l->e;
+  }
+  for (int i = 0; i < P->params.len; i++)
+    if (!strcmp(((Sym *)P->params.data[i])->name, n))
+      return dag_var(P->cc, V_PARAM, i);
+  for (int i = 0; i < P->fields.len; i++)
+    if (!strcmp(P->fields.data[i], n))
+      return dag_var(P->cc, V_STATE, SHELL_NK + i);
+  return builtin(P, n);
+}
+
+static void undefined(Parser *P, Loc loc, const char *n) {
+  const char *c[256];
+  int k = 0;
+  for (size_t i = 0; i < sizeof builtin_names / sizeof *builtin_names; i++)
+    c[k++] = builtin_names[i];
+  for (int i = 0; i < P->params.len && k < 200; i++)
+    c[k++] = ((Sym *)P->params.data[i])->name;
+  for (int i = 0; i < P->lets.len && k < 250; i++)
+    c[k++] = ((Let *)P->lets.data[i])->name;
+  const char *s = diag_suggest(n, c, k);
+  diag_error(P->cc, loc,
+             s ? arena_printf("did you mean '%s'?", s)
+               : "names are parameters, lets, fields and the built-ins H, "
+                 "K, J, I1, nx, ny, nz, x, y, z, X, Y, Z, u, v, pi",
+             "undefined name '%s'", n);
+}
+
+static Expr *call(Parser *P, const char *f, Loc loc) {
+  Expr *args[4];
+  int n = 0;
+  next(P); /* ( */
+  P->depth++;
+  if (!is_punct(P, ')')) {
+    for (;;) {
+      Expr *a = expr(P);
+      if (!a) {
+        P->depth--;
+        return NULL;
+      }
+      if (n < 4)
+        args[n] = a;
+      n++;
+      if (!is_punct(P, ','))
+        break;
+      next(P);
+    }
+  }
+  P->depth--;
+  if (!expect_punct(P, ')', "close the argument list"))
+    return NULL;
+  Memc *cc = P->cc;
+  if (!strcmp(f, "step") || !strcmp(f, "window")) {
+    int want = f[0] == 's' ? 3 : 4;
+    if (n != want) {
+      diag_error(cc, loc, f[0] == 's' ? "step(x, x0, g)" : "window(x, a, b, g)",
+                 "%s takes %d arguments, not %d", f, want, n);
+      return NULL;
+    }
+    Expr *half = dag_num(cc, 0.5), *g = args[want - 1];
+    Expr *ta = dag_call(cc, F_TANH,
+                        dag_binary(cc, E_MUL, g,
+                                   dag_binary(cc, E_SUB, args[0], args[1])),
+                        NULL);
+    if (want == 3)
+      return dag_binary(cc, E_MUL, half,
+                        dag_binary(cc, E_ADD, dag_num(cc, 1.0), ta));
+    Expr *tb = dag_call(cc, F_TANH,
+                        dag_binary(cc, E_MUL, g,
+                                   dag_binary(cc, E_SUB, args[0], args[2])),
+                        NULL);
+    return dag_binary(cc, E_MUL, half, dag_binary(cc, E_SUB, ta, tb));
+  }
+  for (int fn = 0; fn < F__COUNT; fn++) {
+    if (strcmp(dag_func_name((Func)fn), f) || fn == F_SIGN)
+      continue;
+    int ar = dag_func_arity((Func)fn);
+    if (n != ar) {
+      diag_error(cc, loc, NULL, "%s takes %d argument%s, not %d", f, ar,
+                 ar == 1 ? "" : "s", n);
+      return NULL;
+    }
+    return dag_call(cc, (Func)fn, args[0], ar == 2 ? args[1] : NULL);
+  }
+  diag_error(cc, loc, "functions: sin cos tan exp log sqrt abs sinh cosh "
+             "tanh asin acos atan atan2 asinh acosh atanh step window",
+             "unknown function '%s'", f);
+  return NULL;
+}
+
+static Expr *primary(Parser *P) {
+  Loc loc = P->loc;
+  if (P->tok == T_NUM) {
+    double v = P->num;
+    next(P);
+    return dag_num(P->cc, v);
+  }
+  if (P->tok == T_ID) {
+    const char *n = tok_text(P);
+    next(P);
+    if (is_punct(P, '('))
+      return call(P, n, loc);
+    Expr *e = lookup(P, n);
+    if (!e)
+      undefined(P, loc, n);
+    return e;
+  }
+  if (is_punct(P, '(')) {
+    P->depth++;
+    next(P);
+    Expr *e = expr(P);
+    P->depth--;
+    if (!e || !expect_punct(P, ')', "close the parenthesis"))
+      return NULL;
+    return e;
+  }
+  diag_error(P->cc, loc, "an expression: numbers, names, calls, + - * / ^",
+             "expected an expression, found %s", describe(P));
+  return NULL;
+}
+
+static Expr *unary(Parser *P);
+
+static Expr *power(Parser *P) {
+  Expr *a = primary(P);
+  if (a && is_punct(P, '^')) {
+    next(P);
+    Expr *b = unary(P); /* right associative, -x^2 = -(x^2) */
+    if (!b)
+      return NULL;
+    /* small integer powers as products keep the derivative simple */
+    if (b->kind == E_NUM && b->num == 2.0)
+      return dag_binary(P->cc, E_MUL, a, a);
+    return dag_binary(P->cc, E_POW, a, b);
+  }
+  return a;
+}
+
+static Expr *unary(Parser *P) {
+  if (is_punct(P, '-')) {
+    next(P);
+    Expr *a = unary(P);
+    return a ? dag_neg(P->cc, a) : NULL;
+  }
+  if (is_punct(P, '+')) {
+    next(P);
+    return unary(P);
+  }
+  return power(P);
+}
+
+static Expr *term(Parser *P) {
+  Expr *a = unary(P);
+  while (a && (is_punct(P, '*') || is_punct(P, '/'))) {
+    ExprKind k = P->punct == '*' ? E_MUL : E_DIV;
+    next(P);
+    a = bin(P, k, a, unary(P));
+  }
+  return a;
+}
+
+static Expr *expr(Parser *P) {
+  Expr *a = term(P);
+  while (a && (is_punct(P, '+') || is_punct(P, '-'))) {
+    ExprKind k = P->punct == '+' ? E_ADD : E_SUB;
+    next(P);
+    a = bin(P, k, a, term(P));
+  }
+  return a;
+}
+
+/* an expression to the end of the statement, with its text */
+static Expr *stmt_expr(Parser *P, const char **text) {
+  size_t start = P->off;
+  Expr *e = expr(P);
+  if (text)
+    *text = arena_strndup(P->src->text + start, P->off - start);
+  if (e && P->tok != T_NL && P->tok != T_EOF) {
+    diag_error(P->cc, P->loc, "one statement a line",
+               "unexpected %s after the expression", describe(P));
+    return NULL;
+  }
+  return e;
+}
+
+/* an expression of parameters only (no kinematics, coordinates, fields) */
+static bool params_only(Parser *P, Expr *e, Loc loc, const char *what) {
+  for (int i = 0; i < SHELL_NK + P->fields.len; i++)
+    if (dag_depends(P->cc, e, V_STATE, i))
+      goto bad;
+  for (int i = 0; i < SHELL_NK; i++)
+    if (dag_depends(P->cc, e, V_END, i))
+      goto bad;
+  if (dag_depends(P->cc, e, V_AGG, 0) || dag_depends(P->cc, e, V_AGG, 1))
+    goto bad;
+  return true;
+bad:
+  diag_error(P->cc, loc, "use numbers and parameters only",
+             "%s depends on the surface", what);
+  return false;
+}
+
+static bool name_free(Parser *P, const char *n, Loc loc) {
+  if (lookup(P, n) || !strcmp(n, "W")) {
+    diag_error(P->cc, loc, "give another name",
+               "'%s' is already defined (or a built-in)", n);
+    return false;
+  }
+  return true;
+}
+
+static int ring(Parser *P) {
+  if (is_id(P, "inner") || is_id(P, "outer")) {
+    int r = is_id(P, "outer");
+    next(P);
+    return r;
+  }
+  diag_error(P->cc, P->loc, "the rings are 'inner' (v = 0) and 'outer' (v = 1)",
+             "expected a ring, found %s", describe(P));
+  return -1;
+}
+
+static int int_arg(Parser *P, int lo, const char *what) {
+  if (P->tok != T_NUM || P->num != floor(P->num) || P->num < lo ||
+      P->num > 100000) {
+    diag_error(P->cc, P->loc, arena_printf("an integer >= %d", lo),
+               "bad %s: %s", what, describe(P));
+    return -1;
+  }
+  int v = (int)P->num;
+  next(P);
+  return v;
+}
+
+/* ---- statements */
+
+static void st_param(Parser *P) {
+  if (P->tok != T_ID) {
+    diag_error(P->cc, P->loc, "param NAME = VALUE [UNIT] \"doc\"",
+               "expected a parameter name, found %s", describe(P));
+    return;
+  }
+  Loc loc = P->loc;
+  const char *n = tok_text(P);
+  next(P);
+  if (!name_free(P, n, loc) || !expect_punct(P, '=', "param NAME = VALUE"))
+    return;
+  Loc vloc = P->loc;
+  double sign = 1;
+  if (is_punct(P, '-')) {
+    sign = -1;
+    next(P);
+  }
+  if (P->tok != T_NUM) {
+    diag_error(P->cc, vloc, "a parameter's default is a number",
+               "expected a number, found %s", describe(P));
+    return;
+  }
+  Sym *s = arena_alloc(sizeof *s);
+  s->name = n;
+  s->loc = loc;
+  s->value = sign * P->num;
+  s->unit = "";
+  s->doc = "";
+  next(P);
+  if (P->tok == T_UNIT) {
+    s->unit = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    next(P);
+  }
+  if (P->tok == T_STR) {
+    s->doc = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    next(P);
+  }
+  vec_push(&P->params, s);
+}
+
+static void st_let(Parser *P) {
+  if (P->tok != T_ID) {
+    diag_error(P->cc, P->loc, "let NAME = EXPR", "expected a name, found %s",
+               describe(P));
+    return;
+  }
+  Loc loc = P->loc;
+  const char *n = tok_text(P);
+  next(P);
+  if (!name_free(P, n, loc) || !expect_punct(P, '=', "let NAME = EXPR"))
+    return;
+  Expr *e = stmt_expr(P, NULL);
+  if (!e)
+    return;
+  Let *l = arena_alloc(sizeof *l);
+  l->name = n;
+  l->e = e;
+  vec_push(&P->lets, l);
+}
+
+static void st_surface(Parser *P, Loc loc) {
+  ShellSpec *s = P->s;
+  if (s->surface) {
+    diag_error(P->cc, loc, "one surface a spec", "a second surface");
+    return;
+  }
+  const char *w1, *w2;
+  if (is_id(P, "cylinder")) {
+    s->surface = 1, w1 = "radius", w2 = "length";
+  } else if (is_id(P, "annulus")) {
+    s->surface = 2, w1 = "inner", w2 = "outer";
+  } else {
+    diag_error(P->cc, P->loc, "surfaces: cylinder, annulus",
+               "unknown surface %s", describe(P));
+    return;
+  }
+  next(P);
+  if (!expect_word(P, w1, s->surface == 1 ? "surface cylinder radius R length L"
+                                          : "surface annulus inner RI outer RO"))
+    return;
+  Loc l1 = P->loc;
+  s->dims[0] = expr(P);
+  if (!s->dims[0] || !params_only(P, s->dims[0], l1, w1))
+    return;
+  if (!expect_word(P, w2, NULL))
+    return;
+  Loc l2 = P->loc;
+  s->dims[1] = stmt_expr(P, NULL);
+  if (s->dims[1])
+    params_only(P, s->dims[1], l2, w2);
+}
+
+static void st_mesh(Parser *P) {
+  ShellSpec *s = P->s;
+  const char *hint = "mesh degree P elements NU x NV";
+  if (!expect_word(P, "degree", hint) || (s->degree = int_arg(P, 2, "degree")) < 0 ||
+      !expect_word(P, "elements", hint) ||
+      (s->n_elem[0] = int_arg(P, 3, "element count around")) < 0 ||
+      !expect_word(P, "x", hint) ||
+      (s->n_elem[1] = int_arg(P, 1, "element count along")) < 0)
+    return;
+  if (s->n_elem[0] < s->degree + 1)
+    diag_error(P->cc, P->loc, "at least degree + 1 elements around",
+               "%d elements around are too few for degree %d", s->n_elem[0],
+               s->degree);
+}
+
+static Expr *energy_rhs(Parser *P, const char **text) {
+  if (!expect_word(P, "W", "energy W = EXPR") ||
+      !expect_punct(P, '=', "energy W = EXPR"))
+    return NULL;
+  return stmt_expr(P, text);
+}
+
+static void st_edge(Parser *P, Loc loc) {
+  int r = ring(P);
+  if (r < 0)
+    return;
+  ShellEdge *e = arena_alloc(sizeof *e);
+  e->ring = r;
+  e->loc = loc;
+  e->w = energy_rhs(P, &e->text);
+  if (e->w)
+    vec_push(&P->edges, e);
+}
+
+static void st_fix(Parser *P, Loc loc) {
+  int r = ring(P);
+  if (r < 0)
+    return;
+  int kind = 0;
+  if (is_id(P, "slope")) {
+    kind = 1;
+    next(P);
+  }
+  int comp = is_id(P, "x") ? 0 : is_id(P, "y") ? 1 : is_id(P, "z") ? 2 : -1;
+  if (comp < 0) {
+    diag_error(P->cc, P->loc, "components: x, y, z",
+               "expected a displacement component, found %s", describe(P));
+    return;
+  }
+  next(P);
+  ShellFix *f = arena_alloc(sizeof *f);
+  f->ring = r;
+  f->comp = comp;
+  f->loc = loc;
+  f->kind = kind;
+  f->value = dag_num(P->cc, 0.0);
+  f->text = "0";
+  if (kind == 0 && is_punct(P, '=')) {
+    next(P);
+    Loc vl = P->loc;
+    f->value = stmt_expr(P, &f->text);
+    if (!f->value || !params_only(P, f->value, vl, "a fixed displacement"))
+      return;
+  }
+  for (int i = 0; i < P->fixes.len; i++) {
+    ShellFix *o = P->fixes.data[i];
+    if (o->kind == kind && o->ring == r && o->comp == comp) {
+      diag_error(P->cc, loc, arena_printf("the first is on line %d", o->loc.line),
+                 "this %s of this ring is fixed twice",
+                 kind ? "slope component" : "component");
+      return;
+    }
+  }
+  vec_push(&P->fixes, f);
+}
+
+static void statement(Parser *P) {
+  ShellSpec *s = P->s;
+  Loc loc = P->loc;
+  if (P->tok != T_ID) {
+    diag_error(P->cc, loc, "statements: param let field surface mesh energy "
+               "edge fix", "expected a statement, found %s", describe(P));
+    return;
+  }
+  const char *kw = tok_text(P);
+  next(P);
+  if (!strcmp(kw, "param")) {
+    st_param(P);
+  } else if (!strcmp(kw, "let")) {
+    st_let(P);
+  } else if (!strcmp(kw, "surface")) {
+    st_surface(P, loc);
+  } else if (!strcmp(kw, "mesh")) {
+    st_mesh(P);
+  } else if (!strcmp(kw, "energy")) {
+    if (s->energy) {
+      diag_error(P->cc, loc, "one energy a spec (add the terms)", "a second energy");
+      return;
+    }
+    s->energy_loc = loc;
+    s->energy = energy_rhs(P, &s->energy_text);
+  } else if (!strcmp(kw, "edge")) {
+    st_edge(P, loc);
+  } else if (!strcmp(kw, "fix")) {
+    st_fix(P, loc);
+  } else if (!strcmp(kw, "field")) {
+    /* a Lagrange-multiplier field q: parsed, and refused by this slice */
+    diag_error(P->cc, loc, "this version solves with a prescribed tension "
+               "(docs/shell.md, 'not done yet')",
+               "Lagrange-multiplier fields are not supported yet");
+  } else if (!strcmp(kw, "shell")) {
+    diag_error(P->cc, loc, NULL, "a second 'shell' header");
+  } else {
+    static const char *const kws[] = {"param", "let", "surface", "mesh",
+                                      "energy", "edge", "fix", "field"};
+    const char *sug = diag_suggest(kw, kws, 8);
+    diag_error(P->cc, loc,
+               sug ? arena_printf("did you mean '%s'?", sug)
+                   : "statements: param let field surface mesh energy edge fix",
+               "unknown statement '%s'", kw);
+  }
+}
+
+bool shell_is_shell(const Source *src) {
+  const char *p = src->text, *end = p + src->len;
+  while (p < end) {
+    if (*p == '#') {
+      while (p < end && *p != '\n')
+        p++;
+    } else if (isspace((unsigned char)*p)) {
+      p++;
+    } else {
+      break;
+    }
+  }
+  return end - p >= 5 && !memcmp(p, "shell", 5) &&
+         (end - p == 5 || !(isalnum((unsigned char)p[5]) || p[5] == '_'));
+}
+
+ShellSpec *shell_parse(Memc *cc, const Source *src, const ShellBuiltins *b) {
+  Parser P_ = {.cc = cc, .src = src, .b = b, .line = 1, .col = 1}, *P = &P_;
+  ShellSpec *s = P->s = arena_alloc(sizeof *s);
+  next(P);
+  while (P->tok == T_NL)
+    next(P);
+  /* the header */
+  if (!expect_word(P, "shell", "a shell spec starts with: shell NAME"))
+    return NULL;
+  if (P->tok != T_ID) {
+    diag_error(cc, P->loc, "shell NAME [\"title\"]",
+               "expected the problem name, found %s", describe(P));
+    return NULL;
+  }
+  s->name = tok_text(P);
+  s->title = "";
+  next(P);
+  if (P->tok == T_STR) {
+    s->title = arena_strndup(src->text + P->off + 1, P->len - 2);
+    next(P);
+  }
+  while (P->tok != T_EOF) {
+    if (P->tok == T_NL) {
+      next(P);
+      continue;
+    }
+    int before = diag_errors(cc);
+    statement(P);
+    if (diag_errors(cc) != before || (P->tok != T_NL && P->tok != T_EOF)) {
+      if (diag_errors(cc) == before)
+        diag_error(cc, P->loc, "one statement a line", "unexpected %s",
+                   describe(P));
+      recover(P);
+    }
+  }
+  Loc end = {P->line, 1};
+  if (diag_errors(cc)) /* a missing statement may be one that failed */
+    return NULL;
+  if (!s->surface)
+    diag_error(cc, end, "surface cylinder radius R length L", "no surface");
+  if (!s->degree)
+    diag_error(cc, end, "mesh degree 2 elements 32 x 8", "no mesh");
+  if (!s->energy)
+    diag_error(cc, end, "energy W = J*(kappa*H^2 + sigma)", "no energy");
+  if (diag_errors(cc))
+    return NULL;
+  s->n_param = P->params.len;
+  s->params = arena_alloc((size_t)(s->n_param + 1) * sizeof *s->params);
+  for (int i = 0; i < s->n_param; i++)
+    s->params[i] = *(Sym *)P->params.data[i];
+  s->n_field = 0;
+  s->n_edge = P->edges.len;
+  s->edges = arena_alloc((size_t)(s->n_edge + 1) * sizeof *s->edges);
+  for (int i = 0; i < s->n_edge; i++)
+    s->edges[i] = *(ShellEdge *)P->edges.data[i];
+  s->n_fix = P->fixes.len;
+  s->fixes = arena_alloc((size_t)(s->n_fix + 1) * sizeof *s->fixes);
+  for (int i = 0; i < s->n_fix; i++)
+    s->fixes[i] = *(ShellFix *)P->fixes.data[i];
+  return s;
+}

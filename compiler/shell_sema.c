@@ -1,0 +1,107 @@
+/*
+ * shell_sema.c -- the built-in surface quantities and the derivatives of
+ * a shell spec's energies.
+ *
+ * With the kinematics z = (x, x_1, x_2, x_11, x_12, x_22) as V_STATE
+ * variables and the reference's as V_END (shell.h):
+ *   a_ij = x_i . x_j,  det a = a11 a22 - a12^2,
+ *   n = x_1 x x_2 / sqrt(det a)   (|x_1 x x_2|^2 = det a),
+ *   b_ij = x_ij . n,
+ *   H = a^ij b_ij / 2 = (a22 b11 - 2 a12 b12 + a11 b22) / (2 det a),
+ *   K = det b / det a,
+ *   J = sqrt(det a / det A),
+ *   I1 = A^ij a_ij = (A22 a11 - 2 A12 a12 + A11 a22) / det A
+ * (I1 / (2 J) >= 1, with equality exactly for a conformal map of the
+ * reference: the in-plane shear measure docs/shell.md uses to stabilize
+ * the fluid membrane's tangential modes).  With this normal a cylinder
+ * parametrized by (angle, height) has H = -1/(2R); the energies use H^2.
+ *
+ * shell_diff differentiates W (and every edge energy) once per variable
+ * of z and the gradient once more, upper triangle only (the Hessian is
+ * symmetric: h[j][i] is the same node as h[i][j]), then simplifies.
+ */
+#include "shell.h"
+
+static Expr *add(Memc *cc, Expr *a, Expr *b) { return dag_binary(cc, E_ADD, a, b); }
+static Expr *sub(Memc *cc, Expr *a, Expr *b) { return dag_binary(cc, E_SUB, a, b); }
+static Expr *mul(Memc *cc, Expr *a, Expr *b) { return dag_binary(cc, E_MUL, a, b); }
+static Expr *dvd(Memc *cc, Expr *a, Expr *b) { return dag_binary(cc, E_DIV, a, b); }
+
+static Expr *dot(Memc *cc, Expr *const *a, Expr *const *b) {
+  return add(cc, add(cc, mul(cc, a[0], b[0]), mul(cc, a[1], b[1])),
+             mul(cc, a[2], b[2]));
+}
+
+static void vars(Memc *cc, VarKind vk, int off, Expr **v) {
+  for (int i = 0; i < 3; i++)
+    v[i] = dag_var(cc, vk, off + i);
+}
+
+void shell_builtins(Memc *cc, ShellBuiltins *b) {
+  Expr *x[3], *x1[3], *x2[3], *x11[3], *x12[3], *x22[3], *X1[3], *X2[3];
+  vars(cc, V_STATE, 0, x);
+  vars(cc, V_STATE, 3, x1);
+  vars(cc, V_STATE, 6, x2);
+  vars(cc, V_STATE, 9, x11);
+  vars(cc, V_STATE, 12, x12);
+  vars(cc, V_STATE, 15, x22);
+  vars(cc, V_END, 0, b->X);
+  vars(cc, V_END, 3, X1);
+  vars(cc, V_END, 6, X2);
+  for (int i = 0; i < 3; i++)
+    b->x[i] = x[i];
+  Expr *a11 = dot(cc, x1, x1), *a12 = dot(cc, x1, x2), *a22 = dot(cc, x2, x2);
+  Expr *deta = sub(cc, mul(cc, a11, a22), mul(cc, a12, a12));
+  Expr *A11 = dot(cc, X1, X1), *A12 = dot(cc, X1, X2), *A22 = dot(cc, X2, X2);
+  Expr *detA = sub(cc, mul(cc, A11, A22), mul(cc, A12, A12));
+  Expr *c[3] = {
+      sub(cc, mul(cc, x1[1], x2[2]), mul(cc, x1[2], x2[1])),
+      sub(cc, mul(cc, x1[2], x2[0]), mul(cc, x1[0], x2[2])),
+      sub(cc, mul(cc, x1[0], x2[1]), mul(cc, x1[1], x2[0])),
+  };
+  Expr *jac = dag_call(cc, F_SQRT, deta, NULL);
+  for (int i = 0; i < 3; i++)
+    b->n[i] = dvd(cc, c[i], jac);
+  Expr *b11 = dot(cc, x11, b->n), *b12 = dot(cc, x12, b->n),
+       *b22 = dot(cc, x22, b->n);
+  Expr *two = dag_num(cc, 2.0);
+  b->H = dvd(cc,
+             add(cc, sub(cc, mul(cc, a22, b11), mul(cc, two, mul(cc, a12, b12))),
+                 mul(cc, a11, b22)),
+             mul(cc, two, deta));
+  b->K = dvd(cc, sub(cc, mul(cc, b11, b22), mul(cc, b12, b12)), deta);
+  b->J = dag_call(cc, F_SQRT, dvd(cc, deta, detA), NULL);
+  b->I1 = dvd(cc,
+              add(cc, sub(cc, mul(cc, A22, a11), mul(cc, two, mul(cc, A12, a12))),
+                  mul(cc, A11, a22)),
+              detA);
+  b->u = dag_var(cc, V_AGG, 0);
+  b->v = dag_var(cc, V_AGG, 1);
+}
+
+static void derivs(Memc *cc, Expr *w, int nz, Expr ***g_out, Expr ***h_out) {
+  Expr **g = arena_alloc((size_t)nz * sizeof *g);
+  Expr **h = arena_alloc((size_t)nz * nz * sizeof *h);
+  for (int i = 0; i < nz; i++)
+    g[i] = simp_expr(cc, diff_expr(cc, w, V_STATE, i));
+  for (int i = 0; i < nz; i++)
+    for (int j = i; j < nz; j++)
+      h[i * nz + j] = h[j * nz + i] =
+          simp_expr(cc, diff_expr(cc, g[i], V_STATE, j));
+  *g_out = g;
+  *h_out = h;
+}
+
+ShellDerivs *shell_diff(Memc *cc, ShellSpec *s) {
+  ShellDerivs *d = arena_alloc(sizeof *d);
+  d->nz = SHELL_NK + s->n_field;
+  s->energy = simp_expr(cc, s->energy);
+  derivs(cc, s->energy, d->nz, &d->g, &d->h);
+  d->eg = arena_alloc((size_t)(s->n_edge + 1) * sizeof *d->eg);
+  d->eh = arena_alloc((size_t)(s->n_edge + 1) * sizeof *d->eh);
+  for (int e = 0; e < s->n_edge; e++) {
+    s->edges[e].w = simp_expr(cc, s->edges[e].w);
+    derivs(cc, s->edges[e].w, d->nz, &d->eg[e], &d->eh[e]);
+  }
+  return d;
+}

@@ -1,0 +1,63 @@
+/*
+ * memshell.h -- libmemshell, the Kirchhoff-Love shell runtime (issue 12):
+ * one tensor-product B-spline patch (periodic around the axis, open
+ * along it), Gauss quadrature, residual and tangent assembled from the
+ * memc-emitted kernels of memshell_abi.h, Newton on PETSc SNES (line
+ * search, MUMPS LU).  Status codes: 0 ok, nonzero with ms_message().
+ * The caller initializes PETSc (PetscInitialize) before ms_create.
+ */
+#ifndef MEMSHELL_H
+#define MEMSHELL_H
+
+#include "memshell_abi.h"
+
+typedef struct ms_shell ms_shell;
+
+typedef struct ms_options {
+  int degree;        /* 0: the spec's */
+  int n_elem[2];     /* 0: the spec's */
+  int n_quad;        /* Gauss points per direction; 0: degree + 1 */
+  int ref_updates;   /* reference updates after the first solve (the
+                        stabilization's consistency, docs/shell.md) */
+  double update_tol; /* stop updating when max |x - X| < tol * size; 0: 1e-9 */
+  double rtol;       /* Newton tolerance, relative to the first residual; 0: 1e-10 */
+  int max_it;        /* Newton iterations per solve; 0: 50 */
+  int verbose;       /* 1: a line per solve */
+} ms_options;
+
+/* par: [n_param] or NULL (the defaults) */
+int ms_create(const memshell_problem *p, const double *par,
+              const ms_options *o, ms_shell **out);
+void ms_destroy(ms_shell *s);
+const char *ms_message(const ms_shell *s);
+
+int ms_ndof(const ms_shell *s);           /* 3 * control points */
+int ms_nctrl(const ms_shell *s, int dir); /* control points around, along */
+double *ms_state(ms_shell *s);            /* [ndof] current control points,
+                                             x of point (i, j) at 3 (i + n0 j) */
+const double *ms_reference(const ms_shell *s);
+
+/* Newton (with the reference updates of the options); *newton_its: the
+ * total count (may be NULL) */
+int ms_solve(ms_shell *s, int *newton_its);
+
+/* residual dE/dx of the full state (fixed components included) at x
+ * (NULL: the current state); energy may be NULL */
+int ms_residual(ms_shell *s, const double *x, double *R, double *energy);
+/* the full tangent, dense [ndof * ndof] (tests, small meshes only) */
+int ms_tangent_dense(ms_shell *s, const double *x, double *K);
+
+/* The residual of a surface given by its kinematics at every point
+ * (the exact solution, for the consistency test): kin(xi, z, ref, ctx)
+ * fills z[MEMSHELL_NK] and ref[MEMSHELL_NK] at xi = (u, v). */
+typedef void (*ms_kin_fn)(const double *xi, double *z, double *ref, void *ctx);
+int ms_residual_kin(ms_shell *s, ms_kin_fn kin, void *ctx, double *R);
+
+/* the sum over a ring's control points of R's component comp: the force
+ * the membrane exerts on the holder (dE/d(ring displacement)) */
+double ms_ring_sum(const ms_shell *s, const double *R, int ring, int comp);
+/* min, max and mean (area-weighted) of sqrt(x^2 + y^2) and of the
+ * quantities at the quadrature points of the current state */
+int ms_radius(ms_shell *s, double *rmin, double *rmax, double *rmean);
+
+#endif /* MEMSHELL_H */

@@ -1,0 +1,122 @@
+/*
+ * memshell_abi.h -- the shell kernel ABI: what `memc` emits for a `shell`
+ * spec and what libmemshell (shell/) calls.  Versioned by
+ * MEMSHELL_ABI_VERSION; a problem table carries the version it was
+ * emitted for and the runtime refuses any other.
+ *
+ * At a quadrature point the kernels see
+ *   z    [MEMSHELL_NK + n_field]  the surface kinematics
+ *          x (3), x_1 (3), x_2 (3), x_11 (3), x_12 (3), x_22 (3)
+ *        (position and its first and second derivatives along the two
+ *        parametric coordinates xi1 = u, around the axis, periodic, and
+ *        xi2 = v, from the inner ring v = 0 to the outer ring v = 1), then
+ *        the point values of the Lagrange-multiplier fields q (n_field);
+ *   ref  [MEMSHELL_NK]  the same kinematics of the reference surface
+ *        (for J, I1 and the reference coordinates X, Y, Z);
+ *   xi   [2]  the parametric coordinates (u, v) in [0,1) x [0,1];
+ *   par  [n_param]  the parameters.
+ * An energy kernel returns the energy density W (per unit reference area
+ * for the surface energy, per unit reference length of the ring for an
+ * edge energy), its gradient g = dW/dz [nz] and, for the hess variant,
+ * the Hessian h = d2W/dz2 [nz * nz], row-major and symmetric; nz =
+ * MEMSHELL_NK + n_field.  The position x is part of z (ABI 1: 18 numbers,
+ * not 15) so that displacement penalties and, later, pressure work can be
+ * written as energies; a density that does not use x has zero entries
+ * there.  Kernels return 0, or 1 if a result is not finite.
+ */
+#ifndef MEMSHELL_ABI_H
+#define MEMSHELL_ABI_H
+
+#define MEMSHELL_ABI_VERSION 1
+
+enum {
+  MEMSHELL_NK = 18, /* x, x_1, x_2, x_11, x_12, x_22 (3 each) */
+  MEMSHELL_NXI = 2, /* u, v */
+  MEMSHELL_NQUANT = 7 /* H, K, J, I1, nx, ny, nz */
+};
+
+/* offsets of the blocks of z (and ref) */
+enum {
+  MEMSHELL_K_X = 0, MEMSHELL_K_X1 = 3, MEMSHELL_K_X2 = 6,
+  MEMSHELL_K_X11 = 9, MEMSHELL_K_X12 = 12, MEMSHELL_K_X22 = 15
+};
+
+/* w: W; g: [nz] or NULL (not computed); h (hess variant only): [nz*nz] */
+typedef int (*memshell_grad_fn)(const double *z, const double *ref,
+                                const double *xi, const double *par,
+                                double *w, double *g);
+typedef int (*memshell_hess_fn)(const double *z, const double *ref,
+                                const double *xi, const double *par,
+                                double *w, double *g, double *h);
+/* the built-in surface quantities at a point: out[MEMSHELL_NQUANT] =
+ * H, K, J, I1, nx, ny, nz (for output and tests) */
+typedef void (*memshell_quant_fn)(const double *z, const double *ref,
+                                  double *out);
+
+typedef enum memshell_surface_kind {
+  MEMSHELL_SURF_CYLINDER = 1, /* dims: radius, length; X = (R cos 2pi u,
+                                 R sin 2pi u, L v) */
+  MEMSHELL_SURF_ANNULUS = 2   /* dims: inner, outer radius; X = (r cos 2pi
+                                 u, r sin 2pi u, 0), r = ri + (ro - ri) v */
+} memshell_surface_kind;
+
+typedef enum memshell_ring {
+  MEMSHELL_RING_INNER = 0, /* v = 0 */
+  MEMSHELL_RING_OUTER = 1  /* v = 1 */
+} memshell_ring;
+
+typedef struct memshell_param {
+  const char *name, *unit, *doc; /* unit, doc: "" when none */
+  double value;                  /* default */
+} memshell_param;
+
+/* an edge energy on a ring (penalties: the normal's direction, a
+ * displacement component) */
+typedef struct memshell_edge {
+  int ring;             /* memshell_ring */
+  memshell_grad_fn grad;
+  memshell_hess_fn hess;
+  int line;             /* in the spec */
+  const char *text;     /* as written */
+} memshell_edge;
+
+/* kind MEMSHELL_FIX_DISP: a displacement component of every control point
+ * of a ring, fixed (eliminated): x_comp = X_comp + value(par).
+ * kind MEMSHELL_FIX_SLOPE: the component comp of x_v on the ring is zero,
+ * exactly: the second row of control points repeats the ring row's comp
+ * (the runtime ties the two; value unused).  Slope x and y on a
+ * cylinder's ring make its normal horizontal (a mirror plane z = const),
+ * slope z on an annulus's ring keeps it flat there. */
+enum { MEMSHELL_FIX_DISP = 0, MEMSHELL_FIX_SLOPE = 1 };
+typedef struct memshell_fix {
+  int kind;             /* MEMSHELL_FIX_DISP or MEMSHELL_FIX_SLOPE */
+  int ring;             /* memshell_ring */
+  int comp;             /* 0 x, 1 y, 2 z */
+  int line;
+  const char *text;
+} memshell_fix;
+
+typedef struct memshell_problem {
+  int abi_version;      /* MEMSHELL_ABI_VERSION */
+  const char *name, *title, *spec_path;
+  int n_param;
+  const memshell_param *params;
+  int n_field;          /* Lagrange-multiplier fields (ABI 1: runtime 0) */
+  const char *const *field_names;
+  int surface;          /* memshell_surface_kind */
+  void (*surface_dims)(const double *par, double *dims /* [2] */);
+  int degree;           /* B-spline degree, >= 2 */
+  int n_elem[2];        /* elements around (u) and along (v) */
+  memshell_grad_fn energy_grad;
+  memshell_hess_fn energy_hess;
+  int energy_line;
+  const char *energy_text;
+  memshell_quant_fn quantities;
+  int n_edge;
+  const memshell_edge *edges;
+  int n_fix;
+  const memshell_fix *fixes;
+  void (*fix_values)(const double *par, double *val /* [n_fix] */);
+} memshell_problem;
+
+#endif /* MEMSHELL_ABI_H */

@@ -1,0 +1,69 @@
+/*
+ * shell_int.h -- libmemshell's internal state, shared by patch.c
+ * (B-splines, quadrature, assembly) and solve.c (PETSc).
+ */
+#ifndef MEMSHELL_INT_H
+#define MEMSHELL_INT_H
+
+#include "memshell.h"
+
+#include <petscsnes.h>
+#include <stddef.h>
+
+/* where assembled tangent entries go: a PETSc matrix over the free
+ * components, or a dense full matrix */
+typedef struct ms_sink {
+  Mat A;          /* or NULL */
+  double *dense;  /* [ndof*ndof] or NULL */
+} ms_sink;
+
+struct ms_shell {
+  const memshell_problem *prob;
+  ms_options opt;
+  double *par;
+  int p;             /* degree */
+  int ne[2];         /* elements around, along */
+  int nc[2];         /* control points around (= ne[0]), along (ne[1] + p) */
+  int nctrl, ndof, nz;
+  int nq;
+  double *gx, *gw;   /* [nq] on [0, 1] */
+  double *Nu;        /* [nq][p+1][3] around: values, d/du, d2/du2 (any element) */
+  double *Nv;        /* [ne1][nq][p+1][3] along */
+  double *Nr;        /* [2][p+1][3] along, at v = 0 (element 0) and v = 1 */
+  double *X0;        /* [ndof] the original reference control points */
+  double *X;         /* [ndof] the reference (updated, see ms_solve) */
+  double *x;         /* [ndof] the state */
+  double *R;         /* [ndof] scratch residual */
+  double *xs;        /* [ndof] scratch state */
+  int *free_of;      /* [ndof] index among the free components, or -1 */
+  int nfree;
+  double *fixval;    /* [n_fix] */
+  /* element scratch, allocated once */
+  int nloc;          /* 3 (p+1)^2 */
+  int *ldof;         /* [nloc] full dof */
+  PetscInt *lfree;   /* [nloc] free index or -1 */
+  double *B;         /* [6][(p+1)^2] the kinematics' basis coefficients */
+  double *fe, *ke, *hb; /* [nloc], [nloc*nloc], [nz*nloc] */
+  double *g, *h;     /* [nz], [nz*nz] */
+  /* PETSc */
+  SNES snes;
+  Mat A;
+  Vec xv, rv;
+  int petsc_ready;
+  double rabs;       /* the last assembly's rounding scale: the root sum
+                        of squares of every element's residual entries */
+  char msg[512];
+};
+
+int ms__fail(ms_shell *s, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+/* residual R (full, may be NULL) and tangent (sink, may be NULL) at x;
+ * kin != NULL: the kinematics from kin instead of x */
+int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
+                 double *energy, ms_kin_fn kin, void *ctx);
+/* x's fixed components from the original reference and the fix values */
+void ms__apply_fixes(ms_shell *s, double *x);
+int ms__petsc_setup(ms_shell *s);
+void ms__petsc_free(ms_shell *s);
+
+#endif

@@ -1,0 +1,209 @@
+/*
+ * solve.c -- Newton on PETSc SNES for libmemshell: the unknowns are the
+ * free components of the control points (the fixed ones are eliminated),
+ * the residual and tangent come from patch.c's assembly, the line search
+ * is SNES's (newtonls, backtracking) and the linear solve MUMPS's LU
+ * (KSPPREONLY + PCLU, -pc_factor_mat_solver_type mumps); PETSc options
+ * (-snes_monitor, ...) apply through SNESSetFromOptions.  Everything is
+ * allocated in ms__petsc_setup, before the first iteration.
+ *
+ * Reference updates: the fluid membrane's energy does not see tangential
+ * reparametrizations, so the spec adds a small in-plane shear term
+ * mu (I1/(2J) - 1) that is zero with a zero gradient when the state is
+ * a conformal image of the reference.  After a solve the reference is
+ * moved to the solution and the problem solved again (ref_updates times,
+ * or until the step is below update_tol): at the fixed point x = X the
+ * stabilization exerts no force, and the solution is the unstabilized
+ * one.  Only valid for energies that do not depend on the reference
+ * otherwise (docs/shell.md).  This slice is sequential (PETSC_COMM_SELF).
+ */
+#include "shell_int.h"
+
+#include <math.h>
+#include <string.h>
+
+#define CHK(call)                                                              \
+  do {                                                                         \
+    PetscErrorCode ierr_ = (call);                                             \
+    if (ierr_)                                                                 \
+      return ms__fail(s, "PETSc error %d in %s", (int)ierr_, #call);           \
+  } while (0)
+
+static void expand(ms_shell *s, const PetscScalar *xf, double *x) {
+  for (int d = 0; d < s->ndof; d++)
+    if (s->free_of[d] >= 0)
+      x[d] = xf[s->free_of[d]];
+  ms__apply_fixes(s, x);
+}
+
+static PetscErrorCode form_f(SNES snes, Vec xv, Vec fv, void *ctx) {
+  (void)snes;
+  ms_shell *s = ctx;
+  const PetscScalar *xa;
+  PetscScalar *fa;
+  PetscCall(VecGetArrayRead(xv, &xa));
+  expand(s, xa, s->xs);
+  PetscCall(VecRestoreArrayRead(xv, &xa));
+  if (ms__assemble(s, s->xs, s->R, NULL, NULL, NULL, NULL))
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER, "%s", s->msg);
+  PetscCall(VecGetArray(fv, &fa));
+  /* a tied (slope) pair shares one unknown: its residual is their sum */
+  for (int k = 0; k < s->nfree; k++)
+    fa[k] = 0;
+  for (int d = 0; d < s->ndof; d++)
+    if (s->free_of[d] >= 0)
+      fa[s->free_of[d]] += s->R[d];
+  PetscCall(VecRestoreArray(fv, &fa));
+  return 0;
+}
+
+static PetscErrorCode form_j(SNES snes, Vec xv, Mat A, Mat P, void *ctx) {
+  (void)snes;
+  (void)A;
+  ms_shell *s = ctx;
+  const PetscScalar *xa;
+  PetscCall(VecGetArrayRead(xv, &xa));
+  expand(s, xa, s->xs);
+  PetscCall(VecRestoreArrayRead(xv, &xa));
+  PetscCall(MatZeroEntries(P));
+  ms_sink sk = {P, NULL};
+  if (ms__assemble(s, s->xs, NULL, &sk, NULL, NULL, NULL))
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER, "%s", s->msg);
+  PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+  return 0;
+}
+
+int ms__petsc_setup(ms_shell *s) {
+  if (s->petsc_ready)
+    return 0;
+  PetscBool init = PETSC_FALSE;
+  PetscInitialized(&init);
+  if (!init)
+    return ms__fail(s, "PETSc is not initialized: call PetscInitialize "
+                    "before ms_solve");
+  int p = s->p, n = s->nfree;
+  PetscInt *nnz = NULL;
+  CHK(PetscCalloc1(n > 0 ? n : 1, &nnz));
+  int nu = 2 * p + 1 < s->nc[0] ? 2 * p + 1 : s->nc[0];
+  for (int d = 0; d < s->ndof; d++) {
+    if (s->free_of[d] < 0)
+      continue;
+    int j = (d / 3) / s->nc[0];
+    /* a tie (slope) merges rows 0 and 1: one more row each way */
+    int lo = j - p - 1 < 0 ? 0 : j - p - 1,
+        hi = j + p + 1 >= s->nc[1] ? s->nc[1] - 1 : j + p + 1;
+    int cnt = 3 * nu * (hi - lo + 1);
+    if (cnt > nnz[s->free_of[d]])
+      nnz[s->free_of[d]] = cnt;
+  }
+  CHK(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz, &s->A));
+  CHK(PetscFree(nnz));
+  CHK(MatSetOption(s->A, MAT_SYMMETRIC, PETSC_TRUE));
+  CHK(MatSetOption(s->A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+  CHK(VecCreateSeq(PETSC_COMM_SELF, n, &s->xv));
+  CHK(VecDuplicate(s->xv, &s->rv));
+  CHK(SNESCreate(PETSC_COMM_SELF, &s->snes));
+  CHK(SNESSetType(s->snes, SNESNEWTONLS));
+  CHK(SNESSetFunction(s->snes, s->rv, form_f, s));
+  CHK(SNESSetJacobian(s->snes, s->A, s->A, form_j, s));
+  KSP ksp;
+  PC pc;
+  CHK(SNESGetKSP(s->snes, &ksp));
+  CHK(KSPSetType(ksp, KSPPREONLY));
+  CHK(KSPGetPC(ksp, &pc));
+  CHK(PCSetType(pc, PCLU));
+  CHK(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+  double rtol = s->opt.rtol > 0 ? s->opt.rtol : 1e-12;
+  int maxit = s->opt.max_it > 0 ? s->opt.max_it : 50;
+  CHK(SNESSetTolerances(s->snes, 0.0, rtol, 1e-14, maxit, 100000));
+  CHK(SNESSetFromOptions(s->snes));
+  s->petsc_ready = 1;
+  return 0;
+}
+
+void ms__petsc_free(ms_shell *s) {
+  if (!s->petsc_ready)
+    return;
+  SNESDestroy(&s->snes);
+  MatDestroy(&s->A);
+  VecDestroy(&s->xv);
+  VecDestroy(&s->rv);
+  s->petsc_ready = 0;
+}
+
+static int newton(ms_shell *s, int *its) {
+  PetscScalar *xa;
+  CHK(VecGetArray(s->xv, &xa));
+  for (int d = 0; d < s->ndof; d++)
+    if (s->free_of[d] >= 0)
+      xa[s->free_of[d]] = s->x[d];
+  CHK(VecRestoreArray(s->xv, &xa));
+  PetscErrorCode ierr = SNESSolve(s->snes, NULL, s->xv);
+  if (ierr)
+    return s->msg[0] ? 1 : ms__fail(s, "SNESSolve failed (PETSc error %d)",
+                                    (int)ierr);
+  SNESConvergedReason why;
+  PetscInt it;
+  PetscReal fn;
+  CHK(SNESGetConvergedReason(s->snes, &why));
+  CHK(SNESGetIterationNumber(s->snes, &it));
+  CHK(SNESGetFunctionNorm(s->snes, &fn));
+  *its += (int)it;
+  if (why < 0)
+    return ms__fail(s, "Newton did not converge: %s after %d iterations, "
+                    "residual norm %.3e (energy at spec line %d)",
+                    SNESConvergedReasons[why], (int)it, (double)fn,
+                    s->prob->energy_line);
+  const PetscScalar *xr;
+  CHK(VecGetArrayRead(s->xv, &xr));
+  expand(s, xr, s->x);
+  CHK(VecRestoreArrayRead(s->xv, &xr));
+  return 0;
+}
+
+int ms_solve(ms_shell *s, int *newton_its) {
+  int its = 0;
+  s->msg[0] = 0;
+  if (ms__petsc_setup(s))
+    return 1;
+  double size = 0;
+  for (int d = 0; d < s->ndof; d++)
+    size = fmax(size, fabs(s->X0[d]));
+  double tol = (s->opt.update_tol > 0 ? s->opt.update_tol : 1e-9) * size;
+  ms__apply_fixes(s, s->x);
+  /* the absolute tolerance: rtol times the residual at the start, for
+   * every reference update (their starts are ever closer to the root),
+   * but not below the rounding floor: 1e-13 times the size of the terms
+   * that the residual sums (their root sum of squares, s->rabs) */
+  double rtol = s->opt.rtol > 0 ? s->opt.rtol : 1e-12, r0 = 0;
+  if (ms__assemble(s, s->x, s->R, NULL, NULL, NULL, NULL))
+    return 1;
+  double *rf = s->xs; /* the reduced residual, in scratch */
+  for (int k = 0; k < s->nfree; k++)
+    rf[k] = 0;
+  for (int d = 0; d < s->ndof; d++)
+    if (s->free_of[d] >= 0)
+      rf[s->free_of[d]] += s->R[d];
+  for (int k = 0; k < s->nfree; k++)
+    r0 += rf[k] * rf[k];
+  CHK(SNESSetTolerances(s->snes, fmax(rtol * sqrt(r0), 1e-13 * s->rabs), rtol, 1e-14,
+                        s->opt.max_it > 0 ? s->opt.max_it : 50, 100000));
+  CHK(SNESSetFromOptions(s->snes));
+  for (int u = 0;; u++) {
+    if (newton(s, &its))
+      return 1;
+    double step = 0;
+    for (int d = 0; d < s->ndof; d++)
+      step = fmax(step, fabs(s->x[d] - s->X[d]));
+    if (s->opt.verbose)
+      fprintf(stderr, "memshell: solve %d: %d Newton iterations so far, "
+              "max |x - X| = %.3e\n", u, its, step);
+    if (u >= s->opt.ref_updates || step <= tol)
+      break;
+    memcpy(s->X, s->x, (size_t)s->ndof * sizeof(double));
+  }
+  if (newton_its)
+    *newton_its = its;
+  return 0;
+}

@@ -1,0 +1,37 @@
+# tests/shell: the shell path of issue 12 (docs/shell.md), label "shell".
+# Each spec is compiled by memc to its kernel C at build time.
+function(shell_kernel name)
+  set(_c ${CMAKE_CURRENT_BINARY_DIR}/${name}_kernel.c)
+  add_custom_command(OUTPUT ${_c}
+    COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/${name}.mem --emit-c ${_c}
+    DEPENDS memc ${CMAKE_CURRENT_SOURCE_DIR}/${name}.mem
+    COMMENT "memc: shell kernel ${name}")
+  set(${name}_KERNEL ${_c} PARENT_SCOPE)
+endfunction()
+shell_kernel(bending)
+shell_kernel(cylinder)
+
+# the emitted kernels alone (no PETSc): closed forms and finite differences
+add_executable(shell_kernel_test kernel_test.c ${bending_KERNEL})
+target_include_directories(shell_kernel_test PRIVATE ${PROJECT_SOURCE_DIR}/shell/include)
+target_compile_options(shell_kernel_test PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(shell_kernel_test PRIVATE m)
+add_test(NAME shell_kernel COMMAND shell_kernel_test)
+set_tests_properties(shell_kernel PROPERTIES LABELS shell)
+
+# the runtime on PETSc.  Under the sanitizers, LeakSanitizer reports
+# OpenMPI's own allocations at MPI_Init/Finalize (not ours, and not
+# freeable by us), so leak detection is off for this test; ASan and UBSan
+# still check every access of libmemshell and the kernels.
+add_executable(shell_cylinder_test cylinder_test.c ${cylinder_KERNEL})
+target_compile_options(shell_cylinder_test PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(shell_cylinder_test PRIVATE memshell)
+add_test(NAME shell_cylinder COMMAND shell_cylinder_test)
+set_tests_properties(shell_cylinder PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# a spec error in a shell spec: file:line:col, caret, hint
+add_test(NAME shell_diag_undefined
+  COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/bad_name.mem --emit-c ${CMAKE_CURRENT_BINARY_DIR}/bad_name.c)
+set_tests_properties(shell_diag_undefined PROPERTIES LABELS shell
+  PASS_REGULAR_EXPRESSION "bad_name.mem:11:15: error: undefined name 'kapa'.*did you mean 'kappa'")
