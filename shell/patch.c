@@ -500,6 +500,33 @@ double ms_ring_sum(const ms_shell *s, const double *R, int ring, int comp) {
   return sum;
 }
 
+int ms__eval(ms_shell *s, double u, double v, double *z, double *ref) {
+  int p = s->p, np1 = p + 1, n1 = s->ne[1];
+  double su = u * s->ne[0], sv = v * n1;
+  int e0 = (int)floor(su), e1 = (int)floor(sv);
+  if (e0 < 0) e0 = 0;
+  if (e0 > s->ne[0] - 1) e0 = s->ne[0] - 1;
+  if (e1 < 0) e1 = 0;
+  if (e1 > n1 - 1) e1 = n1 - 1;
+  double Up[64], Uv[4096 + 16], du[24], dv[24], Nu[24], Nv[24];
+  for (int i = 0; i <= 2 * p + 1; i++)
+    Up[i] = i - p;
+  for (int i = 0; i <= n1 + 2 * p; i++)
+    Uv[i] = i <= p ? 0 : i >= n1 + p ? n1 : i - p;
+  ders_basis(p, su - e0, p, Up, du);
+  ders_basis(e1 + p, sv, p, Uv, dv);
+  for (int a = 0; a <= p; a++)
+    for (int k = 0; k < 3; k++) {
+      Nu[a * 3 + k] = du[k * np1 + a] * pow(s->ne[0], k);
+      Nv[a * 3 + k] = dv[k * np1 + a] * pow(n1, k);
+    }
+  local_dofs(s, e0, e1);
+  basis(s, Nu, Nv);
+  kin(s, s->x, z);
+  kin(s, s->X, ref);
+  return 0;
+}
+
 int ms_radius(ms_shell *s, double *rmin, double *rmax, double *rmean) {
   int np1 = s->p + 1;
   double z[MEMSHELL_NK], lo = INFINITY, hi = -INFINITY, sum = 0, area = 0;

@@ -63,6 +63,8 @@ int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
                  double *energy, ms_kin_fn kin, void *ctx);
 /* x's fixed components from the original reference and the fix values */
 void ms__apply_fixes(ms_shell *s, double *x);
+/* the kinematics of the state and the reference at (u, v) */
+int ms__eval(ms_shell *s, double u, double v, double *z, double *ref);
 int ms__petsc_setup(ms_shell *s);
 void ms__petsc_free(ms_shell *s);
 

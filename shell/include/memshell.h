@@ -60,4 +60,13 @@ double ms_ring_sum(const ms_shell *s, const double *R, int ring, int comp);
  * quantities at the quadrature points of the current state */
 int ms_radius(ms_shell *s, double *rmin, double *rmax, double *rmean);
 
+/* VTK XML output (output.c): the evaluated surface on a structured grid
+ * of sub x sub points an element (the seam u = 1 repeated, so the tube
+ * closes), with point data H, K, J, I1 (the built-in quantities) and the
+ * normal; and a ParaView collection of n such files at the given steps
+ * (file names relative to the .pvd's directory). */
+int ms_write_vts(ms_shell *s, const char *path, int sub);
+int ms_write_pvd(const char *path, int n, const char *const *files,
+                 const double *steps, char *msg, int msg_size);
+
 #endif /* MEMSHELL_H */

@@ -28,6 +28,7 @@ target_compile_options(shell_cylinder_test PRIVATE ${MEMC_WARNINGS})
 target_link_libraries(shell_cylinder_test PRIVATE memshell)
 add_test(NAME shell_cylinder COMMAND shell_cylinder_test)
 set_tests_properties(shell_cylinder PROPERTIES LABELS shell
+  FIXTURES_SETUP shell_vtk
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 
 # a spec error in a shell spec: file:line:col, caret, hint
@@ -35,3 +36,9 @@ add_test(NAME shell_diag_undefined
   COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/bad_name.mem --emit-c ${CMAKE_CURRENT_BINARY_DIR}/bad_name.c)
 set_tests_properties(shell_diag_undefined PROPERTIES LABELS shell
   PASS_REGULAR_EXPRESSION "bad_name.mem:11:15: error: undefined name 'kapa'.*did you mean 'kappa'")
+
+# the VTK files shell_cylinder wrote, read back by Python's XML parser
+add_test(NAME shell_vtk_readback
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_vtk.py ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(shell_vtk_readback PROPERTIES LABELS shell
+  FIXTURES_REQUIRED shell_vtk)

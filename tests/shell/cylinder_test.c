@@ -11,7 +11,9 @@
  *      error (and drop when the quadrature is raised);
  *   3. Newton from a reference cylinder of radius 9 nm (rest: 7.0711 nm)
  *      with an axially varying start: radius and force to 1e-4 at the
- *      finest mesh, and the observed orders of convergence.
+ *      finest mesh, and the observed orders of convergence;
+ *   4. VTK output of the reference and the rest state (check_vtk.py reads
+ *      it back).
  * Usage: cylinder_test [PETSc options]
  */
 #include "memshell.h"
@@ -215,6 +217,22 @@ static void convergence(void) {
   }
 }
 
+/* 4. VTK output: the reference (step 0) and the rest state (step 1) of
+ * a degree-3 32 x 3 tube, read back by check_vtk.py */
+static void vtk_out(void) {
+  ms_shell *s = make(3, 32, 3, 0, 30);
+  char msg[256];
+  const char *files[2] = {"shell_cylinder_0.vts", "shell_cylinder_1.vts"};
+  double steps[2] = {0, 1};
+  if (ms_write_vts(s, files[0], 4) || ms_solve(s, NULL) ||
+      ms_write_vts(s, files[1], 4) ||
+      ms_write_pvd("shell_cylinder.pvd", 2, files, steps, msg, sizeof msg)) {
+    printf("FAIL VTK output: %s\n", ms_message(s));
+    fails++;
+  }
+  ms_destroy(s);
+}
+
 int main(int argc, char **argv) {
   if (PetscInitialize(&argc, &argv, NULL, NULL))
     return 2;
@@ -222,6 +240,7 @@ int main(int argc, char **argv) {
   tangent_check(3);
   exact_residual();
   convergence();
+  vtk_out();
   if (fails)
     printf("%d failures\n", fails);
   else
