@@ -49,6 +49,8 @@ add_subdirectory(runtime)
 # libmemshell, the shell runtime (PETSc + MPI; issue 12)
 add_subdirectory(shell)
 add_subdirectory(compiler)
+# `memc -o` links shell programs against libmemshell (compiler/shell_emit.c)
+add_dependencies(memc memshell)
 # memplot (installed with memc; its install rule) -- before tests/, which
 # run it with the interpreter tools/ chose
 add_subdirectory(tools)

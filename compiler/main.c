@@ -410,11 +410,11 @@ static int run(const Opts *o) {
               "dump\n", o->spec);
       return 2;
     }
-    if (!check_outputs(o, NULL))
+    const char *sx = o->dump ? NULL : o->exe ? o->exe
+                     : o->emit_c ? NULL : default_exe(o->spec);
+    if (!check_outputs(o, sx))
       return 1;
-    return shell_compile(cc, &src, o->emit_c, o->dump || o->emit_c ? o->exe
-                         : o->exe ? o->exe : default_exe(o->spec),
-                         o->dump == ST_C);
+    return shell_compile(cc, &src, o->emit_c, sx, o->dump == ST_C);
   }
   if (o->dump == ST_TOKENS)
     return dump_tokens(&src);

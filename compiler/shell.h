@@ -81,8 +81,9 @@ ShellDerivs *shell_diff(Memc *cc, ShellSpec *s);
 const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,
                        const ShellBuiltins *b, const Source *src);
 
-/* the whole shell path for the driver: --emit-c FILE (or - for stdout) is
- * the only output of this slice; returns the exit status */
+/* the whole shell path for the driver: the C to emit_c (NULL: none, "-":
+ * stdout) or to stdout (dump_c), and the program exe (NULL: none) built
+ * against libmemshell of this build tree; returns the exit status */
 int shell_compile(Memc *cc, const Source *src, const char *emit_c,
                   const char *exe, bool dump_c);
 

@@ -289,6 +289,25 @@ int ms_create(const memshell_problem *p, const double *par,
   return 0;
 }
 
+int ms_set_param(ms_shell *s, int i, double value) {
+  if (i < 0 || i >= s->prob->n_param)
+    return ms__fail(s, "parameter index %d: problem %s has %d parameters", i,
+                    s->prob->name, s->prob->n_param);
+  s->par[i] = value;
+  s->prob->fix_values(s->par, s->fixval);
+  ms__apply_fixes(s, s->x);
+  return 0;
+}
+
+const double *ms_params(const ms_shell *s) { return s->par; }
+
+int ms_param_index(const ms_shell *s, const char *name) {
+  for (int i = 0; i < s->prob->n_param; i++)
+    if (!strcmp(s->prob->params[i].name, name))
+      return i;
+  return -1;
+}
+
 void ms_destroy(ms_shell *s) {
   if (!s)
     return;

@@ -37,6 +37,16 @@ double *ms_state(ms_shell *s);            /* [ndof] current control points,
                                              x of point (i, j) at 3 (i + n0 j) */
 const double *ms_reference(const ms_shell *s);
 
+/* set parameter i (the fixed displacements follow; the reference
+ * surface does not: it is built once, by ms_create).  The next ms_solve
+ * starts from the current state: a sweep is a loop of ms_set_param and
+ * ms_solve.  Returns 1 for a bad index. */
+int ms_set_param(ms_shell *s, int i, double value);
+/* the parameter values in effect [n_param] */
+const double *ms_params(const ms_shell *s);
+/* the index of the parameter named name, or -1 */
+int ms_param_index(const ms_shell *s, const char *name);
+
 /* Newton (with the reference updates of the options); *newton_its: the
  * total count (may be NULL) */
 int ms_solve(ms_shell *s, int *newton_its);
@@ -68,5 +78,9 @@ int ms_radius(ms_shell *s, double *rmin, double *rmax, double *rmean);
 int ms_write_vts(ms_shell *s, const char *path, int sub);
 int ms_write_pvd(const char *path, int n, const char *const *files,
                  const double *steps, char *msg, int msg_size);
+
+/* main.c: the command line of a shell program (`memc -o`, docs/shell.md):
+ * returns the exit status (0, 1 failure, 2 usage) */
+int ms_main(const memshell_problem *p, int argc, char **argv);
 
 #endif /* MEMSHELL_H */

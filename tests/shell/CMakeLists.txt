@@ -42,3 +42,10 @@ add_test(NAME shell_vtk_readback
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_vtk.py ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(shell_vtk_readback PROPERTIES LABELS shell
   FIXTURES_REQUIRED shell_vtk)
+
+# `memc -o` for a shell spec and the program's command line (ms_main)
+add_test(NAME shell_cli
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_cli.sh $<TARGET_FILE:memc>
+          ${CMAKE_CURRENT_SOURCE_DIR}/cylinder.mem ${CMAKE_CURRENT_BINARY_DIR}/cli)
+set_tests_properties(shell_cli PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

@@ -13,7 +13,8 @@
  *      with an axially varying start: radius and force to 1e-4 at the
  *      finest mesh, and the observed orders of convergence;
  *   4. VTK output of the reference and the rest state (check_vtk.py reads
- *      it back).
+ *      it back);
+ *   5. a sweep in sigma, each solve from the last state.
  * Usage: cylinder_test [PETSc options]
  */
 #include "memshell.h"
@@ -217,6 +218,40 @@ static void convergence(void) {
   }
 }
 
+/* 5. a sweep in sigma from 0.1 down to 0.025 pN/nm and back up to 0.4,
+ * each step from the last: the radius follows sqrt(kappa/(4 sigma)) and
+ * the force 2 pi sqrt(sigma kappa) (degree 3, 32 x 3: the discretization
+ * error there is 1e-6) */
+static void sweep(void) {
+  ms_shell *s = make(3, 32, 3, 0, 40);
+  int is = ms_param_index(s, "sigma");
+  double kappa = memshell_problem_cylinder.params[P_KAPPA].value, worst = 0;
+  double sig[] = {0.1, 0.07, 0.05, 0.035, 0.025, 0.05, 0.1, 0.2, 0.4};
+  double *R = calloc(ms_ndof(s), sizeof *R);
+  expect(is == P_SIGMA, "sigma is parameter %g, want %g", is, P_SIGMA);
+  for (size_t k = 0; k < sizeof sig / sizeof *sig; k++) {
+    int its = 0;
+    double lo, hi, r;
+    if (ms_set_param(s, is, sig[k]) || ms_solve(s, &its)) {
+      printf("FAIL sweep at sigma = %g: %s\n", sig[k], ms_message(s));
+      fails++;
+      break;
+    }
+    ms_radius(s, &lo, &hi, &r);
+    ms_residual(s, NULL, R, NULL);
+    double F = ms_ring_sum(s, R, MEMSHELL_RING_OUTER, 2);
+    double er = fabs(r / sqrt(kappa / (4 * sig[k])) - 1),
+           ef = fabs(F / (2 * PI * sqrt(sig[k] * kappa)) - 1);
+    printf("sweep sigma %.3f: radius %.8f (err %.2e), force %.8f (err %.2e), "
+           "%d Newton its\n", sig[k], r, er, F, ef, its);
+    worst = fmax(worst, fmax(er, ef));
+  }
+  expect(worst < 2e-5, "sweep: worst relative error %.3e (want < %.0e)", worst,
+         2e-5);
+  free(R);
+  ms_destroy(s);
+}
+
 /* 4. VTK output: the reference (step 0) and the rest state (step 1) of
  * a degree-3 32 x 3 tube, read back by check_vtk.py */
 static void vtk_out(void) {
@@ -241,6 +276,7 @@ int main(int argc, char **argv) {
   exact_residual();
   convergence();
   vtk_out();
+  sweep();
   if (fails)
     printf("%d failures\n", fails);
   else

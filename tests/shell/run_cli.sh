@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# run_cli.sh MEMC SPEC WORKDIR -- `memc -o` on a shell spec, then the
+# program's command line: a sweep in sigma at kappa = 40 (radius and axial
+# force against sqrt(kappa/(4 sigma)) and 2 pi sqrt(sigma kappa) to 2e-5,
+# degree 3, 32 x 3), the VTK collection of the sweep, and the errors of a
+# bad option and a bad parameter name (exit 2, the valid choices listed).
+set -euo pipefail
+memc=$1 spec=$2 work=$3
+rm -rf "$work" && mkdir -p "$work" && cd "$work"
+"$memc" "$spec" -o cylinder
+./cylinder -q --degree 3 --mesh 32x3 --set kappa=40 \
+  --sweep sigma=0.05:0.2:3 --csv sweep.csv --vtk "$work/sweep"
+/usr/bin/python3 - <<'PY'
+import csv, math, sys
+import xml.etree.ElementTree as ET
+rows = list(csv.DictReader(open("sweep.csv")))
+bad = 0
+if len(rows) != 4:
+    print("FAIL: %d rows, want 4" % len(rows)); sys.exit(1)
+for r in rows:
+    k, s = float(r["kappa"]), float(r["sigma"])
+    er = abs(float(r["radius_nm"]) / math.sqrt(k / (4 * s)) - 1)
+    ef = abs(float(r["F_axial_pN"]) / (2 * math.pi * math.sqrt(s * k)) - 1)
+    print("sigma %.3f: radius err %.2e, force err %.2e" % (s, er, ef))
+    if not (k == 40 and er < 2e-5 and ef < 2e-5):
+        print("FAIL at sigma %g" % s); bad = 1
+files = [d.get("file") for d in ET.parse("sweep.pvd").getroot().iter("DataSet")]
+if files != ["sweep_%d.vts" % i for i in range(4)]:
+    print("FAIL: pvd lists %s" % files); bad = 1
+for f in files:
+    ET.parse(f)  # well-formed
+sys.exit(bad)
+PY
+set +e
+./cylinder --bogus > out.txt 2>&1; rc=$?
+set -e
+[ $rc -eq 2 ] && grep -q "unknown option '--bogus' (valid: --set, --sweep" out.txt \
+  || { echo "FAIL: --bogus gave $rc"; cat out.txt; exit 1; }
+set +e
+./cylinder --set kapa=1 > out.txt 2>&1; rc=$?
+set -e
+[ $rc -eq 2 ] && grep -q "no parameter 'kapa'; the parameters: kappa sigma" out.txt \
+  || { echo "FAIL: --set kapa gave $rc"; cat out.txt; exit 1; }
+echo "run_cli: all checks passed"
