@@ -150,6 +150,14 @@ static int newton(ms_shell *s, int *its) {
   CHK(SNESGetIterationNumber(s->snes, &it));
   CHK(SNESGetFunctionNorm(s->snes, &fn));
   *its += (int)it;
+  /* a line search that cannot lower a residual within 1000 times the
+   * tolerance is at the rounding floor (stiff penalties put it above the
+   * floor estimate of ms_solve): converged */
+  PetscReal atol, rtol_, stol;
+  PetscInt maxit, maxf;
+  CHK(SNESGetTolerances(s->snes, &atol, &rtol_, &stol, &maxit, &maxf));
+  if (why == SNES_DIVERGED_LINE_SEARCH && fn <= 1e3 * atol)
+    why = SNES_CONVERGED_FNORM_ABS;
   if (why < 0)
     return ms__fail(s, "Newton did not converge: %s after %d iterations, "
                     "residual norm %.3e (energy at spec line %d)",

@@ -49,3 +49,10 @@ add_test(NAME shell_cli
           ${CMAKE_CURRENT_SOURCE_DIR}/cylinder.mem ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(shell_cli PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# the seed's normal penalty against the exact slope ties, as gamma grows
+add_test(NAME shell_penalty
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_penalty.sh $<TARGET_FILE:memc>
+          ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/penalty)
+set_tests_properties(shell_penalty PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

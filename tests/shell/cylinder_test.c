@@ -220,8 +220,7 @@ static void convergence(void) {
 
 /* 5. a sweep in sigma from 0.1 down to 0.025 pN/nm and back up to 0.4,
  * each step from the last: the radius follows sqrt(kappa/(4 sigma)) and
- * the force 2 pi sqrt(sigma kappa) (degree 3, 32 x 3: the discretization
- * error there is 1e-6) */
+ * the force 2 pi sqrt(sigma kappa) (degree 3, 32 x 3) */
 static void sweep(void) {
   ms_shell *s = make(3, 32, 3, 0, 40);
   int is = ms_param_index(s, "sigma");
@@ -246,8 +245,10 @@ static void sweep(void) {
            "%d Newton its\n", sig[k], r, er, F, ef, its);
     worst = fmax(worst, fmax(er, ef));
   }
-  expect(worst < 2e-5, "sweep: worst relative error %.3e (want < %.0e)", worst,
-         2e-5);
+  /* the shape is self-similar in sigma: the relative error is that of
+   * the 32-element rest state, 1.05e-6, at every step */
+  expect(worst < 2e-6, "sweep: worst relative error %.3e (want < %.0e)", worst,
+         2e-6);
   free(R);
   ms_destroy(s);
 }
