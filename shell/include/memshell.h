@@ -25,7 +25,8 @@ typedef struct ms_options {
   int verbose;       /* 1: a line per solve */
 } ms_options;
 
-/* par: [n_param] or NULL (the defaults) */
+/* par: [n_param] or NULL (the defaults).  On failure *out is NULL (out
+ * of memory) or holds the message (ms_message); ms_destroy it either way. */
 int ms_create(const memshell_problem *p, const double *par,
               const ms_options *o, ms_shell **out);
 void ms_destroy(ms_shell *s);
