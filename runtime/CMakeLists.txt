@@ -3,6 +3,7 @@ add_library(memrt STATIC
   src/solution.c
   src/colloc.c
   src/solve.c
+  src/linsol_abd.c
   src/sweep.c
   src/cont.c
   src/arc.c

@@ -256,4 +256,37 @@ int mrt_run_push(mrt_run *run, double value, const double *par, int np,
 /* Does the problem carry parameter Jacobians? */
 int mrt_has_pjac(const mrt_problem *P);
 
+/* ---- linsol_abd.c: the structured direct solver ----
+ * A SUNLinearSolver for square CSR matrices that are banded after a row
+ * reordering, bordered by up to 64 dense trailing columns and as many
+ * dense rows (the collocation Jacobian).  Band LU with partial pivoting
+ * inside the band, the border by its Schur complement (see the file's
+ * design comment).  `fallback` (not owned, may be NULL) takes over setup
+ * and solves when the pattern does not fit or a band pivot is tiny;
+ * mode MRT_ABD_AUTO does that, MRT_ABD_ONLY fails instead, MRT_ABD_OFF
+ * always uses the fallback. */
+#include <sundials/sundials_linearsolver.h>
+#define MRT_ABD_AUTO 0
+#define MRT_ABD_ONLY 1
+#define MRT_ABD_OFF 2
+SUNLinearSolver mrt_abd_new(SUNContext ctx, SUNLinearSolver fallback,
+                            int mode);
+void mrt_abd_set_mode(SUNLinearSolver LS, int mode);
+/* Which factors the last setup made: 1 the band solver's, 2 the
+ * fallback's, 0 none (failed, or forgotten). */
+int mrt_abd_active(SUNLinearSolver LS);
+/* Drop the factors (the next solve fails until a setup). */
+void mrt_abd_forget(SUNLinearSolver LS);
+/* sign(det M) of the last band factorization (natural row order); 0 when
+ * the band factors are not active. */
+int mrt_abd_det_sign(SUNLinearSolver LS);
+/* Does the last analysed pattern fit?  Its band size, border size and
+ * band widths (any pointer may be NULL). */
+int mrt_abd_fits(SUNLinearSolver LS, int *nb, int *k, int *kl, int *ku);
+/* Allocations made so far (reuse at the same size makes none). */
+long mrt_abd_allocs(SUNLinearSolver LS);
+/* max |S| / max |M| of the last band factorization (S: the Schur
+ * complement on the border). */
+double mrt_abd_growth(SUNLinearSolver LS);
+
 #endif /* MRT_INTERNAL_H */

@@ -1,0 +1,726 @@
+/*
+ * linsol_abd.c -- a structured direct solver for the collocation Jacobian
+ * as a SUNDIALS SUNLinearSolver ("ABD": bordered almost block diagonal),
+ * with an optional fallback solver (KLU) for patterns that do not fit.
+ *
+ * Design.  The matrix M (CSR, natural row order) is read as
+ *
+ *     Pi M = [ A  B ]    A: NB x NB banded (lower kl, upper ku)
+ *            [ C  D ]    B, D: the k trailing dense columns (unknowns,
+ *                        continuation parameter); C, D: k border rows
+ *
+ * and factored by Gaussian elimination with partial pivoting inside the
+ * band (row interchanges limited to the band, multipliers kept in place,
+ * as LAPACK's dgbtrf), carrying B along and eliminating the border rows C
+ * with the same pivots (so D becomes the Schur complement S = D - C A^-1 B,
+ * factored by dense LU with partial pivoting).  Everything is taken from
+ * the CSR pattern, nothing from a particular spec:
+ *   - the k border columns are the trailing columns that are dense (at
+ *     least NX/4 entries);
+ *   - every row gets the span [lo, hi] of its non-border columns; rows
+ *     spanning far more than the typical row (a condition that couples
+ *     far-apart nodes, the arclength row) or with no band column become
+ *     border rows, and the remaining border places are filled with the
+ *     last rows in natural order (the conditions of the unknowns, which
+ *     the residual order matches to the unknown columns);
+ *   - the band rows are sorted by lo (counting sort), which for the
+ *     collocation rows and the conditions at one end of a phase chain
+ *     gives a band of width about 3n.
+ * The analysis costs O(nnz + NX) and runs only when the pattern differs
+ * from the stored copy; a factorization costs O(NB kl (kl + ku + k)).
+ * The pattern does not fit (mrt_abd_fits() == 0) when more rows are wide
+ * than there are border columns, or the band would be wider than a few
+ * typical rows; a pivot that is zero or tiny against its column (the band
+ * block nearly singular although M may be fine) rejects the numbers too.
+ * In both cases setup hands the matrix to the fallback solver, if one was
+ * given, and routes solves there until the next setup.
+ *
+ * det M = sign(Pi) det A det S: the sign comes from the row permutation,
+ * the band interchanges and the pivots (mrt_abd_det_sign), in the natural
+ * row order the residual uses, like the KLU reading in newton.c.
+ *
+ * Storage grows geometrically (x1.5) when a size exceeds its capacity and
+ * is never freed before mrt_abd's free; a setup at an unchanged or smaller
+ * size allocates nothing (mrt_abd_allocs counts the allocations).
+ *
+ * Why written here: SUNDIALS ships dense, band (no border) and general
+ * sparse (KLU, SuperLU_MT) direct solvers; LAPACK's dgbtrf has no border
+ * and would need a band copy of the unknowns' columns (k dense columns of
+ * N rows make the whole matrix dense in band form); COLROW/SOLVEBLOK
+ * (Fortran, no packages on Debian) solve ABD matrices without the dense
+ * border rows and columns of a continuation.  KLU, the general solver,
+ * pays a symbolic analysis and a pivot search at every new mesh and
+ * indirect addressing in every refactorization; here a band pivot search
+ * is a scan of kl + 1 numbers.  Measured figures: docs/performance.md.
+ */
+#include "mrt_internal.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <sunmatrix/sunmatrix_sparse.h>
+#include <nvector/nvector_serial.h>
+
+#define ABD_KMAX 64 /* most border columns */
+/* largest max |S| / max |M| accepted: beyond, the band block is nearly
+ * singular and the Schur complement carries its error */
+#define ABD_MAX_GROWTH 1e9
+
+typedef struct abd {
+  SUNLinearSolver fb; /* fallback (not owned), may be NULL */
+  int mode;           /* MRT_ABD_AUTO / _ONLY / _OFF */
+  int active;         /* 0 none, 1 the band factors, 2 the fallback */
+  int fits;           /* the stored pattern fits */
+  int last_flag;
+  int sign;           /* sign of det M from the band factors */
+  int rejected;       /* the numbers of this pattern did not suit */
+  double growth;      /* max |S| / max |M| of the last factorization */
+  long allocs;
+  /* pattern copy (key of the analysis) */
+  sunindextype nx;
+  int64_t nnz;
+  int64_t *rp, *ci;
+  sunindextype cap_nx;
+  int64_t cap_nnz;
+  /* analysis */
+  sunindextype nb, k;  /* band size, border size */
+  sunindextype kl, ku, w; /* band widths, row storage width 2kl+ku+1 */
+  int psign;            /* sign of the row permutation */
+  sunindextype *perm;   /* [nx] position -> natural row */
+  sunindextype *pos;    /* [nx] natural row -> position */
+  sunindextype *lo, *hi; /* [nx] row spans; work */
+  sunindextype *iwork;  /* [nx + 1] */
+  unsigned char *seen;  /* [nx] */
+  /* factors */
+  double *U;            /* [nb * w]: position i holds columns i-kl .. */
+  size_t cap_U;
+  double *Bc;           /* [nb * k] band rows x border columns */
+  double *Cr;           /* [k * nb] border rows x band columns */
+  size_t cap_Cr;
+  double *Sd;           /* [k * k] Schur complement, then its LU */
+  double *colmax;       /* [nb] original column size, for the pivot test */
+  sunindextype *rend;   /* [nb] last column of each position's row */
+  sunindextype *piv;    /* [nb] band interchanges */
+  int spiv[ABD_KMAX];   /* Schur interchanges */
+  double *wv;           /* [nx] solve work */
+} abd;
+
+#define CONTENT(LS) ((abd *)(LS)->content)
+
+/* ------------------------------------------------------------------ */
+/* Storage                                                              */
+/* ------------------------------------------------------------------ */
+
+static int grow_arr(abd *a, void **p, size_t *cap, size_t need, size_t sz) {
+  size_t c;
+  void *q;
+  if (need <= *cap && *p)
+    return 0;
+  c = *cap + *cap / 2;
+  if (c < need)
+    c = need;
+  if (c < 1)
+    c = 1;
+  q = realloc(*p, c * sz);
+  if (!q)
+    return 1;
+  *p = q;
+  *cap = c;
+  a->allocs++;
+  return 0;
+}
+
+/* The per-row arrays, at a capacity in rows and nonzeros. */
+static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
+  if (nx > a->cap_nx) {
+    sunindextype c = a->cap_nx + a->cap_nx / 2;
+    void *p[9];
+    int i;
+    if (c < nx)
+      c = nx;
+    p[0] = realloc(a->rp, sizeof(int64_t) * ((size_t)c + 1));
+    if (p[0]) a->rp = p[0];
+    p[1] = realloc(a->perm, sizeof(sunindextype) * (size_t)c);
+    if (p[1]) a->perm = p[1];
+    p[2] = realloc(a->pos, sizeof(sunindextype) * (size_t)c);
+    if (p[2]) a->pos = p[2];
+    p[3] = realloc(a->lo, sizeof(sunindextype) * (size_t)c);
+    if (p[3]) a->lo = p[3];
+    p[4] = realloc(a->hi, sizeof(sunindextype) * (size_t)c);
+    if (p[4]) a->hi = p[4];
+    p[5] = realloc(a->iwork, sizeof(sunindextype) * ((size_t)c + 1));
+    if (p[5]) a->iwork = p[5];
+    p[6] = realloc(a->seen, (size_t)c);
+    if (p[6]) a->seen = p[6];
+    p[7] = realloc(a->colmax, sizeof(double) * (size_t)c);
+    if (p[7]) a->colmax = p[7];
+    p[8] = realloc(a->wv, sizeof(double) * (size_t)c);
+    if (p[8]) a->wv = p[8];
+    a->allocs++;
+    for (i = 0; i < 9; i++)
+      if (!p[i])
+        return 1;
+    {
+      void *r = realloc(a->rend, sizeof(sunindextype) * (size_t)c);
+      void *q = r ? realloc(a->piv, sizeof(sunindextype) * (size_t)c) : NULL;
+      if (r)
+        a->rend = r;
+      if (q)
+        a->piv = q;
+      if (!r || !q)
+        return 1;
+    }
+    a->cap_nx = c;
+  }
+  if (nnz > a->cap_nnz) {
+    int64_t c = a->cap_nnz + a->cap_nnz / 2;
+    int64_t *q;
+    if (c < nnz)
+      c = nnz;
+    q = realloc(a->ci, sizeof(int64_t) * (size_t)c);
+    if (!q)
+      return 1;
+    a->ci = q;
+    a->cap_nnz = c;
+    a->allocs++;
+  }
+  return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* Analysis                                                             */
+/* ------------------------------------------------------------------ */
+
+static int perm_sign(const sunindextype *p, sunindextype n,
+                     unsigned char *seen) {
+  sunindextype i;
+  int s = 1;
+  memset(seen, 0, (size_t)n);
+  for (i = 0; i < n; i++) {
+    sunindextype j = i, len = 0;
+    if (seen[i])
+      continue;
+    while (!seen[j]) {
+      seen[j] = 1;
+      j = p[j];
+      len++;
+    }
+    if (len % 2 == 0)
+      s = -s;
+  }
+  return s;
+}
+
+/* Read the pattern rp/ci (nx rows) into the band-plus-border form; sets
+ * a->fits.  Returns 1 when out of memory. */
+static int analyse(abd *a, sunindextype nx, const int64_t *rp,
+                   const int64_t *ci) {
+  const int64_t nnz = rp[nx];
+  sunindextype i, c, k, nb, nw, kl, ku, s90, wide, *cnt;
+  int64_t q;
+  a->fits = 0;
+  a->rejected = 0;
+  a->nx = 0; /* no valid key until the end */
+  if (nx <= 0 || nnz < 0)
+    return 0;
+  if (reserve_rows(a, nx, nnz))
+    return 1;
+  memcpy(a->rp, rp, sizeof(int64_t) * ((size_t)nx + 1));
+  memcpy(a->ci, ci, sizeof(int64_t) * (size_t)nnz);
+  a->nnz = nnz;
+  a->nx = nx;
+  /* border columns: the trailing run of dense columns */
+  cnt = a->iwork;
+  memset(cnt, 0, sizeof(sunindextype) * (size_t)nx);
+  for (q = 0; q < nnz; q++)
+    if (ci[q] >= 0 && ci[q] < nx)
+      cnt[ci[q]]++;
+  for (k = 0; k < nx && 4 * cnt[nx - 1 - k] >= nx; k++)
+    ;
+  if (k > ABD_KMAX)
+    return 0;
+  nb = nx - k;
+  /* row spans over the band columns; histogram of spans */
+  memset(cnt, 0, sizeof(sunindextype) * ((size_t)nb + 1));
+  for (i = 0; i < nx; i++) {
+    sunindextype l = nb, h = -1;
+    for (q = rp[i]; q < rp[i + 1]; q++) {
+      c = (sunindextype)ci[q];
+      if (c < 0 || c >= nx)
+        return 0;
+      if (c < nb) {
+        if (c < l)
+          l = c;
+        if (c > h)
+          h = c;
+      }
+    }
+    a->lo[i] = l;
+    a->hi[i] = h;
+    if (h >= 0)
+      cnt[h - l]++;
+  }
+  /* the typical span: 90% of the rows with band entries span no more */
+  {
+    sunindextype tot = 0, acc = 0;
+    for (c = 0; c <= nb; c++)
+      tot += cnt[c];
+    for (s90 = 0; s90 < nb; s90++) {
+      acc += cnt[s90];
+      if (10 * acc >= 9 * tot)
+        break;
+    }
+  }
+  wide = 2 * s90 + 8;
+  /* border rows: wide rows and rows without band columns, then the last
+   * rows in natural order; seen[i] = 1 marks a border row */
+  memset(a->seen, 0, (size_t)nx);
+  nw = 0;
+  for (i = 0; i < nx; i++)
+    if (a->hi[i] < 0 || a->hi[i] - a->lo[i] > wide) {
+      a->seen[i] = 1;
+      nw++;
+    }
+  if (nw > k)
+    return 0;
+  for (i = nx - 1; i >= 0 && nw < k; i--)
+    if (!a->seen[i]) {
+      a->seen[i] = 1;
+      nw++;
+    }
+  /* band rows by lo (stable counting sort), then the border rows */
+  memset(cnt, 0, sizeof(sunindextype) * ((size_t)nb + 1));
+  for (i = 0; i < nx; i++)
+    if (!a->seen[i])
+      cnt[a->lo[i] + 1]++;
+  for (c = 0; c < nb; c++)
+    cnt[c + 1] += cnt[c];
+  {
+    sunindextype b = nb;
+    for (i = 0; i < nx; i++) {
+      sunindextype p = a->seen[i] ? b++ : cnt[a->lo[i]]++;
+      a->perm[p] = i;
+      a->pos[i] = p;
+    }
+  }
+  kl = 0;
+  ku = 0;
+  for (i = 0; i < nx; i++)
+    if (!a->seen[i]) {
+      sunindextype p = a->pos[i];
+      if (p - a->lo[i] > kl)
+        kl = p - a->lo[i];
+      if (a->hi[i] - p > ku)
+        ku = a->hi[i] - p;
+    }
+  if (nb > 0 && kl + ku > 4 * (s90 + 1) + 16)
+    return 0;
+  a->nb = nb;
+  a->k = k;
+  a->kl = kl;
+  a->ku = ku;
+  a->w = 2 * kl + ku + 1;
+  a->psign = perm_sign(a->perm, nx, a->seen);
+  /* factor storage */
+  {
+    size_t nU = (size_t)nb * (size_t)a->w, nC = (size_t)k * (size_t)nb;
+    size_t nB = (size_t)nb * (size_t)k + (size_t)k * (size_t)k;
+    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU, sizeof(double)))
+      return 1;
+    /* Cr | Bc | Sd in one block */
+    if (grow_arr(a, (void **)&a->Cr, &a->cap_Cr, nC + nB, sizeof(double)))
+      return 1;
+    a->Bc = a->Cr + nC;
+    a->Sd = a->Bc + (size_t)nb * (size_t)k;
+  }
+  a->fits = 1;
+  return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* Factorization and solve                                              */
+/* ------------------------------------------------------------------ */
+
+/* Scatter the values and factor; 0 on success, 1 when a pivot is zero or
+ * tiny (the band block or the Schur complement is singular). */
+static int factor(abd *a, const double *v) {
+  const sunindextype nb = a->nb, k = a->k, kl = a->kl, w = a->w;
+  const int64_t *rp = a->rp, *ci = a->ci;
+  double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd;
+  sunindextype i, j, r, u;
+  int sign = a->psign;
+  memset(U, 0, sizeof(double) * (size_t)nb * (size_t)w);
+  memset(Cr, 0, sizeof(double) *
+                    ((size_t)k * (size_t)nb + (size_t)nb * (size_t)k +
+                     (size_t)k * (size_t)k));
+  double mmax = 0.0;
+  for (j = 0; j < nb; j++)
+    a->colmax[j] = 0.0;
+  for (i = 0; i < (sunindextype)rp[nb + k]; i++)
+    if (fabs(v[i]) > mmax)
+      mmax = fabs(v[i]);
+  for (i = 0; i < nb + k; i++) {
+    const sunindextype row = a->perm[i];
+    int64_t q;
+    if (i < nb) {
+      double *Ui = U + (size_t)i * w - (i - kl); /* Ui[c]: column c */
+      double *Bi = Bc + (size_t)i * k;
+      for (q = rp[row]; q < rp[row + 1]; q++) {
+        const sunindextype c = (sunindextype)ci[q];
+        if (c < nb) {
+          Ui[c] += v[q];
+          if (fabs(v[q]) > a->colmax[c])
+            a->colmax[c] = fabs(v[q]);
+        } else
+          Bi[c - nb] += v[q];
+      }
+      a->rend[i] = a->hi[row];
+    } else {
+      double *Ci = Cr + (size_t)(i - nb) * nb;
+      double *Si = Sd + (size_t)(i - nb) * k;
+      for (q = rp[row]; q < rp[row + 1]; q++) {
+        const sunindextype c = (sunindextype)ci[q];
+        if (c < nb)
+          Ci[c] += v[q];
+        else
+          Si[c - nb] += v[q];
+      }
+    }
+  }
+  /* band elimination, border rows alongside */
+  for (j = 0; j < nb; j++) {
+    sunindextype iend = j + kl < nb - 1 ? j + kl : nb - 1, p = j, jend;
+    double amax = 0.0, d, *Uj;
+    for (i = j; i <= iend; i++) {
+      double t = fabs(U[(size_t)i * w + (j - i + kl)]);
+      if (t > amax) {
+        amax = t;
+        p = i;
+      }
+    }
+    if (!(amax > 64.0 * DBL_EPSILON * a->colmax[j]) || !(amax < HUGE_VAL))
+      return 1;
+    a->piv[j] = p;
+    if (p != j) {
+      double *Ua = U + (size_t)j * w - (j - kl), *Ub = U + (size_t)p * w - (p - kl);
+      sunindextype c, e = a->rend[j] > a->rend[p] ? a->rend[j] : a->rend[p];
+      for (c = j; c <= e; c++) {
+        double t = Ua[c];
+        Ua[c] = Ub[c];
+        Ub[c] = t;
+      }
+      for (u = 0; u < k; u++) {
+        double t = Bc[(size_t)j * k + u];
+        Bc[(size_t)j * k + u] = Bc[(size_t)p * k + u];
+        Bc[(size_t)p * k + u] = t;
+      }
+      a->rend[j] = a->rend[p] = e;
+      sign = -sign;
+    }
+    Uj = U + (size_t)j * w - (j - kl);
+    d = Uj[j];
+    if (d < 0.0)
+      sign = -sign;
+    jend = a->rend[j];
+    for (i = j + 1; i <= iend; i++) {
+      double *Ui = U + (size_t)i * w - (i - kl);
+      double l = Ui[j];
+      sunindextype c;
+      if (l == 0.0)
+        continue;
+      l /= d;
+      Ui[j] = l; /* the multiplier, in place */
+      for (c = j + 1; c <= jend; c++)
+        Ui[c] -= l * Uj[c];
+      for (u = 0; u < k; u++)
+        Bc[(size_t)i * k + u] -= l * Bc[(size_t)j * k + u];
+      if (a->rend[i] < jend)
+        a->rend[i] = jend;
+    }
+    for (r = 0; r < k; r++) {
+      double *Ci = Cr + (size_t)r * nb;
+      double l = Ci[j];
+      sunindextype c;
+      if (l == 0.0)
+        continue;
+      l /= d;
+      Ci[j] = l;
+      for (c = j + 1; c <= jend; c++)
+        Ci[c] -= l * Uj[c];
+      for (u = 0; u < k; u++)
+        Sd[(size_t)r * k + u] -= l * Bc[(size_t)j * k + u];
+    }
+  }
+  /* dense LU of the Schur complement, partial pivoting */
+  {
+    double smax = 0.0;
+    for (i = 0; i < k * k; i++)
+      if (fabs(Sd[i]) > smax)
+        smax = fabs(Sd[i]);
+    a->growth = mmax > 0.0 ? smax / mmax : 0.0;
+    /* a nearly singular band block shows as a huge C A^-1 B */
+    if (!(a->growth <= ABD_MAX_GROWTH))
+      return 1;
+    for (j = 0; j < k; j++) {
+      sunindextype p = j;
+      double amax = 0.0, d;
+      for (i = j; i < k; i++)
+        if (fabs(Sd[(size_t)i * k + j]) > amax) {
+          amax = fabs(Sd[(size_t)i * k + j]);
+          p = i;
+        }
+      if (!(amax > 0.0) || !(amax < HUGE_VAL) ||
+          !(amax > 16.0 * DBL_EPSILON * DBL_EPSILON * smax))
+        return 1;
+      a->spiv[j] = (int)p;
+      if (p != j) {
+        for (u = 0; u < k; u++) {
+          double t = Sd[(size_t)j * k + u];
+          Sd[(size_t)j * k + u] = Sd[(size_t)p * k + u];
+          Sd[(size_t)p * k + u] = t;
+        }
+        sign = -sign;
+      }
+      d = Sd[(size_t)j * k + j];
+      if (d < 0.0)
+        sign = -sign;
+      for (i = j + 1; i < k; i++) {
+        double l = Sd[(size_t)i * k + j] / d;
+        Sd[(size_t)i * k + j] = l;
+        if (l != 0.0)
+          for (u = j + 1; u < k; u++)
+            Sd[(size_t)i * k + u] -= l * Sd[(size_t)j * k + u];
+      }
+    }
+  }
+  a->sign = sign;
+  return 0;
+}
+
+/* x = M^-1 b (x and b may be the same array). */
+static void band_solve(abd *a, double *x, const double *b) {
+  const sunindextype nb = a->nb, k = a->k, kl = a->kl, w = a->w;
+  const double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd;
+  double *y = a->wv, *z = a->wv + nb;
+  sunindextype i, j, r, u;
+  for (i = 0; i < nb + k; i++)
+    y[i] = b[a->perm[i]];
+  for (j = 0; j < nb; j++) {
+    sunindextype p = a->piv[j], iend = j + kl < nb - 1 ? j + kl : nb - 1;
+    double t;
+    if (p != j) {
+      t = y[j];
+      y[j] = y[p];
+      y[p] = t;
+    }
+    t = y[j];
+    if (t == 0.0)
+      continue;
+    for (i = j + 1; i <= iend; i++)
+      y[i] -= U[(size_t)i * w + (j - i + kl)] * t;
+    for (r = 0; r < k; r++)
+      z[r] -= Cr[(size_t)r * nb + j] * t;
+  }
+  /* S z = z (the Schur factors are of the row-swapped S: P S = L U) */
+  for (j = 0; j < k; j++) {
+    sunindextype p = a->spiv[j];
+    if (p != j) {
+      double t = z[j];
+      z[j] = z[p];
+      z[p] = t;
+    }
+  }
+  for (j = 0; j < k; j++) {
+    for (i = j + 1; i < k; i++)
+      z[i] -= Sd[(size_t)i * k + j] * z[j];
+  }
+  for (j = k - 1; j >= 0; j--) {
+    double s = z[j];
+    for (u = j + 1; u < k; u++)
+      s -= Sd[(size_t)j * k + u] * z[u];
+    z[j] = s / Sd[(size_t)j * k + j];
+  }
+  for (u = 0; u < k; u++)
+    x[nb + u] = z[u];
+  for (j = nb - 1; j >= 0; j--) {
+    const double *Uj = U + (size_t)j * w - (j - kl);
+    const double *Bj = Bc + (size_t)j * k;
+    double s = y[j];
+    sunindextype c;
+    for (c = j + 1; c <= a->rend[j]; c++)
+      s -= Uj[c] * x[c];
+    for (u = 0; u < k; u++)
+      s -= Bj[u] * z[u];
+    x[j] = s / Uj[j];
+  }
+}
+
+/* ------------------------------------------------------------------ */
+/* The SUNLinearSolver                                                  */
+/* ------------------------------------------------------------------ */
+
+static SUNLinearSolver_Type abd_gettype(SUNLinearSolver LS) {
+  (void)LS;
+  return SUNLINEARSOLVER_DIRECT;
+}
+
+static SUNLinearSolver_ID abd_getid(SUNLinearSolver LS) {
+  (void)LS;
+  return SUNLINEARSOLVER_CUSTOM;
+}
+
+static int abd_initialize(SUNLinearSolver LS) {
+  abd *a = CONTENT(LS);
+  a->last_flag = SUNLS_SUCCESS;
+  if (a->fb && a->mode != MRT_ABD_ONLY && a->fb->ops->initialize)
+    return a->fb->ops->initialize(a->fb);
+  return SUNLS_SUCCESS;
+}
+
+static int use_fallback(SUNLinearSolver LS, SUNMatrix A) {
+  abd *a = CONTENT(LS);
+  if (!a->fb || a->mode == MRT_ABD_ONLY) {
+    a->active = 0;
+    return a->last_flag = SUNLS_PACKAGE_FAIL_REC;
+  }
+  a->active = 2;
+  return a->last_flag = SUNLinSolSetup(a->fb, A);
+}
+
+static int abd_setup(SUNLinearSolver LS, SUNMatrix A) {
+  abd *a = CONTENT(LS);
+  sunindextype nx;
+  const int64_t *rp, *ci;
+  a->active = 0;
+  if (a->mode == MRT_ABD_OFF || SUNMatGetID(A) != SUNMATRIX_SPARSE ||
+      SM_SPARSETYPE_S(A) != CSR_MAT || SM_ROWS_S(A) != SM_COLUMNS_S(A))
+    return use_fallback(LS, A);
+  nx = SM_ROWS_S(A);
+  rp = SM_INDEXPTRS_S(A);
+  ci = SM_INDEXVALS_S(A);
+  if (!a->rp || nx != a->nx || rp[nx] != a->nnz ||
+      memcmp(rp, a->rp, sizeof(int64_t) * ((size_t)nx + 1)) != 0 ||
+      memcmp(ci, a->ci, sizeof(int64_t) * (size_t)rp[nx]) != 0) {
+    if (analyse(a, nx, rp, ci)) {
+      a->nx = 0;
+      return a->last_flag = SUNLS_MEM_FAIL;
+    }
+  }
+  /* numbers the band block could not take once (a tiny pivot, a huge
+   * Schur complement) keep this pattern with the fallback */
+  if (!a->fits || a->rejected)
+    return use_fallback(LS, A);
+  if (factor(a, SM_DATA_S(A))) {
+    a->rejected = 1;
+    return use_fallback(LS, A);
+  }
+  a->active = 1;
+  return a->last_flag = SUNLS_SUCCESS;
+}
+
+static int abd_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b,
+                     realtype tol) {
+  abd *a = CONTENT(LS);
+  if (a->active == 2)
+    return a->last_flag = SUNLinSolSolve(a->fb, A, x, b, tol);
+  if (a->active != 1)
+    return a->last_flag = SUNLS_PACKAGE_FAIL_UNREC;
+  band_solve(a, N_VGetArrayPointer(x), N_VGetArrayPointer(b));
+  return a->last_flag = SUNLS_SUCCESS;
+}
+
+static sunindextype abd_lastflag(SUNLinearSolver LS) {
+  return CONTENT(LS)->last_flag;
+}
+
+static int abd_space(SUNLinearSolver LS, long *lrw, long *liw) {
+  abd *a = CONTENT(LS);
+  *lrw = (long)(a->cap_U + a->cap_Cr + 2 * (size_t)a->cap_nx);
+  *liw = (long)(7 * (size_t)a->cap_nx + (size_t)a->cap_nnz);
+  return SUNLS_SUCCESS;
+}
+
+static int abd_free(SUNLinearSolver LS) {
+  abd *a;
+  if (!LS)
+    return SUNLS_SUCCESS;
+  a = CONTENT(LS);
+  if (a) {
+    free(a->rp);
+    free(a->ci);
+    free(a->perm);
+    free(a->pos);
+    free(a->lo);
+    free(a->hi);
+    free(a->iwork);
+    free(a->seen);
+    free(a->U);
+    free(a->Cr);
+    free(a->colmax);
+    free(a->rend);
+    free(a->piv);
+    free(a->wv);
+    free(a);
+    LS->content = NULL;
+  }
+  SUNLinSolFreeEmpty(LS);
+  return SUNLS_SUCCESS;
+}
+
+SUNLinearSolver mrt_abd_new(SUNContext ctx, SUNLinearSolver fallback,
+                            int mode) {
+  SUNLinearSolver LS = SUNLinSolNewEmpty(ctx);
+  abd *a;
+  if (!LS)
+    return NULL;
+  a = calloc(1, sizeof *a);
+  if (!a) {
+    SUNLinSolFreeEmpty(LS);
+    return NULL;
+  }
+  a->fb = fallback;
+  a->mode = mode;
+  LS->content = a;
+  LS->ops->gettype = abd_gettype;
+  LS->ops->getid = abd_getid;
+  LS->ops->initialize = abd_initialize;
+  LS->ops->setup = abd_setup;
+  LS->ops->solve = abd_solve;
+  LS->ops->lastflag = abd_lastflag;
+  LS->ops->space = abd_space;
+  LS->ops->free = abd_free;
+  return LS;
+}
+
+int mrt_abd_active(SUNLinearSolver LS) { return CONTENT(LS)->active; }
+
+int mrt_abd_det_sign(SUNLinearSolver LS) {
+  const abd *a = CONTENT(LS);
+  return a->active == 1 ? a->sign : 0;
+}
+
+int mrt_abd_fits(SUNLinearSolver LS, int *nb, int *k, int *kl, int *ku) {
+  const abd *a = CONTENT(LS);
+  if (nb)
+    *nb = (int)a->nb;
+  if (k)
+    *k = (int)a->k;
+  if (kl)
+    *kl = (int)a->kl;
+  if (ku)
+    *ku = (int)a->ku;
+  return a->fits;
+}
+
+long mrt_abd_allocs(SUNLinearSolver LS) { return CONTENT(LS)->allocs; }
+
+double mrt_abd_growth(SUNLinearSolver LS) { return CONTENT(LS)->growth; }
+
+void mrt_abd_set_mode(SUNLinearSolver LS, int mode) {
+  CONTENT(LS)->mode = mode;
+  CONTENT(LS)->active = 0;
+}
+
+void mrt_abd_forget(SUNLinearSolver LS) { CONTENT(LS)->active = 0; }
