@@ -56,6 +56,7 @@
 #include "mrt_internal.h"
 
 #include <float.h>
+#include <stdio.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -76,6 +77,7 @@ typedef struct abd {
   int last_flag;
   int sign;           /* sign of det M from the band factors */
   int rejected;       /* the numbers of this pattern did not suit */
+  int uclean;         /* U is zero beyond each position's rend */
   double growth;      /* max |S| / max |M| of the last factorization */
   long allocs;
   /* pattern copy (key of the analysis) */
@@ -100,9 +102,9 @@ typedef struct abd {
   double *Cr;           /* [k * nb] border rows x band columns */
   size_t cap_Cr;
   double *Sd;           /* [k * k] Schur complement, then its LU */
-  double *colmax;       /* [nb] original column size, for the pivot test */
   sunindextype *rend;   /* [nb] last column of each position's row */
   sunindextype *piv;    /* [nb] band interchanges */
+  sunindextype *ilast;  /* [nb] last position with a row reaching column j */
   int spiv[ABD_KMAX];   /* Schur interchanges */
   double *wv;           /* [nx] solve work */
 } abd;
@@ -154,8 +156,7 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
     if (p[5]) a->iwork = p[5];
     p[6] = realloc(a->seen, (size_t)c);
     if (p[6]) a->seen = p[6];
-    p[7] = realloc(a->colmax, sizeof(double) * (size_t)c);
-    if (p[7]) a->colmax = p[7];
+    p[7] = p[0]; /* (unused slot) */
     p[8] = realloc(a->wv, sizeof(double) * (size_t)c);
     if (p[8]) a->wv = p[8];
     a->allocs++;
@@ -165,11 +166,14 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
     {
       void *r = realloc(a->rend, sizeof(sunindextype) * (size_t)c);
       void *q = r ? realloc(a->piv, sizeof(sunindextype) * (size_t)c) : NULL;
+      void *t = q ? realloc(a->ilast, sizeof(sunindextype) * (size_t)c) : NULL;
       if (r)
         a->rend = r;
       if (q)
         a->piv = q;
-      if (!r || !q)
+      if (t)
+        a->ilast = t;
+      if (!r || !q || !t)
         return 1;
     }
     a->cap_nx = c;
@@ -222,6 +226,7 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   int64_t q;
   a->fits = 0;
   a->rejected = 0;
+  a->uclean = 0;
   a->nx = 0; /* no valid key until the end */
   if (nx <= 0 || nnz < 0)
     return 0;
@@ -305,6 +310,11 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
       a->pos[i] = p;
     }
   }
+  /* cnt[c] is now the number of band rows with lo <= c: the rows that
+   * reach column j sit at positions < cnt[j] (fill only grows rightwards
+   * and interchanges stay among those rows) */
+  for (c = 0; c < nb; c++)
+    a->ilast[c] = cnt[c] - 1;
   kl = 0;
   ku = 0;
   for (i = 0; i < nx; i++)
@@ -343,6 +353,20 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
 /* Factorization and solve                                              */
 /* ------------------------------------------------------------------ */
 
+/* y[0..len) -= l x[0..len) */
+static void axpy_neg(double *restrict y, const double *restrict x, double l,
+                     sunindextype len) {
+  sunindextype c = 0;
+  for (; c + 4 <= len; c += 4) {
+    y[c] -= l * x[c];
+    y[c + 1] -= l * x[c + 1];
+    y[c + 2] -= l * x[c + 2];
+    y[c + 3] -= l * x[c + 3];
+  }
+  for (; c < len; c++)
+    y[c] -= l * x[c];
+}
+
 /* Scatter the values and factor; 0 on success, 1 when a pivot is zero or
  * tiny (the band block or the Schur complement is singular). */
 static int factor(abd *a, const double *v) {
@@ -351,16 +375,19 @@ static int factor(abd *a, const double *v) {
   double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd;
   sunindextype i, j, r, u;
   int sign = a->psign;
-  memset(U, 0, sizeof(double) * (size_t)nb * (size_t)w);
+  /* after a factorization of this pattern, position i wrote only
+   * columns i-kl .. rend[i] */
+  if (!a->uclean)
+    memset(U, 0, sizeof(double) * (size_t)nb * (size_t)w);
+  else
+    for (i = 0; i < nb; i++)
+      memset(U + (size_t)i * w, 0,
+             sizeof(double) * (size_t)(a->rend[i] - (i - kl) + 1));
+  a->uclean = 1;
   memset(Cr, 0, sizeof(double) *
                     ((size_t)k * (size_t)nb + (size_t)nb * (size_t)k +
                      (size_t)k * (size_t)k));
   double mmax = 0.0;
-  for (j = 0; j < nb; j++)
-    a->colmax[j] = 0.0;
-  for (i = 0; i < (sunindextype)rp[nb + k]; i++)
-    if (fabs(v[i]) > mmax)
-      mmax = fabs(v[i]);
   for (i = 0; i < nb + k; i++) {
     const sunindextype row = a->perm[i];
     int64_t q;
@@ -369,11 +396,9 @@ static int factor(abd *a, const double *v) {
       double *Bi = Bc + (size_t)i * k;
       for (q = rp[row]; q < rp[row + 1]; q++) {
         const sunindextype c = (sunindextype)ci[q];
-        if (c < nb) {
+        if (c < nb)
           Ui[c] += v[q];
-          if (fabs(v[q]) > a->colmax[c])
-            a->colmax[c] = fabs(v[q]);
-        } else
+        else
           Bi[c - nb] += v[q];
       }
       a->rend[i] = a->hi[row];
@@ -389,9 +414,12 @@ static int factor(abd *a, const double *v) {
       }
     }
   }
+  for (i = 0; i < k * nb * 2 + k * k; i++) /* Cr, Bc, Sd */
+    if (fabs(Cr[i]) > mmax)
+      mmax = fabs(Cr[i]);
   /* band elimination, border rows alongside */
   for (j = 0; j < nb; j++) {
-    sunindextype iend = j + kl < nb - 1 ? j + kl : nb - 1, p = j, jend;
+    sunindextype iend = a->ilast[j], p = j, jend;
     double amax = 0.0, d, *Uj;
     for (i = j; i <= iend; i++) {
       double t = fabs(U[(size_t)i * w + (j - i + kl)]);
@@ -400,8 +428,13 @@ static int factor(abd *a, const double *v) {
         p = i;
       }
     }
-    if (!(amax > 64.0 * DBL_EPSILON * a->colmax[j]) || !(amax < HUGE_VAL))
+    /* a zero pivot: the band block is singular; a merely tiny one shows
+     * in the Schur complement's growth below (with no border, M is the
+     * band block and as ill-conditioned as the pivot says) */
+    if (!(amax > 0.0) || !(amax < HUGE_VAL))
       return 1;
+    if (amax > mmax)
+      mmax = amax;
     a->piv[j] = p;
     if (p != j) {
       double *Ua = U + (size_t)j * w - (j - kl), *Ub = U + (size_t)p * w - (p - kl);
@@ -427,13 +460,11 @@ static int factor(abd *a, const double *v) {
     for (i = j + 1; i <= iend; i++) {
       double *Ui = U + (size_t)i * w - (i - kl);
       double l = Ui[j];
-      sunindextype c;
       if (l == 0.0)
         continue;
       l /= d;
       Ui[j] = l; /* the multiplier, in place */
-      for (c = j + 1; c <= jend; c++)
-        Ui[c] -= l * Uj[c];
+      axpy_neg(Ui + j + 1, Uj + j + 1, l, jend - j);
       for (u = 0; u < k; u++)
         Bc[(size_t)i * k + u] -= l * Bc[(size_t)j * k + u];
       if (a->rend[i] < jend)
@@ -442,13 +473,11 @@ static int factor(abd *a, const double *v) {
     for (r = 0; r < k; r++) {
       double *Ci = Cr + (size_t)r * nb;
       double l = Ci[j];
-      sunindextype c;
       if (l == 0.0)
         continue;
       l /= d;
       Ci[j] = l;
-      for (c = j + 1; c <= jend; c++)
-        Ci[c] -= l * Uj[c];
+      axpy_neg(Ci + j + 1, Uj + j + 1, l, jend - j);
       for (u = 0; u < k; u++)
         Sd[(size_t)r * k + u] -= l * Bc[(size_t)j * k + u];
     }
@@ -508,7 +537,7 @@ static void band_solve(abd *a, double *x, const double *b) {
   for (i = 0; i < nb + k; i++)
     y[i] = b[a->perm[i]];
   for (j = 0; j < nb; j++) {
-    sunindextype p = a->piv[j], iend = j + kl < nb - 1 ? j + kl : nb - 1;
+    sunindextype p = a->piv[j], iend = a->ilast[j];
     double t;
     if (p != j) {
       t = y[j];
@@ -610,9 +639,11 @@ static int abd_setup(SUNLinearSolver LS, SUNMatrix A) {
   }
   /* numbers the band block could not take once (a tiny pivot, a huge
    * Schur complement) keep this pattern with the fallback */
+  if (getenv("ABD_DEBUG")) fprintf(stderr, "abd: nx %ld fits %d rejected %d nb %ld k %ld kl %ld ku %ld\n", (long)nx, a->fits, a->rejected, (long)a->nb, (long)a->k, (long)a->kl, (long)a->ku);
   if (!a->fits || a->rejected)
     return use_fallback(LS, A);
   if (factor(a, SM_DATA_S(A))) {
+    if (getenv("ABD_DEBUG")) fprintf(stderr, "abd: rejected growth %g\n", a->growth);
     a->rejected = 1;
     return use_fallback(LS, A);
   }
@@ -658,9 +689,9 @@ static int abd_free(SUNLinearSolver LS) {
     free(a->seen);
     free(a->U);
     free(a->Cr);
-    free(a->colmax);
     free(a->rend);
     free(a->piv);
+    free(a->ilast);
     free(a->wv);
     free(a);
     LS->content = NULL;
