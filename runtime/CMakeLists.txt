@@ -3,7 +3,9 @@ add_library(memrt STATIC
   src/solution.c
   src/colloc.c
   src/solve.c
+  src/newton.c
   src/linsol_abd.c
+  src/mesh.c
   src/sweep.c
   src/cont.c
   src/arc.c
