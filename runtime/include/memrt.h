@@ -258,7 +258,15 @@ typedef struct mrt_options {
   /* collocation scheme (mrt_scheme_kind): default the problem's, else
    * MRT_SCHEME_LOBATTO3 */
   int scheme;
+  /* Newton's linear solver: MRT_LINSOL_AUTO (0, the default: the
+   * structured band solver where the Jacobian's pattern and numbers suit
+   * it, else KLU), MRT_LINSOL_KLU, or MRT_LINSOL_BANDED (the band solver
+   * only; what it cannot take fails as a singular Jacobian). */
+  int linear_solver;
 } mrt_options;
+#define MRT_LINSOL_AUTO 0
+#define MRT_LINSOL_KLU 1
+#define MRT_LINSOL_BANDED 2
 
 /* Fill opt with defaults, taking rtol/atol/max_nodes from P when set. */
 void mrt_options_default(mrt_options *opt, const mrt_problem *P);

@@ -4,8 +4,8 @@
  *
  *   ./NAME [--set P=V]... [--sweep P=FROM:TO:N | --continue P=FROM:TO[:DS]
  *          [--switch] | --no-sweep] [--tol RTOL] [--atol ATOL]
- *          [--max-nodes N] [--csv FILE|-] [--h5 FILE] [--no-h5] [--quiet]
- *          [--help]
+ *          [--max-nodes N] [--linear-solver auto|klu|banded]
+ *          [--csv FILE|-] [--h5 FILE] [--no-h5] [--quiet] [--help]
  *
  * Design: parsing is complete and strict before anything is solved, so a
  * typo costs nothing and never a half-finished run; every rejection says
@@ -70,7 +70,7 @@ static const char *nz(const char *s) { return s ? s : ""; }
 static const char *const options[] = {
     "--set",  "--sweep", "--continue", "--switch", "--no-sweep", "--tol",
     "--atol", "--max-nodes", "--csv",  "--h5",    "--no-h5",    "--quiet",
-    "--help", NULL};
+    "--help", "--linear-solver", NULL};
 
 static void usage_err(const cli *c, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
@@ -445,6 +445,20 @@ static int parse_args(cli *c, int argc, char **argv) {
           parse_int(c, "--max-nodes", "N", v, strlen(v), 2,
                     &c->opt.max_nodes) < 0)
         return -1;
+    } else if (!strcmp(name, "--linear-solver")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "auto|klu|banded")))
+        return -1;
+      if (!strcmp(v, "auto"))
+        c->opt.linear_solver = MRT_LINSOL_AUTO;
+      else if (!strcmp(v, "klu"))
+        c->opt.linear_solver = MRT_LINSOL_KLU;
+      else if (!strcmp(v, "banded"))
+        c->opt.linear_solver = MRT_LINSOL_BANDED;
+      else {
+        usage_err(c, "--linear-solver: '%s' is not a linear solver; the "
+                     "valid choices are auto, klu and banded", v);
+        return -1;
+      }
     } else if (!strcmp(name, "--csv")) {
       if (!(v = take(c, argc, argv, &k, name, inl, "FILE|-")))
         return -1;
@@ -538,6 +552,7 @@ static void print_help(const cli *c) {
   printf("usage: %s [--set NAME=VALUE]... [--sweep NAME=FROM:TO:N |\n"
          "       --continue NAME=FROM:TO[:DS] [--switch] | --no-sweep]\n"
          "       [--tol RTOL] [--atol ATOL] [--max-nodes N] [--csv FILE|-]\n"
+         "       [--linear-solver auto|klu|banded]\n"
          "       [--h5 FILE | --no-h5] [--quiet] [--help]\n\n",
          c->prog);
   printf("Solves the boundary value problem '%s'", nz(P->name));
@@ -594,6 +609,12 @@ static void print_help(const cli *c) {
       "  --atol ATOL             absolute tolerance (default %g)\n"
       "  --max-nodes N           mesh node limit over all phases (default "
       "%d)\n"
+      "  --linear-solver auto|klu|banded\n"
+      "                          Newton's linear solver: the band solver "
+      "where\n"
+      "                          the Jacobian fits it, else KLU (auto, the\n"
+      "                          default), KLU only, or the band solver "
+      "only\n"
       "  --csv FILE|-            write the summary as CSV (- = stdout, "
       "which\n"
       "                          also suppresses the printed table)\n"

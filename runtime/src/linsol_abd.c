@@ -56,7 +56,6 @@
 #include "mrt_internal.h"
 
 #include <float.h>
-#include <stdio.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -639,11 +638,9 @@ static int abd_setup(SUNLinearSolver LS, SUNMatrix A) {
   }
   /* numbers the band block could not take once (a tiny pivot, a huge
    * Schur complement) keep this pattern with the fallback */
-  if (getenv("ABD_DEBUG")) fprintf(stderr, "abd: nx %ld fits %d rejected %d nb %ld k %ld kl %ld ku %ld\n", (long)nx, a->fits, a->rejected, (long)a->nb, (long)a->k, (long)a->kl, (long)a->ku);
   if (!a->fits || a->rejected)
     return use_fallback(LS, A);
   if (factor(a, SM_DATA_S(A))) {
-    if (getenv("ABD_DEBUG")) fprintf(stderr, "abd: rejected growth %g\n", a->growth);
     a->rejected = 1;
     return use_fallback(LS, A);
   }

@@ -70,6 +70,8 @@ void mrt_newton_free(mrt_solver *S) {
     KINFree(&S->kmem);
   if (S->LS)
     SUNLinSolFree(S->LS);
+  if (S->klu)
+    SUNLinSolFree(S->klu);
   if (S->A)
     SUNMatDestroy(S->A);
   if (S->x)
@@ -82,6 +84,7 @@ void mrt_newton_free(mrt_solver *S) {
     N_VDestroy(S->tv);
   S->kmem = NULL;
   S->LS = NULL;
+  S->klu = NULL;
   S->A = NULL;
   S->x = S->us = S->fs = S->tv = NULL;
   S->kin_NX = 0;
@@ -261,21 +264,21 @@ int mrt_newton_setup(mrt_solver *S) {
     S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
     if (!S->A)
       goto nomem;
-    S->LS = SUNLinSol_KLU(S->x, S->A, S->ctx);
-    if (!S->LS)
+    S->klu = SUNLinSol_KLU(S->x, S->A, S->ctx);
+    if (!S->klu)
       goto nomem;
     /* Natural order: rows are already arranged as a block bidiagonal
      * matrix (conditions first, the unknown columns last), which factors
      * with O(N) fill; COLAMD/AMD produce a nearly dense U on it. */
-    if (SUNLinSol_KLUSetOrdering(S->LS, 2) != 0)
+    if (SUNLinSol_KLUSetOrdering(S->klu, 2) != 0)
       goto nomem;
 #if MRT_KLU_CONTENT
-    S->LS->ops->initialize = klu_keep_initialize;
-    S->LS->ops->setup = klu_fast_setup;
+    S->klu->ops->initialize = klu_keep_initialize;
+    S->klu->ops->setup = klu_fast_setup;
 #endif
     S->A->ops->zero = sparse_zero_noop;
     {
-      sun_klu_common *cm = SUNLinSol_KLUGetCommon(S->LS);
+      sun_klu_common *cm = SUNLinSol_KLUGetCommon(S->klu);
       /* the natural order fills about 2x nnz; KLU's default reserve of
        * 10x nnz (it grows on demand) mostly buys page faults */
       cm->initmem = 4.0;
@@ -288,6 +291,16 @@ int mrt_newton_setup(mrt_solver *S) {
        * pattern is built here, so KLU's input check is not needed */
       cm->scale = -1;
     }
+    /* Newton's solver: the structured band solver (linsol_abd.c) with
+     * KLU as its fallback for patterns and numbers it cannot take; with
+     * linear_solver = klu it hands every matrix to KLU */
+    S->LS = mrt_abd_new(S->ctx, S->klu,
+                        S->opt.linear_solver == MRT_LINSOL_KLU ? MRT_ABD_OFF
+                        : S->opt.linear_solver == MRT_LINSOL_BANDED
+                            ? MRT_ABD_ONLY
+                            : MRT_ABD_AUTO);
+    if (!S->LS)
+      goto nomem;
     S->kmem = KINCreate(S->ctx);
     if (!S->kmem)
       goto nomem;
@@ -316,7 +329,7 @@ int mrt_newton_setup(mrt_solver *S) {
 #if MRT_KLU_CONTENT
     /* a new pattern within the capacity: KLU needs a new analysis (the
      * stock initialize, kept otherwise, does one in every KINSol) */
-    SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->LS->content;
+    SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->klu->content;
     if (c->numeric)
       klu_l_free_numeric(&c->numeric, &c->common);
     if (c->symbolic)
@@ -519,7 +532,7 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
 #if MRT_KLU_CONTENT
     /* the failed iterates' pivot order may not suit the retry */
     {
-      SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->LS->content;
+      SUNLinearSolverContent_KLU c = (SUNLinearSolverContent_KLU)S->klu->content;
       if (c->numeric)
         klu_l_free_numeric(&c->numeric, &c->common);
     }
@@ -545,8 +558,12 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     return MRT_ENAN;
   }
   if (flag == KIN_LSETUP_FAIL || flag == KIN_LSOLVE_FAIL) {
-    sun_klu_common *cm = SUNLinSol_KLUGetCommon(S->LS);
-    if (cm && cm->status == KLU_SINGULAR) {
+    /* the band solver alone (linear_solver = banded) or KLU, its
+     * fallback, found no pivot */
+    sun_klu_common *cm = SUNLinSol_KLUGetCommon(S->klu);
+    if (mrt_abd_active(S->LS) != 1 &&
+        (S->opt.linear_solver == MRT_LINSOL_BANDED ||
+         (cm && cm->status == KLU_SINGULAR))) {
       memset(rep, 0, sizeof *rep);
       rep->status = MRT_ESINGULAR;
       snprintf(rep->message, sizeof rep->message,
@@ -619,8 +636,19 @@ static int perm_sign(const int64_t *p, int64_t n, unsigned char *seen) {
   return s;
 }
 
-/* sign det(A) from KLU's factors of A^T (SUNDIALS hands the CSR arrays to
- * KLU as CSC): P (R\A^T) Q = L U with positive R, so
+/* Does the linear solver hold factors of its last setup? */
+static int has_factors(const mrt_solver *S) {
+  switch (mrt_abd_active(S->LS)) {
+  case 1: return 1;
+  case 2: return SUNLinSol_KLUGetNumeric(S->klu) != NULL;
+  default: return 0;
+  }
+}
+
+/* sign det(A) from the band solver's factors (linsol_abd.c: the sign of
+ * its row order, its interchanges and its pivots), or from KLU's factors
+ * of A^T (SUNDIALS hands the CSR arrays to KLU as CSC): P (R\A^T) Q = L U
+ * with positive R, so
  * sign = sign(P) sign(Q) prod sign(U_ii).  The residual row order already
  * is the reference matching (see mrt_internal.h). */
 int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh) {
@@ -630,15 +658,17 @@ int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh) {
   const double *ud;
   int64_t i, n;
   int s;
-  if (refresh || !SUNLinSol_KLUGetNumeric(S->LS)) {
+  if (refresh || !has_factors(S)) {
     memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
     if (kin_jac(S->x, S->x, S->A, S, NULL, NULL))
       return 0;
     if (SUNLinSolSetup(S->LS, S->A) != 0)
       return 0;
   }
-  num = SUNLinSol_KLUGetNumeric(S->LS);
-  sym = SUNLinSol_KLUGetSymbolic(S->LS);
+  if (mrt_abd_active(S->LS) == 1) /* the band solver's factors */
+    return mrt_abd_det_sign(S->LS);
+  num = SUNLinSol_KLUGetNumeric(S->klu);
+  sym = SUNLinSol_KLUGetSymbolic(S->klu);
   if (!num || !sym || !num->Udiag)
     return 0;
   n = num->n;
@@ -668,7 +698,7 @@ static int refine_solve(mrt_solver *S) {
   double *xv = NV_DATA_S(S->x), *d = NV_DATA_S(S->fs);
   double last = HUGE_VAL;
   int it;
-  if (!SUNLinSol_KLUGetNumeric(S->LS) ||
+  if (!has_factors(S) ||
       SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0)
     return 0;
   for (it = 0; it < 8; it++) {

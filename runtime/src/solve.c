@@ -61,6 +61,7 @@ void mrt_options_default(mrt_options *opt, const mrt_problem *P) {
   opt->stage_progress = NULL;
   opt->stage_progress_data = NULL;
   opt->scheme = (P && P->scheme > 0) ? P->scheme : MRT_SCHEME_LOBATTO3;
+  opt->linear_solver = MRT_LINSOL_AUTO;
 }
 
 static int fail(mrt_report *rep, int status, const char *fmt, const char *a) {
@@ -150,6 +151,10 @@ static int check_options(const mrt_options *o, mrt_report *rep) {
     what = "max_halvings must not be negative";
   else if (!(o->jump_factor > 1.0))
     what = "jump_factor must be greater than 1";
+  else if (o->linear_solver < MRT_LINSOL_AUTO ||
+           o->linear_solver > MRT_LINSOL_BANDED)
+    what = "linear_solver must be MRT_LINSOL_AUTO, MRT_LINSOL_KLU or "
+           "MRT_LINSOL_BANDED";
   else if (o->scheme != MRT_SCHEME_DEFAULT && o->scheme != MRT_SCHEME_LOBATTO3)
     what = "scheme must be MRT_SCHEME_DEFAULT or MRT_SCHEME_LOBATTO3 "
            "(lobatto3)";

@@ -33,7 +33,8 @@ struct mrt_solver {
   void *kmem;
   N_Vector x, us, fs;
   SUNMatrix A;
-  SUNLinearSolver LS;
+  SUNLinearSolver LS;  /* Newton's: the band solver (linsol_abd.c) ... */
+  SUNLinearSolver klu; /* ... and KLU, its fallback */
   int *kin_off; /* [m+1] pattern key, kin_NX == 0: none */
   int kin_NX, kin_next;
   int64_t kin_nnz;
