@@ -57,10 +57,10 @@ rt_case(tether_quick tether runtime quick)
 
 # The structured linear solver (runtime/src/linsol_abd.c) against a dense
 # LU and KLU; it uses the runtime's internal interfaces.
-add_executable(rt_test_linsol test_linsol.c)
+add_executable(rt_test_linsol test_linsol.c testsolve.c)
 target_compile_options(rt_test_linsol PRIVATE ${MEMC_WARNINGS})
 target_include_directories(rt_test_linsol PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_link_libraries(rt_test_linsol PRIVATE memrt_testprobs memrt)
-foreach(mode random colloc fallback alloc)
+foreach(mode random colloc fallback alloc newton)
   rt_case(linsol.${mode} linsol runtime ${mode})
 endforeach()

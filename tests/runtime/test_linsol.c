@@ -11,7 +11,10 @@
  *             and KLU (solution and sign of det);
  *   fallback  patterns that do not fit (coupled far-apart rows) and a
  *             singular band block are handed to KLU, with correct answers;
- *   alloc     setups at an unchanged or smaller size allocate nothing.
+ *   alloc     setups at an unchanged or smaller size allocate nothing;
+ *   newton    whole solves with linear_solver = banded and = klu: the same
+ *             solution (to 1e-9 of the state scale, far below rtol), the
+ *             same mesh and the same sign of det J.
  */
 #include "mrt_internal.h"
 #include "testutil.h"
@@ -520,6 +523,24 @@ static int run_alloc(env *E) {
                 "alloc: setup/solve %d", i);
   }
   a1 = mrt_abd_allocs(LS);
+  { /* the reused storage still solves: backward error of the last solve */
+    const double *xv = N_VGetArrayPointer(x);
+    double rn = 0, mi = 0, xi = 0;
+    for (i = 0; i < 302; i++) {
+      double r = 1.0, rs = 0;
+      for (sunindextype q = SM_INDEXPTRS_S(M)[i]; q < SM_INDEXPTRS_S(M)[i + 1]; q++) {
+        r -= SM_DATA_S(M)[q] * xv[SM_INDEXVALS_S(M)[q]];
+        rs += fabs(SM_DATA_S(M)[q]);
+      }
+      if (fabs(r) > rn) rn = fabs(r);
+      if (rs > mi) mi = rs;
+      if (fabs(xv[i]) > xi) xi = fabs(xv[i]);
+    }
+    printf("alloc: backward error after 5 reuses %.2e (tol %.2e)\n",
+           rn / (mi * xi + 1.0), 100 * DBL_EPSILON);
+    f += tu_req(rn / (mi * xi + 1.0) <= 100 * DBL_EPSILON,
+                "alloc: backward error after reuse");
+  }
   /* a smaller pattern: new analysis, no allocation */
   NV_LENGTH_S(b) = NV_LENGTH_S(x) = 202;
   f += tu_req(SUNLinSolSetup(LS, Ms) == 0 &&
@@ -539,11 +560,67 @@ static int run_alloc(env *E) {
   return f;
 }
 
+/* ---- whole solves: banded against KLU ---- */
+static int newton_case(const char *name, double rtol, int mode) {
+  const mrt_problem *P = tu_problem(name);
+  mrt_options opt;
+  mrt_solution sb, sk;
+  mrt_report rep;
+  double *par = malloc(sizeof(double) * (P->n_param + 1)), diff = 0, scale = 1;
+  int f = 0, i, stb, stk;
+  tu_defaults(P, par);
+  mrt_options_default(&opt, P);
+  opt.quiet = 1;
+  opt.rtol = rtol;
+  opt.linear_solver = mode;
+  stb = tu_solve(P, &opt, par, NULL, &sb, &rep);
+  opt.linear_solver = MRT_LINSOL_KLU;
+  stk = tu_solve(P, &opt, par, NULL, &sk, &rep);
+  f += tu_req(stb == MRT_OK && stk == MRT_OK, "%s: both solves must converge",
+              name);
+  if (!f) {
+    f += tu_req(sb.n_total == sk.n_total, "%s: meshes %d vs %d nodes", name,
+                sb.n_total, sk.n_total);
+    for (i = 0; !f && i < sb.n_total * P->n_state; i++) {
+      if (fabs(sb.y[i] - sk.y[i]) > diff)
+        diff = fabs(sb.y[i] - sk.y[i]);
+      if (fabs(sk.y[i]) > scale)
+        scale = fabs(sk.y[i]);
+    }
+    for (i = 0; !f && i < P->n_unknown; i++)
+      if (fabs(sb.unk[i] - sk.unk[i]) > diff)
+        diff = fabs(sb.unk[i] - sk.unk[i]);
+    printf("%s: %s vs KLU: max difference %.2e (scale %.2e, tol 1e-9 "
+           "scale), det sign %+d vs %+d\n",
+           name, mode == MRT_LINSOL_BANDED ? "banded" : "auto", diff, scale,
+           sb.stats.det_sign, sk.stats.det_sign);
+    f += tu_req(diff <= 1e-9 * scale, "%s: solutions differ", name);
+    f += tu_req(sb.stats.det_sign == sk.stats.det_sign && sk.stats.det_sign,
+                "%s: det sign", name);
+  }
+  mrt_solution_free(&sb);
+  mrt_solution_free(&sk);
+  free(par);
+  return f;
+}
+
+static int run_newton(void) {
+  const int B = MRT_LINSOL_BANDED;
+  /* the tether's flat guess makes the band block exactly singular (a
+   * zero pivot: the unknowns' columns carry the system there), so only
+   * auto, which hands those matrices to KLU, can solve it */
+  return newton_case("tether", 1e-6, MRT_LINSOL_AUTO) +
+         newton_case("three", 1e-8, B) + newton_case("mathieu", 1e-6, B) +
+         newton_case("bratu", 1e-6, B) + newton_case("bratu_s", 1e-6, B) +
+         newton_case("layer", 1e-5, B);
+}
+
 int main(int argc, char **argv) {
   env E;
   int f;
   if (argc < 2) {
-    fprintf(stderr, "usage: %s random|colloc|fallback|alloc\n", argv[0]);
+    fprintf(stderr, "usage: %s random|colloc|fallback|alloc|newton\n",
+            argv[0]);
     return 2;
   }
   if (SUNContext_Create(NULL, &E.ctx))
@@ -556,8 +633,11 @@ int main(int argc, char **argv) {
     f = run_fallback(&E);
   else if (!strcmp(argv[1], "alloc"))
     f = run_alloc(&E);
+  else if (!strcmp(argv[1], "newton"))
+    f = run_newton();
   else {
-    fprintf(stderr, "unknown mode '%s': random, colloc, fallback, alloc\n",
+    fprintf(stderr,
+            "unknown mode '%s': random, colloc, fallback, alloc, newton\n",
             argv[1]);
     return 2;
   }
