@@ -69,8 +69,8 @@ static const char *nz(const char *s) { return s ? s : ""; }
 
 static const char *const options[] = {
     "--set",  "--sweep", "--continue", "--switch", "--no-sweep", "--tol",
-    "--atol", "--max-nodes", "--csv",  "--h5",    "--no-h5",    "--quiet",
-    "--help", "--linear-solver", NULL};
+    "--atol", "--max-nodes", "--linear-solver", "--csv",  "--h5",
+    "--no-h5", "--quiet", "--help", NULL};
 
 static void usage_err(const cli *c, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
