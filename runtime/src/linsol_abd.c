@@ -83,6 +83,7 @@ typedef struct abd {
   sunindextype nx;
   int64_t nnz;
   int64_t *rp, *ci;
+  int64_t *dst;         /* [nnz] where entry q goes in the factor block */
   sunindextype cap_nx;
   int64_t cap_nnz;
   /* analysis */
@@ -96,10 +97,11 @@ typedef struct abd {
   unsigned char *seen;  /* [nx] */
   /* factors */
   double *U;            /* [nb * w]: position i holds columns i-kl .. */
-  size_t cap_U;
+  size_t cap_U;         /* (U, Cr, Bc and Sd are one block) */
   double *Bc;           /* [nb * k] band rows x border columns */
   double *Cr;           /* [k * nb] border rows x band columns */
-  size_t cap_Cr;
+  double *ML;           /* [nb * kl] the band multipliers by column (a copy
+                           of those in U, contiguous for the solves) */
   double *Sd;           /* [k * k] Schur complement, then its LU */
   sunindextype *rend;   /* [nb] last column of each position's row */
   sunindextype *piv;    /* [nb] band interchanges */
@@ -186,6 +188,10 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
     if (!q)
       return 1;
     a->ci = q;
+    q = realloc(a->dst, sizeof(int64_t) * (size_t)c);
+    if (!q)
+      return 1;
+    a->dst = q;
     a->cap_nnz = c;
     a->allocs++;
   }
@@ -336,13 +342,31 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   {
     size_t nU = (size_t)nb * (size_t)a->w, nC = (size_t)k * (size_t)nb;
     size_t nB = (size_t)nb * (size_t)k + (size_t)k * (size_t)k;
-    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU, sizeof(double)))
+    size_t nL = (size_t)nb * (size_t)kl;
+    /* U | Cr | Bc | Sd in one block */
+    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU + nC + nB + nL,
+                 sizeof(double)))
       return 1;
-    /* Cr | Bc | Sd in one block */
-    if (grow_arr(a, (void **)&a->Cr, &a->cap_Cr, nC + nB, sizeof(double)))
-      return 1;
+    a->Cr = a->U + nU;
     a->Bc = a->Cr + nC;
     a->Sd = a->Bc + (size_t)nb * (size_t)k;
+    a->ML = a->Sd + (size_t)k * (size_t)k;
+    /* each entry's place in the block: the scatter is one indexed add */
+    for (i = 0; i < nx; i++) {
+      const sunindextype p = a->pos[i];
+      for (q = rp[i]; q < rp[i + 1]; q++) {
+        const sunindextype col = (sunindextype)ci[q];
+        int64_t d;
+        if (p < nb)
+          d = col < nb ? (int64_t)p * a->w + (col - (p - kl))
+                       : (int64_t)(nU + nC) + (int64_t)p * k + (col - nb);
+        else
+          d = col < nb ? (int64_t)nU + (int64_t)(p - nb) * nb + col
+                       : (int64_t)(nU + nC + (size_t)nb * (size_t)k) +
+                             (int64_t)(p - nb) * k + (col - nb);
+        a->dst[q] = d;
+      }
+    }
   }
   a->fits = 1;
   return 0;
@@ -366,13 +390,53 @@ static void axpy_neg(double *restrict y, const double *restrict x, double l,
     y[c] -= l * x[c];
 }
 
+/* x[0..len) . y[0..len) */
+static double dot(const double *restrict x, const double *restrict y,
+                  sunindextype len) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  sunindextype c = 0;
+  for (; c + 4 <= len; c += 4) {
+    s0 += x[c] * y[c];
+    s1 += x[c + 1] * y[c + 1];
+    s2 += x[c + 2] * y[c + 2];
+    s3 += x[c + 3] * y[c + 3];
+  }
+  for (; c < len; c++)
+    s0 += x[c] * y[c];
+  return (s0 + s1) + (s2 + s3);
+}
+
+/* The same for the few border columns (usually 1 to 3). */
+static inline void border_axpy(double *restrict y, const double *restrict x,
+                               double l, sunindextype k) {
+  switch (k) {
+  case 0:
+    return;
+  case 1:
+    y[0] -= l * x[0];
+    return;
+  case 2:
+    y[0] -= l * x[0];
+    y[1] -= l * x[1];
+    return;
+  case 3:
+    y[0] -= l * x[0];
+    y[1] -= l * x[1];
+    y[2] -= l * x[2];
+    return;
+  default:
+    axpy_neg(y, x, l, k);
+  }
+}
+
 /* Scatter the values and factor; 0 on success, 1 when a pivot is zero or
  * tiny (the band block or the Schur complement is singular). */
 static int factor(abd *a, const double *v) {
   const sunindextype nb = a->nb, k = a->k, kl = a->kl, w = a->w;
-  const int64_t *rp = a->rp, *ci = a->ci;
-  double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd;
+  const int64_t *dst = a->dst, nnz = a->nnz;
+  double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd, *ML = a->ML;
   sunindextype i, j, r, u;
+  int64_t q;
   int sign = a->psign;
   /* after a factorization of this pattern, position i wrote only
    * columns i-kl .. rend[i] */
@@ -387,32 +451,10 @@ static int factor(abd *a, const double *v) {
                     ((size_t)k * (size_t)nb + (size_t)nb * (size_t)k +
                      (size_t)k * (size_t)k));
   double mmax = 0.0;
-  for (i = 0; i < nb + k; i++) {
-    const sunindextype row = a->perm[i];
-    int64_t q;
-    if (i < nb) {
-      double *Ui = U + (size_t)i * w - (i - kl); /* Ui[c]: column c */
-      double *Bi = Bc + (size_t)i * k;
-      for (q = rp[row]; q < rp[row + 1]; q++) {
-        const sunindextype c = (sunindextype)ci[q];
-        if (c < nb)
-          Ui[c] += v[q];
-        else
-          Bi[c - nb] += v[q];
-      }
-      a->rend[i] = a->hi[row];
-    } else {
-      double *Ci = Cr + (size_t)(i - nb) * nb;
-      double *Si = Sd + (size_t)(i - nb) * k;
-      for (q = rp[row]; q < rp[row + 1]; q++) {
-        const sunindextype c = (sunindextype)ci[q];
-        if (c < nb)
-          Ci[c] += v[q];
-        else
-          Si[c - nb] += v[q];
-      }
-    }
-  }
+  for (q = 0; q < nnz; q++)
+    U[dst[q]] += v[q];
+  for (i = 0; i < nb; i++)
+    a->rend[i] = a->hi[a->perm[i]];
   for (i = 0; i < k * nb * 2 + k * k; i++) /* Cr, Bc, Sd */
     if (fabs(Cr[i]) > mmax)
       mmax = fabs(Cr[i]);
@@ -459,13 +501,15 @@ static int factor(abd *a, const double *v) {
     for (i = j + 1; i <= iend; i++) {
       double *Ui = U + (size_t)i * w - (i - kl);
       double l = Ui[j];
-      if (l == 0.0)
+      if (l == 0.0) {
+        ML[(size_t)j * kl + (i - j - 1)] = 0.0;
         continue;
+      }
       l /= d;
       Ui[j] = l; /* the multiplier, in place */
+      ML[(size_t)j * kl + (i - j - 1)] = l;
       axpy_neg(Ui + j + 1, Uj + j + 1, l, jend - j);
-      for (u = 0; u < k; u++)
-        Bc[(size_t)i * k + u] -= l * Bc[(size_t)j * k + u];
+      border_axpy(Bc + (size_t)i * k, Bc + (size_t)j * k, l, k);
       if (a->rend[i] < jend)
         a->rend[i] = jend;
     }
@@ -477,8 +521,7 @@ static int factor(abd *a, const double *v) {
       l /= d;
       Ci[j] = l;
       axpy_neg(Ci + j + 1, Uj + j + 1, l, jend - j);
-      for (u = 0; u < k; u++)
-        Sd[(size_t)r * k + u] -= l * Bc[(size_t)j * k + u];
+      border_axpy(Sd + (size_t)r * k, Bc + (size_t)j * k, l, k);
     }
   }
   /* dense LU of the Schur complement, partial pivoting */
@@ -530,7 +573,7 @@ static int factor(abd *a, const double *v) {
 /* x = M^-1 b (x and b may be the same array). */
 static void band_solve(abd *a, double *x, const double *b) {
   const sunindextype nb = a->nb, k = a->k, kl = a->kl, w = a->w;
-  const double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd;
+  const double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd, *ML = a->ML;
   double *y = a->wv, *z = a->wv + nb;
   sunindextype i, j, r, u;
   for (i = 0; i < nb + k; i++)
@@ -546,8 +589,7 @@ static void band_solve(abd *a, double *x, const double *b) {
     t = y[j];
     if (t == 0.0)
       continue;
-    for (i = j + 1; i <= iend; i++)
-      y[i] -= U[(size_t)i * w + (j - i + kl)] * t;
+    axpy_neg(y + j + 1, ML + (size_t)j * kl, t, iend - j);
     for (r = 0; r < k; r++)
       z[r] -= Cr[(size_t)r * nb + j] * t;
   }
@@ -575,10 +617,7 @@ static void band_solve(abd *a, double *x, const double *b) {
   for (j = nb - 1; j >= 0; j--) {
     const double *Uj = U + (size_t)j * w - (j - kl);
     const double *Bj = Bc + (size_t)j * k;
-    double s = y[j];
-    sunindextype c;
-    for (c = j + 1; c <= a->rend[j]; c++)
-      s -= Uj[c] * x[c];
+    double s = y[j] - dot(Uj + j + 1, x + j + 1, a->rend[j] - j);
     for (u = 0; u < k; u++)
       s -= Bj[u] * z[u];
     x[j] = s / Uj[j];
@@ -665,8 +704,8 @@ static sunindextype abd_lastflag(SUNLinearSolver LS) {
 
 static int abd_space(SUNLinearSolver LS, long *lrw, long *liw) {
   abd *a = CONTENT(LS);
-  *lrw = (long)(a->cap_U + a->cap_Cr + 2 * (size_t)a->cap_nx);
-  *liw = (long)(7 * (size_t)a->cap_nx + (size_t)a->cap_nnz);
+  *lrw = (long)(a->cap_U + 2 * (size_t)a->cap_nx);
+  *liw = (long)(9 * (size_t)a->cap_nx + 2 * (size_t)a->cap_nnz);
   return SUNLS_SUCCESS;
 }
 
@@ -685,7 +724,7 @@ static int abd_free(SUNLinearSolver LS) {
     free(a->iwork);
     free(a->seen);
     free(a->U);
-    free(a->Cr);
+    free(a->dst);
     free(a->rend);
     free(a->piv);
     free(a->ilast);
