@@ -27,13 +27,23 @@
  *     collocation rows and the conditions at one end of a phase chain
  *     gives a band of width about 3n.
  * The analysis costs O(nnz + NX) and runs only when the pattern differs
- * from the stored copy; a factorization costs O(NB kl (kl + ku + k)).
+ * from the stored copy (it also precomputes every entry's place in the
+ * factor block, so loading the numbers is one indexed add per entry); a
+ * factorization costs O(NB kl (kl + ku + k)).
  * The pattern does not fit (mrt_abd_fits() == 0) when more rows are wide
  * than there are border columns, or the band would be wider than a few
- * typical rows; a pivot that is zero or tiny against its column (the band
- * block nearly singular although M may be fine) rejects the numbers too.
- * In both cases setup hands the matrix to the fallback solver, if one was
- * given, and routes solves there until the next setup.
+ * typical rows.  The numbers do not suit when a band pivot is zero (the
+ * band block is singular although M may not be: the tether's flat start)
+ * or the Schur complement exceeds ABD_MAX_GROWTH times the largest entry
+ * of B, C, D and the pivots (a nearly singular band block, whose error
+ * the Schur complement would carry).  In both cases setup hands the
+ * matrix to the fallback solver, if one was given, and routes solves
+ * there until the next setup; a rejected pattern stays with the fallback
+ * until the pattern changes (a failed attempt costs a factorization).
+ * Known limit: a band block that is ill-conditioned without a small pivot
+ * or a large Schur complement is not detected (partial pivoting inside
+ * the band is as stable as dgbtrf for the band block, but the Schur
+ * approach is only as good as the band block's conditioning).
  *
  * det M = sign(Pi) det A det S: the sign comes from the row permutation,
  * the band interchanges and the pivots (mrt_abd_det_sign), in the natural
@@ -45,13 +55,16 @@
  *
  * Why written here: SUNDIALS ships dense, band (no border) and general
  * sparse (KLU, SuperLU_MT) direct solvers; LAPACK's dgbtrf has no border
- * and would need a band copy of the unknowns' columns (k dense columns of
- * N rows make the whole matrix dense in band form); COLROW/SOLVEBLOK
+ * and would need the unknowns' columns inside the band (k dense columns
+ * of N rows make the whole matrix dense in band form); COLROW/SOLVEBLOK
  * (Fortran, no packages on Debian) solve ABD matrices without the dense
  * border rows and columns of a continuation.  KLU, the general solver,
  * pays a symbolic analysis and a pivot search at every new mesh and
  * indirect addressing in every refactorization; here a band pivot search
- * is a scan of kl + 1 numbers.  Measured figures: docs/performance.md.
+ * is a scan of at most kl + 1 numbers and the analysis a counting sort.
+ * Measured (callgrind, docs/performance.md): the linear solver's setups in
+ * `./pull` cost 24% fewer instructions than KLU's (solves 10% fewer), the
+ * whole run 9.5% fewer, CPU time about 0.85x.
  */
 #include "mrt_internal.h"
 
@@ -139,7 +152,7 @@ static int grow_arr(abd *a, void **p, size_t *cap, size_t need, size_t sz) {
 static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
   if (nx > a->cap_nx) {
     sunindextype c = a->cap_nx + a->cap_nx / 2;
-    void *p[9];
+    void *p[8];
     int i;
     if (c < nx)
       c = nx;
@@ -157,11 +170,10 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
     if (p[5]) a->iwork = p[5];
     p[6] = realloc(a->seen, (size_t)c);
     if (p[6]) a->seen = p[6];
-    p[7] = p[0]; /* (unused slot) */
-    p[8] = realloc(a->wv, sizeof(double) * (size_t)c);
-    if (p[8]) a->wv = p[8];
+    p[7] = realloc(a->wv, sizeof(double) * (size_t)c);
+    if (p[7]) a->wv = p[7];
     a->allocs++;
-    for (i = 0; i < 9; i++)
+    for (i = 0; i < 8; i++)
       if (!p[i])
         return 1;
     {
