@@ -796,10 +796,3 @@ int mrt_abd_fits(SUNLinearSolver LS, int *nb, int *k, int *kl, int *ku) {
 long mrt_abd_allocs(SUNLinearSolver LS) { return CONTENT(LS)->allocs; }
 
 double mrt_abd_growth(SUNLinearSolver LS) { return CONTENT(LS)->growth; }
-
-void mrt_abd_set_mode(SUNLinearSolver LS, int mode) {
-  CONTENT(LS)->mode = mode;
-  CONTENT(LS)->active = 0;
-}
-
-void mrt_abd_forget(SUNLinearSolver LS) { CONTENT(LS)->active = 0; }

@@ -271,12 +271,9 @@ int mrt_has_pjac(const mrt_problem *P);
 #define MRT_ABD_OFF 2
 SUNLinearSolver mrt_abd_new(SUNContext ctx, SUNLinearSolver fallback,
                             int mode);
-void mrt_abd_set_mode(SUNLinearSolver LS, int mode);
 /* Which factors the last setup made: 1 the band solver's, 2 the
  * fallback's, 0 none (failed, or forgotten). */
 int mrt_abd_active(SUNLinearSolver LS);
-/* Drop the factors (the next solve fails until a setup). */
-void mrt_abd_forget(SUNLinearSolver LS);
 /* sign(det M) of the last band factorization (natural row order); 0 when
  * the band factors are not active. */
 int mrt_abd_det_sign(SUNLinearSolver LS);

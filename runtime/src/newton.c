@@ -1,7 +1,9 @@
 /*
  * newton.c -- Newton on one mesh for the solver (solver.h): KINSOL with
- * the CSR Jacobian and the KLU linear solver, the sign of det J from the
- * factors, and the bordered linear solve of the continuation.
+ * the CSR Jacobian and the linear solver (linsol_abd.c's band solver,
+ * KLU as its fallback and the choice of linear_solver = klu), the sign of
+ * det J from the factors, and the bordered linear solve of the
+ * continuation.
  *
  * Design: KINSOL, the matrix, KLU and the vectors are created once at a
  * capacity and kept across mesh changes (mrt_newton_setup); a new pattern

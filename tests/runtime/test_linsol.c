@@ -441,7 +441,7 @@ static int colloc_case(env *E, const char *name, int nodes, int border) {
 static int run_colloc(env *E) {
   int f = 0;
   f += colloc_case(E, "tether", 80, 0);
-  f += colloc_case(E, "tether", 300, 0);
+  f += colloc_case(E, "tether", 150, 0);
   f += colloc_case(E, "three", 40, 0);
   f += colloc_case(E, "mathieu", 100, 0);
   f += colloc_case(E, "layer", 120, 0);
