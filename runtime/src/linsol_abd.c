@@ -704,7 +704,8 @@ static int abd_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b,
   abd *a = CONTENT(LS);
   if (a->active == 2)
     return a->last_flag = SUNLinSolSolve(a->fb, A, x, b, tol);
-  if (a->active != 1)
+  if (a->active != 1 || N_VGetLength(b) != a->nx ||
+      N_VGetLength(x) != a->nx)
     return a->last_flag = SUNLS_PACKAGE_FAIL_UNREC;
   band_solve(a, N_VGetArrayPointer(x), N_VGetArrayPointer(b));
   return a->last_flag = SUNLS_SUCCESS;
@@ -774,6 +775,8 @@ SUNLinearSolver mrt_abd_new(SUNContext ctx, SUNLinearSolver fallback,
 }
 
 int mrt_abd_active(SUNLinearSolver LS) { return CONTENT(LS)->active; }
+
+void mrt_abd_forget(SUNLinearSolver LS) { CONTENT(LS)->active = 0; }
 
 int mrt_abd_det_sign(SUNLinearSolver LS) {
   const abd *a = CONTENT(LS);

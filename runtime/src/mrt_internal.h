@@ -274,6 +274,8 @@ SUNLinearSolver mrt_abd_new(SUNContext ctx, SUNLinearSolver fallback,
 /* Which factors the last setup made: 1 the band solver's, 2 the
  * fallback's, 0 none (failed, or forgotten). */
 int mrt_abd_active(SUNLinearSolver LS);
+/* Drop the factors (a new pattern: the next solve fails until a setup). */
+void mrt_abd_forget(SUNLinearSolver LS);
 /* sign(det M) of the last band factorization (natural row order); 0 when
  * the band factors are not active. */
 int mrt_abd_det_sign(SUNLinearSolver LS);

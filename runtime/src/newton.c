@@ -245,6 +245,8 @@ int mrt_newton_setup(mrt_solver *S) {
       memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
     return MRT_OK;
   S->fact_ok = 0;
+  if (S->LS) /* no factors of the old pattern survive it */
+    mrt_abd_forget(S->LS);
   if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz ||
       (!KIN_RESIZE && C->NX != S->kin_cap)) {
     /* headroom: a quarter more nodes, the border row and column */
