@@ -4,6 +4,7 @@ add_library(memrt STATIC
   src/colloc.c
   src/solve.c
   src/newton.c
+  src/linsol_abd.c
   src/mesh.c
   src/sweep.c
   src/cont.c

@@ -4,7 +4,8 @@
  *
  *   ./NAME [--set P=V]... [--sweep P=FROM:TO:N | --continue P=FROM:TO[:DS]
  *          [--switch] | --no-sweep] [--tol RTOL] [--atol ATOL]
- *          [--max-nodes N] [--scheme lobatto3|mirk6] [--csv FILE|-]
+ *          [--max-nodes N] [--scheme lobatto3|mirk6]
+ *          [--linear-solver auto|klu|banded] [--csv FILE|-]
  *          [--h5 FILE] [--no-h5] [--quiet] [--help]
  *
  * Design: parsing is complete and strict before anything is solved, so a
@@ -69,8 +70,8 @@ static const char *nz(const char *s) { return s ? s : ""; }
 
 static const char *const options[] = {
     "--set",  "--sweep", "--continue", "--switch", "--no-sweep", "--tol",
-    "--atol", "--max-nodes", "--scheme", "--csv", "--h5", "--no-h5",
-    "--quiet", "--help", NULL};
+    "--atol", "--max-nodes", "--scheme", "--linear-solver", "--csv", "--h5",
+    "--no-h5", "--quiet", "--help", NULL};
 
 static void usage_err(const cli *c, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
@@ -457,6 +458,20 @@ static int parse_args(cli *c, int argc, char **argv) {
                   "bvp4c's) and mirk6 (order 6)", v);
         return -1;
       }
+    } else if (!strcmp(name, "--linear-solver")) {
+      if (!(v = take(c, argc, argv, &k, name, inl, "auto|klu|banded")))
+        return -1;
+      if (!strcmp(v, "auto"))
+        c->opt.linear_solver = MRT_LINSOL_AUTO;
+      else if (!strcmp(v, "klu"))
+        c->opt.linear_solver = MRT_LINSOL_KLU;
+      else if (!strcmp(v, "banded"))
+        c->opt.linear_solver = MRT_LINSOL_BANDED;
+      else {
+        usage_err(c, "--linear-solver: '%s' is not a linear solver; the "
+                     "valid choices are auto, klu and banded", v);
+        return -1;
+      }
     } else if (!strcmp(name, "--csv")) {
       if (!(v = take(c, argc, argv, &k, name, inl, "FILE|-")))
         return -1;
@@ -550,7 +565,8 @@ static void print_help(const cli *c) {
   printf("usage: %s [--set NAME=VALUE]... [--sweep NAME=FROM:TO:N |\n"
          "       --continue NAME=FROM:TO[:DS] [--switch] | --no-sweep]\n"
          "       [--tol RTOL] [--atol ATOL] [--max-nodes N]\n"
-         "       [--scheme lobatto3|mirk6] [--csv FILE|-]\n"
+         "       [--scheme lobatto3|mirk6] [--linear-solver auto|klu|banded]\n"
+         "       [--csv FILE|-]\n"
          "       [--h5 FILE | --no-h5] [--quiet] [--help]\n\n",
          c->prog);
   printf("Solves the boundary value problem '%s'", nz(P->name));
@@ -610,6 +626,12 @@ static void print_help(const cli *c) {
       "  --scheme lobatto3|mirk6 collocation scheme (default %s): "
       "lobatto3\n"
       "                          (order 4, bvp4c's) or mirk6 (order 6)\n"
+      "  --linear-solver auto|klu|banded\n"
+      "                          Newton's linear solver: the band solver "
+      "where\n"
+      "                          the Jacobian fits it, else KLU (auto, the\n"
+      "                          default), KLU only, or the band solver "
+      "only\n"
       "  --csv FILE|-            write the summary as CSV (- = stdout, "
       "which\n"
       "                          also suppresses the printed table)\n"

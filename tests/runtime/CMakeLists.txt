@@ -77,3 +77,12 @@ rt_exe(scheme_agree)
 rt_case(scheme_agree scheme_agree runtime)
 # three tether sweeps (2 s of CPU; much more wall time on a loaded machine)
 set_tests_properties(runtime.scheme_agree PROPERTIES TIMEOUT 240)
+# The structured linear solver (runtime/src/linsol_abd.c) against a dense
+# LU and KLU; it uses the runtime's internal interfaces.
+add_executable(rt_test_linsol test_linsol.c testsolve.c)
+target_compile_options(rt_test_linsol PRIVATE ${MEMC_WARNINGS})
+target_include_directories(rt_test_linsol PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
+target_link_libraries(rt_test_linsol PRIVATE memrt_testprobs memrt)
+foreach(mode random colloc fallback alloc newton)
+  rt_case(linsol.${mode} linsol runtime ${mode})
+endforeach()
