@@ -214,8 +214,7 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
 /* Analysis                                                             */
 /* ------------------------------------------------------------------ */
 
-static int perm_sign(const sunindextype *p, sunindextype n,
-                     unsigned char *seen) {
+int mrt_perm_sign(const sunindextype *p, sunindextype n, unsigned char *seen) {
   sunindextype i;
   int s = 1;
   memset(seen, 0, (size_t)n);
@@ -227,6 +226,8 @@ static int perm_sign(const sunindextype *p, sunindextype n,
       seen[j] = 1;
       j = p[j];
       len++;
+      if (j < 0 || j >= n)
+        return 0;
     }
     if (len % 2 == 0)
       s = -s;
@@ -349,7 +350,7 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   a->kl = kl;
   a->ku = ku;
   a->w = 2 * kl + ku + 1;
-  a->psign = perm_sign(a->perm, nx, a->seen);
+  a->psign = mrt_perm_sign(a->perm, nx, a->seen);
   /* factor storage */
   {
     size_t nU = (size_t)nb * (size_t)a->w, nC = (size_t)k * (size_t)nb;

@@ -378,5 +378,8 @@ long mrt_abd_allocs(SUNLinearSolver LS);
 /* max |S| / max |M| of the last band factorization (S: the Schur
  * complement on the border). */
 double mrt_abd_growth(SUNLinearSolver LS);
+/* Sign of the permutation p of 0..n-1 (0 if p is not one); seen [n] is
+ * work.  KLU's and the band solver's determinant signs both use it. */
+int mrt_perm_sign(const sunindextype *p, sunindextype n, unsigned char *seen);
 
 #endif /* MRT_INTERNAL_H */

@@ -619,27 +619,6 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
 /* Determinant sign                                                     */
 /* ------------------------------------------------------------------ */
 
-static int perm_sign(const int64_t *p, int64_t n, unsigned char *seen) {
-  int64_t i;
-  int s = 1;
-  memset(seen, 0, (size_t)n);
-  for (i = 0; i < n; i++) {
-    int64_t j = i, len = 0;
-    if (seen[i])
-      continue;
-    while (!seen[j]) {
-      seen[j] = 1;
-      j = p[j];
-      len++;
-      if (j < 0 || j >= n)
-        return 0;
-    }
-    if (len % 2 == 0)
-      s = -s;
-  }
-  return s;
-}
-
 /* Does the linear solver hold factors of its last setup? */
 static int has_factors(const mrt_solver *S) {
   switch (mrt_abd_active(S->LS)) {
@@ -677,7 +656,7 @@ int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh) {
     return 0;
   n = num->n;
   ud = num->Udiag;
-  s = perm_sign(num->Pnum, n, S->seen) * perm_sign(sym->Q, n, S->seen);
+  s = mrt_perm_sign(num->Pnum, n, S->seen) * mrt_perm_sign(sym->Q, n, S->seen);
   for (i = 0; i < n && s; i++) {
     if (ud[i] < 0.0)
       s = -s;
