@@ -14,6 +14,17 @@
  * intervals; the scheme functions only add interior points.  Both
  * schemes' interior stages are explicit in the two node values, so an
  * interval couples two nodes only and the pattern is the same for both.
+ * On an interval of length h (in tau) between nodes a and b, F = dy/dtau:
+ *   lobatto3  ym = (ya + yb)/2 + h/8 (Fa - Fb),
+ *             phi = yb - ya - h/6 (Fa + 4 F(ym) + Fb);
+ *             the interpolant is the cubic Hermite through (y, F) at a, b;
+ *             the defect is the scaled residual of that interpolant at
+ *             the 5-point Lobatto points (bvp4c's).
+ *   mirk6     three explicit stages at s = 1/4, 3/4, 1/2 and
+ *             phi = yb - ya - h (7/90 (Fa + Fb) + 16/45 (F3 + F4)
+ *             + 2/15 F5) (the stages' formulas above mirk6_stages); a C1
+ *             O(h^6) extension; the defect is its scaled residual at
+ *             4-point Gauss points (docs/runtime.md, "The 6th-order scheme").
  *
  * The free-parameter map (a stage, AUTO's ICP; view.c): every column of
  * the unknown block, the continuation's border included, is the
