@@ -2,9 +2,10 @@
  * sweep.c -- natural-parameter continuation over one parameter.
  *
  * Design: each planned value starts from the previous converged solution
- * and its adapted mesh, moved along the secant through the last two
- * converged solutions (falling back to the plain previous solution when
- * the extrapolated guess fails).  A failed step is halved up to
+ * and its adapted mesh, moved by the second-order predictor of
+ * make_guess (the tangent's slope at the last solution and the one
+ * before it), falling back to the secant and then to the plain previous
+ * solution when a guess fails.  A failed step is halved up to
  * opt->max_halvings times; converged intermediate values only serve as
  * guesses, run->steps holds the planned values.  Natural-parameter
  * continuation cannot follow a fold, so instead of silently jumping to
@@ -217,26 +218,59 @@ static int ensure_tmp(sweep_ctx *X, size_t need) {
   return MRT_OK;
 }
 
-/* Guess for value v: the current solution, optionally moved along the
- * secant through prev and cur. */
-static int make_guess(sweep_ctx *X, double v, int secant) {
+/* Guess for value v, by `mode`:
+ *   0  the current solution;
+ *   1  moved along the secant through prev and cur;
+ *   2  the quadratic through cur with the slope dx/dp of cur's tangent,
+ *      through prev too when there is one (second order: its error is
+ *      O(dv^3) against the secant's O(dv^2), so Newton starts closer).
+ * Returns 1 (no guess made) when the mode does not apply. */
+static int make_guess(sweep_ctx *X, double v, int mode) {
   const int n = X->cur.n_state, nu = X->cur.n_unknown;
   size_t i, NN = (size_t)X->cur.n_total * n;
+  const double d = v - X->vcur, dp = X->vprev - X->vcur;
   double w;
+  if (mode == 1 && (!X->have_prev || X->vcur == X->vprev))
+    return 1;
+  /* the tangent must be of cur, on its mesh, and not near a turn (there
+   * dx/dp is huge and the quadratic useless) */
+  if (mode == 2 && (!X->have_tan || !(fabs(X->tpcur) > 0.05) ||
+                    !mrt_solution_same_mesh(&X->tcur, &X->cur) ||
+                    X->tcur.n_unknown != nu))
+    return 1;
   mrt_solution_free(&X->g);
   if (mrt_solution_copy(&X->g, &X->cur))
-    return MRT_ENOMEM;
-  if (!secant || !X->have_prev || X->vcur == X->vprev)
-    return MRT_OK;
+    return -1;
+  if (mode == 0)
+    return 0;
   if (ensure_tmp(X, NN + 1))
-    return MRT_ENOMEM;
-  on_mesh(X->P, X->W, X->pprev, &X->cur, &X->prev, X->tmp, X->work);
-  w = (v - X->vcur) / (X->vcur - X->vprev);
-  for (i = 0; i < NN; i++)
-    X->g.y[i] += w * (X->cur.y[i] - X->tmp[i]);
-  for (i = 0; i < (size_t)nu; i++)
-    X->g.unk[i] += w * (X->cur.unk[i] - X->prev.unk[i]);
-  return MRT_OK;
+    return -1;
+  if (X->have_prev)
+    on_mesh(X->P, X->W, X->pprev, &X->cur, &X->prev, X->tmp, X->work);
+  if (mode == 1) {
+    w = d / (X->vcur - X->vprev);
+    for (i = 0; i < NN; i++)
+      X->g.y[i] += w * (X->cur.y[i] - X->tmp[i]);
+    for (i = 0; i < (size_t)nu; i++)
+      X->g.unk[i] += w * (X->cur.unk[i] - X->prev.unk[i]);
+    return 0;
+  }
+  {
+    const int quad = X->have_prev && dp != 0.0;
+    for (i = 0; i < NN; i++) {
+      const double sl = X->tcur.y[i] / X->tpcur;
+      const double c =
+          quad ? (X->tmp[i] - X->cur.y[i] - sl * dp) / (dp * dp) : 0.0;
+      X->g.y[i] += d * sl + c * d * d;
+    }
+    for (i = 0; i < (size_t)nu; i++) {
+      const double sl = X->tcur.unk[i] / X->tpcur;
+      const double c =
+          quad ? (X->prev.unk[i] - X->cur.unk[i] - sl * dp) / (dp * dp) : 0.0;
+      X->g.unk[i] += d * sl + c * d * d;
+    }
+  }
+  return 0;
 }
 
 void mrt_report_set(mrt_report *rep, int status, const char *msg) {
@@ -384,16 +418,16 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
     int halv = 0, maxhalv = 0;
     for (;;) {
       double v = X.vcur + d;
-      int secant;
+      int mode, gs;
       if (fabs(T - v) <= 1e-12 * (fabs(T) + fabs(d)))
         v = T;
       X.pv[X.param] = v;
       st = MRT_ENOCONV;
-      for (secant = 1; secant >= 0; secant--) {
-        if (secant && !X.have_prev)
-          continue;
-        if (make_guess(&X, v, secant))
+      for (mode = 2; mode >= 0; mode--) {
+        if ((gs = make_guess(&X, v, mode)) < 0)
           goto nomem;
+        if (gs > 0)
+          continue;
         st = solve_at(&X, v, &X.g, &rep);
         if (st == MRT_OK || st == MRT_ENOMEM)
           break;
