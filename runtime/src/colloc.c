@@ -1069,7 +1069,17 @@ void mrt_colloc_interp(mrt_colloc *C, const double *x, int k, double tau,
   }
   mrt_colloc_ival(C, x, k, lo, 0, &iv);
   s = (tau - iv.tau_a) / iv.h;
-  C->sch->interp(&iv, s, y, NULL);
+  /* The cubic Hermite through the node values and slopes, for every
+   * scheme: the carried values are only Newton's guess on the new mesh,
+   * and the Hermite never evaluates f off the nodes.  mirk6's own O(h^6)
+   * extension does (at its stage points), and next to a membrane pole
+   * (1/x^3 terms at x ~ 1e-4) those evaluations made guesses from which
+   * full Newton steps failed on every refinement pass: the tether's first
+   * solve took 21 passes, 364 iterations and 386 nodes with it, 7 passes,
+   * 32 iterations and 42 nodes with the Hermite, and the whole sweep
+   * half the time, the force within 2e-6 pN of the converged one either
+   * way. */
+  simpson_interp(&iv, s, y, NULL);
 }
 
 /* ------------------------------------------------------------------ */

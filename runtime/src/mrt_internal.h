@@ -210,7 +210,9 @@ void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p,
  * uses the bounds of the last mrt_colloc_nodes call. Returns 0 or 1. */
 int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
                      double *F, double *J, double *Fu);
-/* Interpolate the solution x on the current mesh at (phase k, tau). */
+/* Interpolate the solution x on the current mesh at (phase k, tau): the
+ * C1 cubic Hermite through node values and slopes, for every scheme (a
+ * Newton guess on a new mesh; see colloc.c). */
 void mrt_colloc_interp(mrt_colloc *C, const double *x, int k, double tau,
                        double *y);
 /* Which residual row is that? kind 1 ODE / 2 BC, filling rep fields. */
