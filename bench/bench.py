@@ -31,8 +31,8 @@ def sh(cmd, cwd=None, env=None, out=None):
     return r.stdout
 
 
-def timed(cmd, cwd, env):
-    """Run once; (wall s, cpu s) of the whole process."""
+def timed(cmd, cwd, env, ok=(0,)):
+    """Run once; (wall s, cpu s) of the whole process (exit status in ok)."""
     t0 = time.perf_counter()
     p = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE)
@@ -41,7 +41,7 @@ def timed(cmd, cwd, env):
     err = p.stderr.read().decode(errors="replace")
     p.stderr.close()
     p.returncode = os.waitstatus_to_exitcode(status)
-    if p.returncode != 0:
+    if p.returncode not in ok:
         sys.exit("bench: %s failed (%d): %s" % (" ".join(cmd), p.returncode, err[-2000:]))
     return wall, ru.ru_utime + ru.ru_stime
 
@@ -153,8 +153,10 @@ def main():
     ap.add_argument("memc")
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--peer-runs", type=int, default=3)
-    ap.add_argument("--cases", default="tether_auto,tether_scipy,tube_scipy")
+    ap.add_argument("--cases", default="tether_auto,tether_scipy,tube_scipy,tubule_scipy")
     ap.add_argument("--scipy-tether-tol", default="1e-3")
+    ap.add_argument("--scipy-tubule-tols", default="1e-5,1e-3",
+                    help="scipy tolerances tried in turn for tubule_scipy (the spec's first)")
     a = ap.parse_args()
     work = os.path.abspath(a.work)
     os.makedirs(work, exist_ok=True)
@@ -167,7 +169,7 @@ def main():
     except OSError:
         pass
     progs = {}
-    for spec in ("pull", "tube"):
+    for spec in ("pull", "tube", "tubule"):
         exe = os.path.join(work, spec)
         sh([a.memc, os.path.join(ROOT, "specs", spec + ".mem"), "-o", exe])
         progs[spec] = exe
@@ -248,6 +250,59 @@ def main():
             err_line("tension(4 nm) [pN/nm]", ref[1], [("memc", mine[1]), ("scipy", float(vals["tension"]))])]))
       except SystemExit as e:
         print("\n== tube vs scipy: FAILED: %s" % e)
+
+    if "tubule_scipy" in cases:
+      try:
+        tub = progs["tubule"]
+        # the peer first (untimed, it may stop early): exit 0 the whole
+        # run, 3 the main sweep stopped (memc then runs the same range),
+        # 4 the pull stage failed (then the next, looser tolerance)
+        for ptol in a.scipy_tubule_tols.split(","):
+            pcmd = [PY, os.path.join(HERE, "peer_tubule_scipy.py"), ptol]
+            t0 = time.perf_counter()
+            r = subprocess.run(pcmd, env=env1, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            pw = time.perf_counter() - t0
+            vals = dict(l.split()[:2] for l in r.stdout.splitlines() if len(l.split()) >= 2)
+            if r.returncode != 4:
+                break
+            print("\n== tubule vs scipy at rtol %s: scipy FAILED in the pull stage: converged up to yp = %s nm, "
+                  "no solution at yp = %s nm (nor after 6 halvings of that step) within 30000 nodes; "
+                  "%.1f s to the failure, %s nodes at the last converged yp"
+                  % (ptol, vals.get("pull_reached"), vals.get("pull_failed_at"), pw, vals.get("nodes")))
+        keys = ["radius_nm", "p_collar", "F_axial_pN", "E_bend"]
+        tab = sh([tub, "--no-h5", "--csv", os.path.join(work, "tubule.csv")])
+        full = read_csv(os.path.join(work, "tubule.csv"), ["r_p"] + keys)
+        if r.returncode == 4:
+            pass
+        elif r.returncode in (0, 3):
+            swp, where = [], "3 nm (the default run)"
+            if r.returncode == 3:
+                # the same range as the peer: from memc's rest radius to where
+                # the peer stopped, in the same step size
+                rr, reached = full[0][0], float(vals["reached"])
+                n = max(1, int(round(60 * (rr - reached) / (rr - 3.0))))
+                swp = ["--sweep", "r_p=%.10g:%.10g:%d" % (rr, reached, n)]
+                where = "%.4g nm (scipy stops there; memc --sweep %s)" % (reached, swp[1])
+                tab = sh([tub, "--no-h5", "--csv", os.path.join(work, "tubule.csv")] + swp)
+            mine = read_csv(os.path.join(work, "tubule.csv"), keys)[-1]
+            sh([tub, "--quiet", "--no-h5", "--tol", "1e-8", "--csv", os.path.join(work, "tubule_ref.csv")] + swp)
+            ref = read_csv(os.path.join(work, "tubule_ref.csv"), keys)[-1]
+            nl, _ = table_nodes(tab)
+            mcmd = ([tub, "--quiet", "--h5", os.path.join(work, "tubule.h5")] + swp, work, env1)
+            peer = (pcmd, work, env1, (0, 3))
+            ra, rb = pair(mcmd, peer, a.peer_runs)
+            results.append(report("whole tubule (specs/tubule.mem: pull to 300 nm, sweep to %s; memc at the spec's "
+                                  "rtol 1e-5, HDF5 on; scipy at rtol %s)" % (where, ptol), "scipy solve_bvp", ra, rb, [
+                "nodes at the last step: memc %d, scipy %s" % (nl, vals.get("nodes")),
+                err_line("p_collar [pN/nm^2]", ref[1], [("memc", mine[1]), ("scipy", float(vals["p_collar"]))]),
+                err_line("E_bend [pN nm]", ref[3], [("memc", mine[3]), ("scipy", float(vals["E_bend"]))]),
+                "radius_nm: memc %.10g scipy %s; F_axial_pN: reference %.10g memc %.10g scipy %s"
+                % (mine[0], vals["radius_nm"], ref[2], mine[2], vals["F_axial_pN"]),
+                "(reference: memc --tol 1e-8 on the same r_p grid)"]))
+        else:
+            sys.exit("peer failed (%d): %s" % (r.returncode, r.stderr[-1000:]))
+      except SystemExit as e:
+        print("\n== tubule vs scipy: FAILED: %s" % e)
 
     print("\nsummary (peer time / memc time, median of interleaved pairs):")
     for r in results:

@@ -19,8 +19,10 @@ meshes of the spec (nodes and cluster grading) mapped onto s.
 
 Usage: peer_tubule_scipy.py [TOL [R_END [STEPS]]]   (defaults 1e-5 3 60)
 Prints the key outputs at the last step (radius_nm, p_collar, F_axial_pN,
-E_bend) and the final node count; if a step fails it prints the outputs
-of the last converged step, `failed_at R` and exits with status 3.
+E_bend) and the final node count; if a step of the main sweep fails it
+prints the outputs of the last converged step, `failed_at R` and exits
+with status 3; if the pull fails, `pull_reached YP`, `pull_failed_at YP`
+and exits with status 4.
 bench/run.sh times the whole process."""
 import sys
 import numpy as np
@@ -170,11 +172,15 @@ def main():
     Y = np.vstack(Y)
     # stage pull: unknowns (F_a, r_p); r_p starts at the parameter's default
     state = (s, Y, np.array([0.0, 20.0]))
+    yp_ok = None
     for yp, sol in sweep(True, np.linspace(0, 300, 61), state, lambda v: (v, None)):
         if sol is None:
             print("scipy failed in the pull at yp = %g" % yp, file=sys.stderr)
-            sys.exit(1)
-        state = (sol.x, sol.y, sol.p)
+            print("pull_reached %.10g" % yp_ok)
+            print("pull_failed_at %.10g" % yp)
+            print("nodes %d" % len(state[0]))
+            sys.exit(4)
+        state, yp_ok = (sol.x, sol.y, sol.p), yp
         if verbose:
             print("pull yp %g r_p %.8g F_a %.8g nodes %d" % (yp, sol.p[1], sol.p[0], len(sol.x)),
                   file=sys.stderr)
