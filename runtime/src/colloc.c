@@ -326,8 +326,7 @@ static int simpson_defect(const mrt_ival *iv, double rtol, double atol,
 }
 
 static const mrt_scheme lobatto3 = {"lobatto3a-3 (Simpson, bvp4c)", 4, 3.5,
-                                    simpson_interval, simpson_interp,
-                                    simpson_defect};
+                                    simpson_interval, simpson_defect};
 
 const mrt_scheme *mrt_scheme_lobatto3(void) { return &lobatto3; }
 
@@ -554,18 +553,6 @@ static int mirk6_slopes(const mrt_ival *iv, double *Y, double *F,
   return 0;
 }
 
-static void mirk6_interp(const mrt_ival *iv, double s, double *y,
-                         double *dy) {
-  const int n = iv->C->n;
-  double *Y = iv->C->swork, *F = Y + 3 * n;
-  const double *Fs[5];
-  if (mirk6_slopes(iv, Y, F, Fs)) { /* not finite: the cubic Hermite */
-    simpson_interp(iv, s, y, dy);
-    return;
-  }
-  mirk6_eval(iv, Fs, s, y, dy);
-}
-
 /* Residual r = S' - f(t, S) of the O(h^6) extension at the 4-point Gauss
  * points (r vanishes at the nodes; its leading term vanishes at s = 1/4,
  * 1/2, 3/4, so the Lobatto points of Simpson's estimate would miss it;
@@ -638,7 +625,7 @@ int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
 }
 
 static const mrt_scheme mirk6 = {"mirk6 (Cash-Singhal, order 6)", 6, 5.5,
-                                 mirk6_interval, mirk6_interp, mirk6_defect};
+                                 mirk6_interval, mirk6_defect};
 
 const mrt_scheme *mrt_scheme_mirk6(void) { return &mirk6; }
 

@@ -88,9 +88,9 @@ typedef struct mrt_scheme {
    * Returns 0, or nonzero when an interior evaluation was not finite. */
   int (*interval)(const mrt_ival *iv, double *phi, double *Ja, double *Jb,
                   double *Ju);
-  /* The continuous interpolant at local s in [0,1]: y and dy/dtau. */
-  void (*interp)(const mrt_ival *iv, double s, double *y, double *dy);
-  /* bvp4c-style scaled L2 defect of the interpolant over the interval. */
+  /* bvp4c-style scaled L2 defect of the scheme's continuous extension
+   * over the interval (carrying a solution onto a new mesh uses the
+   * cubic Hermite for every scheme: mrt_colloc_interp). */
   int (*defect)(const mrt_ival *iv, double rtol, double atol, double *res);
 } mrt_scheme;
 
