@@ -252,6 +252,12 @@ static int plan_start(const mrt_problem *P, const mrt_options *opt,
   return MRT_OK;
 }
 
+static int plan_no_problem(mrt_run *run) {
+  memset(run, 0, sizeof *run);
+  mrt_report_set(&run->rep, MRT_EUSAGE, "no problem given");
+  return MRT_EUSAGE;
+}
+
 static int plan_nomem(const mrt_problem *P, mrt_run *run) {
   memset(run, 0, sizeof *run);
   run->P = P;
@@ -267,11 +273,8 @@ int mrt_run_sweep(const mrt_problem *P, const mrt_options *opt,
   mrt_start s;
   mrt_run *prep;
   int st;
-  if (!P) {
-    memset(run, 0, sizeof *run);
-    mrt_report_set(&run->rep, MRT_EUSAGE, "no problem given");
-    return MRT_EUSAGE;
-  }
+  if (!P)
+    return plan_no_problem(run);
   if (plan_start(P, opt, par, sw ? sw->param : -1, sw ? sw->from : NAN, &s,
                  &prep))
     return plan_nomem(P, run);
@@ -289,11 +292,8 @@ int mrt_run_continue(const mrt_problem *P, const mrt_options *opt,
   mrt_start s;
   mrt_run *prep;
   int st;
-  if (!P) {
-    memset(run, 0, sizeof *run);
-    mrt_report_set(&run->rep, MRT_EUSAGE, "no problem given");
-    return MRT_EUSAGE;
-  }
+  if (!P)
+    return plan_no_problem(run);
   if (plan_start(P, opt, par,
                  c && c->param >= 0 && c->param < P->n_param ? c->param : -1,
                  c ? c->from : NAN, &s, &prep))
