@@ -24,10 +24,11 @@ if [ ${#need[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
 fi
 build=${BENCH_BUILD:-build-bench}
+case $build in /*) ;; *) build=$PWD/$build ;; esac
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build "$build" -j2 --target memc >/dev/null
 work=${BENCH_WORK:-$(mktemp -d)}
 if [ -z "${BENCH_WORK:-}" ]; then trap 'rm -rf "$work"' EXIT; fi
 # memc compiles and links against the runtime of this build
-export PATH="$PWD/$build/compiler:$PATH"
-/usr/bin/python3 bench/bench.py "$work" "$PWD/$build/compiler/memc" "$@"
+export PATH="$build/compiler:$PATH"
+/usr/bin/python3 bench/bench.py "$work" "$build/compiler/memc" "$@"
