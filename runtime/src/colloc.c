@@ -90,38 +90,58 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
   if (C->need_p)
     P->rhs_pjac(k, t, y, C->cbp, C->cbu, C->fp);
   C->jac_evals++;
-  for (j = 0; j < n; j++) {
-    const double *fyr = C->fy + (size_t)j * n;
-    double *Jr = J + (size_t)j * n;
+  {
     double chk = 0.0; /* becomes NaN iff some entry is not finite */
-    for (c = 0; c < n; c++) {
-      Jr[c] = len * fyr[c];
-      chk += 0.0 * Jr[c];
+    const size_t nn = (size_t)n * n;
+    for (size_t e = 0; e < nn; e++) {
+      J[e] = len * C->fy[e];
+      chk += 0.0 * J[e];
     }
     /* the unknowns' columns, the border's last: each the derivative by
-     * the problem's unknown or parameter csrc[c] (the free-parameter map) */
+     * the problem's unknown or parameter csrc[c] (the free-parameter map):
+     * dF/dv = dlen/dv f + len (df/dv + f_t (dstart/dv + tau dlen/dv)) */
     for (c = 0; c < nux; c++) {
       const int r = C->csrc[c];
-      double v;
+      const double *src;
+      double dl, ds;
+      int stride;
       if (r < 0) {
         const int u = -1 - r;
-        v = C->dlen[k * nu + u] * f[j] +
-            len * (C->fu[j * nu + u] +
-                   C->ft[j] * (C->dstart[k * nu + u] +
-                               tau * C->dlen[k * nu + u]));
+        dl = C->dlen[k * nu + u];
+        ds = C->dstart[k * nu + u] + tau * dl;
+        src = C->fu + u;
+        stride = nu;
       } else {
         const int q = k * n_param + r;
-        v = C->dlen_p[q] * f[j] +
-            len * (C->fp[j * n_param + r] +
-                   C->ft[j] * (C->dstart_p[q] + tau * C->dlen_p[q]));
+        dl = C->dlen_p[q];
+        ds = C->dstart_p[q] + tau * dl;
+        src = C->fp + r;
+        stride = n_param;
       }
-      Fu[j * nux + c] = v;
-      chk += 0.0 * v;
+      for (j = 0; j < n; j++) {
+        const double v = dl * f[j] + len * (src[(size_t)j * stride] +
+                                             C->ft[j] * ds);
+        Fu[j * nux + c] = v;
+        chk += 0.0 * v;
+      }
     }
     if (chk != 0.0 || isnan(chk)) {
-      for (c = 0; c < n && isfinite(Jr[c]); c++)
+      /* the first row with a non-finite entry, named as before */
+      for (j = 0; j < n; j++) {
+        const double *Jr = J + (size_t)j * n;
+        int bad = 0;
+        for (c = 0; c < n; c++)
+          bad |= !isfinite(Jr[c]);
+        for (c = 0; c < nux; c++)
+          bad |= !isfinite(Fu[j * nux + c]);
+        if (bad)
+          break;
+      }
+      if (j == n)
+        j = 0;
+      for (c = 0; c < n && isfinite(J[(size_t)j * n + c]); c++)
         ;
-      set_bad_ode(C, k, j, t, c < n ? Jr[c] : NAN, 1);
+      set_bad_ode(C, k, j, t, c < n ? J[(size_t)j * n + c] : NAN, 1);
       return 1;
     }
   }
@@ -211,10 +231,10 @@ void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
 /* The Simpson / 3-stage Lobatto IIIA scheme (bvp4c)                    */
 /* ------------------------------------------------------------------ */
 
-static int simpson_interval(const mrt_ival *iv, double *phi, double *Ja,
-                            double *Jb, double *Ju) {
+static int simpson_interval(const mrt_ival *iv, double *phi, double *out) {
   mrt_colloc *C = iv->C;
   const int n = C->n, nu = C->nux; /* unknown columns, border included */
+  const int W = 2 * n + nu;        /* row width of out: [ya | yb | u] */
   const double h = iv->h;
   double *ym = C->swork, *Fm = ym + n, *Jm = Fm + n, *Fum = Jm + n * n;
   double *dym = Fum + n * nu;
@@ -222,19 +242,19 @@ static int simpson_interval(const mrt_ival *iv, double *phi, double *Ja,
   for (r = 0; r < n; r++)
     ym[r] = 0.5 * (iv->ya[r] + iv->yb[r]) + h / 8.0 * (iv->Fa[r] - iv->Fb[r]);
   if (mrt_colloc_point(C, iv->phase, iv->tau_a + 0.5 * h, ym, Fm,
-                       Ja ? Jm : NULL, Ja ? Fum : NULL))
+                       out ? Jm : NULL, out ? Fum : NULL))
     return 1;
   for (r = 0; r < n; r++)
     phi[r] = iv->yb[r] - iv->ya[r] -
              h / 6.0 * (iv->Fa[r] + 4.0 * Fm[r] + iv->Fb[r]);
-  if (!Ja)
+  if (!out)
     return 0;
   /* Ja = -I - h/6 (J_a + 2 Jm + h/2 Jm J_a), Jb = I - h/6 (J_b + 2 Jm -
    * h/2 Jm J_b): row by row as axpys over the nonzeros of Jm (rhs
    * Jacobians are usually sparse). */
   for (r = 0; r < n; r++) {
     const double *Jmr = Jm + r * n;
-    double *Jar = Ja + r * n, *Jbr = Jb + r * n;
+    double *Jar = out + (size_t)r * W, *Jbr = Jar + n;
     for (c = 0; c < n; c++) {
       Jar[c] = -h / 6.0 * (iv->Ja[r * n + c] + 2.0 * Jmr[c]);
       Jbr[c] = -h / 6.0 * (iv->Jb[r * n + c] + 2.0 * Jmr[c]);
@@ -264,7 +284,7 @@ static int simpson_interval(const mrt_ival *iv, double *phi, double *Ja,
         for (l = 0; l < n; l++)
           if (Jmr[l] != 0.0)
             sum += Jmr[l] * dym[l * nu + u];
-        Ju[r * nu + u] =
+        out[(size_t)r * W + 2 * n + u] =
             -h / 6.0 * (iv->Fua[r * nu + u] + 4.0 * sum + iv->Fub[r * nu + u]);
       }
     }
@@ -348,24 +368,12 @@ static const double mk_xa[3] = {9.0 / 64.0, 3.0 / 64.0, -5.0 / 24.0};
 static const double mk_xb[3] = {-3.0 / 64.0, -9.0 / 64.0, 5.0 / 24.0};
 static const double mk_b[3] = {16.0 / 45.0, 16.0 / 45.0, 2.0 / 15.0};
 
-/* out += alpha * M B for n x n M (row-major, zero entries skipped) and
- * n x w B. */
-static void mk_gemm(int n, int w, double alpha, const double *M,
-                    const double *B, double *out) {
-  int r, l, c;
-  for (r = 0; r < n; r++) {
-    const double *Mr = M + (size_t)r * n;
-    double *o = out + (size_t)r * w;
-    for (l = 0; l < n; l++) {
-      const double a = alpha * Mr[l];
-      const double *Bl;
-      if (a == 0.0)
-        continue;
-      Bl = B + (size_t)l * w;
-      for (c = 0; c < w; c++)
-        o[c] += a * Bl[c];
-    }
-  }
+/* o[0..w) += a B[0..w) */
+static inline void mk_axpy(double *restrict o, const double *restrict B,
+                           double a, int w) {
+  int c;
+  for (c = 0; c < w; c++)
+    o[c] += a * B[c];
 }
 
 /* Stage q (0: s = 1/4, 1: 3/4, 2: 1/2) into y from the node values and
@@ -402,74 +410,89 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
   return 0;
 }
 
-static int mirk6_interval(const mrt_ival *iv, double *phi, double *Ja,
-                          double *Jb, double *Ju) {
+/* The interval residual and, with out != NULL, its Jacobian blocks as
+ * one n x W block, W = 2n + nu, row r = [dphi_r/dya | dphi_r/dyb |
+ * dphi_r/du] (the CSR rows of the interval, written in place).  All
+ * columns go through the chain rule together: with dFa = [Ja | 0 | Fua],
+ * dFb = [0 | Jb | Fub] (n x W),
+ *   D_q = [(1-v_q) I | v_q I | 0] + h (xa_q dFa + xb_q dFb)
+ *         (+ 2h/3 (G_3 - G_4) for Y5),     G_q = J_q D_q + [0 | 0 | Fu_q],
+ *   out = [-I | I | 0] - h (7/90 (dFa + dFb) + sum_q b_q G_q),
+ * one pass over the nonzeros of each stage Jacobian J_q with rows of
+ * width W (the operations and their order are those of the three
+ * separate products per side this replaces). */
+static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
   mrt_colloc *C = iv->C;
-  const int n = C->n, nu = C->nux, nn = n * n;
+  const int n = C->n, nu = C->nux, nn = n * n, W = 2 * n + nu;
+  const size_t blk = (size_t)n * W;
   const double h = iv->h;
   double *Y = C->swork, *F = Y + 3 * n, *J = F + 3 * n, *Fu = J + 3 * nn;
-  const int wmax = n > nu ? n : nu;
-  double *D = Fu + 3 * n * nu; /* dY_q / d(side) [3 n*w], w = n or nu */
-  double *G = D + 3 * n * wmax; /* dF_q = J_q dY_q [3 n*w] */
-  int r, q, side;
-  if (mirk6_stages(iv, Y, F, Ja ? J : NULL, Fu))
+  double *D = Fu + 3 * n * nu; /* dY_q / d(ya, yb, u) [n*W] */
+  double *G = D + blk;         /* dF_q = J_q dY_q [3 n*W] */
+  int r, q, l, c;
+  if (mirk6_stages(iv, Y, F, out ? J : NULL, Fu))
     return 1;
   for (r = 0; r < n; r++)
     phi[r] = iv->yb[r] - iv->ya[r] -
              h * (7.0 / 90.0 * (iv->Fa[r] + iv->Fb[r]) +
                   mk_b[0] * F[r] + mk_b[1] * F[n + r] + mk_b[2] * F[2 * n + r]);
-  if (!Ja)
+  if (!out)
     return 0;
-  /* side 0: d/dya, 1: d/dyb, 2: d/du.  dY_q = v-part + h (xa dFa + xb dFb)
-   * (+ 2h/3 (dF_3 - dF_4) for Y5), dF_q = J_q dY_q (+ Fu_q for u). */
-  for (side = 0; side < 3; side++) {
-    const int w = side < 2 ? n : nu;
-    const double *dFa = side == 0 ? iv->Ja : side == 1 ? NULL : iv->Fua;
-    const double *dFb = side == 1 ? iv->Jb : side == 0 ? NULL : iv->Fub;
-    double *out = side == 0 ? Ja : side == 1 ? Jb : Ju;
-    const size_t blk = (size_t)n * w;
-    if (w == 0)
-      continue;
-    for (q = 0; q < 3; q++) {
-      double *d = D + q * blk, *g = G + q * blk;
-      const double ca = h * mk_xa[q], cb = h * mk_xb[q];
-      size_t e;
-      memset(d, 0, sizeof(double) * blk);
-      if (side < 2) {
-        const double cv = side == 0 ? 1.0 - mk_v[q] : mk_v[q];
-        for (r = 0; r < n; r++)
-          d[r * w + r] = cv;
+  for (q = 0; q < 3; q++) {
+    double *g = G + q * blk;
+    const double ca = h * mk_xa[q], cb = h * mk_xb[q];
+    const double cva = 1.0 - mk_v[q], cvb = mk_v[q], h23 = h * (2.0 / 3.0);
+    const double *Jq = J + (size_t)q * nn, *Fuq = Fu + (size_t)q * n * nu;
+    for (l = 0; l < n; l++) {
+      double *d = D + (size_t)l * W;
+      const double *ja = iv->Ja + (size_t)l * n, *jb = iv->Jb + (size_t)l * n;
+      const double *fa = iv->Fua + (size_t)l * nu, *fb = iv->Fub + (size_t)l * nu;
+      for (c = 0; c < n; c++) {
+        d[c] = ca * ja[c];
+        d[n + c] = cb * jb[c];
       }
-      if (dFa)
-        for (e = 0; e < blk; e++)
-          d[e] += ca * dFa[e];
-      if (dFb)
-        for (e = 0; e < blk; e++)
-          d[e] += cb * dFb[e];
-      if (q == 2)
-        for (e = 0; e < blk; e++)
-          d[e] += h * (2.0 / 3.0) * (G[e] - G[blk + e]);
-      if (side == 2)
-        memcpy(g, Fu + (size_t)q * n * nu, sizeof(double) * blk);
-      else
-        memset(g, 0, sizeof(double) * blk);
-      mk_gemm(n, w, 1.0, J + (size_t)q * nn, d, g);
+      d[l] = cva + d[l];
+      d[n + l] = cvb + d[n + l];
+      for (c = 0; c < nu; c++)
+        d[2 * n + c] = ca * fa[c] + cb * fb[c];
+      if (q == 2) {
+        const double *g3 = G + (size_t)l * W, *g4 = g3 + blk;
+        for (c = 0; c < W; c++)
+          d[c] += h23 * (g3[c] - g4[c]);
+      }
     }
-    {
-      const double c7 = -h * 7.0 / 90.0, b0 = -h * mk_b[0], b1 = -h * mk_b[1],
-                   b2 = -h * mk_b[2];
-      size_t e;
-      for (e = 0; e < blk; e++)
-        out[e] = b0 * G[e] + b1 * G[blk + e] + b2 * G[2 * blk + e];
-      if (dFa)
-        for (e = 0; e < blk; e++)
-          out[e] += c7 * dFa[e];
-      if (dFb)
-        for (e = 0; e < blk; e++)
-          out[e] += c7 * dFb[e];
-      if (side < 2)
-        for (r = 0; r < n; r++)
-          out[r * w + r] += side == 0 ? -1.0 : 1.0;
+    for (r = 0; r < n; r++) {
+      double *o = g + (size_t)r * W;
+      const double *Jr = Jq + (size_t)r * n;
+      for (c = 0; c < 2 * n; c++)
+        o[c] = 0.0;
+      for (c = 0; c < nu; c++)
+        o[2 * n + c] = Fuq[r * nu + c];
+      for (l = 0; l < n; l++)
+        if (Jr[l] != 0.0)
+          mk_axpy(o, D + (size_t)l * W, Jr[l], W);
+    }
+  }
+  {
+    const double c7 = -h * 7.0 / 90.0, b0 = -h * mk_b[0], b1 = -h * mk_b[1],
+                 b2 = -h * mk_b[2];
+    for (r = 0; r < n; r++) {
+      double *o = out + (size_t)r * W;
+      const double *g3 = G + (size_t)r * W, *g4 = g3 + blk, *g5 = g4 + blk;
+      const double *ja = iv->Ja + (size_t)r * n, *jb = iv->Jb + (size_t)r * n;
+      const double *fa = iv->Fua + (size_t)r * nu, *fb = iv->Fub + (size_t)r * nu;
+      for (c = 0; c < W; c++)
+        o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
+      for (c = 0; c < n; c++) {
+        o[c] += c7 * ja[c];
+        o[n + c] += c7 * jb[c];
+      }
+      for (c = 0; c < nu; c++) {
+        o[2 * n + c] += c7 * fa[c];
+        o[2 * n + c] += c7 * fb[c];
+      }
+      o[r] += -1.0;
+      o[n + r] += 1.0;
     }
   }
   return 0;
@@ -483,54 +506,111 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *Ja,
  * the stages' slopes (O(h^4)) S is O(h^5); one sweep that takes the
  * slopes at S(1/4), S(1/2), S(3/4) instead makes S O(h^6) and its
  * residual S' - F(S) O(h^5). */
-static const double mk_I[5][5] = { /* coefficients of s^1 .. s^5 */
-    {1.0, -25.0 / 6.0, 70.0 / 9.0, -20.0 / 3.0, 32.0 / 15.0},
-    {0.0, 8.0, -208.0 / 9.0, 24.0, -128.0 / 15.0},
-    {0.0, -6.0, 76.0 / 3.0, -32.0, 64.0 / 5.0},
-    {0.0, 8.0 / 3.0, -112.0 / 9.0, 56.0 / 3.0, -128.0 / 15.0},
-    {0.0, -0.5, 22.0 / 9.0, -4.0, 32.0 / 15.0}};
 static const double mk_w[5] = {7.0 / 90.0, 16.0 / 45.0, 2.0 / 15.0,
                                16.0 / 45.0, 7.0 / 90.0};
 
-/* S and dS/dtau at s from the five slopes Fs[i] (pointers); as mk_stage,
- * in tau or in t alike. */
-static void mk_ext(int n, double h, const double *ya, const double *yb,
-                   const double *const *Fs, double s, double *y, double *dy) {
-  double I[5], L[5];
-  const double bw = 3.0 * s * s - 2.0 * s * s * s, dbw = 6.0 * s * (1.0 - s);
-  int i, j;
-  for (i = 0; i < 5; i++) {
-    const double *a = mk_I[i];
-    I[i] = s * (a[0] + s * (a[1] + s * (a[2] + s * (a[3] + s * a[4]))));
-    L[i] = a[0] + s * (2 * a[1] + s * (3 * a[2] + s * (4 * a[3] + s * 5 * a[4])));
-  }
-  for (j = 0; j < n; j++) {
-    double qi = 0.0, qs = 0.0, qd = 0.0, delta;
-    for (i = 0; i < 5; i++) {
-      qi += mk_w[i] * Fs[i][j];
-      qs += I[i] * Fs[i][j];
-      qd += L[i] * Fs[i][j];
-    }
-    delta = yb[j] - ya[j] - h * qi;
-    if (y)
-      y[j] = ya[j] + h * qs + bw * delta;
-    if (dy)
-      dy[j] = qd + dbw * delta / h;
-  }
-}
+/* The extension's weights at one point s: I_i(s), L_i(s) = I_i'(s) and
+ * the blend bw = 3s^2 - 2s^3 and its derivative dbw. */
+typedef struct mk_pt {
+  double s, I[5], L[5], bw, dbw;
+} mk_pt;
 
-static void mirk6_eval(const mrt_ival *iv, const double *const *Fs, double s,
-                       double *y, double *dy) {
-  mk_ext(iv->C->n, iv->h, iv->ya, iv->yb, Fs, s, y, dy);
+/* They are needed at fixed points only: s = 1/4, 1/2, 3/4 (the first
+ * extension's values, the outputs' Boole rule: mk_pq) and the 4-point
+ * Gauss points of the defect (mk_pg).  The coefficients a[0..4] of
+ * s^1 .. s^5 in I_0 .. I_4 are
+ *   I_0: 1, -25/6, 70/9, -20/3, 32/15       I_1: 0, 8, -208/9, 24, -128/15
+ *   I_2: 0, -6, 76/3, -32, 64/5             I_3: 0, 8/3, -112/9, 56/3, -128/15
+ *   I_4: 0, -1/2, 22/9, -4, 32/15
+ * and each table entry is the double that the Horner forms
+ *   I_i = s (a0 + s (a1 + s (a2 + s (a3 + s a4)))),
+ *   L_i = a0 + s (2 a1 + s (3 a2 + s (4 a3 + s 5 a4))),
+ *   bw = 3 s s - 2 s s s,  dbw = 6 s (1 - s)
+ * give in IEEE double arithmetic (the a's rounded from the fractions),
+ * printed to 17 digits (round-trip exact): the numbers the runtime got
+ * by evaluating the polynomials at every call before (2026-12-19), which
+ * cost as much as the extension itself. */
+static const double mk_gx[4] = {0.069431844202973712, 0.33000947820757187,
+                                0.66999052179242813, 0.93056815579702629};
+static const double mk_gw[4] = {0.17392742256872693, 0.32607257743127307,
+                                0.32607257743127307, 0.17392742256872693};
+static const mk_pt mk_pq[3] = {
+    {0.25,
+     {0.08715277777777775, 0.22430555555555554, -0.09166666666666667, 0.036805555555555564, -0.00659722222222222},
+     {-2.220446049250313e-16, 1.0, 0.0, -2.220446049250313e-16, 0.0},
+     0.15625, 1.125},
+    {0.5,
+     {0.08055555555555549, 0.34444444444444455, 0.06666666666666643, 0.011111111111111183, -0.002777777777777768},
+     {-8.881784197001252e-16, 1.7763568394002505e-15, 1.0, 4.440892098500626e-16, 0.0},
+     0.5, 1.5},
+    {0.75,
+     {0.08437499999999987, 0.31875000000000087, 0.2250000000000007, 0.13125000000000028, -0.009374999999999842},
+     {-1.1102230246251565e-15, 2.6645352591003757e-15, 0.0, 0.9999999999999984, 3.3306690738754696e-16},
+     0.84375, 1.125}};
+static const mk_pt mk_pg[4] = {
+    {0.06943184420297371,
+     {0.05179711065935262, 0.031374584837953384, -0.021168244939197133, 0.009110107560166414, -0.0016817139153015835},
+     {0.5252083282523519, 0.8078098302629312, -0.5081590312291288, 0.2143278818481616, -0.03918700913431591},
+     0.013792911539089075, 0.38766637928128617},
+    {0.33000947820757187,
+     {0.08504709691785456, 0.2918878885689108, -0.07239291026465858, 0.031159168567786156, -0.005691765582321133},
+     {-0.040822821410835264, 0.6735161030696791, 0.4755059700046386, -0.12830687640526126, 0.020107624741778518},
+     0.2548385738817963, 1.3266193350044282},
+    {0.6699905217924281,
+     {0.08346954336009882, 0.3243963869877695, 0.20572624359799171, 0.06366766698664489, -0.007269319140076755},
+     {0.020107624741776853, -0.12830687640525656, 0.47550597000463996, 0.6735161030696795, -0.04082282141083501},
+     0.7451614261182036, 1.326619335004428},
+    {0.9305681557970263,
+     {0.07945949169307936, 0.3464454479953888, 0.154501578272529, 0.3241809707176016, 0.02598066711842559},
+     {-0.039187009134316275, 0.2143278818481674, -0.5081590312291253, 0.807809830262931, 0.5252083282523533},
+     0.9862070884609111, 0.3876663792812859}};
+
+/* S and dS/dtau at np points from the five slopes Fs[i] (pointers), y and
+ * dy [np*n] (dy may be NULL); as mk_stage, in tau or in t alike.  The
+ * blend's delta does not depend on s: computed once per component. */
+static void mk_ext(int n, double h, const double *ya, const double *yb,
+                   const double *const *Fs, int np, const mk_pt *pt,
+                   double *y, double *dy) {
+  const double *F0 = Fs[0], *F1 = Fs[1], *F2 = Fs[2], *F3 = Fs[3],
+               *F4 = Fs[4];
+  int j, q;
+  for (j = 0; j < n; j++) {
+    const double f0 = F0[j], f1 = F1[j], f2 = F2[j], f3 = F3[j], f4 = F4[j];
+    double qi = 0.0, delta;
+    qi += mk_w[0] * f0;
+    qi += mk_w[1] * f1;
+    qi += mk_w[2] * f2;
+    qi += mk_w[3] * f3;
+    qi += mk_w[4] * f4;
+    delta = yb[j] - ya[j] - h * qi;
+    for (q = 0; q < np; q++) {
+      const mk_pt *p = pt + q;
+      double qs = 0.0;
+      qs += p->I[0] * f0;
+      qs += p->I[1] * f1;
+      qs += p->I[2] * f2;
+      qs += p->I[3] * f3;
+      qs += p->I[4] * f4;
+      y[(size_t)q * n + j] = ya[j] + h * qs + p->bw * delta;
+      if (dy) {
+        double qd = 0.0;
+        qd += p->L[0] * f0;
+        qd += p->L[1] * f1;
+        qd += p->L[2] * f2;
+        qd += p->L[3] * f3;
+        qd += p->L[4] * f4;
+        dy[(size_t)q * n + j] = qd + p->dbw * delta / h;
+      }
+    }
+  }
 }
 
 /* The accurate slopes: Fs[0..4] at s = 0, 1/4, 1/2, 3/4, 1, using work
  * Y [3n], F [3n]. */
-static int mirk6_slopes(const mrt_ival *iv, double *Y, double *F,
-                        const double **Fs) {
+static int mirk6_slopes(const mrt_ival *iv, double *Y,
+                        double *F, const double **Fs) {
   mrt_colloc *C = iv->C;
   const int n = C->n;
-  static const double sq[3] = {0.25, 0.5, 0.75};
   int q;
   if (mirk6_stages(iv, Y, F, NULL, NULL))
     return 1;
@@ -541,10 +621,9 @@ static int mirk6_slopes(const mrt_ival *iv, double *Y, double *F,
   Fs[2] = F + 2 * n;
   Fs[3] = F + n;
   Fs[4] = iv->Fb;
+  mk_ext(n, iv->h, iv->ya, iv->yb, Fs, 3, mk_pq, Y, NULL);
   for (q = 0; q < 3; q++)
-    mirk6_eval(iv, Fs, sq[q], Y + (size_t)q * n, NULL);
-  for (q = 0; q < 3; q++)
-    if (mrt_colloc_point(C, iv->phase, iv->tau_a + sq[q] * iv->h,
+    if (mrt_colloc_point(C, iv->phase, iv->tau_a + mk_pq[q].s * iv->h,
                          Y + (size_t)q * n, F + (size_t)q * n, NULL, NULL))
       return 1;
   Fs[1] = F;
@@ -564,27 +643,24 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
   const int n = C->n;
   const double len = C->len[iv->phase];
   const double thr = atol / rtol;
-  static const double gx[4] = {0.069431844202973712, 0.33000947820757187,
-                               0.66999052179242813, 0.93056815579702629};
-  static const double gw[4] = {0.17392742256872693, 0.32607257743127307,
-                               0.32607257743127307, 0.17392742256872693};
   double *Y = C->swork, *F = Y + 3 * n, *S = F + 3 * n;
-  double *dS = S + n, *Fq = dS + n;
+  double *dS = S + 4 * n, *Fq = dS + 4 * n;
   const double *Fs[5];
   double sum = 0.0;
   int q, j;
   if (mirk6_slopes(iv, Y, F, Fs))
     return 1;
+  mk_ext(n, iv->h, iv->ya, iv->yb, Fs, 4, mk_pg, S, dS);
   for (q = 0; q < 4; q++) {
-    mirk6_eval(iv, Fs, gx[q], S, dS);
-    if (mrt_colloc_point(C, iv->phase, iv->tau_a + gx[q] * iv->h, S, Fq,
+    const double *Sq = S + (size_t)q * n, *dSq = dS + (size_t)q * n;
+    if (mrt_colloc_point(C, iv->phase, iv->tau_a + mk_gx[q] * iv->h, Sq, Fq,
                          NULL, NULL))
       return 1;
     for (j = 0; j < n; j++) {
-      double fj = Fq[j] / len, rj = (dS[j] - Fq[j]) / len;
+      double fj = Fq[j] / len, rj = (dSq[j] - Fq[j]) / len;
       double sc = fabs(fj) > thr ? fabs(fj) : thr;
       rj /= sc;
-      sum += 2.0 * gw[q] * rj * rj; /* weights on [-1,1] as Simpson's */
+      sum += 2.0 * mk_gw[q] * rj * rj; /* weights on [-1,1] as Simpson's */
     }
   }
   *res = sqrt(0.5 * iv->h * fabs(len) * sum);
@@ -596,7 +672,7 @@ int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
                     const double *yb, const double *fa, const double *fb,
                     double *y, double *work) {
   const int n = P->n_state;
-  static const double sc[3] = {0.25, 0.75, 0.5}, sq[3] = {0.25, 0.5, 0.75};
+  static const double sc[3] = {0.25, 0.75, 0.5};
   double *F = work, *Y = work + 3 * n;
   const double *Fs[5];
   int q, j;
@@ -609,15 +685,13 @@ int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
   Fs[2] = F + 2 * n;
   Fs[3] = F + n;
   Fs[4] = fb;
+  mk_ext(n, ht, ya, yb, Fs, 3, mk_pq, Y, NULL);
   for (q = 0; q < 3; q++)
-    mk_ext(n, ht, ya, yb, Fs, sq[q], Y + (size_t)q * n, NULL);
-  for (q = 0; q < 3; q++)
-    P->rhs(k, ta + sq[q] * ht, Y + (size_t)q * n, par, unk, F + (size_t)q * n);
+    P->rhs(k, ta + mk_pq[q].s * ht, Y + (size_t)q * n, par, unk, F + (size_t)q * n);
   Fs[1] = F;
   Fs[2] = F + n;
   Fs[3] = F + 2 * n;
-  for (q = 0; q < 3; q++)
-    mk_ext(n, ht, ya, yb, Fs, sq[q], y + (size_t)q * n, NULL);
+  mk_ext(n, ht, ya, yb, Fs, 3, mk_pq, y, NULL);
   for (j = 0; j < 3 * n; j++)
     if (!isfinite(y[j]))
       return 1;
@@ -630,10 +704,10 @@ static const mrt_scheme mirk6 = {"mirk6 (Cash-Singhal, order 6)", 6, 5.5,
 const mrt_scheme *mrt_scheme_mirk6(void) { return &mirk6; }
 
 size_t mrt_scheme_work(int n, int nu) {
-  const size_t nx = (size_t)nu + 1, w = (size_t)n > nx ? (size_t)n : nx;
-  /* mirk6: Y, F [3n each], J [3n^2], Fu [3n*nx], D, G [3n*w each]; its
-   * defect: 10n; Simpson's: n (6 + n + 2 nx) */
-  return (size_t)n * (10 + 3 * (size_t)n + 3 * nx + 6 * w) +
+  const size_t nx = (size_t)nu + 1, W = 2 * (size_t)n + nx;
+  /* mirk6: Y, F [3n each], J [3n^2], Fu [3n*nx], D [n*W], G [3n*W]; its
+   * defect: 15n; Simpson's: n (2 + n + 2 nx) */
+  return (size_t)n * (15 + 3 * (size_t)n + 3 * nx + 4 * W) +
          (size_t)n * (6 + (size_t)n + 2 * nx);
 }
 
@@ -950,7 +1024,7 @@ int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       mrt_colloc_ival(C, x, k, p, 0, &iv);
-      if (C->sch->interval(&iv, res + (size_t)(p + 1) * n, NULL, NULL, NULL))
+      if (C->sch->interval(&iv, res + (size_t)(p + 1) * n, NULL))
         return 1;
     }
   fill_ends(C, x);
@@ -975,23 +1049,19 @@ int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
 int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
   const mrt_problem *P = C->P;
   const int n = C->n, nu = C->nu, nux = C->nux, ne = 2 * C->m * n;
-  double *phi = C->blk, *Ja = phi + n, *Jb = Ja + n * n, *Ju = Jb + n * n;
-  int k, p, r, j, e, u;
+  double *phi = C->blk;
+  int k, p, r, e, u;
   mrt_ival iv;
   if (mrt_colloc_nodes(C, x, 1))
     return 1;
+  /* the n rows of an interval are consecutive in the CSR, 2n + nux
+   * entries each in the block's column order: the scheme writes them in
+   * place */
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       mrt_colloc_ival(C, x, k, p, 1, &iv);
-      if (C->sch->interval(&iv, phi, Ja, Jb, Ju))
+      if (C->sch->interval(&iv, phi, data + C->rowptr[(p + 1) * n]))
         return 1;
-      for (j = 0; j < n; j++) {
-        double *d = data + C->rowptr[(p + 1) * n + j];
-        memcpy(d, Ja + j * n, sizeof(double) * (size_t)n);
-        memcpy(d + n, Jb + j * n, sizeof(double) * (size_t)n);
-        if (nux)
-          memcpy(d + 2 * n, Ju + j * nux, sizeof(double) * (size_t)nux);
-      }
     }
   fill_ends(C, x);
   memset(C->dgde, 0, sizeof(double) * (size_t)C->nbc * ne);

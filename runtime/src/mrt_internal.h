@@ -83,11 +83,11 @@ typedef struct mrt_scheme {
   /* The defect of an interval scales as h^defect_exp (the merge rule's
    * prediction, mesh.c): 3.5 for Simpson, 5.5 for mirk6. */
   double defect_exp;
-  /* Collocation residual phi [n] of one interval; when Ja != NULL also
-   * the blocks dphi/dya, dphi/dyb [n*n] and dphi/du [n*nu], row-major.
+  /* Collocation residual phi [n] of one interval; when jac != NULL also
+   * its Jacobian as one row-major n x (2n + nux) block, row r =
+   * [dphi_r/dya | dphi_r/dyb | dphi_r/du] (the interval's CSR rows).
    * Returns 0, or nonzero when an interior evaluation was not finite. */
-  int (*interval)(const mrt_ival *iv, double *phi, double *Ja, double *Jb,
-                  double *Ju);
+  int (*interval)(const mrt_ival *iv, double *phi, double *jac);
   /* bvp4c-style scaled L2 defect of the scheme's continuous extension
    * over the interval (carrying a solution onto a new mesh uses the
    * cubic Hermite for every scheme: mrt_colloc_interp). */
