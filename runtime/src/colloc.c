@@ -61,31 +61,40 @@ static void set_bad_ode(mrt_colloc *C, int k, int j, double t, double v,
   C->bad.in_jac = in_jac;
 }
 
-int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
-                     double *F, double *J, double *Fu) {
+/* F = len f at (k, tau, y), f into C->f. */
+static int point_f(mrt_colloc *C, int k, double tau, const double *y,
+                   double *F) {
+  const int n = C->n;
+  const double len = C->len[k];
+  const double t = C->start[k] + len * tau;
+  double *f = C->f;
+  double chk = 0.0; /* NaN iff some F[j] is not finite */
+  int j;
+  C->P->rhs(k, t, y, C->cbp, C->cbu, f);
+  C->rhs_evals++;
+  for (j = 0; j < n; j++) {
+    F[j] = len * f[j];
+    chk += 0.0 * F[j];
+  }
+  if (chk != 0.0 || isnan(chk)) {
+    for (j = 0; j < n && isfinite(F[j]); j++)
+      ;
+    set_bad_ode(C, k, j < n ? j : 0, t, j < n ? F[j] : NAN, 0);
+    return 1;
+  }
+  return 0;
+}
+
+/* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau, y),
+ * with C->f the rhs there. */
+static int point_jac(mrt_colloc *C, int k, double tau, const double *y,
+                     double *J, double *Fu) {
   const mrt_problem *P = C->P;
   const int n = C->n, nu = C->nu, nux = C->nux, n_param = C->n_param;
   const double len = C->len[k];
   const double t = C->start[k] + len * tau;
-  double *f = C->f;
+  const double *f = C->f;
   int j, c;
-  P->rhs(k, t, y, C->cbp, C->cbu, f);
-  C->rhs_evals++;
-  {
-    double chk = 0.0; /* NaN iff some F[j] is not finite */
-    for (j = 0; j < n; j++) {
-      F[j] = len * f[j];
-      chk += 0.0 * F[j];
-    }
-    if (chk != 0.0 || isnan(chk)) {
-      for (j = 0; j < n && isfinite(F[j]); j++)
-        ;
-      set_bad_ode(C, k, j < n ? j : 0, t, j < n ? F[j] : NAN, 0);
-      return 1;
-    }
-  }
-  if (!J)
-    return 0;
   P->rhs_jac(k, t, y, C->cbp, C->cbu, C->fy, C->fu, C->ft);
   if (C->need_p)
     P->rhs_pjac(k, t, y, C->cbp, C->cbu, C->fp);
@@ -148,6 +157,13 @@ int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
   return 0;
 }
 
+int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
+                     double *F, double *J, double *Fu) {
+  if (point_f(C, k, tau, y, F))
+    return 1;
+  return J ? point_jac(C, k, tau, y, J, Fu) : 0;
+}
+
 /* The point x: the unknowns, the border's parameter, and the vectors the
  * callbacks get (the problem's own, through the view). */
 static void colloc_at(mrt_colloc *C, const double *x) {
@@ -167,14 +183,42 @@ static void colloc_at(mrt_colloc *C, const double *x) {
 }
 
 void mrt_colloc_bounds(mrt_colloc *C, const double *x) {
+  C->sc_ok = 0; /* the bounds no longer need be those of the cached x */
   colloc_at(C, x);
   C->P->bounds(C->cbp, C->cbu, C->start, C->len);
 }
 
-int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
+/* The stage cache (sc_*): the residual leaves, for its point x, the rhs
+ * at every node (sc_fn [N n]) and every interval's stage points and rhs
+ * values (sc_st [(N-1) 6n]: Y [3n], f [3n]); a Jacobian or the defects
+ * at the same x (KINSOL asks for the Jacobian at the point whose residual
+ * it has just evaluated; the defects follow the last Newton residual)
+ * take them instead of calling rhs again.  Valid (sc_ok) only for x =
+ * sc_x, the parameters sc_par and the scheme sc_sch, on the current mesh
+ * and border; anything that moves the nodes' data elsewhere clears it. */
+static int cache_hit(const mrt_colloc *C, const double *x) {
+  return C->sc_ok && C->sc_sch == C->sch &&
+         memcmp(x, C->sc_x, sizeof(double) * (size_t)C->NX) == 0 &&
+         (C->n_param == 0 ||
+          memcmp(C->par, C->sc_par, sizeof(double) * (size_t)C->n_param) == 0);
+}
+
+static void cache_keep(mrt_colloc *C, const double *x) {
+  memcpy(C->sc_x, x, sizeof(double) * (size_t)C->NX);
+  if (C->n_param)
+    memcpy(C->sc_par, C->par, sizeof(double) * (size_t)C->n_param);
+  C->sc_sch = C->sch;
+  C->sc_ok = 1;
+}
+
+/* Node data at x; hit: the nodes' F (C->F) and rhs (sc_fn) are those of
+ * x already, only the Jacobians are evaluated. */
+static int colloc_nodes(mrt_colloc *C, const double *x, int jac, int hit) {
   const mrt_problem *P = C->P;
   const int n = C->n, nu = C->nu, m = C->m;
   int k, p;
+  if (!hit)
+    C->sc_ok = 0;
   colloc_at(C, x);
   P->bounds(C->cbp, C->cbu, C->start, C->len);
   if (nu > 0) {
@@ -196,14 +240,23 @@ int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
   for (k = 0; k < m; k++) {
     for (p = C->off[k]; p < C->off[k + 1]; p++) {
       const double *y = x + (size_t)p * n;
-      double *F = C->F + (size_t)p * n;
-      if (mrt_colloc_point(C, k, C->tau[p], y, F,
-                           jac ? C->J + (size_t)p * n * n : NULL,
-                           jac ? C->Fu + (size_t)p * n * C->nux : NULL))
+      double *fn = C->sc_fn + (size_t)p * n;
+      if (hit)
+        memcpy(C->f, fn, sizeof(double) * (size_t)n);
+      else if (point_f(C, k, C->tau[p], y, C->F + (size_t)p * n))
+        return 1;
+      else
+        memcpy(fn, C->f, sizeof(double) * (size_t)n);
+      if (jac && point_jac(C, k, C->tau[p], y, C->J + (size_t)p * n * n,
+                           C->Fu + (size_t)p * n * C->nux))
         return 1;
     }
   }
   return 0;
+}
+
+int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
+  return colloc_nodes(C, x, jac, 0);
 }
 
 void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
@@ -217,6 +270,8 @@ void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
   iv->yb = x + (size_t)(p + 1) * n;
   iv->Fa = C->F + (size_t)p * n;
   iv->Fb = C->F + (size_t)(p + 1) * n;
+  iv->stg = C->sc_st + (size_t)p * 6 * n;
+  iv->stg_ok = 0;
   if (jac) {
     iv->Ja = C->J + (size_t)p * n * n;
     iv->Jb = C->J + (size_t)(p + 1) * n * n;
@@ -239,10 +294,23 @@ static int simpson_interval(const mrt_ival *iv, double *phi, double *out) {
   double *ym = C->swork, *Fm = ym + n, *Jm = Fm + n, *Fum = Jm + n * n;
   double *dym = Fum + n * nu;
   int r, c, l, u;
-  for (r = 0; r < n; r++)
-    ym[r] = 0.5 * (iv->ya[r] + iv->yb[r]) + h / 8.0 * (iv->Fa[r] - iv->Fb[r]);
-  if (mrt_colloc_point(C, iv->phase, iv->tau_a + 0.5 * h, ym, Fm,
-                       out ? Jm : NULL, out ? Fum : NULL))
+  if (iv->stg && iv->stg_ok) {
+    const double len = C->len[iv->phase];
+    memcpy(ym, iv->stg, sizeof(double) * (size_t)n);
+    for (r = 0; r < n; r++)
+      Fm[r] = len * iv->stg[3 * n + r];
+    memcpy(C->f, iv->stg + 3 * n, sizeof(double) * (size_t)n);
+  } else {
+    for (r = 0; r < n; r++)
+      ym[r] = 0.5 * (iv->ya[r] + iv->yb[r]) + h / 8.0 * (iv->Fa[r] - iv->Fb[r]);
+    if (point_f(C, iv->phase, iv->tau_a + 0.5 * h, ym, Fm))
+      return 1;
+    if (iv->stg) {
+      memcpy(iv->stg, ym, sizeof(double) * (size_t)n);
+      memcpy(iv->stg + 3 * n, C->f, sizeof(double) * (size_t)n);
+    }
+  }
+  if (out && point_jac(C, iv->phase, iv->tau_a + 0.5 * h, ym, Jm, Fum))
     return 1;
   for (r = 0; r < n; r++)
     phi[r] = iv->yb[r] - iv->ya[r] -
@@ -368,11 +436,16 @@ static const double mk_xa[3] = {9.0 / 64.0, 3.0 / 64.0, -5.0 / 24.0};
 static const double mk_xb[3] = {-3.0 / 64.0, -9.0 / 64.0, 5.0 / 24.0};
 static const double mk_b[3] = {16.0 / 45.0, 16.0 / 45.0, 2.0 / 15.0};
 
-/* o[0..w) += a B[0..w) */
+/* o[0..w) += a B[0..w), in pairs (which compilers turn into 2-wide
+ * vector operations at -O2; the same operations as one at a time) */
 static inline void mk_axpy(double *restrict o, const double *restrict B,
                            double a, int w) {
   int c;
-  for (c = 0; c < w; c++)
+  for (c = 0; c + 2 <= w; c += 2) {
+    o[c] += a * B[c];
+    o[c + 1] += a * B[c + 1];
+  }
+  if (c < w)
     o[c] += a * B[c];
 }
 
@@ -398,13 +471,30 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
   mrt_colloc *C = iv->C;
   const int n = C->n, nu = C->nux;
   const double h = iv->h;
-  int q;
+  int q, j;
   for (q = 0; q < 3; q++) {
-    double *y = Y + (size_t)q * n;
-    mk_stage(q, n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, y);
-    if (mrt_colloc_point(C, iv->phase, iv->tau_a + mk_c[q] * h, y,
-                         F + (size_t)q * n, J ? J + (size_t)q * n * n : NULL,
-                         J ? Fu + (size_t)q * n * nu : NULL))
+    double *y = Y + (size_t)q * n, *Fq = F + (size_t)q * n;
+    const double tq = iv->tau_a + mk_c[q] * h;
+    if (iv->stg && iv->stg_ok) {
+      /* the residual's stage at this x: the same numbers as below */
+      const double len = C->len[iv->phase];
+      const double *sy = iv->stg + (size_t)q * n, *sf = sy + 3 * n;
+      memcpy(y, sy, sizeof(double) * (size_t)n);
+      for (j = 0; j < n; j++)
+        Fq[j] = len * sf[j];
+      if (J)
+        memcpy(C->f, sf, sizeof(double) * (size_t)n);
+    } else {
+      mk_stage(q, n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, y);
+      if (point_f(C, iv->phase, tq, y, Fq))
+        return 1;
+      if (iv->stg) {
+        memcpy(iv->stg + (size_t)q * n, y, sizeof(double) * (size_t)n);
+        memcpy(iv->stg + (size_t)(3 + q) * n, C->f, sizeof(double) * (size_t)n);
+      }
+    }
+    if (J && point_jac(C, iv->phase, tq, y, J + (size_t)q * n * n,
+                       Fu + (size_t)q * n * nu))
       return 1;
   }
   return 0;
@@ -421,23 +511,23 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
  * one pass over the nonzeros of each stage Jacobian J_q with rows of
  * width W (the operations and their order are those of the three
  * separate products per side this replaces). */
-static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
-  mrt_colloc *C = iv->C;
-  const int n = C->n, nu = C->nux, nn = n * n, W = 2 * n + nu;
+#define MK_MAXN 32 /* states up to which a row's nonzeros go on the stack */
+#if defined(__GNUC__)
+#define MK_INLINE static inline __attribute__((always_inline))
+#else
+#define MK_INLINE static inline
+#endif
+
+/* The Jacobian part of mirk6_interval (J, Fu: the stages' point
+ * Jacobians; D [n*W], G [3 n*W] work).  Inlined twice, once with n = 6
+ * (every shipped spec) so that the compiler sees the loop lengths. */
+MK_INLINE void mirk6_jac(const mrt_ival *iv, const int n, const int nu,
+                         const double *J, const double *Fu, double *D,
+                         double *G, double *out) {
+  const int nn = n * n, W = 2 * n + nu;
   const size_t blk = (size_t)n * W;
   const double h = iv->h;
-  double *Y = C->swork, *F = Y + 3 * n, *J = F + 3 * n, *Fu = J + 3 * nn;
-  double *D = Fu + 3 * n * nu; /* dY_q / d(ya, yb, u) [n*W] */
-  double *G = D + blk;         /* dF_q = J_q dY_q [3 n*W] */
   int r, q, l, c;
-  if (mirk6_stages(iv, Y, F, out ? J : NULL, Fu))
-    return 1;
-  for (r = 0; r < n; r++)
-    phi[r] = iv->yb[r] - iv->ya[r] -
-             h * (7.0 / 90.0 * (iv->Fa[r] + iv->Fb[r]) +
-                  mk_b[0] * F[r] + mk_b[1] * F[n + r] + mk_b[2] * F[2 * n + r]);
-  if (!out)
-    return 0;
   for (q = 0; q < 3; q++) {
     double *g = G + q * blk;
     const double ca = h * mk_xa[q], cb = h * mk_xb[q];
@@ -457,20 +547,53 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
         d[2 * n + c] = ca * fa[c] + cb * fb[c];
       if (q == 2) {
         const double *g3 = G + (size_t)l * W, *g4 = g3 + blk;
-        for (c = 0; c < W; c++)
+        for (c = 0; c + 2 <= W; c += 2) {
+          d[c] += h23 * (g3[c] - g4[c]);
+          d[c + 1] += h23 * (g3[c + 1] - g4[c + 1]);
+        }
+        if (c < W)
           d[c] += h23 * (g3[c] - g4[c]);
       }
     }
     for (r = 0; r < n; r++) {
       double *o = g + (size_t)r * W;
       const double *Jr = Jq + (size_t)r * n;
-      for (c = 0; c < 2 * n; c++)
-        o[c] = 0.0;
-      for (c = 0; c < nu; c++)
-        o[2 * n + c] = Fuq[r * nu + c];
-      for (l = 0; l < n; l++)
-        if (Jr[l] != 0.0)
-          mk_axpy(o, D + (size_t)l * W, Jr[l], W);
+      if (n <= MK_MAXN) {
+        /* row r of J_q D_q: the nonzeros of J_q's row, then each output
+         * pair summed in registers over them (in the order of l, as the
+         * row-axpy form below) */
+        const double *dp[MK_MAXN];
+        double jv[MK_MAXN];
+        int m = 0, t;
+        for (l = 0; l < n; l++)
+          if (Jr[l] != 0.0) {
+            dp[m] = D + (size_t)l * W;
+            jv[m++] = Jr[l];
+          }
+        for (c = 0; c < 2 * n; c += 2) {
+          double s0 = 0.0, s1 = 0.0;
+          for (t = 0; t < m; t++) {
+            s0 += jv[t] * dp[t][c];
+            s1 += jv[t] * dp[t][c + 1];
+          }
+          o[c] = s0;
+          o[c + 1] = s1;
+        }
+        for (c = 2 * n; c < W; c++) {
+          double s0 = Fuq[r * nu + c - 2 * n];
+          for (t = 0; t < m; t++)
+            s0 += jv[t] * dp[t][c];
+          o[c] = s0;
+        }
+      } else {
+        for (c = 0; c < 2 * n; c++)
+          o[c] = 0.0;
+        for (c = 0; c < nu; c++)
+          o[2 * n + c] = Fuq[r * nu + c];
+        for (l = 0; l < n; l++)
+          if (Jr[l] != 0.0)
+            mk_axpy(o, D + (size_t)l * W, Jr[l], W);
+      }
     }
   }
   {
@@ -481,7 +604,11 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
       const double *g3 = G + (size_t)r * W, *g4 = g3 + blk, *g5 = g4 + blk;
       const double *ja = iv->Ja + (size_t)r * n, *jb = iv->Jb + (size_t)r * n;
       const double *fa = iv->Fua + (size_t)r * nu, *fb = iv->Fub + (size_t)r * nu;
-      for (c = 0; c < W; c++)
+      for (c = 0; c + 2 <= W; c += 2) {
+        o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
+        o[c + 1] = b0 * g3[c + 1] + b1 * g4[c + 1] + b2 * g5[c + 1];
+      }
+      if (c < W)
         o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
       for (c = 0; c < n; c++) {
         o[c] += c7 * ja[c];
@@ -495,6 +622,29 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
       o[n + r] += 1.0;
     }
   }
+}
+
+static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
+  mrt_colloc *C = iv->C;
+  const int n = C->n, nu = C->nux, nn = n * n, W = 2 * n + nu;
+  const size_t blk = (size_t)n * W;
+  const double h = iv->h;
+  double *Y = C->swork, *F = Y + 3 * n, *J = F + 3 * n, *Fu = J + 3 * nn;
+  double *D = Fu + 3 * n * nu; /* dY_q / d(ya, yb, u) [n*W] */
+  double *G = D + blk;         /* dF_q = J_q dY_q [3 n*W] */
+  int r;
+  if (mirk6_stages(iv, Y, F, out ? J : NULL, Fu))
+    return 1;
+  for (r = 0; r < n; r++)
+    phi[r] = iv->yb[r] - iv->ya[r] -
+             h * (7.0 / 90.0 * (iv->Fa[r] + iv->Fb[r]) +
+                  mk_b[0] * F[r] + mk_b[1] * F[n + r] + mk_b[2] * F[2 * n + r]);
+  if (!out)
+    return 0;
+  if (n == 6)
+    mirk6_jac(iv, 6, nu, J, Fu, D, G, out);
+  else
+    mirk6_jac(iv, n, nu, J, Fu, D, G, out);
   return 0;
 }
 
@@ -757,7 +907,8 @@ int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P) {
   C->bpar = xcalloc((size_t)P->n_param, sizeof(double));
   C->bunk = xcalloc((size_t)nu, sizeof(double));
   C->csrc = xcalloc((size_t)nu + 1, sizeof(int));
-  if (!C->bpar || !C->bunk || !C->csrc ||
+  C->sc_par = xcalloc((size_t)P->n_param, sizeof(double));
+  if (!C->sc_par || !C->bpar || !C->bunk || !C->csrc ||
       !C->off || !C->start || !C->len || !C->dstart || !C->dlen || !C->f ||
       !C->fy || !C->fu || !C->ft || !C->ends || !C->g || !C->dgde ||
       !C->dgdu || !C->blk || !C->swork || !C->fscl || !C->parw || !C->fp ||
@@ -803,6 +954,10 @@ void mrt_colloc_free(mrt_colloc *C) {
   free(C->bpar);
   free(C->bunk);
   free(C->csrc);
+  free(C->sc_fn);
+  free(C->sc_st);
+  free(C->sc_x);
+  free(C->sc_par);
   memset(C, 0, sizeof *C);
   C->cpar = -1;
 }
@@ -846,6 +1001,7 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   int k, p, r, e, u, j;
   int64_t nnz = 0, pos;
   int64_t *cnt;
+  C->sc_ok = 0;
   if (N == C->N && C->rowptr && C->pattern_next == next &&
       memcmp(off, C->off, sizeof(int) * (size_t)(m + 1)) == 0) {
     /* same pattern: only the node positions may differ */
@@ -875,11 +1031,18 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     free(C->rowptr);
     free(C->arc_w);
     free(C->arc_x0);
+    free(C->sc_fn);
+    free(C->sc_st);
+    free(C->sc_x);
     /* room for the border in every mode */
     C->rowptr = malloc(sizeof(int64_t) * ((size_t)cN * n + nu + 2));
     C->arc_w = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
     C->arc_x0 = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
-    if (!C->rowptr || !C->arc_w || !C->arc_x0)
+    C->sc_fn = malloc(sizeof(double) * ((size_t)cN * n));
+    C->sc_st = malloc(sizeof(double) * ((size_t)cN * 6 * n));
+    C->sc_x = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
+    if (!C->rowptr || !C->arc_w || !C->arc_x0 || !C->sc_fn || !C->sc_st ||
+        !C->sc_x)
       return MRT_ENOMEM;
     C->cap_N = cN;
   }
@@ -961,6 +1124,7 @@ static void colloc_columns(mrt_colloc *C) {
 
 static int colloc_map(mrt_colloc *C, const mrt_view *W, int cpar) {
   const mrt_problem *P = C->P;
+  C->sc_ok = 0;
   if (cpar >= P->n_param)
     return MRT_EINVAL;
   C->W = W;
@@ -1019,7 +1183,7 @@ int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
   const int n = C->n;
   int k, p, r;
   mrt_ival iv;
-  if (mrt_colloc_nodes(C, x, 0))
+  if (colloc_nodes(C, x, 0, 0))
     return 1;
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
@@ -1027,6 +1191,7 @@ int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
       if (C->sch->interval(&iv, res + (size_t)(p + 1) * n, NULL))
         return 1;
     }
+  cache_keep(C, x);
   fill_ends(C, x);
   C->P->bc(C->ends, C->cbp, C->cbu, C->g);
   for (r = 0; r < C->nbc; r++) {
@@ -1052,7 +1217,8 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
   double *phi = C->blk;
   int k, p, r, e, u;
   mrt_ival iv;
-  if (mrt_colloc_nodes(C, x, 1))
+  const int hit = cache_hit(C, x);
+  if (colloc_nodes(C, x, 1, hit))
     return 1;
   /* the n rows of an interval are consecutive in the CSR, 2n + nux
    * entries each in the block's column order: the scheme writes them in
@@ -1060,9 +1226,12 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       mrt_colloc_ival(C, x, k, p, 1, &iv);
+      iv.stg_ok = hit;
       if (C->sch->interval(&iv, phi, data + C->rowptr[(p + 1) * n]))
         return 1;
     }
+  if (!hit)
+    cache_keep(C, x);
   fill_ends(C, x);
   memset(C->dgde, 0, sizeof(double) * (size_t)C->nbc * ne);
   if (nu)
@@ -1103,9 +1272,16 @@ int mrt_colloc_defects(mrt_colloc *C, const double *x, double rtol,
                        double atol, double *res) {
   int k, p;
   mrt_ival iv;
+  /* at the last residual's point (as after Newton) its stages are reused;
+   * elsewhere the cache is left alone */
+  const int hit = cache_hit(C, x);
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       mrt_colloc_ival(C, x, k, p, 0, &iv);
+      if (hit)
+        iv.stg_ok = 1;
+      else
+        iv.stg = NULL;
       if (C->sch->defect(&iv, rtol, atol, &res[p - k]))
         return 1;
     }
@@ -1125,6 +1301,7 @@ void mrt_colloc_interp(mrt_colloc *C, const double *x, int k, double tau,
       hi = mid;
   }
   mrt_colloc_ival(C, x, k, lo, 0, &iv);
+  iv.stg = NULL;
   s = (tau - iv.tau_a) / iv.h;
   /* The cubic Hermite through the node values and slopes, for every
    * scheme: the carried values are only Newton's guess on the new mesh,

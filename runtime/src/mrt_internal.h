@@ -75,6 +75,11 @@ typedef struct mrt_ival {
   double tau_a, h;
   const double *ya, *yb, *Fa, *Fb;
   const double *Ja, *Jb, *Fua, *Fub;
+  /* the interval's stage cache [6n] (colloc.c: the stage points, then
+   * the rhs there) or NULL; stg_ok: it holds this point's stages (read
+   * them), else the scheme stores them there */
+  double *stg;
+  int stg_ok;
 } mrt_ival;
 
 typedef struct mrt_scheme {
@@ -175,6 +180,13 @@ struct mrt_colloc {
   double arc_ds;
   double arc_pscale;         /* scale of the parameter (Newton scaling) */
   int pattern_next;          /* border of the stored CSR pattern */
+  /* the stage cache of the last residual (colloc.c, cache_hit) */
+  double *sc_fn;             /* [cap N * n] rhs at the nodes */
+  double *sc_st;             /* [cap N * 6n] per interval: Y [3n], f [3n] */
+  double *sc_x;              /* [cap NX] its point */
+  double *sc_par;            /* [n_param] its parameters */
+  const mrt_scheme *sc_sch;
+  int sc_ok;
 };
 
 /* Install (cpar >= 0, a parameter of the view) or remove (cpar = -1) the
