@@ -518,6 +518,70 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
 #define MK_INLINE static inline
 #endif
 
+/* One row of J_q D_q (+ [0 | Fu_q row]): o[c] = init(c) + sum_t jv[t]
+ * dp[t][c] over the m nonzeros jv of J_q's row (dp: the matching rows of
+ * D_q), init(c) = 0 for c < n2, fu[c - n2] after.  Eight columns at a
+ * time summed in registers, each in the order of t (the numbers of a row
+ * of axpys). */
+MK_INLINE void mk_row(double *restrict o, int W, int n2,
+                      const double *restrict fu, int m,
+                      const double *const *dp, const double *jv) {
+  int c = 0, t;
+  for (; c + 8 <= n2; c += 8) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0, s5 = 0.0,
+           s6 = 0.0, s7 = 0.0;
+    for (t = 0; t < m; t++) {
+      const double a = jv[t], *d = dp[t] + c;
+      s0 += a * d[0];
+      s1 += a * d[1];
+      s2 += a * d[2];
+      s3 += a * d[3];
+      s4 += a * d[4];
+      s5 += a * d[5];
+      s6 += a * d[6];
+      s7 += a * d[7];
+    }
+    o[c] = s0;
+    o[c + 1] = s1;
+    o[c + 2] = s2;
+    o[c + 3] = s3;
+    o[c + 4] = s4;
+    o[c + 5] = s5;
+    o[c + 6] = s6;
+    o[c + 7] = s7;
+  }
+  for (; c + 4 <= n2; c += 4) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    for (t = 0; t < m; t++) {
+      const double a = jv[t], *d = dp[t] + c;
+      s0 += a * d[0];
+      s1 += a * d[1];
+      s2 += a * d[2];
+      s3 += a * d[3];
+    }
+    o[c] = s0;
+    o[c + 1] = s1;
+    o[c + 2] = s2;
+    o[c + 3] = s3;
+  }
+  for (; c + 2 <= W; c += 2) {
+    double s0 = c < n2 ? 0.0 : fu[c - n2];
+    double s1 = c + 1 < n2 ? 0.0 : fu[c + 1 - n2];
+    for (t = 0; t < m; t++) {
+      s0 += jv[t] * dp[t][c];
+      s1 += jv[t] * dp[t][c + 1];
+    }
+    o[c] = s0;
+    o[c + 1] = s1;
+  }
+  for (; c < W; c++) {
+    double s0 = c < n2 ? 0.0 : fu[c - n2];
+    for (t = 0; t < m; t++)
+      s0 += jv[t] * dp[t][c];
+    o[c] = s0;
+  }
+}
+
 /* The Jacobian part of mirk6_interval (J, Fu: the stages' point
  * Jacobians; D [n*W], G [3 n*W] work).  Inlined twice, once with n = 6
  * (every shipped spec) so that the compiler sees the loop lengths. */
@@ -564,27 +628,14 @@ MK_INLINE void mirk6_jac(const mrt_ival *iv, const int n, const int nu,
          * row-axpy form below) */
         const double *dp[MK_MAXN];
         double jv[MK_MAXN];
-        int m = 0, t;
+        int m = 0, t = 0;
         for (l = 0; l < n; l++)
           if (Jr[l] != 0.0) {
             dp[m] = D + (size_t)l * W;
             jv[m++] = Jr[l];
           }
-        for (c = 0; c < 2 * n; c += 2) {
-          double s0 = 0.0, s1 = 0.0;
-          for (t = 0; t < m; t++) {
-            s0 += jv[t] * dp[t][c];
-            s1 += jv[t] * dp[t][c + 1];
-          }
-          o[c] = s0;
-          o[c + 1] = s1;
-        }
-        for (c = 2 * n; c < W; c++) {
-          double s0 = Fuq[r * nu + c - 2 * n];
-          for (t = 0; t < m; t++)
-            s0 += jv[t] * dp[t][c];
-          o[c] = s0;
-        }
+        mk_row(o, W, 2 * n, Fuq + (size_t)r * nu, m, dp, jv);
+        (void)t;
       } else {
         for (c = 0; c < 2 * n; c++)
           o[c] = 0.0;
