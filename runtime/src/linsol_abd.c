@@ -113,6 +113,9 @@ typedef struct abd {
   size_t cap_U;         /* (U, Cr, Bc and Sd are one block) */
   double *Bc;           /* [nb * k] band rows x border columns */
   double *Cr;           /* [k * nb] border rows x band columns */
+  double *Dinv;         /* [nb] 1 / the band pivots (the back substitution
+                           multiplies: a division per row was a fifth of
+                           a solve's time, on its critical path) */
   double *ML;           /* [nb * kl] the band multipliers by column (a copy
                            of those in U, contiguous for the solves) */
   double *Sd;           /* [k * k] Schur complement, then its LU */
@@ -357,13 +360,14 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
     size_t nB = (size_t)nb * (size_t)k + (size_t)k * (size_t)k;
     size_t nL = (size_t)nb * (size_t)kl;
     /* U | Cr | Bc | Sd in one block */
-    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU + nC + nB + nL,
+    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU + nC + nB + nL + (size_t)nb,
                  sizeof(double)))
       return 1;
     a->Cr = a->U + nU;
     a->Bc = a->Cr + nC;
     a->Sd = a->Bc + (size_t)nb * (size_t)k;
     a->ML = a->Sd + (size_t)k * (size_t)k;
+    a->Dinv = a->ML + nL;
     /* each entry's place in the block: the scatter is one indexed add */
     for (i = 0; i < nx; i++) {
       const sunindextype p = a->pos[i];
@@ -389,9 +393,16 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
 /* Factorization and solve                                              */
 /* ------------------------------------------------------------------ */
 
-/* y[0..len) -= l x[0..len) */
-static void axpy_neg(double *restrict y, const double *restrict x, double l,
-                     sunindextype len) {
+#if defined(__GNUC__)
+#define ABD_INLINE static inline __attribute__((always_inline))
+#else
+#define ABD_INLINE static inline
+#endif
+
+/* y[0..len) -= l x[0..len) (inlined: the rows are short, ~10 entries,
+ * and a call cost as much as the loop) */
+ABD_INLINE void axpy_neg(double *restrict y, const double *restrict x,
+                         double l, sunindextype len) {
   sunindextype c = 0;
   for (; c + 4 <= len; c += 4) {
     y[c] -= l * x[c];
@@ -510,6 +521,7 @@ static int factor(abd *a, const double *v) {
     d = Uj[j];
     if (d < 0.0)
       sign = -sign;
+    a->Dinv[j] = 1.0 / d;
     jend = a->rend[j];
     for (i = j + 1; i <= iend; i++) {
       double *Ui = U + (size_t)i * w - (i - kl);
@@ -633,7 +645,7 @@ static void band_solve(abd *a, double *x, const double *b) {
     double s = y[j] - dot(Uj + j + 1, x + j + 1, a->rend[j] - j);
     for (u = 0; u < k; u++)
       s -= Bj[u] * z[u];
-    x[j] = s / Uj[j];
+    x[j] = s * a->Dinv[j];
   }
 }
 
