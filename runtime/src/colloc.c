@@ -518,6 +518,47 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
 #define MK_INLINE static inline
 #endif
 
+/* Row kernels of the Jacobian (restrict: the compiler may pair them into
+ * 2-wide vector operations; each entry is computed as written) */
+MK_INLINE void mk_scale(double *restrict d, const double *restrict x,
+                        double a, int len) {
+  int c;
+  for (c = 0; c < len; c++)
+    d[c] = a * x[c];
+}
+
+MK_INLINE void mk_addmul(double *restrict o, const double *restrict x,
+                         double a, int len) {
+  int c;
+  for (c = 0; c < len; c++)
+    o[c] += a * x[c];
+}
+
+/* d += a (g - e) */
+MK_INLINE void mk_adddiff(double *restrict d, const double *restrict g,
+                          const double *restrict e, double a, int len) {
+  int c = 0;
+  for (; c + 2 <= len; c += 2) {
+    d[c] += a * (g[c] - e[c]);
+    d[c + 1] += a * (g[c + 1] - e[c + 1]);
+  }
+  if (c < len)
+    d[c] += a * (g[c] - e[c]);
+}
+
+/* o = b0 g3 + b1 g4 + b2 g5 */
+MK_INLINE void mk_comb3(double *restrict o, const double *restrict g3,
+                        const double *restrict g4, const double *restrict g5,
+                        double b0, double b1, double b2, int len) {
+  int c = 0;
+  for (; c + 2 <= len; c += 2) {
+    o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
+    o[c + 1] = b0 * g3[c + 1] + b1 * g4[c + 1] + b2 * g5[c + 1];
+  }
+  if (c < len)
+    o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
+}
+
 /* One row of J_q D_q (+ [0 | Fu_q row]): o[c] = init(c) + sum_t jv[t]
  * dp[t][c] over the m nonzeros jv of J_q's row (dp: the matching rows of
  * D_q), init(c) = 0 for c < n2, fu[c - n2] after.  Eight columns at a
@@ -601,22 +642,15 @@ MK_INLINE void mirk6_jac(const mrt_ival *iv, const int n, const int nu,
       double *d = D + (size_t)l * W;
       const double *ja = iv->Ja + (size_t)l * n, *jb = iv->Jb + (size_t)l * n;
       const double *fa = iv->Fua + (size_t)l * nu, *fb = iv->Fub + (size_t)l * nu;
-      for (c = 0; c < n; c++) {
-        d[c] = ca * ja[c];
-        d[n + c] = cb * jb[c];
-      }
+      mk_scale(d, ja, ca, n);
+      mk_scale(d + n, jb, cb, n);
       d[l] = cva + d[l];
       d[n + l] = cvb + d[n + l];
       for (c = 0; c < nu; c++)
         d[2 * n + c] = ca * fa[c] + cb * fb[c];
       if (q == 2) {
         const double *g3 = G + (size_t)l * W, *g4 = g3 + blk;
-        for (c = 0; c + 2 <= W; c += 2) {
-          d[c] += h23 * (g3[c] - g4[c]);
-          d[c + 1] += h23 * (g3[c + 1] - g4[c + 1]);
-        }
-        if (c < W)
-          d[c] += h23 * (g3[c] - g4[c]);
+        mk_adddiff(d, g3, g4, h23, W);
       }
     }
     for (r = 0; r < n; r++) {
@@ -655,16 +689,9 @@ MK_INLINE void mirk6_jac(const mrt_ival *iv, const int n, const int nu,
       const double *g3 = G + (size_t)r * W, *g4 = g3 + blk, *g5 = g4 + blk;
       const double *ja = iv->Ja + (size_t)r * n, *jb = iv->Jb + (size_t)r * n;
       const double *fa = iv->Fua + (size_t)r * nu, *fb = iv->Fub + (size_t)r * nu;
-      for (c = 0; c + 2 <= W; c += 2) {
-        o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
-        o[c + 1] = b0 * g3[c + 1] + b1 * g4[c + 1] + b2 * g5[c + 1];
-      }
-      if (c < W)
-        o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
-      for (c = 0; c < n; c++) {
-        o[c] += c7 * ja[c];
-        o[n + c] += c7 * jb[c];
-      }
+      mk_comb3(o, g3, g4, g5, b0, b1, b2, W);
+      mk_addmul(o, ja, c7, n);
+      mk_addmul(o + n, jb, c7, n);
       for (c = 0; c < nu; c++) {
         o[2 * n + c] += c7 * fa[c];
         o[2 * n + c] += c7 * fb[c];

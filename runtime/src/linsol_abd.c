@@ -71,6 +71,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
+#include <stdint.h>
 #include <string.h>
 
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -400,10 +401,19 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
 #endif
 
 /* y[0..len) -= l x[0..len) (inlined: the rows are short, ~10 entries,
- * and a call cost as much as the loop) */
+ * and a call cost as much as the loop).  The pairs start at a 16-byte
+ * boundary of y: successive eliminations (and the forward solve) update
+ * the same row or vector from one entry further on each time, and a
+ * 16-byte load straddling two earlier 8-byte or misaligned stores cannot
+ * take their data from the store buffer (a stall of ~15 cycles each);
+ * which entries go in pairs does not change any number. */
 ABD_INLINE void axpy_neg(double *restrict y, const double *restrict x,
                          double l, sunindextype len) {
   sunindextype c = 0;
+  if (len > 0 && ((uintptr_t)y & 15) != 0) {
+    y[0] -= l * x[0];
+    c = 1;
+  }
   for (; c + 4 <= len; c += 4) {
     y[c] -= l * x[c];
     y[c + 1] -= l * x[c + 1];
@@ -642,9 +652,19 @@ static void band_solve(abd *a, double *x, const double *b) {
   for (j = nb - 1; j >= 0; j--) {
     const double *Uj = U + (size_t)j * w - (j - kl);
     const double *Bj = Bc + (size_t)j * k;
-    double s = y[j] - dot(Uj + j + 1, x + j + 1, a->rend[j] - j);
+    const sunindextype len = a->rend[j] - j;
+    double s = y[j];
+    /* x[j+1] (and x[j+2]) were just stored: taken as scalars last, so
+     * that the chain from one row to the next is a multiply-subtract and
+     * the vector loads of the dot do not wait on those stores */
     for (u = 0; u < k; u++)
       s -= Bj[u] * z[u];
+    if (len > 2)
+      s -= dot(Uj + j + 3, x + j + 3, len - 2);
+    if (len > 1)
+      s -= Uj[j + 2] * x[j + 2];
+    if (len > 0)
+      s -= Uj[j + 1] * x[j + 1];
     x[j] = s * a->Dinv[j];
   }
 }
