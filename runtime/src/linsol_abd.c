@@ -485,13 +485,23 @@ static int factor(abd *a, const double *v) {
                     ((size_t)k * (size_t)nb + (size_t)nb * (size_t)k +
                      (size_t)k * (size_t)k));
   double mmax = 0.0;
+  /* every entry has its own place (a CSR pattern has no duplicates) */
   for (q = 0; q < nnz; q++)
-    U[dst[q]] += v[q];
+    U[dst[q]] = v[q];
   for (i = 0; i < nb; i++)
     a->rend[i] = a->hi[a->perm[i]];
-  for (i = 0; i < k * nb * 2 + k * k; i++) /* Cr, Bc, Sd */
-    if (fabs(Cr[i]) > mmax)
-      mmax = fabs(Cr[i]);
+  {
+    double m0 = 0.0, m1 = 0.0;
+    const sunindextype nc = k * nb * 2 + k * k; /* Cr, Bc, Sd */
+    for (i = 0; i + 2 <= nc; i += 2) {
+      const double t0 = fabs(Cr[i]), t1 = fabs(Cr[i + 1]);
+      m0 = t0 > m0 ? t0 : m0;
+      m1 = t1 > m1 ? t1 : m1;
+    }
+    if (i < nc && fabs(Cr[i]) > m0)
+      m0 = fabs(Cr[i]);
+    mmax = m0 > m1 ? m0 : m1;
+  }
   /* band elimination, border rows alongside */
   for (j = 0; j < nb; j++) {
     sunindextype iend = a->ilast[j], p = j, jend;
@@ -532,6 +542,7 @@ static int factor(abd *a, const double *v) {
     if (d < 0.0)
       sign = -sign;
     a->Dinv[j] = 1.0 / d;
+    d = a->Dinv[j]; /* the multipliers below: products, not divisions */
     jend = a->rend[j];
     for (i = j + 1; i <= iend; i++) {
       double *Ui = U + (size_t)i * w - (i - kl);
@@ -540,7 +551,7 @@ static int factor(abd *a, const double *v) {
         ML[(size_t)j * kl + (i - j - 1)] = 0.0;
         continue;
       }
-      l /= d;
+      l *= d;
       Ui[j] = l; /* the multiplier, in place */
       ML[(size_t)j * kl + (i - j - 1)] = l;
       axpy_neg(Ui + j + 1, Uj + j + 1, l, jend - j);
@@ -553,7 +564,7 @@ static int factor(abd *a, const double *v) {
       double l = Ci[j];
       if (l == 0.0)
         continue;
-      l /= d;
+      l *= d;
       Ci[j] = l;
       axpy_neg(Ci + j + 1, Uj + j + 1, l, jend - j);
       border_axpy(Sd + (size_t)r * k, Bc + (size_t)j * k, l, k);
