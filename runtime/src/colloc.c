@@ -182,31 +182,47 @@ static void colloc_at(mrt_colloc *C, const double *x) {
   }
 }
 
+static int cache_vectors(const mrt_colloc *C);
+
 void mrt_colloc_bounds(mrt_colloc *C, const double *x) {
-  C->sc_ok = 0; /* the bounds no longer need be those of the cached x */
   colloc_at(C, x);
+  /* other bounds than the cached stages' (a function of these vectors) */
+  if (C->sc_ok && !cache_vectors(C))
+    C->sc_ok = 0;
   C->P->bounds(C->cbp, C->cbu, C->start, C->len);
 }
 
 /* The stage cache (sc_*): the residual leaves, for its point x, the rhs
  * at every node (sc_fn [N n]) and every interval's stage points and rhs
  * values (sc_st [(N-1) 6n]: Y [3n], f [3n]); a Jacobian or the defects
- * at the same x (KINSOL asks for the Jacobian at the point whose residual
- * it has just evaluated; the defects follow the last Newton residual)
- * take them instead of calling rhs again.  Valid (sc_ok) only for x =
- * sc_x, the parameters sc_par and the scheme sc_sch, on the current mesh
- * and border; anything that moves the nodes' data elsewhere clears it. */
+ * with the same node states and the same vectors for the callbacks (KINSOL
+ * asks for the Jacobian at the point whose residual it has just
+ * evaluated; the defects and the sweep's tangent follow the last Newton
+ * residual) take them instead of calling rhs again.  The key is what the
+ * stages are a function of: the node states (sc_x), the problem's
+ * parameters and unknowns as the callbacks get them (sc_cbp, sc_cbu,
+ * whatever the border and the view), the scheme (sc_sch) and the mesh (a
+ * new mesh, or bounds taken for other vectors, clear sc_ok).
+ * colloc_at(C, x) first. */
+static int cache_vectors(const mrt_colloc *C) {
+  return (C->n_param == 0 || memcmp(C->cbp, C->sc_cbp, sizeof(double) *
+                                                         (size_t)C->n_param) == 0) &&
+         (C->nu == 0 ||
+          memcmp(C->cbu, C->sc_cbu, sizeof(double) * (size_t)C->nu) == 0);
+}
+
 static int cache_hit(const mrt_colloc *C, const double *x) {
   return C->sc_ok && C->sc_sch == C->sch &&
-         memcmp(x, C->sc_x, sizeof(double) * (size_t)C->NX) == 0 &&
-         (C->n_param == 0 ||
-          memcmp(C->par, C->sc_par, sizeof(double) * (size_t)C->n_param) == 0);
+         memcmp(x, C->sc_x, sizeof(double) * (size_t)C->N * C->n) == 0 &&
+         cache_vectors(C);
 }
 
 static void cache_keep(mrt_colloc *C, const double *x) {
-  memcpy(C->sc_x, x, sizeof(double) * (size_t)C->NX);
+  memcpy(C->sc_x, x, sizeof(double) * (size_t)C->N * C->n);
   if (C->n_param)
-    memcpy(C->sc_par, C->par, sizeof(double) * (size_t)C->n_param);
+    memcpy(C->sc_cbp, C->cbp, sizeof(double) * (size_t)C->n_param);
+  if (C->nu)
+    memcpy(C->sc_cbu, C->cbu, sizeof(double) * (size_t)C->nu);
   C->sc_sch = C->sch;
   C->sc_ok = 1;
 }
@@ -985,8 +1001,9 @@ int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P) {
   C->bpar = xcalloc((size_t)P->n_param, sizeof(double));
   C->bunk = xcalloc((size_t)nu, sizeof(double));
   C->csrc = xcalloc((size_t)nu + 1, sizeof(int));
-  C->sc_par = xcalloc((size_t)P->n_param, sizeof(double));
-  if (!C->sc_par || !C->bpar || !C->bunk || !C->csrc ||
+  C->sc_cbp = xcalloc((size_t)P->n_param, sizeof(double));
+  C->sc_cbu = xcalloc((size_t)nu, sizeof(double));
+  if (!C->sc_cbp || !C->sc_cbu || !C->bpar || !C->bunk || !C->csrc ||
       !C->off || !C->start || !C->len || !C->dstart || !C->dlen || !C->f ||
       !C->fy || !C->fu || !C->ft || !C->ends || !C->g || !C->dgde ||
       !C->dgdu || !C->blk || !C->swork || !C->fscl || !C->parw || !C->fp ||
@@ -1035,7 +1052,8 @@ void mrt_colloc_free(mrt_colloc *C) {
   free(C->sc_fn);
   free(C->sc_st);
   free(C->sc_x);
-  free(C->sc_par);
+  free(C->sc_cbp);
+  free(C->sc_cbu);
   memset(C, 0, sizeof *C);
   C->cpar = -1;
 }
@@ -1079,7 +1097,11 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   int k, p, r, e, u, j;
   int64_t nnz = 0, pos;
   int64_t *cnt;
-  C->sc_ok = 0;
+  /* the cached node data stays valid while the nodes do (a new border
+   * changes the pattern only) */
+  if (!(N == C->N && memcmp(off, C->off, sizeof(int) * (size_t)(m + 1)) == 0 &&
+        memcmp(tau, C->tau, sizeof(double) * (size_t)N) == 0))
+    C->sc_ok = 0;
   if (N == C->N && C->rowptr && C->pattern_next == next &&
       memcmp(off, C->off, sizeof(int) * (size_t)(m + 1)) == 0) {
     /* same pattern: only the node positions may differ */
@@ -1202,7 +1224,6 @@ static void colloc_columns(mrt_colloc *C) {
 
 static int colloc_map(mrt_colloc *C, const mrt_view *W, int cpar) {
   const mrt_problem *P = C->P;
-  C->sc_ok = 0;
   if (cpar >= P->n_param)
     return MRT_EINVAL;
   C->W = W;
@@ -1295,7 +1316,9 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
   double *phi = C->blk;
   int k, p, r, e, u;
   mrt_ival iv;
-  const int hit = cache_hit(C, x);
+  int hit;
+  colloc_at(C, x);
+  hit = cache_hit(C, x);
   if (colloc_nodes(C, x, 1, hit))
     return 1;
   /* the n rows of an interval are consecutive in the CSR, 2n + nux
@@ -1352,7 +1375,9 @@ int mrt_colloc_defects(mrt_colloc *C, const double *x, double rtol,
   mrt_ival iv;
   /* at the last residual's point (as after Newton) its stages are reused;
    * elsewhere the cache is left alone */
-  const int hit = cache_hit(C, x);
+  int hit;
+  colloc_at(C, x);
+  hit = cache_hit(C, x);
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       mrt_colloc_ival(C, x, k, p, 0, &iv);

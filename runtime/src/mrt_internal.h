@@ -183,8 +183,8 @@ struct mrt_colloc {
   /* the stage cache of the last residual (colloc.c, cache_hit) */
   double *sc_fn;             /* [cap N * n] rhs at the nodes */
   double *sc_st;             /* [cap N * 6n] per interval: Y [3n], f [3n] */
-  double *sc_x;              /* [cap NX] its point */
-  double *sc_par;            /* [n_param] its parameters */
+  double *sc_x;              /* [cap N * n] its node states */
+  double *sc_cbp, *sc_cbu;   /* [n_param], [nu] its callbacks' vectors */
   const mrt_scheme *sc_sch;
   int sc_ok;
 };
