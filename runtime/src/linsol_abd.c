@@ -506,12 +506,10 @@ static int factor(abd *a, const double *v) {
   for (j = 0; j < nb; j++) {
     sunindextype iend = a->ilast[j], p = j, jend;
     double amax = 0.0, d, *Uj;
-    for (i = j; i <= iend; i++) {
-      double t = fabs(U[(size_t)i * w + (j - i + kl)]);
-      if (t > amax) {
-        amax = t;
-        p = i;
-      }
+    for (i = j; i <= iend; i++) { /* the first largest, without a branch */
+      const double t = fabs(U[(size_t)i * w + (j - i + kl)]);
+      p = t > amax ? i : p;
+      amax = t > amax ? t : amax;
     }
     /* a zero pivot: the band block is singular; a merely tiny one shows
      * in the Schur complement's growth below (with no border, M is the
