@@ -9,9 +9,12 @@
  * per interval plus the masked boundary columns) and the Jacobian is
  * written straight into the CSR value array at precomputed offsets, so
  * KLU's symbolic analysis stays valid for every Newton iteration on a mesh
- * and nothing is allocated while Newton runs.  Node values (F, J, Fu) are
- * computed once per evaluation and shared by the two neighbouring
- * intervals; the scheme functions only add interior points.  Both
+ * and nothing is allocated while Newton runs; an interval's n rows are
+ * consecutive there and its scheme writes them in place.  Node values
+ * (F, J, Fu) are computed once per evaluation and shared by the two
+ * neighbouring intervals; the scheme functions only add interior points.
+ * The residual's node and stage rhs values stay in a cache that a
+ * Jacobian or the defects at the same point reuse (cache_hit).  Both
  * schemes' interior stages are explicit in the two node values, so an
  * interval couples two nodes only and the pattern is the same for both.
  * On an interval of length h (in tau) between nodes a and b, F = dy/dtau:
@@ -678,14 +681,13 @@ MK_INLINE void mirk6_jac(const mrt_ival *iv, const int n, const int nu,
          * row-axpy form below) */
         const double *dp[MK_MAXN];
         double jv[MK_MAXN];
-        int m = 0, t = 0;
+        int m = 0;
         for (l = 0; l < n; l++)
           if (Jr[l] != 0.0) {
             dp[m] = D + (size_t)l * W;
             jv[m++] = Jr[l];
           }
         mk_row(o, W, 2 * n, Fuq + (size_t)r * nu, m, dp, jv);
-        (void)t;
       } else {
         for (c = 0; c < 2 * n; c++)
           o[c] = 0.0;
