@@ -7,6 +7,8 @@
  * and the arclength row).  Every CSR entry must match its difference
  * quotient (Richardson-extrapolated central differences) to 1e-5 of its
  * row's largest entry, and every difference quotient outside the pattern must be 0.
+ * The Jacobian and the defects from the residual's stage cache must equal
+ * those evaluated afresh bit for bit (and call no rhs).
  *
  * Usage: rt_test_scheme_jac SCHEME PROBLEM [border] [fine]
  */
@@ -111,6 +113,46 @@ int main(int argc, char **argv) {
     if (mrt_colloc_jacobian(&C, x, data)) {
       bad += tu_req(0, "the Jacobian was not finite");
       break;
+    }
+    /* the stage cache (colloc.c): a Jacobian or the defects at the point
+     * of the last residual take its stage values and call no rhs; they
+     * must equal those computed afresh bit for bit, and after a residual
+     * at another point the cache must not be used */
+    {
+      const int nint = C.N - C.m;
+      double *d2 = malloc(sizeof(double) * (size_t)C.nnz);
+      double *df = malloc(sizeof(double) * (size_t)nint);
+      double *dh = malloc(sizeof(double) * (size_t)nint);
+      long before;
+      int64_t q2;
+      int ndiff = 0, ok = d2 && df && dh;
+      memcpy(xp, x, sizeof(double) * (size_t)NX);
+      xp[0] += 1e-3 * (fabs(xp[0]) + 1.0);
+      ok = ok && !mrt_colloc_residual(&C, xp, rp) &&
+           !mrt_colloc_jacobian(&C, x, d2); /* a miss */
+      for (q2 = 0; ok && q2 < C.nnz; q2++)
+        ndiff += memcmp(&d2[q2], &data[q2], sizeof(double)) != 0;
+      ok = ok && !mrt_colloc_residual(&C, x, rp);
+      before = C.rhs_evals;
+      ok = ok && !mrt_colloc_jacobian(&C, x, d2); /* a hit */
+      bad += tu_req(ok && C.rhs_evals == before,
+                    "trial %d: the Jacobian after the residual at its point "
+                    "called rhs %ld times (the stage cache was not used)",
+                    trial, C.rhs_evals - before);
+      for (q2 = 0; ok && q2 < C.nnz; q2++)
+        ndiff += memcmp(&d2[q2], &data[q2], sizeof(double)) != 0;
+      ok = ok && !mrt_colloc_nodes(&C, x, 0) && /* clears the cache */
+           !mrt_colloc_defects(&C, x, 1e-3, 1e-6, df) &&
+           !mrt_colloc_residual(&C, x, rp) &&
+           !mrt_colloc_defects(&C, x, 1e-3, 1e-6, dh);
+      for (i = 0; ok && i < nint; i++)
+        ndiff += memcmp(&df[i], &dh[i], sizeof(double)) != 0;
+      bad += tu_req(ok && ndiff == 0,
+                    "trial %d: %d Jacobian entries or defects differ between "
+                    "the stage cache and a fresh evaluation", trial, ndiff);
+      free(d2);
+      free(df);
+      free(dh);
     }
     memset(dense, 0, sizeof(double) * (size_t)NX * NX);
     for (i = 0; i < NX; i++)
