@@ -28,7 +28,7 @@
  *     gives a band of width about 3n.
  * The analysis costs O(nnz + NX) and runs only when the pattern differs
  * from the stored copy (it also precomputes every entry's place in the
- * factor block, so loading the numbers is one indexed add per entry); a
+ * factor block, so loading the numbers is one indexed store per entry); a
  * factorization costs O(NB kl (kl + ku + k)).
  * The pattern does not fit (mrt_abd_fits() == 0) when more rows are wide
  * than there are border columns, or the band would be wider than a few
@@ -369,7 +369,7 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
     a->Sd = a->Bc + (size_t)nb * (size_t)k;
     a->ML = a->Sd + (size_t)k * (size_t)k;
     a->Dinv = a->ML + nL;
-    /* each entry's place in the block: the scatter is one indexed add */
+    /* each entry's place in the block: the scatter is one indexed store */
     for (i = 0; i < nx; i++) {
       const sunindextype p = a->pos[i];
       for (q = rp[i]; q < rp[i + 1]; q++) {
