@@ -28,7 +28,7 @@
  *     gives a band of width about 3n.
  * The analysis costs O(nnz + NX) and runs only when the pattern differs
  * from the stored copy (it also precomputes every entry's place in the
- * factor block, so loading the numbers is one indexed add per entry); a
+ * factor block, so loading the numbers is one indexed store per entry); a
  * factorization costs O(NB kl (kl + ku + k)).
  * The pattern does not fit (mrt_abd_fits() == 0) when more rows are wide
  * than there are border columns, or the band would be wider than a few
@@ -71,6 +71,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
+#include <stdint.h>
 #include <string.h>
 
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -113,6 +114,9 @@ typedef struct abd {
   size_t cap_U;         /* (U, Cr, Bc and Sd are one block) */
   double *Bc;           /* [nb * k] band rows x border columns */
   double *Cr;           /* [k * nb] border rows x band columns */
+  double *Dinv;         /* [nb] 1 / the band pivots (the back substitution
+                           multiplies: a division per row was a fifth of
+                           a solve's time, on its critical path) */
   double *ML;           /* [nb * kl] the band multipliers by column (a copy
                            of those in U, contiguous for the solves) */
   double *Sd;           /* [k * k] Schur complement, then its LU */
@@ -357,14 +361,15 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
     size_t nB = (size_t)nb * (size_t)k + (size_t)k * (size_t)k;
     size_t nL = (size_t)nb * (size_t)kl;
     /* U | Cr | Bc | Sd in one block */
-    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU + nC + nB + nL,
+    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU + nC + nB + nL + (size_t)nb,
                  sizeof(double)))
       return 1;
     a->Cr = a->U + nU;
     a->Bc = a->Cr + nC;
     a->Sd = a->Bc + (size_t)nb * (size_t)k;
     a->ML = a->Sd + (size_t)k * (size_t)k;
-    /* each entry's place in the block: the scatter is one indexed add */
+    a->Dinv = a->ML + nL;
+    /* each entry's place in the block: the scatter is one indexed store */
     for (i = 0; i < nx; i++) {
       const sunindextype p = a->pos[i];
       for (q = rp[i]; q < rp[i + 1]; q++) {
@@ -389,10 +394,26 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
 /* Factorization and solve                                              */
 /* ------------------------------------------------------------------ */
 
-/* y[0..len) -= l x[0..len) */
-static void axpy_neg(double *restrict y, const double *restrict x, double l,
-                     sunindextype len) {
+#if defined(__GNUC__)
+#define ABD_INLINE static inline __attribute__((always_inline))
+#else
+#define ABD_INLINE static inline
+#endif
+
+/* y[0..len) -= l x[0..len) (inlined: the rows are short, ~10 entries,
+ * and a call cost as much as the loop).  The pairs start at a 16-byte
+ * boundary of y: successive eliminations (and the forward solve) update
+ * the same row or vector from one entry further on each time, and a
+ * 16-byte load straddling two earlier 8-byte or misaligned stores cannot
+ * take their data from the store buffer (a stall of ~15 cycles each);
+ * which entries go in pairs does not change any number. */
+ABD_INLINE void axpy_neg(double *restrict y, const double *restrict x,
+                         double l, sunindextype len) {
   sunindextype c = 0;
+  if (len > 0 && ((uintptr_t)y & 15) != 0) {
+    y[0] -= l * x[0];
+    c = 1;
+  }
   for (; c + 4 <= len; c += 4) {
     y[c] -= l * x[c];
     y[c + 1] -= l * x[c + 1];
@@ -464,23 +485,31 @@ static int factor(abd *a, const double *v) {
                     ((size_t)k * (size_t)nb + (size_t)nb * (size_t)k +
                      (size_t)k * (size_t)k));
   double mmax = 0.0;
+  /* every entry has its own place (a CSR pattern has no duplicates) */
   for (q = 0; q < nnz; q++)
-    U[dst[q]] += v[q];
+    U[dst[q]] = v[q];
   for (i = 0; i < nb; i++)
     a->rend[i] = a->hi[a->perm[i]];
-  for (i = 0; i < k * nb * 2 + k * k; i++) /* Cr, Bc, Sd */
-    if (fabs(Cr[i]) > mmax)
-      mmax = fabs(Cr[i]);
+  {
+    double m0 = 0.0, m1 = 0.0;
+    const sunindextype nc = k * nb * 2 + k * k; /* Cr, Bc, Sd */
+    for (i = 0; i + 2 <= nc; i += 2) {
+      const double t0 = fabs(Cr[i]), t1 = fabs(Cr[i + 1]);
+      m0 = t0 > m0 ? t0 : m0;
+      m1 = t1 > m1 ? t1 : m1;
+    }
+    if (i < nc && fabs(Cr[i]) > m0)
+      m0 = fabs(Cr[i]);
+    mmax = m0 > m1 ? m0 : m1;
+  }
   /* band elimination, border rows alongside */
   for (j = 0; j < nb; j++) {
     sunindextype iend = a->ilast[j], p = j, jend;
     double amax = 0.0, d, *Uj;
-    for (i = j; i <= iend; i++) {
-      double t = fabs(U[(size_t)i * w + (j - i + kl)]);
-      if (t > amax) {
-        amax = t;
-        p = i;
-      }
+    for (i = j; i <= iend; i++) { /* the first largest, without a branch */
+      const double t = fabs(U[(size_t)i * w + (j - i + kl)]);
+      p = t > amax ? i : p;
+      amax = t > amax ? t : amax;
     }
     /* a zero pivot: the band block is singular; a merely tiny one shows
      * in the Schur complement's growth below (with no border, M is the
@@ -510,6 +539,8 @@ static int factor(abd *a, const double *v) {
     d = Uj[j];
     if (d < 0.0)
       sign = -sign;
+    a->Dinv[j] = 1.0 / d;
+    d = a->Dinv[j]; /* the multipliers below: products, not divisions */
     jend = a->rend[j];
     for (i = j + 1; i <= iend; i++) {
       double *Ui = U + (size_t)i * w - (i - kl);
@@ -518,7 +549,7 @@ static int factor(abd *a, const double *v) {
         ML[(size_t)j * kl + (i - j - 1)] = 0.0;
         continue;
       }
-      l /= d;
+      l *= d;
       Ui[j] = l; /* the multiplier, in place */
       ML[(size_t)j * kl + (i - j - 1)] = l;
       axpy_neg(Ui + j + 1, Uj + j + 1, l, jend - j);
@@ -531,7 +562,7 @@ static int factor(abd *a, const double *v) {
       double l = Ci[j];
       if (l == 0.0)
         continue;
-      l /= d;
+      l *= d;
       Ci[j] = l;
       axpy_neg(Ci + j + 1, Uj + j + 1, l, jend - j);
       border_axpy(Sd + (size_t)r * k, Bc + (size_t)j * k, l, k);
@@ -630,10 +661,20 @@ static void band_solve(abd *a, double *x, const double *b) {
   for (j = nb - 1; j >= 0; j--) {
     const double *Uj = U + (size_t)j * w - (j - kl);
     const double *Bj = Bc + (size_t)j * k;
-    double s = y[j] - dot(Uj + j + 1, x + j + 1, a->rend[j] - j);
+    const sunindextype len = a->rend[j] - j;
+    double s = y[j];
+    /* x[j+1] (and x[j+2]) were just stored: taken as scalars last, so
+     * that the chain from one row to the next is a multiply-subtract and
+     * the vector loads of the dot do not wait on those stores */
     for (u = 0; u < k; u++)
       s -= Bj[u] * z[u];
-    x[j] = s / Uj[j];
+    if (len > 2)
+      s -= dot(Uj + j + 3, x + j + 3, len - 2);
+    if (len > 1)
+      s -= Uj[j + 2] * x[j + 2];
+    if (len > 0)
+      s -= Uj[j + 1] * x[j + 1];
+    x[j] = s * a->Dinv[j];
   }
 }
 

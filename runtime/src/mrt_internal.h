@@ -75,6 +75,11 @@ typedef struct mrt_ival {
   double tau_a, h;
   const double *ya, *yb, *Fa, *Fb;
   const double *Ja, *Jb, *Fua, *Fub;
+  /* the interval's stage cache [6n] (colloc.c: the stage points, then
+   * the rhs there) or NULL; stg_ok: it holds this point's stages (read
+   * them), else the scheme stores them there */
+  double *stg;
+  int stg_ok;
 } mrt_ival;
 
 typedef struct mrt_scheme {
@@ -83,11 +88,11 @@ typedef struct mrt_scheme {
   /* The defect of an interval scales as h^defect_exp (the merge rule's
    * prediction, mesh.c): 3.5 for Simpson, 5.5 for mirk6. */
   double defect_exp;
-  /* Collocation residual phi [n] of one interval; when Ja != NULL also
-   * the blocks dphi/dya, dphi/dyb [n*n] and dphi/du [n*nu], row-major.
+  /* Collocation residual phi [n] of one interval; when jac != NULL also
+   * its Jacobian as one row-major n x (2n + nux) block, row r =
+   * [dphi_r/dya | dphi_r/dyb | dphi_r/du] (the interval's CSR rows).
    * Returns 0, or nonzero when an interior evaluation was not finite. */
-  int (*interval)(const mrt_ival *iv, double *phi, double *Ja, double *Jb,
-                  double *Ju);
+  int (*interval)(const mrt_ival *iv, double *phi, double *jac);
   /* bvp4c-style scaled L2 defect of the scheme's continuous extension
    * over the interval (carrying a solution onto a new mesh uses the
    * cubic Hermite for every scheme: mrt_colloc_interp). */
@@ -175,6 +180,13 @@ struct mrt_colloc {
   double arc_ds;
   double arc_pscale;         /* scale of the parameter (Newton scaling) */
   int pattern_next;          /* border of the stored CSR pattern */
+  /* the stage cache of the last residual (colloc.c, cache_hit) */
+  double *sc_fn;             /* [cap N * n] rhs at the nodes */
+  double *sc_st;             /* [cap N * 6n] per interval: Y [3n], f [3n] */
+  double *sc_x;              /* [cap N * n] its node states */
+  double *sc_cbp, *sc_cbu;   /* [n_param], [nu] its callbacks' vectors */
+  const mrt_scheme *sc_sch;
+  int sc_ok;
 };
 
 /* Install (cpar >= 0, a parameter of the view) or remove (cpar = -1) the
