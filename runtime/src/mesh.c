@@ -37,6 +37,8 @@ int mrt_mesh_grow(mrt_solver *S, int N) {
   S->res = a;
   if (!(a = realloc(S->xlast, sizeof(double) * NX))) return MRT_ENOMEM;
   S->xlast = a;
+  if (!(a = realloc(S->xold, sizeof(double) * NX))) return MRT_ENOMEM;
+  S->xold = a;
   if (!(a = realloc(S->tn, sizeof(double) * (size_t)N))) return MRT_ENOMEM;
   S->tn = a;
   if (!(a = realloc(S->defect, sizeof(double) * (size_t)N))) return MRT_ENOMEM;

@@ -316,6 +316,11 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
                         const mrt_solution *sol, const mrt_arc *A, int null,
                         mrt_solution *tan, double *tan_p, int *det,
                         mrt_report *rep);
+/* on = 1: a solve may start from the factors the solver holds (a sweep's
+ * steps share mesh and border row; Newton refreshes them when they stop
+ * contracting) and leaves stats.det_sign 0; mrt_solver_bordered then
+ * factors afresh, so its *det is of the new point. */
+void mrt_solver_keep_factors(mrt_solver *S, int on);
 /* ---- plan.c -> sweep.c, cont.c: where a run starts ----
  * The plan (plan.c: mrt_run_sweep, mrt_run_continue, the stages) runs a
  * problem's preparation stages and hands the path-following layer its

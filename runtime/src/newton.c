@@ -84,11 +84,14 @@ void mrt_newton_free(mrt_solver *S) {
     N_VDestroy(S->fs);
   if (S->tv)
     N_VDestroy(S->tv);
+  if (S->dx)
+    N_VDestroy(S->dx);
   S->kmem = NULL;
   S->LS = NULL;
   S->klu = NULL;
   S->A = NULL;
-  S->x = S->us = S->fs = S->tv = NULL;
+  S->x = S->us = S->fs = S->tv = S->dx = NULL;
+  S->lfact = 0;
   S->kin_NX = 0;
   S->kin_cap = S->kin_capnnz = 0;
   S->nclone = 0;
@@ -98,24 +101,21 @@ void mrt_newton_free(mrt_solver *S) {
 /* KINSOL glue                                                          */
 /* ------------------------------------------------------------------ */
 
-static int kin_func(N_Vector u, N_Vector f, void *data) {
-  mrt_solver *S = data;
+/* The residual at ud into fd: 0, or -1 for a non-finite iterate.  A
+ * residual that is not finite becomes BIG_RESIDUAL everywhere (and
+ * S->xlast_ok = 0), so a line search backs off. */
+static int res_at(mrt_solver *S, const double *ud, double *fd) {
   mrt_colloc *C = &S->C;
   mrt_badval save = C->bad;
-  const double *ud = NV_DATA_S(u);
   int i;
-  /* KINSOL's line search can loop forever once the Newton direction has
-   * overflowed (its minimum step length becomes 0); stop it here. */
-  if (++S->nfunc > S->max_func)
-    return -1;
   for (i = 0; i < C->NX; i++)
     if (!isfinite(ud[i])) {
       S->nonfinite_iterate = 1;
       return -1;
     }
-  if (mrt_colloc_residual(C, NV_DATA_S(u), NV_DATA_S(f))) {
+  S->cnt_res++;
+  if (mrt_colloc_residual(C, ud, fd)) {
     /* keep the first report; let the line search back off */
-    double *fd = NV_DATA_S(f);
     if (save.kind)
       C->bad = save;
     for (i = 0; i < C->NX; i++)
@@ -126,6 +126,15 @@ static int kin_func(N_Vector u, N_Vector f, void *data) {
     S->xlast_ok = 1;
   }
   return 0;
+}
+
+static int kin_func(N_Vector u, N_Vector f, void *data) {
+  mrt_solver *S = data;
+  /* KINSOL's line search can loop forever once the Newton direction has
+   * overflowed (its minimum step length becomes 0); stop it here. */
+  if (++S->nfunc > S->max_func)
+    return -1;
+  return res_at(S, NV_DATA_S(u), NV_DATA_S(f));
 }
 
 static int kin_jac(N_Vector u, N_Vector fu, SUNMatrix J, void *data,
@@ -139,6 +148,8 @@ static int kin_jac(N_Vector u, N_Vector fu, SUNMatrix J, void *data,
    * which would clear it, is disabled) */
   C->bad.kind = 0;
   S->xlast_ok = 0;
+  S->cnt_jac++;
+  S->cnt_fact++; /* KINSOL's setup factors after every Jacobian */
   if (mrt_colloc_jacobian(C, NV_DATA_S(u), SM_DATA_S(J))) {
     S->jac_failed = 1;
     return -1;
@@ -212,9 +223,9 @@ static N_Vector clone_recorded(N_Vector w) {
  * (all allocated at the capacity kin_cap).  Every KINSOL vector operation
  * takes its length from its operands. */
 static void kin_set_length(mrt_solver *S, sunindextype len) {
-  N_Vector v[] = {S->x, S->us, S->fs, S->tv};
+  N_Vector v[] = {S->x, S->us, S->fs, S->tv, S->dx};
   int i;
-  for (i = 0; i < 4; i++)
+  for (i = 0; i < 5; i++)
     NV_LENGTH_S(v[i]) = len;
   for (i = 0; i < S->nclone; i++)
     NV_LENGTH_S(S->clone[i]) = len;
@@ -245,6 +256,7 @@ int mrt_newton_setup(mrt_solver *S) {
       memcmp(S->kin_off, C->off, sizeof(int) * (size_t)(m + 1)) == 0)
     return MRT_OK;
   S->fact_ok = 0;
+  S->lfact = 0;
   if (S->LS) /* no factors of the old pattern survive it */
     mrt_abd_forget(S->LS);
   if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz ||
@@ -263,7 +275,8 @@ int mrt_newton_setup(mrt_solver *S) {
     S->us = N_VNew_Serial(cap, S->ctx);
     S->fs = N_VNew_Serial(cap, S->ctx);
     S->tv = N_VNew_Serial(cap, S->ctx);
-    if (!S->x || !S->us || !S->fs || !S->tv)
+    S->dx = N_VNew_Serial(cap, S->ctx);
+    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx)
       goto nomem;
     S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
     if (!S->A)
@@ -462,12 +475,143 @@ static const char *kin_reason(int flag) {
   }
 }
 
+/* ------------------------------------------------------------------ */
+/* Full steps with a kept Jacobian                                      */
+/* ------------------------------------------------------------------ */
+
+/* A fresh Jacobian at u, factored; S->lfact says whether it worked. */
+static int jac_setup(mrt_solver *S, const double *u) {
+  mrt_colloc *C = &S->C;
+  S->lfact = 0;
+  S->cnt_jac++;
+  S->cnt_fact++;
+  C->bad.kind = 0;
+  S->xlast_ok = 0; /* the Jacobian overwrites the node data */
+  if (mrt_colloc_jacobian(C, u, SM_DATA_S(S->A))) {
+    S->jac_failed = 1;
+    return -1;
+  }
+  if (SUNLinSolSetup(S->LS, S->A) != 0)
+    return -1;
+  S->lfact = 1;
+  S->factored = 1;
+  return 0;
+}
+
+static double scaled_max(const double *f, const double *fs, int nx) {
+  double m = 0.0;
+  int i;
+  for (i = 0; i < nx; i++) {
+    double v = fabs(f[i] * fs[i]);
+    if (!(v <= m))
+      m = v; /* NaN propagates */
+  }
+  return m;
+}
+
+/* Full Newton steps (no line search) from S->x, keeping the factored
+ * Jacobian while it contracts: a step taken with factors of an earlier
+ * iterate (a chord step) must cut the scaled max residual at least by
+ * the factor rate (CHORD_RATE; 0: exact Newton), else the next iterate gets a fresh Jacobian, and a chord
+ * step that does not lower the residual at all is undone.  A step with
+ * a fresh Jacobian is taken as it is (full Newton).  With S->lfact set on
+ * entry the first steps use the factors already held (the previous
+ * sweep step's, at a nearby solution).  The tests are KINSOL's: scaled
+ * max residual <= ftol (the guess itself: <= ftol/100), or a scaled step
+ * below 1e-13 (KIN_STEP_LT_STPTOL, convergence to roundoff for full
+ * steps); steps are capped at mxstep (scaled L2) and five capped steps in
+ * a row fail.  Returns a KINSOL flag; *nni counts the steps. */
+#define CHORD_RATE 0.2
+static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
+                        double rate, long *nni) {
+  mrt_colloc *C = &S->C;
+  const int nx = C->NX;
+  double *u = NV_DATA_S(S->x), *f = S->res, *b = NV_DATA_S(S->tv);
+  double *p = NV_DATA_S(S->dx);
+  const double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs);
+  double fn, fnew;
+  int it, i, fresh = 0, ncap = 0;
+  *nni = 0;
+  if (res_at(S, u, f) || !S->xlast_ok)
+    return KIN_SYSFUNC_FAIL;
+  fn = scaled_max(f, fs, nx);
+  if (fn <= 0.01 * ftol)
+    return KIN_INITIAL_GUESS_OK;
+  for (it = 0; it < maxit; it++) {
+    double pn = 0.0, rl = 0.0;
+    if (!S->lfact) {
+      if (jac_setup(S, u))
+        return KIN_LSETUP_FAIL;
+      fresh = 1;
+    }
+    for (i = 0; i < nx; i++)
+      b[i] = -f[i];
+    if (SUNLinSolSolve(S->LS, S->A, S->dx, S->tv, 0.0) != 0) {
+      if (fresh)
+        return KIN_LSOLVE_FAIL;
+      S->lfact = 0; /* the old factors failed: factor afresh */
+      continue;
+    }
+    for (i = 0; i < nx; i++) {
+      double w = p[i] * us[i], r = fabs(p[i]) / (fabs(u[i]) + 1.0 / us[i]);
+      pn += w * w;
+      if (!(r <= rl))
+        rl = r;
+    }
+    pn = sqrt(pn);
+    if (!isfinite(pn)) {
+      if (fresh)
+        return KIN_LSOLVE_FAIL;
+      S->lfact = 0;
+      continue;
+    }
+    if (pn > mxstep) {
+      const double r = mxstep / pn;
+      for (i = 0; i < nx; i++)
+        p[i] *= r;
+      rl *= r;
+      if (++ncap >= 5)
+        return KIN_MXNEWT_5X_EXCEEDED;
+    } else {
+      ncap = 0;
+    }
+    memcpy(S->xold, u, sizeof(double) * (size_t)nx);
+    for (i = 0; i < nx; i++)
+      u[i] += p[i];
+    ++*nni;
+    if (res_at(S, u, f))
+      return KIN_SYSFUNC_FAIL;
+    fnew = S->xlast_ok ? scaled_max(f, fs, nx) : HUGE_VAL;
+    if (fnew <= ftol)
+      return KIN_SUCCESS;
+    if (rl <= 1e-13 && S->xlast_ok)
+      return KIN_STEP_LT_STPTOL;
+    if (!fresh && !(fnew < fn)) {
+      /* the kept factors are too far off: undo the step, factor afresh */
+      memcpy(u, S->xold, sizeof(double) * (size_t)nx);
+      if (res_at(S, u, f) || !S->xlast_ok)
+        return KIN_SYSFUNC_FAIL;
+      S->lfact = 0;
+      continue;
+    }
+    if (!S->xlast_ok)
+      return KIN_SYSFUNC_FAIL; /* a full Newton step left the domain */
+    if (!(fnew <= rate * fn))
+      S->lfact = 0; /* slow: a fresh Jacobian at the next iterate */
+    fn = fnew;
+    fresh = 0;
+  }
+  return KIN_MAXITER_REACHED;
+}
+
 /* One Newton solve on the current mesh; x in/out. */
 int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
   mrt_colloc *C = &S->C;
   long nni = 0;
-  double fnorm = 0.0;
+  double fnorm = 0.0, mxstep, chord_rate, ftol = 1e-3 * S->opt.rtol;
   int flag = KIN_SUCCESS, st, row, attempt;
+  if (ftol > 1e-6)
+    ftol = 1e-6;
   st = mrt_newton_setup(S);
   if (st)
     {
@@ -487,52 +631,66 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
    * also bounds the line search's step *growth* (it doubles lambda up to
    * cap/|p|), so it must not be unlimited either: allow an RMS step of
    * 1e6 times the state scales. */
-  {
-    double u0 = N_VWL2Norm(S->x, S->us) / sqrt((double)C->NX);
-    KINSetMaxNewtonStep(S->kmem,
-                        1e6 * sqrt((double)C->NX) * (u0 > 1.0 ? u0 : 1.0));
-  }
   /* Full Newton steps first: from a continuation or interpolated guess
    * they converge quadratically, while the residual line search can stall
    * on problems with a near-singular end (a membrane pole at x ~ 1e-4),
    * where quadratic terms of a few rows dwarf the scaled merit function
    * even for tiny step fractions.  When full steps fail, start over from
    * the guess with KINSOL's line search. */
+  {
+    double u0 = N_VWL2Norm(S->x, S->us) / sqrt((double)C->NX);
+    mxstep = 1e6 * sqrt((double)C->NX) * (u0 > 1.0 ? u0 : 1.0);
+    KINSetMaxNewtonStep(S->kmem, mxstep);
+  }
+  if (!S->keep_fact)
+    S->lfact = 0; /* a fresh Jacobian at the guess */
+  /* on a fixed mesh (no residual control) Newton converges all the way:
+   * exact Newton, whose last step lands far below ftol, where chord steps
+   * stop just under it */
+  chord_rate = S->opt.fixed_mesh ? 0.0 : CHORD_RATE;
+  S->factored = 0;
   for (attempt = 0; attempt < 2; attempt++) {
     long it = 0;
-    int strategy = attempt == 0 ? KIN_NONE : KIN_LINESEARCH;
     int maxit = S->opt.max_newton;
-    if (attempt == 0 && maxit > 15)
-      maxit = 15;
     memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
-    KINSetNumMaxIters(S->kmem, maxit);
-    /* full steps: a fresh Jacobian every second iteration (the chord step
-     * in between costs one residual, and from a continuation guess it
-     * gains about as much as a Newton step); the line search fallback
-     * uses exact Newton */
-    KINSetMaxSetupCalls(S->kmem, attempt == 0 ? 2 : 1);
     S->jac_failed = 0;
-    S->nfunc = 0;
-    S->max_func = 100 * (maxit + 1);
     S->nonfinite_iterate = 0;
     S->xlast_ok = 0;
     S->kin_msg[0] = 0;
     C->bad.kind = 0;
-    flag = KINSol(S->kmem, S->x, strategy, S->us, S->fs);
-    KINGetNumNonlinSolvIters(S->kmem, &it);
-    KINGetFuncNorm(S->kmem, &fnorm);
+    if (attempt == 0) {
+      /* full steps, the Jacobian kept while it contracts */
+      if (maxit > 15)
+        maxit = 15;
+      flag = chord_newton(S, maxit, ftol, mxstep, chord_rate, &it);
+      fnorm = 0.0;
+    } else {
+      /* exact Newton with KINSOL's line search */
+      KINSetNumMaxIters(S->kmem, maxit);
+      KINSetMaxSetupCalls(S->kmem, 1);
+      S->nfunc = 0;
+      S->max_func = 100 * (maxit + 1);
+      flag = KINSol(S->kmem, S->x, KIN_LINESEARCH, S->us, S->fs);
+      KINGetNumNonlinSolvIters(S->kmem, &it);
+      KINGetFuncNorm(S->kmem, &fnorm);
+    }
     nni += it;
     /* A full Newton step below the step tolerance means converged to
      * roundoff, even where the scaled residual cannot get below its
      * roundoff floor (tiny intervals near a pole).  After a line search a
      * tiny step may just be a stall, so there the residual must be small. */
     if (flag == KIN_STEP_LT_STPTOL &&
-        (strategy == KIN_NONE || fnorm <= 1e-2 * S->opt.rtol))
+        (attempt == 0 || fnorm <= 1e-2 * S->opt.rtol))
       flag = KIN_SUCCESS;
-    S->factored = (flag == KIN_SUCCESS && it >= 1 && !S->jac_failed);
+    if (attempt == 1) {
+      S->factored = (flag == KIN_SUCCESS && it >= 1 && !S->jac_failed);
+      S->lfact = S->factored; /* KINSOL's last factors, if any */
+    }
     if (flag == KIN_SUCCESS || flag == KIN_INITIAL_GUESS_OK ||
         flag == KIN_MEM_FAIL)
       break;
+    S->lfact = 0;
+    S->factored = 0;
 #if MRT_KLU_CONTENT
     /* the failed iterates' pivot order may not suit the retry */
     {
@@ -551,6 +709,7 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     if (S->xlast_ok &&
         memcmp(S->xlast, x, sizeof(double) * (size_t)C->NX) == 0)
       return MRT_OK;
+    S->cnt_res++;
     if (mrt_colloc_residual(C, x, S->res)) {
       mrt_newton_report_bad(S, rep, "");
       return MRT_ENAN;
@@ -643,10 +802,12 @@ int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh) {
   int s;
   if (refresh || !has_factors(S)) {
     memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
+    S->lfact = 0;
     if (kin_jac(S->x, S->x, S->A, S, NULL, NULL))
       return 0;
     if (SUNLinSolSetup(S->LS, S->A) != 0)
       return 0;
+    S->lfact = 1;
   }
   if (mrt_abd_active(S->LS) == 1) /* the band solver's factors */
     return mrt_abd_det_sign(S->LS);
@@ -728,6 +889,7 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
   double *b, *sol;
   int i;
   C->bad.kind = 0;
+  S->cnt_jac++;
   if (mrt_colloc_jacobian(C, x, SM_DATA_S(S->A))) {
     mrt_newton_report_bad(S, rep, " (at a point of the branch)");
     return MRT_ENAN;
@@ -740,6 +902,8 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
     b[C->NX - 1] = 1.0;
   if (!(reuse && refine_solve(S))) {
     S->fact_ok = 0;
+    S->cnt_fact++;
+    S->lfact = 0;
     if (SUNLinSolSetup(S->LS, S->A) != 0 ||
         SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0) {
       mrt_report_set(rep, MRT_ESINGULAR,
@@ -747,6 +911,7 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
       return MRT_ESINGULAR;
     }
   }
+  S->lfact = has_factors(S);
   sol = NV_DATA_S(S->x);
   for (i = 0; i < C->NX; i++)
     if (!isfinite(sol[i])) {

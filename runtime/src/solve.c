@@ -211,6 +211,7 @@ void mrt_solver_free(mrt_solver *S) {
   free(S->defect);
   free(S->res);
   free(S->xlast);
+  free(S->xold);
   free(S->seen);
   free(S);
 }
@@ -235,6 +236,9 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
   mrt_problem_defaults(P, &S->Pd);
   S->P = &S->Pd;
   S->opt = *opt;
+#ifdef MRT_SOLVE_TRACE /* a build for measurements: MRT_TRACE=1 ./prog */
+  S->trace = getenv("MRT_TRACE") != NULL;
+#endif
   if (SUNContext_Create(NULL, &S->ctx) != 0) {
     free(S);
     fail(rep, MRT_ENOMEM, "%s", "could not create a SUNDIALS context");
@@ -420,11 +424,14 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     int i, Nn, nint;
     status = mrt_newton_run(S, S->xw, &iters, rep);
     st.newton_iters += iters;
+    S->cnt_newton += iters;
+    S->cnt_pass++;
     st.mesh_passes = pass;
     if (status)
       break;
     nint = C->N - C->m;
     C->bad.kind = 0;
+    S->cnt_defect++;
     if (mrt_colloc_defects(C, S->xw, S->opt.rtol, S->opt.atol, S->defect)) {
       mrt_newton_report_bad(S, rep, " (estimating the residual)");
       status = MRT_ENAN;
@@ -490,7 +497,8 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     /* KINSOL's last factorization is of the Jacobian at the previous
      * iterate, which a converged Newton run leaves within roundoff of the
      * solution; only refactor when Newton took no step at all. */
-    st.det_sign = mrt_newton_det_sign(S, S->xw, !S->factored);
+    st.det_sign =
+        S->keep_fact ? 0 : mrt_newton_det_sign(S, S->xw, !S->factored);
     if (st.det_sign != 0 && C->n_param > 0) {
       memcpy(S->fact_par, C->par, sizeof(double) * (size_t)C->n_param);
       S->fact_ok = 1;
@@ -509,12 +517,29 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     sol->stats.nodes = C->N;
   }
   rep->status = status;
+  S->cnt_solve++;
+#ifdef MRT_SOLVE_TRACE
+  if (S->trace)
+    fprintf(stderr, "trace solve p=%.6g st=%d passes=%d its=%d nodes=%d "
+            "maxres=%.3g | tot jac=%ld fact=%ld res=%ld def=%ld pass=%ld "
+            "newton=%ld solves=%ld\n",
+            S->arc ? C->parw[C->cpar] : 0.0, status, st.mesh_passes,
+            st.newton_iters, C->N, st.max_residual, S->cnt_jac, S->cnt_fact,
+            S->cnt_res, S->cnt_defect, S->cnt_pass, S->cnt_newton,
+            S->cnt_solve);
+#endif
   return status;
 }
 
 /* ------------------------------------------------------------------ */
 /* The bordered system (continuation)                                   */
 /* ------------------------------------------------------------------ */
+
+void mrt_solver_keep_factors(mrt_solver *S, int on) {
+  S->keep_fact = on ? 1 : 0;
+  if (!on)
+    S->lfact = 0;
+}
 
 int mrt_has_pjac(const mrt_problem *P) {
   return P->rhs_pjac && P->bc_pjac && P->bounds_pjac;
@@ -562,7 +587,8 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   S->arc = A;
   /* the factorization of the last solve serves if it was of this very
    * system: same mesh, parameters and border row (checked below) */
-  reuse = !null && S->fact_ok && C->pattern_next == 1 && C->N == N &&
+  reuse = !null && !S->keep_fact && S->fact_ok && C->pattern_next == 1 &&
+          C->N == N &&
           memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) == 0 &&
           memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0;
   if (reuse)

@@ -68,6 +68,18 @@ struct mrt_solver {
    * way (NULL: the plain system) and a vector for bordered solves */
   const mrt_arc *arc;
   N_Vector tv;
+  /* Newton's own full-step iteration (newton.c, chord_newton) */
+  N_Vector dx;   /* the step */
+  double *xold;  /* [NX] the iterate before the step */
+  /* lfact: the linear solver holds factors of a Jacobian of the current
+   * pattern (at some earlier iterate, possibly of an earlier solve),
+   * good enough for chord steps; keep_fact: a solve may start from them
+   * (a sweep sets it: its steps share the mesh and the border row) and
+   * leaves det_sign to the caller's fresh factorization */
+  int lfact, keep_fact;
+  /* work counters over the solver's life (measurement only) */
+  long cnt_jac, cnt_fact, cnt_res, cnt_defect, cnt_pass, cnt_newton, cnt_solve;
+  int trace;
 };
 
 /* ---- newton.c ---- */

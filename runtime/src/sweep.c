@@ -177,14 +177,18 @@ static int solve_at(sweep_ctx *X, double v, mrt_solution *sol,
   return mrt_solve_arc(X->S, X->pv, sol, &A, rep);
 }
 
-/* Unit tangent (dx/dp, 1) of the converged sol at v into t, *tp. */
-static int tangent_at(sweep_ctx *X, double v, const mrt_solution *sol,
+/* Unit tangent (dx/dp, 1) of the converged sol at v into t, *tp.  The
+ * bordered system is factored afresh at sol (the solver keeps those
+ * factors for the next step's Newton), so its determinant sign is sol's:
+ * it goes into sol's stats. */
+static int tangent_at(sweep_ctx *X, double v, mrt_solution *sol,
                       mrt_solution *t, double *tp) {
   mrt_arc A = natural_arc(X, sol, v);
   mrt_report rep;
   int det;
   if (mrt_solver_bordered(X->S, X->pv, sol, &A, 0, t, tp, &det, &rep))
     return 1;
+  sol->stats.det_sign = det;
   return mrt_arc_normalize(&A, t, tp, 1.0);
 }
 
@@ -394,6 +398,10 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   if (X.bordered &&
       !tangent_at(&X, X.vcur, &X.cur, &X.tcur, &X.tpcur))
     X.have_tan = 1;
+  /* with tangents: every step's tangent factors the Jacobian at the new
+   * solution (and gives its determinant sign); the next step's Newton
+   * starts from those factors */
+  mrt_solver_keep_factors(X.S, X.have_tan);
   if ((st = mrt_run_push(run, X.vcur, X.pv, n_param, &X.cur, 0)))
     goto nomem;
   if (progress)
@@ -438,6 +446,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         if (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) || !continuous(&X, v)) {
           st = MRT_EFOLD;
           memset(&rep, 0, sizeof rep);
+          rep.status = MRT_EFOLD;
           snprintf(rep.message, sizeof rep.message,
                    "the solution found at %s = %g is not continuous with the "
                    "branch (the secant to it and the tangents at its ends "
