@@ -582,6 +582,11 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
     if (res_at(S, u, f))
       return KIN_SYSFUNC_FAIL;
     fnew = S->xlast_ok ? scaled_max(f, fs, nx) : HUGE_VAL;
+#ifdef MRT_SOLVE_TRACE
+    if (S->trace)
+      fprintf(stderr, "  chord it %d fresh %d fn %.3g -> %.3g step %.3g\n",
+              it, fresh, fn, fnew, rl);
+#endif
     if (fnew <= ftol)
       return KIN_SUCCESS;
     if (rl <= 1e-13 && S->xlast_ok)
@@ -888,19 +893,24 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
   const int N = C->N, n = C->n;
   double *b, *sol;
   int i;
-  C->bad.kind = 0;
-  S->cnt_jac++;
-  if (mrt_colloc_jacobian(C, x, SM_DATA_S(S->A))) {
-    mrt_newton_report_bad(S, rep, " (at a point of the branch)");
-    return MRT_ENAN;
-  }
-  S->xlast_ok = 0;
   b = NV_DATA_S(S->tv);
   for (i = 0; i < C->NX; i++) /* a fixed, generic right-hand side */
     b[i] = null && i < N * n ? 1.0 + 0.5 * sin(1.0 + 7.0 * i) : 0.0;
   if (!null)
     b[C->NX - 1] = 1.0;
-  if (!(reuse && refine_solve(S))) {
+  if (reuse == 2 && S->lfact && has_factors(S) &&
+      SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) == 0) {
+    reuse = 3; /* solved with the factors as they are */
+  } else {
+    C->bad.kind = 0;
+    S->cnt_jac++;
+    if (mrt_colloc_jacobian(C, x, SM_DATA_S(S->A))) {
+      mrt_newton_report_bad(S, rep, " (at a point of the branch)");
+      return MRT_ENAN;
+    }
+    S->xlast_ok = 0;
+  }
+  if (reuse != 3 && !(reuse == 1 && refine_solve(S))) {
     S->fact_ok = 0;
     S->cnt_fact++;
     S->lfact = 0;

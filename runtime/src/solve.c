@@ -499,7 +499,9 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
      * solution; only refactor when Newton took no step at all. */
     st.det_sign =
         S->keep_fact ? 0 : mrt_newton_det_sign(S, S->xw, !S->factored);
-    if (st.det_sign != 0 && C->n_param > 0) {
+    /* keep_fact: the factors are this solve's if its last Newton run
+     * factored (at an iterate of it); the tangent then solves with them */
+    if ((S->keep_fact ? S->factored : st.det_sign != 0) && C->n_param > 0) {
       memcpy(S->fact_par, C->par, sizeof(double) * (size_t)C->n_param);
       S->fact_ok = 1;
     }
@@ -587,8 +589,7 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   S->arc = A;
   /* the factorization of the last solve serves if it was of this very
    * system: same mesh, parameters and border row (checked below) */
-  reuse = !null && !S->keep_fact && S->fact_ok && C->pattern_next == 1 &&
-          C->N == N &&
+  reuse = !null && S->fact_ok && C->pattern_next == 1 && C->N == N &&
           memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) == 0 &&
           memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0;
   if (reuse)
@@ -611,7 +612,12 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   if (nu)
     memcpy(x + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
   x[(size_t)N * n + nu] = par[A->param];
-  if ((st = mrt_newton_bordered(S, x, null, reuse, &v, rep)))
+  /* reuse: keep_fact's factors are of an iterate of the last solve
+   * (solve with them as they are), otherwise of its last iterate (refine
+   * against the Jacobian at x) */
+  if ((st = mrt_newton_bordered(S, x, null,
+                                reuse ? (S->keep_fact ? 2 : 1) : 0, &v,
+                                rep)))
     goto out;
   *det = mrt_newton_det_sign(S, x, 0);
   if (!mrt_solution_same_mesh(tan, sol) || tan->n_unknown != nu) {

@@ -96,7 +96,9 @@ int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh);
 void mrt_newton_report_bad(mrt_solver *S, mrt_report *rep, const char *when);
 /* The bordered linear solve at x (C holds the border and arclength row):
  * b = e_last, or with null = 1 a fixed generic vector in the state rows;
- * reuse = 1: refine against the last solve's factors first.  On MRT_OK
+ * reuse = 1: refine against the last solve's factors first (with the
+ * Jacobian at x); 2: solve with those factors as they are (they are of an
+ * iterate of the solve that ended at x).  On MRT_OK
  * *v points at the solution (valid until the next Newton call). */
 int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
                         const double **v, mrt_report *rep);
