@@ -150,6 +150,9 @@ typedef struct sweep_ctx {
   mrt_solution tcur, tnew; /* unit tangents of cur and of the trial */
   double tpcur, tpnew;
   int have_tan;
+  mrt_solution tprev; /* prev's unit tangent (have_tprev) */
+  double tpprev;
+  int have_tprev;
 } sweep_ctx;
 
 /* The bordered row e_p that holds the parameter at v (base sol). */
@@ -257,6 +260,24 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
       X->g.y[i] += w * (X->cur.y[i] - X->tmp[i]);
     for (i = 0; i < (size_t)nu; i++)
       X->g.unk[i] += w * (X->cur.unk[i] - X->prev.unk[i]);
+    return 0;
+  }
+  if (X->have_prev && dp != 0.0 && X->have_tprev &&
+      fabs(X->tpprev) > 0.05 && mrt_solution_same_mesh(&X->prev, &X->cur) &&
+      mrt_solution_same_mesh(&X->tprev, &X->cur)) {
+    /* the cubic Hermite through prev and cur with both tangents' slopes */
+    const double h = X->vcur - X->vprev, t = (v - X->vprev) / h;
+    const double t2 = t * t, t3 = t2 * t;
+    const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t;
+    const double h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
+    for (i = 0; i < NN; i++)
+      X->g.y[i] = h00 * X->prev.y[i] + h01 * X->cur.y[i] +
+                  h * (h10 * X->tprev.y[i] / X->tpprev +
+                       h11 * X->tcur.y[i] / X->tpcur);
+    for (i = 0; i < (size_t)nu; i++)
+      X->g.unk[i] = h00 * X->prev.unk[i] + h01 * X->cur.unk[i] +
+                    h * (h10 * X->tprev.unk[i] / X->tpprev +
+                         h11 * X->tcur.unk[i] / X->tpcur);
     return 0;
   }
   {
@@ -496,8 +517,11 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         v1 = v2;
         r2 = ratio;
         v2 = 0.5 * (X.vcur + v);
-        if (X.have_tan) { /* tcur <- tnew */
-          mrt_solution tt = X.tcur;
+        if (X.have_tan) { /* tprev <- tcur <- tnew */
+          mrt_solution tt = X.tprev;
+          X.tprev = X.tcur;
+          X.tpprev = X.tpcur;
+          X.have_tprev = 1;
           X.tcur = X.tnew;
           X.tnew = tt;
           X.tpcur = X.tpnew;
@@ -593,6 +617,7 @@ done:
   mrt_solution_free(&X.g);
   mrt_solution_free(&X.tcur);
   mrt_solution_free(&X.tnew);
+  mrt_solution_free(&X.tprev);
   free(X.pv);
   free(X.work);
   free(X.sc);
