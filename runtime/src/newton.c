@@ -9,10 +9,11 @@
  * capacity and kept across mesh changes (mrt_newton_setup); a new pattern
  * within the capacity only sets lengths and asks KLU for a new analysis,
  * and nothing is allocated while Newton runs.  Full Newton steps first,
- * with a fresh analytic Jacobian every second iteration (from a
- * continuation guess the chord step in between is nearly as good and
- * saves a Jacobian and a refactorization); if that fails, exact Newton
- * with KINSOL's line search.  A non-finite residual at a line-search trial
+ * by our own iteration (chord_newton): the factored Jacobian is kept while
+ * it contracts (a Jacobian costs about ten residuals, a chord step one
+ * residual and a solve), and a sweep hands the factors of one step to the
+ * next (solver.h: lfact, keep_fact); if that fails, exact Newton with
+ * KINSOL's line search.  A non-finite residual at a line-search trial
  * point is returned as a huge finite residual so the line search backtracks
  * instead of failing; a non-finite value at an accepted point or in a
  * Jacobian ends the solve with MRT_ENAN naming the spec line.

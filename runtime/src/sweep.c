@@ -2,10 +2,13 @@
  * sweep.c -- natural-parameter continuation over one parameter.
  *
  * Design: each planned value starts from the previous converged solution
- * and its adapted mesh, moved by the second-order predictor of
- * make_guess (the tangent's slope at the last solution and the one
- * before it), falling back to the secant and then to the plain previous
- * solution when a guess fails.  A failed step is halved up to
+ * and its adapted mesh, moved by the predictor of make_guess (the cubic
+ * Hermite through the last two solutions and their tangents, or the
+ * quadratic through the last tangent and the two solutions), falling back
+ * to the secant and then to the plain previous solution when a guess
+ * fails.  With tangents the solver keeps its factors across steps: the
+ * tangent's factorization at a solution (which gives that step's
+ * determinant sign) starts the next step's Newton.  A failed step is halved up to
  * opt->max_halvings times; converged intermediate values only serve as
  * guesses, run->steps holds the planned values.  Natural-parameter
  * continuation cannot follow a fold, so instead of silently jumping to

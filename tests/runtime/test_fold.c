@@ -25,6 +25,14 @@
  *           det sign, so only the jump detector can stop a silent jump.
  *           The sweep must stop (MRT_EFOLD or MRT_ESTEP) with every kept
  *           step on the lower branch (c < -1/sqrt 3, c^3 - c = lambda).
+ *   reuse   lambda 0.5 -> 3.4 on the lower branch in 29 steps (rtol 1e-6):
+ *           the sweep hands each step's factors (the tangent's, at the last
+ *           solution) to the next step's Newton.  y'(0) must match the
+ *           closed form at every step (1e-4 rel), det J must be known and
+ *           of one sign on the whole regular branch (it now comes from the
+ *           tangent's factorization), and the factors must really be
+ *           reused: most steps' solves evaluate no Jacobian at all
+ *           (stats.jac_evals == 0) and take at most 4 Newton steps.
  *   jump_default  the same with the default jump_factor 20: the jump
  *           is 1.95 / 0.0924 = 21.1 times the previous step's change, so
  *           by the documented rule it must be flagged too (marginally).
@@ -165,6 +173,40 @@ static int fold_down(void) {
   return bad;
 }
 
+static int fold_reuse(void) {
+  mrt_run run;
+  int bad = 0, nojac = 0, few = 0;
+  int st = run_sweep(&tp_bratu, 0.5, 3.4, 29, 1e-6, &run);
+  bad += tu_req(st == MRT_OK, "status %s", mrt_status_name(st));
+  bad += tu_req(run.n_steps == 30, "%d steps kept, want 30", run.n_steps);
+  double worst = 0;
+  for (int i = 0; i < run.n_steps; i++) {
+    mrt_step *s = &run.steps[i];
+    double th = theta_of(s->value, 0);
+    worst = fmax(worst, fabs(s->sol.out[0] / slope_of(th) - 1));
+    if (i % 5 == 0 || i == run.n_steps - 1) print_step(s, "");
+    bad += tu_req(s->sol.stats.det_sign != 0 &&
+                      s->sol.stats.det_sign == run.steps[0].sol.stats.det_sign,
+                  "step %d (lambda %g): det sign %+d, step 0 %+d", i, s->value,
+                  s->sol.stats.det_sign, run.steps[0].sol.stats.det_sign);
+    if (i > 0 && s->sol.stats.jac_evals == 0)
+      nojac++;
+    if (i > 0 && s->sol.stats.newton_iters <= 4)
+      few++;
+  }
+  printf("  %d of %d steps without a Jacobian, %d with at most 4 Newton "
+         "steps\n", nojac, run.n_steps - 1, few);
+  bad += tu_abs("worst rel error of y'(0) over the sweep", worst, 0, 1e-4);
+  bad += tu_req(2 * nojac > run.n_steps - 1,
+                "only %d of %d steps reused the factors", nojac,
+                run.n_steps - 1);
+  bad += tu_req(2 * few > run.n_steps - 1,
+                "only %d of %d steps took at most 4 Newton steps", few,
+                run.n_steps - 1);
+  mrt_run_free(&run);
+  return bad;
+}
+
 static int fold_upper(void) {
   mrt_run run;
   int bad = 0;
@@ -298,14 +340,15 @@ int main(int argc, char **argv) {
   } modes[] = {{"up", fold_up},       {"down", fold_down},
                {"upper", fold_upper}, {"s", fold_s},
                {"buckle", fold_buckle}, {"jump", fold_jump},
-               {"jump_default", fold_jump_default}};
+               {"jump_default", fold_jump_default}, {"reuse", fold_reuse}};
   for (size_t i = 0; argc == 2 && i < sizeof modes / sizeof modes[0]; i++)
     if (strcmp(argv[1], modes[i].name) == 0) {
       int bad = modes[i].fn();
       printf("%s\n", bad ? "FAIL" : "PASS");
       return bad ? 1 : 0;
     }
-  fprintf(stderr, "usage: %s up|down|upper|s|buckle|jump|jump_default\n",
+  fprintf(stderr,
+          "usage: %s up|down|upper|s|buckle|jump|jump_default|reuse\n",
           argv[0]);
   return 2;
 }
