@@ -496,6 +496,8 @@ static int jac_setup(mrt_solver *S, const double *u) {
     return -1;
   S->lfact = 1;
   S->factored = 1;
+  S->fact_age = 0;
+  S->fact_dist = 0.0;
   return 0;
 }
 
@@ -580,6 +582,8 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
     for (i = 0; i < nx; i++)
       u[i] += p[i];
     ++*nni;
+    S->fact_age++;
+    S->fact_dist += rl;
     if (res_at(S, u, f))
       return KIN_SYSFUNC_FAIL;
     fnew = S->xlast_ok ? scaled_max(f, fs, nx) : HUGE_VAL;
@@ -691,6 +695,8 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     if (attempt == 1) {
       S->factored = (flag == KIN_SUCCESS && it >= 1 && !S->jac_failed);
       S->lfact = S->factored; /* KINSOL's last factors, if any */
+      S->fact_age = 1; /* exact Newton: of the iterate before the last */
+      S->fact_dist = 0.0;
     }
     if (flag == KIN_SUCCESS || flag == KIN_INITIAL_GUESS_OK ||
         flag == KIN_MEM_FAIL)

@@ -497,11 +497,13 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
     /* KINSOL's last factorization is of the Jacobian at the previous
      * iterate, which a converged Newton run leaves within roundoff of the
      * solution; only refactor when Newton took no step at all. */
-    st.det_sign =
-        S->keep_fact ? 0 : mrt_newton_det_sign(S, S->xw, !S->factored);
-    /* keep_fact: the factors are this solve's if its last Newton run
-     * factored (at an iterate of it); the tangent then solves with them */
-    if ((S->keep_fact ? S->factored : st.det_sign != 0) && C->n_param > 0) {
+    /* the factors stand for the solution's if Newton made them in its last
+     * run at one of its last iterates (as KINSOL's every-second-iteration
+     * Jacobian did) or at a point within 1e-3 (relative) of it */
+    const int near = S->factored && (S->fact_age <= 2 || S->fact_dist <= 1e-3);
+    st.det_sign = S->keep_fact ? 0 : mrt_newton_det_sign(S, S->xw, !near);
+    /* keep_fact: the tangent then solves with this solve's factors */
+    if ((S->keep_fact ? near : st.det_sign != 0) && C->n_param > 0) {
       memcpy(S->fact_par, C->par, sizeof(double) * (size_t)C->n_param);
       S->fact_ok = 1;
     }

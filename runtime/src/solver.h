@@ -77,6 +77,12 @@ struct mrt_solver {
    * (a sweep sets it: its steps share the mesh and the border row) and
    * leaves det_sign to the caller's fresh factorization */
   int lfact, keep_fact;
+  /* Newton steps taken since the last factorization and the sum of their
+   * scaled sizes (KINSOL's relative max norm): the factors stand for the
+   * solution's (its determinant sign, the tangent) only while they are of
+   * one of the last iterates or of a point very close (solve.c) */
+  int fact_age;
+  double fact_dist;
   /* work counters over the solver's life (measurement only) */
   long cnt_jac, cnt_fact, cnt_res, cnt_defect, cnt_pass, cnt_newton, cnt_solve;
   int trace;

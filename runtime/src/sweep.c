@@ -597,6 +597,9 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
       if (!opt->quiet)
         fprintf(stderr, "memrt: step %d (%s = %g) failed, halving\n", i, pname,
                 v);
+#ifdef MRT_SOLVE_TRACE
+      fprintf(stderr, "trace halving: st %d: %s\n", st, rep.message);
+#endif
       d *= 0.5;
     }
     if ((st = mrt_run_push(run, T, X.pv, n_param, &X.cur, maxhalv)))
