@@ -319,7 +319,9 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
 /* on = 1: a solve may start from the factors the solver holds (a sweep's
  * steps share mesh and border row; Newton refreshes them when they stop
  * contracting) and leaves stats.det_sign 0; mrt_solver_bordered then
- * factors afresh, so its *det is of the new point. */
+ * solves with the solve's own factors when they are of one of its last
+ * iterates (or within 1e-3 of the solution), else factors afresh, so its
+ * *det is of the new point. */
 void mrt_solver_keep_factors(mrt_solver *S, int on);
 /* ---- plan.c -> sweep.c, cont.c: where a run starts ----
  * The plan (plan.c: mrt_run_sweep, mrt_run_continue, the stages) runs a
