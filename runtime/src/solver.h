@@ -68,6 +68,24 @@ struct mrt_solver {
    * way (NULL: the plain system) and a vector for bordered solves */
   const mrt_arc *arc;
   N_Vector tv;
+  /* Newton's own full-step iteration (newton.c, chord_newton) */
+  N_Vector dx;   /* the step */
+  double *xold;  /* [NX] the iterate before the step */
+  /* lfact: the linear solver holds factors of a Jacobian of the current
+   * pattern (at some earlier iterate, possibly of an earlier solve),
+   * good enough for chord steps; keep_fact: a solve may start from them
+   * (a sweep sets it: its steps share the mesh and the border row) and
+   * leaves det_sign to the caller's fresh factorization */
+  int lfact, keep_fact;
+  /* Newton steps taken since the last factorization and the sum of their
+   * scaled sizes (KINSOL's relative max norm): the factors stand for the
+   * solution's (its determinant sign, the tangent) only while they are of
+   * one of the last iterates or of a point very close (solve.c) */
+  int fact_age;
+  double fact_dist;
+  /* work counters over the solver's life (measurement only) */
+  long cnt_jac, cnt_fact, cnt_res, cnt_defect, cnt_pass, cnt_newton, cnt_solve;
+  int trace;
 };
 
 /* ---- newton.c ---- */
@@ -84,7 +102,9 @@ int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh);
 void mrt_newton_report_bad(mrt_solver *S, mrt_report *rep, const char *when);
 /* The bordered linear solve at x (C holds the border and arclength row):
  * b = e_last, or with null = 1 a fixed generic vector in the state rows;
- * reuse = 1: refine against the last solve's factors first.  On MRT_OK
+ * reuse = 1: refine against the last solve's factors first (with the
+ * Jacobian at x); 2: solve with those factors as they are (they are of an
+ * iterate of the solve that ended at x).  On MRT_OK
  * *v points at the solution (valid until the next Newton call). */
 int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
                         const double **v, mrt_report *rep);

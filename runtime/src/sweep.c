@@ -2,10 +2,13 @@
  * sweep.c -- natural-parameter continuation over one parameter.
  *
  * Design: each planned value starts from the previous converged solution
- * and its adapted mesh, moved by the second-order predictor of
- * make_guess (the tangent's slope at the last solution and the one
- * before it), falling back to the secant and then to the plain previous
- * solution when a guess fails.  A failed step is halved up to
+ * and its adapted mesh, moved by the predictor of make_guess (the cubic
+ * Hermite through the last two solutions and their tangents, or the
+ * quadratic through the last tangent and the two solutions), falling back
+ * to the secant and then to the plain previous solution when a guess
+ * fails.  With tangents the solver keeps its factors across steps: the
+ * tangent's factorization at a solution (which gives that step's
+ * determinant sign) starts the next step's Newton.  A failed step is halved up to
  * opt->max_halvings times; converged intermediate values only serve as
  * guesses, run->steps holds the planned values.  Natural-parameter
  * continuation cannot follow a fold, so instead of silently jumping to
@@ -150,6 +153,9 @@ typedef struct sweep_ctx {
   mrt_solution tcur, tnew; /* unit tangents of cur and of the trial */
   double tpcur, tpnew;
   int have_tan;
+  mrt_solution tprev; /* prev's unit tangent (have_tprev) */
+  double tpprev;
+  int have_tprev;
 } sweep_ctx;
 
 /* The bordered row e_p that holds the parameter at v (base sol). */
@@ -177,14 +183,18 @@ static int solve_at(sweep_ctx *X, double v, mrt_solution *sol,
   return mrt_solve_arc(X->S, X->pv, sol, &A, rep);
 }
 
-/* Unit tangent (dx/dp, 1) of the converged sol at v into t, *tp. */
-static int tangent_at(sweep_ctx *X, double v, const mrt_solution *sol,
+/* Unit tangent (dx/dp, 1) of the converged sol at v into t, *tp.  The
+ * bordered system is factored afresh at sol (the solver keeps those
+ * factors for the next step's Newton), so its determinant sign is sol's:
+ * it goes into sol's stats. */
+static int tangent_at(sweep_ctx *X, double v, mrt_solution *sol,
                       mrt_solution *t, double *tp) {
   mrt_arc A = natural_arc(X, sol, v);
   mrt_report rep;
   int det;
   if (mrt_solver_bordered(X->S, X->pv, sol, &A, 0, t, tp, &det, &rep))
     return 1;
+  sol->stats.det_sign = det;
   return mrt_arc_normalize(&A, t, tp, 1.0);
 }
 
@@ -253,6 +263,24 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
       X->g.y[i] += w * (X->cur.y[i] - X->tmp[i]);
     for (i = 0; i < (size_t)nu; i++)
       X->g.unk[i] += w * (X->cur.unk[i] - X->prev.unk[i]);
+    return 0;
+  }
+  if (X->have_prev && dp != 0.0 && X->have_tprev &&
+      fabs(X->tpprev) > 0.05 && mrt_solution_same_mesh(&X->prev, &X->cur) &&
+      mrt_solution_same_mesh(&X->tprev, &X->cur)) {
+    /* the cubic Hermite through prev and cur with both tangents' slopes */
+    const double h = X->vcur - X->vprev, t = (v - X->vprev) / h;
+    const double t2 = t * t, t3 = t2 * t;
+    const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t;
+    const double h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
+    for (i = 0; i < NN; i++)
+      X->g.y[i] = h00 * X->prev.y[i] + h01 * X->cur.y[i] +
+                  h * (h10 * X->tprev.y[i] / X->tpprev +
+                       h11 * X->tcur.y[i] / X->tpcur);
+    for (i = 0; i < (size_t)nu; i++)
+      X->g.unk[i] = h00 * X->prev.unk[i] + h01 * X->cur.unk[i] +
+                    h * (h10 * X->tprev.unk[i] / X->tpprev +
+                         h11 * X->tcur.unk[i] / X->tpcur);
     return 0;
   }
   {
@@ -394,6 +422,10 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   if (X.bordered &&
       !tangent_at(&X, X.vcur, &X.cur, &X.tcur, &X.tpcur))
     X.have_tan = 1;
+  /* with tangents: every step's tangent factors the Jacobian at the new
+   * solution (and gives its determinant sign); the next step's Newton
+   * starts from those factors */
+  mrt_solver_keep_factors(X.S, X.have_tan);
   if ((st = mrt_run_push(run, X.vcur, X.pv, n_param, &X.cur, 0)))
     goto nomem;
   if (progress)
@@ -438,6 +470,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         if (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) || !continuous(&X, v)) {
           st = MRT_EFOLD;
           memset(&rep, 0, sizeof rep);
+          rep.status = MRT_EFOLD;
           snprintf(rep.message, sizeof rep.message,
                    "the solution found at %s = %g is not continuous with the "
                    "branch (the secant to it and the tangents at its ends "
@@ -487,8 +520,11 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         v1 = v2;
         r2 = ratio;
         v2 = 0.5 * (X.vcur + v);
-        if (X.have_tan) { /* tcur <- tnew */
-          mrt_solution tt = X.tcur;
+        if (X.have_tan) { /* tprev <- tcur <- tnew */
+          mrt_solution tt = X.tprev;
+          X.tprev = X.tcur;
+          X.tpprev = X.tpcur;
+          X.have_tprev = 1;
           X.tcur = X.tnew;
           X.tnew = tt;
           X.tpcur = X.tpnew;
@@ -561,6 +597,9 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
       if (!opt->quiet)
         fprintf(stderr, "memrt: step %d (%s = %g) failed, halving\n", i, pname,
                 v);
+#ifdef MRT_SOLVE_TRACE
+      fprintf(stderr, "trace halving: st %d: %s\n", st, rep.message);
+#endif
       d *= 0.5;
     }
     if ((st = mrt_run_push(run, T, X.pv, n_param, &X.cur, maxhalv)))
@@ -584,6 +623,7 @@ done:
   mrt_solution_free(&X.g);
   mrt_solution_free(&X.tcur);
   mrt_solution_free(&X.tnew);
+  mrt_solution_free(&X.tprev);
   free(X.pv);
   free(X.work);
   free(X.sc);
