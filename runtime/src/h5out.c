@@ -252,6 +252,9 @@ static int bad_link_name(const char *s) {
 
 typedef struct h5w {
   hid_t str;        /* variable-length UTF-8 string type */
+  hid_t xfer;       /* dataset transfer list: a small conversion buffer */
+  void *buf;        /* scratch for gathering a batch, kept (no page */
+  size_t cap;       /* faults for a fresh buffer every batch) */
   int failed;
   char where[512];  /* first object that failed */
 } h5w;
@@ -285,6 +288,18 @@ static void h5_close(h5w *w, hid_t id) {
   }
   if (rc < 0)
     h5_fail(w, -1, "(closing an object)");
+}
+
+/* The scratch buffer, at least `bytes` long, or NULL (out of memory). */
+static void *h5_scratch(h5w *w, size_t bytes) {
+  if (bytes > w->cap) {
+    void *p = realloc(w->buf, bytes);
+    if (!p)
+      return NULL;
+    w->buf = p;
+    w->cap = bytes;
+  }
+  return w->buf;
 }
 
 /* Rank-0 (n < 0) or rank-1 dataspace; rank 2 when n2 > 0. */
@@ -343,7 +358,7 @@ static hid_t h5_dset(h5w *w, hid_t loc, const char *name, hid_t type, long n,
   hid_t d = sp < 0 ? -1 : H5Dcreate2(loc, name, type, sp, H5P_DEFAULT,
                                       H5P_DEFAULT, H5P_DEFAULT);
   if (d < 0 || (n != 0 && n2 >= 0 &&
-                H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)) {
+                H5Dwrite(d, type, H5S_ALL, H5S_ALL, w->xfer, data) < 0)) {
     h5_fail(w, loc, name);
     h5_close(w, d);
     d = -1;
@@ -369,47 +384,69 @@ static void dset_str(h5w *w, hid_t loc, const char *name, const char *v) {
   h5_close(w, h5_dset(w, loc, name, w->str, -1, 0, &s));
 }
 
-/* An extendible 1-D column (chunked, unlimited), empty. */
-static void ext_create(h5w *w, hid_t loc, const char *name, hid_t type) {
+/* An extendible dataset, empty: 1-D when ncol < 0, else 2-D with ncol
+ * columns (rows grow), chunked by `rows` rows.  Returns the open dataset
+ * (caller closes) so attributes can be added, or -1. */
+static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
+                          long ncol, long rows) {
   if (w->failed)
-    return;
+    return -1;
   if (bad_link_name(name)) {
     h5_fail(w, loc, name);
-    return;
+    return -1;
   }
-  hsize_t zero = 0, unl = H5S_UNLIMITED, chunk = 64;
-  hid_t sp = H5Screate_simple(1, &zero, &unl);
+  /* a 0-column table is [S x 0]; its chunk still needs one column, so
+   * its columns are unlimited too (never written) */
+  int rank = ncol < 0 ? 1 : 2;
+  hsize_t dim[2] = {0, ncol > 0 ? (hsize_t)ncol : 0};
+  hsize_t max[2] = {H5S_UNLIMITED, ncol > 0 ? (hsize_t)ncol : H5S_UNLIMITED};
+  hsize_t chunk[2] = {(hsize_t)(rows > 0 ? rows : 1),
+                      ncol > 0 ? (hsize_t)ncol : 1};
+  hid_t sp = H5Screate_simple(rank, dim, max);
   hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
   hid_t d = -1;
-  if (sp >= 0 && pl >= 0 && H5Pset_chunk(pl, 1, &chunk) >= 0)
+  /* no fill: every element is written before it is in the extent */
+  if (sp >= 0 && pl >= 0 && H5Pset_chunk(pl, rank, chunk) >= 0 &&
+      H5Pset_fill_time(pl, H5D_FILL_TIME_NEVER) >= 0)
     d = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
   if (d < 0)
     h5_fail(w, loc, name);
-  h5_close(w, d);
   if (pl >= 0)
     H5Pclose(pl);
   h5_close(w, sp);
+  return d;
 }
 
-/* Set an extendible column to n values: elements from..n-1 are written
- * from data[from..n-1] (from = n-1 appends one value, 0 rewrites all). */
-static void ext_write(h5w *w, hid_t loc, const char *name, hid_t type,
-                      long from, long n, const void *data) {
-  if (w->failed)
+static void ext_create(h5w *w, hid_t loc, const char *name, hid_t type) {
+  h5_close(w, ext_open_new(w, loc, name, type, -1, 64));
+}
+
+/* Rows from..to-1 of the extendible dataset `name` (1-D, or 2-D with
+ * ncol columns) from data, which holds just those rows, row-major; the
+ * extent grows to `to` rows when it is shorter (it never shrinks). */
+static void ext_put(h5w *w, hid_t loc, const char *name, hid_t type,
+                    long from, long to, long ncol, const void *data) {
+  if (w->failed || to <= from)
     return;
   hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
-  hsize_t dim = (hsize_t)n, off = (hsize_t)from, cnt = (hsize_t)(n - from);
-  hid_t fs = -1, ms = -1;
-  int ok = d >= 0 && H5Dset_extent(d, &dim) >= 0;
-  if (ok && cnt > 0) {
-    fs = H5Dget_space(d);
-    ms = H5Screate_simple(1, &cnt, NULL);
-    size_t sz = H5Tget_size(type);
-    ok = fs >= 0 && ms >= 0 && sz > 0 &&
-         H5Sselect_hyperslab(fs, H5S_SELECT_SET, &off, NULL, &cnt, NULL) >=
-             0 &&
-         H5Dwrite(d, type, ms, fs, H5P_DEFAULT,
-                  (const char *)data + sz * (size_t)from) >= 0;
+  hid_t fs = d >= 0 ? H5Dget_space(d) : -1, ms = -1;
+  int rank = ncol < 0 ? 1 : 2;
+  hsize_t cur[2] = {0, 0};
+  int ok = fs >= 0 && H5Sget_simple_extent_dims(fs, cur, NULL) == rank;
+  if (ok && cur[0] < (hsize_t)to) {
+    cur[0] = (hsize_t)to;
+    ok = H5Dset_extent(d, cur) >= 0;
+    h5_close(w, fs);
+    fs = ok ? H5Dget_space(d) : -1;
+    ok = fs >= 0;
+  }
+  hsize_t off[2] = {(hsize_t)from, 0};
+  hsize_t cnt[2] = {(hsize_t)(to - from), ncol > 0 ? (hsize_t)ncol : 0};
+  if (ok && (rank == 1 || ncol > 0)) {
+    ms = H5Screate_simple(rank, cnt, NULL);
+    ok = ms >= 0 &&
+         H5Sselect_hyperslab(fs, H5S_SELECT_SET, off, NULL, cnt, NULL) >= 0 &&
+         H5Dwrite(d, type, ms, fs, w->xfer, data) >= 0;
   }
   if (!ok)
     h5_fail(w, loc, name);
@@ -418,13 +455,26 @@ static void ext_write(h5w *w, hid_t loc, const char *name, hid_t type,
   h5_close(w, d);
 }
 
+/* Set an extendible column to n values: elements from..n-1 are written
+ * from data[from..n-1] (from = n-1 appends one value, 0 rewrites all). */
+static void ext_write(h5w *w, hid_t loc, const char *name, hid_t type,
+                      long from, long n, const void *data) {
+  size_t sz = H5Tget_size(type);
+  if (sz == 0) {
+    h5_fail(w, loc, name);
+    return;
+  }
+  ext_put(w, loc, name, type, from, n, -1,
+          (const char *)data + sz * (size_t)from);
+}
+
 /* Overwrite an existing fixed-size dataset in place. */
 static void dset_rewrite(h5w *w, hid_t loc, const char *name, hid_t type,
                          const void *data) {
   if (w->failed)
     return;
   hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
-  if (d < 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+  if (d < 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, w->xfer, data) < 0)
     h5_fail(w, loc, name);
   h5_close(w, d);
 }
@@ -448,6 +498,10 @@ static hid_t h5_open(h5w *w, hid_t loc, const char *name) {
 }
 
 /* ----------------------------------------------------- the HDF5 layout */
+
+/* @layout_version (docs/output.md): 2 since /steps holds stacked
+ * datasets; files without the attribute have a group per step. */
+#define H5_LAYOUT 2
 
 /* Per-field string arrays of a name table; field 0 name, 1 unit, 2 doc. */
 typedef struct names {
@@ -531,53 +585,200 @@ static int run_param(const mrt_run *run) {
   return sp >= 0 && sp < run->P->n_param ? sp : -1;
 }
 
-static void write_step(h5w *w, hid_t steps, const mrt_run *run,
-                       const tables *tb, int i) {
-  const mrt_problem *P = run->P;
-  const mrt_step *s = &run->steps[i];
-  char nm[32];
-  snprintf(nm, sizeof nm, "%06d", i);
-  hid_t g = h5_group(w, steps, nm);
-  const mrt_solution *sol = &s->sol;
-  int n = P->n_state, N = sol->n_total;
+/* /steps (layout 2, docs/output.md): every step's data in a few
+ * extendible datasets rather than a group per step, since HDF5's cost is
+ * per object (a group of 7 datasets and ~20 attributes per step made
+ * HDF5 a fifth of a short run; docs/performance.md).  Node data (t, tau,
+ * y) are stacked over the steps, node_offsets says where each step's
+ * rows start; per-step vectors are rows of [S x k] tables; the solver
+ * statistics are [S] columns.  A batch of steps is one write per
+ * dataset. */
+enum { SC_DBL, SC_INT, SC_STR };
+typedef struct stepcol {
+  const char *name;
+  int kind, cont; /* cont: continuation runs only */
+} stepcol;
+static const stepcol step_cols[] = {
+    {"value", SC_DBL, 0},        {"halvings", SC_INT, 0},
+    {"newton_iters", SC_INT, 0}, {"mesh_passes", SC_INT, 0},
+    {"jac_evals", SC_INT, 0},    {"rhs_evals", SC_INT, 0},
+    {"nodes", SC_INT, 0},        {"max_residual", SC_DBL, 0},
+    {"det_sign", SC_INT, 0},     {"seconds", SC_DBL, 0},
+    {"branch", SC_INT, 1},       {"event", SC_STR, 1},
+    {"event_kind", SC_INT, 1},   {"event_output", SC_INT, 1},
+    {"arclength", SC_DBL, 1},    {"dpds", SC_DBL, 1},
+};
+#define N_STEP_COLS ((int)(sizeof step_cols / sizeof step_cols[0]))
 
-  attr_dbl(w, g, "value", s->value);
-  attr_int(w, g, "halvings", s->halvings);
-  attr_int(w, g, "newton_iters", sol->stats.newton_iters);
-  attr_int(w, g, "mesh_passes", sol->stats.mesh_passes);
-  attr_int(w, g, "jac_evals", sol->stats.jac_evals);
-  attr_int(w, g, "rhs_evals", sol->stats.rhs_evals);
-  attr_int(w, g, "nodes", sol->stats.nodes);
-  attr_dbl(w, g, "max_residual", sol->stats.max_residual);
-  attr_int(w, g, "det_sign", sol->stats.det_sign);
-  attr_dbl(w, g, "seconds", sol->stats.seconds);
-  if (run->is_cont) {
-    attr_int(w, g, "branch", s->branch);
-    attr_str(w, g, "event", mrt_event_name(s->event));
-    attr_int(w, g, "event_kind", s->event);
-    attr_int(w, g, "event_output", s->event_output);
-    attr_dbl(w, g, "arclength", s->arclength);
-    attr_dbl(w, g, "dpds", s->dpds);
+/* Column c of step s, into *d, *i or *str by the column's kind. */
+static void step_col(const mrt_step *s, int c, double *d, int *i,
+                     const char **str) {
+  const mrt_stats *st = &s->sol.stats;
+  switch (c) {
+  case 0: *d = s->value; break;
+  case 1: *i = s->halvings; break;
+  case 2: *i = st->newton_iters; break;
+  case 3: *i = st->mesh_passes; break;
+  case 4: *i = st->jac_evals; break;
+  case 5: *i = st->rhs_evals; break;
+  case 6: *i = st->nodes; break;
+  case 7: *d = st->max_residual; break;
+  case 8: *i = st->det_sign; break;
+  case 9: *d = st->seconds; break;
+  case 10: *i = s->branch; break;
+  case 11: *str = mrt_event_name(s->event); break;
+  case 12: *i = s->event; break;
+  case 13: *i = s->event_output; break;
+  case 14: *d = s->arclength; break;
+  default: *d = s->dpds; break;
   }
+}
 
-  hid_t d = h5_dset(w, g, "t", H5T_NATIVE_DOUBLE, N, 0, sol->t);
+/* Rows of node data per chunk: about four initial meshes, 64..1024. */
+static long node_chunk(const mrt_problem *P) {
+  long n0 = 0;
+  for (int k = 0; k < P->n_phase; k++)
+    n0 += P->phases[k].nodes;
+  n0 *= 4;
+  return n0 < 64 ? 64 : n0 > 1024 ? 1024 : n0;
+}
+
+/* The empty /steps datasets (header). */
+static void steps_create(h5w *w, hid_t f, const mrt_run *run,
+                         const tables *tb) {
+  const mrt_problem *P = run->P;
+  long rows = node_chunk(P);
+  hid_t g = h5_group(w, f, "steps");
+  hid_t d = ext_open_new(w, g, "node_offsets", H5T_NATIVE_INT, -1, 64);
+  h5_close(w, d);
+  int zero = 0;
+  ext_put(w, g, "node_offsets", H5T_NATIVE_INT, 0, 1, -1, &zero);
+  d = ext_open_new(w, g, "t", H5T_NATIVE_DOUBLE, -1, rows);
   if (d >= 0)
     attr_str(w, d, "name", P->indep);
   h5_close(w, d);
-  dset_dbl(w, g, "tau", sol->tau, N);
-  dset_int(w, g, "phase_offsets", sol->off, P->n_phase + 1);
-  d = h5_dset(w, g, "y", H5T_NATIVE_DOUBLE, N, n > 0 ? n : 0, sol->y);
-  label(w, d, &tb->st, n);
+  h5_close(w, ext_open_new(w, g, "tau", H5T_NATIVE_DOUBLE, -1, rows));
+  d = ext_open_new(w, g, "y", H5T_NATIVE_DOUBLE, P->n_state, rows);
+  label(w, d, &tb->st, P->n_state);
   h5_close(w, d);
-  d = h5_dset(w, g, "unknowns", H5T_NATIVE_DOUBLE, P->n_unknown, 0, sol->unk);
+  h5_close(w, ext_open_new(w, g, "phase_offsets", H5T_NATIVE_INT,
+                           P->n_phase + 1, 64));
+  d = ext_open_new(w, g, "unknowns", H5T_NATIVE_DOUBLE, P->n_unknown, 64);
   label(w, d, &tb->un, P->n_unknown);
   h5_close(w, d);
-  d = h5_dset(w, g, "outputs", H5T_NATIVE_DOUBLE, P->n_output, 0, sol->out);
+  d = ext_open_new(w, g, "outputs", H5T_NATIVE_DOUBLE, P->n_output, 64);
   label(w, d, &tb->ou, P->n_output);
   h5_close(w, d);
-  d = h5_dset(w, g, "par", H5T_NATIVE_DOUBLE, P->n_param, 0, s->par);
+  d = ext_open_new(w, g, "par", H5T_NATIVE_DOUBLE, P->n_param, 64);
   label(w, d, &tb->pa, P->n_param);
   h5_close(w, d);
+  for (int c = 0; c < N_STEP_COLS; c++)
+    if (!step_cols[c].cont || run->is_cont)
+      ext_create(w, g, step_cols[c].name,
+                 step_cols[c].kind == SC_DBL   ? H5T_NATIVE_DOUBLE
+                 : step_cols[c].kind == SC_INT ? H5T_NATIVE_INT
+                                               : w->str);
+  h5_close(w, g);
+}
+
+/* Rows from..ns-1 of the [S x k] table `name`: get(step) is k doubles. */
+static void steps_table(h5w *w, hid_t g, const mrt_run *run, int from,
+                        int ns, const char *name, int k, int which,
+                        double *buf) {
+  for (int i = from; i < ns; i++) {
+    const mrt_step *s = &run->steps[i];
+    const double *v = which == 0   ? s->sol.unk
+                      : which == 1 ? s->sol.out
+                                   : s->par;
+    for (int j = 0; j < k; j++)
+      buf[(size_t)(i - from) * (size_t)k + (size_t)j] = v ? v[j] : NAN;
+  }
+  ext_put(w, g, name, H5T_NATIVE_DOUBLE, from, ns, k, buf);
+}
+
+/* Steps from..ns-1 into /steps: one write per dataset. */
+static void steps_write(h5w *w, hid_t f, const mrt_run *run, int from,
+                        int ns) {
+  const mrt_problem *P = run->P;
+  int n = P->n_state, m1 = P->n_phase + 1;
+  long row0 = 0, rows = 0;
+  for (int i = 0; i < from; i++)
+    row0 += run->steps[i].sol.n_total;
+  for (int i = from; i < ns; i++)
+    rows += run->steps[i].sol.n_total;
+  int k = ns - from;
+  size_t nd = (size_t)rows * (size_t)(n > 1 ? n : 1), nk = (size_t)k;
+  int wk = P->n_unknown;
+  if (P->n_output > wk)
+    wk = P->n_output;
+  if (P->n_param > wk)
+    wk = P->n_param;
+  if (m1 > wk)
+    wk = m1;
+  if (nk * (size_t)(wk > 1 ? wk : 1) > nd)
+    nd = nk * (size_t)(wk > 1 ? wk : 1);
+  /* one scratch block: doubles, then ints, then string pointers */
+  size_t ni = nk * (size_t)(m1 > 1 ? m1 : 1) + 1;
+  char *mem = h5_scratch(w, (nd + 1) * sizeof(double) + ni * sizeof(int) +
+                                (nk + 1) * sizeof(char *) + 16);
+  double *buf = (double *)(void *)mem;
+  int *ib = mem ? (int *)(void *)(buf + nd + 1) : NULL;
+  const char **sb =
+      mem ? (const char **)(void *)(mem + (((nd + 1) * sizeof(double) +
+                                             ni * sizeof(int) + 7) & ~(size_t)7))
+          : NULL;
+  hid_t g = h5_open(w, f, "steps");
+  if (!mem)
+    h5_fail(w, g, "(out of memory)");
+  if (!w->failed) {
+    /* node_offsets[from+1..ns], cumulative */
+    long o = row0;
+    for (int i = from; i < ns; i++) {
+      o += run->steps[i].sol.n_total;
+      ib[i - from] = (int)o;
+    }
+    ext_put(w, g, "node_offsets", H5T_NATIVE_INT, from + 1, ns + 1, -1, ib);
+    for (int q = 0; q < 2; q++) {
+      size_t r = 0;
+      for (int i = from; i < ns; i++) {
+        const mrt_solution *sol = &run->steps[i].sol;
+        memcpy(buf + r, q ? sol->tau : sol->t,
+               (size_t)sol->n_total * sizeof *buf);
+        r += (size_t)sol->n_total;
+      }
+      ext_put(w, g, q ? "tau" : "t", H5T_NATIVE_DOUBLE, row0, row0 + rows,
+              -1, buf);
+    }
+    size_t r = 0;
+    for (int i = from; i < ns; i++) {
+      const mrt_solution *sol = &run->steps[i].sol;
+      size_t c = (size_t)sol->n_total * (size_t)n;
+      memcpy(buf + r, sol->y, c * sizeof *buf);
+      r += c;
+    }
+    ext_put(w, g, "y", H5T_NATIVE_DOUBLE, row0, row0 + rows, n, buf);
+    for (int i = from; i < ns; i++)
+      memcpy(ib + (size_t)(i - from) * (size_t)m1, run->steps[i].sol.off,
+             (size_t)m1 * sizeof *ib);
+    ext_put(w, g, "phase_offsets", H5T_NATIVE_INT, from, ns, m1, ib);
+    steps_table(w, g, run, from, ns, "unknowns", P->n_unknown, 0, buf);
+    steps_table(w, g, run, from, ns, "outputs", P->n_output, 1, buf);
+    steps_table(w, g, run, from, ns, "par", P->n_param, 2, buf);
+    for (int c = 0; c < N_STEP_COLS && !w->failed; c++) {
+      if (step_cols[c].cont && !run->is_cont)
+        continue;
+      for (int i = from; i < ns; i++)
+        step_col(&run->steps[i], c, &buf[i - from], &ib[i - from],
+                 &sb[i - from]);
+      int kd = step_cols[c].kind;
+      ext_put(w, g, step_cols[c].name,
+              kd == SC_DBL ? H5T_NATIVE_DOUBLE
+              : kd == SC_INT ? H5T_NATIVE_INT : w->str,
+              from, ns, -1,
+              kd == SC_DBL ? (const void *)buf
+              : kd == SC_INT ? (const void *)ib : (const void *)sb);
+    }
+  }
   h5_close(w, g);
 }
 
@@ -634,6 +835,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
   attr_str(w, f, "spec_hash", P->spec_hash);
   attr_int(w, f, "abi_version", P->abi_version);
   attr_str(w, f, "runtime_version", MEMRT_VERSION);
+  attr_int(w, f, "layout_version", H5_LAYOUT);
   attr_str(w, f, "status", running ? "running"
                                    : mrt_status_name(run->rep.status));
   attr_int(w, f, "status_code", running ? -1 : run->rep.status);
@@ -738,8 +940,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
   }
   h5_close(w, g);
 
-  g = h5_group(w, f, "steps");
-  h5_close(w, g);
+  steps_create(w, f, run, tb);
   g = h5_group(w, f, "solver");
   h5_close(w, g);
   (void)opt;
@@ -803,11 +1004,8 @@ static void write_steps(h5w *w, hid_t f, const mrt_run *run,
                         int *iv) {
   if (from >= ns)
     return;
-  hid_t g = h5_open(w, f, "steps");
-  for (int i = from; i < ns && !w->failed; i++)
-    write_step(w, g, run, tb, i);
-  h5_close(w, g);
-  g = h5_open(w, f, "summary");
+  steps_write(w, f, run, from, ns);
+  hid_t g = h5_open(w, f, "summary");
   summary_write(w, g, run, tb, from, ns, dv, iv);
   h5_close(w, g);
   if (from == 0) {
@@ -882,13 +1080,14 @@ static void write_final(h5w *w, hid_t f, const mrt_run *run,
     hid_t g = h5_open(w, f, "summary");
     summary_write(w, g, run, tb, 0, ns, dv, iv);
     h5_close(w, g);
+    /* every step's outputs again: sweep derivatives are final now */
+    double *buf = h5_scratch(w, ((size_t)written * (size_t)no + 1) *
+                                    sizeof *buf);
     g = h5_open(w, f, "steps");
-    for (int i = 0; i < written && !w->failed; i++) {
-      char nm[48];
-      snprintf(nm, sizeof nm, "%06d/outputs", i);
-      if (run->steps[i].sol.out)
-        dset_rewrite(w, g, nm, H5T_NATIVE_DOUBLE, run->steps[i].sol.out);
-    }
+    if (!buf)
+      h5_fail(w, g, "outputs");
+    else
+      steps_table(w, g, run, 0, written, "outputs", no, 1, buf);
     h5_close(w, g);
   }
   if (run->is_cont)
@@ -1020,6 +1219,9 @@ static void stream_free(mrti_h5 *s) {
     free(s->tmp[k]);
   }
   h5_close(&s->w, s->w.str);
+  if (s->w.xfer >= 0)
+    H5Pclose(s->w.xfer);
+  free(s->w.buf);
   tables_free(&s->tb);
   free(s->dv);
   free(s->iv);
@@ -1240,7 +1442,7 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
   if (s) {
     s->f[0] = s->f[1] = -1;
     s->at_path = -1;
-    s->w.str = -1;
+    s->w.str = s->w.xfer = -1;
   }
   if (!s || !(s->path = strdup(path)) || tables_get(&s->tb, proto->P) < 0 ||
       scratch(&s->dv, &s->iv, 1) < 0) {
@@ -1256,7 +1458,12 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
   quiet_on(s);
   int ok = 1;
   s->w.str = H5Tcopy(H5T_C_S1);
-  if (s->w.str < 0 || H5Tset_size(s->w.str, H5T_VARIABLE) < 0 ||
+  /* HDF5 callocs (zeroes) its 1 MB type conversion buffer for every
+   * write that converts (the string datasets): 1 M instructions each, a
+   * third of the writer's cost.  Strings need 16 bytes per element. */
+  s->w.xfer = H5Pcreate(H5P_DATASET_XFER);
+  if (s->w.xfer < 0 || H5Pset_buffer(s->w.xfer, 16384, NULL, NULL) < 0 ||
+      s->w.str < 0 || H5Tset_size(s->w.str, H5T_VARIABLE) < 0 ||
       H5Tset_cset(s->w.str, H5T_CSET_UTF8) < 0) {
     set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 string type failed", path);
     ok = 0;
@@ -1296,19 +1503,19 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
     set_rep(rep, MRT_OK, "%s: nothing new", s->path);
     return MRT_OK;
   }
+  /* waiting: the steps not yet in the file at path (the hidden file k
+   * also lacks the batch that went into the other one) */
+  int waiting = ns - (s->at_path >= 0 ? s->written[s->at_path] : 0);
+  if (mono_now() - s->last < H5_INTERVAL && waiting < H5_BATCH) {
+    /* written with a later step, or by finish */
+    set_rep(rep, MRT_OK, "%s: %d steps waiting", s->path, waiting);
+    return MRT_OK;
+  }
   quiet_on(s);
   if (no_room(s, k, run, s->written[k], ns)) {
     s->w.failed = 1; /* no_room set w.where */
     quiet_off(s);
     return h5_err(s, rep);
-  }
-  /* waiting: the steps not yet in the file at path (the hidden file k
-   * also lacks the batch that went into the other one) */
-  int waiting = ns - (s->at_path >= 0 ? s->written[s->at_path] : 0);
-  if (mono_now() - s->last < H5_INTERVAL && waiting < H5_BATCH) {
-    quiet_off(s); /* written with a later step, or by finish */
-    set_rep(rep, MRT_OK, "%s: %d steps waiting", s->path, waiting);
-    return MRT_OK;
   }
   if (scratch(&s->dv, &s->iv, ns) < 0)
     h5_fail(&s->w, -1, "(out of memory)");
