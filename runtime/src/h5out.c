@@ -405,9 +405,11 @@ static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
   hid_t sp = H5Screate_simple(rank, dim, max);
   hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
   hid_t d = -1;
-  /* no fill: every element is written before it is in the extent */
+  /* no fill: every element is written before it is in the extent (HDF5
+   * refuses that for variable-length strings) */
   if (sp >= 0 && pl >= 0 && H5Pset_chunk(pl, rank, chunk) >= 0 &&
-      H5Pset_fill_time(pl, H5D_FILL_TIME_NEVER) >= 0)
+      (H5Tis_variable_str(type) > 0 ||
+       H5Pset_fill_time(pl, H5D_FILL_TIME_NEVER) >= 0))
     d = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
   if (d < 0)
     h5_fail(w, loc, name);

@@ -7,6 +7,10 @@
  *   h5check h5 FILE fail FROM TO STEPS CAP K  planned step K failed, so
  *                                             exactly steps 0..K-1 are kept
  *   h5check csv FILE FROM TO STEPS [K]        CSV of (the first K) steps
+ *   h5check steps FILE MIN                   /sweep@converged >= MIN (a
+ *                                             quick look at a running
+ *                                             file, which is swapped out
+ *                                             and written every batch)
  *   h5check part FILE STATUS MIN             an interrupted or killed run:
  *                                             @status is STATUS, at least
  *                                             MIN steps, each step right,
@@ -167,59 +171,95 @@ static const char *const state_names[] = {"y", "z"};
 static const char *const param_names[] = {"p", "cap"};
 static const char *const output_names[] = {"slope", "area", "zend", "s_out"};
 
-/* One /steps/NNNNNN group against the closed form at its parameter p. */
-static void check_step(hid_t f, int i, double p) {
-  char g[64], path[96];
-  snprintf(g, sizeof g, "/steps/%06d", i);
-  check_close("step value attribute", attr_num(f, g, "value"), p);
-  if (!(attr_num(f, g, "nodes") >= 2))
-    fail("step nodes", attr_num(f, g, "nodes"), 2);
-  if (!(attr_num(f, g, "max_residual") >= 0))
-    fail("step max_residual", attr_num(f, g, "max_residual"), 0);
-  attr_num(f, g, "newton_iters");
-  attr_num(f, g, "mesh_passes");
-  attr_num(f, g, "det_sign");
-  attr_num(f, g, "seconds");
-  attr_num(f, g, "halvings");
-  double *t, *y, *u, *o, *par, *off;
-  snprintf(path, sizeof path, "%s/t", g);
-  long nt = read_dbl(f, path, &t);
-  snprintf(path, sizeof path, "%s/y", g);
-  long ny = read_dbl(f, path, &y);
-  expect_strs(f, path, "names", state_names, 2);
-  snprintf(path, sizeof path, "%s/unknowns", g);
-  long nu = read_dbl(f, path, &u);
-  snprintf(path, sizeof path, "%s/outputs", g);
-  long no = read_dbl(f, path, &o);
-  expect_strs(f, path, "names", output_names, 4);
-  snprintf(path, sizeof path, "%s/par", g);
-  long npar = read_dbl(f, path, &par);
-  snprintf(path, sizeof path, "%s/phase_offsets", g);
-  long noff = read_dbl(f, path, &off);
-  if (nt < 2 || ny != 2 * nt || nu != 1 || no != 4 || npar != 2 || noff != 2)
-    fail("step dataset sizes (t)", (double)nt, 2);
-  else {
-    double k = sqrt(p), sl, ar, ze;
-    truth(p, &sl, &ar, &ze);
-    check_close("first t", t[0], 0);
-    check_close("last t", t[nt - 1], 1);
-    check_close("phase_offsets[1]", off[1], (double)nt);
-    for (long j = 0; j < nt; j++) {
-      check_close("y(t)", y[2 * j], sin(k * t[j]) / sin(k));
-      check_close("z(t)", y[2 * j + 1], k * cos(k * t[j]) / sin(k));
-    }
-    check_close("unknown s", u[0], sl);
-    check_close("step output slope", o[0], sl);
-    check_close("step output area", o[1], ar);
-    check_close("step output zend", o[2], ze);
-    check_close("step par p", par[0], p);
+/* /steps (layout 2, docs/output.md): node data stacked over the steps,
+ * per-step rows and columns; read whole, checked for consistency. */
+static const char *const step_cols[] = {
+    "value",     "halvings", "newton_iters", "mesh_passes",  "jac_evals",
+    "rhs_evals", "nodes",    "max_residual", "det_sign",     "seconds"};
+#define NCOL 10
+typedef struct stepdata {
+  long S, T;
+  double *off, *t, *tau, *y, *u, *o, *par, *po, *col[NCOL];
+} stepdata;
+
+static void steps_free(stepdata *st) {
+  free(st->off);
+  free(st->t);
+  free(st->tau);
+  free(st->y);
+  free(st->u);
+  free(st->o);
+  free(st->par);
+  free(st->po);
+  for (int c = 0; c < NCOL; c++)
+    free(st->col[c]);
+}
+
+/* Reads /steps; S = number of steps, or -1 when the datasets disagree. */
+static long steps_read(hid_t f, stepdata *st) {
+  memset(st, 0, sizeof *st);
+  if (attr_num(f, "/", "layout_version") != 2)
+    fail("layout_version", attr_num(f, "/", "layout_version"), 2);
+  long no = read_dbl(f, "/steps/node_offsets", &st->off);
+  long S = no - 1, T = read_dbl(f, "/steps/t", &st->t);
+  st->S = S;
+  st->T = T;
+  int ok = no >= 1 && st->off[0] == 0 && st->off[S] == (double)T;
+  for (long i = 0; ok && i < S; i++)
+    ok = st->off[i + 1] >= st->off[i] + 2;
+  if (!ok)
+    fail("node_offsets: 0, increasing, ending at len(t)", no >= 1 ? st->off[S] : -1, (double)T);
+  ok = ok && read_dbl(f, "/steps/tau", &st->tau) == T &&
+       read_dbl(f, "/steps/y", &st->y) == 2 * T &&
+       read_dbl(f, "/steps/unknowns", &st->u) == S &&
+       read_dbl(f, "/steps/outputs", &st->o) == 4 * S &&
+       read_dbl(f, "/steps/par", &st->par) == 2 * S &&
+       read_dbl(f, "/steps/phase_offsets", &st->po) == 2 * S;
+  for (int c = 0; ok && c < NCOL; c++) {
+    char path[64];
+    snprintf(path, sizeof path, "/steps/%s", step_cols[c]);
+    ok = read_dbl(f, path, &st->col[c]) == S;
   }
-  free(t);
-  free(y);
-  free(u);
-  free(o);
-  free(par);
-  free(off);
+  if (!ok) {
+    fail("/steps dataset sizes agree with node_offsets", 0, (double)S);
+    return -1;
+  }
+  expect_strs(f, "/steps/y", "names", state_names, 2);
+  expect_strs(f, "/steps/outputs", "names", output_names, 4);
+  expect_strs(f, "/steps/par", "names", param_names, 2);
+  return S;
+}
+
+/* Step i of /steps against the closed form at its parameter p. */
+static void check_step(const stepdata *st, long i, double p) {
+  check_close("step value", st->col[0][i], p);
+  if (!(st->col[6][i] >= 2))
+    fail("step nodes", st->col[6][i], 2);
+  if (!(st->col[7][i] >= 0))
+    fail("step max_residual", st->col[7][i], 0);
+  if (!(st->col[2][i] >= 0 && st->col[9][i] >= 0))
+    fail("step newton_iters, seconds", st->col[2][i], 0);
+  long a = (long)st->off[i], nt = (long)st->off[i + 1] - a;
+  const double *t = st->t + a, *y = st->y + 2 * a;
+  const double *u = st->u + i, *o = st->o + 4 * i, *par = st->par + 2 * i;
+  const double *off = st->po + 2 * i;
+  double k = sqrt(p), sl, ar, ze;
+  truth(p, &sl, &ar, &ze);
+  check_close("first t", t[0], 0);
+  check_close("last t", t[nt - 1], 1);
+  check_close("phase_offsets[0]", off[0], 0);
+  check_close("phase_offsets[1]", off[1], (double)nt);
+  check_close("first tau", st->tau[a], 0);
+  check_close("last tau", st->tau[a + nt - 1], 1);
+  for (long j = 0; j < nt; j++) {
+    check_close("y(t)", y[2 * j], sin(k * t[j]) / sin(k));
+    check_close("z(t)", y[2 * j + 1], k * cos(k * t[j]) / sin(k));
+  }
+  check_close("unknown s", u[0], sl);
+  check_close("step output slope", o[0], sl);
+  check_close("step output area", o[1], ar);
+  check_close("step output zend", o[2], ze);
+  check_close("step par p", par[0], p);
 }
 
 static int check_h5(const char *file, int ok, double from, double to,
@@ -295,14 +335,10 @@ static int check_h5(const char *file, int ok, double from, double to,
   expect_str(f, "/summary/slope", "unit", "1/um");
   if (nv != (long)nconv)
     fail("summary rows == converged", (double)nv, nconv);
-  hsize_t ngroups = 0;
-  hid_t g = H5Gopen2(f, "/steps", H5P_DEFAULT);
-  if (g >= 0) {
-    H5Gget_num_objs(g, &ngroups);
-    H5Gclose(g);
-  }
-  if ((double)ngroups != nconv)
-    fail("number of /steps groups", (double)ngroups, nconv);
+  stepdata st;
+  long S = steps_read(f, &st);
+  if ((double)S != nconv)
+    fail("number of steps in /steps", (double)S, nconv);
 
   double h = (to - from) / steps;
   /* Only planned values are kept (halved intermediate values are not),
@@ -324,8 +360,10 @@ static int check_h5(const char *file, int ok, double from, double to,
       fail("converged value below cap", val[i], cap);
     if (found < want && fabs(val[i] - (from + found * h)) < 1e-12 * (1 + fabs(to)))
       found++;
-    check_step(f, (int)i, val[i]);
+    if (S == nv)
+      check_step(&st, i, val[i]);
   }
+  steps_free(&st);
   if (found != want)
     fail("planned values present", found, want);
   free(val);
@@ -393,16 +431,12 @@ static int check_part(const char *file, const char *status, int min) {
   double nconv = attr_num(f, "/sweep", "converged");
   double *val = NULL;
   long nv = read_dbl(f, "/summary/value", &val);
-  hsize_t ngroups = 0;
-  hid_t g = H5Gopen2(f, "/steps", H5P_DEFAULT);
-  if (g >= 0) {
-    H5Gget_num_objs(g, &ngroups);
-    H5Gclose(g);
-  }
+  stepdata st;
+  long S = steps_read(f, &st);
   if (nv != (long)nconv)
     fail("summary rows == converged", (double)nv, nconv);
-  if ((double)ngroups != nconv)
-    fail("number of /steps groups", (double)ngroups, nconv);
+  if ((double)S != nconv)
+    fail("number of steps in /steps", (double)S, nconv);
   if (nv < min)
     fail("at least MIN steps", (double)nv, min);
   double *col = NULL;
@@ -412,8 +446,10 @@ static int check_part(const char *file, const char *status, int min) {
     double sl, ar, ze;
     truth(val[i], &sl, &ar, &ze);
     check_close("summary slope", col[i], sl);
-    check_step(f, (int)i, val[i]);
+    if (S == nv)
+      check_step(&st, i, val[i]);
   }
+  steps_free(&st);
   free(val);
   free(col);
   H5Fclose(f);
@@ -423,7 +459,28 @@ static int check_part(const char *file, const char *status, int min) {
   return 0;
 }
 
+/* A quick look at the file of a running writer: a full read of a file
+ * with many steps takes longer than a batch (lin writes 64 steps in a few
+ * ms), and the file read may be swapped out and written meanwhile. */
+static int check_steps(const char *file, int min) {
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0)
+    return 1;
+  double v = NAN;
+  hid_t a = H5Aopen_by_name(f, "/sweep", "converged", H5P_DEFAULT,
+                            H5P_DEFAULT);
+  if (a >= 0) {
+    H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+    H5Aclose(a);
+  }
+  H5Fclose(f);
+  return v >= min ? 0 : 1;
+}
+
 int main(int argc, char **argv) {
+  if (argc >= 4 && !strcmp(argv[1], "steps"))
+    return check_steps(argv[2], atoi(argv[3]));
   if (argc >= 5 && !strcmp(argv[1], "part"))
     return check_part(argv[2], argv[3], atoi(argv[4]));
   if (argc >= 7 && !strcmp(argv[1], "h5") && !strcmp(argv[3], "ok"))

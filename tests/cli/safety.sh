@@ -72,9 +72,11 @@ for s in TERM INT KILL; do
   pid=$!
   i=0 # until a few steps are in the file (it is always consistent)
   # (HDF5's lock would refuse the open while the writer holds the file;
-  # without it a read may catch the file just swapped out and retry)
+  # without it a read may catch the file just swapped out and retry; a
+  # full check of a running file takes longer than the next batch, so
+  # only @converged is read here, the whole file after the signal)
   while [ $i -lt 300 ] &&
-    ! HDF5_USE_FILE_LOCKING=FALSE "$h5check" part lin.h5 running 3 >/dev/null 2>&1; do
+    ! HDF5_USE_FILE_LOCKING=FALSE "$h5check" steps lin.h5 3 >/dev/null 2>&1; do
     sleep 0.1
     i=$((i + 1))
   done

@@ -35,6 +35,32 @@ static long npoints(hid_t f, const char *path) {
   return n;
 }
 
+/* A dataset of at most n values as doubles; its element count or -1. */
+static long read_dbl(hid_t f, const char *path, double *v, long n) {
+  long k = npoints(f, path);
+  if (k < 0 || k > n)
+    return -1;
+  hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
+  herr_t rc = k > 0 ? H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL,
+                              H5P_DEFAULT, v)
+                    : 0;
+  H5Dclose(d);
+  return rc < 0 ? -1 : k;
+}
+
+/* Rank and dimensions of a dataset (-1 when missing). */
+static int dims(hid_t f, const char *path, hsize_t d[2]) {
+  hid_t ds = H5Dopen2(f, path, H5P_DEFAULT);
+  if (ds < 0)
+    return -1;
+  hid_t s = H5Dget_space(ds);
+  d[0] = d[1] = 0;
+  int r = H5Sget_simple_extent_ndims(s) <= 2 ? H5Sget_simple_extent_dims(s, d, NULL) : -1;
+  H5Sclose(s);
+  H5Dclose(ds);
+  return r;
+}
+
 static int file_is(const char *path, const char *text) {
   char buf[256] = "";
   FILE *fp = fopen(path, "r");
@@ -111,10 +137,21 @@ int main(void) {
     CHECK(npoints(f, "/parameters/value") == 0);
     CHECK(npoints(f, "/outputs/name") == 0);
     CHECK(npoints(f, "/summary/value") == 2);
-    CHECK(npoints(f, "/steps/000001/y") == 3);
-    CHECK(npoints(f, "/steps/000001/unknowns") == 0);
-    CHECK(npoints(f, "/steps/000001/outputs") == 0);
-    CHECK(npoints(f, "/steps/000002/y") == -1);
+    /* layout 2: both steps' nodes stacked, empty [S x 0] tables */
+    double v[8] = {0};
+    hsize_t d[2];
+    CHECK(read_dbl(f, "/steps/node_offsets", v, 8) == 3 && v[0] == 0 &&
+          v[1] == 3 && v[2] == 6);
+    CHECK(read_dbl(f, "/steps/y", v, 8) == 6 && v[0] == 1 && v[2] == 3 &&
+          v[3] == 1 && v[5] == 3);
+    CHECK(read_dbl(f, "/steps/t", v, 8) == 6 && v[4] == 1 && v[5] == 2);
+    CHECK(dims(f, "/steps/y", d) == 2 && d[0] == 6 && d[1] == 1);
+    CHECK(dims(f, "/steps/unknowns", d) == 2 && d[0] == 2 && d[1] == 0);
+    CHECK(dims(f, "/steps/outputs", d) == 2 && d[0] == 2 && d[1] == 0);
+    CHECK(dims(f, "/steps/par", d) == 2 && d[0] == 2 && d[1] == 0);
+    CHECK(read_dbl(f, "/steps/value", v, 8) == 2 && v[0] == 0 && v[1] == 1);
+    CHECK(read_dbl(f, "/steps/nodes", v, 8) == 2 && v[1] == 3);
+    CHECK(npoints(f, "/steps/000001") == -1);
     H5Fclose(f);
   }
 
@@ -226,13 +263,26 @@ int main(void) {
       H5Dclose(d);
     CHECK(pt[0] == 1 && pt[1] == 2);
     CHECK(kind[0] == MRT_EV_FOLD && kind[1] == MRT_EV_END);
-    double arc = -1;
-    hid_t a = H5Aopen_by_name(f, "/steps/000002", "arclength", H5P_DEFAULT,
-                              H5P_DEFAULT);
-    CHECK(a >= 0 && H5Aread(a, H5T_NATIVE_DOUBLE, &arc) >= 0);
-    if (a >= 0)
-      H5Aclose(a);
-    CHECK(arc == 4.0);
+    double arc[4] = {-1, -1, -1, -1}, br[4] = {-1, -1, -1, -1};
+    CHECK(read_dbl(f, "/steps/arclength", arc, 4) == 3 && arc[2] == 4.0);
+    CHECK(read_dbl(f, "/steps/branch", br, 4) == 3 && br[0] == 0 &&
+          br[2] == 1);
+    CHECK(read_dbl(f, "/steps/event_kind", br, 4) == 3 &&
+          br[1] == MRT_EV_FOLD && br[2] == MRT_EV_END);
+    char *ev[3] = {NULL, NULL, NULL};
+    hid_t st = H5Tcopy(H5T_C_S1);
+    H5Tset_size(st, H5T_VARIABLE);
+    H5Tset_cset(st, H5T_CSET_UTF8);
+    d = H5Dopen2(f, "/steps/event", H5P_DEFAULT);
+    CHECK(npoints(f, "/steps/event") == 3 && d >= 0 &&
+          H5Dread(d, st, H5S_ALL, H5S_ALL, H5P_DEFAULT, ev) >= 0);
+    CHECK(ev[0] && ev[1] && ev[2] && !strcmp(ev[0], "") &&
+          !strcmp(ev[1], "fold") && !strcmp(ev[2], "end"));
+    for (int i = 0; i < 3; i++)
+      H5free_memory(ev[i]);
+    if (d >= 0)
+      H5Dclose(d);
+    H5Tclose(st);
     H5Fclose(f);
   }
   CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);

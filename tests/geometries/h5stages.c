@@ -1,7 +1,8 @@
 /*
  * h5stages.c FILE STAGE STEPS VALUE COLUMN EXPECT RTOL -- check that an
  * HDF5 run file keeps its preparation stage's run under /stages/STAGE in
- * the main run's layout: STEPS converged steps (groups under steps/), the
+ * the main run's layout: STEPS converged steps (layout 2: stacked under
+ * steps/, node_offsets one longer), the
  * last swept value VALUE, and the summary column COLUMN at its last step
  * within RTOL of EXPECT.  Prints what it measured; exit 0 when all hold.
  */
@@ -29,6 +30,18 @@ static int last_of(hid_t f, const char *path, double *v) {
   return rc;
 }
 
+/* Number of elements of a dataset, -1 when it is missing. */
+static long npoints(hid_t f, const char *path) {
+  hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
+  if (d < 0)
+    return -1;
+  hid_t sp = H5Dget_space(d);
+  long n = (long)H5Sget_simple_extent_npoints(sp);
+  H5Sclose(sp);
+  H5Dclose(d);
+  return n;
+}
+
 int main(int argc, char **argv) {
   if (argc != 8) {
     fprintf(stderr, "usage: h5stages FILE STAGE STEPS VALUE COLUMN EXPECT RTOL\n");
@@ -42,20 +55,29 @@ int main(int argc, char **argv) {
     fprintf(stderr, "cannot open %s\n", argv[1]);
     return 1;
   }
-  snprintf(path, sizeof path, "/stages/%s/steps", argv[2]);
-  hid_t g = H5Gopen2(f, path, H5P_DEFAULT);
-  H5G_info_t info = {0};
-  if (g < 0 || H5Gget_info(g, &info) < 0) {
-    printf("FAIL %s missing\n", path);
-    fails++;
-  } else {
-    int ok = (long)info.nlinks == atol(argv[3]);
-    printf("%s %s holds %ld steps, expected %s\n", ok ? "ok  " : "FAIL", path,
-           (long)info.nlinks, argv[3]);
-    fails += !ok;
+  /* layout 2: steps/node_offsets has one entry per step and one more,
+   * and every per-step column of steps/ one per step */
+  static const char *const cols[] = {"value", "nodes", "newton_iters"};
+  snprintf(path, sizeof path, "/stages/%s/steps/node_offsets", argv[2]);
+  long n = npoints(f, path);
+  int ok = n - 1 == atol(argv[3]);
+  printf("%s %s holds %ld steps, expected %s\n", ok ? "ok  " : "FAIL", path,
+         n - 1, argv[3]);
+  fails += !ok;
+  for (int c = 0; c < 3; c++) {
+    snprintf(path, sizeof path, "/stages/%s/steps/%s", argv[2], cols[c]);
+    if (npoints(f, path) != n - 1) {
+      printf("FAIL %s has %ld values, expected %ld\n", path, npoints(f, path),
+             n - 1);
+      fails++;
+    }
   }
-  if (g >= 0)
-    H5Gclose(g);
+  snprintf(path, sizeof path, "/stages/%s/steps/value", argv[2]);
+  double sv;
+  if (last_of(f, path, &sv) < 0 || sv != atof(argv[4])) {
+    printf("FAIL %s last = %g, expected %s\n", path, sv, argv[4]);
+    fails++;
+  }
   snprintf(path, sizeof path, "/stages/%s/summary/value", argv[2]);
   if (last_of(f, path, &value) < 0 || value != atof(argv[4])) {
     printf("FAIL %s last = %g, expected %s\n", path, value, argv[4]);

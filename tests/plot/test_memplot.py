@@ -83,15 +83,22 @@ def fig_named(figs, name):
     raise KeyError(f"{name} not among {sorted(os.path.basename(p) for p in figs)}")
 
 
+def nsteps(g):
+    """Steps in a layout-2 file (docs/output.md): node_offsets has S+1."""
+    return len(g["steps/node_offsets"]) - 1
+
+
 def step_data(f, i, grp=None):
-    g = (grp or f)["steps"][f"{i:06d}"]
+    g = (grp or f)["steps"]
+    o = g["node_offsets"][()]
+    nodes = slice(o[i], o[i + 1])
     names = [n.decode() if isinstance(n, bytes) else n for n in g["y"].attrs["names"]]
-    y = g["y"][()]
+    y = g["y"][nodes]
     pn = [n.decode() if isinstance(n, bytes) else n for n in g["par"].attrs["names"]]
-    par = dict(zip(pn, g["par"][()]))
+    par = dict(zip(pn, g["par"][i]))
     un = [n.decode() if isinstance(n, bytes) else n for n in g["unknowns"].attrs["names"]]
-    unk = dict(zip(un, g["unknowns"][()]))
-    return {n: y[:, j] for j, n in enumerate(names)}, par, unk, g["t"][()]
+    unk = dict(zip(un, g["unknowns"][i]))
+    return {n: y[:, j] for j, n in enumerate(names)}, par, unk, g["t"][nodes]
 
 
 def check_sizes(figs, dpi):
@@ -105,7 +112,7 @@ def check_sizes(figs, dpi):
 
 # ---------------------------------------------------------------- the sweep
 with h5py.File(TUB, "r") as f:
-    S = len(f["steps"])
+    S = nsteps(f)
     outs = list(f["outputs/name"].asstr()[()])
     units = dict(zip(outs, f["outputs/unit"].asstr()[()]))
     value = f["summary/value"][()]
@@ -204,8 +211,8 @@ with h5py.File(TUB, "r") as f:
     same(lines(fig)["sweep"].get_xdata(), pull["summary/value"][()], "stage x")
     same(lines(fig)["sweep"].get_ydata(), pull["summary/F_axial_pN"][()], "stage y")
     ls = lines(fig_named(figs, "pull_shapes.png"))
-    y, par, unk, t = step_data(f, len(pull["steps"]) - 1, pull)
-    same(ls[f"step{len(pull['steps']) - 1}"].get_ydata(), par["R0"] * y["y"], "stage shape")
+    y, par, unk, t = step_data(f, nsteps(pull) - 1, pull)
+    same(ls[f"step{nsteps(pull) - 1}"].get_ydata(), par["R0"] * y["y"], "stage shape")
     plt.close("all")
 
 # ---------------------------------------------------- a continuation (folds)

@@ -72,20 +72,22 @@ def area(grid):
 
 
 with h5py.File(TUB, "r") as f:
-    S = len(f["steps"])
+    S = len(f["steps/node_offsets"]) - 1
     for i in (0, 30, S - 1):
         path = os.path.join(out, "vtk", f"step_{i:06d}.vtu")
         check(os.path.isfile(path), f"{path} missing")
         grid = read(path)
-        g = f["steps"][f"{i:06d}"]
-        y = g["y"][()]
+        g = f["steps"]  # layout 2: step i owns nodes o[i]:o[i+1]
+        o = g["node_offsets"][()]
+        nodes = slice(o[i], o[i + 1])
+        y = g["y"][nodes]
         names = list(g["y"].attrs["names"])
         col = {n if isinstance(n, str) else n.decode(): y[:, j] for j, n in enumerate(names)}
         pn = [n if isinstance(n, str) else n.decode() for n in g["par"].attrs["names"]]
-        par = dict(zip(pn, g["par"][()]))
-        t = g["t"][()]
+        par = dict(zip(pn, g["par"][i]))
+        t = g["t"][nodes]
         N = len(t)
-        m = len(g["phase_offsets"][()]) - 1
+        m = len(g["phase_offsets"][i]) - 1
         R0, kap = par["R0"], par["kappa"]
         check(grid.GetNumberOfPoints() == N * SEG,
               f"step {i}: {grid.GetNumberOfPoints()} points != N*segments = {N * SEG}")
@@ -130,7 +132,7 @@ r = subprocess.run([MEMPLOT, tube, "--vtk", "--segments", "8", "-q", "-o",
                     os.path.join(WORK, "tube")], capture_output=True, text=True)
 check(r.returncode == 0, f"memplot --vtk tube: {r.stderr}")
 with h5py.File(tube, "r") as f:
-    S = len(f["steps"])
+    S = len(f["steps/node_offsets"]) - 1
 ds = ET.parse(os.path.join(WORK, "tube", "tube.pvd")).getroot().findall("./Collection/DataSet")
 check(len(ds) == S, f"tube.pvd lists {len(ds)} steps, the file has {S}")
 check(all(os.path.isfile(os.path.join(WORK, "tube", d.get("file"))) for d in ds), "tube vtu files")
