@@ -1349,10 +1349,32 @@ static int file_id(mrti_h5 *s, int k, struct stat *st) {
              : 0;
 }
 
-/* Create file k under a fresh hidden name beside path, with the header;
- * flushed.  0 or -1 (rep set). */
+/* The bytes of file `from` (flushed) into fd; 0 or -1. */
+static int copy_bytes(mrti_h5 *s, int from, int fd) {
+  void *h = NULL;
+  hsize_t size = 0;
+  if (H5Fget_vfd_handle(s->f[from], H5P_DEFAULT, &h) < 0 || !h ||
+      H5Fget_filesize(s->f[from], &size) < 0)
+    return -1;
+  char buf[16384];
+  for (off_t at = 0; at < (off_t)size;) {
+    size_t want = (off_t)size - at < (off_t)sizeof buf
+                      ? (size_t)((off_t)size - at)
+                      : sizeof buf;
+    ssize_t n = pread(*(int *)h, buf, want, at);
+    if (n <= 0 || pwrite(fd, buf, (size_t)n, at) != n)
+      return -1;
+    at += n;
+  }
+  return 0;
+}
+
+/* Create file k under a fresh hidden name beside path, with the header
+ * (from < 0), or as a copy of file `from` (its header, flushed and not
+ * written since: writing the header costs ten times more than copying
+ * it); flushed.  0 or -1 (rep set). */
 static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
-                       mrt_report *rep) {
+                       int from, mrt_report *rep) {
   int fd = open_temp(s->path, "HDF5", mode, &s->tmp[k], rep);
   if (fd < 0)
     return -1;
@@ -1362,8 +1384,12 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
    * less with the file (docs/performance.md). */
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   errno = 0;
-  if (fapl >= 0 && H5Pset_evict_on_close(fapl, 1) >= 0)
-    s->f[k] = H5Fcreate(s->tmp[k], H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  if (from >= 0 && copy_bytes(s, from, fd) < 0)
+    s->f[k] = -1;
+  else if (fapl >= 0 && H5Pset_evict_on_close(fapl, 1) >= 0)
+    s->f[k] = from >= 0
+                  ? H5Fopen(s->tmp[k], H5F_ACC_RDWR, fapl)
+                  : H5Fcreate(s->tmp[k], H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   else
     s->f[k] = -1;
   if (fapl >= 0)
@@ -1381,7 +1407,7 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
     set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
                           "being opened; nothing written", s->tmp[k]);
     rc = -1;
-  } else {
+  } else if (from < 0) {
     write_header(&s->w, s->f[k], proto, &s->opt, &s->tb, 1);
     write_status(&s->w, s->f[k], proto, &s->opt, &s->tb, 0, 1);
     flush(s, k);
@@ -1471,9 +1497,9 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
     ok = 0;
   }
   /* streaming: the file is in place, "running", before the solve */
-  ok = ok && create_file(s, 0, proto, mode, rep) == 0 &&
+  ok = ok && create_file(s, 0, proto, mode, -1, rep) == 0 &&
        (defer || (swap_in(s, 0, rep) == 0 &&
-                  create_file(s, 1, proto, mode, rep) == 0));
+                  create_file(s, 1, proto, mode, 0, rep) == 0));
   if (!ok) {
     if (s->at_path >= 0) /* the header at path is fine; leave it alone */
       close_file(s, s->at_path);
