@@ -16,7 +16,11 @@
  *     and the file flushed (H5Fflush) from the progress callback in
  *     batches (after H5_INTERVAL = 0.25 s or H5_BATCH = 64 steps; a flush
  *     per step cost a third of a short run), and the final
- *     status, summary and stages are written at the end.  So after kill
+ *     status, summary and stages are written at the end.  HDF5 costs per
+ *     object and per call, not per byte, so the steps are stacked in a
+ *     fixed set of extendible datasets (layout 2, steps_write): a batch
+ *     is one write per dataset, however many steps it holds, and the
+ *     object count does not grow with the run.  So after kill
  *     -9 the file at the path holds every step flushed so far, with
  *     @status "running"; SIGINT/SIGTERM end with @status "interrupted"
  *     and every converged step.
