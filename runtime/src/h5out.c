@@ -748,8 +748,9 @@ static void steps_write(h5w *w, hid_t f, const mrt_run *run, int from,
       size_t r = 0;
       for (int i = from; i < ns; i++) {
         const mrt_solution *sol = &run->steps[i].sol;
-        memcpy(buf + r, q ? sol->tau : sol->t,
-               (size_t)sol->n_total * sizeof *buf);
+        const double *v = q ? sol->tau : sol->t;
+        if (v && sol->n_total > 0)
+          memcpy(buf + r, v, (size_t)sol->n_total * sizeof *buf);
         r += (size_t)sol->n_total;
       }
       ext_put(w, g, q ? "tau" : "t", H5T_NATIVE_DOUBLE, row0, row0 + rows,
@@ -759,13 +760,15 @@ static void steps_write(h5w *w, hid_t f, const mrt_run *run, int from,
     for (int i = from; i < ns; i++) {
       const mrt_solution *sol = &run->steps[i].sol;
       size_t c = (size_t)sol->n_total * (size_t)n;
-      memcpy(buf + r, sol->y, c * sizeof *buf);
+      if (sol->y && c > 0)
+        memcpy(buf + r, sol->y, c * sizeof *buf);
       r += c;
     }
     ext_put(w, g, "y", H5T_NATIVE_DOUBLE, row0, row0 + rows, n, buf);
     for (int i = from; i < ns; i++)
-      memcpy(ib + (size_t)(i - from) * (size_t)m1, run->steps[i].sol.off,
-             (size_t)m1 * sizeof *ib);
+      for (int j = 0; j < m1; j++)
+        ib[(size_t)(i - from) * (size_t)m1 + (size_t)j] =
+            run->steps[i].sol.off ? run->steps[i].sol.off[j] : 0;
     ext_put(w, g, "phase_offsets", H5T_NATIVE_INT, from, ns, m1, ib);
     steps_table(w, g, run, from, ns, "unknowns", P->n_unknown, 0, buf);
     steps_table(w, g, run, from, ns, "outputs", P->n_output, 1, buf);
