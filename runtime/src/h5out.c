@@ -1085,7 +1085,13 @@ static void write_final(h5w *w, hid_t f, const mrt_run *run,
                         int written, double *dv, int *iv) {
   int ns = run->n_steps, no = run->P->n_output;
   write_steps(w, f, run, tb, written, ns, dv, iv);
-  if (written > 0 && no > 0) {
+  /* Only sweep derivative outputs change after their step was written
+   * (mrt_run_derivatives; a continuation may relabel its points): a sweep
+   * without them has nothing to rewrite. */
+  int redo = run->is_cont;
+  for (int o = 0; o < no; o++)
+    redo |= run->P->outputs[o].d_num >= 0;
+  if (written > 0 && no > 0 && redo) {
     hid_t g = h5_open(w, f, "summary");
     summary_write(w, g, run, tb, 0, ns, dv, iv);
     h5_close(w, g);
