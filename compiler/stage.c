@@ -28,6 +28,25 @@ static int stage_param(const Model *m, const Stage *g, const bool *freed,
   return -1;
 }
 
+/* A stage's sweep or continuation over one of the main problem's
+ * parameters (p < n_param) ends at the main problem's value of it, so that
+ * `--set` moves it (plan.c): a written end other than that parameter's
+ * default would be silently replaced, so it is an error. */
+static void check_stage_end(Sema *S, const Model *m, const Stmt *st, int p,
+                            double to, Loc loc, const char *what) {
+  if (p >= m->n_param || to == m->params[p].value)
+    return;
+  char num[32];
+  dag_format_num(num, sizeof num, m->params[p].value);
+  diag_error(S->cc, loc,
+             arena_printf("write 'to %s': a stage's %s over a parameter of "
+                          "the main problem ends at the value the main run "
+                          "starts from (its default, or --set)",
+                          num, what),
+             "stage '%s' runs '%s' to %g, but it would end at %s, the "
+             "parameter's default", st->name, m->params[p].name, to, num);
+}
+
 bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
   int n_param = m->n_param, nu = m->n_unknown;
   int *free_of = arena_alloc(((size_t)n_param + 1) * sizeof *free_of); /* 1+pos */
@@ -145,6 +164,7 @@ bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
     if (p < 0)
       check_not_a_param(S, st->cont, st->name);
     else if (check_cont_values(S, st->cont, &c)) {
+      check_stage_end(S, m, st, p, c.to, st->cont->hi->loc, "continuation");
       c.on = true;
       c.param = p;
       c.line = st->cont->loc.line;
@@ -173,6 +193,8 @@ bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
             "the sweep of '%s' goes from %g to %g", sw->name, lo, hi);
         ok = false;
       }
+      if (ok)
+        check_stage_end(S, m, st, p, hi, sw->hi->loc, "sweep");
       if (ok) {
         g->sweep_param = p;
         g->sweep_from = lo;

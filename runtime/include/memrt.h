@@ -58,6 +58,11 @@ const char *mrt_status_name(int status);
 typedef void (*mrt_progress_fn)(void *data, int done, int planned,
                                 double value);
 
+/* Progress of a preparation stage: as mrt_progress_fn, with the stage's
+ * index in mrt_problem.stages. */
+typedef void (*mrt_stage_progress_fn)(void *data, int stage, int done,
+                                      int planned, double value);
+
 typedef struct mrt_options {
   double rtol;      /* bvp4c RelTol (default 1e-3)  */
   double atol;      /* bvp4c AbsTol (default 1e-6)  */
@@ -76,7 +81,7 @@ typedef struct mrt_options {
   const volatile int *interrupt;
   /* NULL, or called after every kept step of a preparation stage's run
    * (the run's own progress callback sees only the main run's steps). */
-  mrt_progress_fn stage_progress;
+  mrt_stage_progress_fn stage_progress;
   void *stage_progress_data;
   /* collocation scheme (mrt_scheme_kind): default the problem's, else
    * MRT_SCHEME_LOBATTO3 */

@@ -692,11 +692,12 @@ static void progress_bar(const cli *c, const mrt_run *run, int done,
 }
 
 /* A preparation stage's bar: its name and its own parameter. */
-static void on_stage_progress(void *data, int done, int planned,
+static void on_stage_progress(void *data, int stage, int done, int planned,
                               double value) {
   const cli *c = data;
   const mrt_problem *P = c->P;
-  const mrt_stage *S = P->n_stage > 0 ? &P->stages[P->n_stage - 1] : NULL;
+  const mrt_stage *S =
+      stage >= 0 && stage < P->n_stage ? &P->stages[stage] : NULL;
   const char *name = S && S->name && *S->name ? S->name : "prep";
   int sp = S ? (S->cont ? S->cont->param
                         : S->sweep_steps > 0 ? S->sweep_param : -1)

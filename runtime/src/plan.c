@@ -88,6 +88,18 @@ static int stage_start(const mrt_problem *P, const mrt_view *W,
   return MRT_OK;
 }
 
+/* A stage's progress callback: the user's, told which stage it is. */
+typedef struct {
+  mrt_stage_progress_fn fn;
+  void *data;
+  int stage;
+} stage_bar;
+
+static void stage_bar_step(void *d, int done, int planned, double value) {
+  const stage_bar *b = d;
+  b->fn(b->data, b->stage, done, planned, value);
+}
+
 /* Run stage st of P at par from cur (empty: the problem's guess); on
  * MRT_OK cur holds its end in the problem's numbering and par the freed
  * parameters' solved values.  *out gets the stage's run (allocated, its
@@ -103,6 +115,10 @@ static int stage_run(const mrt_problem *P, const mrt_options *opt,
   mrt_start s;
   char err[256];
   int status, i, q;
+  stage_bar bar = {opt ? opt->stage_progress : NULL,
+                   opt ? opt->stage_progress_data : NULL,
+                   (int)(st - P->stages)};
+  mrt_progress_fn bar_fn = bar.fn ? stage_bar_step : NULL;
   *out = NULL;
   if (!W || !run || !vpar) {
     free(W);
@@ -131,9 +147,7 @@ static int stage_run(const mrt_problem *P, const mrt_options *opt,
     c.param = mrt_view_param(W, q);
     if (q >= 0 && q < n_param)
       c.to = par[q];
-    status = mrt_cont_from(P, opt, &s, &c, 0, run,
-                           opt ? opt->stage_progress : NULL,
-                           opt ? opt->stage_progress_data : NULL);
+    status = mrt_cont_from(P, opt, &s, &c, 0, run, bar_fn, &bar);
   } else {
     mrt_sweep sw = {-1, 0.0, 0.0, 0};
     if (st->sweep_steps > 0) {
@@ -144,8 +158,7 @@ static int stage_run(const mrt_problem *P, const mrt_options *opt,
       sw.steps = st->sweep_steps;
     }
     status = mrt_sweep_from(P, opt, &s, sw.param >= 0 ? &sw : NULL, run,
-                            opt ? opt->stage_progress : NULL,
-                            opt ? opt->stage_progress_data : NULL);
+                            bar_fn, &bar);
   }
   mrt_solution_free(&s.guess);
   run->stage = st;

@@ -97,3 +97,9 @@ if(MEMC_FUZZ)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fuzz
                    ${CMAKE_BINARY_DIR}/tests/fuzz)
 endif()
+
+# two preparation stages: each stage's progress bar names that stage
+add_test(NAME cli.stage_bar
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/stage_bar.sh $<TARGET_FILE:memc>
+          ${CMAKE_CURRENT_SOURCE_DIR}/stages2.mem ${CMAKE_CURRENT_BINARY_DIR}/stage_bar)
+set_tests_properties(cli.stage_bar PROPERTIES LABELS cli)
