@@ -9,6 +9,9 @@
  * by node id, a topological order because children are always older.
  * Temps are evaluated eagerly even when only one branch of a conditional
  * needs them; the code has no side effects, so that only costs time.
+ * The fused rhs program (rhs_fused, ABI 4) is one program over the roots
+ * of rhs, rhs_jac and rhs_pjac: the same nodes, so the same operations
+ * (bit for bit the same values), with each shared temp computed once.
  */
 #include "memc.h"
 
@@ -85,13 +88,13 @@ CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d) {
   int n_param = m->n_param;
   int ne = 2 * n_phase * n;
   CseModel *cm = arena_alloc(sizeof *cm);
-  int big = n * n + n * nu + n + n * n_param + nc * ne + nc * nu + nc * n_param +
+  int big = 2 * n + n * n + n * nu + n * n_param + nc * ne + nc * nu + nc * n_param +
             2 * n_phase * nu + 2 * n_phase * n_param + 2 * n_phase + nu + m->n_oexpr +
             m->n_output + 1;
   Expr **buf = arena_alloc((size_t)big * sizeof *buf);
   for (int f = 0; f < CSE__COUNT; f++) {
     bool per_phase = f == CSE_RHS || f == CSE_RHS_JAC || f == CSE_RHS_PJAC ||
-                     f == CSE_GUESS;
+                     f == CSE_GUESS || f == CSE_RHS_FUSED;
     cm->n_prog[f] = per_phase ? n_phase : 1;
     cm->prog[f] = arena_alloc((size_t)(cm->n_prog[f] + 1) * sizeof(CseProg *));
   }
@@ -102,6 +105,13 @@ CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d) {
     e = cat(e, d->dfdt + k * n, n);
     cm->prog[CSE_RHS_JAC][k] = cse_build(cc, buf, (int)(e - buf));
     cm->prog[CSE_RHS_PJAC][k] = cse_build(cc, d->dfdp + k * n * n_param, n * n_param);
+    /* f, dfdy, dfdu, dfdt, dfdp: the three programs' roots as one */
+    e = cat(buf, m->rhs + k * n, n);
+    e = cat(e, d->dfdy + k * n * n, n * n);
+    e = cat(e, d->dfdu + k * n * nu, n * nu);
+    e = cat(e, d->dfdt + k * n, n);
+    e = cat(e, d->dfdp + k * n * n_param, n * n_param);
+    cm->prog[CSE_RHS_FUSED][k] = cse_build(cc, buf, (int)(e - buf));
     cm->prog[CSE_GUESS][k] = cse_build(cc, m->guess + k * n, n);
   }
   Expr **e;
@@ -142,6 +152,7 @@ const char *cse_fn_name(CseFn f) {
       [CSE_BOUNDS_JAC] = "bounds_jac", [CSE_BOUNDS_PJAC] = "bounds_pjac",
       [CSE_UNK_GUESS] = "unknown_guess",
       [CSE_OEXPR] = "oexpr",     [CSE_OUTPUT] = "output",
+      [CSE_RHS_FUSED] = "rhs_fused",
   };
   return (f >= 0 && f < CSE__COUNT) ? names[f] : "?";
 }
@@ -151,7 +162,7 @@ void cse_dump(FILE *fp, const CseModel *cm) {
     for (int k = 0; k < cm->n_prog[f]; k++) {
       const CseProg *p = cm->prog[f][k];
       if (cm->n_prog[f] > 1 || f == CSE_RHS || f == CSE_RHS_JAC ||
-          f == CSE_RHS_PJAC || f == CSE_GUESS)
+          f == CSE_RHS_PJAC || f == CSE_GUESS || f == CSE_RHS_FUSED)
         fprintf(fp, "%s phase %d: %d temps, %d roots\n", cse_fn_name(f), k,
                 p->n_temp, p->n_root);
       else

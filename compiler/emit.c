@@ -15,6 +15,9 @@
  * includes the parameter Jacobians of ABI 2 (rhs_pjac, bc_pjac,
  * bounds_pjac), emitted for every problem and stage, and a `continue`
  * becomes a static const mrt_continuation that .cont points to.
+ * ABI 4 adds rhs_fused, rhs, rhs_jac and rhs_pjac as one program (their
+ * shared temps, sin/cos/tanh above all, computed once; f and dfdp
+ * optional) and rhs_pmask, the parameters each phase's dfdp depends on.
  */
 #define _POSIX_C_SOURCE 200809L /* open_memstream */
 #include "memc.h"
@@ -31,6 +34,7 @@ typedef struct Em {
   const Model *m;
   int phase;       /* the phase the per-phase notes refer to */
   bool *used_sign; /* set when memc_sign is called (the helper is emitted) */
+  const CseModel *cm; /* the programs (rhs_pmask reads rhs_pjac's roots) */
 } Em;
 
 
@@ -469,6 +473,7 @@ typedef struct Seg {
   bool sparse;
   void (*note)(Em *, int);
   bool (*above)(Em *, int, const char *indent);
+  bool opt; /* put_fused_prog: out may be NULL (then it is not written) */
 } Seg;
 
 /* Emit the body of one program: its temps then each output segment. */
@@ -480,6 +485,64 @@ static void put_prog(Em *E, const CseProg *p, const Seg *segs, int n_seg,
     put_roots(E, p, from, segs[s].count, segs[s].out, segs[s].sparse, indent,
               segs[s].note, segs[s].above);
     from += segs[s].count;
+  }
+}
+
+/* Marks in grp[] (by node id) the groups whose roots reach each node. */
+static void mark_group(const Expr *e, int *grp, int n_slot, int bit) {
+  if (!e || e->kind == E_NUM || e->kind == E_VAR || e->id >= n_slot ||
+      (grp[e->id] & bit))
+    return;
+  grp[e->id] |= bit;
+  mark_group(e->a, grp, n_slot, bit);
+  mark_group(e->b, grp, n_slot, bit);
+  mark_group(e->c, grp, n_slot, bit);
+}
+
+/* The body of a fused program (rhs_fused): its segments' roots in one
+ * program, where an optional segment (Seg.opt) is written only when its
+ * output is not NULL.  The temps of the required segments, and those
+ * two segments share, come first; a temp only one optional segment needs
+ * is computed inside that segment's `if (out) { ... }`.  Every temp and
+ * root is the same expression as in the separate programs. */
+static void put_fused_prog(Em *E, const CseProg *p, const Seg *segs,
+                           int n_seg, const char *indent) {
+  FILE *fp = E->fp;
+  int *grp = arena_alloc((size_t)(p->n_slot + 1) * sizeof *grp);
+  int *sgrp = arena_alloc((size_t)(n_seg + 1) * sizeof *sgrp);
+  int from = 0;
+  for (int s = 0; s < n_seg; s++) {
+    sgrp[s] = segs[s].opt ? 1 << (s + 1) : 1; /* bit 0: always written */
+    for (int i = 0; i < segs[s].count; i++)
+      mark_group(p->roots[from + i], grp, p->n_slot, sgrp[s]);
+    from += segs[s].count;
+  }
+  char *inner = arena_printf("%s  ", indent);
+  for (int i = 0; i < p->n_temp; i++) { /* bit 0, or more than one bit */
+    int g = grp[p->temps[i]->id];
+    if ((g & 1) || (g & (g - 1))) {
+      fprintf(fp, "%sconst double t%d = ", indent, i);
+      expr(fp, p, p->temps[i], true, E->used_sign);
+      fputs(";\n", fp);
+    }
+  }
+  from = 0;
+  for (int s = 0; s < n_seg; s++) {
+    const Seg *sg = &segs[s];
+    if (sg->count > 0 && sg->opt) {
+      fprintf(fp, "%sif (%s) {\n", indent, sg->out);
+      for (int i = 0; i < p->n_temp; i++)
+        if (grp[p->temps[i]->id] == sgrp[s]) {
+          fprintf(fp, "%sconst double t%d = ", inner, i);
+          expr(fp, p, p->temps[i], true, E->used_sign);
+          fputs(";\n", fp);
+        }
+    }
+    put_roots(E, p, from, sg->count, sg->out, sg->sparse,
+              sg->opt ? inner : indent, sg->note, sg->above);
+    if (sg->count > 0 && sg->opt)
+      fprintf(fp, "%s}\n", indent);
+    from += sg->count;
   }
 }
 
@@ -522,8 +585,12 @@ static void item_end(Em *E, Text *t, const char *base) {
 
 /* A per-phase function: phases whose code is the same text share one
  * case (their notes included, so sharing never hides a difference). */
-static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
-                       const char *const *args, const Seg *segs, int n_seg) {
+typedef void (*ProgFn)(Em *E, const CseProg *p, const Seg *segs, int n_seg,
+                       const char *indent);
+
+static void put_phased_by(Em *E, const CseModel *cm, CseFn f,
+                          const char *params, const char *const *args,
+                          const Seg *segs, int n_seg, ProgFn prog) {
   Text item;
   item_begin(E, &item);
   int m = cm->n_prog[f];
@@ -532,7 +599,7 @@ static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
     Text t;
     text_begin(E, &t);
     E->phase = k;
-    put_prog(E, cm->prog[f][k], segs, n_seg, "    ");
+    prog(E, cm->prog[f][k], segs, n_seg, "    ");
     body[k] = text_end(E, &t);
   }
   FILE *fp = E->fp;
@@ -561,6 +628,11 @@ static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
   item_end(E, &item, cse_fn_name(f));
 }
 
+static void put_phased(Em *E, const CseModel *cm, CseFn f, const char *params,
+                       const char *const *args, const Seg *segs, int n_seg) {
+  put_phased_by(E, cm, f, params, args, segs, n_seg, put_prog);
+}
+
 static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
                       const char *const *args, const Seg *segs, int n_seg) {
   Text item;
@@ -577,8 +649,8 @@ static void put_functions(Em *E, const CseModel *cm) {
   int n_param = m->n_param;
   int ne = 2 * n_phase * n;
   {
-    static const char *const a[] = {"phase", "t", "y", "par", "unk", NULL};
-    Seg s[] = {{"f", n, false, note_f, above_f}};
+    static const char *const a[] = {"phase", "t", "y", "par", "unk", NULL, false};
+    Seg s[] = {{"f", n, false, note_f, above_f, false}};
     put_phased(E, cm, CSE_RHS,
                "int phase, double t, const double *y, const double *par,\n"
                "                const double *unk, double *f",
@@ -587,9 +659,9 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t",    "y",    "par",
                                     "unk",   "dfdy", "dfdu", "dfdt", NULL};
-    Seg s[] = {{"dfdy", n * n, true, note_dfdy, NULL},
-               {"dfdu", n * nu, true, note_dfdu, NULL},
-               {"dfdt", n, true, note_dfdt, NULL}};
+    Seg s[] = {{"dfdy", n * n, true, note_dfdy, NULL, false},
+               {"dfdu", n * nu, true, note_dfdu, NULL, false},
+               {"dfdt", n, true, note_dfdt, NULL, false}};
     put_phased(E, cm, CSE_RHS_JAC,
                "int phase, double t, const double *y,\n"
                "                    const double *par, const double *unk,\n"
@@ -599,7 +671,7 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t",   "y",    "par",
                                     "unk",   "dfdp", NULL};
-    Seg s[] = {{"dfdp", n * n_param, true, note_dfdp, NULL}};
+    Seg s[] = {{"dfdp", n * n_param, true, note_dfdp, NULL, false}};
     put_phased(E, cm, CSE_RHS_PJAC,
                "int phase, double t, const double *y,\n"
                "                     const double *par, const double *unk,\n"
@@ -607,8 +679,25 @@ static void put_functions(Em *E, const CseModel *cm) {
                a, s, 1);
   }
   {
-    static const char *const a[] = {"ends", "par", "unk", "g", NULL};
-    Seg s[] = {{"g", nc, false, note_bc, above_g}};
+    /* ABI 4: f and its Jacobians from one program (optional f, dfdp) */
+    static const char *const a[] = {"phase", "t",    "y",    "par",
+                                    "unk",   "f",    "dfdy", "dfdu",
+                                    "dfdt",  "dfdp", NULL};
+    Seg s[] = {{"f", n, false, note_f, above_f, true},
+               {"dfdy", n * n, true, note_dfdy, NULL, false},
+               {"dfdu", n * nu, true, note_dfdu, NULL, false},
+               {"dfdt", n, true, note_dfdt, NULL, false},
+               {"dfdp", n * n_param, true, note_dfdp, NULL, true}};
+    put_phased_by(E, cm, CSE_RHS_FUSED,
+                  "int phase, double t, const double *y,\n"
+                  "                      const double *par, const double *unk,\n"
+                  "                      double *f, double *dfdy, double *dfdu,\n"
+                  "                      double *dfdt, double *dfdp",
+                  a, s, 5, put_fused_prog);
+  }
+  {
+    static const char *const a[] = {"ends", "par", "unk", "g", NULL, false};
+    Seg s[] = {{"g", nc, false, note_bc, above_g, false}};
     put_plain(E, cm, CSE_BC,
               "const double *ends, const double *par, const double *unk,\n"
               "               double *g",
@@ -617,56 +706,56 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"ends", "par", "unk", "dgde", "dgdu",
                                     NULL};
-    Seg s[] = {{"dgde", nc * ne, true, note_dgde, NULL},
-               {"dgdu", nc * nu, true, note_dgdu, NULL}};
+    Seg s[] = {{"dgde", nc * ne, true, note_dgde, NULL, false},
+               {"dgdu", nc * nu, true, note_dgdu, NULL, false}};
     put_plain(E, cm, CSE_BC_JAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                   double *dgde, double *dgdu",
               a, s, 2);
   }
   {
-    static const char *const a[] = {"ends", "par", "unk", "dgdp", NULL};
-    Seg s[] = {{"dgdp", nc * n_param, true, note_dgdp, NULL}};
+    static const char *const a[] = {"ends", "par", "unk", "dgdp", NULL, false};
+    Seg s[] = {{"dgdp", nc * n_param, true, note_dgdp, NULL, false}};
     put_plain(E, cm, CSE_BC_PJAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                    double *dgdp",
               a, s, 1);
   }
   {
-    static const char *const a[] = {"par", "unk", "start", "len", NULL};
-    Seg s[] = {{"start", n_phase, false, NULL, NULL}, {"len", n_phase, false, NULL, NULL}};
+    static const char *const a[] = {"par", "unk", "start", "len", NULL, false};
+    Seg s[] = {{"start", n_phase, false, NULL, NULL, false}, {"len", n_phase, false, NULL, NULL, false}};
     put_plain(E, cm, CSE_BOUNDS,
               "const double *par, const double *unk, double *start,\n"
               "                   double *len",
               a, s, 2);
   }
   {
-    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
-    Seg s[] = {{"dstart", n_phase * nu, true, NULL, NULL},
-               {"dlen", n_phase * nu, true, NULL, NULL}};
+    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL, false};
+    Seg s[] = {{"dstart", n_phase * nu, true, NULL, NULL, false},
+               {"dlen", n_phase * nu, true, NULL, NULL, false}};
     put_plain(E, cm, CSE_BOUNDS_JAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                       double *dlen",
               a, s, 2);
   }
   {
-    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
-    Seg s[] = {{"dstart", n_phase * n_param, true, note_dstart_p, NULL},
-               {"dlen", n_phase * n_param, true, note_dlen_p, NULL}};
+    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL, false};
+    Seg s[] = {{"dstart", n_phase * n_param, true, note_dstart_p, NULL, false},
+               {"dlen", n_phase * n_param, true, note_dlen_p, NULL, false}};
     put_plain(E, cm, CSE_BOUNDS_PJAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                        double *dlen",
               a, s, 2);
   }
   {
-    static const char *const a[] = {"par", "unk", NULL};
-    Seg s[] = {{"unk", nu, false, NULL, NULL}};
+    static const char *const a[] = {"par", "unk", NULL, false};
+    Seg s[] = {{"unk", nu, false, NULL, NULL, false}};
     put_plain(E, cm, CSE_UNK_GUESS, "const double *par, double *unk", a, s,
               1);
   }
   {
-    static const char *const a[] = {"phase", "t", "par", "unk", "y", NULL};
-    Seg s[] = {{"y", n, false, NULL, above_guess}};
+    static const char *const a[] = {"phase", "t", "par", "unk", "y", NULL, false};
+    Seg s[] = {{"y", n, false, NULL, above_guess, false}};
     put_phased(E, cm, CSE_GUESS,
                "int phase, double t, const double *par,\n"
                "                  const double *unk, double *y",
@@ -675,15 +764,15 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t", "y", "par", "unk", "q",
                                     NULL};
-    Seg s[] = {{"q", m->n_oexpr, false, NULL, NULL}};
+    Seg s[] = {{"q", m->n_oexpr, false, NULL, NULL, false}};
     put_plain(E, cm, CSE_OEXPR,
               "int phase, double t, const double *y, const double *par,\n"
               "                  const double *unk, double *q",
               a, s, 1);
   }
   {
-    static const char *const a[] = {"agg", "par", "unk", "out", NULL};
-    Seg s[] = {{"out", m->n_output, false, NULL, NULL}};
+    static const char *const a[] = {"agg", "par", "unk", "out", NULL, false};
+    Seg s[] = {{"out", m->n_output, false, NULL, NULL, false}};
     put_plain(E, cm, CSE_OUTPUT,
               "const double *agg, const double *par, const double *unk,\n"
               "                   double *out",
@@ -816,6 +905,32 @@ static void tab_bc_mask_ends(Em *E, const char *name) {
 static void tab_bc_mask_unk(Em *E, const char *name) {
   put_mask(E, name, V_UNKNOWN, E->m->n_unknown);
 }
+/* ABI 4: per phase, the parameters whose dfdp column is not identically
+ * +0 (some root of rhs_pjac in that column is not the literal +0), so the
+ * runtime can skip rhs_pjac where no needed column may be nonzero. */
+static void tab_rhs_pmask(Em *E, const char *name) {
+  FILE *fp = E->fp;
+  const Model *m = E->m;
+  int n = m->n_state, np = m->n_param;
+  if (m->n_phase * np <= 0)
+    return;
+  fprintf(fp, "\nstatic const unsigned char %s[%d] = {", name,
+          m->n_phase * np);
+  for (int k = 0; k < m->n_phase; k++) {
+    const CseProg *p = E->cm->prog[CSE_RHS_PJAC][k];
+    fputs("\n    ", fp);
+    for (int q = 0; q < np; q++) {
+      bool nz = false;
+      for (int i = 0; i < n && !nz; i++)
+        nz = !is_pos_zero(p->roots[i * np + q]);
+      fprintf(fp, "%d,", nz ? 1 : 0);
+    }
+    fputs(" /* ", fp);
+    put_comment_text(fp, m->phases[k].name);
+    fputs(" */", fp);
+  }
+  fputs("\n};\n", fp);
+}
 static void tab_rhs_line(Em *E, const char *name) {
   const Model *m = E->m;
   int count = m->n_phase * m->n_state;
@@ -871,6 +986,7 @@ static void put_tables(Em *E) {
   put_table(E, "aggs", tab_aggs);
   put_table(E, "bc_mask_ends", tab_bc_mask_ends);
   put_table(E, "bc_mask_unk", tab_bc_mask_unk);
+  put_table(E, "rhs_pmask", tab_rhs_pmask);
   put_table(E, "rhs_line", tab_rhs_line);
   put_table(E, "bc_line", tab_bc_line);
   put_table(E, "bc_text", tab_bc_text);
@@ -1046,6 +1162,8 @@ static void put_problem(Em *E) {
                                                 : "NULL");
   if (m->n_stage > 0)
     fprintf(fp, "    .n_stage = %d,\n    .stages = stages,\n", m->n_stage);
+  fprintf(fp, "    .rhs_fused = rhs_fused,\n    .rhs_pmask = %s,\n",
+          or_null(n_phase * m->n_param > 0, "rhs_pmask"));
   fputs("};\n", fp);
 }
 
@@ -1073,7 +1191,7 @@ typedef struct Ctx {
 
 /* The problem's functions and tables, its stages (data), the problem. */
 static void put_all(Ctx *c, FILE *fp) {
-  Em E = {c->cc, fp, c->m, 0, &c->used_sign};
+  Em E = {c->cc, fp, c->m, 0, &c->used_sign, c->cm};
   put_table(&E, "spec_source", tab_spec_source);
   put_functions(&E, c->cm);
   put_tables(&E);

@@ -343,11 +343,14 @@ CseProg *cse_build(Memc *cc, Expr **roots, int n_root);
  *   BC_PJAC dgdp[nc*n_param]; BOUNDS start[m], len[m]; BOUNDS_JAC
  *   dstart[m*nu], dlen[m*nu]; BOUNDS_PJAC dstart[m*n_param],
  *   dlen[m*n_param];
- *   UNK_GUESS unk[nu]; OEXPR q[n_oexpr]; OUTPUT out[n_output].         */
+ *   UNK_GUESS unk[nu]; OEXPR q[n_oexpr]; OUTPUT out[n_output];
+ *   RHS_FUSED (ABI 4) the roots of RHS, RHS_JAC and RHS_PJAC in that
+ *   order, as one program, so the three share their temps (the
+ *   transcendental calls above all).                                  */
 typedef enum CseFn {
   CSE_RHS, CSE_RHS_JAC, CSE_RHS_PJAC, CSE_GUESS, CSE_BC, CSE_BC_JAC,
   CSE_BC_PJAC, CSE_BOUNDS, CSE_BOUNDS_JAC, CSE_BOUNDS_PJAC, CSE_UNK_GUESS,
-  CSE_OEXPR, CSE_OUTPUT, CSE__COUNT
+  CSE_OEXPR, CSE_OUTPUT, CSE_RHS_FUSED, CSE__COUNT
 } CseFn;
 typedef struct CseModel {
   CseProg **prog[CSE__COUNT];

@@ -184,6 +184,81 @@ static void rhs_pjac(int phase, double t, const double *y,
   }
 }
 
+static void rhs_fused(int phase, double t, const double *y,
+                      const double *par, const double *unk,
+                      double *f, double *dfdy, double *dfdu,
+                      double *dfdt, double *dfdp) {
+  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)f; (void)dfdy; (void)dfdu; (void)dfdt; (void)dfdp;
+  switch (phase) {
+  case 0: case 1: { /* outer, inner */
+    const double t0 = cos(y[2]);
+    const double t1 = t0 / y[0];
+    const double t2 = sin(y[2]);
+    const double t3 = t2 / y[0];
+    const double t4 = 2.0 * y[0];
+    const double t5 = pow(y[0], 2.0);
+    const double t6 = (t4 * y[3] - t2) / t5;
+    const double t7 = y[4] / t5;
+    const double t8 = t - par[4];
+    const double t9 = tanh(par[7] * t8);
+    const double t10 = t - (par[4] - par[6]);
+    const double t11 = tanh(par[7] * t10);
+    const double t12 = 0.5 * (t11 - t9);
+    const double t13 = 2.0 * y[3];
+    const double t14 = pow(y[3], 2.0);
+    const double t15 = t14 + y[5];
+    const double t16 = y[3] - t3;
+    const double t17 = t14 + pow(t16, 2.0);
+    const double t18 = 1.0 - t11 * t11;
+    const double t19 = 1.0 - t9 * t9;
+    const double t20 = t3 / y[0];
+    const double t21 = 2.0 * t16;
+    const double t22 = t18 * par[7];
+    if (f) {
+      /* x' = cos(psi) / x   (line 46) */
+      f[0] = t1;
+      /* y' = sin(psi) / x   (line 47) */
+      f[1] = t3;
+      /* psi' = (2*x*h - sin(psi)) / x^2   (line 48) */
+      f[2] = t6;
+      /* h' = l / x^2   (line 49) */
+      f[3] = t7;
+      /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 50) */
+      f[4] = unk[0] * t12 + t13 * t15 - t13 * t17;
+      /* lam' = 0   (line 51) */
+      f[5] = 0.0;
+    }
+    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
+    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
+    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
+    dfdy[6] = -t20; /* d y' / d x */
+    dfdy[8] = t1; /* d y' / d psi */
+    dfdy[12] = t13 / t5 - t6 * t4 / t5; /* d psi' / d x */
+    dfdy[14] = -t0 / t5; /* d psi' / d psi */
+    dfdy[15] = t4 / t5; /* d psi' / d h */
+    dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
+    dfdy[22] = 1.0 / t5; /* d h' / d l */
+    dfdy[24] = -(t13 * (t21 * t20)); /* d l' / d x */
+    dfdy[26] = -(t13 * (t21 * -t1)); /* d l' / d psi */
+    dfdy[27] = 2.0 * t15 + t13 * t13 - (2.0 * t17 + t13 * (t13 + t21)); /* d l' / d h */
+    dfdy[29] = t13; /* d l' / d lam */
+    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
+    dfdu[4] = t12; /* d l' / d p_c */
+    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
+    dfdt[4] = unk[0] * (0.5 * (t22 - t19 * par[7])); /* d l' / d alpha */
+    if (dfdp) {
+      const double t23 = -par[7];
+      for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
+      dfdp[40] = unk[0] * (0.5 * (t18 * t23 - t19 * t23)); /* d l' / d a_bp, line 50 */
+      dfdp[42] = unk[0] * (0.5 * t22); /* d l' / d a_rad, line 50 */
+      dfdp[43] = unk[0] * (0.5 * (t18 * t10 - t19 * t8)); /* d l' / d g, line 50 */
+    }
+    break;
+  }
+  default: break;
+  }
+}
+
 static void bc(const double *ends, const double *par, const double *unk,
                double *g) {
   (void)ends; (void)par; (void)unk; (void)g;
@@ -422,6 +497,11 @@ static const unsigned char bc_mask_unk[13] = {
     0,  0,  0,  0,  0,  0,  0,  0,  0,  0,  0,  0,  0,
 };
 
+static const unsigned char rhs_pmask[18] = {
+    0,0,0,0,1,0,1,1,0, /* outer */
+    0,0,0,0,1,0,1,1,0, /* inner */
+};
+
 static const int rhs_line[12] = {
     46, 47, 48, 49, 50, 51, 46, 47, 48, 49, 50, 51,
 };
@@ -521,6 +601,8 @@ const mrt_problem memc_problem = {
     .cont = &cont,
     .n_stage = 1,
     .stages = stages,
+    .rhs_fused = rhs_fused,
+    .rhs_pmask = rhs_pmask,
 };
 
 #ifndef MEMC_NO_MAIN

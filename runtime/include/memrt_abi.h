@@ -28,6 +28,8 @@
  *   rtol, atol, max_nodes      0: the runtime's defaults
  *   sweep_steps                0: no default sweep (sweep_param ignored)
  *   cont, stages, rhs_pjac...  NULL: none
+ *   rhs_fused                  NULL: none (rhs, rhs_jac, rhs_pjac apart)
+ *   rhs_pmask                  NULL: every dfdp column may be nonzero
  *   states/params/unknowns/
  *   outputs/phases names       NULL tables are refused where a name is
  *                              needed; a NULL name reads as ""
@@ -42,6 +44,9 @@
  *      mrt_stats.scheme; MRT_SCHEME_MIRK6); stages as data (mrt_stage: n_stage,
  *      stages) replace the second problem (prep, stage_name); no default
  *      sweep is spelled sweep_steps = 0; NULL bc masks are dense
+ *   4  the fused right-hand side (rhs_fused: f and its Jacobians at one
+ *      point from one program) and the parameter Jacobian's column mask
+ *      (rhs_pmask); both optional, appended at the end
  */
 #ifndef MEMRT_ABI_H
 #define MEMRT_ABI_H
@@ -50,7 +55,7 @@
 extern "C" {
 #endif
 
-#define MRT_ABI_VERSION 3
+#define MRT_ABI_VERSION 4
 
 
 /* Name, unit and one-line doc of a parameter, unknown, state or output,
@@ -245,6 +250,21 @@ typedef struct mrt_problem {
 
   /* ABI 3: the spec's collocation scheme (mrt_scheme_kind; 0: default) */
   int scheme;
+
+  /* ABI 4: rhs, rhs_jac and rhs_pjac at one point in one call, so what
+   * they share (sin, cos, tanh, ...) is computed once.  The values must
+   * be those of the three callbacks, bit for bit (memc emits the same
+   * expressions).  f == NULL: f is not written; dfdp == NULL: dfdp is not
+   * written; dfdy, dfdu and dfdt always are.  NULL: not provided (the
+   * runtime calls the three). */
+  void (*rhs_fused)(int phase, double t, const double *y, const double *par,
+                    const double *unk, double *f, double *dfdy, double *dfdu,
+                    double *dfdt, double *dfdp);
+  /* ABI 4: [m*n_param], 1 = in phase k, dfdp's column of parameter q
+   * (k*n_param + q) may be nonzero; 0 = it is +0 in every row at every
+   * point, so the runtime may skip rhs_pjac when no column it needs can be
+   * nonzero.  NULL: every column may be nonzero. */
+  const unsigned char *rhs_pmask;
 } mrt_problem;
 
 #ifdef __cplusplus

@@ -14,7 +14,10 @@
  * (F, J, Fu) are computed once per evaluation and shared by the two
  * neighbouring intervals; the scheme functions only add interior points.
  * The residual's node and stage rhs values stay in a cache that a
- * Jacobian or the defects at the same point reuse (cache_hit).  Both
+ * Jacobian or the defects at the same point reuse (cache_hit).  Where a
+ * point needs f and its Jacobians at once, one rhs_fused call (ABI 4)
+ * gives all three; rhs_pjac is skipped where rhs_pmask says no column
+ * the unknown block takes from it can be nonzero.  Both
  * schemes' interior stages are explicit in the two node values, so an
  * interval couples two nodes only and the pattern is the same for both.
  * On an interval of length h (in tau) between nodes a and b, F = dy/dtau:
@@ -64,17 +67,13 @@ static void set_bad_ode(mrt_colloc *C, int k, int j, double t, double v,
   C->bad.in_jac = in_jac;
 }
 
-/* F = len f at (k, tau, y), f into C->f. */
-static int point_f(mrt_colloc *C, int k, double tau, const double *y,
-                   double *F) {
+/* F = len f from C->f (the rhs at (k, t)); 1 if some F[j] is not finite. */
+static int point_f_take(mrt_colloc *C, int k, double t, double *F) {
   const int n = C->n;
   const double len = C->len[k];
-  const double t = C->start[k] + len * tau;
-  double *f = C->f;
+  const double *f = C->f;
   double chk = 0.0; /* NaN iff some F[j] is not finite */
   int j;
-  C->P->rhs(k, t, y, C->cbp, C->cbu, f);
-  C->rhs_evals++;
   for (j = 0; j < n; j++) {
     F[j] = len * f[j];
     chk += 0.0 * F[j];
@@ -88,20 +87,63 @@ static int point_f(mrt_colloc *C, int k, double tau, const double *y,
   return 0;
 }
 
-/* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau, y),
- * with C->f the rhs there. */
-static int point_jac(mrt_colloc *C, int k, double tau, const double *y,
-                     double *J, double *Fu) {
+/* F = len f at (k, tau, y), f into C->f. */
+static int point_f(mrt_colloc *C, int k, double tau, const double *y,
+                   double *F) {
+  const double t = C->start[k] + C->len[k] * tau;
+  C->P->rhs(k, t, y, C->cbp, C->cbu, C->f);
+  C->rhs_evals++;
+  return point_f_take(C, k, t, F);
+}
+
+/* Whether phase k needs rhs_pjac: some column of the unknown block is a
+ * parameter's whose dfdp column may be nonzero there (rhs_pmask). */
+static int point_need_p(const mrt_colloc *C, int k) {
+  const unsigned char *mask = C->P->rhs_pmask;
+  int c;
+  if (!C->need_p)
+    return 0;
+  if (!mask)
+    return 1;
+  for (c = 0; c < C->nux; c++)
+    if (C->csrc[c] >= 0 && mask[k * C->n_param + C->csrc[c]])
+      return 1;
+  return 0;
+}
+
+/* The point Jacobians into C->fy, fu, ft (and C->fp where needed); with
+ * f != NULL also the rhs into f, in one rhs_fused call when the problem
+ * has it (the same values as rhs, rhs_jac and rhs_pjac). */
+static void point_eval_jac(mrt_colloc *C, int k, double t, const double *y,
+                           double *f) {
   const mrt_problem *P = C->P;
+  const int np = point_need_p(C, k);
+  if (P->rhs_fused) {
+    P->rhs_fused(k, t, y, C->cbp, C->cbu, f, C->fy, C->fu, C->ft,
+                 np ? C->fp : NULL);
+  } else {
+    if (f)
+      P->rhs(k, t, y, C->cbp, C->cbu, f);
+    P->rhs_jac(k, t, y, C->cbp, C->cbu, C->fy, C->fu, C->ft);
+    if (np)
+      P->rhs_pjac(k, t, y, C->cbp, C->cbu, C->fp);
+  }
+  if (f)
+    C->rhs_evals++;
+  C->jac_evals++;
+}
+
+/* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau),
+ * from the point Jacobians in C->fy, fu, ft, fp and C->f the rhs there. */
+static int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
+                          double *Fu) {
+  static const double zero = 0.0; /* a dfdp column rhs_pmask says is +0 */
+  const unsigned char *pmask = C->P->rhs_pmask;
   const int n = C->n, nu = C->nu, nux = C->nux, n_param = C->n_param;
   const double len = C->len[k];
   const double t = C->start[k] + len * tau;
   const double *f = C->f;
   int j, c;
-  P->rhs_jac(k, t, y, C->cbp, C->cbu, C->fy, C->fu, C->ft);
-  if (C->need_p)
-    P->rhs_pjac(k, t, y, C->cbp, C->cbu, C->fp);
-  C->jac_evals++;
   {
     double chk = 0.0; /* becomes NaN iff some entry is not finite */
     const size_t nn = (size_t)n * n;
@@ -129,6 +171,10 @@ static int point_jac(mrt_colloc *C, int k, double tau, const double *y,
         ds = C->dstart_p[q] + tau * dl;
         src = C->fp + r;
         stride = n_param;
+        if (pmask && !pmask[q]) { /* +0 as rhs_pjac would write it */
+          src = &zero;
+          stride = 0;
+        }
       }
       for (j = 0; j < n; j++) {
         const double v = dl * f[j] + len * (src[(size_t)j * stride] +
@@ -160,11 +206,28 @@ static int point_jac(mrt_colloc *C, int k, double tau, const double *y,
   return 0;
 }
 
+/* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau, y),
+ * with C->f the rhs there. */
+static int point_jac(mrt_colloc *C, int k, double tau, const double *y,
+                     double *J, double *Fu) {
+  point_eval_jac(C, k, C->start[k] + C->len[k] * tau, y, NULL);
+  return point_jac_take(C, k, tau, J, Fu);
+}
+
+/* point_f then point_jac at one point: one rhs_fused call (when the
+ * problem has it) instead of rhs, rhs_jac and rhs_pjac. */
+static int point_fjac(mrt_colloc *C, int k, double tau, const double *y,
+                      double *F, double *J, double *Fu) {
+  const double t = C->start[k] + C->len[k] * tau;
+  if (!C->P->rhs_fused)
+    return point_f(C, k, tau, y, F) || point_jac(C, k, tau, y, J, Fu);
+  point_eval_jac(C, k, t, y, C->f);
+  return point_f_take(C, k, t, F) || point_jac_take(C, k, tau, J, Fu);
+}
+
 int mrt_colloc_point(mrt_colloc *C, int k, double tau, const double *y,
                      double *F, double *J, double *Fu) {
-  if (point_f(C, k, tau, y, F))
-    return 1;
-  return J ? point_jac(C, k, tau, y, J, Fu) : 0;
+  return J ? point_fjac(C, k, tau, y, F, J, Fu) : point_f(C, k, tau, y, F);
 }
 
 /* The point x: the unknowns, the border's parameter, and the vectors the
@@ -260,15 +323,19 @@ static int colloc_nodes(mrt_colloc *C, const double *x, int jac, int hit) {
     for (p = C->off[k]; p < C->off[k + 1]; p++) {
       const double *y = x + (size_t)p * n;
       double *fn = C->sc_fn + (size_t)p * n;
-      if (hit)
+      double *Jp = C->J + (size_t)p * n * n;
+      double *Fup = C->Fu + (size_t)p * n * C->nux;
+      if (hit) {
         memcpy(C->f, fn, sizeof(double) * (size_t)n);
-      else if (point_f(C, k, C->tau[p], y, C->F + (size_t)p * n))
-        return 1;
-      else
+        if (jac && point_jac(C, k, C->tau[p], y, Jp, Fup))
+          return 1;
+      } else {
+        if (jac ? point_fjac(C, k, C->tau[p], y, C->F + (size_t)p * n, Jp,
+                             Fup)
+                : point_f(C, k, C->tau[p], y, C->F + (size_t)p * n))
+          return 1;
         memcpy(fn, C->f, sizeof(double) * (size_t)n);
-      if (jac && point_jac(C, k, C->tau[p], y, C->J + (size_t)p * n * n,
-                           C->Fu + (size_t)p * n * C->nux))
-        return 1;
+      }
     }
   }
   return 0;
@@ -319,18 +386,19 @@ static int simpson_interval(const mrt_ival *iv, double *phi, double *out) {
     for (r = 0; r < n; r++)
       Fm[r] = len * iv->stg[3 * n + r];
     memcpy(C->f, iv->stg + 3 * n, sizeof(double) * (size_t)n);
+    if (out && point_jac(C, iv->phase, iv->tau_a + 0.5 * h, ym, Jm, Fum))
+      return 1;
   } else {
     for (r = 0; r < n; r++)
       ym[r] = 0.5 * (iv->ya[r] + iv->yb[r]) + h / 8.0 * (iv->Fa[r] - iv->Fb[r]);
-    if (point_f(C, iv->phase, iv->tau_a + 0.5 * h, ym, Fm))
+    if (out ? point_fjac(C, iv->phase, iv->tau_a + 0.5 * h, ym, Fm, Jm, Fum)
+            : point_f(C, iv->phase, iv->tau_a + 0.5 * h, ym, Fm))
       return 1;
     if (iv->stg) {
       memcpy(iv->stg, ym, sizeof(double) * (size_t)n);
       memcpy(iv->stg + 3 * n, C->f, sizeof(double) * (size_t)n);
     }
   }
-  if (out && point_jac(C, iv->phase, iv->tau_a + 0.5 * h, ym, Jm, Fum))
-    return 1;
   for (r = 0; r < n; r++)
     phi[r] = iv->yb[r] - iv->ya[r] -
              h / 6.0 * (iv->Fa[r] + 4.0 * Fm[r] + iv->Fb[r]);
@@ -501,20 +569,23 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
       memcpy(y, sy, sizeof(double) * (size_t)n);
       for (j = 0; j < n; j++)
         Fq[j] = len * sf[j];
-      if (J)
+      if (J) {
         memcpy(C->f, sf, sizeof(double) * (size_t)n);
+        if (point_jac(C, iv->phase, tq, y, J + (size_t)q * n * n,
+                      Fu + (size_t)q * n * nu))
+          return 1;
+      }
     } else {
       mk_stage(q, n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, y);
-      if (point_f(C, iv->phase, tq, y, Fq))
+      if (J ? point_fjac(C, iv->phase, tq, y, Fq, J + (size_t)q * n * n,
+                         Fu + (size_t)q * n * nu)
+            : point_f(C, iv->phase, tq, y, Fq))
         return 1;
       if (iv->stg) {
         memcpy(iv->stg + (size_t)q * n, y, sizeof(double) * (size_t)n);
         memcpy(iv->stg + (size_t)(3 + q) * n, C->f, sizeof(double) * (size_t)n);
       }
     }
-    if (J && point_jac(C, iv->phase, tq, y, J + (size_t)q * n * n,
-                       Fu + (size_t)q * n * nu))
-      return 1;
   }
   return 0;
 }
