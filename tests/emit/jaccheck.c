@@ -28,6 +28,12 @@
  * step, so it still fails.
  * Entries outside the bc masks must be exactly 0, and every output entry
  * must be written (arrays are pre-filled with NaN).
+ * ABI 4: rhs_fused must give bit for bit the values of rhs, rhs_jac and
+ * rhs_pjac at every point (it is the same expressions in one program),
+ * and leave f and dfdp alone when they are NULL; a dfdp column that
+ * rhs_pmask says is +0 must be +0 in every row (and a column the mask
+ * clears is never nonzero in the finite differences, through the FD check
+ * of dfdp itself).
  */
 #include <math.h>
 #include <stdio.h>
@@ -98,6 +104,67 @@ static double maxabs(const double *v, int n) {
   for (int i = 0; i < n; i++)
     m = fmax(m, fabs(v[i]));
   return m;
+}
+
+/* a and b hold the same doubles, bit for bit (the sign of 0 and NaN's
+ * payload aside: NaN only in both) */
+static int same_bits(const double *a, const double *b, int n) {
+  for (int i = 0; i < n; i++)
+    if (!(a[i] == b[i] && signbit(a[i]) == signbit(b[i])) &&
+        !(isnan(a[i]) && isnan(b[i])))
+      return 0;
+  return 1;
+}
+static int all_nan(const double *v, int n) {
+  for (int i = 0; i < n; i++)
+    if (!isnan(v[i]))
+      return 0;
+  return 1;
+}
+
+/* rhs_fused at (k, t, y) against f, dfdy, dfdu, dfdt, dfdp of the three
+ * separate callbacks: the same bits; with f and dfdp NULL, only J. */
+static void check_fused(const mrt_problem *P, Check *c, int k, double t,
+                        const double *y, const double *par,
+                        const double *unk, const double *f,
+                        const double *dfdy, const double *dfdu,
+                        const double *dfdt, const double *dfdp) {
+  int n = P->n_state, nu = P->n_unknown, np = P->n_param;
+  int len = n + n * n + n * nu + n + n * np;
+  double *v = malloc((size_t)(len > 0 ? len : 1) * sizeof *v);
+  if (!v)
+    exit(2);
+  for (int pass = 0; pass < 2; pass++) {
+    double *vf = v, *vy = vf + n, *vu = vy + n * n, *vt = vu + n * nu;
+    double *vp = vt + n;
+    nanfill(v, len);
+    P->rhs_fused(k, t, y, par, unk, pass ? NULL : vf, vy, vu, vt,
+                 pass ? NULL : vp);
+    int ok = same_bits(vy, dfdy, n * n) && same_bits(vu, dfdu, n * nu) &&
+             same_bits(vt, dfdt, n) &&
+             (pass ? all_nan(vf, n) && all_nan(vp, n * np)
+                   : same_bits(vf, f, n) && same_bits(vp, dfdp, n * np));
+    if (!ok && c->n_fail < 5)
+      fprintf(stderr, "  rhs_fused (f, dfdp %s) differs from rhs, rhs_jac, "
+              "rhs_pjac in phase %d at t = %.17g\n",
+              pass ? "NULL" : "given", k, t);
+    if (ok)
+      c->n_ok++;
+    else
+      c->n_fail++;
+  }
+  free(v);
+  /* the mask: a cleared column is +0 in every row */
+  if (P->rhs_pmask)
+    for (int q = 0; q < np; q++)
+      if (!P->rhs_pmask[k * np + q])
+        for (int i = 0; i < n; i++)
+          if (!(dfdp[i * np + q] == 0.0 && !signbit(dfdp[i * np + q]))) {
+            if (c->n_fail < 5)
+              fprintf(stderr, "  rhs_pmask clears dfdp[%d] in phase %d, but "
+                      "it is %.17g\n", i * np + q, k, dfdp[i * np + q]);
+            c->n_fail++;
+          }
 }
 
 /* What one finite-difference column perturbs and evaluates. */
@@ -178,7 +245,13 @@ static int check_problem(const mrt_problem *P) {
   Check cp = {"dfdp", 0, 0, 0}, cgp = {"dgdp", 0, 0, 0};
   Check csp = {"dstart_p", 0, 0, 0}, clp = {"dlen_p", 0, 0, 0};
   Check cmask = {"mask", 0, 0, 0};
+  Check cfu = {"fused", 0, 0, 0};
   int npar = P->n_param;
+  if (!P->rhs_fused) {
+    fprintf(stderr, "%s: rhs_fused is missing (NULL; memc emits it)\n",
+            P->name);
+    return 1;
+  }
   if (!P->rhs_pjac || !P->bc_pjac || !P->bounds_pjac) {
     fprintf(stderr, "%s: a parameter Jacobian is missing (NULL)\n",
             P->name);
@@ -228,6 +301,7 @@ static int check_problem(const mrt_problem *P) {
           !all_finite(dfdp, n * npar))
         continue;
       used++;
+      check_fused(P, &cfu, k, p.t, y, par, unk, f, dfdy, dfdu, dfdt, dfdp);
       double fs = maxabs(f, n);
       for (int j = 0; j < n; j++) {
         fd_column(&p, &y[j], n, col, fp, fm);
@@ -314,7 +388,7 @@ static int check_problem(const mrt_problem *P) {
     }
   }
   Check *all[] = {&cy, &cu, &ct, &ce,  &cgu, &cs,
-                  &cl, &cp, &cgp, &csp, &clp, &cmask};
+                  &cl, &cp, &cgp, &csp, &clp, &cmask, &cfu};
   int fails = 0;
   printf("%s: %d of %d points usable; max scaled error (tol %g):\n", P->name,
          used, tried, TOL);
