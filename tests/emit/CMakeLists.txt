@@ -9,6 +9,8 @@
 #   emit.generated.NAME   generated/NAME.c is what memc emits for specs/NAME.mem
 #   emit.solve.NAME       the compiled spec solves to the known outputs of
 #                         expected.txt
+#   emit.fused.NAME       specs/NAME.mem's default run gives bitwise the same
+#                         steps with and without rhs_fused (fusedsame.c)
 #   emit.cli              memc's own options and errors (cli_cases.txt)
 #   emit.driver           memc builds a runnable executable that solves
 #   emit.install          the same with memc installed by cmake --install
@@ -59,7 +61,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_CURRENT_SOURCE_DIR}/expected.txt)
 # The harnesses are built once; spec tests compile only the generated C,
 # at test time, with these flags (| separated).
-foreach(_h jaccheck specsolve)
+foreach(_h jaccheck specsolve fusedsame)
   add_library(emit_${_h} STATIC ${_h}.c)
   target_compile_options(emit_${_h} PRIVATE ${MEMC_WARNINGS})
   target_include_directories(emit_${_h} PRIVATE ${_rtinc})
@@ -111,6 +113,13 @@ foreach(_spec ${_specs})
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   endif()
   if(_dir STREQUAL "specs")
+    add_test(NAME emit.fused.${_name}
+      COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/fused_${_tag}
+              -DHARNESS=$<TARGET_FILE:emit_fusedsame>
+              -DCC=${CMAKE_C_COMPILER} -DFLAGS=${_flags}
+              "-DLIBS=$<TARGET_FILE:memrt>|${_linklibs}" -P ${_st}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     list(APPEND _regen COMMAND memc ${_rel} --emit-c generated/${_name}.c)
     add_test(NAME emit.generated.${_name}
       COMMAND ${CMAKE_COMMAND} -DMEMC=$<TARGET_FILE:memc> -DSPEC=${_rel}
