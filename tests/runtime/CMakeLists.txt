@@ -71,6 +71,10 @@ foreach(s lobatto3 mirk6)
   rt_case(scheme_jac.${s}.bratu_border scheme_jac runtime ${s} bratu border)
   rt_case(scheme_jac.${s}.cubic_border scheme_jac runtime ${s} cubic border)
   rt_case(scheme_jac.${s}.buckle_border scheme_jac runtime ${s} buckle border)
+  # rhs_fused (ABI 4): the runtime's fused paths, bitwise the plain ones
+  rt_case(scheme_jac.${s}.three_fused scheme_jac runtime ${s} three fused)
+  rt_case(scheme_jac.${s}.tether_fused scheme_jac runtime ${s} tether fine fused)
+  rt_case(scheme_jac.${s}.bratu_border_fused scheme_jac runtime ${s} bratu border fused)
 endforeach()
 # mirk6 against lobatto3 and a converged reference on the tether sweep
 rt_exe(scheme_agree)

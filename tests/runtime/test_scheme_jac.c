@@ -9,8 +9,13 @@
  * row's largest entry, and every difference quotient outside the pattern must be 0.
  * The Jacobian and the defects from the residual's stage cache must equal
  * those evaluated afresh bit for bit (and call no rhs).
+ * fused: the problem gets an rhs_fused (ABI 4) made of its own rhs,
+ * rhs_jac and rhs_pjac, so colloc.c's fused paths (one call for f and J
+ * where the rhs is not cached, f = NULL where it is) run under the same
+ * differences, and its Jacobian and residual must equal the plain
+ * problem's bit for bit.
  *
- * Usage: rt_test_scheme_jac SCHEME PROBLEM [border] [fine]
+ * Usage: rt_test_scheme_jac SCHEME PROBLEM [border] [fine] [fused]
  */
 #include <math.h>
 #include <stdio.h>
@@ -25,10 +30,48 @@ static double urand(unsigned *s) {
   return ((*s >> 8) & 0xffffff) / (double)0x1000000;
 }
 
+/* rhs_fused of a test problem from its three callbacks (the contract of
+ * memrt_abi.h: the same values; f, dfdp NULL: not written) */
+#define TU_FUSED(fn, tp)                                                      \
+  static void fn(int k, double t, const double *y, const double *par,        \
+                 const double *unk, double *f, double *dfdy, double *dfdu,   \
+                 double *dfdt, double *dfdp) {                               \
+    if (f)                                                                   \
+      tp.rhs(k, t, y, par, unk, f);                                          \
+    tp.rhs_jac(k, t, y, par, unk, dfdy, dfdu, dfdt);                         \
+    if (dfdp && tp.rhs_pjac)                                                 \
+      tp.rhs_pjac(k, t, y, par, unk, dfdp);                                  \
+  }
+TU_FUSED(fused_bratu, tp_bratu)
+TU_FUSED(fused_mathieu, tp_mathieu)
+TU_FUSED(fused_three, tp_three)
+TU_FUSED(fused_tether, tp_tether)
+TU_FUSED(fused_cubic, tp_cubic)
+TU_FUSED(fused_buckle, tp_buckle)
+
+typedef void (*fused_fn)(int, double, const double *, const double *,
+                         const double *, double *, double *, double *,
+                         double *, double *);
+static fused_fn fused_for(const mrt_problem *P) {
+  static const struct {
+    const mrt_problem *P;
+    fused_fn fn;
+  } tab[] = {{&tp_bratu, fused_bratu},   {&tp_mathieu, fused_mathieu},
+             {&tp_three, fused_three},   {&tp_tether, fused_tether},
+             {&tp_cubic, fused_cubic},   {&tp_buckle, fused_buckle}};
+  for (size_t i = 0; i < sizeof tab / sizeof tab[0]; i++)
+    if (tab[i].P == P)
+      return tab[i].fn;
+  return NULL;
+}
+
 int main(int argc, char **argv) {
   const char *sname = argc > 1 ? argv[1] : "mirk6";
   const mrt_problem *P = tu_problem(argc > 2 ? argv[2] : "bratu");
-  int border = 0, fine = 0;
+  int border = 0, fine = 0, fused = 0;
+  const mrt_problem *P0 = P; /* fused: the plain problem */
+  mrt_problem Q;
+  mrt_colloc C0;
   const int kind = strcmp(sname, "mirk6") == 0 ? MRT_SCHEME_MIRK6
                                                 : MRT_SCHEME_LOBATTO3;
   mrt_colloc C;
@@ -40,6 +83,16 @@ int main(int argc, char **argv) {
   for (i = 3; i < argc; i++) {
     border |= strcmp(argv[i], "border") == 0;
     fine |= strcmp(argv[i], "fine") == 0;
+    fused |= strcmp(argv[i], "fused") == 0;
+  }
+  if (fused && P) {
+    Q = *P;
+    Q.rhs_fused = fused_for(P);
+    if (!Q.rhs_fused) {
+      fprintf(stderr, "no rhs_fused for this problem\n");
+      return 2;
+    }
+    P = &Q;
   }
   if (!P || (strcmp(sname, "mirk6") && strcmp(sname, "lobatto3"))) {
     fprintf(stderr, "usage: %s lobatto3|mirk6 PROBLEM [border] [fine]\n",
@@ -55,8 +108,9 @@ int main(int argc, char **argv) {
     fprintf(stderr, "problem has no parameter Jacobians\n");
     return 1;
   }
-  printf("scheme %s (order %d), problem %s%s\n", C.sch->name, C.sch->order,
-         P->name, border ? ", with the continuation border" : "");
+  printf("scheme %s (order %d), problem %s%s%s\n", C.sch->name, C.sch->order,
+         P->name, border ? ", with the continuation border" : "",
+         fused ? ", with rhs_fused" : "");
   /* a random nonuniform mesh of 7 nodes per phase from the guess, or
    * (fine) the problem's own mesh, jittered: on 7 nodes the tether's pole
    * (x ~ 1e-4, x' ~ 1/x) puts the stages so far off that the differences
@@ -99,6 +153,24 @@ int main(int argc, char **argv) {
   } else {
     C.par = par;
   }
+  if (fused) { /* the plain problem on the same mesh, border and weights */
+    if (mrt_colloc_init(&C0, P0) != MRT_OK)
+      return 1;
+    C0.sch = C.sch;
+    if ((border && mrt_colloc_set_border(&C0, 0) != MRT_OK) ||
+        mrt_colloc_set_mesh(&C0, off, g.tau) != MRT_OK || C0.NX != NX ||
+        C0.nnz != C.nnz)
+      return 1;
+    if (border) {
+      memcpy(C0.parw, par, sizeof(double) * (size_t)P->n_param);
+      C0.par = C0.parw;
+      memcpy(C0.arc_w, C.arc_w, sizeof(double) * (size_t)NX);
+      memcpy(C0.arc_x0, C.arc_x0, sizeof(double) * (size_t)NX);
+      C0.arc_ds = C.arc_ds;
+    } else {
+      C0.par = par;
+    }
+  }
   for (trial = 0; trial < 3; trial++) {
     int64_t q;
     memcpy(x, g.y, sizeof(double) * (size_t)g.n_total * P->n_state);
@@ -113,6 +185,22 @@ int main(int argc, char **argv) {
     if (mrt_colloc_jacobian(&C, x, data)) {
       bad += tu_req(0, "the Jacobian was not finite");
       break;
+    }
+    if (fused) { /* a miss: rhs_fused with f; then the residual */
+      double *d0 = malloc(sizeof(double) * (size_t)C.nnz);
+      double *r0 = malloc(sizeof(double) * (size_t)NX);
+      int ndiff = 0, ok = d0 && r0 && !mrt_colloc_jacobian(&C0, x, d0) &&
+                          !mrt_colloc_residual(&C0, x, r0) &&
+                          !mrt_colloc_residual(&C, x, rp);
+      for (int64_t q0 = 0; ok && q0 < C.nnz; q0++)
+        ndiff += memcmp(&d0[q0], &data[q0], sizeof(double)) != 0;
+      for (i = 0; ok && i < NX; i++)
+        ndiff += memcmp(&r0[i], &rp[i], sizeof(double)) != 0;
+      bad += tu_req(ok && ndiff == 0, "trial %d: %d Jacobian or residual "
+                    "entries differ between rhs_fused and the three "
+                    "callbacks", trial, ndiff);
+      free(d0);
+      free(r0);
     }
     /* the stage cache (colloc.c): a Jacobian or the defects at the point
      * of the last residual take its stage values and call no rhs; they
@@ -211,6 +299,8 @@ int main(int argc, char **argv) {
   bad += tu_abs("max relative error (<= 1e-5)", maxerr > 1e-5 ? maxerr : 0.0,
                 0.0, 1e-5);
   mrt_colloc_free(&C);
+  if (fused)
+    mrt_colloc_free(&C0);
   mrt_solution_free(&g);
   free(par);
   free(off);
