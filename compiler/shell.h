@@ -11,8 +11,10 @@
  *   shell_emit.c   (C against shell/include/memshell_abi.h, CSE'd)
  *
  * Variables in the DAG: V_STATE 0..17 the kinematics z (memshell_abi.h
- * layout), 18.. the fields q; V_END 0..17 the reference kinematics;
- * V_AGG 0..1 the parametric coordinates u, v; V_PARAM the parameters.
+ * layout), 18.. the fields q, then the global unknowns; V_END 0..17 the
+ * reference kinematics, 18..35 the original reference's; V_AGG 0..1 the
+ * parametric coordinates u, v, 2 the augmented-Lagrangian multiplier;
+ * V_PARAM the parameters.
  * emit_expr spells them y[], ends[], agg[], par[], and the emitted
  * kernels name their arguments so.
  */
@@ -38,10 +40,33 @@ typedef struct ShellFix {
   const char *text;
 } ShellFix;
 
-/* The built-in quantities, as DAG expressions (shell_sema.c). */
+/* a scalar condition: the mean over a ring (per reference length) of f
+ * (= lhs - rhs) is zero; one per unknown */
+typedef struct ShellCond {
+  int ring;
+  Expr *f;
+  Loc loc;
+  const char *text;
+} ShellCond;
+
+/* an output: kind 0 of parameters and unknowns, 1 integral over the
+ * surface (per reference area), 2/3 the mean over the inner/outer ring */
+typedef struct ShellOut {
+  const char *name, *unit, *doc;
+  int kind;
+  Expr *e;
+  Loc loc;
+  const char *text;
+} ShellOut;
+
+/* The built-in quantities, as DAG expressions (shell_sema.c).  J0: the
+ * stretch against the original reference (V_END 18..35); q: the
+ * augmented-Lagrangian multiplier of the point (V_AGG 2); xc: x_1 x x_2;
+ * dA, dA0: the (original) reference area elements |X_1 x X_2|. */
 typedef struct ShellBuiltins {
   Expr *H, *K, *J, *I1, *n[3];
   Expr *x[3], *X[3], *u, *v;
+  Expr *J0, *q, *xc[3], *dA, *dA0;
 } ShellBuiltins;
 
 typedef struct ShellSpec {
@@ -53,6 +78,7 @@ typedef struct ShellSpec {
   int surface;     /* memshell_surface_kind: 1 cylinder, 2 annulus */
   Expr *dims[2];
   int degree, n_elem[2];
+  double grade;    /* the first element along, a fraction of v (0: uniform) */
   Expr *energy;
   Loc energy_loc;
   const char *energy_text;
@@ -60,6 +86,17 @@ typedef struct ShellSpec {
   ShellEdge *edges;
   int n_fix;
   ShellFix *fixes;
+  int n_unk;       /* global unknowns: V_STATE SHELL_NK + n_field + k */
+  Sym *unks;
+  Expr *load;      /* the pressure (NULL: none) */
+  Loc load_loc;
+  const char *load_text;
+  int n_cond;
+  ShellCond *conds;
+  int n_out;
+  ShellOut *outs;
+  Expr *al_k;      /* incompressible penalty (NULL: none) */
+  Loc al_loc;
 } ShellSpec;
 
 /* the first word of src (after comments and blanks) is `shell` */
@@ -74,8 +111,10 @@ typedef struct ShellDerivs {
   Expr **g;        /* [nz] dW/dz of the surface energy */
   Expr **h;        /* [nz*nz] */
   Expr ***eg, ***eh; /* [n_edge][nz], [n_edge][nz*nz] */
+  Expr **lf, **ldf;  /* the load's force per reference area [3], d/dz [3*nz] */
+  Expr ***cg;        /* [n_cond][nz] */
 } ShellDerivs;
-ShellDerivs *shell_diff(Memc *cc, ShellSpec *s);
+ShellDerivs *shell_diff(Memc *cc, ShellSpec *s, const ShellBuiltins *b);
 
 /* shell_emit.c: the C source of the problem table memshell_problem_NAME */
 const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,

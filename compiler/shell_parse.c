@@ -11,11 +11,17 @@
  *   let NAME = EXPR
  *   surface cylinder radius EXPR length EXPR
  *   surface annulus inner EXPR outer EXPR
- *   mesh degree INT elements INT x INT
+ *   mesh degree INT elements INT x INT [grade NUMBER]
  *   energy W = EXPR
  *   edge inner|outer W = EXPR
  *   fix inner|outer x|y|z [= EXPR]      (a displacement component)
  *   fix inner|outer slope x|y|z          (that component of x_v is 0)
+ *   unknown NAME = NUMBER [UNIT] ["doc"]  (a global unknown)
+ *   load pressure = EXPR                 (a follower load along n)
+ *   condition inner|outer EXPR = EXPR    (ring mean of lhs = rhs)
+ *   incompressible penalty EXPR          (J0 = 1, augmented Lagrangian)
+ *   output NAME [UNIT] ["doc"] = EXPR | integral(EXPR) | mean_inner(EXPR)
+ *                                       | mean_outer(EXPR)
  * All state is in the Parser passed around (no file-scope state).
  */
 #include "shell.h"
@@ -46,6 +52,7 @@ typedef struct Parser {
   double num;
   char punct;     /* T_PUNCT: the character; '^' also for "**" */
   Vec params, lets, fields, edges, fixes; /* Sym*, Let*, char*, ... */
+  Vec unks, conds, outs;                  /* Sym*, ShellCond*, ShellOut* */
   ShellSpec *s;
 } Parser;
 
@@ -190,13 +197,14 @@ static Expr *bin(Parser *P, ExprKind k, Expr *a, Expr *b) {
 
 static const char *const builtin_names[] = {
     "H", "K", "J", "I1", "nx", "ny", "nz", "x", "y", "z", "X", "Y", "Z",
-    "u", "v", "pi"};
+    "u", "v", "pi", "J0", "q"};
 
 static Expr *builtin(Parser *P, const char *n) {
   const ShellBuiltins *b = P->b;
   Expr *tab[] = {b->H, b->K, b->J, b->I1, b->n[0], b->n[1], b->n[2],
                  b->x[0], b->x[1], b->x[2], b->X[0], b->X[1], b->X[2],
-                 b->u, b->v, dag_num(P->cc, 3.14159265358979323846)};
+                 b->u, b->v, dag_num(P->cc, 3.14159265358979323846),
+                 b->J0, b->q};
   for (size_t i = 0; i < sizeof tab / sizeof *tab; i++)
     if (!strcmp(n, builtin_names[i]))
       return tab[i];
@@ -215,6 +223,9 @@ static Expr *lookup(Parser *P, const char *n) {
   for (int i = 0; i < P->fields.len; i++)
     if (!strcmp(P->fields.data[i], n))
       return dag_var(P->cc, V_STATE, SHELL_NK + i);
+  for (int i = 0; i < P->unks.len; i++)
+    if (!strcmp(((Sym *)P->unks.data[i])->name, n))
+      return dag_var(P->cc, V_STATE, SHELL_NK + P->fields.len + i);
   return builtin(P, n);
 }
 
@@ -227,11 +238,13 @@ static void undefined(Parser *P, Loc loc, const char *n) {
     c[k++] = ((Sym *)P->params.data[i])->name;
   for (int i = 0; i < P->lets.len && k < 250; i++)
     c[k++] = ((Let *)P->lets.data[i])->name;
+  for (int i = 0; i < P->unks.len && k < 255; i++)
+    c[k++] = ((Sym *)P->unks.data[i])->name;
   const char *s = diag_suggest(n, c, k);
   diag_error(P->cc, loc,
              s ? arena_printf("did you mean '%s'?", s)
-               : "names are parameters, lets, fields and the built-ins H, "
-                 "K, J, I1, nx, ny, nz, x, y, z, X, Y, Z, u, v, pi",
+               : "names are parameters, unknowns, lets and the built-ins H, "
+                 "K, J, J0, I1, nx, ny, nz, x, y, z, X, Y, Z, u, v, q, pi",
              "undefined name '%s'", n);
 }
 
@@ -392,21 +405,32 @@ static Expr *stmt_expr(Parser *P, const char **text) {
   return e;
 }
 
-/* an expression of parameters only (no kinematics, coordinates, fields) */
-static bool params_only(Parser *P, Expr *e, Loc loc, const char *what) {
-  for (int i = 0; i < SHELL_NK + P->fields.len; i++)
+/* an expression of parameters only (no kinematics, coordinates, fields;
+ * unknowns too when `unknowns`) */
+static bool params_only2(Parser *P, Expr *e, Loc loc, const char *what,
+                         bool unknowns) {
+  int nv = SHELL_NK + P->fields.len + (unknowns ? 0 : P->unks.len);
+  for (int i = 0; i < nv; i++)
     if (dag_depends(P->cc, e, V_STATE, i))
       goto bad;
-  for (int i = 0; i < SHELL_NK; i++)
+  for (int i = 0; i < 2 * SHELL_NK; i++)
     if (dag_depends(P->cc, e, V_END, i))
       goto bad;
-  if (dag_depends(P->cc, e, V_AGG, 0) || dag_depends(P->cc, e, V_AGG, 1))
-    goto bad;
+  for (int i = 0; i < 3; i++)
+    if (dag_depends(P->cc, e, V_AGG, i))
+      goto bad;
   return true;
 bad:
-  diag_error(P->cc, loc, "use numbers and parameters only",
-             "%s depends on the surface", what);
+  diag_error(P->cc, loc,
+             unknowns ? "use numbers, parameters and unknowns only (or "
+                        "integral(...), mean_inner(...), mean_outer(...))"
+                      : "use numbers and parameters only",
+             "%s depends on the %s", what,
+             unknowns ? "surface" : "surface or an unknown");
   return false;
+}
+static bool params_only(Parser *P, Expr *e, Loc loc, const char *what) {
+  return params_only2(P, e, loc, what, false);
 }
 
 static bool name_free(Parser *P, const char *n, Loc loc) {
@@ -443,7 +467,7 @@ static int int_arg(Parser *P, int lo, const char *what) {
 
 /* ---- statements */
 
-static void st_param(Parser *P) {
+static void st_param(Parser *P, Vec *into) {
   if (P->tok != T_ID) {
     diag_error(P->cc, P->loc, "param NAME = VALUE [UNIT] \"doc\"",
                "expected a parameter name, found %s", describe(P));
@@ -480,7 +504,7 @@ static void st_param(Parser *P) {
     s->doc = arena_strndup(P->src->text + P->off + 1, P->len - 2);
     next(P);
   }
-  vec_push(&P->params, s);
+  vec_push(into, s);
 }
 
 static void st_let(Parser *P) {
@@ -548,6 +572,17 @@ static void st_mesh(Parser *P) {
     diag_error(P->cc, P->loc, "at least degree + 1 elements around",
                "%d elements around are too few for degree %d", s->n_elem[0],
                s->degree);
+  if (is_id(P, "grade")) {
+    next(P);
+    if (P->tok != T_NUM || !(P->num >= 1) || P->num > 1e6) {
+      diag_error(P->cc, P->loc, "grade G: the last element along is G times "
+                 "the first, 1 <= G <= 1e6 (1: uniform)",
+                 "bad grade %s", describe(P));
+      return;
+    }
+    s->grade = P->num;
+    next(P);
+  }
 }
 
 static Expr *energy_rhs(Parser *P, const char **text) {
@@ -611,18 +646,145 @@ static void st_fix(Parser *P, Loc loc) {
   vec_push(&P->fixes, f);
 }
 
+static void st_load(Parser *P, Loc loc) {
+  ShellSpec *s = P->s;
+  if (s->load) {
+    diag_error(P->cc, loc, "one load a spec (add the pressures)",
+               "a second load");
+    return;
+  }
+  if (!expect_word(P, "pressure", "load pressure = EXPR") ||
+      !expect_punct(P, '=', "load pressure = EXPR"))
+    return;
+  s->load_loc = loc;
+  s->load = stmt_expr(P, &s->load_text);
+}
+
+static void st_condition(Parser *P, Loc loc) {
+  int r = ring(P);
+  if (r < 0)
+    return;
+  size_t start = P->off;
+  Expr *lhs = expr(P);
+  if (!lhs || !expect_punct(P, '=', "condition inner|outer EXPR = EXPR"))
+    return;
+  Expr *rhs = stmt_expr(P, NULL);
+  if (!rhs)
+    return;
+  ShellCond *c = arena_alloc(sizeof *c);
+  c->ring = r;
+  c->loc = loc;
+  c->text = arena_strndup(P->src->text + start, P->off - start);
+  c->f = dag_binary(P->cc, E_SUB, lhs, rhs);
+  vec_push(&P->conds, c);
+}
+
+static void st_incompressible(Parser *P, Loc loc) {
+  ShellSpec *s = P->s;
+  if (s->al_k) {
+    diag_error(P->cc, loc, NULL, "a second 'incompressible'");
+    return;
+  }
+  if (!expect_word(P, "penalty", "incompressible penalty EXPR"))
+    return;
+  Loc vl = P->loc;
+  Expr *k = stmt_expr(P, NULL);
+  if (!k || !params_only(P, k, vl, "the penalty"))
+    return;
+  s->al_k = k;
+  s->al_loc = loc;
+}
+
+static void st_output(Parser *P) {
+  if (P->tok != T_ID) {
+    diag_error(P->cc, P->loc, "output NAME [UNIT] [\"doc\"] = EXPR",
+               "expected an output name, found %s", describe(P));
+    return;
+  }
+  ShellOut *o = arena_alloc(sizeof *o);
+  o->loc = P->loc;
+  o->name = tok_text(P);
+  o->unit = o->doc = "";
+  next(P);
+  for (int i = 0; i < P->outs.len; i++)
+    if (!strcmp(((ShellOut *)P->outs.data[i])->name, o->name)) {
+      diag_error(P->cc, o->loc, "give another name", "a second output '%s'",
+                 o->name);
+      return;
+    }
+  if (P->tok == T_UNIT) {
+    o->unit = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    next(P);
+  }
+  if (P->tok == T_STR) {
+    o->doc = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    next(P);
+  }
+  if (!expect_punct(P, '=', "output NAME = EXPR"))
+    return;
+  static const char *const kinds[] = {"integral", "mean_inner", "mean_outer"};
+  for (int k = 0; k < 3; k++)
+    if (is_id(P, kinds[k])) {
+      size_t save_pos = P->pos, save_off = P->off;
+      int save_line = P->line, save_col = P->col;
+      Loc save_loc = P->loc;
+      next(P);
+      if (!is_punct(P, '(')) { /* a name that merely starts so: rewind */
+        P->pos = save_pos, P->line = save_line, P->col = save_col;
+        P->loc = save_loc;
+        P->off = save_off;
+        P->tok = T_ID;
+        P->len = strlen(kinds[k]);
+        break;
+      }
+      P->depth++;
+      next(P);
+      size_t start = P->off;
+      o->e = expr(P);
+      o->text = o->e ? arena_strndup(P->src->text + start, P->off - start) : "";
+      P->depth--;
+      if (!o->e || !expect_punct(P, ')', "close the parenthesis"))
+        return;
+      if (P->tok != T_NL && P->tok != T_EOF) {
+        diag_error(P->cc, P->loc, "an integral or a mean is the whole output",
+                   "unexpected %s after %s(...)", describe(P), kinds[k]);
+        return;
+      }
+      o->kind = 1 + k;
+      vec_push(&P->outs, o);
+      return;
+    }
+  Loc vl = P->loc;
+  o->e = stmt_expr(P, &o->text);
+  if (!o->e || !params_only2(P, o->e, vl, "an output", true))
+    return;
+  o->kind = 0;
+  vec_push(&P->outs, o);
+}
+
 static void statement(Parser *P) {
   ShellSpec *s = P->s;
   Loc loc = P->loc;
   if (P->tok != T_ID) {
-    diag_error(P->cc, loc, "statements: param let field surface mesh energy "
-               "edge fix", "expected a statement, found %s", describe(P));
+    diag_error(P->cc, loc, "statements: param let surface mesh energy edge fix "
+               "unknown load condition incompressible output",
+               "expected a statement, found %s", describe(P));
     return;
   }
   const char *kw = tok_text(P);
   next(P);
   if (!strcmp(kw, "param")) {
-    st_param(P);
+    st_param(P, &P->params);
+  } else if (!strcmp(kw, "unknown")) {
+    st_param(P, &P->unks);
+  } else if (!strcmp(kw, "load")) {
+    st_load(P, loc);
+  } else if (!strcmp(kw, "condition")) {
+    st_condition(P, loc);
+  } else if (!strcmp(kw, "incompressible")) {
+    st_incompressible(P, loc);
+  } else if (!strcmp(kw, "output")) {
+    st_output(P);
   } else if (!strcmp(kw, "let")) {
     st_let(P);
   } else if (!strcmp(kw, "surface")) {
@@ -648,12 +810,14 @@ static void statement(Parser *P) {
   } else if (!strcmp(kw, "shell")) {
     diag_error(P->cc, loc, NULL, "a second 'shell' header");
   } else {
-    static const char *const kws[] = {"param", "let", "surface", "mesh",
-                                      "energy", "edge", "fix", "field"};
-    const char *sug = diag_suggest(kw, kws, 8);
+    static const char *const kws[] = {
+        "param", "let", "surface", "mesh", "energy", "edge", "fix", "field",
+        "unknown", "load", "condition", "incompressible", "output"};
+    const char *sug = diag_suggest(kw, kws, 13);
     diag_error(P->cc, loc,
                sug ? arena_printf("did you mean '%s'?", sug)
-                   : "statements: param let field surface mesh energy edge fix",
+                   : "statements: param let surface mesh energy edge fix unknown "
+                     "load condition incompressible output",
                "unknown statement '%s'", kw);
   }
 }
@@ -718,8 +882,26 @@ ShellSpec *shell_parse(Memc *cc, const Source *src, const ShellBuiltins *b) {
     diag_error(cc, end, "mesh degree 2 elements 32 x 8", "no mesh");
   if (!s->energy)
     diag_error(cc, end, "energy W = J*(kappa*H^2 + sigma)", "no energy");
+  if (P->unks.len != P->conds.len)
+    diag_error(cc, end, "each unknown needs one condition (condition inner "
+               "EXPR = EXPR)", "%d unknowns but %d conditions", P->unks.len,
+               P->conds.len);
+  if (P->unks.len > 8)
+    diag_error(cc, end, NULL, "%d unknowns: at most 8", P->unks.len);
   if (diag_errors(cc))
     return NULL;
+  s->n_unk = P->unks.len;
+  s->unks = arena_alloc((size_t)(s->n_unk + 1) * sizeof *s->unks);
+  for (int i = 0; i < s->n_unk; i++)
+    s->unks[i] = *(Sym *)P->unks.data[i];
+  s->n_cond = P->conds.len;
+  s->conds = arena_alloc((size_t)(s->n_cond + 1) * sizeof *s->conds);
+  for (int i = 0; i < s->n_cond; i++)
+    s->conds[i] = *(ShellCond *)P->conds.data[i];
+  s->n_out = P->outs.len;
+  s->outs = arena_alloc((size_t)(s->n_out + 1) * sizeof *s->outs);
+  for (int i = 0; i < s->n_out; i++)
+    s->outs[i] = *(ShellOut *)P->outs.data[i];
   s->n_param = P->params.len;
   s->params = arena_alloc((size_t)(s->n_param + 1) * sizeof *s->params);
   for (int i = 0; i < s->n_param; i++)

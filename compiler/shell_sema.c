@@ -18,7 +18,15 @@
  *
  * shell_diff differentiates W (and every edge energy) once per variable
  * of z and the gradient once more, upper triangle only (the Hessian is
- * symmetric: h[j][i] is the same node as h[i][j]), then simplifies.
+ * symmetric: h[j][i] is the same node as h[i][j]), then simplifies.  It
+ * adds the incompressibility's augmented Lagrangian to W, differentiates
+ * the pressure load's force (not an energy: its derivative, with respect
+ * to the kinematics and the unknowns, makes the tangent non-symmetric)
+ * and each scalar condition once.
+ * J0 = sqrt(det a / det A0) is the stretch against the ORIGINAL reference
+ * (ends[18..35]), which the runtime never updates: local area
+ * incompressibility is relative to it, while J and I1 (the shear
+ * stabilization) see the updated reference.
  */
 #include "shell.h"
 
@@ -77,24 +85,45 @@ void shell_builtins(Memc *cc, ShellBuiltins *b) {
               detA);
   b->u = dag_var(cc, V_AGG, 0);
   b->v = dag_var(cc, V_AGG, 1);
+  b->q = dag_var(cc, V_AGG, 2);
+  Expr *Y1[3], *Y2[3];
+  vars(cc, V_END, SHELL_NK + 3, Y1);
+  vars(cc, V_END, SHELL_NK + 6, Y2);
+  Expr *B11 = dot(cc, Y1, Y1), *B12 = dot(cc, Y1, Y2), *B22 = dot(cc, Y2, Y2);
+  Expr *detA0 = sub(cc, mul(cc, B11, B22), mul(cc, B12, B12));
+  b->J0 = dag_call(cc, F_SQRT, dvd(cc, deta, detA0), NULL);
+  for (int i = 0; i < 3; i++)
+    b->xc[i] = c[i];
+  b->dA = dag_call(cc, F_SQRT, detA, NULL);
+  b->dA0 = dag_call(cc, F_SQRT, detA0, NULL);
 }
 
 static void derivs(Memc *cc, Expr *w, int nz, Expr ***g_out, Expr ***h_out) {
   Expr **g = arena_alloc((size_t)nz * sizeof *g);
-  Expr **h = arena_alloc((size_t)nz * nz * sizeof *h);
+  Expr **h = h_out ? arena_alloc((size_t)nz * nz * sizeof *h) : NULL;
   for (int i = 0; i < nz; i++)
     g[i] = simp_expr(cc, diff_expr(cc, w, V_STATE, i));
+  *g_out = g;
+  if (!h_out)
+    return;
   for (int i = 0; i < nz; i++)
     for (int j = i; j < nz; j++)
       h[i * nz + j] = h[j * nz + i] =
           simp_expr(cc, diff_expr(cc, g[i], V_STATE, j));
-  *g_out = g;
   *h_out = h;
 }
 
-ShellDerivs *shell_diff(Memc *cc, ShellSpec *s) {
+ShellDerivs *shell_diff(Memc *cc, ShellSpec *s, const ShellBuiltins *b) {
   ShellDerivs *d = arena_alloc(sizeof *d);
-  d->nz = SHELL_NK + s->n_field;
+  d->nz = SHELL_NK + s->n_field + s->n_unk;
+  if (s->al_k) {
+    /* the augmented Lagrangian of J0 = 1, per original reference area:
+     * (dA0/dA) (q (J0 - 1) + k/2 (J0 - 1)^2), q = agg[2] */
+    Expr *e = sub(cc, b->J0, dag_num(cc, 1.0));
+    Expr *al = add(cc, mul(cc, b->q, e),
+                   mul(cc, mul(cc, dag_num(cc, 0.5), s->al_k), mul(cc, e, e)));
+    s->energy = add(cc, s->energy, mul(cc, dvd(cc, b->dA0, b->dA), al));
+  }
   s->energy = simp_expr(cc, s->energy);
   derivs(cc, s->energy, d->nz, &d->g, &d->h);
   d->eg = arena_alloc((size_t)(s->n_edge + 1) * sizeof *d->eg);
@@ -102,6 +131,24 @@ ShellDerivs *shell_diff(Memc *cc, ShellSpec *s) {
   for (int e = 0; e < s->n_edge; e++) {
     s->edges[e].w = simp_expr(cc, s->edges[e].w);
     derivs(cc, s->edges[e].w, d->nz, &d->eg[e], &d->eh[e]);
+  }
+  if (s->load) {
+    /* the follower pressure's force per reference area: p (x_1 x x_2)/dA
+     * (virtual work p n . dx da = p (x_1 x x_2) . dx du dv) */
+    d->lf = arena_alloc(3 * sizeof *d->lf);
+    d->ldf = arena_alloc((size_t)3 * d->nz * sizeof *d->ldf);
+    for (int c = 0; c < 3; c++) {
+      d->lf[c] = simp_expr(cc, dvd(cc, mul(cc, s->load, b->xc[c]), b->dA));
+      Expr **gc;
+      derivs(cc, d->lf[c], d->nz, &gc, NULL);
+      for (int j = 0; j < d->nz; j++)
+        d->ldf[c * d->nz + j] = gc[j];
+    }
+  }
+  d->cg = arena_alloc((size_t)(s->n_cond + 1) * sizeof *d->cg);
+  for (int k = 0; k < s->n_cond; k++) {
+    s->conds[k].f = simp_expr(cc, s->conds[k].f);
+    derivs(cc, s->conds[k].f, d->nz, &d->cg[k], NULL);
   }
   return d;
 }

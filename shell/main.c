@@ -153,9 +153,11 @@ static void csv_row(FILE *fp, const memshell_problem *p, ms_shell *s,
   ms_residual(s, NULL, R, &E);
   for (int i = 0; i < p->n_param; i++)
     fprintf(fp, "%.10g,", par[i]);
-  fprintf(fp, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d\n", mean, lo, hi,
+  fprintf(fp, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d", mean, lo, hi,
           ms_ring_sum(s, R, MEMSHELL_RING_OUTER, 2),
           -ms_ring_sum(s, R, MEMSHELL_RING_INNER, 2), E, its);
+  ms_csv_extra(s, fp, 0); /* the spec's unknowns and outputs (sh1) */
+  fputs("\n", fp);
 }
 
 int ms_main(const memshell_problem *p, int argc, char **argv) {
@@ -210,7 +212,9 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   for (int i = 0; i < p->n_param; i++)
     fprintf(fp, "%s,", p->params[i].name);
   fputs("radius_nm,radius_min_nm,radius_max_nm,F_axial_pN,F_axial_inner_pN,"
-        "energy,newton_its\n", fp);
+        "energy,newton_its", fp);
+  ms_csv_extra(s, fp, 1); /* the spec's unknowns and outputs (sh1) */
+  fputs("\n", fp);
   int nstep = isw >= 0 ? nsw + 1 : 1;
   char **files = calloc((size_t)nstep, sizeof *files);
   double *steps = calloc((size_t)nstep, sizeof *steps);

@@ -119,15 +119,26 @@ static void gauss(int n, double *x, double *w) {
   }
 }
 
+/* the open knot vector along, in [0, 1]: p+1 zeros, the graded interior
+ * knots v_i = (G^(i/n1) - 1)/(G - 1) (uniform i/n1 for G <= 1), p+1 ones */
+static void knots_along(int p, int n1, double G, double *Uv, double *hv) {
+  for (int i = 0; i <= n1 + 2 * p; i++) {
+    int k = i <= p ? 0 : i >= n1 + p ? n1 : i - p;
+    double t = (double)k / n1;
+    Uv[i] = k == n1 ? 1.0 : G > 1 ? expm1(t * log(G)) / (G - 1) : t;
+  }
+  for (int e = 0; e < n1; e++)
+    hv[e] = Uv[e + p + 1] - Uv[e + p];
+}
+
 /* knots: periodic around (Up, ne0 + 2p + 1 entries U_i = i - p); open
- * along (Uv: p+1 zeros, 1..ne1-1, p+1 times ne1) */
+ * along (s->Uv, knots_along) */
 static void tables(ms_shell *s) {
   int p = s->p, n1 = s->ne[1];
-  double Up[64], Uv[4096 + 16];
+  const double *Uv = s->Uv;
+  double Up[64];
   for (int i = 0; i <= 2 * p + 1 && i < 64; i++)
     Up[i] = i - p;
-  for (int i = 0; i <= n1 + 2 * p; i++)
-    Uv[i] = i <= p ? 0 : i >= n1 + p ? n1 : i - p;
   double d[3 * 8];
   for (int q = 0; q < s->nq; q++) {
     ders_basis(p, s->gx[q], p, Up, d); /* element 0 of the periodic knots */
@@ -137,34 +148,53 @@ static void tables(ms_shell *s) {
   }
   for (int e = 0; e < n1; e++)
     for (int q = 0; q < s->nq; q++) {
-      ders_basis(e + p, e + s->gx[q], p, Uv, d);
+      ders_basis(e + p, Uv[e + p] + s->hv[e] * s->gx[q], p, Uv, d);
       for (int a = 0; a <= p; a++)
         for (int k = 0; k < 3; k++)
-          s->Nv[((e * s->nq + q) * (p + 1) + a) * 3 + k] =
-              d[k * (p + 1) + a] * pow(n1, k);
+          s->Nv[((e * s->nq + q) * (p + 1) + a) * 3 + k] = d[k * (p + 1) + a];
     }
   for (int r = 0; r < 2; r++) {
     int e = r ? n1 - 1 : 0;
-    ders_basis(e + p, r ? (double)n1 : 0.0, p, Uv, d);
+    ders_basis(e + p, r ? 1.0 : 0.0, p, Uv, d);
     for (int a = 0; a <= p; a++)
       for (int k = 0; k < 3; k++)
-        s->Nr[(r * (p + 1) + a) * 3 + k] = d[k * (p + 1) + a] * pow(n1, k);
+        s->Nr[(r * (p + 1) + a) * 3 + k] = d[k * (p + 1) + a];
   }
-  /* reference control points at the Greville abscissae */
+  /* Reference control points at the Greville abscissae, around on a
+   * circle of radius rho R: the periodic B-spline of points on a circle
+   * lies inside it (by 1 - cos(pi/NU) at the knots for degree 2), so rho
+   * makes the curve's mean radius (weighted by its arc length, as the
+   * area) the surface's; what is left is the curve's O(h^(p+1))
+   * oscillation about the circle. */
+  double num = 0, den = 0, th0 = 2 * 3.14159265358979323846 / s->ne[0];
+  for (int q = 0; q < s->nq; q++) {
+    double c[2] = {0, 0}, c1[2] = {0, 0};
+    for (int a = 0; a <= p; a++) {
+      double th = th0 * (a - 0.5 * (p - 1));
+      const double *N = s->Nu + (q * (p + 1) + a) * 3;
+      c[0] += N[0] * cos(th), c[1] += N[0] * sin(th);
+      c1[0] += N[1] * cos(th), c1[1] += N[1] * sin(th);
+    }
+    double dl = s->gw[q] * hypot(c1[0], c1[1]);
+    num += dl * hypot(c[0], c[1]);
+    den += dl;
+  }
+  double rho = den / num;
   double dims[2];
   s->prob->surface_dims(s->par, dims);
   for (int j = 0; j < s->nc[1]; j++) {
     double gv = 0;
     for (int k = 1; k <= p; k++)
       gv += Uv[j + k];
-    gv /= p * n1;
+    gv /= p;
     for (int i = 0; i < s->nc[0]; i++) {
-      double th = 2 * 3.14159265358979323846 * (i - 0.5 * (p - 1)) / s->ne[0];
+      double th = th0 * (i - 0.5 * (p - 1));
       double *X = s->X0 + 3 * (i + s->nc[0] * j);
       if (s->prob->surface == MEMSHELL_SURF_CYLINDER) {
-        X[0] = dims[0] * cos(th), X[1] = dims[0] * sin(th), X[2] = dims[1] * gv;
+        X[0] = rho * dims[0] * cos(th), X[1] = rho * dims[0] * sin(th);
+        X[2] = dims[1] * gv;
       } else {
-        double r = dims[0] + (dims[1] - dims[0]) * gv;
+        double r = rho * (dims[0] + (dims[1] - dims[0]) * gv);
         X[0] = r * cos(th), X[1] = r * sin(th), X[2] = 0;
       }
     }
@@ -225,7 +255,9 @@ int ms_create(const memshell_problem *p, const double *par,
   s->nc[1] = s->ne[1] + s->p;
   s->nctrl = s->nc[0] * s->nc[1];
   s->ndof = 3 * s->nctrl;
-  s->nz = MEMSHELL_NK + p->n_field;
+  if (p->n_unknown != p->n_cond || p->n_unknown > 8)
+    return ms__fail(s, "problem %s has %d unknowns and %d conditions (equal, "
+                    "at most 8)", p->name, p->n_unknown, p->n_cond);
   int np1 = s->p + 1, nl = np1 * np1;
   s->nloc = 3 * nl;
   s->par = calloc((size_t)p->n_param + 1, sizeof *s->par);
@@ -241,6 +273,20 @@ int ms_create(const memshell_problem *p, const double *par,
   s->xs = calloc((size_t)s->ndof, sizeof(double));
   s->free_of = calloc((size_t)s->ndof, sizeof(int));
   s->fixval = calloc((size_t)p->n_fix + 1, sizeof(double));
+  s->Uv = calloc((size_t)s->ne[1] + 2 * s->p + 1, sizeof(double));
+  s->hv = calloc((size_t)s->ne[1], sizeof(double));
+  s->nu = p->n_unknown;
+  s->nk0 = MEMSHELL_NK + p->n_field;
+  s->nz = s->nk0 + s->nu;
+  s->U = calloc((size_t)s->nu + 1, sizeof(double));
+  s->Us = calloc((size_t)s->nu + 1, sizeof(double));
+  s->C = calloc((size_t)s->nu + 1, sizeof(double));
+  s->fu = calloc((size_t)s->nloc * (s->nu + 1), sizeof(double));
+  s->crow = calloc((size_t)s->nloc, sizeof(double));
+  s->cu = calloc((size_t)s->nu + 1, sizeof(double));
+  s->dfb = calloc((size_t)3 * s->nloc, sizeof(double));
+  if (p->al_penalty)
+    s->qal = calloc((size_t)s->ne[0] * s->ne[1] * s->nq * s->nq, sizeof(double));
   s->ldof = calloc((size_t)s->nloc, sizeof(int));
   s->lfree = calloc((size_t)s->nloc, sizeof(int));
   s->B = calloc((size_t)6 * nl, sizeof(double));
@@ -252,11 +298,17 @@ int ms_create(const memshell_problem *p, const double *par,
   if (!s->par || !s->gx || !s->gw || !s->Nu || !s->Nv || !s->Nr || !s->X0 ||
       !s->X || !s->x || !s->R || !s->xs || !s->free_of || !s->fixval ||
       !s->ldof || !s->lfree || !s->B || !s->fe || !s->ke || !s->hb || !s->g ||
-      !s->h)
+      !s->h || !s->Uv || !s->hv || !s->U || !s->Us || !s->C || !s->fu ||
+      !s->crow || !s->cu || !s->dfb || (p->al_penalty && !s->qal))
     return ms__fail(s, "out of memory for a %d x %d mesh", s->ne[0], s->ne[1]);
   for (int i = 0; i < p->n_param; i++)
     s->par[i] = par ? par[i] : p->params[i].value;
+  for (int i = 0; i < s->nu; i++)
+    s->U[i] = p->unknowns[i].value;
+  if (p->al_penalty)
+    p->al_penalty(s->par, &s->alk);
   gauss(s->nq, s->gx, s->gw);
+  knots_along(s->p, s->ne[1], p->grade, s->Uv, s->hv);
   tables(s);
   memcpy(s->X, s->X0, (size_t)s->ndof * sizeof(double));
   p->fix_values(s->par, s->fixval);
@@ -295,6 +347,8 @@ int ms_set_param(ms_shell *s, int i, double value) {
                     s->prob->name, s->prob->n_param);
   s->par[i] = value;
   s->prob->fix_values(s->par, s->fixval);
+  if (s->prob->al_penalty)
+    s->prob->al_penalty(s->par, &s->alk);
   ms__apply_fixes(s, s->x);
   return 0;
 }
@@ -314,7 +368,8 @@ void ms_destroy(ms_shell *s) {
   ms__petsc_free(s);
   void *ptrs[] = {s->par, s->gx, s->gw, s->Nu, s->Nv, s->Nr, s->X0, s->X,
                   s->x, s->R, s->xs, s->free_of, s->fixval, s->ldof, s->lfree,
-                  s->B, s->fe, s->ke, s->hb, s->g, s->h};
+                  s->B, s->fe, s->ke, s->hb, s->g, s->h, s->Uv, s->hv, s->U,
+                  s->Us, s->C, s->qal, s->fu, s->crow, s->cu, s->dfb};
   for (size_t i = 0; i < sizeof ptrs / sizeof *ptrs; i++)
     free(ptrs[i]);
   free(s);
@@ -356,9 +411,10 @@ static void local_dofs(ms_shell *s, int e0, int e1) {
     }
 }
 
-/* add wt * (sum_m B_m g_m) to fe and wt * B h B to ke */
+/* add wt * (sum_m B_m g_m) to fe, wt * B h B to ke and the unknowns'
+ * columns wt * B h_{., U} to fu */
 static void local_add(ms_shell *s, double wt, bool tangent) {
-  int np1 = s->p + 1, nl = np1 * np1, nz = s->nz, n = s->nloc;
+  int np1 = s->p + 1, nl = np1 * np1, nz = s->nz, n = s->nloc, nu = s->nu;
   for (int l = 0; l < nl; l++)
     for (int c = 0; c < 3; c++) {
       double v = 0;
@@ -387,12 +443,47 @@ static void local_add(ms_shell *s, double wt, bool tangent) {
         const double *hr = s->hb + (3 * m + c) * n;
         for (int k = 0; k < n; k++)
           row[k] += bm * hr[k];
+        for (int j = 0; j < nu; j++)
+          s->fu[(3 * l + c) * nu + j] += bm * s->h[(3 * m + c) * nz + s->nk0 + j];
       }
     }
 }
 
+/* the pressure load: R -= wt N_l f, K -= wt N_l df/dx, dR/dU -= wt N_l df/dU
+ * (f: s->g[0..2], df: s->h [3 * nz]) */
+static void load_add(ms_shell *s, double wt, bool tangent) {
+  int np1 = s->p + 1, nl = np1 * np1, nz = s->nz, n = s->nloc, nu = s->nu;
+  const double *f = s->g, *df = s->h;
+  for (int l = 0; l < nl; l++)
+    for (int c = 0; c < 3; c++)
+      s->fe[3 * l + c] -= wt * s->B[l] * f[c];
+  if (!tangent)
+    return;
+  for (int c = 0; c < 3; c++)
+    for (int l = 0; l < nl; l++)
+      for (int c2 = 0; c2 < 3; c2++) {
+        double v = 0;
+        for (int m = 0; m < 6; m++)
+          v += df[c * nz + 3 * m + c2] * s->B[m * nl + l];
+        s->dfb[c * n + 3 * l + c2] = v;
+      }
+  for (int l = 0; l < nl; l++) {
+    double bl = wt * s->B[l];
+    if (bl == 0.0)
+      continue;
+    for (int c = 0; c < 3; c++) {
+      double *row = s->ke + (3 * l + c) * n;
+      const double *dr = s->dfb + c * n;
+      for (int k = 0; k < n; k++)
+        row[k] -= bl * dr[k];
+      for (int j = 0; j < nu; j++)
+        s->fu[(3 * l + c) * nu + j] -= bl * df[c * nz + s->nk0 + j];
+    }
+  }
+}
+
 static int flush(ms_shell *s, double *R, const ms_sink *K, bool tangent) {
-  int n = s->nloc;
+  int n = s->nloc, nu = s->nu, N = s->ndof + nu;
   if (R)
     for (int k = 0; k < n; k++) {
       R[s->ldof[k]] += s->fe[k];
@@ -401,28 +492,55 @@ static int flush(ms_shell *s, double *R, const ms_sink *K, bool tangent) {
   if (!tangent)
     return 0;
   if (K->dense) {
-    for (int i = 0; i < n; i++)
+    for (int i = 0; i < n; i++) {
       for (int j = 0; j < n; j++)
-        K->dense[(size_t)s->ldof[i] * s->ndof + s->ldof[j]] += s->ke[i * n + j];
+        K->dense[(size_t)s->ldof[i] * N + s->ldof[j]] += s->ke[i * n + j];
+      for (int j = 0; j < nu; j++)
+        K->dense[(size_t)s->ldof[i] * N + s->ndof + j] += s->fu[i * nu + j];
+    }
   }
   if (K->A) {
     /* PETSc ignores negative (fixed) rows and columns */
     if (MatSetValues(K->A, n, s->lfree, n, s->lfree, s->ke, ADD_VALUES))
       return ms__fail(s, "MatSetValues failed");
+    if (nu) {
+      PetscInt cols[8];
+      for (int j = 0; j < nu; j++)
+        cols[j] = s->nfree + j;
+      if (MatSetValues(K->A, n, s->lfree, nu, cols, s->fu, ADD_VALUES))
+        return ms__fail(s, "MatSetValues failed");
+    }
   }
   return 0;
+}
+
+/* z's unknowns and ref's original reference at a point */
+static void point_kin(ms_shell *s, const double *x, const double *U,
+                      ms_kin_fn kfn, void *ctx, const double *xi, double *z,
+                      double *ref) {
+  if (kfn) {
+    kfn(xi, z, ref, ctx);
+    memcpy(ref + MEMSHELL_NK, ref, MEMSHELL_NK * sizeof *ref);
+  } else {
+    kin(s, x, z);
+    kin(s, s->X, ref);
+    kin(s, s->X0, ref + MEMSHELL_NK);
+  }
+  for (int j = 0; j < s->nu; j++)
+    z[s->nk0 + j] = U[j];
 }
 
 static double norm3(const double *a) {
   return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
 }
 
-int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
-                 double *energy, ms_kin_fn kfn, void *ctx) {
+int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
+                 double *C, const ms_sink *K, double *energy, ms_kin_fn kfn,
+                 void *ctx) {
   const memshell_problem *pr = s->prob;
   bool tangent = K != NULL;
-  int np1 = s->p + 1, n = s->nloc;
-  double z[MEMSHELL_NK + 8], ref[MEMSHELL_NK], xi[2], E = 0, w;
+  int np1 = s->p + 1, n = s->nloc, nu = s->nu;
+  double z[MEMSHELL_NK + 16], ref[2 * MEMSHELL_NK], xi[3], E = 0, w;
   if (R)
     memset(R, 0, (size_t)s->ndof * sizeof *R);
   s->rabs = 0;
@@ -430,24 +548,23 @@ int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
     for (int e0 = 0; e0 < s->ne[0]; e0++) {
       local_dofs(s, e0, e1);
       memset(s->fe, 0, (size_t)n * sizeof *s->fe);
-      if (tangent)
+      if (tangent) {
         memset(s->ke, 0, (size_t)n * n * sizeof *s->ke);
+        memset(s->fu, 0, (size_t)n * (nu + 1) * sizeof *s->fu);
+      }
       for (int q1 = 0; q1 < s->nq; q1++)
         for (int q0 = 0; q0 < s->nq; q0++) {
           basis(s, s->Nu + q0 * np1 * 3,
                 s->Nv + (e1 * s->nq + q1) * np1 * 3);
           xi[0] = (e0 + s->gx[q0]) / s->ne[0];
-          xi[1] = (e1 + s->gx[q1]) / s->ne[1];
-          if (kfn) {
-            kfn(xi, z, ref, ctx);
-          } else {
-            kin(s, x, z);
-            kin(s, s->X, ref);
-          }
+          xi[1] = s->Uv[e1 + s->p] + s->hv[e1] * s->gx[q1];
+          xi[2] = s->qal ? s->qal[((e1 * s->ne[0] + e0) * s->nq + q1) * s->nq + q0]
+                         : 0.0;
+          point_kin(s, x, U, kfn, ctx, xi, z, ref);
           double c[3] = {ref[4] * ref[8] - ref[5] * ref[7],
                          ref[5] * ref[6] - ref[3] * ref[8],
                          ref[3] * ref[7] - ref[4] * ref[6]};
-          double wt = s->gw[q0] * s->gw[q1] / (s->ne[0] * s->ne[1]) * norm3(c);
+          double wt = s->gw[q0] * s->gw[q1] * s->hv[e1] / s->ne[0] * norm3(c);
           int bad = tangent ? pr->energy_hess(z, ref, xi, s->par, &w, s->g, s->h)
                             : pr->energy_grad(z, ref, xi, s->par, &w, s->g);
           if (bad)
@@ -455,6 +572,12 @@ int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
                             "(u, v) = (%g, %g)", pr->energy_line, xi[0], xi[1]);
           E += wt * w;
           local_add(s, wt, tangent);
+          if (pr->load) {
+            if (pr->load(z, ref, xi, s->par, s->g, tangent ? s->h : NULL))
+              return ms__fail(s, "the load (spec line %d) is not finite at "
+                              "(u, v) = (%g, %g)", pr->load_line, xi[0], xi[1]);
+            load_add(s, wt, tangent);
+          }
         }
       if (flush(s, R, K, tangent))
         return 1;
@@ -466,18 +589,16 @@ int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
     for (int e0 = 0; e0 < s->ne[0]; e0++) {
       local_dofs(s, e0, e1);
       memset(s->fe, 0, (size_t)n * sizeof *s->fe);
-      if (tangent)
+      if (tangent) {
         memset(s->ke, 0, (size_t)n * n * sizeof *s->ke);
+        memset(s->fu, 0, (size_t)n * (nu + 1) * sizeof *s->fu);
+      }
       for (int q0 = 0; q0 < s->nq; q0++) {
         basis(s, s->Nu + q0 * np1 * 3, s->Nr + eg->ring * np1 * 3);
         xi[0] = (e0 + s->gx[q0]) / s->ne[0];
         xi[1] = eg->ring;
-        if (kfn) {
-          kfn(xi, z, ref, ctx);
-        } else {
-          kin(s, x, z);
-          kin(s, s->X, ref);
-        }
+        xi[2] = 0;
+        point_kin(s, x, U, kfn, ctx, xi, z, ref);
         double wt = s->gw[q0] / s->ne[0] * norm3(ref + 3);
         int bad = tangent ? eg->hess(z, ref, xi, s->par, &w, s->g, s->h)
                           : eg->grad(z, ref, xi, s->par, &w, s->g);
@@ -491,6 +612,61 @@ int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
         return 1;
     }
   }
+  /* the conditions: the ring mean of the kernel's value */
+  for (int k = 0; k < nu && (C || tangent); k++) {
+    const memshell_cond *cd = pr->conds + k;
+    int e1 = cd->ring ? s->ne[1] - 1 : 0;
+    double len = 0, val = 0;
+    for (int pass = 0; pass < 2; pass++)
+      for (int e0 = 0; e0 < s->ne[0]; e0++) {
+        local_dofs(s, e0, e1);
+        memset(s->crow, 0, (size_t)n * sizeof *s->crow);
+        memset(s->cu, 0, (size_t)nu * sizeof *s->cu);
+        for (int q0 = 0; q0 < s->nq; q0++) {
+          basis(s, s->Nu + q0 * np1 * 3, s->Nr + cd->ring * np1 * 3);
+          xi[0] = (e0 + s->gx[q0]) / s->ne[0];
+          xi[1] = cd->ring;
+          xi[2] = 0;
+          point_kin(s, x, U, kfn, ctx, xi, z, ref);
+          double wt = s->gw[q0] / s->ne[0] * norm3(ref + 3);
+          if (pass == 0) { /* the ring's reference length first */
+            len += wt;
+            continue;
+          }
+          wt /= len;
+          if (cd->grad(z, ref, xi, s->par, &w, s->g))
+            return ms__fail(s, "the condition (spec line %d) is not finite at "
+                            "u = %g", cd->line, xi[0]);
+          val += wt * w;
+          int nl = np1 * np1;
+          for (int l = 0; l < nl; l++)
+            for (int c = 0; c < 3; c++)
+              for (int m = 0; m < 6; m++)
+                s->crow[3 * l + c] += wt * s->B[m * nl + l] * s->g[3 * m + c];
+          for (int j = 0; j < nu; j++)
+            s->cu[j] += wt * s->g[s->nk0 + j];
+        }
+        if (pass == 0 || !tangent)
+          continue;
+        if (K->dense) {
+          double *row = K->dense + (size_t)(s->ndof + k) * (s->ndof + nu);
+          for (int i = 0; i < n; i++)
+            row[s->ldof[i]] += s->crow[i];
+          for (int j = 0; j < nu; j++)
+            row[s->ndof + j] += s->cu[j];
+        }
+        if (K->A) {
+          PetscInt r = s->nfree + k, cols[8];
+          for (int j = 0; j < nu; j++)
+            cols[j] = s->nfree + j;
+          if (MatSetValues(K->A, 1, &r, n, s->lfree, s->crow, ADD_VALUES) ||
+              MatSetValues(K->A, 1, &r, nu, cols, s->cu, ADD_VALUES))
+            return ms__fail(s, "MatSetValues failed");
+        }
+      }
+    if (C)
+      C[k] = val;
+  }
   if (energy)
     *energy = E;
   s->rabs = sqrt(s->rabs);
@@ -498,17 +674,129 @@ int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
 }
 
 int ms_residual(ms_shell *s, const double *x, double *R, double *energy) {
-  return ms__assemble(s, x ? x : s->x, R, NULL, energy, NULL, NULL);
+  return ms__assemble(s, x ? x : s->x, s->U, R, NULL, NULL, energy, NULL, NULL);
+}
+
+int ms_system(ms_shell *s, const double *x, const double *U, double *R,
+              double *C) {
+  return ms__assemble(s, x ? x : s->x, U ? U : s->U, R, C, NULL, NULL, NULL,
+                      NULL);
 }
 
 int ms_tangent_dense(ms_shell *s, const double *x, double *K) {
-  memset(K, 0, (size_t)s->ndof * s->ndof * sizeof *K);
+  size_t N = (size_t)s->ndof + s->nu;
+  memset(K, 0, N * N * sizeof *K);
   ms_sink sk = {NULL, K};
-  return ms__assemble(s, x ? x : s->x, s->R, &sk, NULL, NULL, NULL);
+  return ms__assemble(s, x ? x : s->x, s->U, s->R, s->C, &sk, NULL, NULL, NULL);
 }
 
 int ms_residual_kin(ms_shell *s, ms_kin_fn k, void *ctx, double *R) {
-  return ms__assemble(s, s->x, R, NULL, NULL, k, ctx);
+  return ms__assemble(s, s->x, s->U, R, NULL, NULL, NULL, k, ctx);
+}
+
+int ms_nunknown(const ms_shell *s) { return s->nu; }
+double *ms_unknowns(ms_shell *s) { return s->U; }
+double *ms_multipliers(ms_shell *s, int *n) {
+  if (n)
+    *n = s->qal ? s->ne[0] * s->ne[1] * s->nq * s->nq : 0;
+  return s->qal;
+}
+
+/* J0 = |x_1 x x_2| / |X0_1 x X0_2| at every point: max |J0 - 1|, and
+ * (update) q += k (J0 - 1) */
+static double j0_pass(ms_shell *s, bool update) {
+  int np1 = s->p + 1;
+  double z[MEMSHELL_NK], Z[MEMSHELL_NK], err = 0;
+  for (int e1 = 0; e1 < s->ne[1]; e1++)
+    for (int e0 = 0; e0 < s->ne[0]; e0++) {
+      local_dofs(s, e0, e1);
+      for (int q1 = 0; q1 < s->nq; q1++)
+        for (int q0 = 0; q0 < s->nq; q0++) {
+          basis(s, s->Nu + q0 * np1 * 3, s->Nv + (e1 * s->nq + q1) * np1 * 3);
+          kin(s, s->x, z);
+          kin(s, s->X0, Z);
+          double c[3] = {z[4] * z[8] - z[5] * z[7], z[5] * z[6] - z[3] * z[8],
+                         z[3] * z[7] - z[4] * z[6]};
+          double C0[3] = {Z[4] * Z[8] - Z[5] * Z[7], Z[5] * Z[6] - Z[3] * Z[8],
+                          Z[3] * Z[7] - Z[4] * Z[6]};
+          double e = norm3(c) / norm3(C0) - 1;
+          err = fmax(err, fabs(e));
+          if (update && s->qal)
+            s->qal[((e1 * s->ne[0] + e0) * s->nq + q1) * s->nq + q0] += s->alk * e;
+        }
+    }
+  return err;
+}
+
+void ms__al_update(ms_shell *s) { s->jerr = j0_pass(s, s->qal != NULL); }
+
+double ms_area_error(ms_shell *s) { return j0_pass(s, false); }
+
+int ms_outputs(ms_shell *s, double *out) {
+  const memshell_problem *pr = s->prob;
+  int np1 = s->p + 1, no = pr->n_output;
+  double z[MEMSHELL_NK + 16], ref[2 * MEMSHELL_NK], xi[3], w;
+  for (int k = 0; k < no; k++) {
+    const memshell_output *o = pr->outputs + k;
+    double sum = 0, len = 0;
+    if (o->kind == MEMSHELL_OUT_SCALAR) {
+      memset(z, 0, sizeof z);
+      memset(ref, 0, sizeof ref);
+      memset(xi, 0, sizeof xi);
+      for (int j = 0; j < s->nu; j++)
+        z[s->nk0 + j] = s->U[j];
+      if (o->value(z, ref, xi, s->par, &w, NULL))
+        return ms__fail(s, "output %s (spec line %d) is not finite", o->name,
+                        o->line);
+      out[k] = w;
+      continue;
+    }
+    if (o->kind == MEMSHELL_OUT_INTEGRAL) {
+      for (int e1 = 0; e1 < s->ne[1]; e1++)
+        for (int e0 = 0; e0 < s->ne[0]; e0++) {
+          local_dofs(s, e0, e1);
+          for (int q1 = 0; q1 < s->nq; q1++)
+            for (int q0 = 0; q0 < s->nq; q0++) {
+              basis(s, s->Nu + q0 * np1 * 3, s->Nv + (e1 * s->nq + q1) * np1 * 3);
+              xi[0] = (e0 + s->gx[q0]) / s->ne[0];
+              xi[1] = s->Uv[e1 + s->p] + s->hv[e1] * s->gx[q1];
+              xi[2] = s->qal ? s->qal[((e1 * s->ne[0] + e0) * s->nq + q1) *
+                                      s->nq + q0] : 0.0;
+              point_kin(s, s->x, s->U, NULL, NULL, xi, z, ref);
+              double c[3] = {ref[4] * ref[8] - ref[5] * ref[7],
+                             ref[5] * ref[6] - ref[3] * ref[8],
+                             ref[3] * ref[7] - ref[4] * ref[6]};
+              double wt = s->gw[q0] * s->gw[q1] * s->hv[e1] / s->ne[0] * norm3(c);
+              if (o->value(z, ref, xi, s->par, &w, NULL))
+                return ms__fail(s, "output %s (spec line %d) is not finite at "
+                                "(u, v) = (%g, %g)", o->name, o->line, xi[0], xi[1]);
+              sum += wt * w;
+            }
+        }
+      out[k] = sum;
+      continue;
+    }
+    int ring = o->kind == MEMSHELL_OUT_MEAN_OUTER;
+    int e1 = ring ? s->ne[1] - 1 : 0;
+    for (int e0 = 0; e0 < s->ne[0]; e0++) {
+      local_dofs(s, e0, e1);
+      for (int q0 = 0; q0 < s->nq; q0++) {
+        basis(s, s->Nu + q0 * np1 * 3, s->Nr + ring * np1 * 3);
+        xi[0] = (e0 + s->gx[q0]) / s->ne[0];
+        xi[1] = ring;
+        xi[2] = 0;
+        point_kin(s, s->x, s->U, NULL, NULL, xi, z, ref);
+        double wt = s->gw[q0] / s->ne[0] * norm3(ref + 3);
+        if (o->value(z, ref, xi, s->par, &w, NULL))
+          return ms__fail(s, "output %s (spec line %d) is not finite at u = %g",
+                          o->name, o->line, xi[0]);
+        sum += wt * w;
+        len += wt;
+      }
+    }
+    out[k] = sum / len;
+  }
+  return 0;
 }
 
 double ms_ring_sum(const ms_shell *s, const double *R, int ring, int comp) {
@@ -527,17 +815,20 @@ int ms__eval(ms_shell *s, double u, double v, double *z, double *ref) {
   if (e0 > s->ne[0] - 1) e0 = s->ne[0] - 1;
   if (e1 < 0) e1 = 0;
   if (e1 > n1 - 1) e1 = n1 - 1;
-  double Up[64], Uv[4096 + 16], du[24], dv[24], Nu[24], Nv[24];
+  (void)sv;
+  while (e1 < n1 - 1 && v >= s->Uv[e1 + p + 1])
+    e1++;
+  while (e1 > 0 && v < s->Uv[e1 + p])
+    e1--;
+  double Up[64], du[24], dv[24], Nu[24], Nv[24];
   for (int i = 0; i <= 2 * p + 1; i++)
     Up[i] = i - p;
-  for (int i = 0; i <= n1 + 2 * p; i++)
-    Uv[i] = i <= p ? 0 : i >= n1 + p ? n1 : i - p;
   ders_basis(p, su - e0, p, Up, du);
-  ders_basis(e1 + p, sv, p, Uv, dv);
+  ders_basis(e1 + p, v, p, s->Uv, dv);
   for (int a = 0; a <= p; a++)
     for (int k = 0; k < 3; k++) {
       Nu[a * 3 + k] = du[k * np1 + a] * pow(s->ne[0], k);
-      Nv[a * 3 + k] = dv[k * np1 + a] * pow(n1, k);
+      Nv[a * 3 + k] = dv[k * np1 + a];
     }
   local_dofs(s, e0, e1);
   basis(s, Nu, Nv);
@@ -558,7 +849,8 @@ int ms_radius(ms_shell *s, double *rmin, double *rmax, double *rmean) {
           kin(s, s->x, z);
           double c[3] = {z[4] * z[8] - z[5] * z[7], z[5] * z[6] - z[3] * z[8],
                          z[3] * z[7] - z[4] * z[6]};
-          double da = s->gw[q0] * s->gw[q1] * norm3(c), r = hypot(z[0], z[1]);
+          double da = s->gw[q0] * s->gw[q1] * s->hv[e1] * norm3(c),
+                 r = hypot(z[0], z[1]);
           lo = fmin(lo, r);
           hi = fmax(hi, r);
           sum += da * r;
@@ -569,4 +861,29 @@ int ms_radius(ms_shell *s, double *rmin, double *rmax, double *rmean) {
   *rmax = hi;
   *rmean = sum / area;
   return 0;
+}
+
+void ms_csv_extra(ms_shell *s, FILE *fp, int header) {
+  const memshell_problem *pr = s->prob;
+  double out[64];
+  int no = pr->n_output < 64 ? pr->n_output : 64;
+  bool ok = header || ms_outputs(s, out) == 0;
+  for (int k = 0; k < s->nu; k++) {
+    if (header)
+      fprintf(fp, ",%s", pr->unknowns[k].name);
+    else
+      fprintf(fp, ",%.10g", s->U[k]);
+  }
+  for (int k = 0; k < no; k++) {
+    if (header)
+      fprintf(fp, ",%s", pr->outputs[k].name);
+    else
+      fprintf(fp, ",%.10g", ok ? out[k] : NAN);
+  }
+  if (s->qal) {
+    if (header)
+      fputs(",area_err", fp);
+    else
+      fprintf(fp, ",%.3e", ms_area_error(s));
+  }
 }

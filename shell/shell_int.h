@@ -13,8 +13,9 @@
 /* where assembled tangent entries go: a PETSc matrix over the free
  * components, or a dense full matrix */
 typedef struct ms_sink {
-  Mat A;          /* or NULL */
-  double *dense;  /* [ndof*ndof] or NULL */
+  Mat A;          /* or NULL: rows/columns free index, then nfree + k for
+                     unknown/condition k */
+  double *dense;  /* [(ndof+nu)^2] or NULL: full dofs, then ndof + k */
 } ms_sink;
 
 struct ms_shell {
@@ -30,6 +31,18 @@ struct ms_shell {
   double *Nu;        /* [nq][p+1][3] around: values, d/du, d2/du2 (any element) */
   double *Nv;        /* [ne1][nq][p+1][3] along */
   double *Nr;        /* [2][p+1][3] along, at v = 0 (element 0) and v = 1 */
+  double *Uv;        /* [ne1 + 2p + 1] the knots along, in [0, 1] */
+  double *hv;        /* [ne1] the element lengths along */
+  int nu;            /* global unknowns = conditions */
+  int nk0;           /* the unknowns' offset in z: MEMSHELL_NK + n_field */
+  double *U, *Us;    /* [nu] the unknowns; scratch (Newton's iterate) */
+  double *C;         /* [nu] scratch condition residuals */
+  double *qal;       /* [ne0 ne1 nq^2] the multiplier of each point, or NULL */
+  double alk;        /* its penalty */
+  double jerr;       /* max |J0 - 1| after the last solve */
+  double *fu;        /* [nloc * nu] element border: dR/dU */
+  double *crow, *cu; /* [nloc], [nu] a condition's row */
+  double *dfb;       /* [3 * nloc] the load's derivative times the basis */
   double *X0;        /* [ndof] the original reference control points */
   double *X;         /* [ndof] the reference (updated, see ms_solve) */
   double *x;         /* [ndof] the state */
@@ -59,8 +72,11 @@ int ms__fail(ms_shell *s, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 /* residual R (full, may be NULL) and tangent (sink, may be NULL) at x;
  * kin != NULL: the kinematics from kin instead of x */
-int ms__assemble(ms_shell *s, const double *x, double *R, const ms_sink *K,
-                 double *energy, ms_kin_fn kin, void *ctx);
+int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
+                 double *C, const ms_sink *K, double *energy, ms_kin_fn kin,
+                 void *ctx);
+/* after a solve: q += k (J0 - 1) at every point; s->jerr = max |J0 - 1| */
+void ms__al_update(ms_shell *s);
 /* x's fixed components from the original reference and the fix values */
 void ms__apply_fixes(ms_shell *s, double *x);
 /* the kinematics of the state and the reference at (u, v) */

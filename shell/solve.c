@@ -20,6 +20,7 @@
 #include "shell_int.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <string.h>
 
 #define CHK(call)                                                              \
@@ -29,11 +30,13 @@
       return ms__fail(s, "PETSc error %d in %s", (int)ierr_, #call);           \
   } while (0)
 
-static void expand(ms_shell *s, const PetscScalar *xf, double *x) {
+static void expand(ms_shell *s, const PetscScalar *xf, double *x, double *U) {
   for (int d = 0; d < s->ndof; d++)
     if (s->free_of[d] >= 0)
       x[d] = xf[s->free_of[d]];
   ms__apply_fixes(s, x);
+  for (int k = 0; k < s->nu; k++)
+    U[k] = xf[s->nfree + k];
 }
 
 static PetscErrorCode form_f(SNES snes, Vec xv, Vec fv, void *ctx) {
@@ -42,9 +45,9 @@ static PetscErrorCode form_f(SNES snes, Vec xv, Vec fv, void *ctx) {
   const PetscScalar *xa;
   PetscScalar *fa;
   PetscCall(VecGetArrayRead(xv, &xa));
-  expand(s, xa, s->xs);
+  expand(s, xa, s->xs, s->Us);
   PetscCall(VecRestoreArrayRead(xv, &xa));
-  if (ms__assemble(s, s->xs, s->R, NULL, NULL, NULL, NULL))
+  if (ms__assemble(s, s->xs, s->Us, s->R, s->C, NULL, NULL, NULL, NULL))
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER, "%s", s->msg);
   PetscCall(VecGetArray(fv, &fa));
   /* a tied (slope) pair shares one unknown: its residual is their sum */
@@ -53,6 +56,8 @@ static PetscErrorCode form_f(SNES snes, Vec xv, Vec fv, void *ctx) {
   for (int d = 0; d < s->ndof; d++)
     if (s->free_of[d] >= 0)
       fa[s->free_of[d]] += s->R[d];
+  for (int k = 0; k < s->nu; k++)
+    fa[s->nfree + k] = s->C[k];
   PetscCall(VecRestoreArray(fv, &fa));
   return 0;
 }
@@ -63,11 +68,11 @@ static PetscErrorCode form_j(SNES snes, Vec xv, Mat A, Mat P, void *ctx) {
   ms_shell *s = ctx;
   const PetscScalar *xa;
   PetscCall(VecGetArrayRead(xv, &xa));
-  expand(s, xa, s->xs);
+  expand(s, xa, s->xs, s->Us);
   PetscCall(VecRestoreArrayRead(xv, &xa));
   PetscCall(MatZeroEntries(P));
   ms_sink sk = {P, NULL};
-  if (ms__assemble(s, s->xs, NULL, &sk, NULL, NULL, NULL))
+  if (ms__assemble(s, s->xs, s->Us, NULL, NULL, &sk, NULL, NULL, NULL))
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER, "%s", s->msg);
   PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
@@ -82,7 +87,7 @@ int ms__petsc_setup(ms_shell *s) {
   if (!init)
     return ms__fail(s, "PETSc is not initialized: call PetscInitialize "
                     "before ms_solve");
-  int p = s->p, n = s->nfree;
+  int p = s->p, n = s->nfree + s->nu;
   PetscInt *nnz = NULL;
   CHK(PetscCalloc1(n > 0 ? n : 1, &nnz));
   int nu = 2 * p + 1 < s->nc[0] ? 2 * p + 1 : s->nc[0];
@@ -93,13 +98,18 @@ int ms__petsc_setup(ms_shell *s) {
     /* a tie (slope) merges rows 0 and 1: one more row each way */
     int lo = j - p - 1 < 0 ? 0 : j - p - 1,
         hi = j + p + 1 >= s->nc[1] ? s->nc[1] - 1 : j + p + 1;
-    int cnt = 3 * nu * (hi - lo + 1);
+    int cnt = 3 * nu * (hi - lo + 1) + s->nu;
     if (cnt > nnz[s->free_of[d]])
       nnz[s->free_of[d]] = cnt;
   }
+  /* a condition's row: its ring's two rows of elements, and the unknowns */
+  for (int k = 0; k < s->nu; k++)
+    nnz[s->nfree + k] = 3 * s->nc[0] * (2 * p + 2) + s->nu;
   CHK(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz, &s->A));
   CHK(PetscFree(nnz));
-  CHK(MatSetOption(s->A, MAT_SYMMETRIC, PETSC_TRUE));
+  /* a pressure load or a condition makes the tangent non-symmetric */
+  CHK(MatSetOption(s->A, MAT_SYMMETRIC,
+                   s->prob->load || s->nu ? PETSC_FALSE : PETSC_TRUE));
   CHK(MatSetOption(s->A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
   CHK(VecCreateSeq(PETSC_COMM_SELF, n, &s->xv));
   CHK(VecDuplicate(s->xv, &s->rv));
@@ -138,6 +148,8 @@ static int newton(ms_shell *s, int *its) {
   for (int d = 0; d < s->ndof; d++)
     if (s->free_of[d] >= 0)
       xa[s->free_of[d]] = s->x[d];
+  for (int k = 0; k < s->nu; k++)
+    xa[s->nfree + k] = s->U[k];
   CHK(VecRestoreArray(s->xv, &xa));
   PetscErrorCode ierr = SNESSolve(s->snes, NULL, s->xv);
   if (ierr)
@@ -165,7 +177,7 @@ static int newton(ms_shell *s, int *its) {
                     s->prob->energy_line);
   const PetscScalar *xr;
   CHK(VecGetArrayRead(s->xv, &xr));
-  expand(s, xr, s->x);
+  expand(s, xr, s->x, s->U);
   CHK(VecRestoreArrayRead(s->xv, &xr));
   return 0;
 }
@@ -185,7 +197,7 @@ int ms_solve(ms_shell *s, int *newton_its) {
    * but not below the rounding floor: 1e-13 times the size of the terms
    * that the residual sums (their root sum of squares, s->rabs) */
   double rtol = s->opt.rtol > 0 ? s->opt.rtol : 1e-12, r0 = 0;
-  if (ms__assemble(s, s->x, s->R, NULL, NULL, NULL, NULL))
+  if (ms__assemble(s, s->x, s->U, s->R, s->C, NULL, NULL, NULL, NULL))
     return 1;
   double *rf = s->xs; /* the reduced residual, in scratch */
   for (int k = 0; k < s->nfree; k++)
@@ -195,19 +207,27 @@ int ms_solve(ms_shell *s, int *newton_its) {
       rf[s->free_of[d]] += s->R[d];
   for (int k = 0; k < s->nfree; k++)
     r0 += rf[k] * rf[k];
+  for (int k = 0; k < s->nu; k++)
+    r0 += s->C[k] * s->C[k];
   CHK(SNESSetTolerances(s->snes, fmax(rtol * sqrt(r0), 1e-13 * s->rabs), rtol, 1e-14,
                         s->opt.max_it > 0 ? s->opt.max_it : 50, 100000));
   CHK(SNESSetFromOptions(s->snes));
+  double jtol = s->opt.area_tol > 0 ? s->opt.area_tol : 1e-9;
   for (int u = 0;; u++) {
     if (newton(s, &its))
       return 1;
     double step = 0;
     for (int d = 0; d < s->ndof; d++)
       step = fmax(step, fabs(s->x[d] - s->X[d]));
+    /* the incompressibility's multipliers, q += k (J0 - 1), in the same
+     * outer loop as the reference updates */
+    ms__al_update(s);
+    bool area_ok = !s->qal || s->jerr <= jtol;
     if (s->opt.verbose)
       fprintf(stderr, "memshell: solve %d: %d Newton iterations so far, "
-              "max |x - X| = %.3e\n", u, its, step);
-    if (u >= s->opt.ref_updates || step <= tol)
+              "max |x - X| = %.3e%s%.3e\n", u, its, step,
+              s->qal ? ", max |J0 - 1| = " : "", s->qal ? s->jerr : 0.0);
+    if (u >= s->opt.ref_updates || (step <= tol && area_ok))
       break;
     memcpy(s->X, s->x, (size_t)s->ndof * sizeof(double));
   }

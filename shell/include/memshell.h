@@ -11,6 +11,8 @@
 
 #include "memshell_abi.h"
 
+#include <stdio.h>
+
 typedef struct ms_shell ms_shell;
 
 typedef struct ms_options {
@@ -23,6 +25,8 @@ typedef struct ms_options {
   double rtol;       /* Newton tolerance, relative to the first residual; 0: 1e-10 */
   int max_it;        /* Newton iterations per solve; 0: 50 */
   int verbose;       /* 1: a line per solve */
+  double area_tol;   /* `incompressible`: stop the multiplier updates when
+                        max |J0 - 1| < area_tol; 0: 1e-9 */
 } ms_options;
 
 /* par: [n_param] or NULL (the defaults).  On failure *out is NULL (out
@@ -55,8 +59,28 @@ int ms_solve(ms_shell *s, int *newton_its);
 /* residual dE/dx of the full state (fixed components included) at x
  * (NULL: the current state); energy may be NULL */
 int ms_residual(ms_shell *s, const double *x, double *R, double *energy);
-/* the full tangent, dense [ndof * ndof] (tests, small meshes only) */
+/* the full tangent, dense [(ndof + nu)^2] (tests, small meshes only):
+ * rows and columns the dofs, then the nu unknowns / conditions */
 int ms_tangent_dense(ms_shell *s, const double *x, double *K);
+
+/* global unknowns (`unknown`, one per `condition`): their count and
+ * current values [nu] (writable: tests) */
+int ms_nunknown(const ms_shell *s);
+double *ms_unknowns(ms_shell *s);
+/* the whole system at (x, U) (NULL: the current): R [ndof] the residual
+ * dE/dx minus the loads, C [nu] the conditions (either may be NULL) */
+int ms_system(ms_shell *s, const double *x, const double *U, double *R,
+              double *C);
+/* `incompressible`: the multipliers of the quadrature points (*n of them;
+ * NULL without), writable (tests), and max |J0 - 1| of the current state
+ * (J0 against the original reference: the constraint's error) */
+double *ms_multipliers(ms_shell *s, int *n);
+double ms_area_error(ms_shell *s);
+/* the spec's outputs of the current state [n_output] */
+int ms_outputs(ms_shell *s, double *out);
+/* the CSV columns they add after the program's own: the unknowns, the
+ * outputs and (incompressible) area_err; the header's names or a row */
+void ms_csv_extra(ms_shell *s, FILE *fp, int header);
 
 /* The residual of a surface given by its kinematics at every point
  * (the exact solution, for the consistency test): kin(xi, z, ref, ctx)

@@ -10,24 +10,35 @@
  *        (position and its first and second derivatives along the two
  *        parametric coordinates xi1 = u, around the axis, periodic, and
  *        xi2 = v, from the inner ring v = 0 to the outer ring v = 1), then
- *        the point values of the Lagrange-multiplier fields q (n_field);
- *   ref  [MEMSHELL_NK]  the same kinematics of the reference surface
- *        (for J, I1 and the reference coordinates X, Y, Z);
- *   xi   [2]  the parametric coordinates (u, v) in [0,1) x [0,1];
+ *        the point values of the Lagrange-multiplier fields q (n_field),
+ *        then the global unknowns (n_unknown);
+ *   ref  [2 * MEMSHELL_NK]  the same kinematics of the reference surface
+ *        (for J, I1 and the reference coordinates X, Y, Z), then those of
+ *        the ORIGINAL reference (for J0; the runtime updates the first,
+ *        never the second);
+ *   xi   [3]  the parametric coordinates (u, v) in [0,1) x [0,1], then the
+ *        augmented-Lagrangian multiplier q of the point (0 without
+ *        `incompressible`);
  *   par  [n_param]  the parameters.
  * An energy kernel returns the energy density W (per unit reference area
  * for the surface energy, per unit reference length of the ring for an
  * edge energy), its gradient g = dW/dz [nz] and, for the hess variant,
  * the Hessian h = d2W/dz2 [nz * nz], row-major and symmetric; nz =
- * MEMSHELL_NK + n_field.  The position x is part of z (ABI 1: 18 numbers,
+ * MEMSHELL_NK + n_field + n_unknown.  The position x is part of z (ABI 1: 18 numbers,
  * not 15) so that displacement penalties and, later, pressure work can be
  * written as energies; a density that does not use x has zero entries
  * there.  Kernels return 0, or 1 if a result is not finite.
+ *
+ * ABI 2 (over 1): ref carries the original reference too, xi the
+ * multiplier; z the global unknowns; the pressure load kernel (a force
+ * per reference area f = p (x_1 x x_2) / |X_1 x X_2| and df/dz, not an
+ * energy), the scalar conditions, the outputs, the incompressibility
+ * penalty and the grading along v.
  */
 #ifndef MEMSHELL_ABI_H
 #define MEMSHELL_ABI_H
 
-#define MEMSHELL_ABI_VERSION 1
+#define MEMSHELL_ABI_VERSION 2
 
 enum {
   MEMSHELL_NK = 18, /* x, x_1, x_2, x_11, x_12, x_22 (3 each) */
@@ -48,6 +59,11 @@ typedef int (*memshell_grad_fn)(const double *z, const double *ref,
 typedef int (*memshell_hess_fn)(const double *z, const double *ref,
                                 const double *xi, const double *par,
                                 double *w, double *g, double *h);
+/* the pressure load: f[3] the force per unit reference area and (df not
+ * NULL) df[3 * nz] = df/dz, row-major; 0, or 1 if not finite */
+typedef int (*memshell_load_fn)(const double *z, const double *ref,
+                                const double *xi, const double *par,
+                                double *f, double *df);
 /* the built-in surface quantities at a point: out[MEMSHELL_NQUANT] =
  * H, K, J, I1, nx, ny, nz (for output and tests) */
 typedef void (*memshell_quant_fn)(const double *z, const double *ref,
@@ -96,6 +112,30 @@ typedef struct memshell_fix {
   const char *text;
 } memshell_fix;
 
+/* a scalar condition, one per global unknown: the mean over the ring
+ * (per reference length) of the kernel's value w (lhs - rhs) is zero; g
+ * = dw/dz (with the unknowns: a condition may depend on them) */
+typedef struct memshell_cond {
+  int ring;             /* memshell_ring */
+  memshell_grad_fn grad;
+  int line;
+  const char *text;     /* as written: lhs = rhs */
+} memshell_cond;
+
+/* an output column: kind SCALAR of parameters and unknowns, INTEGRAL the
+ * integral over the surface of the value per reference area, MEAN_INNER
+ * and MEAN_OUTER its mean over a ring (per reference length); value is
+ * called with g = NULL */
+enum { MEMSHELL_OUT_SCALAR = 0, MEMSHELL_OUT_INTEGRAL = 1,
+       MEMSHELL_OUT_MEAN_INNER = 2, MEMSHELL_OUT_MEAN_OUTER = 3 };
+typedef struct memshell_output {
+  const char *name, *unit, *doc;
+  int kind;
+  memshell_grad_fn value;
+  int line;
+  const char *text;
+} memshell_output;
+
 typedef struct memshell_problem {
   int abi_version;      /* MEMSHELL_ABI_VERSION */
   const char *name, *title, *spec_path;
@@ -117,6 +157,24 @@ typedef struct memshell_problem {
   int n_fix;
   const memshell_fix *fixes;
   void (*fix_values)(const double *par, double *val /* [n_fix] */);
+  /* ABI 2 */
+  double grade;         /* G: the knots along are v_i = (G^t_i - 1)/(G - 1),
+                           t_i = i/NV (the last element G times the first;
+                           0 or 1: uniform) */
+  int n_unknown;        /* global unknowns (defaults: their start values) */
+  const memshell_param *unknowns;
+  memshell_load_fn load; /* or NULL */
+  int load_line;
+  const char *load_text;
+  int n_cond;           /* == n_unknown */
+  const memshell_cond *conds;
+  int n_output;
+  const memshell_output *outputs;
+  /* `incompressible penalty K`: k(par) of the augmented Lagrangian
+   * (dA0/dA)(q (J0 - 1) + k/2 (J0 - 1)^2) that memc added to the energy,
+   * or NULL */
+  void (*al_penalty)(const double *par, double *k /* [1] */);
+  int al_line;
 } memshell_problem;
 
 #endif /* MEMSHELL_ABI_H */

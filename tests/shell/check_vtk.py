@@ -55,8 +55,11 @@ for s in sets:
             fails.append("rest state: radius %.2e, H %.2e, nz %.2e" % (err, herr, nz))
     else:
         jerr = max(abs(j[0] - 1) for j in a["J"])
-        print("reference: radius %.4f..%.4f, max |J - 1| %.1e" % (min(r), max(r), jerr))
-        if not (8.9 < min(r) and max(r) < 9.0 and jerr < 1e-12):
+        print("reference: radius %.7f..%.7f, max |J - 1| %.1e" % (min(r), max(r), jerr))
+        # the spline circle's mean radius is the surface's (patch.c): what
+        # is left is its oscillation, O(h^(p+1)) (2e-6 relative here, degree
+        # 3, 32 around)
+        if not (abs(min(r) - 9) < 3e-5 and abs(max(r) - 9) < 3e-5 and jerr < 1e-12):
             fails.append("reference: radius %.4f..%.4f, J %.2e" % (min(r), max(r), jerr))
 for f in fails:
     print("FAIL " + f)
