@@ -286,7 +286,7 @@ int ms_create(const memshell_problem *p, const double *par,
   s->cu = calloc((size_t)s->nu + 1, sizeof(double));
   s->dfb = calloc((size_t)3 * s->nloc, sizeof(double));
   if (p->al_penalty)
-    s->qal = calloc((size_t)s->ne[0] * s->ne[1] * s->nq * s->nq, sizeof(double));
+    s->qal = calloc((size_t)s->ne[0] * s->ne[1], sizeof(double));
   s->ldof = calloc((size_t)s->nloc, sizeof(int));
   s->lfree = calloc((size_t)s->nloc, sizeof(int));
   s->B = calloc((size_t)6 * nl, sizeof(double));
@@ -558,8 +558,7 @@ int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
                 s->Nv + (e1 * s->nq + q1) * np1 * 3);
           xi[0] = (e0 + s->gx[q0]) / s->ne[0];
           xi[1] = s->Uv[e1 + s->p] + s->hv[e1] * s->gx[q1];
-          xi[2] = s->qal ? s->qal[((e1 * s->ne[0] + e0) * s->nq + q1) * s->nq + q0]
-                         : 0.0;
+          xi[2] = s->qal ? s->qal[e1 * s->ne[0] + e0] : 0.0;
           point_kin(s, x, U, kfn, ctx, xi, z, ref);
           double c[3] = {ref[4] * ref[8] - ref[5] * ref[7],
                          ref[5] * ref[6] - ref[3] * ref[8],
@@ -698,18 +697,20 @@ int ms_nunknown(const ms_shell *s) { return s->nu; }
 double *ms_unknowns(ms_shell *s) { return s->U; }
 double *ms_multipliers(ms_shell *s, int *n) {
   if (n)
-    *n = s->qal ? s->ne[0] * s->ne[1] * s->nq * s->nq : 0;
+    *n = s->qal ? s->ne[0] * s->ne[1] : 0;
   return s->qal;
 }
 
-/* J0 = |x_1 x x_2| / |X0_1 x X0_2| at every point: max |J0 - 1|, and
- * (update) q += k (J0 - 1) */
-static double j0_pass(ms_shell *s, bool update) {
+/* J0 = |x_1 x x_2| / |X0_1 x X0_2| at every point; the element means of
+ * J0 - 1 (per original area), the constraints: their max |.| (pt: the
+ * max over the points instead), and (update) q_e += k mean_e(J0 - 1) */
+static double j0_pass(ms_shell *s, bool update, bool pt) {
   int np1 = s->p + 1;
   double z[MEMSHELL_NK], Z[MEMSHELL_NK], err = 0;
   for (int e1 = 0; e1 < s->ne[1]; e1++)
     for (int e0 = 0; e0 < s->ne[0]; e0++) {
       local_dofs(s, e0, e1);
+      double sum = 0, area = 0;
       for (int q1 = 0; q1 < s->nq; q1++)
         for (int q0 = 0; q0 < s->nq; q0++) {
           basis(s, s->Nu + q0 * np1 * 3, s->Nv + (e1 * s->nq + q1) * np1 * 3);
@@ -719,18 +720,25 @@ static double j0_pass(ms_shell *s, bool update) {
                          z[3] * z[7] - z[4] * z[6]};
           double C0[3] = {Z[4] * Z[8] - Z[5] * Z[7], Z[5] * Z[6] - Z[3] * Z[8],
                           Z[3] * Z[7] - Z[4] * Z[6]};
-          double e = norm3(c) / norm3(C0) - 1;
-          err = fmax(err, fabs(e));
-          if (update && s->qal)
-            s->qal[((e1 * s->ne[0] + e0) * s->nq + q1) * s->nq + q0] += s->alk * e;
+          double e = norm3(c) / norm3(C0) - 1, w0 = s->gw[q0] * s->gw[q1] * norm3(C0);
+          if (pt)
+            err = fmax(err, fabs(e));
+          sum += w0 * e;
+          area += w0;
         }
+      double em = sum / area;
+      if (!pt)
+        err = fmax(err, fabs(em));
+      if (update && s->qal)
+        s->qal[e1 * s->ne[0] + e0] += s->alk * em;
     }
   return err;
 }
 
-void ms__al_update(ms_shell *s) { s->jerr = j0_pass(s, s->qal != NULL); }
+void ms__al_update(ms_shell *s) { s->jerr = j0_pass(s, s->qal != NULL, false); }
 
-double ms_area_error(ms_shell *s) { return j0_pass(s, false); }
+double ms_area_error(ms_shell *s) { return j0_pass(s, false, false); }
+double ms_area_error_pointwise(ms_shell *s) { return j0_pass(s, false, true); }
 
 int ms_outputs(ms_shell *s, double *out) {
   const memshell_problem *pr = s->prob;
@@ -760,8 +768,7 @@ int ms_outputs(ms_shell *s, double *out) {
               basis(s, s->Nu + q0 * np1 * 3, s->Nv + (e1 * s->nq + q1) * np1 * 3);
               xi[0] = (e0 + s->gx[q0]) / s->ne[0];
               xi[1] = s->Uv[e1 + s->p] + s->hv[e1] * s->gx[q1];
-              xi[2] = s->qal ? s->qal[((e1 * s->ne[0] + e0) * s->nq + q1) *
-                                      s->nq + q0] : 0.0;
+              xi[2] = s->qal ? s->qal[e1 * s->ne[0] + e0] : 0.0;
               point_kin(s, s->x, s->U, NULL, NULL, xi, z, ref);
               double c[3] = {ref[4] * ref[8] - ref[5] * ref[7],
                              ref[5] * ref[6] - ref[3] * ref[8],

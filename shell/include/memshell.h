@@ -71,11 +71,15 @@ double *ms_unknowns(ms_shell *s);
  * dE/dx minus the loads, C [nu] the conditions (either may be NULL) */
 int ms_system(ms_shell *s, const double *x, const double *U, double *R,
               double *C);
-/* `incompressible`: the multipliers of the quadrature points (*n of them;
- * NULL without), writable (tests), and max |J0 - 1| of the current state
- * (J0 against the original reference: the constraint's error) */
+/* `incompressible`: the multipliers, one an element (*n of them; NULL
+ * without), writable (tests), and the max over the elements of |mean of
+ * J0 - 1| of the current state (J0 against the original reference: the
+ * constraints' error) */
 double *ms_multipliers(ms_shell *s, int *n);
 double ms_area_error(ms_shell *s);
+/* max |J0 - 1| over the quadrature points (the constraints are the
+ * element means; this is the discretization's pointwise deviation) */
+double ms_area_error_pointwise(ms_shell *s);
 /* the spec's outputs of the current state [n_output] */
 int ms_outputs(ms_shell *s, double *out);
 /* the CSV columns they add after the program's own: the unknowns, the

@@ -56,3 +56,14 @@ add_test(NAME shell_penalty
           ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/penalty)
 set_tests_properties(shell_penalty PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# ABI 2 (sh1): pressure loads, unknowns and conditions, incompressibility:
+# the kernels' and the bordered tangent's derivatives against central
+# differences, the pressure's work and the outputs against closed forms
+shell_kernel(collar)
+add_executable(shell_load_test load_test.c ${collar_KERNEL})
+target_compile_options(shell_load_test PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(shell_load_test PRIVATE memshell)
+add_test(NAME shell_load COMMAND shell_load_test)
+set_tests_properties(shell_load PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
