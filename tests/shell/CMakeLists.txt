@@ -67,3 +67,11 @@ target_link_libraries(shell_load_test PRIVATE memshell)
 add_test(NAME shell_load COMMAND shell_load_test)
 set_tests_properties(shell_load PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# the shipped 3D tube (specs/shell/tube.mem) against the axisymmetric
+# specs/tube.mem at r_p = 20, 16, 12 nm (sh1)
+add_test(NAME shell_tube
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_tube.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tube)
+set_tests_properties(shell_tube PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# run_tube.sh MEMC SRCDIR WORKDIR -- the shipped 3D tube (specs/shell/
+# tube.mem) against its axisymmetric twin (specs/tube.mem), both built by
+# this memc: a sweep of the collar radius r_p = 20, 16, 12 nm (degree 3,
+# 12 x 24 elements, graded along) against ./tube's sweep at rtol 1e-8.
+# Asserted: p_collar, E_bend and F_axial_pN to 1e-3 relative (p_collar at
+# rest: |p| < 1e-6 pN/nm^2), the collar ring's mean radius = r_p to 1e-9
+# (the condition), the area constraint's error (max |mean J0 - 1| an
+# element) below 1e-8; the rest state's axial force 2 pi sqrt(sigma kappa)
+# with sigma = kappa/(4 R0^2), 50.265 pN, to 1e-3.
+set -euo pipefail
+memc=$1 src=$2 work=$3
+rm -rf "$work" && mkdir -p "$work" && cd "$work"
+"$memc" "$src/specs/shell/tube.mem" -o shell_tube
+"$memc" "$src/specs/tube.mem" -o tube
+./shell_tube -q --mesh 12x24 --sweep r_p=20:12:2 --csv shell.csv
+./tube --quiet --no-h5 --tol 1e-8 --sweep r_p=20:12:2 --csv axi.csv
+/usr/bin/python3 - <<'PY'
+import csv, math, sys
+sh = list(csv.DictReader(open("shell.csv")))
+ax = [{k.split(" ")[0]: v for k, v in r.items()} for r in csv.DictReader(open("axi.csv"))]
+bad = 0
+if len(sh) != 3 or len(ax) != 3:
+    print("FAIL: %d and %d rows, want 3" % (len(sh), len(ax))); sys.exit(1)
+for s, a in zip(sh, ax):
+    rp = float(s["r_p"])
+    if abs(rp - float(a["r_p"])) > 1e-12:
+        print("FAIL: r_p %s vs %s" % (s["r_p"], a["r_p"])); bad = 1
+    line = "r_p %4.1f:" % rp
+    for col in ("p_collar", "E_bend", "F_axial_pN"):
+        x, y = float(s[col]), float(a[col])
+        if col == "p_collar" and y == 0:
+            err, tol = abs(x), 1e-6
+        else:
+            err, tol = abs(x / y - 1), 1e-3
+        line += " %s %.6g (axi %.6g, %s %.1e)" % (col, x, y,
+                "abs" if tol == 1e-6 else "rel", err)
+        if not err < tol:
+            print("FAIL %s at r_p = %g: %.3e" % (col, rp, err)); bad = 1
+    print(line)
+    er = abs(float(s["r_collar_nm"]) - rp) / rp
+    ea = float(s["area_err"])
+    print("   collar radius - r_p %.1e, area error %.1e" % (er, ea))
+    if not (er < 1e-9 and ea < 1e-8):
+        print("FAIL condition or area at r_p = %g" % rp); bad = 1
+f0 = float(sh[0]["F_axial_pN"]); f_exact = 2 * math.pi * math.sqrt(320 / (4 * 20**2) * 320)
+print("rest: F_axial %.6f pN vs 2 pi sqrt(sigma kappa) %.6f (rel %.1e)" % (f0, f_exact, abs(f0 / f_exact - 1)))
+if not abs(f0 / f_exact - 1) < 1e-3:
+    print("FAIL rest-state axial force"); bad = 1
+sys.exit(bad)
+PY
