@@ -882,10 +882,15 @@ ShellSpec *shell_parse(Memc *cc, const Source *src, const ShellBuiltins *b) {
     diag_error(cc, end, "mesh degree 2 elements 32 x 8", "no mesh");
   if (!s->energy)
     diag_error(cc, end, "energy W = J*(kappa*H^2 + sigma)", "no energy");
-  if (P->unks.len != P->conds.len)
-    diag_error(cc, end, "each unknown needs one condition (condition inner "
+  if (P->unks.len != P->conds.len) {
+    /* at the first unknown without a condition, or the first extra one */
+    Loc at = P->unks.len > P->conds.len
+                 ? ((Sym *)P->unks.data[P->conds.len])->loc
+                 : ((ShellCond *)P->conds.data[P->unks.len])->loc;
+    diag_error(cc, at, "each unknown needs one condition (condition inner "
                "EXPR = EXPR)", "%d unknowns but %d conditions", P->unks.len,
                P->conds.len);
+  }
   if (P->unks.len > 8)
     diag_error(cc, end, NULL, "%d unknowns: at most 8", P->unks.len);
   if (diag_errors(cc))

@@ -75,3 +75,9 @@ add_test(NAME shell_tube
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tube)
 set_tests_properties(shell_tube PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# an unknown without its condition: file:line:col and the hint
+add_test(NAME shell_diag_unknown
+  COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/bad_unknown.mem --emit-c ${CMAKE_CURRENT_BINARY_DIR}/bad_unknown.c)
+set_tests_properties(shell_diag_unknown PROPERTIES LABELS shell
+  PASS_REGULAR_EXPRESSION "bad_unknown.mem:5:9: error: 1 unknowns but 0 conditions.*each unknown needs one condition")

@@ -80,6 +80,42 @@ static void kernels(const memshell_problem *p) {
       scond = fmax(scond, fabs(g[j]));
     }
   }
+  /* the energy against its terms evaluated here, with the original
+   * reference different from the updated one: J, I1, H from the
+   * quantities (the updated reference), J0 = |x_1 x x_2| / |X0_1 x X0_2|,
+   * q = xi[2], p_c = z[18] */
+  double ew = 0;
+  for (int t = 0; t < 5; t++) {
+    for (int i = 0; i < MEMSHELL_NK; i++) {
+      ref[i] = urand() * 3;
+      ref[MEMSHELL_NK + i] = ref[i] + 0.2 * urand();
+    }
+    ref[3] += 8, ref[7] += 8, ref[MEMSHELL_NK + 3] += 8, ref[MEMSHELL_NK + 7] += 8;
+    for (int i = 0; i < MEMSHELL_NK; i++)
+      z[i] = ref[i] + 0.3 * urand();
+    z[MEMSHELL_NK] = 0.05 * urand();
+    xi[0] = 0.5, xi[1] = 0.5, xi[2] = 0.1 * urand();
+    double qv[MEMSHELL_NQUANT];
+    p->quantities(z, ref, qv);
+    const double *a1 = z + 3, *a2 = z + 6, *A1 = ref + 3, *A2 = ref + 6,
+                 *B1 = ref + MEMSHELL_NK + 3, *B2 = ref + MEMSHELL_NK + 6;
+#define CROSSN(u, v)                                                           \
+  sqrt(pow(u[1] * v[2] - u[2] * v[1], 2) + pow(u[2] * v[0] - u[0] * v[2], 2) + \
+       pow(u[0] * v[1] - u[1] * v[0], 2))
+    double da = CROSSN(a1, a2), dA = CROSSN(A1, A2), dA0 = CROSSN(B1, B2);
+#undef CROSSN
+    double J = qv[2], H = qv[0], I1 = qv[3], J0 = da / dA0, pc = z[MEMSHELL_NK];
+    if (fabs(J - da / dA) > 1e-13 * J) {
+      printf("FAIL J of the quantities %.17g vs %.17g\n", J, da / dA);
+      fails++;
+    }
+    double want = J * par[0] * H * H + par[3] * (I1 / (2 * J) - 1) +
+                  0.1 * pc * pc * J * z[2] / par[2] +
+                  dA0 / dA * (xi[2] * (J0 - 1) + 0.5 * par[4] * (J0 - 1) * (J0 - 1));
+    p->energy_grad(z, ref, xi, par, &w, NULL);
+    ew = fmax(ew, fabs(w - want) / fabs(want));
+  }
+  check("energy with J0 of the original reference vs its terms (rel.)", ew, 1e-12);
   check("load kernel df/dz vs central differences (rel. to max|df|)",
         eload / sload, 1e-7);
   check("condition gradient vs central differences (rel.)", econd / scond, 1e-7);
