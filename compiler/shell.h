@@ -96,6 +96,7 @@ typedef struct ShellSpec {
   int n_out;
   ShellOut *outs;
   Expr *al_k;      /* incompressible penalty (NULL: none) */
+  Expr *al_q0;     /* its multipliers' start value (the tension guess) */
   Loc al_loc;
 } ShellSpec;
 

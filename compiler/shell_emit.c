@@ -155,8 +155,8 @@ const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,
     kernel(cc, fp, arena_printf("output%d", k), simp_expr(cc, s->outs[k].e),
            NULL, NULL, 0, false);
   if (s->al_k) {
-    Expr *k = simp_expr(cc, s->al_k);
-    par_fn(cc, fp, "al_penalty", &k, 1);
+    Expr *k[2] = {simp_expr(cc, s->al_k), simp_expr(cc, s->al_q0)};
+    par_fn(cc, fp, "al_penalty", k, 2);
   }
   /* quantities */
   Expr *q[7] = {b->H, b->K, b->J, b->I1, b->n[0], b->n[1], b->n[2]};

@@ -19,7 +19,8 @@
  *   unknown NAME = NUMBER [UNIT] ["doc"]  (a global unknown)
  *   load pressure = EXPR                 (a follower load along n)
  *   condition inner|outer EXPR = EXPR    (ring mean of lhs = rhs)
- *   incompressible penalty EXPR          (J0 = 1, augmented Lagrangian)
+ *   incompressible penalty EXPR [start EXPR]  (J0 = 1, augmented
+ *                                       Lagrangian; start: the tension guess)
  *   output NAME [UNIT] ["doc"] = EXPR | integral(EXPR) | mean_inner(EXPR)
  *                                       | mean_outer(EXPR)
  * All state is in the Parser passed around (no file-scope state).
@@ -685,12 +686,24 @@ static void st_incompressible(Parser *P, Loc loc) {
     diag_error(P->cc, loc, NULL, "a second 'incompressible'");
     return;
   }
-  if (!expect_word(P, "penalty", "incompressible penalty EXPR"))
+  if (!expect_word(P, "penalty", "incompressible penalty EXPR [start EXPR]"))
     return;
   Loc vl = P->loc;
-  Expr *k = stmt_expr(P, NULL);
+  Expr *k = expr(P);
   if (!k || !params_only(P, k, vl, "the penalty"))
     return;
+  s->al_q0 = dag_num(P->cc, 0.0);
+  if (is_id(P, "start")) {
+    next(P);
+    Loc ql = P->loc;
+    s->al_q0 = stmt_expr(P, NULL);
+    if (!s->al_q0 || !params_only(P, s->al_q0, ql, "the start multiplier"))
+      return;
+  } else if (P->tok != T_NL && P->tok != T_EOF) {
+    diag_error(P->cc, P->loc, "incompressible penalty EXPR [start EXPR]",
+               "unexpected %s after the penalty", describe(P));
+    return;
+  }
   s->al_k = k;
   s->al_loc = loc;
 }

@@ -305,8 +305,13 @@ int ms_create(const memshell_problem *p, const double *par,
     s->par[i] = par ? par[i] : p->params[i].value;
   for (int i = 0; i < s->nu; i++)
     s->U[i] = p->unknowns[i].value;
-  if (p->al_penalty)
-    p->al_penalty(s->par, &s->alk);
+  if (p->al_penalty) {
+    double kq[2];
+    p->al_penalty(s->par, kq);
+    s->alk = kq[0];
+    for (int e = 0; e < s->ne[0] * s->ne[1]; e++)
+      s->qal[e] = kq[1];
+  }
   gauss(s->nq, s->gx, s->gw);
   knots_along(s->p, s->ne[1], p->grade, s->Uv, s->hv);
   tables(s);
@@ -347,8 +352,11 @@ int ms_set_param(ms_shell *s, int i, double value) {
                     s->prob->name, s->prob->n_param);
   s->par[i] = value;
   s->prob->fix_values(s->par, s->fixval);
-  if (s->prob->al_penalty)
-    s->prob->al_penalty(s->par, &s->alk);
+  if (s->prob->al_penalty) {
+    double kq[2];
+    s->prob->al_penalty(s->par, kq);
+    s->alk = kq[0];
+  }
   ms__apply_fixes(s, s->x);
   return 0;
 }

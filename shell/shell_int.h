@@ -63,6 +63,8 @@ struct ms_shell {
   Mat A;
   Vec xv, rv;
   int petsc_ready;
+  double fstart, fprev; /* ms_solve's first residual norm; the last
+                           iteration's (the stagnation test, solve.c) */
   double rabs;       /* the last assembly's rounding scale: the root sum
                         of squares of every element's residual entries */
   char msg[512];

@@ -79,6 +79,24 @@ static PetscErrorCode form_j(SNES snes, Vec xv, Mat A, Mat P, void *ctx) {
   return 0;
 }
 
+/* SNES's default test, plus: a Newton step that lowers the residual by
+ * less than half once it is below 1e-5 of ms_solve's first residual is
+ * at the rounding floor (which the kernels' large intermediate terms put
+ * above the estimate of ms_solve: the tube's sits at 1e-9 of forces of
+ * order 1), so the solve has converged; without this every reference
+ * update spent ~10 iterations creeping along the floor. */
+static PetscErrorCode conv_test(SNES snes, PetscInt it, PetscReal xn,
+                                PetscReal sn, PetscReal fn,
+                                SNESConvergedReason *why, void *ctx) {
+  ms_shell *s = ctx;
+  PetscCall(SNESConvergedDefault(snes, it, xn, sn, fn, why, NULL));
+  if (*why == SNES_CONVERGED_ITERATING && it > 0 && fn > 0.5 * s->fprev &&
+      fn < 1e-5 * s->fstart)
+    *why = SNES_CONVERGED_FNORM_ABS;
+  s->fprev = fn;
+  return 0;
+}
+
 int ms__petsc_setup(ms_shell *s) {
   if (s->petsc_ready)
     return 0;
@@ -117,6 +135,7 @@ int ms__petsc_setup(ms_shell *s) {
   CHK(SNESSetType(s->snes, SNESNEWTONLS));
   CHK(SNESSetFunction(s->snes, s->rv, form_f, s));
   CHK(SNESSetJacobian(s->snes, s->A, s->A, form_j, s));
+  CHK(SNESSetConvergenceTest(s->snes, conv_test, s, NULL));
   KSP ksp;
   PC pc;
   CHK(SNESGetKSP(s->snes, &ksp));
@@ -209,6 +228,7 @@ int ms_solve(ms_shell *s, int *newton_its) {
     r0 += rf[k] * rf[k];
   for (int k = 0; k < s->nu; k++)
     r0 += s->C[k] * s->C[k];
+  s->fstart = sqrt(r0);
   CHK(SNESSetTolerances(s->snes, fmax(rtol * sqrt(r0), 1e-13 * s->rabs), rtol, 1e-14,
                         s->opt.max_it > 0 ? s->opt.max_it : 50, 100000));
   CHK(SNESSetFromOptions(s->snes));

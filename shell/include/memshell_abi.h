@@ -170,10 +170,10 @@ typedef struct memshell_problem {
   const memshell_cond *conds;
   int n_output;
   const memshell_output *outputs;
-  /* `incompressible penalty K`: k(par) of the augmented Lagrangian
-   * (dA0/dA)(q (J0 - 1) + k/2 (J0 - 1)^2) that memc added to the energy,
-   * or NULL */
-  void (*al_penalty)(const double *par, double *k /* [1] */);
+  /* `incompressible penalty K [start Q0]`: k[0] the penalty of the
+   * augmented Lagrangian (dA0/dA)(q (J0 - 1) + k/2 (J0 - 1)^2) that memc
+   * added to the energy, k[1] the multipliers' start value; or NULL */
+  void (*al_penalty)(const double *par, double *k /* [2] */);
   int al_line;
 } memshell_problem;
 
