@@ -2,18 +2,22 @@
 # run_tube.sh MEMC SRCDIR WORKDIR -- the shipped 3D tube (specs/shell/
 # tube.mem) against its axisymmetric twin (specs/tube.mem), both built by
 # this memc: a sweep of the collar radius r_p = 20, 16, 12 nm (degree 3,
-# 12 x 24 elements, graded along) against ./tube's sweep at rtol 1e-8.
+# 16 x 24 elements, graded along) against ./tube's sweep at rtol 1e-8.
 # Asserted: p_collar, E_bend and F_axial_pN to 1e-3 relative (p_collar at
 # rest: |p| < 1e-6 pN/nm^2), the collar ring's mean radius = r_p to 1e-9
 # (the condition), the area constraint's error (max |mean J0 - 1| an
 # element) below 1e-8; the rest state's axial force 2 pi sqrt(sigma kappa)
-# with sigma = kappa/(4 R0^2), 50.265 pN, to 1e-3.
+# with sigma = kappa/(4 R0^2), 50.265 pN, to 1e-3; and the observed order
+# of the three errors from 8 x 12 to 16 x 24 at r_p = 16 and 12 nm within
+# [3.5, 5.5] (degree 3: the a priori p + 1 = 4; measured 4.2-4.6 on this
+# pair, 4.0-4.1 from 16 x 24 to 32 x 48, docs/shell.md).
 set -euo pipefail
 memc=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$memc" "$src/specs/shell/tube.mem" -o shell_tube
 "$memc" "$src/specs/tube.mem" -o tube
-./shell_tube -q --mesh 12x24 --sweep r_p=20:12:2 --csv shell.csv
+./shell_tube -q --mesh 16x24 --sweep r_p=20:12:2 --csv shell.csv
+./shell_tube -q --mesh 8x12 --sweep r_p=20:12:2 --csv coarse.csv
 ./tube --quiet --no-h5 --tol 1e-8 --sweep r_p=20:12:2 --csv axi.csv
 /usr/bin/python3 - <<'PY'
 import csv, math, sys
@@ -47,5 +51,16 @@ f0 = float(sh[0]["F_axial_pN"]); f_exact = 2 * math.pi * math.sqrt(320 / (4 * 20
 print("rest: F_axial %.6f pN vs 2 pi sqrt(sigma kappa) %.6f (rel %.1e)" % (f0, f_exact, abs(f0 / f_exact - 1)))
 if not abs(f0 / f_exact - 1) < 1e-3:
     print("FAIL rest-state axial force"); bad = 1
+co = list(csv.DictReader(open("coarse.csv")))
+for s, c, a in list(zip(sh, co, ax))[1:]:
+    line = "order at r_p %4.1f:" % float(s["r_p"])
+    for col in ("p_collar", "E_bend", "F_axial_pN"):
+        y = float(a[col])
+        e1, e2 = abs(float(c[col]) - y), abs(float(s[col]) - y)
+        order = math.log2(e1 / e2)
+        line += " %s %.2f" % (col, order)
+        if not 3.5 <= order <= 5.5:
+            print("FAIL order of %s at r_p = %s: %.2f" % (col, s["r_p"], order)); bad = 1
+    print(line)
 sys.exit(bad)
 PY
