@@ -14,6 +14,16 @@
  * sum_mm' B_m h_mm' B_m', times the weight (Gauss weight, 1/(ne0 ne1),
  * and the reference area element |X_1 x X_2| for the surface energy,
  * |X_1| for a ring's edge energy).
+ *
+ * ABI 2: the pressure load's force f and df/dz (not an energy: the
+ * tangent gets -N f' B, non-symmetric), the global unknowns (z's last
+ * entries; their columns dR/dU from the energy's and the load's
+ * derivatives) and the scalar conditions (ring means: the border rows),
+ * the original reference X0 beside the updated X (ref[18..35], for J0),
+ * one augmented-Lagrangian multiplier an element (xi[2]; the update
+ * q_e += k mean_e(J0 - 1) in ms__al_update), graded knots along, the
+ * outputs.  The reference circle is scaled so that the spline ring's
+ * mean radius is the surface's (tables()).
  */
 #include "shell_int.h"
 

@@ -16,6 +16,12 @@
  * stabilization exerts no force, and the solution is the unstabilized
  * one.  Only valid for energies that do not depend on the reference
  * otherwise (docs/shell.md).  This slice is sequential (PETSC_COMM_SELF).
+ *
+ * The unknowns of the system are the free components, then the global
+ * unknowns (rows nfree + k: their conditions); the matrix is marked
+ * symmetric only without loads and unknowns.  `incompressible`: the
+ * multiplier update runs in the same outer loop as the reference
+ * updates, which ends when both have converged.
  */
 #include "shell_int.h"
 

@@ -25,22 +25,21 @@
 
 extern const memshell_problem memshell_problem_collar;
 
-static int fails;
+static int fails; /* the failure count of this test program */
 static void check(const char *what, double err, double tol) {
   printf("%-60s %.3e (tol %.0e)%s\n", what, err, tol, err <= tol ? "" : "  FAIL");
   if (!(err <= tol))
     fails++;
 }
 
-static unsigned long long rng = 88172645463325252ull;
-static double urand(void) { /* xorshift, [-1, 1) */
-  rng ^= rng << 13;
-  rng ^= rng >> 7;
-  rng ^= rng << 17;
-  return (double)(rng >> 11) / 4503599627370496.0 - 1.0;
+static double urand(unsigned long long *rng) { /* xorshift, [-1, 1) */
+  *rng ^= *rng << 13;
+  *rng ^= *rng >> 7;
+  *rng ^= *rng << 17;
+  return (double)(*rng >> 11) / 4503599627370496.0 - 1.0;
 }
 
-static void kernels(const memshell_problem *p) {
+static void kernels(const memshell_problem *p, unsigned long long *rng) {
   int nz = MEMSHELL_NK + p->n_unknown;
   double z[32], ref[2 * MEMSHELL_NK], xi[3], par[16], f[3], fp[3], fm[3],
       df[3 * 32], w, g[32], wp, wm;
@@ -49,12 +48,12 @@ static void kernels(const memshell_problem *p) {
   double eload = 0, sload = 0, econd = 0, scond = 0;
   for (int t = 0; t < 5; t++) {
     for (int i = 0; i < MEMSHELL_NK; i++)
-      ref[i] = ref[MEMSHELL_NK + i] = urand() * 3;
+      ref[i] = ref[MEMSHELL_NK + i] = urand(rng) * 3;
     ref[3] += 8, ref[7] += 8; /* non-degenerate tangents */
     for (int i = 0; i < MEMSHELL_NK; i++)
-      z[i] = ref[i] + 0.3 * urand();
-    z[MEMSHELL_NK] = 0.05 * urand();
-    xi[0] = 0.5 + 0.5 * urand(), xi[1] = 0.5 + 0.5 * urand(), xi[2] = 0.1 * urand();
+      z[i] = ref[i] + 0.3 * urand(rng);
+    z[MEMSHELL_NK] = 0.05 * urand(rng);
+    xi[0] = 0.5 + 0.5 * urand(rng), xi[1] = 0.5 + 0.5 * urand(rng), xi[2] = 0.1 * urand(rng);
     p->load(z, ref, xi, par, f, df);
     for (int j = 0; j < nz; j++) {
       double h = 1e-6 * fmax(1, fabs(z[j])), z0 = z[j];
@@ -87,14 +86,14 @@ static void kernels(const memshell_problem *p) {
   double ew = 0;
   for (int t = 0; t < 5; t++) {
     for (int i = 0; i < MEMSHELL_NK; i++) {
-      ref[i] = urand() * 3;
-      ref[MEMSHELL_NK + i] = ref[i] + 0.2 * urand();
+      ref[i] = urand(rng) * 3;
+      ref[MEMSHELL_NK + i] = ref[i] + 0.2 * urand(rng);
     }
     ref[3] += 8, ref[7] += 8, ref[MEMSHELL_NK + 3] += 8, ref[MEMSHELL_NK + 7] += 8;
     for (int i = 0; i < MEMSHELL_NK; i++)
-      z[i] = ref[i] + 0.3 * urand();
-    z[MEMSHELL_NK] = 0.05 * urand();
-    xi[0] = 0.5, xi[1] = 0.5, xi[2] = 0.1 * urand();
+      z[i] = ref[i] + 0.3 * urand(rng);
+    z[MEMSHELL_NK] = 0.05 * urand(rng);
+    xi[0] = 0.5, xi[1] = 0.5, xi[2] = 0.1 * urand(rng);
     double qv[MEMSHELL_NQUANT];
     p->quantities(z, ref, qv);
     const double *a1 = z + 3, *a2 = z + 6, *A1 = ref + 3, *A2 = ref + 6,
@@ -121,7 +120,7 @@ static void kernels(const memshell_problem *p) {
   check("condition gradient vs central differences (rel.)", econd / scond, 1e-7);
 }
 
-static void tangent(const memshell_problem *p) {
+static void tangent(const memshell_problem *p, unsigned long long *rng) {
   ms_options o = {0};
   ms_shell *s;
   if (ms_create(p, NULL, &o, &s)) {
@@ -133,9 +132,9 @@ static void tangent(const memshell_problem *p) {
   int n = ms_ndof(s), nu = ms_nunknown(s), N = n + nu, nq;
   double *x = ms_state(s), *U = ms_unknowns(s), *q = ms_multipliers(s, &nq);
   for (int d = 0; d < n; d++)
-    x[d] += 0.2 * urand();
+    x[d] += 0.2 * urand(rng);
   for (int k = 0; k < nq; k++)
-    q[k] = 0.05 * urand();
+    q[k] = 0.05 * urand(rng);
   double *K = calloc((size_t)N * N, sizeof *K), *Rp = calloc((size_t)N, sizeof *Rp),
          *Rm = calloc((size_t)N, sizeof *Rm);
   ms_tangent_dense(s, x, K);
@@ -212,8 +211,9 @@ int main(int argc, char **argv) {
   if (PetscInitialize(&argc, &argv, NULL, NULL))
     return 1;
   const memshell_problem *p = &memshell_problem_collar;
-  kernels(p);
-  tangent(p);
+  unsigned long long rng = 88172645463325252ull;
+  kernels(p, &rng);
+  tangent(p, &rng);
   closed_forms(p);
   PetscFinalize();
   printf("%s\n", fails ? "load_test: FAILED" : "load_test: all checks passed");
