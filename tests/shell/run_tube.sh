@@ -7,7 +7,9 @@
 # rest: |p| < 1e-6 pN/nm^2), the collar ring's mean radius = r_p to 1e-9
 # (the condition), the area constraint's error (max |mean J0 - 1| an
 # element) below 1e-8; the rest state's axial force 2 pi sqrt(sigma kappa)
-# with sigma = kappa/(4 R0^2), 50.265 pN, to 1e-3; and the observed order
+# with sigma = kappa/(4 R0^2), 50.265 pN, to 1e-3; the stiffness at 16 nm
+# (seed Fig. S4C: the central difference of p_collar) to 1e-3; and the
+# observed order
 # of the three errors from 8 x 12 to 16 x 24 at r_p = 16 and 12 nm within
 # [3.5, 5.5] (degree 3: the a priori p + 1 = 4; measured 4.2-4.6 on this
 # pair, 4.0-4.1 from 16 x 24 to 32 x 48, docs/shell.md).
@@ -51,6 +53,14 @@ f0 = float(sh[0]["F_axial_pN"]); f_exact = 2 * math.pi * math.sqrt(320 / (4 * 20
 print("rest: F_axial %.6f pN vs 2 pi sqrt(sigma kappa) %.6f (rel %.1e)" % (f0, f_exact, abs(f0 / f_exact - 1)))
 if not abs(f0 / f_exact - 1) < 1e-3:
     print("FAIL rest-state axial force"); bad = 1
+# Fig. S4C, the stiffness d p_collar / d r_p at 16 nm: the shell's central
+# difference over the sweep against ./tube's `stiffness` output (its own
+# central difference on the same sweep)
+st = (float(sh[2]["p_collar"]) - float(sh[0]["p_collar"])) / (float(sh[2]["r_p"]) - float(sh[0]["r_p"]))
+sa = float(ax[1]["stiffness"])
+print("stiffness at 16 nm: %.7g pN/nm^3 (axi %.7g, rel %.1e)" % (st, sa, abs(st / sa - 1)))
+if not abs(st / sa - 1) < 1e-3:
+    print("FAIL stiffness"); bad = 1
 co = list(csv.DictReader(open("coarse.csv")))
 for s, c, a in list(zip(sh, co, ax))[1:]:
     line = "order at r_p %4.1f:" % float(s["r_p"])
