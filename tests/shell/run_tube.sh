@@ -9,10 +9,9 @@
 # element) below 1e-8; the rest state's axial force 2 pi sqrt(sigma kappa)
 # with sigma = kappa/(4 R0^2), 50.265 pN, to 1e-3; the stiffness at 16 nm
 # (seed Fig. S4C: the central difference of p_collar) to 1e-3; and the
-# observed order
-# of the three errors from 8 x 12 to 16 x 24 at r_p = 16 and 12 nm within
-# [3.5, 5.5] (degree 3: the a priori p + 1 = 4; measured 4.2-4.6 on this
-# pair, 4.0-4.1 from 16 x 24 to 32 x 48, docs/shell.md).
+# observed order of the three errors from 8 x 12 to 16 x 24 at r_p = 16
+# and 12 nm within [3.5, 5.5] (degree 3: the a priori p + 1 = 4; measured
+# 4.2-4.7 on this pair, 4.0-4.1 from 16 x 24 to 32 x 48, docs/shell.md).
 set -euo pipefail
 memc=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
