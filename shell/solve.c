@@ -253,8 +253,16 @@ int ms_solve(ms_shell *s, int *newton_its) {
       fprintf(stderr, "memshell: solve %d: %d Newton iterations so far, "
               "max |x - X| = %.3e%s%.3e\n", u, its, step,
               s->qal ? ", max |J0 - 1| = " : "", s->qal ? s->jerr : 0.0);
-    if (u >= s->opt.ref_updates || (step <= tol && area_ok))
+    if (step <= tol && area_ok)
       break;
+    if (u >= s->opt.ref_updates) {
+      if (s->opt.verbose)
+        fprintf(stderr, "memshell: note: stopped at the limit of %d reference "
+                "updates before max |x - X| <= %.1e%s (raise --updates)\n",
+                s->opt.ref_updates, tol,
+                s->qal ? " and the area error <= the area tolerance" : "");
+      break;
+    }
     memcpy(s->X, s->x, (size_t)s->ndof * sizeof(double));
   }
   if (newton_its)
