@@ -150,7 +150,21 @@ static void tables(ms_shell *s) {
       for (int k = 0; k < 3; k++)
         s->Nr[(r * (p + 1) + a) * 3 + k] = d[k * (p + 1) + a] * pow(n1, k);
   }
-  /* reference control points at the Greville abscissae */
+  /* reference control points at the Greville abscissae, radially scaled
+   * by 1/f so that the surface interpolates the exact circles there: a
+   * uniform periodic B-spline with control points on a circle of radius
+   * r has radius f r at their Greville abscissae, f = sum_k N_k(t)
+   * cos(2 pi (g_k - t) / ne0) (t the Greville abscissa g_a of one of
+   * them; the sines cancel by symmetry).  Without it a ring held at its
+   * reference position would be a circle too small by O(h^2).  Only for
+   * the annulus, whose rings are held in the plane (specs/shell/pull.mem);
+   * a cylinder's reference is a starting guess with free radii. */
+  int a = p / 2;
+  double ga = a - 0.5 * (p - 1), f = 0;
+  ders_basis(p, ga, p, Up, d);
+  for (int k = 0; k <= p; k++)
+    f += d[k] * cos(2 * 3.14159265358979323846 * (k - ga - 0.5 * (p - 1)) /
+                    s->ne[0]);
   double dims[2];
   s->prob->surface_dims(s->par, dims);
   for (int j = 0; j < s->nc[1]; j++) {
@@ -164,7 +178,7 @@ static void tables(ms_shell *s) {
       if (s->prob->surface == MEMSHELL_SURF_CYLINDER) {
         X[0] = dims[0] * cos(th), X[1] = dims[0] * sin(th), X[2] = dims[1] * gv;
       } else {
-        double r = dims[0] + (dims[1] - dims[0]) * gv;
+        double r = (dims[0] + (dims[1] - dims[0]) * gv) / f;
         X[0] = r * cos(th), X[1] = r * sin(th), X[2] = 0;
       }
     }
