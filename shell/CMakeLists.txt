@@ -11,10 +11,12 @@ if(NOT PETSC_FOUND)
     "build's lib/pkgconfig.")
 endif()
 find_package(MPI REQUIRED COMPONENTS C)
-add_library(memshell STATIC patch.c solve.c output.c main.c)
+add_library(memshell STATIC patch.c solve.c output.c h5out.c main.c)
 target_include_directories(memshell PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(memshell PRIVATE ${MEMC_WARNINGS})
-target_link_libraries(memshell PUBLIC PkgConfig::PETSC MPI::MPI_C m)
+target_include_directories(memshell PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(memshell PUBLIC PkgConfig::PETSC MPI::MPI_C
+  ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES} m)
 
 # What `memc -o` needs to build a shell program in this build tree
 # (compiler/shell_emit.c includes it): the header and library paths and
@@ -23,7 +25,8 @@ set(_shell_cflags)
 foreach(_d ${PETSC_INCLUDE_DIRS} ${MPI_C_INCLUDE_DIRS})
   list(APPEND _shell_cflags "-I${_d}")
 endforeach()
-set(_shell_libs ${PETSC_LINK_LIBRARIES} ${MPI_C_LIBRARIES} -lm)
+set(_shell_libs ${PETSC_LINK_LIBRARIES} ${MPI_C_LIBRARIES} ${HDF5_C_LIBRARIES}
+  ${HDF5_LIBRARIES} -lm)
 if(MEMC_SANITIZE)
   list(PREPEND _shell_cflags ${MEMC_SAN_FLAGS})
 endif()

@@ -1,28 +1,45 @@
 /*
  * main.c -- ms_main, the command line of a shell program (what `memc -o`
- * links for a shell spec): parameters, mesh, one solve or a sweep, a CSV
- * row a solve, VTK files.  Options of our own are long (--set ...) plus
- * -q and -h; every other argument that starts with a single '-' is
- * PETSc's (-snes_monitor, -snes_linesearch_type bt, ...), handed to
- * PetscInitialize.  Errors name the option and list the valid choices;
- * numerical failures name the step and the solver's message.
+ * links for a shell spec), aligned with the axisymmetric programs'
+ * (docs/runtime.md): --set, --sweep, --csv, --h5/--no-h5 (HDF5 on by
+ * default, NAME.h5, written as the run goes: h5out.c), -q, --help, plus
+ * the shell's --mesh, --degree, --updates, --vtk.  Options of our own
+ * are long (also as --opt=value) plus -q and -h; every other argument
+ * that starts with a single '-' is PETSc's (-snes_monitor, ...), handed
+ * to PetscInitialize.  Errors name the option and list the valid
+ * choices; numerical failures name the step and the solver's message.
+ * A sweep step starts from the last solution with the change of the
+ * rings' fixed displacements spread linearly over the rows between the
+ * rings (a lifted ring otherwise starts as a kink one row wide, from
+ * which Newton fails: specs/shell/pull.mem).  SIGINT/SIGTERM stop the
+ * sweep between steps (the step being solved finishes); every converged
+ * step is in the files, exit 130/143.
  */
-#define _POSIX_C_SOURCE 200809L /* strdup */
+#define _POSIX_C_SOURCE 200809L /* strdup, sigaction */
 #include "memshell.h"
 
 #include <errno.h>
 #include <math.h>
 #include <petscsys.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 typedef struct Cli {
   int n_set;
   const char *set[64];
-  int degree, ne[2], updates, quiet;
-  const char *vtk, *csv, *sweep;
+  int degree, ne[2], updates, quiet, no_h5;
+  const char *vtk, *csv, *sweep, *h5;
 } Cli;
+
+/* the signal that stopped the run (0: none); signals need a static */
+static volatile sig_atomic_t stop_signal;
+static void on_signal(int sig) { stop_signal = sig; }
+
+#define OPTIONS "--set, --sweep, --mesh, --degree, --updates, --csv, --h5, " \
+                "--no-h5, --vtk, -q, --help"
 
 static void usage(const memshell_problem *p, FILE *fp) {
   fprintf(fp,
@@ -34,14 +51,19 @@ static void usage(const memshell_problem *p, FILE *fp) {
           "  --mesh NUxNV          elements around x along (spec: %dx%d)\n"
           "  --degree P            B-spline degree >= 2 (spec: %d)\n"
           "  --updates N           reference updates a solve (default 40)\n"
-          "  --csv FILE            the CSV rows to FILE (- : stdout, the default)\n"
+          "  --csv FILE            the CSV rows to FILE (- : stdout); without it\n"
+          "                        they go to stdout unless -q\n"
+          "  --h5 FILE             the HDF5 file (default %s.h5), written as the\n"
+          "                        run goes\n"
+          "  --no-h5               no HDF5 file\n"
           "  --vtk PREFIX          PREFIX.vts (a sweep: PREFIX_K.vts and PREFIX.pvd)\n"
-          "  -q, --quiet           no progress on stderr\n"
+          "  -q, --quiet           no progress on stderr, no rows on stdout\n"
           "  -h, --help            this text\n"
+          "Options taking a value also accept --option=value.\n"
           "PETSc options (one dash) go to PETSc, e.g. -snes_monitor.\n"
           "parameters:\n",
           p->name, p->title[0] ? p->title : "", p->title[0] ? "\n" : "",
-          p->n_elem[0], p->n_elem[1], p->degree);
+          p->n_elem[0], p->n_elem[1], p->degree, p->name);
   for (int i = 0; i < p->n_param; i++)
     fprintf(fp, "  %-12s = %-10g %s%s%s%s\n", p->params[i].name,
             p->params[i].value, p->params[i].unit[0] ? "[" : "",
@@ -60,19 +82,32 @@ static int bad(const memshell_problem *p, const char *fmt, const char *arg) {
 /* our options out of argv; PETSc's stay (argv compacted) */
 static int parse(const memshell_problem *p, int *argc, char **argv, Cli *c) {
   int out = 1;
+  char opt[64];
   for (int i = 1; i < *argc; i++) {
     const char *a = argv[i];
     const char *val = i + 1 < *argc ? argv[i + 1] : NULL;
+    const char *eq = a[0] == '-' && a[1] == '-' ? strchr(a, '=') : NULL;
+    int inl = 0; /* the value given as --opt=value */
+    if (eq) {
+      if ((size_t)(eq - a) >= sizeof opt)
+        return bad(p, "unknown option '%s' (valid: " OPTIONS ")", a);
+      memcpy(opt, a, (size_t)(eq - a));
+      opt[eq - a] = 0;
+      val = eq + 1;
+      a = opt;
+      inl = 1;
+    }
 #define NEEDS()                                                                \
   do {                                                                         \
-    if (!val)                                                                  \
-      return bad(p, "%s needs an argument", a);                                \
-    i++;                                                                       \
+    if (!val || (!inl && val[0] == '-' && val[1] == '-'))                      \
+      return bad(p, "%s needs a value", a);                                    \
+    if (!inl)                                                                  \
+      i++;                                                                     \
   } while (0)
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+    if ((!strcmp(a, "-h") || !strcmp(a, "--help")) && !inl) {
       usage(p, stdout);
       return 1;
-    } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
+    } else if ((!strcmp(a, "-q") || !strcmp(a, "--quiet")) && !inl) {
       c->quiet = 1;
     } else if (!strcmp(a, "--set")) {
       NEEDS();
@@ -103,10 +138,14 @@ static int parse(const memshell_problem *p, int *argc, char **argv, Cli *c) {
     } else if (!strcmp(a, "--vtk")) {
       NEEDS();
       c->vtk = val;
+    } else if (!strcmp(a, "--h5")) {
+      NEEDS();
+      c->h5 = val;
+    } else if (!strcmp(a, "--no-h5") && !inl) {
+      c->no_h5 = 1;
     } else if (a[0] == '-' && a[1] == '-') {
-      return bad(p, "unknown option '%s' (valid: --set, --sweep, --mesh, "
-                 "--degree, --updates, --csv, --vtk, -q, --help; PETSc "
-                 "options take one dash)", a);
+      return bad(p, "unknown option '%s' (valid: " OPTIONS "; PETSc "
+                 "options take one dash)", argv[i]);
     } else if (a[0] == '-') {
       argv[out++] = argv[i]; /* PETSc's, with its value if any */
       if (val && val[0] != '-')
@@ -118,6 +157,8 @@ static int parse(const memshell_problem *p, int *argc, char **argv, Cli *c) {
   }
   argv[out] = NULL;
   *argc = out;
+  if (c->h5 && c->no_h5)
+    return bad(p, "--h5 %s and --no-h5: give one", c->h5);
   return 0;
 }
 
@@ -146,16 +187,76 @@ static int set_param(const memshell_problem *p, ms_shell *s, const char *nv) {
   return 0;
 }
 
-static void csv_row(FILE *fp, const memshell_problem *p, ms_shell *s,
-                    const double *par, double *R, int its) {
-  double lo, hi, mean, E;
-  ms_radius(s, &lo, &hi, &mean);
+/* the reaction of a ring's fixed displacement component comp, dE/d(its
+ * value): the sum over the ring's control points, and over the second
+ * row's when a slope condition ties that component to the ring's (the
+ * tied row moves with the ring) */
+static double reaction(const memshell_problem *p, ms_shell *s, const double *R,
+                       int ring, int comp) {
+  int n0 = ms_nctrl(s, 0), n1 = ms_nctrl(s, 1), tied = 0;
+  for (int f = 0; f < p->n_fix; f++)
+    tied |= p->fixes[f].kind == MEMSHELL_FIX_SLOPE && p->fixes[f].ring == ring &&
+            p->fixes[f].comp == comp;
+  double sum = 0;
+  for (int k = 0; k <= tied; k++) {
+    int j = ring ? n1 - 1 - k : k;
+    for (int i = 0; i < n0; i++)
+      sum += R[3 * (i + n0 * j) + comp];
+  }
+  return sum;
+}
+
+enum { NCOL = 7 };
+static const char *const col_names[NCOL] = {
+    "radius_nm", "radius_min_nm", "radius_max_nm", "F_axial_pN",
+    "F_axial_inner_pN", "energy", "newton_its"};
+
+static void row_values(const memshell_problem *p, ms_shell *s, double *R,
+                       int its, double *v) {
+  double E;
+  ms_radius(s, &v[1], &v[2], &v[0]);
   ms_residual(s, NULL, R, &E);
+  v[3] = reaction(p, s, R, MEMSHELL_RING_OUTER, 2);
+  v[4] = -reaction(p, s, R, MEMSHELL_RING_INNER, 2);
+  v[5] = E;
+  v[6] = its;
+}
+
+static void csv_row(FILE *fp, const memshell_problem *p, const double *par,
+                    const double *v) {
   for (int i = 0; i < p->n_param; i++)
     fprintf(fp, "%.10g,", par[i]);
-  fprintf(fp, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d\n", mean, lo, hi,
-          ms_ring_sum(s, R, MEMSHELL_RING_OUTER, 2),
-          -ms_ring_sum(s, R, MEMSHELL_RING_INNER, 2), E, its);
+  fprintf(fp, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d\n", v[0], v[1], v[2],
+          v[3], v[4], v[5], (int)v[6]);
+}
+
+/* the start of a sweep step: the change of the rings' rows (the fixed
+ * values just set) spread over the rows between, linearly in the row */
+static void spread(ms_shell *s, const double *before) {
+  int n0 = ms_nctrl(s, 0), n1 = ms_nctrl(s, 1);
+  double *x = ms_state(s);
+  for (int i = 0; i < n0; i++)
+    for (int c = 0; c < 3; c++) {
+      int d0 = 3 * i + c, d1 = 3 * (i + n0 * (n1 - 1)) + c;
+      double a = x[d0] - before[d0], b = x[d1] - before[d1];
+      for (int j = 1; j < n1 - 1; j++) {
+        double w = (double)j / (n1 - 1);
+        x[3 * (i + n0 * j) + c] += (1 - w) * a + w * b;
+      }
+    }
+}
+
+/* an output path: a regular file or a new name in a directory (symbolic
+ * links, directories, devices are refused) */
+static int check_path(const memshell_problem *p, const char *what,
+                      const char *path) {
+  struct stat st;
+  if (lstat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
+    fprintf(stderr, "%s: error: refusing to write the %s '%s': it is not a "
+            "regular file\n", p->name, what, path);
+    return 2;
+  }
+  return 0;
 }
 
 int ms_main(const memshell_problem *p, int argc, char **argv) {
@@ -163,6 +264,23 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   int rc = parse(p, &argc, argv, &c);
   if (rc)
     return rc == 1 ? 0 : rc;
+  char h5path[4096];
+  snprintf(h5path, sizeof h5path, "%s", c.h5 ? c.h5 : p->name);
+  if (!c.h5)
+    strncat(h5path, ".h5", sizeof h5path - strlen(h5path) - 1);
+  int use_csv_file = c.csv && strcmp(c.csv, "-");
+  if ((!c.no_h5 && check_path(p, "HDF5 file", h5path)) ||
+      (use_csv_file && check_path(p, "CSV file", c.csv)))
+    return 2;
+  if (!c.no_h5 && use_csv_file) {
+    struct stat a, b;
+    if (!strcmp(h5path, c.csv) ||
+        (stat(h5path, &a) == 0 && stat(c.csv, &b) == 0 && a.st_dev == b.st_dev &&
+         a.st_ino == b.st_ino)) {
+      fprintf(stderr, "%s: error: --csv %s is the HDF5 file\n", p->name, c.csv);
+      return 2;
+    }
+  }
   if (PetscInitialize(&argc, &argv, NULL, NULL)) {
     fprintf(stderr, "%s: error: PETSc did not initialize\n", p->name);
     return 1;
@@ -170,8 +288,20 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   ms_options o = {.degree = c.degree, .n_elem = {c.ne[0], c.ne[1]},
                   .ref_updates = c.updates, .verbose = !c.quiet};
   ms_shell *s = NULL;
-  double *R = NULL;
+  double *R = NULL, *before = NULL;
   FILE *fp = NULL;
+  ms_h5 *h5 = NULL;
+  char **files = NULL;
+  double *steps = NULL;
+  int nstep = 1, k = 0, failed = -1;
+  char msg[600] = "", h5msg[600];
+  struct sigaction sa, old_int, old_term;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  stop_signal = 0;
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
   rc = 1;
   if (ms_create(p, NULL, &o, &s)) {
     fprintf(stderr, "%s: error: %s\n", p->name, s ? ms_message(s) : "out of memory");
@@ -184,11 +314,29 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   int isw = -1, nsw = 0;
   double a = 0, b = 0;
   if (c.sweep) {
-    char name[128];
+    char name[128], *end;
     const char *eq = strchr(c.sweep, '=');
-    if (!eq || (size_t)(eq - c.sweep) >= sizeof name ||
-        sscanf(eq + 1, "%lf:%lf:%d", &a, &b, &nsw) != 3 || nsw < 1) {
-      rc = bad(p, "--sweep %s: give NAME=FROM:TO:STEPS", c.sweep);
+    int ok = eq && (size_t)(eq - c.sweep) < sizeof name;
+    if (ok) {
+      errno = 0;
+      a = strtod(eq + 1, &end);
+      ok = end != eq + 1 && *end == ':';
+      if (ok) {
+        const char *q = end + 1;
+        b = strtod(q, &end);
+        ok = end != q && *end == ':';
+        if (ok) {
+          q = end + 1;
+          long n = strtol(q, &end, 10);
+          ok = end != q && !*end && n >= 1 && n <= 1000000 && !errno &&
+               isfinite(a) && isfinite(b) && a != b;
+          nsw = (int)n;
+        }
+      }
+    }
+    if (!ok) {
+      rc = bad(p, "--sweep %s: give NAME=FROM:TO:STEPS (FROM != TO, finite; "
+               "STEPS 1..1000000)", c.sweep);
       goto done;
     }
     memcpy(name, c.sweep, (size_t)(eq - c.sweep));
@@ -198,74 +346,128 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       goto done;
     }
   }
-  fp = !c.csv || !strcmp(c.csv, "-") ? stdout : fopen(c.csv, "w");
-  if (!fp) {
-    fprintf(stderr, "%s: error: cannot write %s: %s\n", p->name, c.csv,
-            strerror(errno));
-    goto done;
+  nstep = isw >= 0 ? nsw + 1 : 1;
+  if (use_csv_file) {
+    fp = fopen(c.csv, "w");
+    if (!fp) {
+      fprintf(stderr, "%s: error: cannot write %s: %s\n", p->name, c.csv,
+              strerror(errno));
+      goto done;
+    }
+  } else if (c.csv || !c.quiet) {
+    fp = stdout;
   }
   R = calloc((size_t)ms_ndof(s), sizeof *R);
-  if (!R)
-    goto done;
-  for (int i = 0; i < p->n_param; i++)
-    fprintf(fp, "%s,", p->params[i].name);
-  fputs("radius_nm,radius_min_nm,radius_max_nm,F_axial_pN,F_axial_inner_pN,"
-        "energy,newton_its\n", fp);
-  int nstep = isw >= 0 ? nsw + 1 : 1;
-  char **files = calloc((size_t)nstep, sizeof *files);
-  double *steps = calloc((size_t)nstep, sizeof *steps);
-  if (!files || !steps) {
-    free(files);
-    free(steps);
+  before = calloc((size_t)ms_ndof(s), sizeof *before);
+  files = calloc((size_t)nstep, sizeof *files);
+  steps = calloc((size_t)nstep, sizeof *steps);
+  if (!R || !before || !files || !steps) {
+    fprintf(stderr, "%s: error: out of memory\n", p->name);
     goto done;
   }
-  int k;
+  if (fp) {
+    for (int i = 0; i < p->n_param; i++)
+      fprintf(fp, "%s,", p->params[i].name);
+    for (int i = 0; i < NCOL; i++)
+      fprintf(fp, "%s%s", col_names[i], i + 1 < NCOL ? "," : "\n");
+  }
+  if (isw >= 0)
+    ms_set_param(s, isw, a);
+  if (!c.no_h5) {
+    ms_h5_header hd = {isw >= 0 ? p->params[isw].name : "", isw,
+                       isw >= 0 ? a : 0, isw >= 0 ? b : 0, nstep, NCOL,
+                       col_names};
+    if (ms_h5_open(&h5, h5path, s, &hd, h5msg, sizeof h5msg)) {
+      fprintf(stderr, "%s: error: %s\n", p->name, h5msg);
+      goto done;
+    }
+  }
   for (k = 0; k < nstep; k++) {
+    if (stop_signal)
+      break;
     if (isw >= 0) {
       steps[k] = a + (b - a) * k / nsw;
+      memcpy(before, ms_state(s), (size_t)ms_ndof(s) * sizeof *before);
       ms_set_param(s, isw, steps[k]);
+      spread(s, before);
     }
     int its = 0;
     if (ms_solve(s, &its)) {
-      fprintf(stderr, "%s: error: step %d%s%s: %s\n", p->name, k,
-              isw >= 0 ? " of the sweep in " : "",
-              isw >= 0 ? p->params[isw].name : "", ms_message(s));
+      snprintf(msg, sizeof msg, "step %d%s%s: %s", k,
+               isw >= 0 ? " of the sweep in " : "",
+               isw >= 0 ? p->params[isw].name : "", ms_message(s));
+      fprintf(stderr, "%s: error: %s\n", p->name, msg);
+      failed = k;
       break;
     }
-    csv_row(fp, p, s, ms_params(s), R, its);
+    double v[NCOL];
+    row_values(p, s, R, its, v);
+    if (fp) {
+      csv_row(fp, p, ms_params(s), v);
+      fflush(fp);
+    }
+    if (h5 && ms_h5_step(h5, s, isw >= 0 ? steps[k] : 0, v, its, h5msg,
+                         sizeof h5msg)) {
+      fprintf(stderr, "%s: error: %s\n", p->name, h5msg);
+      snprintf(msg, sizeof msg, "%s", h5msg);
+      failed = k;
+      break;
+    }
     if (c.vtk) {
       char path[4096];
       snprintf(path, sizeof path, isw >= 0 ? "%s_%d.vts" : "%s.vts", c.vtk, k);
       const char *base = strrchr(path, '/');
       files[k] = strdup(base ? base + 1 : path);
       if (!files[k] || ms_write_vts(s, path, 4)) {
-        fprintf(stderr, "%s: error: %s\n", p->name, ms_message(s));
+        snprintf(msg, sizeof msg, "%s", ms_message(s));
+        fprintf(stderr, "%s: error: %s\n", p->name, msg);
+        failed = k;
         break;
       }
     }
   }
-  if (k == nstep && c.vtk && isw >= 0) {
-    char path[4096], msg[512];
-    snprintf(path, sizeof path, "%s.pvd", c.vtk);
-    if (ms_write_pvd(path, nstep, (const char *const *)files, steps, msg,
-                     sizeof msg))
-      fprintf(stderr, "%s: error: %s\n", p->name, msg);
-    else
-      rc = 0;
-  } else if (k == nstep) {
+  if (k == nstep) {
     rc = 0;
+    if (c.vtk && isw >= 0) {
+      char path[4096];
+      snprintf(path, sizeof path, "%s.pvd", c.vtk);
+      if (ms_write_pvd(path, nstep, (const char *const *)files, steps, msg,
+                       sizeof msg)) {
+        fprintf(stderr, "%s: error: %s\n", p->name, msg);
+        rc = 1;
+      }
+    }
+  } else if (stop_signal) {
+    fprintf(stderr, "%s: interrupted after %d converged steps\n", p->name, k);
+    rc = 128 + stop_signal;
   }
-  for (int i = 0; i < nstep; i++)
-    free(files[i]);
-  free(files);
-  free(steps);
 done:
+  if (h5) {
+    const char *st = rc == 0 ? "ok" : stop_signal && failed < 0 ? "interrupted"
+                                                               : "failed";
+    int code = rc == 0 ? 0 : stop_signal && failed < 0 ? 12 : 1;
+    if (ms_h5_close(h5, st, code, msg, failed, h5msg, sizeof h5msg)) {
+      fprintf(stderr, "%s: error: %s\n", p->name, h5msg);
+      if (rc == 0)
+        rc = 1;
+    }
+  }
   if (fp && fp != stdout && fclose(fp) != 0 && rc == 0) {
     fprintf(stderr, "%s: error: writing %s failed\n", p->name, c.csv);
     rc = 1;
   }
+  if (fp == stdout && fflush(stdout) != 0 && rc == 0)
+    rc = 1;
+  if (files)
+    for (int i = 0; i < nstep; i++)
+      free(files[i]);
+  free(files);
+  free(steps);
   free(R);
+  free(before);
   ms_destroy(s);
   PetscFinalize();
+  sigaction(SIGINT, &old_int, NULL);
+  sigaction(SIGTERM, &old_term, NULL);
   return rc;
 }

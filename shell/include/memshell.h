@@ -84,4 +84,27 @@ int ms_write_pvd(const char *path, int n, const char *const *files,
  * returns the exit status (0, 1 failure, 2 usage) */
 int ms_main(const memshell_problem *p, int argc, char **argv);
 
+/* h5out.c: the HDF5 file of a shell program, written as the run goes
+ * (docs/shell.md, "Output"): open writes the header (@status "running")
+ * and renames it onto path; step appends one converged step (the
+ * control points, the reference, the evaluated surface with H, K, J and
+ * the normal, the parameters, and a /summary row: value and cols[ncol],
+ * named in the header) and flushes; close writes the final status.
+ * Return 0, or 1 with the message in msg. */
+typedef struct ms_h5 ms_h5;
+typedef struct ms_h5_header {
+  const char *sweep_name; /* "" for a single solve */
+  int sweep_index;        /* -1 for a single solve */
+  double from, to;
+  int planned;            /* steps planned (1 for a single solve) */
+  int ncol;
+  const char *const *cols; /* the summary columns' names, alive until close */
+} ms_h5_header;
+int ms_h5_open(ms_h5 **h, const char *path, ms_shell *s,
+               const ms_h5_header *hd, char *msg, int msg_size);
+int ms_h5_step(ms_h5 *h, ms_shell *s, double value, const double *cols,
+               int newton_its, char *msg, int msg_size);
+int ms_h5_close(ms_h5 *h, const char *status, int status_code,
+                const char *message, int failed_step, char *msg, int msg_size);
+
 #endif /* MEMSHELL_H */
