@@ -56,3 +56,11 @@ add_test(NAME shell_penalty
           ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/penalty)
 set_tests_properties(shell_penalty PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# (sh2) the tether pull from a flat annulus against its axisymmetric twin,
+# the HDF5 file of the sweep read back against the CSV, SIGINT between steps
+add_test(NAME shell_pull
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_pull.sh $<TARGET_FILE:memc>
+          ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pull)
+set_tests_properties(shell_pull PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
