@@ -119,6 +119,8 @@ check(rx["phase-end"].fullmatch("tube.end"), "textmate: phase end")
 # every word of the shipped specs that the lexer calls a keyword is coloured
 specs = os.path.join(src, "specs")
 for name in sorted(os.listdir(specs)):
+    if not os.path.isfile(os.path.join(specs, name)):
+        continue  # specs/shell: shell specs, another grammar (docs/shell.md)
     text = re.sub(r"#.*", "", read(os.path.join("specs", name)))
     text = re.sub(r'"[^"\n]*"', "", text)
     for w in set(re.findall(r"[A-Za-z_]\w*", text)) & keywords:
