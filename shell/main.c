@@ -31,15 +31,15 @@ typedef struct Cli {
   int n_set;
   const char *set[64];
   int degree, ne[2], updates, quiet, no_h5;
-  const char *vtk, *csv, *sweep, *h5;
+  const char *vtk, *csv, *sweep, *h5, *relax;
 } Cli;
 
 /* the signal that stopped the run (0: none); signals need a static */
 static volatile sig_atomic_t stop_signal;
 static void on_signal(int sig) { stop_signal = sig; }
 
-#define OPTIONS "--set, --sweep, --mesh, --degree, --updates, --csv, --h5, " \
-                "--no-h5, --vtk, -q, --help"
+#define OPTIONS "--set, --sweep, --relax, --mesh, --degree, --updates, " \
+                "--csv, --h5, --no-h5, --vtk, -q, --help"
 
 static void usage(const memshell_problem *p, FILE *fp) {
   fprintf(fp,
@@ -48,6 +48,9 @@ static void usage(const memshell_problem *p, FILE *fp) {
           "  --set NAME=VALUE      set a parameter (repeatable)\n"
           "  --sweep NAME=A:B:N    solve at N+1 values from A to B, each from\n"
           "                        the last\n"
+          "  --relax NAME=V1,V2..  after each solve, solve again with NAME = V1,\n"
+          "                        then V2, ... (the row reports the last; the\n"
+          "                        next step starts at NAME's own value)\n"
           "  --mesh NUxNV          elements around x along (spec: %dx%d)\n"
           "  --degree P            B-spline degree >= 2 (spec: %d)\n"
           "  --updates N           reference updates a solve (default 40)\n"
@@ -117,6 +120,9 @@ static int parse(const memshell_problem *p, int *argc, char **argv, Cli *c) {
     } else if (!strcmp(a, "--sweep")) {
       NEEDS();
       c->sweep = val;
+    } else if (!strcmp(a, "--relax")) {
+      NEEDS();
+      c->relax = val;
     } else if (!strcmp(a, "--mesh")) {
       NEEDS();
       if (sscanf(val, "%dx%d", &c->ne[0], &c->ne[1]) != 2 || c->ne[0] < 3 ||
@@ -346,6 +352,42 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       goto done;
     }
   }
+  int irx = -1, nrx = 0;
+  double rx[8];
+  if (c.relax) {
+    char name[128], *end;
+    const char *eq = strchr(c.relax, '=');
+    int ok = eq && (size_t)(eq - c.relax) < sizeof name;
+    if (ok) {
+      memcpy(name, c.relax, (size_t)(eq - c.relax));
+      name[eq - c.relax] = 0;
+      const char *q = eq + 1;
+      for (;;) {
+        errno = 0;
+        double v = strtod(q, &end);
+        if (end == q || errno || !isfinite(v) || nrx == 8 ||
+            (*end && *end != ',')) {
+          ok = 0;
+          break;
+        }
+        rx[nrx++] = v;
+        if (!*end)
+          break;
+        q = end + 1;
+      }
+    }
+    if (!ok) {
+      rc = bad(p, "--relax %s: give NAME=V1,V2,... (1 to 8 finite numbers)",
+               c.relax);
+      goto done;
+    }
+    if ((irx = ms_param_index(s, name)) < 0 || irx == isw) {
+      rc = bad(p, irx < 0 ? "--relax: no parameter '%s' (see the list below)"
+                          : "--relax: '%s' is the swept parameter", name);
+      goto done;
+    }
+  }
+  double rx_own = irx >= 0 ? ms_params(s)[irx] : 0;
   nstep = isw >= 0 ? nsw + 1 : 1;
   if (use_csv_file) {
     fp = fopen(c.csv, "w");
@@ -391,8 +433,16 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       ms_set_param(s, isw, steps[k]);
       spread(s, before);
     }
-    int its = 0;
-    if (ms_solve(s, &its)) {
+    int its = 0, its2 = 0, fail = 0;
+    if (irx >= 0)
+      ms_set_param(s, irx, rx_own);
+    fail = ms_solve(s, &its);
+    for (int r = 0; !fail && r < nrx; r++) {
+      ms_set_param(s, irx, rx[r]);
+      fail = ms_solve(s, &its2);
+      its += its2;
+    }
+    if (fail) {
       snprintf(msg, sizeof msg, "step %d%s%s: %s", k,
                isw >= 0 ? " of the sweep in " : "",
                isw >= 0 ? p->params[isw].name : "", ms_message(s));

@@ -8,10 +8,12 @@
 #   * the flat annulus's energy is sigma pi (ro^2 - ri^2) to 1e-3 (the
 #     B-spline circles);
 #   * the shell's axial reaction dE/dh of the inner ring against the
-#     twin's force at h = 4, 6, 8, 10 nm, 5e-3 relative (degree 2, 12 x 12,
-#     40 reference updates a step; measured 3.5e-3, 2.5e-3, 1.5e-3,
-#     6.6e-4, and 4.9e-3 at h = 2, printed, not asserted; docs/shell.md
-#     says why not 1e-3: the reference updates' slow drift);
+#     twin's force at h = 4, 6, 8, 10 nm to 1e-3 relative and at h = 2 to
+#     3e-3 (degree 2, 12 x 12, 1 nm steps, each solved at mu = 1, then
+#     relaxed to mu = 0.1 and 0.01 (--relax), 10 reference updates a
+#     solve; measured 9.2e-4, 8.7e-4, 8.2e-4, 7.7e-4 and 2.2e-3 at h = 2;
+#     docs/shell.md: the stabilization's bias, the reference updates'
+#     slow drift);
 #   * the HDF5 file of the sweep read back with h5py: status ok, one step
 #     a CSV row, /summary equal to the CSV, the ring's evaluated height
 #     equal to h, J = 1 and H = 0 on the flat step;
@@ -23,8 +25,8 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$memc" "$src/../../specs/shell/pull.mem" -o pull
 "$memc" "$src/pull_axi.mem" -o pull_axi
 ./pull_axi -q --no-h5 --sweep z=0:10:5 --csv axi.csv
-./pull -q --mesh 12x12 --set mu=1 --updates 40 --sweep h=0:10:10 \
-  --csv shell.csv --h5 shell.h5
+./pull -q --mesh 12x12 --set mu=1 --updates 10 --relax mu=0.1,0.01 \
+  --sweep h=0:10:10 --csv shell.csv --h5 shell.h5
 /usr/bin/python3 - <<'PY'
 import csv, math, sys
 import h5py
@@ -44,7 +46,7 @@ for r in sh:
     fs = -float(r["F_axial_inner_pN"]); fa = float(axi[h]["F_pN [pN]"])
     err = abs(fs / fa - 1)
     print("h %4.1f: shell %.6f pN, twin %.6f pN, rel %.2e" % (h, fs, fa, err))
-    if h >= 4 and not err < 5e-3: bad.append("force at h=%g: %g vs %g" % (h, fs, fa))
+    if not err < (1e-3 if h >= 4 else 3e-3): bad.append("force at h=%g: %g vs %g" % (h, fs, fa))
 f = h5py.File("shell.h5", "r")
 if f.attrs["status"] != "ok" or f.attrs["status_code"] != 0: bad.append("status %s" % f.attrs["status"])
 if len(f["steps"]) != len(sh) or f["sweep"].attrs["converged"] != len(sh):
@@ -71,7 +73,7 @@ PY
 # SIGINT while a sweep runs: the step being solved finishes, the file is
 # closed as interrupted with every converged step
 rm -f int.csv
-./pull -q --mesh 12x12 --set mu=1 --sweep h=0:10:10 --csv int.csv --h5 int.h5 &
+./pull -q --mesh 12x12 --set mu=1 --updates 10 --sweep h=0:10:10 --csv int.csv --h5 int.h5 &
 pid=$!
 for i in $(seq 1 600); do
   [ -f int.csv ] && [ "$(wc -l < int.csv)" -ge 3 ] && break
