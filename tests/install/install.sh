@@ -4,7 +4,9 @@
 # copy only, once with find_package(memrt) (memrt::memrt) and once with
 # pkg-config, and each program must solve it: slope = k / sin k, k = sqrt(p),
 # at p = 1: 1.188395106 (the closed form of linprob.c).  The installed
-# memc and memplot must run too.
+# memc and memplot must run too, and the installed memc must build a shell
+# program (libmemshell, memshell.h from the prefix) whose tube has the
+# rest radius sqrt(kappa/(4 sigma)) = 7.0710678 nm to 1e-4.
 set -euo pipefail
 build=$1 src=$2 work=$3
 rm -rf "$work"
@@ -13,7 +15,8 @@ prefix=$work/prefix
 cmake --install "$build" --prefix "$prefix" >/dev/null
 for f in lib/libmemrt.a include/memrt.h include/memrt_abi.h lib/cmake/memrt/memrtConfig.cmake \
          lib/cmake/memrt/memrtConfigVersion.cmake lib/cmake/memrt/memrtTargets.cmake \
-         lib/pkgconfig/memrt.pc bin/memc bin/memplot; do
+         lib/pkgconfig/memrt.pc bin/memc bin/memplot lib/libmemshell.a include/memshell.h \
+         include/memshell_abi.h; do
   [ -e "$prefix/$f" ] || { echo "install.export: $prefix/$f not installed" >&2; exit 1; }
 done
 
@@ -41,4 +44,12 @@ check "$work/linprob_pc" "pkg-config"
 
 # 3. the installed tools
 "$prefix/bin/memplot" --help >/dev/null
+# a shell program from the installed memc (its libmemshell, not the build's)
+"$prefix/bin/memc" "$src/tests/shell/cylinder.mem" -o "$work/cylinder"
+export OMPI_MCA_plm=isolated OMPI_MCA_btl=self,vader OMPI_ALLOW_RUN_AS_ROOT=1 \
+  OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+r=$("$work/cylinder" -q --no-h5 --degree 3 --mesh 16x3 --csv - | sed -n 2p | cut -d, -f7)
+awk -v r="$r" 'BEGIN { d = r / 7.0710678118654755 - 1; if (d < 0) d = -d; exit !(d < 1e-4) }' ||
+  { echo "install.export: shell program: radius $r, expected 7.0711" >&2; exit 1; }
+echo "install.export: shell program from the installed memc: radius $r"
 echo "install.export: ok"
