@@ -247,7 +247,7 @@ int ms_h5_open(ms_h5 **out, const char *path, ms_shell *s,
 }
 
 int ms_h5_step(ms_h5 *h, ms_shell *s, double value, const double *cols,
-               int newton_its, char *msg, int msg_size) {
+               int newton_its, double seconds, char *msg, int msg_size) {
   char name[32];
   snprintf(name, sizeof name, "steps/%06d", h->nstep);
   hid_t g = H5Gcreate2(h->file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -279,7 +279,8 @@ int ms_h5_step(ms_h5 *h, ms_shell *s, double value, const double *cols,
           write_ds(g, "J", 2, ds, q + 2 * np, NULL) ||
           write_ds(g, "normal", 3, ds, q + 3 * np, NULL) ||
           (npar > 0 && write_ds(g, "par", 1, &npar, s->par, NULL)) ||
-          attr_dbl(g, "value", value) || attr_int(g, "newton_its", newton_its);
+          attr_dbl(g, "value", value) || attr_int(g, "newton_its", newton_its) ||
+          attr_dbl(g, "seconds", seconds);
   }
   free(pts);
   free(q);

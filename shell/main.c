@@ -26,6 +26,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 
 typedef struct Cli {
   int n_set;
@@ -434,6 +435,8 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       spread(s, before);
     }
     int its = 0, its2 = 0, fail = 0;
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     if (irx >= 0)
       ms_set_param(s, irx, rx_own);
     fail = ms_solve(s, &its);
@@ -450,13 +453,15 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       failed = k;
       break;
     }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double secs = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     double v[NCOL];
     row_values(p, s, R, its, v);
     if (fp) {
       csv_row(fp, p, ms_params(s), v);
       fflush(fp);
     }
-    if (h5 && ms_h5_step(h5, s, isw >= 0 ? steps[k] : 0, v, its, h5msg,
+    if (h5 && ms_h5_step(h5, s, isw >= 0 ? steps[k] : 0, v, its, secs, h5msg,
                          sizeof h5msg)) {
       fprintf(stderr, "%s: error: %s\n", p->name, h5msg);
       snprintf(msg, sizeof msg, "%s", h5msg);

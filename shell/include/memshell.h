@@ -88,8 +88,9 @@ int ms_main(const memshell_problem *p, int argc, char **argv);
  * (docs/shell.md, "Output"): open writes the header (@status "running")
  * and renames it onto path; step appends one converged step (the
  * control points, the reference, the evaluated surface with H, K, J and
- * the normal, the parameters, and a /summary row: value and cols[ncol],
- * named in the header) and flushes; close writes the final status.
+ * the normal, the parameters, the Newton iterations and the wall time of
+ * the step's solves, and a /summary row: value and cols[ncol], named in
+ * the header) and flushes; close writes the final status.
  * Return 0, or 1 with the message in msg. */
 typedef struct ms_h5 ms_h5;
 typedef struct ms_h5_header {
@@ -103,7 +104,7 @@ typedef struct ms_h5_header {
 int ms_h5_open(ms_h5 **h, const char *path, ms_shell *s,
                const ms_h5_header *hd, char *msg, int msg_size);
 int ms_h5_step(ms_h5 *h, ms_shell *s, double value, const double *cols,
-               int newton_its, char *msg, int msg_size);
+               int newton_its, double seconds, char *msg, int msg_size);
 int ms_h5_close(ms_h5 *h, const char *status, int status_code,
                 const char *message, int failed_step, char *msg, int msg_size);
 

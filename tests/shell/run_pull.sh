@@ -18,7 +18,8 @@
 #     a CSV row, /summary equal to the CSV, the ring's evaluated height
 #     equal to h, J = 1 and H = 0 on the flat step;
 #   * SIGINT between steps: exit 130, @status interrupted, every converged
-#     step in the file.
+#     step in the file; a failing step: exit 1, @status failed, the
+#     converged step kept.
 set -euo pipefail
 memc=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
@@ -90,6 +91,22 @@ n = len(f["steps"])
 print("interrupted: %s (%d), %d steps, %d rows" % (f.attrs["status"], f.attrs["status_code"], n, len(rows)))
 ok = f.attrs["status"] == "interrupted" and f.attrs["status_code"] == 12 and n == len(rows) and 2 <= n < 11 \
      and len(f["summary/value"]) == n
+sys.exit(0 if ok else 1)
+PY
+# a step that fails (2 nm steps on 16 x 16 at mu = 1: Newton does not
+# converge at h = 2): exit 1, the converged step kept, @status failed
+set +e
+./pull -q --mesh 16x16 --set mu=1 --updates 5 --sweep h=0:10:5 --csv fail.csv --h5 fail.h5 2> fail.err
+rc=$?
+set -e
+[ $rc -eq 1 ] && grep -q "step 1 of the sweep in h" fail.err || { echo "FAIL: failing sweep gave $rc"; cat fail.err; exit 1; }
+/usr/bin/python3 - <<'PY'
+import sys, h5py
+f = h5py.File("fail.h5", "r")
+sw = f["sweep"].attrs
+print("failed run: %s, %d step(s), failed_step %d: %s" % (f.attrs["status"], len(f["steps"]), sw["failed_step"], f.attrs["message"][:60]))
+ok = f.attrs["status"] == "failed" and f.attrs["status_code"] == 1 and len(f["steps"]) == 1 \
+     and sw["converged"] == 1 and sw["failed_step"] == 1 and "step 1" in f.attrs["message"]
 sys.exit(0 if ok else 1)
 PY
 echo "run_pull: all checks passed"
