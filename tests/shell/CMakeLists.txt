@@ -64,3 +64,17 @@ add_test(NAME shell_pull
           ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pull)
 set_tests_properties(shell_pull PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# (sh2) the annulus of specs/shell/pull.mem: tangent, residual and the
+# ring reaction against central differences
+set(_pk ${CMAKE_CURRENT_BINARY_DIR}/shell_pull_kernel.c)
+add_custom_command(OUTPUT ${_pk}
+  COMMAND memc ${PROJECT_SOURCE_DIR}/specs/shell/pull.mem --emit-c ${_pk}
+  DEPENDS memc ${PROJECT_SOURCE_DIR}/specs/shell/pull.mem
+  COMMENT "memc: shell kernel specs/shell/pull.mem")
+add_executable(shell_pull_test pull_test.c ${_pk})
+target_compile_options(shell_pull_test PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(shell_pull_test PRIVATE memshell)
+add_test(NAME shell_pull_fd COMMAND shell_pull_test)
+set_tests_properties(shell_pull_fd PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
