@@ -288,6 +288,11 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       return 2;
     }
   }
+  /* the handlers before PETSc's (restored after PetscFinalize, which
+   * removes PETSc's own) */
+  struct sigaction sa, old_int, old_term;
+  sigaction(SIGINT, NULL, &old_int);
+  sigaction(SIGTERM, NULL, &old_term);
   if (PetscInitialize(&argc, &argv, NULL, NULL)) {
     fprintf(stderr, "%s: error: PETSc did not initialize\n", p->name);
     return 1;
@@ -302,13 +307,15 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   double *steps = NULL;
   int nstep = 1, k = 0, failed = -1;
   char msg[600] = "", h5msg[600];
-  struct sigaction sa, old_int, old_term;
+  /* the first SIGINT/SIGTERM stops the sweep after the current step; the
+   * handler then resets (SA_RESETHAND), so a second one kills at once */
   memset(&sa, 0, sizeof sa);
   sa.sa_handler = on_signal;
+  sa.sa_flags = SA_RESETHAND;
   sigemptyset(&sa.sa_mask);
   stop_signal = 0;
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
   rc = 1;
   if (ms_create(p, NULL, &o, &s)) {
     fprintf(stderr, "%s: error: %s\n", p->name, s ? ms_message(s) : "out of memory");
