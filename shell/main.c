@@ -266,6 +266,26 @@ static int check_path(const memshell_problem *p, const char *what,
   return 0;
 }
 
+enum { MAX_HALVINGS = 4 };
+
+/* one value's solve: at the relaxed parameter's own value, then at each
+ * of --relax's values in turn (irx < 0: none); *its: all iterations */
+static int solve_step(ms_shell *s, int irx, double own, const double *rx,
+                      int nrx, int *its) {
+  int n = 0;
+  if (irx >= 0)
+    ms_set_param(s, irx, own);
+  int fail = ms_solve(s, &n);
+  *its += n;
+  for (int r = 0; !fail && r < nrx; r++) {
+    ms_set_param(s, irx, rx[r]);
+    n = 0;
+    fail = ms_solve(s, &n);
+    *its += n;
+  }
+  return fail;
+}
+
 int ms_main(const memshell_problem *p, int argc, char **argv) {
   Cli c = {.updates = 40};
   int rc = parse(p, &argc, argv, &c);
@@ -300,7 +320,7 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   ms_options o = {.degree = c.degree, .n_elem = {c.ne[0], c.ne[1]},
                   .ref_updates = c.updates, .verbose = !c.quiet};
   ms_shell *s = NULL;
-  double *R = NULL, *before = NULL;
+  double *R = NULL, *before = NULL, *save = NULL;
   FILE *fp = NULL;
   ms_h5 *h5 = NULL;
   char **files = NULL;
@@ -409,9 +429,10 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   }
   R = calloc((size_t)ms_ndof(s), sizeof *R);
   before = calloc((size_t)ms_ndof(s), sizeof *before);
+  save = calloc((size_t)ms_ndof(s), sizeof *save);
   files = calloc((size_t)nstep, sizeof *files);
   steps = calloc((size_t)nstep, sizeof *steps);
-  if (!R || !before || !files || !steps) {
+  if (!R || !before || !save || !files || !steps) {
     fprintf(stderr, "%s: error: out of memory\n", p->name);
     goto done;
   }
@@ -435,27 +456,49 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   for (k = 0; k < nstep; k++) {
     if (stop_signal)
       break;
-    if (isw >= 0) {
-      steps[k] = a + (b - a) * k / nsw;
-      memcpy(before, ms_state(s), (size_t)ms_ndof(s) * sizeof *before);
-      ms_set_param(s, isw, steps[k]);
-      spread(s, before);
-    }
-    int its = 0, its2 = 0, fail = 0;
+    int its = 0, fail = 0, halvings = 0;
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    if (irx >= 0)
-      ms_set_param(s, irx, rx_own);
-    fail = ms_solve(s, &its);
-    for (int r = 0; !fail && r < nrx; r++) {
-      ms_set_param(s, irx, rx[r]);
-      fail = ms_solve(s, &its2);
-      its += its2;
+    if (isw >= 0) {
+      /* from the last converged value cur to steps[k]; a failed attempt
+       * restores the last converged state and halves the increment (up
+       * to MAX_HALVINGS times), as the axisymmetric sweep does */
+      steps[k] = a + (b - a) * k / nsw;
+      double cur = ms_params(s)[isw], dv = steps[k] - cur;
+      memcpy(save, ms_state(s), (size_t)ms_ndof(s) * sizeof *save);
+      for (;;) {
+        double v = halvings == 0 || fabs(dv) >= fabs(steps[k] - cur)
+                       ? steps[k] : cur + dv;
+        memcpy(before, ms_state(s), (size_t)ms_ndof(s) * sizeof *before);
+        ms_set_param(s, isw, v);
+        spread(s, before);
+        fail = solve_step(s, irx, rx_own, rx, nrx, &its);
+        if (!fail && v == steps[k])
+          break;
+        if (!fail) { /* an intermediate value: go on from it */
+          cur = v;
+          memcpy(save, ms_state(s), (size_t)ms_ndof(s) * sizeof *save);
+          continue;
+        }
+        if (k == 0 || halvings == MAX_HALVINGS || stop_signal)
+          break;
+        halvings++;
+        dv = (v - cur) / 2;
+        memcpy(ms_state(s), save, (size_t)ms_ndof(s) * sizeof *save);
+        ms_set_param(s, isw, cur);
+        if (!c.quiet)
+          fprintf(stderr, "%s: step %d (%s = %g) failed: %s; halving the "
+                  "increment to %g\n", p->name, k, p->params[isw].name, v,
+                  ms_message(s), dv);
+      }
+    } else {
+      fail = solve_step(s, irx, rx_own, rx, nrx, &its);
     }
     if (fail) {
-      snprintf(msg, sizeof msg, "step %d%s%s: %s", k,
+      snprintf(msg, sizeof msg, "step %d%s%s: %s%s", k,
                isw >= 0 ? " of the sweep in " : "",
-               isw >= 0 ? p->params[isw].name : "", ms_message(s));
+               isw >= 0 ? p->params[isw].name : "", ms_message(s),
+               halvings ? " (also after halving the step)" : "");
       fprintf(stderr, "%s: error: %s\n", p->name, msg);
       failed = k;
       break;
@@ -527,6 +570,7 @@ done:
   free(steps);
   free(R);
   free(before);
+  free(save);
   ms_destroy(s);
   PetscFinalize();
   sigaction(SIGINT, &old_int, NULL);

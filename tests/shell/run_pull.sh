@@ -18,8 +18,8 @@
 #     a CSV row, /summary equal to the CSV, the ring's evaluated height
 #     equal to h, J = 1 and H = 0 on the flat step;
 #   * SIGINT between steps: exit 130, @status interrupted, every converged
-#     step in the file; a failing step: exit 1, @status failed, the
-#     converged step kept.
+#     step in the file; a failing step (halved 4 times, then given up):
+#     exit 1, @status failed, the converged step kept.
 set -euo pipefail
 memc=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
@@ -93,13 +93,17 @@ ok = f.attrs["status"] == "interrupted" and f.attrs["status_code"] == 12 and n =
      and len(f["summary/value"]) == n
 sys.exit(0 if ok else 1)
 PY
-# a step that fails (2 nm steps on 16 x 16 at mu = 1: Newton does not
-# converge at h = 2): exit 1, the converged step kept, @status failed
+# a step that fails (Newton limited to one iteration: step 0, the flat
+# state, needs none, step 1 more, also after halving): exit 1, the
+# converged step kept, @status failed
 set +e
-./pull -q --mesh 16x16 --set mu=1 --updates 5 --sweep h=0:10:5 --csv fail.csv --h5 fail.h5 2> fail.err
+./pull --mesh 12x12 --updates 0 --sweep h=0:10:5 --csv fail.csv --h5 fail.h5 \
+  -snes_max_it 1 > /dev/null 2> fail.err
 rc=$?
 set -e
-[ $rc -eq 1 ] && grep -q "step 1 of the sweep in h" fail.err || { echo "FAIL: failing sweep gave $rc"; cat fail.err; exit 1; }
+[ $rc -eq 1 ] && grep -q "error: step 1 of the sweep in h: .*(also after halving the step)" fail.err \
+  && [ "$(grep -c 'halving the increment' fail.err)" -eq 4 ] \
+  || { echo "FAIL: failing sweep gave $rc"; cat fail.err; exit 1; }
 /usr/bin/python3 - <<'PY'
 import sys, h5py
 f = h5py.File("fail.h5", "r")
