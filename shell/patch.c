@@ -888,27 +888,29 @@ int ms_radius(ms_shell *s, double *rmin, double *rmax, double *rmean) {
   return 0;
 }
 
-void ms_csv_extra(ms_shell *s, FILE *fp, int header) {
+int ms_extra_columns(ms_shell *s, const char **names, double *vals) {
   const memshell_problem *pr = s->prob;
-  double out[64];
-  int no = pr->n_output < 64 ? pr->n_output : 64;
-  bool ok = header || ms_outputs(s, out) == 0;
-  for (int k = 0; k < s->nu; k++) {
-    if (header)
-      fprintf(fp, ",%s", pr->unknowns[k].name);
-    else
-      fprintf(fp, ",%.10g", s->U[k]);
+  int n = 0, no = pr->n_output;
+  double *out = vals ? vals + s->nu : NULL;
+  bool ok = !out || ms_outputs(s, out) == 0;
+  for (int k = 0; k < s->nu; k++, n++) {
+    if (names)
+      names[n] = pr->unknowns[k].name;
+    if (vals)
+      vals[n] = s->U[k];
   }
-  for (int k = 0; k < no; k++) {
-    if (header)
-      fprintf(fp, ",%s", pr->outputs[k].name);
-    else
-      fprintf(fp, ",%.10g", ok ? out[k] : NAN);
+  for (int k = 0; k < no; k++, n++) {
+    if (names)
+      names[n] = pr->outputs[k].name;
+    if (vals && !ok)
+      vals[n] = NAN;
   }
   if (s->qal) {
-    if (header)
-      fputs(",area_err", fp);
-    else
-      fprintf(fp, ",%.3e", ms_area_error(s));
+    if (names)
+      names[n] = "area_err";
+    if (vals)
+      vals[n] = ms_area_error(s);
+    n++;
   }
+  return n;
 }

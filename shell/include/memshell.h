@@ -82,9 +82,12 @@ double ms_area_error(ms_shell *s);
 double ms_area_error_pointwise(ms_shell *s);
 /* the spec's outputs of the current state [n_output] */
 int ms_outputs(ms_shell *s, double *out);
-/* the CSV columns they add after the program's own: the unknowns, the
- * outputs and (incompressible) area_err; the header's names or a row */
-void ms_csv_extra(ms_shell *s, FILE *fp, int header);
+/* the columns the spec adds after the program's own (CSV and the HDF5
+ * summary): its unknowns, its outputs and, with an area constraint,
+ * area_err.  names (NULL: not wanted) gets their names, vals (NULL: not
+ * wanted) the current values (NaN for outputs that fail); returns their
+ * count. */
+int ms_extra_columns(ms_shell *s, const char **names, double *vals);
 
 /* The residual of a surface given by its kinematics at every point
  * (the exact solution, for the consistency test): kin(xi, z, ref, ctx)
@@ -111,5 +114,29 @@ int ms_write_pvd(const char *path, int n, const char *const *files,
 /* main.c: the command line of a shell program (`memc -o`, docs/shell.md):
  * returns the exit status (0, 1 failure, 2 usage) */
 int ms_main(const memshell_problem *p, int argc, char **argv);
+
+/* h5out.c: the HDF5 file of a shell program, written as the run goes
+ * (docs/shell.md, "Output"): open writes the header (@status "running")
+ * and renames it onto path; step appends one converged step (the
+ * control points, the reference, the evaluated surface with H, K, J and
+ * the normal, the parameters, the Newton iterations and the wall time of
+ * the step's solves, and a /summary row: value and cols[ncol], named in
+ * the header) and flushes; close writes the final status.
+ * Return 0, or 1 with the message in msg. */
+typedef struct ms_h5 ms_h5;
+typedef struct ms_h5_header {
+  const char *sweep_name; /* "" for a single solve */
+  int sweep_index;        /* -1 for a single solve */
+  double from, to;
+  int planned;            /* steps planned (1 for a single solve) */
+  int ncol;
+  const char *const *cols; /* the summary columns' names, alive until close */
+} ms_h5_header;
+int ms_h5_open(ms_h5 **h, const char *path, ms_shell *s,
+               const ms_h5_header *hd, char *msg, int msg_size);
+int ms_h5_step(ms_h5 *h, ms_shell *s, double value, const double *cols,
+               int newton_its, double seconds, char *msg, int msg_size);
+int ms_h5_close(ms_h5 *h, const char *status, int status_code,
+                const char *message, int failed_step, char *msg, int msg_size);
 
 #endif /* MEMSHELL_H */

@@ -81,3 +81,25 @@ add_test(NAME shell_diag_unknown
   COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/bad_unknown.mem --emit-c ${CMAKE_CURRENT_BINARY_DIR}/bad_unknown.c)
 set_tests_properties(shell_diag_unknown PROPERTIES LABELS shell
   PASS_REGULAR_EXPRESSION "bad_unknown.mem:5:9: error: 1 unknowns but 0 conditions.*each unknown needs one condition")
+
+# (sh2) the tether pull from a flat annulus against its axisymmetric twin,
+# the HDF5 file of the sweep read back against the CSV, SIGINT between steps
+add_test(NAME shell_pull
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_pull.sh $<TARGET_FILE:memc>
+          ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pull)
+set_tests_properties(shell_pull PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# (sh2) the annulus of specs/shell/pull.mem: tangent, residual and the
+# ring reaction against central differences
+set(_pk ${CMAKE_CURRENT_BINARY_DIR}/shell_pull_kernel.c)
+add_custom_command(OUTPUT ${_pk}
+  COMMAND memc ${PROJECT_SOURCE_DIR}/specs/shell/pull.mem --emit-c ${_pk}
+  DEPENDS memc ${PROJECT_SOURCE_DIR}/specs/shell/pull.mem
+  COMMENT "memc: shell kernel specs/shell/pull.mem")
+add_executable(shell_pull_test pull_test.c ${_pk})
+target_compile_options(shell_pull_test PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(shell_pull_test PRIVATE memshell)
+add_test(NAME shell_pull_fd COMMAND shell_pull_test)
+set_tests_properties(shell_pull_fd PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
