@@ -27,6 +27,7 @@
 
 #include <math.h>
 #include <stdbool.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define CHK(call)                                                              \
@@ -207,8 +208,141 @@ static int newton(ms_shell *s, int *its) {
   return 0;
 }
 
+/* The outer loop's Newton solves reuse the tangent's factorization
+ * (SNES's Jacobian lag -1, persisting across solves and across ms_solve
+ * calls): between reference updates, and between sweep steps, the
+ * tangent changes little, and a chord iteration costs a residual and a
+ * back substitution instead of an assembly and a MUMPS factorization.
+ * A solve with the kept factorization is allowed LAG_MAXIT iterations;
+ * if it fails it is repeated from the same start by full Newton (lag 1,
+ * whose last tangent is then kept: lag -1), and one that needed more
+ * than LAG_SLOW iterations asks for full Newton in the next solve.  A
+ * factorization exists when the lag is -1 (only set after a full-Newton
+ * solve that computed one). */
+enum { LAG_MAXIT = 12, LAG_SLOW = 6 };
+
+static int outer_newton(ms_shell *s, bool *fresh, int *its, int *nfac) {
+  if (s->opt.lag_off) {
+    int before = *its, fail = newton(s, its);
+    *nfac += *its - before; /* one an iteration */
+    return fail;
+  }
+  PetscInt lag;
+  CHK(SNESGetLagJacobian(s->snes, &lag));
+  if (!*fresh && lag == -1) {
+    PetscReal atol, rtol, stol;
+    PetscInt maxit, maxf;
+    CHK(SNESGetTolerances(s->snes, &atol, &rtol, &stol, &maxit, &maxf));
+    CHK(SNESSetTolerances(s->snes, atol, rtol, stol,
+                          maxit < LAG_MAXIT ? maxit : LAG_MAXIT, maxf));
+    int before = *its, fail = newton(s, its);
+    CHK(SNESSetTolerances(s->snes, atol, rtol, stol, maxit, maxf));
+    if (!fail) {
+      *fresh = *its - before > LAG_SLOW;
+      return 0;
+    }
+    s->msg[0] = 0; /* again with a new factorization */
+  }
+  /* full Newton (a new tangent every iteration), then keep the last */
+  CHK(SNESSetLagJacobian(s->snes, 1));
+  int before = *its, fail = newton(s, its);
+  *nfac += *its - before;
+  if (*its > before)
+    CHK(SNESSetLagJacobian(s->snes, -1));
+  *fresh = false;
+  return fail;
+}
+
+/* Anderson mixing of the reference updates (type II, Walker & Ni 2011):
+ * the update X <- x is the fixed-point map G(X) = x(X), which converges
+ * linearly (by about 1/3 an update on the tubes); the next reference is
+ * G(X_k) - dG gamma, gamma the least-squares fit of the last m changes
+ * dF of f = G(X) - X to f_k (normal equations, m <= 4, Cholesky with a
+ * relative shift).  A mixed step whose |f| grew resets the history (the
+ * plain update).  hist: [2 m ndof] dF then dG, fk, gk: [ndof] the last
+ * f and G; returns the number of stored differences. */
+enum { MIX_MAX = 4 };
+
+static int anderson(ms_shell *s, int m, int nh, double *hist, double *fk,
+                    double *gk, bool reset) {
+  int n = s->ndof;
+  double *dF = hist, *dG = hist + (size_t)m * n;
+  /* the newest difference goes to slot (nh mod m), oldest dropped */
+  if (reset)
+    nh = 0;
+  else if (nh >= 0) {
+    int slot = nh % m;
+    for (int d = 0; d < n; d++) {
+      double f = s->x[d] - s->X[d];
+      dF[(size_t)slot * n + d] = f - fk[d];
+      dG[(size_t)slot * n + d] = s->x[d] - gk[d];
+    }
+    nh++;
+  } else
+    nh = 0;
+  for (int d = 0; d < n; d++) {
+    fk[d] = s->x[d] - s->X[d];
+    gk[d] = s->x[d];
+  }
+  int k = nh < m ? nh : m;
+  double M[MIX_MAX * MIX_MAX], b[MIX_MAX], gam[MIX_MAX];
+  for (int a = 0; a < k; a++) {
+    b[a] = 0;
+    for (int d = 0; d < n; d++)
+      b[a] += dF[(size_t)a * n + d] * fk[d];
+    for (int c = 0; c <= a; c++) {
+      double v = 0;
+      for (int d = 0; d < n; d++)
+        v += dF[(size_t)a * n + d] * dF[(size_t)c * n + d];
+      M[a * k + c] = M[c * k + a] = v;
+    }
+  }
+  double tr = 0;
+  for (int a = 0; a < k; a++)
+    tr += M[a * k + a];
+  for (int a = 0; a < k; a++)
+    M[a * k + a] += 1e-12 * tr;
+  /* Cholesky, in place (lower) */
+  bool ok = k > 0;
+  for (int a = 0; ok && a < k; a++) {
+    for (int c = 0; c <= a; c++) {
+      double v = M[a * k + c];
+      for (int e = 0; e < c; e++)
+        v -= M[a * k + e] * M[c * k + e];
+      if (c == a) {
+        if (!(v > 0)) {
+          ok = false;
+          break;
+        }
+        M[a * k + a] = sqrt(v);
+      } else
+        M[a * k + c] = v / M[c * k + c];
+    }
+  }
+  memcpy(s->X, s->x, (size_t)n * sizeof(double));
+  if (!ok)
+    return nh;
+  for (int a = 0; a < k; a++) {
+    double v = b[a];
+    for (int e = 0; e < a; e++)
+      v -= M[a * k + e] * gam[e];
+    gam[a] = v / M[a * k + a];
+  }
+  for (int a = k - 1; a >= 0; a--) {
+    double v = gam[a];
+    for (int e = a + 1; e < k; e++)
+      v -= M[e * k + a] * gam[e];
+    gam[a] = v / M[a * k + a];
+  }
+  for (int a = 0; a < k; a++)
+    for (int d = 0; d < n; d++)
+      s->X[d] -= gam[a] * dG[(size_t)a * n + d];
+  return nh;
+}
+
 int ms_solve(ms_shell *s, int *newton_its) {
-  int its = 0;
+  int its = 0, nfac = 0, rc = 1;
+  double *work = NULL;
   s->msg[0] = 0;
   if (ms__petsc_setup(s))
     return 1;
@@ -238,34 +372,68 @@ int ms_solve(ms_shell *s, int *newton_its) {
   CHK(SNESSetTolerances(s->snes, fmax(rtol * sqrt(r0), 1e-13 * s->rabs), rtol, 1e-14,
                         s->opt.max_it > 0 ? s->opt.max_it : 50, 100000));
   CHK(SNESSetFromOptions(s->snes));
+  if (!s->opt.lag_off)
+    CHK(SNESSetLagJacobianPersists(s->snes, PETSC_TRUE));
+  int m = s->opt.mix_depth < 0 ? 0 : s->opt.mix_depth ? s->opt.mix_depth : 3;
+  if (m > MIX_MAX)
+    m = MIX_MAX;
+  if (m > 0 && s->opt.ref_updates > 0) {
+    work = malloc((size_t)(2 * m + 2) * (size_t)s->ndof * sizeof(double));
+    if (!work)
+      return ms__fail(s, "out of memory (the reference updates' history)");
+  }
   double jtol = s->opt.area_tol > 0 ? s->opt.area_tol : 1e-9;
-  for (int u = 0;; u++) {
-    if (newton(s, &its))
-      return 1;
-    double step = 0;
-    for (int d = 0; d < s->ndof; d++)
-      step = fmax(step, fabs(s->x[d] - s->X[d]));
+  bool fresh = false;
+  int nh = -1, u;
+  double step = 0, fprev = INFINITY;
+  for (u = 0;; u++) {
+    if (outer_newton(s, &fresh, &its, &nfac))
+      goto done;
+    step = 0;
+    double fnorm = 0;
+    for (int d = 0; d < s->ndof; d++) {
+      double f = s->x[d] - s->X[d];
+      step = fmax(step, fabs(f));
+      fnorm += f * f;
+    }
     /* the incompressibility's multipliers, q += k (J0 - 1), in the same
      * outer loop as the reference updates */
     ms__al_update(s);
     bool area_ok = !s->qal || s->jerr <= jtol;
     if (s->opt.verbose)
       fprintf(stderr, "memshell: solve %d: %d Newton iterations so far, "
-              "max |x - X| = %.3e%s%.3e\n", u, its, step,
-              s->qal ? ", max |J0 - 1| = " : "", s->qal ? s->jerr : 0.0);
+              "%d factorizations, max |x - X| = %.3e%s%.3e\n", u, its, nfac,
+              step, s->qal ? ", max |J0 - 1| = " : "", s->qal ? s->jerr : 0.0);
     if (step <= tol && area_ok)
       break;
     if (u >= s->opt.ref_updates) {
-      if (s->opt.verbose)
-        fprintf(stderr, "memshell: note: stopped at the limit of %d reference "
-                "updates before max |x - X| <= %.1e%s (raise --updates)\n",
-                s->opt.ref_updates, tol,
-                s->qal ? " and the area error <= the area tolerance" : "");
-      break;
+      if (s->opt.updates_fixed)
+        break;
+      if (s->qal && !area_ok)
+        ms__fail(s, "the outer loop did not converge in %d reference "
+                 "updates: max |x - X| = %.3e (tolerance %.3e), area error "
+                 "max |mean(J0 - 1)| = %.3e (tolerance %.1e); raise "
+                 "--updates", s->opt.ref_updates, step, tol, s->jerr, jtol);
+      else
+        ms__fail(s, "the outer loop did not converge in %d reference "
+                 "updates: max |x - X| = %.3e (tolerance %.3e); raise "
+                 "--updates", s->opt.ref_updates, step, tol);
+      goto done;
     }
-    memcpy(s->X, s->x, (size_t)s->ndof * sizeof(double));
+    if (work) {
+      nh = anderson(s, m, nh, work + 2 * (size_t)s->ndof, work,
+                    work + s->ndof, fnorm > fprev);
+      fprev = fnorm;
+    } else
+      memcpy(s->X, s->x, (size_t)s->ndof * sizeof(double));
   }
+  rc = 0;
+  if (s->opt.verbose)
+    fprintf(stderr, "memshell: converged: %d solves, %d Newton iterations, "
+            "%d factorizations\n", u + 1, its, nfac);
+done:
+  free(work);
   if (newton_its)
     *newton_its = its;
-  return 0;
+  return rc;
 }

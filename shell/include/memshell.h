@@ -27,6 +27,18 @@ typedef struct ms_options {
   int verbose;       /* 1: a line per solve */
   double area_tol;   /* `incompressible`: stop the multiplier updates when
                         max |J0 - 1| < area_tol; 0: 1e-9 */
+  int updates_fixed; /* 0: ref_updates is a budget, and an outer loop
+                        (reference and multiplier updates) that has not
+                        converged within it is a failure (ms_solve returns
+                        1 with the gap reached); 1: a fixed count, the
+                        loop stops there without failing (the result
+                        keeps what is left of the stabilization's bias) */
+  int mix_depth;     /* Anderson mixing of the reference updates: the
+                        previous updates used; 0: 3, < 0: plain updates */
+  int lag_off;       /* 1: a new tangent and factorization every Newton
+                        iteration (0: reused across iterations, reference
+                        updates and sweep steps while Newton converges
+                        with it, docs/shell.md) */
 } ms_options;
 
 /* par: [n_param] or NULL (the defaults).  On failure *out is NULL (out
