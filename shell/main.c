@@ -31,7 +31,7 @@
 typedef struct Cli {
   int n_set;
   const char *set[64];
-  int degree, ne[2], updates, quiet, no_h5;
+  int degree, ne[2], updates, updates_fixed, quiet, no_h5;
   const char *vtk, *csv, *sweep, *h5, *relax;
 } Cli;
 
@@ -40,6 +40,7 @@ static volatile sig_atomic_t stop_signal;
 static void on_signal(int sig) { stop_signal = sig; }
 
 #define OPTIONS "--set, --sweep, --relax, --mesh, --degree, --updates, " \
+                "--updates-fixed, " \
                 "--csv, --h5, --no-h5, --vtk, -q, --help"
 
 static void usage(const memshell_problem *p, FILE *fp) {
@@ -54,7 +55,10 @@ static void usage(const memshell_problem *p, FILE *fp) {
           "                        next step starts at NAME's own value)\n"
           "  --mesh NUxNV          elements around x along (spec: %dx%d)\n"
           "  --degree P            B-spline degree >= 2 (spec: %d)\n"
-          "  --updates N           reference updates a solve (default 40)\n"
+          "  --updates N           reference updates a solve at most (default 40;\n"
+          "                        not converged by then: the solve fails)\n"
+          "  --updates-fixed       --updates is a fixed count: stop there without\n"
+          "                        failing (the stabilization's bias remains)\n"
           "  --csv FILE            the CSV rows to FILE (- : stdout); without it\n"
           "                        they go to stdout unless -q\n"
           "  --h5 FILE             the HDF5 file (default %s.h5), written as the\n"
@@ -139,6 +143,8 @@ static int parse(const memshell_problem *p, int *argc, char **argv, Cli *c) {
       c->updates = atoi(val);
       if (c->updates < 0)
         return bad(p, "--updates %s: a count >= 0", val);
+    } else if (!strcmp(a, "--updates-fixed")) {
+      c->updates_fixed = 1;
     } else if (!strcmp(a, "--csv")) {
       NEEDS();
       c->csv = val;
@@ -325,7 +331,8 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
     return 1;
   }
   ms_options o = {.degree = c.degree, .n_elem = {c.ne[0], c.ne[1]},
-                  .ref_updates = c.updates, .verbose = !c.quiet};
+                  .ref_updates = c.updates, .updates_fixed = c.updates_fixed,
+                  .verbose = !c.quiet};
   ms_shell *s = NULL;
   double *R = NULL, *before = NULL, *save = NULL, *vals = NULL;
   const char **names = NULL;

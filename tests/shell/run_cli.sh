@@ -41,4 +41,16 @@ set +e
 set -e
 [ $rc -eq 2 ] && grep -q "no parameter 'kapa'; the parameters: kappa sigma" out.txt \
   || { echo "FAIL: --set kapa gave $rc"; cat out.txt; exit 1; }
+# an outer loop that has not converged within its budget is a failure,
+# not a silently reported state: 2 reference updates for the relaxation
+# from 9 nm (it needs about 7): exit 1, the message names the step, the
+# gap reached and the tolerance; --updates-fixed accepts the same state
+set +e
+./cylinder -q --degree 3 --mesh 16x3 --updates 2 --no-h5 --csv budget.csv > out.txt 2>&1; rc=$?
+set -e
+[ $rc -eq 1 ] && grep -qE "error: step 0: the outer loop did not converge in 2 reference updates: max \|x - X\| = [0-9.e+-]+ \(tolerance 1\.000e-08\); raise --updates" out.txt \
+  && [ "$(wc -l < budget.csv)" -eq 1 ] \
+  || { echo "FAIL: a 2-update budget gave $rc"; cat out.txt; exit 1; }
+./cylinder -q --degree 3 --mesh 16x3 --updates 2 --updates-fixed --no-h5 --csv fixed.csv
+[ "$(wc -l < fixed.csv)" -eq 2 ] || { echo "FAIL: --updates-fixed gave no row"; exit 1; }
 echo "run_cli: all checks passed"

@@ -12,9 +12,12 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$memc" "$src/cylinder.mem" -o cylinder
 "$memc" "$src/cylinder_penalty.mem" -o cylinder_penalty
 opts=(-q --degree 3 --mesh 16x3)
+# the penalty form has a slow tangential drift mode (max |x - X| stalls
+# near 2e-8 nm at gamma = 10, docs/shell.md): a fixed count of updates
+popts=(--updates-fixed)
 ./cylinder "${opts[@]}" --csv exact.csv
 for g in 10 100 1000 10000; do
-  ./cylinder_penalty "${opts[@]}" --set gamma=$g --csv "g$g.csv"
+  ./cylinder_penalty "${opts[@]}" "${popts[@]}" --set gamma=$g --csv "g$g.csv"
 done
 /usr/bin/python3 - <<'PY'
 import csv, sys

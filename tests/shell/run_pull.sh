@@ -26,7 +26,7 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$memc" "$src/../../specs/shell/pull.mem" -o pull
 "$memc" "$src/pull_axi.mem" -o pull_axi
 ./pull_axi -q --no-h5 --sweep z=0:10:5 --csv axi.csv
-./pull -q --mesh 12x12 --set mu=1 --updates 10 --relax mu=0.1,0.01 \
+./pull -q --mesh 12x12 --set mu=1 --updates 10 --updates-fixed --relax mu=0.1,0.01 \
   --sweep h=0:10:10 --csv shell.csv --h5 shell.h5
 /usr/bin/python3 - <<'PY'
 import csv, math, sys
@@ -74,7 +74,7 @@ PY
 # SIGINT while a sweep runs: the step being solved finishes, the file is
 # closed as interrupted with every converged step
 rm -f int.csv
-./pull -q --mesh 12x12 --set mu=1 --updates 10 --sweep h=0:10:10 --csv int.csv --h5 int.h5 &
+./pull -q --mesh 12x12 --set mu=1 --updates 10 --updates-fixed --sweep h=0:10:10 --csv int.csv --h5 int.h5 &
 pid=$!
 for i in $(seq 1 600); do
   [ -f int.csv ] && [ "$(wc -l < int.csv)" -ge 3 ] && break
