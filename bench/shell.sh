@@ -18,8 +18,9 @@ work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 "$memc" tests/shell/cylinder.mem -o "$work/tube"
 export OMPI_MCA_plm=isolated OMPI_MCA_btl=self,vader OMPI_ALLOW_RUN_AS_ROOT=1 \
   OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-"$work/tube" -q --degree 2 --mesh "${nu}x${nv}" --set L=100 \
-  --sweep sigma=0.1:0.11:1 --h5 "$work/tube.h5" --csv "$work/tube.csv"
+"$work/tube" --degree 2 --mesh "${nu}x${nv}" --set L=100 \
+  --sweep sigma=0.1:0.11:1 --h5 "$work/tube.h5" --csv "$work/tube.csv" 2> "$work/log"
+grep "memshell: converged" "$work/log" | sed "s/^memshell: /  outer loop: /"
 /usr/bin/python3 - "$work/tube.h5" "$nu" "$nv" <<'PY'
 import math, os, sys
 import h5py
