@@ -5,8 +5,10 @@
 # is absolute (wall time on this machine, printed with the load average).
 # Step 0 relaxes the 9 nm reference cylinder to the rest radius; step 1
 # is the load step, sigma 0.1 -> 0.11 pN/nm from step 0's state, with the
-# program's default reference updates (40 at most).  Prints, per step,
-# the Newton iterations (all solves of the reference updates), the wall
+# program's default reference updates (40 at most; unconverged by then,
+# the step fails).  Prints, per step, the outer loop's solves, Newton
+# iterations and factorizations (the program's verbose stderr, kept in
+# the scratch log), the Newton iterations (all solves of the reference updates), the wall
 # time, and the time per Newton iteration (from the HDF5 file's
 # /steps/NNNNNN@seconds and @newton_its).
 # Usage: bash bench/shell.sh [NU NV]   (MEMC: the memc to use, default memc)

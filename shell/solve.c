@@ -216,12 +216,13 @@ static int newton(ms_shell *s, int *its) {
  * A solve with the kept factorization is allowed LAG_MAXIT iterations;
  * if it fails it is repeated from the same start by full Newton (lag 1,
  * whose last tangent is then kept: lag -1), and one that needed more
- * than LAG_SLOW iterations asks for full Newton in the next solve.  A
+ * than LAG_SLOW iterations makes the next solve start with a new
+ * factorization (lag -2: one at the first iteration, then kept).  A
  * factorization exists when the lag is -1 (only set after a full-Newton
  * solve that computed one). */
 enum { LAG_MAXIT = 12, LAG_SLOW = 6 };
 
-static int outer_newton(ms_shell *s, bool *fresh, int *its, int *nfac) {
+static int outer_newton(ms_shell *s, int *fresh, int *its, int *nfac) {
   if (s->opt.lag_off) {
     int before = *its, fail = newton(s, its);
     *nfac += *its - before; /* one an iteration */
@@ -229,19 +230,26 @@ static int outer_newton(ms_shell *s, bool *fresh, int *its, int *nfac) {
   }
   PetscInt lag;
   CHK(SNESGetLagJacobian(s->snes, &lag));
-  if (!*fresh && lag == -1) {
+  if (*fresh < 2 && lag == -1) {
+    /* the kept factorization, or (fresh 1) one new at the first
+     * iteration, then kept */
     PetscReal atol, rtol, stol;
     PetscInt maxit, maxf;
     CHK(SNESGetTolerances(s->snes, &atol, &rtol, &stol, &maxit, &maxf));
     CHK(SNESSetTolerances(s->snes, atol, rtol, stol,
                           maxit < LAG_MAXIT ? maxit : LAG_MAXIT, maxf));
+    if (*fresh)
+      CHK(SNESSetLagJacobian(s->snes, -2));
     int before = *its, fail = newton(s, its);
     CHK(SNESSetTolerances(s->snes, atol, rtol, stol, maxit, maxf));
+    CHK(SNESGetLagJacobian(s->snes, &lag));
+    if (*fresh && lag == -1 && *its > before)
+      (*nfac)++;
     if (!fail) {
       *fresh = *its - before > LAG_SLOW;
       return 0;
     }
-    s->msg[0] = 0; /* again with a new factorization */
+    s->msg[0] = 0; /* again by full Newton */
   }
   /* full Newton (a new tangent every iteration), then keep the last */
   CHK(SNESSetLagJacobian(s->snes, 1));
@@ -249,7 +257,7 @@ static int outer_newton(ms_shell *s, bool *fresh, int *its, int *nfac) {
   *nfac += *its - before;
   if (*its > before)
     CHK(SNESSetLagJacobian(s->snes, -1));
-  *fresh = false;
+  *fresh = 0;
   return fail;
 }
 
@@ -383,8 +391,7 @@ int ms_solve(ms_shell *s, int *newton_its) {
       return ms__fail(s, "out of memory (the reference updates' history)");
   }
   double jtol = s->opt.area_tol > 0 ? s->opt.area_tol : 1e-9;
-  bool fresh = false;
-  int nh = -1, u;
+  int fresh = 0, nh = -1, u;
   double step = 0, fprev = INFINITY;
   for (u = 0;; u++) {
     if (outer_newton(s, &fresh, &its, &nfac))
