@@ -271,6 +271,9 @@ static int outer_newton(ms_shell *s, int *fresh, int *its, int *nfac) {
  * f and G; returns the number of stored differences. */
 enum { MIX_MAX = 4 };
 
+#define INNER_LOOSE 1e-3 /* an early update's relative Newton tolerance */
+#define LOOSE_GAP 1e3    /* early: max |x - X| above LOOSE_GAP * tol */
+
 static int anderson(ms_shell *s, int m, int nh, double *hist, double *fk,
                     double *gk, bool reset) {
   int n = s->ndof;
@@ -393,8 +396,20 @@ int ms_solve(ms_shell *s, int *newton_its) {
   double jtol = s->opt.area_tol > 0 ? s->opt.area_tol : 1e-9;
   int fresh = 0, nh = -1, u;
   double step = 0, fprev = INFINITY;
+  PetscReal atol, rtol_s, stol;
+  PetscInt maxit, maxf;
+  CHK(SNESGetTolerances(s->snes, &atol, &rtol_s, &stol, &maxit, &maxf));
   for (u = 0;; u++) {
-    if (outer_newton(s, &fresh, &its, &nfac))
+    /* inexact outer iterations: while the gap is far above its
+     * tolerance a solve needs only INNER_LOOSE of its first residual
+     * (its error, about that fraction of its change of x, is far below
+     * the next gap); the solves that end the loop are tight */
+    bool loose = s->opt.ref_updates > 0 && (u == 0 || step > LOOSE_GAP * tol);
+    CHK(SNESSetTolerances(s->snes, atol, loose ? fmax(rtol_s, INNER_LOOSE) : rtol_s,
+                          stol, maxit, maxf));
+    int fail = outer_newton(s, &fresh, &its, &nfac);
+    CHK(SNESSetTolerances(s->snes, atol, rtol_s, stol, maxit, maxf));
+    if (fail)
       goto done;
     step = 0;
     double fnorm = 0;
@@ -411,9 +426,9 @@ int ms_solve(ms_shell *s, int *newton_its) {
       fprintf(stderr, "memshell: solve %d: %d Newton iterations so far, "
               "%d factorizations, max |x - X| = %.3e%s%.3e\n", u, its, nfac,
               step, s->qal ? ", max |J0 - 1| = " : "", s->qal ? s->jerr : 0.0);
-    if (step <= tol && area_ok)
+    if (step <= tol && area_ok && !loose)
       break;
-    if (u >= s->opt.ref_updates) {
+    if (u >= s->opt.ref_updates && !(step <= tol && area_ok)) {
       if (s->opt.updates_fixed)
         break;
       if (s->qal && !area_ok)
