@@ -21,7 +21,13 @@
  * unknowns (rows nfree + k: their conditions); the matrix is marked
  * symmetric only without loads and unknowns.  `incompressible`: the
  * multiplier update runs in the same outer loop as the reference
- * updates, which ends when both have converged.
+ * updates, which ends when both have converged; an outer loop that has
+ * not converged within its budget is a failure (unless updates_fixed).
+ * The outer loop's cost (ms_solve and the helpers right above it): the
+ * factorization is kept across iterations, updates and sweep steps
+ * (chord iterations, outer_newton), the updates are Anderson-mixed
+ * (anderson), and early updates are solved loosely (inexact outer
+ * iterations).
  */
 #include "shell_int.h"
 
@@ -422,10 +428,13 @@ int ms_solve(ms_shell *s, int *newton_its) {
      * outer loop as the reference updates */
     ms__al_update(s);
     bool area_ok = !s->qal || s->jerr <= jtol;
-    if (s->opt.verbose)
+    if (s->opt.verbose && s->qal)
       fprintf(stderr, "memshell: solve %d: %d Newton iterations so far, "
-              "%d factorizations, max |x - X| = %.3e%s%.3e\n", u, its, nfac,
-              step, s->qal ? ", max |J0 - 1| = " : "", s->qal ? s->jerr : 0.0);
+              "%d factorizations, max |x - X| = %.3e, max |J0 - 1| = %.3e\n",
+              u, its, nfac, step, s->jerr);
+    else if (s->opt.verbose)
+      fprintf(stderr, "memshell: solve %d: %d Newton iterations so far, "
+              "%d factorizations, max |x - X| = %.3e\n", u, its, nfac, step);
     if (step <= tol && area_ok && !loose)
       break;
     if (u >= s->opt.ref_updates && !(step <= tol && area_ok)) {
