@@ -53,4 +53,15 @@ set -e
   || { echo "FAIL: a 2-update budget gave $rc"; cat out.txt; exit 1; }
 ./cylinder -q --degree 3 --mesh 16x3 --updates 2 --updates-fixed --no-h5 --csv fixed.csv
 [ "$(wc -l < fixed.csv)" -eq 2 ] || { echo "FAIL: --updates-fixed gave no row"; exit 1; }
+# the outer loop's cost (docs/shell.md, "The outer loop"): the relaxation
+# from 9 nm converges in <= 10 solves (Anderson mixing; plain updates,
+# falling by 1/3 each, need about 17) with <= 5 factorizations (kept
+# across the solves; one an iteration would be about 25); measured 8, 3
+./cylinder --degree 3 --mesh 16x3 --no-h5 --csv cost.csv > /dev/null 2> cost.err
+line=$(grep "memshell: converged:" cost.err)
+solves=$(sed -E 's/.*converged: ([0-9]+) solves.*/\1/' <<< "$line")
+facs=$(sed -E 's/.* ([0-9]+) factorizations.*/\1/' <<< "$line")
+[ "$solves" -le 10 ] && [ "$facs" -le 5 ] \
+  || { echo "FAIL: outer loop cost: $line"; exit 1; }
+echo "outer loop: $line"
 echo "run_cli: all checks passed"
