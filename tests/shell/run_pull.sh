@@ -11,7 +11,9 @@
 #     twin's force at h = 4, 6, 8, 10 nm to 1e-3 relative and at h = 2 to
 #     3e-3 (degree 2, 12 x 12, 1 nm steps, each solved at mu = 1, then
 #     relaxed to mu = 0.1 and 0.01 (--relax), 10 reference updates a
-#     solve; measured 9.2e-4, 8.7e-4, 8.2e-4, 7.7e-4 and 2.2e-3 at h = 2;
+#     solve, a fixed count (--updates-fixed: the loop does not converge);
+#     measured 5.3e-4, 5.3e-4, 5.6e-4, 5.9e-4 and 5.7e-4 at h = 2 with
+#     Anderson-mixed updates (9.2e-4 ... 2.2e-3 with plain ones);
 #     docs/shell.md: the stabilization's bias, the reference updates'
 #     slow drift);
 #   * the HDF5 file of the sweep read back with h5py: status ok, one step
