@@ -467,13 +467,16 @@ static void fn_begin(FILE *fp, const char *name, const char *params,
   put_voids(fp, args);
 }
 
+/* The output groups of rhs_fused, each optional (NULL: not written). */
+enum { G_F = 1, G_J = 2, G_P = 4 }; /* f; dfdy, dfdu, dfdt; dfdp */
+
 typedef struct Seg {
   const char *out;
   int count;
   bool sparse;
   void (*note)(Em *, int);
   bool (*above)(Em *, int, const char *indent);
-  bool opt; /* put_fused_prog: out may be NULL (then it is not written) */
+  int grp; /* put_fused_prog: the output group (G_F, G_J, G_P) */
 } Seg;
 
 /* Emit the body of one program: its temps then each output segment. */
@@ -499,51 +502,103 @@ static void mark_group(const Expr *e, int *grp, int n_slot, int bit) {
   mark_group(e->c, grp, n_slot, bit);
 }
 
-/* The body of a fused program (rhs_fused): its segments' roots in one
- * program, where an optional segment (Seg.opt) is written only when its
- * output is not NULL.  The temps of the required segments, and those
- * two segments share, come first; a temp only one optional segment needs
- * is computed inside that segment's `if (out) { ... }`.  Every temp and
- * root is the same expression as in the separate programs. */
+/* The block a temp that the groups g use is computed in: one group's own
+ * (`if (f)`, `if (dfdy)`, `if (dfdp)`), the Jacobians' (`if (dfdy ||
+ * dfdp)`, around theirs), or none (0: before every block).  The blocks
+ * nest, so a temp's operands (used by at least its groups) are always in
+ * scope; a temp f and one Jacobian share is computed for every call,
+ * which is never work a call for f alone does not need. */
+static int fused_block(int g) {
+  return (g == G_F || g == G_J || g == G_P || g == (G_J | G_P)) ? g : 0;
+}
+
+typedef struct Fused {
+  Em *E;
+  const CseProg *p;
+  const Seg *segs;
+  int n_seg;
+  const int *grp;  /* [n_slot] the groups reaching each node */
+  const int *from; /* [n_seg] each segment's first root */
+} Fused;
+
+static void put_block_temps(const Fused *F, int block, const char *indent) {
+  FILE *fp = F->E->fp;
+  for (int i = 0; i < F->p->n_temp; i++)
+    if (fused_block(F->grp[F->p->temps[i]->id]) == block) {
+      fprintf(fp, "%sconst double t%d = ", indent, i);
+      expr(fp, F->p, F->p->temps[i], true, F->E->used_sign);
+      fputs(";\n", fp);
+    }
+}
+
+/* the number of roots of group g, and its guard (its first output) */
+static int group_roots(const Fused *F, int g, const char **guard) {
+  int count = 0;
+  *guard = NULL;
+  for (int s = 0; s < F->n_seg; s++)
+    if (F->segs[s].grp == g && F->segs[s].count > 0) {
+      if (!*guard)
+        *guard = F->segs[s].out;
+      count += F->segs[s].count;
+    }
+  return count;
+}
+
+/* `if (guard) { temps; rows }` of group g */
+static void put_group(const Fused *F, int g, const char *indent) {
+  FILE *fp = F->E->fp;
+  const char *guard;
+  if (group_roots(F, g, &guard) == 0)
+    return;
+  char *inner = arena_printf("%s  ", indent);
+  fprintf(fp, "%sif (%s) {\n", indent, guard);
+  put_block_temps(F, g, inner);
+  for (int s = 0; s < F->n_seg; s++) {
+    const Seg *sg = &F->segs[s];
+    if (sg->grp == g)
+      put_roots(F->E, F->p, F->from[s], sg->count, sg->out, sg->sparse,
+                inner, sg->note, sg->above);
+  }
+  fprintf(fp, "%s}\n", indent);
+}
+
+/* The body of rhs_fused: the roots of every segment in one program, each
+ * group written only when its output is not NULL, each temp computed in
+ * the block of the groups that use it (fused_block).  Every temp and root
+ * is the same expression (the same DAG node) as in the separate
+ * programs, so the same bits. */
 static void put_fused_prog(Em *E, const CseProg *p, const Seg *segs,
                            int n_seg, const char *indent) {
   FILE *fp = E->fp;
   int *grp = arena_alloc((size_t)(p->n_slot + 1) * sizeof *grp);
-  int *sgrp = arena_alloc((size_t)(n_seg + 1) * sizeof *sgrp);
-  int from = 0;
+  int *from = arena_alloc((size_t)(n_seg + 1) * sizeof *from);
+  int at = 0;
   for (int s = 0; s < n_seg; s++) {
-    sgrp[s] = segs[s].opt ? 1 << (s + 1) : 1; /* bit 0: always written */
+    from[s] = at;
     for (int i = 0; i < segs[s].count; i++)
-      mark_group(p->roots[from + i], grp, p->n_slot, sgrp[s]);
-    from += segs[s].count;
+      mark_group(p->roots[at + i], grp, p->n_slot, segs[s].grp);
+    at += segs[s].count;
   }
+  Fused F = {E, p, segs, n_seg, grp, from};
+  put_block_temps(&F, 0, indent);
+  put_group(&F, G_F, indent);
+  bool jp = false;
+  for (int i = 0; i < p->n_temp && !jp; i++)
+    jp = fused_block(grp[p->temps[i]->id]) == (G_J | G_P);
+  if (!jp) {
+    put_group(&F, G_J, indent);
+    put_group(&F, G_P, indent);
+    return;
+  }
+  const char *gj, *gp; /* both have roots: a temp both use exists */
+  group_roots(&F, G_J, &gj);
+  group_roots(&F, G_P, &gp);
   char *inner = arena_printf("%s  ", indent);
-  for (int i = 0; i < p->n_temp; i++) { /* bit 0, or more than one bit */
-    int g = grp[p->temps[i]->id];
-    if ((g & 1) || (g & (g - 1))) {
-      fprintf(fp, "%sconst double t%d = ", indent, i);
-      expr(fp, p, p->temps[i], true, E->used_sign);
-      fputs(";\n", fp);
-    }
-  }
-  from = 0;
-  for (int s = 0; s < n_seg; s++) {
-    const Seg *sg = &segs[s];
-    if (sg->count > 0 && sg->opt) {
-      fprintf(fp, "%sif (%s) {\n", indent, sg->out);
-      for (int i = 0; i < p->n_temp; i++)
-        if (grp[p->temps[i]->id] == sgrp[s]) {
-          fprintf(fp, "%sconst double t%d = ", inner, i);
-          expr(fp, p, p->temps[i], true, E->used_sign);
-          fputs(";\n", fp);
-        }
-    }
-    put_roots(E, p, from, sg->count, sg->out, sg->sparse,
-              sg->opt ? inner : indent, sg->note, sg->above);
-    if (sg->count > 0 && sg->opt)
-      fprintf(fp, "%s}\n", indent);
-    from += sg->count;
-  }
+  fprintf(fp, "%sif (%s || %s) {\n", indent, gj, gp);
+  put_block_temps(&F, G_J | G_P, inner);
+  put_group(&F, G_J, inner);
+  put_group(&F, G_P, inner);
+  fprintf(fp, "%s}\n", indent);
 }
 
 /* A string stream: E->fp writes into it until text_end. */
@@ -643,51 +698,30 @@ static void put_plain(Em *E, const CseModel *cm, CseFn f, const char *params,
   item_end(E, &item, cse_fn_name(f));
 }
 
+/* rhs, rhs_jac, rhs_pjac: rhs_fused with the other groups NULL */
+static void put_wrapper(Em *E, CseFn f, const char *params,
+                        const char *args) {
+  fprintf(E->fp, "\nstatic void %s(%s) {\n"
+          "  rhs_fused(phase, t, y, par, unk, %s);\n}\n",
+          cse_fn_name(f), params, args);
+}
+
 static void put_functions(Em *E, const CseModel *cm) {
   const Model *m = E->m;
   int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
   int n_param = m->n_param;
   int ne = 2 * n_phase * n;
   {
-    static const char *const a[] = {"phase", "t", "y", "par", "unk", NULL, false};
-    Seg s[] = {{"f", n, false, note_f, above_f, false}};
-    put_phased(E, cm, CSE_RHS,
-               "int phase, double t, const double *y, const double *par,\n"
-               "                const double *unk, double *f",
-               a, s, 1);
-  }
-  {
-    static const char *const a[] = {"phase", "t",    "y",    "par",
-                                    "unk",   "dfdy", "dfdu", "dfdt", NULL};
-    Seg s[] = {{"dfdy", n * n, true, note_dfdy, NULL, false},
-               {"dfdu", n * nu, true, note_dfdu, NULL, false},
-               {"dfdt", n, true, note_dfdt, NULL, false}};
-    put_phased(E, cm, CSE_RHS_JAC,
-               "int phase, double t, const double *y,\n"
-               "                    const double *par, const double *unk,\n"
-               "                    double *dfdy, double *dfdu, double *dfdt",
-               a, s, 3);
-  }
-  {
-    static const char *const a[] = {"phase", "t",   "y",    "par",
-                                    "unk",   "dfdp", NULL};
-    Seg s[] = {{"dfdp", n * n_param, true, note_dfdp, NULL, false}};
-    put_phased(E, cm, CSE_RHS_PJAC,
-               "int phase, double t, const double *y,\n"
-               "                     const double *par, const double *unk,\n"
-               "                     double *dfdp",
-               a, s, 1);
-  }
-  {
-    /* ABI 4: f and its Jacobians from one program (optional f, dfdp) */
+    /* ABI 4: f and its Jacobians from one program, each group (f; dfdy,
+     * dfdu, dfdt; dfdp) optional; rhs, rhs_jac and rhs_pjac call it */
     static const char *const a[] = {"phase", "t",    "y",    "par",
                                     "unk",   "f",    "dfdy", "dfdu",
                                     "dfdt",  "dfdp", NULL};
-    Seg s[] = {{"f", n, false, note_f, above_f, true},
-               {"dfdy", n * n, true, note_dfdy, NULL, false},
-               {"dfdu", n * nu, true, note_dfdu, NULL, false},
-               {"dfdt", n, true, note_dfdt, NULL, false},
-               {"dfdp", n * n_param, true, note_dfdp, NULL, true}};
+    Seg s[] = {{"f", n, false, note_f, above_f, G_F},
+               {"dfdy", n * n, true, note_dfdy, NULL, G_J},
+               {"dfdu", n * nu, true, note_dfdu, NULL, G_J},
+               {"dfdt", n, true, note_dfdt, NULL, G_J},
+               {"dfdp", n * n_param, true, note_dfdp, NULL, G_P}};
     put_phased_by(E, cm, CSE_RHS_FUSED,
                   "int phase, double t, const double *y,\n"
                   "                      const double *par, const double *unk,\n"
@@ -695,9 +729,23 @@ static void put_functions(Em *E, const CseModel *cm) {
                   "                      double *dfdt, double *dfdp",
                   a, s, 5, put_fused_prog);
   }
+  put_wrapper(E, CSE_RHS,
+              "int phase, double t, const double *y, const double *par,\n"
+              "                const double *unk, double *f",
+              "f, NULL, NULL, NULL, NULL");
+  put_wrapper(E, CSE_RHS_JAC,
+              "int phase, double t, const double *y,\n"
+              "                    const double *par, const double *unk,\n"
+              "                    double *dfdy, double *dfdu, double *dfdt",
+              "NULL, dfdy, dfdu, dfdt, NULL");
+  put_wrapper(E, CSE_RHS_PJAC,
+              "int phase, double t, const double *y,\n"
+              "                     const double *par, const double *unk,\n"
+              "                     double *dfdp",
+              "NULL, NULL, NULL, NULL, dfdp");
   {
-    static const char *const a[] = {"ends", "par", "unk", "g", NULL, false};
-    Seg s[] = {{"g", nc, false, note_bc, above_g, false}};
+    static const char *const a[] = {"ends", "par", "unk", "g", NULL};
+    Seg s[] = {{"g", nc, false, note_bc, above_g, 0}};
     put_plain(E, cm, CSE_BC,
               "const double *ends, const double *par, const double *unk,\n"
               "               double *g",
@@ -706,56 +754,56 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"ends", "par", "unk", "dgde", "dgdu",
                                     NULL};
-    Seg s[] = {{"dgde", nc * ne, true, note_dgde, NULL, false},
-               {"dgdu", nc * nu, true, note_dgdu, NULL, false}};
+    Seg s[] = {{"dgde", nc * ne, true, note_dgde, NULL, 0},
+               {"dgdu", nc * nu, true, note_dgdu, NULL, 0}};
     put_plain(E, cm, CSE_BC_JAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                   double *dgde, double *dgdu",
               a, s, 2);
   }
   {
-    static const char *const a[] = {"ends", "par", "unk", "dgdp", NULL, false};
-    Seg s[] = {{"dgdp", nc * n_param, true, note_dgdp, NULL, false}};
+    static const char *const a[] = {"ends", "par", "unk", "dgdp", NULL};
+    Seg s[] = {{"dgdp", nc * n_param, true, note_dgdp, NULL, 0}};
     put_plain(E, cm, CSE_BC_PJAC,
               "const double *ends, const double *par, const double *unk,\n"
               "                    double *dgdp",
               a, s, 1);
   }
   {
-    static const char *const a[] = {"par", "unk", "start", "len", NULL, false};
-    Seg s[] = {{"start", n_phase, false, NULL, NULL, false}, {"len", n_phase, false, NULL, NULL, false}};
+    static const char *const a[] = {"par", "unk", "start", "len", NULL};
+    Seg s[] = {{"start", n_phase, false, NULL, NULL, 0}, {"len", n_phase, false, NULL, NULL, 0}};
     put_plain(E, cm, CSE_BOUNDS,
               "const double *par, const double *unk, double *start,\n"
               "                   double *len",
               a, s, 2);
   }
   {
-    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL, false};
-    Seg s[] = {{"dstart", n_phase * nu, true, NULL, NULL, false},
-               {"dlen", n_phase * nu, true, NULL, NULL, false}};
+    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
+    Seg s[] = {{"dstart", n_phase * nu, true, NULL, NULL, 0},
+               {"dlen", n_phase * nu, true, NULL, NULL, 0}};
     put_plain(E, cm, CSE_BOUNDS_JAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                       double *dlen",
               a, s, 2);
   }
   {
-    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL, false};
-    Seg s[] = {{"dstart", n_phase * n_param, true, note_dstart_p, NULL, false},
-               {"dlen", n_phase * n_param, true, note_dlen_p, NULL, false}};
+    static const char *const a[] = {"par", "unk", "dstart", "dlen", NULL};
+    Seg s[] = {{"dstart", n_phase * n_param, true, note_dstart_p, NULL, 0},
+               {"dlen", n_phase * n_param, true, note_dlen_p, NULL, 0}};
     put_plain(E, cm, CSE_BOUNDS_PJAC,
               "const double *par, const double *unk, double *dstart,\n"
               "                        double *dlen",
               a, s, 2);
   }
   {
-    static const char *const a[] = {"par", "unk", NULL, false};
-    Seg s[] = {{"unk", nu, false, NULL, NULL, false}};
+    static const char *const a[] = {"par", "unk", NULL};
+    Seg s[] = {{"unk", nu, false, NULL, NULL, 0}};
     put_plain(E, cm, CSE_UNK_GUESS, "const double *par, double *unk", a, s,
               1);
   }
   {
-    static const char *const a[] = {"phase", "t", "par", "unk", "y", NULL, false};
-    Seg s[] = {{"y", n, false, NULL, above_guess, false}};
+    static const char *const a[] = {"phase", "t", "par", "unk", "y", NULL};
+    Seg s[] = {{"y", n, false, NULL, above_guess, 0}};
     put_phased(E, cm, CSE_GUESS,
                "int phase, double t, const double *par,\n"
                "                  const double *unk, double *y",
@@ -764,15 +812,15 @@ static void put_functions(Em *E, const CseModel *cm) {
   {
     static const char *const a[] = {"phase", "t", "y", "par", "unk", "q",
                                     NULL};
-    Seg s[] = {{"q", m->n_oexpr, false, NULL, NULL, false}};
+    Seg s[] = {{"q", m->n_oexpr, false, NULL, NULL, 0}};
     put_plain(E, cm, CSE_OEXPR,
               "int phase, double t, const double *y, const double *par,\n"
               "                  const double *unk, double *q",
               a, s, 1);
   }
   {
-    static const char *const a[] = {"agg", "par", "unk", "out", NULL, false};
-    Seg s[] = {{"out", m->n_output, false, NULL, NULL, false}};
+    static const char *const a[] = {"agg", "par", "unk", "out", NULL};
+    Seg s[] = {{"out", m->n_output, false, NULL, NULL, 0}};
     put_plain(E, cm, CSE_OUTPUT,
               "const double *agg, const double *par, const double *unk,\n"
               "                   double *out",

@@ -90,100 +90,6 @@ static const char spec_source[] =
     "continue r_p to 6\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
-static void rhs(int phase, double t, const double *y, const double *par,
-                const double *unk, double *f) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk;
-  switch (phase) {
-  case 0: case 1: { /* outer, inner */
-    const double t0 = sin(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = pow(y[0], 2.0);
-    const double t3 = 2.0 * y[3];
-    const double t4 = pow(y[3], 2.0);
-    /* x' = cos(psi) / x   (line 46) */
-    f[0] = cos(y[2]) / y[0];
-    /* y' = sin(psi) / x   (line 47) */
-    f[1] = t1;
-    /* psi' = (2*x*h - sin(psi)) / x^2   (line 48) */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2;
-    /* h' = l / x^2   (line 49) */
-    f[3] = y[4] / t2;
-    /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 50) */
-    f[4] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0));
-    /* lam' = 0   (line 51) */
-    f[5] = 0.0;
-    break;
-  }
-  default: break;
-  }
-}
-
-static void rhs_jac(int phase, double t, const double *y,
-                    const double *par, const double *unk,
-                    double *dfdy, double *dfdu, double *dfdt) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
-  switch (phase) {
-  case 0: case 1: { /* outer, inner */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[7] * (t - par[4]));
-    const double t7 = tanh(par[7] * (t - (par[4] - par[6])));
-    const double t8 = 2.0 * y[3];
-    const double t9 = pow(y[3], 2.0);
-    const double t10 = y[3] - t3;
-    const double t11 = t3 / y[0];
-    const double t12 = 2.0 * t10;
-    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t11; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t8 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t8 * (t12 * t11)); /* d l' / d x */
-    dfdy[26] = -(t8 * (t12 * -t1)); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t9 + y[5]) + t8 * t8 - (2.0 * (t9 + pow(t10, 2.0)) + t8 * (t8 + t12)); /* d l' / d h */
-    dfdy[29] = t8; /* d l' / d lam */
-    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
-    dfdu[4] = 0.5 * (t7 - t6); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
-    dfdt[4] = unk[0] * (0.5 * ((1.0 - t7 * t7) * par[7] - (1.0 - t6 * t6) * par[7])); /* d l' / d alpha */
-    break;
-  }
-  default: break;
-  }
-}
-
-static void rhs_pjac(int phase, double t, const double *y,
-                     const double *par, const double *unk,
-                     double *dfdp) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
-  switch (phase) {
-  case 0: case 1: { /* outer, inner */
-    const double t0 = t - par[4];
-    const double t1 = tanh(par[7] * t0);
-    const double t2 = t - (par[4] - par[6]);
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = 1.0 - t3 * t3;
-    const double t5 = 1.0 - t1 * t1;
-    const double t6 = -par[7];
-    for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
-    dfdp[40] = unk[0] * (0.5 * (t4 * t6 - t5 * t6)); /* d l' / d a_bp, line 50 */
-    dfdp[42] = unk[0] * (0.5 * (t4 * par[7])); /* d l' / d a_rad, line 50 */
-    dfdp[43] = unk[0] * (0.5 * (t4 * t2 - t5 * t0)); /* d l' / d g, line 50 */
-    break;
-  }
-  default: break;
-  }
-}
-
 static void rhs_fused(int phase, double t, const double *y,
                       const double *par, const double *unk,
                       double *f, double *dfdy, double *dfdu,
@@ -209,11 +115,6 @@ static void rhs_fused(int phase, double t, const double *y,
     const double t15 = t14 + y[5];
     const double t16 = y[3] - t3;
     const double t17 = t14 + pow(t16, 2.0);
-    const double t18 = 1.0 - t11 * t11;
-    const double t19 = 1.0 - t9 * t9;
-    const double t20 = t3 / y[0];
-    const double t21 = 2.0 * t16;
-    const double t22 = t18 * par[7];
     if (f) {
       /* x' = cos(psi) / x   (line 46) */
       f[0] = t1;
@@ -228,35 +129,61 @@ static void rhs_fused(int phase, double t, const double *y,
       /* lam' = 0   (line 51) */
       f[5] = 0.0;
     }
-    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t20; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t13 / t5 - t6 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t13 * (t21 * t20)); /* d l' / d x */
-    dfdy[26] = -(t13 * (t21 * -t1)); /* d l' / d psi */
-    dfdy[27] = 2.0 * t15 + t13 * t13 - (2.0 * t17 + t13 * (t13 + t21)); /* d l' / d h */
-    dfdy[29] = t13; /* d l' / d lam */
-    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
-    dfdu[4] = t12; /* d l' / d p_c */
-    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
-    dfdt[4] = unk[0] * (0.5 * (t22 - t19 * par[7])); /* d l' / d alpha */
-    if (dfdp) {
-      const double t23 = -par[7];
-      for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
-      dfdp[40] = unk[0] * (0.5 * (t18 * t23 - t19 * t23)); /* d l' / d a_bp, line 50 */
-      dfdp[42] = unk[0] * (0.5 * t22); /* d l' / d a_rad, line 50 */
-      dfdp[43] = unk[0] * (0.5 * (t18 * t10 - t19 * t8)); /* d l' / d g, line 50 */
+    if (dfdy || dfdp) {
+      const double t18 = 1.0 - t11 * t11;
+      const double t19 = 1.0 - t9 * t9;
+      const double t22 = t18 * par[7];
+      if (dfdy) {
+        const double t20 = t3 / y[0];
+        const double t21 = 2.0 * t16;
+        for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
+        dfdy[0] = -(t1 / y[0]); /* d x' / d x */
+        dfdy[2] = -t2 / y[0]; /* d x' / d psi */
+        dfdy[6] = -t20; /* d y' / d x */
+        dfdy[8] = t1; /* d y' / d psi */
+        dfdy[12] = t13 / t5 - t6 * t4 / t5; /* d psi' / d x */
+        dfdy[14] = -t0 / t5; /* d psi' / d psi */
+        dfdy[15] = t4 / t5; /* d psi' / d h */
+        dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
+        dfdy[22] = 1.0 / t5; /* d h' / d l */
+        dfdy[24] = -(t13 * (t21 * t20)); /* d l' / d x */
+        dfdy[26] = -(t13 * (t21 * -t1)); /* d l' / d psi */
+        dfdy[27] = 2.0 * t15 + t13 * t13 - (2.0 * t17 + t13 * (t13 + t21)); /* d l' / d h */
+        dfdy[29] = t13; /* d l' / d lam */
+        for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
+        dfdu[4] = t12; /* d l' / d p_c */
+        for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
+        dfdt[4] = unk[0] * (0.5 * (t22 - t19 * par[7])); /* d l' / d alpha */
+      }
+      if (dfdp) {
+        const double t23 = -par[7];
+        for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
+        dfdp[40] = unk[0] * (0.5 * (t18 * t23 - t19 * t23)); /* d l' / d a_bp, line 50 */
+        dfdp[42] = unk[0] * (0.5 * t22); /* d l' / d a_rad, line 50 */
+        dfdp[43] = unk[0] * (0.5 * (t18 * t10 - t19 * t8)); /* d l' / d g, line 50 */
+      }
     }
     break;
   }
   default: break;
   }
+}
+
+static void rhs(int phase, double t, const double *y, const double *par,
+                const double *unk, double *f) {
+  rhs_fused(phase, t, y, par, unk, f, NULL, NULL, NULL, NULL);
+}
+
+static void rhs_jac(int phase, double t, const double *y,
+                    const double *par, const double *unk,
+                    double *dfdy, double *dfdu, double *dfdt) {
+  rhs_fused(phase, t, y, par, unk, NULL, dfdy, dfdu, dfdt, NULL);
+}
+
+static void rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  rhs_fused(phase, t, y, par, unk, NULL, NULL, NULL, NULL, dfdp);
 }
 
 static void bc(const double *ends, const double *par, const double *unk,

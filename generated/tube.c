@@ -73,94 +73,6 @@ static const char spec_source[] =
     "continue r_p from 20 to 1\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000, scheme = mirk6\n";
 
-static void rhs(int phase, double t, const double *y, const double *par,
-                const double *unk, double *f) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk;
-  switch (phase) {
-  case 0: { /* tube */
-    const double t0 = sin(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = pow(y[0], 2.0);
-    const double t3 = 2.0 * y[3];
-    const double t4 = pow(y[3], 2.0);
-    /* x' = cos(psi) / x   (line 37) */
-    f[0] = cos(y[2]) / y[0];
-    /* y' = sin(psi) / x   (line 38) */
-    f[1] = t1;
-    /* psi' = (2*x*h - sin(psi)) / x^2   (line 39) */
-    f[2] = (2.0 * y[0] * y[3] - t0) / t2;
-    /* h' = l / x^2   (line 40) */
-    f[3] = y[4] / t2;
-    /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 41) */
-    f[4] = unk[0] * (1.0 - 0.5 * (1.0 + tanh(par[4] * (t - par[3])))) + t3 * (t4 + y[5]) - t3 * (t4 + pow(y[3] - t1, 2.0));
-    /* lam' = 0   (line 42) */
-    f[5] = 0.0;
-    break;
-  }
-  default: break;
-  }
-}
-
-static void rhs_jac(int phase, double t, const double *y,
-                    const double *par, const double *unk,
-                    double *dfdy, double *dfdu, double *dfdt) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdy; (void)dfdu; (void)dfdt;
-  switch (phase) {
-  case 0: { /* tube */
-    const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = tanh(par[4] * (t - par[3]));
-    const double t7 = 2.0 * y[3];
-    const double t8 = pow(y[3], 2.0);
-    const double t9 = y[3] - t3;
-    const double t10 = t3 / y[0];
-    const double t11 = 2.0 * t9;
-    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t10; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t7 / t5 - (t4 * y[3] - t2) / t5 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(y[4] / t5 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t7 * (t11 * t10)); /* d l' / d x */
-    dfdy[26] = -(t7 * (t11 * -t1)); /* d l' / d psi */
-    dfdy[27] = 2.0 * (t8 + y[5]) + t7 * t7 - (2.0 * (t8 + pow(t9, 2.0)) + t7 * (t7 + t11)); /* d l' / d h */
-    dfdy[29] = t7; /* d l' / d lam */
-    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
-    dfdu[4] = 1.0 - 0.5 * (1.0 + t6); /* d l' / d p_c */
-    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
-    dfdt[4] = unk[0] * -(0.5 * ((1.0 - t6 * t6) * par[4])); /* d l' / d alpha */
-    break;
-  }
-  default: break;
-  }
-}
-
-static void rhs_pjac(int phase, double t, const double *y,
-                     const double *par, const double *unk,
-                     double *dfdp) {
-  (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)dfdp;
-  switch (phase) {
-  case 0: { /* tube */
-    const double t0 = t - par[3];
-    const double t1 = tanh(par[4] * t0);
-    const double t2 = 1.0 - t1 * t1;
-    for (int i = 0; i < 36; i++) dfdp[i] = 0.0;
-    dfdp[27] = unk[0] * -(0.5 * (t2 * -par[4])); /* d l' / d a_c, line 41 */
-    dfdp[28] = unk[0] * -(0.5 * (t2 * t0)); /* d l' / d g, line 41 */
-    break;
-  }
-  default: break;
-  }
-}
-
 static void rhs_fused(int phase, double t, const double *y,
                       const double *par, const double *unk,
                       double *f, double *dfdy, double *dfdu,
@@ -184,9 +96,6 @@ static void rhs_fused(int phase, double t, const double *y,
     const double t13 = t12 + y[5];
     const double t14 = y[3] - t3;
     const double t15 = t12 + pow(t14, 2.0);
-    const double t16 = 1.0 - t9 * t9;
-    const double t17 = t3 / y[0];
-    const double t18 = 2.0 * t14;
     if (f) {
       /* x' = cos(psi) / x   (line 37) */
       f[0] = t1;
@@ -201,33 +110,57 @@ static void rhs_fused(int phase, double t, const double *y,
       /* lam' = 0   (line 42) */
       f[5] = 0.0;
     }
-    for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-    dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-    dfdy[2] = -t2 / y[0]; /* d x' / d psi */
-    dfdy[6] = -t17; /* d y' / d x */
-    dfdy[8] = t1; /* d y' / d psi */
-    dfdy[12] = t11 / t5 - t6 * t4 / t5; /* d psi' / d x */
-    dfdy[14] = -t0 / t5; /* d psi' / d psi */
-    dfdy[15] = t4 / t5; /* d psi' / d h */
-    dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
-    dfdy[22] = 1.0 / t5; /* d h' / d l */
-    dfdy[24] = -(t11 * (t18 * t17)); /* d l' / d x */
-    dfdy[26] = -(t11 * (t18 * -t1)); /* d l' / d psi */
-    dfdy[27] = 2.0 * t13 + t11 * t11 - (2.0 * t15 + t11 * (t11 + t18)); /* d l' / d h */
-    dfdy[29] = t11; /* d l' / d lam */
-    for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
-    dfdu[4] = t10; /* d l' / d p_c */
-    for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
-    dfdt[4] = unk[0] * -(0.5 * (t16 * par[4])); /* d l' / d alpha */
-    if (dfdp) {
-      for (int i = 0; i < 36; i++) dfdp[i] = 0.0;
-      dfdp[27] = unk[0] * -(0.5 * (t16 * -par[4])); /* d l' / d a_c, line 41 */
-      dfdp[28] = unk[0] * -(0.5 * (t16 * t8)); /* d l' / d g, line 41 */
+    if (dfdy || dfdp) {
+      const double t16 = 1.0 - t9 * t9;
+      if (dfdy) {
+        const double t17 = t3 / y[0];
+        const double t18 = 2.0 * t14;
+        for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
+        dfdy[0] = -(t1 / y[0]); /* d x' / d x */
+        dfdy[2] = -t2 / y[0]; /* d x' / d psi */
+        dfdy[6] = -t17; /* d y' / d x */
+        dfdy[8] = t1; /* d y' / d psi */
+        dfdy[12] = t11 / t5 - t6 * t4 / t5; /* d psi' / d x */
+        dfdy[14] = -t0 / t5; /* d psi' / d psi */
+        dfdy[15] = t4 / t5; /* d psi' / d h */
+        dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
+        dfdy[22] = 1.0 / t5; /* d h' / d l */
+        dfdy[24] = -(t11 * (t18 * t17)); /* d l' / d x */
+        dfdy[26] = -(t11 * (t18 * -t1)); /* d l' / d psi */
+        dfdy[27] = 2.0 * t13 + t11 * t11 - (2.0 * t15 + t11 * (t11 + t18)); /* d l' / d h */
+        dfdy[29] = t11; /* d l' / d lam */
+        for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
+        dfdu[4] = t10; /* d l' / d p_c */
+        for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
+        dfdt[4] = unk[0] * -(0.5 * (t16 * par[4])); /* d l' / d alpha */
+      }
+      if (dfdp) {
+        for (int i = 0; i < 36; i++) dfdp[i] = 0.0;
+        dfdp[27] = unk[0] * -(0.5 * (t16 * -par[4])); /* d l' / d a_c, line 41 */
+        dfdp[28] = unk[0] * -(0.5 * (t16 * t8)); /* d l' / d g, line 41 */
+      }
     }
     break;
   }
   default: break;
   }
+}
+
+static void rhs(int phase, double t, const double *y, const double *par,
+                const double *unk, double *f) {
+  rhs_fused(phase, t, y, par, unk, f, NULL, NULL, NULL, NULL);
+}
+
+static void rhs_jac(int phase, double t, const double *y,
+                    const double *par, const double *unk,
+                    double *dfdy, double *dfdu, double *dfdt) {
+  rhs_fused(phase, t, y, par, unk, NULL, dfdy, dfdu, dfdt, NULL);
+}
+
+static void rhs_pjac(int phase, double t, const double *y,
+                     const double *par, const double *unk,
+                     double *dfdp) {
+  rhs_fused(phase, t, y, par, unk, NULL, NULL, NULL, NULL, dfdp);
 }
 
 static void bc(const double *ends, const double *par, const double *unk,

@@ -30,10 +30,10 @@
  * must be written (arrays are pre-filled with NaN).
  * ABI 4: rhs_fused must give bit for bit the values of rhs, rhs_jac and
  * rhs_pjac at every point (it is the same expressions in one program),
- * and leave f and dfdp alone when they are NULL; a dfdp column that
- * rhs_pmask says is +0 must be +0 in every row (and a column the mask
- * clears is never nonzero in the finite differences, through the FD check
- * of dfdp itself).
+ * with any of f, the state Jacobians and dfdp NULL, and leave those
+ * alone; a dfdp column that rhs_pmask says is +0 must be +0 in every
+ * row (and a column the mask clears is never nonzero in the finite
+ * differences, through the FD check of dfdp itself).
  */
 #include <math.h>
 #include <stdio.h>
@@ -123,7 +123,11 @@ static int all_nan(const double *v, int n) {
 }
 
 /* rhs_fused at (k, t, y) against f, dfdy, dfdu, dfdt, dfdp of the three
- * separate callbacks: the same bits; with f and dfdp NULL, only J. */
+ * separate callbacks: the same bits, for each of the 8 choices of which
+ * groups (f; dfdy, dfdu, dfdt; dfdp) are given, and nothing written
+ * through the others (memc's rhs, rhs_jac and rhs_pjac are calls of
+ * rhs_fused with two groups NULL, so this also compares those calls with
+ * the ones that compute more). */
 static void check_fused(const mrt_problem *P, Check *c, int k, double t,
                         const double *y, const double *par,
                         const double *unk, const double *f,
@@ -134,20 +138,23 @@ static void check_fused(const mrt_problem *P, Check *c, int k, double t,
   double *v = malloc((size_t)(len > 0 ? len : 1) * sizeof *v);
   if (!v)
     exit(2);
-  for (int pass = 0; pass < 2; pass++) {
+  for (int give = 0; give < 8; give++) { /* bits: f, J, dfdp */
+    int gf = give & 1, gj = give & 2, gp = give & 4;
     double *vf = v, *vy = vf + n, *vu = vy + n * n, *vt = vu + n * nu;
     double *vp = vt + n;
     nanfill(v, len);
-    P->rhs_fused(k, t, y, par, unk, pass ? NULL : vf, vy, vu, vt,
-                 pass ? NULL : vp);
-    int ok = same_bits(vy, dfdy, n * n) && same_bits(vu, dfdu, n * nu) &&
-             same_bits(vt, dfdt, n) &&
-             (pass ? all_nan(vf, n) && all_nan(vp, n * np)
-                   : same_bits(vf, f, n) && same_bits(vp, dfdp, n * np));
+    P->rhs_fused(k, t, y, par, unk, gf ? vf : NULL, gj ? vy : NULL,
+                 gj ? vu : NULL, gj ? vt : NULL, gp ? vp : NULL);
+    int ok = (gj ? same_bits(vy, dfdy, n * n) && same_bits(vu, dfdu, n * nu) &&
+                       same_bits(vt, dfdt, n)
+                 : all_nan(vy, n * n + n * nu + n)) &&
+             (gf ? same_bits(vf, f, n) : all_nan(vf, n)) &&
+             (gp ? same_bits(vp, dfdp, n * np) : all_nan(vp, n * np));
     if (!ok && c->n_fail < 5)
-      fprintf(stderr, "  rhs_fused (f, dfdp %s) differs from rhs, rhs_jac, "
-              "rhs_pjac in phase %d at t = %.17g\n",
-              pass ? "NULL" : "given", k, t);
+      fprintf(stderr, "  rhs_fused (f %s, dfdy/dfdu/dfdt %s, dfdp %s) "
+              "differs from rhs, rhs_jac, rhs_pjac in phase %d at t = "
+              "%.17g\n", gf ? "given" : "NULL", gj ? "given" : "NULL",
+              gp ? "given" : "NULL", k, t);
     if (ok)
       c->n_ok++;
     else
