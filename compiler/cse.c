@@ -42,6 +42,35 @@ static int by_id(const void *x, const void *y) {
   return (a->id > b->id) - (a->id < b->id);
 }
 
+/* Does e's own expression (down to leaves and other temps) call libm? */
+static bool own_call(const Expr *e, const int *is_temp, bool top) {
+  if (!e || is_leaf(e) || (!top && is_temp[e->id]))
+    return false;
+  if (e->kind == E_CALL || (e->kind == E_POW && !(e->b->kind == E_NUM &&
+                                                   e->b->num == 2.0)))
+    return true; /* pow(x, 2.0) is x*x to the C compiler */
+  return own_call(e->a, is_temp, false) || own_call(e->b, is_temp, false) ||
+         own_call(e->c, is_temp, false);
+}
+
+/* The temps e's own expression uses, each placed (place) before e. */
+static void place(Expr *e, bool top, const int *is_temp, bool *placed,
+                  Expr **out, int *n_out) {
+  if (!e || is_leaf(e))
+    return;
+  if (!top && is_temp[e->id]) {
+    if (placed[e->id])
+      return;
+    placed[e->id] = true; /* children are older: no cycle */
+    top = true;
+  }
+  place(e->a, false, is_temp, placed, out, n_out);
+  place(e->b, false, is_temp, placed, out, n_out);
+  place(e->c, false, is_temp, placed, out, n_out);
+  if (top && is_temp[e->id])
+    out[(*n_out)++] = e;
+}
+
 CseProg *cse_build(Memc *cc, Expr **roots, int n_root) {
   CseProg *p = arena_alloc(sizeof *p);
   if (n_root > 0)
@@ -58,6 +87,26 @@ CseProg *cse_build(Memc *cc, Expr **roots, int n_root) {
       temps[nt++] = e;
   }
   qsort(temps, (size_t)nt, sizeof *temps, by_id);
+  /* Temps that call libm (and what they need) first, then the rest, both
+   * by id: a topological order in which fewer values are live across a
+   * call, so the C compiler spills fewer (xmm registers are all
+   * caller-saved).  The order changes no value. */
+  int *tmark = W.uses; /* reused: 1 = a temp */
+  for (int i = 0; i < n; i++)
+    tmark[i] = 0;
+  for (int i = 0; i < nt; i++)
+    tmark[temps[i]->id] = 1;
+  bool *placed = arena_alloc((size_t)(n + 1) * sizeof *placed);
+  Expr **order = arena_alloc((size_t)(nt + 1) * sizeof *order);
+  int no = 0;
+  for (int pass = 0; pass < 2; pass++)
+    for (int i = 0; i < nt; i++)
+      if (!placed[temps[i]->id] &&
+          (pass == 1 || own_call(temps[i], tmark, true))) {
+        placed[temps[i]->id] = true;
+        place(temps[i], true, tmark, placed, order, &no);
+      }
+  temps = order;
   p->n_temp = nt;
   p->temps = temps;
   p->n_root = n_root;

@@ -463,7 +463,8 @@ static void put_voids(FILE *fp, const char *const *args) {
 /* Function header, (void) casts, and the opening of the phase switch. */
 static void fn_begin(FILE *fp, const char *name, const char *params,
                      const char *const *args) {
-  fprintf(fp, "\nstatic void %s(%s) {\n", name, params);
+  fprintf(fp, "\nstatic %svoid %s(%s) {\n",
+          strcmp(name, "rhs_fused") ? "" : "inline ", name, params);
   put_voids(fp, args);
 }
 
@@ -658,6 +659,12 @@ static void put_phased_by(Em *E, const CseModel *cm, CseFn f,
     body[k] = text_end(E, &t);
   }
   FILE *fp = E->fp;
+  if (f == CSE_RHS_FUSED) /* the wrappers' body: see put_wrapper */
+    fputs("\n/* f and its Jacobians at one point, each group optional: the "
+          "one body of\n * rhs, rhs_jac and rhs_pjac (below), inlined "
+          "into each where the C compiler\n * can, so each keeps only its "
+          "own outputs' work */\n#ifdef __GNUC__\n"
+          "__attribute__((always_inline))\n#endif", fp);
   fn_begin(fp, cse_fn_name(f), params, args);
   fputs("  switch (phase) {\n", fp);
   bool *done = arena_alloc((size_t)(m + 1) * sizeof *done);
@@ -724,9 +731,9 @@ static void put_functions(Em *E, const CseModel *cm) {
                {"dfdp", n * n_param, true, note_dfdp, NULL, G_P}};
     put_phased_by(E, cm, CSE_RHS_FUSED,
                   "int phase, double t, const double *y,\n"
-                  "                      const double *par, const double *unk,\n"
-                  "                      double *f, double *dfdy, double *dfdu,\n"
-                  "                      double *dfdt, double *dfdp",
+                  "                             const double *par, const double *unk,\n"
+                  "                             double *f, double *dfdy, double *dfdu,\n"
+                  "                             double *dfdt, double *dfdp",
                   a, s, 5, put_fused_prog);
   }
   put_wrapper(E, CSE_RHS,

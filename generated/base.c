@@ -90,64 +90,70 @@ static const char spec_source[] =
     "continue r_p to 6\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
-static void rhs_fused(int phase, double t, const double *y,
-                      const double *par, const double *unk,
-                      double *f, double *dfdy, double *dfdu,
-                      double *dfdt, double *dfdp) {
+/* f and its Jacobians at one point, each group optional: the one body of
+ * rhs, rhs_jac and rhs_pjac (below), inlined into each where the C compiler
+ * can, so each keeps only its own outputs' work */
+#ifdef __GNUC__
+__attribute__((always_inline))
+#endif
+static inline void rhs_fused(int phase, double t, const double *y,
+                             const double *par, const double *unk,
+                             double *f, double *dfdy, double *dfdu,
+                             double *dfdt, double *dfdp) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)f; (void)dfdy; (void)dfdu; (void)dfdt; (void)dfdp;
   switch (phase) {
   case 0: case 1: { /* outer, inner */
     const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = (t4 * y[3] - t2) / t5;
-    const double t7 = y[4] / t5;
-    const double t8 = t - par[4];
-    const double t9 = tanh(par[7] * t8);
-    const double t10 = t - (par[4] - par[6]);
-    const double t11 = tanh(par[7] * t10);
-    const double t12 = 0.5 * (t11 - t9);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[4];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = t - (par[4] - par[6]);
+    const double t5 = tanh(par[7] * t4);
+    const double t6 = t0 / y[0];
+    const double t7 = t1 / y[0];
+    const double t8 = 2.0 * y[0];
+    const double t9 = pow(y[0], 2.0);
+    const double t10 = (t8 * y[3] - t1) / t9;
+    const double t11 = y[4] / t9;
+    const double t12 = 0.5 * (t5 - t3);
     const double t13 = 2.0 * y[3];
     const double t14 = pow(y[3], 2.0);
     const double t15 = t14 + y[5];
-    const double t16 = y[3] - t3;
+    const double t16 = y[3] - t7;
     const double t17 = t14 + pow(t16, 2.0);
     if (f) {
       /* x' = cos(psi) / x   (line 46) */
-      f[0] = t1;
+      f[0] = t6;
       /* y' = sin(psi) / x   (line 47) */
-      f[1] = t3;
+      f[1] = t7;
       /* psi' = (2*x*h - sin(psi)) / x^2   (line 48) */
-      f[2] = t6;
+      f[2] = t10;
       /* h' = l / x^2   (line 49) */
-      f[3] = t7;
+      f[3] = t11;
       /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 50) */
       f[4] = unk[0] * t12 + t13 * t15 - t13 * t17;
       /* lam' = 0   (line 51) */
       f[5] = 0.0;
     }
     if (dfdy || dfdp) {
-      const double t18 = 1.0 - t11 * t11;
-      const double t19 = 1.0 - t9 * t9;
+      const double t18 = 1.0 - t5 * t5;
+      const double t19 = 1.0 - t3 * t3;
       const double t22 = t18 * par[7];
       if (dfdy) {
-        const double t20 = t3 / y[0];
+        const double t20 = t7 / y[0];
         const double t21 = 2.0 * t16;
         for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-        dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-        dfdy[2] = -t2 / y[0]; /* d x' / d psi */
+        dfdy[0] = -(t6 / y[0]); /* d x' / d x */
+        dfdy[2] = -t1 / y[0]; /* d x' / d psi */
         dfdy[6] = -t20; /* d y' / d x */
-        dfdy[8] = t1; /* d y' / d psi */
-        dfdy[12] = t13 / t5 - t6 * t4 / t5; /* d psi' / d x */
-        dfdy[14] = -t0 / t5; /* d psi' / d psi */
-        dfdy[15] = t4 / t5; /* d psi' / d h */
-        dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
-        dfdy[22] = 1.0 / t5; /* d h' / d l */
+        dfdy[8] = t6; /* d y' / d psi */
+        dfdy[12] = t13 / t9 - t10 * t8 / t9; /* d psi' / d x */
+        dfdy[14] = -t0 / t9; /* d psi' / d psi */
+        dfdy[15] = t8 / t9; /* d psi' / d h */
+        dfdy[18] = -(t11 * t8 / t9); /* d h' / d x */
+        dfdy[22] = 1.0 / t9; /* d h' / d l */
         dfdy[24] = -(t13 * (t21 * t20)); /* d l' / d x */
-        dfdy[26] = -(t13 * (t21 * -t1)); /* d l' / d psi */
+        dfdy[26] = -(t13 * (t21 * -t6)); /* d l' / d psi */
         dfdy[27] = 2.0 * t15 + t13 * t13 - (2.0 * t17 + t13 * (t13 + t21)); /* d l' / d h */
         dfdy[29] = t13; /* d l' / d lam */
         for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
@@ -160,7 +166,7 @@ static void rhs_fused(int phase, double t, const double *y,
         for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
         dfdp[40] = unk[0] * (0.5 * (t18 * t23 - t19 * t23)); /* d l' / d a_bp, line 50 */
         dfdp[42] = unk[0] * (0.5 * t22); /* d l' / d a_rad, line 50 */
-        dfdp[43] = unk[0] * (0.5 * (t18 * t10 - t19 * t8)); /* d l' / d g, line 50 */
+        dfdp[43] = unk[0] * (0.5 * (t18 * t4 - t19 * t2)); /* d l' / d g, line 50 */
       }
     }
     break;

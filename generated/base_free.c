@@ -99,74 +99,80 @@ static const char spec_source[] =
     "continue r_p to 3\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 30000, scheme = mirk6\n";
 
-static void rhs_fused(int phase, double t, const double *y,
-                      const double *par, const double *unk,
-                      double *f, double *dfdy, double *dfdu,
-                      double *dfdt, double *dfdp) {
+/* f and its Jacobians at one point, each group optional: the one body of
+ * rhs, rhs_jac and rhs_pjac (below), inlined into each where the C compiler
+ * can, so each keeps only its own outputs' work */
+#ifdef __GNUC__
+__attribute__((always_inline))
+#endif
+static inline void rhs_fused(int phase, double t, const double *y,
+                             const double *par, const double *unk,
+                             double *f, double *dfdy, double *dfdu,
+                             double *dfdt, double *dfdp) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)f; (void)dfdy; (void)dfdu; (void)dfdt; (void)dfdp;
   switch (phase) {
   case 0: case 1: case 2: { /* tip, tube, base */
     const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = (t4 * y[3] - t2) / t5;
-    const double t7 = y[4] / t5;
-    const double t8 = t - par[6];
-    const double t9 = tanh(par[7] * t8);
-    const double t10 = 1.0 - 0.5 * (1.0 + t9);
-    const double t11 = par[11] * t10 / par[6];
-    const double t12 = -unk[1];
-    const double t13 = t - par[4];
-    const double t14 = tanh(par[7] * t13);
-    const double t15 = t - (par[4] - par[5]);
-    const double t16 = tanh(par[7] * t15);
-    const double t17 = 0.5 * (t16 - t14);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[6];
+    const double t3 = tanh(par[7] * t2);
+    const double t4 = t - par[4];
+    const double t5 = tanh(par[7] * t4);
+    const double t6 = t - (par[4] - par[5]);
+    const double t7 = tanh(par[7] * t6);
+    const double t8 = t0 / y[0];
+    const double t9 = t1 / y[0];
+    const double t10 = 2.0 * y[0];
+    const double t11 = pow(y[0], 2.0);
+    const double t12 = (t10 * y[3] - t1) / t11;
+    const double t13 = y[4] / t11;
+    const double t14 = 1.0 - 0.5 * (1.0 + t3);
+    const double t15 = par[11] * t14 / par[6];
+    const double t16 = -unk[1];
+    const double t17 = 0.5 * (t7 - t5);
     const double t18 = 2.0 * y[3];
     const double t19 = pow(y[3], 2.0);
     const double t20 = t19 + y[5];
-    const double t21 = y[3] - t3;
+    const double t21 = y[3] - t9;
     const double t22 = t19 + pow(t21, 2.0);
-    const double t23 = -t11;
-    const double t24 = t23 * t2 / y[0];
+    const double t23 = -t15;
+    const double t24 = t23 * t1 / y[0];
     if (f) {
       /* x' = cos(psi) / x   (line 56) */
-      f[0] = t1;
+      f[0] = t8;
       /* y' = sin(psi) / x   (line 57) */
-      f[1] = t3;
+      f[1] = t9;
       /* psi' = (2*x*h - sin(psi)) / x^2   (line 58) */
-      f[2] = t6;
+      f[2] = t12;
       /* h' = l / x^2   (line 59) */
-      f[3] = t7;
+      f[3] = t13;
       /* l' = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 60) */
-      f[4] = t11 * t0 + t12 * t17 + t18 * t20 - t18 * t22;
+      f[4] = t15 * t0 + t16 * t17 + t18 * t20 - t18 * t22;
       /* lam' = -f_ax*sin(psi) / x   (line 61) */
       f[5] = t24;
     }
     if (dfdy || dfdp) {
-      const double t25 = 1.0 - t9 * t9;
-      const double t26 = 1.0 - t16 * t16;
-      const double t27 = 1.0 - t14 * t14;
+      const double t25 = 1.0 - t3 * t3;
+      const double t26 = 1.0 - t7 * t7;
+      const double t27 = 1.0 - t5 * t5;
       const double t32 = t26 * par[7];
       if (dfdy) {
-        const double t28 = -t2;
-        const double t29 = t3 / y[0];
+        const double t28 = -t1;
+        const double t29 = t9 / y[0];
         const double t30 = 2.0 * t21;
         const double t31 = par[11] * -(0.5 * (t25 * par[7])) / par[6];
         for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-        dfdy[0] = -(t1 / y[0]); /* d x' / d x */
+        dfdy[0] = -(t8 / y[0]); /* d x' / d x */
         dfdy[2] = t28 / y[0]; /* d x' / d psi */
         dfdy[6] = -t29; /* d y' / d x */
-        dfdy[8] = t1; /* d y' / d psi */
-        dfdy[12] = t18 / t5 - t6 * t4 / t5; /* d psi' / d x */
-        dfdy[14] = -t0 / t5; /* d psi' / d psi */
-        dfdy[15] = t4 / t5; /* d psi' / d h */
-        dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
-        dfdy[22] = 1.0 / t5; /* d h' / d l */
+        dfdy[8] = t8; /* d y' / d psi */
+        dfdy[12] = t18 / t11 - t12 * t10 / t11; /* d psi' / d x */
+        dfdy[14] = -t0 / t11; /* d psi' / d psi */
+        dfdy[15] = t10 / t11; /* d psi' / d h */
+        dfdy[18] = -(t13 * t10 / t11); /* d h' / d x */
+        dfdy[22] = 1.0 / t11; /* d h' / d l */
         dfdy[24] = -(t18 * (t30 * t29)); /* d l' / d x */
-        dfdy[26] = t11 * t28 - t18 * (t30 * -t1); /* d l' / d psi */
+        dfdy[26] = t15 * t28 - t18 * (t30 * -t8); /* d l' / d psi */
         dfdy[27] = 2.0 * t20 + t18 * t18 - (2.0 * t22 + t18 * (t18 + t30)); /* d l' / d h */
         dfdy[29] = t18; /* d l' / d lam */
         dfdy[30] = -(t24 / y[0]); /* d lam' / d x */
@@ -174,23 +180,23 @@ static void rhs_fused(int phase, double t, const double *y,
         for (int i = 0; i < 12; i++) dfdu[i] = 0.0;
         dfdu[9] = -t17; /* d l' / d p_c */
         for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
-        dfdt[4] = t31 * t0 + t12 * (0.5 * (t32 - t27 * par[7])); /* d l' / d alpha */
-        dfdt[5] = -t31 * t2 / y[0]; /* d lam' / d alpha */
+        dfdt[4] = t31 * t0 + t16 * (0.5 * (t32 - t27 * par[7])); /* d l' / d alpha */
+        dfdt[5] = -t31 * t1 / y[0]; /* d lam' / d alpha */
       }
       if (dfdp) {
         const double t33 = -par[7];
-        const double t34 = par[11] * -(0.5 * (t25 * t33)) / par[6] - t11 / par[6];
-        const double t35 = par[11] * -(0.5 * (t25 * t8)) / par[6];
-        const double t36 = t10 / par[6];
+        const double t34 = par[11] * -(0.5 * (t25 * t33)) / par[6] - t15 / par[6];
+        const double t35 = par[11] * -(0.5 * (t25 * t2)) / par[6];
+        const double t36 = t14 / par[6];
         for (int i = 0; i < 72; i++) dfdp[i] = 0.0;
-        dfdp[52] = t12 * (0.5 * (t26 * t33 - t27 * t33)); /* d l' / d a_bp, line 60 */
-        dfdp[53] = t12 * (0.5 * t32); /* d l' / d a_rad, line 60 */
+        dfdp[52] = t16 * (0.5 * (t26 * t33 - t27 * t33)); /* d l' / d a_bp, line 60 */
+        dfdp[53] = t16 * (0.5 * t32); /* d l' / d a_rad, line 60 */
         dfdp[54] = t34 * t0; /* d l' / d a_ax, line 60 */
-        dfdp[55] = t35 * t0 + t12 * (0.5 * (t26 * t15 - t27 * t13)); /* d l' / d g, line 60 */
+        dfdp[55] = t35 * t0 + t16 * (0.5 * (t26 * t6 - t27 * t4)); /* d l' / d g, line 60 */
         dfdp[59] = t36 * t0; /* d l' / d F_a, line 60 */
-        dfdp[66] = -t34 * t2 / y[0]; /* d lam' / d a_ax, line 61 */
-        dfdp[67] = -t35 * t2 / y[0]; /* d lam' / d g, line 61 */
-        dfdp[71] = -t36 * t2 / y[0]; /* d lam' / d F_a, line 61 */
+        dfdp[66] = -t34 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
+        dfdp[67] = -t35 * t1 / y[0]; /* d lam' / d g, line 61 */
+        dfdp[71] = -t36 * t1 / y[0]; /* d lam' / d F_a, line 61 */
       }
     }
     break;

@@ -71,85 +71,91 @@ static const char spec_source[] =
     "# sweep (issue 10 asks 2e-5; ctest geometry.pull_accuracy, docs/performance.md)\n"
     "solver rtol = 1e-5, atol = 1e-9, max_nodes = 20000, scheme = mirk6\n";
 
-static void rhs_fused(int phase, double t, const double *y,
-                      const double *par, const double *unk,
-                      double *f, double *dfdy, double *dfdu,
-                      double *dfdt, double *dfdp) {
+/* f and its Jacobians at one point, each group optional: the one body of
+ * rhs, rhs_jac and rhs_pjac (below), inlined into each where the C compiler
+ * can, so each keeps only its own outputs' work */
+#ifdef __GNUC__
+__attribute__((always_inline))
+#endif
+static inline void rhs_fused(int phase, double t, const double *y,
+                             const double *par, const double *unk,
+                             double *f, double *dfdy, double *dfdu,
+                             double *dfdt, double *dfdp) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)f; (void)dfdy; (void)dfdu; (void)dfdt; (void)dfdp;
   switch (phase) {
   case 0: { /* patch */
     const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = (t4 * y[3] - t2) / t5;
-    const double t7 = y[4] / t5;
-    const double t8 = t - par[4];
-    const double t9 = tanh(par[5] * t8);
-    const double t10 = 1.0 - 0.5 * (1.0 + t9);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[4];
+    const double t3 = tanh(par[5] * t2);
+    const double t4 = t0 / y[0];
+    const double t5 = t1 / y[0];
+    const double t6 = 2.0 * y[0];
+    const double t7 = pow(y[0], 2.0);
+    const double t8 = (t6 * y[3] - t1) / t7;
+    const double t9 = y[4] / t7;
+    const double t10 = 1.0 - 0.5 * (1.0 + t3);
     const double t11 = unk[0] * t10 / par[4];
     const double t12 = 2.0 * y[3];
     const double t13 = pow(y[3], 2.0);
     const double t14 = t13 + y[5];
-    const double t15 = y[3] - t3;
+    const double t15 = y[3] - t5;
     const double t16 = t13 + pow(t15, 2.0);
     const double t17 = -t11;
-    const double t18 = t17 * t2 / y[0];
+    const double t18 = t17 * t1 / y[0];
     if (f) {
       /* x' = cos(psi) / x   (line 40) */
-      f[0] = t1;
+      f[0] = t4;
       /* y' = sin(psi) / x   (line 41) */
-      f[1] = t3;
+      f[1] = t5;
       /* psi' = (2*x*h - sin(psi)) / x^2   (line 42) */
-      f[2] = t6;
+      f[2] = t8;
       /* h' = l / x^2   (line 43) */
-      f[3] = t7;
+      f[3] = t9;
       /* l' = f*cos(psi) + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 44) */
       f[4] = t11 * t0 + t12 * t14 - t12 * t16;
       /* lam' = -f*sin(psi) / x   (line 45) */
       f[5] = t18;
     }
     if (dfdy || dfdp) {
-      const double t19 = 1.0 - t9 * t9;
+      const double t19 = 1.0 - t3 * t3;
       if (dfdy) {
-        const double t20 = -t2;
-        const double t21 = t3 / y[0];
+        const double t20 = -t1;
+        const double t21 = t5 / y[0];
         const double t22 = 2.0 * t15;
         const double t23 = t10 / par[4];
         const double t24 = unk[0] * -(0.5 * (t19 * par[5])) / par[4];
         for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-        dfdy[0] = -(t1 / y[0]); /* d x' / d x */
+        dfdy[0] = -(t4 / y[0]); /* d x' / d x */
         dfdy[2] = t20 / y[0]; /* d x' / d psi */
         dfdy[6] = -t21; /* d y' / d x */
-        dfdy[8] = t1; /* d y' / d psi */
-        dfdy[12] = t12 / t5 - t6 * t4 / t5; /* d psi' / d x */
-        dfdy[14] = -t0 / t5; /* d psi' / d psi */
-        dfdy[15] = t4 / t5; /* d psi' / d h */
-        dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
-        dfdy[22] = 1.0 / t5; /* d h' / d l */
+        dfdy[8] = t4; /* d y' / d psi */
+        dfdy[12] = t12 / t7 - t8 * t6 / t7; /* d psi' / d x */
+        dfdy[14] = -t0 / t7; /* d psi' / d psi */
+        dfdy[15] = t6 / t7; /* d psi' / d h */
+        dfdy[18] = -(t9 * t6 / t7); /* d h' / d x */
+        dfdy[22] = 1.0 / t7; /* d h' / d l */
         dfdy[24] = -(t12 * (t22 * t21)); /* d l' / d x */
-        dfdy[26] = t11 * t20 - t12 * (t22 * -t1); /* d l' / d psi */
+        dfdy[26] = t11 * t20 - t12 * (t22 * -t4); /* d l' / d psi */
         dfdy[27] = 2.0 * t14 + t12 * t12 - (2.0 * t16 + t12 * (t12 + t22)); /* d l' / d h */
         dfdy[29] = t12; /* d l' / d lam */
         dfdy[30] = -(t18 / y[0]); /* d lam' / d x */
         dfdy[32] = t17 * t0 / y[0]; /* d lam' / d psi */
         for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
         dfdu[4] = t23 * t0; /* d l' / d A */
-        dfdu[5] = -t23 * t2 / y[0]; /* d lam' / d A */
+        dfdu[5] = -t23 * t1 / y[0]; /* d lam' / d A */
         for (int i = 0; i < 6; i++) dfdt[i] = 0.0;
         dfdt[4] = t24 * t0; /* d l' / d alpha */
-        dfdt[5] = -t24 * t2 / y[0]; /* d lam' / d alpha */
+        dfdt[5] = -t24 * t1 / y[0]; /* d lam' / d alpha */
       }
       if (dfdp) {
         const double t25 = unk[0] * -(0.5 * (t19 * -par[5])) / par[4] - t11 / par[4];
-        const double t26 = unk[0] * -(0.5 * (t19 * t8)) / par[4];
+        const double t26 = unk[0] * -(0.5 * (t19 * t2)) / par[4];
         for (int i = 0; i < 48; i++) dfdp[i] = 0.0;
         dfdp[36] = t25 * t0; /* d l' / d a_F, line 44 */
         dfdp[37] = t26 * t0; /* d l' / d g, line 44 */
-        dfdp[44] = -t25 * t2 / y[0]; /* d lam' / d a_F, line 45 */
-        dfdp[45] = -t26 * t2 / y[0]; /* d lam' / d g, line 45 */
+        dfdp[44] = -t25 * t1 / y[0]; /* d lam' / d a_F, line 45 */
+        dfdp[45] = -t26 * t1 / y[0]; /* d lam' / d g, line 45 */
       }
     }
     break;

@@ -73,60 +73,66 @@ static const char spec_source[] =
     "continue r_p from 20 to 1\n"
     "solver rtol = 1e-5, atol = 1e-8, max_nodes = 20000, scheme = mirk6\n";
 
-static void rhs_fused(int phase, double t, const double *y,
-                      const double *par, const double *unk,
-                      double *f, double *dfdy, double *dfdu,
-                      double *dfdt, double *dfdp) {
+/* f and its Jacobians at one point, each group optional: the one body of
+ * rhs, rhs_jac and rhs_pjac (below), inlined into each where the C compiler
+ * can, so each keeps only its own outputs' work */
+#ifdef __GNUC__
+__attribute__((always_inline))
+#endif
+static inline void rhs_fused(int phase, double t, const double *y,
+                             const double *par, const double *unk,
+                             double *f, double *dfdy, double *dfdu,
+                             double *dfdt, double *dfdp) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)f; (void)dfdy; (void)dfdu; (void)dfdt; (void)dfdp;
   switch (phase) {
   case 0: { /* tube */
     const double t0 = cos(y[2]);
-    const double t1 = t0 / y[0];
-    const double t2 = sin(y[2]);
-    const double t3 = t2 / y[0];
-    const double t4 = 2.0 * y[0];
-    const double t5 = pow(y[0], 2.0);
-    const double t6 = (t4 * y[3] - t2) / t5;
-    const double t7 = y[4] / t5;
-    const double t8 = t - par[3];
-    const double t9 = tanh(par[4] * t8);
-    const double t10 = 1.0 - 0.5 * (1.0 + t9);
+    const double t1 = sin(y[2]);
+    const double t2 = t - par[3];
+    const double t3 = tanh(par[4] * t2);
+    const double t4 = t0 / y[0];
+    const double t5 = t1 / y[0];
+    const double t6 = 2.0 * y[0];
+    const double t7 = pow(y[0], 2.0);
+    const double t8 = (t6 * y[3] - t1) / t7;
+    const double t9 = y[4] / t7;
+    const double t10 = 1.0 - 0.5 * (1.0 + t3);
     const double t11 = 2.0 * y[3];
     const double t12 = pow(y[3], 2.0);
     const double t13 = t12 + y[5];
-    const double t14 = y[3] - t3;
+    const double t14 = y[3] - t5;
     const double t15 = t12 + pow(t14, 2.0);
     if (f) {
       /* x' = cos(psi) / x   (line 37) */
-      f[0] = t1;
+      f[0] = t4;
       /* y' = sin(psi) / x   (line 38) */
-      f[1] = t3;
+      f[1] = t5;
       /* psi' = (2*x*h - sin(psi)) / x^2   (line 39) */
-      f[2] = t6;
+      f[2] = t8;
       /* h' = l / x^2   (line 40) */
-      f[3] = t7;
+      f[3] = t9;
       /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 41) */
       f[4] = unk[0] * t10 + t11 * t13 - t11 * t15;
       /* lam' = 0   (line 42) */
       f[5] = 0.0;
     }
     if (dfdy || dfdp) {
-      const double t16 = 1.0 - t9 * t9;
+      const double t16 = 1.0 - t3 * t3;
       if (dfdy) {
-        const double t17 = t3 / y[0];
+        const double t17 = t5 / y[0];
         const double t18 = 2.0 * t14;
         for (int i = 0; i < 36; i++) dfdy[i] = 0.0;
-        dfdy[0] = -(t1 / y[0]); /* d x' / d x */
-        dfdy[2] = -t2 / y[0]; /* d x' / d psi */
+        dfdy[0] = -(t4 / y[0]); /* d x' / d x */
+        dfdy[2] = -t1 / y[0]; /* d x' / d psi */
         dfdy[6] = -t17; /* d y' / d x */
-        dfdy[8] = t1; /* d y' / d psi */
-        dfdy[12] = t11 / t5 - t6 * t4 / t5; /* d psi' / d x */
-        dfdy[14] = -t0 / t5; /* d psi' / d psi */
-        dfdy[15] = t4 / t5; /* d psi' / d h */
-        dfdy[18] = -(t7 * t4 / t5); /* d h' / d x */
-        dfdy[22] = 1.0 / t5; /* d h' / d l */
+        dfdy[8] = t4; /* d y' / d psi */
+        dfdy[12] = t11 / t7 - t8 * t6 / t7; /* d psi' / d x */
+        dfdy[14] = -t0 / t7; /* d psi' / d psi */
+        dfdy[15] = t6 / t7; /* d psi' / d h */
+        dfdy[18] = -(t9 * t6 / t7); /* d h' / d x */
+        dfdy[22] = 1.0 / t7; /* d h' / d l */
         dfdy[24] = -(t11 * (t18 * t17)); /* d l' / d x */
-        dfdy[26] = -(t11 * (t18 * -t1)); /* d l' / d psi */
+        dfdy[26] = -(t11 * (t18 * -t4)); /* d l' / d psi */
         dfdy[27] = 2.0 * t13 + t11 * t11 - (2.0 * t15 + t11 * (t11 + t18)); /* d l' / d h */
         dfdy[29] = t11; /* d l' / d lam */
         for (int i = 0; i < 6; i++) dfdu[i] = 0.0;
@@ -137,7 +143,7 @@ static void rhs_fused(int phase, double t, const double *y,
       if (dfdp) {
         for (int i = 0; i < 36; i++) dfdp[i] = 0.0;
         dfdp[27] = unk[0] * -(0.5 * (t16 * -par[4])); /* d l' / d a_c, line 41 */
-        dfdp[28] = unk[0] * -(0.5 * (t16 * t8)); /* d l' / d g, line 41 */
+        dfdp[28] = unk[0] * -(0.5 * (t16 * t2)); /* d l' / d g, line 41 */
       }
     }
     break;
