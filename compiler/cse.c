@@ -6,12 +6,15 @@
  * used more than once among the roots of one function (two parents, or a
  * parent and a root, or two roots).  Single-use nodes stay inline in
  * their one user, which keeps the emitted C readable.  Temps are ordered
- * by node id, a topological order because children are always older.
+ * by node id (a topological order: children are always older), except
+ * that temps calling libm come first, with what they need.
  * Temps are evaluated eagerly even when only one branch of a conditional
  * needs them; the code has no side effects, so that only costs time.
  * The fused rhs program (rhs_fused, ABI 4) is one program over the roots
  * of rhs, rhs_jac and rhs_pjac: the same nodes, so the same operations
  * (bit for bit the same values), with each shared temp computed once.
+ * The separate programs are still built: --dump=cse prints them and
+ * rhs_pmask reads rhs_pjac's roots, but only rhs_fused is emitted.
  */
 #include "memc.h"
 

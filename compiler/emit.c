@@ -16,8 +16,11 @@
  * bounds_pjac), emitted for every problem and stage, and a `continue`
  * becomes a static const mrt_continuation that .cont points to.
  * ABI 4 adds rhs_fused, rhs, rhs_jac and rhs_pjac as one program (their
- * shared temps, sin/cos/tanh above all, computed once; f and dfdp
- * optional) and rhs_pmask, the parameters each phase's dfdp depends on.
+ * shared temps, sin/cos/tanh above all, computed once) and rhs_pmask, the
+ * parameters each phase's dfdp depends on.  rhs_fused is the only body:
+ * each output group (f; dfdy, dfdu, dfdt; dfdp) is optional and computed
+ * in its own block, and rhs, rhs_jac, rhs_pjac are one-line calls of it
+ * with the other groups NULL, into which the C compiler inlines it.
  */
 #define _POSIX_C_SOURCE 200809L /* open_memstream */
 #include "memc.h"
