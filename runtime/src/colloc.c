@@ -51,6 +51,63 @@ static void *xcalloc(size_t count, size_t size) {
   return calloc(count ? count : 1, size ? size : 1);
 }
 
+#if defined(__GNUC__)
+#define MK_INLINE static inline __attribute__((always_inline))
+#else
+#define MK_INLINE static inline
+#endif
+
+/* Small vector kernels, in pairs (restrict: gcc's -O2 pairs them into
+ * 2-wide vector operations; every entry is computed as written, so the
+ * numbers are those of the plain loops).  The callers inline them with
+ * n = 6 (every shipped spec) where the length is the state count, so the
+ * loops are unrolled; other n take the general copy. */
+
+/* y = a x; returns the sum of 0 * y[j]: NaN iff some y[j] is not finite
+ * (two partial sums: the test is the same, the chain half as long) */
+MK_INLINE double vscale_chk(double *restrict y, const double *restrict x,
+                            double a, int n) {
+  double c0 = 0.0, c1 = 0.0;
+  int j = 0;
+  for (; j + 2 <= n; j += 2) {
+    const double v0 = a * x[j], v1 = a * x[j + 1];
+    y[j] = v0;
+    y[j + 1] = v1;
+    c0 += 0.0 * v0;
+    c1 += 0.0 * v1;
+  }
+  if (j < n) {
+    y[j] = a * x[j];
+    c0 += 0.0 * y[j];
+  }
+  return c0 + c1;
+}
+
+/* y = a x */
+MK_INLINE void vscale(double *restrict y, const double *restrict x, double a,
+                      int n) {
+  int j = 0;
+  for (; j + 2 <= n; j += 2) {
+    y[j] = a * x[j];
+    y[j + 1] = a * x[j + 1];
+  }
+  if (j < n)
+    y[j] = a * x[j];
+}
+
+/* y = x, n doubles (a call of memcpy costs more than 6 of them) */
+MK_INLINE void vcopy(double *restrict y, const double *restrict x, int n) {
+  int j = 0;
+  for (; j + 2 <= n; j += 2) {
+    y[j] = x[j];
+    y[j + 1] = x[j + 1];
+  }
+  if (j < n)
+    y[j] = x[j];
+}
+
+#define VCOPY(y, x, n) ((n) == 6 ? vcopy(y, x, 6) : vcopy(y, x, n))
+
 /* ------------------------------------------------------------------ */
 /* Point evaluations                                                    */
 /* ------------------------------------------------------------------ */
@@ -72,12 +129,10 @@ static int point_f_take(mrt_colloc *C, int k, double t, double *F) {
   const int n = C->n;
   const double len = C->len[k];
   const double *f = C->f;
-  double chk = 0.0; /* NaN iff some F[j] is not finite */
+  /* NaN iff some F[j] is not finite */
+  const double chk = n == 6 ? vscale_chk(F, f, len, 6)
+                            : vscale_chk(F, f, len, n);
   int j;
-  for (j = 0; j < n; j++) {
-    F[j] = len * f[j];
-    chk += 0.0 * F[j];
-  }
   if (chk != 0.0 || isnan(chk)) {
     for (j = 0; j < n && isfinite(F[j]); j++)
       ;
@@ -145,12 +200,9 @@ static int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
   const double *f = C->f;
   int j, c;
   {
-    double chk = 0.0; /* becomes NaN iff some entry is not finite */
-    const size_t nn = (size_t)n * n;
-    for (size_t e = 0; e < nn; e++) {
-      J[e] = len * C->fy[e];
-      chk += 0.0 * J[e];
-    }
+    /* becomes NaN iff some entry is not finite */
+    double chk = n == 6 ? vscale_chk(J, C->fy, len, 36)
+                        : vscale_chk(J, C->fy, len, n * n);
     /* the unknowns' columns, the border's last: each the derivative by
      * the problem's unknown or parameter csrc[c] (the free-parameter map):
      * dF/dv = dlen/dv f + len (df/dv + f_t (dstart/dv + tau dlen/dv)) */
@@ -326,7 +378,7 @@ static int colloc_nodes(mrt_colloc *C, const double *x, int jac, int hit) {
       double *Jp = C->J + (size_t)p * n * n;
       double *Fup = C->Fu + (size_t)p * n * C->nux;
       if (hit) {
-        memcpy(C->f, fn, sizeof(double) * (size_t)n);
+        VCOPY(C->f, fn, n);
         if (jac && point_jac(C, k, C->tau[p], y, Jp, Fup))
           return 1;
       } else {
@@ -334,7 +386,7 @@ static int colloc_nodes(mrt_colloc *C, const double *x, int jac, int hit) {
                              Fup)
                 : point_f(C, k, C->tau[p], y, C->F + (size_t)p * n))
           return 1;
-        memcpy(fn, C->f, sizeof(double) * (size_t)n);
+        VCOPY(fn, C->f, n);
       }
     }
   }
@@ -539,16 +591,29 @@ static inline void mk_axpy(double *restrict o, const double *restrict B,
 /* Stage q (0: s = 1/4, 1: 3/4, 2: 1/2) into y from the node values and
  * slopes (F: the earlier stages' slopes, F3 then F4); h F is the same in
  * tau (F = dy/dtau, h in tau) and in t (F = f, h in t). */
+MK_INLINE void mk_stage_n(int q, int n, double h, const double *restrict ya,
+                          const double *restrict yb,
+                          const double *restrict Fa,
+                          const double *restrict Fb,
+                          const double *restrict F, double *restrict y) {
+  const double cv = 1.0 - mk_v[q], v = mk_v[q], xa = mk_xa[q], xb = mk_xb[q];
+  int j;
+  for (j = 0; j < n; j++)
+    y[j] = cv * ya[j] + v * yb[j] + h * (xa * Fa[j] + xb * Fb[j]);
+  if (q == 2) {
+    const double h23 = h * (2.0 / 3.0);
+    for (j = 0; j < n; j++)
+      y[j] += h23 * (F[j] - F[n + j]);
+  }
+}
+
 static void mk_stage(int q, int n, double h, const double *ya,
                      const double *yb, const double *Fa, const double *Fb,
                      const double *F, double *y) {
-  int j;
-  for (j = 0; j < n; j++)
-    y[j] = (1.0 - mk_v[q]) * ya[j] + mk_v[q] * yb[j] +
-           h * (mk_xa[q] * Fa[j] + mk_xb[q] * Fb[j]);
-  if (q == 2)
-    for (j = 0; j < n; j++)
-      y[j] += h * (2.0 / 3.0) * (F[j] - F[n + j]);
+  if (n == 6)
+    mk_stage_n(q, 6, h, ya, yb, Fa, Fb, F, y);
+  else
+    mk_stage_n(q, n, h, ya, yb, Fa, Fb, F, y);
 }
 
 /* The three stages: Y [3n], F [3n]; with J != NULL also their point
@@ -558,7 +623,7 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
   mrt_colloc *C = iv->C;
   const int n = C->n, nu = C->nux;
   const double h = iv->h;
-  int q, j;
+  int q;
   for (q = 0; q < 3; q++) {
     double *y = Y + (size_t)q * n, *Fq = F + (size_t)q * n;
     const double tq = iv->tau_a + mk_c[q] * h;
@@ -566,11 +631,13 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
       /* the residual's stage at this x: the same numbers as below */
       const double len = C->len[iv->phase];
       const double *sy = iv->stg + (size_t)q * n, *sf = sy + 3 * n;
-      memcpy(y, sy, sizeof(double) * (size_t)n);
-      for (j = 0; j < n; j++)
-        Fq[j] = len * sf[j];
+      VCOPY(y, sy, n);
+      if (n == 6)
+        vscale(Fq, sf, len, 6);
+      else
+        vscale(Fq, sf, len, n);
       if (J) {
-        memcpy(C->f, sf, sizeof(double) * (size_t)n);
+        VCOPY(C->f, sf, n);
         if (point_jac(C, iv->phase, tq, y, J + (size_t)q * n * n,
                       Fu + (size_t)q * n * nu))
           return 1;
@@ -582,8 +649,8 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
             : point_f(C, iv->phase, tq, y, Fq))
         return 1;
       if (iv->stg) {
-        memcpy(iv->stg + (size_t)q * n, y, sizeof(double) * (size_t)n);
-        memcpy(iv->stg + (size_t)(3 + q) * n, C->f, sizeof(double) * (size_t)n);
+        VCOPY(iv->stg + (size_t)q * n, y, n);
+        VCOPY(iv->stg + (size_t)(3 + q) * n, C->f, n);
       }
     }
   }
@@ -602,11 +669,6 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
  * width W (the operations and their order are those of the three
  * separate products per side this replaces). */
 #define MK_MAXN 32 /* states up to which a row's nonzeros go on the stack */
-#if defined(__GNUC__)
-#define MK_INLINE static inline __attribute__((always_inline))
-#else
-#define MK_INLINE static inline
-#endif
 
 /* Row kernels of the Jacobian (restrict: the compiler may pair them into
  * 2-wide vector operations; each entry is computed as written) */
@@ -885,41 +947,80 @@ static const mk_pt mk_pg[4] = {
 /* S and dS/dtau at np points from the five slopes Fs[i] (pointers), y and
  * dy [np*n] (dy may be NULL); as mk_stage, in tau or in t alike.  The
  * blend's delta does not depend on s: computed once per component. */
+/* Components j .. j+w-1 (w = 1 or 2: the pair is computed lane by lane
+ * in the same operations, so gcc can pair them into vector operations) */
+MK_INLINE void mk_ext_w(int w, int j, int n, double h,
+                        const double *restrict ya, const double *restrict yb,
+                        const double *restrict F0, const double *restrict F1,
+                        const double *restrict F2, const double *restrict F3,
+                        const double *restrict F4, int np,
+                        const mk_pt *restrict pt, double *restrict y,
+                        double *restrict dy) {
+  double f0[2], f1[2], f2[2], f3[2], f4[2], delta[2];
+  int q, l;
+  for (l = 0; l < w; l++) {
+    double qi = 0.0;
+    f0[l] = F0[j + l];
+    f1[l] = F1[j + l];
+    f2[l] = F2[j + l];
+    f3[l] = F3[j + l];
+    f4[l] = F4[j + l];
+    qi += mk_w[0] * f0[l];
+    qi += mk_w[1] * f1[l];
+    qi += mk_w[2] * f2[l];
+    qi += mk_w[3] * f3[l];
+    qi += mk_w[4] * f4[l];
+    delta[l] = yb[j + l] - ya[j + l] - h * qi;
+  }
+  for (q = 0; q < np; q++) {
+    const mk_pt *p = pt + q;
+    for (l = 0; l < w; l++) {
+      double qs = 0.0;
+      qs += p->I[0] * f0[l];
+      qs += p->I[1] * f1[l];
+      qs += p->I[2] * f2[l];
+      qs += p->I[3] * f3[l];
+      qs += p->I[4] * f4[l];
+      y[(size_t)q * n + j + l] = ya[j + l] + h * qs + p->bw * delta[l];
+    }
+    if (dy)
+      for (l = 0; l < w; l++) {
+        double qd = 0.0;
+        qd += p->L[0] * f0[l];
+        qd += p->L[1] * f1[l];
+        qd += p->L[2] * f2[l];
+        qd += p->L[3] * f3[l];
+        qd += p->L[4] * f4[l];
+        dy[(size_t)q * n + j + l] = qd + p->dbw * delta[l] / h;
+      }
+  }
+}
+
+MK_INLINE void mk_ext_n(int n, double h, const double *ya, const double *yb,
+                        const double *const *Fs, int np, const mk_pt *pt,
+                        double *y, double *dy) {
+  int j = 0;
+  for (; j + 2 <= n; j += 2)
+    mk_ext_w(2, j, n, h, ya, yb, Fs[0], Fs[1], Fs[2], Fs[3], Fs[4], np, pt,
+             y, dy);
+  if (j < n)
+    mk_ext_w(1, j, n, h, ya, yb, Fs[0], Fs[1], Fs[2], Fs[3], Fs[4], np, pt,
+             y, dy);
+}
+
+/* S and dS/dtau at np points from the five slopes Fs[i] (pointers), y and
+ * dy [np*n] (dy may be NULL); as mk_stage, in tau or in t alike.  The
+ * blend's delta does not depend on s: computed once per component.  y and
+ * dy must not overlap the inputs. */
 static void mk_ext(int n, double h, const double *ya, const double *yb,
                    const double *const *Fs, int np, const mk_pt *pt,
                    double *y, double *dy) {
-  const double *F0 = Fs[0], *F1 = Fs[1], *F2 = Fs[2], *F3 = Fs[3],
-               *F4 = Fs[4];
-  int j, q;
-  for (j = 0; j < n; j++) {
-    const double f0 = F0[j], f1 = F1[j], f2 = F2[j], f3 = F3[j], f4 = F4[j];
-    double qi = 0.0, delta;
-    qi += mk_w[0] * f0;
-    qi += mk_w[1] * f1;
-    qi += mk_w[2] * f2;
-    qi += mk_w[3] * f3;
-    qi += mk_w[4] * f4;
-    delta = yb[j] - ya[j] - h * qi;
-    for (q = 0; q < np; q++) {
-      const mk_pt *p = pt + q;
-      double qs = 0.0;
-      qs += p->I[0] * f0;
-      qs += p->I[1] * f1;
-      qs += p->I[2] * f2;
-      qs += p->I[3] * f3;
-      qs += p->I[4] * f4;
-      y[(size_t)q * n + j] = ya[j] + h * qs + p->bw * delta;
-      if (dy) {
-        double qd = 0.0;
-        qd += p->L[0] * f0;
-        qd += p->L[1] * f1;
-        qd += p->L[2] * f2;
-        qd += p->L[3] * f3;
-        qd += p->L[4] * f4;
-        dy[(size_t)q * n + j] = qd + p->dbw * delta / h;
-      }
-    }
-  }
+  if (n == 6 && np == 3 && !dy)
+    mk_ext_n(6, h, ya, yb, Fs, 3, pt, y, NULL);
+  else if (n == 6 && np == 4 && dy)
+    mk_ext_n(6, h, ya, yb, Fs, 4, pt, y, dy);
+  else
+    mk_ext_n(n, h, ya, yb, Fs, np, pt, y, dy);
 }
 
 /* The accurate slopes: Fs[0..4] at s = 0, 1/4, 1/2, 3/4, 1, using work
