@@ -1085,19 +1085,32 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
   return 0;
 }
 
-int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
-                    const double *par, const double *unk, const double *ya,
-                    const double *yb, const double *fa, const double *fb,
-                    double *y, double *work) {
+int mrt_mirk6_stages(const mrt_problem *P, int k, double ta, double ht,
+                     const double *par, const double *unk, const double *ya,
+                     const double *yb, const double *fa, const double *fb,
+                     double *Y, double *F, int f5) {
   const int n = P->n_state;
-  static const double sc[3] = {0.25, 0.75, 0.5};
-  double *F = work, *Y = work + 3 * n;
-  const double *Fs[5];
   int q, j;
   for (q = 0; q < 3; q++) {
     mk_stage(q, n, ht, ya, yb, fa, fb, F, Y + (size_t)q * n);
-    P->rhs(k, ta + sc[q] * ht, Y + (size_t)q * n, par, unk, F + (size_t)q * n);
+    if (q < 2 || f5)
+      P->rhs(k, ta + mk_c[q] * ht, Y + (size_t)q * n, par, unk,
+             F + (size_t)q * n);
   }
+  for (j = 0; j < 3 * n; j++)
+    if (!isfinite(Y[j]))
+      return 1;
+  return 0;
+}
+
+int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
+                    const double *par, const double *unk, const double *ya,
+                    const double *yb, const double *fa, const double *fb,
+                    const double *F, double *y, double *work) {
+  const int n = P->n_state;
+  double *F2 = work, *Y = work + 3 * n;
+  const double *Fs[5];
+  int q, j;
   Fs[0] = fa;
   Fs[1] = F;
   Fs[2] = F + 2 * n;
@@ -1105,12 +1118,13 @@ int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
   Fs[4] = fb;
   mk_ext(n, ht, ya, yb, Fs, 3, mk_pq, Y, NULL);
   for (q = 0; q < 3; q++)
-    P->rhs(k, ta + mk_pq[q].s * ht, Y + (size_t)q * n, par, unk, F + (size_t)q * n);
-  Fs[1] = F;
-  Fs[2] = F + n;
-  Fs[3] = F + 2 * n;
-  mk_ext(n, ht, ya, yb, Fs, 3, mk_pq, y, NULL);
-  for (j = 0; j < 3 * n; j++)
+    P->rhs(k, ta + mk_pq[q].s * ht, Y + (size_t)q * n, par, unk,
+           F2 + (size_t)q * n);
+  Fs[1] = F2;
+  Fs[2] = F2 + n;
+  Fs[3] = F2 + 2 * n;
+  mk_ext(n, ht, ya, yb, Fs, 1, mk_pq + 1, y, NULL);
+  for (j = 0; j < n; j++)
     if (!isfinite(y[j]))
       return 1;
   return 0;

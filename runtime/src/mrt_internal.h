@@ -103,14 +103,22 @@ const mrt_scheme *mrt_scheme_lobatto3(void);
 /* 6th-order mono-implicit Runge-Kutta (Cash & Singhal's MIRK6): explicit
  * stages, so the same two-block interval pattern as Simpson. */
 const mrt_scheme *mrt_scheme_mirk6(void);
-/* mirk6's O(h^6) continuous extension on [ta, ta + ht] of phase k (in
- * t, fa/fb the rhs at the nodes) at t = ta + ht/4, ta + ht/2, ta + 3ht/4
- * into y [3n]; work [6n].  For the outputs' quadrature (outputs.c).
+/* mirk6's stages on [ta, ta + ht] of phase k (in t; fa/fb the rhs at
+ * the nodes): Y [3n] at t = ta + ht/4, ta + 3ht/4, ta + ht/2 and F [3n]
+ * the rhs at the first two, with f5 also at the third.  The outputs'
+ * integrals are the scheme's own quadrature on them (outputs.c).
+ * Returns 1 when a stage value is not finite. */
+int mrt_mirk6_stages(const mrt_problem *P, int k, double ta, double ht,
+                     const double *par, const double *unk, const double *ya,
+                     const double *yb, const double *fa, const double *fb,
+                     double *Y, double *F, int f5);
+/* mirk6's O(h^6) continuous extension at t = ta + ht/2 into y [n], from
+ * mrt_mirk6_stages' F (with f5); work [6n].  For MIN/MAX (outputs.c).
  * Returns 1 when a value is not finite. */
 int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
                     const double *par, const double *unk, const double *ya,
                     const double *yb, const double *fa, const double *fb,
-                    double *y, double *work);
+                    const double *F, double *y, double *work);
 /* The scheme of an mrt_scheme_kind (MRT_SCHEME_DEFAULT: lobatto3). */
 const mrt_scheme *mrt_scheme_get(int kind);
 /* Doubles of scheme scratch (mrt_colloc.swork) for n states and nu

@@ -11,8 +11,17 @@
  * at that vertex: that is where an interior extremum sits to O(h^2), so
  * the extreme value is found to O(h^4) even when it lies near a node.
  * A solution of the 6th-order scheme (stats.scheme = MRT_SCHEME_MIRK6)
- * takes its interior values from that scheme's O(h^6) extension at s =
- * 1/4, 1/2, 3/4 instead, and integrals use Boole's rule (6th order).
+ * integrates with the scheme's own quadrature: its weights 7/90, 16/45,
+ * 2/15 on the node values and the three stages (s = 1/4, 3/4, 1/2) of
+ * the interval.  That is the scheme applied to z' = q(t, y) appended to
+ * the system (the stages do not depend on z), so the integral is 6th
+ * order like the node values although the stages are only O(h^4):
+ * two rhs calls per interval (the stages at 1/4, 3/4; the one at 1/2
+ * needs only q).  runtime.quad asserts the order against closed forms.
+ * MIN/MAX of such a solution take the midpoint value from the scheme's
+ * O(h^6) extension (three more rhs calls, only in a phase with a MIN or
+ * MAX).  (Before 2026-12-19 the integrals were Boole's rule on that
+ * extension, seven rhs calls per interval; both 6th order.)
  */
 #include "mrt_internal.h"
 
@@ -25,7 +34,7 @@ typedef struct ows {
   const double *par;
   const mrt_solution *s;
   double *start, *len, *fa, *fb, *ym, *qa, *qb, *qm, *qv, *agg;
-  double *y3, *q1, *q3, *mw; /* mirk6: interior values, their q, work */
+  double *y3, *q1, *q3, *q5, *mf, *mw; /* mirk6: stages, their q, F, work */
 } ows;
 
 static void hermite(int n, double s, double ht, const double *ya,
@@ -53,7 +62,7 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
   int k, p, a, o;
   const int mk = sol->stats.scheme == MRT_SCHEME_MIRK6;
   size_t sz = 2 * (size_t)m + 3 * (size_t)n + 4 * (size_t)nq + (size_t)na + 1 +
-              9 * (size_t)n + 2 * (size_t)nq;
+              12 * (size_t)n + 3 * (size_t)nq;
   if (P->n_output == 0)
     return MRT_OK;
   if (!par)
@@ -75,9 +84,11 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
   W.qv = W.qm + nq;
   W.agg = W.qv + nq;
   W.y3 = W.agg + na;
-  W.mw = W.y3 + 3 * n;
+  W.mf = W.y3 + 3 * n;
+  W.mw = W.mf + 3 * n;
   W.q1 = W.mw + 6 * n;
   W.q3 = W.q1 + nq;
+  W.q5 = W.q3 + nq;
   P->bounds(par, unk, W.start, W.len);
   for (a = 0; a < na; a++) {
     int kind = P->aggs[a].kind;
@@ -87,6 +98,7 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
   }
   for (k = 0; k < m && na > 0; k++) {
     const double len = W.len[k];
+    int need_int = 0, need_mm = 0; /* this phase's aggregate kinds */
     int first = sol->off[k], last = sol->off[k + 1] - 1;
     double ta = W.start[k] + len * sol->tau[first];
     P->oexpr(k, ta, sol->y + (size_t)first * n, par, unk, W.qa);
@@ -96,8 +108,12 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
       if (g->phase == k && g->kind == MRT_AGG_START)
         W.agg[a] = W.qa[g->expr];
       if ((g->phase == k || g->phase < 0) &&
-          (g->kind == MRT_AGG_MIN || g->kind == MRT_AGG_MAX))
+          (g->kind == MRT_AGG_MIN || g->kind == MRT_AGG_MAX)) {
         upd_ext(&W.agg[a], g->kind, W.qa[g->expr]);
+        need_mm = 1;
+      }
+      if ((g->phase == k || g->phase < 0) && g->kind == MRT_AGG_INTEGRAL)
+        need_int = 1;
     }
     for (p = first; p < last; p++) {
       const double *ya = sol->y + (size_t)p * n, *yb = ya + n;
@@ -106,13 +122,25 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
       double *sw;
       P->rhs(k, tb, yb, par, unk, W.fb);
       P->oexpr(k, tb, yb, par, unk, W.qb);
-      int boole = mk && !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb,
-                                         W.fa, W.fb, W.y3, W.mw);
-      if (boole) {
+      /* mirk6: the stages (Y3, Y4, Y5 at s = 1/4, 3/4, 1/2) for the
+       * integrals, the extension's midpoint for MIN/MAX; otherwise (or
+       * where a stage is not finite) the Hermite midpoint */
+      int stg = mk && (need_int || need_mm) &&
+                !mrt_mirk6_stages(P, k, ta, ht, par, unk, ya, yb, W.fa, W.fb,
+                                  W.y3, W.mf, need_mm);
+      int mid = 0;
+      if (stg && need_int) {
         P->oexpr(k, ta + 0.25 * ht, W.y3, par, unk, W.q1);
-        P->oexpr(k, ta + 0.5 * ht, W.y3 + n, par, unk, W.qm);
-        P->oexpr(k, ta + 0.75 * ht, W.y3 + 2 * n, par, unk, W.q3);
-      } else {
+        P->oexpr(k, ta + 0.75 * ht, W.y3 + n, par, unk, W.q3);
+        P->oexpr(k, ta + 0.5 * ht, W.y3 + 2 * n, par, unk, W.q5);
+      }
+      if (stg && need_mm &&
+          !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb, W.fa, W.fb, W.mf,
+                           W.ym, W.mw)) {
+        P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
+        mid = 1;
+      }
+      if (!mid && (!stg || need_mm)) {
         hermite(n, 0.5, ht, ya, yb, W.fa, W.fb, W.ym);
         P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
       }
@@ -122,13 +150,17 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
         if (g->phase != k && g->phase >= 0)
           continue;
         qa = W.qa[g->expr];
-        qm = W.qm[g->expr];
         qb = W.qb[g->expr];
-        if (g->kind == MRT_AGG_INTEGRAL && boole) {
-          W.agg[a] += ht / 90.0 * (7.0 * (qa + qb) + 32.0 * (W.q1[g->expr] +
-                                                         W.q3[g->expr]) +
-                                   12.0 * qm);
-        } else if (g->kind == MRT_AGG_INTEGRAL) {
+        if (g->kind == MRT_AGG_INTEGRAL && stg) {
+          /* the scheme's weights, in phi's order (colloc.c) */
+          W.agg[a] += ht * (7.0 / 90.0 * (qa + qb) +
+                            16.0 / 45.0 * W.q1[g->expr] +
+                            16.0 / 45.0 * W.q3[g->expr] +
+                            2.0 / 15.0 * W.q5[g->expr]);
+          continue;
+        }
+        qm = W.qm[g->expr];
+        if (g->kind == MRT_AGG_INTEGRAL) {
           W.agg[a] += ht / 6.0 * (qa + 4.0 * qm + qb);
         } else if (g->kind == MRT_AGG_MIN || g->kind == MRT_AGG_MAX) {
           double sg = g->kind == MRT_AGG_MAX ? 1.0 : -1.0;
