@@ -125,7 +125,7 @@ static void set_bad_ode(mrt_colloc *C, int k, int j, double t, double v,
 }
 
 /* F = len f from C->f (the rhs at (k, t)); 1 if some F[j] is not finite. */
-static int point_f_take(mrt_colloc *C, int k, double t, double *F) {
+MK_INLINE int point_f_take(mrt_colloc *C, int k, double t, double *F) {
   const int n = C->n;
   const double len = C->len[k];
   const double *f = C->f;
@@ -143,8 +143,8 @@ static int point_f_take(mrt_colloc *C, int k, double t, double *F) {
 }
 
 /* F = len f at (k, tau, y), f into C->f. */
-static int point_f(mrt_colloc *C, int k, double tau, const double *y,
-                   double *F) {
+MK_INLINE int point_f(mrt_colloc *C, int k, double tau, const double *y,
+                     double *F) {
   const double t = C->start[k] + C->len[k] * tau;
   C->P->rhs(k, t, y, C->cbp, C->cbu, C->f);
   C->rhs_evals++;
@@ -190,8 +190,8 @@ static void point_eval_jac(mrt_colloc *C, int k, double t, const double *y,
 
 /* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau),
  * from the point Jacobians in C->fy, fu, ft, fp and C->f the rhs there. */
-static int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
-                          double *Fu) {
+MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
+                             double *Fu) {
   static const double zero = 0.0; /* a dfdp column rhs_pmask says is +0 */
   const unsigned char *pmask = C->P->rhs_pmask;
   const int n = C->n, nu = C->nu, nux = C->nux, n_param = C->n_param;
