@@ -63,24 +63,19 @@ static void *xcalloc(size_t count, size_t size) {
  * n = 6 (every shipped spec) where the length is the state count, so the
  * loops are unrolled; other n take the general copy. */
 
-/* y = a x; returns the sum of 0 * y[j]: NaN iff some y[j] is not finite
- * (two partial sums: the test is the same, the chain half as long) */
-MK_INLINE double vscale_chk(double *restrict y, const double *restrict x,
-                            double a, int n) {
-  double c0 = 0.0, c1 = 0.0;
-  int j = 0;
-  for (; j + 2 <= n; j += 2) {
-    const double v0 = a * x[j], v1 = a * x[j + 1];
-    y[j] = v0;
-    y[j + 1] = v1;
-    c0 += 0.0 * v0;
-    c1 += 0.0 * v1;
-  }
-  if (j < n) {
+/* y = a x; returns the sum of 0 * y[j]: NaN iff some y[j] is not finite.
+ * Scalar on purpose (y and x may alias, so it is not paired): x is what
+ * a generated kernel has just stored as doubles, and a 16-byte load of
+ * two fresh 8-byte stores cannot be forwarded from the store buffer (a
+ * paired form took 3% of ./pull's time on those loads alone). */
+static inline double vscale_chk(double *y, const double *x, double a, int n) {
+  double chk = 0.0;
+  int j;
+  for (j = 0; j < n; j++) {
     y[j] = a * x[j];
-    c0 += 0.0 * y[j];
+    chk += 0.0 * y[j];
   }
-  return c0 + c1;
+  return chk;
 }
 
 /* y = a x */
@@ -107,6 +102,14 @@ MK_INLINE void vcopy(double *restrict y, const double *restrict x, int n) {
 }
 
 #define VCOPY(y, x, n) ((n) == 6 ? vcopy(y, x, 6) : vcopy(y, x, n))
+
+/* y = x one double at a time, for x a kernel has just written (the
+ * store-forwarding note at vscale_chk) */
+static inline void scopy(double *y, const double *x, int n) {
+  int j;
+  for (j = 0; j < n; j++)
+    y[j] = x[j];
+}
 
 /* ------------------------------------------------------------------ */
 /* Point evaluations                                                    */
@@ -386,7 +389,7 @@ static int colloc_nodes(mrt_colloc *C, const double *x, int jac, int hit) {
                              Fup)
                 : point_f(C, k, C->tau[p], y, C->F + (size_t)p * n))
           return 1;
-        VCOPY(fn, C->f, n);
+        scopy(fn, C->f, n);
       }
     }
   }
@@ -650,7 +653,7 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
         return 1;
       if (iv->stg) {
         VCOPY(iv->stg + (size_t)q * n, y, n);
-        VCOPY(iv->stg + (size_t)(3 + q) * n, C->f, n);
+        scopy(iv->stg + (size_t)(3 + q) * n, C->f, n);
       }
     }
   }
