@@ -304,6 +304,7 @@ static void colloc_at(mrt_colloc *C, const double *x) {
 }
 
 static int cache_vectors(const mrt_colloc *C);
+static const mrt_scheme mirk6;
 
 void mrt_colloc_bounds(mrt_colloc *C, const double *x) {
   colloc_at(C, x);
@@ -336,6 +337,19 @@ static int cache_hit(const mrt_colloc *C, const double *x) {
   return C->sc_ok && C->sc_sch == C->sch &&
          memcmp(x, C->sc_x, sizeof(double) * (size_t)C->N * C->n) == 0 &&
          cache_vectors(C);
+}
+
+int mrt_colloc_stage_cache(const mrt_colloc *C, const double *x,
+                           const double *par, const double *unk,
+                           const double **fn, const double **st) {
+  if (!cache_hit(C, x) || C->sc_sch != &mirk6 ||
+      (C->n_param &&
+       memcmp(par, C->cbp, sizeof(double) * (size_t)C->n_param) != 0) ||
+      (C->nu && memcmp(unk, C->cbu, sizeof(double) * (size_t)C->nu) != 0))
+    return 0;
+  *fn = C->sc_fn;
+  *st = C->sc_st;
+  return 1;
 }
 
 static void cache_keep(mrt_colloc *C, const double *x) {

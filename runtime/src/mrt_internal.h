@@ -62,6 +62,12 @@ void mrt_view_of(const mrt_view *W, const double *par, const double *unk,
 const double *mrt_view_sol(const mrt_view *W, const double *par,
                            const mrt_solution *s, mrt_solution *out,
                            double *work);
+/* mrt_outputs with mirk6's rhs values taken from the stage cache where
+ * fn (the rhs at every node [N n]) and st (per interval [6n]: the three
+ * stages' states, then their rhs; mrt_colloc_stage_cache) are not NULL:
+ * no rhs call for the integrals.  NULL, NULL: mrt_outputs. */
+int mrt_outputs_cached(const mrt_problem *P, const double *par,
+                       mrt_solution *sol, const double *fn, const double *st);
 /* mrt_outputs of a view's solution. */
 int mrt_outputs_view(const mrt_problem *P, const mrt_view *W,
                      const double *par, mrt_solution *sol);
@@ -103,6 +109,12 @@ const mrt_scheme *mrt_scheme_lobatto3(void);
 /* 6th-order mono-implicit Runge-Kutta (Cash & Singhal's MIRK6): explicit
  * stages, so the same two-block interval pattern as Simpson. */
 const mrt_scheme *mrt_scheme_mirk6(void);
+/* The stage cache of C when it holds mirk6's stages at node values x
+ * with the callbacks' vectors par, unk (compared bit for bit): 1 and
+ * *fn, *st as mrt_outputs_cached wants them; else 0. */
+int mrt_colloc_stage_cache(const mrt_colloc *C, const double *x,
+                           const double *par, const double *unk,
+                           const double **fn, const double **st);
 /* mirk6's stages on [ta, ta + ht] of phase k (in t; fa/fb the rhs at
  * the nodes): Y [3n] at t = ta + ht/4, ta + 3ht/4, ta + ht/2 and F [3n]
  * the rhs at the first two, with f5 also at the third.  The outputs'

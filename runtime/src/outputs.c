@@ -54,6 +54,11 @@ static void upd_ext(double *acc, int kind, double v) {
 }
 
 int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
+  return mrt_outputs_cached(P, par, sol, NULL, NULL);
+}
+
+int mrt_outputs_cached(const mrt_problem *P, const double *par,
+                       mrt_solution *sol, const double *fn, const double *st) {
   const int n = P->n_state, m = P->n_phase, na = P->n_agg;
   const int nq = P->n_oexpr > 0 ? P->n_oexpr : 1;
   const double *unk = sol->unk;
@@ -101,8 +106,12 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
     int need_int = 0, need_mm = 0; /* this phase's aggregate kinds */
     int first = sol->off[k], last = sol->off[k + 1] - 1;
     double ta = W.start[k] + len * sol->tau[first];
+    const double *fa = W.fa, *fb;
     P->oexpr(k, ta, sol->y + (size_t)first * n, par, unk, W.qa);
-    P->rhs(k, ta, sol->y + (size_t)first * n, par, unk, W.fa);
+    if (fn)
+      fa = fn + (size_t)first * n;
+    else
+      P->rhs(k, ta, sol->y + (size_t)first * n, par, unk, W.fa);
     for (a = 0; a < na; a++) {
       const mrt_agg *g = &P->aggs[a];
       if (g->phase == k && g->kind == MRT_AGG_START)
@@ -120,28 +129,43 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
       double tb = W.start[k] + len * sol->tau[p + 1];
       double ht = tb - ta;
       double *sw;
-      P->rhs(k, tb, yb, par, unk, W.fb);
+      const double *Y = W.y3, *F = W.mf; /* the stages' states and rhs */
+      int stg = 0, mid = 0, j;
+      if (fn) {
+        fb = fn + (size_t)(p + 1) * n;
+      } else {
+        P->rhs(k, tb, yb, par, unk, W.fb);
+        fb = W.fb;
+      }
       P->oexpr(k, tb, yb, par, unk, W.qb);
       /* mirk6: the stages (Y3, Y4, Y5 at s = 1/4, 3/4, 1/2) for the
        * integrals, the extension's midpoint for MIN/MAX; otherwise (or
-       * where a stage is not finite) the Hermite midpoint */
-      int stg = mk && (need_int || need_mm) &&
-                !mrt_mirk6_stages(P, k, ta, ht, par, unk, ya, yb, W.fa, W.fb,
-                                  W.y3, W.mf, need_mm);
-      int mid = 0;
+       * where a stage is not finite) the Hermite midpoint; from the
+       * stage cache where given (the residual's stages: in tau there, so
+       * they agree with the ones computed here to roundoff) */
+      if (mk && (need_int || need_mm) && st) {
+        Y = st + (size_t)p * 6 * n;
+        F = Y + 3 * n;
+        for (j = 0; j < 3 * n && isfinite(Y[j]); j++)
+          ;
+        stg = j == 3 * n;
+      } else if (mk && (need_int || need_mm)) {
+        stg = !mrt_mirk6_stages(P, k, ta, ht, par, unk, ya, yb, fa, fb, W.y3,
+                                W.mf, need_mm);
+      }
       if (stg && need_int) {
-        P->oexpr(k, ta + 0.25 * ht, W.y3, par, unk, W.q1);
-        P->oexpr(k, ta + 0.75 * ht, W.y3 + n, par, unk, W.q3);
-        P->oexpr(k, ta + 0.5 * ht, W.y3 + 2 * n, par, unk, W.q5);
+        P->oexpr(k, ta + 0.25 * ht, Y, par, unk, W.q1);
+        P->oexpr(k, ta + 0.75 * ht, Y + n, par, unk, W.q3);
+        P->oexpr(k, ta + 0.5 * ht, Y + 2 * n, par, unk, W.q5);
       }
       if (stg && need_mm &&
-          !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb, W.fa, W.fb, W.mf,
-                           W.ym, W.mw)) {
+          !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb, fa, fb, F, W.ym,
+                           W.mw)) {
         P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
         mid = 1;
       }
       if (!mid && (!stg || need_mm)) {
-        hermite(n, 0.5, ht, ya, yb, W.fa, W.fb, W.ym);
+        hermite(n, 0.5, ht, ya, yb, fa, fb, W.ym);
         P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
       }
       for (a = 0; a < na; a++) {
@@ -171,7 +195,7 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
             if (sg * A < 0.0) {
               double s = -B / (2.0 * A);
               if (s > 0.0 && s < 1.0) {
-                hermite(n, s, ht, ya, yb, W.fa, W.fb, W.ym);
+                hermite(n, s, ht, ya, yb, fa, fb, W.ym);
                 P->oexpr(k, ta + s * ht, W.ym, par, unk, W.qv);
                 upd_ext(&W.agg[a], g->kind, W.qv[g->expr]);
               }
@@ -180,9 +204,12 @@ int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
         }
       }
       /* the next interval starts where this one ends */
-      sw = W.fa;
-      W.fa = W.fb;
-      W.fb = sw;
+      if (!fn) {
+        sw = W.fa;
+        W.fa = W.fb;
+        W.fb = sw;
+      }
+      fa = fb;
       sw = W.qa;
       W.qa = W.qb;
       W.qb = sw;

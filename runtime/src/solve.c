@@ -352,12 +352,20 @@ static int store(mrt_solver *S, const double *par, mrt_solution *sol,
     for (p = C->off[k]; p < C->off[k + 1]; p++)
       sol->t[p] = C->start[k] + C->len[k] * C->tau[p];
   sol->stats = *st;
-  if (C->W) { /* the outputs of the problem's own vectors */
-    mrt_solution b = *sol;
-    b.unk = C->bunk;
-    return mrt_outputs(S->P, C->bpar, &b);
+  {
+    /* mirk6's rhs at the nodes and stages from the last residual's cache
+     * where it is of this point (outputs.c) */
+    const double *fn = NULL, *sg = NULL;
+    const double *op = C->W ? C->bpar : par, *ou = C->W ? C->bunk : sol->unk;
+    if (!op || !mrt_colloc_stage_cache(C, S->xw, op, ou, &fn, &sg))
+      fn = sg = NULL;
+    if (C->W) { /* the outputs of the problem's own vectors */
+      mrt_solution b = *sol;
+      b.unk = C->bunk;
+      return mrt_outputs_cached(S->P, C->bpar, &b, fn, sg);
+    }
+    return mrt_outputs_cached(S->P, par, sol, fn, sg);
   }
-  return mrt_outputs(S->P, par, sol);
 }
 
 int mrt_solver_set_view(mrt_solver *S, const mrt_view *W, mrt_report *rep) {
