@@ -15,6 +15,8 @@
  * before, gave 3.7x (I1) and 28x (I2) and fails this).  With `nomax` the MAX aggregate is left
  * out (the integrals then take the path without the extension).  With
  * lobatto3 (Simpson on the Hermite midpoint): 4 +- 0.3 on N = 10 .. 80.
+ * Each solve's outputs (from the stage cache for mirk6) must equal
+ * mrt_outputs' fresh ones to 1e-13 relative.
  * M is checked to 1e-5 relative at N = 5 (mid-interval: the vertex of
  * the Hermite search, O(h^4), gives 6.5e-6) and to 1e-9 at N = 40 (a
  * node; N = 5 and 40 are extra solves).
@@ -130,6 +132,17 @@ int main(int argc, char **argv) {
         e = fmax(e, fmax(fabs(sol.y[2 * j] - y0), fabs(sol.y[2 * j + 1] - y1)));
       }
       enode[i] = e;
+      {
+        /* mrt_solve's outputs come from the stage cache (mirk6); computed
+         * afresh they must agree to roundoff */
+        double keep[3];
+        memcpy(keep, sol.out, sizeof keep);
+        bad += tu_req(mrt_outputs(&P, par, &sol) == MRT_OK,
+                      "mrt_outputs failed");
+        for (int o = 0; o < 3; o++)
+          bad += tu_rel("outputs afresh against the solve's", sol.out[o],
+                        keep[o], 1e-13);
+      }
       err[i][0] = fabs(sol.out[0] - want[0]);
       err[i][1] = fabs(sol.out[1] - want[1]);
       printf("N = %3d: nodal error %.3e, I1 error %.3e, I2 error %.3e\n",
