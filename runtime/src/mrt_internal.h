@@ -62,6 +62,12 @@ void mrt_view_of(const mrt_view *W, const double *par, const double *unk,
 const double *mrt_view_sol(const mrt_view *W, const double *par,
                            const mrt_solution *s, mrt_solution *out,
                            double *work);
+/* mrt_outputs with mirk6's rhs values taken from the stage cache where
+ * fn (the rhs at every node [N n]) and st (per interval [6n]: the three
+ * stages' states, then their rhs; mrt_colloc_stage_cache) are not NULL:
+ * no rhs call for the integrals.  NULL, NULL: mrt_outputs. */
+int mrt_outputs_cached(const mrt_problem *P, const double *par,
+                       mrt_solution *sol, const double *fn, const double *st);
 /* mrt_outputs of a view's solution. */
 int mrt_outputs_view(const mrt_problem *P, const mrt_view *W,
                      const double *par, mrt_solution *sol);
@@ -103,14 +109,28 @@ const mrt_scheme *mrt_scheme_lobatto3(void);
 /* 6th-order mono-implicit Runge-Kutta (Cash & Singhal's MIRK6): explicit
  * stages, so the same two-block interval pattern as Simpson. */
 const mrt_scheme *mrt_scheme_mirk6(void);
-/* mirk6's O(h^6) continuous extension on [ta, ta + ht] of phase k (in
- * t, fa/fb the rhs at the nodes) at t = ta + ht/4, ta + ht/2, ta + 3ht/4
- * into y [3n]; work [6n].  For the outputs' quadrature (outputs.c).
+/* The stage cache of C when it holds mirk6's stages at node values x
+ * with the callbacks' vectors par, unk (compared bit for bit): 1 and
+ * *fn, *st as mrt_outputs_cached wants them; else 0. */
+int mrt_colloc_stage_cache(const mrt_colloc *C, const double *x,
+                           const double *par, const double *unk,
+                           const double **fn, const double **st);
+/* mirk6's stages on [ta, ta + ht] of phase k (in t; fa/fb the rhs at
+ * the nodes): Y [3n] at t = ta + ht/4, ta + 3ht/4, ta + ht/2 and F [3n]
+ * the rhs at the first two, with f5 also at the third.  The outputs'
+ * integrals are the scheme's own quadrature on them (outputs.c).
+ * Returns 1 when a stage value is not finite. */
+int mrt_mirk6_stages(const mrt_problem *P, int k, double ta, double ht,
+                     const double *par, const double *unk, const double *ya,
+                     const double *yb, const double *fa, const double *fb,
+                     double *Y, double *F, int f5);
+/* mirk6's O(h^6) continuous extension at t = ta + ht/2 into y [n], from
+ * mrt_mirk6_stages' F (with f5); work [6n].  For MIN/MAX (outputs.c).
  * Returns 1 when a value is not finite. */
 int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
                     const double *par, const double *unk, const double *ya,
                     const double *yb, const double *fa, const double *fb,
-                    double *y, double *work);
+                    const double *F, double *y, double *work);
 /* The scheme of an mrt_scheme_kind (MRT_SCHEME_DEFAULT: lobatto3). */
 const mrt_scheme *mrt_scheme_get(int kind);
 /* Doubles of scheme scratch (mrt_colloc.swork) for n states and nu
