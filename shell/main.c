@@ -14,6 +14,13 @@
  * which Newton fails: specs/shell/pull.mem).  SIGINT/SIGTERM stop the
  * sweep between steps (the step being solved finishes); every converged
  * step is in the files, exit 130/143.
+ *
+ * MPI (`mpirun -n N`): every rank runs this whole function and every
+ * solve (ms_solve is collective, and its results are the same on every
+ * rank); only rank 0 opens and writes the CSV, the HDF5 file and the VTK
+ * files and prints (progress, errors after PetscInitialize).  Rank 0's
+ * output failures and a signal on any rank are made every rank's
+ * (all_ok, sync_stop) at the points where the ranks' paths could part.
  */
 #define _POSIX_C_SOURCE 200809L /* strdup, sigaction */
 #include "memshell.h"
@@ -38,6 +45,13 @@ typedef struct Cli {
 /* the signal that stopped the run (0: none); signals need a static */
 static volatile sig_atomic_t stop_signal;
 static void on_signal(int sig) { stop_signal = sig; }
+
+/* an error message: rank 0's */
+#define ERR(...)                                                               \
+  do {                                                                         \
+    if (root)                                                                  \
+      fprintf(stderr, __VA_ARGS__);                                            \
+  } while (0)
 
 #define OPTIONS "--set, --sweep, --relax, --mesh, --degree, --updates, " \
                 "--csv, --h5, --no-h5, --vtk, -q, --help"
@@ -75,7 +89,32 @@ static void usage(const memshell_problem *p, FILE *fp) {
             p->params[i].doc);
 }
 
+/* rank 0, or before PetscInitialize (every rank, which cannot know) */
+static int is_root(void) {
+  PetscBool init = PETSC_FALSE;
+  PetscMPIInt rank = 0;
+  PetscInitialized(&init);
+  if (init)
+    MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  return rank == 0;
+}
+
+/* rank 0's ok (nonzero) on every rank */
+static int all_ok(int ok) {
+  MPI_Bcast(&ok, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+  return ok;
+}
+
+/* a signal that reached any rank reaches every rank's stop_signal */
+static void sync_stop(void) {
+  int sig = stop_signal;
+  MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
+  stop_signal = sig;
+}
+
 static int bad(const memshell_problem *p, const char *fmt, const char *arg) {
+  if (!is_root())
+    return 2;
   fprintf(stderr, "%s: error: ", p->name);
   fprintf(stderr, fmt, arg);
   fputs("\n", stderr);
@@ -178,6 +217,8 @@ static int set_param(const memshell_problem *p, ms_shell *s, const char *nv) {
   name[eq - nv] = 0;
   int i = ms_param_index(s, name);
   if (i < 0) {
+    if (!is_root())
+      return 2;
     fprintf(stderr, "%s: error: --set %s: no parameter '%s'; the parameters:",
             p->name, nv, name);
     for (int k = 0; k < p->n_param; k++)
@@ -324,6 +365,9 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
     fprintf(stderr, "%s: error: PETSc did not initialize\n", p->name);
     return 1;
   }
+  int root = is_root();
+  if (!root)
+    c.quiet = 1;
   ms_options o = {.degree = c.degree, .n_elem = {c.ne[0], c.ne[1]},
                   .ref_updates = c.updates, .verbose = !c.quiet};
   ms_shell *s = NULL;
@@ -347,7 +391,7 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   sigaction(SIGTERM, &sa, NULL);
   rc = 1;
   if (ms_create(p, NULL, &o, &s)) {
-    fprintf(stderr, "%s: error: %s\n", p->name, s ? ms_message(s) : "out of memory");
+    ERR("%s: error: %s\n", p->name, s ? ms_message(s) : "out of memory");
     goto done;
   }
   for (int i = 0; i < c.n_set; i++)
@@ -426,30 +470,30 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   }
   double rx_own = irx >= 0 ? ms_params(s)[irx] : 0;
   nstep = isw >= 0 ? nsw + 1 : 1;
-  if (use_csv_file) {
+  if (use_csv_file && root) {
     fp = fopen(c.csv, "w");
-    if (!fp) {
-      fprintf(stderr, "%s: error: cannot write %s: %s\n", p->name, c.csv,
+    if (!fp)
+      ERR("%s: error: cannot write %s: %s\n", p->name, c.csv,
               strerror(errno));
-      goto done;
-    }
-  } else if (c.csv || !c.quiet) {
+  } else if (root && (c.csv || !c.quiet)) {
     fp = stdout;
   }
+  if (!all_ok(!use_csv_file || fp != NULL))
+    goto done;
   R = calloc((size_t)ms_ndof(s), sizeof *R);
   before = calloc((size_t)ms_ndof(s), sizeof *before);
   save = calloc((size_t)ms_ndof(s), sizeof *save);
   files = calloc((size_t)nstep, sizeof *files);
   steps = calloc((size_t)nstep, sizeof *steps);
   if (!R || !before || !save || !files || !steps) {
-    fprintf(stderr, "%s: error: out of memory\n", p->name);
+    ERR("%s: error: out of memory\n", p->name);
     goto done;
   }
   ncol = NCOL + ms_extra_columns(s, NULL, NULL);
   names = calloc((size_t)ncol, sizeof *names);
   vals = calloc((size_t)ncol, sizeof *vals);
   if (!names || !vals) {
-    fprintf(stderr, "%s: error: out of memory\n", p->name);
+    ERR("%s: error: out of memory\n", p->name);
     goto done;
   }
   memcpy(names, col_names, sizeof col_names);
@@ -463,15 +507,19 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   if (isw >= 0)
     ms_set_param(s, isw, a);
   if (!c.no_h5) {
+    int ok = 1;
     ms_h5_header hd = {isw >= 0 ? p->params[isw].name : "", isw,
                        isw >= 0 ? a : 0, isw >= 0 ? b : 0, nstep, ncol,
                        names};
-    if (ms_h5_open(&h5, h5path, s, &hd, h5msg, sizeof h5msg)) {
-      fprintf(stderr, "%s: error: %s\n", p->name, h5msg);
-      goto done;
+    if (root && ms_h5_open(&h5, h5path, s, &hd, h5msg, sizeof h5msg)) {
+      ERR("%s: error: %s\n", p->name, h5msg);
+      ok = 0;
     }
+    if (!all_ok(ok))
+      goto done;
   }
   for (k = 0; k < nstep; k++) {
+    sync_stop();
     if (stop_signal)
       break;
     int its = 0, fail = 0, halvings = 0;
@@ -498,6 +546,7 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
           memcpy(save, ms_state(s), (size_t)ms_ndof(s) * sizeof *save);
           continue;
         }
+        sync_stop();
         if (k == 0 || halvings == MAX_HALVINGS || stop_signal)
           break;
         halvings++;
@@ -517,7 +566,7 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
                isw >= 0 ? " of the sweep in " : "",
                isw >= 0 ? p->params[isw].name : "", ms_message(s),
                halvings ? " (also after halving the step)" : "");
-      fprintf(stderr, "%s: error: %s\n", p->name, msg);
+      ERR("%s: error: %s\n", p->name, msg);
       failed = k;
       break;
     }
@@ -529,24 +578,27 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       csv_row(fp, p, ms_params(s), v, ncol);
       fflush(fp);
     }
+    int ok = 1;
     if (h5 && ms_h5_step(h5, s, isw >= 0 ? steps[k] : 0, v, its, secs, h5msg,
                          sizeof h5msg)) {
-      fprintf(stderr, "%s: error: %s\n", p->name, h5msg);
+      ERR("%s: error: %s\n", p->name, h5msg);
       snprintf(msg, sizeof msg, "%s", h5msg);
-      failed = k;
-      break;
+      ok = 0;
     }
-    if (c.vtk) {
+    if (ok && c.vtk) {
       char path[4096];
       snprintf(path, sizeof path, isw >= 0 ? "%s_%d.vts" : "%s.vts", c.vtk, k);
       const char *base = strrchr(path, '/');
       files[k] = strdup(base ? base + 1 : path);
-      if (!files[k] || ms_write_vts(s, path, 4)) {
-        snprintf(msg, sizeof msg, "%s", ms_message(s));
-        fprintf(stderr, "%s: error: %s\n", p->name, msg);
-        failed = k;
-        break;
+      if (!files[k] || (root && ms_write_vts(s, path, 4))) {
+        snprintf(msg, sizeof msg, "%s", files[k] ? ms_message(s) : "out of memory");
+        ERR("%s: error: %s\n", p->name, msg);
+        ok = 0;
       }
+    }
+    if (!all_ok(ok)) {
+      failed = k;
+      break;
     }
   }
   if (k == nstep) {
@@ -554,14 +606,14 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
     if (c.vtk && isw >= 0) {
       char path[4096];
       snprintf(path, sizeof path, "%s.pvd", c.vtk);
-      if (ms_write_pvd(path, nstep, (const char *const *)files, steps, msg,
+      if (root && ms_write_pvd(path, nstep, (const char *const *)files, steps, msg,
                        sizeof msg)) {
-        fprintf(stderr, "%s: error: %s\n", p->name, msg);
+        ERR("%s: error: %s\n", p->name, msg);
         rc = 1;
       }
     }
   } else if (stop_signal) {
-    fprintf(stderr, "%s: interrupted after %d converged steps\n", p->name, k);
+    ERR("%s: interrupted after %d converged steps\n", p->name, k);
     rc = 128 + stop_signal;
   }
 done:
@@ -570,13 +622,13 @@ done:
                                                                : "failed";
     int code = rc == 0 ? 0 : stop_signal && failed < 0 ? 12 : 1;
     if (ms_h5_close(h5, st, code, msg, failed, h5msg, sizeof h5msg)) {
-      fprintf(stderr, "%s: error: %s\n", p->name, h5msg);
+      ERR("%s: error: %s\n", p->name, h5msg);
       if (rc == 0)
         rc = 1;
     }
   }
   if (fp && fp != stdout && fclose(fp) != 0 && rc == 0) {
-    fprintf(stderr, "%s: error: writing %s failed\n", p->name, c.csv);
+    ERR("%s: error: writing %s failed\n", p->name, c.csv);
     rc = 1;
   }
   if (fp == stdout && fflush(stdout) != 0 && rc == 0)

@@ -24,6 +24,12 @@
  * q_e += k mean_e(J0 - 1) in ms__al_update), graded knots along, the
  * outputs.  The reference circle is scaled so that the spline ring's
  * mean radius is the surface's (tables()).
+ *
+ * MPI (solve.c): on > 1 rank ms__assemble takes this rank's contiguous
+ * share of the elements (and of each ring's), sums the residual and the
+ * energy over the ranks, and leaves the matrix entries to PETSc's stash;
+ * the other passes (outputs, area errors, radii) run whole on every rank
+ * over the whole state, so they need no reduction.
  */
 #include "shell_int.h"
 
@@ -552,9 +558,16 @@ static double norm3(const double *a) {
   return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
 }
 
-int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
-                 double *C, const ms_sink *K, double *energy, ms_kin_fn kfn,
-                 void *ctx) {
+/* MPI: whether item i of n (an element, a ring's element) is this rank's:
+ * contiguous ranges, every item when not split */
+static bool mine(const ms_shell *s, bool split, long long i, long long n) {
+  return !split || (i >= n * s->rank / s->size && i < n * (s->rank + 1) / s->size);
+}
+
+static int assemble_local(ms_shell *s, bool split, const double *x,
+                          const double *U, double *R, double *C,
+                          const ms_sink *K, double *energy, ms_kin_fn kfn,
+                          void *ctx) {
   const memshell_problem *pr = s->prob;
   bool tangent = K != NULL;
   int np1 = s->p + 1, n = s->nloc, nu = s->nu;
@@ -564,6 +577,9 @@ int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
   s->rabs = 0;
   for (int e1 = 0; e1 < s->ne[1]; e1++)
     for (int e0 = 0; e0 < s->ne[0]; e0++) {
+      if (!mine(s, split, (long long)e1 * s->ne[0] + e0,
+                (long long)s->ne[0] * s->ne[1]))
+        continue;
       local_dofs(s, e0, e1);
       memset(s->fe, 0, (size_t)n * sizeof *s->fe);
       if (tangent) {
@@ -604,6 +620,8 @@ int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
     const memshell_edge *eg = pr->edges + ed;
     int e1 = eg->ring ? s->ne[1] - 1 : 0;
     for (int e0 = 0; e0 < s->ne[0]; e0++) {
+      if (!mine(s, split, e0, s->ne[0]))
+        continue;
       local_dofs(s, e0, e1);
       memset(s->fe, 0, (size_t)n * sizeof *s->fe);
       if (tangent) {
@@ -663,7 +681,9 @@ int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
           for (int j = 0; j < nu; j++)
             s->cu[j] += wt * s->g[s->nk0 + j];
         }
-        if (pass == 0 || !tangent)
+        /* the value on every rank (no reduction), the row's entries from
+         * this rank's share of the ring */
+        if (pass == 0 || !tangent || !mine(s, split, e0, s->ne[0]))
           continue;
         if (K->dense) {
           double *row = K->dense + (size_t)(s->ndof + k) * (s->ndof + nu);
@@ -683,6 +703,40 @@ int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
       }
     if (C)
       C[k] = val;
+  }
+  if (energy)
+    *energy = E;
+  return 0;
+}
+
+int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
+                 double *C, const ms_sink *K, double *energy, ms_kin_fn kfn,
+                 void *ctx) {
+  bool split = s->size > 1 && !(K && K->dense);
+  double E = 0;
+  int bad = assemble_local(s, split, x, U, R, C, K, &E, kfn, ctx);
+  if (split) {
+    /* the lowest failing rank's message to all; then the sums */
+    int who = bad ? s->rank : s->size;
+    if (MPI_Allreduce(MPI_IN_PLACE, &who, 1, MPI_INT, MPI_MIN,
+                      PETSC_COMM_WORLD) != MPI_SUCCESS)
+      return ms__fail(s, "MPI_Allreduce failed in the assembly");
+    if (who < s->size) {
+      if (MPI_Bcast(s->msg, (int)sizeof s->msg, MPI_CHAR, who,
+                    PETSC_COMM_WORLD) != MPI_SUCCESS)
+        return ms__fail(s, "MPI_Bcast failed in the assembly");
+      return 1;
+    }
+    double sums[2] = {E, s->rabs};
+    if (MPI_Allreduce(MPI_IN_PLACE, sums, 2, MPI_DOUBLE, MPI_SUM,
+                      PETSC_COMM_WORLD) != MPI_SUCCESS ||
+        (R && MPI_Allreduce(MPI_IN_PLACE, R, s->ndof, MPI_DOUBLE, MPI_SUM,
+                            PETSC_COMM_WORLD) != MPI_SUCCESS))
+      return ms__fail(s, "MPI_Allreduce failed in the assembly");
+    E = sums[0];
+    s->rabs = sums[1];
+  } else if (bad) {
+    return 1;
   }
   if (energy)
     *energy = E;

@@ -62,6 +62,11 @@ struct ms_shell {
   SNES snes;
   Mat A;
   Vec xv, rv;
+  Vec xall;          /* the whole iterate on every rank */
+  VecScatter sc;     /* xv -> xall */
+  int rank, size;    /* PETSC_COMM_WORLD's, set by ms__petsc_setup (size 0
+                        before: ms__assemble then takes every element) */
+  PetscInt rlo, rhi; /* this rank's rows of the system */
   int petsc_ready;
   double fstart, fprev; /* ms_solve's first residual norm; the last
                            iteration's (the stagnation test, solve.c) */
@@ -73,7 +78,12 @@ struct ms_shell {
 int ms__fail(ms_shell *s, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 /* residual R (full, may be NULL) and tangent (sink, may be NULL) at x;
- * kin != NULL: the kinematics from kin instead of x */
+ * kin != NULL: the kinematics from kin instead of x.  On > 1 rank (after
+ * ms__petsc_setup) collective: each rank takes its share of the elements,
+ * the matrix sink gets only those (PETSc moves them), R and the energy
+ * are summed over the ranks (every rank gets the whole), the conditions'
+ * values are every rank's own; a failure on any rank fails all with its
+ * message.  A dense sink takes every element on every rank. */
 int ms__assemble(ms_shell *s, const double *x, const double *U, double *R,
                  double *C, const ms_sink *K, double *energy, ms_kin_fn kin,
                  void *ctx);

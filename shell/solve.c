@@ -15,7 +15,18 @@
  * or until the step is below update_tol): at the fixed point x = X the
  * stabilization exerts no force, and the solution is the unstabilized
  * one.  Only valid for energies that do not depend on the reference
- * otherwise (docs/shell.md).  This slice is sequential (PETSC_COMM_SELF).
+ * otherwise (docs/shell.md).
+ *
+ * MPI (PETSC_COMM_WORLD): the free components are split in contiguous
+ * ranges over the ranks, the bordered rows (the unknowns' conditions) are
+ * the last rank's; the Vecs and the MATAIJ (MPIAIJ on > 1 rank) are laid
+ * out so.  Every rank keeps the whole state: each residual and Jacobian
+ * evaluation gathers the iterate to all (VecScatterCreateToAll), every
+ * rank assembles its share of the elements (patch.c, ms__assemble) and
+ * the Jacobian's off-process entries travel through PETSc's stash; MUMPS
+ * factors in parallel.  So every rank takes the same decisions (the
+ * reference-update loop, the step halving), and scalar outputs need no
+ * communication.  On one rank the layout is the sequential one.
  *
  * The unknowns of the system are the free components, then the global
  * unknowns (rows nfree + k: their conditions); the matrix is marked
@@ -37,6 +48,7 @@
   } while (0)
 
 static void expand(ms_shell *s, const PetscScalar *xf, double *x, double *U) {
+  /* xf: the whole vector (s->xall, gathered) */
   for (int d = 0; d < s->ndof; d++)
     if (s->free_of[d] >= 0)
       x[d] = xf[s->free_of[d]];
@@ -45,25 +57,40 @@ static void expand(ms_shell *s, const PetscScalar *xf, double *x, double *U) {
     U[k] = xf[s->nfree + k];
 }
 
+/* the iterate xv gathered to every rank (s->xall) and expanded into the
+ * full state s->xs and the unknowns s->Us */
+static PetscErrorCode gather(ms_shell *s, Vec xv) {
+  const PetscScalar *xa;
+  PetscCall(VecScatterBegin(s->sc, xv, s->xall, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterEnd(s->sc, xv, s->xall, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGetArrayRead(s->xall, &xa));
+  expand(s, xa, s->xs, s->Us);
+  PetscCall(VecRestoreArrayRead(s->xall, &xa));
+  return 0;
+}
+
 static PetscErrorCode form_f(SNES snes, Vec xv, Vec fv, void *ctx) {
   (void)snes;
   ms_shell *s = ctx;
-  const PetscScalar *xa;
   PetscScalar *fa;
-  PetscCall(VecGetArrayRead(xv, &xa));
-  expand(s, xa, s->xs, s->Us);
-  PetscCall(VecRestoreArrayRead(xv, &xa));
+  PetscCall(gather(s, xv));
   if (ms__assemble(s, s->xs, s->Us, s->R, s->C, NULL, NULL, NULL, NULL))
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER, "%s", s->msg);
+  /* every rank has the whole residual (ms__assemble's reduction): this
+   * rank's rows [lo, hi) of it */
+  PetscInt lo = s->rlo, hi = s->rhi;
   PetscCall(VecGetArray(fv, &fa));
   /* a tied (slope) pair shares one unknown: its residual is their sum */
-  for (int k = 0; k < s->nfree; k++)
+  for (PetscInt k = 0; k < hi - lo; k++)
     fa[k] = 0;
-  for (int d = 0; d < s->ndof; d++)
-    if (s->free_of[d] >= 0)
-      fa[s->free_of[d]] += s->R[d];
+  for (int d = 0; d < s->ndof; d++) {
+    int i = s->free_of[d];
+    if (i >= lo && i < hi)
+      fa[i - lo] += s->R[d];
+  }
   for (int k = 0; k < s->nu; k++)
-    fa[s->nfree + k] = s->C[k];
+    if (s->nfree + k >= lo && s->nfree + k < hi)
+      fa[s->nfree + k - lo] = s->C[k];
   PetscCall(VecRestoreArray(fv, &fa));
   return 0;
 }
@@ -72,10 +99,7 @@ static PetscErrorCode form_j(SNES snes, Vec xv, Mat A, Mat P, void *ctx) {
   (void)snes;
   (void)A;
   ms_shell *s = ctx;
-  const PetscScalar *xa;
-  PetscCall(VecGetArrayRead(xv, &xa));
-  expand(s, xa, s->xs, s->Us);
-  PetscCall(VecRestoreArrayRead(xv, &xa));
+  PetscCall(gather(s, xv));
   PetscCall(MatZeroEntries(P));
   ms_sink sk = {P, NULL};
   if (ms__assemble(s, s->xs, s->Us, NULL, NULL, &sk, NULL, NULL, NULL))
@@ -112,8 +136,22 @@ int ms__petsc_setup(ms_shell *s) {
     return ms__fail(s, "PETSc is not initialized: call PetscInitialize "
                     "before ms_solve");
   int p = s->p, n = s->nfree + s->nu;
-  PetscInt *nnz = NULL;
+  PetscMPIInt rank, size;
+  CHK(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
+  CHK(MPI_Comm_size(PETSC_COMM_WORLD, &size));
+  s->rank = rank;
+  s->size = size;
+  if (rank != 0) /* messages: rank 0's */
+    s->opt.verbose = 0;
+  /* this rank's rows: a contiguous range of the free components; the
+   * border rows (nfree ..) are the last rank's */
+  s->rlo = (PetscInt)((long long)s->nfree * rank / size);
+  s->rhi = rank == size - 1 ? n : (PetscInt)((long long)s->nfree * (rank + 1) / size);
+  PetscInt nl = s->rhi - s->rlo;
+  PetscInt *nnz = NULL, *dnz = NULL, *onz = NULL;
   CHK(PetscCalloc1(n > 0 ? n : 1, &nnz));
+  CHK(PetscCalloc1(nl > 0 ? nl : 1, &dnz));
+  CHK(PetscCalloc1(nl > 0 ? nl : 1, &onz));
   int nu = 2 * p + 1 < s->nc[0] ? 2 * p + 1 : s->nc[0];
   for (int d = 0; d < s->ndof; d++) {
     if (s->free_of[d] < 0)
@@ -129,15 +167,30 @@ int ms__petsc_setup(ms_shell *s) {
   /* a condition's row: its ring's two rows of elements, and the unknowns */
   for (int k = 0; k < s->nu; k++)
     nnz[s->nfree + k] = 3 * s->nc[0] * (2 * p + 2) + s->nu;
-  CHK(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz, &s->A));
+  /* the diagonal block's and the off-diagonal's share, bounded */
+  for (PetscInt i = 0; i < nl; i++) {
+    PetscInt c = nnz[s->rlo + i];
+    dnz[i] = c < nl ? c : nl;
+    onz[i] = c < n - nl ? c : n - nl;
+  }
+  CHK(MatCreate(PETSC_COMM_WORLD, &s->A));
+  CHK(MatSetSizes(s->A, nl, nl, n, n));
+  CHK(MatSetType(s->A, MATAIJ));
+  CHK(MatSeqAIJSetPreallocation(s->A, 0, nnz));
+  CHK(MatMPIAIJSetPreallocation(s->A, 0, dnz, 0, onz));
   CHK(PetscFree(nnz));
+  CHK(PetscFree(dnz));
+  CHK(PetscFree(onz));
   /* a pressure load or a condition makes the tangent non-symmetric */
   CHK(MatSetOption(s->A, MAT_SYMMETRIC,
                    s->prob->load || s->nu ? PETSC_FALSE : PETSC_TRUE));
   CHK(MatSetOption(s->A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
-  CHK(VecCreateSeq(PETSC_COMM_SELF, n, &s->xv));
+  CHK(VecCreate(PETSC_COMM_WORLD, &s->xv));
+  CHK(VecSetSizes(s->xv, nl, n));
+  CHK(VecSetType(s->xv, VECSTANDARD)); /* VECSEQ on one rank */
   CHK(VecDuplicate(s->xv, &s->rv));
-  CHK(SNESCreate(PETSC_COMM_SELF, &s->snes));
+  CHK(VecScatterCreateToAll(s->xv, &s->sc, &s->xall));
+  CHK(SNESCreate(PETSC_COMM_WORLD, &s->snes));
   CHK(SNESSetType(s->snes, SNESNEWTONLS));
   CHK(SNESSetFunction(s->snes, s->rv, form_f, s));
   CHK(SNESSetJacobian(s->snes, s->A, s->A, form_j, s));
@@ -164,17 +217,23 @@ void ms__petsc_free(ms_shell *s) {
   MatDestroy(&s->A);
   VecDestroy(&s->xv);
   VecDestroy(&s->rv);
+  VecScatterDestroy(&s->sc);
+  VecDestroy(&s->xall);
   s->petsc_ready = 0;
 }
 
 static int newton(ms_shell *s, int *its) {
   PetscScalar *xa;
+  PetscInt lo = s->rlo, hi = s->rhi;
   CHK(VecGetArray(s->xv, &xa));
-  for (int d = 0; d < s->ndof; d++)
-    if (s->free_of[d] >= 0)
-      xa[s->free_of[d]] = s->x[d];
+  for (int d = 0; d < s->ndof; d++) {
+    int i = s->free_of[d];
+    if (i >= lo && i < hi)
+      xa[i - lo] = s->x[d];
+  }
   for (int k = 0; k < s->nu; k++)
-    xa[s->nfree + k] = s->U[k];
+    if (s->nfree + k >= lo && s->nfree + k < hi)
+      xa[s->nfree + k - lo] = s->U[k];
   CHK(VecRestoreArray(s->xv, &xa));
   PetscErrorCode ierr = SNESSolve(s->snes, NULL, s->xv);
   if (ierr)
@@ -201,9 +260,11 @@ static int newton(ms_shell *s, int *its) {
                     SNESConvergedReasons[why], (int)it, (double)fn,
                     s->prob->energy_line);
   const PetscScalar *xr;
-  CHK(VecGetArrayRead(s->xv, &xr));
+  CHK(VecScatterBegin(s->sc, s->xv, s->xall, INSERT_VALUES, SCATTER_FORWARD));
+  CHK(VecScatterEnd(s->sc, s->xv, s->xall, INSERT_VALUES, SCATTER_FORWARD));
+  CHK(VecGetArrayRead(s->xall, &xr));
   expand(s, xr, s->x, s->U);
-  CHK(VecRestoreArrayRead(s->xv, &xr));
+  CHK(VecRestoreArrayRead(s->xall, &xr));
   return 0;
 }
 
