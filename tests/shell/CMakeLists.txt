@@ -103,3 +103,11 @@ target_link_libraries(shell_pull_test PRIVATE memshell)
 add_test(NAME shell_pull_fd COMMAND shell_pull_test)
 set_tests_properties(shell_pull_fd PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# (shmpi) libmemshell under `mpirun -n 2` against `mpirun -n 1`: the tube
+# and the pull sweeps' CSV columns to 1e-6 relative, rank 0's HDF5 file
+add_test(NAME shell_mpi
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_mpi.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mpi)
+set_tests_properties(shell_mpi PROPERTIES LABELS shell SKIP_RETURN_CODE 77
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
