@@ -12,7 +12,8 @@
 # (where the rounding-floor stopping test ends a solve depends on the
 # summation order: within 3 iterations a step); and, for n = 2, the HDF5
 # file written by rank 0 alone: status ok, one summary row a step equal to
-# the CSV's.  Skipped (exit 77) only when mpirun is missing.
+# the CSV's; the distributed Jacobian against finite differences (below).
+# Skipped (exit 77) only when mpirun is missing.
 set -euo pipefail
 memc=$1 src=$2 work=$3
 if ! command -v mpirun >/dev/null; then
@@ -26,6 +27,23 @@ mpi="mpirun --oversubscribe"
 for n in 1 2; do
   $mpi -n $n ./shell_tube -q --mesh 8x12 --sweep r_p=20:16:2 --csv tube$n.csv --h5 tube$n.h5
   $mpi -n $n ./pull -q --mesh 8x8 --set mu=1 --updates 10 --sweep h=0:2:2 --csv pull$n.csv --h5 pull$n.h5
+done
+# the distributed Jacobian (the elements split over 2 ranks, the border
+# rows, PETSc's stash) against PETSc's finite differences of the
+# distributed residual, -snes_test_jacobian, one Newton iteration (so the
+# solve "fails": exit 1 expected): ||J - Jfd||_F / ||J||_F < 1e-6
+# (measured 1.7e-8, the differences' own error; with the conditions' rows
+# added by both ranks it is 2.4e-4)
+for prog in "shell_tube --mesh 6x4 --set r_p=18" "pull --mesh 6x6 --set h=1"; do
+  $mpi -n 2 ./$prog -q --no-h5 --updates 0 -snes_test_jacobian -snes_max_it 1 \
+    >fd.txt 2>&1 || true
+  /usr/bin/python3 - "$prog" <<'PY'
+import re, sys
+r = [float(m) for m in re.findall(r"\|\|J - Jfd\|\|_F/\|\|J\|\|_F = ([0-9.eE+-]+)", open("fd.txt").read())]
+print("%s, -n 2: ||J - Jfd||_F/||J||_F = %s" % (sys.argv[1], r))
+if not r or not max(r) < 1e-6:
+    print("FAIL the distributed Jacobian against finite differences"); sys.exit(1)
+PY
 done
 /usr/bin/python3 - <<'PY'
 import csv, sys
