@@ -109,5 +109,5 @@ set_tests_properties(shell_pull_fd PROPERTIES LABELS shell
 add_test(NAME shell_mpi
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_mpi.sh $<TARGET_FILE:memc>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mpi)
-set_tests_properties(shell_mpi PROPERTIES LABELS shell SKIP_RETURN_CODE 77
+set_tests_properties(shell_mpi PROPERTIES LABELS shell SKIP_RETURN_CODE 77 TIMEOUT 900
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

@@ -12,7 +12,8 @@
 # (where the rounding-floor stopping test ends a solve depends on the
 # summation order: within 3 iterations a step); and, for n = 2, the HDF5
 # file written by rank 0 alone: status ok, one summary row a step equal to
-# the CSV's; the distributed Jacobian against finite differences (below).
+# the CSV's; the distributed Jacobian against finite differences and a
+# SIGINT to one rank (below).
 # Skipped (exit 77) only when mpirun is missing.
 set -euo pipefail
 memc=$1 src=$2 work=$3
@@ -45,6 +46,32 @@ if not r or not max(r) < 1e-6:
     print("FAIL the distributed Jacobian against finite differences"); sys.exit(1)
 PY
 done
+# a SIGINT to one rank (rank 0 or 1, whichever pgrep lists first) stops
+# every rank between steps: exit 130, rank 0's HDF5 file "interrupted"
+# with the rows of the CSV (sync_stop in shell/main.c)
+$mpi -n 2 ./shell_tube -q --mesh 8x12 --sweep r_p=20:12:40 --csv int.csv --h5 int.h5 \
+  >int.txt 2>&1 &
+mp=$!
+for _ in $(seq 600); do
+  [ "$(wc -l <int.csv 2>/dev/null || echo 0)" -ge 2 ] && break
+  sleep 0.1
+done
+rank=$(pgrep -P $mp | head -1)
+kill -INT "$rank"
+rc=0
+wait $mp || rc=$?
+/usr/bin/python3 - "$rc" <<'PY'
+import csv, sys, h5py
+rc = int(sys.argv[1])
+rows = len(list(csv.DictReader(open("int.csv"))))
+f = h5py.File("int.h5", "r")
+st = f.attrs["status"]
+st = st.decode() if isinstance(st, bytes) else str(st)
+n = f["summary/value"].shape[0]
+print("SIGINT to one rank: exit %d, HDF5 %s with %d rows, CSV %d rows" % (rc, st, n, rows))
+if rc != 130 or st != "interrupted" or n != rows or not 1 <= rows < 41:
+    print("FAIL the interrupted MPI run"); sys.exit(1)
+PY
 /usr/bin/python3 - <<'PY'
 import csv, sys
 bad = 0
