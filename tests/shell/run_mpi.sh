@@ -27,7 +27,7 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work"
 mpi="mpirun --oversubscribe"
 for n in 1 2; do
   $mpi -n $n ./shell_tube -q --mesh 8x12 --sweep r_p=20:16:2 --csv tube$n.csv --h5 tube$n.h5
-  $mpi -n $n ./pull -q --mesh 8x8 --set mu=1 --updates 10 --sweep h=0:2:2 --csv pull$n.csv --h5 pull$n.h5
+  $mpi -n $n ./pull -q --mesh 8x8 --set mu=1 --updates 10 --updates-fixed --sweep h=0:2:2 --csv pull$n.csv --h5 pull$n.h5
 done
 # the distributed Jacobian (the elements split over 2 ranks, the border
 # rows, PETSc's stash) against PETSc's finite differences of the
