@@ -11,6 +11,7 @@
  *   let NAME = EXPR
  *   surface cylinder radius EXPR length EXPR
  *   surface annulus inner EXPR outer EXPR
+ *   surface hemisphere radius EXPR hole EXPR
  *   mesh degree INT elements INT x INT [grade NUMBER]
  *   energy W = EXPR
  *   edge inner|outer W = EXPR
@@ -539,14 +540,18 @@ static void st_surface(Parser *P, Loc loc) {
     s->surface = 1, w1 = "radius", w2 = "length";
   } else if (is_id(P, "annulus")) {
     s->surface = 2, w1 = "inner", w2 = "outer";
+  } else if (is_id(P, "hemisphere")) {
+    s->surface = 3, w1 = "radius", w2 = "hole";
   } else {
-    diag_error(P->cc, P->loc, "surfaces: cylinder, annulus",
+    diag_error(P->cc, P->loc, "surfaces: cylinder, annulus, hemisphere",
                "unknown surface %s", describe(P));
     return;
   }
   next(P);
-  if (!expect_word(P, w1, s->surface == 1 ? "surface cylinder radius R length L"
-                                          : "surface annulus inner RI outer RO"))
+  static const char *const forms[] = {
+      "", "surface cylinder radius R length L", "surface annulus inner RI outer RO",
+      "surface hemisphere radius R hole RH"};
+  if (!expect_word(P, w1, forms[s->surface]))
     return;
   Loc l1 = P->loc;
   s->dims[0] = expr(P);

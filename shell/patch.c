@@ -23,7 +23,8 @@
  * one augmented-Lagrangian multiplier an element (xi[2]; the update
  * q_e += k mean_e(J0 - 1) in ms__al_update), graded knots along, the
  * outputs.  The reference circle is scaled so that the spline ring's
- * mean radius is the surface's (tables()).
+ * mean radius is the surface's (tables()); the hemisphere's meridian is
+ * the spline interpolating the arc at the Greville abscissae (meridian()).
  */
 #include "shell_int.h"
 
@@ -141,9 +142,54 @@ static void knots_along(int p, int n1, double G, double *Uv, double *hv) {
     hv[e] = Uv[e + p + 1] - Uv[e + p];
 }
 
+/* The hemisphere's meridian (r, z)(v), the polar angle linear in v from
+ * the hole (sin th = rh/R) to the equator, interpolated by the spline
+ * along at its Greville abscissae gv[0..n-1] (Schoenberg-Whitney: the
+ * collocation matrix is banded, totally positive, so Gauss elimination
+ * without pivoting is stable): rc, zc the control values.  O(h^(p+1)),
+ * unlike the control points on the arc, which are only O(h^2). */
+static int meridian(const ms_shell *s, const double *dims, const double *gv,
+                    double *rc, double *zc) {
+  int p = s->p, n = s->nc[1], w = 2 * p + 1;
+  double *M = calloc((size_t)n * w, sizeof *M), d[3 * 8];
+  if (!M)
+    return 1;
+  double R = dims[0], th = asin(dims[1] / dims[0]);
+  for (int k = 0; k < n; k++) {
+    int span = p;
+    while (span < n - 1 && s->Uv[span + 1] <= gv[k])
+      span++;
+    ders_basis(span, gv[k], p, s->Uv, d);
+    for (int a = 0; a <= p; a++)
+      M[(size_t)k * w + (span - p + a) - k + p] = d[a];
+    double t = th + (0.5 * 3.14159265358979323846 - th) * gv[k];
+    rc[k] = R * sin(t), zc[k] = R * cos(t);
+  }
+  for (int k = 0; k < n; k++) {          /* forward elimination in the band */
+    double piv = M[(size_t)k * w + p];
+    for (int i = k + 1; i <= k + p && i < n; i++) {
+      double f = M[(size_t)i * w + k - i + p] / piv;
+      if (f == 0)
+        continue;
+      for (int c = k; c <= k + p && c < n; c++)
+        M[(size_t)i * w + c - i + p] -= f * M[(size_t)k * w + c - k + p];
+      rc[i] -= f * rc[k], zc[i] -= f * zc[k];
+    }
+  }
+  for (int k = n - 1; k >= 0; k--) {
+    for (int c = k + 1; c <= k + p && c < n; c++) {
+      double m = M[(size_t)k * w + c - k + p];
+      rc[k] -= m * rc[c], zc[k] -= m * zc[c];
+    }
+    rc[k] /= M[(size_t)k * w + p], zc[k] /= M[(size_t)k * w + p];
+  }
+  free(M);
+  return 0;
+}
+
 /* knots: periodic around (Up, ne0 + 2p + 1 entries U_i = i - p); open
  * along (s->Uv, knots_along) */
-static void tables(ms_shell *s) {
+static int tables(ms_shell *s) {
   int p = s->p, n1 = s->ne[1];
   const double *Uv = s->Uv;
   double Up[64];
@@ -192,23 +238,42 @@ static void tables(ms_shell *s) {
   double rho = den / num;
   double dims[2];
   s->prob->surface_dims(s->par, dims);
+  int hemi = s->prob->surface == MEMSHELL_SURF_HEMISPHERE;
+  if (hemi && !(dims[1] > 0 && dims[1] < dims[0]))
+    return ms__fail(s, "surface hemisphere radius %g hole %g: needs 0 < hole < "
+                    "radius", dims[0], dims[1]);
+  double *gvs = calloc((size_t)3 * s->nc[1], sizeof *gvs);
+  if (!gvs)
+    return ms__fail(s, "out of memory for the reference surface");
+  double *rc = gvs + s->nc[1], *zc = rc + s->nc[1];
   for (int j = 0; j < s->nc[1]; j++) {
-    double gv = 0;
     for (int k = 1; k <= p; k++)
-      gv += Uv[j + k];
-    gv /= p;
+      gvs[j] += Uv[j + k];
+    gvs[j] /= p;
+  }
+  if (hemi && meridian(s, dims, gvs, rc, zc)) {
+    free(gvs);
+    return ms__fail(s, "out of memory for the reference surface");
+  }
+  for (int j = 0; j < s->nc[1]; j++) {
+    double gv = gvs[j];
     for (int i = 0; i < s->nc[0]; i++) {
       double th = th0 * (i - 0.5 * (p - 1));
       double *X = s->X0 + 3 * (i + s->nc[0] * j);
       if (s->prob->surface == MEMSHELL_SURF_CYLINDER) {
         X[0] = rho * dims[0] * cos(th), X[1] = rho * dims[0] * sin(th);
         X[2] = dims[1] * gv;
+      } else if (hemi) {
+        X[0] = rho * rc[j] * cos(th), X[1] = rho * rc[j] * sin(th);
+        X[2] = zc[j];
       } else {
         double r = rho * (dims[0] + (dims[1] - dims[0]) * gv);
         X[0] = r * cos(th), X[1] = r * sin(th), X[2] = 0;
       }
     }
   }
+  free(gvs);
+  return 0;
 }
 
 /* the dof of component c of control point i of ring r's row k (k = 0
@@ -324,7 +389,8 @@ int ms_create(const memshell_problem *p, const double *par,
   }
   gauss(s->nq, s->gx, s->gw);
   knots_along(s->p, s->ne[1], p->grade, s->Uv, s->hv);
-  tables(s);
+  if (tables(s))
+    return 1;
   memcpy(s->X, s->X0, (size_t)s->ndof * sizeof(double));
   p->fix_values(s->par, s->fixval);
   /* numbering: -1 fixed, -2 tied (a slope: the row-0 dof's index) */

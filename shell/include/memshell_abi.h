@@ -72,8 +72,12 @@ typedef void (*memshell_quant_fn)(const double *z, const double *ref,
 typedef enum memshell_surface_kind {
   MEMSHELL_SURF_CYLINDER = 1, /* dims: radius, length; X = (R cos 2pi u,
                                  R sin 2pi u, L v) */
-  MEMSHELL_SURF_ANNULUS = 2   /* dims: inner, outer radius; X = (r cos 2pi
+  MEMSHELL_SURF_ANNULUS = 2,  /* dims: inner, outer radius; X = (r cos 2pi
                                  u, r sin 2pi u, 0), r = ri + (ro - ri) v */
+  MEMSHELL_SURF_HEMISPHERE = 3 /* dims: radius R, hole radius rh < R; X =
+                                 R (sin t cos 2pi u, sin t sin 2pi u, cos t),
+                                 t = th + (pi/2 - th) v, sin th = rh / R:
+                                 the hole (v = 0) to the equator z = 0 */
 } memshell_surface_kind;
 
 typedef enum memshell_ring {

@@ -90,6 +90,16 @@ add_test(NAME shell_pull
 set_tests_properties(shell_pull PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 
+# (shcap) the hemisphere reference surface against the sphere's closed
+# forms; the 3D cap constriction (specs/shell/cap.mem) against specs/cap.mem
+shell_kernel(hemisphere)
+add_executable(shell_hemisphere_test hemisphere_test.c ${hemisphere_KERNEL})
+target_compile_options(shell_hemisphere_test PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(shell_hemisphere_test PRIVATE memshell)
+add_test(NAME shell_hemisphere COMMAND shell_hemisphere_test)
+set_tests_properties(shell_hemisphere PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
 # (sh2) the annulus of specs/shell/pull.mem: tangent, residual and the
 # ring reaction against central differences
 set(_pk ${CMAKE_CURRENT_BINARY_DIR}/shell_pull_kernel.c)
