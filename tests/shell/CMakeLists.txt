@@ -99,6 +99,11 @@ target_link_libraries(shell_hemisphere_test PRIVATE memshell)
 add_test(NAME shell_hemisphere COMMAND shell_hemisphere_test)
 set_tests_properties(shell_hemisphere PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+add_test(NAME shell_cap
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_cap.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cap)
+set_tests_properties(shell_cap PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 
 # (sh2) the annulus of specs/shell/pull.mem: tangent, residual and the
 # ring reaction against central differences

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# run_cap.sh MEMC SRCDIR WORKDIR -- the shipped 3D cap (specs/shell/
+# cap.mem) against its axisymmetric twin (specs/cap.mem with x_pole =
+# r_h/R0 = 0.05, the same hole), both built by this memc: a sweep of the
+# collar radius r_p = 20, 16, 12 nm (degree 3, 12 x 24 and 8 x 16
+# elements) against ./cap's sweep at rtol 1e-8 (1e-10 changes nothing at
+# these digits).  Asserted at 12 x 24: p_collar at 16 and 12 nm, E_bend
+# and the hole's height at all three, within 1e-3 relative of ./cap
+# (measured <= 1.3e-4); at rest (20 nm) p_collar is the hole's small
+# pressure (0.0093 pN/nm^2, not 0: the area 2 pi R0^2 with a hole is not a
+# hemisphere), asserted to 1e-3 of p_collar at 16 nm (measured 1.3e-4);
+# the rim's mean radius = r_p to 1e-9, the area constraint's error < 1e-8;
+# and the observed order of the p_collar and E_bend errors from 8 x 16 to
+# 12 x 24 at 16 and 12 nm within [3.3, 5.5] (degree 3: p + 1 = 4;
+# measured 3.9-4.2).
+set -euo pipefail
+memc=$1 src=$2 work=$3
+rm -rf "$work" && mkdir -p "$work" && cd "$work"
+"$memc" "$src/specs/shell/cap.mem" -o shell_cap
+"$memc" "$src/specs/cap.mem" -o cap
+./shell_cap -q --mesh 12x24 --sweep r_p=20:12:2 --csv shell.csv
+./shell_cap -q --mesh 8x16 --sweep r_p=20:12:2 --csv coarse.csv
+./cap --quiet --no-h5 --tol 1e-8 --set x_pole=0.05 --sweep r_p=20:12:2 --csv axi.csv
+/usr/bin/python3 - <<'PY'
+import csv, math, sys
+sh = list(csv.DictReader(open("shell.csv")))
+co = list(csv.DictReader(open("coarse.csv")))
+ax = [{k.split(" ")[0]: float(v) for k, v in r.items()} for r in csv.DictReader(open("axi.csv"))]
+bad = 0
+if len(sh) != 3 or len(co) != 3 or len(ax) != 3:
+    print("FAIL: %d, %d and %d rows, want 3" % (len(sh), len(co), len(ax))); sys.exit(1)
+p16 = ax[1]["p_collar"]
+for s, a in zip(sh, ax):
+    rp = float(s["r_p"])
+    if abs(rp - a["r_p"]) > 1e-12:
+        print("FAIL: r_p %s vs %s" % (s["r_p"], a["r_p"])); bad = 1
+    line = "r_p %4.1f:" % rp
+    for col, acol in (("p_collar", "p_collar"), ("E_bend", "E_bend"), ("height_nm", "height_nm")):
+        x, y = float(s[col]), a[acol]
+        if col == "p_collar" and rp == 20:
+            err, kind = abs(x - y) / p16, "of p(16)"
+        else:
+            err, kind = abs(x / y - 1), "rel"
+        line += " %s %.7g (axi %.7g, %s %.1e)" % (col, x, y, kind, err)
+        if not err < 1e-3:
+            print("FAIL %s at r_p = %g: %.3e" % (col, rp, err)); bad = 1
+    print(line)
+    er = abs(float(s["r_collar_nm"]) - rp) / rp
+    ea = float(s["area_err"])
+    print("   rim radius - r_p %.1e, area error %.1e, Newton its %s" % (er, ea, s["newton_its"]))
+    if not (er < 1e-9 and ea < 1e-8):
+        print("FAIL condition or area at r_p = %g" % rp); bad = 1
+for s, c, a in list(zip(sh, co, ax))[1:]:
+    line = "order 8x16 -> 12x24 at r_p %4.1f:" % float(s["r_p"])
+    for col in ("p_collar", "E_bend"):
+        y = a[col]
+        e1, e2 = abs(float(c[col]) - y), abs(float(s[col]) - y)
+        order = math.log(e1 / e2) / math.log(1.5)
+        line += " %s %.2f (%.1e -> %.1e)" % (col, order, e1 / abs(y), e2 / abs(y))
+        if not 3.3 <= order <= 5.5:
+            print("FAIL order of %s at r_p = %s: %.2f" % (col, s["r_p"], order)); bad = 1
+    print(line)
+sys.exit(bad)
+PY
