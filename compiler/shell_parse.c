@@ -557,7 +557,7 @@ static void st_surface(Parser *P, Loc loc) {
   s->dims[0] = expr(P);
   if (!s->dims[0] || !params_only(P, s->dims[0], l1, w1))
     return;
-  if (!expect_word(P, w2, NULL))
+  if (!expect_word(P, w2, forms[s->surface]))
     return;
   Loc l2 = P->loc;
   s->dims[1] = stmt_expr(P, NULL);

@@ -99,6 +99,11 @@ target_link_libraries(shell_hemisphere_test PRIVATE memshell)
 add_test(NAME shell_hemisphere COMMAND shell_hemisphere_test)
 set_tests_properties(shell_hemisphere PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+# a misspelt word of the hemisphere: file:line:col, caret, the form
+add_test(NAME shell_diag_surface
+  COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/bad_surface.mem --emit-c ${CMAKE_CURRENT_BINARY_DIR}/bad_surface.c)
+set_tests_properties(shell_diag_surface PROPERTIES LABELS shell
+  PASS_REGULAR_EXPRESSION "bad_surface.mem:7:29: error: expected 'hole', found 'holes'.*surface hemisphere radius R hole RH")
 add_test(NAME shell_cap
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_cap.sh $<TARGET_FILE:memc>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cap)
