@@ -90,6 +90,26 @@ add_test(NAME shell_pull
 set_tests_properties(shell_pull PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 
+# (shcap) the hemisphere reference surface against the sphere's closed
+# forms; the 3D cap constriction (specs/shell/cap.mem) against specs/cap.mem
+shell_kernel(hemisphere)
+add_executable(shell_hemisphere_test hemisphere_test.c ${hemisphere_KERNEL})
+target_compile_options(shell_hemisphere_test PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(shell_hemisphere_test PRIVATE memshell)
+add_test(NAME shell_hemisphere COMMAND shell_hemisphere_test)
+set_tests_properties(shell_hemisphere PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+# a misspelt word of the hemisphere: file:line:col, caret, the form
+add_test(NAME shell_diag_surface
+  COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/bad_surface.mem --emit-c ${CMAKE_CURRENT_BINARY_DIR}/bad_surface.c)
+set_tests_properties(shell_diag_surface PROPERTIES LABELS shell
+  PASS_REGULAR_EXPRESSION "bad_surface.mem:7:29: error: expected 'hole', found 'holes'.*surface hemisphere radius R hole RH")
+add_test(NAME shell_cap
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_cap.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cap)
+set_tests_properties(shell_cap PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
 # (sh2) the annulus of specs/shell/pull.mem: tangent, residual and the
 # ring reaction against central differences
 set(_pk ${CMAKE_CURRENT_BINARY_DIR}/shell_pull_kernel.c)
