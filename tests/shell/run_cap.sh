@@ -18,8 +18,8 @@ memc=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$memc" "$src/specs/shell/cap.mem" -o shell_cap
 "$memc" "$src/specs/cap.mem" -o cap
-./shell_cap -q --mesh 12x24 --sweep r_p=20:12:2 --csv shell.csv
-./shell_cap -q --mesh 8x16 --sweep r_p=20:12:2 --csv coarse.csv
+./shell_cap -q --mesh 12x24 --sweep r_p=20:12:2 --updates-fixed --csv shell.csv
+./shell_cap -q --mesh 8x16 --sweep r_p=20:12:2 --updates-fixed --csv coarse.csv
 ./cap --quiet --no-h5 --tol 1e-8 --set x_pole=0.05 --sweep r_p=20:12:2 --csv axi.csv
 /usr/bin/python3 - <<'PY'
 import csv, math, sys
