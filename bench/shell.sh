@@ -34,6 +34,6 @@ for k in sorted(f["steps"]):
     n, t = int(s.attrs["newton_its"]), float(s.attrs["seconds"])
     print("  step %s (sigma %.3f): %3d Newton iterations, %7.2f s, %.3f s an iteration"
           % (k, s.attrs["value"], n, t, t / n))
-r = f["summary/radius_nm"][:]
+r = f["summary/radius_mean_nm"][:]
 print("  rest radius %.6f nm (closed form %.6f)" % (r[-1], math.sqrt(20 / (4 * 0.11))))
 PY

@@ -98,7 +98,16 @@ typedef struct ShellSpec {
   Expr *al_k;      /* incompressible penalty (NULL: none) */
   Expr *al_q0;     /* its multipliers' start value (the tension guess) */
   Loc al_loc;
+  /* `sweep NAME from A to B steps N`: the program's default run
+   * (sweep_param -1: one solve) */
+  int sweep_param, sweep_steps;
+  double sweep_from, sweep_to;
 } ShellSpec;
+
+/* the version of shell/include/memshell_abi.h that shell_emit.c writes
+ * for (MEMSHELL_ABI_VERSION; the compiler includes nothing of the
+ * runtime, the emitted C checks the two agree) */
+#define SHELL_ABI_VERSION 3
 
 /* the first word of src (after comments and blanks) is `shell` */
 bool shell_is_shell(const Source *src);

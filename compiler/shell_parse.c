@@ -54,6 +54,8 @@ typedef struct Parser {
   double num;
   char punct;     /* T_PUNCT: the character; '^' also for "**" */
   Vec params, lets, fields, edges, fixes; /* Sym*, Let*, char*, ... */
+  const char *sweep_name; /* `sweep NAME ...`, resolved at the end */
+  Loc sweep_loc;
   Vec unks, conds, outs;                  /* Sym*, ShellCond*, ShellOut* */
   ShellSpec *s;
 } Parser;
@@ -591,6 +593,61 @@ static void st_mesh(Parser *P) {
   }
 }
 
+/* a signed number literal (a sweep's ends) */
+static bool num_arg(Parser *P, double *v, const char *what) {
+  double sign = 1;
+  Loc loc = P->loc;
+  if (is_punct(P, '-')) {
+    sign = -1;
+    next(P);
+  }
+  if (P->tok != T_NUM) {
+    diag_error(P->cc, loc, "a number", "bad %s: %s", what, describe(P));
+    return false;
+  }
+  *v = sign * P->num;
+  next(P);
+  return true;
+}
+
+/* sweep NAME from A to B steps N: the program's default run, N + 1
+ * solves each from the last (the name is resolved at the end) */
+static void st_sweep(Parser *P, Loc loc) {
+  ShellSpec *s = P->s;
+  const char *hint = "sweep NAME from A to B steps N";
+  if (P->sweep_name) {
+    diag_error(P->cc, loc, arena_printf("the first is at line %d",
+                                        P->sweep_loc.line),
+               "a second sweep (a spec has one default run)");
+    return;
+  }
+  if (P->tok != T_ID) {
+    diag_error(P->cc, P->loc, hint, "expected the swept parameter, found %s",
+               describe(P));
+    return;
+  }
+  Loc nl = P->loc;
+  const char *n = tok_text(P);
+  next(P);
+  double a, b;
+  int steps;
+  if (!expect_word(P, "from", hint) || !num_arg(P, &a, "start of the sweep") ||
+      !expect_word(P, "to", hint) || !num_arg(P, &b, "end of the sweep") ||
+      !expect_word(P, "steps", hint) ||
+      (steps = int_arg(P, 1, "step count of the sweep")) < 0)
+    return;
+  if (a == b) {
+    diag_error(P->cc, nl, "give different values after 'from' and 'to'",
+               "the sweep of '%s' goes from %g to %g", n, a, b);
+    return;
+  }
+  P->sweep_name = n;
+  P->sweep_loc = nl;
+  s->sweep_from = a;
+  s->sweep_to = b;
+  s->sweep_steps = steps;
+}
+
 static Expr *energy_rhs(Parser *P, const char **text) {
   if (!expect_word(P, "W", "energy W = EXPR") ||
       !expect_punct(P, '=', "energy W = EXPR"))
@@ -785,7 +842,7 @@ static void statement(Parser *P) {
   Loc loc = P->loc;
   if (P->tok != T_ID) {
     diag_error(P->cc, loc, "statements: param let surface mesh energy edge fix "
-               "unknown load condition incompressible output",
+               "unknown load condition incompressible output sweep",
                "expected a statement, found %s", describe(P));
     return;
   }
@@ -803,6 +860,8 @@ static void statement(Parser *P) {
     st_incompressible(P, loc);
   } else if (!strcmp(kw, "output")) {
     st_output(P);
+  } else if (!strcmp(kw, "sweep")) {
+    st_sweep(P, loc);
   } else if (!strcmp(kw, "let")) {
     st_let(P);
   } else if (!strcmp(kw, "surface")) {
@@ -830,12 +889,12 @@ static void statement(Parser *P) {
   } else {
     static const char *const kws[] = {
         "param", "let", "surface", "mesh", "energy", "edge", "fix", "field",
-        "unknown", "load", "condition", "incompressible", "output"};
-    const char *sug = diag_suggest(kw, kws, 13);
+        "unknown", "load", "condition", "incompressible", "output", "sweep"};
+    const char *sug = diag_suggest(kw, kws, 14);
     diag_error(P->cc, loc,
                sug ? arena_printf("did you mean '%s'?", sug)
                    : "statements: param let surface mesh energy edge fix unknown "
-                     "load condition incompressible output",
+                     "load condition incompressible output sweep",
                "unknown statement '%s'", kw);
   }
 }
@@ -929,6 +988,27 @@ ShellSpec *shell_parse(Memc *cc, const Source *src, const ShellBuiltins *b) {
   s->params = arena_alloc((size_t)(s->n_param + 1) * sizeof *s->params);
   for (int i = 0; i < s->n_param; i++)
     s->params[i] = *(Sym *)P->params.data[i];
+  s->sweep_param = -1;
+  if (P->sweep_name) {
+    for (int i = 0; i < s->n_param; i++)
+      if (!strcmp(s->params[i].name, P->sweep_name))
+        s->sweep_param = i;
+    if (s->sweep_param < 0) {
+      const char **names = arena_alloc((size_t)(s->n_param + 1) * sizeof *names);
+      for (int i = 0; i < s->n_param; i++)
+        names[i] = s->params[i].name;
+      const char *sug = diag_suggest(P->sweep_name, names, s->n_param);
+      char list[256] = "";
+      for (int i = 0; i < s->n_param && strlen(list) < 200; i++)
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s",
+                 i ? " " : "", names[i]);
+      diag_error(P->cc, P->sweep_loc,
+                 sug ? arena_printf("did you mean '%s'?", sug)
+                     : arena_printf("a sweep runs over a parameter: %s", list),
+                 "'%s' is not a parameter", P->sweep_name);
+      return NULL;
+    }
+  }
   s->n_field = 0;
   s->n_edge = P->edges.len;
   s->edges = arena_alloc((size_t)(s->n_edge + 1) * sizeof *s->edges);

@@ -38,7 +38,7 @@
 typedef struct Cli {
   int n_set;
   const char *set[64];
-  int degree, ne[2], updates, updates_fixed, quiet, no_h5;
+  int degree, ne[2], updates, updates_fixed, quiet, no_h5, no_sweep;
   const char *vtk, *csv, *sweep, *h5, *relax;
 } Cli;
 
@@ -53,9 +53,16 @@ static void on_signal(int sig) { stop_signal = sig; }
       fprintf(stderr, __VA_ARGS__);                                            \
   } while (0)
 
-#define OPTIONS "--set, --sweep, --relax, --mesh, --degree, --updates, " \
+#define OPTIONS "--set, --sweep, --no-sweep, --relax, --mesh, --degree, " \
+                "--updates, " \
                 "--updates-fixed, " \
                 "--csv, --h5, --no-h5, --vtk, -q, --help"
+
+/* the spec's `sweep` (ABI 3; a table without one has sweep_steps 0) */
+static int has_default_sweep(const memshell_problem *p) {
+  return p->sweep_steps > 0 && p->sweep_param >= 0 &&
+         p->sweep_param < p->n_param && p->sweep_from != p->sweep_to;
+}
 
 static void usage(const memshell_problem *p, FILE *fp) {
   fprintf(fp,
@@ -63,7 +70,8 @@ static void usage(const memshell_problem *p, FILE *fp) {
           "%s%s"
           "  --set NAME=VALUE      set a parameter (repeatable)\n"
           "  --sweep NAME=A:B:N    solve at N+1 values from A to B, each from\n"
-          "                        the last\n"
+          "                        the last (instead of the default run)\n"
+          "  --no-sweep            one solve at the parameters' values\n"
           "  --relax NAME=V1,V2..  after each solve, solve again with NAME = V1,\n"
           "                        then V2, ... (the row reports the last; the\n"
           "                        next step starts at NAME's own value)\n"
@@ -91,6 +99,12 @@ static void usage(const memshell_problem *p, FILE *fp) {
             p->params[i].value, p->params[i].unit[0] ? "[" : "",
             p->params[i].unit, p->params[i].unit[0] ? "] " : "",
             p->params[i].doc);
+  if (has_default_sweep(p))
+    fprintf(fp, "default run: sweep %s from %g to %g in %d steps\n",
+            p->params[p->sweep_param].name, p->sweep_from, p->sweep_to,
+            p->sweep_steps);
+  else
+    fputs("default run: one solve at the parameters' values\n", fp);
 }
 
 /* rank 0, or before PetscInitialize (every rank, which cannot know) */
@@ -195,6 +209,8 @@ static int parse(const memshell_problem *p, int *argc, char **argv, Cli *c) {
       c->h5 = val;
     } else if (!strcmp(a, "--no-h5") && !inl) {
       c->no_h5 = 1;
+    } else if (!strcmp(a, "--no-sweep") && !inl) {
+      c->no_sweep = 1;
     } else if (a[0] == '-' && a[1] == '-') {
       return bad(p, "unknown option '%s' (valid: " OPTIONS "; PETSc "
                  "options take one dash)", argv[i]);
@@ -263,7 +279,7 @@ static double reaction(const memshell_problem *p, ms_shell *s, const double *R,
 /* the program's own columns; the spec's (ms_extra_columns) follow */
 enum { NCOL = 7, COL_ITS = 6 };
 static const char *const col_names[NCOL] = {
-    "radius_nm", "radius_min_nm", "radius_max_nm", "F_axial_pN",
+    "radius_mean_nm", "radius_min_nm", "radius_max_nm", "F_axial_pN",
     "F_axial_inner_pN", "energy", "newton_its"};
 
 static void row_values(const memshell_problem *p, ms_shell *s, double *R,
@@ -407,6 +423,10 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
   rc = 1;
   int isw = -1, nsw = 0;
   double a = 0, b = 0;
+  if (c.sweep && c.no_sweep) {
+    rc = bad(p, "%s: give --sweep or --no-sweep, not both", c.sweep);
+    goto done;
+  }
   if (c.sweep) {
     char name[128], *end;
     const char *eq = strchr(c.sweep, '=');
@@ -439,6 +459,13 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       rc = bad(p, "--sweep: no parameter '%s' (see the list below)", name);
       goto done;
     }
+  } else if (!c.no_sweep && has_default_sweep(p)) {
+    /* the spec's default run; --set of the swept parameter is overridden
+     * by it, as in the axisymmetric programs */
+    isw = p->sweep_param;
+    a = p->sweep_from;
+    b = p->sweep_to;
+    nsw = p->sweep_steps;
   }
   int irx = -1, nrx = 0;
   double rx[8];

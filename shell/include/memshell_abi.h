@@ -34,11 +34,14 @@
  * per reference area f = p (x_1 x x_2) / |X_1 x X_2| and df/dz, not an
  * energy), the scalar conditions, the outputs, the incompressibility
  * penalty and the grading along v.
+ * ABI 3 (over 2): the spec's default run (`sweep NAME from A to B steps
+ * N`: sweep_param, sweep_from, sweep_to, sweep_steps; sweep_param -1:
+ * one solve at the parameters' values).
  */
 #ifndef MEMSHELL_ABI_H
 #define MEMSHELL_ABI_H
 
-#define MEMSHELL_ABI_VERSION 2
+#define MEMSHELL_ABI_VERSION 3
 
 enum {
   MEMSHELL_NK = 18, /* x, x_1, x_2, x_11, x_12, x_22 (3 each) */
@@ -179,6 +182,11 @@ typedef struct memshell_problem {
    * added to the energy, k[1] the multipliers' start value; or NULL */
   void (*al_penalty)(const double *par, double *k /* [2] */);
   int al_line;
+  /* ABI 3: the default run, N + 1 solves from A to B each from the last
+   * (sweep_param -1: one solve) */
+  int sweep_param;
+  double sweep_from, sweep_to;
+  int sweep_steps;
 } memshell_problem;
 
 #endif /* MEMSHELL_ABI_H */

@@ -131,3 +131,9 @@ add_test(NAME shell_mpi
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mpi)
 set_tests_properties(shell_mpi PROPERTIES LABELS shell SKIP_RETURN_CODE 77 TIMEOUT 900
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# the default run's sweep over a misspelt parameter: file:line:col, hint
+add_test(NAME shell_diag_sweep
+  COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/bad_sweep.mem --emit-c ${CMAKE_CURRENT_BINARY_DIR}/bad_sweep.c)
+set_tests_properties(shell_diag_sweep PROPERTIES LABELS shell
+  PASS_REGULAR_EXPRESSION "bad_sweep.mem:10:7: error: 'sigmaa' is not a parameter.*did you mean 'sigma'")

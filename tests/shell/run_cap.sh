@@ -45,7 +45,7 @@ for s, a in zip(sh, ax):
         if not err < 1e-3:
             print("FAIL %s at r_p = %g: %.3e" % (col, rp, err)); bad = 1
     print(line)
-    er = abs(float(s["r_collar_nm"]) - rp) / rp
+    er = abs(float(s["radius_nm"]) - rp) / rp
     ea = float(s["area_err"])
     print("   rim radius - r_p %.1e, area error %.1e, Newton its %s" % (er, ea, s["newton_its"]))
     if not (er < 1e-9 and ea < 1e-8):

@@ -19,7 +19,7 @@ if len(rows) != 4:
     print("FAIL: %d rows, want 4" % len(rows)); sys.exit(1)
 for r in rows:
     k, s = float(r["kappa"]), float(r["sigma"])
-    er = abs(float(r["radius_nm"]) / math.sqrt(k / (4 * s)) - 1)
+    er = abs(float(r["radius_mean_nm"]) / math.sqrt(k / (4 * s)) - 1)
     ef = abs(float(r["F_axial_pN"]) / (2 * math.pi * math.sqrt(s * k)) - 1)
     print("sigma %.3f: radius err %.2e, force err %.2e" % (s, er, ef))
     if not (k == 40 and er < 2e-5 and ef < 2e-5):
@@ -64,4 +64,36 @@ facs=$(sed -E 's/.* ([0-9]+) factorizations.*/\1/' <<< "$line")
 [ "$solves" -le 10 ] && [ "$facs" -le 5 ] \
   || { echo "FAIL: outer loop cost: $line"; exit 1; }
 echo "outer loop: $line"
+# the spec's default run (`sweep NAME from A to B steps N`): the same
+# spec with a sweep in sigma appended runs it without --sweep (3 rows at
+# sigma 0.1, 0.15, 0.2, radius against sqrt(kappa/(4 sigma)) to 1e-3 at
+# 16 x 3, degree 3: the mesh's error is 1.8e-5); --help names it;
+# --no-sweep solves once; --sweep with --no-sweep is a usage error
+{ cat "$spec"; echo "sweep sigma from 0.1 to 0.2 steps 2"; } > swept.mem
+"$memc" swept.mem -o swept
+./swept --help | grep -q "^default run: sweep sigma from 0.1 to 0.2 in 2 steps$" \
+  || { echo "FAIL: --help lacks the default run"; exit 1; }
+./cylinder --help | grep -q "^default run: one solve at the parameters' values$" \
+  || { echo "FAIL: cylinder's --help lacks its default run"; exit 1; }
+./swept -q --degree 3 --mesh 16x3 --no-h5 --csv default.csv
+/usr/bin/python3 - <<'PY'
+import csv, math, sys
+rows = list(csv.DictReader(open("default.csv")))
+sig = [float(r["sigma"]) for r in rows]
+if [round(s, 12) for s in sig] != [0.1, 0.15, 0.2]:
+    print("FAIL: default run's sigma values %s" % sig); sys.exit(1)
+for r in rows:
+    k, s = float(r["kappa"]), float(r["sigma"])
+    er = abs(float(r["radius_mean_nm"]) / math.sqrt(k / (4 * s)) - 1)
+    print("default run sigma %.3f: radius err %.2e" % (s, er))
+    if er > 1e-3:
+        print("FAIL"); sys.exit(1)
+PY
+./swept -q --degree 3 --mesh 16x3 --no-h5 --no-sweep --csv once.csv
+[ "$(wc -l < once.csv)" -eq 2 ] || { echo "FAIL: --no-sweep gave $(wc -l < once.csv) lines"; exit 1; }
+set +e
+./swept --no-sweep --sweep sigma=0.1:0.2:2 > out.txt 2>&1; rc=$?
+set -e
+[ $rc -eq 2 ] && grep -q "give --sweep or --no-sweep, not both" out.txt \
+  || { echo "FAIL: --sweep with --no-sweep gave $rc"; cat out.txt; exit 1; }
 echo "run_cli: all checks passed"

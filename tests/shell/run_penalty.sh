@@ -22,11 +22,11 @@ done
 /usr/bin/python3 - <<'PY'
 import csv, sys
 row = lambda f: list(csv.DictReader(open(f)))[0]
-ex = float(row("exact.csv")["radius_nm"])
+ex = float(row("exact.csv")["radius_mean_nm"])
 d, sp = [], []
 for g in (10, 100, 1000, 10000):
     r = row("g%d.csv" % g)
-    d.append(abs(float(r["radius_nm"]) - ex) / ex)
+    d.append(abs(float(r["radius_mean_nm"]) - ex) / ex)
     sp.append((float(r["radius_max_nm"]) - float(r["radius_min_nm"])) / ex)
     print("gamma %6d: |r - r_exact|/r %.3e, spread %.3e" % (g, d[-1], sp[-1]))
 ex_sp = float(row("exact.csv")["radius_max_nm"]) - float(row("exact.csv")["radius_min_nm"])

@@ -54,7 +54,7 @@ f = h5py.File("shell.h5", "r")
 if f.attrs["status"] != "ok" or f.attrs["status_code"] != 0: bad.append("status %s" % f.attrs["status"])
 if len(f["steps"]) != len(sh) or f["sweep"].attrs["converged"] != len(sh):
     bad.append("%d steps for %d rows" % (len(f["steps"]), len(sh)))
-for col in ("radius_nm", "F_axial_pN", "F_axial_inner_pN", "energy", "newton_its"):
+for col in ("radius_mean_nm", "F_axial_pN", "F_axial_inner_pN", "energy", "newton_its"):
     a = f["summary"][col][:]
     for i, r in enumerate(sh):
         v = float(r[col])

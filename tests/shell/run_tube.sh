@@ -43,7 +43,7 @@ for s, a in zip(sh, ax):
         if not err < tol:
             print("FAIL %s at r_p = %g: %.3e" % (col, rp, err)); bad = 1
     print(line)
-    er = abs(float(s["r_collar_nm"]) - rp) / rp
+    er = abs(float(s["radius_nm"]) - rp) / rp
     ea = float(s["area_err"])
     print("   collar radius - r_p %.1e, area error %.1e" % (er, ea))
     if not (er < 1e-9 and ea < 1e-8):
