@@ -37,6 +37,23 @@ static void put_str(FILE *fp, const char *s) {
   fputc('"', fp);
 }
 
+/* a memshell_param table: name, unit, doc and default of each symbol */
+static void sym_table(FILE *fp, const char *name, const Sym *sym, int n) {
+  fprintf(fp, "static const memshell_param %s[] = {\n", name);
+  for (int i = 0; i < n; i++) {
+    fputs("  {", fp);
+    put_str(fp, sym[i].name);
+    fputs(", ", fp);
+    put_str(fp, sym[i].unit);
+    fputs(", ", fp);
+    put_str(fp, sym[i].doc);
+    char num[40];
+    dag_format_num(num, sizeof num, sym[i].value);
+    fprintf(fp, ", %s},\n", num);
+  }
+  fputs("  {0, 0, 0, 0}\n};\n\n", fp);
+}
+
 static void temps(FILE *fp, const CseProg *p) {
   for (int i = 0; i < p->n_temp; i++) {
     fprintf(fp, "  const double t%d = ", i);
@@ -178,19 +195,7 @@ const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,
   par_fn(cc, fp, "fix_values", fv, s->n_fix);
 
   /* tables */
-  fputs("static const memshell_param params[] = {\n", fp);
-  for (int i = 0; i < s->n_param; i++) {
-    fputs("  {", fp);
-    put_str(fp, s->params[i].name);
-    fputs(", ", fp);
-    put_str(fp, s->params[i].unit);
-    fputs(", ", fp);
-    put_str(fp, s->params[i].doc);
-    char num[40];
-    dag_format_num(num, sizeof num, s->params[i].value);
-    fprintf(fp, ", %s},\n", num);
-  }
-  fputs("  {0, 0, 0, 0}\n};\n\n", fp);
+  sym_table(fp, "params", s->params, s->n_param);
   fputs("static const memshell_edge edges[] = {\n", fp);
   for (int e = 0; e < s->n_edge; e++) {
     fprintf(fp, "  {%d, edge%d_grad, edge%d_hess, %d, ", s->edges[e].ring, e, e,
@@ -199,19 +204,7 @@ const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,
     fputs("},\n", fp);
   }
   fputs("  {0, 0, 0, 0, 0}\n};\n\n", fp);
-  fputs("static const memshell_param unknowns[] = {\n", fp);
-  for (int i = 0; i < s->n_unk; i++) {
-    fputs("  {", fp);
-    put_str(fp, s->unks[i].name);
-    fputs(", ", fp);
-    put_str(fp, s->unks[i].unit);
-    fputs(", ", fp);
-    put_str(fp, s->unks[i].doc);
-    char num[40];
-    dag_format_num(num, sizeof num, s->unks[i].value);
-    fprintf(fp, ", %s},\n", num);
-  }
-  fputs("  {0, 0, 0, 0}\n};\n\n", fp);
+  sym_table(fp, "unknowns", s->unks, s->n_unk);
   fputs("static const memshell_cond conds[] = {\n", fp);
   for (int k = 0; k < s->n_cond; k++) {
     fprintf(fp, "  {%d, cond%d_grad, %d, ", s->conds[k].ring, k,
