@@ -77,6 +77,8 @@ typedef struct ShellSpec {
   const char **fields;
   int surface;     /* memshell_surface_kind: 1 cylinder, 2 annulus */
   Expr *dims[2];
+  const char *surface_file; /* revolve: the HDF5 file, its step */
+  int surface_step;
   int degree, n_elem[2];
   double grade;    /* the first element along, a fraction of v (0: uniform) */
   Expr *energy;

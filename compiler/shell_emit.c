@@ -259,6 +259,11 @@ const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,
           s->n_param, s->surface, s->degree, s->n_elem[0], s->n_elem[1],
           s->energy_loc.line);
   put_str(fp, s->energy_text);
+  if (s->surface == 4) {
+    fputs(",\n  .surface_file = ", fp);
+    put_str(fp, s->surface_file);
+    fprintf(fp, ",\n  .surface_step = %d", s->surface_step);
+  }
   fprintf(fp, ",\n  .quantities = quantities,\n  .n_edge = %d,\n"
               "  .edges = edges,\n  .n_fix = %d,\n  .fixes = fixes,\n"
               "  .fix_values = fix_values,\n",

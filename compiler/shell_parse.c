@@ -12,6 +12,7 @@
  *   surface cylinder radius EXPR length EXPR
  *   surface annulus inner EXPR outer EXPR
  *   surface hemisphere radius EXPR hole EXPR
+ *   surface revolve "FILE.h5" step INT scale EXPR
  *   mesh degree INT elements INT x INT [grade NUMBER]
  *   energy W = EXPR
  *   edge inner|outer W = EXPR
@@ -542,8 +543,29 @@ static void st_surface(Parser *P, Loc loc) {
     s->surface = 2, w1 = "inner", w2 = "outer";
   } else if (is_id(P, "hemisphere")) {
     s->surface = 3, w1 = "radius", w2 = "hole";
+  } else if (is_id(P, "revolve")) {
+    /* surface revolve "FILE.h5" step K scale S: the meridian (x, y) of
+     * step K of an axisymmetric run's HDF5 file, times S, revolved */
+    const char *form = "surface revolve \"FILE.h5\" step K scale S";
+    next(P);
+    if (P->tok != T_STR) {
+      diag_error(P->cc, P->loc, form, "expected the HDF5 file's name in quotes, found %s",
+                 describe(P));
+      return;
+    }
+    s->surface = 4;
+    s->surface_file = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    next(P);
+    if (!expect_word(P, "step", form) || (s->surface_step = int_arg(P, 0, "step")) < 0 ||
+        !expect_word(P, "scale", form))
+      return;
+    Loc l1 = P->loc;
+    s->dims[0] = s->dims[1] = stmt_expr(P, NULL);
+    if (s->dims[0])
+      params_only(P, s->dims[0], l1, "scale");
+    return;
   } else {
-    diag_error(P->cc, P->loc, "surfaces: cylinder, annulus, hemisphere",
+    diag_error(P->cc, P->loc, "surfaces: cylinder, annulus, hemisphere, revolve",
                "unknown surface %s", describe(P));
     return;
   }

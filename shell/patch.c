@@ -24,9 +24,13 @@
  * q_e += k mean_e(J0 - 1) in ms__al_update), graded knots along, the
  * outputs.  The reference circle is scaled so that the spline ring's
  * mean radius is the surface's (tables()); the hemisphere's meridian is
- * the spline interpolating the arc at the Greville abscissae (meridian()).
+ * the spline interpolating the arc at the Greville abscissae (meridian()),
+ * the revolved one's the spline through an HDF5 file's step (revolve_read()).
  */
 #include "shell_int.h"
+
+#include <hdf5.h>
+#include <string.h>
 
 #include <math.h>
 #include <stdarg.h>
@@ -154,7 +158,8 @@ static int meridian(const ms_shell *s, const double *dims, const double *gv,
   double *M = calloc((size_t)n * w, sizeof *M), d[3 * 8];
   if (!M)
     return 1;
-  double R = dims[0], th = asin(dims[1] / dims[0]);
+  int hemi = s->prob->surface == MEMSHELL_SURF_HEMISPHERE; /* else: rc, zc given */
+  double R = dims[0], th = hemi ? asin(dims[1] / dims[0]) : 0;
   for (int k = 0; k < n; k++) {
     int span = p;
     while (span < n - 1 && s->Uv[span + 1] <= gv[k])
@@ -163,7 +168,8 @@ static int meridian(const ms_shell *s, const double *dims, const double *gv,
     for (int a = 0; a <= p; a++)
       M[(size_t)k * w + (span - p + a) - k + p] = d[a];
     double t = th + (0.5 * 3.14159265358979323846 - th) * gv[k];
-    rc[k] = R * sin(t), zc[k] = R * cos(t);
+    if (hemi)
+      rc[k] = R * sin(t), zc[k] = R * cos(t);
   }
   for (int k = 0; k < n; k++) {          /* forward elimination in the band */
     double piv = M[(size_t)k * w + p];
@@ -185,6 +191,227 @@ static int meridian(const ms_shell *s, const double *dims, const double *gv,
   }
   free(M);
   return 0;
+}
+
+/* the derivative at t[0] of the cubic through (t, f)[0..3] */
+static double end_slope(const double *t, const double *f) {
+  double d = 0;
+  for (int q = 0; q < 4; q++) {
+    double den = 1, sum = 0;
+    for (int r = 0; r < 4; r++)
+      if (r != q)
+        den *= t[q] - t[r];
+    for (int r = 0; r < 4; r++) { /* d/dt prod_{r != q} (t - t_r) at t[0] */
+      if (r == q)
+        continue;
+      double pr = 1;
+      for (int w = 0; w < 4; w++)
+        if (w != q && w != r)
+          pr *= t[0] - t[w];
+      sum += pr;
+    }
+    d += f[q] * sum / den;
+  }
+  return d;
+}
+
+/* the C2 cubic spline through (t, f)[0..m-1] (m >= 4, t increasing), its
+ * end slopes those of the cubics through the four end nodes, at x[0..n-1]
+ * into out: O(h^4) values, O(h^2) second derivatives, unlike the piecewise
+ * cubic interpolant, whose curvature jumps at every node.  0: no memory */
+static int spline_at(const double *t, const double *f, int m, const double *x,
+                     double *out, int n) {
+  double *M = malloc((size_t)4 * m * sizeof *M); /* slopes; a, b, c of the system */
+  if (!M)
+    return 0;
+  double *a = M + m, *b = a + m, *c = b + m, tr[4], fr[4];
+  for (int q = 0; q < 4; q++)
+    tr[q] = t[m - 1 - q], fr[q] = f[m - 1 - q];
+  /* slopes k_i: h_i k_{i-1} ... the standard C2 conditions, h_i = t_{i+1} - t_i:
+   * k_{i-1}/h_{i-1} + 2 k_i (1/h_{i-1} + 1/h_i) + k_{i+1}/h_i
+   *   = 3 ((f_i - f_{i-1})/h_{i-1}^2 + (f_{i+1} - f_i)/h_i^2) */
+  b[0] = 1, c[0] = 0, M[0] = end_slope(t, f);
+  b[m - 1] = 1, a[m - 1] = 0, M[m - 1] = end_slope(tr, fr);
+  for (int i = 1; i < m - 1; i++) {
+    double h0 = t[i] - t[i - 1], h1 = t[i + 1] - t[i];
+    a[i] = 1 / h0, c[i] = 1 / h1, b[i] = 2 * (1 / h0 + 1 / h1);
+    M[i] = 3 * ((f[i] - f[i - 1]) / (h0 * h0) + (f[i + 1] - f[i]) / (h1 * h1));
+  }
+  for (int i = 1; i < m; i++) { /* Thomas: diagonally dominant */
+    double w = a[i] / b[i - 1];
+    b[i] -= w * c[i - 1], M[i] -= w * M[i - 1];
+  }
+  M[m - 1] /= b[m - 1];
+  for (int i = m - 2; i >= 0; i--)
+    M[i] = (M[i] - c[i] * M[i + 1]) / b[i];
+  for (int k = 0; k < n; k++) { /* cubic Hermite on the interval of x[k] */
+    int i = 0;
+    while (i < m - 2 && t[i + 1] <= x[k])
+      i++;
+    double h = t[i + 1] - t[i], u = (x[k] - t[i]) / h, u2 = u * u, u3 = u2 * u;
+    out[k] = (2 * u3 - 3 * u2 + 1) * f[i] + (u3 - 2 * u2 + u) * h * M[i] +
+             (-2 * u3 + 3 * u2) * f[i + 1] + (u3 - u2) * h * M[i + 1];
+  }
+  free(M);
+  return 1;
+}
+
+/* the memory string type st takes the character set of attribute at's
+ * strings (memc writes UTF-8; HDF5 converts no character sets) */
+static int cset_of(hid_t at, hid_t st) {
+  hid_t ft = H5Aget_type(at);
+  int ok = ft >= 0 && H5Tget_class(ft) == H5T_STRING && H5Tis_variable_str(ft) > 0 &&
+           H5Tset_cset(st, H5Tget_cset(ft)) >= 0;
+  if (ft >= 0)
+    H5Tclose(ft);
+  return ok;
+}
+
+/* `surface revolve "FILE" step K scale S`: step K's nodes of the
+ * axisymmetric HDF5 file (layout 2, docs/output.md: /steps/node_offsets,
+ * t, y with @names), the states named x and y times S at the Greville
+ * abscissae gv[0..n-1] of v = (t - t_first)/(t_last - t_first), by the
+ * C2 cubic spline through the nodes (spline_at; repeated t, a phase
+ * interface, taken once) into rc, zc; 0, or 1 with the message set. */
+static int revolve_read(ms_shell *s, double S, const double *gv, double *rc,
+                        double *zc) {
+  const char *f = s->prob->surface_file;
+  int K = s->prob->surface_step, n = s->nc[1], rc_ = 1;
+  H5E_auto2_t efn;
+  void *edata;
+  H5Eget_auto2(H5E_DEFAULT, &efn, &edata);
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  hid_t fh = -1, ds = -1, sp = -1, at = -1, st = -1, ms = -1;
+  long long *off = NULL;
+  double *t = NULL, *yv = NULL;
+  char **names = NULL;
+  int nn = 0, ns = 0;
+  if (!f || !*f) {
+    ms__fail(s, "surface revolve: no file");
+    goto done;
+  }
+  if ((fh = H5Fopen(f, H5F_ACC_RDONLY, H5P_DEFAULT)) < 0) {
+    ms__fail(s, "surface revolve: cannot open the HDF5 file %s", f);
+    goto done;
+  }
+  if ((ds = H5Dopen2(fh, "/steps/node_offsets", H5P_DEFAULT)) < 0) {
+    ms__fail(s, "surface revolve: %s has no /steps/node_offsets (not an "
+             "axisymmetric memc file of layout 2, docs/output.md)", f);
+    goto done;
+  }
+  sp = H5Dget_space(ds);
+  hssize_t S1 = sp >= 0 ? H5Sget_simple_extent_npoints(sp) : -1;
+  if (S1 < 1 || !(off = malloc((size_t)S1 * sizeof *off)) ||
+      H5Dread(ds, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, off) < 0) {
+    ms__fail(s, "surface revolve: cannot read /steps/node_offsets of %s", f);
+    goto done;
+  }
+  H5Sclose(sp), sp = -1, H5Dclose(ds), ds = -1;
+  if (K >= S1 - 1) {
+    ms__fail(s, "surface revolve: step %d out of range: %s holds %lld step%s "
+             "(0 .. %lld)", K, f, (long long)(S1 - 1), S1 == 2 ? "" : "s",
+             (long long)(S1 - 2));
+    goto done;
+  }
+  long long o0 = off[K], o1 = off[K + 1], T = off[S1 - 1];
+  nn = (int)(o1 - o0);
+  if (o0 < 0 || o1 > T || nn < 4) {
+    ms__fail(s, "surface revolve: step %d of %s has %d nodes (at least 4)", K, f, nn);
+    goto done;
+  }
+  /* t */
+  if ((ds = H5Dopen2(fh, "/steps/t", H5P_DEFAULT)) < 0 ||
+      !(t = malloc((size_t)T * sizeof *t)) ||
+      H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, t) < 0) {
+    ms__fail(s, "surface revolve: cannot read /steps/t of %s", f);
+    goto done;
+  }
+  H5Dclose(ds), ds = -1;
+  /* y and its @names */
+  if ((ds = H5Dopen2(fh, "/steps/y", H5P_DEFAULT)) < 0 ||
+      (sp = H5Dget_space(ds)) < 0 || H5Sget_simple_extent_ndims(sp) != 2) {
+    ms__fail(s, "surface revolve: cannot read /steps/y of %s", f);
+    goto done;
+  }
+  hsize_t dm[2];
+  H5Sget_simple_extent_dims(sp, dm, NULL);
+  ns = (int)dm[1];
+  if ((long long)dm[0] != T || ns < 1 || !(yv = malloc((size_t)T * ns * sizeof *yv)) ||
+      H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, yv) < 0) {
+    ms__fail(s, "surface revolve: cannot read /steps/y of %s", f);
+    goto done;
+  }
+  names = calloc((size_t)ns, sizeof *names);
+  st = H5Tcopy(H5T_C_S1);
+  if (!names || st < 0 || H5Tset_size(st, H5T_VARIABLE) < 0 ||
+      (at = H5Aopen(ds, "names", H5P_DEFAULT)) < 0 || !cset_of(at, st) ||
+      (ms = H5Aget_space(at)) < 0 || H5Sget_simple_extent_npoints(ms) != ns ||
+      H5Aread(at, st, names) < 0) {
+    ms__fail(s, "surface revolve: cannot read the state names (/steps/y@names) of %s", f);
+    goto done;
+  }
+  int ix = -1, iy = -1;
+  for (int j = 0; j < ns; j++) {
+    if (names[j] && !strcmp(names[j], "x"))
+      ix = j;
+    if (names[j] && !strcmp(names[j], "y"))
+      iy = j;
+  }
+  if (ix < 0 || iy < 0) {
+    ms__fail(s, "surface revolve: %s has no state named %s (the meridian is "
+             "the states x = r/R0 and y = z/R0, times the scale)", f,
+             ix < 0 ? "x" : "y");
+    goto done;
+  }
+  /* the nodes, repeated t once, and v */
+  int m = 0;
+  double *tv = t + o0, *xs = malloc((size_t)3 * nn * sizeof *xs);
+  if (!xs) {
+    ms__fail(s, "out of memory for the reference surface");
+    goto done;
+  }
+  double *ys = xs + nn, *vs = ys + nn;
+  for (int k = 0; k < nn; k++) {
+    if (m > 0 && !(tv[k] > vs[m - 1])) {
+      if (tv[k] == vs[m - 1])
+        continue;
+      free(xs);
+      ms__fail(s, "surface revolve: t of step %d of %s is not increasing", K, f);
+      goto done;
+    }
+    vs[m] = tv[k];
+    xs[m] = S * yv[(size_t)(o0 + k) * ns + ix], ys[m] = S * yv[(size_t)(o0 + k) * ns + iy];
+    m++;
+  }
+  double ta = vs[0], tb = vs[m - 1];
+  for (int k = 0; k < m; k++)
+    vs[k] = (vs[k] - ta) / (tb - ta);
+  if (!spline_at(vs, xs, m, gv, rc, n) || !spline_at(vs, ys, m, gv, zc, n)) {
+    free(xs);
+    ms__fail(s, "out of memory for the reference surface");
+    goto done;
+  }
+  free(xs);
+  rc_ = 0;
+done:
+  if (names && ms >= 0 && st >= 0)
+    H5Dvlen_reclaim(st, ms, H5P_DEFAULT, names);
+  free(names);
+  if (ms >= 0)
+    H5Sclose(ms);
+  if (at >= 0)
+    H5Aclose(at);
+  if (st >= 0)
+    H5Tclose(st);
+  if (sp >= 0)
+    H5Sclose(sp);
+  if (ds >= 0)
+    H5Dclose(ds);
+  if (fh >= 0)
+    H5Fclose(fh);
+  H5Eset_auto2(H5E_DEFAULT, efn, edata);
+  free(off), free(t), free(yv);
+  return rc_;
 }
 
 /* knots: periodic around (Up, ne0 + 2p + 1 entries U_i = i - p); open
@@ -251,7 +478,12 @@ static int tables(ms_shell *s) {
       gvs[j] += Uv[j + k];
     gvs[j] /= p;
   }
-  if (hemi && meridian(s, dims, gvs, rc, zc)) {
+  int rev = s->prob->surface == MEMSHELL_SURF_REVOLVE;
+  if (rev && revolve_read(s, dims[0], gvs, rc, zc)) {
+    free(gvs);
+    return 1;
+  }
+  if ((hemi || rev) && meridian(s, dims, gvs, rc, zc)) {
     free(gvs);
     return ms__fail(s, "out of memory for the reference surface");
   }
@@ -263,7 +495,7 @@ static int tables(ms_shell *s) {
       if (s->prob->surface == MEMSHELL_SURF_CYLINDER) {
         X[0] = rho * dims[0] * cos(th), X[1] = rho * dims[0] * sin(th);
         X[2] = dims[1] * gv;
-      } else if (hemi) {
+      } else if (hemi || rev) {
         X[0] = rho * rc[j] * cos(th), X[1] = rho * rc[j] * sin(th);
         X[2] = zc[j];
       } else {

@@ -74,10 +74,16 @@ typedef enum memshell_surface_kind {
                                  R sin 2pi u, L v) */
   MEMSHELL_SURF_ANNULUS = 2,  /* dims: inner, outer radius; X = (r cos 2pi
                                  u, r sin 2pi u, 0), r = ri + (ro - ri) v */
-  MEMSHELL_SURF_HEMISPHERE = 3 /* dims: radius R, hole radius rh < R; X =
+  MEMSHELL_SURF_HEMISPHERE = 3, /* dims: radius R, hole radius rh < R; X =
                                  R (sin t cos 2pi u, sin t sin 2pi u, cos t),
                                  t = th + (pi/2 - th) v, sin th = rh / R:
                                  the hole (v = 0) to the equator z = 0 */
+  MEMSHELL_SURF_REVOLVE = 4    /* dims: scale S (both); the meridian (r, z)
+                                 = S (x, y) of step surface_step of the
+                                 axisymmetric HDF5 file surface_file
+                                 (layout 2, states named x and y), v the
+                                 file's independent variable normalized to
+                                 [0, 1], revolved about the z axis */
 } memshell_surface_kind;
 
 typedef enum memshell_ring {
@@ -179,6 +185,10 @@ typedef struct memshell_problem {
    * added to the energy, k[1] the multipliers' start value; or NULL */
   void (*al_penalty)(const double *par, double *k /* [2] */);
   int al_line;
+  /* `surface revolve "FILE" step K scale S` (else NULL, 0): the file, as
+   * written in the spec (relative: to the working directory), its step */
+  const char *surface_file;
+  int surface_step;
 } memshell_problem;
 
 #endif /* MEMSHELL_ABI_H */

@@ -110,6 +110,20 @@ add_test(NAME shell_cap
 set_tests_properties(shell_cap PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 
+# (rev) the reference surface revolved from an axisymmetric HDF5 file
+shell_kernel(revolve_rest)
+shell_kernel(revolve_p16)
+add_executable(shell_revolve_test revolve_test.c ${revolve_rest_KERNEL} ${revolve_p16_KERNEL})
+target_compile_options(shell_revolve_test PRIVATE ${MEMC_WARNINGS})
+target_include_directories(shell_revolve_test PRIVATE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(shell_revolve_test PRIVATE memshell ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
+add_test(NAME shell_revolve
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_revolve.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/revolve
+          $<TARGET_FILE:shell_revolve_test>)
+set_tests_properties(shell_revolve PROPERTIES LABELS shell
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
 # (sh2) the annulus of specs/shell/pull.mem: tangent, residual and the
 # ring reaction against central differences
 set(_pk ${CMAKE_CURRENT_BINARY_DIR}/shell_pull_kernel.c)
