@@ -123,6 +123,11 @@ add_test(NAME shell_revolve
           $<TARGET_FILE:shell_revolve_test>)
 set_tests_properties(shell_revolve PROPERTIES LABELS shell
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0;OMPI_MCA_plm=isolated;OMPI_MCA_btl=self,vader;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+# the file name unquoted: file:line:col, caret, the form
+add_test(NAME shell_diag_revolve
+  COMMAND memc ${CMAKE_CURRENT_SOURCE_DIR}/bad_revolve.mem --emit-c ${CMAKE_CURRENT_BINARY_DIR}/bad_revolve.c)
+set_tests_properties(shell_diag_revolve PROPERTIES LABELS shell
+  PASS_REGULAR_EXPRESSION "bad_revolve.mem:6:17: error: expected the HDF5 file's name in quotes, found 'tube'.*surface revolve \"FILE.h5\" step K scale S")
 
 # (sh2) the annulus of specs/shell/pull.mem: tangent, residual and the
 # ring reaction against central differences
