@@ -11,7 +11,8 @@
  * surface against 2 pi R0 times the trapezoid integral of h over alpha
  * (the file's nodes, read here independently of the runtime); the area
  * 2 pi R0 Z0 and J = 1 (v the file's area variable, normalized).  Bad
- * input: a missing file, a step out of range, a file that is not HDF5
+ * input: a missing file, a step out of range, a file that is not HDF5,
+ * a file without a state named x
  * give ms_create's error naming the file.  Prints FAIL lines, exits 1.
  */
 #include "memshell.h"
@@ -157,6 +158,7 @@ int main(int argc, char **argv) {
   bad("missing.h5", 0, "cannot open");
   bad("tube.h5", 2, "out of range");
   bad("not_hdf5.h5", 0, "cannot open");
+  bad("noxy.h5", 0, "no state named x");
   PetscFinalize();
   printf("%s\n", fails ? "revolve_test: FAILED" : "revolve_test: all checks passed");
   return fails ? 1 : 0;
