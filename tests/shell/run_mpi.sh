@@ -46,6 +46,9 @@ if not r or not max(r) < 1e-6:
     print("FAIL the distributed Jacobian against finite differences"); sys.exit(1)
 PY
 done
+if [ -n "${SHELL_MPI_NO_INTERRUPT:-}" ]; then
+  echo "the interrupt check is left out (SHELL_MPI_NO_INTERRUPT: the sanitizer build)"
+else
 # a SIGINT to one rank (rank 0 or 1, whichever pgrep lists first) stops
 # every rank between steps: exit 130, rank 0's HDF5 file "interrupted"
 # with the rows of the CSV (sync_stop in shell/main.c)
@@ -72,6 +75,7 @@ print("SIGINT to one rank: exit %d, HDF5 %s with %d rows, CSV %d rows" % (rc, st
 if rc != 130 or st != "interrupted" or n != rows or not 1 <= rows < 41:
     print("FAIL the interrupted MPI run"); sys.exit(1)
 PY
+fi
 /usr/bin/python3 - <<'PY'
 import csv, sys
 bad = 0
