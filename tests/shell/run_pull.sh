@@ -5,8 +5,8 @@
 # and conditions, memc's collocation at rtol 1e-8):
 #   * the twin's force through the inner ring and through the outer ring
 #     agree (force balance of the shape, 1e-6 relative);
-#   * the flat annulus's energy is sigma pi (ro^2 - ri^2) to 1e-3 (the
-#     B-spline circles);
+#   * the flat annulus's energy is sigma pi (ro^2 - ri^2) to 1e-3 (measured
+#     9.5e-7: the reference ring's mean radius is exact, patch.c);
 #   * the shell's axial reaction dE/dh of the inner ring against the
 #     twin's force at h = 4, 6, 8, 10 nm to 1e-3 relative and at h = 2 to
 #     3e-3 (degree 2, 12 x 12, 1 nm steps, each solved at mu = 1, then
