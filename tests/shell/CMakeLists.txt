@@ -283,3 +283,12 @@ add_test(NAME shell_cap_strict
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cap_strict)
 set_tests_properties(shell_cap_strict PROPERTIES LABELS shell
   ENVIRONMENT "${SHELL_TEST_ENV}")
+
+# the shipped tube's DEFAULT run (`./shell_tube`: 20 -> 8 nm on 16 x 32)
+# against the axisymmetric twin at all 13 radii; ~45 s CPU, so not under
+# the sanitizers (run_tube.sh covers the same code there)
+add_test(NAME shell_tube_default
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_tube_default.sh $<TARGET_FILE:memc>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tube_default)
+set_tests_properties(shell_tube_default PROPERTIES LABELS "shell;nosan"
+  ENVIRONMENT "${SHELL_TEST_ENV}")
