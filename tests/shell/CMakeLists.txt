@@ -292,3 +292,11 @@ add_test(NAME shell_tube_default
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tube_default)
 set_tests_properties(shell_tube_default PROPERTIES LABELS "shell;nosan"
   ENVIRONMENT "${SHELL_TEST_ENV}")
+
+# a helical pressure band in one line: its moments over the rest cylinder
+# against closed forms (two pitches and widths)
+add_test(NAME shell_helix
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_helix.sh $<TARGET_FILE:memc>
+          ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/helix)
+set_tests_properties(shell_helix PROPERTIES LABELS shell
+  ENVIRONMENT "${SHELL_TEST_ENV}")
