@@ -317,6 +317,7 @@ static int write_step(ms_h5 *h, hid_t f, ms_shell *s, const double *pts,
   size_t np = (size_t)(n0 + 1) * (n1 + 1);
   hsize_t dc[3] = {(hsize_t)s->nc[1], (hsize_t)s->nc[0], 3},
           ds[3] = {(hsize_t)n1 + 1, (hsize_t)n0 + 1, 3},
+          de[2] = {(hsize_t)s->ne[1], (hsize_t)s->ne[0]},
           npar = (hsize_t)s->prob->n_param;
   int bad = write_ds(g, "control_points", 3, dc, s->x, NULL) ||
             write_ds(g, "reference", 3, dc, s->X, NULL) ||
@@ -325,6 +326,7 @@ static int write_step(ms_h5 *h, hid_t f, ms_shell *s, const double *pts,
             write_ds(g, "K", 2, ds, q + np, NULL) ||
             write_ds(g, "J", 2, ds, q + 2 * np, NULL) ||
             write_ds(g, "normal", 3, ds, q + 3 * np, NULL) ||
+            (s->qal && write_ds(g, "q", 2, de, s->qal, NULL)) ||
             (npar > 0 && write_ds(g, "par", 1, &npar, s->par, NULL)) ||
             attr_dbl(g, "value", value) || attr_int(g, "newton_its", newton_its) ||
             attr_dbl(g, "seconds", seconds);

@@ -1,7 +1,8 @@
 /*
  * output.c -- libmemshell's VTK XML output for ParaView: the evaluated
  * surface as a StructuredGrid (.vts, ASCII, Float64) with the built-in
- * quantities as point data, and a Collection (.pvd) of steps.  Points
+ * quantities as point data (and the area multiplier q, constant on an
+ * element, as cell data), and a Collection (.pvd) of steps.  Points
  * are evaluated from the B-spline (not the control net), sub points per
  * element each way; the periodic seam is written twice so the surface
  * closes.
@@ -59,7 +60,16 @@ int ms_write_vts(ms_shell *s, const char *path, int sub) {
   for (int k = 0; k < np; k++)
     fprintf(fp, "%.17g %.17g %.17g\n", q[MEMSHELL_NQUANT * k + 4],
             q[MEMSHELL_NQUANT * k + 5], q[MEMSHELL_NQUANT * k + 6]);
-  fputs("</DataArray>\n</PointData>\n<Points>\n"
+  fputs("</DataArray>\n</PointData>\n", fp);
+  if (s->qal) { /* the area multiplier, constant on each element's cells */
+    fputs("<CellData Scalars=\"q\">\n"
+          "<DataArray type=\"Float64\" Name=\"q\" format=\"ascii\">\n", fp);
+    for (int j = 0; j < n1; j++)
+      for (int i = 0; i < n0; i++)
+        fprintf(fp, "%.17g\n", s->qal[(j / sub) * s->ne[0] + i / sub]);
+    fputs("</DataArray>\n</CellData>\n", fp);
+  }
+  fputs("<Points>\n"
         "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
         fp);
   for (int k = 0; k < np; k++)

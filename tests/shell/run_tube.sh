@@ -17,7 +17,7 @@ memc=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$memc" "$src/specs/shell/tube.mem" -o shell_tube
 "$memc" "$src/specs/tube.mem" -o tube
-./shell_tube -q --mesh 16x24 --sweep r_p=20:12:2 --csv shell.csv
+./shell_tube -q --mesh 16x24 --sweep r_p=20:12:2 --csv shell.csv --h5 shell.h5 --vtk v
 ./shell_tube -q --mesh 8x12 --sweep r_p=20:12:2 --csv coarse.csv
 ./tube --quiet --no-h5 --tol 1e-8 --sweep r_p=20:12:2 --csv axi.csv
 /usr/bin/python3 - <<'PY'
@@ -60,6 +60,31 @@ sa = float(ax[1]["stiffness"])
 print("stiffness at 16 nm: %.7g pN/nm^3 (axi %.7g, rel %.1e)" % (st, sa, abs(st / sa - 1)))
 if not abs(st / sa - 1) < 1e-3:
     print("FAIL stiffness"); bad = 1
+# the area multiplier q (the HDF5 file's /steps/K/q, one value an element,
+# [along x around]) is the membrane tension: uniform around the axis, at
+# rest kappa/(4 R0^2) = 0.2 pN/nm, and on the collar ring's elements
+# ./tube's `tension` (lambda at the collar plane); measured 2026-12-20:
+# spread around 6e-13, 3.5e-5 at rest, 7.1e-5 and 1.3e-4 at 16 and 12 nm.
+# The VTK files carry the same q as cell data, sub x sub cells an element.
+import h5py
+import numpy as np
+import xml.etree.ElementTree as ET
+with h5py.File("shell.h5", "r") as f:
+    for k, a in enumerate(ax):
+        q = f["steps/%06d/q" % k][:]
+        spread = float(np.ptp(q, axis=1).max())
+        lam = float(a["tension"])
+        e = abs(q[0].mean() / lam - 1)
+        print("q at r_p %s: collar ring %.8g (axi tension %.8g, rel %.1e), spread around %.1e"
+              % (a["r_p"], q[0].mean(), lam, e, spread))
+        if q.shape != (24, 16) or not (spread < 1e-9 and e < 1e-3):
+            print("FAIL q at step %d: shape %s, spread %.1e, rel %.1e" % (k, q.shape, spread, e)); bad = 1
+        piece = ET.parse("v_%d.vts" % k).getroot().find("./StructuredGrid/Piece")
+        cq = [float(t) for t in piece.find("./CellData/DataArray[@Name='q']").text.split()]
+        n0, n1 = 16 * 4, 24 * 4
+        want = [q[j // 4, i // 4] for j in range(n1) for i in range(n0)]
+        if len(cq) != len(want) or max(abs(x - y) for x, y in zip(cq, want)) > 1e-15:
+            print("FAIL: v_%d.vts's cell data q (%d values) is not the HDF5 file's" % (k, len(cq))); bad = 1
 co = list(csv.DictReader(open("coarse.csv")))
 for s, c, a in list(zip(sh, co, ax))[1:]:
     line = "order at r_p %4.1f:" % float(s["r_p"])
