@@ -12,7 +12,9 @@ add_library(memrt STATIC
   src/plan.c
   src/view.c
   src/outputs.c
+  src/outfile.c
   src/h5out.c
+  src/textout.c
   src/cli.c
 )
 target_include_directories(memrt PUBLIC

@@ -1,15 +1,9 @@
 /*
- * h5out.c -- writing runs: the HDF5 archive (as the run goes), the CSV
- * summary, the human table, and the safe output files both use.
+ * h5out.c -- libmemrt: the HDF5 archive of a run, written as the run goes
+ * (the CSV and the table are textout.c's; both write through the safe
+ * output files of outfile.c).
  *
- * Design: results are precious and paths are user input, so
- *   - only a regular, writable, singly linked file (or a new name) is ever
- *     replaced; symlinks, devices, FIFOs, directories and hard-linked or
- *     read-only files are refused before anything is solved (cli.c calls
- *     mrti_out_check first);
- *   - every file is created exclusively (mkstemp, mode 0600) in the
- *     target's directory under a short random name, given the target's
- *     permissions, and renamed over the target;
+ * Design:
  *   - the HDF5 file is written as the run goes: the header (status
  *     "running") is written and flushed and the file renamed into place
  *     before the first step is solved, the converged steps are appended
@@ -26,7 +20,6 @@
  *     -9 the file at the path holds every step flushed so far, with
  *     @status "running"; SIGINT/SIGTERM end with @status "interrupted"
  *     and every converged step.
- *   - the CSV is small and written atomically at the end.
  * The HDF5 writer uses a sticky error flag (h5w.failed): every helper is a
  * no-op once something failed, so the layout code below reads as a plain
  * list of what goes where (docs/output.md mirrors it) instead of a ladder
@@ -35,7 +28,7 @@
  * afterwards, because our own message names the object and the library's
  * stack dump would only bury it.
  */
-#define _XOPEN_SOURCE 700 /* realpath, mkstemp, fchmod */
+#define _XOPEN_SOURCE 700 /* pread, pwrite, fstatvfs */
 #include "memrt.h"
 
 #include "outfile.h"
@@ -44,7 +37,6 @@
 #include <fcntl.h>
 #include <hdf5.h>
 #include <limits.h>
-#include <stdarg.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -63,196 +55,6 @@
 /* ------------------------------------------------------------ utilities */
 
 static const char *nz(const char *s) { return s ? s : ""; }
-
-static void set_rep(mrt_report *rep, int status, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static void set_rep(mrt_report *rep, int status, const char *fmt, ...) {
-  if (!rep)
-    return;
-  memset(rep, 0, sizeof *rep);
-  rep->status = status;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(rep->message, sizeof rep->message, fmt, ap);
-  va_end(ap);
-}
-
-/* ------------------------------------------------------ safe targets */
-
-/* The directory part of path ("." for a bare name), malloc()ed. */
-static char *dir_of(const char *path) {
-  const char *sl = strrchr(path, '/');
-  if (!sl)
-    return strdup(".");
-  if (sl == path)
-    return strdup("/");
-  size_t n = (size_t)(sl - path);
-  char *d = malloc(n + 1);
-  if (d) {
-    memcpy(d, path, n);
-    d[n] = 0;
-  }
-  return d;
-}
-
-/* Checks of the target and its directory (see outfile.h); *mode receives
- * the permissions the new file gets: the old file's, else 0666 & ~umask. */
-static int check_target(const char *path, const char *what, mode_t *mode,
-                        mrt_report *rep) {
-  struct stat st;
-  if (lstat(path, &st) == 0) {
-    const char *why =
-        S_ISLNK(st.st_mode)   ? "it is a symbolic link"
-        : S_ISDIR(st.st_mode) ? "it is a directory"
-        : !S_ISREG(st.st_mode)
-            ? "it is not a regular file (a device, FIFO or socket)"
-            : NULL;
-    if (why) {
-      set_rep(rep, MRT_EIO,
-              "refusing to write the %s file '%s': %s; results replace "
-              "only regular files (give another path%s)",
-              what, path, why,
-              S_ISLNK(st.st_mode) ? ", or the file the link points to" : "");
-      return -1;
-    }
-    if (st.st_nlink > 1) {
-      set_rep(rep, MRT_EIO,
-              "refusing to write the %s file '%s': it has %ld hard links, "
-              "and replacing it would silently break them (give another "
-              "path)",
-              what, path, (long)st.st_nlink);
-      return -1;
-    }
-    if (access(path, W_OK) != 0) {
-      set_rep(rep, MRT_EIO, "cannot write the %s file '%s': %s", what, path,
-              strerror(errno));
-      return -1;
-    }
-    *mode = st.st_mode & 07777;
-  } else if (errno != ENOENT) {
-    set_rep(rep, MRT_EIO, "cannot write the %s file '%s': %s", what, path,
-            strerror(errno));
-    return -1;
-  } else {
-    mode_t um = umask(022); /* read the umask (no other way in POSIX) */
-    umask(um);
-    *mode = 0666 & ~um;
-  }
-  char *dir = dir_of(path);
-  if (!dir) {
-    set_rep(rep, MRT_ENOMEM, "out of memory checking '%s'", path);
-    return -1;
-  }
-  int rc = 0;
-  struct stat ds;
-  if (stat(dir, &ds) != 0 || !S_ISDIR(ds.st_mode)) {
-    set_rep(rep, MRT_EIO, "cannot write the %s file '%s': directory '%s' %s",
-            what, path, dir,
-            errno == ENOENT ? "does not exist" : "is not a directory");
-    rc = -1;
-  } else if (access(dir, W_OK | X_OK) != 0) {
-    set_rep(rep, MRT_EIO, "cannot write the %s file '%s': directory '%s': %s",
-            what, path, dir, strerror(errno));
-    rc = -1;
-  }
-  free(dir);
-  return rc;
-}
-
-int mrti_out_check(const char *path, const char *what, mrt_report *rep) {
-  mode_t mode;
-  if (!path || !*path) {
-    set_rep(rep, MRT_EIO, "no %s file name given", what);
-    return -1;
-  }
-  return check_target(path, what, &mode, rep);
-}
-
-/* realpath of the directory plus the last component, malloc()ed. */
-static char *resolved(const char *path) {
-  char *dir = dir_of(path);
-  const char *base = strrchr(path, '/') ? strrchr(path, '/') + 1 : path;
-  char *rd = dir ? realpath(dir, NULL) : NULL;
-  char *r = NULL;
-  if (rd) {
-    size_t n = strlen(rd) + strlen(base) + 2;
-    r = malloc(n);
-    if (r)
-      snprintf(r, n, "%s/%s", rd, base);
-  }
-  free(rd);
-  free(dir);
-  return r;
-}
-
-int mrti_out_same(const char *a, const char *b) {
-  struct stat sa, sb;
-  if (!a || !b)
-    return 0;
-  if (stat(a, &sa) == 0 && stat(b, &sb) == 0)
-    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-  char *ra = resolved(a), *rb = resolved(b);
-  int same = ra && rb ? strcmp(ra, rb) == 0 : strcmp(a, b) == 0;
-  free(ra);
-  free(rb);
-  return same;
-}
-
-/* A new file for path: created exclusively (mkstemp) in its directory
- * under a short random name (so a target name near NAME_MAX still has
- * room), with the given mode.  Returns the fd and *tmp (malloc()ed), or
- * -1 with rep set. */
-static int open_temp(const char *path, const char *what, mode_t mode,
-                     char **tmp, mrt_report *rep) {
-  char *dir = dir_of(path);
-  size_t n = dir ? strlen(dir) + 32 : 0;
-  *tmp = dir ? malloc(n) : NULL;
-  if (!*tmp) {
-    free(dir);
-    set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
-    return -1;
-  }
-  snprintf(*tmp, n, "%s/.memrt-XXXXXX", dir);
-  free(dir);
-  int fd = mkstemp(*tmp);
-  if (fd < 0) {
-    set_rep(rep, MRT_EIO, "cannot create the %s file '%s' (temporary %s): %s",
-            what, path, *tmp, strerror(errno));
-    free(*tmp);
-    *tmp = NULL;
-    return -1;
-  }
-  if (fchmod(fd, mode) != 0) {
-    set_rep(rep, MRT_EIO, "cannot set the permissions of '%s': %s", *tmp,
-            strerror(errno));
-    close(fd);
-    unlink(*tmp);
-    free(*tmp);
-    *tmp = NULL;
-    return -1;
-  }
-  return fd;
-}
-
-/* Rename tmp over path, after checking once more that path is still
- * something we may replace (it may have changed during a long run). */
-static int commit_temp(const char *tmp, const char *path, const char *what,
-                       mrt_report *rep) {
-  mode_t mode;
-  if (check_target(path, what, &mode, rep) < 0)
-    return -1;
-  if (rename(tmp, path) != 0) {
-    set_rep(rep, MRT_EIO, "cannot rename '%s' to '%s': %s", tmp, path,
-            strerror(errno));
-    return -1;
-  }
-  return 0;
-}
-
-/* HDF5 link names must not contain '/' and must not be "." or empty. */
-static int bad_link_name(const char *s) {
-  return !s || !*s || strchr(s, '/') || strcmp(s, ".") == 0;
-}
 
 /* ------------------------------------------------------- HDF5 helpers */
 
@@ -368,7 +170,7 @@ static hid_t h5_dset(h5w *w, hid_t loc, const char *name, hid_t type, long n,
                      long n2, const void *data) {
   if (w->failed)
     return -1;
-  if (bad_link_name(name)) {
+  if (mrti_bad_link_name(name)) {
     h5_fail(w, loc, name);
     return -1;
   }
@@ -409,7 +211,7 @@ static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
                           long ncol, long rows) {
   if (w->failed)
     return -1;
-  if (bad_link_name(name)) {
+  if (mrti_bad_link_name(name)) {
     h5_fail(w, loc, name);
     return -1;
   }
@@ -580,11 +382,6 @@ static void tables_free(tables *tb) {
 }
 
 /* The swept (or continued) parameter of a run, -1 for a single solve. */
-static int run_param(const mrt_run *run) {
-  int sp = run->is_cont ? run->cont.param : run->sweep.param;
-  return sp >= 0 && sp < run->P->n_param ? sp : -1;
-}
-
 /* /steps (layout 2, docs/output.md): every step's data in a few
  * extendible datasets rather than a group per step, since HDF5's cost is
  * per object (a group of 7 datasets and ~20 attributes per step made
@@ -1070,7 +867,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
   set->sweep = h5_group(w, f, "sweep");
 
   g = set->summary = h5_group(w, f, "summary");
-  int sp = run_param(run);
+  int sp = mrti_run_param(run);
   hid_t d = set->d[SD_SUM0] =
       ext_open_new(w, g, "value", H5T_NATIVE_DOUBLE, -1, 64);
   if (d >= 0) {
@@ -1121,7 +918,7 @@ static void write_status(h5w *w, hid_t f, const h5set *set,
     attr_str(w, f, "created", when);
   }
   hid_t g = set->sweep;
-  int sp = run_param(run);
+  int sp = mrti_run_param(run);
   attr_str(w, g, "kind", run->is_cont ? "continuation" : "sweep");
   attr_str(w, g, "parameter", sp >= 0 ? tb->pa.name[sp] : "");
   attr_str(w, g, "unit", sp >= 0 ? tb->pa.unit[sp] : "");
@@ -1297,7 +1094,7 @@ static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
   if (!r || !r->P || w->failed)
     return;
   const char *name = nz(r->stage ? r->stage->name : NULL);
-  if (bad_link_name(name))
+  if (mrti_bad_link_name(name))
     name = "stage";
   hid_t g = h5_group(w, loc, "stages");
   hid_t sg = h5_group(w, g, name);
@@ -1313,8 +1110,8 @@ static int check_names(const mrt_run *run, mrt_report *rep) {
   const mrt_problem *P = run->P;
   for (int o = 0; o < P->n_output; o++) {
     const char *s = P->outputs[o].n.name;
-    if (bad_link_name(s)) {
-      set_rep(rep, MRT_EIO,
+    if (mrti_bad_link_name(s)) {
+      mrti_set_rep(rep, MRT_EIO,
               "cannot write HDF5: output %d has name '%s', which is not a "
               "valid HDF5 dataset name (empty, '.' or contains '/')",
               o, nz(s));
@@ -1324,14 +1121,14 @@ static int check_names(const mrt_run *run, mrt_report *rep) {
         (run->is_cont && (strcmp(s, "branch") == 0 ||
                           strcmp(s, "event") == 0 ||
                           strcmp(s, "arclength") == 0))) {
-      set_rep(rep, MRT_EIO,
+      mrti_set_rep(rep, MRT_EIO,
               "cannot write HDF5: output name '%s' clashes with the "
               "column /summary/%s; rename the output", s, s);
       return -1;
     }
     for (int q = 0; q < o; q++)
       if (strcmp(s, nz(P->outputs[q].n.name)) == 0) {
-        set_rep(rep, MRT_EIO, "cannot write HDF5: two outputs are named '%s'",
+        mrti_set_rep(rep, MRT_EIO, "cannot write HDF5: two outputs are named '%s'",
                 s);
         return -1;
       }
@@ -1402,7 +1199,7 @@ static void stream_free(mrti_h5 *s) {
 }
 
 static int h5_err(mrti_h5 *s, mrt_report *rep) {
-  set_rep(rep, MRT_EIO, "writing HDF5 file '%s' failed at %s", s->path,
+  mrti_set_rep(rep, MRT_EIO, "writing HDF5 file '%s' failed at %s", s->path,
           s->w.where);
   return MRT_EIO;
 }
@@ -1569,7 +1366,7 @@ static herr_t fixed_cache(hid_t fapl, size_t bytes) {
  * it); flushed.  0 or -1 (rep set). */
 static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
                        int from, mrt_report *rep) {
-  int fd = open_temp(s->path, "HDF5", mode, &s->tmp[k], rep);
+  int fd = mrti_out_temp(s->path, "HDF5", mode, &s->tmp[k], rep);
   if (fd < 0)
     return -1;
   int rc = 0;
@@ -1592,14 +1389,14 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
   struct stat a, b;
   if (s->f[k] < 0) {
     int e = errno;
-    set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp[k],
+    mrti_set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp[k],
             e ? ": " : "", e ? strerror(e) : "");
     rc = -1;
   } else if (file_id(s, k, &a) < 0 || fstat(fd, &b) != 0 ||
              a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
     /* HDF5 opened the temporary by name: it must be the file mkstemp
      * created, not something put there meanwhile. */
-    set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
+    mrti_set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
                           "being opened; nothing written", s->tmp[k]);
     rc = -1;
   } else if (from < 0) {
@@ -1625,23 +1422,23 @@ static int swap_in(mrti_h5 *s, int k, mrt_report *rep) {
     struct stat a, b;
     if (lstat(s->path, &a) != 0 || file_id(s, old, &b) != 0 ||
         a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
-      set_rep(rep, MRT_EIO, "'%s' was replaced or removed during the run; "
+      mrti_set_rep(rep, MRT_EIO, "'%s' was replaced or removed during the run; "
                             "stopped writing it", s->path);
       return -1;
     }
     unlink(s->tmp[old]); /* its old hidden name, free again */
     if (link(s->path, s->tmp[old]) != 0) {
-      set_rep(rep, MRT_EIO, "cannot link '%s' to '%s': %s", s->path,
+      mrti_set_rep(rep, MRT_EIO, "cannot link '%s' to '%s': %s", s->path,
               s->tmp[old], strerror(errno));
       return -1;
     }
     if (rename(s->tmp[k], s->path) != 0) {
-      set_rep(rep, MRT_EIO, "cannot rename '%s' to '%s': %s", s->tmp[k],
+      mrti_set_rep(rep, MRT_EIO, "cannot rename '%s' to '%s': %s", s->tmp[k],
               s->path, strerror(errno));
       unlink(s->tmp[old]);
       return -1;
     }
-  } else if (commit_temp(s->tmp[k], s->path, "HDF5", rep) < 0) {
+  } else if (mrti_out_commit(s->tmp[k], s->path, "HDF5", rep) < 0) {
     return -1;
   }
   s->at_path = k;
@@ -1677,13 +1474,13 @@ static size_t chunk_cache_bytes(const mrt_problem *P) {
 static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
                       const char *path, int defer, mrt_report *rep) {
   if (!proto || !proto->P || !path || !*path) {
-    set_rep(rep, MRT_EIO, "mrt_write_h5: no run or no path given");
+    mrti_set_rep(rep, MRT_EIO, "mrt_write_h5: no run or no path given");
     return NULL;
   }
   if (check_names(proto, rep) < 0)
     return NULL;
   mode_t mode;
-  if (check_target(path, "HDF5", &mode, rep) < 0)
+  if (mrti_out_target(path, "HDF5", &mode, rep) < 0)
     return NULL;
   mrti_h5 *s = calloc(1, sizeof *s);
   if (s) {
@@ -1695,7 +1492,7 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
       scratch(&s->dv, &s->iv, 1) < 0 || set_init(&s->set[0], proto, &s->tb) < 0 ||
       set_init(&s->set[1], proto, &s->tb) < 0) {
     stream_free(s);
-    set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
+    mrti_set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", path);
     return NULL;
   }
   s->P = proto->P;
@@ -1716,7 +1513,7 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
       H5Pset_chunk_cache(s->w.dapl, 5, chunk_cache_bytes(proto->P), 1.0) < 0 ||
       s->w.str < 0 || H5Tset_size(s->w.str, H5T_VARIABLE) < 0 ||
       H5Tset_cset(s->w.str, H5T_CSET_UTF8) < 0) {
-    set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 string type failed", path);
+    mrti_set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 string type failed", path);
     ok = 0;
   }
   /* streaming: the file is in place, "running", before the solve */
@@ -1734,7 +1531,7 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
   }
   quiet_off(s);
   s->last = mono_now();
-  set_rep(rep, MRT_OK, "writing %s", path);
+  mrti_set_rep(rep, MRT_OK, "writing %s", path);
   return s;
 }
 
@@ -1751,7 +1548,7 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   int ns = run->n_steps;
   int k = s->f[1] < 0 ? 0 : 1 - s->at_path; /* the hidden file */
   if (ns <= s->written[k]) {
-    set_rep(rep, MRT_OK, "%s: nothing new", s->path);
+    mrti_set_rep(rep, MRT_OK, "%s: nothing new", s->path);
     return MRT_OK;
   }
   /* waiting: the steps not yet in the file at path (the hidden file k
@@ -1759,7 +1556,7 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   int waiting = ns - (s->at_path >= 0 ? s->written[s->at_path] : 0);
   if (mono_now() - s->last < H5_INTERVAL && waiting < H5_BATCH) {
     /* written with a later step, or by finish */
-    set_rep(rep, MRT_OK, "%s: %d steps waiting", s->path, waiting);
+    mrti_set_rep(rep, MRT_OK, "%s: %d steps waiting", s->path, waiting);
     return MRT_OK;
   }
   quiet_on(s);
@@ -1790,7 +1587,7 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
              rep ? rep->message : "");
     return MRT_EIO;
   }
-  set_rep(rep, MRT_OK, "%s: %d steps", s->path, ns);
+  mrti_set_rep(rep, MRT_OK, "%s: %d steps", s->path, ns);
   return MRT_OK;
 }
 
@@ -1844,7 +1641,7 @@ int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
       st = h5_err(s, rep);
   } else if (close_file(s, k) < 0) {
     st = h5_err(s, rep);
-  } else if (commit_temp(s->tmp[k], s->path, "HDF5", rep) < 0) {
+  } else if (mrti_out_commit(s->tmp[k], s->path, "HDF5", rep) < 0) {
     st = MRT_EIO;
   } else {
     s->at_path = k;
@@ -1859,7 +1656,7 @@ int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   }
   quiet_off(s);
   if (st == MRT_OK)
-    set_rep(rep, MRT_OK, "wrote %s", s->path);
+    mrti_set_rep(rep, MRT_OK, "wrote %s", s->path);
   stream_free(s); /* removes hidden files not renamed into place */
   return st;
 }
@@ -1867,153 +1664,11 @@ int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
 int mrt_write_h5(const mrt_run *run, const mrt_options *opt,
                  const char *path, mrt_report *rep) {
   if (!run || !run->P || !path || !*path) {
-    set_rep(rep, MRT_EIO, "mrt_write_h5: no run or no path given");
+    mrti_set_rep(rep, MRT_EIO, "mrt_write_h5: no run or no path given");
     return MRT_EIO;
   }
   mrti_h5 *s = begin(run, opt, path, 1, rep);
   if (!s)
     return rep ? rep->status : MRT_EIO;
   return mrti_h5_finish(s, run, rep);
-}
-
-/* ------------------------------------------------------------------ CSV */
-
-/* RFC 4180 quoting, only when needed (units like "N, per m" are rare). */
-static void csv_field(FILE *fp, const char *s) {
-  if (!strpbrk(s, ",\"\n\r")) {
-    fputs(s, fp);
-    return;
-  }
-  fputc('"', fp);
-  for (; *s; s++) {
-    if (*s == '"')
-      fputc('"', fp);
-    fputc(*s, fp);
-  }
-  fputc('"', fp);
-}
-
-static void csv_head(FILE *fp, const char *name, const char *unit) {
-  char buf[512];
-  if (unit && *unit)
-    snprintf(buf, sizeof buf, "%s [%s]", nz(name), unit);
-  else
-    snprintf(buf, sizeof buf, "%s", nz(name));
-  csv_field(fp, buf);
-}
-
-static void csv_body(const mrt_run *run, FILE *fp) {
-  const mrt_problem *P = run->P;
-  int sp = run_param(run);
-  if (sp >= 0)
-    csv_head(fp, P->params[sp].name, P->params[sp].unit);
-  else
-    fputs("step", fp);
-  for (int o = 0; o < P->n_output; o++) {
-    fputc(',', fp);
-    csv_head(fp, P->outputs[o].n.name, P->outputs[o].n.unit);
-  }
-  if (run->is_cont)
-    fputs(",branch,event", fp);
-  fputc('\n', fp);
-  for (int i = 0; i < run->n_steps; i++) {
-    const mrt_step *s = &run->steps[i];
-    if (sp >= 0)
-      fprintf(fp, "%.10g", s->value);
-    else
-      fprintf(fp, "%d", i);
-    for (int o = 0; o < P->n_output; o++)
-      fprintf(fp, ",%.10g", s->sol.out ? s->sol.out[o] : NAN);
-    if (run->is_cont)
-      fprintf(fp, ",%d,%s", s->branch, mrt_event_name(s->event));
-    fputc('\n', fp);
-  }
-}
-
-int mrt_write_csv(const mrt_run *run, const char *path, mrt_report *rep) {
-  if (!run || !run->P || !path || !*path) {
-    set_rep(rep, MRT_EIO, "mrt_write_csv: no run or no path given");
-    return MRT_EIO;
-  }
-  if (strcmp(path, "-") == 0) {
-    csv_body(run, stdout);
-    if (fflush(stdout) != 0 || ferror(stdout)) {
-      set_rep(rep, MRT_EIO, "writing CSV to standard output failed: %s",
-              strerror(errno));
-      return MRT_EIO;
-    }
-    set_rep(rep, MRT_OK, "wrote CSV to standard output");
-    return MRT_OK;
-  }
-  mode_t mode;
-  char *tmp = NULL;
-  if (check_target(path, "CSV", &mode, rep) < 0)
-    return rep ? rep->status : MRT_EIO;
-  int fd = open_temp(path, "CSV", mode, &tmp, rep);
-  if (fd < 0)
-    return rep ? rep->status : MRT_EIO;
-  int st = MRT_OK;
-  FILE *fp = fdopen(fd, "w");
-  if (!fp) {
-    set_rep(rep, MRT_EIO, "cannot create CSV file '%s': %s", tmp,
-            strerror(errno));
-    close(fd);
-    unlink(tmp);
-    free(tmp);
-    return MRT_EIO;
-  }
-  csv_body(run, fp);
-  int bad = ferror(fp) || fflush(fp) != 0;
-  int e = errno;
-  if (fclose(fp) != 0 || bad) {
-    set_rep(rep, MRT_EIO, "writing CSV file '%s' failed: %s", path,
-            strerror(bad ? e : errno));
-    st = MRT_EIO;
-  } else if (commit_temp(tmp, path, "CSV", rep) < 0) {
-    st = MRT_EIO;
-  }
-  if (st != MRT_OK)
-    unlink(tmp);
-  else
-    set_rep(rep, MRT_OK, "wrote %s", path);
-  free(tmp);
-  return st;
-}
-
-/* ---------------------------------------------------------- the table */
-
-static int maxi(int a, int b) { return a > b ? a : b; }
-
-void mrt_print_table(const mrt_run *run, FILE *fp) {
-  if (!run || !run->P || !fp)
-    return;
-  const mrt_problem *P = run->P;
-  int sp = run_param(run);
-  const char *vname = sp >= 0 ? nz(P->params[sp].name) : "value";
-  /* %.6g needs at most 13 characters ("-1.23457e+100"). */
-  int wv = maxi(13, (int)strlen(vname));
-  fprintf(fp, "%6s  %*s", "step", wv, vname);
-  for (int o = 0; o < P->n_output; o++)
-    fprintf(fp, "  %*s", maxi(13, (int)strlen(nz(P->outputs[o].n.name))),
-            nz(P->outputs[o].n.name));
-  fprintf(fp, "  %7s  %6s%s\n", "nodes", "newton",
-          run->is_cont ? "  branch  event" : "");
-  for (int i = 0; i < run->n_steps; i++) {
-    const mrt_step *s = &run->steps[i];
-    if (sp >= 0)
-      fprintf(fp, "%6d  %*.6g", i, wv, s->value);
-    else
-      fprintf(fp, "%6d  %*s", i, wv, "-");
-    for (int o = 0; o < P->n_output; o++)
-      fprintf(fp, "  %*.6g",
-              maxi(13, (int)strlen(nz(P->outputs[o].n.name))),
-              s->sol.out ? s->sol.out[o] : NAN);
-    fprintf(fp, "  %7d  %6d", s->sol.stats.nodes, s->sol.stats.newton_iters);
-    if (run->is_cont)
-      fprintf(fp, "  %6d  %s", s->branch, mrt_event_name(s->event));
-    fputc('\n', fp);
-  }
-  if (run->rep.status != MRT_OK)
-    fprintf(fp, "stopped (%s): %s\n", mrt_status_name(run->rep.status),
-            run->rep.message);
 }

@@ -1,6 +1,7 @@
 /*
- * outfile.h -- libmemrt internal: safe output files (h5out.c) for the
- * command line (cli.c).  Not part of the ABI (memrt.h).
+ * outfile.h -- libmemrt internal: safe output files (outfile.c), used by
+ * the HDF5 stream (h5out.c), the CSV (textout.c) and the command line
+ * (cli.c).  Not part of the ABI (memrt.h).
  *
  * Every result file is written to a temporary created exclusively
  * (mkstemp) in the target's directory, with the target's permissions, and
@@ -13,6 +14,8 @@
 
 #include "memrt.h"
 
+#include <sys/types.h> /* mode_t */
+
 /* 0 when `path` may receive the result `what` ("HDF5", "CSV"): it names a
  * regular, writable, singly linked file or nothing, in a writable
  * directory.  Otherwise -1 and rep (MRT_EIO) says why. */
@@ -21,6 +24,27 @@ int mrti_out_check(const char *path, const char *what, mrt_report *rep);
 /* 1 when a and b name the same file (same inode, or the same resolved
  * name when they do not exist yet). */
 int mrti_out_same(const char *a, const char *b);
+
+/* The same check giving *mode, the permissions a new file gets: the old
+ * file's, else 0666 & ~umask. */
+int mrti_out_target(const char *path, const char *what, mode_t *mode,
+                    mrt_report *rep);
+/* A new file for path: created exclusively (mkstemp) in its directory
+ * under a short random name, with mode.  Returns the fd and *tmp
+ * (malloc()ed), or -1 with rep set. */
+int mrti_out_temp(const char *path, const char *what, mode_t mode, char **tmp,
+                  mrt_report *rep);
+/* Rename tmp over path after checking path once more; 0 or -1, rep set. */
+int mrti_out_commit(const char *tmp, const char *path, const char *what,
+                    mrt_report *rep);
+/* 1 when s cannot be an HDF5 link name: empty, ".", or with a '/'. */
+int mrti_bad_link_name(const char *s);
+/* rep (if any) cleared, its status and printf-formatted message set. */
+void mrti_set_rep(mrt_report *rep, int status, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* The run's swept or continued parameter, or -1 (textout.c). */
+int mrti_run_param(const mrt_run *run);
 
 /* The HDF5 file written as the run goes (docs/output.md): begin writes
  * everything known before the solve (status "running") and puts the file
