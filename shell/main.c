@@ -125,7 +125,7 @@ static void usage(const memshell_problem *p, FILE *fp) {
           "  --updates-strict      not the spec's `fixed`: a loop not converged\n"
           "                        within the count fails the solve\n"
           "  --csv FILE            the CSV rows to FILE (- : stdout); without it\n"
-          "                        they go to stdout unless -q\n"
+          "                        a table of the rows goes to stdout unless -q\n"
           "  --h5 FILE             the HDF5 file (default %s.h5), written as the\n"
           "                        run goes\n"
           "  --no-h5               no HDF5 file\n"
@@ -402,6 +402,45 @@ static void csv_row(FILE *fp, const memshell_problem *p, const double *par,
     fprintf(fp, "%s\n", tail);
 }
 
+/* The human table on stdout when no --csv is given (as the axisymmetric
+ * programs' mrt_print_table): the step, the swept or continued parameter
+ * ("-" for one solve), then the program's and the spec's columns (and a
+ * continuation's arclength, dp_ds, branch and event), aligned, %.6g;
+ * `--csv -` gives the CSV on stdout instead. */
+static int colw(const char *name) {
+  int n = (int)strlen(name);
+  return n > 13 ? n : 13; /* %.6g needs at most 13 ("-1.23457e+100") */
+}
+
+static void table_head(FILE *fp, const char *pname, const char *const *names,
+                       int nhc) {
+  fprintf(fp, "%6s  %*s", "step", colw(pname), pname);
+  for (int i = 0; i < nhc; i++)
+    fprintf(fp, "  %*s", colw(names[i]), names[i]);
+  fputc('\n', fp);
+}
+
+/* row k: ncol columns v, then (cont) arclength, dp_ds, branch, event */
+static void table_row(FILE *fp, int k, const char *pname, const double *val,
+                      const char *const *names, const double *v, int ncol,
+                      const char *event) {
+  fprintf(fp, "%6d  ", k);
+  if (val)
+    fprintf(fp, "%*.6g", colw(pname), *val);
+  else
+    fprintf(fp, "%*s", colw(pname), "-");
+  for (int i = 0; i < ncol; i++)
+    if (i == COL_ITS)
+      fprintf(fp, "  %*d", colw(names[i]), (int)v[i]);
+    else
+      fprintf(fp, "  %*.6g", colw(names[i]), v[i]);
+  if (event)
+    fprintf(fp, "  %*.6g  %*.6g  %*d  %*s", colw(names[ncol]), v[ncol],
+            colw(names[ncol + 1]), v[ncol + 1], colw(names[ncol + 2]),
+            (int)v[ncol + 2], colw(names[ncol + 3]), event);
+  fputc('\n', fp);
+}
+
 /* the start of a sweep step: the change of the rings' rows (the fixed
  * values just set) spread over the rows between, linearly in the row */
 static void spread(ms_shell *s, const double *before) {
@@ -475,6 +514,8 @@ typedef struct Emit {
   double *R, *vals;
   int ncol, root, quiet;
   FILE *fp;
+  int table;                 /* fp is the human table (no --csv) */
+  const char *const *names;  /* the columns' names (the table's header) */
   ms_h5 *h5;
   const char *vtk;
   char **files;
@@ -500,7 +541,11 @@ static int emit_point(Emit *e, int ic, int its, double secs, double arc,
   snprintf(tail, sizeof tail, "%.10g,%.10g,%d,%s", arc, dpds, branch,
            ev_names[ev]);
   if (e->fp) {
-    csv_row(e->fp, p, ms_params(s), v, e->ncol, tail);
+    if (e->table)
+      table_row(e->fp, e->nrow, p->params[ic].name, &ms_params(s)[ic],
+                e->names, v, e->ncol, ev_names[ev]);
+    else
+      csv_row(e->fp, p, ms_params(s), v, e->ncol, tail);
     fflush(e->fp);
   }
   int ok = 1;
@@ -1162,7 +1207,12 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
     }
   }
   int nhc = ncol + (ic >= 0 ? NCONT : 0);
-  if (fp) {
+  int table = fp == stdout && !c.csv;
+  const char *pname = isw >= 0 ? p->params[isw].name
+                      : ic >= 0 ? p->params[ic].name : "value";
+  if (fp && table) {
+    table_head(fp, pname, (const char *const *)names, nhc);
+  } else if (fp) {
     for (int i = 0; i < p->n_param; i++)
       fprintf(fp, "%s,", p->params[i].name);
     for (int i = 0; i < nhc; i++)
@@ -1187,8 +1237,9 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
       goto done;
   }
   if (ic >= 0) {
-    Emit em = {p, s, R, vals, ncol, root, c.quiet, fp, h5, c.vtk, files,
-               steps, 0, cap, msg, sizeof msg};
+    Emit em = {p, s, R, vals, ncol, root, c.quiet, fp, table,
+               (const char *const *)names, h5, c.vtk, files, steps, 0, cap,
+               msg, sizeof msg};
     Relax rl = {irx, nrx, rx_own, rx};
     rc = run_continue(&em, ic, ca, cb, cds, cdm, maxpts, xcol, &rl);
     k = nstep = em.nrow;
@@ -1262,7 +1313,11 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
     double *v = vals;
     row_values(p, s, R, its, v);
     if (fp) {
-      csv_row(fp, p, ms_params(s), v, ncol, NULL);
+      if (table)
+        table_row(fp, k, pname, isw >= 0 ? &ms_params(s)[isw] : NULL,
+                  (const char *const *)names, v, ncol, NULL);
+      else
+        csv_row(fp, p, ms_params(s), v, ncol, NULL);
       fflush(fp);
     }
     int ok = 1;

@@ -3,7 +3,8 @@
 # program's command line: a sweep in sigma at kappa = 40 (radius and axial
 # force against sqrt(kappa/(4 sigma)) and 2 pi sqrt(sigma kappa) to 2e-5,
 # degree 3, 32 x 3), the VTK collection of the sweep, and the errors of a
-# bad option and a bad parameter name (exit 2, the valid choices listed).
+# bad option and a bad parameter name (exit 2, the valid choices listed),
+# the human table on stdout without --csv.
 set -euo pipefail
 memc=$1 spec=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
@@ -58,6 +59,23 @@ set -e
 # falling by 1/3 each, need about 17) with <= 5 factorizations (kept
 # across the solves; one an iteration would be about 25); measured 8, 3
 ./cylinder --degree 3 --mesh 16x3 --no-h5 --csv cost.csv > /dev/null 2> cost.err
+# without --csv, stdout is the human table (the axisymmetric programs'
+# layout): a header "step value radius_mean_nm ...", then the row, whose
+# columns are cost.csv's to the table's 6 digits
+./cylinder --degree 3 --mesh 16x3 --no-h5 > table.txt 2> /dev/null
+/usr/bin/python3 - <<'PY2'
+import csv, sys
+head, *rows = [l.split() for l in open("table.txt")]
+c = next(csv.DictReader(open("cost.csv")))
+bad = head[:3] != ["step", "value", "radius_mean_nm"] or len(rows) != 1 \
+    or rows[0][:2] != ["0", "-"]
+for name, val in zip(head[2:], rows[0][2:] if rows else []):
+    x = float(c[name])
+    bad |= abs(float(val) - x) > 1e-5 * max(abs(x), 1e-300)
+if bad:
+    print("FAIL: the table on stdout:", open("table.txt").read()); sys.exit(1)
+print("table: %d columns, row 0 equals the CSV to 6 digits" % len(head))
+PY2
 line=$(grep "memshell: converged:" cost.err)
 solves=$(sed -E 's/.*converged: ([0-9]+) solves.*/\1/' <<< "$line")
 facs=$(sed -E 's/.* ([0-9]+) factorizations.*/\1/' <<< "$line")
