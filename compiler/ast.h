@@ -114,6 +114,7 @@ typedef enum TokKind {
 } TokKind;
 
 typedef struct LexState {
+  Arena *arena;          /* where token texts are copied (lex_open's)    */
   const char *src_start; /* for columns and condition text               */
   int line, col;         /* position of the next character              */
   /* the current token */
@@ -127,8 +128,8 @@ typedef struct LexState {
 } LexState;
 
 /* lex.l: scan src; lex_open returns an opaque scanner, lex_next the next
- * token (filling st), lex_close frees it. */
-void *lex_open(const Source *src, LexState *st);
+ * token (filling st, its texts copied into A), lex_close frees it. */
+void *lex_open(Arena *A, const Source *src, LexState *st);
 int lex_next(void *scanner, LexState *st);
 void lex_close(void *scanner);
 

@@ -65,7 +65,7 @@ static void let_refs(Sema *S, Node *n, Vec *out) {
   if (n->kind == N_NAME || n->kind == N_PRIME || n->kind == N_CALL) {
     Name *nm = lower_lookup(S, n->name);
     if (nm && nm->kind == K_LET)
-      vec_push(out, nm);
+      vec_push(&S->cc->arena, out, nm);
   }
   let_refs(S, n->lhs, out);
   let_refs(S, n->rhs, out);
@@ -88,9 +88,10 @@ static void let_dfs(Sema *S, int li, int *path, int depth) {
       char *cyc = "";
       for (int d = from; d <= depth; d++) {
         S->let[path[d]].bad = true;
-        cyc = arena_printf("%s%s -> ", cyc, S->let[path[d]].st->name);
+        cyc = arena_printf(&S->cc->arena, "%s%s -> ", cyc,
+                           S->let[path[d]].st->name);
       }
-      cyc = arena_printf("%s%s", cyc, S->let[t].st->name);
+      cyc = arena_printf(&S->cc->arena, "%s%s", cyc, S->let[t].st->name);
       diag_error(S->cc, S->let[t].st->name_loc,
                  "a let may only use lets that do not lead back to it",
                  "cyclic let: %s", cyc);
@@ -125,16 +126,18 @@ static void collect(Sema *S, Ast *ast) {
     switch (s->kind) {
     case S_PROBLEM:
       if (S->problem)
-        diag_error(S->cc, s->loc, arena_printf("the first is at line %d",
-                                        S->problem->loc.line),
+        diag_error(S->cc, s->loc,
+                   arena_printf(&S->cc->arena, "the first is at line %d",
+                                S->problem->loc.line),
                    "more than one 'problem' statement");
       else
         S->problem = s;
       break;
     case S_INDEP:
       if (S->indep) {
-        diag_error(S->cc, s->loc, arena_printf("the first is '%s' at line %d",
-                                        S->indep->name, S->indep->loc.line),
+        diag_error(S->cc, s->loc,
+                   arena_printf(&S->cc->arena, "the first is '%s' at line %d",
+                                S->indep->name, S->indep->loc.line),
                    "more than one independent variable");
       } else {
         S->indep = s;
@@ -144,27 +147,27 @@ static void collect(Sema *S, Ast *ast) {
       break;
     case S_PARAM:
       lower_declare(S, s->name, s->name_loc, K_PARAM, S->params.len);
-      vec_push(&S->params, s);
+      vec_push(&S->cc->arena, &S->params, s);
       check_meta(S, s);
       break;
     case S_UNKNOWN:
       lower_declare(S, s->name, s->name_loc, K_UNKNOWN, S->unknowns.len);
-      vec_push(&S->unknowns, s);
+      vec_push(&S->cc->arena, &S->unknowns, s);
       check_meta(S, s);
       break;
     case S_STATE:
       lower_declare(S, s->name, s->name_loc, K_STATE, S->states.len);
-      vec_push(&S->states, s);
+      vec_push(&S->cc->arena, &S->states, s);
       check_meta(S, s);
       break;
     case S_LET:
       lower_declare(S, s->name, s->name_loc, K_LET, S->lets.len);
-      vec_push(&S->lets, s);
+      vec_push(&S->cc->arena, &S->lets, s);
       check_meta(S, s);
       break;
     case S_PHASE:
       lower_declare(S, s->name, s->name_loc, K_PHASE, S->phases.len);
-      vec_push(&S->phases, s);
+      vec_push(&S->cc->arena, &S->phases, s);
       break;
     case S_OUTPUT:
       /* the HDF5 summary keeps the swept value in a column of this name */
@@ -173,19 +176,19 @@ static void collect(Sema *S, Ast *ast) {
                    "an output cannot be named 'value': the output file's "
                    "summary uses that name for the swept parameter");
       lower_declare(S, s->name, s->name_loc, K_OUTPUT, S->outputs.len);
-      vec_push(&S->outputs, s);
+      vec_push(&S->cc->arena, &S->outputs, s);
       check_meta(S, s);
       break;
-    case S_ODE: vec_push(&S->odes, s); break;
-    case S_COND: vec_push(&S->conds, s); break;
-    case S_INTERFACE: vec_push(&S->interfaces, s); break;
-    case S_GUESS: vec_push(&S->guesses, s); break;
-    case S_SWEEP: vec_push(&S->sweeps, s); break;
-    case S_CONT: vec_push(&S->conts, s); break;
-    case S_SOLVER: vec_push(&S->solvers, s); break;
+    case S_ODE: vec_push(&S->cc->arena, &S->odes, s); break;
+    case S_COND: vec_push(&S->cc->arena, &S->conds, s); break;
+    case S_INTERFACE: vec_push(&S->cc->arena, &S->interfaces, s); break;
+    case S_GUESS: vec_push(&S->cc->arena, &S->guesses, s); break;
+    case S_SWEEP: vec_push(&S->cc->arena, &S->sweeps, s); break;
+    case S_CONT: vec_push(&S->cc->arena, &S->conts, s); break;
+    case S_SOLVER: vec_push(&S->cc->arena, &S->solvers, s); break;
     case S_STAGE:
       lower_declare(S, s->name, s->name_loc, K_STAGE, S->stages.len);
-      vec_push(&S->stages, s);
+      vec_push(&S->cc->arena, &S->stages, s);
       check_meta(S, s);
       break;
     }
@@ -201,8 +204,9 @@ static void check_params(Sema *S) {
     m->params[i] = make_sym(s);
     double v = 0;
     S->default_of = s;
-    if (lower_const_eval(S, s->value, &v,
-                   arena_printf("the default of param '%s'", s->name)))
+    if (lower_const_eval(
+            S, s->value, &v,
+            arena_printf(&S->cc->arena, "the default of param '%s'", s->name)))
       m->params[i].value = v;
     S->default_of = NULL;
   }
@@ -211,8 +215,10 @@ static void check_params(Sema *S) {
     m->unknowns[i] = make_sym(s);
     Expr *e = lower_expr(S, s->value, -1, W_UNKINIT);
     if (lower_check_kinds(S, e, s->value, B_PARAM,
-                    arena_printf("the initial value of unknown '%s'", s->name),
-                    "numbers and parameters"))
+                          arena_printf(&S->cc->arena,
+                                       "the initial value of unknown '%s'",
+                                       s->name),
+                          "numbers and parameters"))
       m->unknowns[i].init = e;
     else
       m->unknowns[i].init = zero(S);
@@ -284,7 +290,8 @@ static void check_phases(Sema *S) {
     p->loc = s->name_loc;
     p->nodes = 50;
     S->cur_phase = k;
-    const char *what = arena_printf("the bounds of phase '%s'", s->name);
+    const char *what =
+        arena_printf(&S->cc->arena, "the bounds of phase '%s'", s->name);
     const char *allowed = "numbers, parameters, unknowns and ends of "
                           "earlier phases";
     Expr *start, *end, *len;
@@ -292,9 +299,10 @@ static void check_phases(Sema *S) {
     int e0 = diag_errors(S->cc);
     if (s->lo) {
       if (S->indep && strcmp(s->indep, S->indep->name))
-        diag_error(S->cc, s->indep_loc,
-                   arena_printf("write %s in [a, b]", S->indep->name),
-                   "'%s' is not the independent variable", s->indep);
+        diag_error(
+            S->cc, s->indep_loc,
+            arena_printf(&S->cc->arena, "write %s in [a, b]", S->indep->name),
+            "'%s' is not the independent variable", s->indep);
       start = lower_expr(S, s->lo, -1, W_BOUND);
       end = lower_expr(S, s->hi, -1, W_BOUND);
       if (!lower_check_kinds(S, start, s->lo, B_PARAM | B_UNKNOWN, what, allowed))
@@ -304,19 +312,23 @@ static void check_phases(Sema *S) {
       if (k > 0 && start != prev && diag_errors(S->cc) == e0) {
         Stmt *ps = S->phases.data[k - 1];
         diag_error(S->cc, s->lo->loc,
-                   arena_printf("write %s in [%s.end, ...] or use "
-                                "`length ...`", S->m->indep, ps->name),
+                   arena_printf(&S->cc->arena,
+                                "write %s in [%s.end, ...] or use "
+                                "`length ...`",
+                                S->m->indep, ps->name),
                    "phase '%s' must start where phase '%s' ends (phases are "
-                   "laid end to end)", s->name, ps->name);
+                   "laid end to end)",
+                   s->name, ps->name);
         start = prev;
       }
       len = bin(S, E_SUB, end, start);
     } else {
       start = prev;
       len = lower_expr(S, s->value, -1, W_BOUND);
-      if (!lower_check_kinds(S, len, s->value, B_PARAM | B_UNKNOWN,
-                       arena_printf("the length of phase '%s'", s->name),
-                       allowed))
+      if (!lower_check_kinds(
+              S, len, s->value, B_PARAM | B_UNKNOWN,
+              arena_printf(&S->cc->arena, "the length of phase '%s'", s->name),
+              allowed))
         len = num(S, 1.0);
       end = bin(S, E_ADD, start, len);
     }
@@ -331,12 +343,15 @@ static void check_phases(Sema *S) {
     S->pstart[k] = start;
     S->pend[k] = end;
     if (s->nodes)
-      lower_const_int(S, s->nodes, 2, 10000000, &p->nodes,
-                arena_printf("the node count of phase '%s'", s->name));
+      lower_const_int(
+          S, s->nodes, 2, 10000000, &p->nodes,
+          arena_printf(&S->cc->arena, "the node count of phase '%s'", s->name));
     if (s->cluster) {
       double c = 0;
       if (lower_const_eval(S, s->cluster, &c,
-                     arena_printf("the clustering of phase '%s'", s->name))) {
+                           arena_printf(&S->cc->arena,
+                                        "the clustering of phase '%s'",
+                                        s->name))) {
         if (!(c > -1.0 && c < 10.0))
           diag_error(S->cc, s->cluster->loc,
                      "neighbouring intervals differ by the ratio 1 + c; "
@@ -359,11 +374,13 @@ static int state_index(Sema *S, const char *name, Loc loc, const char *what) {
                "%s: '%s' is %s, not a state", what, name,
                lower_a_kind(nm->kind));
   else {
-    const char **c = arena_alloc((size_t)(S->n + 1) * sizeof *c);
+    const char **c = arena_alloc(&S->cc->arena, (size_t)(S->n + 1) * sizeof *c);
     for (int j = 0; j < S->n; j++)
       c[j] = ((Stmt *)S->states.data[j])->name;
     const char *sg = diag_suggest(name, c, S->n);
-    diag_error(S->cc, loc, sg ? arena_printf("did you mean '%s'?", sg) : NULL,
+    diag_error(S->cc, loc,
+               sg ? arena_printf(&S->cc->arena, "did you mean '%s'?", sg)
+                  : NULL,
                "%s: unknown state '%s'", what, name);
   }
   return -1;
@@ -384,11 +401,12 @@ static void check_odes(Sema *S) {
       continue;
     Stmt **slot = k < 0 ? &S->ode_all[j] : &S->ode_ph[k * n + j];
     if (*slot) {
-      diag_error(S->cc, s->name_loc,
-                 arena_printf("the first is at line %d, column %d",
-                              (*slot)->name_loc.line, (*slot)->name_loc.col),
-                 "duplicate ODE for '%s'%s", s->name,
-                 k < 0 ? "" : arena_printf(" in phase '%s'", s->phase));
+      diag_error(
+          S->cc, s->name_loc,
+          arena_printf(&S->cc->arena, "the first is at line %d, column %d",
+                       (*slot)->name_loc.line, (*slot)->name_loc.col),
+          "duplicate ODE for '%s'%s", s->name,
+          k < 0 ? "" : arena_printf(&S->cc->arena, " in phase '%s'", s->phase));
       continue;
     }
     *slot = s;
@@ -400,8 +418,10 @@ static void check_odes(Sema *S) {
         continue;
       const char *ph = ((Stmt *)S->phases.data[k])->name;
       diag_error(S->cc, st->name_loc,
-                 arena_printf("add `%s' = ...` for every phase, or "
-                              "`in %s: %s' = ...`", st->name, ph, st->name),
+                 arena_printf(&S->cc->arena,
+                              "add `%s' = ...` for every phase, or "
+                              "`in %s: %s' = ...`",
+                              st->name, ph, st->name),
                  "state '%s' has no ODE in phase '%s'", st->name, ph);
     }
   }
@@ -429,19 +449,21 @@ static void check_odes(Sema *S) {
       S->m->rhs_text[k * n + j] = ode ? ode->text : NULL;
       if (ode && ode->checked != 2) {
         ode->checked = 2; /* kinds checked once per statement */
-        lower_check_kinds(S, e, ode->value,
-                    B_INDEP | B_STATE | B_PARAM | B_UNKNOWN,
-                    arena_printf("the ODE of '%s'", ode->name),
-                    arena_printf("%s, states, parameters and unknowns",
-                                 S->m->indep));
+        lower_check_kinds(
+            S, e, ode->value, B_INDEP | B_STATE | B_PARAM | B_UNKNOWN,
+            arena_printf(&S->cc->arena, "the ODE of '%s'", ode->name),
+            arena_printf(&S->cc->arena, "%s, states, parameters and unknowns",
+                         S->m->indep));
       }
     }
 }
 
 static void check_conds(Sema *S, Vec *conds) {
   int n = S->n;
-  bool *broken = arena_alloc((size_t)(S->n_phase > 1 ? S->n_phase : 1) * (size_t)n);
-  Stmt **iface = arena_alloc((size_t)(S->n_phase > 1 ? S->n_phase : 1) * sizeof *iface);
+  bool *broken = arena_alloc(
+      &S->cc->arena, (size_t)(S->n_phase > 1 ? S->n_phase : 1) * (size_t)n);
+  Stmt **iface = arena_alloc(
+      &S->cc->arena, (size_t)(S->n_phase > 1 ? S->n_phase : 1) * sizeof *iface);
   /* explicit conditions */
   for (int i = 0; i < S->conds.len; i++) {
     Stmt *s = S->conds.data[i];
@@ -464,12 +486,12 @@ static void check_conds(Sema *S, Vec *conds) {
                  "condition '%s' involves no state and no unknown", s->text);
       continue;
     }
-    Cond *c = arena_alloc(sizeof *c);
+    Cond *c = arena_alloc(&S->cc->arena, sizeof *c);
     c->g = g;
     c->loc = s->lhs->loc;
-    c->text = arena_printf("at %s.%s: %s", s->phase, s->end ? "end" : "start",
-                           s->text);
-    vec_push(conds, c);
+    c->text = arena_printf(&S->cc->arena, "at %s.%s: %s", s->phase,
+                           s->end ? "end" : "start", s->text);
+    vec_push(&S->cc->arena, conds, c);
   }
   /* interfaces that break continuity */
   for (int i = 0; i < S->interfaces.len; i++) {
@@ -485,8 +507,9 @@ static void check_conds(Sema *S, Vec *conds) {
       continue;
     }
     if (iface[a]) {
-      diag_error(S->cc, s->loc, arena_printf("the first is at line %d",
-                                      iface[a]->loc.line),
+      diag_error(S->cc, s->loc,
+                 arena_printf(&S->cc->arena, "the first is at line %d",
+                              iface[a]->loc.line),
                  "duplicate interface %s|%s", s->phase, s->phase2);
       continue;
     }
@@ -504,14 +527,14 @@ static void check_conds(Sema *S, Vec *conds) {
     for (int j = 0; j < n; j++) {
       if (broken[k * n + j])
         continue;
-      Cond *c = arena_alloc(sizeof *c);
+      Cond *c = arena_alloc(&S->cc->arena, sizeof *c);
       c->g = bin(S, E_SUB, dag_var(S->cc, V_END, (2 * k + 1) * n + j),
                  dag_var(S->cc, V_END, (2 * k + 2) * n + j));
       c->loc = iface[k] ? iface[k]->loc : ph->loc;
-      c->text = arena_printf("continuity of %s at %s|%s",
+      c->text = arena_printf(&S->cc->arena, "continuity of %s at %s|%s",
                              ((Stmt *)S->states.data[j])->name,
                              ((Stmt *)S->phases.data[k])->name, ph->name);
-      vec_push(conds, c);
+      vec_push(&S->cc->arena, conds, c);
     }
   }
 }
@@ -572,18 +595,21 @@ static void check_count(Sema *S, int n_cond, int n_cont) {
   if (n_cond == need)
     return;
   int given = n_cond - n_cont;
-  char *msg = arena_printf("%s x %s + %s need %d conditions",
-                           lower_plural(S->n, "state"), lower_plural(S->n_phase, "phase"),
-                           lower_plural(S->nu, "unknown"), need);
+  char *msg = arena_printf(&S->cc->arena, "%s x %s + %s need %d conditions",
+                           lower_plural(S, S->n, "state"),
+                           lower_plural(S, S->n_phase, "phase"),
+                           lower_plural(S, S->nu, "unknown"), need);
   if (S->n_phase > 1)
-    msg = arena_printf("%s; continuity gives %d", msg, n_cont);
-  msg = arena_printf("%s; %d given", msg, given);
+    msg = arena_printf(&S->cc->arena, "%s; continuity gives %d", msg, n_cont);
+  msg = arena_printf(&S->cc->arena, "%s; %d given", msg, given);
   int d = need - n_cond;
   const char *hint =
-      d > 0 ? arena_printf("add %s, or declare %d unknown%s fewer",
-                           lower_plural(d, "condition"), d, d == 1 ? "" : "s")
-            : arena_printf("remove %s, or solve for %d more unknown%s",
-                           lower_plural(-d, "condition"), -d, -d == 1 ? "" : "s");
+      d > 0
+          ? arena_printf(&S->cc->arena, "add %s, or declare %d unknown%s fewer",
+                         lower_plural(S, d, "condition"), d, d == 1 ? "" : "s")
+          : arena_printf(
+                &S->cc->arena, "remove %s, or solve for %d more unknown%s",
+                lower_plural(S, -d, "condition"), -d, -d == 1 ? "" : "s");
   Loc loc = S->problem ? S->problem->loc : (Loc){1, 1};
   if (S->conds.len)
     loc = ((Stmt *)S->conds.data[S->conds.len - 1])->lhs->loc;
@@ -592,8 +618,9 @@ static void check_count(Sema *S, int n_cond, int n_cont) {
 
 static void check_guesses(Sema *S) {
   int n = S->n;
-  Stmt **g_all = arena_alloc((size_t)n * sizeof *g_all);
-  Stmt **g_ph = arena_alloc((size_t)(S->n_phase * n + 1) * sizeof *g_ph);
+  Stmt **g_all = arena_alloc(&S->cc->arena, (size_t)n * sizeof *g_all);
+  Stmt **g_ph =
+      arena_alloc(&S->cc->arena, (size_t)(S->n_phase * n + 1) * sizeof *g_ph);
   for (int i = 0; i < S->guesses.len; i++) {
     Stmt *s = S->guesses.data[i];
     int j = state_index(S, s->name, s->name_loc, "guess");
@@ -604,8 +631,9 @@ static void check_guesses(Sema *S) {
       continue;
     Stmt **slot = k < 0 ? &g_all[j] : &g_ph[k * n + j];
     if (*slot) {
-      diag_error(S->cc, s->name_loc, arena_printf("the first is at line %d",
-                                           (*slot)->name_loc.line),
+      diag_error(S->cc, s->name_loc,
+                 arena_printf(&S->cc->arena, "the first is at line %d",
+                              (*slot)->name_loc.line),
                  "duplicate guess for '%s'", s->name);
       continue;
     }
@@ -620,10 +648,12 @@ static void check_guesses(Sema *S) {
         S->mute += muted;
         int e0 = diag_errors(S->cc);
         e = lower_expr(S, s->value, k, W_GUESS);
-        if (diag_errors(S->cc) == e0 && !lower_check_kinds(S, e, s->value, B_INDEP | B_PARAM | B_UNKNOWN,
-                         arena_printf("the guess for '%s'", s->name),
-                         arena_printf("%s, parameters and unknowns",
-                                      S->m->indep)))
+        if (diag_errors(S->cc) == e0 &&
+            !lower_check_kinds(
+                S, e, s->value, B_INDEP | B_PARAM | B_UNKNOWN,
+                arena_printf(&S->cc->arena, "the guess for '%s'", s->name),
+                arena_printf(&S->cc->arena, "%s, parameters and unknowns",
+                             S->m->indep)))
           e = zero(S);
         S->mute -= muted;
         s->checked = 1;
@@ -655,7 +685,8 @@ static int output_index(Sema *S, Node *a, int self) {
   if (!nm || nm->kind != K_OUTPUT) {
     const char *hint = "deriv(a, b) takes the names of two outputs";
     if (nm && nm->kind == K_PARAM)
-      hint = arena_printf("declare `output %s_out = %s` and use its name",
+      hint = arena_printf(&S->cc->arena,
+                          "declare `output %s_out = %s` and use its name",
                           a->name, a->name);
     err(S, a->loc, hint, "the arguments of deriv must be outputs");
     return -1;
@@ -699,9 +730,9 @@ static void check_outputs(Sema *S) {
       e = dag_subst(S->cc, e, agg_map, &am);
     }
     if (!lower_check_kinds(S, e, v, B_PARAM | B_UNKNOWN | B_AGG,
-                     arena_printf("output '%s'", s->name),
-                     "parameters, unknowns, states at phase ends and "
-                     "aggregates"))
+                           arena_printf(&S->cc->arena, "output '%s'", s->name),
+                           "parameters, unknowns, states at phase ends and "
+                           "aggregates"))
       e = zero(S);
     o->value = e;
   }
@@ -719,12 +750,13 @@ static void check_sweep(Sema *S) {
     }
     Name *nm = lower_lookup(S, s->name);
     if (!nm || nm->kind != K_PARAM) {
-      const char **c = arena_alloc((size_t)(S->n_param + 1) * sizeof *c);
+      const char **c =
+          arena_alloc(&S->cc->arena, (size_t)(S->n_param + 1) * sizeof *c);
       for (int p = 0; p < S->n_param; p++)
         c[p] = ((Stmt *)S->params.data[p])->name;
       const char *sg = diag_suggest(s->name, c, S->n_param);
       diag_error(S->cc, s->name_loc,
-                 sg ? arena_printf("did you mean '%s'?", sg)
+                 sg ? arena_printf(&S->cc->arena, "did you mean '%s'?", sg)
                     : "only parameters can be swept",
                  nm ? "cannot sweep '%s': it is not a parameter"
                     : "cannot sweep '%s': no such parameter",
@@ -824,8 +856,8 @@ bool check_cont_values(Sema *S, Stmt *s, Cont *c) {
 /* 'name' of a continue that is not a parameter: say what it is instead */
 void check_not_a_param(Sema *S, Stmt *s, const char *stage) {
   Name *nm = lower_lookup(S, s->name);
-  const char *who = stage ? arena_printf("stage '%s' cannot continue in",
-                                         stage)
+  const char *who = stage ? arena_printf(&S->cc->arena,
+                                         "stage '%s' cannot continue in", stage)
                           : "cannot continue in";
   if (nm && nm->kind == K_PARAM) { /* only in a stage */
     err(S, s->name_loc, "a freed parameter is solved for in the stage; "
@@ -843,12 +875,13 @@ void check_not_a_param(Sema *S, Stmt *s, const char *stage) {
         lower_a_kind(nm->kind));
     return;
   }
-  const char **c = arena_alloc((size_t)(S->n_param + 1) * sizeof *c);
+  const char **c =
+      arena_alloc(&S->cc->arena, (size_t)(S->n_param + 1) * sizeof *c);
   for (int p = 0; p < S->n_param; p++)
     c[p] = ((Stmt *)S->params.data[p])->name;
   const char *sg = diag_suggest(s->name, c, S->n_param);
   err(S, s->name_loc,
-      sg ? arena_printf("did you mean '%s'?", sg)
+      sg ? arena_printf(&S->cc->arena, "did you mean '%s'?", sg)
          : "continuation runs in a parameter (param NAME = value)",
       "%s '%s': no such parameter", who, s->name);
 }
@@ -865,8 +898,11 @@ static void check_cont(Sema *S) {
     }
     if (S->sweeps.len > 0) {
       Stmt *sw = S->sweeps.data[0];
-      diag_error(S->cc, s->loc, arena_printf("keep either the sweep (line %d) or "
-                                      "the continue", sw->loc.line),
+      diag_error(S->cc, s->loc,
+                 arena_printf(&S->cc->arena,
+                              "keep either the sweep (line %d) or "
+                              "the continue",
+                              sw->loc.line),
                  "a spec has a sweep or a continue, not both");
       continue;
     }
@@ -901,7 +937,7 @@ static void check_solver(Sema *S) {
     if (o < 0) {
       const char *sg = diag_suggest(s->name, opts, 4);
       diag_error(S->cc, s->name_loc,
-                 sg ? arena_printf("did you mean '%s'?", sg)
+                 sg ? arena_printf(&S->cc->arena, "did you mean '%s'?", sg)
                     : "solver options are rtol, atol, max_nodes and scheme",
                  "unknown solver option '%s'", s->name);
       continue;
@@ -921,8 +957,10 @@ static void check_solver(Sema *S) {
                              ? diag_suggest(s->value->name, schemes + 1, 2)
                              : NULL;
         diag_error(S->cc, s->value->loc,
-                   sg ? arena_printf("did you mean '%s'? the schemes are "
-                                     "lobatto3 and mirk6", sg)
+                   sg ? arena_printf(&S->cc->arena,
+                                     "did you mean '%s'? the schemes are "
+                                     "lobatto3 and mirk6",
+                                     sg)
                       : "the schemes are lobatto3 (order 4, bvp4c's) and "
                         "mirk6 (order 6)",
                    "unknown collocation scheme");
@@ -952,10 +990,10 @@ Model *check_spec(Memc *cc, Ast *ast, const Source *src) {
   if (!ast)
     return NULL;
   int errors0 = diag_errors(cc);
-  Sema *S = arena_alloc(sizeof *S);
+  Sema *S = arena_alloc(&cc->arena, sizeof *S);
   S->cc = cc;
   S->src = src;
-  Model *m = S->m = arena_alloc(sizeof *m);
+  Model *m = S->m = arena_alloc(&cc->arena, sizeof *m);
   m->src = *src;
   collect(S, ast);
   Loc top = {1, 1};
@@ -984,34 +1022,34 @@ Model *check_spec(Memc *cc, Ast *ast, const Source *src) {
   S->n_phase = m->n_phase = S->phases.len;
   m->n_output = S->outputs.len;
   int n = S->n, n_phase = S->n_phase;
-  ALLOC(m->states, n);
-  ALLOC(m->params, S->n_param);
-  ALLOC(m->unknowns, S->nu);
-  ALLOC(m->phases, n_phase);
-  ALLOC(m->rhs, n_phase * n);
-  ALLOC(m->rhs_loc, n_phase * n);
-  ALLOC(m->rhs_text, n_phase * n);
-  ALLOC(m->guess, n_phase * n);
-  ALLOC(m->guess_text, n_phase * n);
-  ALLOC(m->guess_loc, n_phase * n);
-  ALLOC(m->outputs, m->n_output);
-  ALLOC(S->ode_all, n);
-  ALLOC(S->ode_ph, n_phase * n);
-  ALLOC(S->rhs, n_phase * n);
-  ALLOC(S->rhs_state, n_phase * n);
-  ALLOC(S->rhs_cycle, n_phase * n);
-  ALLOC(S->pstart, n_phase);
-  ALLOC(S->pend, n_phase);
-  ALLOC(S->let, S->lets.len);
+  ALLOC(&cc->arena, m->states, n);
+  ALLOC(&cc->arena, m->params, S->n_param);
+  ALLOC(&cc->arena, m->unknowns, S->nu);
+  ALLOC(&cc->arena, m->phases, n_phase);
+  ALLOC(&cc->arena, m->rhs, n_phase * n);
+  ALLOC(&cc->arena, m->rhs_loc, n_phase * n);
+  ALLOC(&cc->arena, m->rhs_text, n_phase * n);
+  ALLOC(&cc->arena, m->guess, n_phase * n);
+  ALLOC(&cc->arena, m->guess_text, n_phase * n);
+  ALLOC(&cc->arena, m->guess_loc, n_phase * n);
+  ALLOC(&cc->arena, m->outputs, m->n_output);
+  ALLOC(&cc->arena, S->ode_all, n);
+  ALLOC(&cc->arena, S->ode_ph, n_phase * n);
+  ALLOC(&cc->arena, S->rhs, n_phase * n);
+  ALLOC(&cc->arena, S->rhs_state, n_phase * n);
+  ALLOC(&cc->arena, S->rhs_cycle, n_phase * n);
+  ALLOC(&cc->arena, S->pstart, n_phase);
+  ALLOC(&cc->arena, S->pend, n_phase);
+  ALLOC(&cc->arena, S->let, S->lets.len);
   for (int j = 0; j < n; j++)
     m->states[j] = make_sym(S->states.data[j]);
   for (int i = 0; i < S->lets.len; i++) {
     S->let[i].st = S->lets.data[i];
-    ALLOC(S->let[i].memo, n_phase + 1);
+    ALLOC(&cc->arena, S->let[i].memo, n_phase + 1);
   }
   for (int i = 0; i < ast->stmts.len; i++)
     walk_stmt(S, ast->stmts.data[i]);
-  int *path = arena_alloc(((size_t)S->lets.len + 1) * sizeof *path);
+  int *path = arena_alloc(&cc->arena, ((size_t)S->lets.len + 1) * sizeof *path);
   for (int i = 0; i < S->lets.len; i++)
     if (!S->let[i].color)
       let_dfs(S, i, path, 0);
@@ -1032,7 +1070,7 @@ Model *check_spec(Memc *cc, Ast *ast, const Source *src) {
   if (diag_errors(S->cc) == errors0)
     check_unknowns_used(S, &conds);
   m->n_cond = conds.len;
-  ALLOC(m->conds, conds.len);
+  ALLOC(&cc->arena, m->conds, conds.len);
   for (int i = 0; i < conds.len; i++)
     m->conds[i] = *(Cond *)conds.data[i];
   if (diag_errors(S->cc) == errors0)
@@ -1044,16 +1082,16 @@ Model *check_spec(Memc *cc, Ast *ast, const Source *src) {
   check_solver(S);
 
   m->n_oexpr = S->oexprs.len;
-  ALLOC(m->oexpr, S->oexprs.len);
+  ALLOC(&cc->arena, m->oexpr, S->oexprs.len);
   for (int i = 0; i < S->oexprs.len; i++)
     m->oexpr[i] = S->oexprs.data[i];
   m->n_agg = S->aggs.len;
-  ALLOC(m->aggs, S->aggs.len);
+  ALLOC(&cc->arena, m->aggs, S->aggs.len);
   for (int i = 0; i < S->aggs.len; i++)
     m->aggs[i] = *(Agg *)S->aggs.data[i];
   /* stages run in declaration order, before the model's own run */
   m->n_stage = 0;
-  ALLOC(m->stages, S->stages.len);
+  ALLOC(&cc->arena, m->stages, S->stages.len);
   for (int i = 0; i < S->stages.len && diag_errors(S->cc) == errors0; i++)
     if (stage_make(S, m, S->stages.data[i], &m->stages[m->n_stage]))
       m->n_stage++;

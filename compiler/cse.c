@@ -25,6 +25,7 @@ static bool is_leaf(const Expr *e) {
 }
 
 typedef struct Walk {
+  Arena *arena; /* the compilation's: nodes grows from it */
   int *uses; /* [n] */
   Vec nodes; /* every reachable non-leaf node, once */
 } Walk;
@@ -34,7 +35,7 @@ static void visit(Walk *W, Expr *e) {
     return;
   if (W->uses[e->id]++ > 0)
     return; /* children already counted from the first visit */
-  vec_push(&W->nodes, e);
+  vec_push(W->arena, &W->nodes, e);
   visit(W, e->a);
   visit(W, e->b);
   visit(W, e->c);
@@ -75,14 +76,16 @@ static void place(Expr *e, bool top, const int *is_temp, bool *placed,
 }
 
 CseProg *cse_build(Memc *cc, Expr **roots, int n_root) {
-  CseProg *p = arena_alloc(sizeof *p);
+  CseProg *p = arena_alloc(&cc->arena, sizeof *p);
   if (n_root > 0)
     dag_num(cc, 0.0); /* before n is taken: missing roots become this node */
   int n = dag_count(cc);
-  Walk W = {arena_alloc((size_t)(n + 1) * sizeof(int)), {0}};
+  Walk W = {&cc->arena, arena_alloc(&cc->arena, (size_t)(n + 1) * sizeof(int)),
+            {0}};
   for (int i = 0; i < n_root; i++)
     visit(&W, roots[i]);
-  Expr **temps = arena_alloc((size_t)(W.nodes.len + 1) * sizeof *temps);
+  Expr **temps =
+      arena_alloc(&cc->arena, (size_t)(W.nodes.len + 1) * sizeof *temps);
   int nt = 0;
   for (int i = 0; i < W.nodes.len; i++) {
     Expr *e = W.nodes.data[i];
@@ -99,8 +102,8 @@ CseProg *cse_build(Memc *cc, Expr **roots, int n_root) {
     tmark[i] = 0;
   for (int i = 0; i < nt; i++)
     tmark[temps[i]->id] = 1;
-  bool *placed = arena_alloc((size_t)(n + 1) * sizeof *placed);
-  Expr **order = arena_alloc((size_t)(nt + 1) * sizeof *order);
+  bool *placed = arena_alloc(&cc->arena, (size_t)(n + 1) * sizeof *placed);
+  Expr **order = arena_alloc(&cc->arena, (size_t)(nt + 1) * sizeof *order);
   int no = 0;
   for (int pass = 0; pass < 2; pass++)
     for (int i = 0; i < nt; i++)
@@ -113,11 +116,11 @@ CseProg *cse_build(Memc *cc, Expr **roots, int n_root) {
   p->n_temp = nt;
   p->temps = temps;
   p->n_root = n_root;
-  p->roots = arena_alloc((size_t)(n_root + 1) * sizeof *p->roots);
+  p->roots = arena_alloc(&cc->arena, (size_t)(n_root + 1) * sizeof *p->roots);
   for (int i = 0; i < n_root; i++) /* a missing expression emits as 0 */
     p->roots[i] = roots[i] ? roots[i] : dag_num(cc, 0.0);
   p->n_slot = n;
-  p->slot = arena_alloc((size_t)(n + 1) * sizeof *p->slot);
+  p->slot = arena_alloc(&cc->arena, (size_t)(n + 1) * sizeof *p->slot);
   for (int i = 0; i < n; i++)
     p->slot[i] = -1;
   for (int i = 0; i < nt; i++)
@@ -139,16 +142,17 @@ CseModel *cse_model(Memc *cc, const Model *m, const Derivs *d) {
   int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, nc = m->n_cond;
   int n_param = m->n_param;
   int ne = 2 * n_phase * n;
-  CseModel *cm = arena_alloc(sizeof *cm);
+  CseModel *cm = arena_alloc(&cc->arena, sizeof *cm);
   int big = 2 * n + n * n + n * nu + n * n_param + nc * ne + nc * nu + nc * n_param +
             2 * n_phase * nu + 2 * n_phase * n_param + 2 * n_phase + nu + m->n_oexpr +
             m->n_output + 1;
-  Expr **buf = arena_alloc((size_t)big * sizeof *buf);
+  Expr **buf = arena_alloc(&cc->arena, (size_t)big * sizeof *buf);
   for (int f = 0; f < CSE__COUNT; f++) {
     bool per_phase = f == CSE_RHS || f == CSE_RHS_JAC || f == CSE_RHS_PJAC ||
                      f == CSE_GUESS || f == CSE_RHS_FUSED;
     cm->n_prog[f] = per_phase ? n_phase : 1;
-    cm->prog[f] = arena_alloc((size_t)(cm->n_prog[f] + 1) * sizeof(CseProg *));
+    cm->prog[f] = arena_alloc(&cc->arena,
+                              (size_t)(cm->n_prog[f] + 1) * sizeof(CseProg *));
   }
   for (int k = 0; k < n_phase; k++) {
     cm->prog[CSE_RHS][k] = cse_build(cc, m->rhs + k * n, n);

@@ -11,9 +11,9 @@
  * separate pass (simplify.c) whose rules are argued for one by one.
  *
  * The table (Memc.dag) and the memos (Memo, shared by dag_depends,
- * diff.c and simplify.c) live in the compiler context and the arena; a
- * resize abandons the old array to the arena, which is fine for a
- * one-shot compiler process.
+ * diff.c and simplify.c) live in the compiler context and its arena; a
+ * resize abandons the old array to the arena, which is fine: a
+ * compilation is short, and its arena is released when it ends.
  */
 #include "memc.h"
 
@@ -36,8 +36,8 @@ void memo_begin(Memc *cc, Memo *mo) {
   int n = cc->dag.next_id;
   if (mo->cap < n) {
     mo->cap = 2 * n + 1024;
-    mo->val = arena_alloc((size_t)mo->cap * sizeof *mo->val);
-    mo->stamp = arena_alloc((size_t)mo->cap * sizeof *mo->stamp);
+    mo->val = arena_alloc(&cc->arena, (size_t)mo->cap * sizeof *mo->val);
+    mo->stamp = arena_alloc(&cc->arena, (size_t)mo->cap * sizeof *mo->stamp);
     mo->epoch = 0;
   }
   if (++mo->epoch == 0) { /* wrapped: old stamps could alias */
@@ -114,9 +114,9 @@ static bool same_key(const Expr *x, const Expr *k) {
   }
 }
 
-static void table_grow(Dag *D) {
+static void table_grow(Arena *A, Dag *D) {
   unsigned cap = D->cap ? D->cap * 2 : 1024;
-  Expr **t = arena_alloc(cap * sizeof *t);
+  Expr **t = arena_alloc(A, cap * sizeof *t);
   for (unsigned i = 0; i < D->cap; i++) {
     Expr *e = D->table[i];
     if (!e)
@@ -134,13 +134,13 @@ static void table_grow(Dag *D) {
 static Expr *intern(Memc *cc, const Expr *key) {
   Dag *D = &cc->dag;
   if (2 * (D->len + 1) > D->cap)
-    table_grow(D);
+    table_grow(&cc->arena, D);
   unsigned h = hash_key(key);
   unsigned j = h & (D->cap - 1);
   for (; D->table[j]; j = (j + 1) & (D->cap - 1))
     if (D->table[j]->hash == h && same_key(D->table[j], key))
       return D->table[j];
-  Expr *e = arena_alloc(sizeof *e);
+  Expr *e = arena_alloc(&cc->arena, sizeof *e);
   *e = *key;
   e->hash = h;
   e->id = D->next_id++;
@@ -260,8 +260,9 @@ Expr *dag_subst(Memc *cc, Expr *e,
                 Expr *(*map)(void *ctx, VarKind vk, int index), void *ctx) {
   if (!e)
     return NULL;
-  Subst s = {cc, arena_alloc((size_t)cc->dag.next_id * sizeof(Expr *)), map,
-             ctx};
+  Subst s = {cc,
+             arena_alloc(&cc->arena, (size_t)cc->dag.next_id * sizeof(Expr *)),
+             map, ctx};
   return subst(&s, e);
 }
 

@@ -228,25 +228,25 @@ Expr *diff_expr(Memc *cc, Expr *e, VarKind vk, int index) {
 
 /* ---- the whole model */
 
-static Expr **alloc_exprs(int n) {
-  return arena_alloc((size_t)(n > 0 ? n : 1) * sizeof(Expr *));
+static Expr **alloc_exprs(Arena *A, int n) {
+  return arena_alloc(A, (size_t)(n > 0 ? n : 1) * sizeof(Expr *));
 }
 
 Derivs *diff_model(Memc *cc, const Model *m) {
   int n = m->n_state, nu = m->n_unknown, n_phase = m->n_phase, n_param = m->n_param;
   int ne = 2 * n_phase * n;
-  Derivs *D = arena_alloc(sizeof *D);
-  D->dfdy = alloc_exprs(n_phase * n * n);
-  D->dfdu = alloc_exprs(n_phase * n * nu);
-  D->dfdt = alloc_exprs(n_phase * n);
-  D->dgde = alloc_exprs(m->n_cond * ne);
-  D->dgdu = alloc_exprs(m->n_cond * nu);
-  D->dstart = alloc_exprs(n_phase * nu);
-  D->dlen = alloc_exprs(n_phase * nu);
-  D->dfdp = alloc_exprs(n_phase * n * n_param);
-  D->dgdp = alloc_exprs(m->n_cond * n_param);
-  D->dstart_p = alloc_exprs(n_phase * n_param);
-  D->dlen_p = alloc_exprs(n_phase * n_param);
+  Derivs *D = arena_alloc(&cc->arena, sizeof *D);
+  D->dfdy = alloc_exprs(&cc->arena, n_phase * n * n);
+  D->dfdu = alloc_exprs(&cc->arena, n_phase * n * nu);
+  D->dfdt = alloc_exprs(&cc->arena, n_phase * n);
+  D->dgde = alloc_exprs(&cc->arena, m->n_cond * ne);
+  D->dgdu = alloc_exprs(&cc->arena, m->n_cond * nu);
+  D->dstart = alloc_exprs(&cc->arena, n_phase * nu);
+  D->dlen = alloc_exprs(&cc->arena, n_phase * nu);
+  D->dfdp = alloc_exprs(&cc->arena, n_phase * n * n_param);
+  D->dgdp = alloc_exprs(&cc->arena, m->n_cond * n_param);
+  D->dstart_p = alloc_exprs(&cc->arena, n_phase * n_param);
+  D->dlen_p = alloc_exprs(&cc->arena, n_phase * n_param);
   for (int k = 0; k < n_phase; k++) {
     for (int i = 0; i < n; i++) {
       Expr *f = m->rhs[k * n + i];
@@ -288,10 +288,18 @@ static bool is_zero(const Expr *e) {
   return e->kind == E_NUM && e->num == 0.0;
 }
 
-static void dump1(FILE *fp, const char *what, Expr *e) {
+/* "  WHAT = e" unless e is 0, WHAT printed from fmt */
+static void dump1(FILE *fp, Expr *e, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void dump1(FILE *fp, Expr *e, const char *fmt, ...) {
   if (is_zero(e))
     return;
-  fprintf(fp, "  %s = ", what);
+  va_list ap;
+  va_start(ap, fmt);
+  fputs("  ", fp);
+  vfprintf(fp, fmt, ap);
+  va_end(ap);
+  fputs(" = ", fp);
   dag_print(fp, e);
   fputc('\n', fp);
 }
@@ -305,38 +313,33 @@ void diff_dump(FILE *fp, const Model *m, const Derivs *D) {
     for (int i = 0; i < n; i++) {
       const char *f = sname(m->states, i);
       for (int j = 0; j < n; j++)
-        dump1(fp, arena_printf("d %s'/d %s", f, sname(m->states, j)),
-              D->dfdy[(k * n + i) * n + j]);
+        dump1(fp, D->dfdy[(k * n + i) * n + j], "d %s'/d %s", f,
+              sname(m->states, j));
       for (int u = 0; u < nu; u++)
-        dump1(fp, arena_printf("d %s'/d %s", f, sname(m->unknowns, u)),
-              D->dfdu[(k * n + i) * nu + u]);
-      dump1(fp, arena_printf("d %s'/d %s", f, t), D->dfdt[k * n + i]);
+        dump1(fp, D->dfdu[(k * n + i) * nu + u], "d %s'/d %s", f,
+              sname(m->unknowns, u));
+      dump1(fp, D->dfdt[k * n + i], "d %s'/d %s", f, t);
       for (int q = 0; q < n_param; q++)
-        dump1(fp, arena_printf("d %s'/d %s", f, sname(m->params, q)),
-              D->dfdp[(k * n + i) * n_param + q]);
+        dump1(fp, D->dfdp[(k * n + i) * n_param + q], "d %s'/d %s", f,
+              sname(m->params, q));
     }
     for (int u = 0; u < nu; u++) {
-      dump1(fp, arena_printf("d start/d %s", sname(m->unknowns, u)),
-            D->dstart[k * nu + u]);
-      dump1(fp, arena_printf("d len/d %s", sname(m->unknowns, u)),
-            D->dlen[k * nu + u]);
+      dump1(fp, D->dstart[k * nu + u], "d start/d %s", sname(m->unknowns, u));
+      dump1(fp, D->dlen[k * nu + u], "d len/d %s", sname(m->unknowns, u));
     }
     for (int q = 0; q < n_param; q++) {
-      dump1(fp, arena_printf("d start/d %s", sname(m->params, q)),
-            D->dstart_p[k * n_param + q]);
-      dump1(fp, arena_printf("d len/d %s", sname(m->params, q)),
-            D->dlen_p[k * n_param + q]);
+      dump1(fp, D->dstart_p[k * n_param + q], "d start/d %s",
+            sname(m->params, q));
+      dump1(fp, D->dlen_p[k * n_param + q], "d len/d %s", sname(m->params, q));
     }
   }
   fputs("conditions:\n", fp);
   for (int i = 0; i < m->n_cond; i++) {
     for (int e = 0; e < ne; e++)
-      dump1(fp, arena_printf("d g%d/d ends[%d]", i, e), D->dgde[i * ne + e]);
+      dump1(fp, D->dgde[i * ne + e], "d g%d/d ends[%d]", i, e);
     for (int u = 0; u < nu; u++)
-      dump1(fp, arena_printf("d g%d/d %s", i, sname(m->unknowns, u)),
-            D->dgdu[i * nu + u]);
+      dump1(fp, D->dgdu[i * nu + u], "d g%d/d %s", i, sname(m->unknowns, u));
     for (int q = 0; q < n_param; q++)
-      dump1(fp, arena_printf("d g%d/d %s", i, sname(m->params, q)),
-            D->dgdp[i * n_param + q]);
+      dump1(fp, D->dgdp[i * n_param + q], "d g%d/d %s", i, sname(m->params, q));
   }
 }

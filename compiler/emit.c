@@ -214,10 +214,10 @@ static void put_comment_text(FILE *fp, const char *s) {
 /* A spec fragment (an equation as written) for a comment: `#` comments
  * dropped and every run of blanks and newlines made one blank, then
  * put_comment_text. */
-static void put_spec_comment(FILE *fp, const char *text) {
+static void put_spec_comment(Arena *A, FILE *fp, const char *text) {
   if (!text)
     return;
-  char *t = arena_strdup(text), *o = t;
+  char *t = arena_strdup(A, text), *o = t;
   bool blank = false;
   for (const char *p = text; *p; p++) {
     if (*p == '#')
@@ -237,7 +237,7 @@ static void put_spec_comment(FILE *fp, const char *text) {
 }
 
 /* The whole spec, one source line per literal line. */
-static void put_source(FILE *fp, const char *text, size_t len) {
+static void put_source(Arena *A, FILE *fp, const char *text, size_t len) {
   if (!text || len == 0) {
     fputs("\"\"", fp);
     return;
@@ -249,7 +249,7 @@ static void put_source(FILE *fp, const char *text, size_t len) {
       j++;
     if (j < len)
       j++; /* include the newline */
-    char *line = arena_strndup(text + i, j - i);
+    char *line = arena_strndup(A, text + i, j - i);
     fputs("\n    ", fp);
     put_str(fp, line);
     i = j;
@@ -347,7 +347,7 @@ static void put_roots(Em *E, const CseProg *p, int from, int count,
 static void put_equation(Em *E, const char *indent, const char *prefix,
                          const char *text, int line) {
   fprintf(E->fp, "%s/* %s", indent, prefix);
-  put_spec_comment(E->fp, text);
+  put_spec_comment(&E->cc->arena, E->fp, text);
   if (line > 0)
     fprintf(E->fp, "   (line %d)", line);
   fputs(" */\n", E->fp);
@@ -418,7 +418,7 @@ static void note_g(Em *E, int i) {
 }
 
 /* implied continuity rows read "continuity of X at A|B" (sema.c) */
-static bool continuity_row(const Cond *c, const char **state,
+static bool continuity_row(Arena *A, const Cond *c, const char **state,
                            const char **where) {
   const char *t = c->text;
   if (!t || strncmp(t, "continuity of ", 14) != 0)
@@ -426,7 +426,7 @@ static bool continuity_row(const Cond *c, const char **state,
   const char *at = strstr(t + 14, " at ");
   if (!at)
     return false;
-  *state = arena_strndup(t + 14, (size_t)(at - (t + 14)));
+  *state = arena_strndup(A, t + 14, (size_t)(at - (t + 14)));
   *where = at + 4;
   return true;
 }
@@ -436,8 +436,9 @@ static bool continuity_row(const Cond *c, const char **state,
 static bool above_g(Em *E, int i, const char *indent) {
   const Cond *c = &E->m->conds[i];
   const char *st, *where, *st0, *where0;
-  if (continuity_row(c, &st, &where)) {
-    if (i > 0 && continuity_row(&E->m->conds[i - 1], &st0, &where0) &&
+  if (continuity_row(&E->cc->arena, c, &st, &where)) {
+    if (i > 0 &&
+        continuity_row(&E->cc->arena, &E->m->conds[i - 1], &st0, &where0) &&
         !strcmp(where, where0) && E->m->conds[i - 1].loc.line == c->loc.line)
       return false;
     put_equation(E, indent, "continuity at ", where, c->loc.line);
@@ -450,7 +451,7 @@ static bool above_g(Em *E, int i, const char *indent) {
 }
 static void note_bc(Em *E, int i) {
   const char *st, *where;
-  if (continuity_row(&E->m->conds[i], &st, &where))
+  if (continuity_row(&E->cc->arena, &E->m->conds[i], &st, &where))
     put_comment_text(E->fp, st);
   else
     note_g(E, i);
@@ -578,7 +579,7 @@ static void put_group(const Fused *F, int g, const char *indent) {
   const char *guard;
   if (group_roots(F, g, &guard) == 0)
     return;
-  char *inner = arena_printf("%s  ", indent);
+  char *inner = arena_printf(&F->E->cc->arena, "%s  ", indent);
   fprintf(fp, "%sif (%s) {\n", indent, guard);
   put_block_temps(F, g, inner);
   for (int s = 0; s < F->n_seg; s++) {
@@ -598,8 +599,8 @@ static void put_group(const Fused *F, int g, const char *indent) {
 static void put_fused_prog(Em *E, const CseProg *p, const Seg *segs,
                            int n_seg, const char *indent) {
   FILE *fp = E->fp;
-  int *grp = arena_alloc((size_t)(p->n_slot + 1) * sizeof *grp);
-  int *from = arena_alloc((size_t)(n_seg + 1) * sizeof *from);
+  int *grp = arena_alloc(&E->cc->arena, (size_t)(p->n_slot + 1) * sizeof *grp);
+  int *from = arena_alloc(&E->cc->arena, (size_t)(n_seg + 1) * sizeof *from);
   int at = 0;
   for (int s = 0; s < n_seg; s++) {
     from[s] = at;
@@ -621,7 +622,7 @@ static void put_fused_prog(Em *E, const CseProg *p, const Seg *segs,
   const char *gj, *gp; /* both have roots: a temp both use exists */
   group_roots(&F, G_J, &gj);
   group_roots(&F, G_P, &gp);
-  char *inner = arena_printf("%s  ", indent);
+  char *inner = arena_printf(&E->cc->arena, "%s  ", indent);
   fprintf(fp, "%sif (%s || %s) {\n", indent, gj, gp);
   put_block_temps(&F, G_J | G_P, inner);
   put_group(&F, G_J, inner);
@@ -650,7 +651,7 @@ static void text_begin(Em *E, Text *t) {
 static char *text_end(Em *E, Text *t) {
   fclose(E->fp);
   E->fp = t->saved;
-  char *s = arena_strndup(t->buf ? t->buf : "", t->len);
+  char *s = arena_strndup(&E->cc->arena, t->buf ? t->buf : "", t->len);
   free(t->buf);
   return s;
 }
@@ -677,7 +678,7 @@ static void put_phased_by(Em *E, const CseModel *cm, CseFn f,
   Text item;
   item_begin(E, &item);
   int m = cm->n_prog[f];
-  char **body = arena_alloc((size_t)(m + 1) * sizeof *body);
+  char **body = arena_alloc(&E->cc->arena, (size_t)(m + 1) * sizeof *body);
   for (int k = 0; k < m; k++) {
     Text t;
     text_begin(E, &t);
@@ -694,7 +695,7 @@ static void put_phased_by(Em *E, const CseModel *cm, CseFn f,
           "__attribute__((always_inline))\n#endif", fp);
   fn_begin(fp, cse_fn_name(f), params, args);
   fputs("  switch (phase) {\n", fp);
-  bool *done = arena_alloc((size_t)(m + 1) * sizeof *done);
+  bool *done = arena_alloc(&E->cc->arena, (size_t)(m + 1) * sizeof *done);
   for (int k = 0; k < m; k++) {
     if (done[k])
       continue;
@@ -1043,14 +1044,15 @@ static void tab_rhs_jmask(Em *E, const char *name) {
 static void tab_rhs_line(Em *E, const char *name) {
   const Model *m = E->m;
   int count = m->n_phase * m->n_state;
-  int *lines = arena_alloc((size_t)(count + 1) * sizeof *lines);
+  int *lines = arena_alloc(&E->cc->arena, (size_t)(count + 1) * sizeof *lines);
   for (int i = 0; i < count; i++)
     lines[i] = m->rhs_loc ? m->rhs_loc[i].line : 0;
   put_ints(E->fp, name, lines, count);
 }
 static void tab_bc_line(Em *E, const char *name) {
   const Model *m = E->m;
-  int *lines = arena_alloc((size_t)(m->n_cond + 1) * sizeof *lines);
+  int *lines =
+      arena_alloc(&E->cc->arena, (size_t)(m->n_cond + 1) * sizeof *lines);
   for (int i = 0; i < m->n_cond; i++)
     lines[i] = m->conds[i].loc.line;
   put_ints(E->fp, name, lines, m->n_cond);
@@ -1072,7 +1074,8 @@ static void tab_bc_text(Em *E, const char *name) {
 static void tab_spec_source(Em *E, const char *name) {
   fprintf(E->fp, "\n/* the spec, as given to memc */\n"
           "static const char %s[] =", name);
-  put_source(E->fp, E->m->src.text, E->m->src.text ? E->m->src.len : 0);
+  put_source(&E->cc->arena, E->fp, E->m->src.text,
+             E->m->src.text ? E->m->src.len : 0);
   fputs(";\n", E->fp);
 }
 
@@ -1268,8 +1271,8 @@ static void put_problem(Em *E) {
     put_num(fp, m->sweep_to);
     fprintf(fp, ",\n    .sweep_steps = %d,\n", m->sweep_steps);
   }
-  fprintf(fp, "    .cont = %s,\n", m->cont.on ? arena_printf("&%s", "cont")
-                                                : "NULL");
+  fprintf(fp, "    .cont = %s,\n",
+          m->cont.on ? arena_printf(&E->cc->arena, "&%s", "cont") : "NULL");
   if (m->n_stage > 0)
     fprintf(fp, "    .n_stage = %d,\n    .stages = stages,\n", m->n_stage);
   fprintf(fp, "    .rhs_fused = rhs_fused,\n    .rhs_pmask = %s,\n",
@@ -1279,7 +1282,7 @@ static void put_problem(Em *E) {
   fputs("};\n", fp);
 }
 
-static char *capture(void (*fn)(void *ctx, FILE *fp), void *ctx) {
+static char *capture(Arena *A, void (*fn)(void *ctx, FILE *fp), void *ctx) {
   char *buf = NULL;
   size_t len = 0;
   FILE *fp = open_memstream(&buf, &len);
@@ -1289,7 +1292,7 @@ static char *capture(void (*fn)(void *ctx, FILE *fp), void *ctx) {
   }
   fn(ctx, fp);
   fclose(fp);
-  char *s = arena_strndup(buf, len);
+  char *s = arena_strndup(A, buf, len);
   free(buf);
   return s;
 }
@@ -1325,15 +1328,15 @@ static void body(void *ctx, FILE *fp) {
 }
 
 /* s as comment text (put_comment_text), in the arena */
-static char *comment_safe(const char *s) {
+static char *comment_safe(Arena *A, const char *s) {
   char *buf = NULL;
   size_t len = 0;
   FILE *fp = open_memstream(&buf, &len);
   if (!fp)
-    return arena_strdup("(the spec)");
+    return arena_strdup(A, "(the spec)");
   put_comment_text(fp, s);
   fclose(fp);
-  char *r = arena_strdup(buf ? buf : "");
+  char *r = arena_strdup(A, buf ? buf : "");
   free(buf);
   return r;
 }
@@ -1379,21 +1382,23 @@ Emitted *emit_c(Memc *cc, const Model *m, const CseModel *cm) {
   if (!check(m))
     return NULL;
   Ctx c = {cc, m, cm, false};
-  char *text = capture(body, &c);
+  char *text = capture(&cc->arena, body, &c);
   char *head = arena_printf(
+      &cc->arena,
       "/*\n * Generated by memc from %s -- do not edit.\n"
       " * Implements the mrt_problem ABI of memrt_abi.h; build with\n"
       " * -DMEMC_NO_MAIN to link it without main() (and the runtime's API).\n"
       " */\n"
       "#include <math.h>\n#include <stddef.h>\n\n#include \"memrt_abi.h\"\n",
-      comment_safe(m->src.path ? m->src.path : "a hand-built model"));
+      comment_safe(&cc->arena,
+                   m->src.path ? m->src.path : "a hand-built model"));
   const char *sign =
       c.used_sign
           ? "\n/* derivative of fabs; +-0 and NaN pass through, as when folded */"
             "\nstatic double memc_sign(double x) {\n"
             "  return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x);\n}\n"
           : "";
-  Emitted *out = arena_alloc(sizeof *out);
-  out->c_source = arena_printf("%s%s%s", head, sign, text);
+  Emitted *out = arena_alloc(&cc->arena, sizeof *out);
+  out->c_source = arena_printf(&cc->arena, "%s%s%s", head, sign, text);
   return out;
 }

@@ -84,7 +84,8 @@ NUM     ([0-9]+("."[0-9]*)?{EXP}?)|("."[0-9]+{EXP}?)
 "free"                  { return TK_FREE; }
 "fix"                   { return TK_FIX; }
 
-{ID}                    { yyextra->text = arena_strndup(yytext, (size_t)yyleng);
+{ID}                    { yyextra->text = arena_strndup(yyextra->arena, yytext,
+                                                        (size_t)yyleng);
                           return TK_IDENT; }
 {NUM}                   { yyextra->num = strtod(yytext, NULL);
                           if (!isfinite(yyextra->num)) {
@@ -96,12 +97,14 @@ NUM     ([0-9]+("."[0-9]*)?{EXP}?)|("."[0-9]+{EXP}?)
 {NUM}{ID}               { yyextra->err_msg = "malformed number";
                           yyextra->err_hint = "write 2*x, not 2x; exponents are written 1e-4";
                           return TK_ERROR; }
-\"[^"\n\0]*\"           { yyextra->text = arena_strndup(yytext + 1, (size_t)yyleng - 2);
+\"[^"\n\0]*\"           { yyextra->text = arena_strndup(yyextra->arena, yytext + 1,
+                                                        (size_t)yyleng - 2);
                           return TK_STRING; }
 \"[^"\n\0]*             { yyextra->err_msg = "unterminated string";
                           yyextra->err_hint = "a string \"...\" ends on the line where it starts";
                           return TK_ERROR; }
-"["[^\],\[\n]*"]"       { yyextra->text = arena_strndup(yytext + 1, (size_t)yyleng - 2);
+"["[^\],\[\n]*"]"       { yyextra->text = arena_strndup(yyextra->arena, yytext + 1,
+                                                        (size_t)yyleng - 2);
                           return TK_UNIT; }
 [-+*/^()=,:.|'\[\]]     { yyextra->punct = yytext[0];
                           return TK_PUNCT; }
@@ -111,9 +114,10 @@ NUM     ([0-9]+("."[0-9]*)?{EXP}?)|("."[0-9]+{EXP}?)
 
 %%
 
-void *lex_open(const Source *src, LexState *st) {
+void *lex_open(Arena *A, const Source *src, LexState *st) {
   yyscan_t sc;
   memset(st, 0, sizeof *st);
+  st->arena = A;
   st->src_start = src->text;
   st->line = st->col = 1;
   if (lex_lex_init_extra(st, &sc)) {

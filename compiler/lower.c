@@ -39,8 +39,8 @@ const char *lower_a_kind(NameKind k) {
   return a[k];
 }
 
-const char *lower_plural(int n, const char *word) {
-  return arena_printf("%d %s%s", n, word, n == 1 ? "" : "s");
+const char *lower_plural(Sema *S, int n, const char *word) {
+  return arena_printf(&S->cc->arena, "%d %s%s", n, word, n == 1 ? "" : "s");
 }
 
 /* Names are found through a hash index kept beside S->names (which keeps
@@ -56,7 +56,7 @@ static size_t name_hash(const char *s) {
 static void lower_index_name(Sema *S, Name *nm) {
   if (2 * (S->hlen + 1) > S->hcap) { /* grow: at most half full */
     size_t cap = S->hcap ? 2 * S->hcap : 64;
-    Name **t = arena_alloc(cap * sizeof *t);
+    Name **t = arena_alloc(&S->cc->arena, cap * sizeof *t);
     memset(t, 0, cap * sizeof *t);
     for (size_t i = 0; i < S->hcap; i++)
       if (S->htab[i]) {
@@ -133,7 +133,7 @@ static bool spec_func(const char *name, Func *fn) {
 /* "did you mean" over the declared names (and built-ins for calls). */
 static const char *lower_suggest_hint(Sema *S, const char *name, bool funcs) {
   int n = S->names.len + N_BUILTIN + 1;
-  const char **c = arena_alloc((size_t)n * sizeof *c);
+  const char **c = arena_alloc(&S->cc->arena, (size_t)n * sizeof *c);
   int k = 0;
   for (int i = 0; i < S->names.len; i++)
     c[k++] = ((Name *)S->names.data[i])->name;
@@ -145,7 +145,7 @@ static const char *lower_suggest_hint(Sema *S, const char *name, bool funcs) {
   /* every one-letter name is one edit from every other: no guessing */
   const char *s = strlen(name) > 1 ? diag_suggest(name, c, k) : NULL;
   if (s)
-    return arena_printf("did you mean '%s'?", s);
+    return arena_printf(&S->cc->arena, "did you mean '%s'?", s);
   return "declare it with param, unknown, state or let";
 }
 
@@ -156,7 +156,7 @@ unsigned lower_mask_of(Sema *S, Expr *e) {
     return 0;
   if (e->id >= S->mask_cap) {
     int cap = 2 * e->id + 1024;
-    unsigned char *m = arena_alloc((size_t)cap);
+    unsigned char *m = arena_alloc(&S->cc->arena, (size_t)cap);
     if (S->mask_cap)
       memcpy(m, S->mask, (size_t)S->mask_cap);
     S->mask = m;
@@ -214,9 +214,11 @@ bool lower_const_eval(Sema *S, Node *n, double *v, const char *what) {
       Stmt *d = S->default_of;
       const char *hint =
           nm && nm->kind == K_PARAM && d
-              ? arena_printf("a default is a number; for a value that follows "
+              ? arena_printf(&S->cc->arena,
+                             "a default is a number; for a value that follows "
                              "'%s', write a let instead: let %s = %s (and "
-                             "drop the param)", n->name, d->name,
+                             "drop the param)",
+                             n->name, d->name,
                              d->text && *d->text ? d->text : "...")
               : "use a number here; derived quantities belong in a let";
       err(S, n->loc, hint, "%s must be a constant, but '%s' is not", what,
@@ -370,7 +372,7 @@ static int add_oexpr(Sema *S, Expr *e) {
   for (int i = 0; i < S->oexprs.len; i++)
     if (S->oexprs.data[i] == e)
       return i;
-  vec_push(&S->oexprs, e);
+  vec_push(&S->cc->arena, &S->oexprs, e);
   return S->oexprs.len - 1;
 }
 
@@ -381,11 +383,11 @@ Expr *lower_add_agg(Sema *S, AggKind kind, int phase, Expr *q) {
     if (a->kind == kind && a->phase == phase && a->expr == ex)
       return dag_var(S->cc, V_AGG, i);
   }
-  Agg *a = arena_alloc(sizeof *a);
+  Agg *a = arena_alloc(&S->cc->arena, sizeof *a);
   a->kind = kind;
   a->phase = phase;
   a->expr = ex;
-  vec_push(&S->aggs, a);
+  vec_push(&S->cc->arena, &S->aggs, a);
   return dag_var(S->cc, V_AGG, S->aggs.len - 1);
 }
 
@@ -397,9 +399,9 @@ static bool lower_seen_loc(Sema *S, Loc loc) {
     if (l->line == loc.line && l->col == loc.col)
       return true;
   }
-  Loc *l = arena_alloc(sizeof *l);
+  Loc *l = arena_alloc(&S->cc->arena, sizeof *l);
   *l = loc;
-  vec_push(&S->seen, l);
+  vec_push(&S->cc->arena, &S->seen, l);
   return false;
 }
 
@@ -410,11 +412,12 @@ int lower_find_phase(Sema *S, const char *name, Loc loc) {
   if (nm)
     err(S, loc, NULL, "'%s' is %s, not a phase", name, lower_a_kind(nm->kind));
   else if (!lower_seen_loc(S, loc)) {
-    const char **c = arena_alloc((size_t)(S->n_phase + 1) * sizeof *c);
+    const char **c =
+        arena_alloc(&S->cc->arena, (size_t)(S->n_phase + 1) * sizeof *c);
     for (int i = 0; i < S->n_phase; i++)
       c[i] = ((Stmt *)S->phases.data[i])->name;
     const char *s = diag_suggest(name, c, S->n_phase);
-    err(S, loc, s ? arena_printf("did you mean '%s'?", s) : NULL,
+    err(S, loc, s ? arena_printf(&S->cc->arena, "did you mean '%s'?", s) : NULL,
         "unknown phase '%s'", name);
   }
   return -1;
@@ -455,10 +458,12 @@ static Expr *lower_aggregate(Sema *S, Node *n, AggKind kind, Where w) {
       Expr *qk = lower_expr(S, arg, k, W_OEXPR);
       S->mute -= k > 0;
       if (q && qk != q) {
-        err(S, n->loc, arena_printf("name the phase: %s(expr, %s)", n->name,
-                                    ((Stmt *)S->phases.data[k])->name),
+        err(S, n->loc,
+            arena_printf(&S->cc->arena, "name the phase: %s(expr, %s)", n->name,
+                         ((Stmt *)S->phases.data[k])->name),
             "%s(...) differs between phases here (through a derivative "
-            "and per-phase ODEs)", n->name);
+            "and per-phase ODEs)",
+            n->name);
         return zero(S);
       }
       q = qk;
@@ -482,7 +487,8 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
   const char *f = n->name;
   int na = n->args.len;
   Name *nm = lower_lookup(S, f);
-  const char *fp = n->prime ? arena_printf("%s'", f) : f; /* as written */
+  const char *fp =
+      n->prime ? arena_printf(&S->cc->arena, "%s'", f) : f; /* as written */
   if (n->prime && (!nm || (nm->kind != K_STATE && nm->kind != K_LET))) {
     /* y'(phase.end) is of a state or let: its derivative there */
     if (!nm && !lower_find_builtin(f))
@@ -505,11 +511,13 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
     }
     Node *a = na == 1 ? n->args.data[0] : NULL;
     if (!a || a->kind != N_END) {
-      err(S, n->loc, arena_printf("write %s(phase.start) or %s(phase.end)",
-                                  fp, fp),
+      err(S, n->loc,
+          arena_printf(&S->cc->arena, "write %s(phase.start) or %s(phase.end)",
+                       fp, fp),
           "%s can only be evaluated at a phase end",
-          n->prime ? arena_printf("the derivative %s", fp)
-                   : arena_printf("%s '%s'", lower_kind_name(nm->kind), f));
+          n->prime ? arena_printf(&S->cc->arena, "the derivative %s", fp)
+                   : arena_printf(&S->cc->arena, "%s '%s'",
+                                  lower_kind_name(nm->kind), f));
       return zero(S);
     }
     if (w != W_COND && w != W_OUTPUT && w != W_LET) {
@@ -532,11 +540,11 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
     return zero(S);
   }
   if (na < b->min_args || na > b->max_args) {
-    const char *want =
-        b->min_args == b->max_args
-            ? lower_plural(b->min_args, "argument")
-            : arena_printf("%d or %d arguments", b->min_args, b->max_args);
-    err(S, n->loc, arena_printf("usage: %s", b->usage),
+    const char *want = b->min_args == b->max_args
+                           ? lower_plural(S, b->min_args, "argument")
+                           : arena_printf(&S->cc->arena, "%d or %d arguments",
+                                          b->min_args, b->max_args);
+    err(S, n->loc, arena_printf(&S->cc->arena, "usage: %s", b->usage),
         "%s takes %s, %d given", f, want, na);
     return zero(S);
   }
@@ -554,7 +562,7 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
       if (pn->kind == N_NAME)
         lower_find_phase(S, pn->name, pn->loc);
       else
-        err(S, pn->loc, arena_printf("usage: %s", b->usage),
+        err(S, pn->loc, arena_printf(&S->cc->arena, "usage: %s", b->usage),
             "the second argument of %s must be a phase", f);
       return zero(S);
     }
@@ -595,7 +603,9 @@ static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
     if (!strcmp(n->name, "pi"))
       return prime ? zero(S) : num(S, PI);
     if (lower_find_builtin(n->name))
-      err(S, n->loc, arena_printf("usage: %s", lower_find_builtin(n->name)->usage),
+      err(S, n->loc,
+          arena_printf(&S->cc->arena, "usage: %s",
+                       lower_find_builtin(n->name)->usage),
           "'%s' is a function; call it with arguments", n->name);
     else
       err(S, n->loc, lower_suggest_hint(S, n->name, false), "unknown name '%s'",
@@ -621,7 +631,9 @@ static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
     e = lower_let_value(S, nm->index, k);
     break;
   case K_PHASE:
-    err(S, n->loc, arena_printf("write %s.start or %s.end", n->name, n->name),
+    err(S, n->loc,
+        arena_printf(&S->cc->arena, "write %s.start or %s.end", n->name,
+                     n->name),
         "'%s' is a phase, not a value", n->name);
     return zero(S);
   case K_OUTPUT:
@@ -692,9 +704,10 @@ bool lower_check_kinds(Sema *S, Expr *e, Node *n, unsigned allowed,
     return true;
   const char *uses;
   if (bad & B_STATE)
-    uses = arena_printf("state '%s'", lower_first_state(S, e));
+    uses = arena_printf(&S->cc->arena, "state '%s'", lower_first_state(S, e));
   else if (bad & B_INDEP)
-    uses = arena_printf("the independent variable '%s'", S->m->indep);
+    uses = arena_printf(&S->cc->arena, "the independent variable '%s'",
+                        S->m->indep);
   else if (bad & B_UNKNOWN)
     uses = "an unknown";
   else if (bad & B_AGG)
@@ -703,7 +716,8 @@ bool lower_check_kinds(Sema *S, Expr *e, Node *n, unsigned allowed,
     uses = "a value at a phase end";
   else
     uses = "a parameter";
-  const char *hint = arena_printf("%s may use %s", what, allowed_text);
+  const char *hint =
+      arena_printf(&S->cc->arena, "%s may use %s", what, allowed_text);
   if (allowed == (B_PARAM | B_UNKNOWN | B_AGG) && (bad & (B_STATE | B_INDEP)))
     hint = "in an output, use a state at a phase end, x(neck.end), or "
            "an aggregate such as integral(f), min(x), max(x)";
@@ -717,9 +731,10 @@ void lower_declare(Sema *S, const char *name, Loc loc, NameKind kind,
                     int index) {
   Name *old = lower_lookup(S, name);
   if (old) {
-    diag_error(S->cc, loc, arena_printf("first defined at line %d, column %d as a %s",
-                                 old->loc.line, old->loc.col,
-                                 lower_kind_name(old->kind)),
+    diag_error(S->cc, loc,
+               arena_printf(
+                   &S->cc->arena, "first defined at line %d, column %d as a %s",
+                   old->loc.line, old->loc.col, lower_kind_name(old->kind)),
                "duplicate definition of '%s'", name);
     return;
   }
@@ -727,12 +742,12 @@ void lower_declare(Sema *S, const char *name, Loc loc, NameKind kind,
     diag_error(S->cc, loc, "pick another name", "'%s' is a built-in name", name);
     return;
   }
-  Name *nm = arena_alloc(sizeof *nm);
+  Name *nm = arena_alloc(&S->cc->arena, sizeof *nm);
   nm->name = name;
   nm->loc = loc;
   nm->kind = kind;
   nm->index = index;
-  vec_push(&S->names, nm);
+  vec_push(&S->cc->arena, &S->names, nm);
   lower_index_name(S, nm);
 }
 

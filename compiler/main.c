@@ -3,14 +3,15 @@
  *
  *   parse -> check -> differentiate -> simplify -> CSE -> emit -> cc
  *
- * Every pass gets the one compiler context (Memc, memc.h) explicitly. *
- * and --dump=STAGE prints the result of one pass and stops, so every
- * intermediate form can be inspected (and tested) on its own.  The
- * generated C is compiled with the system C compiler ($CC, else cc) with
- * the project's warning flags and -Werror: a warning in generated code is
- * a compiler bug.  The runtime (memrt.h, libmemrt.a) comes from the build
- * tree when memc runs from there, else from the install prefix, which is
- * dirname(dirname(/proc/self/exe)).
+ * Every pass gets the one compiler context (Memc, memc.h) explicitly, and
+ * with it the compilation's arena: main creates the context and releases
+ * the arena at exit.  --dump=STAGE prints the result of one pass and
+ * stops, so every intermediate form can be inspected (and tested) on its
+ * own.  The generated C is compiled with the system C compiler ($CC, else
+ * cc) with the project's warning flags and -Werror: a warning in generated
+ * code is a compiler bug.  The runtime (memrt.h, libmemrt.a) comes from
+ * the build tree when memc runs from there, else from the install prefix,
+ * which is dirname(dirname(/proc/self/exe)).
  */
 #define _XOPEN_SOURCE 700 /* realpath, mkdtemp */
 #include "memc.h"
@@ -106,7 +107,7 @@ static int parse_args(int argc, char **argv, Opts *o) {
   return 0;
 }
 
-static bool read_source(const char *path, Source *src) {
+static bool read_source(Arena *A, const char *path, Source *src) {
   FILE *fp = fopen(path, "rb");
   if (!fp) {
     fprintf(stderr, "memc: error: cannot open %s: %s\n", path,
@@ -133,7 +134,7 @@ static bool read_source(const char *path, Source *src) {
     return false;
   }
   src->path = path;
-  src->text = arena_strndup(buf, len);
+  src->text = arena_strndup(A, buf, len);
   src->len = len;
   free(buf);
   return true;
@@ -154,17 +155,17 @@ static bool write_file(const char *path, const char *text) {
 }
 
 /* "specs/tubule.mem" -> "tubule" */
-static const char *default_exe(const char *spec) {
+static const char *default_exe(Arena *A, const char *spec) {
   const char *b = strrchr(spec, '/');
   b = b ? b + 1 : spec;
   const char *dot = strrchr(b, '.');
   size_t n = dot && dot != b ? (size_t)(dot - b) : strlen(b);
-  return arena_strndup(b, n);
+  return arena_strndup(A, b, n);
 }
 
-static char *dir_of(const char *path) {
+static char *dir_of(Arena *A, const char *path) {
   const char *s = strrchr(path, '/');
-  return s ? arena_strndup(path, (size_t)(s - path)) : arena_strdup(".");
+  return s ? arena_strndup(A, path, (size_t)(s - path)) : arena_strdup(A, ".");
 }
 
 static bool is_file(const char *path) {
@@ -175,14 +176,14 @@ static bool is_file(const char *path) {
 /* a and b name the same file: the same inode when both exist, else the
  * same resolved directory and last component (so "./x", "x" and "$PWD/x"
  * are one file even before it exists). */
-static bool same_file(const char *a, const char *b) {
+static bool same_file(Arena *A, const char *a, const char *b) {
   struct stat sa, sb;
   if (stat(a, &sa) == 0 && stat(b, &sb) == 0)
     return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
   char ra[PATH_MAX], rb[PATH_MAX];
   const char *ba = strrchr(a, '/') ? strrchr(a, '/') + 1 : a;
   const char *bb = strrchr(b, '/') ? strrchr(b, '/') + 1 : b;
-  if (!realpath(dir_of(a), ra) || !realpath(dir_of(b), rb))
+  if (!realpath(dir_of(A, a), ra) || !realpath(dir_of(A, b), rb))
     return !strcmp(a, b);
   return !strcmp(ra, rb) && !strcmp(ba, bb);
 }
@@ -190,23 +191,24 @@ static bool same_file(const char *a, const char *b) {
 /* The outputs must not clobber the spec or each other; an existing
  * executable target must be a regular file.  Checked before anything is
  * written, so a mistake costs nothing. */
-static bool check_outputs(const Opts *o, const char *exe) {
+static bool check_outputs(Arena *A, const Opts *o, const char *exe) {
   if (o->emit_c && strcmp(o->emit_c, "-") != 0 &&
-      same_file(o->emit_c, o->spec)) {
+      same_file(A, o->emit_c, o->spec)) {
     fprintf(stderr, "memc: error: --emit-c %s would overwrite the spec %s; "
             "give another file name\n", o->emit_c, o->spec);
     return false;
   }
   if (!exe)
     return true;
-  if (same_file(exe, o->spec)) {
+  if (same_file(A, exe, o->spec)) {
     fprintf(stderr, "memc: error: the executable %s would overwrite the "
             "spec %s; give -o NAME%s\n", exe, o->spec,
             o->exe ? "" : " (the default name is the spec's name without "
                           "its .mem extension)");
     return false;
   }
-  if (o->emit_c && strcmp(o->emit_c, "-") != 0 && same_file(exe, o->emit_c)) {
+  if (o->emit_c && strcmp(o->emit_c, "-") != 0 &&
+      same_file(A, exe, o->emit_c)) {
     fprintf(stderr, "memc: error: -o %s and --emit-c %s are the same file; "
             "give two names\n", exe, o->emit_c);
     return false;
@@ -229,7 +231,7 @@ static bool same_dir(const char *a, const char *b) {
 }
 
 /* Where memrt.h and libmemrt.a are: this build tree, or the prefix. */
-static bool find_runtime(const char **inc, const char **lib) {
+static bool find_runtime(Arena *A, const char **inc, const char **lib) {
   char exe[PATH_MAX];
   ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
   if (n <= 0) {
@@ -237,18 +239,18 @@ static bool find_runtime(const char **inc, const char **lib) {
     return false;
   }
   exe[n] = 0;
-  char *bindir = dir_of(exe);
+  char *bindir = dir_of(A, exe);
   if (same_dir(bindir, MEMC_BUILD_EXE_DIR) && is_file(MEMC_BUILD_RT_LIB)) {
     *inc = MEMC_BUILD_RT_INCLUDE;
     *lib = MEMC_BUILD_RT_LIB;
     return true;
   }
-  char *prefix = dir_of(bindir);
-  *inc = arena_printf("%s/%s", prefix, MEMC_INSTALL_INCLUDEDIR);
-  *lib = arena_printf("%s/%s/%s", prefix, MEMC_INSTALL_LIBDIR,
+  char *prefix = dir_of(A, bindir);
+  *inc = arena_printf(A, "%s/%s", prefix, MEMC_INSTALL_INCLUDEDIR);
+  *lib = arena_printf(A, "%s/%s/%s", prefix, MEMC_INSTALL_LIBDIR,
                       MEMC_RT_LIB_NAME);
-  char *hdr = arena_printf("%s/memrt.h", *inc);
-  if (!is_file(hdr) || !is_file(arena_printf("%s/memrt_abi.h", *inc)) ||
+  char *hdr = arena_printf(A, "%s/memrt.h", *inc);
+  if (!is_file(hdr) || !is_file(arena_printf(A, "%s/memrt_abi.h", *inc)) ||
       !is_file(*lib)) {
     fprintf(stderr,
             "memc: error: runtime not found (looked for %s and %s; memc "
@@ -260,13 +262,13 @@ static bool find_runtime(const char **inc, const char **lib) {
 }
 
 /* 1 when `prog` is an executable in some directory of $PATH. */
-static bool in_path(const char *prog) {
+static bool in_path(Arena *A, const char *prog) {
   const char *path = getenv("PATH");
   if (!path || !*path)
     return false;
-  char *dirs = arena_strdup(path);
+  char *dirs = arena_strdup(A, path);
   for (char *d = strtok(dirs, ":"); d; d = strtok(NULL, ":"))
-    if (*d && access(arena_printf("%s/%s", d, prog), X_OK) == 0)
+    if (*d && access(arena_printf(A, "%s/%s", d, prog), X_OK) == 0)
       return true;
   return false;
 }
@@ -275,17 +277,17 @@ static bool in_path(const char *prog) {
  * BFD ld (libmemrt and the static HDF5 are most of the link; issue 10,
  * docs/performance.md).  Asked for only of gcc and clang, which know
  * -fuse-ld=gold, and only when ld.gold is installed. */
-static bool use_gold(const char *cc_prog) {
+static bool use_gold(Arena *A, const char *cc_prog) {
   const char *b = strrchr(cc_prog, '/');
   b = b ? b + 1 : cc_prog;
   bool gnu_like = !strcmp(b, "cc") || !strncmp(b, "gcc", 3) ||
                   !strncmp(b, "clang", 5) || strstr(b, "-gcc") != NULL;
-  return gnu_like && in_path("ld.gold");
+  return gnu_like && in_path(A, "ld.gold");
 }
 
-int drv_compile(const char *c_path, const char *exe_path) {
+int drv_compile(Arena *A, const char *c_path, const char *exe_path) {
   const char *inc, *lib;
-  if (!find_runtime(&inc, &lib))
+  if (!find_runtime(A, &inc, &lib))
     return 1;
   static const char *const extra[] = {MEMC_EXTRA_FLAGS NULL};
   static const char *const libs[] = {MEMC_LINK_LIBS, NULL};
@@ -302,23 +304,23 @@ int drv_compile(const char *c_path, const char *exe_path) {
   Vec av = {0};
   /* $CC may carry arguments ("ccache gcc"): split it on blanks */
   const char *cc = getenv("CC");
-  char *ccs = arena_strdup(cc && *cc ? cc : "cc");
+  char *ccs = arena_strdup(A, cc && *cc ? cc : "cc");
   for (char *tok = strtok(ccs, " \t"); tok; tok = strtok(NULL, " \t"))
-    vec_push(&av, tok);
+    vec_push(A, &av, tok);
   for (int i = 0; warn[i]; i++)
-    vec_push(&av, (void *)warn[i]);
+    vec_push(A, &av, (void *)warn[i]);
   for (int i = 0; extra[i]; i++)
-    vec_push(&av, (void *)extra[i]);
-  vec_push(&av, arena_printf("-I%s", inc));
-  vec_push(&av, (void *)c_path);
-  vec_push(&av, "-o");
-  vec_push(&av, (void *)exe_path);
-  vec_push(&av, (void *)lib);
+    vec_push(A, &av, (void *)extra[i]);
+  vec_push(A, &av, arena_printf(A, "-I%s", inc));
+  vec_push(A, &av, (void *)c_path);
+  vec_push(A, &av, "-o");
+  vec_push(A, &av, (void *)exe_path);
+  vec_push(A, &av, (void *)lib);
   for (int i = 0; libs[i]; i++)
-    vec_push(&av, (void *)libs[i]);
-  if (use_gold(av.data[0]))
-    vec_push(&av, "-fuse-ld=gold");
-  vec_push(&av, NULL);
+    vec_push(A, &av, (void *)libs[i]);
+  if (use_gold(A, av.data[0]))
+    vec_push(A, &av, "-fuse-ld=gold");
+  vec_push(A, &av, NULL);
   char **args = (char **)av.data;
   fflush(NULL);
   pid_t pid = fork();
@@ -352,24 +354,24 @@ int drv_compile(const char *c_path, const char *exe_path) {
 }
 
 /* Write the C into a private temporary directory, compile, clean up. */
-static int build(const Emitted *c, const char *exe) {
-  char *exe_dir = dir_of(exe);
+static int build(Arena *A, const Emitted *c, const char *exe) {
+  char *exe_dir = dir_of(A, exe);
   if (access(exe_dir, W_OK) != 0) { /* before cc can blame the C */
     fprintf(stderr, "memc: error: cannot write %s: %s: %s\n", exe, exe_dir,
             strerror(errno));
     return 1;
   }
   const char *tmp = getenv("TMPDIR");
-  char *dir = arena_printf("%s/memc-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+  char *dir = arena_printf(A, "%s/memc-XXXXXX", tmp && *tmp ? tmp : "/tmp");
   if (!mkdtemp(dir)) {
     fprintf(stderr, "memc: error: cannot create a temporary directory: %s\n",
             strerror(errno));
     return 1;
   }
-  char *path = arena_printf("%s/%s.c", dir, default_exe(exe));
+  char *path = arena_printf(A, "%s/%s.c", dir, default_exe(A, exe));
   /* Link to a fresh name beside the target and rename it into place, so a
    * failing compiler never leaves half an executable at the target. */
-  char *out = arena_printf("%s/.memc-XXXXXX", exe_dir);
+  char *out = arena_printf(A, "%s/.memc-XXXXXX", exe_dir);
   int fd = mkstemp(out);
   if (fd < 0) {
     fprintf(stderr, "memc: error: cannot write %s: %s: %s\n", exe, exe_dir,
@@ -378,7 +380,7 @@ static int build(const Emitted *c, const char *exe) {
     return 1;
   }
   close(fd);
-  int rc = write_file(path, c->c_source) ? drv_compile(path, out) : 1;
+  int rc = write_file(path, c->c_source) ? drv_compile(A, path, out) : 1;
   mode_t um = umask(022); /* read the umask: the mode cc would have used */
   umask(um);
   if (rc == 0 && (chmod(out, 0777 & ~um) != 0 || rename(out, exe) != 0)) {
@@ -401,13 +403,13 @@ static int build(const Emitted *c, const char *exe) {
 }
 
 /* --dump=tokens: one token a line, "line:col KIND text" */
-static int dump_tokens(const Source *src) {
+static int dump_tokens(Arena *A, const Source *src) {
   static const char *const kinds[] = {
       [TK_EOF] = "EOF", [TK_ERROR] = "ERROR", [TK_IDENT] = "IDENT",
       [TK_NUM] = "NUM", [TK_STRING] = "STRING", [TK_UNIT] = "UNIT",
       [TK_PUNCT] = "PUNCT"};
   LexState st = {0};
-  void *sc = lex_open(src, &st);
+  void *sc = lex_open(A, src, &st);
   int tok;
   do {
     tok = lex_next(sc, &st);
@@ -428,34 +430,34 @@ static int dump_tokens(const Source *src) {
   return tok == TK_ERROR;
 }
 
-static int run(const Opts *o) {
-  Source src;
-  if (!read_source(o->spec, &src))
+/* The passes of one compilation in cc (memc_init'ed on src, which this
+ * fills from the spec file); main releases cc's arena after. */
+static int run(Memc *cc, Source *src, const Opts *o) {
+  Arena *A = &cc->arena;
+  if (!read_source(A, o->spec, src))
     return 1;
-  Memc cc_, *cc = &cc_; /* the compiler context, passed to every pass */
-  memc_init(cc, &src);
-  if (shell_is_shell(&src)) { /* a `shell` spec: its own front end */
+  if (shell_is_shell(src)) { /* a `shell` spec: its own front end */
     if (o->dump && o->dump != ST_C) {
       fprintf(stderr, "memc: error: %s is a shell spec: --dump=c is its only "
               "dump\n", o->spec);
       return 2;
     }
     const char *sx = o->dump ? NULL : o->exe ? o->exe
-                     : o->emit_c ? NULL : default_exe(o->spec);
-    if (!check_outputs(o, sx))
+                     : o->emit_c ? NULL : default_exe(A, o->spec);
+    if (!check_outputs(A, o, sx))
       return 1;
-    return shell_compile(cc, &src, o->emit_c, sx, o->dump == ST_C);
+    return shell_compile(cc, src, o->emit_c, sx, o->dump == ST_C);
   }
   if (o->dump == ST_TOKENS)
-    return dump_tokens(&src);
+    return dump_tokens(A, src);
 
-  Ast *ast = parse_file(cc, &src);
+  Ast *ast = parse_file(cc, src);
   if (!ast || diag_errors(cc))
     return 1;
   if (o->dump == ST_AST)
     return dump_ast(stdout, ast), 0;
 
-  Model *m = check_spec(cc, ast, &src);
+  Model *m = check_spec(cc, ast, src);
   if (!m || diag_errors(cc))
     return 1;
   if (o->dump == ST_MODEL)
@@ -476,8 +478,8 @@ static int run(const Opts *o) {
   const char *exe = o->dump ? NULL
                     : o->exe  ? o->exe
                     : o->emit_c ? NULL
-                                : default_exe(o->spec);
-  if (!check_outputs(o, exe))
+                                : default_exe(A, o->spec);
+  if (!check_outputs(A, o, exe))
     return 1;
   Emitted *c = emit_c(cc, m, cm);
   if (!c)
@@ -489,7 +491,7 @@ static int run(const Opts *o) {
   if (o->emit_c && !o->exe)
     return 0;
 
-  return build(c, exe);
+  return build(A, c, exe);
 }
 
 int main(int argc, char **argv) {
@@ -502,8 +504,11 @@ int main(int argc, char **argv) {
   }
   if (rc)
     return rc == 1 ? 0 : rc;
-  rc = run(&o);
-  arena_free_all();
+  Source src = {0};
+  Memc cc; /* the compiler context, passed to every pass */
+  memc_init(&cc, &src);
+  rc = run(&cc, &src, &o);
+  arena_release(&cc.arena);
   if (fflush(stdout) != 0 || ferror(stdout)) {
     fprintf(stderr, "memc: error: writing to standard output failed: %s\n",
             strerror(errno ? errno : EIO));

@@ -7,10 +7,12 @@
  *   ->  differentiate (diff.c)  ->  simplify/CSE (simplify.c, cse.c)
  *   ->  emit (emit.c -> C against runtime/include/memrt.h)  ->  cc
  *
- * Everything is allocated from one arena (arena.c) freed at exit; nothing
- * is freed piecemeal.  Every exported function carries its module prefix
- * (arena_, diag_, memo_/memc_/dag_, lex_/parse_, lower_, check_, stage_,
- * dump_, diff_, simp_, cse_, emit_, drv_); everything else is static.
+ * Everything a compilation allocates comes from its arena (arena.c, owned
+ * by the compiler context Memc and passed explicitly), released at once
+ * when the compilation ends; nothing is freed piecemeal.  Every exported
+ * function carries its module prefix (arena_, diag_, memo_/memc_/dag_,
+ * lex_/parse_, lower_, check_, stage_, dump_, diff_, simp_, cse_, emit_,
+ * drv_); everything else is static.
  * The checker's internal interface (lower.c, check.c, stage.c) is in
  * sema.h.
  */
@@ -22,19 +24,28 @@
 #include <stddef.h>
 #include <stdio.h>
 
-/* ---------------------------------------------------------------- arena.c */
-void *arena_alloc(size_t size); /* zeroed, never NULL (aborts cleanly on OOM) */
-char *arena_strdup(const char *s);
-char *arena_strndup(const char *s, size_t n);
-char *arena_printf(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-void arena_free_all(void);
+/* ---------------------------------------------------------------- arena.c
+ * An arena: blocks carved from chunks, all released at once.  A value its
+ * owner passes explicitly (Memc owns the arena of a compilation); {0} is
+ * an empty arena, and arena_release leaves it empty again.              */
+typedef struct ArenaChunk ArenaChunk;
+typedef struct Arena {
+  ArenaChunk *chunks; /* newest first; the head is the one carved from */
+} Arena;
+/* zeroed, never NULL (aborts cleanly on OOM) */
+void *arena_alloc(Arena *A, size_t size);
+char *arena_strdup(Arena *A, const char *s);
+char *arena_strndup(Arena *A, const char *s, size_t n);
+char *arena_printf(Arena *A, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+void arena_release(Arena *A); /* frees every block; A is empty after */
 
 /* Growable array of pointers, arena-backed. */
 typedef struct Vec {
   void **data;
   int len, cap;
 } Vec;
-void vec_push(Vec *v, void *p);
+void vec_push(Arena *A, Vec *v, void *p); /* grows from A */
 
 /* ----------------------------------------------------------------- diag.c */
 typedef struct Loc {
@@ -150,9 +161,12 @@ typedef struct Dag {
 
 /* The compiler context: everything one compilation changes, passed
  * explicitly to every pass (the compiler has no file-scope mutable
- * state; the arena is the process's allocator, see arena.c).  memc_init
- * starts a compilation of src (NULL for a hand-built model). */
+ * state).  memc_init starts a compilation of src (NULL for a hand-built
+ * model) with an empty arena; whoever called it releases the arena
+ * (arena_release(&cc->arena)) when the compilation's results are no
+ * longer needed, before calling memc_init on cc again. */
 struct Memc {
+  Arena arena; /* every allocation of this compilation */
   Diag diag;
   Dag dag;
   Memo dep;  /* dag_depends' visited marks */
@@ -374,6 +388,6 @@ void emit_expr(FILE *fp, const CseProg *p, const Expr *e, bool define);
 /* ------------------------------------------------------------------ main.c */
 /* Compile emitted C to an executable against the runtime (build tree or
  * install prefix, found relative to the memc executable). */
-int drv_compile(const char *c_path, const char *exe_path);
+int drv_compile(Arena *A, const char *c_path, const char *exe_path);
 
 #endif /* MEMC_H */

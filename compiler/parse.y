@@ -74,21 +74,23 @@ static void parse_error(PARSE_LTYPE *lloc, Parser *p, const char *msg);
 
 static Loc loc_of(PARSE_LTYPE l) { return (Loc){l.first_line, l.first_column}; }
 
-static Node *new_node(NodeKind kind, PARSE_LTYPE l) {
-  Node *n = arena_alloc(sizeof *n);
+static Node *new_node(Parser *p, NodeKind kind, PARSE_LTYPE l) {
+  Node *n = arena_alloc(&p->cc->arena, sizeof *n);
   n->kind = kind;
   n->loc = loc_of(l);
   return n;
 }
 
-static Stmt *new_stmt(StmtKind kind, PARSE_LTYPE l) {
-  Stmt *s = arena_alloc(sizeof *s);
+static Stmt *new_stmt(Parser *p, StmtKind kind, PARSE_LTYPE l) {
+  Stmt *s = arena_alloc(&p->cc->arena, sizeof *s);
   s->kind = kind;
   s->loc = loc_of(l);
   return s;
 }
 
-static void add(Parser *p, Stmt *s) { vec_push(&p->ast->stmts, s); }
+static void add(Parser *p, Stmt *s) {
+  vec_push(&p->cc->arena, &p->ast->stmts, s);
+}
 
 static void set_meta(Stmt *s, Meta a) {
   if (a.unit)
@@ -105,7 +107,7 @@ static const char *text_of(Parser *p, PARSE_LTYPE l);
 static void decl(Parser *p, StmtKind kind, PARSE_LTYPE kw, const char *name,
                  PARSE_LTYPE nl, Meta m1, Node *value, PARSE_LTYPE vl,
                  Meta m2) {
-  Stmt *s = new_stmt(kind, kw);
+  Stmt *s = new_stmt(p, kind, kw);
   s->name = name;
   s->name_loc = loc_of(nl);
   s->value = value;
@@ -144,9 +146,9 @@ static void add_list(Parser *p, Vec *items, const char *phase,
 
 /* ode: IDENT '\'' '=' expr;  guess: IDENT '=' expr;  option: IDENT '=' expr;
  * state_item: IDENT meta;  fix_list items: IDENT '=' expr */
-static Stmt *item(StmtKind kind, const char *name, PARSE_LTYPE nl,
-                  Node *value) {
-  Stmt *s = new_stmt(kind, nl);
+static Stmt *item(Parser *p, StmtKind kind, const char *name,
+                  PARSE_LTYPE nl, Node *value) {
+  Stmt *s = new_stmt(p, kind, nl);
   s->name = name;
   s->name_loc = loc_of(nl);
   s->value = value;
@@ -157,13 +159,13 @@ static Stmt *item(StmtKind kind, const char *name, PARSE_LTYPE nl,
 static const char *text_of(Parser *p, PARSE_LTYPE l) {
   size_t a = l.first_off, b = l.last_off;
   if (p->src->text && a <= b && b <= p->src->len)
-    return arena_strndup(p->src->text + a, b - a);
+    return arena_strndup(&p->cc->arena, p->src->text + a, b - a);
   return "";
 }
 
 /* cond: expr '=' expr -- keeps its text for messages and the runtime */
 static Stmt *cond(Parser *p, Node *lhs, Node *rhs, PARSE_LTYPE l) {
-  Stmt *s = new_stmt(S_COND, l);
+  Stmt *s = new_stmt(p, S_COND, l);
   s->loc = lhs->loc;
   s->lhs = lhs;
   s->rhs = rhs;
@@ -172,15 +174,15 @@ static Stmt *cond(Parser *p, Node *lhs, Node *rhs, PARSE_LTYPE l) {
 }
 
 /* every `x_list: x | x_list ',' x` rule starts its list here */
-static Vec *list1(void *x) {
-  Vec *v = arena_alloc(sizeof *v);
-  vec_push(v, x);
+static Vec *list1(Parser *p, void *x) {
+  Vec *v = arena_alloc(&p->cc->arena, sizeof *v);
+  vec_push(&p->cc->arena, v, x);
   return v;
 }
 
 /* primary: name '(' args ')' */
-static Node *call(const char *name, PARSE_LTYPE nl, Vec *args) {
-  Node *n = new_node(N_CALL, nl);
+static Node *call(Parser *p, const char *name, PARSE_LTYPE nl, Vec *args) {
+  Node *n = new_node(p, N_CALL, nl);
   n->name = name;
   if (args)
     n->args = *args;
@@ -207,7 +209,7 @@ static Node *nest(Parser *p, Node *n, Node *a, Node *b) {
 /* primary: name '(' args ')', nested as deep as its deepest argument */
 static Node *call_args(Parser *p, const char *name, PARSE_LTYPE nl,
                        Vec *args) {
-  Node *n = call(name, nl, args), *deep = NULL;
+  Node *n = call(p, name, nl, args), *deep = NULL;
   for (int i = 0; i < args->len; i++) {
     Node *a = args->data[i];
     if (!deep || a->depth > deep->depth)
@@ -231,7 +233,7 @@ static Stmt *cont_opt(Stmt *s, const char *kw, Node **slot, Node *v,
 
 /* expr: expr op expr */
 static Node *binary(Parser *p, int op, Node *a, Node *b, PARSE_LTYPE opl) {
-  Node *n = new_node(N_BIN, opl);
+  Node *n = new_node(p, N_BIN, opl);
   n->op = op;
   n->lhs = a;
   n->rhs = b;
@@ -288,7 +290,7 @@ file:
 
 stmt:
   PROBLEM IDENT meta {
-    Stmt *s = new_stmt(S_PROBLEM, @1);
+    Stmt *s = new_stmt(p, S_PROBLEM, @1);
     s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3); add(p, s);
   }
 | PARAM IDENT meta '=' expr meta   { decl(p, S_PARAM, @1, $2, @2, $3, $5, @5, $6); }
@@ -296,7 +298,7 @@ stmt:
 | LET IDENT meta '=' expr meta     { decl(p, S_LET, @1, $2, @2, $3, $5, @5, $6); }
 | OUTPUT IDENT meta '=' expr meta  { decl(p, S_OUTPUT, @1, $2, @2, $3, $5, @5, $6); }
 | INDEP IDENT meta {
-    Stmt *s = new_stmt(S_INDEP, @1);
+    Stmt *s = new_stmt(p, S_INDEP, @1);
     s->name = $2; s->name_loc = loc_of(@2); set_meta(s, $3); add(p, s);
   }
 | STATE state_list { add_list(p, $2, NULL, @1, 0); }
@@ -305,7 +307,7 @@ stmt:
 | IN IDENT ':' ode_list        { add_list(p, $4, $2, @2, 0); }
 | AT IDENT '.' phase_end ':' cond_list { add_list(p, $6, $2, @2, $4); }
 | INTERFACE IDENT '|' IDENT ':' CONTINUOUS opt_except {
-    Stmt *s = new_stmt(S_INTERFACE, @1);
+    Stmt *s = new_stmt(p, S_INTERFACE, @1);
     s->phase = $2; s->phase_loc = loc_of(@2);
     s->phase2 = $4; s->phase2_loc = loc_of(@4);
     if ($7) s->except = *$7;
@@ -326,12 +328,12 @@ stmt:
 
 sweep_clause:
   SWEEP IDENT FROM expr TO expr STEPS expr {
-    $$ = new_stmt(S_SWEEP, @1);
+    $$ = new_stmt(p, S_SWEEP, @1);
     $$->name = $2; $$->name_loc = loc_of(@2);
     $$->lo = $4; $$->hi = $6; $$->value = $8;
   }
 | SWEEP IDENT TO expr STEPS expr {
-    $$ = new_stmt(S_SWEEP, @1);
+    $$ = new_stmt(p, S_SWEEP, @1);
     $$->name = $2; $$->name_loc = loc_of(@2);
     $$->hi = $4; $$->value = $6;
   }
@@ -349,23 +351,25 @@ cont_clause:
 
 cont_head:
   CONTINUE IDENT FROM expr TO expr {
-    $$ = new_stmt(S_CONT, @1);
+    $$ = new_stmt(p, S_CONT, @1);
     $$->name = $2; $$->name_loc = loc_of(@2);
     $$->lo = $4; $$->hi = $6;
   }
 | CONTINUE IDENT TO expr {
-    $$ = new_stmt(S_CONT, @1);
+    $$ = new_stmt(p, S_CONT, @1);
     $$->name = $2; $$->name_loc = loc_of(@2);
     $$->hi = $4;
   }
 ;
 
 stage_clauses:
-  %empty                        { $$ = new_stmt(S_STAGE, @$); }
+  %empty                        { $$ = new_stmt(p, S_STAGE, @$); }
 | stage_clauses FREE name_list  { $$ = $1; for (int i = 0; i < $3->len; i++)
-                                    vec_push(&$$->except, $3->data[i]); }
+                                    vec_push(&p->cc->arena, &$$->except,
+                                             $3->data[i]); }
 | stage_clauses FIX fix_list    { $$ = $1; for (int i = 0; i < $3->len; i++)
-                                    vec_push(&$$->fixes, $3->data[i]); }
+                                    vec_push(&p->cc->arena, &$$->fixes,
+                                             $3->data[i]); }
 | stage_clauses sweep_clause    { $$ = $1; $$->n_unit++; /* count sweeps */
                                   if (!$$->sweep) $$->sweep = $2; }
 | stage_clauses cont_clause     { $$ = $1; $$->n_cont++;
@@ -373,8 +377,10 @@ stage_clauses:
 ;
 
 fix_list:
-  IDENT '=' expr               { $$ = list1(item(S_STAGE, $1, @1, $3)); }
-| fix_list ',' IDENT '=' expr  { vec_push($1, item(S_STAGE, $3, @3, $5)); $$ = $1; }
+  IDENT '=' expr               { $$ = list1(p, item(p, S_STAGE, $1, @1, $3)); }
+| fix_list ',' IDENT '=' expr  { vec_push(&p->cc->arena, $1,
+                                          item(p, S_STAGE, $3, @3, $5));
+                                 $$ = $1; }
 ;
 
 meta:
@@ -384,38 +390,38 @@ meta:
 ;
 
 state_list:
-  state_item                 { $$ = list1($1); }
-| state_list ',' state_item  { vec_push($1, $3); $$ = $1; }
+  state_item                 { $$ = list1(p, $1); }
+| state_list ',' state_item  { vec_push(&p->cc->arena, $1, $3); $$ = $1; }
 ;
 
 state_item:
-  IDENT meta { $$ = item(S_STATE, $1, @1, NULL); set_meta($$, $2); }
+  IDENT meta { $$ = item(p, S_STATE, $1, @1, NULL); set_meta($$, $2); }
 ;
 
 phase_bounds:
   IDENT IN '[' expr ',' expr ']' {
-    $$ = new_stmt(S_PHASE, @1);
+    $$ = new_stmt(p, S_PHASE, @1);
     $$->indep = $1; $$->indep_loc = loc_of(@1); $$->lo = $4; $$->hi = $6;
   }
 | LENGTH expr {
-    $$ = new_stmt(S_PHASE, @1);
+    $$ = new_stmt(p, S_PHASE, @1);
     $$->value = $2;
   }
 ;
 
 phase_opts:
-  %empty                  { $$ = new_stmt(S_PHASE, @$); }
+  %empty                  { $$ = new_stmt(p, S_PHASE, @$); }
 | phase_opts NODES expr   { $$ = $1; $$->nodes = $3; }
 | phase_opts CLUSTER expr { $$ = $1; $$->cluster = $3; }
 ;
 
 ode:
   IDENT '\'' '=' expr {
-    $$ = item(S_ODE, $1, @1, $4);
+    $$ = item(p, S_ODE, $1, @1, $4);
     $$->text = text_of(p, @$);
   }
 | coef '*' IDENT '\'' '=' expr {
-    $$ = item(S_ODE, $3, @3, $6);
+    $$ = item(p, S_ODE, $3, @3, $6);
     $$->lhs = $1;
     $$->text = text_of(p, @$);
   }
@@ -430,18 +436,18 @@ coef:
 ;
 
 coef_factor:
-  IDENT          { $$ = new_node(N_NAME, @1); $$->name = $1; }
-| NUM            { $$ = new_node(N_NUM, @1); $$->num = $1; }
+  IDENT          { $$ = new_node(p, N_NAME, @1); $$->name = $1; }
+| NUM            { $$ = new_node(p, N_NUM, @1); $$->num = $1; }
 | IDENT '^' NUM  {
-    Node *a = new_node(N_NAME, @1); a->name = $1;
-    Node *b = new_node(N_NUM, @3); b->num = $3;
+    Node *a = new_node(p, N_NAME, @1); a->name = $1;
+    Node *b = new_node(p, N_NUM, @3); b->num = $3;
     $$ = binary(p, '^', a, b, @2);
   }
 ;
 
 ode_list:
-  ode               { $$ = list1($1); }
-| ode_list ',' ode  { vec_push($1, $3); $$ = $1; }
+  ode               { $$ = list1(p, $1); }
+| ode_list ',' ode  { vec_push(&p->cc->arena, $1, $3); $$ = $1; }
 ;
 
 phase_end:
@@ -454,8 +460,8 @@ cond:
 ;
 
 cond_list:
-  cond                { $$ = list1($1); }
-| cond_list ',' cond  { vec_push($1, $3); $$ = $1; }
+  cond                { $$ = list1(p, $1); }
+| cond_list ',' cond  { vec_push(&p->cc->arena, $1, $3); $$ = $1; }
 ;
 
 opt_except:
@@ -465,32 +471,33 @@ opt_except:
 
 name_list:
   IDENT {
-    Node *n = new_node(N_NAME, @1); n->name = $1; $$ = list1(n);
+    Node *n = new_node(p, N_NAME, @1); n->name = $1; $$ = list1(p, n);
   }
 | name_list ',' IDENT {
-    Node *n = new_node(N_NAME, @3); n->name = $3; vec_push($1, n); $$ = $1;
+    Node *n = new_node(p, N_NAME, @3); n->name = $3;
+    vec_push(&p->cc->arena, $1, n); $$ = $1;
   }
 ;
 
 guess:
   IDENT '=' expr {
-    $$ = item(S_GUESS, $1, @1, $3);
+    $$ = item(p, S_GUESS, $1, @1, $3);
     $$->text = text_of(p, @$);
   }
 ;
 
 guess_list:
-  guess                 { $$ = list1($1); }
-| guess_list ',' guess  { vec_push($1, $3); $$ = $1; }
+  guess                 { $$ = list1(p, $1); }
+| guess_list ',' guess  { vec_push(&p->cc->arena, $1, $3); $$ = $1; }
 ;
 
 option:
-  IDENT '=' expr { $$ = item(S_SOLVER, $1, @1, $3); }
+  IDENT '=' expr { $$ = item(p, S_SOLVER, $1, @1, $3); }
 ;
 
 option_list:
-  option                  { $$ = list1($1); }
-| option_list ',' option  { vec_push($1, $3); $$ = $1; }
+  option                  { $$ = list1(p, $1); }
+| option_list ',' option  { vec_push(&p->cc->arena, $1, $3); $$ = $1; }
 ;
 
 expr:
@@ -499,33 +506,33 @@ expr:
 | expr '*' expr           { $$ = binary(p, '*', $1, $3, @2); }
 | expr '/' expr           { $$ = binary(p, '/', $1, $3, @2); }
 | expr '^' expr           { $$ = binary(p, '^', $1, $3, @2); }
-| '-' expr %prec NEG      { $$ = new_node(N_NEG, @1); $$->lhs = $2;
+| '-' expr %prec NEG      { $$ = new_node(p, N_NEG, @1); $$->lhs = $2;
                             nest(p, $$, $2, NULL); }
 | '+' expr %prec NEG      { $$ = $2; }
 | primary
 ;
 
 primary:
-  NUM                     { $$ = new_node(N_NUM, @1); $$->num = $1; }
-| IDENT                   { $$ = new_node(N_NAME, @1); $$->name = $1; }
-| IDENT '\''              { $$ = new_node(N_PRIME, @1); $$->name = $1; }
+  NUM                     { $$ = new_node(p, N_NUM, @1); $$->num = $1; }
+| IDENT                   { $$ = new_node(p, N_NAME, @1); $$->name = $1; }
+| IDENT '\''              { $$ = new_node(p, N_PRIME, @1); $$->name = $1; }
 | IDENT '(' args ')'      { $$ = call_args(p, $1, @1, $3); }
 /* y'(phase.end): the derivative at a phase end, its ODE's right-hand side */
 | IDENT '\'' '(' args ')' {
     $$ = call_args(p, $1, @1, $4);
     $$->prime = true;
   }
-| IDENT '(' ')'           { $$ = call($1, @1, NULL); }
+| IDENT '(' ')'           { $$ = call(p, $1, @1, NULL); }
 /* `step` is a keyword of `continue` and the builtin step(x, x0, g) */
 | STEP '(' args ')'       { $$ = call_args(p, "step", @1, $3); }
-| STEP '(' ')'            { $$ = call("step", @1, NULL); }
-| IDENT '.' phase_end     { $$ = new_node(N_END, @1); $$->name = $1; $$->end = $3; }
+| STEP '(' ')'            { $$ = call(p, "step", @1, NULL); }
+| IDENT '.' phase_end     { $$ = new_node(p, N_END, @1); $$->name = $1; $$->end = $3; }
 | '(' expr ')'            { $$ = $2; }
 ;
 
 args:
-  expr           { $$ = list1($1); }
-| args ',' expr  { vec_push($1, $3); $$ = $1; }
+  expr           { $$ = list1(p, $1); }
+| args ',' expr  { vec_push(&p->cc->arena, $1, $3); $$ = $1; }
 ;
 
 %%
@@ -612,18 +619,18 @@ static void parse_error(PARSE_LTYPE *lloc, Parser *p, const char *msg) {
 }
 
 /* A token's name for messages: bison's alias without its double quotes. */
-static const char *tok_name(yysymbol_kind_t k) {
+static const char *tok_name(Parser *p, yysymbol_kind_t k) {
   const char *s = yysymbol_name(k);
   size_t n = strlen(s);
   if (!strcmp(s, "'\\''"))
     return "a prime (')";
   if (n >= 2 && s[0] == '"')
-    return arena_strndup(s + 1, n - 2);
+    return arena_strndup(&p->cc->arena, s + 1, n - 2);
   return s;
 }
 
-static int is_keyword(yysymbol_kind_t k) {
-  const char *s = tok_name(k);
+static int is_keyword(Parser *p, yysymbol_kind_t k) {
+  const char *s = tok_name(p, k);
   return s[0] == '\'' && strlen(s) > 3;
 }
 
@@ -635,11 +642,12 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
   int n = yypcontext_expected_tokens(ctx, exp, MAXEXP);
   yysymbol_kind_t tok = yypcontext_token(ctx);
   const PARSE_LTYPE *l = yypcontext_location(ctx);
-  const char *what = tok_name(tok);
+  const char *what = tok_name(p, tok);
   if (tok == YYSYMBOL_IDENT)
-    what = arena_printf("name '%s'", p->st.text ? p->st.text : "");
+    what = arena_printf(&p->cc->arena, "name '%s'",
+                        p->st.text ? p->st.text : "");
   else if (tok == YYSYMBOL_NUM)
-    what = arena_printf("number %.*s", (int)p->st.len,
+    what = arena_printf(&p->cc->arena, "number %.*s", (int)p->st.len,
                         p->src->text + p->st.off);
   bool want_stmt = false, want_name = false, want_prime = false;
   for (int i = 0; i < n; i++) {
@@ -650,18 +658,18 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
    * x' = ... or a coefficient x^2*psi' = ... */
   want_prime = n > 0;
   for (int i = 0; i < n; i++)
-    want_prime &= !strcmp(tok_name(exp[i]), "a prime (')") ||
-                  !strcmp(tok_name(exp[i]), "'*'") ||
-                  !strcmp(tok_name(exp[i]), "'^'");
-  char *msg = arena_printf("unexpected %s", what);
+    want_prime &= !strcmp(tok_name(p, exp[i]), "a prime (')") ||
+                  !strcmp(tok_name(p, exp[i]), "'*'") ||
+                  !strcmp(tok_name(p, exp[i]), "'^'");
+  char *msg = arena_printf(&p->cc->arena, "unexpected %s", what);
   if (want_stmt)
-    msg = arena_printf("%s, expected a statement", msg);
+    msg = arena_printf(&p->cc->arena, "%s, expected a statement", msg);
   else if (n > 0 && n <= MAXLIST) {
-    msg = arena_printf("%s, expected ", msg);
+    msg = arena_printf(&p->cc->arena, "%s, expected ", msg);
     for (int i = 0; i < n; i++)
-      msg = arena_printf("%s%s%s", msg,
+      msg = arena_printf(&p->cc->arena, "%s%s%s", msg,
                          i == 0 ? "" : (i == n - 1 ? " or " : ", "),
-                         tok_name(exp[i]));
+                         tok_name(p, exp[i]));
   }
   const char *hint = "see docs/language.md for the statement syntax";
   if (tok == YYSYMBOL_STAGE_END) {
@@ -680,7 +688,7 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
         "solver", "stage"};
     const char *sg = diag_suggest(p->prev_ident, kws, 16);
     diag_error(p->cc, p->prev_loc,
-               sg ? arena_printf("did you mean '%s'?", sg)
+               sg ? arena_printf(&p->cc->arena, "did you mean '%s'?", sg)
                   : "a statement starts with a keyword (problem, param, "
                     "unknown, indep, state, let, phase, in, at, interface, "
                     "guess, output, sweep, continue, solver, stage) or is an ODE "
@@ -694,10 +702,11 @@ static int yyreport_syntax_error(const yypcontext_t *ctx, Parser *p) {
     hint = "indent the clauses (free, fix, sweep, continue) of a stage: it "
            "ends at "
            "the first line that starts in column 1";
-  else if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && l->first_column == 1)
+  else if (tok != YYSYMBOL_YYEOF && is_keyword(p, tok) && l->first_column == 1)
     hint = "the statement before it is incomplete";
-  else if (tok != YYSYMBOL_YYEOF && is_keyword(tok) && want_name)
-    hint = arena_printf("%s is a reserved word and cannot be used as a name",
+  else if (tok != YYSYMBOL_YYEOF && is_keyword(p, tok) && want_name)
+    hint = arena_printf(&p->cc->arena,
+                        "%s is a reserved word and cannot be used as a name",
                         what);
   else if (want_stmt || want_prime)
     hint = "a statement starts with a keyword (problem, param, unknown, "
@@ -713,8 +722,8 @@ Ast *parse_file(Memc *cc, const Source *src) {
   memset(&p, 0, sizeof p);
   p.cc = cc;
   p.src = src;
-  p.ast = arena_alloc(sizeof *p.ast);
-  p.scanner = lex_open(src, &p.st);
+  p.ast = arena_alloc(&cc->arena, sizeof *p.ast);
+  p.scanner = lex_open(&cc->arena, src, &p.st);
   int rc = parse_parse(&p);
   lex_close(p.scanner);
   if (rc != 0 || p.lex_failed || p.too_deep)

@@ -82,7 +82,8 @@ typedef struct Sema {
       diag_error((S)->cc, loc, hint, __VA_ARGS__);                        \
   } while (0)
 
-#define ALLOC(p, count) ((p) = arena_alloc(((size_t)(count) + 1) * sizeof *(p)))
+#define ALLOC(A, p, count) \
+  ((p) = arena_alloc(A, ((size_t)(count) + 1) * sizeof *(p)))
 
 static inline Expr *num(Sema *S, double v) { return dag_num(S->cc, v); }
 static inline Expr *bin(Sema *S, ExprKind k, Expr *a, Expr *b) {
@@ -95,7 +96,7 @@ enum { MAX_STEPS = 1000000 };
 
 /* ----------------------------------------------------------- lower.c */
 const char *lower_a_kind(NameKind k);          /* "a param", ... */
-const char *lower_plural(int n, const char *word); /* "3 states" */
+const char *lower_plural(Sema *S, int n, const char *word); /* "3 states" */
 void lower_declare(Sema *S, const char *name, Loc loc, NameKind kind,
                    int index);                  /* reports duplicates */
 Name *lower_lookup(Sema *S, const char *name);  /* NULL: not declared */

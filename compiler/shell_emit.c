@@ -78,7 +78,7 @@ static const char *const kin_args =
 static void kernel(Memc *cc, FILE *fp, const char *fname, Expr *w, Expr **g,
                    Expr **h, int nz, bool hess) {
   int nroot = 1 + nz + (hess ? nz * (nz + 1) / 2 : 0);
-  Expr **roots = arena_alloc((size_t)nroot * sizeof *roots);
+  Expr **roots = arena_alloc(&cc->arena, (size_t)nroot * sizeof *roots);
   int k = 0;
   roots[k++] = w;
   for (int i = 0; i < nz; i++)
@@ -95,13 +95,13 @@ static void kernel(Memc *cc, FILE *fp, const char *fname, Expr *w, Expr **g,
   root(fp, p, "*w", 0);
   fputs("  if (g) {\n", fp);
   for (int i = 0; i < nz; i++)
-    root(fp, p, arena_printf("  g[%d]", i), 1 + i);
+    root(fp, p, arena_printf(&cc->arena, "  g[%d]", i), 1 + i);
   fputs("  }\n", fp);
   if (hess) {
     k = 1 + nz;
     for (int i = 0; i < nz; i++)
       for (int j = i; j < nz; j++, k++) {
-        root(fp, p, arena_printf("h[%d]", i * nz + j), k);
+        root(fp, p, arena_printf(&cc->arena, "h[%d]", i * nz + j), k);
         if (j != i)
           fprintf(fp, "  h[%d] = h[%d];\n", j * nz + i, i * nz + j);
       }
@@ -117,7 +117,7 @@ static void par_fn(Memc *cc, FILE *fp, const char *fname, Expr **roots, int n) {
     CseProg *p = cse_build(cc, roots, n);
     temps(fp, p);
     for (int i = 0; i < n; i++)
-      root(fp, p, arena_printf("out[%d]", i), i);
+      root(fp, p, arena_printf(&cc->arena, "out[%d]", i), i);
   }
   fputs("}\n\n", fp);
 }
@@ -127,7 +127,7 @@ static void par_fn(Memc *cc, FILE *fp, const char *fname, Expr **roots, int n) {
 static void force_kernel(Memc *cc, FILE *fp, const char *fname, Expr **f,
                          Expr **df, int nz) {
   int nr = 3 + 3 * nz;
-  Expr **roots = arena_alloc((size_t)nr * sizeof *roots);
+  Expr **roots = arena_alloc(&cc->arena, (size_t)nr * sizeof *roots);
   for (int c = 0; c < 3; c++)
     roots[c] = f[c];
   for (int j = 0; j < 3 * nz; j++)
@@ -137,10 +137,10 @@ static void force_kernel(Memc *cc, FILE *fp, const char *fname, Expr **f,
   fputs("  (void)y; (void)ends; (void)agg; (void)par;\n", fp);
   temps(fp, pl);
   for (int c = 0; c < 3; c++)
-    root(fp, pl, arena_printf("f[%d]", c), c);
+    root(fp, pl, arena_printf(&cc->arena, "f[%d]", c), c);
   fputs("  if (df) {\n", fp);
   for (int j = 0; j < 3 * nz; j++)
-    root(fp, pl, arena_printf("  df[%d]", j), 3 + j);
+    root(fp, pl, arena_printf(&cc->arena, "  df[%d]", j), 3 + j);
   fputs("  }\n  return !(isfinite(f[0]) && isfinite(f[1]) && "
         "isfinite(f[2]));\n}\n\n", fp);
 }
@@ -178,22 +178,22 @@ const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,
   kernel(cc, fp, "energy_grad", s->energy, d->g, d->h, nz, false);
   kernel(cc, fp, "energy_hess", s->energy, d->g, d->h, nz, true);
   for (int e = 0; e < s->n_edge; e++) {
-    kernel(cc, fp, arena_printf("edge%d_grad", e), s->edges[e].w, d->eg[e],
-           d->eh[e], nz, false);
-    kernel(cc, fp, arena_printf("edge%d_hess", e), s->edges[e].w, d->eg[e],
-           d->eh[e], nz, true);
+    kernel(cc, fp, arena_printf(&cc->arena, "edge%d_grad", e), s->edges[e].w,
+           d->eg[e], d->eh[e], nz, false);
+    kernel(cc, fp, arena_printf(&cc->arena, "edge%d_hess", e), s->edges[e].w,
+           d->eg[e], d->eh[e], nz, true);
   }
   if (s->load)
     force_kernel(cc, fp, "load_force", d->lf, d->ldf, nz);
   for (int k = 0; k < s->n_trac; k++)
-    force_kernel(cc, fp, arena_printf("traction%d_force", k), d->tf[k],
-                 d->tdf[k], nz);
+    force_kernel(cc, fp, arena_printf(&cc->arena, "traction%d_force", k),
+                 d->tf[k], d->tdf[k], nz);
   for (int k = 0; k < s->n_cond; k++)
-    kernel(cc, fp, arena_printf("cond%d_grad", k), s->conds[k].f, d->cg[k],
-           NULL, nz, false);
+    kernel(cc, fp, arena_printf(&cc->arena, "cond%d_grad", k), s->conds[k].f,
+           d->cg[k], NULL, nz, false);
   for (int k = 0; k < s->n_out; k++)
-    kernel(cc, fp, arena_printf("output%d", k), simp_expr(cc, s->outs[k].e),
-           NULL, NULL, 0, false);
+    kernel(cc, fp, arena_printf(&cc->arena, "output%d", k),
+           simp_expr(cc, s->outs[k].e), NULL, NULL, 0, false);
   if (s->al_k) {
     Expr *k[2] = {simp_expr(cc, s->al_k), simp_expr(cc, s->al_q0)};
     par_fn(cc, fp, "al_penalty", k, 2);
@@ -207,11 +207,11 @@ const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,
         fp);
   temps(fp, pq);
   for (int i = 0; i < 7; i++)
-    root(fp, pq, arena_printf("out[%d]", i), i);
+    root(fp, pq, arena_printf(&cc->arena, "out[%d]", i), i);
   fputs("}\n\n", fp);
   Expr *dims[2] = {simp_expr(cc, s->dims[0]), simp_expr(cc, s->dims[1])};
   par_fn(cc, fp, "surface_dims", dims, 2);
-  Expr **fv = arena_alloc((size_t)(s->n_fix + 1) * sizeof *fv);
+  Expr **fv = arena_alloc(&cc->arena, (size_t)(s->n_fix + 1) * sizeof *fv);
   for (int i = 0; i < s->n_fix; i++)
     fv[i] = simp_expr(cc, s->fixes[i].value);
   par_fn(cc, fp, "fix_values", fv, s->n_fix);
@@ -330,7 +330,7 @@ const char *shell_emit(Memc *cc, const ShellSpec *s, const ShellDerivs *d,
           s->relax_param >= 0 ? s->n_relax : 0);
   if (fclose(fp) != 0)
     return NULL;
-  const char *out = arena_strndup(buf, len);
+  const char *out = arena_strndup(&cc->arena, buf, len);
   free(buf);
   return out;
 }
@@ -366,13 +366,14 @@ static void shell_paths(char *inc, char *lib, size_t n) {
 
 /* the kernel C plus a main calling ms_main, compiled and linked against
  * libmemshell, PETSc and MPI (this build tree's or the prefix's: shell_paths): $CC (else cc) */
-static int build(const char *c_source, const char *name, const char *exe) {
+static int build(Arena *A, const char *c_source, const char *name,
+                 const char *exe) {
   char dir[] = "/tmp/memc-shell-XXXXXX";
   if (!mkdtemp(dir)) {
     fprintf(stderr, "memc: error: cannot make a temporary directory\n");
     return 1;
   }
-  char *path = arena_printf("%s/%s.c", dir, name);
+  char *path = arena_printf(A, "%s/%s.c", dir, name);
   FILE *fp = fopen(path, "w");
   bool ok = fp && fputs(c_source, fp) >= 0 &&
             fprintf(fp, "\n#include \"memshell.h\"\n"
@@ -452,5 +453,5 @@ int shell_compile(Memc *cc, const Source *src, const char *emit_c,
       return 1;
     }
   }
-  return exe ? build(c, s->name, exe) : 0;
+  return exe ? build(&cc->arena, c, s->name, exe) : 0;
 }

@@ -166,7 +166,7 @@ static void next(Parser *P) {
 }
 
 static const char *tok_text(Parser *P) {
-  return arena_strndup(P->src->text + P->off, P->len);
+  return arena_strndup(&P->cc->arena, P->src->text + P->off, P->len);
 }
 static bool is_id(Parser *P, const char *w) {
   return P->tok == T_ID && strlen(w) == P->len &&
@@ -179,7 +179,7 @@ static const char *describe(Parser *P) {
   switch (P->tok) {
   case T_EOF: return "the end of the file";
   case T_NL: return "the end of the line";
-  default: return arena_printf("'%s'", tok_text(P));
+  default: return arena_printf(&P->cc->arena, "'%s'", tok_text(P));
   }
 }
 
@@ -262,7 +262,7 @@ static void undefined(Parser *P, Loc loc, const char *n) {
     c[k++] = ((Sym *)P->unks.data[i])->name;
   const char *s = diag_suggest(n, c, k);
   diag_error(P->cc, loc,
-             s ? arena_printf("did you mean '%s'?", s)
+             s ? arena_printf(&P->cc->arena, "did you mean '%s'?", s)
                : "names are parameters, unknowns, lets and the built-ins H, "
                  "K, J, J0, I1, nx, ny, nz, x, y, z, X, Y, Z, u, v, q, pi",
              "undefined name '%s'", n);
@@ -416,7 +416,7 @@ static Expr *stmt_expr(Parser *P, const char **text) {
   size_t start = P->off;
   Expr *e = expr(P);
   if (text)
-    *text = arena_strndup(P->src->text + start, P->off - start);
+    *text = arena_strndup(&P->cc->arena, P->src->text + start, P->off - start);
   if (e && P->tok != T_NL && P->tok != T_EOF) {
     diag_error(P->cc, P->loc, "one statement a line",
                "unexpected %s after the expression", describe(P));
@@ -476,7 +476,8 @@ static int ring(Parser *P) {
 static int int_arg(Parser *P, int lo, const char *what) {
   if (P->tok != T_NUM || P->num != floor(P->num) || P->num < lo ||
       P->num > 100000) {
-    diag_error(P->cc, P->loc, arena_printf("an integer >= %d", lo),
+    diag_error(P->cc, P->loc,
+               arena_printf(&P->cc->arena, "an integer >= %d", lo),
                "bad %s: %s", what, describe(P));
     return -1;
   }
@@ -509,7 +510,7 @@ static void st_param(Parser *P, Vec *into) {
                "expected a number, found %s", describe(P));
     return;
   }
-  Sym *s = arena_alloc(sizeof *s);
+  Sym *s = arena_alloc(&P->cc->arena, sizeof *s);
   s->name = n;
   s->loc = loc;
   s->value = sign * P->num;
@@ -517,14 +518,16 @@ static void st_param(Parser *P, Vec *into) {
   s->doc = "";
   next(P);
   if (P->tok == T_UNIT) {
-    s->unit = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    s->unit =
+        arena_strndup(&P->cc->arena, P->src->text + P->off + 1, P->len - 2);
     next(P);
   }
   if (P->tok == T_STR) {
-    s->doc = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    s->doc =
+        arena_strndup(&P->cc->arena, P->src->text + P->off + 1, P->len - 2);
     next(P);
   }
-  vec_push(into, s);
+  vec_push(&P->cc->arena, into, s);
 }
 
 static void st_let(Parser *P) {
@@ -541,10 +544,10 @@ static void st_let(Parser *P) {
   Expr *e = stmt_expr(P, NULL);
   if (!e)
     return;
-  Let *l = arena_alloc(sizeof *l);
+  Let *l = arena_alloc(&P->cc->arena, sizeof *l);
   l->name = n;
   l->e = e;
-  vec_push(&P->lets, l);
+  vec_push(&P->cc->arena, &P->lets, l);
 }
 
 static void st_surface(Parser *P, Loc loc) {
@@ -571,7 +574,8 @@ static void st_surface(Parser *P, Loc loc) {
       return;
     }
     s->surface = 4;
-    s->surface_file = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    s->surface_file =
+        arena_strndup(&P->cc->arena, P->src->text + P->off + 1, P->len - 2);
     next(P);
     if (!expect_word(P, "step", form) || (s->surface_step = int_arg(P, 0, "step")) < 0 ||
         !expect_word(P, "scale", form))
@@ -653,9 +657,9 @@ static void st_sweep(Parser *P, Loc loc) {
   ShellSpec *s = P->s;
   const char *hint = "sweep NAME from A to B steps N";
   if (P->sweep_name || P->cont_name) {
-    diag_error(P->cc, loc, arena_printf("the first is at line %d",
-                                        (P->sweep_name ? P->sweep_loc
-                                                       : P->cont_loc).line),
+    diag_error(P->cc, loc,
+               arena_printf(&P->cc->arena, "the first is at line %d",
+                            (P->sweep_name ? P->sweep_loc : P->cont_loc).line),
                "a second default run (a spec has one sweep or one continue)");
     return;
   }
@@ -694,9 +698,9 @@ static void st_continue(Parser *P, Loc loc) {
   const char *hint = "continue NAME from A to B [step DS] [max_step M] "
                      "[max_points N]";
   if (P->sweep_name || P->cont_name) {
-    diag_error(P->cc, loc, arena_printf("the first is at line %d",
-                                        (P->sweep_name ? P->sweep_loc
-                                                       : P->cont_loc).line),
+    diag_error(P->cc, loc,
+               arena_printf(&P->cc->arena, "the first is at line %d",
+                            (P->sweep_name ? P->sweep_loc : P->cont_loc).line),
                "a second default run (a spec has one sweep or one continue)");
     return;
   }
@@ -759,7 +763,8 @@ static void st_continue(Parser *P, Loc loc) {
  *                             (--relax NAME=V1,V2,...; 1 to 8 numbers)
  * Several `solver` lines add up; an option given twice is an error. */
 static void solver_twice(Parser *P, Loc at, Loc first, const char *what) {
-  diag_error(P->cc, at, arena_printf("the first is at line %d", first.line),
+  diag_error(P->cc, at,
+             arena_printf(&P->cc->arena, "the first is at line %d", first.line),
              "solver option '%s' given twice", what);
 }
 
@@ -853,7 +858,7 @@ static void st_solver(Parser *P) {
     } else {
       const char *sg = diag_suggest(w, opts, 3);
       diag_error(P->cc, ol,
-                 sg ? arena_printf("did you mean '%s'?", sg)
+                 sg ? arena_printf(&P->cc->arena, "did you mean '%s'?", sg)
                     : "solver options are updates, newton_tol and relax",
                  "unknown solver option '%s'", w);
       return;
@@ -875,12 +880,12 @@ static void st_edge(Parser *P, Loc loc) {
   int r = ring(P);
   if (r < 0)
     return;
-  ShellEdge *e = arena_alloc(sizeof *e);
+  ShellEdge *e = arena_alloc(&P->cc->arena, sizeof *e);
   e->ring = r;
   e->loc = loc;
   e->w = energy_rhs(P, &e->text);
   if (e->w)
-    vec_push(&P->edges, e);
+    vec_push(&P->cc->arena, &P->edges, e);
 }
 
 static void st_fix(Parser *P, Loc loc) {
@@ -899,7 +904,7 @@ static void st_fix(Parser *P, Loc loc) {
     return;
   }
   next(P);
-  ShellFix *f = arena_alloc(sizeof *f);
+  ShellFix *f = arena_alloc(&P->cc->arena, sizeof *f);
   f->ring = r;
   f->comp = comp;
   f->loc = loc;
@@ -916,13 +921,15 @@ static void st_fix(Parser *P, Loc loc) {
   for (int i = 0; i < P->fixes.len; i++) {
     ShellFix *o = P->fixes.data[i];
     if (o->kind == kind && o->ring == r && o->comp == comp) {
-      diag_error(P->cc, loc, arena_printf("the first is on line %d", o->loc.line),
-                 "this %s of this ring is fixed twice",
-                 kind ? "slope component" : "component");
+      diag_error(
+          P->cc, loc,
+          arena_printf(&P->cc->arena, "the first is on line %d", o->loc.line),
+          "this %s of this ring is fixed twice",
+          kind ? "slope component" : "component");
       return;
     }
   }
-  vec_push(&P->fixes, f);
+  vec_push(&P->cc->arena, &P->fixes, f);
 }
 
 /* ---- edge tractions (ABI 4):
@@ -958,7 +965,7 @@ static void st_traction(Parser *P, Loc loc) {
   size_t start = P->off;
   P->depth++;
   next(P);
-  ShellTraction *t = arena_alloc(sizeof *t);
+  ShellTraction *t = arena_alloc(&P->cc->arena, sizeof *t);
   int n = 0;
   for (;;) {
     Loc cl = P->loc;
@@ -987,7 +994,7 @@ static void st_traction(Parser *P, Loc loc) {
   }
   if (!expect_punct(P, ')', "close the components' parenthesis"))
     return;
-  t->text = arena_strndup(P->src->text + start, P->off - start);
+  t->text = arena_strndup(&P->cc->arena, P->src->text + start, P->off - start);
   if (P->tok != T_NL && P->tok != T_EOF) {
     diag_error(P->cc, P->loc, "one statement a line",
                "unexpected %s after the traction", describe(P));
@@ -997,8 +1004,10 @@ static void st_traction(Parser *P, Loc loc) {
     ShellTraction *o = P->tracs.data[i];
     if (o->ring == r) {
       diag_error(P->cc, loc,
-                 arena_printf("the first is on line %d (add the components "
-                              "there)", o->loc.line),
+                 arena_printf(&P->cc->arena,
+                              "the first is on line %d (add the components "
+                              "there)",
+                              o->loc.line),
                  "a second traction on the %s ring", r ? "outer" : "inner");
       return;
     }
@@ -1006,7 +1015,7 @@ static void st_traction(Parser *P, Loc loc) {
   t->ring = r;
   t->frame = frame;
   t->loc = loc;
-  vec_push(&P->tracs, t);
+  vec_push(&P->cc->arena, &P->tracs, t);
 }
 
 /* after the whole spec: a traction on a ring whose x, y and z are all
@@ -1022,11 +1031,14 @@ static void check_tractions(Parser *P) {
     }
     if (fixed == 7)
       diag_error(P->cc, t->loc,
-                 arena_printf("free a component of the %s ring (remove a "
-                              "'fix %s x|y|z')", t->ring ? "outer" : "inner",
+                 arena_printf(&P->cc->arena,
+                              "free a component of the %s ring (remove a "
+                              "'fix %s x|y|z')",
+                              t->ring ? "outer" : "inner",
                               t->ring ? "outer" : "inner"),
                  "the %s ring is fixed in x, y and z: its traction does no "
-                 "work", t->ring ? "outer" : "inner");
+                 "work",
+                 t->ring ? "outer" : "inner");
   }
 }
 
@@ -1041,7 +1053,7 @@ static void st_load(Parser *P, Loc loc) {
     static const char *const kinds[] = {"pressure", "traction"};
     const char *sug = P->tok == T_ID ? diag_suggest(tok_text(P), kinds, 2) : NULL;
     diag_error(P->cc, P->loc,
-               sug ? arena_printf("did you mean '%s'?", sug)
+               sug ? arena_printf(&P->cc->arena, "did you mean '%s'?", sug)
                    : "load pressure = EXPR, or load traction inner|outer = "
                      "(T_r, T_theta, T_z)",
                "expected 'pressure' or 'traction', found %s", describe(P));
@@ -1070,12 +1082,12 @@ static void st_condition(Parser *P, Loc loc) {
   Expr *rhs = stmt_expr(P, NULL);
   if (!rhs)
     return;
-  ShellCond *c = arena_alloc(sizeof *c);
+  ShellCond *c = arena_alloc(&P->cc->arena, sizeof *c);
   c->ring = r;
   c->loc = loc;
-  c->text = arena_strndup(P->src->text + start, P->off - start);
+  c->text = arena_strndup(&P->cc->arena, P->src->text + start, P->off - start);
   c->f = dag_binary(P->cc, E_SUB, lhs, rhs);
-  vec_push(&P->conds, c);
+  vec_push(&P->cc->arena, &P->conds, c);
 }
 
 static void st_incompressible(Parser *P, Loc loc) {
@@ -1112,7 +1124,7 @@ static void st_output(Parser *P) {
                "expected an output name, found %s", describe(P));
     return;
   }
-  ShellOut *o = arena_alloc(sizeof *o);
+  ShellOut *o = arena_alloc(&P->cc->arena, sizeof *o);
   o->loc = P->loc;
   o->name = tok_text(P);
   o->unit = o->doc = "";
@@ -1124,11 +1136,13 @@ static void st_output(Parser *P) {
       return;
     }
   if (P->tok == T_UNIT) {
-    o->unit = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    o->unit =
+        arena_strndup(&P->cc->arena, P->src->text + P->off + 1, P->len - 2);
     next(P);
   }
   if (P->tok == T_STR) {
-    o->doc = arena_strndup(P->src->text + P->off + 1, P->len - 2);
+    o->doc =
+        arena_strndup(&P->cc->arena, P->src->text + P->off + 1, P->len - 2);
     next(P);
   }
   if (!expect_punct(P, '=', "output NAME = EXPR"))
@@ -1152,7 +1166,9 @@ static void st_output(Parser *P) {
       next(P);
       size_t start = P->off;
       o->e = expr(P);
-      o->text = o->e ? arena_strndup(P->src->text + start, P->off - start) : "";
+      o->text = o->e ? arena_strndup(&P->cc->arena, P->src->text + start,
+                                     P->off - start)
+                     : "";
       P->depth--;
       if (!o->e || !expect_punct(P, ')', "close the parenthesis"))
         return;
@@ -1162,7 +1178,7 @@ static void st_output(Parser *P) {
         return;
       }
       o->kind = 1 + k;
-      vec_push(&P->outs, o);
+      vec_push(&P->cc->arena, &P->outs, o);
       return;
     }
   Loc vl = P->loc;
@@ -1170,7 +1186,7 @@ static void st_output(Parser *P) {
   if (!o->e || !params_only2(P, o->e, vl, "an output", true))
     return;
   o->kind = 0;
-  vec_push(&P->outs, o);
+  vec_push(&P->cc->arena, &P->outs, o);
 }
 
 static void statement(Parser *P) {
@@ -1232,12 +1248,13 @@ static void statement(Parser *P) {
         "unknown", "load", "condition", "incompressible", "output", "sweep",
         "continue", "solver"};
     const char *sug = diag_suggest(kw, kws, 16);
-    diag_error(P->cc, loc,
-               sug ? arena_printf("did you mean '%s'?", sug)
-                   : "statements: param let surface mesh energy edge fix unknown "
-                     "load condition incompressible output sweep continue "
-                     "solver",
-               "unknown statement '%s'", kw);
+    diag_error(
+        P->cc, loc,
+        sug ? arena_printf(&P->cc->arena, "did you mean '%s'?", sug)
+            : "statements: param let surface mesh energy edge fix unknown "
+              "load condition incompressible output sweep continue "
+              "solver",
+        "unknown statement '%s'", kw);
   }
 }
 
@@ -1259,8 +1276,8 @@ bool shell_is_shell(const Source *src) {
 
 /* the elements a Vec points to, copied into one arena array (one spare
  * element, so that an empty list is a valid pointer) */
-static void *flatten(const Vec *v, size_t size) {
-  char *a = arena_alloc((size_t)(v->len + 1) * size);
+static void *flatten(Arena *A, const Vec *v, size_t size) {
+  char *a = arena_alloc(A, (size_t)(v->len + 1) * size);
   for (int i = 0; i < v->len; i++)
     memcpy(a + (size_t)i * size, v->data[i], size);
   return a;
@@ -1274,7 +1291,8 @@ static int param_ref(Parser *P, const ShellSpec *s, const char *name, Loc loc,
   for (int i = 0; i < s->n_param; i++)
     if (!strcmp(s->params[i].name, name))
       return i;
-  const char **names = arena_alloc((size_t)(s->n_param + 1) * sizeof *names);
+  const char **names =
+      arena_alloc(&P->cc->arena, (size_t)(s->n_param + 1) * sizeof *names);
   for (int i = 0; i < s->n_param; i++)
     names[i] = s->params[i].name;
   const char *sug = diag_suggest(name, names, s->n_param);
@@ -1283,8 +1301,8 @@ static int param_ref(Parser *P, const ShellSpec *s, const char *name, Loc loc,
     snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s",
              i ? " " : "", names[i]);
   diag_error(P->cc, loc,
-             sug    ? arena_printf("did you mean '%s'?", sug)
-             : lead ? arena_printf("%s%s", lead, list)
+             sug    ? arena_printf(&P->cc->arena, "did you mean '%s'?", sug)
+             : lead ? arena_printf(&P->cc->arena, "%s%s", lead, list)
                     : "relax a parameter (the stabilization's mu, say)",
              "'%s' is not a parameter", name);
   return -1;
@@ -1292,7 +1310,7 @@ static int param_ref(Parser *P, const ShellSpec *s, const char *name, Loc loc,
 
 ShellSpec *shell_parse(Memc *cc, const Source *src, const ShellBuiltins *b) {
   Parser P_ = {.cc = cc, .src = src, .b = b, .line = 1, .col = 1}, *P = &P_;
-  ShellSpec *s = P->s = arena_alloc(sizeof *s);
+  ShellSpec *s = P->s = arena_alloc(&cc->arena, sizeof *s);
   s->solver_updates = -1; /* `solver updates`: not given */
   next(P);
   while (P->tok == T_NL)
@@ -1309,7 +1327,7 @@ ShellSpec *shell_parse(Memc *cc, const Source *src, const ShellBuiltins *b) {
   s->title = "";
   next(P);
   if (P->tok == T_STR) {
-    s->title = arena_strndup(src->text + P->off + 1, P->len - 2);
+    s->title = arena_strndup(&cc->arena, src->text + P->off + 1, P->len - 2);
     next(P);
   }
   while (P->tok != T_EOF) {
@@ -1350,15 +1368,15 @@ ShellSpec *shell_parse(Memc *cc, const Source *src, const ShellBuiltins *b) {
   if (diag_errors(cc))
     return NULL;
   s->n_unk = P->unks.len;
-  s->unks = flatten(&P->unks, sizeof *s->unks);
+  s->unks = flatten(&P->cc->arena, &P->unks, sizeof *s->unks);
   s->n_cond = P->conds.len;
-  s->conds = flatten(&P->conds, sizeof *s->conds);
+  s->conds = flatten(&P->cc->arena, &P->conds, sizeof *s->conds);
   s->n_trac = P->tracs.len;
-  s->tracs = flatten(&P->tracs, sizeof *s->tracs);
+  s->tracs = flatten(&P->cc->arena, &P->tracs, sizeof *s->tracs);
   s->n_out = P->outs.len;
-  s->outs = flatten(&P->outs, sizeof *s->outs);
+  s->outs = flatten(&P->cc->arena, &P->outs, sizeof *s->outs);
   s->n_param = P->params.len;
-  s->params = flatten(&P->params, sizeof *s->params);
+  s->params = flatten(&P->cc->arena, &P->params, sizeof *s->params);
   s->sweep_param = -1;
   if (P->sweep_name &&
       (s->sweep_param = param_ref(P, s, P->sweep_name, P->sweep_loc,
@@ -1375,19 +1393,21 @@ ShellSpec *shell_parse(Memc *cc, const Source *src, const ShellBuiltins *b) {
     if (s->relax_param < 0)
       return NULL;
     if (s->relax_param == s->sweep_param || s->relax_param == s->cont_param) {
-      diag_error(P->cc, P->relax_loc,
-                 arena_printf("the default run at line %d runs over it; relax "
-                              "another parameter",
-                              (P->sweep_name ? P->sweep_loc : P->cont_loc).line),
-                 "'%s' is both relaxed and %s", P->relax_name,
-                 P->sweep_name ? "swept" : "continued");
+      diag_error(
+          P->cc, P->relax_loc,
+          arena_printf(&cc->arena,
+                       "the default run at line %d runs over it; relax "
+                       "another parameter",
+                       (P->sweep_name ? P->sweep_loc : P->cont_loc).line),
+          "'%s' is both relaxed and %s", P->relax_name,
+          P->sweep_name ? "swept" : "continued");
       return NULL;
     }
   }
   s->n_field = 0;
   s->n_edge = P->edges.len;
-  s->edges = flatten(&P->edges, sizeof *s->edges);
+  s->edges = flatten(&P->cc->arena, &P->edges, sizeof *s->edges);
   s->n_fix = P->fixes.len;
-  s->fixes = flatten(&P->fixes, sizeof *s->fixes);
+  s->fixes = flatten(&P->cc->arena, &P->fixes, sizeof *s->fixes);
   return s;
 }

@@ -104,8 +104,9 @@ void shell_builtins(Memc *cc, ShellBuiltins *b) {
 }
 
 static void derivs(Memc *cc, Expr *w, int nz, Expr ***g_out, Expr ***h_out) {
-  Expr **g = arena_alloc((size_t)nz * sizeof *g);
-  Expr **h = h_out ? arena_alloc((size_t)nz * nz * sizeof *h) : NULL;
+  Expr **g = arena_alloc(&cc->arena, (size_t)nz * sizeof *g);
+  Expr **h =
+      h_out ? arena_alloc(&cc->arena, (size_t)nz * nz * sizeof *h) : NULL;
   for (int i = 0; i < nz; i++)
     g[i] = simp_expr(cc, diff_expr(cc, w, V_STATE, i));
   *g_out = g;
@@ -120,8 +121,8 @@ static void derivs(Memc *cc, Expr *w, int nz, Expr ***g_out, Expr ***h_out) {
 
 /* each edge traction's force per original reference length and df/dz */
 static void traction_diff(Memc *cc, const ShellSpec *s, ShellDerivs *d) {
-  d->tf = arena_alloc((size_t)(s->n_trac + 1) * sizeof *d->tf);
-  d->tdf = arena_alloc((size_t)(s->n_trac + 1) * sizeof *d->tdf);
+  d->tf = arena_alloc(&cc->arena, (size_t)(s->n_trac + 1) * sizeof *d->tf);
+  d->tdf = arena_alloc(&cc->arena, (size_t)(s->n_trac + 1) * sizeof *d->tdf);
   Expr *X0[3];
   vars(cc, V_END, SHELL_NK, X0);
   Expr *rho = dag_call(cc, F_SQRT,
@@ -131,8 +132,9 @@ static void traction_diff(Memc *cc, const ShellSpec *s, ShellDerivs *d) {
   Expr *et[3] = {dag_neg(cc, er[1]), er[0], dag_num(cc, 0.0)};
   for (int k = 0; k < s->n_trac; k++) {
     const ShellTraction *t = s->tracs + k;
-    Expr **f = d->tf[k] = arena_alloc(3 * sizeof *f);
-    Expr **df = d->tdf[k] = arena_alloc((size_t)3 * d->nz * sizeof *df);
+    Expr **f = d->tf[k] = arena_alloc(&cc->arena, 3 * sizeof *f);
+    Expr **df = d->tdf[k] =
+        arena_alloc(&cc->arena, (size_t)3 * d->nz * sizeof *df);
     for (int c = 0; c < 3; c++) {
       Expr *e = t->t[c];
       if (!t->frame && c < 2) {
@@ -152,7 +154,7 @@ static void traction_diff(Memc *cc, const ShellSpec *s, ShellDerivs *d) {
 }
 
 ShellDerivs *shell_diff(Memc *cc, ShellSpec *s, const ShellBuiltins *b) {
-  ShellDerivs *d = arena_alloc(sizeof *d);
+  ShellDerivs *d = arena_alloc(&cc->arena, sizeof *d);
   d->nz = SHELL_NK + s->n_field + s->n_unk;
   if (s->al_k) {
     /* the augmented Lagrangian of J0 = 1, per original reference area:
@@ -164,8 +166,8 @@ ShellDerivs *shell_diff(Memc *cc, ShellSpec *s, const ShellBuiltins *b) {
   }
   s->energy = simp_expr(cc, s->energy);
   derivs(cc, s->energy, d->nz, &d->g, &d->h);
-  d->eg = arena_alloc((size_t)(s->n_edge + 1) * sizeof *d->eg);
-  d->eh = arena_alloc((size_t)(s->n_edge + 1) * sizeof *d->eh);
+  d->eg = arena_alloc(&cc->arena, (size_t)(s->n_edge + 1) * sizeof *d->eg);
+  d->eh = arena_alloc(&cc->arena, (size_t)(s->n_edge + 1) * sizeof *d->eh);
   for (int e = 0; e < s->n_edge; e++) {
     s->edges[e].w = simp_expr(cc, s->edges[e].w);
     derivs(cc, s->edges[e].w, d->nz, &d->eg[e], &d->eh[e]);
@@ -173,8 +175,8 @@ ShellDerivs *shell_diff(Memc *cc, ShellSpec *s, const ShellBuiltins *b) {
   if (s->load) {
     /* the follower pressure's force per reference area: p (x_1 x x_2)/dA
      * (virtual work p n . dx da = p (x_1 x x_2) . dx du dv) */
-    d->lf = arena_alloc(3 * sizeof *d->lf);
-    d->ldf = arena_alloc((size_t)3 * d->nz * sizeof *d->ldf);
+    d->lf = arena_alloc(&cc->arena, 3 * sizeof *d->lf);
+    d->ldf = arena_alloc(&cc->arena, (size_t)3 * d->nz * sizeof *d->ldf);
     for (int c = 0; c < 3; c++) {
       d->lf[c] = simp_expr(cc, dvd(cc, mul(cc, s->load, b->xc[c]), b->dA));
       Expr **gc;
@@ -184,7 +186,7 @@ ShellDerivs *shell_diff(Memc *cc, ShellSpec *s, const ShellBuiltins *b) {
     }
   }
   traction_diff(cc, s, d);
-  d->cg = arena_alloc((size_t)(s->n_cond + 1) * sizeof *d->cg);
+  d->cg = arena_alloc(&cc->arena, (size_t)(s->n_cond + 1) * sizeof *d->cg);
   for (int k = 0; k < s->n_cond; k++) {
     s->conds[k].f = simp_expr(cc, s->conds[k].f);
     derivs(cc, s->conds[k].f, d->nz, &d->cg[k], NULL);

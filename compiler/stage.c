@@ -39,19 +39,23 @@ static void check_stage_end(Sema *S, const Model *m, const Stmt *st, int p,
   char num[32];
   dag_format_num(num, sizeof num, m->params[p].value);
   diag_error(S->cc, loc,
-             arena_printf("write 'to %s': a stage's %s over a parameter of "
+             arena_printf(&S->cc->arena,
+                          "write 'to %s': a stage's %s over a parameter of "
                           "the main problem ends at the value the main run "
                           "starts from (its default, or --set)",
                           num, what),
              "stage '%s' runs '%s' to %g, but it would end at %s, the "
-             "parameter's default", st->name, m->params[p].name, to, num);
+             "parameter's default",
+             st->name, m->params[p].name, to, num);
 }
 
 bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
   int n_param = m->n_param, nu = m->n_unknown;
-  int *free_of = arena_alloc(((size_t)n_param + 1) * sizeof *free_of); /* 1+pos */
-  int *fix_of = arena_alloc(((size_t)nu + 1) * sizeof *fix_of);
-  double *fix_val = arena_alloc(((size_t)nu + 1) * sizeof *fix_val);
+  int *free_of = /* 1+pos */
+      arena_alloc(&S->cc->arena, ((size_t)n_param + 1) * sizeof *free_of);
+  int *fix_of = arena_alloc(&S->cc->arena, ((size_t)nu + 1) * sizeof *fix_of);
+  double *fix_val =
+      arena_alloc(&S->cc->arena, ((size_t)nu + 1) * sizeof *fix_val);
   int e0 = diag_errors(S->cc);
   int n_free = 0, n_fix = 0;
   memset(g, 0, sizeof *g);
@@ -91,8 +95,9 @@ bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
       continue;
     }
     double v = 0;
-    if (!lower_const_eval(S, f->value, &v,
-                    arena_printf("the value of fixed '%s'", f->name)))
+    if (!lower_const_eval(
+            S, f->value, &v,
+            arena_printf(&S->cc->arena, "the value of fixed '%s'", f->name)))
       continue;
     fix_of[nm->index] = ++n_fix;
     fix_val[nm->index] = v;
@@ -100,10 +105,12 @@ bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
   if (diag_errors(S->cc) > e0)
     return false;
   if (n_free != n_fix) {
-    diag_error(S->cc, st->name_loc, "the conditions stay the same, so each freed "
+    diag_error(S->cc, st->name_loc,
+               "the conditions stay the same, so each freed "
                "parameter needs a fixed unknown and vice versa",
                "stage '%s' frees %s but fixes %s", st->name,
-               lower_plural(n_free, "parameter"), lower_plural(n_fix, "unknown"));
+               lower_plural(S, n_free, "parameter"),
+               lower_plural(S, n_fix, "unknown"));
     return false;
   }
   /* the lists in declaration order (the runtime's view numbers the
@@ -112,10 +119,11 @@ bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
   g->doc = st->doc ? st->doc : "";
   g->line = st->loc.line;
   g->n_free = n_free;
-  ALLOC(g->free_param, n_free);
-  ALLOC(g->fix_unknown, n_free);
-  ALLOC(g->fix_value, n_free);
-  bool *freed = arena_alloc(((size_t)n_param + 1) * sizeof *freed);
+  ALLOC(&S->cc->arena, g->free_param, n_free);
+  ALLOC(&S->cc->arena, g->fix_unknown, n_free);
+  ALLOC(&S->cc->arena, g->fix_value, n_free);
+  bool *freed =
+      arena_alloc(&S->cc->arena, ((size_t)n_param + 1) * sizeof *freed);
   for (int i = 0, k = 0; i < n_param; i++)
     if (free_of[i]) {
       freed[i] = true;
@@ -153,11 +161,14 @@ bool stage_make(Sema *S, const Model *m, Stmt *st, Stage *g) {
                "stage '%s' has %d continues; one is allowed", st->name,
                st->n_cont);
   if (st->cont && st->sweep)
-    diag_error(S->cc, st->cont->loc, arena_printf("keep either the sweep (line %d) "
-                                           "or the continue",
-                                           st->sweep->loc.line),
+    diag_error(S->cc, st->cont->loc,
+               arena_printf(&S->cc->arena,
+                            "keep either the sweep (line %d) "
+                            "or the continue",
+                            st->sweep->loc.line),
                "stage '%s' has a sweep and a continue; a stage has one or "
-               "the other", st->name);
+               "the other",
+               st->name);
   else if (st->cont) {
     int p = stage_param(m, g, freed, st->cont->name);
     Cont c;

@@ -13,10 +13,10 @@
  * answers are consistent: a Model exactly when there were no errors, and
  * every Model satisfies the counting rule n*m + nu = n_cond.
  *
- * Every input gets a fresh compiler context (Memc: the DAG, the memos and
- * the diagnostics; the compiler has no other state) and the arena is freed
- * after it.  Inputs run in forked batches, so a crash fails its batch and
- * the run, and the summary is still printed.
+ * Every input gets a fresh compiler context (Memc: its arena, the DAG, the
+ * memos and the diagnostics; the compiler has no other state), and its
+ * arena is released after it.  Inputs run in forked batches, so a crash
+ * fails its batch and the run, and the summary is still printed.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "ast.h"
@@ -221,20 +221,15 @@ static int stats_models, stats_parsed;
 static FILE *devnull; /* the dumps run too, for their memory safety */
 static long crash_at = -1; /* -c N: crash on input N (tests the harness) */
 
-/* One input; returns 0 if the front end's answers are consistent. */
-static int run_one(const Buf *in, int index, bool verbose) {
-  if (index == crash_at)
-    abort();
-  Source src = {"fuzz.mem", in->p, in->len};
-  Memc cc_, *cc = &cc_;
-  memc_init(cc, &src);
+/* One input in cc; returns 0 if the front end's answers are consistent. */
+static int check_one(Memc *cc, const Source *src, int index, bool verbose) {
   diag_set_output(cc, verbose ? stderr : NULL);
-  Ast *ast = parse_file(cc, &src);
+  Ast *ast = parse_file(cc, src);
   Model *m = NULL;
   if (ast) {
     stats_parsed++;
     dump_ast(devnull, ast);
-    m = check_spec(cc, ast, &src);
+    m = check_spec(cc, ast, src);
     if (m)
       dump_model(devnull, m);
   }
@@ -255,6 +250,18 @@ static int run_one(const Buf *in, int index, bool verbose) {
     }
   }
   return 0;
+}
+
+/* One input with a fresh compiler context, its arena released after. */
+static int run_one(const Buf *in, int index, bool verbose) {
+  if (index == crash_at)
+    abort();
+  Source src = {"fuzz.mem", in->p, in->len};
+  Memc cc;
+  memc_init(&cc, &src);
+  int rc = check_one(&cc, &src, index, verbose);
+  arena_release(&cc.arena);
+  return rc;
 }
 
 int main(int argc, char **argv) {
@@ -306,10 +313,10 @@ int main(int argc, char **argv) {
     diag_set_output(cc, NULL);
     Ast *ast = parse_file(cc, &src);
     bool ok = ast && check_spec(cc, ast, &src) && diag_errors(cc) == 0;
+    arena_release(&cc->arena);
     for (int w = 0; w < (ok ? 4 : 1); w++)
       pick[n_pick++] = i;
   }
-  arena_free_all();
   enum { BATCH = 500 };
   int failures = 0;
   Rng r = {seed ? seed : 1};
@@ -346,15 +353,12 @@ int main(int argc, char **argv) {
         int f = 0;
         stats_parsed = stats_models = 0; /* the parent's sums are copied */
         close(fds[0]);
-        for (long i = base; i < end; i++) {
+        for (long i = base; i < end; i++)
           f += run_one(&inputs[i - base], (int)i, verbose);
-          arena_free_all();
-        }
         int counts[2] = {stats_parsed, stats_models};
         if (write(fds[1], counts, sizeof counts) != (ssize_t)sizeof counts)
           f++;
         close(fds[1]);
-        arena_free_all();
         for (long i = base; i < end; i++)
           free(inputs[i - base].p);
         free(inputs);

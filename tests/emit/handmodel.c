@@ -16,7 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* the compiler context of the passes under test (memc_init in main) */
+/* the compiler context of the passes under test (memc_init in main, its
+ * arena released at the end) */
 static Memc cc_, *const cc = &cc_;
 
 static Expr *N(double v) { return dag_num(cc, v); }
@@ -46,7 +47,7 @@ static const char spec_text[] =
     "# quoting test: \"quotes\", back\\slash, tab\t, trigraph ?\?= end\n";
 
 static Model *build(void) {
-  Model *m = arena_alloc(sizeof *m);
+  Model *m = arena_alloc(&cc->arena, sizeof *m);
   int n = 2, nu = 1, np = 2;
   m->name = "handmodel";
   m->indep = "s";
@@ -57,24 +58,24 @@ static Model *build(void) {
   m->n_param = 1;
   m->n_unknown = nu;
   m->n_phase = np;
-  m->states = arena_alloc(2 * sizeof(Sym));
+  m->states = arena_alloc(&cc->arena, 2 * sizeof(Sym));
   m->states[0] = sym("a", "um", 3);
   m->states[1] = sym("b", "", 4);
-  m->params = arena_alloc(sizeof(Sym));
+  m->params = arena_alloc(&cc->arena, sizeof(Sym));
   m->params[0] = sym("p", "pN", 5);
   m->params[0].value = 0.75;
   m->params[0].doc = "a \"param\"";
-  m->unknowns = arena_alloc(sizeof(Sym));
+  m->unknowns = arena_alloc(&cc->arena, sizeof(Sym));
   m->unknowns[0] = sym("u", "", 6);
   m->unknowns[0].init = add(N(0.8), mul(N(0.1), P(0)));
-  m->phases = arena_alloc(2 * sizeof(Phase));
+  m->phases = arena_alloc(&cc->arena, 2 * sizeof(Phase));
   m->phases[0] = (Phase){"left", {7, 1}, N(0.0), U(0), 5, 0.0};
   /* the right phase's length depends on the parameter: bounds_pjac */
   m->phases[1] = (Phase){"right", {8, 1}, U(0),
                          sub(add(N(1.5), mul(N(0.5), P(0))), U(0)), 7, 0.5};
 
-  m->rhs = arena_alloc((size_t)(np * n) * sizeof(Expr *));
-  m->rhs_loc = arena_alloc((size_t)(np * n) * sizeof(Loc));
+  m->rhs = arena_alloc(&cc->arena, (size_t)(np * n) * sizeof(Expr *));
+  m->rhs_loc = arena_alloc(&cc->arena, (size_t)(np * n) * sizeof(Loc));
   Expr *y0 = Y(0), *y1 = Y(1), *t = T(), *u = U(0), *p = P(0);
   m->rhs[0] = sub(add(mul(y1, fn(F_SIN, y0)), pw(y0, N(3.0))),
                   mul(mul(u, t), p));
@@ -95,7 +96,7 @@ static Model *build(void) {
 
   /* ends: phase k side e state j at (2k+e)*n + j */
   m->n_cond = np * n + nu;
-  m->conds = arena_alloc((size_t)m->n_cond * sizeof(Cond));
+  m->conds = arena_alloc(&cc->arena, (size_t)m->n_cond * sizeof(Cond));
   m->conds[0] = (Cond){sub(EN(0), p), {20, 1}, "a = p"};
   m->conds[1] = (Cond){sub(add(EN(1), fn(F_SIN, EN(3))), N(0.5)), {21, 1},
                        "b + sin(b@end) = 0.5"};
@@ -104,21 +105,21 @@ static Model *build(void) {
   m->conds[4] = (Cond){sub(mul(EN(7), EN(6)), mul(u, u)), {22, 1},
                        "a*b = u^2 /* not a comment */"};
 
-  m->guess = arena_alloc((size_t)(np * n) * sizeof(Expr *));
+  m->guess = arena_alloc(&cc->arena, (size_t)(np * n) * sizeof(Expr *));
   for (int k = 0; k < np; k++) {
     m->guess[k * n + 0] = add(N(1.0), mul(N(0.1), t));
     m->guess[k * n + 1] = sub(N(0.5), mul(mul(N(0.2), t), p));
   }
   m->n_oexpr = 2;
-  m->oexpr = arena_alloc(2 * sizeof(Expr *));
+  m->oexpr = arena_alloc(&cc->arena, 2 * sizeof(Expr *));
   m->oexpr[0] = mul(y0, y0);
   m->oexpr[1] = add(y1, t);
   m->n_agg = 2;
-  m->aggs = arena_alloc(2 * sizeof(Agg));
+  m->aggs = arena_alloc(&cc->arena, 2 * sizeof(Agg));
   m->aggs[0] = (Agg){AGG_INTEGRAL, -1, 0};
   m->aggs[1] = (Agg){AGG_MAX, 1, 1};
   m->n_output = 3;
-  m->outputs = arena_alloc(3 * sizeof(Output));
+  m->outputs = arena_alloc(&cc->arena, 3 * sizeof(Output));
   m->outputs[0] = (Output){sym("area", "um^2", 30), add(dag_var(cc, V_AGG, 0), u),
                            -1, -1};
   m->outputs[1] = (Output){sym("peak", "", 31), mul(dag_var(cc, V_AGG, 1), p),
@@ -138,14 +139,14 @@ static Model *build(void) {
  * value) in place of u, fixed at 0.875; it continues in u (stage
  * parameter n_param + 0) from the value it is held at (NaN). */
 static Stage *stage_of(const Model *m) {
-  Stage *g = arena_alloc(sizeof *g);
+  Stage *g = arena_alloc(&cc->arena, sizeof *g);
   g->name = "swap";
   g->doc = "";
   g->line = 40;
   g->n_free = 1;
-  g->free_param = arena_alloc(sizeof(int));
-  g->fix_unknown = arena_alloc(sizeof(int));
-  g->fix_value = arena_alloc(sizeof(double));
+  g->free_param = arena_alloc(&cc->arena, sizeof(int));
+  g->fix_unknown = arena_alloc(&cc->arena, sizeof(int));
+  g->fix_value = arena_alloc(&cc->arena, sizeof(double));
   g->free_param[0] = 0;
   g->fix_unknown[0] = 0;
   g->fix_value[0] = 0.875;
@@ -175,6 +176,6 @@ int main(int argc, char **argv) {
     fprintf(stderr, "handmodel: cannot write %s\n", argv[1]);
     return 1;
   }
-  arena_free_all();
+  arena_release(&cc->arena);
   return 0;
 }

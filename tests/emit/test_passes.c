@@ -9,10 +9,12 @@
 #include "memc.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* the compiler context of the passes under test (memc_init in main) */
+/* the compiler context of the passes under test (memc_init in main, its
+ * arena released at the end) */
 static Memc cc_, *const cc = &cc_;
 
 static int fails, checks;
@@ -111,6 +113,63 @@ static void check_exact(Expr *e) {
         return;
       }
     }
+}
+
+/* The arena (arena.c): zeroed, maximally aligned blocks, small and above
+ * a chunk; its strings; a Vec grown from it; arenas independent of each
+ * other (releasing one keeps the other's blocks), a released arena empty
+ * and reusable; and two compilations' contexts independent. */
+static void test_arena(void) {
+  Arena a = {0}, b = {0};
+  char *s = arena_printf(&a, "%s-%d", "x", 42);
+  CHECK(!strcmp(s, "x-42"), "arena_printf gave '%s'", s);
+  char *sn = arena_strndup(&a, "abcdef", 3);
+  CHECK(!strcmp(sn, "abc"), "arena_strndup gave '%s'", sn);
+  bool zeroed = true, aligned = true;
+  /* twice: the second round gets the first's memory back from malloc,
+   * dirtied, so only arena_alloc's own zeroing passes */
+  for (int round = 0; round < 2; round++) {
+    for (size_t n = 0; n < 300000; n = 3 * n + 1) { /* 0, 1, ..., 265720 */
+      unsigned char *p = arena_alloc(&b, n);
+      for (size_t i = 0; i < n; i++)
+        zeroed &= p[i] == 0;
+      aligned &= (uintptr_t)p % _Alignof(max_align_t) == 0;
+      memset(p, 0xa5, n); /* an overlapping later block would not be 0 */
+    }
+    if (round == 0)
+      arena_release(&b);
+  }
+  CHECK(zeroed, "arena_alloc returns zeroed blocks");
+  CHECK(aligned, "arena_alloc returns maximally aligned blocks");
+  int items[1000];
+  Vec v = {0};
+  for (int i = 0; i < 1000; i++)
+    vec_push(&b, &v, &items[i]);
+  bool kept = v.len == 1000;
+  for (int i = 0; kept && i < 1000; i++)
+    kept = v.data[i] == &items[i];
+  CHECK(kept, "vec_push keeps 1000 pushed pointers in order (len %d)",
+        v.len);
+  arena_release(&b);
+  CHECK(b.chunks == NULL, "a released arena is empty");
+  CHECK(!strcmp(s, "x-42") && !strcmp(sn, "abc"),
+        "releasing one arena keeps another's blocks");
+  char *t = arena_strdup(&b, "again");
+  CHECK(!strcmp(t, "again"), "a released arena is reusable");
+  arena_release(&a);
+  arena_release(&b);
+  CHECK(a.chunks == NULL && b.chunks == NULL, "both arenas released");
+
+  Expr *e1 = add(X(), N(2.0));
+  Memc c2;
+  memc_init(&c2, NULL);
+  Expr *e2 = dag_binary(&c2, E_ADD, dag_var(&c2, V_STATE, 0),
+                        dag_num(&c2, 2.0));
+  CHECK(e1 != e2 && e2->b->num == 2.0,
+        "two compilations intern into their own DAGs");
+  arena_release(&c2.arena);
+  CHECK(add(X(), N(2.0)) == e1 && e1->b->num == 2.0,
+        "a DAG survives releasing another compilation's arena");
 }
 
 static void test_dag(void) {
@@ -299,7 +358,7 @@ static char *printed(Expr *e, bool c) {
   else
     dag_print(fp, e);
   fclose(fp);
-  char *r = arena_strdup(buf);
+  char *r = arena_strdup(&cc->arena, buf);
   free(buf);
   return r;
 }
@@ -455,6 +514,7 @@ static void test_random_diff(void) {
 
 int main(void) {
   memc_init(cc, NULL);
+  test_arena();
   test_numbers();
   test_random_simp();
   test_random_diff();
@@ -465,6 +525,6 @@ int main(void) {
   test_diff();
   test_cse();
   printf("%d checks, %d failed\n", checks, fails);
-  arena_free_all();
+  arena_release(&cc->arena);
   return fails ? 1 : 0;
 }

@@ -8,10 +8,9 @@
  * answer (a Model although errors were reported, a NULL result without an
  * error, a Model breaking the counting rule n*m + nu = n_cond).
  *
- * The arena is not freed between inputs: the DAG's hash-consing table and
- * the differentiator's scratch arrays live in it and have no reset, so
- * freeing would leave them dangling.  Memory therefore grows slowly with
- * the number of inputs; run.sh uses -fork so each job starts afresh.
+ * Every input gets a fresh compiler context (Memc), so a fresh arena with
+ * its DAG and memos, and the arena is released after the input: nothing
+ * is shared between inputs and memory does not grow with their number.
  */
 #include "ast.h"
 #include "memc.h"
@@ -24,26 +23,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static FILE *devnull;
 
-/* one input with a fresh compiler context; the arena is freed after it */
-static int run_one(const uint8_t *data, size_t size);
+/* the whole pipeline on src in cc (src->text in cc's arena) */
+static int run_one(Memc *cc, const Source *src);
 
+/* one input with a fresh compiler context; its arena is released after */
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  int rc = run_one(data, size);
-  arena_free_all();
-  return rc;
-}
-
-static int run_one(const uint8_t *data, size_t size) {
   if (size > 1 << 16) /* specs are small; huge inputs only slow it down */
     return 0;
   if (!devnull)
     devnull = fopen("/dev/null", "w");
-  char *text = arena_strndup((const char *)data, size);
-  Source src = {"fuzz.mem", text, size};
-  Memc cc_, *cc = &cc_;
-  memc_init(cc, &src);
+  Source src = {"fuzz.mem", NULL, size};
+  Memc cc;
+  memc_init(&cc, &src);
+  src.text = arena_strndup(&cc.arena, (const char *)data, size);
+  int rc = run_one(&cc, &src);
+  arena_release(&cc.arena);
+  return rc;
+}
+
+static int run_one(Memc *cc, const Source *src) {
   diag_set_output(cc, NULL);
-  Ast *ast = parse_file(cc, &src);
+  Ast *ast = parse_file(cc, src);
   if (!ast) {
     if (diag_errors(cc) == 0)
       abort(); /* parse failed without an error */
@@ -52,7 +52,7 @@ static int run_one(const uint8_t *data, size_t size) {
   if (diag_errors(cc))
     return 0;
   dump_ast(devnull, ast);
-  Model *m = check_spec(cc, ast, &src);
+  Model *m = check_spec(cc, ast, src);
   if (!m) {
     if (diag_errors(cc) == 0)
       abort(); /* check failed without an error */
