@@ -6,16 +6,17 @@
 #   * the twin's force through the inner ring and through the outer ring
 #     agree (force balance of the shape, 1e-6 relative);
 #   * the flat annulus's energy is sigma pi (ro^2 - ri^2) to 1e-3 (measured
-#     9.5e-7: the reference ring's mean radius is exact, patch.c);
+#     3.3e-8 on degree 3, 10 x 10, 9.5e-7 on degree 2, 12 x 12: the
+#     reference ring's mean radius is exact, patch.c);
 #   * the shell's axial reaction dE/dh of the inner ring against the
-#     twin's force at h = 2, 4, 6, 8, 10 nm to 1e-3 relative, the issue's
-#     bound (degree 2, 12 x 12, 1 nm steps, each solved at mu = 1, then
-#     relaxed to mu = 0.1 and 0.01 (--relax), 10 reference updates a
-#     solve, a fixed count (--updates-fixed: the loop does not converge);
-#     measured 5.3e-4, 5.3e-4, 5.6e-4, 5.9e-4 and 5.7e-4 at h = 2 with
-#     Anderson-mixed updates (9.2e-4 ... 2.2e-3 with plain ones);
-#     docs/shell.md: the stabilization's bias, the reference updates'
-#     slow drift);
+#     twin's force at EVERY h = 1 ... 10 nm to 2e-4 relative (the issue's
+#     bound is 1e-3): the spec's settings spelled out (degree 3 from the
+#     spec, 10 x 10, 1 nm steps, each solved at mu = 1, then relaxed to
+#     mu = 0.1 (--relax), 10 reference updates a solve, a fixed count
+#     (--updates-fixed: the loop does not converge)); measured 9.8e-5 at
+#     1 nm, 7.8e-5 ... 1.1e-4 at 2 ... 10 nm (2026-12-20; the former
+#     degree 2, 12 x 12 relaxed to 0.01 had 2.0e-3 at 1 nm and 5.2e-4 to
+#     5.9e-4 above; docs/shell.md, "The tether pull");
 #   * the HDF5 file of the sweep read back with h5py: status ok, one step
 #     a CSV row, /summary equal to the CSV, the ring's evaluated height
 #     equal to h, J = 1 and H = 0 on the flat step;
@@ -27,8 +28,8 @@ memc=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$memc" "$src/../../specs/shell/pull.mem" -o pull
 "$memc" "$src/pull_axi.mem" -o pull_axi
-./pull_axi -q --no-h5 --sweep z=0:10:5 --csv axi.csv
-./pull -q --mesh 12x12 --set mu=1 --updates 10 --updates-fixed --relax mu=0.1,0.01 \
+./pull_axi -q --no-h5 --sweep z=0:10:10 --csv axi.csv
+./pull -q --mesh 10x10 --set mu=1 --updates 10 --updates-fixed --relax mu=0.1 \
   --sweep h=0:10:10 --csv shell.csv --h5 shell.h5
 /usr/bin/python3 - <<'PY'
 import csv, math, sys
@@ -49,7 +50,7 @@ for r in sh:
     fs = -float(r["F_axial_inner_pN"]); fa = float(axi[h]["F_pN [pN]"])
     err = abs(fs / fa - 1)
     print("h %4.1f: shell %.6f pN, twin %.6f pN, rel %.2e" % (h, fs, fa, err))
-    if not err < 1e-3: bad.append("force at h=%g: %g vs %g" % (h, fs, fa))
+    if not err < 2e-4: bad.append("force at h=%g: %g vs %g, rel %.2e" % (h, fs, fa, err))
 f = h5py.File("shell.h5", "r")
 if f.attrs["status"] != "ok" or f.attrs["status_code"] != 0: bad.append("status %s" % f.attrs["status"])
 if len(f["steps"]) != len(sh) or f["sweep"].attrs["converged"] != len(sh):
@@ -76,7 +77,7 @@ PY
 # SIGINT while a sweep runs: the step being solved finishes, the file is
 # closed as interrupted with every converged step
 rm -f int.csv
-./pull -q --mesh 12x12 --set mu=1 --updates 10 --updates-fixed --sweep h=0:10:10 --csv int.csv --h5 int.h5 &
+./pull -q --mesh 10x10 --set mu=1 --updates 10 --updates-fixed --sweep h=0:10:10 --csv int.csv --h5 int.h5 &
 pid=$!
 for i in $(seq 1 600); do
   [ -f int.csv ] && [ "$(wc -l < int.csv)" -ge 3 ] && break
@@ -99,7 +100,7 @@ PY
 # state, needs none, step 1 more, also after halving): exit 1, the
 # converged step kept, @status failed
 set +e
-./pull --mesh 12x12 --updates 0 --sweep h=0:10:5 --csv fail.csv --h5 fail.h5 \
+./pull --mesh 10x10 --updates 0 --sweep h=0:10:5 --csv fail.csv --h5 fail.h5 \
   -snes_max_it 1 > /dev/null 2> fail.err
 rc=$?
 set -e
