@@ -16,6 +16,11 @@
 #     at 1 nm ... 3.1e-4 at 10 nm) and the unrelaxed degree 3, 10 x 10
 #     (mu = 1: 1.8e-4 at 1 nm, 2.1e-4 at 8 nm ... 2.7e-4 at 10 nm); the
 #     issue's 1e-3 would catch only the first;
+#   * the error is the mesh's: the same default run on 8 x 8 (--mesh
+#     8x8 alone) has at every h a larger error of the same sign, falling
+#     to 10 x 10 at an observed order log(e8/e10)/log(10/8) in [3, 6.5]
+#     (measured 3.6 at 1 nm, where the mu = 0.1 bias of 2.3e-5 is left,
+#     4.6 to 5.1 at 2 ... 10 nm; the a priori p + 1 = 4 of the circles);
 #   * the default run equals the same sweep spelled out on the command
 #     line (--mesh 10x10 --degree 3 --set mu=1 --updates 10
 #     --updates-fixed --relax mu=0.1) to 1e-12 relative in every column:
@@ -35,6 +40,7 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work"
 "$memc" "$src/pull_axi.mem" -o pull_axi
 ./pull_axi -q --no-h5 --sweep z=0:10:10 --csv axi.csv
 ./shell_pull -q --no-h5 --csv default.csv
+./shell_pull -q --no-h5 --mesh 8x8 --csv coarse.csv
 ./shell_pull -q --no-h5 --mesh 10x10 --degree 3 --set mu=1 --updates 10 --updates-fixed \
   --relax mu=0.1 --sweep h=0:10:10 --csv explicit.csv
 ./shell_pull -q --no-h5 --no-relax --sweep h=0:2:2 --csv norelax.csv
@@ -53,7 +59,7 @@ grep -q "^solver (the spec's): updates = 10 fixed, relax mu = 0.1$" help.txt \
 grep -q "^default run: sweep h from 0 to 10 in 10 steps$" help.txt \
   || { echo "FAIL: --help does not name the default run"; exit 1; }
 /usr/bin/python3 - <<'PY'
-import csv, sys
+import csv, math, sys
 bad = []
 axi = {round(float(r["z [nm]"]), 9): float(r["F_pN [pN]"]) for r in csv.DictReader(open("axi.csv"))}
 d = list(csv.DictReader(open("default.csv")))
@@ -70,6 +76,16 @@ for r in d:
     err = derr[h] = abs(fs / fa - 1)
     print("h %4.1f: default run %.6f pN, twin %.6f pN, rel %.2e (tol 2e-4)" % (h, fs, fa, err))
     if not err < 2e-4: bad.append("force at h=%g: %g vs %g, rel %.2e" % (h, fs, fa, err))
+c = list(csv.DictReader(open("coarse.csv")))
+if len(c) != len(d): bad.append("%d rows on 8 x 8, %d on 10 x 10" % (len(c), len(d)))
+for a, b in zip(c, d):
+    h = round(float(b["h"]), 9)
+    if h == 0: continue
+    e8 = -float(a["F_axial_inner_pN"]) / axi[h] - 1
+    e10 = -float(b["F_axial_inner_pN"]) / axi[h] - 1
+    p = math.log(e8 / e10) / math.log(10 / 8) if e8 * e10 > 0 and e8 != e10 else float("nan")
+    print("h %4.1f: 8 x 8 %.2e, 10 x 10 %.2e, order %.2f" % (h, e8, e10, p))
+    if not 3 <= p <= 6.5: bad.append("order %g at h=%g (errors %.2e, %.2e)" % (p, h, e8, e10))
 if len(e) != len(d): bad.append("%d explicit rows, %d default" % (len(e), len(d)))
 for a, b in zip(d, e):
     for k in a:
