@@ -19,7 +19,7 @@
 #   * the error is the mesh's: the same default run on 8 x 8 (--mesh
 #     8x8 alone) has at every h a larger error of the same sign, falling
 #     to 10 x 10 at an observed order log(e8/e10)/log(10/8) in [3, 6.5]
-#     (measured 3.6 at 1 nm, where the mu = 0.1 bias of 2.3e-5 is left,
+#     (measured 3.6 at 1 nm, where the mu = 0.1 bias of 2.2e-5 is left,
 #     4.6 to 5.1 at 2 ... 10 nm; the a priori p + 1 = 4 of the circles);
 #   * the default run equals the same sweep spelled out on the command
 #     line (--mesh 10x10 --degree 3 --set mu=1 --updates 10
