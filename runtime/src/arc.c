@@ -13,6 +13,9 @@
 #include "mrt_internal.h"
 
 #include <math.h>
+#ifdef MRT_SOLVE_TRACE
+#include <stdio.h>
+#endif
 #include <stdlib.h>
 #include <string.h>
 
@@ -133,6 +136,13 @@ double mrt_arc_turn(const mrt_arc *A, const mrt_problem *P, double noise,
     double par = dir * (side ? db : da), n2 = side ? nb : na;
     double perp = sqrt(fmax(n2 - par * par, 0.0));
     /* within the noise both points are one point: nothing to judge */
+#ifdef MRT_SOLVE_TRACE /* the secant against each end's tangent */
+    if (getenv("MRT_TRACE"))
+      fprintf(stderr,
+              "trace turn side %d p %g->%g par %.4g perp %.4g |s| %.4g "
+              "noise %.3g tp %.4g\n",
+              side, ap, bp, par, perp, sqrt(n2), noise, side ? tbp : tap);
+#endif
     if (sqrt(n2) <= noise)
       continue;
     if (par <= 0.0 || perp > tan(MRT_ARC_MAX_TURN) * par + noise)

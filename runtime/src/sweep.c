@@ -15,7 +15,10 @@
  * continuation cannot follow a fold, so instead of silently jumping to
  * another branch it stops with MRT_EFOLD when the sign of the collocation
  * determinant changes or the solution changes much faster per parameter
- * step than before; the suspicious step is not kept.
+ * step than before; the suspicious step is not kept.  The continuity test
+ * (the secant along the tangents) measures in scales that follow the
+ * branch (the running maximum of each component's magnitude), the jump
+ * test in the first solution's (consecutive rates in one norm).
  */
 #include "mrt_internal.h"
 
@@ -120,18 +123,28 @@ static double distance(const mrt_problem *P, const mrt_view *W,
   return d;
 }
 
-/* max(1, max |y_j|) per state and max(1, |u|) per unknown of s. */
-static void set_scales(const mrt_solution *s, double *sc) {
+/* max(1, max |y_j|) per state and max(1, |u|) per unknown of s; with
+ * grow, at least the present sc (a running maximum over the branch).
+ * Returns whether a scale changed. */
+static int set_scales(const mrt_solution *s, double *sc, int grow) {
   const int n = s->n_state;
-  int j, p, u;
+  int j, p, u, changed = 0;
   for (j = 0; j < n; j++) {
-    sc[j] = 1.0;
+    double m = grow ? sc[j] : 1.0;
     for (p = 0; p < s->n_total; p++)
-      if (fabs(s->y[(size_t)p * n + j]) > sc[j])
-        sc[j] = fabs(s->y[(size_t)p * n + j]);
+      if (fabs(s->y[(size_t)p * n + j]) > m)
+        m = fabs(s->y[(size_t)p * n + j]);
+    changed |= m != sc[j];
+    sc[j] = m;
   }
-  for (u = 0; u < s->n_unknown; u++)
-    sc[n + u] = fabs(s->unk[u]) > 1.0 ? fabs(s->unk[u]) : 1.0;
+  for (u = 0; u < s->n_unknown; u++) {
+    double m = fabs(s->unk[u]) > 1.0 ? fabs(s->unk[u]) : 1.0;
+    if (grow && sc[n + u] > m)
+      m = sc[n + u];
+    changed |= m != sc[n + u];
+    sc[n + u] = m;
+  }
+  return changed;
 }
 
 typedef struct sweep_ctx {
@@ -146,7 +159,11 @@ typedef struct sweep_ctx {
   double vcur, vprev;
   double *tmp, *work;
   unsigned char *shared; /* [cap_tmp] nodes of cur another mesh shares */
-  double *sc; /* [n + nu + 1] distance scales, the parameter's last */
+  /* [n + nu + 1] scales, the parameter's last: sc of the tangents and
+   * the continuity test (arc.c), a running maximum of the branch's
+   * magnitudes; scd of the jump test's distances, fixed at the first
+   * solution so that consecutive steps' rates compare in one norm */
+  double *sc, *scd;
   size_t cap_tmp;
   /* with parameter Jacobians: every solve is bordered with the row e_p
    * (so the pattern never changes), and each step's tangent dx/dp is
@@ -201,6 +218,25 @@ static int tangent_at(sweep_ctx *X, double v, mrt_solution *sol,
     return 1;
   sol->stats.det_sign = det;
   return mrt_arc_normalize(&A, t, tp, 1.0);
+}
+
+/* The kept tangents as unit vectors in the present scales (the scales
+ * grew with the branch's magnitudes): their parameter parts |dp/ds| are
+ * compared with one another and the continuity test takes them as unit
+ * directions.  Returns 1 on a zero or non-finite norm. */
+static int rescale_tangents(sweep_ctx *X) {
+  mrt_arc A;
+  memset(&A, 0, sizeof A);
+  A.param = X->param;
+  A.sc = X->sc;
+  A.view = X->W;
+  if (X->have_tan && mrt_arc_normalize(&A, &X->tcur, &X->tpcur, 1.0))
+    return 1;
+  if (X->have_tprev && mrt_arc_normalize(&A, &X->tprev, &X->tpprev, 1.0))
+    return 1;
+  if (X->have_tprev2 && mrt_arc_normalize(&A, &X->tprev2, &X->tpprev2, 1.0))
+    return 1;
+  return 0;
 }
 
 /* Is the trial g at v continuous with the branch through cur?  The secant
@@ -552,12 +588,14 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   X.pv = malloc(sizeof(double) * 3 * (n_param ? (size_t)n_param : 1));
   X.work = malloc(sizeof(double) * (2 * (size_t)P->n_state + 2 * (size_t)P->n_phase +
                                     (size_t)n_param + P->n_unknown + 1));
-  X.sc = malloc(sizeof(double) * ((size_t)P->n_state + (size_t)P->n_unknown + 1));
+  X.sc = malloc(sizeof(double) * 2 *
+                ((size_t)P->n_state + (size_t)P->n_unknown + 1));
   if (!X.pv || !X.work || !X.sc) {
     st = MRT_ENOMEM;
     mrt_report_set(&run->rep, st, "out of memory");
     goto done;
   }
+  X.scd = X.sc + P->n_state + P->n_unknown + 1;
   X.pcur = X.pv + (n_param ? n_param : 1);
   X.pprev = X.pcur + (n_param ? n_param : 1);
   if (n_param)
@@ -607,7 +645,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   if (n_param)
     memcpy(X.pcur, X.pv, sizeof(double) * (size_t)n_param);
   X.vcur = X.param >= 0 ? sw->from : 0.0;
-  set_scales(&X.cur, X.sc);
+  set_scales(&X.cur, X.sc, 0);
+  memcpy(X.scd, X.sc, sizeof(double) * ((size_t)P->n_state + P->n_unknown + 1));
   if (X.bordered &&
       !tangent_at(&X, X.vcur, &X.cur, &X.tcur, &X.tpcur))
     X.have_tan = 1;
@@ -673,7 +712,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         int jump;
         if (ensure_tmp(&X, (size_t)X.g.n_total * X.g.n_state + 1))
           goto nomem;
-        dist = distance(P, X.W, X.pcur, &X.g, &X.cur, X.sc, X.tmp, X.work);
+        dist = distance(P, X.W, X.pcur, &X.g, &X.cur, X.scd, X.tmp, X.work);
         ratio = dist / fabs(v - X.vcur);
         jump = ratio_prev > 0.0 && ratio > opt->jump_factor * ratio_prev &&
                dist > 10.0 * opt->rtol;
@@ -734,6 +773,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         }
         X.vprev = X.vcur;
         X.vcur = v;
+        if (set_scales(&X.cur, X.sc, 1) && rescale_tangents(&X))
+          goto nomem;
         if (v == T)
           break;
         /* recover the step size after a successful halved step */

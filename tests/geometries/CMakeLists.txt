@@ -50,6 +50,14 @@ target_compile_options(geo_h5stages PRIVATE ${MEMC_WARNINGS})
 add_test(NAME geometry.tubule_stage_h5
   COMMAND sh -c "cd '${CMAKE_CURRENT_BINARY_DIR}' && mkdir -p stage_h5 && cd stage_h5 && '$<TARGET_FILE:memc>' '${PROJECT_SOURCE_DIR}/specs/tubule.mem' -o tubule && ./tubule --quiet --sweep r_p=19:18:1 --h5 run.h5 >/dev/null && '$<TARGET_FILE:geo_h5stages>' run.h5 pull 61 300 F_axial_pN 50.265482 5e-4")
 
+# The benchmark's tube sweep (r_p 20 -> 4 nm in 80 steps) lies on a branch
+# without folds: the continuity test must keep every step at its planned
+# value, halving none (it halved steps 28, 29 and 79, at the collar
+# pressure's maximum and minimum, while its scales were the first
+# solution's; runtime.hump).
+add_test(NAME geometry.tube_sweep_no_halving
+  COMMAND sh -c "cd '${CMAKE_CURRENT_BINARY_DIR}' && mkdir -p tube_no_halving && cd tube_no_halving && '$<TARGET_FILE:memc>' '${PROJECT_SOURCE_DIR}/specs/tube.mem' -o tube && ./tube --no-h5 --sweep r_p=20:4:80 >table.txt 2>err.txt; rc=$?; cat err.txt; tail -3 table.txt; [ $rc = 0 ] && ! grep -q halving err.txt")
+
 # a spec of the compiler's valid examples whose stage continues
 add_test(NAME geometry.cont_stage
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check.sh $<TARGET_FILE:memc>
