@@ -135,6 +135,8 @@ double mrt_arc_turn(const mrt_arc *A, const mrt_problem *P, double noise,
   for (int side = 0; side < 2; side++) {
     double par = dir * (side ? db : da), n2 = side ? nb : na;
     double perp = sqrt(fmax(n2 - par * par, 0.0));
+    if (!(side ? tb : ta)) /* that end's tangent is not known */
+      continue;
     /* within the noise both points are one point: nothing to judge */
 #ifdef MRT_SOLVE_TRACE /* the secant against each end's tangent */
     if (getenv("MRT_TRACE"))

@@ -178,6 +178,12 @@ typedef struct sweep_ctx {
   mrt_solution tprev2; /* the unit tangent of the solution before prev, */
   double tpprev2, vprev2; /* at vprev2 (have_tprev2) */
   int have_tprev2;
+  /* tangent skipping: tcur and tprev are of the values vt0 and vt1 (vcur
+   * and vprev, or vprev and the value before when lag: cur has no
+   * tangent of its own); det_last is the last known determinant sign,
+   * skip_idx the run's step of a kept point without one (-1: none) */
+  double vt0, vt1;
+  int lag, det_last, skip_idx, skip_on;
 } sweep_ctx;
 
 /* The bordered row e_p that holds the parameter at v (base sol). */
@@ -244,7 +250,7 @@ static int rescale_tangents(sweep_ctx *X) {
  * rad, each judged on its own mesh, beyond the discretisation noise of
  * 50 rtol in the scaled norm of arc.c): a step that lands on another
  * branch (over two folds of an S, where det J keeps its sign) fails. */
-static int continuous(sweep_ctx *X, double v) {
+static int continuous(sweep_ctx *X, double v, int use_a, int use_b) {
   mrt_arc A;
   double dist;
   A.param = X->param;
@@ -253,7 +259,8 @@ static int continuous(sweep_ctx *X, double v) {
   A.tan = NULL;
   A.view = X->W;
   return mrt_arc_turn(&A, X->P, 50.0 * X->opt->rtol, X->pcur, &X->cur,
-                      X->vcur, &X->tcur, X->tpcur, X->pv, &X->g, v, &X->tnew,
+                      X->vcur, use_a ? &X->tcur : NULL, X->tpcur, X->pv, &X->g,
+                      v, use_b ? &X->tnew : NULL,
                       X->tpnew, v > X->vcur ? 1.0 : -1.0, &dist) >= 0.0;
 }
 
@@ -345,8 +352,8 @@ static int ensure_tmp(sweep_ctx *X, size_t need) {
 static int smooth_slopes(const sweep_ctx *X) {
   const double a = fabs(X->tpcur), b = fabs(X->tpprev), c = fabs(X->tpprev2);
   const double lo = fmin(a, fmin(b, c)), hi = fmax(a, fmax(b, c));
-  return lo > 0.05 && hi <= 1.5 * lo && X->vprev != X->vcur &&
-         X->vprev2 != X->vprev && X->vprev2 != X->vcur;
+  return lo > 0.05 && hi <= 1.5 * lo && X->vt1 != X->vt0 &&
+         X->vprev2 != X->vt1 && X->vprev2 != X->vt0;
 }
 
 /* Weights of the Hermite-Birkhoff predictor: the polynomial of degree
@@ -469,8 +476,8 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
     double *s1 = X->tmp + NN, *s2 = X->tmp + 2 * NN;
     vv[0] = X->vcur;
     vv[1] = X->vprev;
-    vs[0] = X->vcur;
-    vs[1] = X->vprev;
+    vs[0] = X->vt0;
+    vs[1] = X->vt1;
     vs[2] = X->vprev2;
     if (!mrt_predict_weights(nv, vv, 3, vs, v, wv, ws)) {
       mrt_slope_on_mesh(&X->cur, &X->tprev, X->tpprev, &X->tcur, X->tpcur, s1,
@@ -490,6 +497,8 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
       return 0;
     }
   }
+  if (X->lag) /* the polynomials below take tcur as cur's own */
+    return 1;
   if (X->have_prev && dp != 0.0 && X->have_tprev &&
       fabs(X->tpprev) > 0.05 && mrt_solution_same_mesh(&X->prev, &X->cur) &&
       mrt_solution_same_mesh(&X->tprev, &X->cur)) {
@@ -650,6 +659,14 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   if (X.bordered &&
       !tangent_at(&X, X.vcur, &X.cur, &X.tcur, &X.tpcur))
     X.have_tan = 1;
+  X.vt0 = X.vcur;
+  X.det_last = X.cur.stats.det_sign;
+  X.skip_idx = -1;
+#ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_SKIP=1 gives every point a tangent */
+  X.skip_on = getenv("MRT_NO_SKIP") == NULL;
+#else
+  X.skip_on = 1;
+#endif
   /* with tangents: every step's tangent factors the Jacobian at the new
    * solution (and gives its determinant sign); the next step's Newton
    * starts from those factors */
@@ -675,7 +692,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
     T = i == steps ? sw->to
                           : sw->from + (sw->to - sw->from) * i / (double)steps;
     double d = T - X.vcur;
-    int halv = 0, maxhalv = 0;
+    int halv = 0, maxhalv = 0, skip;
     for (;;) {
       double v = X.vcur + d;
       int mode, gs;
@@ -694,8 +711,17 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
       }
       if (st == MRT_ENOMEM)
         goto nomem;
+      skip = 0;
       if (st == MRT_OK && X.have_tan) {
-        if (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) || !continuous(&X, v)) {
+        /* a point without a tangent of its own: on the held mesh, after
+         * a point with one, its Newton on the previous tangent's factors
+         * (no fresh Jacobian), the branch smooth, and not the last */
+        skip = X.skip_on && !X.lag && v != sw->to && X.have_tprev2 &&
+               X.g.stats.jac_evals == 0 &&
+               mrt_solution_same_mesh(&X.g, &X.cur) && smooth_slopes(&X);
+        if (skip ? !continuous(&X, v, 1, 0)
+                 : (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) ||
+                    !continuous(&X, v, !X.lag, 1))) {
           st = MRT_EFOLD;
           memset(&rep, 0, sizeof rep);
           rep.status = MRT_EFOLD;
@@ -707,7 +733,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         }
       }
       if (st == MRT_OK) {
-        int sa = X.cur.stats.det_sign, sb = X.g.stats.det_sign;
+        int sa = X.det_last, sb = X.g.stats.det_sign;
         double dist, ratio;
         int jump;
         if (ensure_tmp(&X, (size_t)X.g.n_total * X.g.n_state + 1))
@@ -717,8 +743,39 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         jump = ratio_prev > 0.0 && ratio > opt->jump_factor * ratio_prev &&
                dist > 10.0 * opt->rtol;
         if ((sa && sb && sa != sb) || jump) {
+          double va = X.vcur, vb = v;
           run->failed_step = i;
           run->failed_value = T;
+          if (!jump && X.lag) {
+            /* the sign changed since the last point that had one: factor
+             * at the point between (cur, kept without a sign) to tell on
+             * which side of it the change lies; if it lies before, cur is
+             * not kept either */
+            int sc = 0;
+            X.pv[X.param] = X.vcur;
+            if (!tangent_at(&X, X.vcur, &X.cur, &X.tnew, &X.tpnew))
+              sc = X.cur.stats.det_sign;
+#ifdef MRT_SOLVE_TRACE
+            if (getenv("MRT_TRACE"))
+              fprintf(stderr, "trace skip: sign %d -> %d at %g, %d at %g\n",
+                      sa, sc, X.vcur, sb, v);
+#endif
+            if (sc && sc == sa) {
+              if (X.skip_idx >= 0 && X.skip_idx < run->n_steps)
+                run->steps[X.skip_idx].sol.stats.det_sign = sc;
+              X.skip_idx = -1;
+            } else {
+              va = X.vt0;
+              vb = X.vcur;
+              if (X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1) {
+                mrt_step *sp = &run->steps[--run->n_steps];
+                run->failed_step = i - 1;
+                run->failed_value = sp->value;
+                free(sp->par);
+                mrt_solution_free(&sp->sol);
+              }
+            }
+          }
           if (!jump)
             snprintf(msg, sizeof msg,
                      "the branch turns or branches between %s = %g and %s = "
@@ -727,7 +784,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
                      "at %s = %g is not kept (it may lie on another branch); "
                      "`continue` follows the branch through it "
                      "(--continue %s=FROM:TO)",
-                     pname, X.vcur, pname, v, pname, v, pname);
+                     pname, va, pname, vb, pname, vb, pname);
           else
             snprintf(msg, sizeof msg,
                      "the branch turns or jumps between %s = %g and %s = %g "
@@ -748,18 +805,28 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         v1 = v2;
         r2 = ratio;
         v2 = 0.5 * (X.vcur + v);
-        if (X.have_tan) { /* tprev2 <- tprev <- tcur <- tnew */
+        if (skip) { /* cur keeps no tangent: tcur is of prev from now */
+          X.lag = 1;
+          X.skip_idx = v == T ? run->n_steps : -1;
+        } else if (X.have_tan) { /* tprev2 <- tprev <- tcur <- tnew */
           mrt_solution tt = X.tprev2;
           X.tprev2 = X.tprev;
           X.tpprev2 = X.tpprev;
           X.have_tprev2 = X.have_tprev;
-          X.vprev2 = X.vprev;
+          X.vprev2 = X.vt1;
           X.tprev = X.tcur;
           X.tpprev = X.tpcur;
+          X.vt1 = X.vt0;
           X.have_tprev = 1;
           X.tcur = X.tnew;
           X.tnew = tt;
           X.tpcur = X.tpnew;
+          X.vt0 = v;
+          X.det_last = sb;
+          if (X.lag && X.skip_idx >= 0 && X.skip_idx < run->n_steps)
+            run->steps[X.skip_idx].sol.stats.det_sign = sb; /* confirmed */
+          X.lag = 0;
+          X.skip_idx = -1;
         }
         /* shift: prev <- cur <- g */
         mrt_solution_free(&X.prev);
@@ -849,6 +916,30 @@ nomem:
   memset(&run->rep, 0, sizeof run->rep);
   mrt_report_set(&run->rep, st, "out of memory during the sweep");
 done:
+  if (X.lag && X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1 &&
+      st != MRT_ENOMEM) {
+    /* the sweep ends after a kept point without a sign (a later step
+     * failed): its own factorization gives it one; a sign other than the
+     * last known one means a fold or branch point before it, so it is
+     * not kept */
+    int sc = 0;
+    X.pv[X.param] = X.vcur;
+    if (!tangent_at(&X, X.vcur, &X.cur, &X.tnew, &X.tpnew))
+      sc = X.cur.stats.det_sign;
+    if (sc == X.det_last || !sc || !X.det_last) {
+      run->steps[X.skip_idx].sol.stats.det_sign = sc;
+    } else {
+      mrt_step *sp = &run->steps[--run->n_steps];
+      size_t l = strlen(run->rep.message);
+      snprintf(run->rep.message + l, sizeof run->rep.message - l,
+               "; the solution at %s = %g is not kept either (the sign of "
+               "the collocation Jacobian determinant changed between %s = "
+               "%g and it: a fold or a branch point)",
+               pname, sp->value, pname, X.vt0);
+      free(sp->par);
+      mrt_solution_free(&sp->sol);
+    }
+  }
   run->rep.status = st;
   run->seconds = mrt_now() - t0;
   mrt_run_derivatives(run);

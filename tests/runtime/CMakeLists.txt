@@ -108,3 +108,9 @@ rt_case(predict predict runtime)
 foreach(mode random colloc fallback alloc newton)
   rt_case(linsol.${mode} linsol runtime ${mode})
 endforeach()
+# Points of a sweep without a tangent of their own (sweep.c): the branch
+# point of the buckling problem at every alignment, the Bratu branch.
+rt_exe(skip)
+foreach(mode buckle bratu)
+  rt_case(skip.${mode} skip runtime ${mode})
+endforeach()
