@@ -124,25 +124,29 @@ static double distance(const mrt_problem *P, const mrt_view *W,
 }
 
 /* max(1, max |y_j|) per state and max(1, |u|) per unknown of s; with
- * grow, at least the present sc (a running maximum over the branch).
- * Returns whether a scale changed. */
+ * grow, a running maximum over the branch: a scale changes only when
+ * the magnitude exceeds it by more than 20% (the scales set the size of
+ * the norm's components, not more; the tangents are renormalized after
+ * every change).  Returns whether a scale changed. */
 static int set_scales(const mrt_solution *s, double *sc, int grow) {
   const int n = s->n_state;
   int j, p, u, changed = 0;
   for (j = 0; j < n; j++) {
-    double m = grow ? sc[j] : 1.0;
+    double m = 1.0;
     for (p = 0; p < s->n_total; p++)
       if (fabs(s->y[(size_t)p * n + j]) > m)
         m = fabs(s->y[(size_t)p * n + j]);
-    changed |= m != sc[j];
-    sc[j] = m;
+    if (!grow || m > 1.2 * sc[j]) {
+      changed |= m != sc[j];
+      sc[j] = m;
+    }
   }
   for (u = 0; u < s->n_unknown; u++) {
     double m = fabs(s->unk[u]) > 1.0 ? fabs(s->unk[u]) : 1.0;
-    if (grow && sc[n + u] > m)
-      m = sc[n + u];
-    changed |= m != sc[n + u];
-    sc[n + u] = m;
+    if (!grow || m > 1.2 * sc[n + u]) {
+      changed |= m != sc[n + u];
+      sc[n + u] = m;
+    }
   }
   return changed;
 }
