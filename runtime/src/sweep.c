@@ -9,7 +9,11 @@
  * back to the secant and then to the plain previous solution when a
  * guess fails.  With tangents the solver keeps its factors across steps: the
  * tangent's factorization at a solution (which gives that step's
- * determinant sign) starts the next step's Newton.  A failed step is halved up to
+ * determinant sign) starts the next step's Newton.  On a smooth stretch
+ * every other point gets no tangent (`skip`: no Jacobian, no
+ * factorization): its continuity test is one-sided, and its determinant
+ * sign is computed only when the next known sign differs, to place the
+ * change on one side of it.  A failed step is halved up to
  * opt->max_halvings times; converged intermediate values only serve as
  * guesses, run->steps holds the planned values.  Natural-parameter
  * continuation cannot follow a fold, so instead of silently jumping to
