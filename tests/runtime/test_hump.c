@@ -12,12 +12,13 @@
  * whole sweep; in those units the secant of the step 1 -> 1.1 (u changes
  * by 0.25, the parameter, scaled by the range 2, by 0.05) makes
  * atan(5) = 1.37 rad with the tangent at lambda = 1 (dx/dp = 0), far
- * beyond the continuity test's 0.35 rad, and the step was halved four
- * times (the tube's collar pressure, about 22 at its maximum near r_p =
- * 14.5 nm, made `./tube --sweep r_p=20:4:80` halve there and near its
- * minimum at 4.25 nm).  Scaled by the branch's running maximum (24.75 at
- * lambda = 0.9) the secants near the top make about 0.2 rad with the
- * tangents at their ends.
+ * beyond the continuity test's 0.35 rad: steps 10 and 11 were halved
+ * once and five times (the tube's collar pressure, about 22 at its
+ * maximum near r_p = 14.5 nm, made `./tube --sweep r_p=20:4:80` halve
+ * there and near its minimum at 4.25 nm).  Scaled by the branch's running
+ * maximum (21 from lambda = 0.6 on: a scale follows a magnitude that
+ * exceeds it by 20%) the secants near the top make about 0.24 rad with
+ * the tangents at their ends.
  * The problem's Jacobians are checked against differences first.
  */
 #include <math.h>
