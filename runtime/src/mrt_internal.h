@@ -359,6 +359,16 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
  * iterates (or within 1e-3 of the solution), else factors afresh, so its
  * *det is of the new point. */
 void mrt_solver_keep_factors(mrt_solver *S, int on);
+/* The interval defects of the last mesh pass (*nint of them, phase by
+ * phase), valid until the next solve. */
+const double *mrt_solver_defects(const mrt_solver *S, int *nint);
+/* A sweep's mesh adapted ahead: the mesh pass (refinement and merges, as
+ * after Newton's first run) on sol's mesh with the interval defects pred
+ * instead of measured ones, sol carried onto the new mesh by the
+ * scheme's interpolant at parameters par.  Returns 1 when sol's mesh
+ * changed, 0 when not, -1 on no memory. */
+int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
+                       const double *pred);
 /* ---- plan.c -> sweep.c, cont.c: where a run starts ----
  * The plan (plan.c: mrt_run_sweep, mrt_run_continue, the stages) runs a
  * problem's preparation stages and hands the path-following layer its

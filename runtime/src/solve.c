@@ -566,6 +566,55 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
 /* The bordered system (continuation)                                   */
 /* ------------------------------------------------------------------ */
 
+const double *mrt_solver_defects(const mrt_solver *S, int *nint) {
+  *nint = S->C.N - S->C.m;
+  return S->defect;
+}
+
+int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
+                       const double *pred) {
+  mrt_colloc *C = &S->C;
+  const int n = C->n, nu = C->nu, m = C->m, N = sol->n_total;
+  int Nn, k, p;
+  double *tau, *t, *y;
+  if (S->opt.fixed_mesh || mrt_mesh_grow(S, N) ||
+      mrt_colloc_set_mesh(C, sol->off, sol->tau))
+    return -1;
+  C->par = par;
+  memcpy(S->xw, sol->y, sizeof(double) * (size_t)N * n);
+  if (nu)
+    memcpy(S->xw + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
+  memcpy(S->defect, pred, sizeof(double) * (size_t)(N - m));
+  Nn = mrt_mesh_plan(S, 1, S->opt.rtol);
+  if (Nn > S->opt.max_nodes || mrt_mesh_grow(S, Nn))
+    return 0;
+  C->bad.kind = 0;
+  S->xlast_ok = 0;
+  if (mrt_colloc_nodes(C, S->xw, 0))
+    return 0;
+  mrt_mesh_build(S, S->xw, 1, S->opt.rtol);
+  if (Nn == N && memcmp(S->tn, sol->tau, sizeof(double) * (size_t)N) == 0)
+    return 0;
+  tau = malloc(sizeof(double) * (size_t)Nn);
+  t = malloc(sizeof(double) * (size_t)Nn);
+  y = malloc(sizeof(double) * (size_t)Nn * n);
+  if (!tau || !t || !y) {
+    free(tau), free(t), free(y);
+    return -1;
+  }
+  memcpy(tau, S->tn, sizeof(double) * (size_t)Nn);
+  memcpy(y, S->xn, sizeof(double) * (size_t)Nn * n);
+  memcpy(sol->off, S->offn, sizeof(int) * (size_t)(m + 1));
+  mrt_colloc_bounds(C, S->xw);
+  for (k = 0; k < m; k++)
+    for (p = S->offn[k]; p < S->offn[k + 1]; p++)
+      t[p] = C->start[k] + C->len[k] * tau[p];
+  free(sol->tau), free(sol->t), free(sol->y);
+  sol->tau = tau, sol->t = t, sol->y = y;
+  sol->n_total = Nn;
+  return 1;
+}
+
 void mrt_solver_keep_factors(mrt_solver *S, int on) {
   S->keep_fact = on ? 1 : 0;
   if (!on)

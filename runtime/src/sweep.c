@@ -192,7 +192,65 @@ typedef struct sweep_ctx {
    * skip_idx the run's step of a kept point without one (-1: none) */
   double vt0, vt1;
   int lag, det_last, skip_idx, skip_on;
+  /* the interval defects of cur's and prev's last mesh passes (nd_*:
+   * their counts, -1 none), for the mesh adapted ahead (pre_refine) */
+  double *dcur, *dprev;
+  int nd_cur, nd_prev, preref;
 } sweep_ctx;
+
+/* Adapt the guess X->g's mesh before its solve when an interval defect
+ * of prev and cur (one mesh), extrapolated linearly to v, exceeds
+ * PREREF rtol: the solver's mesh pass on the predicted defects (one node
+ * where they exceed rtol, those intervals counted above it; merges by the
+ * pass's rule), as the pass after Newton on the old mesh would most
+ * likely have done.  That pass still judges the solution, so a wrong
+ * prediction costs work, not accuracy.  Returns -1 on no memory, 1 when
+ * the mesh changed. */
+#define PREREF 0.8
+static int pre_refine(sweep_ctx *X, double v) {
+  const int m = X->cur.n_phase, N = X->cur.n_total;
+  const double rtol = PREREF * X->opt->rtol;
+  double f, *pred;
+  int p, add = 0, st;
+  if (!X->preref || !X->have_prev || X->nd_cur != N - m ||
+      X->nd_prev != N - m || X->vcur == X->vprev ||
+      !mrt_solution_same_mesh(&X->prev, &X->cur) ||
+      !mrt_solution_same_mesh(&X->g, &X->cur))
+    return 0;
+  f = (v - X->vcur) / (X->vcur - X->vprev);
+  for (p = 0; p < N - m; p++)
+    if (X->dcur[p] + f * (X->dcur[p] - X->dprev[p]) > rtol)
+      add++;
+  if (!add)
+    return 0;
+  pred = malloc(sizeof(double) * (size_t)(N - m));
+  if (!pred)
+    return -1;
+  for (p = 0; p < N - m; p++) {
+    double d = X->dcur[p] + f * (X->dcur[p] - X->dprev[p]);
+    pred[p] = d > rtol ? fmax(d, 1.0001 * X->opt->rtol) : fmax(d, 0.0);
+  }
+  st = mrt_solver_premesh(X->S, X->pv, &X->g, pred);
+  free(pred);
+  return st;
+}
+
+/* Keep the solver's defects of the new cur (after the shift). */
+static int keep_defects(sweep_ctx *X) {
+  int nint;
+  const double *d = mrt_solver_defects(X->S, &nint);
+  double *t = X->dprev;
+  X->dprev = X->dcur;
+  X->nd_prev = X->nd_cur;
+  X->dcur = t;
+  t = realloc(X->dcur, sizeof(double) * (size_t)(nint > 0 ? nint : 1));
+  if (!t)
+    return 1;
+  X->dcur = t;
+  memcpy(X->dcur, d, sizeof(double) * (size_t)nint);
+  X->nd_cur = nint;
+  return 0;
+}
 
 /* The bordered row e_p that holds the parameter at v (base sol). */
 static mrt_arc natural_arc(sweep_ctx *X, const mrt_solution *sol, double v) {
@@ -670,10 +728,14 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   X.vt0 = X.vcur;
   X.det_last = X.cur.stats.det_sign;
   X.skip_idx = -1;
-#ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_SKIP=1 gives every point a tangent */
+  X.nd_cur = X.nd_prev = -1;
+#ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_SKIP=1 gives every point a
+                        * tangent, MRT_NO_PREREF=1 adapts no mesh ahead */
   X.skip_on = getenv("MRT_NO_SKIP") == NULL;
+  X.preref = getenv("MRT_NO_PREREF") == NULL;
 #else
   X.skip_on = 1;
+  X.preref = 1;
 #endif
   /* with tangents: every step's tangent factors the Jacobian at the new
    * solution (and gives its determinant sign); the next step's Newton
@@ -713,6 +775,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
           goto nomem;
         if (gs > 0)
           continue;
+        if (mode == 2 && pre_refine(&X, v) < 0)
+          goto nomem;
         st = solve_at(&X, v, &X.g, &rep);
         if (st == MRT_OK || st == MRT_ENOMEM)
           break;
@@ -850,6 +914,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         X.vcur = v;
         if (set_scales(&X.cur, X.sc, 1) && rescale_tangents(&X))
           goto nomem;
+        if (keep_defects(&X))
+          goto nomem;
         if (v == T)
           break;
         /* recover the step size after a successful halved step */
@@ -963,6 +1029,8 @@ done:
   free(X.sc);
   free(X.tmp);
   free(X.shared);
+  free(X.dcur);
+  free(X.dprev);
   mrt_solver_free(X.S);
   return st;
 }
