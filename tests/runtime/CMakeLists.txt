@@ -109,8 +109,10 @@ foreach(mode random colloc fallback alloc newton)
   rt_case(linsol.${mode} linsol runtime ${mode})
 endforeach()
 # Points of a sweep without a tangent of their own (sweep.c): the branch
-# point of the buckling problem at every alignment, the Bratu branch.
+# point of the buckling problem at every alignment, the Bratu branch; the
+# mesh adapted ahead (mrt_solver_premesh).
 rt_exe(skip)
-foreach(mode buckle bratu)
+target_include_directories(rt_test_skip PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
+foreach(mode buckle bratu premesh)
   rt_case(skip.${mode} skip runtime ${mode})
 endforeach()

@@ -18,12 +18,23 @@
  *           29 steps (rtol 1e-6): y'(0) against the closed form at every
  *           step (1e-4 rel; th = sqrt(2 lambda) cosh(th/4), y'(0) =
  *           th tanh(th/4)), det sign +1 at every step.
+ *   premesh the mesh adapted ahead (mrt_solver_premesh, the sweep's
+ *           pre_refine): Bratu at lambda = 1 solved on 10 intervals at
+ *           rtol 1e-8 (a fixed mesh), then the mesh pass on predicted
+ *           defects 2 rtol in interval 3 and 0.5 rtol elsewhere (no
+ *           merge: a merged pair is predicted at 0.5 x 2^5.5 rtol): the
+ *           mesh must gain exactly the midpoint of interval 3, keep the
+ *           node values, and carry y there to the closed form within
+ *           2e-6 (the mesh's own error at its nodes is about 1e-7;
+ *           linear interpolation would miss by h^2/8 |y''| = 1.5e-3).
+ *           Predicted defects all 0.5 rtol: the mesh stays (returns 0).
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "mrt_internal.h"
 #include "testutil.h"
 
 /* Does msg contain the number want (to tol)? */
@@ -123,6 +134,85 @@ static int bratu(void) {
   return bad;
 }
 
+static double bratu_y(double lam, double x) {
+  double a = 0.0, b = 4.798714561, th;
+  int k;
+  for (k = 0; k < 200; k++) {
+    double c = 0.5 * (a + b);
+    if (c - sqrt(2.0 * lam) * cosh(c / 4.0) < 0.0)
+      a = c;
+    else
+      b = c;
+  }
+  th = 0.5 * (a + b);
+  return -2.0 * log(cosh((x - 0.5) * th / 2.0) / cosh(th / 4.0));
+}
+
+static int premesh(void) {
+  const int nodes[1] = {11};
+  double par[1] = {1.0}, pred[16];
+  mrt_options opt;
+  mrt_report rep;
+  mrt_solution sol, old;
+  mrt_solver *S;
+  int bad = 0, st, p, q;
+  mrt_options_default(&opt, &tp_bratu);
+  opt.quiet = 1;
+  opt.rtol = 1e-8;
+  opt.atol = 1e-11;
+  opt.fixed_mesh = 1; /* keep the 10 intervals */
+  memset(&sol, 0, sizeof sol);
+  memset(&old, 0, sizeof old);
+  if (mrt_solution_guess(&sol, &tp_bratu, par, nodes, &rep) != MRT_OK)
+    return 1;
+  S = mrt_solver_new(&tp_bratu, &opt, &rep);
+  if (!S)
+    return 1;
+  st = mrt_solve(S, par, &sol, &rep);
+  bad += tu_req(st == MRT_OK && sol.n_total == 11, "solve: %s, %d nodes",
+                mrt_status_name(st), sol.n_total);
+  mrt_solver_free(S);
+  opt.fixed_mesh = 0;
+  S = mrt_solver_new(&tp_bratu, &opt, &rep);
+  if (!S || mrt_solution_copy(&old, &sol))
+    return 1;
+  for (p = 0; p < 10; p++)
+    pred[p] = 0.5e-8;
+  st = mrt_solver_premesh(S, par, &sol, pred);
+  bad += tu_req(st == 0 && sol.n_total == 11,
+                "all below rtol: premesh returned %d, %d nodes", st,
+                sol.n_total);
+  pred[3] = 2e-8;
+  st = mrt_solver_premesh(S, par, &sol, pred);
+  printf("premesh: returned %d, %d -> %d nodes\n", st, old.n_total,
+         sol.n_total);
+  bad += tu_req(st == 1 && sol.n_total == 12, "returned %d, %d nodes, want 1, 12",
+                st, sol.n_total);
+  if (sol.n_total == 12) {
+    for (p = 0, q = 0; p < 12; p++) {
+      if (p == 4) {
+        const double tm = 0.5 * (old.tau[3] + old.tau[4]);
+        const double lin = 0.5 * (old.y[2 * 3] + old.y[2 * 4]);
+        bad += tu_abs("inserted tau", sol.tau[p], tm, 1e-15);
+        bad += tu_abs("y at the midpoint vs closed form", sol.y[2 * p],
+                      bratu_y(1.0, tm), 2e-6);
+        printf("  linear interpolation there misses by %.3g\n",
+               fabs(lin - bratu_y(1.0, tm)));
+        continue;
+      }
+      bad += tu_abs("kept tau", sol.tau[p], old.tau[q], 0.0);
+      bad += tu_abs("kept y", sol.y[2 * p], old.y[2 * q], 0.0);
+      bad += tu_abs("kept y'", sol.y[2 * p + 1], old.y[2 * q + 1], 0.0);
+      q++;
+    }
+    bad += tu_abs("t at the end", sol.t[11], 1.0, 1e-15);
+  }
+  mrt_solution_free(&sol);
+  mrt_solution_free(&old);
+  mrt_solver_free(S);
+  return bad;
+}
+
 int main(int argc, char **argv) {
   int bad = 0, steps;
   if (argc == 2 && strcmp(argv[1], "buckle") == 0) {
@@ -130,8 +220,10 @@ int main(int argc, char **argv) {
       bad += buckle(steps);
   } else if (argc == 2 && strcmp(argv[1], "bratu") == 0) {
     bad += bratu();
+  } else if (argc == 2 && strcmp(argv[1], "premesh") == 0) {
+    bad += premesh();
   } else {
-    fprintf(stderr, "usage: %s buckle|bratu\n", argv[0]);
+    fprintf(stderr, "usage: %s buckle|bratu|premesh\n", argv[0]);
     return 2;
   }
   printf("%s\n", bad ? "FAIL" : "PASS");
