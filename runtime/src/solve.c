@@ -10,7 +10,8 @@
  * Newton runs again from the solution carried onto the new mesh.  The
  * continuation's corrector is the same loop on the bordered system
  * (mrt_solve_arc); its tangent is one bordered linear solve
- * (mrt_solver_bordered).
+ * (mrt_solver_bordered).  A sweep may adapt a guess's mesh before the
+ * solve from predicted defects (mrt_solver_premesh: the same mesh pass).
  */
 #include "solver.h"
 

@@ -13,7 +13,10 @@
  * every other point gets no tangent (`skip`: no Jacobian, no
  * factorization): its continuity test is one-sided, and its determinant
  * sign is computed only when the next known sign differs, to place the
- * change on one side of it.  A failed step is halved up to
+ * change on one side of it.  Where the last two points' interval defects,
+ * extrapolated, would exceed 0.8 rtol, the guess gets the mesh pass on
+ * those predictions before its solve (pre_refine).  A failed step is
+ * halved up to
  * opt->max_halvings times; converged intermediate values only serve as
  * guesses, run->steps holds the planned values.  Natural-parameter
  * continuation cannot follow a fold, so instead of silently jumping to
