@@ -578,8 +578,9 @@ int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
   const int n = C->n, nu = C->nu, m = C->m, N = sol->n_total;
   int Nn, k, p;
   double *tau, *t, *y;
-  if (S->opt.fixed_mesh || mrt_mesh_grow(S, N) ||
-      mrt_colloc_set_mesh(C, sol->off, sol->tau))
+  if (S->opt.fixed_mesh)
+    return 0;
+  if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
     return -1;
   C->par = par;
   memcpy(S->xw, sol->y, sizeof(double) * (size_t)N * n);

@@ -27,7 +27,8 @@
  *           node values, and carry y there to the closed form within
  *           2e-6 (the mesh's own error at its nodes is about 1e-7;
  *           linear interpolation would miss by h^2/8 |y''| = 1.5e-3).
- *           Predicted defects all 0.5 rtol: the mesh stays (returns 0).
+ *           Predicted defects all 0.5 rtol, or a solver with a fixed
+ *           mesh: the mesh stays (returns 0).
  */
 #include <math.h>
 #include <stdio.h>
@@ -171,6 +172,11 @@ static int premesh(void) {
   st = mrt_solve(S, par, &sol, &rep);
   bad += tu_req(st == MRT_OK && sol.n_total == 11, "solve: %s, %d nodes",
                 mrt_status_name(st), sol.n_total);
+  for (p = 0; p < 10; p++)
+    pred[p] = p == 3 ? 2e-8 : 0.5e-8;
+  st = mrt_solver_premesh(S, par, &sol, pred); /* a fixed mesh stays */
+  bad += tu_req(st == 0 && sol.n_total == 11,
+                "fixed mesh: premesh returned %d, %d nodes", st, sol.n_total);
   mrt_solver_free(S);
   opt.fixed_mesh = 0;
   S = mrt_solver_new(&tp_bratu, &opt, &rep);
