@@ -9,13 +9,23 @@
  * back to the secant and then to the plain previous solution when a
  * guess fails.  With tangents the solver keeps its factors across steps: the
  * tangent's factorization at a solution (which gives that step's
- * determinant sign) starts the next step's Newton.  A failed step is halved up to
+ * determinant sign) starts the next step's Newton.  On a smooth stretch
+ * every other point gets no tangent (`skip`: no Jacobian, no
+ * factorization): its continuity test is one-sided, and its determinant
+ * sign is computed only when the next known sign differs, to place the
+ * change on one side of it.  Where the last two points' interval defects,
+ * extrapolated, would exceed 0.8 rtol, the guess gets the mesh pass on
+ * those predictions before its solve (pre_refine).  A failed step is
+ * halved up to
  * opt->max_halvings times; converged intermediate values only serve as
  * guesses, run->steps holds the planned values.  Natural-parameter
  * continuation cannot follow a fold, so instead of silently jumping to
  * another branch it stops with MRT_EFOLD when the sign of the collocation
  * determinant changes or the solution changes much faster per parameter
- * step than before; the suspicious step is not kept.
+ * step than before; the suspicious step is not kept.  The continuity test
+ * (the secant along the tangents) measures in scales that follow the
+ * branch (the running maximum of each component's magnitude), the jump
+ * test in the first solution's (consecutive rates in one norm).
  */
 #include "mrt_internal.h"
 
@@ -120,18 +130,32 @@ static double distance(const mrt_problem *P, const mrt_view *W,
   return d;
 }
 
-/* max(1, max |y_j|) per state and max(1, |u|) per unknown of s. */
-static void set_scales(const mrt_solution *s, double *sc) {
+/* max(1, max |y_j|) per state and max(1, |u|) per unknown of s; with
+ * grow, a running maximum over the branch: a scale changes only when
+ * the magnitude exceeds it by more than 20% (the scales set the size of
+ * the norm's components, not more; the tangents are renormalized after
+ * every change).  Returns whether a scale changed. */
+static int set_scales(const mrt_solution *s, double *sc, int grow) {
   const int n = s->n_state;
-  int j, p, u;
+  int j, p, u, changed = 0;
   for (j = 0; j < n; j++) {
-    sc[j] = 1.0;
+    double m = 1.0;
     for (p = 0; p < s->n_total; p++)
-      if (fabs(s->y[(size_t)p * n + j]) > sc[j])
-        sc[j] = fabs(s->y[(size_t)p * n + j]);
+      if (fabs(s->y[(size_t)p * n + j]) > m)
+        m = fabs(s->y[(size_t)p * n + j]);
+    if (!grow || m > 1.2 * sc[j]) {
+      changed |= m != sc[j];
+      sc[j] = m;
+    }
   }
-  for (u = 0; u < s->n_unknown; u++)
-    sc[n + u] = fabs(s->unk[u]) > 1.0 ? fabs(s->unk[u]) : 1.0;
+  for (u = 0; u < s->n_unknown; u++) {
+    double m = fabs(s->unk[u]) > 1.0 ? fabs(s->unk[u]) : 1.0;
+    if (!grow || m > 1.2 * sc[n + u]) {
+      changed |= m != sc[n + u];
+      sc[n + u] = m;
+    }
+  }
+  return changed;
 }
 
 typedef struct sweep_ctx {
@@ -146,7 +170,11 @@ typedef struct sweep_ctx {
   double vcur, vprev;
   double *tmp, *work;
   unsigned char *shared; /* [cap_tmp] nodes of cur another mesh shares */
-  double *sc; /* [n + nu + 1] distance scales, the parameter's last */
+  /* [n + nu + 1] scales, the parameter's last: sc of the tangents and
+   * the continuity test (arc.c), a running maximum of the branch's
+   * magnitudes; scd of the jump test's distances, fixed at the first
+   * solution so that consecutive steps' rates compare in one norm */
+  double *sc, *scd;
   size_t cap_tmp;
   /* with parameter Jacobians: every solve is bordered with the row e_p
    * (so the pattern never changes), and each step's tangent dx/dp is
@@ -161,7 +189,71 @@ typedef struct sweep_ctx {
   mrt_solution tprev2; /* the unit tangent of the solution before prev, */
   double tpprev2, vprev2; /* at vprev2 (have_tprev2) */
   int have_tprev2;
+  /* tangent skipping: tcur and tprev are of the values vt0 and vt1 (vcur
+   * and vprev, or vprev and the value before when lag: cur has no
+   * tangent of its own); det_last is the last known determinant sign,
+   * skip_idx the run's step of a kept point without one (-1: none) */
+  double vt0, vt1;
+  int lag, det_last, skip_idx, skip_on;
+  /* the interval defects of cur's and prev's last mesh passes (nd_*:
+   * their counts, -1 none), for the mesh adapted ahead (pre_refine) */
+  double *dcur, *dprev;
+  int nd_cur, nd_prev, preref;
 } sweep_ctx;
+
+/* Adapt the guess X->g's mesh before its solve when an interval defect
+ * of prev and cur (one mesh), extrapolated linearly to v, exceeds
+ * PREREF rtol: the solver's mesh pass on the predicted defects (one node
+ * where they exceed rtol, those intervals counted above it; merges by the
+ * pass's rule), as the pass after Newton on the old mesh would most
+ * likely have done.  That pass still judges the solution, so a wrong
+ * prediction costs work, not accuracy.  Returns -1 on no memory, 1 when
+ * the mesh changed. */
+#define PREREF 0.8
+static int pre_refine(sweep_ctx *X, double v) {
+  const int m = X->cur.n_phase, N = X->cur.n_total;
+  const double rtol = PREREF * X->opt->rtol;
+  double f, *pred;
+  int p, add = 0, st;
+  if (!X->preref || !X->have_prev || X->nd_cur != N - m ||
+      X->nd_prev != N - m || X->vcur == X->vprev ||
+      !mrt_solution_same_mesh(&X->prev, &X->cur) ||
+      !mrt_solution_same_mesh(&X->g, &X->cur))
+    return 0;
+  f = (v - X->vcur) / (X->vcur - X->vprev);
+  for (p = 0; p < N - m; p++)
+    if (X->dcur[p] + f * (X->dcur[p] - X->dprev[p]) > rtol)
+      add++;
+  if (!add)
+    return 0;
+  pred = malloc(sizeof(double) * (size_t)(N - m));
+  if (!pred)
+    return -1;
+  for (p = 0; p < N - m; p++) {
+    double d = X->dcur[p] + f * (X->dcur[p] - X->dprev[p]);
+    pred[p] = d > rtol ? fmax(d, 1.0001 * X->opt->rtol) : fmax(d, 0.0);
+  }
+  st = mrt_solver_premesh(X->S, X->pv, &X->g, pred);
+  free(pred);
+  return st;
+}
+
+/* Keep the solver's defects of the new cur (after the shift). */
+static int keep_defects(sweep_ctx *X) {
+  int nint;
+  const double *d = mrt_solver_defects(X->S, &nint);
+  double *t = X->dprev;
+  X->dprev = X->dcur;
+  X->nd_prev = X->nd_cur;
+  X->dcur = t;
+  t = realloc(X->dcur, sizeof(double) * (size_t)(nint > 0 ? nint : 1));
+  if (!t)
+    return 1;
+  X->dcur = t;
+  memcpy(X->dcur, d, sizeof(double) * (size_t)nint);
+  X->nd_cur = nint;
+  return 0;
+}
 
 /* The bordered row e_p that holds the parameter at v (base sol). */
 static mrt_arc natural_arc(sweep_ctx *X, const mrt_solution *sol, double v) {
@@ -203,12 +295,31 @@ static int tangent_at(sweep_ctx *X, double v, mrt_solution *sol,
   return mrt_arc_normalize(&A, t, tp, 1.0);
 }
 
+/* The kept tangents as unit vectors in the present scales (the scales
+ * grew with the branch's magnitudes): their parameter parts |dp/ds| are
+ * compared with one another and the continuity test takes them as unit
+ * directions.  Returns 1 on a zero or non-finite norm. */
+static int rescale_tangents(sweep_ctx *X) {
+  mrt_arc A;
+  memset(&A, 0, sizeof A);
+  A.param = X->param;
+  A.sc = X->sc;
+  A.view = X->W;
+  if (X->have_tan && mrt_arc_normalize(&A, &X->tcur, &X->tpcur, 1.0))
+    return 1;
+  if (X->have_tprev && mrt_arc_normalize(&A, &X->tprev, &X->tpprev, 1.0))
+    return 1;
+  if (X->have_tprev2 && mrt_arc_normalize(&A, &X->tprev2, &X->tpprev2, 1.0))
+    return 1;
+  return 0;
+}
+
 /* Is the trial g at v continuous with the branch through cur?  The secant
  * between them must point along the tangents at both ends (within 0.35
  * rad, each judged on its own mesh, beyond the discretisation noise of
  * 50 rtol in the scaled norm of arc.c): a step that lands on another
  * branch (over two folds of an S, where det J keeps its sign) fails. */
-static int continuous(sweep_ctx *X, double v) {
+static int continuous(sweep_ctx *X, double v, int use_a, int use_b) {
   mrt_arc A;
   double dist;
   A.param = X->param;
@@ -217,7 +328,8 @@ static int continuous(sweep_ctx *X, double v) {
   A.tan = NULL;
   A.view = X->W;
   return mrt_arc_turn(&A, X->P, 50.0 * X->opt->rtol, X->pcur, &X->cur,
-                      X->vcur, &X->tcur, X->tpcur, X->pv, &X->g, v, &X->tnew,
+                      X->vcur, use_a ? &X->tcur : NULL, X->tpcur, X->pv, &X->g,
+                      v, use_b ? &X->tnew : NULL,
                       X->tpnew, v > X->vcur ? 1.0 : -1.0, &dist) >= 0.0;
 }
 
@@ -309,8 +421,8 @@ static int ensure_tmp(sweep_ctx *X, size_t need) {
 static int smooth_slopes(const sweep_ctx *X) {
   const double a = fabs(X->tpcur), b = fabs(X->tpprev), c = fabs(X->tpprev2);
   const double lo = fmin(a, fmin(b, c)), hi = fmax(a, fmax(b, c));
-  return lo > 0.05 && hi <= 1.5 * lo && X->vprev != X->vcur &&
-         X->vprev2 != X->vprev && X->vprev2 != X->vcur;
+  return lo > 0.05 && hi <= 1.5 * lo && X->vt1 != X->vt0 &&
+         X->vprev2 != X->vt1 && X->vprev2 != X->vt0;
 }
 
 /* Weights of the Hermite-Birkhoff predictor: the polynomial of degree
@@ -433,8 +545,8 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
     double *s1 = X->tmp + NN, *s2 = X->tmp + 2 * NN;
     vv[0] = X->vcur;
     vv[1] = X->vprev;
-    vs[0] = X->vcur;
-    vs[1] = X->vprev;
+    vs[0] = X->vt0;
+    vs[1] = X->vt1;
     vs[2] = X->vprev2;
     if (!mrt_predict_weights(nv, vv, 3, vs, v, wv, ws)) {
       mrt_slope_on_mesh(&X->cur, &X->tprev, X->tpprev, &X->tcur, X->tpcur, s1,
@@ -454,6 +566,8 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
       return 0;
     }
   }
+  if (X->lag) /* the polynomials below take tcur as cur's own */
+    return 1;
   if (X->have_prev && dp != 0.0 && X->have_tprev &&
       fabs(X->tpprev) > 0.05 && mrt_solution_same_mesh(&X->prev, &X->cur) &&
       mrt_solution_same_mesh(&X->tprev, &X->cur)) {
@@ -552,12 +666,14 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   X.pv = malloc(sizeof(double) * 3 * (n_param ? (size_t)n_param : 1));
   X.work = malloc(sizeof(double) * (2 * (size_t)P->n_state + 2 * (size_t)P->n_phase +
                                     (size_t)n_param + P->n_unknown + 1));
-  X.sc = malloc(sizeof(double) * ((size_t)P->n_state + (size_t)P->n_unknown + 1));
+  X.sc = malloc(sizeof(double) * 2 *
+                ((size_t)P->n_state + (size_t)P->n_unknown + 1));
   if (!X.pv || !X.work || !X.sc) {
     st = MRT_ENOMEM;
     mrt_report_set(&run->rep, st, "out of memory");
     goto done;
   }
+  X.scd = X.sc + P->n_state + P->n_unknown + 1;
   X.pcur = X.pv + (n_param ? n_param : 1);
   X.pprev = X.pcur + (n_param ? n_param : 1);
   if (n_param)
@@ -607,10 +723,23 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   if (n_param)
     memcpy(X.pcur, X.pv, sizeof(double) * (size_t)n_param);
   X.vcur = X.param >= 0 ? sw->from : 0.0;
-  set_scales(&X.cur, X.sc);
+  set_scales(&X.cur, X.sc, 0);
+  memcpy(X.scd, X.sc, sizeof(double) * ((size_t)P->n_state + P->n_unknown + 1));
   if (X.bordered &&
       !tangent_at(&X, X.vcur, &X.cur, &X.tcur, &X.tpcur))
     X.have_tan = 1;
+  X.vt0 = X.vcur;
+  X.det_last = X.cur.stats.det_sign;
+  X.skip_idx = -1;
+  X.nd_cur = X.nd_prev = -1;
+#ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_SKIP=1 gives every point a
+                        * tangent, MRT_NO_PREREF=1 adapts no mesh ahead */
+  X.skip_on = getenv("MRT_NO_SKIP") == NULL;
+  X.preref = getenv("MRT_NO_PREREF") == NULL;
+#else
+  X.skip_on = 1;
+  X.preref = 1;
+#endif
   /* with tangents: every step's tangent factors the Jacobian at the new
    * solution (and gives its determinant sign); the next step's Newton
    * starts from those factors */
@@ -636,7 +765,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
     T = i == steps ? sw->to
                           : sw->from + (sw->to - sw->from) * i / (double)steps;
     double d = T - X.vcur;
-    int halv = 0, maxhalv = 0;
+    int halv = 0, maxhalv = 0, skip;
     for (;;) {
       double v = X.vcur + d;
       int mode, gs;
@@ -649,14 +778,25 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
           goto nomem;
         if (gs > 0)
           continue;
+        if (mode == 2 && pre_refine(&X, v) < 0)
+          goto nomem;
         st = solve_at(&X, v, &X.g, &rep);
         if (st == MRT_OK || st == MRT_ENOMEM)
           break;
       }
       if (st == MRT_ENOMEM)
         goto nomem;
+      skip = 0;
       if (st == MRT_OK && X.have_tan) {
-        if (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) || !continuous(&X, v)) {
+        /* a point without a tangent of its own: on the held mesh, after
+         * a point with one, its Newton on the previous tangent's factors
+         * (no fresh Jacobian), the branch smooth, and not the last */
+        skip = X.skip_on && !X.lag && v != sw->to && X.have_tprev2 &&
+               X.g.stats.jac_evals == 0 &&
+               mrt_solution_same_mesh(&X.g, &X.cur) && smooth_slopes(&X);
+        if (skip ? !continuous(&X, v, 1, 0)
+                 : (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) ||
+                    !continuous(&X, v, !X.lag, 1))) {
           st = MRT_EFOLD;
           memset(&rep, 0, sizeof rep);
           rep.status = MRT_EFOLD;
@@ -668,18 +808,49 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         }
       }
       if (st == MRT_OK) {
-        int sa = X.cur.stats.det_sign, sb = X.g.stats.det_sign;
+        int sa = X.det_last, sb = X.g.stats.det_sign;
         double dist, ratio;
         int jump;
         if (ensure_tmp(&X, (size_t)X.g.n_total * X.g.n_state + 1))
           goto nomem;
-        dist = distance(P, X.W, X.pcur, &X.g, &X.cur, X.sc, X.tmp, X.work);
+        dist = distance(P, X.W, X.pcur, &X.g, &X.cur, X.scd, X.tmp, X.work);
         ratio = dist / fabs(v - X.vcur);
         jump = ratio_prev > 0.0 && ratio > opt->jump_factor * ratio_prev &&
                dist > 10.0 * opt->rtol;
         if ((sa && sb && sa != sb) || jump) {
+          double va = X.vcur, vb = v;
           run->failed_step = i;
           run->failed_value = T;
+          if (!jump && X.lag) {
+            /* the sign changed since the last point that had one: factor
+             * at the point between (cur, kept without a sign) to tell on
+             * which side of it the change lies; if it lies before, cur is
+             * not kept either */
+            int sc = 0;
+            X.pv[X.param] = X.vcur;
+            if (!tangent_at(&X, X.vcur, &X.cur, &X.tnew, &X.tpnew))
+              sc = X.cur.stats.det_sign;
+#ifdef MRT_SOLVE_TRACE
+            if (getenv("MRT_TRACE"))
+              fprintf(stderr, "trace skip: sign %d -> %d at %g, %d at %g\n",
+                      sa, sc, X.vcur, sb, v);
+#endif
+            if (sc && sc == sa) {
+              if (X.skip_idx >= 0 && X.skip_idx < run->n_steps)
+                run->steps[X.skip_idx].sol.stats.det_sign = sc;
+              X.skip_idx = -1;
+            } else {
+              va = X.vt0;
+              vb = X.vcur;
+              if (X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1) {
+                mrt_step *sp = &run->steps[--run->n_steps];
+                run->failed_step = i - 1;
+                run->failed_value = sp->value;
+                free(sp->par);
+                mrt_solution_free(&sp->sol);
+              }
+            }
+          }
           if (!jump)
             snprintf(msg, sizeof msg,
                      "the branch turns or branches between %s = %g and %s = "
@@ -688,7 +859,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
                      "at %s = %g is not kept (it may lie on another branch); "
                      "`continue` follows the branch through it "
                      "(--continue %s=FROM:TO)",
-                     pname, X.vcur, pname, v, pname, v, pname);
+                     pname, va, pname, vb, pname, vb, pname);
           else
             snprintf(msg, sizeof msg,
                      "the branch turns or jumps between %s = %g and %s = %g "
@@ -709,18 +880,28 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         v1 = v2;
         r2 = ratio;
         v2 = 0.5 * (X.vcur + v);
-        if (X.have_tan) { /* tprev2 <- tprev <- tcur <- tnew */
+        if (skip) { /* cur keeps no tangent: tcur is of prev from now */
+          X.lag = 1;
+          X.skip_idx = v == T ? run->n_steps : -1;
+        } else if (X.have_tan) { /* tprev2 <- tprev <- tcur <- tnew */
           mrt_solution tt = X.tprev2;
           X.tprev2 = X.tprev;
           X.tpprev2 = X.tpprev;
           X.have_tprev2 = X.have_tprev;
-          X.vprev2 = X.vprev;
+          X.vprev2 = X.vt1;
           X.tprev = X.tcur;
           X.tpprev = X.tpcur;
+          X.vt1 = X.vt0;
           X.have_tprev = 1;
           X.tcur = X.tnew;
           X.tnew = tt;
           X.tpcur = X.tpnew;
+          X.vt0 = v;
+          X.det_last = sb;
+          if (X.lag && X.skip_idx >= 0 && X.skip_idx < run->n_steps)
+            run->steps[X.skip_idx].sol.stats.det_sign = sb; /* confirmed */
+          X.lag = 0;
+          X.skip_idx = -1;
         }
         /* shift: prev <- cur <- g */
         mrt_solution_free(&X.prev);
@@ -734,6 +915,10 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         }
         X.vprev = X.vcur;
         X.vcur = v;
+        if (set_scales(&X.cur, X.sc, 1) && rescale_tangents(&X))
+          goto nomem;
+        if (keep_defects(&X))
+          goto nomem;
         if (v == T)
           break;
         /* recover the step size after a successful halved step */
@@ -808,6 +993,30 @@ nomem:
   memset(&run->rep, 0, sizeof run->rep);
   mrt_report_set(&run->rep, st, "out of memory during the sweep");
 done:
+  if (X.lag && X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1 &&
+      st != MRT_ENOMEM) {
+    /* the sweep ends after a kept point without a sign (a later step
+     * failed): its own factorization gives it one; a sign other than the
+     * last known one means a fold or branch point before it, so it is
+     * not kept */
+    int sc = 0;
+    X.pv[X.param] = X.vcur;
+    if (!tangent_at(&X, X.vcur, &X.cur, &X.tnew, &X.tpnew))
+      sc = X.cur.stats.det_sign;
+    if (sc == X.det_last || !sc || !X.det_last) {
+      run->steps[X.skip_idx].sol.stats.det_sign = sc;
+    } else {
+      mrt_step *sp = &run->steps[--run->n_steps];
+      size_t l = strlen(run->rep.message);
+      snprintf(run->rep.message + l, sizeof run->rep.message - l,
+               "; the solution at %s = %g is not kept either (the sign of "
+               "the collocation Jacobian determinant changed between %s = "
+               "%g and it: a fold or a branch point)",
+               pname, sp->value, pname, X.vt0);
+      free(sp->par);
+      mrt_solution_free(&sp->sol);
+    }
+  }
   run->rep.status = st;
   run->seconds = mrt_now() - t0;
   mrt_run_derivatives(run);
@@ -823,6 +1032,8 @@ done:
   free(X.sc);
   free(X.tmp);
   free(X.shared);
+  free(X.dcur);
+  free(X.dprev);
   mrt_solver_free(X.S);
   return st;
 }

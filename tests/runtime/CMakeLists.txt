@@ -39,7 +39,7 @@ function(rt_case test exe labels)
                        TIMEOUT 60)
 endfunction()
 
-foreach(t mathieu order layer three sweep_nan stage finite dscale)
+foreach(t mathieu order layer three sweep_nan stage finite dscale hump)
   rt_exe(${t})
   rt_case(${t} ${t} runtime)
 endforeach()
@@ -107,4 +107,12 @@ target_link_libraries(rt_test_predict PRIVATE memrt_testprobs memrt)
 rt_case(predict predict runtime)
 foreach(mode random colloc fallback alloc newton)
   rt_case(linsol.${mode} linsol runtime ${mode})
+endforeach()
+# Points of a sweep without a tangent of their own (sweep.c): the branch
+# point of the buckling problem at every alignment, the Bratu branch; the
+# mesh adapted ahead (mrt_solver_premesh).
+rt_exe(skip)
+target_include_directories(rt_test_skip PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
+foreach(mode buckle bratu premesh)
+  rt_case(skip.${mode} skip runtime ${mode})
 endforeach()
