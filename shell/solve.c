@@ -437,17 +437,32 @@ static int outer_newton(ms_shell *s, int *fresh, int *its, int *nfac) {
  * linearly (by about 1/3 an update on the tubes); the next reference is
  * G(X_k) - dG gamma, gamma the least-squares fit of the last m changes
  * dF of f = G(X) - X to f_k (normal equations, m <= 4, Cholesky with a
- * relative shift).  A mixed step whose |f| grew resets the history (the
- * plain update).  hist: [2 m ndof] dF then dG, fk, gk: [ndof] the last
- * f and G; returns the number of stored differences. */
+ * relative shift).  With the area constraint the iterate is the pair
+ * (X, q), the reference and the element multipliers (q scaled by
+ * QMIX_WEIGHT size / k, so that its step k mean(J0 - 1) weighs as a
+ * displacement of QMIX_WEIGHT times the area error times the size): the
+ * joint update of the two, each plain, has an unstable mode on finer
+ * meshes (a growth of 2.7 to 7 an update: the cap on 12 x 28 at rest, on
+ * 16 x 32 at 12 nm, in 2 nm steps on 12 x 24 at 18 nm), which the mixing
+ * of both together removes, and the history is then kept when |f| grows
+ * (resetting it there, the plain update, is what let the mode grow;
+ * docs/shell.md, "The outer loop's drift").  The weight keeps the
+ * reference's tangential slide, neutral and much the larger part of f
+ * near convergence, from ruling the fit: with 10 the default cap run's
+ * 8 nm step stalls at an area error of 1e-8, with 100 or 1000 it
+ * converges in 10 solves.  Without the constraint the
+ * iterate is X, and a mixed step whose |f| grew resets the history.
+ * n: the iterate's length; cur: the iterate, overwritten by the next;
+ * G: the map's value at it; hist: [2 m n] dF then dG, fk, gk: [n] the
+ * last f and G; returns the number of stored differences. */
 enum { MIX_MAX = 4 };
 
 #define INNER_LOOSE 1e-3 /* an early update's relative Newton tolerance */
 #define LOOSE_GAP 1e3    /* early: max |x - X| above LOOSE_GAP * tol */
+#define QMIX_WEIGHT 100.0 /* the multipliers' weight in the joint mixing */
 
-static int anderson(ms_shell *s, int m, int nh, double *hist, double *fk,
-                    double *gk, bool reset) {
-  int n = s->ndof;
+static int anderson(int n, int m, int nh, double *hist, double *fk,
+                    double *gk, bool reset, double *cur, const double *G) {
   double *dF = hist, *dG = hist + (size_t)m * n;
   /* the newest difference goes to slot (nh mod m), oldest dropped */
   if (reset)
@@ -455,16 +470,16 @@ static int anderson(ms_shell *s, int m, int nh, double *hist, double *fk,
   else if (nh >= 0) {
     int slot = nh % m;
     for (int d = 0; d < n; d++) {
-      double f = s->x[d] - s->X[d];
+      double f = G[d] - cur[d];
       dF[(size_t)slot * n + d] = f - fk[d];
-      dG[(size_t)slot * n + d] = s->x[d] - gk[d];
+      dG[(size_t)slot * n + d] = G[d] - gk[d];
     }
     nh++;
   } else
     nh = 0;
   for (int d = 0; d < n; d++) {
-    fk[d] = s->x[d] - s->X[d];
-    gk[d] = s->x[d];
+    fk[d] = G[d] - cur[d];
+    gk[d] = G[d];
   }
   int k = nh < m ? nh : m;
   double M[MIX_MAX * MIX_MAX], b[MIX_MAX], gam[MIX_MAX];
@@ -501,7 +516,7 @@ static int anderson(ms_shell *s, int m, int nh, double *hist, double *fk,
         M[a * k + c] = v / M[c * k + c];
     }
   }
-  memcpy(s->X, s->x, (size_t)n * sizeof(double));
+  memcpy(cur, G, (size_t)n * sizeof(double));
   if (!ok)
     return nh;
   for (int a = 0; a < k; a++) {
@@ -518,7 +533,7 @@ static int anderson(ms_shell *s, int m, int nh, double *hist, double *fk,
   }
   for (int a = 0; a < k; a++)
     for (int d = 0; d < n; d++)
-      s->X[d] -= gam[a] * dG[(size_t)a * n + d];
+      cur[d] -= gam[a] * dG[(size_t)a * n + d];
   return nh;
 }
 
@@ -603,10 +618,20 @@ int ms_solve(ms_shell *s, int *newton_its) {
   int m = s->opt.mix_depth < 0 ? 0 : s->opt.mix_depth ? s->opt.mix_depth : 3;
   if (m > MIX_MAX)
     m = MIX_MAX;
+  /* with the area constraint the multipliers are mixed with the
+   * reference (joint mixing, above): nm the mixed vector's length, qsc
+   * the multipliers' scale in it */
+  int nqal = s->qal ? s->ne[0] * s->ne[1] : 0;
+  int nm = s->ndof + nqal;
+  double qsc = nqal && s->alk > 0 ? QMIX_WEIGHT * size / s->alk : 1;
+  double *cur = NULL, *Gv = NULL, *qold = NULL;
   if (m > 0 && s->opt.ref_updates > 0) {
-    work = malloc((size_t)(2 * m + 2) * (size_t)s->ndof * sizeof(double));
+    work = malloc(((size_t)(2 * m + 4) * (size_t)nm + (size_t)nqal) * sizeof(double));
     if (!work)
       return ms__fail(s, "out of memory (the reference updates' history)");
+    cur = work + (size_t)(2 * m + 2) * nm;
+    Gv = cur + nm;
+    qold = Gv + nm;
   }
   double jtol = s->opt.area_tol > 0 ? s->opt.area_tol : 1e-9;
   int fresh = 0, nh = -1, u;
@@ -641,7 +666,14 @@ int ms_solve(ms_shell *s, int *newton_its) {
     }
     /* the incompressibility's multipliers, q += k (J0 - 1), in the same
      * outer loop as the reference updates */
+    if (qold && nqal)
+      memcpy(qold, s->qal, (size_t)nqal * sizeof(double));
     ms__al_update(s);
+    if (qold)
+      for (int e = 0; e < nqal; e++) {
+        double f = (s->qal[e] - qold[e]) * qsc;
+        fnorm += f * f;
+      }
     bool area_ok = !s->qal || s->jerr <= jtol;
     /* converged: the step below its tolerance, or, with the area
      * constraint (J0 against the original reference), its part along the
@@ -689,8 +721,17 @@ int ms_solve(ms_shell *s, int *newton_its) {
       goto done;
     }
     if (work) {
-      nh = anderson(s, m, nh, work + 2 * (size_t)s->ndof, work,
-                    work + s->ndof, fnorm > fprev);
+      memcpy(cur, s->X, (size_t)s->ndof * sizeof(double));
+      memcpy(Gv, s->x, (size_t)s->ndof * sizeof(double));
+      for (int e = 0; e < nqal; e++) {
+        cur[s->ndof + e] = qold[e] * qsc;
+        Gv[s->ndof + e] = s->qal[e] * qsc;
+      }
+      nh = anderson(nm, m, nh, work + 2 * (size_t)nm, work, work + nm,
+                    !nqal && fnorm > fprev, cur, Gv);
+      memcpy(s->X, cur, (size_t)s->ndof * sizeof(double));
+      for (int e = 0; e < nqal; e++)
+        s->qal[e] = cur[s->ndof + e] / qsc;
       fprev = fnorm;
     } else
       memcpy(s->X, s->x, (size_t)s->ndof * sizeof(double));

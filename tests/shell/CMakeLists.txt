@@ -275,9 +275,9 @@ add_test(NAME shell_pull_default
 set_tests_properties(shell_pull_default PROPERTIES LABELS shell
   ENVIRONMENT "${SHELL_TEST_ENV}")
 
-# (shdrift) the cap's default run with --updates-strict: every step's
-# outer loop converges (the normal-part test of ms_solve), against the
-# axisymmetric twin
+# (shdrift) the cap in 2 nm steps to 8 nm with --updates-strict: every
+# step's outer loop converges (the normal-part test and the joint mixing
+# of ms_solve), against the axisymmetric twin
 add_test(NAME shell_cap_strict
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_cap_strict.sh $<TARGET_FILE:memc>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cap_strict)
