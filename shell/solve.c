@@ -41,8 +41,10 @@
  * The outer loop's cost (ms_solve and the helpers right above it): the
  * factorization is kept across iterations, updates and sweep steps
  * (chord iterations, outer_newton), the updates are Anderson-mixed
- * (anderson), and early updates are solved loosely (inexact outer
- * iterations).
+ * (anderson; with the area constraint the reference and the multipliers
+ * together, one fixed point: their separate updates had an unstable
+ * joint mode on finer meshes), and early updates are solved loosely
+ * (inexact outer iterations).
  *
  * Continuation (ms__cont_*, at the end): the continued parameter becomes
  * the system's last unknown and the arclength condition its last row,
