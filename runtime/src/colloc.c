@@ -322,7 +322,7 @@ void mrt_colloc_bounds(mrt_colloc *C, const double *x) {
   colloc_at(C, x);
   /* other bounds than the cached stages' (a function of these vectors) */
   if (C->sc_ok && !cache_vectors(C))
-    C->sc_ok = 0;
+    C->sc_ok = C->sc_dok = 0;
   C->P->bounds(C->cbp, C->cbu, C->start, C->len);
 }
 
@@ -353,7 +353,8 @@ static int cache_hit(const mrt_colloc *C, const double *x) {
 
 int mrt_colloc_stage_cache(const mrt_colloc *C, const double *x,
                            const double *par, const double *unk,
-                           const double **fn, const double **st) {
+                           const double **fn, const double **st,
+                           const double **sl) {
   if (!cache_hit(C, x) || C->sc_sch != &mirk6 ||
       (C->n_param &&
        memcmp(par, C->cbp, sizeof(double) * (size_t)C->n_param) != 0) ||
@@ -361,6 +362,7 @@ int mrt_colloc_stage_cache(const mrt_colloc *C, const double *x,
     return 0;
   *fn = C->sc_fn;
   *st = C->sc_st;
+  *sl = C->sc_dok ? C->sc_sl : NULL;
   return 1;
 }
 
@@ -381,7 +383,7 @@ static int colloc_nodes(mrt_colloc *C, const double *x, int jac, int hit) {
   const int n = C->n, nu = C->nu, m = C->m;
   int k, p;
   if (!hit)
-    C->sc_ok = 0;
+    C->sc_ok = C->sc_dok = 0;
   colloc_at(C, x);
   P->bounds(C->cbp, C->cbu, C->start, C->len);
   if (nu > 0) {
@@ -442,6 +444,7 @@ void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
   iv->Fb = C->F + (size_t)(p + 1) * n;
   iv->stg = C->sc_st + (size_t)p * 6 * n;
   iv->stg_ok = 0;
+  iv->sl = NULL;
   if (jac) {
     iv->Ja = C->J + (size_t)p * n * n;
     iv->Jb = C->J + (size_t)(p + 1) * n * n;
@@ -1123,6 +1126,8 @@ static void mk_ext(int n, double h, const double *ya, const double *yb,
     mk_ext_n(6, h, ya, yb, Fs, 3, pt, y, NULL);
   else if (n == 6 && np == 4 && dy)
     mk_ext_n(6, h, ya, yb, Fs, 4, pt, y, dy);
+  else if (n == 6 && np == 1 && !dy)
+    mk_ext_n(6, h, ya, yb, Fs, 1, pt, y, NULL);
   else
     mk_ext_n(n, h, ya, yb, Fs, np, pt, y, dy);
 }
@@ -1144,10 +1149,18 @@ static int mirk6_slopes(const mrt_ival *iv, double *Y,
   Fs[3] = F + n;
   Fs[4] = iv->Fb;
   mk_ext(n, iv->h, iv->ya, iv->yb, Fs, 3, mk_pq, Y, NULL);
-  for (q = 0; q < 3; q++)
-    if (mrt_colloc_point(C, iv->phase, iv->tau_a + mk_pq[q].s * iv->h,
-                         Y + (size_t)q * n, F + (size_t)q * n, NULL, NULL))
+  for (q = 0; q < 3; q++) {
+    double *const f0 = C->f;
+    int bad;
+    /* with a slope cache, the rhs goes straight into its slot */
+    if (iv->sl)
+      C->f = iv->sl + (size_t)q * n;
+    bad = mrt_colloc_point(C, iv->phase, iv->tau_a + mk_pq[q].s * iv->h,
+                           Y + (size_t)q * n, F + (size_t)q * n, NULL, NULL);
+    C->f = f0;
+    if (bad)
       return 1;
+  }
   Fs[1] = F;
   Fs[2] = F + n;
   Fs[3] = F + 2 * n;
@@ -1242,6 +1255,23 @@ int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
   Fs[1] = F2;
   Fs[2] = F2 + n;
   Fs[3] = F2 + 2 * n;
+  mk_ext(n, ht, ya, yb, Fs, 1, mk_pq + 1, y, NULL);
+  for (j = 0; j < n; j++)
+    if (!isfinite(y[j]))
+      return 1;
+  return 0;
+}
+
+int mrt_mirk6_mid(int n, double ht, const double *ya, const double *yb,
+                  const double *fa, const double *fb, const double *sl,
+                  double *y) {
+  const double *Fs[5];
+  int j;
+  Fs[0] = fa;
+  Fs[1] = sl;
+  Fs[2] = sl + n;
+  Fs[3] = sl + 2 * n;
+  Fs[4] = fb;
   mk_ext(n, ht, ya, yb, Fs, 1, mk_pq + 1, y, NULL);
   for (j = 0; j < n; j++)
     if (!isfinite(y[j]))
@@ -1372,6 +1402,7 @@ void mrt_colloc_free(mrt_colloc *C) {
   free(C->csrc);
   free(C->sc_fn);
   free(C->sc_st);
+  free(C->sc_sl);
   free(C->sc_x);
   free(C->sc_cbp);
   free(C->sc_cbu);
@@ -1422,7 +1453,7 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
    * changes the pattern only) */
   if (!(N == C->N && memcmp(off, C->off, sizeof(int) * (size_t)(m + 1)) == 0 &&
         memcmp(tau, C->tau, sizeof(double) * (size_t)N) == 0))
-    C->sc_ok = 0;
+    C->sc_ok = C->sc_dok = 0;
   if (N == C->N && C->rowptr && C->pattern_next == next &&
       memcmp(off, C->off, sizeof(int) * (size_t)(m + 1)) == 0) {
     /* same pattern: only the node positions may differ */
@@ -1454,6 +1485,7 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     free(C->arc_x0);
     free(C->sc_fn);
     free(C->sc_st);
+    free(C->sc_sl);
     free(C->sc_x);
     /* room for the border in every mode */
     C->rowptr = malloc(sizeof(int64_t) * ((size_t)cN * n + nu + 2));
@@ -1461,9 +1493,10 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     C->arc_x0 = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
     C->sc_fn = malloc(sizeof(double) * ((size_t)cN * n));
     C->sc_st = malloc(sizeof(double) * ((size_t)cN * 6 * n));
+    C->sc_sl = malloc(sizeof(double) * ((size_t)cN * 3 * n));
     C->sc_x = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
     if (!C->rowptr || !C->arc_w || !C->arc_x0 || !C->sc_fn || !C->sc_st ||
-        !C->sc_x)
+        !C->sc_sl || !C->sc_x)
       return MRT_ENOMEM;
     C->cap_N = cN;
   }
@@ -1699,16 +1732,22 @@ int mrt_colloc_defects(mrt_colloc *C, const double *x, double rtol,
   int hit;
   colloc_at(C, x);
   hit = cache_hit(C, x);
+  /* at the cache's point the first extension's slopes go to sc_sl (the
+   * outputs' MIN/MAX take their midpoint from them: mrt_mirk6_mid) */
+  C->sc_dok = 0;
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       mrt_colloc_ival(C, x, k, p, 0, &iv);
-      if (hit)
+      if (hit) {
         iv.stg_ok = 1;
-      else
+        iv.sl = C->sc_sl + (size_t)p * 3 * C->n;
+      } else {
         iv.stg = NULL;
+      }
       if (C->sch->defect(&iv, rtol, atol, &res[p - k]))
         return 1;
     }
+  C->sc_dok = hit && C->sch == &mirk6;
   return 0;
 }
 

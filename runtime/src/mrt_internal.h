@@ -65,9 +65,12 @@ const double *mrt_view_sol(const mrt_view *W, const double *par,
 /* mrt_outputs with mirk6's rhs values taken from the stage cache where
  * fn (the rhs at every node [N n]) and st (per interval [6n]: the three
  * stages' states, then their rhs; mrt_colloc_stage_cache) are not NULL:
- * no rhs call for the integrals.  NULL, NULL: mrt_outputs. */
+ * no rhs call for the integrals; with sl (per interval [3n]: the rhs at
+ * the first extension's points s = 1/4, 1/2, 3/4, the defects' slopes)
+ * also none for MIN/MAX.  NULL, NULL, NULL: mrt_outputs. */
 int mrt_outputs_cached(const mrt_problem *P, const double *par,
-                       mrt_solution *sol, const double *fn, const double *st);
+                       mrt_solution *sol, const double *fn, const double *st,
+                       const double *sl);
 /* mrt_outputs of a view's solution. */
 int mrt_outputs_view(const mrt_problem *P, const mrt_view *W,
                      const double *par, mrt_solution *sol);
@@ -86,6 +89,9 @@ typedef struct mrt_ival {
    * them), else the scheme stores them there */
   double *stg;
   int stg_ok;
+  /* the interval's slope cache [3n] (colloc.c: the rhs at the first
+   * extension's points, which the defect leaves there) or NULL */
+  double *sl;
 } mrt_ival;
 
 typedef struct mrt_scheme {
@@ -111,10 +117,12 @@ const mrt_scheme *mrt_scheme_lobatto3(void);
 const mrt_scheme *mrt_scheme_mirk6(void);
 /* The stage cache of C when it holds mirk6's stages at node values x
  * with the callbacks' vectors par, unk (compared bit for bit): 1 and
- * *fn, *st as mrt_outputs_cached wants them; else 0. */
+ * *fn, *st as mrt_outputs_cached wants them, *sl the defects' slopes
+ * when the last defects were of this point (else NULL); else 0. */
 int mrt_colloc_stage_cache(const mrt_colloc *C, const double *x,
                            const double *par, const double *unk,
-                           const double **fn, const double **st);
+                           const double **fn, const double **st,
+                           const double **sl);
 /* mirk6's stages on [ta, ta + ht] of phase k (in t; fa/fb the rhs at
  * the nodes): Y [3n] at t = ta + ht/4, ta + 3ht/4, ta + ht/2 and F [3n]
  * the rhs at the first two, with f5 also at the third.  The outputs'
@@ -131,6 +139,12 @@ int mrt_mirk6_inner(const mrt_problem *P, int k, double ta, double ht,
                     const double *par, const double *unk, const double *ya,
                     const double *yb, const double *fa, const double *fb,
                     const double *F, double *y, double *work);
+/* The same point from the first extension's slopes sl [3n] (the rhs at
+ * s = 1/4, 1/2, 3/4: mrt_colloc_stage_cache's *sl), no rhs call.
+ * Returns 1 when a value is not finite. */
+int mrt_mirk6_mid(int n, double ht, const double *ya, const double *yb,
+                  const double *fa, const double *fb, const double *sl,
+                  double *y);
 /* The scheme of an mrt_scheme_kind (MRT_SCHEME_DEFAULT: lobatto3). */
 const mrt_scheme *mrt_scheme_get(int kind);
 /* Doubles of scheme scratch (mrt_colloc.swork) for n states and nu
@@ -207,10 +221,13 @@ struct mrt_colloc {
   /* the stage cache of the last residual (colloc.c, cache_hit) */
   double *sc_fn;             /* [cap N * n] rhs at the nodes */
   double *sc_st;             /* [cap N * 6n] per interval: Y [3n], f [3n] */
+  double *sc_sl;             /* [cap N * 3n] per interval: the defect's f at
+                                the first extension's s = 1/4, 1/2, 3/4 */
   double *sc_x;              /* [cap N * n] its node states */
   double *sc_cbp, *sc_cbu;   /* [n_param], [nu] its callbacks' vectors */
   const mrt_scheme *sc_sch;
   int sc_ok;
+  int sc_dok; /* sc_sl holds the slopes of the cache's point (and sc_ok) */
 };
 
 /* Install (cpar >= 0, a parameter of the view) or remove (cpar = -1) the

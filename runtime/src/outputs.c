@@ -54,11 +54,12 @@ static void upd_ext(double *acc, int kind, double v) {
 }
 
 int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
-  return mrt_outputs_cached(P, par, sol, NULL, NULL);
+  return mrt_outputs_cached(P, par, sol, NULL, NULL, NULL);
 }
 
 int mrt_outputs_cached(const mrt_problem *P, const double *par,
-                       mrt_solution *sol, const double *fn, const double *st) {
+                       mrt_solution *sol, const double *fn, const double *st,
+                       const double *sl) {
   const int n = P->n_state, m = P->n_phase, na = P->n_agg;
   const int nq = P->n_oexpr > 0 ? P->n_oexpr : 1;
   const double *unk = sol->unk;
@@ -146,9 +147,14 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
       if (mk && (need_int || need_mm) && st) {
         Y = st + (size_t)p * 6 * n;
         F = Y + 3 * n;
-        for (j = 0; j < 3 * n && isfinite(Y[j]); j++)
-          ;
-        stg = j == 3 * n;
+        {
+          /* v - v is 0 for a finite v, NaN for an infinite or NaN one:
+           * one test for the 3n values instead of 3n */
+          double z = 0.0;
+          for (j = 0; j < 3 * n; j++)
+            z += Y[j] - Y[j];
+          stg = z == 0.0;
+        }
       } else if (mk && (need_int || need_mm)) {
         stg = !mrt_mirk6_stages(P, k, ta, ht, par, unk, ya, yb, fa, fb, W.y3,
                                 W.mf, need_mm);
@@ -159,8 +165,10 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
         P->oexpr(k, ta + 0.5 * ht, Y + 2 * n, par, unk, W.q5);
       }
       if (stg && need_mm &&
-          !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb, fa, fb, F, W.ym,
-                           W.mw)) {
+          (sl && st ? !mrt_mirk6_mid(n, ht, ya, yb, fa, fb,
+                                     sl + (size_t)p * 3 * n, W.ym)
+                    : !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb, fa, fb,
+                                       F, W.ym, W.mw))) {
         P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
         mid = 1;
       }

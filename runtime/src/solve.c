@@ -356,16 +356,16 @@ static int store(mrt_solver *S, const double *par, mrt_solution *sol,
   {
     /* mirk6's rhs at the nodes and stages from the last residual's cache
      * where it is of this point (outputs.c) */
-    const double *fn = NULL, *sg = NULL;
+    const double *fn = NULL, *sg = NULL, *sl = NULL;
     const double *op = C->W ? C->bpar : par, *ou = C->W ? C->bunk : sol->unk;
-    if (!op || !mrt_colloc_stage_cache(C, S->xw, op, ou, &fn, &sg))
-      fn = sg = NULL;
+    if (!op || !mrt_colloc_stage_cache(C, S->xw, op, ou, &fn, &sg, &sl))
+      fn = sg = sl = NULL;
     if (C->W) { /* the outputs of the problem's own vectors */
       mrt_solution b = *sol;
       b.unk = C->bunk;
-      return mrt_outputs_cached(S->P, C->bpar, &b, fn, sg);
+      return mrt_outputs_cached(S->P, C->bpar, &b, fn, sg, sl);
     }
-    return mrt_outputs_cached(S->P, par, sol, fn, sg);
+    return mrt_outputs_cached(S->P, par, sol, fn, sg, sl);
   }
 }
 
