@@ -1318,6 +1318,16 @@ static int file_id(mrti_h5 *s, int k, struct stat *st) {
              : 0;
 }
 
+/* fchmod of file k's descriptor; 0 or -1. */
+static int vfd_chmod(mrti_h5 *s, int k, mode_t mode) {
+  void *h = NULL;
+  if (H5Fget_vfd_handle(s->f[k], H5P_DEFAULT, &h) < 0 || !h) {
+    errno = EBADF;
+    return -1;
+  }
+  return fchmod(*(int *)h, mode);
+}
+
 /* The bytes of file `from` (flushed) into fd; 0 or -1. */
 static int copy_bytes(mrti_h5 *s, int from, int fd) {
   void *h = NULL;
@@ -1375,13 +1385,24 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
    * less with the file (docs/performance.md). */
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   errno = 0;
+  /* A new file is created by HDF5 itself, exclusively (O_EXCL) under the
+   * name mkstemp reserved: H5F_ACC_TRUNC on mkstemp's empty file would
+   * truncate it, and on ext4 a truncated file is written back when a
+   * descriptor of it is closed (auto_da_alloc: 250 us of a 15 ms run,
+   * docs/performance.md).  If something takes the name meanwhile, the
+   * create fails. */
+  if (from < 0) {
+    close(fd);
+    fd = -1;
+    unlink(s->tmp[k]);
+  }
   if (from >= 0 && copy_bytes(s, from, fd) < 0)
     s->f[k] = -1;
   else if (fapl >= 0 && H5Pset_evict_on_close(fapl, 1) >= 0 &&
            fixed_cache(fapl, 65536 + 4096 * (size_t)s->set[k].n) >= 0)
     s->f[k] = from >= 0
                   ? H5Fopen(s->tmp[k], H5F_ACC_RDWR, fapl)
-                  : H5Fcreate(s->tmp[k], H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+                  : H5Fcreate(s->tmp[k], H5F_ACC_EXCL, H5P_DEFAULT, fapl);
   else
     s->f[k] = -1;
   if (fapl >= 0)
@@ -1392,8 +1413,13 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
     mrti_set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp[k],
             e ? ": " : "", e ? strerror(e) : "");
     rc = -1;
-  } else if (file_id(s, k, &a) < 0 || fstat(fd, &b) != 0 ||
-             a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
+  } else if (from < 0 && vfd_chmod(s, k, mode) < 0) {
+    mrti_set_rep(rep, MRT_EIO, "cannot set the permissions of '%s': %s",
+                 s->tmp[k], strerror(errno));
+    rc = -1;
+  } else if (from >= 0 &&
+             (file_id(s, k, &a) < 0 || fstat(fd, &b) != 0 ||
+              a.st_dev != b.st_dev || a.st_ino != b.st_ino)) {
     /* HDF5 opened the temporary by name: it must be the file mkstemp
      * created, not something put there meanwhile. */
     mrti_set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
@@ -1409,7 +1435,8 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
       rc = -1;
     }
   }
-  close(fd);
+  if (fd >= 0)
+    close(fd);
   return rc;
 }
 
@@ -1425,6 +1452,15 @@ static int swap_in(mrti_h5 *s, int k, mrt_report *rep) {
       mrti_set_rep(rep, MRT_EIO, "'%s' was replaced or removed during the run; "
                             "stopped writing it", s->path);
       return -1;
+    }
+    if (mrti_out_exchange(s->tmp[k], s->path) == 0) {
+      /* file old now has file k's hidden name, and file k's name is
+       * tmp[old], free since old got the path */
+      char *t = s->tmp[k];
+      s->tmp[k] = s->tmp[old];
+      s->tmp[old] = t;
+      s->at_path = k;
+      return 0;
     }
     unlink(s->tmp[old]); /* its old hidden name, free again */
     if (link(s->path, s->tmp[old]) != 0) {

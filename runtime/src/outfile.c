@@ -10,12 +10,20 @@
  * place (mrti_out_commit: the path may have changed during a long run).
  * Every file is created exclusively (mkstemp) in the target's directory
  * under a short random name, given the target's permissions, and renamed
- * over the target.
+ * over the target.  Where the system can, a file replaces an existing one
+ * by an atomic exchange of the two names (renameat2 RENAME_EXCHANGE, then
+ * the old file's new name is unlinked) rather than a rename over it: ext4
+ * (auto_da_alloc) starts the writeback of a file renamed over another,
+ * ~150 us of the caller's time for a 400 KB HDF5 file, and unlinking the
+ * replaced file then frees allocated blocks (docs/performance.md, "The
+ * outputs from the slopes, HDF5 by exchange").
  */
+#define _GNU_SOURCE /* renameat2 */
 #define _XOPEN_SOURCE 700 /* realpath, mkstemp, fchmod */
 #include "outfile.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -194,11 +202,28 @@ int mrti_out_temp(const char *path, const char *what, mode_t mode,
 
 /* Rename tmp over path, after checking once more that path is still
  * something we may replace (it may have changed during a long run). */
+int mrti_out_exchange(const char *a, const char *b) {
+#if defined(__linux__) && defined(RENAME_EXCHANGE)
+  return renameat2(AT_FDCWD, a, AT_FDCWD, b, RENAME_EXCHANGE);
+#else
+  (void)a;
+  (void)b;
+  errno = ENOSYS;
+  return -1;
+#endif
+}
+
 int mrti_out_commit(const char *tmp, const char *path, const char *what,
                     mrt_report *rep) {
   mode_t mode;
   if (mrti_out_target(path, what, &mode, rep) < 0)
     return -1;
+  /* path exists: exchange the names and drop the old file (where the
+   * system cannot exchange, or path does not exist, a rename) */
+  if (mrti_out_exchange(tmp, path) == 0) {
+    unlink(tmp);
+    return 0;
+  }
   if (rename(tmp, path) != 0) {
     mrti_set_rep(rep, MRT_EIO, "cannot rename '%s' to '%s': %s", tmp, path,
             strerror(errno));

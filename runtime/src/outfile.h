@@ -34,6 +34,10 @@ int mrti_out_target(const char *path, const char *what, mode_t *mode,
  * (malloc()ed), or -1 with rep set. */
 int mrti_out_temp(const char *path, const char *what, mode_t mode, char **tmp,
                   mrt_report *rep);
+/* Exchange the names a and b atomically (both must exist; Linux
+ * renameat2 RENAME_EXCHANGE); 0, or -1 with errno set (ENOSYS, EINVAL:
+ * not supported here). */
+int mrti_out_exchange(const char *a, const char *b);
 /* Rename tmp over path after checking path once more; 0 or -1, rep set. */
 int mrti_out_commit(const char *tmp, const char *path, const char *what,
                     mrt_report *rep);
