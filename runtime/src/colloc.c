@@ -1304,9 +1304,13 @@ int mrt_colloc_init(mrt_colloc *C, const mrt_problem *P) {
   const int n = P->n_state, nu = P->n_unknown, m = P->n_phase;
   const int nbc = P->n_bc;
   const size_t ne = (size_t)2 * m * n;
+  int a;
   memset(C, 0, sizeof *C);
   C->P = P;
   C->sch = mrt_scheme_lobatto3();
+  for (a = 0; a < P->n_agg; a++)
+    if (P->aggs[a].kind == MRT_AGG_MIN || P->aggs[a].kind == MRT_AGG_MAX)
+      C->sl_need = 1;
   C->n = n;
   C->nu = nu;
   C->m = m;
@@ -1740,14 +1744,15 @@ int mrt_colloc_defects(mrt_colloc *C, const double *x, double rtol,
       mrt_colloc_ival(C, x, k, p, 0, &iv);
       if (hit) {
         iv.stg_ok = 1;
-        iv.sl = C->sc_sl + (size_t)p * 3 * C->n;
+        if (C->sl_need)
+          iv.sl = C->sc_sl + (size_t)p * 3 * C->n;
       } else {
         iv.stg = NULL;
       }
       if (C->sch->defect(&iv, rtol, atol, &res[p - k]))
         return 1;
     }
-  C->sc_dok = hit && C->sch == &mirk6;
+  C->sc_dok = hit && C->sl_need && C->sch == &mirk6;
   return 0;
 }
 

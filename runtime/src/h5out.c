@@ -62,6 +62,16 @@ typedef struct h5w {
   hid_t str;        /* variable-length UTF-8 string type */
   hid_t xfer;       /* dataset transfer list: a small conversion buffer */
   hid_t dapl;       /* dataset access list: a small chunk cache (h5set) */
+  /* dataset creation lists of the extendible datasets by chunk shape
+   * (ext_open_new): a list costs as much to make and close as a
+   * third of the dataset's creation, and the header has ~8 shapes for
+   * ~40 datasets */
+  struct {
+    hid_t pl;
+    int rank, vstr;
+    hsize_t chunk[2];
+  } dcpl[12];
+  int n_dcpl;
   void *buf;        /* scratch for gathering a batch, kept (no page */
   size_t cap;       /* faults for a fresh buffer every batch) */
   int failed;
@@ -223,17 +233,39 @@ static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
   hsize_t chunk[2] = {(hsize_t)(rows > 0 ? rows : 1),
                       ncol > 0 ? (hsize_t)ncol : 1};
   hid_t sp = H5Screate_simple(rank, dim, max);
-  hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+  int vstr = H5Tis_variable_str(type) > 0, own = 0, i;
+  hid_t pl = -1;
   hid_t d = -1;
-  /* no fill: every element is written before it is in the extent (HDF5
-   * refuses that for variable-length strings) */
-  if (sp >= 0 && pl >= 0 && H5Pset_chunk(pl, rank, chunk) >= 0 &&
-      (H5Tis_variable_str(type) > 0 ||
-       H5Pset_fill_time(pl, H5D_FILL_TIME_NEVER) >= 0))
+  for (i = 0; i < w->n_dcpl; i++)
+    if (w->dcpl[i].rank == rank && w->dcpl[i].vstr == vstr &&
+        w->dcpl[i].chunk[0] == chunk[0] &&
+        (rank == 1 || w->dcpl[i].chunk[1] == chunk[1]))
+      pl = w->dcpl[i].pl;
+  if (pl < 0) {
+    pl = H5Pcreate(H5P_DATASET_CREATE);
+    /* no fill: every element is written before it is in the extent (HDF5
+     * refuses that for variable-length strings) */
+    if (pl >= 0 && (H5Pset_chunk(pl, rank, chunk) < 0 ||
+                    (!vstr && H5Pset_fill_time(pl, H5D_FILL_TIME_NEVER) < 0))) {
+      H5Pclose(pl);
+      pl = -1;
+    }
+    if (pl >= 0 && w->n_dcpl < (int)(sizeof w->dcpl / sizeof w->dcpl[0])) {
+      w->dcpl[w->n_dcpl].pl = pl;
+      w->dcpl[w->n_dcpl].rank = rank;
+      w->dcpl[w->n_dcpl].vstr = vstr;
+      w->dcpl[w->n_dcpl].chunk[0] = chunk[0];
+      w->dcpl[w->n_dcpl].chunk[1] = chunk[1];
+      w->n_dcpl++;
+    } else {
+      own = 1;
+    }
+  }
+  if (sp >= 0 && pl >= 0)
     d = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, w->dapl);
   if (d < 0)
     h5_fail(w, loc, name);
-  if (pl >= 0)
+  if (own && pl >= 0)
     H5Pclose(pl);
   h5_close(w, sp);
   return d;
@@ -1188,6 +1220,9 @@ static void stream_free(mrti_h5 *s) {
     H5Pclose(s->w.xfer);
   if (s->w.dapl >= 0)
     H5Pclose(s->w.dapl);
+  for (int i = 0; i < s->w.n_dcpl; i++)
+    H5Pclose(s->w.dcpl[i].pl);
+  s->w.n_dcpl = 0;
   set_free(&s->set[0]);
   set_free(&s->set[1]);
   free(s->w.buf);

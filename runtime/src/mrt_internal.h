@@ -228,6 +228,7 @@ struct mrt_colloc {
   const mrt_scheme *sc_sch;
   int sc_ok;
   int sc_dok; /* sc_sl holds the slopes of the cache's point (and sc_ok) */
+  int sl_need; /* the problem has a MIN or MAX output (sc_sl is kept) */
 };
 
 /* Install (cpar >= 0, a parameter of the view) or remove (cpar = -1) the

@@ -19,7 +19,12 @@
  * mrt_outputs' fresh ones to 1e-13 relative.
  * M is checked to 1e-5 relative at N = 5 (mid-interval: the vertex of
  * the Hermite search, O(h^4), gives 6.5e-6) and to 1e-9 at N = 40 (a
- * node; N = 5 and 40 are extra solves).
+ * node; N = 5 and 40 are extra solves).  There too the solve's M, whose
+ * midpoint values come from the defects' slopes (colloc.c sc_sl,
+ * mrt_mirk6_mid, no rhs call), must equal the fresh one (three rhs calls
+ * per interval, mrt_mirk6_inner) to 1e-13 relative: at N = 5 the maximum
+ * is mid-interval, so a wrong or stale slope moves it (a slope of the
+ * wrong point gives 2e-4).
  *
  * Usage: rt_test_quad [lobatto3|mirk6] [nomax]
  */
@@ -169,11 +174,17 @@ int main(int argc, char **argv) {
     opt.rtol = 1e-8;
     opt.atol = 1e-10;
     int st = tu_solve(&P, &opt, par, &nodes, &sol, &rep);
-    if (tu_req(st == MRT_OK, "N = %d: %s", nodes - 1, mrt_status_name(st)))
+    if (tu_req(st == MRT_OK, "N = %d: %s", nodes - 1, mrt_status_name(st))) {
       bad++;
-    else
+    } else {
+      double m_solve = sol.out[2];
       bad += tu_rel(i ? "M at N = 40 (a node)" : "M at N = 5 (mid-interval)",
-                    sol.out[2], want[2], i ? 1e-9 : 1e-5);
+                    m_solve, want[2], i ? 1e-9 : 1e-5);
+      bad += tu_req(mrt_outputs(&P, par, &sol) == MRT_OK,
+                    "mrt_outputs failed");
+      bad += tu_rel("M afresh against the solve's (from the slopes)",
+                    sol.out[2], m_solve, 1e-13);
+    }
     mrt_solution_free(&sol);
   }
   for (int i = 0; i + 1 < 4; i++)
