@@ -65,7 +65,8 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
   const double *unk = sol->unk;
   ows W;
   double *buf;
-  int k, p, a, o;
+  int *ia; /* the phase's aggregates that look inside intervals */
+  int k, p, a, o, i, nia;
   const int mk = sol->stats.scheme == MRT_SCHEME_MIRK6;
   size_t sz = 2 * (size_t)m + 3 * (size_t)n + 4 * (size_t)nq + (size_t)na + 1 +
               12 * (size_t)n + 3 * (size_t)nq;
@@ -73,9 +74,10 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
     return MRT_OK;
   if (!par)
     par = P->param_default;
-  buf = malloc(sizeof(double) * sz);
+  buf = malloc(sizeof(double) * sz + sizeof(int) * ((size_t)na + 1));
   if (!buf)
     return MRT_ENOMEM;
+  ia = (int *)(void *)(buf + sz);
   W.P = P;
   W.par = par;
   W.s = sol;
@@ -105,6 +107,7 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
   for (k = 0; k < m && na > 0; k++) {
     const double len = W.len[k];
     int need_int = 0, need_mm = 0; /* this phase's aggregate kinds */
+    nia = 0;
     int first = sol->off[k], last = sol->off[k + 1] - 1;
     double ta = W.start[k] + len * sol->tau[first];
     const double *fa = W.fa, *fb;
@@ -124,6 +127,10 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
       }
       if ((g->phase == k || g->phase < 0) && g->kind == MRT_AGG_INTEGRAL)
         need_int = 1;
+      if ((g->phase == k || g->phase < 0) &&
+          (g->kind == MRT_AGG_INTEGRAL || g->kind == MRT_AGG_MIN ||
+           g->kind == MRT_AGG_MAX))
+        ia[nia++] = a; /* in a's order: each sum as before */
     }
     for (p = first; p < last; p++) {
       const double *ya = sol->y + (size_t)p * n, *yb = ya + n;
@@ -176,11 +183,9 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
         hermite(n, 0.5, ht, ya, yb, fa, fb, W.ym);
         P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
       }
-      for (a = 0; a < na; a++) {
-        const mrt_agg *g = &P->aggs[a];
+      for (i = 0; i < nia; i++) {
+        const mrt_agg *g = &P->aggs[a = ia[i]];
         double qa, qm, qb;
-        if (g->phase != k && g->phase >= 0)
-          continue;
         qa = W.qa[g->expr];
         qb = W.qb[g->expr];
         if (g->kind == MRT_AGG_INTEGRAL && stg) {
