@@ -680,7 +680,50 @@ static void steps_table(h5w *w, h5set *set, const mrt_run *run,
   ext_put(w, set, sd, H5T_NATIVE_DOUBLE, from, ns, k, buf);
 }
 
-/* Steps from..ns-1 into /steps: one write per dataset. */
+/* Node data are gathered and written in slabs of at most NODE_SLAB
+ * doubles (32 KiB): a batch's rows in one piece took a scratch buffer of
+ * all its node values (370 KB for a batch of ./pull), whose first-touch
+ * page faults cost more than the few more writes (docs/performance.md). */
+#define NODE_SLAB 4096
+
+/* Rows row0.. of node dataset sd (t: q = 0, tau: 1, y: 2; nc doubles a
+ * row) from steps from..ns-1, through buf [cap doubles, cap >= nc]. */
+static void node_put(h5w *w, h5set *set, const mrt_run *run, int from,
+                     int ns, long row0, int sd, int q, int nc, double *buf,
+                     size_t cap) {
+  size_t per = cap / (size_t)nc, have = 0; /* rows a slab holds, holds */
+  long at = row0;
+  if (w->failed || from >= ns)
+    return;
+  hid_t d = set_get(w, set, sd); /* open across the slabs */
+  const int ncol = q == 2 ? nc : -1;
+  for (int i = from; i < ns && !w->failed; i++) {
+    const mrt_solution *sol = &run->steps[i].sol;
+    const double *v = q == 0 ? sol->t : q == 1 ? sol->tau : sol->y;
+    size_t r = 0, nt = sol->n_total > 0 ? (size_t)sol->n_total : 0;
+    while (r < nt) {
+      size_t c = nt - r < per - have ? nt - r : per - have;
+      if (v)
+        memcpy(buf + have * (size_t)nc, v + r * (size_t)nc,
+               c * (size_t)nc * sizeof *buf);
+      have += c;
+      r += c;
+      if (have == per) {
+        ext_rows(w, set->steps, set->nm[sd], d, H5T_NATIVE_DOUBLE, at,
+                 at + (long)have, ncol, buf);
+        at += (long)have;
+        have = 0;
+      }
+    }
+  }
+  if (have > 0)
+    ext_rows(w, set->steps, set->nm[sd], d, H5T_NATIVE_DOUBLE, at,
+             at + (long)have, ncol, buf);
+  set_drop(w, set, sd);
+}
+
+/* Steps from..ns-1 into /steps: one write per dataset (node data: per
+ * slab). */
 static void steps_write(h5w *w, h5set *set, const mrt_run *run,
                         int from, int ns) {
   const mrt_problem *P = run->P;
@@ -692,6 +735,8 @@ static void steps_write(h5w *w, h5set *set, const mrt_run *run,
     rows += run->steps[i].sol.n_total;
   int k = ns - from;
   size_t nd = (size_t)rows * (size_t)(n > 1 ? n : 1), nk = (size_t)k;
+  if (nd > NODE_SLAB)
+    nd = (size_t)n > NODE_SLAB ? (size_t)n : NODE_SLAB;
   int wk = P->n_unknown;
   if (P->n_output > wk)
     wk = P->n_output;
@@ -721,27 +766,12 @@ static void steps_write(h5w *w, h5set *set, const mrt_run *run,
       ib[i - from] = (int)o;
     }
     ext_put(w, set, SD_NODE_OFF, H5T_NATIVE_INT, from + 1, ns + 1, -1, ib);
-    for (int q = 0; q < 2; q++) {
-      size_t r = 0;
-      for (int i = from; i < ns; i++) {
-        const mrt_solution *sol = &run->steps[i].sol;
-        const double *v = q ? sol->tau : sol->t;
-        if (v && sol->n_total > 0)
-          memcpy(buf + r, v, (size_t)sol->n_total * sizeof *buf);
-        r += (size_t)sol->n_total;
-      }
-      ext_put(w, set, q ? SD_TAU : SD_T, H5T_NATIVE_DOUBLE, row0,
-              row0 + rows, -1, buf);
-    }
-    size_t r = 0;
-    for (int i = from; i < ns; i++) {
-      const mrt_solution *sol = &run->steps[i].sol;
-      size_t c = (size_t)sol->n_total * (size_t)n;
-      if (sol->y && c > 0)
-        memcpy(buf + r, sol->y, c * sizeof *buf);
-      r += c;
-    }
-    ext_put(w, set, SD_Y, H5T_NATIVE_DOUBLE, row0, row0 + rows, n, buf);
+    node_put(w, set, run, from, ns, row0, SD_T, 0, 1, buf, nd);
+    node_put(w, set, run, from, ns, row0, SD_TAU, 1, 1, buf, nd);
+    if (n > 0)
+      node_put(w, set, run, from, ns, row0, SD_Y, 2, n, buf, nd);
+    else
+      ext_put(w, set, SD_Y, H5T_NATIVE_DOUBLE, row0, row0 + rows, n, buf);
     for (int i = from; i < ns; i++)
       for (int j = 0; j < m1; j++)
         ib[(size_t)(i - from) * (size_t)m1 + (size_t)j] =

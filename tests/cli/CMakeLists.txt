@@ -69,6 +69,13 @@ add_test(NAME cli_writers COMMAND cli_writers
 
 # The streamed writer (begin/append/finish) over 7 batches, both files past
 # the third batch (datasets kept open): every value and the one-shot file.
+add_executable(cli_h5slab h5slab.c)
+target_link_libraries(cli_h5slab PRIVATE memrt)
+target_include_directories(cli_h5slab PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_compile_options(cli_h5slab PRIVATE ${MEMC_WARNINGS})
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/h5slab)
+add_test(NAME cli_h5slab COMMAND cli_h5slab
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/h5slab)
 add_executable(cli_h5stream h5stream.c)
 target_link_libraries(cli_h5stream PRIVATE memrt)
 target_include_directories(cli_h5stream PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
