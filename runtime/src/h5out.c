@@ -16,7 +16,13 @@
  *     is one write per dataset, however many steps it holds, and the
  *     object count does not grow with the run; from a file's third batch
  *     on, its datasets stay open between batches (h5set), in a small
- *     fixed metadata cache (fixed_cache).  So after kill
+ *     fixed metadata cache (fixed_cache); node data go in slabs of
+ *     32 KiB (node_put).  A finished file replaces the one at the path by
+ *     an exchange of the two names where the system can (outfile.c,
+ *     mrti_out_exchange), and the header file is created by HDF5 with
+ *     O_EXCL, not by truncating mkstemp's file: on ext4 both a rename
+ *     over a file and a truncated file's close start a writeback in the
+ *     caller (docs/performance.md).  So after kill
  *     -9 the file at the path holds every step flushed so far, with
  *     @status "running"; SIGINT/SIGTERM end with @status "interrupted"
  *     and every converged step.

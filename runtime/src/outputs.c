@@ -19,9 +19,12 @@
  * two rhs calls per interval (the stages at 1/4, 3/4; the one at 1/2
  * needs only q).  runtime.quad asserts the order against closed forms.
  * MIN/MAX of such a solution take the midpoint value from the scheme's
- * O(h^6) extension (three more rhs calls, only in a phase with a MIN or
- * MAX).  (Before 2026-12-19 the integrals were Boole's rule on that
- * extension, seven rhs calls per interval; both 6th order.)
+ * O(h^6) extension: from the defect estimate's slopes at the same point
+ * when the solve passes them (sl, colloc.c's slope cache: no rhs call),
+ * else three more rhs calls (only in a phase with a MIN or MAX).  The
+ * interval loop visits only the aggregates that look inside intervals.
+ * (Before 2026-12-19 the integrals were Boole's rule on that extension,
+ * seven rhs calls per interval; both 6th order.)
  */
 #include "mrt_internal.h"
 
