@@ -1497,7 +1497,7 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
     C->arc_x0 = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
     C->sc_fn = malloc(sizeof(double) * ((size_t)cN * n));
     C->sc_st = malloc(sizeof(double) * ((size_t)cN * 6 * n));
-    C->sc_sl = malloc(sizeof(double) * ((size_t)cN * 3 * n));
+    C->sc_sl = malloc(sizeof(double) * (C->sl_need ? (size_t)cN * 3 * n : 1));
     C->sc_x = malloc(sizeof(double) * ((size_t)cN * n + nu + 1));
     if (!C->rowptr || !C->arc_w || !C->arc_x0 || !C->sc_fn || !C->sc_st ||
         !C->sc_sl || !C->sc_x)
