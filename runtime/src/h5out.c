@@ -16,7 +16,13 @@
  *     is one write per dataset, however many steps it holds, and the
  *     object count does not grow with the run; from a file's third batch
  *     on, its datasets stay open between batches (h5set), in a small
- *     fixed metadata cache (fixed_cache).  So after kill
+ *     fixed metadata cache (fixed_cache); node data go in slabs of
+ *     32 KiB (node_put).  A finished file replaces the one at the path by
+ *     an exchange of the two names where the system can (outfile.c,
+ *     mrti_out_exchange), and the header file is created by HDF5 with
+ *     O_EXCL, not by truncating mkstemp's file: on ext4 both a rename
+ *     over a file and a truncated file's close start a writeback in the
+ *     caller (docs/performance.md).  So after kill
  *     -9 the file at the path holds every step flushed so far, with
  *     @status "running"; SIGINT/SIGTERM end with @status "interrupted"
  *     and every converged step.
@@ -62,6 +68,16 @@ typedef struct h5w {
   hid_t str;        /* variable-length UTF-8 string type */
   hid_t xfer;       /* dataset transfer list: a small conversion buffer */
   hid_t dapl;       /* dataset access list: a small chunk cache (h5set) */
+  /* dataset creation lists of the extendible datasets by chunk shape
+   * (ext_open_new): a list costs as much to make and close as a
+   * third of the dataset's creation, and the header has ~8 shapes for
+   * ~40 datasets */
+  struct {
+    hid_t pl;
+    int rank, vstr;
+    hsize_t chunk[2];
+  } dcpl[12];
+  int n_dcpl;
   void *buf;        /* scratch for gathering a batch, kept (no page */
   size_t cap;       /* faults for a fresh buffer every batch) */
   int failed;
@@ -223,17 +239,39 @@ static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
   hsize_t chunk[2] = {(hsize_t)(rows > 0 ? rows : 1),
                       ncol > 0 ? (hsize_t)ncol : 1};
   hid_t sp = H5Screate_simple(rank, dim, max);
-  hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+  int vstr = H5Tis_variable_str(type) > 0, own = 0, i;
+  hid_t pl = -1;
   hid_t d = -1;
-  /* no fill: every element is written before it is in the extent (HDF5
-   * refuses that for variable-length strings) */
-  if (sp >= 0 && pl >= 0 && H5Pset_chunk(pl, rank, chunk) >= 0 &&
-      (H5Tis_variable_str(type) > 0 ||
-       H5Pset_fill_time(pl, H5D_FILL_TIME_NEVER) >= 0))
+  for (i = 0; i < w->n_dcpl; i++)
+    if (w->dcpl[i].rank == rank && w->dcpl[i].vstr == vstr &&
+        w->dcpl[i].chunk[0] == chunk[0] &&
+        (rank == 1 || w->dcpl[i].chunk[1] == chunk[1]))
+      pl = w->dcpl[i].pl;
+  if (pl < 0) {
+    pl = H5Pcreate(H5P_DATASET_CREATE);
+    /* no fill: every element is written before it is in the extent (HDF5
+     * refuses that for variable-length strings) */
+    if (pl >= 0 && (H5Pset_chunk(pl, rank, chunk) < 0 ||
+                    (!vstr && H5Pset_fill_time(pl, H5D_FILL_TIME_NEVER) < 0))) {
+      H5Pclose(pl);
+      pl = -1;
+    }
+    if (pl >= 0 && w->n_dcpl < (int)(sizeof w->dcpl / sizeof w->dcpl[0])) {
+      w->dcpl[w->n_dcpl].pl = pl;
+      w->dcpl[w->n_dcpl].rank = rank;
+      w->dcpl[w->n_dcpl].vstr = vstr;
+      w->dcpl[w->n_dcpl].chunk[0] = chunk[0];
+      w->dcpl[w->n_dcpl].chunk[1] = chunk[1];
+      w->n_dcpl++;
+    } else {
+      own = 1;
+    }
+  }
+  if (sp >= 0 && pl >= 0)
     d = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, w->dapl);
   if (d < 0)
     h5_fail(w, loc, name);
-  if (pl >= 0)
+  if (own && pl >= 0)
     H5Pclose(pl);
   h5_close(w, sp);
   return d;
@@ -648,7 +686,50 @@ static void steps_table(h5w *w, h5set *set, const mrt_run *run,
   ext_put(w, set, sd, H5T_NATIVE_DOUBLE, from, ns, k, buf);
 }
 
-/* Steps from..ns-1 into /steps: one write per dataset. */
+/* Node data are gathered and written in slabs of at most NODE_SLAB
+ * doubles (32 KiB): a batch's rows in one piece took a scratch buffer of
+ * all its node values (370 KB for a batch of ./pull), whose first-touch
+ * page faults cost more than the few more writes (docs/performance.md). */
+#define NODE_SLAB 4096
+
+/* Rows row0.. of node dataset sd (t: q = 0, tau: 1, y: 2; nc doubles a
+ * row) from steps from..ns-1, through buf [cap doubles, cap >= nc]. */
+static void node_put(h5w *w, h5set *set, const mrt_run *run, int from,
+                     int ns, long row0, int sd, int q, int nc, double *buf,
+                     size_t cap) {
+  size_t per = cap / (size_t)nc, have = 0; /* rows a slab holds, holds */
+  long at = row0;
+  if (w->failed || from >= ns)
+    return;
+  hid_t d = set_get(w, set, sd); /* open across the slabs */
+  const int ncol = q == 2 ? nc : -1;
+  for (int i = from; i < ns && !w->failed; i++) {
+    const mrt_solution *sol = &run->steps[i].sol;
+    const double *v = q == 0 ? sol->t : q == 1 ? sol->tau : sol->y;
+    size_t r = 0, nt = sol->n_total > 0 ? (size_t)sol->n_total : 0;
+    while (r < nt) {
+      size_t c = nt - r < per - have ? nt - r : per - have;
+      if (v)
+        memcpy(buf + have * (size_t)nc, v + r * (size_t)nc,
+               c * (size_t)nc * sizeof *buf);
+      have += c;
+      r += c;
+      if (have == per) {
+        ext_rows(w, set->steps, set->nm[sd], d, H5T_NATIVE_DOUBLE, at,
+                 at + (long)have, ncol, buf);
+        at += (long)have;
+        have = 0;
+      }
+    }
+  }
+  if (have > 0)
+    ext_rows(w, set->steps, set->nm[sd], d, H5T_NATIVE_DOUBLE, at,
+             at + (long)have, ncol, buf);
+  set_drop(w, set, sd);
+}
+
+/* Steps from..ns-1 into /steps: one write per dataset (node data: per
+ * slab). */
 static void steps_write(h5w *w, h5set *set, const mrt_run *run,
                         int from, int ns) {
   const mrt_problem *P = run->P;
@@ -660,6 +741,8 @@ static void steps_write(h5w *w, h5set *set, const mrt_run *run,
     rows += run->steps[i].sol.n_total;
   int k = ns - from;
   size_t nd = (size_t)rows * (size_t)(n > 1 ? n : 1), nk = (size_t)k;
+  if (nd > NODE_SLAB)
+    nd = (size_t)n > NODE_SLAB ? (size_t)n : NODE_SLAB;
   int wk = P->n_unknown;
   if (P->n_output > wk)
     wk = P->n_output;
@@ -689,27 +772,12 @@ static void steps_write(h5w *w, h5set *set, const mrt_run *run,
       ib[i - from] = (int)o;
     }
     ext_put(w, set, SD_NODE_OFF, H5T_NATIVE_INT, from + 1, ns + 1, -1, ib);
-    for (int q = 0; q < 2; q++) {
-      size_t r = 0;
-      for (int i = from; i < ns; i++) {
-        const mrt_solution *sol = &run->steps[i].sol;
-        const double *v = q ? sol->tau : sol->t;
-        if (v && sol->n_total > 0)
-          memcpy(buf + r, v, (size_t)sol->n_total * sizeof *buf);
-        r += (size_t)sol->n_total;
-      }
-      ext_put(w, set, q ? SD_TAU : SD_T, H5T_NATIVE_DOUBLE, row0,
-              row0 + rows, -1, buf);
-    }
-    size_t r = 0;
-    for (int i = from; i < ns; i++) {
-      const mrt_solution *sol = &run->steps[i].sol;
-      size_t c = (size_t)sol->n_total * (size_t)n;
-      if (sol->y && c > 0)
-        memcpy(buf + r, sol->y, c * sizeof *buf);
-      r += c;
-    }
-    ext_put(w, set, SD_Y, H5T_NATIVE_DOUBLE, row0, row0 + rows, n, buf);
+    node_put(w, set, run, from, ns, row0, SD_T, 0, 1, buf, nd);
+    node_put(w, set, run, from, ns, row0, SD_TAU, 1, 1, buf, nd);
+    if (n > 0)
+      node_put(w, set, run, from, ns, row0, SD_Y, 2, n, buf, nd);
+    else
+      ext_put(w, set, SD_Y, H5T_NATIVE_DOUBLE, row0, row0 + rows, n, buf);
     for (int i = from; i < ns; i++)
       for (int j = 0; j < m1; j++)
         ib[(size_t)(i - from) * (size_t)m1 + (size_t)j] =
@@ -1188,6 +1256,9 @@ static void stream_free(mrti_h5 *s) {
     H5Pclose(s->w.xfer);
   if (s->w.dapl >= 0)
     H5Pclose(s->w.dapl);
+  for (int i = 0; i < s->w.n_dcpl; i++)
+    H5Pclose(s->w.dcpl[i].pl);
+  s->w.n_dcpl = 0;
   set_free(&s->set[0]);
   set_free(&s->set[1]);
   free(s->w.buf);
@@ -1318,6 +1389,16 @@ static int file_id(mrti_h5 *s, int k, struct stat *st) {
              : 0;
 }
 
+/* fchmod of file k's descriptor; 0 or -1. */
+static int vfd_chmod(mrti_h5 *s, int k, mode_t mode) {
+  void *h = NULL;
+  if (H5Fget_vfd_handle(s->f[k], H5P_DEFAULT, &h) < 0 || !h) {
+    errno = EBADF;
+    return -1;
+  }
+  return fchmod(*(int *)h, mode);
+}
+
 /* The bytes of file `from` (flushed) into fd; 0 or -1. */
 static int copy_bytes(mrti_h5 *s, int from, int fd) {
   void *h = NULL;
@@ -1375,13 +1456,24 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
    * less with the file (docs/performance.md). */
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   errno = 0;
+  /* A new file is created by HDF5 itself, exclusively (O_EXCL) under the
+   * name mkstemp reserved: H5F_ACC_TRUNC on mkstemp's empty file would
+   * truncate it, and on ext4 a truncated file is written back when a
+   * descriptor of it is closed (auto_da_alloc: 250 us of a 15 ms run,
+   * docs/performance.md).  If something takes the name meanwhile, the
+   * create fails. */
+  if (from < 0) {
+    close(fd);
+    fd = -1;
+    unlink(s->tmp[k]);
+  }
   if (from >= 0 && copy_bytes(s, from, fd) < 0)
     s->f[k] = -1;
   else if (fapl >= 0 && H5Pset_evict_on_close(fapl, 1) >= 0 &&
            fixed_cache(fapl, 65536 + 4096 * (size_t)s->set[k].n) >= 0)
     s->f[k] = from >= 0
                   ? H5Fopen(s->tmp[k], H5F_ACC_RDWR, fapl)
-                  : H5Fcreate(s->tmp[k], H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+                  : H5Fcreate(s->tmp[k], H5F_ACC_EXCL, H5P_DEFAULT, fapl);
   else
     s->f[k] = -1;
   if (fapl >= 0)
@@ -1392,8 +1484,13 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
     mrti_set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp[k],
             e ? ": " : "", e ? strerror(e) : "");
     rc = -1;
-  } else if (file_id(s, k, &a) < 0 || fstat(fd, &b) != 0 ||
-             a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
+  } else if (from < 0 && vfd_chmod(s, k, mode) < 0) {
+    mrti_set_rep(rep, MRT_EIO, "cannot set the permissions of '%s': %s",
+                 s->tmp[k], strerror(errno));
+    rc = -1;
+  } else if (from >= 0 &&
+             (file_id(s, k, &a) < 0 || fstat(fd, &b) != 0 ||
+              a.st_dev != b.st_dev || a.st_ino != b.st_ino)) {
     /* HDF5 opened the temporary by name: it must be the file mkstemp
      * created, not something put there meanwhile. */
     mrti_set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
@@ -1409,7 +1506,8 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
       rc = -1;
     }
   }
-  close(fd);
+  if (fd >= 0)
+    close(fd);
   return rc;
 }
 
@@ -1425,6 +1523,15 @@ static int swap_in(mrti_h5 *s, int k, mrt_report *rep) {
       mrti_set_rep(rep, MRT_EIO, "'%s' was replaced or removed during the run; "
                             "stopped writing it", s->path);
       return -1;
+    }
+    if (mrti_out_exchange(s->tmp[k], s->path) == 0) {
+      /* file old now has file k's hidden name, and file k's name is
+       * tmp[old], free since old got the path */
+      char *t = s->tmp[k];
+      s->tmp[k] = s->tmp[old];
+      s->tmp[old] = t;
+      s->at_path = k;
+      return 0;
     }
     unlink(s->tmp[old]); /* its old hidden name, free again */
     if (link(s->path, s->tmp[old]) != 0) {

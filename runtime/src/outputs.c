@@ -19,9 +19,12 @@
  * two rhs calls per interval (the stages at 1/4, 3/4; the one at 1/2
  * needs only q).  runtime.quad asserts the order against closed forms.
  * MIN/MAX of such a solution take the midpoint value from the scheme's
- * O(h^6) extension (three more rhs calls, only in a phase with a MIN or
- * MAX).  (Before 2026-12-19 the integrals were Boole's rule on that
- * extension, seven rhs calls per interval; both 6th order.)
+ * O(h^6) extension: from the defect estimate's slopes at the same point
+ * when the solve passes them (sl, colloc.c's slope cache: no rhs call),
+ * else three more rhs calls (only in a phase with a MIN or MAX).  The
+ * interval loop visits only the aggregates that look inside intervals.
+ * (Before 2026-12-19 the integrals were Boole's rule on that extension,
+ * seven rhs calls per interval; both 6th order.)
  */
 #include "mrt_internal.h"
 
@@ -54,17 +57,19 @@ static void upd_ext(double *acc, int kind, double v) {
 }
 
 int mrt_outputs(const mrt_problem *P, const double *par, mrt_solution *sol) {
-  return mrt_outputs_cached(P, par, sol, NULL, NULL);
+  return mrt_outputs_cached(P, par, sol, NULL, NULL, NULL);
 }
 
 int mrt_outputs_cached(const mrt_problem *P, const double *par,
-                       mrt_solution *sol, const double *fn, const double *st) {
+                       mrt_solution *sol, const double *fn, const double *st,
+                       const double *sl) {
   const int n = P->n_state, m = P->n_phase, na = P->n_agg;
   const int nq = P->n_oexpr > 0 ? P->n_oexpr : 1;
   const double *unk = sol->unk;
   ows W;
   double *buf;
-  int k, p, a, o;
+  int *ia; /* the phase's aggregates that look inside intervals */
+  int k, p, a, o, i, nia;
   const int mk = sol->stats.scheme == MRT_SCHEME_MIRK6;
   size_t sz = 2 * (size_t)m + 3 * (size_t)n + 4 * (size_t)nq + (size_t)na + 1 +
               12 * (size_t)n + 3 * (size_t)nq;
@@ -72,9 +77,10 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
     return MRT_OK;
   if (!par)
     par = P->param_default;
-  buf = malloc(sizeof(double) * sz);
+  buf = malloc(sizeof(double) * sz + sizeof(int) * ((size_t)na + 1));
   if (!buf)
     return MRT_ENOMEM;
+  ia = (int *)(void *)(buf + sz);
   W.P = P;
   W.par = par;
   W.s = sol;
@@ -104,6 +110,7 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
   for (k = 0; k < m && na > 0; k++) {
     const double len = W.len[k];
     int need_int = 0, need_mm = 0; /* this phase's aggregate kinds */
+    nia = 0;
     int first = sol->off[k], last = sol->off[k + 1] - 1;
     double ta = W.start[k] + len * sol->tau[first];
     const double *fa = W.fa, *fb;
@@ -123,6 +130,10 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
       }
       if ((g->phase == k || g->phase < 0) && g->kind == MRT_AGG_INTEGRAL)
         need_int = 1;
+      if ((g->phase == k || g->phase < 0) &&
+          (g->kind == MRT_AGG_INTEGRAL || g->kind == MRT_AGG_MIN ||
+           g->kind == MRT_AGG_MAX))
+        ia[nia++] = a; /* in a's order: each sum as before */
     }
     for (p = first; p < last; p++) {
       const double *ya = sol->y + (size_t)p * n, *yb = ya + n;
@@ -146,9 +157,14 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
       if (mk && (need_int || need_mm) && st) {
         Y = st + (size_t)p * 6 * n;
         F = Y + 3 * n;
-        for (j = 0; j < 3 * n && isfinite(Y[j]); j++)
-          ;
-        stg = j == 3 * n;
+        {
+          /* v - v is 0 for a finite v, NaN for an infinite or NaN one:
+           * one test for the 3n values instead of 3n */
+          double z = 0.0;
+          for (j = 0; j < 3 * n; j++)
+            z += Y[j] - Y[j];
+          stg = z == 0.0;
+        }
       } else if (mk && (need_int || need_mm)) {
         stg = !mrt_mirk6_stages(P, k, ta, ht, par, unk, ya, yb, fa, fb, W.y3,
                                 W.mf, need_mm);
@@ -159,8 +175,10 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
         P->oexpr(k, ta + 0.5 * ht, Y + 2 * n, par, unk, W.q5);
       }
       if (stg && need_mm &&
-          !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb, fa, fb, F, W.ym,
-                           W.mw)) {
+          (sl && st ? !mrt_mirk6_mid(n, ht, ya, yb, fa, fb,
+                                     sl + (size_t)p * 3 * n, W.ym)
+                    : !mrt_mirk6_inner(P, k, ta, ht, par, unk, ya, yb, fa, fb,
+                                       F, W.ym, W.mw))) {
         P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
         mid = 1;
       }
@@ -168,11 +186,9 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
         hermite(n, 0.5, ht, ya, yb, fa, fb, W.ym);
         P->oexpr(k, ta + 0.5 * ht, W.ym, par, unk, W.qm);
       }
-      for (a = 0; a < na; a++) {
-        const mrt_agg *g = &P->aggs[a];
+      for (i = 0; i < nia; i++) {
+        const mrt_agg *g = &P->aggs[a = ia[i]];
         double qa, qm, qb;
-        if (g->phase != k && g->phase >= 0)
-          continue;
         qa = W.qa[g->expr];
         qb = W.qb[g->expr];
         if (g->kind == MRT_AGG_INTEGRAL && stg) {
