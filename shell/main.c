@@ -49,6 +49,7 @@ typedef struct Cli {
   int degree, ne[2], updates, updates_fixed, quiet, no_h5, no_sweep;
   int no_relax;                /* --no-relax: not the spec's `solver relax` */
   int updates_strict;          /* --updates-strict: not the spec's `fixed` */
+  int update_diag;             /* --update-diag: the outer loop's lines */
   const char *vtk, *csv, *sweep, *h5, *relax;
   const char *cont, *extremum; /* --continue NAME=FROM:TO[:DS], --extremum COL */
   int max_points;              /* --max-points (0: 1000) */
@@ -69,7 +70,7 @@ static void on_signal(int sig) { stop_signal = sig; }
 #define OPTIONS "--set, --sweep, --continue, --max-points, --extremum, " \
                 "--no-sweep, --relax, --no-relax, --mesh, --degree, --updates, " \
                 "--newton-tol, " \
-                "--updates-fixed, --updates-strict, " \
+                "--updates-fixed, --updates-strict, --update-diag, " \
                 "--csv, --h5, --no-h5, --vtk, -q, --help"
 
 /* the spec's `sweep` (ABI 3; a table without one has sweep_steps 0) */
@@ -124,6 +125,9 @@ static void usage(const memshell_problem *p, FILE *fp) {
           "                        remains; also the spec's `updates = N fixed`)\n"
           "  --updates-strict      not the spec's `fixed`: a loop not converged\n"
           "                        within the count fails the solve\n"
+          "  --update-diag         on stderr a line per reference update: the\n"
+          "                        step x - X split into its normal and\n"
+          "                        tangential parts, the energy and its change\n"
           "  --csv FILE            the CSV rows to FILE (- : stdout); without it\n"
           "                        a table of the rows goes to stdout unless -q\n"
           "  --h5 FILE             the HDF5 file (default %s.h5), written as the\n"
@@ -284,6 +288,8 @@ static int parse(const memshell_problem *p, int *argc, char **argv, Cli *c) {
       c->updates_fixed = 1;
     } else if (!strcmp(a, "--updates-strict") && !inl) {
       c->updates_strict = 1;
+    } else if (!strcmp(a, "--update-diag") && !inl) {
+      c->update_diag = 1;
     } else if (!strcmp(a, "--no-relax") && !inl) {
       c->no_relax = 1;
     } else if (!strcmp(a, "--csv")) {
@@ -960,7 +966,7 @@ int ms_main(const memshell_problem *p, int argc, char **argv) {
     c.tol = p->solver_tol;
   ms_options o = {.degree = c.degree, .n_elem = {c.ne[0], c.ne[1]},
                   .ref_updates = c.updates, .updates_fixed = c.updates_fixed,
-                  .rtol = c.tol,
+                  .rtol = c.tol, .update_diag = c.update_diag,
                   .verbose = !c.quiet};
   ms_shell *s = NULL;
   double *R = NULL, *before = NULL, *save = NULL, *vals = NULL;

@@ -540,7 +540,7 @@ static int anderson(int n, int m, int nh, double *hist, double *fk,
 }
 
 /* the outer loop's convergence test and diagnostic
- * (MEMSHELL_UPDATE_DIAG=1 in the environment, printed with verbose): the step f = x - X of each control point
+ * (ms_options.update_diag, printed with verbose): the step f = x - X of each control point
  * split into its part along the control net's normal at x (the cross
  * product of the net's central differences around, periodic, and along,
  * one-sided at the ends) and the rest, the tangential slide; nmax, tmax:
@@ -637,9 +637,8 @@ int ms_solve(ms_shell *s, int *newton_its) {
   }
   double jtol = s->opt.area_tol > 0 ? s->opt.area_tol : 1e-9;
   int fresh = 0, nh = -1, u;
-  const char *dg = getenv("MEMSHELL_UPDATE_DIAG");
   /* every rank assembles (collective), rank 0 prints (its verbose) */
-  bool diag = dg && dg[0] == '1';
+  bool diag = s->opt.update_diag != 0;
   double Eprev = 0;
   double step = 0, gap = 0, fprev = INFINITY;
   PetscReal atol, rtol_s, stol;

@@ -39,6 +39,10 @@ typedef struct ms_options {
                         iteration (0: reused across iterations, reference
                         updates and sweep steps while Newton converges
                         with it, docs/shell.md) */
+  int update_diag;   /* 1 (with verbose): a line per reference update, the
+                        step x - X split into its normal and tangential
+                        parts, the energy and its change (the program's
+                        --update-diag) */
 } ms_options;
 
 /* par: [n_param] or NULL (the defaults).  On failure *out is NULL (out

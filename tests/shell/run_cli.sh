@@ -77,6 +77,13 @@ if bad:
 print("table: %d columns, row 0 equals the CSV to 6 digits" % len(head))
 PY2
 line=$(grep "memshell: converged:" cost.err)
+# --update-diag: a diag line per reference update, after its solve line
+# (none without it)
+./cylinder --degree 3 --mesh 16x3 --no-h5 --update-diag --csv diag.csv > /dev/null 2> diag.err
+nd=$(grep -c "^memshell: diag [0-9]*: normal max .* tangential max .* E .* dE " diag.err || true)
+ns=$(grep -c "^memshell: solve [0-9]*:" diag.err || true)
+[ "$nd" -ge 1 ] && [ "$nd" -eq "$ns" ] && ! grep -q "memshell: diag" cost.err \
+  || { echo "FAIL: --update-diag: $nd diag lines for $ns solves"; exit 1; }
 solves=$(sed -E 's/.*converged: ([0-9]+) solves.*/\1/' <<< "$line")
 facs=$(sed -E 's/.* ([0-9]+) factorizations.*/\1/' <<< "$line")
 [ "$solves" -le 10 ] && [ "$facs" -le 5 ] \
