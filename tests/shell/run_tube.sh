@@ -12,6 +12,8 @@
 # observed order of the three errors from 8 x 12 to 16 x 24 at r_p = 16
 # and 12 nm within [3.5, 5.5] (degree 3: the a priori p + 1 = 4; measured
 # 4.2-4.7 on this pair, 4.0-4.1 from 16 x 24 to 32 x 48, docs/shell.md).
+# Also the area multiplier q (HDF5 and VTK, below) and the VTK files read
+# back with VTK's reader against the HDF5 file (vtk_read.py).
 set -euo pipefail
 memc=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
@@ -98,3 +100,7 @@ for s, c, a in list(zip(sh, co, ax))[1:]:
     print(line)
 sys.exit(bad)
 PY
+# the VTK files of the 16 x 24 sweep read back with VTK itself (what
+# ParaView reads) against the same run's HDF5 file: points, H, K, J,
+# normal, the cell data q, the quads' area (tests/shell/vtk_read.py)
+/usr/bin/python3 "$src/tests/shell/vtk_read.py" shell.h5 v.pvd 4
