@@ -11,7 +11,7 @@ if(NOT PETSC_FOUND)
     "build's lib/pkgconfig.")
 endif()
 find_package(MPI REQUIRED COMPONENTS C)
-add_library(memshell STATIC patch.c solve.c output.c h5out.c main.c)
+add_library(memshell STATIC patch.c solve.c output.c h5out.c main.c cont.c)
 target_include_directories(memshell PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
