@@ -613,6 +613,23 @@ void mrt_report_set(mrt_report *rep, int status, const char *msg) {
   rep->message[l] = 0;
 }
 
+/* The determinant sign at cur, a point kept without a tangent of its
+ * own: its factorization (the tangent's), 0 when that fails. */
+static int sign_at_cur(sweep_ctx *X) {
+  X->pv[X->param] = X->vcur;
+  if (tangent_at(X, X->vcur, &X->cur, &X->tnew, &X->tpnew))
+    return 0;
+  return X->cur.stats.det_sign;
+}
+
+/* Drop the run's last kept step; returns it (its storage freed). */
+static mrt_step *drop_last_step(mrt_run *run) {
+  mrt_step *sp = &run->steps[--run->n_steps];
+  free(sp->par);
+  mrt_solution_free(&sp->sol);
+  return sp;
+}
+
 int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
                    mrt_start *start, const mrt_sweep *sw, mrt_run *run,
                    mrt_progress_fn progress, void *progress_data) {
@@ -826,10 +843,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
              * at the point between (cur, kept without a sign) to tell on
              * which side of it the change lies; if it lies before, cur is
              * not kept either */
-            int sc = 0;
-            X.pv[X.param] = X.vcur;
-            if (!tangent_at(&X, X.vcur, &X.cur, &X.tnew, &X.tpnew))
-              sc = X.cur.stats.det_sign;
+            int sc = sign_at_cur(&X);
 #ifdef MRT_SOLVE_TRACE
             if (getenv("MRT_TRACE"))
               fprintf(stderr, "trace skip: sign %d -> %d at %g, %d at %g\n",
@@ -843,11 +857,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
               va = X.vt0;
               vb = X.vcur;
               if (X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1) {
-                mrt_step *sp = &run->steps[--run->n_steps];
                 run->failed_step = i - 1;
-                run->failed_value = sp->value;
-                free(sp->par);
-                mrt_solution_free(&sp->sol);
+                run->failed_value = drop_last_step(run)->value;
               }
             }
           }
@@ -999,22 +1010,17 @@ done:
      * failed): its own factorization gives it one; a sign other than the
      * last known one means a fold or branch point before it, so it is
      * not kept */
-    int sc = 0;
-    X.pv[X.param] = X.vcur;
-    if (!tangent_at(&X, X.vcur, &X.cur, &X.tnew, &X.tpnew))
-      sc = X.cur.stats.det_sign;
+    int sc = sign_at_cur(&X);
     if (sc == X.det_last || !sc || !X.det_last) {
       run->steps[X.skip_idx].sol.stats.det_sign = sc;
     } else {
-      mrt_step *sp = &run->steps[--run->n_steps];
       size_t l = strlen(run->rep.message);
+      double dropped = drop_last_step(run)->value;
       snprintf(run->rep.message + l, sizeof run->rep.message - l,
                "; the solution at %s = %g is not kept either (the sign of "
                "the collocation Jacobian determinant changed between %s = "
                "%g and it: a fold or a branch point)",
-               pname, sp->value, pname, X.vt0);
-      free(sp->par);
-      mrt_solution_free(&sp->sol);
+               pname, dropped, pname, X.vt0);
     }
   }
   run->rep.status = st;
