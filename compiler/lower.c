@@ -482,6 +482,23 @@ static Expr *lower_aggregate(Sema *S, Node *n, AggKind kind, Where w) {
   return lower_add_agg(S, kind, phase, q);
 }
 
+/* step(x, x0, g) = 0.5*(1 + tanh(g*(x - x0))), lowered as the same
+ * function in logistic form, 1/(1 + exp(2g*(x0 - x))): one exp where
+ * tanh is libm's tanh and, under it, expm1 (issue 10: a third of the
+ * libm time of the shipped runs).  Its derivative comes from diff.c's
+ * rule for 1/(1 + exp(w)), -s*(1 - s)*w' with 1 - s = 1/(1 + 1/exp(w)):
+ * the same exp, no cancellation, and exactly 0 (never NaN) where exp(w)
+ * overflows to inf or underflows to 0.  The exponent is exactly -2 times
+ * the tanh form's argument ((x0 - x) = -(x - x0) and scaling by 2 are
+ * exact), so s differs from 0.5*(1 + tanh(...)) by rounding only: below
+ * 1e-16 absolute, and relatively accurate in the tail where s -> 0
+ * (which the tanh form rounds to 0).  docs/language.md, docs/compiler.md. */
+static Expr *lower_step(Sema *S, Expr *x, Expr *x0, Expr *g) {
+  Expr *w = bin(S, E_MUL, bin(S, E_MUL, num(S, 2.0), g), bin(S, E_SUB, x0, x));
+  return bin(S, E_DIV, num(S, 1.0),
+             bin(S, E_ADD, num(S, 1.0), dag_call(S->cc, F_EXP, w, NULL)));
+}
+
 /* primary: name '(' args ')' */
 static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
   const char *f = n->name;
@@ -583,18 +600,12 @@ static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
     return dag_cond(S->cc, bin(S, E_SUB, a[0], a[1]), a[1], a[0]);
   if (!strcmp(f, "max"))
     return dag_cond(S->cc, bin(S, E_SUB, a[0], a[1]), a[0], a[1]);
-  if (!strcmp(f, "step")) /* 0.5*(1 + tanh(g*(x - x0))) */
-    return bin(S, E_MUL, num(S, 0.5),
-               bin(S, E_ADD, num(S, 1.0),
-                   dag_call(S->cc, F_TANH,
-                            bin(S, E_MUL, a[2], bin(S, E_SUB, a[0], a[1])), NULL)));
-  /* window: 0.5*(tanh(g*(x - a)) - tanh(g*(x - b))) */
-  return bin(S, E_MUL, num(S, 0.5),
-             bin(S, E_SUB,
-                 dag_call(S->cc, F_TANH, bin(S, E_MUL, a[3], bin(S, E_SUB, a[0], a[1])),
-                          NULL),
-                 dag_call(S->cc, F_TANH, bin(S, E_MUL, a[3], bin(S, E_SUB, a[0], a[2])),
-                          NULL)));
+  if (!strcmp(f, "step"))
+    return lower_step(S, a[0], a[1], a[2]);
+  /* window: 0.5*(tanh(g*(x - a)) - tanh(g*(x - b))) = step(x, a, g) -
+   * step(x, b, g) */
+  return bin(S, E_SUB, lower_step(S, a[0], a[1], a[3]),
+             lower_step(S, a[0], a[2], a[3]));
 }
 
 static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
@@ -659,6 +670,18 @@ static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
   return time_derivative(S, e, k, n->loc);
 }
 
+/* `1 - step(x, x0, g)` as written (a collar, a force profile's cut-off):
+ * lowered as step(x0, x, g), its exact value 1/(1 + exp(2g*(x - x0))),
+ * so the small side of the edge is computed, not left as the rounding
+ * residue of 1 - s (and a subtraction is saved).  A rewrite of the
+ * lowering, not of simplify.c, whose rules keep every double. */
+static bool is_one_minus_step(Sema *S, const Node *n) {
+  const Node *r = n->rhs;
+  return n->op == '-' && n->lhs->kind == N_NUM && n->lhs->num == 1.0 &&
+         r->kind == N_CALL && !r->prime && !strcmp(r->name, "step") &&
+         r->args.len == 3 && !lower_lookup(S, "step");
+}
+
 Expr *lower_expr(Sema *S, Node *n, int k, Where w) {
   switch (n->kind) {
   case N_NUM:
@@ -670,6 +693,11 @@ Expr *lower_expr(Sema *S, Node *n, int k, Where w) {
   case N_NEG:
     return dag_neg(S->cc, lower_expr(S, n->lhs, k, w));
   case N_BIN: {
+    if (is_one_minus_step(S, n)) { /* 1 - step(x, x0, g) = step(x0, x, g) */
+      Node **v = (Node **)n->rhs->args.data;
+      return lower_step(S, lower_expr(S, v[1], k, w), lower_expr(S, v[0], k, w),
+                        lower_expr(S, v[2], k, w));
+    }
     Expr *a = lower_expr(S, n->lhs, k, w), *b = lower_expr(S, n->rhs, k, w);
     switch (n->op) {
     case '+': return bin(S, E_ADD, a, b);

@@ -105,71 +105,74 @@ static inline void rhs_fused(int phase, double t, const double *y,
   case 0: case 1: { /* outer, inner */
     const double t0 = cos(y[2]);
     const double t1 = sin(y[2]);
-    const double t2 = t - par[4];
-    const double t3 = tanh(par[7] * t2);
-    const double t4 = t - (par[4] - par[6]);
-    const double t5 = tanh(par[7] * t4);
-    const double t6 = t0 / y[0];
-    const double t7 = t1 / y[0];
-    const double t8 = 2.0 * y[0];
-    const double t9 = pow(y[0], 2.0);
-    const double t10 = (t8 * y[3] - t1) / t9;
-    const double t11 = y[4] / t9;
-    const double t12 = 0.5 * (t5 - t3);
-    const double t13 = 2.0 * y[3];
-    const double t14 = pow(y[3], 2.0);
-    const double t15 = t14 + y[5];
-    const double t16 = y[3] - t7;
-    const double t17 = t14 + pow(t16, 2.0);
+    const double t2 = 2.0 * par[7];
+    const double t3 = par[4] - t;
+    const double t4 = exp(t2 * t3);
+    const double t5 = par[4] - par[6] - t;
+    const double t6 = exp(t2 * t5);
+    const double t7 = t0 / y[0];
+    const double t8 = t1 / y[0];
+    const double t9 = 2.0 * y[0];
+    const double t10 = pow(y[0], 2.0);
+    const double t11 = (t9 * y[3] - t1) / t10;
+    const double t12 = y[4] / t10;
+    const double t13 = 1.0 / (1.0 + t4);
+    const double t14 = 1.0 / (1.0 + t6);
+    const double t15 = t14 - t13;
+    const double t16 = 2.0 * y[3];
+    const double t17 = pow(y[3], 2.0);
+    const double t18 = t17 + y[5];
+    const double t19 = y[3] - t8;
+    const double t20 = t17 + pow(t19, 2.0);
     if (f) {
       /* x' = cos(psi) / x   (line 46) */
-      f[0] = t6;
+      f[0] = t7;
       /* y' = sin(psi) / x   (line 47) */
-      f[1] = t7;
+      f[1] = t8;
       /* psi' = (2*x*h - sin(psi)) / x^2   (line 48) */
-      f[2] = t10;
+      f[2] = t11;
       /* h' = l / x^2   (line 49) */
-      f[3] = t11;
+      f[3] = t12;
       /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 50) */
-      f[4] = unk[0] * t12 + t13 * t15 - t13 * t17;
+      f[4] = unk[0] * t15 + t16 * t18 - t16 * t20;
       /* lam' = 0   (line 51) */
       f[5] = 0.0;
     }
     if (dfdy || dfdp) {
-      const double t18 = 1.0 - t5 * t5;
-      const double t19 = 1.0 - t3 * t3;
-      const double t22 = t18 * par[7];
+      const double t21 = t14 * (1.0 / (1.0 + 1.0 / t6));
+      const double t22 = t13 * (1.0 / (1.0 + 1.0 / t4));
+      const double t25 = -t2;
+      const double t26 = t21 * t25;
       if (dfdy) {
-        const double t20 = t7 / y[0];
-        const double t21 = 2.0 * t16;
+        const double t23 = t8 / y[0];
+        const double t24 = 2.0 * t19;
         dfdy[1] = dfdy[3] = dfdy[4] = dfdy[5] = dfdy[7] = dfdy[9] = 0.0;
         dfdy[10] = dfdy[11] = dfdy[13] = dfdy[16] = dfdy[17] = dfdy[19] = 0.0;
         dfdy[20] = dfdy[21] = dfdy[23] = dfdy[25] = dfdy[28] = dfdy[30] = 0.0;
         dfdy[31] = dfdy[32] = dfdy[33] = dfdy[34] = dfdy[35] = 0.0;
-        dfdy[0] = -(t6 / y[0]); /* d x' / d x */
+        dfdy[0] = -(t7 / y[0]); /* d x' / d x */
         dfdy[2] = -t1 / y[0]; /* d x' / d psi */
-        dfdy[6] = -t20; /* d y' / d x */
-        dfdy[8] = t6; /* d y' / d psi */
-        dfdy[12] = t13 / t9 - t10 * t8 / t9; /* d psi' / d x */
-        dfdy[14] = -t0 / t9; /* d psi' / d psi */
-        dfdy[15] = t8 / t9; /* d psi' / d h */
-        dfdy[18] = -(t11 * t8 / t9); /* d h' / d x */
-        dfdy[22] = 1.0 / t9; /* d h' / d l */
-        dfdy[24] = -(t13 * (t21 * t20)); /* d l' / d x */
-        dfdy[26] = -(t13 * (t21 * -t6)); /* d l' / d psi */
-        dfdy[27] = 2.0 * t15 + t13 * t13 - (2.0 * t17 + t13 * (t13 + t21)); /* d l' / d h */
-        dfdy[29] = t13; /* d l' / d lam */
+        dfdy[6] = -t23; /* d y' / d x */
+        dfdy[8] = t7; /* d y' / d psi */
+        dfdy[12] = t16 / t10 - t11 * t9 / t10; /* d psi' / d x */
+        dfdy[14] = -t0 / t10; /* d psi' / d psi */
+        dfdy[15] = t9 / t10; /* d psi' / d h */
+        dfdy[18] = -(t12 * t9 / t10); /* d h' / d x */
+        dfdy[22] = 1.0 / t10; /* d h' / d l */
+        dfdy[24] = -(t16 * (t24 * t23)); /* d l' / d x */
+        dfdy[26] = -(t16 * (t24 * -t7)); /* d l' / d psi */
+        dfdy[27] = 2.0 * t18 + t16 * t16 - (2.0 * t20 + t16 * (t16 + t24)); /* d l' / d h */
+        dfdy[29] = t16; /* d l' / d lam */
         dfdu[0] = dfdu[1] = dfdu[2] = dfdu[3] = dfdu[5] = 0.0;
-        dfdu[4] = t12; /* d l' / d p_c */
+        dfdu[4] = t15; /* d l' / d p_c */
         dfdt[0] = dfdt[1] = dfdt[2] = dfdt[3] = dfdt[5] = 0.0;
-        dfdt[4] = unk[0] * (0.5 * (t22 - t19 * par[7])); /* d l' / d alpha */
+        dfdt[4] = unk[0] * (t22 * t25 - t26); /* d l' / d alpha */
       }
       if (dfdp) {
-        const double t23 = -par[7];
         for (int i = 0; i < 54; i++) dfdp[i] = 0.0;
-        dfdp[40] = unk[0] * (0.5 * (t18 * t23 - t19 * t23)); /* d l' / d a_bp, line 50 */
-        dfdp[42] = unk[0] * (0.5 * t22); /* d l' / d a_rad, line 50 */
-        dfdp[43] = unk[0] * (0.5 * (t18 * t4 - t19 * t2)); /* d l' / d g, line 50 */
+        dfdp[40] = unk[0] * (t22 * t2 - t21 * t2); /* d l' / d a_bp, line 50 */
+        dfdp[42] = unk[0] * -t26; /* d l' / d a_rad, line 50 */
+        dfdp[43] = unk[0] * (t22 * (2.0 * t3) - t21 * (2.0 * t5)); /* d l' / d g, line 50 */
       }
     }
     break;
@@ -303,12 +306,12 @@ static void guess(int phase, double t, const double *par,
   switch (phase) {
   case 0: case 1: { /* outer, inner */
     const double t0 = pow(par[3], 2.0) - 1.0;
-    const double t1 = t - t0 / 2.0;
-    const double t2 = 0.5 * (1.0 + tanh(6.0 * t1));
+    const double t1 = t0 / 2.0;
+    const double t2 = 1.0 / (1.0 + exp(12.0 * (t1 - t)));
     /* guess x = sqrt(1 + (x0^2 - 1 - 2*alpha) * (1 - s)^2)   (line 60) */
     y[0] = sqrt(1.0 + (t0 - 2.0 * t) * pow(1.0 - t2, 2.0));
     /* guess y = (alpha - a_flat) * s   (line 60) */
-    y[1] = t1 * t2;
+    y[1] = (t - t1) * t2;
     /* guess psi = pi - pi/2 * s   (line 61) */
     y[2] = 3.141592653589793 - 1.5707963267948966 * t2;
     /* guess h = 0.5 * s   (line 61) */
@@ -326,8 +329,9 @@ static void guess(int phase, double t, const double *par,
 static void oexpr(int phase, double t, const double *y, const double *par,
                   const double *unk, double *q) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
+  const double t0 = 2.0 * par[7];
   q[0] = y[0];
-  q[1] = unk[0] * (0.5 * (tanh(par[7] * (t - (par[4] - par[6]))) - tanh(par[7] * (t - par[4]))));
+  q[1] = unk[0] * (1.0 / (1.0 + exp(t0 * (par[4] - par[6] - t))) - 1.0 / (1.0 + exp(t0 * (par[4] - t))));
   q[2] = y[4];
   q[3] = y[2];
   q[4] = y[5];

@@ -1,5 +1,7 @@
 # Back-end tests (docs/compiler.md, "Tests"):
 #   emit.passes           unit tests of dag/simplify/diff/cse
+#   emit.step             step/window lowered and differentiated: closed
+#                         forms, overflow, one exp per step (test_step.c)
 #   emit.jac.NAME         every Jacobian of a generated problem against
 #                         central finite differences (jaccheck.c), for the
 #                         hand-built model and every spec in specs/,
@@ -52,6 +54,13 @@ target_link_libraries(emit_handprog PRIVATE memrt)
 if(NOT EXISTS ${PROJECT_SOURCE_DIR}/compiler/check.c)
   return()
 endif()
+
+# step/window's lowering through the whole front end: accuracy against
+# closed forms, no overflow, one exp per step (test_step.c)
+add_executable(emit_test_step test_step.c)
+target_compile_options(emit_test_step PRIVATE ${MEMC_WARNINGS})
+target_link_libraries(emit_test_step PRIVATE memccore)
+add_test(NAME emit.step COMMAND emit_test_step)
 
 set(_cmp ${CMAKE_CURRENT_SOURCE_DIR}/compare_emit.cmake)
 set(_st ${CMAKE_CURRENT_SOURCE_DIR}/spec_test.cmake)
