@@ -131,6 +131,14 @@ static Expr *d_atanh(Diff *D, Expr *e, Expr *da, Expr *db) {
   Expr *a = e->a;
   return da ? dvd(D, da, sub(D, num(D, 1.0), mul(D, a, a))) : NULL;
 }
+/* logistic(w) = 1/(1 + exp(w)) (step's lowering): -s (1 - s) w', the
+ * node s itself and no second libm call, so f and its Jacobian share one
+ * exp (through CSE).  Exactly +-0 where s is cut to 0 or 1, never the NaN
+ * the quotient rule's exp(w)/(1 + exp(w))^2 gives once exp overflows. */
+static Expr *d_logistic(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return da ? neg(D, mul(D, mul(D, e, sub(D, num(D, 1.0), e)), da)) : NULL;
+}
 /* piecewise constant; the jump at 0 has no derivative */
 static Expr *d_sign(Diff *D, Expr *e, Expr *da, Expr *db) {
   (void)D, (void)e, (void)da, (void)db;
@@ -143,29 +151,6 @@ static const DRule d_rule[F__COUNT] = {
     MEMC_FUNCS(X)
 #undef X
 };
-
-/* s = 1/(1 + exp(w)), the form lower.c gives step(x, x0, g) (and any
- * spec's own logistic written so).  The quotient rule would give
- * -(s exp(w) w')/(1 + exp(w)): NaN (0 * inf) once exp(w) overflows.
- * Instead s' = -s (1 - s) w' with 1 - s = 1/(1 + 1/exp(w)): the same exp
- * node (one libm call for f and its Jacobian), no cancellation (relative
- * accuracy in both tails), and exactly +-0 where exp(w) is inf (s = 0,
- * 1 - s = 1) or 0 (s = 1, 1 - s = 0). */
-static bool is_logistic(const Expr *e) {
-  const Expr *b = e->b;
-  return e->kind == E_DIV && e->a->kind == E_NUM && e->a->num == 1.0 &&
-         b->kind == E_ADD && b->a->kind == E_NUM && b->a->num == 1.0 &&
-         b->b->kind == E_CALL && b->b->fn == F_EXP;
-}
-
-static Expr *d_logistic(Diff *D, Expr *e) {
-  Expr *E = e->b->b, *dw = d(D, E->a);
-  if (!dw)
-    return NULL;
-  Expr *one = num(D, 1.0);
-  Expr *c = dvd(D, one, add(D, one, dvd(D, one, E))); /* 1 - s */
-  return neg(D, mul(D, mul(D, e, c), dw));
-}
 
 static Expr *d_uncached(Diff *D, Expr *e) {
   switch (e->kind) {
@@ -191,8 +176,6 @@ static Expr *d_uncached(Diff *D, Expr *e) {
     return l ? l : r;
   }
   case E_DIV: { /* (a/b)' = a'/b - (a/b) b'/b, reusing the quotient node */
-    if (is_logistic(e))
-      return d_logistic(D, e);
     Expr *da = d(D, e->a), *db = d(D, e->b);
     Expr *l = da ? dvd(D, da, e->b) : NULL;
     Expr *r = db ? dvd(D, mul(D, e, db), e->b) : NULL;

@@ -32,13 +32,17 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* a macro's expansion as a string (the emitted memc_logistic) */
+#define EMIT_STR_(x) #x
+#define EMIT_STR(x) EMIT_STR_(x)
+
 /* The emitter's context: one per file (one problem; its stages are data). */
 typedef struct Em {
   Memc *cc;
   FILE *fp;
   const Model *m;
   int phase;       /* the phase the per-phase notes refer to */
-  bool *used_sign; /* set when memc_sign is called (the helper is emitted) */
+  unsigned *used; /* the helpers called, bits 1 << F_SIGN, F_LOGISTIC */
   const CseModel *cm; /* the programs (rhs_pmask reads rhs_pjac's roots) */
 } Em;
 
@@ -76,24 +80,25 @@ static bool is_temp(const CseProg *p, const Expr *e) {
   return p && e->id < p->n_slot && p->slot[e->id] >= 0;
 }
 
-/* sign (may be NULL): set when the expression calls memc_sign */
+/* used (may be NULL): the bit 1 << fn set for each helper function the
+ * expression calls (memc_sign, memc_logistic: emitted when used) */
 static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define,
-                 bool *sign);
+                 unsigned *used);
 
 static void sub(FILE *fp, const CseProg *p, const Expr *e, int min_prec,
-                bool *sign) {
+                unsigned *used) {
   int pr = is_temp(p, e) ? 6 : c_prec(e);
   if (pr < min_prec) {
     fputc('(', fp);
-    expr(fp, p, e, false, sign);
+    expr(fp, p, e, false, used);
     fputc(')', fp);
   } else {
-    expr(fp, p, e, false, sign);
+    expr(fp, p, e, false, used);
   }
 }
 
 static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define,
-                 bool *sign) {
+                 unsigned *used) {
   static const char *const var_c[] = {
       [V_INDEP] = "t",     [V_STATE] = "y",  [V_PARAM] = "par",
       [V_UNKNOWN] = "unk", [V_END] = "ends", [V_AGG] = "agg",
@@ -118,40 +123,40 @@ static void expr(FILE *fp, const CseProg *p, const Expr *e, bool define,
     int pr = c_prec(e);
     /* right operand of equal precedence keeps its parentheses: floating
      * point addition is not associative */
-    sub(fp, p, e->a, pr, sign);
+    sub(fp, p, e->a, pr, used);
     fprintf(fp, " %c ", ops[e->kind]);
-    sub(fp, p, e->b, pr + 1, sign);
+    sub(fp, p, e->b, pr + 1, used);
     break;
   }
   case E_POW:
     fputs("pow(", fp);
-    expr(fp, p, e->a, false, sign);
+    expr(fp, p, e->a, false, used);
     fputs(", ", fp);
-    expr(fp, p, e->b, false, sign);
+    expr(fp, p, e->b, false, used);
     fputs(")", fp);
     break;
   case E_NEG:
     fputs("-", fp);
-    sub(fp, p, e->a, 5, sign);
+    sub(fp, p, e->a, 5, used);
     break;
   case E_CALL:
-    if (e->fn == F_SIGN && sign)
-      *sign = true;
+    if ((e->fn == F_SIGN || e->fn == F_LOGISTIC) && used)
+      *used |= 1u << e->fn;
     fprintf(fp, "%s(", dag_func_c(e->fn));
-    expr(fp, p, e->a, false, sign);
+    expr(fp, p, e->a, false, used);
     if (e->b) {
       fputs(", ", fp);
-      expr(fp, p, e->b, false, sign);
+      expr(fp, p, e->b, false, used);
     }
     fputs(")", fp);
     break;
   case E_COND:
     fputs("(", fp);
-    sub(fp, p, e->a, 3, sign);
+    sub(fp, p, e->a, 3, used);
     fputs(" > 0.0 ? ", fp);
-    sub(fp, p, e->b, 3, sign);
+    sub(fp, p, e->b, 3, used);
     fputs(" : ", fp);
-    sub(fp, p, e->c, 3, sign);
+    sub(fp, p, e->c, 3, used);
     fputs(")", fp);
     break;
   }
@@ -281,7 +286,7 @@ static void put_temps(Em *E, const CseProg *p, const char *indent) {
   FILE *fp = E->fp;
   for (int i = 0; i < p->n_temp; i++) {
     fprintf(fp, "%sconst double t%d = ", indent, i);
-    expr(fp, p, p->temps[i], true, E->used_sign);
+    expr(fp, p, p->temps[i], true, E->used);
     fputs(";\n", fp);
   }
 }
@@ -332,7 +337,7 @@ static void put_roots(Em *E, const CseProg *p, int from, int count,
       continue;
     bool said = above && above(E, i, indent);
     fprintf(fp, "%s%s[%d] = ", indent, out, i);
-    expr(fp, p, e, false, E->used_sign);
+    expr(fp, p, e, false, E->used);
     fputs(";", fp);
     if (note && !said) {
       fputs(" /* ", fp);
@@ -555,7 +560,7 @@ static void put_block_temps(const Fused *F, int block, const char *indent) {
   for (int i = 0; i < F->p->n_temp; i++)
     if (fused_block(F->grp[F->p->temps[i]->id]) == block) {
       fprintf(fp, "%sconst double t%d = ", indent, i);
-      expr(fp, F->p, F->p->temps[i], true, F->E->used_sign);
+      expr(fp, F->p, F->p->temps[i], true, F->E->used);
       fputs(";\n", fp);
     }
 }
@@ -1301,12 +1306,12 @@ typedef struct Ctx {
   Memc *cc;
   const Model *m;
   const CseModel *cm;
-  bool used_sign;
+  unsigned used; /* the helpers called (Em.used) */
 } Ctx;
 
 /* The problem's functions and tables, its stages (data), the problem. */
 static void put_all(Ctx *c, FILE *fp) {
-  Em E = {c->cc, fp, c->m, 0, &c->used_sign, c->cm};
+  Em E = {c->cc, fp, c->m, 0, &c->used, c->cm};
   put_table(&E, "spec_source", tab_spec_source);
   put_functions(&E, c->cm);
   put_tables(&E);
@@ -1393,12 +1398,21 @@ Emitted *emit_c(Memc *cc, const Model *m, const CseModel *cm) {
       comment_safe(&cc->arena,
                    m->src.path ? m->src.path : "a hand-built model"));
   const char *sign =
-      c.used_sign
+      c.used & 1u << F_SIGN
           ? "\n/* derivative of fabs; +-0 and NaN pass through, as when folded */"
             "\nstatic double memc_sign(double x) {\n"
             "  return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x);\n}\n"
           : "";
+  /* MEMC_LOGISTIC (memc.h), as constant folding computes it */
+  const char *logistic =
+      c.used & 1u << F_LOGISTIC
+          ? "\n/* step's logistic 1/(1 + exp(w)), cut to 0 and 1 beyond |w| > "
+            EMIT_STR(MEMC_LOGISTIC_CUT) " (compiler/memc.h) */"
+            "\nstatic inline double memc_logistic(double w) {\n"
+            "  return " EMIT_STR(MEMC_LOGISTIC(w)) ";\n}\n"
+          : "";
   Emitted *out = arena_alloc(&cc->arena, sizeof *out);
-  out->c_source = arena_printf(&cc->arena, "%s%s%s", head, sign, text);
+  out->c_source =
+      arena_printf(&cc->arena, "%s%s%s%s", head, sign, logistic, text);
   return out;
 }

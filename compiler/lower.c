@@ -482,24 +482,20 @@ static Expr *lower_aggregate(Sema *S, Node *n, AggKind kind, Where w) {
   return lower_add_agg(S, kind, phase, q);
 }
 
-/* step(x, x0, g) = 0.5*(1 + tanh(g*(x - x0))), lowered as the same
- * function in logistic form, 1/(1 + exp(2g*(x0 - x))): one exp where
- * tanh is libm's tanh and, under it, expm1 (issue 10: a third of the
- * libm time of the shipped runs).  Its derivative comes from diff.c's
- * rule for 1/(1 + exp(w)), -s*(1 - s)*w' with 1 - s = 1/(1 + 1/exp(w)):
- * the same exp, no cancellation, and exactly 0 (never NaN) where exp(w)
- * overflows to inf or underflows to 0.  The exponent is exactly -2 times
- * the tanh form's argument ((x0 - x) = -(x - x0) and scaling by 2 are
- * exact), so s differs from 0.5*(1 + tanh(...)) by rounding only: below
- * 1e-16 absolute, and relatively accurate in the tail where s -> 0
- * (which the tanh form rounds to 0).  docs/language.md, docs/compiler.md. */
+/* step(x, x0, g) = 0.5*(1 + tanh(g*(x - x0))) = logistic(2g*(x0 - x)),
+ * logistic(w) = 1/(1 + exp(w)) (memc.h): one exp where libm's tanh calls
+ * expm1, and none beyond |w| > 44 where it is cut to 0 or 1 (issue 10).
+ * Its derivative, -s (1 - s) w' (diff.c), is the node itself: one call
+ * for f and its Jacobian, exactly 0 (never NaN) far from the edge.  The
+ * argument is exactly -2 times the tanh form's ((x0 - x) = -(x - x0),
+ * scaling by 2 is exact), so s differs from 0.5*(1 + tanh(...)) by
+ * rounding: 2.2e-16 at most, and is relatively accurate where it is
+ * small.  docs/language.md, docs/compiler.md. */
 static Expr *lower_step(Sema *S, Expr *x, Expr *x0, Expr *g) {
   Expr *w = bin(S, E_MUL, bin(S, E_MUL, num(S, 2.0), g), bin(S, E_SUB, x0, x));
-  return bin(S, E_DIV, num(S, 1.0),
-             bin(S, E_ADD, num(S, 1.0), dag_call(S->cc, F_EXP, w, NULL)));
+  return dag_call(S->cc, F_LOGISTIC, w, NULL);
 }
 
-/* primary: name '(' args ')' */
 static Expr *lower_call(Sema *S, Node *n, int k, Where w) {
   const char *f = n->name;
   int na = n->args.len;
@@ -671,10 +667,10 @@ static Expr *lower_name(Sema *S, Node *n, int k, bool prime) {
 }
 
 /* `1 - step(x, x0, g)` as written (a collar, a force profile's cut-off):
- * lowered as step(x0, x, g), its exact value 1/(1 + exp(2g*(x - x0))),
- * so the small side of the edge is computed, not left as the rounding
- * residue of 1 - s (and a subtraction is saved).  A rewrite of the
- * lowering, not of simplify.c, whose rules keep every double. */
+ * lowered as step(x0, x, g) = logistic(2g*(x - x0)), its exact value, so
+ * the small side of the edge is computed, not left as the rounding residue
+ * of 1 - s (and a subtraction is saved).  A rewrite of the lowering, not
+ * of simplify.c, whose rules keep every double. */
 static bool is_one_minus_step(Sema *S, const Node *n) {
   const Node *r = n->rhs;
   return n->op == '-' && n->lhs->kind == N_NUM && n->lhs->num == 1.0 &&

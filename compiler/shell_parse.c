@@ -314,7 +314,8 @@ static Expr *call(Parser *P, const char *f, Loc loc) {
     return dag_binary(cc, E_MUL, half, dag_binary(cc, E_SUB, ta, tb));
   }
   for (int fn = 0; fn < F__COUNT; fn++) {
-    if (strcmp(dag_func_name((Func)fn), f) || fn == F_SIGN)
+    if (strcmp(dag_func_name((Func)fn), f) || fn == F_SIGN ||
+        fn == F_LOGISTIC) /* internal: from d abs, from memc's step */
       continue;
     int ar = dag_func_arity((Func)fn);
     if (n != ar) {

@@ -8,6 +8,11 @@
 
 #include "memrt_abi.h"
 
+/* step's logistic 1/(1 + exp(w)), cut to 0 and 1 beyond |w| > 44.0 (compiler/memc.h) */
+static inline double memc_logistic(double w) {
+  return ((w) > 44.0 ? 0.0 : (w) < -44.0 ? 1.0 : 1.0 / (1.0 + exp(w)));
+}
+
 /* the spec, as given to memc */
 static const char spec_source[] =
     "# base_free.mem -- constriction at the base of a whole tubule whose height\n"
@@ -116,30 +121,27 @@ static inline void rhs_fused(int phase, double t, const double *y,
     const double t1 = sin(y[2]);
     const double t2 = 2.0 * par[7];
     const double t3 = t - par[6];
-    const double t4 = exp(t2 * t3);
+    const double t4 = memc_logistic(t2 * t3);
     const double t5 = par[4] - t;
-    const double t6 = exp(t2 * t5);
+    const double t6 = memc_logistic(t2 * t5);
     const double t7 = par[4] - par[5] - t;
-    const double t8 = exp(t2 * t7);
+    const double t8 = memc_logistic(t2 * t7);
     const double t9 = t0 / y[0];
     const double t10 = t1 / y[0];
     const double t11 = 2.0 * y[0];
     const double t12 = pow(y[0], 2.0);
     const double t13 = (t11 * y[3] - t1) / t12;
     const double t14 = y[4] / t12;
-    const double t15 = 1.0 / (1.0 + t4);
-    const double t16 = par[11] * t15 / par[6];
-    const double t17 = -unk[1];
-    const double t18 = 1.0 / (1.0 + t6);
-    const double t19 = 1.0 / (1.0 + t8);
-    const double t20 = t19 - t18;
-    const double t21 = 2.0 * y[3];
-    const double t22 = pow(y[3], 2.0);
-    const double t23 = t22 + y[5];
-    const double t24 = y[3] - t10;
-    const double t25 = t22 + pow(t24, 2.0);
-    const double t26 = -t16;
-    const double t27 = t26 * t1 / y[0];
+    const double t15 = par[11] * t4 / par[6];
+    const double t16 = -unk[1];
+    const double t17 = t8 - t6;
+    const double t18 = 2.0 * y[3];
+    const double t19 = pow(y[3], 2.0);
+    const double t20 = t19 + y[5];
+    const double t21 = y[3] - t10;
+    const double t22 = t19 + pow(t21, 2.0);
+    const double t23 = -t15;
+    const double t24 = t23 * t1 / y[0];
     if (f) {
       /* x' = cos(psi) / x   (line 56) */
       f[0] = t9;
@@ -150,60 +152,60 @@ static inline void rhs_fused(int phase, double t, const double *y,
       /* h' = l / x^2   (line 59) */
       f[3] = t14;
       /* l' = f_ax*cos(psi) + f_p + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 60) */
-      f[4] = t16 * t0 + t17 * t20 + t21 * t23 - t21 * t25;
+      f[4] = t15 * t0 + t16 * t17 + t18 * t20 - t18 * t22;
       /* lam' = -f_ax*sin(psi) / x   (line 61) */
-      f[5] = t27;
+      f[5] = t24;
     }
     if (dfdy || dfdp) {
-      const double t28 = t15 * (1.0 / (1.0 + 1.0 / t4));
-      const double t29 = t19 * (1.0 / (1.0 + 1.0 / t8));
-      const double t30 = t18 * (1.0 / (1.0 + 1.0 / t6));
-      const double t35 = -t2;
-      const double t36 = t29 * t35;
+      const double t25 = t4 * (1.0 - t4);
+      const double t26 = t8 * (1.0 - t8);
+      const double t27 = t6 * (1.0 - t6);
+      const double t32 = -t2;
+      const double t33 = t26 * t32;
       if (dfdy) {
-        const double t31 = -t1;
-        const double t32 = t10 / y[0];
-        const double t33 = 2.0 * t24;
-        const double t34 = par[11] * -(t28 * t2) / par[6];
+        const double t28 = -t1;
+        const double t29 = t10 / y[0];
+        const double t30 = 2.0 * t21;
+        const double t31 = par[11] * -(t25 * t2) / par[6];
         dfdy[1] = dfdy[3] = dfdy[4] = dfdy[5] = dfdy[7] = dfdy[9] = 0.0;
         dfdy[10] = dfdy[11] = dfdy[13] = dfdy[16] = dfdy[17] = dfdy[19] = 0.0;
         dfdy[20] = dfdy[21] = dfdy[23] = dfdy[25] = dfdy[28] = dfdy[31] = 0.0;
         dfdy[33] = dfdy[34] = dfdy[35] = 0.0;
         dfdy[0] = -(t9 / y[0]); /* d x' / d x */
-        dfdy[2] = t31 / y[0]; /* d x' / d psi */
-        dfdy[6] = -t32; /* d y' / d x */
+        dfdy[2] = t28 / y[0]; /* d x' / d psi */
+        dfdy[6] = -t29; /* d y' / d x */
         dfdy[8] = t9; /* d y' / d psi */
-        dfdy[12] = t21 / t12 - t13 * t11 / t12; /* d psi' / d x */
+        dfdy[12] = t18 / t12 - t13 * t11 / t12; /* d psi' / d x */
         dfdy[14] = -t0 / t12; /* d psi' / d psi */
         dfdy[15] = t11 / t12; /* d psi' / d h */
         dfdy[18] = -(t14 * t11 / t12); /* d h' / d x */
         dfdy[22] = 1.0 / t12; /* d h' / d l */
-        dfdy[24] = -(t21 * (t33 * t32)); /* d l' / d x */
-        dfdy[26] = t16 * t31 - t21 * (t33 * -t9); /* d l' / d psi */
-        dfdy[27] = 2.0 * t23 + t21 * t21 - (2.0 * t25 + t21 * (t21 + t33)); /* d l' / d h */
-        dfdy[29] = t21; /* d l' / d lam */
-        dfdy[30] = -(t27 / y[0]); /* d lam' / d x */
-        dfdy[32] = t26 * t0 / y[0]; /* d lam' / d psi */
+        dfdy[24] = -(t18 * (t30 * t29)); /* d l' / d x */
+        dfdy[26] = t15 * t28 - t18 * (t30 * -t9); /* d l' / d psi */
+        dfdy[27] = 2.0 * t20 + t18 * t18 - (2.0 * t22 + t18 * (t18 + t30)); /* d l' / d h */
+        dfdy[29] = t18; /* d l' / d lam */
+        dfdy[30] = -(t24 / y[0]); /* d lam' / d x */
+        dfdy[32] = t23 * t0 / y[0]; /* d lam' / d psi */
         dfdu[0] = dfdu[1] = dfdu[2] = dfdu[3] = dfdu[4] = dfdu[5] = 0.0;
         dfdu[6] = dfdu[7] = dfdu[8] = dfdu[10] = dfdu[11] = 0.0;
-        dfdu[9] = -t20; /* d l' / d p_c */
+        dfdu[9] = -t17; /* d l' / d p_c */
         dfdt[0] = dfdt[1] = dfdt[2] = dfdt[3] = 0.0;
-        dfdt[4] = t34 * t0 + t17 * (t30 * t35 - t36); /* d l' / d alpha */
-        dfdt[5] = -t34 * t1 / y[0]; /* d lam' / d alpha */
+        dfdt[4] = t31 * t0 + t16 * (t27 * t32 - t33); /* d l' / d alpha */
+        dfdt[5] = -t31 * t1 / y[0]; /* d lam' / d alpha */
       }
       if (dfdp) {
-        const double t37 = par[11] * -(t28 * t35) / par[6] - t16 / par[6];
-        const double t38 = par[11] * -(t28 * (2.0 * t3)) / par[6];
-        const double t39 = t15 / par[6];
+        const double t34 = par[11] * -(t25 * t32) / par[6] - t15 / par[6];
+        const double t35 = par[11] * -(t25 * (2.0 * t3)) / par[6];
+        const double t36 = t4 / par[6];
         for (int i = 0; i < 72; i++) dfdp[i] = 0.0;
-        dfdp[52] = t17 * (t30 * t2 - t29 * t2); /* d l' / d a_bp, line 60 */
-        dfdp[53] = t17 * -t36; /* d l' / d a_rad, line 60 */
-        dfdp[54] = t37 * t0; /* d l' / d a_ax, line 60 */
-        dfdp[55] = t38 * t0 + t17 * (t30 * (2.0 * t5) - t29 * (2.0 * t7)); /* d l' / d g, line 60 */
-        dfdp[59] = t39 * t0; /* d l' / d F_a, line 60 */
-        dfdp[66] = -t37 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
-        dfdp[67] = -t38 * t1 / y[0]; /* d lam' / d g, line 61 */
-        dfdp[71] = -t39 * t1 / y[0]; /* d lam' / d F_a, line 61 */
+        dfdp[52] = t16 * (t27 * t2 - t26 * t2); /* d l' / d a_bp, line 60 */
+        dfdp[53] = t16 * -t33; /* d l' / d a_rad, line 60 */
+        dfdp[54] = t34 * t0; /* d l' / d a_ax, line 60 */
+        dfdp[55] = t35 * t0 + t16 * (t27 * (2.0 * t5) - t26 * (2.0 * t7)); /* d l' / d g, line 60 */
+        dfdp[59] = t36 * t0; /* d l' / d F_a, line 60 */
+        dfdp[66] = -t34 * t1 / y[0]; /* d lam' / d a_ax, line 61 */
+        dfdp[67] = -t35 * t1 / y[0]; /* d lam' / d g, line 61 */
+        dfdp[71] = -t36 * t1 / y[0]; /* d lam' / d F_a, line 61 */
       }
     }
     break;
@@ -400,8 +402,8 @@ static void oexpr(int phase, double t, const double *y, const double *par,
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
   const double t0 = 2.0 * par[7];
   q[0] = y[0];
-  q[1] = unk[1] * (1.0 / (1.0 + exp(t0 * (par[4] - par[5] - t))) - 1.0 / (1.0 + exp(t0 * (par[4] - t))));
-  q[2] = par[11] * (1.0 / (1.0 + exp(t0 * (t - par[6])))) / par[6];
+  q[1] = unk[1] * (memc_logistic(t0 * (par[4] - par[5] - t)) - memc_logistic(t0 * (par[4] - t)));
+  q[2] = par[11] * memc_logistic(t0 * (t - par[6])) / par[6];
   q[3] = y[4];
   q[4] = y[2];
   q[5] = y[5];

@@ -8,6 +8,11 @@
 
 #include "memrt_abi.h"
 
+/* step's logistic 1/(1 + exp(w)), cut to 0 and 1 beyond |w| > 44.0 (compiler/memc.h) */
+static inline double memc_logistic(double w) {
+  return ((w) > 44.0 ? 0.0 : (w) < -44.0 ? 1.0 : 1.0 / (1.0 + exp(w)));
+}
+
 /* the spec, as given to memc */
 static const char spec_source[] =
     "# cap.mem -- constriction of a hemispherical tubule cap by a collar at its\n"
@@ -93,19 +98,18 @@ static inline void rhs_fused(int phase, double t, const double *y,
     const double t1 = sin(y[2]);
     const double t2 = 2.0 * par[3];
     const double t3 = t - par[2];
-    const double t4 = exp(t2 * t3);
+    const double t4 = memc_logistic(t2 * t3);
     const double t5 = t0 / y[0];
     const double t6 = t1 / y[0];
     const double t7 = 2.0 * y[0];
     const double t8 = pow(y[0], 2.0);
     const double t9 = (t7 * y[3] - t1) / t8;
     const double t10 = y[4] / t8;
-    const double t11 = 1.0 / (1.0 + t4);
-    const double t12 = 2.0 * y[3];
-    const double t13 = pow(y[3], 2.0);
-    const double t14 = t13 + y[5];
-    const double t15 = y[3] - t6;
-    const double t16 = t13 + pow(t15, 2.0);
+    const double t11 = 2.0 * y[3];
+    const double t12 = pow(y[3], 2.0);
+    const double t13 = t12 + y[5];
+    const double t14 = y[3] - t6;
+    const double t15 = t12 + pow(t14, 2.0);
     if (f) {
       /* x' = cos(psi) / x   (line 38) */
       f[0] = t5;
@@ -116,36 +120,36 @@ static inline void rhs_fused(int phase, double t, const double *y,
       /* h' = l / x^2   (line 41) */
       f[3] = t10;
       /* l' = fn + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 42) */
-      f[4] = unk[0] * t11 + t12 * t14 - t12 * t16;
+      f[4] = unk[0] * t4 + t11 * t13 - t11 * t15;
       /* lam' = 0   (line 43) */
       f[5] = 0.0;
     }
     if (dfdy || dfdp) {
-      const double t17 = t11 * (1.0 / (1.0 + 1.0 / t4));
+      const double t16 = t4 * (1.0 - t4);
       if (dfdy) {
-        const double t18 = t6 / y[0];
-        const double t19 = 2.0 * t15;
+        const double t17 = t6 / y[0];
+        const double t18 = 2.0 * t14;
         dfdy[1] = dfdy[3] = dfdy[4] = dfdy[5] = dfdy[7] = dfdy[9] = 0.0;
         dfdy[10] = dfdy[11] = dfdy[13] = dfdy[16] = dfdy[17] = dfdy[19] = 0.0;
         dfdy[20] = dfdy[21] = dfdy[23] = dfdy[25] = dfdy[28] = dfdy[30] = 0.0;
         dfdy[31] = dfdy[32] = dfdy[33] = dfdy[34] = dfdy[35] = 0.0;
         dfdy[0] = -(t5 / y[0]); /* d x' / d x */
         dfdy[2] = -t1 / y[0]; /* d x' / d psi */
-        dfdy[6] = -t18; /* d y' / d x */
+        dfdy[6] = -t17; /* d y' / d x */
         dfdy[8] = t5; /* d y' / d psi */
-        dfdy[12] = t12 / t8 - t9 * t7 / t8; /* d psi' / d x */
+        dfdy[12] = t11 / t8 - t9 * t7 / t8; /* d psi' / d x */
         dfdy[14] = -t0 / t8; /* d psi' / d psi */
         dfdy[15] = t7 / t8; /* d psi' / d h */
         dfdy[18] = -(t10 * t7 / t8); /* d h' / d x */
         dfdy[22] = 1.0 / t8; /* d h' / d l */
-        dfdy[24] = -(t12 * (t19 * t18)); /* d l' / d x */
-        dfdy[26] = -(t12 * (t19 * -t5)); /* d l' / d psi */
-        dfdy[27] = 2.0 * t14 + t12 * t12 - (2.0 * t16 + t12 * (t12 + t19)); /* d l' / d h */
-        dfdy[29] = t12; /* d l' / d lam */
+        dfdy[24] = -(t11 * (t18 * t17)); /* d l' / d x */
+        dfdy[26] = -(t11 * (t18 * -t5)); /* d l' / d psi */
+        dfdy[27] = 2.0 * t13 + t11 * t11 - (2.0 * t15 + t11 * (t11 + t18)); /* d l' / d h */
+        dfdy[29] = t11; /* d l' / d lam */
         dfdu[0] = dfdu[1] = dfdu[2] = dfdu[3] = dfdu[5] = 0.0;
-        dfdu[4] = t11; /* d l' / d p_c */
+        dfdu[4] = t4; /* d l' / d p_c */
         dfdt[0] = dfdt[1] = dfdt[2] = dfdt[3] = dfdt[5] = 0.0;
-        dfdt[4] = unk[0] * -(t17 * t2); /* d l' / d alpha */
+        dfdt[4] = unk[0] * -(t16 * t2); /* d l' / d alpha */
       }
       if (dfdp) {
         dfdp[0] = dfdp[1] = dfdp[2] = dfdp[3] = dfdp[4] = dfdp[5] = 0.0;
@@ -154,8 +158,8 @@ static inline void rhs_fused(int phase, double t, const double *y,
         dfdp[18] = dfdp[19] = dfdp[20] = dfdp[21] = dfdp[22] = dfdp[23] = 0.0;
         dfdp[24] = dfdp[25] = dfdp[28] = dfdp[29] = dfdp[30] = dfdp[31] = 0.0;
         dfdp[32] = dfdp[33] = dfdp[34] = dfdp[35] = 0.0;
-        dfdp[26] = unk[0] * -(t17 * -t2); /* d l' / d a_c, line 42 */
-        dfdp[27] = unk[0] * -(t17 * (2.0 * t3)); /* d l' / d g, line 42 */
+        dfdp[26] = unk[0] * -(t16 * -t2); /* d l' / d a_c, line 42 */
+        dfdp[27] = unk[0] * -(t16 * (2.0 * t3)); /* d l' / d g, line 42 */
       }
     }
     break;
@@ -276,7 +280,7 @@ static void oexpr(int phase, double t, const double *y, const double *par,
                   const double *unk, double *q) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
   q[0] = y[0];
-  q[1] = unk[0] * (1.0 / (1.0 + exp(2.0 * par[3] * (t - par[2]))));
+  q[1] = unk[0] * memc_logistic(2.0 * par[3] * (t - par[2]));
   q[2] = y[5];
   q[3] = pow(y[3], 2.0);
   q[4] = y[1];

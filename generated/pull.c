@@ -8,6 +8,11 @@
 
 #include "memrt_abi.h"
 
+/* step's logistic 1/(1 + exp(w)), cut to 0 and 1 beyond |w| > 44.0 (compiler/memc.h) */
+static inline double memc_logistic(double w) {
+  return ((w) > 44.0 ? 0.0 : (w) < -44.0 ? 1.0 : 1.0 / (1.0 + exp(w)));
+}
+
 /* the spec, as given to memc */
 static const char spec_source[] =
     "# pull.mem -- a tether pulled out of a flat circular membrane patch\n"
@@ -88,22 +93,21 @@ static inline void rhs_fused(int phase, double t, const double *y,
     const double t1 = sin(y[2]);
     const double t2 = 2.0 * par[5];
     const double t3 = t - par[4];
-    const double t4 = exp(t2 * t3);
+    const double t4 = memc_logistic(t2 * t3);
     const double t5 = t0 / y[0];
     const double t6 = t1 / y[0];
     const double t7 = 2.0 * y[0];
     const double t8 = pow(y[0], 2.0);
     const double t9 = (t7 * y[3] - t1) / t8;
     const double t10 = y[4] / t8;
-    const double t11 = 1.0 / (1.0 + t4);
-    const double t12 = unk[0] * t11 / par[4];
-    const double t13 = 2.0 * y[3];
-    const double t14 = pow(y[3], 2.0);
-    const double t15 = t14 + y[5];
-    const double t16 = y[3] - t6;
-    const double t17 = t14 + pow(t16, 2.0);
-    const double t18 = -t12;
-    const double t19 = t18 * t1 / y[0];
+    const double t11 = unk[0] * t4 / par[4];
+    const double t12 = 2.0 * y[3];
+    const double t13 = pow(y[3], 2.0);
+    const double t14 = t13 + y[5];
+    const double t15 = y[3] - t6;
+    const double t16 = t13 + pow(t15, 2.0);
+    const double t17 = -t11;
+    const double t18 = t17 * t1 / y[0];
     if (f) {
       /* x' = cos(psi) / x   (line 40) */
       f[0] = t5;
@@ -114,52 +118,52 @@ static inline void rhs_fused(int phase, double t, const double *y,
       /* h' = l / x^2   (line 43) */
       f[3] = t10;
       /* l' = f*cos(psi) + 2*h*(h^2 + lam) - 2*h*(h^2 + (h - sin(psi)/x)^2)   (line 44) */
-      f[4] = t12 * t0 + t13 * t15 - t13 * t17;
+      f[4] = t11 * t0 + t12 * t14 - t12 * t16;
       /* lam' = -f*sin(psi) / x   (line 45) */
-      f[5] = t19;
+      f[5] = t18;
     }
     if (dfdy || dfdp) {
-      const double t20 = t11 * (1.0 / (1.0 + 1.0 / t4));
+      const double t19 = t4 * (1.0 - t4);
       if (dfdy) {
-        const double t21 = -t1;
-        const double t22 = t6 / y[0];
-        const double t23 = 2.0 * t16;
-        const double t24 = t11 / par[4];
-        const double t25 = unk[0] * -(t20 * t2) / par[4];
+        const double t20 = -t1;
+        const double t21 = t6 / y[0];
+        const double t22 = 2.0 * t15;
+        const double t23 = t4 / par[4];
+        const double t24 = unk[0] * -(t19 * t2) / par[4];
         dfdy[1] = dfdy[3] = dfdy[4] = dfdy[5] = dfdy[7] = dfdy[9] = 0.0;
         dfdy[10] = dfdy[11] = dfdy[13] = dfdy[16] = dfdy[17] = dfdy[19] = 0.0;
         dfdy[20] = dfdy[21] = dfdy[23] = dfdy[25] = dfdy[28] = dfdy[31] = 0.0;
         dfdy[33] = dfdy[34] = dfdy[35] = 0.0;
         dfdy[0] = -(t5 / y[0]); /* d x' / d x */
-        dfdy[2] = t21 / y[0]; /* d x' / d psi */
-        dfdy[6] = -t22; /* d y' / d x */
+        dfdy[2] = t20 / y[0]; /* d x' / d psi */
+        dfdy[6] = -t21; /* d y' / d x */
         dfdy[8] = t5; /* d y' / d psi */
-        dfdy[12] = t13 / t8 - t9 * t7 / t8; /* d psi' / d x */
+        dfdy[12] = t12 / t8 - t9 * t7 / t8; /* d psi' / d x */
         dfdy[14] = -t0 / t8; /* d psi' / d psi */
         dfdy[15] = t7 / t8; /* d psi' / d h */
         dfdy[18] = -(t10 * t7 / t8); /* d h' / d x */
         dfdy[22] = 1.0 / t8; /* d h' / d l */
-        dfdy[24] = -(t13 * (t23 * t22)); /* d l' / d x */
-        dfdy[26] = t12 * t21 - t13 * (t23 * -t5); /* d l' / d psi */
-        dfdy[27] = 2.0 * t15 + t13 * t13 - (2.0 * t17 + t13 * (t13 + t23)); /* d l' / d h */
-        dfdy[29] = t13; /* d l' / d lam */
-        dfdy[30] = -(t19 / y[0]); /* d lam' / d x */
-        dfdy[32] = t18 * t0 / y[0]; /* d lam' / d psi */
+        dfdy[24] = -(t12 * (t22 * t21)); /* d l' / d x */
+        dfdy[26] = t11 * t20 - t12 * (t22 * -t5); /* d l' / d psi */
+        dfdy[27] = 2.0 * t14 + t12 * t12 - (2.0 * t16 + t12 * (t12 + t22)); /* d l' / d h */
+        dfdy[29] = t12; /* d l' / d lam */
+        dfdy[30] = -(t18 / y[0]); /* d lam' / d x */
+        dfdy[32] = t17 * t0 / y[0]; /* d lam' / d psi */
         dfdu[0] = dfdu[1] = dfdu[2] = dfdu[3] = 0.0;
-        dfdu[4] = t24 * t0; /* d l' / d A */
-        dfdu[5] = -t24 * t1 / y[0]; /* d lam' / d A */
+        dfdu[4] = t23 * t0; /* d l' / d A */
+        dfdu[5] = -t23 * t1 / y[0]; /* d lam' / d A */
         dfdt[0] = dfdt[1] = dfdt[2] = dfdt[3] = 0.0;
-        dfdt[4] = t25 * t0; /* d l' / d alpha */
-        dfdt[5] = -t25 * t1 / y[0]; /* d lam' / d alpha */
+        dfdt[4] = t24 * t0; /* d l' / d alpha */
+        dfdt[5] = -t24 * t1 / y[0]; /* d lam' / d alpha */
       }
       if (dfdp) {
-        const double t26 = unk[0] * -(t20 * -t2) / par[4] - t12 / par[4];
-        const double t27 = unk[0] * -(t20 * (2.0 * t3)) / par[4];
+        const double t25 = unk[0] * -(t19 * -t2) / par[4] - t11 / par[4];
+        const double t26 = unk[0] * -(t19 * (2.0 * t3)) / par[4];
         for (int i = 0; i < 48; i++) dfdp[i] = 0.0;
-        dfdp[36] = t26 * t0; /* d l' / d a_F, line 44 */
-        dfdp[37] = t27 * t0; /* d l' / d g, line 44 */
-        dfdp[44] = -t26 * t1 / y[0]; /* d lam' / d a_F, line 45 */
-        dfdp[45] = -t27 * t1 / y[0]; /* d lam' / d g, line 45 */
+        dfdp[36] = t25 * t0; /* d l' / d a_F, line 44 */
+        dfdp[37] = t26 * t0; /* d l' / d g, line 44 */
+        dfdp[44] = -t25 * t1 / y[0]; /* d lam' / d a_F, line 45 */
+        dfdp[45] = -t26 * t1 / y[0]; /* d lam' / d g, line 45 */
       }
     }
     break;
@@ -289,7 +293,7 @@ static void guess(int phase, double t, const double *par,
 static void oexpr(int phase, double t, const double *y, const double *par,
                   const double *unk, double *q) {
   (void)phase; (void)t; (void)y; (void)par; (void)unk; (void)q;
-  q[0] = unk[0] * (1.0 / (1.0 + exp(2.0 * par[5] * (t - par[4])))) / par[4];
+  q[0] = unk[0] * memc_logistic(2.0 * par[5] * (t - par[4])) / par[4];
   q[1] = y[4];
   q[2] = y[2];
   q[3] = y[0];

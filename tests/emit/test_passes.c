@@ -73,6 +73,7 @@ static double eval(const Expr *e, const double *y) {
     case F_ACOSH: return acosh(a);
     case F_ATANH: return atanh(a);
     case F_SIGN: return a > 0 ? 1.0 : a < 0 ? -1.0 : a;
+    case F_LOGISTIC: return a > 44.0 ? 0.0 : a < -44.0 ? 1.0 : 1.0 / (1.0 + exp(a));
     case F__COUNT: break;
     }
   }

@@ -6,15 +6,17 @@
  * the DAG (the semantics of the emitted C).  Asserted:
  *   - values and derivatives (in the state, in g and in x0) against closed
  *     forms evaluated in long double, 0.5 e^x / cosh x and g / (2 cosh^2 x),
- *     RELATIVELY over x = g (u - x0) in [-40, 40]: both tails of s, of
- *     1 - s and of the derivative are computed, not rounding residues (the
- *     tanh form's 1 - tanh^2 is 0 beyond |x| ~ 19 and fails this);
+ *     over x = g (u - x0) in [-40, 40]: values relatively (both tails of
+ *     s and of 1 - s are computed, not rounding residues: 0.5 (1 + tanh x)
+ *     is 0 below x = -19 and fails this) up to the cut |x| = 22, exactly 0
+ *     or 1 beyond; derivatives within 8e-16 of their peak everywhere and
+ *     relatively where the value is small;
  *   - s within 2.5e-16 absolute of the old lowering 0.5 (1 + tanh x);
  *   - no overflow: at |x| = 400 and 1e6, both signs, and with g = 1e4 and
  *     g = 1e6, every value is 0 or 1 as the sign says and every derivative
  *     exactly 0, never NaN or inf;
- *   - one exp per step: f and all its derivatives in a row reach one exp
- *     node (CSE emits one call per distinct node) and no tanh.
+ *   - one exp per step: f and all its derivatives in a row reach one
+ *     logistic node (CSE emits one call per distinct node) and no tanh.
  */
 #include "memc.h"
 
@@ -98,38 +100,60 @@ static double rel(double got, long double want) {
   return want == 0 ? fabs(got) : (double)fabsl((got - want) / want);
 }
 
-/* x in [-40, 40] with g = 1, x0 = 0 (x = u) and with g = 20, x0 = 0.3
- * (u = x0 + x/g, the collar's sharpness): relative errors against long
- * double closed forms */
+static void worse(double *w, double e) {
+  if (e > *w)
+    *w = e;
+}
+
+/* x = g (u - x0) in [-40, 40] with g = 1, x0 = 0 (x = u) and with g = 20,
+ * x0 = 0.3 (u = x0 + x/g, the collar's sharpness), against long double
+ * closed forms:
+ *   values: relative error where |x| <= 22 (both tails of s and of 1 - s
+ *     computed), beyond it exactly 0 or 1 and at most 7.8e-20 off (the
+ *     cut |w| = 2|x| > 44);
+ *   derivatives: absolute error against their peak (g/2 for d/du), and
+ *     relative error on the side where the value is small (where 1 - s is
+ *     about 1; on the other side 1 - s is a difference, accurate to half
+ *     an ulp of 1 like the tanh form's 1 - tanh^2). */
 static void test_accuracy(const Model *m, const Derivs *d) {
   static const double gs[][2] = {{1.0, 0.0}, {20.0, 0.3}};
   for (int k = 0; k < 2; k++) {
     double g = gs[k][0], x0 = gs[k][1], par[NP] = {g, x0};
-    double worst_s = 0, worst_c = 0, worst_d = 0, worst_p = 0, worst_tanh = 0;
-    double worst_w = 0, worst_wd = 0, at_s = 0, at_c = 0, at_d = 0;
+    double w_rel = 0, w_cut = 0, w_dpeak = 0, w_drel = 0, w_tanh = 0;
+    double w_win = 0, w_wind = 0;
     for (int i = -4000; i <= 4000; i++) {
       double u = x0 + (i / 100.0) / g;
       double y[NS] = {u, 0, 0};
       /* the closed forms at the argument as rounded in double, which the
        * lowering negates and doubles exactly (the rounding of g (u - x0)
        * is the condition of the problem, |x| ulps, not the lowering's) */
-      long double x = g * (u - x0);
+      long double x = g * (u - x0), ug = u - x0;
       long double ch = coshl(x), s = 0.5L * expl(x) / ch,
                   c = 0.5L * expl(-x) / ch, ds = 0.5L / (ch * ch); /* d/dx */
       Row r = row(m, d, 0, y, par), rc = row(m, d, 1, y, par);
-      double e;
-      if ((e = rel(r.f, s)) > worst_s) worst_s = e, at_s = (double)x;
-      if ((e = rel(rc.f, c)) > worst_c) worst_c = e, at_c = (double)x;
-      if ((e = rel(r.du, g * ds)) > worst_d) worst_d = e, at_d = (double)x;
-      if ((e = rel(rc.du, -g * ds)) > worst_d) worst_d = e, at_d = (double)x;
-      /* d/dg = (u - x0) s'(x), d/dx0 = -g s'(x) */
-      long double ug = u - x0;
-      if (ug != 0 && (e = rel(r.dg, ug * ds)) > worst_p) worst_p = e;
-      if ((e = rel(r.dx0, -g * ds)) > worst_p) worst_p = e;
-      if (ug != 0 && (e = rel(rc.dg, -ug * ds)) > worst_p) worst_p = e;
-      if ((e = rel(rc.dx0, g * ds)) > worst_p) worst_p = e;
+      if (fabsl(x) <= 22) {
+        worse(&w_rel, rel(r.f, s));
+        worse(&w_rel, rel(rc.f, c));
+      } else {
+        bool zero_one = (r.f == 0 || r.f == 1) && rc.f == 1 - r.f;
+        worse(&w_cut, zero_one ? (double)fabsl(r.f - s) : 1.0);
+      }
+      /* d/du = g s'(x), d/dg = (u - x0) s'(x), d/dx0 = -g s'(x); the
+       * complement's are the negatives; the peak of s' is 1/2 */
+      long double want[4] = {g * ds, ug * ds, -g * ds, 0};
+      long double peak[3] = {0.5L * g, 0.5L * fabsl(ug), 0.5L * g};
+      double got[2][3] = {{r.du, r.dg, r.dx0}, {rc.du, rc.dg, rc.dx0}};
+      for (int q = 0; q < 3; q++)
+        for (int sg = 0; sg < 2; sg++) {
+          long double wq = sg ? -want[q] : want[q];
+          if (peak[q] > 0)
+            worse(&w_dpeak, (double)(fabsl(got[sg][q] - wq) / peak[q]));
+          bool small = sg ? x >= 0 : x <= 0; /* s resp. 1 - s <= 1/2 */
+          if (small && fabsl(x) <= 22 && wq != 0)
+            worse(&w_drel, rel(got[sg][q], wq));
+        }
       double old = 0.5 * (1.0 + tanh(g * (u - x0)));
-      if ((e = fabs(r.f - old)) > worst_tanh) worst_tanh = e;
+      worse(&w_tanh, fabs(r.f - old));
       /* window(u, x0, x0 + 2, g) = s(x) - s(x - 2g): absolute, it is
        * a difference of two steps near 1 above x0 + 2 */
       long double x1 = g * (u - (x0 + 2.0));
@@ -137,34 +161,35 @@ static void test_accuracy(const Model *m, const Derivs *d) {
       long double wv = 0.5L * (tanhl(x) - tanhl(x1));
       long double wd = g * (0.5L / (ch * ch) - 0.5L / (ch1 * ch1));
       Row rw = row(m, d, 2, y, par);
-      if ((e = (double)fabsl(rw.f - wv)) > worst_w) worst_w = e;
-      if ((e = (double)fabsl((rw.du - wd) / g)) > worst_wd) worst_wd = e;
+      worse(&w_win, (double)fabsl(rw.f - wv));
+      worse(&w_wind, (double)fabsl((rw.du - wd) / (0.5L * g)));
     }
-    printf("g=%g: max rel err s %.3g (x=%g), 1-s %.3g (x=%g), ds/du %.3g "
-           "(x=%g), ds/dp %.3g; |s - 0.5(1+tanh)| %.3g; window abs %.3g, "
-           "its derivative/g %.3g\n",
-           g, worst_s, at_s, worst_c, at_c, worst_d, at_d, worst_p,
-           worst_tanh, worst_w, worst_wd);
-    CHECK(worst_s <= 4e-16, "step: relative error %g > 4e-16 (x = %g)",
-          worst_s, at_s);
-    CHECK(worst_c <= 4e-16, "1 - step: relative error %g > 4e-16 (x = %g)",
-          worst_c, at_c);
-    CHECK(worst_d <= 8e-16, "d step/du: relative error %g > 8e-16 (x = %g)",
-          worst_d, at_d);
-    CHECK(worst_p <= 8e-16, "d step/d(g, x0): relative error %g > 8e-16",
-          worst_p);
-    CHECK(worst_tanh <= 2.5e-16, "|step - 0.5(1 + tanh)| = %g > 2.5e-16",
-          worst_tanh);
-    CHECK(worst_w <= 4.5e-16, "window: absolute error %g > 4.5e-16",
-          worst_w);
-    CHECK(worst_wd <= 3e-16, "d window/du: absolute error/g %g > 3e-16",
-          worst_wd);
+    printf("g=%g: values rel err %.3g (|x| <= 22), cut %.3g (|x| > 22); "
+           "derivatives err/peak %.3g, rel err (small side) %.3g; "
+           "|s - 0.5(1+tanh)| %.3g; window abs %.3g, derivative/peak %.3g\n",
+           g, w_rel, w_cut, w_dpeak, w_drel, w_tanh, w_win, w_wind);
+    CHECK(w_rel <= 4e-16, "step, 1 - step: relative error %g > 4e-16",
+          w_rel);
+    CHECK(w_cut <= 8e-20, "step, 1 - step beyond |x| = 22: %g from the "
+          "closed form, want 0 or 1 within 8e-20", w_cut);
+    /* where s -> 1, 1/(1 + exp(w)) is off by up to 1.5 ulps of 1 (the
+     * rounding of 1 + exp(w), of the quotient): 1 - s by 1.7e-16, the
+     * derivative 2g s (1 - s) by 4 x 1.7e-16 of its peak g/2 */
+    CHECK(w_dpeak <= 8e-16, "derivatives: error %g of their peak > 8e-16",
+          w_dpeak);
+    CHECK(w_drel <= 8e-16, "derivatives: relative error %g > 8e-16 where "
+          "the value is small", w_drel);
+    CHECK(w_tanh <= 2.5e-16, "|step - 0.5(1 + tanh)| = %g > 2.5e-16",
+          w_tanh);
+    CHECK(w_win <= 4.5e-16, "window: absolute error %g > 4.5e-16", w_win);
+    CHECK(w_wind <= 1.5e-15, "d window/du: error %g of the peak > 1.5e-15 "
+          "(two steps' 8e-16)", w_wind);
   }
 }
 
-/* |g (u - x0)| = 400 and 1e6, both signs, by u and by g: exp(w) is inf
- * or 0; values exactly 0 or 1, derivatives exactly 0 (the true ones are
- * below 1e-340), nothing NaN */
+/* |g (u - x0)| = 400 and 1e6, both signs, by u and by g, where exp(w)
+ * would be inf or 0: values exactly 0 or 1, derivatives exactly 0 (the
+ * true ones are below 1e-340), nothing NaN */
 static void test_overflow(const Model *m, const Derivs *d) {
   static const double cases[][3] = { /* g, x0, u */
       {1, 0, 400},   {1, 0, -400},    {1, 0, 1e6},     {1, 0, -1e6},
@@ -191,13 +216,14 @@ static void test_overflow(const Model *m, const Derivs *d) {
   }
 }
 
-/* one exp per step, shared by f and every derivative of the row; no tanh */
+/* one logistic (one exp) per step, shared by f and every derivative of
+ * the row (CSE emits one call per distinct node); no tanh, no bare exp */
 static void test_one_exp(Memc *cc, const Model *m, const Derivs *d) {
   static const int want[NS] = {1, 1, 2}; /* window: two steps */
   int n = dag_count(cc);
-  unsigned char *seen = calloc((size_t)n, 1), *tseen = calloc((size_t)n, 1);
-  int all = 0;
+  unsigned char *seen = calloc((size_t)n, 1), *other = calloc((size_t)n, 1);
   unsigned char *aseen = calloc((size_t)n, 1);
+  int all = 0;
   for (int i = 0; i < NS; i++) {
     memset(seen, 0, (size_t)n);
     Expr *roots[1 + NS + 1 + NP];
@@ -208,20 +234,23 @@ static void test_one_exp(Memc *cc, const Model *m, const Derivs *d) {
     roots[nr++] = d->dfdt[i];
     for (int q = 0; q < NP; q++)
       roots[nr++] = d->dfdp[i * NP + q];
-    int ne = 0, nt = 0;
+    int nl = 0, nt = 0, ne = 0;
     for (int r = 0; r < nr; r++) {
-      ne += count_calls(roots[r], F_EXP, seen);
-      nt += count_calls(roots[r], F_TANH, tseen);
-      all += count_calls(roots[r], F_EXP, aseen);
+      nl += count_calls(roots[r], F_LOGISTIC, seen);
+      all += count_calls(roots[r], F_LOGISTIC, aseen);
+      memset(other, 0, (size_t)n);
+      nt += count_calls(roots[r], F_TANH, other);
+      memset(other, 0, (size_t)n);
+      ne += count_calls(roots[r], F_EXP, other);
     }
-    CHECK(ne == want[i] && nt == 0,
-          "row %d: f and its derivatives reach %d exp (want %d), %d tanh", i,
-          ne, want[i], nt);
+    CHECK(nl == want[i] && nt == 0 && ne == 0,
+          "row %d: f and its derivatives reach %d logistic (want %d), %d "
+          "tanh, %d exp", i, nl, want[i], nt, ne);
   }
-  /* u' and window share step(u, x0, g); 1 - step has its own exponent */
-  CHECK(all == 3, "the three rows reach %d distinct exp, want 3", all);
+  /* u' and window share step(u, x0, g); 1 - step has its own argument */
+  CHECK(all == 3, "the three rows reach %d distinct logistic, want 3", all);
   free(seen);
-  free(tseen);
+  free(other);
   free(aseen);
 }
 
