@@ -292,6 +292,12 @@ static void test_diff(void) {
              dv(one, mul(fn(F_SQRT, add(x, one)), fn(F_SQRT, add(x, N(3.0))))),
              "acosh(x + 2)");
   check_diff(fn(F_ATANH, x), dv(one, mul(sub(one, x), add(one, x))), "atanh");
+  /* logistic(3x) = 1/(1 + exp(3x)): -3 exp(3x)/(1 + exp(3x))^2, written
+   * as -(3/4)/cosh^2(3x/2) */
+  check_diff(fn(F_LOGISTIC, mul(N(3.0), x)),
+             dag_neg(cc, dv(N(0.75), mul(fn(F_COSH, mul(N(1.5), x)),
+                                         fn(F_COSH, mul(N(1.5), x))))),
+             "logistic(3x)");
   check_diff(dag_call(cc, F_ATAN2, x, y), dv(y, add(mul(x, x), mul(y, y))),
              "atan2(x, y) in x");
   check_diff(dag_call(cc, F_ATAN2, y, x),
