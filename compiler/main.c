@@ -292,8 +292,9 @@ int drv_compile(Arena *A, const char *c_path, const char *exe_path) {
   static const char *const extra[] = {MEMC_EXTRA_FLAGS NULL};
   static const char *const libs[] = {MEMC_LINK_LIBS, NULL};
   /* -O1, not -O2: the generated kernels (right-hand sides, Jacobians)
-   * are a few percent of a run (tubule: +2.4% instructions at -O1), and
-   * -O2 costs a quarter more compile time (docs/performance.md). */
+   * are a few percent of a run, and -O2 buys nothing there (measured
+   * again with step's logistic form: +0.3 to +0.8% instructions, the
+   * same CPU) for a third more compile time (docs/performance.md). */
   static const char *const warn[] = {
       "-std=c11", "-O1", "-pipe", "-Wall", "-Wextra", "-Wshadow",
       "-Wmissing-prototypes",
