@@ -1,6 +1,6 @@
 /*
  * test_step.c -- step(x, x0, g), 1 - step(...) and window(...) as the
- * front end lowers them (lower.c: the logistic 1/(1 + exp(w))) and diff.c
+ * front end lowers them (lower.c: logistic(w) = 1/(1 + exp(w))) and diff.c
  * differentiates them, through the whole front end (parse, check, diff,
  * simplify) on a spec held here, evaluated by a reference interpreter of
  * the DAG (the semantics of the emitted C).  Asserted:
@@ -8,7 +8,7 @@
  *     forms evaluated in long double, 0.5 e^x / cosh x and g / (2 cosh^2 x),
  *     over x = g (u - x0) in [-40, 40]: values relatively (both tails of
  *     s and of 1 - s are computed, not rounding residues: 0.5 (1 + tanh x)
- *     is 0 below x = -19 and fails this) up to the cut |x| = 22, exactly 0
+ *     is 0 below x ~ -19 and fails this) up to the cut |x| = 22, exactly 0
  *     or 1 beyond; derivatives within 8e-16 of their peak everywhere and
  *     relatively where the value is small;
  *   - s within 2.5e-16 absolute of the old lowering 0.5 (1 + tanh x);
