@@ -131,6 +131,14 @@ static Expr *d_atanh(Diff *D, Expr *e, Expr *da, Expr *db) {
   Expr *a = e->a;
   return da ? dvd(D, da, sub(D, num(D, 1.0), mul(D, a, a))) : NULL;
 }
+/* logistic(w) = 1/(1 + exp(w)) (step's lowering): -s (1 - s) w', the
+ * node s itself and no second libm call, so f and its Jacobian share one
+ * exp (through CSE).  Exactly +-0 where s is cut to 0 or 1, never the NaN
+ * the quotient rule's exp(w)/(1 + exp(w))^2 gives once exp overflows. */
+static Expr *d_logistic(Diff *D, Expr *e, Expr *da, Expr *db) {
+  (void)db;
+  return da ? neg(D, mul(D, mul(D, e, sub(D, num(D, 1.0), e)), da)) : NULL;
+}
 /* piecewise constant; the jump at 0 has no derivative */
 static Expr *d_sign(Diff *D, Expr *e, Expr *da, Expr *db) {
   (void)D, (void)e, (void)da, (void)db;
