@@ -36,10 +36,16 @@
  * pass over the pivot row, and the border size k is a constant of the
  * code for k = 1..3 (factor, band_solve); every entry gets the same
  * operations in the same order as row by row.
+ * An exactly zero pivot in one of the last ABD_TAIL band columns (the
+ * tether's flat start: the states' band block is singular in its last
+ * column, only the unknowns' columns make M regular) stops the band
+ * elimination there: the remaining band rows and columns join the border
+ * in a dense matrix of size nt + k (the tail, tail_factor), factored by
+ * dense LU with partial pivoting instead of the Schur complement alone.
  * The pattern does not fit (mrt_abd_fits() == 0) when more rows are wide
  * than there are border columns, or the band would be wider than a few
- * typical rows.  The numbers do not suit when a band pivot is zero (the
- * band block is singular although M may not be: the tether's flat start)
+ * typical rows.  The numbers do not suit when a band pivot is zero before
+ * the tail (the band block is singular although M may not be) or tiny,
  * or the Schur complement exceeds ABD_MAX_GROWTH times the largest entry
  * of B, C, D and the pivots (a nearly singular band block, whose error
  * the Schur complement would carry).  In both cases setup hands the
@@ -88,6 +94,9 @@
 /* largest max |S| / max |M| accepted: beyond, the band block is nearly
  * singular and the Schur complement carries its error */
 #define ABD_MAX_GROWTH 1e9
+/* most trailing band columns an exactly zero pivot may move into the
+ * dense part (the tail; see factor_k) */
+#define ABD_TAIL 8
 
 typedef struct abd {
   SUNLinearSolver fb; /* fallback (not owned), may be NULL */
@@ -131,6 +140,13 @@ typedef struct abd {
   sunindextype *piv;    /* [nb] band interchanges */
   sunindextype *ilast;  /* [nb] last position with a row reaching column j */
   int spiv[ABD_KMAX];   /* Schur interchanges */
+  /* the tail: with nt > 0, the band elimination stopped at an exactly
+   * zero pivot in column nb0 = nb - nt, and the last nt band rows and
+   * columns joined the border in the dense matrix Sx [(nt+k)^2] (its LU,
+   * interchanges txpiv) instead of Sd */
+  sunindextype nt, nb0;
+  double *Sx;
+  int txpiv[ABD_KMAX + ABD_TAIL];
   double *wv;           /* [nx] solve work */
 } abd;
 
@@ -389,14 +405,16 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
     size_t nB = (size_t)nb * (size_t)k + (size_t)k * (size_t)k;
     size_t nL = (size_t)nb * (size_t)kl;
     /* U | Cr | Bc | Sd in one block */
-    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU + nC + nB + nL + (size_t)nb,
-                 sizeof(double)))
+    const size_t nX = ((size_t)k + ABD_TAIL) * ((size_t)k + ABD_TAIL);
+    if (grow_arr(a, (void **)&a->U, &a->cap_U,
+                 nU + nC + nB + nL + (size_t)nb + nX, sizeof(double)))
       return 1;
     a->Cr = a->U + nU;
     a->Bc = a->Cr + nC;
     a->Sd = a->Bc + (size_t)nb * (size_t)k;
     a->ML = a->Sd + (size_t)k * (size_t)k;
     a->Dinv = a->ML + nL;
+    a->Sx = a->Dinv + nb;
     /* each entry's place in the block: the scatter is one indexed store */
     for (i = 0; i < nx; i++) {
       const sunindextype p = a->pos[i];
@@ -519,13 +537,108 @@ static inline void border_axpy(double *restrict y, const double *restrict x,
   }
 }
 
+/* The tail: the band elimination stopped at column nb0 = nb - nt (an
+ * exactly zero pivot there).  The last nt band rows and columns, as the
+ * elimination left them, and the border make the dense matrix
+ *     Sx = [ U(nb0.., nb0..)   Bc(nb0..)  ]      (nt + k square)
+ *          [ Cr(.., nb0..)     Sd         ]
+ * (the Schur complement of the band block's first nb0 columns), factored
+ * by dense LU with partial pivoting; *sign takes its interchanges and
+ * pivots' signs.  1 when Sx is singular or grew beyond ABD_MAX_GROWTH. */
+static int tail_factor(abd *a, sunindextype k, double mmax, int *sign) {
+  const sunindextype nb = a->nb, kl = a->kl, w = a->w, nt = a->nt;
+  const sunindextype nb0 = nb - nt, m = nt + k;
+  double *X = a->Sx, smax = 0.0;
+  sunindextype i, j, u;
+  for (i = 0; i < nt; i++) {
+    const double *Ui = a->U + (size_t)(nb0 + i) * w - (nb0 + i - kl);
+    for (j = 0; j < nt; j++) {
+      /* stored columns of position p: p - kl .. p - kl + w - 1 */
+      const sunindextype c = nb0 + j, p = nb0 + i;
+      X[(size_t)i * m + j] = c >= p - kl && c < p - kl + w ? Ui[c] : 0.0;
+    }
+    for (u = 0; u < k; u++)
+      X[(size_t)i * m + nt + u] = a->Bc[(size_t)(nb0 + i) * k + u];
+  }
+  for (i = 0; i < k; i++) {
+    for (j = 0; j < nt; j++)
+      X[(size_t)(nt + i) * m + j] = a->Cr[(size_t)i * nb + nb0 + j];
+    for (u = 0; u < k; u++)
+      X[(size_t)(nt + i) * m + nt + u] = a->Sd[(size_t)i * k + u];
+  }
+  for (i = 0; i < m * m; i++) {
+    if (!isfinite(X[i]))
+      return 1;
+    if (fabs(X[i]) > smax)
+      smax = fabs(X[i]);
+  }
+  a->growth = mmax > 0.0 ? smax / mmax : 0.0;
+  if (!(a->growth <= ABD_MAX_GROWTH))
+    return 1;
+  for (j = 0; j < m; j++) {
+    sunindextype p = j;
+    double amax = 0.0, d;
+    for (i = j; i < m; i++)
+      if (fabs(X[(size_t)i * m + j]) > amax) {
+        amax = fabs(X[(size_t)i * m + j]);
+        p = i;
+      }
+    if (!(amax > 0.0) || !(amax < HUGE_VAL) ||
+        !(amax > 16.0 * DBL_EPSILON * DBL_EPSILON * smax))
+      return 1;
+    a->txpiv[j] = (int)p;
+    if (p != j) {
+      for (u = 0; u < m; u++) {
+        double t = X[(size_t)j * m + u];
+        X[(size_t)j * m + u] = X[(size_t)p * m + u];
+        X[(size_t)p * m + u] = t;
+      }
+      *sign = -*sign;
+    }
+    d = X[(size_t)j * m + j];
+    if (d < 0.0)
+      *sign = -*sign;
+    for (i = j + 1; i < m; i++) {
+      double l = X[(size_t)i * m + j] / d;
+      X[(size_t)i * m + j] = l;
+      if (l != 0.0)
+        for (u = j + 1; u < m; u++)
+          X[(size_t)i * m + u] -= l * X[(size_t)j * m + u];
+    }
+  }
+  return 0;
+}
+
+/* v = Sx^-1 v with the tail's factors (m = nt + k) */
+static void tail_solve(const abd *a, sunindextype m, double *v) {
+  const double *X = a->Sx;
+  sunindextype i, j;
+  for (j = 0; j < m; j++) {
+    const sunindextype p = a->txpiv[j];
+    if (p != j) {
+      double t = v[j];
+      v[j] = v[p];
+      v[p] = t;
+    }
+  }
+  for (j = 0; j < m; j++)
+    for (i = j + 1; i < m; i++)
+      v[i] -= X[(size_t)i * m + j] * v[j];
+  for (j = m - 1; j >= 0; j--) {
+    double s = v[j];
+    for (i = j + 1; i < m; i++)
+      s -= X[(size_t)j * m + i] * v[i];
+    v[j] = s / X[(size_t)j * m + j];
+  }
+}
+
 /* Scatter the values and factor; 0 on success, 1 when a pivot is zero or
  * tiny (the band block or the Schur complement is singular). */
 ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
   const sunindextype nb = a->nb, kl = a->kl, w = a->w;
   const int64_t *dst = a->dst, nnz = a->nnz;
   double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd, *ML = a->ML;
-  sunindextype i, j, r, u;
+  sunindextype i, j, r, u, nt = 0;
   int64_t q;
   int sign = a->psign;
   /* after a factorization of this pattern, position i wrote only
@@ -580,8 +693,15 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
     /* a zero pivot: the band block is singular; a merely tiny one shows
      * in the Schur complement's growth below (with no border, M is the
      * band block and as ill-conditioned as the pivot says) */
-    if (!(amax > 0.0) || !(amax < HUGE_VAL))
+    if (!(amax > 0.0) || !(amax < HUGE_VAL)) {
+      /* exactly zero in one of the last few columns (the tether's flat
+       * start: the last one): the rest of the band joins the border */
+      if (amax == 0.0 && nb - j <= ABD_TAIL) {
+        nt = nb - j;
+        break;
+      }
       return 1;
+    }
     if (amax > mmax)
       mmax = amax;
     a->piv[j] = p;
@@ -651,6 +771,14 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
         axpy_neg(rows[t] + 1, Uj + j + 1, rows[t][0], jend - j);
     }
   }
+  a->nt = nt;
+  a->nb0 = nb - nt;
+  if (nt > 0) {
+    if (tail_factor(a, k, mmax, &sign))
+      return 1;
+    a->sign = sign;
+    return 0;
+  }
   /* dense LU of the Schur complement, partial pivoting */
   {
     double smax = 0.0;
@@ -719,12 +847,13 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
   const double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd, *ML = a->ML;
   double *y = a->wv, *z = a->wv + nb;
   double zk[ABD_KMAX]; /* the border's values in registers (k constant) */
+  const sunindextype nb0 = a->nb0;
   sunindextype i, j, r, u;
   for (i = 0; i < nb + k; i++)
     y[i] = b[a->perm[i]];
   for (r = 0; r < k; r++)
     zk[r] = z[r];
-  for (j = 0; j < nb; j++) {
+  for (j = 0; j < nb0; j++) {
     sunindextype p = a->piv[j], iend = a->ilast[j];
     double t;
     if (p != j) {
@@ -741,6 +870,16 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
   }
   for (r = 0; r < k; r++)
     z[r] = zk[r];
+  if (a->nt > 0) {
+    /* the tail: y[nb0 .. nb) and z are consecutive in wv */
+    const sunindextype nt = a->nt;
+    tail_solve(a, nt + k, y + nb0);
+    for (i = 0; i < nt; i++)
+      x[nb0 + i] = y[nb0 + i];
+    for (u = 0; u < k; u++)
+      x[nb + u] = zk[u] = z[u];
+    goto back;
+  }
   /* S z = z (the Schur factors are of the row-swapped S: P S = L U) */
   for (j = 0; j < k; j++) {
     sunindextype p = a->spiv[j];
@@ -762,7 +901,8 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
   }
   for (u = 0; u < k; u++)
     x[nb + u] = zk[u] = z[u];
-  for (j = nb - 1; j >= 0; j--) {
+back:
+  for (j = nb0 - 1; j >= 0; j--) {
     const double *Uj = U + (size_t)j * w - (j - kl);
     const double *Bj = Bc + (size_t)j * k;
     const sunindextype len = a->rend[j] - j;

@@ -336,9 +336,16 @@ static SUNMatrix random_matrix(SUNContext ctx, int nb, int kl, int ku, int k,
     nz[(size_t)r * n + r] = 1;
     a[(size_t)r * n + r] = 0.5;
   }
-  if (singular_band) { /* band column 1 empty in the band rows */
+  if (singular_band == 1) { /* band column 1 empty in the band rows */
     for (i = 0; i < nb; i++)
       nz[(size_t)i * n + 1] = 0, a[(size_t)i * n + 1] = 0;
+  } else if (singular_band < 0) {
+    /* the last -singular_band band columns zero in value in the band rows
+     * (the pattern kept, as at the tether's flat start): the band block is
+     * singular, M is not (the border rows are dense) */
+    for (i = 0; i < nb; i++)
+      for (j = nb + singular_band; j < nb; j++)
+        a[(size_t)i * n + j] = 0;
   }
   /* shuffle the rows */
   for (i = 0; i < n; i++)
@@ -515,6 +522,31 @@ static int run_fallback(env *E) {
   f += compare(E, "fallback (singular band block)", M, K, 2, 0);
   SUNLinSolFree(K);
   SUNMatDestroy(M);
+  /* the band block singular only in its last columns (zero values there,
+   * a zero last pivot): the band solver takes them into the dense part
+   * (linsol_abd.c's tail) and must solve as the dense LU, with its det
+   * sign; with more zero columns than the tail takes (8), KLU solves (M
+   * stays regular with at least as many border rows as zero columns) */
+  {
+    static const int tc[][3] = {/* border, zero columns, want active */
+                                {2, 1, 1}, {2, 2, 1}, {1, 1, 1}, {3, 3, 1},
+                                {8, 8, 1}, {9, 9, 2}};
+    for (int c = 0; c < 6; c++) {
+      char what[96];
+      const int k = tc[c][0], z = tc[c][1];
+      M = random_matrix(E->ctx, 100, 3, 3, k, 3.0, 0, -z);
+      N_VDestroy(v);
+      v = N_VNew_Serial(100 + k, E->ctx);
+      K = SUNLinSol_KLU(v, M, E->ctx);
+      SUNLinSol_KLUSetOrdering(K, 2);
+      SUNLinSolInitialize(K);
+      snprintf(what, sizeof what, "zero last %d band column(s), border %d", z,
+               k);
+      f += compare(E, what, M, K, tc[c][2], tc[c][2] == 1);
+      SUNLinSolFree(K);
+      SUNMatDestroy(M);
+    }
+  }
   SUNLinSolFree(LS);
   N_VDestroy(v);
   return f;
