@@ -57,6 +57,16 @@ static void *xcalloc(size_t count, size_t size) {
 #define MK_INLINE static inline
 #endif
 
+/* Before the loops of the small kernels: with the length a constant (n =
+ * 6 inlined) gcc unrolls them completely (-O2 alone kept loops of three
+ * pairs, a third of their instructions the loop's own); the operations
+ * are the same, so are the numbers. */
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define MK_UNROLL _Pragma("GCC unroll 8")
+#else
+#define MK_UNROLL
+#endif
+
 /* Small vector kernels, in pairs (restrict: gcc's -O2 pairs them into
  * 2-wide vector operations; every entry is computed as written, so the
  * numbers are those of the plain loops).  The callers inline them with
@@ -81,6 +91,7 @@ static inline double vscale_chk(double *y, const double *x, double a, int n) {
   const int hn = n / 2;
   double c0 = 0.0, c1 = 0.0;
   int j;
+  MK_UNROLL
   for (j = 0; j < hn; j++) {
     const double v0 = a * x[j], v1 = a * x[hn + j];
     y[j] = v0;
@@ -100,6 +111,7 @@ static inline double vscale_chk(double *y, const double *x, double a, int n) {
 MK_INLINE void vscale(double *restrict y, const double *restrict x, double a,
                       int n) {
   int j = 0;
+  MK_UNROLL
   for (; j + 2 <= n; j += 2) {
     y[j] = a * x[j];
     y[j + 1] = a * x[j + 1];
@@ -111,6 +123,7 @@ MK_INLINE void vscale(double *restrict y, const double *restrict x, double a,
 /* y = x, n doubles (a call of memcpy costs more than 6 of them) */
 MK_INLINE void vcopy(double *restrict y, const double *restrict x, int n) {
   int j = 0;
+  MK_UNROLL
   for (; j + 2 <= n; j += 2) {
     y[j] = x[j];
     y[j + 1] = x[j + 1];
@@ -633,10 +646,12 @@ MK_INLINE void mk_stage_n(int q, int n, double h, const double *restrict ya,
                           const double *restrict F, double *restrict y) {
   const double cv = 1.0 - mk_v[q], v = mk_v[q], xa = mk_xa[q], xb = mk_xb[q];
   int j;
+  MK_UNROLL
   for (j = 0; j < n; j++)
     y[j] = cv * ya[j] + v * yb[j] + h * (xa * Fa[j] + xb * Fb[j]);
   if (q == 2) {
     const double h23 = h * (2.0 / 3.0);
+    MK_UNROLL
     for (j = 0; j < n; j++)
       y[j] += h23 * (F[j] - F[n + j]);
   }
@@ -718,6 +733,7 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
 MK_INLINE void mk_scale(double *restrict d, const double *restrict x,
                         double a, int len) {
   int c;
+  MK_UNROLL
   for (c = 0; c < len; c++)
     d[c] = a * x[c];
 }
@@ -725,6 +741,7 @@ MK_INLINE void mk_scale(double *restrict d, const double *restrict x,
 MK_INLINE void mk_addmul(double *restrict o, const double *restrict x,
                          double a, int len) {
   int c;
+  MK_UNROLL
   for (c = 0; c < len; c++)
     o[c] += a * x[c];
 }
@@ -733,6 +750,7 @@ MK_INLINE void mk_addmul(double *restrict o, const double *restrict x,
 MK_INLINE void mk_adddiff(double *restrict d, const double *restrict g,
                           const double *restrict e, double a, int len) {
   int c = 0;
+  MK_UNROLL
   for (; c + 2 <= len; c += 2) {
     d[c] += a * (g[c] - e[c]);
     d[c + 1] += a * (g[c + 1] - e[c + 1]);
@@ -746,6 +764,7 @@ MK_INLINE void mk_comb3(double *restrict o, const double *restrict g3,
                         const double *restrict g4, const double *restrict g5,
                         double b0, double b1, double b2, int len) {
   int c = 0;
+  MK_UNROLL
   for (; c + 2 <= len; c += 2) {
     o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
     o[c + 1] = b0 * g3[c + 1] + b1 * g4[c + 1] + b2 * g5[c + 1];

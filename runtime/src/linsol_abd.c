@@ -86,6 +86,10 @@
 #include <stdint.h>
 #include <string.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <sunmatrix/sunmatrix_sparse.h>
 #include <nvector/nvector_serial.h>
 
@@ -118,7 +122,8 @@ typedef struct abd {
   int64_t cap_nnz;
   /* analysis */
   sunindextype nb, k;  /* band size, border size */
-  sunindextype kl, ku, w; /* band widths, row storage width 2kl+ku+1 */
+  sunindextype kl, ku, w; /* band widths, row storage width 2kl+ku+1
+                             rounded up to odd */
   int psign;            /* sign of the row permutation */
   sunindextype *perm;   /* [nx] position -> natural row */
   sunindextype *pos;    /* [nx] natural row -> position */
@@ -397,7 +402,10 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   a->k = k;
   a->kl = kl;
   a->ku = ku;
-  a->w = 2 * kl + ku + 1;
+  /* odd: a position's row then starts one entry before the previous one's
+   * mod 2 (the stride w - 1 is even), so a column is at the same 16-byte
+   * phase in every band row (the paired row updates, factor_k) */
+  a->w = 2 * kl + ku + 1 + (ku % 2);
   a->psign = mrt_perm_sign(a->perm, nx, a->seen);
   /* factor storage */
   {
@@ -470,26 +478,73 @@ ABD_INLINE void axpy_neg(double *restrict y, const double *restrict x,
     y[c] -= l * x[c];
 }
 
-/* y0 -= l0 x, y1 -= l1 x (two rows of one elimination step) */
+/* y0 -= l0 x, y1 -= l1 x (two rows of one elimination step; in pairs
+ * as axpy4_neg) */
 ABD_INLINE void axpy2_neg(double *restrict y0, double *restrict y1,
                           const double *restrict x, double l0, double l1,
                           sunindextype len) {
-  sunindextype c;
-  for (c = 0; c < len; c++) {
+  sunindextype c = 0;
+#if defined(__SSE2__)
+  const uintptr_t ph = (uintptr_t)x & 15;
+  if (len >= 3 && ((uintptr_t)y0 & 15) == ph && ((uintptr_t)y1 & 15) == ph &&
+      (ph & 7) == 0) {
+    const __m128d m0 = _mm_set1_pd(l0), m1 = _mm_set1_pd(l1);
+    if (ph) {
+      const double xc = x[0];
+      y0[0] -= l0 * xc;
+      y1[0] -= l1 * xc;
+      c = 1;
+    }
+    for (; c + 2 <= len; c += 2) {
+      const __m128d xc = _mm_load_pd(x + c);
+      _mm_store_pd(y0 + c, _mm_sub_pd(_mm_load_pd(y0 + c), _mm_mul_pd(m0, xc)));
+      _mm_store_pd(y1 + c, _mm_sub_pd(_mm_load_pd(y1 + c), _mm_mul_pd(m1, xc)));
+    }
+  }
+#endif
+  for (; c < len; c++) {
     const double xc = x[c];
     y0[c] -= l0 * xc;
     y1[c] -= l1 * xc;
   }
 }
 
-/* four rows r[0..3] (each r[i] + 1 the row, r[i][0] its multiplier) */
+/* four rows r[0..3] (each r[i] + 1 the row, r[i][0] its multiplier).
+ * With SSE2 and the rows and x at one 16-byte phase (band rows of U: the
+ * stride w - 1 is even), in pairs from a 16-byte boundary: each entry gets
+ * the same multiply and subtract, and a pair's load finds the pair an
+ * earlier step stored whole (store forwarding; see axpy_neg). */
 ABD_INLINE void axpy4_neg(double *const *r, const double *restrict x,
                           sunindextype len) {
   double *restrict y0 = r[0] + 1, *restrict y1 = r[1] + 1;
   double *restrict y2 = r[2] + 1, *restrict y3 = r[3] + 1;
   const double l0 = r[0][0], l1 = r[1][0], l2 = r[2][0], l3 = r[3][0];
-  sunindextype c;
-  for (c = 0; c < len; c++) {
+  sunindextype c = 0;
+#if defined(__SSE2__)
+  const uintptr_t ph = (uintptr_t)x & 15;
+  if (len >= 3 && ((uintptr_t)y0 & 15) == ph && ((uintptr_t)y1 & 15) == ph &&
+      ((uintptr_t)y2 & 15) == ph && ((uintptr_t)y3 & 15) == ph &&
+      (ph & 7) == 0) {
+    const __m128d m0 = _mm_set1_pd(l0), m1 = _mm_set1_pd(l1);
+    const __m128d m2 = _mm_set1_pd(l2), m3 = _mm_set1_pd(l3);
+    if (ph) {
+      const double xc = x[0];
+      y0[0] -= l0 * xc;
+      y1[0] -= l1 * xc;
+      y2[0] -= l2 * xc;
+      y3[0] -= l3 * xc;
+      c = 1;
+    }
+    for (; c + 2 <= len; c += 2) {
+      const __m128d xc = _mm_load_pd(x + c);
+      _mm_store_pd(y0 + c, _mm_sub_pd(_mm_load_pd(y0 + c), _mm_mul_pd(m0, xc)));
+      _mm_store_pd(y1 + c, _mm_sub_pd(_mm_load_pd(y1 + c), _mm_mul_pd(m1, xc)));
+      _mm_store_pd(y2 + c, _mm_sub_pd(_mm_load_pd(y2 + c), _mm_mul_pd(m2, xc)));
+      _mm_store_pd(y3 + c, _mm_sub_pd(_mm_load_pd(y3 + c), _mm_mul_pd(m3, xc)));
+    }
+  }
+#endif
+  for (; c < len; c++) {
     const double xc = x[c];
     y0[c] -= l0 * xc;
     y1[c] -= l1 * xc;
