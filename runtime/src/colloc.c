@@ -972,6 +972,22 @@ MK_INLINE void mirk6_jac(const mrt_ival *iv, const int n, const int nu,
   }
 }
 
+/* The interval residual from the node and stage slopes F [3n].  Scalar
+ * on purpose: F's last stage is what point_f has just stored as doubles
+ * (a paired load of two fresh 8-byte stores is not forwarded; see
+ * vscale_chk). */
+MK_INLINE void mk_phi(int n, double h, const double *restrict ya,
+                      const double *restrict yb, const double *restrict Fa,
+                      const double *restrict Fb, const double *restrict F,
+                      double *restrict phi) {
+  int r;
+  MK_UNROLL
+  for (r = 0; r < n; r++)
+    phi[r] = yb[r] - ya[r] -
+             h * (7.0 / 90.0 * (Fa[r] + Fb[r]) + mk_b[0] * F[r] +
+                  mk_b[1] * F[n + r] + mk_b[2] * F[2 * n + r]);
+}
+
 static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
   mrt_colloc *C = iv->C;
   const int n = C->n, nu = C->nux, nn = n * n, W = 2 * n + nu;
@@ -980,13 +996,12 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
   double *Y = C->swork, *F = Y + 3 * n, *J = F + 3 * n, *Fu = J + 3 * nn;
   double *D = Fu + 3 * n * nu; /* dY_q / d(ya, yb, u) [n*W] */
   double *G = D + blk;         /* dF_q = J_q dY_q [3 n*W] */
-  int r;
   if (mirk6_stages(iv, Y, F, out ? J : NULL, Fu))
     return 1;
-  for (r = 0; r < n; r++)
-    phi[r] = iv->yb[r] - iv->ya[r] -
-             h * (7.0 / 90.0 * (iv->Fa[r] + iv->Fb[r]) +
-                  mk_b[0] * F[r] + mk_b[1] * F[n + r] + mk_b[2] * F[2 * n + r]);
+  if (n == 6)
+    mk_phi(6, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, phi);
+  else
+    mk_phi(n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, phi);
   if (!out)
     return 0;
   /* n = 6 with 1 to 3 unknown columns: the shipped specs (pull: 2) */
