@@ -218,11 +218,11 @@ static void point_eval_jac(mrt_colloc *C, int k, double t, const double *y,
 
 /* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau),
  * from the point Jacobians in C->fy, fu, ft, fp and C->f the rhs there. */
-MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
-                             double *Fu) {
+MK_INLINE int point_jac_take_n(mrt_colloc *C, int k, double tau, double *J,
+                               double *Fu, const int n) {
   static const double zero = 0.0; /* a dfdp column rhs_pmask says is +0 */
   const unsigned char *pmask = C->P->rhs_pmask;
-  const int n = C->n, nu = C->nu, nux = C->nux, n_param = C->n_param;
+  const int nu = C->nu, nux = C->nux, n_param = C->n_param;
   const double len = C->len[k];
   const double t = C->start[k] + len * tau;
   const double *f = C->f;
@@ -256,6 +256,7 @@ MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
           stride = 0;
         }
       }
+      MK_UNROLL
       for (j = 0; j < n; j++) {
         const double v = dl * f[j] + len * (src[(size_t)j * stride] +
                                              C->ft[j] * ds);
@@ -284,6 +285,13 @@ MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
     }
   }
   return 0;
+}
+
+/* the same with n = 6 a constant (every shipped spec: the loops unroll) */
+MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
+                             double *Fu) {
+  return C->n == 6 ? point_jac_take_n(C, k, tau, J, Fu, 6)
+                   : point_jac_take_n(C, k, tau, J, Fu, C->n);
 }
 
 /* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau, y),
