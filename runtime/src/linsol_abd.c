@@ -138,7 +138,13 @@ typedef struct abd {
   double *Dinv;         /* [nb] 1 / the band pivots (the back substitution
                            multiplies: a division per row was a fifth of
                            a solve's time, on its critical path) */
-  double *ML;           /* [nb * kl] the band multipliers by column (a copy
+  /* ML: column j's multipliers of rows i = j+1 .. ilast[j] at
+   * ML[j mlw + i - j - 1 + o(j)], zeros elsewhere in its mlw (even, >= kl +
+   * 1) entries; o(j) in {0, 1} puts row a(j) = j + 1 - o(j) of the solve's
+   * work vector at a 16-byte boundary (mlph: wv's phase), so that the
+   * forward solve is a fixed number of aligned pairs */
+  sunindextype mlw, mlph;
+  double *ML;           /* [nb * mlw] the band multipliers by column (a copy
                            of those in U, contiguous for the solves) */
   double *Sd;           /* [k * k] Schur complement, then its LU */
   sunindextype *rend;   /* [nb] last column of each position's row */
@@ -202,8 +208,13 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
     if (p[5]) a->iwork = p[5];
     p[6] = realloc(a->seen, (size_t)c);
     if (p[6]) a->seen = p[6];
-    p[7] = realloc(a->wv, sizeof(double) * (size_t)c);
-    if (p[7]) a->wv = p[7];
+    /* the forward solve's pairs reach up to kl + 2 entries past nb: slack
+     * (zeros; stays finite garbage at worst, never read into x) */
+    p[7] = realloc(a->wv, sizeof(double) * ((size_t)c + ABD_KMAXL + 2));
+    if (p[7]) {
+      a->wv = p[7];
+      memset(a->wv + c, 0, sizeof(double) * (ABD_KMAXL + 2));
+    }
     a->allocs++;
     for (i = 0; i < 8; i++)
       if (!p[i])
@@ -411,7 +422,9 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   {
     size_t nU = (size_t)nb * (size_t)a->w, nC = (size_t)k * (size_t)nb;
     size_t nB = (size_t)nb * (size_t)k + (size_t)k * (size_t)k;
-    size_t nL = (size_t)nb * (size_t)kl;
+    size_t nL;
+    a->mlw = 2 * ((kl + 2) / 2);
+    nL = (size_t)nb * (size_t)a->mlw;
     /* U | Cr | Bc | Sd in one block */
     const size_t nX = ((size_t)k + ABD_TAIL) * ((size_t)k + ABD_TAIL);
     if (grow_arr(a, (void **)&a->U, &a->cap_U,
@@ -694,6 +707,8 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
   const int64_t *dst = a->dst, nnz = a->nnz;
   double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd, *ML = a->ML;
   sunindextype i, j, r, u, nt = 0;
+  const sunindextype mlw = a->mlw;
+  const sunindextype ph = (sunindextype)(((uintptr_t)a->wv >> 3) & 1);
   int64_t q;
   int sign = a->psign;
   /* after a factorization of this pattern, position i wrote only
@@ -790,17 +805,20 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
        * row.  The rows (distinct rows of U or Cr) do not overlap each
        * other or the pivot row: restrict holds. */
       double *rows[ABD_KMAXL + ABD_KMAX]; /* rows + j: their columns */
+      double *MLj = ML + (size_t)j * mlw;
       sunindextype nr = 0, t;
+      /* the column's entries zero, then the rows' multipliers */
+      for (t = 0; t < mlw; t++)
+        MLj[t] = 0.0;
+      MLj += (j + 1 + ph) & 1; /* o(j) */
       for (i = j + 1; i <= iend; i++) {
         double *Ui = U + (size_t)i * w - (i - kl);
         double l = Ui[j];
-        if (l == 0.0) {
-          ML[(size_t)j * kl + (i - j - 1)] = 0.0;
+        if (l == 0.0)
           continue;
-        }
         l *= d;
         Ui[j] = l; /* the multiplier, in place */
-        ML[(size_t)j * kl + (i - j - 1)] = l;
+        MLj[i - j - 1] = l;
         border_axpy(Bc + (size_t)i * k, Bc + (size_t)j * k, l, k);
         if (a->rend[i] < jend)
           a->rend[i] = jend;
@@ -902,14 +920,15 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
   const double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd, *ML = a->ML;
   double *y = a->wv, *z = a->wv + nb;
   double zk[ABD_KMAX]; /* the border's values in registers (k constant) */
-  const sunindextype nb0 = a->nb0;
+  const sunindextype nb0 = a->nb0, mlw = a->mlw;
+  const sunindextype ph = (sunindextype)(((uintptr_t)y >> 3) & 1);
   sunindextype i, j, r, u;
   for (i = 0; i < nb + k; i++)
     y[i] = b[a->perm[i]];
   for (r = 0; r < k; r++)
     zk[r] = z[r];
   for (j = 0; j < nb0; j++) {
-    sunindextype p = a->piv[j], iend = a->ilast[j];
+    sunindextype p = a->piv[j];
     double t;
     if (p != j) {
       t = y[j];
@@ -919,7 +938,23 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
     t = y[j];
     if (t == 0.0)
       continue;
-    axpy_neg(y + j + 1, ML + (size_t)j * kl, t, iend - j);
+    {
+      /* rows a(j) .. a(j) + mlw - 1 (the multipliers of rows beyond
+       * ilast[j] and row j itself are zeros there: y -= t * 0 leaves them
+       * as they are), in aligned pairs (see axpy_neg) */
+      double *restrict ya = y + j + 1 - ((j + 1 + ph) & 1);
+      const double *restrict m = ML + (size_t)j * mlw;
+      sunindextype c;
+#if defined(__SSE2__)
+      const __m128d tv = _mm_set1_pd(t);
+      for (c = 0; c < mlw; c += 2)
+        _mm_store_pd(ya + c, _mm_sub_pd(_mm_load_pd(ya + c),
+                                        _mm_mul_pd(tv, _mm_loadu_pd(m + c))));
+#else
+      for (c = 0; c < mlw; c++)
+        ya[c] -= t * m[c];
+#endif
+    }
     for (r = 0; r < k; r++)
       zk[r] -= Cr[(size_t)r * nb + j] * t;
   }
