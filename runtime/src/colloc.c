@@ -1236,16 +1236,20 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
                          S + (size_t)q * n, Fq + (size_t)q * n, NULL, NULL))
       return 1;
   for (j = 0; j < n; j++) {
-    double m = thr, a = fabs(iv->Fa[j] / len), b = fabs(iv->Fb[j] / len);
+    /* max |F / len| as (max |F|) / |len|: a correctly rounded division
+     * is monotone in the numerator, so this is the same double with one
+     * division instead of six */
+    double m = thr, mx = fabs(iv->Fa[j]), b = fabs(iv->Fb[j]), a;
+    if (b > mx)
+      mx = b;
+    for (q = 0; q < 4; q++) {
+      double f = fabs(Fq[(size_t)q * n + j]);
+      if (f > mx)
+        mx = f;
+    }
+    a = mx / fabs(len);
     if (a > m)
       m = a;
-    if (b > m)
-      m = b;
-    for (q = 0; q < 4; q++) {
-      double f = fabs(Fq[(size_t)q * n + j] / len);
-      if (f > m)
-        m = f;
-    }
     sc[j] = m;
   }
   for (q = 0; q < 4; q++) {
