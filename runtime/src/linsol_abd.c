@@ -777,8 +777,26 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
     a->piv[j] = p;
     if (p != j) {
       double *Ua = U + (size_t)j * w - (j - kl), *Ub = U + (size_t)p * w - (p - kl);
-      sunindextype c, e = a->rend[j] > a->rend[p] ? a->rend[j] : a->rend[p];
-      for (c = j; c <= e; c++) {
+      sunindextype c = j, e = a->rend[j] > a->rend[p] ? a->rend[j] : a->rend[p];
+#if defined(__SSE2__)
+      /* two band rows: one phase; pairs from a 16-byte boundary as the
+       * row updates (a later pair load then finds one pair store) */
+      if ((((uintptr_t)(Ua + c) ^ (uintptr_t)(Ub + c)) & 15) == 0 &&
+          (((uintptr_t)(Ua + c)) & 7) == 0) {
+        if (((uintptr_t)(Ua + c) & 15) != 0 && c <= e) {
+          double t = Ua[c];
+          Ua[c] = Ub[c];
+          Ub[c] = t;
+          c++;
+        }
+        for (; c + 1 <= e; c += 2) {
+          const __m128d ta = _mm_load_pd(Ua + c), tb = _mm_load_pd(Ub + c);
+          _mm_store_pd(Ua + c, tb);
+          _mm_store_pd(Ub + c, ta);
+        }
+      }
+#endif
+      for (; c <= e; c++) {
         double t = Ua[c];
         Ua[c] = Ub[c];
         Ub[c] = t;
