@@ -439,18 +439,22 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
     /* each entry's place in the block: the scatter is one indexed store */
     for (i = 0; i < nx; i++) {
       const sunindextype p = a->pos[i];
-      for (q = rp[i]; q < rp[i + 1]; q++) {
-        const sunindextype col = (sunindextype)ci[q];
-        int64_t d;
-        if (p < nb)
-          d = col < nb ? (int64_t)p * a->w + (col - (p - kl))
-                       : (int64_t)(nU + nC) + (int64_t)p * k + (col - nb);
-        else
-          d = col < nb ? (int64_t)nU + (int64_t)(p - nb) * nb + col
-                       : (int64_t)(nU + nC + (size_t)nb * (size_t)k) +
-                             (int64_t)(p - nb) * k + (col - nb);
-        a->dst[q] = d;
-      }
+      /* the row's place for band column 0 and for border column nb */
+      const int64_t band0 = p < nb ? (int64_t)p * a->w - (p - kl)
+                                   : (int64_t)nU + (int64_t)(p - nb) * nb;
+      const int64_t bord0 =
+          (p < nb ? (int64_t)(nU + nC) + (int64_t)p * k
+                  : (int64_t)(nU + nC + (size_t)nb * (size_t)k) +
+                        (int64_t)(p - nb) * k) -
+          nb;
+      int64_t *restrict dq = a->dst;
+      const int64_t e = rp[i + 1];
+      q = rp[i];
+      if (sorted) /* the band columns, then the border's */
+        for (; q < e && ci[q] < nb; q++)
+          dq[q] = band0 + ci[q];
+      for (; q < e; q++)
+        dq[q] = (ci[q] < nb ? band0 : bord0) + ci[q];
     }
   }
   a->fits = 1;
