@@ -1596,10 +1596,13 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   for (k = 0; k < m; k++)
     for (p = off[k] + 1; p < off[k + 1]; p++)
       for (j = 0; j < n; j++) {
-        int64_t *ci = C->colind + C->rowptr[p * n + j];
+        int64_t *restrict ci = C->colind + C->rowptr[p * n + j];
+        const int64_t b = (int64_t)(p - 1) * n;
         int c;
-        for (c = 0; c < 2 * n; c++)
-          ci[c] = (int64_t)(p - 1) * n + c;
+        for (c = 0; c < 2 * n; c += 2) { /* in pairs (2n is even) */
+          ci[c] = b + c;
+          ci[c + 1] = b + c + 1;
+        }
         for (u = 0; u < nux; u++)
           ci[2 * n + u] = (int64_t)N * n + u;
       }
