@@ -674,8 +674,9 @@ MK_INLINE void mk_stage(int q, int n, double h, const double *ya,
     mk_stage_n(q, n, h, ya, yb, Fa, Fb, F, y);
 }
 
-/* The three stages: Y [3n], F [3n]; with J != NULL also their point
- * Jacobians J [3 n*n] and Fu [3 n*nu]. */
+/* The three stages: F [3n] and, unless they come from the stage cache,
+ * Y [3n] (work: the callers do not read it); with J != NULL also their
+ * point Jacobians J [3 n*n] and Fu [3 n*nu]. */
 static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
                         double *Fu) {
   mrt_colloc *C = iv->C;
@@ -690,7 +691,8 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
       /* the residual's stage at this x: the same numbers as below */
       const double len = C->len[iv->phase];
       double *sy = iv->stg + (size_t)q * n, *sf = sy + 3 * n;
-      VCOPY(y, sy, n);
+      /* Y itself is not needed (the callers read F, J and Fu): the
+       * point Jacobian reads the cached stage in place */
       if (n == 6)
         vscale(Fq, sf, len, 6);
       else
@@ -698,7 +700,7 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
       if (J) {
         int bad;
         C->f = sf; /* the cached rhs, read in place */
-        bad = point_jac(C, iv->phase, tq, y, J + (size_t)q * n * n,
+        bad = point_jac(C, iv->phase, tq, sy, J + (size_t)q * n * n,
                         Fu + (size_t)q * n * nu);
         C->f = f0;
         if (bad)
