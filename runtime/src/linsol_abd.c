@@ -717,8 +717,10 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
   int sign = a->psign;
   /* after a factorization of this pattern, position i wrote only
    * columns i-kl .. rend[i] */
-  if (!a->uclean)
+  if (!a->uclean) {
     memset(U, 0, sizeof(double) * (size_t)nb * (size_t)w);
+    memset(ML, 0, sizeof(double) * (size_t)nb * (size_t)mlw);
+  }
   else
     for (i = 0; i < nb; i++) {
       /* rows of ~20 entries: a loop, not a memset call per row (the
@@ -829,15 +831,17 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
       double *rows[ABD_KMAXL + ABD_KMAX]; /* rows + j: their columns */
       double *MLj = ML + (size_t)j * mlw;
       sunindextype nr = 0, t;
-      /* the column's entries zero, then the rows' multipliers */
-      for (t = 0; t < mlw; t++)
-        MLj[t] = 0.0;
+      /* the rows' places (a function of the pattern) get their
+       * multipliers or 0; the rest of the column stays the zeros of the
+       * first factorization of the pattern */
       MLj += (j + 1 + ph) & 1; /* o(j) */
       for (i = j + 1; i <= iend; i++) {
         double *Ui = U + (size_t)i * w - (i - kl);
         double l = Ui[j];
-        if (l == 0.0)
+        if (l == 0.0) {
+          MLj[i - j - 1] = 0.0;
           continue;
+        }
         l *= d;
         Ui[j] = l; /* the multiplier, in place */
         MLj[i - j - 1] = l;
