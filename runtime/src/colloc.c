@@ -58,11 +58,12 @@ static void *xcalloc(size_t count, size_t size) {
 #endif
 
 /* Before the loops of the small kernels: with the length a constant (n =
- * 6 inlined) gcc unrolls them completely (-O2 alone kept loops of three
- * pairs, a third of their instructions the loop's own); the operations
- * are the same, so are the numbers. */
+ * 6 inlined) gcc unrolls them completely, up to the 18 iterations of a
+ * point Jacobian's check (-O2 alone kept loops of three pairs, a third of
+ * their instructions the loop's own); the operations are the same, so
+ * are the numbers. */
 #if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
-#define MK_UNROLL _Pragma("GCC unroll 8")
+#define MK_UNROLL _Pragma("GCC unroll 18")
 #else
 #define MK_UNROLL
 #endif
