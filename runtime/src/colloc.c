@@ -709,18 +709,18 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
       }
     } else {
       int bad;
-      mk_stage(q, n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, y);
-      /* with a cache, the rhs goes straight into its slot (no copy) */
+      /* with a cache, the stage and its rhs go straight into their slots
+       * (no copies) */
+      double *yq = iv->stg ? iv->stg + (size_t)q * n : y;
+      mk_stage(q, n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, yq);
       if (iv->stg)
         C->f = iv->stg + (size_t)(3 + q) * n;
-      bad = J ? point_fjac(C, iv->phase, tq, y, Fq, J + (size_t)q * n * n,
+      bad = J ? point_fjac(C, iv->phase, tq, yq, Fq, J + (size_t)q * n * n,
                            Fu + (size_t)q * n * nu)
-              : point_f(C, iv->phase, tq, y, Fq);
+              : point_f(C, iv->phase, tq, yq, Fq);
       C->f = f0;
       if (bad)
         return 1;
-      if (iv->stg)
-        VCOPY(iv->stg + (size_t)q * n, y, n);
     }
   }
   return 0;
