@@ -35,7 +35,12 @@
  * its rows (band and border rows alike) four and two at a time from one
  * pass over the pivot row, and the border size k is a constant of the
  * code for k = 1..3 (factor, band_solve); every entry gets the same
- * operations in the same order as row by row.
+ * operations in the same order as row by row.  With SSE2 the row
+ * updates and interchanges go in pairs from a 16-byte boundary (the row
+ * width is odd, so a column has one phase in every band row), and the
+ * forward solve runs over zero-padded multiplier columns as a fixed
+ * number of aligned pairs (ML); the numbers are those of the scalar
+ * loops.
  * An exactly zero pivot in one of the last ABD_TAIL band columns (the
  * tether's flat start: the states' band block is singular in its last
  * column, only the unknowns' columns make M regular) stops the band
