@@ -214,11 +214,12 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
     p[6] = realloc(a->seen, (size_t)c);
     if (p[6]) a->seen = p[6];
     /* the forward solve's pairs reach up to kl + 2 entries past nb: slack
-     * (zeros; stays finite garbage at worst, never read into x) */
+     * (all of it zeroed here, so no entry the pairs touch is undefined;
+     * entries past nb + k are never read into x) */
     p[7] = realloc(a->wv, sizeof(double) * ((size_t)c + ABD_KMAXL + 2));
     if (p[7]) {
       a->wv = p[7];
-      memset(a->wv + c, 0, sizeof(double) * (ABD_KMAXL + 2));
+      memset(a->wv, 0, sizeof(double) * ((size_t)c + ABD_KMAXL + 2));
     }
     a->allocs++;
     for (i = 0; i < 8; i++)
