@@ -57,6 +57,17 @@ static void *xcalloc(size_t count, size_t size) {
 #define MK_INLINE static inline
 #endif
 
+/* Before the loops of the small kernels: with the length a constant (n =
+ * 6 inlined) gcc unrolls them completely, up to the 18 iterations of a
+ * point Jacobian's check (-O2 alone kept loops of three pairs, a third of
+ * their instructions the loop's own); the operations are the same, so
+ * are the numbers. */
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define MK_UNROLL _Pragma("GCC unroll 18")
+#else
+#define MK_UNROLL
+#endif
+
 /* Small vector kernels, in pairs (restrict: gcc's -O2 pairs them into
  * 2-wide vector operations; every entry is computed as written, so the
  * numbers are those of the plain loops).  The callers inline them with
@@ -81,6 +92,7 @@ static inline double vscale_chk(double *y, const double *x, double a, int n) {
   const int hn = n / 2;
   double c0 = 0.0, c1 = 0.0;
   int j;
+  MK_UNROLL
   for (j = 0; j < hn; j++) {
     const double v0 = a * x[j], v1 = a * x[hn + j];
     y[j] = v0;
@@ -100,6 +112,7 @@ static inline double vscale_chk(double *y, const double *x, double a, int n) {
 MK_INLINE void vscale(double *restrict y, const double *restrict x, double a,
                       int n) {
   int j = 0;
+  MK_UNROLL
   for (; j + 2 <= n; j += 2) {
     y[j] = a * x[j];
     y[j + 1] = a * x[j + 1];
@@ -111,6 +124,7 @@ MK_INLINE void vscale(double *restrict y, const double *restrict x, double a,
 /* y = x, n doubles (a call of memcpy costs more than 6 of them) */
 MK_INLINE void vcopy(double *restrict y, const double *restrict x, int n) {
   int j = 0;
+  MK_UNROLL
   for (; j + 2 <= n; j += 2) {
     y[j] = x[j];
     y[j + 1] = x[j + 1];
@@ -205,11 +219,11 @@ static void point_eval_jac(mrt_colloc *C, int k, double t, const double *y,
 
 /* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau),
  * from the point Jacobians in C->fy, fu, ft, fp and C->f the rhs there. */
-MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
-                             double *Fu) {
+MK_INLINE int point_jac_take_n(mrt_colloc *C, int k, double tau, double *J,
+                               double *Fu, const int n) {
   static const double zero = 0.0; /* a dfdp column rhs_pmask says is +0 */
   const unsigned char *pmask = C->P->rhs_pmask;
-  const int n = C->n, nu = C->nu, nux = C->nux, n_param = C->n_param;
+  const int nu = C->nu, nux = C->nux, n_param = C->n_param;
   const double len = C->len[k];
   const double t = C->start[k] + len * tau;
   const double *f = C->f;
@@ -243,6 +257,7 @@ MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
           stride = 0;
         }
       }
+      MK_UNROLL
       for (j = 0; j < n; j++) {
         const double v = dl * f[j] + len * (src[(size_t)j * stride] +
                                              C->ft[j] * ds);
@@ -271,6 +286,13 @@ MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
     }
   }
   return 0;
+}
+
+/* the same with n = 6 a constant (every shipped spec: the loops unroll) */
+MK_INLINE int point_jac_take(mrt_colloc *C, int k, double tau, double *J,
+                             double *Fu) {
+  return C->n == 6 ? point_jac_take_n(C, k, tau, J, Fu, 6)
+                   : point_jac_take_n(C, k, tau, J, Fu, C->n);
 }
 
 /* J = dF/dy and Fu = dF/du (the unknown block's columns) at (k, tau, y),
@@ -633,10 +655,12 @@ MK_INLINE void mk_stage_n(int q, int n, double h, const double *restrict ya,
                           const double *restrict F, double *restrict y) {
   const double cv = 1.0 - mk_v[q], v = mk_v[q], xa = mk_xa[q], xb = mk_xb[q];
   int j;
+  MK_UNROLL
   for (j = 0; j < n; j++)
     y[j] = cv * ya[j] + v * yb[j] + h * (xa * Fa[j] + xb * Fb[j]);
   if (q == 2) {
     const double h23 = h * (2.0 / 3.0);
+    MK_UNROLL
     for (j = 0; j < n; j++)
       y[j] += h23 * (F[j] - F[n + j]);
   }
@@ -651,8 +675,9 @@ MK_INLINE void mk_stage(int q, int n, double h, const double *ya,
     mk_stage_n(q, n, h, ya, yb, Fa, Fb, F, y);
 }
 
-/* The three stages: Y [3n], F [3n]; with J != NULL also their point
- * Jacobians J [3 n*n] and Fu [3 n*nu]. */
+/* The three stages: F [3n] and, unless they come from the stage cache,
+ * Y [3n] (work: the callers do not read it); with J != NULL also their
+ * point Jacobians J [3 n*n] and Fu [3 n*nu]. */
 static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
                         double *Fu) {
   mrt_colloc *C = iv->C;
@@ -667,7 +692,8 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
       /* the residual's stage at this x: the same numbers as below */
       const double len = C->len[iv->phase];
       double *sy = iv->stg + (size_t)q * n, *sf = sy + 3 * n;
-      VCOPY(y, sy, n);
+      /* Y itself is not needed (the callers read F, J and Fu): the
+       * point Jacobian reads the cached stage in place */
       if (n == 6)
         vscale(Fq, sf, len, 6);
       else
@@ -675,7 +701,7 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
       if (J) {
         int bad;
         C->f = sf; /* the cached rhs, read in place */
-        bad = point_jac(C, iv->phase, tq, y, J + (size_t)q * n * n,
+        bad = point_jac(C, iv->phase, tq, sy, J + (size_t)q * n * n,
                         Fu + (size_t)q * n * nu);
         C->f = f0;
         if (bad)
@@ -683,18 +709,18 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
       }
     } else {
       int bad;
-      mk_stage(q, n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, y);
-      /* with a cache, the rhs goes straight into its slot (no copy) */
+      /* with a cache, the stage and its rhs go straight into their slots
+       * (no copies) */
+      double *yq = iv->stg ? iv->stg + (size_t)q * n : y;
+      mk_stage(q, n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, yq);
       if (iv->stg)
         C->f = iv->stg + (size_t)(3 + q) * n;
-      bad = J ? point_fjac(C, iv->phase, tq, y, Fq, J + (size_t)q * n * n,
+      bad = J ? point_fjac(C, iv->phase, tq, yq, Fq, J + (size_t)q * n * n,
                            Fu + (size_t)q * n * nu)
-              : point_f(C, iv->phase, tq, y, Fq);
+              : point_f(C, iv->phase, tq, yq, Fq);
       C->f = f0;
       if (bad)
         return 1;
-      if (iv->stg)
-        VCOPY(iv->stg + (size_t)q * n, y, n);
     }
   }
   return 0;
@@ -718,6 +744,7 @@ static int mirk6_stages(const mrt_ival *iv, double *Y, double *F, double *J,
 MK_INLINE void mk_scale(double *restrict d, const double *restrict x,
                         double a, int len) {
   int c;
+  MK_UNROLL
   for (c = 0; c < len; c++)
     d[c] = a * x[c];
 }
@@ -725,6 +752,7 @@ MK_INLINE void mk_scale(double *restrict d, const double *restrict x,
 MK_INLINE void mk_addmul(double *restrict o, const double *restrict x,
                          double a, int len) {
   int c;
+  MK_UNROLL
   for (c = 0; c < len; c++)
     o[c] += a * x[c];
 }
@@ -733,6 +761,7 @@ MK_INLINE void mk_addmul(double *restrict o, const double *restrict x,
 MK_INLINE void mk_adddiff(double *restrict d, const double *restrict g,
                           const double *restrict e, double a, int len) {
   int c = 0;
+  MK_UNROLL
   for (; c + 2 <= len; c += 2) {
     d[c] += a * (g[c] - e[c]);
     d[c + 1] += a * (g[c + 1] - e[c + 1]);
@@ -746,6 +775,7 @@ MK_INLINE void mk_comb3(double *restrict o, const double *restrict g3,
                         const double *restrict g4, const double *restrict g5,
                         double b0, double b1, double b2, int len) {
   int c = 0;
+  MK_UNROLL
   for (; c + 2 <= len; c += 2) {
     o[c] = b0 * g3[c] + b1 * g4[c] + b2 * g5[c];
     o[c + 1] = b0 * g3[c + 1] + b1 * g4[c + 1] + b2 * g5[c + 1];
@@ -953,6 +983,22 @@ MK_INLINE void mirk6_jac(const mrt_ival *iv, const int n, const int nu,
   }
 }
 
+/* The interval residual from the node and stage slopes F [3n].  Scalar
+ * on purpose: F's last stage is what point_f has just stored as doubles
+ * (a paired load of two fresh 8-byte stores is not forwarded; see
+ * vscale_chk). */
+MK_INLINE void mk_phi(int n, double h, const double *restrict ya,
+                      const double *restrict yb, const double *restrict Fa,
+                      const double *restrict Fb, const double *restrict F,
+                      double *restrict phi) {
+  int r;
+  MK_UNROLL
+  for (r = 0; r < n; r++)
+    phi[r] = yb[r] - ya[r] -
+             h * (7.0 / 90.0 * (Fa[r] + Fb[r]) + mk_b[0] * F[r] +
+                  mk_b[1] * F[n + r] + mk_b[2] * F[2 * n + r]);
+}
+
 static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
   mrt_colloc *C = iv->C;
   const int n = C->n, nu = C->nux, nn = n * n, W = 2 * n + nu;
@@ -961,13 +1007,12 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
   double *Y = C->swork, *F = Y + 3 * n, *J = F + 3 * n, *Fu = J + 3 * nn;
   double *D = Fu + 3 * n * nu; /* dY_q / d(ya, yb, u) [n*W] */
   double *G = D + blk;         /* dF_q = J_q dY_q [3 n*W] */
-  int r;
   if (mirk6_stages(iv, Y, F, out ? J : NULL, Fu))
     return 1;
-  for (r = 0; r < n; r++)
-    phi[r] = iv->yb[r] - iv->ya[r] -
-             h * (7.0 / 90.0 * (iv->Fa[r] + iv->Fb[r]) +
-                  mk_b[0] * F[r] + mk_b[1] * F[n + r] + mk_b[2] * F[2 * n + r]);
+  if (n == 6)
+    mk_phi(6, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, phi);
+  else
+    mk_phi(n, h, iv->ya, iv->yb, iv->Fa, iv->Fb, F, phi);
   if (!out)
     return 0;
   /* n = 6 with 1 to 3 unknown columns: the shipped specs (pull: 2) */
@@ -996,10 +1041,19 @@ static const double mk_w[5] = {7.0 / 90.0, 16.0 / 45.0, 2.0 / 15.0,
                                16.0 / 45.0, 7.0 / 90.0};
 
 /* The extension's weights at one point s: I_i(s), L_i(s) = I_i'(s) and
- * the blend bw = 3s^2 - 2s^3 and its derivative dbw. */
+ * the blend bw = 3s^2 - 2s^3 and its derivative dbw, each twice (one per
+ * lane of mk_ext_w's pairs: a 16-byte load instead of a load and a
+ * broadcast). */
 typedef struct mk_pt {
-  double s, I[5], L[5], bw, dbw;
+  double s, I[5][2], L[5][2], bw[2], dbw[2];
 } mk_pt;
+#define MK_D2(x) {x, x}
+#define MK_PT(s, i0, i1, i2, i3, i4, l0, l1, l2, l3, l4, bw, dbw)            \
+  {s,                                                                        \
+   {MK_D2(i0), MK_D2(i1), MK_D2(i2), MK_D2(i3), MK_D2(i4)},                  \
+   {MK_D2(l0), MK_D2(l1), MK_D2(l2), MK_D2(l3), MK_D2(l4)},                  \
+   MK_D2(bw),                                                                \
+   MK_D2(dbw)}
 
 /* They are needed at fixed points only: s = 1/4, 1/2, 3/4 (the first
  * extension's values, the outputs' Boole rule: mk_pq) and the 4-point
@@ -1021,35 +1075,35 @@ static const double mk_gx[4] = {0.069431844202973712, 0.33000947820757187,
 static const double mk_gw[4] = {0.17392742256872693, 0.32607257743127307,
                                 0.32607257743127307, 0.17392742256872693};
 static const mk_pt mk_pq[3] = {
-    {0.25,
-     {0.08715277777777775, 0.22430555555555554, -0.09166666666666667, 0.036805555555555564, -0.00659722222222222},
-     {-2.220446049250313e-16, 1.0, 0.0, -2.220446049250313e-16, 0.0},
-     0.15625, 1.125},
-    {0.5,
-     {0.08055555555555549, 0.34444444444444455, 0.06666666666666643, 0.011111111111111183, -0.002777777777777768},
-     {-8.881784197001252e-16, 1.7763568394002505e-15, 1.0, 4.440892098500626e-16, 0.0},
-     0.5, 1.5},
-    {0.75,
-     {0.08437499999999987, 0.31875000000000087, 0.2250000000000007, 0.13125000000000028, -0.009374999999999842},
-     {-1.1102230246251565e-15, 2.6645352591003757e-15, 0.0, 0.9999999999999984, 3.3306690738754696e-16},
-     0.84375, 1.125}};
+    MK_PT(0.25,
+          0.08715277777777775, 0.22430555555555554, -0.09166666666666667, 0.036805555555555564, -0.00659722222222222,
+          -2.220446049250313e-16, 1.0, 0.0, -2.220446049250313e-16, 0.0,
+          0.15625, 1.125),
+    MK_PT(0.5,
+          0.08055555555555549, 0.34444444444444455, 0.06666666666666643, 0.011111111111111183, -0.002777777777777768,
+          -8.881784197001252e-16, 1.7763568394002505e-15, 1.0, 4.440892098500626e-16, 0.0,
+          0.5, 1.5),
+    MK_PT(0.75,
+          0.08437499999999987, 0.31875000000000087, 0.2250000000000007, 0.13125000000000028, -0.009374999999999842,
+          -1.1102230246251565e-15, 2.6645352591003757e-15, 0.0, 0.9999999999999984, 3.3306690738754696e-16,
+          0.84375, 1.125)};
 static const mk_pt mk_pg[4] = {
-    {0.06943184420297371,
-     {0.05179711065935262, 0.031374584837953384, -0.021168244939197133, 0.009110107560166414, -0.0016817139153015835},
-     {0.5252083282523519, 0.8078098302629312, -0.5081590312291288, 0.2143278818481616, -0.03918700913431591},
-     0.013792911539089075, 0.38766637928128617},
-    {0.33000947820757187,
-     {0.08504709691785456, 0.2918878885689108, -0.07239291026465858, 0.031159168567786156, -0.005691765582321133},
-     {-0.040822821410835264, 0.6735161030696791, 0.4755059700046386, -0.12830687640526126, 0.020107624741778518},
-     0.2548385738817963, 1.3266193350044282},
-    {0.6699905217924281,
-     {0.08346954336009882, 0.3243963869877695, 0.20572624359799171, 0.06366766698664489, -0.007269319140076755},
-     {0.020107624741776853, -0.12830687640525656, 0.47550597000463996, 0.6735161030696795, -0.04082282141083501},
-     0.7451614261182036, 1.326619335004428},
-    {0.9305681557970263,
-     {0.07945949169307936, 0.3464454479953888, 0.154501578272529, 0.3241809707176016, 0.02598066711842559},
-     {-0.039187009134316275, 0.2143278818481674, -0.5081590312291253, 0.807809830262931, 0.5252083282523533},
-     0.9862070884609111, 0.3876663792812859}};
+    MK_PT(0.06943184420297371,
+          0.05179711065935262, 0.031374584837953384, -0.021168244939197133, 0.009110107560166414, -0.0016817139153015835,
+          0.5252083282523519, 0.8078098302629312, -0.5081590312291288, 0.2143278818481616, -0.03918700913431591,
+          0.013792911539089075, 0.38766637928128617),
+    MK_PT(0.33000947820757187,
+          0.08504709691785456, 0.2918878885689108, -0.07239291026465858, 0.031159168567786156, -0.005691765582321133,
+          -0.040822821410835264, 0.6735161030696791, 0.4755059700046386, -0.12830687640526126, 0.020107624741778518,
+          0.2548385738817963, 1.3266193350044282),
+    MK_PT(0.6699905217924281,
+          0.08346954336009882, 0.3243963869877695, 0.20572624359799171, 0.06366766698664489, -0.007269319140076755,
+          0.020107624741776853, -0.12830687640525656, 0.47550597000463996, 0.6735161030696795, -0.04082282141083501,
+          0.7451614261182036, 1.326619335004428),
+    MK_PT(0.9305681557970263,
+          0.07945949169307936, 0.3464454479953888, 0.154501578272529, 0.3241809707176016, 0.02598066711842559,
+          -0.039187009134316275, 0.2143278818481674, -0.5081590312291253, 0.807809830262931, 0.5252083282523533,
+          0.9862070884609111, 0.3876663792812859)};
 
 /* S and dS/dtau at np points from the five slopes Fs[i] (pointers), y and
  * dy [np*n] (dy may be NULL); as mk_stage, in tau or in t alike.  The
@@ -1083,22 +1137,22 @@ MK_INLINE void mk_ext_w(int w, int j, int n, double h,
     const mk_pt *p = pt + q;
     for (l = 0; l < w; l++) {
       double qs = 0.0;
-      qs += p->I[0] * f0[l];
-      qs += p->I[1] * f1[l];
-      qs += p->I[2] * f2[l];
-      qs += p->I[3] * f3[l];
-      qs += p->I[4] * f4[l];
-      y[(size_t)q * n + j + l] = ya[j + l] + h * qs + p->bw * delta[l];
+      qs += p->I[0][l] * f0[l];
+      qs += p->I[1][l] * f1[l];
+      qs += p->I[2][l] * f2[l];
+      qs += p->I[3][l] * f3[l];
+      qs += p->I[4][l] * f4[l];
+      y[(size_t)q * n + j + l] = ya[j + l] + h * qs + p->bw[l] * delta[l];
     }
     if (dy)
       for (l = 0; l < w; l++) {
         double qd = 0.0;
-        qd += p->L[0] * f0[l];
-        qd += p->L[1] * f1[l];
-        qd += p->L[2] * f2[l];
-        qd += p->L[3] * f3[l];
-        qd += p->L[4] * f4[l];
-        dy[(size_t)q * n + j + l] = qd + p->dbw * delta[l] / h;
+        qd += p->L[0][l] * f0[l];
+        qd += p->L[1][l] * f1[l];
+        qd += p->L[2][l] * f2[l];
+        qd += p->L[3][l] * f3[l];
+        qd += p->L[4][l] * f4[l];
+        dy[(size_t)q * n + j + l] = qd + p->dbw[l] * delta[l] / h;
       }
   }
 }
@@ -1194,16 +1248,20 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
                          S + (size_t)q * n, Fq + (size_t)q * n, NULL, NULL))
       return 1;
   for (j = 0; j < n; j++) {
-    double m = thr, a = fabs(iv->Fa[j] / len), b = fabs(iv->Fb[j] / len);
+    /* max |F / len| as (max |F|) / |len|: a correctly rounded division
+     * is monotone in the numerator, so this is the same double with one
+     * division instead of six */
+    double m = thr, mx = fabs(iv->Fa[j]), b = fabs(iv->Fb[j]), a;
+    if (b > mx)
+      mx = b;
+    for (q = 0; q < 4; q++) {
+      double f = fabs(Fq[(size_t)q * n + j]);
+      if (f > mx)
+        mx = f;
+    }
+    a = mx / fabs(len);
     if (a > m)
       m = a;
-    if (b > m)
-      m = b;
-    for (q = 0; q < 4; q++) {
-      double f = fabs(Fq[(size_t)q * n + j] / len);
-      if (f > m)
-        m = f;
-    }
     sc[j] = m;
   }
   for (q = 0; q < 4; q++) {
@@ -1541,10 +1599,13 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
   for (k = 0; k < m; k++)
     for (p = off[k] + 1; p < off[k + 1]; p++)
       for (j = 0; j < n; j++) {
-        int64_t *ci = C->colind + C->rowptr[p * n + j];
+        int64_t *restrict ci = C->colind + C->rowptr[p * n + j];
+        const int64_t b = (int64_t)(p - 1) * n;
         int c;
-        for (c = 0; c < 2 * n; c++)
-          ci[c] = (int64_t)(p - 1) * n + c;
+        for (c = 0; c < 2 * n; c += 2) { /* in pairs (2n is even) */
+          ci[c] = b + c;
+          ci[c + 1] = b + c + 1;
+        }
         for (u = 0; u < nux; u++)
           ci[2 * n + u] = (int64_t)N * n + u;
       }

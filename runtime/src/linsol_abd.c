@@ -35,11 +35,22 @@
  * its rows (band and border rows alike) four and two at a time from one
  * pass over the pivot row, and the border size k is a constant of the
  * code for k = 1..3 (factor, band_solve); every entry gets the same
- * operations in the same order as row by row.
+ * operations in the same order as row by row.  With SSE2 the row
+ * updates and interchanges go in pairs from a 16-byte boundary (the row
+ * width is odd, so a column has one phase in every band row), and the
+ * forward solve runs over zero-padded multiplier columns as a fixed
+ * number of aligned pairs (ML); the numbers are those of the scalar
+ * loops.
+ * An exactly zero pivot in one of the last ABD_TAIL band columns (the
+ * tether's flat start: the states' band block is singular in its last
+ * column, only the unknowns' columns make M regular) stops the band
+ * elimination there: the remaining band rows and columns join the border
+ * in a dense matrix of size nt + k (the tail, tail_factor), factored by
+ * dense LU with partial pivoting instead of the Schur complement alone.
  * The pattern does not fit (mrt_abd_fits() == 0) when more rows are wide
  * than there are border columns, or the band would be wider than a few
- * typical rows.  The numbers do not suit when a band pivot is zero (the
- * band block is singular although M may not be: the tether's flat start)
+ * typical rows.  The numbers do not suit when a band pivot is zero before
+ * the tail (the band block is singular although M may not be) or tiny,
  * or the Schur complement exceeds ABD_MAX_GROWTH times the largest entry
  * of B, C, D and the pivots (a nearly singular band block, whose error
  * the Schur complement would carry).  In both cases setup hands the
@@ -80,6 +91,10 @@
 #include <stdint.h>
 #include <string.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <sunmatrix/sunmatrix_sparse.h>
 #include <nvector/nvector_serial.h>
 
@@ -88,6 +103,9 @@
 /* largest max |S| / max |M| accepted: beyond, the band block is nearly
  * singular and the Schur complement carries its error */
 #define ABD_MAX_GROWTH 1e9
+/* most trailing band columns an exactly zero pivot may move into the
+ * dense part (the tail; see factor_k) */
+#define ABD_TAIL 8
 
 typedef struct abd {
   SUNLinearSolver fb; /* fallback (not owned), may be NULL */
@@ -109,7 +127,8 @@ typedef struct abd {
   int64_t cap_nnz;
   /* analysis */
   sunindextype nb, k;  /* band size, border size */
-  sunindextype kl, ku, w; /* band widths, row storage width 2kl+ku+1 */
+  sunindextype kl, ku, w; /* band widths, row storage width 2kl+ku+1
+                             rounded up to odd */
   int psign;            /* sign of the row permutation */
   sunindextype *perm;   /* [nx] position -> natural row */
   sunindextype *pos;    /* [nx] natural row -> position */
@@ -124,13 +143,26 @@ typedef struct abd {
   double *Dinv;         /* [nb] 1 / the band pivots (the back substitution
                            multiplies: a division per row was a fifth of
                            a solve's time, on its critical path) */
-  double *ML;           /* [nb * kl] the band multipliers by column (a copy
+  /* ML: column j's multipliers of rows i = j+1 .. ilast[j] at
+   * ML[j mlw + i - j - 1 + o(j)], zeros elsewhere in its mlw (even, >= kl +
+   * 1) entries; o(j) in {0, 1} puts row a(j) = j + 1 - o(j) of the solve's
+   * work vector at a 16-byte boundary (mlph: wv's phase), so that the
+   * forward solve is a fixed number of aligned pairs */
+  sunindextype mlw, mlph;
+  double *ML;           /* [nb * mlw] the band multipliers by column (a copy
                            of those in U, contiguous for the solves) */
   double *Sd;           /* [k * k] Schur complement, then its LU */
   sunindextype *rend;   /* [nb] last column of each position's row */
   sunindextype *piv;    /* [nb] band interchanges */
   sunindextype *ilast;  /* [nb] last position with a row reaching column j */
   int spiv[ABD_KMAX];   /* Schur interchanges */
+  /* the tail: with nt > 0, the band elimination stopped at an exactly
+   * zero pivot in column nb0 = nb - nt, and the last nt band rows and
+   * columns joined the border in the dense matrix Sx [(nt+k)^2] (its LU,
+   * interchanges txpiv) instead of Sd */
+  sunindextype nt, nb0;
+  double *Sx;
+  int txpiv[ABD_KMAX + ABD_TAIL];
   double *wv;           /* [nx] solve work */
 } abd;
 
@@ -181,8 +213,14 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
     if (p[5]) a->iwork = p[5];
     p[6] = realloc(a->seen, (size_t)c);
     if (p[6]) a->seen = p[6];
-    p[7] = realloc(a->wv, sizeof(double) * (size_t)c);
-    if (p[7]) a->wv = p[7];
+    /* the forward solve's pairs reach up to kl + 2 entries past nb: slack
+     * (all of it zeroed here, so no entry the pairs touch is undefined;
+     * entries past nb + k are never read into x) */
+    p[7] = realloc(a->wv, sizeof(double) * ((size_t)c + ABD_KMAXL + 2));
+    if (p[7]) {
+      a->wv = p[7];
+      memset(a->wv, 0, sizeof(double) * ((size_t)c + ABD_KMAXL + 2));
+    }
     a->allocs++;
     for (i = 0; i < 8; i++)
       if (!p[i])
@@ -381,37 +419,48 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   a->k = k;
   a->kl = kl;
   a->ku = ku;
-  a->w = 2 * kl + ku + 1;
+  /* odd: a position's row then starts one entry before the previous one's
+   * mod 2 (the stride w - 1 is even), so a column is at the same 16-byte
+   * phase in every band row (the paired row updates, factor_k) */
+  a->w = 2 * kl + ku + 1 + (ku % 2);
   a->psign = mrt_perm_sign(a->perm, nx, a->seen);
   /* factor storage */
   {
     size_t nU = (size_t)nb * (size_t)a->w, nC = (size_t)k * (size_t)nb;
     size_t nB = (size_t)nb * (size_t)k + (size_t)k * (size_t)k;
-    size_t nL = (size_t)nb * (size_t)kl;
+    size_t nL;
+    a->mlw = 2 * ((kl + 2) / 2);
+    nL = (size_t)nb * (size_t)a->mlw;
     /* U | Cr | Bc | Sd in one block */
-    if (grow_arr(a, (void **)&a->U, &a->cap_U, nU + nC + nB + nL + (size_t)nb,
-                 sizeof(double)))
+    const size_t nX = ((size_t)k + ABD_TAIL) * ((size_t)k + ABD_TAIL);
+    if (grow_arr(a, (void **)&a->U, &a->cap_U,
+                 nU + nC + nB + nL + (size_t)nb + nX, sizeof(double)))
       return 1;
     a->Cr = a->U + nU;
     a->Bc = a->Cr + nC;
     a->Sd = a->Bc + (size_t)nb * (size_t)k;
     a->ML = a->Sd + (size_t)k * (size_t)k;
     a->Dinv = a->ML + nL;
+    a->Sx = a->Dinv + nb;
     /* each entry's place in the block: the scatter is one indexed store */
     for (i = 0; i < nx; i++) {
       const sunindextype p = a->pos[i];
-      for (q = rp[i]; q < rp[i + 1]; q++) {
-        const sunindextype col = (sunindextype)ci[q];
-        int64_t d;
-        if (p < nb)
-          d = col < nb ? (int64_t)p * a->w + (col - (p - kl))
-                       : (int64_t)(nU + nC) + (int64_t)p * k + (col - nb);
-        else
-          d = col < nb ? (int64_t)nU + (int64_t)(p - nb) * nb + col
-                       : (int64_t)(nU + nC + (size_t)nb * (size_t)k) +
-                             (int64_t)(p - nb) * k + (col - nb);
-        a->dst[q] = d;
-      }
+      /* the row's place for band column 0 and for border column nb */
+      const int64_t band0 = p < nb ? (int64_t)p * a->w - (p - kl)
+                                   : (int64_t)nU + (int64_t)(p - nb) * nb;
+      const int64_t bord0 =
+          (p < nb ? (int64_t)(nU + nC) + (int64_t)p * k
+                  : (int64_t)(nU + nC + (size_t)nb * (size_t)k) +
+                        (int64_t)(p - nb) * k) -
+          nb;
+      int64_t *restrict dq = a->dst;
+      const int64_t e = rp[i + 1];
+      q = rp[i];
+      if (sorted) /* the band columns, then the border's */
+        for (; q < e && ci[q] < nb; q++)
+          dq[q] = band0 + ci[q];
+      for (; q < e; q++)
+        dq[q] = (ci[q] < nb ? band0 : bord0) + ci[q];
     }
   }
   a->fits = 1;
@@ -452,26 +501,73 @@ ABD_INLINE void axpy_neg(double *restrict y, const double *restrict x,
     y[c] -= l * x[c];
 }
 
-/* y0 -= l0 x, y1 -= l1 x (two rows of one elimination step) */
+/* y0 -= l0 x, y1 -= l1 x (two rows of one elimination step; in pairs
+ * as axpy4_neg) */
 ABD_INLINE void axpy2_neg(double *restrict y0, double *restrict y1,
                           const double *restrict x, double l0, double l1,
                           sunindextype len) {
-  sunindextype c;
-  for (c = 0; c < len; c++) {
+  sunindextype c = 0;
+#if defined(__SSE2__)
+  const uintptr_t ph = (uintptr_t)x & 15;
+  if (len >= 3 && ((uintptr_t)y0 & 15) == ph && ((uintptr_t)y1 & 15) == ph &&
+      (ph & 7) == 0) {
+    const __m128d m0 = _mm_set1_pd(l0), m1 = _mm_set1_pd(l1);
+    if (ph) {
+      const double xc = x[0];
+      y0[0] -= l0 * xc;
+      y1[0] -= l1 * xc;
+      c = 1;
+    }
+    for (; c + 2 <= len; c += 2) {
+      const __m128d xc = _mm_load_pd(x + c);
+      _mm_store_pd(y0 + c, _mm_sub_pd(_mm_load_pd(y0 + c), _mm_mul_pd(m0, xc)));
+      _mm_store_pd(y1 + c, _mm_sub_pd(_mm_load_pd(y1 + c), _mm_mul_pd(m1, xc)));
+    }
+  }
+#endif
+  for (; c < len; c++) {
     const double xc = x[c];
     y0[c] -= l0 * xc;
     y1[c] -= l1 * xc;
   }
 }
 
-/* four rows r[0..3] (each r[i] + 1 the row, r[i][0] its multiplier) */
+/* four rows r[0..3] (each r[i] + 1 the row, r[i][0] its multiplier).
+ * With SSE2 and the rows and x at one 16-byte phase (band rows of U: the
+ * stride w - 1 is even), in pairs from a 16-byte boundary: each entry gets
+ * the same multiply and subtract, and a pair's load finds the pair an
+ * earlier step stored whole (store forwarding; see axpy_neg). */
 ABD_INLINE void axpy4_neg(double *const *r, const double *restrict x,
                           sunindextype len) {
   double *restrict y0 = r[0] + 1, *restrict y1 = r[1] + 1;
   double *restrict y2 = r[2] + 1, *restrict y3 = r[3] + 1;
   const double l0 = r[0][0], l1 = r[1][0], l2 = r[2][0], l3 = r[3][0];
-  sunindextype c;
-  for (c = 0; c < len; c++) {
+  sunindextype c = 0;
+#if defined(__SSE2__)
+  const uintptr_t ph = (uintptr_t)x & 15;
+  if (len >= 3 && ((uintptr_t)y0 & 15) == ph && ((uintptr_t)y1 & 15) == ph &&
+      ((uintptr_t)y2 & 15) == ph && ((uintptr_t)y3 & 15) == ph &&
+      (ph & 7) == 0) {
+    const __m128d m0 = _mm_set1_pd(l0), m1 = _mm_set1_pd(l1);
+    const __m128d m2 = _mm_set1_pd(l2), m3 = _mm_set1_pd(l3);
+    if (ph) {
+      const double xc = x[0];
+      y0[0] -= l0 * xc;
+      y1[0] -= l1 * xc;
+      y2[0] -= l2 * xc;
+      y3[0] -= l3 * xc;
+      c = 1;
+    }
+    for (; c + 2 <= len; c += 2) {
+      const __m128d xc = _mm_load_pd(x + c);
+      _mm_store_pd(y0 + c, _mm_sub_pd(_mm_load_pd(y0 + c), _mm_mul_pd(m0, xc)));
+      _mm_store_pd(y1 + c, _mm_sub_pd(_mm_load_pd(y1 + c), _mm_mul_pd(m1, xc)));
+      _mm_store_pd(y2 + c, _mm_sub_pd(_mm_load_pd(y2 + c), _mm_mul_pd(m2, xc)));
+      _mm_store_pd(y3 + c, _mm_sub_pd(_mm_load_pd(y3 + c), _mm_mul_pd(m3, xc)));
+    }
+  }
+#endif
+  for (; c < len; c++) {
     const double xc = x[c];
     y0[c] -= l0 * xc;
     y1[c] -= l1 * xc;
@@ -519,19 +615,118 @@ static inline void border_axpy(double *restrict y, const double *restrict x,
   }
 }
 
+/* The tail: the band elimination stopped at column nb0 = nb - nt (an
+ * exactly zero pivot there).  The last nt band rows and columns, as the
+ * elimination left them, and the border make the dense matrix
+ *     Sx = [ U(nb0.., nb0..)   Bc(nb0..)  ]      (nt + k square)
+ *          [ Cr(.., nb0..)     Sd         ]
+ * (the Schur complement of the band block's first nb0 columns), factored
+ * by dense LU with partial pivoting; *sign takes its interchanges and
+ * pivots' signs.  1 when Sx is singular or grew beyond ABD_MAX_GROWTH. */
+static int tail_factor(abd *a, sunindextype k, double mmax, int *sign) {
+  const sunindextype nb = a->nb, kl = a->kl, w = a->w, nt = a->nt;
+  const sunindextype nb0 = nb - nt, m = nt + k;
+  double *X = a->Sx, smax = 0.0;
+  sunindextype i, j, u;
+  for (i = 0; i < nt; i++) {
+    const double *Ui = a->U + (size_t)(nb0 + i) * w - (nb0 + i - kl);
+    for (j = 0; j < nt; j++) {
+      /* stored columns of position p: p - kl .. p - kl + w - 1 */
+      const sunindextype c = nb0 + j, p = nb0 + i;
+      X[(size_t)i * m + j] = c >= p - kl && c < p - kl + w ? Ui[c] : 0.0;
+    }
+    for (u = 0; u < k; u++)
+      X[(size_t)i * m + nt + u] = a->Bc[(size_t)(nb0 + i) * k + u];
+  }
+  for (i = 0; i < k; i++) {
+    for (j = 0; j < nt; j++)
+      X[(size_t)(nt + i) * m + j] = a->Cr[(size_t)i * nb + nb0 + j];
+    for (u = 0; u < k; u++)
+      X[(size_t)(nt + i) * m + nt + u] = a->Sd[(size_t)i * k + u];
+  }
+  for (i = 0; i < m * m; i++) {
+    if (!isfinite(X[i]))
+      return 1;
+    if (fabs(X[i]) > smax)
+      smax = fabs(X[i]);
+  }
+  a->growth = mmax > 0.0 ? smax / mmax : 0.0;
+  if (!(a->growth <= ABD_MAX_GROWTH))
+    return 1;
+  for (j = 0; j < m; j++) {
+    sunindextype p = j;
+    double amax = 0.0, d;
+    for (i = j; i < m; i++)
+      if (fabs(X[(size_t)i * m + j]) > amax) {
+        amax = fabs(X[(size_t)i * m + j]);
+        p = i;
+      }
+    if (!(amax > 0.0) || !(amax < HUGE_VAL) ||
+        !(amax > 16.0 * DBL_EPSILON * DBL_EPSILON * smax))
+      return 1;
+    a->txpiv[j] = (int)p;
+    if (p != j) {
+      for (u = 0; u < m; u++) {
+        double t = X[(size_t)j * m + u];
+        X[(size_t)j * m + u] = X[(size_t)p * m + u];
+        X[(size_t)p * m + u] = t;
+      }
+      *sign = -*sign;
+    }
+    d = X[(size_t)j * m + j];
+    if (d < 0.0)
+      *sign = -*sign;
+    for (i = j + 1; i < m; i++) {
+      double l = X[(size_t)i * m + j] / d;
+      X[(size_t)i * m + j] = l;
+      if (l != 0.0)
+        for (u = j + 1; u < m; u++)
+          X[(size_t)i * m + u] -= l * X[(size_t)j * m + u];
+    }
+  }
+  return 0;
+}
+
+/* v = Sx^-1 v with the tail's factors (m = nt + k) */
+static void tail_solve(const abd *a, sunindextype m, double *v) {
+  const double *X = a->Sx;
+  sunindextype i, j;
+  for (j = 0; j < m; j++) {
+    const sunindextype p = a->txpiv[j];
+    if (p != j) {
+      double t = v[j];
+      v[j] = v[p];
+      v[p] = t;
+    }
+  }
+  for (j = 0; j < m; j++)
+    for (i = j + 1; i < m; i++)
+      v[i] -= X[(size_t)i * m + j] * v[j];
+  for (j = m - 1; j >= 0; j--) {
+    double s = v[j];
+    for (i = j + 1; i < m; i++)
+      s -= X[(size_t)j * m + i] * v[i];
+    v[j] = s / X[(size_t)j * m + j];
+  }
+}
+
 /* Scatter the values and factor; 0 on success, 1 when a pivot is zero or
  * tiny (the band block or the Schur complement is singular). */
 ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
   const sunindextype nb = a->nb, kl = a->kl, w = a->w;
   const int64_t *dst = a->dst, nnz = a->nnz;
   double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd, *ML = a->ML;
-  sunindextype i, j, r, u;
+  sunindextype i, j, r, u, nt = 0;
+  const sunindextype mlw = a->mlw;
+  const sunindextype ph = (sunindextype)(((uintptr_t)a->wv >> 3) & 1);
   int64_t q;
   int sign = a->psign;
   /* after a factorization of this pattern, position i wrote only
    * columns i-kl .. rend[i] */
-  if (!a->uclean)
+  if (!a->uclean) {
     memset(U, 0, sizeof(double) * (size_t)nb * (size_t)w);
+    memset(ML, 0, sizeof(double) * (size_t)nb * (size_t)mlw);
+  }
   else
     for (i = 0; i < nb; i++) {
       /* rows of ~20 entries: a loop, not a memset call per row (the
@@ -580,15 +775,40 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
     /* a zero pivot: the band block is singular; a merely tiny one shows
      * in the Schur complement's growth below (with no border, M is the
      * band block and as ill-conditioned as the pivot says) */
-    if (!(amax > 0.0) || !(amax < HUGE_VAL))
+    if (!(amax > 0.0) || !(amax < HUGE_VAL)) {
+      /* exactly zero in one of the last few columns (the tether's flat
+       * start: the last one): the rest of the band joins the border */
+      if (amax == 0.0 && nb - j <= ABD_TAIL) {
+        nt = nb - j;
+        break;
+      }
       return 1;
+    }
     if (amax > mmax)
       mmax = amax;
     a->piv[j] = p;
     if (p != j) {
       double *Ua = U + (size_t)j * w - (j - kl), *Ub = U + (size_t)p * w - (p - kl);
-      sunindextype c, e = a->rend[j] > a->rend[p] ? a->rend[j] : a->rend[p];
-      for (c = j; c <= e; c++) {
+      sunindextype c = j, e = a->rend[j] > a->rend[p] ? a->rend[j] : a->rend[p];
+#if defined(__SSE2__)
+      /* two band rows: one phase; pairs from a 16-byte boundary as the
+       * row updates (a later pair load then finds one pair store) */
+      if ((((uintptr_t)(Ua + c) ^ (uintptr_t)(Ub + c)) & 15) == 0 &&
+          (((uintptr_t)(Ua + c)) & 7) == 0) {
+        if (((uintptr_t)(Ua + c) & 15) != 0 && c <= e) {
+          double t = Ua[c];
+          Ua[c] = Ub[c];
+          Ub[c] = t;
+          c++;
+        }
+        for (; c + 1 <= e; c += 2) {
+          const __m128d ta = _mm_load_pd(Ua + c), tb = _mm_load_pd(Ub + c);
+          _mm_store_pd(Ua + c, tb);
+          _mm_store_pd(Ub + c, ta);
+        }
+      }
+#endif
+      for (; c <= e; c++) {
         double t = Ua[c];
         Ua[c] = Ub[c];
         Ub[c] = t;
@@ -615,17 +835,22 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
        * row.  The rows (distinct rows of U or Cr) do not overlap each
        * other or the pivot row: restrict holds. */
       double *rows[ABD_KMAXL + ABD_KMAX]; /* rows + j: their columns */
+      double *MLj = ML + (size_t)j * mlw;
       sunindextype nr = 0, t;
+      /* the rows' places (a function of the pattern) get their
+       * multipliers or 0; the rest of the column stays the zeros of the
+       * first factorization of the pattern */
+      MLj += (j + 1 + ph) & 1; /* o(j) */
       for (i = j + 1; i <= iend; i++) {
         double *Ui = U + (size_t)i * w - (i - kl);
         double l = Ui[j];
         if (l == 0.0) {
-          ML[(size_t)j * kl + (i - j - 1)] = 0.0;
+          MLj[i - j - 1] = 0.0;
           continue;
         }
         l *= d;
         Ui[j] = l; /* the multiplier, in place */
-        ML[(size_t)j * kl + (i - j - 1)] = l;
+        MLj[i - j - 1] = l;
         border_axpy(Bc + (size_t)i * k, Bc + (size_t)j * k, l, k);
         if (a->rend[i] < jend)
           a->rend[i] = jend;
@@ -650,6 +875,14 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
       if (t < nr)
         axpy_neg(rows[t] + 1, Uj + j + 1, rows[t][0], jend - j);
     }
+  }
+  a->nt = nt;
+  a->nb0 = nb - nt;
+  if (nt > 0) {
+    if (tail_factor(a, k, mmax, &sign))
+      return 1;
+    a->sign = sign;
+    return 0;
   }
   /* dense LU of the Schur complement, partial pivoting */
   {
@@ -719,13 +952,15 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
   const double *U = a->U, *Bc = a->Bc, *Cr = a->Cr, *Sd = a->Sd, *ML = a->ML;
   double *y = a->wv, *z = a->wv + nb;
   double zk[ABD_KMAX]; /* the border's values in registers (k constant) */
+  const sunindextype nb0 = a->nb0, mlw = a->mlw;
+  const sunindextype ph = (sunindextype)(((uintptr_t)y >> 3) & 1);
   sunindextype i, j, r, u;
   for (i = 0; i < nb + k; i++)
     y[i] = b[a->perm[i]];
   for (r = 0; r < k; r++)
     zk[r] = z[r];
-  for (j = 0; j < nb; j++) {
-    sunindextype p = a->piv[j], iend = a->ilast[j];
+  for (j = 0; j < nb0; j++) {
+    sunindextype p = a->piv[j];
     double t;
     if (p != j) {
       t = y[j];
@@ -735,12 +970,38 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
     t = y[j];
     if (t == 0.0)
       continue;
-    axpy_neg(y + j + 1, ML + (size_t)j * kl, t, iend - j);
+    {
+      /* rows a(j) .. a(j) + mlw - 1 (the multipliers of rows beyond
+       * ilast[j] and row j itself are zeros there: y -= t * 0 leaves them
+       * as they are), in aligned pairs (see axpy_neg) */
+      double *restrict ya = y + j + 1 - ((j + 1 + ph) & 1);
+      const double *restrict m = ML + (size_t)j * mlw;
+      sunindextype c;
+#if defined(__SSE2__)
+      const __m128d tv = _mm_set1_pd(t);
+      for (c = 0; c < mlw; c += 2)
+        _mm_store_pd(ya + c, _mm_sub_pd(_mm_load_pd(ya + c),
+                                        _mm_mul_pd(tv, _mm_loadu_pd(m + c))));
+#else
+      for (c = 0; c < mlw; c++)
+        ya[c] -= t * m[c];
+#endif
+    }
     for (r = 0; r < k; r++)
       zk[r] -= Cr[(size_t)r * nb + j] * t;
   }
   for (r = 0; r < k; r++)
     z[r] = zk[r];
+  if (a->nt > 0) {
+    /* the tail: y[nb0 .. nb) and z are consecutive in wv */
+    const sunindextype nt = a->nt;
+    tail_solve(a, nt + k, y + nb0);
+    for (i = 0; i < nt; i++)
+      x[nb0 + i] = y[nb0 + i];
+    for (u = 0; u < k; u++)
+      x[nb + u] = zk[u] = z[u];
+    goto back;
+  }
   /* S z = z (the Schur factors are of the row-swapped S: P S = L U) */
   for (j = 0; j < k; j++) {
     sunindextype p = a->spiv[j];
@@ -762,7 +1023,8 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
   }
   for (u = 0; u < k; u++)
     x[nb + u] = zk[u] = z[u];
-  for (j = nb - 1; j >= 0; j--) {
+back:
+  for (j = nb0 - 1; j >= 0; j--) {
     const double *Uj = U + (size_t)j * w - (j - kl);
     const double *Bj = Bc + (size_t)j * k;
     const sunindextype len = a->rend[j] - j;
