@@ -8,8 +8,9 @@
  *     "running") is written and flushed and the file renamed into place
  *     before the first step is solved, the converged steps are appended
  *     and the file flushed (H5Fflush) from the progress callback in
- *     batches (after H5_INTERVAL = 0.25 s or H5_BATCH = 64 steps; a flush
- *     per step cost a third of a short run), and the final
+ *     batches (a batch when H5_INTERVAL = 0.25 s have passed since the
+ *     last one; a flush per step cost a third of a short run), and the
+ *     final
  *     status, summary and stages are written at the end.  HDF5 costs per
  *     object and per call, not per byte, so the steps are stacked in a
  *     fixed set of extendible datasets (layout 2, steps_write): a batch
@@ -469,12 +470,11 @@ static void step_col(const mrt_step *s, int c, double *d, int *i,
   }
 }
 
-/* Rows of node data per chunk: a batch (H5_BATCH = 64 steps) on the
- * initial mesh, 64..1024 rows.  A batch writes ~64 meshes' rows into t,
- * tau and y, and HDF5's cost per write grows with the chunks it touches
- * (an index insertion and a chunk write each): chunks of four meshes made
- * a batch of tests/cli's lin touch ten chunks per dataset (docs/
- * performance.md). */
+/* Rows of node data per chunk: 64 initial meshes, 64..1024 rows.  A
+ * batch writes many meshes' rows into t, tau and y, and HDF5's cost per
+ * write grows with the chunks it touches (an index insertion and a chunk
+ * write each): chunks of four meshes made a batch of tests/cli's lin
+ * touch ten chunks per dataset (docs/performance.md). */
 static long node_chunk(const mrt_problem *P) {
   long n0 = 0;
   for (int k = 0; k < P->n_phase; k++)
@@ -1227,6 +1227,7 @@ struct mrti_h5 {
   int flush_failed[2];
   int at_path;      /* index of the file named path, -1: none yet */
   double last;      /* CLOCK_MONOTONIC seconds of the last write */
+  double interval;  /* seconds between batches (H5_INTERVAL) */
   h5w w;
   tables tb;
   double *dv;
@@ -1357,14 +1358,16 @@ static int no_room(mrti_h5 *s, int k, const mrt_run *run, int from, int ns) {
 }
 
 /* The stream writes (and flushes, and renames into place) when
- * H5_INTERVAL seconds have passed since the last write or H5_BATCH steps
- * wait: a step converged sooner waits for a later step or for finish.
- * Each write costs a flush and a rename, and writing every step made
- * HDF5 a third of a short run's wall time (docs/performance.md); the
- * batch bound keeps a run of very fast steps from piling up thousands of
- * steps for one write (and for the finish after a signal). */
+ * H5_INTERVAL seconds have passed since the last write: a step converged
+ * sooner waits for a later step or for finish.  Each write costs a flush
+ * and a rename, and writing every step made HDF5 a third of a short
+ * run's wall time (docs/performance.md).  There is no bound on the steps
+ * of a batch: a batch is one write per dataset whatever its size, and a
+ * bound of 64 steps made the tube sweep and ./pull write a batch they
+ * would otherwise not (CPU 0.91x and 0.94x without it); a run of very
+ * fast steps writes a few thousand steps a batch (tests/cli's lin,
+ * ~30,000 steps a second). */
 #define H5_INTERVAL 0.25
-#define H5_BATCH 64
 
 static double mono_now(void) {
   struct timespec ts;
@@ -1593,6 +1596,7 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
   if (s) {
     s->f[0] = s->f[1] = -1;
     s->at_path = -1;
+    s->interval = H5_INTERVAL;
     s->w.str = s->w.xfer = s->w.dapl = -1;
   }
   if (!s || !(s->path = strdup(path)) || tables_get(&s->tb, proto->P) < 0 ||
@@ -1647,6 +1651,11 @@ mrti_h5 *mrti_h5_begin(const mrt_run *proto, const mrt_options *opt,
   return begin(proto, opt, path, 0, rep);
 }
 
+void mrti_h5_set_interval(mrti_h5 *s, double seconds) {
+  if (s)
+    s->interval = seconds;
+}
+
 int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   if (!s || !run)
     return MRT_EIO;
@@ -1661,7 +1670,7 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   /* waiting: the steps not yet in the file at path (the hidden file k
    * also lacks the batch that went into the other one) */
   int waiting = ns - (s->at_path >= 0 ? s->written[s->at_path] : 0);
-  if (mono_now() - s->last < H5_INTERVAL && waiting < H5_BATCH) {
+  if (mono_now() - s->last < s->interval) {
     /* written with a later step, or by finish */
     mrti_set_rep(rep, MRT_OK, "%s: %d steps waiting", s->path, waiting);
     return MRT_OK;

@@ -460,8 +460,9 @@ static int check_part(const char *file, const char *status, int min) {
 }
 
 /* A quick look at the file of a running writer: a full read of a file
- * with many steps takes longer than a batch (lin writes 64 steps in a few
- * ms), and the file read may be swapped out and written meanwhile. */
+ * with many steps takes longer than a batch (lin writes a batch of
+ * thousands of steps every 0.25 s), and the file read may be swapped out
+ * and written meanwhile. */
 static int check_steps(const char *file, int min) {
   H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
   hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);

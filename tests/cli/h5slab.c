@@ -3,8 +3,8 @@
  * node_put: a batch's t, tau and y are gathered and written NODE_SLAB =
  * 4096 doubles at a time, so one step's rows may be split between two
  * writes and one write may hold the end of one step and the start of
- * the next).  A hand-built run of 70 steps (a batch of 64, then the
- * finish) of 3 states with 40 .. 5,900 nodes per step (up to 17,700
+ * the next).  A hand-built run of 70 steps (a batch of 64, forced by the
+ * test hook mrti_h5_set_interval, then the finish) of 3 states with 40 .. 5,900 nodes per step (up to 17,700
  * doubles of y and 5,900 rows of t, more than a slab each; the counts
  * vary so slab edges fall at every offset within a step), streamed with
  * mrti_h5_begin/append/finish.
@@ -143,6 +143,9 @@ int main(void) {
     return 1;
   for (int ns = 1; ns <= S; ns++) {
     run.n_steps = ns;
+    /* a batch of the first 64 steps, the rest in the finish (so the
+     * finish's slabs start inside the datasets, not at row 0) */
+    mrti_h5_set_interval(h, ns == 64 ? 0.0 : 1e9);
     CHECK(mrti_h5_append(h, &run, &rep) == MRT_OK);
   }
   CHECK(mrti_h5_finish(h, &run, &rep) == MRT_OK);

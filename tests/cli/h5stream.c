@@ -3,13 +3,21 @@
  * what a command-line run uses) against the known values of a hand-built
  * run and against the one-shot writer (mrt_write_h5), on a run long enough
  * that both files of the double buffer pass their third batch, from which
- * on they keep their datasets open (h5out.c, h5set): 7 batches of 64
- * steps (H5_BATCH), steps of 3..7 nodes, one sweep derivative output
- * whose values change after their steps were written (as
- * mrt_run_derivatives does at the end).
+ * on they keep their datasets open (h5out.c, h5set): 448 steps of 3..7
+ * nodes, appended one at a time as a run does, in 8 batches of 1, 1, 64,
+ * 1, 133, 100, 147 steps and the finish's 1 (the batch interval set by
+ * the test hook mrti_h5_set_interval: 0 for an append that must write,
+ * 1e9 for the others, so the batches do not depend on the clock), one
+ * sweep derivative output whose values change after their steps were
+ * written (as mrt_run_derivatives does at the end).
  *
  * Asserts, exactly (the writer copies numbers, so any difference is a
- * bug): every element of /steps (t, tau, y, node_offsets, phase_offsets,
+ * bug): after every append, a byte copy of the file at the path (what
+ * kill -9 would leave) holds exactly the steps of the batches written so
+ * far (/sweep@converged, /steps/node_offsets, every element of /steps/t
+ * and /steps/y, /summary/plain), so a batch that loses, duplicates or
+ * reorders steps, or an append that writes when no batch is due, fails;
+ * after the finish, every element of /steps (t, tau, y, node_offsets, phase_offsets,
  * unknowns, outputs, par, nodes, value) and of /summary equals the value
  * the run was built with; the derivative output holds its final values in
  * /summary and /steps/outputs for every step, the first batch's included;
@@ -36,7 +44,11 @@ static int fails;
     }                                                                         \
   } while (0)
 
-#define S 448 /* 7 batches of 64 */
+#define S 448
+/* the step counts after which an append writes a batch (the finish
+ * writes the rest) */
+static const int batch_end[] = {1, 2, 66, 67, 200, 300, 447};
+#define N_BATCH (int)(sizeof batch_end / sizeof batch_end[0])
 #define NS 2  /* states */
 
 static int nodes_of(int i) { return 3 + i % 5; }
@@ -74,6 +86,67 @@ static int same(hid_t a, hid_t b, const char *path) {
   free(va);
   free(vb);
   return ok;
+}
+
+/* The file at the path as kill -9 would leave it: its bytes copied to
+ * snap.h5 (a distinct file, so HDF5 reads it from the disk and not from
+ * the writer's open file) and checked to hold exactly steps 0..want-1.
+ * 0 when it does. */
+static int snapshot_has(int want) {
+  FILE *in = fopen("stream.h5", "rb"), *out = fopen("snap.h5", "wb");
+  char buf[65536];
+  size_t n;
+  while (in && out && (n = fread(buf, 1, sizeof buf, in)) > 0)
+    fwrite(buf, 1, n, out);
+  if (in)
+    fclose(in);
+  if (!out || fclose(out) != 0 || !in)
+    return -1;
+  hid_t f = H5Fopen("snap.h5", H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0)
+    return -1;
+  int bad = 0;
+  long long conv = -1;
+  hid_t a = H5Aopen_by_name(f, "/sweep", "converged", H5P_DEFAULT,
+                            H5P_DEFAULT);
+  if (a < 0 || H5Aread(a, H5T_NATIVE_LLONG, &conv) < 0 || conv != want)
+    bad++;
+  if (a >= 0)
+    H5Aclose(a);
+  long rows = 0;
+  for (int i = 0; i < want; i++)
+    rows += nodes_of(i);
+  double *v;
+  if (read_all(f, "/steps/node_offsets", &v) != want + 1)
+    bad++;
+  for (long i = 0, o = 0; !bad && v && i <= want;
+       o += i < want ? nodes_of((int)i) : 0, i++)
+    bad += v[i] != (double)o;
+  free(v);
+  if (read_all(f, "/steps/t", &v) != rows)
+    bad++;
+  for (int i = 0, k = 0; !bad && v && i < want; i++)
+    for (int r = 0; r < nodes_of(i); r++, k++)
+      bad += v[k] != i + (double)r / (nodes_of(i) - 1);
+  free(v);
+  if (read_all(f, "/steps/y", &v) != rows * NS)
+    bad++;
+  for (int i = 0, k = 0; !bad && v && i < want; i++)
+    for (int r = 0; r < nodes_of(i); r++)
+      for (int j = 0; j < NS; j++, k++)
+        bad += v[k] != yv(i, r, j);
+  free(v);
+  if (read_all(f, "/summary/plain", &v) != want)
+    bad++;
+  for (int i = 0; !bad && v && i < want; i++)
+    bad += v[i] != out0(i);
+  free(v);
+  H5Fclose(f);
+  remove("snap.h5");
+  if (bad)
+    fprintf(stderr, "h5stream: the file at the path does not hold exactly "
+                    "%d steps\n", want);
+  return bad ? -1 : 0;
 }
 
 static int no_temps(void) {
@@ -170,10 +243,20 @@ int main(void) {
   CHECK(h != NULL);
   if (!h)
     return 1;
+  CHECK(snapshot_has(0) == 0); /* the header, in place before step 0 */
+  int in_file = 0, b = 0;
   for (int ns = 1; ns <= S; ns++) {
     run.n_steps = ns;
+    int due = b < N_BATCH && ns == batch_end[b];
+    mrti_h5_set_interval(h, due ? 0.0 : 1e9);
     CHECK(mrti_h5_append(h, &run, &rep) == MRT_OK);
+    if (due) {
+      in_file = ns;
+      b++;
+    }
+    CHECK(snapshot_has(in_file) == 0);
   }
+  CHECK(b == N_BATCH && in_file == batch_end[N_BATCH - 1]);
   /* the derivative output is known only now, for every step */
   for (int i = 0; i < S; i++)
     out[i][1] = out1_final(i);
