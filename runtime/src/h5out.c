@@ -15,10 +15,11 @@
  *     object and per call, not per byte, so the steps are stacked in a
  *     fixed set of extendible datasets (layout 2, steps_write): a batch
  *     is one write per dataset, however many steps it holds, and the
- *     object count does not grow with the run; from a file's third batch
- *     on, its datasets stay open between batches (h5set), in a small
- *     fixed metadata cache (fixed_cache); node data go in slabs of
- *     32 KiB (node_put).  A finished file replaces the one at the path by
+ *     object count does not grow with the run; a file is open only for
+ *     its batch (one file at a time, so the second file reuses the first
+ *     one's metadata cache memory; struct mrti_h5), with a small fixed
+ *     metadata cache (fixed_cache); node data go in slabs of 32 KiB
+ *     (node_put).  A finished file replaces the one at the path by
  *     an exchange of the two names where the system can (outfile.c,
  *     mrti_out_exchange), and the header file is created by HDF5 with
  *     O_EXCL, not by truncating mkstemp's file: on ext4 both a rename
@@ -487,16 +488,15 @@ static long node_chunk(const mrt_problem *P) {
  * and, in d[] (names nm[]), /steps' datasets (SD_*, then the step columns
  * SD_COL0 + c; NULL names for continuation-only columns of a sweep) and
  * the summary columns (SD_SUM0: value, then one per output, then branch,
- * event, arclength).  While !keep a dataset is opened for its write and
- * closed after it, one at a time, as HDF5's free lists like it; with
- * keep, it stays open until set_close.  A streamed file keeps its
- * datasets open from its third batch on: with evict-on-close an open
- * reads the object back and a close drops it, two thirds of a batch's
- * instructions, but an open dataset holds ~20 KiB (its chunk index node
- * and structures), first-touch page faults that cost more than a run
- * with a few batches saves (docs/performance.md).  The datasets are
- * opened with a chunk cache of a few chunks (h5w.dapl), so an open
- * dataset holds the chunk being filled, not 1 MiB of old chunks. */
+ * event, arclength).  A dataset is opened for its write and closed after
+ * it, one at a time, as HDF5's free lists like it: an open dataset holds
+ * ~20 KiB (its chunk index node and structures), first-touch page faults
+ * (docs/performance.md).  Files are closed between batches (struct
+ * mrti_h5), so nothing stays open longer than a batch; a batch every
+ * 0.25 s makes the opens and closes (with evict-on-close, two thirds of
+ * a batch's instructions) negligible.  The datasets are opened with a
+ * chunk cache of a few chunks (h5w.dapl), so an open dataset holds the
+ * chunk being filled, not 1 MiB of old chunks. */
 enum { SD_NODE_OFF, SD_T, SD_TAU, SD_Y, SD_PHASE_OFF, SD_UNK, SD_OUT,
        SD_PAR, SD_COL0 };
 #define SD_SUM0 (SD_COL0 + N_STEP_COLS)
@@ -504,7 +504,7 @@ typedef struct h5set {
   hid_t steps, summary, sweep;
   hid_t *d;
   const char **nm;
-  int n, keep;
+  int n;
 } h5set;
 
 /* An empty set for run's problem (every id -1); -1 when out of memory. */
@@ -515,7 +515,6 @@ static int set_init(h5set *set, const mrt_run *run, const tables *tb) {
   static const char *const extra[] = {"branch", "event", "arclength"};
   int no = run->P->n_output;
   set->steps = set->summary = set->sweep = -1;
-  set->keep = 0;
   set->n = SD_SUM0 + 1 + no + 3;
   set->d = malloc(sizeof *set->d * (size_t)set->n);
   set->nm = calloc((size_t)set->n, sizeof *set->nm);
@@ -548,12 +547,6 @@ static void set_close(h5w *w, h5set *set) {
   set->steps = set->summary = set->sweep = -1;
 }
 
-/* The end of a batch: everything closed unless the set keeps it. */
-static void set_release(h5w *w, h5set *set) {
-  if (!set->keep)
-    set_close(w, set);
-}
-
 /* Forget the set's ids without closing them (see close_file). */
 static void set_forget(h5set *set) {
   for (int i = 0; set->d && i < set->n; i++)
@@ -581,12 +574,10 @@ static void set_open(h5w *w, hid_t f, h5set *set) {
     set->sweep = h5_open(w, f, "sweep");
 }
 
-/* Dataset i written (or created): closed unless the set keeps it. */
+/* Dataset i written (or created): closed. */
 static void set_drop(h5w *w, h5set *set, int i) {
-  if (!set->keep) {
-    h5_close(w, set->d[i]);
-    set->d[i] = -1;
-  }
+  h5_close(w, set->d[i]);
+  set->d[i] = -1;
 }
 
 /* Dataset i of the set, opened when it is not open. */
@@ -1135,7 +1126,7 @@ static int scratch(double **dv, int **iv, int ns) {
 static void write_layout(h5w *w, hid_t loc, const mrt_run *run,
                          const mrt_options *opt) {
   tables tb;
-  h5set set = {-1, -1, -1, NULL, NULL, 0, 0};
+  h5set set = {-1, -1, -1, NULL, NULL, 0};
   double *dv = NULL;
   int *iv = NULL;
   if (tables_get(&tb, run->P) < 0 || scratch(&dv, &iv, run->n_steps) < 0 ||
@@ -1143,7 +1134,7 @@ static void write_layout(h5w *w, hid_t loc, const mrt_run *run,
     h5_fail(w, loc, "(out of memory)");
   } else {
     write_header(w, loc, run, opt, &tb, 0, &set);
-    set_release(w, &set);
+    set_close(w, &set);
     set_open(w, loc, &set);
     write_final(w, loc, &set, run, opt, &tb, 0, dv, iv);
   }
@@ -1214,18 +1205,31 @@ static int check_names(const mrt_run *run, mrt_report *rep) {
  * `path` was completely flushed before it got it and is not touched while
  * it has it, so kill -9 at any moment leaves a consistent file at `path`
  * (HDF5 itself is not crash-safe while it writes).  The one-shot writer
- * (mrt_write_h5, `defer`) uses one file, renamed after a clean close. */
+ * (mrt_write_h5, `defer`) uses one file, renamed after a clean close.
+ * At most one file is open in HDF5 at a time: a file is opened for its
+ * batch (or the finish), flushed and closed, and only then given the
+ * name path, and the twin is made (a byte copy of the header) only when
+ * the first batch or the finish needs it.  Each open file has its own
+ * metadata cache, a 527 KiB structure HDF5 zeroes when it opens the file
+ * (~130 first-touch page faults); one file at a time, the second file
+ * reuses the first one's memory (HDF5's free lists, mrti_h5_init), and a
+ * run shorter than a batch opens the twin only at its end.  Our own
+ * descriptor of each file (fd) identifies it (swap_in, open_file) and is
+ * the source of the byte copy. */
 struct mrti_h5 {
   const mrt_problem *P;
   mrt_options opt;
   char *path;
   char *tmp[2];     /* hidden names (a free one for the file at path) */
-  hid_t f[2];       /* f[1] = -1 in the one-shot writer */
+  hid_t f[2];       /* HDF5 ids, -1 while closed (see below) */
+  int fd[2];        /* our own descriptor of each file, -1: none yet */
   h5set set[2];     /* each file's open datasets (h5set) */
   int written[2];   /* steps in each file */
-  int batches[2];   /* batches written into each file */
   int flush_failed[2];
   int at_path;      /* index of the file named path, -1: none yet */
+  int defer;        /* the one-shot writer: file 0 only */
+  mode_t mode;      /* permissions of the files */
+  hid_t fapl;       /* file access list: evict on close, a fixed cache */
   double last;      /* CLOCK_MONOTONIC seconds of the last write */
   double interval;  /* seconds between batches (H5_INTERVAL) */
   h5w w;
@@ -1251,7 +1255,11 @@ static void stream_free(mrti_h5 *s) {
     if (s->tmp[k] && k != s->at_path)
       unlink(s->tmp[k]); /* a hidden file not renamed into place */
     free(s->tmp[k]);
+    if (s->fd[k] >= 0)
+      close(s->fd[k]);
   }
+  if (s->fapl >= 0)
+    H5Pclose(s->fapl);
   h5_close(&s->w, s->w.str);
   if (s->w.xfer >= 0)
     H5Pclose(s->w.xfer);
@@ -1383,13 +1391,14 @@ static void flush(mrti_h5 *s, int k) {
   }
 }
 
-/* (dev, ino) of file k's descriptor; 0 on success. */
-static int file_id(mrti_h5 *s, int k, struct stat *st) {
+/* 1 when HDF5's descriptor of open file k and our fd[k] are the same
+ * file (dev, ino). */
+static int same_file(mrti_h5 *s, int k) {
   void *h = NULL;
-  return H5Fget_vfd_handle(s->f[k], H5P_DEFAULT, &h) < 0 || !h ||
-                 fstat(*(int *)h, st) != 0
-             ? -1
-             : 0;
+  struct stat a, b;
+  return s->fd[k] >= 0 && H5Fget_vfd_handle(s->f[k], H5P_DEFAULT, &h) >= 0 &&
+         h && fstat(*(int *)h, &a) == 0 && fstat(s->fd[k], &b) == 0 &&
+         a.st_dev == b.st_dev && a.st_ino == b.st_ino;
 }
 
 /* fchmod of file k's descriptor; 0 or -1. */
@@ -1402,19 +1411,18 @@ static int vfd_chmod(mrti_h5 *s, int k, mode_t mode) {
   return fchmod(*(int *)h, mode);
 }
 
-/* The bytes of file `from` (flushed) into fd; 0 or -1. */
+/* The bytes of file `from` (flushed and closed) into fd; 0 or -1. */
 static int copy_bytes(mrti_h5 *s, int from, int fd) {
-  void *h = NULL;
-  hsize_t size = 0;
-  if (H5Fget_vfd_handle(s->f[from], H5P_DEFAULT, &h) < 0 || !h ||
-      H5Fget_filesize(s->f[from], &size) < 0)
+  struct stat st;
+  if (s->fd[from] < 0 || fstat(s->fd[from], &st) != 0)
     return -1;
+  off_t size = st.st_size;
   char buf[16384];
   for (off_t at = 0; at < (off_t)size;) {
     size_t want = (off_t)size - at < (off_t)sizeof buf
                       ? (size_t)((off_t)size - at)
                       : sizeof buf;
-    ssize_t n = pread(*(int *)h, buf, want, at);
+    ssize_t n = pread(s->fd[from], buf, want, at);
     if (n <= 0 || pwrite(fd, buf, (size_t)n, at) != n)
       return -1;
     at += n;
@@ -1422,14 +1430,14 @@ static int copy_bytes(mrti_h5 *s, int from, int fd) {
   return 0;
 }
 
-/* A metadata cache of a fixed size, `bytes`.  With the datasets open
- * through the run (h5set), evict-on-close no longer drops their chunk
- * indexes, and HDF5's adaptive cache (2 MiB, growing to 32 MiB) kept every
- * B-tree node of them: a node counts ~2 KiB in the cache but takes ~18 KiB
- * of memory, and a 20,000-step run of tests/cli's lin peaked at 57 MiB
- * instead of 32 (docs/performance.md).  A small fixed cache holds what a
- * batch touches (the object headers, each index's last nodes) and evicts
- * the older nodes, which appends never touch again. */
+/* A metadata cache of a fixed size, `bytes`.  HDF5's adaptive cache
+ * (2 MiB, growing to 32 MiB) keeps every B-tree node of an open dataset's
+ * chunk index: a node counts ~2 KiB in the cache but takes ~18 KiB of
+ * memory, and when the datasets stayed open between batches a
+ * 20,000-step run of tests/cli's lin peaked at 57 MiB instead of 32
+ * (docs/performance.md).  A small fixed cache holds what a batch touches
+ * (the object headers, each index's last nodes) and evicts the older
+ * nodes, which appends never touch again. */
 static herr_t fixed_cache(hid_t fapl, size_t bytes) {
   H5AC_cache_config_t c;
   memset(&c, 0, sizeof c);
@@ -1444,74 +1452,87 @@ static herr_t fixed_cache(hid_t fapl, size_t bytes) {
   return H5Pset_mdc_config(fapl, &c);
 }
 
+/* Open file k (hidden, closed, ours) by its name for writing, and check
+ * that HDF5 opened the file our fd[k] holds, not something put at the
+ * name meanwhile.  0 or -1 (rep set). */
+static int open_file(mrti_h5 *s, int k, mrt_report *rep) {
+  if (s->f[k] >= 0)
+    return 0;
+  errno = 0;
+  s->f[k] = H5Fopen(s->tmp[k], H5F_ACC_RDWR, s->fapl);
+  if (s->f[k] < 0) {
+    int e = errno;
+    mrti_set_rep(rep, MRT_EIO, "cannot open HDF5 file '%s'%s%s", s->tmp[k],
+                 e ? ": " : "", e ? strerror(e) : "");
+    return -1;
+  }
+  if (!same_file(s, k)) {
+    mrti_set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
+                          "being opened; nothing written", s->tmp[k]);
+    H5Fclose(s->f[k]);
+    s->f[k] = -1;
+    return -1;
+  }
+  return 0;
+}
+
 /* Create file k under a fresh hidden name beside path, with the header
- * (from < 0), or as a copy of file `from` (its header, flushed and not
- * written since: writing the header costs ten times more than copying
- * it); flushed.  0 or -1 (rep set). */
-static int create_file(mrti_h5 *s, int k, const mrt_run *proto, mode_t mode,
-                       int from, mrt_report *rep) {
-  int fd = mrti_out_temp(s->path, "HDF5", mode, &s->tmp[k], rep);
+ * (from < 0; left open), or as a byte copy of file `from` (its header,
+ * flushed and closed: writing the header costs ten times more than
+ * copying it), opened.  0 or -1 (rep set). */
+static int create_file(mrti_h5 *s, int k, const mrt_run *proto, int from,
+                       mrt_report *rep) {
+  int fd = mrti_out_temp(s->path, "HDF5", s->mode, &s->tmp[k], rep);
   if (fd < 0)
     return -1;
-  int rc = 0;
-  /* Evict an object's metadata from the cache when it is closed: the
-   * cache stays small, so a flush has less to walk, and the heap grows
-   * less with the file (docs/performance.md). */
-  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-  errno = 0;
+  if (from >= 0) {
+    s->fd[k] = fd; /* mkstemp's descriptor identifies the file */
+    s->written[k] = s->written[from];
+    if (copy_bytes(s, from, fd) < 0) {
+      mrti_set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s': %s", s->tmp[k],
+                   strerror(errno ? errno : EIO));
+      return -1;
+    }
+    return open_file(s, k, rep);
+  }
   /* A new file is created by HDF5 itself, exclusively (O_EXCL) under the
    * name mkstemp reserved: H5F_ACC_TRUNC on mkstemp's empty file would
    * truncate it, and on ext4 a truncated file is written back when a
    * descriptor of it is closed (auto_da_alloc: 250 us of a 15 ms run,
    * docs/performance.md).  If something takes the name meanwhile, the
    * create fails. */
-  if (from < 0) {
-    close(fd);
-    fd = -1;
-    unlink(s->tmp[k]);
-  }
-  if (from >= 0 && copy_bytes(s, from, fd) < 0)
-    s->f[k] = -1;
-  else if (fapl >= 0 && H5Pset_evict_on_close(fapl, 1) >= 0 &&
-           fixed_cache(fapl, 65536 + 4096 * (size_t)s->set[k].n) >= 0)
-    s->f[k] = from >= 0
-                  ? H5Fopen(s->tmp[k], H5F_ACC_RDWR, fapl)
-                  : H5Fcreate(s->tmp[k], H5F_ACC_EXCL, H5P_DEFAULT, fapl);
-  else
-    s->f[k] = -1;
-  if (fapl >= 0)
-    H5Pclose(fapl);
-  struct stat a, b;
+  close(fd);
+  unlink(s->tmp[k]);
+  errno = 0;
+  s->f[k] = H5Fcreate(s->tmp[k], H5F_ACC_EXCL, H5P_DEFAULT, s->fapl);
   if (s->f[k] < 0) {
     int e = errno;
     mrti_set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp[k],
-            e ? ": " : "", e ? strerror(e) : "");
-    rc = -1;
-  } else if (from < 0 && vfd_chmod(s, k, mode) < 0) {
+                 e ? ": " : "", e ? strerror(e) : "");
+    return -1;
+  }
+  if (vfd_chmod(s, k, s->mode) < 0) {
     mrti_set_rep(rep, MRT_EIO, "cannot set the permissions of '%s': %s",
                  s->tmp[k], strerror(errno));
-    rc = -1;
-  } else if (from >= 0 &&
-             (file_id(s, k, &a) < 0 || fstat(fd, &b) != 0 ||
-              a.st_dev != b.st_dev || a.st_ino != b.st_ino)) {
-    /* HDF5 opened the temporary by name: it must be the file mkstemp
-     * created, not something put there meanwhile. */
-    mrti_set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
-                          "being opened; nothing written", s->tmp[k]);
-    rc = -1;
-  } else if (from < 0) {
-    write_header(&s->w, s->f[k], proto, &s->opt, &s->tb, 1, &s->set[k]);
-    write_status(&s->w, s->f[k], &s->set[k], proto, &s->opt, &s->tb, 0, 1);
-    set_release(&s->w, &s->set[k]);
-    flush(s, k);
-    if (s->w.failed) {
-      h5_err(s, rep);
-      rc = -1;
-    }
+    return -1;
   }
-  if (fd >= 0)
-    close(fd);
-  return rc;
+  /* our own descriptor, a separate open (a dup of HDF5's would share its
+   * lock and make HDF5's next open of the file fail) */
+  s->fd[k] = open(s->tmp[k], O_RDONLY | O_CLOEXEC);
+  if (!same_file(s, k)) {
+    mrti_set_rep(rep, MRT_EIO, "the temporary HDF5 file '%s' was replaced while "
+                          "being created; nothing written", s->tmp[k]);
+    return -1;
+  }
+  write_header(&s->w, s->f[k], proto, &s->opt, &s->tb, 1, &s->set[k]);
+  write_status(&s->w, s->f[k], &s->set[k], proto, &s->opt, &s->tb, 0, 1);
+  set_close(&s->w, &s->set[k]);
+  flush(s, k);
+  if (s->w.failed) {
+    h5_err(s, rep);
+    return -1;
+  }
+  return 0;
 }
 
 /* Put file k at path, keeping the file that was there under a hidden name
@@ -1521,7 +1542,7 @@ static int swap_in(mrti_h5 *s, int k, mrt_report *rep) {
   if (old >= 0) {
     /* path must still be our file: never replace anything else */
     struct stat a, b;
-    if (lstat(s->path, &a) != 0 || file_id(s, old, &b) != 0 ||
+    if (lstat(s->path, &a) != 0 || fstat(s->fd[old], &b) != 0 ||
         a.st_dev != b.st_dev || a.st_ino != b.st_ino) {
       mrti_set_rep(rep, MRT_EIO, "'%s' was replaced or removed during the run; "
                             "stopped writing it", s->path);
@@ -1558,8 +1579,8 @@ static int swap_in(mrti_h5 *s, int k, mrt_report *rep) {
 /* The chunk cache of each open dataset: room for two of the largest
  * chunks (node data: node_chunk rows of n states), and 5 slots, so a
  * dataset holds at most 5 chunks (the one being filled, and the rows a
- * batch wrote last) instead of HDF5's default 1 MiB in 521 slots: with
- * the datasets open through the run (h5set), the default let the ~80
+ * batch wrote last) instead of HDF5's default 1 MiB in 521 slots: when
+ * the datasets stayed open between batches, the default let the ~80
  * chunk caches of the two files grow by tens of MiB on a long run. */
 static size_t chunk_cache_bytes(const mrt_problem *P) {
   size_t b = (size_t)node_chunk(P) * 8 *
@@ -1595,8 +1616,12 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
   mrti_h5 *s = calloc(1, sizeof *s);
   if (s) {
     s->f[0] = s->f[1] = -1;
+    s->fd[0] = s->fd[1] = -1;
     s->at_path = -1;
+    s->defer = defer;
+    s->mode = mode;
     s->interval = H5_INTERVAL;
+    s->fapl = -1;
     s->w.str = s->w.xfer = s->w.dapl = -1;
   }
   if (!s || !(s->path = strdup(path)) || tables_get(&s->tb, proto->P) < 0 ||
@@ -1619,23 +1644,31 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
    * third of the writer's cost.  Strings need 16 bytes per element. */
   s->w.xfer = H5Pcreate(H5P_DATASET_XFER);
   s->w.dapl = H5Pcreate(H5P_DATASET_ACCESS);
+  /* Evict an object's metadata from the cache when it is closed: the
+   * cache stays small, so a flush has less to walk, and the heap grows
+   * less with the file (docs/performance.md). */
+  s->fapl = H5Pcreate(H5P_FILE_ACCESS);
   if (s->w.xfer < 0 || H5Pset_buffer(s->w.xfer, 16384, NULL, NULL) < 0 ||
       s->w.dapl < 0 ||
       H5Pset_chunk_cache(s->w.dapl, 5, chunk_cache_bytes(proto->P), 1.0) < 0 ||
+      s->fapl < 0 || H5Pset_evict_on_close(s->fapl, 1) < 0 ||
+      fixed_cache(s->fapl, 65536 + 4096 * (size_t)s->set[0].n) < 0 ||
       s->w.str < 0 || H5Tset_size(s->w.str, H5T_VARIABLE) < 0 ||
       H5Tset_cset(s->w.str, H5T_CSET_UTF8) < 0) {
-    mrti_set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 string type failed", path);
+    mrti_set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 set-up failed", path);
     ok = 0;
   }
-  /* streaming: the file is in place, "running", before the solve */
-  ok = ok && create_file(s, 0, proto, mode, -1, rep) == 0 &&
-       (defer || (swap_in(s, 0, rep) == 0 &&
-                  create_file(s, 1, proto, mode, 0, rep) == 0));
+  /* streaming: the file is in place, "running", before the solve; it is
+   * closed first (one open file at a time, struct mrti_h5), the twin is
+   * made when a batch or the finish needs it */
+  ok = ok && create_file(s, 0, proto, -1, rep) == 0;
+  if (ok && !defer && close_file(s, 0) < 0) {
+    h5_err(s, rep);
+    ok = 0;
+  }
+  ok = ok && (defer || swap_in(s, 0, rep) == 0);
   if (!ok) {
-    if (s->at_path >= 0) /* the header at path is fine; leave it alone */
-      close_file(s, s->at_path);
     close_file(s, 0);
-    close_file(s, 1);
     quiet_off(s);
     stream_free(s);
     return NULL;
@@ -1656,26 +1689,46 @@ void mrti_h5_set_interval(mrti_h5 *s, double seconds) {
     s->interval = seconds;
 }
 
+/* Open the hidden file k of the stream for writing: made now as a copy
+ * of the header file if it does not exist yet.  0, or -1 with the
+ * sticky error set. */
+static int open_hidden(mrti_h5 *s, int k) {
+  mrt_report r;
+  int rc = s->tmp[k] ? open_file(s, k, &r)
+                     : create_file(s, k, NULL, s->at_path, &r);
+  if (rc < 0 && !s->w.failed) {
+    s->w.failed = 1;
+    snprintf(s->w.where, sizeof s->w.where, "(%.500s)", r.message);
+  }
+  return rc;
+}
+
 int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   if (!s || !run)
     return MRT_EIO;
   if (s->w.failed)
     return h5_err(s, rep);
+  if (s->defer)
+    return MRT_OK; /* the one-shot writer writes in finish */
   int ns = run->n_steps;
-  int k = s->f[1] < 0 ? 0 : 1 - s->at_path; /* the hidden file */
+  int k = 1 - s->at_path; /* the hidden file */
   if (ns <= s->written[k]) {
     mrti_set_rep(rep, MRT_OK, "%s: nothing new", s->path);
     return MRT_OK;
   }
   /* waiting: the steps not yet in the file at path (the hidden file k
    * also lacks the batch that went into the other one) */
-  int waiting = ns - (s->at_path >= 0 ? s->written[s->at_path] : 0);
+  int waiting = ns - s->written[s->at_path];
   if (mono_now() - s->last < s->interval) {
     /* written with a later step, or by finish */
     mrti_set_rep(rep, MRT_OK, "%s: %d steps waiting", s->path, waiting);
     return MRT_OK;
   }
   quiet_on(s);
+  if (open_hidden(s, k) < 0) {
+    quiet_off(s);
+    return h5_err(s, rep);
+  }
   if (no_room(s, k, run, s->written[k], ns)) {
     s->w.failed = 1; /* no_room set w.where */
     quiet_off(s);
@@ -1683,21 +1736,21 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   }
   if (scratch(&s->dv, &s->iv, ns) < 0)
     h5_fail(&s->w, -1, "(out of memory)");
-  /* from a file's third batch on, its datasets stay open (h5set) */
-  if (++s->batches[k] > 2)
-    s->set[k].keep = 1;
   set_open(&s->w, s->f[k], &s->set[k]);
   write_steps(&s->w, s->f[k], &s->set[k], run, s->written[k], ns, s->dv,
               s->iv);
   attr_int(&s->w, s->set[k].sweep, "converged", ns);
-  set_release(&s->w, &s->set[k]);
+  set_close(&s->w, &s->set[k]);
   flush(s, k);
+  /* closed before it gets the name: the file at path is not open */
+  if (!s->w.failed)
+    close_file(s, k);
   quiet_off(s);
   if (s->w.failed)
     return h5_err(s, rep);
   s->written[k] = ns;
   s->last = mono_now();
-  if (s->f[1] >= 0 && swap_in(s, k, rep) < 0) {
+  if (swap_in(s, k, rep) < 0) {
     s->w.failed = 1;
     snprintf(s->w.where, sizeof s->w.where, "(%.500s)",
              rep ? rep->message : "");
@@ -1710,9 +1763,11 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
 int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   if (!s)
     return MRT_EIO;
-  int stream = s->f[1] >= 0 || s->at_path >= 0;
+  int stream = !s->defer;
   int k = stream ? 1 - s->at_path : 0; /* the file to complete */
   quiet_on(s);
+  if (run && !s->w.failed && stream)
+    open_hidden(s, k);
   if (run && !s->w.failed && s->f[k] >= 0 &&
       no_room(s, k, run, s->written[k], run->n_steps))
     s->w.failed = 1; /* no_room set w.where; the file at path stays */
@@ -1745,16 +1800,15 @@ int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
     st = h5_err(s, rep);
     close_file(s, k);
   } else if (stream) {
-    /* complete and flushed: put it in place, then drop the old one */
-    if (swap_in(s, k, &r2) < 0) {
+    /* complete, flushed and closed: put it in place, then drop the old
+     * one */
+    if (close_file(s, k) < 0) {
+      st = h5_err(s, rep);
+    } else if (swap_in(s, k, &r2) < 0) {
       st = MRT_EIO;
       if (rep)
         *rep = r2;
     }
-    close_file(s, 0);
-    close_file(s, 1);
-    if (st == MRT_OK && s->w.failed)
-      st = h5_err(s, rep);
   } else if (close_file(s, k) < 0) {
     st = h5_err(s, rep);
   } else if (mrti_out_commit(s->tmp[k], s->path, "HDF5", rep) < 0) {

@@ -69,9 +69,9 @@ add_test(NAME cli_writers COMMAND cli_writers
 
 # The streamed writer (begin/append/finish): h5slab, node data in slabs
 # across steps and batches; h5stream, 8 batches of 1..147 steps (forced by
-# mrti_h5_set_interval), both files past the third batch (datasets kept
-# open): after every append the file at the path holds exactly the
-# batches written; at the end every value and the one-shot file.
+# mrti_h5_set_interval), each file reopened for several batches: after
+# every append the file at the path holds exactly the batches written; at
+# the end every value and the one-shot file.
 add_executable(cli_h5slab h5slab.c)
 target_link_libraries(cli_h5slab PRIVATE memrt)
 target_include_directories(cli_h5slab PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})

@@ -2,8 +2,9 @@
  * h5stream.c -- the streamed HDF5 writer (mrti_h5_begin/append/finish,
  * what a command-line run uses) against the known values of a hand-built
  * run and against the one-shot writer (mrt_write_h5), on a run long enough
- * that both files of the double buffer pass their third batch, from which
- * on they keep their datasets open (h5out.c, h5set): 448 steps of 3..7
+ * that each file of the double buffer is reopened for several batches
+ * (h5out.c: one file open at a time, the twin made at the first batch,
+ * each batch appending to a file one batch behind): 448 steps of 3..7
  * nodes, appended one at a time as a run does, in 8 batches of 1, 1, 64,
  * 1, 133, 100, 147 steps and the finish's 1 (the batch interval set by
  * the test hook mrti_h5_set_interval: 0 for an append that must write,
