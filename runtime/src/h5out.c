@@ -1206,16 +1206,17 @@ static int check_names(const mrt_run *run, mrt_report *rep) {
  * it has it, so kill -9 at any moment leaves a consistent file at `path`
  * (HDF5 itself is not crash-safe while it writes).  The one-shot writer
  * (mrt_write_h5, `defer`) uses one file, renamed after a clean close.
- * At most one file is open in HDF5 at a time: a file is opened for its
- * batch (or the finish), flushed and closed, and only then given the
- * name path, and the twin is made (a byte copy of the header) only when
- * the first batch or the finish needs it.  Each open file has its own
- * metadata cache, a 527 KiB structure HDF5 zeroes when it opens the file
- * (~130 first-touch page faults); one file at a time, the second file
- * reuses the first one's memory (HDF5's free lists, mrti_h5_init), and a
- * run shorter than a batch opens the twin only at its end.  Our own
- * descriptor of each file (fd) identifies it (swap_in, open_file) and is
- * the source of the byte copy. */
+ * At most one file is open in HDF5 at a time.  begin writes the header
+ * into file 0, flushes it and puts a byte copy of it (file 1) at path;
+ * file 0 stays open, hidden, for the first batch (or the finish).  A
+ * batch writes into the hidden file, flushes and closes it, and only
+ * then gives it the name path; the next batch opens the other file.
+ * Each open file has its own metadata cache, a 527 KiB structure HDF5
+ * zeroes when it creates or opens the file (1e6 instructions and ~130
+ * first-touch page faults): with both files open (before) a run paid
+ * two, and a run shorter than a batch now creates one and opens none.
+ * Our own descriptor of each file (fd) identifies it (swap_in,
+ * open_file) and is the source of the byte copy. */
 struct mrti_h5 {
   const mrt_problem *P;
   mrt_options opt;
@@ -1411,12 +1412,14 @@ static int vfd_chmod(mrti_h5 *s, int k, mode_t mode) {
   return fchmod(*(int *)h, mode);
 }
 
-/* The bytes of file `from` (flushed and closed) into fd; 0 or -1. */
+/* The bytes of file `from` (flushed) into fd; 0 or -1. */
 static int copy_bytes(mrti_h5 *s, int from, int fd) {
   struct stat st;
-  if (s->fd[from] < 0 || fstat(s->fd[from], &st) != 0)
+  hsize_t hs = 0;
+  if (s->fd[from] < 0 || fstat(s->fd[from], &st) != 0 ||
+      (s->f[from] >= 0 && H5Fget_filesize(s->f[from], &hs) < 0))
     return -1;
-  off_t size = st.st_size;
+  off_t size = s->f[from] >= 0 ? (off_t)hs : st.st_size;
   char buf[16384];
   for (off_t at = 0; at < (off_t)size;) {
     size_t want = (off_t)size - at < (off_t)sizeof buf
@@ -1478,8 +1481,8 @@ static int open_file(mrti_h5 *s, int k, mrt_report *rep) {
 
 /* Create file k under a fresh hidden name beside path, with the header
  * (from < 0; left open), or as a byte copy of file `from` (its header,
- * flushed and closed: writing the header costs ten times more than
- * copying it), opened.  0 or -1 (rep set). */
+ * flushed: writing the header costs ten times more than copying it), not
+ * opened.  0 or -1 (rep set). */
 static int create_file(mrti_h5 *s, int k, const mrt_run *proto, int from,
                        mrt_report *rep) {
   int fd = mrti_out_temp(s->path, "HDF5", s->mode, &s->tmp[k], rep);
@@ -1493,7 +1496,7 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, int from,
                    strerror(errno ? errno : EIO));
       return -1;
     }
-    return open_file(s, k, rep);
+    return 0;
   }
   /* A new file is created by HDF5 itself, exclusively (O_EXCL) under the
    * name mkstemp reserved: H5F_ACC_TRUNC on mkstemp's empty file would
@@ -1658,15 +1661,12 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
     mrti_set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 set-up failed", path);
     ok = 0;
   }
-  /* streaming: the file is in place, "running", before the solve; it is
-   * closed first (one open file at a time, struct mrti_h5), the twin is
-   * made when a batch or the finish needs it */
+  /* streaming: a file is in place, "running", before the solve: a byte
+   * copy of the header file, which stays open (hidden) for the first
+   * batch or the finish (one open file at a time, struct mrti_h5) */
   ok = ok && create_file(s, 0, proto, -1, rep) == 0;
-  if (ok && !defer && close_file(s, 0) < 0) {
-    h5_err(s, rep);
-    ok = 0;
-  }
-  ok = ok && (defer || swap_in(s, 0, rep) == 0);
+  ok = ok && (defer || (create_file(s, 1, NULL, 0, rep) == 0 &&
+                        swap_in(s, 1, rep) == 0));
   if (!ok) {
     close_file(s, 0);
     quiet_off(s);
@@ -1689,13 +1689,11 @@ void mrti_h5_set_interval(mrti_h5 *s, double seconds) {
     s->interval = seconds;
 }
 
-/* Open the hidden file k of the stream for writing: made now as a copy
- * of the header file if it does not exist yet.  0, or -1 with the
- * sticky error set. */
+/* Open the hidden file k of the stream for writing (a no-op while it is
+ * open).  0, or -1 with the sticky error set. */
 static int open_hidden(mrti_h5 *s, int k) {
   mrt_report r;
-  int rc = s->tmp[k] ? open_file(s, k, &r)
-                     : create_file(s, k, NULL, s->at_path, &r);
+  int rc = open_file(s, k, &r);
   if (rc < 0 && !s->w.failed) {
     s->w.failed = 1;
     snprintf(s->w.where, sizeof s->w.where, "(%.500s)", r.message);
