@@ -1690,10 +1690,25 @@ void mrti_h5_set_interval(mrti_h5 *s, double seconds) {
 }
 
 /* Open the hidden file k of the stream for writing (a no-op while it is
- * open).  0, or -1 with the sticky error set. */
+ * open).  When it cannot be opened, typically because a reader opened it
+ * while it had the path's name and still holds HDF5's file lock on it
+ * (h5py does, and the writer must not change a file under a reader), it
+ * is dropped (the reader keeps its inode) and replaced by a fresh byte
+ * copy of the file at path, which is complete and one batch ahead of it.
+ * 0, or -1 with the sticky error set. */
 static int open_hidden(mrti_h5 *s, int k) {
   mrt_report r;
   int rc = open_file(s, k, &r);
+  if (rc < 0 && s->at_path >= 0 && k != s->at_path && s->f[s->at_path] < 0) {
+    unlink(s->tmp[k]);
+    free(s->tmp[k]);
+    s->tmp[k] = NULL;
+    close(s->fd[k]);
+    s->fd[k] = -1;
+    rc = create_file(s, k, NULL, s->at_path, &r);
+    if (rc == 0)
+      rc = open_file(s, k, &r);
+  }
   if (rc < 0 && !s->w.failed) {
     s->w.failed = 1;
     snprintf(s->w.where, sizeof s->w.where, "(%.500s)", r.message);

@@ -11,6 +11,10 @@
  *                                             quick look at a running
  *                                             file, which is swapped out
  *                                             and written every batch)
+ *   h5check hold FILE SECONDS                open FILE (HDF5's default file
+ *                                             locking) and keep it open
+ *                                             SECONDS, as a reader of a
+ *                                             running file would
  *   h5check part FILE STATUS MIN             an interrupted or killed run:
  *                                             @status is STATUS, at least
  *                                             MIN steps, each step right,
@@ -30,6 +34,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define TOL 1e-6 /* error allowed against the truth, relative to 1+|truth| */
 
@@ -479,7 +484,25 @@ static int check_steps(const char *file, int min) {
   return v >= min ? 0 : 1;
 }
 
+/* A reader holding a running file open (with HDF5's lock, as h5py
+ * does), while the writer goes on: 0 when it could open the file. */
+static int hold(const char *file, double seconds) {
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) {
+    fprintf(stderr, "h5check: cannot open %s\n", file);
+    return 1;
+  }
+  struct timespec ts = {(time_t)seconds,
+                        (long)((seconds - (double)(time_t)seconds) * 1e9)};
+  nanosleep(&ts, NULL);
+  H5Fclose(f);
+  return 0;
+}
+
 int main(int argc, char **argv) {
+  if (argc >= 4 && !strcmp(argv[1], "hold"))
+    return hold(argv[2], atof(argv[3]));
   if (argc >= 4 && !strcmp(argv[1], "steps"))
     return check_steps(argv[2], atoi(argv[3]));
   if (argc >= 5 && !strcmp(argv[1], "part"))

@@ -96,6 +96,28 @@ for s in TERM INT KILL; do
   [ -z "$(temps)" ] || [ $s = KILL ] || say "SIG$s: temporaries left: $(temps)"
 done
 rm -f .memrt-* 2>/dev/null
+# a reader holding the running file open with HDF5's own file locking (as
+# h5py does): it can open the file (the writer never has the file at the
+# path open), and the writer goes on past it (the file it would reopen is
+# held, so it writes a fresh copy of the file at the path instead)
+rm -f lin.h5
+"$lin" $long 2>err.txt &
+pid=$!
+i=0
+while [ $i -lt 300 ] &&
+  ! HDF5_USE_FILE_LOCKING=FALSE "$h5check" steps lin.h5 3 >/dev/null 2>&1; do
+  sleep 0.1
+  i=$((i + 1))
+done
+"$h5check" hold lin.h5 1.2 || say "a locking reader cannot open the running file"
+HDF5_USE_FILE_LOCKING=FALSE "$h5check" steps lin.h5 3 >/dev/null 2>&1 ||
+  say "no steps in the file while a reader held it"
+kill -TERM $pid
+wait $pid; rc=$?
+[ $rc = 143 ] || say "writer with a locking reader: exit $rc, want 143 ($(cat err.txt))"
+"$h5check" part lin.h5 interrupted 2 || say "with a locking reader: file not readable/right"
+[ -z "$(temps)" ] || say "with a locking reader: temporaries left: $(temps)"
+rm -f .memrt-* 2>/dev/null
 # kill -9 at random moments: the file at the path is always consistent
 # (it is never written while it has the name; a single-file writer failed
 # about 1 in 30 of these)
