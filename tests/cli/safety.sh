@@ -71,10 +71,11 @@ for s in TERM INT KILL; do
   "$lin" $long --csv k.csv 2>err.txt &
   pid=$!
   i=0 # until a few steps are in the file (it is always consistent)
-  # (HDF5's lock would refuse the open while the writer holds the file;
-  # without it a read may catch the file just swapped out and retry; a
-  # full check of a running file takes longer than the next batch, so
-  # only @converged is read here, the whole file after the signal)
+  # (without HDF5's lock, so the read never holds the writer off a file
+  # (see the locking reader below); a read may catch the file just
+  # swapped out and retry; a full check of a running file takes longer
+  # than the next batch, so only @converged is read here, the whole file
+  # after the signal)
   while [ $i -lt 300 ] &&
     ! HDF5_USE_FILE_LOCKING=FALSE "$h5check" steps lin.h5 3 >/dev/null 2>&1; do
     sleep 0.1
