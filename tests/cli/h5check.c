@@ -518,6 +518,9 @@ int main(int argc, char **argv) {
                      argc >= 7 ? atoi(argv[6]) : atoi(argv[5]) + 1);
   fprintf(stderr, "usage: h5check h5 FILE ok FROM TO STEPS\n"
                   "       h5check h5 FILE fail FROM TO STEPS CAP K\n"
-                  "       h5check csv FILE FROM TO STEPS [ROWS]\n");
+                  "       h5check csv FILE FROM TO STEPS [ROWS]\n"
+                  "       h5check steps FILE MIN\n"
+                  "       h5check part FILE STATUS MIN\n"
+                  "       h5check hold FILE SECONDS\n");
   return 2;
 }
