@@ -45,8 +45,62 @@ int mrt_mesh_grow(mrt_solver *S, int N) {
   S->defect = a;
   if (!(u = realloc(S->seen, NX))) return MRT_ENOMEM;
   S->seen = u;
+  if (!(u = realloc(S->gr, (size_t)N))) return MRT_ENOMEM;
+  S->gr = u;
+  {
+    int *ia = realloc(S->act, sizeof(int) * (size_t)N);
+    if (!ia) return MRT_ENOMEM;
+    S->act = ia;
+  }
   S->cap_N = N;
   return MRT_OK;
+}
+
+/* Slot of interval p of phase k in S->end_d/end_h: 2k (first), 2k+1
+ * (last), -1 (inner, or the phase's only interval). */
+static int end_slot(const mrt_colloc *C, int k, int p) {
+  if (C->off[k + 1] - C->off[k] < 3)
+    return -1;
+  if (p == C->off[k])
+    return 2 * k;
+  if (p == C->off[k + 1] - 2)
+    return 2 * k + 1;
+  return -1;
+}
+
+/* Nodes for an end interval over the tolerance again right after the
+ * last pass split it (0: the ordinary rule).  Its defect fell from d0 on
+ * width h0 to r on width h: the observed exponent e = log(d0/r) /
+ * log(h0/h).  Near the asymptotic rate (e >= 0.8 defect_exp) the
+ * ordinary rule stands; below it (a layer or a singular end narrower
+ * than the interval) the width that brings r under 0.5 rtol at that
+ * rate (e taken as at least 1) is reached by geometric grading towards
+ * the end: nodes at h/2, h/4, ..., h/2^J from it. */
+static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
+                        double r) {
+  const mrt_colloc *C = &S->C;
+  const double emax = C->sch->defect_exp;
+  int s = end_slot(C, k, p), J;
+  double h, d0, h0, e, f;
+  if (s < 0 || S->ends_pass != pass - 1 || pass < 2 || !(S->end_h[s] > 0))
+    return 0;
+  h = C->tau[p + 1] - C->tau[p];
+  d0 = S->end_d[s];
+  h0 = S->end_h[s];
+  if (!(h < h0))
+    return 0;
+  e = d0 > r ? log(d0 / r) / log(h0 / h) : 0.0;
+  if (e >= 0.8 * emax)
+    return 0;
+  if (e < 1.0)
+    e = 1.0;
+  f = pow(r / (0.5 * S->opt.rtol), 1.0 / e);
+  J = (int)ceil(log2(f));
+  if (J < 2)
+    J = 2;
+  if (J > 12)
+    J = 12;
+  return J;
 }
 
 /* What to do with interval p (phase k): -1 merge with p+1, 0 keep, 1 or
@@ -54,14 +108,23 @@ int mrt_mesh_grow(mrt_solver *S, int N) {
  * where res > 100 rtol (`refine` is the threshold for one node, rtol;
  * lowering it to refine ahead in sweeps did not pay off).  Merging needs both intervals below rtol and
  * the residual predicted for the merged one (res ~ h^defect_exp) below
- * 0.1 rtol, so it is not refined back; only in the first passes. */
+ * 0.1 rtol, so it is not refined back; only in the first passes.  An end
+ * interval that the last pass split and that is still over the
+ * tolerance may get more nodes, graded (graded_nodes; *graded = 1). */
 static int interval_action(const mrt_solver *S, int k, int p, int pass,
-                           double refine) {
+                           double refine, int *graded) {
   const mrt_colloc *C = &S->C;
   const double rtol = S->opt.rtol;
   double r = S->defect[p - k];
-  if (r > refine)
+  *graded = 0;
+  if (r > refine) {
+    int J = graded_nodes(S, k, p, pass, r);
+    if (J > 0) {
+      *graded = 1;
+      return J;
+    }
     return r > 100.0 * rtol ? 2 : 1;
+  }
   if (pass <= 4 && p + 1 < C->off[k + 1] - 1 && S->defect[p + 1 - k] <= rtol &&
       r <= rtol) {
     double h1 = C->tau[p + 1] - C->tau[p], h2 = C->tau[p + 2] - C->tau[p + 1];
@@ -77,11 +140,11 @@ static int interval_action(const mrt_solver *S, int k, int p, int pass,
 /* Node count of the next mesh. */
 int mrt_mesh_plan(const mrt_solver *S, int pass, double refine) {
   const mrt_colloc *C = &S->C;
-  int k, p, N = 0;
+  int k, p, N = 0, g;
   for (k = 0; k < C->m; k++) {
     int cnt = 1;
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      int a = interval_action(S, k, p, pass, refine);
+      int a = interval_action(S, k, p, pass, refine, &g);
       cnt += 1 + (a > 0 ? a : 0);
       if (a < 0)
         p++;
@@ -96,16 +159,39 @@ void mrt_mesh_build(mrt_solver *S, const double *x, int pass,
                        double refine) {
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nux;
-  int k, p, q = 0, j;
+  int k, p, q = 0, j, g, s;
+  /* the actions read the last pass's end records: decide all first */
+  int *act = S->act;
+  for (k = 0; k < C->m; k++)
+    for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
+      act[p] = interval_action(S, k, p, pass, refine, &g);
+      S->gr[p] = (unsigned char)g;
+      if (act[p] < 0)
+        act[++p] = 0;
+    }
+  for (k = 0; k < 2 * C->m; k++)
+    S->end_h[k] = 0.0;
+  S->ends_pass = pass;
   S->offn[0] = 0;
   for (k = 0; k < C->m; k++) {
     S->tn[q++] = 0.0;
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       double a = C->tau[p], b = C->tau[p + 1];
-      int act = interval_action(S, k, p, pass, refine);
-      for (j = 1; j <= act; j++)
-        S->tn[q++] = a + (b - a) * j / (act + 1);
-      if (act < 0) {
+      const int J = act[p];
+      if (J > 0 && (s = end_slot(C, k, p)) >= 0) {
+        S->end_d[s] = S->defect[p - k];
+        S->end_h[s] = b - a;
+      }
+      if (S->gr[p] && p == C->off[k]) /* graded towards a */
+        for (j = J; j >= 1; j--)
+          S->tn[q++] = a + (b - a) * ldexp(1.0, -j);
+      else if (S->gr[p]) /* graded towards b */
+        for (j = 1; j <= J; j++)
+          S->tn[q++] = b - (b - a) * ldexp(1.0, -j);
+      else
+        for (j = 1; j <= J; j++)
+          S->tn[q++] = a + (b - a) * j / (J + 1);
+      if (J < 0) {
         S->tn[q++] = C->tau[p + 2];
         p++;
       } else

@@ -210,6 +210,10 @@ void mrt_solver_free(mrt_solver *S) {
   free(S->tn);
   free(S->offn);
   free(S->defect);
+  free(S->end_d);
+  free(S->end_h);
+  free(S->act);
+  free(S->gr);
   free(S->res);
   free(S->xlast);
   free(S->xold);
@@ -248,7 +252,9 @@ mrt_solver *mrt_solver_new(const mrt_problem *P, const mrt_options *opt,
   S->kin_off = calloc((size_t)P->n_phase + 1, sizeof(int));
   S->offn = calloc((size_t)P->n_phase + 1, sizeof(int));
   S->fact_par = calloc((size_t)P->n_param + 1, sizeof(double));
-  if (!S->kin_off || !S->offn || !S->fact_par ||
+  S->end_d = calloc(2 * (size_t)P->n_phase, sizeof(double));
+  S->end_h = calloc(2 * (size_t)P->n_phase, sizeof(double));
+  if (!S->kin_off || !S->offn || !S->fact_par || !S->end_d || !S->end_h ||
       mrt_colloc_init(&S->C, S->P) != MRT_OK) {
     mrt_solver_free(S);
     fail(rep, MRT_ENOMEM, "%s", "out of memory creating the solver");
@@ -428,6 +434,7 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
   }
   if ((status = check_lengths(S, S->xw, rep)))
     return status;
+  S->ends_pass = 0;
   for (pass = 1;; pass++) {
     double maxres = 0.0, refine;
     int i, Nn, nint;
@@ -587,6 +594,7 @@ int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
   if (nu)
     memcpy(S->xw + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
   memcpy(S->defect, pred, sizeof(double) * (size_t)(N - m));
+  S->ends_pass = 0;
   Nn = mrt_mesh_plan(S, 1, S->opt.rtol);
   if (Nn > S->opt.max_nodes || mrt_mesh_grow(S, Nn))
     return 0;

@@ -60,6 +60,14 @@ struct mrt_solver {
   double *tn;      /* [N'] next mesh tau */
   int *offn;       /* [m+1] */
   double *defect;  /* [N] interval defects */
+  /* mesh.c: each phase's two end intervals as the last mesh pass of this
+   * solve split them (defect and width before the split; end_h 0: not
+   * split), for grading at an end where splitting did not reduce the
+   * defect as the scheme's order predicts; ends_pass: that pass (0: none) */
+  int ends_pass;
+  double *end_d, *end_h; /* [2 m] */
+  int *act;              /* [N] mesh.c: each interval's action */
+  unsigned char *gr;     /* [N] mesh.c: graded towards its end */
   double *res;     /* [NX] residual */
   double *xlast;   /* [NX] point of the last successful residual */
   int xlast_ok;
