@@ -68,14 +68,29 @@ static int end_slot(const mrt_colloc *C, int k, int p) {
   return -1;
 }
 
-/* Nodes for an end interval over the tolerance again right after the
- * last pass split it (0: the ordinary rule).  Its defect fell from d0 on
+/* Is interval p (phase k) the worst of the mesh? */
+static int is_worst(const mrt_solver *S, int k, int p) {
+  const int nint = S->C.N - S->C.m;
+  const double r = S->defect[p - k];
+  int i;
+  for (i = 0; i < nint; i++)
+    if (S->defect[i] > r)
+      return 0;
+  return 1;
+}
+
+/* Nodes for an end interval that is the worst of the mesh again right
+ * after the last pass split it as the worst (0: the ordinary rule).  Its defect fell from d0 on
  * width h0 to r on width h: the observed exponent e = log(d0/r) /
  * log(h0/h).  Near the asymptotic rate (e >= 0.8 defect_exp) the
  * ordinary rule stands; below it (a layer or a singular end narrower
  * than the interval) the width that brings r under 0.5 rtol at that
  * rate (e taken as at least 1) is reached by geometric grading towards
- * the end: nodes at h/2, h/4, ..., h/2^J from it. */
+ * the end: nodes at h/2, h/4, ..., h/2^J from it (2 <= J <= JMAX). */
+/* at most 2^6 per pass: a guess interpolated from one coarse interval
+ * onto many more graded nodes can send Newton astray (tp_pole, mirk6,
+ * with 12) */
+#define JMAX 6
 static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
                         double r) {
   const mrt_colloc *C = &S->C;
@@ -87,7 +102,7 @@ static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
   h = C->tau[p + 1] - C->tau[p];
   d0 = S->end_d[s];
   h0 = S->end_h[s];
-  if (!(h < h0))
+  if (!(h < h0) || !is_worst(S, k, p))
     return 0;
   e = d0 > r ? log(d0 / r) / log(h0 / h) : 0.0;
   if (e >= 0.8 * emax)
@@ -98,8 +113,8 @@ static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
   J = (int)ceil(log2(f));
   if (J < 2)
     J = 2;
-  if (J > 12)
-    J = 12;
+  if (J > JMAX)
+    J = JMAX;
   return J;
 }
 
@@ -178,7 +193,7 @@ void mrt_mesh_build(mrt_solver *S, const double *x, int pass,
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       double a = C->tau[p], b = C->tau[p + 1];
       const int J = act[p];
-      if (J > 0 && (s = end_slot(C, k, p)) >= 0) {
+      if (J > 0 && (s = end_slot(C, k, p)) >= 0 && is_worst(S, k, p)) {
         S->end_d[s] = S->defect[p - k];
         S->end_h[s] = b - a;
       }

@@ -1,10 +1,10 @@
 # Runtime numerical test suite: hand-written problems (tp_*.c, written as
 # memc would emit them) and one executable per test.  Every test asserts
 # numbers against an independent truth and prints what it measured.
-set(TU_PROBLEMS mathieu bratu bratu_s bratu_up layer three tether nanrhs buckle cubic stage)
+set(TU_PROBLEMS mathieu bratu bratu_s bratu_up layer pole three tether nanrhs buckle cubic stage)
 
 add_library(memrt_testprobs STATIC
-  testutil.c tp_mathieu.c tp_bratu.c tp_layer.c tp_three.c tp_tether.c
+  testutil.c tp_mathieu.c tp_bratu.c tp_layer.c tp_pole.c tp_three.c tp_tether.c
   tp_nanrhs.c tp_buckle.c tp_cubic.c tp_stage.c)
 # Only the header: the Jacobian checks must build even while the solver
 # is being written.
@@ -47,6 +47,11 @@ endforeach()
 target_include_directories(rt_test_finite PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_include_directories(rt_test_dscale PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 rt_case(order.mirk6 order runtime mirk6)
+# grading at a singular end / an end layer (mesh.c): closed forms, passes
+rt_exe(grade)
+foreach(c pole.mirk6 pole.lobatto3 layer.lobatto3)
+  rt_case(grade.${c} grade runtime ${c})
+endforeach()
 # the integral outputs' order against closed forms (outputs.c)
 rt_exe(quad)
 rt_case(quad.lobatto3 quad runtime lobatto3)

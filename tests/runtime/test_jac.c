@@ -101,7 +101,8 @@ int main(int argc, char **argv) {
     par[k] = v;
   }
   /* radii stay positive: the tether's x enters as 1/x^3 */
-  if (strcmp(argv[1], "tether") == 0) positive[0] = 1;
+  if (strcmp(argv[1], "tether") == 0 || strcmp(argv[1], "pole") == 0)
+    positive[0] = 1;
   int bad0 = strcmp(argv[1], "tether") == 0 ? tether_identity(par) : 0;
   int bad = bad0 + tu_check_struct(P);
   bad += tu_check_jac(P, par, 40, 12345u, positive);

@@ -25,7 +25,7 @@ const mrt_problem *tu_problem(const char *name) {
     const mrt_problem *P;
   } tab[] = {
       {"mathieu", &tp_mathieu}, {"bratu", &tp_bratu},
-      {"bratu_s", &tp_bratu_s}, {"bratu_up", &tp_bratu_up}, {"layer", &tp_layer},
+      {"bratu_s", &tp_bratu_s}, {"bratu_up", &tp_bratu_up}, {"layer", &tp_layer}, {"pole", &tp_pole},
       {"three", &tp_three},     {"tether", &tp_tether},
       {"nanrhs", &tp_nanrhs},   {"buckle", &tp_buckle},   {"cubic", &tp_cubic},
       {"stage", &tp_stage},

@@ -17,6 +17,7 @@ extern const mrt_problem tp_bratu;     /* y'' + lambda e^y = 0            */
 extern const mrt_problem tp_bratu_up;  /* tp_bratu from the upper branch */
 extern const mrt_problem tp_bratu_s;   /* Bratu, y'(0) = s, lambda unknown */
 extern const mrt_problem tp_layer;     /* eps y'' + y' = 0                */
+extern const mrt_problem tp_pole;      /* y1' = 1/y1: a pole sqrt(2t+eps^2) */
 extern const mrt_problem tp_three;     /* three phases, one unknown length */
 extern const mrt_problem tp_tether;    /* seed Fig. S1 tether, area form  */
 extern const mrt_problem tp_nanrhs;    /* rhs NaN for p > 1               */
