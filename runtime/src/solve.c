@@ -217,6 +217,7 @@ void mrt_solver_free(mrt_solver *S) {
   free(S->res);
   free(S->xlast);
   free(S->xold);
+  free(S->bsteps);
   free(S->seen);
   free(S);
 }
