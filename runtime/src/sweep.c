@@ -10,10 +10,11 @@
  * guess fails.  With tangents the solver keeps its factors across steps: the
  * tangent's factorization at a solution (which gives that step's
  * determinant sign) starts the next step's Newton.  On a smooth stretch
- * every other point gets no tangent (`skip`: no Jacobian, no
- * factorization): its continuity test is one-sided, and its determinant
- * sign is computed only when the next known sign differs, to place the
- * change on one side of it.  Where the last two points' interval defects,
+ * up to two points in a row get no tangent (`skip`: no Jacobian, no
+ * factorization): their continuity tests are one-sided (the second one's
+ * against the tangent two points back, else its own tangent decides),
+ * and their determinant signs are computed only when the next known sign
+ * differs, to place the change between them.  Where the last two points' interval defects,
  * extrapolated, would exceed 0.8 rtol, the guess gets the mesh pass on
  * those predictions before its solve (pre_refine).  A failed step is
  * halved up to
@@ -158,6 +159,10 @@ static int set_scales(const mrt_solution *s, double *sc, int grow) {
   return changed;
 }
 
+/* at most two points in a row without a tangent (each on a smooth
+ * stretch, its Newton on the factors of the last tangent) */
+#define SKIP_MAX 2
+
 typedef struct sweep_ctx {
   const mrt_problem *P; /* the problem (its callbacks) */
   const mrt_view *W;    /* the free-parameter map of the run, or NULL */
@@ -190,11 +195,12 @@ typedef struct sweep_ctx {
   double tpprev2, vprev2; /* at vprev2 (have_tprev2) */
   int have_tprev2;
   /* tangent skipping: tcur and tprev are of the values vt0 and vt1 (vcur
-   * and vprev, or vprev and the value before when lag: cur has no
-   * tangent of its own); det_last is the last known determinant sign,
-   * skip_idx the run's step of a kept point without one (-1: none) */
+   * and vprev, or older ones when lag > 0: the last lag points, at most
+   * SKIP_MAX, have no tangent of their own); det_last is the last known
+   * determinant sign, skip_idx[j] the run's step of the j-th point
+   * without one since (-1: not kept, a halved step's) */
   double vt0, vt1;
-  int lag, det_last, skip_idx, skip_on;
+  int lag, det_last, skip_idx[SKIP_MAX], skip_on;
   /* the interval defects of cur's and prev's last mesh passes (nd_*:
    * their counts, -1 none), for the mesh adapted ahead (pre_refine) */
   double *dcur, *dprev;
@@ -613,13 +619,20 @@ void mrt_report_set(mrt_report *rep, int status, const char *msg) {
   rep->message[l] = 0;
 }
 
-/* The determinant sign at cur, a point kept without a tangent of its
- * own: its factorization (the tangent's), 0 when that fails. */
-static int sign_at_cur(sweep_ctx *X) {
-  X->pv[X->param] = X->vcur;
-  if (tangent_at(X, X->vcur, &X->cur, &X->tnew, &X->tpnew))
+/* The determinant sign at sol (cur or prev, at v), a point kept without
+ * a tangent of its own: its factorization (the tangent's), 0 when that
+ * fails. */
+static int sign_at(sweep_ctx *X, double v, mrt_solution *sol) {
+  X->pv[X->param] = v;
+  if (tangent_at(X, v, sol, &X->tnew, &X->tpnew))
     return 0;
-  return X->cur.stats.det_sign;
+  return sol->stats.det_sign;
+}
+
+/* Give run step idx (if kept: >= 0) the determinant sign sg. */
+static void set_sign(mrt_run *run, int idx, int sg) {
+  if (idx >= 0 && idx < run->n_steps)
+    run->steps[idx].sol.stats.det_sign = sg;
 }
 
 /* Drop the run's last kept step; returns it (its storage freed). */
@@ -747,7 +760,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
     X.have_tan = 1;
   X.vt0 = X.vcur;
   X.det_last = X.cur.stats.det_sign;
-  X.skip_idx = -1;
+  X.skip_idx[0] = X.skip_idx[1] = -1;
   X.nd_cur = X.nd_prev = -1;
 #ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_SKIP=1 gives every point a
                         * tangent, MRT_NO_PREREF=1 adapts no mesh ahead */
@@ -808,10 +821,17 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         /* a point without a tangent of its own: on the held mesh, after
          * a point with one, its Newton on the previous tangent's factors
          * (no fresh Jacobian), the branch smooth, and not the last */
-        skip = X.skip_on && !X.lag && v != sw->to && X.have_tprev2 &&
+        skip = X.skip_on && X.lag < SKIP_MAX && v != sw->to &&
+               X.have_tprev2 &&
                X.g.stats.jac_evals == 0 &&
                mrt_solution_same_mesh(&X.g, &X.cur) && smooth_slopes(&X);
-        if (skip ? !continuous(&X, v, 1, 0)
+        /* a second point in a row without a tangent is tested against
+         * an older tangent at cur; where that does not vouch for it, its
+         * own tangent decides, as for any point with one */
+        int cont = skip ? continuous(&X, v, 1, 0) : 0;
+        if (skip && !cont && X.lag > 0)
+          skip = 0;
+        if (skip ? !cont
                  : (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) ||
                     !continuous(&X, v, !X.lag, 1))) {
           st = MRT_EFOLD;
@@ -840,27 +860,47 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
           run->failed_value = T;
           if (!jump && X.lag) {
             /* the sign changed since the last point that had one: factor
-             * at the point between (cur, kept without a sign) to tell on
-             * which side of it the change lies; if it lies before, cur is
-             * not kept either */
-            int sc = sign_at_cur(&X);
+             * at the points between (cur, and prev when lag = 2, kept
+             * without a sign) to tell where the change lies; points after
+             * it are not kept either */
+            int sc = sign_at(&X, X.vcur, &X.cur), j;
 #ifdef MRT_SOLVE_TRACE
             if (getenv("MRT_TRACE"))
               fprintf(stderr, "trace skip: sign %d -> %d at %g, %d at %g\n",
                       sa, sc, X.vcur, sb, v);
 #endif
             if (sc && sc == sa) {
-              if (X.skip_idx >= 0 && X.skip_idx < run->n_steps)
-                run->steps[X.skip_idx].sol.stats.det_sign = sc;
-              X.skip_idx = -1;
+              for (j = 0; j < X.lag; j++)
+                set_sign(run, X.skip_idx[j], sc);
             } else {
               va = X.vt0;
               vb = X.vcur;
-              if (X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1) {
+              if (X.skip_idx[X.lag - 1] >= 0 &&
+                  X.skip_idx[X.lag - 1] == run->n_steps - 1) {
                 run->failed_step = i - 1;
                 run->failed_value = drop_last_step(run)->value;
               }
+              if (X.lag == 2) { /* before cur: prev tells which side */
+                const int s1 = sign_at(&X, X.vprev, &X.prev);
+#ifdef MRT_SOLVE_TRACE
+                if (getenv("MRT_TRACE"))
+                  fprintf(stderr, "trace skip: sign %d at %g (prev)\n", s1,
+                          X.vprev);
+#endif
+                if (s1 && s1 == sa) {
+                  set_sign(run, X.skip_idx[0], s1);
+                  va = X.vprev;
+                } else {
+                  vb = X.vprev;
+                  if (X.skip_idx[0] >= 0 &&
+                      X.skip_idx[0] == run->n_steps - 1) {
+                    run->failed_step = run->n_steps - 1;
+                    run->failed_value = drop_last_step(run)->value;
+                  }
+                }
+              }
             }
+            X.skip_idx[0] = X.skip_idx[1] = -1;
           }
           if (!jump)
             snprintf(msg, sizeof msg,
@@ -891,9 +931,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         v1 = v2;
         r2 = ratio;
         v2 = 0.5 * (X.vcur + v);
-        if (skip) { /* cur keeps no tangent: tcur is of prev from now */
-          X.lag = 1;
-          X.skip_idx = v == T ? run->n_steps : -1;
+        if (skip) { /* g keeps no tangent: tcur stays of vt0 */
+          X.skip_idx[X.lag++] = v == T ? run->n_steps : -1;
         } else if (X.have_tan) { /* tprev2 <- tprev <- tcur <- tnew */
           mrt_solution tt = X.tprev2;
           X.tprev2 = X.tprev;
@@ -909,10 +948,10 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
           X.tpcur = X.tpnew;
           X.vt0 = v;
           X.det_last = sb;
-          if (X.lag && X.skip_idx >= 0 && X.skip_idx < run->n_steps)
-            run->steps[X.skip_idx].sol.stats.det_sign = sb; /* confirmed */
+          for (int j = 0; j < X.lag; j++)
+            set_sign(run, X.skip_idx[j], sb); /* confirmed */
           X.lag = 0;
-          X.skip_idx = -1;
+          X.skip_idx[0] = X.skip_idx[1] = -1;
         }
         /* shift: prev <- cur <- g */
         mrt_solution_free(&X.prev);
@@ -1004,23 +1043,35 @@ nomem:
   memset(&run->rep, 0, sizeof run->rep);
   mrt_report_set(&run->rep, st, "out of memory during the sweep");
 done:
-  if (X.lag && X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1 &&
-      st != MRT_ENOMEM) {
-    /* the sweep ends after a kept point without a sign (a later step
-     * failed): its own factorization gives it one; a sign other than the
-     * last known one means a fold or branch point before it, so it is
-     * not kept */
-    int sc = sign_at_cur(&X);
-    if (sc == X.det_last || !sc || !X.det_last) {
-      run->steps[X.skip_idx].sol.stats.det_sign = sc;
-    } else {
-      size_t l = strlen(run->rep.message);
-      double dropped = drop_last_step(run)->value;
-      snprintf(run->rep.message + l, sizeof run->rep.message - l,
-               "; the solution at %s = %g is not kept either (the sign of "
-               "the collocation Jacobian determinant changed between %s = "
-               "%g and it: a fold or a branch point)",
-               pname, dropped, pname, X.vt0);
+  if (X.lag && st != MRT_ENOMEM) {
+    /* the sweep ends after kept points without a sign (a later step
+     * failed): their own factorizations give them one, the last first; a
+     * sign other than the last known one means a fold or branch point
+     * before that point, so it is not kept; a point before one with the
+     * last known sign has it too */
+    int j;
+    for (j = X.lag - 1; j >= 0; j--) {
+      mrt_solution *sol = j == X.lag - 1 ? &X.cur : &X.prev;
+      const double vj = j == X.lag - 1 ? X.vcur : X.vprev;
+      int sc;
+      if (X.skip_idx[j] < 0 || X.skip_idx[j] != run->n_steps - 1)
+        continue;
+      sc = sign_at(&X, vj, sol);
+      if (sc == X.det_last || !sc || !X.det_last) {
+        run->steps[X.skip_idx[j]].sol.stats.det_sign = sc;
+        if (sc && sc == X.det_last)
+          for (j--; j >= 0; j--)
+            set_sign(run, X.skip_idx[j], sc);
+        break;
+      } else {
+        size_t l = strlen(run->rep.message);
+        double dropped = drop_last_step(run)->value;
+        snprintf(run->rep.message + l, sizeof run->rep.message - l,
+                 "; the solution at %s = %g is not kept either (the sign of "
+                 "the collocation Jacobian determinant changed between %s = "
+                 "%g and it: a fold or a branch point)",
+                 pname, dropped, pname, X.vt0);
+      }
     }
   }
   run->rep.status = st;
