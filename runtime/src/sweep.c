@@ -1057,6 +1057,11 @@ done:
       if (X.skip_idx[j] < 0 || X.skip_idx[j] != run->n_steps - 1)
         continue;
       sc = sign_at(&X, vj, sol);
+#ifdef MRT_SOLVE_TRACE
+      if (getenv("MRT_TRACE"))
+        fprintf(stderr, "trace skip end: lag %d point %d at %g sign %d, last "
+                "known %d\n", X.lag, j, vj, sc, X.det_last);
+#endif
       if (sc == X.det_last || !sc || !X.det_last) {
         run->steps[X.skip_idx[j]].sol.stats.det_sign = sc;
         if (sc && sc == X.det_last)

@@ -39,7 +39,7 @@ function(rt_case test exe labels)
                        TIMEOUT 60)
 endfunction()
 
-foreach(t mathieu order layer three sweep_nan stage finite dscale hump)
+foreach(t mathieu order layer three sweep_nan stage finite dscale hump skipend)
   rt_exe(${t})
   rt_case(${t} ${t} runtime)
 endforeach()
