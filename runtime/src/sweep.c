@@ -2,7 +2,9 @@
  * sweep.c -- natural-parameter continuation over one parameter.
  *
  * Design: each planned value starts from the previous converged solution
- * and its adapted mesh, moved by the predictor of make_guess (the cubic
+ * and its adapted mesh, moved by the predictor of make_guess (on a
+ * smooth stretch the Hermite-Birkhoff polynomial through the last three
+ * solutions of one mesh and the last three tangents' slopes; the cubic
  * Hermite through the last two solutions and their tangents; after a
  * mesh change the integral of the last three tangents' slopes; or the
  * quadratic through the last tangent and the two solutions), falling
@@ -172,6 +174,10 @@ typedef struct sweep_ctx {
   double *pv, *pcur, *pprev; /* parameter vectors */
   mrt_solution cur, prev, g;
   int have_prev;
+  /* the solution before prev, at vprev3 (have_prev2), for the predictor */
+  mrt_solution prev2;
+  double vprev3;
+  int have_prev2;
   double vcur, vprev;
   double *tmp, *work;
   unsigned char *shared; /* [cap_tmp] nodes of cur another mesh shares */
@@ -538,19 +544,25 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
   }
   if (X->have_tprev && X->have_tprev2 && X->tprev.n_unknown == nu &&
       X->tprev2.n_unknown == nu && smooth_slopes(X)) {
-    /* Hermite-Birkhoff: the quartic through cur and prev with the three
-     * last slopes when prev shares cur's mesh, else the cubic through cur
+    /* Hermite-Birkhoff: the quintic through cur, prev and prev2 with the
+     * three last slopes when all three share cur's mesh (on `./pull`'s
+     * smooth stretch Newton then starts 3-10x closer than from the
+     * quartic: docs/performance.md, "Grading at a singular end"), the
+     * quartic through cur and prev when prev does, else the cubic through cur
      * with the three slopes (no solution value of another mesh enters:
      * the Hermite would extrapolate prev's discretisation error on the
      * old mesh, times 5 at t = 2); slopes of other meshes are carried
      * onto cur's by mrt_slope_on_mesh */
     const int same = X->have_prev &&
                      mrt_solution_same_mesh(&X->prev, &X->cur);
-    const int nv = same ? 2 : 1;
-    double vv[2], vs[3], wv[2], ws[3];
+    const int same2 = same && X->have_prev2 &&
+                      mrt_solution_same_mesh(&X->prev2, &X->cur);
+    const int nv = same2 ? 3 : same ? 2 : 1;
+    double vv[3], vs[3], wv[3], ws[3];
     double *s1 = X->tmp + NN, *s2 = X->tmp + 2 * NN;
     vv[0] = X->vcur;
     vv[1] = X->vprev;
+    vv[2] = X->vprev3;
     vs[0] = X->vt0;
     vs[1] = X->vt1;
     vs[2] = X->vprev2;
@@ -561,11 +573,13 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
                     X->shared);
       for (i = 0; i < NN; i++)
         X->g.y[i] = wv[0] * X->cur.y[i] + (same ? wv[1] * X->prev.y[i] : 0.0) +
+                    (same2 ? wv[2] * X->prev2.y[i] : 0.0) +
                     ws[0] * X->tcur.y[i] / X->tpcur + ws[1] * s1[i] +
                     ws[2] * s2[i];
       for (i = 0; i < (size_t)nu; i++)
         X->g.unk[i] = wv[0] * X->cur.unk[i] +
                       (same ? wv[1] * X->prev.unk[i] : 0.0) +
+                      (same2 ? wv[2] * X->prev2.unk[i] : 0.0) +
                       ws[0] * X->tcur.unk[i] / X->tpcur +
                       ws[1] * X->tprev.unk[i] / X->tpprev +
                       ws[2] * X->tprev2.unk[i] / X->tpprev2;
@@ -954,7 +968,10 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
           X.skip_idx[0] = X.skip_idx[1] = -1;
         }
         /* shift: prev <- cur <- g */
-        mrt_solution_free(&X.prev);
+        mrt_solution_free(&X.prev2);
+        X.prev2 = X.prev;
+        X.have_prev2 = X.have_prev;
+        X.vprev3 = X.vprev;
         X.prev = X.cur;
         X.cur = X.g;
         memset(&X.g, 0, sizeof X.g);
@@ -1084,6 +1101,7 @@ done:
   mrt_run_derivatives(run);
   mrt_solution_free(&X.cur);
   mrt_solution_free(&X.prev);
+  mrt_solution_free(&X.prev2);
   mrt_solution_free(&X.g);
   mrt_solution_free(&X.tcur);
   mrt_solution_free(&X.tnew);
