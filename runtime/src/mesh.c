@@ -7,7 +7,10 @@
  * 100 rtol, and in the first passes two neighbours merge where both are
  * well below rtol and the merged interval is predicted to stay below
  * 0.1 rtol (defect ~ h^e, e = 3.5 for Simpson and 5.5 for mirk6: the
- * scheme's defect_exp), so a merge is never refined back.  The
+ * scheme's defect_exp), so a merge is never refined back.  An end
+ * interval that stays the worst after a split, its defect falling far
+ * slower than h^e (a singular end such as a membrane pole), is graded
+ * geometrically towards the end by the observed rate instead.  The
  * solution is carried onto the new mesh by the scheme's C1 interpolant.
  * Work arrays grow geometrically, so a refining sweep reallocates a few
  * times only.
@@ -82,18 +85,20 @@ static int is_worst(const mrt_solver *S, int k, int p) {
   return 1;
 }
 
-/* Nodes for an end interval that is the worst of the mesh again right
- * after the last pass split it as the worst (0: the ordinary rule).  Its defect fell from d0 on
- * width h0 to r on width h: the observed exponent e = log(d0/r) /
- * log(h0/h).  Near the asymptotic rate (e >= 0.8 defect_exp) the
- * ordinary rule stands; below it (a layer or a singular end narrower
- * than the interval) the width that brings r under 0.5 rtol at that
- * rate (e taken as at least 1) is reached by geometric grading towards
- * the end: nodes at h/2, h/4, ..., h/2^J from it (2 <= J <= JMAX). */
-/* at most 2^6 per pass: a guess interpolated from one coarse interval
- * onto many more graded nodes can send Newton astray (tp_pole, mirk6,
- * with 12) */
+/* At most 2^JMAX narrower per pass: a guess interpolated from one
+ * coarse interval onto many more graded nodes can send Newton astray
+ * (tp_pole with mirk6 did with 12). */
 #define JMAX 6
+
+/* Nodes for an end interval that is the worst of the mesh again right
+ * after the last pass split it as the worst (0: the ordinary rule).  Its
+ * defect fell from d0 on width h0 to r on width h: the observed exponent
+ * e = log(d0/r) / log(h0/h).  Near the asymptotic rate (e >= 0.8
+ * defect_exp) the ordinary rule stands; below it (a layer or a singular
+ * end narrower than the interval) the width that brings r under 0.5
+ * rtol at that rate (e taken as at least 1) is reached by geometric
+ * grading towards the end: nodes at h/2, h/4, ..., h/2^J from it
+ * (2 <= J <= JMAX). */
 static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
                         double r) {
   const mrt_colloc *C = &S->C;
@@ -127,8 +132,8 @@ static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
  * lowering it to refine ahead in sweeps did not pay off).  Merging needs both intervals below rtol and
  * the residual predicted for the merged one (res ~ h^defect_exp) below
  * 0.1 rtol, so it is not refined back; only in the first passes.  An end
- * interval that the last pass split and that is still over the
- * tolerance may get more nodes, graded (graded_nodes; *graded = 1). */
+ * interval that is the worst of the mesh in two passes running may get
+ * more nodes, graded (graded_nodes; *graded = 1). */
 static int interval_action(const mrt_solver *S, int k, int p, int pass,
                            double refine, int *graded) {
   const mrt_colloc *C = &S->C;
