@@ -42,9 +42,6 @@ int mrt_mesh_grow(mrt_solver *S, int N) {
   S->xlast = a;
   if (!(a = realloc(S->xold, sizeof(double) * NX))) return MRT_ENOMEM;
   S->xold = a;
-  if (!(a = realloc(S->bsteps, sizeof(double) * NX * MRT_BROYDEN)))
-    return MRT_ENOMEM;
-  S->bsteps = a;
   if (!(a = realloc(S->tn, sizeof(double) * (size_t)N))) return MRT_ENOMEM;
   S->tn = a;
   if (!(a = realloc(S->defect, sizeof(double) * (size_t)N))) return MRT_ENOMEM;

@@ -11,8 +11,7 @@
  * and nothing is allocated while Newton runs.  Full Newton steps first,
  * by our own iteration (chord_newton): the factored Jacobian is kept while
  * it contracts (a Jacobian costs about ten residuals, a chord step one
- * residual and a solve; from the second chord step on the factors are
- * corrected by Broyden's update), and a sweep hands the factors of one step to the
+ * residual and a solve), and a sweep hands the factors of one step to the
  * next (solver.h: lfact, keep_fact); if that fails, exact Newton with
  * KINSOL's line search.  A non-finite residual at a line-search trial
  * point is returned as a huge finite residual so the line search backtracks
@@ -44,7 +43,6 @@
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #if defined(SUNDIALS_VERSION_MAJOR) && SUNDIALS_VERSION_MAJOR == 6
@@ -514,58 +512,12 @@ static double scaled_max(const double *f, const double *fs, int nx) {
   return m;
 }
 
-/* Scaled dot product (the states' scales us). */
-static double sdot(const double *a, const double *b, const double *us,
-                   int nx) {
-  double d = 0.0;
-  int i;
-  for (i = 0; i < nx; i++)
-    d += a[i] * b[i] * us[i] * us[i];
-  return d;
-}
-
-/* Broyden's ("good") update of the held factors M, applied to the chord
- * step z = -M^{-1} f in place: with s_0 .. s_{nb-1} the full steps taken
- * since M was factored (S->bsteps), the step of the updated matrix is
- *   z += s_{j+1} (s_j, z) / (s_j, s_j),  j = 0 .. nb-2,
- *   z /= 1 - (s_{nb-1}, z) / (s_{nb-1}, s_{nb-1})
- * (Kelley, Iterative Methods for Linear and Nonlinear Equations, 1995,
- * sec. 8.4, full steps), inner products scaled by the states' scales.
- * Nothing is stored but the steps, nothing allocated.  Returns 0 when
- * the update degenerates (the denominator near 0: the factors are too
- * far off). */
-static int broyden_step(mrt_solver *S, double *z, int nb) {
-  const int nx = S->C.NX;
-  const double *us = NV_DATA_S(S->us);
-  const double *st = S->bsteps;
-  double c, den;
-  int j, i;
-  for (j = 0; j + 1 < nb; j++) {
-    const double *sj = st + (size_t)j * nx, *sn = sj + nx;
-    c = sdot(sj, z, us, nx) / sdot(sj, sj, us, nx);
-    for (i = 0; i < nx; i++)
-      z[i] += c * sn[i];
-  }
-  {
-    const double *sl = st + (size_t)(nb - 1) * nx;
-    den = 1.0 - sdot(sl, z, us, nx) / sdot(sl, sl, us, nx);
-  }
-  if (!(fabs(den) >= 0.1))
-    return 0;
-  for (i = 0; i < nx; i++)
-    z[i] /= den;
-  return 1;
-}
-
 /* Full Newton steps (no line search) from S->x, keeping the factored
  * Jacobian while it contracts: a step taken with factors of an earlier
  * iterate (a chord step) must cut the scaled max residual at least by
  * the factor rate (CHORD_RATE; 0: exact Newton), else the next iterate gets a fresh Jacobian, and a chord
  * step that does not lower the residual at all is undone.  A step with
- * a fresh Jacobian is taken as it is (full Newton).  The chord steps
- * after the first on one factorization are Broyden's (broyden_step: the
- * held factors updated by the steps taken since, which costs a few dot
- * products and nothing else).  With S->lfact set on
+ * a fresh Jacobian is taken as it is (full Newton).  With S->lfact set on
  * entry the first steps use the factors already held (the previous
  * sweep step's, at a nearby solution).  The tests are KINSOL's: scaled
  * max residual <= ftol (the guess itself: <= ftol/100), or a scaled step
@@ -574,14 +526,14 @@ static int broyden_step(mrt_solver *S, double *z, int nb) {
  * a row fail.  Returns a KINSOL flag; *nni counts the steps. */
 #define CHORD_RATE 0.2
 static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
-                        double rate, int broyden, long *nni) {
+                        double rate, long *nni) {
   mrt_colloc *C = &S->C;
   const int nx = C->NX;
   double *u = NV_DATA_S(S->x), *f = S->res, *b = NV_DATA_S(S->tv);
   double *p = NV_DATA_S(S->dx);
   const double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs);
   double fn, fnew;
-  int it, i, fresh = 0, ncap = 0, nb = 0;
+  int it, i, fresh = 0, ncap = 0;
   *nni = 0;
   if (res_at(S, u, f) || !S->xlast_ok)
     return KIN_SYSFUNC_FAIL;
@@ -594,7 +546,6 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       if (jac_setup(S, u))
         return KIN_LSETUP_FAIL;
       fresh = 1;
-      nb = 0;
     }
     for (i = 0; i < nx; i++)
       b[i] = -f[i];
@@ -602,10 +553,6 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       if (fresh)
         return KIN_LSOLVE_FAIL;
       S->lfact = 0; /* the old factors failed: factor afresh */
-      continue;
-    }
-    if (broyden && nb > 0 && !broyden_step(S, p, nb)) {
-      S->lfact = 0; /* the update degenerated: factor afresh */
       continue;
     }
     for (i = 0; i < nx; i++) {
@@ -628,13 +575,9 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       rl *= r;
       if (++ncap >= 5)
         return KIN_MXNEWT_5X_EXCEEDED;
-      nb = -1; /* a capped step is no Broyden step: no update after it */
     } else {
       ncap = 0;
     }
-    if (nb >= 0 && nb < MRT_BROYDEN)
-      memcpy(S->bsteps + (size_t)nb * nx, p, sizeof(double) * (size_t)nx);
-    nb = (nb >= 0 && nb < MRT_BROYDEN) ? nb + 1 : 0;
     memcpy(S->xold, u, sizeof(double) * (size_t)nx);
     for (i = 0; i < nx; i++)
       u[i] += p[i];
@@ -654,8 +597,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
     if (rl <= 1e-13 && S->xlast_ok)
       return KIN_STEP_LT_STPTOL;
     if (!fresh && !(fnew < fn)) {
-      /* the kept factors (with their updates) are too far off: undo the
-       * step, factor afresh */
+      /* the kept factors are too far off: undo the step, factor afresh */
       memcpy(u, S->xold, sizeof(double) * (size_t)nx);
       if (res_at(S, u, f) || !S->xlast_ok)
         return KIN_SYSFUNC_FAIL;
@@ -730,11 +672,7 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
       /* full steps, the Jacobian kept while it contracts */
       if (maxit > 15)
         maxit = 15;
-      int broyden = 1;
-#ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_BROYDEN=1, plain chord steps */
-      broyden = getenv("MRT_NO_BROYDEN") == NULL;
-#endif
-      flag = chord_newton(S, maxit, ftol, mxstep, chord_rate, broyden, &it);
+      flag = chord_newton(S, maxit, ftol, mxstep, chord_rate, &it);
       fnorm = 0.0;
     } else {
       /* exact Newton with KINSOL's line search */

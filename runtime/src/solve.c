@@ -217,7 +217,6 @@ void mrt_solver_free(mrt_solver *S) {
   free(S->res);
   free(S->xlast);
   free(S->xold);
-  free(S->bsteps);
   free(S->seen);
   free(S);
 }

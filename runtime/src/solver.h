@@ -79,9 +79,6 @@ struct mrt_solver {
   /* Newton's own full-step iteration (newton.c, chord_newton) */
   N_Vector dx;   /* the step */
   double *xold;  /* [NX] the iterate before the step */
-  /* the steps since the last factorization, for Broyden's update of the
-   * held factors (chord_newton): [MRT_BROYDEN][NX] */
-  double *bsteps;
   /* lfact: the linear solver holds factors of a Jacobian of the current
    * pattern (at some earlier iterate, possibly of an earlier solve),
    * good enough for chord steps; keep_fact: a solve may start from them
@@ -98,9 +95,6 @@ struct mrt_solver {
   long cnt_jac, cnt_fact, cnt_res, cnt_defect, cnt_pass, cnt_newton, cnt_solve;
   int trace;
 };
-
-/* steps kept for the Broyden update (chord_newton's at most 15) */
-#define MRT_BROYDEN 16
 
 /* ---- newton.c ---- */
 /* KINSOL, the matrix, the linear solver and the vectors for C's current
