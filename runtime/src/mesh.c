@@ -18,6 +18,7 @@
 #include "solver.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 /* ------------------------------------------------------------------ */
@@ -186,6 +187,13 @@ void mrt_mesh_build(mrt_solver *S, const double *x, int pass,
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
       act[p] = interval_action(S, k, p, pass, refine, &g);
       S->gr[p] = (unsigned char)g;
+#ifdef MRT_SOLVE_TRACE
+      if (g && S->trace)
+        fprintf(stderr, "trace grade pass %d phase %d interval %d: %d nodes "
+                "(defect %.3g on h %.3g, before %.3g on %.3g)\n", pass, k,
+                p - k, act[p], S->defect[p - k], C->tau[p + 1] - C->tau[p],
+                S->end_d[end_slot(C, k, p)], S->end_h[end_slot(C, k, p)]);
+#endif
       if (act[p] < 0)
         act[++p] = 0;
     }
