@@ -162,7 +162,9 @@ static int set_scales(const mrt_solution *s, double *sc, int grow) {
 }
 
 /* at most two points in a row without a tangent (each on a smooth
- * stretch, its Newton on the factors of the last tangent) */
+ * stretch, its Newton on the factors of the last tangent); no more: a
+ * sign change is placed by factoring at cur and prev, the only solutions
+ * kept besides prev2 (three in a row measured: -0.5% on ./pull) */
 #define SKIP_MAX 2
 
 typedef struct sweep_ctx {
