@@ -2,7 +2,9 @@
  * sweep.c -- natural-parameter continuation over one parameter.
  *
  * Design: each planned value starts from the previous converged solution
- * and its adapted mesh, moved by the predictor of make_guess (the cubic
+ * and its adapted mesh, moved by the predictor of make_guess (on a
+ * smooth stretch the Hermite-Birkhoff polynomial through the last three
+ * solutions of one mesh and the last three tangents' slopes; the cubic
  * Hermite through the last two solutions and their tangents; after a
  * mesh change the integral of the last three tangents' slopes; or the
  * quadratic through the last tangent and the two solutions), falling
@@ -10,10 +12,11 @@
  * guess fails.  With tangents the solver keeps its factors across steps: the
  * tangent's factorization at a solution (which gives that step's
  * determinant sign) starts the next step's Newton.  On a smooth stretch
- * every other point gets no tangent (`skip`: no Jacobian, no
- * factorization): its continuity test is one-sided, and its determinant
- * sign is computed only when the next known sign differs, to place the
- * change on one side of it.  Where the last two points' interval defects,
+ * up to two points in a row get no tangent (`skip`: no Jacobian, no
+ * factorization): their continuity tests are one-sided (the second one's
+ * against the tangent two points back, else its own tangent decides),
+ * and their determinant signs are computed only when the next known sign
+ * differs, to place the change between them.  Where the last two points' interval defects,
  * extrapolated, would exceed 0.8 rtol, the guess gets the mesh pass on
  * those predictions before its solve (pre_refine).  A failed step is
  * halved up to
@@ -158,6 +161,12 @@ static int set_scales(const mrt_solution *s, double *sc, int grow) {
   return changed;
 }
 
+/* at most two points in a row without a tangent (each on a smooth
+ * stretch, its Newton on the factors of the last tangent); no more: a
+ * sign change is placed by factoring at cur and prev, the only solutions
+ * kept besides prev2 (three in a row measured: -0.5% on ./pull) */
+#define SKIP_MAX 2
+
 typedef struct sweep_ctx {
   const mrt_problem *P; /* the problem (its callbacks) */
   const mrt_view *W;    /* the free-parameter map of the run, or NULL */
@@ -167,6 +176,10 @@ typedef struct sweep_ctx {
   double *pv, *pcur, *pprev; /* parameter vectors */
   mrt_solution cur, prev, g;
   int have_prev;
+  /* the solution before prev, at vprev3 (have_prev2), for the predictor */
+  mrt_solution prev2;
+  double vprev3;
+  int have_prev2;
   double vcur, vprev;
   double *tmp, *work;
   unsigned char *shared; /* [cap_tmp] nodes of cur another mesh shares */
@@ -190,11 +203,12 @@ typedef struct sweep_ctx {
   double tpprev2, vprev2; /* at vprev2 (have_tprev2) */
   int have_tprev2;
   /* tangent skipping: tcur and tprev are of the values vt0 and vt1 (vcur
-   * and vprev, or vprev and the value before when lag: cur has no
-   * tangent of its own); det_last is the last known determinant sign,
-   * skip_idx the run's step of a kept point without one (-1: none) */
+   * and vprev, or older ones when lag > 0: the last lag points, at most
+   * SKIP_MAX, have no tangent of their own); det_last is the last known
+   * determinant sign, skip_idx[j] the run's step of the j-th point
+   * without one since (-1: not kept, a halved step's) */
   double vt0, vt1;
-  int lag, det_last, skip_idx, skip_on;
+  int lag, det_last, skip_idx[SKIP_MAX], skip_on;
   /* the interval defects of cur's and prev's last mesh passes (nd_*:
    * their counts, -1 none), for the mesh adapted ahead (pre_refine) */
   double *dcur, *dprev;
@@ -532,19 +546,25 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
   }
   if (X->have_tprev && X->have_tprev2 && X->tprev.n_unknown == nu &&
       X->tprev2.n_unknown == nu && smooth_slopes(X)) {
-    /* Hermite-Birkhoff: the quartic through cur and prev with the three
-     * last slopes when prev shares cur's mesh, else the cubic through cur
+    /* Hermite-Birkhoff: the quintic through cur, prev and prev2 with the
+     * three last slopes when all three share cur's mesh (on `./pull`'s
+     * smooth stretch Newton then starts 3-10x closer than from the
+     * quartic: docs/performance.md, "Grading at a singular end"), the
+     * quartic through cur and prev when prev does, else the cubic through cur
      * with the three slopes (no solution value of another mesh enters:
      * the Hermite would extrapolate prev's discretisation error on the
      * old mesh, times 5 at t = 2); slopes of other meshes are carried
      * onto cur's by mrt_slope_on_mesh */
     const int same = X->have_prev &&
                      mrt_solution_same_mesh(&X->prev, &X->cur);
-    const int nv = same ? 2 : 1;
-    double vv[2], vs[3], wv[2], ws[3];
+    const int same2 = same && X->have_prev2 &&
+                      mrt_solution_same_mesh(&X->prev2, &X->cur);
+    const int nv = same2 ? 3 : same ? 2 : 1;
+    double vv[3], vs[3], wv[3], ws[3];
     double *s1 = X->tmp + NN, *s2 = X->tmp + 2 * NN;
     vv[0] = X->vcur;
     vv[1] = X->vprev;
+    vv[2] = X->vprev3;
     vs[0] = X->vt0;
     vs[1] = X->vt1;
     vs[2] = X->vprev2;
@@ -555,11 +575,13 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
                     X->shared);
       for (i = 0; i < NN; i++)
         X->g.y[i] = wv[0] * X->cur.y[i] + (same ? wv[1] * X->prev.y[i] : 0.0) +
+                    (same2 ? wv[2] * X->prev2.y[i] : 0.0) +
                     ws[0] * X->tcur.y[i] / X->tpcur + ws[1] * s1[i] +
                     ws[2] * s2[i];
       for (i = 0; i < (size_t)nu; i++)
         X->g.unk[i] = wv[0] * X->cur.unk[i] +
                       (same ? wv[1] * X->prev.unk[i] : 0.0) +
+                      (same2 ? wv[2] * X->prev2.unk[i] : 0.0) +
                       ws[0] * X->tcur.unk[i] / X->tpcur +
                       ws[1] * X->tprev.unk[i] / X->tpprev +
                       ws[2] * X->tprev2.unk[i] / X->tpprev2;
@@ -613,13 +635,20 @@ void mrt_report_set(mrt_report *rep, int status, const char *msg) {
   rep->message[l] = 0;
 }
 
-/* The determinant sign at cur, a point kept without a tangent of its
- * own: its factorization (the tangent's), 0 when that fails. */
-static int sign_at_cur(sweep_ctx *X) {
-  X->pv[X->param] = X->vcur;
-  if (tangent_at(X, X->vcur, &X->cur, &X->tnew, &X->tpnew))
+/* The determinant sign at sol (cur or prev, at v), a point kept without
+ * a tangent of its own: its factorization (the tangent's), 0 when that
+ * fails. */
+static int sign_at(sweep_ctx *X, double v, mrt_solution *sol) {
+  X->pv[X->param] = v;
+  if (tangent_at(X, v, sol, &X->tnew, &X->tpnew))
     return 0;
-  return X->cur.stats.det_sign;
+  return sol->stats.det_sign;
+}
+
+/* Give run step idx (if kept: >= 0) the determinant sign sg. */
+static void set_sign(mrt_run *run, int idx, int sg) {
+  if (idx >= 0 && idx < run->n_steps)
+    run->steps[idx].sol.stats.det_sign = sg;
 }
 
 /* Drop the run's last kept step; returns it (its storage freed). */
@@ -747,7 +776,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
     X.have_tan = 1;
   X.vt0 = X.vcur;
   X.det_last = X.cur.stats.det_sign;
-  X.skip_idx = -1;
+  X.skip_idx[0] = X.skip_idx[1] = -1;
   X.nd_cur = X.nd_prev = -1;
 #ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_SKIP=1 gives every point a
                         * tangent, MRT_NO_PREREF=1 adapts no mesh ahead */
@@ -808,10 +837,17 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         /* a point without a tangent of its own: on the held mesh, after
          * a point with one, its Newton on the previous tangent's factors
          * (no fresh Jacobian), the branch smooth, and not the last */
-        skip = X.skip_on && !X.lag && v != sw->to && X.have_tprev2 &&
+        skip = X.skip_on && X.lag < SKIP_MAX && v != sw->to &&
+               X.have_tprev2 &&
                X.g.stats.jac_evals == 0 &&
                mrt_solution_same_mesh(&X.g, &X.cur) && smooth_slopes(&X);
-        if (skip ? !continuous(&X, v, 1, 0)
+        /* a second point in a row without a tangent is tested against
+         * an older tangent at cur; where that does not vouch for it, its
+         * own tangent decides, as for any point with one */
+        int cont = skip ? continuous(&X, v, 1, 0) : 0;
+        if (skip && !cont && X.lag > 0)
+          skip = 0;
+        if (skip ? !cont
                  : (tangent_at(&X, v, &X.g, &X.tnew, &X.tpnew) ||
                     !continuous(&X, v, !X.lag, 1))) {
           st = MRT_EFOLD;
@@ -840,27 +876,47 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
           run->failed_value = T;
           if (!jump && X.lag) {
             /* the sign changed since the last point that had one: factor
-             * at the point between (cur, kept without a sign) to tell on
-             * which side of it the change lies; if it lies before, cur is
-             * not kept either */
-            int sc = sign_at_cur(&X);
+             * at the points between (cur, and prev when lag = 2, kept
+             * without a sign) to tell where the change lies; points after
+             * it are not kept either */
+            int sc = sign_at(&X, X.vcur, &X.cur), j;
 #ifdef MRT_SOLVE_TRACE
             if (getenv("MRT_TRACE"))
               fprintf(stderr, "trace skip: sign %d -> %d at %g, %d at %g\n",
                       sa, sc, X.vcur, sb, v);
 #endif
             if (sc && sc == sa) {
-              if (X.skip_idx >= 0 && X.skip_idx < run->n_steps)
-                run->steps[X.skip_idx].sol.stats.det_sign = sc;
-              X.skip_idx = -1;
+              for (j = 0; j < X.lag; j++)
+                set_sign(run, X.skip_idx[j], sc);
             } else {
               va = X.vt0;
               vb = X.vcur;
-              if (X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1) {
+              if (X.skip_idx[X.lag - 1] >= 0 &&
+                  X.skip_idx[X.lag - 1] == run->n_steps - 1) {
                 run->failed_step = i - 1;
                 run->failed_value = drop_last_step(run)->value;
               }
+              if (X.lag == 2) { /* before cur: prev tells which side */
+                const int s1 = sign_at(&X, X.vprev, &X.prev);
+#ifdef MRT_SOLVE_TRACE
+                if (getenv("MRT_TRACE"))
+                  fprintf(stderr, "trace skip: sign %d at %g (prev)\n", s1,
+                          X.vprev);
+#endif
+                if (s1 && s1 == sa) {
+                  set_sign(run, X.skip_idx[0], s1);
+                  va = X.vprev;
+                } else {
+                  vb = X.vprev;
+                  if (X.skip_idx[0] >= 0 &&
+                      X.skip_idx[0] == run->n_steps - 1) {
+                    run->failed_step = run->n_steps - 1;
+                    run->failed_value = drop_last_step(run)->value;
+                  }
+                }
+              }
             }
+            X.skip_idx[0] = X.skip_idx[1] = -1;
           }
           if (!jump)
             snprintf(msg, sizeof msg,
@@ -891,9 +947,8 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
         v1 = v2;
         r2 = ratio;
         v2 = 0.5 * (X.vcur + v);
-        if (skip) { /* cur keeps no tangent: tcur is of prev from now */
-          X.lag = 1;
-          X.skip_idx = v == T ? run->n_steps : -1;
+        if (skip) { /* g keeps no tangent: tcur stays of vt0 */
+          X.skip_idx[X.lag++] = v == T ? run->n_steps : -1;
         } else if (X.have_tan) { /* tprev2 <- tprev <- tcur <- tnew */
           mrt_solution tt = X.tprev2;
           X.tprev2 = X.tprev;
@@ -909,13 +964,16 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
           X.tpcur = X.tpnew;
           X.vt0 = v;
           X.det_last = sb;
-          if (X.lag && X.skip_idx >= 0 && X.skip_idx < run->n_steps)
-            run->steps[X.skip_idx].sol.stats.det_sign = sb; /* confirmed */
+          for (int j = 0; j < X.lag; j++)
+            set_sign(run, X.skip_idx[j], sb); /* confirmed */
           X.lag = 0;
-          X.skip_idx = -1;
+          X.skip_idx[0] = X.skip_idx[1] = -1;
         }
         /* shift: prev <- cur <- g */
-        mrt_solution_free(&X.prev);
+        mrt_solution_free(&X.prev2);
+        X.prev2 = X.prev;
+        X.have_prev2 = X.have_prev;
+        X.vprev3 = X.vprev;
         X.prev = X.cur;
         X.cur = X.g;
         memset(&X.g, 0, sizeof X.g);
@@ -1004,23 +1062,40 @@ nomem:
   memset(&run->rep, 0, sizeof run->rep);
   mrt_report_set(&run->rep, st, "out of memory during the sweep");
 done:
-  if (X.lag && X.skip_idx >= 0 && X.skip_idx == run->n_steps - 1 &&
-      st != MRT_ENOMEM) {
-    /* the sweep ends after a kept point without a sign (a later step
-     * failed): its own factorization gives it one; a sign other than the
-     * last known one means a fold or branch point before it, so it is
-     * not kept */
-    int sc = sign_at_cur(&X);
-    if (sc == X.det_last || !sc || !X.det_last) {
-      run->steps[X.skip_idx].sol.stats.det_sign = sc;
-    } else {
-      size_t l = strlen(run->rep.message);
-      double dropped = drop_last_step(run)->value;
-      snprintf(run->rep.message + l, sizeof run->rep.message - l,
-               "; the solution at %s = %g is not kept either (the sign of "
-               "the collocation Jacobian determinant changed between %s = "
-               "%g and it: a fold or a branch point)",
-               pname, dropped, pname, X.vt0);
+  if (X.lag && st != MRT_ENOMEM) {
+    /* the sweep ends after kept points without a sign (a later step
+     * failed): their own factorizations give them one, the last first; a
+     * sign other than the last known one means a fold or branch point
+     * before that point, so it is not kept; a point before one with the
+     * last known sign has it too */
+    int j;
+    for (j = X.lag - 1; j >= 0; j--) {
+      mrt_solution *sol = j == X.lag - 1 ? &X.cur : &X.prev;
+      const double vj = j == X.lag - 1 ? X.vcur : X.vprev;
+      int sc;
+      if (X.skip_idx[j] < 0 || X.skip_idx[j] != run->n_steps - 1)
+        continue;
+      sc = sign_at(&X, vj, sol);
+#ifdef MRT_SOLVE_TRACE
+      if (getenv("MRT_TRACE"))
+        fprintf(stderr, "trace skip end: lag %d point %d at %g sign %d, last "
+                "known %d\n", X.lag, j, vj, sc, X.det_last);
+#endif
+      if (sc == X.det_last || !sc || !X.det_last) {
+        run->steps[X.skip_idx[j]].sol.stats.det_sign = sc;
+        if (sc && sc == X.det_last)
+          for (j--; j >= 0; j--)
+            set_sign(run, X.skip_idx[j], sc);
+        break;
+      } else {
+        size_t l = strlen(run->rep.message);
+        double dropped = drop_last_step(run)->value;
+        snprintf(run->rep.message + l, sizeof run->rep.message - l,
+                 "; the solution at %s = %g is not kept either (the sign of "
+                 "the collocation Jacobian determinant changed between %s = "
+                 "%g and it: a fold or a branch point)",
+                 pname, dropped, pname, X.vt0);
+      }
     }
   }
   run->rep.status = st;
@@ -1028,6 +1103,7 @@ done:
   mrt_run_derivatives(run);
   mrt_solution_free(&X.cur);
   mrt_solution_free(&X.prev);
+  mrt_solution_free(&X.prev2);
   mrt_solution_free(&X.g);
   mrt_solution_free(&X.tcur);
   mrt_solution_free(&X.tnew);
