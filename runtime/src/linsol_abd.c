@@ -615,6 +615,71 @@ static inline void border_axpy(double *restrict y, const double *restrict x,
   }
 }
 
+/* Dense LU with partial pivoting of the m x m row-major X in place (the
+ * multipliers below the diagonal, U on and above it; P X = L U with the
+ * interchanges in piv), for the Schur complement and the tail.  *sign
+ * takes the interchanges' and the pivots' signs.  1 when a pivot is zero,
+ * not finite or below 16 eps^2 of smax, the largest entry of X. */
+static inline int dense_lu(double *X, sunindextype m, double smax, int *piv,
+                           int *sign) {
+  sunindextype i, j, u;
+  for (j = 0; j < m; j++) {
+    sunindextype p = j;
+    double amax = 0.0, d;
+    for (i = j; i < m; i++)
+      if (fabs(X[(size_t)i * m + j]) > amax) {
+        amax = fabs(X[(size_t)i * m + j]);
+        p = i;
+      }
+    if (!(amax > 0.0) || !(amax < HUGE_VAL) ||
+        !(amax > 16.0 * DBL_EPSILON * DBL_EPSILON * smax))
+      return 1;
+    piv[j] = (int)p;
+    if (p != j) {
+      for (u = 0; u < m; u++) {
+        double t = X[(size_t)j * m + u];
+        X[(size_t)j * m + u] = X[(size_t)p * m + u];
+        X[(size_t)p * m + u] = t;
+      }
+      *sign = -*sign;
+    }
+    d = X[(size_t)j * m + j];
+    if (d < 0.0)
+      *sign = -*sign;
+    for (i = j + 1; i < m; i++) {
+      double l = X[(size_t)i * m + j] / d;
+      X[(size_t)i * m + j] = l;
+      if (l != 0.0)
+        for (u = j + 1; u < m; u++)
+          X[(size_t)i * m + u] -= l * X[(size_t)j * m + u];
+    }
+  }
+  return 0;
+}
+
+/* v = X^-1 v with dense_lu's factors of X (m x m) and interchanges piv */
+static inline void dense_lu_solve(const double *X, sunindextype m,
+                                  const int *piv, double *v) {
+  sunindextype i, j;
+  for (j = 0; j < m; j++) {
+    const sunindextype p = piv[j];
+    if (p != j) {
+      double t = v[j];
+      v[j] = v[p];
+      v[p] = t;
+    }
+  }
+  for (j = 0; j < m; j++)
+    for (i = j + 1; i < m; i++)
+      v[i] -= X[(size_t)i * m + j] * v[j];
+  for (j = m - 1; j >= 0; j--) {
+    double s = v[j];
+    for (i = j + 1; i < m; i++)
+      s -= X[(size_t)j * m + i] * v[i];
+    v[j] = s / X[(size_t)j * m + j];
+  }
+}
+
 /* The tail: the band elimination stopped at column nb0 = nb - nt (an
  * exactly zero pivot there).  The last nt band rows and columns, as the
  * elimination left them, and the border make the dense matrix
@@ -653,61 +718,8 @@ static int tail_factor(abd *a, sunindextype k, double mmax, int *sign) {
   a->growth = mmax > 0.0 ? smax / mmax : 0.0;
   if (!(a->growth <= ABD_MAX_GROWTH))
     return 1;
-  for (j = 0; j < m; j++) {
-    sunindextype p = j;
-    double amax = 0.0, d;
-    for (i = j; i < m; i++)
-      if (fabs(X[(size_t)i * m + j]) > amax) {
-        amax = fabs(X[(size_t)i * m + j]);
-        p = i;
-      }
-    if (!(amax > 0.0) || !(amax < HUGE_VAL) ||
-        !(amax > 16.0 * DBL_EPSILON * DBL_EPSILON * smax))
-      return 1;
-    a->txpiv[j] = (int)p;
-    if (p != j) {
-      for (u = 0; u < m; u++) {
-        double t = X[(size_t)j * m + u];
-        X[(size_t)j * m + u] = X[(size_t)p * m + u];
-        X[(size_t)p * m + u] = t;
-      }
-      *sign = -*sign;
-    }
-    d = X[(size_t)j * m + j];
-    if (d < 0.0)
-      *sign = -*sign;
-    for (i = j + 1; i < m; i++) {
-      double l = X[(size_t)i * m + j] / d;
-      X[(size_t)i * m + j] = l;
-      if (l != 0.0)
-        for (u = j + 1; u < m; u++)
-          X[(size_t)i * m + u] -= l * X[(size_t)j * m + u];
-    }
-  }
+  return dense_lu(X, m, smax, a->txpiv, sign);
   return 0;
-}
-
-/* v = Sx^-1 v with the tail's factors (m = nt + k) */
-static void tail_solve(const abd *a, sunindextype m, double *v) {
-  const double *X = a->Sx;
-  sunindextype i, j;
-  for (j = 0; j < m; j++) {
-    const sunindextype p = a->txpiv[j];
-    if (p != j) {
-      double t = v[j];
-      v[j] = v[p];
-      v[p] = t;
-    }
-  }
-  for (j = 0; j < m; j++)
-    for (i = j + 1; i < m; i++)
-      v[i] -= X[(size_t)i * m + j] * v[j];
-  for (j = m - 1; j >= 0; j--) {
-    double s = v[j];
-    for (i = j + 1; i < m; i++)
-      s -= X[(size_t)j * m + i] * v[i];
-    v[j] = s / X[(size_t)j * m + j];
-  }
 }
 
 /* Scatter the values and factor; 0 on success, 1 when a pivot is zero or
@@ -894,37 +906,8 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
     /* a nearly singular band block shows as a huge C A^-1 B */
     if (!(a->growth <= ABD_MAX_GROWTH))
       return 1;
-    for (j = 0; j < k; j++) {
-      sunindextype p = j;
-      double amax = 0.0, d;
-      for (i = j; i < k; i++)
-        if (fabs(Sd[(size_t)i * k + j]) > amax) {
-          amax = fabs(Sd[(size_t)i * k + j]);
-          p = i;
-        }
-      if (!(amax > 0.0) || !(amax < HUGE_VAL) ||
-          !(amax > 16.0 * DBL_EPSILON * DBL_EPSILON * smax))
-        return 1;
-      a->spiv[j] = (int)p;
-      if (p != j) {
-        for (u = 0; u < k; u++) {
-          double t = Sd[(size_t)j * k + u];
-          Sd[(size_t)j * k + u] = Sd[(size_t)p * k + u];
-          Sd[(size_t)p * k + u] = t;
-        }
-        sign = -sign;
-      }
-      d = Sd[(size_t)j * k + j];
-      if (d < 0.0)
-        sign = -sign;
-      for (i = j + 1; i < k; i++) {
-        double l = Sd[(size_t)i * k + j] / d;
-        Sd[(size_t)i * k + j] = l;
-        if (l != 0.0)
-          for (u = j + 1; u < k; u++)
-            Sd[(size_t)i * k + u] -= l * Sd[(size_t)j * k + u];
-      }
-    }
+    if (dense_lu(Sd, k, smax, a->spiv, &sign))
+      return 1;
   }
   a->sign = sign;
   return 0;
@@ -995,7 +978,7 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
   if (a->nt > 0) {
     /* the tail: y[nb0 .. nb) and z are consecutive in wv */
     const sunindextype nt = a->nt;
-    tail_solve(a, nt + k, y + nb0);
+    dense_lu_solve(a->Sx, nt + k, a->txpiv, y + nb0);
     for (i = 0; i < nt; i++)
       x[nb0 + i] = y[nb0 + i];
     for (u = 0; u < k; u++)
@@ -1003,24 +986,7 @@ ABD_INLINE void band_solve_k(abd *a, double *x, const double *b,
     goto back;
   }
   /* S z = z (the Schur factors are of the row-swapped S: P S = L U) */
-  for (j = 0; j < k; j++) {
-    sunindextype p = a->spiv[j];
-    if (p != j) {
-      double t = z[j];
-      z[j] = z[p];
-      z[p] = t;
-    }
-  }
-  for (j = 0; j < k; j++) {
-    for (i = j + 1; i < k; i++)
-      z[i] -= Sd[(size_t)i * k + j] * z[j];
-  }
-  for (j = k - 1; j >= 0; j--) {
-    double s = z[j];
-    for (u = j + 1; u < k; u++)
-      s -= Sd[(size_t)j * k + u] * z[u];
-    z[j] = s / Sd[(size_t)j * k + j];
-  }
+  dense_lu_solve(Sd, k, a->spiv, z);
   for (u = 0; u < k; u++)
     x[nb + u] = zk[u] = z[u];
 back:
