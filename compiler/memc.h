@@ -124,7 +124,29 @@ typedef enum VarKind {
 #define MEMC_LOGISTIC(w)                                                      \
   ((w) > MEMC_LOGISTIC_CUT ? 0.0                                              \
    : (w) < -MEMC_LOGISTIC_CUT ? 1.0 : 1.0 / (1.0 + exp(w)))
-#define MEMC_FUNCS(X)                                                          X(SIN,   "sin",   1, "x",    "sin",       sin(a),       d_sin,   1)          X(COS,   "cos",   1, "x",    "cos",       cos(a),       d_cos,   1)          X(TAN,   "tan",   1, "x",    "tan",       tan(a),       d_tan,   1)          X(EXP,   "exp",   1, "x",    "exp",       exp(a),       d_exp,   1)          X(LOG,   "log",   1, "x",    "log",       log(a),       d_log,   1)          X(SQRT,  "sqrt",  1, "x",    "sqrt",      sqrt(a),      d_sqrt,  1)          X(ABS,   "abs",   1, "x",    "fabs",      fabs(a),      d_abs,   1)          X(SINH,  "sinh",  1, "x",    "sinh",      sinh(a),      d_sinh,  1)          X(COSH,  "cosh",  1, "x",    "cosh",      cosh(a),      d_cosh,  1)          X(TANH,  "tanh",  1, "x",    "tanh",      tanh(a),      d_tanh,  1)          X(ASIN,  "asin",  1, "x",    "asin",      asin(a),      d_asin,  1)          X(ACOS,  "acos",  1, "x",    "acos",      acos(a),      d_acos,  1)          X(ATAN,  "atan",  1, "x",    "atan",      atan(a),      d_atan,  1)          X(ATAN2, "atan2", 2, "y, x", "atan2",     atan2(a, b),  d_atan2, 1)          X(ASINH, "asinh", 1, "x",    "asinh",     asinh(a),     d_asinh, 1)          X(ACOSH, "acosh", 1, "x",    "acosh",     acosh(a),     d_acosh, 1)          X(ATANH, "atanh", 1, "x",    "atanh",     atanh(a),     d_atanh, 1)          X(SIGN,  "sign",  1, "x",    "memc_sign",                                      (a > 0 ? 1.0 : a < 0 ? -1.0 : a) /* keeps 0, -0, NaN */, d_sign, 0)          X(LOGISTIC, "logistic", 1, "w", "memc_logistic", MEMC_LOGISTIC(a), d_logistic, 0)
+#define MEMC_FUNCS(X)                                                          \
+  X(SIN,   "sin",   1, "x",    "sin",       sin(a),       d_sin,   1)          \
+  X(COS,   "cos",   1, "x",    "cos",       cos(a),       d_cos,   1)          \
+  X(TAN,   "tan",   1, "x",    "tan",       tan(a),       d_tan,   1)          \
+  X(EXP,   "exp",   1, "x",    "exp",       exp(a),       d_exp,   1)          \
+  X(LOG,   "log",   1, "x",    "log",       log(a),       d_log,   1)          \
+  X(SQRT,  "sqrt",  1, "x",    "sqrt",      sqrt(a),      d_sqrt,  1)          \
+  X(ABS,   "abs",   1, "x",    "fabs",      fabs(a),      d_abs,   1)          \
+  X(SINH,  "sinh",  1, "x",    "sinh",      sinh(a),      d_sinh,  1)          \
+  X(COSH,  "cosh",  1, "x",    "cosh",      cosh(a),      d_cosh,  1)          \
+  X(TANH,  "tanh",  1, "x",    "tanh",      tanh(a),      d_tanh,  1)          \
+  X(ASIN,  "asin",  1, "x",    "asin",      asin(a),      d_asin,  1)          \
+  X(ACOS,  "acos",  1, "x",    "acos",      acos(a),      d_acos,  1)          \
+  X(ATAN,  "atan",  1, "x",    "atan",      atan(a),      d_atan,  1)          \
+  X(ATAN2, "atan2", 2, "y, x", "atan2",     atan2(a, b),  d_atan2, 1)          \
+  X(ASINH, "asinh", 1, "x",    "asinh",     asinh(a),     d_asinh, 1)          \
+  X(ACOSH, "acosh", 1, "x",    "acosh",     acosh(a),     d_acosh, 1)          \
+  X(ATANH, "atanh", 1, "x",    "atanh",     atanh(a),     d_atanh, 1)          \
+  /* sign keeps 0, -0 and NaN */                                              \
+  X(SIGN,  "sign",  1, "x",    "memc_sign",                                    \
+    (a > 0 ? 1.0 : a < 0 ? -1.0 : a),                   d_sign,  0)          \
+  X(LOGISTIC, "logistic", 1, "w", "memc_logistic",                             \
+    MEMC_LOGISTIC(a),                                   d_logistic, 0)
 
 typedef enum Func {
 #define MEMC_FUNC_ENUM(E, NAME, ARITY, ARGS, C, FOLD, D, USER) F_##E,
