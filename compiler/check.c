@@ -258,24 +258,9 @@ static bool eval_default(Sema *S, Expr *e, double *v, int depth) {
   case E_POW: *v = pow(a, b); return true;
   case E_NEG: *v = -a; return true;
   case E_COND: *v = a > 0 ? b : c; return true;
-  case E_CALL:
-    switch (e->fn) {
-    case F_SIN: *v = sin(a); return true;
-    case F_COS: *v = cos(a); return true;
-    case F_TAN: *v = tan(a); return true;
-    case F_EXP: *v = exp(a); return true;
-    case F_LOG: *v = log(a); return true;
-    case F_SQRT: *v = sqrt(a); return true;
-    case F_ABS: *v = fabs(a); return true;
-    case F_SINH: *v = sinh(a); return true;
-    case F_COSH: *v = cosh(a); return true;
-    case F_TANH: *v = tanh(a); return true;
-    case F_ASIN: *v = asin(a); return true;
-    case F_ACOS: *v = acos(a); return true;
-    case F_ATAN: *v = atan(a); return true;
-    case F_ATAN2: *v = atan2(a, b); return true;
-    default: return false;
-    }
+  case E_CALL: /* every function, as constant folding computes it */
+    *v = dag_func_fold(e->fn, a, b);
+    return true;
   default:
     return false;
   }
