@@ -279,6 +279,39 @@ static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
   return d;
 }
 
+/* A dataset of its final size, contiguous and not extendible (the
+ * one-pass file, write_onepass): [n] when ncol < 0, else [n x ncol].
+ * Returns the open dataset (caller closes), to be written by ext_rows
+ * (which extends nothing then), or -1.  No fill value is written: every
+ * element is written (HDF5's default fill time writes none unless a fill
+ * value is set). */
+static hid_t fix_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
+                          long n, long ncol) {
+  if (w->failed)
+    return -1;
+  if (mrti_bad_link_name(name)) {
+    h5_fail(w, loc, name);
+    return -1;
+  }
+  hsize_t dim[2] = {(hsize_t)(n > 0 ? n : 0), (hsize_t)(ncol > 0 ? ncol : 0)};
+  hid_t sp = H5Screate_simple(ncol < 0 ? 1 : 2, dim, NULL);
+  hid_t d = sp < 0 ? -1 : H5Dcreate2(loc, name, type, sp, H5P_DEFAULT,
+                                      H5P_DEFAULT, w->dapl);
+  if (d < 0)
+    h5_fail(w, loc, name);
+  h5_close(w, sp);
+  return d;
+}
+
+/* A /steps or /summary dataset: empty and extendible, chunked by `rows`
+ * rows (the streamed file; n < 0), or of its final size n, fixed
+ * (fix_open_new, the one-pass file). */
+static hid_t col_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
+                          long ncol, long rows, long n) {
+  return n < 0 ? ext_open_new(w, loc, name, type, ncol, rows)
+               : fix_open_new(w, loc, name, type, n, ncol);
+}
+
 /* Rows from..to-1 of the open extendible dataset d (1-D, or 2-D with
  * ncol columns; loc/name name it in a message): see ext_put. */
 static void ext_rows(h5w *w, hid_t loc, const char *name, hid_t d, hid_t type,
@@ -505,6 +538,9 @@ typedef struct h5set {
   hid_t *d;
   const char **nm;
   int n;
+  /* 1: the one-pass file (write_onepass): the datasets were created with
+   * their final sizes, fixed, and are left open until written once */
+  int fixed;
 } h5set;
 
 /* An empty set for run's problem (every id -1); -1 when out of memory. */
@@ -515,6 +551,7 @@ static int set_init(h5set *set, const mrt_run *run, const tables *tb) {
   static const char *const extra[] = {"branch", "event", "arclength"};
   int no = run->P->n_output;
   set->steps = set->summary = set->sweep = -1;
+  set->fixed = 0;
   set->n = SD_SUM0 + 1 + no + 3;
   set->d = malloc(sizeof *set->d * (size_t)set->n);
   set->nm = calloc((size_t)set->n, sizeof *set->nm);
@@ -580,6 +617,14 @@ static void set_drop(h5w *w, h5set *set, int i) {
   set->d[i] = -1;
 }
 
+/* Dataset i just created (with its attributes): closed in the streamed
+ * file (reopened for each write), left open for its one write in the
+ * one-pass file. */
+static void made(h5w *w, h5set *set, int i) {
+  if (!set->fixed)
+    set_drop(w, set, i);
+}
+
 /* Dataset i of the set, opened when it is not open. */
 static hid_t set_get(h5w *w, h5set *set, int i) {
   if (w->failed || set->d[i] >= 0)
@@ -616,48 +661,61 @@ static void ext_write(h5w *w, h5set *set, int i, hid_t type, long from,
   ext_put(w, set, i, type, from, n, -1, (const char *)data + sz * (size_t)from);
 }
 
-/* The empty /steps datasets (header), left open in set. */
+/* The /steps datasets (header): empty and extendible, each closed once
+ * created; or, in the one-pass file (set->fixed), of their final sizes
+ * for run's steps, left open in set for their one write. */
 static void steps_create(h5w *w, hid_t f, const mrt_run *run,
                          const tables *tb, h5set *set) {
   const mrt_problem *P = run->P;
   long rows = node_chunk(P);
+  int fx = set->fixed;
+  long ns = fx ? run->n_steps : -1, nr = -1;
+  if (fx) {
+    nr = 0;
+    for (int i = 0; i < run->n_steps; i++)
+      nr += run->steps[i].sol.n_total;
+  }
   hid_t g = set->steps = h5_group(w, f, "steps");
   hid_t *d = set->d;
-  d[SD_NODE_OFF] = ext_open_new(w, g, "node_offsets", H5T_NATIVE_INT, -1, 64);
-  int zero = 0;
-  ext_put(w, set, SD_NODE_OFF, H5T_NATIVE_INT, 0, 1, -1, &zero);
-  d[SD_T] = ext_open_new(w, g, "t", H5T_NATIVE_DOUBLE, -1, rows);
+  d[SD_NODE_OFF] = col_open_new(w, g, "node_offsets", H5T_NATIVE_INT, -1, 64,
+                                fx ? ns + 1 : -1);
+  if (!fx || ns == 0) { /* (else written with the steps) */
+    int zero = 0;
+    ext_put(w, set, SD_NODE_OFF, H5T_NATIVE_INT, 0, 1, -1, &zero);
+  }
+  d[SD_T] = col_open_new(w, g, "t", H5T_NATIVE_DOUBLE, -1, rows, nr);
   if (d[SD_T] >= 0)
     attr_str(w, d[SD_T], "name", P->indep);
-  set_drop(w, set, SD_T);
-  d[SD_TAU] = ext_open_new(w, g, "tau", H5T_NATIVE_DOUBLE, -1, rows);
-  set_drop(w, set, SD_TAU);
-  d[SD_Y] = ext_open_new(w, g, "y", H5T_NATIVE_DOUBLE, P->n_state, rows);
+  made(w, set, SD_T);
+  d[SD_TAU] = col_open_new(w, g, "tau", H5T_NATIVE_DOUBLE, -1, rows, nr);
+  made(w, set, SD_TAU);
+  d[SD_Y] = col_open_new(w, g, "y", H5T_NATIVE_DOUBLE, P->n_state, rows, nr);
   label(w, d[SD_Y], &tb->st, P->n_state);
-  set_drop(w, set, SD_Y);
-  d[SD_PHASE_OFF] = ext_open_new(w, g, "phase_offsets", H5T_NATIVE_INT,
-                                 P->n_phase + 1, 64);
-  set_drop(w, set, SD_PHASE_OFF);
-  d[SD_UNK] = ext_open_new(w, g, "unknowns", H5T_NATIVE_DOUBLE,
-                           P->n_unknown, 64);
+  made(w, set, SD_Y);
+  d[SD_PHASE_OFF] = col_open_new(w, g, "phase_offsets", H5T_NATIVE_INT,
+                                 P->n_phase + 1, 64, ns);
+  made(w, set, SD_PHASE_OFF);
+  d[SD_UNK] = col_open_new(w, g, "unknowns", H5T_NATIVE_DOUBLE,
+                           P->n_unknown, 64, ns);
   label(w, d[SD_UNK], &tb->un, P->n_unknown);
-  set_drop(w, set, SD_UNK);
-  d[SD_OUT] = ext_open_new(w, g, "outputs", H5T_NATIVE_DOUBLE, P->n_output,
-                           64);
+  made(w, set, SD_UNK);
+  d[SD_OUT] = col_open_new(w, g, "outputs", H5T_NATIVE_DOUBLE, P->n_output,
+                           64, ns);
   label(w, d[SD_OUT], &tb->ou, P->n_output);
-  set_drop(w, set, SD_OUT);
-  d[SD_PAR] = ext_open_new(w, g, "par", H5T_NATIVE_DOUBLE, P->n_param, 64);
+  made(w, set, SD_OUT);
+  d[SD_PAR] = col_open_new(w, g, "par", H5T_NATIVE_DOUBLE, P->n_param, 64,
+                           ns);
   label(w, d[SD_PAR], &tb->pa, P->n_param);
-  set_drop(w, set, SD_PAR);
+  made(w, set, SD_PAR);
   for (int c = 0; c < N_STEP_COLS; c++)
     if (!step_cols[c].cont || run->is_cont) {
-      d[SD_COL0 + c] = ext_open_new(
+      d[SD_COL0 + c] = col_open_new(
           w, g, step_cols[c].name,
           step_cols[c].kind == SC_DBL   ? H5T_NATIVE_DOUBLE
           : step_cols[c].kind == SC_INT ? H5T_NATIVE_INT
                                         : w->str,
-          -1, 64);
-      set_drop(w, set, SD_COL0 + c);
+          -1, 64, ns);
+      made(w, set, SD_COL0 + c);
     }
 }
 
@@ -756,13 +814,18 @@ static void steps_write(h5w *w, h5set *set, const mrt_run *run,
   if (!mem)
     h5_fail(w, set->steps, "(out of memory)");
   if (!w->failed) {
-    /* node_offsets[from+1..ns], cumulative */
+    /* node_offsets[from+1..ns], cumulative (the one-pass file: [0..ns],
+     * its leading 0 too) */
     long o = row0;
+    int z = set->fixed && from == 0;
+    if (z)
+      ib[0] = 0;
     for (int i = from; i < ns; i++) {
       o += run->steps[i].sol.n_total;
-      ib[i - from] = (int)o;
+      ib[i - from + z] = (int)o;
     }
-    ext_put(w, set, SD_NODE_OFF, H5T_NATIVE_INT, from + 1, ns + 1, -1, ib);
+    ext_put(w, set, SD_NODE_OFF, H5T_NATIVE_INT, from + 1 - z, ns + 1, -1,
+            ib);
     node_put(w, set, run, from, ns, row0, SD_T, 0, 1, buf, nd);
     node_put(w, set, run, from, ns, row0, SD_TAU, 1, 1, buf, nd);
     if (n > 0)
@@ -835,23 +898,30 @@ static void summary_write(h5w *w, h5set *set, const mrt_run *run,
 
 /* Everything known before the first step: root attributes (status
  * "running", @status_code -1, when `running`), spec, name tables, phases,
- * sweep, empty summary columns and /steps, solver. */
+ * sweep, empty summary columns and /steps, solver.  In the one-pass file
+ * (set->fixed) the summary columns and /steps are created with their
+ * final sizes for run's steps and left open in set (write_final writes
+ * them), /parameters/value is the first step's, and the root status is
+ * left to write_status. */
 static void write_header(h5w *w, hid_t f, const mrt_run *run,
                          const mrt_options *opt, const tables *tb,
                          int running, h5set *set) {
   const mrt_problem *P = run->P;
-  int np = P->n_param, no = P->n_output;
+  int np = P->n_param, no = P->n_output, fx = set->fixed;
+  long ns = fx ? run->n_steps : -1;
 
   attr_str(w, f, "problem", P->name);
   attr_str(w, f, "spec_hash", P->spec_hash);
   attr_int(w, f, "abi_version", P->abi_version);
   attr_str(w, f, "runtime_version", MEMRT_VERSION);
   attr_int(w, f, "layout_version", H5_LAYOUT);
-  attr_str(w, f, "status", running ? "running"
-                                   : mrt_status_name(run->rep.status));
-  attr_int(w, f, "status_code", running ? -1 : run->rep.status);
-  attr_str(w, f, "message", running ? "" : run->rep.message);
-  attr_str(w, f, "created", "");
+  if (!fx) {
+    attr_str(w, f, "status", running ? "running"
+                                     : mrt_status_name(run->rep.status));
+    attr_int(w, f, "status_code", running ? -1 : run->rep.status);
+    attr_str(w, f, "message", running ? "" : run->rep.message);
+    attr_str(w, f, "created", "");
+  }
   attr_str(w, f, "independent_variable", P->indep);
 
   hid_t g = h5_group(w, f, "spec");
@@ -860,21 +930,25 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
   h5_close(w, g);
 
   /* parameters/value: NaN until the first step converges (then that
-   * step's vector, written by write_final) */
+   * step's vector, written by write_steps; the one-pass file's at once) */
   g = h5_group(w, f, "parameters");
   dset_strs(w, g, "name", tb->pa.name, np);
   dset_strs(w, g, "unit", tb->pa.unit, np);
   dset_strs(w, g, "doc", tb->pa.doc, np);
   dset_int(w, g, "line", tb->pa.line, np);
   dset_dbl(w, g, "default", P->param_default, np);
-  double *nan = malloc(sizeof *nan * (size_t)(np > 0 ? np : 1));
-  if (!nan)
-    h5_fail(w, g, "value");
-  for (int i = 0; nan && i < np; i++)
-    nan[i] = NAN;
-  if (nan)
-    dset_dbl(w, g, "value", nan, np);
-  free(nan);
+  if (fx && ns > 0) {
+    dset_dbl(w, g, "value", run->steps[0].par, np);
+  } else {
+    double *nan = malloc(sizeof *nan * (size_t)(np > 0 ? np : 1));
+    if (!nan)
+      h5_fail(w, g, "value");
+    for (int i = 0; nan && i < np; i++)
+      nan[i] = NAN;
+    if (nan)
+      dset_dbl(w, g, "value", nan, np);
+    free(nan);
+  }
   h5_close(w, g);
 
   write_names(w, f, "states", &tb->st, P->n_state);
@@ -928,30 +1002,30 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
   g = set->summary = h5_group(w, f, "summary");
   int sp = mrti_run_param(run);
   hid_t d = set->d[SD_SUM0] =
-      ext_open_new(w, g, "value", H5T_NATIVE_DOUBLE, -1, 64);
+      col_open_new(w, g, "value", H5T_NATIVE_DOUBLE, -1, 64, ns);
   if (d >= 0) {
     attr_str(w, d, "parameter", sp >= 0 ? tb->pa.name[sp] : "");
     attr_str(w, d, "unit", sp >= 0 ? tb->pa.unit[sp] : "");
   }
-  set_drop(w, set, SD_SUM0);
+  made(w, set, SD_SUM0);
   for (int o = 0; o < no; o++) {
     d = set->d[SD_SUM0 + 1 + o] =
-        ext_open_new(w, g, tb->ou.name[o], H5T_NATIVE_DOUBLE, -1, 64);
+        col_open_new(w, g, tb->ou.name[o], H5T_NATIVE_DOUBLE, -1, 64, ns);
     if (d >= 0) {
       attr_str(w, d, "unit", tb->ou.unit[o]);
       attr_str(w, d, "doc", tb->ou.doc[o]);
     }
-    set_drop(w, set, SD_SUM0 + 1 + o);
+    made(w, set, SD_SUM0 + 1 + o);
   }
   if (run->is_cont) {
     set->d[SD_SUM0 + 1 + no] =
-        ext_open_new(w, g, "branch", H5T_NATIVE_INT, -1, 64);
+        col_open_new(w, g, "branch", H5T_NATIVE_INT, -1, 64, ns);
     set->d[SD_SUM0 + 2 + no] =
-        ext_open_new(w, g, "event", H5T_NATIVE_INT, -1, 64);
+        col_open_new(w, g, "event", H5T_NATIVE_INT, -1, 64, ns);
     set->d[SD_SUM0 + 3 + no] =
-        ext_open_new(w, g, "arclength", H5T_NATIVE_DOUBLE, -1, 64);
+        col_open_new(w, g, "arclength", H5T_NATIVE_DOUBLE, -1, 64, ns);
     for (int k = 1; k <= 3; k++)
-      set_drop(w, set, SD_SUM0 + no + k);
+      made(w, set, SD_SUM0 + no + k);
   }
 
   steps_create(w, f, run, tb, set);
@@ -1019,7 +1093,7 @@ static void write_steps(h5w *w, hid_t f, h5set *set,
     return;
   steps_write(w, set, run, from, ns);
   summary_write(w, set, run, from, ns, dv, iv, 0);
-  if (from == 0) {
+  if (from == 0 && !set->fixed) {
     hid_t g = h5_open(w, f, "parameters");
     dset_rewrite(w, g, "value", H5T_NATIVE_DOUBLE, run->steps[0].par);
     h5_close(w, g);
@@ -1122,21 +1196,35 @@ static int scratch(double **dv, int **iv, int ns) {
   return *dv && *iv ? 0 : -1;
 }
 
-/* A whole run in one go (stages; mrt_write_h5 through the stream). */
+/* A whole finished run in one pass under loc (set: set_init'ed for run,
+ * closed): every object created once, the /steps and /summary datasets
+ * with their final sizes, fixed, and written once (no empty extendible
+ * dataset reopened and extended); the same names, shapes, types,
+ * attributes and values as the streamed file (docs/output.md).  The file
+ * of a run that ends before its first batch, mrt_write_h5's, and every
+ * stage's. */
+static void write_onepass(h5w *w, hid_t loc, h5set *set, const mrt_run *run,
+                          const mrt_options *opt, const tables *tb,
+                          double *dv, int *iv) {
+  set->fixed = 1;
+  write_header(w, loc, run, opt, tb, 0, set);
+  write_final(w, loc, set, run, opt, tb, 0, dv, iv);
+  set_close(w, set);
+  set->fixed = 0;
+}
+
+/* A whole run in one go (stages). */
 static void write_layout(h5w *w, hid_t loc, const mrt_run *run,
                          const mrt_options *opt) {
   tables tb;
-  h5set set = {-1, -1, -1, NULL, NULL, 0};
+  h5set set = {-1, -1, -1, NULL, NULL, 0, 0};
   double *dv = NULL;
   int *iv = NULL;
   if (tables_get(&tb, run->P) < 0 || scratch(&dv, &iv, run->n_steps) < 0 ||
       set_init(&set, run, &tb) < 0) {
     h5_fail(w, loc, "(out of memory)");
   } else {
-    write_header(w, loc, run, opt, &tb, 0, &set);
-    set_close(w, &set);
-    set_open(w, loc, &set);
-    write_final(w, loc, &set, run, opt, &tb, 0, dv, iv);
+    write_onepass(w, loc, &set, run, opt, &tb, dv, iv);
   }
   set_close(w, &set);
   set_free(&set);
@@ -1479,8 +1567,9 @@ static int open_file(mrti_h5 *s, int k, mrt_report *rep) {
   return 0;
 }
 
-/* Create file k under a fresh hidden name beside path, with the header
- * (from < 0; left open), or as a byte copy of file `from` (its header,
+/* Create file k under a fresh hidden name beside path: with the header
+ * (from < 0, proto given; left open), empty (from < 0, no proto; left
+ * open: the one-pass file), or as a byte copy of file `from` (closed or
  * flushed: writing the header costs ten times more than copying it), not
  * opened.  0 or -1 (rep set). */
 static int create_file(mrti_h5 *s, int k, const mrt_run *proto, int from,
@@ -1527,10 +1616,12 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, int from,
                           "being created; nothing written", s->tmp[k]);
     return -1;
   }
+  if (!proto)
+    return 0;
+  /* (the first batch follows at once: no flush, no copy) */
   write_header(&s->w, s->f[k], proto, &s->opt, &s->tb, 1, &s->set[k]);
   write_status(&s->w, s->f[k], &s->set[k], proto, &s->opt, &s->tb, 0, 1);
   set_close(&s->w, &s->set[k]);
-  flush(s, k);
   if (s->w.failed) {
     h5_err(s, rep);
     return -1;
@@ -1602,9 +1693,12 @@ static size_t chunk_cache_bytes(const mrt_problem *P) {
   return 2 * b;
 }
 
-/* defer = 1: one file, renamed into place only in finish, after a clean
- * close (the one-shot mrt_write_h5, which keeps an older file on any
- * failure). */
+/* Nothing is written here: the first batch (append) creates the file,
+ * and a run that ends before it (or the one-shot writer, defer = 1) gets
+ * its file in one pass in finish.  What can be checked before the solve
+ * is: the names, the target (outfile.c), HDF5's set-up, and that a file
+ * can be created beside path (a temporary made and removed at once, so a
+ * run killed before its first batch leaves nothing behind). */
 static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
                       const char *path, int defer, mrt_report *rep) {
   if (!proto || !proto->P || !path || !*path) {
@@ -1661,14 +1755,18 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
     mrti_set_rep(rep, MRT_EIO, "cannot write '%s': HDF5 set-up failed", path);
     ok = 0;
   }
-  /* streaming: a file is in place, "running", before the solve: a byte
-   * copy of the header file, which stays open (hidden) for the first
-   * batch or the finish (one open file at a time, struct mrti_h5) */
-  ok = ok && create_file(s, 0, proto, -1, rep) == 0;
-  ok = ok && (defer || (create_file(s, 1, NULL, 0, rep) == 0 &&
-                        swap_in(s, 1, rep) == 0));
+  if (ok) {
+    char *probe = NULL;
+    int fd = mrti_out_temp(path, "HDF5", mode, &probe, rep);
+    if (fd < 0) {
+      ok = 0;
+    } else {
+      close(fd);
+      unlink(probe);
+    }
+    free(probe);
+  }
   if (!ok) {
-    close_file(s, 0);
     quiet_off(s);
     stream_free(s);
     return NULL;
@@ -1698,12 +1796,16 @@ void mrti_h5_set_interval(mrti_h5 *s, double seconds) {
  * 0, or -1 with the sticky error set. */
 static int open_hidden(mrti_h5 *s, int k) {
   mrt_report r;
-  int rc = open_file(s, k, &r);
+  /* (the second file is made at the second batch, as a copy of the
+   * first, which the first batch put at path) */
+  int rc = s->tmp[k] ? open_file(s, k, &r) : -1;
   if (rc < 0 && s->at_path >= 0 && k != s->at_path && s->f[s->at_path] < 0) {
-    unlink(s->tmp[k]);
+    if (s->tmp[k])
+      unlink(s->tmp[k]);
     free(s->tmp[k]);
     s->tmp[k] = NULL;
-    close(s->fd[k]);
+    if (s->fd[k] >= 0)
+      close(s->fd[k]);
     s->fd[k] = -1;
     rc = create_file(s, k, NULL, s->at_path, &r);
     if (rc == 0)
@@ -1724,21 +1826,27 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   if (s->defer)
     return MRT_OK; /* the one-shot writer writes in finish */
   int ns = run->n_steps;
-  int k = 1 - s->at_path; /* the hidden file */
+  int first = s->at_path < 0; /* no file yet: the first batch makes it */
+  int k = first ? 0 : 1 - s->at_path; /* the hidden file */
   if (ns <= s->written[k]) {
     mrti_set_rep(rep, MRT_OK, "%s: nothing new", s->path);
     return MRT_OK;
   }
   /* waiting: the steps not yet in the file at path (the hidden file k
    * also lacks the batch that went into the other one) */
-  int waiting = ns - s->written[s->at_path];
+  int waiting = ns - (first ? 0 : s->written[s->at_path]);
   if (mono_now() - s->last < s->interval) {
     /* written with a later step, or by finish */
     mrti_set_rep(rep, MRT_OK, "%s: %d steps waiting", s->path, waiting);
     return MRT_OK;
   }
   quiet_on(s);
-  if (open_hidden(s, k) < 0) {
+  mrt_report r;
+  if (first && create_file(s, k, run, -1, &r) < 0 && !s->w.failed) {
+    s->w.failed = 1;
+    snprintf(s->w.where, sizeof s->w.where, "(%.500s)", r.message);
+  }
+  if (s->w.failed || (!first && open_hidden(s, k) < 0)) {
     quiet_off(s);
     return h5_err(s, rep);
   }
@@ -1773,10 +1881,63 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   return MRT_OK;
 }
 
+/* The file of a run that wrote no batch (it ended, failed or was
+ * interrupted within H5_INTERVAL of its start; the one-shot writer): made
+ * here, written in one pass (write_onepass), flushed, closed and only
+ * then renamed over path (the file there, if any, stays until then, and
+ * stays on any failure).  Frees s. */
+static int finish_onepass(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
+  mrt_report r;
+  int st = MRT_OK;
+  quiet_on(s);
+  if (create_file(s, 0, NULL, -1, &r) < 0) {
+    st = r.status != MRT_OK ? r.status : MRT_EIO;
+    if (rep)
+      *rep = r;
+    close_file(s, 0);
+  } else {
+    if (no_room(s, 0, run, 0, run->n_steps))
+      s->w.failed = 1; /* no_room set w.where */
+    if (!s->w.failed && scratch(&s->dv, &s->iv, run->n_steps) < 0)
+      h5_fail(&s->w, -1, "(out of memory)");
+    write_onepass(&s->w, s->f[0], &s->set[0], run, &s->opt, &s->tb, s->dv,
+                  s->iv);
+    if (!s->w.failed) {
+      ssize_t open_objs = H5Fget_obj_count(s->f[0],
+                                           H5F_OBJ_ALL | H5F_OBJ_LOCAL);
+      if (open_objs != 1) {
+        s->w.failed = 1;
+        snprintf(s->w.where, sizeof s->w.where,
+                 "(%ld HDF5 objects left open)", (long)open_objs - 1);
+      }
+    }
+    flush(s, 0);
+    if (s->w.failed) {
+      st = h5_err(s, rep);
+      close_file(s, 0);
+    } else if (close_file(s, 0) < 0) {
+      st = h5_err(s, rep);
+    } else if (mrti_out_commit(s->tmp[0], s->path, "HDF5", rep) < 0) {
+      st = MRT_EIO;
+    } else {
+      s->at_path = 0;
+    }
+  }
+  quiet_off(s);
+  if (st == MRT_OK)
+    mrti_set_rep(rep, MRT_OK, "wrote %s", s->path);
+  stream_free(s); /* removes the file when it was not renamed into place */
+  return st;
+}
+
 int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   if (!s)
     return MRT_EIO;
-  int stream = !s->defer;
+  if (run && s->at_path < 0 && s->f[0] < 0 && !s->w.failed)
+    return finish_onepass(s, run, rep);
+  /* streaming: a batch put a file at path (else only a failed first
+   * batch's file 0 can be left, to be closed and removed) */
+  int stream = s->at_path >= 0;
   int k = stream ? 1 - s->at_path : 0; /* the file to complete */
   quiet_on(s);
   if (run && !s->w.failed && stream)

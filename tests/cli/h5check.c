@@ -15,6 +15,14 @@
  *                                             locking) and keep it open
  *                                             SECONDS, as a reader of a
  *                                             running file would
+ *   h5check same A B [loose]                 A and B hold the same objects,
+ *                                             shapes, types, attributes
+ *                                             and values (h5walk.h; loose:
+ *                                             times not compared), and
+ *                                             B's /steps/t is contiguous
+ *                                             (the one-pass file) and A's
+ *                                             chunked (streamed) when
+ *                                             `layouts` is added
  *   h5check part FILE STATUS MIN             an interrupted or killed run:
  *                                             @status is STATUS, at least
  *                                             MIN steps, each step right,
@@ -29,6 +37,7 @@
  */
 #include <hdf5.h>
 
+#include "h5walk.h"
 #include "memrt.h"
 #include <math.h>
 #include <stdio.h>
@@ -500,7 +509,47 @@ static int hold(const char *file, double seconds) {
   return 0;
 }
 
+/* The layout of dataset path in file, or -1. */
+static int layout_of(const char *file, const char *path) {
+  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = f >= 0 ? H5Dopen2(f, path, H5P_DEFAULT) : -1;
+  hid_t pl = d >= 0 ? H5Dget_create_plist(d) : -1;
+  int l = pl >= 0 ? (int)H5Pget_layout(pl) : -1;
+  if (pl >= 0)
+    H5Pclose(pl);
+  if (d >= 0)
+    H5Dclose(d);
+  if (f >= 0)
+    H5Fclose(f);
+  return l;
+}
+
+static int check_same(int argc, char **argv) {
+  int loose = 0, layouts = 0;
+  for (int i = 4; i < argc; i++) {
+    loose |= !strcmp(argv[i], "loose");
+    layouts |= !strcmp(argv[i], "layouts");
+  }
+  long n = 0, d = h5walk_same(argv[2], argv[3], loose, &n);
+  if (d != 0 || n < 10) {
+    fprintf(stderr, "h5check: FAIL %s and %s: %ld differences (%ld values "
+                    "compared)\n", argv[2], argv[3], d, n);
+    return 1;
+  }
+  if (layouts && (layout_of(argv[2], "/steps/t") != H5D_CHUNKED ||
+                  layout_of(argv[3], "/steps/t") != H5D_CONTIGUOUS)) {
+    fprintf(stderr, "h5check: FAIL /steps/t is not chunked in %s and "
+                    "contiguous in %s\n", argv[2], argv[3]);
+    return 1;
+  }
+  printf("h5check: %s and %s the same (%ld datasets and attributes)\n",
+         argv[2], argv[3], n);
+  return 0;
+}
+
 int main(int argc, char **argv) {
+  if (argc >= 4 && !strcmp(argv[1], "same"))
+    return check_same(argc, argv);
   if (argc >= 4 && !strcmp(argv[1], "hold"))
     return hold(argv[2], atof(argv[3]));
   if (argc >= 4 && !strcmp(argv[1], "steps"))
@@ -521,6 +570,7 @@ int main(int argc, char **argv) {
                   "       h5check csv FILE FROM TO STEPS [ROWS]\n"
                   "       h5check steps FILE MIN\n"
                   "       h5check part FILE STATUS MIN\n"
-                  "       h5check hold FILE SECONDS\n");
+                  "       h5check hold FILE SECONDS\n"
+                  "       h5check same A B [loose] [layouts]\n");
   return 2;
 }
