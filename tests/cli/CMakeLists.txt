@@ -80,7 +80,7 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/h5slab)
 add_test(NAME cli_h5slab COMMAND cli_h5slab
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/h5slab)
 add_executable(cli_h5stream h5stream.c)
-target_link_libraries(cli_h5stream PRIVATE memrt)
+target_link_libraries(cli_h5stream PRIVATE memrt ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
 target_include_directories(cli_h5stream PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_compile_options(cli_h5stream PRIVATE ${MEMC_WARNINGS})
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/h5stream)

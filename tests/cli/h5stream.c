@@ -24,17 +24,32 @@
  * /summary and /steps/outputs for every step, the first batch's included;
  * /sweep@converged is the step count; and every dataset of the streamed
  * file equals the one-shot file's byte for byte.  No HDF5 object is left
- * open, no temporary file is left behind.  Run in a scratch directory.
+ * open, no temporary file is left behind.
+ *
+ * The one-pass file (a run that ends before its first batch: h5out.c
+ * write_onepass): before the first batch nothing is at the path and no
+ * temporary is left (what kill -9 then leaves: nothing new); the same run
+ * (the sweep above, and the same steps as a continuation with events,
+ * branches and arclengths) written with a batch at every append and with
+ * none before the finish give files that are the same for a reader, every
+ * object, shape, type, attribute and value (h5walk.h), the first with
+ * chunked, the second with contiguous /steps datasets (so the test fails
+ * if the one-pass file differs from the streamed one, or if either path
+ * was not taken); an empty run (no step converged) too.  Run in a scratch
+ * directory.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "memrt.h"
 #include "outfile.h"
+
+#include "h5walk.h"
 
 #include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static int fails;
 #define CHECK(c)                                                              \
@@ -169,6 +184,72 @@ static const mrt_output_info ou[2] = {{{"plain", "", "", 0}, -1, -1},
 static const mrt_phase_info ph[1] = {{"only", 0, 5, 0.0}};
 static const double pdef[1] = {1.0};
 
+/* The layout of dataset path in file, or -1. */
+static int layout_of(const char *file, const char *path) {
+  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = f >= 0 ? H5Dopen2(f, path, H5P_DEFAULT) : -1;
+  hid_t pl = d >= 0 ? H5Dget_create_plist(d) : -1;
+  int l = pl >= 0 ? (int)H5Pget_layout(pl) : -1;
+  if (pl >= 0)
+    H5Pclose(pl);
+  if (d >= 0)
+    H5Dclose(d);
+  if (f >= 0)
+    H5Fclose(f);
+  return l;
+}
+
+/* Stream run (n steps) to path, a batch at every append (every = 1) or
+ * none before the finish; out1 (n doubles): the derivative output, early
+ * values until the finish.  0 on success. */
+static int stream_to(mrt_run *run, int n, const char *path, int every,
+                     double (*out)[2]) {
+  mrt_report rep;
+  remove(path);
+  for (int i = 0; i < n; i++)
+    out[i][1] = out1_early(i);
+  run->n_steps = 0;
+  mrti_h5 *h = mrti_h5_begin(run, NULL, path, &rep);
+  if (!h)
+    return -1;
+  int bad = 0;
+  for (int ns = 1; ns <= n; ns++) {
+    run->n_steps = ns;
+    mrti_h5_set_interval(h, every ? 0.0 : 1e9);
+    bad += mrti_h5_append(h, run, &rep) != MRT_OK;
+    /* before the first batch: nothing at the path, no temporary */
+    if (!every && (access(path, F_OK) == 0 || !no_temps())) {
+      fprintf(stderr, "h5stream: a file before the first batch (%d)\n", ns);
+      bad++;
+    }
+  }
+  for (int i = 0; i < n; i++)
+    out[i][1] = out1_final(i);
+  bad += mrti_h5_finish(h, run, &rep) != MRT_OK;
+  bad += !no_temps();
+  return bad ? -1 : 0;
+}
+
+/* The batched and the one-pass file of run (n steps) are the same for a
+ * reader; 0 when they are. */
+static int onepass_same(mrt_run *run, int n, double (*out)[2],
+                        const char *a, const char *b) {
+  long vals = 0, d;
+  CHECK(stream_to(run, n, a, 1, out) == 0);
+  CHECK(stream_to(run, n, b, 0, out) == 0);
+  d = h5walk_same(a, b, 1, &vals); /* (@created: times) */
+  CHECK(d == 0);
+  CHECK(vals > 80);
+  if (n > 0)
+    CHECK(layout_of(a, "/steps/t") == H5D_CHUNKED);
+  CHECK(layout_of(b, "/steps/t") == H5D_CONTIGUOUS);
+  CHECK(layout_of(b, "/summary/value") == H5D_CONTIGUOUS);
+  if (d == 0)
+    printf("h5stream: %s and %s the same (%ld datasets and attributes)\n",
+           a, b, vals);
+  return d == 0 ? 0 : -1;
+}
+
 int main(void) {
   H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
   mrti_h5_init();
@@ -240,11 +321,13 @@ int main(void) {
 
   mrt_report rep;
   run.n_steps = 0;
+  remove("stream.h5");
   mrti_h5 *h = mrti_h5_begin(&run, NULL, "stream.h5", &rep);
   CHECK(h != NULL);
   if (!h)
     return 1;
-  CHECK(snapshot_has(0) == 0); /* the header, in place before step 0 */
+  /* nothing at the path before the first batch (the file is made then) */
+  CHECK(access("stream.h5", F_OK) != 0 && no_temps());
   int in_file = 0, b = 0;
   for (int ns = 1; ns <= S; ns++) {
     run.n_steps = ns;
@@ -344,6 +427,33 @@ int main(void) {
     CHECK(same(f, g, ds[i]));
   H5Fclose(f);
   H5Fclose(g);
+  /* the one-shot file is a one-pass file: the same for a reader as the
+   * streamed one */
+  CHECK(h5walk_same("stream.h5", "oneshot.h5", 1, NULL) == 0);
+  CHECK(layout_of("oneshot.h5", "/steps/y") == H5D_CONTIGUOUS);
+
+  /* one pass against a batch at every append: the sweep, a continuation
+   * (events, branches, arclengths, /events), an empty run */
+  CHECK(onepass_same(&run, S, out, "sw_batched.h5", "sw_onepass.h5") == 0);
+  run.is_cont = 1;
+  run.cont.param = 0;
+  run.cont.from = 1;
+  run.cont.to = S;
+  run.cont.step = 0.5;
+  run.cont.max_step = 2;
+  run.cont.max_points = S + 10;
+  run.planned = 0;
+  for (int i = 0; i < S; i++) {
+    steps[i].branch = i / 100;
+    steps[i].arclength = 0.75 * i;
+    steps[i].dpds = 1.0 / (1 + i);
+    steps[i].event = i % 37 == 5 ? MRT_EV_FOLD
+                     : i % 53 == 7 ? MRT_EV_EXTREMUM : MRT_EV_NONE;
+    steps[i].event_output = steps[i].event == MRT_EV_EXTREMUM ? 0 : -1;
+  }
+  CHECK(onepass_same(&run, S, out, "co_batched.h5", "co_onepass.h5") == 0);
+  CHECK(onepass_same(&run, 0, out, "em_batched.h5", "em_onepass.h5") == 0);
+  CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
   if (fails)
     fprintf(stderr, "h5stream: %d checks failed\n", fails);
   else
