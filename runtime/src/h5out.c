@@ -331,7 +331,10 @@ static void ext_rows(h5w *w, hid_t loc, const char *name, hid_t d, hid_t type,
   }
   hsize_t off[2] = {(hsize_t)from, 0};
   hsize_t cnt[2] = {(hsize_t)(to - from), ncol > 0 ? (hsize_t)ncol : 0};
-  if (ok && (rank == 1 || ncol > 0)) {
+  if (ok && (rank == 1 || ncol > 0) && from == 0 && cur[0] == (hsize_t)to) {
+    /* the whole dataset (the one-pass file's usual write): no selection */
+    ok = H5Dwrite(d, type, H5S_ALL, H5S_ALL, w->xfer, data) >= 0;
+  } else if (ok && (rank == 1 || ncol > 0)) {
     ms = H5Screate_simple(rank, cnt, NULL);
     ok = ms >= 0 &&
          H5Sselect_hyperslab(fs, H5S_SELECT_SET, off, NULL, cnt, NULL) >= 0 &&
@@ -1890,7 +1893,17 @@ static int finish_onepass(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   mrt_report r;
   int st = MRT_OK;
   quiet_on(s);
-  if (create_file(s, 0, NULL, -1, &r) < 0) {
+  /* Objects not evicted when closed: the file is written once, so the
+   * reasons of begin (a cache and a heap that stay small over a long
+   * run) do not hold, and the evictions cost 1.1e6 instructions of the
+   * tube sweep's 13.6e6 (33 page faults fewer; docs/performance.md). */
+  if (H5Pset_evict_on_close(s->fapl, 0) < 0) {
+    mrti_set_rep(&r, MRT_EIO, "cannot write '%s': HDF5 set-up failed",
+                 s->path);
+    st = MRT_EIO;
+    if (rep)
+      *rep = r;
+  } else if (create_file(s, 0, NULL, -1, &r) < 0) {
     st = r.status != MRT_OK ? r.status : MRT_EIO;
     if (rep)
       *rep = r;
