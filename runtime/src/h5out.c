@@ -4,14 +4,22 @@
  * output files of outfile.c).
  *
  * Design:
- *   - the HDF5 file is written as the run goes: the header (status
- *     "running") is written and flushed and the file renamed into place
- *     before the first step is solved, the converged steps are appended
- *     and the file flushed (H5Fflush) from the progress callback in
- *     batches (a batch when H5_INTERVAL = 0.25 s have passed since the
- *     last one; a flush per step cost a third of a short run), and the
- *     final
- *     status, summary and stages are written at the end.  HDF5 costs per
+ *   - the HDF5 file is written as the run goes, in batches from the
+ *     progress callback (a batch when H5_INTERVAL = 0.25 s have passed
+ *     since the start or the last one; a flush per step cost a third of
+ *     a short run).  begin writes nothing: it checks the names, the path
+ *     and that a file can be made beside it.  The first batch creates
+ *     the file (header, status "running", and its steps), flushes and
+ *     closes it and renames it into place; later batches append the
+ *     converged steps; the final status, summary and stages are written
+ *     at the end.  A run that ends before its first batch (most default
+ *     runs; the one-shot mrt_write_h5; every stage's group) gets its file
+ *     in one pass (write_onepass): every object created once, the /steps
+ *     and /summary datasets contiguous with their final sizes and each
+ *     written once, instead of empty extendible datasets created in a
+ *     header and reopened and extended at the end; for a reader the two
+ *     files are the same (tests/cli/h5stream.c compares them value by
+ *     value).  HDF5 costs per
  *     object and per call, not per byte, so the steps are stacked in a
  *     fixed set of extendible datasets (layout 2, steps_write): a batch
  *     is one write per dataset, however many steps it holds, and the
@@ -21,13 +29,14 @@
  *     metadata cache (fixed_cache); node data go in slabs of 32 KiB
  *     (node_put).  A finished file replaces the one at the path by
  *     an exchange of the two names where the system can (outfile.c,
- *     mrti_out_exchange), and the header file is created by HDF5 with
+ *     mrti_out_exchange), and each new file is created by HDF5 with
  *     O_EXCL, not by truncating mkstemp's file: on ext4 both a rename
  *     over a file and a truncated file's close start a writeback in the
  *     caller (docs/performance.md).  So after kill
  *     -9 the file at the path holds every step flushed so far, with
- *     @status "running"; SIGINT/SIGTERM end with @status "interrupted"
- *     and every converged step.
+ *     @status "running" (before the first batch: the path keeps what it
+ *     had); SIGINT/SIGTERM end with @status "interrupted" and every
+ *     converged step.
  * The HDF5 writer uses a sticky error flag (h5w.failed): every helper is a
  * no-op once something failed, so the layout code below reads as a plain
  * list of what goes where (docs/output.md mirrors it) instead of a ladder
@@ -1297,11 +1306,12 @@ static int check_names(const mrt_run *run, mrt_report *rep) {
  * it has it, so kill -9 at any moment leaves a consistent file at `path`
  * (HDF5 itself is not crash-safe while it writes).  The one-shot writer
  * (mrt_write_h5, `defer`) uses one file, renamed after a clean close.
- * At most one file is open in HDF5 at a time.  begin writes the header
- * into file 0, flushes it and puts a byte copy of it (file 1) at path;
- * file 0 stays open, hidden, for the first batch (or the finish).  A
- * batch writes into the hidden file, flushes and closes it, and only
- * then gives it the name path; the next batch opens the other file.
+ * At most one file is open in HDF5 at a time.  The first batch writes
+ * the header and its steps into file 0, flushes and closes it and puts
+ * it at path; the second makes file 1 as a byte copy of it.  A batch
+ * writes into the hidden file, flushes and closes it, and only then
+ * gives it the name path; the next batch opens the other file.  With no
+ * batch before the finish, file 0 is the one-pass file (finish_onepass).
  * Each open file has its own metadata cache, a 527 KiB structure HDF5
  * zeroes when it creates or opens the file (1e6 instructions and ~130
  * first-touch page faults): with both files open (before) a run paid

@@ -50,12 +50,14 @@ void mrti_set_rep(mrt_report *rep, int status, const char *fmt, ...)
 /* The run's swept or continued parameter, or -1 (textout.c). */
 int mrti_run_param(const mrt_run *run);
 
-/* The HDF5 file written as the run goes (docs/output.md): begin writes
- * everything known before the solve (status "running") and puts the file
- * in place at `path`; append writes every step of run not yet written and
- * flushes the file; finish writes the final status, the summary, the
+/* The HDF5 file written as the run goes (docs/output.md): begin checks
+ * what can fail early (names, path, HDF5's set-up, that a file can be
+ * made beside path) and writes nothing; append, when a batch is due,
+ * writes every step of run not yet written (the first batch creates the
+ * file, with the header, status "running") and puts the flushed file in
+ * place at `path`; finish writes the final status, the summary, the
  * stages and events, closes the file and frees the stream (also on
- * error).  Each returns MRT_OK or MRT_EIO/MRT_ENOMEM with rep set;
+ * error); with no batch written, it writes the whole file in one pass.  Each returns MRT_OK or MRT_EIO/MRT_ENOMEM with rep set;
  * after a failed append, finish still closes the file (whatever was
  * flushed stays readable). */
 typedef struct mrti_h5 mrti_h5;
