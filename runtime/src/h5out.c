@@ -278,8 +278,10 @@ static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
       own = 1;
     }
   }
+  /* the default access list (fix_open_new): the dataset is closed once
+   * created, and reopened with the small chunk cache for its writes */
   if (sp >= 0 && pl >= 0)
-    d = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, w->dapl);
+    d = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
   if (d < 0)
     h5_fail(w, loc, name);
   if (own && pl >= 0)
@@ -293,7 +295,9 @@ static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
  * Returns the open dataset (caller closes), to be written by ext_rows
  * (which extends nothing then), or -1.  No fill value is written: every
  * element is written (HDF5's default fill time writes none unless a fill
- * value is set). */
+ * value is set).  The default access list: a chunk cache means nothing
+ * to a contiguous dataset, and HDF5 copies a non-default list per
+ * dataset (1.1e6 instructions of the tube sweep's 30 datasets). */
 static hid_t fix_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
                           long n, long ncol) {
   if (w->failed)
@@ -305,7 +309,7 @@ static hid_t fix_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
   hsize_t dim[2] = {(hsize_t)(n > 0 ? n : 0), (hsize_t)(ncol > 0 ? ncol : 0)};
   hid_t sp = H5Screate_simple(ncol < 0 ? 1 : 2, dim, NULL);
   hid_t d = sp < 0 ? -1 : H5Dcreate2(loc, name, type, sp, H5P_DEFAULT,
-                                      H5P_DEFAULT, w->dapl);
+                                      H5P_DEFAULT, H5P_DEFAULT);
   if (d < 0)
     h5_fail(w, loc, name);
   h5_close(w, sp);
