@@ -1962,6 +1962,13 @@ int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
     return MRT_EIO;
   if (run && s->at_path < 0 && s->f[0] < 0 && !s->w.failed)
     return finish_onepass(s, run, rep);
+  if (!run && s->at_path < 0 && !s->w.failed) {
+    /* nothing was written and nothing can be: no file */
+    mrti_set_rep(rep, MRT_EIO, "%s: no run given; nothing written", s->path);
+    close_file(s, 0);
+    stream_free(s);
+    return MRT_EIO;
+  }
   /* streaming: a batch put a file at path (else only a failed first
    * batch's file 0 can be left, to be closed and removed) */
   int stream = s->at_path >= 0;
