@@ -136,6 +136,46 @@ for i in 1 2 3 4 5 6 7 8 9 10 11 12; do
 done
 rm -f .memrt-* 2>/dev/null
 
+# kill -9 and SIGTERM before the first batch (0.25 s after the start):
+# kill -9 leaves the older file at the path untouched and no temporary;
+# SIGTERM writes every converged step in one pass (`interrupted`).  On a
+# loaded machine the signal may come after the first batch (then the
+# streamed file's rules apply) or, for SIGTERM, before the handlers (then
+# no file is written: the old one stays); each case is checked as such.
+for i in 1 2 3; do
+  echo old >lin.h5
+  "$lin" $long 2>/dev/null &
+  pid=$!
+  sleep 0.0$((3 * i))
+  kill -9 $pid
+  wait $pid
+  if [ "$(cat lin.h5 2>/dev/null)" = old ]; then
+    [ -z "$(temps)" ] || say "kill -9 before the first batch: temporaries: $(temps)"
+  else
+    "$h5check" part lin.h5 running 0 >/dev/null ||
+      say "kill -9 at 0.0$((3 * i)) s: neither the old file nor a consistent one"
+  fi
+  rm -f .memrt-* 2>/dev/null
+  echo old >lin.h5
+  "$lin" $long --csv k.csv 2>err.txt &
+  pid=$!
+  sleep 0.0$((3 * i))
+  kill -TERM $pid
+  wait $pid; rc=$?
+  [ $rc = 143 ] || say "early SIGTERM: exit $rc, want 143 ($(cat err.txt))"
+  if grep -q "interrupted by SIGTERM" err.txt; then
+    "$h5check" part lin.h5 interrupted 0 >/dev/null ||
+      say "early SIGTERM: file not readable/right ($(cat err.txt))"
+    n=$(sed -n 's/.*after \([0-9]*\) converged.*/\1/p' err.txt)
+    [ "$(wc -l <k.csv)" = $((n + 1)) ] || say "early SIGTERM: CSV rows"
+    "$h5check" steps lin.h5 "$n" >/dev/null || say "early SIGTERM: steps lost"
+  else
+    [ "$(cat lin.h5)" = old ] || say "SIGTERM before the handlers: file replaced"
+  fi
+  [ -z "$(temps)" ] || say "early SIGTERM: temporaries left: $(temps)"
+done
+rm -f .memrt-* 2>/dev/null
+
 # -- 3: a file size limit (a full disk) is a clean write error: no crash,
 # no temporary left, exit 1
 (ulimit -f 64; exec "$lin" -q --sweep p=0.5:2:400 2>err.txt); rc=$?
