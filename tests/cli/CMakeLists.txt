@@ -71,7 +71,9 @@ add_test(NAME cli_writers COMMAND cli_writers
 # across steps and batches; h5stream, 8 batches of 1..147 steps (forced by
 # mrti_h5_set_interval), each file reopened for several batches: after
 # every append the file at the path holds exactly the batches written; at
-# the end every value and the one-shot file.
+# the end every value and the one-shot file; the one-pass file (no batch
+# before the finish) against a batch at every append, value by value
+# (h5walk.h), for a sweep, a continuation and an empty run.
 add_executable(cli_h5slab h5slab.c)
 target_link_libraries(cli_h5slab PRIVATE memrt)
 target_include_directories(cli_h5slab PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
@@ -95,7 +97,8 @@ add_test(NAME cli_inject
 
 # Output safety and interruption: symlinks/FIFOs/hard links refused, modes
 # kept, paths checked before the solve, same file under two names, SIGINT/
-# SIGTERM/kill -9 mid-sweep read back, file size limit, stdout errors.
+# SIGTERM/kill -9 mid-sweep and before the first batch read back, file
+# size limit, stdout errors.
 add_test(NAME cli_safety
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/safety.sh $<TARGET_FILE:cli_lin>
           $<TARGET_FILE:cli_h5check> ${CMAKE_CURRENT_BINARY_DIR}/work/safety)
