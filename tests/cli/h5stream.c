@@ -3,7 +3,8 @@
  * what a command-line run uses) against the known values of a hand-built
  * run and against the one-shot writer (mrt_write_h5), on a run long enough
  * that each file of the double buffer is reopened for several batches
- * (h5out.c: one file open at a time, the twin made at the first batch,
+ * (h5out.c: one file open at a time, the file made at the first batch and
+ * its twin, a copy, at the second,
  * each batch appending to a file one batch behind): 448 steps of 3..7
  * nodes, appended one at a time as a run does, in 8 batches of 1, 1, 64,
  * 1, 133, 100, 147 steps and the finish's 1 (the batch interval set by
