@@ -71,7 +71,9 @@ add_test(NAME cli_writers COMMAND cli_writers
 # across steps and batches; h5stream, 8 batches of 1..147 steps (forced by
 # mrti_h5_set_interval), each file reopened for several batches: after
 # every append the file at the path holds exactly the batches written; at
-# the end every value and the one-shot file.
+# the end every value and the one-shot file; the one-pass file (no batch
+# before the finish) against a batch at every append, value by value
+# (h5walk.h), for a sweep, a continuation and an empty run.
 add_executable(cli_h5slab h5slab.c)
 target_link_libraries(cli_h5slab PRIVATE memrt)
 target_include_directories(cli_h5slab PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
@@ -80,7 +82,7 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/h5slab)
 add_test(NAME cli_h5slab COMMAND cli_h5slab
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/h5slab)
 add_executable(cli_h5stream h5stream.c)
-target_link_libraries(cli_h5stream PRIVATE memrt)
+target_link_libraries(cli_h5stream PRIVATE memrt ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
 target_include_directories(cli_h5stream PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_compile_options(cli_h5stream PRIVATE ${MEMC_WARNINGS})
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work/h5stream)
@@ -95,7 +97,8 @@ add_test(NAME cli_inject
 
 # Output safety and interruption: symlinks/FIFOs/hard links refused, modes
 # kept, paths checked before the solve, same file under two names, SIGINT/
-# SIGTERM/kill -9 mid-sweep read back, file size limit, stdout errors.
+# SIGTERM/kill -9 mid-sweep and before the first batch read back, file
+# size limit, stdout errors.
 add_test(NAME cli_safety
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/safety.sh $<TARGET_FILE:cli_lin>
           $<TARGET_FILE:cli_h5check> ${CMAKE_CURRENT_BINARY_DIR}/work/safety)
