@@ -19,13 +19,21 @@
 #include <stdlib.h>
 #include <string.h>
 
-void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y) {
+/* mrt_arc_lin from an interval hint (mrt_solution_interval_at): the
+ * loops below visit the nodes of one mesh in ascending tau. */
+static void arc_lin_at(const mrt_solution *s, int k, double tau, double *y,
+                       int *hint) {
   const int n = s->n_state;
   double u;
-  int lo = mrt_solution_interval(s, k, tau, &u), j;
+  int lo = mrt_solution_interval_at(s, k, tau, hint, &u), j;
   for (j = 0; j < n; j++)
     y[j] = (1.0 - u) * s->y[(size_t)lo * n + j] +
            u * s->y[(size_t)(lo + 1) * n + j];
+}
+
+void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y) {
+  int hint = -1;
+  arc_lin_at(s, k, tau, y, &hint);
 }
 
 /* Trapezoidal weight of node p of phase k (tau in [0,1]), over m phases. */
@@ -44,7 +52,7 @@ double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
   const int n = a->n_state, nu = a->n_unknown, m = a->n_phase;
   const int same = mrt_solution_same_mesh(a, b);
   double sum = 0.0, small[32], *yb = small;
-  int k, p, j, u;
+  int k, p, j, u, hb = -1;
   if (!same && n > 32 && !(yb = malloc(sizeof(double) * (size_t)n)))
     return NAN;
   for (k = 0; k < m; k++)
@@ -54,7 +62,7 @@ double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
       if (same)
         bv = b->y + (size_t)p * n;
       else
-        mrt_arc_lin(b, k, a->tau[p], yb);
+        arc_lin_at(b, k, a->tau[p], yb, &hb);
       for (j = 0; j < n; j++)
         sum += w * ya[j] * bv[j] / (A->sc[j] * A->sc[j]);
     }
@@ -78,7 +86,7 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
                                         (size_t)P->n_param + nu + 1)), *tv;
   mrt_solution ab; /* a as the problem sees it (the view's map) */
   const double *pa;
-  int k, p, j, u;
+  int k, p, j, u, ha = -1, ht = -1;
   if (!ya) {
     *dot = *n2 = NAN;
     return;
@@ -92,9 +100,9 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
       if (same)
         memcpy(ya, a->y + (size_t)p * n, sizeof(double) * (size_t)n);
       else
-        mrt_solution_eval_tau(P, pa, &ab, k, b->tau[p], ya, ya + n);
+        mrt_solution_eval_tau_at(P, pa, &ab, k, b->tau[p], ya, ya + n, &ha);
       if (t && !tsame)
-        mrt_arc_lin(t, k, b->tau[p], tv);
+        arc_lin_at(t, k, b->tau[p], tv, &ht);
       for (j = 0; j < n; j++) {
         double d = (yb[j] - ya[j]) / A->sc[j];
         sum += w * d * d;
@@ -183,7 +191,7 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
   double keep = C->parw[A->param];
   mrt_solution bb; /* the base as the problem sees it (the view's map) */
   const double *bp = NULL;
-  int k, p, j, u;
+  int k, p, j, u, hb = -1, ht = -1;
   /* the base by its own C1 interpolant (its parameter: base_p) */
   C->parw[A->param] = A->base_p;
   if (work)
@@ -195,12 +203,12 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
         memcpy(x0 + (size_t)p * n, A->base->y + (size_t)p * n,
                sizeof(double) * (size_t)n);
       else if (work)
-        mrt_solution_eval_tau(C->P, bp, &bb, k, C->tau[p],
-                              x0 + (size_t)p * n, work);
+        mrt_solution_eval_tau_at(C->P, bp, &bb, k, C->tau[p],
+                                 x0 + (size_t)p * n, work, &hb);
       else
-        mrt_arc_lin(A->base, k, C->tau[p], x0 + (size_t)p * n);
+        arc_lin_at(A->base, k, C->tau[p], x0 + (size_t)p * n, &hb);
       if (A->tan)
-        mrt_arc_lin(A->tan, k, C->tau[p], w + (size_t)p * n);
+        arc_lin_at(A->tan, k, C->tau[p], w + (size_t)p * n, &ht);
       for (j = 0; j < n; j++)
         w[(size_t)p * n + j] = A->tan ? w[(size_t)p * n + j] * wt /
                                             (A->sc[j] * A->sc[j])

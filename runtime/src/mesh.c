@@ -148,11 +148,24 @@ static int interval_action(const mrt_solver *S, int k, int p, int pass,
   }
   if (pass <= 4 && p + 1 < C->off[k + 1] - 1 && S->defect[p + 1 - k] <= rtol &&
       r <= rtol) {
-    double h1 = C->tau[p + 1] - C->tau[p], h2 = C->tau[p + 2] - C->tau[p + 1];
-    const double e = C->sch->defect_exp;
-    double c1 = r / pow(h1, e), c2 = S->defect[p + 1 - k] / pow(h2, e);
-    double pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, e);
-    if (pred < 0.1 * rtol)
+    const double e = C->sch->defect_exp, r2 = S->defect[p + 1 - k];
+    const double lim = 0.1 * rtol, mx = r > r2 ? r : r2, mn = r > r2 ? r2 : r;
+    double h1, h2, c1, c2, pred;
+    /* the merged prediction is at least max(r, r2) (the merged interval
+     * is wider than either) and at least min(r, r2) 2^e (it is at least
+     * twice the narrower one); the computed one lies within 1e-14 of the
+     * exact one (five roundings, three pows of < 1 ulp), so where either
+     * bound is 1e-9 above the limit no merge can pass and the three
+     * pows are skipped -- the same decision */
+    if (mx * (1.0 - 1e-9) >= lim ||
+        mn * ldexp(1.0, (int)e) * (1.0 - 1e-9) >= lim)
+      return 0;
+    h1 = C->tau[p + 1] - C->tau[p];
+    h2 = C->tau[p + 2] - C->tau[p + 1];
+    c1 = r / pow(h1, e);
+    c2 = r2 / pow(h2, e);
+    pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, e);
+    if (pred < lim)
       return -1;
   }
   return 0;

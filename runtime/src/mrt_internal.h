@@ -291,6 +291,17 @@ void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
 int mrt_solution_interval(const mrt_solution *s, int k, double tau,
                           double *u);
 
+/* mrt_solution_interval from a hint (*hint: the last call's interval,
+ * or -1), walking up from it when tau[*hint] <= tau: the same interval,
+ * one pass over s for ascending tau.  Sets *hint to the interval. */
+int mrt_solution_interval_at(const mrt_solution *s, int k, double tau,
+                             int *hint, double *u);
+
+/* mrt_solution_eval_tau with mrt_solution_interval_at's hint. */
+void mrt_solution_eval_tau_at(const mrt_problem *P, const double *par,
+                              const mrt_solution *s, int k, double tau,
+                              double *y, double *work, int *hint);
+
 /* mrt_solution_guess with the unknowns u whose fix[u] is not NaN held at
  * fix[u] (fix NULL: none), as a stage that fixes them sees the guess. */
 int mrt_solution_guess_fix(mrt_solution *s, const mrt_problem *P,

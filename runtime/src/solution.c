@@ -214,15 +214,43 @@ int mrt_solution_interval(const mrt_solution *s, int k, double tau,
   return lo;
 }
 
+/* The binary search above returns the largest lo of [off[k], last - 1]
+ * with tau[lo] <= tau (the nodes ascend strictly); from a hint that
+ * already has tau[hint] <= tau the same lo is reached by walking up, so a
+ * caller that visits ascending tau (the nodes of another mesh) merges the
+ * two meshes in one pass instead of a search per node. */
+int mrt_solution_interval_at(const mrt_solution *s, int k, double tau,
+                             int *hint, double *u) {
+  const int last = s->off[k + 1] - 1;
+  int lo = *hint;
+  if (tau <= 0.0)
+    tau = 0.0;
+  if (tau >= 1.0)
+    tau = 1.0;
+  if (lo < s->off[k] || lo >= last || !(s->tau[lo] <= tau))
+    return *hint = mrt_solution_interval(s, k, tau, u);
+  while (lo + 1 < last && s->tau[lo + 1] <= tau)
+    lo++;
+  *u = (tau - s->tau[lo]) / (s->tau[lo + 1] - s->tau[lo]);
+  return *hint = lo;
+}
+
 void mrt_solution_eval_tau(const mrt_problem *P, const double *par,
                            const mrt_solution *s, int k, double tau,
                            double *y, double *work) {
+  int hint = -1;
+  mrt_solution_eval_tau_at(P, par, s, k, tau, y, work, &hint);
+}
+
+void mrt_solution_eval_tau_at(const mrt_problem *P, const double *par,
+                              const mrt_solution *s, int k, double tau,
+                              double *y, double *work, int *hint) {
   const int n = s->n_state, m = s->n_phase;
   double *Fa = work, *Fb = work + n, *start = work + 2 * n, *len = start + m;
   int lo, j;
   double h, u, u2, u3, h00, h10, h01, h11;
   const double *ya, *yb;
-  lo = mrt_solution_interval(s, k, tau, &u);
+  lo = mrt_solution_interval_at(s, k, tau, hint, &u);
   ya = s->y + (size_t)lo * n;
   yb = s->y + (size_t)(lo + 1) * n;
   h = s->tau[lo + 1] - s->tau[lo];

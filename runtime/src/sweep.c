@@ -96,7 +96,7 @@ static void on_mesh(const mrt_problem *P, const mrt_view *W,
   const int n = a->n_state;
   mrt_solution bb; /* b as the problem sees it (the view's map) */
   const double *bp;
-  int k, p;
+  int k, p, hint = -1;
   if (mrt_solution_same_mesh(a, b)) {
     memcpy(out, b->y, sizeof(double) * (size_t)a->n_total * n);
     return;
@@ -104,8 +104,8 @@ static void on_mesh(const mrt_problem *P, const mrt_view *W,
   bp = mrt_view_sol(W, bpar, b, &bb, work + 2 * n + 2 * a->n_phase);
   for (k = 0; k < a->n_phase; k++)
     for (p = a->off[k]; p < a->off[k + 1]; p++)
-      mrt_solution_eval_tau(P, bp, &bb, k, a->tau[p], out + (size_t)p * n,
-                            work);
+      mrt_solution_eval_tau_at(P, bp, &bb, k, a->tau[p], out + (size_t)p * n,
+                               work, &hint);
 }
 
 /* Scaled max-norm distance between a and b (b taken on a's mesh).  The
@@ -363,7 +363,7 @@ void mrt_slope_on_mesh(const mrt_solution *a, const mrt_solution *b,
   const int n = a->n_state;
   const size_t NN = (size_t)a->n_total * n;
   size_t i;
-  int k, p, j;
+  int k, p, j, hint = -1;
   if (mrt_solution_same_mesh(a, b)) {
     for (i = 0; i < NN; i++)
       out[i] = b->y[i] / bp;
@@ -372,7 +372,7 @@ void mrt_slope_on_mesh(const mrt_solution *a, const mrt_solution *b,
   for (k = 0; k < a->n_phase; k++)
     for (p = a->off[k]; p < a->off[k + 1]; p++) {
       double u;
-      int lo = mrt_solution_interval(b, k, a->tau[p], &u);
+      int lo = mrt_solution_interval_at(b, k, a->tau[p], &hint, &u);
       shared[p] = u == 0.0 || u == 1.0;
       if (shared[p]) {
         const double *bv = b->y + (size_t)(u == 0.0 ? lo : lo + 1) * n;
