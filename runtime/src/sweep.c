@@ -213,7 +213,28 @@ typedef struct sweep_ctx {
    * their counts, -1 none), for the mesh adapted ahead (pre_refine) */
   double *dcur, *dprev;
   int nd_cur, nd_prev, preref;
+  /* their capacities, and pre_refine's predicted defects [cap_pred] */
+  size_t cap_dcur, cap_dprev, cap_pred;
+  double *pred;
 } sweep_ctx;
+
+/* *p at a capacity of at least need doubles (geometric growth, so a
+ * refining sweep reallocates a few times only); 1 on no memory. */
+static int grow_doubles(double **p, size_t *cap, size_t need) {
+  size_t c = *cap + *cap / 2;
+  double *t;
+  if (need <= *cap && *p)
+    return 0;
+  if (c < need)
+    c = need;
+  if (c < 1)
+    c = 1;
+  if (!(t = realloc(*p, sizeof(double) * c)))
+    return 1;
+  *p = t;
+  *cap = c;
+  return 0;
+}
 
 /* Adapt the guess X->g's mesh before its solve when an interval defect
  * of prev and cur (one mesh), extrapolated linearly to v, exceeds
@@ -240,15 +261,14 @@ static int pre_refine(sweep_ctx *X, double v) {
       add++;
   if (!add)
     return 0;
-  pred = malloc(sizeof(double) * (size_t)(N - m));
-  if (!pred)
+  if (grow_doubles(&X->pred, &X->cap_pred, (size_t)(N - m)))
     return -1;
+  pred = X->pred;
   for (p = 0; p < N - m; p++) {
     double d = X->dcur[p] + f * (X->dcur[p] - X->dprev[p]);
     pred[p] = d > rtol ? fmax(d, 1.0001 * X->opt->rtol) : fmax(d, 0.0);
   }
   st = mrt_solver_premesh(X->S, X->pv, &X->g, pred);
-  free(pred);
   return st;
 }
 
@@ -257,13 +277,14 @@ static int keep_defects(sweep_ctx *X) {
   int nint;
   const double *d = mrt_solver_defects(X->S, &nint);
   double *t = X->dprev;
+  size_t c = X->cap_dprev;
   X->dprev = X->dcur;
+  X->cap_dprev = X->cap_dcur;
   X->nd_prev = X->nd_cur;
   X->dcur = t;
-  t = realloc(X->dcur, sizeof(double) * (size_t)(nint > 0 ? nint : 1));
-  if (!t)
+  X->cap_dcur = c;
+  if (grow_doubles(&X->dcur, &X->cap_dcur, (size_t)(nint > 0 ? nint : 1)))
     return 1;
-  X->dcur = t;
   memcpy(X->dcur, d, sizeof(double) * (size_t)nint);
   X->nd_cur = nint;
   return 0;
@@ -1116,6 +1137,7 @@ done:
   free(X.shared);
   free(X.dcur);
   free(X.dprev);
+  free(X.pred);
   mrt_solver_free(X.S);
   return st;
 }
