@@ -96,19 +96,26 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
   for (k = 0; k < m; k++)
     for (p = b->off[k]; p < b->off[k + 1]; p++) {
       double w = node_weight(b->off, b->tau, k, p, m);
-      const double *yb = b->y + (size_t)p * n;
-      if (same)
-        memcpy(ya, a->y + (size_t)p * n, sizeof(double) * (size_t)n);
+      const double *yb = b->y + (size_t)p * n, *yap = ya, *tvp = tv;
+      if (same) /* a's nodes in place */
+        yap = a->y + (size_t)p * n;
       else
         mrt_solution_eval_tau_at(P, pa, &ab, k, b->tau[p], ya, ya + n, &ha);
-      if (t && !tsame)
+      if (t && tsame)
+        tvp = t->y + (size_t)p * n;
+      else if (t)
         arc_lin_at(t, k, b->tau[p], tv, &ht);
-      for (j = 0; j < n; j++) {
-        double d = (yb[j] - ya[j]) / A->sc[j];
-        sum += w * d * d;
-        if (t)
-          dt += w * d * (tsame ? t->y[(size_t)p * n + j] : tv[j]) / A->sc[j];
-      }
+      if (t)
+        for (j = 0; j < n; j++) {
+          double d = (yb[j] - yap[j]) / A->sc[j];
+          sum += w * d * d;
+          dt += w * d * tvp[j] / A->sc[j];
+        }
+      else
+        for (j = 0; j < n; j++) {
+          double d = (yb[j] - yap[j]) / A->sc[j];
+          sum += w * d * d;
+        }
     }
   free(ya);
   for (u = 0; u < nu; u++) {

@@ -159,11 +159,16 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
         F = Y + 3 * n;
         {
           /* v - v is 0 for a finite v, NaN for an infinite or NaN one:
-           * one test for the 3n values instead of 3n */
-          double z = 0.0;
-          for (j = 0; j < 3 * n; j++)
-            z += Y[j] - Y[j];
-          stg = z == 0.0;
+           * one test for the 3n values instead of 3n (two sums, so the
+           * adds do not wait for each other: the same verdict) */
+          double z0 = 0.0, z1 = 0.0;
+          for (j = 0; j + 2 <= 3 * n; j += 2) {
+            z0 += Y[j] - Y[j];
+            z1 += Y[j + 1] - Y[j + 1];
+          }
+          if (j < 3 * n)
+            z0 += Y[j] - Y[j];
+          stg = z0 + z1 == 0.0;
         }
       } else if (mk && (need_int || need_mm)) {
         stg = !mrt_mirk6_stages(P, k, ta, ht, par, unk, ya, yb, fa, fb, W.y3,
