@@ -87,6 +87,8 @@ void mrt_newton_free(mrt_solver *S) {
     N_VDestroy(S->tv);
   if (S->dx)
     N_VDestroy(S->dx);
+  free(S->usinv);
+  S->usinv = NULL;
   S->kmem = NULL;
   S->LS = NULL;
   S->klu = NULL;
@@ -277,7 +279,8 @@ int mrt_newton_setup(mrt_solver *S) {
     S->fs = N_VNew_Serial(cap, S->ctx);
     S->tv = N_VNew_Serial(cap, S->ctx);
     S->dx = N_VNew_Serial(cap, S->ctx);
-    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx)
+    S->usinv = malloc(sizeof(double) * (size_t)cap);
+    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx || !S->usinv)
       goto nomem;
     S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
     if (!S->A)
@@ -378,21 +381,31 @@ nomem:
 static void set_scales(mrt_solver *S, const double *x) {
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nu, m = C->m, N = C->N;
-  double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs);
+  double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs), *ui = S->usinv;
   const double thr = S->opt.atol / S->opt.rtol;
   int k, p, j, u;
+  /* ui = 1 / us, the very double chord_newton's step test divides by
+   * (once per state component here, not once per entry and iteration) */
   for (j = 0; j < n; j++) {
-    double a = 1.0;
+    double a = 1.0, s, si;
     for (p = 0; p < N; p++)
       if (fabs(x[p * n + j]) > a)
         a = fabs(x[p * n + j]);
-    for (p = 0; p < N; p++)
-      us[p * n + j] = 1.0 / a;
+    s = 1.0 / a;
+    si = 1.0 / s;
+    for (p = 0; p < N; p++) {
+      us[p * n + j] = s;
+      ui[p * n + j] = si;
+    }
   }
-  for (u = 0; u < nu; u++)
+  for (u = 0; u < nu; u++) {
     us[N * n + u] = 1.0 / (fabs(x[N * n + u]) > 1.0 ? fabs(x[N * n + u]) : 1.0);
-  if (C->next) /* the continuation parameter */
+    ui[N * n + u] = 1.0 / us[N * n + u];
+  }
+  if (C->next) { /* the continuation parameter */
     us[N * n + nu] = 1.0 / C->arc_pscale;
+    ui[N * n + nu] = 1.0 / us[N * n + nu];
+  }
   for (k = 0; k < m; k++)
     for (j = 0; j < n; j++) {
       double a = fabs(C->len[k]) * thr;
@@ -532,6 +545,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
   double *u = NV_DATA_S(S->x), *f = S->res, *b = NV_DATA_S(S->tv);
   double *p = NV_DATA_S(S->dx);
   const double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs);
+  const double *ui = S->usinv;
   double fn, fnew;
   int it, i, fresh = 0, ncap = 0;
   *nni = 0;
@@ -556,7 +570,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       continue;
     }
     for (i = 0; i < nx; i++) {
-      double w = p[i] * us[i], r = fabs(p[i]) / (fabs(u[i]) + 1.0 / us[i]);
+      double w = p[i] * us[i], r = fabs(p[i]) / (fabs(u[i]) + ui[i]);
       pn += w * w;
       if (!(r <= rl))
         rl = r;

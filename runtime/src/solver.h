@@ -33,6 +33,7 @@ struct mrt_solver {
   /* KINSOL objects of the current pattern */
   void *kmem;
   N_Vector x, us, fs;
+  double *usinv; /* [kin_cap] 1 / us, set with us (set_scales) */
   SUNMatrix A;
   SUNLinearSolver LS;  /* Newton's: the band solver (linsol_abd.c) ... */
   SUNLinearSolver klu; /* ... and KLU, its fallback */
