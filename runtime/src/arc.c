@@ -37,8 +37,8 @@ void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y) {
 }
 
 /* Trapezoidal weight of node p of phase k (tau in [0,1]), over m phases. */
-static double node_weight(const int *off, const double *tau, int k, int p,
-                          int m) {
+static inline double node_weight(const int *off, const double *tau,
+                                 int k, int p, int m) {
   double w = 0.0;
   if (p > off[k])
     w += 0.5 * (tau[p] - tau[p - 1]);

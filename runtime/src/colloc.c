@@ -453,8 +453,10 @@ int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
   return colloc_nodes(C, x, jac, 0);
 }
 
-void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
-                     mrt_ival *iv) {
+/* mrt_colloc_ival's body, inlined into the interval loops below (a call
+ * and its argument set-up per interval were ~2% of ./pull's residual) */
+MK_INLINE void colloc_ival(mrt_colloc *C, const double *x, int k, int p,
+                           int jac, mrt_ival *iv) {
   const int n = C->n, nu = C->nux;
   iv->C = C;
   iv->phase = k;
@@ -475,6 +477,11 @@ void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
   } else {
     iv->Ja = iv->Jb = iv->Fua = iv->Fub = NULL;
   }
+}
+
+void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
+                     mrt_ival *iv) {
+  colloc_ival(C, x, k, p, jac, iv);
 }
 
 /* ------------------------------------------------------------------ */
@@ -1705,7 +1712,7 @@ int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
     return 1;
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      mrt_colloc_ival(C, x, k, p, 0, &iv);
+      colloc_ival(C, x, k, p, 0, &iv);
       if (C->sch->interval(&iv, res + (size_t)(p + 1) * n, NULL))
         return 1;
     }
@@ -1745,7 +1752,7 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
    * place */
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      mrt_colloc_ival(C, x, k, p, 1, &iv);
+      colloc_ival(C, x, k, p, 1, &iv);
       iv.stg_ok = hit;
       if (C->sch->interval(&iv, phi, data + C->rowptr[(p + 1) * n]))
         return 1;
@@ -1802,7 +1809,7 @@ int mrt_colloc_defects(mrt_colloc *C, const double *x, double rtol,
   C->sc_dok = 0;
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      mrt_colloc_ival(C, x, k, p, 0, &iv);
+      colloc_ival(C, x, k, p, 0, &iv);
       if (hit) {
         iv.stg_ok = 1;
         if (C->sl_need)
