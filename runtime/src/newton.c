@@ -36,6 +36,9 @@
 #include "solver.h"
 
 #include <kinsol/kinsol.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <sundials/sundials_config.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -107,15 +110,29 @@ void mrt_newton_free(mrt_solver *S) {
 /* The residual at ud into fd: 0, or -1 for a non-finite iterate.  A
  * residual that is not finite becomes BIG_RESIDUAL everywhere (and
  * S->xlast_ok = 0), so a line search backs off. */
+/* Are x[0..nx) all finite?  v - v is 0 for a finite v and NaN for an
+ * infinite or NaN one: two sums of those (no branch per entry, the adds
+ * of the two independent) tell the same as isfinite on each. */
+static int all_finite(const double *x, int nx) {
+  double z0 = 0.0, z1 = 0.0;
+  int i;
+  for (i = 0; i + 2 <= nx; i += 2) {
+    z0 += x[i] - x[i];
+    z1 += x[i + 1] - x[i + 1];
+  }
+  if (i < nx)
+    z0 += x[i] - x[i];
+  return z0 + z1 == 0.0;
+}
+
 static int res_at(mrt_solver *S, const double *ud, double *fd) {
   mrt_colloc *C = &S->C;
   mrt_badval save = C->bad;
   int i;
-  for (i = 0; i < C->NX; i++)
-    if (!isfinite(ud[i])) {
-      S->nonfinite_iterate = 1;
-      return -1;
-    }
+  if (!all_finite(ud, C->NX)) {
+    S->nonfinite_iterate = 1;
+    return -1;
+  }
   S->cnt_res++;
   if (mrt_colloc_residual(C, ud, fd)) {
     /* keep the first report; let the line search back off */
@@ -514,13 +531,46 @@ static int jac_setup(mrt_solver *S, const double *u) {
   return 0;
 }
 
+/* y = -x (the sign bit flipped, unary minus's bits) */
+static void vneg(double *restrict y, const double *restrict x, int nx) {
+  int i;
+  for (i = 0; i < nx; i++)
+    y[i] = -x[i];
+}
+
+/* y += x */
+static void vadd(double *restrict y, const double *restrict x, int nx) {
+  int i;
+  for (i = 0; i < nx; i++)
+    y[i] += x[i];
+}
+
 static double scaled_max(const double *f, const double *fs, int nx) {
   double m = 0.0;
-  int i;
-  for (i = 0; i < nx; i++) {
+  int i = 0;
+#if defined(__SSE2__)
+  /* in pairs: |x| by the sign bit cleared (fabs's bits), the max of
+   * numbers does not depend on the order, a NaN is looked for apart */
+  const __m128d ab = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+  __m128d m2 = _mm_setzero_pd(), bad = _mm_setzero_pd();
+  double t[2];
+  for (; i + 2 <= nx; i += 2) {
+    const __m128d v =
+        _mm_and_pd(_mm_mul_pd(_mm_loadu_pd(f + i), _mm_loadu_pd(fs + i)), ab);
+    bad = _mm_or_pd(bad, _mm_cmpunord_pd(v, v));
+    m2 = _mm_max_pd(m2, v);
+  }
+  if (_mm_movemask_pd(bad))
+    return NAN;
+  _mm_storeu_pd(t, m2);
+  m = t[0] > t[1] ? t[0] : t[1];
+#endif
+  for (; i < nx; i++) {
     double v = fabs(f[i] * fs[i]);
-    if (!(v <= m))
-      m = v; /* NaN propagates */
+    if (v != v)
+      return v; /* NaN propagates */
+    if (v > m)
+      m = v;
   }
   return m;
 }
@@ -561,15 +611,40 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
         return KIN_LSETUP_FAIL;
       fresh = 1;
     }
-    for (i = 0; i < nx; i++)
-      b[i] = -f[i];
+    vneg(b, f, nx);
     if (SUNLinSolSolve(S->LS, S->A, S->dx, S->tv, 0.0) != 0) {
       if (fresh)
         return KIN_LSOLVE_FAIL;
       S->lfact = 0; /* the old factors failed: factor afresh */
       continue;
     }
-    for (i = 0; i < nx; i++) {
+    i = 0;
+#if defined(__SSE2__)
+    {
+      /* the entries' products and quotients in pairs, pn's sum in the
+       * entries' order (the same double); rl is only used when pn is
+       * finite, and then every r is, so their max in pairs is rl */
+      const __m128d ab =
+          _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+      __m128d r2 = _mm_setzero_pd();
+      double t[2];
+      for (; i + 2 <= nx; i += 2) {
+        const __m128d pv = _mm_loadu_pd(p + i);
+        const __m128d w = _mm_mul_pd(pv, _mm_loadu_pd(us + i));
+        const __m128d w2 = _mm_mul_pd(w, w);
+        const __m128d r = _mm_div_pd(
+            _mm_and_pd(pv, ab),
+            _mm_add_pd(_mm_and_pd(_mm_loadu_pd(u + i), ab),
+                       _mm_loadu_pd(ui + i)));
+        pn += _mm_cvtsd_f64(w2);
+        pn += _mm_cvtsd_f64(_mm_unpackhi_pd(w2, w2));
+        r2 = _mm_max_pd(r2, r);
+      }
+      _mm_storeu_pd(t, r2);
+      rl = t[0] > t[1] ? t[0] : t[1];
+    }
+#endif
+    for (; i < nx; i++) {
       double w = p[i] * us[i], r = fabs(p[i]) / (fabs(u[i]) + ui[i]);
       pn += w * w;
       if (!(r <= rl))
@@ -593,8 +668,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       ncap = 0;
     }
     memcpy(S->xold, u, sizeof(double) * (size_t)nx);
-    for (i = 0; i < nx; i++)
-      u[i] += p[i];
+    vadd(u, p, nx);
     ++*nni;
     S->fact_age++;
     S->fact_dist += rl;
