@@ -35,6 +35,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 int mrt_run_push(mrt_run *run, double value, const double *par, int n_param,
                  const mrt_solution *sol, int halvings) {
@@ -234,6 +237,37 @@ static int grow_doubles(double **p, size_t *cap, size_t need) {
   *p = t;
   *cap = c;
   return 0;
+}
+
+/* g = wv0 c + (p1 ? wv1 p1 : 0) + (p2 ? wv2 p2 : 0) + ws0 t / tp
+ *     + ws1 s1 + ws2 s2, summed left to right (the predictor's
+ * combination, make_guess); in SSE2 pairs, each entry with the same
+ * operations in the same order as the scalar loop. */
+static void guess_comb(double *restrict g, const double *restrict c,
+                       const double *restrict p1, const double *restrict p2,
+                       const double *restrict t, double tp,
+                       const double *restrict s1, const double *restrict s2,
+                       const double *wv, const double *ws, size_t N) {
+  size_t i = 0;
+#if defined(__SSE2__)
+  const __m128d w0 = _mm_set1_pd(wv[0]), w1 = _mm_set1_pd(wv[1]),
+                w2 = _mm_set1_pd(wv[2]), v0 = _mm_set1_pd(ws[0]),
+                v1 = _mm_set1_pd(ws[1]), v2 = _mm_set1_pd(ws[2]),
+                tq = _mm_set1_pd(tp), z = _mm_setzero_pd();
+  for (; i + 2 <= N; i += 2) {
+    __m128d a = _mm_mul_pd(w0, _mm_loadu_pd(c + i));
+    a = _mm_add_pd(a, p1 ? _mm_mul_pd(w1, _mm_loadu_pd(p1 + i)) : z);
+    a = _mm_add_pd(a, p2 ? _mm_mul_pd(w2, _mm_loadu_pd(p2 + i)) : z);
+    a = _mm_add_pd(a, _mm_div_pd(_mm_mul_pd(v0, _mm_loadu_pd(t + i)), tq));
+    a = _mm_add_pd(a, _mm_mul_pd(v1, _mm_loadu_pd(s1 + i)));
+    a = _mm_add_pd(a, _mm_mul_pd(v2, _mm_loadu_pd(s2 + i)));
+    _mm_storeu_pd(g + i, a);
+  }
+#endif
+  for (; i < N; i++)
+    g[i] = wv[0] * c[i] + (p1 ? wv[1] * p1[i] : 0.0) +
+           (p2 ? wv[2] * p2[i] : 0.0) + ws[0] * t[i] / tp + ws[1] * s1[i] +
+           ws[2] * s2[i];
 }
 
 /* Adapt the guess X->g's mesh before its solve when an interval defect
@@ -594,11 +628,9 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
                     X->shared);
       mrt_slope_on_mesh(&X->cur, &X->tprev2, X->tpprev2, &X->tcur, X->tpcur, s2,
                     X->shared);
-      for (i = 0; i < NN; i++)
-        X->g.y[i] = wv[0] * X->cur.y[i] + (same ? wv[1] * X->prev.y[i] : 0.0) +
-                    (same2 ? wv[2] * X->prev2.y[i] : 0.0) +
-                    ws[0] * X->tcur.y[i] / X->tpcur + ws[1] * s1[i] +
-                    ws[2] * s2[i];
+      guess_comb(X->g.y, X->cur.y, same ? X->prev.y : NULL,
+                 same2 ? X->prev2.y : NULL, X->tcur.y, X->tpcur, s1, s2, wv,
+                 ws, NN);
       for (i = 0; i < (size_t)nu; i++)
         X->g.unk[i] = wv[0] * X->cur.unk[i] +
                       (same ? wv[1] * X->prev.unk[i] : 0.0) +
