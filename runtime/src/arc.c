@@ -18,6 +18,9 @@
 #endif
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 /* mrt_arc_lin from an interval hint (mrt_solution_interval_at): the
  * loops below visit the nodes of one mesh in ascending tau. */
@@ -74,6 +77,40 @@ double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
   return sum;
 }
 
+/* One node's terms of mrt_arc_secant with a tangent: d = (yb - ya) / sc,
+ * *sum += w d d, *dt += w d tv / sc, entry by entry.  The products and
+ * quotients two entries at a time (SSE2: a divpd is two divsd's
+ * results), the two sums still taken entry by entry in order: the same
+ * doubles as the plain loop. */
+static void secant_terms(const double *yb, const double *ya,
+                         const double *tv, const double *sc, double w,
+                         int n, double *sum, double *dt) {
+  double s = *sum, e = *dt;
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128d wv = _mm_set1_pd(w);
+  for (; j + 2 <= n; j += 2) {
+    const __m128d sv = _mm_loadu_pd(sc + j);
+    const __m128d d =
+        _mm_div_pd(_mm_sub_pd(_mm_loadu_pd(yb + j), _mm_loadu_pd(ya + j)), sv);
+    const __m128d wd = _mm_mul_pd(wv, d);
+    const __m128d q = _mm_mul_pd(wd, d);
+    const __m128d r = _mm_div_pd(_mm_mul_pd(wd, _mm_loadu_pd(tv + j)), sv);
+    s += _mm_cvtsd_f64(q);
+    e += _mm_cvtsd_f64(r);
+    s += _mm_cvtsd_f64(_mm_unpackhi_pd(q, q));
+    e += _mm_cvtsd_f64(_mm_unpackhi_pd(r, r));
+  }
+#endif
+  for (; j < n; j++) {
+    double d = (yb[j] - ya[j]) / sc[j];
+    s += w * d * d;
+    e += w * d * tv[j] / sc[j];
+  }
+  *sum = s;
+  *dt = e;
+}
+
 void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
                     const double *par_a, const mrt_solution *a, double ap,
                     const mrt_solution *b, double bp, const mrt_solution *t,
@@ -106,11 +143,7 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
       else if (t)
         arc_lin_at(t, k, b->tau[p], tv, &ht);
       if (t)
-        for (j = 0; j < n; j++) {
-          double d = (yb[j] - yap[j]) / A->sc[j];
-          sum += w * d * d;
-          dt += w * d * tvp[j] / A->sc[j];
-        }
+        secant_terms(yb, yap, tvp, A->sc, w, n, &sum, &dt);
       else
         for (j = 0; j < n; j++) {
           double d = (yb[j] - yap[j]) / A->sc[j];
