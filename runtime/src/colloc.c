@@ -46,6 +46,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 static void *xcalloc(size_t count, size_t size) {
   return calloc(count ? count : 1, size ? size : 1);
@@ -1609,10 +1612,20 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
         int64_t *restrict ci = C->colind + C->rowptr[p * n + j];
         const int64_t b = (int64_t)(p - 1) * n;
         int c;
+#if defined(__SSE2__)
+        /* in pairs (2n is even), as 16-byte stores */
+        __m128i cv = _mm_set_epi64x(b + 1, b);
+        const __m128i two = _mm_set1_epi64x(2);
+        for (c = 0; c < 2 * n; c += 2) {
+          _mm_storeu_si128((__m128i *)(void *)(ci + c), cv);
+          cv = _mm_add_epi64(cv, two);
+        }
+#else
         for (c = 0; c < 2 * n; c += 2) { /* in pairs (2n is even) */
           ci[c] = b + c;
           ci[c + 1] = b + c + 1;
         }
+#endif
         for (u = 0; u < nux; u++)
           ci[2 * n + u] = (int64_t)N * n + u;
       }
