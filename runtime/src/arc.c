@@ -50,12 +50,50 @@ static inline double node_weight(const int *off, const double *tau,
   return w / m;
 }
 
+/* sum + w ya bv / (sc sc) over one node's entries, summed entry by entry
+ * in order; the products and quotients in SSE2 pairs (the same doubles
+ * as the plain loop). */
+static double dot_terms(const double *ya, const double *bv, const double *sc,
+                        double w, int n, double sum) {
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128d wv = _mm_set1_pd(w);
+  for (; j + 2 <= n; j += 2) {
+    const __m128d sv = _mm_loadu_pd(sc + j);
+    const __m128d q = _mm_div_pd(
+        _mm_mul_pd(_mm_mul_pd(wv, _mm_loadu_pd(ya + j)), _mm_loadu_pd(bv + j)),
+        _mm_mul_pd(sv, sv));
+    sum += _mm_cvtsd_f64(q);
+    sum += _mm_cvtsd_f64(_mm_unpackhi_pd(q, q));
+  }
+#endif
+  for (; j < n; j++)
+    sum += w * ya[j] * bv[j] / (sc[j] * sc[j]);
+  return sum;
+}
+
+/* y = y wt / (sc sc) over one node's entries (in SSE2 pairs: the same
+ * doubles as the plain loop) */
+static void fill_terms(double *y, const double *sc, double wt, int n) {
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128d wv = _mm_set1_pd(wt);
+  for (; j + 2 <= n; j += 2) {
+    const __m128d sv = _mm_loadu_pd(sc + j);
+    _mm_storeu_pd(y + j, _mm_div_pd(_mm_mul_pd(_mm_loadu_pd(y + j), wv),
+                                    _mm_mul_pd(sv, sv)));
+  }
+#endif
+  for (; j < n; j++)
+    y[j] = y[j] * wt / (sc[j] * sc[j]);
+}
+
 double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
                    const mrt_solution *b, double bp) {
   const int n = a->n_state, nu = a->n_unknown, m = a->n_phase;
   const int same = mrt_solution_same_mesh(a, b);
   double sum = 0.0, small[32], *yb = small;
-  int k, p, j, u, hb = -1;
+  int k, p, u, hb = -1;
   if (!same && n > 32 && !(yb = malloc(sizeof(double) * (size_t)n)))
     return NAN;
   for (k = 0; k < m; k++)
@@ -66,8 +104,7 @@ double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
         bv = b->y + (size_t)p * n;
       else
         arc_lin_at(b, k, a->tau[p], yb, &hb);
-      for (j = 0; j < n; j++)
-        sum += w * ya[j] * bv[j] / (A->sc[j] * A->sc[j]);
+      sum = dot_terms(ya, bv, A->sc, w, n, sum);
     }
   if (yb != small)
     free(yb);
@@ -249,10 +286,11 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
         arc_lin_at(A->base, k, C->tau[p], x0 + (size_t)p * n, &hb);
       if (A->tan)
         arc_lin_at(A->tan, k, C->tau[p], w + (size_t)p * n, &ht);
-      for (j = 0; j < n; j++)
-        w[(size_t)p * n + j] = A->tan ? w[(size_t)p * n + j] * wt /
-                                            (A->sc[j] * A->sc[j])
-                                      : 0.0;
+      if (A->tan)
+        fill_terms(w + (size_t)p * n, A->sc, wt, n);
+      else
+        for (j = 0; j < n; j++)
+          w[(size_t)p * n + j] = 0.0;
     }
   for (u = 0; u < nu; u++) {
     x0[(size_t)N * n + u] = A->base->unk[u];
