@@ -412,16 +412,28 @@ static int continuous(sweep_ctx *X, double v, int use_a, int use_b) {
  * smooth and O(step) small; each slope's own discretisation error changes
  * only slowly along the branch, so a change of mesh costs the predictor
  * little.  Uses `shared` [a->n_total]. */
+/* y = x / d entry by entry (in SSE2 pairs: a divpd is two divsd's
+ * results) */
+static void vdiv(double *restrict y, const double *restrict x, double d,
+                 size_t N) {
+  size_t i = 0;
+#if defined(__SSE2__)
+  const __m128d dv = _mm_set1_pd(d);
+  for (; i + 2 <= N; i += 2)
+    _mm_storeu_pd(y + i, _mm_div_pd(_mm_loadu_pd(x + i), dv));
+#endif
+  for (; i < N; i++)
+    y[i] = x[i] / d;
+}
+
 void mrt_slope_on_mesh(const mrt_solution *a, const mrt_solution *b,
                        double bp, const mrt_solution *va, double vp,
                        double *out, unsigned char *shared) {
   const int n = a->n_state;
   const size_t NN = (size_t)a->n_total * n;
-  size_t i;
   int k, p, j, hint = -1;
   if (mrt_solution_same_mesh(a, b)) {
-    for (i = 0; i < NN; i++)
-      out[i] = b->y[i] / bp;
+    vdiv(out, b->y, bp, NN);
     return;
   }
   for (k = 0; k < a->n_phase; k++)
@@ -430,9 +442,8 @@ void mrt_slope_on_mesh(const mrt_solution *a, const mrt_solution *b,
       int lo = mrt_solution_interval_at(b, k, a->tau[p], &hint, &u);
       shared[p] = u == 0.0 || u == 1.0;
       if (shared[p]) {
-        const double *bv = b->y + (size_t)(u == 0.0 ? lo : lo + 1) * n;
-        for (j = 0; j < n; j++)
-          out[(size_t)p * n + j] = bv[j] / bp;
+        vdiv(out + (size_t)p * n, b->y + (size_t)(u == 0.0 ? lo : lo + 1) * n,
+             bp, (size_t)n);
       }
     }
   for (k = 0; k < a->n_phase; k++)
