@@ -18,19 +18,30 @@
 #endif
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
-void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y) {
+/* mrt_arc_lin from an interval hint (mrt_solution_interval_at): the
+ * loops below visit the nodes of one mesh in ascending tau. */
+static void arc_lin_at(const mrt_solution *s, int k, double tau, double *y,
+                       int *hint) {
   const int n = s->n_state;
   double u;
-  int lo = mrt_solution_interval(s, k, tau, &u), j;
+  int lo = mrt_solution_interval_at(s, k, tau, hint, &u), j;
   for (j = 0; j < n; j++)
     y[j] = (1.0 - u) * s->y[(size_t)lo * n + j] +
            u * s->y[(size_t)(lo + 1) * n + j];
 }
 
+void mrt_arc_lin(const mrt_solution *s, int k, double tau, double *y) {
+  int hint = -1;
+  arc_lin_at(s, k, tau, y, &hint);
+}
+
 /* Trapezoidal weight of node p of phase k (tau in [0,1]), over m phases. */
-static double node_weight(const int *off, const double *tau, int k, int p,
-                          int m) {
+static inline double node_weight(const int *off, const double *tau,
+                                 int k, int p, int m) {
   double w = 0.0;
   if (p > off[k])
     w += 0.5 * (tau[p] - tau[p - 1]);
@@ -39,12 +50,50 @@ static double node_weight(const int *off, const double *tau, int k, int p,
   return w / m;
 }
 
+/* sum + w ya bv / (sc sc) over one node's entries, summed entry by entry
+ * in order; the products and quotients in SSE2 pairs (the same doubles
+ * as the plain loop). */
+static double dot_terms(const double *ya, const double *bv, const double *sc,
+                        double w, int n, double sum) {
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128d wv = _mm_set1_pd(w);
+  for (; j + 2 <= n; j += 2) {
+    const __m128d sv = _mm_loadu_pd(sc + j);
+    const __m128d q = _mm_div_pd(
+        _mm_mul_pd(_mm_mul_pd(wv, _mm_loadu_pd(ya + j)), _mm_loadu_pd(bv + j)),
+        _mm_mul_pd(sv, sv));
+    sum += _mm_cvtsd_f64(q);
+    sum += _mm_cvtsd_f64(_mm_unpackhi_pd(q, q));
+  }
+#endif
+  for (; j < n; j++)
+    sum += w * ya[j] * bv[j] / (sc[j] * sc[j]);
+  return sum;
+}
+
+/* y = y wt / (sc sc) over one node's entries (in SSE2 pairs: the same
+ * doubles as the plain loop) */
+static void fill_terms(double *y, const double *sc, double wt, int n) {
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128d wv = _mm_set1_pd(wt);
+  for (; j + 2 <= n; j += 2) {
+    const __m128d sv = _mm_loadu_pd(sc + j);
+    _mm_storeu_pd(y + j, _mm_div_pd(_mm_mul_pd(_mm_loadu_pd(y + j), wv),
+                                    _mm_mul_pd(sv, sv)));
+  }
+#endif
+  for (; j < n; j++)
+    y[j] = y[j] * wt / (sc[j] * sc[j]);
+}
+
 double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
                    const mrt_solution *b, double bp) {
   const int n = a->n_state, nu = a->n_unknown, m = a->n_phase;
   const int same = mrt_solution_same_mesh(a, b);
   double sum = 0.0, small[32], *yb = small;
-  int k, p, j, u;
+  int k, p, u, hb = -1;
   if (!same && n > 32 && !(yb = malloc(sizeof(double) * (size_t)n)))
     return NAN;
   for (k = 0; k < m; k++)
@@ -54,9 +103,8 @@ double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
       if (same)
         bv = b->y + (size_t)p * n;
       else
-        mrt_arc_lin(b, k, a->tau[p], yb);
-      for (j = 0; j < n; j++)
-        sum += w * ya[j] * bv[j] / (A->sc[j] * A->sc[j]);
+        arc_lin_at(b, k, a->tau[p], yb, &hb);
+      sum = dot_terms(ya, bv, A->sc, w, n, sum);
     }
   if (yb != small)
     free(yb);
@@ -64,6 +112,40 @@ double mrt_arc_dot(const mrt_arc *A, const mrt_solution *a, double ap,
     sum += a->unk[u] * b->unk[u] / (A->sc[n + u] * A->sc[n + u]);
   sum += ap * bp / (A->sc[n + nu] * A->sc[n + nu]);
   return sum;
+}
+
+/* One node's terms of mrt_arc_secant with a tangent: d = (yb - ya) / sc,
+ * *sum += w d d, *dt += w d tv / sc, entry by entry.  The products and
+ * quotients two entries at a time (SSE2: a divpd is two divsd's
+ * results), the two sums still taken entry by entry in order: the same
+ * doubles as the plain loop. */
+static void secant_terms(const double *yb, const double *ya,
+                         const double *tv, const double *sc, double w,
+                         int n, double *sum, double *dt) {
+  double s = *sum, e = *dt;
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128d wv = _mm_set1_pd(w);
+  for (; j + 2 <= n; j += 2) {
+    const __m128d sv = _mm_loadu_pd(sc + j);
+    const __m128d d =
+        _mm_div_pd(_mm_sub_pd(_mm_loadu_pd(yb + j), _mm_loadu_pd(ya + j)), sv);
+    const __m128d wd = _mm_mul_pd(wv, d);
+    const __m128d q = _mm_mul_pd(wd, d);
+    const __m128d r = _mm_div_pd(_mm_mul_pd(wd, _mm_loadu_pd(tv + j)), sv);
+    s += _mm_cvtsd_f64(q);
+    e += _mm_cvtsd_f64(r);
+    s += _mm_cvtsd_f64(_mm_unpackhi_pd(q, q));
+    e += _mm_cvtsd_f64(_mm_unpackhi_pd(r, r));
+  }
+#endif
+  for (; j < n; j++) {
+    double d = (yb[j] - ya[j]) / sc[j];
+    s += w * d * d;
+    e += w * d * tv[j] / sc[j];
+  }
+  *sum = s;
+  *dt = e;
 }
 
 void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
@@ -78,7 +160,7 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
                                         (size_t)P->n_param + nu + 1)), *tv;
   mrt_solution ab; /* a as the problem sees it (the view's map) */
   const double *pa;
-  int k, p, j, u;
+  int k, p, j, u, ha = -1, ht = -1;
   if (!ya) {
     *dot = *n2 = NAN;
     return;
@@ -88,19 +170,22 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
   for (k = 0; k < m; k++)
     for (p = b->off[k]; p < b->off[k + 1]; p++) {
       double w = node_weight(b->off, b->tau, k, p, m);
-      const double *yb = b->y + (size_t)p * n;
-      if (same)
-        memcpy(ya, a->y + (size_t)p * n, sizeof(double) * (size_t)n);
+      const double *yb = b->y + (size_t)p * n, *yap = ya, *tvp = tv;
+      if (same) /* a's nodes in place */
+        yap = a->y + (size_t)p * n;
       else
-        mrt_solution_eval_tau(P, pa, &ab, k, b->tau[p], ya, ya + n);
-      if (t && !tsame)
-        mrt_arc_lin(t, k, b->tau[p], tv);
-      for (j = 0; j < n; j++) {
-        double d = (yb[j] - ya[j]) / A->sc[j];
-        sum += w * d * d;
-        if (t)
-          dt += w * d * (tsame ? t->y[(size_t)p * n + j] : tv[j]) / A->sc[j];
-      }
+        mrt_solution_eval_tau_at(P, pa, &ab, k, b->tau[p], ya, ya + n, &ha);
+      if (t && tsame)
+        tvp = t->y + (size_t)p * n;
+      else if (t)
+        arc_lin_at(t, k, b->tau[p], tv, &ht);
+      if (t)
+        secant_terms(yb, yap, tvp, A->sc, w, n, &sum, &dt);
+      else
+        for (j = 0; j < n; j++) {
+          double d = (yb[j] - yap[j]) / A->sc[j];
+          sum += w * d * d;
+        }
     }
   free(ya);
   for (u = 0; u < nu; u++) {
@@ -183,7 +268,7 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
   double keep = C->parw[A->param];
   mrt_solution bb; /* the base as the problem sees it (the view's map) */
   const double *bp = NULL;
-  int k, p, j, u;
+  int k, p, j, u, hb = -1, ht = -1;
   /* the base by its own C1 interpolant (its parameter: base_p) */
   C->parw[A->param] = A->base_p;
   if (work)
@@ -195,16 +280,17 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
         memcpy(x0 + (size_t)p * n, A->base->y + (size_t)p * n,
                sizeof(double) * (size_t)n);
       else if (work)
-        mrt_solution_eval_tau(C->P, bp, &bb, k, C->tau[p],
-                              x0 + (size_t)p * n, work);
+        mrt_solution_eval_tau_at(C->P, bp, &bb, k, C->tau[p],
+                                 x0 + (size_t)p * n, work, &hb);
       else
-        mrt_arc_lin(A->base, k, C->tau[p], x0 + (size_t)p * n);
+        arc_lin_at(A->base, k, C->tau[p], x0 + (size_t)p * n, &hb);
       if (A->tan)
-        mrt_arc_lin(A->tan, k, C->tau[p], w + (size_t)p * n);
-      for (j = 0; j < n; j++)
-        w[(size_t)p * n + j] = A->tan ? w[(size_t)p * n + j] * wt /
-                                            (A->sc[j] * A->sc[j])
-                                      : 0.0;
+        arc_lin_at(A->tan, k, C->tau[p], w + (size_t)p * n, &ht);
+      if (A->tan)
+        fill_terms(w + (size_t)p * n, A->sc, wt, n);
+      else
+        for (j = 0; j < n; j++)
+          w[(size_t)p * n + j] = 0.0;
     }
   for (u = 0; u < nu; u++) {
     x0[(size_t)N * n + u] = A->base->unk[u];

@@ -46,6 +46,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 static void *xcalloc(size_t count, size_t size) {
   return calloc(count ? count : 1, size ? size : 1);
@@ -453,8 +456,10 @@ int mrt_colloc_nodes(mrt_colloc *C, const double *x, int jac) {
   return colloc_nodes(C, x, jac, 0);
 }
 
-void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
-                     mrt_ival *iv) {
+/* mrt_colloc_ival's body, inlined into the interval loops below (a call
+ * and its argument set-up per interval were ~2% of ./pull's residual) */
+MK_INLINE void colloc_ival(mrt_colloc *C, const double *x, int k, int p,
+                           int jac, mrt_ival *iv) {
   const int n = C->n, nu = C->nux;
   iv->C = C;
   iv->phase = k;
@@ -475,6 +480,11 @@ void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
   } else {
     iv->Ja = iv->Jb = iv->Fua = iv->Fub = NULL;
   }
+}
+
+void mrt_colloc_ival(mrt_colloc *C, const double *x, int k, int p, int jac,
+                     mrt_ival *iv) {
+  colloc_ival(C, x, k, p, jac, iv);
 }
 
 /* ------------------------------------------------------------------ */
@@ -1602,10 +1612,20 @@ int mrt_colloc_set_mesh(mrt_colloc *C, const int *off, const double *tau) {
         int64_t *restrict ci = C->colind + C->rowptr[p * n + j];
         const int64_t b = (int64_t)(p - 1) * n;
         int c;
+#if defined(__SSE2__)
+        /* in pairs (2n is even), as 16-byte stores */
+        __m128i cv = _mm_set_epi64x(b + 1, b);
+        const __m128i two = _mm_set1_epi64x(2);
+        for (c = 0; c < 2 * n; c += 2) {
+          _mm_storeu_si128((__m128i *)(void *)(ci + c), cv);
+          cv = _mm_add_epi64(cv, two);
+        }
+#else
         for (c = 0; c < 2 * n; c += 2) { /* in pairs (2n is even) */
           ci[c] = b + c;
           ci[c + 1] = b + c + 1;
         }
+#endif
         for (u = 0; u < nux; u++)
           ci[2 * n + u] = (int64_t)N * n + u;
       }
@@ -1705,7 +1725,7 @@ int mrt_colloc_residual(mrt_colloc *C, const double *x, double *res) {
     return 1;
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      mrt_colloc_ival(C, x, k, p, 0, &iv);
+      colloc_ival(C, x, k, p, 0, &iv);
       if (C->sch->interval(&iv, res + (size_t)(p + 1) * n, NULL))
         return 1;
     }
@@ -1745,7 +1765,7 @@ int mrt_colloc_jacobian(mrt_colloc *C, const double *x, double *data) {
    * place */
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      mrt_colloc_ival(C, x, k, p, 1, &iv);
+      colloc_ival(C, x, k, p, 1, &iv);
       iv.stg_ok = hit;
       if (C->sch->interval(&iv, phi, data + C->rowptr[(p + 1) * n]))
         return 1;
@@ -1802,7 +1822,7 @@ int mrt_colloc_defects(mrt_colloc *C, const double *x, double rtol,
   C->sc_dok = 0;
   for (k = 0; k < C->m; k++)
     for (p = C->off[k]; p < C->off[k + 1] - 1; p++) {
-      mrt_colloc_ival(C, x, k, p, 0, &iv);
+      colloc_ival(C, x, k, p, 0, &iv);
       if (hit) {
         iv.stg_ok = 1;
         if (C->sl_need)

@@ -36,6 +36,9 @@
 #include "solver.h"
 
 #include <kinsol/kinsol.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <sundials/sundials_config.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -87,6 +90,8 @@ void mrt_newton_free(mrt_solver *S) {
     N_VDestroy(S->tv);
   if (S->dx)
     N_VDestroy(S->dx);
+  free(S->usinv);
+  S->usinv = NULL;
   S->kmem = NULL;
   S->LS = NULL;
   S->klu = NULL;
@@ -105,15 +110,29 @@ void mrt_newton_free(mrt_solver *S) {
 /* The residual at ud into fd: 0, or -1 for a non-finite iterate.  A
  * residual that is not finite becomes BIG_RESIDUAL everywhere (and
  * S->xlast_ok = 0), so a line search backs off. */
+/* Are x[0..nx) all finite?  v - v is 0 for a finite v and NaN for an
+ * infinite or NaN one: two sums of those (no branch per entry, the adds
+ * of the two independent) tell the same as isfinite on each. */
+static int all_finite(const double *x, int nx) {
+  double z0 = 0.0, z1 = 0.0;
+  int i;
+  for (i = 0; i + 2 <= nx; i += 2) {
+    z0 += x[i] - x[i];
+    z1 += x[i + 1] - x[i + 1];
+  }
+  if (i < nx)
+    z0 += x[i] - x[i];
+  return z0 + z1 == 0.0;
+}
+
 static int res_at(mrt_solver *S, const double *ud, double *fd) {
   mrt_colloc *C = &S->C;
   mrt_badval save = C->bad;
   int i;
-  for (i = 0; i < C->NX; i++)
-    if (!isfinite(ud[i])) {
-      S->nonfinite_iterate = 1;
-      return -1;
-    }
+  if (!all_finite(ud, C->NX)) {
+    S->nonfinite_iterate = 1;
+    return -1;
+  }
   S->cnt_res++;
   if (mrt_colloc_residual(C, ud, fd)) {
     /* keep the first report; let the line search back off */
@@ -277,7 +296,8 @@ int mrt_newton_setup(mrt_solver *S) {
     S->fs = N_VNew_Serial(cap, S->ctx);
     S->tv = N_VNew_Serial(cap, S->ctx);
     S->dx = N_VNew_Serial(cap, S->ctx);
-    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx)
+    S->usinv = malloc(sizeof(double) * (size_t)cap);
+    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx || !S->usinv)
       goto nomem;
     S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
     if (!S->A)
@@ -378,21 +398,31 @@ nomem:
 static void set_scales(mrt_solver *S, const double *x) {
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nu, m = C->m, N = C->N;
-  double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs);
+  double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs), *ui = S->usinv;
   const double thr = S->opt.atol / S->opt.rtol;
   int k, p, j, u;
+  /* ui = 1 / us, the very double chord_newton's step test divides by
+   * (once per state component here, not once per entry and iteration) */
   for (j = 0; j < n; j++) {
-    double a = 1.0;
+    double a = 1.0, s, si;
     for (p = 0; p < N; p++)
       if (fabs(x[p * n + j]) > a)
         a = fabs(x[p * n + j]);
-    for (p = 0; p < N; p++)
-      us[p * n + j] = 1.0 / a;
+    s = 1.0 / a;
+    si = 1.0 / s;
+    for (p = 0; p < N; p++) {
+      us[p * n + j] = s;
+      ui[p * n + j] = si;
+    }
   }
-  for (u = 0; u < nu; u++)
+  for (u = 0; u < nu; u++) {
     us[N * n + u] = 1.0 / (fabs(x[N * n + u]) > 1.0 ? fabs(x[N * n + u]) : 1.0);
-  if (C->next) /* the continuation parameter */
+    ui[N * n + u] = 1.0 / us[N * n + u];
+  }
+  if (C->next) { /* the continuation parameter */
     us[N * n + nu] = 1.0 / C->arc_pscale;
+    ui[N * n + nu] = 1.0 / us[N * n + nu];
+  }
   for (k = 0; k < m; k++)
     for (j = 0; j < n; j++) {
       double a = fabs(C->len[k]) * thr;
@@ -501,13 +531,46 @@ static int jac_setup(mrt_solver *S, const double *u) {
   return 0;
 }
 
+/* y = -x (the sign bit flipped, unary minus's bits) */
+static void vneg(double *restrict y, const double *restrict x, int nx) {
+  int i;
+  for (i = 0; i < nx; i++)
+    y[i] = -x[i];
+}
+
+/* y += x */
+static void vadd(double *restrict y, const double *restrict x, int nx) {
+  int i;
+  for (i = 0; i < nx; i++)
+    y[i] += x[i];
+}
+
 static double scaled_max(const double *f, const double *fs, int nx) {
   double m = 0.0;
-  int i;
-  for (i = 0; i < nx; i++) {
+  int i = 0;
+#if defined(__SSE2__)
+  /* in pairs: |x| by the sign bit cleared (fabs's bits), the max of
+   * numbers does not depend on the order, a NaN is looked for apart */
+  const __m128d ab = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+  __m128d m2 = _mm_setzero_pd(), bad = _mm_setzero_pd();
+  double t[2];
+  for (; i + 2 <= nx; i += 2) {
+    const __m128d v =
+        _mm_and_pd(_mm_mul_pd(_mm_loadu_pd(f + i), _mm_loadu_pd(fs + i)), ab);
+    bad = _mm_or_pd(bad, _mm_cmpunord_pd(v, v));
+    m2 = _mm_max_pd(m2, v);
+  }
+  if (_mm_movemask_pd(bad))
+    return NAN;
+  _mm_storeu_pd(t, m2);
+  m = t[0] > t[1] ? t[0] : t[1];
+#endif
+  for (; i < nx; i++) {
     double v = fabs(f[i] * fs[i]);
-    if (!(v <= m))
-      m = v; /* NaN propagates */
+    if (v != v)
+      return v; /* NaN propagates */
+    if (v > m)
+      m = v;
   }
   return m;
 }
@@ -532,6 +595,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
   double *u = NV_DATA_S(S->x), *f = S->res, *b = NV_DATA_S(S->tv);
   double *p = NV_DATA_S(S->dx);
   const double *us = NV_DATA_S(S->us), *fs = NV_DATA_S(S->fs);
+  const double *ui = S->usinv;
   double fn, fnew;
   int it, i, fresh = 0, ncap = 0;
   *nni = 0;
@@ -547,16 +611,41 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
         return KIN_LSETUP_FAIL;
       fresh = 1;
     }
-    for (i = 0; i < nx; i++)
-      b[i] = -f[i];
+    vneg(b, f, nx);
     if (SUNLinSolSolve(S->LS, S->A, S->dx, S->tv, 0.0) != 0) {
       if (fresh)
         return KIN_LSOLVE_FAIL;
       S->lfact = 0; /* the old factors failed: factor afresh */
       continue;
     }
-    for (i = 0; i < nx; i++) {
-      double w = p[i] * us[i], r = fabs(p[i]) / (fabs(u[i]) + 1.0 / us[i]);
+    i = 0;
+#if defined(__SSE2__)
+    {
+      /* the entries' products and quotients in pairs, pn's sum in the
+       * entries' order (the same double); rl is only used when pn is
+       * finite, and then every r is, so their max in pairs is rl */
+      const __m128d ab =
+          _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+      __m128d r2 = _mm_setzero_pd();
+      double t[2];
+      for (; i + 2 <= nx; i += 2) {
+        const __m128d pv = _mm_loadu_pd(p + i);
+        const __m128d w = _mm_mul_pd(pv, _mm_loadu_pd(us + i));
+        const __m128d w2 = _mm_mul_pd(w, w);
+        const __m128d r = _mm_div_pd(
+            _mm_and_pd(pv, ab),
+            _mm_add_pd(_mm_and_pd(_mm_loadu_pd(u + i), ab),
+                       _mm_loadu_pd(ui + i)));
+        pn += _mm_cvtsd_f64(w2);
+        pn += _mm_cvtsd_f64(_mm_unpackhi_pd(w2, w2));
+        r2 = _mm_max_pd(r2, r);
+      }
+      _mm_storeu_pd(t, r2);
+      rl = t[0] > t[1] ? t[0] : t[1];
+    }
+#endif
+    for (; i < nx; i++) {
+      double w = p[i] * us[i], r = fabs(p[i]) / (fabs(u[i]) + ui[i]);
       pn += w * w;
       if (!(r <= rl))
         rl = r;
@@ -579,8 +668,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       ncap = 0;
     }
     memcpy(S->xold, u, sizeof(double) * (size_t)nx);
-    for (i = 0; i < nx; i++)
-      u[i] += p[i];
+    vadd(u, p, nx);
     ++*nni;
     S->fact_age++;
     S->fact_dist += rl;

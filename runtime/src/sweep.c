@@ -35,6 +35,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 int mrt_run_push(mrt_run *run, double value, const double *par, int n_param,
                  const mrt_solution *sol, int halvings) {
@@ -96,7 +99,7 @@ static void on_mesh(const mrt_problem *P, const mrt_view *W,
   const int n = a->n_state;
   mrt_solution bb; /* b as the problem sees it (the view's map) */
   const double *bp;
-  int k, p;
+  int k, p, hint = -1;
   if (mrt_solution_same_mesh(a, b)) {
     memcpy(out, b->y, sizeof(double) * (size_t)a->n_total * n);
     return;
@@ -104,8 +107,8 @@ static void on_mesh(const mrt_problem *P, const mrt_view *W,
   bp = mrt_view_sol(W, bpar, b, &bb, work + 2 * n + 2 * a->n_phase);
   for (k = 0; k < a->n_phase; k++)
     for (p = a->off[k]; p < a->off[k + 1]; p++)
-      mrt_solution_eval_tau(P, bp, &bb, k, a->tau[p], out + (size_t)p * n,
-                            work);
+      mrt_solution_eval_tau_at(P, bp, &bb, k, a->tau[p], out + (size_t)p * n,
+                               work, &hint);
 }
 
 /* Scaled max-norm distance between a and b (b taken on a's mesh).  The
@@ -213,7 +216,59 @@ typedef struct sweep_ctx {
    * their counts, -1 none), for the mesh adapted ahead (pre_refine) */
   double *dcur, *dprev;
   int nd_cur, nd_prev, preref;
+  /* their capacities, and pre_refine's predicted defects [cap_pred] */
+  size_t cap_dcur, cap_dprev, cap_pred;
+  double *pred;
 } sweep_ctx;
+
+/* *p at a capacity of at least need doubles (geometric growth, so a
+ * refining sweep reallocates a few times only); 1 on no memory. */
+static int grow_doubles(double **p, size_t *cap, size_t need) {
+  size_t c = *cap + *cap / 2;
+  double *t;
+  if (need <= *cap && *p)
+    return 0;
+  if (c < need)
+    c = need;
+  if (c < 1)
+    c = 1;
+  if (!(t = realloc(*p, sizeof(double) * c)))
+    return 1;
+  *p = t;
+  *cap = c;
+  return 0;
+}
+
+/* g = wv0 c + (p1 ? wv1 p1 : 0) + (p2 ? wv2 p2 : 0) + ws0 t / tp
+ *     + ws1 s1 + ws2 s2, summed left to right (the predictor's
+ * combination, make_guess); in SSE2 pairs, each entry with the same
+ * operations in the same order as the scalar loop. */
+static void guess_comb(double *restrict g, const double *restrict c,
+                       const double *restrict p1, const double *restrict p2,
+                       const double *restrict t, double tp,
+                       const double *restrict s1, const double *restrict s2,
+                       const double *wv, const double *ws, size_t N) {
+  size_t i = 0;
+#if defined(__SSE2__)
+  const __m128d w0 = _mm_set1_pd(wv[0]), w1 = _mm_set1_pd(wv[1]),
+                w2 = _mm_set1_pd(wv[2]), v0 = _mm_set1_pd(ws[0]),
+                v1 = _mm_set1_pd(ws[1]), v2 = _mm_set1_pd(ws[2]),
+                tq = _mm_set1_pd(tp), z = _mm_setzero_pd();
+  for (; i + 2 <= N; i += 2) {
+    __m128d a = _mm_mul_pd(w0, _mm_loadu_pd(c + i));
+    a = _mm_add_pd(a, p1 ? _mm_mul_pd(w1, _mm_loadu_pd(p1 + i)) : z);
+    a = _mm_add_pd(a, p2 ? _mm_mul_pd(w2, _mm_loadu_pd(p2 + i)) : z);
+    a = _mm_add_pd(a, _mm_div_pd(_mm_mul_pd(v0, _mm_loadu_pd(t + i)), tq));
+    a = _mm_add_pd(a, _mm_mul_pd(v1, _mm_loadu_pd(s1 + i)));
+    a = _mm_add_pd(a, _mm_mul_pd(v2, _mm_loadu_pd(s2 + i)));
+    _mm_storeu_pd(g + i, a);
+  }
+#endif
+  for (; i < N; i++)
+    g[i] = wv[0] * c[i] + (p1 ? wv[1] * p1[i] : 0.0) +
+           (p2 ? wv[2] * p2[i] : 0.0) + ws[0] * t[i] / tp + ws[1] * s1[i] +
+           ws[2] * s2[i];
+}
 
 /* Adapt the guess X->g's mesh before its solve when an interval defect
  * of prev and cur (one mesh), extrapolated linearly to v, exceeds
@@ -240,15 +295,14 @@ static int pre_refine(sweep_ctx *X, double v) {
       add++;
   if (!add)
     return 0;
-  pred = malloc(sizeof(double) * (size_t)(N - m));
-  if (!pred)
+  if (grow_doubles(&X->pred, &X->cap_pred, (size_t)(N - m)))
     return -1;
+  pred = X->pred;
   for (p = 0; p < N - m; p++) {
     double d = X->dcur[p] + f * (X->dcur[p] - X->dprev[p]);
     pred[p] = d > rtol ? fmax(d, 1.0001 * X->opt->rtol) : fmax(d, 0.0);
   }
   st = mrt_solver_premesh(X->S, X->pv, &X->g, pred);
-  free(pred);
   return st;
 }
 
@@ -257,13 +311,14 @@ static int keep_defects(sweep_ctx *X) {
   int nint;
   const double *d = mrt_solver_defects(X->S, &nint);
   double *t = X->dprev;
+  size_t c = X->cap_dprev;
   X->dprev = X->dcur;
+  X->cap_dprev = X->cap_dcur;
   X->nd_prev = X->nd_cur;
   X->dcur = t;
-  t = realloc(X->dcur, sizeof(double) * (size_t)(nint > 0 ? nint : 1));
-  if (!t)
+  X->cap_dcur = c;
+  if (grow_doubles(&X->dcur, &X->cap_dcur, (size_t)(nint > 0 ? nint : 1)))
     return 1;
-  X->dcur = t;
   memcpy(X->dcur, d, sizeof(double) * (size_t)nint);
   X->nd_cur = nint;
   return 0;
@@ -357,27 +412,38 @@ static int continuous(sweep_ctx *X, double v, int use_a, int use_b) {
  * smooth and O(step) small; each slope's own discretisation error changes
  * only slowly along the branch, so a change of mesh costs the predictor
  * little.  Uses `shared` [a->n_total]. */
+/* y = x / d entry by entry (in SSE2 pairs: a divpd is two divsd's
+ * results) */
+static void vdiv(double *restrict y, const double *restrict x, double d,
+                 size_t N) {
+  size_t i = 0;
+#if defined(__SSE2__)
+  const __m128d dv = _mm_set1_pd(d);
+  for (; i + 2 <= N; i += 2)
+    _mm_storeu_pd(y + i, _mm_div_pd(_mm_loadu_pd(x + i), dv));
+#endif
+  for (; i < N; i++)
+    y[i] = x[i] / d;
+}
+
 void mrt_slope_on_mesh(const mrt_solution *a, const mrt_solution *b,
                        double bp, const mrt_solution *va, double vp,
                        double *out, unsigned char *shared) {
   const int n = a->n_state;
   const size_t NN = (size_t)a->n_total * n;
-  size_t i;
-  int k, p, j;
+  int k, p, j, hint = -1;
   if (mrt_solution_same_mesh(a, b)) {
-    for (i = 0; i < NN; i++)
-      out[i] = b->y[i] / bp;
+    vdiv(out, b->y, bp, NN);
     return;
   }
   for (k = 0; k < a->n_phase; k++)
     for (p = a->off[k]; p < a->off[k + 1]; p++) {
       double u;
-      int lo = mrt_solution_interval(b, k, a->tau[p], &u);
+      int lo = mrt_solution_interval_at(b, k, a->tau[p], &hint, &u);
       shared[p] = u == 0.0 || u == 1.0;
       if (shared[p]) {
-        const double *bv = b->y + (size_t)(u == 0.0 ? lo : lo + 1) * n;
-        for (j = 0; j < n; j++)
-          out[(size_t)p * n + j] = bv[j] / bp;
+        vdiv(out + (size_t)p * n, b->y + (size_t)(u == 0.0 ? lo : lo + 1) * n,
+             bp, (size_t)n);
       }
     }
   for (k = 0; k < a->n_phase; k++)
@@ -573,11 +639,9 @@ static int make_guess(sweep_ctx *X, double v, int mode) {
                     X->shared);
       mrt_slope_on_mesh(&X->cur, &X->tprev2, X->tpprev2, &X->tcur, X->tpcur, s2,
                     X->shared);
-      for (i = 0; i < NN; i++)
-        X->g.y[i] = wv[0] * X->cur.y[i] + (same ? wv[1] * X->prev.y[i] : 0.0) +
-                    (same2 ? wv[2] * X->prev2.y[i] : 0.0) +
-                    ws[0] * X->tcur.y[i] / X->tpcur + ws[1] * s1[i] +
-                    ws[2] * s2[i];
+      guess_comb(X->g.y, X->cur.y, same ? X->prev.y : NULL,
+                 same2 ? X->prev2.y : NULL, X->tcur.y, X->tpcur, s1, s2, wv,
+                 ws, NN);
       for (i = 0; i < (size_t)nu; i++)
         X->g.unk[i] = wv[0] * X->cur.unk[i] +
                       (same ? wv[1] * X->prev.unk[i] : 0.0) +
@@ -1116,6 +1180,7 @@ done:
   free(X.shared);
   free(X.dcur);
   free(X.dprev);
+  free(X.pred);
   mrt_solver_free(X.S);
   return st;
 }
