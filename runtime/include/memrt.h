@@ -52,9 +52,13 @@ typedef enum mrt_status {
 
 const char *mrt_status_name(int status);
 
-/* Progress of a run: called after every kept step (done = steps kept so
- * far, planned = the sweep's planned count or a continuation's
- * max_points, value = the swept or continued parameter). */
+/* Progress of a run: called as steps are kept (done = steps kept so far,
+ * planned = the sweep's planned count or a continuation's max_points,
+ * value = the swept or continued parameter).  When it is called,
+ * run->steps[0 .. done) are final: a step whose record may still change
+ * (a continuation's extremum that a fold at the same place can replace,
+ * a sweep point whose determinant sign is filled in later) is reported
+ * with a later call, so done may grow by more than one between calls. */
 typedef void (*mrt_progress_fn)(void *data, int done, int planned,
                                 double value);
 

@@ -716,7 +716,7 @@ static void on_stage_progress(void *data, int stage, int done, int planned,
 static void on_progress(void *data, int done, int planned, double value) {
   progress_ctx *pc = data;
   if (pc->h5 && !pc->h5_failed &&
-      mrti_h5_append(pc->h5, pc->run, &pc->wr) != MRT_OK) {
+      mrti_h5_append(pc->h5, pc->run, done, &pc->wr) != MRT_OK) {
     /* A full disk will not get better: stop after this step (the CSV and
      * the table still get what converged). */
     pc->h5_failed = 1;
@@ -802,7 +802,8 @@ static int run(cli *c) {
    * it, never leave it "running". */
   sigsave old;
   signals_on(&old);
-  /* The file is in place, with @status "running", before the solve. */
+  /* The HDF5 stream: its checks now, its file at the first batch or at
+   * the end (h5out.c, docs/output.md). */
   if (h5path && !(pc.h5 = mrti_h5_begin(&r, &c->opt, h5path, &wr))) {
     fprintf(stderr, "%s: %s\n", c->prog, wr.message);
     signals_off(&old);

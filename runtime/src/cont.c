@@ -647,7 +647,12 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
       if (push(&X, &e, kind, kind == MRT_EV_EXTREMUM ? cd[k].which : -1))
         goto nomem;
       npts++;
-      if (progress)
+      /* an extremum is reported with the next point: a fold located
+       * after it at the same place replaces its row (above), and a row
+       * the callback has seen is final (memrt.h; the HDF5 stream never
+       * rewrites one).  Every path after this loop pushes and reports a
+       * point, or ends the run (whose files get every kept step). */
+      if (progress && kind != MRT_EV_EXTREMUM)
         progress(progress_data, run->n_steps, max_points, e.p);
       if (kind == MRT_EV_FOLD) {
         note(&X, "memrt: fold at %s = %.10g (point %d): the branch turns\n",

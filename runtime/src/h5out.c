@@ -1835,14 +1835,17 @@ static int open_hidden(mrti_h5 *s, int k) {
   return rc;
 }
 
-int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
+int mrti_h5_append(mrti_h5 *s, const mrt_run *run, int done,
+                   mrt_report *rep) {
   if (!s || !run)
     return MRT_EIO;
   if (s->w.failed)
     return h5_err(s, rep);
   if (s->defer)
     return MRT_OK; /* the one-shot writer writes in finish */
-  int ns = run->n_steps;
+  /* only the steps the progress callback reported final (memrt.h): a row
+   * once in the file is never rewritten */
+  int ns = done < run->n_steps ? done : run->n_steps;
   int first = s->at_path < 0; /* no file yet: the first batch makes it */
   int k = first ? 0 : 1 - s->at_path; /* the hidden file */
   if (ns <= s->written[k]) {

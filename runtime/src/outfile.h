@@ -66,7 +66,10 @@ typedef struct mrti_h5 mrti_h5;
 void mrti_h5_init(void);
 mrti_h5 *mrti_h5_begin(const mrt_run *proto, const mrt_options *opt,
                        const char *path, mrt_report *rep);
-int mrti_h5_append(mrti_h5 *s, const mrt_run *run, mrt_report *rep);
+/* done: the steps run->steps[0 .. done) the progress callback reported
+ * final; later ones wait (memrt.h). */
+int mrti_h5_append(mrti_h5 *s, const mrt_run *run, int done,
+                   mrt_report *rep);
 /* The time between batches, H5_INTERVAL (0.25 s) unless set: append
  * writes the waiting steps only when `seconds` have passed since the last
  * write.  For tests (tests/cli/h5stream.c): 0 writes at every append, a

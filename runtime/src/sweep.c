@@ -733,7 +733,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   const char *pname = "?";
   double t0 = mrt_now(), ratio_prev = 0.0;
   double r1 = 0.0, v1 = 0.0, r2 = 0.0, v2 = 0.0; /* last two rates, where */
-  int i, st = MRT_OK, steps, n_param;
+  int i, st = MRT_OK, steps, n_param, reported = 0; /* steps reported final */
   char msg[1400];
   memset(run, 0, sizeof *run);
   memset(&X, 0, sizeof X);
@@ -856,6 +856,7 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   mrt_solver_keep_factors(X.S, X.have_tan);
   if ((st = mrt_run_push(run, X.vcur, X.pv, n_param, &X.cur, 0)))
     goto nomem;
+  reported = 1;
   if (progress)
     progress(progress_data, 1, run->planned, X.vcur);
 
@@ -1115,8 +1116,18 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
     }
     if ((st = mrt_run_push(run, T, X.pv, n_param, &X.cur, maxhalv)))
       goto nomem;
-    if (progress)
-      progress(progress_data, i + 1, run->planned, T);
+    if (progress) {
+      /* kept points without a sign yet (the last ones) may still get a
+       * sign or be dropped: reported once final (memrt.h) */
+      int pending = 0;
+      for (int j = 0; j < X.lag; j++)
+        pending += X.skip_idx[j] >= 0;
+      if (run->n_steps - pending > reported) {
+        reported = run->n_steps - pending;
+        progress(progress_data, reported, run->planned,
+                 run->steps[reported - 1].value);
+      }
+    }
   }
   st = MRT_OK;
   memset(&run->rep, 0, sizeof run->rep);

@@ -146,7 +146,7 @@ int main(void) {
     /* a batch of the first 64 steps, the rest in the finish (so the
      * finish's slabs start inside the datasets, not at row 0) */
     mrti_h5_set_interval(h, ns == 64 ? 0.0 : 1e9);
-    CHECK(mrti_h5_append(h, &run, &rep) == MRT_OK);
+    CHECK(mrti_h5_append(h, &run, run.n_steps, &rep) == MRT_OK);
   }
   CHECK(mrti_h5_finish(h, &run, &rep) == MRT_OK);
   CHECK(mrt_write_h5(&run, NULL, "oneshot.h5", &rep) == MRT_OK);

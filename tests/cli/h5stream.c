@@ -217,7 +217,7 @@ static int stream_to(mrt_run *run, int n, const char *path, int every,
   for (int ns = 1; ns <= n; ns++) {
     run->n_steps = ns;
     mrti_h5_set_interval(h, every ? 0.0 : 1e9);
-    bad += mrti_h5_append(h, run, &rep) != MRT_OK;
+    bad += mrti_h5_append(h, run, run->n_steps, &rep) != MRT_OK;
     /* before the first batch: nothing at the path, no temporary */
     if (!every && (access(path, F_OK) == 0 || !no_temps())) {
       fprintf(stderr, "h5stream: a file before the first batch (%d)\n", ns);
@@ -334,7 +334,7 @@ int main(void) {
     run.n_steps = ns;
     int due = b < N_BATCH && ns == batch_end[b];
     mrti_h5_set_interval(h, due ? 0.0 : 1e9);
-    CHECK(mrti_h5_append(h, &run, &rep) == MRT_OK);
+    CHECK(mrti_h5_append(h, &run, run.n_steps, &rep) == MRT_OK);
     if (due) {
       in_file = ns;
       b++;

@@ -21,6 +21,15 @@
  *           point lie on the buckled branch p = 4 K(k)^2,
  *           |u'(0)| = 2 k sqrt(p) (the elastica; K the complete
  *           elliptic integral), to 1e-5, up to p = 15.
+ *   final   the progress callback's contract (memrt.h): when it is called
+ *           with done steps, steps[0..done) are final.  tp_cubic with a
+ *           second output equal to lambda, whose extremum along the branch
+ *           is at each fold: the extremum is located first and then
+ *           replaced by the fold (cont.c), which once happened after the
+ *           extremum's row had been reported (an HDF5 batch there kept
+ *           the extremum's row and lost the fold's).  Every row reported
+ *           must keep its value, event and arclength to the end, every
+ *           kept row must be reported, and both folds must be there.
  */
 #include <gsl/gsl_sf_ellint.h>
 #include <math.h>
@@ -131,6 +140,61 @@ static int test_bratu(void) {
   return bad;
 }
 
+/* tp_cubic with a second output: lambda itself, or lambda -+ 1e-7 c,
+ * whose extremum is 1e-7 |dc/ds| / |d2 lambda/ds2| before or after the
+ * fold along the branch: the same point for cont.c (its rows merge), so
+ * one of the two variants locates the extremum first at each fold */
+static void output_lam(const double *agg, const double *par,
+                       const double *unk, double *out) {
+  tp_cubic.output(agg, par, unk, out);
+  out[1] = par[0];
+}
+static void output_lam_p(const double *agg, const double *par,
+                         const double *unk, double *out) {
+  tp_cubic.output(agg, par, unk, out);
+  out[1] = par[0] + 1e-7 * out[0];
+}
+static void output_lam_m(const double *agg, const double *par,
+                         const double *unk, double *out) {
+  tp_cubic.output(agg, par, unk, out);
+  out[1] = par[0] - 1e-7 * out[0];
+}
+
+static int test_final_one(void (*output)(const double *, const double *,
+                                         const double *, double *)) {
+  mrt_problem P = tp_cubic;
+  static const mrt_output_info outs[2] = {{{"c", "", "y(1)", 10}, -1, -1},
+                                          {{"lam", "", "lambda", 11}, -1, -1}};
+  mrt_options opt;
+  mrt_continuation c = {0, -1.0, 1.0, 0.1, 0.0, 0};
+  mrt_run r;
+  tu_seen z;
+  int bad = 0, st;
+  P.n_output = 2;
+  P.outputs = outs;
+  P.output = output;
+  memset(&z, 0, sizeof z);
+  z.run = &r;
+  mrt_options_default(&opt, &P);
+  opt.rtol = 1e-6;
+  opt.atol = 1e-9;
+  st = mrt_run_continue(&P, &opt, NULL, &c, 0, &r, tu_progress, &z);
+  printf("final: status %d (%s), %d points, %d progress calls, %d "
+         "extrema\n", st, mrt_status_name(st), r.n_steps, z.calls,
+         count_events(&r, MRT_EV_EXTREMUM));
+  print_run(&r);
+  bad += tu_req(st == MRT_OK, "status %d", st);
+  bad += tu_req(count_events(&r, MRT_EV_FOLD) == 2, "two folds");
+  bad += tu_seen_check(&z, 0);
+  mrt_run_free(&r);
+  return bad;
+}
+
+static int test_final(void) {
+  return test_final_one(output_lam) + test_final_one(output_lam_p) +
+         test_final_one(output_lam_m);
+}
+
 static int test_cubic(void) {
   mrt_run r;
   const double lf = 2.0 / (3.0 * sqrt(3.0));
@@ -226,8 +290,11 @@ int main(int argc, char **argv) {
     bad = test_buckle(0);
   else if (!strcmp(mode, "switch"))
     bad = test_buckle(1);
+  else if (!strcmp(mode, "final"))
+    bad = test_final();
   else {
-    fprintf(stderr, "unknown mode '%s' (bratu cubic buckle switch)\n", mode);
+    fprintf(stderr, "unknown mode '%s' (bratu cubic buckle switch final)\n",
+            mode);
     return 2;
   }
   printf("%s: %s\n", mode, bad ? "FAIL" : "ok");

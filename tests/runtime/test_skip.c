@@ -4,6 +4,9 @@
  * docs/runtime.md, Sweeps), and still stops at a branch point exactly as
  * when every point had one.
  *
+ *   (every sweep here also checks the progress callback's contract,
+ *   testutil.h tu_seen: a row reported is final; points kept without a
+ *   sign yet are reported once they have one, at most 2 at the end not)
  *   buckle  u'' + p sin u = 0 along u = 0 (tp_buckle): det J changes sign
  *           at p = pi^2, the branch stays smooth, so points without a
  *           tangent (and without a determinant sign) occur right up to
@@ -55,8 +58,11 @@ static int names_value(const char *msg, double want, double tol) {
   return 0;
 }
 
+/* The sweep, with the progress contract recorded in z (testutil.h): a
+ * point kept without a sign may get one or be dropped later, so it is
+ * reported only then. */
 static int run_sweep(const mrt_problem *P, double from, double to, int steps,
-                     double rtol, mrt_run *run) {
+                     double rtol, mrt_run *run, tu_seen *z) {
   double par[8];
   mrt_options opt;
   mrt_sweep sw = {0, from, to, steps};
@@ -67,10 +73,12 @@ static int run_sweep(const mrt_problem *P, double from, double to, int steps,
   opt.rtol = rtol;
   opt.atol = rtol * 1e-3;
   memset(run, 0, sizeof *run);
-  st = mrt_run_sweep(P, &opt, par, &sw, run, NULL, NULL);
-  printf("%s: sweep %g -> %g in %d steps: %s, %d of %d kept\n  %s\n", P->name,
-         from, to, steps, mrt_status_name(st), run->n_steps, run->planned,
-         run->rep.message);
+  memset(z, 0, sizeof *z);
+  z->run = run;
+  st = mrt_run_sweep(P, &opt, par, &sw, run, tu_progress, z);
+  printf("%s: sweep %g -> %g in %d steps: %s, %d of %d kept, %d reported in "
+         "%d calls\n  %s\n", P->name, from, to, steps, mrt_status_name(st),
+         run->n_steps, run->planned, z->n, z->calls, run->rep.message);
   return st;
 }
 
@@ -78,8 +86,10 @@ static int buckle(int steps) {
   const double pc = TU_PI * TU_PI, h = 10.0 / steps;
   const int below = (int)floor((pc - 5.0) / h) + 1; /* planned values < pi^2 */
   mrt_run run;
+  tu_seen z;
   int bad = 0, i;
-  int st = run_sweep(&tp_buckle, 5.0, 15.0, steps, 1e-3, &run);
+  int st = run_sweep(&tp_buckle, 5.0, 15.0, steps, 1e-3, &run, &z);
+  bad += tu_seen_check(&z, 2);
   bad += tu_req(st == MRT_EFOLD, "status %s, want MRT_EFOLD",
                 mrt_status_name(st));
   bad += tu_req(run.n_steps == below, "%d steps kept, want the %d below pi^2",
@@ -107,7 +117,9 @@ static int bratu(void) {
   mrt_run run;
   int bad = 0, i;
   double worst = 0.0;
-  int st = run_sweep(&tp_bratu, 0.5, 3.4, 29, 1e-6, &run);
+  tu_seen z;
+  int st = run_sweep(&tp_bratu, 0.5, 3.4, 29, 1e-6, &run, &z);
+  bad += tu_seen_check(&z, 2);
   bad += tu_req(st == MRT_OK, "status %s", mrt_status_name(st));
   bad += tu_req(run.n_steps == 30, "%d steps kept, want 30", run.n_steps);
   for (i = 0; i < run.n_steps; i++) {

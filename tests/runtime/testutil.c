@@ -396,3 +396,57 @@ int tu_check_jac(const mrt_problem *P, const double *par_in, int npoints,
     printf("  (no parameter Jacobians: continuation refuses this problem)\n");
   return bad;
 }
+
+/* ------------------------------------------------ the progress contract */
+
+static int row_differs(const tu_seen *z, int i) {
+  const mrt_step *t = &z->run->steps[i];
+  return t->value != z->value[i] || t->event != z->event[i] ||
+         t->arclength != z->s[i] || t->sol.stats.det_sign != z->sign[i];
+}
+
+void tu_progress(void *data, int done, int planned, double value) {
+  tu_seen *z = data;
+  (void)planned, (void)value;
+  z->calls++;
+  if (done < z->n || done > z->run->n_steps) {
+    printf("  progress: done %d after %d, with %d steps kept\n", done, z->n,
+           z->run->n_steps);
+    z->changed++;
+  }
+  for (int i = 0; i < z->n && i < z->run->n_steps; i++)
+    if (row_differs(z, i)) {
+      printf("  progress: row %d changed after it was reported: event %d "
+             "%.12g sign %d -> event %d %.12g sign %d\n", i, z->event[i],
+             z->value[i], z->sign[i], z->run->steps[i].event,
+             z->run->steps[i].value, z->run->steps[i].sol.stats.det_sign);
+      z->changed++;
+    }
+  for (int i = z->n; i < done && i < z->run->n_steps && i < TU_SEEN_MAX; i++) {
+    const mrt_step *t = &z->run->steps[i];
+    z->value[i] = t->value;
+    z->event[i] = t->event;
+    z->s[i] = t->arclength;
+    z->sign[i] = t->sol.stats.det_sign;
+  }
+  if (done > z->n)
+    z->n = done < TU_SEEN_MAX ? done : TU_SEEN_MAX;
+}
+
+int tu_seen_check(const tu_seen *z, int unreported) {
+  int bad = 0;
+  bad += tu_req(z->changed == 0, "%d reported rows changed or calls went back",
+                z->changed);
+  bad += tu_req(z->run->n_steps < TU_SEEN_MAX &&
+                    z->n <= z->run->n_steps &&
+                    z->n >= z->run->n_steps - unreported,
+                "%d rows reported of %d kept (at most %d unreported)", z->n,
+                z->run->n_steps, unreported);
+  for (int i = 0; i < z->n && i < z->run->n_steps; i++)
+    if (row_differs(z, i)) {
+      bad += tu_req(0, "row %d differs from its report in the finished run",
+                    i);
+      break;
+    }
+  return bad;
+}

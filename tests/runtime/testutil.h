@@ -62,4 +62,23 @@ int tu_solve(const mrt_problem *P, const mrt_options *opt, const double *par,
 /* Wall clock seconds (monotonic). */
 double tu_now(void);
 
+/* The progress callback's contract (memrt.h): when it is called with done
+ * steps, run->steps[0 .. done) are final.  tu_progress (the callback,
+ * data a tu_seen with run set) records each newly reported row's value,
+ * event, arclength and determinant sign, and counts in `changed` every
+ * earlier reported row that differs at a later call, and every call whose
+ * done went back.  tu_seen_check then compares the records with the
+ * finished run (every reported row there, unchanged) and returns the
+ * number of failures; `unreported` is how many kept steps at the end may
+ * be unreported (a sweep's last points without a sign). */
+#define TU_SEEN_MAX 512
+typedef struct tu_seen {
+  const mrt_run *run;
+  int n, calls, changed;
+  double value[TU_SEEN_MAX], s[TU_SEEN_MAX];
+  int event[TU_SEEN_MAX], sign[TU_SEEN_MAX];
+} tu_seen;
+void tu_progress(void *data, int done, int planned, double value);
+int tu_seen_check(const tu_seen *z, int unreported);
+
 #endif
