@@ -22,19 +22,12 @@ target_include_directories(memccore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_compile_options(memccore PRIVATE ${MEMC_WARNINGS})
 target_link_libraries(memccore PUBLIC m)
 
-# ---- the link line of a generated program, as C string literals
-find_library(MEMC_KLU_LIBRARY klu)
-set(_libs
-  "$<TARGET_FILE:SUNDIALS::kinsol_shared>"
-  "$<TARGET_FILE:SUNDIALS::sunlinsolklu_shared>"
-  "$<TARGET_FILE:SUNDIALS::sunmatrixsparse_shared>"
-  "$<TARGET_FILE:SUNDIALS::nvecserial_shared>")
-if(MEMC_KLU_LIBRARY)
-  list(APPEND _libs ${MEMC_KLU_LIBRARY})
-endif()
-# HDF5 as libmemrt links it (runtime/CMakeLists.txt: static when possible)
-get_property(_h5libs GLOBAL PROPERTY MEMRT_HDF5_LIBS)
-foreach(_l ${_h5libs} ${GSL_LIBRARIES})
+# ---- the link line of a generated program, as C string literals: the
+# libraries libmemrt links (runtime/CMakeLists.txt: SUNDIALS, KLU, libsz,
+# zlib as static archives when possible, HDF5 already inside libmemrt.a)
+get_property(_rtlibs GLOBAL PROPERTY MEMRT_LINK_LIBS)
+set(_libs)
+foreach(_l ${_rtlibs})
   if(TARGET ${_l})
     list(APPEND _libs "$<TARGET_FILE:${_l}>")
   elseif(IS_ABSOLUTE ${_l} OR _l MATCHES "^-")

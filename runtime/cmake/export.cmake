@@ -5,7 +5,7 @@
 # program) is also the link line of the pkg-config file.
 include(CMakePackageConfigHelpers)
 set(MEMRT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/memrt)
-file(STRINGS ${PROJECT_SOURCE_DIR}/runtime/include/memrt.h _abi
+file(STRINGS ${PROJECT_SOURCE_DIR}/runtime/include/memrt_abi.h _abi
      REGEX "^#define MRT_ABI_VERSION[ \t]+[0-9]+")
 string(REGEX REPLACE ".*MRT_ABI_VERSION[ \t]+([0-9]+).*" "\\1" MEMRT_ABI_VERSION "${_abi}")
 
@@ -20,7 +20,8 @@ install(FILES ${PROJECT_BINARY_DIR}/runtime/memrtConfig.cmake
         DESTINATION ${MEMRT_CMAKE_DIR})
 
 # pkg-config: the libraries as the generated programs link them (absolute
-# paths of the shared SUNDIALS/HDF5/GSL libraries, -lm)
+# paths of the SUNDIALS/KLU/libsz/zlib archives, or of the shared
+# libraries without MEMC_STATIC_DEPS; -lm)
 get_property(_libs GLOBAL PROPERTY MEMC_LINK_LIBS)
 list(JOIN _libs " " MEMRT_PC_LIBS)
 # relocatable: the prefix is found from the .pc file's own place, so
