@@ -95,9 +95,9 @@ list(REMOVE_DUPLICATES MEMRT_HDF5_LIBS)
 # and what HDF5 needs (libsz, zlib, ...).  Static archives when the system
 # ships them and they link (MEMC_STATIC_DEPS, on by default; Debian's
 # libsundials-dev, libsuitesparse-dev, libaec-dev and zlib1g-dev have
-# them): a generated program then loads only libc and libm, and the 12
+# them): a generated program then loads only libc and libm, and the 11
 # other shared libraries are no longer found, mapped and relocated at
-# every start (0.7 ms and 66 page faults of `./pull --help`, 1.5 ms;
+# every start (`./pull --help`: 1.13 -> 0.82 ms, 150 -> 87 page faults;
 # issue 10, docs/performance.md).  glibc's libraries (libm, and libdl and
 # libpthread, empty archives since glibc 2.34) stay as they are.  The
 # sanitizer builds keep the shared libraries by default.  GSL is not
@@ -236,6 +236,8 @@ list(REMOVE_DUPLICATES MEMRT_LINK_LIBS)
 # compiler/ puts the same libraries on a generated program's link line
 # (targets there become their files)
 set_property(GLOBAL PROPERTY MEMRT_LINK_LIBS "${MEMRT_LINK_LIBS}")
+# tests/install checks that programs then load only glibc's libraries
+set_property(GLOBAL PROPERTY MEMRT_STATIC_DEPS ${MEMRT_STATIC_DEPS})
 target_link_libraries(memrt PUBLIC ${MEMRT_LINK_LIBS} m)
 
 # exported for find_package(memrt) (cmake/export.cmake, included from the

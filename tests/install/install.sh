@@ -9,9 +9,14 @@
 # rest radius sqrt(kappa/(4 sigma)) = 7.0710678 nm to 1e-4; the same problem
 # emitted as C (--emit-c) with a main of one's own (shell_main.c) must build
 # against the installed libmemshell with find_package(memshell) and with
-# pkg-config, and give the same radius.
+# pkg-config, and give the same radius.  The installed memc must build an
+# axisymmetric program too (tests/emit/small.mem: L = pi/2 to 1e-8 with
+# either linear solver).  With the 4th argument ON (the build linked
+# SUNDIALS, KLU, libsz and zlib from their static archives,
+# MEMC_STATIC_DEPS) the libmemrt programs, however built, must need no
+# shared library but libc, libm and the dynamic loader.
 set -euo pipefail
-build=$1 src=$2 work=$3
+build=$1 src=$2 work=$3 static=${4:-OFF}
 rm -rf "$work"
 mkdir -p "$work"
 prefix=$work/prefix
@@ -49,6 +54,24 @@ check "$work/linprob_pc" "pkg-config"
 
 # 3. the installed tools
 "$prefix/bin/memplot" --help >/dev/null
+# an axisymmetric program from the installed memc: L = pi/k, k = 2
+"$prefix/bin/memc" "$src/tests/emit/small.mem" -o "$work/small"
+for ls in klu banded; do
+  L=$("$work/small" --quiet --no-h5 --linear-solver $ls --csv - | sed -n 2p | cut -d, -f2)
+  awk -v l="$L" 'BEGIN { d = l / 1.5707963267948966 - 1; if (d < 0) d = -d; exit !(d < 1e-8) }' ||
+    { echo "install.export: small ($ls): L $L, expected pi/2" >&2; exit 1; }
+  echo "install.export: small from the installed memc ($ls): L $L"
+done
+# static SUNDIALS/KLU/szip/zlib: only glibc is loaded at run time
+if [ "$static" = ON ]; then
+  for p in "$work/consumer/linprob" "$work/linprob_pc" "$work/small"; do
+    extra=$(readelf -d "$p" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p' |
+            grep -v -x -E 'libc\.so\.6|libm\.so\.6|ld-linux-x86-64\.so\.2' || true)
+    [ -z "$extra" ] ||
+      { echo "install.export: $p needs shared $extra (MEMC_STATIC_DEPS)" >&2; exit 1; }
+  done
+  echo "install.export: libmemrt programs need only libc and libm"
+fi
 # a shell program from the installed memc (its libmemshell, not the build's)
 "$prefix/bin/memc" "$src/tests/shell/cylinder.mem" -o "$work/cylinder"
 export OMPI_MCA_plm=isolated OMPI_MCA_btl=self,vader OMPI_ALLOW_RUN_AS_ROOT=1 \
