@@ -124,6 +124,29 @@ static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
   return J;
 }
 
+/* May two neighbouring intervals of widths h1, h2 and defects r, r2
+ * merge?  Both must be below rtol and the residual predicted for the
+ * merged one (res ~ h^e, each interval's constant, the larger taken)
+ * below 0.1 rtol, so that it is not refined back. */
+static int merges(double e, double rtol, double r, double r2, double h1,
+                  double h2) {
+  const double lim = 0.1 * rtol, mx = r > r2 ? r : r2, mn = r > r2 ? r2 : r;
+  double c1, c2;
+  if (r > rtol || r2 > rtol)
+    return 0;
+  /* the merged prediction is at least max(r, r2) (the merged interval
+   * is wider than either) and at least min(r, r2) 2^e (it is at least
+   * twice the narrower one); the computed one lies within 1e-14 of the
+   * exact one (five roundings, three pows of < 1 ulp), so where either
+   * bound is 1e-9 above the limit no merge can pass and the three
+   * pows are skipped -- the same decision */
+  if (mx * (1.0 - 1e-9) >= lim || mn * ldexp(1.0, (int)e) * (1.0 - 1e-9) >= lim)
+    return 0;
+  c1 = r / pow(h1, e);
+  c2 = r2 / pow(h2, e);
+  return (c1 > c2 ? c1 : c2) * pow(h1 + h2, e) < lim;
+}
+
 /* What to do with interval p (phase k): -1 merge with p+1, 0 keep, 1 or
  * 2 add that many nodes.  bvp4c's rule: one node where res > rtol, two
  * where res > 100 rtol (`refine` is the threshold for one node, rtol;
@@ -146,29 +169,23 @@ static int interval_action(const mrt_solver *S, int k, int p, int pass,
     }
     return r > 100.0 * rtol ? 2 : 1;
   }
-  if (pass <= 4 && p + 1 < C->off[k + 1] - 1 && S->defect[p + 1 - k] <= rtol &&
-      r <= rtol) {
-    const double e = C->sch->defect_exp, r2 = S->defect[p + 1 - k];
-    const double lim = 0.1 * rtol, mx = r > r2 ? r : r2, mn = r > r2 ? r2 : r;
-    double h1, h2, c1, c2, pred;
-    /* the merged prediction is at least max(r, r2) (the merged interval
-     * is wider than either) and at least min(r, r2) 2^e (it is at least
-     * twice the narrower one); the computed one lies within 1e-14 of the
-     * exact one (five roundings, three pows of < 1 ulp), so where either
-     * bound is 1e-9 above the limit no merge can pass and the three
-     * pows are skipped -- the same decision */
-    if (mx * (1.0 - 1e-9) >= lim ||
-        mn * ldexp(1.0, (int)e) * (1.0 - 1e-9) >= lim)
-      return 0;
-    h1 = C->tau[p + 1] - C->tau[p];
-    h2 = C->tau[p + 2] - C->tau[p + 1];
-    c1 = r / pow(h1, e);
-    c2 = r2 / pow(h2, e);
-    pred = (c1 > c2 ? c1 : c2) * pow(h1 + h2, e);
-    if (pred < lim)
-      return -1;
-  }
+  if (pass <= 4 && p + 1 < C->off[k + 1] - 1 &&
+      merges(C->sch->defect_exp, rtol, r, S->defect[p + 1 - k],
+             C->tau[p + 1] - C->tau[p], C->tau[p + 2] - C->tau[p + 1]))
+    return -1;
   return 0;
+}
+
+int mrt_mesh_merges(const mrt_solver *S, const int *off, const double *tau,
+                    const double *defect) {
+  const mrt_colloc *C = &S->C;
+  int k, p, cnt = 0;
+  for (k = 0; k < C->m; k++)
+    for (p = off[k]; p + 1 < off[k + 1] - 1; p++)
+      if (merges(C->sch->defect_exp, S->opt.rtol, defect[p - k],
+                 defect[p + 1 - k], tau[p + 1] - tau[p], tau[p + 2] - tau[p + 1]))
+        cnt++, p++;
+  return cnt;
 }
 
 /* Node count of the next mesh. */

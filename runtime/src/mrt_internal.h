@@ -394,10 +394,12 @@ const double *mrt_solver_defects(const mrt_solver *S, int *nint);
 /* A sweep's mesh adapted ahead: the mesh pass (refinement and merges, as
  * after Newton's first run) on sol's mesh with the interval defects pred
  * instead of measured ones, sol carried onto the new mesh by the
- * scheme's interpolant at parameters par.  Returns 1 when sol's mesh
- * changed, 0 when not, -1 on no memory. */
+ * scheme's interpolant at parameters par.  With min_drop > 0, the mesh
+ * changes only when the pass removes at least min_drop nodes (a
+ * coarsening worth a mesh change).  Returns 1 when sol's mesh changed, 0
+ * when not, -1 on no memory. */
 int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
-                       const double *pred);
+                       const double *pred, int min_drop);
 /* ---- plan.c -> sweep.c, cont.c: where a run starts ----
  * The plan (plan.c: mrt_run_sweep, mrt_run_continue, the stages) runs a
  * problem's preparation stages and hands the path-following layer its

@@ -580,12 +580,13 @@ const double *mrt_solver_defects(const mrt_solver *S, int *nint) {
 }
 
 int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
-                       const double *pred) {
+                       const double *pred, int min_drop) {
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nu, m = C->m, N = sol->n_total;
   int Nn, k, p;
   double *tau, *t, *y;
-  if (S->opt.fixed_mesh)
+  if (S->opt.fixed_mesh ||
+      (min_drop > 0 && mrt_mesh_merges(S, sol->off, sol->tau, pred) < min_drop))
     return 0;
   if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
     return -1;

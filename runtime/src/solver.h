@@ -123,6 +123,10 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
 int mrt_mesh_grow(mrt_solver *S, int N);
 /* Node count of the next mesh, from the interval defects S->defect. */
 int mrt_mesh_plan(const mrt_solver *S, int pass, double refine);
+/* How many merges the pass would make on the mesh off/tau (S's phases)
+ * with the interval defects defect, where none is above rtol. */
+int mrt_mesh_merges(const mrt_solver *S, const int *off, const double *tau,
+                    const double *defect);
 /* The next mesh into S->offn/tn, x carried onto it into S->xn. */
 void mrt_mesh_build(mrt_solver *S, const double *x, int pass, double refine);
 

@@ -270,40 +270,48 @@ static void guess_comb(double *restrict g, const double *restrict c,
            ws[2] * s2[i];
 }
 
-/* Adapt the guess X->g's mesh before its solve when an interval defect
- * of prev and cur (one mesh), extrapolated linearly to v, exceeds
- * PREREF rtol: the solver's mesh pass on the predicted defects (one node
- * where they exceed rtol, those intervals counted above it; merges by the
- * pass's rule), as the pass after Newton on the old mesh would most
- * likely have done.  That pass still judges the solution, so a wrong
- * prediction costs work, not accuracy.  Returns -1 on no memory, 1 when
- * the mesh changed. */
+/* Adapt the guess X->g's mesh before its solve from the interval
+ * defects of prev and cur (one mesh), extrapolated linearly to v: the
+ * solver's mesh pass on those predictions (mrt_solver_premesh), as the
+ * pass after Newton on the old mesh would most likely have done.
+ *  - Refining ahead: where a prediction exceeds PREREF rtol, one node
+ *    (those intervals counted above rtol), and merges by the pass's rule.
+ *  - Coarsening: where none does, the pass's merges alone (two intervals
+ *    below rtol whose merged defect, ~ h^e, is predicted below 0.1 rtol),
+ *    but only when they remove at least N / COARSEN_MIN of the N nodes
+ *    (and 2): a mesh change costs the next point a fresh Jacobian and its
+ *    tangent, so it is made in one go, not pair by pair.  The solver
+ *    merges only in a pass that refines, so without this a branch would
+ *    keep a mesh finer than it needs for good: the spec's initial mesh,
+ *    or one refined for a part of the branch left behind.
+ * Either way the solve still judges the solution on the new mesh (and
+ * refines it where needed), so a wrong prediction costs work, not
+ * accuracy.  Returns -1 on no memory, 1 when the mesh changed. */
 #define PREREF 0.8
+#define COARSEN_MIN 8
 static int pre_refine(sweep_ctx *X, double v) {
   const int m = X->cur.n_phase, N = X->cur.n_total;
   const double rtol = PREREF * X->opt->rtol;
   double f, *pred;
-  int p, add = 0, st;
+  int p, add = 0, min_drop = 0;
   if (!X->preref || !X->have_prev || X->nd_cur != N - m ||
       X->nd_prev != N - m || X->vcur == X->vprev ||
       !mrt_solution_same_mesh(&X->prev, &X->cur) ||
       !mrt_solution_same_mesh(&X->g, &X->cur))
     return 0;
-  f = (v - X->vcur) / (X->vcur - X->vprev);
-  for (p = 0; p < N - m; p++)
-    if (X->dcur[p] + f * (X->dcur[p] - X->dprev[p]) > rtol)
-      add++;
-  if (!add)
-    return 0;
   if (grow_doubles(&X->pred, &X->cap_pred, (size_t)(N - m)))
     return -1;
   pred = X->pred;
+  f = (v - X->vcur) / (X->vcur - X->vprev);
   for (p = 0; p < N - m; p++) {
     double d = X->dcur[p] + f * (X->dcur[p] - X->dprev[p]);
+    if (d > rtol)
+      add++;
     pred[p] = d > rtol ? fmax(d, 1.0001 * X->opt->rtol) : fmax(d, 0.0);
   }
-  st = mrt_solver_premesh(X->S, X->pv, &X->g, pred);
-  return st;
+  if (!add) /* coarsening only */
+    min_drop = N / COARSEN_MIN > 2 ? N / COARSEN_MIN : 2;
+  return mrt_solver_premesh(X->S, X->pv, &X->g, pred, min_drop);
 }
 
 /* Keep the solver's defects of the new cur (after the shift). */

@@ -121,9 +121,10 @@ foreach(mode random colloc fallback alloc newton)
 endforeach()
 # Points of a sweep without a tangent of their own (sweep.c): the branch
 # point of the buckling problem at every alignment, the Bratu branch; the
-# mesh adapted ahead (mrt_solver_premesh).
+# mesh adapted ahead (mrt_solver_premesh), and coarsened from a mesh finer
+# than the tolerance needs.
 rt_exe(skip)
 target_include_directories(rt_test_skip PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
-foreach(mode buckle bratu premesh)
+foreach(mode buckle bratu premesh coarsen)
   rt_case(skip.${mode} skip runtime ${mode})
 endforeach()

@@ -113,6 +113,22 @@ static int buckle(int steps) {
   return bad;
 }
 
+/* y'(0) of Bratu's lower branch: th by bisection on th = sqrt(2 lam)
+ * cosh(th/4), y'(0) = th tanh(th/4) */
+static double bratu_dy0(double lam) {
+  double a = 0.0, b = 4.798714561, th;
+  int k;
+  for (k = 0; k < 200; k++) {
+    double c = 0.5 * (a + b);
+    if (c - sqrt(2.0 * lam) * cosh(c / 4.0) < 0.0)
+      a = c;
+    else
+      b = c;
+  }
+  th = 0.5 * (a + b);
+  return th * tanh(th / 4.0);
+}
+
 static int bratu(void) {
   mrt_run run;
   int bad = 0, i;
@@ -124,19 +140,7 @@ static int bratu(void) {
   bad += tu_req(run.n_steps == 30, "%d steps kept, want 30", run.n_steps);
   for (i = 0; i < run.n_steps; i++) {
     const mrt_step *s = &run.steps[i];
-    /* the lower branch's theta by bisection on th = sqrt(2 lam) cosh(th/4) */
-    double a = 0.0, b = 4.798714561, lam = s->value, th, want, e;
-    int k;
-    for (k = 0; k < 200; k++) {
-      double c = 0.5 * (a + b);
-      if (c - sqrt(2.0 * lam) * cosh(c / 4.0) < 0.0)
-        a = c;
-      else
-        b = c;
-    }
-    th = 0.5 * (a + b);
-    want = th * tanh(th / 4.0);
-    e = fabs(s->sol.out[0] / want - 1.0);
+    double e = fabs(s->sol.out[0] / bratu_dy0(s->value) - 1.0);
     if (e > worst)
       worst = e;
     bad += tu_req(s->sol.stats.det_sign == 1, "step %d (lambda %g): det %d", i,
@@ -186,7 +190,7 @@ static int premesh(void) {
                 mrt_status_name(st), sol.n_total);
   for (p = 0; p < 10; p++)
     pred[p] = p == 3 ? 2e-8 : 0.5e-8;
-  st = mrt_solver_premesh(S, par, &sol, pred); /* a fixed mesh stays */
+  st = mrt_solver_premesh(S, par, &sol, pred, 0); /* a fixed mesh stays */
   bad += tu_req(st == 0 && sol.n_total == 11,
                 "fixed mesh: premesh returned %d, %d nodes", st, sol.n_total);
   mrt_solver_free(S);
@@ -196,12 +200,45 @@ static int premesh(void) {
     return 1;
   for (p = 0; p < 10; p++)
     pred[p] = 0.5e-8;
-  st = mrt_solver_premesh(S, par, &sol, pred);
+  st = mrt_solver_premesh(S, par, &sol, pred, 0);
   bad += tu_req(st == 0 && sol.n_total == 11,
                 "all below rtol: premesh returned %d, %d nodes", st,
                 sol.n_total);
+  /* coarsening: 0.5 rtol admits no merge, whatever min_drop */
+  st = mrt_solver_premesh(S, par, &sol, pred, 1);
+  bad += tu_req(st == 0 && sol.n_total == 11,
+                "0.5 rtol, min_drop 1: premesh returned %d, %d nodes", st,
+                sol.n_total);
+  /* 1e-4 rtol everywhere: each pair merges (1e-4 x 2^5.5 < 0.1), five
+   * merges; asked for six, the mesh stays */
+  for (p = 0; p < 10; p++)
+    pred[p] = 1e-12;
+  st = mrt_solver_premesh(S, par, &sol, pred, 6);
+  bad += tu_req(st == 0 && sol.n_total == 11,
+                "five merges, min_drop 6: premesh returned %d, %d nodes", st,
+                sol.n_total);
+  {
+    mrt_solution co;
+    memset(&co, 0, sizeof co);
+    if (mrt_solution_copy(&co, &sol))
+      return 1;
+    st = mrt_solver_premesh(S, par, &co, pred, 5);
+    bad += tu_req(st == 1 && co.n_total == 6,
+                  "five merges, min_drop 5: returned %d, %d nodes, want 1, 6",
+                  st, co.n_total);
+    for (p = 0; p < co.n_total && co.n_total == 6; p++) {
+      bad += tu_abs("merged mesh: every other tau", co.tau[p], sol.tau[2 * p],
+                    0.0);
+      bad += tu_abs("merged mesh: y kept", co.y[2 * p], sol.y[4 * p], 0.0);
+      bad += tu_abs("merged mesh: y' kept", co.y[2 * p + 1],
+                    sol.y[4 * p + 1], 0.0);
+    }
+    mrt_solution_free(&co);
+  }
+  for (p = 0; p < 10; p++)
+    pred[p] = 0.5e-8;
   pred[3] = 2e-8;
-  st = mrt_solver_premesh(S, par, &sol, pred);
+  st = mrt_solver_premesh(S, par, &sol, pred, 0);
   printf("premesh: returned %d, %d -> %d nodes\n", st, old.n_total,
          sol.n_total);
   bad += tu_req(st == 1 && sol.n_total == 12, "returned %d, %d nodes, want 1, 12",
@@ -231,6 +268,47 @@ static int premesh(void) {
   return bad;
 }
 
+/* A sweep from a mesh far finer than its tolerance needs: Bratu on 161
+ * uniform nodes, lambda 0.5 -> 3.4 in 29 steps at rtol 1e-6.  The
+ * solver never merges on its own there (it only merges in a pass that
+ * refines, and none is needed), so the mesh would stay at 161 nodes; the
+ * sweep's coarsening must bring it under 60, with every step's residual
+ * within rtol and y'(0) on the closed form within 2e-6 relative
+ * (measured 3e-7 on the coarsened meshes). */
+static int coarsen(void) {
+  mrt_problem P = tp_bratu;
+  mrt_phase_info ph = tp_bratu.phases[0];
+  mrt_run run;
+  tu_seen z;
+  int bad = 0, i, st;
+  double worst = 0.0;
+  ph.nodes = 161;
+  P.phases = &ph;
+  st = run_sweep(&P, 0.5, 3.4, 29, 1e-6, &run, &z);
+  bad += tu_seen_check(&z, 2);
+  bad += tu_req(st == MRT_OK && run.n_steps == 30, "status %s, %d steps",
+                mrt_status_name(st), run.n_steps);
+  for (i = 0; i < run.n_steps; i++) {
+    const mrt_step *s = &run.steps[i];
+    double e = fabs(s->sol.out[0] / bratu_dy0(s->value) - 1.0);
+    if (e > worst)
+      worst = e;
+    bad += tu_req(s->sol.stats.max_residual <= 1e-6,
+                  "step %d: residual %.3g above rtol", i,
+                  s->sol.stats.max_residual);
+  }
+
+  printf("coarsen: %d nodes at the first step, %d at the last; worst rel "
+         "error of y'(0) %.3g\n", run.steps[0].sol.n_total,
+         run.n_steps ? run.steps[run.n_steps - 1].sol.n_total : 0, worst);
+  bad += tu_req(run.n_steps > 0 && run.steps[run.n_steps - 1].sol.n_total < 60,
+                "the mesh was not coarsened: %d nodes at the end",
+                run.n_steps ? run.steps[run.n_steps - 1].sol.n_total : 0);
+  bad += tu_abs("worst rel error of y'(0), coarsened", worst, 0.0, 2e-6);
+  mrt_run_free(&run);
+  return bad;
+}
+
 int main(int argc, char **argv) {
   int bad = 0, steps;
   if (argc == 2 && strcmp(argv[1], "buckle") == 0) {
@@ -240,8 +318,10 @@ int main(int argc, char **argv) {
     bad += bratu();
   } else if (argc == 2 && strcmp(argv[1], "premesh") == 0) {
     bad += premesh();
+  } else if (argc == 2 && strcmp(argv[1], "coarsen") == 0) {
+    bad += coarsen();
   } else {
-    fprintf(stderr, "usage: %s buckle|bratu|premesh\n", argv[0]);
+    fprintf(stderr, "usage: %s buckle|bratu|premesh|coarsen\n", argv[0]);
     return 2;
   }
   printf("%s\n", bad ? "FAIL" : "PASS");
