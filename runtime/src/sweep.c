@@ -16,9 +16,12 @@
  * factorization): their continuity tests are one-sided (the second one's
  * against the tangent two points back, else its own tangent decides),
  * and their determinant signs are computed only when the next known sign
- * differs, to place the change between them.  Where the last two points' interval defects,
- * extrapolated, would exceed 0.8 rtol, the guess gets the mesh pass on
- * those predictions before its solve (pre_refine).  A failed step is
+ * differs, to place the change between them.  Where the last two
+ * points' interval defects, extrapolated, would exceed 0.8 rtol, the
+ * guess gets the mesh pass on those predictions before its solve; where
+ * they would let the pass's merges remove an eighth of the nodes, it
+ * gets those merges (pre_refine: the solver itself merges only in a pass
+ * that refines).  A failed step is
  * halved up to
  * opt->max_halvings times; converged intermediate values only serve as
  * guesses, run->steps holds the planned values.  Natural-parameter
