@@ -714,6 +714,12 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
     }
     if (pt_copy(&a, &b))
       goto nomem;
+    /* a mesh finer than the tolerance needs is coarsened for the next
+     * step (the solver itself merges only in a pass that refines): by
+     * the pass's merges on b's own defects, which are the last pass's
+     * when no event was located in this step; b is kept as solved */
+    if (ncd == 0)
+      mrt_solver_coarsen(X.S, &a.sol, &a.tan, MRT_COARSEN_DROP(a.sol.n_total));
     rescale(&X, &a);
     if ((st = out_slopes(&X, &a, X.ga)))
       goto nomem;

@@ -20,6 +20,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 /* ------------------------------------------------------------------ */
 
@@ -125,14 +126,14 @@ static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
 }
 
 /* May two neighbouring intervals of widths h1, h2 and defects r, r2
- * merge?  Both must be below rtol and the residual predicted for the
- * merged one (res ~ h^e, each interval's constant, the larger taken)
- * below 0.1 rtol, so that it is not refined back. */
-static int merges(double e, double rtol, double r, double r2, double h1,
-                  double h2) {
+ * merge?  Both must be below rtol (and at least floor) and the residual
+ * predicted for the merged one (res ~ h^e, each interval's constant, the
+ * larger taken) below 0.1 rtol, so that it is not refined back. */
+static int merges(double e, double rtol, double floor, double r, double r2,
+                  double h1, double h2) {
   const double lim = 0.1 * rtol, mx = r > r2 ? r : r2, mn = r > r2 ? r2 : r;
   double c1, c2;
-  if (r > rtol || r2 > rtol)
+  if (r > rtol || r2 > rtol || mn < floor)
     return 0;
   /* the merged prediction is at least max(r, r2) (the merged interval
    * is wider than either) and at least min(r, r2) 2^e (it is at least
@@ -170,21 +171,26 @@ static int interval_action(const mrt_solver *S, int k, int p, int pass,
     return r > 100.0 * rtol ? 2 : 1;
   }
   if (pass <= 4 && p + 1 < C->off[k + 1] - 1 &&
-      merges(C->sch->defect_exp, rtol, r, S->defect[p + 1 - k],
+      merges(C->sch->defect_exp, rtol, S->merge_floor, r, S->defect[p + 1 - k],
              C->tau[p + 1] - C->tau[p], C->tau[p + 2] - C->tau[p + 1]))
     return -1;
   return 0;
 }
 
 int mrt_mesh_merges(const mrt_solver *S, const int *off, const double *tau,
-                    const double *defect) {
+                    const double *defect, unsigned char *drop) {
   const mrt_colloc *C = &S->C;
   int k, p, cnt = 0;
+  if (drop)
+    memset(drop, 0, (size_t)off[C->m]);
   for (k = 0; k < C->m; k++)
     for (p = off[k]; p + 1 < off[k + 1] - 1; p++)
-      if (merges(C->sch->defect_exp, S->opt.rtol, defect[p - k],
-                 defect[p + 1 - k], tau[p + 1] - tau[p], tau[p + 2] - tau[p + 1]))
+      if (merges(C->sch->defect_exp, S->opt.rtol, S->merge_floor, defect[p - k],
+                 defect[p + 1 - k], tau[p + 1] - tau[p], tau[p + 2] - tau[p + 1])) {
+        if (drop)
+          drop[p + 1] = 1;
         cnt++, p++;
+      }
   return cnt;
 }
 

@@ -400,6 +400,19 @@ const double *mrt_solver_defects(const mrt_solver *S, int *nint);
  * when not, -1 on no memory. */
 int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
                        const double *pred, int min_drop);
+/* A continuation's point coarsened for its next step: sol and its
+ * tangent tan (on sol's mesh, or NULL) lose the nodes that the mesh
+ * pass's merges remove, judged on the interval defects of the solver's
+ * last mesh pass, which must be of sol's mesh (else nothing happens);
+ * only when at least min_drop (and 1) nodes go.  The kept nodes' values
+ * stay exactly.  Returns 1 when the mesh changed, 0 when not. */
+int mrt_solver_coarsen(mrt_solver *S, mrt_solution *sol, mrt_solution *tan,
+                       int min_drop);
+/* The nodes a coarsening must remove from N to be made (sweep.c and
+ * cont.c): an eighth, and two.  A mesh change costs the next point a
+ * fresh Jacobian (and a sweep's point its own tangent), so a branch's
+ * mesh is coarsened in a few large moves, not pair by pair. */
+#define MRT_COARSEN_DROP(N) ((N) / 8 > 2 ? (N) / 8 : 2)
 /* ---- plan.c -> sweep.c, cont.c: where a run starts ----
  * The plan (plan.c: mrt_run_sweep, mrt_run_continue, the stages) runs a
  * problem's preparation stages and hands the path-following layer its

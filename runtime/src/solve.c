@@ -579,14 +579,15 @@ const double *mrt_solver_defects(const mrt_solver *S, int *nint) {
   return S->defect;
 }
 
-int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
-                       const double *pred, int min_drop) {
+static int premesh(mrt_solver *S, const double *par, mrt_solution *sol,
+                   const double *pred, int min_drop) {
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nu, m = C->m, N = sol->n_total;
   int Nn, k, p;
   double *tau, *t, *y;
   if (S->opt.fixed_mesh ||
-      (min_drop > 0 && mrt_mesh_merges(S, sol->off, sol->tau, pred) < min_drop))
+      (min_drop > 0 &&
+       mrt_mesh_merges(S, sol->off, sol->tau, pred, NULL) < min_drop))
     return 0;
   if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
     return -1;
@@ -623,6 +624,57 @@ int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
   free(sol->tau), free(sol->t), free(sol->y);
   sol->tau = tau, sol->t = t, sol->y = y;
   sol->n_total = Nn;
+  return 1;
+}
+
+int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
+                       const double *pred, int min_drop) {
+  int st;
+  S->merge_floor = min_drop > 0 ? MRT_COARSEN_FLOOR * S->opt.rtol : 0.0;
+  st = premesh(S, par, sol, pred, min_drop);
+  S->merge_floor = 0.0;
+  return st;
+}
+
+/* s without the nodes flagged in drop [s->n_total], in place (the kept
+ * nodes' values exactly as they were; the arrays keep their size). */
+static void drop_nodes(mrt_solution *s, const unsigned char *drop) {
+  const int n = s->n_state, m = s->n_phase;
+  int k, p, q = 0, lo = 0;
+  for (k = 0; k < m; k++) {
+    for (p = lo; p < s->off[k + 1]; p++) {
+      if (drop[p])
+        continue;
+      s->tau[q] = s->tau[p];
+      s->t[q] = s->t[p];
+      memmove(s->y + (size_t)q * n, s->y + (size_t)p * n,
+              sizeof(double) * (size_t)n);
+      q++;
+    }
+    lo = s->off[k + 1];
+    s->off[k + 1] = q;
+  }
+  s->n_total = q;
+}
+
+int mrt_solver_coarsen(mrt_solver *S, mrt_solution *sol, mrt_solution *tan,
+                       int min_drop) {
+  const mrt_colloc *C = &S->C;
+  const int N = sol->n_total;
+  int cnt;
+  if (S->opt.fixed_mesh || C->N != N || C->m != sol->n_phase ||
+      (tan && tan->n_total != N) ||
+      memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) ||
+      memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N))
+    return 0;
+  S->merge_floor = MRT_COARSEN_FLOOR * S->opt.rtol;
+  cnt = mrt_mesh_merges(S, sol->off, sol->tau, S->defect, S->gr);
+  S->merge_floor = 0.0;
+  if (cnt < (min_drop > 1 ? min_drop : 1))
+    return 0;
+  if (tan)
+    drop_nodes(tan, S->gr);
+  drop_nodes(sol, S->gr);
   return 1;
 }
 

@@ -66,6 +66,9 @@ struct mrt_solver {
    * split), for grading at an end where splitting did not reduce the
    * defect as the scheme's order predicts; ends_pass: that pass (0: none) */
   int ends_pass;
+  /* merges need both defects at least this (0 in the solver's own
+   * passes; MRT_COARSEN_FLOOR rtol while coarsening ahead, solve.c) */
+  double merge_floor;
   double *end_d, *end_h; /* [2 m] */
   int *act;              /* [N] mesh.c: each interval's action */
   unsigned char *gr;     /* [N] mesh.c: graded towards its end */
@@ -123,10 +126,18 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
 int mrt_mesh_grow(mrt_solver *S, int N);
 /* Node count of the next mesh, from the interval defects S->defect. */
 int mrt_mesh_plan(const mrt_solver *S, int pass, double refine);
+/* Coarsening ahead (mrt_solver_premesh with min_drop, mrt_solver_coarsen)
+ * merges no interval whose defect is below this fraction of rtol: so far
+ * under the tolerance a defect says nothing about the mesh's resolution
+ * (on a trivial branch, u = 0, it is exactly 0), while the linearization
+ * the continuation's tangents and determinant signs come from still
+ * needs the mesh (its branch point moves with a coarser one). */
+#define MRT_COARSEN_FLOOR 1e-6
 /* How many merges the pass would make on the mesh off/tau (S's phases)
- * with the interval defects defect, where none is above rtol. */
+ * with the interval defects defect, where none is above rtol; with drop
+ * [off[m]], the nodes they remove are flagged 1 there (the others 0). */
 int mrt_mesh_merges(const mrt_solver *S, const int *off, const double *tau,
-                    const double *defect);
+                    const double *defect, unsigned char *drop);
 /* The next mesh into S->offn/tn, x carried onto it into S->xn. */
 void mrt_mesh_build(mrt_solver *S, const double *x, int pass, double refine);
 

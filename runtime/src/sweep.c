@@ -281,9 +281,9 @@ static void guess_comb(double *restrict g, const double *restrict c,
  *    (those intervals counted above rtol), and merges by the pass's rule.
  *  - Coarsening: where none does, the pass's merges alone (two intervals
  *    below rtol whose merged defect, ~ h^e, is predicted below 0.1 rtol),
- *    but only when they remove at least N / COARSEN_MIN of the N nodes
- *    (and 2): a mesh change costs the next point a fresh Jacobian and its
- *    tangent, so it is made in one go, not pair by pair.  The solver
+ *    but only when they remove at least MRT_COARSEN_DROP(N) of the N
+ *    nodes (an eighth, and 2): a mesh change costs the next point a fresh
+ *    Jacobian and its tangent, so it is made in one go.  The solver
  *    merges only in a pass that refines, so without this a branch would
  *    keep a mesh finer than it needs for good: the spec's initial mesh,
  *    or one refined for a part of the branch left behind.
@@ -291,7 +291,6 @@ static void guess_comb(double *restrict g, const double *restrict c,
  * refines it where needed), so a wrong prediction costs work, not
  * accuracy.  Returns -1 on no memory, 1 when the mesh changed. */
 #define PREREF 0.8
-#define COARSEN_MIN 8
 static int pre_refine(sweep_ctx *X, double v) {
   const int m = X->cur.n_phase, N = X->cur.n_total;
   const double rtol = PREREF * X->opt->rtol;
@@ -313,7 +312,7 @@ static int pre_refine(sweep_ctx *X, double v) {
     pred[p] = d > rtol ? fmax(d, 1.0001 * X->opt->rtol) : fmax(d, 0.0);
   }
   if (!add) /* coarsening only */
-    min_drop = N / COARSEN_MIN > 2 ? N / COARSEN_MIN : 2;
+    min_drop = MRT_COARSEN_DROP(N);
   return mrt_solver_premesh(X->S, X->pv, &X->g, pred, min_drop);
 }
 

@@ -30,6 +30,10 @@
  *           the extremum's row and lost the fold's).  Every row reported
  *           must keep its value, event and arclength to the end, every
  *           kept row must be reported, and both folds must be there.
+ *   coarsen Bratu as above at rtol 1e-6 from 161 uniform nodes, far more
+ *           than it needs: the mesh must be coarsened along the branch
+ *           (cont.c, mrt_solver_coarsen) to at most 80 nodes, the fold found
+ *           to 1e-6 and every point on its closed form to 5e-6.
  */
 #include <gsl/gsl_sf_ellint.h>
 #include <math.h>
@@ -279,6 +283,49 @@ static int test_buckle(int sw) {
   return bad;
 }
 
+/* Bratu continued from a mesh far finer than rtol 1e-6 needs (161
+ * uniform nodes; the solver merges only in a pass that refines): cont.c
+ * must coarsen it (the least node count along the branch at most 80, half
+ * the start; measured 63 with lobatto3, whose merged intervals grow by
+ * 2^3.5, and 13 with mirk6, 2^5.5),
+ * still find the one fold at lambda* within 1e-6 relative, and every
+ * point must lie on its branch's closed form within 5e-6 relative
+ * (measured: see the printout). */
+static int test_coarsen(void) {
+  mrt_problem P = tp_bratu;
+  mrt_phase_info ph = tp_bratu.phases[0];
+  mrt_run r;
+  int bad = 0, i, f, least;
+  double worst = 0.0;
+  ph.nodes = 161;
+  P.phases = &ph;
+  int st = run(&P, 1e-6, 1.0, 4.0, 0.25, 0, &r);
+  bad += tu_req(st == MRT_OK, "status %d", st);
+  bad += tu_req(count_events(&r, MRT_EV_FOLD) == 1, "one fold");
+  f = first_event(&r, MRT_EV_FOLD, 0);
+  if (f >= 0)
+    bad += tu_rel("fold lambda*", r.steps[f].value, 3.513830719125, 1e-6);
+  least = r.n_steps ? r.steps[0].sol.n_total : 0;
+  for (i = 0; i < r.n_steps; i++) {
+    const mrt_step *s = &r.steps[i];
+    double th = theta_of(s->value, f >= 0 && i > f), e;
+    if (s->sol.n_total < least)
+      least = s->sol.n_total;
+    if (i == f)
+      continue;
+    e = fabs(s->sol.out[0] / (th * tanh(th / 4)) - 1.0);
+    if (e > worst)
+      worst = e;
+  }
+  printf("coarsen: %d nodes at the start, least %d; worst rel error of "
+         "y'(0) %.3g\n", r.n_steps ? r.steps[0].sol.n_total : 0, least, worst);
+  bad += tu_req(r.n_steps > 0 && r.steps[0].sol.n_total == 161 && least <= 80,
+                "the mesh was not coarsened (least %d nodes)", least);
+  bad += tu_abs("worst rel error of y'(0) on its branch", worst, 0.0, 5e-6);
+  mrt_run_free(&r);
+  return bad;
+}
+
 int main(int argc, char **argv) {
   const char *mode = argc > 1 ? argv[1] : "bratu";
   int bad;
@@ -292,8 +339,11 @@ int main(int argc, char **argv) {
     bad = test_buckle(1);
   else if (!strcmp(mode, "final"))
     bad = test_final();
+  else if (!strcmp(mode, "coarsen"))
+    bad = test_coarsen();
   else {
-    fprintf(stderr, "unknown mode '%s' (bratu cubic buckle switch final)\n",
+    fprintf(stderr,
+            "unknown mode '%s' (bratu cubic buckle switch final coarsen)\n",
             mode);
     return 2;
   }
