@@ -215,7 +215,6 @@ int mrt_mesh_plan(const mrt_solver *S, int pass, double refine) {
 void mrt_mesh_build(mrt_solver *S, const double *x, int pass,
                        double refine) {
   mrt_colloc *C = &S->C;
-  const int n = C->n, nu = C->nux;
   int k, p, q = 0, j, g, s;
   /* the actions read the last pass's end records: decide all first */
   int *act = S->act;
@@ -264,9 +263,75 @@ void mrt_mesh_build(mrt_solver *S, const double *x, int pass,
     S->tn[q - 1] = 1.0;
     S->offn[k + 1] = q;
   }
+  mrt_mesh_carry(S, x);
+}
+
+void mrt_mesh_carry(mrt_solver *S, const double *x) {
+  mrt_colloc *C = &S->C;
+  const int n = C->n, nu = C->nux, q = S->offn[C->m];
+  int k, p, j;
   for (k = 0; k < C->m; k++)
     for (p = S->offn[k]; p < S->offn[k + 1]; p++)
       mrt_colloc_interp(C, x, k, S->tn[p], S->xn + (size_t)p * n);
   for (j = 0; j < nu; j++)
     S->xn[(size_t)q * n + j] = x[(size_t)C->N * n + j];
+}
+
+/* How many intervals of the new mesh old interval i is worth (its share
+ * of the equidistributed mesh): (d / target)^(1/e), from res ~ h^e; at
+ * least EQUI_WMIN (no new interval wider than about four old ones: the
+ * model is asymptotic); 1 where the defect is below merge_floor (it says
+ * nothing about the resolution) and for a phase's end intervals (a
+ * singular end's defect does not fall as h^e). */
+#define EQUI_WMIN 0.25
+static double equi_weight(const mrt_solver *S, double d, double target,
+                          int end) {
+  double w;
+  if (end || d < S->merge_floor)
+    return 1.0;
+  w = pow(d / target, 1.0 / S->C.sch->defect_exp);
+  return w > EQUI_WMIN ? w : EQUI_WMIN;
+}
+
+int mrt_mesh_equi(mrt_solver *S, const int *off, const double *tau,
+                  const double *defect, double target, int fill) {
+  const int m = S->C.m;
+  int k, p, q = 0, total = 0;
+  for (k = 0; k < m; k++) {
+    const int a = off[k], b = off[k + 1] - 1; /* the phase's first, last node */
+    double W = 0.0, cum = 0.0, next;
+    int nk, i;
+    for (p = a; p < b; p++)
+      W += equi_weight(S, defect[p - k], target, p == a || p == b - 1);
+    nk = (int)ceil(W - 1e-9);
+    if (nk < 1)
+      nk = 1;
+    total += nk + 1;
+    if (!fill)
+      continue;
+    /* nodes where the cumulative weight, linear within each old
+     * interval, reaches i W / nk */
+    S->tn[q++] = 0.0;
+    i = 1;
+    next = W / nk;
+    for (p = a; p < b && i < nk; p++) {
+      const double w = equi_weight(S, defect[p - k], target, p == a || p == b - 1);
+      while (i < nk && next <= cum + w) {
+        double f = (next - cum) / w;
+        S->tn[q++] = tau[p] + f * (tau[p + 1] - tau[p]);
+        i++;
+        next = W * i / nk;
+      }
+      cum += w;
+    }
+    while (i < nk) { /* roundoff at the end: the rest before 1 */
+      S->tn[q] = 0.5 * (S->tn[q - 1] + 1.0);
+      q++, i++;
+    }
+    S->tn[q++] = 1.0;
+    S->offn[k + 1] = q;
+  }
+  if (fill)
+    S->offn[0] = 0;
+  return total;
 }

@@ -585,9 +585,10 @@ static int premesh(mrt_solver *S, const double *par, mrt_solution *sol,
   const int n = C->n, nu = C->nu, m = C->m, N = sol->n_total;
   int Nn, k, p;
   double *tau, *t, *y;
+  const double target = MRT_COARSEN_TARGET * S->opt.rtol;
   if (S->opt.fixed_mesh ||
       (min_drop > 0 &&
-       mrt_mesh_merges(S, sol->off, sol->tau, pred, NULL) < min_drop))
+       N - mrt_mesh_equi(S, sol->off, sol->tau, pred, target, 0) < min_drop))
     return 0;
   if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
     return -1;
@@ -597,14 +598,19 @@ static int premesh(mrt_solver *S, const double *par, mrt_solution *sol,
     memcpy(S->xw + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
   memcpy(S->defect, pred, sizeof(double) * (size_t)(N - m));
   S->ends_pass = 0;
-  Nn = mrt_mesh_plan(S, 1, S->opt.rtol);
+  Nn = min_drop > 0 ? mrt_mesh_equi(S, sol->off, sol->tau, S->defect, target, 0)
+                   : mrt_mesh_plan(S, 1, S->opt.rtol);
   if (Nn > S->opt.max_nodes || mrt_mesh_grow(S, Nn))
     return 0;
   C->bad.kind = 0;
   S->xlast_ok = 0;
   if (mrt_colloc_nodes(C, S->xw, 0))
     return 0;
-  mrt_mesh_build(S, S->xw, 1, S->opt.rtol);
+  if (min_drop > 0) {
+    mrt_mesh_equi(S, sol->off, sol->tau, S->defect, target, 1);
+    mrt_mesh_carry(S, S->xw);
+  } else
+    mrt_mesh_build(S, S->xw, 1, S->opt.rtol);
   if (Nn == N && memcmp(S->tn, sol->tau, sizeof(double) * (size_t)N) == 0)
     return 0;
   tau = malloc(sizeof(double) * (size_t)Nn);

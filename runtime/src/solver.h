@@ -133,11 +133,28 @@ int mrt_mesh_plan(const mrt_solver *S, int pass, double refine);
  * the continuation's tangents and determinant signs come from still
  * needs the mesh (its branch point moves with a coarser one). */
 #define MRT_COARSEN_FLOOR 1e-6
+/* A sweep's coarsened mesh is equidistributed for this defect (times
+ * rtol), the bound the pass's merges keep to (mesh.c, merges): 0.1 rtol
+ * leaves a branch room for its defects to grow eightfold before the mesh
+ * is refined again.  Measured (docs/performance.md): 0.1 and 0.12 keep
+ * the key errors as they were; 0.15-0.25 save more on ./pull (up to 13%)
+ * for a force error up to 9.5e-6 instead of 5.1e-6. */
+#define MRT_COARSEN_TARGET 0.1
 /* How many merges the pass would make on the mesh off/tau (S's phases)
  * with the interval defects defect, where none is above rtol; with drop
  * [off[m]], the nodes they remove are flagged 1 there (the others 0). */
 int mrt_mesh_merges(const mrt_solver *S, const int *off, const double *tau,
                     const double *defect, unsigned char *drop);
+/* The equidistributing mesh of coarsening ahead: each phase's intervals
+ * chosen so that every one's defect, by res ~ h^e from the old mesh
+ * off/tau and its interval defects, is about target (see equi_weight in
+ * mesh.c for the limits).  Returns its node count; with fill, writes it
+ * into S->offn/tn (capacity for that count). */
+int mrt_mesh_equi(mrt_solver *S, const int *off, const double *tau,
+                  const double *defect, double target, int fill);
+/* x (on S->C's mesh) carried onto S->offn/tn by the interpolant into
+ * S->xn. */
+void mrt_mesh_carry(mrt_solver *S, const double *x);
 /* The next mesh into S->offn/tn, x carried onto it into S->xn. */
 void mrt_mesh_build(mrt_solver *S, const double *x, int pass, double refine);
 

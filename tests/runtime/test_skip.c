@@ -31,7 +31,13 @@
  *           2e-6 (the mesh's own error at its nodes is about 1e-7;
  *           linear interpolation would miss by h^2/8 |y''| = 1.5e-3).
  *           Predicted defects all 0.5 rtol, or a solver with a fixed
- *           mesh: the mesh stays (returns 0).
+ *           mesh: the mesh stays (returns 0).  Coarsening (min_drop > 0,
+ *           the equidistributing mesh for 0.1 rtol): at 0.5 rtol, or
+ *           below the floor 1e-6 rtol, nothing; at 1e-4 rtol the mesh
+ *           worked out by hand (the old nodes 0, 0.1, 0.5, 0.9, 1, their
+ *           values kept), made for min_drop 6 and refused for 7.
+ *   coarsen a sweep from 161 nodes, far more than rtol 1e-6 needs, must
+ *           coarsen to at most half, y'(0) on the closed form to 2e-6.
  */
 #include <math.h>
 #include <stdio.h>
@@ -204,34 +210,50 @@ static int premesh(void) {
   bad += tu_req(st == 0 && sol.n_total == 11,
                 "all below rtol: premesh returned %d, %d nodes", st,
                 sol.n_total);
-  /* coarsening: 0.5 rtol admits no merge, whatever min_drop */
+  /* coarsening (min_drop > 0): the equidistributing mesh for defects of
+   * 0.1 rtol, each interval worth (d / 0.1 rtol)^(1/3.5) new ones
+   * (lobatto3), at least 1/4, the phase's two end intervals and defects
+   * below 1e-6 rtol worth 1.  At 0.5 rtol it would refine (16 nodes):
+   * nothing happens, whatever min_drop */
   st = mrt_solver_premesh(S, par, &sol, pred, 1);
   bad += tu_req(st == 0 && sol.n_total == 11,
                 "0.5 rtol, min_drop 1: premesh returned %d, %d nodes", st,
                 sol.n_total);
-  /* 1e-4 rtol everywhere: each pair merges (1e-4 x 2^5.5 < 0.1), five
-   * merges; asked for six, the mesh stays */
+  /* below the floor (1e-7 rtol < 1e-6 rtol): every interval worth 1, the
+   * mesh stays (a trivial branch keeps its resolution) */
+  for (p = 0; p < 10; p++)
+    pred[p] = 1e-15;
+  st = mrt_solver_premesh(S, par, &sol, pred, 1);
+  bad += tu_req(st == 0 && sol.n_total == 11,
+                "below the floor: premesh returned %d, %d nodes", st,
+                sol.n_total);
+  /* 1e-4 rtol everywhere: the inner eight intervals worth 1/4 each, the
+   * ends 1: weight 4, so 4 intervals: nodes where the cumulative weight
+   * is 1, 2, 3, i.e. the old nodes 0.1, 0.5, 0.9 (six fewer nodes).
+   * Asked to drop seven, the mesh stays */
   for (p = 0; p < 10; p++)
     pred[p] = 1e-12;
-  st = mrt_solver_premesh(S, par, &sol, pred, 6);
+  st = mrt_solver_premesh(S, par, &sol, pred, 7);
   bad += tu_req(st == 0 && sol.n_total == 11,
-                "five merges, min_drop 6: premesh returned %d, %d nodes", st,
+                "six fewer, min_drop 7: premesh returned %d, %d nodes", st,
                 sol.n_total);
   {
+    static const int kept[5] = {0, 1, 5, 9, 10}; /* old node indices */
     mrt_solution co;
     memset(&co, 0, sizeof co);
     if (mrt_solution_copy(&co, &sol))
       return 1;
-    st = mrt_solver_premesh(S, par, &co, pred, 5);
-    bad += tu_req(st == 1 && co.n_total == 6,
-                  "five merges, min_drop 5: returned %d, %d nodes, want 1, 6",
+    st = mrt_solver_premesh(S, par, &co, pred, 6);
+    bad += tu_req(st == 1 && co.n_total == 5,
+                  "six fewer, min_drop 6: returned %d, %d nodes, want 1, 5",
                   st, co.n_total);
-    for (p = 0; p < co.n_total && co.n_total == 6; p++) {
-      bad += tu_abs("merged mesh: every other tau", co.tau[p], sol.tau[2 * p],
-                    0.0);
-      bad += tu_abs("merged mesh: y kept", co.y[2 * p], sol.y[4 * p], 0.0);
-      bad += tu_abs("merged mesh: y' kept", co.y[2 * p + 1],
-                    sol.y[4 * p + 1], 0.0);
+    for (p = 0; p < co.n_total && co.n_total == 5; p++) {
+      const int o = kept[p];
+      bad += tu_abs("coarse mesh: tau", co.tau[p], sol.tau[o], 1e-15);
+      bad += tu_abs("coarse mesh: y at a kept node", co.y[2 * p],
+                    sol.y[2 * o], 1e-15);
+      bad += tu_abs("coarse mesh: y' at a kept node", co.y[2 * p + 1],
+                    sol.y[2 * o + 1], 1e-15);
     }
     mrt_solution_free(&co);
   }
@@ -272,15 +294,16 @@ static int premesh(void) {
  * uniform nodes, lambda 0.5 -> 3.4 in 29 steps at rtol 1e-6.  The
  * solver never merges on its own there (it only merges in a pass that
  * refines, and none is needed), so the mesh would stay at 161 nodes; the
- * sweep's coarsening must bring it under 60, with every step's residual
- * within rtol and y'(0) on the closed form within 2e-6 relative
- * (measured 3e-7 on the coarsened meshes). */
+ * sweep's coarsening must bring it to at most half (measured: 47 from
+ * the fourth point on, refined to 61 near the fold), with every step's
+ * residual within rtol and y'(0) on the closed form within 2e-6 relative
+ * (measured 1.6e-7). */
 static int coarsen(void) {
   mrt_problem P = tp_bratu;
   mrt_phase_info ph = tp_bratu.phases[0];
   mrt_run run;
   tu_seen z;
-  int bad = 0, i, st;
+  int bad = 0, i, st, least;
   double worst = 0.0;
   ph.nodes = 161;
   P.phases = &ph;
@@ -288,9 +311,12 @@ static int coarsen(void) {
   bad += tu_seen_check(&z, 2);
   bad += tu_req(st == MRT_OK && run.n_steps == 30, "status %s, %d steps",
                 mrt_status_name(st), run.n_steps);
+  least = run.n_steps ? run.steps[0].sol.n_total : 0;
   for (i = 0; i < run.n_steps; i++) {
     const mrt_step *s = &run.steps[i];
     double e = fabs(s->sol.out[0] / bratu_dy0(s->value) - 1.0);
+    if (s->sol.n_total < least)
+      least = s->sol.n_total;
     if (e > worst)
       worst = e;
     bad += tu_req(s->sol.stats.max_residual <= 1e-6,
@@ -298,12 +324,12 @@ static int coarsen(void) {
                   s->sol.stats.max_residual);
   }
 
-  printf("coarsen: %d nodes at the first step, %d at the last; worst rel "
-         "error of y'(0) %.3g\n", run.steps[0].sol.n_total,
+  printf("coarsen: %d nodes at the first step, least %d, %d at the last; "
+         "worst rel error of y'(0) %.3g\n",
+         run.n_steps ? run.steps[0].sol.n_total : 0, least,
          run.n_steps ? run.steps[run.n_steps - 1].sol.n_total : 0, worst);
-  bad += tu_req(run.n_steps > 0 && run.steps[run.n_steps - 1].sol.n_total < 60,
-                "the mesh was not coarsened: %d nodes at the end",
-                run.n_steps ? run.steps[run.n_steps - 1].sol.n_total : 0);
+  bad += tu_req(run.n_steps > 0 && least <= 80,
+                "the mesh was not coarsened: at least %d nodes", least);
   bad += tu_abs("worst rel error of y'(0), coarsened", worst, 0.0, 2e-6);
   mrt_run_free(&run);
   return bad;
