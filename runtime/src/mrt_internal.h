@@ -394,9 +394,9 @@ const double *mrt_solver_defects(const mrt_solver *S, int *nint);
 /* A sweep's mesh adapted ahead: the mesh pass (refinement and merges, as
  * after Newton's first run) on sol's mesh with the interval defects pred
  * instead of measured ones, sol carried onto the new mesh by the
- * scheme's interpolant at parameters par.  With min_drop > 0, the mesh
- * changes only when the pass removes at least min_drop nodes (a
- * coarsening worth a mesh change).  Returns 1 when sol's mesh changed, 0
+ * scheme's interpolant at parameters par.  With min_drop > 0, instead
+ * a coarsening: the mesh equidistributed for 0.1 rtol by pred
+ * (mrt_mesh_equi), made only when it has at least min_drop fewer nodes.  Returns 1 when sol's mesh changed, 0
  * when not, -1 on no memory. */
 int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
                        const double *pred, int min_drop);

@@ -19,9 +19,9 @@
  * differs, to place the change between them.  Where the last two
  * points' interval defects, extrapolated, would exceed 0.8 rtol, the
  * guess gets the mesh pass on those predictions before its solve; where
- * they would let the pass's merges remove an eighth of the nodes, it
- * gets those merges (pre_refine: the solver itself merges only in a pass
- * that refines).  A failed step is
+ * the mesh equidistributed for 0.1 rtol by them has an eighth fewer
+ * nodes, it gets that mesh (pre_refine: the solver itself merges only in
+ * a pass that refines).  A failed step is
  * halved up to
  * opt->max_halvings times; converged intermediate values only serve as
  * guesses, run->steps holds the planned values.  Natural-parameter
@@ -279,14 +279,14 @@ static void guess_comb(double *restrict g, const double *restrict c,
  * pass after Newton on the old mesh would most likely have done.
  *  - Refining ahead: where a prediction exceeds PREREF rtol, one node
  *    (those intervals counted above rtol), and merges by the pass's rule.
- *  - Coarsening: where none does, the pass's merges alone (two intervals
- *    below rtol whose merged defect, ~ h^e, is predicted below 0.1 rtol),
- *    but only when they remove at least MRT_COARSEN_DROP(N) of the N
- *    nodes (an eighth, and 2): a mesh change costs the next point a fresh
- *    Jacobian and its tangent, so it is made in one go.  The solver
- *    merges only in a pass that refines, so without this a branch would
- *    keep a mesh finer than it needs for good: the spec's initial mesh,
- *    or one refined for a part of the branch left behind.
+ *  - Coarsening: where none does, the equidistributing mesh for defects
+ *    of 0.1 rtol (mrt_mesh_equi, docs/runtime.md), but only when it has
+ *    at least MRT_COARSEN_DROP(N) fewer of the N nodes (an eighth, and
+ *    2): a mesh change costs the next point a fresh Jacobian and its
+ *    tangent, so it is made in a few large moves.  The solver merges
+ *    only in a pass that refines, so without this a branch would keep a
+ *    mesh finer than it needs for good: the spec's initial mesh, or one
+ *    refined for a part of the branch left behind.
  * Either way the solve still judges the solution on the new mesh (and
  * refines it where needed), so a wrong prediction costs work, not
  * accuracy.  Returns -1 on no memory, 1 when the mesh changed. */
