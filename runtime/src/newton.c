@@ -589,7 +589,7 @@ static double scaled_max(const double *f, const double *fs, int nx) {
  * a row fail.  Returns a KINSOL flag; *nni counts the steps. */
 #define CHORD_RATE 0.2
 static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
-                        double rate, long *nni) {
+                        double rate, int have_f0, long *nni) {
   mrt_colloc *C = &S->C;
   const int nx = C->NX;
   double *u = NV_DATA_S(S->x), *f = S->res, *b = NV_DATA_S(S->tv);
@@ -599,7 +599,8 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
   double fn, fnew;
   int it, i, fresh = 0, ncap = 0;
   *nni = 0;
-  if (res_at(S, u, f) || !S->xlast_ok)
+  /* have_f0: f already holds the residual at u (mrt_newton_run's) */
+  if (!have_f0 && (res_at(S, u, f) || !S->xlast_ok))
     return KIN_SYSFUNC_FAIL;
   fn = scaled_max(f, fs, nx);
   if (fn <= 0.01 * ftol)
@@ -707,7 +708,7 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
   mrt_colloc *C = &S->C;
   long nni = 0;
   double fnorm = 0.0, mxstep, chord_rate, ftol = 1e-3 * S->opt.rtol;
-  int flag = KIN_SUCCESS, st, row, attempt;
+  int flag = KIN_SUCCESS, st, row, attempt, have_f0;
   if (ftol > 1e-6)
     ftol = 1e-6;
   st = mrt_newton_setup(S);
@@ -716,10 +717,29 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     mrt_report_set(rep, st, "out of memory setting up Newton");
     return st;
   }
+  /* The residual at the guess: it leaves the node data at x that
+   * set_scales reads, and the full steps start from it (have_f0), so the
+   * guess's node rhs is evaluated once, not twice (a node pass and then
+   * the first residual, ~2% of a sweep).  Only when it fails are the
+   * nodes evaluated alone: a non-finite node value is the guess's fault
+   * (reported as such); one inside an interval is left to Newton's
+   * attempts below, as before. */
   C->bad.kind = 0;
-  if (mrt_colloc_nodes(C, x, 0)) {
-    mrt_newton_report_bad(S, rep, " (in the initial guess)");
-    return MRT_ENAN;
+  have_f0 = 0;
+  if (all_finite(x, C->NX)) {
+    S->cnt_res++;
+    if (mrt_colloc_residual(C, x, S->res) == 0) {
+      memcpy(S->xlast, x, sizeof(double) * (size_t)C->NX);
+      S->xlast_ok = 1;
+      have_f0 = 1;
+    }
+  }
+  if (!have_f0) {
+    C->bad.kind = 0;
+    if (mrt_colloc_nodes(C, x, 0)) {
+      mrt_newton_report_bad(S, rep, " (in the initial guess)");
+      return MRT_ENAN;
+    }
   }
   set_scales(S, x);
   memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
@@ -736,7 +756,16 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
    * even for tiny step fractions.  When full steps fail, start over from
    * the guess with KINSOL's line search. */
   {
-    double u0 = N_VWL2Norm(S->x, S->us) / sqrt((double)C->NX);
+    /* N_VWL2Norm(S->x, S->us), its loop (the same double) without the
+     * call's cost (~20 instructions an entry) */
+    const double *xv = NV_DATA_S(S->x), *wv = NV_DATA_S(S->us);
+    double sum = 0.0, u0;
+    int i;
+    for (i = 0; i < C->NX; i++) {
+      const double pr = xv[i] * wv[i];
+      sum += pr * pr;
+    }
+    u0 = (sum <= 0.0 ? 0.0 : sqrt(sum)) / sqrt((double)C->NX);
     mxstep = 1e6 * sqrt((double)C->NX) * (u0 > 1.0 ? u0 : 1.0);
     KINSetMaxNewtonStep(S->kmem, mxstep);
   }
@@ -753,14 +782,14 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
     S->jac_failed = 0;
     S->nonfinite_iterate = 0;
-    S->xlast_ok = 0;
+    S->xlast_ok = attempt == 0 && have_f0; /* the guess's residual */
     S->kin_msg[0] = 0;
     C->bad.kind = 0;
     if (attempt == 0) {
       /* full steps, the Jacobian kept while it contracts */
       if (maxit > 15)
         maxit = 15;
-      flag = chord_newton(S, maxit, ftol, mxstep, chord_rate, &it);
+      flag = chord_newton(S, maxit, ftol, mxstep, chord_rate, have_f0, &it);
       fnorm = 0.0;
     } else {
       /* exact Newton with KINSOL's line search */
