@@ -1219,8 +1219,8 @@ static int mirk6_slopes(const mrt_ival *iv, double *Y,
     /* with a slope cache, the rhs goes straight into its slot */
     if (iv->sl)
       C->f = iv->sl + (size_t)q * n;
-    bad = mrt_colloc_point(C, iv->phase, iv->tau_a + mk_pq[q].s * iv->h,
-                           Y + (size_t)q * n, F + (size_t)q * n, NULL, NULL);
+    bad = point_f(C, iv->phase, iv->tau_a + mk_pq[q].s * iv->h,
+                  Y + (size_t)q * n, F + (size_t)q * n);
     C->f = f0;
     if (bad)
       return 1;
@@ -1254,8 +1254,8 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
     return 1;
   mk_ext(n, iv->h, iv->ya, iv->yb, Fs, 4, mk_pg, S, dS);
   for (q = 0; q < 4; q++)
-    if (mrt_colloc_point(C, iv->phase, iv->tau_a + mk_gx[q] * iv->h,
-                         S + (size_t)q * n, Fq + (size_t)q * n, NULL, NULL))
+    if (point_f(C, iv->phase, iv->tau_a + mk_gx[q] * iv->h,
+                S + (size_t)q * n, Fq + (size_t)q * n))
       return 1;
   for (j = 0; j < n; j++) {
     /* max |F / len| as (max |F|) / |len|: a correctly rounded division
