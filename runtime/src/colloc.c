@@ -1047,21 +1047,34 @@ static int mirk6_interval(const mrt_ival *iv, double *phi, double *out) {
  * the stages' slopes (O(h^4)) S is O(h^5); one sweep that takes the
  * slopes at S(1/4), S(1/2), S(3/4) instead makes S O(h^6) and its
  * residual S' - F(S) O(h^5). */
-static const double mk_w[5] = {7.0 / 90.0, 16.0 / 45.0, 2.0 / 15.0,
-                               16.0 / 45.0, 7.0 / 90.0};
+/* I_i(1) = w_i = 7/90, 16/45, 2/15, 16/45, 7/90 (MK_W0..2 below) */
 
 /* The extension's weights at one point s: I_i(s), L_i(s) = I_i'(s) and
  * the blend bw = 3s^2 - 2s^3 and its derivative dbw, each twice (one per
  * lane of mk_ext_w's pairs: a 16-byte load instead of a load and a
  * broadcast). */
+/* Stored combined with the blend (2026-12-20): delta = yb - ya - h sum_i
+ * w_i F_i, so with d = yb - ya
+ *   S  = ya + bw d + h sum_i (I_i - bw w_i) F_i,
+ *   S' = dbw d / h + sum_i (L_i - dbw w_i) F_i:
+ * A_i = I_i - bw w_i and B_i = L_i - dbw w_i are constants (folded by the
+ * compiler from the tables below), and delta's own sum goes (a fifth
+ * fewer operations per point, the same polynomial up to roundoff). */
 typedef struct mk_pt {
-  double s, I[5][2], L[5][2], bw[2], dbw[2];
+  double s, A[5][2], B[5][2], bw[2], dbw[2];
 } mk_pt;
 #define MK_D2(x) {x, x}
+#define MK_W0 (7.0 / 90.0)
+#define MK_W1 (16.0 / 45.0)
+#define MK_W2 (2.0 / 15.0)
 #define MK_PT(s, i0, i1, i2, i3, i4, l0, l1, l2, l3, l4, bw, dbw)            \
   {s,                                                                        \
-   {MK_D2(i0), MK_D2(i1), MK_D2(i2), MK_D2(i3), MK_D2(i4)},                  \
-   {MK_D2(l0), MK_D2(l1), MK_D2(l2), MK_D2(l3), MK_D2(l4)},                  \
+   {MK_D2((i0) - (bw) * MK_W0), MK_D2((i1) - (bw) * MK_W1),                  \
+    MK_D2((i2) - (bw) * MK_W2), MK_D2((i3) - (bw) * MK_W1),                  \
+    MK_D2((i4) - (bw) * MK_W0)},                                             \
+   {MK_D2((l0) - (dbw) * MK_W0), MK_D2((l1) - (dbw) * MK_W1),                \
+    MK_D2((l2) - (dbw) * MK_W2), MK_D2((l3) - (dbw) * MK_W1),                \
+    MK_D2((l4) - (dbw) * MK_W0)},                                            \
    MK_D2(bw),                                                                \
    MK_D2(dbw)}
 
@@ -1127,42 +1140,35 @@ MK_INLINE void mk_ext_w(int w, int j, int n, double h,
                         const double *restrict F4, int np,
                         const mk_pt *restrict pt, double *restrict y,
                         double *restrict dy) {
-  double f0[2], f1[2], f2[2], f3[2], f4[2], delta[2];
+  double f0[2], f1[2], f2[2], f3[2], f4[2], d[2], dh[2];
   int q, l;
   for (l = 0; l < w; l++) {
-    double qi = 0.0;
     f0[l] = F0[j + l];
     f1[l] = F1[j + l];
     f2[l] = F2[j + l];
     f3[l] = F3[j + l];
     f4[l] = F4[j + l];
-    qi += mk_w[0] * f0[l];
-    qi += mk_w[1] * f1[l];
-    qi += mk_w[2] * f2[l];
-    qi += mk_w[3] * f3[l];
-    qi += mk_w[4] * f4[l];
-    delta[l] = yb[j + l] - ya[j + l] - h * qi;
+    d[l] = yb[j + l] - ya[j + l];
+    dh[l] = d[l] / h;
   }
   for (q = 0; q < np; q++) {
     const mk_pt *p = pt + q;
     for (l = 0; l < w; l++) {
-      double qs = 0.0;
-      qs += p->I[0][l] * f0[l];
-      qs += p->I[1][l] * f1[l];
-      qs += p->I[2][l] * f2[l];
-      qs += p->I[3][l] * f3[l];
-      qs += p->I[4][l] * f4[l];
-      y[(size_t)q * n + j + l] = ya[j + l] + h * qs + p->bw[l] * delta[l];
+      double qs = p->A[0][l] * f0[l];
+      qs += p->A[1][l] * f1[l];
+      qs += p->A[2][l] * f2[l];
+      qs += p->A[3][l] * f3[l];
+      qs += p->A[4][l] * f4[l];
+      y[(size_t)q * n + j + l] = ya[j + l] + p->bw[l] * d[l] + h * qs;
     }
     if (dy)
       for (l = 0; l < w; l++) {
-        double qd = 0.0;
-        qd += p->L[0][l] * f0[l];
-        qd += p->L[1][l] * f1[l];
-        qd += p->L[2][l] * f2[l];
-        qd += p->L[3][l] * f3[l];
-        qd += p->L[4][l] * f4[l];
-        dy[(size_t)q * n + j + l] = qd + p->dbw[l] * delta[l] / h;
+        double qd = p->B[0][l] * f0[l];
+        qd += p->B[1][l] * f1[l];
+        qd += p->B[2][l] * f2[l];
+        qd += p->B[3][l] * f3[l];
+        qd += p->B[4][l] * f4[l];
+        dy[(size_t)q * n + j + l] = qd + p->dbw[l] * dh[l];
       }
   }
 }
