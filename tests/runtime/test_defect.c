@@ -28,7 +28,8 @@
  *                -2 ln(1/cosh(th/4)), th = sqrt(2 lambda) cosh(th/4).
  *                The defects at the converged solution (~1e-9: there the
  *                extensions' own accuracy shows) must match the
- *                reference to 1e-5 of the largest one.
+ *                reference to 1e-5 of the largest one.  A NaN node
+ *                value in the guess is MRT_ENAN "in the initial guess".
  *
  * Usage: rt_test_defect ext PROBLEM | guess
  */
@@ -384,6 +385,15 @@ static int run_guess(void) {
   bad += tu_req(st == MRT_OK && s2.stats.newton_iters >= 1,
                 "the old solution is not accepted at a new lambda");
   bad += tu_abs("max y at lambda 1.2", max_y(&s2), bratu_max(1.2), 1e-7);
+  /* a non-finite node value in the guess: named as the guess's */
+  mrt_solution_free(&s1);
+  if (mrt_solution_copy(&s1, &s0))
+    return 1;
+  s1.y[2 * (N / 2)] = NAN;
+  st = mrt_solve(S, par, &s1, &rep);
+  printf("a NaN in the guess: %s (%s)\n", mrt_status_name(st), rep.message);
+  bad += tu_req(st == MRT_ENAN && strstr(rep.message, "initial guess"),
+                "a NaN node value is reported as the guess's");
   mrt_solution_free(&s0);
   mrt_solution_free(&s1);
   mrt_solution_free(&s2);
