@@ -578,7 +578,9 @@ static double scaled_max(const double *f, const double *fs, int nx) {
 /* Full Newton steps (no line search) from S->x, keeping the factored
  * Jacobian while it contracts: a step taken with factors of an earlier
  * iterate (a chord step) must cut the scaled max residual at least by
- * the factor rate (CHORD_RATE; 0: exact Newton), else the next iterate gets a fresh Jacobian, and a chord
+ * the factor rate (CHORD_RATE; 0: exact Newton) or, at the rate it did
+ * achieve, promise ftol within CHORD_AHEAD more steps, else the next
+ * iterate gets a fresh Jacobian, and a chord
  * step that does not lower the residual at all is undone.  A step with
  * a fresh Jacobian is taken as it is (full Newton).  With S->lfact set on
  * entry the first steps use the factors already held (the previous
@@ -588,6 +590,7 @@ static double scaled_max(const double *f, const double *fs, int nx) {
  * steps); steps are capped at mxstep (scaled L2) and five capped steps in
  * a row fail.  Returns a KINSOL flag; *nni counts the steps. */
 #define CHORD_RATE 0.2
+#define CHORD_AHEAD 3.0
 static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
                         double rate, int have_f0, long *nni) {
   mrt_colloc *C = &S->C;
@@ -695,8 +698,15 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
     }
     if (!S->xlast_ok)
       return KIN_SYSFUNC_FAIL; /* a full Newton step left the domain */
-    if (!(fnew <= rate * fn))
-      S->lfact = 0; /* slow: a fresh Jacobian at the next iterate */
+    /* slow: a fresh Jacobian at the next iterate, unless the observed
+     * contraction fnew/fn reaches ftol within CHORD_AHEAD more chord
+     * steps (each about a residual and a solve, where a Jacobian and its
+     * factorization cost about five residuals): (fnew/fn)^k <= ftol/fnew
+     * for k = CHORD_AHEAD, both logarithms negative here */
+    if (!(fnew <= rate * fn) &&
+        !(rate > 0.0 && fnew < fn &&
+          log(ftol / fnew) >= CHORD_AHEAD * log(fnew / fn)))
+      S->lfact = 0;
     fn = fnew;
     fresh = 0;
   }
