@@ -591,6 +591,22 @@ static double scaled_max(const double *f, const double *fs, int nx) {
  * a row fail.  Returns a KINSOL flag; *nni counts the steps. */
 #define CHORD_RATE 0.2
 #define CHORD_AHEAD 3.0
+
+/* May the factors stay after a chord step from fn to fnew (> ftol)?  Yes
+ * when it cut the residual by the factor rate, or when the contraction it
+ * achieved, q = fnew/fn < 1, reaches ftol within CHORD_AHEAD more chord
+ * steps (each about a residual and a solve, where a Jacobian and its
+ * factorization cost about five residuals): q^k <= ftol/fnew for k =
+ * CHORD_AHEAD (both logarithms are negative).  rate = 0 (exact Newton):
+ * never. */
+int mrt_newton_chord_keep(double fn, double fnew, double ftol, double rate) {
+  if (!(rate > 0.0))
+    return 0;
+  if (fnew <= rate * fn)
+    return 1;
+  return fnew < fn && fnew > ftol &&
+         log(ftol / fnew) >= CHORD_AHEAD * log(fnew / fn);
+}
 static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
                         double rate, int have_f0, long *nni) {
   mrt_colloc *C = &S->C;
@@ -698,15 +714,8 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
     }
     if (!S->xlast_ok)
       return KIN_SYSFUNC_FAIL; /* a full Newton step left the domain */
-    /* slow: a fresh Jacobian at the next iterate, unless the observed
-     * contraction fnew/fn reaches ftol within CHORD_AHEAD more chord
-     * steps (each about a residual and a solve, where a Jacobian and its
-     * factorization cost about five residuals): (fnew/fn)^k <= ftol/fnew
-     * for k = CHORD_AHEAD, both logarithms negative here */
-    if (!(fnew <= rate * fn) &&
-        !(rate > 0.0 && fnew < fn &&
-          log(ftol / fnew) >= CHORD_AHEAD * log(fnew / fn)))
-      S->lfact = 0;
+    if (!mrt_newton_chord_keep(fn, fnew, ftol, rate))
+      S->lfact = 0; /* slow: a fresh Jacobian at the next iterate */
     fn = fnew;
     fresh = 0;
   }

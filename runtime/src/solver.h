@@ -107,6 +107,10 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep);
 /* Sign of det J at x (0: unknown), from the factors of the last Newton
  * run (refresh = 0) or of a fresh Jacobian at x. */
 int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh);
+/* Newton's chord rule: may the factors stay after a chord step that took
+ * the scaled residual from fn to fnew (ftol: the tolerance, rate: the
+ * contraction asked for, 0: exact Newton)?  (Exported for its test.) */
+int mrt_newton_chord_keep(double fn, double fnew, double ftol, double rate);
 /* rep: a non-finite value, from C->bad, `when` appended to the message */
 void mrt_newton_report_bad(mrt_solver *S, mrt_report *rep, const char *when);
 /* The bordered linear solve at x (C holds the border and arclength row):

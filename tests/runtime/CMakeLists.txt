@@ -55,6 +55,7 @@ foreach(p mathieu three tether bratu)
   rt_case(defect.ext.${p} defect runtime ext ${p})
 endforeach()
 rt_case(defect.guess defect runtime guess)
+rt_case(defect.chord defect runtime chord)
 # grading at a singular end / an end layer (mesh.c): closed forms, passes
 rt_exe(grade)
 foreach(c pole.mirk6 pole.lobatto3 layer.lobatto3)

@@ -31,7 +31,11 @@
  *                reference to 1e-5 of the largest one.  A NaN node
  *                value in the guess is MRT_ENAN "in the initial guess".
  *
- * Usage: rt_test_defect ext PROBLEM | guess
+ *   chord        Newton's chord rule (mrt_newton_chord_keep) against its
+ *                statement, q^3 <= ftol/fnew with q = fnew/fn (fixed and
+ *                random cases; a flipped comparison fails most of them).
+ *
+ * Usage: rt_test_defect ext PROBLEM | guess | chord
  */
 #include <math.h>
 #include <stdio.h>
@@ -39,6 +43,7 @@
 #include <string.h>
 
 #include "mrt_internal.h"
+#include "solver.h"
 #include "testutil.h"
 
 typedef long double ld;
@@ -401,14 +406,67 @@ static int run_guess(void) {
   return bad;
 }
 
+/* Newton's chord rule (mrt_newton_chord_keep) against its statement:
+ * keep iff q = fnew/fn <= rate, or q < 1 and q^3 <= ftol/fnew (rate 0:
+ * never), on fixed cases and 20000 random pairs away from the boundary */
+static int run_chord(void) {
+  static const struct {
+    double fn, fnew, ftol, rate;
+    int keep;
+  } c[] = {
+      {1e-6, 1e-7, 1e-8, 0.2, 1},    /* cut by 10x */
+      {1e-6, 2.5e-7, 1e-8, 0.2, 1},  /* q 0.25: 0.0156 <= 0.04 */
+      {1e-6, 4.5e-7, 1e-8, 0.2, 0},  /* q 0.45: 0.091 > 0.022 */
+      {3e-8, 1.5e-8, 1e-8, 0.2, 1},  /* q 0.5 just above ftol */
+      {1e-3, 5e-4, 1e-8, 0.2, 0},    /* q 0.5 far above */
+      {1e-6, 1.2e-6, 1e-8, 0.2, 0},  /* no decrease */
+      {1e-6, 1e-7, 1e-8, 0.0, 0},    /* exact Newton */
+      {1e-6, NAN, 1e-8, 0.2, 0},     /* not finite */
+  };
+  unsigned seed = 777u;
+  int bad = 0, i, nk = 0, nc = 0;
+  for (i = 0; i < (int)(sizeof c / sizeof c[0]); i++) {
+    const int k = mrt_newton_chord_keep(c[i].fn, c[i].fnew, c[i].ftol,
+                                        c[i].rate);
+    if (k != c[i].keep) {
+      printf("  fn %g fnew %g ftol %g rate %g: keep %d, want %d\n", c[i].fn,
+             c[i].fnew, c[i].ftol, c[i].rate, k, c[i].keep);
+      bad++;
+    }
+  }
+  for (i = 0; i < 20000; i++) {
+    const double ftol = 1e-8, rate = 0.2;
+    const double fnew = ftol * pow(10.0, 4.0 * urand(&seed) + 1e-3);
+    const double q = pow(10.0, -2.0 * urand(&seed)) * 1.2;
+    const double fn = fnew / q, r3 = q * q * q, lim = ftol / fnew;
+    int want, k;
+    if (fabs(r3 - lim) <= 1e-9 * lim || fabs(q - rate) <= 1e-12)
+      continue;
+    want = q <= rate || (q < 1.0 && r3 <= lim);
+    k = mrt_newton_chord_keep(fn, fnew, ftol, rate);
+    nc++;
+    nk += k;
+    if (k != want) {
+      if (bad < 10)
+        printf("  fn %.17g fnew %.17g: keep %d, want %d\n", fn, fnew, k,
+               want);
+      bad++;
+    }
+  }
+  printf("chord rule: %d random cases, %d keep, %d wrong\n", nc, nk, bad);
+  return bad;
+}
+
 int main(int argc, char **argv) {
   int bad;
   if (argc >= 3 && strcmp(argv[1], "ext") == 0 && tu_problem(argv[2]))
     bad = run_ext(tu_problem(argv[2]));
   else if (argc >= 2 && strcmp(argv[1], "guess") == 0)
     bad = run_guess();
+  else if (argc >= 2 && strcmp(argv[1], "chord") == 0)
+    bad = run_chord();
   else {
-    fprintf(stderr, "usage: %s ext PROBLEM | guess\n", argv[0]);
+    fprintf(stderr, "usage: %s ext PROBLEM | guess | chord\n", argv[0]);
     return 2;
   }
   printf("%s\n", bad ? "FAIL" : "ok");
