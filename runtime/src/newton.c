@@ -531,17 +531,27 @@ static int jac_setup(mrt_solver *S, const double *u) {
   return 0;
 }
 
-/* y = -x (the sign bit flipped, unary minus's bits) */
+/* y = -x (the sign bit flipped, unary minus's bits); in SSE2 pairs where
+ * available (gcc's -O2 left these loops scalar) */
 static void vneg(double *restrict y, const double *restrict x, int nx) {
-  int i;
-  for (i = 0; i < nx; i++)
+  int i = 0;
+#if defined(__SSE2__)
+  const __m128d sg = _mm_castsi128_pd(_mm_set1_epi64x((long long)0x8000000000000000ULL));
+  for (; i + 2 <= nx; i += 2)
+    _mm_storeu_pd(y + i, _mm_xor_pd(_mm_loadu_pd(x + i), sg));
+#endif
+  for (; i < nx; i++)
     y[i] = -x[i];
 }
 
 /* y += x */
 static void vadd(double *restrict y, const double *restrict x, int nx) {
-  int i;
-  for (i = 0; i < nx; i++)
+  int i = 0;
+#if defined(__SSE2__)
+  for (; i + 2 <= nx; i += 2)
+    _mm_storeu_pd(y + i, _mm_add_pd(_mm_loadu_pd(y + i), _mm_loadu_pd(x + i)));
+#endif
+  for (; i < nx; i++)
     y[i] += x[i];
 }
 
