@@ -536,8 +536,7 @@ static int jac_setup(mrt_solver *S, const double *u) {
 static void vneg(double *restrict y, const double *restrict x, int nx) {
   int i = 0;
 #if defined(__SSE2__)
-  const __m128d sg =
-      _mm_castsi128_pd(_mm_set1_epi64x((long long)0x8000000000000000ULL));
+  const __m128d sg = _mm_set1_pd(-0.0); /* the sign bit alone */
   for (; i + 2 <= nx; i += 2)
     _mm_storeu_pd(y + i, _mm_xor_pd(_mm_loadu_pd(x + i), sg));
 #endif
