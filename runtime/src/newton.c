@@ -531,17 +531,27 @@ static int jac_setup(mrt_solver *S, const double *u) {
   return 0;
 }
 
-/* y = -x (the sign bit flipped, unary minus's bits) */
+/* y = -x (the sign bit flipped, unary minus's bits); in SSE2 pairs where
+ * available (gcc's -O2 left these loops scalar) */
 static void vneg(double *restrict y, const double *restrict x, int nx) {
-  int i;
-  for (i = 0; i < nx; i++)
+  int i = 0;
+#if defined(__SSE2__)
+  const __m128d sg = _mm_set1_pd(-0.0); /* the sign bit alone */
+  for (; i + 2 <= nx; i += 2)
+    _mm_storeu_pd(y + i, _mm_xor_pd(_mm_loadu_pd(x + i), sg));
+#endif
+  for (; i < nx; i++)
     y[i] = -x[i];
 }
 
 /* y += x */
 static void vadd(double *restrict y, const double *restrict x, int nx) {
-  int i;
-  for (i = 0; i < nx; i++)
+  int i = 0;
+#if defined(__SSE2__)
+  for (; i + 2 <= nx; i += 2)
+    _mm_storeu_pd(y + i, _mm_add_pd(_mm_loadu_pd(y + i), _mm_loadu_pd(x + i)));
+#endif
+  for (; i < nx; i++)
     y[i] += x[i];
 }
 
@@ -578,7 +588,9 @@ static double scaled_max(const double *f, const double *fs, int nx) {
 /* Full Newton steps (no line search) from S->x, keeping the factored
  * Jacobian while it contracts: a step taken with factors of an earlier
  * iterate (a chord step) must cut the scaled max residual at least by
- * the factor rate (CHORD_RATE; 0: exact Newton), else the next iterate gets a fresh Jacobian, and a chord
+ * the factor rate (CHORD_RATE; 0: exact Newton) or, at the rate it did
+ * achieve, promise ftol within CHORD_AHEAD more steps, else the next
+ * iterate gets a fresh Jacobian, and a chord
  * step that does not lower the residual at all is undone.  A step with
  * a fresh Jacobian is taken as it is (full Newton).  With S->lfact set on
  * entry the first steps use the factors already held (the previous
@@ -588,8 +600,25 @@ static double scaled_max(const double *f, const double *fs, int nx) {
  * steps); steps are capped at mxstep (scaled L2) and five capped steps in
  * a row fail.  Returns a KINSOL flag; *nni counts the steps. */
 #define CHORD_RATE 0.2
+#define CHORD_AHEAD 3.0
+
+/* May the factors stay after a chord step from fn to fnew (> ftol)?  Yes
+ * when it cut the residual by the factor rate, or when the contraction it
+ * achieved, q = fnew/fn < 1, reaches ftol within CHORD_AHEAD more chord
+ * steps (each about a residual and a solve, where a Jacobian and its
+ * factorization cost about five residuals): q^k <= ftol/fnew for k =
+ * CHORD_AHEAD (both logarithms are negative).  rate = 0 (exact Newton):
+ * never. */
+int mrt_newton_chord_keep(double fn, double fnew, double ftol, double rate) {
+  if (!(rate > 0.0))
+    return 0;
+  if (fnew <= rate * fn)
+    return 1;
+  return fnew < fn && fnew > ftol &&
+         log(ftol / fnew) >= CHORD_AHEAD * log(fnew / fn);
+}
 static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
-                        double rate, long *nni) {
+                        double rate, int have_f0, long *nni) {
   mrt_colloc *C = &S->C;
   const int nx = C->NX;
   double *u = NV_DATA_S(S->x), *f = S->res, *b = NV_DATA_S(S->tv);
@@ -599,7 +628,8 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
   double fn, fnew;
   int it, i, fresh = 0, ncap = 0;
   *nni = 0;
-  if (res_at(S, u, f) || !S->xlast_ok)
+  /* have_f0: f already holds the residual at u (mrt_newton_run's) */
+  if (!have_f0 && (res_at(S, u, f) || !S->xlast_ok))
     return KIN_SYSFUNC_FAIL;
   fn = scaled_max(f, fs, nx);
   if (fn <= 0.01 * ftol)
@@ -694,7 +724,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
     }
     if (!S->xlast_ok)
       return KIN_SYSFUNC_FAIL; /* a full Newton step left the domain */
-    if (!(fnew <= rate * fn))
+    if (!mrt_newton_chord_keep(fn, fnew, ftol, rate))
       S->lfact = 0; /* slow: a fresh Jacobian at the next iterate */
     fn = fnew;
     fresh = 0;
@@ -707,7 +737,7 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
   mrt_colloc *C = &S->C;
   long nni = 0;
   double fnorm = 0.0, mxstep, chord_rate, ftol = 1e-3 * S->opt.rtol;
-  int flag = KIN_SUCCESS, st, row, attempt;
+  int flag = KIN_SUCCESS, st, row, attempt, have_f0;
   if (ftol > 1e-6)
     ftol = 1e-6;
   st = mrt_newton_setup(S);
@@ -716,10 +746,29 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     mrt_report_set(rep, st, "out of memory setting up Newton");
     return st;
   }
+  /* The residual at the guess: it leaves the node data at x that
+   * set_scales reads, and the full steps start from it (have_f0), so the
+   * guess's node rhs is evaluated once, not twice (a node pass and then
+   * the first residual, ~2% of a sweep).  Only when it fails are the
+   * nodes evaluated alone: a non-finite node value is the guess's fault
+   * (reported as such); one inside an interval is left to Newton's
+   * attempts below, as before. */
   C->bad.kind = 0;
-  if (mrt_colloc_nodes(C, x, 0)) {
-    mrt_newton_report_bad(S, rep, " (in the initial guess)");
-    return MRT_ENAN;
+  have_f0 = 0;
+  if (all_finite(x, C->NX)) {
+    S->cnt_res++;
+    if (mrt_colloc_residual(C, x, S->res) == 0) {
+      memcpy(S->xlast, x, sizeof(double) * (size_t)C->NX);
+      S->xlast_ok = 1;
+      have_f0 = 1;
+    }
+  }
+  if (!have_f0) {
+    C->bad.kind = 0;
+    if (mrt_colloc_nodes(C, x, 0)) {
+      mrt_newton_report_bad(S, rep, " (in the initial guess)");
+      return MRT_ENAN;
+    }
   }
   set_scales(S, x);
   memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
@@ -736,7 +785,16 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
    * even for tiny step fractions.  When full steps fail, start over from
    * the guess with KINSOL's line search. */
   {
-    double u0 = N_VWL2Norm(S->x, S->us) / sqrt((double)C->NX);
+    /* N_VWL2Norm(S->x, S->us), its loop (the same double) without the
+     * call's cost (~20 instructions an entry) */
+    const double *xv = NV_DATA_S(S->x), *wv = NV_DATA_S(S->us);
+    double sum = 0.0, u0;
+    int i;
+    for (i = 0; i < C->NX; i++) {
+      const double pr = xv[i] * wv[i];
+      sum += pr * pr;
+    }
+    u0 = (sum <= 0.0 ? 0.0 : sqrt(sum)) / sqrt((double)C->NX);
     mxstep = 1e6 * sqrt((double)C->NX) * (u0 > 1.0 ? u0 : 1.0);
     KINSetMaxNewtonStep(S->kmem, mxstep);
   }
@@ -753,14 +811,14 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     memcpy(NV_DATA_S(S->x), x, sizeof(double) * (size_t)C->NX);
     S->jac_failed = 0;
     S->nonfinite_iterate = 0;
-    S->xlast_ok = 0;
+    S->xlast_ok = attempt == 0 && have_f0; /* the guess's residual */
     S->kin_msg[0] = 0;
     C->bad.kind = 0;
     if (attempt == 0) {
       /* full steps, the Jacobian kept while it contracts */
       if (maxit > 15)
         maxit = 15;
-      flag = chord_newton(S, maxit, ftol, mxstep, chord_rate, &it);
+      flag = chord_newton(S, maxit, ftol, mxstep, chord_rate, have_f0, &it);
       fnorm = 0.0;
     } else {
       /* exact Newton with KINSOL's line search */
