@@ -852,6 +852,10 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
   X.det_last = X.cur.stats.det_sign;
   X.skip_idx[0] = X.skip_idx[1] = -1;
   X.nd_cur = X.nd_prev = -1;
+  /* the first solution's defects too (the tangent leaves them), so the
+   * mesh can be adapted ahead from the third point on */
+  if (keep_defects(&X))
+    goto nomem;
 #ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_SKIP=1 gives every point a
                         * tangent, MRT_NO_PREREF=1 adapts no mesh ahead */
   X.skip_on = getenv("MRT_NO_SKIP") == NULL;

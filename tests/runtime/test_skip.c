@@ -294,8 +294,8 @@ static int premesh(void) {
  * uniform nodes, lambda 0.5 -> 3.4 in 29 steps at rtol 1e-6.  The
  * solver never merges on its own there (it only merges in a pass that
  * refines, and none is needed), so the mesh would stay at 161 nodes; the
- * sweep's coarsening must bring it to at most half (measured: 47 from
- * the fourth point on, refined to 61 near the fold), with every step's
+ * sweep's coarsening must bring it to at most half, from the third point
+ * on (measured: 47 there, then 42, refined to 60 near the fold), with every step's
  * residual within rtol and y'(0) on the closed form within 2e-6 relative
  * (measured 1.6e-7). */
 static int coarsen(void) {
@@ -330,6 +330,11 @@ static int coarsen(void) {
          run.n_steps ? run.steps[run.n_steps - 1].sol.n_total : 0, worst);
   bad += tu_req(run.n_steps > 0 && least <= 80,
                 "the mesh was not coarsened: at least %d nodes", least);
+  /* already at the third point: the first point's defects are kept, so
+   * the second and first give the prediction for the third */
+  bad += tu_req(run.n_steps > 2 && run.steps[2].sol.n_total <= 80,
+                "not coarsened by the third point (%d nodes)",
+                run.n_steps > 2 ? run.steps[2].sol.n_total : 0);
   bad += tu_abs("worst rel error of y'(0), coarsened", worst, 0.0, 2e-6);
   mrt_run_free(&run);
   return bad;
