@@ -79,6 +79,9 @@ typedef struct h5w {
   hid_t str;        /* variable-length UTF-8 string type */
   hid_t xfer;       /* dataset transfer list: a small conversion buffer */
   hid_t dapl;       /* dataset access list: a small chunk cache (h5set) */
+  hid_t compact;    /* dataset creation list: compact layout (h5_dset) */
+  hid_t scalar;     /* a scalar dataspace (h5_attr) */
+  int fresh;        /* 1: every attribute is new (the one-pass file) */
   /* dataset creation lists of the extendible datasets by chunk shape
    * (ext_open_new): a list costs as much to make and close as a
    * third of the dataset's creation, and the header has ~8 shapes for
@@ -107,14 +110,15 @@ static void h5_fail(h5w *w, hid_t loc, const char *name) {
   snprintf(w->where, sizeof w->where, "%s/%s", base, nz(name));
 }
 
-/* Close an object.  The files evict an object's metadata when it is
+/* Close an object of the given kind (H5Iget_type would cost an API call
+ * per close).  The files evict an object's metadata when it is
  * closed (create_file), so a close writes, and a failed close is a write
  * error like any other. */
-static void h5_close(h5w *w, hid_t id) {
+static void h5_closek(h5w *w, hid_t id, H5I_type_t kind) {
   if (id < 0)
     return;
   herr_t rc = 0;
-  switch (H5Iget_type(id)) {
+  switch (kind) {
   case H5I_GROUP: rc = H5Gclose(id); break;
   case H5I_DATASET: rc = H5Dclose(id); break;
   case H5I_ATTR: rc = H5Aclose(id); break;
@@ -154,25 +158,26 @@ static void h5_attr(h5w *w, hid_t loc, const char *name, hid_t type, long n,
    * counts): a scalar number in place (a third of the cost of deleting
    * and creating it), a string anew (a variable-length string written in
    * place would leave its old value in the file's heap) */
-  htri_t ex = H5Aexists(loc, name);
+  htri_t ex = w->fresh ? 0 : H5Aexists(loc, name);
   if (ex > 0 && n < 0 && H5Tis_variable_str(type) == 0) {
     hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
     if (a < 0 || H5Awrite(a, type, data) < 0)
       h5_fail(w, loc, name);
-    h5_close(w, a);
+    h5_closek(w, a, H5I_ATTR);
     return;
   }
   if (ex > 0 && H5Adelete(loc, name) < 0) {
     h5_fail(w, loc, name);
     return;
   }
-  hid_t sp = space_of(n, 0);
+  hid_t sp = n < 0 && w->scalar >= 0 ? w->scalar : space_of(n, 0);
   hid_t a = sp < 0 ? -1 : H5Acreate2(loc, name, type, sp, H5P_DEFAULT,
                                       H5P_DEFAULT);
   if (a < 0 || (n != 0 && H5Awrite(a, type, data) < 0))
     h5_fail(w, loc, name);
-  h5_close(w, a);
-  h5_close(w, sp);
+  h5_closek(w, a, H5I_ATTR);
+  if (sp != w->scalar)
+    h5_closek(w, sp, H5I_DATASPACE);
 }
 
 static void attr_str(h5w *w, hid_t loc, const char *name, const char *v) {
@@ -191,6 +196,15 @@ static void attr_strs(h5w *w, hid_t loc, const char *name,
   h5_attr(w, loc, name, w->str, n, v);
 }
 
+/* The string datasets of at most COMPACT_MAX bytes (16 per string: the
+ * references into the global heap that holds the characters) are compact:
+ * stored in their object headers, which go out with the metadata.  As
+ * contiguous datasets each cost a raw-data write of zeros (a
+ * variable-length type's fill), a read of it back and a write (three
+ * system calls) once the one-pass file has no sieve buffer
+ * (finish_onepass); compact, none.  The numbers stay contiguous: compact
+ * cost 0.27e6 instructions more there (docs/performance.md). */
+#define COMPACT_MAX 8192
 /* Create a dataset and write it; returns the open dataset (caller closes)
  * so attributes can be added, or -1. */
 static hid_t h5_dset(h5w *w, hid_t loc, const char *name, hid_t type, long n,
@@ -202,33 +216,39 @@ static hid_t h5_dset(h5w *w, hid_t loc, const char *name, hid_t type, long n,
     return -1;
   }
   hid_t sp = space_of(n, n2);
+  size_t bytes = 16 * (size_t)(n > 0 ? n : 1) * (size_t)(n2 > 0 ? n2 : 1);
+  hid_t pl = type == w->str && w->compact >= 0 && bytes <= COMPACT_MAX
+                 ? w->compact
+                 : H5P_DEFAULT;
   hid_t d = sp < 0 ? -1 : H5Dcreate2(loc, name, type, sp, H5P_DEFAULT,
-                                      H5P_DEFAULT, H5P_DEFAULT);
+                                      pl, H5P_DEFAULT);
   if (d < 0 || (n != 0 && n2 >= 0 &&
                 H5Dwrite(d, type, H5S_ALL, H5S_ALL, w->xfer, data) < 0)) {
     h5_fail(w, loc, name);
-    h5_close(w, d);
+    h5_closek(w, d, H5I_DATASET);
     d = -1;
   }
-  h5_close(w, sp);
+  h5_closek(w, sp, H5I_DATASPACE);
   return d;
 }
 
 static void dset_dbl(h5w *w, hid_t loc, const char *name, const double *v,
                      long n) {
-  h5_close(w, h5_dset(w, loc, name, H5T_NATIVE_DOUBLE, n, 0, v));
+  h5_closek(w, h5_dset(w, loc, name, H5T_NATIVE_DOUBLE, n, 0, v),
+            H5I_DATASET);
 }
 static void dset_int(h5w *w, hid_t loc, const char *name, const int *v,
                      long n) {
-  h5_close(w, h5_dset(w, loc, name, H5T_NATIVE_INT, n, 0, v));
+  h5_closek(w, h5_dset(w, loc, name, H5T_NATIVE_INT, n, 0, v),
+            H5I_DATASET);
 }
 static void dset_strs(h5w *w, hid_t loc, const char *name,
                       const char *const *v, long n) {
-  h5_close(w, h5_dset(w, loc, name, w->str, n, 0, v));
+  h5_closek(w, h5_dset(w, loc, name, w->str, n, 0, v), H5I_DATASET);
 }
 static void dset_str(h5w *w, hid_t loc, const char *name, const char *v) {
   const char *s = nz(v);
-  h5_close(w, h5_dset(w, loc, name, w->str, -1, 0, &s));
+  h5_closek(w, h5_dset(w, loc, name, w->str, -1, 0, &s), H5I_DATASET);
 }
 
 /* An extendible dataset, empty: 1-D when ncol < 0, else 2-D with ncol
@@ -286,7 +306,7 @@ static hid_t ext_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
     h5_fail(w, loc, name);
   if (own && pl >= 0)
     H5Pclose(pl);
-  h5_close(w, sp);
+  h5_closek(w, sp, H5I_DATASPACE);
   return d;
 }
 
@@ -312,7 +332,7 @@ static hid_t fix_open_new(h5w *w, hid_t loc, const char *name, hid_t type,
                                       H5P_DEFAULT, H5P_DEFAULT);
   if (d < 0)
     h5_fail(w, loc, name);
-  h5_close(w, sp);
+  h5_closek(w, sp, H5I_DATASPACE);
   return d;
 }
 
@@ -338,7 +358,7 @@ static void ext_rows(h5w *w, hid_t loc, const char *name, hid_t d, hid_t type,
   if (ok && cur[0] < (hsize_t)to) {
     cur[0] = (hsize_t)to;
     ok = H5Dset_extent(d, cur) >= 0;
-    h5_close(w, fs);
+    h5_closek(w, fs, H5I_DATASPACE);
     fs = ok ? H5Dget_space(d) : -1;
     ok = fs >= 0;
   }
@@ -355,8 +375,8 @@ static void ext_rows(h5w *w, hid_t loc, const char *name, hid_t d, hid_t type,
   }
   if (!ok)
     h5_fail(w, loc, name);
-  h5_close(w, ms);
-  h5_close(w, fs);
+  h5_closek(w, ms, H5I_DATASPACE);
+  h5_closek(w, fs, H5I_DATASPACE);
 }
 
 /* Overwrite an existing fixed-size dataset in place. */
@@ -367,7 +387,7 @@ static void dset_rewrite(h5w *w, hid_t loc, const char *name, hid_t type,
   hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
   if (d < 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, w->xfer, data) < 0)
     h5_fail(w, loc, name);
-  h5_close(w, d);
+  h5_closek(w, d, H5I_DATASET);
 }
 
 static hid_t h5_group(h5w *w, hid_t loc, const char *name) {
@@ -435,7 +455,7 @@ static void write_names(h5w *w, hid_t root, const char *group,
   dset_strs(w, g, "unit", nm->unit, n);
   dset_strs(w, g, "doc", nm->doc, n);
   dset_int(w, g, "line", nm->line, n);
-  h5_close(w, g);
+  h5_closek(w, g, H5I_GROUP);
 }
 
 /* Attach "names" and "units" string-array attributes to a dataset. */
@@ -591,12 +611,12 @@ static int set_init(h5set *set, const mrt_run *run, const tables *tb) {
 /* Close everything in the set (a failed close sets w->failed). */
 static void set_close(h5w *w, h5set *set) {
   for (int i = 0; set->d && i < set->n; i++) {
-    h5_close(w, set->d[i]);
+    h5_closek(w, set->d[i], H5I_DATASET);
     set->d[i] = -1;
   }
-  h5_close(w, set->steps);
-  h5_close(w, set->summary);
-  h5_close(w, set->sweep);
+  h5_closek(w, set->steps, H5I_GROUP);
+  h5_closek(w, set->summary, H5I_GROUP);
+  h5_closek(w, set->sweep, H5I_GROUP);
   set->steps = set->summary = set->sweep = -1;
 }
 
@@ -629,7 +649,7 @@ static void set_open(h5w *w, hid_t f, h5set *set) {
 
 /* Dataset i written (or created): closed. */
 static void set_drop(h5w *w, h5set *set, int i) {
-  h5_close(w, set->d[i]);
+  h5_closek(w, set->d[i], H5I_DATASET);
   set->d[i] = -1;
 }
 
@@ -943,7 +963,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
   hid_t g = h5_group(w, f, "spec");
   dset_str(w, g, "source", P->spec_source);
   dset_str(w, g, "file", P->spec_file);
-  h5_close(w, g);
+  h5_closek(w, g, H5I_GROUP);
 
   /* parameters/value: NaN until the first step converges (then that
    * step's vector, written by write_steps; the one-pass file's at once) */
@@ -965,7 +985,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
       dset_dbl(w, g, "value", nan, np);
     free(nan);
   }
-  h5_close(w, g);
+  h5_closek(w, g, H5I_GROUP);
 
   write_names(w, f, "states", &tb->st, P->n_state);
   write_names(w, f, "unknowns", &tb->un, P->n_unknown);
@@ -984,7 +1004,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
       dset_int(w, og, "d_den", dn + no, no);
     }
     free(dn);
-    h5_close(w, og);
+    h5_closek(w, og, H5I_GROUP);
   }
 
   {
@@ -1007,7 +1027,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
       dset_int(w, g, "nodes", pl + m, m);
       dset_dbl(w, g, "cluster", pc, m);
     }
-    h5_close(w, g);
+    h5_closek(w, g, H5I_GROUP);
     free(pn);
     free(pl);
     free(pc);
@@ -1046,7 +1066,7 @@ static void write_header(h5w *w, hid_t f, const mrt_run *run,
 
   steps_create(w, f, run, tb, set);
   g = h5_group(w, f, "solver");
-  h5_close(w, g);
+  h5_closek(w, g, H5I_GROUP);
   (void)opt;
 }
 
@@ -1059,8 +1079,12 @@ static void write_status(h5w *w, hid_t f, const h5set *set,
     char when[64] = "";
     time_t now = time(NULL);
     struct tm tmv;
+    /* (not strftime, which calls tzset: an open and a read of
+     * /etc/localtime for a UTC time) */
     if (gmtime_r(&now, &tmv))
-      strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tmv);
+      snprintf(when, sizeof when, "%04d-%02d-%02dT%02d:%02d:%02dZ",
+               tmv.tm_year + 1900, tmv.tm_mon + 1, tmv.tm_mday, tmv.tm_hour,
+               tmv.tm_min, tmv.tm_sec);
     attr_str(w, f, "status", mrt_status_name(run->rep.status));
     attr_int(w, f, "status_code", run->rep.status);
     attr_str(w, f, "message", run->rep.message);
@@ -1097,7 +1121,7 @@ static void write_status(h5w *w, hid_t f, const h5set *set,
   attr_int(w, g, "max_halvings", opt->max_halvings);
   attr_dbl(w, g, "jump_factor", opt->jump_factor);
   attr_dbl(w, g, "seconds", running ? 0.0 : run->seconds);
-  h5_close(w, g);
+  h5_closek(w, g, H5I_GROUP);
   (void)P;
 }
 
@@ -1112,7 +1136,7 @@ static void write_steps(h5w *w, hid_t f, h5set *set,
   if (from == 0 && !set->fixed) {
     hid_t g = h5_open(w, f, "parameters");
     dset_rewrite(w, g, "value", H5T_NATIVE_DOUBLE, run->steps[0].par);
-    h5_close(w, g);
+    h5_closek(w, g, H5I_GROUP);
   }
 }
 
@@ -1155,9 +1179,9 @@ static void write_events(h5w *w, hid_t f, const mrt_run *run,
     hid_t d = h5_dset(w, g, "outputs", H5T_NATIVE_DOUBLE, ne, no > 0 ? no : 0,
                       out);
     label(w, d, &tb->ou, no);
-    h5_close(w, d);
+    h5_closek(w, d, H5I_DATASET);
   }
-  h5_close(w, g);
+  h5_closek(w, g, H5I_GROUP);
   free(kind);
   free(pt);
   free(oi);
@@ -1222,11 +1246,14 @@ static int scratch(double **dv, int **iv, int ns) {
 static void write_onepass(h5w *w, hid_t loc, h5set *set, const mrt_run *run,
                           const mrt_options *opt, const tables *tb,
                           double *dv, int *iv) {
+  int fresh = w->fresh;
   set->fixed = 1;
+  w->fresh = 1;
   write_header(w, loc, run, opt, tb, 0, set);
   write_final(w, loc, set, run, opt, tb, 0, dv, iv);
   set_close(w, set);
   set->fixed = 0;
+  w->fresh = fresh;
 }
 
 /* A whole run in one go (stages). */
@@ -1263,8 +1290,8 @@ static void write_stages(h5w *w, hid_t loc, const mrt_run *run,
   hid_t sg = h5_group(w, g, name);
   if (!w->failed)
     write_layout(w, sg, r, opt);
-  h5_close(w, sg);
-  h5_close(w, g);
+  h5_closek(w, sg, H5I_GROUP);
+  h5_closek(w, g, H5I_GROUP);
 }
 
 /* Refuse names that would collide or are not valid HDF5 link names, before
@@ -1366,11 +1393,14 @@ static void stream_free(mrti_h5 *s) {
   }
   if (s->fapl >= 0)
     H5Pclose(s->fapl);
-  h5_close(&s->w, s->w.str);
+  h5_closek(&s->w, s->w.str, H5I_DATATYPE);
+  h5_closek(&s->w, s->w.scalar, H5I_DATASPACE);
   if (s->w.xfer >= 0)
     H5Pclose(s->w.xfer);
   if (s->w.dapl >= 0)
     H5Pclose(s->w.dapl);
+  if (s->w.compact >= 0)
+    H5Pclose(s->w.compact);
   for (int i = 0; i < s->w.n_dcpl; i++)
     H5Pclose(s->w.dcpl[i].pl);
   s->w.n_dcpl = 0;
@@ -1591,10 +1621,10 @@ static int open_file(mrti_h5 *s, int k, mrt_report *rep) {
  * opened.  0 or -1 (rep set). */
 static int create_file(mrti_h5 *s, int k, const mrt_run *proto, int from,
                        mrt_report *rep) {
-  int fd = mrti_out_temp(s->path, "HDF5", s->mode, &s->tmp[k], rep);
-  if (fd < 0)
-    return -1;
   if (from >= 0) {
+    int fd = mrti_out_temp(s->path, "HDF5", s->mode, &s->tmp[k], rep);
+    if (fd < 0)
+      return -1;
     s->fd[k] = fd; /* mkstemp's descriptor identifies the file */
     s->written[k] = s->written[from];
     if (copy_bytes(s, from, fd) < 0) {
@@ -1604,18 +1634,29 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, int from,
     }
     return 0;
   }
-  /* A new file is created by HDF5 itself, exclusively (O_EXCL) under the
-   * name mkstemp reserved: H5F_ACC_TRUNC on mkstemp's empty file would
-   * truncate it, and on ext4 a truncated file is written back when a
-   * descriptor of it is closed (auto_da_alloc: 250 us of a 15 ms run,
-   * docs/performance.md).  If something takes the name meanwhile, the
-   * create fails. */
-  close(fd);
-  unlink(s->tmp[k]);
-  errno = 0;
-  s->f[k] = H5Fcreate(s->tmp[k], H5F_ACC_EXCL, H5P_DEFAULT, s->fapl);
+  /* A new file is created by HDF5 itself, exclusively (O_EXCL), under
+   * a fresh hidden name (mrti_out_name): H5F_ACC_TRUNC on mkstemp's
+   * empty file would truncate it, and on ext4 a truncated file is
+   * written back when a descriptor of it is closed (auto_da_alloc: 250
+   * us of a 15 ms run, docs/performance.md); reserving the name with
+   * mkstemp first cost a create, a chmod, a close and an unlink.  A name
+   * that exists is never opened (O_EXCL): the next name is tried. */
+  int e = 0;
+  for (unsigned attempt = 0; attempt < 100 && s->f[k] < 0; attempt++) {
+    free(s->tmp[k]);
+    s->tmp[k] = mrti_out_name(s->path, attempt);
+    if (!s->tmp[k]) {
+      mrti_set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", s->path);
+      return -1;
+    }
+    errno = 0;
+    s->f[k] = H5Fcreate(s->tmp[k], H5F_ACC_EXCL, H5P_DEFAULT, s->fapl);
+    e = errno;
+    struct stat st;
+    if (s->f[k] < 0 && (e != EEXIST || lstat(s->tmp[k], &st) != 0))
+      break; /* not a name taken: report it */
+  }
   if (s->f[k] < 0) {
-    int e = errno;
     mrti_set_rep(rep, MRT_EIO, "cannot create HDF5 file '%s'%s%s", s->tmp[k],
                  e ? ": " : "", e ? strerror(e) : "");
     return -1;
@@ -1736,7 +1777,7 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
     s->mode = mode;
     s->interval = H5_INTERVAL;
     s->fapl = -1;
-    s->w.str = s->w.xfer = s->w.dapl = -1;
+    s->w.str = s->w.xfer = s->w.dapl = s->w.compact = s->w.scalar = -1;
   }
   if (!s || !(s->path = strdup(path)) || tables_get(&s->tb, proto->P) < 0 ||
       scratch(&s->dv, &s->iv, 1) < 0 || set_init(&s->set[0], proto, &s->tb) < 0 ||
@@ -1753,16 +1794,23 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
   quiet_on(s);
   int ok = 1;
   s->w.str = H5Tcopy(H5T_C_S1);
-  /* HDF5 callocs (zeroes) its 1 MB type conversion buffer for every
-   * write that converts (the string datasets): 1 M instructions each, a
-   * third of the writer's cost.  Strings need 16 bytes per element. */
+  /* HDF5 callocs (zeroes) its 1 MB type conversion buffer, and a
+   * background buffer as large, for every write that converts (the
+   * string datasets): 1 M instructions each, a third of the writer's
+   * cost.  Strings need 16 bytes per element: 4 KiB holds 256 (a longer
+   * dataset is converted in pieces of 256); 16 KiB cost the tube sweep
+   * 0.37e6 instructions more in those memsets. */
   s->w.xfer = H5Pcreate(H5P_DATASET_XFER);
   s->w.dapl = H5Pcreate(H5P_DATASET_ACCESS);
+  s->w.scalar = H5Screate(H5S_SCALAR);
+  s->w.compact = H5Pcreate(H5P_DATASET_CREATE);
+  if (s->w.compact >= 0 && H5Pset_layout(s->w.compact, H5D_COMPACT) < 0)
+    ok = 0;
   /* Evict an object's metadata from the cache when it is closed: the
    * cache stays small, so a flush has less to walk, and the heap grows
    * less with the file (docs/performance.md). */
   s->fapl = H5Pcreate(H5P_FILE_ACCESS);
-  if (s->w.xfer < 0 || H5Pset_buffer(s->w.xfer, 16384, NULL, NULL) < 0 ||
+  if (s->w.xfer < 0 || H5Pset_buffer(s->w.xfer, 4096, NULL, NULL) < 0 ||
       s->w.dapl < 0 ||
       H5Pset_chunk_cache(s->w.dapl, 5, chunk_cache_bytes(proto->P), 1.0) < 0 ||
       s->fapl < 0 || H5Pset_evict_on_close(s->fapl, 1) < 0 ||
@@ -1913,8 +1961,14 @@ static int finish_onepass(mrti_h5 *s, const mrt_run *run, mrt_report *rep) {
   /* Objects not evicted when closed: the file is written once, so the
    * reasons of begin (a cache and a heap that stay small over a long
    * run) do not hold, and the evictions cost 1.1e6 instructions of the
-   * tube sweep's 13.6e6 (33 page faults fewer; docs/performance.md). */
-  if (H5Pset_evict_on_close(s->fapl, 0) < 0) {
+   * tube sweep's 13.6e6 (33 page faults fewer; docs/performance.md).
+   * No sieve buffer: every dataset is written once, whole or in slabs
+   * of NODE_SLAB, so HDF5's 64 KiB buffer per contiguous dataset only
+   * cost its allocation, a read of the region (zeros past the end of
+   * the file, memset) and a copy before the same bytes were written:
+   * 0.72e6 instructions and 28 page faults of the tube sweep. */
+  if (H5Pset_evict_on_close(s->fapl, 0) < 0 ||
+      H5Pset_sieve_buf_size(s->fapl, 0) < 0) {
     mrti_set_rep(&r, MRT_EIO, "cannot write '%s': HDF5 set-up failed",
                  s->path);
     st = MRT_EIO;

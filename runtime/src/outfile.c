@@ -26,10 +26,12 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 void mrti_set_rep(mrt_report *rep, int status, const char *fmt, ...) {
@@ -198,6 +200,34 @@ int mrti_out_temp(const char *path, const char *what, mode_t mode,
     return -1;
   }
   return fd;
+}
+
+char *mrti_out_name(const char *path, unsigned attempt) {
+  static const char abc[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
+  char *dir = dir_of(path);
+  size_t n = dir ? strlen(dir) + 32 : 0;
+  char *name = dir ? malloc(n) : NULL;
+  if (name) {
+    /* six characters from the clock, the process and the attempt (a
+     * name taken meanwhile is caught by the exclusive create) */
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    uint64_t x = (uint64_t)ts.tv_sec * 1000000007u + (uint64_t)ts.tv_nsec +
+                 ((uint64_t)getpid() << 32) + 0x9e3779b97f4a7c15u * attempt;
+    x ^= x >> 30;
+    x *= 0xbf58476d1ce4e5b9u;
+    x ^= x >> 27;
+    x *= 0x94d049bb133111ebu;
+    x ^= x >> 31;
+    char r[7];
+    for (int i = 0; i < 6; i++, x /= 62)
+      r[i] = abc[x % 62];
+    r[6] = 0;
+    snprintf(name, n, "%s/.memrt-%s", dir, r);
+  }
+  free(dir);
+  return name;
 }
 
 /* Rename tmp over path, after checking once more that path is still

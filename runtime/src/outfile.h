@@ -34,6 +34,13 @@ int mrti_out_target(const char *path, const char *what, mode_t *mode,
  * (malloc()ed), or -1 with rep set. */
 int mrti_out_temp(const char *path, const char *what, mode_t mode, char **tmp,
                   mrt_report *rep);
+/* A name for a new file beside path, in the form of mrti_out_temp's
+ * (dir/.memrt-XXXXXX), not created: the caller creates it exclusively
+ * (O_EXCL) and asks again, with the next `attempt`, when the name is
+ * taken.  malloc()ed, or NULL (out of memory).  It saves mkstemp's
+ * create, close and unlink when the file is created by someone else
+ * (HDF5). */
+char *mrti_out_name(const char *path, unsigned attempt);
 /* Exchange the names a and b atomically (both must exist; Linux
  * renameat2 RENAME_EXCHANGE); 0, or -1 with errno set (ENOSYS, EINVAL:
  * not supported here). */
