@@ -1365,6 +1365,7 @@ struct mrti_h5 {
   hid_t fapl;       /* file access list: evict on close, a fixed cache */
   double last;      /* CLOCK_MONOTONIC seconds of the last write */
   double interval;  /* seconds between batches (H5_INTERVAL) */
+  uint64_t name_key; /* of the next new file's name (create_file) */
   h5w w;
   tables tb;
   double *dv;
@@ -1642,9 +1643,9 @@ static int create_file(mrti_h5 *s, int k, const mrt_run *proto, int from,
    * mkstemp first cost a create, a chmod, a close and an unlink.  A name
    * that exists is never opened (O_EXCL): the next name is tried. */
   int e = 0;
-  for (unsigned attempt = 0; attempt < 100 && s->f[k] < 0; attempt++) {
+  for (int attempt = 0; attempt < 100 && s->f[k] < 0; attempt++) {
     free(s->tmp[k]);
-    s->tmp[k] = mrti_out_name(s->path, attempt);
+    s->tmp[k] = mrti_out_name(s->path, s->name_key++);
     if (!s->tmp[k]) {
       mrti_set_rep(rep, MRT_ENOMEM, "out of memory writing '%s'", s->path);
       return -1;
@@ -1776,6 +1777,7 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
     s->defer = defer;
     s->mode = mode;
     s->interval = H5_INTERVAL;
+    s->name_key = mrti_out_name_key();
     s->fapl = -1;
     s->w.str = s->w.xfer = s->w.dapl = s->w.compact = s->w.scalar = -1;
   }
@@ -1850,6 +1852,11 @@ mrti_h5 *mrti_h5_begin(const mrt_run *proto, const mrt_options *opt,
 void mrti_h5_set_interval(mrti_h5 *s, double seconds) {
   if (s)
     s->interval = seconds;
+}
+
+void mrti_h5_set_name_key(mrti_h5 *s, uint64_t key) {
+  if (s)
+    s->name_key = key;
 }
 
 /* Open the hidden file k of the stream for writing (a no-op while it is

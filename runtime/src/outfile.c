@@ -202,19 +202,15 @@ int mrti_out_temp(const char *path, const char *what, mode_t mode,
   return fd;
 }
 
-char *mrti_out_name(const char *path, unsigned attempt) {
+char *mrti_out_name(const char *path, uint64_t key) {
   static const char abc[] =
       "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
   char *dir = dir_of(path);
   size_t n = dir ? strlen(dir) + 32 : 0;
   char *name = dir ? malloc(n) : NULL;
   if (name) {
-    /* six characters from the clock, the process and the attempt (a
-     * name taken meanwhile is caught by the exclusive create) */
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    uint64_t x = (uint64_t)ts.tv_sec * 1000000007u + (uint64_t)ts.tv_nsec +
-                 ((uint64_t)getpid() << 32) + 0x9e3779b97f4a7c15u * attempt;
+    /* six characters from the key, mixed (splitmix64's finaliser) */
+    uint64_t x = key + 0x9e3779b97f4a7c15u;
     x ^= x >> 30;
     x *= 0xbf58476d1ce4e5b9u;
     x ^= x >> 27;
@@ -228,6 +224,13 @@ char *mrti_out_name(const char *path, unsigned attempt) {
   }
   free(dir);
   return name;
+}
+
+uint64_t mrti_out_name_key(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return (uint64_t)ts.tv_sec * 1000000007u + (uint64_t)ts.tv_nsec +
+         ((uint64_t)getpid() << 40);
 }
 
 /* Rename tmp over path, after checking once more that path is still

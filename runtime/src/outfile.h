@@ -14,6 +14,7 @@
 
 #include "memrt.h"
 
+#include <stdint.h>
 #include <sys/types.h> /* mode_t */
 
 /* 0 when `path` may receive the result `what` ("HDF5", "CSV"): it names a
@@ -35,12 +36,14 @@ int mrti_out_target(const char *path, const char *what, mode_t *mode,
 int mrti_out_temp(const char *path, const char *what, mode_t mode, char **tmp,
                   mrt_report *rep);
 /* A name for a new file beside path, in the form of mrti_out_temp's
- * (dir/.memrt-XXXXXX), not created: the caller creates it exclusively
- * (O_EXCL) and asks again, with the next `attempt`, when the name is
- * taken.  malloc()ed, or NULL (out of memory).  It saves mkstemp's
- * create, close and unlink when the file is created by someone else
- * (HDF5). */
-char *mrti_out_name(const char *path, unsigned attempt);
+ * (dir/.memrt-XXXXXX, six characters that depend only on key), not
+ * created: the caller creates it exclusively (O_EXCL) and asks again with
+ * the next key when the name is taken.  malloc()ed, or NULL (out of
+ * memory).  It saves mkstemp's create, close and unlink when the file is
+ * created by someone else (HDF5).  mrti_out_name_key: a key from the clock
+ * and the process id, to start from. */
+char *mrti_out_name(const char *path, uint64_t key);
+uint64_t mrti_out_name_key(void);
 /* Exchange the names a and b atomically (both must exist; Linux
  * renameat2 RENAME_EXCHANGE); 0, or -1 with errno set (ENOSYS, EINVAL:
  * not supported here). */
@@ -82,6 +85,11 @@ int mrti_h5_append(mrti_h5 *s, const mrt_run *run, int done,
  * write.  For tests (tests/cli/h5stream.c): 0 writes at every append, a
  * huge value only at finish. */
 void mrti_h5_set_interval(mrti_h5 *s, double seconds);
+/* The key of the new file's hidden name (mrti_out_name; the stream's
+ * first file, or the one-pass file, is tried at key, key + 1, ... while
+ * the names exist).  For tests: a name taken beforehand must be left
+ * alone (tests/cli/h5stream.c). */
+void mrti_h5_set_name_key(mrti_h5 *s, uint64_t key);
 int mrti_h5_finish(mrti_h5 *s, const mrt_run *run, mrt_report *rep);
 
 #endif

@@ -50,6 +50,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static int fails;
@@ -166,7 +167,8 @@ static int snapshot_has(int want) {
   return bad ? -1 : 0;
 }
 
-static int no_temps(void) {
+/* The hidden .memrt-* names in the directory, or -1. */
+static int n_temps(void) {
   FILE *p = popen("ls -a | grep -c -e '^[.]memrt-'", "r");
   int count = -1;
   if (p) {
@@ -174,8 +176,9 @@ static int no_temps(void) {
       count = -1;
     pclose(p);
   }
-  return count == 0;
+  return count;
 }
+static int no_temps(void) { return n_temps() == 0; }
 
 static const mrt_name st[NS] = {{"u", "m", "first", 0}, {"v", "", "", 0}};
 static const mrt_name pa[1] = {{"p", "N", "the swept one", 0}};
@@ -202,9 +205,11 @@ static int layout_of(const char *file, const char *path) {
 
 /* Stream run (n steps) to path, a batch at every append (every = 1) or
  * none before the finish; out1 (n doubles): the derivative output, early
- * values until the finish.  0 on success. */
+ * values until the finish; key: the new file's name key
+ * (mrti_h5_set_name_key), 0 to leave it; keep: hidden names there
+ * before (and after).  0 on success. */
 static int stream_to(mrt_run *run, int n, const char *path, int every,
-                     double (*out)[2]) {
+                     double (*out)[2], uint64_t key, int keep) {
   mrt_report rep;
   remove(path);
   for (int i = 0; i < n; i++)
@@ -213,21 +218,72 @@ static int stream_to(mrt_run *run, int n, const char *path, int every,
   mrti_h5 *h = mrti_h5_begin(run, NULL, path, &rep);
   if (!h)
     return -1;
+  if (key)
+    mrti_h5_set_name_key(h, key);
   int bad = 0;
   for (int ns = 1; ns <= n; ns++) {
     run->n_steps = ns;
     mrti_h5_set_interval(h, every ? 0.0 : 1e9);
     bad += mrti_h5_append(h, run, run->n_steps, &rep) != MRT_OK;
     /* before the first batch: nothing at the path, no temporary */
-    if (!every && (access(path, F_OK) == 0 || !no_temps())) {
+    if (!every && (access(path, F_OK) == 0 || n_temps() != keep)) {
       fprintf(stderr, "h5stream: a file before the first batch (%d)\n", ns);
       bad++;
     }
   }
   for (int i = 0; i < n; i++)
     out[i][1] = out1_final(i);
-  bad += mrti_h5_finish(h, run, &rep) != MRT_OK;
+  if (mrti_h5_finish(h, run, &rep) != MRT_OK) {
+    fprintf(stderr, "h5stream: %s\n", rep.message);
+    bad++;
+  }
+  bad += n_temps() != keep;
+  return bad ? -1 : 0;
+}
+
+/* The one-pass file of run (n steps) when the first two names its
+ * hidden file would get (mrti_out_name at keys K, K + 1) are taken, by a
+ * file and by a symlink to a name that does not exist: it is written
+ * under the third (h5out.c create_file: exclusive creates), both are left
+ * as they were, nothing is created through the link, no other temporary
+ * is left, and the file is the same for a reader as ref.  0 when so. */
+static int taken_names(mrt_run *run, int n, double (*out)[2],
+                       const char *path, const char *ref) {
+  const uint64_t K = 0x5eed;
+  char *n0 = mrti_out_name(path, K), *n1 = mrti_out_name(path, K + 1);
+  char *n2 = mrti_out_name(path, K + 2);
+  int bad = !n0 || !n1 || !n2 || strcmp(n0, n1) == 0 ||
+            strcmp(n1, n2) == 0 || strcmp(n0, n2) == 0;
+  FILE *fp = bad ? NULL : fopen(n0, "w");
+  if (!fp || fputs("not HDF5\n", fp) < 0)
+    bad++;
+  if (fp)
+    fclose(fp);
+  remove("victim.h5");
+  if (bad || symlink("victim.h5", n1) != 0)
+    bad++;
+  if (!bad) {
+    CHECK(n_temps() == 2);
+    bad += stream_to(run, n, path, 0, out, K, 2) != 0;
+    char line[64] = "";
+    fp = fopen(n0, "r");
+    if (!fp || !fgets(line, sizeof line, fp) || strcmp(line, "not HDF5\n"))
+      bad++;
+    if (fp)
+      fclose(fp);
+    struct stat lst;
+    bad += lstat(n1, &lst) != 0 || !S_ISLNK(lst.st_mode);
+    bad += access("victim.h5", F_OK) == 0 || access(n2, F_OK) == 0;
+    bad += h5walk_same(ref, path, 1, NULL) != 0;
+  }
+  if (n0)
+    unlink(n0);
+  if (n1)
+    unlink(n1);
   bad += !no_temps();
+  free(n0);
+  free(n1);
+  free(n2);
   return bad ? -1 : 0;
 }
 
@@ -236,8 +292,8 @@ static int stream_to(mrt_run *run, int n, const char *path, int every,
 static int onepass_same(mrt_run *run, int n, double (*out)[2],
                         const char *a, const char *b) {
   long vals = 0, d;
-  CHECK(stream_to(run, n, a, 1, out) == 0);
-  CHECK(stream_to(run, n, b, 0, out) == 0);
+  CHECK(stream_to(run, n, a, 1, out, 0, 0) == 0);
+  CHECK(stream_to(run, n, b, 0, out, 0, 0) == 0);
   d = h5walk_same(a, b, 1, &vals); /* (@created: times) */
   CHECK(d == 0);
   CHECK(vals > 80);
@@ -245,6 +301,11 @@ static int onepass_same(mrt_run *run, int n, double (*out)[2],
     CHECK(layout_of(a, "/steps/t") == H5D_CHUNKED);
   CHECK(layout_of(b, "/steps/t") == H5D_CONTIGUOUS);
   CHECK(layout_of(b, "/summary/value") == H5D_CONTIGUOUS);
+  /* the string datasets compact (h5out.c h5_dset), the numbers not */
+  CHECK(layout_of(a, "/parameters/name") == H5D_COMPACT);
+  CHECK(layout_of(b, "/parameters/name") == H5D_COMPACT);
+  CHECK(layout_of(b, "/spec/source") == H5D_COMPACT);
+  CHECK(layout_of(b, "/parameters/default") == H5D_CONTIGUOUS);
   if (d == 0)
     printf("h5stream: %s and %s the same (%ld datasets and attributes)\n",
            a, b, vals);
@@ -436,6 +497,7 @@ int main(void) {
   /* one pass against a batch at every append: the sweep, a continuation
    * (events, branches, arclengths, /events), an empty run */
   CHECK(onepass_same(&run, S, out, "sw_batched.h5", "sw_onepass.h5") == 0);
+  CHECK(taken_names(&run, S, out, "sw_taken.h5", "sw_onepass.h5") == 0);
   run.is_cont = 1;
   run.cont.param = 0;
   run.cont.from = 1;
