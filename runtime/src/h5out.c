@@ -142,6 +142,14 @@ static void *h5_scratch(h5w *w, size_t bytes) {
   return w->buf;
 }
 
+/* The transfer list of a write of type: the small conversion buffer for
+ * the strings, the default list for the numbers, which convert nothing
+ * (HDF5 looks each property up in a list that is not the default: 0.08e6
+ * instructions of the tube sweep). */
+static hid_t xfer_of(const h5w *w, hid_t type) {
+  return type == w->str ? w->xfer : H5P_DEFAULT;
+}
+
 /* Rank-0 (n < 0) or rank-1 dataspace; rank 2 when n2 > 0. */
 static hid_t space_of(long n, long n2) {
   if (n < 0)
@@ -223,7 +231,8 @@ static hid_t h5_dset(h5w *w, hid_t loc, const char *name, hid_t type, long n,
   hid_t d = sp < 0 ? -1 : H5Dcreate2(loc, name, type, sp, H5P_DEFAULT,
                                       pl, H5P_DEFAULT);
   if (d < 0 || (n != 0 && n2 >= 0 &&
-                H5Dwrite(d, type, H5S_ALL, H5S_ALL, w->xfer, data) < 0)) {
+                H5Dwrite(d, type, H5S_ALL, H5S_ALL, xfer_of(w, type),
+                         data) < 0)) {
     h5_fail(w, loc, name);
     h5_closek(w, d, H5I_DATASET);
     d = -1;
@@ -366,12 +375,12 @@ static void ext_rows(h5w *w, hid_t loc, const char *name, hid_t d, hid_t type,
   hsize_t cnt[2] = {(hsize_t)(to - from), ncol > 0 ? (hsize_t)ncol : 0};
   if (ok && (rank == 1 || ncol > 0) && from == 0 && cur[0] == (hsize_t)to) {
     /* the whole dataset (the one-pass file's usual write): no selection */
-    ok = H5Dwrite(d, type, H5S_ALL, H5S_ALL, w->xfer, data) >= 0;
+    ok = H5Dwrite(d, type, H5S_ALL, H5S_ALL, xfer_of(w, type), data) >= 0;
   } else if (ok && (rank == 1 || ncol > 0)) {
     ms = H5Screate_simple(rank, cnt, NULL);
     ok = ms >= 0 &&
          H5Sselect_hyperslab(fs, H5S_SELECT_SET, off, NULL, cnt, NULL) >= 0 &&
-         H5Dwrite(d, type, ms, fs, w->xfer, data) >= 0;
+         H5Dwrite(d, type, ms, fs, xfer_of(w, type), data) >= 0;
   }
   if (!ok)
     h5_fail(w, loc, name);
@@ -385,7 +394,7 @@ static void dset_rewrite(h5w *w, hid_t loc, const char *name, hid_t type,
   if (w->failed)
     return;
   hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
-  if (d < 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, w->xfer, data) < 0)
+  if (d < 0 || H5Dwrite(d, type, H5S_ALL, H5S_ALL, xfer_of(w, type), data) < 0)
     h5_fail(w, loc, name);
   h5_closek(w, d, H5I_DATASET);
 }
