@@ -8,9 +8,10 @@
  * are refused before anything is solved (cli.c calls mrti_out_check
  * first), and again just before the rename that puts a finished file in
  * place (mrti_out_commit: the path may have changed during a long run).
- * Every file is created exclusively (mkstemp) in the target's directory
- * under a short random name, given the target's permissions, and renamed
- * over the target.  Where the system can, a file replaces an existing one
+ * Every file is created exclusively (mkstemp; a file HDF5 creates, with
+ * O_EXCL under a random name from mrti_out_name) in the target's
+ * directory under a short random name, given the target's permissions,
+ * and renamed over the target.  Where the system can, a file replaces an existing one
  * by an atomic exchange of the two names (renameat2 RENAME_EXCHANGE, then
  * the old file's new name is unlinked) rather than a rename over it: ext4
  * (auto_da_alloc) starts the writeback of a file renamed over another,
@@ -30,6 +31,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -227,6 +229,11 @@ char *mrti_out_name(const char *path, uint64_t key) {
 }
 
 uint64_t mrti_out_name_key(void) {
+  /* random bits, as mkstemp's names (no predictable temporary name,
+   * docs/runtime.md); the clock and the process id if there are none */
+  uint64_t key = 0;
+  if (getrandom(&key, sizeof key, GRND_NONBLOCK) == (ssize_t)sizeof key)
+    return key;
   struct timespec ts;
   clock_gettime(CLOCK_REALTIME, &ts);
   return (uint64_t)ts.tv_sec * 1000000007u + (uint64_t)ts.tv_nsec +

@@ -40,8 +40,8 @@ int mrti_out_temp(const char *path, const char *what, mode_t mode, char **tmp,
  * created: the caller creates it exclusively (O_EXCL) and asks again with
  * the next key when the name is taken.  malloc()ed, or NULL (out of
  * memory).  It saves mkstemp's create, close and unlink when the file is
- * created by someone else (HDF5).  mrti_out_name_key: a key from the clock
- * and the process id, to start from. */
+ * created by someone else (HDF5).  mrti_out_name_key: a random key to
+ * start from (getrandom; the clock and the process id without it). */
 char *mrti_out_name(const char *path, uint64_t key);
 uint64_t mrti_out_name_key(void);
 /* Exchange the names a and b atomically (both must exist; Linux
