@@ -30,9 +30,13 @@
  *     (node_put).  A finished file replaces the one at the path by
  *     an exchange of the two names where the system can (outfile.c,
  *     mrti_out_exchange), and each new file is created by HDF5 with
- *     O_EXCL, not by truncating mkstemp's file: on ext4 both a rename
- *     over a file and a truncated file's close start a writeback in the
- *     caller (docs/performance.md).  So after kill
+ *     O_EXCL under a fresh random name (mrti_out_name), not by
+ *     truncating mkstemp's file: on ext4 both a rename over a file and a
+ *     truncated file's close start a writeback in the caller
+ *     (docs/performance.md).  The one-pass file has no sieve buffer
+ *     (each dataset is written once) and the small string datasets are
+ *     compact (h5_dset), so its raw data go out in one write per
+ *     numeric dataset (per slab for node data).  So after kill
  *     -9 the file at the path holds every step flushed so far, with
  *     @status "running" (before the first batch: the path keeps what it
  *     had); SIGINT/SIGTERM end with @status "interrupted" and every
@@ -1814,9 +1818,13 @@ static mrti_h5 *begin(const mrt_run *proto, const mrt_options *opt,
   s->w.xfer = H5Pcreate(H5P_DATASET_XFER);
   s->w.dapl = H5Pcreate(H5P_DATASET_ACCESS);
   s->w.scalar = H5Screate(H5S_SCALAR);
+  /* (without it the string datasets are contiguous: the same file for
+   * a reader) */
   s->w.compact = H5Pcreate(H5P_DATASET_CREATE);
-  if (s->w.compact >= 0 && H5Pset_layout(s->w.compact, H5D_COMPACT) < 0)
-    ok = 0;
+  if (s->w.compact >= 0 && H5Pset_layout(s->w.compact, H5D_COMPACT) < 0) {
+    H5Pclose(s->w.compact);
+    s->w.compact = -1;
+  }
   /* Evict an object's metadata from the cache when it is closed: the
    * cache stays small, so a flush has less to walk, and the heap grows
    * less with the file (docs/performance.md). */
