@@ -102,16 +102,25 @@ typedef struct h5w {
   char where[512];  /* first object that failed */
 } h5w;
 
+/* The first failure: the object (loc/name; loc < 0: name says what),
+ * and the system's reason when errno holds one a write gives (HDF5
+ * leaves errno as its last system call set it; other values can be left
+ * from calls that were meant to fail, such as HDF5's open of a file it
+ * then creates, so they are not shown). */
 static void h5_fail(h5w *w, hid_t loc, const char *name) {
   if (w->failed)
     return;
+  int e = errno;
   w->failed = 1;
   char base[256] = "";
   if (loc >= 0 && H5Iget_name(loc, base, sizeof base) < 0)
     base[0] = 0;
   if (strcmp(base, "/") == 0)
     base[0] = 0;
-  snprintf(w->where, sizeof w->where, "%s/%s", base, nz(name));
+  int wr = e == EFBIG || e == ENOSPC || e == EDQUOT || e == EIO;
+  snprintf(w->where, sizeof w->where, "%s%s%s%s%s", base,
+           loc >= 0 ? "/" : "", nz(name), wr ? ": " : "",
+           wr ? strerror(e) : "");
 }
 
 /* Close an object of the given kind (H5Iget_type would cost an API call

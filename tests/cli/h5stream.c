@@ -45,12 +45,16 @@
 
 #include "h5walk.h"
 
+#include <errno.h>
 #include <hdf5.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 static int fails;
@@ -287,6 +291,59 @@ static int taken_names(mrt_run *run, int n, double (*out)[2],
   return bad ? -1 : 0;
 }
 
+/* A write error in the one-pass file that no_room's estimate does not
+ * foresee (h5out.c: a file size limit of 200 kB, a run of one step, whose
+ * estimate is ~100 kB, and a spec source of 300 kB, which the estimate
+ * leaves out): in a child (SIGXFSZ ignored, as a write then fails with
+ * EFBIG), finish returns MRT_EIO with "writing HDF5 file 'full.h5'
+ * failed at", the reason ("File too large") and not no_room's, the old
+ * file at the path is left
+ * as it was, no temporary is left, and nothing crashes.  0 when so. */
+static int write_error(mrt_problem *P, mrt_run *run, double (*out)[2]) {
+  FILE *fp = fopen("full.h5", "w");
+  if (!fp || fputs("old\n", fp) < 0)
+    return -1;
+  fclose(fp);
+  fflush(NULL);
+  pid_t pid = fork();
+  if (pid == 0) {
+    static char big[300001];
+    memset(big, 'x', sizeof big - 1);
+    P->spec_source = big;
+    signal(SIGXFSZ, SIG_IGN);
+    struct rlimit rl = {200000, 200000};
+    if (setrlimit(RLIMIT_FSIZE, &rl) != 0)
+      _exit(4);
+    run->n_steps = 1;
+    out[0][1] = out1_final(0);
+    mrt_report rep;
+    mrti_h5 *h = mrti_h5_begin(run, NULL, "full.h5", &rep);
+    if (!h)
+      _exit(3);
+    mrti_h5_set_interval(h, 1e9);
+    int rc = mrti_h5_append(h, run, 1, &rep);
+    rc = rc == MRT_OK ? mrti_h5_finish(h, run, &rep) : rc;
+    int want = rc == MRT_EIO &&
+               strstr(rep.message, "writing HDF5 file 'full.h5' failed at") &&
+               strstr(rep.message, strerror(EFBIG)) &&
+               !strstr(rep.message, "would be exceeded") &&
+               !strstr(rep.message, "disk is full");
+    fprintf(stderr, "h5stream: with a file size limit: %s\n", rep.message);
+    _exit(want ? 0 : rc == MRT_OK ? 1 : 2);
+  }
+  int status = 0, bad = pid < 0 || waitpid(pid, &status, 0) != pid ||
+                        !WIFEXITED(status) || WEXITSTATUS(status) != 0;
+  char line[16] = "";
+  fp = fopen("full.h5", "r");
+  if (!fp || !fgets(line, sizeof line, fp) || strcmp(line, "old\n") != 0)
+    bad++;
+  if (fp)
+    fclose(fp);
+  bad += !no_temps();
+  remove("full.h5");
+  return bad ? -1 : 0;
+}
+
 /* The batched and the one-pass file of run (n steps) are the same for a
  * reader; 0 when they are. */
 static int onepass_same(mrt_run *run, int n, double (*out)[2],
@@ -498,6 +555,7 @@ int main(void) {
    * (events, branches, arclengths, /events), an empty run */
   CHECK(onepass_same(&run, S, out, "sw_batched.h5", "sw_onepass.h5") == 0);
   CHECK(taken_names(&run, S, out, "sw_taken.h5", "sw_onepass.h5") == 0);
+  CHECK(write_error(&P, &run, out) == 0);
   run.is_cont = 1;
   run.cont.param = 0;
   run.cont.from = 1;
