@@ -36,8 +36,14 @@
  * object, shape, type, attribute and value (h5walk.h), the first with
  * chunked, the second with contiguous /steps datasets (so the test fails
  * if the one-pass file differs from the streamed one, or if either path
- * was not taken); an empty run (no step converged) too.  Run in a scratch
- * directory.
+ * was not taken), the string datasets compact and the numbers not in
+ * both; an empty run (no step converged) too.  The one-pass file's
+ * hidden name: names taken beforehand (a file, a dangling symlink, a
+ * symlink to a file) are left alone and the next name is used
+ * (taken_names).  A write error that the free-space check does not
+ * foresee (a file size limit, in a child): reported with its reason, the
+ * old file at the path kept, no temporary left (write_error).  Run in a
+ * scratch directory.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "memrt.h"
@@ -245,49 +251,69 @@ static int stream_to(mrt_run *run, int n, const char *path, int every,
   return bad ? -1 : 0;
 }
 
-/* The one-pass file of run (n steps) when the first two names its
- * hidden file would get (mrti_out_name at keys K, K + 1) are taken, by a
- * file and by a symlink to a name that does not exist: it is written
- * under the third (h5out.c create_file: exclusive creates), both are left
- * as they were, nothing is created through the link, no other temporary
+/* The text of file name (the first line), or "" */
+static void first_line(const char *name, char *line, int cap) {
+  FILE *fp = fopen(name, "r");
+  line[0] = 0;
+  if (fp && !fgets(line, cap, fp))
+    line[0] = 0;
+  if (fp)
+    fclose(fp);
+}
+
+/* The one-pass file of run (n steps) when the first three names its
+ * hidden file would get (mrti_out_name at keys K, K + 1, K + 2) are
+ * taken, by a file, by a symlink to a name that does not exist and by a
+ * symlink to an existing file: it is written under the fourth (h5out.c
+ * create_file: exclusive creates), the three are left as they were,
+ * nothing is created or changed through the links, no other temporary
  * is left, and the file is the same for a reader as ref.  0 when so. */
 static int taken_names(mrt_run *run, int n, double (*out)[2],
                        const char *path, const char *ref) {
   const uint64_t K = 0x5eed;
-  char *n0 = mrti_out_name(path, K), *n1 = mrti_out_name(path, K + 1);
-  char *n2 = mrti_out_name(path, K + 2);
-  int bad = !n0 || !n1 || !n2 || strcmp(n0, n1) == 0 ||
-            strcmp(n1, n2) == 0 || strcmp(n0, n2) == 0;
-  FILE *fp = bad ? NULL : fopen(n0, "w");
+  char *nm[4];
+  int bad = 0;
+  for (int i = 0; i < 4; i++) {
+    nm[i] = mrti_out_name(path, K + (uint64_t)i);
+    bad += !nm[i];
+    for (int j = 0; j < i && nm[i]; j++)
+      bad += nm[j] && strcmp(nm[i], nm[j]) == 0;
+  }
+  FILE *fp = bad ? NULL : fopen(nm[0], "w");
   if (!fp || fputs("not HDF5\n", fp) < 0)
     bad++;
   if (fp)
     fclose(fp);
   remove("victim.h5");
-  if (bad || symlink("victim.h5", n1) != 0)
+  fp = fopen("victim2.h5", "w");
+  if (!fp || fputs("victim\n", fp) < 0)
+    bad++;
+  if (fp)
+    fclose(fp);
+  if (bad || symlink("victim.h5", nm[1]) != 0 ||
+      symlink("victim2.h5", nm[2]) != 0)
     bad++;
   if (!bad) {
-    CHECK(n_temps() == 2);
-    bad += stream_to(run, n, path, 0, out, K, 2) != 0;
-    char line[64] = "";
-    fp = fopen(n0, "r");
-    if (!fp || !fgets(line, sizeof line, fp) || strcmp(line, "not HDF5\n"))
-      bad++;
-    if (fp)
-      fclose(fp);
+    CHECK(n_temps() == 3);
+    bad += stream_to(run, n, path, 0, out, K, 3) != 0;
+    char line[64];
+    first_line(nm[0], line, sizeof line);
+    bad += strcmp(line, "not HDF5\n") != 0;
+    first_line("victim2.h5", line, sizeof line);
+    bad += strcmp(line, "victim\n") != 0;
     struct stat lst;
-    bad += lstat(n1, &lst) != 0 || !S_ISLNK(lst.st_mode);
-    bad += access("victim.h5", F_OK) == 0 || access(n2, F_OK) == 0;
+    bad += lstat(nm[1], &lst) != 0 || !S_ISLNK(lst.st_mode);
+    bad += lstat(nm[2], &lst) != 0 || !S_ISLNK(lst.st_mode);
+    bad += access("victim.h5", F_OK) == 0 || access(nm[3], F_OK) == 0;
     bad += h5walk_same(ref, path, 1, NULL) != 0;
   }
-  if (n0)
-    unlink(n0);
-  if (n1)
-    unlink(n1);
+  for (int i = 0; i < 3; i++)
+    if (nm[i])
+      unlink(nm[i]);
+  remove("victim2.h5");
   bad += !no_temps();
-  free(n0);
-  free(n1);
-  free(n2);
+  for (int i = 0; i < 4; i++)
+    free(nm[i]);
   return bad ? -1 : 0;
 }
 
@@ -297,8 +323,8 @@ static int taken_names(mrt_run *run, int n, double (*out)[2],
  * leaves out): in a child (SIGXFSZ ignored, as a write then fails with
  * EFBIG), finish returns MRT_EIO with "writing HDF5 file 'full.h5'
  * failed at", the reason ("File too large") and not no_room's, the old
- * file at the path is left
- * as it was, no temporary is left, and nothing crashes.  0 when so. */
+ * file at the path is left as it was, no temporary is left, and nothing
+ * crashes.  0 when so. */
 static int write_error(mrt_problem *P, mrt_run *run, double (*out)[2]) {
   FILE *fp = fopen("full.h5", "w");
   if (!fp || fputs("old\n", fp) < 0)
