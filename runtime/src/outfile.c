@@ -8,9 +8,10 @@
  * are refused before anything is solved (cli.c calls mrti_out_check
  * first), and again just before the rename that puts a finished file in
  * place (mrti_out_commit: the path may have changed during a long run).
- * Every file is created exclusively (mkstemp) in the target's directory
- * under a short random name, given the target's permissions, and renamed
- * over the target.  Where the system can, a file replaces an existing one
+ * Every file is created exclusively (mkstemp; a file HDF5 creates, with
+ * O_EXCL under a random name from mrti_out_name) in the target's
+ * directory under a short random name, given the target's permissions,
+ * and renamed over the target.  Where the system can, a file replaces an existing one
  * by an atomic exchange of the two names (renameat2 RENAME_EXCHANGE, then
  * the old file's new name is unlinked) rather than a rename over it: ext4
  * (auto_da_alloc) starts the writeback of a file renamed over another,
@@ -26,10 +27,13 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 void mrti_set_rep(mrt_report *rep, int status, const char *fmt, ...) {
@@ -198,6 +202,42 @@ int mrti_out_temp(const char *path, const char *what, mode_t mode,
     return -1;
   }
   return fd;
+}
+
+char *mrti_out_name(const char *path, uint64_t key) {
+  static const char abc[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
+  char *dir = dir_of(path);
+  size_t n = dir ? strlen(dir) + 32 : 0;
+  char *name = dir ? malloc(n) : NULL;
+  if (name) {
+    /* six characters from the key, mixed (splitmix64's finaliser) */
+    uint64_t x = key + 0x9e3779b97f4a7c15u;
+    x ^= x >> 30;
+    x *= 0xbf58476d1ce4e5b9u;
+    x ^= x >> 27;
+    x *= 0x94d049bb133111ebu;
+    x ^= x >> 31;
+    char r[7];
+    for (int i = 0; i < 6; i++, x /= 62)
+      r[i] = abc[x % 62];
+    r[6] = 0;
+    snprintf(name, n, "%s/.memrt-%s", dir, r);
+  }
+  free(dir);
+  return name;
+}
+
+uint64_t mrti_out_name_key(void) {
+  /* random bits, as mkstemp's names (no predictable temporary name,
+   * docs/runtime.md); the clock and the process id if there are none */
+  uint64_t key = 0;
+  if (getrandom(&key, sizeof key, GRND_NONBLOCK) == (ssize_t)sizeof key)
+    return key;
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return (uint64_t)ts.tv_sec * 1000000007u + (uint64_t)ts.tv_nsec +
+         ((uint64_t)getpid() << 40);
 }
 
 /* Rename tmp over path, after checking once more that path is still

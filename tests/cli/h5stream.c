@@ -36,8 +36,14 @@
  * object, shape, type, attribute and value (h5walk.h), the first with
  * chunked, the second with contiguous /steps datasets (so the test fails
  * if the one-pass file differs from the streamed one, or if either path
- * was not taken); an empty run (no step converged) too.  Run in a scratch
- * directory.
+ * was not taken), the string datasets compact and the numbers not in
+ * both; an empty run (no step converged) too.  The one-pass file's
+ * hidden name: names taken beforehand (a file, a dangling symlink, a
+ * symlink to a file) are left alone and the next name is used
+ * (taken_names).  A write error that the free-space check does not
+ * foresee (a file size limit, in a child): reported with its reason, the
+ * old file at the path kept, no temporary left (write_error).  Run in a
+ * scratch directory.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "memrt.h"
@@ -45,11 +51,16 @@
 
 #include "h5walk.h"
 
+#include <errno.h>
 #include <hdf5.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 static int fails;
@@ -166,7 +177,8 @@ static int snapshot_has(int want) {
   return bad ? -1 : 0;
 }
 
-static int no_temps(void) {
+/* The hidden .memrt-* names in the directory, or -1. */
+static int n_temps(void) {
   FILE *p = popen("ls -a | grep -c -e '^[.]memrt-'", "r");
   int count = -1;
   if (p) {
@@ -174,8 +186,9 @@ static int no_temps(void) {
       count = -1;
     pclose(p);
   }
-  return count == 0;
+  return count;
 }
+static int no_temps(void) { return n_temps() == 0; }
 
 static const mrt_name st[NS] = {{"u", "m", "first", 0}, {"v", "", "", 0}};
 static const mrt_name pa[1] = {{"p", "N", "the swept one", 0}};
@@ -202,9 +215,11 @@ static int layout_of(const char *file, const char *path) {
 
 /* Stream run (n steps) to path, a batch at every append (every = 1) or
  * none before the finish; out1 (n doubles): the derivative output, early
- * values until the finish.  0 on success. */
+ * values until the finish; key: the new file's name key
+ * (mrti_h5_set_name_key), 0 to leave it; keep: hidden names there
+ * before (and after).  0 on success. */
 static int stream_to(mrt_run *run, int n, const char *path, int every,
-                     double (*out)[2]) {
+                     double (*out)[2], uint64_t key, int keep) {
   mrt_report rep;
   remove(path);
   for (int i = 0; i < n; i++)
@@ -213,21 +228,145 @@ static int stream_to(mrt_run *run, int n, const char *path, int every,
   mrti_h5 *h = mrti_h5_begin(run, NULL, path, &rep);
   if (!h)
     return -1;
+  if (key)
+    mrti_h5_set_name_key(h, key);
   int bad = 0;
   for (int ns = 1; ns <= n; ns++) {
     run->n_steps = ns;
     mrti_h5_set_interval(h, every ? 0.0 : 1e9);
     bad += mrti_h5_append(h, run, run->n_steps, &rep) != MRT_OK;
     /* before the first batch: nothing at the path, no temporary */
-    if (!every && (access(path, F_OK) == 0 || !no_temps())) {
+    if (!every && (access(path, F_OK) == 0 || n_temps() != keep)) {
       fprintf(stderr, "h5stream: a file before the first batch (%d)\n", ns);
       bad++;
     }
   }
   for (int i = 0; i < n; i++)
     out[i][1] = out1_final(i);
-  bad += mrti_h5_finish(h, run, &rep) != MRT_OK;
+  if (mrti_h5_finish(h, run, &rep) != MRT_OK) {
+    fprintf(stderr, "h5stream: %s\n", rep.message);
+    bad++;
+  }
+  bad += n_temps() != keep;
+  return bad ? -1 : 0;
+}
+
+/* The text of file name (the first line), or "" */
+static void first_line(const char *name, char *line, int cap) {
+  FILE *fp = fopen(name, "r");
+  line[0] = 0;
+  if (fp && !fgets(line, cap, fp))
+    line[0] = 0;
+  if (fp)
+    fclose(fp);
+}
+
+/* The one-pass file of run (n steps) when the first three names its
+ * hidden file would get (mrti_out_name at keys K, K + 1, K + 2) are
+ * taken, by a file, by a symlink to a name that does not exist and by a
+ * symlink to an existing file: it is written under the fourth (h5out.c
+ * create_file: exclusive creates), the three are left as they were,
+ * nothing is created or changed through the links, no other temporary
+ * is left, and the file is the same for a reader as ref.  0 when so. */
+static int taken_names(mrt_run *run, int n, double (*out)[2],
+                       const char *path, const char *ref) {
+  const uint64_t K = 0x5eed;
+  char *nm[4];
+  int bad = 0;
+  for (int i = 0; i < 4; i++) {
+    nm[i] = mrti_out_name(path, K + (uint64_t)i);
+    bad += !nm[i];
+    for (int j = 0; j < i && nm[i]; j++)
+      bad += nm[j] && strcmp(nm[i], nm[j]) == 0;
+  }
+  FILE *fp = bad ? NULL : fopen(nm[0], "w");
+  if (!fp || fputs("not HDF5\n", fp) < 0)
+    bad++;
+  if (fp)
+    fclose(fp);
+  remove("victim.h5");
+  fp = fopen("victim2.h5", "w");
+  if (!fp || fputs("victim\n", fp) < 0)
+    bad++;
+  if (fp)
+    fclose(fp);
+  if (bad || symlink("victim.h5", nm[1]) != 0 ||
+      symlink("victim2.h5", nm[2]) != 0)
+    bad++;
+  if (!bad) {
+    CHECK(n_temps() == 3);
+    bad += stream_to(run, n, path, 0, out, K, 3) != 0;
+    char line[64];
+    first_line(nm[0], line, sizeof line);
+    bad += strcmp(line, "not HDF5\n") != 0;
+    first_line("victim2.h5", line, sizeof line);
+    bad += strcmp(line, "victim\n") != 0;
+    struct stat lst;
+    bad += lstat(nm[1], &lst) != 0 || !S_ISLNK(lst.st_mode);
+    bad += lstat(nm[2], &lst) != 0 || !S_ISLNK(lst.st_mode);
+    bad += access("victim.h5", F_OK) == 0 || access(nm[3], F_OK) == 0;
+    bad += h5walk_same(ref, path, 1, NULL) != 0;
+  }
+  for (int i = 0; i < 3; i++)
+    if (nm[i])
+      unlink(nm[i]);
+  remove("victim2.h5");
   bad += !no_temps();
+  for (int i = 0; i < 4; i++)
+    free(nm[i]);
+  return bad ? -1 : 0;
+}
+
+/* A write error in the one-pass file that no_room's estimate does not
+ * foresee (h5out.c: a file size limit of 200 kB, a run of one step, whose
+ * estimate is ~100 kB, and a spec source of 300 kB, which the estimate
+ * leaves out): in a child (SIGXFSZ ignored, as a write then fails with
+ * EFBIG), finish returns MRT_EIO with "writing HDF5 file 'full.h5'
+ * failed at", the reason ("File too large") and not no_room's, the old
+ * file at the path is left as it was, no temporary is left, and nothing
+ * crashes.  0 when so. */
+static int write_error(mrt_problem *P, mrt_run *run, double (*out)[2]) {
+  FILE *fp = fopen("full.h5", "w");
+  if (!fp || fputs("old\n", fp) < 0)
+    return -1;
+  fclose(fp);
+  fflush(NULL);
+  pid_t pid = fork();
+  if (pid == 0) {
+    static char big[300001];
+    memset(big, 'x', sizeof big - 1);
+    P->spec_source = big;
+    signal(SIGXFSZ, SIG_IGN);
+    struct rlimit rl = {200000, 200000};
+    if (setrlimit(RLIMIT_FSIZE, &rl) != 0)
+      _exit(4);
+    run->n_steps = 1;
+    out[0][1] = out1_final(0);
+    mrt_report rep;
+    mrti_h5 *h = mrti_h5_begin(run, NULL, "full.h5", &rep);
+    if (!h)
+      _exit(3);
+    mrti_h5_set_interval(h, 1e9);
+    int rc = mrti_h5_append(h, run, 1, &rep);
+    rc = rc == MRT_OK ? mrti_h5_finish(h, run, &rep) : rc;
+    int want = rc == MRT_EIO &&
+               strstr(rep.message, "writing HDF5 file 'full.h5' failed at") &&
+               strstr(rep.message, strerror(EFBIG)) &&
+               !strstr(rep.message, "would be exceeded") &&
+               !strstr(rep.message, "disk is full");
+    fprintf(stderr, "h5stream: with a file size limit: %s\n", rep.message);
+    _exit(want ? 0 : rc == MRT_OK ? 1 : 2);
+  }
+  int status = 0, bad = pid < 0 || waitpid(pid, &status, 0) != pid ||
+                        !WIFEXITED(status) || WEXITSTATUS(status) != 0;
+  char line[16] = "";
+  fp = fopen("full.h5", "r");
+  if (!fp || !fgets(line, sizeof line, fp) || strcmp(line, "old\n") != 0)
+    bad++;
+  if (fp)
+    fclose(fp);
+  bad += !no_temps();
+  remove("full.h5");
   return bad ? -1 : 0;
 }
 
@@ -236,8 +375,8 @@ static int stream_to(mrt_run *run, int n, const char *path, int every,
 static int onepass_same(mrt_run *run, int n, double (*out)[2],
                         const char *a, const char *b) {
   long vals = 0, d;
-  CHECK(stream_to(run, n, a, 1, out) == 0);
-  CHECK(stream_to(run, n, b, 0, out) == 0);
+  CHECK(stream_to(run, n, a, 1, out, 0, 0) == 0);
+  CHECK(stream_to(run, n, b, 0, out, 0, 0) == 0);
   d = h5walk_same(a, b, 1, &vals); /* (@created: times) */
   CHECK(d == 0);
   CHECK(vals > 80);
@@ -245,6 +384,11 @@ static int onepass_same(mrt_run *run, int n, double (*out)[2],
     CHECK(layout_of(a, "/steps/t") == H5D_CHUNKED);
   CHECK(layout_of(b, "/steps/t") == H5D_CONTIGUOUS);
   CHECK(layout_of(b, "/summary/value") == H5D_CONTIGUOUS);
+  /* the string datasets compact (h5out.c h5_dset), the numbers not */
+  CHECK(layout_of(a, "/parameters/name") == H5D_COMPACT);
+  CHECK(layout_of(b, "/parameters/name") == H5D_COMPACT);
+  CHECK(layout_of(b, "/spec/source") == H5D_COMPACT);
+  CHECK(layout_of(b, "/parameters/default") == H5D_CONTIGUOUS);
   if (d == 0)
     printf("h5stream: %s and %s the same (%ld datasets and attributes)\n",
            a, b, vals);
@@ -436,6 +580,8 @@ int main(void) {
   /* one pass against a batch at every append: the sweep, a continuation
    * (events, branches, arclengths, /events), an empty run */
   CHECK(onepass_same(&run, S, out, "sw_batched.h5", "sw_onepass.h5") == 0);
+  CHECK(taken_names(&run, S, out, "sw_taken.h5", "sw_onepass.h5") == 0);
+  CHECK(write_error(&P, &run, out) == 0);
   run.is_cont = 1;
   run.cont.param = 0;
   run.cont.from = 1;
