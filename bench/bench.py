@@ -243,8 +243,16 @@ def main():
         vals = dict(l.split()[:2] for l in out.splitlines() if l.strip())
         mcmd = ([tube, "--quiet", "--h5", os.path.join(work, "tube.h5")] + swp, work, env1)
         ra, rb = pair(mcmd, peer, a.peer_runs)
+        # the same, without the HDF5 file: how much of the run the file
+        # is, in the same interleaving (not a target: the default run
+        # writes it)
+        nra, nrb = pair(([tube, "--quiet", "--no-h5"] + swp, work, env1), peer,
+                        a.peer_runs)
+        nca = med([x[1] for x in nra])
+        nratio = med([b[1] / x[1] for x, b in zip(nra, nrb)])
         results.append(report("tube constriction sweep (specs/tube.mem --sweep r_p=20:4:80, the spec's rtol 1e-5, HDF5 on)",
                               "scipy solve_bvp", ra, rb, [
+            "without the HDF5 file (--no-h5, interleaved likewise, for scale): memc cpu %.4f s, ratio cpu %.2fx" % (nca, nratio),
             "nodes at 4 nm: memc %d, scipy %s" % (nl, vals.get("nodes")),
             err_line("p_collar(4 nm) [pN/nm^2]", ref[0], [("memc", mine[0]), ("scipy", float(vals["p_collar"]))]),
             err_line("tension(4 nm) [pN/nm]", ref[1], [("memc", mine[1]), ("scipy", float(vals["tension"]))])]))
