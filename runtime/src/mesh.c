@@ -126,14 +126,14 @@ static int graded_nodes(const mrt_solver *S, int k, int p, int pass,
 }
 
 /* May two neighbouring intervals of widths h1, h2 and defects r, r2
- * merge?  Both must be below rtol (and at least floor) and the residual
+ * merge?  Both must be below rtol (and at least least) and the residual
  * predicted for the merged one (res ~ h^e, each interval's constant, the
  * larger taken) below 0.1 rtol, so that it is not refined back. */
-static int merges(double e, double rtol, double floor, double r, double r2,
+static int merges(double e, double rtol, double least, double r, double r2,
                   double h1, double h2) {
   const double lim = 0.1 * rtol, mx = r > r2 ? r : r2, mn = r > r2 ? r2 : r;
   double c1, c2;
-  if (r > rtol || r2 > rtol || mn < floor)
+  if (r > rtol || r2 > rtol || mn < least)
     return 0;
   /* the merged prediction is at least max(r, r2) (the merged interval
    * is wider than either) and at least min(r, r2) 2^e (it is at least

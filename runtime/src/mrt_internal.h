@@ -396,8 +396,8 @@ const double *mrt_solver_defects(const mrt_solver *S, int *nint);
  * instead of measured ones, sol carried onto the new mesh by the
  * scheme's interpolant at parameters par.  With min_drop > 0, instead
  * a coarsening: the mesh equidistributed for 0.1 rtol by pred
- * (mrt_mesh_equi), made only when it has at least min_drop fewer nodes.  Returns 1 when sol's mesh changed, 0
- * when not, -1 on no memory. */
+ * (mrt_mesh_equi), made only when it has at least min_drop fewer nodes.
+ * Returns 1 when sol's mesh changed, 0 when not, -1 on no memory. */
 int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
                        const double *pred, int min_drop);
 /* A continuation's point coarsened for its next step: sol and its

@@ -131,7 +131,8 @@ int mrt_mesh_grow(mrt_solver *S, int N);
 /* Node count of the next mesh, from the interval defects S->defect. */
 int mrt_mesh_plan(const mrt_solver *S, int pass, double refine);
 /* Coarsening ahead (mrt_solver_premesh with min_drop, mrt_solver_coarsen)
- * merges no interval whose defect is below this fraction of rtol: so far
+ * leaves every interval whose defect is below this fraction of rtol as
+ * wide as it is (merges none, weighs it 1 in mrt_mesh_equi): so far
  * under the tolerance a defect says nothing about the mesh's resolution
  * (on a trivial branch, u = 0, it is exactly 0), while the linearization
  * the continuation's tangents and determinant signs come from still
