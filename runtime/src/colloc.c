@@ -1263,19 +1263,20 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
     if (point_f(C, iv->phase, iv->tau_a + mk_gx[q] * iv->h,
                 S + (size_t)q * n, Fq + (size_t)q * n))
       return 1;
-  j = 0;
-#if defined(__SSE2__)
+  /* the scales and the sum in pairs of components where SSE2 is there:
+   * each lane's operations are the scalar ones (max of numbers: |x| by
+   * the sign bit cleared, _mm_max_pd(b, m) = b > m ? b : m as the ifs),
+   * the sum's additions in the scalar order (q outer, j inner), so the
+   * same doubles with half the divisions and loop steps; the scalar
+   * loops take the rest (all of it without SSE2) */
   {
-    /* the loops below in pairs of components: each lane's operations
-     * are the scalar ones (max of numbers: |x| by the sign bit cleared,
-     * _mm_max_pd(b, m) = b > m ? b : m as the ifs), the sum's additions
-     * in the scalar order, so the same doubles with half the divisions
-     * and loop steps */
+    int n2 = 0;
+#if defined(__SSE2__)
     const __m128d ab = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
     const __m128d vl = _mm_set1_pd(len), vt = _mm_set1_pd(thr);
     const __m128d val = _mm_set1_pd(fabs(len));
-    const int n2 = n & ~1;
-    for (; j < n2; j += 2) {
+    n2 = n & ~1;
+    for (j = 0; j < n2; j += 2) {
       __m128d mx = _mm_and_pd(_mm_loadu_pd(iv->Fa + j), ab);
       mx = _mm_max_pd(_mm_and_pd(_mm_loadu_pd(iv->Fb + j), ab), mx);
       for (q = 0; q < 4; q++)
@@ -1283,7 +1284,11 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
                         mx);
       _mm_storeu_pd(sc + j, _mm_max_pd(_mm_div_pd(mx, val), vt));
     }
-    for (; j < n; j++) {
+#endif
+    for (j = n2; j < n; j++) {
+      /* max |F / len| as (max |F|) / |len|: a correctly rounded division
+       * is monotone in the numerator, so this is the same double with
+       * one division instead of six */
       double m = thr, mx = fabs(iv->Fa[j]), b = fabs(iv->Fb[j]), a;
       if (b > mx)
         mx = b;
@@ -1299,6 +1304,7 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
     }
     for (q = 0; q < 4; q++) {
       const double *dSq = dS + (size_t)q * n, *Fqq = Fq + (size_t)q * n;
+#if defined(__SSE2__)
       const __m128d w2 = _mm_set1_pd(2.0 * mk_gw[q]);
       for (j = 0; j < n2; j += 2) {
         const __m128d r = _mm_div_pd(
@@ -1309,37 +1315,11 @@ static int mirk6_defect(const mrt_ival *iv, double rtol, double atol,
         sum += _mm_cvtsd_f64(t);
         sum += _mm_cvtsd_f64(_mm_unpackhi_pd(t, t));
       }
-      for (; j < n; j++) {
-        double rj = (dSq[j] - Fqq[j]) / len / sc[j];
-        sum += 2.0 * mk_gw[q] * rj * rj;
-      }
-    }
-    *res = sqrt(0.5 * iv->h * fabs(len) * sum);
-    return 0;
-  }
 #endif
-  for (; j < n; j++) {
-    /* max |F / len| as (max |F|) / |len|: a correctly rounded division
-     * is monotone in the numerator, so this is the same double with one
-     * division instead of six */
-    double m = thr, mx = fabs(iv->Fa[j]), b = fabs(iv->Fb[j]), a;
-    if (b > mx)
-      mx = b;
-    for (q = 0; q < 4; q++) {
-      double f = fabs(Fq[(size_t)q * n + j]);
-      if (f > mx)
-        mx = f;
-    }
-    a = mx / fabs(len);
-    if (a > m)
-      m = a;
-    sc[j] = m;
-  }
-  for (q = 0; q < 4; q++) {
-    const double *dSq = dS + (size_t)q * n, *Fqq = Fq + (size_t)q * n;
-    for (j = 0; j < n; j++) {
-      double rj = (dSq[j] - Fqq[j]) / len / sc[j];
-      sum += 2.0 * mk_gw[q] * rj * rj; /* weights on [-1,1] as Simpson's */
+      for (j = n2; j < n; j++) {
+        double rj = (dSq[j] - Fqq[j]) / len / sc[j];
+        sum += 2.0 * mk_gw[q] * rj * rj; /* weights on [-1,1] as Simpson's */
+      }
     }
   }
   *res = sqrt(0.5 * iv->h * fabs(len) * sum);
