@@ -171,6 +171,18 @@ static double bratu_y(double lam, double x) {
   return -2.0 * log(cosh((x - 0.5) * th / 2.0) / cosh(th / 4.0));
 }
 
+/* premesh with every predicted defect d must leave the 11-node mesh of
+ * sol as it is (return 0); pred [10] is left filled with d. */
+static int stays(mrt_solver *S, const double *par, mrt_solution *sol,
+                 double *pred, double d, int min_drop, const char *what) {
+  int p, st;
+  for (p = 0; p < 10; p++)
+    pred[p] = d;
+  st = mrt_solver_premesh(S, par, sol, pred, min_drop);
+  return tu_req(st == 0 && sol->n_total == 11,
+                "%s: premesh returned %d, %d nodes", what, st, sol->n_total);
+}
+
 static int premesh(void) {
   const int nodes[1] = {11};
   double par[1] = {1.0}, pred[16];
@@ -204,39 +216,21 @@ static int premesh(void) {
   S = mrt_solver_new(&tp_bratu, &opt, &rep);
   if (!S || mrt_solution_copy(&old, &sol))
     return 1;
-  for (p = 0; p < 10; p++)
-    pred[p] = 0.5e-8;
-  st = mrt_solver_premesh(S, par, &sol, pred, 0);
-  bad += tu_req(st == 0 && sol.n_total == 11,
-                "all below rtol: premesh returned %d, %d nodes", st,
-                sol.n_total);
+  bad += stays(S, par, &sol, pred, 0.5e-8, 0, "all below rtol");
   /* coarsening (min_drop > 0): the equidistributing mesh for defects of
    * 0.1 rtol, each interval worth (d / 0.1 rtol)^(1/3.5) new ones
    * (lobatto3), at least 1/4, the phase's two end intervals and defects
    * below 1e-6 rtol worth 1.  At 0.5 rtol it would refine (16 nodes):
    * nothing happens, whatever min_drop */
-  st = mrt_solver_premesh(S, par, &sol, pred, 1);
-  bad += tu_req(st == 0 && sol.n_total == 11,
-                "0.5 rtol, min_drop 1: premesh returned %d, %d nodes", st,
-                sol.n_total);
+  bad += stays(S, par, &sol, pred, 0.5e-8, 1, "0.5 rtol, min_drop 1");
   /* below the floor (1e-7 rtol < 1e-6 rtol): every interval worth 1, the
    * mesh stays (a trivial branch keeps its resolution) */
-  for (p = 0; p < 10; p++)
-    pred[p] = 1e-15;
-  st = mrt_solver_premesh(S, par, &sol, pred, 1);
-  bad += tu_req(st == 0 && sol.n_total == 11,
-                "below the floor: premesh returned %d, %d nodes", st,
-                sol.n_total);
+  bad += stays(S, par, &sol, pred, 1e-15, 1, "below the floor");
   /* 1e-4 rtol everywhere: the inner eight intervals worth 1/4 each, the
    * ends 1: weight 4, so 4 intervals: nodes where the cumulative weight
    * is 1, 2, 3, i.e. the old nodes 0.1, 0.5, 0.9 (six fewer nodes).
    * Asked to drop seven, the mesh stays */
-  for (p = 0; p < 10; p++)
-    pred[p] = 1e-12;
-  st = mrt_solver_premesh(S, par, &sol, pred, 7);
-  bad += tu_req(st == 0 && sol.n_total == 11,
-                "six fewer, min_drop 7: premesh returned %d, %d nodes", st,
-                sol.n_total);
+  bad += stays(S, par, &sol, pred, 1e-12, 7, "six fewer, min_drop 7");
   {
     static const int kept[5] = {0, 1, 5, 9, 10}; /* old node indices */
     mrt_solution co;
