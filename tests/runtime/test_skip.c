@@ -119,10 +119,10 @@ static int buckle(int steps) {
   return bad;
 }
 
-/* y'(0) of Bratu's lower branch: th by bisection on th = sqrt(2 lam)
- * cosh(th/4), y'(0) = th tanh(th/4) */
-static double bratu_dy0(double lam) {
-  double a = 0.0, b = 4.798714561, th;
+/* Bratu's lower branch: th by bisection on th = sqrt(2 lam) cosh(th/4)
+ * (below the fold's th = 4.798714561) */
+static double bratu_theta(double lam) {
+  double a = 0.0, b = 4.798714561;
   int k;
   for (k = 0; k < 200; k++) {
     double c = 0.5 * (a + b);
@@ -131,7 +131,12 @@ static double bratu_dy0(double lam) {
     else
       b = c;
   }
-  th = 0.5 * (a + b);
+  return 0.5 * (a + b);
+}
+
+/* y'(0) = th tanh(th/4) there */
+static double bratu_dy0(double lam) {
+  const double th = bratu_theta(lam);
   return th * tanh(th / 4.0);
 }
 
@@ -157,17 +162,9 @@ static int bratu(void) {
   return bad;
 }
 
+/* y(x) there: -2 ln(cosh((x - 1/2) th/2) / cosh(th/4)) */
 static double bratu_y(double lam, double x) {
-  double a = 0.0, b = 4.798714561, th;
-  int k;
-  for (k = 0; k < 200; k++) {
-    double c = 0.5 * (a + b);
-    if (c - sqrt(2.0 * lam) * cosh(c / 4.0) < 0.0)
-      a = c;
-    else
-      b = c;
-  }
-  th = 0.5 * (a + b);
+  const double th = bratu_theta(lam);
   return -2.0 * log(cosh((x - 0.5) * th / 2.0) / cosh(th / 4.0));
 }
 
