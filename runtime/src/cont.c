@@ -25,6 +25,9 @@
  *             by bisection: only its sign is known);
  *   end       p leaves [min(from,to), max(from,to)]: the last point is
  *             solved with p fixed exactly on the bound it crossed.
+ * An output whose slope already meets the locating test at the event
+ * just located in the step (proportional outputs, one that follows the
+ * parameter at a fold) is not located again: it would give that row.
  * At a branch point with switch_branch, the null vector orthogonal to the
  * tangent (inverse iteration on the bordered matrix) starts the other
  * branch, as AUTO's ISW = -1.  Every point, located events included, is
@@ -41,6 +44,7 @@
 #define GOOD_ANGLE 0.12   /* steps grow only below this turn */
 #define MIN_STEP_FRAC 1e-7 /* smallest step, as a fraction of the initial */
 #define LOCATE_ITERS 40
+#define LOCATE_FTOL 1e-9 /* an event function's zero: |f| at most this */
 
 const char *mrt_event_name(int kind) {
   switch (kind) {
@@ -75,6 +79,7 @@ typedef struct cont_ctx {
   double lo, hi, dir;
   const char *pname;
   double *ga, *gb, *gt; /* [nout] d out/ds at a, b and a trial */
+  double *ge;           /* [nout] d out/ds at the last event located */
   double *par2;         /* [n_param] scratch */
   mrt_solution w;       /* scratch for perturbed outputs */
   int branch;
@@ -280,7 +285,8 @@ static int locate(cont_ctx *X, int which, const pt *a, const pt *b,
     if (which == F_BRANCH) {
       if (f == 0.0 || fabs(shi - slo) <= 1e-6 * fabs(b->s - a->s))
         break;
-    } else if (fabs(f) <= 1e-9 || fabs(shi - slo) <= 1e-12 * fabs(b->s - a->s))
+    } else if (fabs(f) <= LOCATE_FTOL ||
+               fabs(shi - slo) <= 1e-12 * fabs(b->s - a->s))
       break;
     if ((f > 0.0) == (flo > 0.0)) {
       slo = s;
@@ -450,11 +456,12 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   X.par = malloc(sizeof(double) * (n_param ? (size_t)n_param : 1));
   X.par2 = malloc(sizeof(double) * (n_param ? (size_t)n_param : 1));
   X.sc = malloc(sizeof(double) * ((size_t)n + nu + 1));
-  X.ga = malloc(sizeof(double) * (3 * (size_t)X.nout + 1));
+  X.ga = malloc(sizeof(double) * (4 * (size_t)X.nout + 1));
   if (!X.par || !X.par2 || !X.sc || !X.ga)
     goto nomem;
   X.gb = X.ga + X.nout;
   X.gt = X.gb + X.nout;
+  X.ge = X.gt + X.nout;
   if (n_param)
     memcpy(X.par, start->par, sizeof(double) * (size_t)n_param);
   /* the first point: from the start the plan made (the problem's guess,
@@ -528,7 +535,7 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   ds = ds0;
   while (npts < max_points) {
     cand cd[64];
-    int ncd = 0, k, end = 0;
+    int ncd = 0, k, end = 0, located;
     double ang, bound = 0.0;
     if (opt->interrupt && *opt->interrupt) {
       snprintf(msg, sizeof msg,
@@ -610,11 +617,20 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
       }
       cd[j + 1] = t;
     }
+    located = 0;
     for (k = 0; k < ncd; k++) {
       double fe;
       int kind = cd[k].which == F_FOLD     ? MRT_EV_FOLD
                  : cd[k].which == F_BRANCH ? MRT_EV_BRANCH
                                            : MRT_EV_EXTREMUM;
+      /* an output's extremum at the event just located in this step (its
+       * slope there already meets locate's own test, |d out/ds| <=
+       * 1e-9): the same point, which keeps one row anyway (below);
+       * outputs proportional to each other (E_bend and E_bend_kT) or one
+       * following the parameter (at a fold) are not located again */
+      if (kind == MRT_EV_EXTREMUM && located &&
+          fabs(X.ge[cd[k].which]) <= LOCATE_FTOL)
+        continue;
       st = locate(&X, cd[k].which, &a, &b, cd[k].fa, cd[k].fb, 0.0, &e, &rep);
       if (st == MRT_ENOMEM)
         goto nomem;
@@ -625,6 +641,9 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
         continue;
       }
       fe = e.p;
+      if ((st = out_slopes(&X, &e, X.ge)))
+        goto nomem;
+      located = 1;
       if (end && (fe < X.lo || fe > X.hi))
         continue; /* beyond the end of the range */
       /* one row per point: outputs proportional to each other have their

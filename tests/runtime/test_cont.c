@@ -30,6 +30,10 @@
  *           the extremum's row and lost the fold's).  Every row reported
  *           must keep its value, event and arclength to the end, every
  *           kept row must be reported, and both folds must be there.
+ *   proportional  tp_cubic with outputs whose extrema lie on either side
+ *           of each fold, and proportional copies of them: the copies'
+ *           extrema are not located again (cont.c), and the rows must be
+ *           exactly those of the run without the copies.
  *   coarsen Bratu as above at rtol 1e-6 from 161 uniform nodes, far more
  *           than it needs: the mesh must be coarsened along the branch
  *           (cont.c, mrt_solver_coarsen) to at most 80 nodes, the fold found
@@ -199,6 +203,89 @@ static int test_final(void) {
          test_final_one(output_lam_m);
 }
 
+/* tp_cubic with the outputs c, q1 = lambda - 1e-3 c and q2 = lambda +
+ * 1e-3 c (extrema on either side of each fold, apart: two rows), and
+ * with 3 q1 and q2 / 4.28 added (proportional: their extrema are q1's
+ * and q2's points, which cont.c does not locate again) */
+static void output_q(const double *agg, const double *par, const double *unk,
+                     double *out) {
+  tp_cubic.output(agg, par, unk, out);
+  out[1] = par[0] - 1e-3 * out[0];
+  out[2] = par[0] + 1e-3 * out[0];
+}
+static void output_q5(const double *agg, const double *par, const double *unk,
+                      double *out) {
+  output_q(agg, par, unk, out);
+  out[3] = 3.0 * out[1];
+  out[4] = out[2] / 4.28;
+}
+
+static int run_q(int nout, mrt_run *r) {
+  static const mrt_output_info outs[5] = {{{"c", "", "y(1)", 10}, -1, -1},
+                                          {{"q1", "", "", 11}, -1, -1},
+                                          {{"q2", "", "", 12}, -1, -1},
+                                          {{"q1x3", "", "", 13}, -1, -1},
+                                          {{"q2_4", "", "", 14}, -1, -1}};
+  mrt_problem P = tp_cubic;
+  mrt_options opt;
+  mrt_continuation c = {0, -1.0, 1.0, 0.1, 0.0, 0};
+  int st;
+  P.n_output = nout;
+  P.outputs = outs;
+  P.output = nout == 3 ? output_q : output_q5;
+  mrt_options_default(&opt, &P);
+  opt.rtol = 1e-6;
+  opt.atol = 1e-9;
+  opt.quiet = 1;
+  st = mrt_run_continue(&P, &opt, NULL, &c, 0, r, NULL, NULL);
+  printf("proportional: %d outputs: status %s, %d points, %d extrema, %d "
+         "folds\n", nout, mrt_status_name(st), r->n_steps,
+         count_events(r, MRT_EV_EXTREMUM), count_events(r, MRT_EV_FOLD));
+  return st;
+}
+
+/* An output whose extremum lies at an event already located in the
+ * step is not located again (cont.c): the run with proportional copies
+ * of q1 and q2 must keep the rows of the run without them (every value
+ * and output to 1e-8, the same events, the extremum naming q1 or its
+ * copy), and both runs both extrema at each fold (a skip that took q2's
+ * extremum for q1's would lose two rows). */
+static int test_proportional(void) {
+  mrt_run a, b;
+  int bad = 0, i, j;
+  bad += tu_req(run_q(3, &a) == MRT_OK, "three outputs: not ok");
+  bad += tu_req(run_q(5, &b) == MRT_OK, "five outputs: not ok");
+  bad += tu_req(count_events(&a, MRT_EV_FOLD) == 2 &&
+                    count_events(&a, MRT_EV_EXTREMUM) == 4,
+                "three outputs: %d folds, %d extrema (want 2, 4)",
+                count_events(&a, MRT_EV_FOLD),
+                count_events(&a, MRT_EV_EXTREMUM));
+  bad += tu_req(a.n_steps == b.n_steps, "%d rows against %d", b.n_steps,
+                a.n_steps);
+  for (i = 0; i < a.n_steps && i < b.n_steps; i++) {
+    const mrt_step *x = &a.steps[i], *y = &b.steps[i];
+    /* an extremum's row names the output located first, q1 or its copy
+     * (the candidates' order by estimated position is roundoff there),
+     * and its point is that output's zero to locate's accuracy
+     * (|d out/ds| <= 1e-9, about 1e-11 in c here): 1e-8 */
+    const int same_out = y->event_output == x->event_output ||
+                         (x->event_output == 1 && y->event_output == 3) ||
+                         (x->event_output == 2 && y->event_output == 4);
+    bad += tu_req(fabs(x->value - y->value) <= 1e-8 && x->event == y->event &&
+                      same_out,
+                  "row %d: %.17g %s(%d) against %.17g %s(%d)", i, y->value,
+                  mrt_event_name(y->event), y->event_output, x->value,
+                  mrt_event_name(x->event), x->event_output);
+    for (j = 0; j < 3; j++)
+      bad += tu_req(fabs(x->sol.out[j] - y->sol.out[j]) <= 1e-8,
+                    "row %d output %d: %.17g against %.17g", i, j,
+                    y->sol.out[j], x->sol.out[j]);
+  }
+  mrt_run_free(&a);
+  mrt_run_free(&b);
+  return bad;
+}
+
 static int test_cubic(void) {
   mrt_run r;
   const double lf = 2.0 / (3.0 * sqrt(3.0));
@@ -341,9 +428,12 @@ int main(int argc, char **argv) {
     bad = test_final();
   else if (!strcmp(mode, "coarsen"))
     bad = test_coarsen();
+  else if (!strcmp(mode, "proportional"))
+    bad = test_proportional();
   else {
     fprintf(stderr,
-            "unknown mode '%s' (bratu cubic buckle switch final coarsen)\n",
+            "unknown mode '%s' (bratu cubic buckle switch final coarsen "
+            "proportional)\n",
             mode);
     return 2;
   }
