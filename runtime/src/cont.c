@@ -45,6 +45,7 @@
 #define MIN_STEP_FRAC 1e-7 /* smallest step, as a fraction of the initial */
 #define LOCATE_ITERS 40
 #define LOCATE_FTOL 1e-9 /* an event function's zero: |f| at most this */
+#define REFINE_AHEAD 0.8 /* an accepted point's defect refined for the next */
 
 const char *mrt_event_name(int kind) {
   switch (kind) {
@@ -733,12 +734,26 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
     }
     if (pt_copy(&a, &b))
       goto nomem;
-    /* a mesh finer than the tolerance needs is coarsened for the next
-     * step (the solver itself merges only in a pass that refines): by
-     * the pass's merges on b's own defects, which are the last pass's
-     * when no event was located in this step; b is kept as solved */
-    if (ncd == 0)
-      mrt_solver_coarsen(X.S, &a.sol, &a.tan, MRT_COARSEN_DROP(a.sol.n_total));
+    /* the mesh for the next step, from b's own defects (the last pass's
+     * when no event was located in this step; b is kept as solved):
+     * intervals above REFINE_AHEAD rtol get their midpoint now, so the
+     * next corrector starts where its mesh pass would most likely have
+     * put it (the pass after Newton still judges); else a mesh finer than
+     * the tolerance needs is coarsened (the solver merges only in a pass
+     * that refines) */
+    if (ncd == 0) {
+      int r;
+      X.par[X.param] = a.p;
+#ifdef MRT_SOLVE_TRACE /* measurements: MRT_NO_PREREF=1 refines nothing ahead */
+      if (getenv("MRT_NO_PREREF"))
+        r = 0;
+      else
+#endif
+      if ((r = mrt_solver_refine(X.S, X.par, &a.sol, &a.tan, REFINE_AHEAD)) < 0)
+        goto nomem;
+      if (!r)
+        mrt_solver_coarsen(X.S, &a.sol, &a.tan, MRT_COARSEN_DROP(a.sol.n_total));
+    }
     rescale(&X, &a);
     if ((st = out_slopes(&X, &a, X.ga)))
       goto nomem;

@@ -408,6 +408,14 @@ int mrt_solver_premesh(mrt_solver *S, const double *par, mrt_solution *sol,
  * stay exactly.  Returns 1 when the mesh changed, 0 when not. */
 int mrt_solver_coarsen(mrt_solver *S, mrt_solution *sol, mrt_solution *tan,
                        int min_drop);
+/* A continuation's point refined for its next step: every interval of
+ * sol whose defect (the solver's last pass, of sol's mesh; else nothing
+ * happens) exceeds thr rtol gets its midpoint, sol carried there by the
+ * interpolant at parameters par, its tangent tan by the cubic through
+ * the four nearest nodes.  Returns 1 when the mesh changed, 0 when not,
+ * -1 on no memory. */
+int mrt_solver_refine(mrt_solver *S, const double *par, mrt_solution *sol,
+                      mrt_solution *tan, double thr);
 /* The nodes a coarsening must remove from N to be made (sweep.c and
  * cont.c): an eighth, and two.  A mesh change costs the next point a
  * fresh Jacobian (and a sweep's point its own tangent), so a branch's

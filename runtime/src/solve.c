@@ -684,6 +684,94 @@ int mrt_solver_coarsen(mrt_solver *S, mrt_solution *sol, mrt_solution *tan,
   return 1;
 }
 
+/* v [n per node] given on the nodes otau of one phase (no), at tau: the
+ * cubic through the four nearest nodes (fewer where the phase has
+ * fewer), into out [n]. */
+static void lagrange_at(const double *otau, const double *v, int no, int n,
+                        double tau, double *out) {
+  int lo = 0, hi = no - 1, a, b, i, j, q;
+  while (hi - lo > 1) {
+    int mid = (lo + hi) / 2;
+    if (otau[mid] <= tau)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  a = lo - 1 < 0 ? 0 : lo - 1;
+  b = a + 3 > no - 1 ? no - 1 : a + 3;
+  if (b - a < 3 && a > 0)
+    a = b - 3 < 0 ? 0 : b - 3;
+  for (j = 0; j < n; j++)
+    out[j] = 0.0;
+  for (i = a; i <= b; i++) {
+    double w = 1.0;
+    if (otau[i] == tau) { /* a node: its value exactly */
+      for (j = 0; j < n; j++)
+        out[j] = v[(size_t)i * n + j];
+      return;
+    }
+    for (q = a; q <= b; q++)
+      if (q != i)
+        w *= (tau - otau[q]) / (otau[i] - otau[q]);
+    for (j = 0; j < n; j++)
+      out[j] += w * v[(size_t)i * n + j];
+  }
+}
+
+int mrt_solver_refine(mrt_solver *S, const double *par, mrt_solution *sol,
+                      mrt_solution *tan, double thr) {
+  const mrt_colloc *C = &S->C;
+  const int N = sol->n_total, m = C->m, n = C->n;
+  int i, k, p, add = 0, st;
+  double *pred, *otau, *oy;
+  int *ooff;
+  if (S->opt.fixed_mesh || !tan || tan->n_total != N || C->N != N ||
+      C->m != sol->n_phase ||
+      memcmp(C->off, sol->off, sizeof(int) * (size_t)(m + 1)) ||
+      memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N))
+    return 0;
+  for (i = 0; i < N - m; i++)
+    if (S->defect[i] > thr * S->opt.rtol)
+      add++;
+  if (!add || N + add > S->opt.max_nodes)
+    return 0;
+  pred = malloc(sizeof(double) * (size_t)(N - m));
+  otau = malloc(sizeof(double) * (size_t)N);
+  oy = malloc(sizeof(double) * (size_t)N * n);
+  ooff = malloc(sizeof(int) * (size_t)(m + 1));
+  if (!pred || !otau || !oy || !ooff) {
+    free(pred), free(otau), free(oy), free(ooff);
+    return -1;
+  }
+  for (i = 0; i < N - m; i++) /* one node each, nothing merged */
+    pred[i] = S->defect[i] > thr * S->opt.rtol ? 1.0001 * S->opt.rtol : 0.0;
+  memcpy(otau, sol->tau, sizeof(double) * (size_t)N);
+  memcpy(oy, tan->y, sizeof(double) * (size_t)N * n);
+  memcpy(ooff, sol->off, sizeof(int) * (size_t)(m + 1));
+  S->merge_floor = HUGE_VAL;
+  st = premesh(S, par, sol, pred, 0);
+  S->merge_floor = 0.0;
+  if (st == 1) { /* the tangent onto the new mesh */
+    mrt_solution nt;
+    memset(&nt, 0, sizeof nt);
+    if (mrt_solution_copy(&nt, sol)) {
+      st = -1;
+    } else {
+      for (k = 0; k < m; k++)
+        for (p = sol->off[k]; p < sol->off[k + 1]; p++)
+          lagrange_at(otau + ooff[k], oy + (size_t)ooff[k] * n,
+                      ooff[k + 1] - ooff[k], n, sol->tau[p],
+                      nt.y + (size_t)p * n);
+      if (tan->n_unknown)
+        memcpy(nt.unk, tan->unk, sizeof(double) * (size_t)tan->n_unknown);
+      mrt_solution_free(tan);
+      *tan = nt;
+    }
+  }
+  free(pred), free(otau), free(oy), free(ooff);
+  return st;
+}
+
 void mrt_solver_keep_factors(mrt_solver *S, int on) {
   S->keep_fact = on ? 1 : 0;
   if (!on)

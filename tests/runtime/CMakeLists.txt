@@ -71,7 +71,7 @@ foreach(mode up down upper s buckle jump jump_default reuse)
   rt_case(fold.${mode} fold runtime ${mode})
 endforeach()
 rt_exe(cont)
-foreach(mode bratu cubic buckle switch final coarsen proportional)
+foreach(mode bratu cubic buckle switch final coarsen proportional refine)
   rt_case(cont.${mode} cont runtime ${mode})
   rt_case(cont.${mode}.mirk6 cont runtime ${mode})
   set_tests_properties(runtime.cont.${mode}.mirk6 PROPERTIES

@@ -30,6 +30,9 @@
  *           the extremum's row and lost the fold's).  Every row reported
  *           must keep its value, event and arclength to the end, every
  *           kept row must be reported, and both folds must be there.
+ *   refine  Bratu as in `bratu`: with the mesh refined ahead (cont.c), at
+ *           most 12 plain points need a second mesh pass (10 and 5
+ *           measured; 32 and 18 without), the closed form to 1e-5.
  *   proportional  tp_cubic with outputs whose extrema lie on either side
  *           of each fold, and proportional copies of them: the copies'
  *           extrema are not located again (cont.c), and the rows must be
@@ -201,6 +204,45 @@ static int test_final_one(void (*output)(const double *, const double *,
 static int test_final(void) {
   return test_final_one(output_lam) + test_final_one(output_lam_p) +
          test_final_one(output_lam_m);
+}
+
+/* The mesh refined ahead (cont.c, mrt_solver_refine): Bratu continued
+ * through the fold at rtol 1e-9 from the problem's 10 nodes, whose
+ * upper branch sharpens, so the mesh grows along it.  The intervals of
+ * an accepted point above 0.8 rtol get their midpoint for the next step,
+ * so few corrector solves need a second mesh pass; counted over the
+ * points that are not events (located points start from a point of the
+ * step): at most 12 of them (measured 10 of 32 with lobatto3 and 5 of
+ * 33 with mirk6; without refining ahead 32 and 18), and the branch's
+ * closed form holds as in `bratu`. */
+static int test_refine(void) {
+  mrt_run r;
+  int bad = 0, i, f, two = 0, plain = 0;
+  double worst = 0.0;
+  int st = run(&tp_bratu, 1e-9, 1.0, 4.0, 0.25, 0, &r);
+  bad += tu_req(st == MRT_OK, "status %d", st);
+  f = first_event(&r, MRT_EV_FOLD, 0);
+  bad += tu_req(f >= 0, "no fold");
+  for (i = 1; i < r.n_steps; i++) {
+    const mrt_step *s = &r.steps[i];
+    double th = theta_of(s->value, f >= 0 && i > f), e;
+    if (s->event == MRT_EV_NONE) {
+      plain++;
+      two += s->sol.stats.mesh_passes > 1;
+    }
+    if (i == f)
+      continue;
+    e = fabs(s->sol.out[0] / (th * tanh(th / 4)) - 1.0);
+    if (e > worst)
+      worst = e;
+  }
+  printf("refine: %d of %d plain points needed a second mesh pass; %d -> %d "
+         "nodes; worst rel error of y'(0) %.3g\n", two, plain,
+         r.steps[0].sol.n_total, r.steps[r.n_steps - 1].sol.n_total, worst);
+  bad += tu_req(two <= 12, "%d points needed a second mesh pass", two);
+  bad += tu_abs("worst rel error of y'(0) on its branch", worst, 0.0, 1e-5);
+  mrt_run_free(&r);
+  return bad;
 }
 
 /* tp_cubic with the outputs c, q1 = lambda - 1e-3 c and q2 = lambda +
@@ -430,10 +472,12 @@ int main(int argc, char **argv) {
     bad = test_coarsen();
   else if (!strcmp(mode, "proportional"))
     bad = test_proportional();
+  else if (!strcmp(mode, "refine"))
+    bad = test_refine();
   else {
     fprintf(stderr,
             "unknown mode '%s' (bratu cubic buckle switch final coarsen "
-            "proportional)\n",
+            "proportional refine)\n",
             mode);
     return 2;
   }
