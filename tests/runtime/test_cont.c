@@ -206,6 +206,25 @@ static int test_final(void) {
          test_final_one(output_lam_m);
 }
 
+/* The largest relative error of y'(0) over a Bratu run's points against
+ * the closed form of each one's branch (upper after the fold row f; the
+ * fold's own row is skipped). */
+static double branch_error(const mrt_run *r, int f) {
+  double worst = 0.0;
+  int i;
+  for (i = 0; i < r->n_steps; i++) {
+    const mrt_step *s = &r->steps[i];
+    double th, e;
+    if (i == f)
+      continue;
+    th = theta_of(s->value, f >= 0 && i > f);
+    e = fabs(s->sol.out[0] / (th * tanh(th / 4)) - 1.0);
+    if (e > worst)
+      worst = e;
+  }
+  return worst;
+}
+
 /* The mesh refined ahead (cont.c, mrt_solver_refine): Bratu continued
  * through the fold at rtol 1e-9 from the problem's 10 nodes, whose
  * upper branch sharpens, so the mesh grows along it.  The intervals of
@@ -223,19 +242,12 @@ static int test_refine(void) {
   bad += tu_req(st == MRT_OK, "status %d", st);
   f = first_event(&r, MRT_EV_FOLD, 0);
   bad += tu_req(f >= 0, "no fold");
-  for (i = 1; i < r.n_steps; i++) {
-    const mrt_step *s = &r.steps[i];
-    double th = theta_of(s->value, f >= 0 && i > f), e;
-    if (s->event == MRT_EV_NONE) {
+  for (i = 1; i < r.n_steps; i++)
+    if (r.steps[i].event == MRT_EV_NONE) {
       plain++;
-      two += s->sol.stats.mesh_passes > 1;
+      two += r.steps[i].sol.stats.mesh_passes > 1;
     }
-    if (i == f)
-      continue;
-    e = fabs(s->sol.out[0] / (th * tanh(th / 4)) - 1.0);
-    if (e > worst)
-      worst = e;
-  }
+  worst = branch_error(&r, f);
   printf("refine: %d of %d plain points needed a second mesh pass; %d -> %d "
          "nodes; worst rel error of y'(0) %.3g\n", two, plain,
          r.steps[0].sol.n_total, r.steps[r.n_steps - 1].sol.n_total, worst);
@@ -435,17 +447,10 @@ static int test_coarsen(void) {
   if (f >= 0)
     bad += tu_rel("fold lambda*", r.steps[f].value, 3.513830719125, 1e-6);
   least = r.n_steps ? r.steps[0].sol.n_total : 0;
-  for (i = 0; i < r.n_steps; i++) {
-    const mrt_step *s = &r.steps[i];
-    double th = theta_of(s->value, f >= 0 && i > f), e;
-    if (s->sol.n_total < least)
-      least = s->sol.n_total;
-    if (i == f)
-      continue;
-    e = fabs(s->sol.out[0] / (th * tanh(th / 4)) - 1.0);
-    if (e > worst)
-      worst = e;
-  }
+  for (i = 0; i < r.n_steps; i++)
+    if (r.steps[i].sol.n_total < least)
+      least = r.steps[i].sol.n_total;
+  worst = branch_error(&r, f);
   printf("coarsen: %d nodes at the start, least %d; worst rel error of "
          "y'(0) %.3g\n", r.n_steps ? r.steps[0].sol.n_total : 0, least, worst);
   bad += tu_req(r.n_steps > 0 && r.steps[0].sol.n_total == 161 && least <= 80,
