@@ -93,34 +93,6 @@ static void bounds_pjac(const double *par, const double *unk, double *dstart,
   dlen[0] = 0.0;
 }
 
-static const unsigned char mask_ends[4] = {1, 0, 0, 0};
-static const unsigned char mask_unk[2] = {1, 1};
-
-static void guess(int phase, double t, const double *par, const double *unk,
-                  double *y) {
-  (void)phase, (void)t, (void)par, (void)unk;
-  y[0] = 0.0;
-}
-
-static void unknown_guess(const double *par, double *unk) {
-  (void)par;
-  unk[0] = 0.0;
-}
-
-static void oexpr(int phase, double t, const double *y, const double *par,
-                  const double *unk, double *q) {
-  (void)phase, (void)t, (void)par, (void)unk;
-  q[0] = y[0];
-}
-
-static const mrt_agg aggs[] = {{MRT_AGG_END, 0, 0}};
-
-static void output(const double *agg, const double *par, const double *unk,
-                   double *out) {
-  (void)agg, (void)par;
-  out[0] = unk[0];
-}
-
 static const mrt_name states[1] = {{"y", "", "y", 4}};
 static const mrt_name params[1] = {{"lambda", "", "the load", 2}};
 static const mrt_name unknowns[1] = {{"u", "", "the hump", 3}};
@@ -145,9 +117,9 @@ static const mrt_problem tp_hump = {
     .rhs = rhs, .rhs_jac = rhs_jac,
     .rhs_pjac = rhs_pjac, .bc_pjac = bc_pjac, .bounds_pjac = bounds_pjac,
     .bc = bc, .bc_jac = bc_jac,
-    .bc_mask_ends = mask_ends, .bc_mask_unk = mask_unk,
-    .unknown_guess = unknown_guess, .guess = guess,
-    .oexpr = oexpr, .aggs = aggs, .output = output,
+    .bc_mask_ends = tu_mask_ya, .bc_mask_unk = tu_mask_u,
+    .unknown_guess = tu_unknown_u0, .guess = tu_guess_y0,
+    .oexpr = tu_oexpr_y, .aggs = tu_agg_end_y, .output = tu_output_u,
     .rhs_line = rhs_line, .bc_line = bc_line, .bc_text = bc_text,
 };
 

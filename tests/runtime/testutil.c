@@ -450,3 +450,30 @@ int tu_seen_check(const tu_seen *z, int unreported) {
     }
   return bad;
 }
+
+void tu_guess_y0(int phase, double t, const double *par, const double *unk,
+                 double *y) {
+  (void)phase, (void)t, (void)par, (void)unk;
+  y[0] = 0.0;
+}
+
+void tu_unknown_u0(const double *par, double *unk) {
+  (void)par;
+  unk[0] = 0.0;
+}
+
+void tu_oexpr_y(int phase, double t, const double *y, const double *par,
+                const double *unk, double *q) {
+  (void)phase, (void)t, (void)par, (void)unk;
+  q[0] = y[0];
+}
+
+void tu_output_u(const double *agg, const double *par, const double *unk,
+                 double *out) {
+  (void)agg, (void)par;
+  out[0] = unk[0];
+}
+
+const mrt_agg tu_agg_end_y[1] = {{MRT_AGG_END, 0, 0}};
+const unsigned char tu_mask_ya[4] = {1, 0, 0, 0};
+const unsigned char tu_mask_u[2] = {1, 1};

@@ -11,6 +11,20 @@
 
 #define TU_PI 3.14159265358979323846
 
+/* Callbacks shared by the one-state, one-unknown problems written inside
+ * a test (test_hump.c, test_skipend.c): the guess y = 0 and u = 0, the
+ * output u from the single aggregate y at the end of phase 0, and the
+ * boundary masks of y(a) and the two unknown columns. */
+void tu_guess_y0(int phase, double t, const double *par, const double *unk,
+                 double *y);
+void tu_unknown_u0(const double *par, double *unk);
+void tu_oexpr_y(int phase, double t, const double *y, const double *par,
+                const double *unk, double *q);
+void tu_output_u(const double *agg, const double *par, const double *unk,
+                 double *out);
+extern const mrt_agg tu_agg_end_y[1];
+extern const unsigned char tu_mask_ya[4], tu_mask_u[2];
+
 /* The test problems (one file each, tp_<name>.c). */
 extern const mrt_problem tp_mathieu;   /* bvp4c Mathieu, lambda unknown   */
 extern const mrt_problem tp_bratu;     /* y'' + lambda e^y = 0            */
