@@ -509,21 +509,6 @@ static int hold(const char *file, double seconds) {
   return 0;
 }
 
-/* The layout of dataset path in file, or -1. */
-static int layout_of(const char *file, const char *path) {
-  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
-  hid_t d = f >= 0 ? H5Dopen2(f, path, H5P_DEFAULT) : -1;
-  hid_t pl = d >= 0 ? H5Dget_create_plist(d) : -1;
-  int l = pl >= 0 ? (int)H5Pget_layout(pl) : -1;
-  if (pl >= 0)
-    H5Pclose(pl);
-  if (d >= 0)
-    H5Dclose(d);
-  if (f >= 0)
-    H5Fclose(f);
-  return l;
-}
-
 static int check_same(int argc, char **argv) {
   int loose = 0, layouts = 0;
   for (int i = 4; i < argc; i++) {
@@ -536,8 +521,8 @@ static int check_same(int argc, char **argv) {
                     "compared)\n", argv[2], argv[3], d, n);
     return 1;
   }
-  if (layouts && (layout_of(argv[2], "/steps/t") != H5D_CHUNKED ||
-                  layout_of(argv[3], "/steps/t") != H5D_CONTIGUOUS)) {
+  if (layouts && (h5walk_layout(argv[2], "/steps/t") != H5D_CHUNKED ||
+                  h5walk_layout(argv[3], "/steps/t") != H5D_CONTIGUOUS)) {
     fprintf(stderr, "h5check: FAIL /steps/t is not chunked in %s and "
                     "contiguous in %s\n", argv[2], argv[3]);
     return 1;

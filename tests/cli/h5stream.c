@@ -198,21 +198,6 @@ static const mrt_output_info ou[2] = {{{"plain", "", "", 0}, -1, -1},
 static const mrt_phase_info ph[1] = {{"only", 0, 5, 0.0}};
 static const double pdef[1] = {1.0};
 
-/* The layout of dataset path in file, or -1. */
-static int layout_of(const char *file, const char *path) {
-  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
-  hid_t d = f >= 0 ? H5Dopen2(f, path, H5P_DEFAULT) : -1;
-  hid_t pl = d >= 0 ? H5Dget_create_plist(d) : -1;
-  int l = pl >= 0 ? (int)H5Pget_layout(pl) : -1;
-  if (pl >= 0)
-    H5Pclose(pl);
-  if (d >= 0)
-    H5Dclose(d);
-  if (f >= 0)
-    H5Fclose(f);
-  return l;
-}
-
 /* Stream run (n steps) to path, a batch at every append (every = 1) or
  * none before the finish; out1 (n doubles): the derivative output, early
  * values until the finish; key: the new file's name key
@@ -381,14 +366,14 @@ static int onepass_same(mrt_run *run, int n, double (*out)[2],
   CHECK(d == 0);
   CHECK(vals > 80);
   if (n > 0)
-    CHECK(layout_of(a, "/steps/t") == H5D_CHUNKED);
-  CHECK(layout_of(b, "/steps/t") == H5D_CONTIGUOUS);
-  CHECK(layout_of(b, "/summary/value") == H5D_CONTIGUOUS);
+    CHECK(h5walk_layout(a, "/steps/t") == H5D_CHUNKED);
+  CHECK(h5walk_layout(b, "/steps/t") == H5D_CONTIGUOUS);
+  CHECK(h5walk_layout(b, "/summary/value") == H5D_CONTIGUOUS);
   /* the string datasets compact (h5out.c h5_dset), the numbers not */
-  CHECK(layout_of(a, "/parameters/name") == H5D_COMPACT);
-  CHECK(layout_of(b, "/parameters/name") == H5D_COMPACT);
-  CHECK(layout_of(b, "/spec/source") == H5D_COMPACT);
-  CHECK(layout_of(b, "/parameters/default") == H5D_CONTIGUOUS);
+  CHECK(h5walk_layout(a, "/parameters/name") == H5D_COMPACT);
+  CHECK(h5walk_layout(b, "/parameters/name") == H5D_COMPACT);
+  CHECK(h5walk_layout(b, "/spec/source") == H5D_COMPACT);
+  CHECK(h5walk_layout(b, "/parameters/default") == H5D_CONTIGUOUS);
   if (d == 0)
     printf("h5stream: %s and %s the same (%ld datasets and attributes)\n",
            a, b, vals);
@@ -575,7 +560,7 @@ int main(void) {
   /* the one-shot file is a one-pass file: the same for a reader as the
    * streamed one */
   CHECK(h5walk_same("stream.h5", "oneshot.h5", 1, NULL) == 0);
-  CHECK(layout_of("oneshot.h5", "/steps/y") == H5D_CONTIGUOUS);
+  CHECK(h5walk_layout("oneshot.h5", "/steps/y") == H5D_CONTIGUOUS);
 
   /* one pass against a batch at every append: the sweep, a continuation
    * (events, branches, arclengths, /events), an empty run */

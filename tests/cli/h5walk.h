@@ -10,7 +10,8 @@
  * datasets where the streamed file has extendible chunked ones.  With
  * `loose`, the values (not the presence, shape or type) of attributes and
  * datasets named "created" or "seconds" (times, which differ between two
- * runs) are not compared.  Header-only: static functions.
+ * runs) are not compared.  h5walk_layout tells a dataset's storage
+ * layout, for the tests that check it.  Header-only: static functions.
  */
 #ifndef H5WALK_H
 #define H5WALK_H
@@ -199,6 +200,22 @@ static long h5walk_same(const char *a, const char *b, int loose,
   if (fb >= 0)
     H5Fclose(fb);
   return r;
+}
+
+/* The storage layout (H5D_COMPACT, H5D_CONTIGUOUS, H5D_CHUNKED) of
+ * dataset path in file, or -1. */
+static int h5walk_layout(const char *file, const char *path) {
+  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = f >= 0 ? H5Dopen2(f, path, H5P_DEFAULT) : -1;
+  hid_t pl = d >= 0 ? H5Dget_create_plist(d) : -1;
+  int l = pl >= 0 ? (int)H5Pget_layout(pl) : -1;
+  if (pl >= 0)
+    H5Pclose(pl);
+  if (d >= 0)
+    H5Dclose(d);
+  if (f >= 0)
+    H5Fclose(f);
+  return l;
 }
 
 #endif
