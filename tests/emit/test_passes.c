@@ -17,18 +17,7 @@
  * arena released at the end) */
 static Memc cc_, *const cc = &cc_;
 
-static int fails, checks;
-
-#define CHECK(cond, ...)                                                     \
-  do {                                                                       \
-    checks++;                                                                \
-    if (!(cond)) {                                                           \
-      fails++;                                                               \
-      fprintf(stderr, "%s:%d: FAIL: ", __FILE__, __LINE__);                  \
-      fprintf(stderr, __VA_ARGS__);                                          \
-      fputc('\n', stderr);                                                   \
-    }                                                                        \
-  } while (0)
+#include "echeck.h"
 
 static Expr *N(double v) { return dag_num(cc, v); }
 static Expr *X(void) { return dag_var(cc, V_STATE, 0); }

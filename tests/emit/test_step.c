@@ -25,18 +25,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int fails, checks;
-
-#define CHECK(cond, ...)                                                     \
-  do {                                                                       \
-    checks++;                                                                \
-    if (!(cond)) {                                                           \
-      fails++;                                                               \
-      fprintf(stderr, "%s:%d: FAIL: ", __FILE__, __LINE__);                  \
-      fprintf(stderr, __VA_ARGS__);                                          \
-      fputc('\n', stderr);                                                   \
-    }                                                                        \
-  } while (0)
+#include "echeck.h"
 
 static const char spec[] =
     "problem steptest \"step, its complement and window\"\n"
