@@ -421,6 +421,13 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   X.S = mrt_solver_new(P, opt, &run->rep);
   if (!X.S)
     return run->rep.status;
+  /* each corrector starts from the factors the last tangent left (of
+   * the matrix at the last point, its border row the previous tangent:
+   * newton.c's solve_held puts the new arclength row in) instead of a
+   * fresh Jacobian at the prediction; the tangent is factored afresh
+   * unless the corrector's own factors are of the new point's last
+   * iterates (solve.c, near) */
+  mrt_solver_keep_factors(X.S, 1);
   if (mrt_solver_set_view(X.S, start->view, &run->rep)) {
     mrt_solver_free(X.S);
     return run->rep.status;
@@ -537,6 +544,7 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   while (npts < max_points) {
     cand cd[64];
     int ncd = 0, k, end = 0, located;
+    double rel_loc;
     double ang, bound = 0.0;
     if (opt->interrupt && *opt->interrupt) {
       snprintf(msg, sizeof msg,
@@ -619,18 +627,26 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
       cd[j + 1] = t;
     }
     located = 0;
+    rel_loc = 0.0;
     for (k = 0; k < ncd; k++) {
       double fe;
       int kind = cd[k].which == F_FOLD     ? MRT_EV_FOLD
                  : cd[k].which == F_BRANCH ? MRT_EV_BRANCH
                                            : MRT_EV_EXTREMUM;
-      /* an output's extremum at the event just located in this step (its
-       * slope there already meets locate's own test, |d out/ds| <=
-       * 1e-9): the same point, which keeps one row anyway (below);
-       * outputs proportional to each other (E_bend and E_bend_kT) or one
-       * following the parameter (at a fold) are not located again */
+      /* an output's extremum at the event just located in this step: the
+       * same point, which keeps one row anyway (below); outputs
+       * proportional to each other (E_bend and E_bend_kT, F_collar_pN and
+       * p_collar) or one following the parameter (at a fold) are not
+       * located again.  At that point the output's slope meets locate's
+       * own test, |d out/ds| <= 1e-9, or is as small against its slopes
+       * at the step's ends as the located output's own (rel_loc, within
+       * a factor 10 for the central differences' roundoff): a multiple
+       * c out of the located output has c times its slope, which the
+       * absolute test misses for c >> 1 (F_collar_pN = 134 p_collar) */
       if (kind == MRT_EV_EXTREMUM && located &&
-          fabs(X.ge[cd[k].which]) <= LOCATE_FTOL)
+          (fabs(X.ge[cd[k].which]) <= LOCATE_FTOL ||
+           fabs(X.ge[cd[k].which]) <=
+               10.0 * rel_loc * fmax(fabs(cd[k].fa), fabs(cd[k].fb))))
         continue;
       st = locate(&X, cd[k].which, &a, &b, cd[k].fa, cd[k].fb, 0.0, &e, &rep);
       if (st == MRT_ENOMEM)
@@ -645,6 +661,12 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
       if ((st = out_slopes(&X, &e, X.ge)))
         goto nomem;
       located = 1;
+      /* the located output's slope there against its slopes at a and b
+       * (a fold or branch point: 0, the absolute test alone) */
+      rel_loc = kind == MRT_EV_EXTREMUM
+                    ? fabs(X.ge[cd[k].which]) /
+                          fmax(fabs(cd[k].fa), fabs(cd[k].fb))
+                    : 0.0;
       if (end && (fe < X.lo || fe > X.hi))
         continue; /* beyond the end of the range */
       /* one row per point: outputs proportional to each other have their

@@ -90,8 +90,15 @@ void mrt_newton_free(mrt_solver *S) {
     N_VDestroy(S->tv);
   if (S->dx)
     N_VDestroy(S->dx);
+  if (S->smv)
+    N_VDestroy(S->smv);
+  if (S->smb)
+    N_VDestroy(S->smb);
   free(S->usinv);
-  S->usinv = NULL;
+  free(S->frow);
+  S->usinv = S->frow = NULL;
+  S->smv = S->smb = NULL;
+  S->frow_ok = S->smw_ok = 0;
   S->kmem = NULL;
   S->LS = NULL;
   S->klu = NULL;
@@ -277,6 +284,7 @@ int mrt_newton_setup(mrt_solver *S) {
     return MRT_OK;
   S->fact_ok = 0;
   S->lfact = 0;
+  S->frow_ok = 0;
   if (S->LS) /* no factors of the old pattern survive it */
     mrt_abd_forget(S->LS);
   if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz ||
@@ -297,7 +305,11 @@ int mrt_newton_setup(mrt_solver *S) {
     S->tv = N_VNew_Serial(cap, S->ctx);
     S->dx = N_VNew_Serial(cap, S->ctx);
     S->usinv = malloc(sizeof(double) * (size_t)cap);
-    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx || !S->usinv)
+    S->frow = malloc(sizeof(double) * (size_t)cap);
+    S->smv = N_VNew_Serial(cap, S->ctx);
+    S->smb = N_VNew_Serial(cap, S->ctx);
+    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx || !S->usinv ||
+        !S->frow || !S->smv || !S->smb)
       goto nomem;
     S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
     if (!S->A)
@@ -510,6 +522,64 @@ static const char *kin_reason(int flag) {
 /* Full steps with a kept Jacobian                                      */
 /* ------------------------------------------------------------------ */
 
+/* ------------------------------------------------------------------ */
+/* Held factors and a changed border row (Sherman-Morrison)             */
+/* ------------------------------------------------------------------ */
+
+/* The factors in S->LS were just made from S->A: remember its border
+ * row (the arclength condition, C->next), or that there is none. */
+static void factors_made(mrt_solver *S) {
+  const mrt_colloc *C = &S->C;
+  S->smw_ok = 0;
+  S->frow_ok = C->next != 0;
+  if (S->frow_ok)
+    memcpy(S->frow, SM_DATA_S(S->A) + C->rowptr[C->NX - 1],
+           sizeof(double) * (size_t)C->NX);
+}
+
+/* Solve M x = b with the held factors, M the present bordered matrix.
+ * The factors are of M0, which may differ from M in its last row only:
+ * a continuation step sets a new arclength condition <t, x - x0> = ds
+ * and nothing else in M changes with it.  M = M0 + e u^T with u = C->arc_w
+ * - frow, so (Sherman-Morrison) x = z - w (u.z) / (1 + u.w) with z =
+ * M0^-1 b and w = M0^-1 e (one more solve per factorization, made when a
+ * row first differs).  The rest of M may have moved since the
+ * factorization (a chord step's stale Jacobian): that is the chord
+ * iteration's business, as without a border.  Returns SUNLinSolSolve's
+ * flag, or 1 when 1 + u.w is too small to divide by (the new row is
+ * nearly dependent on the others for M0: factor afresh). */
+static int solve_held(mrt_solver *S, N_Vector xv, N_Vector bv) {
+  const mrt_colloc *C = &S->C;
+  const int nx = C->NX;
+  const double *aw = C->arc_w, *fr = S->frow;
+  double *z, *w, uz = 0.0, uw = 0.0;
+  int i, flag = SUNLinSolSolve(S->LS, S->A, xv, bv, 0.0);
+  if (flag != 0 || !C->next || !S->frow_ok ||
+      memcmp(aw, fr, sizeof(double) * (size_t)nx) == 0)
+    return flag;
+  w = NV_DATA_S(S->smv);
+  if (!S->smw_ok) {
+    double *e = NV_DATA_S(S->smb);
+    memset(e, 0, sizeof(double) * (size_t)nx);
+    e[nx - 1] = 1.0;
+    if ((flag = SUNLinSolSolve(S->LS, S->A, S->smv, S->smb, 0.0)) != 0)
+      return flag;
+    S->smw_ok = 1;
+  }
+  z = NV_DATA_S(xv);
+  for (i = 0; i < nx; i++) {
+    const double u = aw[i] - fr[i];
+    uz += u * z[i];
+    uw += u * w[i];
+  }
+  if (!(fabs(1.0 + uw) > 1e-8 * (1.0 + fabs(uw))))
+    return 1;
+  uz /= 1.0 + uw;
+  for (i = 0; i < nx; i++)
+    z[i] -= uz * w[i];
+  return 0;
+}
+
 /* A fresh Jacobian at u, factored; S->lfact says whether it worked. */
 static int jac_setup(mrt_solver *S, const double *u) {
   mrt_colloc *C = &S->C;
@@ -524,6 +594,7 @@ static int jac_setup(mrt_solver *S, const double *u) {
   }
   if (SUNLinSolSetup(S->LS, S->A) != 0)
     return -1;
+  factors_made(S);
   S->lfact = 1;
   S->factored = 1;
   S->fact_age = 0;
@@ -642,7 +713,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       fresh = 1;
     }
     vneg(b, f, nx);
-    if (SUNLinSolSolve(S->LS, S->A, S->dx, S->tv, 0.0) != 0) {
+    if (solve_held(S, S->dx, S->tv) != 0) {
       if (fresh)
         return KIN_LSOLVE_FAIL;
       S->lfact = 0; /* the old factors failed: factor afresh */
@@ -826,6 +897,7 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
       KINSetMaxSetupCalls(S->kmem, 1);
       S->nfunc = 0;
       S->max_func = 100 * (maxit + 1);
+      S->frow_ok = 0; /* KINSOL factors where we do not see the row */
       flag = KINSol(S->kmem, S->x, KIN_LINESEARCH, S->us, S->fs);
       KINGetNumNonlinSolvIters(S->kmem, &it);
       KINGetFuncNorm(S->kmem, &fnorm);
@@ -965,6 +1037,7 @@ int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh) {
       return 0;
     if (SUNLinSolSetup(S->LS, S->A) != 0)
       return 0;
+    factors_made(S);
     S->lfact = 1;
   }
   if (mrt_abd_active(S->LS) == 1) /* the band solver's factors */
@@ -1001,7 +1074,7 @@ static int refine_solve(mrt_solver *S) {
   double last = HUGE_VAL;
   int it;
   if (!has_factors(S) ||
-      SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0)
+      solve_held(S, S->x, S->tv) != 0)
     return 0;
   for (it = 0; it < 8; it++) {
     double dn = 0.0, xn = 0.0;
@@ -1018,7 +1091,7 @@ static int refine_solve(mrt_solver *S) {
         r[i] = sum;
       }
     }
-    if (SUNLinSolSolve(S->LS, S->A, S->fs, S->us, 0.0) != 0)
+    if (solve_held(S, S->fs, S->us) != 0)
       return 0;
     for (i = 0; i < nx; i++) {
       xv[i] += d[i];
@@ -1052,7 +1125,7 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
   if (!null)
     b[C->NX - 1] = 1.0;
   if (reuse == 2 && S->lfact && has_factors(S) &&
-      SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) == 0) {
+      solve_held(S, S->x, S->tv) == 0) {
     reuse = 3; /* solved with the factors as they are */
   } else {
     C->bad.kind = 0;
@@ -1068,7 +1141,7 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
     S->cnt_fact++;
     S->lfact = 0;
     if (SUNLinSolSetup(S->LS, S->A) != 0 ||
-        SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0) {
+        (factors_made(S), SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0)) != 0) {
       mrt_report_set(rep, MRT_ESINGULAR,
                      "the bordered Jacobian of the continuation is singular");
       return MRT_ESINGULAR;

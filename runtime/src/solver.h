@@ -89,6 +89,17 @@ struct mrt_solver {
    * (a sweep sets it: its steps share the mesh and the border row) and
    * leaves det_sign to the caller's fresh factorization */
   int lfact, keep_fact;
+  /* The border row the held factors were made with (frow, [kin_cap];
+   * frow_ok: known, i.e. the factors are of a bordered matrix factored
+   * by newton.c itself, not inside KINSOL), and w = M^-1 e_last for
+   * those factors (smw, smw_ok).  A continuation's next step changes
+   * only that row (the new arclength condition): held factors then
+   * solve the new matrix exactly by Sherman-Morrison (newton.c,
+   * solve_held) instead of being thrown away.  smv, smb: the vectors of
+   * w's solve. */
+  double *frow;
+  int frow_ok, smw_ok;
+  N_Vector smv, smb;
   /* Newton steps taken since the last factorization and the sum of their
    * scaled sizes (KINSOL's relative max norm): the factors stand for the
    * solution's (its determinant sign, the tangent) only while they are of
