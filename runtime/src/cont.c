@@ -423,7 +423,7 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
     return run->rep.status;
   /* each corrector starts from the factors the last tangent left (of
    * the matrix at the last point, its border row the previous tangent:
-   * newton.c's solve_held puts the new arclength row in) instead of a
+   * mrt_newton_solve_held puts the new arclength row in) instead of a
    * fresh Jacobian at the prediction; the tangent is factored afresh
    * unless the corrector's own factors are of the new point's last
    * iterates (solve.c, near) */

@@ -247,12 +247,12 @@ static N_Vector clone_recorded(N_Vector w) {
 }
 
 /* The lengths of every vector KINSOL works with: ours and its clones
- * (all allocated at the capacity kin_cap).  Every KINSOL vector operation
+ * (all allocated at the capacity kin_cap), and of mrt_newton_solve_held's two.  Every KINSOL vector operation
  * takes its length from its operands. */
 static void kin_set_length(mrt_solver *S, sunindextype len) {
-  N_Vector v[] = {S->x, S->us, S->fs, S->tv, S->dx};
+  N_Vector v[] = {S->x, S->us, S->fs, S->tv, S->dx, S->smv, S->smb};
   int i;
-  for (i = 0; i < 5; i++)
+  for (i = 0; i < 7; i++)
     NV_LENGTH_S(v[i]) = len;
   for (i = 0; i < S->nclone; i++)
     NV_LENGTH_S(S->clone[i]) = len;
@@ -548,7 +548,7 @@ static void factors_made(mrt_solver *S) {
  * iteration's business, as without a border.  Returns SUNLinSolSolve's
  * flag, or 1 when 1 + u.w is too small to divide by (the new row is
  * nearly dependent on the others for M0: factor afresh). */
-static int solve_held(mrt_solver *S, N_Vector xv, N_Vector bv) {
+int mrt_newton_solve_held(mrt_solver *S, N_Vector xv, N_Vector bv) {
   const mrt_colloc *C = &S->C;
   const int nx = C->NX;
   const double *aw = C->arc_w, *fr = S->frow;
@@ -713,7 +713,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       fresh = 1;
     }
     vneg(b, f, nx);
-    if (solve_held(S, S->dx, S->tv) != 0) {
+    if (mrt_newton_solve_held(S, S->dx, S->tv) != 0) {
       if (fresh)
         return KIN_LSOLVE_FAIL;
       S->lfact = 0; /* the old factors failed: factor afresh */
@@ -1074,7 +1074,7 @@ static int refine_solve(mrt_solver *S) {
   double last = HUGE_VAL;
   int it;
   if (!has_factors(S) ||
-      solve_held(S, S->x, S->tv) != 0)
+      mrt_newton_solve_held(S, S->x, S->tv) != 0)
     return 0;
   for (it = 0; it < 8; it++) {
     double dn = 0.0, xn = 0.0;
@@ -1091,7 +1091,7 @@ static int refine_solve(mrt_solver *S) {
         r[i] = sum;
       }
     }
-    if (solve_held(S, S->fs, S->us) != 0)
+    if (mrt_newton_solve_held(S, S->fs, S->us) != 0)
       return 0;
     for (i = 0; i < nx; i++) {
       xv[i] += d[i];
@@ -1125,7 +1125,7 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
   if (!null)
     b[C->NX - 1] = 1.0;
   if (reuse == 2 && S->lfact && has_factors(S) &&
-      solve_held(S, S->x, S->tv) == 0) {
+      mrt_newton_solve_held(S, S->x, S->tv) == 0) {
     reuse = 3; /* solved with the factors as they are */
   } else {
     C->bad.kind = 0;

@@ -257,6 +257,41 @@ static int test_refine(void) {
   return bad;
 }
 
+/* A corrector starts from the last tangent's factors (cont.c), whose
+ * border row is the previous arclength condition; newton.c's solve_held
+ * solves with the new row by Sherman-Morrison.  Bratu through its fold at
+ * rtol 1e-6: the fold and every point on the closed-form branch as
+ * without it, and the Jacobians per plain point (the corrector's and the
+ * tangent's) at most 1.5 (1.2 measured; without the row correction the
+ * chord steps solve the old condition, converge slowly and refactor:
+ * 2.4). */
+static int test_held(void) {
+  mrt_run r;
+  int bad = 0, i, f, plain = 0;
+  long jac = 0, its = 0;
+  double worst;
+  int st = run(&tp_bratu, 1e-6, 1.0, 4.0, 0.25, 0, &r);
+  bad += tu_req(st == MRT_OK, "status %d", st);
+  f = first_event(&r, MRT_EV_FOLD, 0);
+  bad += tu_req(f >= 0, "no fold");
+  if (f >= 0)
+    bad += tu_rel("fold lambda*", r.steps[f].value, 3.513830719125, 1e-6);
+  for (i = 1; i < r.n_steps; i++)
+    if (r.steps[i].event == MRT_EV_NONE) {
+      plain++;
+      jac += r.steps[i].sol.stats.jac_evals == 0;
+      its += r.steps[i].sol.stats.newton_iters;
+    }
+  worst = branch_error(&r, f);
+  printf("held: %ld of %d plain points without a Jacobian, %ld iterations; worst "
+         "rel error of y'(0) %.3g\n", jac, plain, its, worst);
+  bad += tu_req(plain > 0 && jac <= 1.5 * plain,
+                "%ld Jacobians over %d plain points", jac, plain);
+  bad += tu_abs("worst rel error of y'(0) on its branch", worst, 0.0, 5e-5);
+  mrt_run_free(&r);
+  return bad;
+}
+
 /* tp_cubic with the outputs c, q1 = lambda - 1e-3 c and q2 = lambda +
  * 1e-3 c (extrema on either side of each fold, apart: two rows), and
  * with 3 q1 and q2 / 4.28 added (proportional: their extrema are q1's
@@ -479,10 +514,12 @@ int main(int argc, char **argv) {
     bad = test_proportional();
   else if (!strcmp(mode, "refine"))
     bad = test_refine();
+  else if (!strcmp(mode, "held"))
+    bad = test_held();
   else {
     fprintf(stderr,
             "unknown mode '%s' (bratu cubic buckle switch final coarsen "
-            "proportional refine)\n",
+            "proportional refine held)\n",
             mode);
     return 2;
   }
