@@ -57,6 +57,11 @@ const char *mrt_event_name(int kind) {
   }
 }
 
+int mrt_cont_same_event(double slope, double fa, double fb, double rel_loc) {
+  return fabs(slope) <= LOCATE_FTOL ||
+         fabs(slope) <= 10.0 * rel_loc * fmax(fabs(fa), fabs(fb));
+}
+
 /* A point of the branch. */
 typedef struct pt {
   mrt_solution sol; /* states, unknowns, outputs */
@@ -421,12 +426,12 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   X.S = mrt_solver_new(P, opt, &run->rep);
   if (!X.S)
     return run->rep.status;
-  /* each corrector starts from the factors the last tangent left (of
-   * the matrix at the last point, its border row the previous tangent:
-   * mrt_newton_solve_held puts the new arclength row in) instead of a
-   * fresh Jacobian at the prediction; the tangent is factored afresh
-   * unless the corrector's own factors are of the new point's last
-   * iterates (solve.c, near) */
+  /* the factors of a corrector's last iterates give its point's
+   * determinant sign and tangent (solve.c, near; else the tangent is
+   * factored afresh), and a solve along the same arclength row (a trial
+   * point locating an event) starts from the factors held; a corrector
+   * with a new row starts from a fresh Jacobian (newton.c,
+   * held_row_same) */
   mrt_solver_keep_factors(X.S, 1);
   if (mrt_solver_set_view(X.S, start->view, &run->rep)) {
     mrt_solver_free(X.S);
@@ -635,18 +640,13 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
                                            : MRT_EV_EXTREMUM;
       /* an output's extremum at the event just located in this step: the
        * same point, which keeps one row anyway (below); outputs
-       * proportional to each other (E_bend and E_bend_kT, F_collar_pN and
-       * p_collar) or one following the parameter (at a fold) are not
-       * located again.  At that point the output's slope meets locate's
-       * own test, |d out/ds| <= 1e-9, or is as small against its slopes
-       * at the step's ends as the located output's own (rel_loc, within
-       * a factor 10 for the central differences' roundoff): a multiple
-       * c out of the located output has c times its slope, which the
-       * absolute test misses for c >> 1 (F_collar_pN = 134 p_collar) */
+       * proportional to each other (E_bend and E_bend_kT, F_collar_pN =
+       * 134 p_collar, which locate's absolute test alone missed) or one
+       * following the parameter (at a fold) are not located again
+       * (mrt_cont_same_event) */
       if (kind == MRT_EV_EXTREMUM && located &&
-          (fabs(X.ge[cd[k].which]) <= LOCATE_FTOL ||
-           fabs(X.ge[cd[k].which]) <=
-               10.0 * rel_loc * fmax(fabs(cd[k].fa), fabs(cd[k].fb))))
+          mrt_cont_same_event(X.ge[cd[k].which], cd[k].fa, cd[k].fb,
+                              rel_loc))
         continue;
       st = locate(&X, cd[k].which, &a, &b, cd[k].fa, cd[k].fb, 0.0, &e, &rep);
       if (st == MRT_ENOMEM)

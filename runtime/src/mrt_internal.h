@@ -421,6 +421,14 @@ int mrt_solver_refine(mrt_solver *S, const double *par, mrt_solution *sol,
  * fresh Jacobian (and a sweep's point its own tangent), so a branch's
  * mesh is coarsened in a few large moves, not pair by pair. */
 #define MRT_COARSEN_DROP(N) ((N) / 8 > 2 ? (N) / 8 : 2)
+/* ---- cont.c ----
+ * Is an output's extremum candidate the event just located in the step?
+ * Its slope there (d out/ds) meets locate's test, |slope| <= 1e-9, or is
+ * as small against its slopes fa, fb at the step's ends as the located
+ * output's own slope was against its (rel_loc, within a factor 10 for
+ * the central differences' roundoff): a multiple c out of the located
+ * output has c times its slopes.  (Exported for its test.) */
+int mrt_cont_same_event(double slope, double fa, double fb, double rel_loc);
 /* ---- plan.c -> sweep.c, cont.c: where a run starts ----
  * The plan (plan.c: mrt_run_sweep, mrt_run_continue, the stages) runs a
  * problem's preparation stages and hands the path-following layer its

@@ -90,15 +90,10 @@ void mrt_newton_free(mrt_solver *S) {
     N_VDestroy(S->tv);
   if (S->dx)
     N_VDestroy(S->dx);
-  if (S->smv)
-    N_VDestroy(S->smv);
-  if (S->smb)
-    N_VDestroy(S->smb);
   free(S->usinv);
   free(S->frow);
   S->usinv = S->frow = NULL;
-  S->smv = S->smb = NULL;
-  S->frow_ok = S->smw_ok = 0;
+  S->frow_ok = 0;
   S->kmem = NULL;
   S->LS = NULL;
   S->klu = NULL;
@@ -247,12 +242,12 @@ static N_Vector clone_recorded(N_Vector w) {
 }
 
 /* The lengths of every vector KINSOL works with: ours and its clones
- * (all allocated at the capacity kin_cap), and of mrt_newton_solve_held's two.  Every KINSOL vector operation
+ * (all allocated at the capacity kin_cap).  Every KINSOL vector operation
  * takes its length from its operands. */
 static void kin_set_length(mrt_solver *S, sunindextype len) {
-  N_Vector v[] = {S->x, S->us, S->fs, S->tv, S->dx, S->smv, S->smb};
+  N_Vector v[] = {S->x, S->us, S->fs, S->tv, S->dx};
   int i;
-  for (i = 0; i < 7; i++)
+  for (i = 0; i < 5; i++)
     NV_LENGTH_S(v[i]) = len;
   for (i = 0; i < S->nclone; i++)
     NV_LENGTH_S(S->clone[i]) = len;
@@ -306,10 +301,8 @@ int mrt_newton_setup(mrt_solver *S) {
     S->dx = N_VNew_Serial(cap, S->ctx);
     S->usinv = malloc(sizeof(double) * (size_t)cap);
     S->frow = malloc(sizeof(double) * (size_t)cap);
-    S->smv = N_VNew_Serial(cap, S->ctx);
-    S->smb = N_VNew_Serial(cap, S->ctx);
     if (!S->x || !S->us || !S->fs || !S->tv || !S->dx || !S->usinv ||
-        !S->frow || !S->smv || !S->smb)
+        !S->frow)
       goto nomem;
     S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
     if (!S->A)
@@ -523,61 +516,33 @@ static const char *kin_reason(int flag) {
 /* ------------------------------------------------------------------ */
 
 /* ------------------------------------------------------------------ */
-/* Held factors and a changed border row (Sherman-Morrison)             */
+/* Held factors and the border row                                      */
 /* ------------------------------------------------------------------ */
 
 /* The factors in S->LS were just made from S->A: remember its border
  * row (the arclength condition, C->next), or that there is none. */
 static void factors_made(mrt_solver *S) {
   const mrt_colloc *C = &S->C;
-  S->smw_ok = 0;
   S->frow_ok = C->next != 0;
   if (S->frow_ok)
     memcpy(S->frow, SM_DATA_S(S->A) + C->rowptr[C->NX - 1],
            sizeof(double) * (size_t)C->NX);
 }
 
-/* Solve M x = b with the held factors, M the present bordered matrix.
- * The factors are of M0, which may differ from M in its last row only:
- * a continuation step sets a new arclength condition <t, x - x0> = ds
- * and nothing else in M changes with it.  M = M0 + e u^T with u = C->arc_w
- * - frow, so (Sherman-Morrison) x = z - w (u.z) / (1 + u.w) with z =
- * M0^-1 b and w = M0^-1 e (one more solve per factorization, made when a
- * row first differs).  The rest of M may have moved since the
- * factorization (a chord step's stale Jacobian): that is the chord
- * iteration's business, as without a border.  Returns SUNLinSolSolve's
- * flag, or 1 when 1 + u.w is too small to divide by (the new row is
- * nearly dependent on the others for M0: factor afresh). */
-int mrt_newton_solve_held(mrt_solver *S, N_Vector xv, N_Vector bv) {
+/* Are the held factors of the present border row (none: C->next = 0)?
+ * A continuation's corrector sets a new arclength row <t, x - x0> = ds
+ * at every step; the factors of the last point's matrix hold the
+ * previous one.  Measured (2026-12-20, docs/performance.md "Factors for
+ * the tangent"): chord steps on them with the new row put in by
+ * Sherman-Morrison converge too slowly on the tube (its steps turn
+ * the tangents), so such factors are not used for a new row; they serve
+ * the solves along one row (the trial points locating an event). */
+static int held_row_same(const mrt_solver *S) {
   const mrt_colloc *C = &S->C;
-  const int nx = C->NX;
-  const double *aw = C->arc_w, *fr = S->frow;
-  double *z, *w, uz = 0.0, uw = 0.0;
-  int i, flag = SUNLinSolSolve(S->LS, S->A, xv, bv, 0.0);
-  if (flag != 0 || !C->next || !S->frow_ok ||
-      memcmp(aw, fr, sizeof(double) * (size_t)nx) == 0)
-    return flag;
-  w = NV_DATA_S(S->smv);
-  if (!S->smw_ok) {
-    double *e = NV_DATA_S(S->smb);
-    memset(e, 0, sizeof(double) * (size_t)nx);
-    e[nx - 1] = 1.0;
-    if ((flag = SUNLinSolSolve(S->LS, S->A, S->smv, S->smb, 0.0)) != 0)
-      return flag;
-    S->smw_ok = 1;
-  }
-  z = NV_DATA_S(xv);
-  for (i = 0; i < nx; i++) {
-    const double u = aw[i] - fr[i];
-    uz += u * z[i];
-    uw += u * w[i];
-  }
-  if (!(fabs(1.0 + uw) > 1e-8 * (1.0 + fabs(uw))))
+  if (!C->next)
     return 1;
-  uz /= 1.0 + uw;
-  for (i = 0; i < nx; i++)
-    z[i] -= uz * w[i];
-  return 0;
+  return S->frow_ok && memcmp(S->frow, C->arc_w,
+                              sizeof(double) * (size_t)C->NX) == 0;
 }
 
 /* A fresh Jacobian at u, factored; S->lfact says whether it worked. */
@@ -713,7 +678,7 @@ static int chord_newton(mrt_solver *S, int maxit, double ftol, double mxstep,
       fresh = 1;
     }
     vneg(b, f, nx);
-    if (mrt_newton_solve_held(S, S->dx, S->tv) != 0) {
+    if (SUNLinSolSolve(S->LS, S->A, S->dx, S->tv, 0.0) != 0) {
       if (fresh)
         return KIN_LSOLVE_FAIL;
       S->lfact = 0; /* the old factors failed: factor afresh */
@@ -869,7 +834,7 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     mxstep = 1e6 * sqrt((double)C->NX) * (u0 > 1.0 ? u0 : 1.0);
     KINSetMaxNewtonStep(S->kmem, mxstep);
   }
-  if (!S->keep_fact)
+  if (!S->keep_fact || !held_row_same(S))
     S->lfact = 0; /* a fresh Jacobian at the guess */
   /* on a fixed mesh (no residual control) Newton converges all the way:
    * exact Newton, whose last step lands far below ftol, where chord steps
@@ -897,7 +862,6 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
       KINSetMaxSetupCalls(S->kmem, 1);
       S->nfunc = 0;
       S->max_func = 100 * (maxit + 1);
-      S->frow_ok = 0; /* KINSOL factors where we do not see the row */
       flag = KINSol(S->kmem, S->x, KIN_LINESEARCH, S->us, S->fs);
       KINGetNumNonlinSolvIters(S->kmem, &it);
       KINGetFuncNorm(S->kmem, &fnorm);
@@ -913,6 +877,8 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     if (attempt == 1) {
       S->factored = (flag == KIN_SUCCESS && it >= 1 && !S->jac_failed);
       S->lfact = S->factored; /* KINSOL's last factors, if any */
+      if (S->factored) /* of S->A, its last Jacobian (one per setup) */
+        factors_made(S);
       S->fact_age = 1; /* exact Newton: of the iterate before the last */
       S->fact_dist = 0.0;
     }
@@ -1074,7 +1040,7 @@ static int refine_solve(mrt_solver *S) {
   double last = HUGE_VAL;
   int it;
   if (!has_factors(S) ||
-      mrt_newton_solve_held(S, S->x, S->tv) != 0)
+      SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0)
     return 0;
   for (it = 0; it < 8; it++) {
     double dn = 0.0, xn = 0.0;
@@ -1091,7 +1057,7 @@ static int refine_solve(mrt_solver *S) {
         r[i] = sum;
       }
     }
-    if (mrt_newton_solve_held(S, S->fs, S->us) != 0)
+    if (SUNLinSolSolve(S->LS, S->A, S->fs, S->us, 0.0) != 0)
       return 0;
     for (i = 0; i < nx; i++) {
       xv[i] += d[i];
@@ -1125,7 +1091,7 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
   if (!null)
     b[C->NX - 1] = 1.0;
   if (reuse == 2 && S->lfact && has_factors(S) &&
-      mrt_newton_solve_held(S, S->x, S->tv) == 0) {
+      SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) == 0) {
     reuse = 3; /* solved with the factors as they are */
   } else {
     C->bad.kind = 0;

@@ -91,15 +91,11 @@ struct mrt_solver {
   int lfact, keep_fact;
   /* The border row the held factors were made with (frow, [kin_cap];
    * frow_ok: known, i.e. the factors are of a bordered matrix factored
-   * by newton.c itself, not inside KINSOL), and w = M^-1 e_last for
-   * those factors (smw, smw_ok).  A continuation's next step changes
-   * only that row (the new arclength condition): held factors then
-   * solve the new matrix exactly by Sherman-Morrison
-   * (mrt_newton_solve_held) instead of being thrown away.  smv, smb: the
-   * vectors of w's solve. */
+   * by newton.c itself, not inside KINSOL): a solve starts from held
+   * factors only when they are of its own border row (newton.c,
+   * held_row_same). */
   double *frow;
-  int frow_ok, smw_ok;
-  N_Vector smv, smb;
+  int frow_ok;
   /* Newton steps taken since the last factorization and the sum of their
    * scaled sizes (KINSOL's relative max norm): the factors stand for the
    * solution's (its determinant sign, the tangent) only while they are of
@@ -125,11 +121,6 @@ int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh);
  * the scaled residual from fn to fnew (ftol: the tolerance, rate: the
  * contraction asked for, 0: exact Newton)?  (Exported for its test.) */
 int mrt_newton_chord_keep(double fn, double fnew, double ftol, double rate);
-/* Solve M x = b with the held factors of M0, where M differs from M0 in
- * its border row only (C->arc_w against S->frow), by Sherman-Morrison;
- * SUNLinSolSolve's flag, or 1 when the update is singular.  (Used by
- * Newton's chord steps and the bordered solves; exported for its test.) */
-int mrt_newton_solve_held(mrt_solver *S, N_Vector x, N_Vector b);
 /* rep: a non-finite value, from C->bad, `when` appended to the message */
 void mrt_newton_report_bad(mrt_solver *S, mrt_report *rep, const char *when);
 /* The bordered linear solve at x (C holds the border and arclength row):

@@ -48,6 +48,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mrt_internal.h"
 #include "testutil.h"
 
 static double lam_of(double th) {
@@ -257,41 +258,6 @@ static int test_refine(void) {
   return bad;
 }
 
-/* A corrector starts from the last tangent's factors (cont.c), whose
- * border row is the previous arclength condition; newton.c's solve_held
- * solves with the new row by Sherman-Morrison.  Bratu through its fold at
- * rtol 1e-6: the fold and every point on the closed-form branch as
- * without it, and the Jacobians per plain point (the corrector's and the
- * tangent's) at most 1.5 (1.2 measured; without the row correction the
- * chord steps solve the old condition, converge slowly and refactor:
- * 2.4). */
-static int test_held(void) {
-  mrt_run r;
-  int bad = 0, i, f, plain = 0;
-  long jac = 0, its = 0;
-  double worst;
-  int st = run(&tp_bratu, 1e-6, 1.0, 4.0, 0.25, 0, &r);
-  bad += tu_req(st == MRT_OK, "status %d", st);
-  f = first_event(&r, MRT_EV_FOLD, 0);
-  bad += tu_req(f >= 0, "no fold");
-  if (f >= 0)
-    bad += tu_rel("fold lambda*", r.steps[f].value, 3.513830719125, 1e-6);
-  for (i = 1; i < r.n_steps; i++)
-    if (r.steps[i].event == MRT_EV_NONE) {
-      plain++;
-      jac += r.steps[i].sol.stats.jac_evals == 0;
-      its += r.steps[i].sol.stats.newton_iters;
-    }
-  worst = branch_error(&r, f);
-  printf("held: %ld of %d plain points without a Jacobian, %ld iterations; worst "
-         "rel error of y'(0) %.3g\n", jac, plain, its, worst);
-  bad += tu_req(plain > 0 && jac <= 1.5 * plain,
-                "%ld Jacobians over %d plain points", jac, plain);
-  bad += tu_abs("worst rel error of y'(0) on its branch", worst, 0.0, 5e-5);
-  mrt_run_free(&r);
-  return bad;
-}
-
 /* tp_cubic with the outputs c, q1 = lambda - 1e-3 c and q2 = lambda +
  * 1e-3 c (extrema on either side of each fold, apart: two rows), and
  * with 3 q1 and q2 / 4.28 added (proportional: their extrema are q1's
@@ -342,6 +308,28 @@ static int run_q(int nout, mrt_run *r) {
 static int test_proportional(void) {
   mrt_run a, b;
   int bad = 0, i, j;
+  /* the rule itself (mrt_cont_same_event): the located output had
+   * slopes 0.3 and -0.2 at the step's ends and 4e-11 at the event
+   * (rel_loc 1.33e-10); its copy times 134 has 5.36e-9 there, above the
+   * absolute 1e-9 but the same relative slope: the same event; an output
+   * whose own zero is a thousandth of the step away (2e-3 of its end
+   * slopes there) is not; nor is anything with no relative slope
+   * (rel_loc 0: a fold) above 1e-9; at or below 1e-9 always */
+  {
+    const double rl = 4e-11 / 0.3;
+    bad += tu_req(mrt_cont_same_event(134.0 * 4e-11, 134.0 * 0.3,
+                                      134.0 * -0.2, rl),
+                  "a copy times 134 is not the same event");
+    bad += tu_req(mrt_cont_same_event(-4e-11 / 4.28, 0.3 / 4.28,
+                                      -0.2 / 4.28, rl),
+                  "a copy over 4.28 is not the same event");
+    bad += tu_req(!mrt_cont_same_event(6e-4, 0.3, -0.2, rl),
+                  "an output with its zero elsewhere is the same event");
+    bad += tu_req(!mrt_cont_same_event(5e-9, 134.0, -80.0, 0.0),
+                  "rel_loc 0: a slope of 5e-9 is the same event");
+    bad += tu_req(mrt_cont_same_event(-1e-9, 134.0, -80.0, 0.0),
+                  "a slope of 1e-9 is not the same event");
+  }
   bad += tu_req(run_q(3, &a) == MRT_OK, "three outputs: not ok");
   bad += tu_req(run_q(5, &b) == MRT_OK, "five outputs: not ok");
   bad += tu_req(count_events(&a, MRT_EV_FOLD) == 2 &&
@@ -514,12 +502,10 @@ int main(int argc, char **argv) {
     bad = test_proportional();
   else if (!strcmp(mode, "refine"))
     bad = test_refine();
-  else if (!strcmp(mode, "held"))
-    bad = test_held();
   else {
     fprintf(stderr,
             "unknown mode '%s' (bratu cubic buckle switch final coarsen "
-            "proportional refine held)\n",
+            "proportional refine)\n",
             mode);
     return 2;
   }

@@ -35,12 +35,7 @@
  *                statement, q^3 <= ftol/fnew with q = fnew/fn (fixed and
  *                random cases; a flipped comparison fails most of them).
  *
- *   held         Held factors with a new border row
- *                (mrt_newton_solve_held, Sherman-Morrison): M1 x = b at
- *                roundoff with M0's factors, and not without the
- *                correction (run_held).
- *
- * Usage: rt_test_defect ext PROBLEM | guess | chord | held
+ * Usage: rt_test_defect ext PROBLEM | guess | chord
  */
 #include <math.h>
 #include <stdio.h>
@@ -49,8 +44,6 @@
 
 #include "mrt_internal.h"
 #include "solver.h"
-
-#include <sunmatrix/sunmatrix_sparse.h>
 #include "testutil.h"
 
 typedef long double ld;
@@ -413,94 +406,6 @@ static int run_guess(void) {
   return bad;
 }
 
-/* Held factors and a new border row (mrt_newton_solve_held): tp_bratu
- * (lobatto3) solved at lambda = 1 and its tangent taken by the bordered
- * solve, which factors M0 = [F_x F_p; r0] with r0 the natural row e_p;
- * then the border row is replaced by a dense r1 (r0 plus a random
- * vector, as a continuation's next arclength condition replaces it) and
- * M1 x = b solved with M0's factors for a random b.  The residual
- * |M1 x - b| (M1 from M0's stored entries with the last row r1) must be
- * at roundoff, 1e-10 |b|; solved as M0 x = b (the correction off: frow
- * unknown) it must not be, so the check can fail. */
-static int run_held(void) {
-  const mrt_problem *P = &tp_bratu;
-  mrt_options opt;
-  mrt_report rep;
-  mrt_solver *S;
-  mrt_solution s0 = {0}, tan = {0};
-  double par[8], sc[8], tp, res[2] = {0.0, 0.0};
-  int bad = 0, det, pass;
-  unsigned seed = 12345u;
-  mrt_options_default(&opt, P);
-  opt.rtol = 1e-6;
-  opt.atol = 1e-9;
-  tu_defaults(P, par);
-  par[0] = 1.0;
-  S = mrt_solver_new(P, &opt, &rep);
-  if (!S || mrt_solution_guess(&s0, P, par, NULL, &rep) != MRT_OK ||
-      mrt_solve(S, par, &s0, &rep) != MRT_OK)
-    return tu_req(0, "the solve at lambda 1 failed: %s", rep.message);
-  for (int i = 0; i < 8; i++)
-    sc[i] = 1.0;
-  {
-    mrt_arc A;
-    memset(&A, 0, sizeof A);
-    A.param = 0;
-    A.sc = sc;
-    A.base = &s0;
-    A.base_p = par[0];
-    if (mrt_solver_bordered(S, par, &s0, &A, 0, &tan, &tp, &det, &rep) !=
-        MRT_OK)
-      return tu_req(0, "the tangent failed: %s", rep.message);
-  }
-  /* the border back on (mrt_solver_bordered takes it off; the factors
-   * and the matrix M0 stay) */
-  if (mrt_colloc_set_border(&S->C, 0) != MRT_OK || !S->C.next)
-    return tu_req(0, "no border");
-  for (pass = 0; pass < 2; pass++) {
-    mrt_colloc *C = &S->C;
-    const int nx = C->NX;
-    const int64_t *rp = SM_INDEXPTRS_S(S->A), *ci = SM_INDEXVALS_S(S->A);
-    const double *a = SM_DATA_S(S->A);
-    double *b = NV_DATA_S(S->tv), *x = NV_DATA_S(S->x), bn = 0.0, rn = 0.0;
-    int i;
-    int64_t q;
-    /* r1 = r0 + a random row (r0 is M0's stored last row) */
-    for (i = 0; i < nx; i++) {
-      C->arc_w[i] = a[rp[nx - 1] + i] + (urand(&seed) - 0.5);
-      b[i] = urand(&seed) - 0.5;
-      if (fabs(b[i]) > bn)
-        bn = fabs(b[i]);
-    }
-    S->frow_ok = pass == 0; /* pass 1: no correction (M0 x = b) */
-    if ((i = mrt_newton_solve_held(S, S->x, S->tv)) != 0)
-      return tu_req(0, "the held solve failed (pass %d): %d, NX %d, next %d", pass, i, nx, C->next);
-    for (i = 0; i < nx; i++) { /* (M1 x - b)_i */
-      double r = -b[i];
-      if (i < nx - 1)
-        for (q = rp[i]; q < rp[i + 1]; q++)
-          r += a[q] * x[ci[q]];
-      else
-        for (q = 0; q < nx; q++)
-          r += C->arc_w[q] * x[q];
-      if (fabs(r) > rn)
-        rn = fabs(r);
-    }
-    res[pass] = rn / bn;
-  }
-  printf("held factors, new border row: |M1 x - b| / |b| = %.3g corrected, "
-         "%.3g without the correction (%d unknowns)\n",
-         res[0], res[1], S->C.NX);
-  bad += tu_abs("corrected residual", res[0], 0.0, 1e-10);
-  bad += tu_req(res[1] > 1e-3, "without the correction the residual is %.3g: "
-                "the check cannot fail", res[1]);
-  mrt_colloc_set_border(&S->C, -1);
-  mrt_solution_free(&s0);
-  mrt_solution_free(&tan);
-  mrt_solver_free(S);
-  return bad;
-}
-
 /* Newton's chord rule (mrt_newton_chord_keep) against its statement:
  * keep iff q = fnew/fn <= rate, or q < 1 and q^3 <= ftol/fnew (rate 0:
  * never), on fixed cases and 20000 random pairs away from the boundary */
@@ -560,11 +465,8 @@ int main(int argc, char **argv) {
     bad = run_guess();
   else if (argc >= 2 && strcmp(argv[1], "chord") == 0)
     bad = run_chord();
-  else if (argc >= 2 && strcmp(argv[1], "held") == 0)
-    bad = run_held();
   else {
-    fprintf(stderr, "usage: %s ext PROBLEM | guess | chord | held\n",
-            argv[0]);
+    fprintf(stderr, "usage: %s ext PROBLEM | guess | chord\n", argv[0]);
     return 2;
   }
   printf("%s\n", bad ? "FAIL" : "ok");
