@@ -44,7 +44,13 @@
 #define GOOD_ANGLE 0.12   /* steps grow only below this turn */
 #define MIN_STEP_FRAC 1e-7 /* smallest step, as a fraction of the initial */
 #define LOCATE_ITERS 40
-#define LOCATE_FTOL 1e-9 /* an event function's zero: |f| at most this */
+/* An event function's zero: |f| at most this; an output's slope d out/ds
+ * at most this times max(1, |out|), the roundoff of its central
+ * difference (eps 1e-6) being about 1e-10 |out|: E_bend ~ 8600 pN nm in
+ * specs/tube.mem cannot get its slope under 1e-9, and the locating then
+ * went on until the bracket had shrunk to 1e-12 of the step (a third of
+ * a continuation's trial points, docs/performance.md) */
+#define LOCATE_FTOL 1e-9
 #define REFINE_AHEAD 0.8 /* an accepted point's defect refined for the next */
 
 const char *mrt_event_name(int kind) {
@@ -205,15 +211,47 @@ static int predict(const pt *a, double ds, pt *b) {
   return MRT_OK;
 }
 
-/* Corrected point at arclength ds from a (predicted along a's tangent),
- * with its tangent. */
-static int point_at(cont_ctx *X, const pt *a, double ds, pt *b,
+/* b = the cubic Hermite through a and c (c at arclength D = c->s - a->s
+ * from a, on a's mesh) with their tangents, at arclength ds from a: the
+ * guess of a point inside a step whose end is known (an event's trial
+ * points), O(D^4) against the tangent's O(D^2).  Sets the parameter. */
+static int predict_between(cont_ctx *X, const pt *a, const pt *c, double ds,
+                           pt *b) {
+  const int N = a->sol.n_total * a->sol.n_state, nu = a->sol.n_unknown;
+  const double D = c->s - a->s, t = ds / D, t2 = t * t, t3 = t2 * t;
+  const double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + t) * D;
+  const double h01 = -2 * t3 + 3 * t2, h11 = (t3 - t2) * D;
+  int i;
+  pt_free(b);
+  if (mrt_solution_copy(&b->sol, &a->sol))
+    return MRT_ENOMEM;
+  for (i = 0; i < N; i++)
+    b->sol.y[i] = h00 * a->sol.y[i] + h10 * a->tan.y[i] +
+                  h01 * c->sol.y[i] + h11 * c->tan.y[i];
+  for (i = 0; i < nu; i++)
+    b->sol.unk[i] = h00 * a->sol.unk[i] + h10 * a->tan.unk[i] +
+                    h01 * c->sol.unk[i] + h11 * c->tan.unk[i];
+  X->par[X->param] = h00 * a->p + h10 * a->tp + h01 * c->p + h11 * c->tp;
+  return MRT_OK;
+}
+
+/* Corrected point at arclength ds from a, with its tangent: predicted
+ * along a's tangent, or (c not NULL, on a's mesh with its tangent, the
+ * step's end) between a and c. */
+static int point_at(cont_ctx *X, const pt *a, const pt *c, double ds, pt *b,
                     mrt_report *rep) {
   mrt_arc A = arc_of(X, a, a, ds);
   int st;
-  if (predict(a, ds, b))
-    return MRT_ENOMEM;
-  X->par[X->param] = a->p + ds * a->tp;
+  if (c && mrt_solution_same_mesh(&c->sol, &a->sol) &&
+      mrt_solution_same_mesh(&c->tan, &a->sol) &&
+      mrt_solution_same_mesh(&a->tan, &a->sol) && c->s != a->s) {
+    if (predict_between(X, a, c, ds, b))
+      return MRT_ENOMEM;
+  } else {
+    if (predict(a, ds, b))
+      return MRT_ENOMEM;
+    X->par[X->param] = a->p + ds * a->tp;
+  }
   st = mrt_solve_arc(X->S, X->par, &b->sol, &A, rep);
   if (st)
     return st;
@@ -273,7 +311,7 @@ static int locate(cont_ctx *X, int which, const pt *a, const pt *b,
       s = slo - flo * (shi - slo) / (fhi - flo);
     if (!(s > slo && s < shi))
       s = 0.5 * (slo + shi);
-    st = point_at(X, a, s, &t, rep);
+    st = point_at(X, a, b, s, &t, rep);
     if (st) {
       pt_free(&t);
       return st;
@@ -288,10 +326,19 @@ static int locate(cont_ctx *X, int which, const pt *a, const pt *b,
       return st;
     }
     have = 1;
+#ifdef MRT_SOLVE_TRACE /* measurements: each trial point of a location */
+    if (getenv("MRT_TRACE"))
+      fprintf(stderr,
+              "trace locate %d it %d s %.12g f %.3g bracket %.3g out %.6g\n",
+              which, it, s, f, (shi - slo) / (b->s - a->s),
+              which >= 0 ? t.sol.out[which] : 0.0);
+#endif
     if (which == F_BRANCH) {
       if (f == 0.0 || fabs(shi - slo) <= 1e-6 * fabs(b->s - a->s))
         break;
-    } else if (fabs(f) <= LOCATE_FTOL ||
+    } else if (fabs(f) <= LOCATE_FTOL * (which >= 0
+                                              ? fmax(1.0, fabs(t.sol.out[which]))
+                                              : 1.0) ||
                fabs(shi - slo) <= 1e-12 * fabs(b->s - a->s))
       break;
     if ((f > 0.0) == (flo > 0.0)) {
@@ -560,7 +607,7 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
       st = MRT_EINTR;
       goto done;
     }
-    st = point_at(&X, &a, ds, &b, &rep);
+    st = point_at(&X, &a, NULL, ds, &b, &rep);
     if (st == MRT_ENOMEM)
       goto nomem;
     ang = st ? -1.0 : continuity(&X, &a, &b, ds);
