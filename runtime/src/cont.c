@@ -44,7 +44,13 @@
 #define GOOD_ANGLE 0.12   /* steps grow only below this turn */
 #define MIN_STEP_FRAC 1e-7 /* smallest step, as a fraction of the initial */
 #define LOCATE_ITERS 40
-#define LOCATE_FTOL 1e-9 /* an event function's zero: |f| at most this */
+/* An event function's zero: |f| at most this; an output's slope d out/ds
+ * at most this times max(1, |out|), the roundoff of its central
+ * difference (eps 1e-6) being about 1e-10 |out|: E_bend ~ 8600 pN nm in
+ * specs/tube.mem cannot get its slope under 1e-9, and the locating then
+ * went on until the bracket had shrunk to 1e-12 of the step (a third of
+ * a continuation's trial points, docs/performance.md) */
+#define LOCATE_FTOL 1e-9
 #define REFINE_AHEAD 0.8 /* an accepted point's defect refined for the next */
 
 const char *mrt_event_name(int kind) {
@@ -55,6 +61,11 @@ const char *mrt_event_name(int kind) {
   case MRT_EV_END: return "end";
   default: return "";
   }
+}
+
+int mrt_cont_same_event(double slope, double fa, double fb, double rel_loc) {
+  return fabs(slope) <= LOCATE_FTOL ||
+         fabs(slope) <= 10.0 * rel_loc * fmax(fabs(fa), fabs(fb));
 }
 
 /* A point of the branch. */
@@ -200,15 +211,47 @@ static int predict(const pt *a, double ds, pt *b) {
   return MRT_OK;
 }
 
-/* Corrected point at arclength ds from a (predicted along a's tangent),
- * with its tangent. */
-static int point_at(cont_ctx *X, const pt *a, double ds, pt *b,
+/* b = the cubic Hermite through a and c (c at arclength D = c->s - a->s
+ * from a, on a's mesh) with their tangents, at arclength ds from a: the
+ * guess of a point inside a step whose end is known (an event's trial
+ * points), O(D^4) against the tangent's O(D^2).  Sets the parameter. */
+static int predict_between(cont_ctx *X, const pt *a, const pt *c, double ds,
+                           pt *b) {
+  const int N = a->sol.n_total * a->sol.n_state, nu = a->sol.n_unknown;
+  const double D = c->s - a->s, t = ds / D, t2 = t * t, t3 = t2 * t;
+  const double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + t) * D;
+  const double h01 = -2 * t3 + 3 * t2, h11 = (t3 - t2) * D;
+  int i;
+  pt_free(b);
+  if (mrt_solution_copy(&b->sol, &a->sol))
+    return MRT_ENOMEM;
+  for (i = 0; i < N; i++)
+    b->sol.y[i] = h00 * a->sol.y[i] + h10 * a->tan.y[i] +
+                  h01 * c->sol.y[i] + h11 * c->tan.y[i];
+  for (i = 0; i < nu; i++)
+    b->sol.unk[i] = h00 * a->sol.unk[i] + h10 * a->tan.unk[i] +
+                    h01 * c->sol.unk[i] + h11 * c->tan.unk[i];
+  X->par[X->param] = h00 * a->p + h10 * a->tp + h01 * c->p + h11 * c->tp;
+  return MRT_OK;
+}
+
+/* Corrected point at arclength ds from a, with its tangent: predicted
+ * along a's tangent, or (c not NULL, on a's mesh with its tangent, the
+ * step's end) between a and c. */
+static int point_at(cont_ctx *X, const pt *a, const pt *c, double ds, pt *b,
                     mrt_report *rep) {
   mrt_arc A = arc_of(X, a, a, ds);
   int st;
-  if (predict(a, ds, b))
-    return MRT_ENOMEM;
-  X->par[X->param] = a->p + ds * a->tp;
+  if (c && mrt_solution_same_mesh(&c->sol, &a->sol) &&
+      mrt_solution_same_mesh(&c->tan, &a->sol) &&
+      mrt_solution_same_mesh(&a->tan, &a->sol) && c->s != a->s) {
+    if (predict_between(X, a, c, ds, b))
+      return MRT_ENOMEM;
+  } else {
+    if (predict(a, ds, b))
+      return MRT_ENOMEM;
+    X->par[X->param] = a->p + ds * a->tp;
+  }
   st = mrt_solve_arc(X->S, X->par, &b->sol, &A, rep);
   if (st)
     return st;
@@ -268,7 +311,7 @@ static int locate(cont_ctx *X, int which, const pt *a, const pt *b,
       s = slo - flo * (shi - slo) / (fhi - flo);
     if (!(s > slo && s < shi))
       s = 0.5 * (slo + shi);
-    st = point_at(X, a, s, &t, rep);
+    st = point_at(X, a, b, s, &t, rep);
     if (st) {
       pt_free(&t);
       return st;
@@ -283,10 +326,19 @@ static int locate(cont_ctx *X, int which, const pt *a, const pt *b,
       return st;
     }
     have = 1;
+#ifdef MRT_SOLVE_TRACE /* measurements: each trial point of a location */
+    if (getenv("MRT_TRACE"))
+      fprintf(stderr,
+              "trace locate %d it %d s %.12g f %.3g bracket %.3g out %.6g\n",
+              which, it, s, f, (shi - slo) / (b->s - a->s),
+              which >= 0 ? t.sol.out[which] : 0.0);
+#endif
     if (which == F_BRANCH) {
       if (f == 0.0 || fabs(shi - slo) <= 1e-6 * fabs(b->s - a->s))
         break;
-    } else if (fabs(f) <= LOCATE_FTOL ||
+    } else if (fabs(f) <= LOCATE_FTOL * (which >= 0
+                                              ? fmax(1.0, fabs(t.sol.out[which]))
+                                              : 1.0) ||
                fabs(shi - slo) <= 1e-12 * fabs(b->s - a->s))
       break;
     if ((f > 0.0) == (flo > 0.0)) {
@@ -421,6 +473,13 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   X.S = mrt_solver_new(P, opt, &run->rep);
   if (!X.S)
     return run->rep.status;
+  /* the factors of a corrector's last iterates give its point's
+   * determinant sign and tangent (solve.c, near; else the tangent is
+   * factored afresh), and a solve along the same arclength row (a trial
+   * point locating an event) starts from the factors held; a corrector
+   * with a new row starts from a fresh Jacobian (newton.c,
+   * held_row_same) */
+  mrt_solver_keep_factors(X.S, 1);
   if (mrt_solver_set_view(X.S, start->view, &run->rep)) {
     mrt_solver_free(X.S);
     return run->rep.status;
@@ -537,6 +596,7 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
   while (npts < max_points) {
     cand cd[64];
     int ncd = 0, k, end = 0, located;
+    double rel_loc;
     double ang, bound = 0.0;
     if (opt->interrupt && *opt->interrupt) {
       snprintf(msg, sizeof msg,
@@ -547,7 +607,7 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
       st = MRT_EINTR;
       goto done;
     }
-    st = point_at(&X, &a, ds, &b, &rep);
+    st = point_at(&X, &a, NULL, ds, &b, &rep);
     if (st == MRT_ENOMEM)
       goto nomem;
     ang = st ? -1.0 : continuity(&X, &a, &b, ds);
@@ -619,18 +679,21 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
       cd[j + 1] = t;
     }
     located = 0;
+    rel_loc = 0.0;
     for (k = 0; k < ncd; k++) {
       double fe;
       int kind = cd[k].which == F_FOLD     ? MRT_EV_FOLD
                  : cd[k].which == F_BRANCH ? MRT_EV_BRANCH
                                            : MRT_EV_EXTREMUM;
-      /* an output's extremum at the event just located in this step (its
-       * slope there already meets locate's own test, |d out/ds| <=
-       * 1e-9): the same point, which keeps one row anyway (below);
-       * outputs proportional to each other (E_bend and E_bend_kT) or one
-       * following the parameter (at a fold) are not located again */
+      /* an output's extremum at the event just located in this step: the
+       * same point, which keeps one row anyway (below); outputs
+       * proportional to each other (E_bend and E_bend_kT, F_collar_pN =
+       * 134 p_collar, which locate's absolute test alone missed) or one
+       * following the parameter (at a fold) are not located again
+       * (mrt_cont_same_event) */
       if (kind == MRT_EV_EXTREMUM && located &&
-          fabs(X.ge[cd[k].which]) <= LOCATE_FTOL)
+          mrt_cont_same_event(X.ge[cd[k].which], cd[k].fa, cd[k].fb,
+                              rel_loc))
         continue;
       st = locate(&X, cd[k].which, &a, &b, cd[k].fa, cd[k].fb, 0.0, &e, &rep);
       if (st == MRT_ENOMEM)
@@ -645,6 +708,12 @@ int mrt_cont_from(const mrt_problem *P, const mrt_options *opt,
       if ((st = out_slopes(&X, &e, X.ge)))
         goto nomem;
       located = 1;
+      /* the located output's slope there against its slopes at a and b
+       * (a fold or branch point: 0, the absolute test alone) */
+      rel_loc = kind == MRT_EV_EXTREMUM
+                    ? fabs(X.ge[cd[k].which]) /
+                          fmax(fabs(cd[k].fa), fabs(cd[k].fb))
+                    : 0.0;
       if (end && (fe < X.lo || fe > X.hi))
         continue; /* beyond the end of the range */
       /* one row per point: outputs proportional to each other have their

@@ -91,7 +91,9 @@ void mrt_newton_free(mrt_solver *S) {
   if (S->dx)
     N_VDestroy(S->dx);
   free(S->usinv);
-  S->usinv = NULL;
+  free(S->frow);
+  S->usinv = S->frow = NULL;
+  S->frow_ok = 0;
   S->kmem = NULL;
   S->LS = NULL;
   S->klu = NULL;
@@ -277,6 +279,7 @@ int mrt_newton_setup(mrt_solver *S) {
     return MRT_OK;
   S->fact_ok = 0;
   S->lfact = 0;
+  S->frow_ok = 0;
   if (S->LS) /* no factors of the old pattern survive it */
     mrt_abd_forget(S->LS);
   if (!S->kmem || C->NX > S->kin_cap || C->nnz > S->kin_capnnz ||
@@ -297,7 +300,9 @@ int mrt_newton_setup(mrt_solver *S) {
     S->tv = N_VNew_Serial(cap, S->ctx);
     S->dx = N_VNew_Serial(cap, S->ctx);
     S->usinv = malloc(sizeof(double) * (size_t)cap);
-    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx || !S->usinv)
+    S->frow = malloc(sizeof(double) * (size_t)cap);
+    if (!S->x || !S->us || !S->fs || !S->tv || !S->dx || !S->usinv ||
+        !S->frow)
       goto nomem;
     S->A = SUNSparseMatrix(cap, cap, capnnz, CSR_MAT, S->ctx);
     if (!S->A)
@@ -510,6 +515,36 @@ static const char *kin_reason(int flag) {
 /* Full steps with a kept Jacobian                                      */
 /* ------------------------------------------------------------------ */
 
+/* ------------------------------------------------------------------ */
+/* Held factors and the border row                                      */
+/* ------------------------------------------------------------------ */
+
+/* The factors in S->LS were just made from S->A: remember its border
+ * row (the arclength condition, C->next), or that there is none. */
+static void factors_made(mrt_solver *S) {
+  const mrt_colloc *C = &S->C;
+  S->frow_ok = C->next != 0;
+  if (S->frow_ok)
+    memcpy(S->frow, SM_DATA_S(S->A) + C->rowptr[C->NX - 1],
+           sizeof(double) * (size_t)C->NX);
+}
+
+/* Are the held factors of the present border row (none: C->next = 0)?
+ * A continuation's corrector sets a new arclength row <t, x - x0> = ds
+ * at every step; the factors of the last point's matrix hold the
+ * previous one.  Measured (2026-12-20, docs/performance.md "Factors for
+ * the tangent"): chord steps on them with the new row put in by
+ * Sherman-Morrison converge too slowly on the tube (its steps turn
+ * the tangents), so such factors are not used for a new row; they serve
+ * the solves along one row (the trial points locating an event). */
+static int held_row_same(const mrt_solver *S) {
+  const mrt_colloc *C = &S->C;
+  if (!C->next)
+    return 1;
+  return S->frow_ok && memcmp(S->frow, C->arc_w,
+                              sizeof(double) * (size_t)C->NX) == 0;
+}
+
 /* A fresh Jacobian at u, factored; S->lfact says whether it worked. */
 static int jac_setup(mrt_solver *S, const double *u) {
   mrt_colloc *C = &S->C;
@@ -524,6 +559,7 @@ static int jac_setup(mrt_solver *S, const double *u) {
   }
   if (SUNLinSolSetup(S->LS, S->A) != 0)
     return -1;
+  factors_made(S);
   S->lfact = 1;
   S->factored = 1;
   S->fact_age = 0;
@@ -798,7 +834,7 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     mxstep = 1e6 * sqrt((double)C->NX) * (u0 > 1.0 ? u0 : 1.0);
     KINSetMaxNewtonStep(S->kmem, mxstep);
   }
-  if (!S->keep_fact)
+  if (!S->keep_fact || !held_row_same(S))
     S->lfact = 0; /* a fresh Jacobian at the guess */
   /* on a fixed mesh (no residual control) Newton converges all the way:
    * exact Newton, whose last step lands far below ftol, where chord steps
@@ -841,6 +877,8 @@ int mrt_newton_run(mrt_solver *S, double *x, int *iters, mrt_report *rep) {
     if (attempt == 1) {
       S->factored = (flag == KIN_SUCCESS && it >= 1 && !S->jac_failed);
       S->lfact = S->factored; /* KINSOL's last factors, if any */
+      if (S->factored) /* of S->A, its last Jacobian (one per setup) */
+        factors_made(S);
       S->fact_age = 1; /* exact Newton: of the iterate before the last */
       S->fact_dist = 0.0;
     }
@@ -965,6 +1003,7 @@ int mrt_newton_det_sign(mrt_solver *S, const double *x, int refresh) {
       return 0;
     if (SUNLinSolSetup(S->LS, S->A) != 0)
       return 0;
+    factors_made(S);
     S->lfact = 1;
   }
   if (mrt_abd_active(S->LS) == 1) /* the band solver's factors */
@@ -1068,7 +1107,7 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
     S->cnt_fact++;
     S->lfact = 0;
     if (SUNLinSolSetup(S->LS, S->A) != 0 ||
-        SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0) {
+        (factors_made(S), SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0)) != 0) {
       mrt_report_set(rep, MRT_ESINGULAR,
                      "the bordered Jacobian of the continuation is singular");
       return MRT_ESINGULAR;

@@ -89,6 +89,13 @@ struct mrt_solver {
    * (a sweep sets it: its steps share the mesh and the border row) and
    * leaves det_sign to the caller's fresh factorization */
   int lfact, keep_fact;
+  /* The border row the held factors were made with (frow, [kin_cap];
+   * frow_ok: known, i.e. the factors are of a bordered matrix factored
+   * by newton.c itself, not inside KINSOL): a solve starts from held
+   * factors only when they are of its own border row (newton.c,
+   * held_row_same). */
+  double *frow;
+  int frow_ok;
   /* Newton steps taken since the last factorization and the sum of their
    * scaled sizes (KINSOL's relative max norm): the factors stand for the
    * solution's (its determinant sign, the tangent) only while they are of

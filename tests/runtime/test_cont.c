@@ -48,6 +48,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mrt_internal.h"
 #include "testutil.h"
 
 static double lam_of(double th) {
@@ -307,6 +308,28 @@ static int run_q(int nout, mrt_run *r) {
 static int test_proportional(void) {
   mrt_run a, b;
   int bad = 0, i, j;
+  /* the rule itself (mrt_cont_same_event): the located output had
+   * slopes 0.3 and -0.2 at the step's ends and 4e-11 at the event
+   * (rel_loc 1.33e-10); its copy times 134 has 5.36e-9 there, above the
+   * absolute 1e-9 but the same relative slope: the same event; an output
+   * whose own zero is a thousandth of the step away (2e-3 of its end
+   * slopes there) is not; nor is anything with no relative slope
+   * (rel_loc 0: a fold) above 1e-9; at or below 1e-9 always */
+  {
+    const double rl = 4e-11 / 0.3;
+    bad += tu_req(mrt_cont_same_event(134.0 * 4e-11, 134.0 * 0.3,
+                                      134.0 * -0.2, rl),
+                  "a copy times 134 is not the same event");
+    bad += tu_req(mrt_cont_same_event(-4e-11 / 4.28, 0.3 / 4.28,
+                                      -0.2 / 4.28, rl),
+                  "a copy over 4.28 is not the same event");
+    bad += tu_req(!mrt_cont_same_event(6e-4, 0.3, -0.2, rl),
+                  "an output with its zero elsewhere is the same event");
+    bad += tu_req(!mrt_cont_same_event(5e-9, 134.0, -80.0, 0.0),
+                  "rel_loc 0: a slope of 5e-9 is the same event");
+    bad += tu_req(mrt_cont_same_event(-1e-9, 134.0, -80.0, 0.0),
+                  "a slope of 1e-9 is not the same event");
+  }
   bad += tu_req(run_q(3, &a) == MRT_OK, "three outputs: not ok");
   bad += tu_req(run_q(5, &b) == MRT_OK, "five outputs: not ok");
   bad += tu_req(count_events(&a, MRT_EV_FOLD) == 2 &&
