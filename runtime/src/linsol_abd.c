@@ -301,28 +301,54 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   if (reserve_rows(a, nx, nnz))
     return 1;
   memcpy(a->rp, rp, sizeof(int64_t) * ((size_t)nx + 1));
-  memcpy(a->ci, ci, sizeof(int64_t) * (size_t)nnz);
   a->nnz = nnz;
   a->nx = nx;
-  /* border columns: the trailing run of dense columns; in the same pass
-   * whether every row's columns ascend (the CSR the collocation builds),
-   * so that a row's span over the band columns is read off its ends */
-  cnt = a->iwork;
-  memset(cnt, 0, sizeof(sunindextype) * (size_t)nx);
-  for (i = 0; i < nx; i++) {
-    int64_t prev = -1;
-    for (q = rp[i]; q < rp[i + 1]; q++) {
-      const int64_t cq = ci[q];
-      if (cq < 0 || cq >= nx)
-        return 0;
-      if (cq <= prev)
+  /* one pass over the entries: the key's copy, and whether every row's
+   * columns ascend (the CSR the collocation builds), so that a row's
+   * range is checked and its span over the band columns read off its
+   * ends; a row that does not ascend has each entry checked */
+  {
+    int64_t *restrict kc = a->ci;
+    for (i = 0; i < nx; i++) {
+      const int64_t e = rp[i + 1];
+      int64_t prev = -1;
+      int up = 1;
+      for (q = rp[i]; q < e; q++) {
+        const int64_t cq = ci[q];
+        kc[q] = cq;
+        up &= cq > prev;
+        prev = cq;
+      }
+      if (!up) {
         sorted = 0;
-      prev = cq;
-      cnt[cq]++;
+        for (q = rp[i]; q < e; q++)
+          if (ci[q] < 0 || ci[q] >= nx)
+            break;
+      }
+      if (up ? prev >= nx : q < e) { /* a column out of range */
+        memcpy(kc + e, ci + e, sizeof(int64_t) * (size_t)(nnz - e));
+        return 0;
+      }
     }
   }
-  for (k = 0; k < nx && 4 * cnt[nx - 1 - k] >= nx; k++)
-    ;
+  /* border columns: the trailing run of dense columns (at most ABD_KMAX
+   * of them fit).  Only the last ABD_KMAX + 1 columns' counts decide,
+   * and in ascending rows those entries are each row's last ones. */
+  cnt = a->iwork;
+  {
+    const sunindextype c0 = nx - 1 - ABD_KMAX > 0 ? nx - 1 - ABD_KMAX : 0;
+    memset(cnt + c0, 0, sizeof(sunindextype) * (size_t)(nx - c0));
+    for (i = 0; i < nx; i++)
+      if (sorted)
+        for (q = rp[i + 1] - 1; q >= rp[i] && ci[q] >= c0; q--)
+          cnt[ci[q]]++;
+      else
+        for (q = rp[i]; q < rp[i + 1]; q++)
+          if (ci[q] >= c0)
+            cnt[ci[q]]++;
+    for (k = 0; k < nx && k <= ABD_KMAX && 4 * cnt[nx - 1 - k] >= nx; k++)
+      ;
+  }
   if (k > ABD_KMAX)
     return 0;
   nb = nx - k;
@@ -456,9 +482,24 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
       int64_t *restrict dq = a->dst;
       const int64_t e = rp[i + 1];
       q = rp[i];
-      if (sorted) /* the band columns, then the border's */
-        for (; q < e && ci[q] < nb; q++)
+      if (sorted) { /* the band columns, then the (few) border ones */
+        int64_t s = e;
+        while (s > q && ci[s - 1] >= nb)
+          s--;
+#if defined(__SSE2__)
+        {
+          const __m128i b0 = _mm_set1_epi64x(band0);
+          for (; q + 2 <= s; q += 2)
+            _mm_storeu_si128((__m128i *)(void *)(dq + q),
+                             _mm_add_epi64(b0, _mm_loadu_si128(
+                                 (const __m128i *)(const void *)(ci + q))));
+        }
+#endif
+        for (; q < s; q++)
           dq[q] = band0 + ci[q];
+        for (; q < e; q++)
+          dq[q] = bord0 + ci[q];
+      }
       for (; q < e; q++)
         dq[q] = (ci[q] < nb ? band0 : bord0) + ci[q];
     }
