@@ -306,18 +306,44 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   /* one pass over the entries: the key's copy, and whether every row's
    * columns ascend (the CSR the collocation builds), so that a row's
    * range is checked and its span over the band columns read off its
-   * ends; a row that does not ascend has each entry checked */
+   * ends; a row that does not ascend has each entry checked.  A row
+   * c_0 .. c_L-1 ascends from 0 up exactly when no c_j and no
+   * c_j - c_j-1 - 1 (mod 2^64) has the top bit set: with every c_j in
+   * [0, 2^63) the difference is negative, so wraps to the top half, iff
+   * c_j <= c_j-1.  The OR of those words goes two entries at a time. */
   {
     int64_t *restrict kc = a->ci;
     for (i = 0; i < nx; i++) {
       const int64_t e = rp[i + 1];
       int64_t prev = -1;
       int up = 1;
-      for (q = rp[i]; q < e; q++) {
-        const int64_t cq = ci[q];
-        kc[q] = cq;
-        up &= cq > prev;
-        prev = cq;
+      q = rp[i];
+      if (q < e) {
+        uint64_t acc = (uint64_t)ci[q];
+        kc[q] = ci[q];
+        q++;
+#if defined(__SSE2__)
+        {
+          const __m128i one = _mm_set1_epi64x(1);
+          __m128i av = _mm_setzero_si128();
+          for (; q + 2 <= e; q += 2) {
+            const __m128i v = _mm_loadu_si128((const __m128i *)(const void *)(ci + q));
+            const __m128i vp =
+                _mm_loadu_si128((const __m128i *)(const void *)(ci + q - 1));
+            _mm_storeu_si128((__m128i *)(void *)(kc + q), v);
+            av = _mm_or_si128(
+                av, _mm_or_si128(v, _mm_sub_epi64(_mm_sub_epi64(v, vp), one)));
+          }
+          av = _mm_or_si128(av, _mm_unpackhi_epi64(av, av));
+          acc |= (uint64_t)_mm_cvtsi128_si64(av);
+        }
+#endif
+        for (; q < e; q++) {
+          kc[q] = ci[q];
+          acc |= (uint64_t)ci[q] | ((uint64_t)ci[q] - (uint64_t)ci[q - 1] - 1u);
+        }
+        up = !(acc >> 63);
+        prev = ci[e - 1];
       }
       if (!up) {
         sorted = 0;

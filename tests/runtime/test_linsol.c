@@ -547,6 +547,36 @@ static int run_fallback(env *E) {
       SUNMatDestroy(M);
     }
   }
+  /* column indices out of range (the analysis checks an ascending row's
+   * ends only, a row that does not ascend entry by entry): the pattern
+   * must not fit, and once repaired it must fit again */
+  {
+    M = random_matrix(E->ctx, 100, 3, 3, 2, 3.0, 0, 0);
+    const int64_t nx = SM_ROWS_S(M), *rp = SM_INDEXPTRS_S(M);
+    int64_t *ci = SM_INDEXVALS_S(M);
+    const int64_t r = 37, b = rp[r], e = rp[r + 1];
+    struct { int64_t q, v; const char *what; } bad[] = {
+        {e - 1, nx, "the last column of an ascending row = nx"},
+        {e - 1, INT64_MAX, "the last column of an ascending row = INT64_MAX"},
+        {b, -1, "the first column of an ascending row = -1"},
+        {b, INT64_MIN, "the first column of an ascending row = INT64_MIN"},
+        {b + 1, nx + 5, "a column = nx + 5 in a row that does not ascend"},
+        {b + 1, -3, "a column = -3 in a row that does not ascend"}};
+    for (int c = 0; c < 6; c++) {
+      const int64_t keep = ci[bad[c].q];
+      ci[bad[c].q] = bad[c].v;
+      f += tu_req(SUNLinSolSetup(LS, M) != 0 && !mrt_abd_fits(LS, 0, 0, 0, 0) &&
+                      mrt_abd_active(LS) == 0,
+                  bad[c].what);
+      ci[bad[c].q] = keep;
+      f += tu_req(SUNLinSolSetup(LS, M) == 0 && mrt_abd_fits(LS, 0, 0, 0, 0) &&
+                      mrt_abd_active(LS) == 1,
+                  "the repaired pattern must fit");
+    }
+    printf("fallback: columns out of range rejected, the repaired pattern "
+           "fits\n");
+    SUNMatDestroy(M);
+  }
   SUNLinSolFree(LS);
   N_VDestroy(v);
   return f;
