@@ -204,15 +204,114 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
   *n2 = sum;
 }
 
+/* One node's e += w d tv / sc with d = (yb - ya) / sc, entry by entry
+ * (secant_terms without its sum: the same doubles). */
+static void secant_dot_terms(const double *yb, const double *ya,
+                             const double *tv, const double *sc, double w,
+                             int n, double *dt) {
+  double e = *dt;
+  int j = 0;
+#if defined(__SSE2__)
+  const __m128d wv = _mm_set1_pd(w);
+  for (; j + 2 <= n; j += 2) {
+    const __m128d sv = _mm_loadu_pd(sc + j);
+    const __m128d d =
+        _mm_div_pd(_mm_sub_pd(_mm_loadu_pd(yb + j), _mm_loadu_pd(ya + j)), sv);
+    const __m128d r =
+        _mm_div_pd(_mm_mul_pd(_mm_mul_pd(wv, d), _mm_loadu_pd(tv + j)), sv);
+    e += _mm_cvtsd_f64(r);
+    e += _mm_cvtsd_f64(_mm_unpackhi_pd(r, r));
+  }
+#endif
+  for (; j < n; j++) {
+    double d = (yb[j] - ya[j]) / sc[j];
+    e += w * d * tv[j] / sc[j];
+  }
+  *dt = e;
+}
+
+/* mrt_arc_turn's two secants when a and b share their mesh, in one pass
+ * over the nodes: D = b - a against tb (*db) and a - b against ta (*da),
+ * *n2 = <D, D> (the same for -D: the differences, quotients and products
+ * only change sign, exactly).  Each sum takes the terms mrt_arc_secant
+ * takes, in its order: the same doubles as the two calls.  1 on no
+ * memory. */
+static int secant_pair(const mrt_arc *A, const mrt_solution *a, double ap,
+                       const mrt_solution *ta, double tap,
+                       const mrt_solution *b, double bp,
+                       const mrt_solution *tb, double tbp, double *da,
+                       double *db, double *n2) {
+  const int n = b->n_state, nu = b->n_unknown, m = b->n_phase;
+  const int asame = ta && mrt_solution_same_mesh(ta, a);
+  const int bsame = tb && mrt_solution_same_mesh(tb, b);
+  double sum = 0.0, eb = 0.0, ea = 0.0, small[64], *tv = small;
+  int k, p, j, u, hta = -1, htb = -1;
+  if (n > 32 && !(tv = malloc(sizeof(double) * 2 * (size_t)n)))
+    return 1;
+  for (k = 0; k < m; k++)
+    for (p = b->off[k]; p < b->off[k + 1]; p++) {
+      const double w = node_weight(b->off, b->tau, k, p, m);
+      const double *yb = b->y + (size_t)p * n, *ya = a->y + (size_t)p * n;
+      const double *tbv = tv, *tav = tv + n;
+      if (bsame)
+        tbv = tb->y + (size_t)p * n;
+      else if (tb)
+        arc_lin_at(tb, k, b->tau[p], tv, &htb);
+      if (asame)
+        tav = ta->y + (size_t)p * n;
+      else if (ta)
+        arc_lin_at(ta, k, a->tau[p], tv + n, &hta);
+      if (tb)
+        secant_terms(yb, ya, tbv, A->sc, w, n, &sum, &eb);
+      else
+        for (j = 0; j < n; j++) {
+          double d = (yb[j] - ya[j]) / A->sc[j];
+          sum += w * d * d;
+        }
+      if (ta)
+        secant_dot_terms(ya, yb, tav, A->sc, w, n, &ea);
+    }
+  if (tv != small)
+    free(tv);
+  for (u = 0; u < nu; u++) {
+    double d = (b->unk[u] - a->unk[u]) / A->sc[n + u];
+    double e = (a->unk[u] - b->unk[u]) / A->sc[n + u];
+    sum += d * d;
+    if (tb)
+      eb += d * tb->unk[u] / A->sc[n + u];
+    if (ta)
+      ea += e * ta->unk[u] / A->sc[n + u];
+  }
+  {
+    double d = (bp - ap) / A->sc[n + nu], e = (ap - bp) / A->sc[n + nu];
+    sum += d * d;
+    if (tb)
+      eb += d * tbp / A->sc[n + nu];
+    if (ta)
+      ea += e * tap / A->sc[n + nu];
+  }
+  *da = ea;
+  *db = eb;
+  *n2 = sum;
+  return 0;
+}
+
 double mrt_arc_turn(const mrt_arc *A, const mrt_problem *P, double noise,
                     const double *par_a, const mrt_solution *a, double ap,
                     const mrt_solution *ta, double tap, const double *par_b,
                     const mrt_solution *b, double bp, const mrt_solution *tb,
                     double tbp, double dir, double *dist) {
   double da, na, db, nb, ang = 0.0;
-  /* b - a on b's mesh against b's tangent, a - b on a's mesh against a's */
-  mrt_arc_secant(A, P, par_a, a, ap, b, bp, tb, tbp, &db, &nb);
-  mrt_arc_secant(A, P, par_b, b, bp, a, ap, ta, tap, &da, &na);
+  /* b - a on b's mesh against b's tangent, a - b on a's mesh against a's
+   * (one pass when the meshes are one) */
+  if (mrt_solution_same_mesh(a, b)) {
+    if (secant_pair(A, a, ap, ta, tap, b, bp, tb, tbp, &da, &db, &nb))
+      return -1.0;
+    na = nb;
+  } else {
+    mrt_arc_secant(A, P, par_a, a, ap, b, bp, tb, tbp, &db, &nb);
+    mrt_arc_secant(A, P, par_b, b, bp, a, ap, ta, tap, &da, &na);
+  }
   if (!(nb >= 0.0) || !(na >= 0.0))
     return -1.0;
   *dist = sqrt(nb);
@@ -268,29 +367,31 @@ void mrt_arc_fill(mrt_colloc *C, const mrt_arc *A) {
   double keep = C->parw[A->param];
   mrt_solution bb; /* the base as the problem sees it (the view's map) */
   const double *bp = NULL;
-  int k, p, j, u, hb = -1, ht = -1;
+  int k, p, u, hb = -1, ht = -1;
   /* the base by its own C1 interpolant (its parameter: base_p) */
   C->parw[A->param] = A->base_p;
   if (work)
     bp = mrt_view_sol(C->W, C->parw, A->base, &bb, work + 2 * n + 2 * m);
-  for (k = 0; k < m; k++)
+  /* the base's own nodes and the natural row's zero weights in one copy
+   * and one fill (node by node they were a call each) */
+  if (same)
+    memcpy(x0, A->base->y, sizeof(double) * (size_t)N * n);
+  if (!A->tan)
+    memset(w, 0, sizeof(double) * (size_t)N * n);
+  for (k = 0; k < m && (!same || A->tan); k++)
     for (p = C->off[k]; p < C->off[k + 1]; p++) {
-      double wt = node_weight(C->off, C->tau, k, p, m);
       if (same)
-        memcpy(x0 + (size_t)p * n, A->base->y + (size_t)p * n,
-               sizeof(double) * (size_t)n);
+        ;
       else if (work)
         mrt_solution_eval_tau_at(C->P, bp, &bb, k, C->tau[p],
                                  x0 + (size_t)p * n, work, &hb);
       else
         arc_lin_at(A->base, k, C->tau[p], x0 + (size_t)p * n, &hb);
-      if (A->tan)
+      if (A->tan) {
         arc_lin_at(A->tan, k, C->tau[p], w + (size_t)p * n, &ht);
-      if (A->tan)
-        fill_terms(w + (size_t)p * n, A->sc, wt, n);
-      else
-        for (j = 0; j < n; j++)
-          w[(size_t)p * n + j] = 0.0;
+        fill_terms(w + (size_t)p * n, A->sc, node_weight(C->off, C->tau, k, p, m),
+                   n);
+      }
     }
   for (u = 0; u < nu; u++) {
     x0[(size_t)N * n + u] = A->base->unk[u];

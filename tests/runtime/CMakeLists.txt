@@ -125,6 +125,13 @@ target_compile_options(rt_test_interval PRIVATE ${MEMC_WARNINGS})
 target_include_directories(rt_test_interval PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_link_libraries(rt_test_interval PRIVATE memrt m)
 rt_case(interval interval runtime)
+# The continuity test's one-pass secants and the arclength row's base
+# (arc.c) against mrt_arc_secant and the base's values, bitwise.
+add_executable(rt_test_arc test_arc.c)
+target_compile_options(rt_test_arc PRIVATE ${MEMC_WARNINGS})
+target_include_directories(rt_test_arc PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
+target_link_libraries(rt_test_arc PRIVATE memrt m)
+rt_case(arc arc runtime)
 foreach(mode random colloc fallback alloc newton)
   rt_case(linsol.${mode} linsol runtime ${mode})
 endforeach()
