@@ -804,7 +804,19 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
    * columns i-kl .. rend[i] */
   if (!a->uclean) {
     memset(U, 0, sizeof(double) * (size_t)nb * (size_t)w);
-    memset(ML, 0, sizeof(double) * (size_t)nb * (size_t)mlw);
+    /* ML: only the places no elimination writes (column j writes its
+     * rows j+1 .. ilast[j] from o(j) on, every factorization of the
+     * pattern the same ones, see below); a memset of the whole of ML
+     * was 0.6% of ./tubule's instructions */
+    for (j = 0; j < nb; j++) {
+      double *MLj = ML + (size_t)j * mlw;
+      const sunindextype o = (j + 1 + ph) & 1, e = o + a->ilast[j] - j;
+      sunindextype c = 0;
+      for (; c < o; c++)
+        MLj[c] = 0.0;
+      for (c = e > o ? e : o; c < mlw; c++)
+        MLj[c] = 0.0;
+    }
   }
   else
     for (i = 0; i < nb; i++) {
