@@ -155,6 +155,13 @@ typedef struct abd {
   sunindextype *rend;   /* [nb] last column of each position's row */
   sunindextype *piv;    /* [nb] band interchanges */
   sunindextype *ilast;  /* [nb] last position with a row reaching column j */
+  /* the border block's places the pattern leaves out, zeroed before each
+   * scatter (the pattern's own places are written by it): the band
+   * positions whose Bc rows miss a border column (bcz [nbcz]; the
+   * conditions without the unknowns, a few), the border rows that miss
+   * a band column (crfull[r] = 0), and all of Sd */
+  sunindextype *bcz, nbcz;
+  unsigned char crfull[ABD_KMAX];
   int spiv[ABD_KMAX];   /* Schur interchanges */
   /* the tail: with nt > 0, the band elimination stopped at an exactly
    * zero pivot in column nb0 = nb - nt, and the last nt band rows and
@@ -229,13 +236,16 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
       void *r = realloc(a->rend, sizeof(sunindextype) * (size_t)c);
       void *q = r ? realloc(a->piv, sizeof(sunindextype) * (size_t)c) : NULL;
       void *t = q ? realloc(a->ilast, sizeof(sunindextype) * (size_t)c) : NULL;
+      void *z = t ? realloc(a->bcz, sizeof(sunindextype) * (size_t)c) : NULL;
       if (r)
         a->rend = r;
       if (q)
         a->piv = q;
       if (t)
         a->ilast = t;
-      if (!r || !q || !t)
+      if (z)
+        a->bcz = z;
+      if (!r || !q || !t || !z)
         return 1;
     }
     a->cap_nx = c;
@@ -494,8 +504,14 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
     a->ML = a->Sd + (size_t)k * (size_t)k;
     a->Dinv = a->ML + nL;
     a->Sx = a->Dinv + nb;
-    /* each entry's place in the block: the scatter is one indexed store */
+    /* each entry's place in the block: the scatter is one indexed store;
+     * which rows of the border block the pattern fills (an ascending
+     * row has no column twice, so counts tell) */
+    a->nbcz = 0;
+    for (i = 0; i < k; i++)
+      a->crfull[i] = 0;
     for (i = 0; i < nx; i++) {
+      int full = 0;
       const sunindextype p = a->pos[i];
       /* the row's place for band column 0 and for border column nb */
       const int64_t band0 = p < nb ? (int64_t)p * a->w - (p - kl)
@@ -525,9 +541,14 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
           dq[q] = band0 + ci[q];
         for (; q < e; q++)
           dq[q] = bord0 + ci[q];
+        full = p < nb ? e - s == k : s - rp[i] == nb;
       }
       for (; q < e; q++)
         dq[q] = (ci[q] < nb ? band0 : bord0) + ci[q];
+      if (p >= nb)
+        a->crfull[p - nb] = (unsigned char)full;
+      else if (!full && k > 0)
+        a->bcz[a->nbcz++] = p;
     }
   }
   a->fits = 1;
@@ -833,9 +854,15 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
         Ui[c] = 0.0;
     }
   a->uclean = 1;
-  memset(Cr, 0, sizeof(double) *
-                    ((size_t)k * (size_t)nb + (size_t)nb * (size_t)k +
-                     (size_t)k * (size_t)k));
+  /* the border block: the places the scatter leaves (analyse) */
+  for (r = 0; r < k; r++)
+    if (!a->crfull[r])
+      memset(Cr + (size_t)r * nb, 0, sizeof(double) * (size_t)nb);
+  for (i = 0; i < a->nbcz; i++)
+    for (u = 0; u < k; u++)
+      Bc[(size_t)a->bcz[i] * k + u] = 0.0;
+  for (i = 0; i < k * k; i++)
+    Sd[i] = 0.0;
   double mmax = 0.0;
   /* every entry has its own place (a CSR pattern has no duplicates) */
   for (q = 0; q < nnz; q++)
@@ -1188,7 +1215,7 @@ static sunindextype abd_lastflag(SUNLinearSolver LS) {
 static int abd_space(SUNLinearSolver LS, long *lrw, long *liw) {
   abd *a = CONTENT(LS);
   *lrw = (long)(a->cap_U + 2 * (size_t)a->cap_nx);
-  *liw = (long)(9 * (size_t)a->cap_nx + 2 * (size_t)a->cap_nnz);
+  *liw = (long)(10 * (size_t)a->cap_nx + 2 * (size_t)a->cap_nnz);
   return SUNLS_SUCCESS;
 }
 
@@ -1211,6 +1238,7 @@ static int abd_free(SUNLinearSolver LS) {
     free(a->rend);
     free(a->piv);
     free(a->ilast);
+    free(a->bcz);
     free(a->wv);
     free(a);
     LS->content = NULL;
