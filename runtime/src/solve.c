@@ -583,12 +583,14 @@ static int premesh(mrt_solver *S, const double *par, mrt_solution *sol,
                    const double *pred, int min_drop) {
   mrt_colloc *C = &S->C;
   const int n = C->n, nu = C->nu, m = C->m, N = sol->n_total;
-  int Nn, k, p;
+  int Nn, k, p, Ne = -1;
   double *tau, *t, *y;
   const double target = MRT_COARSEN_TARGET * S->opt.rtol;
+  /* coarsening: only to at most N - min_drop nodes (mostly settled
+   * without the weights' pows); the count is kept for below */
   if (S->opt.fixed_mesh ||
-      (min_drop > 0 &&
-       N - mrt_mesh_equi(S, sol->off, sol->tau, pred, target, 0) < min_drop))
+      (min_drop > 0 && mrt_mesh_equi_above(S, sol->off, sol->tau, pred, target,
+                                           N - min_drop, &Ne)))
     return 0;
   if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
     return -1;
@@ -598,8 +600,8 @@ static int premesh(mrt_solver *S, const double *par, mrt_solution *sol,
     memcpy(S->xw + (size_t)N * n, sol->unk, sizeof(double) * (size_t)nu);
   memcpy(S->defect, pred, sizeof(double) * (size_t)(N - m));
   S->ends_pass = 0;
-  Nn = min_drop > 0 ? mrt_mesh_equi(S, sol->off, sol->tau, S->defect, target, 0)
-                   : mrt_mesh_plan(S, 1, S->opt.rtol);
+  /* (S->defect is pred: the count above) */
+  Nn = min_drop > 0 ? Ne : mrt_mesh_plan(S, 1, S->opt.rtol);
   if (Nn > S->opt.max_nodes || mrt_mesh_grow(S, Nn))
     return 0;
   C->bad.kind = 0;
