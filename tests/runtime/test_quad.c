@@ -26,6 +26,14 @@
  * is mid-interval, so a wrong or stale slope moves it (a slope of the
  * wrong point gives 2e-4).
  *
+ * With mirk6 at N = 40 the outputs are also taken from a stage cache
+ * (mrt_outputs_cached) made of the scheme's stages with one value NaN in
+ * one interval and +inf in another: those intervals must fall back to
+ * Simpson on the Hermite midpoint (outputs.c's finiteness test of the
+ * cached stages), so every output stays finite and within 1e-7 relative
+ * of the closed form (a non-finite stage that got through makes it NaN
+ * or inf), and the cache untouched must give the fresh outputs to 1e-13.
+ *
  * Usage: rt_test_quad [lobatto3|mirk6] [nomax]
  */
 #include <math.h>
@@ -33,6 +41,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mrt_internal.h"
 #include "testutil.h"
 
 static double bratu_theta(double lam) {
@@ -184,6 +193,47 @@ int main(int argc, char **argv) {
                     "mrt_outputs failed");
       bad += tu_rel("M afresh against the solve's (from the slopes)",
                     sol.out[2], m_solve, 1e-13);
+      if (i == 1) { /* a stage cache with non-finite stages */
+        const int n = P.n_state, N = sol.n_total;
+        double *fn = malloc(sizeof(double) * (size_t)N * n);
+        double *stc = malloc(sizeof(double) * (size_t)(N - 1) * 6 * n);
+        double start, len, fresh[3];
+        memcpy(fresh, sol.out, sizeof fresh);
+        P.bounds(par, sol.unk, &start, &len);
+        for (int p = 0; p < N; p++)
+          P.rhs(0, start + len * sol.tau[p], sol.y + (size_t)p * n, par,
+                sol.unk, fn + (size_t)p * n);
+        for (int p = 0; p + 1 < N; p++) {
+          const double ta = start + len * sol.tau[p];
+          const double ht = start + len * sol.tau[p + 1] - ta;
+          double *Y = stc + (size_t)p * 6 * n;
+          bad += tu_req(mrt_mirk6_stages(&P, 0, ta, ht, par, sol.unk,
+                                         sol.y + (size_t)p * n,
+                                         sol.y + (size_t)(p + 1) * n,
+                                         fn + (size_t)p * n,
+                                         fn + (size_t)(p + 1) * n, Y,
+                                         Y + 3 * n, 1) == 0,
+                        "mirk6 stages of interval %d", p);
+        }
+        bad += tu_req(mrt_outputs_cached(&P, par, &sol, fn, stc, NULL) ==
+                          MRT_OK,
+                      "mrt_outputs_cached failed");
+        for (int o = 0; o < 3; o++)
+          bad += tu_rel("outputs from the stages as a cache", sol.out[o],
+                        fresh[o], 1e-13);
+        stc[(size_t)17 * 6 * n + 2 * n + 1] = NAN;  /* Y5 of interval 17 */
+        stc[(size_t)19 * 6 * n + 0] = INFINITY;     /* Y3 of interval 19 */
+        bad += tu_req(mrt_outputs_cached(&P, par, &sol, fn, stc, NULL) ==
+                          MRT_OK,
+                      "mrt_outputs_cached failed");
+        printf("N = 40, non-finite stages in intervals 17 and 19: I1 %.15g, "
+               "I2 %.15g, M %.15g\n", sol.out[0], sol.out[1], sol.out[2]);
+        for (int o = 0; o < 3; o++)
+          bad += tu_rel("outputs past non-finite stages (closed form)",
+                        sol.out[o], want[o], 1e-7);
+        free(fn);
+        free(stc);
+      }
     }
     mrt_solution_free(&sol);
   }
