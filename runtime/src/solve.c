@@ -592,7 +592,15 @@ static int premesh(mrt_solver *S, const double *par, mrt_solution *sol,
       (min_drop > 0 && mrt_mesh_equi_above(S, sol->off, sol->tau, pred, target,
                                            N - min_drop, &Ne)))
     return 0;
-  if (mrt_mesh_grow(S, N) || mrt_colloc_set_mesh(C, sol->off, sol->tau))
+  /* the pass needs C on sol's nodes only (the rhs there, the
+   * interpolant): when C has them already its pattern stays as it is --
+   * built for the last solve's border, which the next bordered solve
+   * keeps (a pattern for no border made here was rebuilt there) */
+  if (mrt_mesh_grow(S, N) ||
+      (!(C->N == N && C->tau &&
+         memcmp(C->off, sol->off, sizeof(int) * (size_t)(m + 1)) == 0 &&
+         memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0) &&
+       mrt_colloc_set_mesh(C, sol->off, sol->tau)))
     return -1;
   C->par = par;
   memcpy(S->xw, sol->y, sizeof(double) * (size_t)N * n);
