@@ -8,7 +8,10 @@
  * Linear interpolation carries a tangent onto another mesh: a tangent's
  * slope is not the rhs, so the solution's Hermite interpolant does not
  * apply, and the arclength condition only has to define the point, not
- * be accurate to the discretisation order.
+ * be accurate to the discretisation order.  The continuity test's two
+ * secants (b - a against b's tangent, a - b against a's) of points on one
+ * mesh are one pass over the nodes (secant_pair), with the same doubles
+ * as two mrt_arc_secant calls.
  */
 #include "mrt_internal.h"
 

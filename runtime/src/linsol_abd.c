@@ -28,7 +28,10 @@
  *     gives a band of width about 3n.
  * The analysis costs O(nnz + NX) and runs only when the pattern differs
  * from the stored copy (it also precomputes every entry's place in the
- * factor block, so loading the numbers is one indexed store per entry); a
+ * factor block, so loading the numbers is one indexed store per entry,
+ * and the places of the border block the pattern leaves out, the only
+ * ones zeroed before each load; one pass over the entries copies the key
+ * and checks each row's order and range two entries at a time); a
  * factorization costs O(NB kl (kl + ku + k)).  Its rows are short (~10
  * entries), so loop overhead rather than flops sets the cost: an
  * elimination step computes all its multipliers first and then updates

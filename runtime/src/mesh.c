@@ -13,7 +13,9 @@
  * geometrically towards the end by the observed rate instead.  The
  * solution is carried onto the new mesh by the scheme's C1 interpolant.
  * Work arrays grow geometrically, so a refining sweep reallocates a few
- * times only.
+ * times only.  Coarsening ahead (mrt_mesh_equi) asks first whether the
+ * equidistributed mesh would be small enough; pow-free lower bounds of
+ * its weights mostly answer that (mrt_mesh_equi_above).
  */
 #include "solver.h"
 
