@@ -28,7 +28,10 @@
  *     gives a band of width about 3n.
  * The analysis costs O(nnz + NX) and runs only when the pattern differs
  * from the stored copy (it also precomputes every entry's place in the
- * factor block, so loading the numbers is one indexed store per entry); a
+ * factor block, so loading the numbers is one indexed store per entry,
+ * and the places of the border block the pattern leaves out, the only
+ * ones zeroed before each load; one pass over the entries copies the key
+ * and checks each row's order and range two entries at a time); a
  * factorization costs O(NB kl (kl + ku + k)).  Its rows are short (~10
  * entries), so loop overhead rather than flops sets the cost: an
  * elimination step computes all its multipliers first and then updates
@@ -155,6 +158,13 @@ typedef struct abd {
   sunindextype *rend;   /* [nb] last column of each position's row */
   sunindextype *piv;    /* [nb] band interchanges */
   sunindextype *ilast;  /* [nb] last position with a row reaching column j */
+  /* the border block's places the pattern leaves out, zeroed before each
+   * scatter (the pattern's own places are written by it): the band
+   * positions whose Bc rows miss a border column (bcz [nbcz]; the
+   * conditions without the unknowns, a few), the border rows that miss
+   * a band column (crfull[r] = 0), and all of Sd */
+  sunindextype *bcz, nbcz;
+  unsigned char crfull[ABD_KMAX];
   int spiv[ABD_KMAX];   /* Schur interchanges */
   /* the tail: with nt > 0, the band elimination stopped at an exactly
    * zero pivot in column nb0 = nb - nt, and the last nt band rows and
@@ -229,13 +239,16 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
       void *r = realloc(a->rend, sizeof(sunindextype) * (size_t)c);
       void *q = r ? realloc(a->piv, sizeof(sunindextype) * (size_t)c) : NULL;
       void *t = q ? realloc(a->ilast, sizeof(sunindextype) * (size_t)c) : NULL;
+      void *z = t ? realloc(a->bcz, sizeof(sunindextype) * (size_t)c) : NULL;
       if (r)
         a->rend = r;
       if (q)
         a->piv = q;
       if (t)
         a->ilast = t;
-      if (!r || !q || !t)
+      if (z)
+        a->bcz = z;
+      if (!r || !q || !t || !z)
         return 1;
     }
     a->cap_nx = c;
@@ -301,28 +314,80 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   if (reserve_rows(a, nx, nnz))
     return 1;
   memcpy(a->rp, rp, sizeof(int64_t) * ((size_t)nx + 1));
-  memcpy(a->ci, ci, sizeof(int64_t) * (size_t)nnz);
   a->nnz = nnz;
   a->nx = nx;
-  /* border columns: the trailing run of dense columns; in the same pass
-   * whether every row's columns ascend (the CSR the collocation builds),
-   * so that a row's span over the band columns is read off its ends */
-  cnt = a->iwork;
-  memset(cnt, 0, sizeof(sunindextype) * (size_t)nx);
-  for (i = 0; i < nx; i++) {
-    int64_t prev = -1;
-    for (q = rp[i]; q < rp[i + 1]; q++) {
-      const int64_t cq = ci[q];
-      if (cq < 0 || cq >= nx)
-        return 0;
-      if (cq <= prev)
+  /* one pass over the entries: the key's copy, and whether every row's
+   * columns ascend (the CSR the collocation builds), so that a row's
+   * range is checked and its span over the band columns read off its
+   * ends; a row that does not ascend has each entry checked.  A row
+   * c_0 .. c_L-1 ascends from 0 up exactly when no c_j and no
+   * c_j - c_j-1 - 1 (mod 2^64) has the top bit set: with every c_j in
+   * [0, 2^63) the difference is negative, so wraps to the top half, iff
+   * c_j <= c_j-1.  The OR of those words goes two entries at a time. */
+  {
+    int64_t *restrict kc = a->ci;
+    for (i = 0; i < nx; i++) {
+      const int64_t e = rp[i + 1];
+      int64_t prev = -1;
+      int up = 1;
+      q = rp[i];
+      if (q < e) {
+        uint64_t acc = (uint64_t)ci[q];
+        kc[q] = ci[q];
+        q++;
+#if defined(__SSE2__)
+        {
+          const __m128i one = _mm_set1_epi64x(1);
+          __m128i av = _mm_setzero_si128();
+          for (; q + 2 <= e; q += 2) {
+            const __m128i v = _mm_loadu_si128((const __m128i *)(const void *)(ci + q));
+            const __m128i vp =
+                _mm_loadu_si128((const __m128i *)(const void *)(ci + q - 1));
+            _mm_storeu_si128((__m128i *)(void *)(kc + q), v);
+            av = _mm_or_si128(
+                av, _mm_or_si128(v, _mm_sub_epi64(_mm_sub_epi64(v, vp), one)));
+          }
+          av = _mm_or_si128(av, _mm_unpackhi_epi64(av, av));
+          acc |= (uint64_t)_mm_cvtsi128_si64(av);
+        }
+#endif
+        for (; q < e; q++) {
+          kc[q] = ci[q];
+          acc |= (uint64_t)ci[q] | ((uint64_t)ci[q] - (uint64_t)ci[q - 1] - 1u);
+        }
+        up = !(acc >> 63);
+        prev = ci[e - 1];
+      }
+      if (!up) {
         sorted = 0;
-      prev = cq;
-      cnt[cq]++;
+        for (q = rp[i]; q < e; q++)
+          if (ci[q] < 0 || ci[q] >= nx)
+            break;
+      }
+      if (up ? prev >= nx : q < e) { /* a column out of range */
+        memcpy(kc + e, ci + e, sizeof(int64_t) * (size_t)(nnz - e));
+        return 0;
+      }
     }
   }
-  for (k = 0; k < nx && 4 * cnt[nx - 1 - k] >= nx; k++)
-    ;
+  /* border columns: the trailing run of dense columns (at most ABD_KMAX
+   * of them fit).  Only the last ABD_KMAX + 1 columns' counts decide,
+   * and in ascending rows those entries are each row's last ones. */
+  cnt = a->iwork;
+  {
+    const sunindextype c0 = nx - 1 - ABD_KMAX > 0 ? nx - 1 - ABD_KMAX : 0;
+    memset(cnt + c0, 0, sizeof(sunindextype) * (size_t)(nx - c0));
+    for (i = 0; i < nx; i++)
+      if (sorted)
+        for (q = rp[i + 1] - 1; q >= rp[i] && ci[q] >= c0; q--)
+          cnt[ci[q]]++;
+      else
+        for (q = rp[i]; q < rp[i + 1]; q++)
+          if (ci[q] >= c0)
+            cnt[ci[q]]++;
+    for (k = 0; k < nx && k <= ABD_KMAX && 4 * cnt[nx - 1 - k] >= nx; k++)
+      ;
+  }
   if (k > ABD_KMAX)
     return 0;
   nb = nx - k;
@@ -442,8 +507,14 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
     a->ML = a->Sd + (size_t)k * (size_t)k;
     a->Dinv = a->ML + nL;
     a->Sx = a->Dinv + nb;
-    /* each entry's place in the block: the scatter is one indexed store */
+    /* each entry's place in the block: the scatter is one indexed store;
+     * which rows of the border block the pattern fills (an ascending
+     * row has no column twice, so counts tell) */
+    a->nbcz = 0;
+    for (i = 0; i < k; i++)
+      a->crfull[i] = 0;
     for (i = 0; i < nx; i++) {
+      int full = 0;
       const sunindextype p = a->pos[i];
       /* the row's place for band column 0 and for border column nb */
       const int64_t band0 = p < nb ? (int64_t)p * a->w - (p - kl)
@@ -456,11 +527,31 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
       int64_t *restrict dq = a->dst;
       const int64_t e = rp[i + 1];
       q = rp[i];
-      if (sorted) /* the band columns, then the border's */
-        for (; q < e && ci[q] < nb; q++)
+      if (sorted) { /* the band columns, then the (few) border ones */
+        int64_t s = e;
+        while (s > q && ci[s - 1] >= nb)
+          s--;
+#if defined(__SSE2__)
+        {
+          const __m128i b0 = _mm_set1_epi64x(band0);
+          for (; q + 2 <= s; q += 2)
+            _mm_storeu_si128((__m128i *)(void *)(dq + q),
+                             _mm_add_epi64(b0, _mm_loadu_si128(
+                                 (const __m128i *)(const void *)(ci + q))));
+        }
+#endif
+        for (; q < s; q++)
           dq[q] = band0 + ci[q];
+        for (; q < e; q++)
+          dq[q] = bord0 + ci[q];
+        full = p < nb ? e - s == k : s - rp[i] == nb;
+      }
       for (; q < e; q++)
         dq[q] = (ci[q] < nb ? band0 : bord0) + ci[q];
+      if (p >= nb)
+        a->crfull[p - nb] = (unsigned char)full;
+      else if (!full && k > 0)
+        a->bcz[a->nbcz++] = p;
     }
   }
   a->fits = 1;
@@ -737,7 +828,19 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
    * columns i-kl .. rend[i] */
   if (!a->uclean) {
     memset(U, 0, sizeof(double) * (size_t)nb * (size_t)w);
-    memset(ML, 0, sizeof(double) * (size_t)nb * (size_t)mlw);
+    /* ML: only the places no elimination writes (column j writes its
+     * rows j+1 .. ilast[j] from o(j) on, every factorization of the
+     * pattern the same ones, see below); a memset of the whole of ML
+     * was 0.6% of ./tubule's instructions */
+    for (j = 0; j < nb; j++) {
+      double *MLj = ML + (size_t)j * mlw;
+      const sunindextype o = (j + 1 + ph) & 1, e = o + a->ilast[j] - j;
+      sunindextype c = 0;
+      for (; c < o; c++)
+        MLj[c] = 0.0;
+      for (c = e > o ? e : o; c < mlw; c++)
+        MLj[c] = 0.0;
+    }
   }
   else
     for (i = 0; i < nb; i++) {
@@ -754,9 +857,15 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
         Ui[c] = 0.0;
     }
   a->uclean = 1;
-  memset(Cr, 0, sizeof(double) *
-                    ((size_t)k * (size_t)nb + (size_t)nb * (size_t)k +
-                     (size_t)k * (size_t)k));
+  /* the border block: the places the scatter leaves (analyse) */
+  for (r = 0; r < k; r++)
+    if (!a->crfull[r])
+      memset(Cr + (size_t)r * nb, 0, sizeof(double) * (size_t)nb);
+  for (i = 0; i < a->nbcz; i++)
+    for (u = 0; u < k; u++)
+      Bc[(size_t)a->bcz[i] * k + u] = 0.0;
+  for (i = 0; i < k * k; i++)
+    Sd[i] = 0.0;
   double mmax = 0.0;
   /* every entry has its own place (a CSR pattern has no duplicates) */
   for (q = 0; q < nnz; q++)
@@ -1109,7 +1218,7 @@ static sunindextype abd_lastflag(SUNLinearSolver LS) {
 static int abd_space(SUNLinearSolver LS, long *lrw, long *liw) {
   abd *a = CONTENT(LS);
   *lrw = (long)(a->cap_U + 2 * (size_t)a->cap_nx);
-  *liw = (long)(9 * (size_t)a->cap_nx + 2 * (size_t)a->cap_nnz);
+  *liw = (long)(10 * (size_t)a->cap_nx + 2 * (size_t)a->cap_nnz);
   return SUNLS_SUCCESS;
 }
 
@@ -1132,6 +1241,7 @@ static int abd_free(SUNLinearSolver LS) {
     free(a->rend);
     free(a->piv);
     free(a->ilast);
+    free(a->bcz);
     free(a->wv);
     free(a);
     LS->content = NULL;
