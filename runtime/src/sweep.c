@@ -824,6 +824,10 @@ int mrt_sweep_from(const mrt_problem *P, const mrt_options *opt,
       for (i = 0; i < P->n_state + P->n_unknown; i++)
         X.sc[i] = 1.0; /* until the first solution sets them */
   }
+  /* bordered: the first solution's determinant sign comes from its
+   * tangent's factorization, as every later point's does (the solve
+   * would factor a fresh Jacobian for it first: 2.3% of the tube sweep) */
+  mrt_solver_keep_factors(X.S, X.bordered);
   if (!st)
     st = solve_at(&X, X.param >= 0 ? X.pv[X.param] : 0.0, &X.cur, &rep);
   if (st) {
