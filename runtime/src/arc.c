@@ -207,30 +207,13 @@ void mrt_arc_secant(const mrt_arc *A, const mrt_problem *P,
   *n2 = sum;
 }
 
-/* One node's e += w d tv / sc with d = (yb - ya) / sc, entry by entry
- * (secant_terms without its sum: the same doubles). */
+/* One node's e += w d tv / sc with d = (yb - ya) / sc: secant_terms's
+ * dot product alone (its sum is dropped; the same doubles). */
 static void secant_dot_terms(const double *yb, const double *ya,
                              const double *tv, const double *sc, double w,
                              int n, double *dt) {
-  double e = *dt;
-  int j = 0;
-#if defined(__SSE2__)
-  const __m128d wv = _mm_set1_pd(w);
-  for (; j + 2 <= n; j += 2) {
-    const __m128d sv = _mm_loadu_pd(sc + j);
-    const __m128d d =
-        _mm_div_pd(_mm_sub_pd(_mm_loadu_pd(yb + j), _mm_loadu_pd(ya + j)), sv);
-    const __m128d r =
-        _mm_div_pd(_mm_mul_pd(_mm_mul_pd(wv, d), _mm_loadu_pd(tv + j)), sv);
-    e += _mm_cvtsd_f64(r);
-    e += _mm_cvtsd_f64(_mm_unpackhi_pd(r, r));
-  }
-#endif
-  for (; j < n; j++) {
-    double d = (yb[j] - ya[j]) / sc[j];
-    e += w * d * tv[j] / sc[j];
-  }
-  *dt = e;
+  double unused = 0.0;
+  secant_terms(yb, ya, tv, sc, w, n, &unused, dt);
 }
 
 /* mrt_arc_turn's two secants when a and b share their mesh, in one pass

@@ -25,14 +25,10 @@
 #include <string.h>
 
 #include "mrt_internal.h"
+#include "urand.h"
 
 static unsigned long long rng = 0x9E3779B97F4A7C15ULL;
-static double urand(void) {
-  rng ^= rng << 13;
-  rng ^= rng >> 7;
-  rng ^= rng << 17;
-  return (double)(rng >> 11) / 9007199254740992.0;
-}
+static double urand(void) { return tu_urand(&rng); }
 
 /* a solution of n states and nu unknowns on m phases of np nodes each
  * (random interior nodes when jitter), values zero */

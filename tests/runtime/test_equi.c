@@ -26,14 +26,10 @@
 #include <string.h>
 
 #include "solver.h"
+#include "urand.h"
 
 static unsigned long long rng = 0xD1B54A32D192ED03ULL;
-static double urand(void) {
-  rng ^= rng << 13;
-  rng ^= rng >> 7;
-  rng ^= rng << 17;
-  return (double)(rng >> 11) / 9007199254740992.0;
-}
+static double urand(void) { return tu_urand(&rng); }
 
 static double draw_defect(double target, int kind) {
   const double r = urand();

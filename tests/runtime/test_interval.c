@@ -24,14 +24,10 @@
 #include <string.h>
 
 #include "mrt_internal.h"
+#include "urand.h"
 
 static unsigned long long rng = 88172645463325252ULL;
-static double urand(void) {
-  rng ^= rng << 13;
-  rng ^= rng >> 7;
-  rng ^= rng << 17;
-  return (double)(rng >> 11) / 9007199254740992.0;
-}
+static double urand(void) { return tu_urand(&rng); }
 
 /* nodes of one phase, strictly ascending from 0 to 1 */
 static void phase_mesh(double *tau, int np, int kind) {
