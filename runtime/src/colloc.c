@@ -124,19 +124,6 @@ MK_INLINE void vscale(double *restrict y, const double *restrict x, double a,
     y[j] = a * x[j];
 }
 
-/* y = x, n doubles (a call of memcpy costs more than 6 of them) */
-MK_INLINE void vcopy(double *restrict y, const double *restrict x, int n) {
-  int j = 0;
-  MK_UNROLL
-  for (; j + 2 <= n; j += 2) {
-    y[j] = x[j];
-    y[j + 1] = x[j + 1];
-  }
-  if (j < n)
-    y[j] = x[j];
-}
-
-#define VCOPY(y, x, n) ((n) == 6 ? vcopy(y, x, 6) : vcopy(y, x, n))
 
 /* ------------------------------------------------------------------ */
 /* Point evaluations                                                    */
