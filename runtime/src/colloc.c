@@ -124,7 +124,6 @@ MK_INLINE void vscale(double *restrict y, const double *restrict x, double a,
     y[j] = a * x[j];
 }
 
-
 /* ------------------------------------------------------------------ */
 /* Point evaluations                                                    */
 /* ------------------------------------------------------------------ */
