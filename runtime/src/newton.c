@@ -512,10 +512,6 @@ static const char *kin_reason(int flag) {
 }
 
 /* ------------------------------------------------------------------ */
-/* Full steps with a kept Jacobian                                      */
-/* ------------------------------------------------------------------ */
-
-/* ------------------------------------------------------------------ */
 /* Held factors and the border row                                      */
 /* ------------------------------------------------------------------ */
 
@@ -544,6 +540,10 @@ static int held_row_same(const mrt_solver *S) {
   return S->frow_ok && memcmp(S->frow, C->arc_w,
                               sizeof(double) * (size_t)C->NX) == 0;
 }
+
+/* ------------------------------------------------------------------ */
+/* Full steps with a kept Jacobian                                      */
+/* ------------------------------------------------------------------ */
 
 /* A fresh Jacobian at u, factored; S->lfact says whether it worked. */
 static int jac_setup(mrt_solver *S, const double *u) {
@@ -1106,8 +1106,10 @@ int mrt_newton_bordered(mrt_solver *S, const double *x, int null, int reuse,
     S->fact_ok = 0;
     S->cnt_fact++;
     S->lfact = 0;
-    if (SUNLinSolSetup(S->LS, S->A) != 0 ||
-        (factors_made(S), SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0)) != 0) {
+    const int bad = SUNLinSolSetup(S->LS, S->A) != 0;
+    if (!bad)
+      factors_made(S);
+    if (bad || SUNLinSolSolve(S->LS, S->A, S->x, S->tv, 0.0) != 0) {
       mrt_report_set(rep, MRT_ESINGULAR,
                      "the bordered Jacobian of the continuation is singular");
       return MRT_ESINGULAR;
