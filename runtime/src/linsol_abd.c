@@ -28,10 +28,9 @@
  *     gives a band of width about 3n.
  * The analysis costs O(nnz + NX) and runs only when the pattern differs
  * from the stored copy (it also precomputes every entry's place in the
- * factor block, so loading the numbers is one indexed store per entry,
- * and the places of the border block the pattern leaves out, the only
- * ones zeroed before each load; one pass over the entries copies the key
- * and checks each row's order and range two entries at a time); a
+ * factor block, so loading the numbers is one indexed store per entry;
+ * one pass over the entries copies the key and checks each row's order
+ * and range); a
  * factorization costs O(NB kl (kl + ku + k)).  Its rows are short (~10
  * entries), so loop overhead rather than flops sets the cost: an
  * elimination step computes all its multipliers first and then updates
@@ -158,13 +157,6 @@ typedef struct abd {
   sunindextype *rend;   /* [nb] last column of each position's row */
   sunindextype *piv;    /* [nb] band interchanges */
   sunindextype *ilast;  /* [nb] last position with a row reaching column j */
-  /* the border block's places the pattern leaves out, zeroed before each
-   * scatter (the pattern's own places are written by it): the band
-   * positions whose Bc rows miss a border column (bcz [nbcz]; the
-   * conditions without the unknowns, a few), the border rows that miss
-   * a band column (crfull[r] = 0), and all of Sd */
-  sunindextype *bcz, nbcz;
-  unsigned char crfull[ABD_KMAX];
   int spiv[ABD_KMAX];   /* Schur interchanges */
   /* the tail: with nt > 0, the band elimination stopped at an exactly
    * zero pivot in column nb0 = nb - nt, and the last nt band rows and
@@ -239,16 +231,13 @@ static int reserve_rows(abd *a, sunindextype nx, int64_t nnz) {
       void *r = realloc(a->rend, sizeof(sunindextype) * (size_t)c);
       void *q = r ? realloc(a->piv, sizeof(sunindextype) * (size_t)c) : NULL;
       void *t = q ? realloc(a->ilast, sizeof(sunindextype) * (size_t)c) : NULL;
-      void *z = t ? realloc(a->bcz, sizeof(sunindextype) * (size_t)c) : NULL;
       if (r)
         a->rend = r;
       if (q)
         a->piv = q;
       if (t)
         a->ilast = t;
-      if (z)
-        a->bcz = z;
-      if (!r || !q || !t || !z)
+      if (!r || !q || !t)
         return 1;
     }
     a->cap_nx = c;
@@ -319,44 +308,18 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
   /* one pass over the entries: the key's copy, and whether every row's
    * columns ascend (the CSR the collocation builds), so that a row's
    * range is checked and its span over the band columns read off its
-   * ends; a row that does not ascend has each entry checked.  A row
-   * c_0 .. c_L-1 ascends from 0 up exactly when no c_j and no
-   * c_j - c_j-1 - 1 (mod 2^64) has the top bit set: with every c_j in
-   * [0, 2^63) the difference is negative, so wraps to the top half, iff
-   * c_j <= c_j-1.  The OR of those words goes two entries at a time. */
+   * ends; a row that does not ascend has each entry checked */
   {
     int64_t *restrict kc = a->ci;
     for (i = 0; i < nx; i++) {
       const int64_t e = rp[i + 1];
       int64_t prev = -1;
       int up = 1;
-      q = rp[i];
-      if (q < e) {
-        uint64_t acc = (uint64_t)ci[q];
-        kc[q] = ci[q];
-        q++;
-#if defined(__SSE2__)
-        {
-          const __m128i one = _mm_set1_epi64x(1);
-          __m128i av = _mm_setzero_si128();
-          for (; q + 2 <= e; q += 2) {
-            const __m128i v = _mm_loadu_si128((const __m128i *)(const void *)(ci + q));
-            const __m128i vp =
-                _mm_loadu_si128((const __m128i *)(const void *)(ci + q - 1));
-            _mm_storeu_si128((__m128i *)(void *)(kc + q), v);
-            av = _mm_or_si128(
-                av, _mm_or_si128(v, _mm_sub_epi64(_mm_sub_epi64(v, vp), one)));
-          }
-          av = _mm_or_si128(av, _mm_unpackhi_epi64(av, av));
-          acc |= (uint64_t)_mm_cvtsi128_si64(av);
-        }
-#endif
-        for (; q < e; q++) {
-          kc[q] = ci[q];
-          acc |= (uint64_t)ci[q] | ((uint64_t)ci[q] - (uint64_t)ci[q - 1] - 1u);
-        }
-        up = !(acc >> 63);
-        prev = ci[e - 1];
+      for (q = rp[i]; q < e; q++) {
+        const int64_t cq = ci[q];
+        kc[q] = cq;
+        up &= cq > prev;
+        prev = cq;
       }
       if (!up) {
         sorted = 0;
@@ -507,14 +470,8 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
     a->ML = a->Sd + (size_t)k * (size_t)k;
     a->Dinv = a->ML + nL;
     a->Sx = a->Dinv + nb;
-    /* each entry's place in the block: the scatter is one indexed store;
-     * which rows of the border block the pattern fills (an ascending
-     * row has no column twice, so counts tell) */
-    a->nbcz = 0;
-    for (i = 0; i < k; i++)
-      a->crfull[i] = 0;
+    /* each entry's place in the block: the scatter is one indexed store */
     for (i = 0; i < nx; i++) {
-      int full = 0;
       const sunindextype p = a->pos[i];
       /* the row's place for band column 0 and for border column nb */
       const int64_t band0 = p < nb ? (int64_t)p * a->w - (p - kl)
@@ -544,14 +501,9 @@ static int analyse(abd *a, sunindextype nx, const int64_t *rp,
           dq[q] = band0 + ci[q];
         for (; q < e; q++)
           dq[q] = bord0 + ci[q];
-        full = p < nb ? e - s == k : s - rp[i] == nb;
       }
       for (; q < e; q++)
         dq[q] = (ci[q] < nb ? band0 : bord0) + ci[q];
-      if (p >= nb)
-        a->crfull[p - nb] = (unsigned char)full;
-      else if (!full && k > 0)
-        a->bcz[a->nbcz++] = p;
     }
   }
   a->fits = 1;
@@ -828,19 +780,7 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
    * columns i-kl .. rend[i] */
   if (!a->uclean) {
     memset(U, 0, sizeof(double) * (size_t)nb * (size_t)w);
-    /* ML: only the places no elimination writes (column j writes its
-     * rows j+1 .. ilast[j] from o(j) on, every factorization of the
-     * pattern the same ones, see below); a memset of the whole of ML
-     * was 0.6% of ./tubule's instructions */
-    for (j = 0; j < nb; j++) {
-      double *MLj = ML + (size_t)j * mlw;
-      const sunindextype o = (j + 1 + ph) & 1, e = o + a->ilast[j] - j;
-      sunindextype c = 0;
-      for (; c < o; c++)
-        MLj[c] = 0.0;
-      for (c = e > o ? e : o; c < mlw; c++)
-        MLj[c] = 0.0;
-    }
+    memset(ML, 0, sizeof(double) * (size_t)nb * (size_t)mlw);
   }
   else
     for (i = 0; i < nb; i++) {
@@ -857,15 +797,9 @@ ABD_INLINE int factor_k(abd *a, const double *v, const sunindextype k) {
         Ui[c] = 0.0;
     }
   a->uclean = 1;
-  /* the border block: the places the scatter leaves (analyse) */
-  for (r = 0; r < k; r++)
-    if (!a->crfull[r])
-      memset(Cr + (size_t)r * nb, 0, sizeof(double) * (size_t)nb);
-  for (i = 0; i < a->nbcz; i++)
-    for (u = 0; u < k; u++)
-      Bc[(size_t)a->bcz[i] * k + u] = 0.0;
-  for (i = 0; i < k * k; i++)
-    Sd[i] = 0.0;
+  memset(Cr, 0, sizeof(double) *
+                    ((size_t)k * (size_t)nb + (size_t)nb * (size_t)k +
+                     (size_t)k * (size_t)k));
   double mmax = 0.0;
   /* every entry has its own place (a CSR pattern has no duplicates) */
   for (q = 0; q < nnz; q++)
@@ -1218,7 +1152,7 @@ static sunindextype abd_lastflag(SUNLinearSolver LS) {
 static int abd_space(SUNLinearSolver LS, long *lrw, long *liw) {
   abd *a = CONTENT(LS);
   *lrw = (long)(a->cap_U + 2 * (size_t)a->cap_nx);
-  *liw = (long)(10 * (size_t)a->cap_nx + 2 * (size_t)a->cap_nnz);
+  *liw = (long)(9 * (size_t)a->cap_nx + 2 * (size_t)a->cap_nnz);
   return SUNLS_SUCCESS;
 }
 
@@ -1241,7 +1175,6 @@ static int abd_free(SUNLinearSolver LS) {
     free(a->rend);
     free(a->piv);
     free(a->ilast);
-    free(a->bcz);
     free(a->wv);
     free(a);
     LS->content = NULL;

@@ -13,14 +13,11 @@
  * geometrically towards the end by the observed rate instead.  The
  * solution is carried onto the new mesh by the scheme's C1 interpolant.
  * Work arrays grow geometrically, so a refining sweep reallocates a few
- * times only.  Coarsening ahead (mrt_mesh_equi) asks first whether the
- * equidistributed mesh would be small enough; pow-free lower bounds of
- * its weights mostly answer that (mrt_mesh_equi_above).
+ * times only.
  */
 #include "solver.h"
 
 #include <math.h>
-#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -337,82 +334,4 @@ int mrt_mesh_equi(mrt_solver *S, const int *off, const double *tau,
   if (fill)
     S->offn[0] = 0;
   return total;
-}
-
-/* Lower bounds of equi_weight without its pow, for mrt_mesh_equi_above.
- * For x = d / target = mt 2^E (mt in [1, 2)), x^(1/e) = mt^(1/e)
- * 2^(E/e) and, mt^(1/e) being concave, mt^(1/e) >= 1 + (mt - 1)(2^(1/e)
- * - 1) (the chord; at most 1% low for e >= 3.5).  The computed factors
- * err by < 1e-14 (2^(E/e) by pow at the same exponent 1/e, once per E;
- * the chord's three roundings), the computed pow by < 1 ulp: a bound
- * times 1 - 1e-12 is below the computed weight. */
-#define EQUI_TE0 (-128) /* the exponents E with a cached 2^(E/e) */
-#define EQUI_TEN 160
-typedef struct equi_lb {
-  double inv, c1, T[EQUI_TEN];
-} equi_lb;
-
-/* the weight's lower bound, or NaN where none is cheap (x not finite,
- * subnormal or beyond the cached exponents: the caller counts exactly) */
-static double equi_weight_lb(const mrt_solver *S, equi_lb *L, double d,
-                             double target, int end) {
-  double x, mt, b;
-  uint64_t bits;
-  int E;
-  if (end || d < S->merge_floor)
-    return 1.0;
-  x = d / target;
-  if (!(x > 0.0)) /* pow is 0 or NaN: the floor */
-    return EQUI_WMIN;
-  memcpy(&bits, &x, sizeof bits);
-  E = (int)((bits >> 52) & 0x7ff) - 1023;
-  if (E < EQUI_TE0 || E >= EQUI_TE0 + EQUI_TEN)
-    return NAN;
-  bits = (bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL;
-  memcpy(&mt, &bits, sizeof mt);
-  if (!(L->T[E - EQUI_TE0] > 0.0))
-    L->T[E - EQUI_TE0] = pow(2.0, E * L->inv);
-  b = (1.0 + (mt - 1.0) * L->c1) * L->T[E - EQUI_TE0] * (1.0 - 1e-12);
-  return b > EQUI_WMIN ? b : EQUI_WMIN;
-}
-
-int mrt_mesh_equi_above(mrt_solver *S, const int *off, const double *tau,
-                        const double *defect, double target, int limit,
-                        int *total) {
-  const int m = S->C.m;
-  equi_lb L;
-  int k, p, lb = 0;
-  L.inv = 1.0 / S->C.sch->defect_exp;
-  L.c1 = pow(2.0, L.inv) - 1.0;
-  for (k = 0; k < EQUI_TEN; k++)
-    L.T[k] = 0.0;
-  /* the count's lower bound: each phase's sum of bounds, less the
-   * roundings of a sum of that many terms, against the computed sum
-   * (ceil and the floor of 1 keep the order) */
-  for (k = 0; k < m && lb <= limit; k++) {
-    const int a = off[k], b = off[k + 1] - 1;
-    double W = 0.0;
-    int nk;
-    for (p = a; p < b; p++) {
-      const double w =
-          equi_weight_lb(S, &L, defect[p - k], target, p == a || p == b - 1);
-      if (isnan(w))
-        break;
-      W += w;
-    }
-    if (p < b) { /* no bound here: count exactly */
-      lb = -1;
-      break;
-    }
-    nk = (int)ceil(W * (1.0 - 1e-15 * (b - a + 2)) - 1e-9);
-    if (nk < 1)
-      nk = 1;
-    lb += nk + 1;
-  }
-  if (lb > limit) {
-    *total = -1;
-    return 1;
-  }
-  *total = mrt_mesh_equi(S, off, tau, defect, target, 0);
-  return *total > limit;
 }

@@ -31,9 +31,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 typedef struct ows {
   const mrt_problem *P;
@@ -52,42 +49,6 @@ static void hermite(int n, double s, double ht, const double *ya,
   int j;
   for (j = 0; j < n; j++)
     y[j] = h00 * ya[j] + h01 * yb[j] + ht * (h10 * fa[j] + h11 * fb[j]);
-}
-
-/* Whether the m values are finite: v - v is 0 for a finite v, NaN for
- * an infinite or NaN one, so one test of a sum instead of m (with SSE2
- * in pairs, two sums so that the adds do not wait for each other). */
-static int all_finite3(const double *Y, int m) {
-  int j = 0;
-#if defined(__SSE2__)
-  __m128d z0 = _mm_setzero_pd(), z1 = _mm_setzero_pd();
-  for (; j + 4 <= m; j += 4) {
-    const __m128d v0 = _mm_loadu_pd(Y + j), v1 = _mm_loadu_pd(Y + j + 2);
-    z0 = _mm_add_pd(z0, _mm_sub_pd(v0, v0));
-    z1 = _mm_add_pd(z1, _mm_sub_pd(v1, v1));
-  }
-  if (j + 2 <= m) {
-    const __m128d v0 = _mm_loadu_pd(Y + j);
-    z0 = _mm_add_pd(z0, _mm_sub_pd(v0, v0));
-    j += 2;
-  }
-  z0 = _mm_add_pd(z0, z1);
-  {
-    double z = _mm_cvtsd_f64(z0) + _mm_cvtsd_f64(_mm_unpackhi_pd(z0, z0));
-    if (j < m)
-      z += Y[j] - Y[j];
-    return z == 0.0;
-  }
-#else
-  double z0 = 0.0, z1 = 0.0;
-  for (; j + 2 <= m; j += 2) {
-    z0 += Y[j] - Y[j];
-    z1 += Y[j + 1] - Y[j + 1];
-  }
-  if (j < m)
-    z0 += Y[j] - Y[j];
-  return z0 + z1 == 0.0;
-#endif
 }
 
 static void upd_ext(double *acc, int kind, double v) {
@@ -180,7 +141,7 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
       double ht = tb - ta;
       double *sw;
       const double *Y = W.y3, *F = W.mf; /* the stages' states and rhs */
-      int stg = 0, mid = 0;
+      int stg = 0, mid = 0, j;
       if (fn) {
         fb = fn + (size_t)(p + 1) * n;
       } else {
@@ -200,7 +161,14 @@ int mrt_outputs_cached(const mrt_problem *P, const double *par,
           /* v - v is 0 for a finite v, NaN for an infinite or NaN one:
            * one test for the 3n values instead of 3n (two sums, so the
            * adds do not wait for each other: the same verdict) */
-          stg = all_finite3(Y, 3 * n);
+          double z0 = 0.0, z1 = 0.0;
+          for (j = 0; j + 2 <= 3 * n; j += 2) {
+            z0 += Y[j] - Y[j];
+            z1 += Y[j + 1] - Y[j + 1];
+          }
+          if (j < 3 * n)
+            z0 += Y[j] - Y[j];
+          stg = z0 + z1 == 0.0;
         }
       } else if (mk && (need_int || need_mm)) {
         stg = !mrt_mirk6_stages(P, k, ta, ht, par, unk, ya, yb, fa, fb, W.y3,

@@ -570,6 +570,14 @@ int mrt_solve(mrt_solver *S, const double *par, mrt_solution *sol,
   return status;
 }
 
+/* Is C on sol's mesh (the same phases, node counts and tau values)? */
+static int colloc_on(const mrt_colloc *C, const mrt_solution *sol) {
+  const int N = sol->n_total;
+  return C->N == N && C->m == sol->n_phase && C->tau &&
+         memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) == 0 &&
+         memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0;
+}
+
 /* ------------------------------------------------------------------ */
 /* The bordered system (continuation)                                   */
 /* ------------------------------------------------------------------ */
@@ -586,21 +594,19 @@ static int premesh(mrt_solver *S, const double *par, mrt_solution *sol,
   int Nn, k, p, Ne = -1;
   double *tau, *t, *y;
   const double target = MRT_COARSEN_TARGET * S->opt.rtol;
-  /* coarsening: only to at most N - min_drop nodes (mostly settled
-   * without the weights' pows); the count is kept for below */
+  /* coarsening: only to at most N - min_drop nodes; the count is kept
+   * for below */
   if (S->opt.fixed_mesh ||
-      (min_drop > 0 && mrt_mesh_equi_above(S, sol->off, sol->tau, pred, target,
-                                           N - min_drop, &Ne)))
+      (min_drop > 0 &&
+       N - (Ne = mrt_mesh_equi(S, sol->off, sol->tau, pred, target, 0)) <
+           min_drop))
     return 0;
   /* the pass needs C on sol's nodes only (the rhs there, the
    * interpolant): when C has them already its pattern stays as it is --
    * built for the last solve's border, which the next bordered solve
    * keeps (a pattern for no border made here was rebuilt there) */
   if (mrt_mesh_grow(S, N) ||
-      (!(C->N == N && C->tau &&
-         memcmp(C->off, sol->off, sizeof(int) * (size_t)(m + 1)) == 0 &&
-         memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0) &&
-       mrt_colloc_set_mesh(C, sol->off, sol->tau)))
+      (!colloc_on(C, sol) && mrt_colloc_set_mesh(C, sol->off, sol->tau)))
     return -1;
   C->par = par;
   memcpy(S->xw, sol->y, sizeof(double) * (size_t)N * n);
@@ -678,10 +684,7 @@ int mrt_solver_coarsen(mrt_solver *S, mrt_solution *sol, mrt_solution *tan,
   const mrt_colloc *C = &S->C;
   const int N = sol->n_total;
   int cnt;
-  if (S->opt.fixed_mesh || C->N != N || C->m != sol->n_phase ||
-      (tan && tan->n_total != N) ||
-      memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) ||
-      memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N))
+  if (S->opt.fixed_mesh || !colloc_on(C, sol) || (tan && tan->n_total != N))
     return 0;
   S->merge_floor = MRT_COARSEN_FLOOR * S->opt.rtol;
   cnt = mrt_mesh_merges(S, sol->off, sol->tau, S->defect, S->gr);
@@ -735,10 +738,7 @@ int mrt_solver_refine(mrt_solver *S, const double *par, mrt_solution *sol,
   int i, k, p, add = 0, st;
   double *pred, *otau, *oy;
   int *ooff;
-  if (S->opt.fixed_mesh || !tan || tan->n_total != N || C->N != N ||
-      C->m != sol->n_phase ||
-      memcmp(C->off, sol->off, sizeof(int) * (size_t)(m + 1)) ||
-      memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N))
+  if (S->opt.fixed_mesh || !tan || tan->n_total != N || !colloc_on(C, sol))
     return 0;
   for (i = 0; i < N - m; i++)
     if (S->defect[i] > thr * S->opt.rtol)
@@ -834,9 +834,7 @@ int mrt_solver_bordered(mrt_solver *S, const double *par,
   S->arc = A;
   /* the factorization of the last solve serves if it was of this very
    * system: same mesh, parameters and border row (checked below) */
-  reuse = !null && S->fact_ok && C->pattern_next == 1 && C->N == N &&
-          memcmp(C->off, sol->off, sizeof(int) * (size_t)(C->m + 1)) == 0 &&
-          memcmp(C->tau, sol->tau, sizeof(double) * (size_t)N) == 0;
+  reuse = !null && S->fact_ok && C->pattern_next == 1 && colloc_on(C, sol);
   if (reuse)
     for (i = 0; i < C->n_param; i++)
       if (i != A->param && memcmp(&par[i], &S->fact_par[i], sizeof(double)))

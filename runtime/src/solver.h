@@ -164,12 +164,6 @@ int mrt_mesh_merges(const mrt_solver *S, const int *off, const double *tau,
  * into S->offn/tn (capacity for that count). */
 int mrt_mesh_equi(mrt_solver *S, const int *off, const double *tau,
                   const double *defect, double target, int fill);
-/* Whether mrt_mesh_equi(S, off, tau, defect, target, 0) > limit (the
- * same verdict), from lower bounds of its weights where they settle it
- * (*total = -1), else by the count itself (*total). */
-int mrt_mesh_equi_above(mrt_solver *S, const int *off, const double *tau,
-                        const double *defect, double target, int limit,
-                        int *total);
 /* x (on S->C's mesh) carried onto S->offn/tn by the interpolant into
  * S->xn. */
 void mrt_mesh_carry(mrt_solver *S, const double *x);

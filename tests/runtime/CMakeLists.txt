@@ -137,9 +137,6 @@ rt_unit(interval)
 # The continuity test's one-pass secants and the arclength row's base
 # (arc.c) against mrt_arc_secant and the base's values, bitwise.
 rt_unit(arc)
-# The coarsening-ahead test's bounds (mesh.c mrt_mesh_equi_above)
-# against the count of mrt_mesh_equi.
-rt_unit(equi)
 foreach(mode random colloc fallback alloc newton)
   rt_case(linsol.${mode} linsol runtime ${mode})
 endforeach()

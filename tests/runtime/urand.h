@@ -1,7 +1,7 @@
 /*
  * urand.h -- tests/runtime: the seeded xorshift64 generator of the
- * randomized unit tests (test_arc.c, test_equi.c, test_interval.c), a
- * double in [0, 1) from the state *s (each test seeds its own).
+ * randomized unit tests (test_arc.c, test_interval.c), a double in
+ * [0, 1) from the state *s (each test seeds its own).
  */
 #ifndef MEMRT_TEST_URAND_H
 #define MEMRT_TEST_URAND_H
