@@ -112,15 +112,22 @@ static int run(const mrt_problem *P, double rtol, double from, double to,
   return st;
 }
 
+/* A Bratu run through its fold: ok, exactly one fold (its row *f), at
+ * lambda* = 3.513830719125 within rel (relative).  The failed checks. */
+static int bratu_fold(const mrt_run *r, int st, double rel, int *f) {
+  int bad = tu_req(st == MRT_OK, "status %d", st);
+  bad += tu_req(count_events(r, MRT_EV_FOLD) == 1, "one fold");
+  *f = first_event(r, MRT_EV_FOLD, 0);
+  if (*f >= 0)
+    bad += tu_rel("fold lambda*", r->steps[*f].value, 3.513830719125, rel);
+  return bad;
+}
+
 static int test_bratu(void) {
   mrt_run r;
   int bad = 0, i, f;
   int st = run(&tp_bratu, 1e-9, 1.0, 4.0, 0.25, 0, &r);
-  bad += tu_req(st == MRT_OK, "status %d", st);
-  bad += tu_req(count_events(&r, MRT_EV_FOLD) == 1, "one fold");
-  f = first_event(&r, MRT_EV_FOLD, 0);
-  if (f >= 0)
-    bad += tu_rel("fold lambda*", r.steps[f].value, 3.513830719125, 1e-9);
+  bad += bratu_fold(&r, st, 1e-9, &f);
   bad += tu_req(r.n_steps > 0 && r.steps[r.n_steps - 1].event == MRT_EV_END,
                 "ends with an end point");
   if (r.n_steps > 0) {
@@ -464,11 +471,7 @@ static int test_coarsen(void) {
   ph.nodes = 161;
   P.phases = &ph;
   int st = run(&P, 1e-6, 1.0, 4.0, 0.25, 0, &r);
-  bad += tu_req(st == MRT_OK, "status %d", st);
-  bad += tu_req(count_events(&r, MRT_EV_FOLD) == 1, "one fold");
-  f = first_event(&r, MRT_EV_FOLD, 0);
-  if (f >= 0)
-    bad += tu_rel("fold lambda*", r.steps[f].value, 3.513830719125, 1e-6);
+  bad += bratu_fold(&r, st, 1e-6, &f);
   least = r.n_steps ? r.steps[0].sol.n_total : 0;
   for (i = 0; i < r.n_steps; i++)
     if (r.steps[i].sol.n_total < least)
